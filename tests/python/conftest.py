@@ -1,0 +1,34 @@
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO))
+
+
+def dataset_path() -> Path | None:
+    """The real dataset: $MOTION_LAB_DATA, else the shared archive beside the repository."""
+    candidate = Path(os.environ.get("MOTION_LAB_DATA", REPO.parent / "shared/datasets/bandai-namco-motion-2.tar.xz"))
+    return candidate if candidate.exists() else None
+
+
+@pytest.fixture(scope="session")
+def real_dataset() -> Path:
+    path = dataset_path()
+    if path is None:
+        pytest.skip("real dataset not present (set MOTION_LAB_DATA)")
+    return path
+
+
+@pytest.fixture(scope="session")
+def dataset_skeleton():
+    from training.bvh import parse_bvh
+    from training.skeleton import Skeleton
+    return Skeleton.from_bvh(parse_bvh((REPO / "tests/fixtures/synthetic.bvh").read_text(), "synthetic.bvh"))
+
+
+@pytest.fixture(scope="session")
+def synthetic_text() -> str:
+    return (REPO / "tests/fixtures/synthetic.bvh").read_text()

@@ -1,0 +1,107 @@
+import json
+import tarfile
+
+import numpy as np
+import pytest
+
+from training.bvh import parse_bvh, write_bvh
+from training.dataset import CacheError, SplitConfig, format_report, load_cache, prepare, split_clips
+from training.fixtures import synthetic_motion
+from training.pose import decode, forward_kinematics, local_to_bvh
+
+CONTENTS = ["walk", "run"]
+STYLES = ["normal", "elderly"]
+
+
+def write_clip(folder, skeleton, content, style, index, seed):
+    rotations, translations = synthetic_motion(skeleton, frames=30 + index, seed=seed)
+    text = write_bvh(local_to_bvh(skeleton, rotations, translations, 1 / 30))
+    name = f"dataset-2_{content}_{style}_{index:03d}"
+    (folder / f"{name}.bvh").write_text(text)
+    (folder / f"{name}.json").write_text(json.dumps({"content": CONTENTS.index(content), "style": STYLES.index(style)}))
+    return name, rotations, translations
+
+
+@pytest.fixture()
+def small_dataset(tmp_path, dataset_skeleton, synthetic_text):
+    data = tmp_path / "set" / "data"
+    data.mkdir(parents=True)
+    cfg = tmp_path / "set" / "cfg"
+    cfg.mkdir()
+    (cfg / "content_label.txt").write_text("\n".join(f"dataset-2_{c}" for c in CONTENTS))
+    (cfg / "style_label.txt").write_text("\n".join(f"dataset-2_{s}" for s in STYLES))
+    clips = {}
+    seed = 0
+    for content in CONTENTS:
+        for style in STYLES:
+            for index in range(1, 11):
+                seed += 1
+                name, rot, trans = write_clip(data, dataset_skeleton, content, style, index, seed)
+                clips[name] = (rot, trans)
+    lines = synthetic_text.splitlines()
+    (data / "dataset-2_walk_normal_900.bvh").write_text("\n".join(lines[:-5]))  # truncated
+    (data / "dataset-2_walk_normal_901.bvh").write_text(synthetic_text.replace("JOINT Head", "JOINT Skull"))
+    bad_value = lines[:]
+    bad_value[-3] = bad_value[-3].replace(bad_value[-3].split()[4], "x1", 1)
+    (data / "dataset-2_run_elderly_902.bvh").write_text("\n".join(bad_value))
+    return tmp_path / "set", clips
+
+
+def test_prepare_reports_and_skips_bad_files(small_dataset, tmp_path):
+    data, clips = small_dataset
+    report = prepare(data, tmp_path / "cache", SplitConfig(seed=3), quiet=True)
+    assert len(report.clips) == 40
+    reasons = {s.name: s.reason for s in report.skipped}
+    assert set(reasons) == {"dataset-2_walk_normal_900.bvh", "dataset-2_walk_normal_901.bvh", "dataset-2_run_elderly_902.bvh"}
+    assert "truncated" in reasons["dataset-2_walk_normal_900.bvh"]
+    assert "unknown joints ['Skull']" in reasons["dataset-2_walk_normal_901.bvh"]
+    assert "not a number: 'x1'" in reasons["dataset-2_run_elderly_902.bvh"]
+    text = format_report(report, CONTENTS, STYLES)
+    assert "skipped 3 file(s)" in text and "dataset-2_walk_normal_901.bvh" in text
+
+
+def test_cache_reconstructs_clips_where_they_were(small_dataset, tmp_path):
+    data, clips = small_dataset
+    prepare(data, tmp_path / "cache", quiet=True)
+    cache = load_cache(tmp_path / "cache")
+    spec = cache.spec
+    for clip in cache.clips[:8]:
+        rot, trans = clips[clip["name"].removesuffix(".bvh")]
+        back = decode(spec, np.asarray(cache.clip_poses(clip), dtype=np.float64), np.array(clip["root0"]))
+        _, got = forward_kinematics(spec.skeleton.parents, *back)
+        _, expected = forward_kinematics(spec.skeleton.parents, rot, trans)
+        assert np.abs(got - expected).max() < 0.05  # float32 cache; float64 round trip is tested elsewhere
+
+
+def test_tar_archive_gives_the_same_cache(small_dataset, tmp_path):
+    data, _ = small_dataset
+    archive = tmp_path / "set.tar.xz"
+    with tarfile.open(archive, "w:xz") as tar:
+        tar.add(data, arcname="set")
+    a = prepare(data, tmp_path / "a", quiet=True)
+    b = prepare(archive, tmp_path / "b", quiet=True)
+    assert [c["name"] for c in a.clips] == [c["name"] for c in b.clips]
+    assert np.array_equal(np.load(tmp_path / "a/poses.npy"), np.load(tmp_path / "b/poses.npy"))
+
+
+def test_split_is_stratified_seeded_and_clip_level():
+    keys = [(c, s) for c in "abc" for s in "xyz" for _ in range(20)]
+    first = split_clips(keys, SplitConfig(seed=5))
+    assert first == split_clips(keys, SplitConfig(seed=5))
+    assert first != split_clips(keys, SplitConfig(seed=6))
+    for key in set(keys):
+        members = [s for k, s in zip(keys, first) if k == key]
+        assert members.count("test") == 4 and members.count("val") == 2
+
+
+def test_cache_of_another_representation_is_refused(small_dataset, tmp_path):
+    data, _ = small_dataset
+    prepare(data, tmp_path / "cache", quiet=True)
+    meta_path = tmp_path / "cache/meta.json"
+    meta = json.loads(meta_path.read_text())
+    meta["representation"] = "euler-degrees-v0"
+    meta_path.write_text(json.dumps(meta))
+    with pytest.raises(CacheError, match=r"meta.json: pose representation 'euler-degrees-v0'"):
+        load_cache(tmp_path / "cache")
+    with pytest.raises(CacheError, match="not a prepared cache"):
+        load_cache(tmp_path / "nothing")

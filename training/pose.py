@@ -1,0 +1,218 @@
+"""The project's one pose representation (documented in docs/pose-representation.md;
+web/src/skeleton/pose.ts implements the same layout).
+
+A pose vector has D = 7 + 3 * (J_rot - 1) numbers per frame; for the dataset's 21
+rotating joints D = 67:
+
+  [0]      root height: Hips world y, cm
+  [1:3]    root planar velocity (x, z) from this frame to the next, in this frame's
+           heading frame, cm per frame
+  [3]      heading rate: yaw change to the next frame, radians per frame
+  [4:7]    Hips rotation with the heading removed, as exp-map relative to its reference
+  [7:67]   the 20 other joints' local rotations, exp-map relative to their references
+
+Every rotation is stored as r = log(ref⁻¹ ⊗ q), so q = ref ⊗ exp(r), where ref is the
+training split's mean rotation of that joint (not the rest pose: the upper legs sit more
+than 170° from rest, where an exp-map wraps). Heading is the yaw of the pelvis's forward
+axis ((UpperLeg_L − UpperLeg_R) × up). A clip keeps its first frame's root transform
+(x, z, heading) so a reconstruction lands where the clip was; integrating velocities
+and heading rates from there lets generated locomotion travel.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .bvh import Bvh, ROTATION_CHANNELS
+from .quat import (AXIS_INDEX, quat_exp, quat_from_axis_angle, quat_from_yaw, quat_inv, quat_log, quat_mean,
+                   quat_mul, quat_rotate, quat_to_euler)
+from .skeleton import ACROSS_JOINTS, HIPS_NAME, ROOT_NAME, Skeleton
+
+POSE_REPRESENTATION = "bn2-expmap-meanref-v1"
+QUATERNION_ORDER = "wxyz"
+ROOT_FEATURES = 7
+UP = np.array([0.0, 1.0, 0.0])
+
+
+def rotation_order(channels: list[str]) -> str:
+    """'ZXY' for channels [..., 'Zrotation', 'Xrotation', 'Yrotation']."""
+    return "".join(c[0] for c in channels if c in ROTATION_CHANNELS)
+
+
+def bvh_to_local(bvh: Bvh) -> tuple[np.ndarray, np.ndarray]:
+    """Local joint rotations [F, J, 4] and translations [F, J, 3] of any BVH: position
+    channels replace the OFFSET where present (as three.js's BVHLoader and Blender do)."""
+    frames, joints = bvh.num_frames, len(bvh.names)
+    rotations = np.zeros((frames, joints, 4))
+    rotations[..., 0] = 1.0
+    translations = np.broadcast_to(bvh.offsets, (frames, joints, 3)).copy()
+    start = bvh.channel_offsets()
+    for j, channels in enumerate(bvh.channels):
+        columns = {c: start[j] + k for k, c in enumerate(channels)}
+        for axis, name in enumerate(("Xposition", "Yposition", "Zposition")):
+            if name in columns:
+                translations[:, j, axis] = bvh.motion[:, columns[name]]
+        order = rotation_order(channels)
+        q = rotations[:, j]
+        for a in order:  # R = R_first · R_second · R_third, the BVH channel order
+            q = quat_mul(q, quat_from_axis_angle(AXIS_INDEX[a], np.radians(bvh.motion[:, columns[f"{a}rotation"]])))
+        rotations[:, j] = q
+    return rotations, translations
+
+
+def forward_kinematics(parents: np.ndarray, rotations: np.ndarray, translations: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """World rotations [..., J, 4] and positions [..., J, 3] from local ones; parents root-first."""
+    world_rot = np.empty_like(rotations)
+    world_pos = np.empty_like(translations)
+    world_rot[..., 0, :] = rotations[..., 0, :]
+    world_pos[..., 0, :] = translations[..., 0, :]
+    for j in range(1, len(parents)):
+        p = parents[j]
+        world_pos[..., j, :] = world_pos[..., p, :] + quat_rotate(world_rot[..., p, :], translations[..., j, :])
+        world_rot[..., j, :] = quat_mul(world_rot[..., p, :], rotations[..., j, :])
+    return world_rot, world_pos
+
+
+@dataclass
+class PoseSpec:
+    """Everything needed to map BVH frames of one skeleton to pose vectors and back."""
+    skeleton: Skeleton
+    reference: np.ndarray  # [J, 4] reference rotation per joint (joint_Root: identity)
+
+    @property
+    def hips(self) -> int:
+        return self.skeleton.index(HIPS_NAME)
+
+    @property
+    def rotating(self) -> list[int]:
+        """Joints below Hips whose rotations fill pose[7:], in skeleton order."""
+        return [j for j in range(self.hips + 1, len(self.skeleton.names))]
+
+    @property
+    def dim(self) -> int:
+        return ROOT_FEATURES + 3 * len(self.rotating)
+
+    def across_local(self) -> np.ndarray:
+        left, right = (self.skeleton.index(n) for n in ACROSS_JOINTS)
+        return self.skeleton.offsets[left] - self.skeleton.offsets[right]
+
+
+def heading_of(spec_or_skeleton: PoseSpec | Skeleton, hips_world: np.ndarray) -> np.ndarray:
+    """Yaw [...] of the pelvis forward axis for world Hips rotations [..., 4]."""
+    skeleton = spec_or_skeleton.skeleton if isinstance(spec_or_skeleton, PoseSpec) else spec_or_skeleton
+    left, right = (skeleton.index(n) for n in ACROSS_JOINTS)
+    across = quat_rotate(hips_world, skeleton.offsets[left] - skeleton.offsets[right])
+    forward = np.cross(across, UP)
+    return np.arctan2(forward[..., 0], forward[..., 2])
+
+
+def heading_free_hips(skeleton: Skeleton, rotations: np.ndarray) -> np.ndarray:
+    """Hips world rotations [F, 4] with their heading removed (joint_Root is identity)."""
+    hips = rotations[:, skeleton.index(HIPS_NAME)]
+    return quat_mul(quat_from_yaw(-heading_of(skeleton, hips)), hips)
+
+
+def fit_reference(skeleton: Skeleton, rotation_sets: list[np.ndarray]) -> np.ndarray:
+    """Mean rotation per joint over all frames of the given clips' local rotations [F, J, 4]."""
+    stacked = np.concatenate(rotation_sets, axis=0)  # [N, J, 4]
+    reference = np.zeros((len(skeleton.names), 4))
+    reference[:, 0] = 1.0
+    hips = skeleton.index(HIPS_NAME)
+    reference[hips] = quat_mean(heading_free_hips(skeleton, stacked))
+    for j in range(hips + 1, len(skeleton.names)):
+        reference[j] = quat_mean(stacked[:, j])
+    return reference
+
+
+def wrap_angle(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def encode(spec: PoseSpec, rotations: np.ndarray, translations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Local rotations [F, J, 4] and translations [F, J, 3] → pose vectors [F, D] and the
+    first frame's root transform [3] = (x, z, heading)."""
+    hips = spec.hips
+    frames = rotations.shape[0]
+    hips_rot = rotations[:, hips]  # joint_Root is identity, so local = world
+    position = translations[:, hips]  # [F, 3]
+    heading = heading_of(spec, hips_rot)  # [F]
+    poses = np.zeros((frames, spec.dim))
+    poses[:, 0] = position[:, 1]
+    if frames > 1:
+        step = position[1:] - position[:-1]  # [F-1, 3] world displacement
+        step[:, 1] = 0.0
+        local_step = quat_rotate(quat_from_yaw(-heading[:-1]), step)
+        poses[:-1, 1] = local_step[:, 0]
+        poses[:-1, 2] = local_step[:, 2]
+        poses[:-1, 3] = wrap_angle(heading[1:] - heading[:-1])
+        poses[-1, 1:4] = poses[-2, 1:4]  # the last frame has no successor; repeat the previous
+    tilt = quat_mul(quat_from_yaw(-heading), hips_rot)
+    poses[:, 4:7] = quat_log(quat_mul(quat_inv(spec.reference[hips]), tilt))
+    joints = spec.rotating
+    relative = quat_mul(quat_inv(spec.reference[joints]), rotations[:, joints])  # [F, 20, 4]
+    poses[:, ROOT_FEATURES:] = quat_log(relative).reshape(frames, -1)  # [F, 20, 3] -> [F, 60]
+    root0 = np.array([position[0, 0], position[0, 2], heading[0]])
+    return poses, root0
+
+
+def integrate_root(poses: np.ndarray, root0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World Hips positions [F, 3] and headings [F] from pose vectors and the first frame's
+    (x, z, heading); frame t+1 = frame t + R_yaw(heading_t) · velocity_t."""
+    frames = poses.shape[0]
+    heading = root0[2] + np.concatenate([[0.0], np.cumsum(poses[:-1, 3])])
+    step = np.zeros((frames, 3))
+    step[:, 0] = poses[:, 1]
+    step[:, 2] = poses[:, 2]
+    world_step = quat_rotate(quat_from_yaw(heading), step)
+    position = np.zeros((frames, 3))
+    position[:, 0] = root0[0] + np.concatenate([[0.0], np.cumsum(world_step[:-1, 0])])
+    position[:, 2] = root0[1] + np.concatenate([[0.0], np.cumsum(world_step[:-1, 2])])
+    position[:, 1] = poses[:, 0]
+    return position, heading
+
+
+def decode(spec: PoseSpec, poses: np.ndarray, root0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pose vectors [F, D] → local rotations [F, J, 4] and translations [F, J, 3]."""
+    frames = poses.shape[0]
+    skeleton = spec.skeleton
+    hips = spec.hips
+    position, heading = integrate_root(poses, root0)
+    rotations = np.zeros((frames, len(skeleton.names), 4))
+    rotations[..., 0] = 1.0
+    tilt = quat_mul(spec.reference[hips], quat_exp(poses[:, 4:7]))
+    rotations[:, hips] = quat_mul(quat_from_yaw(heading), tilt)
+    joints = spec.rotating
+    local = quat_exp(poses[:, ROOT_FEATURES:].reshape(frames, len(joints), 3))  # [F, 60] -> [F, 20, 3]
+    rotations[:, joints] = quat_mul(spec.reference[joints], local)
+    translations = np.broadcast_to(skeleton.offsets, (frames, len(skeleton.names), 3)).copy()
+    translations[:, skeleton.index(ROOT_NAME) if ROOT_NAME in skeleton.names else 0] = 0.0
+    translations[:, hips] = position
+    return rotations, translations
+
+
+def local_to_bvh(skeleton: Skeleton, rotations: np.ndarray, translations: np.ndarray, frame_time: float) -> Bvh:
+    """Local rotations/translations → a Bvh with the skeleton's channels (Euler in their order)."""
+    frames = rotations.shape[0]
+    columns = []
+    for j, channels in enumerate(skeleton.channels):
+        order = rotation_order(channels)
+        euler = np.degrees(quat_to_euler(rotations[:, j], order)) if len(order) == 3 else None
+        for c in channels:
+            if c.endswith("position"):
+                columns.append(translations[:, j, "XYZ".index(c[0])])
+            else:
+                columns.append(euler[:, order.index(c[0])])
+    motion = np.stack(columns, axis=1) if columns else np.zeros((frames, 0))
+    offsets = skeleton.offsets.copy()
+    return Bvh(list(skeleton.names), skeleton.parents.copy(), offsets, [list(c) for c in skeleton.channels],
+               {k: v.copy() for k, v in skeleton.end_sites.items()}, frame_time, motion)
+
+
+def max_reference_angle(spec: PoseSpec, poses: np.ndarray) -> float:
+    """Largest rotation angle (radians) away from the reference in pose vectors [F, D];
+    an exp-map is continuous only while this stays below π."""
+    frames = poses.shape[0]
+    rotations = poses[:, 4:].reshape(frames, -1, 3)  # [F, 21, 3]
+    return float(np.linalg.norm(rotations, axis=-1).max()) if frames else 0.0
