@@ -36,6 +36,39 @@ def cmd_fixtures(args: argparse.Namespace) -> None:
     print(f"wrote {write_synthetic_bvh(cache.spec.skeleton, out / 'synthetic.bvh')}")
 
 
+def _config_from_args(args: argparse.Namespace):
+    from .config import TrainConfig
+    overrides = {"kind": args.model, "style_code_dim": args.style_dim, "epochs": args.epochs,
+                 "time_budget_minutes": args.minutes, "threads": args.threads, "seed": args.seed}
+    if args.delta is not None:
+        overrides["delta"] = args.delta
+    overrides = {k: v for k, v in overrides.items() if v is not None}
+    if args.config:
+        return TrainConfig.from_file(Path(args.config), **overrides)
+    return TrainConfig(**overrides)
+
+
+def cmd_train(args: argparse.Namespace) -> None:
+    from .train import train
+    run = train(_config_from_args(args), Path(args.data), Path(args.runs))
+    print(f"run folder: {run}")
+
+
+def cmd_train_all(args: argparse.Namespace) -> None:
+    from dataclasses import replace
+    from .config import SHIPPED
+    from .train import train
+    for config in SHIPPED:
+        overrides = {k: v for k, v in {"time_budget_minutes": args.minutes, "threads": args.threads}.items() if v}
+        train(replace(config, **overrides), Path(args.data), Path(args.runs))
+
+
+def cmd_train_style_classifier(args: argparse.Namespace) -> None:
+    from .styleclf import StyleClassifierConfig, train_style_classifier
+    config = StyleClassifierConfig(time_budget_minutes=args.minutes, threads=args.threads or 0)
+    print(f"run folder: {train_style_classifier(config, Path(args.data), Path(args.runs))}")
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m training", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -56,10 +89,38 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--out", default="tests/fixtures")
     p.set_defaults(run=cmd_fixtures)
 
+    p = commands.add_parser("train", help="train or resume one model")
+    p.add_argument("--model", help="sae, asae, casae, asfsae or dasae")
+    p.add_argument("--config", help="JSON file of TrainConfig fields")
+    p.add_argument("--data", required=True, help="prepared cache folder")
+    p.add_argument("--runs", default="checkpoints", help="folder of run folders (checkpoints, logs)")
+    p.add_argument("--style-dim", type=int, help="DASAE style code size k")
+    p.add_argument("--delta", dest="delta", action="store_true", default=None, help="-Δ variant (default)")
+    p.add_argument("--no-delta", dest="delta", action="store_false")
+    p.add_argument("--epochs", type=int)
+    p.add_argument("--minutes", type=float, help="training time budget (default 30)")
+    p.add_argument("--threads", type=int)
+    p.add_argument("--seed", type=int)
+    p.set_defaults(run=cmd_train)
+
+    p = commands.add_parser("train-all", help="train (or resume) every shipped model in turn")
+    p.add_argument("--data", required=True)
+    p.add_argument("--runs", default="checkpoints")
+    p.add_argument("--minutes", type=float)
+    p.add_argument("--threads", type=int)
+    p.set_defaults(run=cmd_train_all)
+
+    p = commands.add_parser("train-style-classifier", help="the LSTM style classifier of thesis §8.2.4")
+    p.add_argument("--data", required=True)
+    p.add_argument("--runs", default="checkpoints")
+    p.add_argument("--minutes", type=float, default=10.0)
+    p.add_argument("--threads", type=int)
+    p.set_defaults(run=cmd_train_style_classifier)
+
     args = parser.parse_args(argv)
     try:
         args.run(args)
-    except (ValueError, FileNotFoundError) as error:
+    except (ValueError, FileNotFoundError) as error:  # ConfigError, CacheError, CheckpointError, BvhError
         print(f"error: {error}", file=sys.stderr)
         sys.exit(2)
 

@@ -234,6 +234,8 @@ def prepare(data: Path, out: Path, config: SplitConfig = SplitConfig(), quiet: b
         "skeleton": skeleton.to_json(), "reference_rotations": reference.tolist(),
         "mean_pose": train_rows.mean(axis=0).astype(np.float64).tolist(),
         "std_pose": train_rows.std(axis=0).astype(np.float64).tolist(),
+        "min_pose": train_rows.min(axis=0).astype(np.float64).tolist(),
+        "max_pose": train_rows.max(axis=0).astype(np.float64).tolist(),
         "max_reference_angle_deg": float(np.degrees(worst_angle)),
         "skipped": [{"name": s.name, "reason": s.reason} for s in skipped],
     }

@@ -1,0 +1,155 @@
+"""Sequence autoencoders of thesis chapters 6-7 (SAE, ASAE, CASAE, ASFSAE, DASAE) and
+their discriminators. Pure modules: no I/O, no training logic.
+
+Shapes: B batch, T frames, D pose dim, Z latent dim, S number of styles, K style-code dim.
+Normalisation (per-channel mean/std of the training split) lives inside the modules as
+buffers, so the exported graphs take and return pose vectors in pose units.
+"""
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from .config import TrainConfig
+
+
+class Normalizer(nn.Module):
+    def __init__(self, mean: torch.Tensor, std: torch.Tensor):
+        super().__init__()
+        self.register_buffer("mean", mean.clone().float())
+        self.register_buffer("std", std.clone().float().clamp_min(1e-4))
+
+    def normalize(self, pose: torch.Tensor) -> torch.Tensor:
+        return (pose - self.mean) / self.std
+
+    def denormalize(self, x: torch.Tensor) -> torch.Tensor:
+        return x * self.std + self.mean
+
+
+def lstm_stack(input_size: int, sizes: tuple[int, ...]) -> nn.ModuleList:
+    layers = []
+    for size in sizes:
+        layers.append(nn.LSTM(input_size, size, batch_first=True))
+        input_size = size
+    return nn.ModuleList(layers)
+
+
+def run_stack(layers: nn.ModuleList, x: torch.Tensor) -> torch.Tensor:
+    for layer in layers:
+        x, _ = layer(x)
+    return x
+
+
+class SequenceEncoder(nn.Module):
+    """Table 8.5 layers 1-4: LSTM 100 → LSTM 100 → LSTM 50 (final state) → Dense (codes).
+    `code_sizes` splits the final Dense into several codes (DASAE: content and style)."""
+
+    def __init__(self, input_size: int, sizes: tuple[int, ...], code_sizes: tuple[int, ...]):
+        super().__init__()
+        self.layers = lstm_stack(input_size, sizes)
+        self.heads = nn.ModuleList(nn.Linear(sizes[-1], n) for n in code_sizes)
+
+    def forward(self, x: torch.Tensor) -> list[torch.Tensor]:
+        h = run_stack(self.layers, x)[:, -1]  # [B, T, H] -> [B, H], the state after the last frame
+        return [head(h) for head in self.heads]  # each [B, code size]
+
+
+class SequenceDecoder(nn.Module):
+    """Table 8.5 layers 6-8: a latent *sequence* [B, T, Z (+S or +K)] → LSTM 100 → LSTM 100 →
+    Dense → [B, T, D]. Algorithm 4 repeats a constant code; algorithm 5 passes a trajectory.
+    The thesis's sigmoid output suited min-max scaling; with z-scored poses it is linear."""
+
+    def __init__(self, input_size: int, sizes: tuple[int, ...], output_size: int):
+        super().__init__()
+        self.layers = lstm_stack(input_size, sizes)
+        self.out = nn.Linear(sizes[-1], output_size)
+
+    def forward(self, z_seq: torch.Tensor) -> torch.Tensor:
+        return self.out(run_stack(self.layers, z_seq))
+
+
+def mlp(input_size: int, sizes: tuple[int, ...], output_size: int) -> nn.Sequential:
+    """Tables 8.5/8.6 discriminators: Dense relu 100 → Dense relu 40 → output (logits)."""
+    layers: list[nn.Module] = []
+    for size in sizes:
+        layers += [nn.Linear(input_size, size), nn.ReLU()]
+        input_size = size
+    layers.append(nn.Linear(input_size, output_size))
+    return nn.Sequential(*layers)
+
+
+class GradientReversal(torch.autograd.Function):
+    """Identity forward, −grad backward (Ganin & Lempitsky), thesis §7.1.3's reversed gradient."""
+
+    @staticmethod
+    def forward(ctx, x: torch.Tensor) -> torch.Tensor:
+        return x.view_as(x)
+
+    @staticmethod
+    def backward(ctx, grad: torch.Tensor) -> torch.Tensor:
+        return -grad
+
+
+def reverse_gradient(x: torch.Tensor) -> torch.Tensor:
+    return GradientReversal.apply(x)
+
+
+class Autoencoder(nn.Module):
+    """Encoder + decoder of any thesis model kind, in pose units at both ends.
+
+    encode(pose [B,T,D], style [B,S] | None) → codes: [content [B,Z]] or [content, style_code [B,K]]
+    decode(latent [B,T,Z], cond [B,T,S or K] | None) → pose [B,T,D]
+    """
+
+    def __init__(self, config: TrainConfig, pose_dim: int, num_styles: int, mean: torch.Tensor, std: torch.Tensor):
+        super().__init__()
+        self.kind = config.kind
+        self.num_styles = num_styles
+        self.norm = Normalizer(mean, std)
+        encoder_in = pose_dim + (num_styles if config.conditional_encoder else 0)
+        code_sizes = (config.latent_dim, config.style_code_dim) if config.kind == "dasae" else (config.latent_dim,)
+        self.encoder = SequenceEncoder(encoder_in, config.encoder_sizes, code_sizes)
+        cond = num_styles if config.conditional_decoder else config.style_code_dim if config.kind == "dasae" else 0
+        self.cond_dim = cond
+        self.decoder = SequenceDecoder(config.latent_dim + cond, config.decoder_sizes, pose_dim)
+
+    def encode(self, pose: torch.Tensor, style: torch.Tensor | None = None) -> list[torch.Tensor]:
+        x = self.norm.normalize(pose)
+        if self.kind == "casae":
+            x = torch.cat([x, style[:, None, :].expand(-1, x.shape[1], -1)], dim=-1)  # [B,T,D] -> [B,T,D+S]
+        return self.encoder(x)
+
+    def decode_normalized(self, latent: torch.Tensor, cond: torch.Tensor | None = None) -> torch.Tensor:
+        z = latent if cond is None else torch.cat([latent, cond], dim=-1)  # [B,T,Z] -> [B,T,Z+S|K]
+        return self.decoder(z)
+
+    def decode(self, latent: torch.Tensor, cond: torch.Tensor | None = None) -> torch.Tensor:
+        return self.norm.denormalize(self.decode_normalized(latent, cond))
+
+
+class Discriminators(nn.Module):
+    """D_a (codes vs N(0, I), eq. 6.1), D_s (style from the content code, reversed into the
+    encoder, §7.1.3 and §7.2) and D_c (style from the style code, §7.2), as the kind needs."""
+
+    def __init__(self, config: TrainConfig, num_styles: int):
+        super().__init__()
+        sizes = config.discriminator_sizes
+        self.prior = mlp(config.latent_dim, sizes, 1) if config.kind != "sae" else None
+        self.style_from_content = mlp(config.latent_dim, sizes, num_styles) if config.kind in ("asfsae", "dasae") else None
+        self.style_from_code = mlp(config.style_code_dim, sizes, num_styles) if config.kind == "dasae" else None
+
+
+class StyleClassifier(nn.Module):
+    """An LSTM sequence classifier for the style of real or generated windows (thesis §8.2.4:
+    'a similar architecture as the encoder'): pose [B,T,D] → style logits [B,S]."""
+
+    def __init__(self, pose_dim: int, num_styles: int, mean: torch.Tensor, std: torch.Tensor,
+                 sizes: tuple[int, ...] = (100, 100)):
+        super().__init__()
+        self.norm = Normalizer(mean, std)
+        self.layers = lstm_stack(pose_dim, sizes)
+        self.head = mlp(sizes[-1], (40,), num_styles)
+
+    def forward(self, pose: torch.Tensor) -> torch.Tensor:
+        h = run_stack(self.layers, self.norm.normalize(pose))  # [B,T,H]
+        return self.head(h.mean(dim=1))  # mean over time: [B,H] -> [B,S]
