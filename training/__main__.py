@@ -69,6 +69,61 @@ def cmd_train_style_classifier(args: argparse.Namespace) -> None:
     print(f"run folder: {train_style_classifier(config, Path(args.data), Path(args.runs))}")
 
 
+def cmd_ikprior(args: argparse.Namespace) -> None:
+    from .dataset import load_cache
+    from .ikprior import IKPriorConfig, build
+    config = IKPriorConfig(clusters=tuple(args.clusters), seed=args.seed)
+    public = None if args.no_public else Path(args.public)
+    fixture = None if args.no_fixture else Path(args.fixture)
+    for path in build(load_cache(Path(args.data)), public, fixture, config):
+        print(f"wrote {path}")
+
+
+def cmd_sanity(args: argparse.Namespace) -> None:
+    import torch
+    from .dataset import load_cache
+    from .evaluate import sanity_report
+    from .export import current_commit
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    results = sanity_report(load_cache(Path(args.data)), Path(args.runs), Path(args.out), current_commit())
+    print((Path(args.out) / "generative-sanity.md").read_text())
+    print(f"best DASAE: {results['best_dasae']}")
+
+
+SHIPPED_IDS = ("sae", "asae-delta", "casae-delta", "asfsae-delta")
+
+
+def cmd_export(args: argparse.Namespace) -> None:
+    import json
+    from .dataset import load_cache
+    from .export import export_model, export_style_classifier, register_models
+    from .publish import read_manifest, write_manifest
+    cache = load_cache(Path(args.data))
+    runs, public = Path(args.runs), Path(args.public)
+    sanity_path = Path(args.sanity)
+    sanity = json.loads(sanity_path.read_text()) if sanity_path.exists() else {"models": {}, "best_dasae": None}
+    ids = list(SHIPPED_IDS) + ([args.dasae or sanity["best_dasae"]] if (args.dasae or sanity["best_dasae"]) else [])
+    entries = []
+    for model_id in ids:
+        checkpoint = runs / model_id / "best.pt"
+        if not checkpoint.exists():
+            print(f"skipping {model_id}: no checkpoint at {checkpoint}")
+            continue
+        metrics = {k: v for k, v in sanity["models"].get(model_id, {}).items()
+                   if k in ("rad_per_joint", "cm_per_joint", "root_velocity_cm_per_frame", "restyle_accuracy",
+                            "sample_speed_ratio_min", "sample_speed_ratio_max")}
+        entries.append(export_model(checkpoint, cache, public, Path(args.fixtures), metrics))
+        print(f"exported {model_id}")
+    register_models(public, entries)
+    classifier = runs / "style-classifier" / "best.pt"
+    if classifier.exists():
+        manifest = read_manifest(public)
+        manifest["style_classifier"] = export_style_classifier(classifier, cache, public)
+        write_manifest(public, manifest)
+        print("exported style-classifier")
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m training", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -116,6 +171,32 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--minutes", type=float, default=10.0)
     p.add_argument("--threads", type=int)
     p.set_defaults(run=cmd_train_style_classifier)
+
+    p = commands.add_parser("ikprior", help="IK pose prior: k-means Gaussians + GP tables → public/ik (thesis ch. 5)")
+    p.add_argument("--data", required=True, help="prepared cache folder")
+    p.add_argument("--clusters", type=int, nargs="+", default=[10, 100])
+    p.add_argument("--public", default="public")
+    p.add_argument("--fixture", default="tests/fixtures/ik_gp_golden.json")
+    p.add_argument("--no-public", action="store_true", help="fit only; write no tables")
+    p.add_argument("--no-fixture", action="store_true")
+    p.add_argument("--seed", type=int, default=2018)
+    p.set_defaults(run=cmd_ikprior)
+
+    p = commands.add_parser("sanity", help="docs/results/generative-sanity.md: reconstruction, samples, restyling")
+    p.add_argument("--data", required=True)
+    p.add_argument("--runs", default="checkpoints")
+    p.add_argument("--out", default="docs/results")
+    p.add_argument("--threads", type=int)
+    p.set_defaults(run=cmd_sanity)
+
+    p = commands.add_parser("export", help="ONNX decoders/encoders, atlases, fixtures and manifest entries")
+    p.add_argument("--data", required=True)
+    p.add_argument("--runs", default="checkpoints")
+    p.add_argument("--public", default="public")
+    p.add_argument("--fixtures", default="tests/fixtures/models")
+    p.add_argument("--sanity", default="docs/results/generative-sanity.json", help="metrics and the best DASAE")
+    p.add_argument("--dasae", help="DASAE run to ship (default: best restyle accuracy in the sanity report)")
+    p.set_defaults(run=cmd_export)
 
     args = parser.parse_args(argv)
     try:

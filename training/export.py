@@ -207,3 +207,24 @@ def register_models(public: Path, entries: list[dict]) -> Path:
     keep = [m for m in manifest.get("models", []) if m["id"] not in {e["id"] for e in entries}]
     manifest["models"] = keep + entries
     return write_manifest(public, manifest)
+
+
+class StyleClassifierGraph(nn.Module):
+    def __init__(self, classifier: nn.Module):
+        super().__init__()
+        self.classifier = classifier
+
+    def forward(self, pose: torch.Tensor) -> torch.Tensor:
+        return torch.softmax(self.classifier(pose), dim=-1)  # [B, T, D] -> [B, S]
+
+
+def export_style_classifier(checkpoint: Path, cache: Cache, public: Path) -> dict:
+    from .styleclf import load_classifier
+    saved = torch.load(checkpoint, map_location="cpu", weights_only=False)
+    classifier = load_classifier(checkpoint, cache.meta)
+    path = public / "models" / "style-classifier.onnx"
+    export_onnx(StyleClassifierGraph(classifier), (torch.zeros(2, 7, cache.meta["dim"]),), ["pose"],
+                ["style_probabilities"], path, dynamic_time_outputs=False)
+    return {"file": path.name, "sha256": sha256_of(path), "inputs": ["pose"], "outputs": ["style_probabilities"],
+            "styles": cache.meta["styles"], "window": saved["config"]["window"],
+            "val_accuracy": saved["best_val_accuracy"]}

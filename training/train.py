@@ -17,7 +17,7 @@ import json
 import logging
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +32,11 @@ from .config import TrainConfig
 from .dataset import Cache, load_cache
 from .models import Autoencoder, Discriminators, reverse_gradient
 from .windows import WindowSet
+
+
+# A resumed run keeps the checkpoint's model config but takes these from the command line,
+# so a run can be extended with a longer budget.
+RUN_LENGTH_FIELDS = ("epochs", "time_budget_minutes", "threads")
 
 
 class AdversarialAutoencoder(torch.nn.Module):
@@ -181,6 +186,26 @@ def make_optimizers(model: AdversarialAutoencoder, config: TrainConfig) -> dict[
     return optimizers
 
 
+def train_step(net: torch.nn.Module, model: AdversarialAutoencoder, optimizers: dict, config: TrainConfig,
+               pose: torch.Tensor, mask: torch.Tensor, style: torch.Tensor) -> dict[str, float]:
+    """One batch: the discriminator step, then the autoencoder (and D_c) step."""
+    parts: dict[str, float] = {}
+    if "discriminators" in optimizers:
+        d_loss, parts = discriminator_loss(net(pose, style, "discriminator"), style)
+        optimizers["discriminators"].zero_grad(set_to_none=True)
+        d_loss.backward()
+        optimizers["discriminators"].step()
+    for opt in optimizers.values():
+        opt.zero_grad(set_to_none=True)
+    loss, ae_parts = autoencoder_loss(config, net(pose, style, "autoencoder"), mask, style, model.recon_scale)
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(model.ae.parameters(), config.grad_clip)
+    optimizers["autoencoder"].step()
+    if "style_classifier" in optimizers:
+        optimizers["style_classifier"].step()
+    return parts | ae_parts
+
+
 @torch.no_grad()
 def validate(model: AdversarialAutoencoder, windows: WindowSet, config: TrainConfig, device: torch.device) -> dict:
     model.eval()
@@ -217,9 +242,11 @@ def train(config: TrainConfig, cache_dir: Path, runs_dir: Path, quiet: bool = Fa
         saved = load_checkpoint(last_path)
         if saved["data"] != data_signature(cache.meta):
             raise CheckpointError(f"{last_path}: trained on other data ({saved['data']}), not on {cache_dir}")
-        if saved["config"].to_dict() != config.to_dict():
-            log.info("resuming with the checkpoint's config (it differs from the one given)")
-            config = saved["config"]
+        schedule = {k: getattr(config, k) for k in RUN_LENGTH_FIELDS}
+        if {k: v for k, v in saved["config"].to_dict().items() if k not in RUN_LENGTH_FIELDS} != \
+                {k: v for k, v in config.to_dict().items() if k not in RUN_LENGTH_FIELDS}:
+            log.info("resuming with the checkpoint's model config (it differs from the one given)")
+        config = replace(saved["config"], **schedule)
         model.load_state_dict(saved["model"])
         for name, opt in optimizers.items():
             opt.load_state_dict(saved["optimizers"][name])
@@ -231,13 +258,16 @@ def train(config: TrainConfig, cache_dir: Path, runs_dir: Path, quiet: bool = Fa
     net = DistributedDataParallel(model, find_unused_parameters=True) if env.world > 1 else model
     train_windows = WindowSet.from_cache(cache, "train")
     val_windows = WindowSet.from_cache(cache, "val")
+    if len(val_windows.clip_frames) == 0:
+        raise ValueError(f"{cache_dir}: the split has no validation clips; best-checkpoint keeping needs some")
     budget = config.time_budget_minutes * 60.0
 
     while state["epoch"] < config.epochs and state["elapsed"] < budget:
         epoch_start = time.time()
         rng = np.random.default_rng(config.seed * 1000 + state["epoch"])
         ids, offsets = train_windows.starts(config.window, config.stride, rng)
-        order = rng.permutation(len(ids))[env.rank::env.world]
+        order = rng.permutation(len(ids))
+        order = order[: len(order) // env.world * env.world][env.rank::env.world]  # equal shards: DDP steps in lockstep
         batches = [order[i:i + config.batch_size] for i in range(0, len(order), config.batch_size)]
         bar = tqdm(batches, desc=f"{config.name} epoch {state['epoch'] + 1}/{config.epochs}", disable=quiet or not env.main,
                    leave=False)
@@ -246,28 +276,14 @@ def train(config: TrainConfig, cache_dir: Path, runs_dir: Path, quiet: bool = Fa
         for batch in bar:
             pose, mask, style, _ = train_windows.gather(ids[batch], offsets[batch], config.window)
             pose, mask, style = pose.to(env.device), mask.to(env.device), style.to(env.device)
-            parts: dict[str, float] = {}
-            if "discriminators" in optimizers:
-                d_loss, parts = discriminator_loss(net(pose, style, "discriminator"), style)
-                optimizers["discriminators"].zero_grad(set_to_none=True)
-                d_loss.backward()
-                optimizers["discriminators"].step()
-            for opt in optimizers.values():
-                opt.zero_grad(set_to_none=True)
-            loss, ae_parts = autoencoder_loss(config, net(pose, style, "autoencoder"), mask, style, model.recon_scale)
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(model.ae.parameters(), config.grad_clip)
-            optimizers["autoencoder"].step()
-            if "style_classifier" in optimizers:
-                optimizers["style_classifier"].step()
-            parts.update(ae_parts)
+            parts = train_step(net, model, optimizers, config, pose, mask, style)
             state["step"] += 1
             done += 1
             for k, v in parts.items():
                 sums[k] = sums.get(k, 0.0) + v
             bar.set_postfix({k: f"{v:.4f}" for k, v in parts.items()})
-            if state["elapsed"] + time.time() - epoch_start > budget:
-                break
+            if env.world == 1 and state["elapsed"] + time.time() - epoch_start > budget:
+                break  # under DDP every rank finishes the epoch, so collectives stay matched
         state["elapsed"] += time.time() - epoch_start
         state["epoch"] += 1
         train_means = {k: v / max(done, 1) for k, v in sums.items()}

@@ -43,6 +43,8 @@ class WindowSet:
             starts = np.arange(min(phase, last), last + 1, stride)
             clip_ids.append(np.full(len(starts), c))
             offsets.append(starts)
+        if not clip_ids:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
         return np.concatenate(clip_ids), np.concatenate(offsets)
 
     def central(self, window: int) -> tuple[np.ndarray, np.ndarray]:

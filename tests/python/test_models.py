@@ -1,0 +1,152 @@
+"""Generative models: a short real-data training smoke test, ONNX parity, DDP, bad inputs."""
+import json
+import os
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import onnxruntime as ort
+import pytest
+import torch
+
+from conftest import REPO, dataset_path
+from training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from training.config import ConfigError, TrainConfig
+from training.dataset import iter_sources, load_cache, prepare
+from training.export import decoder_example, export_model, io_names
+from training.fixtures import synthetic_motion
+from training.bvh import write_bvh
+from training.pose import local_to_bvh
+from training.train import build_model, make_optimizers, train, train_step
+from training.windows import WindowSet
+
+TINY = dict(latent_dim=8, encoder_sizes=(16, 16, 8), decoder_sizes=(16, 16), discriminator_sizes=(16, 8),
+            window=31, stride=10, batch_size=32, epochs=1, threads=1)
+
+
+@pytest.fixture(scope="module")
+def tiny_cache(tmp_path_factory, dataset_skeleton):
+    """40 real clips of one content when the dataset is present (the archive's first), else synthetic
+    clips; one content keeps (content, style) strata big enough for a validation slice."""
+    folder = tmp_path_factory.mktemp("tiny") / "data"
+    folder.mkdir()
+    data = dataset_path()
+    if data is not None:
+        kept = []
+        for source in iter_sources(data):
+            content = source.name.removeprefix("dataset-2_").rsplit("_", 2)[0]
+            if kept and content != kept[0]:
+                continue
+            kept.append(content)
+            (folder / source.name).write_text(source.text)
+            if len(kept) == 40:
+                break
+    else:
+        for k in range(40):
+            style = ["normal", "elderly", "active"][k % 3]
+            rot, trans = synthetic_motion(dataset_skeleton, frames=60, seed=k)
+            (folder / f"dataset-2_walk_{style}_{k:03d}.bvh").write_text(write_bvh(local_to_bvh(dataset_skeleton, rot, trans, 1 / 30)))
+    out = folder.parent / "cache"
+    prepare(folder, out, quiet=True)
+    return out
+
+
+@pytest.mark.parametrize("kind", ["sae", "asae", "casae", "asfsae", "dasae"])
+def test_loss_decreases_on_a_tiny_real_subset(tiny_cache, kind):
+    torch.manual_seed(0)
+    cache = load_cache(tiny_cache)
+    config = TrainConfig(kind=kind, **TINY)
+    model = build_model(config, cache.meta)
+    optimizers = make_optimizers(model, config)
+    windows = WindowSet.from_cache(cache, "train")
+    ids, offsets = windows.starts(config.window, config.stride)
+    pose, mask, style, _ = windows.gather(ids[:32], offsets[:32], config.window)
+    first = train_step(model, model, optimizers, config, pose, mask, style)["rec"]
+    for _ in range(40):
+        last = train_step(model, model, optimizers, config, pose, mask, style)["rec"]
+    assert last < 0.8 * first, (first, last)
+
+
+def test_training_resumes_from_its_checkpoint(tiny_cache, tmp_path):
+    config = TrainConfig(kind="asae", **TINY)
+    run = train(config, tiny_cache, tmp_path, quiet=True)
+    first = load_checkpoint(run / "last.pt")
+    assert first["epoch"] == 1 and (run / "best.pt").exists() and "epoch   1" in (run / "train.log").read_text()
+    train(replace(config, epochs=2), tiny_cache, tmp_path, quiet=True)
+    second = load_checkpoint(run / "last.pt")
+    assert second["epoch"] == 2 and second["step"] == 2 * first["step"]
+    assert "resumed asae-delta at epoch 1" in (run / "train.log").read_text()
+
+
+@pytest.mark.parametrize("kind", ["sae", "casae", "asfsae", "dasae"])
+def test_onnx_matches_torch(tiny_cache, tmp_path, kind):
+    cache = load_cache(tiny_cache)
+    config = TrainConfig(kind=kind, **TINY)
+    model = build_model(config, cache.meta)
+    model.eval()
+    save_checkpoint(tmp_path / "best.pt", {"config": config.to_dict(), "model": model.state_dict(), "epoch": 0,
+                                           "elapsed": 0.0, "best_val": 0.0})
+    entry = export_model(tmp_path / "best.pt", cache, tmp_path / "public", tmp_path / "fixtures")
+    decoder = ort.InferenceSession(str(tmp_path / "public/models" / entry["decoder"]["file"]))
+    encoder = ort.InferenceSession(str(tmp_path / "public/models" / entry["encoder"]["file"]))
+    names = io_names(kind)
+    for batch in (1, 25):
+        for frames in (30, 60, 240):
+            inputs = decoder_example(model.ae, kind, batch, frames, seed=batch + frames)
+            with torch.no_grad():
+                expected = model.ae.decode(*inputs).numpy()
+            got = decoder.run(["pose"], {n: t.numpy() for n, t in zip(names["decoder_inputs"], inputs)})[0]
+            assert got.shape == (batch, frames, cache.meta["dim"])
+            assert np.abs(got - expected).max() <= 1e-4
+            pose = torch.from_numpy(expected)
+            style = torch.nn.functional.one_hot(torch.arange(batch) % 7, 7).float()
+            with torch.no_grad():
+                codes = model.ae.encode(pose, style)
+            feed = {"pose": expected}
+            if kind == "casae":
+                feed["style"] = style[:, None].expand(-1, frames, -1).numpy()
+            for got_code, code in zip(encoder.run(None, feed), codes):
+                assert np.abs(got_code - code.numpy()).max() <= 1e-4
+
+
+def test_shipped_models_match_their_fixtures():
+    manifest = json.loads((REPO / "public/models/manifest.json").read_text())
+    for entry in manifest["models"]:
+        fixture = json.loads((REPO / "tests/fixtures/models" / f"{entry['id']}.json").read_text())
+        session = ort.InferenceSession(str(REPO / "public/models" / entry["decoder"]["file"]))
+        feed = {n: np.array(v["data"], dtype=np.float32).reshape(v["dims"]) for n, v in fixture["inputs"].items()}
+        expected = np.array(fixture["output"]["data"], dtype=np.float32).reshape(fixture["output"]["dims"])
+        assert np.abs(session.run(["pose"], feed)[0] - expected).max() <= 1e-4, entry["id"]
+
+
+def test_ddp_two_process_gloo_smoke(tiny_cache, tmp_path):
+    config = tmp_path / "tiny.json"
+    config.write_text(json.dumps(TrainConfig(kind="dasae", **TINY).to_dict()))
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(REPO)}
+    result = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--nproc_per_node", "2", "--master_port", "29533",
+                             "-m", "training", "train", "--config", str(config), "--data", str(tiny_cache),
+                             "--runs", str(tmp_path / "runs")], cwd=REPO, env=env, capture_output=True, text=True, timeout=240)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert load_checkpoint(tmp_path / "runs/dasae-d3-delta/last.pt")["epoch"] == 1
+
+
+def test_bad_checkpoints_and_configs_fail_with_a_reason(tiny_cache, tmp_path):
+    bad = tmp_path / "corrupt.pt"
+    bad.write_bytes(b"not a checkpoint at all")
+    with pytest.raises(CheckpointError, match="corrupt.pt: not a readable checkpoint"):
+        load_checkpoint(bad)
+    old = tmp_path / "old.pt"
+    torch.save({"format": "motion-lab-checkpoint", "version": 0}, old)
+    with pytest.raises(CheckpointError, match="old.pt: checkpoint version 0"):
+        load_checkpoint(old)
+    with pytest.raises(ConfigError, match="unknown model 'vae'"):
+        TrainConfig(kind="vae")
+    config = tmp_path / "c.json"
+    config.write_text(json.dumps({"kind": "asae", "lerning_rate": 1}))
+    with pytest.raises(ConfigError, match=r"c.json: unknown config field\(s\) \['lerning_rate'\]"):
+        TrainConfig.from_file(config)
+    result = subprocess.run([sys.executable, "-m", "training", "train", "--model", "vae", "--data", str(tiny_cache)],
+                            cwd=REPO, capture_output=True, text=True)
+    assert result.returncode == 2 and "unknown model 'vae'" in result.stderr
