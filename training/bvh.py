@@ -100,7 +100,7 @@ class _Tokens:
 
 def parse_bvh(text: str, source: str = "<bvh>") -> Bvh:
     """Parses BVH text. Raises BvhError naming `source` and the line on any problem."""
-    lines = text.splitlines()
+    lines = text.removeprefix("\ufeff").splitlines()  # a UTF-8 byte-order mark, as browsers strip it
     motion_line = next((i for i, l in enumerate(lines) if l.strip().upper().startswith("MOTION")), None)
     if motion_line is None:
         raise BvhError(source, len(lines) or None, "no MOTION section (file truncated?)")
@@ -194,9 +194,10 @@ def _read_motion_header(lines: list[str], motion_line: int, source: str) -> tupl
 
 
 def _read_motion_rows(data_lines: list[tuple[int, str]], num_channels: int, source: str) -> np.ndarray:
+    rows = [l.split() for _, l in data_lines]
     try:
-        flat = np.array(" ".join(l for _, l in data_lines).split(), dtype=np.float64)
-        fast = flat.size == num_channels * len(data_lines)
+        fast = all(len(r) == num_channels for r in rows)  # per row: a wrapped line must not pass
+        flat = np.array([v for r in rows for v in r], dtype=np.float64) if fast else None
     except ValueError:
         fast = False
     if fast and np.all(np.isfinite(flat)):

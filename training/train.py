@@ -296,8 +296,8 @@ def train(config: TrainConfig, cache_dir: Path, runs_dir: Path, quiet: bool = Fa
             checkpoint = {"config": config.to_dict(), "data": data_signature(cache.meta), "model": model.state_dict(),
                           "optimizers": {k: o.state_dict() for k, o in optimizers.items()}, **state}
             save_checkpoint(last_path, checkpoint)
-            if improved:
-                save_checkpoint(best_path, checkpoint)
+            if improved:  # weights only: resuming always starts from last.pt
+                save_checkpoint(best_path, {k: v for k, v in checkpoint.items() if k != "optimizers"})
             log.info(f"epoch {state['epoch']:3d}  {state['elapsed'] / 60:5.1f} min  "
                      + "  ".join(f"{k} {v:.4f}" for k, v in train_means.items())
                      + f"  | val rec {val['rec']:.4f} delta {val['delta']:.4f}" + ("  *best" if improved else ""))

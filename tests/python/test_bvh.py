@@ -49,6 +49,19 @@ def test_wrong_channel_count(synthetic_text):
     expect_error("\n".join(lines), k + 1, "131 values")
 
 
+def test_wrapped_row_is_named(synthetic_text):
+    lines = synthetic_text.splitlines()
+    k = frame_line(synthetic_text, 4)
+    values = lines[k].split()
+    lines[k] = " ".join(values[:-1])
+    lines[k + 1] = values[-1] + " " + lines[k + 1]
+    expect_error("\n".join(lines), k + 1, "frame has 131 values")
+
+
+def test_byte_order_mark_is_accepted(synthetic_text):
+    assert parse_bvh("\ufeff" + synthetic_text, "bom.bvh").num_frames == 40
+
+
 def test_non_numeric_value(synthetic_text):
     lines = synthetic_text.splitlines()
     k = frame_line(synthetic_text, 5)

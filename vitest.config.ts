@@ -1,0 +1,10 @@
+import { defineConfig } from 'vitest/config';
+
+// Unit and parity tests run in node; the browser tests are tests/e2e (real Chromium).
+export default defineConfig({
+	test: {
+		root: '.',
+		include: ['tests/web/**/*.test.ts'],
+		environment: 'node',
+	},
+});

@@ -1,0 +1,50 @@
+/** Wiring: the store, the panels, the viewer, and the dataset assets loaded in the background. */
+import { load_dataset_skeleton, load_manifest } from './model/manifest';
+import { Viewer } from './render/viewer';
+import { AboutPanel } from './ui/about_panel';
+import { ClipPanel } from './ui/clip_panel';
+import { ErrorBanner } from './ui/error_banner';
+import { FileOpener } from './ui/file_open';
+import { create_layout } from './ui/layout';
+import { PlaybackBar } from './ui/playback_bar';
+import { Shortcuts } from './ui/shortcuts';
+import { initial_state, current_frame, shown_clip } from './ui/state';
+import { Store } from './ui/store';
+import { install_test_hook } from './ui/test_hook';
+import './ui/style.css';
+
+const store = new Store(initial_state());
+const layout = create_layout(document.getElementById('app')!);
+const viewer = new Viewer(layout.viewport);
+const opener = new FileOpener(layout.toolbar, layout.root, store);
+const parts = [
+	viewer,
+	opener,
+	new AboutPanel(layout.toolbar, layout.overlay, store),
+	new ErrorBanner(layout.overlay, store),
+	new ClipPanel(layout.side, store),
+	new PlaybackBar(layout.bottom, store),
+	new Shortcuts(store, () => opener.open()),
+];
+install_test_hook(store, () => viewer.renderedFrames);
+
+let last: number | null = null;
+viewer.setAnimationLoop((now) => {
+	store.dispatch('tick', { dt: last === null ? 0 : (now - last) / 1000 });
+	last = now;
+	const state = store.getState();
+	viewer.show(shown_clip(state), current_frame(state), state.clip === null ? 'reference' : 'clip', state.follow);
+});
+
+async function load_dataset(): Promise<void> {
+	const manifest = await load_manifest(new URL('models/manifest.json', document.baseURI));
+	store.dispatch('setDataset', { dataset: await load_dataset_skeleton(manifest), attribution: manifest.attribution });
+}
+
+load_dataset().catch((error: Error) => store.dispatch('showError', { message: error.message }));
+
+// Editing this module in `npm run dev` re-runs it: the old app lets go of its GPU and DOM first.
+import.meta.hot?.accept();
+import.meta.hot?.dispose(() => {
+	for (const part of parts) part.dispose();
+});

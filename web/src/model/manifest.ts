@@ -1,0 +1,109 @@
+/**
+ * public/models/manifest.json: the one contract between training and the app
+ * (training/publish.py writes it). File paths are relative to the manifest's own URL and
+ * every file carries its sha256:
+ *
+ *   {
+ *     "format": "motion-lab-manifest", "version": 1,
+ *     "pose_representation": "bn2-expmap-meanref-v1", "quaternion_order": "wxyz", "fps": 30,
+ *     "skeleton": {"file": "../skeleton.json", "sha256": "84c2…"},
+ *     "attribution": {"dataset": "…", "license": "CC BY-NC 4.0", "citation": "…", "url": "…"},
+ *     "models": [], "ik_priors": []
+ *   }
+ *
+ * `models` and `ik_priors` entries are kept as JsonObjects, so the code that uses an entry
+ * reads its fields with errors naming e.g. `models[2].decoder`.
+ */
+import { JsonObject } from '../fields';
+import { POSE_REPRESENTATION, QUATERNION_ORDER } from '../skeleton/pose';
+import { type DatasetSkeleton, read_skeleton_file } from '../skeleton/skeleton_file';
+
+export const MANIFEST_FORMAT = 'motion-lab-manifest';
+export const MANIFEST_VERSION = 1;
+const SHA256 = /^[0-9a-f]{64}$/;
+
+export interface FileRef {
+	url: URL; // resolved against the manifest's URL
+	sha256: string;
+}
+
+export interface Attribution {
+	dataset: string;
+	license: string;
+	citation: string;
+	url: string;
+}
+
+export interface Manifest {
+	url: URL;
+	fps: number;
+	skeleton: FileRef;
+	attribution: Attribution;
+	models: JsonObject[];
+	ikPriors: JsonObject[];
+}
+
+function read_file_ref(doc: JsonObject, base: URL): FileRef {
+	const sha256 = doc.string('sha256');
+	if (!SHA256.test(sha256)) throw doc.error('sha256', 'must be 64 lowercase hex digits');
+	return { url: new URL(doc.string('file'), base), sha256 };
+}
+
+/** Validates a parsed manifest loaded from `url`; errors name the file and the field. */
+export function read_manifest(data: unknown, url: URL): Manifest {
+	const doc = new JsonObject(data, url.pathname);
+	doc.literal('format', MANIFEST_FORMAT);
+	doc.literal('version', MANIFEST_VERSION);
+	doc.literal('pose_representation', POSE_REPRESENTATION);
+	doc.literal('quaternion_order', QUATERNION_ORDER);
+	const attribution = doc.object('attribution');
+	return {
+		url,
+		fps: doc.number('fps'),
+		skeleton: read_file_ref(doc.object('skeleton'), url),
+		attribution: {
+			dataset: attribution.string('dataset'),
+			license: attribution.string('license'),
+			citation: attribution.string('citation'),
+			url: attribution.string('url'),
+		},
+		models: doc.objects('models'),
+		ikPriors: doc.objects('ik_priors'),
+	};
+}
+
+export async function load_manifest(url: URL): Promise<Manifest> {
+	const response = await fetch(url);
+	if (!response.ok) throw new Error(`${url.pathname}: HTTP ${response.status}`);
+	let data: unknown;
+	try {
+		data = await response.json();
+	} catch (error) {
+		throw new Error(`${url.pathname}: not JSON (${(error as Error).message})`);
+	}
+	return read_manifest(data, url);
+}
+
+async function sha256_hex(bytes: ArrayBuffer): Promise<string> {
+	const digest = new Uint8Array(await crypto.subtle.digest('SHA-256', bytes));
+	return Array.from(digest, (b) => b.toString(16).padStart(2, '0')).join('');
+}
+
+/** The bytes of a file the manifest names; a stale or corrupt copy fails by name. */
+export async function fetch_verified(ref: FileRef): Promise<ArrayBuffer> {
+	const response = await fetch(ref.url);
+	if (!response.ok) throw new Error(`${ref.url.pathname}: HTTP ${response.status}`);
+	const bytes = await response.arrayBuffer();
+	const actual = await sha256_hex(bytes);
+	if (actual !== ref.sha256) {
+		throw new Error(
+			`${ref.url.pathname}: sha256 ${actual.slice(0, 12)}… does not match the manifest's ${ref.sha256.slice(0, 12)}…`);
+	}
+	return bytes;
+}
+
+/** The dataset skeleton the manifest names, checked against its sha256 and validated. */
+export async function load_dataset_skeleton(manifest: Manifest): Promise<DatasetSkeleton> {
+	const bytes = await fetch_verified(manifest.skeleton);
+	return read_skeleton_file(JSON.parse(new TextDecoder().decode(bytes)), manifest.skeleton.url.pathname);
+}

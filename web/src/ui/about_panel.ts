@@ -1,0 +1,76 @@
+/**
+ * The About panel: what Motion Lab is, how to drive the viewer, and the data attribution
+ * the dataset's licence requires wherever models or priors trained on it are used.
+ */
+import type { Attribution } from '../model/manifest';
+import { el } from './dom';
+import type { Store } from './store';
+
+export const ATTRIBUTION =
+	'Models and priors trained on Bandai-Namco-Research-Motiondataset-2 (Kobayashi et al. 2023, arXiv 2306.08861), ' +
+	'CC BY-NC 4.0 — non-commercial use only.';
+
+const CONTROLS: [string, string][] = [
+	['Drag / right-drag / wheel', 'orbit / pan / zoom the camera'],
+	['Space', 'play or pause'],
+	['← →', 'previous / next frame'],
+	['Home End', 'first / last frame'],
+	['L  F', 'loop  /  camera follows the character'],
+	['O', 'open a .bvh file (or drop one onto the page)'],
+	['Esc', 'dismiss an error, close this panel'],
+];
+
+export class AboutPanel {
+	readonly button: HTMLButtonElement;
+	readonly element: HTMLElement;
+	private readonly source: HTMLElement;
+	private readonly abort = new AbortController();
+	private readonly unsubscribe: () => void;
+
+	constructor(toolbar: HTMLElement, parent: HTMLElement, store: Store) {
+		this.button = el('button', { type: 'button', title: 'About Motion Lab, controls and data attribution' }, 'About');
+		this.source = el('p', { class: 'detail' });
+		const close = el('button', { type: 'button', class: 'close', title: 'Close (Esc)', 'aria-label': 'Close' }, '×');
+		this.element = el('aside', { class: 'about-panel', role: 'dialog', 'aria-label': 'About Motion Lab', hidden: '' },
+			close,
+			el('h2', {}, 'Motion Lab'),
+			el('p', {}, 'Tools for the statistical motion-synthesis models of Qi Wang\'s thesis ',
+				el('em', {}, 'Statistical Models for Human Motion Synthesis'), ' (École Centrale Marseille, 2018): ' +
+				'a skeleton viewer today; latent-space exploration, style transfer and learned-prior IK as they land.'),
+			el('h3', {}, 'Controls'),
+			el('dl', {}, ...CONTROLS.flatMap(([keys, what]) => [el('dt', {}, keys), el('dd', {}, what)])),
+			el('h3', {}, 'Data'),
+			el('p', { class: 'attribution' }, ATTRIBUTION),
+			this.source,
+		);
+		toolbar.append(this.button);
+		parent.append(this.element);
+
+		const signal = this.abort.signal;
+		this.button.addEventListener('click', () => store.dispatch('toggleAbout'), { signal });
+		close.addEventListener('click', () => store.dispatch('toggleAbout'), { signal });
+		this.unsubscribe = store.subscribe((state, previous) => {
+			if (state.aboutOpen !== previous.aboutOpen) this.element.hidden = !state.aboutOpen;
+			if (state.attribution !== previous.attribution) this.showSource(state.attribution);
+		});
+		this.element.hidden = !store.getState().aboutOpen;
+		this.showSource(store.getState().attribution);
+	}
+
+	dispose(): void {
+		this.unsubscribe();
+		this.abort.abort();
+		this.button.remove();
+		this.element.remove();
+	}
+
+	/** The manifest's own citation and link, once it has loaded. */
+	private showSource(attribution: Attribution | null): void {
+		if (attribution === null) {
+			this.source.replaceChildren();
+			return;
+		}
+		const link = el('a', { href: attribution.url, target: '_blank', rel: 'noopener noreferrer' }, attribution.url);
+		this.source.replaceChildren(`${attribution.citation}. ${attribution.dataset}, ${attribution.license}: `, link);
+	}
+}

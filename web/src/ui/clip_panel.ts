@@ -1,0 +1,56 @@
+/**
+ * What is on screen: the hint when nothing is loaded, else the clip's name and size, and
+ * whether it uses the dataset's skeleton (the features built on pose vectors need it).
+ */
+import { el } from './dom';
+import type { Store } from './store';
+import { type AppState, shown_clip } from './state';
+
+export const HINT = 'Drop a .bvh file or use Open…';
+
+export class ClipPanel {
+	readonly element: HTMLElement;
+	private readonly unsubscribe: () => void;
+
+	constructor(parent: HTMLElement, store: Store) {
+		this.element = el('section', { class: 'clip-panel', 'aria-live': 'polite' });
+		parent.append(this.element);
+		this.unsubscribe = store.subscribe((state, previous) => {
+			if (shown_clip(state) !== shown_clip(previous) || state.dataset !== previous.dataset) this.update(state);
+		});
+		this.update(store.getState());
+	}
+
+	dispose(): void {
+		this.unsubscribe();
+		this.element.remove();
+	}
+
+	private update(state: AppState): void {
+		const clip = state.clip;
+		if (clip === null) {
+			this.element.replaceChildren(
+				el('p', { class: 'hint' }, HINT),
+				el('p', { class: 'detail' }, state.reference !== null
+					? 'Showing the dataset skeleton in its reference (mean) pose.'
+					: 'Any BVH file plays, whatever its skeleton.'),
+			);
+			return;
+		}
+		const seconds = (clip.frames * clip.frameTime).toFixed(2);
+		const fps = (1 / clip.frameTime).toFixed(clip.frameTime * 30 === 1 ? 0 : 1);
+		const parts = [
+			el('p', { class: 'clip-name', title: clip.name }, clip.name),
+			el('p', { class: 'detail' }, `${clip.skeleton.names.length} joints · ${clip.frames} frames · ${fps} fps · ${seconds} s`),
+		];
+		if (clip.mismatch === null) {
+			parts.push(el('p', { class: 'detail ok', title: 'Pose vectors: docs/pose-representation.md' },
+				`Dataset skeleton: pose vectors (${state.dataset!.spec.dim}-D) available.`));
+		} else {
+			parts.push(el('p', { class: 'notice', role: 'status', title: clip.mismatch },
+				'Not the dataset skeleton, so dataset-skeleton features (pose vectors, IK, models) are disabled for this clip. ',
+				el('span', { class: 'reason' }, `(${clip.mismatch})`)));
+		}
+		this.element.replaceChildren(...parts);
+	}
+}

@@ -1,0 +1,37 @@
+/**
+ * The error banner: the last error (a BvhError names file and line) until it is dismissed
+ * or a file loads. The app stays usable underneath; the previous clip keeps playing.
+ */
+import { el } from './dom';
+import type { Store } from './store';
+
+export class ErrorBanner {
+	readonly element: HTMLElement;
+	private readonly message: HTMLElement;
+	private readonly abort = new AbortController();
+	private readonly unsubscribe: () => void;
+
+	constructor(parent: HTMLElement, store: Store) {
+		this.message = el('span', { class: 'message' });
+		const close = el('button', { type: 'button', class: 'close', title: 'Dismiss (Esc)', 'aria-label': 'Dismiss error' }, '×');
+		this.element = el('div', { class: 'error-banner', role: 'alert', hidden: '' },
+			el('strong', {}, 'Could not load: '), this.message, close);
+		parent.append(this.element);
+		close.addEventListener('click', () => store.dispatch('dismissError'), { signal: this.abort.signal });
+		this.unsubscribe = store.subscribe((state, previous) => {
+			if (state.error !== previous.error) this.show(state.error);
+		});
+		this.show(store.getState().error);
+	}
+
+	dispose(): void {
+		this.unsubscribe();
+		this.abort.abort();
+		this.element.remove();
+	}
+
+	private show(error: string | null): void {
+		this.element.hidden = error === null;
+		this.message.textContent = error ?? '';
+	}
+}
