@@ -183,6 +183,9 @@ test('a dropped BVH of another skeleton plays, with dataset features marked disa
 	assert(counts.clip > 500, `the other skeleton is not drawn: ${JSON.stringify(counts)}`);
 });
 
+// IK mode (tests/e2e/ik.mjs)
+(await import('./ik.mjs')).register_ik_tests({ test, until, assert, artifacts: ARTIFACTS });
+
 // ----------------------------------------------------------------------------- runner
 
 async function main() {

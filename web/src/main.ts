@@ -5,6 +5,7 @@ import { AboutPanel } from './ui/about_panel';
 import { ClipPanel } from './ui/clip_panel';
 import { ErrorBanner } from './ui/error_banner';
 import { FileOpener } from './ui/file_open';
+import { IKPanel } from './ui/ik_panel';
 import { create_layout } from './ui/layout';
 import { PlaybackBar } from './ui/playback_bar';
 import { Shortcuts } from './ui/shortcuts';
@@ -17,7 +18,7 @@ const store = new Store(initial_state());
 const layout = create_layout(document.getElementById('app')!);
 const viewer = new Viewer(layout.viewport);
 const opener = new FileOpener(layout.toolbar, layout.root, store);
-const parts = [
+const parts: { dispose(): void }[] = [
 	viewer,
 	opener,
 	new AboutPanel(layout.toolbar, layout.overlay, store),
@@ -26,6 +27,8 @@ const parts = [
 	new PlaybackBar(layout.bottom, store),
 	new Shortcuts(store, () => opener.open()),
 ];
+const ik = new IKPanel(layout.toolbar, layout.overlay, store, viewer.stage);
+parts.push(ik);
 install_test_hook(store, () => viewer.renderedFrames);
 
 let last: number | null = null;
@@ -33,7 +36,9 @@ viewer.setAnimationLoop((now) => {
 	store.dispatch('tick', { dt: last === null ? 0 : (now - last) / 1000 });
 	last = now;
 	const state = store.getState();
-	viewer.show(shown_clip(state), current_frame(state), state.clip === null ? 'reference' : 'clip', state.follow);
+	// In IK mode the IK view draws the edited pose itself; the viewer keeps the camera.
+	if (ik.active) viewer.show(null, 0, 'clip', false);
+	else viewer.show(shown_clip(state), current_frame(state), state.clip === null ? 'reference' : 'clip', state.follow);
 });
 
 async function load_dataset(): Promise<void> {

@@ -38,7 +38,7 @@ function character_size(clip: Clip): number {
 }
 
 export class Viewer {
-	private readonly stage: Stage;
+	readonly stage: Stage; // public for overlays that share the scene (render/ik_view.ts)
 	private readonly skeleton = new SkeletonView();
 	private readonly path = new RootPath();
 	private clip: Clip | null = null;

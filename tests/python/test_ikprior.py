@@ -1,0 +1,149 @@
+"""The IK pose prior (training/ikprior.py): math, export, and the committed tables/fixture."""
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from training import ikprior as ik
+from training.pose import PoseSpec, decode, forward_kinematics
+from training.quat import quat_inv, quat_rotate
+from training.skeleton import EFFECTOR_NAMES
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def spec(dataset_skeleton):
+    reference = np.zeros((len(dataset_skeleton.names), 4))
+    reference[:, 0] = 1.0
+    reference[1] = [np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4)]  # any unit quaternions will do
+    return PoseSpec(dataset_skeleton, reference)
+
+
+def synthetic_thetas(n=3000, seed=0):
+    """Three well-separated Gaussian blobs of poses [n, 60]."""
+    rng = np.random.default_rng(seed)
+    centres = rng.normal(scale=0.4, size=(3, 60))
+    labels = rng.integers(0, 3, size=n)
+    scales = rng.uniform(0.02, 0.1, size=60)
+    return centres[labels] + rng.normal(size=(n, 60)) * scales
+
+
+@pytest.fixture(scope="module")
+def tiny_prior(spec):
+    config = ik.IKPriorConfig(clusters=(3,), kmeans_iter=50)
+    return ik.fit_prior(synthetic_thetas(), spec, 3, config, log=lambda *_: None)
+
+
+def test_effector_positions_are_the_hips_frame_of_full_fk(spec):
+    rng = np.random.default_rng(1)
+    poses = rng.normal(scale=0.3, size=(4, spec.dim))
+    poses[:, 0] = 90.0
+    rotations, translations = decode(spec, poses, np.array([10.0, -5.0, 0.7]))
+    _, positions = forward_kinematics(spec.skeleton.parents, rotations, translations)
+    hips = spec.hips
+    effectors = [spec.skeleton.index(n) for n in EFFECTOR_NAMES]
+    local = quat_rotate(quat_inv(rotations[:, hips])[:, None], positions[:, effectors] - positions[:, hips, None])
+    assert np.allclose(ik.effector_positions(spec, poses[:, 7:]), local.reshape(4, 15), atol=1e-9)
+
+
+def test_mask_rows():
+    assert ik.mask_rows(0).tolist() == []
+    assert ik.mask_rows(0b00001).tolist() == [0, 1, 2]
+    assert ik.mask_rows(0b10010).tolist() == [3, 4, 5, 12, 13, 14]
+    assert len(ik.mask_rows(ik.FULL_MASK)) == 15
+
+
+def test_cluster_covariances_are_regularised_spd():
+    theta = synthetic_thetas(600)
+    theta[:, 5] = 0.0  # a coordinate that never moves: its sample variance is 0
+    labels = np.arange(len(theta)) % 4
+    means, cov, counts = ik.cluster_gaussians(theta, labels, 4, kappa=61.0, epsilon=1e-4)
+    assert cov.shape == (4, 60, 60) and counts.sum() == 600
+    assert np.allclose(cov, cov.transpose(0, 2, 1))
+    assert np.linalg.eigvalsh(cov).min() >= 1e-4 - 1e-12  # ε floor, even for the frozen coordinate
+
+
+def test_tiny_run_interpolates_and_stays_spd(tiny_prior):
+    prior = tiny_prior
+    assert prior.means.shape == (3, 60) and prior.centroid_effectors.shape == (3, 15)
+    assert prior.alpha_full.shape == (3, 63) and prior.hyper.shape == (32, 3)
+    assert (prior.hyper[1:] > 0).all()
+    rng = np.random.default_rng(2)
+    for mask in (ik.FULL_MASK, 0b00110, 0b10000, 0):
+        alpha = ik.alpha_for_mask(prior, mask)
+        for _ in range(50):
+            target = prior.centroid_effectors[rng.integers(3)] + rng.normal(scale=rng.choice([0.1, 10.0, 1e4]), size=15)
+            mean, weights = ik.predict(prior, target, mask, alpha)
+            assert np.isfinite(mean).all()
+            assert (weights >= 0).all() and abs(weights.sum() - 1) < 1e-12
+            cov = ik.covariance(prior, weights)
+            assert np.allclose(cov, cov.T)
+            assert np.linalg.eigvalsh(cov).min() > 0.99e-4
+            assert np.isfinite(ik.log_density(mean, mean, cov))
+    # at a centroid, μ* is close to that cluster's mean (the GP nearly interpolates)
+    mean, weights = ik.predict(prior, prior.centroid_effectors[0], ik.FULL_MASK)
+    assert np.abs(mean - prior.means[0]).max() < 0.5 * np.abs(prior.means[0]).max()
+    assert weights.argmax() == 0
+
+
+def test_far_targets_fall_back_to_the_cluster_shares(tiny_prior):
+    mean, weights = ik.predict(tiny_prior, np.full(15, 1e6), ik.FULL_MASK)
+    assert np.allclose(mean, 0.0)  # zero-mean GP: the reference (training-mean) rotations
+    assert np.allclose(weights, tiny_prior.counts / tiny_prior.counts.sum())
+
+
+def test_mixture_weights_clip_floor_and_renormalise():
+    counts = np.array([1.0, 1.0, 1.0, 1.0])
+    w = ik.mixture_weights(np.array([0.6, -0.2, 0.4, 0.01]), counts)  # 0.01 < 3 % of 0.6: dropped
+    assert np.allclose(w, [0.6, 0.0, 0.4, 0.0])
+    assert np.allclose(ik.mixture_weights(np.array([-1.0, -2.0, 0.0, 0.0]), counts), 0.25)
+
+
+def test_export_round_trip_and_manifest(tiny_prior, tmp_path):
+    public = tmp_path / "public"
+    header_path, bin_path, entry = ik.write_prior(tiny_prior, public / "ik", ik.IKPriorConfig(), "synthetic")
+    manifest_path = ik.register_priors(public, [entry])
+    manifest = json.loads(manifest_path.read_text())
+    [registered] = manifest["ik_priors"]
+    assert registered["id"] == "gp-3" and registered["clusters"] == 3
+    from training.publish import sha256_of
+    for f in registered["files"]:
+        assert sha256_of((public / "models" / f["file"]).resolve()) == f["sha256"]
+    header = json.loads(header_path.read_text())
+    assert header["bytes"] == bin_path.stat().st_size
+    assert all(t["offset"] % 8 == 0 for t in header["tables"])
+    back = ik.read_prior(header_path)
+    for name in ("counts", "centroid_effectors", "means", "hyper", "alpha_full"):
+        assert np.array_equal(getattr(back, name), getattr(tiny_prior, name)), name
+    assert np.abs(back.covariances - tiny_prior.covariances).max() < 1e-6  # stored as float32
+    assert np.linalg.eigvalsh(back.covariances).min() > 0.99e-4
+    ik.register_priors(public, [entry])  # re-registering replaces, not duplicates
+    assert len(json.loads(manifest_path.read_text())["ik_priors"]) == 1
+
+
+@pytest.mark.skipif(not (REPO / "public/ik/gp-10.json").exists(), reason="no exported priors")
+def test_committed_fixture_matches_committed_tables():
+    golden = json.loads((REPO / "tests/fixtures/ik_gp_golden.json").read_text())
+    priors = {p: ik.read_prior(REPO / f"public/ik/{p}.json") for p in {c["prior"] for c in golden["cases"]}}
+    manifest = json.loads((REPO / "public/models/manifest.json").read_text())
+    from training.publish import sha256_of
+    for entry in manifest["ik_priors"]:
+        for f in entry["files"]:
+            assert sha256_of((REPO / "public/models" / f["file"]).resolve()) == f["sha256"], f["file"]
+    for case in golden["cases"]:
+        mean, weights = ik.predict(priors[case["prior"]], np.array(case["target"]), case["mask"])
+        assert np.abs(mean - case["mean"]).max() < 1e-12
+        assert np.abs(weights - case["weights"]).max() < 1e-12
+        if "covariance" in case:
+            assert np.abs(ik.covariance(priors[case["prior"]], weights) - case["covariance"]).max() < 1e-12
+
+
+@pytest.mark.skipif(not os.environ.get("MOTION_LAB_CACHE"), reason="set MOTION_LAB_CACHE to a prepared cache")
+def test_refit_reproduces_the_committed_gp10_tables(tmp_path):
+    from training.dataset import load_cache
+    cache = load_cache(Path(os.environ["MOTION_LAB_CACHE"]))
+    ik.build(cache, tmp_path, None, ik.IKPriorConfig(clusters=(10,)), log=lambda *_: None)
+    assert (tmp_path / "ik/gp-10.bin").read_bytes() == (REPO / "public/ik/gp-10.bin").read_bytes()

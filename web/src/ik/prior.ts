@@ -1,0 +1,276 @@
+/**
+ * The learned pose prior's online part (thesis §5.3.2, eq. 5.9), reading the tables that
+ * `python -m training ikprior` exports to public/ik/gp-M.{json,bin}; training/ikprior.py's
+ * `predict` is the reference, checked by tests/fixtures/ik_gp_golden.json.
+ *
+ * For effector targets e* in the Hips frame and the pinned subset S (mask bit i ⇔ effector i):
+ *
+ *   k*_j = amplitude_S² exp(−|e*_S − eʲ_S|² / (2 length_S²))                  [M]
+ *   α_S  = (K_S + noise_S² I)⁻¹ [M | I]                                       [M × (60 + M)]
+ *   μ*   = α_S[:, :60]ᵀ k*        = k*ᵀ (K + σ²I)⁻¹ M, eq. 5.9 exactly
+ *   w    = α_S[:, 60:]ᵀ k*        the smoother weights eq. 5.9 applies to the Σʲ
+ *   w̃    = clip(w, 0) normalised, entries < 3 % of the largest dropped, renormalised
+ *   Σ*   = Σⱼ w̃ⱼ Σʲ               a convex combination of SPD matrices (each ⪰ 1e-4 I): SPD
+ *
+ * α for all five effectors ships precomputed; another subset's α is rebuilt here (an
+ * M × M Cholesky, ~2 ms at M = 100) the first time that subset is pinned, then cached.
+ */
+import { JsonObject } from '../fields';
+import { fetch_verified, type FileRef } from '../model/manifest';
+import { EFFECTOR_NAMES } from '../skeleton/skeleton';
+import { EFFECTOR_COUNT, FULL_MASK } from './chain';
+import { cholesky_factor, cholesky_forward, cholesky_logdet, cholesky_solve } from './linalg';
+
+export const PRIOR_FORMAT = 'motion-lab-ik-prior';
+export const PRIOR_VERSION = 1;
+export const WEIGHT_FLOOR = 0.03; // relative to the largest weight (training/ikprior.py says why)
+const MASKS = 1 << EFFECTOR_COUNT;
+const LOG_2PI = Math.log(2.0 * Math.PI);
+
+export interface PriorTables {
+	id: string;
+	clusters: number; // M
+	dim: number; // 60
+	counts: Float64Array; // [M]
+	centroidEffectors: Float64Array; // [M * 15] eʲ, cm, Hips frame
+	means: Float64Array; // [M * 60]
+	covariancesPacked: Float32Array; // [M * 1830] upper triangles, row by row
+	hyper: Float64Array; // [32 * 3] (length, amplitude, noise) per mask
+	alphaFull: Float64Array; // [M * (60 + M)]
+	weightFloor: number;
+}
+
+const TABLES: Record<string, { dtype: 'float32' | 'float64'; shape: (m: number, d: number) => number[] }> = {
+	counts: { dtype: 'float64', shape: (m) => [m] },
+	centroid_effectors: { dtype: 'float64', shape: (m) => [m, 3 * EFFECTOR_COUNT] },
+	means: { dtype: 'float64', shape: (m, d) => [m, d] },
+	covariances_packed: { dtype: 'float32', shape: (m, d) => [m, (d * (d + 1)) / 2] },
+	hyper: { dtype: 'float64', shape: () => [MASKS, 3] },
+	alpha_full: { dtype: 'float64', shape: (m, d) => [m, d + m] },
+};
+
+/** Validates a prior's header and slices its tables out of the .bin; errors name the field. */
+export function read_ik_prior(header: unknown, bin: ArrayBuffer, file: string): PriorTables {
+	const doc = new JsonObject(header, file);
+	doc.literal('format', PRIOR_FORMAT);
+	doc.literal('version', PRIOR_VERSION);
+	doc.literal('byte_order', 'little');
+	const clusters = doc.number('clusters');
+	if (!(Number.isInteger(clusters) && clusters > 0)) throw doc.error('clusters', `must be a positive integer, found ${clusters}`);
+	const dim = doc.literal('dim', 60);
+	const effectors = doc.strings('effectors');
+	if (effectors.join() !== EFFECTOR_NAMES.join()) throw doc.error('effectors', `must be ${JSON.stringify(EFFECTOR_NAMES)}`);
+	if (doc.number('bytes') !== bin.byteLength) throw doc.error('bytes', `says ${doc.number('bytes')} but the table file holds ${bin.byteLength}`);
+	const views: Record<string, Float64Array | Float32Array> = {};
+	const tables = doc.objects('tables');
+	for (const [name, spec] of Object.entries(TABLES)) {
+		const t = tables.find((x) => x.string('name') === name);
+		if (!t) throw doc.error('tables', `has no table "${name}"`);
+		t.literal('dtype', spec.dtype);
+		const shape = t.numbers('shape'), want = spec.shape(clusters, dim);
+		if (shape.join() !== want.join()) throw t.error('shape', `must be [${want}], found [${shape.join(', ')}]`);
+		const count = want.reduce((a, b) => a * b, 1), offset = t.number('offset');
+		const width = spec.dtype === 'float32' ? 4 : 8;
+		if (!(offset >= 0 && offset % width === 0 && offset + count * width <= bin.byteLength)) {
+			throw t.error('offset', `${offset} does not fit ${count} ${spec.dtype} values in ${bin.byteLength} bytes`);
+		}
+		// The file is little-endian, as every platform the app runs on is; slice copies so
+		// the tables own aligned buffers.
+		views[name] = spec.dtype === 'float32'
+			? new Float32Array(bin.slice(offset, offset + count * 4))
+			: new Float64Array(bin.slice(offset, offset + count * 8));
+		for (let i = 0; i < count; i++) {
+			if (!Number.isFinite(views[name][i])) throw t.error('name', `table "${name}" holds a non-finite value at ${i}`);
+		}
+	}
+	return {
+		id: doc.string('id'), clusters, dim,
+		counts: views.counts as Float64Array, centroidEffectors: views.centroid_effectors as Float64Array,
+		means: views.means as Float64Array, covariancesPacked: views.covariances_packed as Float32Array,
+		hyper: views.hyper as Float64Array, alphaFull: views.alpha_full as Float64Array,
+		weightFloor: doc.has('weight_floor') ? doc.number('weight_floor') : WEIGHT_FLOOR,
+	};
+}
+
+/** Loads one manifest `ik_priors` entry: header + tables, each checked against its sha256. */
+export async function load_ik_prior(entry: JsonObject, manifestUrl: URL): Promise<PriorTables> {
+	const files = entry.objects('files').map((f): FileRef => ({ url: new URL(f.string('file'), manifestUrl), sha256: f.string('sha256') }));
+	const headerRef = files.find((f) => f.url.pathname.endsWith('.json'));
+	if (!headerRef) throw entry.error('files', 'names no .json header');
+	const header = JSON.parse(new TextDecoder().decode(await fetch_verified(headerRef)));
+	const binRef = files.find((f) => f.url.pathname.endsWith(`/${(header as { file?: string }).file}`));
+	if (!binRef) throw entry.error('files', `names no table file ${(header as { file?: string }).file}`);
+	return read_ik_prior(header, await fetch_verified(binRef), headerRef.url.pathname);
+}
+
+/** GP prediction and Gaussian arithmetic on one prior; scratch is allocated here, once. */
+export class GPPrior {
+	readonly tables: PriorTables;
+	readonly clusters: number;
+	readonly dim: number;
+	private readonly alphas: (Float64Array | null)[] = new Array(MASKS).fill(null);
+	private readonly rowStart: Int32Array; // packed index of (i, i)
+	private readonly packed: Float64Array; // [M * 1830] the cluster covariances, widened once
+	private readonly sum: Float64Array; // [1830] Σ* packed, before unpacking
+	private readonly k: Float64Array;
+	private readonly raw: Float64Array;
+	private readonly chol: Float64Array;
+	private readonly z: Float64Array;
+
+	constructor(tables: PriorTables) {
+		this.tables = tables;
+		this.clusters = tables.clusters;
+		this.dim = tables.dim;
+		this.alphas[FULL_MASK] = tables.alphaFull;
+		const n = this.dim;
+		this.rowStart = new Int32Array(n).map((_, i) => i * n - (i * (i - 1)) / 2);
+		// Float64 in memory: the mixture loop then reads doubles (the file stores float32)
+		this.packed = Float64Array.from(tables.covariancesPacked);
+		this.sum = new Float64Array((n * (n + 1)) / 2);
+		this.k = new Float64Array(this.clusters);
+		this.raw = new Float64Array(this.clusters);
+		this.chol = new Float64Array(n * n);
+		this.z = new Float64Array(n);
+	}
+
+	/** (K_S + σ_S² I)⁻¹ [M | I] for the pinned subset `mask`, rebuilt on first use. */
+	alpha(mask: number): Float64Array {
+		const cached = this.alphas[mask];
+		if (cached) return cached;
+		const { clusters: m, dim } = this;
+		const { centroidEffectors: e, hyper, means } = this.tables;
+		const length = hyper[3 * mask], amplitude = hyper[3 * mask + 1], noise = hyper[3 * mask + 2];
+		const kk = new Float64Array(m * m);
+		for (let a = 0; a < m; a++) {
+			for (let b = 0; b <= a; b++) {
+				let d2 = 0.0;
+				for (let i = 0; i < EFFECTOR_COUNT; i++) {
+					if (!((mask >> i) & 1)) continue;
+					for (let c = 0; c < 3; c++) {
+						const d = e[15 * a + 3 * i + c] - e[15 * b + 3 * i + c];
+						d2 += d * d;
+					}
+				}
+				const v = amplitude * amplitude * Math.exp((-0.5 * d2) / (length * length));
+				kk[a * m + b] = kk[b * m + a] = v;
+			}
+			kk[a * m + a] += noise * noise;
+		}
+		if (!cholesky_factor(kk, m)) throw new Error(`${this.tables.id}: the GP kernel matrix for mask ${mask} is not positive definite`);
+		const width = dim + m, alpha = new Float64Array(m * width), column = new Float64Array(m);
+		for (let c = 0; c < width; c++) {
+			for (let j = 0; j < m; j++) column[j] = c < dim ? means[j * dim + c] : (j === c - dim ? 1.0 : 0.0);
+			cholesky_solve(kk, m, column, column);
+			for (let j = 0; j < m; j++) alpha[j * width + c] = column[j];
+		}
+		this.alphas[mask] = alpha;
+		return alpha;
+	}
+
+	/**
+	 * μ* [60] and the mixture weights w̃ [M] for effector targets [15] in the Hips frame
+	 * (rows of unpinned effectors are not read). Allocation-free once alpha(mask) exists.
+	 */
+	predict(target: ArrayLike<number>, mask: number, mean: Float64Array, weights: Float64Array): void {
+		const { clusters: m, dim, k, raw } = this;
+		const { centroidEffectors: e, hyper, counts, weightFloor } = this.tables;
+		const alpha = this.alpha(mask);
+		const length = hyper[3 * mask], amplitude = hyper[3 * mask + 1];
+		const scale = -0.5 / (length * length), amp2 = amplitude * amplitude;
+		for (let j = 0; j < m; j++) {
+			let d2 = 0.0;
+			for (let i = 0; i < EFFECTOR_COUNT; i++) {
+				if (!((mask >> i) & 1)) continue;
+				for (let c = 0; c < 3; c++) {
+					const d = e[15 * j + 3 * i + c] - target[3 * i + c];
+					d2 += d * d;
+				}
+			}
+			k[j] = amp2 * Math.exp(scale * d2);
+		}
+		const width = dim + m;
+		mean.fill(0.0, 0, dim);
+		raw.fill(0.0);
+		for (let j = 0; j < m; j++) { // out = αᵀ k*, row by row so α is read contiguously
+			const kj = k[j], row = j * width;
+			if (kj === 0.0) continue;
+			for (let a = 0; a < dim; a++) mean[a] += alpha[row + a] * kj;
+			for (let b = 0; b < m; b++) raw[b] += alpha[row + dim + b] * kj;
+		}
+		let total = 0.0;
+		for (let j = 0; j < m; j++) total += raw[j] > 0.0 ? raw[j] : 0.0;
+		const fallback = !(total > 0.0); // k* underflowed: far from every centroid
+		if (fallback) {
+			total = 0.0;
+			for (let j = 0; j < m; j++) total += counts[j];
+		}
+		let largest = 0.0;
+		for (let j = 0; j < m; j++) {
+			weights[j] = (fallback ? counts[j] : raw[j] > 0.0 ? raw[j] : 0.0) / total;
+			if (weights[j] > largest) largest = weights[j];
+		}
+		let kept = 0.0;
+		const floor = weightFloor * largest;
+		for (let j = 0; j < m; j++) {
+			if (weights[j] < floor) weights[j] = 0.0;
+			kept += weights[j];
+		}
+		for (let j = 0; j < m; j++) weights[j] /= kept;
+	}
+
+	/**
+	 * Σ* = Σⱼ w̃ⱼ Σʲ into out [60 * 60] (row-major, symmetric). The weighted sum runs over
+	 * the packed upper triangles as one flat loop per active cluster (the per-frame cost of
+	 * MGIK: 1,830 multiply-adds per cluster with a nonzero weight), then unpacks once.
+	 */
+	covariance(weights: ArrayLike<number>, out: Float64Array): Float64Array {
+		const { clusters: m, dim: n, rowStart, packed, sum } = this;
+		const size = sum.length;
+		sum.fill(0.0);
+		for (let j = 0; j < m; j++) {
+			const w = weights[j];
+			if (w === 0.0) continue;
+			for (let p = 0, base = j * size; p < size; p++) sum[p] += w * packed[base + p];
+		}
+		for (let i = 0; i < n; i++) {
+			const src = rowStart[i] - i, row = i * n;
+			for (let c = i; c < n; c++) out[row + c] = out[c * n + i] = sum[src + c];
+		}
+		return out;
+	}
+
+	/**
+	 * Columns `cols` of Σ* = Σⱼ w̃ⱼ Σʲ into out [60 * cols.length] (row a, column p holds
+	 * Σ*[a, cols[p]]): all MGIK needs, since only the coordinates that move a pinned
+	 * effector have Jacobian columns (Δθ = m + Σ*Jᵀy reads Σ* at those columns only).
+	 */
+	covariance_columns(weights: ArrayLike<number>, cols: Int32Array, out: Float64Array): Float64Array {
+		const { clusters: m, dim: n, rowStart, packed, sum } = this;
+		const size = sum.length, l = cols.length;
+		sum.fill(0.0);
+		for (let j = 0; j < m; j++) {
+			const w = weights[j];
+			if (w === 0.0) continue;
+			for (let p = 0, base = j * size; p < size; p++) sum[p] += w * packed[base + p];
+		}
+		for (let a = 0; a < n; a++) {
+			for (let p = 0; p < l; p++) {
+				const c = cols[p];
+				out[a * l + p] = a <= c ? sum[rowStart[a] + c - a] : sum[rowStart[c] + a - c];
+			}
+		}
+		return out;
+	}
+
+	/** log N(θ | μ*, Σ*) for a covariance from `covariance` (one 60 × 60 Cholesky). */
+	log_density(theta: ArrayLike<number>, mean: ArrayLike<number>, cov: Float64Array): number {
+		const { dim: n, chol, z } = this;
+		chol.set(cov.subarray(0, n * n));
+		if (!cholesky_factor(chol, n)) return -Infinity;
+		for (let a = 0; a < n; a++) z[a] = theta[a] - mean[a];
+		cholesky_forward(chol, n, z, z);
+		let q = 0.0;
+		for (let a = 0; a < n; a++) q += z[a] * z[a];
+		return -0.5 * q - 0.5 * cholesky_logdet(chol, n) - 0.5 * n * LOG_2PI;
+	}
+}

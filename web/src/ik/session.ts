@@ -1,0 +1,291 @@
+/**
+ * One interactive IK edit: the pose being posed, its fixed root, the effector targets and
+ * pins, the chosen solver, the last solve's stats and the undo history. The browser's IK
+ * panel and gizmos (ui/ik_panel.ts, render/ik_view.ts) drive it; it computes, they draw.
+ *
+ *   const session = new IKSession(dataset);
+ *   session.setPriors(priors);                    // when the tables have loaded (or not)
+ *   session.start(poseVector, rootRotation, rootPosition);
+ *   session.beginDrag(1);                         // Hand_L: pins it, one undo step
+ *   session.drag(1, [x, y, z]);                   // every pointer move: solve from the current pose
+ *   session.endDrag();
+ *   session.undo();
+ */
+import { local_to_bvh } from '../skeleton/pose';
+import type { Bvh } from '../skeleton/bvh';
+import type { DatasetSkeleton } from '../skeleton/skeleton_file';
+import { CCDSolver } from './ccd';
+import { chain_fk, chain_state, type ChainState, EFFECTOR_COUNT, effector_positions, type IKChain, ik_chain, theta_to_local, to_hips_frame } from './chain';
+import { GPSolver } from './gp';
+import { JDLSSolver } from './jdls';
+import { MGIKSolver } from './mgik';
+import type { GPPrior } from './prior';
+import { check_input, type IKSolver, type IKStats } from './solver';
+
+export const SOLVER_NAMES = ['JDLS', 'MGIK-10', 'MGIK-100', 'GP', 'CCD'] as const;
+export type SolverName = (typeof SOLVER_NAMES)[number];
+const HISTORY_LIMIT = 200;
+
+interface Snapshot {
+	theta: Float64Array;
+	targets: Float64Array;
+	mask: number;
+}
+
+export interface SolverChoice {
+	name: SolverName;
+	available: boolean;
+	reason: string; // why not, when unavailable
+}
+
+export class IKSession {
+	readonly chain: IKChain;
+	readonly dataset: DatasetSkeleton;
+	readonly theta: Float64Array; // [60] the pose being edited
+	readonly rootRotation = new Float64Array([1, 0, 0, 0]);
+	readonly rootPosition = new Float64Array(3);
+	readonly rootFeatures = new Float64Array(7); // pose[0:7] of the start pose, kept for export
+	readonly targets = new Float64Array(15); // world, cm
+	readonly effectors = new Float64Array(15); // where the effectors are now
+	mask = 0;
+	solver: SolverName = 'JDLS';
+	stats: IKStats | null = null;
+	logDensity: number | null = null; // log N(θ | μ*, Σ*) under the overlay prior
+	solves = 0;
+	error: string | null = null;
+	/** μ* for the current targets and pins (the overlay), from the largest prior loaded. */
+	readonly priorMean: Float64Array;
+	private readonly solvers = new Map<SolverName, IKSolver>();
+	private priors = new Map<number, GPPrior>();
+	private priorReason = 'the IK prior tables are still loading';
+	private readonly state: ChainState;
+	private readonly hipsTargets = new Float64Array(15);
+	private readonly q = new Float64Array(4);
+	private readonly weights = new Float64Array(1000);
+	private readonly covariance: Float64Array;
+	private readonly undoStack: Snapshot[] = [];
+	private readonly redoStack: Snapshot[] = [];
+	private readonly listeners = new Set<() => void>();
+
+	constructor(dataset: DatasetSkeleton) {
+		this.dataset = dataset;
+		this.chain = ik_chain(dataset.spec, dataset.effectors);
+		this.theta = new Float64Array(this.chain.dim);
+		this.priorMean = new Float64Array(this.chain.dim);
+		this.covariance = new Float64Array(this.chain.dim * this.chain.dim);
+		this.state = chain_state(this.chain);
+		this.solvers.set('JDLS', new JDLSSolver(this.chain));
+		this.solvers.set('CCD', new CCDSolver(this.chain));
+	}
+
+	/** Priors by cluster count (empty, with a reason, when the tables are missing or broken). */
+	setPriors(priors: Map<number, GPPrior>, reason = ''): void {
+		this.priors = priors;
+		this.priorReason = priors.size === 0 ? reason || 'no IK prior tables in the manifest' : '';
+		for (const [m, prior] of priors) {
+			this.solvers.set(`MGIK-${m}` as SolverName, new MGIKSolver(this.chain, prior));
+		}
+		const largest = this.overlayPrior();
+		if (largest) this.solvers.set('GP', new GPSolver(this.chain, largest));
+		if (!this.choices().find((c) => c.name === this.solver)?.available) this.solver = 'JDLS';
+		this.refreshPrior();
+		this.notify();
+	}
+
+	choices(): SolverChoice[] {
+		return SOLVER_NAMES.map((name) => {
+			const available = this.solvers.has(name);
+			let reason = '';
+			if (!available) {
+				const m = /(\d+)$/.exec(name)?.[1];
+				reason = this.priorReason || `no prior with ${m} clusters in the manifest`;
+			}
+			return { name, available, reason };
+		});
+	}
+
+	/** Begins an edit at a pose vector [67] with the Hips' world rotation (w,x,y,z) and position. */
+	start(pose: ArrayLike<number>, rootRotation: ArrayLike<number>, rootPosition: ArrayLike<number>): void {
+		for (let k = 0; k < 7; k++) this.rootFeatures[k] = pose[k];
+		for (let k = 0; k < this.chain.dim; k++) this.theta[k] = pose[7 + k];
+		this.rootRotation.set(Array.from(rootRotation).slice(0, 4));
+		this.rootPosition.set(Array.from(rootPosition).slice(0, 3));
+		this.measure();
+		this.targets.set(this.effectors);
+		this.mask = 0;
+		this.stats = null;
+		this.error = null;
+		this.undoStack.length = this.redoStack.length = 0;
+		this.refreshPrior();
+		this.notify();
+	}
+
+	setSolver(name: SolverName): void {
+		if (!this.solvers.has(name) || name === this.solver) return;
+		this.solver = name;
+		this.notify();
+	}
+
+	/** Pins or unpins an effector (one undo step); a pinned effector is held at its target. */
+	setPinned(effector: number, pinned: boolean): void {
+		if (((this.mask >> effector) & 1) === Number(pinned)) return;
+		this.remember();
+		if (pinned) {
+			this.targets.set(this.effectors.subarray(3 * effector, 3 * effector + 3), 3 * effector);
+			this.mask |= 1 << effector;
+		} else {
+			this.mask &= ~(1 << effector);
+		}
+		this.refreshPrior();
+		this.notify();
+	}
+
+	pinned(effector: number): boolean {
+		return ((this.mask >> effector) & 1) === 1;
+	}
+
+	/** A drag of `effector`'s target starts: one undo step for the whole drag, and the effector is pinned. */
+	beginDrag(effector: number): void {
+		this.remember();
+		if (!this.pinned(effector)) {
+			this.targets.set(this.effectors.subarray(3 * effector, 3 * effector + 3), 3 * effector);
+			this.mask |= 1 << effector;
+		}
+	}
+
+	/** The target moved: solve from the current pose (warm start), as every pointer move does. */
+	drag(effector: number, position: ArrayLike<number>): IKStats | null {
+		for (let c = 0; c < 3; c++) this.targets[3 * effector + c] = position[c];
+		this.mask |= 1 << effector;
+		return this.solve();
+	}
+
+	endDrag(): void {
+		this.notify();
+	}
+
+	/** Re-solves the current pins and targets with the chosen solver. */
+	solve(): IKStats | null {
+		const solver = this.solvers.get(this.solver)!;
+		const input = { theta: this.theta, rootRotation: this.rootRotation, rootPosition: this.rootPosition, targets: this.targets, mask: this.mask };
+		try {
+			check_input(this.chain, input);
+			this.stats = solver.solve(input, this.theta);
+			this.error = null;
+		} catch (error) {
+			this.error = (error as Error).message;
+			this.notify();
+			return null;
+		}
+		this.solves++;
+		this.measure();
+		this.refreshPrior();
+		this.notify();
+		return this.stats;
+	}
+
+	undo(): boolean {
+		const snapshot = this.undoStack.pop();
+		if (!snapshot) return false;
+		this.redoStack.push(this.snapshot());
+		this.restore(snapshot);
+		return true;
+	}
+
+	redo(): boolean {
+		const snapshot = this.redoStack.pop();
+		if (!snapshot) return false;
+		this.undoStack.push(this.snapshot());
+		this.restore(snapshot);
+		return true;
+	}
+
+	get canUndo(): boolean {
+		return this.undoStack.length > 0;
+	}
+
+	get canRedo(): boolean {
+		return this.redoStack.length > 0;
+	}
+
+	/** Local rotations [J * 4] and translations [J * 3] of the edited pose, or of μ*. */
+	local(which: 'pose' | 'prior', rotations: Float64Array, translations: Float64Array): void {
+		theta_to_local(this.chain, which === 'pose' ? this.theta : this.priorMean, this.rootRotation, this.rootPosition, rotations, translations);
+	}
+
+	/** The edited pose as a one-frame BVH of the dataset skeleton. */
+	toBvh(): Bvh {
+		const joints = this.chain.joints;
+		const rotations = new Float64Array(4 * joints), translations = new Float64Array(3 * joints);
+		this.local('pose', rotations, translations);
+		return local_to_bvh(this.dataset.spec.skeleton, rotations, translations, 1 / this.dataset.fps);
+	}
+
+	/** The edited pose vector [67] (root features of the start pose, θ edited). */
+	poseVector(): Float64Array {
+		const out = new Float64Array(7 + this.chain.dim);
+		out.set(this.rootFeatures);
+		out.set(this.theta, 7);
+		return out;
+	}
+
+	hasPrior(): boolean {
+		return this.overlayPrior() !== null;
+	}
+
+	subscribe(listener: () => void): () => void {
+		this.listeners.add(listener);
+		return () => this.listeners.delete(listener);
+	}
+
+	private overlayPrior(): GPPrior | null {
+		let best: GPPrior | null = null;
+		for (const prior of this.priors.values()) if (!best || prior.clusters > best.clusters) best = prior;
+		return best;
+	}
+
+	/** μ* and the prior log-density of the pose for the current targets and pins. */
+	private refreshPrior(): void {
+		const prior = this.overlayPrior();
+		if (!prior) {
+			this.logDensity = null;
+			return;
+		}
+		to_hips_frame(this.rootRotation, this.rootPosition, this.targets, this.hipsTargets, this.q);
+		const weights = this.weights.subarray(0, prior.clusters);
+		prior.predict(this.hipsTargets, this.mask, this.priorMean, weights);
+		prior.covariance(weights, this.covariance);
+		this.logDensity = prior.log_density(this.theta, this.priorMean, this.covariance);
+	}
+
+	private measure(): void {
+		chain_fk(this.chain, this.state, this.rootRotation, this.rootPosition, this.theta);
+		effector_positions(this.chain, this.state, this.effectors);
+	}
+
+	private snapshot(): Snapshot {
+		return { theta: Float64Array.from(this.theta), targets: Float64Array.from(this.targets), mask: this.mask };
+	}
+
+	private remember(): void {
+		this.undoStack.push(this.snapshot());
+		if (this.undoStack.length > HISTORY_LIMIT) this.undoStack.shift();
+		this.redoStack.length = 0;
+	}
+
+	private restore(snapshot: Snapshot): void {
+		this.theta.set(snapshot.theta);
+		this.targets.set(snapshot.targets);
+		this.mask = snapshot.mask;
+		this.measure();
+		this.refreshPrior();
+		this.notify();
+	}
+
+	private notify(): void {
+		for (const listener of this.listeners) listener();
+	}
+}
+
+export const EFFECTOR_LABELS = ['Head', 'Left hand', 'Right hand', 'Left foot', 'Right foot'] as const;
+export { EFFECTOR_COUNT };

@@ -1,0 +1,184 @@
+/**
+ * The IK mode's 3-D part: the pose being edited, the prior's mean pose as a ghost, a marker
+ * per effector target, and three.js's TransformControls to drag the selected one. It reads
+ * an IKSession and tells it about drags; the session solves.
+ *
+ *   const view = new IKView(stage, session, template);   // template: any 1-frame clip of the dataset skeleton
+ *   view.select(1);                                       // the gizmo moves to Hand_L's target
+ *   view.update();                                        // after the session changed
+ *   view.dispose();
+ */
+import { Group, Mesh, MeshBasicMaterial, Raycaster, SphereGeometry, Vector2, Vector3 } from 'three';
+import { TransformControls } from 'three/addons/controls/TransformControls.js';
+import { quat_rotate } from '../math/quat';
+import { EFFECTOR_COUNT } from '../ik/chain';
+import type { IKSession } from '../ik/session';
+import type { Clip } from '../skeleton/clip';
+import { forward_kinematics } from '../skeleton/fk';
+import { SkeletonView } from './skeleton_view';
+import type { Stage } from './stage';
+
+const PINNED = 0x4c8dff;
+const FREE = 0x8a93a6;
+const SELECTED = 0xffe066;
+const MARKER_RADIUS = 0.022; // of the character's height
+
+/** A one-frame copy of `template` whose world positions are rewritten in place. */
+function pose_clip(template: Clip, name: string): Clip {
+	return { ...template, name, frames: 1, positions: template.positions.slice(0, template.positions.length / template.frames),
+		sites: template.sites.slice(0, template.sites.length / template.frames), encoded: null };
+}
+
+export class IKView {
+	readonly object = new Group();
+	private readonly pose: Clip;
+	private readonly ghost: Clip;
+	private readonly poseView = new SkeletonView();
+	private readonly ghostView = new SkeletonView();
+	private readonly markers: Mesh<SphereGeometry, MeshBasicMaterial>[];
+	private readonly markerGeometry = new SphereGeometry(1, 16, 12);
+	private readonly gizmo: TransformControls;
+	private readonly raycaster = new Raycaster();
+	private readonly pointer = new Vector2();
+	private readonly rotations: Float64Array;
+	private readonly translations: Float64Array;
+	private readonly worldRot: Float64Array;
+	private readonly worldPos: Float64Array;
+	private readonly site = new Float64Array(3);
+	private readonly unsubscribe: () => void;
+	private selectedIndex = -1;
+	private dragging = -1;
+	ghostVisible = true;
+
+	constructor(private readonly stage: Stage, private readonly session: IKSession, template: Clip, size: number) {
+		const joints = template.skeleton.names.length;
+		this.rotations = new Float64Array(4 * joints);
+		this.translations = new Float64Array(3 * joints);
+		this.worldRot = new Float64Array(4 * joints);
+		this.worldPos = new Float64Array(3 * joints);
+		this.pose = pose_clip(template, 'IK pose');
+		this.ghost = pose_clip(template, 'prior mean pose');
+		this.poseView.setClip(this.pose, 'clip', size);
+		this.ghostView.setClip(this.ghost, 'reference', size * 0.8);
+		this.markers = Array.from({ length: EFFECTOR_COUNT }, (_, i) => {
+			const marker = new Mesh(this.markerGeometry, new MeshBasicMaterial({ color: FREE, depthTest: false, transparent: true, opacity: 0.9 }));
+			marker.scale.setScalar(MARKER_RADIUS * size);
+			marker.renderOrder = 10; // drawn over the bones, so a target inside the body stays visible
+			marker.userData.effector = i;
+			return marker;
+		});
+		this.object.add(this.ghostView.object, this.poseView.object, ...this.markers);
+		stage.scene.add(this.object);
+
+		this.gizmo = new TransformControls(stage.camera, stage.renderer.domElement);
+		this.gizmo.setMode('translate');
+		this.gizmo.setSize(0.9);
+		stage.scene.add(this.gizmo.getHelper());
+		this.gizmo.addEventListener('dragging-changed', this.onDragging);
+		this.gizmo.addEventListener('objectChange', this.onMove);
+		this.gizmo.addEventListener('change', this.onChange);
+		stage.renderer.domElement.addEventListener('pointerdown', this.onPointerDown);
+		this.unsubscribe = session.subscribe(() => this.update());
+		this.update();
+	}
+
+	get selected(): number {
+		return this.selectedIndex;
+	}
+
+	/** Puts the gizmo on effector `i`'s target (−1: none). */
+	select(i: number): void {
+		this.selectedIndex = i;
+		if (i < 0) this.gizmo.detach();
+		else this.gizmo.attach(this.markers[i]);
+		this.update();
+	}
+
+	/** Screen position (CSS pixels in the canvas) of effector i's target, for tests and tooltips. */
+	screenOf(i: number): { x: number; y: number } {
+		const canvas = this.stage.renderer.domElement;
+		const v = new Vector3().copy(this.markers[i].position).project(this.stage.camera);
+		return { x: ((v.x + 1) / 2) * canvas.clientWidth, y: ((1 - v.y) / 2) * canvas.clientHeight };
+	}
+
+	/** Redraws everything from the session (pose, ghost, markers). */
+	update(): void {
+		const s = this.session;
+		this.write(this.pose, 'pose');
+		this.poseView.showFrame(0);
+		this.ghostView.object.visible = this.ghostVisible && s.hasPrior();
+		if (this.ghostView.object.visible) {
+			this.write(this.ghost, 'prior');
+			this.ghostView.showFrame(0);
+		}
+		for (let i = 0; i < EFFECTOR_COUNT; i++) {
+			const marker = this.markers[i];
+			const from = s.pinned(i) ? s.targets : s.effectors;
+			if (i !== this.dragging) marker.position.set(from[3 * i], from[3 * i + 1], from[3 * i + 2]);
+			marker.material.color.setHex(i === this.selectedIndex ? SELECTED : s.pinned(i) ? PINNED : FREE);
+		}
+		this.stage.needsRender = true;
+	}
+
+	dispose(): void {
+		this.unsubscribe();
+		this.stage.renderer.domElement.removeEventListener('pointerdown', this.onPointerDown);
+		this.gizmo.removeEventListener('dragging-changed', this.onDragging);
+		this.gizmo.removeEventListener('objectChange', this.onMove);
+		this.gizmo.removeEventListener('change', this.onChange);
+		this.gizmo.detach();
+		this.stage.scene.remove(this.gizmo.getHelper(), this.object);
+		this.gizmo.dispose();
+		this.stage.controls.enabled = true;
+		this.poseView.dispose();
+		this.ghostView.dispose();
+		this.markerGeometry.dispose();
+		for (const m of this.markers) m.material.dispose();
+		this.stage.needsRender = true;
+	}
+
+	/** World joint and End Site positions of the session's pose (or μ*) into a clip. */
+	private write(clip: Clip, which: 'pose' | 'prior'): void {
+		const { rotations, translations, worldRot, worldPos, site } = this;
+		this.session.local(which, rotations, translations);
+		forward_kinematics(worldRot, worldPos, clip.skeleton.parents, rotations, translations);
+		clip.positions.set(worldPos);
+		for (let k = 0; k < clip.siteJoints.length; k++) {
+			const j = clip.siteJoints[k];
+			quat_rotate(site, worldRot, clip.skeleton.endSites.get(j)!, 0, 4 * j);
+			for (let c = 0; c < 3; c++) clip.sites[3 * k + c] = site[c] + worldPos[3 * j + c];
+		}
+	}
+
+	private readonly onDragging = (event: { value: unknown }): void => {
+		const dragging = event.value === true;
+		this.stage.controls.enabled = !dragging; // the orbit camera must not turn while a target moves
+		if (dragging && this.selectedIndex >= 0) {
+			this.dragging = this.selectedIndex;
+			this.session.beginDrag(this.selectedIndex);
+		} else if (!dragging && this.dragging >= 0) {
+			this.dragging = -1;
+			this.session.endDrag();
+		}
+	};
+
+	private readonly onMove = (): void => {
+		if (this.dragging < 0) return;
+		const p = this.markers[this.dragging].position;
+		this.session.drag(this.dragging, [p.x, p.y, p.z]);
+	};
+
+	private readonly onChange = (): void => {
+		this.stage.needsRender = true;
+	};
+
+	/** A click on a marker selects it (unless the pointer is on the gizmo's handles). */
+	private readonly onPointerDown = (event: PointerEvent): void => {
+		if (this.gizmo.dragging || this.gizmo.axis !== null) return;
+		const canvas = this.stage.renderer.domElement, rect = canvas.getBoundingClientRect();
+		this.pointer.set(((event.clientX - rect.left) / rect.width) * 2 - 1, -((event.clientY - rect.top) / rect.height) * 2 + 1);
+		this.raycaster.setFromCamera(this.pointer, this.stage.camera);
+		const hit = this.raycaster.intersectObjects(this.markers, false)[0];
+		if (hit) this.select(hit.object.userData.effector as number);
+	};
+}
