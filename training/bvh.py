@@ -40,6 +40,7 @@ class Bvh:
     end_sites: dict[int, np.ndarray] = field(default_factory=dict)  # joint index -> [3] offset
     frame_time: float = 1.0 / 30.0
     motion: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))  # [F, C] float64
+    joint_lines: list[int] = field(default_factory=list)  # 1-based line of each joint's ROOT/JOINT name, when parsed
 
     @property
     def num_frames(self) -> int:
@@ -110,6 +111,7 @@ def parse_bvh(text: str, source: str = "<bvh>") -> Bvh:
     offsets: list[list[float]] = []
     channels: list[list[str]] = []
     end_sites: dict[int, np.ndarray] = {}
+    joint_lines: list[int] = []
 
     tokens.expect("HIERARCHY")
     tokens.expect("ROOT")
@@ -121,6 +123,7 @@ def parse_bvh(text: str, source: str = "<bvh>") -> Bvh:
             raise BvhError(source, name_line, f"joint name {name!r} appears twice")
         index = len(names)
         names.append(name)
+        joint_lines.append(name_line or 0)
         parents.append(parent)
         tokens.expect("{")
         tokens.expect("OFFSET")
@@ -168,7 +171,7 @@ def parse_bvh(text: str, source: str = "<bvh>") -> Bvh:
         raise BvhError(source, data_lines[frames][0] + 1, f"header says {frames} frames but more lines follow")
     motion = _read_motion_rows(data_lines, num_channels, source)
     return Bvh(names, np.array(parents, dtype=np.int64), np.array(offsets, dtype=np.float64),
-               channels, end_sites, frame_time, motion)
+               channels, end_sites, frame_time, motion, joint_lines)
 
 
 def _read_motion_header(lines: list[str], motion_line: int, source: str) -> tuple[int, float, int]:

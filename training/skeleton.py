@@ -58,28 +58,43 @@ class Skeleton:
 
 
 def skeleton_mismatch(expected: Skeleton, bvh: Bvh) -> str | None:
-    """Why `bvh` does not use `expected`'s skeleton, or None when it does."""
+    """Why `bvh` does not use `expected`'s skeleton ("line N: ..." when the file's lines are
+    known), or None when it does."""
+    found = _mismatch(expected, bvh)
+    if found is None:
+        return None
+    joint, reason = found
+    line = bvh.joint_lines[joint] if joint is not None and joint < len(bvh.joint_lines) else None
+    return f"line {line}: {reason}" if line else reason
+
+
+def _mismatch(expected: Skeleton, bvh: Bvh) -> tuple[int | None, str] | None:
+    """(index of the joint in `bvh` where it differs, reason) or None."""
     if bvh.names != expected.names:
         missing = [n for n in expected.names if n not in bvh.names]
         extra = [n for n in bvh.names if n not in expected.names]
         if missing or extra:
-            return f"other skeleton: unknown joints {extra[:5]}, missing joints {missing[:5]}"
-        return "other skeleton: joints in another order"
+            first = bvh.names.index(extra[0]) if extra else None
+            return first, f"other skeleton: unknown joints {extra[:5]}, missing joints {missing[:5]}"
+        first = next(j for j, (a, b) in enumerate(zip(bvh.names, expected.names)) if a != b)
+        return first, "other skeleton: joints in another order"
     if not np.array_equal(bvh.parents, expected.parents):
         j = int(np.flatnonzero(bvh.parents != expected.parents)[0])
-        return f"other skeleton: joint {bvh.names[j]} has another parent"
+        return j, f"other skeleton: joint {bvh.names[j]} has another parent"
     for j, name in enumerate(expected.names):
         if bvh.channels[j] != expected.channels[j]:
-            return f"other skeleton: joint {name} has channels {bvh.channels[j]}, expected {expected.channels[j]}"
+            return j, f"other skeleton: joint {name} has channels {bvh.channels[j]}, expected {expected.channels[j]}"
     compared = [j for j, n in enumerate(expected.names) if n not in (ROOT_NAME, HIPS_NAME)]
     deviation = np.abs(bvh.offsets[compared] - expected.offsets[compared]).max(axis=1)
     if deviation.max() > OFFSET_TOLERANCE_CM:
         j = compared[int(deviation.argmax())]
-        return f"other skeleton: bone offset of {expected.names[j]} differs by {deviation.max():.4f} cm"
+        return j, f"other skeleton: bone offset of {expected.names[j]} differs by {deviation.max():.4f} cm"
     return None
 
 
 def require_skeleton(expected: Skeleton, bvh: Bvh, source: str) -> None:
-    reason = skeleton_mismatch(expected, bvh)
-    if reason is not None:
-        raise BvhError(source, None, reason)
+    found = _mismatch(expected, bvh)
+    if found is not None:
+        joint, reason = found
+        line = bvh.joint_lines[joint] if joint is not None and joint < len(bvh.joint_lines) else None
+        raise BvhError(source, line or None, reason)

@@ -87,7 +87,8 @@ def test_unknown_channel_and_bad_hierarchy(synthetic_text):
 
 def test_unknown_joint_names_are_another_skeleton(synthetic_text, dataset_skeleton):
     other = parse_bvh(synthetic_text.replace("JOINT Hand_L", "JOINT LeftHand"), "other.bvh")
-    with pytest.raises(BvhError, match=r"other.bvh: other skeleton: unknown joints \['LeftHand'\], missing joints \['Hand_L'\]"):
+    line = next(i for i, l in enumerate(synthetic_text.splitlines(), 1) if l.strip() == "JOINT Hand_L")
+    with pytest.raises(BvhError, match=rf"other.bvh:{line}: other skeleton: unknown joints \['LeftHand'\], missing joints \['Hand_L'\]"):
         require_skeleton(dataset_skeleton, other, "other.bvh")
 
 

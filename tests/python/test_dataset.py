@@ -54,7 +54,7 @@ def test_prepare_reports_and_skips_bad_files(small_dataset, tmp_path):
     reasons = {s.name: s.reason for s in report.skipped}
     assert set(reasons) == {"dataset-2_walk_normal_900.bvh", "dataset-2_walk_normal_901.bvh", "dataset-2_run_elderly_902.bvh"}
     assert "truncated" in reasons["dataset-2_walk_normal_900.bvh"]
-    assert "unknown joints ['Skull']" in reasons["dataset-2_walk_normal_901.bvh"]
+    assert reasons["dataset-2_walk_normal_901.bvh"].startswith("line 22: other skeleton: unknown joints ['Skull']")
     assert "not a number: 'x1'" in reasons["dataset-2_run_elderly_902.bvh"]
     text = format_report(report, CONTENTS, STYLES)
     assert "skipped 3 file(s)" in text and "dataset-2_walk_normal_901.bvh" in text
