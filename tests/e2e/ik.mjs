@@ -2,8 +2,12 @@
  * Browser tests of the IK mode (ui/ik_panel.ts, render/ik_view.ts), registered into the
  * harness of tests/e2e/run.mjs. `window.__motionLabIK` is the IK mode's test hook.
  */
-import { mkdir, writeFile } from 'node:fs/promises';
+import { mkdir, readFile, writeFile } from 'node:fs/promises';
 import { join } from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const SYNTHETIC = fileURLToPath(new URL('../fixtures/synthetic.bvh', import.meta.url));
+const HAND_JOINT = 9; // Hand_L in the dataset skeleton (public/skeleton.json)
 
 const ik = (page) => page.evaluate(() => {
 	const h = window.__motionLabIK;
@@ -25,6 +29,30 @@ async function drag_gizmo(page, i, dx, dy) {
 	for (let s = 1; s <= 12; s++) await page.mouse.move(x + 1 + (dx * s) / 12, y + (dy * s) / 12);
 	await page.mouse.up();
 }
+
+const joints = (page, frame) => page.evaluate((f) => window.__motionLabIK.shownJoints(f), frame);
+const worst_difference = (a, b) => {
+	if (a.length !== b.length || a.length === 0) return Infinity;
+	let worst = 0;
+	for (let i = 0; i < a.length; i++) worst = Math.max(worst, Math.abs(a[i] - b[i]));
+	return worst;
+};
+const lab_state = (page) => page.evaluate(() => ({ ...window.__motionLab }));
+
+/** synthetic.bvh's first frame held for 40 frames while the Hips sway ±3 cm sideways: both feet slide on the floor. */
+async function swaying_bvh() {
+	const lines = (await readFile(SYNTHETIC, 'utf8')).split('\n');
+	const motion = lines.indexOf('MOTION');
+	const first = lines[motion + 3].trim().split(/\s+/).map(Number);
+	const rows = Array.from({ length: 40 }, (_, t) => {
+		const row = first.slice();
+		row[6] += 3 * Math.sin((2 * Math.PI * t) / 40); // Hips Xposition (joint_Root's 6 channels come first)
+		return row.map((v) => v.toFixed(6)).join(' ');
+	});
+	return [...lines.slice(0, motion), 'MOTION', 'Frames: 40', 'Frame Time: 0.0333333', ...rows].join('\n') + '\n';
+}
+
+const open_bvh = (page, file) => page.locator('input[type=file][aria-label="BVH file"]').setInputFiles(file);
 
 export function register_ik_tests({ test, until, assert, artifacts }) {
 	test('IK: dragging the hand gizmo moves the hand with it (within 1 cm) and updates the solver stats', async ({ page }) => {
@@ -76,5 +104,100 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		assert(file.suggestedFilename() === 'ik-pose.bvh', `download named ${file.suggestedFilename()}`);
 		await page.getByRole('button', { name: 'Done' }).click();
 		await until(page, () => !window.__motionLabIK.active && lab.referenceShown, null, 'IK mode did not end');
+	});
+
+	test('IK on a clip: drag a hand at one frame, apply to the clip, undo/redo, export the clip and re-import it, foot lock', async ({ page }) => {
+		await until(page, () => lab.referenceShown && lab.renderedFrames > 0, null, 'the app did not start');
+		await open_bvh(page, SYNTHETIC);
+		await until(page, () => lab.clipName === 'synthetic.bvh' && lab.frames === 40, null, 'synthetic.bvh did not load');
+		await page.getByRole('button', { name: 'Pause' }).click();
+		await page.locator('.scrub').fill('20');
+		await until(page, () => !lab.playing && lab.frame === 20, null, 'scrubbing to frame 20 failed');
+		const key = 20, outside = [2, 37], inside = 24; // the window below: frames 12–28
+		const original = { key: await joints(page, key), inside: await joints(page, inside), outside: await Promise.all(outside.map((f) => joints(page, f))) };
+
+		await page.getByRole('button', { name: 'IK' }).click();
+		await until(page, () => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded, null, 'IK mode did not start');
+		let state = await page.evaluate(() => ({ frame: window.__motionLabIK.frame, frames: window.__motionLabIK.frames }));
+		assert(state.frame === key && state.frames === 40, `IK is not posing frame ${key} of 40: ${JSON.stringify(state)}`);
+		assert(await page.locator('.ik-clip').isVisible(), 'no clip section for a 40-frame clip');
+		await page.locator('.ik-before').fill('8');
+		await page.locator('.ik-after').fill('8');
+		const before = await ik(page);
+		await drag_gizmo(page, 1, 40, 45);
+		await until(page, (n) => window.__motionLabIK.solves > n, before.solves + 3, 'dragging did not solve');
+		const dragged = await ik(page);
+		const target = dragged.targets.slice(3, 6);
+		assert(distance(dragged.targets, before.targets, 1) > 5, `the hand target moved only ${distance(dragged.targets, before.targets, 1).toFixed(2)} cm`);
+		assert(distance(dragged.targets, dragged.effectors, 1) <= 1.0, `the drag did not reach its target: ${JSON.stringify(dragged.stats)}`);
+
+		await page.getByRole('button', { name: 'Apply to clip' }).click();
+		await until(page, () => !window.__motionLabIK.busy && window.__motionLabIK.lastEdit?.kind === 'sequence', null, 'apply to clip did not finish');
+		await until(page, () => lab.clipName === 'synthetic.bvh (IK edit)', null, 'the edited clip did not replace the shown one');
+		const edit = await page.evaluate(() => window.__motionLabIK.lastEdit);
+		assert(edit.first === 12 && edit.last === 28 && edit.frames === 17, `edit spans ${JSON.stringify(edit)}`);
+		const status = await page.locator('.ik-clip-status').textContent();
+		assert(status.startsWith('Applied to frames 13–29'), `clip status reads ${JSON.stringify(status)}`);
+		const edited = { key: await joints(page, key), inside: await joints(page, inside), outside: await Promise.all(outside.map((f) => joints(page, f))) };
+		const hand = Math.hypot(...[0, 1, 2].map((c) => edited.key[3 * HAND_JOINT + c] - target[c]));
+		await writeFile(join(artifacts, 'ik-clip.png'), await page.screenshot());
+		assert(hand <= 1.0, `the key frame's hand is ${hand.toFixed(3)} cm from the dragged target`);
+		outside.forEach((f, n) => {
+			const d = worst_difference(edited.outside[n], original.outside[n]);
+			assert(d <= 1e-6, `frame ${f}, outside the window, moved by ${d} cm`);
+		});
+		const moved = Math.hypot(...[0, 1, 2].map((c) => edited.inside[3 * HAND_JOINT + c] - original.inside[3 * HAND_JOINT + c]));
+		assert(moved > 0.5, `frame ${inside}, inside the window, did not change (hand moved ${moved.toFixed(3)} cm)`);
+
+		// undo: the previous clip is back; redo: the edit again
+		await page.getByRole('button', { name: 'Undo' }).click();
+		await until(page, () => lab.clipName === 'synthetic.bvh', null, 'undo did not restore the previous clip');
+		const undone = worst_difference(await joints(page, key), original.key);
+		assert(undone <= 1e-6, `undo left the key frame ${undone} cm off the original`);
+		assert((await page.evaluate(() => window.__motionLab.frame)) === key, 'undo moved the playhead off the key frame');
+		await page.getByRole('button', { name: 'Redo' }).click();
+		await until(page, () => lab.clipName === 'synthetic.bvh (IK edit)', null, 'redo did not bring the edit back');
+		assert(worst_difference(await joints(page, key), edited.key) <= 1e-9, 'redo did not restore the edited key frame');
+
+		// export the whole clip, re-import it: the same joint positions (≤ 0.01 cm)
+		const frames = [];
+		for (let f = 0; f < 40; f++) frames.push(await joints(page, f));
+		const download = page.waitForEvent('download');
+		await page.getByRole('button', { name: 'Export clip BVH' }).click();
+		const file = await download;
+		assert(file.suggestedFilename() === 'synthetic-ik.bvh', `download named ${file.suggestedFilename()}`);
+		const text = await readFile(await file.path(), 'utf8');
+		await open_bvh(page, { name: 'reimported.bvh', mimeType: 'text/plain', buffer: Buffer.from(text) });
+		await until(page, () => lab.clipName === 'reimported.bvh' && !window.__motionLabIK.active, null, 'the exported clip did not load (or IK mode stayed on)');
+		let reimport = 0;
+		for (let f = 0; f < 40; f++) reimport = Math.max(reimport, worst_difference(await joints(page, f), frames[f]));
+		assert(reimport <= 0.01, `the re-imported clip is ${reimport} cm off the edited one`);
+
+		// foot lock: synthetic.bvh's feet travel with its root at 4 cm/frame, so no contacts…
+		await page.getByRole('button', { name: 'IK' }).click();
+		await until(page, () => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded, null, 'IK mode did not start again');
+		await page.getByRole('button', { name: 'Foot lock' }).click();
+		await until(page, () => /Foot lock: 0 contacts found/.test(window.__motionLabIK.clipStatus), null, 'foot lock did not report 0 contacts');
+		assert((await lab_state(page)).clipName === 'reimported.bvh', 'a foot lock without contacts changed the clip');
+		await page.getByRole('button', { name: 'Done' }).click();
+		// …while its first pose swaying sideways on the spot (≤ 0.5 cm/frame) slides both feet along the floor
+		await open_bvh(page, { name: 'sway.bvh', mimeType: 'text/plain', buffer: Buffer.from(await swaying_bvh()) });
+		await until(page, () => lab.clipName === 'sway.bvh', null, 'sway.bvh did not load');
+		await page.getByRole('button', { name: 'Pause' }).click();
+		await page.getByRole('button', { name: 'IK' }).click();
+		await until(page, () => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded, null, 'IK mode did not start on sway.bvh');
+		await page.locator('.ik-solver').selectOption('MGIK-100');
+		await page.getByRole('button', { name: 'Foot lock' }).click();
+		await until(page, () => !window.__motionLabIK.busy && window.__motionLabIK.lastEdit?.kind === 'foot-lock', null, 'foot lock did not finish');
+		const lock = await page.evaluate(() => ({ status: window.__motionLabIK.clipStatus, edit: window.__motionLabIK.lastEdit }));
+		console.log(`      ${lock.status}`);
+		const count = Number(/Foot lock: (\d+) contacts? locked/.exec(lock.status)?.[1]);
+		assert(count >= 1 && lock.edit.contacts === count, `foot lock reports ${JSON.stringify(lock)}`);
+		assert(lock.edit.slideAfterCm < 0.1 * lock.edit.slideBeforeCm, `foot slide ${lock.edit.slideBeforeCm} → ${lock.edit.slideAfterCm} cm`);
+		await until(page, () => lab.clipName === 'sway.bvh (IK edit)', null, 'the foot-locked clip did not replace the shown one');
+		await page.getByRole('button', { name: 'Undo' }).click();
+		await until(page, () => lab.clipName === 'sway.bvh', null, 'undo did not restore the clip before the foot lock');
+		await page.getByRole('button', { name: 'Done' }).click();
+		await until(page, () => !window.__motionLabIK.active, null, 'IK mode did not end');
 	});
 }

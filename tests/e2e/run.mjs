@@ -56,7 +56,8 @@ function broken_bvh() {
 // ---------------------------------------------------------------------------- harness
 
 const tests = [];
-const test = (name, fn) => tests.push({ name, fn });
+/** `options.expectedConsole`: console errors a test provokes on purpose (e.g. a 404 it serves), as regexps. */
+const test = (name, fn, options = {}) => tests.push({ name, fn, ...options });
 
 function assert(condition, message) {
 	if (!condition) throw new Error(message);
@@ -186,6 +187,9 @@ test('a dropped BVH of another skeleton plays, with dataset features marked disa
 // IK mode (tests/e2e/ik.mjs)
 (await import('./ik.mjs')).register_ik_tests({ test, until, assert, artifacts: ARTIFACTS });
 
+// The latent explorer (tests/e2e/explorer.mjs)
+(await import('./explorer.mjs')).register_explorer_tests({ test, until, assert, artifacts: ARTIFACTS, root: ROOT });
+
 // ----------------------------------------------------------------------------- runner
 
 async function main() {
@@ -219,11 +223,14 @@ async function main() {
 		await context.addInitScript(() => {
 			Object.defineProperty(window, 'lab', { get: () => window.__motionLab ?? {} });
 		});
-		for (const { name, fn } of tests) {
+		const only = process.env.E2E_ONLY; // run just the tests whose names contain this text
+		for (const { name, fn, expectedConsole = [] } of tests.filter((t) => !only || t.name.includes(only))) {
 			const page = await context.newPage();
 			const problems = [];
 			page.on('console', (message) => {
-				if (message.type() === 'error') problems.push(`console error: ${message.text()}`);
+				if (message.type() === 'error' && !expectedConsole.some((re) => re.test(message.text()))) {
+					problems.push(`console error: ${message.text()}`);
+				}
 			});
 			page.on('pageerror', (error) => problems.push(`uncaught: ${error.message}`));
 			const t0 = Date.now();
@@ -250,7 +257,7 @@ async function main() {
 	}
 	console.log(`  screenshots: ${ARTIFACTS}`);
 	console.log(`e2e: ${passed} passed, ${failed} failed (${((Date.now() - started) / 1000).toFixed(1)} s)`);
-	process.exit(failed === 0 && passed === tests.length ? 0 : 1);
+	process.exit(failed === 0 && (passed === tests.length || process.env.E2E_ONLY) ? 0 : 1);
 }
 
 main().catch((error) => {

@@ -4,6 +4,7 @@ import { Viewer } from './render/viewer';
 import { AboutPanel } from './ui/about_panel';
 import { ClipPanel } from './ui/clip_panel';
 import { ErrorBanner } from './ui/error_banner';
+import { Explorer } from './ui/explorer/explorer';
 import { FileOpener } from './ui/file_open';
 import { IKPanel } from './ui/ik_panel';
 import { create_layout } from './ui/layout';
@@ -15,6 +16,7 @@ import { install_test_hook } from './ui/test_hook';
 import './ui/style.css';
 
 const store = new Store(initial_state());
+const manifest = load_manifest(new URL('models/manifest.json', document.baseURI));
 const layout = create_layout(document.getElementById('app')!);
 const viewer = new Viewer(layout.viewport);
 const opener = new FileOpener(layout.toolbar, layout.root, store);
@@ -29,6 +31,8 @@ const parts: { dispose(): void }[] = [
 ];
 const ik = new IKPanel(layout.toolbar, layout.overlay, store, viewer.stage);
 parts.push(ik);
+const explorer = new Explorer(layout, store, viewer.stage, manifest);
+parts.push(explorer);
 install_test_hook(store, () => viewer.renderedFrames);
 
 let last: number | null = null;
@@ -37,13 +41,17 @@ viewer.setAnimationLoop((now) => {
 	last = now;
 	const state = store.getState();
 	// In IK mode the IK view draws the edited pose itself; the viewer keeps the camera.
-	if (ik.active) viewer.show(null, 0, 'clip', false);
+	// The latent explorer draws its own skeletons (one, a row, or a 5 × 5 grid) in the same stage.
+	if (ik.active) {
+		explorer.render(0, false, true);
+		viewer.show(null, 0, 'clip', false);
+	} else if (explorer.render(current_frame(state), state.follow, false)) viewer.show(null, 0, 'clip', false);
 	else viewer.show(shown_clip(state), current_frame(state), state.clip === null ? 'reference' : 'clip', state.follow);
 });
 
 async function load_dataset(): Promise<void> {
-	const manifest = await load_manifest(new URL('models/manifest.json', document.baseURI));
-	store.dispatch('setDataset', { dataset: await load_dataset_skeleton(manifest), attribution: manifest.attribution });
+	const read = await manifest;
+	store.dispatch('setDataset', { dataset: await load_dataset_skeleton(read), attribution: read.attribution });
 }
 
 load_dataset().catch((error: Error) => store.dispatch('showError', { message: error.message }));

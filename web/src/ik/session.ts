@@ -10,8 +10,18 @@
  *   session.drag(1, [x, y, z]);                   // every pointer move: solve from the current pose
  *   session.endDrag();
  *   session.undo();
+ *
+ * On a clip (thesis fig. 5.6; ik/sequence.ts does the work):
+ *
+ *   session.startClip(poses, root0, frame, frameTime);   // pose frame `frame` of a clip [F * 67]
+ *   session.setFrame(30);                                 // follow the playhead (pins stay, targets follow the clip)
+ *   const job = session.editClip(15, 15);                 // blend the posed offsets in/out over 15 frames each side
+ *   while (!job.step(8)) …;                               // chunked, or job.run()
+ *   session.commitClip(job);                              // the edited clip, one undo step
+ *   const lock = session.footLock(); lock.job.run(); session.commitClip(lock.job, lock);
+ *   session.clipBvh();                                    // the whole clip as BVH
  */
-import { local_to_bvh } from '../skeleton/pose';
+import { decode, local_to_bvh, ROOT_FEATURES } from '../skeleton/pose';
 import type { Bvh } from '../skeleton/bvh';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
 import { CCDSolver } from './ccd';
@@ -20,6 +30,7 @@ import { GPSolver } from './gp';
 import { JDLSSolver } from './jdls';
 import { MGIKSolver } from './mgik';
 import type { GPPrior } from './prior';
+import { type ClipMotion, clip_motion, type Contact, detect_contacts, foot_lock_plan, foot_slide, sequence_plan, SequenceSolve } from './sequence';
 import { check_input, type IKSolver, type IKStats } from './solver';
 
 export const SOLVER_NAMES = ['JDLS', 'MGIK-10', 'MGIK-100', 'GP', 'CCD'] as const;
@@ -30,6 +41,28 @@ interface Snapshot {
 	theta: Float64Array;
 	targets: Float64Array;
 	mask: number;
+	frame: number;
+	motion: ClipMotion | null; // the clip as it was (never mutated: an edit makes a new one)
+}
+
+/** What the last clip edit did, for the panel. */
+export interface ClipEdit {
+	kind: 'sequence' | 'foot-lock';
+	frames: number; // frames re-solved
+	first: number; // first and last frame changed (−1 when none)
+	last: number;
+	worstErrorCm: number; // largest effector-to-target distance over the re-solved frames
+	ms: number;
+	contacts?: Contact[]; // foot lock: the contacts locked
+	slideBeforeCm?: number; // foot lock: horizontal foot travel during the contacts, before and after
+	slideAfterCm?: number;
+}
+
+/** A foot lock ready to solve: the job, and what it found. */
+export interface FootLock {
+	job: SequenceSolve;
+	contacts: Contact[];
+	slideBeforeCm: number;
 }
 
 export interface SolverChoice {
@@ -53,6 +86,12 @@ export class IKSession {
 	logDensity: number | null = null; // log N(θ | μ*, Σ*) under the overlay prior
 	solves = 0;
 	error: string | null = null;
+	/** The clip being edited (null for a single pose), its frame time and the frame posed. */
+	motion: ClipMotion | null = null;
+	frameTime = 1 / 30;
+	frame = 0;
+	clipVersion = 0; // counts changes of `motion` (edits, and their undo/redo)
+	lastEdit: ClipEdit | null = null;
 	/** μ* for the current targets and pins (the overlay), from the largest prior loaded. */
 	readonly priorMean: Float64Array;
 	private readonly solvers = new Map<SolverName, IKSolver>();
@@ -106,6 +145,108 @@ export class IKSession {
 
 	/** Begins an edit at a pose vector [67] with the Hips' world rotation (w,x,y,z) and position. */
 	start(pose: ArrayLike<number>, rootRotation: ArrayLike<number>, rootPosition: ArrayLike<number>): void {
+		this.motion = null;
+		this.frame = 0;
+		this.lastEdit = null;
+		this.begin(pose, rootRotation, rootPosition);
+	}
+
+	/** Begins an edit of a clip's pose vectors [F * 67] (first frame's root at root0 = x, z, heading) at `frame`. */
+	startClip(poses: Float64Array, root0: ArrayLike<number>, frame: number, frameTime: number): void {
+		this.motion = clip_motion(this.chain, Float64Array.from(poses), root0);
+		this.frameTime = frameTime;
+		this.frame = Math.max(0, Math.min(this.motion.frames - 1, Math.round(frame)));
+		this.lastEdit = null;
+		this.clipVersion++;
+		const m = this.motion, f = this.frame, dim = this.chain.spec.dim;
+		this.begin(m.poses.subarray(f * dim, (f + 1) * dim), m.rootRotations.subarray(4 * f, 4 * f + 4), m.rootPositions.subarray(3 * f, 3 * f + 3));
+	}
+
+	get frames(): number {
+		return this.motion?.frames ?? 1;
+	}
+
+	/**
+	 * The playhead moved: pose frame `frame` of the clip. Pins stay, their targets move to
+	 * where the clip has those effectors. A pose changed and not applied to the clip is one
+	 * undo step away (undo goes back to it, and to its frame).
+	 */
+	setFrame(frame: number): void {
+		const m = this.motion;
+		if (!m) return;
+		const f = Math.max(0, Math.min(m.frames - 1, Math.round(frame)));
+		if (f === this.frame) return;
+		if (this.posedOffClip()) this.remember();
+		this.frame = f;
+		this.loadFrame();
+		this.stats = null;
+		this.error = null;
+		this.refreshPrior();
+		this.notify();
+	}
+
+	/**
+	 * Sequence edit (thesis fig. 5.6): the pinned effectors' offsets at this frame (targets −
+	 * where the clip has them) blended in over `before` frames and out over `after`, every
+	 * frame of the window re-solved with the selected solver (ik/sequence.ts). Run the job,
+	 * then commitClip it.
+	 */
+	editClip(before: number, after: number): SequenceSolve {
+		if (!this.motion) throw new Error('IK: there is no clip to edit (load a BVH or decode a motion)');
+		if (this.mask === 0) throw new Error('IK: pin or drag an effector first: the edit moves the pinned effectors');
+		const plan = sequence_plan(this.motion, { key: this.frame, before, after, mask: this.mask, targets: this.targets, keyTheta: this.theta });
+		return new SequenceSolve(this.chain, this.motion, plan, this.solvers.get(this.solver)!);
+	}
+
+	/** Foot lock: ground contacts of the clip's feet, held at their contact-start positions (ik/sequence.ts). */
+	footLock(): FootLock {
+		if (!this.motion) throw new Error('IK: there is no clip to lock the feet of');
+		const m = this.motion;
+		const contacts = detect_contacts(m.effectors, m.frames, this.frameTime);
+		const job = new SequenceSolve(this.chain, m, foot_lock_plan(m, contacts), this.solvers.get(this.solver)!);
+		return { job, contacts, slideBeforeCm: foot_slide(m.effectors, contacts) };
+	}
+
+	/** A finished clip job's poses become the clip (one undo step); `lock` when it was a foot lock. */
+	commitClip(job: SequenceSolve, lock?: FootLock): void {
+		if (!this.motion || job.motion !== this.motion) throw new Error('IK: the clip changed while the edit was solving; apply it again');
+		if (!job.done) job.run();
+		this.remember();
+		this.motion = clip_motion(this.chain, job.poses, job.motion.root0);
+		this.clipVersion++;
+		const { order } = job.plan;
+		let first = -1, last = -1;
+		for (let n = 0; n < order.length; n++) {
+			if (first < 0 || order[n] < first) first = order[n];
+			if (order[n] > last) last = order[n];
+		}
+		const r = job.result;
+		this.lastEdit = { kind: lock ? 'foot-lock' : 'sequence', frames: r.frames, first, last, worstErrorCm: r.worstErrorCm, ms: r.ms };
+		if (lock) {
+			this.lastEdit.contacts = lock.contacts;
+			this.lastEdit.slideBeforeCm = lock.slideBeforeCm;
+			this.lastEdit.slideAfterCm = foot_slide(this.motion.effectors, lock.contacts);
+		}
+		this.loadFrame();
+		this.stats = null;
+		this.error = null;
+		this.refreshPrior();
+		this.notify();
+	}
+
+	/** The clip's pose vectors [F * 67] (edits applied; not a pose posed and not applied), or null. */
+	clipPoses(): Float64Array | null {
+		return this.motion?.poses ?? null;
+	}
+
+	/** The whole clip (edits applied) as BVH of the dataset skeleton; a one-frame BVH of the pose without a clip. */
+	clipBvh(): Bvh {
+		if (!this.motion) return this.toBvh();
+		const [rotations, translations] = decode(this.chain.spec, this.motion.poses, this.motion.root0);
+		return local_to_bvh(this.dataset.spec.skeleton, rotations, translations, this.frameTime);
+	}
+
+	private begin(pose: ArrayLike<number>, rootRotation: ArrayLike<number>, rootPosition: ArrayLike<number>): void {
 		for (let k = 0; k < 7; k++) this.rootFeatures[k] = pose[k];
 		for (let k = 0; k < this.chain.dim; k++) this.theta[k] = pose[7 + k];
 		this.rootRotation.set(Array.from(rootRotation).slice(0, 4));
@@ -264,7 +405,29 @@ export class IKSession {
 	}
 
 	private snapshot(): Snapshot {
-		return { theta: Float64Array.from(this.theta), targets: Float64Array.from(this.targets), mask: this.mask };
+		return { theta: Float64Array.from(this.theta), targets: Float64Array.from(this.targets), mask: this.mask, frame: this.frame, motion: this.motion };
+	}
+
+	/** θ, the root and the pinned targets of the clip's current frame. */
+	private loadFrame(): void {
+		const m = this.motion!, f = this.frame, dim = this.chain.spec.dim;
+		for (let k = 0; k < ROOT_FEATURES; k++) this.rootFeatures[k] = m.poses[f * dim + k];
+		for (let k = 0; k < this.chain.dim; k++) this.theta[k] = m.poses[f * dim + ROOT_FEATURES + k];
+		for (let c = 0; c < 4; c++) this.rootRotation[c] = m.rootRotations[4 * f + c];
+		for (let c = 0; c < 3; c++) this.rootPosition[c] = m.rootPositions[3 * f + c];
+		this.measure();
+		for (let i = 0; i < EFFECTOR_COUNT; i++) {
+			if (this.pinned(i)) this.targets.set(this.effectors.subarray(3 * i, 3 * i + 3), 3 * i);
+		}
+	}
+
+	/** The pose differs from the clip's at this frame (posed, not applied). */
+	private posedOffClip(): boolean {
+		const m = this.motion;
+		if (!m) return false;
+		const base = this.frame * this.chain.spec.dim + ROOT_FEATURES;
+		for (let k = 0; k < this.chain.dim; k++) if (this.theta[k] !== m.poses[base + k]) return true;
+		return false;
 	}
 
 	private remember(): void {
@@ -274,6 +437,18 @@ export class IKSession {
 	}
 
 	private restore(snapshot: Snapshot): void {
+		if (snapshot.motion !== this.motion) {
+			this.motion = snapshot.motion;
+			this.clipVersion++;
+			this.lastEdit = null;
+		}
+		if (this.motion && snapshot.frame !== this.frame) {
+			this.frame = snapshot.frame;
+			const dim = this.chain.spec.dim, f = this.frame;
+			for (let k = 0; k < ROOT_FEATURES; k++) this.rootFeatures[k] = this.motion.poses[f * dim + k];
+			for (let c = 0; c < 4; c++) this.rootRotation[c] = this.motion.rootRotations[4 * f + c];
+			for (let c = 0; c < 3; c++) this.rootPosition[c] = this.motion.rootPositions[3 * f + c];
+		}
 		this.theta.set(snapshot.theta);
 		this.targets.set(snapshot.targets);
 		this.mask = snapshot.mask;

@@ -41,6 +41,8 @@ export interface Manifest {
 	attribution: Attribution;
 	models: JsonObject[];
 	ikPriors: JsonObject[];
+	poseDim: number | null; // the manifest's pose_dim, when it states one
+	styleClassifier: JsonObject | null; // present once training exported the style classifier
 }
 
 function read_file_ref(doc: JsonObject, base: URL): FileRef {
@@ -69,6 +71,8 @@ export function read_manifest(data: unknown, url: URL): Manifest {
 		},
 		models: doc.objects('models'),
 		ikPriors: doc.objects('ik_priors'),
+		poseDim: doc.has('pose_dim') ? doc.number('pose_dim') : null,
+		styleClassifier: doc.has('style_classifier') ? doc.object('style_classifier') : null,
 	};
 }
 

@@ -4,9 +4,10 @@
  * the payload. Nothing else writes state.
  */
 import type { Attribution } from '../model/manifest';
-import { clip_from_bvh, clip_from_poses } from '../skeleton/clip';
+import { type Clip, clip_from_bvh, clip_from_poses } from '../skeleton/clip';
 import { BvhError, parse_bvh } from '../skeleton/bvh';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
+import { explorer_actions } from './explorer/explorer_actions';
 import { type AppState, current_frame, shown_clip } from './state';
 
 const MAX_TICK_S = 0.25; // a tab returning from the background should not skip the clip
@@ -33,6 +34,16 @@ export const actions = {
 			if (!(error instanceof BvhError)) throw error;
 			return { ...state, error: error.message };
 		}
+	},
+
+	/**
+	 * The IK mode's edited clip (ui/ik_panel.ts: apply to clip, foot lock, their undo/redo)
+	 * replaces the shown one as the loaded clip; frame and playback stay. An explorer motion
+	 * that was showing gives way to it (the explorer closes), since that is what was edited.
+	 */
+	replaceClip(state: AppState, { clip }: { clip: Clip }): AppState {
+		if (state.clip === clip && !state.explorer.active) return state;
+		return { ...state, clip, error: null, explorer: state.explorer.active ? { ...state.explorer, active: false } : state.explorer };
 	},
 
 	play(state: AppState): AppState {
@@ -94,6 +105,8 @@ export const actions = {
 	toggleAbout(state: AppState): AppState {
 		return { ...state, aboutOpen: !state.aboutOpen };
 	},
+
+	...explorer_actions, // the latent explorer's (ui/explorer/explorer_actions.ts)
 };
 
 export type Actions = typeof actions;

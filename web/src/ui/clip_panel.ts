@@ -4,6 +4,7 @@
  */
 import { el } from './dom';
 import type { Store } from './store';
+import { explorer_main_clip } from './explorer/explorer_state';
 import { type AppState, shown_clip } from './state';
 
 export const HINT = 'Drop a .bvh file or use Open…';
@@ -27,7 +28,7 @@ export class ClipPanel {
 	}
 
 	private update(state: AppState): void {
-		const clip = state.clip;
+		const clip = explorer_main_clip(state.explorer) ?? state.clip; // the explorer's decoded motion while it shows
 		if (clip === null) {
 			this.element.replaceChildren(
 				el('p', { class: 'hint' }, HINT),

@@ -8,15 +8,23 @@
  * needing the prior tables are disabled with the reason while they are missing), toggles
  * the prior's mean-pose overlay, shows the last solve's stats, undoes/redoes every edit
  * (Ctrl+Z, Ctrl+Shift+Z) and exports the pose as BVH.
+ *
+ * On a clip (thesis fig. 5.6) the mode follows the playhead — scrub to a frame, pin and drag
+ * there — and the clip section applies the posed offsets to the whole clip, blended in and
+ * out over the chosen frames, or locks the feet during detected ground contacts
+ * (ik/sequence.ts). The solve is spread over animation frames with a progress bar; the
+ * edited clip replaces the shown one (store action `replaceClip`), undo/redo restore the
+ * previous clip, and "Export clip BVH" writes the whole clip.
  */
 import { load_manifest } from '../model/manifest';
 import { IKView } from '../render/ik_view';
 import type { Stage } from '../render/stage';
 import { EFFECTOR_COUNT } from '../ik/chain';
 import { GPPrior, load_ik_prior } from '../ik/prior';
-import { EFFECTOR_LABELS, IKSession, type SolverName } from '../ik/session';
-import { write_bvh } from '../skeleton/bvh';
-import { decode } from '../skeleton/pose';
+import { type ClipMotion, CONTACT_DEFAULTS, DEFAULT_WINDOW_FRAMES, FOOT_L, type SequenceSolve } from '../ik/sequence';
+import { type ClipEdit, EFFECTOR_LABELS, type FootLock, IKSession, type SolverName } from '../ik/session';
+import { type Bvh, write_bvh } from '../skeleton/bvh';
+import { type Clip, clip_from_poses } from '../skeleton/clip';
 import { el } from './dom';
 import { current_frame, shown_clip } from './state';
 import type { Store } from './store';
@@ -33,9 +41,16 @@ export interface IKHook {
 	readonly error: string | null;
 	readonly priorsLoaded: boolean;
 	readonly choices: { name: string; available: boolean; reason: string }[];
+	readonly frame: number; // the frame posed (0 without a clip)
+	readonly frames: number; // of the clip being edited (1 without one)
+	readonly busy: boolean; // a clip edit is solving
+	readonly lastEdit: Omit<ClipEdit, 'contacts'> & { contacts?: number } | null;
+	readonly clipStatus: string;
 	targets(): number[];
 	effectors(): number[];
 	screenOf(i: number): { x: number; y: number } | null;
+	/** World positions [J * 3] of every joint of the app's shown clip at `frame` (what replaced it, after an edit). */
+	shownJoints(frame: number): number[];
 }
 
 declare global {
@@ -51,7 +66,7 @@ export class IKPanel {
 	private view: IKView | null = null;
 	private priors: Promise<void> | null = null;
 	private priorsLoaded = false;
-	private readonly source: HTMLElement;
+	private readonly sourceLine: HTMLElement;
 	private readonly rows: { select: HTMLButtonElement; pin: HTMLInputElement }[];
 	private readonly solver: HTMLSelectElement;
 	private readonly reason: HTMLElement;
@@ -61,6 +76,22 @@ export class IKPanel {
 	private readonly redoButton: HTMLButtonElement;
 	private readonly exportButton: HTMLButtonElement;
 	private readonly errorLine: HTMLElement;
+	private readonly clipSection: HTMLElement;
+	private readonly frameLine: HTMLElement;
+	private readonly before: HTMLInputElement;
+	private readonly after: HTMLInputElement;
+	private readonly applyButton: HTMLButtonElement;
+	private readonly lockButton: HTMLButtonElement;
+	private readonly clipExportButton: HTMLButtonElement;
+	private readonly progress: HTMLProgressElement;
+	private readonly clipStatus: HTMLElement;
+	/** The clip edit solving across animation frames, if any. */
+	private job: { solve: SequenceSolve; lock: FootLock | null; frame: number; selected: number } | null = null;
+	private source: Clip | null = null; // the clip the mode started on
+	private sourceMotion: ClipMotion | null = null; // the session's motion of it
+	private published: Clip | null = null; // the clip last handed to the store
+	private publishedVersion = -1;
+	private syncing = false; // the panel itself is dispatching: ignore the echo
 	private readonly abort = new AbortController();
 	private readonly unsubscribe: () => void;
 	private unsubscribeSession: (() => void) | null = null;
@@ -69,7 +100,7 @@ export class IKPanel {
 		const signal = this.abort.signal;
 		this.button = el('button', { type: 'button', class: 'ik-toggle', 'aria-pressed': 'false', title: 'Pose the skeleton by dragging head, hands and feet (inverse kinematics)' }, 'IK');
 		toolbar.append(this.button);
-		this.source = el('p', { class: 'detail ik-source' });
+		this.sourceLine = el('p', { class: 'detail ik-source' });
 		this.rows = Array.from({ length: EFFECTOR_COUNT }, (_, i) => ({
 			select: el('button', { type: 'button', class: 'ik-select', title: `Put the drag handle on the ${EFFECTOR_LABELS[i].toLowerCase()}` }, EFFECTOR_LABELS[i]),
 			pin: el('input', { type: 'checkbox', class: 'ik-pin', 'aria-label': `pin ${EFFECTOR_LABELS[i].toLowerCase()}` }),
@@ -83,9 +114,32 @@ export class IKPanel {
 		this.exportButton = el('button', { type: 'button', title: 'Download the pose as a one-frame BVH' }, 'Export BVH');
 		const done = el('button', { type: 'button', title: 'Leave IK mode' }, 'Done');
 		this.errorLine = el('p', { class: 'ik-error', role: 'alert', hidden: '' });
+		const frames = String(DEFAULT_WINDOW_FRAMES);
+		this.frameLine = el('p', { class: 'detail ik-frame' });
+		this.before = el('input', { type: 'number', class: 'ik-before', min: '0', max: '600', step: '1', value: frames, 'aria-label': 'fade-in frames before the key frame' });
+		this.after = el('input', { type: 'number', class: 'ik-after', min: '0', max: '600', step: '1', value: frames, 'aria-label': 'fade-out frames after the key frame' });
+		this.applyButton = el('button', { type: 'button', class: 'ik-apply',
+			title: 'Re-solve the clip: the pinned effectors\' offsets at this frame fade in over the frames before and out over the frames after (thesis fig. 5.6)' }, 'Apply to clip');
+		const { heightCm, speedCm, minFrames } = CONTACT_DEFAULTS;
+		this.lockButton = el('button', { type: 'button', class: 'ik-lock',
+			title: `Keep the feet planted during ground contacts: ankle ≤ ${heightCm} cm above the clip's floor, moving ≤ ${speedCm} cm/frame at 30 fps, for ≥ ${minFrames} frames` }, 'Foot lock');
+		this.clipExportButton = el('button', { type: 'button', class: 'ik-clip-export', title: 'Download the whole clip, edits applied, as BVH' }, 'Export clip BVH');
+		this.progress = el('progress', { class: 'ik-progress', max: '1', value: '0', hidden: '' });
+		this.clipStatus = el('p', { class: 'detail ik-clip-status', role: 'status' });
+		this.clipSection = el('section', { class: 'ik-clip', 'aria-label': 'Clip editing', hidden: '' },
+			el('h3', {}, 'Clip'),
+			this.frameLine,
+			el('div', { class: 'ik-window' },
+				el('label', { title: 'Frames before the key frame over which the edit fades in' }, 'fade in ', this.before),
+				el('label', { title: 'Frames after the key frame over which the edit fades out' }, 'out ', this.after),
+				el('span', { class: 'detail' }, 'frames')),
+			el('div', { class: 'ik-actions' }, this.applyButton, this.lockButton, this.clipExportButton),
+			this.progress,
+			this.clipStatus,
+		);
 		this.element = el('section', { class: 'panel ik-panel', 'aria-label': 'Inverse kinematics', hidden: '' },
 			el('h2', {}, 'Inverse kinematics'),
-			this.source,
+			this.sourceLine,
 			el('table', { class: 'ik-effectors' },
 				el('thead', {}, el('tr', {}, el('th', {}, 'drag'), el('th', {}, 'pinned'))),
 				el('tbody', {}, ...this.rows.map((r) => el('tr', {}, el('td', {}, r.select), el('td', {}, r.pin))))),
@@ -94,6 +148,7 @@ export class IKPanel {
 			el('label', { class: 'option' }, this.ghost, ' prior mean pose (ghost)'),
 			this.stats,
 			el('div', { class: 'ik-actions' }, this.undoButton, this.redoButton, this.exportButton, done),
+			this.clipSection,
 			this.errorLine,
 		);
 		parent.append(this.element);
@@ -117,11 +172,14 @@ export class IKPanel {
 				this.view.update();
 			}
 		}, { signal });
-		this.undoButton.addEventListener('click', () => this.session?.undo(), { signal });
-		this.redoButton.addEventListener('click', () => this.session?.redo(), { signal });
-		this.exportButton.addEventListener('click', () => this.download(), { signal });
+		this.undoButton.addEventListener('click', () => this.job || this.session?.undo(), { signal });
+		this.redoButton.addEventListener('click', () => this.job || this.session?.redo(), { signal });
+		this.exportButton.addEventListener('click', () => this.session && this.download(this.session.toBvh(), 'ik-pose.bvh', 'Posed in Motion Lab (IK)'), { signal });
+		this.applyButton.addEventListener('click', () => this.applyToClip(), { signal });
+		this.lockButton.addEventListener('click', () => this.footLock(), { signal });
+		this.clipExportButton.addEventListener('click', () => this.downloadClip(), { signal });
 		window.addEventListener('keydown', (event) => {
-			if (!this.session || !(event.ctrlKey || event.metaKey) || event.altKey) return;
+			if (!this.session || this.job || !(event.ctrlKey || event.metaKey) || event.altKey) return;
 			const key = event.key.toLowerCase();
 			if (key === 'z' && !event.shiftKey) this.session.undo();
 			else if ((key === 'z' && event.shiftKey) || key === 'y') this.session.redo();
@@ -129,8 +187,12 @@ export class IKPanel {
 			event.preventDefault();
 		}, { signal });
 		this.unsubscribe = store.subscribe((state, previous) => {
+			if (this.syncing) return;
+			// the playhead moved: pose that frame (not while a clip edit solves: it would come back to its key frame)
+			if (this.session && !this.job && this.session.frames > 1) this.session.setFrame(current_frame(state));
 			if (shown_clip(state) === shown_clip(previous) && state.dataset === previous.dataset) return;
-			if (state.clip !== previous.clip) this.exit(); // a newly loaded clip ends the edit of the old one
+			// a newly loaded clip ends the edit of the old one (the edit's own clip does not)
+			if (state.clip !== previous.clip && state.clip !== this.published) this.exit();
 			this.updateButton();
 		});
 		this.updateButton();
@@ -163,15 +225,16 @@ export class IKPanel {
 		const state = this.store.getState(), clip = shown_clip(state), dataset = state.dataset;
 		if (!dataset || !clip?.encoded || !state.reference) return;
 		this.store.dispatch('pause');
-		const frame = current_frame(state), spec = dataset.spec, dim = spec.dim, joints = spec.skeleton.names.length, h = spec.hips;
-		const { poses, root0 } = clip.encoded;
-		const [rotations, translations] = decode(spec, poses.subarray(0, (frame + 1) * dim), root0); // up to this frame's root
 		const session = new IKSession(dataset);
-		session.start(poses.subarray(frame * dim, (frame + 1) * dim),
-			rotations.subarray(4 * (frame * joints + h), 4 * (frame * joints + h) + 4),
-			translations.subarray(3 * (frame * joints + h), 3 * (frame * joints + h) + 3));
+		// a loaded BVH or a decoded motion: the whole clip, posed at the playhead (the reference pose: one frame)
+		session.startClip(clip.encoded.poses, clip.encoded.root0, current_frame(state), clip.frameTime);
+		this.source = clip === state.reference ? null : clip;
+		this.sourceMotion = session.motion;
+		this.publishedVersion = session.clipVersion;
+		this.published = state.clip;
 		this.session = session;
-		this.source.textContent = state.clip ? `Posing frame ${frame + 1} of ${clip.name}.` : 'Posing the dataset\'s mean pose (no clip loaded).';
+		this.sourceLine.textContent = this.source ? `Posing ${clip.name}.` : 'Posing the dataset\'s mean pose (no clip loaded).';
+		this.clipStatus.textContent = '';
 		this.view = new IKView(this.stage, session, state.reference, 170);
 		this.view.ghostVisible = this.ghost.checked;
 		this.view.select(1); // the left hand: the most common first drag
@@ -184,6 +247,9 @@ export class IKPanel {
 
 	private exit(): void {
 		if (!this.session) return;
+		this.job = null; // a clip edit still solving is dropped: its animation-frame loop sees it gone
+		this.progress.hidden = true;
+		this.source = this.published = this.sourceMotion = null;
 		this.unsubscribeSession?.();
 		this.view?.dispose();
 		this.view = null;
@@ -229,8 +295,11 @@ export class IKPanel {
 	private render(): void {
 		const s = this.session;
 		if (!s) return;
+		this.sync(s);
+		const busy = this.job !== null;
 		this.rows.forEach((r, i) => {
 			r.pin.checked = s.pinned(i);
+			r.pin.disabled = busy;
 			r.select.classList.toggle('selected', this.view?.selected === i);
 			r.select.setAttribute('aria-pressed', String(this.view?.selected === i));
 		});
@@ -245,6 +314,7 @@ export class IKPanel {
 			option.textContent = c.available ? c.name : `${c.name} (unavailable)`;
 		});
 		this.solver.value = s.solver;
+		this.solver.disabled = busy;
 		const missing = choices.filter((c) => !c.available);
 		this.reason.hidden = missing.length === 0;
 		this.reason.textContent = missing.length ? `${missing.map((c) => c.name).join(', ')} disabled: ${missing[0].reason}.` : '';
@@ -255,16 +325,117 @@ export class IKPanel {
 			['prior log-density', s.logDensity === null ? '–' : s.logDensity.toFixed(1)],
 		];
 		this.stats.replaceChildren(...entries.flatMap(([k, v]) => [el('dt', {}, k), el('dd', { class: `ik-${k.split(' ')[0]}` }, v)]));
-		this.undoButton.disabled = !s.canUndo;
-		this.redoButton.disabled = !s.canRedo;
+		this.undoButton.disabled = busy || !s.canUndo;
+		this.redoButton.disabled = busy || !s.canRedo;
 		this.errorLine.hidden = s.error === null;
 		this.errorLine.textContent = s.error ?? '';
+
+		this.clipSection.hidden = s.frames < 2;
+		if (s.frames >= 2) {
+			this.frameLine.textContent = `Key frame ${s.frame + 1} of ${s.frames}: scrub to choose it, pin and drag here.`;
+			this.applyButton.disabled = busy || s.mask === 0;
+			this.applyButton.title = s.mask === 0 ? 'Pin or drag an effector first: the edit moves the pinned effectors'
+				: 'Re-solve the clip: the pinned effectors\' offsets at this frame fade in over the frames before and out over the frames after (thesis fig. 5.6)';
+			this.lockButton.disabled = busy;
+			this.clipExportButton.disabled = busy;
+			this.before.disabled = this.after.disabled = busy;
+		}
 	}
 
-	private download(): void {
-		if (!this.session) return;
-		const text = write_bvh(this.session.toBvh(), 'Posed in Motion Lab (IK)');
-		const link = el('a', { href: URL.createObjectURL(new Blob([text], { type: 'text/plain' })), download: 'ik-pose.bvh' });
+	/**
+	 * Keeps the app in step with the session: an undo/redo may have moved the key frame (seek
+	 * the playhead there) or changed the clip (it replaces the shown one).
+	 */
+	private sync(s: IKSession): void {
+		if (!this.source) return;
+		this.syncing = true;
+		try {
+			if (s.clipVersion !== this.publishedVersion) {
+				this.publishedVersion = s.clipVersion;
+				// undone back to the start: the very clip that was shown
+				this.published = s.motion === this.sourceMotion ? this.source : this.editedClip(s);
+				this.store.dispatch('replaceClip', { clip: this.published });
+			}
+			if (current_frame(this.store.getState()) !== s.frame) this.store.dispatch('seek', { frame: s.frame });
+		} finally {
+			this.syncing = false;
+		}
+	}
+
+	/** The session's clip as a Clip for the store: the source's name, frame time and start. */
+	private editedClip(s: IKSession): Clip {
+		const dataset = this.store.getState().dataset!, motion = s.motion!, source = this.source!;
+		const clip = clip_from_poses(dataset, motion.poses, motion.root0, `${source.name.replace(/ \(IK edit\)$/, '')} (IK edit)`);
+		return { ...clip, frameTime: source.frameTime };
+	}
+
+	/** Sequence edit (thesis fig. 5.6) over the window the inputs set. */
+	private applyToClip(): void {
+		const s = this.session;
+		if (!s || this.job) return;
+		let solve: SequenceSolve;
+		try {
+			solve = s.editClip(frame_count(this.before), frame_count(this.after));
+		} catch (error) {
+			this.clipStatus.textContent = (error as Error).message;
+			return;
+		}
+		this.runJob(solve, null);
+	}
+
+	private footLock(): void {
+		const s = this.session;
+		if (!s || this.job) return;
+		const lock = s.footLock();
+		if (lock.contacts.length === 0) {
+			const { heightCm, speedCm, minFrames } = CONTACT_DEFAULTS;
+			this.clipStatus.textContent = `Foot lock: 0 contacts found (ankle ≤ ${heightCm} cm above the clip's floor, ≤ ${speedCm} cm/frame at 30 fps, ≥ ${minFrames} frames); the clip is unchanged.`;
+			return;
+		}
+		this.runJob(lock.job, lock);
+	}
+
+	/** Solves a clip edit in slices of ~8 ms per animation frame, so the page stays responsive; then commits it. */
+	private runJob(solve: SequenceSolve, lock: FootLock | null): void {
+		const s = this.session!;
+		const job = { solve, lock, frame: s.frame, selected: this.view?.selected ?? -1 };
+		this.job = job;
+		this.view?.select(-1); // no drags while the clip is re-solved
+		this.progress.hidden = false;
+		this.progress.value = 0;
+		this.render();
+		const slice = (): void => {
+			if (this.job !== job) return; // left IK mode meanwhile
+			const done = solve.step(8);
+			this.progress.value = solve.progress;
+			this.clipStatus.textContent = `${lock ? 'Locking feet' : 'Re-solving'}: frame ${solve.solved} of ${solve.total}…`;
+			if (!done) {
+				requestAnimationFrame(slice);
+				return;
+			}
+			this.job = null;
+			this.progress.hidden = true;
+			this.view?.select(job.selected);
+			try {
+				s.commitClip(solve, lock ?? undefined);
+				this.clipStatus.textContent = describe_edit(s.lastEdit, s.solver);
+			} catch (error) {
+				this.clipStatus.textContent = (error as Error).message;
+			}
+			this.render();
+		};
+		requestAnimationFrame(slice);
+	}
+
+	private downloadClip(): void {
+		if (!this.session || this.job) return;
+		const stem = (this.source?.name ?? 'ik').replace(/ \(IK edit\)$/, '').replace(/\.bvh$/i, '');
+		this.download(this.session.clipBvh(), `${stem}-ik.bvh`, 'Edited in Motion Lab (IK)');
+	}
+
+	private download(bvh: Bvh, name: string, comment: string): void {
+		const text = write_bvh(bvh, comment);
+		const link = el('a', { href: URL.createObjectURL(new Blob([text], { type: 'text/plain' })), download: name });
 		document.body.append(link);
 		link.click();
 		link.remove();
@@ -284,9 +455,41 @@ export class IKPanel {
 			get error() { return panel.session?.error ?? null; },
 			get priorsLoaded() { return panel.priorsLoaded; },
 			get choices() { return panel.session?.choices() ?? []; },
+			get frame() { return panel.session?.frame ?? 0; },
+			get frames() { return panel.session?.frames ?? 1; },
+			get busy() { return panel.job !== null; },
+			get lastEdit() {
+				const e = panel.session?.lastEdit;
+				return e ? { ...e, contacts: e.contacts?.length } : null;
+			},
+			get clipStatus() { return panel.clipStatus.textContent ?? ''; },
 			targets: () => Array.from(panel.session?.targets ?? []),
 			effectors: () => Array.from(panel.session?.effectors ?? []),
 			screenOf: (i: number) => panel.view?.screenOf(i) ?? null,
+			shownJoints: (frame: number) => {
+				const clip = shown_clip(panel.store.getState());
+				if (!clip || frame < 0 || frame >= clip.frames) return [];
+				const n = 3 * clip.skeleton.names.length;
+				return Array.from(clip.positions.subarray(frame * n, (frame + 1) * n));
+			},
 		};
 	}
+}
+
+/** A window input's value as a whole number of frames (empty or invalid: 0). */
+function frame_count(input: HTMLInputElement): number {
+	const value = Math.round(Number(input.value));
+	return Number.isFinite(value) ? Math.max(0, Math.min(600, value)) : 0;
+}
+
+/** One line about the last clip edit. */
+function describe_edit(edit: ClipEdit | null, solver: string): string {
+	if (!edit) return '';
+	const span = edit.first < 0 ? 'no frames' : `frames ${edit.first + 1}–${edit.last + 1}`;
+	const took = `${edit.ms.toFixed(0)} ms, worst target error ${edit.worstErrorCm.toFixed(2)} cm`;
+	if (edit.kind === 'sequence') return `Applied to ${span} (${edit.frames} re-solved with ${solver}; ${took}).`;
+	const contacts = edit.contacts ?? [];
+	const left = contacts.filter((c) => c.effector === FOOT_L).length, right = contacts.length - left;
+	return `Foot lock: ${contacts.length} contact${contacts.length === 1 ? '' : 's'} locked (left ${left}, right ${right}); ` +
+		`foot slide during contacts ${edit.slideBeforeCm!.toFixed(1)} → ${edit.slideAfterCm!.toFixed(1)} cm; ${edit.frames} frames re-solved with ${solver} (${took}).`;
 }

@@ -5,6 +5,7 @@
 import type { Attribution } from '../model/manifest';
 import type { Clip } from '../skeleton/clip';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
+import { type ExplorerState, explorer_main_clip, initial_explorer } from './explorer/explorer_state';
 
 export const SPEEDS = [0.25, 0.5, 1, 1.5, 2] as const;
 
@@ -20,6 +21,7 @@ export interface AppState {
 	follow: boolean; // the camera keeps the character in view as it travels
 	error: string | null; // shown in the banner until dismissed or a file loads
 	aboutOpen: boolean;
+	explorer: ExplorerState; // the latent explorer (ui/explorer/)
 }
 
 export function initial_state(): AppState {
@@ -35,12 +37,13 @@ export function initial_state(): AppState {
 		follow: true,
 		error: null,
 		aboutOpen: false,
+		explorer: initial_explorer(),
 	};
 }
 
-/** What the viewport shows: the loaded clip, else the reference pose. */
+/** What the viewport shows: the explorer's decoded motion while it is open, else the loaded clip, else the reference pose. */
 export function shown_clip(state: AppState): Clip | null {
-	return state.clip ?? state.reference;
+	return explorer_main_clip(state.explorer) ?? state.clip ?? state.reference;
 }
 
 export function current_frame(state: AppState): number {

@@ -1,0 +1,44 @@
+/**
+ * A Vite plugin that serves onnxruntime-web's WASM runtime from the app's own origin:
+ * `ort/ort-wasm-simd-threaded.{wasm,mjs}` are emitted into the build and answered by the
+ * dev server from node_modules, so the page never fetches code from another origin. The
+ * decoder worker points `ort.env.wasm.wasmPaths` at `<base>ort/`.
+ * Plain JavaScript so vite.config.ts can import it with its extension (types: ort_assets.d.mts).
+ */
+import { readFileSync } from 'node:fs';
+import { createRequire } from 'node:module';
+import { dirname, join } from 'node:path';
+
+export const ORT_FILES = ['ort-wasm-simd-threaded.wasm', 'ort-wasm-simd-threaded.mjs'];
+const TYPES = { wasm: 'application/wasm', mjs: 'text/javascript' };
+
+/** node_modules/onnxruntime-web/dist (found through an exported path; package.json is not one). */
+export function ort_dist() {
+	return dirname(createRequire(import.meta.url).resolve('onnxruntime-web/ort-wasm-simd-threaded.wasm'));
+}
+
+/** The ORT entry that loads its WASM glue from wasmPaths (the package's default entry inlines it). */
+export function ort_wasm_entry() {
+	return join(ort_dist(), 'ort.wasm.min.mjs');
+}
+
+/** @param {Record<string, string>} headers sent with the dev server's answers (COOP/COEP) */
+export function ort_assets(headers) {
+	const dist = ort_dist();
+	return {
+		name: 'motion-lab-ort-assets',
+		configureServer(server) {
+			server.middlewares.use((request, response, next) => {
+				const path = (request.url ?? '').split('?')[0];
+				const file = ORT_FILES.find((name) => path.endsWith(`/ort/${name}`));
+				if (file === undefined) return next();
+				for (const [name, value] of Object.entries(headers)) response.setHeader(name, value);
+				response.setHeader('Content-Type', TYPES[file.split('.').pop()]);
+				response.end(readFileSync(join(dist, file)));
+			});
+		},
+		generateBundle() {
+			for (const file of ORT_FILES) this.emitFile({ type: 'asset', fileName: `ort/${file}`, source: readFileSync(join(dist, file)) });
+		},
+	};
+}

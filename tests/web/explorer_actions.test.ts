@@ -1,0 +1,232 @@
+/** The explorer's actions and what they ask the decoder for (scene.ts), on the shipped models. */
+import { describe, expect, it } from 'vitest';
+import { format_code } from '../../web/src/model/code_text';
+import { mean_code, pca_coords } from '../../web/src/model/latent';
+import { type ModelInfo, takes_style } from '../../web/src/model/onnx_models';
+import { actions } from '../../web/src/ui/actions';
+import { clip_requests, decode_batch, scene_from_clips, scene_from_poses } from '../../web/src/ui/explorer/scene';
+import { clip_from_poses } from '../../web/src/skeleton/clip';
+import { type AppState, initial_state, shown_clip } from '../../web/src/ui/state';
+import { datasetSkeleton } from './fixtures';
+import { load_atlas_from_disk, shipped_models } from './explorer_setup';
+
+const models = shipped_models();
+const dataset = datasetSkeleton();
+
+/** An app with the explorer open and `model` loaded. */
+function loaded(model: ModelInfo, others: ModelInfo[] = models): AppState {
+	let s = actions.setDataset(initial_state(), { dataset, attribution: { dataset: 'd', license: 'l', citation: 'c', url: 'u' } });
+	s = actions.toggleExplorer(s);
+	s = actions.explorerModels(s, { models: others, unavailable: {}, classifier: null, manifestError: null, preferred: model.id });
+	expect(s.explorer.modelId).toBe(model.id);
+	expect(s.explorer.loading).toBe(true);
+	return actions.modelLoaded(s, { id: model.id, atlas: load_atlas_from_disk(model) });
+}
+
+/** The state's decode, "run" by a fake decoder that outputs the mean pose. */
+function decoded(s: AppState, model: ModelInfo): AppState {
+	const batch = decode_batch(s.explorer, model, s.explorer.atlas!)!;
+	const poses = new Float32Array(batch.batch * batch.frames * dataset.spec.dim);
+	for (let i = 0; i < poses.length; i++) poses[i] = dataset.meanPose[i % dataset.spec.dim];
+	return actions.explorerDecoded(s, { scene: scene_from_poses(batch, poses, dataset, 1) });
+}
+
+describe('the explorer state', () => {
+	const model = models[0];
+
+	it('opens on the preferred model, starts from the atlas mean, and plays', () => {
+		const s = loaded(model);
+		expect(s.explorer.active && s.playing).toBe(true);
+		expect(Array.from(s.explorer.code!)).toEqual(Array.from(mean_code(s.explorer.atlas!).code));
+		expect(s.explorer.origin).toBe('atlas mean');
+	});
+
+	it('ignores an atlas that arrives for a model no longer selected', () => {
+		let s = loaded(model);
+		s = actions.selectModel(s, { id: models[models.length - 1].id });
+		if (models.length > 1) expect(actions.modelLoaded(s, { id: model.id, atlas: load_atlas_from_disk(model) }).explorer.atlas).toBeNull();
+	});
+
+	it('moves one latent dimension; a PCA slider moves the code along one direction', () => {
+		let s = loaded(model);
+		const before = s.explorer.code!;
+		s = actions.setLatent(s, { dim: 3, value: 1.25 });
+		expect(s.explorer.code![3]).toBe(1.25);
+		expect(s.explorer.code![2]).toBe(before[2]);
+		expect(before[3]).not.toBe(1.25); // codes are values: the old one is untouched
+		s = actions.setPcaCoord(s, { index: 0, value: 1.5 });
+		expect(pca_coords(s.explorer.atlas!, s.explorer.code!)[0]).toBeCloseTo(1.5, 4);
+		expect(s.explorer.origin).toBe('atlas mean, edited');
+	});
+
+	it('samples reproducibly, resets, starts from an atlas clip', () => {
+		let s = actions.sampleCode(loaded(model));
+		const first = Array.from(s.explorer.code!);
+		expect(s.explorer.origin).toBe('prior sample 1');
+		expect(Array.from(actions.sampleCode(loaded(model)).explorer.code!)).toEqual(first);
+		s = actions.sampleCode(s);
+		expect(Array.from(s.explorer.code!)).not.toEqual(first);
+		s = actions.resetCode(s);
+		expect(s.explorer.origin).toBe('atlas mean');
+		s = actions.useAtlasClip(s, { clip: 5 });
+		const atlas = s.explorer.atlas!;
+		expect(Array.from(s.explorer.code!)).toEqual(Array.from(atlas.central.subarray(5 * atlas.codeDim, 5 * atlas.codeDim + atlas.contentDim)));
+		expect(s.explorer.origin).toContain(atlas.clips[5].name.replace('.bvh', ''));
+	});
+
+	it('clamps the sequence length', () => {
+		const s = loaded(model);
+		expect(actions.setFrames(s, { frames: 5 }).explorer.frames).toBe(10);
+		expect(actions.setFrames(s, { frames: 10_000 }).explorer.frames).toBe(600);
+	});
+
+	it('applies a pasted code, also one of another model once that has loaded', () => {
+		let s = loaded(model);
+		const code = Float32Array.from({ length: model.latentDim }, (_, i) => i / 10);
+		const text = { model: model.id, frames: 90, latent: code, style: takes_style(model.kind) ? model.styles[1] : null, styleCode: null };
+		s = actions.applyCode(s, { shared: text });
+		expect(Array.from(s.explorer.code!)).toEqual(Array.from(code));
+		expect(s.explorer.frames).toBe(90);
+		expect(actions.applyCode(s, { shared: { ...text, latent: code.slice(1) } }).explorer.notice)
+			.toBe(`latent code: "latent" has ${model.latentDim - 1} numbers, ${model.id} needs ${model.latentDim}`);
+		expect(actions.applyCode(s, { shared: { ...text, model: 'nope' } }).explorer.notice).toBe('latent code: no model "nope" in the manifest');
+		const other = models.find((m) => m.id !== model.id);
+		if (other === undefined) return;
+		const otherCode = Float32Array.from({ length: other.latentDim }, () => 0.5);
+		const shared = {
+			model: other.id, frames: 60, latent: otherCode, style: takes_style(other.kind) ? other.styles[0] : null,
+			styleCode: other.kind === 'dasae' ? new Float32Array(other.styleCodeDim) : null,
+		};
+		s = actions.applyCode(s, { shared });
+		expect(s.explorer.modelId).toBe(other.id);
+		expect(s.explorer.loading).toBe(true);
+		s = actions.modelLoaded(s, { id: other.id, atlas: load_atlas_from_disk(other) });
+		expect(Array.from(s.explorer.code!)).toEqual(Array.from(otherCode));
+		expect(s.explorer.origin).toBe('pasted code');
+		expect(format_code({ ...shared })).toContain(`"model":"${other.id}"`);
+	});
+
+	it('marks a model that failed to load, and keeps the rest', () => {
+		let s = loaded(model);
+		s = actions.modelFailed(s, { id: model.id, message: '/models/x.onnx: HTTP 404' });
+		expect(s.explorer.unavailable[model.id]).toBe('/models/x.onnx: HTTP 404');
+		expect(s.explorer.atlas).toBeNull();
+		expect(s.explorer.models).toHaveLength(models.length);
+	});
+
+	it('shows the decoded main view in the playback bar, and the loaded clip again when closed', () => {
+		let s = decoded(loaded(model), model);
+		expect(shown_clip(s)).toBe(s.explorer.scene!.views[0].clip);
+		expect(shown_clip(s)!.frames).toBe(120);
+		s = actions.toggleExplorer(s);
+		expect(shown_clip(s)).toBe(s.reference);
+	});
+
+	it('assembles the same clips from the worker\'s forward kinematics as from its own', () => {
+		const s = actions.setExplorerMode(loaded(model), { mode: 'grid' });
+		const batch = decode_batch(s.explorer, model, s.explorer.atlas!)!;
+		const D = dataset.spec.dim, T = batch.frames, poses = new Float32Array(batch.batch * T * D);
+		for (let i = 0; i < poses.length; i++) poses[i] = dataset.meanPose[i % D] + 0.2 * Math.sin(i / 7);
+		// What decoder_worker.ts does for each requested view.
+		const made = clip_requests(batch).map(({ row, root0, inPlace }) => {
+			const p = Float64Array.from(poses.subarray(row * T * D, (row + 1) * T * D));
+			if (inPlace) for (let t = 0; t < T; t++) p[t * D + 1] = p[t * D + 2] = p[t * D + 3] = 0;
+			const clip = clip_from_poses(dataset, p, root0, '');
+			return { poses: p, positions: clip.positions, sites: clip.sites };
+		});
+		const here = scene_from_poses(batch, poses, dataset, 3), there = scene_from_clips(batch, made, dataset, 3);
+		expect(there.views.map((v) => v.clip.name)).toEqual(here.views.map((v) => v.clip.name));
+		there.views.forEach((view, i) => {
+			const ref = here.views[i].clip;
+			expect(Array.from(view.clip.positions)).toEqual(Array.from(ref.positions));
+			expect(view.clip.frames).toBe(ref.frames);
+			expect(Array.from(view.clip.bones)).toEqual(Array.from(ref.bones));
+			expect(view.clip.pathJoint).toBe(ref.pathJoint);
+			expect(Array.from(view.clip.encoded!.root0)).toEqual(Array.from(ref.encoded!.root0));
+		});
+	});
+
+	it('keeps the newest decode when answers arrive out of order', () => {
+		const s = decoded(loaded(model), model);
+		const newer = { ...s.explorer.scene!, request: 5 };
+		const t = actions.explorerDecoded(s, { scene: newer });
+		expect(actions.explorerDecoded(t, { scene: { ...newer, request: 4 } }).explorer.scene!.request).toBe(5);
+	});
+});
+
+describe.each(models.map((m) => [m.id, m] as const))('what %s decodes in each mode', (_, model) => {
+	const conditional = takes_style(model.kind), dasae = model.kind === 'dasae';
+
+	it('explore: one sequence of the current code, [1, T, Z] (+ its condition)', () => {
+		const s = loaded(model);
+		const batch = decode_batch(s.explorer, model, s.explorer.atlas!)!;
+		expect(batch.views).toHaveLength(1);
+		expect(Object.keys(batch.feeds)).toEqual(model.decoder.inputs);
+		expect(batch.feeds[model.decoder.inputs[0]].dims).toEqual([1, 120, model.latentDim]);
+		if (conditional) expect(batch.feeds.style.dims).toEqual([1, 120, model.styles.length]);
+		if (dasae) expect(batch.feeds.style_code.dims).toEqual([1, 120, model.styleCodeDim]);
+		const code = batch.feeds[model.decoder.inputs[0]].data;
+		expect(Array.from(code.subarray(119 * model.latentDim))).toEqual(Array.from(s.explorer.code!));
+	});
+
+	it('grid: 25 sequences, the centre one decoded as the main view', () => {
+		const s = actions.setExplorerMode(loaded(model), { mode: 'grid' });
+		const batch = decode_batch(s.explorer, model, s.explorer.atlas!)!;
+		expect(batch.batch).toBe(25);
+		expect(batch.main).toBe(12);
+		const t = decoded(s, model);
+		const scene = t.explorer.scene!;
+		expect(scene.views).toHaveLength(25);
+		// In place: every cell's root stays at its own start.
+		const clip = scene.views[24].clip, J = clip.skeleton.names.length;
+		expect(clip.positions[3 * (119 * J + 1)]).toBeCloseTo(clip.positions[3], 6);
+	});
+
+	it('interpolate: A, the A→B trajectory, B', () => {
+		let s = actions.setExplorerMode(loaded(model), { mode: 'interpolate' });
+		s = actions.setInterpolationEnd(s, { end: 'a', from: 'sample' });
+		s = actions.setInterpolationEnd(s, { end: 'b', from: { clip: 3 } });
+		s = actions.setInterpolation(s, { duration: 40, curve: 'linear' });
+		const batch = decode_batch(s.explorer, model, s.explorer.atlas!)!;
+		const Z = model.latentDim, seq = batch.feeds[model.decoder.inputs[0]].data;
+		expect(batch.batch).toBe(3);
+		const row = (b: number, t: number) => Array.from(seq.subarray((b * 120 + t) * Z, (b * 120 + t + 1) * Z));
+		expect(row(1, 0)).toEqual(Array.from(s.explorer.interp.a!.code));
+		expect(row(1, 119)).toEqual(Array.from(s.explorer.interp.b!.code));
+		expect(row(0, 119)).toEqual(row(0, 0));
+		expect(row(1, 60)).not.toEqual(row(1, 0));
+	});
+
+	it(conditional || dasae ? 'styles: the same code with every style' : 'styles: not offered', () => {
+		const s = actions.setExplorerMode(loaded(model), { mode: 'styles' });
+		const batch = decode_batch(s.explorer, model, s.explorer.atlas!);
+		if (!conditional && !dasae) {
+			expect(batch).toBeNull();
+			expect(s.explorer.mode).toBe('styles');
+			return;
+		}
+		expect(batch!.batch).toBe(model.styles.length);
+		const cond = batch!.feeds[model.decoder.inputs[1]];
+		if (conditional) expect(cond.data[(2 * 120) * model.styles.length + 2]).toBe(1);
+		expect(batch!.views.map((v) => v.label)).toEqual(model.styles);
+	});
+
+	it(dasae ? 'transfer: content reconstruction, transfer, style source' : 'transfer: not offered', () => {
+		let s = actions.setExplorerMode(loaded(model), { mode: 'transfer' });
+		if (!dasae) {
+			expect(decode_batch(s.explorer, model, s.explorer.atlas!)).toBeNull();
+			return;
+		}
+		s = actions.setTransferSource(s, { slot: 'content', from: { clip: 0 } });
+		s = actions.setTransferSource(s, { slot: 'style', from: { clip: 7 } });
+		const atlas = s.explorer.atlas!, Z = model.latentDim, k = model.styleCodeDim;
+		expect(Array.from(s.explorer.code!)).toEqual(Array.from(atlas.central.subarray(0, Z)));
+		expect(Array.from(s.explorer.styleCode!)).toEqual(Array.from(atlas.central.subarray(7 * atlas.codeDim + Z, 7 * atlas.codeDim + Z + k)));
+		const batch = decode_batch(s.explorer, model, atlas)!;
+		expect(batch.batch).toBe(3);
+		expect(batch.main).toBe(1);
+		const styleCodes = batch.feeds.style_code.data;
+		expect(Array.from(styleCodes.subarray(0, k))).toEqual(Array.from(atlas.central.subarray(Z, Z + k)));
+		expect(Array.from(styleCodes.subarray(120 * k, 121 * k))).toEqual(Array.from(s.explorer.styleCode!));
+	});
+});

@@ -1,0 +1,70 @@
+/** Manifest model entries read against the ONNX contract of each kind (training/export.py io_names). */
+import { describe, expect, it } from 'vitest';
+import { read_manifest } from '../../web/src/model/manifest';
+import {
+	decoder_macs_per_frame, io_contract, model_label, read_model_entry, read_style_classifier,
+} from '../../web/src/model/onnx_models';
+import { readJson } from './fixtures';
+import { MANIFEST_URL, shipped_models } from './explorer_setup';
+
+const raw = readJson('public/models/manifest.json') as { models: Record<string, any>[]; style_classifier?: unknown };
+
+function entry_error(edit: (entry: Record<string, any>) => void): string | null {
+	const copy = structuredClone(raw);
+	edit(copy.models[0]);
+	const manifest = read_manifest(copy, MANIFEST_URL);
+	try {
+		read_model_entry(manifest.models[0], MANIFEST_URL, manifest.poseDim);
+	} catch (error) {
+		return (error as Error).message;
+	}
+	return null;
+}
+
+describe('model entries', () => {
+	const models = shipped_models();
+
+	it('every shipped entry follows its kind\'s contract, with unique ids', () => {
+		expect(new Set(models.map((m) => m.id)).size).toBe(models.length);
+		for (const model of models) {
+			const contract = io_contract(model.kind);
+			expect(model.decoder.inputs).toEqual(contract.decoder);
+			expect(model.encoder.inputs).toEqual(contract.encoderInputs);
+			expect(model.encoder.outputs).toEqual(contract.encoderOutputs);
+			expect(model.decoder.ref.url.href).toBe(`http://motion-lab.test/models/${model.id}.decoder.onnx`);
+			expect(model.prior).toBe(model.kind === 'sae' ? 'code_gaussian' : 'standard_normal');
+			expect(model.styleCodeDim > 0).toBe(model.kind === 'dasae');
+			expect(model_label(model)).toMatch(/^(SAE|ASAE|CASAE|ASFSAE|DASAE-d\d+)(-Δ)?$/);
+		}
+	});
+
+	it('names a decoder whose inputs are not its kind\'s', () => {
+		expect(entry_error((e) => { e.kind = 'casae'; e.decoder.inputs = ['latent']; }))
+			.toBe('/models/manifest.json: field "models[0].decoder.inputs" must be ["latent","style"] for this model kind, found ["latent"]');
+		expect(entry_error((e) => { e.kind = 'dasae'; e.style_code_dim = 2; }))
+			.toContain('field "models[0].decoder.inputs" must be ["content","style_code"]');
+	});
+
+	it('names an unknown kind, a bad sha256, a pose size other than the manifest\'s', () => {
+		expect(entry_error((e) => { e.kind = 'vae'; })).toBe('/models/manifest.json: field "models[0].kind" must be one of sae, asae, casae, asfsae, dasae, found "vae"');
+		expect(entry_error((e) => { e.decoder.sha256 = 'abc'; })).toBe('/models/manifest.json: field "models[0].decoder.sha256" must be 64 lowercase hex digits');
+		expect(entry_error((e) => { e.pose_dim = 60; })).toBe('/models/manifest.json: field "models[0].pose_dim" must be 67, found 60');
+		expect(entry_error((e) => { delete e.atlas; })).toBe('/models/manifest.json: field "models[0].atlas" is missing');
+	});
+
+	it('counts the decoder\'s multiply-adds per frame from its LSTM sizes', () => {
+		const model = models[0];
+		const inputs = model.latentDim + (model.kind === 'dasae' ? model.styleCodeDim : model.kind === 'casae' || model.kind === 'asfsae' ? model.styles.length : 0);
+		const [h1, h2] = model.decoderSizes;
+		expect(decoder_macs_per_frame(model)).toBe(4 * h1 * (inputs + h1) + 4 * h2 * (h1 + h2) + h2 * model.poseDim);
+	});
+
+	it('reads the style classifier entry when training exported one', () => {
+		const manifest = read_manifest(raw, MANIFEST_URL);
+		if (manifest.styleClassifier === null) return;
+		const classifier = read_style_classifier(manifest.styleClassifier, MANIFEST_URL);
+		expect(classifier.file.inputs).toEqual(['pose']);
+		expect(classifier.file.outputs).toEqual(['style_probabilities']);
+		expect(classifier.styles.length).toBeGreaterThan(1);
+	});
+});

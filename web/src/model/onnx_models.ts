@@ -1,0 +1,165 @@
+/**
+ * The manifest's model entries (training/export.py export_model) read into typed records,
+ * with the ONNX input/output names checked against the contract of each model kind:
+ *
+ *   SAE, ASAE decoder:    latent [B,T,Z]                        → pose [B,T,D]
+ *   CASAE, ASFSAE:        latent [B,T,Z], style [B,T,S] one-hot  → pose [B,T,D]
+ *   DASAE decoder:        content [B,T,Zc], style_code [B,T,k]   → pose [B,T,D]
+ *   encoders:             pose [B,T,D] (+ style [B,T,S] for CASAE) → latent [B,Z]
+ *                         (DASAE: content [B,Zc], style_code [B,k])
+ *   style classifier:     pose [B,T,D] → style_probabilities [B,S]
+ *
+ * Nothing about a model (ids, dimensions, styles) is assumed here: it all comes from the entry.
+ */
+import type { JsonObject } from '../fields';
+import type { FileRef } from './manifest';
+
+export const MODEL_KINDS = ['sae', 'asae', 'casae', 'asfsae', 'dasae'] as const;
+export type ModelKind = (typeof MODEL_KINDS)[number];
+
+export interface OnnxFile {
+	ref: FileRef;
+	inputs: string[];
+	outputs: string[];
+}
+
+export interface ModelInfo {
+	id: string;
+	kind: ModelKind;
+	delta: boolean;
+	latentDim: number; // Z (DASAE: the content code)
+	styleCodeDim: number; // k, DASAE only (else 0)
+	styles: string[];
+	contents: string[];
+	fps: number;
+	window: number; // training window, frames
+	poseDim: number;
+	prior: 'code_gaussian' | 'standard_normal';
+	decoder: OnnxFile;
+	encoder: OnnxFile;
+	atlas: FileRef;
+	decoderSizes: number[]; // LSTM widths, for the FLOP count
+	attribution: string;
+}
+
+export interface StyleClassifierInfo {
+	file: OnnxFile;
+	styles: string[];
+	window: number;
+	valAccuracy: number | null;
+}
+
+/** True when the decoder takes a one-hot style (CASAE, ASFSAE). */
+export const takes_style = (kind: ModelKind): boolean => kind === 'casae' || kind === 'asfsae';
+
+export function io_contract(kind: ModelKind): { decoder: string[]; encoderInputs: string[]; encoderOutputs: string[] } {
+	if (kind === 'dasae') return { decoder: ['content', 'style_code'], encoderInputs: ['pose'], encoderOutputs: ['content', 'style_code'] };
+	return {
+		decoder: takes_style(kind) ? ['latent', 'style'] : ['latent'],
+		encoderInputs: kind === 'casae' ? ['pose', 'style'] : ['pose'],
+		encoderOutputs: ['latent'],
+	};
+}
+
+const SHA256 = /^[0-9a-f]{64}$/;
+
+function file_ref(doc: JsonObject, base: URL): FileRef {
+	const sha256 = doc.string('sha256');
+	if (!SHA256.test(sha256)) throw doc.error('sha256', 'must be 64 lowercase hex digits');
+	return { url: new URL(doc.string('file'), base), sha256 };
+}
+
+function names_equal(doc: JsonObject, key: string, expected: string[]): string[] {
+	const names = doc.strings(key);
+	if (names.join('\u0000') !== expected.join('\u0000')) {
+		throw doc.error(key, `must be ${JSON.stringify(expected)} for this model kind, found ${JSON.stringify(names)}`);
+	}
+	return names;
+}
+
+function onnx_file(doc: JsonObject, base: URL, inputs: string[], outputs: string[]): OnnxFile {
+	return { ref: file_ref(doc, base), inputs: names_equal(doc, 'inputs', inputs), outputs: names_equal(doc, 'outputs', outputs) };
+}
+
+function count(doc: JsonObject, key: string, min: number): number {
+	const value = doc.number(key);
+	if (!Number.isInteger(value) || value < min) throw doc.error(key, `must be an integer ≥ ${min}, found ${value}`);
+	return value;
+}
+
+/** One `models[i]` entry; `base` is the manifest's URL, `poseDim` the manifest's pose_dim (null: take the entry's). */
+export function read_model_entry(doc: JsonObject, base: URL, poseDim: number | null): ModelInfo {
+	const kindName = doc.string('kind');
+	if (!(MODEL_KINDS as readonly string[]).includes(kindName)) {
+		throw doc.error('kind', `must be one of ${MODEL_KINDS.join(', ')}, found ${JSON.stringify(kindName)}`);
+	}
+	const kind = kindName as ModelKind;
+	const contract = io_contract(kind);
+	const latentDim = count(doc, 'latent_dim', 1);
+	const styleCodeDim = kind === 'dasae' ? count(doc, 'style_code_dim', 1) : 0;
+	const styles = doc.strings('styles');
+	if (takes_style(kind) && styles.length < 2) throw doc.error('styles', 'a conditional model needs at least 2 styles');
+	if (poseDim !== null) doc.literal('pose_dim', poseDim);
+	const dim = poseDim ?? count(doc, 'pose_dim', 1);
+	const prior = doc.string('prior');
+	if (prior !== 'code_gaussian' && prior !== 'standard_normal') {
+		throw doc.error('prior', `must be "code_gaussian" or "standard_normal", found ${JSON.stringify(prior)}`);
+	}
+	let decoderSizes: number[] = [];
+	if (doc.has('training')) {
+		const training = doc.object('training');
+		if (training.has('config')) {
+			const config = training.object('config');
+			if (config.has('decoder_sizes')) decoderSizes = Array.from(config.numbers('decoder_sizes'));
+		}
+	}
+	return {
+		id: doc.string('id'),
+		kind,
+		delta: doc.get('delta') === true,
+		latentDim,
+		styleCodeDim,
+		styles,
+		contents: doc.strings('contents'),
+		fps: doc.number('fps'),
+		window: count(doc, 'window', 1),
+		poseDim: dim,
+		prior,
+		decoder: onnx_file(doc.object('decoder'), base, contract.decoder, ['pose']),
+		encoder: onnx_file(doc.object('encoder'), base, contract.encoderInputs, contract.encoderOutputs),
+		atlas: file_ref(doc.object('atlas'), base),
+		decoderSizes,
+		attribution: doc.string('attribution'),
+	};
+}
+
+export function read_style_classifier(doc: JsonObject, base: URL): StyleClassifierInfo {
+	return {
+		file: onnx_file(doc, base, ['pose'], ['style_probabilities']),
+		styles: doc.strings('styles'),
+		window: count(doc, 'window', 1),
+		valAccuracy: doc.has('val_accuracy') ? doc.number('val_accuracy') : null,
+	};
+}
+
+/** 'ASAE-Δ', 'DASAE-d2-Δ', 'SAE': the thesis's names. */
+export function model_label(model: ModelInfo): string {
+	const base = model.kind.toUpperCase() + (model.kind === 'dasae' ? `-d${model.styleCodeDim}` : '');
+	return model.delta ? `${base}-Δ` : base;
+}
+
+/**
+ * Multiply-adds of the decoder per generated frame: each LSTM layer 4·H·(in + H) (+ biases,
+ * activations not counted), then the Dense output H·D. FLOPs are twice this.
+ */
+export function decoder_macs_per_frame(model: ModelInfo): number {
+	const sizes = model.decoderSizes;
+	if (sizes.length === 0) return NaN;
+	let input = model.latentDim + (model.kind === 'dasae' ? model.styleCodeDim : takes_style(model.kind) ? model.styles.length : 0);
+	let macs = 0;
+	for (const h of sizes) {
+		macs += 4 * h * (input + h);
+		input = h;
+	}
+	return macs + input * model.poseDim;
+}

@@ -1,0 +1,113 @@
+/**
+ * The latent explorer's part of the app state (`AppState.explorer`), replaced, never
+ * mutated, by explorer_actions.ts. Codes are Float32Array treated as immutable values:
+ * an action that changes one makes a new array.
+ *
+ * "The current code" (code, styleCode, style) is what every mode starts from: Explore shows
+ * it, Grid varies two of its components, Styles decodes it with every style, Transfer puts
+ * the content clip's code into `code` and the style clip's into `styleCode`; Interpolate
+ * runs from its own code A to code B.
+ */
+import type { Atlas } from '../../model/atlas';
+import type { BlendCurve } from '../../model/latent';
+import type { ModelInfo, StyleClassifierInfo } from '../../model/onnx_models';
+import type { SharedCode } from '../../model/code_text';
+import type { Clip } from '../../skeleton/clip';
+
+export const EXPLORER_MODES = ['explore', 'grid', 'interpolate', 'styles', 'transfer'] as const;
+export type ExplorerMode = (typeof EXPLORER_MODES)[number];
+export type SliderBasis = 'dims' | 'pca';
+
+export const MIN_FRAMES = 10;
+export const MAX_FRAMES = 600;
+export const DEFAULT_FRAMES = 120;
+
+/** A code and where it came from: a prior sample, an atlas clip, a dropped BVH. */
+export interface CodeSource {
+	label: string;
+	code: Float32Array; // [Z]
+	styleCode: Float32Array | null; // [k], DASAE
+	style: number | null; // the clip's style label (index into the model's styles), if known
+	clip: Clip | null; // a dropped BVH's own motion, resampled to the model's fps
+}
+
+export interface ExplorerView {
+	label: string; // shown above the skeleton ('' for none)
+	sideLabel: string; // shown to its left (a grid's row values)
+	clip: Clip;
+	look: 'main' | 'other';
+}
+
+/** What the 3-D view shows: decoded clips in a row or a grid; `main` is played, exported, classified. */
+export interface ExplorerScene {
+	request: number; // the decode request it answers
+	layout: 'single' | 'row' | 'grid';
+	layoutKey: string; // the camera is re-framed when this changes, not on every decode
+	views: ExplorerView[];
+	main: number;
+	columns: number;
+}
+
+export interface ExplorerState {
+	active: boolean; // the panel is open and the 3-D view shows the explorer's motion
+	manifestError: string | null; // the manifest could not be read: no models
+	models: ModelInfo[]; // valid manifest entries
+	unavailable: Record<string, string>; // model id → why it cannot be used (bad entry, missing or corrupt file)
+	classifier: StyleClassifierInfo | null;
+	modelId: string | null;
+	loading: boolean;
+	atlas: Atlas | null; // of modelId, once loaded
+	mode: ExplorerMode;
+	basis: SliderBasis;
+	frames: number; // sequence length T
+	code: Float32Array | null; // [Z]
+	styleCode: Float32Array | null; // [k], DASAE
+	style: number; // index into the model's styles (conditional models; DASAE: the centroid picked)
+	origin: string; // where the current code came from, shown in the panel
+	samples: number; // prior samples drawn so far (the seed of the next one)
+	grid: { axes: [number, number]; basis: SliderBasis; range: number; inPlace: boolean };
+	interp: { a: CodeSource | null; b: CodeSource | null; duration: number; curve: BlendCurve };
+	transfer: { content: CodeSource | null; style: CodeSource | null };
+	pendingCode: SharedCode | null; // a pasted code for a model still loading
+	scene: ExplorerScene | null;
+	recognised: { style: string; probability: number } | null; // the style classifier on the main view
+	notice: string | null; // the panel's last message (a rejected paste, a dropped file of another skeleton)
+}
+
+export function initial_explorer(): ExplorerState {
+	return {
+		active: false,
+		manifestError: null,
+		models: [],
+		unavailable: {},
+		classifier: null,
+		modelId: null,
+		loading: false,
+		atlas: null,
+		mode: 'explore',
+		basis: 'dims',
+		frames: DEFAULT_FRAMES,
+		code: null,
+		styleCode: null,
+		style: 0,
+		origin: '',
+		samples: 0,
+		grid: { axes: [7, 24], basis: 'dims', range: 2, inPlace: true }, // thesis fig. 8.3: components 8 and 25, −2 … +2
+		interp: { a: null, b: null, duration: 60, curve: 'smooth' },
+		transfer: { content: null, style: null },
+		pendingCode: null,
+		scene: null,
+		recognised: null,
+		notice: null,
+	};
+}
+
+export function explorer_model(state: ExplorerState): ModelInfo | null {
+	return state.models.find((m) => m.id === state.modelId) ?? null;
+}
+
+/** The decoded clip the playback bar plays, when the explorer is showing one. */
+export function explorer_main_clip(state: ExplorerState): Clip | null {
+	if (!state.active || state.scene === null) return null;
+	return state.scene.views[state.scene.main]?.clip ?? null;
+}

@@ -1,0 +1,434 @@
+/**
+ * The latent explorer's panel: model picker, the five modes (explore, grid, interpolate,
+ * styles, transfer), the current code (prior sample, reset, start from a real clip or a
+ * dropped BVH, style, sequence length, sliders, DASAE style-code sliders and scatter), and
+ * the output (BVH export, the code as text, the recognised style). It dispatches actions
+ * and shows the state; decoding and encoding happen in explorer/controller.ts.
+ */
+import { BLEND_CURVES, type BlendCurve } from '../../model/latent';
+import { format_code, parse_code } from '../../model/code_text';
+import { model_label, takes_style } from '../../model/onnx_models';
+import { el } from '../dom';
+import type { AppState } from '../state';
+import type { Store } from '../store';
+import { ClipPicker } from './clip_picker';
+import type { EncodePurpose, ExplorerController } from './controller';
+import { EXPLORER_MODES, type ExplorerMode, explorer_model, MAX_FRAMES, MIN_FRAMES } from './explorer_state';
+import { clip_bvh, export_file_name } from './export';
+import { StyleScatter } from './scatter';
+import { LatentSliders } from './sliders';
+
+const MODE_LABELS: Record<ExplorerMode, string> = {
+	explore: 'Explore', grid: 'Grid', interpolate: 'Interpolate', styles: 'Styles', transfer: 'Transfer',
+};
+const MODE_HELP: Record<ExplorerMode, string> = {
+	explore: 'The current code, held constant over the sequence, decoded (thesis algorithm 4). Drag a slider: the motion follows.',
+	grid: '5 × 5 decodes of the current code with two components set from −r σ to +r σ about the atlas mean: columns vary the first, rows the second (thesis fig. 8.3).',
+	interpolate: 'One continuous motion from code A to code B: the decoder receives the time-varying code (thesis algorithm 5). Left: A, middle: the blend, right: B.',
+	styles: 'Same code, every style, side by side (thesis figs. 8.4–8.7). DASAE: each style\'s mean style code from the atlas.',
+	transfer: 'DASAE style transfer: the content clip\'s content code with the style clip\'s style code. Left: content reconstruction, middle: transfer, right: style source.',
+};
+
+/** A file input behind a button, and the same drop target for a .bvh. */
+function bvh_input(label: string, onFile: (file: File) => void, signal: AbortSignal): { button: HTMLButtonElement; input: HTMLInputElement } {
+	const input = el('input', { type: 'file', accept: '.bvh', class: 'hidden', 'aria-label': label });
+	const button = el('button', { type: 'button', title: `${label} (or drop a .bvh here)` }, 'BVH…');
+	button.addEventListener('click', () => input.click(), { signal });
+	input.addEventListener('change', () => {
+		const file = input.files?.[0];
+		input.value = '';
+		if (file !== undefined) onFile(file);
+	}, { signal });
+	return { button, input };
+}
+
+/** Lets `zone` take a dropped file for itself (the page's drop target would open it as a clip). */
+function drop_zone(zone: HTMLElement, onFile: (file: File) => void, signal: AbortSignal): void {
+	const stop = (event: DragEvent) => {
+		if (!event.dataTransfer?.types.includes('Files')) return;
+		event.preventDefault();
+		event.stopPropagation();
+		zone.classList.toggle('dropping', event.type === 'dragenter' || event.type === 'dragover');
+	};
+	zone.addEventListener('dragenter', stop, { signal });
+	zone.addEventListener('dragover', stop, { signal });
+	zone.addEventListener('dragleave', () => zone.classList.remove('dropping'), { signal });
+	zone.addEventListener('drop', (event) => {
+		stop(event);
+		zone.classList.remove('dropping');
+		const file = event.dataTransfer?.files[0];
+		if (file !== undefined) onFile(file);
+	}, { signal });
+}
+
+function options(select: HTMLSelectElement, entries: [string, string][]): void {
+	select.replaceChildren(...entries.map(([value, text]) => el('option', { value }, text)));
+}
+
+export class ExplorerPanel {
+	readonly button: HTMLButtonElement;
+	readonly element: HTMLElement;
+	private readonly abort = new AbortController();
+	private readonly unsubscribe: () => void;
+	private readonly modelSelect: HTMLSelectElement;
+	private readonly status: HTMLElement;
+	private readonly notice: HTMLElement;
+	private readonly tabs = new Map<ExplorerMode, HTMLButtonElement>();
+	private readonly sections = new Map<ExplorerMode, HTMLElement>();
+	private readonly help: HTMLElement;
+	private readonly body: HTMLElement;
+	private readonly origin: HTMLElement;
+	private readonly startPicker = new ClipPicker('Start from');
+	private readonly interpPicker = new ClipPicker('Interpolation clip');
+	private readonly contentPicker = new ClipPicker('Content clip');
+	private readonly stylePicker = new ClipPicker('Style clip');
+	private readonly styleRow: HTMLElement;
+	private readonly styleSelect: HTMLSelectElement;
+	private readonly frames: HTMLInputElement;
+	private readonly seconds: HTMLOutputElement;
+	private readonly basis: HTMLSelectElement;
+	private readonly sliders: LatentSliders;
+	private readonly styleBlock: HTMLElement;
+	private readonly scatter: StyleScatter;
+	private readonly grid: { basis: HTMLSelectElement; a: HTMLSelectElement; b: HTMLSelectElement; range: HTMLInputElement; inPlace: HTMLInputElement };
+	private readonly interp: { a: HTMLElement; b: HTMLElement; duration: HTMLInputElement; durationOut: HTMLOutputElement; curve: HTMLSelectElement };
+	private readonly transfer: { content: HTMLElement; style: HTMLElement };
+	private readonly codeText: HTMLTextAreaElement;
+	private readonly recognised: HTMLElement;
+	private readonly exportButton: HTMLButtonElement;
+	private codeShown = '';
+	private readonly mount: () => void;
+
+	constructor(toolbar: HTMLElement, parent: HTMLElement, private readonly store: Store, controller: ExplorerController) {
+		const signal = this.abort.signal, on = <K extends keyof HTMLElementEventMap>(target: HTMLElement, type: K, fn: (ev: HTMLElementEventMap[K]) => void) =>
+			target.addEventListener(type, fn as EventListener, { signal });
+		const dispatch = store.dispatch.bind(store) as Store['dispatch'];
+		const encode = (purpose: EncodePurpose) => (file: File) => void file.text()
+			.then((text) => controller.encodeBvh(text, file.name, purpose))
+			.catch((error: Error) => dispatch('showError', { message: `${file.name}: ${error.message}` }));
+		const button = (text: string, title: string, fn: () => void, cls = '') => {
+			const b = el('button', { type: 'button', title, ...(cls ? { class: cls } : {}) }, text);
+			on(b, 'click', fn);
+			return b;
+		};
+
+		this.button = el('button', { type: 'button', class: 'explorer-toggle', 'aria-pressed': 'false', title: 'Explore what the motion models learned: latent sliders, grids, interpolation, styles, style transfer' }, 'Explore');
+		toolbar.append(this.button);
+		on(this.button, 'click', () => dispatch('toggleExplorer'));
+
+		// Header: model and status.
+		this.modelSelect = el('select', { class: 'model-select', 'aria-label': 'Model' });
+		on(this.modelSelect, 'change', () => dispatch('selectModel', { id: this.modelSelect.value }));
+		this.status = el('p', { class: 'detail status', role: 'status' });
+		this.notice = el('p', { class: 'notice explorer-notice', role: 'alert', hidden: '' });
+		const close = button('×', 'Close the explorer', () => dispatch('toggleExplorer'), 'close');
+		close.setAttribute('aria-label', 'Close the explorer');
+
+		// Modes.
+		const tablist = el('div', { class: 'mode-tabs', role: 'tablist', 'aria-label': 'Explorer mode' });
+		for (const mode of EXPLORER_MODES) {
+			const tab = el('button', { type: 'button', role: 'tab', 'aria-selected': 'false', 'data-mode': mode }, MODE_LABELS[mode]);
+			on(tab, 'click', () => dispatch('setExplorerMode', { mode }));
+			this.tabs.set(mode, tab);
+			tablist.append(tab);
+		}
+		this.help = el('p', { class: 'detail help' });
+
+		// Grid.
+		this.grid = {
+			basis: el('select', { 'aria-label': 'Grid axes are' }),
+			a: el('select', { 'aria-label': 'Grid columns vary' }),
+			b: el('select', { 'aria-label': 'Grid rows vary' }),
+			range: el('input', { type: 'number', min: '0.5', max: '3', step: '0.5', 'aria-label': 'Grid range (σ)' }),
+			inPlace: el('input', { type: 'checkbox', 'aria-label': 'Grid skeletons walk in place' }),
+		};
+		options(this.grid.basis, [['dims', 'dimensions'], ['pca', 'principal directions']]);
+		on(this.grid.basis, 'change', () => dispatch('setGrid', { basis: this.grid.basis.value as 'dims' | 'pca' }));
+		const setAxes = () => dispatch('setGrid', { axes: [Number(this.grid.a.value), Number(this.grid.b.value)] });
+		on(this.grid.a, 'change', setAxes);
+		on(this.grid.b, 'change', setAxes);
+		on(this.grid.range, 'change', () => dispatch('setGrid', { range: Number(this.grid.range.value) }));
+		on(this.grid.inPlace, 'change', () => dispatch('setGrid', { inPlace: this.grid.inPlace.checked }));
+		this.sections.set('grid', el('div', { class: 'mode-section' },
+			el('label', { class: 'field' }, 'Axes ', this.grid.basis),
+			el('label', { class: 'field' }, 'Columns ', this.grid.a),
+			el('label', { class: 'field' }, 'Rows ', this.grid.b),
+			el('label', { class: 'field' }, 'Range ± ', this.grid.range, ' σ'),
+			el('label', { class: 'option' }, this.grid.inPlace, ' in place (no root travel)')));
+
+		// Interpolation.
+		this.interp = {
+			a: el('span', { class: 'source-label' }), b: el('span', { class: 'source-label' }),
+			duration: el('input', { type: 'range', min: '1', max: '120', step: '1', 'aria-label': 'Transition (frames)' }),
+			durationOut: el('output', { class: 'value' }),
+			curve: el('select', { 'aria-label': 'Blend curve' }),
+		};
+		options(this.interp.curve, BLEND_CURVES.map((c) => [c, c]));
+		on(this.interp.duration, 'input', () => dispatch('setInterpolation', { duration: Number(this.interp.duration.value) }));
+		on(this.interp.curve, 'change', () => dispatch('setInterpolation', { curve: this.interp.curve.value as BlendCurve }));
+		const endRow = (end: 'a' | 'b') => el('div', { class: 'source-row' },
+			el('strong', {}, end.toUpperCase()), end === 'a' ? this.interp.a : this.interp.b,
+			el('span', { class: 'buttons' },
+				button('Current', `Code ${end.toUpperCase()} := the current code`, () => dispatch('setInterpolationEnd', { end, from: 'current' })),
+				button('Sample', `Code ${end.toUpperCase()} := a new prior sample`, () => dispatch('setInterpolationEnd', { end, from: 'sample' })),
+				button('Clip', `Code ${end.toUpperCase()} := the clip chosen below`, () => {
+					const clip = this.interpPicker.selected();
+					if (clip !== null) dispatch('setInterpolationEnd', { end, from: { clip } });
+				})));
+		this.sections.set('interpolate', el('div', { class: 'mode-section' },
+			endRow('a'), endRow('b'), this.interpPicker.element,
+			el('label', { class: 'field' }, 'Transition ', this.interp.duration, this.interp.durationOut),
+			el('label', { class: 'field' }, 'Curve ', this.interp.curve)));
+
+		this.sections.set('styles', el('div', { class: 'mode-section' }));
+
+		// Style transfer (DASAE).
+		this.transfer = { content: el('span', { class: 'source-label' }), style: el('span', { class: 'source-label' }) };
+		const slot = (which: 'content' | 'style', picker: ClipPicker, label: HTMLElement) => {
+			const file = bvh_input(`Encode a BVH as the ${which} source`, encode(which), signal);
+			const zone = el('div', { class: 'source-slot', 'data-slot': which },
+				el('div', { class: 'source-row' }, el('strong', {}, which === 'content' ? 'Content' : 'Style'), label),
+				picker.element,
+				el('span', { class: 'buttons' },
+					button(`Use as ${which}`, `The chosen atlas clip is the ${which} source`, () => {
+						const clip = picker.selected();
+						if (clip !== null) dispatch('setTransferSource', { slot: which, from: { clip } });
+					}), file.button, file.input));
+			drop_zone(zone, encode(which), signal);
+			return zone;
+		};
+		this.sections.set('transfer', el('div', { class: 'mode-section' },
+			slot('content', this.contentPicker, this.transfer.content), slot('style', this.stylePicker, this.transfer.style)));
+
+		// The current code.
+		this.origin = el('span', { class: 'origin' });
+		const startFile = bvh_input('Encode a BVH as the current code', encode('current'), signal);
+		this.styleSelect = el('select', { 'aria-label': 'Style' });
+		on(this.styleSelect, 'change', () => dispatch('setStyle', { style: Number(this.styleSelect.value) }));
+		this.styleRow = el('label', { class: 'field' }, 'Style ', this.styleSelect);
+		this.frames = el('input', { type: 'number', min: String(MIN_FRAMES), max: String(MAX_FRAMES), step: '10', 'aria-label': 'Sequence length (frames)' });
+		this.seconds = el('output', { class: 'value' });
+		on(this.frames, 'change', () => dispatch('setFrames', { frames: Number(this.frames.value) }));
+		this.basis = el('select', { 'aria-label': 'Sliders move along' });
+		options(this.basis, [['dims', 'latent dimensions'], ['pca', 'principal directions (atlas PCA)']]);
+		on(this.basis, 'change', () => dispatch('setSliderBasis', { basis: this.basis.value as 'dims' | 'pca' }));
+		this.sliders = new LatentSliders(store);
+		this.scatter = new StyleScatter(store);
+		this.styleBlock = el('div', { class: 'style-block' },
+			el('h3', {}, 'Style code'), this.sliders.styleElement, this.scatter.element);
+		const startZone = el('div', { class: 'source-slot', 'data-slot': 'current' },
+			this.startPicker.element,
+			el('span', { class: 'buttons' },
+				button('Use clip', 'Start from the chosen clip\'s code (its central window, from the atlas)', () => {
+					const clip = this.startPicker.selected();
+					if (clip !== null) dispatch('useAtlasClip', { clip });
+				}), startFile.button, startFile.input));
+		drop_zone(startZone, encode('current'), signal);
+		const codeSection = el('section', { class: 'code-section' },
+			el('h3', {}, 'Code'),
+			el('p', { class: 'detail' }, 'From: ', this.origin),
+			el('div', { class: 'buttons' },
+				button('Sample from prior', 'A new code from the model\'s prior (SAE: the Gaussian fitted to training codes)', () => dispatch('sampleCode')),
+				button('Reset', 'Back to the atlas mean code', () => dispatch('resetCode'))),
+			el('p', { class: 'detail' }, 'Start from a real clip (by content and style) or a dropped BVH:'),
+			startZone,
+			this.styleRow,
+			el('label', { class: 'field' }, 'Length ', this.frames, ' frames ', this.seconds),
+			el('label', { class: 'field' }, 'Sliders ', this.basis),
+			this.sliders.element,
+			this.styleBlock);
+
+		// Output.
+		this.exportButton = button('Export BVH', 'Download the motion on screen (the highlighted skeleton) as BVH of the dataset skeleton; ' +
+			'the file name carries the model and the data licence', () => this.exportBvh());
+		this.codeText = el('textarea', { class: 'code-text', rows: '3', spellcheck: 'false', 'aria-label': 'Latent code as text' });
+		const copy = button('Copy code', 'Copy the current code as text, to share or reproduce this motion', () => void this.copyCode());
+		const apply = button('Apply pasted code', 'Decode the code pasted into the box above', () => this.applyCode());
+		this.recognised = el('p', { class: 'recognised', hidden: '' });
+		const outputSection = el('section', { class: 'output-section' },
+			el('h3', {}, 'Output'),
+			el('div', { class: 'buttons' }, this.exportButton),
+			el('p', { class: 'detail' }, 'BVH files name the model and the licence in the file name (Blender and three.js reject comment lines).'),
+			this.codeText,
+			el('div', { class: 'buttons' }, copy, apply),
+			this.recognised);
+
+		this.body = el('div', { class: 'explorer-body' }, tablist, this.help, ...this.sections.values(), codeSection, outputSection);
+		this.element = el('aside', { class: 'panel explorer-panel', 'aria-label': 'Latent explorer', hidden: '' },
+			el('div', { class: 'explorer-head' }, el('h2', {}, 'Latent explorer'), close),
+			el('label', { class: 'field' }, 'Model ', this.modelSelect),
+			this.status, this.notice, this.body,
+			el('p', { class: 'explorer-attribution' },
+				'Models trained on Bandai-Namco-Research-Motiondataset-2 · CC BY-NC 4.0 · non-commercial use only (see About).'));
+		// Mounted on first opening: until then the page has only the Open… file input.
+		this.mount = () => {
+			if (this.element.parentElement === null) parent.append(this.element);
+		};
+
+		this.unsubscribe = store.subscribe((state, previous) => this.update(state, previous));
+		this.update(store.getState(), null);
+	}
+
+	dispose(): void {
+		this.unsubscribe();
+		this.abort.abort();
+		this.sliders.dispose();
+		this.scatter.dispose();
+		this.button.remove();
+		this.element.remove();
+	}
+
+	/** Hidden while another mode (IK) has the viewport. */
+	setSuspended(suspended: boolean): void {
+		this.element.classList.toggle('suspended', suspended);
+	}
+
+	get scatterView(): StyleScatter {
+		return this.scatter;
+	}
+
+	private update(state: AppState, previous: AppState | null): void {
+		const e = state.explorer, p = previous?.explorer ?? null;
+		if (p !== null && e === p) return;
+		this.button.setAttribute('aria-pressed', String(e.active));
+		this.element.hidden = !e.active;
+		if (!e.active) return;
+		this.mount();
+		const model = explorer_model(e);
+
+		if (p === null || e.models !== p.models || e.unavailable !== p.unavailable || e.modelId !== p.modelId) {
+			this.modelSelect.replaceChildren(...e.models.map((m) => {
+				const reason = e.unavailable[m.id];
+				const option = el('option', { value: m.id }, `${model_label(m)} · ${m.id}${reason ? ' (unavailable)' : ''}`);
+				if (reason) option.title = reason;
+				return option;
+			}));
+			this.modelSelect.value = e.modelId ?? '';
+			this.modelSelect.disabled = e.models.length === 0;
+		}
+
+		let status = '';
+		if (e.manifestError !== null) status = `No models: ${e.manifestError}`;
+		else if (model === null) status = e.models.length === 0 ? 'Loading the manifest…' : 'Choose a model.';
+		else if (e.unavailable[model.id]) status = `${model.id} is unavailable: ${e.unavailable[model.id]}`;
+		else if (e.loading) status = `Loading ${model.id}…`;
+		else if (e.atlas !== null) {
+			const kind = model.kind === 'dasae' ? `content ${model.latentDim}-D + style ${model.styleCodeDim}-D` : `${model.latentDim}-D code`;
+			status = `${model_label(model)}: ${kind}, atlas of ${e.atlas.clips.length} clips; prior ${model.prior === 'code_gaussian' ? 'Gaussian fitted to codes' : 'N(0, I)'}.`;
+		}
+		this.status.textContent = status;
+		this.status.classList.toggle('bad', e.manifestError !== null || (model !== null && model.id in e.unavailable));
+		this.notice.hidden = e.notice === null;
+		this.notice.textContent = e.notice ?? '';
+		const ready = model !== null && e.atlas !== null && !e.loading && !(model.id in e.unavailable);
+		this.body.hidden = !ready;
+		if (!ready || model === null || e.atlas === null) return;
+
+		const conditional = takes_style(model.kind), dasae = model.kind === 'dasae';
+		for (const [mode, tab] of this.tabs) {
+			const usable = mode === 'styles' ? conditional || dasae : mode === 'transfer' ? dasae : true;
+			tab.disabled = !usable;
+			tab.title = usable ? MODE_HELP[mode] : mode === 'styles' ? 'Needs a model conditioned on style (CASAE, ASFSAE) or DASAE' : 'Needs a DASAE model';
+			tab.setAttribute('aria-selected', String(mode === e.mode));
+		}
+		for (const [mode, section] of this.sections) section.hidden = mode !== e.mode;
+		this.help.textContent = MODE_HELP[e.mode];
+
+		if (p === null || e.atlas !== p.atlas) {
+			for (const picker of [this.startPicker, this.interpPicker, this.contentPicker, this.stylePicker]) picker.setAtlas(e.atlas);
+			options(this.styleSelect, model.styles.map((s, i) => [String(i), s]));
+		}
+		this.origin.textContent = e.origin;
+		this.styleRow.hidden = !(conditional || dasae);
+		this.styleSelect.value = String(e.style);
+		if (document.activeElement !== this.frames) this.frames.value = String(e.frames);
+		this.seconds.value = `(${(e.frames / model.fps).toFixed(1)} s)`;
+		this.basis.value = e.basis;
+		this.sliders.update(e);
+		this.styleBlock.hidden = !dasae;
+		if (dasae) this.scatter.update(e, model.styles);
+
+		// Grid controls.
+		if (p === null || e.atlas !== p.atlas || e.grid.basis !== p.grid.basis) {
+			const count = e.grid.basis === 'pca' ? e.atlas.pca.count : e.atlas.contentDim;
+			const axes: [string, string][] = Array.from({ length: count }, (_, i) => [String(i), e.grid.basis === 'pca' ? `PC${i + 1}` : `z${i + 1}`]);
+			options(this.grid.a, axes);
+			options(this.grid.b, axes);
+		}
+		this.grid.basis.value = e.grid.basis;
+		this.grid.a.value = String(e.grid.axes[0]);
+		this.grid.b.value = String(e.grid.axes[1]);
+		if (document.activeElement !== this.grid.range) this.grid.range.value = String(e.grid.range);
+		this.grid.inPlace.checked = e.grid.inPlace;
+
+		// Interpolation controls.
+		this.interp.a.textContent = e.interp.a?.label ?? 'current code';
+		this.interp.b.textContent = e.interp.b?.label ?? 'current code';
+		this.interp.duration.max = String(e.frames);
+		this.interp.duration.value = String(Math.min(e.interp.duration, e.frames));
+		this.interp.durationOut.value = `${Math.min(e.interp.duration, e.frames)} frames`;
+		this.interp.curve.value = e.interp.curve;
+
+		this.transfer.content.textContent = e.transfer.content?.label ?? 'current code';
+		this.transfer.style.textContent = e.transfer.style?.label ?? 'current style code';
+
+		// Output.
+		this.exportButton.disabled = e.scene === null;
+		const text = e.code === null ? '' : format_code({
+			model: model.id, frames: e.frames, latent: e.code, style: conditional ? model.styles[e.style] : null, styleCode: dasae ? e.styleCode : null,
+		});
+		if (text !== this.codeShown && document.activeElement !== this.codeText) {
+			this.codeText.value = text;
+			this.codeShown = text;
+		}
+		this.recognised.hidden = e.classifier === null || e.recognised === null;
+		if (e.recognised !== null) {
+			this.recognised.textContent = `Style classifier recognises: ${e.recognised.style} (${(100 * e.recognised.probability).toFixed(0)} %)`;
+		}
+	}
+
+	/** The current code as text (what the box shows). */
+	codeAsText(): string {
+		return this.codeShown;
+	}
+
+	private async copyCode(): Promise<void> {
+		this.codeText.value = this.codeShown;
+		this.codeText.select();
+		try {
+			await navigator.clipboard.writeText(this.codeShown);
+			this.store.dispatch('explorerNotice', { message: null });
+		} catch {
+			// No clipboard permission: the text is selected in the box for Ctrl+C.
+		}
+	}
+
+	applyCode(text = this.codeText.value): void {
+		try {
+			this.store.dispatch('applyCode', { shared: parse_code(text) });
+		} catch (error) {
+			this.store.dispatch('explorerNotice', { message: (error as Error).message });
+		}
+		this.codeText.blur();
+	}
+
+	/** BVH text of the main view and its file name, or null when nothing is decoded. */
+	exportText(): { text: string; name: string } | null {
+		const state = this.store.getState(), e = state.explorer, model = explorer_model(e);
+		if (e.scene === null || state.dataset === null || model === null) return null;
+		const view = e.scene.views[e.scene.main];
+		const tag = takes_style(model.kind) ? model.styles[e.style] : e.mode === 'transfer' ? 'transfer' : e.mode === 'interpolate' ? 'interpolation' : null;
+		return { text: clip_bvh(state.dataset, view.clip), name: export_file_name(model.id, tag) };
+	}
+
+	private exportBvh(): void {
+		const out = this.exportText();
+		if (out === null) return;
+		const url = URL.createObjectURL(new Blob([out.text], { type: 'text/plain' }));
+		const link = el('a', { href: url, download: out.name });
+		document.body.append(link);
+		link.click();
+		link.remove();
+		setTimeout(() => URL.revokeObjectURL(url), 1000);
+	}
+}
