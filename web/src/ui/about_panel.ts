@@ -36,7 +36,8 @@ export class AboutPanel {
 			el('h2', {}, 'Motion Lab'),
 			el('p', {}, 'Tools for the statistical motion-synthesis models of Qi Wang\'s thesis ',
 				el('em', {}, 'Statistical Models for Human Motion Synthesis'), ' (École Centrale Marseille, 2018): ' +
-				'a skeleton viewer today; latent-space exploration, style transfer and learned-prior IK as they land.'),
+				'a BVH viewer, a latent-space explorer for sequence autoencoders trained on real motion capture ' +
+				'(sliders, grids, interpolation, style conditioning and transfer), and IK with a learned pose prior.'),
 			el('h3', {}, 'Controls'),
 			el('dl', {}, ...CONTROLS.flatMap(([keys, what]) => [el('dt', {}, keys), el('dd', {}, what)])),
 			el('h3', {}, 'Data'),
