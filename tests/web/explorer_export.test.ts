@@ -5,7 +5,8 @@
  */
 import { BVHLoader } from 'three/addons/loaders/BVHLoader.js';
 import { afterEach, describe, expect, it, vi } from 'vitest';
-import { normals, rng } from '../../web/src/model/latent';
+import { rng } from '../../web/src/math/random';
+import { normals } from '../../web/src/model/latent';
 import { parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
 import { clip_from_bvh, clip_from_poses } from '../../web/src/skeleton/clip';
 import { clip_bvh, export_file_name } from '../../web/src/ui/explorer/export';

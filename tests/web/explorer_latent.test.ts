@@ -3,8 +3,9 @@ import { describe, expect, it } from 'vitest';
 import { FieldError } from '../../web/src/fields';
 import { float32_text, format_code, parse_code } from '../../web/src/model/code_text';
 import {
-	blend_weights, grid_codes, mean_code, normals, one_hot, pca_coords, repeat, rng, sample_prior, stack, trajectory, with_pca_coord,
+	blend_weights, grid_codes, mean_code, normals, one_hot, pca_coords, repeat, sample_prior, stack, trajectory, with_pca_coord,
 } from '../../web/src/model/latent';
+import { rng } from '../../web/src/math/random';
 import { resample_local } from '../../web/src/model/resample';
 import { parse_bvh } from '../../web/src/skeleton/bvh';
 import { bvh_to_local, forward_kinematics } from '../../web/src/skeleton/fk';

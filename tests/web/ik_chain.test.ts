@@ -5,7 +5,8 @@ import {
 } from '../../web/src/ik/chain';
 import { forward_kinematics } from '../../web/src/skeleton/fk';
 import { decode } from '../../web/src/skeleton/pose';
-import { chain, dataset, gauss, random_rotation, rng } from './ik_setup';
+import { chain, dataset, gauss, random_rotation } from './ik_setup';
+import { rng } from '../../web/src/math/random';
 import { readJson } from './fixtures';
 
 const { spec } = dataset;

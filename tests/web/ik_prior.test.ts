@@ -3,7 +3,8 @@ import { describe, expect, it } from 'vitest';
 import { chain_fk, chain_state, effector_positions } from '../../web/src/ik/chain';
 import { cholesky_factor } from '../../web/src/ik/linalg';
 import { read_ik_prior } from '../../web/src/ik/prior';
-import { chain, cluster_factors, gauss, load_prior, rng, sample_pose } from './ik_setup';
+import { chain, cluster_factors, gauss, load_prior, sample_pose } from './ik_setup';
+import { rng } from '../../web/src/math/random';
 import { readJson, repo } from './fixtures';
 
 interface GoldenCase {

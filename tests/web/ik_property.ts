@@ -10,7 +10,8 @@ import { GPSolver } from '../../web/src/ik/gp';
 import { JDLSSolver } from '../../web/src/ik/jdls';
 import { MGIKSolver } from '../../web/src/ik/mgik';
 import type { IKSolver } from '../../web/src/ik/solver';
-import { chain, cluster_factors, gauss, load_prior, random_rotation, rng, sample_pose } from './ik_setup';
+import { chain, cluster_factors, gauss, load_prior, random_rotation, sample_pose } from './ik_setup';
+import { rng } from '../../web/src/math/random';
 
 export interface PropertyReport {
 	runs: number;

@@ -6,6 +6,7 @@ import { cholesky_factor } from '../../web/src/ik/linalg';
 import { GPPrior, read_ik_prior } from '../../web/src/ik/prior';
 import { datasetSkeleton, readJson, repo } from './fixtures';
 
+
 export const dataset = datasetSkeleton();
 export const chain: IKChain = ik_chain(dataset.spec, dataset.effectors);
 
@@ -14,18 +15,6 @@ export function load_prior(id: string): GPPrior {
 	const bytes = readFileSync(repo(`public/ik/${header.file}`));
 	const bin = bytes.buffer.slice(bytes.byteOffset, bytes.byteOffset + bytes.byteLength);
 	return new GPPrior(read_ik_prior(header, bin, `public/ik/${id}.json`));
-}
-
-/** A seeded generator (mulberry32) so failures reproduce. */
-export function rng(seed: number): () => number {
-	let a = seed >>> 0;
-	return () => {
-		a = (a + 0x6d2b79f5) >>> 0;
-		let t = a;
-		t = Math.imul(t ^ (t >>> 15), t | 1);
-		t ^= t + Math.imul(t ^ (t >>> 7), t | 61);
-		return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
-	};
 }
 
 export function gauss(random: () => number): number {

@@ -6,7 +6,8 @@ import { GPSolver } from '../../web/src/ik/gp';
 import { JDLSSolver } from '../../web/src/ik/jdls';
 import { MGIKSolver } from '../../web/src/ik/mgik';
 import { IKInputError, type IKSolver, solve_pose } from '../../web/src/ik/solver';
-import { chain, cluster_factors, dataset, gauss, load_prior, mean_theta, random_rotation, rng, sample_pose } from './ik_setup';
+import { chain, cluster_factors, dataset, gauss, load_prior, mean_theta, random_rotation, sample_pose } from './ik_setup';
+import { rng } from '../../web/src/math/random';
 import { property_check } from './ik_property';
 
 const p10 = load_prior('gp-10'), p100 = load_prior('gp-100');

@@ -3,18 +3,9 @@ import {
 	type EulerOrder, quat_exp, quat_from_euler, quat_from_yaw, quat_inv, quat_log, quat_mul, quat_normalize,
 	quat_rotate, quat_to_euler, quat_to_matrix,
 } from '../../web/src/math/quat';
+import { rng as random } from '../../web/src/math/random';
 
 const ORDERS: EulerOrder[] = ['XYZ', 'XZY', 'YXZ', 'YZX', 'ZXY', 'ZYX'];
-
-/** A small seeded generator (mulberry32), so failures reproduce. */
-function random(seed: number): () => number {
-	return () => {
-		seed = (seed + 0x6d2b79f5) | 0;
-		let t = Math.imul(seed ^ (seed >>> 15), 1 | seed);
-		t = (t + Math.imul(t ^ (t >>> 7), 61 | t)) ^ t;
-		return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
-	};
-}
 
 function gaussian(rand: () => number): number {
 	return Math.sqrt(-2 * Math.log(1 - rand())) * Math.cos(2 * Math.PI * rand());

@@ -6,20 +6,9 @@
  * Codes are Float32Array (what the decoder consumes): content [Z], DASAE style code [k].
  * Decoder inputs are row-major [B, T, C] flattened.
  */
+import { rng } from '../math/random';
 import type { Atlas } from './atlas';
 import type { ModelInfo } from './onnx_models';
-
-/** A small seeded generator (mulberry32), so a sample is reproducible from its seed. */
-export function rng(seed: number): () => number {
-	let a = seed >>> 0;
-	return () => {
-		a = (a + 0x6d2b79f5) >>> 0;
-		let t = a;
-		t = Math.imul(t ^ (t >>> 15), t | 1);
-		t ^= t + Math.imul(t ^ (t >>> 7), t | 61);
-		return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
-	};
-}
 
 /** Standard normal draws (Box–Muller). */
 export function normals(random: () => number, count: number): Float64Array {
