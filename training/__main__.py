@@ -39,7 +39,8 @@ def cmd_fixtures(args: argparse.Namespace) -> None:
 def _config_from_args(args: argparse.Namespace):
     from .config import TrainConfig
     overrides = {"kind": args.model, "style_code_dim": args.style_dim, "epochs": args.epochs,
-                 "time_budget_minutes": args.minutes, "threads": args.threads, "seed": args.seed}
+                 "time_budget_minutes": args.minutes, "threads": args.threads, "seed": args.seed,
+                 "name": args.name, "loss_weights": args.loss_weights}
     if args.delta is not None:
         overrides["delta"] = args.delta
     overrides = {k: v for k, v in overrides.items() if v is not None}
@@ -124,7 +125,7 @@ def cmd_export(args: argparse.Namespace) -> None:
         print("exported style-classifier")
 
 
-def main(argv: list[str] | None = None) -> None:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m training", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
 
@@ -156,6 +157,9 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--minutes", type=float, help="training time budget (default 30)")
     p.add_argument("--threads", type=int)
     p.add_argument("--seed", type=int)
+    p.add_argument("--loss-weights", type=float, nargs=4, metavar=("REC", "D_A", "D_S", "D_C"),
+                   help="loss weights in table 8.7's order (default: table 8.7's for the model)")
+    p.add_argument("--name", help="run folder name (default: derived from the model)")
     p.set_defaults(run=cmd_train)
 
     p = commands.add_parser("train-all", help="train (or resume) every shipped model in turn")
@@ -197,8 +201,11 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--sanity", default="docs/results/generative-sanity.json", help="metrics and the best DASAE")
     p.add_argument("--dasae", help="DASAE run to ship (default: best restyle accuracy in the sanity report)")
     p.set_defaults(run=cmd_export)
+    return parser
 
-    args = parser.parse_args(argv)
+
+def main(argv: list[str] | None = None) -> None:
+    args = build_parser().parse_args(argv)
     try:
         args.run(args)
     except (ValueError, FileNotFoundError) as error:  # ConfigError, CacheError, CheckpointError, BvhError

@@ -150,3 +150,14 @@ def test_bad_checkpoints_and_configs_fail_with_a_reason(tiny_cache, tmp_path):
     result = subprocess.run([sys.executable, "-m", "training", "train", "--model", "vae", "--data", str(tiny_cache)],
                             cwd=REPO, capture_output=True, text=True)
     assert result.returncode == 2 and "unknown model 'vae'" in result.stderr
+
+
+def test_train_command_line_overrides_reach_the_recorded_config():
+    from training.__main__ import _config_from_args, build_parser
+    args = build_parser().parse_args(["train", "--model", "asae", "--data", "cache", "--loss-weights", "1", "5e-4", "0", "0",
+                                      "--name", "asae-weak", "--minutes", "3"])
+    config = _config_from_args(args)
+    assert config.loss_weights == (1.0, 5e-4, 0.0, 0.0) and config.name == "asae-weak"
+    assert config.time_budget_minutes == 3.0 and config.delta
+    default = _config_from_args(build_parser().parse_args(["train", "--model", "dasae", "--data", "cache"]))
+    assert default.loss_weights == (1.0, 1e-3, 5e-4, 1e-2) and default.name == "dasae-d3-delta"
