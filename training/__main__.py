@@ -40,9 +40,7 @@ def _config_from_args(args: argparse.Namespace):
     from .config import TrainConfig
     overrides = {"kind": args.model, "style_code_dim": args.style_dim, "epochs": args.epochs,
                  "time_budget_minutes": args.minutes, "threads": args.threads, "seed": args.seed,
-                 "name": args.name, "loss_weights": args.loss_weights}
-    if args.delta is not None:
-        overrides["delta"] = args.delta
+                 "name": args.name, "loss_weights": args.loss_weights, "delta": args.delta}
     overrides = {k: v for k, v in overrides.items() if v is not None}
     if args.config:
         return TrainConfig.from_file(Path(args.config), **overrides)
