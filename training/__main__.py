@@ -40,7 +40,8 @@ def _config_from_args(args: argparse.Namespace):
     from .config import TrainConfig
     overrides = {"kind": args.model, "style_code_dim": args.style_dim, "epochs": args.epochs,
                  "time_budget_minutes": args.minutes, "threads": args.threads, "seed": args.seed,
-                 "name": args.name, "loss_weights": args.loss_weights, "delta": args.delta}
+                 "name": args.name, "loss_weights": args.loss_weights, "delta": args.delta,
+                 "standardize_code": args.standardize_code}
     overrides = {k: v for k, v in overrides.items() if v is not None}
     if args.config:
         return TrainConfig.from_file(Path(args.config), **overrides)
@@ -157,6 +158,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int)
     p.add_argument("--loss-weights", type=float, nargs=4, metavar=("REC", "D_A", "D_S", "D_C"),
                    help="loss weights in table 8.7's order (default: table 8.7's for the model)")
+    p.add_argument("--standardize-code", dest="standardize_code", action="store_true", default=None,
+                   help="BatchNorm on the content code (default for the adversarial models)")
+    p.add_argument("--no-standardize-code", dest="standardize_code", action="store_false",
+                   help="the content code as table 8.5 has it (default for SAE)")
     p.add_argument("--name", help="run folder name (default: derived from the model)")
     p.set_defaults(run=cmd_train)
 

@@ -38,6 +38,9 @@ class TrainConfig:
     lr_discriminator: float = 1e-3  # Adam, table 8.7
     loss_weights: tuple[float, float, float, float] | None = None  # None: THESIS_LOSS_WEIGHTS[kind]
     delta_weight: float = 1.0
+    # BatchNorm (no affine) on the content code, see models.SequenceEncoder; None: on for the
+    # models with a prior discriminator, off for SAE.
+    standardize_code: bool | None = None
     epochs: int = 40
     time_budget_minutes: float = 30.0  # stop (and keep the best checkpoint) when spent
     grad_clip: float = 25.0
@@ -51,6 +54,8 @@ class TrainConfig:
         self.encoder_sizes = tuple(self.encoder_sizes)
         self.decoder_sizes = tuple(self.decoder_sizes)
         self.discriminator_sizes = tuple(self.discriminator_sizes)
+        if self.standardize_code is None:
+            self.standardize_code = self.kind != "sae"
         if self.loss_weights is None:
             self.loss_weights = THESIS_LOSS_WEIGHTS[self.kind]
         self.loss_weights = tuple(float(w) for w in self.loss_weights)

@@ -42,16 +42,27 @@ def run_stack(layers: nn.ModuleList, x: torch.Tensor) -> torch.Tensor:
 
 class SequenceEncoder(nn.Module):
     """Table 8.5 layers 1-4: LSTM 100 → LSTM 100 → LSTM 50 (final state) → Dense (codes).
-    `code_sizes` splits the final Dense into several codes (DASAE: content and style)."""
+    `code_sizes` splits the final Dense into several codes (DASAE: content and style).
 
-    def __init__(self, input_size: int, sizes: tuple[int, ...], code_sizes: tuple[int, ...]):
+    `standardize_content` adds a BatchNorm without affine parameters on the first code, so
+    the content code has zero mean and unit variance per dimension by construction. D_a then
+    only has the shape of the N(0, I) prior left to enforce (eq. 6.1), not its first two
+    moments, and fights reconstruction far less. It is an invertible per-dimension affine map
+    at inference (running statistics), so no information is lost; not in table 8.5."""
+
+    def __init__(self, input_size: int, sizes: tuple[int, ...], code_sizes: tuple[int, ...],
+                 standardize_content: bool = False):
         super().__init__()
         self.layers = lstm_stack(input_size, sizes)
         self.heads = nn.ModuleList(nn.Linear(sizes[-1], n) for n in code_sizes)
+        self.content_norm = nn.BatchNorm1d(code_sizes[0], affine=False) if standardize_content else None
 
     def forward(self, x: torch.Tensor) -> list[torch.Tensor]:
         h = run_stack(self.layers, x)[:, -1]  # [B, T, H] -> [B, H], the state after the last frame
-        return [head(h) for head in self.heads]  # each [B, code size]
+        codes = [head(h) for head in self.heads]  # each [B, code size]
+        if self.content_norm is not None:
+            codes[0] = self.content_norm(codes[0])
+        return codes
 
 
 class SequenceDecoder(nn.Module):
@@ -108,7 +119,7 @@ class Autoencoder(nn.Module):
         self.norm = Normalizer(mean, std)
         encoder_in = pose_dim + (num_styles if config.conditional_encoder else 0)
         code_sizes = (config.latent_dim, config.style_code_dim) if config.kind == "dasae" else (config.latent_dim,)
-        self.encoder = SequenceEncoder(encoder_in, config.encoder_sizes, code_sizes)
+        self.encoder = SequenceEncoder(encoder_in, config.encoder_sizes, code_sizes, config.standardize_code)
         cond = num_styles if config.conditional_decoder else config.style_code_dim if config.kind == "dasae" else 0
         self.cond_dim = cond
         self.decoder = SequenceDecoder(config.latent_dim + cond, config.decoder_sizes, pose_dim)

@@ -80,11 +80,45 @@ def test_training_resumes_from_its_checkpoint(tiny_cache, tmp_path):
     assert "resumed asae-delta at epoch 1" in (run / "train.log").read_text()
 
 
-@pytest.mark.parametrize("kind", ["sae", "casae", "asfsae", "dasae"])
+def test_standardized_content_code_has_the_priors_first_two_moments(tiny_cache):
+    cache = load_cache(tiny_cache)
+    windows = WindowSet.from_cache(cache, "train")
+    ids, offsets = windows.starts(31, 10)
+    pose, _, style, _ = windows.gather(ids[:64], offsets[:64], 31)
+    one_hot = torch.nn.functional.one_hot(style, len(cache.meta["styles"])).float()
+    for kind in ("asae", "dasae"):
+        ae = build_model(TrainConfig(kind=kind, **TINY), cache.meta).ae
+        with torch.no_grad():  # an untrained encoder's codes barely vary, and BatchNorm's eps would show
+            ae.encoder.heads[0].weight.mul_(100.0)
+        content = ae.encode(pose, one_hot)[0]  # train mode: batch statistics
+        assert torch.allclose(content.mean(0), torch.zeros(8), atol=1e-4)
+        assert torch.allclose(content.var(0, unbiased=False), torch.ones(8), atol=1e-3)
+    assert build_model(TrainConfig(kind="sae", **TINY), cache.meta).ae.encoder.content_norm is None
+    plain = build_model(TrainConfig(kind="asae", standardize_code=False, **TINY), cache.meta).ae
+    assert plain.encoder.content_norm is None
+
+
+def test_checkpoints_from_before_code_standardization_load_as_plain(tiny_cache, tmp_path):
+    cache = load_cache(tiny_cache)
+    config = TrainConfig(kind="asae", standardize_code=False, **TINY)
+    saved = {"config": {k: v for k, v in config.to_dict().items() if k != "standardize_code"},
+             "model": build_model(config, cache.meta).state_dict()}
+    save_checkpoint(tmp_path / "old-field.pt", saved)
+    loaded = load_checkpoint(tmp_path / "old-field.pt")
+    assert loaded["config"].standardize_code is False
+    build_model(loaded["config"], cache.meta).load_state_dict(loaded["model"])
+
+
+@pytest.mark.parametrize("kind", ["sae", "asae", "casae", "asfsae", "dasae"])
 def test_onnx_matches_torch(tiny_cache, tmp_path, kind):
     cache = load_cache(tiny_cache)
     config = TrainConfig(kind=kind, **TINY)
     model = build_model(config, cache.meta)
+    norm = model.ae.encoder.content_norm
+    if norm is not None:  # running statistics other than the identity, as after training
+        generator = torch.Generator().manual_seed(1)
+        norm.running_mean.copy_(torch.randn(8, generator=generator))
+        norm.running_var.copy_(torch.rand(8, generator=generator) + 0.5)
     model.eval()
     save_checkpoint(tmp_path / "best.pt", {"config": config.to_dict(), "model": model.state_dict(), "epoch": 0,
                                            "elapsed": 0.0, "best_val": 0.0})
@@ -158,6 +192,9 @@ def test_train_command_line_overrides_reach_the_recorded_config():
                                       "--name", "asae-weak", "--minutes", "3"])
     config = _config_from_args(args)
     assert config.loss_weights == (1.0, 5e-4, 0.0, 0.0) and config.name == "asae-weak"
-    assert config.time_budget_minutes == 3.0 and config.delta
+    assert config.time_budget_minutes == 3.0 and config.delta and config.standardize_code
+    plain = _config_from_args(build_parser().parse_args(["train", "--model", "asae", "--data", "cache",
+                                                         "--no-standardize-code"]))
+    assert plain.standardize_code is False
     default = _config_from_args(build_parser().parse_args(["train", "--model", "dasae", "--data", "cache"]))
     assert default.loss_weights == (1.0, 1e-3, 5e-4, 1e-2) and default.name == "dasae-d3-delta"
