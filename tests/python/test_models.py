@@ -19,7 +19,7 @@ from training.export import decoder_example, export_model, io_names
 from training.fixtures import synthetic_motion
 from training.bvh import write_bvh
 from training.pose import local_to_bvh
-from training.train import build_model, make_optimizers, train, train_step
+from training.train import build_model, make_optimizers, train, train_step, train_step_two_passes
 from training.windows import WindowSet
 
 TINY = dict(latent_dim=8, encoder_sizes=(16, 16, 8), decoder_sizes=(16, 16), discriminator_sizes=(16, 8),
@@ -67,6 +67,27 @@ def test_loss_decreases_on_a_tiny_real_subset(tiny_cache, kind):
     for _ in range(40):
         last = train_step(model, model, optimizers, config, pose, mask, style)["rec"]
     assert last < 0.8 * first, (first, last)
+
+
+@pytest.mark.parametrize("kind", ["asae", "asfsae", "dasae"])
+def test_shared_encoder_pass_trains_like_two_passes(tiny_cache, kind):
+    cache = load_cache(tiny_cache)
+    config = TrainConfig(kind=kind, **TINY)
+    windows = WindowSet.from_cache(cache, "train")
+    ids, offsets = windows.starts(config.window, config.stride)
+    pose, mask, style, _ = windows.gather(ids[:32], offsets[:32], config.window)
+    trained = []
+    for step in (train_step, train_step_two_passes):
+        torch.manual_seed(0)
+        model = build_model(config, cache.meta)
+        optimizers = make_optimizers(model, config)
+        for k in range(3):
+            torch.manual_seed(100 + k)  # the same N(0, I) draws for D_a in both
+            step(model, model, optimizers, config, pose, mask, style)
+        trained.append(dict(model.named_parameters()))
+    shared, two = trained
+    for name in shared:
+        assert torch.allclose(shared[name], two[name], atol=1e-6), name
 
 
 def test_training_resumes_from_its_checkpoint(tiny_cache, tmp_path):
