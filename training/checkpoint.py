@@ -37,7 +37,8 @@ def load_checkpoint(path: Path) -> dict:
         raise CheckpointError(f"{path}: checkpoint version {state.get('version')!r}, this code reads version "
                               f"{CHECKPOINT_VERSION}")
     try:
-        state["config"].setdefault("standardize_code", False)  # written before the field existed
+        state["config"].setdefault("standardize_code", False)  # written before these fields existed
+        state["config"].setdefault("init", "torch")
         state["config"] = TrainConfig.from_dict(state["config"], f"{path} config")
     except (KeyError, TypeError) as error:
         raise CheckpointError(f"{path}: checkpoint has no valid config ({error})") from None

@@ -41,6 +41,7 @@ class TrainConfig:
     # BatchNorm (no affine) on the content code, see models.SequenceEncoder; None: on for the
     # models with a prior discriminator, off for SAE.
     standardize_code: bool | None = None
+    init: str = "keras"  # weight initialisation: "keras" (the thesis's, see models.keras_init_) or "torch"
     epochs: int = 40
     time_budget_minutes: float = 30.0  # stop (and keep the best checkpoint) when spent
     grad_clip: float = 25.0
@@ -54,6 +55,8 @@ class TrainConfig:
         self.encoder_sizes = tuple(self.encoder_sizes)
         self.decoder_sizes = tuple(self.decoder_sizes)
         self.discriminator_sizes = tuple(self.discriminator_sizes)
+        if self.init not in ("keras", "torch"):
+            raise ConfigError(f"unknown init {self.init!r}; expected 'keras' or 'torch'")
         if self.standardize_code is None:
             self.standardize_code = self.kind != "sae"
         if self.loss_weights is None:

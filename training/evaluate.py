@@ -25,6 +25,7 @@ from .windows import WindowSet
 
 SAMPLE_FRAMES = 120  # 4 s: longer than the 1.7 s training window, as generation length is free
 SAMPLES = 1000
+RECONSTRUCTION_TOLERANCE = 1.15  # the bar for an adversarial model: within 15 % of SAE's rad/joint
 
 
 @dataclass
@@ -252,7 +253,9 @@ def sanity_report(cache: Cache, runs: Path, out: Path, commit: str) -> dict:
     for name, r in results["models"].items():
         r["rad_vs_sae"] = r["rad_per_joint"] / sae["rad_per_joint"] if sae else None
     dasae = {n: r for n, r in results["models"].items() if r["kind"] == "dasae" and r["restyle_accuracy"] is not None}
-    results["best_dasae"] = max(dasae, key=lambda n: dasae[n]["restyle_accuracy"]) if dasae else None
+    faithful = {n: r for n, r in dasae.items() if r["rad_vs_sae"] is not None and r["rad_vs_sae"] <= RECONSTRUCTION_TOLERANCE}
+    candidates = faithful or dasae  # transfer best among those that also reconstruct well, if any do
+    results["best_dasae"] = max(candidates, key=lambda n: candidates[n]["restyle_accuracy"]) if candidates else None
     (out / "generative-sanity.json").write_text(json.dumps(results, indent=1))
     (out / "generative-sanity.md").write_text(render_markdown(results))
     return results
@@ -278,7 +281,8 @@ def render_markdown(r: dict) -> str:
               "- *restyle acc.*: the style classifier's recognition of the target style in restyled validation windows "
               "(DASAE: style code of a window of another style; CASAE/ASFSAE: another style label).",
               f"- style classifier on real validation windows: {'—' if acc is None else f'{100 * acc:.1f} %'}; "
-              f"best DASAE by restyle accuracy: {r['best_dasae']}.", "",
+              f"best DASAE by restyle accuracy (among those within {RECONSTRUCTION_TOLERANCE:.2f}× SAE's "
+              f"reconstruction error, if any): {r['best_dasae']}.", "",
               "![samples](samples-contact-sheet.png)", ""]
     for name, m in r["models"].items():
         if m["kind"] == "dasae":

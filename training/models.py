@@ -26,6 +26,30 @@ class Normalizer(nn.Module):
         return x * self.std + self.mean
 
 
+def keras_init_(module: nn.Module) -> None:
+    """The initialisation of Keras, with which the thesis's models were built (§8.1, ref. [22]):
+    Glorot-uniform input weights, orthogonal recurrent weights, zero biases except a forget-gate
+    bias of 1 (Keras's unit_forget_bias), Glorot-uniform Dense weights. PyTorch's default
+    (uniform ±1/√H everywhere) leaves the LSTM decoder on a long plateau where it outputs a
+    window's mean pose before it learns to move."""
+    for m in module.modules():
+        if isinstance(m, nn.LSTM):
+            for name, p in m.named_parameters():
+                if name.startswith("weight_ih"):
+                    for gate in p.data.chunk(4, 0):  # PyTorch gate order: input, forget, cell, output
+                        nn.init.xavier_uniform_(gate)
+                elif name.startswith("weight_hh"):
+                    for gate in p.data.chunk(4, 0):
+                        nn.init.orthogonal_(gate)
+                else:
+                    nn.init.zeros_(p)
+                    if name.startswith("bias_ih"):
+                        p.data[m.hidden_size:2 * m.hidden_size] = 1.0
+        elif isinstance(m, nn.Linear):
+            nn.init.xavier_uniform_(m.weight)
+            nn.init.zeros_(m.bias)
+
+
 def lstm_stack(input_size: int, sizes: tuple[int, ...]) -> nn.ModuleList:
     layers = []
     for size in sizes:
@@ -123,6 +147,8 @@ class Autoencoder(nn.Module):
         cond = num_styles if config.conditional_decoder else config.style_code_dim if config.kind == "dasae" else 0
         self.cond_dim = cond
         self.decoder = SequenceDecoder(config.latent_dim + cond, config.decoder_sizes, pose_dim)
+        if config.init == "keras":
+            keras_init_(self)
 
     def encode(self, pose: torch.Tensor, style: torch.Tensor | None = None) -> list[torch.Tensor]:
         x = self.norm.normalize(pose)
@@ -148,6 +174,8 @@ class Discriminators(nn.Module):
         self.prior = mlp(config.latent_dim, sizes, 1) if config.kind != "sae" else None
         self.style_from_content = mlp(config.latent_dim, sizes, num_styles) if config.kind in ("asfsae", "dasae") else None
         self.style_from_code = mlp(config.style_code_dim, sizes, num_styles) if config.kind == "dasae" else None
+        if config.init == "keras":
+            keras_init_(self)
 
 
 class StyleClassifier(nn.Module):

@@ -119,14 +119,28 @@ def test_standardized_content_code_has_the_priors_first_two_moments(tiny_cache):
     assert plain.encoder.content_norm is None
 
 
+def test_keras_initialisation_opens_the_forget_gates(tiny_cache):
+    cache = load_cache(tiny_cache)
+    ae = build_model(TrainConfig(kind="dasae", **TINY), cache.meta).ae
+    for lstm in list(ae.encoder.layers) + list(ae.decoder.layers):
+        h = lstm.hidden_size
+        assert torch.equal(lstm.bias_ih_l0[h:2 * h], torch.ones(h)) and not lstm.bias_hh_l0.any()
+        recurrent = lstm.weight_hh_l0[:h]  # [H, H]: one gate's recurrent matrix, orthogonal
+        assert torch.allclose(recurrent @ recurrent.T, torch.eye(h), atol=1e-5)
+    torch_init = build_model(TrainConfig(kind="dasae", init="torch", **TINY), cache.meta).ae
+    assert torch_init.decoder.layers[0].bias_hh_l0.any()
+    with pytest.raises(ConfigError, match="unknown init 'xavier'"):
+        TrainConfig(kind="asae", init="xavier")
+
+
 def test_checkpoints_from_before_code_standardization_load_as_plain(tiny_cache, tmp_path):
     cache = load_cache(tiny_cache)
-    config = TrainConfig(kind="asae", standardize_code=False, **TINY)
-    saved = {"config": {k: v for k, v in config.to_dict().items() if k != "standardize_code"},
+    config = TrainConfig(kind="asae", standardize_code=False, init="torch", **TINY)
+    saved = {"config": {k: v for k, v in config.to_dict().items() if k not in ("standardize_code", "init")},
              "model": build_model(config, cache.meta).state_dict()}
     save_checkpoint(tmp_path / "old-field.pt", saved)
     loaded = load_checkpoint(tmp_path / "old-field.pt")
-    assert loaded["config"].standardize_code is False
+    assert loaded["config"].standardize_code is False and loaded["config"].init == "torch"
     build_model(loaded["config"], cache.meta).load_state_dict(loaded["model"])
 
 
