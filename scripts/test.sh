@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every test of both languages: pytest, vitest, then the browser end-to-end tests.
+# Every test of both languages: pytest, the TypeScript type check, vitest, then the browser end-to-end tests.
 # Builds the Python environment (.venv from training/requirements.txt) when it is missing
 # or older than the requirements, so a fresh clone needs nothing but `npm install`.
 set -euo pipefail
@@ -16,6 +16,8 @@ fi
 
 echo "== pytest"
 .venv/bin/python -m pytest -q tests/python
+echo "== typecheck (web/src, tests/web, bench)"
+npm run --silent typecheck
 echo "== vitest"
 npm run --silent test:web
 echo "== end-to-end (headless Chromium)"

@@ -2,42 +2,60 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
-import time
 from pathlib import Path
+
+from .errors import MotionLabError
 
 DEFAULT_DATA = "../shared/datasets/bandai-namco-motion-2.tar.xz"
 
 
 def cmd_prepare(args: argparse.Namespace) -> None:
-    from .dataset import SplitConfig, format_report, prepare
-    start = time.time()
-    report = prepare(Path(args.data), Path(args.out), SplitConfig(seed=args.seed))
-    import json
-    meta = json.loads((Path(args.out) / "meta.json").read_text())
-    print(format_report(report, meta["contents"], meta["styles"]))
-    print(f"wrote {args.out} in {time.time() - start:.1f} s")
+    from .data.dataset import SplitConfig, format_report, prepare, report_document
+    data, out = Path(args.data), Path(args.out)
+    report = prepare(data, out, SplitConfig(seed=args.seed))
+    doc = report_document(report, data.name)
+    print(format_report(doc))
+    if args.report:
+        path = Path(args.report)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(doc, indent=1) + "\n")
+        print(f"wrote {path}")
+    print(f"wrote {out} in {report.seconds:.1f} s (split hash {report.split_hash})")
 
 
 def cmd_publish_skeleton(args: argparse.Namespace) -> None:
-    from .dataset import load_cache
-    from .publish import publish_skeleton
+    from .data.dataset import load_cache
+    from .export.publish import publish_skeleton
     written = publish_skeleton(load_cache(Path(args.data)), Path(args.public))
     for path in written:
         print(f"wrote {path}")
 
 
 def cmd_fixtures(args: argparse.Namespace) -> None:
-    from .dataset import load_cache
-    from .fixtures import write_fk_golden, write_synthetic_bvh
+    from .data.dataset import load_cache
+    from .export.fixtures import write_fk_golden, write_synthetic_bvh
     cache = load_cache(Path(args.data))
     out = Path(args.out)
     print(f"wrote {write_fk_golden(cache, out / 'fk_golden.json')}")
     print(f"wrote {write_synthetic_bvh(cache.spec.skeleton, out / 'synthetic.bvh')}")
 
 
+def cmd_model_fixtures(args: argparse.Namespace) -> None:
+    from .export.model_fixtures import write_model_fixture, write_random_golden
+    from .models.checkpoint import load_checkpoint, model_from_checkpoint
+    from .models.shipped import exported_ids
+    out = Path(args.out)
+    for model_id in exported_ids(args.dasae):
+        saved = load_checkpoint(Path(args.checkpoints) / model_id / "weights.pt")
+        path = write_model_fixture(model_from_checkpoint(saved).ae, saved["config"].kind, model_id, out / "models")
+        print(f"wrote {path} ({path.stat().st_size / 1024:.0f} KB)")
+    print(f"wrote {write_random_golden(out / 'random_golden.json')}")
+
+
 def _config_from_args(args: argparse.Namespace):
-    from .config import TrainConfig
+    from .models.config import TrainConfig
     overrides = {"kind": args.model, "style_code_dim": args.style_dim, "epochs": args.epochs,
                  "time_budget_minutes": args.minutes, "threads": args.threads, "seed": args.seed,
                  "name": args.name, "loss_weights": args.loss_weights, "delta": args.delta,
@@ -49,29 +67,29 @@ def _config_from_args(args: argparse.Namespace):
 
 
 def cmd_train(args: argparse.Namespace) -> None:
-    from .train import train
+    from .models.train import train
     run = train(_config_from_args(args), Path(args.data), Path(args.runs))
     print(f"run folder: {run}")
 
 
 def cmd_train_all(args: argparse.Namespace) -> None:
     from dataclasses import replace
-    from .config import SHIPPED
-    from .train import train
-    for config in SHIPPED:
+    from .models.shipped import TRAINED_BY_TRAIN_ALL
+    from .models.train import train
+    for config in TRAINED_BY_TRAIN_ALL:
         overrides = {k: v for k, v in {"time_budget_minutes": args.minutes, "threads": args.threads}.items() if v}
         train(replace(config, **overrides), Path(args.data), Path(args.runs))
 
 
 def cmd_train_style_classifier(args: argparse.Namespace) -> None:
-    from .styleclf import StyleClassifierConfig, train_style_classifier
+    from .models.styleclf import StyleClassifierConfig, train_style_classifier
     config = StyleClassifierConfig(time_budget_minutes=args.minutes, threads=args.threads or 0)
     print(f"run folder: {train_style_classifier(config, Path(args.data), Path(args.runs))}")
 
 
 def cmd_ikprior(args: argparse.Namespace) -> None:
-    from .dataset import load_cache
-    from .ikprior import IKPriorConfig, build
+    from .data.dataset import load_cache
+    from .ik.prior import IKPriorConfig, build
     config = IKPriorConfig(clusters=tuple(args.clusters), seed=args.seed)
     public = None if args.no_public else Path(args.public)
     fixture = None if args.no_fixture else Path(args.fixture)
@@ -81,9 +99,9 @@ def cmd_ikprior(args: argparse.Namespace) -> None:
 
 def cmd_sanity(args: argparse.Namespace) -> None:
     import torch
-    from .dataset import load_cache
-    from .evaluate import sanity_report
-    from .export import current_commit
+    from .data.dataset import load_cache
+    from .eval.sanity import sanity_report
+    from .export.publish import current_commit
     if args.threads:
         torch.set_num_threads(args.threads)
     results = sanity_report(load_cache(Path(args.data)), Path(args.runs), Path(args.out), current_commit())
@@ -91,32 +109,37 @@ def cmd_sanity(args: argparse.Namespace) -> None:
     print(f"best DASAE: {results['best_dasae']}")
 
 
-SHIPPED_IDS = ("sae", "asae-delta", "casae-delta", "asfsae-delta")
+def cmd_promote(args: argparse.Namespace) -> None:
+    from .data.dataset import load_cache
+    from .export.promote import promote
+    cache = load_cache(Path(args.data)) if args.data else None
+    for source in args.source:
+        target = promote(Path(source), Path(args.out), cache)
+        print(f"wrote {target} ({target.stat().st_size / 1e6:.2f} MB)")
 
 
 def cmd_export(args: argparse.Namespace) -> None:
-    import json
-    from .dataset import load_cache
-    from .export import export_model, export_style_classifier, register_models
-    from .publish import read_manifest, write_manifest
+    from .data.dataset import load_cache
+    from .export.onnx import export_model, export_style_classifier, register_models
+    from .export.publish import read_manifest, write_manifest
+    from .models.shipped import STYLE_CLASSIFIER_ID, exported_ids
     cache = load_cache(Path(args.data))
-    runs, public = Path(args.runs), Path(args.public)
+    checkpoints, public = Path(args.checkpoints), Path(args.public)
     sanity_path = Path(args.sanity)
-    sanity = json.loads(sanity_path.read_text()) if sanity_path.exists() else {"models": {}, "best_dasae": None}
-    ids = list(SHIPPED_IDS) + ([args.dasae or sanity["best_dasae"]] if (args.dasae or sanity["best_dasae"]) else [])
+    sanity = json.loads(sanity_path.read_text()) if sanity_path.exists() else {"models": {}}
     entries = []
-    for model_id in ids:
-        checkpoint = runs / model_id / "best.pt"
-        if not checkpoint.exists():
-            print(f"skipping {model_id}: no checkpoint at {checkpoint}")
+    for model_id in exported_ids(args.dasae):
+        weights = checkpoints / model_id / "weights.pt"
+        if not weights.exists():
+            print(f"skipping {model_id}: no weights at {weights} (python -m training promote runs/{model_id})")
             continue
         metrics = {k: v for k, v in sanity["models"].get(model_id, {}).items()
                    if k in ("rad_per_joint", "cm_per_joint", "root_velocity_cm_per_frame", "restyle_accuracy",
                             "sample_speed_ratio_min", "sample_speed_ratio_max")}
-        entries.append(export_model(checkpoint, cache, public, Path(args.fixtures), metrics))
+        entries.append(export_model(weights, cache, public, Path(args.fixtures), metrics))
         print(f"exported {model_id}")
     register_models(public, entries)
-    classifier = runs / "style-classifier" / "best.pt"
+    classifier = checkpoints / STYLE_CLASSIFIER_ID / "weights.pt"
     if classifier.exists():
         manifest = read_manifest(public)
         manifest["style_classifier"] = export_style_classifier(classifier, cache, public)
@@ -132,6 +155,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data", default=DEFAULT_DATA, help="folder of BVH clips or a .tar/.tar.xz of one")
     p.add_argument("--out", required=True, help="cache folder to write")
     p.add_argument("--seed", type=int, default=2018)
+    p.add_argument("--report", default="docs/results/dataset.json",
+                   help="write the report (counts, split, skipped files, split hash) as JSON here; '' for none")
     p.set_defaults(run=cmd_prepare)
 
     p = commands.add_parser("publish-skeleton", help="write public/skeleton.json and the manifest's skeleton entry")
@@ -144,11 +169,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="tests/fixtures")
     p.set_defaults(run=cmd_fixtures)
 
+    p = commands.add_parser("model-fixtures", help="parity fixtures of the exported models (PyTorch outputs for "
+                                                   "seeded inputs) and the generator's golden values")
+    p.add_argument("--checkpoints", default="checkpoints", help="folder of <id>/weights.pt")
+    p.add_argument("--out", default="tests/fixtures", help="writes models/<id>.json and random_golden.json here")
+    p.add_argument("--dasae", help="DASAE to write instead of the shipped one")
+    p.set_defaults(run=cmd_model_fixtures)
+
     p = commands.add_parser("train", help="train or resume one model")
     p.add_argument("--model", help="sae, asae, casae, asfsae or dasae")
     p.add_argument("--config", help="JSON file of TrainConfig fields")
     p.add_argument("--data", required=True, help="prepared cache folder")
-    p.add_argument("--runs", default="checkpoints", help="folder of run folders (checkpoints, logs)")
+    p.add_argument("--runs", default="runs", help="folder of run folders (training checkpoints, logs)")
     p.add_argument("--style-dim", type=int, help="DASAE style code size k")
     p.add_argument("--delta", dest="delta", action="store_true", default=None, help="-Δ variant (default)")
     p.add_argument("--no-delta", dest="delta", action="store_false")
@@ -165,16 +197,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--name", help="run folder name (default: derived from the model)")
     p.set_defaults(run=cmd_train)
 
-    p = commands.add_parser("train-all", help="train (or resume) every shipped model in turn")
+    p = commands.add_parser("train-all", help="train (or resume) the shipped models and the DASAE style-size sweep")
     p.add_argument("--data", required=True)
-    p.add_argument("--runs", default="checkpoints")
+    p.add_argument("--runs", default="runs")
     p.add_argument("--minutes", type=float)
     p.add_argument("--threads", type=int)
     p.set_defaults(run=cmd_train_all)
 
     p = commands.add_parser("train-style-classifier", help="the LSTM style classifier of thesis §8.2.4")
     p.add_argument("--data", required=True)
-    p.add_argument("--runs", default="checkpoints")
+    p.add_argument("--runs", default="runs")
     p.add_argument("--minutes", type=float, default=10.0)
     p.add_argument("--threads", type=int)
     p.set_defaults(run=cmd_train_style_classifier)
@@ -191,18 +223,25 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = commands.add_parser("sanity", help="docs/results/generative-sanity.md: reconstruction, samples, restyling")
     p.add_argument("--data", required=True)
-    p.add_argument("--runs", default="checkpoints")
+    p.add_argument("--runs", default="runs")
     p.add_argument("--out", default="docs/results")
     p.add_argument("--threads", type=int)
     p.set_defaults(run=cmd_sanity)
 
+    p = commands.add_parser("promote", help="weights-only checkpoint of a trained model → checkpoints/<id>/weights.pt")
+    p.add_argument("source", nargs="+", help="run folder (its best.pt is taken) or checkpoint file")
+    p.add_argument("--out", default="checkpoints")
+    p.add_argument("--data", help="prepared cache the model was trained on (needed for checkpoints without a split "
+                                  "hash; checked against the others)")
+    p.set_defaults(run=cmd_promote)
+
     p = commands.add_parser("export", help="ONNX decoders/encoders, atlases, fixtures and manifest entries")
     p.add_argument("--data", required=True)
-    p.add_argument("--runs", default="checkpoints")
+    p.add_argument("--checkpoints", default="checkpoints", help="folder of <id>/weights.pt (see promote)")
     p.add_argument("--public", default="public")
     p.add_argument("--fixtures", default="tests/fixtures/models")
-    p.add_argument("--sanity", default="docs/results/generative-sanity.json", help="metrics and the best DASAE")
-    p.add_argument("--dasae", help="DASAE run to ship (default: best restyle accuracy in the sanity report)")
+    p.add_argument("--sanity", default="docs/results/generative-sanity.json", help="sanity report whose metrics go into the manifest")
+    p.add_argument("--dasae", help="DASAE to ship instead of the shipped one (models/shipped.py)")
     p.set_defaults(run=cmd_export)
     return parser
 
@@ -211,7 +250,7 @@ def main(argv: list[str] | None = None) -> None:
     args = build_parser().parse_args(argv)
     try:
         args.run(args)
-    except (ValueError, FileNotFoundError) as error:  # ConfigError, CacheError, CheckpointError, BvhError
+    except (MotionLabError, FileNotFoundError) as error:  # BvhError, DatasetError, CacheError, ConfigError, ...
         print(f"error: {error}", file=sys.stderr)
         sys.exit(2)
 

@@ -7,8 +7,7 @@
 import { readFileSync } from 'node:fs';
 import { mkdir, writeFile } from 'node:fs/promises';
 import { join } from 'node:path';
-
-const PARITY = 1e-4;
+import { runnerImport } from 'vite';
 
 const state = (page) => page.evaluate(() => {
 	const h = window.__motionLabExplorer;
@@ -76,7 +75,8 @@ const OTHER_SKELETON = [
 
 export function register_explorer_tests({ test, until, assert, artifacts, root }) {
 	const manifest = JSON.parse(readFileSync(join(root, 'public/models/manifest.json'), 'utf8'));
-	const models = manifest.models.map((m) => ({ id: m.id, kind: m.kind, styles: m.styles }));
+	const models = manifest.models.map((m) => ({ id: m.id, kind: m.kind, styles: m.styles, decoder: m.decoder.inputs, encoder: m.encoder.inputs,
+		encoderOutputs: m.encoder.outputs, window: m.window }));
 	const synthetic = readFileSync(join(root, 'tests/fixtures/synthetic.bvh'), 'utf8');
 	const base = (page) => page.url().split('?')[0];
 
@@ -101,8 +101,10 @@ export function register_explorer_tests({ test, until, assert, artifacts, root }
 			&& window.__motionLabExplorer.idle, id, `selecting ${id} did not finish`);
 	}
 
-	test('Explorer: every shipped decoder matches its PyTorch fixture in Chromium (≤ 1e-4); a slider moves the rendered pose', async ({ page }) => {
+	test('Explorer: every shipped decoder (both fixture shapes) and encoder (51 frames) matches PyTorch in Chromium (≤ 1e-4); a slider moves the rendered pose', async ({ page }) => {
 		assert(models.length > 0, 'the manifest ships no models');
+		// The fixtures' inputs are generated, not stored: the same TypeScript the Node parity test uses (tests/web/model_fixtures.ts).
+		const { module: fx } = await runnerImport(join(root, 'tests/web/model_fixtures.ts'));
 		const requested = [];
 		page.on('request', (request) => requested.push(request.url()));
 		await open(page, models[0].id);
@@ -112,16 +114,52 @@ export function register_explorer_tests({ test, until, assert, artifacts, root }
 		const foreign = requested.filter((u) => !u.startsWith(origin) && !u.startsWith('data:') && !u.startsWith('blob:'));
 		assert(foreign.length === 0, `fetched from another origin: ${foreign.join(', ')}`);
 		assert(requested.some((u) => u === `${origin}/ort/ort-wasm-simd-threaded.wasm`), `the WASM runtime was not fetched from the app: ${requested.filter((u) => u.includes('ort')).join(', ')}`);
+		// Tensors cross into the page and back as base64 float32 (a [25, 120, 67] output is 200k numbers: JSON is slow).
+		const packed = (tensors) => Object.fromEntries(Object.entries(tensors).map(([name, t]) =>
+			[name, { data: Buffer.from(t.data.buffer, t.data.byteOffset, t.data.byteLength).toString('base64'), dims: t.dims }]));
+		const run = async (part, feeds) => {
+			const out = await page.evaluate(async ([p, f]) => {
+				const unpack = (b64) => Array.from(new Float32Array(Uint8Array.from(atob(b64), (c) => c.charCodeAt(0)).buffer));
+				const pack = (values) => {
+					const bytes = new Uint8Array(Float32Array.from(values).buffer);
+					let text = '';
+					for (let i = 0; i < bytes.length; i += 0x8000) text += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
+					return btoa(text);
+				};
+				const feeds = Object.fromEntries(Object.entries(f).map(([name, t]) => [name, { data: unpack(t.data), dims: t.dims }]));
+				const outputs = await window.__motionLabExplorer.runModel(p, feeds);
+				return Object.fromEntries(Object.entries(outputs).map(([name, t]) => [name, { data: pack(t.data), dims: t.dims }]));
+			}, [part, packed(feeds)]);
+			return Object.fromEntries(Object.entries(out).map(([name, t]) => {
+				const bytes = Uint8Array.from(Buffer.from(t.data, 'base64')); // a copy: aligned for the float32 view
+				return [name, { data: new Float32Array(bytes.buffer), dims: t.dims }];
+			}));
+		};
 		const worst = {};
-		for (const { id } of models) {
+		for (const model of models) {
+			const { id } = model;
 			await select_model(page, id);
 			const fixture = JSON.parse(readFileSync(join(root, `tests/fixtures/models/${id}.json`), 'utf8'));
-			const out = await page.evaluate((inputs) => window.__motionLabExplorer.decodeRaw(inputs), fixture.inputs);
-			assert(JSON.stringify(out.pose.dims) === JSON.stringify(fixture.output.dims), `${id}: output dims ${out.pose.dims}`);
-			worst[id] = out.pose.data.reduce((m, v, i) => Math.max(m, Math.abs(v - fixture.output.data[i])), 0);
-			assert(worst[id] <= PARITY, `${id}: onnxruntime-web in Chromium differs from PyTorch by ${worst[id]}`);
+			fx.check_fixture(fixture, id);
+			worst[id] = 0;
+			for (const c of fixture.decoder) {
+				const out = (await run('decoder', fx.generate_inputs(c, model.decoder)))[c.output.name];
+				const diff = fx.compare_output(out, c.output), D = c.output.dims[2];
+				assert(diff.dims, `${id} decoder [${c.batch}, ${c.frames}]: output dims ${out.dims}`);
+				assert(diff.sampled <= fx.TOLERANCE && diff.sums <= fx.TOLERANCE * D && diff.absSums <= fx.TOLERANCE * D,
+					`${id} decoder [${c.batch}, ${c.frames}]: onnxruntime-web in Chromium differs from PyTorch: ${JSON.stringify(diff)}`);
+				worst[id] = Math.max(worst[id], diff.sampled);
+			}
+			const c = fixture.encoder;
+			assert(c.frames === model.window, `${id}: the encoder fixture has ${c.frames} frames, the app encodes ${model.window}`);
+			const outputs = await run('encoder', fx.generate_inputs(c, model.encoder));
+			for (const name of model.encoderOutputs) {
+				const diff = fx.compare_values(outputs[name], c.outputs[name]);
+				assert(diff <= fx.TOLERANCE, `${id} encoder ${name}: onnxruntime-web in Chromium differs from PyTorch by ${diff}`);
+				worst[id] = Math.max(worst[id], diff);
+			}
 		}
-		console.log(`      parity in Chromium (threads ${s.threads}): ${Object.entries(worst).map(([id, w]) => `${id} ${w.toExponential(2)}`).join(', ')}`);
+		console.log(`      parity in Chromium (threads ${s.threads}), max |Δ| over decoders and encoder: ${Object.entries(worst).map(([id, w]) => `${id} ${w.toExponential(2)}`).join(', ')}`);
 
 		await select_model(page, models[0].id);
 		await pause(page);
@@ -158,16 +196,15 @@ export function register_explorer_tests({ test, until, assert, artifacts, root }
 		assert(JSON.stringify(s.views) === JSON.stringify(model.styles), `Styles shows ${JSON.stringify(s.views)}`);
 		const main = await positions(page, 3), side = await positions(page, 0);
 		assert(largest_move(main, side, 22) > 1, 'two styles decode to the same motion');
-		if (manifest.style_classifier) {
-			await until(page, () => window.__motionLabExplorer.recognised !== null, null, 'the style classifier said nothing');
-			const text = await page.locator('.recognised').textContent();
-			assert(text.startsWith('Style classifier recognises: ') && manifest.style_classifier.styles.some((n) => text.includes(n)), `recognised: ${text}`);
-		}
+		assert(manifest.style_classifier, 'the manifest has no style_classifier entry');
+		await until(page, () => window.__motionLabExplorer.recognised !== null, null, 'the style classifier said nothing');
+		const text = await page.locator('.recognised').textContent();
+		assert(text.startsWith('Style classifier recognises: ') && manifest.style_classifier.styles.some((n) => text.includes(n)), `recognised: ${text}`);
 		await mkdir(artifacts, { recursive: true });
 		await writeFile(join(artifacts, 'explorer-styles.png'), await page.screenshot());
 	});
 
-	test('Explorer: a DASAE style transfer differs from both inputs; a dropped 60 fps BVH and the scatter pick styles', async ({ page }) => {
+	test('Explorer: a DASAE style transfer differs from both inputs and the style classifier recognises the target style in it; a dropped 60 fps BVH and the scatter pick styles', async ({ page }) => {
 		const model = models.find((m) => m.kind === 'dasae');
 		assert(model, 'no DASAE model in the manifest');
 		await open(page, model.id);
@@ -189,6 +226,11 @@ export function register_explorer_tests({ test, until, assert, artifacts, root }
 		const [content, transfer, style] = [await positions(page, 0), await positions(page, 1), await positions(page, 2)];
 		const fromContent = largest_move(transfer, content, 22), fromStyle = largest_move(transfer, style, 22);
 		assert(fromContent > 1 && fromStyle > 1, `the transfer equals an input: ${fromContent.toFixed(3)} cm from the content, ${fromStyle.toFixed(3)} cm from the style`);
+		// The style classifier runs on the main view, the transfer: it must hear the style source's style in it.
+		assert(manifest.style_classifier, 'the manifest has no style_classifier entry');
+		const recognised = await page.locator('.recognised').textContent();
+		assert(s.recognised === 'elderly', `the style classifier recognises ${JSON.stringify(s.recognised)} in the transfer of walk · normal to elderly (${recognised})`);
+		console.log(`      transfer walk · normal → elderly: ${recognised}`);
 
 		// A BVH of the dataset skeleton at 60 fps, dropped on the style slot: resampled to 30 fps and encoded in the page.
 		const fast = synthetic.replace('Frame Time: 0.0333333', 'Frame Time: 0.0166667');

@@ -1,5 +1,5 @@
 /**
- * Browser tests of the IK mode (ui/ik_panel.ts, render/ik_view.ts), registered into the
+ * Browser tests of the IK mode (ui/ik/, render/ik_view.ts), registered into the
  * harness of tests/e2e/run.mjs. `window.__motionLabIK` is the IK mode's test hook.
  */
 import { mkdir, readFile, writeFile } from 'node:fs/promises';

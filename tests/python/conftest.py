@@ -23,9 +23,22 @@ def real_dataset() -> Path:
 
 
 @pytest.fixture(scope="session")
+def real_cache(real_dataset, tmp_path_factory) -> Path:
+    """A prepared cache of the real dataset: $MOTION_LAB_CACHE, else .cache/bn2, else prepared
+    now (default seed) into a temporary folder."""
+    from training.data.dataset import prepare
+    for candidate in (os.environ.get("MOTION_LAB_CACHE"), REPO / ".cache/bn2"):
+        if candidate and (Path(candidate) / "meta.json").exists():
+            return Path(candidate)
+    out = tmp_path_factory.mktemp("real") / "cache"
+    prepare(real_dataset, out, quiet=True)
+    return out
+
+
+@pytest.fixture(scope="session")
 def dataset_skeleton():
-    from training.bvh import parse_bvh
-    from training.skeleton import Skeleton
+    from training.data.bvh import parse_bvh
+    from training.data.skeleton import Skeleton
     return Skeleton.from_bvh(parse_bvh((REPO / "tests/fixtures/synthetic.bvh").read_text(), "synthetic.bvh"))
 
 

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from training.bvh import BvhError, parse_bvh, write_bvh
-from training.skeleton import require_skeleton
+from training.data.bvh import BvhError, parse_bvh, write_bvh
+from training.data.skeleton import require_skeleton
 
 
 def test_round_trip_is_exact_to_printed_precision(synthetic_text):

@@ -4,10 +4,12 @@ import tarfile
 import numpy as np
 import pytest
 
-from training.bvh import parse_bvh, write_bvh
-from training.dataset import CacheError, SplitConfig, format_report, load_cache, prepare, split_clips
-from training.fixtures import synthetic_motion
-from training.pose import decode, forward_kinematics, local_to_bvh
+from training.data.bvh import write_bvh
+from training.__main__ import main
+from training.data.dataset import (CacheError, Clip, DatasetError, SplitConfig, format_report, load_cache, prepare,
+                                   report_document, split_clips, split_hash)
+from training.export.fixtures import synthetic_motion
+from training.data.pose import decode, forward_kinematics, local_to_bvh
 
 CONTENTS = ["walk", "run"]
 STYLES = ["normal", "elderly"]
@@ -56,8 +58,38 @@ def test_prepare_reports_and_skips_bad_files(small_dataset, tmp_path):
     assert "truncated" in reasons["dataset-2_walk_normal_900.bvh"]
     assert reasons["dataset-2_walk_normal_901.bvh"].startswith("line 22: other skeleton: unknown joints ['Skull']")
     assert "not a number: 'x1'" in reasons["dataset-2_run_elderly_902.bvh"]
-    text = format_report(report, CONTENTS, STYLES)
+    text = format_report(report_document(report, data.name))
     assert "skipped 3 file(s)" in text and "dataset-2_walk_normal_901.bvh" in text
+
+
+def test_prepare_writes_its_report_as_json(small_dataset, tmp_path, capsys):
+    data, _ = small_dataset
+    report_path = tmp_path / "results/dataset.json"
+    main(["prepare", "--data", str(data), "--out", str(tmp_path / "cache"), "--seed", "3", "--report", str(report_path)])
+    doc = json.loads(report_path.read_text())
+    assert list(doc) == ["source", "contents", "styles", "counts", "splits", "largest_rotation_deg", "skipped", "seconds",
+                         "clips", "split_hash"]
+    assert doc["source"] == "set" and doc["contents"] == CONTENTS and doc["styles"] == STYLES
+    assert doc["counts"] == {c: {s: 10 for s in STYLES} for c in CONTENTS} and doc["clips"] == 40
+    assert {name: split["clips"] for name, split in doc["splits"].items()} == {"train": 28, "val": 4, "test": 8}
+    assert doc["splits"]["train"]["share"] == 0.7
+    assert sum(split["frames"] for split in doc["splits"].values()) == len(np.load(tmp_path / "cache/poses.npy"))
+    assert {s["file"] for s in doc["skipped"]} >= {"dataset-2_walk_normal_900.bvh"} and len(doc["skipped"]) == 3
+    assert doc["split_hash"] == split_hash(tmp_path / "cache") and 0 < doc["largest_rotation_deg"] < 180
+    assert "skipped 3 file(s)" in capsys.readouterr().out
+    main(["prepare", "--data", str(data), "--out", str(tmp_path / "again"), "--seed", "3", "--report", ""])
+    assert split_hash(tmp_path / "again") == doc["split_hash"]  # same seed, same split, same hash
+
+
+def test_unreadable_datasets_raise_a_dataset_error(tmp_path):
+    with pytest.raises(DatasetError, match="no such folder or archive"):
+        prepare(tmp_path / "missing", tmp_path / "cache", quiet=True)
+    (tmp_path / "notes.txt").write_text("not an archive")
+    with pytest.raises(DatasetError, match="neither a folder nor a tar archive"):
+        prepare(tmp_path / "notes.txt", tmp_path / "cache", quiet=True)
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(DatasetError, match="no readable BVH clips"):
+        prepare(tmp_path / "empty", tmp_path / "cache", quiet=True)
 
 
 def test_cache_reconstructs_clips_where_they_were(small_dataset, tmp_path):
@@ -65,9 +97,10 @@ def test_cache_reconstructs_clips_where_they_were(small_dataset, tmp_path):
     prepare(data, tmp_path / "cache", quiet=True)
     cache = load_cache(tmp_path / "cache")
     spec = cache.spec
+    assert all(isinstance(clip, Clip) for clip in cache.clips)
     for clip in cache.clips[:8]:
-        rot, trans = clips[clip["name"].removesuffix(".bvh")]
-        back = decode(spec, np.asarray(cache.clip_poses(clip), dtype=np.float64), np.array(clip["root0"]))
+        rot, trans = clips[clip.name.removesuffix(".bvh")]
+        back = decode(spec, np.asarray(cache.clip_poses(clip), dtype=np.float64), np.array(clip.root0))
         _, got = forward_kinematics(spec.skeleton.parents, *back)
         _, expected = forward_kinematics(spec.skeleton.parents, rot, trans)
         assert np.abs(got - expected).max() < 0.05  # float32 cache; float64 round trip is tested elsewhere
@@ -80,7 +113,7 @@ def test_tar_archive_gives_the_same_cache(small_dataset, tmp_path):
         tar.add(data, arcname="set")
     a = prepare(data, tmp_path / "a", quiet=True)
     b = prepare(archive, tmp_path / "b", quiet=True)
-    assert [c["name"] for c in a.clips] == [c["name"] for c in b.clips]
+    assert [c.name for c in a.clips] == [c.name for c in b.clips]
     assert np.array_equal(np.load(tmp_path / "a/poses.npy"), np.load(tmp_path / "b/poses.npy"))
 
 

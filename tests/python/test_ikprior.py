@@ -1,15 +1,14 @@
-"""The IK pose prior (training/ikprior.py): math, export, and the committed tables/fixture."""
+"""The IK pose prior (training/ik/prior.py): math, export, and the committed tables/fixture."""
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from training import ikprior as ik
-from training.pose import PoseSpec, decode, forward_kinematics
-from training.quat import quat_inv, quat_rotate
-from training.skeleton import EFFECTOR_NAMES
+from training.ik import prior as ik
+from training.data.pose import PoseSpec, decode, forward_kinematics
+from training.data.quat import quat_inv, quat_rotate
+from training.data.skeleton import EFFECTOR_NAMES
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -109,7 +108,7 @@ def test_export_round_trip_and_manifest(tiny_prior, tmp_path):
     manifest = json.loads(manifest_path.read_text())
     [registered] = manifest["ik_priors"]
     assert registered["id"] == "gp-3" and registered["clusters"] == 3
-    from training.publish import sha256_of
+    from training.export.publish import sha256_of
     for f in registered["files"]:
         assert sha256_of((public / "models" / f["file"]).resolve()) == f["sha256"]
     header = json.loads(header_path.read_text())
@@ -124,26 +123,52 @@ def test_export_round_trip_and_manifest(tiny_prior, tmp_path):
     assert len(json.loads(manifest_path.read_text())["ik_priors"]) == 1
 
 
-@pytest.mark.skipif(not (REPO / "public/ik/gp-10.json").exists(), reason="no exported priors")
-def test_committed_fixture_matches_committed_tables():
+def posterior_mean_and_weights(header: dict, prior: ik.IKPrior, target: np.ndarray, mask: int
+                               ) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 5.9 written out from the kernel formula, independently of ik.predict: μ* = k*ᵀ (K + σ²I)⁻¹ M,
+    and the mixture weights the header documents (smoother weights (K + σ²I)⁻¹ k* clipped at 0,
+    normalised, those below weight_floor × the largest dropped, renormalised; training shares
+    when none is positive)."""
+    rows = [3 * i + k for i, _ in enumerate(header["effectors"]) if mask >> i & 1 for k in range(3)]
+    length, amplitude, noise = prior.hyper[mask]
+    e = prior.centroid_effectors[:, rows]  # [M, |S|]
+    kernel = lambda a, b: amplitude ** 2 * np.exp(-((a[:, None] - b[None]) ** 2).sum(-1) / (2 * length ** 2))
+    gram = kernel(e, e) + noise ** 2 * np.eye(prior.clusters)  # K + σ²I
+    k_star = kernel(e, target[None, rows])[:, 0]  # [M]
+    smoother = np.linalg.solve(gram, k_star)  # (K + σ²I)⁻¹ k*, K symmetric
+    w = np.clip(smoother, 0.0, None)
+    w = w / w.sum() if w.sum() > 0 else prior.counts / prior.counts.sum()
+    w[w < header["weight_floor"] * w.max()] = 0.0
+    return smoother @ prior.means, w / w.sum()
+
+
+def test_committed_fixture_matches_the_gp_posterior_of_the_committed_tables():
     golden = json.loads((REPO / "tests/fixtures/ik_gp_golden.json").read_text())
-    priors = {p: ik.read_prior(REPO / f"public/ik/{p}.json") for p in {c["prior"] for c in golden["cases"]}}
     manifest = json.loads((REPO / "public/models/manifest.json").read_text())
-    from training.publish import sha256_of
+    from training.export.publish import sha256_of
+    assert {p["id"] for p in manifest["ik_priors"]} == {"gp-10", "gp-100"}
     for entry in manifest["ik_priors"]:
         for f in entry["files"]:
             assert sha256_of((REPO / "public/models" / f["file"]).resolve()) == f["sha256"], f["file"]
+    ids = {c["prior"] for c in golden["cases"]}
+    headers = {p: json.loads((REPO / f"public/ik/{p}.json").read_text()) for p in ids}
+    priors = {p: ik.read_prior(REPO / f"public/ik/{p}.json") for p in ids}
+    assert len(golden["cases"]) == len(ids) * len(golden["masks"]) * 5
     for case in golden["cases"]:
-        mean, weights = ik.predict(priors[case["prior"]], np.array(case["target"]), case["mask"])
-        assert np.abs(mean - case["mean"]).max() < 1e-12
-        assert np.abs(weights - case["weights"]).max() < 1e-12
+        prior, header = priors[case["prior"]], headers[case["prior"]]
+        mean, weights = posterior_mean_and_weights(header, prior, np.array(case["target"]), case["mask"])
+        assert np.abs(mean - case["mean"]).max() < 1e-10, (case["prior"], case["mask"])
+        assert np.abs(weights - case["weights"]).max() < 1e-10, (case["prior"], case["mask"])
         if "covariance" in case:
-            assert np.abs(ik.covariance(priors[case["prior"]], weights) - case["covariance"]).max() < 1e-12
+            covariance = np.einsum("m,mab->ab", weights, prior.covariances)  # Σ* = Σⱼ w̃ⱼ Σʲ
+            assert np.abs(covariance - case["covariance"]).max() < 1e-10
+            theta = np.array(case["theta"]) - mean
+            _, logdet = np.linalg.slogdet(covariance)
+            expected = -0.5 * (theta @ np.linalg.solve(covariance, theta) + logdet + len(theta) * np.log(2 * np.pi))
+            assert abs(expected - case["log_density"]) < 1e-6
 
 
-@pytest.mark.skipif(not os.environ.get("MOTION_LAB_CACHE"), reason="set MOTION_LAB_CACHE to a prepared cache")
-def test_refit_reproduces_the_committed_gp10_tables(tmp_path):
-    from training.dataset import load_cache
-    cache = load_cache(Path(os.environ["MOTION_LAB_CACHE"]))
-    ik.build(cache, tmp_path, None, ik.IKPriorConfig(clusters=(10,)), log=lambda *_: None)
+def test_refit_reproduces_the_committed_gp10_tables(real_cache, tmp_path):
+    from training.data.dataset import load_cache
+    ik.build(load_cache(real_cache), tmp_path, None, ik.IKPriorConfig(clusters=(10,)), log=lambda *_: None)
     assert (tmp_path / "ik/gp-10.bin").read_bytes() == (REPO / "public/ik/gp-10.bin").read_bytes()

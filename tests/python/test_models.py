@@ -1,10 +1,12 @@
-"""Generative models: a short real-data training smoke test, ONNX parity, DDP, bad inputs."""
+"""Generative models: a short real-data training smoke test, checkpoints and promote, ONNX
+parity, DDP, bad inputs."""
 import json
 import os
+import shutil
+import socket
 import subprocess
 import sys
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import onnxruntime as ort
@@ -12,15 +14,19 @@ import pytest
 import torch
 
 from conftest import REPO, dataset_path
-from training.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from training.config import ConfigError, TrainConfig
-from training.dataset import iter_sources, load_cache, prepare
-from training.export import decoder_example, export_model, io_names
-from training.fixtures import synthetic_motion
-from training.bvh import write_bvh
-from training.pose import local_to_bvh
-from training.train import build_model, make_optimizers, train, train_step, train_step_two_passes
-from training.windows import WindowSet
+from training.__main__ import main
+from training.data.bvh import write_bvh
+from training.data.dataset import iter_sources, load_cache, prepare
+from training.data.pose import local_to_bvh
+from training.data.windows import WindowSet
+from training.export.fixtures import synthetic_motion
+from training.export.graphs import io_names
+from training.export.onnx import decoder_example, export_model
+from training.export.promote import promote
+from training.models.checkpoint import (CheckpointError, data_signature, load_checkpoint, model_from_checkpoint,
+                                        save_checkpoint)
+from training.models.config import ConfigError, TrainConfig
+from training.models.train import build_model, make_optimizers, train, train_step, train_step_two_passes
 
 TINY = dict(latent_dim=8, encoder_sizes=(16, 16, 8), decoder_sizes=(16, 16), discriminator_sizes=(16, 8),
             window=31, stride=10, batch_size=32, epochs=1, threads=1)
@@ -90,15 +96,72 @@ def test_shared_encoder_pass_trains_like_two_passes(tiny_cache, kind):
         assert torch.allclose(shared[name], two[name], atol=1e-6), name
 
 
-def test_training_resumes_from_its_checkpoint(tiny_cache, tmp_path):
+def optim_keys(tree, path=""):
+    """Every key starting with 'optim' at any depth of nested dicts."""
+    if not isinstance(tree, dict):
+        return []
+    found = [f"{path}/{k}" for k in tree if str(k).startswith("optim")]
+    return found + [p for k, v in tree.items() for p in optim_keys(v, f"{path}/{k}")]
+
+
+def test_training_resumes_from_its_checkpoint_and_promotes_to_weights_only(tiny_cache, tmp_path):
     config = TrainConfig(kind="asae", **TINY)
-    run = train(config, tiny_cache, tmp_path, quiet=True)
+    run = train(config, tiny_cache, tmp_path / "runs", quiet=True)
     first = load_checkpoint(run / "last.pt")
     assert first["epoch"] == 1 and (run / "best.pt").exists() and "epoch   1" in (run / "train.log").read_text()
-    train(replace(config, epochs=2), tiny_cache, tmp_path, quiet=True)
+    assert first["split_hash"] == load_cache(tiny_cache).split_hash and set(first["rng"]) == {
+        "torch", "windows", "numpy", "python"}
+    best = load_checkpoint(run / "best.pt")
+    assert not optim_keys(best) and "rng" not in best and best["split_hash"] == first["split_hash"]
+    train(replace(config, epochs=2), tiny_cache, tmp_path / "runs", quiet=True)
     second = load_checkpoint(run / "last.pt")
     assert second["epoch"] == 2 and second["step"] == 2 * first["step"]
     assert "resumed asae-delta at epoch 1" in (run / "train.log").read_text()
+
+    weights_path = promote(run, tmp_path / "checkpoints")
+    assert weights_path == tmp_path / "checkpoints/asae-delta/weights.pt"
+    assert (weights_path.parent / "train.log").read_text() == (run / "train.log").read_text()
+    weights = load_checkpoint(weights_path)
+    assert set(weights) == {"format", "version", "kind", "config", "data", "model", "epoch", "elapsed", "best_val",
+                            "split_hash", "promoted_from"}
+    assert not optim_keys(torch.load(weights_path, weights_only=False))
+    assert weights["promoted_from"] == "asae-delta/best.pt" and weights["split_hash"] == first["split_hash"]
+    best = load_checkpoint(run / "best.pt")
+    for name, tensor in best["model"].items():
+        assert torch.equal(weights["model"][name], tensor), name
+    latent = torch.randn(3, 20, 8)
+    with torch.no_grad():
+        assert torch.equal(model_from_checkpoint(weights).ae.decode(latent), model_from_checkpoint(best).ae.decode(latent))
+
+
+def test_another_split_is_refused_naming_both_hashes_and_files(tiny_cache, tmp_path):
+    cache = load_cache(tiny_cache)
+    config = TrainConfig(kind="sae", **TINY)
+    model = build_model(config, cache.meta)
+    state = {"config": config.to_dict(), "data": data_signature(cache.meta), "model": model.state_dict(), "epoch": 1,
+             "elapsed": 1.0, "best_val": 0.5}
+    save_checkpoint(tmp_path / "legacy/sae/best.pt", state)  # as written before split hashes
+    with pytest.raises(CheckpointError, match="records no split hash"):
+        promote(tmp_path / "legacy/sae", tmp_path / "checkpoints")
+    weights = promote(tmp_path / "legacy/sae", tmp_path / "checkpoints", cache)
+    assert load_checkpoint(weights)["split_hash"] == cache.split_hash
+
+    other = tmp_path / "other-cache"
+    shutil.copytree(tiny_cache, other)
+    split = json.loads((other / "split.json").read_text())
+    split["train"], split["val"] = split["train"][1:], split["val"] + split["train"][:1]
+    (other / "split.json").write_text(json.dumps(split))
+    other_cache = load_cache(other)
+    with pytest.raises(CheckpointError) as error:
+        export_model(weights, other_cache, tmp_path / "public", tmp_path / "fixtures")
+    message = str(error.value)
+    assert all(part in message for part in (str(weights), cache.split_hash, str(other / "split.json"),
+                                            other_cache.split_hash))
+    meta = json.loads((other / "meta.json").read_text())
+    meta["mean_pose"] = [m + 0.01 for m in meta["mean_pose"]]  # what another training split does to the statistics
+    (other / "meta.json").write_text(json.dumps(meta))
+    with pytest.raises(CheckpointError, match="pose normalisation differs"):
+        promote(tmp_path / "legacy/sae", tmp_path / "elsewhere", load_cache(other))
 
 
 def test_standardized_content_code_has_the_priors_first_two_moments(tiny_cache):
@@ -155,9 +218,13 @@ def test_onnx_matches_torch(tiny_cache, tmp_path, kind):
         norm.running_mean.copy_(torch.randn(8, generator=generator))
         norm.running_var.copy_(torch.rand(8, generator=generator) + 0.5)
     model.eval()
-    save_checkpoint(tmp_path / "best.pt", {"config": config.to_dict(), "model": model.state_dict(), "epoch": 0,
-                                           "elapsed": 0.0, "best_val": 0.0})
-    entry = export_model(tmp_path / "best.pt", cache, tmp_path / "public", tmp_path / "fixtures")
+    save_checkpoint(tmp_path / "runs" / config.name / "best.pt", {
+        "config": config.to_dict(), "data": data_signature(cache.meta), "split_hash": cache.split_hash,
+        "model": model.state_dict(), "epoch": 0, "elapsed": 0.0, "best_val": 0.0})
+    weights = promote(tmp_path / "runs" / config.name, tmp_path / "checkpoints")
+    entry = export_model(weights, cache, tmp_path / "public", tmp_path / "fixtures")
+    fixture = json.loads((tmp_path / "fixtures" / f"{config.name}.json").read_text())
+    assert fixture["model"] == config.name and list(fixture["decoder"][0]["inputs"]) == io_names(kind)["decoder_inputs"]
     decoder = ort.InferenceSession(str(tmp_path / "public/models" / entry["decoder"]["file"]))
     encoder = ort.InferenceSession(str(tmp_path / "public/models" / entry["encoder"]["file"]))
     names = io_names(kind)
@@ -178,27 +245,77 @@ def test_onnx_matches_torch(tiny_cache, tmp_path, kind):
                 feed["style"] = style[:, None].expand(-1, frames, -1).numpy()
             for got_code, code in zip(encoder.run(None, feed), codes):
                 assert np.abs(got_code - code.numpy()).max() <= 1e-4
+    # The atlas holds what the exported encoder computes (inference mode: BatchNorm's running statistics).
+    header = json.loads((tmp_path / "public/models" / entry["atlas"]["file"]).read_text())
+    rows, width = header["binary"]["blocks"][0]["rows"], header["code_dim"]
+    atlas = np.fromfile(tmp_path / "public/models" / header["binary"]["file"], dtype="<f2")[:rows * width]
+    windows = WindowSet.from_cache(cache, ("train", "val"))
+    pose, _, style, _ = windows.gather(*windows.central(config.window), config.window)
+    feed = {"pose": pose.numpy()}
+    if kind == "casae":
+        feed["style"] = torch.nn.functional.one_hot(style, 7).float()[:, None].expand(-1, config.window, -1).numpy()
+    central = np.concatenate(encoder.run(None, feed), axis=-1)  # [clips, code_dim]
+    assert np.allclose(atlas.reshape(rows, width), central, rtol=2e-3, atol=2e-3)  # float16 in the atlas
 
 
-def test_shipped_models_match_their_fixtures():
-    manifest = json.loads((REPO / "public/models/manifest.json").read_text())
-    for entry in manifest["models"]:
-        fixture = json.loads((REPO / "tests/fixtures/models" / f"{entry['id']}.json").read_text())
-        session = ort.InferenceSession(str(REPO / "public/models" / entry["decoder"]["file"]))
-        feed = {n: np.array(v["data"], dtype=np.float32).reshape(v["dims"]) for n, v in fixture["inputs"].items()}
-        expected = np.array(fixture["output"]["data"], dtype=np.float32).reshape(fixture["output"]["dims"])
-        assert np.abs(session.run(["pose"], feed)[0] - expected).max() <= 1e-4, entry["id"]
+DDP_WORKER = """
+import json, sys
+from pathlib import Path
+import torch
+from torch.nn.parallel import DistributedDataParallel
+from training.data.dataset import load_cache
+from training.data.windows import WindowSet
+from training.models.config import TrainConfig
+from training.models.train import build_model, make_optimizers, setup_distributed, train, train_step
+
+config = TrainConfig.from_file(Path(sys.argv[1]))
+out = Path(sys.argv[3])
+env = setup_distributed()
+torch.set_num_threads(1)
+torch.manual_seed(env.rank)  # different initial weights per rank: DDP must start every rank from rank 0's
+cache = load_cache(Path(sys.argv[2]))
+model = build_model(config, cache.meta)
+initial = {n: p.detach().clone() for n, p in model.named_parameters()}
+net = DistributedDataParallel(model, find_unused_parameters=True)
+optimizers = make_optimizers(model, config)
+windows = WindowSet.from_cache(cache, "train")
+ids, offsets = windows.starts(config.window, config.stride)
+for step in range(3):
+    batch = torch.arange(step * 2 * 16 + env.rank * 16, step * 2 * 16 + env.rank * 16 + 16) % len(ids)  # own shard
+    pose, mask, style, _ = windows.gather(ids[batch.numpy()], offsets[batch.numpy()], config.window)
+    train_step(net, model, optimizers, config, pose, mask, style)
+torch.save({"world": env.world, "rank": env.rank, "initial": initial,
+            "parameters": {n: p.detach() for n, p in model.named_parameters()}}, out / f"rank{env.rank}.pt")
+train(config, Path(sys.argv[2]), out / "runs", quiet=True)  # the training loop itself, in the same process group
+"""
 
 
-def test_ddp_two_process_gloo_smoke(tiny_cache, tmp_path):
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_ddp_two_process_gloo_keeps_the_ranks_identical(tiny_cache, tmp_path):
     config = tmp_path / "tiny.json"
     config.write_text(json.dumps(TrainConfig(kind="dasae", **TINY).to_dict()))
+    worker = tmp_path / "worker.py"
+    worker.write_text(DDP_WORKER)
     env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(REPO)}
-    result = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--nproc_per_node", "2", "--master_port", "29533",
-                             "-m", "training", "train", "--config", str(config), "--data", str(tiny_cache),
-                             "--runs", str(tmp_path / "runs")], cwd=REPO, env=env, capture_output=True, text=True, timeout=240)
+    result = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--nproc_per_node", "2",
+                             "--master_addr", "127.0.0.1", "--master_port", str(free_port()), str(worker), str(config),
+                             str(tiny_cache), str(tmp_path)], cwd=REPO, env=env, capture_output=True, text=True,
+                            timeout=240)
     assert result.returncode == 0, result.stderr[-2000:]
-    assert load_checkpoint(tmp_path / "runs/dasae-d3-delta/last.pt")["epoch"] == 1
+    ranks = [torch.load(tmp_path / f"rank{r}.pt", weights_only=False) for r in (0, 1)]
+    assert [r["world"] for r in ranks] == [2, 2] and [r["rank"] for r in ranks] == [0, 1]
+    assert any(not torch.equal(ranks[0]["initial"][n], ranks[1]["initial"][n]) for n in ranks[0]["initial"])
+    for name, value in ranks[0]["parameters"].items():
+        assert torch.equal(value, ranks[1]["parameters"][name]), name  # all-reduced gradients, the same steps
+        assert not torch.equal(value, ranks[0]["initial"][name]), name  # and it trained
+    last = load_checkpoint(tmp_path / "runs/dasae-d3-delta/last.pt")
+    assert last["epoch"] == 1 and len(last["rng"]["torch"]) == 2  # each rank's torch RNG state
+    assert "on 2 process(es)" in (tmp_path / "runs/dasae-d3-delta/train.log").read_text()
 
 
 def test_bad_checkpoints_and_configs_fail_with_a_reason(tiny_cache, tmp_path):
@@ -219,6 +336,9 @@ def test_bad_checkpoints_and_configs_fail_with_a_reason(tiny_cache, tmp_path):
     result = subprocess.run([sys.executable, "-m", "training", "train", "--model", "vae", "--data", str(tiny_cache)],
                             cwd=REPO, capture_output=True, text=True)
     assert result.returncode == 2 and "unknown model 'vae'" in result.stderr
+    with pytest.raises(SystemExit) as exit_code:
+        main(["promote", str(tmp_path / "no-run")])
+    assert exit_code.value.code == 2
 
 
 def test_train_command_line_overrides_reach_the_recorded_config():

@@ -1,11 +1,11 @@
 import numpy as np
 import pytest
 
-from training.bvh import parse_bvh, write_bvh
-from training.fixtures import synthetic_motion
-from training.pose import (PoseSpec, bvh_to_local, decode, encode, fit_reference, forward_kinematics,
+from training.data.bvh import parse_bvh, write_bvh
+from training.export.fixtures import synthetic_motion
+from training.data.pose import (PoseSpec, bvh_to_local, decode, encode, fit_reference, forward_kinematics,
                            local_to_bvh)
-from training.quat import (quat_exp, quat_from_euler, quat_log, quat_mul, quat_normalize, quat_rotate,
+from training.data.quat import (quat_exp, quat_from_euler, quat_log, quat_mul, quat_normalize, quat_rotate,
                            quat_to_euler, quat_to_matrix)
 
 ORDERS = ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
@@ -80,5 +80,5 @@ def test_heading_faces_the_direction_of_travel(dataset_skeleton):
     rotations, translations = synthetic_motion(dataset_skeleton, frames=60)
     spec = PoseSpec(dataset_skeleton, fit_reference(dataset_skeleton, [rotations]))
     poses, root0 = encode(spec, rotations, translations)
-    position, _ = __import__("training.pose", fromlist=["integrate_root"]).integrate_root(poses, root0)
+    position, _ = __import__("training.data.pose", fromlist=["integrate_root"]).integrate_root(poses, root0)
     assert np.allclose(position, translations[:, 1], atol=1e-9)

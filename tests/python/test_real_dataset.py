@@ -1,10 +1,10 @@
 """Checks over every clip of the real dataset; skipped when it is not present."""
 import numpy as np
 
-from training.bvh import parse_bvh, write_bvh
-from training.dataset import iter_sources
-from training.pose import PoseSpec, bvh_to_local, decode, encode, fit_reference, forward_kinematics, local_to_bvh
-from training.skeleton import Skeleton, skeleton_mismatch
+from training.data.bvh import parse_bvh, write_bvh
+from training.data.dataset import iter_sources
+from training.data.pose import PoseSpec, bvh_to_local, decode, encode, fit_reference, forward_kinematics, local_to_bvh
+from training.data.skeleton import Skeleton, skeleton_mismatch
 
 
 def test_every_clip_round_trips_below_0_01_cm(real_dataset):

@@ -1,6 +1,7 @@
 import { describe, expect, it } from 'vitest';
 import { BvhError, format_fixed, format_number, num_frames, parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
 import { readText } from './fixtures';
+import { rng } from '../../web/src/math/random';
 
 const FILE = 'synthetic.bvh';
 const text = readText('tests/fixtures/synthetic.bvh');
@@ -132,6 +133,21 @@ describe('number printing', () => {
 		expect(format_fixed(-0.0078125, 6)).toBe('-0.007812');
 		expect(format_fixed(123.4567895, 6)).toBe('123.456789'); // not a tie in binary
 		expect(format_fixed(1 / 30, 7)).toBe('0.0333333');
+	});
+
+	it('prints what the exact (25 more digits) rule prints, for values near and far from ties', () => {
+		const exact = (value: number, digits: number): string => {
+			const long = value.toFixed(digits + 25), cut = long.slice(0, long.length - 25);
+			return long.endsWith('5' + '0'.repeat(24)) && Number(cut[cut.length - 1]) % 2 === 0 ? cut : value.toFixed(digits);
+		};
+		const next = rng(30), wrong: string[] = [];
+		for (let i = 0; i < 20_000; i++) {
+			const scale = 10 ** Math.floor(next() * 12 - 4), digits = i % 3 === 0 ? 7 : 6;
+			const value = i % 4 === 0 ? (Math.floor(next() * 2 ** 20) + 0.5) / 2 ** Math.floor(3 + next() * 20) // dyadic: exact ties occur
+				: (next() - 0.5) * scale;
+			if (format_fixed(value, digits) !== exact(value, digits)) wrong.push(`${value} at ${digits}`);
+		}
+		expect(wrong).toEqual([]);
 	});
 
 	it('never prints negative zero', () => {

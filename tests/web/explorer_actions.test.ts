@@ -4,8 +4,8 @@ import { format_code } from '../../web/src/model/code_text';
 import { mean_code, pca_coords } from '../../web/src/model/latent';
 import { type ModelInfo, takes_style } from '../../web/src/model/onnx_models';
 import { actions } from '../../web/src/ui/actions';
-import { clip_requests, decode_batch, scene_from_clips, scene_from_poses } from '../../web/src/ui/explorer/scene';
-import { clip_from_poses } from '../../web/src/skeleton/clip';
+import { decoded_clips } from '../../web/src/model/onnx_service';
+import { clip_requests, decode_batch, scene_from_clips } from '../../web/src/ui/explorer/scene';
 import { type AppState, initial_state, shown_clip } from '../../web/src/ui/state';
 import { datasetSkeleton } from './fixtures';
 import { load_atlas_from_disk, shipped_models } from './explorer_setup';
@@ -23,12 +23,13 @@ function loaded(model: ModelInfo, others: ModelInfo[] = models): AppState {
 	return actions.modelLoaded(s, { id: model.id, atlas: load_atlas_from_disk(model) });
 }
 
-/** The state's decode, "run" by a fake decoder that outputs the mean pose. */
+/** The state's decode, "run" by a fake decoder that outputs the mean pose, turned into clips by the worker's own code. */
 function decoded(s: AppState, model: ModelInfo): AppState {
 	const batch = decode_batch(s.explorer, model, s.explorer.atlas!)!;
-	const poses = new Float32Array(batch.batch * batch.frames * dataset.spec.dim);
-	for (let i = 0; i < poses.length; i++) poses[i] = dataset.meanPose[i % dataset.spec.dim];
-	return actions.explorerDecoded(s, { scene: scene_from_poses(batch, poses, dataset, 1) });
+	const D = dataset.spec.dim, poses = new Float32Array(batch.batch * batch.frames * D);
+	for (let i = 0; i < poses.length; i++) poses[i] = dataset.meanPose[i % D];
+	const clips = decoded_clips({ data: poses, dims: [batch.batch, batch.frames, D] }, clip_requests(batch), dataset, 'fake decoder');
+	return actions.explorerDecoded(s, { scene: scene_from_clips(batch, clips, dataset, 1) });
 }
 
 describe('the explorer state', () => {
@@ -43,8 +44,9 @@ describe('the explorer state', () => {
 
 	it('ignores an atlas that arrives for a model no longer selected', () => {
 		let s = loaded(model);
+		expect(models.length, 'a second shipped model').toBeGreaterThan(1);
 		s = actions.selectModel(s, { id: models[models.length - 1].id });
-		if (models.length > 1) expect(actions.modelLoaded(s, { id: model.id, atlas: load_atlas_from_disk(model) }).explorer.atlas).toBeNull();
+		expect(actions.modelLoaded(s, { id: model.id, atlas: load_atlas_from_disk(model) }).explorer.atlas).toBeNull();
 	});
 
 	it('moves one latent dimension; a PCA slider moves the code along one direction', () => {
@@ -91,7 +93,7 @@ describe('the explorer state', () => {
 			.toBe(`latent code: "latent" has ${model.latentDim - 1} numbers, ${model.id} needs ${model.latentDim}`);
 		expect(actions.applyCode(s, { shared: { ...text, model: 'nope' } }).explorer.notice).toBe('latent code: no model "nope" in the manifest');
 		const other = models.find((m) => m.id !== model.id);
-		if (other === undefined) return;
+		if (other === undefined) throw new Error('the manifest ships one model: a second is needed to test a code of another model');
 		const otherCode = Float32Array.from({ length: other.latentDim }, () => 0.5);
 		const shared = {
 			model: other.id, frames: 60, latent: otherCode, style: takes_style(other.kind) ? other.styles[0] : null,
@@ -122,28 +124,44 @@ describe('the explorer state', () => {
 		expect(shown_clip(s)).toBe(s.reference);
 	});
 
-	it('assembles the same clips from the worker\'s forward kinematics as from its own', () => {
+	it('the worker\'s clips (onnx_service.ts decoded_clips): each view its batch row, in place without planar root motion', () => {
 		const s = actions.setExplorerMode(loaded(model), { mode: 'grid' });
 		const batch = decode_batch(s.explorer, model, s.explorer.atlas!)!;
 		const D = dataset.spec.dim, T = batch.frames, poses = new Float32Array(batch.batch * T * D);
-		for (let i = 0; i < poses.length; i++) poses[i] = dataset.meanPose[i % D] + 0.2 * Math.sin(i / 7);
-		// What decoder_worker.ts does for each requested view.
-		const made = clip_requests(batch).map(({ row, root0, inPlace }) => {
-			const p = Float64Array.from(poses.subarray(row * T * D, (row + 1) * T * D));
-			if (inPlace) for (let t = 0; t < T; t++) p[t * D + 1] = p[t * D + 2] = p[t * D + 3] = 0;
-			const clip = clip_from_poses(dataset, p, root0, '');
-			return { poses: p, positions: clip.positions, sites: clip.sites };
+		// every batch row its own motion: the mean pose, walking forward at a row-dependent speed, its joints swaying
+		for (let b = 0; b < batch.batch; b++) {
+			for (let t = 0; t < T; t++) {
+				for (let d = 0; d < D; d++) poses[(b * T + t) * D + d] = dataset.meanPose[d] + (d >= 7 ? 0.2 * Math.sin((t + 3 * b + d) / 7) : 0);
+				const o = (b * T + t) * D;
+				poses[o + 1] = 0; // planar velocity (cm per frame) straight ahead, no turning
+				poses[o + 2] = 1 + b;
+				poses[o + 3] = 0;
+			}
+		}
+		const requests = clip_requests(batch);
+		expect(requests).toHaveLength(25);
+		expect(requests.every((r) => r.inPlace)).toBe(true);
+		const clips = decoded_clips({ data: poses, dims: [batch.batch, T, D] }, requests, dataset, 'test');
+		const scene = scene_from_clips(batch, clips, dataset, 3);
+		expect(scene.views).toHaveLength(25);
+		requests.forEach((r, i) => {
+			const clip = scene.views[i].clip, J = clip.skeleton.names.length;
+			const row = poses.subarray(r.row * T * D, (r.row + 1) * T * D);
+			for (let t = 0; t < T; t += 17) {
+				for (let d = 0; d < D; d++) expect(clip.encoded!.poses[t * D + d]).toBe(d >= 1 && d <= 3 ? 0 : row[t * D + d]);
+			}
+			// in place: the Hips stay over their start, whatever the row's speed
+			expect(Math.hypot(clip.positions[3 * ((T - 1) * J + 1)] - r.root0[0], clip.positions[3 * ((T - 1) * J + 1) + 2] - r.root0[1])).toBeLessThan(1e-6);
+			expect(clip.frames).toBe(T);
 		});
-		const here = scene_from_poses(batch, poses, dataset, 3), there = scene_from_clips(batch, made, dataset, 3);
-		expect(there.views.map((v) => v.clip.name)).toEqual(here.views.map((v) => v.clip.name));
-		there.views.forEach((view, i) => {
-			const ref = here.views[i].clip;
-			expect(Array.from(view.clip.positions)).toEqual(Array.from(ref.positions));
-			expect(view.clip.frames).toBe(ref.frames);
-			expect(Array.from(view.clip.bones)).toEqual(Array.from(ref.bones));
-			expect(view.clip.pathJoint).toBe(ref.pathJoint);
-			expect(Array.from(view.clip.encoded!.root0)).toEqual(Array.from(ref.encoded!.root0));
-		});
+		// not in place: the root travels with the row's speed
+		const free = decoded_clips({ data: poses, dims: [batch.batch, T, D] }, [{ row: 4, root0: [0, 0, 0], inPlace: false }], dataset, 'test')[0];
+		const J = dataset.spec.skeleton.names.length, end = 3 * ((T - 1) * J + 1);
+		expect(Math.hypot(free.positions[end], free.positions[end + 2])).toBeGreaterThan(4 * (T - 2));
+		expect(() => decoded_clips({ data: poses, dims: [batch.batch, T, D] }, [{ row: 25, root0: [0, 0, 0], inPlace: true }], dataset, 'sae/decoder'))
+			.toThrow('sae/decoder: no batch row 25');
+		expect(() => decoded_clips({ data: poses, dims: [batch.batch, T * D / 60, 60] }, requests, dataset, 'sae/decoder'))
+			.toThrow('sae/decoder: outputs 60 numbers per frame, the skeleton\'s pose vectors have 67');
 	});
 
 	it('keeps the newest decode when answers arrive out of order', () => {

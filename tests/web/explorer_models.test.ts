@@ -5,7 +5,8 @@ import {
 	decoder_macs_per_frame, io_contract, model_label, read_model_entry, read_style_classifier,
 } from '../../web/src/model/onnx_models';
 import { readJson } from './fixtures';
-import { MANIFEST_URL, shipped_models } from './explorer_setup';
+import { MANIFEST_URL, read_bytes, shipped_models } from './explorer_setup';
+import { multiply_adds_per_step, read_onnx_graph } from './onnx_graph';
 
 const raw = readJson('public/models/manifest.json') as { models: Record<string, any>[]; style_classifier?: unknown };
 
@@ -52,17 +53,17 @@ describe('model entries', () => {
 		expect(entry_error((e) => { delete e.atlas; })).toBe('/models/manifest.json: field "models[0].atlas" is missing');
 	});
 
-	it('counts the decoder\'s multiply-adds per frame from its LSTM sizes', () => {
-		const model = models[0];
-		const inputs = model.latentDim + (model.kind === 'dasae' ? model.styleCodeDim : model.kind === 'casae' || model.kind === 'asfsae' ? model.styles.length : 0);
-		const [h1, h2] = model.decoderSizes;
-		expect(decoder_macs_per_frame(model)).toBe(4 * h1 * (inputs + h1) + 4 * h2 * (h1 + h2) + h2 * model.poseDim);
+	it.each(models.map((m) => [m.id, m] as const))('%s: the decoder\'s multiply-adds per frame (from the manifest\'s sizes) are what its ONNX graph computes', (_, model) => {
+		const graph = read_onnx_graph(read_bytes(model.decoder.ref.url));
+		const { total, counted } = multiply_adds_per_step(graph);
+		expect(counted).toEqual({ LSTM: 2 * model.decoderSizes.length, MatMul: 1 }); // W and R of each layer, the output layer
+		expect(decoder_macs_per_frame(model)).toBe(total);
 	});
 
-	it('reads the style classifier entry when training exported one', () => {
+	it('reads the style classifier entry training exported', () => {
 		const manifest = read_manifest(raw, MANIFEST_URL);
-		if (manifest.styleClassifier === null) return;
-		const classifier = read_style_classifier(manifest.styleClassifier, MANIFEST_URL);
+		expect(manifest.styleClassifier, 'the manifest has no style_classifier entry').not.toBeNull();
+		const classifier = read_style_classifier(manifest.styleClassifier!, MANIFEST_URL);
 		expect(classifier.file.inputs).toEqual(['pose']);
 		expect(classifier.file.outputs).toEqual(['style_probabilities']);
 		expect(classifier.styles.length).toBeGreaterThan(1);

@@ -6,15 +6,14 @@
  */
 import { describe, expect, it } from 'vitest';
 import { IKSession, type SolverName } from '../../web/src/ik/session';
+import { FOOT_L, FOOT_R } from '../../web/src/ik/chain';
 import {
-	blend_weight, clip_motion, type ClipMotion, CONTACT_DEFAULTS, detect_contacts, FOOT_L, FOOT_R, foot_lock_plan, foot_slide,
+	blend_weight, clip_motion, type ClipMotion, CONTACT_DEFAULTS, detect_contacts, foot_lock_plan, foot_slide,
 	sequence_plan, SequenceSolve, window_weights,
 } from '../../web/src/ik/sequence';
 import { JDLSSolver } from '../../web/src/ik/jdls';
 import { parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
 import { clip_from_bvh, clip_from_poses } from '../../web/src/skeleton/clip';
-import { initial_state } from '../../web/src/ui/state';
-import { Store } from '../../web/src/ui/store';
 import { readText } from './fixtures';
 import { chain, dataset, load_prior } from './ik_setup';
 
@@ -378,28 +377,5 @@ describe('foot lock', () => {
 		expect(result.frames).toBe(job.total);
 		expect(result.worstErrorCm).toBeLessThanOrEqual(0.1);
 		expect(job.progress).toBe(1);
-	});
-});
-
-describe('the store action the IK panel publishes an edited clip with', () => {
-	it('replaceClip makes the edit the loaded clip, keeps the playhead, and closes an explorer that was showing', () => {
-		const store = new Store(initial_state());
-		store.dispatch('replaceClip', { clip: synthetic });
-		store.dispatch('seek', { frame: 12 });
-		const session = clip_session(synthetic.encoded!.poses, synthetic.encoded!.root0, 12);
-		const hand0 = Array.from(session.effectors.subarray(3, 6));
-		session.beginDrag(HAND);
-		session.drag(HAND, [hand0[0], hand0[1] - 8, hand0[2]]);
-		session.commitClip(session.editClip(4, 4));
-		const edited = { ...clip_from_poses(dataset, session.clipPoses()!, synthetic.encoded!.root0, 'synthetic.bvh (IK edit)'), frameTime: synthetic.frameTime };
-		const time = store.getState().time;
-		store.dispatch('replaceClip', { clip: edited });
-		expect(store.getState().clip).toBe(edited);
-		expect(store.getState().time).toBe(time);
-		const open = { ...store.getState(), explorer: { ...store.getState().explorer, active: true } };
-		const shown = new Store(open);
-		shown.dispatch('replaceClip', { clip: synthetic });
-		expect(shown.getState().explorer.active).toBe(false);
-		expect(shown.getState().clip).toBe(synthetic);
 	});
 });

@@ -1,6 +1,7 @@
 /** Shared setup of the IK tests: the dataset chain, the exported priors, random poses. */
 import { readFileSync } from 'node:fs';
 import { quat_normalize } from '../../web/src/math/quat';
+import { normal as gauss } from '../../web/src/math/random';
 import { type IKChain, ik_chain } from '../../web/src/ik/chain';
 import { cholesky_factor } from '../../web/src/ik/linalg';
 import { GPPrior, read_ik_prior } from '../../web/src/ik/prior';
@@ -17,9 +18,7 @@ export function load_prior(id: string): GPPrior {
 	return new GPPrior(read_ik_prior(header, bin, `public/ik/${id}.json`));
 }
 
-export function gauss(random: () => number): number {
-	return Math.sqrt(-2 * Math.log(1 - random())) * Math.cos(2 * Math.PI * random());
-}
+export { gauss };
 
 export function random_rotation(random: () => number, out = new Float64Array(4)): Float64Array {
 	for (let c = 0; c < 4; c++) out[c] = gauss(random);

@@ -1,5 +1,7 @@
 import { describe, expect, it } from 'vitest';
 import { quat_inv, quat_log, quat_mul, quat_rotate } from '../../web/src/math/quat';
+import { ROOT_FEATURES } from '../../web/src/skeleton/pose';
+import { readJson } from './fixtures';
 import { CCDSolver } from '../../web/src/ik/ccd';
 import { chain_fk, chain_state, effector_positions, FULL_MASK } from '../../web/src/ik/chain';
 import { GPSolver } from '../../web/src/ik/gp';
@@ -11,6 +13,8 @@ import { rng } from '../../web/src/math/random';
 import { property_check } from './ik_property';
 
 const p10 = load_prior('gp-10'), p100 = load_prior('gp-100');
+const golden_fk = readJson('tests/fixtures/fk_golden.json') as { clips: { poses: number[][] }[] };
+const golden_gp = readJson('tests/fixtures/ik_gp_golden.json') as { cases: { prior: string; mask: number; target: number[]; mean: number[] }[] };
 const names = dataset.spec.skeleton.names, H = dataset.spec.hips;
 const idx = (name: string): number => names.indexOf(name);
 const all = (): IKSolver[] => [new JDLSSolver(chain), new MGIKSolver(chain, p10), new MGIKSolver(chain, p100), new GPSolver(chain, p10), new CCDSolver(chain)];
@@ -43,28 +47,49 @@ describe('reachable targets', () => {
 			expect(worst).toBeLessThanOrEqual(0.1);
 		});
 
-	it('MGIK keeps the pose closer to the ground truth than JDLS (the point of the prior)', () => {
-		const problems2 = reachable(5, 40);
+	it('MGIK keeps the pose closer to the ground truth than JDLS (the point of the prior), on real poses the prior never saw', () => {
+		// The truth: the 18 frames of three validation clips in tests/fixtures/fk_golden.json (the priors are fitted to the
+		// training split), each posed under a random root; both solvers start from the training-mean pose.
+		const truths = golden_fk.clips.flatMap((c) => c.poses.map((pose) => Float64Array.from(pose.slice(ROOT_FEATURES))));
+		expect(truths).toHaveLength(18);
+		const random = rng(5), state = chain_state(chain);
 		const jdls = new JDLSSolver(chain), mgik = new MGIKSolver(chain, p100), a = new Float64Array(60), b = new Float64Array(60);
 		let ej = 0, em = 0;
-		for (const p of problems2) {
-			const truth = p.truth;
-			jdls.solve({ theta: mean_theta(), ...p, mask: FULL_MASK }, a);
-			mgik.solve({ theta: mean_theta(), ...p, mask: FULL_MASK }, b);
+		for (const truth of truths) {
+			const rootRotation = random_rotation(random), rootPosition = [gauss(random) * 100, 90, gauss(random) * 100];
+			chain_fk(chain, state, rootRotation, rootPosition, truth);
+			const p = { rootRotation, rootPosition, targets: effector_positions(chain, state, new Float64Array(15)) };
+			expect(jdls.solve({ theta: mean_theta(), ...p, mask: FULL_MASK }, a).converged).toBe(true);
+			expect(mgik.solve({ theta: mean_theta(), ...p, mask: FULL_MASK }, b).converged).toBe(true);
 			for (let k = 0; k < 60; k++) {
 				ej += (a[k] - truth[k]) ** 2;
 				em += (b[k] - truth[k]) ** 2;
 			}
 		}
+		console.log(`joint MSE to the validation poses: JDLS ${(ej / (60 * truths.length)).toFixed(4)}, MGIK-100 ${(em / (60 * truths.length)).toFixed(4)} rad² (${(em / ej).toFixed(2)}×)`);
 		expect(em).toBeLessThan(0.6 * ej);
 	});
 
-	it('GP alone returns μ* without iterating; nothing pinned leaves the pose unchanged', () => {
-		const [p] = reachable(2, 1), out = new Float64Array(60);
-		const gp = new GPSolver(chain, p10);
-		const stats = gp.solve({ theta: mean_theta(), ...p, mask: FULL_MASK }, out);
-		expect(stats.iterations).toBe(0);
-		expect(Array.from(out)).toEqual(Array.from(gp.mean));
+	it('GP alone returns training\'s μ* (tests/fixtures/ik_gp_golden.json) without iterating, whatever the root; nothing pinned leaves the pose unchanged', () => {
+		const random = rng(2), out = new Float64Array(60);
+		const gp = { 'gp-10': new GPSolver(chain, p10), 'gp-100': new GPSolver(chain, p100) };
+		const cases = golden_gp.cases.filter((c) => c.mask !== 0);
+		expect(cases.length).toBeGreaterThan(10);
+		for (const c of cases) {
+			// the golden target is in the Hips frame: put it in the world under a random root, world = R t + p
+			const rootRotation = random_rotation(random), rootPosition = [gauss(random) * 100, 90, gauss(random) * 100];
+			const targets = new Float64Array(15);
+			for (let i = 0; i < 5; i++) {
+				quat_rotate(targets, rootRotation, c.target, 3 * i, 0, 3 * i);
+				for (let k = 0; k < 3; k++) targets[3 * i + k] += rootPosition[k];
+			}
+			const stats = gp[c.prior as keyof typeof gp].solve({ theta: mean_theta(), rootRotation, rootPosition, targets, mask: c.mask }, out);
+			expect(stats.iterations).toBe(0);
+			let worst = 0;
+			for (let k = 0; k < 60; k++) worst = Math.max(worst, Math.abs(out[k] - c.mean[k]));
+			expect(worst).toBeLessThanOrEqual(1e-6);
+		}
+		const [p] = reachable(2, 1);
 		for (const solver of all()) {
 			const theta = mean_theta();
 			const s = solver.solve({ theta, ...p, mask: 0 }, out);

@@ -1,7 +1,8 @@
 import { createHash } from 'node:crypto';
 import { afterEach, describe, expect, it, vi } from 'vitest';
 import { FieldError } from '../../web/src/fields';
-import { fetch_verified, load_dataset_skeleton, read_manifest } from '../../web/src/model/manifest';
+import { fetch_verified } from '../../web/src/io/fetch_verified';
+import { load_dataset_skeleton, read_manifest } from '../../web/src/model/manifest';
 import { readJson, readText } from './fixtures';
 
 const URL_OF = new URL('http://motion-lab.test/models/manifest.json');

@@ -6,13 +6,13 @@ import { ClipPanel } from './ui/clip_panel';
 import { ErrorBanner } from './ui/error_banner';
 import { Explorer } from './ui/explorer/explorer';
 import { FileOpener } from './ui/file_open';
-import { IKPanel } from './ui/ik_panel';
+import { IK } from './ui/ik/ik';
 import { create_layout } from './ui/layout';
 import { PlaybackBar } from './ui/playback_bar';
 import { Shortcuts } from './ui/shortcuts';
 import { initial_state, current_frame, shown_clip } from './ui/state';
 import { Store } from './ui/store';
-import { install_test_hook } from './ui/test_hook';
+import { install_test_hooks } from './ui/test_hook';
 import './ui/style.css';
 
 const store = new Store(initial_state());
@@ -29,11 +29,9 @@ const parts: { dispose(): void }[] = [
 	new PlaybackBar(layout.bottom, store),
 	new Shortcuts(store, () => opener.open()),
 ];
-const ik = new IKPanel(layout.toolbar, layout.overlay, store, viewer.stage);
-parts.push(ik);
+const ik = new IK(layout, store, viewer.stage, manifest);
 const explorer = new Explorer(layout, store, viewer.stage, manifest);
-parts.push(explorer);
-install_test_hook(store, () => viewer.renderedFrames);
+parts.push(ik, explorer, { dispose: install_test_hooks(store, viewer, explorer, ik) });
 
 let last: number | null = null;
 viewer.setAnimationLoop((now) => {
@@ -42,7 +40,7 @@ viewer.setAnimationLoop((now) => {
 	const state = store.getState();
 	// In IK mode the IK view draws the edited pose itself; the viewer keeps the camera.
 	// The latent explorer draws its own skeletons (one, a row, or a 5 × 5 grid) in the same stage.
-	if (ik.active) {
+	if (state.ik.active) {
 		explorer.render(0, false, true);
 		viewer.show(null, 0, 'clip', false);
 	} else if (explorer.render(current_frame(state), state.follow, false)) viewer.show(null, 0, 'clip', false);

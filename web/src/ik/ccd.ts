@@ -17,7 +17,7 @@
 import { Bone, Skeleton as ThreeSkeleton, type SkinnedMesh } from 'three';
 import { CCDIKSolver, type IK } from 'three/examples/jsm/animation/CCDIKSolver.js';
 import { quat_exp, quat_inv, quat_log, quat_mul } from '../math/quat';
-import { chain_fk, chain_state, type ChainState, effector_positions, EFFECTOR_COUNT, type IKChain } from './chain';
+import { chain_fk, chain_state, type ChainState, EFFECTOR_COUNT, effector_positions, type IKChain, TARGET_DIM } from './chain';
 import { check_input, DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE_CM, type IKInput, type IKOptions, type IKSolver, type IKStats, make_stats, residuals } from './solver';
 
 export interface CCDParams {
@@ -39,8 +39,8 @@ export class CCDSolver implements IKSolver {
 	private readonly state: ChainState;
 	private readonly q = new Float64Array(4);
 	private readonly qi = new Float64Array(4);
-	private readonly positions = new Float64Array(15);
-	private readonly residual = new Float64Array(15);
+	private readonly positions = new Float64Array(TARGET_DIM);
+	private readonly residual = new Float64Array(TARGET_DIM);
 	private readonly err = new Float64Array(2);
 
 	constructor(chain: IKChain, params: Partial<CCDParams> = {}) {
@@ -131,7 +131,7 @@ export class CCDSolver implements IKSolver {
 		residuals(positions, this.targetsOf, mask, this.residual, this.err);
 	}
 
-	private targetsOf: ArrayLike<number> = new Float64Array(15);
+	private targetsOf: ArrayLike<number> = new Float64Array(TARGET_DIM);
 
 	solve(input: IKInput, out: Float64Array, options: IKOptions = {}): IKStats {
 		const mask = check_input(this.chain, input);

@@ -24,17 +24,22 @@
  * `links` instead of the dense rows.
  */
 import { quat_exp, quat_inv, quat_mul, quat_rotate, quat_to_matrix } from '../math/quat';
-import { ROOT_FEATURES, type PoseSpec } from '../skeleton/pose';
+import type { PoseSpec } from '../skeleton/pose';
+import { EFFECTOR_NAMES } from '../skeleton/skeleton';
 
-export const EFFECTOR_COUNT = 5;
-export const FULL_MASK = (1 << EFFECTOR_COUNT) - 1;
+// The layout every solver, prior table and clip edit shares, derived from the effector names.
+export const EFFECTOR_COUNT = EFFECTOR_NAMES.length; // 5: Head, Hand_L, Hand_R, Foot_L, Foot_R
+export const TARGET_DIM = 3 * EFFECTOR_COUNT; // 15: x, y, z of each effector (targets, positions, J's rows)
+export const FULL_MASK = (1 << EFFECTOR_COUNT) - 1; // every effector pinned
+export const FOOT_L = EFFECTOR_NAMES.indexOf('Foot_L'); // effector indices of the feet (foot lock)
+export const FOOT_R = EFFECTOR_NAMES.indexOf('Foot_R');
 
 export interface IKChain {
 	spec: PoseSpec;
 	joints: number; // J, all skeleton joints
 	hips: number;
 	dim: number; // 60 = 3 × (joints below the Hips)
-	rows: number; // 15 = 3 × effectors
+	rows: number; // TARGET_DIM = 3 × effectors
 	parents: Int32Array;
 	offsets: Float64Array; // [J * 3]
 	reference: Float64Array; // [J * 4]
@@ -67,7 +72,7 @@ export function ik_chain(spec: PoseSpec, effectors: ArrayLike<number>): IKChain 
 		return Int32Array.from(chain);
 	});
 	return {
-		spec, joints, hips, dim: 3 * rotating.length, rows: 3 * EFFECTOR_COUNT, parents,
+		spec, joints, hips, dim: 3 * rotating.length, rows: TARGET_DIM, parents,
 		offsets: Float64Array.from(skeleton.offsets), reference: Float64Array.from(spec.reference),
 		effectors: Int32Array.from(effectors), links,
 	};
@@ -211,9 +216,4 @@ export function theta_to_local(chain: IKChain, theta: ArrayLike<number>, rootRot
 		quat_exp(rotations, theta, 4 * j, 3 * (j - h - 1));
 		quat_mul(rotations, chain.reference, rotations, 4 * j, 4 * j, 4 * j);
 	}
-}
-
-/** θ [60] of a pose vector [67] (a view, not a copy). */
-export function theta_of(pose: Float64Array, offset = 0): Float64Array {
-	return pose.subarray(offset + ROOT_FEATURES, offset + ROOT_FEATURES + 60);
 }

@@ -3,7 +3,7 @@
  * θ = μ*(e*) (eq. 5.9), with no iteration. Natural poses, but nothing pulls the
  * effectors onto their targets, so it has the largest target error.
  */
-import { chain_fk, chain_state, type ChainState, effector_positions, type IKChain, to_hips_frame } from './chain';
+import { chain_fk, chain_state, type ChainState, effector_positions, type IKChain, TARGET_DIM, to_hips_frame } from './chain';
 import type { GPPrior } from './prior';
 import { check_input, DEFAULT_TOLERANCE_CM, type IKInput, type IKOptions, type IKSolver, type IKStats, make_stats, residuals } from './solver';
 
@@ -14,10 +14,10 @@ export class GPSolver implements IKSolver {
 	readonly mean: Float64Array;
 	readonly weights: Float64Array;
 	private readonly state: ChainState;
-	private readonly hipsTargets = new Float64Array(15);
+	private readonly hipsTargets = new Float64Array(TARGET_DIM);
 	private readonly q = new Float64Array(4);
-	private readonly positions = new Float64Array(15);
-	private readonly residual = new Float64Array(15);
+	private readonly positions = new Float64Array(TARGET_DIM);
+	private readonly residual = new Float64Array(TARGET_DIM);
 	private readonly err = new Float64Array(2);
 
 	constructor(chain: IKChain, prior: GPPrior, name = `GP-${prior.clusters}`) {

@@ -21,7 +21,7 @@
  */
 export const REJECT_BOOST = 10.0; // cm², the first damping added after a rejected step
 
-import { chain_axes, chain_fk, chain_state, type ChainState, effector_jacobian, effector_positions, EFFECTOR_COUNT, type IKChain } from './chain';
+import { chain_axes, chain_fk, chain_state, type ChainState, EFFECTOR_COUNT, effector_jacobian, effector_positions, type IKChain, TARGET_DIM } from './chain';
 import { cholesky_factor, cholesky_solve } from './linalg';
 import {
 	check_input, DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE_CM, type IKInput, type IKOptions, type IKSolver, type IKStats,
@@ -81,17 +81,17 @@ export class JDLSSolver implements IKSolver {
 	readonly chain: IKChain;
 	params: JDLSParams;
 	private readonly state: ChainState;
-	private readonly positions = new Float64Array(15);
-	private readonly residual = new Float64Array(15);
+	private readonly positions = new Float64Array(TARGET_DIM);
+	private readonly residual = new Float64Array(TARGET_DIM);
 	private readonly err = new Float64Array(2);
 	private readonly jac: Float64Array;
-	private readonly a = new Float64Array(15 * 15);
-	private readonly y = new Float64Array(15);
-	private readonly rhs = new Float64Array(15);
+	private readonly a = new Float64Array(TARGET_DIM * TARGET_DIM);
+	private readonly y = new Float64Array(TARGET_DIM);
+	private readonly rhs = new Float64Array(TARGET_DIM);
 	private readonly step: Float64Array;
 	private readonly theta: Float64Array;
 	private readonly previous: Float64Array;
-	private readonly rows = new Int32Array(15);
+	private readonly rows = new Int32Array(TARGET_DIM);
 	private readonly pins = new Int32Array(EFFECTOR_COUNT);
 
 	constructor(chain: IKChain, params: Partial<JDLSParams> = {}) {

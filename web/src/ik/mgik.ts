@@ -56,7 +56,7 @@
  * iteration costs JΣ*[:, L] over J's structural nonzeros (153 · 39 multiply-adds), a
  * ≤ 15 × 15 Cholesky and Σ*[:, L] Jᵀy (60 · 39); nothing allocated.
  */
-import { chain_axes, chain_fk, chain_state, type ChainState, effector_jacobian, effector_positions, EFFECTOR_COUNT, type IKChain, to_hips_frame } from './chain';
+import { chain_axes, chain_fk, chain_state, type ChainState, EFFECTOR_COUNT, effector_jacobian, effector_positions, type IKChain, TARGET_DIM, to_hips_frame } from './chain';
 import { clamp_residual, clamp_step, pinned_rows } from './jdls';
 import { cholesky_factor, cholesky_solve } from './linalg';
 import type { GPPrior } from './prior';
@@ -88,23 +88,23 @@ export class MGIKSolver implements IKSolver {
 	readonly weights: Float64Array;
 	private readonly sl: Float64Array; // [60 * l] Σ*[:, L]
 	private readonly state: ChainState;
-	private readonly hipsTargets = new Float64Array(15);
+	private readonly hipsTargets = new Float64Array(TARGET_DIM);
 	private readonly q = new Float64Array(4);
-	private readonly positions = new Float64Array(15);
-	private readonly residual = new Float64Array(15);
+	private readonly positions = new Float64Array(TARGET_DIM);
+	private readonly residual = new Float64Array(TARGET_DIM);
 	private readonly err = new Float64Array(2);
 	private readonly jac: Float64Array;
 	private readonly js: Float64Array; // [15 * l] (J Σ*)[:, L] over the pinned rows
 	private readonly jty: Float64Array; // [l] (Jᵀ y)[L]
 	private readonly linkedSets: ({ cols: Int32Array; pos: Int32Array } | null)[] = new Array(1 << EFFECTOR_COUNT).fill(null);
-	private readonly s = new Float64Array(15 * 15);
-	private readonly y = new Float64Array(15);
-	private readonly rhs = new Float64Array(15);
+	private readonly s = new Float64Array(TARGET_DIM * TARGET_DIM);
+	private readonly y = new Float64Array(TARGET_DIM);
+	private readonly rhs = new Float64Array(TARGET_DIM);
 	private readonly mstep: Float64Array;
 	private readonly step: Float64Array;
 	private readonly theta: Float64Array;
 	private readonly best: Float64Array;
-	private readonly rows = new Int32Array(15);
+	private readonly rows = new Int32Array(TARGET_DIM);
 	private readonly pins = new Int32Array(EFFECTOR_COUNT);
 
 	constructor(chain: IKChain, prior: GPPrior, params: Partial<MGIKParams> = {}, name = `MGIK-${prior.clusters}`) {

@@ -16,9 +16,9 @@
  * M × M Cholesky, ~2 ms at M = 100) the first time that subset is pinned, then cached.
  */
 import { JsonObject } from '../fields';
-import { fetch_verified, type FileRef } from '../model/manifest';
+import { fetch_verified, read_file_ref } from '../io/fetch_verified';
 import { EFFECTOR_NAMES } from '../skeleton/skeleton';
-import { EFFECTOR_COUNT, FULL_MASK } from './chain';
+import { EFFECTOR_COUNT, FULL_MASK, TARGET_DIM } from './chain';
 import { cholesky_factor, cholesky_forward, cholesky_logdet, cholesky_solve } from './linalg';
 
 export const PRIOR_FORMAT = 'motion-lab-ik-prior';
@@ -94,7 +94,7 @@ export function read_ik_prior(header: unknown, bin: ArrayBuffer, file: string): 
 
 /** Loads one manifest `ik_priors` entry: header + tables, each checked against its sha256. */
 export async function load_ik_prior(entry: JsonObject, manifestUrl: URL): Promise<PriorTables> {
-	const files = entry.objects('files').map((f): FileRef => ({ url: new URL(f.string('file'), manifestUrl), sha256: f.string('sha256') }));
+	const files = entry.objects('files').map((f) => read_file_ref(f, manifestUrl));
 	const headerRef = files.find((f) => f.url.pathname.endsWith('.json'));
 	if (!headerRef) throw entry.error('files', 'names no .json header');
 	const header = JSON.parse(new TextDecoder().decode(await fetch_verified(headerRef)));
@@ -147,7 +147,7 @@ export class GPPrior {
 				for (let i = 0; i < EFFECTOR_COUNT; i++) {
 					if (!((mask >> i) & 1)) continue;
 					for (let c = 0; c < 3; c++) {
-						const d = e[15 * a + 3 * i + c] - e[15 * b + 3 * i + c];
+						const d = e[TARGET_DIM * a + 3 * i + c] - e[TARGET_DIM * b + 3 * i + c];
 						d2 += d * d;
 					}
 				}
@@ -182,7 +182,7 @@ export class GPPrior {
 			for (let i = 0; i < EFFECTOR_COUNT; i++) {
 				if (!((mask >> i) & 1)) continue;
 				for (let c = 0; c < 3; c++) {
-					const d = e[15 * j + 3 * i + c] - target[3 * i + c];
+					const d = e[TARGET_DIM * j + 3 * i + c] - target[3 * i + c];
 					d2 += d * d;
 				}
 			}

@@ -46,12 +46,10 @@
  */
 import { quat_exp, quat_from_yaw, quat_inv, quat_log, quat_mul, quat_rotate } from '../math/quat';
 import { decode, integrate_root, ROOT_FEATURES } from '../skeleton/pose';
-import { chain_fk, chain_state, EFFECTOR_COUNT, effector_positions, FULL_MASK, type IKChain } from './chain';
+import { chain_fk, chain_state, EFFECTOR_COUNT, effector_positions, FOOT_L, FOOT_R, FULL_MASK, type IKChain, TARGET_DIM } from './chain';
 import { JDLSSolver } from './jdls';
 import { type IKInput, type IKSolver, pinned_count } from './solver';
 
-export const FOOT_L = 3; // effector indices (EFFECTOR_NAMES)
-export const FOOT_R = 4;
 export const DEFAULT_WINDOW_FRAMES = 15; // 0.5 s at 30 fps each side
 export const SEQUENCE_TOLERANCE_CM = 0.05; // the touch-up's stop: half the interactive 1 mm
 
@@ -106,8 +104,8 @@ export function clip_motion(chain: IKChain, poses: Float64Array, root0: ArrayLik
 	const [rotations, translations] = decode(spec, poses, root0);
 	const [, headings] = integrate_root(poses, root0, dim);
 	const rootRotations = new Float64Array(4 * frames), rootPositions = new Float64Array(3 * frames);
-	const effectors = new Float64Array(15 * frames);
-	const state = chain_state(chain), out = new Float64Array(15);
+	const effectors = new Float64Array(TARGET_DIM * frames);
+	const state = chain_state(chain), out = new Float64Array(TARGET_DIM);
 	const rot = new Float64Array(4), pos = new Float64Array(3), theta = new Float64Array(chain.dim);
 	for (let f = 0; f < frames; f++) {
 		for (let c = 0; c < 4; c++) rootRotations[4 * f + c] = rot[c] = rotations[4 * (f * joints + h) + c];
@@ -115,7 +113,7 @@ export function clip_motion(chain: IKChain, poses: Float64Array, root0: ArrayLik
 		for (let k = 0; k < chain.dim; k++) theta[k] = poses[f * dim + ROOT_FEATURES + k];
 		chain_fk(chain, state, rot, pos, theta);
 		effector_positions(chain, state, out);
-		for (let c = 0; c < 15; c++) effectors[15 * f + c] = out[c];
+		for (let c = 0; c < TARGET_DIM; c++) effectors[TARGET_DIM * f + c] = out[c];
 	}
 	return { frames, poses, root0: Float64Array.from(root0), rootRotations, rootPositions, headings, effectors };
 }
@@ -159,10 +157,10 @@ export function sequence_plan(motion: ClipMotion, edit: SequenceEdit): SequenceP
 	const before = Math.max(0, Math.round(edit.before)), after = Math.max(0, Math.round(edit.after));
 	const weights = window_weights(frames, key, before, after);
 	const full = Float64Array.from(effectors), blended = Float64Array.from(effectors);
-	const offsets = new Float64Array(15);
+	const offsets = new Float64Array(TARGET_DIM);
 	for (let i = 0; i < EFFECTOR_COUNT; i++) {
 		if (!((edit.mask >> i) & 1)) continue;
-		for (let c = 0; c < 3; c++) offsets[3 * i + c] = edit.targets[3 * i + c] - effectors[15 * key + 3 * i + c];
+		for (let c = 0; c < 3; c++) offsets[3 * i + c] = edit.targets[3 * i + c] - effectors[TARGET_DIM * key + 3 * i + c];
 	}
 	for (let t = 0; t < frames; t++) {
 		const w = weights[t];
@@ -172,7 +170,7 @@ export function sequence_plan(motion: ClipMotion, edit: SequenceEdit): SequenceP
 			if (!((edit.mask >> i) & 1)) continue;
 			quat_rotate(_offset, _yaw, offsets, 0, 0, 3 * i);
 			for (let c = 0; c < 3; c++) {
-				const at = 15 * t + 3 * i + c;
+				const at = TARGET_DIM * t + 3 * i + c;
 				// At the key the yaw is exactly 0, so its full target is the user's to rounding.
 				full[at] = t === key ? edit.targets[3 * i + c] : effectors[at] + _offset[c];
 				blended[at] = t === key ? full[at] : effectors[at] + w * _offset[c];
@@ -214,7 +212,7 @@ export function detect_contacts(effectors: Float64Array, frames: number, frameTi
 	const contacts: Contact[] = [];
 	if (frames === 0) return contacts;
 	let floor = Infinity;
-	for (let t = 0; t < frames; t++) floor = Math.min(floor, effectors[15 * t + 3 * FOOT_L + 1], effectors[15 * t + 3 * FOOT_R + 1]);
+	for (let t = 0; t < frames; t++) floor = Math.min(floor, effectors[TARGET_DIM * t + 3 * FOOT_L + 1], effectors[TARGET_DIM * t + 3 * FOOT_R + 1]);
 	const speedLimit = speedCm * CONTACT_FPS * frameTime; // cm per frame of this clip
 	const shortest = Math.max(1, Math.round(minFrames / (CONTACT_FPS * frameTime)));
 	for (const foot of [FOOT_L, FOOT_R]) {
@@ -222,15 +220,15 @@ export function detect_contacts(effectors: Float64Array, frames: number, frameTi
 		for (let t = 0; t <= frames; t++) {
 			let contact = false;
 			if (t < frames) {
-				const a = 15 * Math.max(0, t - 1) + 3 * foot, b = 15 * Math.min(frames - 1, t + 1) + 3 * foot;
+				const a = TARGET_DIM * Math.max(0, t - 1) + 3 * foot, b = TARGET_DIM * Math.min(frames - 1, t + 1) + 3 * foot;
 				const span = Math.min(frames - 1, t + 1) - Math.max(0, t - 1);
 				const speed = span > 0 ? Math.hypot(effectors[b] - effectors[a], effectors[b + 1] - effectors[a + 1], effectors[b + 2] - effectors[a + 2]) / span : 0.0;
-				contact = effectors[15 * t + 3 * foot + 1] - floor <= heightCm && speed <= speedLimit;
+				contact = effectors[TARGET_DIM * t + 3 * foot + 1] - floor <= heightCm && speed <= speedLimit;
 			}
 			if (contact && run < 0) run = t;
 			if (!contact && run >= 0) {
 				if (t - run >= shortest) {
-					const p = 15 * run + 3 * foot;
+					const p = TARGET_DIM * run + 3 * foot;
 					contacts.push({ effector: foot, start: run, end: t - 1, position: [effectors[p], effectors[p + 1], effectors[p + 2]] });
 				}
 				run = -1;
@@ -281,7 +279,7 @@ export function foot_lock_plan(motion: ClipMotion, contacts: readonly Contact[],
 			const k = foot - FOOT_L, wf = footWeights[k * frames + t];
 			if (wf === 0.0) continue;
 			for (let c = 0; c < 3; c++) {
-				const at = 15 * t + 3 * foot + c, offset = locks[3 * (k * frames + t) + c] - effectors[at];
+				const at = TARGET_DIM * t + 3 * foot + c, offset = locks[3 * (k * frames + t) + c] - effectors[at];
 				// The full edit scaled so that blending it by W gives this foot its own weight.
 				full[at] = effectors[at] + (wf / w) * offset;
 				blended[at] = effectors[at] + wf * offset;
@@ -298,7 +296,7 @@ export function foot_slide(effectors: Float64Array, contacts: readonly Contact[]
 	let slide = 0.0;
 	for (const c of contacts) {
 		for (let t = c.start + 1; t <= c.end; t++) {
-			const a = 15 * (t - 1) + 3 * c.effector, b = 15 * t + 3 * c.effector;
+			const a = TARGET_DIM * (t - 1) + 3 * c.effector, b = TARGET_DIM * t + 3 * c.effector;
 			slide += Math.hypot(effectors[b] - effectors[a], effectors[b + 2] - effectors[a + 2]);
 		}
 	}
@@ -362,7 +360,7 @@ export class SequenceSolve {
 	private readonly input: IKInput;
 	private readonly rootRotation = new Float64Array(4);
 	private readonly rootPosition = new Float64Array(3);
-	private readonly targets = new Float64Array(15);
+	private readonly targets = new Float64Array(TARGET_DIM);
 	private readonly touchUp: JDLSSolver;
 
 	constructor(readonly chain: IKChain, readonly motion: ClipMotion, plan: SequencePlan, readonly solver: IKSolver, touchUp?: JDLSSolver) {
@@ -418,14 +416,14 @@ export class SequenceSolve {
 		if (n === 0 && plan.keyTheta) theta.set(plan.keyTheta);
 		else if (from >= 0) pose_displace(theta, 0, motion.poses, base, displacement, from * dim, 1.0, dim);
 		else for (let k = 0; k < dim; k++) theta[k] = motion.poses[base + k];
-		for (let c = 0; c < 15; c++) targets[c] = plan.full[15 * t + c];
+		for (let c = 0; c < TARGET_DIM; c++) targets[c] = plan.full[TARGET_DIM * t + c];
 		const stats = this.solver.solve(input, solution);
 		this.result.iterations += stats.iterations;
 		// 2. blend the displacement by W_t
 		pose_displacement(displacement, t * dim, motion.poses, base, solution, 0, dim);
 		pose_displace(theta, 0, motion.poses, base, displacement, t * dim, w, dim);
 		// 3. JDLS touch-up onto the blended targets
-		for (let c = 0; c < 15; c++) targets[c] = plan.blended[15 * t + c];
+		for (let c = 0; c < TARGET_DIM; c++) targets[c] = plan.blended[TARGET_DIM * t + c];
 		const touch = this.touchUp.solve(input, theta, { toleranceCm: SEQUENCE_TOLERANCE_CM });
 		for (let k = 0; k < dim; k++) poses[base + k] = theta[k];
 		const pins = pinned_count(plan.mask);

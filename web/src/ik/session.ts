@@ -1,7 +1,7 @@
 /**
  * One interactive IK edit: the pose being posed, its fixed root, the effector targets and
  * pins, the chosen solver, the last solve's stats and the undo history. The browser's IK
- * panel and gizmos (ui/ik_panel.ts, render/ik_view.ts) drive it; it computes, they draw.
+ * mode (ui/ik/controller.ts) owns one and drives it; it computes, render/ik_view.ts draws it.
  *
  *   const session = new IKSession(dataset);
  *   session.setPriors(priors);                    // when the tables have loaded (or not)
@@ -25,7 +25,7 @@ import { decode, local_to_bvh, ROOT_FEATURES } from '../skeleton/pose';
 import type { Bvh } from '../skeleton/bvh';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
 import { CCDSolver } from './ccd';
-import { chain_fk, chain_state, type ChainState, EFFECTOR_COUNT, effector_positions, type IKChain, ik_chain, theta_to_local, to_hips_frame } from './chain';
+import { chain_fk, chain_state, type ChainState, EFFECTOR_COUNT, effector_positions, ik_chain, type IKChain, TARGET_DIM, theta_to_local, to_hips_frame } from './chain';
 import { GPSolver } from './gp';
 import { JDLSSolver } from './jdls';
 import { MGIKSolver } from './mgik';
@@ -48,6 +48,7 @@ interface Snapshot {
 /** What the last clip edit did, for the panel. */
 export interface ClipEdit {
 	kind: 'sequence' | 'foot-lock';
+	solver: string; // the solver that re-solved it
 	frames: number; // frames re-solved
 	first: number; // first and last frame changed (−1 when none)
 	last: number;
@@ -77,9 +78,9 @@ export class IKSession {
 	readonly theta: Float64Array; // [60] the pose being edited
 	readonly rootRotation = new Float64Array([1, 0, 0, 0]);
 	readonly rootPosition = new Float64Array(3);
-	readonly rootFeatures = new Float64Array(7); // pose[0:7] of the start pose, kept for export
-	readonly targets = new Float64Array(15); // world, cm
-	readonly effectors = new Float64Array(15); // where the effectors are now
+	readonly rootFeatures = new Float64Array(ROOT_FEATURES); // pose[0:7] of the start pose, kept for export
+	readonly targets = new Float64Array(TARGET_DIM); // world, cm
+	readonly effectors = new Float64Array(TARGET_DIM); // where the effectors are now
 	mask = 0;
 	solver: SolverName = 'JDLS';
 	stats: IKStats | null = null;
@@ -98,7 +99,7 @@ export class IKSession {
 	private priors = new Map<number, GPPrior>();
 	private priorReason = 'the IK prior tables are still loading';
 	private readonly state: ChainState;
-	private readonly hipsTargets = new Float64Array(15);
+	private readonly hipsTargets = new Float64Array(TARGET_DIM);
 	private readonly q = new Float64Array(4);
 	private readonly weights = new Float64Array(1000);
 	private readonly covariance: Float64Array;
@@ -221,7 +222,7 @@ export class IKSession {
 			if (order[n] > last) last = order[n];
 		}
 		const r = job.result;
-		this.lastEdit = { kind: lock ? 'foot-lock' : 'sequence', frames: r.frames, first, last, worstErrorCm: r.worstErrorCm, ms: r.ms };
+		this.lastEdit = { kind: lock ? 'foot-lock' : 'sequence', solver: this.solver, frames: r.frames, first, last, worstErrorCm: r.worstErrorCm, ms: r.ms };
 		if (lock) {
 			this.lastEdit.contacts = lock.contacts;
 			this.lastEdit.slideBeforeCm = lock.slideBeforeCm;
@@ -247,8 +248,8 @@ export class IKSession {
 	}
 
 	private begin(pose: ArrayLike<number>, rootRotation: ArrayLike<number>, rootPosition: ArrayLike<number>): void {
-		for (let k = 0; k < 7; k++) this.rootFeatures[k] = pose[k];
-		for (let k = 0; k < this.chain.dim; k++) this.theta[k] = pose[7 + k];
+		for (let k = 0; k < ROOT_FEATURES; k++) this.rootFeatures[k] = pose[k];
+		for (let k = 0; k < this.chain.dim; k++) this.theta[k] = pose[ROOT_FEATURES + k];
 		this.rootRotation.set(Array.from(rootRotation).slice(0, 4));
 		this.rootPosition.set(Array.from(rootPosition).slice(0, 3));
 		this.measure();
@@ -364,9 +365,9 @@ export class IKSession {
 
 	/** The edited pose vector [67] (root features of the start pose, θ edited). */
 	poseVector(): Float64Array {
-		const out = new Float64Array(7 + this.chain.dim);
+		const out = new Float64Array(ROOT_FEATURES + this.chain.dim);
 		out.set(this.rootFeatures);
-		out.set(this.theta, 7);
+		out.set(this.theta, ROOT_FEATURES);
 		return out;
 	}
 
@@ -461,6 +462,3 @@ export class IKSession {
 		for (const listener of this.listeners) listener();
 	}
 }
-
-export const EFFECTOR_LABELS = ['Head', 'Left hand', 'Right hand', 'Left foot', 'Right foot'] as const;
-export { EFFECTOR_COUNT };

@@ -21,7 +21,7 @@
  * strided block a code every 15 frames (for scatter plots).
  */
 import { JsonObject } from '../fields';
-import { type FileRef, fetch_verified } from './manifest';
+import { type FileRef, fetch_verified, read_file_ref } from '../io/fetch_verified';
 
 export const ATLAS_FORMAT = 'motion-lab-atlas';
 export const ATLAS_VERSION = 1;
@@ -114,8 +114,7 @@ export function read_atlas_header(data: unknown, url: URL, expect: { id: string;
 	if (blocks.length !== 2 || blocks[0].string('name') !== 'central' || blocks[1].string('name') !== 'strided') {
 		throw binary.error('blocks', 'must be the blocks "central" then "strided"');
 	}
-	const sha256 = binary.string('sha256');
-	if (!/^[0-9a-f]{64}$/.test(sha256)) throw binary.error('sha256', 'must be 64 lowercase hex digits');
+	const binaryRef = read_file_ref(binary, url);
 
 	const clips = doc.objects('clips').map((clip) => ({ name: clip.string('name'), content: clip.string('content'), style: clip.string('style') }));
 	if (clips.length !== rows.central) throw doc.error('clips', `must have one entry per central row (${rows.central}), found ${clips.length}`);
@@ -147,7 +146,7 @@ export function read_atlas_header(data: unknown, url: URL, expect: { id: string;
 			count,
 		},
 		codeGaussian: { mean: gaussian.numbers('mean', c1), cholesky: gaussian.numbers('cholesky', c1, c1) },
-		binary: { url: new URL(binary.string('file'), url), sha256 },
+		binary: binaryRef,
 		rows: { central: rows.central, strided: rows.strided },
 	};
 }

@@ -12,20 +12,16 @@
  *   }
  *
  * `models` and `ik_priors` entries are kept as JsonObjects, so the code that uses an entry
- * reads its fields with errors naming e.g. `models[2].decoder`.
+ * reads its fields with errors naming e.g. `models[2].decoder`. Fetching a named file and
+ * checking its sha256 is io/fetch_verified.ts.
  */
 import { JsonObject } from '../fields';
+import { fetch_verified, type FileRef, read_file_ref } from '../io/fetch_verified';
 import { POSE_REPRESENTATION, QUATERNION_ORDER } from '../skeleton/pose';
 import { type DatasetSkeleton, read_skeleton_file } from '../skeleton/skeleton_file';
 
 export const MANIFEST_FORMAT = 'motion-lab-manifest';
 export const MANIFEST_VERSION = 1;
-const SHA256 = /^[0-9a-f]{64}$/;
-
-export interface FileRef {
-	url: URL; // resolved against the manifest's URL
-	sha256: string;
-}
 
 export interface Attribution {
 	dataset: string;
@@ -43,12 +39,6 @@ export interface Manifest {
 	ikPriors: JsonObject[];
 	poseDim: number | null; // the manifest's pose_dim, when it states one
 	styleClassifier: JsonObject | null; // present once training exported the style classifier
-}
-
-function read_file_ref(doc: JsonObject, base: URL): FileRef {
-	const sha256 = doc.string('sha256');
-	if (!SHA256.test(sha256)) throw doc.error('sha256', 'must be 64 lowercase hex digits');
-	return { url: new URL(doc.string('file'), base), sha256 };
 }
 
 /** Validates a parsed manifest loaded from `url`; errors name the file and the field. */
@@ -86,24 +76,6 @@ export async function load_manifest(url: URL): Promise<Manifest> {
 		throw new Error(`${url.pathname}: not JSON (${(error as Error).message})`);
 	}
 	return read_manifest(data, url);
-}
-
-async function sha256_hex(bytes: ArrayBuffer): Promise<string> {
-	const digest = new Uint8Array(await crypto.subtle.digest('SHA-256', bytes));
-	return Array.from(digest, (b) => b.toString(16).padStart(2, '0')).join('');
-}
-
-/** The bytes of a file the manifest names; a stale or corrupt copy fails by name. */
-export async function fetch_verified(ref: FileRef): Promise<ArrayBuffer> {
-	const response = await fetch(ref.url);
-	if (!response.ok) throw new Error(`${ref.url.pathname}: HTTP ${response.status}`);
-	const bytes = await response.arrayBuffer();
-	const actual = await sha256_hex(bytes);
-	if (actual !== ref.sha256) {
-		throw new Error(
-			`${ref.url.pathname}: sha256 ${actual.slice(0, 12)}… does not match the manifest's ${ref.sha256.slice(0, 12)}…`);
-	}
-	return bytes;
 }
 
 /** The dataset skeleton the manifest names, checked against its sha256 and validated. */

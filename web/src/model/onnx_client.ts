@@ -11,7 +11,7 @@
  */
 import type { Feeds, TensorData } from './onnx_runtime';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
-import type { ClipRequest, DecodedClip, WorkerReply, WorkerRequest } from './decoder_worker';
+import type { ClipRequest, DecodedClip, WorkerReply, WorkerRequest } from './onnx_service';
 
 export interface RunResult {
 	outputs: Record<string, TensorData>;

@@ -12,7 +12,7 @@
  * Nothing about a model (ids, dimensions, styles) is assumed here: it all comes from the entry.
  */
 import type { JsonObject } from '../fields';
-import type { FileRef } from './manifest';
+import { type FileRef, read_file_ref } from '../io/fetch_verified';
 
 export const MODEL_KINDS = ['sae', 'asae', 'casae', 'asfsae', 'dasae'] as const;
 export type ModelKind = (typeof MODEL_KINDS)[number];
@@ -61,14 +61,6 @@ export function io_contract(kind: ModelKind): { decoder: string[]; encoderInputs
 	};
 }
 
-const SHA256 = /^[0-9a-f]{64}$/;
-
-function file_ref(doc: JsonObject, base: URL): FileRef {
-	const sha256 = doc.string('sha256');
-	if (!SHA256.test(sha256)) throw doc.error('sha256', 'must be 64 lowercase hex digits');
-	return { url: new URL(doc.string('file'), base), sha256 };
-}
-
 function names_equal(doc: JsonObject, key: string, expected: string[]): string[] {
 	const names = doc.strings(key);
 	if (names.join('\u0000') !== expected.join('\u0000')) {
@@ -78,7 +70,7 @@ function names_equal(doc: JsonObject, key: string, expected: string[]): string[]
 }
 
 function onnx_file(doc: JsonObject, base: URL, inputs: string[], outputs: string[]): OnnxFile {
-	return { ref: file_ref(doc, base), inputs: names_equal(doc, 'inputs', inputs), outputs: names_equal(doc, 'outputs', outputs) };
+	return { ref: read_file_ref(doc, base), inputs: names_equal(doc, 'inputs', inputs), outputs: names_equal(doc, 'outputs', outputs) };
 }
 
 function count(doc: JsonObject, key: string, min: number): number {
@@ -127,7 +119,7 @@ export function read_model_entry(doc: JsonObject, base: URL, poseDim: number | n
 		prior,
 		decoder: onnx_file(doc.object('decoder'), base, contract.decoder, ['pose']),
 		encoder: onnx_file(doc.object('encoder'), base, contract.encoderInputs, contract.encoderOutputs),
-		atlas: file_ref(doc.object('atlas'), base),
+		atlas: read_file_ref(doc.object('atlas'), base),
 		decoderSizes,
 		attribution: doc.string('attribution'),
 	};

@@ -1,5 +1,5 @@
 /**
- * onnxruntime-web sessions, shared by the decoder worker (model/decoder_worker.ts) and the
+ * onnxruntime-web sessions, shared by the decoder worker (model/onnx_service.ts) and the
  * Node parity tests. The caller passes the ORT module itself: the page's worker imports the
  * WASM build served from the app's own origin, Node imports the package's Node build.
  *

@@ -14,7 +14,7 @@ import { Group, Vector3 } from 'three';
 import type { Clip } from '../skeleton/clip';
 import { RootPath } from './root_path';
 import { SkeletonView } from './skeleton_view';
-import type { Stage } from './stage';
+import { CHARACTER_CM, type Stage } from './stage';
 
 export interface GridScene {
 	layout: 'single' | 'row' | 'grid';
@@ -23,7 +23,6 @@ export interface GridScene {
 	main: number;
 }
 
-const CHARACTER_CM = 170;
 const GRID_VIEW = new Vector3(0, 1.15, 1).normalize(); // from the front and above, so rows behind stay visible
 const _p = new Vector3();
 const _center = new Vector3();

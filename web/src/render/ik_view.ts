@@ -1,14 +1,16 @@
 /**
  * The IK mode's 3-D part: the pose being edited, the prior's mean pose as a ghost, a marker
- * per effector target, and three.js's TransformControls to drag the selected one. It reads
- * an IKSession and tells it about drags; the session solves.
+ * per effector target, and three.js's TransformControls to drag the selected one. It only
+ * reads the IKSession (redrawing whenever it changes); what the user does with the markers
+ * and the gizmo it reports through `events`, and the UI turns those into actions.
  *
- *   const view = new IKView(stage, session, template);   // template: any 1-frame clip of the dataset skeleton
- *   view.select(1);                                       // the gizmo moves to Hand_L's target
- *   view.update();                                        // after the session changed
+ *   const view = new IKView(stage, session, template, {   // template: any 1-frame clip of the dataset skeleton
+ *     select: (i) => …, dragStart: (i) => …, drag: (i, [x, y, z]) => …, dragEnd: () => …,
+ *   });
+ *   view.show({ selected: 1, ghost: true });              // the gizmo on Hand_L's target, the prior's mean pose drawn
  *   view.dispose();
  */
-import { Group, Mesh, MeshBasicMaterial, Raycaster, SphereGeometry, Vector2, Vector3 } from 'three';
+import { Group, Mesh, MeshBasicMaterial, Raycaster, SphereGeometry, Vector2 } from 'three';
 import { TransformControls } from 'three/addons/controls/TransformControls.js';
 import { quat_rotate } from '../math/quat';
 import { EFFECTOR_COUNT } from '../ik/chain';
@@ -16,12 +18,20 @@ import type { IKSession } from '../ik/session';
 import type { Clip } from '../skeleton/clip';
 import { forward_kinematics } from '../skeleton/fk';
 import { SkeletonView } from './skeleton_view';
-import type { Stage } from './stage';
+import { CHARACTER_CM, type Stage } from './stage';
 
 const PINNED = 0x4c8dff;
 const FREE = 0x8a93a6;
 const SELECTED = 0xffe066;
 const MARKER_RADIUS = 0.022; // of the character's height
+
+/** What the user does with the markers and the gizmo, reported as it happens. */
+export interface IKViewEvents {
+	select(effector: number): void; // a click on a marker
+	dragStart(effector: number): void; // the gizmo starts moving the selected effector's target
+	drag(effector: number, target: [number, number, number]): void; // it moved there (world, clip units)
+	dragEnd(): void;
+}
 
 /** A one-frame copy of `template` whose world positions are rewritten in place. */
 function pose_clip(template: Clip, name: string): Clip {
@@ -48,9 +58,10 @@ export class IKView {
 	private readonly unsubscribe: () => void;
 	private selectedIndex = -1;
 	private dragging = -1;
-	ghostVisible = true;
+	private ghostVisible = true;
 
-	constructor(private readonly stage: Stage, private readonly session: IKSession, template: Clip, size: number) {
+	constructor(private readonly stage: Stage, readonly session: IKSession, template: Clip, private readonly events: IKViewEvents,
+		size = CHARACTER_CM) {
 		const joints = template.skeleton.names.length;
 		this.rotations = new Float64Array(4 * joints);
 		this.translations = new Float64Array(3 * joints);
@@ -82,27 +93,20 @@ export class IKView {
 		this.update();
 	}
 
-	get selected(): number {
-		return this.selectedIndex;
-	}
-
-	/** Puts the gizmo on effector `i`'s target (−1: none). */
-	select(i: number): void {
-		this.selectedIndex = i;
-		if (i < 0) this.gizmo.detach();
-		else this.gizmo.attach(this.markers[i]);
+	/** Puts the gizmo on effector `selected`'s target (−1: none) and shows or hides the ghost. */
+	show({ selected, ghost }: { selected: number; ghost: boolean }): void {
+		if (selected === this.selectedIndex && ghost === this.ghostVisible) return;
+		if (selected !== this.selectedIndex) {
+			this.selectedIndex = selected;
+			if (selected < 0) this.gizmo.detach();
+			else this.gizmo.attach(this.markers[selected]);
+		}
+		this.ghostVisible = ghost;
 		this.update();
 	}
 
-	/** Screen position (CSS pixels in the canvas) of effector i's target, for tests and tooltips. */
-	screenOf(i: number): { x: number; y: number } {
-		const canvas = this.stage.renderer.domElement;
-		const v = new Vector3().copy(this.markers[i].position).project(this.stage.camera);
-		return { x: ((v.x + 1) / 2) * canvas.clientWidth, y: ((1 - v.y) / 2) * canvas.clientHeight };
-	}
-
 	/** Redraws everything from the session (pose, ghost, markers). */
-	update(): void {
+	private update(): void {
 		const s = this.session;
 		this.write(this.pose, 'pose');
 		this.poseView.showFrame(0);
@@ -155,17 +159,17 @@ export class IKView {
 		this.stage.controls.enabled = !dragging; // the orbit camera must not turn while a target moves
 		if (dragging && this.selectedIndex >= 0) {
 			this.dragging = this.selectedIndex;
-			this.session.beginDrag(this.selectedIndex);
+			this.events.dragStart(this.selectedIndex);
 		} else if (!dragging && this.dragging >= 0) {
 			this.dragging = -1;
-			this.session.endDrag();
+			this.events.dragEnd();
 		}
 	};
 
 	private readonly onMove = (): void => {
 		if (this.dragging < 0) return;
 		const p = this.markers[this.dragging].position;
-		this.session.drag(this.dragging, [p.x, p.y, p.z]);
+		this.events.drag(this.dragging, [p.x, p.y, p.z]);
 	};
 
 	private readonly onChange = (): void => {
@@ -179,6 +183,6 @@ export class IKView {
 		this.pointer.set(((event.clientX - rect.left) / rect.width) * 2 - 1, -((event.clientY - rect.top) / rect.height) * 2 + 1);
 		this.raycaster.setFromCamera(this.pointer, this.stage.camera);
 		const hit = this.raycaster.intersectObjects(this.markers, false)[0];
-		if (hit) this.select(hit.object.userData.effector as number);
+		if (hit) this.events.select(hit.object.userData.effector as number);
 	};
 }

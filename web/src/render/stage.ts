@@ -5,7 +5,7 @@
  *
  *   const stage = new Stage(container);
  *   stage.scene.add(view.object);
- *   stage.setScale(170);                       // character height in clip units
+ *   stage.setScale(CHARACTER_CM);              // character height in clip units
  *   stage.frame(center, radius);               // look at a region
  *   stage.render();
  *   stage.dispose();
@@ -17,6 +17,8 @@ import {
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { GroundGrid } from './ground_grid';
 
+/** The dataset character's height (cm): the scale of the stage until a clip says otherwise, of the explorer's views and the IK gizmos. */
+export const CHARACTER_CM = 170;
 const BACKGROUND = 0x1b1f27;
 const GRID_CENTER = 0x66728a;
 const GRID_LINES = 0x3b4352;
@@ -62,7 +64,7 @@ export class Stage {
 		this.resizeObserver = new ResizeObserver(() => this.resize());
 		this.resizeObserver.observe(container);
 		this.resize();
-		this.setScale(170);
+		this.setScale(CHARACTER_CM);
 	}
 
 	/** Grid spacing, clipping planes and shadow frustum for a character `size` units tall. */

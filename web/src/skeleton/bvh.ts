@@ -284,8 +284,12 @@ const TIE_TAIL = '5' + '0'.repeat(TIE_DIGITS - 1);
 /**
  * Python's `f"{value:.{digits}f}"`. toFixed breaks exact ties (0.0078125 at 6 digits) away
  * from zero, Python to even; printing 25 more digits, which toFixed does exactly, finds them.
+ * That is slow, so only values whose scaled fraction is near ½ take that path (for
+ * |value · 10^digits| < 10¹², the product's rounding error is < 10⁻⁴, far inside the 10⁻³ margin).
  */
 export function format_fixed(value: number, digits: number): string {
+	const scaled = Math.abs(value) * 10 ** digits;
+	if (scaled < 1e12 && Math.abs(scaled - Math.floor(scaled) - 0.5) > 1e-3) return value.toFixed(digits);
 	const exact = value.toFixed(digits + TIE_DIGITS);
 	if (exact.endsWith(TIE_TAIL)) {
 		const truncated = exact.slice(0, exact.length - TIE_DIGITS);

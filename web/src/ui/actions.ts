@@ -4,10 +4,12 @@
  * the payload. Nothing else writes state.
  */
 import type { Attribution } from '../model/manifest';
-import { type Clip, clip_from_bvh, clip_from_poses } from '../skeleton/clip';
+import { clip_from_bvh, clip_from_poses } from '../skeleton/clip';
 import { BvhError, parse_bvh } from '../skeleton/bvh';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
 import { explorer_actions } from './explorer/explorer_actions';
+import { ik_actions } from './ik/ik_actions';
+import { ik_closed } from './ik/ik_state';
 import { type AppState, current_frame, shown_clip } from './state';
 
 const MAX_TICK_S = 0.25; // a tab returning from the background should not skip the clip
@@ -25,25 +27,15 @@ export const actions = {
 		return { ...state, dataset, attribution, reference };
 	},
 
-	/** Parses and plays a BVH; on failure the error shows and the previous clip stays. */
+	/** Parses and plays a BVH (ending an IK edit of the old clip); on failure the error shows and the previous clip stays. */
 	loadBvh(state: AppState, { text, source }: { text: string; source: string }): AppState {
 		try {
 			const clip = clip_from_bvh(parse_bvh(text, source), source, state.dataset);
-			return { ...state, clip, time: 0, playing: clip.frames > 1, error: null };
+			return { ...state, clip, time: 0, playing: clip.frames > 1, error: null, ik: ik_closed(state.ik) };
 		} catch (error) {
 			if (!(error instanceof BvhError)) throw error;
 			return { ...state, error: error.message };
 		}
-	},
-
-	/**
-	 * The IK mode's edited clip (ui/ik_panel.ts: apply to clip, foot lock, their undo/redo)
-	 * replaces the shown one as the loaded clip; frame and playback stay. An explorer motion
-	 * that was showing gives way to it (the explorer closes), since that is what was edited.
-	 */
-	replaceClip(state: AppState, { clip }: { clip: Clip }): AppState {
-		if (state.clip === clip && !state.explorer.active) return state;
-		return { ...state, clip, error: null, explorer: state.explorer.active ? { ...state.explorer, active: false } : state.explorer };
 	},
 
 	play(state: AppState): AppState {
@@ -107,6 +99,7 @@ export const actions = {
 	},
 
 	...explorer_actions, // the latent explorer's (ui/explorer/explorer_actions.ts)
+	...ik_actions, // the IK mode's (ui/ik/ik_actions.ts)
 };
 
 export type Actions = typeof actions;

@@ -31,3 +31,13 @@ export const ICONS = {
 	stepBack: 'M3 3h2v10H3zM13 3v10L6 8z',
 	stepForward: 'M11 3h2v10h-2zM3 3v10l7-5z',
 };
+
+/** Hands `text` to the browser as a download named `name`. */
+export function download_text(text: string, name: string): void {
+	const url = URL.createObjectURL(new Blob([text], { type: 'text/plain' }));
+	const link = el('a', { href: url, download: name });
+	document.body.append(link);
+	link.click();
+	link.remove();
+	setTimeout(() => URL.revokeObjectURL(url), 1000);
+}

@@ -6,6 +6,7 @@ import type { Attribution } from '../model/manifest';
 import type { Clip } from '../skeleton/clip';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
 import { type ExplorerState, explorer_main_clip, initial_explorer } from './explorer/explorer_state';
+import { type IKState, initial_ik } from './ik/ik_state';
 
 export const SPEEDS = [0.25, 0.5, 1, 1.5, 2] as const;
 
@@ -22,6 +23,7 @@ export interface AppState {
 	error: string | null; // shown in the banner until dismissed or a file loads
 	aboutOpen: boolean;
 	explorer: ExplorerState; // the latent explorer (ui/explorer/)
+	ik: IKState; // the IK mode (ui/ik/)
 }
 
 export function initial_state(): AppState {
@@ -38,6 +40,7 @@ export function initial_state(): AppState {
 		error: null,
 		aboutOpen: false,
 		explorer: initial_explorer(),
+		ik: initial_ik(),
 	};
 }
 

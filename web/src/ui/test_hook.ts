@@ -1,9 +1,30 @@
 /**
- * `window.__motionLab`: a read-only view of the app for the browser tests (tests/e2e),
- * so they can wait for a frame or read an error without scraping the DOM.
+ * The browser tests' and benchmarks' view of the app (tests/e2e, bench/decode.mjs,
+ * scripts/*_screenshot.mjs), so they can wait for a frame, read an error, or time a decode
+ * without scraping the DOM:
+ *
+ *   window.__motionLab          the app: playback, the shown clip, the last error
+ *   window.__motionLabExplorer  the latent explorer (ui/explorer/), raw model runs, decode timing
+ *   window.__motionLabIK        the IK mode (ui/ik/)
+ *
+ * Everything here reads the store and the product objects' read-only getters; what it runs
+ * (a raw model run, a timing probe) goes through the explorer controller's worker client,
+ * as the app's own decodes do. Nothing in the product calls these.
  */
-import type { Store } from './store';
+import { Vector3 } from 'three';
+import { decoder_macs_per_frame } from '../model/onnx_models';
+import type { Feeds } from '../model/onnx_runtime';
+import type { Viewer } from '../render/viewer';
+import type { Explorer } from './explorer/explorer';
+import { session_key } from './explorer/controller';
+import { explorer_model } from './explorer/explorer_state';
+import { decode_batch } from './explorer/scene';
+import type { IK } from './ik/ik';
+import { clip_status } from './ik/panel';
 import { current_frame, shown_clip } from './state';
+import type { Store } from './store';
+
+type RawTensors = Record<string, { data: number[]; dims: number[] }>;
 
 export interface MotionLabHook {
 	readonly frame: number;
@@ -18,15 +39,99 @@ export interface MotionLabHook {
 	readonly renderedFrames: number;
 }
 
+export interface ExplorerHook {
+	readonly active: boolean;
+	readonly modelId: string | null;
+	readonly models: string[];
+	readonly kinds: Record<string, string>;
+	readonly idle: boolean; // no decode running or waiting
+	readonly unavailable: Record<string, string>;
+	readonly loading: boolean;
+	readonly ready: boolean; // a model is loaded and a scene decoded
+	readonly mode: string;
+	readonly frames: number;
+	readonly code: number[] | null;
+	readonly styleCode: number[] | null;
+	readonly style: number;
+	readonly sceneRequest: number; // the decode request the shown scene answers
+	readonly views: string[];
+	readonly notice: string | null;
+	readonly recognised: string | null;
+	readonly decodes: number;
+	readonly threads: number;
+	readonly liveTensors: number;
+	readonly sessions: number;
+	readonly geometries: number;
+	readonly textures: number;
+	readonly firstFrameMs: number | null;
+	readonly isolated: boolean;
+	/** World joint positions [F * J * 3] of a view (default: the main one). */
+	positions(view?: number): number[];
+	/** World joint positions of the clip loaded with Open… (to compare a re-imported export). */
+	loadedPositions(): number[] | null;
+	exportBvh(): { text: string; name: string } | null;
+	codeText(): string;
+	scatterMarker(): { x: number; y: number } | null;
+	scatterPixel(x: number, y: number): { x: number; y: number };
+	/** The current model's decoder or encoder on raw feeds, in the page's worker (the browser parity test). */
+	runModel(part: 'decoder' | 'encoder', feeds: RawTensors): Promise<RawTensors>;
+	readonly decoderMacsPerFrame: number; // multiply-adds of the current model's decoder per generated frame
+	/** Worker-side milliseconds of `reps` runs of any ONNX model (the benchmark's WASM throughput probe). */
+	benchOnnx(bytes: number[], inputs: string[], outputs: string[], feeds: RawTensors, reps: number): Promise<number[]>;
+	/** Worker-side and round-trip milliseconds of `reps` decodes of a [batch, frames] constant code with the current model. */
+	benchDecode(batch: number, frames: number, reps: number): Promise<{ worker: number[]; roundTrip: number[] }>;
+}
+
+export interface IKHook {
+	readonly active: boolean;
+	readonly selected: number;
+	readonly mask: number;
+	readonly solver: string;
+	readonly solves: number;
+	readonly stats: { iterations: number; targetErrorCm: number; ms: number } | null;
+	readonly logDensity: number | null;
+	readonly error: string | null;
+	readonly priorsLoaded: boolean;
+	readonly choices: { name: string; available: boolean; reason: string }[];
+	readonly frame: number; // the frame posed (0 without a clip)
+	readonly frames: number; // of the clip being edited (1 without one)
+	readonly busy: boolean; // a clip edit is solving
+	readonly lastEdit: Record<string, unknown> | null; // the last clip edit, `contacts` as a count
+	readonly clipStatus: string;
+	targets(): number[];
+	effectors(): number[];
+	/** CSS pixels in the canvas of effector i's marker (its target when pinned, else the effector). */
+	screenOf(i: number): { x: number; y: number } | null;
+	/** World positions [J * 3] of every joint of the app's shown clip at `frame` (what replaced it, after an edit). */
+	shownJoints(frame: number): number[];
+}
+
 declare global {
 	interface Window {
 		__motionLab?: MotionLabHook;
+		__motionLabExplorer?: ExplorerHook;
+		__motionLabIK?: IKHook;
 	}
 }
 
-export function install_test_hook(store: Store, renderedFrames: () => number): void {
+const to_feeds = (raw: RawTensors): Feeds =>
+	Object.fromEntries(Object.entries(raw).map(([name, t]) => [name, { data: Float32Array.from(t.data), dims: t.dims }]));
+
+/** Installs the three hooks; returns what removes them. */
+export function install_test_hooks(store: Store, viewer: Viewer, explorer: Explorer, ik: IK): () => void {
+	window.__motionLab = app_hook(store, viewer);
+	window.__motionLabExplorer = explorer_hook(store, viewer, explorer);
+	window.__motionLabIK = ik_hook(store, viewer, ik);
+	return () => {
+		delete window.__motionLab;
+		delete window.__motionLabExplorer;
+		delete window.__motionLabIK;
+	};
+}
+
+function app_hook(store: Store, viewer: Viewer): MotionLabHook {
 	const state = () => store.getState();
-	window.__motionLab = {
+	return {
 		get frame() { return current_frame(state()); },
 		get frames() { return shown_clip(state())?.frames ?? 0; },
 		get playing() { return state().playing; },
@@ -39,6 +144,138 @@ export function install_test_hook(store: Store, renderedFrames: () => number): v
 		},
 		get referenceShown() { return state().clip === null && state().reference !== null; },
 		get lastError() { return state().error; },
-		get renderedFrames() { return renderedFrames(); },
+		get renderedFrames() { return viewer.renderedFrames; },
+	};
+}
+
+function explorer_hook(store: Store, viewer: Viewer, explorer: Explorer): ExplorerHook {
+	const { controller, panel, view } = explorer, stage = viewer.stage;
+	const e = () => store.getState().explorer;
+	const current = () => {
+		const model = explorer_model(e());
+		if (model === null || e().loading) throw new Error('no model is loaded');
+		return model;
+	};
+	return {
+		get active() { return e().active; },
+		get modelId() { return e().modelId; },
+		get models() { return e().models.map((m) => m.id); },
+		get kinds() { return Object.fromEntries(e().models.map((m) => [m.id, m.kind])); },
+		get idle() { return controller.idle; },
+		get unavailable() { return { ...e().unavailable }; },
+		get loading() { return e().loading; },
+		get ready() { return e().atlas !== null && e().scene !== null && !e().loading; },
+		get mode() { return e().mode; },
+		get frames() { return e().frames; },
+		get code() { const c = e().code; return c === null ? null : Array.from(c); },
+		get styleCode() { const c = e().styleCode; return c === null ? null : Array.from(c); },
+		get style() { return e().style; },
+		get sceneRequest() { return e().scene?.request ?? 0; },
+		get views() { return e().scene?.views.map((v) => v.label) ?? []; },
+		get notice() { return e().notice; },
+		get recognised() { const r = e().recognised; return r === null ? null : r.style; },
+		get decodes() { return controller.decodes; },
+		get threads() { return controller.threads; },
+		get liveTensors() { return controller.client.liveTensors; },
+		get sessions() { return controller.client.sessions; },
+		get geometries() { return stage.renderer.info.memory.geometries; },
+		get textures() { return stage.renderer.info.memory.textures; },
+		get firstFrameMs() { return view.firstShownAt; },
+		get isolated() { return crossOriginIsolated; },
+		positions(index) {
+			const scene = e().scene;
+			if (scene === null) return [];
+			return Array.from(scene.views[index ?? scene.main].clip.positions);
+		},
+		loadedPositions() {
+			const clip = store.getState().clip;
+			return clip === null ? null : Array.from(clip.positions);
+		},
+		exportBvh: () => panel.exportText(),
+		codeText: () => panel.shownCode,
+		scatterMarker: () => panel.scatterView.markerAt(),
+		scatterPixel: (x, y) => panel.scatterView.toPixel(x, y),
+		async runModel(part, feeds) {
+			const model = current(), key = session_key(model.id, part);
+			await controller.loadSession(key, part === 'decoder' ? model.decoder : model.encoder);
+			const { outputs } = await controller.client.run(key, to_feeds(feeds));
+			return Object.fromEntries(Object.entries(outputs).map(([name, t]) => [name, { data: Array.from(t.data), dims: t.dims }]));
+		},
+		get decoderMacsPerFrame() { const m = explorer_model(e()); return m === null ? NaN : decoder_macs_per_frame(m); },
+		async benchOnnx(bytes, inputs, outputs, feeds, reps) {
+			current(); // the runtime has started with a model
+			const client = controller.client, probe = to_feeds(feeds);
+			await client.load('bench/probe', 'probe.onnx', Uint8Array.from(bytes).buffer, inputs, outputs);
+			const times: number[] = [];
+			try {
+				for (let r = 0; r < reps; r++) {
+					const copy: Feeds = Object.fromEntries(Object.entries(probe).map(([name, t]) => [name, { data: t.data.slice(), dims: t.dims }]));
+					times.push((await client.run('bench/probe', copy)).ms);
+				}
+			} finally {
+				await client.release('bench/probe');
+			}
+			return times;
+		},
+		async benchDecode(batch, frames, reps) {
+			const model = current(), state = e(), key = session_key(model.id, 'decoder');
+			if (state.atlas === null || state.code === null) throw new Error('no model is loaded');
+			await controller.loadSession(key, model.decoder);
+			const worker: number[] = [], roundTrip: number[] = [];
+			for (let r = 0; r < reps; r++) {
+				const one = decode_batch({ ...state, mode: 'explore', frames }, model, state.atlas)!;
+				const feeds: Feeds = {};
+				for (const [name, t] of Object.entries(one.feeds)) {
+					const data = new Float32Array(batch * t.data.length);
+					for (let b = 0; b < batch; b++) data.set(t.data, b * t.data.length);
+					feeds[name] = { data, dims: [batch, ...t.dims.slice(1)] };
+				}
+				const start = performance.now();
+				const result = await controller.client.run(key, feeds);
+				roundTrip.push(performance.now() - start);
+				worker.push(result.ms);
+			}
+			return { worker, roundTrip };
+		},
+	};
+}
+
+function ik_hook(store: Store, viewer: Viewer, ik: IK): IKHook {
+	const state = () => store.getState().ik, session = () => ik.controller.session, view = () => state().session;
+	const point = new Vector3();
+	return {
+		get active() { return state().active; },
+		get selected() { return state().active ? state().selected : -1; },
+		get mask() { return view()?.mask ?? 0; },
+		get solver() { return view()?.solver ?? ''; },
+		get solves() { return view()?.solves ?? 0; },
+		get stats() { return view()?.stats ?? null; },
+		get logDensity() { return view()?.logDensity ?? null; },
+		get error() { return view()?.error ?? null; },
+		get priorsLoaded() { return state().priors.loaded; },
+		get choices() { return view()?.choices ?? []; },
+		get frame() { return view()?.frame ?? 0; },
+		get frames() { return view()?.frames ?? 1; },
+		get busy() { return state().job !== null; },
+		get lastEdit() {
+			const edit = view()?.lastEdit;
+			return edit ? { ...edit, contacts: edit.contacts?.length } : null;
+		},
+		get clipStatus() { return clip_status(state()); },
+		targets: () => Array.from(session()?.targets ?? []),
+		effectors: () => Array.from(session()?.effectors ?? []),
+		screenOf(i) {
+			const s = session();
+			if (s === null) return null;
+			const from = s.pinned(i) ? s.targets : s.effectors, canvas = viewer.stage.renderer.domElement;
+			point.set(from[3 * i], from[3 * i + 1], from[3 * i + 2]).project(viewer.stage.camera);
+			return { x: ((point.x + 1) / 2) * canvas.clientWidth, y: ((1 - point.y) / 2) * canvas.clientHeight };
+		},
+		shownJoints(frame) {
+			const clip = shown_clip(store.getState());
+			if (!clip || frame < 0 || frame >= clip.frames) return [];
+			const n = 3 * clip.skeleton.names.length;
+			return Array.from(clip.positions.subarray(frame * n, (frame + 1) * n));
+		},
 	};
 }

@@ -8,11 +8,12 @@
  *   controller.encodeBvh(text, 'walk.bvh', 'style');   // a DASAE style source
  *   controller.dispose();
  */
-import { type Atlas, load_atlas } from '../../model/atlas';
-import { type Manifest, fetch_verified } from '../../model/manifest';
+import { load_atlas } from '../../model/atlas';
+import { fetch_verified } from '../../io/fetch_verified';
+import type { Manifest } from '../../model/manifest';
 import { OnnxClient, LatestOnly } from '../../model/onnx_client';
 import {
-	type ModelInfo, read_model_entry, read_style_classifier, type StyleClassifierInfo, takes_style,
+	type ModelInfo, type OnnxFile, read_model_entry, read_style_classifier, type StyleClassifierInfo, takes_style,
 } from '../../model/onnx_models';
 import type { Feeds } from '../../model/onnx_runtime';
 import { one_hot } from '../../model/latent';
@@ -36,6 +37,10 @@ export interface ControllerOptions {
 
 export type EncodePurpose = 'current' | 'content' | 'style' | 'a' | 'b';
 
+/** The worker's session name of a model's decoder or encoder. */
+export const session_key = (id: string, part: 'decoder' | 'encoder'): string => `${id}/${part}`;
+const CLASSIFIER_KEY = 'style-classifier';
+
 /** The explorer inputs a decode depends on; a change of any (by identity) asks for a new decode. */
 function decode_inputs(state: AppState): unknown[] {
 	const e = state.explorer;
@@ -53,15 +58,11 @@ export class ExplorerController {
 	private readonly unsubscribe: () => void;
 	private started = false;
 	private runtime: Promise<{ threads: number; isolated: boolean }> | null = null;
-	private readonly loads = new Map<string, Promise<Atlas>>(); // model id → its decoder session loaded, and its atlas
-	private readonly encoders = new Map<string, Promise<void>>();
-	private classifierLoaded: Promise<void> | null = null;
+	private readonly loads = new Map<string, Promise<unknown>>(); // what has been (or is being) loaded once: sessions, atlases
 	private lastInputs: unknown[] = [];
 	private requests = 0;
-	/** Decodes finished, their worker-side milliseconds, and the runtime's thread count (for the test hook and benchmark). */
-	decodes = 0;
-	lastDecodeMs = 0;
-	threads = 1;
+	private decoded = 0;
+	private workerThreads = 1;
 
 	constructor(private readonly store: Store, private readonly manifestPromise: Promise<Manifest>, private readonly options: ControllerOptions) {
 		this.client = new OnnxClient(() => new Worker(new URL('../../model/decoder_worker.ts', import.meta.url), { type: 'module' }));
@@ -95,51 +96,37 @@ export class ExplorerController {
 		return !this.decodeLane.busy && !this.classifyLane.busy;
 	}
 
-	/** Runs the current model's decoder on raw feeds (the browser parity test). */
-	async decodeRaw(feeds: Feeds): Promise<Record<string, { data: number[]; dims: number[] }>> {
-		const e = this.store.getState().explorer, model = explorer_model(e);
-		if (model === null || e.loading) throw new Error('no model is loaded');
-		await this.loads.get(model.id);
-		const { outputs } = await this.client.run(`${model.id}/decoder`, feeds);
-		return Object.fromEntries(Object.entries(outputs).map(([name, t]) => [name, { data: Array.from(t.data), dims: t.dims }]));
+	/** Decodes finished so far. */
+	get decodes(): number {
+		return this.decoded;
 	}
 
-	/** Worker-side milliseconds of `reps` runs of any ONNX model (the benchmark's WASM throughput probe); the session is released after. */
-	async benchOnnx(bytes: Uint8Array, inputs: string[], outputs: string[], feeds: Feeds, reps: number): Promise<number[]> {
-		await this.ensureRuntime();
-		await this.client.load('bench/probe', 'probe.onnx', bytes.slice().buffer, inputs, outputs);
-		const times: number[] = [];
-		try {
-			for (let r = 0; r < reps; r++) {
-				const copy: Feeds = Object.fromEntries(Object.entries(feeds).map(([name, t]) => [name, { data: t.data.slice(), dims: t.dims }]));
-				times.push((await this.client.run('bench/probe', copy)).ms);
-			}
-		} finally {
-			await this.client.release('bench/probe');
-		}
-		return times;
+	/** onnxruntime-web's WASM threads in the worker (1 until the runtime has started). */
+	get threads(): number {
+		return this.workerThreads;
 	}
 
-	/** Worker-side and round-trip milliseconds of `reps` decodes of a [batch, frames] constant code with the current model. */
-	async benchDecode(batch: number, frames: number, reps: number): Promise<{ worker: number[]; roundTrip: number[] }> {
-		const e = this.store.getState().explorer, model = explorer_model(e);
-		if (model === null || e.atlas === null || e.code === null) throw new Error('no model is loaded');
-		await this.loads.get(model.id);
-		const worker: number[] = [], roundTrip: number[] = [];
-		for (let r = 0; r < reps; r++) {
-			const probe = decode_batch({ ...e, mode: 'explore', frames }, model, e.atlas)!;
-			const feeds: Feeds = {};
-			for (const [name, t] of Object.entries(probe.feeds)) {
-				const data = new Float32Array(batch * t.data.length);
-				for (let b = 0; b < batch; b++) data.set(t.data, b * t.data.length);
-				feeds[name] = { data, dims: [batch, ...t.dims.slice(1)] };
-			}
-			const start = performance.now();
-			const result = await this.client.run(`${model.id}/decoder`, feeds);
-			roundTrip.push(performance.now() - start);
-			worker.push(result.ms);
+	/**
+	 * Loads an ONNX file (a decoder, an encoder, the style classifier) into the worker as
+	 * session `key`, once: later calls wait for the same load; a failed load is forgotten,
+	 * so a later call tries again (the file fixed). The runtime starts (fetching and
+	 * compiling its WASM) while the file downloads.
+	 */
+	loadSession(key: string, file: OnnxFile): Promise<void> {
+		return this.once(`session ${key}`, async () => {
+			const [, bytes] = await Promise.all([this.ensureRuntime(), fetch_verified(file.ref)]);
+			await this.client.load(key, file.ref.url.pathname, bytes, file.inputs, file.outputs);
+		});
+	}
+
+	private once<T>(key: string, make: () => Promise<T>): Promise<T> {
+		let loading = this.loads.get(key) as Promise<T> | undefined;
+		if (loading === undefined) {
+			loading = make();
+			this.loads.set(key, loading);
+			loading.catch(() => this.loads.delete(key));
 		}
-		return { worker, roundTrip };
+		return loading;
 	}
 
 	private report(message: string): void {
@@ -176,7 +163,7 @@ export class ExplorerController {
 
 	private ensureRuntime(): Promise<{ threads: number; isolated: boolean }> {
 		this.runtime ??= this.client.init(this.options.wasmBase, this.options.threads).then((info) => {
-			this.threads = info.threads;
+			this.workerThreads = info.threads;
 			return info;
 		});
 		return this.runtime;
@@ -215,21 +202,13 @@ export class ExplorerController {
 	private async loadModel(id: string): Promise<void> {
 		const model = this.store.getState().explorer.models.find((m) => m.id === id);
 		if (model === undefined) return;
-		let loading = this.loads.get(id);
-		if (loading === undefined) {
-			loading = (async () => {
-				// The runtime starts (fetching and compiling its WASM) while the model's files download.
-				const [, bytes, atlas] = await Promise.all([this.ensureRuntime(), fetch_verified(model.decoder.ref), load_atlas(model.atlas, model)]);
-				await this.client.load(`${id}/decoder`, model.decoder.ref.url.pathname, bytes, model.decoder.inputs, model.decoder.outputs);
-				return atlas;
-			})();
-			this.loads.set(id, loading);
-		}
 		try {
-			const atlas = await loading;
+			const [, atlas] = await Promise.all([
+				this.loadSession(session_key(id, 'decoder'), model.decoder),
+				this.once(`atlas ${id}`, () => load_atlas(model.atlas, model)),
+			]);
 			this.store.dispatch('modelLoaded', { id, atlas });
 		} catch (error) {
-			this.loads.delete(id); // a later try (the file fixed) loads again
 			const message = error_text(error);
 			this.store.dispatch('modelFailed', { id, message });
 			this.store.dispatch('showError', { message });
@@ -243,23 +222,17 @@ export class ExplorerController {
 		if (batch === null) return;
 		const request = ++this.requests;
 		await this.client.setDataset(state.dataset);
-		const result = await this.client.decodeClips(`${model.id}/decoder`, batch.feeds, clip_requests(batch));
+		const result = await this.client.decodeClips(session_key(model.id, 'decoder'), batch.feeds, clip_requests(batch));
 		const scene = scene_from_clips(batch, result.clips, state.dataset, request);
-		this.decodes++;
-		this.lastDecodeMs = result.ms;
+		this.decoded++;
 		if (this.store.getState().explorer.modelId === model.id) this.store.dispatch('explorerDecoded', { scene });
 	}
 
 	private async classifyNow(): Promise<void> {
 		const state = this.store.getState(), e = state.explorer, info = e.classifier;
 		if (info === null || e.scene === null || state.dataset === null) return;
-		this.classifierLoaded ??= (async () => {
-			await this.ensureRuntime();
-			const bytes = await fetch_verified(info.file.ref);
-			await this.client.load('style-classifier', info.file.ref.url.pathname, bytes, info.file.inputs, info.file.outputs);
-		})();
 		try {
-			await this.classifierLoaded;
+			await this.loadSession(CLASSIFIER_KEY, info.file);
 		} catch (error) {
 			this.store.dispatch('explorerModels', { ...this.modelsPayload(e), classifier: null });
 			throw error;
@@ -268,7 +241,7 @@ export class ExplorerController {
 		const poses = clip.encoded!.poses, frames = poses.length / D;
 		const w = Math.min(info.window, frames), start = Math.floor((frames - w) / 2);
 		const data = Float32Array.from(poses.subarray(start * D, (start + w) * D));
-		const result = await this.client.run('style-classifier', { pose: { data, dims: [1, w, D] } });
+		const result = await this.client.run(CLASSIFIER_KEY, { pose: { data, dims: [1, w, D] } });
 		const p = result.outputs[info.file.outputs[0]].data;
 		let best = 0;
 		for (let s = 1; s < p.length; s++) if (p[s] > p[best]) best = s;
@@ -303,18 +276,9 @@ export class ExplorerController {
 		const w = Math.min(model.window, frames), start = Math.floor((frames - w) / 2);
 		const feeds: Feeds = { pose: { data: Float32Array.from(poses.subarray(start * D, (start + w) * D)), dims: [1, w, D] } };
 		if (model.encoder.inputs.includes('style')) feeds.style = { data: one_hot(e.style, model.styles.length, w), dims: [1, w, model.styles.length] };
-		let encoder = this.encoders.get(model.id);
-		if (encoder === undefined) {
-			encoder = (async () => {
-				await this.ensureRuntime();
-				const bytes = await fetch_verified(model.encoder.ref);
-				await this.client.load(`${model.id}/encoder`, model.encoder.ref.url.pathname, bytes, model.encoder.inputs, model.encoder.outputs);
-			})();
-			this.encoders.set(model.id, encoder);
-			encoder.catch(() => this.encoders.delete(model.id));
-		}
-		await encoder;
-		const { outputs } = await this.client.run(`${model.id}/encoder`, feeds);
+		const key = session_key(model.id, 'encoder');
+		await this.loadSession(key, model.encoder);
+		const { outputs } = await this.client.run(key, feeds);
 		const [first, second] = model.encoder.outputs;
 		const fps = (1 / bvh.frameTime).toFixed(0);
 		return {

@@ -8,7 +8,7 @@
 import { BLEND_CURVES, type BlendCurve } from '../../model/latent';
 import { format_code, parse_code } from '../../model/code_text';
 import { model_label, takes_style } from '../../model/onnx_models';
-import { el } from '../dom';
+import { download_text, el } from '../dom';
 import type { AppState } from '../state';
 import type { Store } from '../store';
 import { ClipPicker } from './clip_picker';
@@ -388,7 +388,7 @@ export class ExplorerPanel {
 	}
 
 	/** The current code as text (what the box shows). */
-	codeAsText(): string {
+	get shownCode(): string {
 		return this.codeShown;
 	}
 
@@ -423,12 +423,6 @@ export class ExplorerPanel {
 
 	private exportBvh(): void {
 		const out = this.exportText();
-		if (out === null) return;
-		const url = URL.createObjectURL(new Blob([out.text], { type: 'text/plain' }));
-		const link = el('a', { href: url, download: out.name });
-		document.body.append(link);
-		link.click();
-		link.remove();
-		setTimeout(() => URL.revokeObjectURL(url), 1000);
+		if (out !== null) download_text(out.text, out.name);
 	}
 }

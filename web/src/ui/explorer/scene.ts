@@ -3,13 +3,13 @@
  * clips of the 3-D view. Pure functions; explorer/controller.ts runs the decoder between them.
  *
  *   const batch = decode_batch(state.explorer, model, atlas);   // feeds [B, T, ·] + where each sequence goes
- *   const { outputs } = await client.run(key, batch.feeds);
- *   const scene = scene_from_poses(batch, outputs.pose.data, dataset, request);
+ *   const { clips } = await client.decodeClips(key, batch.feeds, clip_requests(batch));   // the worker's FK
+ *   const scene = scene_from_clips(batch, clips, dataset, request);
  */
 import { type Atlas, style_centroids } from '../../model/atlas';
 import { blend_weights, grid_codes, one_hot, repeat, stack, trajectory } from '../../model/latent';
 import { type ModelInfo, model_label, takes_style } from '../../model/onnx_models';
-import type { ClipRequest, DecodedClip } from '../../model/decoder_worker';
+import type { ClipRequest, DecodedClip } from '../../model/onnx_service';
 import type { Feeds } from '../../model/onnx_runtime';
 import { type Clip, clip_from_poses } from '../../skeleton/clip';
 import type { DatasetSkeleton } from '../../skeleton/skeleton_file';
@@ -150,7 +150,7 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 	};
 }
 
-/** What the worker computes for the views decoded (decoder_worker.ts decodeClips), in the order of batch.views. */
+/** What the worker computes for the views decoded (onnx_service.ts decodeClips), in the order of batch.views. */
 export function clip_requests(batch: DecodeBatch): ClipRequest[] {
 	return batch.views.flatMap((v) => (v.row === null ? [] : [{ row: v.row, root0: v.root0, inPlace: v.inPlace }]));
 }
@@ -180,24 +180,5 @@ export function scene_from_clips(batch: DecodeBatch, made: DecodedClip[], datase
 		return { label: view.label, sideLabel: view.sideLabel ?? '', look: view.look, clip };
 	});
 	if (next !== made.length) throw new Error(`${batch.modelId}: ${made.length} decoded clips for ${next} views`);
-	return { request, layout: batch.layout, layoutKey: batch.layoutKey, views, main: batch.main, columns: batch.columns };
-}
-
-/** The decoded poses [B * T * D] as the clips of the view (forward kinematics on this thread). */
-export function scene_from_poses(batch: DecodeBatch, poses: Float32Array, dataset: DatasetSkeleton, request: number): ExplorerScene {
-	const D = dataset.spec.dim, T = batch.frames;
-	if (poses.length !== batch.batch * T * D) {
-		throw new Error(`${batch.modelId} decoder: ${poses.length} output values, expected [${batch.batch}, ${T}, ${D}]`);
-	}
-	const views = batch.views.map((view) => {
-		let frames: Float64Array;
-		if (view.row !== null) frames = Float64Array.from(poses.subarray(view.row * T * D, (view.row + 1) * T * D));
-		else frames = Float64Array.from(view.clip!.encoded!.poses);
-		if (view.inPlace) {
-			for (let t = 0; t < frames.length / D; t++) frames[t * D + 1] = frames[t * D + 2] = frames[t * D + 3] = 0;
-		}
-		const name = `${batch.modelId}: ${view.label || batch.title}`;
-		return { label: view.label, sideLabel: view.sideLabel ?? '', look: view.look, clip: clip_from_poses(dataset, frames, view.root0, name) };
-	});
 	return { request, layout: batch.layout, layoutKey: batch.layoutKey, views, main: batch.main, columns: batch.columns };
 }

@@ -1,0 +1,76 @@
+"""A training run killed mid-epoch resumes from its last checkpoint as if it had never stopped."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import torch
+
+from conftest import REPO
+from training.data.bvh import write_bvh
+from training.data.dataset import prepare
+from training.data.pose import local_to_bvh
+from training.export.fixtures import synthetic_motion
+from training.models.checkpoint import load_checkpoint
+from training.models.config import TrainConfig
+
+# One thread and a model small enough for ~2 s epochs: the kill lands well inside epoch 2.
+CONFIG = TrainConfig(kind="dasae", latent_dim=8, encoder_sizes=(16, 16, 8), decoder_sizes=(16, 16),
+                     discriminator_sizes=(16, 8), window=31, stride=4, batch_size=32, epochs=2, threads=1, seed=3)
+
+
+@pytest.fixture(scope="module")
+def synthetic_cache(tmp_path_factory, dataset_skeleton):
+    folder = tmp_path_factory.mktemp("resume") / "data"
+    folder.mkdir()
+    for k in range(30):
+        style = ["normal", "elderly", "active"][k % 3]
+        rotations, translations = synthetic_motion(dataset_skeleton, frames=160, seed=k)
+        (folder / f"dataset-2_walk_{style}_{k:03d}.bvh").write_text(
+            write_bvh(local_to_bvh(dataset_skeleton, rotations, translations, 1 / 30)))
+    out = folder.parent / "cache"
+    prepare(folder, out, quiet=True)
+    return out
+
+
+def train_command(config, cache, runs):
+    return [sys.executable, "-m", "training", "train", "--config", str(config), "--data", str(cache), "--runs", str(runs)]
+
+
+def test_a_run_killed_mid_epoch_resumes_with_the_same_losses_and_weights(synthetic_cache, tmp_path):
+    config = tmp_path / "config.json"
+    config.write_text(json.dumps(CONFIG.to_dict()))
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(REPO)}
+    quiet = {"cwd": REPO, "env": env, "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+
+    subprocess.run(train_command(config, synthetic_cache, tmp_path / "straight"), check=True, timeout=120, **quiet)
+
+    runs = tmp_path / "killed"
+    log = runs / CONFIG.name / "train.log"
+    process = subprocess.Popen(train_command(config, synthetic_cache, runs), **quiet)
+    deadline = time.time() + 90
+    while not (log.exists() and "epoch   1" in log.read_text()):  # written after epoch 1's checkpoint
+        assert process.poll() is None and time.time() < deadline, "the run ended before finishing epoch 1"
+        time.sleep(0.02)
+    time.sleep(0.3)  # into epoch 2
+    process.send_signal(signal.SIGKILL)
+    assert process.wait(timeout=30) == -signal.SIGKILL
+    assert load_checkpoint(runs / CONFIG.name / "last.pt")["epoch"] == 1, "epoch 2 ended before the kill"
+    assert "epoch   2" not in log.read_text()
+
+    subprocess.run(train_command(config, synthetic_cache, runs), check=True, timeout=120, **quiet)
+    assert "resumed dasae-d3-delta at epoch 1" in log.read_text()
+
+    straight = load_checkpoint(tmp_path / "straight" / CONFIG.name / "last.pt")
+    resumed = load_checkpoint(runs / CONFIG.name / "last.pt")
+    assert straight["epoch"] == resumed["epoch"] == 2 and straight["step"] == resumed["step"]
+    for a, b in zip(straight["history"], resumed["history"]):
+        for part in ("train", "val"):
+            assert a[part].keys() == b[part].keys()
+            for key in a[part]:
+                assert abs(a[part][key] - b[part][key]) <= 1e-5, (a["epoch"], part, key, a[part][key], b[part][key])
+    for name, value in straight["model"].items():
+        assert torch.allclose(value, resumed["model"][name], atol=1e-5, rtol=0), name

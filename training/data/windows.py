@@ -1,0 +1,64 @@
+"""Fixed-length training windows cut from the prepared cache.
+
+A window never straddles clips. Clips shorter than the window (the shortest has 19
+frames) are kept: the window repeats the clip's last frame to full length and a mask
+marks the real frames, so losses ignore the padding (we chose masking over dropping
+them because they are the raise-up clips' fastest performances).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from .dataset import Cache
+
+
+@dataclass
+class WindowSet:
+    poses: torch.Tensor  # [N_frames, D] float32, the whole cache
+    clip_start: np.ndarray  # [C] first row of each clip
+    clip_frames: np.ndarray  # [C]
+    content: np.ndarray  # [C] content index
+    style: np.ndarray  # [C] style index
+    clip_names: list[str]
+
+    @classmethod
+    def from_cache(cls, cache: Cache, split: str | tuple[str, ...]) -> "WindowSet":
+        splits = (split,) if isinstance(split, str) else split
+        clips = [c for c in cache.clips if c.split in splits]
+        contents, styles = cache.meta["contents"], cache.meta["styles"]
+        return cls(torch.from_numpy(np.array(cache.poses, dtype=np.float32)),  # a private, writable copy
+                   np.array([c.start for c in clips]), np.array([c.frames for c in clips]),
+                   np.array([contents.index(c.content) for c in clips]),
+                   np.array([styles.index(c.style) for c in clips]), [c.name for c in clips])
+
+    def starts(self, window: int, stride: int, rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(clip index, offset in clip) of every window; a random phase per clip when rng is given."""
+        clip_ids, offsets = [], []
+        for c, frames in enumerate(self.clip_frames):
+            last = max(int(frames) - window, 0)
+            phase = int(rng.integers(0, stride)) if rng is not None and last >= stride else 0
+            starts = np.arange(min(phase, last), last + 1, stride)
+            clip_ids.append(np.full(len(starts), c))
+            offsets.append(starts)
+        if not clip_ids:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        return np.concatenate(clip_ids), np.concatenate(offsets)
+
+    def central(self, window: int) -> tuple[np.ndarray, np.ndarray]:
+        """One window per clip, centred."""
+        ids = np.arange(len(self.clip_frames))
+        return ids, np.maximum(self.clip_frames - window, 0) // 2
+
+    def gather(self, clip_ids: np.ndarray, offsets: np.ndarray, window: int
+               ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """pose [B, W, D], mask [B, W] (True on real frames), style [B], content [B]."""
+        t = np.arange(window)
+        frames = self.clip_frames[clip_ids][:, None]
+        rows = self.clip_start[clip_ids][:, None] + np.minimum(offsets[:, None] + t[None], frames - 1)  # [B, W]
+        pose = self.poses[torch.from_numpy(rows)]  # [B, W] rows -> [B, W, D]
+        mask = torch.from_numpy(offsets[:, None] + t[None] < frames)
+        return (pose, mask, torch.from_numpy(self.style[clip_ids]).long(),
+                torch.from_numpy(self.content[clip_ids]).long())

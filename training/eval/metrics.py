@@ -1,0 +1,259 @@
+"""Chapter-8 measures as pure functions on arrays (no I/O, no models).
+
+Windows are `[N, T, D]` float arrays of z-scored pose vectors unless a function says
+otherwise. Every function here has a unit test on data whose answer is known
+(tests/python/test_metrics.py).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import linalg
+from scipy.special import logsumexp
+
+CHUNK = 1024  # rows per block in the pairwise computations: bounds memory to CHUNK × N floats
+
+
+# --------------------------------------------------------------------------- intervals
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A value with its 95 % interval."""
+    value: float
+    low: float
+    high: float
+
+    def to_dict(self) -> dict:
+        return {"value": self.value, "low": self.low, "high": self.high}
+
+
+def bootstrap_mean(values: np.ndarray, resamples: int = 1000, seed: int = 0) -> Estimate:
+    """Mean of `values` [N] with a percentile-bootstrap 95 % interval."""
+    values = np.asarray(values, dtype=np.float64)
+    rng = np.random.default_rng(seed)
+    means = values[rng.integers(0, len(values), size=(resamples, len(values)))].mean(axis=1)  # [R]
+    return Estimate(float(values.mean()), float(np.quantile(means, 0.025)), float(np.quantile(means, 0.975)))
+
+
+def seed_interval(values: np.ndarray) -> Estimate:
+    """Mean over repeated runs (seeds) with a Student-t 95 % interval."""
+    from scipy import stats
+    values = np.asarray(values, dtype=np.float64)
+    mean = float(values.mean())
+    if len(values) < 2:
+        return Estimate(mean, mean, mean)
+    half = float(stats.t.ppf(0.975, len(values) - 1) * values.std(ddof=1) / math.sqrt(len(values)))
+    return Estimate(mean, mean - half, mean + half)
+
+
+def difference_interval(a: np.ndarray, b: np.ndarray, resamples: int = 1000, seed: int = 0) -> Estimate:
+    """mean(a) − mean(b) with a bootstrap 95 % interval, a and b resampled independently."""
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    rng = np.random.default_rng(seed)
+    da = a[rng.integers(0, len(a), size=(resamples, len(a)))].mean(axis=1)
+    db = b[rng.integers(0, len(b), size=(resamples, len(b)))].mean(axis=1)
+    diff = da - db
+    return Estimate(float(a.mean() - b.mean()), float(np.quantile(diff, 0.025)), float(np.quantile(diff, 0.975)))
+
+
+def verdict(difference: Estimate) -> str:
+    """The rule every rendered finding follows: it holds when the 95 % interval of the
+    difference excludes 0."""
+    if difference.low > 0:
+        return "higher"
+    if difference.high < 0:
+        return "lower"
+    return "no difference"
+
+
+# --------------------------------------------------------------------------- distances
+
+
+def squared_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """‖aᵢ − bⱼ‖² for a [N, F], b [M, F] → [N, M], clipped at 0 against rounding."""
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    d = (a * a).sum(1)[:, None] + (b * b).sum(1)[None, :] - 2.0 * a @ b.T
+    return np.maximum(d, 0.0)
+
+
+def nearest_distances(queries: np.ndarray, pool: np.ndarray, exclude_self: bool = False) -> np.ndarray:
+    """Squared distance of each query [N, F] to its nearest row of pool [M, F] → [N];
+    `exclude_self` skips the pairing of row i with row i (queries and pool the same set)."""
+    out = np.empty(len(queries))
+    for start in range(0, len(queries), CHUNK):
+        d = squared_distances(queries[start:start + CHUNK], pool)  # [chunk, M]
+        if exclude_self:
+            rows = np.arange(d.shape[0])
+            d[rows, start + rows] = np.inf
+        out[start:start + CHUNK] = d.min(axis=1)
+    return out
+
+
+def flatten_windows(windows: np.ndarray) -> np.ndarray:
+    """[N, T, D] → [N, T·D]."""
+    return windows.reshape(len(windows), -1)
+
+
+def first_differences(windows: np.ndarray) -> np.ndarray:
+    """[N, T, D] → [N, T − 1, D]: the Δ features of table 8.2's "-Δ" criteria."""
+    return windows[:, 1:] - windows[:, :-1]
+
+
+def per_frame_nearest(queries: np.ndarray, pool: np.ndarray, exclude_self: bool = False) -> np.ndarray:
+    """Each query window's squared distance to its nearest pool window, divided by the
+    number of frames (table 8.2: "normalised by the number of frames"); [N, T, D] → [N]."""
+    frames = queries.shape[1]
+    return nearest_distances(flatten_windows(queries), flatten_windows(pool), exclude_self) / frames
+
+
+def generated_to_true(generated: np.ndarray, true: np.ndarray) -> np.ndarray:
+    """G2T (table 8.2): per generated window, its per-frame distance to the nearest true one."""
+    return per_frame_nearest(generated, true)
+
+
+def true_to_generated(generated: np.ndarray, true: np.ndarray) -> np.ndarray:
+    """T2G (table 8.2): per true window, its per-frame distance to the nearest generated one."""
+    return per_frame_nearest(true, generated)
+
+
+# --------------------------------------------------------------------------- Parzen (table 8.1)
+
+
+def parzen_log_likelihood(centres: np.ndarray, queries: np.ndarray, sigma: float) -> np.ndarray:
+    """Log-density of each query [M, F] under an isotropic Gaussian Parzen window of width
+    `sigma` on `centres` [N, F] (Goodfellow et al. 2014, the thesis's [36]) → [M] nats.
+    log p(x) = logsumexp_i(−‖x − cᵢ‖² / 2σ²) − log N − F/2 · log(2πσ²)."""
+    n, f = centres.shape
+    out = np.empty(len(queries))
+    norm = -math.log(n) - 0.5 * f * math.log(2 * math.pi * sigma * sigma)
+    for start in range(0, len(queries), CHUNK):
+        d = squared_distances(queries[start:start + CHUNK], centres)  # [chunk, N]
+        out[start:start + CHUNK] = logsumexp(-d / (2 * sigma * sigma), axis=1) + norm
+    return out
+
+
+def choose_parzen_sigma(centres: np.ndarray, validation: np.ndarray, grid: np.ndarray) -> tuple[float, np.ndarray]:
+    """The bandwidth of `grid` that gives validation windows the highest mean log-likelihood;
+    returns it with the mean log-likelihood at every grid value."""
+    scores = np.array([parzen_log_likelihood(centres, validation, float(s)).mean() for s in grid])
+    return float(grid[int(np.argmax(scores))]), scores
+
+
+# --------------------------------------------------------------------------- forecasting (table 8.3)
+
+
+def forecast_errors(predicted: np.ndarray, truth: np.ndarray, horizons: tuple[int, ...]) -> np.ndarray:
+    """Mean squared error per frame at each horizon: predicted, truth [N, H, D] hold the
+    frames after the prefix (index 0 = the first frame after it); horizons count frames
+    after the prefix from 1 → [N, len(horizons)]."""
+    idx = np.asarray(horizons) - 1
+    return ((predicted[:, idx] - truth[:, idx]) ** 2).mean(axis=2)
+
+
+# --------------------------------------------------------------------------- prior fit
+
+
+def gaussian_kl(mean0: np.ndarray, cov0: np.ndarray, mean1: np.ndarray, cov1: np.ndarray) -> float:
+    """KL(N(mean0, cov0) ‖ N(mean1, cov1)) in nats."""
+    k = len(mean0)
+    chol1 = linalg.cho_factor(cov1)
+    diff = mean1 - mean0
+    trace = np.trace(linalg.cho_solve(chol1, cov0))
+    maha = diff @ linalg.cho_solve(chol1, diff)
+    logdet1 = 2 * np.log(np.diag(chol1[0])).sum()
+    sign, logdet0 = np.linalg.slogdet(cov0)
+    if sign <= 0:
+        return math.inf
+    return float(0.5 * (trace + maha - k + logdet1 - logdet0))
+
+
+def code_gaussian_kl(codes: np.ndarray, mean: np.ndarray | None = None, cov: np.ndarray | None = None) -> float:
+    """KL of the Gaussian fitted to `codes` [N, Z] to the sampling distribution (default
+    N(0, I)): the diagnostic of whether the codes' second moments match the prior."""
+    z = codes.shape[1]
+    mean = np.zeros(z) if mean is None else mean
+    cov = np.eye(z) if cov is None else cov
+    return gaussian_kl(codes.mean(0), np.cov(codes, rowvar=False), mean, cov)
+
+
+def median_bandwidth(a: np.ndarray, b: np.ndarray, max_rows: int = 1000, seed: int = 0) -> float:
+    """The median heuristic: the median pairwise distance of the pooled sample."""
+    pooled = np.concatenate([a, b])
+    rng = np.random.default_rng(seed)
+    rows = pooled[rng.choice(len(pooled), size=min(max_rows, len(pooled)), replace=False)]
+    d = squared_distances(rows, rows)[np.triu_indices(len(rows), 1)]
+    return float(math.sqrt(np.median(d)))
+
+
+@dataclass(frozen=True)
+class MMDTest:
+    mmd2: float  # unbiased estimate of MMD² (Gretton et al. 2012)
+    p_value: float  # permutation test, (1 + #{perm ≥ observed}) / (1 + permutations)
+    bandwidth: float
+    permutations: int
+
+    def to_dict(self) -> dict:
+        return {"mmd2": self.mmd2, "p_value": self.p_value, "bandwidth": self.bandwidth,
+                "permutations": self.permutations}
+
+
+def _mmd2_from_kernel(kernel: np.ndarray, n: int) -> float:
+    """Unbiased MMD² from the pooled kernel matrix whose first n rows are sample x."""
+    kxx, kyy, kxy = kernel[:n, :n], kernel[n:, n:], kernel[:n, n:]
+    m = kernel.shape[0] - n
+    sum_xx = (kxx.sum() - np.trace(kxx)) / (n * (n - 1))
+    sum_yy = (kyy.sum() - np.trace(kyy)) / (m * (m - 1))
+    return float(sum_xx + sum_yy - 2 * kxy.mean())
+
+
+def mmd_test(x: np.ndarray, y: np.ndarray, permutations: int = 1000, seed: int = 0,
+             bandwidth: float | None = None) -> MMDTest:
+    """Two-sample test of x [N, F] against y [M, F] with a Gaussian kernel (median-heuristic
+    bandwidth unless given) and a permutation p-value."""
+    bandwidth = median_bandwidth(x, y, seed=seed) if bandwidth is None else bandwidth
+    pooled = np.concatenate([x, y])
+    kernel = np.exp(-squared_distances(pooled, pooled) / (2 * bandwidth * bandwidth))  # [N+M, N+M]
+    n = len(x)
+    observed = _mmd2_from_kernel(kernel, n)
+    rng = np.random.default_rng(seed)
+    exceed = 0
+    for _ in range(permutations):
+        order = rng.permutation(len(pooled))
+        exceed += _mmd2_from_kernel(kernel[np.ix_(order, order)], n) >= observed
+    return MMDTest(observed, (1 + exceed) / (1 + permutations), bandwidth, permutations)
+
+
+# --------------------------------------------------------------------------- beyond the thesis
+
+
+def frechet_distance(a: np.ndarray, b: np.ndarray) -> float:
+    """Fréchet distance between Gaussians fitted to features a [N, F] and b [M, F]
+    (the FID formula, Heusel et al. 2017): ‖μa − μb‖² + tr(Σa + Σb − 2 (Σa Σb)^½)."""
+    mean_a, mean_b = a.mean(0), b.mean(0)
+    cov_a, cov_b = np.cov(a, rowvar=False), np.cov(b, rowvar=False)
+    root = linalg.sqrtm(cov_a @ cov_b)
+    if np.iscomplexobj(root):
+        root = root.real  # rounding leaves tiny imaginary parts
+    return float(((mean_a - mean_b) ** 2).sum() + np.trace(cov_a + cov_b - 2 * root))
+
+
+def foot_contacts(feet: np.ndarray, height_cm: float) -> np.ndarray:
+    """Ground contact of each frame-to-frame step and foot: feet [T, F, 3] world positions
+    (cm, y up); a step is in contact when the foot is within `height_cm` of the clip's lowest
+    foot height at both its ends → [T − 1, F] bool. Height alone decides, so a sliding foot
+    still counts as planted and its slide is measured."""
+    above = feet[..., 1] - feet[..., 1].min()  # [T, F]
+    return (above[1:] < height_cm) & (above[:-1] < height_cm)
+
+
+def foot_skating(feet: np.ndarray, fps: float, height_cm: float = 4.0) -> float:
+    """Mean horizontal foot speed (cm/s) during detected ground contact (0 when there is none):
+    a foot planted on the ground should not slide."""
+    contact = foot_contacts(feet, height_cm)  # [T-1, F]
+    if not contact.any():
+        return 0.0
+    horizontal = np.linalg.norm((feet[1:] - feet[:-1])[..., [0, 2]], axis=-1)  # [T-1, F]
+    return float(horizontal[contact].mean() * fps)

@@ -1,0 +1,290 @@
+"""Sanity evidence for the generative models, written by `python -m training sanity`:
+validation reconstruction error (radians per joint, cm of joint position), velocity
+statistics of samples from the prior against the data's, a contact sheet of samples, the
+DASAE style-code scatter (thesis fig. 8.9) and style-classifier accuracy on real and
+restyled validation windows (thesis table 8.4)."""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from ..data.dataset import Cache
+from ..data.pose import PoseSpec, decode, forward_kinematics
+from ..data.quat import quat_angle, quat_exp, quat_inv, quat_mul
+from ..data.windows import WindowSet
+from ..models.checkpoint import check_data, load_checkpoint, model_from_checkpoint
+from ..models.config import TrainConfig
+from ..models.model import Autoencoder
+from ..models.shipped import STYLE_CLASSIFIER_ID
+from ..models.styleclf import classify, load_classifier
+
+SAMPLE_FRAMES = 120  # 4 s: longer than the 1.7 s training window, as generation length is free
+SAMPLES = 1000
+RECONSTRUCTION_TOLERANCE = 1.15  # the bar for an adversarial model: within 15 % of SAE's rad/joint
+
+
+@dataclass
+class LoadedModel:
+    config: TrainConfig
+    ae: Autoencoder
+    epochs: int
+    minutes: float
+
+
+def load_model(run: Path, cache: Cache) -> LoadedModel:
+    """The best checkpoint of a run folder; epochs and minutes from its last checkpoint."""
+    saved = load_checkpoint(run / "best.pt")
+    check_data(saved, run / "best.pt", cache)
+    model = model_from_checkpoint(saved)
+    last = load_checkpoint(run / "last.pt") if (run / "last.pt").exists() else saved
+    return LoadedModel(saved["config"], model.ae, int(last["epoch"]), float(last["elapsed"]) / 60)
+
+
+@torch.no_grad()
+def reconstruct(m: LoadedModel, pose: torch.Tensor, style: torch.Tensor) -> torch.Tensor:
+    one_hot = F.one_hot(style, m.ae.num_styles).float()
+    codes = m.ae.encode(pose, one_hot)
+    frames = pose.shape[1]
+    if m.config.kind == "dasae":
+        cond = codes[1][:, None].expand(-1, frames, -1)
+    elif m.config.conditional_decoder:
+        cond = one_hot[:, None].expand(-1, frames, -1)
+    else:
+        cond = None
+    return m.ae.decode(codes[0][:, None].expand(-1, frames, -1), cond)
+
+
+def joint_rotations(spec: PoseSpec, poses: np.ndarray) -> np.ndarray:
+    """Hips tilt and the 20 local rotations [..., 21, 4] of pose vectors [..., D]."""
+    r = poses[..., 4:].reshape(poses.shape[:-1] + (-1, 3))  # [..., 63] -> [..., 21, 3]
+    joints = [spec.hips] + spec.rotating
+    return quat_mul(spec.reference[joints], quat_exp(r))
+
+
+def body_positions(spec: PoseSpec, poses: np.ndarray) -> np.ndarray:
+    """Joint positions [F, J, 3] of one pose sequence [F, D] with the root trajectory zeroed,
+    so position error measures the body's pose, not the integrated drift."""
+    still = poses.copy()
+    still[:, 1:4] = 0.0
+    _, positions = forward_kinematics(spec.skeleton.parents, *decode(spec, still, np.zeros(3)))
+    return positions
+
+
+def world_positions(spec: PoseSpec, poses: np.ndarray) -> np.ndarray:
+    _, positions = forward_kinematics(spec.skeleton.parents, *decode(spec, poses, np.zeros(3)))
+    return positions
+
+
+def reconstruction_metrics(m: LoadedModel, spec: PoseSpec, windows: WindowSet) -> dict:
+    window = m.config.window
+    ids, offsets = windows.starts(window, window // 2)
+    pose, mask, style, _ = windows.gather(ids, offsets, window)
+    recon = torch.cat([reconstruct(m, pose[i:i + 500], style[i:i + 500]) for i in range(0, len(pose), 500)])
+    truth, guess = pose.double().numpy(), recon.double().numpy()
+    real = mask.numpy()
+    angle = quat_angle(quat_mul(quat_inv(joint_rotations(spec, truth)), joint_rotations(spec, guess)))  # [N, W, 21]
+    guess_body = guess.copy()
+    guess_body[..., :4] = truth[..., :4]  # the root trajectory and height from the data
+    cm = [np.linalg.norm(body_positions(spec, g) - body_positions(spec, t), axis=-1)[r].mean()
+          for g, t, r in zip(guess_body[::4], truth[::4], real[::4])]
+    root = np.abs(guess[..., 1:3] - truth[..., 1:3])[real].mean()
+    return {"rad_per_joint": float(angle[real].mean()), "cm_per_joint": float(np.mean(cm)),
+            "root_velocity_cm_per_frame": float(root), "windows": int(len(ids))}
+
+
+@torch.no_grad()
+def sample_prior(m: LoadedModel, atlas_codes: np.ndarray, style_codes: np.ndarray | None, count: int, frames: int,
+                 seed: int = 0) -> np.ndarray:
+    """Pose sequences [count, frames, D] decoded from the model's prior (algorithm 4/7)."""
+    g = torch.Generator().manual_seed(seed)
+    z_dim = m.config.latent_dim
+    if m.config.kind == "sae":  # thesis §8.1.2: a Gaussian fitted to the training codes
+        mean = atlas_codes.mean(0)
+        chol = np.linalg.cholesky(np.cov(atlas_codes, rowvar=False) + 1e-6 * np.eye(z_dim))
+        z = torch.from_numpy(mean + torch.randn(count, z_dim, generator=g).double().numpy() @ chol.T).float()
+    else:
+        z = torch.randn(count, z_dim, generator=g)
+    if m.config.kind == "dasae":
+        pick = torch.randint(0, len(style_codes), (count,), generator=g).numpy()
+        cond = torch.from_numpy(style_codes[pick]).float()[:, None].expand(-1, frames, -1)
+    elif m.config.conditional_decoder:
+        cond = F.one_hot(torch.randint(0, m.ae.num_styles, (count,), generator=g), m.ae.num_styles).float()
+        cond = cond[:, None].expand(-1, frames, -1)
+    else:
+        cond = None
+    out = [m.ae.decode(z[i:i + 250, None].expand(-1, frames, -1), None if cond is None else cond[i:i + 250])
+           for i in range(0, count, 250)]
+    return torch.cat(out).double().numpy()
+
+
+def joint_speeds(spec: PoseSpec, sequences: list[np.ndarray]) -> np.ndarray:
+    """Mean world speed per joint (cm / frame) over all frames of the given pose sequences."""
+    speeds = [np.linalg.norm(np.diff(world_positions(spec, s), axis=0), axis=-1) for s in sequences]
+    return np.concatenate(speeds, axis=0).mean(axis=0)  # [J]
+
+
+@torch.no_grad()
+def encode_all(m: LoadedModel, windows: WindowSet, ids: np.ndarray, offsets: np.ndarray) -> list[np.ndarray]:
+    pose, _, style, _ = windows.gather(ids, offsets, m.config.window)
+    codes = [m.ae.encode(pose[i:i + 500], F.one_hot(style[i:i + 500], m.ae.num_styles).float())
+             for i in range(0, len(pose), 500)]
+    return [torch.cat([c[k] for c in codes]).numpy() for k in range(len(codes[0]))]
+
+
+@torch.no_grad()
+def restyle_accuracy(m: LoadedModel, classifier, windows: WindowSet, seed: int = 0) -> float | None:
+    """Share of restyled validation windows whose target style the classifier recognises:
+    DASAE takes the style code of another window of another style; CASAE and ASFSAE decode
+    their code with another style label."""
+    if m.config.kind not in ("dasae", "casae", "asfsae"):
+        return None
+    rng = np.random.default_rng(seed)
+    window = m.config.window
+    ids, offsets = windows.starts(window, window // 2)
+    pose, _, style, _ = windows.gather(ids, offsets, window)
+    one_hot = F.one_hot(style, m.ae.num_styles).float()
+    codes = [m.ae.encode(pose[i:i + 500], one_hot[i:i + 500]) for i in range(0, len(pose), 500)]
+    content = torch.cat([c[0] for c in codes])
+    styles = style.numpy()
+    if m.config.kind == "dasae":
+        style_code = torch.cat([c[1] for c in codes])
+        source = np.array([rng.choice(np.flatnonzero(styles != s)) for s in styles])
+        target = styles[source]
+        cond = style_code[source][:, None].expand(-1, window, -1)
+    else:
+        target = (styles + rng.integers(1, m.ae.num_styles, len(styles))) % m.ae.num_styles
+        cond = F.one_hot(torch.from_numpy(target), m.ae.num_styles).float()[:, None].expand(-1, window, -1)
+    restyled = torch.cat([m.ae.decode(content[i:i + 500, None].expand(-1, window, -1), cond[i:i + 500])
+                          for i in range(0, len(content), 500)])
+    return float((classify(classifier, restyled).numpy() == target).mean())
+
+
+def draw_contact_sheet(spec: PoseSpec, samples: dict[str, np.ndarray], path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    names = list(samples)
+    columns = 4
+    fig, axes = plt.subplots(len(names), columns, figsize=(3.2 * columns, 2.2 * len(names)), squeeze=False)
+    parents = spec.skeleton.parents
+    for row, name in enumerate(names):
+        for col in range(columns):
+            ax = axes[row][col]
+            positions = body_positions(spec, samples[name][col])
+            for k, frame in enumerate(np.linspace(0, len(positions) - 1, 6).astype(int)):
+                p = positions[frame]
+                shift = 60.0 * k
+                for j in range(2, len(parents)):
+                    q = parents[j]
+                    ax.plot([p[q, 0] + shift, p[j, 0] + shift], [p[q, 1], p[j, 1]], color=f"C{row}", lw=1.2)
+            ax.set_aspect("equal")
+            ax.axis("off")
+            if col == 0:
+                ax.set_title(name, fontsize=9, loc="left")
+    fig.suptitle(f"Samples from each model's prior ({SAMPLE_FRAMES} frames, 6 frames per sample, front view, root motion removed)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def draw_style_scatter(codes: np.ndarray, styles: np.ndarray, labels: list[str], title: str, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    points = codes if codes.shape[1] == 2 else (codes - codes.mean(0)) @ np.linalg.svd(codes - codes.mean(0))[2][:2].T
+    fig, ax = plt.subplots(figsize=(6, 5))
+    for s, label in enumerate(labels):
+        pick = styles == s
+        ax.scatter(points[pick, 0], points[pick, 1], s=6, label=label, alpha=0.7)
+    ax.legend(fontsize=8, markerscale=2)
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def sanity_report(cache: Cache, runs: Path, out: Path, commit: str) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    spec = cache.spec
+    train = WindowSet.from_cache(cache, "train")
+    val = WindowSet.from_cache(cache, "val")
+    classifier_path = runs / STYLE_CLASSIFIER_ID / "best.pt"
+    classifier = load_classifier(classifier_path, cache)[0] if classifier_path.exists() else None
+    real_accuracy = None
+    if classifier is not None:
+        ids, offsets = val.starts(51, 25)
+        pose, _, style, _ = val.gather(ids, offsets, 51)
+        real_accuracy = float((classify(classifier, pose) == style).float().mean())
+    data_speed = joint_speeds(spec, [np.asarray(cache.clip_poses(c), dtype=np.float64) for c in cache.split("val")])
+    results: dict = {"commit": commit, "data": cache.meta["source"], "split_seed": None, "models": {},
+                     "style_classifier_val_accuracy": real_accuracy}
+    split = json.loads((cache.path / "split.json").read_text())
+    results["split_seed"] = split["seed"]
+    samples = {}
+    for run in sorted(p for p in runs.iterdir() if (p / "best.pt").exists() and p.name != STYLE_CLASSIFIER_ID):
+        m = load_model(run, cache)
+        name = m.config.name
+        recon = reconstruction_metrics(m, spec, val)
+        ids, offsets = train.starts(m.config.window, m.config.window)
+        codes = encode_all(m, train, ids, offsets)
+        drawn = sample_prior(m, codes[0], codes[1] if len(codes) > 1 else None, SAMPLES, SAMPLE_FRAMES)
+        samples[name] = drawn[:4]
+        ratio = joint_speeds(spec, list(drawn[:SAMPLES])) / np.maximum(data_speed, 1e-6)
+        ratio = ratio[1:]  # joint_Root never moves
+        results["models"][name] = {
+            "kind": m.config.kind, "epochs": m.epochs, "minutes": round(m.minutes, 1), **recon,
+            "sample_speed_ratio_min": float(ratio.min()), "sample_speed_ratio_max": float(ratio.max()),
+            "sample_speed_ok": bool(ratio.min() >= 0.5 and ratio.max() <= 2.0),
+            "restyle_accuracy": restyle_accuracy(m, classifier, val) if classifier is not None else None,
+        }
+        if m.config.kind == "dasae":
+            vids, voffsets = val.central(m.config.window)
+            style_codes = encode_all(m, val, vids, voffsets)[1]
+            draw_style_scatter(style_codes, val.style[vids], cache.meta["styles"],
+                               f"{name}: style codes of validation clips (cf. thesis fig. 8.9)",
+                               out / f"{name}-style-codes.png")
+    draw_contact_sheet(spec, samples, out / "samples-contact-sheet.png")
+    sae = results["models"].get("sae")
+    for name, r in results["models"].items():
+        r["rad_vs_sae"] = r["rad_per_joint"] / sae["rad_per_joint"] if sae else None
+    dasae = {n: r for n, r in results["models"].items() if r["kind"] == "dasae" and r["restyle_accuracy"] is not None}
+    faithful = {n: r for n, r in dasae.items() if r["rad_vs_sae"] is not None and r["rad_vs_sae"] <= RECONSTRUCTION_TOLERANCE}
+    candidates = faithful or dasae  # transfer best among those that also reconstruct well, if any do
+    results["best_dasae"] = max(candidates, key=lambda n: candidates[n]["restyle_accuracy"]) if candidates else None
+    (out / "generative-sanity.json").write_text(json.dumps(results, indent=1))
+    (out / "generative-sanity.md").write_text(render_markdown(results))
+    return results
+
+
+def render_markdown(r: dict) -> str:
+    lines = ["# Generative models: sanity evidence", "",
+             f"Written by `python -m training sanity` at commit `{r['commit']}` from the prepared cache of "
+             f"`{r['data']}` (clip-level split, seed {r['split_seed']}). Validation windows: 51 frames every 25.", "",
+             "| model | epochs | train min | val rad/joint | val cm/joint | rad vs SAE | root vel. err (cm/frame) | sample speed ratio (min–max) | restyle acc. |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for name, m in r["models"].items():
+        acc = "—" if m["restyle_accuracy"] is None else f"{100 * m['restyle_accuracy']:.1f} %"
+        vs = "—" if m["rad_vs_sae"] is None else f"{m['rad_vs_sae']:.3f}"
+        lines.append(f"| {name} | {m['epochs']} | {m['minutes']} | {m['rad_per_joint']:.4f} | {m['cm_per_joint']:.2f} | {vs} | "
+                     f"{m['root_velocity_cm_per_frame']:.3f} | {m['sample_speed_ratio_min']:.2f}–{m['sample_speed_ratio_max']:.2f}"
+                     f"{'' if m['sample_speed_ok'] else ' ✗'} | {acc} |")
+    acc = r["style_classifier_val_accuracy"]
+    lines += ["", "- *rad/joint*: mean geodesic angle between reconstructed and true local rotations (Hips tilt + 20 joints).",
+              "- *cm/joint*: mean joint-position error with the root trajectory taken from the data.",
+              f"- *sample speed ratio*: per-joint mean world speed of {SAMPLES} samples of {SAMPLE_FRAMES} frames from the "
+              "prior, divided by the validation clips' (within 0.5–2 means neither frozen nor exploding).",
+              "- *restyle acc.*: the style classifier's recognition of the target style in restyled validation windows "
+              "(DASAE: style code of a window of another style; CASAE/ASFSAE: another style label).",
+              f"- style classifier on real validation windows: {'—' if acc is None else f'{100 * acc:.1f} %'}; "
+              f"best DASAE by restyle accuracy (among those within {RECONSTRUCTION_TOLERANCE:.2f}× SAE's "
+              f"reconstruction error, if any): {r['best_dasae']}.", "",
+              "![samples](samples-contact-sheet.png)", ""]
+    for name, m in r["models"].items():
+        if m["kind"] == "dasae":
+            lines.append(f"![{name} style codes]({name}-style-codes.png)")
+    return "\n".join(lines) + "\n"

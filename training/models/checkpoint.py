@@ -1,0 +1,113 @@
+"""Atomic, versioned checkpoints that record their config, data signature and split hash.
+
+Two kinds of file share the format:
+  runs/<id>/last.pt, best.pt       training state (train.py, styleclf.py); last.pt also holds the
+                                   optimisers and the RNG states, so a killed run resumes exactly
+  checkpoints/<id>/weights.pt      weights only (export/promote.py): config, weights, split hash
+"""
+from __future__ import annotations
+
+import os
+import random
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.distributed as dist
+
+from ..data.dataset import Cache
+from ..errors import MotionLabError
+from .config import TrainConfig
+from .model import AdversarialAutoencoder
+
+CHECKPOINT_FORMAT = "motion-lab-checkpoint"
+CHECKPOINT_VERSION = 1
+AUTOENCODER = "autoencoder"
+STYLE_CLASSIFIER = "style-classifier"
+
+
+class CheckpointError(MotionLabError):
+    pass
+
+
+def save_checkpoint(path: Path, state: dict) -> None:
+    """Writes to a temporary file then renames, so a kill mid-write never corrupts `path`."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save({"format": CHECKPOINT_FORMAT, "version": CHECKPOINT_VERSION, **state}, tmp)
+    os.replace(tmp, path)
+
+
+def load_checkpoint(path: Path) -> dict:
+    """A checkpoint of either kind; an autoencoder's config comes back as a TrainConfig."""
+    if not path.exists():
+        raise CheckpointError(f"{path}: no such checkpoint")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as error:  # torch raises several types for truncated or foreign files
+        raise CheckpointError(f"{path}: not a readable checkpoint ({type(error).__name__}: {error})") from None
+    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
+        raise CheckpointError(f"{path}: not a Motion Lab checkpoint")
+    if state.get("version") != CHECKPOINT_VERSION:
+        raise CheckpointError(f"{path}: checkpoint version {state.get('version')!r}, this code reads version "
+                              f"{CHECKPOINT_VERSION}")
+    state.setdefault("kind", AUTOENCODER)  # written before the style classifier shared the format
+    if state["kind"] == STYLE_CLASSIFIER:
+        return state
+    try:
+        state["config"].setdefault("standardize_code", False)  # written before these fields existed
+        state["config"].setdefault("init", "torch")
+        state["config"] = TrainConfig.from_dict(state["config"], f"{path} config")
+    except (KeyError, TypeError) as error:
+        raise CheckpointError(f"{path}: checkpoint has no valid config ({error})") from None
+    return state
+
+
+def data_signature(meta: dict) -> dict:
+    """What a model's shapes and labels depend on in a cache's meta.json."""
+    return {"representation": meta["representation"], "dim": meta["dim"], "styles": meta["styles"],
+            "contents": meta["contents"], "fps": meta["fps"]}
+
+
+def check_data(saved: dict, path: Path, cache: Cache) -> None:
+    """Fails unless `saved` was trained on the split of `cache` (same split.json hash) and the
+    same kind of data. Checkpoints written before split hashes existed only have the signature."""
+    if "data" in saved and saved["data"] != data_signature(cache.meta):
+        raise CheckpointError(f"{path}: trained on other data ({saved['data']}), not on "
+                              f"{cache.path} ({data_signature(cache.meta)})")
+    if "split_hash" in saved and saved["split_hash"] != cache.split_hash:
+        raise CheckpointError(f"{path} was trained on the split with hash {saved['split_hash']}, but "
+                              f"{cache.split_file} hashes to {cache.split_hash}: another split; re-prepare "
+                              f"with the seed the model was trained with, or retrain")
+
+
+def model_from_checkpoint(saved: dict) -> AdversarialAutoencoder:
+    """The trained model of an autoencoder checkpoint, in eval mode. Shapes come from the
+    checkpoint's config and data signature, the pose normalisation from its weights."""
+    data = saved["data"]
+    model = AdversarialAutoencoder(saved["config"], data["dim"], len(data["styles"]), torch.zeros(data["dim"]),
+                                   torch.ones(data["dim"]))
+    model.load_state_dict(saved["model"])
+    return model.eval()
+
+
+def rng_state(windows: np.random.Generator, world: int = 1) -> dict:
+    """Every random stream training draws from: torch's (per rank: D_a's N(0, I) samples), the
+    window-order generator, and numpy's and Python's global ones for completeness."""
+    own = {"cpu": torch.get_rng_state(), "cuda": torch.cuda.get_rng_state() if torch.cuda.is_available() else None}
+    per_rank = [own]
+    if world > 1:
+        per_rank = [None] * world
+        dist.all_gather_object(per_rank, own)
+    return {"torch": per_rank, "windows": windows.bit_generator.state, "numpy": np.random.get_state(),
+            "python": random.getstate()}
+
+
+def restore_rng(state: dict, windows: np.random.Generator, rank: int = 0) -> None:
+    torch_state = state["torch"][rank % len(state["torch"])]
+    torch.set_rng_state(torch_state["cpu"])
+    if torch_state["cuda"] is not None and torch.cuda.is_available():
+        torch.cuda.set_rng_state(torch_state["cuda"])
+    windows.bit_generator.state = state["windows"]
+    np.random.set_state(state["numpy"])
+    random.setstate(state["python"])

@@ -1,0 +1,251 @@
+"""Sequence autoencoders of thesis chapters 6-7 (SAE, ASAE, CASAE, ASFSAE, DASAE), their
+discriminators and the style classifier of §8.2.4. Pure modules: no I/O, no training loop.
+
+Shapes: B batch, T frames, D pose dim, Z latent dim, S number of styles, K style-code dim.
+Normalisation (per-channel mean/std of the training split) lives inside the modules as
+buffers, so the exported graphs take and return pose vectors in pose units.
+"""
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from .config import TrainConfig
+
+
+class Normalizer(nn.Module):
+    def __init__(self, mean: torch.Tensor, std: torch.Tensor):
+        super().__init__()
+        self.register_buffer("mean", mean.clone().float())
+        self.register_buffer("std", std.clone().float().clamp_min(1e-4))
+
+    def normalize(self, pose: torch.Tensor) -> torch.Tensor:
+        return (pose - self.mean) / self.std
+
+    def denormalize(self, x: torch.Tensor) -> torch.Tensor:
+        return x * self.std + self.mean
+
+
+def keras_init_(module: nn.Module) -> None:
+    """The initialisation of Keras, with which the thesis's models were built (§8.1, ref. [22]):
+    Glorot-uniform input weights, orthogonal recurrent weights, zero biases except a forget-gate
+    bias of 1 (Keras's unit_forget_bias), Glorot-uniform Dense weights. PyTorch's default
+    (uniform ±1/√H everywhere) leaves the LSTM decoder on a long plateau where it outputs a
+    window's mean pose before it learns to move."""
+    for m in module.modules():
+        if isinstance(m, nn.LSTM):
+            for name, p in m.named_parameters():
+                if name.startswith("weight_ih"):
+                    for gate in p.data.chunk(4, 0):  # PyTorch gate order: input, forget, cell, output
+                        nn.init.xavier_uniform_(gate)
+                elif name.startswith("weight_hh"):
+                    for gate in p.data.chunk(4, 0):
+                        nn.init.orthogonal_(gate)
+                else:
+                    nn.init.zeros_(p)
+                    if name.startswith("bias_ih"):
+                        p.data[m.hidden_size:2 * m.hidden_size] = 1.0
+        elif isinstance(m, nn.Linear):
+            nn.init.xavier_uniform_(m.weight)
+            nn.init.zeros_(m.bias)
+
+
+def lstm_stack(input_size: int, sizes: tuple[int, ...]) -> nn.ModuleList:
+    layers = []
+    for size in sizes:
+        layers.append(nn.LSTM(input_size, size, batch_first=True))
+        input_size = size
+    return nn.ModuleList(layers)
+
+
+def run_stack(layers: nn.ModuleList, x: torch.Tensor) -> torch.Tensor:
+    for layer in layers:
+        x, _ = layer(x)
+    return x
+
+
+class SequenceEncoder(nn.Module):
+    """Table 8.5 layers 1-4: LSTM 100 → LSTM 100 → LSTM 50 (final state) → Dense (codes).
+    `code_sizes` splits the final Dense into several codes (DASAE: content and style).
+
+    `standardize_content` adds a BatchNorm without affine parameters on the first code, so
+    the content code has zero mean and unit variance per dimension by construction. D_a then
+    only has the shape of the N(0, I) prior left to enforce (eq. 6.1), not its first two
+    moments, and fights reconstruction far less. It is an invertible per-dimension affine map
+    at inference (running statistics), so no information is lost; not in table 8.5."""
+
+    def __init__(self, input_size: int, sizes: tuple[int, ...], code_sizes: tuple[int, ...],
+                 standardize_content: bool = False):
+        super().__init__()
+        self.layers = lstm_stack(input_size, sizes)
+        self.heads = nn.ModuleList(nn.Linear(sizes[-1], n) for n in code_sizes)
+        self.content_norm = nn.BatchNorm1d(code_sizes[0], affine=False) if standardize_content else None
+
+    def forward(self, x: torch.Tensor) -> list[torch.Tensor]:
+        h = run_stack(self.layers, x)[:, -1]  # [B, T, H] -> [B, H], the state after the last frame
+        codes = [head(h) for head in self.heads]  # each [B, code size]
+        if self.content_norm is not None:
+            codes[0] = self.content_norm(codes[0])
+        return codes
+
+
+class SequenceDecoder(nn.Module):
+    """Table 8.5 layers 6-8: a latent *sequence* [B, T, Z (+S or +K)] → LSTM 100 → LSTM 100 →
+    Dense → [B, T, D]. Algorithm 4 repeats a constant code; algorithm 5 passes a trajectory.
+    The thesis's sigmoid output suited min-max scaling; with z-scored poses it is linear."""
+
+    def __init__(self, input_size: int, sizes: tuple[int, ...], output_size: int):
+        super().__init__()
+        self.layers = lstm_stack(input_size, sizes)
+        self.out = nn.Linear(sizes[-1], output_size)
+
+    def forward(self, z_seq: torch.Tensor) -> torch.Tensor:
+        return self.out(run_stack(self.layers, z_seq))
+
+
+def mlp(input_size: int, sizes: tuple[int, ...], output_size: int) -> nn.Sequential:
+    """Tables 8.5/8.6 discriminators: Dense relu 100 → Dense relu 40 → output (logits)."""
+    layers: list[nn.Module] = []
+    for size in sizes:
+        layers += [nn.Linear(input_size, size), nn.ReLU()]
+        input_size = size
+    layers.append(nn.Linear(input_size, output_size))
+    return nn.Sequential(*layers)
+
+
+class GradientReversal(torch.autograd.Function):
+    """Identity forward, −grad backward (Ganin & Lempitsky), thesis §7.1.3's reversed gradient."""
+
+    @staticmethod
+    def forward(ctx, x: torch.Tensor) -> torch.Tensor:
+        return x.view_as(x)
+
+    @staticmethod
+    def backward(ctx, grad: torch.Tensor) -> torch.Tensor:
+        return -grad
+
+
+def reverse_gradient(x: torch.Tensor) -> torch.Tensor:
+    return GradientReversal.apply(x)
+
+
+class Autoencoder(nn.Module):
+    """Encoder + decoder of any thesis model kind, in pose units at both ends.
+
+    encode(pose [B,T,D], style [B,S] | None) → codes: [content [B,Z]] or [content, style_code [B,K]]
+    decode(latent [B,T,Z], cond [B,T,S or K] | None) → pose [B,T,D]
+    """
+
+    def __init__(self, config: TrainConfig, pose_dim: int, num_styles: int, mean: torch.Tensor, std: torch.Tensor):
+        super().__init__()
+        self.kind = config.kind
+        self.num_styles = num_styles
+        self.norm = Normalizer(mean, std)
+        encoder_in = pose_dim + (num_styles if config.conditional_encoder else 0)
+        code_sizes = (config.latent_dim, config.style_code_dim) if config.kind == "dasae" else (config.latent_dim,)
+        self.encoder = SequenceEncoder(encoder_in, config.encoder_sizes, code_sizes, config.standardize_code)
+        cond = num_styles if config.conditional_decoder else config.style_code_dim if config.kind == "dasae" else 0
+        self.cond_dim = cond
+        self.decoder = SequenceDecoder(config.latent_dim + cond, config.decoder_sizes, pose_dim)
+        if config.init == "keras":
+            keras_init_(self)
+
+    def encode(self, pose: torch.Tensor, style: torch.Tensor | None = None) -> list[torch.Tensor]:
+        x = self.norm.normalize(pose)
+        if self.kind == "casae":
+            x = torch.cat([x, style[:, None, :].expand(-1, x.shape[1], -1)], dim=-1)  # [B,T,D] -> [B,T,D+S]
+        return self.encoder(x)
+
+    def decode_normalized(self, latent: torch.Tensor, cond: torch.Tensor | None = None) -> torch.Tensor:
+        z = latent if cond is None else torch.cat([latent, cond], dim=-1)  # [B,T,Z] -> [B,T,Z+S|K]
+        return self.decoder(z)
+
+    def decode(self, latent: torch.Tensor, cond: torch.Tensor | None = None) -> torch.Tensor:
+        return self.norm.denormalize(self.decode_normalized(latent, cond))
+
+
+class Discriminators(nn.Module):
+    """D_a (codes vs N(0, I), eq. 6.1), D_s (style from the content code, reversed into the
+    encoder, §7.1.3 and §7.2) and D_c (style from the style code, §7.2), as the kind needs."""
+
+    def __init__(self, config: TrainConfig, num_styles: int):
+        super().__init__()
+        sizes = config.discriminator_sizes
+        self.prior = mlp(config.latent_dim, sizes, 1) if config.kind != "sae" else None
+        self.style_from_content = mlp(config.latent_dim, sizes, num_styles) if config.kind in ("asfsae", "dasae") else None
+        self.style_from_code = mlp(config.style_code_dim, sizes, num_styles) if config.kind == "dasae" else None
+        if config.init == "keras":
+            keras_init_(self)
+
+
+class StyleClassifier(nn.Module):
+    """An LSTM sequence classifier for the style of real or generated windows (thesis §8.2.4:
+    'a similar architecture as the encoder'): pose [B,T,D] → style logits [B,S]."""
+
+    def __init__(self, pose_dim: int, num_styles: int, mean: torch.Tensor, std: torch.Tensor,
+                 sizes: tuple[int, ...] = (100, 100)):
+        super().__init__()
+        self.norm = Normalizer(mean, std)
+        self.layers = lstm_stack(pose_dim, sizes)
+        self.head = mlp(sizes[-1], (40,), num_styles)
+
+    def forward(self, pose: torch.Tensor) -> torch.Tensor:
+        h = run_stack(self.layers, self.norm.normalize(pose))  # [B,T,H]
+        return self.head(h.mean(dim=1))  # mean over time: [B,H] -> [B,S]
+
+
+class AdversarialAutoencoder(nn.Module):
+    """The trainable pair (autoencoder + discriminators), with forward() entry points so
+    DistributedDataParallel can wrap it. `recon_scale` weighs the reconstruction loss (see
+    train.recon_scale_of); a checkpoint's state dict is this module's."""
+
+    def __init__(self, config: TrainConfig, pose_dim: int, num_styles: int, mean: torch.Tensor, std: torch.Tensor,
+                 recon_scale: float = 1.0):
+        super().__init__()
+        self.config = config
+        self.recon_scale = recon_scale
+        self.ae = Autoencoder(config, pose_dim, num_styles, mean, std)
+        self.disc = Discriminators(config, num_styles)
+
+    def encode(self, pose: torch.Tensor, style: torch.Tensor) -> tuple[list[torch.Tensor], torch.Tensor]:
+        one_hot = F.one_hot(style, self.ae.num_styles).float()  # [B] -> [B, S]
+        return self.ae.encode(pose, one_hot), one_hot
+
+    def discriminator_outputs(self, codes: list[torch.Tensor]) -> dict[str, torch.Tensor]:
+        """The discriminators' step: D_a on codes vs N(0, I) samples, D_s on the content code,
+        both on detached codes so only the discriminators learn from it."""
+        content = codes[0].detach()
+        disc, out = self.disc, {}
+        if disc.prior is not None:
+            out["prior_fake"] = disc.prior(content)
+            out["prior_real"] = disc.prior(torch.randn_like(content))
+        if disc.style_from_content is not None:
+            out["style_from_content"] = disc.style_from_content(content)
+        return out
+
+    def autoencoder_outputs(self, pose: torch.Tensor, codes: list[torch.Tensor],
+                            one_hot: torch.Tensor) -> dict[str, torch.Tensor]:
+        """The autoencoder's step: the reconstruction and what the adversaries make of the codes."""
+        content, frames, disc = codes[0], pose.shape[1], self.disc
+        if self.config.kind == "dasae":
+            cond = codes[1][:, None].expand(-1, frames, -1)  # [B, K] -> [B, T, K]
+        elif self.config.conditional_decoder:
+            cond = one_hot[:, None].expand(-1, frames, -1)  # [B, S] -> [B, T, S]
+        else:
+            cond = None
+        out = {"recon": self.ae.decode_normalized(content[:, None].expand(-1, frames, -1), cond),  # [B, T, D]
+               "target": self.ae.norm.normalize(pose)}
+        if disc.prior is not None:
+            out["prior_fake"] = disc.prior(content)
+        if disc.style_from_content is not None:
+            out["style_from_content"] = disc.style_from_content(reverse_gradient(content))
+        if disc.style_from_code is not None:
+            out["style_from_code"] = disc.style_from_code(codes[1])
+        return out
+
+    def forward(self, pose: torch.Tensor, style: torch.Tensor, step: str) -> dict[str, torch.Tensor]:
+        codes, one_hot = self.encode(pose, style)
+        if step == "discriminator":
+            return self.discriminator_outputs(codes)
+        return self.autoencoder_outputs(pose, codes, one_hot)

@@ -1,0 +1,118 @@
+"""The style classifier of thesis §8.2.4 (table 8.4): an LSTM over pose windows trained on
+real training windows, evaluated on real validation windows and on windows restyled by
+CASAE, ASFSAE and DASAE. Exported to ONNX so the app can show the style it recognises.
+Checkpoints as train.py's: runs/style-classifier/last.pt (with optimiser and RNG states)
+and best.pt, both recording the split's hash."""
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from tqdm import tqdm
+
+from ..data.dataset import Cache, load_cache
+from ..data.windows import WindowSet
+from .checkpoint import (STYLE_CLASSIFIER, CheckpointError, check_data, data_signature, load_checkpoint, restore_rng,
+                         rng_state, save_checkpoint)
+from .model import StyleClassifier
+
+
+@dataclass
+class StyleClassifierConfig:
+    window: int = 51
+    stride: int = 8
+    batch_size: int = 200
+    lr: float = 1e-3  # Adam, table 8.7's style-classifier optimiser
+    epochs: int = 60
+    time_budget_minutes: float = 10.0
+    threads: int = 0
+    seed: int = 0
+
+
+def build_classifier(meta: dict) -> StyleClassifier:
+    return StyleClassifier(meta["dim"], len(meta["styles"]), torch.tensor(meta["mean_pose"]), torch.tensor(meta["std_pose"]))
+
+
+@torch.no_grad()
+def classify(model: StyleClassifier, pose: torch.Tensor) -> torch.Tensor:
+    """Predicted style index [B] of pose windows [B, T, D]."""
+    model.eval()
+    return torch.cat([model(pose[i:i + 500]).argmax(-1) for i in range(0, len(pose), 500)])
+
+
+def accuracy_on(model: StyleClassifier, windows: WindowSet, window: int) -> float:
+    ids, offsets = windows.starts(window, max(window // 2, 1))
+    pose, _, style, _ = windows.gather(ids, offsets, window)
+    return float((classify(model, pose) == style).float().mean())
+
+
+def train_style_classifier(config: StyleClassifierConfig, cache_dir: Path, runs_dir: Path) -> Path:
+    if config.threads:
+        torch.set_num_threads(config.threads)
+    torch.manual_seed(config.seed)
+    window_rng = np.random.default_rng(config.seed)
+    cache = load_cache(cache_dir)
+    run = runs_dir / STYLE_CLASSIFIER
+    model = build_classifier(cache.meta)
+    optimizer = torch.optim.Adam(model.parameters(), lr=config.lr)
+    state = {"epoch": 0, "elapsed": 0.0, "best_val_accuracy": 0.0, "history": []}
+    last = run / "last.pt"
+    if last.exists():
+        saved = _load(last, cache)
+        model.load_state_dict(saved["model"])
+        optimizer.load_state_dict(saved["optimizer"])
+        state = {k: saved[k] for k in state}
+        if "rng" in saved:
+            restore_rng(saved["rng"], window_rng)
+    train_windows = WindowSet.from_cache(cache, "train")
+    val_windows = WindowSet.from_cache(cache, "val")
+    while state["epoch"] < config.epochs and state["elapsed"] < config.time_budget_minutes * 60:
+        start = time.time()
+        ids, offsets = train_windows.starts(config.window, config.stride, window_rng)
+        order = window_rng.permutation(len(ids))
+        model.train()
+        bar = tqdm(range(0, len(order), config.batch_size), desc=f"style classifier epoch {state['epoch'] + 1}", leave=False)
+        for begin in bar:
+            batch = order[begin:begin + config.batch_size]
+            pose, _, style, _ = train_windows.gather(ids[batch], offsets[batch], config.window)
+            loss = F.cross_entropy(model(pose), style)
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            optimizer.step()
+            bar.set_postfix(loss=f"{loss.item():.3f}")
+        state["elapsed"] += time.time() - start
+        state["epoch"] += 1
+        val = accuracy_on(model, val_windows, config.window)
+        improved = val > state["best_val_accuracy"]
+        state["best_val_accuracy"] = max(val, state["best_val_accuracy"])
+        state["history"].append({"epoch": state["epoch"], "val_accuracy": val})
+        checkpoint = {"kind": STYLE_CLASSIFIER, "config": asdict(config), "styles": cache.meta["styles"],
+                      "data": data_signature(cache.meta), "split_hash": cache.split_hash, "model": model.state_dict(),
+                      **state}
+        save_checkpoint(last, checkpoint | {"optimizer": optimizer.state_dict(), "rng": rng_state(window_rng)})
+        if improved:
+            save_checkpoint(run / "best.pt", checkpoint)
+        print(f"style classifier epoch {state['epoch']}: val accuracy {val:.3f}{'  *best' if improved else ''}", flush=True)
+    return run
+
+
+def _load(path: Path, cache: Cache) -> dict:
+    saved = load_checkpoint(path)
+    if saved["kind"] != STYLE_CLASSIFIER:
+        raise CheckpointError(f"{path}: not a style-classifier checkpoint")
+    check_data(saved, path, cache)
+    return saved
+
+
+def load_classifier(path: Path, cache: Cache) -> tuple[StyleClassifier, dict]:
+    """The classifier of a checkpoint (training state or weights only) trained on `cache`'s
+    split, in eval mode, and the checkpoint."""
+    saved = _load(path, cache)
+    model = build_classifier(cache.meta)
+    model.load_state_dict(saved["model"])
+    model.eval()
+    return model, saved

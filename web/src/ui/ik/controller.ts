@@ -1,0 +1,227 @@
+/**
+ * The IK mode's engine: it owns the IKSession (ik/session.ts) and the prior tables, runs what
+ * the user asks (`state.ik.request`, once each), follows the playhead on a clip, solves clip
+ * edits in slices across animation frames, and reports only through actions: the session as
+ * the panel shows it (`ikSession`), the priors (`ikPriors`), a clip edit's progress (`ikJob`)
+ * and its outcome (`ikShow`: the edited clip replaces the shown one, the playhead on the key
+ * frame; `ikNotice` when nothing was edited).
+ *
+ *   const controller = new IKController(store, manifestPromise);   // the manifest main.ts loads
+ *   store.dispatch('toggleIK');                                    // a session on the shown frame
+ *   controller.session;                                            // read by the gizmos (render/ik_view.ts)
+ *   controller.dispose();
+ *
+ * Entering the mode starts from the current frame of the shown clip (a loaded BVH of the
+ * dataset skeleton, a decoded motion, or the mean pose when nothing is loaded); the prior
+ * tables load once per page, the first time the mode is entered, and MGIK and GP stay
+ * disabled with the reason while they are missing or broken.
+ */
+import { write_bvh } from '../../skeleton/bvh';
+import { GPPrior, load_ik_prior } from '../../ik/prior';
+import { CONTACT_DEFAULTS, type ClipMotion, type SequenceSolve } from '../../ik/sequence';
+import { type FootLock, IKSession } from '../../ik/session';
+import type { Manifest } from '../../model/manifest';
+import { type Clip, clip_from_poses } from '../../skeleton/clip';
+import { download_text } from '../dom';
+import { type AppState, current_frame, shown_clip } from '../state';
+import type { Store } from '../store';
+import type { IKRequest, IKSessionView } from './ik_state';
+
+const SLICE_MS = 8; // of solving per animation frame, so the page stays responsive
+const EDIT_SUFFIX = ' (IK edit)';
+
+interface Priors {
+	priors: Map<number, GPPrior>; // by cluster count
+	reason: string; // why there are none ('' when there are)
+}
+
+/** The manifest's ik_priors, each checked against its sha256; never rejects (a failure is the reason). */
+async function load_priors(manifest: Promise<Manifest>): Promise<Priors> {
+	try {
+		const read = await manifest;
+		if (read.ikPriors.length === 0) {
+			return { priors: new Map(), reason: 'no IK prior tables in the manifest (run `python -m training ikprior --data <cache>`)' };
+		}
+		const priors = new Map<number, GPPrior>();
+		for (const entry of read.ikPriors) {
+			const tables = await load_ik_prior(entry, read.url);
+			priors.set(tables.clusters, new GPPrior(tables));
+		}
+		return { priors, reason: '' };
+	} catch (error) {
+		return { priors: new Map(), reason: `the IK prior tables failed to load: ${(error as Error).message}` };
+	}
+}
+
+/** The session as the panel shows it. */
+function session_view(s: IKSession, source: Clip | null): IKSessionView {
+	return {
+		source: source?.name ?? null, mask: s.mask, solver: s.solver, choices: s.choices(), stats: s.stats, logDensity: s.logDensity,
+		error: s.error, solves: s.solves, frame: s.frame, frames: s.frames, canUndo: s.canUndo, canRedo: s.canRedo, lastEdit: s.lastEdit,
+	};
+}
+
+export class IKController {
+	private current: IKSession | null = null;
+	private unsubscribeSession: (() => void) | null = null;
+	private priors: Promise<void> | null = null;
+	private loaded: Priors | null = null;
+	private source: Clip | null = null; // the clip the mode started on (null: the mean pose)
+	private sourceMotion: ClipMotion | null = null; // the session's motion of it, before any edit
+	private shownVersion = -1; // the session's clipVersion last put in the store
+	private job: SequenceSolve | null = null; // the clip edit solving, if any
+	private readonly unsubscribe: () => void;
+
+	constructor(private readonly store: Store, private readonly manifest: Promise<Manifest>,
+		private readonly schedule: (next: () => void) => void = (next) => requestAnimationFrame(next)) {
+		this.unsubscribe = store.subscribe((state, previous) => this.onChange(state, previous));
+	}
+
+	/** The session being edited, null outside the mode. */
+	get session(): IKSession | null {
+		return this.current;
+	}
+
+	dispose(): void {
+		this.stop();
+		this.unsubscribe();
+	}
+
+	private onChange(state: AppState, previous: AppState): void {
+		if (state.ik.active && !previous.ik.active) this.start(state);
+		else if (!state.ik.active && previous.ik.active) this.stop();
+		const s = this.current;
+		if (s === null) return;
+		const request = state.ik.request;
+		if (request !== null && request !== previous.ik.request) this.run(s, request, state);
+		// The playhead moved: pose that frame (not while a clip edit solves: it comes back to its key frame).
+		if (this.job === null && s.frames > 1 && (state.time !== previous.time || shown_clip(state) !== shown_clip(previous))) {
+			s.setFrame(current_frame(state));
+		}
+	}
+
+	private start(state: AppState): void {
+		const clip = shown_clip(state), dataset = state.dataset;
+		if (dataset === null || !clip?.encoded) return; // toggleIK checks this; a session needs both
+		const s = new IKSession(dataset);
+		// a loaded BVH or a decoded motion: the whole clip, posed at the playhead (the reference pose: one frame)
+		s.startClip(clip.encoded.poses, clip.encoded.root0, current_frame(state), clip.frameTime);
+		this.current = s;
+		this.source = clip === state.reference ? null : clip;
+		this.sourceMotion = s.motion;
+		this.shownVersion = s.clipVersion;
+		this.unsubscribeSession = s.subscribe(() => this.onSession(s));
+		if (this.loaded !== null) s.setPriors(this.loaded.priors, this.loaded.reason);
+		else this.loadPriors();
+		this.onSession(s);
+	}
+
+	private stop(): void {
+		this.job = null; // a clip edit still solving is dropped: its next slice sees it gone
+		this.unsubscribeSession?.();
+		this.unsubscribeSession = null;
+		this.current = this.source = this.sourceMotion = null;
+	}
+
+	/** Once per page: the tables go to whichever session is open when they arrive (and to every later one). */
+	private loadPriors(): void {
+		this.priors ??= load_priors(this.manifest).then((loaded) => {
+			this.loaded = loaded;
+			this.current?.setPriors(loaded.priors, loaded.reason);
+			this.store.dispatch('ikPriors', { reason: loaded.reason });
+		});
+	}
+
+	/** The session changed: the app shows its clip and key frame, the panel its state. */
+	private onSession(s: IKSession): void {
+		if (s !== this.current) return;
+		if (this.source !== null) {
+			let clip: Clip | null = null;
+			if (s.clipVersion !== this.shownVersion) {
+				this.shownVersion = s.clipVersion;
+				// undone back to the start: the very clip that was shown
+				clip = s.motion === this.sourceMotion ? this.source : this.editedClip(s, this.source);
+			}
+			this.store.dispatch('ikShow', { clip, frame: s.frame });
+		}
+		this.store.dispatch('ikSession', { session: session_view(s, this.source) });
+	}
+
+	/** The session's clip as a Clip for the store: the source's name, frame time and start. */
+	private editedClip(s: IKSession, source: Clip): Clip {
+		const dataset = this.store.getState().dataset!, motion = s.motion!;
+		const clip = clip_from_poses(dataset, motion.poses, motion.root0, `${source.name.replace(EDIT_SUFFIX, '')}${EDIT_SUFFIX}`);
+		return { ...clip, frameTime: source.frameTime };
+	}
+
+	private run(s: IKSession, request: IKRequest, state: AppState): void {
+		switch (request.kind) {
+			case 'pin':
+				s.setPinned(request.effector, request.pinned);
+				s.solve();
+				break;
+			case 'solver':
+				s.setSolver(request.solver);
+				s.solve();
+				break;
+			case 'dragStart': s.beginDrag(request.effector); break;
+			case 'drag': s.drag(request.effector, request.target); break;
+			case 'dragEnd': s.endDrag(); break;
+			case 'undo': s.undo(); break;
+			case 'redo': s.redo(); break;
+			case 'applyToClip': {
+				let solve: SequenceSolve;
+				try {
+					solve = s.editClip(state.ik.before, state.ik.after);
+				} catch (error) {
+					this.store.dispatch('ikNotice', { message: (error as Error).message });
+					return;
+				}
+				this.runJob(s, solve, null);
+				break;
+			}
+			case 'footLock': {
+				const lock = s.footLock();
+				if (lock.contacts.length === 0) {
+					const { heightCm, speedCm, minFrames } = CONTACT_DEFAULTS;
+					this.store.dispatch('ikNotice', { message: `Foot lock: 0 contacts found (ankle ≤ ${heightCm} cm above the clip's floor, ` +
+						`≤ ${speedCm} cm/frame at 30 fps, ≥ ${minFrames} frames); the clip is unchanged.` });
+					return;
+				}
+				this.runJob(s, lock.job, lock);
+				break;
+			}
+			// No comment lines before HIERARCHY: Blender's importer and three.js's BVHLoader reject them.
+			case 'exportPose': download_text(write_bvh(s.toBvh()), 'ik-pose.bvh'); break;
+			case 'exportClip': {
+				const stem = (this.source?.name ?? 'ik').replace(EDIT_SUFFIX, '').replace(/\.bvh$/i, '');
+				download_text(write_bvh(s.clipBvh()), `${stem}-ik.bvh`);
+				break;
+			}
+		}
+	}
+
+	/** Solves a clip edit in slices of ~8 ms per animation frame, reporting progress; then commits it (one undo step). */
+	private runJob(s: IKSession, solve: SequenceSolve, lock: FootLock | null): void {
+		this.job = solve;
+		const kind = lock ? 'foot-lock' : 'sequence';
+		const report = () => this.store.dispatch('ikJob', { job: { kind, solved: solve.solved, total: solve.total, progress: solve.progress } });
+		report();
+		const slice = (): void => {
+			if (this.job !== solve) return; // the mode was left meanwhile
+			if (!solve.step(SLICE_MS)) {
+				report();
+				this.schedule(slice);
+				return;
+			}
+			this.job = null;
+			try {
+				s.commitClip(solve, lock ?? undefined);
+			} catch (error) {
+				this.store.dispatch('ikNotice', { message: (error as Error).message });
+			}
+			this.store.dispatch('ikJob', { job: null });
+		};
+		this.schedule(slice);
+	}
+}

@@ -1,0 +1,55 @@
+/**
+ * The IK mode, assembled: controller (the session and the priors), panel (controls), and the
+ * gizmos in the shared stage (render/ik_view.ts), whose clicks and drags come back here as
+ * actions. main.ts creates one; while `state.ik.active` it lets the IK view draw the pose.
+ */
+import type { Manifest } from '../../model/manifest';
+import { IKView } from '../../render/ik_view';
+import type { Stage } from '../../render/stage';
+import type { Layout } from '../layout';
+import type { AppState } from '../state';
+import type { Store } from '../store';
+import { IKController } from './controller';
+import { IKPanel } from './panel';
+
+export class IK {
+	readonly controller: IKController;
+	readonly panel: IKPanel;
+	private view: IKView | null = null;
+	private readonly unsubscribe: () => void;
+
+	constructor(layout: Layout, private readonly store: Store, private readonly stage: Stage, manifest: Promise<Manifest>) {
+		this.controller = new IKController(store, manifest);
+		this.panel = new IKPanel(layout.toolbar, layout.overlay, store);
+		this.unsubscribe = store.subscribe((state) => this.update(state));
+	}
+
+	dispose(): void {
+		this.unsubscribe();
+		this.view?.dispose();
+		this.view = null;
+		this.panel.dispose();
+		this.controller.dispose();
+	}
+
+	/** The gizmos follow the session the controller holds; no drag handle while a clip edit solves. */
+	private update(state: AppState): void {
+		const session = this.controller.session;
+		if (!state.ik.active || session === null || state.reference === null) {
+			this.view?.dispose();
+			this.view = null;
+			return;
+		}
+		if (this.view?.session !== session) {
+			this.view?.dispose();
+			const dispatch = this.store.dispatch.bind(this.store) as Store['dispatch'];
+			this.view = new IKView(this.stage, session, state.reference, {
+				select: (effector) => dispatch('ikSelect', { effector }),
+				dragStart: (effector) => dispatch('ikDragStart', { effector }),
+				drag: (effector, target) => dispatch('ikDrag', { effector, target }),
+				dragEnd: () => dispatch('ikDragEnd'),
+			});
+		}
+		this.view.show({ selected: state.ik.job === null ? state.ik.selected : -1, ghost: state.ik.ghost });
+	}
+}

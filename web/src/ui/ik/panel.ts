@@ -1,0 +1,231 @@
+/**
+ * The IK mode's panel: a toolbar toggle and the controls to pose the dataset skeleton by
+ * dragging head, hand and foot targets. It dispatches actions (ik/ik_actions.ts) and shows
+ * `state.ik`; the session lives in ik/controller.ts, the gizmos in render/ik_view.ts.
+ *
+ * Pose tools: pin/unpin each effector and put the drag handle on it, pick the solver (JDLS,
+ * MGIK-10, MGIK-100, GP, CCD; those needing the prior tables are disabled with the reason
+ * while they are missing), the prior's mean-pose overlay (ghost), the last solve's stats,
+ * undo/redo of every edit (Ctrl+Z, Ctrl+Shift+Z) and the pose as BVH.
+ *
+ * On a clip (thesis fig. 5.6) the mode follows the playhead — scrub to a frame, pin and drag
+ * there — and the clip section applies the posed offsets to the whole clip, blended in and
+ * out over the chosen frames, or locks the feet during detected ground contacts
+ * (ik/sequence.ts), with a progress bar while it solves; "Export clip BVH" writes the whole clip.
+ */
+import { EFFECTOR_COUNT, FOOT_L } from '../../ik/chain';
+import { CONTACT_DEFAULTS } from '../../ik/sequence';
+import type { ClipEdit, SolverName } from '../../ik/session';
+import { el } from '../dom';
+import type { AppState } from '../state';
+import type { Store } from '../store';
+import { ik_unavailable } from './ik_actions';
+import type { IKState } from './ik_state';
+import './ik.css';
+
+/** The effectors as the panel names them, in EFFECTOR_NAMES order (Head, Hand_L, Hand_R, Foot_L, Foot_R). */
+const EFFECTOR_LABELS = ['Head', 'Left hand', 'Right hand', 'Left foot', 'Right foot'] as const satisfies { length: typeof EFFECTOR_COUNT };
+const TOGGLE_TITLE = 'Pose the skeleton by dragging head, hands and feet (inverse kinematics)';
+const APPLY_TITLE = 'Re-solve the clip: the pinned effectors\' offsets at this frame fade in over the frames before and out over the frames after (thesis fig. 5.6)';
+
+/** One line about the last clip edit. */
+function describe_edit(edit: ClipEdit | null): string {
+	if (!edit) return '';
+	const span = edit.first < 0 ? 'no frames' : `frames ${edit.first + 1}–${edit.last + 1}`;
+	const took = `${edit.ms.toFixed(0)} ms, worst target error ${edit.worstErrorCm.toFixed(2)} cm`;
+	if (edit.kind === 'sequence') return `Applied to ${span} (${edit.frames} re-solved with ${edit.solver}; ${took}).`;
+	const contacts = edit.contacts ?? [];
+	const left = contacts.filter((c) => c.effector === FOOT_L).length, right = contacts.length - left;
+	return `Foot lock: ${contacts.length} contact${contacts.length === 1 ? '' : 's'} locked (left ${left}, right ${right}); ` +
+		`foot slide during contacts ${edit.slideBeforeCm!.toFixed(1)} → ${edit.slideAfterCm!.toFixed(1)} cm; ${edit.frames} frames re-solved with ${edit.solver} (${took}).`;
+}
+
+/** The clip section's status line: a running edit's progress, a request's notice, or the last edit. */
+export function clip_status(ik: IKState): string {
+	if (ik.job !== null) return `${ik.job.kind === 'foot-lock' ? 'Locking feet' : 'Re-solving'}: frame ${ik.job.solved} of ${ik.job.total}…`;
+	return ik.notice ?? describe_edit(ik.session?.lastEdit ?? null);
+}
+
+export class IKPanel {
+	readonly button: HTMLButtonElement;
+	readonly element: HTMLElement;
+	private readonly sourceLine: HTMLElement;
+	private readonly rows: { select: HTMLButtonElement; pin: HTMLInputElement }[];
+	private readonly solver: HTMLSelectElement;
+	private readonly reason: HTMLElement;
+	private readonly ghost: HTMLInputElement;
+	private readonly stats: HTMLElement;
+	private readonly undoButton: HTMLButtonElement;
+	private readonly redoButton: HTMLButtonElement;
+	private readonly exportButton: HTMLButtonElement;
+	private readonly errorLine: HTMLElement;
+	private readonly clipSection: HTMLElement;
+	private readonly frameLine: HTMLElement;
+	private readonly before: HTMLInputElement;
+	private readonly after: HTMLInputElement;
+	private readonly applyButton: HTMLButtonElement;
+	private readonly lockButton: HTMLButtonElement;
+	private readonly clipExportButton: HTMLButtonElement;
+	private readonly progress: HTMLProgressElement;
+	private readonly clipStatus: HTMLElement;
+	private readonly abort = new AbortController();
+	private readonly unsubscribe: () => void;
+
+	constructor(toolbar: HTMLElement, parent: HTMLElement, store: Store) {
+		const signal = this.abort.signal, dispatch = store.dispatch.bind(store) as Store['dispatch'];
+		const on = <K extends keyof HTMLElementEventMap>(target: EventTarget, type: K, fn: (ev: HTMLElementEventMap[K]) => void) =>
+			target.addEventListener(type, fn as EventListener, { signal });
+		this.button = el('button', { type: 'button', class: 'ik-toggle', 'aria-pressed': 'false', title: TOGGLE_TITLE }, 'IK');
+		toolbar.append(this.button);
+		this.sourceLine = el('p', { class: 'detail ik-source' });
+		this.rows = Array.from({ length: EFFECTOR_COUNT }, (_, i) => ({
+			select: el('button', { type: 'button', class: 'ik-select', title: `Put the drag handle on the ${EFFECTOR_LABELS[i].toLowerCase()}` }, EFFECTOR_LABELS[i]),
+			pin: el('input', { type: 'checkbox', class: 'ik-pin', 'aria-label': `pin ${EFFECTOR_LABELS[i].toLowerCase()}` }),
+		}));
+		this.solver = el('select', { class: 'ik-solver', 'aria-label': 'IK solver' });
+		this.reason = el('p', { class: 'notice ik-reason', hidden: '' });
+		this.ghost = el('input', { type: 'checkbox', class: 'ik-ghost' });
+		this.stats = el('dl', { class: 'ik-stats' });
+		this.undoButton = el('button', { type: 'button', title: 'Undo (Ctrl+Z)' }, 'Undo');
+		this.redoButton = el('button', { type: 'button', title: 'Redo (Ctrl+Shift+Z)' }, 'Redo');
+		this.exportButton = el('button', { type: 'button', title: 'Download the pose as a one-frame BVH' }, 'Export BVH');
+		const done = el('button', { type: 'button', title: 'Leave IK mode' }, 'Done');
+		this.errorLine = el('p', { class: 'ik-error', role: 'alert', hidden: '' });
+		this.frameLine = el('p', { class: 'detail ik-frame' });
+		this.before = el('input', { type: 'number', class: 'ik-before', min: '0', max: '600', step: '1', 'aria-label': 'fade-in frames before the key frame' });
+		this.after = el('input', { type: 'number', class: 'ik-after', min: '0', max: '600', step: '1', 'aria-label': 'fade-out frames after the key frame' });
+		this.applyButton = el('button', { type: 'button', class: 'ik-apply', title: APPLY_TITLE }, 'Apply to clip');
+		const { heightCm, speedCm, minFrames } = CONTACT_DEFAULTS;
+		this.lockButton = el('button', { type: 'button', class: 'ik-lock',
+			title: `Keep the feet planted during ground contacts: ankle ≤ ${heightCm} cm above the clip's floor, moving ≤ ${speedCm} cm/frame at 30 fps, for ≥ ${minFrames} frames` }, 'Foot lock');
+		this.clipExportButton = el('button', { type: 'button', class: 'ik-clip-export', title: 'Download the whole clip, edits applied, as BVH' }, 'Export clip BVH');
+		this.progress = el('progress', { class: 'ik-progress', max: '1', value: '0', hidden: '' });
+		this.clipStatus = el('p', { class: 'detail ik-clip-status', role: 'status' });
+		this.clipSection = el('section', { class: 'ik-clip', 'aria-label': 'Clip editing', hidden: '' },
+			el('h3', {}, 'Clip'),
+			this.frameLine,
+			el('div', { class: 'ik-window' },
+				el('label', { title: 'Frames before the key frame over which the edit fades in' }, 'fade in ', this.before),
+				el('label', { title: 'Frames after the key frame over which the edit fades out' }, 'out ', this.after),
+				el('span', { class: 'detail' }, 'frames')),
+			el('div', { class: 'ik-actions' }, this.applyButton, this.lockButton, this.clipExportButton),
+			this.progress,
+			this.clipStatus,
+		);
+		this.element = el('section', { class: 'panel ik-panel', 'aria-label': 'Inverse kinematics', hidden: '' },
+			el('h2', {}, 'Inverse kinematics'),
+			this.sourceLine,
+			el('table', { class: 'ik-effectors' },
+				el('thead', {}, el('tr', {}, el('th', {}, 'drag'), el('th', {}, 'pinned'))),
+				el('tbody', {}, ...this.rows.map((r) => el('tr', {}, el('td', {}, r.select), el('td', {}, r.pin))))),
+			el('label', { class: 'ik-solver-row' }, 'Solver ', this.solver),
+			this.reason,
+			el('label', { class: 'option' }, this.ghost, ' prior mean pose (ghost)'),
+			this.stats,
+			el('div', { class: 'ik-actions' }, this.undoButton, this.redoButton, this.exportButton, done),
+			this.clipSection,
+			this.errorLine,
+		);
+		parent.append(this.element);
+
+		on(this.button, 'click', () => dispatch('toggleIK'));
+		on(done, 'click', () => dispatch('closeIK'));
+		this.rows.forEach((r, i) => {
+			on(r.select, 'click', () => dispatch('ikSelect', { effector: i }));
+			on(r.pin, 'change', () => dispatch('ikPin', { effector: i, pinned: r.pin.checked }));
+		});
+		on(this.solver, 'change', () => dispatch('ikSetSolver', { solver: this.solver.value as SolverName }));
+		on(this.ghost, 'change', () => dispatch('ikSetGhost', { ghost: this.ghost.checked }));
+		on(this.undoButton, 'click', () => dispatch('ikUndo'));
+		on(this.redoButton, 'click', () => dispatch('ikRedo'));
+		on(this.exportButton, 'click', () => dispatch('ikExportPose'));
+		// every keystroke, so a value typed and not yet committed (no blur) is the one applied
+		on(this.before, 'input', () => dispatch('ikSetWindow', { before: Number(this.before.value) }));
+		on(this.after, 'input', () => dispatch('ikSetWindow', { after: Number(this.after.value) }));
+		on(this.applyButton, 'click', () => dispatch('ikApplyToClip'));
+		on(this.lockButton, 'click', () => dispatch('ikFootLock'));
+		on(this.clipExportButton, 'click', () => dispatch('ikExportClip'));
+		on(window, 'keydown', (event) => {
+			if (!store.getState().ik.active || !(event.ctrlKey || event.metaKey) || event.altKey) return;
+			const key = event.key.toLowerCase();
+			if (key === 'z' && !event.shiftKey) dispatch('ikUndo');
+			else if ((key === 'z' && event.shiftKey) || key === 'y') dispatch('ikRedo');
+			else return;
+			event.preventDefault();
+		});
+		this.unsubscribe = store.subscribe((state, previous) => this.update(state, previous));
+		this.update(store.getState(), null);
+	}
+
+	dispose(): void {
+		this.unsubscribe();
+		this.abort.abort();
+		this.button.remove();
+		this.element.remove();
+	}
+
+	private update(state: AppState, previous: AppState | null): void {
+		const ik = state.ik;
+		const unavailable = ik_unavailable(state);
+		this.button.disabled = unavailable !== '' && !ik.active;
+		this.button.title = unavailable && !ik.active ? `IK is unavailable: ${unavailable}` : TOGGLE_TITLE;
+		if (previous !== null && ik === previous.ik) return;
+		this.button.setAttribute('aria-pressed', String(ik.active));
+		this.element.hidden = !ik.active;
+		this.ghost.checked = ik.ghost;
+		show_number(this.before, ik.before);
+		show_number(this.after, ik.after);
+		const s = ik.session;
+		if (!ik.active || s === null) return;
+
+		const busy = ik.job !== null;
+		this.sourceLine.textContent = s.source !== null ? `Posing ${s.source}.` : 'Posing the dataset\'s mean pose (no clip loaded).';
+		this.rows.forEach((r, i) => {
+			r.pin.checked = ((s.mask >> i) & 1) === 1;
+			r.pin.disabled = busy;
+			r.select.classList.toggle('selected', ik.selected === i);
+			r.select.setAttribute('aria-pressed', String(ik.selected === i));
+		});
+		if (this.solver.options.length !== s.choices.length) {
+			this.solver.replaceChildren(...s.choices.map((c) => el('option', { value: c.name }, c.name)));
+		}
+		s.choices.forEach((c, k) => {
+			const option = this.solver.options[k];
+			option.disabled = !c.available;
+			option.title = c.available ? '' : c.reason;
+			option.textContent = c.available ? c.name : `${c.name} (unavailable)`;
+		});
+		this.solver.value = s.solver;
+		this.solver.disabled = busy;
+		const missing = s.choices.filter((c) => !c.available);
+		this.reason.hidden = missing.length === 0;
+		this.reason.textContent = missing.length ? `${missing.map((c) => c.name).join(', ')} disabled: ${missing[0].reason}.` : '';
+		const st = s.stats;
+		const entries: [string, string][] = [
+			['target error', st ? `${st.targetErrorCm.toFixed(2)} cm${st.converged ? '' : ' (not reached)'}` : '–'],
+			['solve', st ? `${st.ms.toFixed(2)} ms · ${st.iterations} iteration${st.iterations === 1 ? '' : 's'} · ${st.solver}` : '–'],
+			['prior log-density', s.logDensity === null ? '–' : s.logDensity.toFixed(1)],
+		];
+		this.stats.replaceChildren(...entries.flatMap(([k, v]) => [el('dt', {}, k), el('dd', { class: `ik-${k.split(' ')[0]}` }, v)]));
+		this.undoButton.disabled = busy || !s.canUndo;
+		this.redoButton.disabled = busy || !s.canRedo;
+		this.exportButton.disabled = busy;
+		this.errorLine.hidden = s.error === null;
+		this.errorLine.textContent = s.error ?? '';
+
+		this.clipSection.hidden = s.frames < 2;
+		this.frameLine.textContent = `Key frame ${s.frame + 1} of ${s.frames}: scrub to choose it, pin and drag here.`;
+		this.applyButton.disabled = busy || s.mask === 0;
+		this.applyButton.title = s.mask === 0 ? 'Pin or drag an effector first: the edit moves the pinned effectors' : APPLY_TITLE;
+		this.lockButton.disabled = this.clipExportButton.disabled = busy;
+		this.before.disabled = this.after.disabled = busy;
+		this.progress.hidden = !busy;
+		this.progress.value = ik.job?.progress ?? 0;
+		this.clipStatus.textContent = clip_status(ik);
+	}
+}
+
+/** Shows `value` in a number input, unless the user is typing there. */
+function show_number(input: HTMLInputElement, value: number): void {
+	if (document.activeElement !== input && input.value !== String(value)) input.value = String(value);
+}
