@@ -2,6 +2,11 @@
 # Every test of both languages: pytest, the TypeScript type check, vitest, then the browser end-to-end tests.
 # Builds the Python environment (.venv from training/requirements.txt) when it is missing
 # or older than the requirements, so a fresh clone needs nothing but `npm install`.
+#
+# pytest runs beside the TypeScript lane (type check, vitest, e2e) rather than before it:
+# each lane keeps about one core busy, and on the 2-core machine the two together take the
+# time of the longer one. Its output is printed when both are done. MOTION_LAB_SERIAL=1 runs
+# the lanes one after the other (easier to read when something hangs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -14,11 +19,35 @@ if [ ! -x .venv/bin/python ] || [ training/requirements.txt -nt .venv/.installed
   touch .venv/.installed
 fi
 
+# Each step returns on failure by itself: `set -e` does not apply inside a function called with `||`.
+typescript_lane() {
+  echo "== typecheck (web/src, tests/web, bench)"
+  npm run --silent typecheck || return
+  echo "== vitest"
+  npm run --silent test:web || return
+  echo "== end-to-end (headless Chromium)"
+  npm run --silent test:e2e
+}
+
+if [ "${MOTION_LAB_SERIAL:-0}" = "1" ]; then
+  echo "== pytest"
+  .venv/bin/python -m pytest -q tests/python
+  typescript_lane
+  exit 0
+fi
+
+pytest_log=$(mktemp)
+trap 'rm -f "$pytest_log"' EXIT
+# One torch thread: the other core belongs to the TypeScript lane.
+OMP_NUM_THREADS=1 .venv/bin/python -m pytest -q tests/python >"$pytest_log" 2>&1 &
+pytest_pid=$!
+typescript_status=0
+typescript_lane || typescript_status=$?
+pytest_status=0
+wait "$pytest_pid" || pytest_status=$?
 echo "== pytest"
-.venv/bin/python -m pytest -q tests/python
-echo "== typecheck (web/src, tests/web, bench)"
-npm run --silent typecheck
-echo "== vitest"
-npm run --silent test:web
-echo "== end-to-end (headless Chromium)"
-npm run --silent test:e2e
+cat "$pytest_log"
+if [ "$typescript_status" -ne 0 ] || [ "$pytest_status" -ne 0 ]; then
+  echo "== failed: TypeScript lane exit $typescript_status, pytest exit $pytest_status"
+  exit 1
+fi
