@@ -20,12 +20,12 @@
  * Options: THREADS=1 (or any N) to force onnxruntime-web's thread count; CHROMIUM=/path.
  */
 import { execSync } from 'node:child_process';
-import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
-import { cpus, tmpdir } from 'node:os';
+import { existsSync, mkdirSync, readFileSync, writeFileSync } from 'node:fs';
+import { cpus } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
-import { build, preview } from 'vite';
+import { serve_built_app } from '../scripts/built_app.mjs';
 
 const ROOT = fileURLToPath(new URL('..', import.meta.url));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
@@ -160,13 +160,8 @@ async function main() {
 	const manifest = JSON.parse(readFileSync(join(ROOT, 'public/models/manifest.json'), 'utf8'));
 	const models = manifest.models.map((m) => m.id);
 	if (models.length === 0) throw new Error('the manifest ships no models');
-	const outDir = mkdtempSync(join(tmpdir(), 'motion-lab-bench-'));
-	await build({ root: join(ROOT, 'web'), configFile: join(ROOT, 'vite.config.ts'), logLevel: 'warn', build: { outDir, emptyOutDir: true } });
-	const server = await preview({
-		root: join(ROOT, 'web'), configFile: join(ROOT, 'vite.config.ts'), logLevel: 'warn',
-		build: { outDir }, preview: { host: '127.0.0.1', port: 0, strictPort: false, open: false },
-	});
-	const url = server.resolvedUrls.local[0];
+	const app = await serve_built_app();
+	const url = app.url;
 	const browser = await chromium.launch({ executablePath: CHROMIUM, headless: true, args: ARGS });
 	try {
 		const context = await browser.newContext({ viewport: { width: 1100, height: 720 } });
@@ -215,8 +210,7 @@ async function main() {
 		console.log('  wrote bench/results/decode.json');
 	} finally {
 		await browser.close();
-		await new Promise((resolve) => server.httpServer.close(resolve));
-		rmSync(outDir, { recursive: true, force: true });
+		await app.close();
 	}
 }
 

@@ -13,9 +13,23 @@
  * (skeleton.json mean_pose[7:67]) and every later frame warm-starts from the method's
  * previous solution; a solve stops when every effector is < 1 mm from its target or
  * after 20 iterations. Reported per method:
- *   ms_per_frame    median over clips of (solve time of the clip / its frames)
- *   target_mse_m2   mean over all frames and the 5 effectors of |effector − target|², m²
- *   joint_mse_rad2  mean over all frames and the 60 non-root coordinates of (θ − θ_gt)², rad²
+ *   ms_per_frame           median over clips of (solve time of the clip / its frames)
+ *   target_mse_m2          mean over all frames and the 5 effectors of |effector − target|², m²
+ *   joint_mse_rad2         mean over all frames and the 60 non-root coordinates of (θ − θ_gt)², rad²
+ *   linked_joint_mse_rad2  the same over the 39 coordinates that move a pinned effector only (the
+ *                          other 21 — head, hands, feet, toes — move none: JDLS and CCD leave them
+ *                          at the start pose, which flatters a prior in the 60-coordinate figure)
+ *   pose_change_rad        temporal smoothness of the reconstructed clips: mean over frames and
+ *   jerk_rad               coordinates of |θ_t − θ_t−1| and of |θ_t − 3θ_t−1 + 3θ_t−2 − θ_t−3|
+ *                          (per frame, at the clips' 30 fps), beside the ground truth's
+ * Methods: JDLS at its speed-tuned damping (the fewest iterations per frame on validation;
+ * the default λ = 1 cm²) and at its accuracy-tuned one (JDLS-accurate: the lowest joint
+ * error on validation among those reaching ≤ 1 mm RMS), GP-M and MGIK-M for every shipped
+ * prior, three.js CCDIKSolver (CCD), and the npm package closed-chain-ik (its
+ * restPoseFactor tuned on validation the same way, rest pose = the training mean). The
+ * selection runs first, on every 12th validation clip (closed-chain-ik, ~40× slower, on
+ * every 48th), and is written into the results with the grid it chose from. The strongest
+ * peer is the non-prior method with the lowest joint error among those reaching ≤ 1 mm RMS.
  * All methods run clip by clip in turn, after one untimed warm-up clip each, so load
  * changes hit them alike. Timings are wall-clock in this process (one core).
  *
@@ -30,7 +44,7 @@ import { closeSync, existsSync, mkdirSync, openSync, readdirSync, readFileSync, 
 import { cpus, loadavg } from 'node:os';
 import { basename, dirname, join, resolve } from 'node:path';
 import { CCDSolver } from '../web/src/ik/ccd';
-import { FULL_MASK, ik_chain, type IKChain } from '../web/src/ik/chain';
+import { EFFECTOR_COUNT, FULL_MASK, ik_chain, type IKChain } from '../web/src/ik/chain';
 import { GPSolver } from '../web/src/ik/gp';
 import { JDLS_DEFAULTS, JDLSSolver } from '../web/src/ik/jdls';
 import { MGIK_DEFAULTS, MGIKSolver } from '../web/src/ik/mgik';
@@ -41,13 +55,20 @@ import { bvh_to_local, forward_kinematics } from '../web/src/skeleton/fk';
 import { decode, encode } from '../web/src/skeleton/pose';
 import { skeleton_mismatch } from '../web/src/skeleton/skeleton';
 import { type DatasetSkeleton, read_skeleton_file } from '../web/src/skeleton/skeleton_file';
+import { CLOSED_CHAIN_DEFAULTS, ClosedChainSolver } from './ik_closed_chain';
 
 const REPO = resolve(dirname(new URL(import.meta.url).pathname), '..');
 export const DEFAULT_CACHE = join(REPO, '.cache/bn2');
 const QUICK_STRIDE = 12;
 const MAX_ITERATIONS = 20;
 const TOLERANCE_CM = 0.1;
-const METHODS = ['JDLS', 'GP-10', 'GP-100', 'MGIK-10', 'MGIK-100', 'CCD'];
+const METHODS = ['JDLS', 'JDLS-accurate', 'GP-10', 'GP-100', 'MGIK-10', 'MGIK-100', 'CCD', 'closed-chain-ik'];
+/** The methods without a learned prior; the strongest of them is what MGIK is measured against. */
+export const PEERS = ['JDLS', 'JDLS-accurate', 'CCD', 'closed-chain-ik'];
+/** Validation grids (the selection is written into the results). */
+const JDLS_DAMPINGS = [0.1, 0.3, 1, 3, 10, 30, 100, 300, 1000]; // cm²
+const REST_POSE_FACTORS = [0, 0.001, 0.003, 0.01, 0.03, 0.1, 0.3, 1];
+const VAL_STRIDE = QUICK_STRIDE, CLOSED_CHAIN_VAL_STRIDE = 4 * QUICK_STRIDE;
 
 interface Args {
 	data: string;
@@ -60,7 +81,6 @@ interface Args {
 	methods: string[];
 	mgikLambda2: number | null;
 	mgikLambda1: number | null;
-	jdlsDamping: number | null;
 	ccdLinks: 'all' | 'limbs';
 	limit: number | null;
 }
@@ -68,7 +88,7 @@ interface Args {
 function parse_args(argv: string[]): Args {
 	const args: Args = {
 		data: DEFAULT_CACHE, dataGiven: false, clips: [], quick: false, split: 'test', public: join(REPO, 'public'), out: null,
-		methods: METHODS, mgikLambda2: null, mgikLambda1: null, jdlsDamping: null, ccdLinks: 'all', limit: null,
+		methods: METHODS, mgikLambda2: null, mgikLambda1: null, ccdLinks: 'all', limit: null,
 	};
 	for (let i = 0; i < argv.length; i++) {
 		const a = argv[i], value = (): string => {
@@ -84,7 +104,6 @@ function parse_args(argv: string[]): Args {
 		else if (a === '--methods') args.methods = value().split(',');
 		else if (a === '--mgik-lambda2') args.mgikLambda2 = Number(value());
 		else if (a === '--mgik-lambda1') args.mgikLambda1 = Number(value());
-		else if (a === '--jdls-damping') args.jdlsDamping = Number(value());
 		else if (a === '--ccd-links') args.ccdLinks = value() as 'all' | 'limbs';
 		else if (a === '--limit') args.limit = Number(value());
 		else if (a === '--help' || a === '-h') {
@@ -238,13 +257,37 @@ function load_bvh_clips(paths: string[], dataset: DatasetSkeleton): BenchClip[] 
 
 // ---------------------------------------------------------------------------- protocol
 
-interface ClipResult { ms: number; frames: number; targetSq: number; jointSq: number; iterations: number; unconverged: number }
+interface ClipResult {
+	ms: number; frames: number; targetSq: number; jointSq: number; linkedSq: number; iterations: number; unconverged: number;
+	change: number; jerk: number; // Σ |Δθ| and Σ |Δ³θ| over frames and coordinates
+}
+
+/** The coordinates that move a pinned effector (1) or none (0). */
+function linked_coordinates(chain: IKChain, mask: number): Uint8Array {
+	const linked = new Uint8Array(chain.dim);
+	for (let i = 0; i < EFFECTOR_COUNT; i++) if ((mask >> i) & 1) for (const k of chain.links[i]) linked.fill(1, 3 * k, 3 * k + 3);
+	return linked;
+}
+
+/** Σ |θ_t − θ_t−1| and Σ |θ_t − 3θ_t−1 + 3θ_t−2 − θ_t−3| of a clip's θ [F * n]. */
+function roughness(theta: Float64Array, frames: number, n: number): { change: number; jerk: number } {
+	let change = 0.0, jerk = 0.0;
+	for (let f = 1; f < frames; f++) {
+		for (let k = 0; k < n; k++) {
+			const i = f * n + k;
+			change += Math.abs(theta[i] - theta[i - n]);
+			if (f >= 3) jerk += Math.abs(theta[i] - 3.0 * theta[i - n] + 3.0 * theta[i - 2 * n] - theta[i - 3 * n]);
+		}
+	}
+	return { change, jerk };
+}
 
 export function run_clip(solver: IKSolver, clip: BenchClip, start: Float64Array): ClipResult {
-	const theta = Float64Array.from(start);
+	const n = solver.chain.dim, linked = linked_coordinates(solver.chain, FULL_MASK);
+	const theta = Float64Array.from(start), solved = new Float64Array(clip.frames * n);
 	const input = { theta, rootRotation: clip.rootRot.subarray(0, 4), rootPosition: clip.rootPos.subarray(0, 3), targets: clip.targets.subarray(0, 15), mask: FULL_MASK };
 	const options = { maxIterations: MAX_ITERATIONS, toleranceCm: TOLERANCE_CM };
-	const r: ClipResult = { ms: 0, frames: clip.frames, targetSq: 0, jointSq: 0, iterations: 0, unconverged: 0 };
+	const r: ClipResult = { ms: 0, frames: clip.frames, targetSq: 0, jointSq: 0, linkedSq: 0, iterations: 0, unconverged: 0, change: 0, jerk: 0 };
 	for (let f = 0; f < clip.frames; f++) {
 		input.rootRotation = clip.rootRot.subarray(4 * f, 4 * f + 4);
 		input.rootPosition = clip.rootPos.subarray(3 * f, 3 * f + 3);
@@ -255,11 +298,14 @@ export function run_clip(solver: IKSolver, clip: BenchClip, start: Float64Array)
 		r.targetSq += 5 * stats.rmsErrorCm * stats.rmsErrorCm; // Σ over the 5 effectors, cm²
 		r.iterations += stats.iterations;
 		if (!stats.converged) r.unconverged++;
-		for (let k = 0; k < 60; k++) {
-			const d = theta[k] - clip.theta[60 * f + k];
+		for (let k = 0; k < n; k++) {
+			const d = theta[k] - clip.theta[n * f + k];
 			r.jointSq += d * d;
+			if (linked[k]) r.linkedSq += d * d;
 		}
+		solved.set(theta, n * f);
 	}
+	Object.assign(r, roughness(solved, clip.frames, n));
 	return r;
 }
 
@@ -268,13 +314,71 @@ function median(values: number[]): number {
 	return n === 0 ? NaN : n % 2 ? s[(n - 1) / 2] : 0.5 * (s[n / 2 - 1] + s[n / 2]);
 }
 
-function make_solvers(chain: IKChain, priors: Map<number, GPPrior>, args: Args): { solvers: IKSolver[]; skipped: string[] } {
+/** Per-method figures of a run over clips (see the header). */
+function summarise(rs: ClipResult[], linkedCount: number, dim: number): Record<string, number | null> {
+	const n = rs.reduce((a, r) => a + r.frames, 0), sum = (key: keyof ClipResult): number => rs.reduce((a, r) => a + r[key], 0);
+	const iterations = sum('iterations');
+	return {
+		ms_per_frame: median(rs.map((r) => r.ms / r.frames)),
+		target_mse_m2: sum('targetSq') / (5 * n) / 1e4,
+		joint_mse_rad2: sum('jointSq') / (dim * n),
+		linked_joint_mse_rad2: sum('linkedSq') / (linkedCount * n),
+		mean_iterations: Number.isNaN(iterations) ? null : iterations / n, // null: the solver does not report them (closed-chain-ik)
+		unconverged_fraction: sum('unconverged') / n,
+		pose_change_rad: sum('change') / (dim * rs.reduce((a, r) => a + r.frames - 1, 0)),
+		jerk_rad: sum('jerk') / (dim * rs.reduce((a, r) => a + Math.max(r.frames - 3, 0), 0)),
+	};
+}
+
+const rms_mm = (m: Record<string, number | null>): number => 1000 * Math.sqrt(m.target_mse_m2 as number);
+
+interface Selection { chosen: number; criterion: string; grid: { value: number; target_rms_mm: number; joint_mse_rad2: number; mean_iterations: number | null }[] }
+
+/**
+ * The validation selection: every value of a grid on the validation clips; `pick` chooses
+ * among the rows (each a value with its target RMS, joint error and iterations).
+ */
+function select(values: number[], make: (v: number) => IKSolver, clips: BenchClip[], start: Float64Array, criterion: string,
+	pick: (rows: Selection['grid']) => Selection['grid'][number]): Selection {
+	const linked = linked_coordinates(make(values[0]).chain, FULL_MASK).reduce((a, b) => a + b, 0);
+	const grid = values.map((value) => {
+		const solver = make(value), m = summarise(clips.map((c) => run_clip(solver, c, start)), linked, solver.chain.dim);
+		return { value, target_rms_mm: Number(rms_mm(m).toFixed(4)), joint_mse_rad2: Number((m.joint_mse_rad2 as number).toPrecision(4)), mean_iterations: m.mean_iterations === null ? null : Number(m.mean_iterations.toFixed(4)) };
+	});
+	return { chosen: pick(grid).value, criterion, grid };
+}
+
+const reaching = (rows: Selection['grid'], tol: number) => rows.filter((r) => r.target_rms_mm <= tol);
+const most_accurate = (tol: number) => (rows: Selection['grid']) => reaching(rows, tol).reduce((a, b) => (b.joint_mse_rad2 < a.joint_mse_rad2 ? b : a));
+/** Fewest iterations; within 1 % of the fewest, the largest damping (the most robust near singularities). */
+const fastest = (tol: number) => (rows: Selection['grid']) => {
+	const ok = reaching(rows, tol), least = Math.min(...ok.map((r) => r.mean_iterations as number));
+	return ok.filter((r) => (r.mean_iterations as number) <= 1.01 * least).at(-1)!;
+};
+
+function validation_selection(chain: IKChain, dataset: DatasetSkeleton, args: Args, start: Float64Array, log: (line: string) => void): Record<string, Selection> {
+	const all = load_cache_clips(resolve(args.data), 'val', dataset, false, null);
+	const clips = all.filter((_, i) => i % VAL_STRIDE === 0), few = all.filter((_, i) => i % CLOSED_CHAIN_VAL_STRIDE === 0);
+	const tol = 10 * TOLERANCE_CM;
+	log(`validation selection on ${clips.length} validation clips (closed-chain-ik: ${few.length})`);
+	const jdlsSpeed = select(JDLS_DAMPINGS, (d) => new JDLSSolver(chain, { damping: d }), clips, start, `fewest iterations per frame with target RMS ≤ ${tol} mm`, fastest(tol));
+	const jdlsAccurate = { ...jdlsSpeed, chosen: most_accurate(tol)(jdlsSpeed.grid).value, criterion: `lowest joint error with target RMS ≤ ${tol} mm` };
+	log(`  JDLS damping: ${jdlsSpeed.chosen} cm² (speed), ${jdlsAccurate.chosen} cm² (accuracy)`);
+	const closedChain = select(REST_POSE_FACTORS, (f) => new ClosedChainSolver(chain, start, { restPoseFactor: f }), few, start, `lowest joint error with target RMS ≤ ${tol} mm`, most_accurate(tol));
+	log(`  closed-chain-ik restPoseFactor: ${closedChain.chosen}`);
+	return { JDLS: jdlsSpeed, 'JDLS-accurate': jdlsAccurate, 'closed-chain-ik': closedChain };
+}
+
+function make_solvers(chain: IKChain, priors: Map<number, GPPrior>, args: Args, start: Float64Array, selection: Record<string, Selection> | null): { solvers: IKSolver[]; skipped: string[] } {
 	const solvers: IKSolver[] = [], skipped: string[] = [];
 	const mgik = { ...MGIK_DEFAULTS, ...(args.mgikLambda2 !== null ? { lambda2Scale: args.mgikLambda2 } : {}), ...(args.mgikLambda1 !== null ? { lambda1: args.mgikLambda1 } : {}) };
+	const chosen = (name: string, fallback: number): number => selection?.[name]?.chosen ?? fallback;
 	for (const name of args.methods) {
 		const m = /^(GP|MGIK)-(\d+)$/.exec(name);
-		if (name === 'JDLS') solvers.push(new JDLSSolver(chain, args.jdlsDamping !== null ? { damping: args.jdlsDamping } : {}));
+		if (name === 'JDLS') solvers.push(new JDLSSolver(chain, { damping: chosen(name, JDLS_DEFAULTS.damping) }));
+		else if (name === 'JDLS-accurate') solvers.push(new JDLSSolver(chain, { damping: chosen(name, JDLS_DEFAULTS.damping) }, name));
 		else if (name === 'CCD') solvers.push(new CCDSolver(chain, { links: args.ccdLinks }));
+		else if (name === 'closed-chain-ik') solvers.push(new ClosedChainSolver(chain, start, { restPoseFactor: chosen(name, CLOSED_CHAIN_DEFAULTS.restPoseFactor) }));
 		else if (m) {
 			const prior = priors.get(Number(m[2]));
 			if (!prior) skipped.push(`${name}: no prior with ${m[2]} clusters in the manifest`);
@@ -294,19 +398,28 @@ function git_commit(): { commit: string; dirty: boolean } {
 	}
 }
 
+/** Installed versions of the packages the benchmark runs. */
+function versions(): Record<string, string> {
+	const version = (pkg: string): string => JSON.parse(readFileSync(join(REPO, 'node_modules', pkg, 'package.json'), 'utf8')).version;
+	return { node: process.version, three: version('three'), 'closed-chain-ik': version('closed-chain-ik'), vite: version('vite') };
+}
+
 export async function main(argv: string[]): Promise<number> {
 	const args = parse_args(argv);
 	const { dataset, priors, missing } = load_public(args.public);
 	if (missing) console.log(`note: ${missing}; GP and MGIK are skipped`);
 	const chain = ik_chain(dataset.spec, dataset.effectors);
 	const clips = args.clips.length > 0 ? load_bvh_clips(args.clips, dataset) : load_cache_clips(resolve(args.data), args.split, dataset, args.quick, args.limit);
-	const { solvers, skipped } = make_solvers(chain, priors, args);
-	for (const s of skipped) console.log(`skipped ${s}`);
 	const start = dataset.meanPose.slice(7, 67);
 	const frames = clips.reduce((n, c) => n + c.frames, 0);
 	const source = args.clips.length > 0 ? `BVH: ${args.clips.join(' ')}` : `${resolve(args.data)} split ${args.split}${args.quick ? ` (quick: every ${QUICK_STRIDE}th clip)` : ''}`;
 	console.log(`IK benchmark: ${clips.length} clips, ${frames} frames from ${source}`);
 	console.log(`protocol: 5 effectors, root from ground truth, frame 0 from the training-mean pose, warm start, stop < ${10 * TOLERANCE_CM} mm or ${MAX_ITERATIONS} iterations`);
+	const needsSelection = args.methods.some((m) => m in { JDLS: 1, 'JDLS-accurate': 1, 'closed-chain-ik': 1 });
+	const selection = needsSelection && args.clips.length === 0 ? validation_selection(chain, dataset, args, start, console.log) : null;
+	if (needsSelection && !selection) console.log('note: no prepared cache (--clips), so no validation selection: JDLS and closed-chain-ik run at their defaults');
+	const { solvers, skipped } = make_solvers(chain, priors, args, start, selection);
+	for (const s of skipped) console.log(`skipped ${s}`);
 
 	const loadBefore = loadavg()[0];
 	if (loadBefore > 0.5 * cpus().length) console.log(`note: load average ${loadBefore.toFixed(2)} on ${cpus().length} cores; timings will be inflated`);
@@ -319,19 +432,16 @@ export async function main(argv: string[]): Promise<number> {
 		if ((i + 1) % 50 === 0) console.log(`  ${i + 1}/${clips.length} clips, ${((performance.now() - began) / 1000).toFixed(0)} s`);
 	});
 
-	const methods: Record<string, Record<string, number>> = {};
-	for (const s of solvers) {
-		const rs = results.get(s.name)!;
-		const n = rs.reduce((a, r) => a + r.frames, 0);
-		methods[s.name] = {
-			ms_per_frame: median(rs.map((r) => r.ms / r.frames)),
-			target_mse_m2: rs.reduce((a, r) => a + r.targetSq, 0) / (5 * n) / 1e4,
-			joint_mse_rad2: rs.reduce((a, r) => a + r.jointSq, 0) / (60 * n),
-			mean_iterations: rs.reduce((a, r) => a + r.iterations, 0) / n,
-			unconverged_fraction: rs.reduce((a, r) => a + r.unconverged, 0) / n,
-		};
-	}
-	print_table(methods);
+	const linkedCount = linked_coordinates(chain, FULL_MASK).reduce((a, b) => a + b, 0);
+	const methods: Record<string, Record<string, number | null>> = {};
+	for (const s of solvers) methods[s.name] = summarise(results.get(s.name)!, linkedCount, chain.dim);
+	const truth = clips.reduce((a, c) => {
+		const r = roughness(c.theta, c.frames, chain.dim);
+		return { change: a.change + r.change, jerk: a.jerk + r.jerk, pairs: a.pairs + c.frames - 1, triples: a.triples + Math.max(c.frames - 3, 0) };
+	}, { change: 0, jerk: 0, pairs: 0, triples: 0 });
+	const groundTruth = { pose_change_rad: truth.change / (chain.dim * truth.pairs), jerk_rad: truth.jerk / (chain.dim * truth.triples) };
+	const strongest = strongest_peer(methods, 10 * TOLERANCE_CM);
+	print_table(methods, groundTruth, strongest);
 	console.log(`clips (${clips.length}):`);
 	const names = clips.map((c) => c.name.replace(/\.bvh$/, ''));
 	for (let i = 0; i < names.length; i += 4) console.log(`  ${names.slice(i, i + 4).join('  ')}`);
@@ -343,13 +453,21 @@ export async function main(argv: string[]): Promise<number> {
 		commit, dirty, date: new Date().toISOString(),
 		machine: { cpu: cpus()[0]?.model ?? 'unknown', cores: cpus().length, node: process.version,
 			load_average_1min: { before: Number(loadBefore.toFixed(2)), after: Number(loadavg()[0].toFixed(2)) } },
+		versions: versions(),
 		source, frames,
-		protocol: { effectors: dataset.effectors.length, start: 'training-mean pose (skeleton.json mean_pose)', warm_start: true, tolerance_mm: 10 * TOLERANCE_CM, max_iterations: MAX_ITERATIONS },
+		protocol: { effectors: dataset.effectors.length, start: 'training-mean pose (skeleton.json mean_pose)', warm_start: true, tolerance_mm: 10 * TOLERANCE_CM, max_iterations: MAX_ITERATIONS,
+			linked_coordinates: linkedCount, smoothness: 'mean |Δθ| and |Δ³θ| per frame and coordinate, rad' },
 		params: {
-			JDLS: { ...JDLS_DEFAULTS, ...(args.jdlsDamping !== null ? { damping: args.jdlsDamping } : {}) },
+			JDLS: { ...JDLS_DEFAULTS, damping: selection?.JDLS.chosen ?? JDLS_DEFAULTS.damping },
+			'JDLS-accurate': { ...JDLS_DEFAULTS, damping: selection?.['JDLS-accurate'].chosen ?? JDLS_DEFAULTS.damping },
 			MGIK: { ...MGIK_DEFAULTS, ...(args.mgikLambda2 !== null ? { lambda2Scale: args.mgikLambda2 } : {}), ...(args.mgikLambda1 !== null ? { lambda1: args.mgikLambda1 } : {}) },
 			CCD: { links: args.ccdLinks },
+			'closed-chain-ik': { ...CLOSED_CHAIN_DEFAULTS, restPoseFactor: selection?.['closed-chain-ik'].chosen ?? CLOSED_CHAIN_DEFAULTS.restPoseFactor, rest_pose: 'training mean' },
 		},
+		selection,
+		peers: PEERS.filter((p) => methods[p]),
+		strongest_peer: strongest,
+		ground_truth: groundTruth,
 		clips: clips.map((c) => c.name),
 		methods,
 	};
@@ -359,17 +477,26 @@ export async function main(argv: string[]): Promise<number> {
 	return 0;
 }
 
-function print_table(methods: Record<string, Record<string, number>>): void {
-	const jdls = methods.JDLS;
-	const rows = [['method', 'ms/frame', '× JDLS', 'target MSE m²', 'target RMS mm', 'joint MSE rad²', '× JDLS', 'iters', 'unconv.']];
+/** The peer with the lowest joint error among those reaching target RMS ≤ tol mm (null when none does). */
+export function strongest_peer(methods: Record<string, Record<string, number | null>>, tol: number): string | null {
+	const ok = PEERS.filter((p) => methods[p] && rms_mm(methods[p]) <= tol);
+	return ok.length === 0 ? null : ok.reduce((a, b) => ((methods[b].joint_mse_rad2 as number) < (methods[a].joint_mse_rad2 as number) ? b : a));
+}
+
+function print_table(methods: Record<string, Record<string, number | null>>, truth: { pose_change_rad: number; jerk_rad: number }, strongest: string | null): void {
+	const jdls = methods.JDLS, peer = strongest ? methods[strongest] : null;
+	const ratio = (m: Record<string, number | null>, base: Record<string, number | null> | null | undefined, key: string, digits: number): string =>
+		(base ? ((m[key] as number) / (base[key] as number)).toFixed(digits) : '-');
+	const rows = [['method', 'ms/frame', '× JDLS', 'target RMS mm', 'joint MSE', `× ${strongest ?? 'peer'}`, 'linked MSE', `× ${strongest ?? 'peer'}`, 'Δθ', 'jerk', 'iters', 'unconv.']];
 	for (const [name, m] of Object.entries(methods)) {
 		rows.push([
-			name, m.ms_per_frame.toFixed(4), jdls ? (m.ms_per_frame / jdls.ms_per_frame).toFixed(2) : '-',
-			m.target_mse_m2.toExponential(3), (1000 * Math.sqrt(m.target_mse_m2)).toFixed(2),
-			m.joint_mse_rad2.toFixed(5), jdls ? (m.joint_mse_rad2 / jdls.joint_mse_rad2).toFixed(3) : '-',
-			m.mean_iterations.toFixed(2), `${(100 * m.unconverged_fraction).toFixed(1)}%`,
+			name, (m.ms_per_frame as number).toFixed(4), ratio(m, jdls, 'ms_per_frame', 2), rms_mm(m).toFixed(2),
+			(m.joint_mse_rad2 as number).toFixed(5), ratio(m, peer, 'joint_mse_rad2', 3), (m.linked_joint_mse_rad2 as number).toFixed(5), ratio(m, peer, 'linked_joint_mse_rad2', 3),
+			(m.pose_change_rad as number).toFixed(5), (m.jerk_rad as number).toFixed(5), m.mean_iterations === null ? '-' : m.mean_iterations.toFixed(2), `${(100 * (m.unconverged_fraction as number)).toFixed(1)}%`,
 		]);
 	}
+	rows.push(['ground truth', '', '', '', '', '', '', '', truth.pose_change_rad.toFixed(5), truth.jerk_rad.toFixed(5), '', '']);
 	const widths = rows[0].map((_, c) => Math.max(...rows.map((r) => r[c].length)));
 	for (const r of rows) console.log(r.map((v, c) => (c === 0 ? v.padEnd(widths[c]) : v.padStart(widths[c]))).join('  '));
+	console.log(`strongest peer (lowest joint error at ≤ ${10 * TOLERANCE_CM} mm RMS): ${strongest ?? 'none'}`);
 }

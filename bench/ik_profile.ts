@@ -5,7 +5,7 @@
  *
  * On every 12th clip of the split, per frame and per method: the whole solve (the
  * benchmark protocol), the solve capped at 0 iterations (input check, GP prediction and
- * Σ* formation for MGIK, one FK), and the GP prediction and Σ*[:, L] formation alone;
+ * Σ* formation for MGIK, one FK), and the GP prediction and Σ*[L, :] formation alone;
  * per-iteration cost = (whole − capped) / iterations. Medians over clips, µs.
  */
 import { FULL_MASK, ik_chain, to_hips_frame } from '../web/src/ik/chain';
@@ -30,15 +30,15 @@ function capped(solver: IKSolver, clip: BenchClip, start: Float64Array): number 
 }
 
 function parts(solver: MGIKSolver, clip: BenchClip): [number, number] {
-	const hips = new Float64Array(15), q = new Float64Array(4), { cols } = solver.linked(FULL_MASK);
-	const sl = new Float64Array(60 * cols.length);
+	const hips = new Float64Array(15), q = new Float64Array(4), { rows } = solver.layout(FULL_MASK);
+	const sigmaRows = new Float64Array(60 * 60);
 	let predict = 0, sigma = 0;
 	for (let f = 0; f < clip.frames; f++) {
 		to_hips_frame(clip.rootRot.subarray(4 * f, 4 * f + 4), clip.rootPos.subarray(3 * f, 3 * f + 3), clip.targets.subarray(15 * f, 15 * f + 15), hips, q);
 		const t0 = performance.now();
 		solver.prior.predict(hips, FULL_MASK, solver.mean, solver.weights);
 		const t1 = performance.now();
-		solver.prior.covariance_columns(solver.weights, cols, sl);
+		solver.prior.covariance_rows(solver.weights, rows, sigmaRows);
 		sigma += performance.now() - t1;
 		predict += t1 - t0;
 	}
@@ -55,7 +55,7 @@ export async function main(argv: string[]): Promise<number> {
 	const solvers: IKSolver[] = [new JDLSSolver(chain), ...[...priors.values()].map((p) => new MGIKSolver(chain, p))];
 	for (const s of solvers) run_clip(s, clips[0], start); // JIT warm-up
 	console.log(`IK profile: ${clips.length} clips (${split}, every 12th), µs per frame, medians over clips`);
-	console.log('method     whole  iters  0-iter  per-iter  GP predict  Σ*[:,L]  active clusters');
+	console.log('method     whole  iters  0-iter  per-iter  GP predict  Σ*[L,:]  active clusters');
 	for (const s of solvers) {
 		const whole: number[] = [], iters: number[] = [], zero: number[] = [], predict: number[] = [], sigma: number[] = [], active: number[] = [];
 		for (const clip of clips) {

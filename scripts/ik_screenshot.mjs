@@ -5,30 +5,22 @@
  * prior's mean pose drawn as the ghost. Re-run after exporting new prior tables or changing
  * the IK panel.
  */
-import { mkdirSync, mkdtempSync, rmSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { mkdirSync } from 'node:fs';
 import { join } from 'node:path';
-import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
-import { build, preview } from 'vite';
+import { ROOT, serve_built_app } from './built_app.mjs';
 
-const ROOT = fileURLToPath(new URL('..', import.meta.url));
 const HAND_L = 1; // EFFECTOR_NAMES index
 const DRAG = [70, -20]; // CSS pixels: out from the body, a little up
 
-const outDir = mkdtempSync(join(tmpdir(), 'motion-lab-shot-'));
-await build({ root: join(ROOT, 'web'), configFile: join(ROOT, 'vite.config.ts'), logLevel: 'warn', build: { outDir, emptyOutDir: true } });
-const server = await preview({
-	root: join(ROOT, 'web'), configFile: join(ROOT, 'vite.config.ts'), logLevel: 'warn',
-	build: { outDir }, preview: { host: '127.0.0.1', port: 0, strictPort: false, open: false },
-});
+const app = await serve_built_app();
 const browser = await chromium.launch({
 	executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium', headless: true,
 	args: ['--no-sandbox', '--disable-gpu', '--enable-unsafe-swiftshader'],
 });
 try {
 	const page = await browser.newPage({ viewport: { width: 1100, height: 720 } });
-	await page.goto(server.resolvedUrls.local[0]);
+	await page.goto(app.url);
 	const wait = (predicate, arg) => page.waitForFunction(predicate, arg, { timeout: 60_000 });
 	await wait(() => window.__motionLab?.referenceShown && window.__motionLab.renderedFrames > 0);
 	await page.getByRole('button', { name: 'IK' }).click();
@@ -57,6 +49,5 @@ try {
 	console.log(`wrote docs/images/ik.png (MGIK-100, left hand dragged; target error ${stats.targetErrorCm.toFixed(2)} cm)`);
 } finally {
 	await browser.close();
-	await new Promise((resolve) => server.httpServer.close(resolve));
-	rmSync(outDir, { recursive: true, force: true });
+	await app.close();
 }

@@ -20,6 +20,7 @@
  *   docs/results/dataset.json          python -m training prepare
  *   docs/results/weight-screen/*.log, plain-code-logs/*.log, checkpoints/<id>/train.log   python -m training train
  *   public/ik/gp-*.json, public/models/manifest.json   python -m training ikprior / export
+ *   docs/results/chmm.json             python -m training chmm (renderers in render/chmm.mjs)
  *
  * Verdicts ("met", "within", "× JDLS") are computed here from those numbers by the rules
  * written next to them; a goal or threshold is a named constant, never a measurement.
@@ -28,6 +29,8 @@
 import { existsSync, readdirSync, readFileSync, writeFileSync } from 'node:fs';
 import { join, relative, sep } from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { CHMM_BLOCKS } from './render/chmm.mjs';
+import { EVAL_BLOCKS } from './render/eval.mjs';
 
 // ---------------------------------------------------------------------------------------------
 // Goals and thresholds (settings, not measurements).
@@ -729,6 +732,8 @@ export const BLOCKS = {
 	'plain-code': plain_code,
 	'dataset-report': dataset_report,
 	'largest-rotation': largest_rotation,
+	...CHMM_BLOCKS,
+	...EVAL_BLOCKS,
 };
 
 /**

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every test of both languages: pytest, the TypeScript type check, vitest, then the browser end-to-end tests.
-# Builds the Python environment (.venv from training/requirements.txt) when it is missing
-# or older than the requirements, so a fresh clone needs nothing but `npm install`.
+# Builds the Python environment (from training/requirements.txt) when it is missing or older
+# than the requirements, so a fresh clone needs nothing but `npm install`.
 #
 # pytest runs beside the TypeScript lane (type check, vitest, e2e) rather than before it:
 # each lane keeps about one core busy, and on the 2-core machine the two together take the
@@ -10,13 +10,27 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# The environment is built once per requirements file and Python version, in the user's
+# cache, and `.venv` links to it: a fresh clone on a machine that has run the tests before
+# (CI runs in one) starts in seconds instead of unpacking PyTorch again. A `.venv` folder of
+# your own is used as it is. MOTION_LAB_VENV_CACHE=0 builds `.venv` in the clone instead.
 PYTHON="${PYTHON:-python3}"
-if [ ! -x .venv/bin/python ] || [ training/requirements.txt -nt .venv/.installed ]; then
-  echo "== setting up .venv from training/requirements.txt (first run takes a few minutes)"
-  "$PYTHON" -m venv .venv
-  .venv/bin/pip install --quiet --upgrade pip
-  .venv/bin/pip install --quiet -r training/requirements.txt
-  touch .venv/.installed
+venv=.venv
+if [ ! -d .venv ] || [ -L .venv ]; then
+  if [ "${MOTION_LAB_VENV_CACHE:-1}" = "1" ]; then
+    key=$( (cat training/requirements.txt; "$PYTHON" --version) | sha256sum | cut -c1-16)
+    venv="${XDG_CACHE_HOME:-$HOME/.cache}/motion-lab/venv-$key"
+    mkdir -p "$(dirname "$venv")"
+    ln -sfn "$venv" .venv
+  fi
+fi
+# A cached environment is named by its requirements; one in the clone is rebuilt when they change.
+if [ ! -x "$venv/bin/python" ] || [ ! -f "$venv/.installed" ] || { [ "$venv" = .venv ] && [ training/requirements.txt -nt .venv/.installed ]; }; then
+  echo "== setting up $venv from training/requirements.txt (first run takes a few minutes)"
+  "$PYTHON" -m venv "$venv"
+  "$venv/bin/pip" install --quiet --upgrade pip
+  "$venv/bin/pip" install --quiet -r training/requirements.txt
+  touch "$venv/.installed"
 fi
 
 # Each step returns on failure by itself: `set -e` does not apply inside a function called with `||`.

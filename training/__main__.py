@@ -81,6 +81,22 @@ def cmd_train_all(args: argparse.Namespace) -> None:
         train(replace(config, **overrides), Path(args.data), Path(args.runs))
 
 
+def cmd_train_baselines(args: argparse.Namespace) -> None:
+    from dataclasses import replace
+    from .models.config import ConfigError
+    from .models.shipped import TRAINED_BY_TRAIN_BASELINES
+    from .models.train import train_queue
+    ids = [c.name for c in TRAINED_BY_TRAIN_BASELINES]
+    unknown = sorted(set(args.only or []) - set(ids))
+    if unknown:
+        raise ConfigError(f"unknown baseline(s) {unknown}; expected some of {', '.join(ids)}")
+    configs = [replace(c, time_budget_minutes=args.minutes, threads=args.threads) for c in TRAINED_BY_TRAIN_BASELINES
+               if not args.only or c.name in args.only]
+    for s in train_queue(configs, Path(args.data), Path(args.runs)):
+        print(f"{s['name']:16s} {s['kind']:8s} {s['epochs']:4d} epochs {s['steps']:6d} steps {s['minutes']:5.1f} min  "
+              f"best val {s['best_val']:.4f}")
+
+
 def cmd_train_style_classifier(args: argparse.Namespace) -> None:
     from .models.styleclf import StyleClassifierConfig, train_style_classifier
     config = StyleClassifierConfig(time_budget_minutes=args.minutes, threads=args.threads or 0)
@@ -147,6 +163,49 @@ def cmd_export(args: argparse.Namespace) -> None:
         print("exported style-classifier")
 
 
+def cmd_chmm(args: argparse.Namespace) -> None:
+    from .chmm.run import run_chmm_command
+    for path in run_chmm_command(Path(args.data), args.runs and Path(args.runs), Path(args.out), args.quick):
+        print(f"wrote {path}")
+
+
+def cmd_eval(args: argparse.Namespace) -> None:
+    import json
+    import torch
+    from .data.dataset import load_cache
+    from .eval.plots import draw_eval_plots
+    from .eval.suite import Sizes, run_suite
+    from .export.publish import current_commit
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    sizes = Sizes.quick() if args.quick else Sizes()
+    work = Path(args.work or ("runs/eval-quick" if args.quick else "runs/eval"))
+    report = run_suite(load_cache(Path(args.data)), Path(args.checkpoints), Path(args.runs), work, sizes,
+                       current_commit())
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=1) + "\n")
+    print(f"wrote {out}")
+    for path in draw_eval_plots(report, out.parent, out.stem):
+        print(f"wrote {path}")
+
+
+def cmd_chmm_export(args: argparse.Namespace) -> None:
+    from .chmm.export import export_app_models
+    from .chmm.train import EmConfig
+    from .data.dataset import load_cache
+    for path in export_app_models(load_cache(Path(args.data)), Path(args.public), Path(args.fixture), EmConfig(), print):
+        print(f"wrote {path}")
+
+
+def cmd_chmm_fixtures(args: argparse.Namespace) -> None:
+    from .chmm.export import write_fixtures
+    from .data.dataset import load_cache
+    fixture = Path(args.fixture)
+    for path in write_fixtures(Path(args.model), load_cache(Path(args.data)), fixture, fixture.with_name("chmm_walk.bvh")):
+        print(f"wrote {path}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m training", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -177,7 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_model_fixtures)
 
     p = commands.add_parser("train", help="train or resume one model")
-    p.add_argument("--model", help="sae, asae, casae, asfsae or dasae")
+    p.add_argument("--model", help="sae, svae, asae, casae, asfsae, dasae, or the frame predictors erd, lstm3lr")
     p.add_argument("--config", help="JSON file of TrainConfig fields")
     p.add_argument("--data", required=True, help="prepared cache folder")
     p.add_argument("--runs", default="runs", help="folder of run folders (training checkpoints, logs)")
@@ -203,6 +262,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--minutes", type=float)
     p.add_argument("--threads", type=int)
     p.set_defaults(run=cmd_train_all)
+
+    p = commands.add_parser("train-baselines", help="train (or resume, or skip when finished) the baselines and "
+                                                     "missing variants: SVAE, ERD, LSTM3LR, ASAE, CASAE, DASAE-d3/d5-Δ")
+    p.add_argument("--data", required=True)
+    p.add_argument("--runs", default="runs")
+    p.add_argument("--minutes", type=float, default=30.0, help="each run's time budget")
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--only", nargs="+", metavar="ID", help="these runs only (run ids, e.g. svae erd)")
+    p.set_defaults(run=cmd_train_baselines)
 
     p = commands.add_parser("train-style-classifier", help="the LSTM style classifier of thesis §8.2.4")
     p.add_argument("--data", required=True)
@@ -243,6 +311,36 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sanity", default="docs/results/generative-sanity.json", help="sanity report whose metrics go into the manifest")
     p.add_argument("--dasae", help="DASAE to ship instead of the shipped one (models/shipped.py)")
     p.set_defaults(run=cmd_export)
+
+    p = commands.add_parser("chmm", help="contextual HMMs (thesis §4.4): docs/results/chmm.json and its figures")
+    p.add_argument("--data", default=".cache/bn2", help="prepared cache folder")
+    p.add_argument("--runs", help="stage folder (resumed when it exists; default runs/chmm or runs/chmm-quick)")
+    p.add_argument("--out", default="docs/results", help="writes chmm.json and chmm-*.png here")
+    p.add_argument("--quick", action="store_true", help="a tiny subset, small models: a smoke test of the pipeline")
+    p.set_defaults(run=cmd_chmm)
+
+    p = commands.add_parser("chmm-export", help="the app's CHMMs (2-D and 3-D θ) → public/chmm, manifest entry, "
+                                                "tests/fixtures/chmm_golden.json")
+    p.add_argument("--data", default=".cache/bn2", help="prepared cache folder")
+    p.add_argument("--public", default="public")
+    p.add_argument("--fixture", default="tests/fixtures/chmm_golden.json")
+    p.set_defaults(run=cmd_chmm_export)
+
+    p = commands.add_parser("chmm-fixtures", help="tests/fixtures/chmm_golden.json and chmm_walk.bvh from an exported CHMM")
+    p.add_argument("--data", default=".cache/bn2", help="prepared cache folder")
+    p.add_argument("--model", default="public/chmm/chmm-d2.json")
+    p.add_argument("--fixture", default="tests/fixtures/chmm_golden.json")
+    p.set_defaults(run=cmd_chmm_fixtures)
+
+    p = commands.add_parser("eval", help="the chapter-8 evaluation on the test split → docs/results/eval.json + figures")
+    p.add_argument("--data", default=".cache/bn2", help="prepared cache folder")
+    p.add_argument("--checkpoints", default="checkpoints", help="weights-only checkpoints of the shipped models")
+    p.add_argument("--runs", default="runs", help="run folders of the baselines (train-baselines)")
+    p.add_argument("--work", help="stage folder (resumed; default runs/eval or runs/eval-quick)")
+    p.add_argument("--out", default="docs/results/eval.json")
+    p.add_argument("--threads", type=int)
+    p.add_argument("--quick", action="store_true", help="a tiny subset: checks the pipeline, not the numbers")
+    p.set_defaults(run=cmd_eval)
     return parser
 
 

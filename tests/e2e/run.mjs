@@ -15,7 +15,7 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
-import { build, preview } from 'vite';
+import { serve_built_app } from '../../scripts/built_app.mjs';
 
 const ROOT = fileURLToPath(new URL('../..', import.meta.url));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
@@ -190,6 +190,9 @@ test('a dropped BVH of another skeleton plays, with dataset features marked disa
 // The latent explorer (tests/e2e/explorer.mjs)
 (await import('./explorer.mjs')).register_explorer_tests({ test, until, assert, artifacts: ARTIFACTS, root: ROOT });
 
+// The Analyse panel (tests/e2e/analyse.mjs)
+(await import('./analyse.mjs')).register_analyse_tests({ test, until, assert, root: ROOT, artifacts: ARTIFACTS });
+
 // ----------------------------------------------------------------------------- runner
 
 async function main() {
@@ -200,18 +203,12 @@ async function main() {
 		process.exit(1);
 	}
 	const started = Date.now();
-	const outDir = mkdtempSync(join(tmpdir(), 'motion-lab-dist-'));
 	const profile = mkdtempSync(join(tmpdir(), 'motion-lab-chromium-'));
-	await build({ root: join(ROOT, 'web'), configFile: join(ROOT, 'vite.config.ts'), logLevel: 'warn', build: { outDir, emptyOutDir: true } });
-	const server = await preview({
-		root: join(ROOT, 'web'), configFile: join(ROOT, 'vite.config.ts'), logLevel: 'warn',
-		build: { outDir }, preview: { host: '127.0.0.1', port: 0, strictPort: false, open: false },
-	});
-	const url = server.resolvedUrls?.local[0];
+	const app = await serve_built_app();
+	const url = app.url;
 	let context;
 	let passed = 0, failed = 0;
 	try {
-		assert(url, 'vite preview did not report a URL');
 		context = await chromium.launchPersistentContext(profile, {
 			executablePath: CHROMIUM,
 			headless: true,
@@ -251,8 +248,7 @@ async function main() {
 		}
 	} finally {
 		await context?.close();
-		await new Promise((resolve) => server.httpServer.close(resolve));
-		rmSync(outDir, { recursive: true, force: true });
+		await app.close();
 		rmSync(profile, { recursive: true, force: true });
 	}
 	console.log(`  screenshots: ${ARTIFACTS}`);

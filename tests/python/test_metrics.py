@@ -126,3 +126,12 @@ def test_seed_interval_is_a_t_interval():
     est = M.seed_interval(np.array([1.0, 2.0, 3.0]))
     half = stats.t.ppf(0.975, 2) * 1.0 / math.sqrt(3)
     assert est.value == 2.0 and est.low == pytest.approx(2.0 - half) and est.high == pytest.approx(2.0 + half)
+
+
+def test_mmd_statistic_is_the_unbiased_estimate_written_out():
+    x, y = rng(5).normal(size=(7, 2)), rng(6).normal(size=(5, 2)) + 0.3
+    test = M.mmd_test(x, y, permutations=10, bandwidth=0.8)
+    k = lambda a, b: np.exp(-((a[:, None] - b[None]) ** 2).sum(-1) / (2 * 0.8 ** 2))
+    kxx, kyy, kxy = k(x, x), k(y, y), k(x, y)
+    expected = ((kxx.sum() - 7) / (7 * 6) + (kyy.sum() - 5) / (5 * 4) - 2 * kxy.mean())
+    assert test.mmd2 == pytest.approx(expected)

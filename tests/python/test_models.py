@@ -266,7 +266,8 @@ from torch.nn.parallel import DistributedDataParallel
 from training.data.dataset import load_cache
 from training.data.windows import WindowSet
 from training.models.config import TrainConfig
-from training.models.train import build_model, make_optimizers, setup_distributed, train, train_step
+from training.models.loop import setup_distributed
+from training.models.train import build_model, make_optimizers, train, train_step
 
 config = TrainConfig.from_file(Path(sys.argv[1]))
 out = Path(sys.argv[3])

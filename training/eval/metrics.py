@@ -122,23 +122,34 @@ def true_to_generated(generated: np.ndarray, true: np.ndarray) -> np.ndarray:
 # --------------------------------------------------------------------------- Parzen (table 8.1)
 
 
+def _parzen_from_distances(d: np.ndarray, n: int, f: int, sigma: float) -> np.ndarray:
+    """Parzen log-densities from squared distances d [M, N] to the N centres in F dimensions."""
+    norm = -math.log(n) - 0.5 * f * math.log(2 * math.pi * sigma * sigma)
+    return logsumexp(-d / (2 * sigma * sigma), axis=1) + norm
+
+
 def parzen_log_likelihood(centres: np.ndarray, queries: np.ndarray, sigma: float) -> np.ndarray:
     """Log-density of each query [M, F] under an isotropic Gaussian Parzen window of width
     `sigma` on `centres` [N, F] (Goodfellow et al. 2014, the thesis's [36]) → [M] nats.
     log p(x) = logsumexp_i(−‖x − cᵢ‖² / 2σ²) − log N − F/2 · log(2πσ²)."""
     n, f = centres.shape
     out = np.empty(len(queries))
-    norm = -math.log(n) - 0.5 * f * math.log(2 * math.pi * sigma * sigma)
     for start in range(0, len(queries), CHUNK):
         d = squared_distances(queries[start:start + CHUNK], centres)  # [chunk, N]
-        out[start:start + CHUNK] = logsumexp(-d / (2 * sigma * sigma), axis=1) + norm
+        out[start:start + CHUNK] = _parzen_from_distances(d, n, f, sigma)
     return out
 
 
 def choose_parzen_sigma(centres: np.ndarray, validation: np.ndarray, grid: np.ndarray) -> tuple[float, np.ndarray]:
     """The bandwidth of `grid` that gives validation windows the highest mean log-likelihood;
-    returns it with the mean log-likelihood at every grid value."""
-    scores = np.array([parzen_log_likelihood(centres, validation, float(s)).mean() for s in grid])
+    returns it with the mean log-likelihood at every grid value. The distances are computed
+    once for the whole grid."""
+    n, f = centres.shape
+    totals = np.zeros(len(grid))
+    for start in range(0, len(validation), CHUNK):
+        d = squared_distances(validation[start:start + CHUNK], centres)  # [chunk, N]
+        totals += [_parzen_from_distances(d, n, f, float(s)).sum() for s in grid]
+    scores = totals / len(validation)
     return float(grid[int(np.argmax(scores))]), scores
 
 
@@ -200,13 +211,20 @@ class MMDTest:
                 "permutations": self.permutations}
 
 
-def _mmd2_from_kernel(kernel: np.ndarray, n: int) -> float:
-    """Unbiased MMD² from the pooled kernel matrix whose first n rows are sample x."""
-    kxx, kyy, kxy = kernel[:n, :n], kernel[n:, n:], kernel[:n, n:]
-    m = kernel.shape[0] - n
-    sum_xx = (kxx.sum() - np.trace(kxx)) / (n * (n - 1))
-    sum_yy = (kyy.sum() - np.trace(kyy)) / (m * (m - 1))
-    return float(sum_xx + sum_yy - 2 * kxy.mean())
+def _mmd2_from_kernel(kernel: np.ndarray, in_x: np.ndarray) -> float:
+    """Unbiased MMD² from the pooled kernel matrix [N+M, N+M] (ones on its diagonal, as a
+    Gaussian kernel has) and a 0/1 indicator of the rows that belong to sample x. With s the
+    indicator, Σᵢⱼ Kxx = sᵀKs, Σ Kyy = (1−s)ᵀK(1−s), Σ Kxy = sᵀK(1−s): one matrix-vector product
+    per permutation instead of re-indexing the matrix."""
+    s = in_x.astype(np.float64)
+    n = s.sum()
+    m = len(s) - n
+    ks = kernel @ s  # [N+M]
+    total = ks.sum()  # 1ᵀKs
+    sum_xx = s @ ks
+    sum_xy = total - sum_xx  # (1−s)ᵀKs
+    sum_yy = kernel.sum() - 2 * sum_xy - sum_xx
+    return float((sum_xx - n) / (n * (n - 1)) + (sum_yy - m) / (m * (m - 1)) - 2 * sum_xy / (n * m))
 
 
 def mmd_test(x: np.ndarray, y: np.ndarray, permutations: int = 1000, seed: int = 0,
@@ -216,13 +234,11 @@ def mmd_test(x: np.ndarray, y: np.ndarray, permutations: int = 1000, seed: int =
     bandwidth = median_bandwidth(x, y, seed=seed) if bandwidth is None else bandwidth
     pooled = np.concatenate([x, y])
     kernel = np.exp(-squared_distances(pooled, pooled) / (2 * bandwidth * bandwidth))  # [N+M, N+M]
-    n = len(x)
-    observed = _mmd2_from_kernel(kernel, n)
+    np.fill_diagonal(kernel, 1.0)  # exactly, against rounding in the distances
+    in_x = np.arange(len(pooled)) < len(x)
+    observed = _mmd2_from_kernel(kernel, in_x)
     rng = np.random.default_rng(seed)
-    exceed = 0
-    for _ in range(permutations):
-        order = rng.permutation(len(pooled))
-        exceed += _mmd2_from_kernel(kernel[np.ix_(order, order)], n) >= observed
+    exceed = sum(_mmd2_from_kernel(kernel, rng.permutation(in_x)) >= observed for _ in range(permutations))
     return MMDTest(observed, (1 + exceed) / (1 + permutations), bandwidth, permutations)
 
 

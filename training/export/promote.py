@@ -17,13 +17,15 @@ from pathlib import Path
 import torch
 
 from ..data.dataset import Cache
-from ..models.checkpoint import (AUTOENCODER, STYLE_CLASSIFIER, CheckpointError, check_data, data_signature,
-                                 load_checkpoint, save_checkpoint)
+from ..models.checkpoint import (AUTOENCODER, PREDICTOR, STYLE_CLASSIFIER, CheckpointError, check_data,
+                                 data_signature, load_checkpoint, save_checkpoint)
 
 WEIGHTS_FILE = "weights.pt"
 KEPT = {AUTOENCODER: ("config", "data", "model", "epoch", "elapsed", "best_val"),
+        PREDICTOR: ("config", "data", "model", "epoch", "elapsed", "best_val"),
         STYLE_CLASSIFIER: ("config", "styles", "data", "model", "epoch", "elapsed", "best_val_accuracy")}
-NORMALISATION_KEYS = {AUTOENCODER: ("ae.norm.mean", "ae.norm.std"), STYLE_CLASSIFIER: ("norm.mean", "norm.std")}
+NORMALISATION_KEYS = {AUTOENCODER: ("ae.norm.mean", "ae.norm.std"), PREDICTOR: ("norm.mean", "norm.std"),
+                      STYLE_CLASSIFIER: ("norm.mean", "norm.std")}
 NORMALISATION_TOLERANCE = 1e-6  # float32 of the same float64 statistics; another split moves them ~1e-3
 
 
@@ -58,11 +60,11 @@ def promote(source: Path, out: Path, cache: Cache | None = None) -> Path:
     kind = saved["kind"]
     weights = {"kind": kind, **{k: saved[k] for k in KEPT[kind] if k in saved}, "split_hash": split_hash,
                "promoted_from": f"{path.parent.name}/{path.name}"}
-    if kind == AUTOENCODER:
+    if kind in (AUTOENCODER, PREDICTOR):
         weights["config"] = saved["config"].to_dict()
     if "data" not in weights:  # style classifiers written before they recorded it
         weights["data"] = data_signature(cache.meta)
-    model_id = saved["config"].name if kind == AUTOENCODER else STYLE_CLASSIFIER
+    model_id = STYLE_CLASSIFIER if kind == STYLE_CLASSIFIER else saved["config"].name
     target = out / model_id / WEIGHTS_FILE
     save_checkpoint(target, weights)
     log = path.parent / "train.log"

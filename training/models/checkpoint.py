@@ -1,9 +1,11 @@
-"""Atomic, versioned checkpoints that record their config, data signature and split hash.
+"""Atomic, versioned checkpoints that record their kind, config, data signature and split hash.
 
-Two kinds of file share the format:
-  runs/<id>/last.pt, best.pt       training state (train.py, styleclf.py); last.pt also holds the
+Three kinds of model share the format: "autoencoder" (SAE ... DASAE, SVAE), "predictor"
+(ERD, LSTM3LR) and "style-classifier". Two kinds of file:
+  runs/<id>/last.pt, best.pt       training state (loop.py, styleclf.py); last.pt also holds the
                                    optimisers and the RNG states, so a killed run resumes exactly
   checkpoints/<id>/weights.pt      weights only (export/promote.py): config, weights, split hash
+load_trained(path, cache) gives the trained module of an autoencoder or predictor checkpoint.
 """
 from __future__ import annotations
 
@@ -18,12 +20,15 @@ import torch.distributed as dist
 from ..data.dataset import Cache
 from ..errors import MotionLabError
 from .config import TrainConfig
-from .model import AdversarialAutoencoder
+from .model import AdversarialAutoencoder, Autoencoder
+from .predictor import FramePredictor
 
 CHECKPOINT_FORMAT = "motion-lab-checkpoint"
 CHECKPOINT_VERSION = 1
 AUTOENCODER = "autoencoder"
+PREDICTOR = "predictor"
 STYLE_CLASSIFIER = "style-classifier"
+CHECKPOINT_KINDS = (AUTOENCODER, PREDICTOR, STYLE_CLASSIFIER)
 
 
 class CheckpointError(MotionLabError):
@@ -52,6 +57,9 @@ def load_checkpoint(path: Path) -> dict:
         raise CheckpointError(f"{path}: checkpoint version {state.get('version')!r}, this code reads version "
                               f"{CHECKPOINT_VERSION}")
     state.setdefault("kind", AUTOENCODER)  # written before the style classifier shared the format
+    if state["kind"] not in CHECKPOINT_KINDS:
+        raise CheckpointError(f"{path}: unknown checkpoint kind {state['kind']!r}; this code reads "
+                              f"{', '.join(CHECKPOINT_KINDS)}")
     if state["kind"] == STYLE_CLASSIFIER:
         return state
     try:
@@ -60,6 +68,8 @@ def load_checkpoint(path: Path) -> dict:
         state["config"] = TrainConfig.from_dict(state["config"], f"{path} config")
     except (KeyError, TypeError) as error:
         raise CheckpointError(f"{path}: checkpoint has no valid config ({error})") from None
+    if state["config"].predictor != (state["kind"] == PREDICTOR):
+        raise CheckpointError(f"{path}: a {state['kind']} checkpoint of model kind {state['config'].kind!r}")
     return state
 
 
@@ -72,9 +82,12 @@ def data_signature(meta: dict) -> dict:
 def check_data(saved: dict, path: Path, cache: Cache) -> None:
     """Fails unless `saved` was trained on the split of `cache` (same split.json hash) and the
     same kind of data. Checkpoints written before split hashes existed only have the signature."""
-    if "data" in saved and saved["data"] != data_signature(cache.meta):
-        raise CheckpointError(f"{path}: trained on other data ({saved['data']}), not on "
-                              f"{cache.path} ({data_signature(cache.meta)})")
+    ours = data_signature(cache.meta)
+    if "data" in saved and saved["data"] != ours:
+        differ = [k for k in ours if saved["data"].get(k) != ours[k]]
+        theirs = ", ".join(f"{k} {saved['data'].get(k)}" for k in differ)
+        raise CheckpointError(f"{path}: trained on other data ({theirs}), not on {cache.path} "
+                              f"({', '.join(f'{k} {ours[k]}' for k in differ)})")
     if "split_hash" in saved and saved["split_hash"] != cache.split_hash:
         raise CheckpointError(f"{path} was trained on the split with hash {saved['split_hash']}, but "
                               f"{cache.split_file} hashes to {cache.split_hash}: another split; re-prepare "
@@ -89,6 +102,22 @@ def model_from_checkpoint(saved: dict) -> AdversarialAutoencoder:
                                    torch.ones(data["dim"]))
     model.load_state_dict(saved["model"])
     return model.eval()
+
+
+def load_trained(path: Path, cache: Cache | None = None) -> tuple[TrainConfig, Autoencoder | FramePredictor]:
+    """The config and trained module (eval mode) of an autoencoder or predictor checkpoint
+    (training state or weights only); checked against `cache`'s data and split when given."""
+    saved = load_checkpoint(path)
+    if saved["kind"] == STYLE_CLASSIFIER:
+        raise CheckpointError(f"{path}: a style-classifier checkpoint; load it with styleclf.load_classifier")
+    if cache is not None:
+        check_data(saved, path, cache)
+    if saved["kind"] == AUTOENCODER:
+        return saved["config"], model_from_checkpoint(saved).ae
+    dim = saved["data"]["dim"]
+    model = FramePredictor(saved["config"], dim, torch.zeros(dim), torch.ones(dim))
+    model.load_state_dict(saved["model"])
+    return saved["config"], model.eval()
 
 
 def rng_state(windows: np.random.Generator, world: int = 1) -> dict:

@@ -1,4 +1,4 @@
-"""Training configuration: one dataclass, thesis defaults (tables 8.5 and 8.7), recorded
+"""Training configuration: one dataclass, thesis defaults (tables 8.5, 8.7, 8.8-8.10), recorded
 in every checkpoint so a run can be resumed or exported without guessing."""
 from __future__ import annotations
 
@@ -8,16 +8,42 @@ from pathlib import Path
 
 from ..errors import MotionLabError
 
-MODEL_KINDS = ("sae", "asae", "casae", "asfsae", "dasae")
+AUTOENCODER_KINDS = ("sae", "svae", "asae", "casae", "asfsae", "dasae")
+PREDICTOR_KINDS = ("erd", "lstm3lr")  # frame predictors, the forecasting baselines of §8.1.2
+MODEL_KINDS = AUTOENCODER_KINDS + PREDICTOR_KINDS
 
-# Table 8.7, in the order [reconstruction, D_a, D_s, D_c].
+# Table 8.7, in the order [reconstruction, D_a, D_s, D_c]; SVAE and the predictors have no adversary.
 THESIS_LOSS_WEIGHTS = {
     "sae": (1.0, 0.0, 0.0, 0.0),
+    "svae": (1.0, 0.0, 0.0, 0.0),
+    "erd": (1.0, 0.0, 0.0, 0.0),
+    "lstm3lr": (1.0, 0.0, 0.0, 0.0),
     "asae": (1.0, 1e-3, 0.0, 0.0),
     "casae": (1.0, 1e-3, 0.0, 0.0),
     "asfsae": (1.0, 1e-3, 1e-3, 0.0),
     "dasae": (1.0, 1e-3, 5e-4, 1e-2),
 }
+
+
+# Table 8.9's frame predictors, (encoder FC, LSTM, decoder FC) sizes, scaled to fit the shipped
+# models' budget of 30 minutes on one CPU thread. Table 8.9's LSTM 3 x 1000 (LSTM3LR; ERD: FC
+# 500-500, LSTM 1000-1000, FC 500-100) does not fit here: an LSTM 1000 costs ~15x an LSTM
+# 256 per frame, which would leave LSTM3LR ~50 batches of 200 windows in 30 minutes. Here
+# LSTM3LR is LSTM 3 x 256 → Dense (1.40 M weights, 12-22 batches a minute on one thread of
+# the shared 2-core development machine, by its load); ERD is FC relu 256 → FC linear 256 →
+# LSTM 2 x 256 → FC relu 256 → FC relu 256 → Dense (1.28 M weights, 13-36 batches a minute).
+PREDICTOR_SIZES = {
+    "lstm3lr": ((), (256, 256, 256), ()),
+    "erd": ((256, 256), (256, 256), (256, 256)),
+}
+
+# Table 8.8's schedules in iterations (batches), before `schedule_scale`: Gaussian noise of
+# these standard deviations (z-scored pose units) is added to the teacher-forced inputs from
+# each step on, and the learning rate is multiplied by 0.1 at each decay step.
+NOISE_STEPS = (250, 500, 1000, 1300, 2000, 2500, 3300)
+NOISE_STDS = (5e-4, 1e-3, 5e-3, 1e-2, 1.5e-2, 2.5e-2, 3.5e-2)
+DECAY_STEPS = (1500, 4500)
+DECAY_RATE = 0.1
 
 
 class ConfigError(MotionLabError):
@@ -27,7 +53,9 @@ class ConfigError(MotionLabError):
 @dataclass
 class TrainConfig:
     kind: str = "asae"
-    delta: bool = True  # "-Δ": add the first-difference reconstruction loss (thesis §6.5)
+    # "-Δ": add the first-difference reconstruction loss (thesis §6.5); None: on for the
+    # autoencoders, off (and not allowed) for the frame predictors.
+    delta: bool | None = None
     style_code_dim: int = 3  # DASAE-dk: size k of the style code
     latent_dim: int = 50  # table 8.5: Dense 'linear' (1, dim of latent codes); thesis: 50
     encoder_sizes: tuple[int, ...] = (100, 100, 50)  # table 8.5 layers 1-3
@@ -41,9 +69,38 @@ class TrainConfig:
     loss_weights: tuple[float, float, float, float] | None = None  # None: THESIS_LOSS_WEIGHTS[kind]
     delta_weight: float = 1.0
     # BatchNorm (no affine) on the content code, see model.SequenceEncoder; None: on for the
-    # models with a prior discriminator, off for SAE.
+    # models with a prior discriminator, off for SAE, SVAE (its KL term shapes the code) and
+    # the frame predictors (which have no code).
     standardize_code: bool | None = None
     init: str = "keras"  # weight initialisation: "keras" (the thesis's, see model.keras_init_) or "torch"
+    # SVAE (table 8.10): the loss is recon_scale * (rec + Δ + kl_weight * KL / (T * D)), KL in
+    # nats per window. A Gaussian decoder of variance σ² per z-scored element has the negative
+    # ELBO per element rec / (2σ²) + KL / (T * D); times 2σ², and put on the thesis's scale by
+    # recon_scale (train.recon_scale_of) like every other term, that is our loss with
+    # kl_weight = 2σ². σ² = 0.2 is the z-scored MSE SAE reaches in 30 minutes (checkpoints/sae/
+    # train.log: val rec 0.19), the variance a maximum-likelihood decoder would settle at, so
+    # this is the ELBO itself rather than a re-weighted one (a 50-D code of ~100 nats would
+    # cost ~0.012 beside a reconstruction of ~0.2). Larger weights trade reconstruction for
+    # prior fit: 1.0 is σ² = 0.5, the Keras VAE example's summed squared error plus KL.
+    kl_weight: float = 0.4
+    # Frame predictors (ERD, LSTM3LR; tables 8.8-8.9). Sizes: None takes PREDICTOR_SIZES[kind].
+    frame_encoder_sizes: tuple[int, ...] | None = None
+    frame_lstm_sizes: tuple[int, ...] | None = None
+    frame_decoder_sizes: tuple[int, ...] | None = None
+    # Table 8.8: lr 1e-3 (with its decay), clip norm 25 (grad_clip), batch 200, truncated BPTT
+    # of 100 frames (our windows are 51 frames, so backpropagation runs through whole windows).
+    # Adam, not the table's SGD with momentum 0.99: the table's schedule runs past its last
+    # decay at 4,500 iterations, and we get ~400-1,100 (schedule_scale); per-weight adaptive
+    # steps get further in few steps than one global step size tuned for many, and the
+    # autoencoders the predictors are compared with train with RMSprop/Adam (table 8.7), so
+    # the forecasting comparison is not one of optimisers. Not compared here by a run.
+    lr_predictor: float = 1e-3
+    # Multiplies NOISE_STEPS and DECAY_STEPS to fit our step counts: a 30-minute one-thread run
+    # takes ~400-650 steps (LSTM3LR) or ~400-1,100 (ERD) here, by the machine's load. 0.2 keeps
+    # the table's proportions and puts its last noise step (3,300) at 660, its decays (1,500,
+    # 4,500) at 300 and 900: the curriculum is (nearly) complete in a typical run, and the
+    # learning rate is not decayed twice before the run has had its steps.
+    schedule_scale: float = 0.2
     epochs: int = 40
     time_budget_minutes: float = 30.0  # stop (and keep the best checkpoint) when spent
     grad_clip: float = 25.0
@@ -59,8 +116,18 @@ class TrainConfig:
         self.discriminator_sizes = tuple(self.discriminator_sizes)
         if self.init not in ("keras", "torch"):
             raise ConfigError(f"unknown init {self.init!r}; expected 'keras' or 'torch'")
+        if self.delta is None:
+            self.delta = not self.predictor
+        if self.delta and self.predictor:
+            raise ConfigError(f"{self.kind} is a frame predictor: the Δ loss is for the autoencoders")
         if self.standardize_code is None:
-            self.standardize_code = self.kind != "sae"
+            self.standardize_code = self.kind not in ("sae", "svae") + PREDICTOR_KINDS
+        sizes = PREDICTOR_SIZES.get(self.kind, ((), (), ()))
+        self.frame_encoder_sizes = tuple(sizes[0] if self.frame_encoder_sizes is None else self.frame_encoder_sizes)
+        self.frame_lstm_sizes = tuple(sizes[1] if self.frame_lstm_sizes is None else self.frame_lstm_sizes)
+        self.frame_decoder_sizes = tuple(sizes[2] if self.frame_decoder_sizes is None else self.frame_decoder_sizes)
+        if self.predictor and not self.frame_lstm_sizes:
+            raise ConfigError(f"{self.kind}: frame_lstm_sizes is empty; a frame predictor needs an LSTM")
         if self.loss_weights is None:
             self.loss_weights = THESIS_LOSS_WEIGHTS[self.kind]
         self.loss_weights = tuple(float(w) for w in self.loss_weights)
@@ -70,6 +137,10 @@ class TrainConfig:
     def default_name(self) -> str:
         base = f"dasae-d{self.style_code_dim}" if self.kind == "dasae" else self.kind
         return base + ("-delta" if self.delta else "")
+
+    @property
+    def predictor(self) -> bool:
+        return self.kind in PREDICTOR_KINDS
 
     @property
     def conditional_encoder(self) -> bool:

@@ -1,5 +1,6 @@
-"""Sequence autoencoders of thesis chapters 6-7 (SAE, ASAE, CASAE, ASFSAE, DASAE), their
-discriminators and the style classifier of §8.2.4. Pure modules: no I/O, no training loop.
+"""Sequence autoencoders of thesis chapters 6-7 (SAE, ASAE, CASAE, ASFSAE, DASAE) and the
+SVAE baseline (table 8.10), their discriminators and the style classifier of §8.2.4. Pure
+modules: no I/O, no training loop.
 
 Shapes: B batch, T frames, D pose dim, Z latent dim, S number of styles, K style-code dim.
 Normalisation (per-channel mean/std of the training split) lives inside the modules as
@@ -82,8 +83,11 @@ class SequenceEncoder(nn.Module):
         self.heads = nn.ModuleList(nn.Linear(sizes[-1], n) for n in code_sizes)
         self.content_norm = nn.BatchNorm1d(code_sizes[0], affine=False) if standardize_content else None
 
+    def final_state(self, x: torch.Tensor) -> torch.Tensor:
+        return run_stack(self.layers, x)[:, -1]  # [B, T, H] -> [B, H], the state after the last frame
+
     def forward(self, x: torch.Tensor) -> list[torch.Tensor]:
-        h = run_stack(self.layers, x)[:, -1]  # [B, T, H] -> [B, H], the state after the last frame
+        h = self.final_state(x)
         codes = [head(h) for head in self.heads]  # each [B, code size]
         if self.content_norm is not None:
             codes[0] = self.content_norm(codes[0])
@@ -130,10 +134,17 @@ def reverse_gradient(x: torch.Tensor) -> torch.Tensor:
     return GradientReversal.apply(x)
 
 
+def kl_to_standard_normal(mu: torch.Tensor, logvar: torch.Tensor) -> torch.Tensor:
+    """KL(N(μ, diag σ²) ‖ N(0, I)) in nats per code, summed over the Z dims: [B,Z] → [B]
+    (Kingma & Welling, appendix B)."""
+    return 0.5 * (mu ** 2 + logvar.exp() - 1.0 - logvar).sum(dim=-1)
+
+
 class Autoencoder(nn.Module):
-    """Encoder + decoder of any thesis model kind, in pose units at both ends.
+    """Encoder + decoder of any autoencoder kind, in pose units at both ends.
 
     encode(pose [B,T,D], style [B,S] | None) → codes: [content [B,Z]] or [content, style_code [B,K]]
+        (SVAE: [μ [B,Z]], the posterior's mean; posterior() gives μ and log σ²)
     decode(latent [B,T,Z], cond [B,T,S or K] | None) → pose [B,T,D]
     """
 
@@ -145,6 +156,9 @@ class Autoencoder(nn.Module):
         encoder_in = pose_dim + (num_styles if config.conditional_encoder else 0)
         code_sizes = (config.latent_dim, config.style_code_dim) if config.kind == "dasae" else (config.latent_dim,)
         self.encoder = SequenceEncoder(encoder_in, config.encoder_sizes, code_sizes, config.standardize_code)
+        # SVAE: the encoder's head is μ (table 8.10 layer 4), so everything that encodes sees μ;
+        # log σ² has its own Dense (layer 5), used only by posterior() in training.
+        self.logvar_head = nn.Linear(config.encoder_sizes[-1], config.latent_dim) if config.kind == "svae" else None
         cond = num_styles if config.conditional_decoder else config.style_code_dim if config.kind == "dasae" else 0
         self.cond_dim = cond
         self.decoder = SequenceDecoder(config.latent_dim + cond, config.decoder_sizes, pose_dim)
@@ -156,6 +170,11 @@ class Autoencoder(nn.Module):
         if self.kind == "casae":
             x = torch.cat([x, style[:, None, :].expand(-1, x.shape[1], -1)], dim=-1)  # [B,T,D] -> [B,T,D+S]
         return self.encoder(x)
+
+    def posterior(self, pose: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """SVAE: the approximate posterior's μ [B,Z] and log σ² [B,Z]."""
+        h = self.encoder.final_state(self.norm.normalize(pose))  # [B,H]
+        return self.encoder.heads[0](h), self.logvar_head(h)
 
     def decode_normalized(self, latent: torch.Tensor, cond: torch.Tensor | None = None) -> torch.Tensor:
         z = latent if cond is None else torch.cat([latent, cond], dim=-1)  # [B,T,Z] -> [B,T,Z+S|K]
@@ -172,7 +191,7 @@ class Discriminators(nn.Module):
     def __init__(self, config: TrainConfig, num_styles: int):
         super().__init__()
         sizes = config.discriminator_sizes
-        self.prior = mlp(config.latent_dim, sizes, 1) if config.kind != "sae" else None
+        self.prior = mlp(config.latent_dim, sizes, 1) if config.kind not in ("sae", "svae") else None
         self.style_from_content = mlp(config.latent_dim, sizes, num_styles) if config.kind in ("asfsae", "dasae") else None
         self.style_from_code = mlp(config.style_code_dim, sizes, num_styles) if config.kind == "dasae" else None
         if config.init == "keras":
@@ -209,8 +228,13 @@ class AdversarialAutoencoder(nn.Module):
         self.disc = Discriminators(config, num_styles)
 
     def encode(self, pose: torch.Tensor, style: torch.Tensor) -> tuple[list[torch.Tensor], torch.Tensor]:
+        """The codes to decode (SVAE: [z, μ, log σ²], z sampled in training and μ in eval), and the style one-hot."""
         one_hot = F.one_hot(style, self.ae.num_styles).float()  # [B] -> [B, S]
-        return self.ae.encode(pose, one_hot), one_hot
+        if self.config.kind != "svae":
+            return self.ae.encode(pose, one_hot), one_hot
+        mu, logvar = self.ae.posterior(pose)
+        z = mu + torch.randn_like(mu) * (0.5 * logvar).exp() if self.training else mu  # table 8.10 layer 6: sampling
+        return [z, mu, logvar], one_hot
 
     def discriminator_outputs(self, codes: list[torch.Tensor]) -> dict[str, torch.Tensor]:
         """The discriminators' step: D_a on codes vs N(0, I) samples, D_s on the content code,
@@ -236,6 +260,8 @@ class AdversarialAutoencoder(nn.Module):
             cond = None
         out = {"recon": self.ae.decode_normalized(content[:, None].expand(-1, frames, -1), cond),  # [B, T, D]
                "target": self.ae.norm.normalize(pose)}
+        if self.config.kind == "svae":
+            out["kl"] = kl_to_standard_normal(codes[1], codes[2]).mean()
         if disc.prior is not None:
             out["prior_fake"] = disc.prior(content)
         if disc.style_from_content is not None:

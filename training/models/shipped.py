@@ -1,10 +1,13 @@
 """Which models are trained and which are shipped, side by side.
 
 `train-all` trains TRAINED_BY_TRAIN_ALL: the shipped set and the DASAE style-size sweep
-(d2, d3, d5, d8). `export` ships EXPORTED_MODEL_IDS from their weights-only checkpoints
-(`checkpoints/<id>/weights.pt`, written by `promote`) plus the style classifier. The shipped
-DASAE is d8 (best transfer among those within 15 % of SAE's reconstruction, picked by
-`sanity`); `export --dasae <id>` ships another one in its place.
+(d2, d3, d5, d8). `train-baselines` trains TRAINED_BY_TRAIN_BASELINES, what the evaluation
+of thesis chapter 8 compares them with (§8.1.2, tables 8.8-8.10): SVAE, ERD, LSTM3LR, the
+non-Δ ASAE and CASAE, and DASAE-d3/d5-Δ with the shipped DASAE-d8-Δ's settings. `export`
+ships EXPORTED_MODEL_IDS from their weights-only checkpoints (`checkpoints/<id>/weights.pt`,
+written by `promote`) plus the style classifier. The shipped DASAE is d8 (best transfer
+among those within 15 % of SAE's reconstruction, picked by `sanity`); `export --dasae <id>`
+ships another one in its place.
 """
 from __future__ import annotations
 
@@ -19,6 +22,20 @@ TRAINED_BY_TRAIN_ALL = (
     TrainConfig(kind="dasae", style_code_dim=3),
     TrainConfig(kind="dasae", style_code_dim=5),
     TrainConfig(kind="dasae", style_code_dim=8),
+)
+
+# Each 30 minutes on one thread, the shipped models' budget; 200 epochs so the budget is what
+# stops them, as it stopped the shipped ones. The DASAEs as checkpoints/dasae-d8-delta's
+# config: Keras initialisation, standardised content code (the defaults now, spelt out here).
+_BUDGET = dict(epochs=200, time_budget_minutes=30.0, threads=1)
+TRAINED_BY_TRAIN_BASELINES = (
+    TrainConfig(kind="svae", delta=False, **_BUDGET),
+    TrainConfig(kind="erd", **_BUDGET),
+    TrainConfig(kind="lstm3lr", **_BUDGET),
+    TrainConfig(kind="asae", delta=False, **_BUDGET),
+    TrainConfig(kind="casae", delta=False, **_BUDGET),
+    TrainConfig(kind="dasae", style_code_dim=3, init="keras", standardize_code=True, **_BUDGET),
+    TrainConfig(kind="dasae", style_code_dim=5, init="keras", standardize_code=True, **_BUDGET),
 )
 
 EXPORTED_MODEL_IDS = ("sae", "asae-delta", "casae-delta", "asfsae-delta", "dasae-d8-delta")

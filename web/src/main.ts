@@ -7,6 +7,8 @@ import { ErrorBanner } from './ui/error_banner';
 import { Explorer } from './ui/explorer/explorer';
 import { FileOpener } from './ui/file_open';
 import { IK } from './ui/ik/ik';
+import { Analyse } from './ui/analyse/analyse';
+import { install_analyse_hook } from './ui/analyse/test_hook';
 import { create_layout } from './ui/layout';
 import { PlaybackBar } from './ui/playback_bar';
 import { Shortcuts } from './ui/shortcuts';
@@ -32,6 +34,8 @@ const parts: { dispose(): void }[] = [
 const ik = new IK(layout, store, viewer.stage, manifest);
 const explorer = new Explorer(layout, store, viewer.stage, manifest);
 parts.push(ik, explorer, { dispose: install_test_hooks(store, viewer, explorer, ik) });
+const analyse = new Analyse(layout, store, manifest);
+parts.push(analyse, { dispose: install_analyse_hook(store, analyse) });
 
 let last: number | null = null;
 viewer.setAnimationLoop((now) => {

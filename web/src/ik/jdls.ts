@@ -77,7 +77,7 @@ export function clamp_step(step: Float64Array, n: number, limit: number): number
 }
 
 export class JDLSSolver implements IKSolver {
-	readonly name = 'JDLS';
+	readonly name: string;
 	readonly chain: IKChain;
 	params: JDLSParams;
 	private readonly state: ChainState;
@@ -94,7 +94,8 @@ export class JDLSSolver implements IKSolver {
 	private readonly rows = new Int32Array(TARGET_DIM);
 	private readonly pins = new Int32Array(EFFECTOR_COUNT);
 
-	constructor(chain: IKChain, params: Partial<JDLSParams> = {}) {
+	constructor(chain: IKChain, params: Partial<JDLSParams> = {}, name = 'JDLS') {
+		this.name = name;
 		this.chain = chain;
 		this.params = { ...JDLS_DEFAULTS, ...params };
 		this.state = chain_state(chain);

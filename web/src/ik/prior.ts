@@ -103,6 +103,67 @@ export async function load_ik_prior(entry: JsonObject, manifestUrl: URL): Promis
 	return read_ik_prior(header, await fetch_verified(binRef), headerRef.url.pathname);
 }
 
+/**
+ * The cluster covariances restricted to the entries that involve a coordinate set L, for
+ * GPPrior.covariance_rows. With the coordinates permuted to L first (perm), each cluster
+ * keeps rows 0..l-1 of the permuted matrix's upper triangle, row after row:
+ * 60 l − l(l − 1)/2 entries (1,599 of 1,830 with all five effectors pinned, 795 for one hand).
+ */
+export interface CovarianceRows {
+	perm: Int32Array; // [60] the coordinates of L in their order, then the others in ascending order
+	l: number; // |L|
+	tables: Float32Array; // [M * (60 l − l(l − 1)/2)], float32 as in the file (exact, and half the memory traffic of doubles)
+}
+
+/**
+ * The weighted sum of table rows, Σⱼ weights[j] tables[j], over the rows j with a nonzero
+ * weight, written as the upper trapezoid of a matrix of `width` columns: table entry p of
+ * segment r (r < segments, width − r entries each, segment after segment) goes to
+ * out[r · width + r + p]. One segment of `width` entries is a plain vector (αᵀk*); 60
+ * segments of 60 columns, the packed upper triangle of Σ*; l segments, Σ*[L, :] (the
+ * lower-left l × l corner is left for the caller to mirror).
+ *
+ * Every entry is the sum in ascending j, rounded as a plain loop over j would give (the
+ * first product is stored rather than added to 0, and a short last group is padded with
+ * zero weights; both can only turn a −0 into +0). Hand-unrolled over four rows because
+ * this is MGIK's largest per-frame cost (αᵀk* over M × (60 + M), Σ* over ~27 clusters kept
+ * at M = 100, ~3 at M = 10): out is then loaded and stored once per four multiply-adds
+ * instead of once per one, ~2.5× faster in V8. `active` [M] is scratch.
+ */
+function mix_tables(weights: ArrayLike<number>, tables: Float32Array | Float64Array, segments: number, width: number, active: Int32Array, out: Float64Array): void {
+	const size = segments * width - (segments * (segments - 1)) / 2;
+	let count = 0;
+	for (let j = 0; j < active.length; j++) if (weights[j] !== 0.0) active[count++] = j;
+	for (let t = 0; t < Math.max(count, 1); t += 4) {
+		// rows past the last active one: zero weight (on any valid row; with no active row at all, zeros)
+		const pad = count > 0 ? active[count - 1] : 0;
+		const j0 = count > 0 ? active[t] : 0, j1 = t + 1 < count ? active[t + 1] : pad, j2 = t + 2 < count ? active[t + 2] : pad, j3 = t + 3 < count ? active[t + 3] : pad;
+		const w0 = count > 0 ? weights[j0] : 0.0, w1 = t + 1 < count ? weights[j1] : 0.0, w2 = t + 2 < count ? weights[j2] : 0.0, w3 = t + 3 < count ? weights[j3] : 0.0;
+		const b0 = j0 * size, b1 = j1 * size, b2 = j2 * size, b3 = j3 * size;
+		for (let r = 0, p = 0; r < segments; r++) {
+			const end = (r + 1) * width;
+			if (t === 0) {
+				for (let o = r * (width + 1); o < end; o++, p++) {
+					let acc = w0 * tables[b0 + p];
+					acc += w1 * tables[b1 + p];
+					acc += w2 * tables[b2 + p];
+					acc += w3 * tables[b3 + p];
+					out[o] = acc;
+				}
+			} else {
+				for (let o = r * (width + 1); o < end; o++, p++) {
+					let acc = out[o];
+					acc += w0 * tables[b0 + p];
+					acc += w1 * tables[b1 + p];
+					acc += w2 * tables[b2 + p];
+					acc += w3 * tables[b3 + p];
+					out[o] = acc;
+				}
+			}
+		}
+	}
+}
+
 /** GP prediction and Gaussian arithmetic on one prior; scratch is allocated here, once. */
 export class GPPrior {
 	readonly tables: PriorTables;
@@ -110,10 +171,9 @@ export class GPPrior {
 	readonly dim: number;
 	private readonly alphas: (Float64Array | null)[] = new Array(MASKS).fill(null);
 	private readonly rowStart: Int32Array; // packed index of (i, i)
-	private readonly packed: Float64Array; // [M * 1830] the cluster covariances, widened once
-	private readonly sum: Float64Array; // [1830] Σ* packed, before unpacking
 	private readonly k: Float64Array;
-	private readonly raw: Float64Array;
+	private readonly raw: Float64Array; // [60 + M] αᵀ k*: μ*, then the smoother weights
+	private readonly active: Int32Array; // [M] clusters with a nonzero k*_j or weight
 	private readonly chol: Float64Array;
 	private readonly z: Float64Array;
 
@@ -124,11 +184,9 @@ export class GPPrior {
 		this.alphas[FULL_MASK] = tables.alphaFull;
 		const n = this.dim;
 		this.rowStart = new Int32Array(n).map((_, i) => i * n - (i * (i - 1)) / 2);
-		// Float64 in memory: the mixture loop then reads doubles (the file stores float32)
-		this.packed = Float64Array.from(tables.covariancesPacked);
-		this.sum = new Float64Array((n * (n + 1)) / 2);
 		this.k = new Float64Array(this.clusters);
-		this.raw = new Float64Array(this.clusters);
+		this.raw = new Float64Array(this.dim + this.clusters);
+		this.active = new Int32Array(this.clusters);
 		this.chol = new Float64Array(n * n);
 		this.z = new Float64Array(n);
 	}
@@ -188,17 +246,11 @@ export class GPPrior {
 			}
 			k[j] = amp2 * Math.exp(scale * d2);
 		}
-		const width = dim + m;
-		mean.fill(0.0, 0, dim);
-		raw.fill(0.0);
-		for (let j = 0; j < m; j++) { // out = αᵀ k*, row by row so α is read contiguously
-			const kj = k[j], row = j * width;
-			if (kj === 0.0) continue;
-			for (let a = 0; a < dim; a++) mean[a] += alpha[row + a] * kj;
-			for (let b = 0; b < m; b++) raw[b] += alpha[row + dim + b] * kj;
-		}
+		// [μ* | w] = αᵀ k*: the rows of α weighted by k* and summed (α read contiguously); w_j = raw[60 + j]
+		mix_tables(k, alpha, 1, dim + m, this.active, raw);
+		for (let a = 0; a < dim; a++) mean[a] = raw[a];
 		let total = 0.0;
-		for (let j = 0; j < m; j++) total += raw[j] > 0.0 ? raw[j] : 0.0;
+		for (let j = 0; j < m; j++) total += raw[dim + j] > 0.0 ? raw[dim + j] : 0.0;
 		const fallback = !(total > 0.0); // k* underflowed: far from every centroid
 		if (fallback) {
 			total = 0.0;
@@ -206,7 +258,7 @@ export class GPPrior {
 		}
 		let largest = 0.0;
 		for (let j = 0; j < m; j++) {
-			weights[j] = (fallback ? counts[j] : raw[j] > 0.0 ? raw[j] : 0.0) / total;
+			weights[j] = (fallback ? counts[j] : raw[dim + j] > 0.0 ? raw[dim + j] : 0.0) / total;
 			if (weights[j] > largest) largest = weights[j];
 		}
 		let kept = 0.0;
@@ -219,47 +271,51 @@ export class GPPrior {
 	}
 
 	/**
-	 * Σ* = Σⱼ w̃ⱼ Σʲ into out [60 * 60] (row-major, symmetric). The weighted sum runs over
-	 * the packed upper triangles as one flat loop per active cluster (the per-frame cost of
-	 * MGIK: 1,830 multiply-adds per cluster with a nonzero weight), then unpacks once.
+	 * Σ* = Σⱼ w̃ⱼ Σʲ into out [60 * 60] (row-major, symmetric): the mixture over the packed
+	 * upper triangles (1,830 multiply-adds per cluster with a nonzero weight), unpacked once.
 	 */
 	covariance(weights: ArrayLike<number>, out: Float64Array): Float64Array {
-		const { clusters: m, dim: n, rowStart, packed, sum } = this;
-		const size = sum.length;
-		sum.fill(0.0);
-		for (let j = 0; j < m; j++) {
-			const w = weights[j];
-			if (w === 0.0) continue;
-			for (let p = 0, base = j * size; p < size; p++) sum[p] += w * packed[base + p];
-		}
-		for (let i = 0; i < n; i++) {
-			const src = rowStart[i] - i, row = i * n;
-			for (let c = i; c < n; c++) out[row + c] = out[c * n + i] = sum[src + c];
-		}
+		const n = this.dim;
+		mix_tables(weights, this.tables.covariancesPacked, n, n, this.active, out);
+		for (let r = 1; r < n; r++) for (let c = 0; c < r; c++) out[r * n + c] = out[c * n + r];
 		return out;
 	}
 
 	/**
-	 * Columns `cols` of Σ* = Σⱼ w̃ⱼ Σʲ into out [60 * cols.length] (row a, column p holds
-	 * Σ*[a, cols[p]]): all MGIK needs, since only the coordinates that move a pinned
-	 * effector have Jacobian columns (Δθ = m + Σ*Jᵀy reads Σ* at those columns only).
+	 * Rows L of Σ* = Σⱼ w̃ⱼ Σʲ, permuted, into out [l * 60]: out[r * 60 + s] = Σ*[perm[r], perm[s]].
+	 * All MGIK needs, since only the coordinates that move a pinned effector have Jacobian
+	 * columns (JΣ*Jᵀ reads Σ*[L, L], the step Σ*Jᵀy reads Σ*[:, L] = Σ*[L, :]ᵀ). The mixture
+	 * runs over the layout's tables, the entries that involve L once each; its rows are
+	 * copied into place and the lower triangle of the L × L block mirrored. Equal to
+	 * covariance()'s entries bit for bit.
 	 */
-	covariance_columns(weights: ArrayLike<number>, cols: Int32Array, out: Float64Array): Float64Array {
-		const { clusters: m, dim: n, rowStart, packed, sum } = this;
-		const size = sum.length, l = cols.length;
-		sum.fill(0.0);
-		for (let j = 0; j < m; j++) {
-			const w = weights[j];
-			if (w === 0.0) continue;
-			for (let p = 0, base = j * size; p < size; p++) sum[p] += w * packed[base + p];
-		}
-		for (let a = 0; a < n; a++) {
-			for (let p = 0; p < l; p++) {
-				const c = cols[p];
-				out[a * l + p] = a <= c ? sum[rowStart[a] + c - a] : sum[rowStart[c] + a - c];
+	covariance_rows(weights: ArrayLike<number>, layout: CovarianceRows, out: Float64Array): Float64Array {
+		const n = this.dim, { l } = layout;
+		mix_tables(weights, layout.tables, l, n, this.active, out);
+		for (let r = 1; r < l; r++) for (let c = 0; c < r; c++) out[r * n + c] = out[c * n + r];
+		return out;
+	}
+
+	/** The tables covariance_rows needs for the coordinate set `order` (L, its rows in that order). */
+	covariance_layout(order: Int32Array): CovarianceRows {
+		const { clusters: m, dim: n, rowStart } = this;
+		const packed = this.tables.covariancesPacked, l = order.length, full = packed.length / m;
+		const perm = new Int32Array(n), inL = new Uint8Array(n);
+		order.forEach((c, r) => {
+			perm[r] = c;
+			inL[c] = 1;
+		});
+		for (let c = 0, r = l; c < n; c++) if (!inL[c]) perm[r++] = c;
+		const size = l * n - (l * (l - 1)) / 2, source = new Int32Array(size);
+		for (let r = 0, p = 0; r < l; r++) {
+			for (let c = r; c < n; c++) {
+				const a = Math.min(perm[r], perm[c]), b = Math.max(perm[r], perm[c]);
+				source[p++] = rowStart[a] + b - a;
 			}
 		}
-		return out;
+		const tables = new Float32Array(m * size);
+		for (let j = 0; j < m; j++) for (let p = 0; p < size; p++) tables[j * size + p] = packed[j * full + source[p]];
+		return { perm, l, tables };
 	}
 
 	/** log N(θ | μ*, Σ*) for a covariance from `covariance` (one 60 × 60 Cholesky). */

@@ -9,6 +9,7 @@ import { BvhError, parse_bvh } from '../skeleton/bvh';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
 import { explorer_actions } from './explorer/explorer_actions';
 import { ik_actions } from './ik/ik_actions';
+import { analyse_actions } from './analyse/analyse_actions';
 import { ik_closed } from './ik/ik_state';
 import { type AppState, current_frame, shown_clip } from './state';
 
@@ -100,6 +101,7 @@ export const actions = {
 
 	...explorer_actions, // the latent explorer's (ui/explorer/explorer_actions.ts)
 	...ik_actions, // the IK mode's (ui/ik/ik_actions.ts)
+	...analyse_actions, // the Analyse panel's (ui/analyse/analyse_actions.ts)
 };
 
 export type Actions = typeof actions;

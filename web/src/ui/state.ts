@@ -7,6 +7,7 @@ import type { Clip } from '../skeleton/clip';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
 import { type ExplorerState, explorer_main_clip, initial_explorer } from './explorer/explorer_state';
 import { type IKState, initial_ik } from './ik/ik_state';
+import { type AnalyseState, initial_analyse } from './analyse/analyse_state';
 
 export const SPEEDS = [0.25, 0.5, 1, 1.5, 2] as const;
 
@@ -24,6 +25,7 @@ export interface AppState {
 	aboutOpen: boolean;
 	explorer: ExplorerState; // the latent explorer (ui/explorer/)
 	ik: IKState; // the IK mode (ui/ik/)
+	analyse: AnalyseState; // the Analyse panel (ui/analyse/)
 }
 
 export function initial_state(): AppState {
@@ -41,6 +43,7 @@ export function initial_state(): AppState {
 		aboutOpen: false,
 		explorer: initial_explorer(),
 		ik: initial_ik(),
+		analyse: initial_analyse(),
 	};
 }
 

@@ -1,0 +1,67 @@
+"""`python -m training eval --quick` on the real cache: the whole pipeline on a tiny subset
+(it checks the pipeline, not the numbers), its resumption, and its refusal of a checkpoint
+trained on another split."""
+import json
+import shutil
+
+import pytest
+
+from training.__main__ import main
+from training.eval.suite import STAGES, EvalError, Sizes, run_suite
+from training.models.checkpoint import load_checkpoint, save_checkpoint
+from training.models.shipped import EXPORTED_MODEL_IDS
+
+from conftest import REPO
+
+
+@pytest.fixture(scope="module")
+def quick_report(real_cache, tmp_path_factory):
+    out = tmp_path_factory.mktemp("eval")
+    main(["eval", "--quick", "--data", str(real_cache), "--runs", str(out / "no-runs"), "--work", str(out / "work"),
+          "--out", str(out / "eval.json"), "--threads", "1"])
+    return out, json.loads((out / "eval.json").read_text())
+
+
+def test_quick_eval_writes_every_table_and_its_figures(quick_report):
+    out, report = quick_report
+    assert report["quick"] and set(report["tables"]) == set(STAGES)
+    assert set(report["models"]) == set(EXPORTED_MODEL_IDS)
+    assert report["not_trained"], "with no runs folder every baseline is listed as not trained"
+    t = report["tables"]
+    assert t["reconstruction"]["mean_pose"]["value"] > 0
+    for model_id in EXPORTED_MODEL_IDS:
+        rec = t["reconstruction"]["models"][model_id]["rad_per_joint"]
+        assert rec["low"] <= rec["value"] <= rec["high"]
+        assert t["distances"]["models"][model_id]["g2t"]["value"] > 0
+        assert 0 < t["prior_fit"][model_id]["mmd"]["p_value"] <= 1
+    assert set(t["forecast"]["models"]) >= {"zero-velocity", "asae-delta"}
+    assert len(t["forecast"]["models"]["asae-delta"]["mse"]) == len(t["forecast"]["horizons_frames"])
+    assert set(t["style"]["models"]) == {"casae-delta", "asfsae-delta", "dasae-d8-delta"}
+    for figure in ("eval-forecast.png", "eval-prior-fit.png"):
+        assert (out / figure).stat().st_size > 1000
+
+
+def test_a_rerun_keeps_finished_stages(quick_report, real_cache):
+    out, _ = quick_report
+    lines = []
+    run_suite(load_cache(real_cache), REPO / "checkpoints", out / "no-runs", out / "work", Sizes.quick(), "test",
+              log=lines.append)
+    assert lines == [f"{name}: kept from {out / 'work' / (name + '.json')}" for name in STAGES]
+
+
+def test_a_checkpoint_of_another_split_is_refused_naming_both(real_cache, tmp_path):
+    checkpoints = tmp_path / "checkpoints"
+    shutil.copytree(REPO / "checkpoints", checkpoints)
+    path = checkpoints / "sae" / "weights.pt"
+    saved = load_checkpoint(path)
+    saved["config"] = saved["config"].to_dict()
+    saved["split_hash"] = "0" * 64
+    save_checkpoint(path, {k: v for k, v in saved.items() if k not in ("format", "version")})
+    with pytest.raises(Exception) as error:
+        run_suite(load_cache(real_cache), checkpoints, tmp_path / "runs", tmp_path / "work", Sizes.quick(), "test")
+    assert "0" * 64 in str(error.value) and load_cache(real_cache).split_hash in str(error.value)
+
+
+def load_cache(path):
+    from training.data.dataset import load_cache as load
+    return load(path)

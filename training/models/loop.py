@@ -1,0 +1,226 @@
+"""The training loop both model families share (the autoencoders of train.py, the frame
+predictors of predictor_train.py): windows of the training split in a seeded random order,
+a time budget, validation after every epoch, checkpoints and the log.
+
+Resumable: the last checkpoint (runs/<id>/last.pt: weights, optimisers, RNG states) is
+rewritten atomically after every epoch, so a killed run resumes where that epoch ended and
+goes on as if it had not stopped; the best (by the family's validation loss, weights only)
+is kept beside it. Every checkpoint records its kind and the hash of the data split it was
+trained on. Runs on CUDA when present, and under `torchrun` with DistributedDataParallel.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import os
+import sys
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Callable, NamedTuple
+
+import numpy as np
+import torch
+import torch.distributed as dist
+from torch import nn
+from torch.nn.parallel import DistributedDataParallel
+from tqdm import tqdm
+
+from ..data.dataset import CacheError, load_cache
+from ..data.windows import WindowSet
+from .checkpoint import CheckpointError, check_data, data_signature, load_checkpoint, restore_rng, rng_state, save_checkpoint
+from .config import TrainConfig
+
+# A resumed run keeps the checkpoint's model config but takes these from the command line,
+# so a run can be extended with a longer budget.
+RUN_LENGTH_FIELDS = ("epochs", "time_budget_minutes", "threads")
+
+
+def masked_mse(a: torch.Tensor, b: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """Mean squared error over real frames only; a, b [B, T, D], mask [B, T]."""
+    weight = mask.unsqueeze(-1).float()
+    return ((a - b) ** 2 * weight).sum() / (weight.sum() * a.shape[-1]).clamp_min(1.0)
+
+
+def mean_over_windows(losses: Callable[[torch.Tensor, torch.Tensor, torch.Tensor], dict[str, torch.Tensor]],
+                      model: nn.Module, windows: WindowSet, config: TrainConfig, device: torch.device) -> dict[str, float]:
+    """Each of `losses(pose, mask, style)`'s entries, averaged over windows at half-window
+    stride, with the model in eval mode (validation)."""
+    model.eval()
+    ids, offsets = windows.starts(config.window, max(config.window // 2, 1))
+    totals: dict[str, float] = {}
+    for begin in range(0, len(ids), 500):
+        pose, mask, style, _ = windows.gather(ids[begin:begin + 500], offsets[begin:begin + 500], config.window)
+        for k, v in losses(pose.to(device), mask.to(device), style.to(device)).items():
+            totals[k] = totals.get(k, 0.0) + v.item() * len(style)
+    model.train()
+    return {k: v / max(len(ids), 1) for k, v in totals.items()}
+
+
+class Family(NamedTuple):
+    """What the loop needs of a model family."""
+    checkpoint_kind: str
+    build: Callable[[TrainConfig, dict], nn.Module]  # (config, cache meta) → the trainable module
+    make_optimizers: Callable[[nn.Module, TrainConfig], dict[str, torch.optim.Optimizer]]
+    # (net, model, optimizers, config, pose, mask, style, step index) → the batch's losses; net
+    # is model or its DDP wrapper
+    step: Callable[..., dict[str, float]]
+    validate: Callable[[nn.Module, WindowSet, TrainConfig, torch.device], dict[str, float]]
+    best_key: str  # the validation entry the best checkpoint is kept by (lower is better)
+
+
+@dataclass
+class Distributed:
+    rank: int = 0
+    world: int = 1
+    device: torch.device = torch.device("cpu")
+
+    @property
+    def main(self) -> bool:
+        return self.rank == 0
+
+
+def setup_distributed() -> Distributed:
+    """This process's place under torchrun (world 1 without it); joins the process group unless
+    the caller already has."""
+    if "WORLD_SIZE" not in os.environ or int(os.environ["WORLD_SIZE"]) <= 1:
+        return Distributed(device=torch.device("cuda" if torch.cuda.is_available() else "cpu"))
+    backend = "nccl" if torch.cuda.is_available() else "gloo"
+    if not dist.is_initialized():
+        dist.init_process_group(backend)
+    rank, world = dist.get_rank(), dist.get_world_size()
+    device = torch.device(f"cuda:{int(os.environ.get('LOCAL_RANK', 0))}") if backend == "nccl" else torch.device("cpu")
+    if device.type == "cuda":
+        torch.cuda.set_device(device)
+    return Distributed(rank, world, device)
+
+
+def finished(state: dict, config: TrainConfig) -> bool:
+    return state["epoch"] >= config.epochs or state["elapsed"] >= config.time_budget_minutes * 60.0
+
+
+def run_training(family: Family, config: TrainConfig, cache_dir: Path, runs_dir: Path, quiet: bool = False) -> Path:
+    """Trains (or resumes) `config.name` under runs_dir; returns the run folder."""
+    env = setup_distributed()
+    if config.threads:
+        torch.set_num_threads(config.threads)
+    cache = load_cache(cache_dir)
+    run = runs_dir / config.name
+    last_path, best_path = run / "last.pt", run / "best.pt"
+    log = _logger(run / "train.log", env.main)
+
+    saved = load_checkpoint(last_path) if last_path.exists() else None
+    if saved is not None:
+        check_data(saved, last_path, cache)
+        if saved["kind"] != family.checkpoint_kind:
+            raise CheckpointError(f"{last_path}: a {saved['kind']} run, not a {family.checkpoint_kind} one "
+                                  f"({saved['config'].kind}, not {config.kind})")
+        schedule = {k: getattr(config, k) for k in RUN_LENGTH_FIELDS}
+        if {k: v for k, v in saved["config"].to_dict().items() if k not in RUN_LENGTH_FIELDS} != \
+                {k: v for k, v in config.to_dict().items() if k not in RUN_LENGTH_FIELDS}:
+            log.info("resuming with the checkpoint's model config (it differs from the one given)")
+        config = replace(saved["config"], **schedule)
+        if finished(saved, config):
+            log.info(f"{config.name} has finished: epoch {saved['epoch']}, {saved['elapsed'] / 60:.1f} min trained")
+            if env.world > 1:
+                dist.destroy_process_group()
+            return run
+
+    torch.manual_seed(config.seed + env.rank)
+    window_rng = np.random.default_rng(config.seed)  # the same on every rank: DDP shards one order
+    model = family.build(config, cache.meta).to(env.device)
+    optimizers = family.make_optimizers(model, config)
+    state = {"epoch": 0, "step": 0, "elapsed": 0.0, "best_val": float("inf"), "history": []}
+    if saved is None:
+        log.info(f"training {config.name} on {env.world} process(es): {json.dumps(config.to_dict())}")
+    else:
+        model.load_state_dict(saved["model"])
+        for name, opt in optimizers.items():
+            opt.load_state_dict(saved["optimizers"][name])
+        state = {k: saved[k] for k in state}
+        if "rng" in saved:
+            restore_rng(saved["rng"], window_rng, env.rank)
+        else:
+            log.info("the checkpoint has no RNG states (written before they were saved): from here the window "
+                     "order and the prior samples differ from an uninterrupted run's")
+        log.info(f"resumed {config.name} at epoch {state['epoch']} ({state['elapsed'] / 60:.1f} min trained)")
+
+    net = DistributedDataParallel(model, find_unused_parameters=True) if env.world > 1 else model
+    train_windows = WindowSet.from_cache(cache, "train")
+    val_windows = WindowSet.from_cache(cache, "val")
+    if len(val_windows.clip_frames) == 0:
+        raise CacheError(f"{cache_dir}: the split has no validation clips; best-checkpoint keeping needs some")
+    budget = config.time_budget_minutes * 60.0
+    run_bar = tqdm(total=budget / 60, initial=state["elapsed"] / 60, desc=config.name, disable=quiet or not env.main,
+                   bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} min")
+
+    while not finished(state, config):
+        epoch_start = time.time()
+        ids, offsets = train_windows.starts(config.window, config.stride, window_rng)
+        order = window_rng.permutation(len(ids))
+        order = order[: len(order) // env.world * env.world][env.rank::env.world]  # equal shards: DDP steps in lockstep
+        batches = [order[i:i + config.batch_size] for i in range(0, len(order), config.batch_size)]
+        bar = tqdm(batches, desc=f"{config.name} epoch {state['epoch'] + 1}/{config.epochs}", disable=quiet or not env.main,
+                   leave=False)
+        sums: dict[str, float] = {}
+        done = 0
+        for batch in bar:
+            pose, mask, style, _ = train_windows.gather(ids[batch], offsets[batch], config.window)
+            pose, mask, style = pose.to(env.device), mask.to(env.device), style.to(env.device)
+            parts = family.step(net, model, optimizers, config, pose, mask, style, state["step"])
+            state["step"] += 1
+            done += 1
+            for k, v in parts.items():
+                sums[k] = sums.get(k, 0.0) + v
+            bar.set_postfix({k: f"{v:.4f}" for k, v in parts.items()})
+            if env.world == 1 and state["elapsed"] + time.time() - epoch_start > budget:
+                break  # under DDP every rank finishes the epoch, so collectives stay matched
+        state["elapsed"] += time.time() - epoch_start
+        state["epoch"] += 1
+        run_bar.update(min(state["elapsed"], budget) / 60 - run_bar.n)
+        train_means = {k: v / max(done, 1) for k, v in sums.items()}
+        val = family.validate(model, val_windows, config, env.device)
+        improved = val[family.best_key] < state["best_val"]
+        state["best_val"] = min(state["best_val"], val[family.best_key])
+        state["history"].append({"epoch": state["epoch"], "elapsed_min": state["elapsed"] / 60, "train": train_means,
+                                 "val": val})
+        rng = rng_state(window_rng, env.world)  # under DDP a collective: every rank takes part
+        if env.main:
+            checkpoint = {"kind": family.checkpoint_kind, "config": config.to_dict(), "data": data_signature(cache.meta),
+                          "split_hash": cache.split_hash, "model": model.state_dict(), **state}
+            save_checkpoint(last_path, checkpoint | {"optimizers": {k: o.state_dict() for k, o in optimizers.items()},
+                                                     "rng": rng})
+            if improved:  # no optimiser or RNG state: resuming always starts from last.pt
+                save_checkpoint(best_path, checkpoint)
+            log.info(f"epoch {state['epoch']:3d}  {state['elapsed'] / 60:5.1f} min  "
+                     + "  ".join(f"{k} {v:.4f}" for k, v in train_means.items())
+                     + "  | val " + " ".join(f"{k} {v:.4f}" for k, v in val.items()) + ("  *best" if improved else ""))
+    run_bar.close()
+    if env.main:
+        log.info(f"stopped {config.name} after epoch {state['epoch']} ({state['elapsed'] / 60:.1f} min, "
+                 f"{state['step']} steps); best val {family.best_key} {state['best_val']:.4f}")
+    if env.world > 1:
+        dist.destroy_process_group()
+    return run
+
+
+def _logger(path: Path, main: bool) -> logging.Logger:
+    log = logging.getLogger(f"motion-lab:{path.resolve()}")  # one per log file, even for two runs of one name
+    log.setLevel(logging.INFO)
+    log.propagate = False
+    if main and not log.handlers:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handler = logging.FileHandler(path)
+        handler.setFormatter(logging.Formatter("%(asctime)s %(message)s", "%Y-%m-%d %H:%M:%S"))
+        log.addHandler(handler)
+        console = _ConsoleHandler()
+        console.setFormatter(logging.Formatter("%(message)s"))
+        log.addHandler(console)
+    return log
+
+
+class _ConsoleHandler(logging.Handler):
+    """Prints above the progress bars instead of through them."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        tqdm.write(self.format(record), file=sys.stderr)

@@ -1,0 +1,102 @@
+/**
+ * Loads the exported CHMMs named in the manifest (sha256-checked; a missing or corrupt file
+ * makes Analyse unavailable with the reason) and, while the panel is open, scores whatever
+ * the viewport shows — a loaded BVH, the explorer's decoded or restyled motion, an IK-edited
+ * clip — once per clip, reporting the result as an action.
+ */
+import { fetch_verified, read_file_ref } from '../../io/fetch_verified';
+import { analyse_clip, type PreparedChmm, prepare_chmm, read_chmm } from '../../model/chmm';
+import type { Manifest } from '../../model/manifest';
+import type { Clip } from '../../skeleton/clip';
+import { type AppState, shown_clip } from '../state';
+import type { Store } from '../store';
+import type { AnalyseResult } from './analyse_state';
+
+/** The CHMM the panel uses: the 2-D style vectors, as in thesis fig. 4.6. */
+export const ANALYSE_MODEL = 'chmm-d2';
+
+async function load_model(manifest: Manifest): Promise<PreparedChmm> {
+	if (manifest.chmm === null) throw new Error('the manifest has no CHMMs (python -m training chmm-export)');
+	const entry = manifest.chmm.objects('models').find((m) => m.string('id') === ANALYSE_MODEL);
+	if (!entry) throw new Error(`the manifest has no ${ANALYSE_MODEL}`);
+	const ref = read_file_ref(entry, manifest.url);
+	const bytes = await fetch_verified(ref);
+	let data: unknown;
+	try {
+		data = JSON.parse(new TextDecoder().decode(bytes));
+	} catch (error) {
+		throw new Error(`${ref.url.pathname}: not JSON (${(error as Error).message})`);
+	}
+	return prepare_chmm(read_chmm(data, ref.url.pathname));
+}
+
+/** The panel's view of one clip's analysis. */
+export function analysis_of(prepared: PreparedChmm, clip: Clip, poses: Float64Array, poseDim: number): AnalyseResult {
+	const started = performance.now();
+	const a = analyse_clip(prepared, poses, clip.frames, poseDim);
+	const { model } = prepared;
+	const s = model.styles.length;
+	const k = model.thetaDim;
+	const styleThetas = model.styles.map((style, i) => ({ style, theta: Array.from(model.theta.subarray(i * k, (i + 1) * k)) }));
+	const distance = (t: number[]) => Math.hypot(...t.map((v, i) => v - a.theta[i]));
+	const nearest = styleThetas.reduce((best, x) => (distance(x.theta) < distance(best.theta) ? x : best));
+	return {
+		clip: clip.name,
+		modelId: model.id,
+		contents: a.ranking.map((c) => ({
+			name: model.contents[c],
+			posterior: a.posterior[c],
+			bestStyle: model.styles[a.bestStyle[c]],
+			logLikelihood: a.scores[c * s + a.bestStyle[c]],
+		})),
+		bestPerFrame: a.bestPerFrame,
+		threshold: model.outOfSetThreshold,
+		outOfSet: a.outOfSet,
+		theta: Array.from(a.theta),
+		styleThetas,
+		nearestStyle: nearest.style,
+		ms: performance.now() - started,
+	};
+}
+
+export class AnalyseController {
+	private prepared: PreparedChmm | null = null;
+	private scored: Clip | null = null; // the clip the last result (or error) is about
+	private readonly unsubscribe: () => void;
+
+	constructor(private readonly store: Store, manifest: Promise<Manifest>) {
+		this.unsubscribe = store.subscribe((state) => this.update(state));
+		manifest
+			.then(load_model)
+			.then((prepared) => {
+				this.prepared = prepared;
+				store.dispatch('analyseModel', { status: 'ready', id: prepared.model.id, reason: '' });
+			})
+			.catch((error: Error) => store.dispatch('analyseModel', { status: 'unavailable', id: null, reason: error.message }));
+	}
+
+	dispose(): void {
+		this.unsubscribe();
+	}
+
+	get model(): PreparedChmm | null {
+		return this.prepared;
+	}
+
+	private update(state: AppState): void {
+		const clip = shown_clip(state);
+		if (!state.analyse.open || this.prepared === null || clip === null || clip === this.scored) return;
+		this.scored = clip;
+		if (clip.encoded === null) {
+			const reason = clip.mismatch ?? 'the clip has no pose vectors';
+			this.store.dispatch('analyseResult', { result: null, error: `cannot analyse ${clip.name}: ${reason}` });
+			return;
+		}
+		try {
+			const poseDim = clip.encoded.poses.length / clip.frames;
+			this.store.dispatch('analyseResult', { result: analysis_of(this.prepared, clip, clip.encoded.poses, poseDim), error: null });
+		} catch (error) {
+			this.store.dispatch('analyseResult', { result: null, error: `cannot analyse ${clip.name}: ${(error as Error).message}` });
+		}
+	}
+}
