@@ -6,5 +6,7 @@ export default defineConfig({
 		root: '.',
 		include: ['tests/web/**/*.test.ts'],
 		environment: 'node',
+		// Parity and real-data tests run heavy WASM and numeric work; npm test runs pytest on the other core.
+		testTimeout: 60_000,
 	},
 });

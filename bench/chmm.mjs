@@ -5,7 +5,9 @@
  * styles, 12 states), in headless Chromium on the built app, through the page's own test hook.
  * The clip is tests/fixtures/chmm_walk.bvh, opened as a user would. Goal: ≤ 5 ms (p50).
  *
- * Prints and writes bench/results/chmm.json: { "commit", "model", "frames", "p50_ms", "p95_ms", "goal_ms", "reps" }.
+ * Prints and writes bench/results/chmm.json: { "commit", "model", "frames", "p50_ms", "p95_ms", "goal_ms", "reps",
+ * "baseline_p50_ms", "ratio" }. The baseline, timed in the same page and run, is a plain loop of
+ * 1M multiply-adds over a Float64Array: a shared machine's load shows in both, the ratio stays.
  * Options: CHROMIUM=/path.
  */
 import { execSync } from 'node:child_process';
@@ -36,20 +38,35 @@ async function main() {
 		await page.locator('input[type=file]').setInputFiles(join(ROOT, 'tests/fixtures/chmm_walk.bvh'));
 		await page.waitForFunction(() => window.__motionLab?.clipName === 'chmm_walk.bvh', null, { timeout: 30_000 });
 		await page.getByRole('button', { name: 'Pause' }).click();
-		const times = await page.evaluate(([frames, reps, warmup]) => {
+		const { times, baseline } = await page.evaluate(([frames, reps, warmup]) => {
 			const hook = window.__motionLabAnalyse;
-			for (let i = 0; i < warmup; i++) hook.timeShownClip(frames);
-			return Array.from({ length: reps }, () => hook.timeShownClip(frames));
+			const values = new Float64Array(1 << 20).fill(1.0001);
+			const loop = () => {
+				const started = performance.now();
+				let sum = 0;
+				for (let i = 0; i < values.length; i++) sum += values[i] * values[i];
+				return sum > 0 ? performance.now() - started : NaN;
+			};
+			for (let i = 0; i < warmup; i++) hook.timeShownClip(frames) + loop();
+			const times = [], baseline = [];
+			for (let i = 0; i < reps; i++) {
+				times.push(hook.timeShownClip(frames));
+				baseline.push(loop());
+			}
+			return { times, baseline };
 		}, [FRAMES, REPS, WARMUP]);
 		const result = {
 			commit: execSync('git rev-parse HEAD', { cwd: ROOT }).toString().trim(),
 			model: 'chmm-d2', frames: FRAMES, reps: REPS,
 			p50_ms: Number(quantile(times, 0.5).toFixed(3)), p95_ms: Number(quantile(times, 0.95).toFixed(3)), goal_ms: GOAL_MS,
+			baseline_p50_ms: Number(quantile(baseline, 0.5).toFixed(3)),
 		};
+		result.ratio = Number((result.p50_ms / result.baseline_p50_ms).toFixed(2));
 		mkdirSync(join(ROOT, 'bench/results'), { recursive: true });
 		writeFileSync(join(ROOT, 'bench/results/chmm.json'), JSON.stringify(result, null, 1) + '\n');
 		console.log(`score a ${FRAMES}-frame clip against 70 (content, style) models: p50 ${result.p50_ms} ms, p95 ${result.p95_ms} ms ` +
-			`(goal ≤ ${GOAL_MS} ms: ${result.p50_ms <= GOAL_MS ? 'met' : 'missed'})`);
+			`(goal ≤ ${GOAL_MS} ms: ${result.p50_ms <= GOAL_MS ? 'met' : 'missed'}); ${result.ratio}× the 1M multiply-add baseline ` +
+			`(${result.baseline_p50_ms} ms in the same run)`);
 	} finally {
 		await browser.close();
 		await app.close();

@@ -282,10 +282,10 @@ function roughness(theta: Float64Array, frames: number, n: number): { change: nu
 	return { change, jerk };
 }
 
-export function run_clip(solver: IKSolver, clip: BenchClip, start: Float64Array): ClipResult {
-	const n = solver.chain.dim, linked = linked_coordinates(solver.chain, FULL_MASK);
+export function run_clip(solver: IKSolver, clip: BenchClip, start: Float64Array, mask = FULL_MASK): ClipResult {
+	const n = solver.chain.dim, linked = linked_coordinates(solver.chain, mask);
 	const theta = Float64Array.from(start), solved = new Float64Array(clip.frames * n);
-	const input = { theta, rootRotation: clip.rootRot.subarray(0, 4), rootPosition: clip.rootPos.subarray(0, 3), targets: clip.targets.subarray(0, 15), mask: FULL_MASK };
+	const input = { theta, rootRotation: clip.rootRot.subarray(0, 4), rootPosition: clip.rootPos.subarray(0, 3), targets: clip.targets.subarray(0, 15), mask };
 	const options = { maxIterations: MAX_ITERATIONS, toleranceCm: TOLERANCE_CM };
 	const r: ClipResult = { ms: 0, frames: clip.frames, targetSq: 0, jointSq: 0, linkedSq: 0, iterations: 0, unconverged: 0, change: 0, jerk: 0 };
 	for (let f = 0; f < clip.frames; f++) {
@@ -295,7 +295,7 @@ export function run_clip(solver: IKSolver, clip: BenchClip, start: Float64Array)
 		const t0 = performance.now();
 		const stats = solver.solve(input, theta, options); // warm start: θ carries over
 		r.ms += performance.now() - t0;
-		r.targetSq += 5 * stats.rmsErrorCm * stats.rmsErrorCm; // Σ over the 5 effectors, cm²
+		r.targetSq += 5 * stats.rmsErrorCm * stats.rmsErrorCm; // Σ over the 5 effectors, cm² (all pinned in the protocol)
 		r.iterations += stats.iterations;
 		if (!stats.converged) r.unconverged++;
 		for (let k = 0; k < n; k++) {

@@ -67,7 +67,7 @@ export function chmm_run(ctx) {
 	const c = d.config;
 	return [
 		`\`${d.command}\` at commit \`${String(d.commit).slice(0, 7)}\` on the split \`${d.split_hash.slice(0, 12)}…\`` +
-			`${d.quick ? ' — **a --quick smoke run on a tiny subset, not a result**' : ''}; ${(d.seconds / 60).toFixed(1)} min on one core.`,
+			`${d.quick ? ' — **a --quick smoke run on a tiny subset, not a result**' : ''}; its stages took ${(d.seconds / 60).toFixed(1)} min on one core of a shared machine.`,
 		`Features: ${d.features.columns}, PCA to ${d.features.pca_dim} dimensions (${pct(d.features.explained_variance)} of the variance of ` +
 			`${d.features.train_frames.toLocaleString('en-US')} training frames), whitened. ${c.em.states} states, full covariances ` +
 			`(eigenvalues floored at ${c.em.covariance_floor}), ≤ ${c.em.hmm_iterations} Baum–Welch iterations, ≤ ${c.em.chmm_rounds} rounds ` +
@@ -98,6 +98,7 @@ function accuracy_table(d, prefix) {
 					name === 'pair' ? 'pair' : 'all',
 					size_name(size),
 					`${model_name(r.model)}${mark}`,
+					String(r.splits.length),
 					...(prefix ? [] : [interval(wilson(pooled(r, 'val')))]),
 					interval(wilson(pooled(r, `${prefix}test`))),
 					interval(wilson(pooled(r, `${prefix}missing`))),
@@ -105,7 +106,7 @@ function accuracy_table(d, prefix) {
 			}
 		}
 	}
-	const head = ['setting', 'training set', 'model', ...(prefix ? [] : ['validation']), 'test (seen pairs)', 'test (missing pairs)'];
+	const head = ['setting', 'training set', 'model', 'splits', ...(prefix ? [] : ['validation']), 'test (seen pairs)', 'test (missing pairs)'];
 	return table(head, rows);
 }
 
@@ -115,7 +116,7 @@ export function chmm_accuracy(ctx) {
 	return [
 		accuracy_table(d, ''),
 		'',
-		'Pooled over the splits, with 95 % Wilson intervals. ★: the |θ| with the best validation accuracy, the one the verdicts use.',
+		'Pooled over the splits, with 95 % Wilson intervals. Every |θ| runs on split 0; ★ marks the one with the best validation accuracy there, which the other splits run and the verdicts use.',
 		'',
 		source(),
 	].join('\n');
@@ -157,13 +158,14 @@ export function chmm_verdict(ctx) {
 			);
 		}
 		for (const size of sizes) {
+			// every |θ| ran on split 0 only: compare them there
 			const learned = setting.results.filter((r) => r.size === size && r.model.startsWith('chmm-d'));
-			const intervals = learned.map((r) => wilson(pooled(r, 'test')));
+			const intervals = learned.map((r) => wilson(pooled({ splits: r.splits.filter((s) => s.split === 0) }, 'test')));
 			const top = intervals.reduce((a, b) => (b.p > a.p ? b : a));
 			const flat = intervals.every((w) => compare(w, top) === 'indistinguishable');
 			const span = `${pct(Math.min(...intervals.map((w) => w.p)))}–${pct(Math.max(...intervals.map((w) => w.p)))}`;
 			lines.push(
-				`- ${setting_title(name, setting)}, ${size_name(size)} training set: across |θ| the test accuracy ` +
+				`- ${setting_title(name, setting)}, ${size_name(size)} training set: across |θ| (split 0) the test accuracy ` +
 					`${flat ? 'is **flat** (every interval overlaps the best one)' : '**varies** (some interval lies wholly below the best one)'}: ${span}.`,
 			);
 		}

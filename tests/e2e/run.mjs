@@ -21,7 +21,7 @@ const ROOT = fileURLToPath(new URL('../..', import.meta.url));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const SYNTHETIC = join(ROOT, 'tests/fixtures/synthetic.bvh');
 const ARTIFACTS = process.env.E2E_ARTIFACTS ?? join(tmpdir(), 'motion-lab-e2e');
-const WAIT_MS = 15_000;
+const WAIT_MS = 30_000; // generous: pytest runs on the other core during npm test
 
 /** A small BVH that is not the dataset's skeleton: a Hips-rooted chain with CMU-like names. */
 const OTHER_SKELETON = [

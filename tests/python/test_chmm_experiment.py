@@ -41,15 +41,16 @@ def test_quick_run_writes_results_and_figures(quick_run):
 
 
 def test_a_second_run_resumes_from_the_stage_files(quick_run, real_cache):
+    from training.chmm.experiment import QUICK, run_experiment
+    from training.data.dataset import load_cache
     stages = sorted((quick_run / "runs/stages").glob("*.json"))
     stamps = {p: p.stat().st_mtime_ns for p in stages}
-    done = run_chmm("--quick", "--data", str(real_cache), "--runs", str(quick_run / "runs"),
-                    "--out", str(quick_run / "again"))
-    assert done.returncode == 0, done.stderr[-2000:]
-    assert {p: p.stat().st_mtime_ns for p in stages} == stamps  # nothing retrained
+    logged = []
+    again, _ = run_experiment(load_cache(real_cache), quick_run / "runs", QUICK, logged.append)
+    assert {p: p.stat().st_mtime_ns for p in stages} == stamps  # nothing retrained, nothing rewritten
+    assert [m for m in logged if not m.startswith("confusable pair")] == []  # no stage ran
     first = json.loads((quick_run / "out/chmm.json").read_text())
-    again = json.loads((quick_run / "again/chmm.json").read_text())
-    assert again["settings"] == first["settings"]
+    assert json.loads(json.dumps(again["settings"])) == first["settings"]
 
 
 def test_stages_of_another_configuration_are_refused(tmp_path, real_cache):

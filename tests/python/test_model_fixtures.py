@@ -120,3 +120,27 @@ def test_shipped_style_classifier_matches_its_weights():
         expected = torch.softmax(classifier(torch.from_numpy(pose)), dim=-1).numpy()
     got = session(REPO / "public/models" / MANIFEST["style_classifier"]["file"]).run(None, {"pose": pose})[0]
     assert np.abs(got - expected).max() <= 1e-5
+
+
+@pytest.mark.parametrize("model_id", EXPORTED_MODEL_IDS)
+def test_committed_atlas_holds_what_the_shipped_encoder_computes(model_id, real_cache):
+    """The atlas's central codes (the explorer's "start from a clip") are the shipped ONNX
+    encoder's codes of those windows, in inference mode: atlases exported while the encoder's
+    BatchNorm was left in training mode held batch-statistics codes instead."""
+    from training.data.dataset import load_cache
+    from training.data.windows import WindowSet
+    entry = ENTRIES[model_id]
+    models = REPO / "public/models"
+    header = json.loads((models / entry["atlas"]["file"]).read_text())
+    rows, width = header["binary"]["blocks"][0]["rows"], header["code_dim"]
+    atlas = np.fromfile(models / header["binary"]["file"], dtype="<f2")[:rows * width].reshape(rows, width)
+    windows = WindowSet.from_cache(load_cache(real_cache), ("train", "val"))
+    pick = np.arange(0, rows, 97)  # a spread of clips keeps the test quick
+    ids, offsets = windows.central(header["window"])
+    pose, _, style, _ = windows.gather(ids[pick], offsets[pick], header["window"])
+    feed = {"pose": pose.numpy()}
+    if "style" in entry["encoder"]["inputs"]:
+        feed["style"] = torch.nn.functional.one_hot(style, len(entry["styles"])).float()[:, None].expand(
+            -1, header["window"], -1).numpy()
+    central = np.concatenate(session(models / entry["encoder"]["file"]).run(None, feed), axis=-1)  # [clips, code_dim]
+    assert np.allclose(atlas[pick], central, rtol=2e-3, atol=2e-3)  # float16 in the atlas

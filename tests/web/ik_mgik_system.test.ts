@@ -9,7 +9,7 @@ import { chain_axes, chain_fk, chain_state, effector_jacobian, effector_position
 import { MGIK_DEFAULTS, MGIKSolver } from '../../web/src/ik/mgik';
 import type { GPPrior } from '../../web/src/ik/prior';
 import { rng } from '../../web/src/math/random';
-import { chain, cluster_factors, gauss, load_prior, mean_theta, random_rotation, sample_pose } from './ik_setup';
+import { chain, cluster_factors, gauss, load_prior, random_rotation, sample_pose } from './ik_setup';
 
 const priors: [string, GPPrior][] = [['gp-10', load_prior('gp-10')], ['gp-100', load_prior('gp-100')]];
 const n = chain.dim;
@@ -58,7 +58,7 @@ describe('Σ*[L, :] from the repacked tables', () => {
 		}
 		expect(compared).toBeGreaterThan(31 * 15 * 60);
 		expect(differing).toBe(0);
-	});
+	}, 60_000); // 31 subsets, each building α and the tables once
 });
 
 describe('one MGIK step in the m-sized system equals eq. 5.15 solved in all 60 coordinates', () => {
@@ -119,7 +119,7 @@ describe('one MGIK step in the m-sized system equals eq. 5.15 solved in all 60 c
 		}
 		expect(checked).toBeGreaterThan(50);
 		expect(worst).toBeLessThanOrEqual(1e-9);
-	});
+	}, 60_000);
 
 	it('the m-sized system is what each iteration factors: 3 rows per pinned effector', () => {
 		const solver = new MGIKSolver(chain, priors[0][1]);
@@ -131,6 +131,5 @@ describe('one MGIK step in the m-sized system equals eq. 5.15 solved in all 60 c
 			expect(reach[reach.length - 1]).toBe(rows.l);
 		}
 		expect(solver.layout(FULL_MASK).rows.l).toBe(39);
-		expect(mean_theta()).toHaveLength(n);
 	});
 });

@@ -45,7 +45,7 @@ describe('reachable targets', () => {
 			}
 			expect(unconverged).toBe(0);
 			expect(worst).toBeLessThanOrEqual(0.1);
-		});
+		}, 60_000); // every pinned subset's α and covariance tables are built on first use
 
 	it('MGIK keeps the pose closer to the ground truth than JDLS (the point of the prior), on real poses the prior never saw', () => {
 		// The truth: the 18 frames of three validation clips in tests/fixtures/fk_golden.json (the priors are fitted to the

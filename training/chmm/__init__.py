@@ -8,7 +8,9 @@
   em                E-step statistics and the M-steps (HMM, eq. 4.2 W step, eq. 4.7 θ step)
   train             Baum–Welch for HMMs, algorithm 2 for CHMMs, scoring (eq. 4.5)
   features          pose vectors → PCA-20 frames
-  experiment        `python -m training chmm`: thesis §4.4 on the prepared dataset
+  experiment        `python -m training chmm`: thesis §4.4 on the prepared dataset, in resumable stages
+  summary           the stages' scores → accuracies, the confusable pair, out-of-set ROC
   plots             the figures 4.4–4.8 of the experiment
-  export            public/chmm: parameters for the app, the parity fixture
+  run               the `chmm` command: experiment → docs/results/chmm.json + figures
+  export            `chmm-export` / `chmm-fixtures`: public/chmm for the app, the parity fixture
 """

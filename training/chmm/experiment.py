@@ -233,7 +233,6 @@ def run_experiment(cache: Cache, runs: Path, config: ExperimentConfig, log: Call
                    ) -> tuple[dict, dict]:
     """All stages (resuming from `runs`), then the document for docs/results/chmm.json and the
     data of its figures."""
-    started = time.time()
     stages = runs / "stages"
     stages.mkdir(parents=True, exist_ok=True)
     config_path = runs / "config.json"
@@ -301,6 +300,6 @@ def run_experiment(cache: Cache, runs: Path, config: ExperimentConfig, log: Call
                             "counts": style_confusion(results[quarter.key][confusion_model]["scored"], styles,
                                                       clip_labels)},
         "stage_seconds": {f"{k}/{m}": round(r.get("seconds", 0.0), 1) for k, v in results.items() for m, r in v.items()},
-        "seconds": time.time() - started,
+        "seconds": sum(r.get("seconds", 0.0) for v in results.values() for r in v.values()),  # stage compute, kept across resumes
     }
     return doc, figures

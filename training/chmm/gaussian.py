@@ -38,7 +38,3 @@ def log_gaussian_projected(projected: np.ndarray, means: np.ndarray, chol_inv: n
     z = projected - np.einsum("mij,mj->mi", chol_inv, means)[None]  # L_j⁻¹(x_n − μ_j)
     return -0.5 * ((z * z).sum(-1) + log_det[None] + means.shape[1] * LOG_2PI)
 
-
-def log_gaussian(x: np.ndarray, means: np.ndarray, chol_inv: np.ndarray, log_det: np.ndarray) -> np.ndarray:
-    """log N(x_n; μ_j, Σ_j) [N, M] for frames x [N, d], means [M, d], L⁻¹ [M, d, d], log|Σ| [M]."""
-    return log_gaussian_projected(project(x, chol_inv), means, chol_inv, log_det)

@@ -10,8 +10,10 @@ import matplotlib.pyplot as plt  # noqa: E402  (after choosing the backend)
 import numpy as np  # noqa: E402
 
 
-def _pooled(row: dict, group: str) -> float:
-    return sum(s[group]["correct"] for s in row["splits"]) / max(1, sum(s[group]["total"] for s in row["splits"]))
+def _split0(row: dict, group: str) -> float:
+    """Accuracy on split 0, the split every |θ| ran on (the others run only the chosen |θ|)."""
+    split = next(s for s in row["splits"] if s["split"] == 0)
+    return split[group]["correct"] / max(1, split[group]["total"])
 
 
 def _dims(rows: list[dict]) -> list[int]:
@@ -19,23 +21,23 @@ def _dims(rows: list[dict]) -> list[int]:
 
 
 def accuracy_vs_theta(doc: dict, setting: str, prefix: str, path: Path, title: str) -> Path:
-    """Figs. 4.4 / 4.7: accuracy vs |θ| for CHMMs, the per-pair HMMs as constants, full (+) and ¼ (−)."""
+    """Figs. 4.4 / 4.7: accuracy vs |θ| on split 0 for CHMMs, the per-pair HMMs as constants, full (+) and ¼ (−)."""
     rows = doc["settings"][setting]["results"]
     dims = _dims(rows)
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for size, mark in zip(sorted({r["size"] for r in rows}, reverse=True), ("+", "−")):
         for group, style in ((f"{prefix}test", "-"), (f"{prefix}missing", ":")):
             label = "test" if group.endswith("test") else "missing pairs"
-            chmm = [_pooled(next(r for r in rows if r["model"] == f"chmm-d{d}" and r["size"] == size), group)
+            chmm = [_split0(next(r for r in rows if r["model"] == f"chmm-d{d}" and r["size"] == size), group)
                     for d in dims]
             line, = ax.plot(dims, chmm, style, marker="o", label=f"CHMM{mark} {label}")
             hmm = next(r for r in rows if r["model"] == "hmm-pairs" and r["size"] == size)
-            ax.axhline(_pooled(hmm, group), color=line.get_color(), linestyle=style, alpha=0.45,
+            ax.axhline(_split0(hmm, group), color=line.get_color(), linestyle=style, alpha=0.45,
                        label=f"HMM{mark} {label}")
     ax.set_xlabel("|θ|")
     ax.set_ylabel("accuracy")
-    ax.set_title(title)
-    ax.legend(fontsize=7, ncol=2, loc="lower left")
+    ax.set_title(f"{title} (split 0)")
+    ax.legend(fontsize=7, ncol=2, loc="center right")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

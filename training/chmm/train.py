@@ -66,9 +66,8 @@ def fit_hmms(seqs: Sequences, models: int, config: EmConfig, log: Log = lambda _
              history: History | None = None) -> tuple[ChmmParams, History]:
     """Baum–Welch for one HMM per model index (contexts ignored): k-means start, EM to convergence."""
     history = history or History(frames=len(seqs.frames))
-    params = init_hmms(replace(seqs, context=np.zeros_like(seqs.context)), models, config.states,
-                       config.covariance_floor, config.seed)
-    hmm_seqs = replace(seqs, context=np.zeros_like(seqs.context))
+    hmm_seqs = replace(seqs, context=np.zeros_like(seqs.context))  # one context: no θ
+    params = init_hmms(hmm_seqs, models, config.states, config.covariance_floor, config.seed)
     for _ in range(config.hmm_iterations):
         params = _w_iteration(params, hmm_seqs, config, history, "hmm", log)
         if _converged(history, config.tolerance):

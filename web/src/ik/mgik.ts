@@ -109,7 +109,7 @@ export class MGIKSolver implements IKSolver {
 	readonly mean: Float64Array;
 	readonly weights: Float64Array;
 	readonly sigmaRows: Float64Array; // [60 * 60], the first l rows used
-	private last: PinLayout | null = null; // the repacked tables are up to 1.3 MB (M = 100): one pinned subset is kept
+	private readonly layouts: (PinLayout | null)[] = new Array(1 << EFFECTOR_COUNT).fill(null); // per pinned subset, built on first use (≤ 0.64 MB of tables each at M = 100)
 	private readonly state: ChainState;
 	private readonly hipsTargets = new Float64Array(TARGET_DIM);
 	private readonly q = new Float64Array(4);
@@ -151,9 +151,10 @@ export class MGIKSolver implements IKSolver {
 		this.best = new Float64Array(n);
 	}
 
-	/** L, its order and the covariance tables for the pinned subset `mask` (built when the subset changes). */
+	/** L, its order and the covariance tables for the pinned subset `mask` (built the first time it is pinned). */
 	layout(mask: number): PinLayout {
-		if (this.last?.mask === mask) return this.last;
+		const cached = this.layouts[mask];
+		if (cached) return cached;
 		const { chain } = this, seen = new Uint8Array(chain.joints), order: number[] = [], reach: number[] = [];
 		for (let i = 0; i < EFFECTOR_COUNT; i++) {
 			if (!((mask >> i) & 1)) continue;
@@ -166,8 +167,9 @@ export class MGIKSolver implements IKSolver {
 		}
 		const rows = this.prior.covariance_layout(Int32Array.from(order)), place = new Int32Array(chain.dim);
 		rows.perm.forEach((c, r) => (place[c] = r));
-		this.last = { mask, rows, place, reach: Int32Array.from(reach) };
-		return this.last;
+		const layout = { mask, rows, place, reach: Int32Array.from(reach) };
+		this.layouts[mask] = layout;
+		return layout;
 	}
 
 	/** μ* and Σ*[L, :] for the input's targets and pins (the once-per-solve GP part, eq. 5.9). */
