@@ -3,7 +3,7 @@
  * `npm run bench:chmm`: how long the Analyse panel takes to score a 120-frame clip against
  * every (content, style) of the shipped CHMM (model/chmm.ts `analyse_clip`: 10 contents × 7
  * styles, 12 states), in headless Chromium on the built app, through the page's own test hook.
- * The clip is tests/fixtures/chmm_walk.bvh, opened as a user would. Goal: ≤ 5 ms (p50).
+ * The clip is tests/fixtures/synthetic.bvh (the dataset skeleton, the project's synthetic motion), opened as a user would. Goal: ≤ 5 ms (p50).
  *
  * Prints and writes bench/results/chmm.json: { "commit", "model", "frames", "p50_ms", "p95_ms", "goal_ms", "reps",
  * "baseline_p50_ms", "ratio" }. The baseline, timed in the same page and run, is a plain loop of
@@ -35,8 +35,8 @@ async function main() {
 		const page = await browser.newPage();
 		await page.goto(app.url);
 		await page.waitForFunction(() => window.__motionLabAnalyse?.status === 'ready', null, { timeout: 30_000 });
-		await page.locator('input[type=file]').setInputFiles(join(ROOT, 'tests/fixtures/chmm_walk.bvh'));
-		await page.waitForFunction(() => window.__motionLab?.clipName === 'chmm_walk.bvh', null, { timeout: 30_000 });
+		await page.locator('input[type=file]').setInputFiles(join(ROOT, 'tests/fixtures/synthetic.bvh'));
+		await page.waitForFunction(() => window.__motionLab?.clipName === 'synthetic.bvh', null, { timeout: 30_000 });
 		await page.getByRole('button', { name: 'Pause' }).click();
 		const { times, baseline } = await page.evaluate(([frames, reps, warmup]) => {
 			const hook = window.__motionLabAnalyse;
