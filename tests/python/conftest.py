@@ -45,3 +45,21 @@ def dataset_skeleton():
 @pytest.fixture(scope="session")
 def synthetic_text() -> str:
     return (REPO / "tests/fixtures/synthetic.bvh").read_text()
+
+
+def write_synthetic_cache(folder: Path, clips: int, frames: int, skeleton) -> Path:
+    """A prepared cache of `clips` synthetic walks (three styles) of the dataset skeleton,
+    written as BVH into `folder` and prepared beside it; returns the cache folder."""
+    from training.data.bvh import write_bvh
+    from training.data.dataset import prepare
+    from training.data.pose import local_to_bvh
+    from training.export.fixtures import synthetic_motion
+    folder.mkdir(parents=True)
+    for k in range(clips):
+        style = ["normal", "elderly", "active"][k % 3]
+        rotations, translations = synthetic_motion(skeleton, frames=frames, seed=k)
+        (folder / f"dataset-2_walk_{style}_{k:03d}.bvh").write_text(
+            write_bvh(local_to_bvh(skeleton, rotations, translations, 1 / 30)))
+    out = folder.parent / "cache"
+    prepare(folder, out, quiet=True)
+    return out

@@ -6,12 +6,11 @@ from dataclasses import replace
 import pytest
 import torch
 
+from conftest import write_synthetic_cache
+
 from training.__main__ import main
-from training.data.bvh import write_bvh
-from training.data.dataset import load_cache, prepare
-from training.data.pose import local_to_bvh
+from training.data.dataset import load_cache
 from training.data.windows import WindowSet
-from training.export.fixtures import synthetic_motion
 from training.models.checkpoint import CheckpointError, load_checkpoint, load_trained, save_checkpoint
 from training.models.config import ConfigError, TrainConfig
 from training.models.model import Autoencoder, kl_to_standard_normal
@@ -42,16 +41,7 @@ def one_thread():
 
 @pytest.fixture(scope="module")
 def synthetic_cache(tmp_path_factory, dataset_skeleton):
-    folder = tmp_path_factory.mktemp("baselines") / "data"
-    folder.mkdir()
-    for k in range(24):
-        style = ["normal", "elderly", "active"][k % 3]
-        rotations, translations = synthetic_motion(dataset_skeleton, frames=90, seed=k)
-        (folder / f"dataset-2_walk_{style}_{k:03d}.bvh").write_text(
-            write_bvh(local_to_bvh(dataset_skeleton, rotations, translations, 1 / 30)))
-    out = folder.parent / "cache"
-    prepare(folder, out, quiet=True)
-    return out
+    return write_synthetic_cache(tmp_path_factory.mktemp("baselines") / "data", 24, 90, dataset_skeleton)
 
 
 def batch(cache_dir, n=32, window=31):

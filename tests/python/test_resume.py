@@ -9,11 +9,7 @@ import time
 import pytest
 import torch
 
-from conftest import REPO
-from training.data.bvh import write_bvh
-from training.data.dataset import prepare
-from training.data.pose import local_to_bvh
-from training.export.fixtures import synthetic_motion
+from conftest import REPO, write_synthetic_cache
 from training.models.checkpoint import load_checkpoint
 from training.models.config import TrainConfig
 
@@ -24,16 +20,7 @@ CONFIG = TrainConfig(kind="dasae", latent_dim=8, encoder_sizes=(16, 16, 8), deco
 
 @pytest.fixture(scope="module")
 def synthetic_cache(tmp_path_factory, dataset_skeleton):
-    folder = tmp_path_factory.mktemp("resume") / "data"
-    folder.mkdir()
-    for k in range(30):
-        style = ["normal", "elderly", "active"][k % 3]
-        rotations, translations = synthetic_motion(dataset_skeleton, frames=160, seed=k)
-        (folder / f"dataset-2_walk_{style}_{k:03d}.bvh").write_text(
-            write_bvh(local_to_bvh(dataset_skeleton, rotations, translations, 1 / 30)))
-    out = folder.parent / "cache"
-    prepare(folder, out, quiet=True)
-    return out
+    return write_synthetic_cache(tmp_path_factory.mktemp("resume") / "data", 30, 160, dataset_skeleton)
 
 
 def train_command(config, cache, runs):
