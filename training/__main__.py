@@ -9,16 +9,19 @@ from pathlib import Path
 from .errors import MotionLabError
 
 DEFAULT_DATA = "../shared/datasets/bandai-namco-motion-2.tar.xz"
+FOLD_NAMES = ("fold-a-wave", "fold-b-raise-up", "fold-c-run")  # data.dataset.FOLDS' keys (tested)
 
 
 def cmd_prepare(args: argparse.Namespace) -> None:
     from .data.dataset import SplitConfig, format_report, prepare, report_document
     data, out = Path(args.data), Path(args.out)
-    report = prepare(data, out, SplitConfig(seed=args.seed))
+    from .data.dataset import FOLDS
+    report = prepare(data, out, SplitConfig(seed=args.seed, held_out_contents=FOLDS[args.fold] if args.fold else ()))
     doc = report_document(report, data.name)
     print(format_report(doc))
-    if args.report:
-        path = Path(args.report)
+    report_path = args.report if args.report is not None else "" if args.fold else "docs/results/dataset.json"
+    if report_path:
+        path = Path(report_path)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(doc, indent=1) + "\n")
         print(f"wrote {path}")
@@ -97,9 +100,27 @@ def cmd_train_baselines(args: argparse.Namespace) -> None:
               f"best val {s['best_val']:.4f}")
 
 
+def cmd_train_folds(args: argparse.Namespace) -> None:
+    from dataclasses import replace
+    from .data.dataset import FOLDS, SplitConfig, prepare
+    from .models.checkpoint import load_checkpoint
+    from .models.shipped import FOLD_MODEL_IDS
+    from .models.train import train_queue
+    for fold in args.only or FOLD_NAMES:
+        cache = Path(args.caches) / fold
+        if not (cache / "meta.json").exists():
+            print(f"preparing {cache}: {', '.join(FOLDS[fold])} held out")
+            prepare(Path(args.data), cache, SplitConfig(held_out_contents=FOLDS[fold]))
+        configs = [replace(load_checkpoint(Path(args.checkpoints) / model_id / "weights.pt")["config"], epochs=200,
+                           time_budget_minutes=args.minutes, threads=args.threads) for model_id in FOLD_MODEL_IDS]
+        for s in train_queue(configs, cache, Path(args.runs) / fold):
+            print(f"{fold:16s} {s['name']:16s} {s['epochs']:4d} epochs {s['steps']:6d} steps {s['minutes']:5.1f} min  "
+                  f"best val {s['best_val']:.4f}")
+
+
 def cmd_train_style_classifier(args: argparse.Namespace) -> None:
     from .models.styleclf import StyleClassifierConfig, train_style_classifier
-    config = StyleClassifierConfig(time_budget_minutes=args.minutes, threads=args.threads or 0)
+    config = StyleClassifierConfig(time_budget_minutes=args.minutes, threads=args.threads or 0, label=args.label)
     print(f"run folder: {train_style_classifier(config, Path(args.data), Path(args.runs))}")
 
 
@@ -180,9 +201,10 @@ def cmd_eval(args: argparse.Namespace) -> None:
         torch.set_num_threads(args.threads)
     sizes = Sizes.quick() if args.quick else Sizes()
     work = Path(args.work or ("runs/eval-quick" if args.quick else "runs/eval"))
-    report = run_suite(load_cache(Path(args.data)), Path(args.checkpoints), Path(args.runs), work, sizes,
-                       current_commit())
     out = Path(args.out)
+    previous = json.loads(out.read_text()) if out.exists() and not args.quick else None
+    report = run_suite(load_cache(Path(args.data)), Path(args.checkpoints), Path(args.runs), work, sizes,
+                       current_commit(), caches=Path(args.caches) if args.caches else None, previous=previous)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(report, indent=1) + "\n")
     print(f"wrote {out}")
@@ -214,8 +236,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data", default=DEFAULT_DATA, help="folder of BVH clips or a .tar/.tar.xz of one")
     p.add_argument("--out", required=True, help="cache folder to write")
     p.add_argument("--seed", type=int, default=2018)
-    p.add_argument("--report", default="docs/results/dataset.json",
-                   help="write the report (counts, split, skipped files, split hash) as JSON here; '' for none")
+    p.add_argument("--fold", choices=FOLD_NAMES,
+                   help="a leave-family-out fold of the evaluation: that family's clips all go to test")
+    p.add_argument("--report", help="write the report (counts, split, skipped files, split hash) as JSON here; "
+                   "'' for none (default: docs/results/dataset.json, none for a fold)")
     p.set_defaults(run=cmd_prepare)
 
     p = commands.add_parser("publish-skeleton", help="write public/skeleton.json and the manifest's skeleton entry")
@@ -272,11 +296,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--only", nargs="+", metavar="ID", help="these runs only (run ids, e.g. svae erd)")
     p.set_defaults(run=cmd_train_baselines)
 
-    p = commands.add_parser("train-style-classifier", help="the LSTM style classifier of thesis §8.2.4")
+    p = commands.add_parser("train-folds", help="the evaluation's leave-family-out folds: a cache per fold (that "
+                            "family's clips held out, normalisation refit) and ASAE-Δ and DASAE-d8-Δ trained on it "
+                            "with the shipped settings (resumable)")
+    p.add_argument("--data", default=DEFAULT_DATA, help="folder of BVH clips or a .tar/.tar.xz of one")
+    p.add_argument("--caches", default=".cache", help="where the fold caches are prepared (<caches>/<fold>)")
+    p.add_argument("--checkpoints", default="checkpoints", help="the shipped models' weights-only checkpoints")
+    p.add_argument("--runs", default="runs/folds", help="run folders (<runs>/<fold>/<id>)")
+    p.add_argument("--minutes", type=float, default=15.0, help="budget per run (the issue's 15 minutes)")
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--only", nargs="+", choices=FOLD_NAMES, metavar="FOLD", help="these folds only")
+    p.set_defaults(run=cmd_train_folds)
+
+    p = commands.add_parser("train-style-classifier", help="the LSTM style classifier of thesis §8.2.4 (or, with "
+                            "--label content, the evaluation's content classifier)")
     p.add_argument("--data", required=True)
     p.add_argument("--runs", default="runs")
     p.add_argument("--minutes", type=float, default=10.0)
     p.add_argument("--threads", type=int)
+    p.add_argument("--label", choices=("style", "content"), default="style", help="the labels it learns")
     p.set_defaults(run=cmd_train_style_classifier)
 
     p = commands.add_parser("ikprior", help="IK pose prior: k-means Gaussians + GP tables → public/ik (thesis ch. 5)")
@@ -335,7 +373,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = commands.add_parser("eval", help="the chapter-8 evaluation on the test split → docs/results/eval.json + figures")
     p.add_argument("--data", default=".cache/bn2", help="prepared cache folder")
     p.add_argument("--checkpoints", default="checkpoints", help="weights-only checkpoints of the shipped models")
-    p.add_argument("--runs", default="runs", help="run folders of the baselines (train-baselines)")
+    p.add_argument("--runs", default="runs", help="run folders of the baselines (train-baselines), the content "
+                   "classifier and the folds (<runs>/folds, train-folds)")
+    p.add_argument("--caches", help="where the fold caches are (default: beside --data)")
     p.add_argument("--work", help="stage folder (resumed; default runs/eval or runs/eval-quick)")
     p.add_argument("--out", default="docs/results/eval.json")
     p.add_argument("--threads", type=int)

@@ -127,6 +127,26 @@ def test_split_is_stratified_seeded_and_clip_level():
         assert members.count("test") == 4 and members.count("val") == 2
 
 
+def test_a_fold_holds_out_a_whole_family_and_keeps_the_other_clips_split():
+    keys = [(c, s) for c in "abc" for s in "xyz" for _ in range(20)]
+    plain, fold = split_clips(keys, SplitConfig(seed=5)), split_clips(keys, SplitConfig(seed=5, held_out_contents=("b",)))
+    assert all(s == "test" for k, s in zip(keys, fold) if k[0] == "b")
+    assert [s for k, s in zip(keys, fold) if k[0] != "b"] == [s for k, s in zip(keys, plain) if k[0] != "b"]
+
+
+def test_a_fold_cache_fits_its_normalisation_without_the_family(small_dataset, tmp_path):
+    data, _ = small_dataset
+    plain = prepare(data, tmp_path / "plain", SplitConfig(seed=3), quiet=True)
+    fold = prepare(data, tmp_path / "fold", SplitConfig(seed=3, held_out_contents=("run",)), quiet=True)
+    assert {c.split for c in fold.clips if c.content == "run"} == {"test"}
+    assert fold.split_hash != plain.split_hash
+    plain_meta, fold_meta = load_cache(tmp_path / "plain").meta, load_cache(tmp_path / "fold").meta
+    assert plain_meta["mean_pose"] != fold_meta["mean_pose"]
+    assert json.loads((tmp_path / "fold" / "split.json").read_text())["held_out_contents"] == ["run"]
+    with pytest.raises(DatasetError, match="held-out content"):
+        prepare(data, tmp_path / "bad", SplitConfig(held_out_contents=("swim",)), quiet=True)
+
+
 def test_cache_of_another_representation_is_refused(small_dataset, tmp_path):
     data, _ = small_dataset
     prepare(data, tmp_path / "cache", quiet=True)
@@ -138,3 +158,9 @@ def test_cache_of_another_representation_is_refused(small_dataset, tmp_path):
         load_cache(tmp_path / "cache")
     with pytest.raises(CacheError, match="not a prepared cache"):
         load_cache(tmp_path / "nothing")
+
+
+def test_the_cli_offers_every_fold():
+    from training.__main__ import FOLD_NAMES
+    from training.data.dataset import FOLDS
+    assert FOLD_NAMES == tuple(FOLDS)

@@ -33,7 +33,7 @@ def test_quick_eval_writes_every_table_and_its_figures(quick_report):
         rec = t["reconstruction"]["models"][model_id]["rad_per_joint"]
         assert rec["low"] <= rec["value"] <= rec["high"]
         assert t["distances"]["models"][model_id]["g2t"]["value"] > 0
-        assert 0 < t["prior_fit"][model_id]["mmd"]["p_value"] <= 1
+        assert 0 < t["prior_fit"]["models"][model_id]["mmd"]["p_value"] <= 1
     assert set(t["forecast"]["models"]) >= {"zero-velocity", "asae-delta"}
     assert len(t["forecast"]["models"]["asae-delta"]["mse"]) == len(t["forecast"]["horizons_frames"])
     assert set(t["style"]["models"]) == {"casae-delta", "asfsae-delta", "dasae-d8-delta"}
@@ -42,11 +42,38 @@ def test_quick_eval_writes_every_table_and_its_figures(quick_report):
 
 
 def test_a_rerun_keeps_finished_stages(quick_report, real_cache):
-    out, _ = quick_report
+    out, report = quick_report
     lines = []
-    run_suite(load_cache(real_cache), REPO / "checkpoints", out / "no-runs", out / "work", Sizes.quick(), "test",
-              log=lines.append)
-    assert lines == [f"{name}: kept from {out / 'work' / (name + '.json')}" for name in STAGES]
+    again = run_suite(load_cache(real_cache), REPO / "checkpoints", out / "no-runs", out / "work", Sizes.quick(),
+                      "test", log=lines.append)
+    assert lines == [], f"recomputed: {lines}"
+    assert again["tables"] == report["tables"]
+
+
+def test_a_killed_run_resumes_at_the_missing_row(quick_report, real_cache):
+    out, report = quick_report
+    (out / "work" / "parzen" / "asae-delta.json").unlink()
+    lines = []
+    again = run_suite(load_cache(real_cache), REPO / "checkpoints", out / "no-runs", out / "work", Sizes.quick(),
+                      "test", log=lines.append)
+    assert [line.split(":")[0] for line in lines] == ["parzen/asae-delta"]
+    assert again["tables"]["parzen"] == report["tables"]["parzen"]
+
+
+def test_rows_of_a_model_trained_elsewhere_are_carried_with_their_commit(quick_report, real_cache):
+    out, report = quick_report
+    previous = json.loads(json.dumps(report))
+    previous["commit"] = "abc1234"
+    previous["models"]["svae"] = report["models"]["sae"] | {"kind": "svae", "measured_at": "abc1234"}
+    previous["tables"]["parzen"]["models"]["svae"] = report["tables"]["parzen"]["models"]["sae"]
+    again = run_suite(load_cache(real_cache), REPO / "checkpoints", out / "no-runs", out / "work", Sizes.quick(),
+                      "test", previous=previous)
+    assert again["models"]["svae"]["measured_at"] == "abc1234" and "svae" not in again["not_trained"]
+    assert again["tables"]["parzen"]["models"]["svae"] == report["tables"]["parzen"]["models"]["sae"]
+    previous["split_hash"] = "0" * 64
+    other = run_suite(load_cache(real_cache), REPO / "checkpoints", out / "no-runs", out / "work", Sizes.quick(),
+                      "test", previous=previous)
+    assert "svae" not in other["models"], "rows of another split are not carried"
 
 
 def test_a_checkpoint_of_another_split_is_refused_naming_both(real_cache, tmp_path):

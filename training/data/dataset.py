@@ -75,6 +75,18 @@ class SplitConfig:
     seed: int = 2018
     test_fraction: float = 0.20  # thesis §8.1.1 holds out 20 % for test
     val_fraction: float = 0.10
+    # A leave-family-out fold (eval.folds): every clip of these contents goes to test, so the
+    # reference rotations and the normalisation are fitted without them; the other clips
+    # keep the split they have without the fold.
+    held_out_contents: tuple[str, ...] = ()
+
+
+# The evaluation suite's leave-family-out folds: name -> the contents each holds out.
+FOLDS = {
+    "fold-a-wave": ("wave-both-hands", "wave-left-hand", "wave-right-hand"),
+    "fold-b-raise-up": ("raise-up-both-hands", "raise-up-left-hand", "raise-up-right-hand"),
+    "fold-c-run": ("run",),
+}
 
 
 @dataclass
@@ -187,7 +199,8 @@ def split_clips(keys: list[tuple[str, str]], config: SplitConfig) -> list[str]:
         n_test = int(np.ceil(config.test_fraction * n)) if n >= 2 else 0
         n_val = int(np.ceil(config.val_fraction * n)) if n >= 3 else 0
         for rank, k in enumerate(order):
-            split[members[k]] = "test" if rank < n_test else "val" if rank < n_test + n_val else "train"
+            held_out = key[0] in config.held_out_contents
+            split[members[k]] = "test" if held_out or rank < n_test else "val" if rank < n_test + n_val else "train"
     return split
 
 
@@ -243,6 +256,9 @@ def prepare(data: Path, out: Path, config: SplitConfig = SplitConfig(), quiet: b
 
     contents = label_names[0] if label_names else sorted({k[2] for k in kept})
     styles = label_names[1] if label_names else sorted({k[3] for k in kept})
+    unknown = sorted(set(config.held_out_contents) - set(contents))
+    if unknown:
+        raise DatasetError(f"{data}: held-out content(s) {unknown} are not in the dataset ({', '.join(contents)})")
     splits = split_clips([(c, s) for _, _, c, s in kept], config)
 
     local = [bvh_to_local(bvh) for _, bvh, _, _ in tqdm(kept, desc="rotations", unit="clip", disable=quiet)]
@@ -283,6 +299,7 @@ def prepare(data: Path, out: Path, config: SplitConfig = SplitConfig(), quiet: b
     _write_json(out / "split.json", {
         "seed": config.seed, "test_fraction": config.test_fraction, "val_fraction": config.val_fraction,
         "stratified_by": ["content", "style"],
+        **({"held_out_contents": list(config.held_out_contents)} if config.held_out_contents else {}),
         **{name: [c.name for c in clips if c.split == name] for name in SPLITS},
     })
     return PrepareReport(clips, contents, styles, skipped, float(np.degrees(worst_angle)), time.time() - start_time,

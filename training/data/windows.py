@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from .dataset import Cache
+from .dataset import Cache, Clip
 
 
 @dataclass
@@ -27,7 +27,10 @@ class WindowSet:
     @classmethod
     def from_cache(cls, cache: Cache, split: str | tuple[str, ...]) -> "WindowSet":
         splits = (split,) if isinstance(split, str) else split
-        clips = [c for c in cache.clips if c.split in splits]
+        return cls.from_clips(cache, [c for c in cache.clips if c.split in splits])
+
+    @classmethod
+    def from_clips(cls, cache: Cache, clips: list[Clip]) -> "WindowSet":
         contents, styles = cache.meta["contents"], cache.meta["styles"]
         return cls(torch.from_numpy(np.array(cache.poses, dtype=np.float32)),  # a private, writable copy
                    np.array([c.start for c in clips]), np.array([c.frames for c in clips]),

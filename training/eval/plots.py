@@ -34,7 +34,7 @@ def draw_forecast(report: dict, path: Path) -> Path:
 
 def draw_prior_fit(report: dict, path: Path) -> Path:
     plt = _pyplot()
-    table = report["tables"]["prior_fit"]
+    table = report["tables"]["prior_fit"]["models"]
     names = list(table)
     fig, (left, right) = plt.subplots(1, 2, figsize=(8.0, 3.6))
     left.barh(names, [table[n]["gaussian_kl_nats"] for n in names], color="C0")

@@ -2,9 +2,12 @@
 
 It loads trained models (it trains nothing): the shipped ones from their weights-only
 checkpoints (`checkpoints/<id>/weights.pt`), the baselines and other variants from their
-runs (`runs/<id>/best.pt`) when they have been trained, and lists the others as not trained.
-Each stage's numbers are written to `<work>/<stage>.json` as soon as the stage ends, so a
-killed run resumes at the first unfinished stage; `docs/results/eval.json` gathers them.
+runs (`runs/<id>/best.pt`), the content classifier (`runs/content-classifier`) and the
+leave-family-out fold runs (`runs/folds/<fold>/<id>`) when they have been trained. Each
+stage's shared numbers and each model's row are written to `<work>/<stage>/` as soon as
+they are computed, so a killed run resumes where it stopped and a new model costs only its
+own rows. Run folders are not committed, so rows of a baseline trained in another session
+are carried over from the previous report, marked with the commit that measured them.
 
 Windows: 51 frames (the training window), test windows every 10 frames; clips shorter than
 a window are left out of every measure (the report says how many). Distances are on pose
@@ -23,14 +26,14 @@ import torch
 import torch.nn.functional as F
 from tqdm import tqdm
 
-from ..data.dataset import Cache
+from ..data.dataset import FOLDS, Cache, Clip, load_cache
 from ..data.windows import WindowSet
 from ..errors import MotionLabError
 from ..export.publish import sha256_of
 from ..models.checkpoint import check_data, load_checkpoint, load_trained
 from ..models.config import TrainConfig
 from ..models.model import Autoencoder, run_stack
-from ..models.shipped import EXPORTED_MODEL_IDS, STYLE_CLASSIFIER_ID, TRAINED_BY_TRAIN_BASELINES
+from ..models.shipped import EXPORTED_MODEL_IDS, FOLD_MODEL_IDS, STYLE_CLASSIFIER_ID, TRAINED_BY_TRAIN_BASELINES
 from ..models.styleclf import load_classifier
 from . import metrics as M
 from .sanity import world_positions
@@ -236,6 +239,10 @@ def classify(classifier, poses: np.ndarray) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- stages
+#
+# A stage is split in two: `shared`, the numbers of the data alone (the mean-pose floor, real
+# windows, zero-velocity), and `row`, one model's numbers. Each is saved on its own, keyed by
+# what it depends on, so adding a model computes only its rows.
 
 
 @dataclass
@@ -244,13 +251,17 @@ class Context:
     data: Data
     models: list[Candidate]
     classifier: torch.nn.Module
+    content_classifier: torch.nn.Module | None
     sizes: Sizes
     work: Path
     samples: dict[str, np.ndarray] = field(default_factory=dict)  # model id -> generated windows
     train_codes: dict[str, list[np.ndarray]] = field(default_factory=dict)
+    memo: dict[str, object] = field(default_factory=dict)  # what a stage's shared part and its rows both use
 
-    def generative(self) -> list[Candidate]:
-        return [m for m in self.models if m.generative]
+    def once(self, name: str, compute: Callable[[], object]):
+        if name not in self.memo:
+            self.memo[name] = compute()
+        return self.memo[name]
 
     def codes_of(self, m: Candidate) -> list[np.ndarray]:
         if m.id not in self.train_codes:
@@ -272,136 +283,185 @@ class Context:
         return self.samples[key]
 
 
-def stage_reconstruction(ctx: Context) -> dict:
-    """Test-split reconstruction (radians per joint, exact geodesic angle) of every
-    autoencoder, beside the training-mean pose (the floor), with bootstrap intervals."""
+@dataclass(frozen=True)
+class Stage:
+    shared: Callable[[Context], dict]
+    row: Callable[[Context, Candidate], dict | None]  # None: the stage does not apply to this model
+
+
+def rotation_error(ctx_spec, truth_poses: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """Per-window reconstruction error (radians per joint, exact geodesic angle) against
+    `truth_poses` [N, W, D]: poses [N, W, D] -> [N]."""
     from .sanity import joint_rotations
     from ..data.quat import quat_angle, quat_inv, quat_mul
-    spec = ctx.cache.spec
-    truth = joint_rotations(spec, ctx.data.test)  # [N, W, 21, 4]
+    truth = joint_rotations(ctx_spec, truth_poses)  # [N, W, 21, 4]
 
-    def error(poses: np.ndarray) -> np.ndarray:
-        return quat_angle(quat_mul(quat_inv(truth), joint_rotations(spec, poses))).mean(axis=(1, 2))  # [N]
-
-    floor = error(np.broadcast_to(ctx.data.mean, ctx.data.test.shape))
-    out = {"mean_pose": M.bootstrap_mean(floor).to_dict(), "models": {}}
-    for m in tqdm(ctx.generative(), desc="reconstruction", leave=False):
-        codes = encode(m.module, ctx.data.test, ctx.data.test_style)
-        cond = codes[1] if m.config.kind == "dasae" else condition_for(m, ctx.data.test_style, None)
-        err = error(decode(m.module, codes[0], cond, WINDOW))
-        out["models"][m.id] = {"rad_per_joint": M.bootstrap_mean(err).to_dict(),
-                               "ratio_to_mean_pose": M.bootstrap_mean(err / floor.mean()).to_dict()}
-    return out
+    def error(poses: np.ndarray, spec=ctx_spec) -> np.ndarray:
+        return quat_angle(quat_mul(quat_inv(truth), joint_rotations(spec, poses))).mean(axis=(1, 2))
+    return error
 
 
-def stage_parzen(ctx: Context) -> dict:
+def reconstruct(m: Candidate, poses: np.ndarray, styles: np.ndarray) -> np.ndarray:
+    """Windows [N, W, D] encoded and decoded (DASAE with its own style code, the conditional
+    models with the true label)."""
+    codes = encode(m.module, poses, styles)
+    cond = codes[1] if m.config.kind == "dasae" else condition_for(m, styles, None)
+    return decode(m.module, codes[0], cond, poses.shape[1])
+
+
+def _reconstruction_floor(ctx: Context) -> tuple[Callable, np.ndarray]:
+    def compute():
+        error = rotation_error(ctx.cache.spec, ctx.data.test)
+        return error, error(np.broadcast_to(ctx.data.mean, ctx.data.test.shape))
+    return ctx.once("reconstruction", compute)
+
+
+def reconstruction_shared(ctx: Context) -> dict:
+    """Test-split reconstruction: the training-mean pose (the floor) with a bootstrap interval."""
+    return {"mean_pose": M.bootstrap_mean(_reconstruction_floor(ctx)[1]).to_dict()}
+
+
+def reconstruction_row(ctx: Context, m: Candidate) -> dict | None:
+    if not m.generative:
+        return None
+    error, floor = _reconstruction_floor(ctx)
+    err = error(reconstruct(m, ctx.data.test, ctx.data.test_style))
+    return {"rad_per_joint": M.bootstrap_mean(err).to_dict(),
+            "ratio_to_mean_pose": M.bootstrap_mean(err / floor.mean()).to_dict()}
+
+
+def _parzen_sets(ctx: Context) -> tuple[np.ndarray, np.ndarray]:
+    def compute():
+        rng = np.random.default_rng(0)
+        test = M.flatten_windows(ctx.data.z(ctx.data.test))
+        test = test[rng.choice(len(test), min(ctx.sizes.parzen_test, len(test)), replace=False)]
+        return test, M.flatten_windows(ctx.data.z(ctx.data.validation))
+    return ctx.once("parzen", compute)
+
+
+def parzen_shared(ctx: Context) -> dict:
+    test, validation = _parzen_sets(ctx)
+    return {"test_windows": len(test), "validation_windows": len(validation)}
+
+
+def parzen_row(ctx: Context, m: Candidate) -> dict | None:
     """Table 8.1: log-likelihood (nats per window) of test windows under a Gaussian Parzen
-    window on each model's generated windows, z-scored and flattened; the bandwidth is the
+    window on the model's generated windows, z-scored and flattened; the bandwidth is the
     one that gives validation windows the highest likelihood; spread over seeds (a fresh set
     of generated windows per seed). Parzen estimates in 3,400 dimensions rank models but are
     not calibrated likelihoods (Theis et al. 2016)."""
-    rng = np.random.default_rng(0)
-    test = M.flatten_windows(ctx.data.z(ctx.data.test))
-    test = test[rng.choice(len(test), min(ctx.sizes.parzen_test, len(test)), replace=False)]
-    validation = M.flatten_windows(ctx.data.z(ctx.data.validation))
+    if not m.generative:
+        return None
+    test, validation = _parzen_sets(ctx)
     grid = np.geomspace(0.1, 3.0, 12)
-    out = {"test_windows": len(test), "validation_windows": len(validation), "models": {}}
-    for m in tqdm(ctx.generative(), desc="parzen", leave=False):
-        per_seed, sigmas = [], []
-        for seed in range(ctx.sizes.parzen_seeds):
-            centres = M.flatten_windows(ctx.data.z(ctx.generated(m, seed)))
-            sigma, _ = M.choose_parzen_sigma(centres, validation, grid)
-            per_seed.append(float(M.parzen_log_likelihood(centres, test, sigma).mean()))
-            sigmas.append(sigma)
-        out["models"][m.id] = {"log_likelihood": M.seed_interval(np.array(per_seed)).to_dict(),
-                               "per_seed": per_seed, "sigma": sigmas}
-    return out
+    per_seed, sigmas = [], []
+    for seed in range(ctx.sizes.parzen_seeds):
+        centres = M.flatten_windows(ctx.data.z(ctx.generated(m, seed)))
+        sigma, _ = M.choose_parzen_sigma(centres, validation, grid)
+        per_seed.append(float(M.parzen_log_likelihood(centres, test, sigma).mean()))
+        sigmas.append(sigma)
+    return {"log_likelihood": M.seed_interval(np.array(per_seed)).to_dict(), "per_seed": per_seed, "sigma": sigmas}
 
 
-def stage_distances(ctx: Context) -> dict:
+def _four_distances(generated: np.ndarray, test: np.ndarray) -> dict:
+    g_delta, t_delta = M.first_differences(generated), M.first_differences(test)
+    return {"g2t": M.bootstrap_mean(M.generated_to_true(generated, test)).to_dict(),
+            "t2g": M.bootstrap_mean(M.true_to_generated(generated, test)).to_dict(),
+            "g2t_delta": M.bootstrap_mean(M.generated_to_true(g_delta, t_delta)).to_dict(),
+            "t2g_delta": M.bootstrap_mean(M.true_to_generated(g_delta, t_delta)).to_dict()}
+
+
+def _test_to_train(ctx: Context) -> np.ndarray:
+    return ctx.once("test_to_train", lambda: M.per_frame_nearest(ctx.data.z(ctx.data.test), ctx.data.z(ctx.data.train)))
+
+
+def distances_shared(ctx: Context) -> dict:
+    """Table 8.2's reference row: validation windows against the test windows (what a model
+    that generates real motion reaches), and a test window's distance to its nearest
+    training window (the memorisation check's yardstick)."""
+    return {"validation_vs_test": _four_distances(ctx.data.z(ctx.data.validation), ctx.data.z(ctx.data.test)),
+            "test_to_train": M.bootstrap_mean(_test_to_train(ctx)).to_dict()}
+
+
+def distances_row(ctx: Context, m: Candidate) -> dict | None:
     """Table 8.2: G2T, T2G and their Δ versions (per-frame squared distances on z-scored
-    windows) between each model's generated windows and the test windows, beside validation
-    windows against the test windows (what a model that generates real motion reaches), and
-    the memorisation check: a generated window's distance to its nearest training window
+    windows) between the model's generated windows and the test windows, and the
+    memorisation check: a generated window's distance to its nearest training window
     against a test window's."""
-    test = ctx.data.z(ctx.data.test)
-    train = ctx.data.z(ctx.data.train)
-
-    def four(generated: np.ndarray) -> dict:
-        g_delta, t_delta = M.first_differences(generated), M.first_differences(test)
-        return {"g2t": M.bootstrap_mean(M.generated_to_true(generated, test)).to_dict(),
-                "t2g": M.bootstrap_mean(M.true_to_generated(generated, test)).to_dict(),
-                "g2t_delta": M.bootstrap_mean(M.generated_to_true(g_delta, t_delta)).to_dict(),
-                "t2g_delta": M.bootstrap_mean(M.true_to_generated(g_delta, t_delta)).to_dict()}
-
-    test_to_train = M.per_frame_nearest(test, train)
-    out = {"validation_vs_test": four(ctx.data.z(ctx.data.validation)),
-           "test_to_train": M.bootstrap_mean(test_to_train).to_dict(), "models": {}}
-    for m in tqdm(ctx.generative(), desc="G2T / T2G", leave=False):
-        generated = ctx.data.z(ctx.generated(m))
-        to_train = M.per_frame_nearest(generated, train)
-        out["models"][m.id] = four(generated) | {
-            "generated_to_train": M.bootstrap_mean(to_train).to_dict(),
-            "memorisation_ratio": float(to_train.mean() / test_to_train.mean())}
-    return out
+    if not m.generative:
+        return None
+    generated = ctx.data.z(ctx.generated(m))
+    to_train = M.per_frame_nearest(generated, ctx.data.z(ctx.data.train))
+    return _four_distances(generated, ctx.data.z(ctx.data.test)) | {
+        "generated_to_train": M.bootstrap_mean(to_train).to_dict(),
+        "memorisation_ratio": float(to_train.mean() / _test_to_train(ctx).mean())}
 
 
-def stage_prior_fit(ctx: Context) -> dict:
-    """Does the code distribution match what the app samples from? For every model that
-    samples: the Gaussian KL of encoded test codes to the sampling distribution (SAE: the
-    Gaussian fitted to its training codes), and an MMD two-sample test between encoded test
-    codes and prior samples (Gaussian kernel, median-heuristic bandwidth)."""
-    out = {}
-    n = ctx.sizes.prior_codes
+def prior_fit_shared(ctx: Context) -> dict:
+    return {"codes": min(ctx.sizes.prior_codes, len(ctx.data.test)), "permutations": ctx.sizes.permutations}
+
+
+def prior_fit_row(ctx: Context, m: Candidate) -> dict | None:
+    """Does the code distribution match what the app samples from? The Gaussian KL of encoded
+    test codes to the sampling distribution (SAE: the Gaussian fitted to its training codes),
+    and an MMD two-sample test between encoded test codes and prior samples (Gaussian
+    kernel, median-heuristic bandwidth)."""
+    if not m.generative:
+        return None
     rng = np.random.default_rng(1)
-    pick = rng.choice(len(ctx.data.test), min(n, len(ctx.data.test)), replace=False)
-    for m in tqdm(ctx.generative(), desc="prior fit", leave=False):
-        codes = encode(m.module, ctx.data.test[pick], ctx.data.test_style[pick])[0]
-        prior, _ = prior_samples(m, ctx.codes_of(m), ctx.data.train_style, len(codes), seed=2)
-        if m.config.kind == "sae":
-            train = ctx.codes_of(m)[0]
-            kl = M.code_gaussian_kl(codes, train.mean(0), np.cov(train, rowvar=False))
-        else:
-            kl = M.code_gaussian_kl(codes)
-        test = M.mmd_test(codes, prior, permutations=ctx.sizes.permutations)
-        eigen = np.linalg.eigvalsh(np.cov(codes, rowvar=False))
-        out[m.id] = {"gaussian_kl_nats": kl, "mmd": test.to_dict(), "codes": len(codes),
-                     "covariance_eigenvalues": [float(eigen.min()), float(eigen.max())],
-                     "prior": "code_gaussian" if m.config.kind == "sae" else "standard_normal"}
-    return out
+    pick = rng.choice(len(ctx.data.test), min(ctx.sizes.prior_codes, len(ctx.data.test)), replace=False)
+    codes = encode(m.module, ctx.data.test[pick], ctx.data.test_style[pick])[0]
+    prior, _ = prior_samples(m, ctx.codes_of(m), ctx.data.train_style, len(codes), seed=2)
+    if m.config.kind == "sae":
+        train = ctx.codes_of(m)[0]
+        kl = M.code_gaussian_kl(codes, train.mean(0), np.cov(train, rowvar=False))
+    else:
+        kl = M.code_gaussian_kl(codes)
+    eigen = np.linalg.eigvalsh(np.cov(codes, rowvar=False))
+    return {"gaussian_kl_nats": kl, "mmd": M.mmd_test(codes, prior, permutations=ctx.sizes.permutations).to_dict(),
+            "codes": len(codes), "covariance_eigenvalues": [float(eigen.min()), float(eigen.max())],
+            "prior": "code_gaussian" if m.config.kind == "sae" else "standard_normal"}
 
 
-def stage_forecast(ctx: Context) -> dict:
+def _forecast_data(ctx: Context) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(prefixes [N, 15, D] in pose units, z-scored truth [N, 30, D], zero-velocity errors [N, H])."""
+    def compute():
+        windows = ctx.data.test[:, :PREFIX + HORIZONS[-1]]
+        prefix, truth = windows[:, :PREFIX], ctx.data.z(windows[:, PREFIX:])
+        zero = M.forecast_errors(ctx.data.z(np.repeat(prefix[:, -1:], HORIZONS[-1], axis=1)), truth, HORIZONS)
+        return prefix, truth, zero
+    return ctx.once("forecast", compute)
+
+
+def _forecast_entry(errors: np.ndarray, zero: np.ndarray) -> dict:
+    """errors, zero [N, H] -> the MSE per horizon and its difference from zero-velocity."""
+    return {"mse": [M.bootstrap_mean(errors[:, k]).to_dict() for k in range(len(HORIZONS))],
+            "minus_zero_velocity": [M.difference_interval(errors[:, k], zero[:, k]).to_dict() for k in range(len(HORIZONS))]}
+
+
+def forecast_shared(ctx: Context) -> dict:
     """Table 8.3: after a 15-frame (0.5 s) prefix, the mean squared error per frame (z-scored
-    pose vectors) at frames 2 … 30 after it, for ASAE-Δ (encode the prefix, decode prefix +
-    30 frames from its code, §8.2.3), the frame predictors (ERD, LSTM3LR) and zero-velocity
-    (the last prefix frame held)."""
-    total = PREFIX + HORIZONS[-1]
-    windows = ctx.data.test[:, :total]
-    prefix, truth = windows[:, :PREFIX], ctx.data.z(windows[:, PREFIX:])
-    forecasts = {"zero-velocity": np.repeat(prefix[:, -1:], HORIZONS[-1], axis=1)}
-    for m in ctx.models:
-        if m.config.kind == "asae":
-            codes = encode(m.module, prefix, ctx.data.test_style)
-            forecasts[m.id] = decode(m.module, codes[0], None, total)[:, PREFIX:]
-        elif not m.generative:
-            pose = torch.from_numpy(prefix).float()
-            with torch.no_grad():
-                forecasts[m.id] = torch.cat([m.module.forecast(pose[i:i + 500], HORIZONS[-1])
-                                             for i in range(0, len(pose), 500)]).double().numpy()
-    out = {"horizons_frames": list(HORIZONS), "horizons_ms": [round(1000 * h / ctx.cache.meta["fps"]) for h in HORIZONS],
-           "windows": len(windows), "models": {}}
-    for name, forecast in forecasts.items():
-        errors = M.forecast_errors(ctx.data.z(forecast), truth, HORIZONS)  # [N, H]
-        out["models"][name] = {"mse": [M.bootstrap_mean(errors[:, k]).to_dict() for k in range(len(HORIZONS))],
-                               "per_window": errors}
-    zero = out["models"]["zero-velocity"]["per_window"]
-    for name, entry in out["models"].items():
-        entry["minus_zero_velocity"] = [M.difference_interval(entry["per_window"][:, k], zero[:, k]).to_dict()
-                                        for k in range(len(HORIZONS))]
-    for entry in out["models"].values():
-        del entry["per_window"]
-    return out
+    pose vectors) at frames 2 … 30 after it; zero-velocity holds the last prefix frame."""
+    prefix, _, zero = _forecast_data(ctx)
+    return {"horizons_frames": list(HORIZONS), "horizons_ms": [round(1000 * h / ctx.cache.meta["fps"]) for h in HORIZONS],
+            "windows": len(prefix), "models": {"zero-velocity": _forecast_entry(zero, zero)}}
+
+
+def forecast_row(ctx: Context, m: Candidate) -> dict | None:
+    """ASAE (encode the prefix, decode prefix + 30 frames from its code, §8.2.3) and the frame
+    predictors (ERD, LSTM3LR)."""
+    prefix, truth, zero = _forecast_data(ctx)
+    if m.config.kind == "asae":
+        codes = encode(m.module, prefix, ctx.data.test_style)
+        forecast = decode(m.module, codes[0], None, PREFIX + HORIZONS[-1])[:, PREFIX:]
+    elif not m.generative:
+        pose = torch.from_numpy(prefix).float()
+        with torch.no_grad():
+            forecast = torch.cat([m.module.forecast(pose[i:i + 500], HORIZONS[-1])
+                                  for i in range(0, len(pose), 500)]).double().numpy()
+    else:
+        return None
+    return _forecast_entry(M.forecast_errors(ctx.data.z(forecast), truth, HORIZONS), zero)
 
 
 def restyled(ctx: Context, m: Candidate, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -423,94 +483,224 @@ def restyled(ctx: Context, m: Candidate, rng: np.random.Generator) -> tuple[np.n
     return decode(m.module, content, cond, WINDOW), target, np.repeat(contents, num_styles - 1)
 
 
-def stage_style(ctx: Context) -> dict:
-    """Table 8.4: the style classifier's accuracy on real test windows and on test windows
-    restyled by the conditional models (every window to each of the other styles), and the
-    Fréchet distance of its features between real test windows and restyled ones."""
-    real_pred = classify(ctx.classifier, ctx.data.test)
-    real_features = classifier_features(ctx.classifier, ctx.data.test)
-    out = {"real": M.bootstrap_mean((real_pred == ctx.data.test_style).astype(float)).to_dict(), "models": {},
-           "chance": 1.0 / len(ctx.cache.meta["styles"])}
-    rng = np.random.default_rng(3)
-    for m in tqdm([m for m in ctx.generative() if m.config.kind in ("casae", "asfsae", "dasae")], desc="style", leave=False):
-        windows, target, _ = restyled(ctx, m, rng)
-        hit = (classify(ctx.classifier, windows) == target).astype(float)
-        out["models"][m.id] = {"restyle_accuracy": M.bootstrap_mean(hit).to_dict(), "windows": len(hit),
-                               "frechet_to_real": M.frechet_distance(real_features, classifier_features(ctx.classifier, windows))}
+def _real_features(ctx: Context) -> np.ndarray:
+    return ctx.once("real_features", lambda: classifier_features(ctx.classifier, ctx.data.test))
+
+
+def style_shared(ctx: Context) -> dict:
+    """Table 8.4's reference: the style (and content) classifier's accuracy on real test windows."""
+    real = classify(ctx.classifier, ctx.data.test) == ctx.data.test_style
+    out = {"real": M.bootstrap_mean(real.astype(float)).to_dict(), "chance": 1.0 / len(ctx.cache.meta["styles"])}
+    if ctx.content_classifier is not None:
+        real_content = classify(ctx.content_classifier, ctx.data.test) == ctx.data.test_content
+        out |= {"real_content": M.bootstrap_mean(real_content.astype(float)).to_dict(),
+                "content_chance": 1.0 / len(ctx.cache.meta["contents"])}
     return out
 
 
-def stage_quality(ctx: Context) -> dict:
-    """Beyond the thesis: the Fréchet distance of the style classifier's features between
-    real test windows and each model's generated windows, and foot skating (horizontal foot
-    speed during ground contact, cm/s) of generated windows beside the real test windows'."""
+def style_row(ctx: Context, m: Candidate) -> dict | None:
+    """Table 8.4: the style classifier's accuracy on test windows restyled by a conditional
+    model (every window to each of the other styles), the Fréchet distance of its features
+    to real test windows', and (beyond the thesis) whether the content classifier still
+    recognises the source window's content."""
+    if m.config.kind not in ("casae", "asfsae", "dasae"):
+        return None
+    windows, target, content = restyled(ctx, m, np.random.default_rng(3))
+    hit = (classify(ctx.classifier, windows) == target).astype(float)
+    out = {"restyle_accuracy": M.bootstrap_mean(hit).to_dict(), "windows": len(hit),
+           "frechet_to_real": M.frechet_distance(_real_features(ctx), classifier_features(ctx.classifier, windows))}
+    if ctx.content_classifier is not None:
+        kept = (classify(ctx.content_classifier, windows) == content).astype(float)
+        out["content_kept"] = M.bootstrap_mean(kept).to_dict()
+    return out
+
+
+def _skating(ctx: Context, windows: np.ndarray) -> float:
     spec = ctx.cache.spec
     feet = [spec.skeleton.names.index(n) for n in FOOT_NAMES]
-    fps = float(ctx.cache.meta["fps"])
-
-    def skating(windows: np.ndarray) -> float:
-        return float(np.mean([M.foot_skating(world_positions(spec, w)[:, feet], fps)
-                              for w in windows[:ctx.sizes.skating_windows]]))
-
-    real_features = classifier_features(ctx.classifier, ctx.data.test)
-    out = {"real_foot_skating_cm_s": skating(ctx.data.test), "models": {}}
-    for m in tqdm(ctx.generative(), desc="quality", leave=False):
-        generated = ctx.generated(m)
-        out["models"][m.id] = {"frechet_to_real": M.frechet_distance(real_features, classifier_features(ctx.classifier, generated)),
-                               "foot_skating_cm_s": skating(generated)}
-    return out
+    return float(np.mean([M.foot_skating(world_positions(spec, w)[:, feet], float(ctx.cache.meta["fps"]))
+                          for w in windows[:ctx.sizes.skating_windows]]))
 
 
-STAGES: dict[str, Callable[[Context], dict]] = {
-    "reconstruction": stage_reconstruction,
-    "parzen": stage_parzen,
-    "distances": stage_distances,
-    "prior_fit": stage_prior_fit,
-    "forecast": stage_forecast,
-    "style": stage_style,
-    "quality": stage_quality,
+def quality_shared(ctx: Context) -> dict:
+    return {"real_foot_skating_cm_s": _skating(ctx, ctx.data.test)}
+
+
+def quality_row(ctx: Context, m: Candidate) -> dict | None:
+    """Beyond the thesis: the Fréchet distance of the style classifier's features between real
+    test windows and the model's generated windows, and foot skating (horizontal foot speed
+    during ground contact, cm/s) of generated windows."""
+    if not m.generative:
+        return None
+    generated = ctx.generated(m)
+    return {"frechet_to_real": M.frechet_distance(_real_features(ctx), classifier_features(ctx.classifier, generated)),
+            "foot_skating_cm_s": _skating(ctx, generated)}
+
+
+STAGES: dict[str, Stage] = {
+    "reconstruction": Stage(reconstruction_shared, reconstruction_row),
+    "parzen": Stage(parzen_shared, parzen_row),
+    "distances": Stage(distances_shared, distances_row),
+    "prior_fit": Stage(prior_fit_shared, prior_fit_row),
+    "forecast": Stage(forecast_shared, forecast_row),
+    "style": Stage(style_shared, style_row),
+    "quality": Stage(quality_shared, quality_row),
 }
 
 
-def _key(cache: Cache, models: list[Candidate], sizes: Sizes) -> dict:
-    """What a stage's saved numbers depend on (the split, each checkpoint's bytes, the sizes):
-    a saved stage with another key is recomputed."""
-    return {"split_hash": cache.split_hash, "models": {m.id: m.digest for m in models},
-            "sizes": sizes.__dict__}
+# --------------------------------------------------------------------------- generalisation
+
+
+@dataclass
+class Fold:
+    """A leave-family-out fold: its cache (the family held out, normalisation refit) and the
+    models trained on it."""
+    name: str
+    cache: Cache
+    models: list[Candidate]
+
+
+def find_folds(caches: Path, runs: Path) -> list[Fold]:
+    """The folds whose cache is prepared and whose runs have a best checkpoint (train-folds)."""
+    folds = []
+    for name in FOLDS:
+        if not (caches / name / "meta.json").exists():
+            continue
+        cache = load_cache(caches / name)
+        models = [_candidate(model_id, runs / name / model_id / "best.pt", cache) for model_id in FOLD_MODEL_IDS
+                  if (runs / name / model_id / "best.pt").exists()]
+        if models:
+            folds.append(Fold(name, cache, models))
+    return folds
+
+
+def fold_groups(fold: Fold, main: Cache) -> dict[str, list[Clip]]:
+    """The fold's clips the generalisation row measures: the held-out family (every clip;
+    those in the main test split are what the shipped model is compared on) and the other
+    contents' test clips."""
+    held = set(FOLDS[fold.name])
+    main_test = {c.name for c in main.split("test")}
+    return {"held_out": [c for c in fold.cache.clips if c.content in held],
+            "held_out_main_test": [c for c in fold.cache.clips if c.content in held and c.name in main_test],
+            "seen_contents_test": [c for c in fold.cache.split("test") if c.content not in held]}
+
+
+def _reconstruction_vs_floor(m: Candidate, cache: Cache, clips: list[Clip], sizes: Sizes) -> dict:
+    """m's reconstruction error on the clips' test-stride windows beside the training-mean
+    pose of `cache` (the cache m was trained on), each with a bootstrap interval."""
+    poses, styles, _, _ = full_windows(WindowSet.from_clips(cache, clips), TEST_STRIDE, sizes.max_test)
+    error = rotation_error(cache.spec, poses)
+    err = error(reconstruct(m, poses, styles))
+    floor = error(np.broadcast_to(np.asarray(cache.meta["mean_pose"]), poses.shape))
+    return {"windows": len(poses), "rad_per_joint": M.bootstrap_mean(err).to_dict(),
+            "mean_pose": M.bootstrap_mean(floor).to_dict(),
+            "ratio_to_mean_pose": M.bootstrap_mean(err / floor.mean()).to_dict()}
+
+
+def fold_row(ctx: Context, fold: Fold, m: Candidate) -> dict:
+    """Leave-family-out generalisation: the fold model's reconstruction error on the held-out
+    family and on the other contents' test clips, each beside its own training-mean floor;
+    and the shipped model of the same config on the held-out clips of the main test split
+    (it has seen the content, not the clips), in the main cache's pose vectors."""
+    groups = fold_groups(fold, ctx.cache)
+    out = {"fold": fold.name, "held_out_contents": list(FOLDS[fold.name]), "model": m.id} | {
+        group: _reconstruction_vs_floor(m, fold.cache, clips, ctx.sizes) for group, clips in groups.items()}
+    shipped = next((s for s in ctx.models if s.id == m.id), None)
+    if shipped is not None:
+        names = {c.name for c in groups["held_out_main_test"]}
+        out["shipped_on_held_out_main_test"] = _reconstruction_vs_floor(
+            shipped, ctx.cache, [c for c in ctx.cache.split("test") if c.name in names], ctx.sizes)
+    return out
+
+
+# --------------------------------------------------------------------------- the run
+
+
+def _saved(path: Path, key: dict, compute: Callable[[], dict | None], log: Callable[[str], None]
+           ) -> tuple[dict | None, float]:
+    """compute()'s result, or the one saved at `path` under the same key; saved atomically."""
+    if path.exists():
+        saved = json.loads(path.read_text())
+        if saved.get("key") == key:
+            return saved["result"], saved["seconds"]
+    start = time.time()
+    result = compute()
+    seconds = round(time.time() - start, 1)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps({"key": key, "result": result, "seconds": seconds}))
+    tmp.replace(path)
+    log(f"{path.parent.name}/{path.stem}: {seconds} s")
+    return result, seconds
+
+
+def _model_entry(m: Candidate, commit: str) -> dict:
+    return {"kind": m.config.kind, "delta": m.config.delta, "source": m.source, "digest": m.digest,
+            "epochs": m.epochs, "minutes": round(m.minutes, 1), "steps": m.steps,
+            "budget_minutes": m.config.time_budget_minutes, "threads": m.config.threads, "measured_at": commit}
+
+
+def carried_rows(previous: dict | None, report: dict) -> None:
+    """Rows of models the previous report measured and this checkout has no checkpoint of (a
+    baseline or fold run trained in another session: run folders are not committed) are kept,
+    with the commit that measured them, when the split and the sizes are the same."""
+    if not previous or previous.get("split_hash") != report["split_hash"] or previous.get("sizes") != report["sizes"]:
+        return
+    for model_id, entry in previous["models"].items():
+        if model_id in report["models"] or model_id in EXPORTED_MODEL_IDS:
+            continue
+        report["models"][model_id] = entry
+        report["not_trained"] = [i for i in report["not_trained"] if i != model_id]
+        for name, table in previous["tables"].items():
+            if model_id in table.get("models", {}) and name in report["tables"]:
+                report["tables"][name]["models"][model_id] = table["models"][model_id]
+    for fold_id, row in previous.get("generalisation", {}).get("folds", {}).items():
+        if fold_id not in report["generalisation"]["folds"]:
+            report["generalisation"]["folds"][fold_id] = row
+            report["fold_models"][fold_id] = previous["fold_models"][fold_id]
 
 
 def run_suite(cache: Cache, checkpoints: Path, runs: Path, work: Path, sizes: Sizes, commit: str,
-              log: Callable[[str], None] = print) -> dict:
-    """Every stage, skipping those whose saved numbers match the models and sizes; the report."""
+              log: Callable[[str], None] = print, caches: Path | None = None, previous: dict | None = None) -> dict:
+    """Every stage's shared part and every model's row, each kept when saved under the same
+    key (split, sizes, the checkpoint's and classifiers' bytes); the report. `caches`: where
+    the fold caches are (default: beside `cache`); `previous`: the last report, whose rows of
+    models not found here are carried over."""
     work.mkdir(parents=True, exist_ok=True)
     models, missing = find_models(cache, checkpoints, runs)
-    ctx = Context(cache, load_data(cache, sizes), models, load_style_classifier(cache, checkpoints), sizes, work)
-    key = _key(cache, models, sizes)
+    content_path = runs / "content-classifier" / "best.pt"
+    content = load_classifier(content_path, cache, "content")[0] if content_path.exists() else None
+    ctx = Context(cache, load_data(cache, sizes), models, load_style_classifier(cache, checkpoints), content, sizes, work)
+    base = {"split_hash": cache.split_hash, "sizes": sizes.__dict__,
+            "classifiers": {"style": sha256_of(checkpoints / STYLE_CLASSIFIER_ID / "weights.pt"),
+                            "content": sha256_of(content_path) if content is not None else None}}
     tables, seconds = {}, {}
     for name, stage in tqdm(STAGES.items(), desc="evaluation", total=len(STAGES)):
-        path = work / f"{name}.json"
-        if path.exists():
-            saved = json.loads(path.read_text())
-            if saved.get("key") == key:
-                tables[name], seconds[name] = saved["result"], saved["seconds"]
-                log(f"{name}: kept from {path}")
-                continue
-        start = time.time()
-        tables[name] = stage(ctx)
-        seconds[name] = round(time.time() - start, 1)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(json.dumps({"key": key, "result": tables[name], "seconds": seconds[name]}))
-        tmp.replace(path)
-        log(f"{name}: {seconds[name]} s")
-    return {
-        "format": "motion-lab-eval", "version": 1, "commit": commit, "split_hash": key["split_hash"],
+        shared, seconds[name] = _saved(work / name / "_shared.json", base, lambda: stage.shared(ctx), log)
+        rows = {}
+        for m in tqdm(models, desc=name, leave=False):
+            row, took = _saved(work / name / f"{m.id}.json", base | {"model": m.digest}, lambda: stage.row(ctx, m), log)
+            seconds[name] += took
+            if row is not None:
+                rows[m.id] = row
+        tables[name] = shared | {"models": {**shared.get("models", {}), **rows}}
+    folds = find_folds(caches or cache.path.parent, runs / "folds")
+    generalisation = {"folds": {}}
+    for fold in tqdm(folds, desc="folds", leave=False):
+        for m in fold.models:
+            key = base | {"model": m.digest, "fold_split": fold.cache.split_hash}
+            generalisation["folds"][f"{fold.name}/{m.id}"], _ = _saved(
+                work / "folds" / f"{fold.name}-{m.id}.json", key, lambda: fold_row(ctx, fold, m), log)
+    report = {
+        "format": "motion-lab-eval", "version": 2, "commit": commit, "split_hash": cache.split_hash,
         "quick": sizes.max_test is not None, "sizes": sizes.__dict__,
         "windows": {"frames": WINDOW, "test_stride": TEST_STRIDE, "test": len(ctx.data.test),
                     "validation": len(ctx.data.validation), "train": len(ctx.data.train),
                     "clips_shorter_than_a_window": ctx.data.left_out},
-        "models": {m.id: {"kind": m.config.kind, "delta": m.config.delta, "source": m.source, "epochs": m.epochs,
-                          "minutes": round(m.minutes, 1), "steps": m.steps,
-                          "budget_minutes": m.config.time_budget_minutes, "threads": m.config.threads}
-                   for m in models},
-        "not_trained": missing, "stage_seconds": seconds, "tables": tables,
+        "models": {m.id: _model_entry(m, commit) for m in models},
+        "fold_models": {f"{f.name}/{m.id}": _model_entry(m, commit) for f in folds for m in f.models},
+        "content_classifier": content is not None,
+        "not_trained": missing, "stage_seconds": seconds, "tables": tables, "generalisation": generalisation,
     }
+    carried_rows(previous, report)
+    return report

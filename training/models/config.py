@@ -102,7 +102,7 @@ class TrainConfig:
     # learning rate is not decayed twice before the run has had its steps.
     schedule_scale: float = 0.2
     epochs: int = 40
-    time_budget_minutes: float = 30.0  # stop (and keep the best checkpoint) when spent
+    time_budget_minutes: float = 30.0  # stop (and keep the best checkpoint) when spent; CPU time on a CPU (loop.py)
     grad_clip: float = 25.0
     threads: int = 0  # torch CPU threads; 0 = torch's default
     seed: int = 0

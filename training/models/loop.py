@@ -2,6 +2,10 @@
 predictors of predictor_train.py): windows of the training split in a seeded random order,
 a time budget, validation after every epoch, checkpoints and the log.
 
+The budget is counted in the training process's CPU time when it trains on the CPU (on one
+thread: minutes of that thread), so a run that shares a busy machine gets the same compute
+as one alone on it, only later; on a GPU it is wall-clock time.
+
 Resumable: the last checkpoint (runs/<id>/last.pt: weights, optimisers, RNG states) is
 rewritten atomically after every epoch, so a killed run resumes where that epoch ended and
 goes on as if it had not stopped; the best (by the family's validation loss, weights only)
@@ -151,11 +155,12 @@ def run_training(family: Family, config: TrainConfig, cache_dir: Path, runs_dir:
     if len(val_windows.clip_frames) == 0:
         raise CacheError(f"{cache_dir}: the split has no validation clips; best-checkpoint keeping needs some")
     budget = config.time_budget_minutes * 60.0
+    clock = time.process_time if env.device.type == "cpu" else time.time
     run_bar = tqdm(total=budget / 60, initial=state["elapsed"] / 60, desc=config.name, disable=quiet or not env.main,
                    bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} min")
 
     while not finished(state, config):
-        epoch_start = time.time()
+        epoch_start = clock()
         ids, offsets = train_windows.starts(config.window, config.stride, window_rng)
         order = window_rng.permutation(len(ids))
         order = order[: len(order) // env.world * env.world][env.rank::env.world]  # equal shards: DDP steps in lockstep
@@ -173,9 +178,9 @@ def run_training(family: Family, config: TrainConfig, cache_dir: Path, runs_dir:
             for k, v in parts.items():
                 sums[k] = sums.get(k, 0.0) + v
             bar.set_postfix({k: f"{v:.4f}" for k, v in parts.items()})
-            if env.world == 1 and state["elapsed"] + time.time() - epoch_start > budget:
+            if env.world == 1 and state["elapsed"] + clock() - epoch_start > budget:
                 break  # under DDP every rank finishes the epoch, so collectives stay matched
-        state["elapsed"] += time.time() - epoch_start
+        state["elapsed"] += clock() - epoch_start
         state["epoch"] += 1
         run_bar.update(min(state["elapsed"], budget) / 60 - run_bar.n)
         train_means = {k: v / max(done, 1) for k, v in sums.items()}

@@ -38,6 +38,9 @@ TRAINED_BY_TRAIN_BASELINES = (
     TrainConfig(kind="dasae", style_code_dim=5, init="keras", standardize_code=True, **_BUDGET),
 )
 
+# The models `train-folds` trains on each leave-family-out fold, with their shipped configs.
+FOLD_MODEL_IDS = ("asae-delta", "dasae-d8-delta")
+
 EXPORTED_MODEL_IDS = ("sae", "asae-delta", "casae-delta", "asfsae-delta", "dasae-d8-delta")
 STYLE_CLASSIFIER_ID = "style-classifier"
 

@@ -1,8 +1,9 @@
 """The style classifier of thesis §8.2.4 (table 8.4): an LSTM over pose windows trained on
 real training windows, evaluated on real validation windows and on windows restyled by
 CASAE, ASFSAE and DASAE. Exported to ONNX so the app can show the style it recognises.
-Checkpoints as train.py's: runs/style-classifier/last.pt (with optimiser and RNG states)
-and best.pt, both recording the split's hash."""
+The same network trained on the content labels is the evaluation's content classifier (is
+a restyled window still a walk?). Checkpoints as train.py's: runs/<label>-classifier/last.pt
+(with optimiser and RNG states) and best.pt, both recording the split's hash."""
 from __future__ import annotations
 
 import time
@@ -31,10 +32,15 @@ class StyleClassifierConfig:
     time_budget_minutes: float = 10.0
     threads: int = 0
     seed: int = 0
+    label: str = "style"  # what it learns to tell apart: "style" or "content"
+
+    def __post_init__(self) -> None:
+        if self.label not in ("style", "content"):
+            raise ValueError(f"label {self.label!r}: expected 'style' or 'content'")
 
 
-def build_classifier(meta: dict) -> StyleClassifier:
-    return StyleClassifier(meta["dim"], len(meta["styles"]), torch.tensor(meta["mean_pose"]), torch.tensor(meta["std_pose"]))
+def build_classifier(meta: dict, label: str = "style") -> StyleClassifier:
+    return StyleClassifier(meta["dim"], len(meta[label + "s"]), torch.tensor(meta["mean_pose"]), torch.tensor(meta["std_pose"]))
 
 
 @torch.no_grad()
@@ -44,10 +50,17 @@ def classify(model: StyleClassifier, pose: torch.Tensor) -> torch.Tensor:
     return torch.cat([model(pose[i:i + 500]).argmax(-1) for i in range(0, len(pose), 500)])
 
 
-def accuracy_on(model: StyleClassifier, windows: WindowSet, window: int) -> float:
+def labelled(windows: WindowSet, ids: np.ndarray, offsets: np.ndarray, window: int, label: str
+             ) -> tuple[torch.Tensor, torch.Tensor]:
+    """Pose windows [B, T, D] and their style or content labels [B]."""
+    pose, _, style, content = windows.gather(ids, offsets, window)
+    return pose, style if label == "style" else content
+
+
+def accuracy_on(model: StyleClassifier, windows: WindowSet, window: int, label: str = "style") -> float:
     ids, offsets = windows.starts(window, max(window // 2, 1))
-    pose, _, style, _ = windows.gather(ids, offsets, window)
-    return float((classify(model, pose) == style).float().mean())
+    pose, target = labelled(windows, ids, offsets, window, label)
+    return float((classify(model, pose) == target).float().mean())
 
 
 def train_style_classifier(config: StyleClassifierConfig, cache_dir: Path, runs_dir: Path) -> Path:
@@ -56,8 +69,8 @@ def train_style_classifier(config: StyleClassifierConfig, cache_dir: Path, runs_
     torch.manual_seed(config.seed)
     window_rng = np.random.default_rng(config.seed)
     cache = load_cache(cache_dir)
-    run = runs_dir / STYLE_CLASSIFIER
-    model = build_classifier(cache.meta)
+    run = runs_dir / f"{config.label}-classifier"
+    model = build_classifier(cache.meta, config.label)
     optimizer = torch.optim.Adam(model.parameters(), lr=config.lr)
     state = {"epoch": 0, "elapsed": 0.0, "best_val_accuracy": 0.0, "history": []}
     last = run / "last.pt"
@@ -71,22 +84,23 @@ def train_style_classifier(config: StyleClassifierConfig, cache_dir: Path, runs_
     train_windows = WindowSet.from_cache(cache, "train")
     val_windows = WindowSet.from_cache(cache, "val")
     while state["epoch"] < config.epochs and state["elapsed"] < config.time_budget_minutes * 60:
-        start = time.time()
+        start = time.process_time()  # CPU time, as the autoencoders' budget (loop.py)
         ids, offsets = train_windows.starts(config.window, config.stride, window_rng)
         order = window_rng.permutation(len(ids))
         model.train()
-        bar = tqdm(range(0, len(order), config.batch_size), desc=f"style classifier epoch {state['epoch'] + 1}", leave=False)
+        bar = tqdm(range(0, len(order), config.batch_size), desc=f"{config.label} classifier epoch {state['epoch'] + 1}",
+                   leave=False)
         for begin in bar:
             batch = order[begin:begin + config.batch_size]
-            pose, _, style, _ = train_windows.gather(ids[batch], offsets[batch], config.window)
-            loss = F.cross_entropy(model(pose), style)
+            pose, target = labelled(train_windows, ids[batch], offsets[batch], config.window, config.label)
+            loss = F.cross_entropy(model(pose), target)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()
             bar.set_postfix(loss=f"{loss.item():.3f}")
-        state["elapsed"] += time.time() - start
+        state["elapsed"] += time.process_time() - start
         state["epoch"] += 1
-        val = accuracy_on(model, val_windows, config.window)
+        val = accuracy_on(model, val_windows, config.window, config.label)
         improved = val > state["best_val_accuracy"]
         state["best_val_accuracy"] = max(val, state["best_val_accuracy"])
         state["history"].append({"epoch": state["epoch"], "val_accuracy": val})
@@ -96,7 +110,7 @@ def train_style_classifier(config: StyleClassifierConfig, cache_dir: Path, runs_
         save_checkpoint(last, checkpoint | {"optimizer": optimizer.state_dict(), "rng": rng_state(window_rng)})
         if improved:
             save_checkpoint(run / "best.pt", checkpoint)
-        print(f"style classifier epoch {state['epoch']}: val accuracy {val:.3f}{'  *best' if improved else ''}", flush=True)
+        print(f"{config.label} classifier epoch {state['epoch']}: val accuracy {val:.3f}{'  *best' if improved else ''}", flush=True)
     return run
 
 
@@ -108,11 +122,13 @@ def _load(path: Path, cache: Cache) -> dict:
     return saved
 
 
-def load_classifier(path: Path, cache: Cache) -> tuple[StyleClassifier, dict]:
+def load_classifier(path: Path, cache: Cache, label: str = "style") -> tuple[StyleClassifier, dict]:
     """The classifier of a checkpoint (training state or weights only) trained on `cache`'s
-    split, in eval mode, and the checkpoint."""
+    split to tell `label`s apart, in eval mode, and the checkpoint."""
     saved = _load(path, cache)
-    model = build_classifier(cache.meta)
+    if saved["config"].get("label", "style") != label:
+        raise CheckpointError(f"{path}: a {saved['config'].get('label', 'style')} classifier, not a {label} one")
+    model = build_classifier(cache.meta, label)
     model.load_state_dict(saved["model"])
     model.eval()
     return model, saved
