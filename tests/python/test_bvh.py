@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from training.data.bvh import BvhError, parse_bvh, write_bvh
-from training.data.skeleton import require_skeleton
+from training.data.skeleton import offset_difference, require_skeleton
 
 
 def test_round_trip_is_exact_to_printed_precision(synthetic_text):
@@ -92,10 +92,11 @@ def test_unknown_joint_names_are_another_skeleton(synthetic_text, dataset_skelet
         require_skeleton(dataset_skeleton, other, "other.bvh")
 
 
-def test_root_offset_is_ignored_but_bone_offsets_are_not(synthetic_text, dataset_skeleton):
+def test_other_bone_offsets_are_the_same_skeleton_and_stated(synthetic_text, dataset_skeleton):
     bvh = parse_bvh(synthetic_text, "x.bvh")
     bvh.offsets[1] += 50.0
     require_skeleton(dataset_skeleton, bvh, "x.bvh")
+    assert offset_difference(dataset_skeleton, bvh) is None  # the root's offset is not a bone
     bvh.offsets[5, 0] += 1.0
-    with pytest.raises(BvhError, match="bone offset of Head"):
-        require_skeleton(dataset_skeleton, bvh, "x.bvh")
+    require_skeleton(dataset_skeleton, bvh, "x.bvh")
+    assert offset_difference(dataset_skeleton, bvh) == ("Head", pytest.approx(1.0))

@@ -1,7 +1,7 @@
 import { describe, expect, it } from 'vitest';
 import { FieldError } from '../../web/src/fields';
 import { parse_bvh } from '../../web/src/skeleton/bvh';
-import { bone_links, skeleton_mismatch } from '../../web/src/skeleton/skeleton';
+import { bone_links, offset_difference, skeleton_mismatch } from '../../web/src/skeleton/skeleton';
 import { read_skeleton_file } from '../../web/src/skeleton/skeleton_file';
 import { datasetSkeleton, readJson, readText } from './fixtures';
 
@@ -21,17 +21,34 @@ describe('skeleton_mismatch', () => {
 		expect(skeleton_mismatch(expected, renamed)).toBe("other skeleton: unknown joints ['Spine1'], missing joints ['Spine']");
 	});
 
-	it('names a joint whose bone length differs', () => {
+	it('takes other bone lengths as the same skeleton and states the largest difference', () => {
 		const longer = parse_bvh(text.replace('OFFSET 15.735700 0.000000 0.000000', 'OFFSET 17.735700 0.000000 0.000000'), 'longer.bvh');
-		expect(skeleton_mismatch(expected, longer)).toBe('other skeleton: bone offset of Spine differs by 2.0000 cm');
+		expect(skeleton_mismatch(expected, longer)).toBeNull();
+		expect(offset_difference(expected, longer)).toEqual({ joint: 'Spine', cm: expect.closeTo(2.0, 9) });
+		expect(offset_difference(expected, parse_bvh(text, 'synthetic.bvh'))).toBeNull();
 	});
 
-	it('names a joint whose channels differ', () => {
+	it('takes other rotation orders and a root without position channels, not a joint with two rotation channels', () => {
 		const lines = text.split('\n');
 		lines[12] = lines[12].replace('Zrotation Xrotation Yrotation', 'Xrotation Yrotation Zrotation');
-		expect(skeleton_mismatch(expected, parse_bvh(lines.join('\n'), 'order.bvh'))).toBe(
-			"other skeleton: joint Spine has channels ['Xposition', 'Yposition', 'Zposition', 'Xrotation', 'Yrotation', 'Zrotation'], " +
-			"expected ['Xposition', 'Yposition', 'Zposition', 'Zrotation', 'Xrotation', 'Yrotation']");
+		lines[8] = lines[8].replace('CHANNELS 6 Xposition Yposition Zposition', 'CHANNELS 3');
+		const frames = lines.slice(lines.indexOf('MOTION') + 3).filter((l) => l !== '').map((l) => {
+			const v = l.split(' ');
+			v.splice(6, 3);
+			return v.join(' ');
+		});
+		const mixed = [...lines.slice(0, lines.indexOf('MOTION') + 3), ...frames].join('\n');
+		expect(skeleton_mismatch(expected, parse_bvh(mixed, 'mixed.bvh'))).toBeNull();
+		const two = text.replace('CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n\t\t\tJOINT Chest',
+			'CHANNELS 5 Xposition Yposition Zposition Zrotation Xrotation\n\t\t\tJOINT Chest');
+		const lines2 = two.split('\n');
+		const rows = lines2.slice(lines2.indexOf('MOTION') + 3).filter((l) => l !== '').map((l) => {
+			const v = l.split(' ');
+			v.splice(17, 1);
+			return v.join(' ');
+		});
+		const twoText = [...lines2.slice(0, lines2.indexOf('MOTION') + 3), ...rows].join('\n');
+		expect(skeleton_mismatch(expected, parse_bvh(twoText, 'two.bvh'))).toBe('joint Spine has 2 rotation channels; a rotation needs 0 or 3');
 	});
 
 	it('tells another hierarchy from the same joints in another order', () => {

@@ -29,8 +29,8 @@ from tqdm import tqdm
 
 from ..errors import MotionLabError
 from .bvh import Bvh, BvhError, parse_bvh
-from .pose import (POSE_REPRESENTATION, QUATERNION_ORDER, PoseSpec, bvh_to_local, encode, fit_reference,
-                   max_reference_angle)
+from .pose import (POSE_REPRESENTATION, QUATERNION_ORDER, PoseSpec, bvh_to_local, encode, fit_reference, fold_root,
+                   max_reference_angle, resample_local)
 from .skeleton import Skeleton, skeleton_mismatch
 
 CACHE_FORMAT = "motion-lab-cache"
@@ -235,8 +235,6 @@ def prepare(data: Path, out: Path, config: SplitConfig = SplitConfig(), quiet: b
         reason = skeleton_mismatch(skeleton, bvh)
         if reason is None and bvh.num_frames < 2:
             reason = "fewer than 2 frames"
-        if reason is None and np.abs(bvh.motion[:, :6]).max() > 1e-6:
-            reason = "joint_Root channels are not zero"
         try:
             content, style, _ = labels_from_name(source.name)
         except ValueError as error:
@@ -261,7 +259,8 @@ def prepare(data: Path, out: Path, config: SplitConfig = SplitConfig(), quiet: b
         raise DatasetError(f"{data}: held-out content(s) {unknown} are not in the dataset ({', '.join(contents)})")
     splits = split_clips([(c, s) for _, _, c, s in kept], config)
 
-    local = [bvh_to_local(bvh) for _, bvh, _, _ in tqdm(kept, desc="rotations", unit="clip", disable=quiet)]
+    fps = round(1.0 / float(np.median([bvh.frame_time for _, bvh, _, _ in kept])))
+    local = [_clip_local(skeleton, bvh, fps) for _, bvh, _, _ in tqdm(kept, desc="rotations", unit="clip", disable=quiet)]
     reference = fit_reference(skeleton, [rot for (rot, _), split in zip(local, splits) if split == "train"])
     spec = PoseSpec(skeleton, reference)
 
@@ -274,7 +273,7 @@ def prepare(data: Path, out: Path, config: SplitConfig = SplitConfig(), quiet: b
         worst_angle = max(worst_angle, max_reference_angle(spec, poses))
         blocks.append(poses.astype(np.float32))
         clips.append(Clip(source.name, content, style, split, start, int(poses.shape[0]), tuple(root0.tolist()),
-                          bvh.frame_time))
+                          bvh.frame_time if abs(bvh.frame_time * fps - 1.0) < 1e-3 else 1.0 / fps))
         start += poses.shape[0]
     all_poses = np.concatenate(blocks, axis=0)
     train_rows = np.concatenate([all_poses[c.start:c.start + c.frames] for c in clips if c.split == "train"])
@@ -284,7 +283,7 @@ def prepare(data: Path, out: Path, config: SplitConfig = SplitConfig(), quiet: b
     meta = {
         "format": CACHE_FORMAT, "version": CACHE_VERSION,
         "representation": POSE_REPRESENTATION, "quaternion_order": QUATERNION_ORDER,
-        "dim": spec.dim, "fps": round(1.0 / float(np.median([c.frame_time for c in clips]))),
+        "dim": spec.dim, "fps": fps,
         "source": str(data.name), "contents": contents, "styles": styles,
         "skeleton": skeleton.to_json(), "reference_rotations": reference.tolist(),
         "mean_pose": train_rows.mean(axis=0).astype(np.float64).tolist(),
@@ -304,6 +303,13 @@ def prepare(data: Path, out: Path, config: SplitConfig = SplitConfig(), quiet: b
     })
     return PrepareReport(clips, contents, styles, skipped, float(np.degrees(worst_angle)), time.time() - start_time,
                          split_hash(out))
+
+
+def _clip_local(skeleton: Skeleton, bvh: Bvh, fps: int) -> tuple[np.ndarray, np.ndarray]:
+    """A kept clip's local transforms as the pose vectors read them: joint_Root's motion folded
+    into Hips, at the dataset's frame rate (a 60 or 120 fps clip is resampled)."""
+    rotations, translations = fold_root(skeleton.parents, *bvh_to_local(bvh))
+    return resample_local(rotations, translations, bvh.frame_time, fps)
 
 
 def split_hash(cache_dir: Path) -> str:

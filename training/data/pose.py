@@ -61,6 +61,52 @@ def bvh_to_local(bvh: Bvh) -> tuple[np.ndarray, np.ndarray]:
     return rotations, translations
 
 
+def fold_root(parents: np.ndarray, rotations: np.ndarray, translations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Local transforms [F, J, 4] / [F, J, 3] with the root's motion composed into its
+    children, the root left at identity and the origin. The pose representation reads the
+    Hips as world transforms (joint_Root is a dummy), so a file that moves joint_Root
+    instead of, or as well as, Hips keeps its world motion this way."""
+    rotations, translations = rotations.copy(), translations.copy()
+    root_rot, root_pos = rotations[:, 0].copy(), translations[:, 0].copy()
+    for child in np.flatnonzero(parents == 0):
+        translations[:, child] = root_pos + quat_rotate(root_rot, translations[:, child])
+        rotations[:, child] = quat_mul(root_rot, rotations[:, child])
+    rotations[:, 0] = [1.0, 0.0, 0.0, 0.0]
+    translations[:, 0] = 0.0
+    return rotations, translations
+
+
+def slerp(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Spherical interpolation of unit quaternions [..., 4] the short way round, t [...];
+    the formula of web/src/model/resample.ts (linear and renormalised when nearly equal)."""
+    dot = (a * b).sum(-1)
+    sign = np.where(dot < 0.0, -1.0, 1.0)
+    dot = np.minimum(dot * sign, 1.0)
+    angle = np.arccos(dot)
+    near = dot > 0.9995
+    s = np.where(near, 1.0, np.sin(angle))
+    wa = np.where(near, 1.0 - t, np.sin((1.0 - t) * angle) / s)
+    wb = np.where(near, t, np.sin(t * angle) / s) * sign
+    q = wa[..., None] * a + wb[..., None] * b
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def resample_local(rotations: np.ndarray, translations: np.ndarray, frame_time: float, fps: float
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Local transforms sampled every `frame_time` seconds → the same motion at `fps`, frame k
+    at time k / fps (web/src/model/resample.ts); the inputs themselves when the rate matches."""
+    frames = rotations.shape[0]
+    if abs(frame_time * fps - 1.0) < 1e-3 or frames < 2:
+        return rotations, translations
+    out = int(np.floor((frames - 1) * frame_time * fps + 1e-3)) + 1  # BVH prints frame times to 7 decimals
+    x = np.arange(out) / fps / frame_time
+    f = np.minimum(frames - 2, np.floor(x).astype(np.int64))
+    t = x - f  # [K]
+    rot = slerp(rotations[f], rotations[f + 1], np.broadcast_to(t[:, None], (out, rotations.shape[1])))
+    pos = translations[f] + t[:, None, None] * (translations[f + 1] - translations[f])
+    return rot, pos
+
+
 def forward_kinematics(parents: np.ndarray, rotations: np.ndarray, translations: np.ndarray
                        ) -> tuple[np.ndarray, np.ndarray]:
     """World rotations [..., J, 4] and positions [..., J, 3] from local ones; parents root-first."""

@@ -1,9 +1,12 @@
 """The dataset's skeleton, and the check that a BVH file uses it.
 
-"Same skeleton" means the same joint names, hierarchy, channels and bone offsets.
-The OFFSET of Hips differs from clip to clip in Bandai-Namco data (its position
-channels override it), so offsets of joints with position channels that vary
-(`joint_Root`, `Hips`) are not compared.
+"Same skeleton" means the same joint names and hierarchy. Bone lengths may differ (another
+performer, another calibration: pose vectors are rotations, so every model applies) and so
+may the channels (another rotation order per joint, a root without position channels):
+bvh_to_local reads any of them. `offset_difference` states how far the bone offsets are
+from the dataset's, so a caller can say so instead of refusing. The OFFSET of Hips differs
+from clip to clip in Bandai-Namco data (its position channels override it), so offsets of
+`joint_Root` and `Hips` are not compared.
 """
 from __future__ import annotations
 
@@ -11,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bvh import Bvh, BvhError
+from .bvh import ROTATION_CHANNELS, Bvh, BvhError
 
 ROOT_NAME = "joint_Root"  # dummy root, zero offset, channels always zero
 HIPS_NAME = "Hips"  # the root of the pose: its world position and rotation carry the trajectory
@@ -59,7 +62,7 @@ class Skeleton:
 
 def skeleton_mismatch(expected: Skeleton, bvh: Bvh) -> str | None:
     """Why `bvh` does not use `expected`'s skeleton ("line N: ..." when the file's lines are
-    known), or None when it does."""
+    known), or None when it does (whatever its bone lengths and channel orders)."""
     found = _mismatch(expected, bvh)
     if found is None:
         return None
@@ -82,14 +85,21 @@ def _mismatch(expected: Skeleton, bvh: Bvh) -> tuple[int | None, str] | None:
         j = int(np.flatnonzero(bvh.parents != expected.parents)[0])
         return j, f"other skeleton: joint {bvh.names[j]} has another parent"
     for j, name in enumerate(expected.names):
-        if bvh.channels[j] != expected.channels[j]:
-            return j, f"other skeleton: joint {name} has channels {bvh.channels[j]}, expected {expected.channels[j]}"
-    compared = [j for j, n in enumerate(expected.names) if n not in (ROOT_NAME, HIPS_NAME)]
-    deviation = np.abs(bvh.offsets[compared] - expected.offsets[compared]).max(axis=1)
-    if deviation.max() > OFFSET_TOLERANCE_CM:
-        j = compared[int(deviation.argmax())]
-        return j, f"other skeleton: bone offset of {expected.names[j]} differs by {deviation.max():.4f} cm"
+        rotations = sum(c in ROTATION_CHANNELS for c in bvh.channels[j])
+        if rotations not in (0, 3):
+            return j, f"joint {name} has {rotations} rotation channels; a rotation needs 0 or 3"
     return None
+
+
+def offset_difference(expected: Skeleton, bvh: Bvh | Skeleton) -> tuple[str, float] | None:
+    """(joint, cm) of the bone offset farthest from `expected`'s, or None when every offset is
+    within OFFSET_TOLERANCE_CM; for skeletons that pass skeleton_mismatch."""
+    compared = [j for j, n in enumerate(expected.names) if n not in (ROOT_NAME, HIPS_NAME)]
+    deviation = np.linalg.norm(bvh.offsets[compared] - expected.offsets[compared], axis=1)
+    if deviation.max() <= OFFSET_TOLERANCE_CM:
+        return None
+    worst = int(deviation.argmax())
+    return expected.names[compared[worst]], float(deviation[worst])
 
 
 def require_skeleton(expected: Skeleton, bvh: Bvh, source: str) -> None:

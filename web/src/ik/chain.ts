@@ -25,7 +25,7 @@
  */
 import { quat_exp, quat_inv, quat_mul, quat_rotate, quat_to_matrix } from '../math/quat';
 import type { PoseSpec } from '../skeleton/pose';
-import { EFFECTOR_NAMES } from '../skeleton/skeleton';
+import { chain_length, EFFECTOR_NAMES } from '../skeleton/skeleton';
 
 // The layout every solver, prior table and clip edit shares, derived from the effector names.
 export const EFFECTOR_COUNT = EFFECTOR_NAMES.length; // 5: Head, Hand_L, Hand_R, Foot_L, Foot_R
@@ -45,6 +45,10 @@ export interface IKChain {
 	reference: Float64Array; // [J * 4]
 	effectors: Int32Array; // [5] joint index of each effector (Head, Hand_L, Hand_R, Foot_L, Foot_R)
 	links: Int32Array[]; // per effector: θ block index k of every joint that moves it, nearest first
+	// [5] per effector: the prior skeleton's Hips → effector length over this body's; the GP
+	// prior's inputs are effector positions of the dataset skeleton, so targets of a longer
+	// or shorter body are scaled by it before prediction (1 for the dataset's own body).
+	priorScale: Float64Array;
 }
 
 /** Scratch of one FK + Jacobian evaluation; allocate once per solver. */
@@ -57,7 +61,8 @@ export interface ChainState {
 	jr: Float64Array; // [9]
 }
 
-export function ik_chain(spec: PoseSpec, effectors: ArrayLike<number>): IKChain {
+/** `priorOffsets`: the bone offsets [J * 3] of the skeleton the prior was fitted on, when the body differs. */
+export function ik_chain(spec: PoseSpec, effectors: ArrayLike<number>, priorOffsets: Float64Array = spec.skeleton.offsets): IKChain {
 	const { skeleton, hips, rotating } = spec;
 	const joints = skeleton.names.length;
 	if (rotating.length !== joints - hips - 1 || rotating.some((j, k) => j !== hips + 1 + k)) {
@@ -75,6 +80,10 @@ export function ik_chain(spec: PoseSpec, effectors: ArrayLike<number>): IKChain 
 		spec, joints, hips, dim: 3 * rotating.length, rows: TARGET_DIM, parents,
 		offsets: Float64Array.from(skeleton.offsets), reference: Float64Array.from(spec.reference),
 		effectors: Int32Array.from(effectors), links,
+		priorScale: Float64Array.from(effectors, (e) => {
+			const own = chain_length(skeleton, hips, e), prior = chain_length({ parents, offsets: priorOffsets }, hips, e);
+			return own > 0 ? prior / own : 1.0;
+		}),
 	};
 }
 
@@ -185,14 +194,24 @@ export function effector_jacobian(chain: IKChain, state: ChainState, mask: numbe
 	}
 }
 
-/** World targets [15] → the Hips frame the GP prior's inputs live in: W_hips⁻¹ (t − p_hips). */
-export function to_hips_frame(rootRot: ArrayLike<number>, rootPos: ArrayLike<number>, targets: ArrayLike<number>, out: Float64Array, q: Float64Array): Float64Array {
+/**
+ * World targets [15] → the Hips frame the GP prior's inputs live in: s_i W_hips⁻¹ (t_i − p_hips),
+ * with s = IKChain.priorScale (the prior's limb lengths over the body's; 1 when omitted).
+ */
+export function to_hips_frame(
+	rootRot: ArrayLike<number>, rootPos: ArrayLike<number>, targets: ArrayLike<number>, out: Float64Array, q: Float64Array,
+	scale?: ArrayLike<number>,
+): Float64Array {
 	quat_inv(q, rootRot);
 	for (let i = 0; i < EFFECTOR_COUNT; i++) {
+		const s = scale === undefined ? 1.0 : scale[i];
 		out[3 * i] = targets[3 * i] - rootPos[0];
 		out[3 * i + 1] = targets[3 * i + 1] - rootPos[1];
 		out[3 * i + 2] = targets[3 * i + 2] - rootPos[2];
 		quat_rotate(out, q, out, 3 * i, 0, 3 * i);
+		out[3 * i] *= s;
+		out[3 * i + 1] *= s;
+		out[3 * i + 2] *= s;
 	}
 	return out;
 }

@@ -35,7 +35,7 @@ export class GPSolver implements IKSolver {
 		if (mask === 0) {
 			for (let k = 0; k < this.chain.dim; k++) out[k] = input.theta[k];
 		} else {
-			to_hips_frame(input.rootRotation, input.rootPosition, input.targets, this.hipsTargets, this.q);
+			to_hips_frame(input.rootRotation, input.rootPosition, input.targets, this.hipsTargets, this.q, this.chain.priorScale);
 			this.prior.predict(this.hipsTargets, mask, this.mean, this.weights);
 			out.set(this.mean);
 		}

@@ -175,7 +175,7 @@ export class MGIKSolver implements IKSolver {
 	/** μ* and Σ*[L, :] for the input's targets and pins (the once-per-solve GP part, eq. 5.9). */
 	predict(input: IKInput, mask: number): PinLayout {
 		const layout = this.layout(mask);
-		to_hips_frame(input.rootRotation, input.rootPosition, input.targets, this.hipsTargets, this.q);
+		to_hips_frame(input.rootRotation, input.rootPosition, input.targets, this.hipsTargets, this.q, this.chain.priorScale);
 		this.prior.predict(this.hipsTargets, mask, this.mean, this.weights);
 		this.prior.covariance_rows(this.weights, layout.rows, this.sigmaRows);
 		return layout;

@@ -21,7 +21,7 @@
  *   const lock = session.footLock(); lock.job.run(); session.commitClip(lock.job, lock);
  *   session.clipBvh();                                    // the whole clip as BVH
  */
-import { decode, local_to_bvh, ROOT_FEATURES } from '../skeleton/pose';
+import { decode, local_to_bvh, type PoseSpec, ROOT_FEATURES } from '../skeleton/pose';
 import type { Bvh } from '../skeleton/bvh';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
 import { CCDSolver } from './ccd';
@@ -107,9 +107,10 @@ export class IKSession {
 	private readonly redoStack: Snapshot[] = [];
 	private readonly listeners = new Set<() => void>();
 
-	constructor(dataset: DatasetSkeleton) {
+	/** `body`: the pose spec of the clip's own bone lengths (Clip.encoded.spec), when they differ from the dataset's. */
+	constructor(dataset: DatasetSkeleton, body: PoseSpec = dataset.spec) {
 		this.dataset = dataset;
-		this.chain = ik_chain(dataset.spec, dataset.effectors);
+		this.chain = ik_chain(body, dataset.effectors, dataset.spec.skeleton.offsets);
 		this.theta = new Float64Array(this.chain.dim);
 		this.priorMean = new Float64Array(this.chain.dim);
 		this.covariance = new Float64Array(this.chain.dim * this.chain.dim);
@@ -244,7 +245,7 @@ export class IKSession {
 	clipBvh(): Bvh {
 		if (!this.motion) return this.toBvh();
 		const [rotations, translations] = decode(this.chain.spec, this.motion.poses, this.motion.root0);
-		return local_to_bvh(this.dataset.spec.skeleton, rotations, translations, this.frameTime);
+		return local_to_bvh(this.chain.spec.skeleton, rotations, translations, this.frameTime);
 	}
 
 	private begin(pose: ArrayLike<number>, rootRotation: ArrayLike<number>, rootPosition: ArrayLike<number>): void {
@@ -360,7 +361,7 @@ export class IKSession {
 		const joints = this.chain.joints;
 		const rotations = new Float64Array(4 * joints), translations = new Float64Array(3 * joints);
 		this.local('pose', rotations, translations);
-		return local_to_bvh(this.dataset.spec.skeleton, rotations, translations, 1 / this.dataset.fps);
+		return local_to_bvh(this.chain.spec.skeleton, rotations, translations, 1 / this.dataset.fps);
 	}
 
 	/** The edited pose vector [67] (root features of the start pose, θ edited). */
@@ -393,7 +394,7 @@ export class IKSession {
 			this.logDensity = null;
 			return;
 		}
-		to_hips_frame(this.rootRotation, this.rootPosition, this.targets, this.hipsTargets, this.q);
+		to_hips_frame(this.rootRotation, this.rootPosition, this.targets, this.hipsTargets, this.q, this.chain.priorScale);
 		const weights = this.weights.subarray(0, prior.clusters);
 		prior.predict(this.hipsTargets, this.mask, this.priorMean, weights);
 		prior.covariance(weights, this.covariance);

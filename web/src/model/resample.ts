@@ -38,7 +38,7 @@ export function resample_local(
 	const frames = rotations.length / (4 * joints);
 	if (Math.abs(frameTime * fps - 1) < 1e-3 || frames < 2) return [rotations, translations];
 	const duration = (frames - 1) * frameTime;
-	const out = Math.floor(duration * fps + 1e-6) + 1;
+	const out = Math.floor(duration * fps + 1e-3) + 1; // BVH prints frame times to 7 decimals
 	const rot = new Float64Array(out * joints * 4), pos = new Float64Array(out * joints * 3);
 	for (let k = 0; k < out; k++) {
 		const x = k / fps / frameTime, f = Math.min(frames - 2, Math.floor(x)), t = x - f;

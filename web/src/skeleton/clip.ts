@@ -12,14 +12,18 @@
  *     bones: Uint8Array [J],                 // 1 where the link from the parent is a bone to draw
  *     pathJoint: 1,                          // the joint whose ground track is the root path
  *     mismatch: null,                        // or why this is not the dataset skeleton
- *     encoded: { poses: Float64Array [F * 67], root0: [x, z, heading] } | null,
+ *     body: 'bone lengths differ from the dataset's by up to 2.0 cm (Spine)' | null,
+ *     encoded: { poses: Float64Array [F * 67], root0: [x, z, heading], spec } | null,
  *   }                                        // pose vectors (pose.ts), dataset skeleton only
+ *
+ * `encoded.spec` is the pose spec of the clip's own body: the dataset's joints and reference
+ * rotations with the clip's bone offsets, so decoding (IK, export) keeps the body it came with.
  */
 import { quat_rotate } from '../math/quat';
 import { type Bvh, num_frames } from './bvh';
-import { bvh_to_local, forward_kinematics } from './fk';
-import { decode, encode } from './pose';
-import { bone_links, type Skeleton, skeleton_mismatch } from './skeleton';
+import { bvh_to_local, fold_root, forward_kinematics } from './fk';
+import { decode, encode, pose_spec, type PoseSpec } from './pose';
+import { bone_links, chain_length, offset_difference, type Skeleton, skeleton_mismatch } from './skeleton';
 import type { DatasetSkeleton } from './skeleton_file';
 
 export interface Clip {
@@ -33,7 +37,8 @@ export interface Clip {
 	bones: Uint8Array;
 	pathJoint: number;
 	mismatch: string | null;
-	encoded: { poses: Float64Array; root0: Float64Array } | null;
+	body: string | null;
+	encoded: { poses: Float64Array; root0: Float64Array; spec: PoseSpec } | null;
 }
 
 /** The top of the drawn skeleton: the first joint that starts a bone. */
@@ -61,9 +66,24 @@ function world(skeleton: Skeleton, rotations: Float64Array, translations: Float6
 	return { positions, siteJoints, sites };
 }
 
-function encoded(dataset: DatasetSkeleton, rotations: Float64Array, translations: Float64Array): Clip['encoded'] {
-	const [poses, root0] = encode(dataset.spec, rotations, translations);
-	return { poses, root0 };
+function encoded(dataset: DatasetSkeleton, bvh: Bvh, rotations: Float64Array, translations: Float64Array): Clip['encoded'] {
+	const folded = [rotations.slice(), translations.slice()] as const; // the display keeps the file's own transforms
+	fold_root(bvh.parents, folded[0], folded[1]);
+	const [poses, root0] = encode(dataset.spec, folded[0], folded[1]);
+	const same = offset_difference(dataset.spec.skeleton, bvh) === null;
+	return { poses, root0, spec: same ? dataset.spec : pose_spec(bvh, dataset.spec.reference) };
+}
+
+/** What the clip's body has that the dataset's has not, in words, or null when nothing. */
+function body_note(dataset: DatasetSkeleton, skeleton: Skeleton): string | null {
+	const expected = dataset.spec.skeleton, difference = offset_difference(expected, skeleton);
+	if (difference === null) return null;
+	const hips = dataset.spec.hips;
+	const ratios = Array.from(dataset.effectors, (e) => chain_length(expected, hips, e) / chain_length(skeleton, hips, e));
+	const [low, high] = [Math.min(...ratios), Math.max(...ratios)].map((r) => `×${r.toFixed(3)}`);
+	return `bone lengths differ from the dataset's by up to ${difference.cm.toFixed(difference.cm < 0.1 ? 4 : 1)} cm ` +
+		`(${difference.joint}); shown, edited and exported with the clip's own; IK's learned prior reads the targets ` +
+		`scaled to the dataset's limb lengths (${low === high ? low : `${low} to ${high}`})`;
 }
 
 /**
@@ -83,15 +103,21 @@ export function clip_from_bvh(bvh: Bvh, name: string, dataset: DatasetSkeleton |
 		bones,
 		pathJoint: path_joint(bvh, bones),
 		mismatch,
-		encoded: dataset !== null && mismatch === null ? encoded(dataset, rotations, translations) : null,
+		body: dataset !== null && mismatch === null ? body_note(dataset, bvh) : null,
+		encoded: dataset !== null && mismatch === null ? encoded(dataset, bvh, rotations, translations) : null,
 	};
 }
 
-/** Pose vectors [F * D] of the dataset skeleton as a clip starting at root0 = (x, z, heading). */
-export function clip_from_poses(dataset: DatasetSkeleton, poses: Float64Array, root0: ArrayLike<number>, name: string): Clip {
-	const { skeleton } = dataset.spec;
+/**
+ * Pose vectors [F * D] as a clip starting at root0 = (x, z, heading), on the dataset skeleton
+ * or on `spec`'s body (a clip's own, see Clip.encoded.spec).
+ */
+export function clip_from_poses(
+	dataset: DatasetSkeleton, poses: Float64Array, root0: ArrayLike<number>, name: string, spec = dataset.spec,
+): Clip {
+	const { skeleton } = spec;
 	const bones = bone_links(skeleton);
-	const [rotations, translations] = decode(dataset.spec, poses, root0);
+	const [rotations, translations] = decode(spec, poses, root0);
 	return {
 		name,
 		skeleton,
@@ -101,6 +127,7 @@ export function clip_from_poses(dataset: DatasetSkeleton, poses: Float64Array, r
 		bones,
 		pathJoint: path_joint(skeleton, bones),
 		mismatch: null,
-		encoded: { poses, root0: Float64Array.from(root0) },
+		body: body_note(dataset, skeleton),
+		encoded: { poses, root0: Float64Array.from(root0), spec },
 	};
 }

@@ -12,6 +12,7 @@ import { type Bvh, channel_offsets, num_channels, num_frames } from './bvh';
 
 const DEG_TO_RAD = Math.PI / 180.0;
 const _axisQuat = new Float64Array(4);
+const IDENTITY = Float64Array.of(1.0, 0.0, 0.0, 0.0);
 
 /**
  * Local rotations [F*J*4] and translations [F*J*3] of any BVH: position channels replace
@@ -68,5 +69,27 @@ export function forward_kinematics(
 			worldPos[3 * c + 2] += worldPos[3 * p + 2];
 			quat_mul(worldRot, worldRot, rotations, 4 * c, 4 * p, 4 * c);
 		}
+	}
+}
+
+/**
+ * The root's motion composed into its children, the root left at identity and the origin
+ * (in place, every frame; training/data/pose.py's fold_root). The pose representation reads
+ * the Hips as world transforms (joint_Root is a dummy), so a file that moves joint_Root
+ * keeps its world motion this way.
+ */
+export function fold_root(parents: Int32Array, rotations: Float64Array, translations: Float64Array): void {
+	const joints = parents.length, frames = rotations.length / (4 * joints);
+	for (let f = 0; f < frames; f++) {
+		const r = 4 * f * joints, t = 3 * f * joints;
+		for (let c = 1; c < joints; c++) {
+			if (parents[c] !== 0) continue;
+			const q = 4 * (f * joints + c), p = 3 * (f * joints + c);
+			quat_rotate(translations, rotations, translations, p, r, p);
+			for (let k = 0; k < 3; k++) translations[p + k] += translations[t + k];
+			quat_mul(rotations, rotations, rotations, q, r, q);
+		}
+		rotations.set(IDENTITY, r);
+		translations.fill(0.0, t, t + 3);
 	}
 }

@@ -1,9 +1,12 @@
 /**
- * A skeleton, and the check that a BVH file uses the dataset's (training/skeleton.py).
+ * A skeleton, and the check that a BVH file uses the dataset's (training/data/skeleton.py).
  *
- * "Same skeleton" means the same joint names, hierarchy, channels and bone offsets. The
- * OFFSET of Hips differs from clip to clip in Bandai-Namco data (its position channels
- * override it), so offsets of `joint_Root` and `Hips` are not compared.
+ * "Same skeleton" means the same joint names and hierarchy. Bone lengths may differ (another
+ * performer: pose vectors are rotations, so every model applies) and so may the channels
+ * (another rotation order per joint, a root without position channels); `offset_difference`
+ * states how far the offsets are from the dataset's, so the app can say so instead of
+ * refusing. The OFFSET of Hips differs from clip to clip in Bandai-Namco data (its position
+ * channels override it), so offsets of `joint_Root` and `Hips` are not compared.
  */
 import type { Bvh } from './bvh';
 
@@ -40,7 +43,7 @@ function name_list(names: string[]): string {
 	return `[${names.slice(0, 5).map((n) => `'${n}'`).join(', ')}]`;
 }
 
-/** Why `bvh` does not use `expected`'s skeleton, or null when it does. */
+/** Why `bvh` does not use `expected`'s skeleton, or null when it does (whatever its bone lengths and channel orders). */
 export function skeleton_mismatch(expected: Skeleton, bvh: Skeleton): string | null {
 	const same = bvh.names.length === expected.names.length && bvh.names.every((n, j) => n === expected.names[j]);
 	if (!same) {
@@ -55,24 +58,38 @@ export function skeleton_mismatch(expected: Skeleton, bvh: Skeleton): string | n
 		if (bvh.parents[j] !== expected.parents[j]) return `other skeleton: joint ${bvh.names[j]} has another parent`;
 	}
 	for (let j = 0; j < expected.names.length; j++) {
-		const got = bvh.channels[j], want = expected.channels[j];
-		if (got.length !== want.length || got.some((c, k) => c !== want[k])) {
-			return `other skeleton: joint ${expected.names[j]} has channels [${got.map((c) => `'${c}'`).join(', ')}], ` +
-				`expected [${want.map((c) => `'${c}'`).join(', ')}]`;
-		}
+		const rotations = bvh.channels[j].filter((c) => c.endsWith('rotation')).length;
+		if (rotations !== 0 && rotations !== 3) return `joint ${expected.names[j]} has ${rotations} rotation channels; a rotation needs 0 or 3`;
 	}
+	return null;
+}
+
+/**
+ * The bone offset farthest from `expected`'s, `{ joint: 'LowerLeg_R', cm: 0.0402 }`, or null
+ * when all are within OFFSET_TOLERANCE_CM; for skeletons that pass skeleton_mismatch.
+ */
+export function offset_difference(expected: Skeleton, skeleton: Skeleton): { joint: string; cm: number } | null {
 	let worst = -1, deviation = 0;
 	expected.names.forEach((name, j) => {
 		if (name === ROOT_NAME || name === HIPS_NAME) return;
-		for (let k = 0; k < 3; k++) {
-			const d = Math.abs(bvh.offsets[3 * j + k] - expected.offsets[3 * j + k]);
-			if (d > deviation) [worst, deviation] = [j, d];
-		}
+		const o = 3 * j;
+		const d = Math.hypot(skeleton.offsets[o] - expected.offsets[o], skeleton.offsets[o + 1] - expected.offsets[o + 1],
+			skeleton.offsets[o + 2] - expected.offsets[o + 2]);
+		if (d > deviation) [worst, deviation] = [j, d];
 	});
-	if (deviation > OFFSET_TOLERANCE_CM) {
-		return `other skeleton: bone offset of ${expected.names[worst]} differs by ${deviation.toFixed(4)} cm`;
+	return deviation > OFFSET_TOLERANCE_CM ? { joint: expected.names[worst], cm: deviation } : null;
+}
+
+/**
+ * Length (file units) of the path of bones from `skeleton`'s joint `end` up to, but not
+ * including, `top`: e.g. Hips → Foot_L is hip offset + thigh + shin.
+ */
+export function chain_length(skeleton: Pick<Skeleton, 'parents' | 'offsets'>, top: number, end: number): number {
+	let length = 0.0;
+	for (let j = end; j !== top && j > 0; j = skeleton.parents[j]) {
+		length += Math.hypot(skeleton.offsets[3 * j], skeleton.offsets[3 * j + 1], skeleton.offsets[3 * j + 2]);
 	}
-	return null;
+	return length;
 }
 
 /**

@@ -47,6 +47,7 @@ export class ClipPanel {
 		if (clip.mismatch === null) {
 			parts.push(el('p', { class: 'detail ok', title: 'Pose vectors: docs/pose-representation.md' },
 				`Dataset skeleton: pose vectors (${state.dataset!.spec.dim}-D) available.`));
+			if (clip.body !== null) parts.push(el('p', { class: 'detail body-note', role: 'status' }, `Other body: ${clip.body}.`));
 		} else {
 			parts.push(el('p', { class: 'notice', role: 'status', title: clip.mismatch },
 				'Not the dataset skeleton, so dataset-skeleton features (pose vectors, IK, models) are disabled for this clip. ',

@@ -20,7 +20,7 @@ import { one_hot } from '../../model/latent';
 import { resample_local } from '../../model/resample';
 import { BvhError, parse_bvh } from '../../skeleton/bvh';
 import { clip_from_poses } from '../../skeleton/clip';
-import { bvh_to_local } from '../../skeleton/fk';
+import { bvh_to_local, fold_root } from '../../skeleton/fk';
 import { encode } from '../../skeleton/pose';
 import { skeleton_mismatch } from '../../skeleton/skeleton';
 import type { AppState } from '../state';
@@ -270,6 +270,7 @@ export class ExplorerController {
 			return null;
 		}
 		const [local, translations] = bvh_to_local(bvh);
+		fold_root(bvh.parents, local, translations); // motion on joint_Root belongs to the Hips
 		const [rotations, positions] = resample_local(local, translations, bvh.names.length, bvh.frameTime, model.fps);
 		const [poses] = encode(dataset.spec, rotations, positions);
 		const D = dataset.spec.dim, frames = poses.length / D;

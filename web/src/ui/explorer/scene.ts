@@ -166,7 +166,7 @@ function assemble_clip(dataset: DatasetSkeleton, made: DecodedClip, root0: Array
 	}
 	return {
 		...template, name, frames: made.poses.length / dataset.spec.dim, positions: made.positions, sites: made.sites,
-		encoded: { poses: made.poses, root0: Float64Array.from(root0) },
+		encoded: { poses: made.poses, root0: Float64Array.from(root0), spec: dataset.spec },
 	};
 }
 

@@ -103,7 +103,7 @@ export class IKController {
 	private start(state: AppState): void {
 		const clip = shown_clip(state), dataset = state.dataset;
 		if (dataset === null || !clip?.encoded) return; // toggleIK checks this; a session needs both
-		const s = new IKSession(dataset);
+		const s = new IKSession(dataset, clip.encoded.spec); // solved with the clip's own bone lengths
 		// a loaded BVH or a decoded motion: the whole clip, posed at the playhead (the reference pose: one frame)
 		s.startClip(clip.encoded.poses, clip.encoded.root0, current_frame(state), clip.frameTime);
 		this.current = s;
@@ -150,7 +150,8 @@ export class IKController {
 	/** The session's clip as a Clip for the store: the source's name, frame time and start. */
 	private editedClip(s: IKSession, source: Clip): Clip {
 		const dataset = this.store.getState().dataset!, motion = s.motion!;
-		const clip = clip_from_poses(dataset, motion.poses, motion.root0, `${source.name.replace(EDIT_SUFFIX, '')}${EDIT_SUFFIX}`);
+		const name = `${source.name.replace(EDIT_SUFFIX, '')}${EDIT_SUFFIX}`;
+		const clip = clip_from_poses(dataset, motion.poses, motion.root0, name, source.encoded!.spec);
 		return { ...clip, frameTime: source.frameTime };
 	}
 
