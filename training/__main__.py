@@ -43,6 +43,9 @@ def cmd_fixtures(args: argparse.Namespace) -> None:
     out = Path(args.out)
     print(f"wrote {write_fk_golden(cache, out / 'fk_golden.json')}")
     print(f"wrote {write_synthetic_bvh(cache.spec.skeleton, out / 'synthetic.bvh')}")
+    from .retarget.fixtures import write_retarget_fixtures
+    for path in write_retarget_fixtures(out / "retarget"):
+        print(f"wrote {path}")
 
 
 def cmd_model_fixtures(args: argparse.Namespace) -> None:
@@ -228,6 +231,14 @@ def cmd_chmm_fixtures(args: argparse.Namespace) -> None:
         print(f"wrote {path}")
 
 
+def cmd_retarget(args: argparse.Namespace) -> None:
+    from .retarget.command import read_target, run_retarget
+    lines = run_retarget(Path(args.source), Path(args.out), read_target(Path(args.skeleton)),
+                         args.mapping and Path(args.mapping), args.up, args.units, args.fps, args.back and Path(args.back),
+                         args.write_mapping and Path(args.write_mapping))
+    print("\n".join(lines))
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m training", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -241,6 +252,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--report", help="write the report (counts, split, skipped files, split hash) as JSON here; "
                    "'' for none (default: docs/results/dataset.json, none for a fold)")
     p.set_defaults(run=cmd_prepare)
+
+    p = commands.add_parser("retarget", help="a humanoid BVH of another skeleton (Mixamo, CMU, Poser, HumanIK, …) onto "
+                            "the dataset skeleton, or with --back a dataset-skeleton BVH onto that skeleton")
+    p.add_argument("source", help="the BVH whose skeleton is retargeted")
+    p.add_argument("--out", required=True, help="BVH to write")
+    p.add_argument("--skeleton", default="public/skeleton.json", help="the dataset skeleton and its mean rotations")
+    p.add_argument("--mapping", help="a mapping JSON (as the app downloads it) instead of the automatic one")
+    p.add_argument("--write-mapping", help="write the mapping used as JSON here")
+    p.add_argument("--up", help="the source's up axis (y, z, x, -y, -z, -x; default: detected)")
+    p.add_argument("--units", help="the source's length unit (cm, m, mm, in; default: detected)")
+    p.add_argument("--fps", type=float, help="resample the result to this rate (default: the source's)")
+    p.add_argument("--back", help="a dataset-skeleton BVH to write on the source's skeleton instead")
+    p.set_defaults(run=cmd_retarget)
 
     p = commands.add_parser("publish-skeleton", help="write public/skeleton.json and the manifest's skeleton entry")
     p.add_argument("--data", required=True, help="prepared cache folder")

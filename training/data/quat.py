@@ -120,3 +120,19 @@ def quat_mean(q: np.ndarray) -> np.ndarray:
     _, vectors = np.linalg.eigh(m)
     mean = vectors[:, -1]
     return mean if mean[0] >= 0 else -mean
+
+
+def quat_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The shortest rotation taking the directions a [..., 3] onto b [..., 3] (any lengths);
+    for opposite directions, a half turn about an axis perpendicular to a."""
+    a = a / np.linalg.norm(a, axis=-1, keepdims=True)
+    b = b / np.linalg.norm(b, axis=-1, keepdims=True)
+    w = 1.0 + (a * b).sum(-1, keepdims=True)
+    axis = np.cross(a, b)
+    opposite = w[..., 0] < 1e-9
+    if np.any(opposite):
+        helper = np.where(np.abs(a[..., :1]) < 0.9, np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
+        axis = np.where(opposite[..., None], np.cross(a, helper), axis)
+        w = np.where(opposite[..., None], 0.0, w)
+    q = np.concatenate([w, axis], axis=-1)
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)

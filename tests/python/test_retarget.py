@@ -1,0 +1,176 @@
+"""Issue 13, part 2: retargeting other humanoid skeletons onto the dataset's and back.
+
+The source clips are the project's own (training/retarget/fixtures.py): driven by the
+synthetic motion (committed under tests/fixtures/retarget/) and, when the prepared cache is
+there, by test-split clips of the real dataset decoded from it (never written to the tree).
+"""
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from training.__main__ import main
+from training.data.bvh import parse_bvh, write_bvh
+from training.data.pose import decode
+from training.data.quat import quat_angle, quat_inv, quat_mul
+from training.retarget.command import read_target
+from training.retarget.fixtures import FIXTURE_NAMES, source_bvh, write_retarget_fixtures
+from training.retarget.measure import foot_drift, limb_angles, round_trip_degrees
+from training.retarget.names import MappingError, auto_mapping, missing_limbs
+from training.retarget.transfer import make_plan, retarget, unretarget
+
+REPO = Path(__file__).resolve().parents[2]
+FIXTURES = REPO / "tests/fixtures/retarget"
+SPEC = read_target(REPO / "public/skeleton.json")
+LIMB_MEDIAN_DEG, LIMB_P95_DEG, DRIFT_CM, ROUND_TRIP_DEG = 5.0, 12.0, 1.0, 0.5
+
+
+def fixture(name):
+    return parse_bvh((FIXTURES / f"{name}.bvh").read_text(), f"{name}.bvh")
+
+
+def test_the_committed_fixtures_are_what_the_generator_writes(tmp_path):
+    written = write_retarget_fixtures(tmp_path / "retarget", REPO / "public/skeleton.json")
+    for path in written:
+        committed = REPO / "tests/fixtures" / path.relative_to(tmp_path)
+        assert path.read_bytes() == committed.read_bytes(), f"{committed} is stale: run python -m training fixtures"
+
+
+@pytest.mark.parametrize("name, expected", [
+    ("mixamo-tpose", {"Hips": "mixamorig:Hips", "Chest": "mixamorig:Spine2", "Shoulder_L": "mixamorig:LeftShoulder",
+                      "UpperArm_L": "mixamorig:LeftArm", "LowerLeg_R": "mixamorig:RightLeg", "Toes_L": "mixamorig:LeftToeBase"}),
+    ("cmu-extra-joints", {"Spine": "Spine", "Chest": "Spine1", "Neck": "Neck", "UpperLeg_L": "LeftUpLeg", "Hand_R": "RightHand"}),
+    ("poser-apose-120fps", {"Hips": "hip", "Spine": "abdomen", "Chest": "chest", "Shoulder_L": "lCollar",
+                            "UpperArm_L": "lShldr", "UpperLeg_R": "rThigh", "LowerLeg_R": "rShin", "Toes_R": "rToe"}),
+    ("humanik-zup-metres", {"Chest": "Spine2", "LowerArm_L": "LeftForeArm", "Foot_R": "RightFoot"}),
+    ("dataset-5pc", {"Chest": "Chest", "UpperArm_L": "UpperArm_L", "Toes_R": "Toes_R"}),
+])
+def test_joint_names_of_each_convention_map_automatically(name, expected):
+    bvh = fixture(name)
+    mapping = auto_mapping(list(bvh.names), bvh.parents.tolist())
+    assert len(mapping) == 21 and missing_limbs(mapping) == []
+    for joint, source in expected.items():
+        assert mapping[joint] == source
+
+
+def test_extra_joints_are_folded_and_missing_ones_held_at_the_mean():
+    cmu = make_plan(fixture("cmu-extra-joints"), SPEC, "cmu.bvh")
+    assert {"LHipJoint", "LowerBack", "Neck1", "LThumb", "LeftFingerBase"} <= set(cmu.source.names) - set(cmu.mapping.values())
+    bvh = fixture("mixamo-tpose")
+    mapping = {k: v for k, v in auto_mapping(list(bvh.names), bvh.parents.tolist()).items() if k not in ("Toes_L", "Neck")}
+    plan = make_plan(bvh, SPEC, "mixamo.bvh", mapping)
+    rotations, _ = retarget(plan, SPEC, bvh, contacts=False)
+    for joint in ("Toes_L", "Neck"):
+        j = SPEC.skeleton.index(joint)
+        assert np.degrees(quat_angle(quat_mul(quat_inv(SPEC.reference[j]), rotations[:, j]))).max() < 1e-6
+
+
+def test_unmappable_skeletons_name_the_limbs_not_found(tmp_path, capsys):
+    quadruped = "\n".join([
+        "HIERARCHY", "ROOT Body", "{", "OFFSET 0 60 0", "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation",
+        *[f"JOINT {leg}\n{{\nOFFSET 20 -10 30\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{{\nOFFSET 0 -50 0\n}}\n}}"
+          for leg in ("FrontLegL", "FrontLegR", "BackLegL", "BackLegR")],
+        "JOINT Head", "{", "OFFSET 0 10 50", "CHANNELS 3 Zrotation Xrotation Yrotation", "End Site", "{", "OFFSET 0 0 20", "}", "}",
+        "}", "MOTION", "Frames: 2", "Frame Time: 0.0333333", *[" ".join(["0"] * 21)] * 2]) + "\n"
+    path = tmp_path / "dog.bvh"
+    path.write_text(quadruped)
+    with pytest.raises(MappingError, match=r"dog.bvh: not a humanoid .*could not find the hips \(Hips\); spine \(Spine or "
+                                           r"Chest\); left arm \(UpperArm_L, LowerArm_L, Hand_L\)"):
+        make_plan(parse_bvh(quadruped, "dog.bvh"), SPEC, "dog.bvh")
+    with pytest.raises(SystemExit) as exit_info:
+        main(["retarget", str(path), "--out", str(tmp_path / "out.bvh")])
+    assert exit_info.value.code == 2 and "left leg (UpperLeg_L, LowerLeg_L, Foot_L)" in capsys.readouterr().err
+
+
+def test_up_axis_and_units_are_detected_and_can_be_overridden():
+    humanik = fixture("humanik-zup-metres")
+    plan = make_plan(humanik, SPEC, "humanik.bvh")
+    assert (plan.frame.up, plan.frame.units) == ("z", "m")
+    assert plan.scale == pytest.approx(make_plan(fixture("mixamo-tpose"), SPEC, "m.bvh").scale)
+    forced = make_plan(humanik, SPEC, "humanik.bvh", up="y", units="cm")
+    assert (forced.frame.up, forced.frame.units) == ("y", "cm") and forced.scale > 50
+    assert make_plan(fixture("poser-apose-120fps"), SPEC, "p.bvh").frame.units == "cm"
+
+
+def measure(name, bvh, contacts=True):
+    plan = make_plan(bvh, SPEC, name)
+    rotations, translations = retarget(plan, SPEC, bvh, contacts=contacts)
+    angles = limb_angles(plan, SPEC, bvh, rotations, translations)
+    drift, count = foot_drift(plan, SPEC, bvh, rotations, translations)
+    return plan, rotations, translations, angles, drift, count
+
+
+@pytest.mark.parametrize("name", FIXTURE_NAMES)
+def test_synthetic_motion_keeps_limb_directions_and_returns_on_a_round_trip(name):
+    bvh = fixture(name)
+    plan, rotations, translations, angles, _, _ = measure(name, bvh, contacts=False)
+    assert np.median(angles) <= LIMB_MEDIAN_DEG and np.percentile(angles, 95) <= LIMB_P95_DEG
+    back = parse_bvh(write_bvh(unretarget(plan, SPEC, rotations, translations, bvh.frame_time)), "back.bvh")
+    assert back.names == bvh.names and back.channels == bvh.channels and back.num_frames == bvh.num_frames
+    assert back.frame_time == pytest.approx(bvh.frame_time)
+    assert round_trip_degrees(plan, bvh, back).max() <= ROUND_TRIP_DEG
+
+
+@pytest.mark.parametrize("name", [n for n in FIXTURE_NAMES if n != "dataset-5pc"])
+def test_dataset_motion_sent_to_a_source_skeleton_comes_back(name):
+    """The other direction: the dataset's motion → the user's skeleton → the dataset's."""
+    plan = make_plan(fixture(name), SPEC, name)
+    from training.export.fixtures import synthetic_motion
+    rotations, translations = synthetic_motion(SPEC.skeleton, frames=24)
+    there = parse_bvh(write_bvh(unretarget(plan, SPEC, rotations, translations, 1 / 30)), "there.bvh")
+    again, _ = retarget(plan, SPEC, there, contacts=False)
+    if plan.frame_time != pytest.approx(1 / 30):
+        again = again[:: round(1 / 30 / plan.frame_time)]
+    joints = [SPEC.skeleton.index(j) for j in plan.mapping]
+    assert np.degrees(quat_angle(quat_mul(quat_inv(rotations[:, joints]), again[:, joints]))).max() <= ROUND_TRIP_DEG
+
+
+def test_cli_retargets_and_writes_back(tmp_path, capsys):
+    source = FIXTURES / "mixamo-tpose.bvh"
+    out, mapping, back = tmp_path / "on-dataset.bvh", tmp_path / "mapping.json", tmp_path / "back.bvh"
+    main(["retarget", str(source), "--out", str(out), "--write-mapping", str(mapping), "--fps", "60"])
+    text = capsys.readouterr().out
+    assert "21 joints mapped" in text and "mixamorig:Spine1" in text and "limb directions" in text
+    on_dataset = parse_bvh(out.read_text(), "on-dataset.bvh")
+    assert on_dataset.names == SPEC.skeleton.names and on_dataset.frame_time == pytest.approx(1 / 60, abs=1e-6)
+    assert json.loads(mapping.read_text())["mapping"]["Chest"] == "mixamorig:Spine2"
+    main(["retarget", str(source), "--out", str(back), "--back", str(out), "--mapping", str(mapping)])
+    returned, original = parse_bvh(back.read_text(), "back.bvh"), parse_bvh(source.read_text(), "mixamo.bvh")
+    assert returned.names == original.names and returned.num_frames == original.num_frames
+    plan = make_plan(original, SPEC, "mixamo.bvh")
+    assert round_trip_degrees(plan, original, returned).max() < 1.0  # through a 60 fps file and back
+
+
+@pytest.fixture(scope="module")
+def test_clips(real_cache):
+    """A walk, a turning walk and a run of the real test split, as dataset-skeleton motion."""
+    from training.data.dataset import load_cache
+    cache = load_cache(real_cache)
+    test = cache.split("test")
+    picked = [next(c for c in test if c.content == content) for content in ("walk", "walk-turn-left", "run")]
+    clips = []
+    for clip in picked:
+        poses = np.asarray(cache.clip_poses(clip), dtype=np.float64)[:150]
+        clips.append((clip.name, *decode(cache.spec, poses, np.array(clip.root0))))
+    return clips
+
+
+@pytest.mark.parametrize("name", FIXTURE_NAMES)
+def test_test_split_clips_keep_limbs_and_planted_feet(name, test_clips):
+    results = []
+    for clip, rotations, translations in test_clips:
+        bvh = parse_bvh(write_bvh(source_bvh(name, SPEC, rotations, translations, 1 / 30)), f"{name}.bvh")
+        plan, rot, trans, angles, drift, contacts = measure(name, bvh)
+        _, _, _, _, unpinned, _ = measure(name, bvh, contacts=False)
+        back = parse_bvh(write_bvh(unretarget(plan, SPEC, *retarget(plan, SPEC, bvh, contacts=False), bvh.frame_time)), "b")
+        results.append((clip, np.median(angles), np.percentile(angles, 95), contacts,
+                        drift.max() if contacts else 0.0, unpinned.max() if contacts else 0.0,
+                        round_trip_degrees(plan, bvh, back).max()))
+    for clip, median, p95, contacts, drift, unpinned, trip in results:
+        print(f"{name} {clip}: limbs {median:.2f}° median {p95:.2f}° p95, {contacts} contacts, drift {drift:.3f} cm "
+              f"(unpinned {unpinned:.2f} cm), round trip {trip:.4f}°")
+        assert median <= LIMB_MEDIAN_DEG and p95 <= LIMB_P95_DEG and drift <= DRIFT_CM and trip <= ROUND_TRIP_DEG
+    if name != "poser-apose-120fps":  # its root has no position channels: the feet never stand still
+        assert all(r[3] > 0 for r in results), "no contacts found in the walks"
+        assert max(r[5] for r in results) > DRIFT_CM, "the feet would stay put without the pin: the test shows nothing"

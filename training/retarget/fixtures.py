@@ -1,0 +1,272 @@
+"""Source skeletons the project writes itself, and their motion (never dataset files).
+
+Five skeletons a user might bring: Mixamo-named in a T-pose; CMU-named with extra joints
+(hip joints, a lower back, a second neck link, fingers) facing +x; Poser-named in an
+A-pose with a rotation-only root at 120 fps and mixed rotation orders; HumanIK-named with
+twist bones, z up, in metres; the dataset's own skeleton with every bone 5 % longer or
+shorter. Their motion is built from motion of the dataset skeleton by this module's own
+rule, not by the retargeter: every source bone points along the dataset bone it stands
+for (world-space directions copied down the hierarchy by FK, each joint turned by the
+shortest rotation from where its parent carries it), the pelvis and ribcage also turn to
+match the left → right line, joints without a bone of their own follow their parent, and
+the Hips travel the dataset's path scaled by the ratio of leg lengths.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..data.bvh import Bvh, write_bvh
+from ..data.pose import PoseSpec, forward_kinematics, local_to_bvh, resample_local
+from ..data.quat import quat_between, quat_from_yaw, quat_inv, quat_mul, quat_rotate
+from ..data.skeleton import Skeleton
+from .names import auto_mapping, mapped_ancestor
+from .source import Frame, Motion, from_dataset_frame, leg_length
+from .transfer import ACROSS, PRIMARY, _turn_about
+
+ZXY = ["Zrotation", "Xrotation", "Yrotation"]
+POSITION = ["Xposition", "Yposition", "Zposition"]
+
+
+def _mirror(joints: list[tuple], left: str, right: str) -> list[tuple]:
+    """Right-side copies of left-side joints: names swapped, x mirrored."""
+    out = []
+    for name, parent, offset, *rest in joints:
+        out.append((name.replace(left, right, 1), parent.replace(left, right, 1), (-offset[0], offset[1], offset[2]), *rest))
+    return out
+
+
+def _arm(prefix: str, names: tuple[str, ...], chest: str, down_deg: float, extra: list[tuple] = ()) -> list[tuple]:
+    """A left arm hanging `down_deg` below horizontal (0: T-pose, 45: A-pose)."""
+    d = np.radians(down_deg)
+    along = np.array([np.cos(d), -np.sin(d), 0.0])
+    collar, upper, lower, hand = (prefix + n for n in names)
+    return [(collar, chest, (5.0, 10.0, 0.0)), (upper, collar, tuple(12.0 * along)),
+            (lower, upper, tuple(27.0 * along)), (hand, lower, tuple(24.0 * along)), *extra]
+
+
+def _leg(prefix: str, names: tuple[str, ...], hips: str, top: tuple) -> list[tuple]:
+    thigh, shin, foot, toe = (prefix + n for n in names)
+    return [(thigh, hips, top), (shin, thigh, (0.0, -42.0, 0.0)), (foot, shin, (0.0, -41.0, 0.0)),
+            (toe, foot, (0.0, -7.0, 12.0))]
+
+
+def mixamo() -> list[tuple]:
+    p = "mixamorig:"
+    spine = [(p + "Hips", "", (0.0, 98.0, 0.0)), (p + "Spine", p + "Hips", (0.0, 10.0, 0.0)),
+             (p + "Spine1", p + "Spine", (0.0, 12.0, 0.0)), (p + "Spine2", p + "Spine1", (0.0, 13.0, 0.0)),
+             (p + "Neck", p + "Spine2", (0.0, 15.0, 0.0)), (p + "Head", p + "Neck", (0.0, 10.0, 0.0)),
+             (p + "HeadTop_End", p + "Head", (0.0, 18.0, 0.0))]
+    arm = _arm(p + "Left", ("Shoulder", "Arm", "ForeArm", "Hand"), p + "Spine2", 0.0,
+               [(p + "LeftHandIndex1", p + "LeftHand", (9.0, 0.0, 1.0))])
+    leg = _leg(p + "Left", ("UpLeg", "Leg", "Foot", "ToeBase"), p + "Hips", (9.0, -6.0, 0.0))
+    return spine + arm + _mirror(arm, "Left", "Right") + leg + _mirror(leg, "Left", "Right")
+
+
+def cmu() -> list[tuple]:
+    spine = [("Hips", "", (0.0, 96.0, 0.0)), ("LowerBack", "Hips", (0.0, 5.0, 0.0)), ("Spine", "LowerBack", (0.0, 9.0, 0.0)),
+             ("Spine1", "Spine", (0.0, 12.0, 0.0)), ("Neck", "Spine1", (0.0, 14.0, 0.0)), ("Neck1", "Neck", (0.0, 4.0, 0.0)),
+             ("Head", "Neck1", (0.0, 7.0, 0.0))]
+    arm = _arm("Left", ("Shoulder", "Arm", "ForeArm", "Hand"), "Spine1", 0.0,
+               [("LeftFingerBase", "LeftHand", (5.0, 0.0, 0.0)), ("LeftHandIndex1", "LeftFingerBase", (3.0, 0.0, 0.0)),
+                ("LThumb", "LeftHand", (2.0, 0.0, 3.0))])
+    leg = [("LHipJoint", "Hips", (5.0, -3.0, 0.0))] + _leg("Left", ("UpLeg", "Leg", "Foot", "ToeBase"), "LHipJoint",
+                                                           (4.0, -4.0, 0.0))
+    right_arm = [(n.replace("Left", "Right").replace("LThumb", "RThumb"), pa.replace("Left", "Right"), (-o[0], o[1], o[2]))
+                 for n, pa, o in arm]
+    right_leg = [(n.replace("Left", "Right").replace("LHip", "RHip"), pa.replace("Left", "Right").replace("LHip", "RHip"),
+                  (-o[0], o[1], o[2])) for n, pa, o in leg]
+    return spine + arm + right_arm + leg + right_leg
+
+
+def poser() -> list[tuple]:
+    spine = [("hip", "", (0.0, 95.0, 0.0)), ("abdomen", "hip", (0.0, 8.0, -1.0)), ("chest", "abdomen", (0.0, 17.0, 1.0)),
+             ("neck", "chest", (0.0, 20.0, -1.0)), ("head", "neck", (0.0, 8.0, 1.0))]
+    arm = _arm("l", ("Collar", "Shldr", "ForeArm", "Hand"), "chest", 45.0)
+    leg = _leg("l", ("Thigh", "Shin", "Foot", "Toe"), "hip", (8.0, -5.0, 0.0))
+    return spine + arm + _mirror(arm, "l", "r") + leg + _mirror(leg, "l", "r")
+
+
+def humanik() -> list[tuple]:
+    spine = [("Hips", "", (0.0, 97.0, 0.0)), ("Spine", "Hips", (0.0, 9.0, 0.0)), ("Spine1", "Spine", (0.0, 10.0, 0.0)),
+             ("Spine2", "Spine1", (0.0, 11.0, 0.0)), ("Spine3", "Spine2", (0.0, 10.0, 0.0)), ("Neck", "Spine3", (0.0, 10.0, 0.0)),
+             ("Head", "Neck", (0.0, 9.0, 0.0))]
+    arm = [("LeftShoulder", "Spine3", (5.0, 8.0, 0.0)), ("LeftArm", "LeftShoulder", (13.0, 0.0, 0.0)),
+           ("LeftArmRoll", "LeftArm", (14.0, 0.0, 0.0)), ("LeftForeArm", "LeftArmRoll", (14.0, 0.0, 0.0)),
+           ("LeftForeArmRoll", "LeftForeArm", (12.0, 0.0, 0.0)), ("LeftHand", "LeftForeArmRoll", (12.0, 0.0, 0.0))]
+    leg = _leg("Left", ("UpLeg", "Leg", "Foot", "ToeBase"), "Hips", (9.0, -7.0, 0.0))
+    return spine + arm + _mirror(arm, "Left", "Right") + leg + _mirror(leg, "Left", "Right")
+
+
+def build_skeleton(joints: list[tuple], root_channels: list[str], orders: dict[str, list[str]] | None = None,
+                   yaw: float = 0.0) -> Skeleton:
+    """A Skeleton (y up, cm) from (name, parent, offset) rows in parent-first order; leaves get
+    a short end site; `yaw` turns the whole rest pose about +y."""
+    names = [j[0] for j in joints]
+    parents = np.array([names.index(j[1]) if j[1] else -1 for j in joints], dtype=np.int64)
+    offsets = quat_rotate(quat_from_yaw(np.array(yaw)), np.array([j[2] for j in joints], dtype=np.float64))
+    channels = [list(root_channels) if p < 0 else list((orders or {}).get(n, ZXY)) for n, p in zip(names, parents)]
+    leaves = [j for j in range(len(names)) if j not in set(parents.tolist())]
+    end_sites = {j: 0.3 * offsets[j] / max(np.linalg.norm(offsets[j]), 1e-9) * 10.0 for j in leaves}
+    return Skeleton(names, parents, offsets, channels, end_sites)
+
+
+def _chain_child(skeleton: Skeleton, s: int, descendant: int) -> int:
+    """The child of s on the way down to `descendant`."""
+    j = descendant
+    while skeleton.parents[j] != s:
+        j = int(skeleton.parents[j])
+    return j
+
+
+def drive(skeleton: Skeleton, spec: PoseSpec, rotations: np.ndarray, translations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Local transforms of `skeleton` (y up, cm) whose bones point as the dataset motion's
+    (local rotations/translations of the dataset skeleton) do."""
+    target = spec.skeleton
+    mapping = auto_mapping(skeleton.names, skeleton.parents.tolist())
+    source_of = {s: d for d, s in mapping.items()}
+    _, world = forward_kinematics(target.parents, rotations, translations)  # [F, Jt, 3]
+    frames = world.shape[0]
+    rest = forward_kinematics(skeleton.parents, np.tile([1.0, 0.0, 0.0, 0.0], (len(skeleton.names), 1)), skeleton.offsets)[1]
+    index = {n: i for i, n in enumerate(skeleton.names)}
+    at = lambda joint: world[:, target.index(joint)]  # noqa: E731
+    src_world = np.zeros((frames, len(skeleton.names), 4))
+    local = np.zeros_like(src_world)
+    for s, name in enumerate(skeleton.names):
+        parent_rot = src_world[:, skeleton.parents[s]] if skeleton.parents[s] >= 0 else np.array([1.0, 0.0, 0.0, 0.0])
+        rule = _rule(name, source_of, mapping, skeleton, index)
+        if rule is None:
+            w = np.broadcast_to(parent_rot, (frames, 4))
+        else:
+            a, b, child = rule
+            carried = quat_rotate(parent_rot, rest[child] - rest[s])
+            w = quat_mul(quat_between(carried, at(b) - at(a)), parent_rot)
+            pair = ACROSS.get(source_of.get(name, ""))
+            if pair is not None and all(n in mapping for n in pair):
+                left, right = (index[mapping[n]] for n in pair)
+                across = quat_rotate(w, rest[left] - rest[right])
+                w = quat_mul(np.stack([_turn_about(d, c, t) for d, c, t in
+                                       zip(at(b) - at(a), across, at(pair[0]) - at(pair[1]))]), w)
+        src_world[:, s] = w
+        local[:, s] = quat_mul(quat_inv(parent_rot), w)
+    ratio = leg_length(_rest_motion(skeleton), mapping) / leg_length(_rest_motion(target), {n: n for n in target.names})
+    trans = np.broadcast_to(skeleton.offsets, (frames, len(skeleton.names), 3)).copy()
+    hips = at("Hips").copy()
+    hips[:, [0, 2]] = hips[0, [0, 2]] + ratio * (hips[:, [0, 2]] - hips[0, [0, 2]])
+    hips[:, 1] *= ratio
+    trans[:, 0] = hips  # the source root is its Hips in every fixture skeleton
+    return local, trans
+
+
+def _rule(name: str, source_of: dict, mapping: dict, skeleton: Skeleton, index: dict) -> tuple[str, str, int] | None:
+    """(dataset joint a, dataset joint b, source child) whose direction a → b the source bone from
+    `name` to that child copies, or None for a joint that follows its parent."""
+    s = index[name]
+    joint = source_of.get(name)
+    if joint is not None:
+        b = next((p for p in PRIMARY.get(joint, ()) if p in mapping), None)
+        return None if b is None else (joint, b, _chain_child(skeleton, s, index[mapping[b]]))
+    below = [d for d, src in mapping.items() if _is_below(skeleton, index[src], s)]
+    if not below:
+        return None  # fingers, end joints
+    nearest = min(below, key=lambda d: _depth(skeleton, index[mapping[d]]))
+    a = mapped_ancestor(nearest, mapping)
+    return (a, nearest, _chain_child(skeleton, s, index[mapping[nearest]])) if a is not None else None
+
+
+def _is_below(skeleton: Skeleton, j: int, ancestor: int) -> bool:
+    j = int(skeleton.parents[j])
+    while j >= 0 and j != ancestor:
+        j = int(skeleton.parents[j])
+    return j == ancestor
+
+
+def _depth(skeleton: Skeleton, j: int) -> int:
+    depth = 0
+    while skeleton.parents[j] >= 0:
+        j, depth = int(skeleton.parents[j]), depth + 1
+    return depth
+
+
+def _rest_motion(skeleton: Skeleton) -> Motion:
+    joints = len(skeleton.names)
+    return Motion(skeleton.names, skeleton.parents, skeleton.offsets, np.zeros((0, joints, 4)), np.zeros((0, joints, 3)), 1.0)
+
+
+def scaled_dataset(target: Skeleton, seed: int = 13) -> Skeleton:
+    """The dataset skeleton with each bone 5 % longer or shorter."""
+    rng = np.random.default_rng(seed)
+    scale = np.where(rng.random(len(target.names)) < 0.5, 0.95, 1.05)
+    scale[:2] = 1.0
+    return Skeleton(list(target.names), target.parents.copy(), target.offsets * scale[:, None],
+                    [list(c) for c in target.channels], {k: v.copy() for k, v in target.end_sites.items()})
+
+
+POSER_ORDERS = {"hip": ZXY, "lThigh": ["Xrotation", "Yrotation", "Zrotation"], "rThigh": ["Xrotation", "Yrotation", "Zrotation"],
+                "lShin": ["Zrotation", "Yrotation", "Xrotation"], "rShin": ["Zrotation", "Yrotation", "Xrotation"],
+                "lShldr": ["Yrotation", "Zrotation", "Xrotation"], "rShldr": ["Yrotation", "Zrotation", "Xrotation"]}
+# name: (joints, root channels, rotation orders, yaw of the rest pose, file frame, frame rate)
+SOURCES = {
+    "mixamo-tpose": (mixamo, POSITION + ZXY, None, 0.0, Frame("y", "cm"), 30),
+    "cmu-extra-joints": (cmu, POSITION + ["Zrotation", "Yrotation", "Xrotation"], None, np.pi / 2, Frame("y", "cm"), 30),
+    "poser-apose-120fps": (poser, ZXY, POSER_ORDERS, 0.0, Frame("y", "cm"), 120),
+    "humanik-zup-metres": (humanik, POSITION + ZXY, None, 0.0, Frame("z", "m"), 30),
+}
+
+
+def source_bvh(name: str, spec: PoseSpec, rotations: np.ndarray, translations: np.ndarray, frame_time: float) -> Bvh:
+    """Fixture `name` (a key of SOURCES, or "dataset-5pc") driven by dataset-skeleton motion."""
+    if name == "dataset-5pc":
+        body = scaled_dataset(spec.skeleton)
+        trans = translations.copy()
+        trans[:, 2:] = body.offsets[2:]
+        return local_to_bvh(body, rotations, trans, frame_time)
+    joints, root_channels, orders, yaw, frame, fps = SOURCES[name]
+    skeleton = build_skeleton(joints(), root_channels, orders, yaw)
+    local, trans = drive(skeleton, spec, rotations, translations)
+    local, trans = resample_local(local, trans, frame_time, fps)
+    motion = from_dataset_frame(Motion(skeleton.names, skeleton.parents, skeleton.offsets, local, trans, 1.0 / fps), frame)
+    sites = {k: quat_rotate(quat_inv(frame.rotation), v) / frame.scale for k, v in skeleton.end_sites.items()}
+    in_file = Skeleton(skeleton.names, skeleton.parents, motion.offsets, skeleton.channels, sites)
+    return local_to_bvh(in_file, motion.rotations, motion.translations, 1.0 / fps)
+
+
+FIXTURE_NAMES = tuple(SOURCES) + ("dataset-5pc",)
+
+
+FIXTURE_FRAMES = 24
+
+
+def write_retarget_fixtures(out: Path, skeleton_file: Path = Path("public/skeleton.json"), every: int = 4) -> list[Path]:
+    """<out>/<name>.bvh for each fixture skeleton, driven by the project's synthetic motion on
+    the dataset skeleton (`skeleton_file`, so no dataset is needed), and, beside <out>,
+    retarget_golden.json: what the Python retargeter makes of each (every `every`-th frame),
+    which the TypeScript tests assert."""
+    from ..data.bvh import parse_bvh
+    from ..export.fixtures import synthetic_motion
+    from .command import read_target
+    from .transfer import make_plan, retarget, unretarget
+    spec = read_target(skeleton_file)
+    rotations, translations = synthetic_motion(spec.skeleton, frames=FIXTURE_FRAMES)
+    out.mkdir(parents=True, exist_ok=True)
+    written, golden = [], {}
+    for name in FIXTURE_NAMES:
+        path = out / f"{name}.bvh"
+        path.write_text(write_bvh(source_bvh(name, spec, rotations, translations, 1.0 / 30.0)))
+        bvh = parse_bvh(path.read_text(), path.name)
+        plan = make_plan(bvh, spec, path.name)
+        rot, trans = retarget(plan, spec, bvh)
+        back = unretarget(plan, spec, rot, trans, bvh.frame_time)
+        golden[name] = {
+            "mapping": plan.mapping, "up": plan.frame.up, "units": plan.frame.units, "scale": plan.scale,
+            "frames": list(range(0, rot.shape[0], every)),
+            "rotations": np.round(rot[::every, 1:], 10).tolist(),  # joint_Root is identity
+            "hips": np.round(trans[::every, 1], 8).tolist(),
+            "back_motion": np.round(back.motion[::every], 6).tolist(),
+        }
+        written.append(path)
+    golden_path = out.parent / "retarget_golden.json"
+    golden_path.write_text(json.dumps(golden, separators=(",", ":")))
+    return written + [golden_path]
