@@ -89,6 +89,53 @@ def test_a_checkpoint_of_another_split_is_refused_naming_both(real_cache, tmp_pa
     assert "0" * 64 in str(error.value) and load_cache(real_cache).split_hash in str(error.value)
 
 
+@pytest.mark.parametrize("field, value", [("representation", "euler-xyz"), ("dim", 99)])
+def test_a_checkpoint_of_other_data_is_refused_naming_both(real_cache, tmp_path, field, value):
+    checkpoints = tmp_path / "checkpoints"
+    shutil.copytree(REPO / "checkpoints", checkpoints)
+    path = checkpoints / "asae-delta" / "weights.pt"
+    saved = load_checkpoint(path)
+    saved["config"] = saved["config"].to_dict()
+    saved["data"] = saved["data"] | {field: value}
+    save_checkpoint(path, {k: v for k, v in saved.items() if k not in ("format", "version")})
+    with pytest.raises(Exception) as error:
+        run_suite(load_cache(real_cache), checkpoints, tmp_path / "runs", tmp_path / "work", Sizes.quick(), "test")
+    ours = load_cache(real_cache).meta[field]
+    assert f"{field} {value}" in str(error.value) and f"{field} {ours}" in str(error.value) and "asae-delta" in str(error.value)
+
+
 def load_cache(path):
     from training.data.dataset import load_cache as load
     return load(path)
+
+
+def test_a_fold_row_measures_the_held_out_family_against_its_floor(real_cache, tmp_path):
+    """The generalisation pipeline on a stand-in fold: the real cache re-split with the run
+    family in test (normalisation not refit: this checks the pipeline, not the numbers) and
+    the shipped ASAE-Δ weights relabelled as that fold's finished run."""
+    fold = tmp_path / "caches" / "fold-c-run"
+    fold.mkdir(parents=True)
+    (fold / "poses.npy").symlink_to((real_cache / "poses.npy").resolve())
+    shutil.copy(real_cache / "meta.json", fold / "meta.json")
+    clips = json.loads((real_cache / "clips.json").read_text())
+    for clip in clips:
+        clip["split"] = "test" if clip["content"] == "run" else clip["split"]
+    (fold / "clips.json").write_text(json.dumps(clips))
+    split = json.loads((real_cache / "split.json").read_text()) | {"held_out_contents": ["run"]}
+    (fold / "split.json").write_text(json.dumps(split))
+    saved = load_checkpoint(REPO / "checkpoints" / "asae-delta" / "weights.pt")
+    saved["config"] = saved["config"].to_dict()
+    saved["split_hash"] = load_cache(fold).split_hash
+    run = tmp_path / "runs" / "folds" / "fold-c-run" / "asae-delta"
+    state = {k: v for k, v in saved.items() if k not in ("format", "version")}
+    save_checkpoint(run / "best.pt", state)
+    save_checkpoint(run / "last.pt", state | {"epoch": saved["config"]["epochs"]})
+    report = run_suite(load_cache(real_cache), REPO / "checkpoints", tmp_path / "runs", tmp_path / "work", Sizes.quick(),
+                       "test", caches=tmp_path / "caches")
+    row = report["generalisation"]["folds"]["fold-c-run/asae-delta"]
+    assert row["held_out_contents"] == ["run"] and "fold-c-run/asae-delta" in report["fold_models"]
+    for group in ("held_out", "held_out_main_test", "seen_contents_test", "shipped_on_held_out_main_test"):
+        assert row[group]["windows"] > 0 and row[group]["mean_pose"]["value"] > 0
+    # the same weights on the same clips and poses: the stand-in fold's error is the shipped model's
+    assert row["held_out_main_test"]["rad_per_joint"]["value"] == pytest.approx(
+        row["shipped_on_held_out_main_test"]["rad_per_joint"]["value"], rel=1e-6)

@@ -32,6 +32,7 @@ from ..errors import MotionLabError
 from ..export.publish import sha256_of
 from ..models.checkpoint import check_data, load_checkpoint, load_trained
 from ..models.config import TrainConfig
+from ..models.loop import run_finished
 from ..models.model import Autoencoder, run_stack
 from ..models.shipped import EXPORTED_MODEL_IDS, FOLD_MODEL_IDS, STYLE_CLASSIFIER_ID, TRAINED_BY_TRAIN_BASELINES
 from ..models.styleclf import load_classifier
@@ -100,8 +101,8 @@ def _candidate(model_id: str, path: Path, cache: Cache) -> Candidate:
 
 
 def find_models(cache: Cache, checkpoints: Path, runs: Path) -> tuple[list[Candidate], list[str]]:
-    """The shipped models (must all be present) and whichever baselines have been trained;
-    returns them and the ids of baselines not trained yet."""
+    """The shipped models (must all be present) and whichever baselines have finished
+    training; returns them and the ids of baselines not trained (or still training)."""
     found, missing = [], []
     for model_id in EXPORTED_MODEL_IDS:
         path = checkpoints / model_id / "weights.pt"
@@ -109,9 +110,8 @@ def find_models(cache: Cache, checkpoints: Path, runs: Path) -> tuple[list[Candi
             raise EvalError(f"{path}: the shipped model {model_id} has no weights-only checkpoint (python -m training promote)")
         found.append(_candidate(model_id, path, cache))
     for config in TRAINED_BY_TRAIN_BASELINES:
-        path = runs / config.name / "best.pt"
-        if path.exists():
-            found.append(_candidate(config.name, path, cache))
+        if run_finished(runs / config.name):
+            found.append(_candidate(config.name, runs / config.name / "best.pt", cache))
         else:
             missing.append(config.name)
     return found, missing
@@ -287,6 +287,7 @@ class Context:
 class Stage:
     shared: Callable[[Context], dict]
     row: Callable[[Context, Candidate], dict | None]  # None: the stage does not apply to this model
+    classifiers: bool = False  # its numbers depend on the style and content classifiers
 
 
 def rotation_error(ctx_spec, truth_poses: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
@@ -543,8 +544,8 @@ STAGES: dict[str, Stage] = {
     "distances": Stage(distances_shared, distances_row),
     "prior_fit": Stage(prior_fit_shared, prior_fit_row),
     "forecast": Stage(forecast_shared, forecast_row),
-    "style": Stage(style_shared, style_row),
-    "quality": Stage(quality_shared, quality_row),
+    "style": Stage(style_shared, style_row, classifiers=True),
+    "quality": Stage(quality_shared, quality_row, classifiers=True),
 }
 
 
@@ -561,14 +562,14 @@ class Fold:
 
 
 def find_folds(caches: Path, runs: Path) -> list[Fold]:
-    """The folds whose cache is prepared and whose runs have a best checkpoint (train-folds)."""
+    """The folds whose cache is prepared and whose runs have finished (train-folds)."""
     folds = []
     for name in FOLDS:
         if not (caches / name / "meta.json").exists():
             continue
         cache = load_cache(caches / name)
         models = [_candidate(model_id, runs / name / model_id / "best.pt", cache) for model_id in FOLD_MODEL_IDS
-                  if (runs / name / model_id / "best.pt").exists()]
+                  if run_finished(runs / name / model_id)]
         if models:
             folds.append(Fold(name, cache, models))
     return folds
@@ -635,7 +636,8 @@ def _saved(path: Path, key: dict, compute: Callable[[], dict | None], log: Calla
 
 
 def _model_entry(m: Candidate, commit: str) -> dict:
-    return {"kind": m.config.kind, "delta": m.config.delta, "source": m.source, "digest": m.digest,
+    return {"kind": m.config.kind, "delta": m.config.delta, "shipped": m.id in EXPORTED_MODEL_IDS,
+            "source": m.source, "digest": m.digest,
             "epochs": m.epochs, "minutes": round(m.minutes, 1), "steps": m.steps,
             "budget_minutes": m.config.time_budget_minutes, "threads": m.config.threads, "measured_at": commit}
 
@@ -669,17 +671,18 @@ def run_suite(cache: Cache, checkpoints: Path, runs: Path, work: Path, sizes: Si
     work.mkdir(parents=True, exist_ok=True)
     models, missing = find_models(cache, checkpoints, runs)
     content_path = runs / "content-classifier" / "best.pt"
-    content = load_classifier(content_path, cache, "content")[0] if content_path.exists() else None
+    content = load_classifier(content_path, cache, "content")[0] if run_finished(content_path.parent) else None
     ctx = Context(cache, load_data(cache, sizes), models, load_style_classifier(cache, checkpoints), content, sizes, work)
-    base = {"split_hash": cache.split_hash, "sizes": sizes.__dict__,
-            "classifiers": {"style": sha256_of(checkpoints / STYLE_CLASSIFIER_ID / "weights.pt"),
-                            "content": sha256_of(content_path) if content is not None else None}}
+    base = {"split_hash": cache.split_hash, "sizes": sizes.__dict__}
+    classifiers = {"classifiers": {"style": sha256_of(checkpoints / STYLE_CLASSIFIER_ID / "weights.pt"),
+                                   "content": sha256_of(content_path) if content is not None else None}}
     tables, seconds = {}, {}
     for name, stage in tqdm(STAGES.items(), desc="evaluation", total=len(STAGES)):
-        shared, seconds[name] = _saved(work / name / "_shared.json", base, lambda: stage.shared(ctx), log)
+        key = base | (classifiers if stage.classifiers else {})
+        shared, seconds[name] = _saved(work / name / "_shared.json", key, lambda: stage.shared(ctx), log)
         rows = {}
         for m in tqdm(models, desc=name, leave=False):
-            row, took = _saved(work / name / f"{m.id}.json", base | {"model": m.digest}, lambda: stage.row(ctx, m), log)
+            row, took = _saved(work / name / f"{m.id}.json", key | {"model": m.digest}, lambda: stage.row(ctx, m), log)
             seconds[name] += took
             if row is not None:
                 rows[m.id] = row

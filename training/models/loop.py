@@ -103,6 +103,19 @@ def finished(state: dict, config: TrainConfig) -> bool:
     return state["epoch"] >= config.epochs or state["elapsed"] >= config.time_budget_minutes * 60.0
 
 
+def run_finished(run: Path) -> bool:
+    """Whether the run in this folder has spent its budget (or epochs): its best.pt is final.
+    A run still training (or killed before its end) is not."""
+    last = run / "last.pt"
+    if not last.exists():
+        return False
+    saved = load_checkpoint(last)
+    config = saved["config"]
+    if isinstance(config, dict):  # the classifiers keep their config as a plain dict
+        return saved["epoch"] >= config["epochs"] or saved["elapsed"] >= config["time_budget_minutes"] * 60.0
+    return finished(saved, config)
+
+
 def run_training(family: Family, config: TrainConfig, cache_dir: Path, runs_dir: Path, quiet: bool = False) -> Path:
     """Trains (or resumes) `config.name` under runs_dir; returns the run folder."""
     env = setup_distributed()
