@@ -226,9 +226,13 @@ def cmd_chmm_export(args: argparse.Namespace) -> None:
 def cmd_chmm_fixtures(args: argparse.Namespace) -> None:
     from .chmm.export import write_fixtures
     from .data.dataset import load_cache
-    fixture = Path(args.fixture)
-    for path in write_fixtures(Path(args.model), load_cache(Path(args.data)), fixture, fixture.with_name("chmm_walk.bvh")):
-        print(f"wrote {path}")
+    print(f"wrote {write_fixtures(Path(args.model), load_cache(Path(args.data)), Path(args.fixture))}")
+
+
+def cmd_chmm_score(args: argparse.Namespace) -> None:
+    from .chmm.export import read_spec, score_file
+    spec = read_spec(Path(args.skeleton))
+    print(json.dumps([score_file(Path(args.model), spec, Path(f)) for f in args.clips]))
 
 
 def cmd_retarget(args: argparse.Namespace) -> None:
@@ -388,11 +392,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fixture", default="tests/fixtures/chmm_golden.json")
     p.set_defaults(run=cmd_chmm_export)
 
-    p = commands.add_parser("chmm-fixtures", help="tests/fixtures/chmm_golden.json and chmm_walk.bvh from an exported CHMM")
+    p = commands.add_parser("chmm-fixtures", help="tests/fixtures/chmm_golden.json from an exported CHMM "
+                                                   "(clips drawn from it, the name of a real test clip)")
     p.add_argument("--data", default=".cache/bn2", help="prepared cache folder")
     p.add_argument("--model", default="public/chmm/chmm-d2.json")
     p.add_argument("--fixture", default="tests/fixtures/chmm_golden.json")
     p.set_defaults(run=cmd_chmm_fixtures)
+
+    p = commands.add_parser("chmm-score", help="score clips as the Analyse panel does (JSON on stdout): what the "
+                                               "browser test compares the page with")
+    p.add_argument("clips", nargs="+", help="BVH files of the dataset skeleton, or JSON files of pose vectors "
+                                            '({"frames", "pose_dim", "poses"})')
+    p.add_argument("--model", default="public/chmm/chmm-d2.json")
+    p.add_argument("--skeleton", default="public/skeleton.json")
+    p.set_defaults(run=cmd_chmm_score)
 
     p = commands.add_parser("eval", help="the chapter-8 evaluation on the test split → docs/results/eval.json + figures")
     p.add_argument("--data", default=".cache/bn2", help="prepared cache folder")

@@ -1,6 +1,10 @@
+import { readFileSync } from 'node:fs';
 import { describe, expect, it } from 'vitest';
+import { archive_missing, unpack_clips } from '../../scripts/dataset_archive.mjs';
 import { quat_inv, quat_log, quat_mul, quat_rotate } from '../../web/src/math/quat';
-import { ROOT_FEATURES } from '../../web/src/skeleton/pose';
+import { parse_bvh } from '../../web/src/skeleton/bvh';
+import { bvh_to_local } from '../../web/src/skeleton/fk';
+import { encode, ROOT_FEATURES } from '../../web/src/skeleton/pose';
 import { readJson } from './fixtures';
 import { CCDSolver } from '../../web/src/ik/ccd';
 import { chain_fk, chain_state, effector_positions, FULL_MASK } from '../../web/src/ik/chain';
@@ -13,7 +17,7 @@ import { rng } from '../../web/src/math/random';
 import { property_check } from './ik_property';
 
 const p10 = load_prior('gp-10'), p100 = load_prior('gp-100');
-const golden_fk = readJson('tests/fixtures/fk_golden.json') as { clips: { poses: number[][] }[] };
+const golden_fk = readJson('tests/fixtures/fk_golden.json') as { validation_clips: { file: string; frames: number[] }[] };
 const golden_gp = readJson('tests/fixtures/ik_gp_golden.json') as { cases: { prior: string; mask: number; target: number[]; mean: number[] }[] };
 const names = dataset.spec.skeleton.names, H = dataset.spec.hips;
 const idx = (name: string): number => names.indexOf(name);
@@ -47,10 +51,22 @@ describe('reachable targets', () => {
 			expect(worst).toBeLessThanOrEqual(0.1);
 		}, 60_000); // every pinned subset's α and covariance tables are built on first use
 
-	it('MGIK keeps the pose closer to the ground truth than JDLS (the point of the prior), on real poses the prior never saw', () => {
-		// The truth: the 18 frames of three validation clips in tests/fixtures/fk_golden.json (the priors are fitted to the
-		// training split), each posed under a random root; both solvers start from the training-mean pose.
-		const truths = golden_fk.clips.flatMap((c) => c.poses.map((pose) => Float64Array.from(pose.slice(ROOT_FEATURES))));
+	const missing = archive_missing();
+	if (missing) console.log(`MGIK vs JDLS on real validation poses skipped: ${missing}`);
+	it.skipIf(missing !== null)('MGIK keeps the pose closer to the ground truth than JDLS (the point of the prior), on real poses the prior never saw', () => {
+		// The truth: 18 frames of three validation clips (the priors are fitted to the training split) named in
+		// tests/fixtures/fk_golden.json and read from the dataset archive now (its frames are never committed), each
+		// posed under a random root; both solvers start from the training-mean pose.
+		const { files, remove } = unpack_clips(golden_fk.validation_clips.map((c) => c.file));
+		let truths: Float64Array[];
+		try {
+			truths = golden_fk.validation_clips.flatMap((c, i) => {
+				const [poses] = encode(dataset.spec, ...bvh_to_local(parse_bvh(readFileSync(files[i], 'utf8'), c.file)));
+				return c.frames.map((f) => poses.slice(f * dataset.spec.dim + ROOT_FEATURES, (f + 1) * dataset.spec.dim));
+			});
+		} finally {
+			remove();
+		}
 		expect(truths).toHaveLength(18);
 		const random = rng(5), state = chain_state(chain);
 		const jdls = new JDLSSolver(chain), mgik = new MGIKSolver(chain, p100), a = new Float64Array(60), b = new Float64Array(60);
@@ -68,7 +84,7 @@ describe('reachable targets', () => {
 		}
 		console.log(`joint MSE to the validation poses: JDLS ${(ej / (60 * truths.length)).toFixed(4)}, MGIK-100 ${(em / (60 * truths.length)).toFixed(4)} rad² (${(em / ej).toFixed(2)}×)`);
 		expect(em).toBeLessThan(0.6 * ej);
-	});
+	}, 120_000); // unpacking reads the whole archive (~15–30 s)
 
 	it('GP alone returns training\'s μ* (tests/fixtures/ik_gp_golden.json) without iterating, whatever the root; nothing pinned leaves the pose unchanged', () => {
 		const random = rng(2), out = new Float64Array(60);

@@ -3,8 +3,8 @@
 One CHMM per content with learned 2-D and 3-D style vectors, trained by algorithm 2 on the whole
 training split (no missing pairs: the app should know every style), written to
 public/chmm/chmm-d<k>.json with a manifest entry (sha256, attribution), and
-tests/fixtures/chmm_golden.json: a few test clips' pose vectors with Python's scores, which
-web/src/model/chmm.ts must reproduce to 1e-6 relative.
+tests/fixtures/chmm_golden.json: clips drawn from the exported CHMM with Python's scores, which
+web/src/model/chmm.ts must reproduce to 1e-6 relative (no dataset frame is committed).
 
 File layout (arrays flattened row-major; shapes as in ChmmParams): start [C·M], trans [C·M·M],
 offset [C·M·d], weights [C·M·d·k], cov [C·M·d·d], theta [S·k]; features.mean [63],
@@ -19,9 +19,11 @@ from typing import Callable
 
 import numpy as np
 
-from ..data.bvh import parse_bvh, write_bvh
+from ..data.bvh import parse_bvh
 from ..data.dataset import Cache, Clip
-from ..data.pose import bvh_to_local, decode, encode, local_to_bvh
+from ..data.pose import PoseSpec, bvh_to_local, encode
+from ..data.skeleton import Skeleton
+from ..export.fixtures import synthetic_motion
 from ..export.publish import ATTRIBUTION, current_commit, read_manifest, sha256_of, write_manifest
 from .em import score_all
 from .features import ANGLE_COLUMNS, Pca, fit_pca
@@ -133,26 +135,77 @@ def _clip_entry(name: str, content: str, style: str, poses: np.ndarray, params: 
             "theta": theta.tolist()}
 
 
-def write_fixtures(model_path: Path, cache: Cache, fixture: Path, bvh_path: Path) -> list[Path]:
-    """tests/fixtures/chmm_golden.json: three short test clips of different contents (their pose
-    vectors and Python's scores) for the parity test, and one of them as a BVH file with the
-    scores of the pose vectors Python reads back from that file, for the browser test."""
-    params, pca = load_params(json.loads(model_path.read_text()))
+# The parity fixture's clips: (content, style, seed). Their motion is the project's own, never the
+# dataset's (CC BY-NC: no frame of it is committed): the joint angles are drawn from the shipped
+# CHMM of that content and style, so the content they were drawn from should rank first.
+FIXTURE_CLIPS = (("walk", "normal", 1), ("wave-left-hand", "feminine", 2), ("run", "exhausted", 3))
+FIXTURE_POSE_FRAMES = 41  # 21 model frames at FRAME_STEP 2
+
+
+def sample_clip(params: ChmmParams, pca: Pca, spec: PoseSpec, content: int, style: int, frames: int,
+                seed: int) -> np.ndarray:
+    """Pose vectors [frames, D] whose model frames are drawn from CHMM `content` with θ of
+    `style` (eq. 4.1: state path from π and A, x_t ~ N(μ̄ⱼ + Wⱼθ_s, Σⱼ)) and mapped back through
+    the PCA (its axes are orthonormal, so clip_features gives back exactly the drawn x_t). The
+    rows the frame step skips interpolate their neighbours; the root columns, which the CHMMs
+    do not read, are those of the synthetic walk (export/fixtures.py synthetic_motion)."""
+    rng = np.random.default_rng(seed)
+    steps = (frames - 1) // FRAME_STEP + 1
+    means = params.means()[content, style]  # [M, d]
+    chol = np.linalg.cholesky(params.cov[content])  # [M, d, d]
+    state = rng.choice(params.states, p=params.start[content])
+    drawn = np.empty((steps, params.dim))
+    for t in range(steps):
+        drawn[t] = means[state] + chol[state] @ rng.standard_normal(params.dim)
+        state = rng.choice(params.states, p=params.trans[content, state])
+    angles = pca.mean + (drawn * pca.scale) @ pca.components  # [steps, D_angles]
+    rows = np.arange(frames) / FRAME_STEP  # interpolate the skipped rows
+    poses, _ = encode(spec, *synthetic_motion(spec.skeleton, frames, seed))
+    poses[:, ANGLE_COLUMNS] = np.stack([np.interp(rows, np.arange(steps), a) for a in angles.T], axis=1)
+    return poses
+
+
+def write_fixtures(model_path: Path, cache: Cache, fixture: Path) -> Path:
+    """tests/fixtures/chmm_golden.json: three clips drawn from the shipped CHMM (FIXTURE_CLIPS;
+    their pose vectors and Python's scores) for the parity test, and the name of one real test
+    clip — never its frames — that the browser test unpacks from the dataset archive and has
+    Python score at test time (`python -m training chmm-score`)."""
+    doc = json.loads(model_path.read_text())
+    params, pca = load_params(doc)
     spec = cache.spec
-    test = cache.split("test")
-    picks = [next(c for c in test if c.content == name) for name in ("walk", "wave-left-hand", "run")]
-    clips = [_clip_entry(c.name, c.content, c.style, np.asarray(cache.clip_poses(c)[:41], dtype=np.float64), params, pca)
-             for c in picks]
-    shown = next(c for c in test if c.content == "walk" and c.frames >= 120)  # long enough for bench:chmm
-    rotations, translations = decode(spec, np.asarray(cache.clip_poses(shown), dtype=np.float64), np.array(shown.root0))
-    bvh_path.write_text(write_bvh(local_to_bvh(spec.skeleton, rotations, translations, shown.frame_time)))
-    read_back, _ = encode(spec, *bvh_to_local(parse_bvh(bvh_path.read_text(), bvh_path.name)))
-    doc = {"model": model_path.as_posix(), "sha256": sha256_of(model_path), "pose_dim": spec.dim, "clips": clips,
-           "bvh": {"file": bvh_path.as_posix(), **_clip_entry(bvh_path.name, shown.content, shown.style, read_back,
-                                                               params, pca)}}
-    del doc["bvh"]["poses"]  # the browser reads them from the file
-    fixture.write_text(json.dumps(doc) + "\n")
-    return [fixture, bvh_path]
+    clips = []
+    for content, style, seed in FIXTURE_CLIPS:
+        poses = sample_clip(params, pca, spec, doc["contents"].index(content), doc["styles"].index(style),
+                            FIXTURE_POSE_FRAMES, seed)
+        clips.append(_clip_entry(f"{content}-{style}-sampled", content, style, poses, params, pca))
+    shown = next(c for c in cache.split("test") if c.content == "walk" and c.frames >= 120)  # long enough for bench:chmm
+    out = {"model": model_path.as_posix(), "sha256": sha256_of(model_path), "pose_dim": spec.dim, "clips": clips,
+           "test_clip": {"file": shown.name, "content": shown.content, "style": shown.style, "split": "test"}}
+    fixture.write_text(json.dumps(out) + "\n")
+    return fixture
+
+
+def read_spec(skeleton_file: Path) -> PoseSpec:
+    """The pose representation public/skeleton.json publishes (export/publish.py skeleton_document)."""
+    doc = json.loads(skeleton_file.read_text())
+    return PoseSpec(Skeleton.from_json(doc), np.array(doc["reference_rotations"], dtype=np.float64))
+
+
+def score_file(model_path: Path, spec: PoseSpec, path: Path) -> dict:
+    """What the Analyse panel computes for a clip, in Python: log-likelihoods [C·S], content
+    posteriors (eq. 4.5) and the fitted θ (eq. 4.7). The clip is a BVH file (→ pose vectors by
+    data/pose.py encode, as the page does) or a JSON file of pose vectors as the page's test
+    hook gives them ({"frames", "pose_dim", "poses": [frames·pose_dim]}).
+    `python -m training chmm-score` prints it for the browser test."""
+    params, pca = load_params(json.loads(model_path.read_text()))
+    if path.suffix == ".json":
+        doc = json.loads(path.read_text())
+        poses = np.reshape(np.asarray(doc["poses"], dtype=np.float64), (doc["frames"], doc["pose_dim"]))
+    else:
+        poses, _ = encode(spec, *bvh_to_local(parse_bvh(path.read_text(), path.name)))
+    entry = _clip_entry(path.name, "", "", poses, params, pca)
+    del entry["poses"], entry["content"], entry["style"]
+    return {"model": model_path.as_posix(), "sha256": sha256_of(model_path), **entry}
 
 
 def export_app_models(cache: Cache, public: Path, fixture: Path, config: EmConfig,
@@ -172,7 +225,7 @@ def export_app_models(cache: Cache, public: Path, fixture: Path, config: EmConfi
     manifest = read_manifest(public)
     manifest["chmm"] = {"models": entries, "attribution": ATTRIBUTION_NOTE, "license": ATTRIBUTION["license"]}
     written.append(write_manifest(public, manifest))
-    return written + write_fixtures(written[0], cache, fixture, fixture.with_name("chmm_walk.bvh"))
+    return written + [write_fixtures(written[0], cache, fixture)]
 
 
 def load_params(doc: dict) -> tuple[ChmmParams, Pca]:

@@ -9,32 +9,40 @@ import numpy as np
 
 from ..data.bvh import write_bvh
 from ..data.dataset import Cache
-from ..data.pose import POSE_REPRESENTATION, QUATERNION_ORDER, decode, forward_kinematics, local_to_bvh
+from ..data.pose import POSE_REPRESENTATION, QUATERNION_ORDER, decode, encode, forward_kinematics, local_to_bvh
 from ..data.quat import quat_exp, quat_mul
 from ..data.skeleton import Skeleton
 
-FK_GOLDEN_CLIPS = ("dataset-2_walk-turn-left_", "dataset-2_run_", "dataset-2_raise-up-both-hands_")
+FK_GOLDEN_SEEDS = (7, 8, 9)  # three synthetic clips (synthetic_motion), the project's own motion
 FK_GOLDEN_FRAMES = 6
+FK_SYNTHETIC_FRAMES = 40
+# Validation clips whose poses tests/web/ik_solvers.test.ts reads from the dataset archive at test
+# time (the priors never saw them); only their names and frame numbers are committed.
+FK_REAL_CLIPS = ("dataset-2_walk-turn-left_", "dataset-2_run_", "dataset-2_raise-up-both-hands_")
 
 
 def write_fk_golden(cache: Cache, path: Path) -> Path:
-    """A few real frames of three validation clips: pose vectors → local transforms → world positions."""
+    """Pose vectors → local transforms → world positions of a few frames of three synthetic
+    clips, and the names and frame numbers of three validation clips for the tests that need
+    real poses. No frame of the dataset (CC BY-NC) goes into the fixture."""
     spec = cache.spec
     clips = []
-    for prefix in FK_GOLDEN_CLIPS:
-        clip = next(c for c in cache.split("val") if c.name.startswith(prefix))
-        poses = np.asarray(cache.clip_poses(clip), dtype=np.float64)
-        stride = max(1, clip.frames // FK_GOLDEN_FRAMES)
-        poses = poses[::stride][:FK_GOLDEN_FRAMES]  # [6, D]; velocities keep their meaning per frame
-        root0 = np.array(clip.root0)
+    for seed in FK_GOLDEN_SEEDS:
+        poses, root0 = encode(spec, *synthetic_motion(spec.skeleton, FK_SYNTHETIC_FRAMES, seed))
+        poses = poses[::FK_SYNTHETIC_FRAMES // FK_GOLDEN_FRAMES][:FK_GOLDEN_FRAMES]  # [6, D]; velocities keep their meaning per frame
         rotations, translations = decode(spec, poses, root0)
         _, positions = forward_kinematics(spec.skeleton.parents, rotations, translations)
-        clips.append({"name": clip.name, "frame_time": clip.frame_time, "root0": root0.tolist(),
+        clips.append({"name": f"synthetic-seed{seed}", "frame_time": 1.0 / 30.0, "root0": root0.tolist(),
                       "poses": poses.tolist(), "local_rotations": rotations.tolist(),
                       "local_translations": translations.tolist(), "world_positions": positions.tolist()})
+    real = []
+    for prefix in FK_REAL_CLIPS:
+        clip = next(c for c in cache.split("val") if c.name.startswith(prefix))
+        stride = max(1, clip.frames // FK_GOLDEN_FRAMES)
+        real.append({"file": clip.name, "frames": list(range(0, clip.frames, stride))[:FK_GOLDEN_FRAMES]})
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps({"representation": POSE_REPRESENTATION, "quaternion_order": QUATERNION_ORDER,
-                                "clips": clips}))
+                                "clips": clips, "validation_clips": real}))
     return path
 
 

@@ -1,0 +1,44 @@
+"""The CHMM parity fixture's own motion and the scorer the browser test runs: clips drawn from the
+shipped CHMM are classified as the content they were drawn from, and `chmm-score` scores a BVH
+file exactly as the pose vectors it encodes to."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+
+from conftest import REPO
+from training.chmm.em import score_all
+from training.chmm.export import FRAME_STEP, clip_features, load_params, read_spec, sample_clip
+from training.chmm.sequences import pack
+from training.data.bvh import parse_bvh
+from training.data.pose import bvh_to_local, encode
+
+MODEL = REPO / "public/chmm/chmm-d2.json"
+SKELETON = REPO / "public/skeleton.json"
+
+
+def test_a_clip_drawn_from_a_content_is_classified_as_that_content():
+    doc = json.loads(MODEL.read_text())
+    params, pca = load_params(doc)
+    spec = read_spec(SKELETON)
+    for content, style, seed in (("walk", "normal", 11), ("raise-up-left-hand", "elderly", 12)):
+        poses = sample_clip(params, pca, spec, doc["contents"].index(content), doc["styles"].index(style), 41, seed)
+        assert poses.shape == (41, spec.dim) and np.isfinite(poses).all()
+        scores = score_all(params, pack([clip_features(poses, pca, FRAME_STEP)]))[0]  # [C, S]
+        assert doc["contents"][int(scores.max(1).argmax())] == content
+
+
+def test_chmm_score_scores_a_bvh_file_and_its_pose_vectors_alike(tmp_path):
+    bvh = REPO / "tests/fixtures/synthetic.bvh"
+    poses, _ = encode(read_spec(SKELETON), *bvh_to_local(parse_bvh(bvh.read_text(), bvh.name)))
+    as_json = tmp_path / "poses.json"
+    as_json.write_text(json.dumps({"frames": len(poses), "pose_dim": poses.shape[1], "poses": poses.ravel().tolist()}))
+    done = subprocess.run([sys.executable, "-m", "training", "chmm-score", str(bvh), str(as_json)], cwd=REPO,
+                          capture_output=True, text=True, check=True)
+    from_bvh, from_json = json.loads(done.stdout)
+    params, pca = load_params(json.loads(MODEL.read_text()))
+    want = score_all(params, pack([clip_features(poses, pca, FRAME_STEP)]))[0]
+    for out in (from_bvh, from_json):
+        np.testing.assert_allclose(out["log_likelihood"], want.ravel(), rtol=1e-12)
+        assert abs(sum(out["posterior"]) - 1) < 1e-12 and len(out["theta"]) == params.context_dim
