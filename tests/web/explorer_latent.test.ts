@@ -6,7 +6,7 @@ import {
 	blend_weights, grid_codes, mean_code, normals, one_hot, pca_coords, repeat, sample_prior, stack, trajectory, with_pca_coord,
 } from '../../web/src/model/latent';
 import { rng } from '../../web/src/math/random';
-import { resample_local } from '../../web/src/model/resample';
+import { resample_local } from '../../web/src/skeleton/resample';
 import { parse_bvh } from '../../web/src/skeleton/bvh';
 import { bvh_to_local, forward_kinematics } from '../../web/src/skeleton/fk';
 import { readText } from './fixtures';

@@ -1,11 +1,11 @@
 /**
  * The layers of web/src (DESIGN.md §1), read from every import of every file:
  *
- *   math, fields  ←  io  ←  skeleton  ←  model, ik  ←  render  ←  ui  ←  main
+ *   math, fields  ←  io  ←  skeleton  ←  model, ik, retarget  ←  render  ←  ui  ←  main
  *
- * A file may import only from its own layer or from layers to its left; `model` and `ik`
- * sit side by side and do not import each other. Type-only imports count (they are still
- * a dependency of the design), and so do `new URL('…', import.meta.url)` references (the
+ * A file may import only from its own layer or from layers to its left; `model`, `ik` and
+ * `retarget` sit side by side and do not import each other. Type-only imports count (they
+ * are still a dependency of the design), and so do `new URL('…', import.meta.url)` references (the
  * explorer's worker) and dynamic `import()`.
  */
 import { readdirSync, readFileSync, statSync } from 'node:fs';
@@ -16,9 +16,9 @@ import { repo } from './fixtures';
 const SRC = repo('web/src');
 
 /** Rank of each layer: a file may import layers of its rank or lower. */
-const RANK: Record<string, number> = { math: 0, fields: 0, io: 1, skeleton: 2, model: 3, ik: 3, render: 4, ui: 5, main: 6 };
+const RANK: Record<string, number> = { math: 0, fields: 0, io: 1, skeleton: 2, model: 3, ik: 3, retarget: 3, render: 4, ui: 5, main: 6 };
 /** Layers of one rank that still must not import each other. */
-const APART: [string, string][] = [['model', 'ik']];
+const APART: [string, string][] = [['model', 'ik'], ['retarget', 'model'], ['retarget', 'ik']];
 
 function files(folder: string): string[] {
 	return readdirSync(folder).flatMap((name) => {

@@ -18,12 +18,17 @@ HEIGHT_CM, SPEED_CM, MIN_FRAMES, BLEND_FRAMES = 5.0, 1.0, 3, 4  # at 30 fps, as 
 CONTACT_FPS = 30.0
 
 
+def _round(x: float) -> int:
+    """Halves up, as JavaScript's Math.round (Python's round takes them to even)."""
+    return int(np.floor(x + 0.5))
+
+
 def detect_contacts(feet: np.ndarray, frame_time: float) -> list[tuple[int, int, int]]:
     """(foot, first, last) frame of each ground contact; feet [F, 2, 3] world, y up, cm."""
     frames = feet.shape[0]
     floor = feet[..., 1].min()
     speed_limit = SPEED_CM * CONTACT_FPS * frame_time
-    shortest = max(1, round(MIN_FRAMES / (CONTACT_FPS * frame_time)))
+    shortest = max(1, _round(MIN_FRAMES / (CONTACT_FPS * frame_time)))
     before = np.maximum(np.arange(frames) - 1, 0)
     after = np.minimum(np.arange(frames) + 1, frames - 1)
     span = np.maximum(after - before, 1)[:, None]
@@ -60,7 +65,7 @@ def pin_feet(target: Skeleton, world_rot: np.ndarray, hips_pos: np.ndarray, legs
     frames = world_rot.shape[0]
     hips = int(target.parents[legs[0][0]])
     positions = world_positions(target, world_rot, hips_pos, hips)
-    blend = max(1, round(BLEND_FRAMES / (CONTACT_FPS * frame_time)))
+    blend = max(1, _round(BLEND_FRAMES / (CONTACT_FPS * frame_time)))
     for foot, (thigh, shin, ankle) in enumerate(legs):
         weight = np.zeros(frames)
         goal = positions[:, ankle].copy()  # [F, 3]

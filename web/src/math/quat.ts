@@ -158,3 +158,25 @@ export function quat_exp<T extends NumArray>(out: T, r: ArrayLike<number>, o = 0
 	out[o + 3] = z * scale;
 	return out;
 }
+
+/**
+ * The shortest rotation taking the direction a onto b (any lengths; quat.py's quat_between);
+ * for opposite directions, a half turn about an axis perpendicular to a.
+ */
+export function quat_between<T extends NumArray>(out: T, a: ArrayLike<number>, b: ArrayLike<number>, o = 0, ai = 0, bi = 0): T {
+	const na = Math.hypot(a[ai], a[ai + 1], a[ai + 2]), nb = Math.hypot(b[bi], b[bi + 1], b[bi + 2]);
+	const ax = a[ai] / na, ay = a[ai + 1] / na, az = a[ai + 2] / na;
+	const bx = b[bi] / nb, by = b[bi + 1] / nb, bz = b[bi + 2] / nb;
+	let w = 1.0 + ax * bx + ay * by + az * bz;
+	let x = ay * bz - az * by, y = az * bx - ax * bz, z = ax * by - ay * bx;
+	if (w < 1e-9) {
+		const [hx, hy] = Math.abs(ax) < 0.9 ? [1.0, 0.0] : [0.0, 1.0]; // helper axis, its z is 0
+		[w, x, y, z] = [0.0, -az * hy, az * hx, ax * hy - ay * hx];
+	}
+	const n = Math.sqrt(w * w + x * x + y * y + z * z);
+	out[o] = w / n;
+	out[o + 1] = x / n;
+	out[o + 2] = y / n;
+	out[o + 3] = z / n;
+	return out;
+}

@@ -17,7 +17,7 @@ import {
 } from '../../model/onnx_models';
 import type { Feeds } from '../../model/onnx_runtime';
 import { one_hot } from '../../model/latent';
-import { resample_local } from '../../model/resample';
+import { resample_local } from '../../skeleton/resample';
 import { BvhError, parse_bvh } from '../../skeleton/bvh';
 import { clip_from_poses } from '../../skeleton/clip';
 import { bvh_to_local, fold_root } from '../../skeleton/fk';

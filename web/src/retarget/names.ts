@@ -1,0 +1,138 @@
+/**
+ * Joint mapping: which joint of a user's skeleton plays which joint of the dataset's; the
+ * same table and rules as training/retarget/names.py (Mixamo `mixamorig:*`, CMU /
+ * MotionBuilder / HumanIK `LeftUpLeg`…, Poser `lThigh`/`lShldr`…, the dataset's names).
+ *
+ * A mapping is plain data, dataset joint → source joint:
+ *
+ *   { Hips: 'mixamorig:Hips', Chest: 'mixamorig:Spine2', UpperArm_L: 'mixamorig:LeftArm', … }
+ *
+ * Source joints it leaves out are folded into their mapped ancestors by the transfer;
+ * dataset joints it leaves out are held at the training mean.
+ */
+
+export type Mapping = Record<string, string>;
+
+const CENTRE_WORDS: Record<string, readonly string[]> = {
+	Hips: ['hips', 'hip', 'pelvis'],
+	Spine: ['spine', 'abdomen', 'spine0', 'spinelower'],
+	Chest: ['chest', 'spine2', 'spine1', 'upperchest', 'chest1', 'spineupper'],
+	Neck: ['neck', 'neck1'],
+	Head: ['head'],
+};
+const SIDED_WORDS: Record<string, readonly string[]> = {
+	Shoulder: ['shoulder', 'collar', 'clavicle'],
+	UpperArm: ['arm', 'shldr', 'upperarm'],
+	LowerArm: ['forearm', 'lowerarm', 'elbow'],
+	Hand: ['hand', 'wrist'],
+	UpperLeg: ['upleg', 'thigh', 'upperleg'],
+	LowerLeg: ['leg', 'shin', 'lowerleg', 'calf', 'knee'],
+	Foot: ['foot', 'ankle'],
+	Toes: ['toebase', 'toes', 'toe', 'ball'],
+};
+export const SIDES: Record<string, readonly [string, string]> = { L: ['left', 'l'], R: ['right', 'r'] };
+
+/** What a humanoid must have, by limb; a list entry of several names needs one of them. */
+const LIMBS: [string, (string | string[])[]][] = [
+	['hips', ['Hips']],
+	['spine', [['Spine', 'Chest']]],
+	['head', ['Head']],
+	['left arm', ['UpperArm_L', 'LowerArm_L', 'Hand_L']],
+	['right arm', ['UpperArm_R', 'LowerArm_R', 'Hand_R']],
+	['left leg', ['UpperLeg_L', 'LowerLeg_L', 'Foot_L']],
+	['right leg', ['UpperLeg_R', 'LowerLeg_R', 'Foot_R']],
+];
+
+/** 'mixamorig:LeftUpLeg' → 'leftupleg', 'Armature|Upper_Arm.L' → 'upperarml'. */
+export function normalise_name(name: string): string {
+	const parts = name.split(/[:|]/);
+	return parts[parts.length - 1].replace(/[\s_.-]/g, '').toLowerCase();
+}
+
+/** Normalised names that may stand for dataset joint `joint`, most likely first. */
+export function candidates(joint: string): string[] {
+	if (joint in CENTRE_WORDS) return [...CENTRE_WORDS[joint]];
+	const [part, side] = joint.split('_');
+	const [long, short] = SIDES[side];
+	const words = SIDED_WORDS[part];
+	return [...words.map((w) => long + w), ...words.map((w) => w + long), ...words.map((w) => short + w), ...words.map((w) => w + short)];
+}
+
+/** Every joint a mapping may name, in the order the automatic mapping takes them. */
+export function dataset_joints(): string[] {
+	const sided = Object.keys(SIDES).flatMap((side) => Object.keys(SIDED_WORDS).map((part) => `${part}_${side}`));
+	return [...Object.keys(CENTRE_WORDS), ...sided];
+}
+
+const DATASET_PARENT: Record<string, string> = { Spine: 'Hips', Chest: 'Spine', Neck: 'Chest', Head: 'Neck' };
+for (const s of Object.keys(SIDES)) {
+	Object.assign(DATASET_PARENT, {
+		[`Shoulder_${s}`]: 'Chest', [`UpperArm_${s}`]: `Shoulder_${s}`, [`LowerArm_${s}`]: `UpperArm_${s}`, [`Hand_${s}`]: `LowerArm_${s}`,
+		[`UpperLeg_${s}`]: 'Hips', [`LowerLeg_${s}`]: `UpperLeg_${s}`, [`Foot_${s}`]: `LowerLeg_${s}`, [`Toes_${s}`]: `Foot_${s}`,
+	});
+}
+
+/** The nearest dataset ancestor of `joint` that the mapping names. */
+export function mapped_ancestor(joint: string, mapping: Mapping): string | null {
+	let parent = DATASET_PARENT[joint];
+	while (parent !== undefined && !(parent in mapping)) parent = DATASET_PARENT[parent];
+	return parent ?? null;
+}
+
+/** {dataset joint: source joint} from the names: each source joint taken once, and only below the source of its mapped dataset ancestor. */
+export function auto_mapping(names: readonly string[], parents: ArrayLike<number>): Mapping {
+	const byName = new Map<string, string>();
+	for (const n of names) byName.set(normalise_name(n), n);
+	const taken = new Set<string>();
+	const mapping: Mapping = {};
+	for (const joint of dataset_joints()) {
+		for (const candidate of candidates(joint)) {
+			const source = byName.get(candidate);
+			if (source !== undefined && !taken.has(source)) {
+				mapping[joint] = source;
+				taken.add(source);
+				break;
+			}
+		}
+	}
+	return drop_out_of_order(mapping, names, parents);
+}
+
+function drop_out_of_order(mapping: Mapping, names: readonly string[], parents: ArrayLike<number>): Mapping {
+	const below = (child: number, ancestor: number): boolean => {
+		let j = parents[child];
+		while (j >= 0 && j !== ancestor) j = parents[j];
+		return j === ancestor;
+	};
+	const kept: Mapping = { ...mapping };
+	for (const joint of dataset_joints()) {
+		if (!(joint in kept) || joint === 'Hips') continue;
+		const ancestor = mapped_ancestor(joint, kept);
+		if (ancestor !== null && !below(names.indexOf(kept[joint]), names.indexOf(kept[ancestor]))) delete kept[joint];
+	}
+	return kept;
+}
+
+/** Limbs the mapping cannot drive, e.g. ['left arm (UpperArm_L, Hand_L)']; empty for a humanoid. */
+export function missing_limbs(mapping: Mapping): string[] {
+	const missing: string[] = [];
+	for (const [limb, joints] of LIMBS) {
+		const absent = joints.filter((j) => (Array.isArray(j) ? j.every((a) => !(a in mapping)) : !(j in mapping)));
+		if (absent.length > 0) missing.push(`${limb} (${absent.map((j) => (Array.isArray(j) ? j.join(' or ') : j)).join(', ')})`);
+	}
+	return missing;
+}
+
+/** Why `mapping` cannot be used on a skeleton with these joint names, or null. */
+export function mapping_problem(mapping: Mapping, names: readonly string[]): string | null {
+	const known = new Set(dataset_joints());
+	const used = new Set<string>();
+	for (const [joint, source] of Object.entries(mapping)) {
+		if (!known.has(joint)) return `'${joint}' is not a dataset joint`;
+		if (!names.includes(source)) return `${joint} maps to '${source}', which is no joint of the skeleton`;
+		if (used.has(source)) return `source joint '${source}' is mapped twice`;
+		used.add(source);
+	}
+	const missing = missing_limbs(mapping);
+	return missing.length > 0 ? `not a humanoid this app can retarget: could not find the ${missing.join('; ')}` : null;
+}
