@@ -56,7 +56,10 @@ function broken_bvh() {
 // ---------------------------------------------------------------------------- harness
 
 const tests = [];
-/** `options.expectedConsole`: console errors a test provokes on purpose (e.g. a 404 it serves), as regexps. */
+/**
+ * `options.expectedConsole`: console errors a test provokes on purpose (e.g. a 404 it serves), as regexps;
+ * `options.skip`: why the test cannot run here (e.g. no dataset archive), printed instead of running it.
+ */
 const test = (name, fn, options = {}) => tests.push({ name, fn, ...options });
 
 function assert(condition, message) {
@@ -207,7 +210,7 @@ async function main() {
 	const app = await serve_built_app();
 	const url = app.url;
 	let context;
-	let passed = 0, failed = 0;
+	let passed = 0, failed = 0, skipped = 0;
 	try {
 		context = await chromium.launchPersistentContext(profile, {
 			executablePath: CHROMIUM,
@@ -221,7 +224,12 @@ async function main() {
 			Object.defineProperty(window, 'lab', { get: () => window.__motionLab ?? {} });
 		});
 		const only = process.env.E2E_ONLY; // run just the tests whose names contain this text
-		for (const { name, fn, expectedConsole = [] } of tests.filter((t) => !only || t.name.includes(only))) {
+		for (const { name, fn, expectedConsole = [], skip } of tests.filter((t) => !only || t.name.includes(only))) {
+			if (skip) {
+				skipped++;
+				console.log(`  - ${name} (skipped: ${skip})`);
+				continue;
+			}
 			const page = await context.newPage();
 			const problems = [];
 			page.on('console', (message) => {
@@ -252,8 +260,8 @@ async function main() {
 		rmSync(profile, { recursive: true, force: true });
 	}
 	console.log(`  screenshots: ${ARTIFACTS}`);
-	console.log(`e2e: ${passed} passed, ${failed} failed (${((Date.now() - started) / 1000).toFixed(1)} s)`);
-	process.exit(failed === 0 && (passed === tests.length || process.env.E2E_ONLY) ? 0 : 1);
+	console.log(`e2e: ${passed} passed, ${failed} failed, ${skipped} skipped (${((Date.now() - started) / 1000).toFixed(1)} s)`);
+	process.exit(failed === 0 && (passed + skipped === tests.length || process.env.E2E_ONLY) ? 0 : 1);
 }
 
 main().catch((error) => {
