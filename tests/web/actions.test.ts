@@ -47,12 +47,18 @@ describe('the store', () => {
 		expect(store.getState().error).toBeNull();
 	});
 
-	it('marks a clip of another skeleton and gives it no pose vectors', () => {
+	it('retargets a clip of another humanoid skeleton, and marks one it cannot map without pose vectors', () => {
 		const store = loadedStore();
-		store.dispatch('loadBvh', { text: synthetic.replace(/Spine/g, 'Spine1'), source: 'other.bvh' });
-		const { clip } = store.getState();
-		expect(clip!.mismatch).toBe("other skeleton: unknown joints ['Spine1'], missing joints ['Spine']");
+		store.dispatch('loadBvh', { text: synthetic.replace(/Spine/g, 'Spine1'), source: 'renamed.bvh' });
+		const renamed = store.getState();
+		expect(renamed.clip!.mismatch).toBeNull();
+		expect(renamed.retarget!.summary).toContain('folded into mapped joints: joint_Root, Spine1; held at the training mean: Spine');
+		store.dispatch('loadBvh', { text: synthetic.replace(/Hand_L/g, 'Paw_L'), source: 'other.bvh' });
+		const { clip, retarget } = store.getState();
+		expect(clip!.mismatch).toBe("other skeleton: unknown joints ['Paw_L'], missing joints ['Hand_L']; not a humanoid this app can " +
+			'retarget: could not find the left arm (Hand_L)');
 		expect(clip!.encoded).toBeNull();
+		expect(retarget).toBeNull();
 	});
 
 	it('plays, loops, and stops at the end without loop', () => {

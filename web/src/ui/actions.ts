@@ -4,13 +4,14 @@
  * the payload. Nothing else writes state.
  */
 import type { Attribution } from '../model/manifest';
-import { clip_from_bvh, clip_from_poses } from '../skeleton/clip';
+import { clip_from_poses } from '../skeleton/clip';
 import { BvhError, parse_bvh } from '../skeleton/bvh';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
 import { explorer_actions } from './explorer/explorer_actions';
 import { ik_actions } from './ik/ik_actions';
 import { analyse_actions } from './analyse/analyse_actions';
 import { ik_closed } from './ik/ik_state';
+import { load_own_motion } from './own_motion';
 import { type AppState, current_frame, shown_clip } from './state';
 
 const MAX_TICK_S = 0.25; // a tab returning from the background should not skip the clip
@@ -28,11 +29,14 @@ export const actions = {
 		return { ...state, dataset, attribution, reference };
 	},
 
-	/** Parses and plays a BVH (ending an IK edit of the old clip); on failure the error shows and the previous clip stays. */
+	/**
+	 * Parses and plays a BVH, retargeted onto the dataset skeleton when its own is another
+	 * humanoid (ending an IK edit of the old clip); on failure the error shows and the previous clip stays.
+	 */
 	loadBvh(state: AppState, { text, source }: { text: string; source: string }): AppState {
 		try {
-			const clip = clip_from_bvh(parse_bvh(text, source), source, state.dataset);
-			return { ...state, clip, time: 0, playing: clip.frames > 1, error: null, ik: ik_closed(state.ik) };
+			const { clip, retarget } = load_own_motion(parse_bvh(text, source), source, state.dataset);
+			return { ...state, clip, retarget, time: 0, playing: clip.frames > 1, error: null, ik: ik_closed(state.ik) };
 		} catch (error) {
 			if (!(error instanceof BvhError)) throw error;
 			return { ...state, error: error.message };

@@ -44,10 +44,13 @@ export class ClipPanel {
 			el('p', { class: 'clip-name', title: clip.name }, clip.name),
 			el('p', { class: 'detail' }, `${clip.skeleton.names.length} joints · ${clip.frames} frames · ${fps} fps · ${seconds} s`),
 		];
+		const retargeted = state.retarget !== null && clip === state.clip;
 		if (clip.mismatch === null) {
 			parts.push(el('p', { class: 'detail ok', title: 'Pose vectors: docs/pose-representation.md' },
-				`Dataset skeleton: pose vectors (${state.dataset!.spec.dim}-D) available.`));
-			if (clip.body !== null) parts.push(el('p', { class: 'detail body-note', role: 'status' }, `Other body: ${clip.body}.`));
+				`${retargeted ? 'Retargeted onto the dataset skeleton' : 'Dataset skeleton'}: pose vectors (${state.dataset!.spec.dim}-D) available.`));
+			if (clip.body !== null) {
+				parts.push(el('p', { class: 'detail body-note', role: 'status' }, `${retargeted ? 'Own skeleton' : 'Other body'}: ${clip.body}.`));
+			}
 		} else {
 			parts.push(el('p', { class: 'notice', role: 'status', title: clip.mismatch },
 				'Not the dataset skeleton, so dataset-skeleton features (pose vectors, IK, models) are disabled for this clip. ',

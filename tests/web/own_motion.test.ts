@@ -1,0 +1,72 @@
+/**
+ * A user's own skeleton through the app: loaded, retargeted for the dataset features, shown on
+ * its own rig upright, and exported back onto it with its joint count, frame rate and root travel.
+ */
+import { describe, expect, it } from 'vitest';
+import { read_manifest } from '../../web/src/model/manifest';
+import { type Bvh, num_frames, parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
+import { bvh_to_local, forward_kinematics } from '../../web/src/skeleton/fk';
+import { own_skeleton_bvh } from '../../web/src/ui/own_motion';
+import { initial_state } from '../../web/src/ui/state';
+import { Store } from '../../web/src/ui/store';
+import { datasetSkeleton, readJson, readText } from './fixtures';
+
+const dataset = datasetSkeleton();
+const attribution = read_manifest(readJson('public/models/manifest.json'), new URL('http://test/models/manifest.json')).attribution;
+
+function load(name: string, text = readText(`tests/fixtures/retarget/${name}.bvh`)) {
+	const store = new Store(initial_state());
+	store.dispatch('setDataset', { dataset, attribution });
+	store.dispatch('loadBvh', { text, source: `${name}.bvh` });
+	return store.getState();
+}
+
+/** World position [3] of the root joint in the first and last frame. */
+function root_travel(bvh: Bvh): number[] {
+	const [rotations, translations] = bvh_to_local(bvh);
+	const positions = new Float64Array(translations.length);
+	forward_kinematics(new Float64Array(rotations.length), positions, bvh.parents, rotations, translations);
+	const J = bvh.names.length, last = num_frames(bvh) - 1;
+	return [0, 1, 2].map((k) => positions[3 * last * J + k] - positions[k]);
+}
+
+describe('a clip on its own skeleton', () => {
+	for (const name of ['mixamo-tpose', 'cmu-extra-joints', 'poser-apose-120fps', 'humanik-zup-metres']) {
+		it(`${name}: retargeted, shown upright on its own rig, exported back onto it`, () => {
+			const source = parse_bvh(readText(`tests/fixtures/retarget/${name}.bvh`), name);
+			const state = load(name);
+			const clip = state.clip!;
+			expect(clip.mismatch).toBeNull();
+			expect(state.retarget).not.toBeNull();
+			expect(clip.skeleton.names).toEqual(source.names); // the user's rig on screen
+			expect(clip.encoded!.poses.length).toBe(clip.frames * dataset.spec.dim);
+			expect(clip.body).toMatch(/^retargeted from its own skeleton: 21 joints mapped \((y|z) up, (cm|m), legs ×0\.96\d/);
+			const J = clip.skeleton.names.length, head = source.names.findIndex((n) => /head$/i.test(n));
+			expect(clip.positions[3 * head + 1]).toBeGreaterThan(130); // upright and in centimetres whatever the file's frame
+			const back = own_skeleton_bvh(state.retarget!, dataset, clip.encoded!.poses, clip.encoded!.root0, clip.frameTime);
+			const again = parse_bvh(write_bvh(back), 'back.bvh');
+			expect(again.names).toEqual(source.names);
+			expect(again.channels).toEqual(source.channels);
+			expect(again.frameTime).toBeCloseTo(source.frameTime, 7);
+			expect(num_frames(again)).toBe(num_frames(source));
+			const [a, b] = [root_travel(source), root_travel(again)];
+			for (let k = 0; k < 3; k++) expect(Math.abs(a[k] - b[k])).toBeLessThan(1e-4 * Math.max(1, Math.abs(a[k])));
+			expect(J).toBe(source.names.length);
+		});
+	}
+
+	it('the dataset skeleton on another body is not retargeted', () => {
+		const state = load('dataset-5pc');
+		expect(state.retarget).toBeNull();
+		expect(state.clip!.body).toMatch(/^bone lengths differ from the dataset's by up to/);
+	});
+
+	it('a skeleton without a humanoid\'s limbs plays as it is and says which limbs are missing', () => {
+		const text = readText('tests/fixtures/retarget/mixamo-tpose.bvh').replace(/mixamorig:Left/g, 'mixamorig:Front');
+		const state = load('front', text);
+		expect(state.retarget).toBeNull();
+		expect(state.clip!.encoded).toBeNull();
+		expect(state.clip!.frames).toBeGreaterThan(1);
+		expect(state.clip!.mismatch).toContain('could not find the left arm (UpperArm_L, LowerArm_L, Hand_L); left leg (UpperLeg_L, LowerLeg_L, Foot_L)');
+	});
+});

@@ -1,0 +1,67 @@
+/**
+ * A user's BVH as the app plays it (DESIGN.md §9's one path in and out): the dataset's
+ * skeleton on any body as it is; any other humanoid retargeted onto the dataset skeleton,
+ * so the models, IK and Analyse get pose vectors, while the viewport shows the user's own
+ * rig (turned y up, in centimetres); a skeleton that cannot be mapped plays as it is, the
+ * notice naming the limbs not found. The plan is kept so that exports can go back onto
+ * the user's skeleton, frame rate, units and up axis.
+ *
+ *   const { clip, retarget } = load_own_motion(parse_bvh(text, 'walk.bvh'), 'walk.bvh', dataset);
+ *   own_skeleton_bvh(retarget!, dataset, poses, root0, frameTime);   // an export on the user's rig
+ */
+import { make_plan, type Plan, retarget, RetargetError, unretarget } from '../retarget/transfer';
+import { frame_rotation, motion_from_bvh, to_dataset_frame, UNITS } from '../retarget/source';
+import { quat_rotate } from '../math/quat';
+import type { Bvh } from '../skeleton/bvh';
+import { type Clip, clip_from_bvh } from '../skeleton/clip';
+import { decode, encode, local_to_bvh } from '../skeleton/pose';
+import type { DatasetSkeleton } from '../skeleton/skeleton_file';
+
+/** What the app keeps of a retargeted clip: the plan and the words the clip panel shows. */
+export interface OwnSkeleton {
+	plan: Plan;
+	source: string; // the file name
+	summary: string; // e.g. 'retargeted from its own skeleton: 21 joints mapped (y up, cm, legs ×0.965); folded in: Spine1, …'
+}
+
+export function load_own_motion(bvh: Bvh, name: string, dataset: DatasetSkeleton | null): { clip: Clip; retarget: OwnSkeleton | null } {
+	const clip = clip_from_bvh(bvh, name, dataset);
+	if (dataset === null || clip.mismatch === null) return { clip, retarget: null };
+	let plan: Plan;
+	try {
+		plan = make_plan(bvh, dataset.spec, name);
+	} catch (error) {
+		if (!(error instanceof RetargetError)) throw error;
+		return { clip: { ...clip, mismatch: `${clip.mismatch}; ${error.reason}` }, retarget: null };
+	}
+	const [rotations, translations] = retarget(plan, dataset.spec, bvh);
+	const [poses, root0] = encode(dataset.spec, rotations, translations);
+	const shown = clip_from_bvh(upright(bvh, plan), name, null);
+	const folded = bvh.names.filter((n) => !Object.values(plan.mapping).includes(n));
+	const held = dataset.spec.skeleton.names.slice(dataset.spec.hips + 1).filter((n) => !(n in plan.mapping));
+	const summary = `retargeted from its own skeleton: ${Object.keys(plan.mapping).length} joints mapped ` +
+		`(${plan.frame.up} up, ${plan.frame.units}, legs ×${plan.scale.toFixed(3)}, feet kept on their contacts)` +
+		(folded.length > 0 ? `; folded into mapped joints: ${folded.join(', ')}` : '') +
+		(held.length > 0 ? `; held at the training mean: ${held.join(', ')}` : '');
+	return {
+		clip: { ...shown, mismatch: null, body: summary, encoded: { poses, root0, spec: dataset.spec } },
+		retarget: { plan, source: name, summary },
+	};
+}
+
+/** The clip on its own skeleton, turned y up and in centimetres, as the viewport shows it. */
+function upright(bvh: Bvh, plan: Plan): Bvh {
+	const motion = to_dataset_frame(motion_from_bvh(bvh), plan.frame);
+	const c = frame_rotation(plan.frame), scale = UNITS[plan.frame.units];
+	const endSites = new Map([...bvh.endSites].map(([j, site]) => {
+		const out = quat_rotate(new Float64Array(3), c, site);
+		return [j, out.map((v) => v * scale)] as [number, Float64Array];
+	}));
+	return local_to_bvh({ ...bvh, offsets: motion.offsets, endSites }, motion.rotations, motion.translations, bvh.frameTime);
+}
+
+/** Pose vectors [F * D] of the dataset skeleton, sampled every `frameTime`, as a BVH on the user's own skeleton. */
+export function own_skeleton_bvh(own: OwnSkeleton, dataset: DatasetSkeleton, poses: Float64Array, root0: ArrayLike<number>, frameTime: number): Bvh {
+	const [rotations, translations] = decode(dataset.spec, poses, root0);
+	return unretarget(own.plan, dataset.spec, rotations, translations, frameTime);
+}
