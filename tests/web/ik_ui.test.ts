@@ -7,11 +7,18 @@
 import { readFileSync } from 'node:fs';
 import { afterEach, beforeEach, describe, expect, it, vi } from 'vitest';
 import { read_manifest } from '../../web/src/model/manifest';
+import { parse_bvh } from '../../web/src/skeleton/bvh';
 import { IKController } from '../../web/src/ui/ik/controller';
 import { clip_status } from '../../web/src/ui/ik/panel';
 import { current_frame, initial_state, shown_clip } from '../../web/src/ui/state';
 import { Store } from '../../web/src/ui/store';
 import { datasetSkeleton, readJson, readText, repo } from './fixtures';
+
+const downloads = vi.hoisted(() => [] as [string, string][]);
+vi.mock('../../web/src/ui/dom', async (original) => ({
+	...(await original<typeof import('../../web/src/ui/dom')>()),
+	download_text: (text: string, name: string) => downloads.push([text, name]),
+}));
 
 const MANIFEST_URL = new URL('http://motion-lab.test/models/manifest.json');
 const HAND = 1;
@@ -55,7 +62,7 @@ describe('the IK mode (ui/ik/)', () => {
 		store.dispatch('toggleIK');
 		expect(store.getState().ik.active).toBe(false);
 		const { store: ready } = app();
-		ready.dispatch('loadBvh', { text: readText('tests/fixtures/synthetic.bvh').replace(/joint_Root/g, 'Pelvis'), source: 'other.bvh' });
+		ready.dispatch('loadBvh', { text: readText('tests/fixtures/synthetic.bvh').replace(/Hand_L/g, 'Paw_L'), source: 'other.bvh' });
 		expect(shown_clip(ready.getState())!.encoded).toBeNull();
 		ready.dispatch('toggleIK');
 		expect(ready.getState().ik.active).toBe(false);
@@ -187,5 +194,29 @@ describe('the IK mode (ui/ik/)', () => {
 		expect(ik.session!.choices.find((c) => c.name === 'MGIK-10')!.reason).toBe(ik.priors.reason);
 		store.dispatch('ikSetSolver', { solver: 'CCD' });
 		expect(store.getState().ik.session!.solver).toBe('CCD');
+	});
+
+	it('exports a retargeted clip on the user\'s own skeleton, and other clips on the dataset\'s', () => {
+		const { store } = app();
+		store.dispatch('loadBvh', { text: readText('tests/fixtures/retarget/humanik-zup-metres.bvh'), source: 'humanik.bvh' });
+		store.dispatch('toggleIK');
+		downloads.length = 0;
+		store.dispatch('ikExportClipOwn');
+		store.dispatch('ikExportClip');
+		const [[own, ownName], [plain, plainName]] = downloads;
+		expect(ownName).toBe('humanik-ik_own-skeleton.bvh');
+		const source = parse_bvh(readText('tests/fixtures/retarget/humanik-zup-metres.bvh'), 'humanik.bvh');
+		const back = parse_bvh(own, ownName);
+		expect(back.names).toEqual(source.names);
+		expect(back.frameTime).toBeCloseTo(source.frameTime, 7);
+		expect(back.offsets).toEqual(source.offsets); // metres, z up, as the file was
+		expect(plainName).toBe('humanik-ik.bvh');
+		expect(parse_bvh(plain, plainName).names).toEqual(datasetSkeleton().spec.skeleton.names);
+		store.dispatch('closeIK');
+		store.dispatch('loadBvh', { text: synthetic, source: 'synthetic.bvh' });
+		store.dispatch('toggleIK');
+		const before = store.getState().ik.request;
+		store.dispatch('ikExportClipOwn'); // not a retargeted clip: nothing to go back to
+		expect(store.getState().ik.request).toBe(before);
 	});
 });

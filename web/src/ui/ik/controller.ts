@@ -23,6 +23,7 @@ import { type FootLock, IKSession } from '../../ik/session';
 import type { Manifest } from '../../model/manifest';
 import { type Clip, clip_from_poses } from '../../skeleton/clip';
 import { download_text } from '../dom';
+import { own_skeleton_bvh } from '../own_motion';
 import { type AppState, current_frame, shown_clip } from '../state';
 import type { Store } from '../store';
 import type { IKRequest, IKSessionView } from './ik_state';
@@ -196,7 +197,13 @@ export class IKController {
 			case 'exportPose': download_text(write_bvh(s.toBvh()), 'ik-pose.bvh'); break;
 			case 'exportClip': {
 				const stem = (this.source?.name ?? 'ik').replace(EDIT_SUFFIX, '').replace(/\.bvh$/i, '');
-				download_text(write_bvh(s.clipBvh()), `${stem}-ik.bvh`);
+				const own = request.own ? state.retarget : null, motion = s.motion;
+				if (own !== null && motion !== null && this.source !== null) {
+					const bvh = own_skeleton_bvh(own, state.dataset!, motion.poses, motion.root0, this.source.frameTime);
+					download_text(write_bvh(bvh), `${stem}-ik_own-skeleton.bvh`);
+				} else {
+					download_text(write_bvh(s.clipBvh()), `${stem}-ik.bvh`);
+				}
 				break;
 			}
 		}

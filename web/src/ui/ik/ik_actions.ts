@@ -113,7 +113,12 @@ export const ik_actions = {
 	},
 
 	ikExportClip(state: S): S {
-		return ask(state, { kind: 'exportClip' });
+		return ask(state, { kind: 'exportClip', own: false });
+	},
+
+	/** The edited clip on the user's own skeleton, frame rate, units and up axis (a retargeted clip only). */
+	ikExportClipOwn(state: S): S {
+		return state.retarget === null ? state : ask(state, { kind: 'exportClip', own: true });
 	},
 
 	// ------------------------------------------------------------- the controller reports

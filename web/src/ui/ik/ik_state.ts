@@ -29,7 +29,7 @@ export type IKRequest =
 	| { kind: 'applyToClip' }
 	| { kind: 'footLock' }
 	| { kind: 'exportPose' }
-	| { kind: 'exportClip' };
+	| { kind: 'exportClip'; own: boolean }; // own: on the user's skeleton (a retargeted clip)
 
 /** The session as the panel shows it, reported by the controller after every change. */
 export interface IKSessionView {

@@ -66,6 +66,7 @@ export class IKPanel {
 	private readonly applyButton: HTMLButtonElement;
 	private readonly lockButton: HTMLButtonElement;
 	private readonly clipExportButton: HTMLButtonElement;
+	private readonly ownExportButton: HTMLButtonElement;
 	private readonly progress: HTMLProgressElement;
 	private readonly clipStatus: HTMLElement;
 	private readonly abort = new AbortController();
@@ -99,6 +100,8 @@ export class IKPanel {
 		this.lockButton = el('button', { type: 'button', class: 'ik-lock',
 			title: `Keep the feet planted during ground contacts: ankle ≤ ${heightCm} cm above the clip's floor, moving ≤ ${speedCm} cm/frame at 30 fps, for ≥ ${minFrames} frames` }, 'Foot lock');
 		this.clipExportButton = el('button', { type: 'button', class: 'ik-clip-export', title: 'Download the whole clip, edits applied, as BVH' }, 'Export clip BVH');
+		this.ownExportButton = el('button', { type: 'button', class: 'ik-own-export', hidden: '',
+			title: 'Download the whole clip, edits applied, on the skeleton it came with (its frame rate, units and up axis)' }, 'Export on own skeleton');
 		this.progress = el('progress', { class: 'ik-progress', max: '1', value: '0', hidden: '' });
 		this.clipStatus = el('p', { class: 'detail ik-clip-status', role: 'status' });
 		this.clipSection = el('section', { class: 'ik-clip', 'aria-label': 'Clip editing', hidden: '' },
@@ -108,7 +111,7 @@ export class IKPanel {
 				el('label', { title: 'Frames before the key frame over which the edit fades in' }, 'fade in ', this.before),
 				el('label', { title: 'Frames after the key frame over which the edit fades out' }, 'out ', this.after),
 				el('span', { class: 'detail' }, 'frames')),
-			el('div', { class: 'ik-actions' }, this.applyButton, this.lockButton, this.clipExportButton),
+			el('div', { class: 'ik-actions' }, this.applyButton, this.lockButton, this.clipExportButton, this.ownExportButton),
 			this.progress,
 			this.clipStatus,
 		);
@@ -145,6 +148,7 @@ export class IKPanel {
 		on(this.applyButton, 'click', () => dispatch('ikApplyToClip'));
 		on(this.lockButton, 'click', () => dispatch('ikFootLock'));
 		on(this.clipExportButton, 'click', () => dispatch('ikExportClip'));
+		on(this.ownExportButton, 'click', () => dispatch('ikExportClipOwn'));
 		on(window, 'keydown', (event) => {
 			if (!store.getState().ik.active || !(event.ctrlKey || event.metaKey) || event.altKey) return;
 			const key = event.key.toLowerCase();
@@ -217,7 +221,8 @@ export class IKPanel {
 		this.frameLine.textContent = `Key frame ${s.frame + 1} of ${s.frames}: scrub to choose it, pin and drag here.`;
 		this.applyButton.disabled = busy || s.mask === 0;
 		this.applyButton.title = s.mask === 0 ? 'Pin or drag an effector first: the edit moves the pinned effectors' : APPLY_TITLE;
-		this.lockButton.disabled = this.clipExportButton.disabled = busy;
+		this.lockButton.disabled = this.clipExportButton.disabled = this.ownExportButton.disabled = busy;
+		this.ownExportButton.hidden = state.retarget === null || s.source !== state.clip?.name;
 		this.before.disabled = this.after.disabled = busy;
 		this.progress.hidden = !busy;
 		this.progress.value = ik.job?.progress ?? 0;
