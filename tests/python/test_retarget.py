@@ -174,3 +174,10 @@ def test_test_split_clips_keep_limbs_and_planted_feet(name, test_clips):
     if name != "poser-apose-120fps":  # its root has no position channels: the feet never stand still
         assert all(r[3] > 0 for r in results), "no contacts found in the walks"
         assert max(r[5] for r in results) > DRIFT_CM, "the feet would stay put without the pin: the test shows nothing"
+
+
+def test_a_swaying_stance_keeps_both_feet_planted():
+    bvh = fixture("mixamo-sway")
+    *_, drift, contacts = measure("mixamo-sway", bvh)
+    *_, unpinned, _ = measure("mixamo-sway", bvh, contacts=False)
+    assert contacts == 2 and drift.max() <= DRIFT_CM < unpinned.min()

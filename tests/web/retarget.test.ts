@@ -6,7 +6,9 @@
  */
 import { describe, expect, it } from 'vitest';
 import { parse_bvh } from '../../web/src/skeleton/bvh';
+import { contact_drift, detect_contacts } from '../../web/src/retarget/contacts';
 import { missing_limbs } from '../../web/src/retarget/names';
+import { forward_kinematics } from '../../web/src/skeleton/fk';
 import { make_plan, retarget, RetargetError, unretarget } from '../../web/src/retarget/transfer';
 import { datasetSkeleton, readJson, readText } from './fixtures';
 
@@ -58,6 +60,26 @@ describe('retargeting matches the Python fixtures', () => {
 			expect(back.frameTime).toBeCloseTo(bvh.frameTime, 9);
 		});
 	}
+
+	it('keeps the feet of a swaying stance planted', () => {
+		const bvh = parse_bvh(readText('tests/fixtures/retarget/mixamo-sway.bvh'), 'mixamo-sway.bvh');
+		const plan = make_plan(bvh, spec, 'mixamo-sway.bvh');
+		const feet = (contacts: boolean): Float64Array => {
+			const [rotations, translations] = retarget(plan, spec, bvh, contacts);
+			const worldRot = new Float64Array(rotations.length), worldPos = new Float64Array(translations.length);
+			forward_kinematics(worldRot, worldPos, spec.skeleton.parents, rotations, translations);
+			const frames = rotations.length / (4 * J), out = new Float64Array(frames * 6);
+			['Foot_L', 'Foot_R'].forEach((n, k) => {
+				const j = spec.skeleton.names.indexOf(n);
+				for (let f = 0; f < frames; f++) out.set(worldPos.subarray(3 * (f * J + j), 3 * (f * J + j) + 3), 3 * (2 * f + k));
+			});
+			return out;
+		};
+		const contacts = detect_contacts(feet(false), bvh.frameTime);
+		expect(contacts).toEqual([{ foot: 0, first: 0, last: 23 }, { foot: 1, first: 0, last: 23 }]);
+		expect(Math.max(...contact_drift(feet(true), contacts))).toBeLessThan(1e-9);
+		expect(Math.min(...contact_drift(feet(false), contacts))).toBeGreaterThan(1); // cm: the pin has work to do
+	});
 
 	it('names the limbs a quadruped lacks', () => {
 		const joint = (name: string, offset: string) => `JOINT ${name}\n{\nOFFSET ${offset}\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 -50 0\n}\n}`;

@@ -234,6 +234,23 @@ def source_bvh(name: str, spec: PoseSpec, rotations: np.ndarray, translations: n
 
 
 FIXTURE_NAMES = tuple(SOURCES) + ("dataset-5pc",)
+# file name → (fixture skeleton, motion): the synthetic walk on every skeleton, and a sway on
+# Mixamo's (the walk's feet never stand still; a sway's do, so contacts have work to do)
+FIXTURE_FILES = {**{name: (name, "walk") for name in FIXTURE_NAMES}, "mixamo-sway": ("mixamo-tpose", "sway")}
+
+
+def sway_motion(spec: PoseSpec, frames: int) -> tuple[np.ndarray, np.ndarray]:
+    """The dataset's mean pose standing still, the Hips swaying 2 cm side to side at 0.8 Hz
+    (the feet go with them, slowly enough to count as on the ground)."""
+    joints = len(spec.skeleton.names)
+    rotations = np.broadcast_to(spec.reference, (frames, joints, 4)).copy()
+    translations = np.broadcast_to(spec.skeleton.offsets, (frames, joints, 3)).copy()
+    translations[:, 0] = 0.0
+    t = np.arange(frames) / 30.0
+    _, rest = forward_kinematics(spec.skeleton.parents, rotations[0], translations[0] * (np.arange(joints) != 1)[:, None])
+    translations[:, 1] = np.stack([2.0 * np.sin(2 * np.pi * 0.8 * t), np.full(frames, -rest[:, 1].min() + 2.0),
+                                   np.zeros(frames)], axis=-1)
+    return rotations, translations
 
 
 FIXTURE_FRAMES = 24
@@ -249,12 +266,12 @@ def write_retarget_fixtures(out: Path, skeleton_file: Path = Path("public/skelet
     from .command import read_target
     from .transfer import make_plan, retarget, unretarget
     spec = read_target(skeleton_file)
-    rotations, translations = synthetic_motion(spec.skeleton, frames=FIXTURE_FRAMES)
+    motions = {"walk": synthetic_motion(spec.skeleton, frames=FIXTURE_FRAMES), "sway": sway_motion(spec, FIXTURE_FRAMES)}
     out.mkdir(parents=True, exist_ok=True)
     written, golden = [], {}
-    for name in FIXTURE_NAMES:
+    for name, (skeleton, motion) in FIXTURE_FILES.items():
         path = out / f"{name}.bvh"
-        path.write_text(write_bvh(source_bvh(name, spec, rotations, translations, 1.0 / 30.0)))
+        path.write_text(write_bvh(source_bvh(skeleton, spec, *motions[motion], 1.0 / 30.0)))
         bvh = parse_bvh(path.read_text(), path.name)
         plan = make_plan(bvh, spec, path.name)
         rot, trans = retarget(plan, spec, bvh)
