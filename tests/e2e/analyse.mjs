@@ -90,7 +90,7 @@ export function register_analyse_tests({ test, until, assert, root, artifacts })
 		assert(top.startsWith(result.contents[0].name), `the panel's first row reads ${JSON.stringify(top)}`);
 	});
 
-	test('Analyse: classifies the explorer\'s DASAE transfer on screen as Python does', async ({ page }) => {
+	test('Analyse: classifies the explorer\'s DASAE transfer on screen as Python does, and the explorer shows the CHMM\'s verdict beside the style classifier\'s', async ({ page }) => {
 		const model = manifest.models.find((m) => m.kind === 'dasae');
 		assert(model, 'no DASAE model in the manifest');
 		await page.goto(new URL(`?explore=${model.id}`, page.url()).href);
@@ -110,7 +110,18 @@ export function register_analyse_tests({ test, until, assert, root, artifacts })
 			await writeFile(posesFile, JSON.stringify(shown));
 			const [python] = python_scores([posesFile]);
 			const worst = assert_matches_python(result, python);
-			console.log(`      transfer on screen (${result.clip}): ${result.contents[0].name} ${(100 * result.contents[0].posterior).toFixed(1)} %, best style ${result.contents[0].bestStyle}; page vs Python ${JSON.stringify(worst)}`);
+			// The explorer panel's CHMM line, beside the style classifier's: Python's top content and its best style.
+			const top = python.posterior.indexOf(Math.max(...python.posterior));
+			const scores = python.log_likelihood.slice(top * styles.length, (top + 1) * styles.length);
+			const verdict = await page.evaluate(() => window.__motionLabAnalyse.explorerVerdict);
+			assert(verdict?.clip === result.clip && verdict.content === contents[top] && verdict.style === styles[scores.indexOf(Math.max(...scores))] &&
+				Math.abs(verdict.posterior - python.posterior[top]) <= TOLERANCE, `explorer verdict ${JSON.stringify(verdict)}, Python: ${contents[top]}`);
+			await until(page, () => window.__motionLabExplorer.recognised !== null, null, 'the style classifier said nothing');
+			const line = await page.locator('.chmm-verdict').textContent();
+			const recognised = await page.evaluate(() => window.__motionLabExplorer.recognised);
+			assert(line.startsWith(`CHMM, style unknown: ${verdict.content} (`) && line.includes(`best-fitting style ${verdict.style}`) &&
+				line.endsWith(recognised === verdict.style ? 'agrees with the style classifier' : `the style classifier says ${recognised}`), `the CHMM line reads ${JSON.stringify(line)}`);
+			console.log(`      transfer on screen (${result.clip}): ${JSON.stringify(line)}; page vs Python ${JSON.stringify(worst)}`);
 		} finally {
 			await rm(dir, { recursive: true, force: true });
 		}

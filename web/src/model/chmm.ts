@@ -409,7 +409,8 @@ export function content_posterior(scores: Float64Array, contents: number, styles
 	return weights.map((w) => w / total);
 }
 
-export interface ChmmAnalysis {
+/** A clip's classification with the style unknown (eq. 4.5). */
+export interface ChmmClassification {
 	scores: Float64Array; // [C·S] log-likelihoods
 	posterior: Float64Array; // [C]
 	ranking: number[]; // content indices, most probable first
@@ -417,15 +418,22 @@ export interface ChmmAnalysis {
 	bestPerFrame: number; // the best log-likelihood per model frame
 	outOfSet: boolean; // below the exported threshold: unlike any trained content
 	modelFrames: number;
-	theta: Float64Array; // [k] fitted to the clip under the most probable content, from its best style's θ
 }
 
-/** Everything the Analyse panel shows about a clip of pose vectors [frames·poseDim]. */
-export function analyse_clip(prepared: PreparedChmm, poses: ArrayLike<number>, frames: number, poseDim: number): ChmmAnalysis {
+/** A classification and the θ fitted to the clip under its most probable content. */
+export interface ChmmAnalysis extends ChmmClassification {
+	theta: Float64Array; // [k], eq. 4.7 from the best style's θ
+}
+
+/** The content posteriors of a clip of pose vectors [frames·poseDim] and each content's best-fitting style. */
+export function classify_clip(prepared: PreparedChmm, poses: ArrayLike<number>, frames: number, poseDim: number): ChmmClassification {
+	return classify_features(prepared, chmm_features(prepared.model, poses, frames, poseDim));
+}
+
+function classify_features(prepared: PreparedChmm, features: Float64Array): ChmmClassification {
 	const { model } = prepared;
 	const c = model.contents.length;
 	const s = model.styles.length;
-	const features = chmm_features(model, poses, frames, poseDim);
 	const scores = score_features(prepared, features);
 	const posterior = content_posterior(scores, c, s);
 	const bestStyle = Array.from({ length: c }, (_, ci) => {
@@ -435,19 +443,17 @@ export function analyse_clip(prepared: PreparedChmm, poses: ArrayLike<number>, f
 	const modelFrames = features.length / model.dim;
 	const bestPerFrame = Math.max(...scores) / modelFrames;
 	const ranking = Array.from({ length: c }, (_, i) => i).sort((a, b) => posterior[b] - posterior[a]);
-	const top = ranking[0];
-	const k = model.thetaDim;
-	const start = model.theta.subarray(bestStyle[top] * k, (bestStyle[top] + 1) * k);
-	return {
-		scores,
-		posterior,
-		ranking,
-		bestStyle,
-		bestPerFrame,
-		outOfSet: bestPerFrame < model.outOfSetThreshold,
-		modelFrames,
-		theta: fit_clip_theta(prepared, top, features, start),
-	};
+	return { scores, posterior, ranking, bestStyle, bestPerFrame, outOfSet: bestPerFrame < model.outOfSetThreshold, modelFrames };
+}
+
+/** Everything the Analyse panel shows about a clip of pose vectors [frames·poseDim]. */
+export function analyse_clip(prepared: PreparedChmm, poses: ArrayLike<number>, frames: number, poseDim: number): ChmmAnalysis {
+	const features = chmm_features(prepared.model, poses, frames, poseDim);
+	const classified = classify_features(prepared, features);
+	const top = classified.ranking[0];
+	const k = prepared.model.thetaDim;
+	const start = prepared.model.theta.subarray(classified.bestStyle[top] * k, (classified.bestStyle[top] + 1) * k);
+	return { ...classified, theta: fit_clip_theta(prepared, top, features, start) };
 }
 
 /** EM steps of eq. 4.7 when fitting θ to one clip (training/chmm/export.py THETA_STEPS). */

@@ -1,6 +1,6 @@
 /** The Analyse panel's actions (merged into ui/actions.ts). */
 import type { AppState } from '../state';
-import type { AnalyseResult, AnalyseState } from './analyse_state';
+import type { AnalyseResult, AnalyseState, ExplorerVerdict } from './analyse_state';
 
 const with_analyse = (state: AppState, analyse: Partial<AnalyseState>): AppState => ({ ...state, analyse: { ...state.analyse, ...analyse } });
 
@@ -19,5 +19,10 @@ export const analyse_actions = {
 	/** The controller has scored the shown clip (result) or could not (error). */
 	analyseResult(state: AppState, { result, error }: { result: AnalyseResult | null; error: string | null }): AppState {
 		return with_analyse(state, { result, error });
+	},
+
+	/** The controller has classified the explorer's main view (null: the explorer shows none). */
+	analyseExplorerVerdict(state: AppState, { verdict }: { verdict: ExplorerVerdict | null }): AppState {
+		return with_analyse(state, { explorerVerdict: verdict });
 	},
 };

@@ -18,13 +18,28 @@ export interface AnalyseResult {
 	ms: number; // scoring time
 }
 
+/**
+ * The CHMM's verdict on the explorer's main view, shown beside the style classifier's whether
+ * or not the Analyse panel is open: does the restyled motion still read as its content, and
+ * in which style (eq. 4.5, the style unknown)?
+ */
+export interface ExplorerVerdict {
+	clip: string; // the explorer clip's name
+	content: string | null; // the most probable content (null with an error)
+	posterior: number;
+	style: string | null; // that content's best-fitting style
+	outOfSet: boolean; // unlike any trained content
+	error: string | null; // why it could not be scored
+}
+
 export interface AnalyseState {
 	open: boolean;
 	model: { status: 'loading' | 'ready' | 'unavailable'; id: string | null; reason: string };
 	result: AnalyseResult | null;
 	error: string | null; // why the shown clip could not be scored (too short, NaN, not the dataset skeleton)
+	explorerVerdict: ExplorerVerdict | null;
 }
 
 export function initial_analyse(): AnalyseState {
-	return { open: false, model: { status: 'loading', id: null, reason: '' }, result: null, error: null };
+	return { open: false, model: { status: 'loading', id: null, reason: '' }, result: null, error: null, explorerVerdict: null };
 }

@@ -2,15 +2,17 @@
  * Loads the exported CHMMs named in the manifest (sha256-checked; a missing or corrupt file
  * makes Analyse unavailable with the reason) and, while the panel is open, scores whatever
  * the viewport shows — a loaded BVH, the explorer's decoded or restyled motion, an IK-edited
- * clip — once per clip, reporting the result as an action.
+ * clip — once per clip, reporting the result as an action. Whenever the explorer shows a
+ * motion it also classifies its main view, for the explorer panel's CHMM verdict.
  */
 import { fetch_verified, read_file_ref } from '../../io/fetch_verified';
-import { analyse_clip, type PreparedChmm, prepare_chmm, read_chmm } from '../../model/chmm';
+import { analyse_clip, classify_clip, type PreparedChmm, prepare_chmm, read_chmm } from '../../model/chmm';
 import type { Manifest } from '../../model/manifest';
 import type { Clip } from '../../skeleton/clip';
 import { type AppState, shown_clip } from '../state';
 import type { Store } from '../store';
-import type { AnalyseResult } from './analyse_state';
+import { explorer_main_clip } from '../explorer/explorer_state';
+import type { AnalyseResult, ExplorerVerdict } from './analyse_state';
 
 /** The CHMM the panel uses: the 2-D style vectors, as in thesis fig. 4.6. */
 export const ANALYSE_MODEL = 'chmm-d2';
@@ -59,9 +61,24 @@ export function analysis_of(prepared: PreparedChmm, clip: Clip, poses: Float64Ar
 	};
 }
 
+/** The explorer panel's CHMM verdict on one of its clips (no θ fit: the verdict shows none). */
+export function explorer_verdict(prepared: PreparedChmm, clip: Clip): ExplorerVerdict {
+	const { model } = prepared;
+	const none = { clip: clip.name, content: null, posterior: 0, style: null, outOfSet: false };
+	if (clip.encoded === null) return { ...none, error: clip.mismatch ?? 'the clip has no pose vectors' };
+	try {
+		const c = classify_clip(prepared, clip.encoded.poses, clip.frames, clip.encoded.poses.length / clip.frames);
+		const top = c.ranking[0];
+		return { clip: clip.name, content: model.contents[top], posterior: c.posterior[top], style: model.styles[c.bestStyle[top]], outOfSet: c.outOfSet, error: null };
+	} catch (error) {
+		return { ...none, error: (error as Error).message };
+	}
+}
+
 export class AnalyseController {
 	private prepared: PreparedChmm | null = null;
 	private scored: Clip | null = null; // the clip the last result (or error) is about
+	private judged: Clip | null = null; // the explorer clip the last verdict is about
 	private readonly unsubscribe: () => void;
 
 	constructor(private readonly store: Store, manifest: Promise<Manifest>) {
@@ -84,6 +101,7 @@ export class AnalyseController {
 	}
 
 	private update(state: AppState): void {
+		this.judgeExplorer(state);
 		const clip = shown_clip(state);
 		if (!state.analyse.open || this.prepared === null || clip === null || clip === this.scored) return;
 		this.scored = clip;
@@ -98,5 +116,12 @@ export class AnalyseController {
 		} catch (error) {
 			this.store.dispatch('analyseResult', { result: null, error: `cannot analyse ${clip.name}: ${(error as Error).message}` });
 		}
+	}
+
+	private judgeExplorer(state: AppState): void {
+		const clip = explorer_main_clip(state.explorer);
+		if (this.prepared === null || clip === this.judged) return;
+		this.judged = clip;
+		this.store.dispatch('analyseExplorerVerdict', { verdict: clip === null ? null : explorer_verdict(this.prepared, clip) });
 	}
 }

@@ -5,7 +5,7 @@
  */
 import { analyse_clip, chmm_features, fit_clip_theta, score_features } from '../../model/chmm';
 import type { Analyse } from './analyse';
-import type { AnalyseResult } from './analyse_state';
+import type { AnalyseResult, ExplorerVerdict } from './analyse_state';
 import { shown_clip } from '../state';
 import type { Store } from '../store';
 
@@ -16,6 +16,7 @@ export interface AnalyseHook {
 	readonly result: AnalyseResult | null;
 	readonly error: string | null;
 	readonly buttonDisabled: boolean;
+	readonly explorerVerdict: ExplorerVerdict | null; // the explorer panel's CHMM line
 	/** The shown clip's pose vectors, for Python to score the same numbers (tests/e2e/analyse.mjs). */
 	shownPoses(): { clip: string; frames: number; pose_dim: number; poses: number[] };
 	/**
@@ -39,6 +40,7 @@ export function install_analyse_hook(store: Store, analyse: Analyse): () => void
 		get result() { return store.getState().analyse.result; },
 		get error() { return store.getState().analyse.error; },
 		get buttonDisabled() { return analyse.panel.button.disabled; },
+		get explorerVerdict() { return store.getState().analyse.explorerVerdict; },
 		shownPoses() {
 			const clip = shown_clip(store.getState());
 			if (clip?.encoded == null) throw new Error('the shown clip has no pose vectors');

@@ -8,6 +8,7 @@
 import { BLEND_CURVES, type BlendCurve } from '../../model/latent';
 import { format_code, parse_code } from '../../model/code_text';
 import { model_label, takes_style } from '../../model/onnx_models';
+import { verdict_text } from '../analyse/explorer_verdict';
 import { download_text, el } from '../dom';
 import type { AppState } from '../state';
 import type { Store } from '../store';
@@ -95,6 +96,7 @@ export class ExplorerPanel {
 	private readonly transfer: { content: HTMLElement; style: HTMLElement };
 	private readonly codeText: HTMLTextAreaElement;
 	private readonly recognised: HTMLElement;
+	private readonly chmmVerdict: HTMLElement;
 	private readonly exportButton: HTMLButtonElement;
 	private codeShown = '';
 	private readonly mount: () => void;
@@ -245,13 +247,14 @@ export class ExplorerPanel {
 		const copy = button('Copy code', 'Copy the current code as text, to share or reproduce this motion', () => void this.copyCode());
 		const apply = button('Apply pasted code', 'Decode the code pasted into the box above', () => this.applyCode());
 		this.recognised = el('p', { class: 'recognised', hidden: '' });
+		this.chmmVerdict = el('p', { class: 'chmm-verdict', hidden: '' });
 		const outputSection = el('section', { class: 'output-section' },
 			el('h3', {}, 'Output'),
 			el('div', { class: 'buttons' }, this.exportButton),
 			el('p', { class: 'detail' }, 'BVH files name the model and the licence in the file name (Blender and three.js reject comment lines).'),
 			this.codeText,
 			el('div', { class: 'buttons' }, copy, apply),
-			this.recognised);
+			this.recognised, this.chmmVerdict);
 
 		this.body = el('div', { class: 'explorer-body' }, tablist, this.help, ...this.sections.values(), codeSection, outputSection);
 		this.element = el('aside', { class: 'panel explorer-panel', 'aria-label': 'Latent explorer', hidden: '' },
@@ -289,7 +292,7 @@ export class ExplorerPanel {
 
 	private update(state: AppState, previous: AppState | null): void {
 		const e = state.explorer, p = previous?.explorer ?? null;
-		if (p !== null && e === p) return;
+		if (p !== null && e === p && state.analyse.explorerVerdict === previous!.analyse.explorerVerdict) return;
 		this.button.setAttribute('aria-pressed', String(e.active));
 		this.element.hidden = !e.active;
 		if (!e.active) return;
@@ -385,6 +388,9 @@ export class ExplorerPanel {
 		if (e.recognised !== null) {
 			this.recognised.textContent = `Style classifier recognises: ${e.recognised.style} (${(100 * e.recognised.probability).toFixed(0)} %)`;
 		}
+		const verdict = state.analyse.explorerVerdict;
+		this.chmmVerdict.hidden = verdict === null;
+		if (verdict !== null) this.chmmVerdict.textContent = verdict_text(verdict, e.classifier === null ? null : e.recognised);
 	}
 
 	/** The current code as text (what the box shows). */
