@@ -181,3 +181,8 @@ def test_a_swaying_stance_keeps_both_feet_planted():
     *_, drift, contacts = measure("mixamo-sway", bvh)
     *_, unpinned, _ = measure("mixamo-sway", bvh, contacts=False)
     assert contacts == 2 and drift.max() <= DRIFT_CM < unpinned.min()
+
+
+def test_the_skeleton_signature_is_the_apps():
+    from training.retarget.names import skeleton_signature
+    assert skeleton_signature(["Hips", "Spine"], [-1, 0]) == "5947b88e"  # tests/web/mapping.test.ts pins the same

@@ -2,6 +2,7 @@
  * A user's own skeleton through the app: loaded, retargeted for the dataset features, shown on
  * its own rig upright, and exported back onto it with its joint count, frame rate and root travel.
  */
+import { BVHLoader } from 'three/examples/jsm/loaders/BVHLoader.js';
 import { describe, expect, it } from 'vitest';
 import { read_manifest } from '../../web/src/model/manifest';
 import { type Bvh, num_frames, parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
@@ -49,6 +50,9 @@ describe('a clip on its own skeleton', () => {
 			expect(again.channels).toEqual(source.channels);
 			expect(again.frameTime).toBeCloseTo(source.frameTime, 7);
 			expect(num_frames(again)).toBe(num_frames(source));
+			const loaded = new BVHLoader().parse(write_bvh(back)); // what three.js makes of the export
+			expect(loaded.skeleton.bones.filter((bone) => bone.name !== 'ENDSITE').map((bone) => bone.name)).toEqual(source.names);
+			expect(loaded.clip.duration).toBeCloseTo((num_frames(source) - 1) * source.frameTime, 4);
 			const [a, b] = [root_travel(source), root_travel(again)];
 			for (let k = 0; k < 3; k++) expect(Math.abs(a[k] - b[k])).toBeLessThan(1e-4 * Math.max(1, Math.abs(a[k])));
 			expect(J).toBe(source.names.length);

@@ -16,7 +16,6 @@ training mean.
 """
 from __future__ import annotations
 
-import hashlib
 import re
 
 from ..errors import MotionLabError
@@ -166,6 +165,10 @@ def check_mapping(mapping: dict[str, str], names: list[str], source: str) -> Non
 
 
 def skeleton_signature(names: list[str], parents: list[int]) -> str:
-    """A short key for a hierarchy (names and parents), under which a mapping is saved."""
+    """A short key for a hierarchy (names and parents), under which the app saves a mapping:
+    FNV-1a (32 bits, hex) of lines `name<parent`, as web/src/retarget/names.ts computes it."""
     text = "\n".join(f"{n}<{parents[i]}" for i, n in enumerate(names))
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    value = 0x811C9DC5
+    for byte in text.encode():
+        value = ((value ^ byte) * 0x01000193) & 0xFFFFFFFF
+    return f"{value:08x}"

@@ -10,6 +10,7 @@ import { IK } from './ui/ik/ik';
 import { Analyse } from './ui/analyse/analyse';
 import { install_analyse_hook } from './ui/analyse/test_hook';
 import { create_layout } from './ui/layout';
+import { MappingDialog } from './ui/mapping_dialog';
 import { PlaybackBar } from './ui/playback_bar';
 import { Shortcuts } from './ui/shortcuts';
 import { initial_state, current_frame, shown_clip } from './ui/state';
@@ -28,6 +29,7 @@ const parts: { dispose(): void }[] = [
 	new AboutPanel(layout.toolbar, layout.overlay, store),
 	new ErrorBanner(layout.overlay, store),
 	new ClipPanel(layout.side, store),
+	new MappingDialog(layout, store),
 	new PlaybackBar(layout.bottom, store),
 	new Shortcuts(store, () => opener.open()),
 ];

@@ -136,3 +136,14 @@ export function mapping_problem(mapping: Mapping, names: readonly string[]): str
 	const missing = missing_limbs(mapping);
 	return missing.length > 0 ? `not a humanoid this app can retarget: could not find the ${missing.join('; ')}` : null;
 }
+
+/**
+ * A short key for a hierarchy (names and parents), under which a mapping is saved: FNV-1a
+ * (32 bits, hex) of lines `name<parent`, as training/retarget/names.py computes it.
+ */
+export function skeleton_signature(names: readonly string[], parents: ArrayLike<number>): string {
+	const text = names.map((n, i) => `${n}<${parents[i]}`).join('\n');
+	let hash = 0x811c9dc5;
+	for (const byte of new TextEncoder().encode(text)) hash = Math.imul(hash ^ byte, 0x01000193) >>> 0;
+	return hash.toString(16).padStart(8, '0');
+}

@@ -11,6 +11,7 @@ import { explorer_actions } from './explorer/explorer_actions';
 import { ik_actions } from './ik/ik_actions';
 import { analyse_actions } from './analyse/analyse_actions';
 import { ik_closed } from './ik/ik_state';
+import { mapping_actions, mapping_for, saved_mapping } from './mapping_actions';
 import { load_own_motion } from './own_motion';
 import { type AppState, current_frame, shown_clip } from './state';
 
@@ -35,8 +36,12 @@ export const actions = {
 	 */
 	loadBvh(state: AppState, { text, source }: { text: string; source: string }): AppState {
 		try {
-			const { clip, retarget } = load_own_motion(parse_bvh(text, source), source, state.dataset);
-			return { ...state, clip, retarget, time: 0, playing: clip.frames > 1, error: null, ik: ik_closed(state.ik) };
+			const bvh = parse_bvh(text, source);
+			const { clip, retarget } = load_own_motion(bvh, source, state.dataset, saved_mapping(state.mapping, bvh));
+			return {
+				...state, clip, retarget, mapping: mapping_for(state.mapping, retarget !== null || clip.mismatch !== null, bvh, source), time: 0, playing: clip.frames > 1,
+				error: null, ik: ik_closed(state.ik),
+			};
 		} catch (error) {
 			if (!(error instanceof BvhError)) throw error;
 			return { ...state, error: error.message };
@@ -106,6 +111,7 @@ export const actions = {
 	...explorer_actions, // the latent explorer's (ui/explorer/explorer_actions.ts)
 	...ik_actions, // the IK mode's (ui/ik/ik_actions.ts)
 	...analyse_actions, // the Analyse panel's (ui/analyse/analyse_actions.ts)
+	...mapping_actions, // the joint-mapping dialog's (ui/mapping_actions.ts)
 };
 
 export type Actions = typeof actions;

@@ -9,6 +9,7 @@
  *   const { clip, retarget } = load_own_motion(parse_bvh(text, 'walk.bvh'), 'walk.bvh', dataset);
  *   own_skeleton_bvh(retarget!, dataset, poses, root0, frameTime);   // an export on the user's rig
  */
+import type { Mapping } from '../retarget/names';
 import { make_plan, type Plan, retarget, RetargetError, unretarget } from '../retarget/transfer';
 import { frame_rotation, motion_from_bvh, to_dataset_frame, UNITS } from '../retarget/source';
 import { quat_rotate } from '../math/quat';
@@ -24,12 +25,15 @@ export interface OwnSkeleton {
 	summary: string; // e.g. 'retargeted from its own skeleton: 21 joints mapped (y up, cm, legs ×0.965); folded in: Spine1, …'
 }
 
-export function load_own_motion(bvh: Bvh, name: string, dataset: DatasetSkeleton | null): { clip: Clip; retarget: OwnSkeleton | null } {
+/** `mapping`: one the user saved or edited for this skeleton, instead of the automatic one. */
+export function load_own_motion(
+	bvh: Bvh, name: string, dataset: DatasetSkeleton | null, mapping?: Mapping,
+): { clip: Clip; retarget: OwnSkeleton | null } {
 	const clip = clip_from_bvh(bvh, name, dataset);
 	if (dataset === null || clip.mismatch === null) return { clip, retarget: null };
 	let plan: Plan;
 	try {
-		plan = make_plan(bvh, dataset.spec, name);
+		plan = make_plan(bvh, dataset.spec, name, { mapping });
 	} catch (error) {
 		if (!(error instanceof RetargetError)) throw error;
 		return { clip: { ...clip, mismatch: `${clip.mismatch}; ${error.reason}` }, retarget: null };
