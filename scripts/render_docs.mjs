@@ -21,6 +21,7 @@
  *   docs/results/weight-screen/*.log, plain-code-logs/*.log, checkpoints/<id>/train.log   python -m training train
  *   public/ik/gp-*.json, public/models/manifest.json   python -m training ikprior / export
  *   docs/results/chmm.json             python -m training chmm (renderers in render/chmm.mjs)
+ *   docs/results/chmm-missing-pairs.json   python -m training chmm-missing (render/chmm.mjs)
  *
  * Verdicts ("met", "within", "× JDLS") are computed here from those numbers by the rules
  * written next to them; a goal or threshold is a named constant, never a measurement.

@@ -229,6 +229,20 @@ def cmd_chmm_fixtures(args: argparse.Namespace) -> None:
     print(f"wrote {write_fixtures(Path(args.model), load_cache(Path(args.data)), Path(args.fixture))}")
 
 
+def cmd_chmm_missing(args: argparse.Namespace) -> None:
+    from .chmm.diagnose import diagnose_missing_pairs
+    from .chmm.experiment import ExperimentConfig
+    from .data.dataset import load_cache
+    from .export.publish import current_commit
+    results = json.loads(Path(args.results).read_text())
+    doc = diagnose_missing_pairs(load_cache(Path(args.data)), results["confusable_pair"]["contents"], ExperimentConfig(),
+                                 print)
+    doc["commit"] = current_commit()
+    out = Path(args.out)
+    out.write_text(json.dumps(doc, indent=1) + "\n")
+    print(f"wrote {out}")
+
+
 def cmd_chmm_score(args: argparse.Namespace) -> None:
     from .chmm.export import read_spec, score_file
     spec = read_spec(Path(args.skeleton))
@@ -398,6 +412,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--model", default="public/chmm/chmm-d2.json")
     p.add_argument("--fixture", default="tests/fixtures/chmm_golden.json")
     p.set_defaults(run=cmd_chmm_fixtures)
+
+    p = commands.add_parser("chmm-missing", help="where the confusable pair's missing-pair test clips go (split 0, full "
+                                                 "training set): docs/results/chmm-missing-pairs.json")
+    p.add_argument("--data", default=".cache/bn2", help="prepared cache folder")
+    p.add_argument("--results", default="docs/results/chmm.json", help="the experiment's results (its confusable pair)")
+    p.add_argument("--out", default="docs/results/chmm-missing-pairs.json")
+    p.set_defaults(run=cmd_chmm_missing)
 
     p = commands.add_parser("chmm-score", help="score clips as the Analyse panel does (JSON on stdout): what the "
                                                "browser test compares the page with")

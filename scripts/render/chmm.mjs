@@ -1,12 +1,14 @@
 /**
  * Render blocks of the CHMM section of docs/results.md (thesis chapter 4), from
- * docs/results/chmm.json (`python -m training chmm`). Registered in scripts/render_docs.mjs.
+ * docs/results/chmm.json (`python -m training chmm`) and docs/results/chmm-missing-pairs.json
+ * (`python -m training chmm-missing`). Registered in scripts/render_docs.mjs.
  *
  * Accuracies are pooled over the cross-validation splits and shown with 95 % Wilson score
  * intervals; every verdict is computed from those intervals by the rules below, never typed.
  */
 
 export const CHMM = 'docs/results/chmm.json';
+export const CHMM_MISSING = 'docs/results/chmm-missing-pairs.json';
 const chmm = (ctx) => ctx.json(CHMM, 'python -m training chmm');
 
 /** z of a two-sided 95 % interval. */
@@ -188,7 +190,65 @@ export function chmm_rejection(ctx) {
 	].join('\n');
 }
 
+const of = ({ correct, total }) => `${correct} of ${total}`;
+const list = (items) => (items.length < 2 ? items.join('') : `${items.slice(0, -1).join(', ')} and ${items.at(-1)}`);
+
+/**
+ * Why the confusable pair scores near 0 % on missing pairs, by rule: the finding is "a property
+ * of the data" when (a) in every split the two contents miss different styles, (b) ≥ 90 % of
+ * the per-pair HMMs' missing-pair clips go to the other content's model of their own style, and
+ * (c) with the clip's own style taken from both contents, seen-pair clips fall to chance (their
+ * Wilson interval holds 50 %) — the content signal is in the (content, style) model. Otherwise it
+ * says that style does not explain it.
+ */
+export function chmm_missing(ctx) {
+	const d = chmm(ctx);
+	const m = ctx.json(CHMM_MISSING, 'python -m training chmm-missing');
+	const setting = d.settings.pair;
+	const hmm = row_of(setting, 'hmm-pairs', 1);
+	const missed = (split, content) => split.missing_pairs.filter(([c]) => c === content).map(([, s]) => s);
+	const disjoint = hmm.splits.every((split) => !missed(split, setting.contents[0]).some((s) => missed(split, setting.contents[1]).includes(s)));
+	const split0 = hmm.splits.find((split) => split.split === 0);
+	const h = m.models['hmm-pairs'], c = m.models['chmm-onehot'];
+	const handed = h.missing.to_other_content_own_style.correct / h.missing.to_other_content_own_style.total;
+	const control = wilson(h.seen.control_content);
+	const chance = control.lo <= 0.5 && control.hi >= 0.5;
+	const real = disjoint && handed >= 0.9 && chance;
+	const rows = Object.entries(m.models).map(([model, r]) => [
+		model_name(model), of(r.missing.content), of(r.missing.style), of(r.missing.to_other_content_own_style),
+		`${of(r.missing.control_content)} / ${of(r.seen.control_content)} (${pct(wilson(r.seen.control_content).p)})`,
+		r.missing.median_margin_per_frame.toFixed(0),
+	]);
+	const [a, b] = m.contents;
+	return [
+		`In ${disjoint ? 'every' : 'not every'} split the two contents miss different styles (split 0: ${a} misses ${list(missed(split0, a))}, ` +
+			`${b} ${list(missed(split0, b))}), so a missing-pair test clip's style was trained for the other content. Pooled over the ` +
+			`${hmm.splits.length} splits, the per-pair HMMs name the style of missing-pair clips right in ${interval(wilson(pooled(hmm, 'style_missing')))} ` +
+			`and their content in ${interval(wilson(pooled(hmm, 'missing')))}; on seen pairs the content is right in ${interval(wilson(pooled(hmm, 'test')))}, ` +
+			'so the labels are not inverted.',
+		'',
+		`\`${m.command}\` (${m.task}, at commit \`${String(m.commit).slice(0, 7)}\`) follows the test clips of that task:`,
+		'',
+		table(['model', 'missing pairs: content right', 'style right', 'to the other content, own style',
+			'own style taken from both contents: content right, missing / seen pairs', 'median margin of that model, nats per frame'], rows),
+		'',
+		real
+			? `**A property of the data, not a bug.** ${pct(handed)} of the missing-pair clips go to the other content's model of their own style, ` +
+				`which beats the best model of their own content by a median ${h.missing.median_margin_per_frame.toFixed(0)} nats per model frame; with their own style ` +
+				`taken from both contents the per-pair HMMs put even seen-pair clips at ${interval(control)}, chance for two contents. Walking straight and ` +
+				`turning left differ less than two styles of one walk: the content is told apart only by a model of the same style, and a style ` +
+				`missing from one content hands its clips to the other. The one-hot CHMMs do no better: with the clip's own θ taken from both ` +
+				`contents they still name ${of(c.missing.control_content)} missing-pair clips right, against ${of(c.seen.control_content)} seen-pair ones — the ` +
+				'states of a content that never saw a style do not cover its frames, whatever θ, and that style\'s θ is learned from the other content alone.'
+			: '**Style does not explain it** (the rule: disjoint missing styles in every split, ≥ 90 % of missing-pair clips to the other content\'s ' +
+				'model of their own style, seen-pair clips at chance without their own style): look for a bug in the labels or eq. 4.5.',
+		'',
+		`<sub>Rendered by \`npm run docs\` from \`${CHMM}\`, \`${CHMM_MISSING}\`; do not edit.</sub>`,
+	].join('\n');
+}
+
 export const CHMM_BLOCKS = {
+	'chmm-missing': chmm_missing,
 	'chmm-run': chmm_run,
 	'chmm-pair': chmm_pair,
 	'chmm-accuracy': chmm_accuracy,
