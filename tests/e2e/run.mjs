@@ -196,6 +196,9 @@ test('a dropped BVH of another skeleton plays, with dataset features marked disa
 // The Analyse panel (tests/e2e/analyse.mjs)
 (await import('./analyse.mjs')).register_analyse_tests({ test, until, assert, root: ROOT, artifacts: ARTIFACTS });
 
+// A user's own skeleton: retargeted, mapped, exported back (tests/e2e/own_motion.mjs)
+(await import('./own_motion.mjs')).register_own_motion_tests({ test, until, assert, root: ROOT });
+
 // ----------------------------------------------------------------------------- runner
 
 async function main() {
