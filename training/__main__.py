@@ -129,7 +129,11 @@ def cmd_train_style_classifier(args: argparse.Namespace) -> None:
 
 def cmd_ikprior(args: argparse.Namespace) -> None:
     from .data.dataset import load_cache
-    from .ik.prior import IKPriorConfig, build
+    from .ik.prior import IKPriorConfig, build, prior_id, read_prior, write_golden
+    if args.fixture_only:  # from the exported tables, as the web app reads them
+        priors = [read_prior(Path(args.public) / "ik" / f"{prior_id(m)}.json") for m in args.clusters]
+        print(f"wrote {write_golden(priors, load_cache(Path(args.data)).spec, Path(args.fixture))}")
+        return
     config = IKPriorConfig(clusters=tuple(args.clusters), seed=args.seed)
     public = None if args.no_public else Path(args.public)
     fixture = None if args.no_fixture else Path(args.fixture)
@@ -366,6 +370,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fixture", default="tests/fixtures/ik_gp_golden.json")
     p.add_argument("--no-public", action="store_true", help="fit only; write no tables")
     p.add_argument("--no-fixture", action="store_true")
+    p.add_argument("--fixture-only", action="store_true", help="only the golden fixture, from the tables in --public")
     p.add_argument("--seed", type=int, default=2018)
     p.set_defaults(run=cmd_ikprior)
 

@@ -402,14 +402,14 @@ def register_priors(public: Path, entries: list[dict]) -> Path:
 GOLDEN_MASKS = (FULL_MASK, 0b00001, 0b00110, 0b11000, 0b10111, 0)
 
 
-def write_golden(priors: list[IKPrior], spec: PoseSpec, cache: Cache, path: Path, seed: int = 5) -> Path:
-    """Targets (FK of validation poses, a perturbed one, one far outside the data) × masks
-    → μ*, w̃ (and Σ*, log N for the first case of every prior) per prior; the TypeScript GP
-    (web/src/ik/prior.ts) must match to ≤ 1e-6."""
+def write_golden(priors: list[IKPrior], spec: PoseSpec, path: Path, seed: int = 5) -> Path:
+    """Targets (FK of three poses near the first prior's cluster means, a perturbed one, one
+    far outside the data) × masks → μ*, w̃ (and Σ*, log N for the first case of every prior) per
+    prior; the TypeScript GP (web/src/ik/prior.ts) must match to ≤ 1e-6. The poses come from
+    the exported tables, never from the dataset (CC BY-NC: no frame of it is committed)."""
     rng = np.random.default_rng(seed)
-    val = np.concatenate([np.asarray(cache.clip_poses(c), dtype=np.float64)[:, ROOT_FEATURES:]
-                          for c in cache.split("val")[:20]])
-    theta = val[rng.choice(len(val), 3, replace=False)]  # [3, 60]
+    centres = priors[0].means[rng.choice(priors[0].clusters, 3, replace=False)]  # [3, 60]
+    theta = centres + rng.normal(scale=0.05, size=centres.shape)  # rad: off the centroids, still training-like
     targets = effector_positions(spec, theta)
     targets = np.concatenate([targets, targets[:1] + rng.normal(scale=8.0, size=(1, 15)),
                               np.full((1, 15), 3000.0)])  # [5, 15]
@@ -448,5 +448,5 @@ def build(cache: Cache, public: Path | None, fixture: Path | None, config: IKPri
         written.append(register_priors(public, entries))
         priors = [read_prior(p) for p in headers]
     if fixture is not None:
-        written.append(write_golden(priors, cache.spec, cache, fixture))
+        written.append(write_golden(priors, cache.spec, fixture))
     return written
