@@ -49,7 +49,8 @@ export class ClipPanel {
 			parts.push(el('p', { class: 'detail ok', title: 'Pose vectors: docs/pose-representation.md' },
 				`${retargeted ? 'Retargeted onto the dataset skeleton' : 'Dataset skeleton'}: pose vectors (${state.dataset!.spec.dim}-D) available.`));
 			if (clip.body !== null) {
-				parts.push(el('p', { class: 'detail body-note', role: 'status' }, `${retargeted ? 'Own skeleton' : 'Other body'}: ${clip.body}.`));
+				const note = retargeted ? `${clip.body[0].toUpperCase()}${clip.body.slice(1)}.` : `Other body: ${clip.body}.`;
+				parts.push(el('p', { class: 'detail body-note', role: 'status' }, note));
 			}
 		} else {
 			parts.push(el('p', { class: 'notice', role: 'status', title: clip.mismatch },
