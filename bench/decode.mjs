@@ -1,27 +1,30 @@
 #!/usr/bin/env node
 /**
  * `npm run bench:decode`: decoding speed of every shipped decoder in headless Chromium, on
- * the built app (vite build + vite preview, as tests/e2e does), through the page's own
- * decoder worker (onnxruntime-web, WASM + SIMD, threads when cross-origin isolated).
+ * the built app (scripts/built_app.mjs, as tests/e2e does), through the page's own decoder
+ * worker (onnxruntime-web, WASM + SIMD, threads when cross-origin isolated).
  *
  * Prints and writes bench/results/decode.json:
- *   { "commit", "first_frame_ms",
- *     "models": { "<id>": { "p50_ms_seq120", "p95_ms_seq120", "p50_ms_grid25", … } }, … }
+ *   { "commit", "models": { "<id>": { "p50_ms_seq120", "p95_ms_seq120", "p50_ms_grid25", … } }, "machine", "versions", … }
  *
- * - seq120: one 120-frame sequence [1, 120, Z]; grid25: 25 of them [25, 120, Z] (a 5 × 5 grid).
- *   Times are session.run inside the worker; round trips (postMessage both ways) are listed too.
- *   Playback is paused while measuring, so the page renders nothing.
- * - first_frame_ms: navigation start → first decoded frame drawn (?explore=<first model>),
- *   median of 3 cold loads (fresh browser context, empty cache).
+ * - seq120: one 120-frame sequence [1, 120, Z] (the explorer's single view); grid25: the 5 × 5
+ *   grid [25, 120, Z]. Each decode goes the way the explorer's do (`decodeClips`): session.run
+ *   (the `p50_ms_*` figures), then forward kinematics of the decoded clips in the worker (`fk`),
+ *   the worker's answer as the page receives it (`answer`: both postMessages included), and
+ *   the page's scene assembly after it (`assembly`). Playback is paused while measuring.
+ * - Models are interleaved: ROUNDS rounds, each a block of every model in turn, so a change
+ *   in the machine's load during the run reaches every model alike.
  * - Limits: the decoder's FLOPs (from its LSTM sizes) against two probes run in the same
  *   worker: a large MatMul (the WASM GEMM peak) and a chain of 240 dependent [B,100]×[100,400]
  *   MatMuls (what a 2-layer, 120-step LSTM recurrence does), so the per-op cost shows.
+ * - The load average is sampled after the build (which would otherwise be what it measures)
+ *   and again at the end. Time to the first decoded frame is bench/first_frame.mjs's.
  *
  * Options: THREADS=1 (or any N) to force onnxruntime-web's thread count; CHROMIUM=/path.
  */
 import { execSync } from 'node:child_process';
 import { existsSync, mkdirSync, readFileSync, writeFileSync } from 'node:fs';
-import { cpus } from 'node:os';
+import { cpus, loadavg } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
@@ -29,7 +32,7 @@ import { serve_built_app } from '../scripts/built_app.mjs';
 
 const ROOT = fileURLToPath(new URL('..', import.meta.url));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
-const REPS_SEQ = 60, REPS_GRID = 20, WARMUP = 5, COLD_LOADS = 3;
+const ROUNDS = 4, REPS_SEQ = 15, REPS_GRID = 5, WARMUP = 5; // per round and model
 const ARGS = ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
 	'--disable-component-update', '--disable-sync', '--enable-unsafe-swiftshader'];
 
@@ -106,22 +109,36 @@ async function select(page, id) {
 
 async function bench_models(context, url, models, threads) {
 	const { page, problems } = await page_for(context, url, `?explore=${models[0]}${threads ? `&threads=${threads}` : ''}`);
-	const out = {};
 	const info = await page.evaluate(() => ({ threads: window.__motionLabExplorer.threads, isolated: window.__motionLabExplorer.isolated }));
+	const raw = {}, macs = {};
+	const run = (mode, reps) => page.evaluate(([m, r]) => window.__motionLabExplorer.benchDecode(m, 120, r), [mode, reps]);
+	for (let round = 0; round < ROUNDS; round++) {
+		for (const id of models) {
+			await select(page, id);
+			if (round === 0) {
+				await run('explore', WARMUP);
+				await run('grid', 2);
+				macs[id] = await page.evaluate(() => window.__motionLabExplorer.decoderMacsPerFrame);
+				raw[id] = { explore: { run: [], fk: [], roundTrip: [], assembly: [] }, grid: { run: [], fk: [], roundTrip: [], assembly: [] } };
+			}
+			for (const [mode, reps] of [['explore', REPS_SEQ], ['grid', REPS_GRID]]) {
+				const times = await run(mode, reps);
+				for (const part of Object.keys(times)) raw[id][mode][part].push(...times[part]);
+			}
+		}
+	}
+	const out = {};
 	for (const id of models) {
-		await select(page, id);
-		const run = (batch, reps) => page.evaluate(([b, r]) => window.__motionLabExplorer.benchDecode(b, 120, r), [batch, reps]);
-		await run(1, WARMUP);
-		const seq = await run(1, REPS_SEQ);
-		await run(25, 2);
-		const grid = await run(25, REPS_GRID);
-		const macs = await page.evaluate(() => window.__motionLabExplorer.decoderMacsPerFrame);
-		const flops = 2 * macs * 120;
-		const p50 = quantile(seq.worker, 0.5), g50 = quantile(grid.worker, 0.5);
+		const { explore: seq, grid } = raw[id];
+		const flops = 2 * macs[id] * 120;
+		const p50 = quantile(seq.run, 0.5), g50 = quantile(grid.run, 0.5);
 		out[id] = {
-			p50_ms_seq120: round(p50), p95_ms_seq120: round(quantile(seq.worker, 0.95)), p50_ms_grid25: round(g50),
-			p95_ms_grid25: round(quantile(grid.worker, 0.95)),
-			p50_ms_seq120_round_trip: round(quantile(seq.roundTrip, 0.5)), p50_ms_grid25_round_trip: round(quantile(grid.roundTrip, 0.5)),
+			p50_ms_seq120: round(p50), p95_ms_seq120: round(quantile(seq.run, 0.95)), p50_ms_grid25: round(g50),
+			p95_ms_grid25: round(quantile(grid.run, 0.95)),
+			p50_ms_seq120_fk: round(quantile(seq.fk, 0.5)), p50_ms_grid25_fk: round(quantile(grid.fk, 0.5)),
+			p50_ms_seq120_answer: round(quantile(seq.roundTrip, 0.5)), p95_ms_seq120_answer: round(quantile(seq.roundTrip, 0.95)),
+			p50_ms_grid25_answer: round(quantile(grid.roundTrip, 0.5)), p95_ms_grid25_answer: round(quantile(grid.roundTrip, 0.95)),
+			p50_ms_seq120_assembly: round(quantile(seq.assembly, 0.5)), p50_ms_grid25_assembly: round(quantile(grid.assembly, 0.5)),
 			decoder_mflop_seq120: round(flops / 1e6, 2), gflops_seq120: round(flops / (p50 * 1e6), 2), gflops_grid25: round((25 * flops) / (g50 * 1e6), 2),
 		};
 	}
@@ -142,19 +159,6 @@ async function bench_models(context, url, models, threads) {
 	return { out, info, wasm, problems };
 }
 
-async function first_frame(browser, url, model) {
-	const times = [];
-	for (let i = 0; i < COLD_LOADS; i++) {
-		const context = await browser.newContext({ viewport: { width: 1100, height: 720 } });
-		const page = await context.newPage();
-		await page.goto(`${url}?explore=${model}`);
-		await page.waitForFunction(() => window.__motionLabExplorer?.firstFrameMs != null, null, { timeout: 60_000 });
-		times.push(await page.evaluate(() => window.__motionLabExplorer.firstFrameMs));
-		await context.close();
-	}
-	return times;
-}
-
 async function main() {
 	if (!existsSync(CHROMIUM)) throw new Error(`no Chromium at ${CHROMIUM} (apt-get install chromium, or set CHROMIUM)`);
 	const manifest = JSON.parse(readFileSync(join(ROOT, 'public/models/manifest.json'), 'utf8'));
@@ -162,6 +166,7 @@ async function main() {
 	if (models.length === 0) throw new Error('the manifest ships no models');
 	const app = await serve_built_app();
 	const url = app.url;
+	const loadBefore = loadavg()[0]; // after the build
 	const browser = await chromium.launch({ executablePath: CHROMIUM, headless: true, args: ARGS });
 	try {
 		const context = await browser.newContext({ viewport: { width: 1100, height: 720 } });
@@ -169,40 +174,41 @@ async function main() {
 		const main = await bench_models(context, url, models, forced);
 		const single = forced === null && main.info.threads > 1 ? await bench_models(context, url, models, 1) : null;
 		await context.close();
-		const cold = await first_frame(browser, url, models[0]);
 		const commit = execSync('git rev-parse HEAD', { cwd: ROOT }).toString().trim();
 		const dirty = execSync('git status --porcelain', { cwd: ROOT }).toString().trim() !== '';
-		const load = (await import('node:os')).loadavg()[0];
+		const load = loadBefore, loadAfter = loadavg()[0];
+		const version = (name) => JSON.parse(readFileSync(join(ROOT, 'node_modules', name, 'package.json'), 'utf8')).version;
 		const result = {
 			commit, dirty,
-			first_frame_ms: round(quantile(cold, 0.5), 0),
-			first_frame_ms_runs: cold.map((t) => round(t, 0)),
+			protocol: { rounds: ROUNDS, per_round: { seq120: REPS_SEQ, grid25: REPS_GRID }, interleaved: true },
 			models: main.out,
 			threads: main.info.threads, cross_origin_isolated: main.info.isolated,
 			...(single ? { models_threads_1: single.out } : {}),
 			wasm_probes: main.wasm,
 			...(single ? { wasm_probes_threads_1: single.wasm } : {}),
-			machine: { cpus: cpus().length, cpu: cpus()[0]?.model ?? '', load_average_1min: round(load, 2) },
+			machine: { cpus: cpus().length, cpu: cpus()[0]?.model ?? '', load_average_1min: round(load, 2), load_average_1min_after: round(loadAfter, 2) },
 			chromium: browser.version(),
+			versions: { chromium: browser.version(), 'onnxruntime-web': version('onnxruntime-web'), node: process.version },
 			date: new Date().toISOString(),
 		};
 		const problems = [...main.problems, ...(single?.problems ?? [])];
 
-		console.log(`decode benchmark · ${models.length} decoders · Chromium ${browser.version()} · ${cpus().length} cores, load ${load.toFixed(2)}`);
-		console.log(`onnxruntime-web WASM + SIMD, ${main.info.threads} thread(s)${main.info.isolated ? ' (cross-origin isolated)' : ''}; session.run in the decoder worker, playback paused`);
+		console.log(`decode benchmark · ${models.length} decoders · Chromium ${browser.version()} · ${cpus().length} cores, load ${load.toFixed(2)} before, ${loadAfter.toFixed(2)} after`);
+		console.log(`onnxruntime-web ${result.versions['onnxruntime-web']} WASM + SIMD, ${main.info.threads} thread(s)${main.info.isolated ? ' (cross-origin isolated)' : ''}; ` +
+			'session.run, FK and the answer (round trip) in the decoder worker, then scene assembly; models interleaved; playback paused');
 		console.log('');
 		const row = (id, r, note = '') => console.log(
 			`  ${id.padEnd(18)} seq120 p50 ${r.p50_ms_seq120.toFixed(2).padStart(7)} ms  p95 ${r.p95_ms_seq120.toFixed(2).padStart(7)} ms   ` +
-			`grid25 p50 ${r.p50_ms_grid25.toFixed(1).padStart(7)} ms   ${r.decoder_mflop_seq120} MFLOP/seq → ${r.gflops_seq120} / ${r.gflops_grid25} GFLOP/s${note}`);
+			`grid25 p50 ${r.p50_ms_grid25.toFixed(1).padStart(7)} ms   answer seq ${r.p50_ms_seq120_answer} (FK ${r.p50_ms_seq120_fk}) grid ${r.p50_ms_grid25_answer} (FK ${r.p50_ms_grid25_fk}) ms, ` +
+			`assembly ${r.p50_ms_seq120_assembly} / ${r.p50_ms_grid25_assembly} ms   ${r.decoder_mflop_seq120} MFLOP/seq → ${r.gflops_seq120} / ${r.gflops_grid25} GFLOP/s${note}`);
 		for (const id of models) row(id, main.out[id]);
 		if (single) {
 			console.log(`  with 1 thread:`);
 			for (const id of models) row(id, single.out[id]);
 		}
 		console.log('');
-		console.log(`  first decoded frame after navigation: median ${result.first_frame_ms} ms (${cold.map((t) => t.toFixed(0)).join(', ')})`);
 		for (const [name, p] of Object.entries(main.wasm)) console.log(`  WASM probe ${name.padEnd(30)} ${p.ms.toFixed(2).padStart(8)} ms  ${p.gflops} GFLOP/s (${p.ops} ops)`);
-		console.log(`  goals: ≤ 5 ms per 120-frame sequence, ≤ 60 ms per 25-sequence grid, ≤ 2000 ms to first frame`);
+		console.log(`  goals: ≤ 5 ms per 120-frame sequence, ≤ 60 ms per 25-sequence grid (session.run)`);
 		if (problems.length > 0) console.log(`  page problems: ${problems.join(' | ')}`);
 		if (load > 1.0) console.log(`  note: load average ${load.toFixed(2)} on ${cpus().length} cores: other processes were running; these times are not representative`);
 		mkdirSync(join(ROOT, 'bench/results'), { recursive: true });

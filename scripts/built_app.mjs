@@ -1,36 +1,48 @@
 /**
  * The built app on a local server, for the scripts that drive it in Chromium (the e2e tests,
- * the benchmarks, the screenshots): `vite build` into a temporary folder, `vite preview` on a
- * free port (it sends the cross-origin-isolation headers of vite.config.ts).
+ * the benchmarks, the screenshots): `vite build` into a temporary folder (with its brotli and
+ * gzip copies, scripts/precompress.mjs), served as a static host serves it
+ * (scripts/static_server.mjs): precompressed files with Content-Encoding and, unless asked
+ * otherwise, the cross-origin-isolation headers.
  *
  *   const app = await serve_built_app();
  *   await page.goto(app.url);
- *   await app.close();   // stops the server and removes the build
+ *   const plain = await app.serve({ isolation: false });   // the same build from a host without COOP/COEP
+ *   await app.close();   // stops every server and removes the build
  */
 import { mkdtempSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { build, preview } from 'vite';
+import { build } from 'vite';
+import { serve_static } from './static_server.mjs';
 
 export const ROOT = fileURLToPath(new URL('..', import.meta.url));
 
-/** @returns {Promise<{ url: string, close: () => Promise<void> }>} */
-export async function serve_built_app() {
-	const options = { root: join(ROOT, 'web'), configFile: join(ROOT, 'vite.config.ts'), logLevel: 'warn' };
-	const outDir = mkdtempSync(join(tmpdir(), 'motion-lab-dist-'));
-	await build({ ...options, build: { outDir, emptyOutDir: true } });
-	const server = await preview({
-		...options, build: { outDir }, preview: { host: '127.0.0.1', port: 0, strictPort: false, open: false },
-	});
-	const url = server.resolvedUrls?.local[0];
-	const close = async () => {
-		await new Promise((resolve) => server.httpServer.close(resolve));
-		rmSync(outDir, { recursive: true, force: true });
+/** `vite build` of the working tree into `outDir` (a new temporary folder by default); returns the folder. */
+export async function build_app(outDir = mkdtempSync(join(tmpdir(), 'motion-lab-dist-'))) {
+	await build({ root: join(ROOT, 'web'), configFile: join(ROOT, 'vite.config.ts'), logLevel: 'warn', build: { outDir, emptyOutDir: true } });
+	return outDir;
+}
+
+/**
+ * @param {{ isolation?: boolean }} [options]
+ * @returns {Promise<{ url: string, dir: string, serve: (o?: { isolation?: boolean }) => Promise<{ url: string }>, close: () => Promise<void> }>}
+ */
+export async function serve_built_app({ isolation = true } = {}) {
+	const dir = await build_app();
+	const servers = [];
+	const serve = async (options = {}) => {
+		const server = await serve_static(dir, options);
+		servers.push(server);
+		return server;
 	};
-	if (!url) {
-		await close();
-		throw new Error('vite preview did not report a URL');
-	}
-	return { url, close };
+	const { url } = await serve({ isolation });
+	return {
+		url, dir, serve,
+		close: async () => {
+			await Promise.all(servers.map((s) => s.close()));
+			rmSync(dir, { recursive: true, force: true });
+		},
+	};
 }

@@ -5,7 +5,7 @@
  * decoder worker points `ort.env.wasm.wasmPaths` at `<base>ort/`.
  * Plain JavaScript so vite.config.ts can import it with its extension (types: ort_assets.d.mts).
  */
-import { readFileSync } from 'node:fs';
+import { readFileSync, statSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { dirname, join } from 'node:path';
 
@@ -15,6 +15,11 @@ const TYPES = { wasm: 'application/wasm', mjs: 'text/javascript' };
 /** node_modules/onnxruntime-web/dist (found through an exported path; package.json is not one). */
 export function ort_dist() {
 	return dirname(createRequire(import.meta.url).resolve('onnxruntime-web/ort-wasm-simd-threaded.wasm'));
+}
+
+/** Bytes of the WASM runtime (the worker reports its download against this: a compressed response does not say). */
+export function ort_wasm_bytes() {
+	return statSync(join(ort_dist(), ORT_FILES[0])).size;
 }
 
 /** The ORT entry that loads its WASM glue from wasmPaths (the package's default entry inlines it). */

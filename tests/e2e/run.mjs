@@ -1,7 +1,8 @@
 /**
  * End-to-end tests in a real headless Chromium (Debian's /usr/bin/chromium driven by
- * playwright-core; nothing is downloaded). Builds the app, serves it with `vite preview`
- * on a free port, and checks what a person would: the page loads cleanly, a BVH file
+ * playwright-core; nothing is downloaded). Builds the app, serves it as a static host does
+ * (scripts/built_app.mjs: precompressed files, cross-origin-isolation headers) on a free
+ * port, and checks what a person would: the page loads cleanly, a BVH file
  * draws a skeleton (counted in screenshot pixels), a broken file shows its file and line
  * while the previous clip keeps playing.
  *
@@ -199,6 +200,10 @@ test('a dropped BVH of another skeleton plays, with dataset features marked disa
 // A user's own skeleton: retargeted, mapped, exported back (tests/e2e/own_motion.mjs)
 (await import('./own_motion.mjs')).register_own_motion_tests({ test, until, assert, root: ROOT });
 
+// The same build from a host without the isolation headers (tests/e2e/deploy.mjs)
+let plainUrl = null; // set once the build is served
+(await import('./deploy.mjs')).register_deploy_tests({ test, until, assert, plainUrl: () => plainUrl });
+
 // ----------------------------------------------------------------------------- runner
 
 async function main() {
@@ -212,6 +217,7 @@ async function main() {
 	const profile = mkdtempSync(join(tmpdir(), 'motion-lab-chromium-'));
 	const app = await serve_built_app();
 	const url = app.url;
+	plainUrl = (await app.serve({ isolation: false })).url;
 	let context;
 	let passed = 0, failed = 0, skipped = 0;
 	try {

@@ -15,6 +15,7 @@ import { PlaybackBar } from './ui/playback_bar';
 import { Shortcuts } from './ui/shortcuts';
 import { initial_state, current_frame, shown_clip } from './ui/state';
 import { Store } from './ui/store';
+import { install_latency_hook } from './ui/latency_hook';
 import { install_test_hooks } from './ui/test_hook';
 import './ui/style.css';
 
@@ -35,7 +36,8 @@ const parts: { dispose(): void }[] = [
 ];
 const ik = new IK(layout, store, viewer.stage, manifest);
 const explorer = new Explorer(layout, store, viewer.stage, manifest);
-parts.push(ik, explorer, { dispose: install_test_hooks(store, viewer, explorer, ik) });
+parts.push(ik, explorer, { dispose: install_test_hooks(store, viewer, explorer, ik) },
+	{ dispose: install_latency_hook(store, viewer.stage, explorer, ik) });
 const analyse = new Analyse(layout, store, manifest);
 parts.push(analyse, { dispose: install_analyse_hook(store, analyse) });
 

@@ -11,7 +11,15 @@
  */
 import type { Feeds, TensorData } from './onnx_runtime';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
-import type { ClipRequest, DecodedClip, WorkerReply, WorkerRequest } from './onnx_service';
+import type { ClipRequest, DecodedClip, RuntimeProgress, WorkerReply, WorkerRequest } from './onnx_service';
+
+/** One decodeClips answer as the page saw it: sent and answered (performance.now()), and the worker's own times. */
+export interface DecodeTiming {
+	sent: number;
+	answered: number;
+	ms: number; // session.run
+	fkMs: number; // forward kinematics of the decoded clips, in the worker
+}
 
 export interface RunResult {
 	outputs: Record<string, TensorData>;
@@ -30,6 +38,10 @@ export class OnnxClient {
 	sessions = 0;
 	runs = 0;
 	private dataset: DatasetSkeleton | null = null;
+	/** Told of every decodeClips answer: set by the latency benchmark's hook (ui/latency_hook.ts) while it measures, null otherwise. */
+	onDecoded: ((timing: DecodeTiming) => void) | null = null;
+	/** Told how far the WASM runtime's download has got while init() runs. */
+	onProgress: ((progress: RuntimeProgress) => void) | null = null;
 
 	constructor(private readonly spawn: () => Worker) {}
 
@@ -59,8 +71,10 @@ export class OnnxClient {
 	/** Decodes and runs forward kinematics in the worker: the page only assembles the clips. */
 	async decodeClips(key: string, feeds: Feeds, views: ClipRequest[]): Promise<{ ms: number; fkMs: number; clips: DecodedClip[] }> {
 		const transfer = Object.values(feeds).map((t) => t.data.buffer as ArrayBuffer);
+		const sent = this.onDecoded === null ? 0 : performance.now();
 		const result = (await this.call({ type: 'decodeClips', key, feeds, views }, transfer)) as { ms: number; fkMs: number; clips: DecodedClip[] };
 		this.runs++;
+		this.onDecoded?.({ sent, answered: performance.now(), ms: result.ms, fkMs: result.fkMs });
 		return result;
 	}
 
@@ -88,7 +102,11 @@ export class OnnxClient {
 	private ensureWorker(): Worker {
 		if (this.worker !== null) return this.worker;
 		const worker = this.spawn();
-		worker.addEventListener('message', (event: MessageEvent<WorkerReply>) => {
+		worker.addEventListener('message', (event: MessageEvent<WorkerReply | { progress: RuntimeProgress }>) => {
+			if ('progress' in event.data) {
+				this.onProgress?.(event.data.progress);
+				return;
+			}
 			const reply = event.data, waiting = this.pending.get(reply.id);
 			this.liveTensors = reply.live;
 			this.sessions = reply.sessions;

@@ -14,6 +14,8 @@
  *   → { id, type: 'decodeClips', key, feeds, views }      ← { id, ok, result: { ms, fkMs, clips: DecodedClip[] } }
  *
  * Every reply carries `live`: ORT tensors created and not yet disposed (0 between runs).
+ * While 'init' downloads the WASM runtime (when the service is given a `progress` callback:
+ * the worker), it also posts `{ progress: { loaded, total } }` messages, no id.
  *
  *   const service = new OnnxService(ort, crossOriginIsolated);
  *   const reply = await service.reply(request);           // never rejects: errors become { ok: false, error }
@@ -50,6 +52,46 @@ export type WorkerReply =
 	| { id: number; ok: true; result: unknown; live: number; sessions: number }
 	| { id: number; ok: false; error: string; live: number; sessions: number };
 
+/** Bytes of the WASM runtime downloaded so far (decompressed) and expected in all. */
+export interface RuntimeProgress {
+	loaded: number;
+	total: number;
+}
+
+export const ORT_WASM_FILE = 'ort-wasm-simd-threaded.wasm';
+const PROGRESS_STEP = 256 * 1024; // bytes between progress messages
+
+/**
+ * The WASM runtime's bytes, fetched here rather than by onnxruntime-web so the download can be
+ * reported; `total` when the response does not say (it is compressed: Content-Length counts
+ * the compressed bytes). ORT then compiles them from env.wasm.wasmBinary.
+ */
+export async function fetch_runtime(url: string, total: number, progress: (p: RuntimeProgress) => void): Promise<Uint8Array> {
+	const response = await fetch(url);
+	if (!response.ok || response.body === null) throw new Error(`${url}: HTTP ${response.status}; the WASM runtime is missing`);
+	const length = response.headers.get('Content-Encoding') === null ? Number(response.headers.get('Content-Length')) : NaN;
+	const expected = length > 0 ? length : total;
+	const chunks: Uint8Array[] = [];
+	let loaded = 0, reported = 0;
+	const reader = response.body.getReader();
+	for (let read = await reader.read(); !read.done; read = await reader.read()) {
+		chunks.push(read.value);
+		loaded += read.value.length;
+		if (loaded - reported >= PROGRESS_STEP) {
+			reported = loaded;
+			progress({ loaded, total: Math.max(expected, loaded) });
+		}
+	}
+	const bytes = new Uint8Array(loaded);
+	let at = 0;
+	for (const chunk of chunks) {
+		bytes.set(chunk, at);
+		at += chunk.length;
+	}
+	progress({ loaded, total: loaded });
+	return bytes;
+}
+
 /** A one-node ONNX model (Identity, x [1] → y [1]): loading it starts the WASM runtime while the page still fetches models. */
 const WARMUP_MODEL = 'CAhCBAoAEBE6PAoQCgF4EgF5IghJZGVudGl0eRIGd2FybXVwWg8KAXgSCgoICAESBAoCCAFiDwoBeRIKCggIARIECgIIAQ==';
 
@@ -71,7 +113,9 @@ export class OnnxService {
 	private dataset: DatasetSkeleton | null = null;
 	private readonly ledger = new TensorLedger();
 
-	constructor(private readonly ort: OrtModule, private readonly isolated: boolean) {}
+	/** `runtime`: the worker's — the runtime's expected size and where to report its download; Node's tests pass none (ORT loads itself). */
+	constructor(private readonly ort: OrtModule, private readonly isolated: boolean,
+		private readonly runtime: { bytes: number; progress: (p: RuntimeProgress) => void } | null = null) {}
 
 	/** The reply to one request (transferable buffers listed for postMessage). */
 	async reply(request: WorkerRequest): Promise<[WorkerReply, Transferable[]]> {
@@ -96,6 +140,9 @@ export class OnnxService {
 			case 'init': {
 				const threads = this.isolated ? request.threads : 1;
 				configure_runtime(ort, { wasmBase: request.wasmBase, threads });
+				if (this.runtime !== null) {
+					ort.env.wasm.wasmBinary = await fetch_runtime(new URL(ORT_WASM_FILE, request.wasmBase).href, this.runtime.bytes, this.runtime.progress);
+				}
 				const warmup = await create_session(ort, Uint8Array.from(atob(WARMUP_MODEL), (c) => c.charCodeAt(0)), 'warm-up model', ['x'], ['y']);
 				await warmup.release();
 				return [{ threads, isolated: this.isolated }, []];

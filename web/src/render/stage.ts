@@ -37,6 +37,11 @@ export class Stage {
 	private readonly resizeObserver: ResizeObserver;
 	/** Set by anything that changes the picture without the caller knowing (orbiting, resizing). */
 	needsRender = true;
+	/**
+	 * Told the start and end (performance.now()) of every render(): set by the latency
+	 * benchmark's hook (ui/latency_hook.ts) while it measures, null otherwise.
+	 */
+	onRender: ((start: number, end: number) => void) | null = null;
 
 	constructor(private readonly container: HTMLElement) {
 		this.renderer = new WebGLRenderer({ antialias: true });
@@ -114,8 +119,10 @@ export class Stage {
 	}
 
 	render(): void {
+		const start = this.onRender === null ? 0 : performance.now();
 		this.renderer.render(this.scene, this.camera);
 		this.needsRender = false;
+		this.onRender?.(start, performance.now());
 	}
 
 	dispose(): void {

@@ -18,7 +18,7 @@ import type { Viewer } from '../render/viewer';
 import type { Explorer } from './explorer/explorer';
 import { session_key } from './explorer/controller';
 import { explorer_model } from './explorer/explorer_state';
-import { decode_batch } from './explorer/scene';
+import { clip_requests, decode_batch, scene_from_clips } from './explorer/scene';
 import type { IK } from './ik/ik';
 import { clip_status } from './ik/panel';
 import { current_frame, shown_clip } from './state';
@@ -78,8 +78,12 @@ export interface ExplorerHook {
 	readonly decoderMacsPerFrame: number; // multiply-adds of the current model's decoder per generated frame
 	/** Worker-side milliseconds of `reps` runs of any ONNX model (the benchmark's WASM throughput probe). */
 	benchOnnx(bytes: number[], inputs: string[], outputs: string[], feeds: RawTensors, reps: number): Promise<number[]>;
-	/** Worker-side and round-trip milliseconds of `reps` decodes of a [batch, frames] constant code with the current model. */
-	benchDecode(batch: number, frames: number, reps: number): Promise<{ worker: number[]; roundTrip: number[] }>;
+	/**
+	 * `reps` decodes of the current state's code as the explorer does them, one sequence ('explore')
+	 * or the 5 × 5 grid ('grid') of `frames` frames: session.run and FK in the worker, the round
+	 * trip (the worker's answer as the page receives it) and the page's scene assembly after it.
+	 */
+	benchDecode(mode: 'explore' | 'grid', frames: number, reps: number): Promise<{ run: number[]; fk: number[]; roundTrip: number[]; assembly: number[] }>;
 }
 
 export interface IKHook {
@@ -217,25 +221,24 @@ function explorer_hook(store: Store, viewer: Viewer, explorer: Explorer): Explor
 			}
 			return times;
 		},
-		async benchDecode(batch, frames, reps) {
-			const model = current(), state = e(), key = session_key(model.id, 'decoder');
-			if (state.atlas === null || state.code === null) throw new Error('no model is loaded');
+		async benchDecode(mode, frames, reps) {
+			const model = current(), state = e(), dataset = store.getState().dataset, key = session_key(model.id, 'decoder');
+			if (state.atlas === null || state.code === null || dataset === null) throw new Error('no model is loaded');
 			await controller.loadSession(key, model.decoder);
-			const worker: number[] = [], roundTrip: number[] = [];
+			await controller.client.setDataset(dataset);
+			const run: number[] = [], fk: number[] = [], roundTrip: number[] = [], assembly: number[] = [];
 			for (let r = 0; r < reps; r++) {
-				const one = decode_batch({ ...state, mode: 'explore', frames }, model, state.atlas)!;
-				const feeds: Feeds = {};
-				for (const [name, t] of Object.entries(one.feeds)) {
-					const data = new Float32Array(batch * t.data.length);
-					for (let b = 0; b < batch; b++) data.set(t.data, b * t.data.length);
-					feeds[name] = { data, dims: [batch, ...t.dims.slice(1)] };
-				}
+				const batch = decode_batch({ ...state, mode, frames }, model, state.atlas)!;
 				const start = performance.now();
-				const result = await controller.client.run(key, feeds);
-				roundTrip.push(performance.now() - start);
-				worker.push(result.ms);
+				const result = await controller.client.decodeClips(key, batch.feeds, clip_requests(batch));
+				const answered = performance.now();
+				scene_from_clips(batch, result.clips, dataset, 0);
+				assembly.push(performance.now() - answered);
+				roundTrip.push(answered - start);
+				run.push(result.ms);
+				fk.push(result.fkMs);
 			}
-			return { worker, roundTrip };
+			return { run, fk, roundTrip, assembly };
 		},
 	};
 }

@@ -57,6 +57,7 @@ export class ExplorerController {
 	private readonly classifyLane = new LatestOnly<void>();
 	private readonly unsubscribe: () => void;
 	private started = false;
+	private warming = false; // warm() has started the runtime and the default model
 	private runtime: Promise<{ threads: number; isolated: boolean }> | null = null;
 	private readonly loads = new Map<string, Promise<unknown>>(); // what has been (or is being) loaded once: sessions, atlases
 	private lastInputs: unknown[] = [];
@@ -66,6 +67,7 @@ export class ExplorerController {
 
 	constructor(private readonly store: Store, private readonly manifestPromise: Promise<Manifest>, private readonly options: ControllerOptions) {
 		this.client = new OnnxClient(() => new Worker(new URL('../../model/decoder_worker.ts', import.meta.url), { type: 'module' }));
+		this.client.onProgress = ({ loaded, total }) => this.store.dispatch('explorerRuntime', { loaded, total, ready: false });
 		this.unsubscribe = store.subscribe((state, previous) => this.onChange(state, previous));
 		this.onChange(store.getState(), null);
 	}
@@ -119,6 +121,38 @@ export class ExplorerController {
 		});
 	}
 
+	/**
+	 * Starts what opening the explorer will need, without opening it: the WASM runtime (15 MB)
+	 * and the default model's decoder and atlas (the pointer is near Explore, or it has the
+	 * focus). Opening then finds them loading or loaded; a failure here is retried and
+	 * reported by the real load.
+	 */
+	warm(): void {
+		if (this.started || this.warming) return;
+		this.warming = true;
+		void this.prefetch().catch(() => undefined);
+	}
+
+	private async prefetch(): Promise<void> {
+		const runtime = this.ensureRuntime();
+		runtime.catch(() => undefined); // reported by start() when the explorer opens
+		const manifest = await this.manifestPromise;
+		const usable: ModelInfo[] = [];
+		for (const entry of manifest.models) {
+			try {
+				usable.push(read_model_entry(entry, manifest.url, manifest.poseDim));
+			} catch {
+				// an unusable entry: the explorer reports it when it opens
+			}
+		}
+		const model = usable.find((m) => m.id === this.options.preferred) ?? usable[0];
+		if (model === undefined) return;
+		await Promise.all([
+			this.loadSession(session_key(model.id, 'decoder'), model.decoder),
+			this.once(`atlas ${model.id}`, () => load_atlas(model.atlas, model)),
+		]);
+	}
+
 	private once<T>(key: string, make: () => Promise<T>): Promise<T> {
 		let loading = this.loads.get(key) as Promise<T> | undefined;
 		if (loading === undefined) {
@@ -164,6 +198,8 @@ export class ExplorerController {
 	private ensureRuntime(): Promise<{ threads: number; isolated: boolean }> {
 		this.runtime ??= this.client.init(this.options.wasmBase, this.options.threads).then((info) => {
 			this.workerThreads = info.threads;
+			const { total } = this.store.getState().explorer.runtime;
+			this.store.dispatch('explorerRuntime', { loaded: total, total, ready: true });
 			return info;
 		});
 		return this.runtime;

@@ -3,7 +3,10 @@
  * view (skeletons in the shared stage). main.ts creates one and calls render() each
  * animation frame while it is showing; ui/test_hook.ts reads it for the browser tests.
  *
- * URL options: `?explore` opens it at start, `?explore=<model id>` with that model;
+ * URL options: `?explore` opens it at start, `?explore=<model id>` with that model, and the
+ * WASM runtime and that model load at once, beside the skeleton and the manifest. Otherwise
+ * they start loading when the pointer enters the toolbar or Explore gets the focus, so a
+ * visit that only views BVH files never downloads them (15 MB).
  * `?threads=N` sets onnxruntime-web's WASM threads (default: the cores, when the page is
  * cross-origin isolated).
  */
@@ -29,6 +32,7 @@ export class Explorer {
 	readonly panel: ExplorerPanel;
 	readonly view: GridView;
 	private readonly unsubscribe: () => void;
+	private readonly warmTriggers = new AbortController();
 
 	constructor(layout: Layout, private readonly store: Store, stage: Stage, manifest: Promise<Manifest>) {
 		const options = url_options();
@@ -41,6 +45,15 @@ export class Explorer {
 			if (state.explorer.scene !== previous.explorer.scene) this.view.setScene(state.explorer.scene);
 		});
 		if (options.open) store.dispatch('toggleExplorer');
+		else {
+			const warm = () => {
+				this.controller.warm();
+				this.warmTriggers.abort();
+			};
+			const signal = this.warmTriggers.signal;
+			layout.toolbar.addEventListener('pointerenter', warm, { signal });
+			this.panel.button.addEventListener('focus', warm, { signal });
+		}
 	}
 
 	/** True while the explorer owns the viewport (open, with decoded motion to show). */
@@ -59,6 +72,7 @@ export class Explorer {
 	}
 
 	dispose(): void {
+		this.warmTriggers.abort();
 		this.unsubscribe();
 		this.view.dispose();
 		this.panel.dispose();

@@ -300,6 +300,11 @@ export const explorer_actions = {
 		return with_explorer(state, { scene });
 	},
 
+	/** How far the WASM runtime has loaded (the panel's progress bar); `ready` once it has started. */
+	explorerRuntime(state: S, { loaded, total, ready }: { loaded: number; total: number; ready: boolean }): S {
+		return with_explorer(state, { runtime: { loaded, total, ready } });
+	},
+
 	explorerRecognised(state: S, { recognised }: { recognised: ExplorerState['recognised'] }): S {
 		return with_explorer(state, { recognised });
 	},

@@ -72,6 +72,7 @@ export interface ExplorerState {
 	scene: ExplorerScene | null;
 	recognised: { style: string; probability: number } | null; // the style classifier on the main view
 	notice: string | null; // the panel's last message (a rejected paste, a dropped file of another skeleton)
+	runtime: { loaded: number; total: number; ready: boolean }; // the WASM runtime's download (bytes) and start
 }
 
 export function initial_explorer(): ExplorerState {
@@ -99,6 +100,7 @@ export function initial_explorer(): ExplorerState {
 		scene: null,
 		recognised: null,
 		notice: null,
+		runtime: { loaded: 0, total: 0, ready: false },
 	};
 }
 

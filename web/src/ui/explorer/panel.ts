@@ -73,6 +73,7 @@ export class ExplorerPanel {
 	private readonly unsubscribe: () => void;
 	private readonly modelSelect: HTMLSelectElement;
 	private readonly status: HTMLElement;
+	private readonly runtimeBar: HTMLProgressElement;
 	private readonly notice: HTMLElement;
 	private readonly tabs = new Map<ExplorerMode, HTMLButtonElement>();
 	private readonly sections = new Map<ExplorerMode, HTMLElement>();
@@ -122,6 +123,7 @@ export class ExplorerPanel {
 		this.modelSelect = el('select', { class: 'model-select', 'aria-label': 'Model' });
 		on(this.modelSelect, 'change', () => dispatch('selectModel', { id: this.modelSelect.value }));
 		this.status = el('p', { class: 'detail status', role: 'status' });
+		this.runtimeBar = el('progress', { class: 'runtime-progress', 'aria-label': 'Model runtime loaded', hidden: '' });
 		this.notice = el('p', { class: 'notice explorer-notice', role: 'alert', hidden: '' });
 		const close = button('×', 'Close the explorer', () => dispatch('toggleExplorer'), 'close');
 		close.setAttribute('aria-label', 'Close the explorer');
@@ -260,7 +262,7 @@ export class ExplorerPanel {
 		this.element = el('aside', { class: 'panel explorer-panel', 'aria-label': 'Latent explorer', hidden: '' },
 			el('div', { class: 'explorer-head' }, el('h2', {}, 'Latent explorer'), close),
 			el('label', { class: 'field' }, 'Model ', this.modelSelect),
-			this.status, this.notice, this.body,
+			this.status, this.runtimeBar, this.notice, this.body,
 			el('p', { class: 'explorer-attribution' },
 				'Models trained on Bandai-Namco-Research-Motiondataset-2 · CC BY-NC 4.0 · non-commercial use only (see About).'));
 		// Mounted on first opening: until then the page has only the Open… file input.
@@ -314,12 +316,18 @@ export class ExplorerPanel {
 		if (e.manifestError !== null) status = `No models: ${e.manifestError}`;
 		else if (model === null) status = e.models.length === 0 ? 'Loading the manifest…' : 'Choose a model.';
 		else if (e.unavailable[model.id]) status = `${model.id} is unavailable: ${e.unavailable[model.id]}`;
-		else if (e.loading) status = `Loading ${model.id}…`;
+		else if (e.loading && !e.runtime.ready && e.runtime.total > 0) {
+			const mb = (bytes: number) => (bytes / 1e6).toFixed(1);
+			status = e.runtime.loaded < e.runtime.total ? `Loading the model runtime: ${mb(e.runtime.loaded)} of ${mb(e.runtime.total)} MB…` : 'Starting the model runtime…';
+		} else if (e.loading) status = `Loading ${model.id}…`;
 		else if (e.atlas !== null) {
 			const kind = model.kind === 'dasae' ? `content ${model.latentDim}-D + style ${model.styleCodeDim}-D` : `${model.latentDim}-D code`;
 			status = `${model_label(model)}: ${kind}, atlas of ${e.atlas.clips.length} clips; prior ${model.prior === 'code_gaussian' ? 'Gaussian fitted to codes' : 'N(0, I)'}.`;
 		}
 		this.status.textContent = status;
+		this.runtimeBar.hidden = e.runtime.ready || e.runtime.total === 0 || e.manifestError !== null;
+		this.runtimeBar.max = Math.max(1, e.runtime.total);
+		this.runtimeBar.value = e.runtime.loaded;
 		this.status.classList.toggle('bad', e.manifestError !== null || (model !== null && model.id in e.unavailable));
 		this.notice.hidden = e.notice === null;
 		this.notice.textContent = e.notice ?? '';

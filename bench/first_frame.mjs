@@ -1,0 +1,153 @@
+#!/usr/bin/env node
+/**
+ * `npm run bench:first-frame`: time from navigation to the first decoded frame drawn
+ * (`?explore`, the explorer's default model), on cold loads (a fresh browser context each:
+ * empty cache), from the static server a deployed site would be (scripts/static_server.mjs:
+ * precompressed files with Content-Encoding, cross-origin-isolation headers), locally and
+ * with Chromium's network emulation at 20 Mbit/s down, 40 ms round trip.
+ *
+ * Two builds are compared in the same run, their loads interleaved (first-frame times move by
+ * ~0.6 s between runs on this machine): `before`, a commit's tree (git archive; default below),
+ * and `after`, the working tree. Each build is served as its own vite config builds it.
+ *
+ *   npm run bench:first-frame                       # before = BEFORE below
+ *   npm run bench:first-frame -- --before <commit>  # another baseline
+ *   npm run bench:first-frame -- --quick            # 2 loads each, writes first-frame-quick.json
+ *
+ * Writes bench/results/first-frame.json: per build and network, every load's time, the median,
+ * and for the median load when each file on the path finished arriving and the main thread's
+ * long tasks (> 50 ms, the Long Tasks API) before the frame.
+ */
+import { execSync } from 'node:child_process';
+import { mkdirSync, mkdtempSync, readFileSync, rmSync, symlinkSync, writeFileSync } from 'node:fs';
+import { cpus, loadavg, tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { chromium } from 'playwright-core';
+import { build_app, ROOT } from '../scripts/built_app.mjs';
+import { serve_static } from '../scripts/static_server.mjs';
+
+/** The last commit before the first frame's work (issue 14, item 4): the runtime fetched by ORT, no precompressed files. */
+const BEFORE = '6ed89d7';
+const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
+const QUICK = process.argv.includes('--quick');
+const LOADS = QUICK ? 2 : 5;
+const ARGS = ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
+	'--disable-component-update', '--disable-sync', '--enable-unsafe-swiftshader'];
+/** Chromium's emulation: 20 Mbit/s down, 5 Mbit/s up, 40 ms added to every round trip. */
+const NETWORKS = {
+	local: null,
+	'20mbit-40ms': { offline: false, latency: 40, downloadThroughput: (20e6 / 8), uploadThroughput: (5e6 / 8) },
+};
+/** The files on the first frame's path, by a part of their URL. */
+const FILES = {
+	'/assets/index-': 'main script', '/assets/decoder_worker-': 'worker script', 'ort-wasm-simd-threaded.wasm': 'runtime',
+	'manifest.json': 'manifest', 'skeleton.json': 'skeleton', '.decoder.onnx': 'decoder', '.atlas.json': 'atlas', '.atlas.bin': 'atlas codes',
+};
+const LONG_TASKS = 8; // the longest main-thread tasks kept per load
+
+const arg = (name, fallback) => (process.argv.includes(name) ? process.argv[process.argv.indexOf(name) + 1] : fallback);
+const median = (values) => [...values].sort((a, b) => a - b)[Math.floor((values.length - 1) / 2)];
+const round = (v, digits = 0) => Number(v.toFixed(digits));
+
+/** The tree of `ref` built as that commit builds itself (its own vite.config.ts), with this checkout's node_modules. */
+async function build_commit(ref) {
+	const tree = mkdtempSync(join(tmpdir(), 'motion-lab-before-'));
+	execSync(`git archive ${ref} | tar -x -C ${tree}`, { cwd: ROOT, shell: '/bin/bash' });
+	symlinkSync(join(ROOT, 'node_modules'), join(tree, 'node_modules'));
+	const outDir = join(tree, 'dist');
+	execSync(`npx vite build --logLevel warn --outDir ${outDir} --emptyOutDir`, { cwd: tree, stdio: 'inherit' });
+	return { tree, outDir };
+}
+
+async function cold_load(browser, url, network) {
+	const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+	const page = await context.newPage();
+	if (network) {
+		const cdp = await context.newCDPSession(page);
+		await cdp.send('Network.enable');
+		await cdp.send('Network.emulateNetworkConditions', network);
+	}
+	const finished = [];
+	page.on('requestfinished', (request) => finished.push(request));
+	// Main-thread tasks over 50 ms (the Long Tasks API): what keeps the page from acting on what has arrived.
+	await page.addInitScript(() => {
+		window.__longTasks = [];
+		new PerformanceObserver((list) => window.__longTasks.push(...list.getEntries().map((e) => [e.startTime, e.duration]))).observe({ type: 'longtask', buffered: true });
+	});
+	await page.goto(`${url}?explore`);
+	await page.waitForFunction(() => window.__motionLabExplorer?.firstFrameMs != null, null, { timeout: 120_000, polling: 20 });
+	const { ms, origin, tasks } = await page.evaluate(() => ({ ms: window.__motionLabExplorer.firstFrameMs, origin: performance.timeOrigin, tasks: window.__longTasks }));
+	const arrived = {};
+	let bytes = 0; // as sent (compressed), every file before the frame
+	for (const request of finished) {
+		const timing = request.timing();
+		if (timing.startTime + timing.responseEnd - origin <= ms) bytes += (await request.sizes()).responseBodySize;
+		const path = new URL(request.url()).pathname;
+		const name = Object.entries(FILES).find(([part]) => path.includes(part) && !(part === '.atlas.json' && path.endsWith('.bin')))?.[1];
+		if (name && timing.responseEnd > 0) arrived[name] = round(timing.startTime + timing.responseEnd - origin);
+	}
+	await context.close();
+	const before = tasks.filter(([start]) => start < ms);
+	return {
+		ms: round(ms), arrived, bytes,
+		long_tasks_ms: round(before.reduce((a, [, d]) => a + d, 0)),
+		longest_tasks: before.sort((a, b) => b[1] - a[1]).slice(0, LONG_TASKS).map(([start, d]) => [round(start), round(d)]),
+	};
+}
+
+async function main() {
+	const before = arg('--before', BEFORE);
+	const beforeCommit = execSync(`git rev-parse ${before}`, { cwd: ROOT }).toString().trim();
+	const old = await build_commit(beforeCommit);
+	const after = await build_app();
+	const servers = { before: await serve_static(old.outDir), after: await serve_static(after) };
+	const loadBefore = loadavg()[0]; // after both builds
+	const browser = await chromium.launch({ executablePath: CHROMIUM, headless: true, args: ARGS });
+	const runs = {};
+	try {
+		for (const [network, conditions] of Object.entries(NETWORKS)) {
+			runs[network] = { before: [], after: [] };
+			for (let i = 0; i < LOADS; i++) {
+				for (const build of ['before', 'after']) runs[network][build].push(await cold_load(browser, servers[build].url, conditions));
+			}
+		}
+	} finally {
+		await browser.close();
+		await Promise.all(Object.values(servers).map((s) => s.close()));
+		rmSync(old.tree, { recursive: true, force: true });
+		rmSync(after, { recursive: true, force: true });
+	}
+	const loadAfter = loadavg()[0];
+	const summary = (loads) => {
+		const ms = loads.map((l) => l.ms), m = median(ms);
+		const at = loads.find((l) => l.ms === m);
+		return { median_ms: m, runs_ms: ms, median_load: { arrivals_ms: at.arrived, bytes: at.bytes, long_tasks_ms: at.long_tasks_ms, longest_tasks: at.longest_tasks } };
+	};
+	const result = {
+		commit: execSync('git rev-parse HEAD', { cwd: ROOT }).toString().trim(),
+		dirty: execSync('git status --porcelain', { cwd: ROOT }).toString().trim() !== '',
+		before: beforeCommit,
+		date: new Date().toISOString(),
+		quick: QUICK,
+		loads: LOADS,
+		networks: NETWORKS,
+		machine: { cpus: cpus().length, cpu: cpus()[0]?.model ?? '', load_average_1min_before: round(loadBefore, 2), load_average_1min_after: round(loadAfter, 2) },
+		versions: { chromium: browser.version(), 'onnxruntime-web': JSON.parse(readFileSync(join(ROOT, 'node_modules/onnxruntime-web/package.json'), 'utf8')).version },
+		results: Object.fromEntries(Object.entries(runs).map(([network, r]) => [network, { before: summary(r.before), after: summary(r.after) }])),
+	};
+	console.log(`first decoded frame · Chromium ${result.versions.chromium} · ${cpus().length} cores, load ${loadBefore.toFixed(2)} before, ${loadAfter.toFixed(2)} after`);
+	for (const [network, r] of Object.entries(result.results)) {
+		for (const build of ['before', 'after']) {
+			console.log(`  ${network.padEnd(12)} ${build.padEnd(6)} median ${String(r[build].median_ms).padStart(6)} ms  (${r[build].runs_ms.join(', ')})  arrivals ${JSON.stringify(r[build].median_load.arrivals_ms)}; main-thread tasks > 50 ms: ${r[build].median_load.long_tasks_ms} ms`);
+		}
+	}
+	const file = join(ROOT, `bench/results/first-frame${QUICK ? '-quick' : ''}.json`);
+	mkdirSync(join(ROOT, 'bench/results'), { recursive: true });
+	writeFileSync(file, `${JSON.stringify(result, null, 1)}\n`);
+	console.log(`  wrote ${file.slice(ROOT.length)}`);
+}
+
+main().catch((error) => {
+	console.error(`bench:first-frame: ${error instanceof Error ? error.stack : error}`);
+	process.exit(1);
+});

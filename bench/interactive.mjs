@@ -1,0 +1,248 @@
+#!/usr/bin/env node
+/**
+ * `npm run bench:interactive`: what a user waits for, end to end, in headless Chromium at
+ * 1280 × 800 driven by real pointer events (playwright's page.mouse), on the built app.
+ * Each latency runs from the input event's timestamp to the end of the render() call of the
+ * first animation frame that draws what it asked for, measured in the page by
+ * window.__motionLabLatency (web/src/ui/latency_hook.ts), split into solve (or decode),
+ * state update, render and the rest (waiting for the decode in flight or the next frame).
+ *
+ *   - IK drag: the left hand's gizmo dragged with JDLS, MGIK-10 and MGIK-100 on the reference pose
+ *   - explorer slider: a latent slider dragged in the single view and in the 5 × 5 grid
+ *   - foot lock on a 1,800-frame clip: a 60 s decoded walk (one code of a walking atlas clip
+ *     through the decoder for 1,800 frames, opened as a BVH), the "Foot lock" button with JDLS
+ *     and MGIK-100, LOCK_RUNS times each (undone in between)
+ *
+ * Chromium runs with --disable-gpu: WebGL 2 is SwiftShader, the software rasteriser (its
+ * renderer string is recorded), so render() here is CPU work on the shared cores.
+ *
+ * Writes bench/results/interactive.json with commit, machine, the load average before and
+ * after (sampled after the build), versions and per-scenario p50/p95 of every part.
+ *
+ *   npm run bench:interactive               # the committed protocol
+ *   npm run bench:interactive -- --quick    # a few samples each, while developing (writes interactive-quick.json)
+ */
+import { execSync } from 'node:child_process';
+import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
+import { cpus, loadavg, tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { chromium } from 'playwright-core';
+import { runnerImport } from 'vite';
+import { ROOT, serve_built_app } from '../scripts/built_app.mjs';
+
+const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
+const QUICK = process.argv.includes('--quick');
+const VIEWPORT = { width: 1280, height: 800 };
+const ARGS = ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
+	'--disable-component-update', '--disable-sync', '--enable-unsafe-swiftshader'];
+const DRAGS = QUICK ? 1 : 3; // per scenario
+const MOVES = QUICK ? 8 : 25; // pointer moves per drag
+const MOVE_MS = 16; // between moves: a 60 Hz pointer
+const LOCK_RUNS = QUICK ? 1 : 2;
+const LONG_FRAMES = 1800; // 60 s at 30 fps
+const SOLVERS = ['JDLS', 'MGIK-10', 'MGIK-100'];
+const HAND_L = 1; // effector index of the left hand (ik/chain.ts: head, hands, feet)
+
+const quantile = (values, q) => {
+	const sorted = [...values].sort((a, b) => a - b);
+	return sorted[Math.min(sorted.length - 1, Math.max(0, Math.ceil(q * sorted.length) - 1))];
+};
+const round = (v, digits = 2) => Number(v.toFixed(digits));
+const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
+const PARTS = ['totalMs', 'solveMs', 'stateMs', 'renderMs', 'otherMs', 'workerMs', 'fkMs', 'queueMs'];
+
+/** p50 and p95 of every part the samples have, and their count. */
+function summary(samples, pending) {
+	const out = { samples: samples.length, waiting_at_the_end: pending };
+	for (const part of PARTS) {
+		const values = samples.map((s) => s[part]).filter((v) => v !== undefined);
+		if (values.length === 0) continue;
+		const name = part.replace(/Ms$/, '');
+		out[`p50_${name}_ms`] = round(quantile(values, 0.5));
+		out[`p95_${name}_ms`] = round(quantile(values, 0.95));
+	}
+	return out;
+}
+
+const until = (page, fn, arg, timeout = 120_000) => page.waitForFunction(fn, arg, { timeout, polling: 50 });
+
+/** Drags from (x, y) by (dx, dy) in MOVES pointer moves, MOVE_MS apart. */
+async function drag(page, x, y, dx, dy) {
+	await page.mouse.move(x, y);
+	await page.mouse.move(x + 1, y); // TransformControls picks its handle on hover
+	await page.mouse.down();
+	for (let s = 1; s <= MOVES; s++) {
+		await page.mouse.move(x + 1 + (dx * s) / MOVES, y + (dy * s) / MOVES);
+		await sleep(MOVE_MS);
+	}
+	await page.mouse.up();
+}
+
+async function measured(page, kind, run) {
+	await page.evaluate((k) => window.__motionLabLatency.start(k), kind);
+	await run();
+	await sleep(300); // the last event's frame
+	return page.evaluate(() => window.__motionLabLatency.stop());
+}
+
+async function ik_drags(page, url) {
+	await page.goto(url);
+	await until(page, () => window.__motionLab?.referenceShown && window.__motionLab.renderedFrames > 0);
+	await page.getByRole('button', { name: 'IK' }).click();
+	await until(page, () => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded);
+	const out = {};
+	for (const solver of SOLVERS) {
+		await page.locator('.ik-solver').selectOption(solver);
+		const samples = [];
+		let pending = 0;
+		for (let d = 0; d < DRAGS; d++) {
+			const box = await page.locator('.viewport canvas').boundingBox();
+			await page.locator('.ik-select').nth(HAND_L).click();
+			const at = await page.evaluate((k) => window.__motionLabIK.screenOf(k), HAND_L);
+			const sign = d % 2 === 0 ? 1 : -1; // out and back, so the hand stays reachable
+			const r = await measured(page, 'ik', () => drag(page, box.x + at.x, box.y + at.y, sign * 60, sign * -40));
+			samples.push(...r.samples);
+			pending += r.pending;
+		}
+		out[solver] = summary(samples, pending);
+	}
+	return out;
+}
+
+async function slider_drags(page, url, mode) {
+	const lab = () => window.__motionLabExplorer?.ready && window.__motionLabExplorer.idle;
+	if (mode === 'grid') {
+		await page.getByRole('tab', { name: 'Grid' }).click();
+		await until(page, () => window.__motionLabExplorer.mode === 'grid' && window.__motionLabExplorer.views.length === 25 && window.__motionLabExplorer.idle);
+	} else {
+		await page.goto(`${url}?explore`);
+		await until(page, lab);
+	}
+	const slider = page.getByRole('slider', { name: 'z1', exact: true });
+	await slider.scrollIntoViewIfNeeded();
+	const samples = [];
+	let pending = 0;
+	for (let d = 0; d < DRAGS; d++) {
+		const box = await slider.boundingBox();
+		const value = await slider.evaluate((s) => (Number(s.value) - Number(s.min)) / (Number(s.max) - Number(s.min)));
+		const x = box.x + 8 + value * (box.width - 16), y = box.y + box.height / 2; // the thumb
+		const dx = (value < 0.5 ? 1 : -1) * 0.4 * box.width;
+		const r = await measured(page, 'decode', () => drag(page, x, y, dx, 0));
+		samples.push(...r.samples);
+		pending += r.pending;
+		await until(page, lab);
+	}
+	return summary(samples, pending);
+}
+
+/** A 60 s decoded walk: the code of the first walk/normal atlas clip, decoded for LONG_FRAMES frames, as BVH text. */
+async function long_walk(page) {
+	await page.getByRole('tab', { name: 'Explore' }).click();
+	await page.getByLabel('Start from: content').selectOption('walk');
+	await page.getByLabel('Start from: style').selectOption('normal');
+	await page.getByRole('button', { name: 'Use clip' }).click();
+	await until(page, () => window.__motionLabExplorer.ready && window.__motionLabExplorer.idle && window.__motionLabExplorer.mode === 'explore');
+	const { code, model } = await page.evaluate(() => ({ code: window.__motionLabExplorer.code, model: window.__motionLabExplorer.modelId }));
+	const manifest = JSON.parse(readFileSync(join(ROOT, 'public/models/manifest.json'), 'utf8'));
+	const entry = manifest.models.find((m) => m.id === model);
+	if (entry.decoder.inputs.length !== 1) throw new Error(`${model}: the long clip needs a decoder of the code alone`);
+	const latent = Array.from({ length: LONG_FRAMES }, () => code).flat();
+	const outputs = await page.evaluate(([name, data, dims]) => window.__motionLabExplorer.runModel('decoder', { [name]: { data, dims } }),
+		[entry.decoder.inputs[0], latent, [1, LONG_FRAMES, code.length]]);
+	const { module } = await runnerImport(join(ROOT, 'bench/interactive_clip.ts'));
+	return { model, text: module.poses_to_bvh(JSON.parse(readFileSync(join(ROOT, 'public/skeleton.json'), 'utf8')), outputs[entry.decoder.outputs[0]].data) };
+}
+
+async function foot_locks(page, walk) {
+	await page.locator('input[type=file][aria-label="BVH file"]').setInputFiles({ name: 'walk-60s.bvh', mimeType: 'text/plain', buffer: Buffer.from(walk.text) });
+	await until(page, (n) => window.__motionLab.clipName === 'walk-60s.bvh' && window.__motionLab.frames === n, LONG_FRAMES);
+	await page.getByRole('button', { name: 'Pause' }).click();
+	await page.getByRole('button', { name: 'IK' }).click();
+	await until(page, () => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded);
+	const out = {};
+	for (const solver of ['JDLS', 'MGIK-100']) {
+		await page.locator('.ik-solver').selectOption(solver);
+		const samples = [];
+		let pending = 0, contacts = 0, frames = 0;
+		for (let r = 0; r < LOCK_RUNS; r++) {
+			const result = await measured(page, 'job', async () => {
+				await page.getByRole('button', { name: 'Foot lock' }).click();
+				await until(page, () => !window.__motionLabIK.busy && window.__motionLabIK.lastEdit?.kind === 'foot-lock');
+			});
+			samples.push(...result.samples);
+			pending += result.pending;
+			({ contacts, frames } = await page.evaluate(() => window.__motionLabIK.lastEdit));
+			await page.getByRole('button', { name: 'Undo' }).click();
+			await until(page, () => window.__motionLabIK.lastEdit === null || window.__motionLabIK.lastEdit.kind !== 'foot-lock');
+		}
+		out[solver] = { ...summary(samples, pending), contacts, frames_solved: frames,
+			p50_frames: quantile(samples.map((s) => s.frames), 0.5) };
+	}
+	return { clip: { frames: LONG_FRAMES, model: walk.model, source: 'the first walk/normal atlas clip\'s code, decoded for 60 s' }, ...out };
+}
+
+async function webgl_renderer(page) {
+	return page.evaluate(() => {
+		const gl = document.createElement('canvas').getContext('webgl2');
+		if (!gl) return 'no WebGL 2';
+		const info = gl.getExtension('WEBGL_debug_renderer_info');
+		return String(info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER));
+	});
+}
+
+async function main() {
+	const app = await serve_built_app();
+	const profile = mkdtempSync(join(tmpdir(), 'motion-lab-interactive-'));
+	const loadBefore = loadavg()[0]; // after the build, so the build's own load is not what is sampled first
+	let context;
+	try {
+		context = await chromium.launchPersistentContext(profile, { executablePath: CHROMIUM, headless: true, viewport: VIEWPORT, args: ARGS });
+		const page = await context.newPage();
+		const problems = [];
+		page.on('pageerror', (e) => problems.push(e.message));
+		const ik = await ik_drags(page, app.url);
+		const single = await slider_drags(page, app.url, 'single');
+		const grid = await slider_drags(page, app.url, 'grid');
+		const walk = await long_walk(page);
+		const lock = await foot_locks(page, walk);
+		const renderer = await webgl_renderer(page);
+		const loadAfter = loadavg()[0];
+		const version = (name) => JSON.parse(readFileSync(join(ROOT, 'node_modules', name, 'package.json'), 'utf8')).version;
+		const result = {
+			commit: execSync('git rev-parse HEAD', { cwd: ROOT }).toString().trim(),
+			dirty: execSync('git status --porcelain', { cwd: ROOT }).toString().trim() !== '',
+			date: new Date().toISOString(),
+			quick: QUICK,
+			protocol: { viewport: VIEWPORT, drags: DRAGS, moves_per_drag: MOVES, move_interval_ms: MOVE_MS, foot_lock_runs: LOCK_RUNS },
+			machine: { cpus: cpus().length, cpu: cpus()[0]?.model ?? '', load_average_1min_before: round(loadBefore), load_average_1min_after: round(loadAfter) },
+			versions: { chromium: context.browser()?.version() ?? null, webgl_renderer: renderer, three: version('three'), 'onnxruntime-web': version('onnxruntime-web'), node: process.version },
+			ik_drag: ik,
+			slider_single: single,
+			slider_grid: grid,
+			foot_lock: lock,
+			page_errors: problems,
+		};
+		console.log(`interactive benchmark · Chromium ${result.versions.chromium} headless ${VIEWPORT.width} × ${VIEWPORT.height} · WebGL: ${renderer}`);
+		console.log(`${cpus().length} cores, load ${loadBefore.toFixed(2)} before, ${loadAfter.toFixed(2)} after`);
+		const row = (name, s) => console.log(`  ${name.padEnd(26)} total p50 ${String(s.p50_total_ms).padStart(7)} p95 ${String(s.p95_total_ms).padStart(7)} ms · ` +
+			`solve ${s.p50_solve_ms} / state ${s.p50_state_ms} / render ${s.p50_render_ms} / other ${s.p50_other_ms} (p50, ${s.samples} samples)`);
+		for (const solver of SOLVERS) row(`IK drag ${solver}`, ik[solver]);
+		row('slider, single view', single);
+		row('slider, 5 × 5 grid', grid);
+		for (const solver of ['JDLS', 'MGIK-100']) row(`foot lock ${LONG_FRAMES} frames ${solver}`, lock[solver]);
+		if (problems.length) console.log(`  page errors: ${problems.join(' | ')}`);
+		const file = join(ROOT, `bench/results/interactive${QUICK ? '-quick' : ''}.json`);
+		mkdirSync(join(ROOT, 'bench/results'), { recursive: true });
+		writeFileSync(file, `${JSON.stringify(result, null, 1)}\n`);
+		console.log(`  wrote ${file.slice(ROOT.length)}`);
+	} finally {
+		await context?.close();
+		await app.close();
+		rmSync(profile, { recursive: true, force: true });
+	}
+}
+
+main().catch((error) => {
+	console.error(`bench:interactive: ${error instanceof Error ? error.stack : error}`);
+	process.exit(1);
+});

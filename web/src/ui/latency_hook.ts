@@ -1,0 +1,204 @@
+/**
+ * The interactive benchmark's view of the app (bench/interactive.mjs): `window.__motionLabLatency`
+ * times real input events from the event's timestamp to the end of the render() call of the
+ * first animation frame that draws what they asked for, split into
+ *
+ *   solve     the IK solve (the solver's own ms), the decoder worker's answer (session.run,
+ *             FK and both postMessages), or a clip edit's solving summed over its slices
+ *   state     the input handler and store updates (less the solve); for a decode also the
+ *             scene assembly and its dispatch
+ *   render    the render() call (three.js issuing WebGL commands)
+ *   other     the rest: waiting for the decode in flight or the next animation frame, per-frame
+ *             work before render(), and for a clip edit the animation frames between its slices
+ *
+ *   const hook = window.__motionLabLatency;
+ *   hook.start('ik');        // IK drags: pointer moves that re-solve
+ *   …                        // real pointer events (playwright's page.mouse)
+ *   hook.stop();             // { samples, pending }
+ *
+ * Until start() nothing is attached (no listener, no store subscription): the product's only
+ * cost is two null checks (Stage.onRender, OnnxClient.onDecoded). Nothing in the product calls this.
+ */
+import type { Stage } from '../render/stage';
+import type { DecodeTiming, OnnxClient } from '../model/onnx_client';
+import type { Explorer } from './explorer/explorer';
+import type { IK } from './ik/ik';
+import type { AppState } from './state';
+import type { Store } from './store';
+
+/** ik: pointer moves that re-solve a drag; decode: slider input that asks for a decode; job: a click that starts a clip edit. */
+export type LatencyKind = 'ik' | 'decode' | 'job';
+
+export interface LatencySample {
+	totalMs: number;
+	solveMs: number;
+	stateMs: number;
+	renderMs: number;
+	otherMs: number;
+	workerMs?: number; // decode: session.run in the worker
+	fkMs?: number; // decode: forward kinematics in the worker
+	queueMs?: number; // decode: the rest of the answer: waiting behind the worker's other requests, both messages
+	frames?: number; // job: animation frames its slices took
+}
+
+export interface LatencyHook {
+	start(kind: LatencyKind): void;
+	/** The finished samples, and how many events were still waiting for their frame. */
+	stop(): { samples: LatencySample[]; pending: number };
+}
+
+declare global {
+	interface Window {
+		__motionLabLatency?: LatencyHook;
+	}
+}
+
+const EVENT: Record<LatencyKind, string> = { ik: 'pointermove', decode: 'input', job: 'click' };
+
+/** One input event on its way to the screen. */
+interface Pending {
+	at: number; // event.timeStamp
+	start: number; // the first listener (window, capture)
+	handlerMs: number; // first to last listener
+	solveMs: number;
+	stateMs: number;
+	workerMs?: number;
+	fkMs?: number;
+	queueMs?: number;
+	frames?: number;
+	answered: number; // decode: when its decode answered (NaN: not yet)
+	ready: number; // when what it asked for was in the scene (Infinity: not yet)
+}
+
+export function install_latency_hook(store: Store, stage: Stage, explorer: Explorer, ik: IK): () => void {
+	const client: OnnxClient = explorer.controller.client;
+	let kind: LatencyKind | null = null;
+	let pending: Pending[] = [];
+	let samples: LatencySample[] = [];
+	let current: { event: Event; start: number; state: AppState; solves: number } | null = null;
+	const solves = () => ik.controller.session?.solves ?? 0;
+
+	const onCapture = (event: Event): void => {
+		current = { event, start: performance.now(), state: store.getState(), solves: solves() };
+	};
+	const onBubble = (event: Event): void => {
+		if (current === null || current.event !== event) return;
+		const end = performance.now(), { start, state } = current;
+		current = null;
+		const entry: Pending = { at: event.timeStamp, start, handlerMs: end - start, solveMs: 0, stateMs: 0, answered: NaN, ready: Infinity };
+		if (kind === 'ik') {
+			const stats = ik.controller.session?.stats;
+			if (!stats) return;
+			entry.solveMs = stats.ms;
+			entry.stateMs = entry.handlerMs - entry.solveMs;
+			entry.ready = end;
+		} else if (kind === 'decode') {
+			if (store.getState().explorer === state.explorer) return; // nothing to decode
+		} else if (kind === 'job') {
+			if (store.getState().ik.job === null) return; // not a clip edit
+		}
+		pending.push(entry);
+	};
+	// IK: only the moves that re-solved (solve count changed) are samples.
+	const onIkCapture = (event: Event): void => onCapture(event);
+	const onIkBubble = (event: Event): void => {
+		if (current !== null && solves() === current.solves) {
+			current = null;
+			return;
+		}
+		onBubble(event);
+	};
+
+	const onDecoded = (t: DecodeTiming): void => {
+		// The decode covers every event handled before it was sent and not yet covered.
+		for (const p of pending) {
+			if (!Number.isNaN(p.answered) || p.start > t.sent) continue;
+			p.answered = t.answered;
+			p.solveMs = t.answered - t.sent;
+			p.workerMs = t.ms;
+			p.fkMs = t.fkMs;
+			p.queueMs = t.answered - t.sent - t.ms - t.fkMs;
+		}
+	};
+	let jobFrames = 0;
+	const onState = (state: AppState, previous: AppState): void => {
+		const now = performance.now();
+		if (kind === 'decode' && state.explorer.scene !== previous.explorer.scene) {
+			for (const p of pending) {
+				if (Number.isNaN(p.answered) || p.ready !== Infinity) continue;
+				p.stateMs = p.handlerMs + (now - p.answered);
+				p.ready = now;
+			}
+		}
+		if (kind === 'job' && state.ik.job !== previous.ik.job) {
+			if (state.ik.job !== null) jobFrames++;
+			else {
+				const edit = ik.controller.session?.lastEdit;
+				for (const p of pending) {
+					if (p.ready !== Infinity) continue;
+					p.solveMs = edit?.ms ?? 0;
+					p.stateMs = p.handlerMs;
+					p.frames = jobFrames;
+					p.ready = now;
+				}
+				jobFrames = 0;
+			}
+		}
+	};
+	let unsubscribe: (() => void) | null = null;
+	const onRender = (start: number, end: number): void => {
+		const left: Pending[] = [];
+		for (const p of pending) {
+			if (p.ready > start) {
+				left.push(p);
+				continue;
+			}
+			const renderMs = end - start, totalMs = end - p.at;
+			samples.push({
+				totalMs, solveMs: p.solveMs, stateMs: p.stateMs, renderMs, otherMs: totalMs - p.solveMs - p.stateMs - renderMs,
+				...(p.workerMs !== undefined ? { workerMs: p.workerMs, fkMs: p.fkMs, queueMs: p.queueMs } : {}),
+				...(p.frames !== undefined ? { frames: p.frames } : {}),
+			});
+		}
+		pending = left;
+	};
+
+	const detach = (): void => {
+		if (kind === null) return;
+		const type = EVENT[kind];
+		window.removeEventListener(type, kind === 'ik' ? onIkCapture : onCapture, true);
+		window.removeEventListener(type, kind === 'ik' ? onIkBubble : onBubble);
+		stage.onRender = null;
+		client.onDecoded = null;
+		unsubscribe?.();
+		unsubscribe = null;
+		kind = null;
+	};
+	const hook: LatencyHook = {
+		start(next) {
+			detach();
+			kind = next;
+			pending = [];
+			samples = [];
+			jobFrames = 0;
+			const type = EVENT[next];
+			window.addEventListener(type, next === 'ik' ? onIkCapture : onCapture, true);
+			window.addEventListener(type, next === 'ik' ? onIkBubble : onBubble);
+			stage.onRender = onRender;
+			unsubscribe = store.subscribe(onState);
+			if (next === 'decode') client.onDecoded = onDecoded;
+		},
+		stop() {
+			detach();
+			const out = { samples, pending: pending.length };
+			pending = [];
+			samples = [];
+			return out;
+		},
+	};
+	window.__motionLabLatency = hook;
+	return () => {
+		detach();
+		delete window.__motionLabLatency;
+	};
+}
