@@ -93,6 +93,9 @@ export interface PreparedChmm {
 	scaledWeights: Float64Array; // [C·M·d·k] L⁻¹Wⱼ
 	gram: Float64Array; // [C·M·k·k] Gⱼ
 	styleShift: Float64Array; // [C·S·M] −½θ_sᵀGⱼθ_s
+	transRow: Int32Array; // [C·M + 1] A's nonzeros by row (state c·M + i): transCol, transValue [transRow[r] … transRow[r + 1])
+	transCol: Int32Array;
+	transValue: Float64Array;
 	scratch: ChmmScratch;
 }
 
@@ -172,6 +175,14 @@ export function prepare_chmm(model: ChmmModel): PreparedChmm {
 			for (let j = 0; j < m; j++) styleShift[(ci * s + si) * m + j] = -0.5 * quadratic(gram, (ci * m + j) * k * k, model.theta, si * k, k);
 		}
 	}
+	const transRow = new Int32Array(c * m + 1);
+	const nonzero: number[] = [];
+	for (let row = 0; row < c * m; row++) {
+		for (let j = 0; j < m; j++) if (model.trans[row * m + j] !== 0) nonzero.push(row * m + j);
+		transRow[row + 1] = nonzero.length;
+	}
+	const transCol = Int32Array.from(nonzero, (at) => at % m);
+	const transValue = Float64Array.from(nonzero, (at) => model.trans[at]);
 	const transposed = new Float64Array(c * m * m);
 	for (let ci = 0; ci < c; ci++) {
 		for (let i = 0; i < m; i++) for (let j = 0; j < m; j++) transposed[(ci * m + j) * m + i] = model.trans[(ci * m + i) * m + j];
@@ -183,7 +194,7 @@ export function prepare_chmm(model: ChmmModel): PreparedChmm {
 		shift: new Float64Array(m), transposed, lhs: new Float64Array(k * k),
 		rhs: new Float64Array(k), values: new Float64Array(k), vectors: new Float64Array(k * k),
 	};
-	return { model, cholInv, logNorm, scaledOffset, scaledWeights, gram, styleShift, scratch };
+	return { model, cholInv, logNorm, scaledOffset, scaledWeights, gram, styleShift, transRow, transCol, transValue, scratch };
 }
 
 /** θᵀGθ for G [k·k] at g[at …] and θ [k] at theta[from …]. */
@@ -316,20 +327,20 @@ const SCALED_FLOOR = 1e-250;
  * scored in log space instead.
  */
 function forward(prepared: PreparedChmm, c: number, steps: number, scratch: ChmmScratch): number {
-	const { states: m, start, trans } = prepared.model;
+	const { states: m, start } = prepared.model;
+	const { transRow, transCol, transValue } = prepared;
 	const { logB, alpha, next } = scratch;
-	const at = c * m * m;
 	let logLik = 0;
 	for (let t = 0; t < steps; t++) {
 		// The predicted mass vⱼ = Σᵢ αᵢ A_ij first (π at t = 0): the transitions are sparse, and the
 		// shift must be the best emission of a state the chain can be in, or the sum underflows.
 		let top = -Infinity;
 		for (let j = 0; j < m; j++) next[j] = t === 0 ? start[c * m + j] : 0;
-		// Σᵢ αᵢ A_i· row by row: independent sums, and most αᵢ and A_ij are exactly 0 (sparse chains).
+		// Σᵢ αᵢ A_i· row by row over A's nonzeros: most αᵢ and A_ij are exactly 0 (trained chains are sparse).
 		for (let i = 0; t > 0 && i < m; i++) {
 			const a = alpha[i];
 			if (a === 0) continue;
-			for (let j = 0; j < m; j++) next[j] += a * trans[at + i * m + j];
+			for (let n = transRow[c * m + i], end = transRow[c * m + i + 1]; n < end; n++) next[transCol[n]] += a * transValue[n];
 		}
 		for (let j = 0; j < m; j++) if (next[j] > 0) top = Math.max(top, logB[t * m + j]);
 		let total = 0;
