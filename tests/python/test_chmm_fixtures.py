@@ -1,6 +1,6 @@
-"""The CHMM parity fixture's own motion and the scorer the browser test runs: clips drawn from the
-shipped CHMM are classified as the content they were drawn from, and `chmm-score` scores a BVH
-file exactly as the pose vectors it encodes to."""
+"""Fixtures without dataset frames, and the scorer the browser test runs: clips drawn from the
+shipped CHMM are classified as the content they were drawn from, `chmm-score` scores a BVH file
+exactly as the pose vectors it encodes to, and the GP prior fixture is what the exported tables give."""
 import json
 import subprocess
 import sys
@@ -42,3 +42,12 @@ def test_chmm_score_scores_a_bvh_file_and_its_pose_vectors_alike(tmp_path):
     for out in (from_bvh, from_json):
         np.testing.assert_allclose(out["log_likelihood"], want.ravel(), rtol=1e-12)
         assert abs(sum(out["posterior"]) - 1) < 1e-12 and len(out["theta"]) == params.context_dim
+
+
+def test_the_gp_prior_fixture_is_what_the_exported_tables_give(tmp_path):
+    """tests/fixtures/ik_gp_golden.json is `ikprior --fixture-only` of public/ik: regenerated, it is
+    the same file (and so holds no dataset frame: its poses come from the tables)."""
+    from training.ik.prior import prior_id, read_prior, write_golden
+    priors = [read_prior(REPO / "public/ik" / f"{prior_id(m)}.json") for m in (10, 100)]
+    path = write_golden(priors, read_spec(SKELETON), tmp_path / "ik_gp_golden.json")
+    assert json.loads(path.read_text()) == json.loads((REPO / "tests/fixtures/ik_gp_golden.json").read_text())
