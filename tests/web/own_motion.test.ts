@@ -7,6 +7,8 @@ import { describe, expect, it } from 'vitest';
 import { read_manifest } from '../../web/src/model/manifest';
 import { type Bvh, num_frames, parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
 import { bvh_to_local, forward_kinematics } from '../../web/src/skeleton/fk';
+import { from_dataset_frame, motion_from_bvh } from '../../web/src/retarget/source';
+import { local_to_bvh } from '../../web/src/skeleton/pose';
 import { own_skeleton_bvh } from '../../web/src/ui/own_motion';
 import { initial_state } from '../../web/src/ui/state';
 import { Store } from '../../web/src/ui/store';
@@ -58,6 +60,16 @@ describe('a clip on its own skeleton', () => {
 			expect(J).toBe(source.names.length);
 		});
 	}
+
+	it('the dataset skeleton with z up in metres is turned upright and scaled', () => {
+		const plain = parse_bvh(readText('tests/fixtures/synthetic.bvh'), 'synthetic.bvh');
+		const zUp = from_dataset_frame(motion_from_bvh(plain), { up: 'z', units: 'm' });
+		const text = write_bvh(local_to_bvh({ ...plain, offsets: zUp.offsets }, zUp.rotations, zUp.translations, plain.frameTime));
+		const state = load('synthetic-z-up-m', text);
+		expect([state.retarget!.plan.frame.up, state.retarget!.plan.frame.units, state.retarget!.plan.sameSkeleton]).toEqual(['z', 'm', true]);
+		const a = state.clip!.encoded!.poses, b = load('synthetic', readText('tests/fixtures/synthetic.bvh')).clip!.encoded!.poses;
+		expect(Math.max(...a.map((v, i) => Math.abs(v - b[i])))).toBeLessThan(1e-3); // through a 6-decimal file in metres
+	});
 
 	it('the dataset skeleton on another body is not retargeted', () => {
 		const state = load('dataset-5pc');

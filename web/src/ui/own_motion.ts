@@ -30,14 +30,17 @@ export function load_own_motion(
 	bvh: Bvh, name: string, dataset: DatasetSkeleton | null, mapping?: Mapping,
 ): { clip: Clip; retarget: OwnSkeleton | null } {
 	const clip = clip_from_bvh(bvh, name, dataset);
-	if (dataset === null || clip.mismatch === null) return { clip, retarget: null };
+	if (dataset === null) return { clip, retarget: null };
 	let plan: Plan;
 	try {
-		plan = make_plan(bvh, dataset.spec, name, { mapping });
+		plan = make_plan(bvh, dataset.spec, name, { mapping: clip.mismatch === null ? undefined : mapping });
 	} catch (error) {
 		if (!(error instanceof RetargetError)) throw error;
 		return { clip: { ...clip, mismatch: `${clip.mismatch}; ${error.reason}` }, retarget: null };
 	}
+	// The dataset's own skeleton in its frame (y up, cm) plays as it is, on its own body; in
+	// another (z up, metres) it goes the retarget's way, which turns and scales it.
+	if (plan.sameSkeleton && plan.frame.up === 'y' && plan.frame.units === 'cm') return { clip, retarget: null };
 	const [rotations, translations] = retarget(plan, dataset.spec, bvh);
 	const [poses, root0] = encode(dataset.spec, rotations, translations);
 	const shown = clip_from_bvh(upright(bvh, plan), name, null);
