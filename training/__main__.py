@@ -109,16 +109,20 @@ def cmd_train_folds(args: argparse.Namespace) -> None:
     from .models.checkpoint import load_checkpoint
     from .models.shipped import FOLD_MODEL_IDS
     from .models.train import train_queue
-    for fold in args.only or FOLD_NAMES:
+    folds = args.only or FOLD_NAMES
+    for fold in folds:
         cache = Path(args.caches) / fold
         if not (cache / "meta.json").exists():
             print(f"preparing {cache}: {', '.join(FOLDS[fold])} held out")
             prepare(Path(args.data), cache, SplitConfig(held_out_contents=FOLDS[fold]))
-        configs = [replace(load_checkpoint(Path(args.checkpoints) / model_id / "weights.pt")["config"], epochs=200,
-                           time_budget_minutes=args.minutes, threads=args.threads) for model_id in FOLD_MODEL_IDS]
-        for s in train_queue(configs, cache, Path(args.runs) / fold):
-            print(f"{fold:16s} {s['name']:16s} {s['epochs']:4d} epochs {s['steps']:6d} steps {s['minutes']:5.1f} min  "
-                  f"best val {s['best_val']:.4f}")
+    # One model across every fold before the next, so a run cut short has complete rows.
+    for model_id in FOLD_MODEL_IDS:
+        config = replace(load_checkpoint(Path(args.checkpoints) / model_id / "weights.pt")["config"], epochs=200,
+                         time_budget_minutes=args.minutes, threads=args.threads)
+        for fold in folds:
+            for s in train_queue([config], Path(args.caches) / fold, Path(args.runs) / fold):
+                print(f"{fold:16s} {s['name']:16s} {s['epochs']:4d} epochs {s['steps']:6d} steps {s['minutes']:5.1f} min  "
+                      f"best val {s['best_val']:.4f}")
 
 
 def cmd_train_style_classifier(args: argparse.Namespace) -> None:
@@ -211,7 +215,8 @@ def cmd_eval(args: argparse.Namespace) -> None:
     out = Path(args.out)
     previous = json.loads(out.read_text()) if out.exists() and not args.quick else None
     report = run_suite(load_cache(Path(args.data)), Path(args.checkpoints), Path(args.runs), work, sizes,
-                       current_commit(), caches=Path(args.caches) if args.caches else None, previous=previous)
+                       current_commit(), caches=Path(args.caches) if args.caches else None, previous=previous,
+                       only=set(args.models) if args.models else None)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(report, indent=1) + "\n")
     print(f"wrote {out}")
@@ -439,6 +444,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--runs", default="runs", help="run folders of the baselines (train-baselines), the content "
                    "classifier and the folds (<runs>/folds, train-folds)")
     p.add_argument("--caches", help="where the fold caches are (default: beside --data)")
+    p.add_argument("--models", nargs="+", metavar="ID", help="compute only these models' rows (fold runs as "
+                   "<fold>/<id>), e.g. in a second process on the same --work; a run without it gathers them all")
     p.add_argument("--work", help="stage folder (resumed; default runs/eval or runs/eval-quick)")
     p.add_argument("--out", default="docs/results/eval.json")
     p.add_argument("--threads", type=int)

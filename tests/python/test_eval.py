@@ -60,6 +60,21 @@ def test_a_killed_run_resumes_at_the_missing_row(quick_report, real_cache):
     assert again["tables"]["parzen"] == report["tables"]["parzen"]
 
 
+def test_only_computes_the_named_models_rows(quick_report, real_cache, tmp_path):
+    out, report = quick_report
+    shutil.copytree(out / "work", tmp_path / "work")
+    for row in (tmp_path / "work").glob("*/sae.json"):
+        row.unlink()
+    lines = []
+    run_suite(load_cache(real_cache), REPO / "checkpoints", out / "no-runs", tmp_path / "work", Sizes.quick(), "test",
+              log=lines.append, only={"asae-delta"})
+    assert lines == [], "the other models' rows are left alone"
+    gathered = run_suite(load_cache(real_cache), REPO / "checkpoints", out / "no-runs", tmp_path / "work",
+                         Sizes.quick(), "test", log=lines.append)
+    assert {line.split(":")[0].split("/")[1] for line in lines} == {"sae"}
+    assert gathered["tables"] == report["tables"]
+
+
 def test_rows_of_a_model_trained_elsewhere_are_carried_with_their_commit(quick_report, real_cache):
     out, report = quick_report
     previous = json.loads(json.dumps(report))

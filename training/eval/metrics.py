@@ -72,10 +72,12 @@ def verdict(difference: Estimate) -> str:
 # --------------------------------------------------------------------------- distances
 
 
-def squared_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """‖aᵢ − bⱼ‖² for a [N, F], b [M, F] → [N, M], clipped at 0 against rounding."""
-    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-    d = (a * a).sum(1)[:, None] + (b * b).sum(1)[None, :] - 2.0 * a @ b.T
+def squared_distances(a: np.ndarray, b: np.ndarray, dtype=np.float64) -> np.ndarray:
+    """‖aᵢ − bⱼ‖² for a [N, F], b [M, F] → [N, M] float64, clipped at 0 against rounding;
+    the products in `dtype` (float32 halves the time of the Parzen stage, whose ~1e-3
+    absolute error on distances of hundreds is far below its printed digits)."""
+    a, b = np.asarray(a, dtype=dtype), np.asarray(b, dtype=dtype)
+    d = (a * a).sum(1, dtype=np.float64)[:, None] + (b * b).sum(1, dtype=np.float64)[None, :] - 2.0 * (a @ b.T)
     return np.maximum(d, 0.0)
 
 
@@ -135,7 +137,7 @@ def parzen_log_likelihood(centres: np.ndarray, queries: np.ndarray, sigma: float
     n, f = centres.shape
     out = np.empty(len(queries))
     for start in range(0, len(queries), CHUNK):
-        d = squared_distances(queries[start:start + CHUNK], centres)  # [chunk, N]
+        d = squared_distances(queries[start:start + CHUNK], centres, np.float32)  # [chunk, N]
         out[start:start + CHUNK] = _parzen_from_distances(d, n, f, sigma)
     return out
 
@@ -147,7 +149,7 @@ def choose_parzen_sigma(centres: np.ndarray, validation: np.ndarray, grid: np.nd
     n, f = centres.shape
     totals = np.zeros(len(grid))
     for start in range(0, len(validation), CHUNK):
-        d = squared_distances(validation[start:start + CHUNK], centres)  # [chunk, N]
+        d = squared_distances(validation[start:start + CHUNK], centres, np.float32)  # [chunk, N]
         totals += [_parzen_from_distances(d, n, f, float(s)).sum() for s in grid]
     scores = totals / len(validation)
     return float(grid[int(np.argmax(scores))]), scores

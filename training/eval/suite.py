@@ -663,13 +663,17 @@ def carried_rows(previous: dict | None, report: dict) -> None:
 
 
 def run_suite(cache: Cache, checkpoints: Path, runs: Path, work: Path, sizes: Sizes, commit: str,
-              log: Callable[[str], None] = print, caches: Path | None = None, previous: dict | None = None) -> dict:
+              log: Callable[[str], None] = print, caches: Path | None = None, previous: dict | None = None,
+              only: set[str] | None = None) -> dict:
     """Every stage's shared part and every model's row, each kept when saved under the same
     key (split, sizes, the checkpoint's and classifiers' bytes); the report. `caches`: where
     the fold caches are (default: beside `cache`); `previous`: the last report, whose rows of
-    models not found here are carried over."""
+    models not found here are carried over; `only`: these models' rows alone (a second
+    process can work on other models in the same `work` folder; a last run without `only`
+    gathers every saved row)."""
     work.mkdir(parents=True, exist_ok=True)
     models, missing = find_models(cache, checkpoints, runs)
+    selected = [m for m in models if only is None or m.id in only]
     content_path = runs / "content-classifier" / "best.pt"
     content = load_classifier(content_path, cache, "content")[0] if run_finished(content_path.parent) else None
     ctx = Context(cache, load_data(cache, sizes), models, load_style_classifier(cache, checkpoints), content, sizes, work)
@@ -681,13 +685,15 @@ def run_suite(cache: Cache, checkpoints: Path, runs: Path, work: Path, sizes: Si
         key = base | (classifiers if stage.classifiers else {})
         shared, seconds[name] = _saved(work / name / "_shared.json", key, lambda: stage.shared(ctx), log)
         rows = {}
-        for m in tqdm(models, desc=name, leave=False):
+        for m in tqdm(selected, desc=name, leave=False):
             row, took = _saved(work / name / f"{m.id}.json", key | {"model": m.digest}, lambda: stage.row(ctx, m), log)
             seconds[name] += took
             if row is not None:
                 rows[m.id] = row
         tables[name] = shared | {"models": {**shared.get("models", {}), **rows}}
     folds = find_folds(caches or cache.path.parent, runs / "folds")
+    if only is not None:
+        folds = [Fold(f.name, f.cache, [m for m in f.models if f"{f.name}/{m.id}" in only]) for f in folds]
     generalisation = {"folds": {}}
     for fold in tqdm(folds, desc="folds", leave=False):
         for m in fold.models:
