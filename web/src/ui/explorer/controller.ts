@@ -20,14 +20,14 @@ import { one_hot } from '../../model/latent';
 import { resample_local } from '../../skeleton/resample';
 import { BvhError, parse_bvh } from '../../skeleton/bvh';
 import { clip_from_poses } from '../../skeleton/clip';
-import { bvh_to_local, fold_root } from '../../skeleton/fk';
-import { encode } from '../../skeleton/pose';
-import { skeleton_mismatch } from '../../skeleton/skeleton';
+import { decode, encode } from '../../skeleton/pose';
 import type { AppState } from '../state';
 import type { Store } from '../store';
 import type { CodeSource, ExplorerState } from './explorer_state';
 import { explorer_model } from './explorer_state';
 import { clip_requests, decode_batch, scene_from_clips } from './scene';
+import { saved_mapping } from '../mapping_actions';
+import { load_own_motion } from '../own_motion';
 
 export interface ControllerOptions {
 	preferred: string | null; // model to select first (?explore=<id>)
@@ -299,15 +299,15 @@ export class ExplorerController {
 			this.report(`${name}: the dataset skeleton is not loaded`);
 			return null;
 		}
+		// As the viewer loads it (ui/own_motion.ts): another humanoid is retargeted, with the mapping kept for its skeleton.
 		const bvh = parse_bvh(text, name);
-		const mismatch = skeleton_mismatch(dataset.spec.skeleton, bvh);
-		if (mismatch !== null) {
-			this.report(`${name}: ${mismatch}; the models need the dataset's skeleton`);
+		const { clip: own } = load_own_motion(bvh, name, dataset, saved_mapping(state.mapping, bvh));
+		if (own.encoded === null) {
+			this.report(`${name}: ${own.mismatch}; the models need a humanoid skeleton`);
 			return null;
 		}
-		const [local, translations] = bvh_to_local(bvh);
-		fold_root(bvh.parents, local, translations); // motion on joint_Root belongs to the Hips
-		const [rotations, positions] = resample_local(local, translations, bvh.names.length, bvh.frameTime, model.fps);
+		const [local, translations] = decode(dataset.spec, own.encoded.poses, own.encoded.root0);
+		const [rotations, positions] = resample_local(local, translations, dataset.spec.skeleton.names.length, bvh.frameTime, model.fps);
 		const [poses] = encode(dataset.spec, rotations, positions);
 		const D = dataset.spec.dim, frames = poses.length / D;
 		const w = Math.min(model.window, frames), start = Math.floor((frames - w) / 2);
