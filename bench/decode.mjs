@@ -24,7 +24,7 @@
  */
 import { execSync } from 'node:child_process';
 import { existsSync, mkdirSync, readFileSync, writeFileSync } from 'node:fs';
-import { cpus, loadavg } from 'node:os';
+import { cpus, getPriority, loadavg } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
@@ -95,15 +95,15 @@ async function page_for(context, url, query) {
 	const problems = [];
 	page.on('console', (m) => { if (m.type() === 'error') problems.push(m.text()); });
 	page.on('pageerror', (e) => problems.push(e.message));
-	await page.goto(`${url}${query}`);
-	await page.waitForFunction(() => window.__motionLabExplorer?.ready && window.__motionLabExplorer.idle, null, { timeout: 60_000 });
+	await page.goto(`${url}${query}`, { timeout: 120_000 });
+	await page.waitForFunction(() => window.__motionLabExplorer?.ready && window.__motionLabExplorer.idle, null, { timeout: 120_000 });
 	return { page, problems };
 }
 
 async function select(page, id) {
 	await page.getByLabel('Model', { exact: true }).selectOption(id);
 	await page.waitForFunction((m) => window.__motionLabExplorer.modelId === m && window.__motionLabExplorer.ready && window.__motionLabExplorer.idle,
-		id, { timeout: 60_000 });
+		id, { timeout: 120_000 });
 	if (await page.evaluate(() => window.__motionLab.playing)) await page.getByRole('button', { name: 'Pause' }).click();
 }
 
@@ -112,10 +112,10 @@ async function bench_models(context, url, models, threads) {
 	const info = await page.evaluate(() => ({ threads: window.__motionLabExplorer.threads, isolated: window.__motionLabExplorer.isolated }));
 	const raw = {}, macs = {};
 	const run = (mode, reps) => page.evaluate(([m, r]) => window.__motionLabExplorer.benchDecode(m, 120, r), [mode, reps]);
-	for (let round = 0; round < ROUNDS; round++) {
+	for (let r = 0; r < ROUNDS; r++) {
 		for (const id of models) {
 			await select(page, id);
-			if (round === 0) {
+			if (r === 0) {
 				await run('explore', WARMUP);
 				await run('grid', 2);
 				macs[id] = await page.evaluate(() => window.__motionLabExplorer.decoderMacsPerFrame);
@@ -186,7 +186,7 @@ async function main() {
 			...(single ? { models_threads_1: single.out } : {}),
 			wasm_probes: main.wasm,
 			...(single ? { wasm_probes_threads_1: single.wasm } : {}),
-			machine: { cpus: cpus().length, cpu: cpus()[0]?.model ?? '', load_average_1min: round(load, 2), load_average_1min_after: round(loadAfter, 2) },
+			machine: { cpus: cpus().length, cpu: cpus()[0]?.model ?? '', load_average_1min: round(load, 2), load_average_1min_after: round(loadAfter, 2), nice: getPriority() },
 			chromium: browser.version(),
 			versions: { chromium: browser.version(), 'onnxruntime-web': version('onnxruntime-web'), node: process.version },
 			date: new Date().toISOString(),

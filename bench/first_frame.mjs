@@ -20,14 +20,14 @@
  */
 import { execSync } from 'node:child_process';
 import { mkdirSync, mkdtempSync, readFileSync, rmSync, symlinkSync, writeFileSync } from 'node:fs';
-import { cpus, loadavg, tmpdir } from 'node:os';
+import { cpus, getPriority, loadavg, tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { chromium } from 'playwright-core';
 import { build_app, ROOT } from '../scripts/built_app.mjs';
 import { serve_static } from '../scripts/static_server.mjs';
 
 /** The last commit before the first frame's work (issue 14, item 4): the runtime fetched by ORT, no precompressed files. */
-const BEFORE = '6ed89d7';
+const BEFORE = '24ef278';
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const QUICK = process.argv.includes('--quick');
 const LOADS = QUICK ? 2 : 5;
@@ -74,7 +74,7 @@ async function cold_load(browser, url, network) {
 		window.__longTasks = [];
 		new PerformanceObserver((list) => window.__longTasks.push(...list.getEntries().map((e) => [e.startTime, e.duration]))).observe({ type: 'longtask', buffered: true });
 	});
-	await page.goto(`${url}?explore`);
+	await page.goto(`${url}?explore`, { timeout: 120_000 });
 	await page.waitForFunction(() => window.__motionLabExplorer?.firstFrameMs != null, null, { timeout: 120_000, polling: 20 });
 	const { ms, origin, tasks } = await page.evaluate(() => ({ ms: window.__motionLabExplorer.firstFrameMs, origin: performance.timeOrigin, tasks: window.__longTasks }));
 	const arrived = {};
@@ -131,7 +131,7 @@ async function main() {
 		quick: QUICK,
 		loads: LOADS,
 		networks: NETWORKS,
-		machine: { cpus: cpus().length, cpu: cpus()[0]?.model ?? '', load_average_1min_before: round(loadBefore, 2), load_average_1min_after: round(loadAfter, 2) },
+		machine: { cpus: cpus().length, cpu: cpus()[0]?.model ?? '', load_average_1min_before: round(loadBefore, 2), load_average_1min_after: round(loadAfter, 2), nice: getPriority() },
 		versions: { chromium: browser.version(), 'onnxruntime-web': JSON.parse(readFileSync(join(ROOT, 'node_modules/onnxruntime-web/package.json'), 'utf8')).version },
 		results: Object.fromEntries(Object.entries(runs).map(([network, r]) => [network, { before: summary(r.before), after: summary(r.after) }])),
 	};

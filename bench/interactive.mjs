@@ -24,7 +24,7 @@
  */
 import { execSync } from 'node:child_process';
 import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
-import { cpus, loadavg, tmpdir } from 'node:os';
+import { cpus, getPriority, loadavg, tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { chromium } from 'playwright-core';
 import { runnerImport } from 'vite';
@@ -197,6 +197,7 @@ async function main() {
 	let context;
 	try {
 		context = await chromium.launchPersistentContext(profile, { executablePath: CHROMIUM, headless: true, viewport: VIEWPORT, args: ARGS });
+		context.setDefaultTimeout(120_000); // the shared machine can take tens of seconds to load a page
 		const page = await context.newPage();
 		const problems = [];
 		page.on('pageerror', (e) => problems.push(e.message));
@@ -214,7 +215,7 @@ async function main() {
 			date: new Date().toISOString(),
 			quick: QUICK,
 			protocol: { viewport: VIEWPORT, drags: DRAGS, moves_per_drag: MOVES, move_interval_ms: MOVE_MS, foot_lock_runs: LOCK_RUNS },
-			machine: { cpus: cpus().length, cpu: cpus()[0]?.model ?? '', load_average_1min_before: round(loadBefore), load_average_1min_after: round(loadAfter) },
+			machine: { cpus: cpus().length, cpu: cpus()[0]?.model ?? '', load_average_1min_before: round(loadBefore), load_average_1min_after: round(loadAfter), nice: getPriority() },
 			versions: { chromium: context.browser()?.version() ?? null, webgl_renderer: renderer, three: version('three'), 'onnxruntime-web': version('onnxruntime-web'), node: process.version },
 			ik_drag: ik,
 			slider_single: single,

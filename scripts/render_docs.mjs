@@ -16,6 +16,7 @@
  *
  *   bench/results/decode.json          npm run bench:decode
  *   bench/results/ik.json              npm run bench:ik
+ *   bench/results/interactive.json, first-frame.json   npm run bench:interactive, bench:first-frame (renderers in render/speed.mjs)
  *   docs/results/generative-sanity.json, dasae-style-size-12min.json   python -m training sanity
  *   docs/results/dataset.json          python -m training prepare
  *   docs/results/weight-screen/*.log, plain-code-logs/*.log, checkpoints/<id>/train.log   python -m training train
@@ -32,12 +33,15 @@ import { join, relative, sep } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { CHMM_BLOCKS } from './render/chmm.mjs';
 import { EVAL_BLOCKS } from './render/eval.mjs';
+import { FIRST_FRAME, SPEED_BLOCKS, speed_headline_rows, speed_headline_sources } from './render/speed.mjs';
 
 // ---------------------------------------------------------------------------------------------
 // Goals and thresholds (settings, not measurements).
 
-/** The decode benchmark's goals: per decoder p50 of one 120-frame sequence and of a 25-sequence grid; first frame. */
-const DECODE_GOALS = { seq_p50_ms: 5, grid_p50_ms: 60, first_frame_ms: 2000 };
+/** The decode benchmark's goals: per decoder p50 of session.run for one 120-frame sequence and for a 25-sequence grid. */
+const DECODE_GOALS = { seq_p50_ms: 5, grid_p50_ms: 60 };
+/** The first-frame goal of decode.json files written before bench:first-frame (render/speed.mjs has today's). */
+const OLD_FIRST_FRAME_GOAL_MS = 2000;
 /** What MGIK was aimed to cost per frame, as a multiple of the speed-tuned JDLS (issue 14; the thesis: 1.1 / 0.55 ms = 2× for MGIK-10). */
 const MGIK_COST_GOALS = { 'MGIK-10': 2.5, 'MGIK-100': 5 };
 /** Thesis table 5.1 (C++, one core of a Xeon of its day), ms per frame: cited, not measured here. */
@@ -246,18 +250,21 @@ function decode_goals(d) {
 	return [
 		{ what: 'one 120-frame sequence, p50 (slowest decoder)', value: `${fixed(seq.p50_ms_seq120, 2)} ms (${seq_id})`, goal: `≤ ${DECODE_GOALS.seq_p50_ms} ms`, met: seq.p50_ms_seq120 <= DECODE_GOALS.seq_p50_ms },
 		{ what: '5 × 5 grid of 120-frame sequences, p50 (slowest decoder)', value: `${fixed(grid.p50_ms_grid25, 1)} ms (${grid_id})`, goal: `≤ ${DECODE_GOALS.grid_p50_ms} ms`, met: grid.p50_ms_grid25 <= DECODE_GOALS.grid_p50_ms },
-		{ what: 'first decoded frame after navigation (median of cold loads)', value: `${int(d.first_frame_ms)} ms`, goal: `≤ ${DECODE_GOALS.first_frame_ms / 1000} s`, met: d.first_frame_ms <= DECODE_GOALS.first_frame_ms },
+		// Files written before bench:first-frame existed carry the first frame (goal 2 s then); bench/results/first-frame.json has it now.
+		...(d.first_frame_ms === undefined ? [] : [{ what: 'first decoded frame after navigation (median of cold loads)', value: `${int(d.first_frame_ms)} ms`, goal: `≤ ${OLD_FIRST_FRAME_GOAL_MS / 1000} s`, met: d.first_frame_ms <= OLD_FIRST_FRAME_GOAL_MS }]),
 	];
 }
 
 function decode_run(ctx) {
 	const d = decode(ctx);
-	const load = d.machine.load_average_1min;
+	const load = d.machine.load_average_1min, after = d.machine.load_average_1min_after;
 	return [
 		`Measured with \`npm run bench:decode\` on ${d.date.slice(0, 10)} at commit ${commit_of(d)}: Chromium ${d.chromium} headless, ` +
-			`WASM + SIMD, ${d.threads} thread${d.threads === 1 ? '' : 's'}${d.cross_origin_isolated ? ', cross-origin isolated' : ''}, ` +
-			`${d.machine.cpus} × ${d.machine.cpu}, 1-minute load average ${fixed(load, 2)} at the start` +
-			`${load > d.machine.cpus / 2 ? ' (busy: more than half the cores; timings are noisy)' : ''}.`,
+			`${d.versions ? `onnxruntime-web ${d.versions['onnxruntime-web']} ` : ''}WASM + SIMD, ${d.threads} thread${d.threads === 1 ? '' : 's'}${d.cross_origin_isolated ? ', cross-origin isolated' : ''}, ` +
+			(d.protocol ? `the models interleaved (${d.protocol.rounds} rounds of ${d.protocol.per_round.seq120} sequences and ${d.protocol.per_round.grid25} grids each); ` : '') +
+			`${d.machine.cpus} × ${d.machine.cpu}, 1-minute load average ${fixed(load, 2)} ${after === undefined ? 'at the start' : `after the build and ${fixed(after, 2)} at the end`}` +
+			`${Math.max(load, after ?? 0) > d.machine.cpus / 2 ? ' (busy: other jobs were running; timings are inflated and noisy)' : ''}` +
+			`${d.machine.nice ? `; the benchmark and its browser ran at nice ${d.machine.nice}` : ''}.`,
 		'',
 		source(DECODE),
 	].join('\n');
@@ -270,15 +277,22 @@ function decode_table(ctx) {
 		id,
 		`${fixed(m.p50_ms_seq120, 2)} / ${fixed(m.p95_ms_seq120, 2)}`,
 		`${fixed(m.p50_ms_grid25, 1)} / ${fixed(m.p95_ms_grid25, 1)}`,
+		// (files written before the answer was timed with FK: the round trip of session.run alone, no FK or assembly)
+		m.p50_ms_seq120_answer === undefined ? `${fixed(m.p50_ms_seq120_round_trip, 2)} / ${fixed(m.p50_ms_grid25_round_trip, 1)} (no FK)` : `${fixed(m.p50_ms_seq120_answer, 2)} / ${fixed(m.p50_ms_grid25_answer, 1)}`,
+		m.p50_ms_seq120_fk === undefined ? '—' : `${fixed(m.p50_ms_seq120_fk, 2)} / ${fixed(m.p50_ms_grid25_fk, 1)}`,
+		m.p50_ms_seq120_assembly === undefined ? '—' : `${fixed(m.p50_ms_seq120_assembly, 2)} / ${fixed(m.p50_ms_grid25_assembly, 1)}`,
 		one[id] ? `${fixed(one[id].p50_ms_seq120, 2)} / ${fixed(one[id].p50_ms_grid25, 1)}` : '—',
 		fixed(m.decoder_mflop_seq120, 1),
 		`${fixed(m.gflops_seq120, 1)} / ${fixed(m.gflops_grid25, 1)}`,
 	]);
 	return [
 		table(
-			['decoder', '120-frame sequence p50 / p95 (ms)', '25-sequence grid p50 / p95 (ms)', '1 thread: sequence / grid p50 (ms)', 'MFLOP / sequence', 'GFLOP/s sequence / grid'],
+			['decoder', 'session.run, 120-frame sequence p50 / p95 (ms)', 'session.run, 25-sequence grid p50 / p95 (ms)', 'worker\'s answer incl. FK, sequence / grid p50 (ms)',
+				'of it FK', 'scene assembly after it', '1 thread: session.run sequence / grid p50 (ms)', 'MFLOP / sequence', 'GFLOP/s sequence / grid'],
 			rows,
 		),
+		'',
+		'The worker\'s answer is what the explorer waits for: session.run, forward kinematics of the decoded clips in the worker and both postMessages, as the page receives it; the page then assembles the scene.',
 		'',
 		source(DECODE),
 	].join('\n');
@@ -288,12 +302,10 @@ function decode_goals_block(ctx) {
 	const d = decode(ctx);
 	const goals = decode_goals(d);
 	const met = goals.filter((g) => g.met).length;
-	const runs = d.first_frame_ms_runs ?? [];
 	return [
 		table(['goal', 'measured', 'target', 'verdict'], goals.map((g) => [g.what, g.value, g.goal, g.met ? 'met' : '**missed**'])),
 		'',
-		`${met === goals.length ? 'All three goals met' : `${met} of ${goals.length} goals met`} in this run.` +
-			(runs.length ? ` The first frame's cold loads took ${list(runs.map((t) => `${int(t)}`))} ms; the onnxruntime WASM download and compile is on its path.` : ''),
+		`${met === goals.length ? 'All goals met' : `${met} of ${goals.length} goals met`} in this run (session.run alone; what a user waits for end to end is [below](#interactive-latency)).`,
 		'',
 		source(DECODE),
 	].join('\n');
@@ -717,9 +729,10 @@ function headline(ctx) {
 		rows.push(
 			[`Decode one 120-frame sequence, p50 (${models.length} shipped decoders)`, range(models.map((m) => m.p50_ms_seq120), 2, ' ms'), `≤ ${DECODE_GOALS.seq_p50_ms} ms: ${g[0].met ? 'met' : '**missed**'}`],
 			['Decode a 5 × 5 grid, p50', range(models.map((m) => m.p50_ms_grid25), 1, ' ms'), `≤ ${DECODE_GOALS.grid_p50_ms} ms: ${g[1].met ? 'met' : '**missed**'}`],
-			['First decoded frame after page load', `${int(d.first_frame_ms)} ms`, `≤ ${DECODE_GOALS.first_frame_ms / 1000} s: ${g[2].met ? 'met' : '**missed**'}`],
+			...(g[2] && !ctx.exists(FIRST_FRAME) ? [['First decoded frame after page load', g[2].value, `${g[2].goal}: ${g[2].met ? 'met' : '**missed**'}`]] : []),
 		);
 	}
+	rows.push(...speed_headline_rows(ctx));
 	const r = ctx.maybe_json(IK);
 	if (r) {
 		const M = r.methods;
@@ -744,7 +757,7 @@ function headline(ctx) {
 	return [
 		table(['measured', 'value', 'goal / reference'], rows),
 		'',
-		source(...[DECODE, IK, SANITY].filter((p) => ctx.exists(p))),
+		source(...[DECODE, ...speed_headline_sources(ctx), IK, SANITY].filter((p) => ctx.exists(p))),
 	].join('\n');
 }
 
@@ -771,6 +784,7 @@ export const BLOCKS = {
 	'largest-rotation': largest_rotation,
 	...CHMM_BLOCKS,
 	...EVAL_BLOCKS,
+	...SPEED_BLOCKS,
 };
 
 /**
