@@ -1,15 +1,18 @@
 /**
- * Render blocks of the evaluation section of docs/results.md (thesis chapter 8), from the
- * report `python -m training eval` writes. Registered in scripts/render_docs.mjs.
+ * Render blocks of the evaluation section of docs/results.md (thesis chapter 8) and the
+ * README's model rows, from the report `python -m training eval` writes. Registered in
+ * scripts/render_docs.mjs.
  *
  * The tables follow the thesis's layout with its numbers beside ours, labelled as other data
  * (Emilya, min-max-scaled poses: the scales differ, the rankings are what compares). Every
  * verdict comes from the 95 % intervals by the rule `holds`, never typed.
  */
 
-/** The shipped models' evaluation, kept as the generalisation issue's baseline. */
+/** The evaluation of the models in the tree: docs/results.md's evaluation section and the README's rows. */
+export const EVAL_REPORT = 'docs/results/eval.json';
+/** The same report as of the models shipped at commit 2d519d9, kept as the generalisation issue's baseline. */
 export const EVAL_SHIPPED = 'docs/results/eval-2d519d9.json';
-const report = (ctx) => ctx.json(EVAL_SHIPPED, `python -m training eval --runs runs/empty --out ${EVAL_SHIPPED}`);
+const report = (ctx) => ctx.json(EVAL_REPORT, 'python -m training eval');
 
 /** Thesis tables 8.1–8.4 (Emilya dataset): cited, not measured here. */
 const THESIS = {
@@ -45,19 +48,31 @@ const est = (e, digits) => `${fixed(e.value, digits)} [${fixed(e.low, digits)}, 
 const pct = (e) => `${(100 * e.value).toFixed(1)} % [${(100 * e.low).toFixed(1)}, ${(100 * e.high).toFixed(1)}]`;
 const table = (head, rows) =>
 	[`| ${head.join(' | ')} |`, `|${head.map(() => '---').join('|')}|`, ...rows.map((r) => `| ${r.join(' | ')} |`)].join('\n');
-const source = () => `<sub>Rendered by \`npm run docs\` from \`${EVAL_SHIPPED}\`; do not edit. Thesis columns: its tables 8.1–8.4, on other data (Emilya).</sub>`;
+const source = () => `<sub>Rendered by \`npm run docs\` from \`${EVAL_REPORT}\`; do not edit. Thesis columns: its tables 8.1–8.4, on other data (Emilya).</sub>`;
+/** A verdict cell: does the finding hold at 95 %? `better` is the direction that supports it. */
+const mark = (d, better) => (holds(d) === better ? '**holds**' : holds(d) === 'no difference' ? 'no difference' : '**reversed**');
+const ADVERSARIAL = ['asae', 'casae', 'asfsae', 'dasae'];
 
 function eval_run(ctx) {
 	const r = report(ctx);
-	const models = Object.entries(r.models).map(([id, m]) => `${id} (${m.epochs} epochs, ${m.minutes} min${m.steps ? `, ${m.steps} steps` : ''})`);
+	const rows = Object.entries(r.models).map(([id, m]) => [
+		id, m.kind, String(m.epochs), m.steps ? String(m.steps) : '—', `${m.minutes} of ${m.budget_minutes}`,
+		m.measured_at && m.measured_at !== r.commit ? `\`${m.measured_at.slice(0, 7)}\`` : 'this run',
+	]);
 	const w = r.windows;
 	return [
 		`Evaluated at commit \`${r.commit.slice(0, 7)}\` on split \`${r.split_hash.slice(0, 12)}\`${r.quick ? ' (quick run: not real numbers)' : ''}: ` +
 			`${w.test} test windows of ${w.frames} frames every ${w.test_stride} frames (${w.clips_shorter_than_a_window.test} test clips shorter than a window left out), ` +
-			`${w.validation} validation windows (Parzen bandwidth), ${w.train} training windows (memorisation check). ` +
-			`${r.sizes.generated} generated windows per model, ${r.sizes.parzen_seeds} seeds.`,
+			`${w.validation} validation windows (Parzen bandwidth), ${w.train} training windows (memorisation check, SAE's code Gaussian, DASAE's style codes). ` +
+			`${r.sizes.generated} generated windows per model, ${r.sizes.parzen_seeds} seeds for Parzen.`,
 		'',
-		`Models: ${models.join('; ')}. Not trained yet: ${r.not_trained.length ? r.not_trained.join(', ') : 'none'}.`,
+		table(['model', 'kind', 'epochs', 'steps', 'minutes trained (of budget)', 'rows measured at'], rows),
+		'',
+		'Every model had a budget of 30 minutes on one thread (15 for the fold runs). The baselines\' minutes are CPU time of the training process, so a busy machine did not shorten them; ' +
+			'the shipped models were trained before budgets counted CPU time, so theirs are wall-clock minutes on a shared machine: at most the baselines\' compute (their checkpoints did not record steps: —). ' +
+			`Not trained in this report: ${r.not_trained.length ? r.not_trained.join(', ') : 'none'}` +
+			(r.content_classifier ? '.' : '; the content classifier is not trained, so content is not checked.') +
+			' Rows measured at another commit were carried from the previous report: run folders are not committed, and those checkpoints are not in this tree.',
 		'',
 		source(),
 	].join('\n');
@@ -68,6 +83,24 @@ function eval_reconstruction(ctx) {
 	const rows = [['training-mean pose (floor)', est(t.mean_pose, 4), '1.00']];
 	for (const [id, m] of Object.entries(t.models)) rows.push([id, est(m.rad_per_joint, 4), est(m.ratio_to_mean_pose, 3)]);
 	return [table(['model', 'test rad / joint [95 %]', '× mean-pose floor'], rows), '', source()].join('\n');
+}
+
+function eval_generalisation(ctx) {
+	const r = report(ctx);
+	const folds = Object.values(r.generalisation?.folds ?? {});
+	if (!folds.length) return ['No leave-family-out fold has been trained (`python -m training train-folds`).', '', source()].join('\n');
+	const cell = (g) => `${fixed(g.rad_per_joint.value, 3)} (${fixed(g.ratio_to_mean_pose.value, 2)} ×)`;
+	const rows = folds.map((f) => [
+		f.fold.replace(/^fold-[a-c]-/, ''), f.model, cell(f.held_out), cell(f.held_out_main_test),
+		f.shipped_on_held_out_main_test ? cell(f.shipped_on_held_out_main_test) : '—', cell(f.seen_contents_test),
+	]);
+	const minutes = Object.values(r.fold_models).map((m) => m.budget_minutes);
+	return [
+		table(['held out', 'model', 'fold model, all held-out clips', 'fold model, their main-test clips', 'shipped model, the same clips', 'fold model, other contents\' test clips'], rows),
+		'',
+		`Reconstruction error on test-stride windows, rad per joint (× that model's training-mean pose). Each fold is trained for ${Math.max(...minutes)} minutes on the other contents, its reference rotations and normalisation refit without the family (\`python -m training train-folds\`); the shipped model has seen the family's other clips, so the gap between the two middle columns is what not having seen a content costs.`,
+		'', source(),
+	].join('\n');
 }
 
 function eval_parzen(ctx) {
@@ -101,21 +134,23 @@ function eval_forecast(ctx) {
 	const thesis = Object.entries(THESIS.forecast).map(([id, v]) => [`${id} (thesis, at ${THESIS.forecast_ms.join('/')} ms)`, ...v.map(String)]);
 	return [
 		table(['model', ...t.horizons_ms.map((ms) => `${ms} ms`)], [...rows, ...thesis]),
-		'', `Mean squared error per frame (z-scored pose vectors) after a 0.5 s prefix, ${t.windows} test windows; the thesis's horizons fall between our frames at 30 fps.`,
+		'', `Mean squared error per frame (z-scored pose vectors) after a 0.5 s prefix, ${t.windows} test windows; the thesis's horizons fall between our frames at 30 fps. ERD and LSTM3LR are table 8.9's predictors scaled to the budget (LSTM3LR: LSTM 3 × 256; ERD: FC 256-256, LSTM 2 × 256, FC 256-256; table 8.9's LSTM 3 × 1000 would get ~50 batches in 30 minutes of one thread here).`,
 		'', source(),
 	].join('\n');
 }
 
 function eval_style(ctx) {
 	const t = report(ctx).tables.style;
-	const rows = [['real test windows', pct(t.real), '—', `${(100 * THESIS.style.real).toFixed(0)} %`]];
+	const content = t.real_content !== undefined;
+	const rows = [['real test windows', pct(t.real), content ? pct(t.real_content) : '—', '—', `${(100 * THESIS.style.real).toFixed(0)} %`]];
 	for (const [id, m] of Object.entries(t.models)) {
-		rows.push([`${id}, restyled (${m.windows} windows)`, pct(m.restyle_accuracy), fixed(m.frechet_to_real, 2),
-			THESIS.style[id] !== undefined ? `${(100 * THESIS.style[id]).toFixed(1)} %` : '—']);
+		rows.push([`${id}, restyled (${m.windows} windows)`, pct(m.restyle_accuracy), m.content_kept ? pct(m.content_kept) : '—',
+			fixed(m.frechet_to_real, 2), THESIS.style[id] !== undefined ? `${(100 * THESIS.style[id]).toFixed(1)} %` : '—']);
 	}
 	return [
-		table(['windows', 'style classifier accuracy [95 %]', 'Fréchet distance to real (classifier features)', 'thesis table 8.4'], rows),
-		'', `Every test window restyled to each of the other styles; chance is ${(100 * t.chance).toFixed(1)} %. The content classifier of the issue is not trained yet, so whether restyling keeps the content is not measured here.`,
+		table(['windows', 'style classifier: target style [95 %]', 'content classifier: source content kept [95 %]', 'Fréchet distance to real (style-classifier features)', 'thesis table 8.4'], rows),
+		'', `Every test window restyled to each of the other styles; chance is ${(100 * t.chance).toFixed(1)} % for style` +
+			(content ? ` and ${(100 * t.content_chance).toFixed(1)} % for content. Both classifiers are trained on the training split only.` : '. The content classifier is not trained, so whether restyling keeps the content is not measured.'),
 		'', source(),
 	].join('\n');
 }
@@ -124,14 +159,14 @@ function eval_prior(ctx) {
 	const r = report(ctx);
 	const t = r.tables.prior_fit;
 	const q = r.tables.quality;
-	const rows = Object.entries(t).map(([id, m]) => [
+	const rows = Object.entries(t.models).map(([id, m]) => [
 		id, m.prior === 'code_gaussian' ? 'Gaussian fitted to training codes' : 'N(0, I)', fixed(m.gaussian_kl_nats, 2),
 		`${fixed(m.mmd.mmd2, 4)} (p = ${fixed(m.mmd.p_value, 3)})`, `${fixed(m.covariance_eigenvalues[0], 3)}–${fixed(m.covariance_eigenvalues[1], 2)}`,
 		fixed(q.models[id]?.frechet_to_real, 2), fixed(q.models[id]?.foot_skating_cm_s, 1),
 	]);
 	return [
 		table(['model', 'samples from', 'Gaussian KL (nats)', 'MMD² test vs prior samples', 'code covariance eigenvalues', 'Fréchet to real', 'foot skating (cm/s)'], rows),
-		'', `Encoded test codes (${Object.values(t)[0]?.codes ?? 0} per model) against as many prior samples; the MMD test uses a Gaussian kernel with the median-heuristic bandwidth and ${r.sizes.permutations} permutations. Real test windows skate at ${fixed(q.real_foot_skating_cm_s, 1)} cm/s by the same measure.`,
+		'', `Encoded test codes (${t.codes} per model) against as many prior samples; the MMD test uses a Gaussian kernel with the median-heuristic bandwidth and ${t.permutations} permutations. Real test windows skate at ${fixed(q.real_foot_skating_cm_s, 1)} cm/s by the same measure.`,
 		'', source(),
 	].join('\n');
 }
@@ -140,48 +175,93 @@ function eval_prior(ctx) {
 function eval_verdicts(ctx) {
 	const r = report(ctx);
 	const t = r.tables;
+	const kind = (id) => r.models[id]?.kind;
 	const lines = [];
-	const sae = t.parzen.models.sae?.log_likelihood;
-	for (const id of Object.keys(t.parzen.models).filter((id) => id !== 'sae' && r.models[id]?.kind !== 'svae')) {
-		const v = holds(difference(t.parzen.models[id].log_likelihood, sae));
-		lines.push(`- Parzen likelihood, ${id} vs SAE: ${v === 'higher' ? '**higher** (the thesis\'s finding holds)' : v === 'lower' ? '**lower** (the thesis\'s finding does not hold)' : 'no difference at 95 %'}.`);
+
+	// 1. Adversarial models against SAE and SVAE (tables 8.1, 8.2).
+	const plain = ['sae', 'svae'].filter((id) => t.parzen.models[id]);
+	const adversarial = Object.keys(t.parzen.models).filter((id) => ADVERSARIAL.includes(kind(id)));
+	const rows = [];
+	let held = 0;
+	let total = 0;
+	for (const id of adversarial) {
+		const p = t.parzen.models;
+		const d = t.distances.models;
+		const cells = plain.flatMap((base) => [
+			mark(difference(p[id].log_likelihood, p[base].log_likelihood), 'higher'),
+			mark(difference(d[id].g2t, d[base].g2t), 'lower'),
+			mark(difference(d[id].t2g, d[base].t2g), 'lower'),
+		]);
+		total += cells.length;
+		held += cells.filter((c) => c === '**holds**').length;
+		rows.push([id, ...cells]);
 	}
-	const g2tSae = t.distances.models.sae?.g2t;
-	for (const id of Object.keys(t.distances.models).filter((id) => id !== 'sae')) {
-		const v = holds(difference(t.distances.models[id].g2t, g2tSae));
-		lines.push(`- G2T, ${id} vs SAE: ${v === 'lower' ? '**closer to real motion**' : v === 'higher' ? '**farther from real motion**' : 'no difference at 95 %'}.`);
+	const head = ['adversarial model', ...plain.flatMap((b) => [`Parzen > ${b}`, `G2T < ${b}`, `T2G < ${b}`])];
+	lines.push(`**Adversarial models against ${plain.join(' and ')}** (the thesis: they beat SAE and SVAE): holds in ${held} of ${total} comparisons.`, '', table(head, rows), '');
+
+	// 2. The Δ loss and the Δ criteria.
+	const pairs = Object.keys(t.distances.models).filter((id) => t.distances.models[`${id}-delta`]);
+	for (const id of pairs) {
+		const a = t.distances.models[`${id}-delta`];
+		const b = t.distances.models[id];
+		lines.push(`- **Δ loss, ${id}-delta vs ${id}**: G2T-Δ ${mark(difference(a.g2t_delta, b.g2t_delta), 'lower')}, T2G-Δ ${mark(difference(a.t2g_delta, b.t2g_delta), 'lower')} (the thesis: the Δ versions are lower).`);
 	}
+	if (!pairs.length) lines.push('- **Δ loss**: no model is here both with and without the Δ loss, so the thesis\'s Δ finding is not tested.');
+
+	// 3. Forecasting beyond 500 ms.
 	const fc = t.forecast.models;
-	const last = t.forecast.horizons_ms.length - 1;
-	if (fc['asae-delta']) {
-		const beyond = t.forecast.horizons_ms.map((ms, k) => [ms, k]).filter(([ms]) => ms > 500);
-		const vs0 = beyond.map(([ms, k]) => `${ms} ms ${holds(fc['asae-delta'].minus_zero_velocity[k]) === 'lower' ? 'better' : holds(fc['asae-delta'].minus_zero_velocity[k]) === 'higher' ? 'worse' : 'no difference'}`);
-		lines.push(`- Forecasting, ASAE-Δ against zero-velocity beyond 500 ms: ${vs0.join(', ')}.` +
-			(fc.lstm3lr ? '' : ' LSTM3LR and ERD are not trained yet, so the thesis\'s ASAE-vs-LSTM3LR finding is not tested here.'));
-		if (fc.lstm3lr) {
-			const v = holds(difference(fc['asae-delta'].mse[last], fc.lstm3lr.mse[last]));
-			lines.push(`- Forecasting at ${t.forecast.horizons_ms[last]} ms, ASAE-Δ vs LSTM3LR: ${v === 'lower' ? '**ASAE-Δ better**' : v === 'higher' ? '**LSTM3LR better**' : 'no difference at 95 %'}.`);
+	const beyond = t.forecast.horizons_ms.map((ms, k) => [ms, k]).filter(([ms]) => ms > 500);
+	const vsZero = (id) => beyond.map(([ms, k]) => `${ms} ms ${{ lower: 'better', higher: 'worse', 'no difference': 'no difference' }[holds(fc[id].minus_zero_velocity[k])]}`).join(', ');
+	for (const id of Object.keys(fc).filter((id) => id !== 'zero-velocity')) lines.push(`- **Forecasting, ${id} against zero-velocity** beyond 500 ms: ${vsZero(id)}.`);
+	if (fc.lstm3lr) {
+		for (const id of Object.keys(fc).filter((id) => kind(id) === 'asae')) {
+			lines.push(`- **${id} vs LSTM3LR** beyond 500 ms (the thesis: ASAE better): ${beyond.map(([ms, k]) => `${ms} ms ${mark(difference(fc[id].mse[k], fc.lstm3lr.mse[k]), 'lower')}`).join(', ')}.`);
 		}
-	}
+	} else lines.push('- LSTM3LR is not trained, so the thesis\'s ASAE-vs-LSTM3LR finding is not tested here.');
+
+	// 4. Style transfer: who transfers best, and is the content kept?
 	const style = Object.entries(t.style.models).sort((a, b) => b[1].restyle_accuracy.value - a[1].restyle_accuracy.value);
 	if (style.length > 1) {
 		const [best, second] = style;
 		const v = holds(difference(best[1].restyle_accuracy, second[1].restyle_accuracy));
-		lines.push(`- Style transfer: ${best[0]} is recognised most often (${pct(best[1].restyle_accuracy)})` +
+		lines.push(`- **Style transfer**: ${best[0]} is recognised as the target style most often (${pct(best[1].restyle_accuracy)})` +
 			(v === 'higher' ? `, ahead of ${second[0]} at 95 %.` : `; not separable from ${second[0]} at 95 %.`));
 	}
-	const rejected = Object.entries(t.prior_fit).filter(([, m]) => m.mmd.p_value < 0.01).map(([id]) => id);
-	lines.push(`- Prior fit: the MMD test separates encoded test codes from prior samples (p < 0.01) for ${rejected.length ? rejected.join(', ') : 'no model'}.`);
+	if (t.style.real_content) {
+		const against = { lower: 'below real windows', 'no difference': 'as real windows', higher: 'above real windows' };
+		const kept = style.map(([id, m]) => `${id} ${pct(m.content_kept)} (${against[holds(difference(m.content_kept, t.style.real_content))]})`);
+		lines.push(`- **Content kept** after restyling (the content classifier on real test windows: ${pct(t.style.real_content)}): ${kept.join('; ')}.`);
+	}
+	const rejected = Object.entries(t.prior_fit.models).filter(([, m]) => m.mmd.p_value < 0.01).map(([id]) => id);
+	lines.push(`- **Prior fit**: the MMD test separates encoded test codes from prior samples (p < 0.01) for ${rejected.length ? rejected.join(', ') : 'no model'}.`);
 	return [...lines, '', source()].join('\n');
+}
+
+/** The README's model rows: the shipped models' headline numbers from the same report. */
+function eval_headline(ctx) {
+	const r = report(ctx);
+	const t = r.tables;
+	const rows = Object.keys(t.reconstruction.models).filter((id) => r.models[id].shipped)
+		.map((id) => [
+			id, est(t.reconstruction.models[id].ratio_to_mean_pose, 2), est(t.parzen.models[id].log_likelihood, 0),
+			est(t.distances.models[id].g2t, 2), t.style.models[id] ? pct(t.style.models[id].restyle_accuracy) : '—',
+			t.style.models[id]?.content_kept ? pct(t.style.models[id].content_kept) : '—',
+		]);
+	return [
+		table(['shipped model', 'test reconstruction × mean-pose floor', 'Parzen (nats)', 'G2T', 'restyled: target style', 'restyled: content kept'], rows),
+		'', `Test split, 95 % intervals; the full evaluation with the baselines is in [docs/results.md](docs/results.md#evaluation-thesis-chapter-8). <sub>Rendered from \`${EVAL_REPORT}\`.</sub>`,
+	].join('\n');
 }
 
 export const EVAL_BLOCKS = {
 	'eval-run': eval_run,
 	'eval-reconstruction': eval_reconstruction,
+	'eval-generalisation': eval_generalisation,
 	'eval-parzen': eval_parzen,
 	'eval-distances': eval_distances,
 	'eval-forecast': eval_forecast,
 	'eval-style': eval_style,
 	'eval-prior': eval_prior,
 	'eval-verdicts': eval_verdicts,
+	'eval-headline': eval_headline,
 };

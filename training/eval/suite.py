@@ -287,7 +287,7 @@ class Context:
 class Stage:
     shared: Callable[[Context], dict]
     row: Callable[[Context, Candidate], dict | None]  # None: the stage does not apply to this model
-    classifiers: bool = False  # its numbers depend on the style and content classifiers
+    classifiers: tuple[str, ...] = ()  # the classifiers ("style", "content") its numbers depend on
 
 
 def rotation_error(ctx_spec, truth_poses: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
@@ -544,8 +544,8 @@ STAGES: dict[str, Stage] = {
     "distances": Stage(distances_shared, distances_row),
     "prior_fit": Stage(prior_fit_shared, prior_fit_row),
     "forecast": Stage(forecast_shared, forecast_row),
-    "style": Stage(style_shared, style_row, classifiers=True),
-    "quality": Stage(quality_shared, quality_row, classifiers=True),
+    "style": Stage(style_shared, style_row, classifiers=("style", "content")),
+    "quality": Stage(quality_shared, quality_row, classifiers=("style",)),
 }
 
 
@@ -678,11 +678,11 @@ def run_suite(cache: Cache, checkpoints: Path, runs: Path, work: Path, sizes: Si
     content = load_classifier(content_path, cache, "content")[0] if run_finished(content_path.parent) else None
     ctx = Context(cache, load_data(cache, sizes), models, load_style_classifier(cache, checkpoints), content, sizes, work)
     base = {"split_hash": cache.split_hash, "sizes": sizes.__dict__}
-    classifiers = {"classifiers": {"style": sha256_of(checkpoints / STYLE_CLASSIFIER_ID / "weights.pt"),
-                                   "content": sha256_of(content_path) if content is not None else None}}
+    digests = {"style": sha256_of(checkpoints / STYLE_CLASSIFIER_ID / "weights.pt"),
+               "content": sha256_of(content_path) if content is not None else None}
     tables, seconds = {}, {}
     for name, stage in tqdm(STAGES.items(), desc="evaluation", total=len(STAGES)):
-        key = base | (classifiers if stage.classifiers else {})
+        key = base | ({"classifiers": {k: digests[k] for k in stage.classifiers}} if stage.classifiers else {})
         shared, seconds[name] = _saved(work / name / "_shared.json", key, lambda: stage.shared(ctx), log)
         rows = {}
         for m in tqdm(selected, desc=name, leave=False):
