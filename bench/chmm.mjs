@@ -60,7 +60,7 @@ async function main() {
 		await page.goto(app.url);
 		await page.waitForFunction(() => window.__motionLabAnalyse?.status === 'ready', null, { timeout: 30_000 });
 		const clip = bench_clip();
-		await page.locator('input[type=file]').setInputFiles({ name: clip.name, mimeType: 'text/plain', buffer: clip.buffer });
+		await page.locator('input[type=file][aria-label="BVH file"]').setInputFiles({ name: clip.name, mimeType: 'text/plain', buffer: clip.buffer });
 		await page.waitForFunction((name) => window.__motionLab?.clipName === name, clip.name, { timeout: 30_000 });
 		await page.getByRole('button', { name: 'Pause' }).click();
 		const { times, baseline } = await page.evaluate(([frames, reps, warmup]) => {

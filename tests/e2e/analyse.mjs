@@ -60,7 +60,7 @@ export function register_analyse_tests({ test, until, assert, root, artifacts })
 			const [python] = python_scores([bvh]);
 			await until(page, () => window.__motionLabAnalyse?.status === 'ready', null, 'the CHMMs did not load');
 			await page.getByRole('button', { name: 'Analyse' }).click();
-			await page.locator('input[type=file]').setInputFiles(bvh);
+			await page.locator('input[type=file][aria-label="BVH file"]').setInputFiles(bvh);
 			await until(page, (name) => window.__motionLabAnalyse.result?.clip === name || window.__motionLabAnalyse.error !== null, file, `${file} was not analysed`);
 			const { result, error } = await analyse(page);
 			assert(error === null, `analysis failed: ${error}`);
@@ -79,7 +79,7 @@ export function register_analyse_tests({ test, until, assert, root, artifacts })
 	test('Analyse: a BVH of the synthetic motion opened by the user is classified: posteriors over every content and a fitted style vector', async ({ page }) => {
 		await until(page, () => window.__motionLabAnalyse?.status === 'ready', null, 'the CHMMs did not load');
 		await page.getByRole('button', { name: 'Analyse' }).click();
-		await page.locator('input[type=file]').setInputFiles(join(root, clip.file));
+		await page.locator('input[type=file][aria-label="BVH file"]').setInputFiles(join(root, clip.file));
 		await until(page, (name) => window.__motionLabAnalyse.result?.clip === name || window.__motionLabAnalyse.error !== null, clip.name, `${clip.name} was not analysed`);
 		const { result, error } = await analyse(page);
 		assert(error === null, `analysis failed: ${error}`);
@@ -142,7 +142,7 @@ export function register_analyse_tests({ test, until, assert, root, artifacts })
 		assert(missing.includes('chmm-d2.json: HTTP 404'), `reason for a missing file: ${missing}`);
 		const corrupt = await unavailable('{"corrupt": true}', 200);
 		assert(/chmm-d2\.json: sha256 .* does not match/.test(corrupt), `reason for a corrupt file: ${corrupt}`);
-		await page.locator('input[type=file]').setInputFiles(join(root, clip.file));
+		await page.locator('input[type=file][aria-label="BVH file"]').setInputFiles(join(root, clip.file));
 		await until(page, (name) => lab.clipName === name && lab.playing, clip.name, 'a BVH no longer loads');
 	}, { expectedConsole: [/404/] });
 }

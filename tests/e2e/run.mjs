@@ -108,7 +108,7 @@ async function pixels(page, name) {
 }
 
 async function open_file(page, file) {
-	await page.locator('input[type=file]').setInputFiles(file);
+	await page.locator('input[type=file][aria-label="BVH file"]').setInputFiles(file);
 }
 
 // ------------------------------------------------------------------------------ tests
