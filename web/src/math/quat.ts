@@ -173,10 +173,9 @@ export function quat_between<T extends NumArray>(out: T, a: ArrayLike<number>, b
 		const [hx, hy] = Math.abs(ax) < 0.9 ? [1.0, 0.0] : [0.0, 1.0]; // helper axis, its z is 0
 		[w, x, y, z] = [0.0, -az * hy, az * hx, ax * hy - ay * hx];
 	}
-	const n = Math.sqrt(w * w + x * x + y * y + z * z);
-	out[o] = w / n;
-	out[o + 1] = x / n;
-	out[o + 2] = y / n;
-	out[o + 3] = z / n;
-	return out;
+	out[o] = w;
+	out[o + 1] = x;
+	out[o + 2] = y;
+	out[o + 3] = z;
+	return quat_normalize(out, out, o, o);
 }
