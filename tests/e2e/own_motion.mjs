@@ -61,8 +61,8 @@ export function register_own_motion_tests({ test, until, assert, root }) {
 
 	test('own motion: the dataset skeleton with other bone lengths loads with every dataset feature', async ({ page }) => {
 		await until(page, () => lab.referenceShown, null, 'the app did not start');
-		await open(page, fixture('dataset-5pc.bvh'));
-		await until(page, () => lab.clipName === 'dataset-5pc.bvh' && lab.datasetSkeleton && lab.poseDim === 67, null,
+		await open(page, fixture('other-body-5pc.bvh'));
+		await until(page, () => lab.clipName === 'other-body-5pc.bvh' && lab.datasetSkeleton && lab.poseDim === 67, null,
 			'the clip of other bone lengths got no pose vectors');
 		await page.keyboard.press('Space');
 		const panel = await page.locator('.clip-panel').textContent();
@@ -74,6 +74,6 @@ export function register_own_motion_tests({ test, until, assert, root }) {
 		await page.getByRole('button', { name: 'Done' }).click();
 		await until(page, () => window.__motionLabAnalyse?.status === 'ready', null, 'the CHMMs did not load');
 		await page.getByRole('button', { name: 'Analyse' }).click();
-		await until(page, () => window.__motionLabAnalyse.result?.clip === 'dataset-5pc.bvh', null, 'Analyse did not classify the clip');
+		await until(page, () => window.__motionLabAnalyse.result?.clip === 'other-body-5pc.bvh', null, 'Analyse did not classify the clip');
 	});
 }

@@ -44,7 +44,7 @@ def test_the_committed_fixtures_are_what_the_generator_writes(tmp_path):
     ("poser-apose-120fps", {"Hips": "hip", "Spine": "abdomen", "Chest": "chest", "Shoulder_L": "lCollar",
                             "UpperArm_L": "lShldr", "UpperLeg_R": "rThigh", "LowerLeg_R": "rShin", "Toes_R": "rToe"}),
     ("humanik-zup-metres", {"Chest": "Spine2", "LowerArm_L": "LeftForeArm", "Foot_R": "RightFoot"}),
-    ("dataset-5pc", {"Chest": "Chest", "UpperArm_L": "UpperArm_L", "Toes_R": "Toes_R"}),
+    ("other-body-5pc", {"Chest": "Chest", "UpperArm_L": "UpperArm_L", "Toes_R": "Toes_R"}),
 ])
 def test_joint_names_of_each_convention_map_automatically(name, expected):
     bvh = fixture(name)
@@ -112,7 +112,7 @@ def test_synthetic_motion_keeps_limb_directions_and_returns_on_a_round_trip(name
     assert round_trip_degrees(plan, bvh, back).max() <= ROUND_TRIP_DEG
 
 
-@pytest.mark.parametrize("name", [n for n in FIXTURE_NAMES if n != "dataset-5pc"])
+@pytest.mark.parametrize("name", [n for n in FIXTURE_NAMES if n != "other-body-5pc"])
 def test_dataset_motion_sent_to_a_source_skeleton_comes_back(name):
     """The other direction: the dataset's motion → the user's skeleton → the dataset's."""
     plan = make_plan(fixture(name), SPEC, name)

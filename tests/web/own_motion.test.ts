@@ -72,7 +72,7 @@ describe('a clip on its own skeleton', () => {
 	});
 
 	it('the dataset skeleton on another body is not retargeted', () => {
-		const state = load('dataset-5pc');
+		const state = load('other-body-5pc');
 		expect(state.retarget).toBeNull();
 		expect(state.clip!.body).toMatch(/^bone lengths differ from the dataset's by up to/);
 	});

@@ -217,8 +217,8 @@ SOURCES = {
 
 
 def source_bvh(name: str, spec: PoseSpec, rotations: np.ndarray, translations: np.ndarray, frame_time: float) -> Bvh:
-    """Fixture `name` (a key of SOURCES, or "dataset-5pc") driven by dataset-skeleton motion."""
-    if name == "dataset-5pc":
+    """Fixture `name` (a key of SOURCES, or "other-body-5pc") driven by dataset-skeleton motion."""
+    if name == "other-body-5pc":
         body = scaled_dataset(spec.skeleton)
         trans = translations.copy()
         trans[:, 2:] = body.offsets[2:]
@@ -233,7 +233,7 @@ def source_bvh(name: str, spec: PoseSpec, rotations: np.ndarray, translations: n
     return local_to_bvh(in_file, motion.rotations, motion.translations, 1.0 / fps)
 
 
-FIXTURE_NAMES = tuple(SOURCES) + ("dataset-5pc",)
+FIXTURE_NAMES = tuple(SOURCES) + ("other-body-5pc",)
 # file name → (fixture skeleton, motion): the synthetic walk on every skeleton, and a sway on
 # Mixamo's (the walk's feet never stand still; a sway's do, so contacts have work to do)
 FIXTURE_FILES = {**{name: (name, "walk") for name in FIXTURE_NAMES}, "mixamo-sway": ("mixamo-tpose", "sway")}
