@@ -301,7 +301,7 @@ export class ExplorerController {
 		}
 		// As the viewer loads it (ui/own_motion.ts): another humanoid is retargeted, with the mapping kept for its skeleton.
 		const bvh = parse_bvh(text, name);
-		const { clip: own } = load_own_motion(bvh, name, dataset, saved_mapping(state.mapping, bvh));
+		const { clip: own, retarget } = load_own_motion(bvh, name, dataset, saved_mapping(state.mapping, bvh));
 		if (own.encoded === null) {
 			this.report(`${name}: ${own.mismatch}; the models need a humanoid skeleton`);
 			return null;
@@ -324,6 +324,7 @@ export class ExplorerController {
 			styleCode: second !== undefined ? outputs[second].data.slice(0, model.styleCodeDim) : null,
 			style: takes_style(model.kind) ? e.style : null,
 			clip: clip_from_poses(dataset, poses, [0, 0, 0], name),
+			own: retarget,
 		};
 	}
 }

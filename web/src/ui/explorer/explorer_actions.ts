@@ -34,6 +34,7 @@ function prior_sample(state: S, model: ModelInfo, atlas: Atlas): CodeSource {
 		styleCode: atlas.styleCodeDim > 0 ? sample_style_code(atlas, seed) : null,
 		style: null,
 		clip: null,
+		own: null,
 	};
 }
 
@@ -46,20 +47,21 @@ function clip_source(model: ModelInfo, atlas: Atlas, clip: number): CodeSource {
 		styleCode: atlas.styleCodeDim > 0 ? row.slice(atlas.contentDim) : null,
 		style: style >= 0 ? style : null,
 		clip: null,
+		own: null,
 	};
 }
 
 function current_source(state: S): CodeSource | null {
 	const e = state.explorer;
 	if (e.code === null) return null;
-	return { label: e.origin || 'current code', code: e.code, styleCode: e.styleCode, style: e.style, clip: null };
+	return { label: e.origin || 'current code', code: e.code, styleCode: e.styleCode, style: e.style, clip: null, own: e.own };
 }
 
 /** Makes `source` the current code (and its style, where the model is conditioned on one). */
 function use_source(state: S, model: ModelInfo, source: CodeSource): S {
 	const style = takes_style(model.kind) && source.style !== null ? source.style : state.explorer.style;
 	return with_explorer(state, {
-		code: source.code, styleCode: source.styleCode ?? state.explorer.styleCode, style, origin: source.label, notice: null,
+		code: source.code, styleCode: source.styleCode ?? state.explorer.styleCode, style, origin: source.label, own: source.own, notice: null,
 	});
 }
 
@@ -86,6 +88,7 @@ function apply_shared(state: S, model: ModelInfo, shared: SharedCode): S {
 		style: shared.style !== null && model.styles.includes(shared.style) ? model.styles.indexOf(shared.style) : state.explorer.style,
 		frames: Math.min(MAX_FRAMES, Math.max(MIN_FRAMES, shared.frames)),
 		origin: 'pasted code',
+		own: null,
 		pendingCode: null,
 		notice: null,
 	});
@@ -135,7 +138,7 @@ export const explorer_actions = {
 		const count = gridBasis === 'pca' ? pc : dims;
 		const next = with_explorer(state, {
 			loading: false, atlas, code: mean.code, styleCode: atlas.styleCodeDim > 0 ? mean.styleCode : null,
-			style: Math.min(state.explorer.style, Math.max(0, model.styles.length - 1)), origin: 'atlas mean',
+			style: Math.min(state.explorer.style, Math.max(0, model.styles.length - 1)), origin: 'atlas mean', own: null,
 			grid: { ...state.explorer.grid, axes: [clamp_axis(a, count), clamp_axis(b === a ? a + 1 : b, count)] },
 			mode: state.explorer.mode === 'transfer' && model.kind !== 'dasae' ? 'explore'
 				: state.explorer.mode === 'styles' && !takes_style(model.kind) && model.kind !== 'dasae' ? 'explore' : state.explorer.mode,
@@ -217,7 +220,7 @@ export const explorer_actions = {
 		if (ready === null) return state;
 		const mean = mean_code(ready.atlas);
 		return with_explorer(state, {
-			code: mean.code, styleCode: ready.atlas.styleCodeDim > 0 ? mean.styleCode : null, origin: 'atlas mean', notice: null,
+			code: mean.code, styleCode: ready.atlas.styleCodeDim > 0 ? mean.styleCode : null, origin: 'atlas mean', own: null, notice: null,
 		});
 	},
 
@@ -275,7 +278,7 @@ export const explorer_actions = {
 			: from.clip >= 0 && from.clip < ready.atlas.clips.length ? clip_source(ready.model, ready.atlas, from.clip) : null;
 		if (source === null || source.styleCode === null) return state;
 		const transfer = { ...state.explorer.transfer, [slot]: source };
-		if (slot === 'content') return with_explorer(state, { transfer, code: source.code, origin: source.label, notice: null });
+		if (slot === 'content') return with_explorer(state, { transfer, code: source.code, origin: source.label, own: source.own, notice: null });
 		return with_explorer(state, { transfer, styleCode: source.styleCode, notice: null });
 	},
 

@@ -13,6 +13,7 @@ import type { BlendCurve } from '../../model/latent';
 import type { ModelInfo, StyleClassifierInfo } from '../../model/onnx_models';
 import type { SharedCode } from '../../model/code_text';
 import type { Clip } from '../../skeleton/clip';
+import type { OwnSkeleton } from '../own_motion';
 
 export const EXPLORER_MODES = ['explore', 'grid', 'interpolate', 'styles', 'transfer'] as const;
 export type ExplorerMode = (typeof EXPLORER_MODES)[number];
@@ -29,6 +30,7 @@ export interface CodeSource {
 	styleCode: Float32Array | null; // [k], DASAE
 	style: number | null; // the clip's style label (index into the model's styles), if known
 	clip: Clip | null; // a dropped BVH's own motion, resampled to the model's fps
+	own: OwnSkeleton | null; // the user's skeleton a dropped BVH was retargeted from, for exports back onto it
 }
 
 export interface ExplorerView {
@@ -64,6 +66,7 @@ export interface ExplorerState {
 	styleCode: Float32Array | null; // [k], DASAE
 	style: number; // index into the model's styles (conditional models; DASAE: the centroid picked)
 	origin: string; // where the current code came from, shown in the panel
+	own: OwnSkeleton | null; // the user's skeleton the current code was encoded from (a retargeted BVH), else null
 	samples: number; // prior samples drawn so far (the seed of the next one)
 	grid: { axes: [number, number]; basis: SliderBasis; range: number; inPlace: boolean };
 	interp: { a: CodeSource | null; b: CodeSource | null; duration: number; curve: BlendCurve };
@@ -92,6 +95,7 @@ export function initial_explorer(): ExplorerState {
 		styleCode: null,
 		style: 0,
 		origin: '',
+		own: null,
 		samples: 0,
 		grid: { axes: [7, 24], basis: 'dims', range: 2, inPlace: true }, // thesis fig. 8.3: components 8 and 25, −2 … +2
 		interp: { a: null, b: null, duration: 60, curve: 'smooth' },

@@ -1,5 +1,7 @@
 /**
- * The explorer's output: the motion on screen as a BVH of the dataset skeleton.
+ * The explorer's output: the motion on screen as a BVH of the dataset skeleton, and, when
+ * it came from a BVH retargeted from the user's own skeleton, on that skeleton too (its
+ * frame rate, units and up axis: ui/own_motion.ts, the same path as IK's export).
  *
  * The file carries no comment lines: Blender's importer requires the first line to be
  * HIERARCHY ("This is not a BVH file") and three.js's BVHLoader misreads anything before
@@ -10,6 +12,8 @@ import { write_bvh } from '../../skeleton/bvh';
 import type { Clip } from '../../skeleton/clip';
 import { decode, local_to_bvh } from '../../skeleton/pose';
 import type { DatasetSkeleton } from '../../skeleton/skeleton_file';
+import { type OwnSkeleton, own_skeleton_bvh } from '../own_motion';
+import type { CodeSource, ExplorerState } from './explorer_state';
 
 export const LICENCE_TAG = 'CC-BY-NC-4.0';
 
@@ -20,8 +24,30 @@ export function clip_bvh(dataset: DatasetSkeleton, clip: Clip): string {
 	return write_bvh(local_to_bvh(dataset.spec.skeleton, rotations, translations, clip.frameTime));
 }
 
-/** 'motion-lab_casae-delta_elderly_CC-BY-NC-4.0.bvh': model, an optional tag, the data licence. */
-export function export_file_name(modelId: string, tag: string | null): string {
+/** The main view's motion on the user's skeleton `own`, at its frame rate, in its units and up axis. */
+export function clip_bvh_on_own_skeleton(dataset: DatasetSkeleton, clip: Clip, own: OwnSkeleton): string {
+	if (clip.encoded === null) throw new Error(`${clip.name}: no pose vectors to export`);
+	return write_bvh(own_skeleton_bvh(own, dataset, clip.encoded.poses, clip.encoded.root0, clip.frameTime));
+}
+
+/**
+ * The user's skeleton the main view's motion came from, or null: code A's (else B's) in an
+ * interpolation, an unset end being the current code; the current code's otherwise, which in
+ * a transfer is the content clip's, and which grids and styles vary without changing whose
+ * motion it is.
+ */
+export function own_skeleton_of(e: ExplorerState): OwnSkeleton | null {
+	if (e.mode !== 'interpolate') return e.own;
+	const end = (source: CodeSource | null) => (source === null ? e.own : source.own);
+	return end(e.interp.a) ?? end(e.interp.b);
+}
+
+/**
+ * 'motion-lab_casae-delta_elderly_CC-BY-NC-4.0.bvh': model, an optional tag, the data
+ * licence; an export on the user's skeleton adds 'on-<its file>'.
+ */
+export function export_file_name(modelId: string, tag: string | null, ownSource: string | null = null): string {
 	const safe = (text: string) => text.replace(/[^A-Za-z0-9._-]+/g, '-').replace(/^-+|-+$/g, '');
-	return ['motion-lab', safe(modelId), ...(tag ? [safe(tag)] : []), LICENCE_TAG].filter((p) => p !== '').join('_') + '.bvh';
+	const on = ownSource === null ? [] : [`on-${safe(ownSource.replace(/\.bvh$/i, ''))}`];
+	return ['motion-lab', safe(modelId), ...(tag ? [safe(tag)] : []), ...on, LICENCE_TAG].filter((p) => p !== '').join('_') + '.bvh';
 }

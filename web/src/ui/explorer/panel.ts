@@ -15,7 +15,7 @@ import type { Store } from '../store';
 import { ClipPicker } from './clip_picker';
 import type { EncodePurpose, ExplorerController } from './controller';
 import { EXPLORER_MODES, type ExplorerMode, explorer_model, MAX_FRAMES, MIN_FRAMES } from './explorer_state';
-import { clip_bvh, export_file_name } from './export';
+import { clip_bvh, clip_bvh_on_own_skeleton, export_file_name, own_skeleton_of } from './export';
 import { StyleScatter } from './scatter';
 import { LatentSliders } from './sliders';
 
@@ -99,6 +99,7 @@ export class ExplorerPanel {
 	private readonly recognised: HTMLElement;
 	private readonly chmmVerdict: HTMLElement;
 	private readonly exportButton: HTMLButtonElement;
+	private readonly ownExportButton: HTMLButtonElement;
 	private codeShown = '';
 	private readonly mount: () => void;
 
@@ -244,7 +245,9 @@ export class ExplorerPanel {
 
 		// Output.
 		this.exportButton = button('Export BVH', 'Download the motion on screen (the highlighted skeleton) as BVH of the dataset skeleton; ' +
-			'the file name carries the model and the data licence', () => this.exportBvh());
+			'the file name carries the model and the data licence', () => this.exportBvh(false));
+		this.ownExportButton = button('Export on own skeleton', 'Download the motion on screen on the skeleton of the BVH it was ' +
+			'encoded from (its frame rate, units and up axis); the file name carries the model and the data licence', () => this.exportBvh(true));
 		this.codeText = el('textarea', { class: 'code-text', rows: '3', spellcheck: 'false', 'aria-label': 'Latent code as text' });
 		const copy = button('Copy code', 'Copy the current code as text, to share or reproduce this motion', () => void this.copyCode());
 		const apply = button('Apply pasted code', 'Decode the code pasted into the box above', () => this.applyCode());
@@ -252,7 +255,7 @@ export class ExplorerPanel {
 		this.chmmVerdict = el('p', { class: 'chmm-verdict', hidden: '' });
 		const outputSection = el('section', { class: 'output-section' },
 			el('h3', {}, 'Output'),
-			el('div', { class: 'buttons' }, this.exportButton),
+			el('div', { class: 'buttons' }, this.exportButton, this.ownExportButton),
 			el('p', { class: 'detail' }, 'BVH files name the model and the licence in the file name (Blender and three.js reject comment lines).'),
 			this.codeText,
 			el('div', { class: 'buttons' }, copy, apply),
@@ -385,6 +388,8 @@ export class ExplorerPanel {
 
 		// Output.
 		this.exportButton.disabled = e.scene === null;
+		this.ownExportButton.hidden = own_skeleton_of(e) === null;
+		this.ownExportButton.disabled = e.scene === null;
 		const text = e.code === null ? '' : format_code({
 			model: model.id, frames: e.frames, latent: e.code, style: conditional ? model.styles[e.style] : null, styleCode: dasae ? e.styleCode : null,
 		});
@@ -426,17 +431,23 @@ export class ExplorerPanel {
 		this.codeText.blur();
 	}
 
-	/** BVH text of the main view and its file name, or null when nothing is decoded. */
-	exportText(): { text: string; name: string } | null {
-		const state = this.store.getState(), e = state.explorer, model = explorer_model(e);
-		if (e.scene === null || state.dataset === null || model === null) return null;
+	/**
+	 * BVH text of the main view and its file name, on the dataset skeleton or (`ownSkeleton`)
+	 * on the user's the motion came from; null when nothing is decoded or there is no such skeleton.
+	 */
+	exportText(ownSkeleton = false): { text: string; name: string } | null {
+		const state = this.store.getState(), e = state.explorer, model = explorer_model(e), own = own_skeleton_of(e);
+		if (e.scene === null || state.dataset === null || model === null || (ownSkeleton && own === null)) return null;
 		const view = e.scene.views[e.scene.main];
 		const tag = takes_style(model.kind) ? model.styles[e.style] : e.mode === 'transfer' ? 'transfer' : e.mode === 'interpolate' ? 'interpolation' : null;
+		if (ownSkeleton && own !== null) {
+			return { text: clip_bvh_on_own_skeleton(state.dataset, view.clip, own), name: export_file_name(model.id, tag, own.source) };
+		}
 		return { text: clip_bvh(state.dataset, view.clip), name: export_file_name(model.id, tag) };
 	}
 
-	private exportBvh(): void {
-		const out = this.exportText();
+	private exportBvh(ownSkeleton: boolean): void {
+		const out = this.exportText(ownSkeleton);
 		if (out !== null) download_text(out.text, out.name);
 	}
 }
