@@ -5,6 +5,7 @@
  *
  * Layout as in skeleton/fk.ts: rotations [F*J*4] (w, x, y, z), translations [F*J*3].
  */
+import { decode, encode, type PoseSpec } from './pose';
 
 function slerp(out: Float64Array, o: number, q: Float64Array, a: number, b: number, t: number): void {
 	let dot = q[a] * q[b] + q[a + 1] * q[b + 1] + q[a + 2] * q[b + 2] + q[a + 3] * q[b + 3];
@@ -51,4 +52,16 @@ export function resample_local(
 		}
 	}
 	return [rot, pos];
+}
+
+/**
+ * Pose vectors [F * D] of `spec`'s body starting at root0, sampled every `frameTime` → the
+ * same motion at `fps`, as the models (encoders, CHMMs) trained at the dataset's rate read it;
+ * the input itself when the rate already matches.
+ */
+export function resample_poses(spec: PoseSpec, poses: Float64Array, root0: ArrayLike<number>, frameTime: number, fps: number): Float64Array {
+	if (Math.abs(frameTime * fps - 1) < 1e-3) return poses;
+	const [local, translations] = decode(spec, poses, root0);
+	const [rotations, positions] = resample_local(local, translations, spec.skeleton.names.length, frameTime, fps);
+	return encode(spec, rotations, positions)[0];
 }

@@ -9,6 +9,7 @@ import { fetch_verified, read_file_ref } from '../../io/fetch_verified';
 import { analyse_clip, classify_clip, type PreparedChmm, prepare_chmm, read_chmm } from '../../model/chmm';
 import type { Manifest } from '../../model/manifest';
 import type { Clip } from '../../skeleton/clip';
+import { resample_poses } from '../../skeleton/resample';
 import { type AppState, shown_clip } from '../state';
 import type { Store } from '../store';
 import { explorer_main_clip } from '../explorer/explorer_state';
@@ -32,10 +33,10 @@ async function load_model(manifest: Manifest): Promise<PreparedChmm> {
 	return prepare_chmm(read_chmm(data, ref.url.pathname));
 }
 
-/** The panel's view of one clip's analysis. */
+/** The panel's view of one clip's analysis, from its pose vectors [frames·poseDim] at the CHMMs' frame rate. */
 export function analysis_of(prepared: PreparedChmm, clip: Clip, poses: Float64Array, poseDim: number): AnalyseResult {
 	const started = performance.now();
-	const a = analyse_clip(prepared, poses, clip.frames, poseDim);
+	const a = analyse_clip(prepared, poses, poses.length / poseDim, poseDim);
 	const { model } = prepared;
 	const s = model.styles.length;
 	const k = model.thetaDim;
@@ -111,8 +112,10 @@ export class AnalyseController {
 			return;
 		}
 		try {
-			const poseDim = clip.encoded.poses.length / clip.frames;
-			this.store.dispatch('analyseResult', { result: analysis_of(this.prepared, clip, clip.encoded.poses, poseDim), error: null });
+			// The CHMMs were trained at the dataset's rate: a 60 or 120 fps clip is scored resampled, and shown at its own.
+			const { poses, root0, spec } = clip.encoded, fps = state.dataset?.fps ?? 1 / clip.frameTime;
+			const atModelRate = resample_poses(spec, poses, root0, clip.frameTime, fps);
+			this.store.dispatch('analyseResult', { result: analysis_of(this.prepared, clip, atModelRate, poses.length / clip.frames), error: null });
 		} catch (error) {
 			this.store.dispatch('analyseResult', { result: null, error: `cannot analyse ${clip.name}: ${(error as Error).message}` });
 		}
