@@ -1,6 +1,7 @@
 """Issue 13, part 1: clips of the dataset's skeleton recorded on another body are the dataset
 skeleton — other bone lengths, motion on joint_Root, other rotation orders, a root without
-position channels, another frame rate — and `prepare` keeps them with the same pose vectors."""
+position channels, another frame rate, z up in metres — and `prepare` keeps them with the same
+pose vectors."""
 import numpy as np
 import pytest
 
@@ -10,6 +11,7 @@ from training.data.pose import (bvh_to_local, fold_root, forward_kinematics, loc
 from training.data.quat import quat_angle, quat_exp, quat_inv, quat_mul, quat_rotate
 from training.data.skeleton import Skeleton, offset_difference, skeleton_mismatch
 from training.export.fixtures import synthetic_motion
+from training.retarget.source import Frame, Motion, from_dataset_frame
 
 FRAMES = 40
 
@@ -101,12 +103,26 @@ def test_prepare_keeps_other_bodies_moving_roots_and_other_rates_with_the_same_p
     clips["dataset-2_walk_normal_002.bvh"] = write_bvh(local_to_bvh(other, rot, body, 1 / 30))
     rot, trans = motions["dataset-2_walk_normal_003.bvh"]
     clips["dataset-2_walk_normal_003.bvh"] = write_bvh(local_to_bvh(dataset_skeleton, *resample_local(rot, trans, 1 / 30, 120), 1 / 120))
-    mixed = prepare(write_dataset(tmp_path / "mixed", dataset_skeleton, clips), tmp_path / "mixed-cache", quiet=True)
+    rot, trans = motions["dataset-2_walk_normal_004.bvh"]  # z up, in metres, with joint_Root moving as well
+    rot, trans = with_root_motion(rot, trans, seed=4)
+    z_up = from_dataset_frame(Motion(dataset_skeleton.names, dataset_skeleton.parents, dataset_skeleton.offsets, rot, trans, 1 / 30),
+                              Frame("z", "m"))
+    in_metres = Skeleton(dataset_skeleton.names, dataset_skeleton.parents, z_up.offsets, dataset_skeleton.channels, {})
+    clips["dataset-2_walk_normal_004.bvh"] = write_bvh(local_to_bvh(in_metres, z_up.rotations, z_up.translations, 1 / 30))
+    mixed_folder = write_dataset(tmp_path / "mixed", dataset_skeleton, clips)
+    mixed = prepare(mixed_folder, tmp_path / "mixed-cache", quiet=True)
 
     assert mixed.skipped == [] and len(mixed.clips) == 6
     a, b = load_cache(tmp_path / "plain-cache"), load_cache(tmp_path / "mixed-cache")
     assert b.meta["fps"] == 30
     for clip_a, clip_b in zip(a.clips, b.clips):
         assert clip_b.frames == clip_a.frames and clip_b.frame_time == pytest.approx(1 / 30, abs=1e-6)
-        # the 120 fps clip goes through a 6-decimal BVH at 4× the rate: the same to 1e-4 rad
+        # the 120 fps clip goes through a 6-decimal BVH at 4× the rate, the z-up one in metres: the same to 1e-3
         assert np.abs(b.clip_poses(clip_b) - a.clip_poses(clip_a)).max() < 1e-3, clip_a.name
+
+    # Told that every clip is y up in centimetres, prepare reads the z-up clip as it is: lying down, 1 % of its size.
+    prepare(mixed_folder, tmp_path / "forced-cache", quiet=True, up="y", units="cm")
+    forced = load_cache(tmp_path / "forced-cache")
+    z_clip = next(c for c in forced.clips if c.name.endswith("004.bvh"))
+    plain_clip = next(c for c in a.clips if c.name.endswith("004.bvh"))
+    assert np.abs(forced.clip_poses(z_clip) - a.clip_poses(plain_clip)).max() > 0.5

@@ -28,8 +28,9 @@ import numpy as np
 from tqdm import tqdm
 
 from ..errors import MotionLabError
+from ..retarget.source import upright_dataset_clip
 from .bvh import Bvh, BvhError, parse_bvh
-from .pose import (POSE_REPRESENTATION, QUATERNION_ORDER, PoseSpec, bvh_to_local, encode, fit_reference, fold_root,
+from .pose import (POSE_REPRESENTATION, QUATERNION_ORDER, PoseSpec, encode, fit_reference, fold_root,
                    max_reference_angle, resample_local)
 from .skeleton import Skeleton, skeleton_mismatch
 
@@ -214,7 +215,9 @@ def _majority_skeleton(parsed: list[tuple[ClipSource, Bvh]]) -> Skeleton:
     raise AssertionError("unreachable")
 
 
-def prepare(data: Path, out: Path, config: SplitConfig = SplitConfig(), quiet: bool = False) -> PrepareReport:
+def prepare(data: Path, out: Path, config: SplitConfig = SplitConfig(), quiet: bool = False,
+            up: str | None = None, units: str | None = None) -> PrepareReport:
+    """`up`, `units`: every clip's up axis and unit, instead of detecting each clip's."""
     start_time = time.time()
     require_source(data)
     label_names = read_label_names(data)
@@ -260,7 +263,8 @@ def prepare(data: Path, out: Path, config: SplitConfig = SplitConfig(), quiet: b
     splits = split_clips([(c, s) for _, _, c, s in kept], config)
 
     fps = round(1.0 / float(np.median([bvh.frame_time for _, bvh, _, _ in kept])))
-    local = [_clip_local(skeleton, bvh, fps) for _, bvh, _, _ in tqdm(kept, desc="rotations", unit="clip", disable=quiet)]
+    local = [_clip_local(skeleton, bvh, fps, up, units)
+             for _, bvh, _, _ in tqdm(kept, desc="rotations", unit="clip", disable=quiet)]
     reference = fit_reference(skeleton, [rot for (rot, _), split in zip(local, splits) if split == "train"])
     spec = PoseSpec(skeleton, reference)
 
@@ -305,10 +309,12 @@ def prepare(data: Path, out: Path, config: SplitConfig = SplitConfig(), quiet: b
                          split_hash(out))
 
 
-def _clip_local(skeleton: Skeleton, bvh: Bvh, fps: int) -> tuple[np.ndarray, np.ndarray]:
-    """A kept clip's local transforms as the pose vectors read them: joint_Root's motion folded
-    into Hips, at the dataset's frame rate (a 60 or 120 fps clip is resampled)."""
-    rotations, translations = fold_root(skeleton.parents, *bvh_to_local(bvh))
+def _clip_local(skeleton: Skeleton, bvh: Bvh, fps: int, up: str | None, units: str | None) -> tuple[np.ndarray, np.ndarray]:
+    """A kept clip's local transforms as the pose vectors read them: y up in centimetres (a z-up
+    file in metres is turned and scaled, retarget/source.py), joint_Root's motion folded into
+    Hips, at the dataset's frame rate (a 60 or 120 fps clip is resampled)."""
+    upright, _ = upright_dataset_clip(bvh, up, units)
+    rotations, translations = fold_root(skeleton.parents, upright.rotations, upright.translations)
     return resample_local(rotations, translations, bvh.frame_time, fps)
 
 

@@ -18,7 +18,7 @@ from ..data.bvh import Bvh
 from ..data.pose import bvh_to_local, forward_kinematics
 from ..data.quat import quat_between, quat_inv, quat_mul, quat_rotate
 from ..errors import MotionLabError
-from .names import SIDES
+from .names import SIDES, dataset_joints
 
 UNITS = {"cm": 1.0, "m": 100.0, "mm": 0.1, "in": 2.54}  # centimetres per file unit
 UP_AXES = {"y": (0, 1, 0), "z": (0, 0, 1), "x": (1, 0, 0), "-y": (0, -1, 0), "-z": (0, 0, -1), "-x": (-1, 0, 0)}
@@ -110,6 +110,15 @@ def detect_frame(motion: Motion, mapping: dict[str, str], up: str | None = None,
     if units is not None and units not in UNITS:
         raise SourceError(f"units {units!r}: expected one of {', '.join(UNITS)}")
     return Frame(up or detect_up(motion, mapping), units or detect_units(motion, mapping))
+
+
+def upright_dataset_clip(bvh: Bvh, up: str | None = None, units: str | None = None) -> tuple[Motion, Frame]:
+    """A clip of the dataset's joints (any body) turned y up and in centimetres, with the
+    frame it was found in: detected as for any source (`up`, `units` override), so that
+    `prepare` reads a z-up file in metres as make_plan and the page do."""
+    motion = Motion.from_bvh(bvh)
+    frame = detect_frame(motion, {n: n for n in dataset_joints() if n in motion.names}, up, units)
+    return to_dataset_frame(motion, frame), frame
 
 
 def to_dataset_frame(motion: Motion, frame: Frame) -> Motion:
