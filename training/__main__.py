@@ -10,13 +10,15 @@ from .errors import MotionLabError
 
 DEFAULT_DATA = "../shared/datasets/bandai-namco-motion-2.tar.xz"
 FOLD_NAMES = ("fold-a-wave", "fold-b-raise-up", "fold-c-run")  # data.dataset.FOLDS' keys (tested)
+SELECTION_FOLD_NAMES = ("fold-d-walk-turn",)  # data.dataset.SELECTION_FOLDS' keys (tested)
 
 
 def cmd_prepare(args: argparse.Namespace) -> None:
     from .data.dataset import SplitConfig, format_report, prepare, report_document
     data, out = Path(args.data), Path(args.out)
-    from .data.dataset import FOLDS
-    report = prepare(data, out, SplitConfig(seed=args.seed, held_out_contents=FOLDS[args.fold] if args.fold else ()))
+    from .data.dataset import FOLDS, SELECTION_FOLDS
+    held_out = (FOLDS | SELECTION_FOLDS)[args.fold] if args.fold else ()
+    report = prepare(data, out, SplitConfig(seed=args.seed, held_out_contents=held_out))
     doc = report_document(report, data.name)
     print(format_report(doc))
     report_path = args.report if args.report is not None else "" if args.fold else "docs/results/dataset.json"
@@ -85,6 +87,22 @@ def cmd_train_all(args: argparse.Namespace) -> None:
     for config in TRAINED_BY_TRAIN_ALL:
         overrides = {k: v for k, v in {"time_budget_minutes": args.minutes, "threads": args.threads}.items() if v}
         train(replace(config, **overrides), Path(args.data), Path(args.runs))
+
+
+def cmd_train_shipped(args: argparse.Namespace) -> None:
+    from dataclasses import replace
+    from .models.config import ConfigError
+    from .models.shipped import TRAINED_BY_TRAIN_SHIPPED
+    from .models.train import train_queue
+    ids = [c.name for c in TRAINED_BY_TRAIN_SHIPPED]
+    unknown = sorted(set(args.only or []) - set(ids))
+    if unknown:
+        raise ConfigError(f"unknown shipped model(s) {unknown}; expected some of {', '.join(ids)}")
+    configs = [replace(c, time_budget_minutes=args.minutes, threads=args.threads) for c in TRAINED_BY_TRAIN_SHIPPED
+               if not args.only or c.name in args.only]
+    for s in train_queue(configs, Path(args.data), Path(args.runs)):
+        print(f"{s['name']:16s} {s['kind']:8s} {s['epochs']:4d} epochs {s['steps']:6d} steps {s['minutes']:5.1f} min  "
+              f"best val {s['best_val']:.4f}")
 
 
 def cmd_train_baselines(args: argparse.Namespace) -> None:
@@ -195,6 +213,14 @@ def cmd_export(args: argparse.Namespace) -> None:
         print("exported style-classifier")
 
 
+def cmd_familiarity(args: argparse.Namespace) -> None:
+    from .data.dataset import load_cache
+    from .export.onnx import refresh_familiarity
+    fixtures = Path(args.fixtures)
+    print(f"wrote {refresh_familiarity(Path(args.checkpoints), load_cache(Path(args.data)), Path(args.public), fixtures, print)}")
+    print(f"wrote {fixtures / 'familiarity.json'}")
+
+
 def cmd_chmm(args: argparse.Namespace) -> None:
     from .chmm.run import run_chmm_command
     for path in run_chmm_command(Path(args.data), args.runs and Path(args.runs), Path(args.out), args.quick):
@@ -222,6 +248,19 @@ def cmd_eval(args: argparse.Namespace) -> None:
     print(f"wrote {out}")
     for path in draw_eval_plots(report, out.parent, out.stem):
         print(f"wrote {path}")
+
+
+def cmd_compare_recipes(args: argparse.Namespace) -> None:
+    import torch
+    from .data.dataset import load_cache
+    from .eval.recipes import compare_recipes
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    report = compare_recipes(load_cache(Path(args.data)), Path(args.runs), Path(args.work))
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=1) + "\n")
+    print(f"wrote {out}")
 
 
 def cmd_chmm_export(args: argparse.Namespace) -> None:
@@ -274,8 +313,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data", default=DEFAULT_DATA, help="folder of BVH clips or a .tar/.tar.xz of one")
     p.add_argument("--out", required=True, help="cache folder to write")
     p.add_argument("--seed", type=int, default=2018)
-    p.add_argument("--fold", choices=FOLD_NAMES,
-                   help="a leave-family-out fold of the evaluation: that family's clips all go to test")
+    p.add_argument("--fold", choices=FOLD_NAMES + SELECTION_FOLD_NAMES,
+                   help="a leave-family-out fold (of the evaluation, or fold-d for choosing a recipe): that "
+                        "family's clips all go to test")
     p.add_argument("--report", help="write the report (counts, split, skipped files, split hash) as JSON here; "
                    "'' for none (default: docs/results/dataset.json, none for a fold)")
     p.set_defaults(run=cmd_prepare)
@@ -338,6 +378,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int)
     p.set_defaults(run=cmd_train_all)
 
+    p = commands.add_parser("train-shipped", help="train (or resume, or skip when finished) the shipped models with "
+                                                   "the generalisation recipe (models/shipped.py), then promote them")
+    p.add_argument("--data", required=True)
+    p.add_argument("--runs", default="runs/shipped")
+    p.add_argument("--minutes", type=float, default=30.0, help="each run's time budget (CPU minutes on a CPU)")
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--only", nargs="+", metavar="ID", help="these models only (e.g. asae-delta)")
+    p.set_defaults(run=cmd_train_shipped)
+
     p = commands.add_parser("train-baselines", help="train (or resume, or skip when finished) the baselines and "
                                                      "missing variants: SVAE, ERD, LSTM3LR, ASAE, CASAE, DASAE-d3/d5-Δ")
     p.add_argument("--data", required=True)
@@ -386,6 +435,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int)
     p.set_defaults(run=cmd_sanity)
 
+    p = commands.add_parser("compare-recipes", help="the training recipes trained on the selection fold (fold-d), "
+                                                     "measured on it → docs/results/recipes.json")
+    p.add_argument("--data", default=".cache/fold-d-walk-turn", help="the selection fold's prepared cache")
+    p.add_argument("--runs", default="runs/recipes", help="one run folder per recipe, trained on that cache")
+    p.add_argument("--work", default="runs/recipes-eval", help="rows saved as they are computed")
+    p.add_argument("--out", default="docs/results/recipes.json")
+    p.add_argument("--threads", type=int)
+    p.set_defaults(run=cmd_compare_recipes)
+
     p = commands.add_parser("promote", help="weights-only checkpoint of a trained model → checkpoints/<id>/weights.pt")
     p.add_argument("source", nargs="+", help="run folder (its best.pt is taken) or checkpoint file")
     p.add_argument("--out", default="checkpoints")
@@ -401,6 +459,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sanity", default="docs/results/generative-sanity.json", help="sanity report whose metrics go into the manifest")
     p.add_argument("--dasae", help="DASAE to ship instead of the shipped one (models/shipped.py)")
     p.set_defaults(run=cmd_export)
+
+    p = commands.add_parser("familiarity", help="the manifest's familiarity scales (the test split's reconstruction "
+                            "error per clip, as the explorer's readout places a clip) and their fixture, recomputed for "
+                            "the exported models without re-exporting them (export computes them too)")
+    p.add_argument("--data", default=".cache/bn2", help="prepared cache folder")
+    p.add_argument("--checkpoints", default="checkpoints", help="folder of <id>/weights.pt the models were exported from")
+    p.add_argument("--public", default="public")
+    p.add_argument("--fixtures", default="tests/fixtures/models")
+    p.set_defaults(run=cmd_familiarity)
 
     p = commands.add_parser("chmm", help="contextual HMMs (thesis §4.4): docs/results/chmm.json and its figures")
     p.add_argument("--data", default=".cache/bn2", help="prepared cache folder")

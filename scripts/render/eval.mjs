@@ -171,6 +171,125 @@ function eval_prior(ctx) {
 	].join('\n');
 }
 
+/** The generalisation benchmark (training/eval/perturb.py): perturbed test clips. */
+function eval_perturbation(ctx) {
+	const t = report(ctx).tables.perturbation;
+	if (!t) return ['The generalisation benchmark has not been run on this report (`python -m training eval`).', '', source()].join('\n');
+	const names = t.perturbations;
+	const rows = Object.entries(t.models).map(([id, m]) => {
+		const worst = Math.max(...names.map((n) => m[n].ratio_to_unperturbed.value));
+		return [id, fixed(m.unperturbed_rad_per_joint, 3),
+			...names.map((n) => `${fixed(m[n].ratio_to_unperturbed.value, 2)} × (${fixed(m[n].ratio_to_mean_pose.value, 2)} × floor)`),
+			worst <= PERTURBATION_GOAL ? 'yes' : `no (${fixed(worst, 2)} ×)`];
+	});
+	const offsets = t.settings.calibration.map((o) => `${o.joint} ${o.degrees}°`).join(', ');
+	return [
+		table(['model', 'unperturbed rad / joint', ...names, `every ratio ≤ ${PERTURBATION_GOAL} ×`], rows),
+		'', `Test clips perturbed as another performer's or session's clips differ, each cell the reconstruction error over the same clips' unperturbed error (and over the perturbed clips' training-mean floor). Settings fixed in \`training/eval/perturb.py\`: calibration offsets q ⊗ δ of ${offsets} (fixed axes); root height and travel × 1.08 and × 0.92; clips replayed in 0.8 and 1.25 × their duration. Training augmentation stays inside offsets ≤ 15°, time scales 0.87–1.15, bone scales 0.95–1.05. ${t.settings.mirrored[0].toUpperCase()}${t.settings.mirrored.slice(1)}.`,
+		'', source(),
+	].join('\n');
+}
+
+const PERTURBATION_GOAL = 1.5;
+
+/** docs/results/recipes.json: the training recipes compared on the selection fold. */
+export const RECIPES_REPORT = 'docs/results/recipes.json';
+
+function recipe_summary(r) {
+	const parts = [];
+	if (r.std_floor_deg) parts.push(`std floor ${r.std_floor_deg}°`);
+	if (r.mirror) parts.push('mirror');
+	if (r.offset_max_deg) parts.push(`offsets ≤ ${r.offset_max_deg}° (${Math.round(100 * r.offset_joint_fraction)} % of joints)`);
+	if (r.time_scale[1] > r.time_scale[0]) parts.push(`time ${r.time_scale.join('–')}`);
+	if (r.bone_scale[1] > r.bone_scale[0]) parts.push(`bones ${r.bone_scale.join('–')}`);
+	if (r.discriminator_steps > 1 || r.loss_weights[1] !== 1e-3) parts.push(`D_a weight ${r.loss_weights[1]}, ${r.discriminator_steps} steps`);
+	if (r.mmd_weight) parts.push(`MMD weight ${r.mmd_weight}`);
+	return parts.length ? parts.join(', ') : 'today\'s recipe (none)';
+}
+
+function recipes(ctx) {
+	const r = ctx.json(RECIPES_REPORT, 'python -m training compare-recipes');
+	const ratio = (g) => `${fixed(g.rad_per_joint.value, 3)} (${fixed(g.ratio_to_mean_pose.value, 2)} ×)`;
+	const rows = Object.entries(r.runs).map(([id, m]) => {
+		const p = m.perturbation;
+		const names = Object.keys(p).filter((k) => typeof p[k] === 'object');
+		const worst = names.reduce((a, n) => (p[n].ratio_to_unperturbed.value > p[a].ratio_to_unperturbed.value ? n : a), names[0]);
+		return [id, recipe_summary(m.recipe), String(m.steps), ratio(m.held_out), ratio(m.seen_test),
+			`${fixed(p[worst].ratio_to_unperturbed.value, 2)} × (${worst})`,
+			m.prior_fit ? fixed(m.prior_fit.gaussian_kl_nats, 1) : '—', m.prior_fit ? fixed(m.prior_fit.mmd.p_value, 3) : '—'];
+	});
+	const budget = [...new Set(Object.values(r.runs).map((m) => m.budget_minutes))].join(', ');
+	return [
+		table(['run', 'recipe', 'steps', `held-out ${r.held_out_contents.join(' + ')}: rad / joint (× floor)`, 'seen contents\' test clips', 'worst perturbation × unperturbed', 'Gaussian KL (nats)', 'MMD p'], rows),
+		'', `ASAE-Δ trained with each recipe on the selection fold \`${r.fold}\` (${r.held_out_contents.join(', ')} held out: none of the evaluation's test folds) for ${budget} minutes of one thread each (CPU time), measured on that fold's clips; the prior columns test 2,000 seen-content test codes against N(0, I) (MMD, 1,000 permutations).`,
+		'', `<sub>Rendered by \`npm run docs\` from \`${RECIPES_REPORT}\` (\`python -m training compare-recipes\`); do not edit.</sub>`,
+	].join('\n');
+}
+
+/** The generalisation issue's goals: the report of the models in the tree beside the baseline's. */
+function eval_goals(ctx) {
+	const now = report(ctx);
+	const before = ctx.json(EVAL_SHIPPED, 'python -m training eval --out ' + EVAL_SHIPPED);
+	const shipped = Object.keys(now.models).filter((id) => now.models[id].shipped);
+	const adversarial = shipped.filter((id) => ADVERSARIAL.includes(now.models[id].kind));
+	const folds = (r, id) => {
+		const rows = Object.values(r.generalisation?.folds ?? {}).filter((f) => f.model === id);
+		if (!rows.length) return null;
+		return { value: rows.reduce((a, f) => a + f.held_out.ratio_to_mean_pose.value, 0) / rows.length, n: rows.length };
+	};
+	const worstPerturbation = (r, id) => {
+		const t = r.tables.perturbation;
+		return t?.models[id] ? Math.max(...t.perturbations.map((n) => t.models[id][n].ratio_to_unperturbed.value)) : null;
+	};
+	const yes = (ok) => (ok === null ? '—' : ok ? 'met' : '**not met**');
+	const rows = [];
+	for (const id of ['asae-delta', 'dasae-d8-delta'].filter((i) => now.models[i])) {
+		const a = folds(before, id);
+		const b = folds(now, id);
+		rows.push([`leave-family-out, ${id}: held-out families ≤ 0.6 × floor (mean over 3 folds)`,
+			a ? `${fixed(a.value, 2)} × (${a.n} of 3 folds)` : 'not measured', b ? `${fixed(b.value, 2)} × (${b.n} of 3 folds)` : 'not measured',
+			yes(b ? b.n === 3 && b.value <= 0.6 : null)]);
+	}
+	for (const id of shipped) {
+		const a = worstPerturbation(before, id);
+		const b = worstPerturbation(now, id);
+		rows.push([`perturbed clips, ${id}: every perturbation ≤ 1.5 × unperturbed`, a === null ? 'not measured' : `worst ${fixed(a, 2)} ×`,
+			b === null ? 'not measured' : `worst ${fixed(b, 2)} ×`, yes(b === null ? null : b <= 1.5)]);
+	}
+	for (const id of shipped) {
+		const a = before.tables.reconstruction.models[id]?.rad_per_joint;
+		const b = now.tables.reconstruction.models[id]?.rad_per_joint;
+		rows.push([`in-distribution, ${id}: test error ≤ 1.15 × today's`, a ? fixed(a.value, 4) : '—', b ? `${fixed(b.value, 4)} (${fixed(b.value / a.value, 2)} ×)` : '—',
+			yes(a && b ? b.value <= 1.15 * a.value : null)]);
+	}
+	for (const id of adversarial) {
+		const pa = before.tables.prior_fit.models[id];
+		const pb = now.tables.prior_fit.models[id];
+		rows.push([`prior, ${id}: MMD test p ≥ 0.01; Gaussian KL ≤ 2 nats`, `p = ${fixed(pa.mmd.p_value, 3)}, KL ${fixed(pa.gaussian_kl_nats, 1)}`,
+			`p = ${fixed(pb.mmd.p_value, 3)}, KL ${fixed(pb.gaussian_kl_nats, 1)}`, yes(pb.mmd.p_value >= 0.01 && pb.gaussian_kl_nats <= 2)]);
+		const beats = (r) => ['sae', 'svae'].filter((base) => r.tables.parzen.models[base]).every((base) =>
+			holds(difference(r.tables.parzen.models[id].log_likelihood, r.tables.parzen.models[base].log_likelihood)) === 'higher' &&
+			holds(difference(r.tables.distances.models[id].g2t, r.tables.distances.models[base].g2t)) === 'lower' &&
+			holds(difference(r.tables.distances.models[id].t2g, r.tables.distances.models[base].t2g)) === 'lower');
+		rows.push([`prior samples, ${id}: beat SAE and SVAE on Parzen, G2T and T2G`, beats(before) ? 'all' : 'not all', beats(now) ? 'all' : 'not all', yes(beats(now))]);
+	}
+	const dasae = shipped.find((id) => now.models[id].kind === 'dasae');
+	if (dasae) {
+		const cell = (r) => {
+			const m = r.tables.style.models[dasae];
+			return m ? `style ${pct(m.restyle_accuracy)}, content ${m.content_kept ? pct(m.content_kept) : '—'}` : '—';
+		};
+		const m = now.tables.style.models[dasae];
+		rows.push([`transfer, ${dasae}: target style ≥ 90 %, source content kept ≥ 80 %`, cell(before), cell(now),
+			yes(m?.content_kept ? m.restyle_accuracy.value >= 0.9 && m.content_kept.value >= 0.8 : null)]);
+	}
+	return [
+		table(['goal', `today's models (\`${before.commit.slice(0, 7)}\`, ${EVAL_SHIPPED})`, `models in the tree (\`${now.commit.slice(0, 7)}\`)`, 'goal'], rows),
+		'', 'Each model\'s recipe is in the manifest and in the evaluation report (`models.<id>.recipe`).',
+		'', `<sub>Rendered by \`npm run docs\` from \`${EVAL_REPORT}\` and \`${EVAL_SHIPPED}\`; do not edit.</sub>`,
+	].join('\n');
+}
+
 /** The findings the thesis makes, each decided by `holds` on the intervals of this report. */
 function eval_verdicts(ctx) {
 	const r = report(ctx);
@@ -262,6 +381,9 @@ export const EVAL_BLOCKS = {
 	'eval-forecast': eval_forecast,
 	'eval-style': eval_style,
 	'eval-prior': eval_prior,
+	'eval-perturbation': eval_perturbation,
+	'eval-goals': eval_goals,
+	recipes,
 	'eval-verdicts': eval_verdicts,
 	'eval-headline': eval_headline,
 };

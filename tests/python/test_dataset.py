@@ -161,6 +161,10 @@ def test_cache_of_another_representation_is_refused(small_dataset, tmp_path):
 
 
 def test_the_cli_offers_every_fold():
-    from training.__main__ import FOLD_NAMES
-    from training.data.dataset import FOLDS
+    from training.__main__ import FOLD_NAMES, SELECTION_FOLD_NAMES
+    from training.data.dataset import FOLDS, SELECTION_FOLDS
     assert FOLD_NAMES == tuple(FOLDS)
+    assert SELECTION_FOLD_NAMES == tuple(SELECTION_FOLDS)
+    assert not set(FOLDS) & set(SELECTION_FOLDS)
+    held_out = [c for contents in (FOLDS | SELECTION_FOLDS).values() for c in contents]
+    assert len(held_out) == len(set(held_out)), "the recipe's selection fold shares a content with a test fold"

@@ -88,6 +88,10 @@ FOLDS = {
     "fold-b-raise-up": ("raise-up-both-hands", "raise-up-left-hand", "raise-up-right-hand"),
     "fold-c-run": ("run",),
 }
+# The fold training recipes are chosen on (models/shipped.py): none of the evaluation's.
+SELECTION_FOLDS = {
+    "fold-d-walk-turn": ("walk-turn-left", "walk-turn-right"),
+}
 
 
 @dataclass

@@ -136,3 +136,23 @@ def quat_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         w = np.where(opposite[..., None], 0.0, w)
     q = np.concatenate([w, axis], axis=-1)
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def quat_from_matrix(m: np.ndarray) -> np.ndarray:
+    """Rotation matrices [..., 3, 3] → unit quaternions [..., 4] with w ≥ 0 (Shepperd's
+    method: the largest of w, x, y, z is taken from the diagonal, the others from it)."""
+    m = np.asarray(m, dtype=np.float64)
+    trace = m[..., 0, 0] + m[..., 1, 1] + m[..., 2, 2]
+    candidates = np.stack([
+        np.stack([1 + trace, m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]], -1),
+        np.stack([m[..., 2, 1] - m[..., 1, 2], 1 + 2 * m[..., 0, 0] - trace, m[..., 0, 1] + m[..., 1, 0],
+                  m[..., 0, 2] + m[..., 2, 0]], -1),
+        np.stack([m[..., 0, 2] - m[..., 2, 0], m[..., 0, 1] + m[..., 1, 0], 1 + 2 * m[..., 1, 1] - trace,
+                  m[..., 1, 2] + m[..., 2, 1]], -1),
+        np.stack([m[..., 1, 0] - m[..., 0, 1], m[..., 0, 2] + m[..., 2, 0], m[..., 1, 2] + m[..., 2, 1],
+                  1 + 2 * m[..., 2, 2] - trace], -1),
+    ], -2)  # [..., 4 candidates, 4]: candidate k is 4·q_k·q
+    pick = np.argmax(np.stack([trace, m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]], -1), axis=-1)
+    q = np.take_along_axis(candidates, pick[..., None, None], axis=-2)[..., 0, :]
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(q[..., :1] < 0, -q, q)

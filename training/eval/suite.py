@@ -31,12 +31,13 @@ from ..data.windows import WindowSet
 from ..errors import MotionLabError
 from ..export.publish import sha256_of
 from ..models.checkpoint import check_data, load_checkpoint, load_trained
-from ..models.config import TrainConfig
+from ..models.config import RECIPE_FIELDS, TrainConfig
 from ..models.loop import run_finished
 from ..models.model import Autoencoder, run_stack
 from ..models.shipped import EXPORTED_MODEL_IDS, FOLD_MODEL_IDS, STYLE_CLASSIFIER_ID, TRAINED_BY_TRAIN_BASELINES
 from ..models.styleclf import load_classifier
 from . import metrics as M
+from . import perturb as P
 from .sanity import world_positions
 
 WINDOW = 51
@@ -331,6 +332,55 @@ def reconstruction_row(ctx: Context, m: Candidate) -> dict | None:
             "ratio_to_mean_pose": M.bootstrap_mean(err / floor.mean()).to_dict()}
 
 
+def perturbed_windows(cache: Cache, clips: list[Clip], perturbation: str, limit: int | None
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Test-stride windows (poses [N, W, D], style [N]) of the clips under a perturbation of the
+    generalisation benchmark (perturb.py)."""
+    spec, fps = cache.spec, float(cache.meta["fps"])
+    changed = [P.perturb_clip(spec, perturbation, cache.clip_poses(c).astype(np.float64), np.array(c.root0), fps)
+               for c in clips]
+    frames = np.array([len(p) for p in changed])
+    contents, styles = cache.meta["contents"], cache.meta["styles"]
+    windows = WindowSet(torch.from_numpy(np.concatenate(changed).astype(np.float32)),
+                        np.concatenate([[0], np.cumsum(frames)[:-1]]), frames,
+                        np.array([contents.index(c.content) for c in clips]),
+                        np.array([styles.index(c.style) for c in clips]), [c.name for c in clips])
+    poses, style, _, _ = full_windows(windows, TEST_STRIDE, limit)
+    return poses, style
+
+
+def perturbation_errors(m: Candidate, cache: Cache, clips: list[Clip], limit: int | None) -> dict:
+    """m's reconstruction error on the clips' windows under each perturbation, as a ratio to
+    the same clips' unperturbed error and to the perturbed clips' training-mean floor (the
+    unperturbed error is taken as exact in the first ratio's interval)."""
+    poses, style, _, _ = full_windows(WindowSet.from_clips(cache, clips), TEST_STRIDE, limit)
+    unperturbed = rotation_error(cache.spec, poses)(reconstruct(m, poses, style)).mean()
+    mean_pose = np.asarray(cache.meta["mean_pose"])
+    out = {"unperturbed_rad_per_joint": float(unperturbed)}
+    for name in P.PERTURBATIONS:
+        changed, changed_style = perturbed_windows(cache, clips, name, limit)
+        error = rotation_error(cache.spec, changed)
+        err = error(reconstruct(m, changed, changed_style))
+        floor = error(np.broadcast_to(mean_pose, changed.shape))
+        out[name] = {"windows": len(changed), "rad_per_joint": M.bootstrap_mean(err).to_dict(),
+                     "mean_pose": M.bootstrap_mean(floor).to_dict(),
+                     "ratio_to_unperturbed": M.bootstrap_mean(err / unperturbed).to_dict(),
+                     "ratio_to_mean_pose": M.bootstrap_mean(err / floor.mean()).to_dict()}
+    return out
+
+
+def perturbation_shared(ctx: Context) -> dict:
+    return {"settings": P.settings(), "perturbations": list(P.PERTURBATIONS)}
+
+
+def perturbation_row(ctx: Context, m: Candidate) -> dict | None:
+    """The generalisation benchmark: the test split's clips perturbed as other performers'
+    clips differ (perturb.py)."""
+    if not m.generative:
+        return None
+    return perturbation_errors(m, ctx.cache, ctx.cache.split("test"), ctx.sizes.max_test)
+
+
 def _parzen_sets(ctx: Context) -> tuple[np.ndarray, np.ndarray]:
     def compute():
         rng = np.random.default_rng(0)
@@ -546,6 +596,7 @@ STAGES: dict[str, Stage] = {
     "forecast": Stage(forecast_shared, forecast_row),
     "style": Stage(style_shared, style_row, classifiers=("style", "content")),
     "quality": Stage(quality_shared, quality_row, classifiers=("style",)),
+    "perturbation": Stage(perturbation_shared, perturbation_row),
 }
 
 
@@ -639,7 +690,8 @@ def _model_entry(m: Candidate, commit: str) -> dict:
     return {"kind": m.config.kind, "delta": m.config.delta, "shipped": m.id in EXPORTED_MODEL_IDS,
             "source": m.source, "digest": m.digest,
             "epochs": m.epochs, "minutes": round(m.minutes, 1), "steps": m.steps,
-            "budget_minutes": m.config.time_budget_minutes, "threads": m.config.threads, "measured_at": commit}
+            "budget_minutes": m.config.time_budget_minutes, "threads": m.config.threads, "measured_at": commit,
+            "recipe": {k: getattr(m.config, k) for k in RECIPE_FIELDS}}
 
 
 def carried_rows(previous: dict | None, report: dict) -> None:

@@ -7,6 +7,7 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 from ..errors import MotionLabError
+from .augment import check_limits
 
 AUTOENCODER_KINDS = ("sae", "svae", "asae", "casae", "asfsae", "dasae")
 PREDICTOR_KINDS = ("erd", "lstm3lr")  # frame predictors, the forecasting baselines of §8.1.2
@@ -44,6 +45,12 @@ NOISE_STEPS = (250, 500, 1000, 1300, 2000, 2500, 3300)
 NOISE_STDS = (5e-4, 1e-3, 5e-3, 1e-2, 1.5e-2, 2.5e-2, 3.5e-2)
 DECAY_STEPS = (1500, 4500)
 DECAY_RATE = 0.1
+
+
+# The fields of a training recipe beyond the architecture (augmentation, normalisation, prior),
+# as reports and the manifest state them.
+RECIPE_FIELDS = ("std_floor_deg", "mirror", "offset_max_deg", "offset_joint_fraction", "time_scale", "bone_scale",
+                 "loss_weights", "discriminator_steps", "mmd_weight", "standardize_code")
 
 
 class ConfigError(MotionLabError):
@@ -101,6 +108,25 @@ class TrainConfig:
     # 4,500) at 300 and 900: the curriculum is (nearly) complete in a typical run, and the
     # learning rate is not decayed twice before the run has had its steps.
     schedule_scale: float = 0.2
+    # Floor (degrees) on the rotation channels' standard deviations in the normaliser (0: none,
+    # only 1e-4). Some channels barely move in the training data (knee twist 0.05°, shoulder
+    # roll 0.3°, toes 0.2-0.5°), so z-scoring turns another performer's few degrees there into
+    # tens or hundreds of standard deviations, and the loss weighs those channels' error by
+    # 1/std² over the joints that move. A floor near the median channel's spread (~6°) keeps
+    # inputs in range and weighs a degree of error alike on every channel, as the geodesic
+    # error of the evaluation does.
+    std_floor_deg: float = 0.0
+    # Augmentation (models/augment.py), off by default: the thesis trains on the clips as they are.
+    mirror: bool = False
+    offset_max_deg: float = 0.0
+    offset_joint_fraction: float = 0.5
+    time_scale: tuple[float, float] = (1.0, 1.0)
+    bone_scale: tuple[float, float] = (1.0, 1.0)
+    # The prior of eq. 6.1: D_a (and D_s) steps per batch, each on fresh N(0, I) samples (the
+    # thesis: 1), and an MMD penalty between each batch's content codes and N(0, I) samples
+    # (model.mmd_to_standard_normal; 0: none, the thesis's adversary alone).
+    discriminator_steps: int = 1
+    mmd_weight: float = 0.0
     epochs: int = 40
     time_budget_minutes: float = 30.0  # stop (and keep the best checkpoint) when spent; CPU time on a CPU (loop.py)
     grad_clip: float = 25.0
@@ -128,6 +154,14 @@ class TrainConfig:
         self.frame_decoder_sizes = tuple(sizes[2] if self.frame_decoder_sizes is None else self.frame_decoder_sizes)
         if self.predictor and not self.frame_lstm_sizes:
             raise ConfigError(f"{self.kind}: frame_lstm_sizes is empty; a frame predictor needs an LSTM")
+        self.time_scale = tuple(float(v) for v in self.time_scale)
+        self.bone_scale = tuple(float(v) for v in self.bone_scale)
+        problems = check_limits(self)
+        if problems:
+            raise ConfigError(f"augmentation outside the training limits (the benchmark's perturbations lie beyond "
+                              f"them): {'; '.join(problems)}")
+        if self.discriminator_steps < 1:
+            raise ConfigError(f"discriminator_steps {self.discriminator_steps}: at least 1")
         if self.loss_weights is None:
             self.loss_weights = THESIS_LOSS_WEIGHTS[self.kind]
         self.loss_weights = tuple(float(w) for w in self.loss_weights)

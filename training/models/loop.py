@@ -32,6 +32,7 @@ from tqdm import tqdm
 
 from ..data.dataset import CacheError, load_cache
 from ..data.windows import WindowSet
+from .augment import augmented_batch, with_mirrored
 from .checkpoint import CheckpointError, check_data, data_signature, load_checkpoint, restore_rng, rng_state, save_checkpoint
 from .config import TrainConfig
 
@@ -164,6 +165,8 @@ def run_training(family: Family, config: TrainConfig, cache_dir: Path, runs_dir:
 
     net = DistributedDataParallel(model, find_unused_parameters=True) if env.world > 1 else model
     train_windows = WindowSet.from_cache(cache, "train")
+    if config.mirror:
+        train_windows = with_mirrored(train_windows, cache)
     val_windows = WindowSet.from_cache(cache, "val")
     if len(val_windows.clip_frames) == 0:
         raise CacheError(f"{cache_dir}: the split has no validation clips; best-checkpoint keeping needs some")
@@ -183,7 +186,7 @@ def run_training(family: Family, config: TrainConfig, cache_dir: Path, runs_dir:
         sums: dict[str, float] = {}
         done = 0
         for batch in bar:
-            pose, mask, style, _ = train_windows.gather(ids[batch], offsets[batch], config.window)
+            pose, mask, style = augmented_batch(train_windows, ids[batch], offsets[batch], config, window_rng)
             pose, mask, style = pose.to(env.device), mask.to(env.device), style.to(env.device)
             parts = family.step(net, model, optimizers, config, pose, mask, style, state["step"])
             state["step"] += 1

@@ -140,6 +140,25 @@ def kl_to_standard_normal(mu: torch.Tensor, logvar: torch.Tensor) -> torch.Tenso
     return 0.5 * (mu ** 2 + logvar.exp() - 1.0 - logvar).sum(dim=-1)
 
 
+def mmd_to_standard_normal(codes: torch.Tensor, scales: tuple[float, ...] = (1.0, 4.0)) -> torch.Tensor:
+    """Unbiased MMD² (Gretton et al. 2012) between codes [B, Z] and B samples of N(0, I), with a
+    sum of Gaussian kernels exp(-d² / (c·Z)), c in `scales`: pairs of N(0, I) samples lie about
+    √(2Z) apart, so c = 4 is the median-heuristic kernel of the evaluation's MMD test and c = 1
+    a sharper one for the shape within. A penalty on the whole batch's distribution, where D_a
+    judges one code at a time (the Wasserstein autoencoder's MMD criterion, Tolstikhin et al. 2018)."""
+    prior = torch.randn_like(codes)
+    batch, dim = codes.shape
+
+    def kernel(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+        # squared distances by expansion, not cdist, whose gradient is NaN at distance 0
+        d2 = ((a * a).sum(1)[:, None] + (b * b).sum(1)[None] - 2 * a @ b.T).clamp_min(0.0)  # [B, B]
+        return sum(torch.exp(-d2 / (c * dim)) for c in scales)
+
+    off_diagonal = 1.0 - torch.eye(batch, device=codes.device)
+    within = ((kernel(codes, codes) + kernel(prior, prior)) * off_diagonal).sum() / (batch * (batch - 1))
+    return within - 2.0 * kernel(codes, prior).mean()
+
+
 class Autoencoder(nn.Module):
     """Encoder + decoder of any autoencoder kind, in pose units at both ends.
 
@@ -264,6 +283,8 @@ class AdversarialAutoencoder(nn.Module):
             out["kl"] = kl_to_standard_normal(codes[1], codes[2]).mean()
         if disc.prior is not None:
             out["prior_fake"] = disc.prior(content)
+        if self.config.mmd_weight > 0:
+            out["mmd"] = mmd_to_standard_normal(content)
         if disc.style_from_content is not None:
             out["style_from_content"] = disc.style_from_content(reverse_gradient(content))
         if disc.style_from_code is not None:

@@ -1,6 +1,7 @@
 """Which models are trained and which are shipped, side by side.
 
-`train-all` trains TRAINED_BY_TRAIN_ALL: the shipped set and the DASAE style-size sweep
+`train-shipped` trains TRAINED_BY_TRAIN_SHIPPED, the shipped set with today's recipe.
+`train-all` trains TRAINED_BY_TRAIN_ALL (the recipe of the thesis): the shipped set and the DASAE style-size sweep
 (d2, d3, d5, d8). `train-baselines` trains TRAINED_BY_TRAIN_BASELINES, what the evaluation
 of thesis chapter 8 compares them with (§8.1.2, tables 8.8-8.10): SVAE, ERD, LSTM3LR, the
 non-Δ ASAE and CASAE, and DASAE-d3/d5-Δ with the shipped DASAE-d8-Δ's settings. `export`
@@ -40,6 +41,22 @@ TRAINED_BY_TRAIN_BASELINES = (
 
 # The models `train-folds` trains on each leave-family-out fold, with their shipped configs.
 FOLD_MODEL_IDS = ("asae-delta", "dasae-d8-delta")
+
+# The training recipe of the shipped models since the generalisation issue, chosen on the
+# selection fold (data.dataset.SELECTION_FOLDS) at an equal budget: docs/results/recipes.json
+# (`python -m training compare-recipes`, the configs in training/recipes/). Augmentation for
+# every model; the MMD prior penalty for those sampled from N(0, I) (SAE keeps its Gaussian
+# fitted to the training codes, so it has no prior to match).
+GENERALISATION_RECIPE = dict(std_floor_deg=5.0, mirror=True, offset_max_deg=15.0, offset_joint_fraction=0.5,
+                             time_scale=(0.87, 1.15), bone_scale=(0.95, 1.05))
+PRIOR_RECIPE = dict(mmd_weight=1.0)
+TRAINED_BY_TRAIN_SHIPPED = (
+    TrainConfig(kind="sae", delta=False, **GENERALISATION_RECIPE, **_BUDGET),
+    TrainConfig(kind="asae", **GENERALISATION_RECIPE, **PRIOR_RECIPE, **_BUDGET),
+    TrainConfig(kind="casae", **GENERALISATION_RECIPE, **PRIOR_RECIPE, **_BUDGET),
+    TrainConfig(kind="asfsae", **GENERALISATION_RECIPE, **PRIOR_RECIPE, **_BUDGET),
+    TrainConfig(kind="dasae", style_code_dim=8, **GENERALISATION_RECIPE, **PRIOR_RECIPE, **_BUDGET),
+)
 
 EXPORTED_MODEL_IDS = ("sae", "asae-delta", "casae-delta", "asfsae-delta", "dasae-d8-delta")
 STYLE_CLASSIFIER_ID = "style-classifier"

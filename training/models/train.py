@@ -14,12 +14,14 @@ losses. The best checkpoint is kept by validation reconstruction.
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 
+from ..data.pose import ROOT_FEATURES
 from ..data.windows import WindowSet
 from .checkpoint import AUTOENCODER, load_checkpoint
 from .config import ConfigError, TrainConfig
@@ -60,6 +62,9 @@ def autoencoder_loss(config: TrainConfig, out: dict, mask: torch.Tensor, style: 
         fool = F.binary_cross_entropy_with_logits(out["prior_fake"], torch.ones_like(out["prior_fake"]))
         loss = loss + w_a * fool
         parts["fool"] = fool.item()
+    if "mmd" in out:
+        loss = loss + config.mmd_weight * out["mmd"]
+        parts["mmd"] = out["mmd"].item()
     if "style_from_content" in out:  # reversed gradient: the encoder *raises* this loss
         loss = loss + w_s * F.cross_entropy(out["style_from_content"], style)
     if "style_from_code" in out:
@@ -95,9 +100,13 @@ def discriminator_loss(out: dict, style: torch.Tensor) -> tuple[torch.Tensor | N
     return (sum(terms) if terms else None), parts
 
 
+ROOT_ROTATION_START = ROOT_FEATURES - 3  # pose[4:7], the Hips rotation: the first rotation channel
+
+
 def build_model(config: TrainConfig, cache_meta: dict) -> AdversarialAutoencoder:
     mean = torch.tensor(cache_meta["mean_pose"], dtype=torch.float32)
     std = torch.tensor(cache_meta["std_pose"], dtype=torch.float32)
+    std[ROOT_ROTATION_START:] = std[ROOT_ROTATION_START:].clamp_min(math.radians(config.std_floor_deg))
     return AdversarialAutoencoder(config, cache_meta["dim"], len(cache_meta["styles"]), mean, std,
                                   recon_scale_of(cache_meta))
 
@@ -128,8 +137,9 @@ def train_step(net: torch.nn.Module, model: AdversarialAutoencoder, optimizers: 
     parts: dict[str, float] = {}
     codes, one_hot = model.encode(pose, style)
     if "discriminators" in optimizers:
-        d_loss, parts = discriminator_loss(model.discriminator_outputs(codes), style)
-        _step(optimizers["discriminators"], d_loss)
+        for _ in range(config.discriminator_steps):  # each on fresh prior samples, the codes detached
+            d_loss, parts = discriminator_loss(model.discriminator_outputs(codes), style)
+            _step(optimizers["discriminators"], d_loss)
     return parts | _autoencoder_step(model, optimizers, config, model.autoencoder_outputs(pose, codes, one_hot),
                                      mask, style)
 
@@ -139,8 +149,9 @@ def train_step_two_passes(net: torch.nn.Module, model: AdversarialAutoencoder, o
     """train_step with an encoder pass per step, each through `net` (the DDP wrapper)."""
     parts: dict[str, float] = {}
     if "discriminators" in optimizers:
-        d_loss, parts = discriminator_loss(net(pose, style, "discriminator"), style)
-        _step(optimizers["discriminators"], d_loss)
+        for _ in range(config.discriminator_steps):
+            d_loss, parts = discriminator_loss(net(pose, style, "discriminator"), style)
+            _step(optimizers["discriminators"], d_loss)
     return parts | _autoencoder_step(model, optimizers, config, net(pose, style, "autoencoder"), mask, style)
 
 
@@ -168,7 +179,27 @@ def validate(model: AdversarialAutoencoder, windows: WindowSet, config: TrainCon
     def losses(pose: torch.Tensor, mask: torch.Tensor, style: torch.Tensor) -> dict[str, torch.Tensor]:
         rec, delta = reconstruction_losses(model(pose, style, "autoencoder"), mask)
         return {"rec": rec, "delta": delta}
-    return mean_over_windows(losses, model, windows, config, device)
+    out = mean_over_windows(losses, model, windows, config, device)
+    return out | (prior_fit(model, windows, config, device) if model.disc.prior is not None else {})
+
+
+PRIOR_FIT_CODES = 1000
+
+
+@torch.no_grad()
+def prior_fit(model: AdversarialAutoencoder, windows: WindowSet, config: TrainConfig, device: torch.device) -> dict:
+    """How far validation codes are from N(0, I), each epoch: the Gaussian KL and the MMD test
+    of the evaluation (eval/suite.prior_fit_row; 200 permutations) on up to 1,000 windows."""
+    from ..eval.metrics import code_gaussian_kl, mmd_test
+    ids, offsets = windows.starts(config.window, max(config.window // 2, 1))
+    pick = np.random.default_rng(0).permutation(len(ids))[:PRIOR_FIT_CODES]
+    pose, _, style, _ = windows.gather(ids[pick], offsets[pick], config.window)
+    model.eval()
+    codes = model.encode(pose.to(device), style.to(device))[0][0].double().cpu().numpy()  # [N, Z]
+    model.train()
+    prior = np.random.default_rng(1).normal(size=codes.shape)
+    test = mmd_test(codes, prior, permutations=200)
+    return {"prior_kl": code_gaussian_kl(codes), "prior_mmd2": test.mmd2, "prior_p": test.p_value}
 
 
 def _autoencoder_batch(net: torch.nn.Module, model: AdversarialAutoencoder, optimizers: dict, config: TrainConfig,
