@@ -192,6 +192,9 @@ function eval_perturbation(ctx) {
 
 const PERTURBATION_GOAL = 1.5;
 
+/** A permutation p-value, '≤ 1/(1 + permutations)' when no permutation reached the observed statistic. */
+const p_value = (mmd) => (mmd.p_value <= 1 / (1 + mmd.permutations) + 1e-12 ? `≤ ${fixed(1 / (1 + mmd.permutations), 3)}` : fixed(mmd.p_value, 3));
+
 /** docs/results/recipes.json: the training recipes compared on the selection fold. */
 export const RECIPES_REPORT = 'docs/results/recipes.json';
 
@@ -214,13 +217,13 @@ function recipes(ctx) {
 		const p = m.perturbation;
 		const names = Object.keys(p).filter((k) => typeof p[k] === 'object');
 		const worst = names.reduce((a, n) => (p[n].ratio_to_unperturbed.value > p[a].ratio_to_unperturbed.value ? n : a), names[0]);
-		return [id, recipe_summary(m.recipe), String(m.steps), ratio(m.held_out), ratio(m.seen_test),
+		return [id, recipe_summary(m.recipe), `${m.steps} (${m.epochs})`, ratio(m.held_out), ratio(m.seen_test),
 			`${fixed(p[worst].ratio_to_unperturbed.value, 2)} × (${worst})`,
-			m.prior_fit ? fixed(m.prior_fit.gaussian_kl_nats, 1) : '—', m.prior_fit ? fixed(m.prior_fit.mmd.p_value, 3) : '—'];
+			m.prior_fit ? fixed(m.prior_fit.gaussian_kl_nats, 1) : '—', m.prior_fit ? p_value(m.prior_fit.mmd) : '—'];
 	});
 	const budget = [...new Set(Object.values(r.runs).map((m) => m.budget_minutes))].join(', ');
 	return [
-		table(['run', 'recipe', 'steps', `held-out ${r.held_out_contents.join(' + ')}: rad / joint (× floor)`, 'seen contents\' test clips', 'worst perturbation × unperturbed', 'Gaussian KL (nats)', 'MMD p'], rows),
+		table(['run', 'recipe', 'steps (epochs)', `held-out ${r.held_out_contents.join(' + ')}: rad / joint (× floor)`, 'seen contents\' test clips', 'worst perturbation × unperturbed', 'Gaussian KL (nats)', 'MMD p'], rows),
 		'', `ASAE-Δ trained with each recipe on the selection fold \`${r.fold}\` (${r.held_out_contents.join(', ')} held out: none of the evaluation's test folds) for ${budget} minutes of one thread each (CPU time), measured on that fold's clips; the prior columns test 2,000 seen-content test codes against N(0, I) (MMD, 1,000 permutations).`,
 		'', `<sub>Rendered by \`npm run docs\` from \`${RECIPES_REPORT}\` (\`python -m training compare-recipes\`); do not edit.</sub>`,
 	].join('\n');
@@ -284,7 +287,7 @@ function eval_goals(ctx) {
 			yes(m?.content_kept ? m.restyle_accuracy.value >= 0.9 && m.content_kept.value >= 0.8 : null)]);
 	}
 	return [
-		table(['goal', `today's models (\`${before.commit.slice(0, 7)}\`, ${EVAL_SHIPPED})`, `models in the tree (\`${now.commit.slice(0, 7)}\`)`, 'goal'], rows),
+		table(['goal', `today's models (\`${before.commit.slice(0, 7)}\`, ${EVAL_SHIPPED})`, `models in the tree (\`${now.commit.slice(0, 7)}\`)`, 'met?'], rows),
 		'', 'Each model\'s recipe is in the manifest and in the evaluation report (`models.<id>.recipe`).',
 		'', `<sub>Rendered by \`npm run docs\` from \`${EVAL_REPORT}\` and \`${EVAL_SHIPPED}\`; do not edit.</sub>`,
 	].join('\n');

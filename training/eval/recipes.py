@@ -20,6 +20,7 @@ import numpy as np
 
 from ..data.dataset import SELECTION_FOLDS, Cache
 from ..data.windows import WindowSet
+from ..models.checkpoint import load_checkpoint
 from ..models.config import RECIPE_FIELDS
 from ..models.loop import run_finished
 from . import metrics as M
@@ -65,8 +66,9 @@ def compare_recipes(cache: Cache, runs: Path, work: Path, log: Callable[[str], N
         m = _candidate(run.name, run / "best.pt", cache)
         key = {"split_hash": cache.split_hash, "model": m.digest}
         row, _ = _saved(work / f"{run.name}.json", key, lambda: recipe_row(m, cache, held), log)
+        last = load_checkpoint(run / "last.pt")  # the run's length; best.pt is the epoch it kept
         rows[run.name] = {"recipe": {k: getattr(m.config, k) for k in RECIPE_FIELDS}, "kind": m.config.kind,
-                          "budget_minutes": m.config.time_budget_minutes, "steps": m.steps,
-                          "epochs": m.epochs, "minutes": round(m.minutes, 1)} | row
+                          "budget_minutes": m.config.time_budget_minutes, "steps": last["step"], "epochs": last["epoch"],
+                          "minutes": round(last["elapsed"] / 60, 1), "best_epoch": m.epochs} | row
     return {"format": "motion-lab-recipes", "version": 1, "fold": next(k for k, v in SELECTION_FOLDS.items() if v == held),
             "held_out_contents": list(held), "split_hash": cache.split_hash, "runs": rows}
