@@ -25,7 +25,7 @@ from ..models.config import RECIPE_FIELDS
 from ..models.loop import run_finished
 from . import metrics as M
 from .suite import (TEST_STRIDE, Sizes, _candidate, _reconstruction_vs_floor, _saved, encode, full_windows,
-                    perturbation_errors)
+                    perturbation_errors, perturbation_sets)
 
 PRIOR_CODES = 2000
 PERMUTATIONS = 1000
@@ -48,16 +48,23 @@ def prior_fit(m, cache: Cache, clips, seed: int = 1) -> dict:
             "mmd": M.mmd_test(codes, prior, permutations=PERMUTATIONS).to_dict()}
 
 
-def recipe_row(m, cache: Cache, held: tuple[str, ...]) -> dict:
+def recipe_row(m, cache: Cache, held: tuple[str, ...], perturbed: Callable[[], dict]) -> dict:
     seen_test = [c for c in cache.split("test") if c.content not in held]
     return {"held_out": _reconstruction_vs_floor(m, cache, [c for c in cache.clips if c.content in held], Sizes()),
             "seen_test": _reconstruction_vs_floor(m, cache, seen_test, Sizes()),
-            "perturbation": perturbation_errors(m, cache, seen_test, None),
+            "perturbation": perturbation_errors(m, cache, perturbed()),
             "prior_fit": prior_fit(m, cache, seen_test) if m.config.kind != "sae" else None}
 
 
 def compare_recipes(cache: Cache, runs: Path, work: Path, log: Callable[[str], None] = print) -> dict:
     held = held_out_contents(cache)
+    memo: dict = {}
+
+    def perturbed() -> dict:  # the seen contents' test clips under each perturbation, once for every run
+        if not memo:
+            memo.update(perturbation_sets(cache, [c for c in cache.split("test") if c.content not in held], None))
+        return memo
+
     rows = {}
     for run in sorted(p for p in runs.iterdir() if p.is_dir()):
         if not run_finished(run):
@@ -65,7 +72,7 @@ def compare_recipes(cache: Cache, runs: Path, work: Path, log: Callable[[str], N
             continue
         m = _candidate(run.name, run / "best.pt", cache)
         key = {"split_hash": cache.split_hash, "model": m.digest}
-        row, _ = _saved(work / f"{run.name}.json", key, lambda: recipe_row(m, cache, held), log)
+        row, _ = _saved(work / f"{run.name}.json", key, lambda: recipe_row(m, cache, held, perturbed), log)
         last = load_checkpoint(run / "last.pt")  # the run's length; best.pt is the epoch it kept
         rows[run.name] = {"recipe": {k: getattr(m.config, k) for k in RECIPE_FIELDS}, "kind": m.config.kind,
                           "budget_minutes": m.config.time_budget_minutes, "steps": last["step"], "epochs": last["epoch"],

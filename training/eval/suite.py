@@ -349,16 +349,27 @@ def perturbed_windows(cache: Cache, clips: list[Clip], perturbation: str, limit:
     return poses, style
 
 
-def perturbation_errors(m: Candidate, cache: Cache, clips: list[Clip], limit: int | None) -> dict:
-    """m's reconstruction error on the clips' windows under each perturbation, as a ratio to
-    the same clips' unperturbed error and to the perturbed clips' training-mean floor (the
-    unperturbed error is taken as exact in the first ratio's interval)."""
+def perturbation_sets(cache: Cache, clips: list[Clip], limit: int | None) -> dict:
+    """The windows the benchmark measures, computed once for every model: the clips' own
+    ("unperturbed") and each perturbation's (poses [N, W, D], style [N]). With a window cap
+    (quick runs) only a spread of about cap / 4 clips is perturbed, not every clip."""
+    if limit is not None:
+        clips = clips[::max(1, len(clips) // max(limit // 4, 1))]
     poses, style, _, _ = full_windows(WindowSet.from_clips(cache, clips), TEST_STRIDE, limit)
+    return {"unperturbed": (poses, style)} | {name: perturbed_windows(cache, clips, name, limit)
+                                              for name in P.PERTURBATIONS}
+
+
+def perturbation_errors(m: Candidate, cache: Cache, sets: dict) -> dict:
+    """m's reconstruction error on `sets` (perturbation_sets) under each perturbation, as a
+    ratio to the same clips' unperturbed error and to the perturbed clips' training-mean floor
+    (the unperturbed error is taken as exact in the first ratio's interval)."""
+    poses, style = sets["unperturbed"]
     unperturbed = rotation_error(cache.spec, poses)(reconstruct(m, poses, style)).mean()
     mean_pose = np.asarray(cache.meta["mean_pose"])
     out = {"unperturbed_rad_per_joint": float(unperturbed)}
     for name in P.PERTURBATIONS:
-        changed, changed_style = perturbed_windows(cache, clips, name, limit)
+        changed, changed_style = sets[name]
         error = rotation_error(cache.spec, changed)
         err = error(reconstruct(m, changed, changed_style))
         floor = error(np.broadcast_to(mean_pose, changed.shape))
@@ -378,7 +389,8 @@ def perturbation_row(ctx: Context, m: Candidate) -> dict | None:
     clips differ (perturb.py)."""
     if not m.generative:
         return None
-    return perturbation_errors(m, ctx.cache, ctx.cache.split("test"), ctx.sizes.max_test)
+    sets = ctx.once("perturbation", lambda: perturbation_sets(ctx.cache, ctx.cache.split("test"), ctx.sizes.max_test))
+    return perturbation_errors(m, ctx.cache, sets)
 
 
 def _parzen_sets(ctx: Context) -> tuple[np.ndarray, np.ndarray]:
