@@ -200,6 +200,9 @@ test('a dropped BVH of another skeleton plays, with dataset features marked disa
 // A user's own skeleton: retargeted, mapped, exported back (tests/e2e/own_motion.mjs)
 (await import('./own_motion.mjs')).register_own_motion_tests({ test, until, assert, root: ROOT });
 
+// How familiar an encoded clip is to the model (tests/e2e/familiarity.mjs)
+(await import('./familiarity.mjs')).register_familiarity_tests({ test, until, assert, root: ROOT, artifacts: ARTIFACTS });
+
 // The same build from a host without the isolation headers (tests/e2e/deploy.mjs)
 let plainUrl = null; // set once the build is served
 (await import('./deploy.mjs')).register_deploy_tests({ test, until, assert, plainUrl: () => plainUrl });

@@ -1,11 +1,13 @@
 /** The explorer's actions and what they ask the decoder for (scene.ts), on the shipped models. */
 import { describe, expect, it } from 'vitest';
 import { format_code } from '../../web/src/model/code_text';
+import { familiarity_reading } from '../../web/src/model/familiarity';
 import { mean_code, pca_coords } from '../../web/src/model/latent';
 import { type ModelInfo, takes_style } from '../../web/src/model/onnx_models';
 import { actions } from '../../web/src/ui/actions';
 import { decoded_clips } from '../../web/src/model/onnx_service';
 import { clip_requests, decode_batch, scene_from_clips } from '../../web/src/ui/explorer/scene';
+import type { CodeSource } from '../../web/src/ui/explorer/explorer_state';
 import { type AppState, initial_state, shown_clip } from '../../web/src/ui/state';
 import { datasetSkeleton } from './fixtures';
 import { load_atlas_from_disk, shipped_models } from './explorer_setup';
@@ -74,6 +76,31 @@ describe('the explorer state', () => {
 		const atlas = s.explorer.atlas!;
 		expect(Array.from(s.explorer.code!)).toEqual(Array.from(atlas.central.subarray(5 * atlas.codeDim, 5 * atlas.codeDim + atlas.contentDim)));
 		expect(s.explorer.origin).toContain(atlas.clips[5].name.replace('.bvh', ''));
+	});
+
+	it('keeps an encoded clip\'s familiarity readout with the code it gave (edits too), a transfer\'s per slot, none for other codes', () => {
+		let s = loaded(model);
+		const mean = mean_code(s.explorer.atlas!);
+		const familiarity = familiarity_reading([2, 3, 9], model.familiarity);
+		const source: CodeSource = { label: 'walk.bvh', code: mean.code, styleCode: mean.styleCode, style: null, clip: null, own: null, familiarity };
+		expect(s.explorer.familiarity).toBeNull();
+		s = actions.useEncoded(s, { source });
+		expect(s.explorer.familiarity).toBe(familiarity);
+		s = actions.setLatent(s, { dim: 0, value: 0.5 });
+		expect(s.explorer.familiarity).toBe(familiarity); // still the clip the code was encoded from ("walk.bvh, edited")
+		for (const next of [actions.sampleCode(s), actions.resetCode(s), actions.useAtlasClip(s, { clip: 2 })]) {
+			expect(next.explorer.familiarity).toBeNull();
+		}
+		const dasae = models.find((m) => m.kind === 'dasae');
+		if (dasae === undefined) return;
+		s = actions.setExplorerMode(loaded(dasae), { mode: 'transfer' });
+		const styleSource = { ...source, styleCode: mean_code(s.explorer.atlas!).styleCode };
+		s = actions.setTransferSource(s, { slot: 'style', from: { source: styleSource } });
+		expect([s.explorer.transfer.style?.familiarity, s.explorer.familiarity]).toEqual([familiarity, null]);
+		s = actions.setTransferSource(s, { slot: 'content', from: { source: styleSource } });
+		expect(s.explorer.familiarity).toBe(familiarity);
+		s = actions.setTransferSource(s, { slot: 'content', from: { clip: 0 } });
+		expect(s.explorer.familiarity).toBeNull();
 	});
 
 	it('clamps the sequence length', () => {

@@ -116,7 +116,7 @@ describe('export on the user\'s skeleton', () => {
 		s = actions.modelLoaded(s, { id: model.id, atlas: load_atlas_from_disk(model) });
 		const mean = mean_code(s.explorer.atlas!);
 		const { own, at30 } = dropped('mixamo-tpose');
-		const mixamo: CodeSource = { label: 'mixamo-tpose.bvh', code: mean.code, styleCode: mean.styleCode, style: null, clip: at30, own };
+		const mixamo: CodeSource = { label: 'mixamo-tpose.bvh', code: mean.code, styleCode: mean.styleCode, style: null, clip: at30, own, familiarity: null };
 		expect(own_skeleton_of(s.explorer)).toBeNull(); // the atlas mean is nobody's motion
 
 		s = actions.useEncoded(s, { source: mixamo });

@@ -53,6 +53,13 @@ describe('model entries', () => {
 		expect(entry_error((e) => { delete e.atlas; })).toBe('/models/manifest.json: field "models[0].atlas" is missing');
 	});
 
+	it('names a missing familiarity scale, one for another window, and percentiles that decrease', () => {
+		expect(entry_error((e) => { delete e.familiarity; })).toBe('/models/manifest.json: field "models[0].familiarity" is missing');
+		expect(entry_error((e) => { e.familiarity.window = 40; })).toBe(`/models/manifest.json: field "models[0].familiarity.window" must be ${raw.models[0].window}, found 40`);
+		expect(entry_error((e) => { e.familiarity.worst_window_cm.p99 = 1; }))
+			.toMatch(/^\/models\/manifest\.json: field "models\[0\]\.familiarity\.worst_window_cm" percentiles must not decrease, found \{"p50":/);
+	});
+
 	it.each(models.map((m) => [m.id, m] as const))('%s: the decoder\'s multiply-adds per frame (from the manifest\'s sizes) are what its ONNX graph computes', (_, model) => {
 		const graph = read_onnx_graph(read_bytes(model.decoder.ref.url));
 		const { total, counted } = multiply_adds_per_step(graph);

@@ -1,7 +1,8 @@
 """Export of shipped models into public/models/: decoder and encoder ONNX graphs (see
 graphs.py for their inputs and outputs), a latent atlas per model, a parity fixture per
-model for the tests (model_fixtures.py), and the manifest entries. Reads the weights-only
-checkpoints written by `promote` and refuses one trained on another split than the cache's.
+model for the tests (model_fixtures.py), the test split's familiarity scale with its fixture
+(familiarity.py), and the manifest entries. Reads the weights-only checkpoints written by
+`promote` and refuses one trained on another split than the cache's.
 """
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import io
 import json
 import warnings
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import torch
@@ -19,6 +21,7 @@ from ..data.windows import WindowSet
 from ..models.checkpoint import CheckpointError, check_data, load_checkpoint, model_from_checkpoint
 from ..models.model import Autoencoder
 from ..models.styleclf import load_classifier
+from .familiarity import familiarity_scale
 from .graphs import DecoderGraph, EncoderGraph, StyleClassifierGraph, io_names
 from .model_fixtures import write_model_fixture
 from .publish import ATTRIBUTION, current_commit, read_manifest, sha256_of, write_manifest
@@ -140,6 +143,7 @@ def export_model(weights: Path, cache: Cache, public: Path, fixtures: Path, metr
                 dynamic_time_outputs=False)
     write_model_fixture(ae, config.kind, model_id, fixtures)
     atlas = write_atlas(ae, config, cache, out, model_id)
+    familiarity = familiarity_scale(ae, config.kind, model_id, cache, config.window, fixtures)
     return {
         "id": model_id, "kind": config.kind, "delta": config.delta,
         "latent_dim": config.latent_dim, "style_code_dim": config.style_code_dim if config.kind == "dasae" else 0,
@@ -151,6 +155,7 @@ def export_model(weights: Path, cache: Cache, public: Path, fixtures: Path, metr
         "encoder": {"file": encoder_path.name, "sha256": sha256_of(encoder_path), "inputs": names["encoder_inputs"],
                     "outputs": names["encoder_outputs"]},
         "atlas": atlas,
+        "familiarity": familiarity,
         "metrics": metrics or {},
         "training": {"commit": current_commit(), "epochs": saved["epoch"],
                      "minutes": round(saved["elapsed"] / 60, 1), "best_val_rec_normalized": saved["best_val"],
@@ -163,6 +168,22 @@ def register_models(public: Path, entries: list[dict]) -> Path:
     manifest = read_manifest(public)
     keep = [m for m in manifest.get("models", []) if m["id"] not in {e["id"] for e in entries}]
     manifest["models"] = keep + entries
+    return write_manifest(public, manifest)
+
+
+def refresh_familiarity(checkpoints: Path, cache: Cache, public: Path, fixtures: Path,
+                        report: Callable[[str], None]) -> Path:
+    """Recomputes the familiarity scale (and its fixture) of every model in the manifest from
+    checkpoints/<id>/weights.pt, the weights it was exported from, leaving its other fields and
+    files as they are; `report` hears each model's percentiles."""
+    manifest = read_manifest(public)
+    for entry in manifest["models"]:
+        saved = load_weights(checkpoints / entry["id"] / "weights.pt", cache)
+        config = saved["config"]
+        scale = familiarity_scale(model_from_checkpoint(saved).ae, config.kind, entry["id"], cache, config.window, fixtures)
+        entry["familiarity"] = scale
+        report(f"{entry['id']}: {scale['clips']['count']} {scale['clips']['split']} clips, {scale['clips']['windows']} windows; "
+               f"median window {scale['median_window_cm']} cm, worst window {scale['worst_window_cm']} cm")
     return write_manifest(public, manifest)
 
 

@@ -13,6 +13,7 @@
  */
 import type { JsonObject } from '../fields';
 import { type FileRef, read_file_ref } from '../io/fetch_verified';
+import { type FamiliarityScale, read_familiarity_scale } from './familiarity';
 
 export const MODEL_KINDS = ['sae', 'asae', 'casae', 'asfsae', 'dasae'] as const;
 export type ModelKind = (typeof MODEL_KINDS)[number];
@@ -38,6 +39,7 @@ export interface ModelInfo {
 	decoder: OnnxFile;
 	encoder: OnnxFile;
 	atlas: FileRef;
+	familiarity: FamiliarityScale; // the test split's reconstruction errors, that a clip's familiarity is read against
 	decoderSizes: number[]; // LSTM widths, for the FLOP count
 	attribution: string;
 }
@@ -105,6 +107,7 @@ export function read_model_entry(doc: JsonObject, base: URL, poseDim: number | n
 			if (config.has('decoder_sizes')) decoderSizes = Array.from(config.numbers('decoder_sizes'));
 		}
 	}
+	const window = count(doc, 'window', 1);
 	return {
 		id: doc.string('id'),
 		kind,
@@ -114,12 +117,13 @@ export function read_model_entry(doc: JsonObject, base: URL, poseDim: number | n
 		styles,
 		contents: doc.strings('contents'),
 		fps: doc.number('fps'),
-		window: count(doc, 'window', 1),
+		window,
 		poseDim: dim,
 		prior,
 		decoder: onnx_file(doc.object('decoder'), base, contract.decoder, ['pose']),
 		encoder: onnx_file(doc.object('encoder'), base, contract.encoderInputs, contract.encoderOutputs),
 		atlas: read_file_ref(doc.object('atlas'), base),
+		familiarity: read_familiarity_scale(doc.object('familiarity'), window),
 		decoderSizes,
 		attribution: doc.string('attribution'),
 	};

@@ -12,6 +12,7 @@
  * as the app's own decodes do. Nothing in the product calls these.
  */
 import { Vector3 } from 'three';
+import type { FamiliarityReading } from '../model/familiarity';
 import { decoder_macs_per_frame } from '../model/onnx_models';
 import type { Feeds } from '../model/onnx_runtime';
 import type { Viewer } from '../render/viewer';
@@ -57,6 +58,7 @@ export interface ExplorerHook {
 	readonly views: string[];
 	readonly notice: string | null;
 	readonly recognised: string | null;
+	readonly familiarity: FamiliarityReading | null; // the readout of the clip the current code was encoded from
 	readonly decodes: number;
 	readonly threads: number;
 	readonly liveTensors: number;
@@ -178,6 +180,7 @@ function explorer_hook(store: Store, viewer: Viewer, explorer: Explorer): Explor
 		get views() { return e().scene?.views.map((v) => v.label) ?? []; },
 		get notice() { return e().notice; },
 		get recognised() { const r = e().recognised; return r === null ? null : r.style; },
+		get familiarity() { return e().familiarity; },
 		get decodes() { return controller.decodes; },
 		get threads() { return controller.threads; },
 		get liveTensors() { return controller.client.liveTensors; },

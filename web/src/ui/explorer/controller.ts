@@ -1,14 +1,16 @@
 /**
  * The explorer's engine: it reads the manifest's models, loads a model's decoder (into the
  * worker) and atlas when one is selected, decodes whatever the state asks for with
- * latest-request-wins scheduling, encodes dropped BVH files with the exported encoder, and
- * runs the style classifier on the motion shown. It only reports results through actions.
+ * latest-request-wins scheduling, encodes dropped BVH files with the exported encoder (and
+ * measures how familiar each is to the model, model/familiarity.ts), and runs the style
+ * classifier on the motion shown. It only reports results through actions.
  *
  *   const controller = new ExplorerController(store, manifestPromise, { preferred: 'asae-delta', threads: 2 });
  *   controller.encodeBvh(text, 'walk.bvh', 'style');   // a DASAE style source
  *   controller.dispose();
  */
 import { load_atlas } from '../../model/atlas';
+import { measure_familiarity } from '../../model/familiarity';
 import { fetch_verified } from '../../io/fetch_verified';
 import type { Manifest } from '../../model/manifest';
 import { OnnxClient, LatestOnly } from '../../model/onnx_client';
@@ -317,6 +319,12 @@ export class ExplorerController {
 		await this.loadSession(key, model.encoder);
 		const { outputs } = await this.client.run(key, feeds);
 		const [first, second] = model.encoder.outputs;
+		// The current code stays the central window's; the readout encodes every window.
+		const familiarity = await measure_familiarity(model, model.familiarity, dataset.spec, poses, e.style, async (part, batch) => {
+			const session = session_key(model.id, part);
+			await this.loadSession(session, model[part]);
+			return (await this.client.run(session, batch)).outputs;
+		});
 		const fps = (1 / bvh.frameTime).toFixed(0);
 		return {
 			label: `${name}${Math.abs(bvh.frameTime * model.fps - 1) < 1e-3 ? '' : ` (${fps} → ${model.fps} fps)`}`,
@@ -325,6 +333,7 @@ export class ExplorerController {
 			style: takes_style(model.kind) ? e.style : null,
 			clip: clip_from_poses(dataset, poses, [0, 0, 0], name),
 			own: retarget,
+			familiarity,
 		};
 	}
 }

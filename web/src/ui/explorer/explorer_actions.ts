@@ -35,6 +35,7 @@ function prior_sample(state: S, model: ModelInfo, atlas: Atlas): CodeSource {
 		style: null,
 		clip: null,
 		own: null,
+		familiarity: null,
 	};
 }
 
@@ -48,20 +49,24 @@ function clip_source(model: ModelInfo, atlas: Atlas, clip: number): CodeSource {
 		style: style >= 0 ? style : null,
 		clip: null,
 		own: null,
+		familiarity: null,
 	};
 }
 
 function current_source(state: S): CodeSource | null {
 	const e = state.explorer;
 	if (e.code === null) return null;
-	return { label: e.origin || 'current code', code: e.code, styleCode: e.styleCode, style: e.style, clip: null, own: e.own };
+	return {
+		label: e.origin || 'current code', code: e.code, styleCode: e.styleCode, style: e.style, clip: null, own: e.own, familiarity: e.familiarity,
+	};
 }
 
 /** Makes `source` the current code (and its style, where the model is conditioned on one). */
 function use_source(state: S, model: ModelInfo, source: CodeSource): S {
 	const style = takes_style(model.kind) && source.style !== null ? source.style : state.explorer.style;
 	return with_explorer(state, {
-		code: source.code, styleCode: source.styleCode ?? state.explorer.styleCode, style, origin: source.label, own: source.own, notice: null,
+		code: source.code, styleCode: source.styleCode ?? state.explorer.styleCode, style, origin: source.label, own: source.own,
+		familiarity: source.familiarity, notice: null,
 	});
 }
 
@@ -89,6 +94,7 @@ function apply_shared(state: S, model: ModelInfo, shared: SharedCode): S {
 		frames: Math.min(MAX_FRAMES, Math.max(MIN_FRAMES, shared.frames)),
 		origin: 'pasted code',
 		own: null,
+		familiarity: null,
 		pendingCode: null,
 		notice: null,
 	});
@@ -139,6 +145,7 @@ export const explorer_actions = {
 		const next = with_explorer(state, {
 			loading: false, atlas, code: mean.code, styleCode: atlas.styleCodeDim > 0 ? mean.styleCode : null,
 			style: Math.min(state.explorer.style, Math.max(0, model.styles.length - 1)), origin: 'atlas mean', own: null,
+			familiarity: null,
 			grid: { ...state.explorer.grid, axes: [clamp_axis(a, count), clamp_axis(b === a ? a + 1 : b, count)] },
 			mode: state.explorer.mode === 'transfer' && model.kind !== 'dasae' ? 'explore'
 				: state.explorer.mode === 'styles' && !takes_style(model.kind) && model.kind !== 'dasae' ? 'explore' : state.explorer.mode,
@@ -220,7 +227,8 @@ export const explorer_actions = {
 		if (ready === null) return state;
 		const mean = mean_code(ready.atlas);
 		return with_explorer(state, {
-			code: mean.code, styleCode: ready.atlas.styleCodeDim > 0 ? mean.styleCode : null, origin: 'atlas mean', own: null, notice: null,
+			code: mean.code, styleCode: ready.atlas.styleCodeDim > 0 ? mean.styleCode : null, origin: 'atlas mean', own: null, familiarity: null,
+			notice: null,
 		});
 	},
 
@@ -278,7 +286,9 @@ export const explorer_actions = {
 			: from.clip >= 0 && from.clip < ready.atlas.clips.length ? clip_source(ready.model, ready.atlas, from.clip) : null;
 		if (source === null || source.styleCode === null) return state;
 		const transfer = { ...state.explorer.transfer, [slot]: source };
-		if (slot === 'content') return with_explorer(state, { transfer, code: source.code, origin: source.label, own: source.own, notice: null });
+		if (slot === 'content') {
+			return with_explorer(state, { transfer, code: source.code, origin: source.label, own: source.own, familiarity: source.familiarity, notice: null });
+		}
 		return with_explorer(state, { transfer, styleCode: source.styleCode, notice: null });
 	},
 

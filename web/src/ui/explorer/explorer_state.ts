@@ -9,6 +9,7 @@
  * runs from its own code A to code B.
  */
 import type { Atlas } from '../../model/atlas';
+import type { FamiliarityReading } from '../../model/familiarity';
 import type { BlendCurve } from '../../model/latent';
 import type { ModelInfo, StyleClassifierInfo } from '../../model/onnx_models';
 import type { SharedCode } from '../../model/code_text';
@@ -31,6 +32,7 @@ export interface CodeSource {
 	style: number | null; // the clip's style label (index into the model's styles), if known
 	clip: Clip | null; // a dropped BVH's own motion, resampled to the model's fps
 	own: OwnSkeleton | null; // the user's skeleton a dropped BVH was retargeted from, for exports back onto it
+	familiarity: FamiliarityReading | null; // how well the model reconstructs the encoded clip (every window), else null
 }
 
 export interface ExplorerView {
@@ -67,6 +69,7 @@ export interface ExplorerState {
 	style: number; // index into the model's styles (conditional models; DASAE: the centroid picked)
 	origin: string; // where the current code came from, shown in the panel
 	own: OwnSkeleton | null; // the user's skeleton the current code was encoded from (a retargeted BVH), else null
+	familiarity: FamiliarityReading | null; // of the clip the current code was encoded from, else null
 	samples: number; // prior samples drawn so far (the seed of the next one)
 	grid: { axes: [number, number]; basis: SliderBasis; range: number; inPlace: boolean };
 	interp: { a: CodeSource | null; b: CodeSource | null; duration: number; curve: BlendCurve };
@@ -96,6 +99,7 @@ export function initial_explorer(): ExplorerState {
 		style: 0,
 		origin: '',
 		own: null,
+		familiarity: null,
 		samples: 0,
 		grid: { axes: [7, 24], basis: 'dims', range: 2, inPlace: true }, // thesis fig. 8.3: components 8 and 25, −2 … +2
 		interp: { a: null, b: null, duration: 60, curve: 'smooth' },

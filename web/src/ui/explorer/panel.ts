@@ -16,6 +16,7 @@ import { ClipPicker } from './clip_picker';
 import type { EncodePurpose, ExplorerController } from './controller';
 import { EXPLORER_MODES, type ExplorerMode, explorer_model, MAX_FRAMES, MIN_FRAMES } from './explorer_state';
 import { clip_bvh, clip_bvh_on_own_skeleton, export_file_name, own_skeleton_of } from './export';
+import { show_familiarity } from './familiarity_view';
 import { StyleScatter } from './scatter';
 import { LatentSliders } from './sliders';
 
@@ -95,6 +96,7 @@ export class ExplorerPanel {
 	private readonly grid: { basis: HTMLSelectElement; a: HTMLSelectElement; b: HTMLSelectElement; range: HTMLInputElement; inPlace: HTMLInputElement };
 	private readonly interp: { a: HTMLElement; b: HTMLElement; duration: HTMLInputElement; durationOut: HTMLOutputElement; curve: HTMLSelectElement };
 	private readonly transfer: { content: HTMLElement; style: HTMLElement };
+	private readonly familiarity: { current: HTMLElement; content: HTMLElement; style: HTMLElement }; // readouts of encoded clips
 	private readonly codeText: HTMLTextAreaElement;
 	private readonly recognised: HTMLElement;
 	private readonly chmmVerdict: HTMLElement;
@@ -189,10 +191,13 @@ export class ExplorerPanel {
 
 		// Style transfer (DASAE).
 		this.transfer = { content: el('span', { class: 'source-label' }), style: el('span', { class: 'source-label' }) };
+		const readout = (): HTMLElement => el('p', { class: 'detail familiarity', hidden: '' });
+		this.familiarity = { current: readout(), content: readout(), style: readout() };
 		const slot = (which: 'content' | 'style', picker: ClipPicker, label: HTMLElement) => {
 			const file = bvh_input(`Encode a BVH as the ${which} source`, encode(which), signal);
 			const zone = el('div', { class: 'source-slot', 'data-slot': which },
 				el('div', { class: 'source-row' }, el('strong', {}, which === 'content' ? 'Content' : 'Style'), label),
+				this.familiarity[which],
 				picker.element,
 				el('span', { class: 'buttons' },
 					button(`Use as ${which}`, `The chosen atlas clip is the ${which} source`, () => {
@@ -232,6 +237,7 @@ export class ExplorerPanel {
 		const codeSection = el('section', { class: 'code-section' },
 			el('h3', {}, 'Code'),
 			el('p', { class: 'detail' }, 'From: ', this.origin),
+			this.familiarity.current,
 			el('div', { class: 'buttons' },
 				button('Sample from prior', 'A new code from the model\'s prior (SAE: the Gaussian fitted to training codes)', () => dispatch('sampleCode')),
 				button('Reset', 'Back to the atlas mean code', () => dispatch('resetCode'))),
@@ -385,6 +391,9 @@ export class ExplorerPanel {
 
 		this.transfer.content.textContent = e.transfer.content?.label ?? 'current code';
 		this.transfer.style.textContent = e.transfer.style?.label ?? 'current style code';
+		show_familiarity(this.familiarity.current, e.familiarity, model);
+		show_familiarity(this.familiarity.content, e.transfer.content?.familiarity ?? null, model);
+		show_familiarity(this.familiarity.style, e.transfer.style?.familiarity ?? null, model);
 
 		// Output.
 		this.exportButton.disabled = e.scene === null;
