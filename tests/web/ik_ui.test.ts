@@ -6,12 +6,17 @@
  */
 import { readFileSync } from 'node:fs';
 import { afterEach, beforeEach, describe, expect, it, vi } from 'vitest';
+import { mean_code } from '../../web/src/model/latent';
 import { read_manifest } from '../../web/src/model/manifest';
+import { decoded_clips } from '../../web/src/model/onnx_service';
 import { parse_bvh } from '../../web/src/skeleton/bvh';
+import { clip_requests, decode_batch, scene_from_clips } from '../../web/src/ui/explorer/scene';
 import { IKController } from '../../web/src/ui/ik/controller';
+import { load_own_motion } from '../../web/src/ui/own_motion';
 import { clip_status } from '../../web/src/ui/ik/panel';
 import { current_frame, initial_state, shown_clip } from '../../web/src/ui/state';
 import { Store } from '../../web/src/ui/store';
+import { load_atlas_from_disk, shipped_models } from './explorer_setup';
 import { datasetSkeleton, readJson, readText, repo } from './fixtures';
 
 const downloads = vi.hoisted(() => [] as [string, string][]);
@@ -218,5 +223,47 @@ describe('the IK mode (ui/ik/)', () => {
 		const before = store.getState().ik.request;
 		store.dispatch('ikExportClipOwn'); // not a retargeted clip: nothing to go back to
 		expect(store.getState().ik.request).toBe(before);
+	});
+
+	it('exports the explorer\'s motion of a dropped Mixamo clip, and its IK edit, on the Mixamo skeleton', () => {
+		const { store, controller, step } = app();
+		const model = shipped_models().find((m) => m.kind === 'dasae')!, dataset = datasetSkeleton();
+		const mixamo = readText('tests/fixtures/retarget/mixamo-tpose.bvh'), source = parse_bvh(mixamo, 'mixamo-tpose.bvh');
+		const { retarget: own } = load_own_motion(source, 'mixamo-tpose.bvh', dataset);
+		store.dispatch('toggleExplorer');
+		store.dispatch('explorerModels', { models: [model], unavailable: {}, classifier: null, manifestError: null, preferred: model.id });
+		store.dispatch('modelLoaded', { id: model.id, atlas: load_atlas_from_disk(model) });
+		const mean = mean_code(store.getState().explorer.atlas!);
+		store.dispatch('useEncoded', { source: { label: 'mixamo-tpose.bvh', code: mean.code, styleCode: mean.styleCode, style: null, clip: null, own } });
+		// The decode, "run" by a fake decoder that outputs the mean pose, as the worker assembles it.
+		const batch = decode_batch(store.getState().explorer, model, store.getState().explorer.atlas!)!, D = dataset.spec.dim;
+		const poses = Float32Array.from({ length: batch.batch * batch.frames * D }, (_, i) => dataset.meanPose[i % D]);
+		const clips = decoded_clips({ data: poses, dims: [batch.batch, batch.frames, D] }, clip_requests(batch), dataset, 'fake decoder');
+		store.dispatch('explorerDecoded', { scene: scene_from_clips(batch, clips, dataset, 1) });
+
+		store.dispatch('toggleIK');
+		expect(store.getState().ik.session!.ownSkeleton).toBe(true);
+		downloads.length = 0;
+		store.dispatch('ikExportClipOwn');
+		const [[text, name]] = downloads;
+		expect(name).toMatch(/-ik_own-skeleton\.bvh$/);
+		const back = parse_bvh(text, name);
+		expect(back.names).toEqual(source.names);
+		expect(back.frameTime).toBeCloseTo(source.frameTime, 7);
+
+		const hand = Array.from(controller.session!.effectors.subarray(3, 6));
+		store.dispatch('ikDragStart', { effector: HAND });
+		store.dispatch('ikDrag', { effector: HAND, target: [hand[0] + 6, hand[1] - 8, hand[2]] });
+		store.dispatch('ikDragEnd');
+		store.dispatch('ikApplyToClip');
+		while (step());
+		expect(store.getState().clip!.name).toMatch(/\(IK edit\)$/); // the edit is now the shown clip, the explorer closed
+		store.dispatch('closeIK');
+		store.dispatch('toggleIK');
+		expect(store.getState().ik.session!.ownSkeleton).toBe(true); // the edited clip keeps its rig
+		store.dispatch('closeIK');
+		store.dispatch('loadBvh', { text: synthetic, source: 'synthetic.bvh' });
+		store.dispatch('toggleIK');
+		expect(store.getState().ik.session!.ownSkeleton).toBe(false);
 	});
 });

@@ -121,3 +121,15 @@ export function explorer_main_clip(state: ExplorerState): Clip | null {
 	if (!state.active || state.scene === null) return null;
 	return state.scene.views[state.scene.main]?.clip ?? null;
 }
+
+/**
+ * The user's skeleton the main view's motion came from, or null: code A's (else B's) in an
+ * interpolation, an unset end being the current code; the current code's otherwise, which in
+ * a transfer is the content clip's, and which grids and styles vary without changing whose
+ * motion it is.
+ */
+export function own_skeleton_of(state: ExplorerState): OwnSkeleton | null {
+	if (state.mode !== 'interpolate') return state.own;
+	const end = (source: CodeSource | null) => (source === null ? state.own : source.own);
+	return end(state.interp.a) ?? end(state.interp.b);
+}

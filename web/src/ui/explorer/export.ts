@@ -13,7 +13,6 @@ import type { Clip } from '../../skeleton/clip';
 import { decode, local_to_bvh } from '../../skeleton/pose';
 import type { DatasetSkeleton } from '../../skeleton/skeleton_file';
 import { type OwnSkeleton, own_skeleton_bvh } from '../own_motion';
-import type { CodeSource, ExplorerState } from './explorer_state';
 
 export const LICENCE_TAG = 'CC-BY-NC-4.0';
 
@@ -28,18 +27,6 @@ export function clip_bvh(dataset: DatasetSkeleton, clip: Clip): string {
 export function clip_bvh_on_own_skeleton(dataset: DatasetSkeleton, clip: Clip, own: OwnSkeleton): string {
 	if (clip.encoded === null) throw new Error(`${clip.name}: no pose vectors to export`);
 	return write_bvh(own_skeleton_bvh(own, dataset, clip.encoded.poses, clip.encoded.root0, clip.frameTime));
-}
-
-/**
- * The user's skeleton the main view's motion came from, or null: code A's (else B's) in an
- * interpolation, an unset end being the current code; the current code's otherwise, which in
- * a transfer is the content clip's, and which grids and styles vary without changing whose
- * motion it is.
- */
-export function own_skeleton_of(e: ExplorerState): OwnSkeleton | null {
-	if (e.mode !== 'interpolate') return e.own;
-	const end = (source: CodeSource | null) => (source === null ? e.own : source.own);
-	return end(e.interp.a) ?? end(e.interp.b);
 }
 
 /**

@@ -23,7 +23,8 @@ import { type FootLock, IKSession } from '../../ik/session';
 import type { Manifest } from '../../model/manifest';
 import { type Clip, clip_from_poses } from '../../skeleton/clip';
 import { download_text } from '../dom';
-import { own_skeleton_bvh } from '../own_motion';
+import { explorer_main_clip, own_skeleton_of } from '../explorer/explorer_state';
+import { type OwnSkeleton, own_skeleton_bvh } from '../own_motion';
 import { type AppState, current_frame, shown_clip } from '../state';
 import type { Store } from '../store';
 import type { IKRequest, IKSessionView } from './ik_state';
@@ -55,9 +56,9 @@ async function load_priors(manifest: Promise<Manifest>): Promise<Priors> {
 }
 
 /** The session as the panel shows it. */
-function session_view(s: IKSession, source: Clip | null): IKSessionView {
+function session_view(s: IKSession, source: Clip | null, own: OwnSkeleton | null): IKSessionView {
 	return {
-		source: source?.name ?? null, mask: s.mask, solver: s.solver, choices: s.choices(), stats: s.stats, logDensity: s.logDensity,
+		source: source?.name ?? null, ownSkeleton: own !== null, mask: s.mask, solver: s.solver, choices: s.choices(), stats: s.stats, logDensity: s.logDensity,
 		error: s.error, solves: s.solves, frame: s.frame, frames: s.frames, canUndo: s.canUndo, canRedo: s.canRedo, lastEdit: s.lastEdit,
 	};
 }
@@ -69,6 +70,8 @@ export class IKController {
 	private loaded: Priors | null = null;
 	private source: Clip | null = null; // the clip the mode started on (null: the mean pose)
 	private sourceMotion: ClipMotion | null = null; // the session's motion of it, before any edit
+	private own: OwnSkeleton | null = null; // the user's rig the source came from (a retargeted BVH), for Export on own skeleton
+	private readonly editedRigs = new WeakMap<Clip, OwnSkeleton>(); // the rig of each edited clip this mode showed
 	private shownVersion = -1; // the session's clipVersion last put in the store
 	private job: SequenceSolve | null = null; // the clip edit solving, if any
 	private readonly unsubscribe: () => void;
@@ -109,6 +112,7 @@ export class IKController {
 		s.startClip(clip.encoded.poses, clip.encoded.root0, current_frame(state), clip.frameTime);
 		this.current = s;
 		this.source = clip === state.reference ? null : clip;
+		this.own = this.rigOf(clip, state);
 		this.sourceMotion = s.motion;
 		this.shownVersion = s.clipVersion;
 		this.unsubscribeSession = s.subscribe(() => this.onSession(s));
@@ -121,7 +125,18 @@ export class IKController {
 		this.job = null; // a clip edit still solving is dropped: its next slice sees it gone
 		this.unsubscribeSession?.();
 		this.unsubscribeSession = null;
-		this.current = this.source = this.sourceMotion = null;
+		this.current = this.source = this.sourceMotion = this.own = null;
+	}
+
+	/**
+	 * The user's rig `clip` came from: the explorer's motion from its source BVH's, a clip this
+	 * mode edited from its source's, the loaded BVH from the way it was retargeted.
+	 */
+	private rigOf(clip: Clip, state: AppState): OwnSkeleton | null {
+		if (clip === explorer_main_clip(state.explorer)) return own_skeleton_of(state.explorer);
+		const edited = this.editedRigs.get(clip);
+		if (edited !== undefined) return edited;
+		return clip === state.clip && state.retarget?.source === clip.name ? state.retarget : null;
 	}
 
 	/** Once per page: the tables go to whichever session is open when they arrive (and to every later one). */
@@ -145,15 +160,16 @@ export class IKController {
 			}
 			this.store.dispatch('ikShow', { clip, frame: s.frame });
 		}
-		this.store.dispatch('ikSession', { session: session_view(s, this.source) });
+		this.store.dispatch('ikSession', { session: session_view(s, this.source, this.own) });
 	}
 
 	/** The session's clip as a Clip for the store: the source's name, frame time and start. */
 	private editedClip(s: IKSession, source: Clip): Clip {
 		const dataset = this.store.getState().dataset!, motion = s.motion!;
 		const name = `${source.name.replace(EDIT_SUFFIX, '')}${EDIT_SUFFIX}`;
-		const clip = clip_from_poses(dataset, motion.poses, motion.root0, name, source.encoded!.spec);
-		return { ...clip, frameTime: source.frameTime };
+		const clip = { ...clip_from_poses(dataset, motion.poses, motion.root0, name, source.encoded!.spec), frameTime: source.frameTime };
+		if (this.own !== null) this.editedRigs.set(clip, this.own);
+		return clip;
 	}
 
 	private run(s: IKSession, request: IKRequest, state: AppState): void {
@@ -197,7 +213,7 @@ export class IKController {
 			case 'exportPose': download_text(write_bvh(s.toBvh()), 'ik-pose.bvh'); break;
 			case 'exportClip': {
 				const stem = (this.source?.name ?? 'ik').replace(EDIT_SUFFIX, '').replace(/\.bvh$/i, '');
-				const own = request.own ? state.retarget : null, motion = s.motion;
+				const own = request.own ? this.own : null, motion = s.motion;
 				if (own !== null && motion !== null && this.source !== null) {
 					const bvh = own_skeleton_bvh(own, state.dataset!, motion.poses, motion.root0, this.source.frameTime);
 					download_text(write_bvh(bvh), `${stem}-ik_own-skeleton.bvh`);

@@ -118,7 +118,7 @@ export const ik_actions = {
 
 	/** The edited clip on the user's own skeleton, frame rate, units and up axis (a retargeted clip only). */
 	ikExportClipOwn(state: S): S {
-		return state.retarget === null ? state : ask(state, { kind: 'exportClip', own: true });
+		return state.ik.session?.ownSkeleton ? ask(state, { kind: 'exportClip', own: true }) : state;
 	},
 
 	// ------------------------------------------------------------- the controller reports

@@ -34,6 +34,7 @@ export type IKRequest =
 /** The session as the panel shows it, reported by the controller after every change. */
 export interface IKSessionView {
 	source: string | null; // the clip being posed, null for the dataset's mean pose
+	ownSkeleton: boolean; // it came from a BVH of another skeleton: it can be exported on that rig
 	mask: number; // pinned effectors, bit i ⇔ EFFECTOR_NAMES[i]
 	solver: SolverName;
 	choices: SolverChoice[];

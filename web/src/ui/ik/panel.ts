@@ -222,7 +222,7 @@ export class IKPanel {
 		this.applyButton.disabled = busy || s.mask === 0;
 		this.applyButton.title = s.mask === 0 ? 'Pin or drag an effector first: the edit moves the pinned effectors' : APPLY_TITLE;
 		this.lockButton.disabled = this.clipExportButton.disabled = this.ownExportButton.disabled = busy;
-		this.ownExportButton.hidden = state.retarget === null || s.source !== state.clip?.name;
+		this.ownExportButton.hidden = !s.ownSkeleton;
 		this.before.disabled = this.after.disabled = busy;
 		this.progress.hidden = !busy;
 		this.progress.value = ik.job?.progress ?? 0;
