@@ -11,6 +11,7 @@ import { mkdir, writeFile } from 'node:fs/promises';
 import { join } from 'node:path';
 import { archive_missing, unpack_clips } from '../../scripts/dataset_archive.mjs';
 
+const READOUT_WAIT_MS = 120_000;
 const PARITY_CM = 0.01; // the page's clip is parsed from the BVH, PyTorch's read from the cache; both decode within 1e-4 cm of each other
 
 /** The BVH with its MOTION rows in a shuffled order (a seeded Fisher–Yates, the same every run). */
@@ -49,7 +50,8 @@ export function register_familiarity_tests({ test, until, assert, root, artifact
 		try {
 			const texts = Object.fromEntries(names.map((n, i) => [n, readFileSync(files[i], 'utf8')]));
 			await page.goto(`${page.url().split('?')[0]}?explore=${manifest.models[0].id}`);
-			const lines = [];
+			await page.waitForFunction(() => window.__motionLabExplorer?.ready, null, { timeout: READOUT_WAIT_MS, polling: 100 });
+			const lines = [], times = [];
 			for (const model of manifest.models) {
 				const expected = fixture.models[model.id].test_clip;
 				await page.getByLabel('Model', { exact: true }).selectOption(model.id);
@@ -57,9 +59,15 @@ export function register_familiarity_tests({ test, until, assert, root, artifact
 					model.id, `${model.id} did not load`);
 				if (model.kind === 'casae' || model.kind === 'asfsae') await page.getByLabel('Style', { exact: true }).selectOption({ label: expected.style });
 				const read = async (name, text) => {
+					const t0 = Date.now();
 					await drop_on_start(page, name, text);
-					await until(page, (n) => document.querySelector('.explorer-panel .origin')?.textContent === n && window.__motionLabExplorer.familiarity !== null,
-						name, `${model.id}: no familiarity readout for ${name}`);
+					// Longer than `until` waits: the first drop on a model also loads its encoder, on a machine that may be training.
+					await page.waitForFunction((n) => document.querySelector('.explorer-panel .origin')?.textContent === n && window.__motionLabExplorer.familiarity !== null,
+						name, { timeout: READOUT_WAIT_MS, polling: 100 }).catch(async () => {
+						const notice = await page.evaluate(() => window.__motionLabExplorer.notice);
+						throw new Error(`${model.id}: no familiarity readout for ${name} after ${Date.now() - t0} ms (explorer notice: ${notice})`);
+					});
+					times.push(Date.now() - t0);
 					const readout = page.locator('.code-section .familiarity');
 					return { ...(await page.evaluate(() => window.__motionLabExplorer.familiarity)), text: await readout.textContent(), title: await readout.getAttribute('title') };
 				};
@@ -75,7 +83,7 @@ export function register_familiarity_tests({ test, until, assert, root, artifact
 				lines.push(`${model.id} ${expected.name}: ${typical.medianCm.toFixed(2)} / ${typical.worstCm.toFixed(2)} cm (max |Δ| PyTorch ${off.toExponential(1)}), ` +
 					`shuffled ${shuffled.medianCm.toFixed(2)} / ${shuffled.worstCm.toFixed(2)} cm`);
 			}
-			console.log(`      median / worst window: ${lines.join('\n      ')}`);
+			console.log(`      median / worst window: ${lines.join('\n      ')}\n      drop to readout: ${times.map((t) => `${t} ms`).join(', ')}`);
 			await mkdir(artifacts, { recursive: true });
 			await writeFile(join(artifacts, 'explorer-familiarity.png'), await page.locator('.explorer-panel').screenshot());
 		} finally {
