@@ -19,10 +19,9 @@ import {
 } from '../../model/onnx_models';
 import type { Feeds } from '../../model/onnx_runtime';
 import { one_hot } from '../../model/latent';
-import { resample_local } from '../../skeleton/resample';
+import { resample_poses } from '../../skeleton/resample';
 import { BvhError, parse_bvh } from '../../skeleton/bvh';
 import { clip_from_poses } from '../../skeleton/clip';
-import { decode, encode } from '../../skeleton/pose';
 import type { AppState } from '../state';
 import type { Store } from '../store';
 import type { CodeSource, ExplorerState } from './explorer_state';
@@ -308,9 +307,7 @@ export class ExplorerController {
 			this.report(`${name}: ${own.mismatch}; the models need a humanoid skeleton`);
 			return null;
 		}
-		const [local, translations] = decode(dataset.spec, own.encoded.poses, own.encoded.root0);
-		const [rotations, positions] = resample_local(local, translations, dataset.spec.skeleton.names.length, bvh.frameTime, model.fps);
-		const [poses] = encode(dataset.spec, rotations, positions);
+		const poses = resample_poses(dataset.spec, own.encoded.poses, own.encoded.root0, bvh.frameTime, model.fps);
 		const D = dataset.spec.dim, frames = poses.length / D;
 		const w = Math.min(model.window, frames), start = Math.floor((frames - w) / 2);
 		const feeds: Feeds = { pose: { data: Float32Array.from(poses.subarray(start * D, (start + w) * D)), dims: [1, w, D] } };
