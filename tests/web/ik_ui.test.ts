@@ -234,7 +234,7 @@ describe('the IK mode (ui/ik/)', () => {
 		store.dispatch('explorerModels', { models: [model], unavailable: {}, classifier: null, manifestError: null, preferred: model.id });
 		store.dispatch('modelLoaded', { id: model.id, atlas: load_atlas_from_disk(model) });
 		const mean = mean_code(store.getState().explorer.atlas!);
-		store.dispatch('useEncoded', { source: { label: 'mixamo-tpose.bvh', code: mean.code, styleCode: mean.styleCode, style: null, clip: null, own } });
+		store.dispatch('useEncoded', { source: { label: 'mixamo-tpose.bvh', code: mean.code, styleCode: mean.styleCode, style: null, clip: null, own, familiarity: null } });
 		// The decode, "run" by a fake decoder that outputs the mean pose, as the worker assembles it.
 		const batch = decode_batch(store.getState().explorer, model, store.getState().explorer.atlas!)!, D = dataset.spec.dim;
 		const poses = Float32Array.from({ length: batch.batch * batch.frames * D }, (_, i) => dataset.meanPose[i % D]);
