@@ -18,7 +18,7 @@ def cmd_prepare(args: argparse.Namespace) -> None:
     data, out = Path(args.data), Path(args.out)
     from .data.dataset import FOLDS, SELECTION_FOLDS
     held_out = (FOLDS | SELECTION_FOLDS)[args.fold] if args.fold else ()
-    report = prepare(data, out, SplitConfig(seed=args.seed, held_out_contents=held_out))
+    report = prepare(data, out, SplitConfig(seed=args.seed, held_out_contents=held_out), up=args.up, units=args.units)
     doc = report_document(report, data.name)
     print(format_report(doc))
     report_path = args.report if args.report is not None else "" if args.fold else "docs/results/dataset.json"
@@ -313,6 +313,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data", default=DEFAULT_DATA, help="folder of BVH clips or a .tar/.tar.xz of one")
     p.add_argument("--out", required=True, help="cache folder to write")
     p.add_argument("--seed", type=int, default=2018)
+    from .retarget.source import UNITS, UP_AXES
+    p.add_argument("--up", choices=tuple(UP_AXES),
+                   help="every clip's up axis (default: detected per clip from head over feet)")
+    p.add_argument("--units", choices=tuple(UNITS),
+                   help="every clip's length unit (default: detected per clip from the leg length)")
     p.add_argument("--fold", choices=FOLD_NAMES + SELECTION_FOLD_NAMES,
                    help="a leave-family-out fold (of the evaluation, or fold-d for choosing a recipe): that "
                         "family's clips all go to test")

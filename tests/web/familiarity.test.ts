@@ -115,7 +115,7 @@ describe.each(models.map((m) => [m.id, m] as const))('%s: the page\'s measure ma
 		for (const part of loaded) await ask({ type: 'release', key: part });
 	});
 
-	it.each(fixture.clips.map((c) => [c.name, c.frames, c] as const))(`%s (%i frames): every window's error within ${TOLERANCE_CM} cm`, async (name, frames, clip) => {
+	it.each(fixture.clips.map((c) => [c.name, c.frames, c] as const))(`%s (%i frames): every window's error within ${TOLERANCE_CM} cm`, async (name, _frames, clip) => {
 		const expected = fixture.models[id].synthetic.find((s) => s.clip === name)!;
 		const reading = await measure_familiarity(model, model.familiarity, dataset.spec, Float64Array.from(clip.poses),
 			model.styles.indexOf(expected.style), run);
