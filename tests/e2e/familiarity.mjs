@@ -1,6 +1,6 @@
 /**
  * Browser test of the explorer's familiarity readout (model/familiarity.ts), registered into the
- * harness of tests/e2e/run.mjs: for every shipped model, the test clip that
+ * harness of tests/e2e/run.mjs: for ASAE-Δ and CASAE-Δ (the style select's path), the test clip that
  * tests/fixtures/models/familiarity.json names (unpacked from the dataset archive at test time;
  * dataset clips are never committed, so without the archive the test is skipped, saying why)
  * is dropped on the explorer and reads "typical" with PyTorch's numbers, and the same clip with
@@ -12,6 +12,9 @@ import { join } from 'node:path';
 import { archive_missing, unpack_clips } from '../../scripts/dataset_archive.mjs';
 
 const READOUT_WAIT_MS = 120_000;
+// Two models keep the suite inside its time budget: the page's window errors of every model are
+// checked against PyTorch's in tests/web/familiarity.test.ts; here the drop-to-verdict path.
+const MODELS = ['asae-delta', 'casae-delta'];
 const PARITY_CM = 0.01; // the page's clip is parsed from the BVH, PyTorch's read from the cache; both decode within 1e-4 cm of each other
 
 /** The BVH with its MOTION rows in a shuffled order (a seeded Fisher–Yates, the same every run). */
@@ -43,16 +46,19 @@ export function register_familiarity_tests({ test, until, assert, root, artifact
 	const fixture = JSON.parse(readFileSync(join(root, 'tests/fixtures/models/familiarity.json'), 'utf8'));
 	const missing = archive_missing();
 
-	test('Explorer: a test clip dropped on "start from" reads typical for every shipped model (PyTorch\'s numbers), the same clip shuffled in time reads far outside', async ({ page }) => {
-		const names = [...new Set(manifest.models.map((m) => fixture.models[m.id]?.test_clip.name))];
-		assert(!names.includes(undefined), `models without a familiarity fixture: ${manifest.models.filter((m) => !fixture.models[m.id]).map((m) => m.id)}`);
+	const models = manifest.models.filter((m) => MODELS.includes(m.id));
+
+	test('Explorer: a test clip dropped on "start from" reads typical for ASAE-Δ and CASAE-Δ (PyTorch\'s numbers), the same clip shuffled in time reads far outside', async ({ page }) => {
+		assert(models.length === MODELS.length, `the manifest lacks ${MODELS.filter((id) => !models.some((m) => m.id === id))}`);
+		const names = [...new Set(models.map((m) => fixture.models[m.id]?.test_clip.name))];
+		assert(!names.includes(undefined), `models without a familiarity fixture: ${models.filter((m) => !fixture.models[m.id]).map((m) => m.id)}`);
 		const { files, remove } = unpack_clips(names);
 		try {
 			const texts = Object.fromEntries(names.map((n, i) => [n, readFileSync(files[i], 'utf8')]));
-			await page.goto(`${page.url().split('?')[0]}?explore=${manifest.models[0].id}`);
+			await page.goto(`${page.url().split('?')[0]}?explore=${models[0].id}`);
 			await page.waitForFunction(() => window.__motionLabExplorer?.ready, null, { timeout: READOUT_WAIT_MS, polling: 100 });
 			const lines = [], times = [];
-			for (const model of manifest.models) {
+			for (const model of models) {
 				const expected = fixture.models[model.id].test_clip;
 				await page.getByLabel('Model', { exact: true }).selectOption(model.id);
 				await until(page, (m) => window.__motionLabExplorer?.modelId === m && window.__motionLabExplorer.ready && window.__motionLabExplorer.idle,
