@@ -89,36 +89,31 @@ def cmd_train_all(args: argparse.Namespace) -> None:
         train(replace(config, **overrides), Path(args.data), Path(args.runs))
 
 
-def cmd_train_shipped(args: argparse.Namespace) -> None:
+def _train_listed(listed, what: str, args: argparse.Namespace) -> None:
+    """Trains (or resumes, or skips when finished) `listed` configs, or those of `--only`, with
+    the command line's budget and threads; prints each run's summary."""
     from dataclasses import replace
     from .models.config import ConfigError
-    from .models.shipped import TRAINED_BY_TRAIN_SHIPPED
     from .models.train import train_queue
-    ids = [c.name for c in TRAINED_BY_TRAIN_SHIPPED]
+    ids = [c.name for c in listed]
     unknown = sorted(set(args.only or []) - set(ids))
     if unknown:
-        raise ConfigError(f"unknown shipped model(s) {unknown}; expected some of {', '.join(ids)}")
-    configs = [replace(c, time_budget_minutes=args.minutes, threads=args.threads) for c in TRAINED_BY_TRAIN_SHIPPED
+        raise ConfigError(f"unknown {what} {unknown}; expected some of {', '.join(ids)}")
+    configs = [replace(c, time_budget_minutes=args.minutes, threads=args.threads) for c in listed
                if not args.only or c.name in args.only]
     for s in train_queue(configs, Path(args.data), Path(args.runs)):
         print(f"{s['name']:16s} {s['kind']:8s} {s['epochs']:4d} epochs {s['steps']:6d} steps {s['minutes']:5.1f} min  "
               f"best val {s['best_val']:.4f}")
+
+
+def cmd_train_shipped(args: argparse.Namespace) -> None:
+    from .models.shipped import TRAINED_BY_TRAIN_SHIPPED
+    _train_listed(TRAINED_BY_TRAIN_SHIPPED, "shipped model(s)", args)
 
 
 def cmd_train_baselines(args: argparse.Namespace) -> None:
-    from dataclasses import replace
-    from .models.config import ConfigError
     from .models.shipped import TRAINED_BY_TRAIN_BASELINES
-    from .models.train import train_queue
-    ids = [c.name for c in TRAINED_BY_TRAIN_BASELINES]
-    unknown = sorted(set(args.only or []) - set(ids))
-    if unknown:
-        raise ConfigError(f"unknown baseline(s) {unknown}; expected some of {', '.join(ids)}")
-    configs = [replace(c, time_budget_minutes=args.minutes, threads=args.threads) for c in TRAINED_BY_TRAIN_BASELINES
-               if not args.only or c.name in args.only]
-    for s in train_queue(configs, Path(args.data), Path(args.runs)):
-        print(f"{s['name']:16s} {s['kind']:8s} {s['epochs']:4d} epochs {s['steps']:6d} steps {s['minutes']:5.1f} min  "
-              f"best val {s['best_val']:.4f}")
+    _train_listed(TRAINED_BY_TRAIN_BASELINES, "baseline(s)", args)
 
 
 def cmd_train_folds(args: argparse.Namespace) -> None:

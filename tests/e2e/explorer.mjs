@@ -8,6 +8,7 @@ import { readFileSync } from 'node:fs';
 import { mkdir, writeFile } from 'node:fs/promises';
 import { join } from 'node:path';
 import { runnerImport } from 'vite';
+import { drop_file } from './drop.mjs';
 
 const state = (page) => page.evaluate(() => {
 	const h = window.__motionLabExplorer;
@@ -54,16 +55,6 @@ async function set_slider(page, label, fraction) {
 		input.value = String(Number(input.min) + t * (Number(input.max) - Number(input.min)));
 		input.dispatchEvent(new Event('input', { bubbles: true }));
 	}, [label, fraction]);
-}
-
-/** Drops a file onto the element matching `selector`, as a person dragging it from the desktop would. */
-async function drop_file(page, selector, name, text) {
-	await page.evaluate(([sel, fileName, body]) => {
-		const transfer = new DataTransfer();
-		transfer.items.add(new File([body], fileName, { type: 'text/plain' }));
-		const target = document.querySelector(sel);
-		for (const type of ['dragenter', 'dragover', 'drop']) target.dispatchEvent(new DragEvent(type, { dataTransfer: transfer, bubbles: true, cancelable: true }));
-	}, [selector, name, text]);
 }
 
 const OTHER_SKELETON = [

@@ -10,6 +10,7 @@ import { readFileSync } from 'node:fs';
 import { mkdir, writeFile } from 'node:fs/promises';
 import { join } from 'node:path';
 import { archive_missing, unpack_clips } from '../../scripts/dataset_archive.mjs';
+import { drop_file } from './drop.mjs';
 
 const READOUT_WAIT_MS = 120_000;
 // Two models keep the suite inside its time budget: the page's window errors of every model are
@@ -29,16 +30,6 @@ function shuffled_frames(text) {
 		[rows[i], rows[j]] = [rows[j], rows[i]];
 	}
 	return [...lines.slice(0, first), ...rows, ''].join('\n');
-}
-
-/** Drops a BVH onto the explorer's "start from" box, as a person dragging it from the desktop would. */
-async function drop_on_start(page, name, text) {
-	await page.evaluate(([fileName, body]) => {
-		const transfer = new DataTransfer();
-		transfer.items.add(new File([body], fileName, { type: 'text/plain' }));
-		const target = document.querySelector('[data-slot=current]');
-		for (const type of ['dragenter', 'dragover', 'drop']) target.dispatchEvent(new DragEvent(type, { dataTransfer: transfer, bubbles: true, cancelable: true }));
-	}, [name, text]);
 }
 
 export function register_familiarity_tests({ test, until, assert, root, artifacts }) {
@@ -66,7 +57,7 @@ export function register_familiarity_tests({ test, until, assert, root, artifact
 				if (model.kind === 'casae' || model.kind === 'asfsae') await page.getByLabel('Style', { exact: true }).selectOption({ label: expected.style });
 				const read = async (name, text) => {
 					const t0 = Date.now();
-					await drop_on_start(page, name, text);
+					await drop_file(page, '[data-slot=current]', name, text);
 					// Longer than `until` waits: the first drop on a model also loads its encoder, on a machine that may be training.
 					await page.waitForFunction((n) => document.querySelector('.explorer-panel .origin')?.textContent === n && window.__motionLabExplorer.familiarity !== null,
 						name, { timeout: READOUT_WAIT_MS, polling: 100 }).catch(async () => {

@@ -7,6 +7,7 @@
 import { readFileSync } from 'node:fs';
 import { readFile } from 'node:fs/promises';
 import { join } from 'node:path';
+import { drop_file } from './drop.mjs';
 
 /** Joint names, their offsets, frame time and each frame's first three channels (the root's position) of a BVH text. */
 function read_bvh(text) {
@@ -27,16 +28,6 @@ function leg_length(names, offsets, joints) {
 
 /** The root's world position in the last frame minus the first's, for a BVH whose root is the Hips (every fixture's). */
 const travel = ({ rows }) => rows[rows.length - 1].map((v, k) => v - rows[0][k]);
-
-/** Drops a file onto the element matching `selector`, as a person dragging it from the desktop would. */
-async function drop_file(page, selector, name, text) {
-	await page.evaluate(([sel, fileName, body]) => {
-		const transfer = new DataTransfer();
-		transfer.items.add(new File([body], fileName, { type: 'text/plain' }));
-		const target = document.querySelector(sel);
-		for (const type of ['dragenter', 'dragover', 'drop']) target.dispatchEvent(new DragEvent(type, { dataTransfer: transfer, bubbles: true, cancelable: true }));
-	}, [selector, name, text]);
-}
 
 export function register_own_motion_tests({ test, until, assert, root }) {
 	const fixture = (name) => join(root, 'tests/fixtures/retarget', name);

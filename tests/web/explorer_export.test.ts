@@ -9,9 +9,8 @@ import { afterEach, describe, expect, it, vi } from 'vitest';
 import { rng } from '../../web/src/math/random';
 import { normals } from '../../web/src/model/latent';
 import { mean_code } from '../../web/src/model/latent';
-import { type Bvh, num_frames, parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
+import { num_frames, parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
 import { clip_from_bvh, clip_from_poses } from '../../web/src/skeleton/clip';
-import { bvh_to_local, forward_kinematics } from '../../web/src/skeleton/fk';
 import { decode, encode } from '../../web/src/skeleton/pose';
 import { resample_local } from '../../web/src/skeleton/resample';
 import { actions } from '../../web/src/ui/actions';
@@ -20,7 +19,7 @@ import { clip_bvh, clip_bvh_on_own_skeleton, export_file_name } from '../../web/
 import { load_own_motion } from '../../web/src/ui/own_motion';
 import { initial_state } from '../../web/src/ui/state';
 import { load_atlas_from_disk, shipped_models } from './explorer_setup';
-import { datasetSkeleton, readText } from './fixtures';
+import { datasetSkeleton, readText, root_travel } from './fixtures';
 
 const dataset = datasetSkeleton();
 const D = dataset.spec.dim;
@@ -83,15 +82,6 @@ function dropped(name: string) {
 	const [rotations, positions] = resample_local(local, translations, dataset.spec.skeleton.names.length, source.frameTime, dataset.fps);
 	const [poses, root0] = encode(dataset.spec, rotations, positions);
 	return { source, own: retarget!, at30: clip_from_poses(dataset, poses, root0, 'decoded') };
-}
-
-/** World position of the root joint in the last frame minus the first's. */
-function root_travel(bvh: Bvh): number[] {
-	const [rotations, translations] = bvh_to_local(bvh);
-	const positions = new Float64Array(translations.length);
-	forward_kinematics(new Float64Array(rotations.length), positions, bvh.parents, rotations, translations);
-	const J = bvh.names.length, last = num_frames(bvh) - 1;
-	return [0, 1, 2].map((k) => positions[3 * last * J + k] - positions[k]);
 }
 
 describe('export on the user\'s skeleton', () => {

@@ -5,14 +5,13 @@
 import { BVHLoader } from 'three/examples/jsm/loaders/BVHLoader.js';
 import { describe, expect, it } from 'vitest';
 import { read_manifest } from '../../web/src/model/manifest';
-import { type Bvh, num_frames, parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
-import { bvh_to_local, forward_kinematics } from '../../web/src/skeleton/fk';
+import { num_frames, parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
 import { from_dataset_frame, motion_from_bvh } from '../../web/src/retarget/source';
 import { local_to_bvh } from '../../web/src/skeleton/pose';
 import { own_skeleton_bvh } from '../../web/src/ui/own_motion';
 import { initial_state } from '../../web/src/ui/state';
 import { Store } from '../../web/src/ui/store';
-import { datasetSkeleton, readJson, readText } from './fixtures';
+import { datasetSkeleton, readJson, readText, root_travel } from './fixtures';
 
 const dataset = datasetSkeleton();
 const attribution = read_manifest(readJson('public/models/manifest.json'), new URL('http://test/models/manifest.json')).attribution;
@@ -22,15 +21,6 @@ function load(name: string, text = readText(`tests/fixtures/retarget/${name}.bvh
 	store.dispatch('setDataset', { dataset, attribution });
 	store.dispatch('loadBvh', { text, source: `${name}.bvh` });
 	return store.getState();
-}
-
-/** World position [3] of the root joint in the first and last frame. */
-function root_travel(bvh: Bvh): number[] {
-	const [rotations, translations] = bvh_to_local(bvh);
-	const positions = new Float64Array(translations.length);
-	forward_kinematics(new Float64Array(rotations.length), positions, bvh.parents, rotations, translations);
-	const J = bvh.names.length, last = num_frames(bvh) - 1;
-	return [0, 1, 2].map((k) => positions[3 * last * J + k] - positions[k]);
 }
 
 describe('a clip on its own skeleton', () => {
