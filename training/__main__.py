@@ -101,6 +101,8 @@ def _train_listed(listed, what: str, args: argparse.Namespace) -> None:
         raise ConfigError(f"unknown {what} {unknown}; expected some of {', '.join(ids)}")
     configs = [replace(c, time_budget_minutes=args.minutes, threads=args.threads) for c in listed
                if not args.only or c.name in args.only]
+    if getattr(args, "warm_start", None):
+        configs = [replace(c, warm_start=str(Path(args.warm_start) / c.name / "weights.pt")) for c in configs]
     for s in train_queue(configs, Path(args.data), Path(args.runs)):
         print(f"{s['name']:16s} {s['kind']:8s} {s['epochs']:4d} epochs {s['steps']:6d} steps {s['minutes']:5.1f} min  "
               f"best val {s['best_val']:.4f}")
@@ -385,6 +387,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--minutes", type=float, default=30.0, help="each run's time budget (CPU minutes on a CPU)")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--only", nargs="+", metavar="ID", help="these models only (e.g. asae-delta)")
+    p.add_argument("--warm-start", metavar="DIR", help="start each model from DIR/<id>/weights.pt (e.g. checkpoints: "
+                                                       "fine-tune the shipped models) instead of fresh weights")
     p.set_defaults(run=cmd_train_shipped)
 
     p = commands.add_parser("train-baselines", help="train (or resume, or skip when finished) the baselines and "

@@ -113,6 +113,7 @@ export function register_analyse_tests({ test, until, assert, root, artifacts })
 			// The explorer panel's CHMM line, beside the style classifier's: Python's top content and its best style.
 			const top = python.posterior.indexOf(Math.max(...python.posterior));
 			const scores = python.log_likelihood.slice(top * styles.length, (top + 1) * styles.length);
+			await until(page, (clip) => window.__motionLabAnalyse.explorerVerdict?.clip === clip, result.clip, 'the explorer has no CHMM verdict on the transfer');
 			const verdict = await page.evaluate(() => window.__motionLabAnalyse.explorerVerdict);
 			assert(verdict?.clip === result.clip && verdict.content === contents[top] && verdict.style === styles[scores.indexOf(Math.max(...scores))] &&
 				Math.abs(verdict.posterior - python.posterior[top]) <= TOLERANCE, `explorer verdict ${JSON.stringify(verdict)}, Python: ${contents[top]}`);

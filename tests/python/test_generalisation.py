@@ -150,3 +150,47 @@ def test_mmd_penalty_tells_the_prior_from_other_codes():
     penalty = mmd_to_standard_normal(squeezed)
     penalty.backward()
     assert penalty.item() > 10 * matched.std().item() and torch.isfinite(squeezed.grad).all()
+
+
+@pytest.fixture(scope="module")
+def small_cache(tmp_path_factory, dataset_skeleton):
+    from conftest import write_synthetic_cache
+    return write_synthetic_cache(tmp_path_factory.mktemp("warm") / "data", 12, 120, dataset_skeleton)
+
+
+SMALL = dict(latent_dim=8, encoder_sizes=(16, 16, 8), decoder_sizes=(16, 16), discriminator_sizes=(16, 8), window=31,
+             stride=4, batch_size=32, threads=1)
+
+
+def test_a_warm_start_decodes_as_its_source_under_a_floored_normaliser(small_cache):
+    from training.data.dataset import load_cache
+    from training.models.train import build_model, warm_start_
+    meta = load_cache(small_cache).meta
+    for kind in ("sae", "asae", "casae", "dasae"):
+        source = build_model(TrainConfig(kind=kind, **SMALL), meta).eval()
+        target = build_model(TrainConfig(kind=kind, std_floor_deg=5.0, **SMALL), meta)
+        floored = target.ae.norm.std.clone()
+        assert (floored > source.ae.norm.std).any(), "the synthetic data should have channels under the floor"
+        warm_start_(target, source.state_dict())
+        target.eval()
+        assert torch.equal(target.ae.norm.std, floored)
+        latent = torch.randn(2, 31, source.ae.decoder.layers[0].input_size)  # [B, T, Z + cond]
+        torch.testing.assert_close(target.ae.decode(latent[..., :8], latent[..., 8:] if source.ae.cond_dim else None),
+                                   source.ae.decode(latent[..., :8], latent[..., 8:] if source.ae.cond_dim else None),
+                                   atol=1e-5, rtol=1e-5)
+        for name in ("ae.encoder.layers.0.weight_ih_l0", "ae.decoder.layers.0.weight_ih_l0"):
+            assert torch.equal(target.state_dict()[name], source.state_dict()[name]), (kind, name)
+
+
+def test_a_run_warm_starts_from_a_weights_file_and_says_so(small_cache, tmp_path):
+    from training.models.checkpoint import load_checkpoint
+    from training.models.train import train
+    source_run = train(TrainConfig(kind="asae", epochs=1, name="source", **SMALL), small_cache, tmp_path, quiet=True)
+    warm = train(TrainConfig(kind="asae", epochs=1, std_floor_deg=5.0, warm_start=str(source_run / "best.pt"),
+                             name="warm", **SMALL), small_cache, tmp_path, quiet=True)
+    assert f"weights from {source_run / 'best.pt'}" in (warm / "train.log").read_text()
+    saved = load_checkpoint(warm / "last.pt")
+    assert saved["config"].warm_start == str(source_run / "best.pt")
+    with pytest.raises(Exception, match="no such|not found|No such"):
+        train(TrainConfig(kind="asae", epochs=1, warm_start=str(tmp_path / "missing.pt"), name="missing", **SMALL),
+              small_cache, tmp_path, quiet=True)

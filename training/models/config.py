@@ -50,7 +50,7 @@ DECAY_RATE = 0.1
 # The fields of a training recipe beyond the architecture (augmentation, normalisation, prior),
 # as reports and the manifest state them.
 RECIPE_FIELDS = ("std_floor_deg", "mirror", "offset_max_deg", "offset_joint_fraction", "time_scale", "bone_scale",
-                 "loss_weights", "discriminator_steps", "mmd_weight", "standardize_code")
+                 "loss_weights", "discriminator_steps", "mmd_weight", "standardize_code", "warm_start")
 
 
 class ConfigError(MotionLabError):
@@ -127,6 +127,10 @@ class TrainConfig:
     # (model.mmd_to_standard_normal; 0: none, the thesis's adversary alone).
     discriminator_steps: int = 1
     mmd_weight: float = 0.0
+    # A weights-only checkpoint (checkpoints/<id>/weights.pt, relative to the repository) whose
+    # weights start the run instead of a fresh initialisation: the shipped models are fine-tuned
+    # with the generalisation recipe from their previous weights (train.warm_start_). Empty: none.
+    warm_start: str = ""
     epochs: int = 40
     time_budget_minutes: float = 30.0  # stop (and keep the best checkpoint) when spent; CPU time on a CPU (loop.py)
     grad_clip: float = 25.0

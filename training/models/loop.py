@@ -72,6 +72,8 @@ class Family(NamedTuple):
     step: Callable[..., dict[str, float]]
     validate: Callable[[nn.Module, WindowSet, TrainConfig, torch.device], dict[str, float]]
     best_key: str  # the validation entry the best checkpoint is kept by (lower is better)
+    # (fresh model, a checkpoint's state dict) → loads those weights into it (config.warm_start)
+    warm_start: Callable[[nn.Module, dict], None] | None = None
 
 
 @dataclass
@@ -151,6 +153,14 @@ def run_training(family: Family, config: TrainConfig, cache_dir: Path, runs_dir:
     state = {"epoch": 0, "step": 0, "elapsed": 0.0, "best_val": float("inf"), "history": []}
     if saved is None:
         log.info(f"training {config.name} on {env.world} process(es): {json.dumps(config.to_dict())}")
+        if config.warm_start:
+            if family.warm_start is None:
+                raise CheckpointError(f"{config.name}: {family.checkpoint_kind} runs cannot warm-start")
+            source = load_checkpoint(Path(config.warm_start))
+            check_data(source, Path(config.warm_start), cache)
+            family.warm_start(model, source["model"])
+            log.info(f"weights from {config.warm_start} ({source['epoch']} epochs, "
+                     f"{source['elapsed'] / 60:.1f} min trained there)")
     else:
         model.load_state_dict(saved["model"])
         for name, opt in optimizers.items():

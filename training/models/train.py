@@ -23,7 +23,7 @@ import torch.nn.functional as F
 
 from ..data.pose import ROOT_FEATURES
 from ..data.windows import WindowSet
-from .checkpoint import AUTOENCODER, load_checkpoint
+from .checkpoint import AUTOENCODER, CheckpointError, load_checkpoint
 from .config import ConfigError, TrainConfig
 from .loop import RUN_LENGTH_FIELDS, Family, masked_mse, mean_over_windows, run_training
 from .model import AdversarialAutoencoder
@@ -109,6 +109,24 @@ def build_model(config: TrainConfig, cache_meta: dict) -> AdversarialAutoencoder
     std[ROOT_ROTATION_START:] = std[ROOT_ROTATION_START:].clamp_min(math.radians(config.std_floor_deg))
     return AdversarialAutoencoder(config, cache_meta["dim"], len(cache_meta["styles"]), mean, std,
                                   recon_scale_of(cache_meta))
+
+
+def warm_start_(model: AdversarialAutoencoder, state: dict) -> None:
+    """Loads another run's weights (same architecture) into `model`, which may normalise with
+    other rotation spreads (config.std_floor_deg). The decoder's output layer is rescaled by
+    old std / new std per channel, so the decoded poses are the source's exactly. The encoder
+    keeps its input weights: on a floored channel the input shrinks by the same ratio (up to
+    ~100 ×), so the channels that barely moved in training, and that carried another
+    performer's offsets into the code at hundreds of standard deviations, start near-silent."""
+    state = dict(state)
+    old_std, new_std = state["ae.norm.std"], model.ae.norm.std
+    if not torch.equal(state["ae.norm.mean"], model.ae.norm.mean):
+        raise CheckpointError("warm start: the source normalises around another mean pose (other data)")
+    ratio = (old_std / new_std).to(state["ae.decoder.out.weight"].dtype)  # [D]
+    state["ae.decoder.out.weight"] = state["ae.decoder.out.weight"] * ratio[:, None]  # rows: output channels
+    state["ae.decoder.out.bias"] = state["ae.decoder.out.bias"] * ratio
+    state["ae.norm.std"] = new_std.clone()
+    model.load_state_dict(state)
 
 
 def make_optimizers(model: AdversarialAutoencoder, config: TrainConfig) -> dict[str, torch.optim.Optimizer]:
@@ -207,7 +225,8 @@ def _autoencoder_batch(net: torch.nn.Module, model: AdversarialAutoencoder, opti
     return train_step(net, model, optimizers, config, pose, mask, style)
 
 
-AUTOENCODER_FAMILY = Family(AUTOENCODER, build_model, make_optimizers, _autoencoder_batch, validate, "rec")
+AUTOENCODER_FAMILY = Family(AUTOENCODER, build_model, make_optimizers, _autoencoder_batch, validate, "rec",
+                            warm_start_)
 
 
 def train(config: TrainConfig, cache_dir: Path, runs_dir: Path, quiet: bool = False) -> Path:

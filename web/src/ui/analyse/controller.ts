@@ -13,6 +13,7 @@ import { resample_poses } from '../../skeleton/resample';
 import { type AppState, shown_clip } from '../state';
 import type { Store } from '../store';
 import { explorer_main_clip } from '../explorer/explorer_state';
+import { Settle } from '../settle';
 import type { AnalyseResult, ExplorerVerdict } from './analyse_state';
 
 /** The CHMM the panel uses: the 2-D style vectors, as in thesis fig. 4.6. */
@@ -79,7 +80,8 @@ export function explorer_verdict(prepared: PreparedChmm, clip: Clip): ExplorerVe
 export class AnalyseController {
 	private prepared: PreparedChmm | null = null;
 	private scored: Clip | null = null; // the clip the last result (or error) is about
-	private judged: Clip | null = null; // the explorer clip the last verdict is about
+	private judged: Clip | null = null; // the explorer clip the last verdict is (or is about to be) about
+	private readonly judgeSettle = new Settle(); // the verdict waits for the explorer's scene to settle (ui/settle.ts)
 	private readonly unsubscribe: () => void;
 
 	constructor(private readonly store: Store, manifest: Promise<Manifest>) {
@@ -95,6 +97,7 @@ export class AnalyseController {
 
 	dispose(): void {
 		this.unsubscribe();
+		this.judgeSettle.dispose();
 	}
 
 	get model(): PreparedChmm | null {
@@ -122,9 +125,14 @@ export class AnalyseController {
 	}
 
 	private judgeExplorer(state: AppState): void {
-		const clip = explorer_main_clip(state.explorer);
-		if (this.prepared === null || clip === this.judged) return;
+		const clip = explorer_main_clip(state.explorer), prepared = this.prepared;
+		if (prepared === null || clip === this.judged) return;
 		this.judged = clip;
-		this.store.dispatch('analyseExplorerVerdict', { verdict: clip === null ? null : explorer_verdict(this.prepared, clip) });
+		if (clip === null) {
+			this.judgeSettle.dispose();
+			this.store.dispatch('analyseExplorerVerdict', { verdict: null });
+			return;
+		}
+		this.judgeSettle.schedule(() => this.store.dispatch('analyseExplorerVerdict', { verdict: explorer_verdict(prepared, clip) }));
 	}
 }

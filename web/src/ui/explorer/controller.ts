@@ -29,6 +29,7 @@ import { explorer_model } from './explorer_state';
 import { clip_requests, decode_batch, scene_from_clips } from './scene';
 import { saved_mapping } from '../mapping_actions';
 import { load_own_motion } from '../own_motion';
+import { Settle } from '../settle';
 
 export interface ControllerOptions {
 	preferred: string | null; // model to select first (?explore=<id>)
@@ -56,6 +57,7 @@ export class ExplorerController {
 	readonly client: OnnxClient;
 	private readonly decodeLane = new LatestOnly<void>();
 	private readonly classifyLane = new LatestOnly<void>();
+	private readonly classifySettle = new Settle(); // the classifier waits for the scene to settle (ui/settle.ts)
 	private readonly unsubscribe: () => void;
 	private started = false;
 	private warming = false; // warm() has started the runtime and the default model
@@ -75,6 +77,7 @@ export class ExplorerController {
 
 	dispose(): void {
 		this.unsubscribe();
+		this.classifySettle.dispose();
 		this.client.dispose();
 	}
 
@@ -96,7 +99,7 @@ export class ExplorerController {
 
 	/** No decode or classification is running or waiting. */
 	get idle(): boolean {
-		return !this.decodeLane.busy && !this.classifyLane.busy;
+		return !this.decodeLane.busy && !this.classifyLane.busy && !this.classifySettle.pending;
 	}
 
 	/** Decodes finished so far. */
@@ -192,7 +195,9 @@ export class ExplorerController {
 			void this.decodeLane.submit(() => this.decodeNow()).catch((error) => this.report(error_text(error)));
 		}
 		if (e.active && e.scene !== null && e.classifier !== null && (previous === null || e.scene !== previous.explorer.scene)) {
-			void this.classifyLane.submit(() => this.classifyNow()).catch((error) => this.report(error_text(error)));
+			this.classifySettle.schedule(() => {
+				void this.classifyLane.submit(() => this.classifyNow()).catch((error) => this.report(error_text(error)));
+			});
 		}
 	}
 
