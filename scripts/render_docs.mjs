@@ -450,10 +450,15 @@ function ik_prior(ctx) {
 // Generative models (docs/results/generative-sanity.json, python -m training sanity).
 
 const SANITY = 'docs/results/generative-sanity.json';
+// The shipped models after their fine-tuning with the generalisation recipe (python -m training sanity
+// --runs runs/finetune --out docs/results/shipped); SANITY keeps the thesis-recipe runs they started from.
+const SHIPPED_SANITY = 'docs/results/shipped/generative-sanity.json';
 const STYLE_SIZE_12 = 'docs/results/dasae-style-size-12min.json';
 const MANIFEST = 'public/models/manifest.json';
 const sanity = (ctx) => ctx.json(SANITY, 'python -m training sanity');
 const shipped_ids = (ctx) => new Set((ctx.maybe_json(MANIFEST)?.models ?? []).map((m) => m.id));
+/** The weights a shipped model was fine-tuned from (its manifest config's warm_start), or ''. */
+const warm_start_of = (ctx, id) => (ctx.maybe_json(MANIFEST)?.models ?? []).find((m) => m.id === id)?.training?.config?.warm_start ?? '';
 /**
  * The initialisation a model trained with: the sanity report's field, else the shipped manifest's
  * config, else its training log's config, where a config without the field means "torch" (the
@@ -481,7 +486,7 @@ function generative_table(ctx) {
 	const shipped = shipped_ids(ctx);
 	const rows = ordered(ctx).map(([id, m]) => [
 		id,
-		shipped.has(id) ? 'yes' : '',
+		shipped.has(id) ? (warm_start_of(ctx, id) ? 'fine-tuned, below' : 'yes') : '',
 		init_of(ctx, id, m),
 		fixed(m.minutes, 1),
 		String(m.epochs),
@@ -497,6 +502,33 @@ function generative_table(ctx) {
 		table(['model', 'shipped', 'init', 'train min', 'epochs', 'val rad / joint', 'val cm / joint', '× SAE (rad)', 'sample speed ratio', 'restyle accuracy'], rows),
 		'',
 		source(SANITY, MANIFEST),
+	].join('\n');
+}
+
+/** The shipped models after fine-tuning, beside the runs they started from (SANITY). */
+function generative_shipped(ctx) {
+	const s = ctx.maybe_json(SHIPPED_SANITY);
+	if (!s) return `Not measured yet: \`python -m training sanity --data .cache/bn2 --runs runs/finetune --out docs/results/shipped\` writes \`${SHIPPED_SANITY}\`.`;
+	const before = sanity(ctx).models;
+	const sae = s.models.sae;
+	const rows = Object.entries(s.models).map(([id, m]) => [
+		id,
+		warm_start_of(ctx, id) || '—',
+		fixed(m.minutes, 1),
+		String(m.epochs),
+		fixed(m.rad_per_joint, 4),
+		fixed(m.cm_per_joint, 2),
+		before[id] ? fixed(m.rad_per_joint / before[id].rad_per_joint, 2) : '—',
+		sae ? fixed(m.rad_per_joint / sae.rad_per_joint, 2) : '—',
+		`${fixed(m.sample_speed_ratio_min, 2)}–${fixed(m.sample_speed_ratio_max, 2)}`,
+		restyle(m),
+	]);
+	return [
+		`Validation split, ${int(Object.values(s.models)[0].windows)} windows; \`python -m training sanity\` at commit ${short_commit(s.commit)} on \`${s.data}\` (split seed ${s.split_seed}).`,
+		'',
+		table(['model', 'fine-tuned from', 'fine-tune min', 'epochs', 'val rad / joint', 'val cm / joint', '× before (rad)', '× SAE (rad)', 'sample speed ratio', 'restyle accuracy'], rows),
+		'',
+		source(SHIPPED_SANITY, SANITY, MANIFEST),
 	].join('\n');
 }
 
@@ -744,7 +776,7 @@ function headline(ctx) {
 			['IK ms per frame', list(['JDLS', ...mg].map((k) => `${k} ${fixed(M[k].ms_per_frame, 3)}`)), `${list(mg.map((k) => `${k} ≤ ${MGIK_COST_GOALS[k]}×`))} JDLS: ${met ? 'met' : '**missed**'}`],
 		);
 	}
-	const s = ctx.maybe_json(SANITY);
+	const sanityPath = ctx.exists(SHIPPED_SANITY) ? SHIPPED_SANITY : SANITY, s = ctx.maybe_json(sanityPath);
 	if (s) {
 		const shipped = shipped_ids(ctx);
 		const ship = Object.entries(s.models).filter(([id]) => shipped.has(id));
@@ -757,7 +789,7 @@ function headline(ctx) {
 	return [
 		table(['measured', 'value', 'goal / reference'], rows),
 		'',
-		source(...[DECODE, ...speed_headline_sources(ctx), IK, SANITY].filter((p) => ctx.exists(p))),
+		source(...[DECODE, ...speed_headline_sources(ctx), IK, sanityPath].filter((p) => ctx.exists(p))),
 	].join('\n');
 }
 
@@ -776,6 +808,7 @@ export const BLOCKS = {
 	'ik-prior': ik_prior,
 	'generative-table': generative_table,
 	'generative-notes': generative_notes,
+	'generative-shipped': generative_shipped,
 	'dasae-style-size': dasae_style_size,
 	'weight-screen-table': weight_screen_table,
 	'weight-screen-notes': weight_screen_notes,

@@ -122,6 +122,7 @@ def cmd_train_folds(args: argparse.Namespace) -> None:
     from dataclasses import replace
     from .data.dataset import FOLDS, SplitConfig, prepare
     from .models.checkpoint import load_checkpoint
+    from .models.config import ConfigError
     from .models.shipped import FOLD_MODEL_IDS
     from .models.train import train_queue
     folds = args.only or FOLD_NAMES
@@ -134,7 +135,12 @@ def cmd_train_folds(args: argparse.Namespace) -> None:
     for model_id in FOLD_MODEL_IDS:
         config = replace(load_checkpoint(Path(args.checkpoints) / model_id / "weights.pt")["config"], epochs=200,
                          time_budget_minutes=args.minutes, threads=args.threads)
+        if config.warm_start and not args.warm_start:
+            raise ConfigError(f"{model_id} was fine-tuned from {config.warm_start}, which saw every family: its fold "
+                              f"runs need --warm-start DIR, the fold runs of the recipe it started from (DIR/<fold>/<id>)")
         for fold in folds:
+            if args.warm_start:
+                config = replace(config, warm_start=str(Path(args.warm_start) / fold / model_id / "best.pt"))
             for s in train_queue([config], Path(args.caches) / fold, Path(args.runs) / fold):
                 print(f"{fold:16s} {s['name']:16s} {s['epochs']:4d} epochs {s['steps']:6d} steps {s['minutes']:5.1f} min  "
                       f"best val {s['best_val']:.4f}")
@@ -410,6 +416,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--minutes", type=float, default=15.0, help="budget per run (the issue's 15 minutes)")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--only", nargs="+", choices=FOLD_NAMES, metavar="FOLD", help="these folds only")
+    p.add_argument("--warm-start", metavar="DIR", help="fine-tuned models: start each fold run from DIR/<fold>/<id>/"
+                                                       "best.pt, a run of the recipe they were fine-tuned from on the "
+                                                       "same fold (never from the shipped weights, which saw the family)")
     p.set_defaults(run=cmd_train_folds)
 
     p = commands.add_parser("train-style-classifier", help="the LSTM style classifier of thesis §8.2.4 (or, with "

@@ -1,7 +1,7 @@
 /**
  * The IK mode's engine: it owns the IKSession (ik/session.ts) and the prior tables, runs what
  * the user asks (`state.ik.request`, once each), follows the playhead on a clip, solves clip
- * edits in slices across animation frames, and reports only through actions: the session as
+ * edits in ~12 ms slices (each its own task), and reports only through actions: the session as
  * the panel shows it (`ikSession`), the priors (`ikPriors`), a clip edit's progress (`ikJob`)
  * and its outcome (`ikShow`: the edited clip replaces the shown one, the playhead on the key
  * frame; `ikNotice` when nothing was edited).
@@ -29,7 +29,21 @@ import { type AppState, current_frame, shown_clip } from '../state';
 import type { Store } from '../store';
 import type { IKRequest, IKSessionView } from './ik_state';
 
-const SLICE_MS = 8; // of solving per animation frame, so the page stays responsive
+// A clip edit solves in slices of this long, each its own task, so input and frames are handled
+// between them. Slices are posted as tasks (next_task), not animation frames: an 8 ms slice
+// per animation frame left half of every 16.7 ms frame idle and made a 1,800-frame foot lock
+// take several times its solve time (bench:interactive's "other").
+const SLICE_MS = 12;
+
+/** Runs `next` as a new task after the pending ones (a MessageChannel message; setTimeout(0) is clamped to 4 ms when nested). */
+function next_task(next: () => void): void {
+	const channel = new MessageChannel();
+	channel.port1.onmessage = () => {
+		channel.port1.close();
+		next();
+	};
+	channel.port2.postMessage(null);
+}
 const EDIT_SUFFIX = ' (IK edit)';
 
 interface Priors {
@@ -77,7 +91,7 @@ export class IKController {
 	private readonly unsubscribe: () => void;
 
 	constructor(private readonly store: Store, private readonly manifest: Promise<Manifest>,
-		private readonly schedule: (next: () => void) => void = (next) => requestAnimationFrame(next)) {
+		private readonly schedule: (next: () => void) => void = next_task) {
 		this.unsubscribe = store.subscribe((state, previous) => this.onChange(state, previous));
 	}
 
@@ -225,7 +239,7 @@ export class IKController {
 		}
 	}
 
-	/** Solves a clip edit in slices of ~8 ms per animation frame, reporting progress; then commits it (one undo step). */
+	/** Solves a clip edit in slices of ~12 ms, each its own task, reporting progress; then commits it (one undo step). */
 	private runJob(s: IKSession, solve: SequenceSolve, lock: FootLock | null): void {
 		this.job = solve;
 		const kind = lock ? 'foot-lock' : 'sequence';

@@ -49,7 +49,7 @@ export interface IKSessionView {
 	lastEdit: ClipEdit | null;
 }
 
-/** A clip edit solving across animation frames. */
+/** A clip edit solving in slices (ui/ik/controller.ts). */
 export interface IKJob {
 	kind: 'sequence' | 'foot-lock';
 	solved: number;
