@@ -191,6 +191,13 @@ def test_a_run_warm_starts_from_a_weights_file_and_says_so(small_cache, tmp_path
     assert f"weights from {source_run / 'best.pt'}" in (warm / "train.log").read_text()
     saved = load_checkpoint(warm / "last.pt")
     assert saved["config"].warm_start == str(source_run / "best.pt")
+    from training.export.promote import promote
+    shipped = tmp_path / "checkpoints"
+    promote(source_run, shipped)  # the source's log sits beside its weights as train.log ...
+    promote(warm, shipped / "warm-as-source")  # ... and a fine-tune's as finetune.log
+    assert (shipped / "source" / "train.log").exists()
+    assert (shipped / "warm-as-source" / "warm" / "finetune.log").exists()
+    assert not (shipped / "warm-as-source" / "warm" / "train.log").exists()
     with pytest.raises(Exception, match="no such|not found|No such"):
         train(TrainConfig(kind="asae", epochs=1, warm_start=str(tmp_path / "missing.pt"), name="missing", **SMALL),
               small_cache, tmp_path, quiet=True)

@@ -4,7 +4,9 @@ git tracks (training state stays in runs/, untracked).
 
 It keeps the config, the weights (the state dict, pose normalisation included), the data
 signature, the split's hash and the numbers the manifest reports (epoch, minutes, best
-validation score); no optimiser, RNG or history. The run's train.log is copied beside it.
+validation score); no optimiser, RNG or history. The run's train.log is copied beside it,
+as finetune.log for a run that warm-started (config.warm_start) from the weights it replaces,
+so the train.log of the run those weights came from stays beside them.
 A checkpoint written before split hashes existed takes the hash of the cache given with
 --data, after checking that it is the split the model was trained on: the same data
 signature and the same pose normalisation, which prepare fits on the training split alone.
@@ -68,6 +70,8 @@ def promote(source: Path, out: Path, cache: Cache | None = None) -> Path:
     target = out / model_id / WEIGHTS_FILE
     save_checkpoint(target, weights)
     log = path.parent / "train.log"
-    if log.exists() and log.resolve() != (target.parent / "train.log").resolve():
-        shutil.copyfile(log, target.parent / "train.log")
+    warm = kind in (AUTOENCODER, PREDICTOR) and bool(saved["config"].warm_start)
+    kept = target.parent / ("finetune.log" if warm else "train.log")
+    if log.exists() and log.resolve() != kept.resolve():
+        shutil.copyfile(log, kept)
     return target
