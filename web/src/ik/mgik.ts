@@ -109,7 +109,7 @@ export class MGIKSolver implements IKSolver {
 	readonly mean: Float64Array;
 	readonly weights: Float64Array;
 	readonly sigmaRows: Float64Array; // [60 * 60], the first l rows used
-	private readonly layouts: (PinLayout | null)[] = new Array(1 << EFFECTOR_COUNT).fill(null); // per pinned subset, built on first use (≤ 0.64 MB of tables each at M = 100)
+	private readonly layouts: (PinLayout | null)[] = new Array(1 << EFFECTOR_COUNT).fill(null); // per pinned subset, built on first use (≤ 1.3 MB of tables each at M = 100)
 	private readonly state: ChainState;
 	private readonly hipsTargets = new Float64Array(TARGET_DIM);
 	private readonly q = new Float64Array(4);

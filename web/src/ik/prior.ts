@@ -112,7 +112,7 @@ export async function load_ik_prior(entry: JsonObject, manifestUrl: URL): Promis
 export interface CovarianceRows {
 	perm: Int32Array; // [60] the coordinates of L in their order, then the others in ascending order
 	l: number; // |L|
-	tables: Float32Array; // [M * (60 l − l(l − 1)/2)], float32 as in the file (exact, and half the memory traffic of doubles)
+	tables: Float64Array; // [M * (60 l − l(l − 1)/2)], the file's float32 values widened (exactly), as mix_tables reads them
 }
 
 /**
@@ -128,9 +128,12 @@ export interface CovarianceRows {
  * zero weights; both can only turn a −0 into +0). Hand-unrolled over four rows because
  * this is MGIK's largest per-frame cost (αᵀk* over M × (60 + M), Σ* over ~27 clusters kept
  * at M = 100, ~3 at M = 10): out is then loaded and stored once per four multiply-adds
- * instead of once per one, ~2.5× faster in V8. `active` [M] is scratch.
+ * instead of once per one, ~2.5× faster in V8. `active` [M] is scratch. Tables are always
+ * Float64Array (the covariances widened from the file's float32 once, at load): called with
+ * both element kinds, V8 compiled one polymorphic loop for the two, and Σ*[L, :] took twice
+ * as long as with doubles alone (41 → ~20 µs per solve at M = 10, three clusters kept).
  */
-function mix_tables(weights: ArrayLike<number>, tables: Float32Array | Float64Array, segments: number, width: number, active: Int32Array, out: Float64Array): void {
+function mix_tables(weights: ArrayLike<number>, tables: Float64Array, segments: number, width: number, active: Int32Array, out: Float64Array): void {
 	const size = segments * width - (segments * (segments - 1)) / 2;
 	let count = 0;
 	for (let j = 0; j < active.length; j++) if (weights[j] !== 0.0) active[count++] = j;
@@ -170,6 +173,7 @@ export class GPPrior {
 	readonly clusters: number;
 	readonly dim: number;
 	private readonly alphas: (Float64Array | null)[] = new Array(MASKS).fill(null);
+	private readonly packed: Float64Array; // tables.covariancesPacked widened to doubles (mix_tables reads one element kind)
 	private readonly rowStart: Int32Array; // packed index of (i, i)
 	private readonly k: Float64Array;
 	private readonly raw: Float64Array; // [60 + M] αᵀ k*: μ*, then the smoother weights
@@ -182,6 +186,7 @@ export class GPPrior {
 		this.clusters = tables.clusters;
 		this.dim = tables.dim;
 		this.alphas[FULL_MASK] = tables.alphaFull;
+		this.packed = Float64Array.from(tables.covariancesPacked);
 		const n = this.dim;
 		this.rowStart = new Int32Array(n).map((_, i) => i * n - (i * (i - 1)) / 2);
 		this.k = new Float64Array(this.clusters);
@@ -276,7 +281,7 @@ export class GPPrior {
 	 */
 	covariance(weights: ArrayLike<number>, out: Float64Array): Float64Array {
 		const n = this.dim;
-		mix_tables(weights, this.tables.covariancesPacked, n, n, this.active, out);
+		mix_tables(weights, this.packed, n, n, this.active, out);
 		for (let r = 1; r < n; r++) for (let c = 0; c < r; c++) out[r * n + c] = out[c * n + r];
 		return out;
 	}
@@ -299,7 +304,7 @@ export class GPPrior {
 	/** The tables covariance_rows needs for the coordinate set `order` (L, its rows in that order). */
 	covariance_layout(order: Int32Array): CovarianceRows {
 		const { clusters: m, dim: n, rowStart } = this;
-		const packed = this.tables.covariancesPacked, l = order.length, full = packed.length / m;
+		const packed = this.packed, l = order.length, full = packed.length / m;
 		const perm = new Int32Array(n), inL = new Uint8Array(n);
 		order.forEach((c, r) => {
 			perm[r] = c;
@@ -313,7 +318,7 @@ export class GPPrior {
 				source[p++] = rowStart[a] + b - a;
 			}
 		}
-		const tables = new Float32Array(m * size);
+		const tables = new Float64Array(m * size);
 		for (let j = 0; j < m; j++) for (let p = 0; p < size; p++) tables[j * size + p] = packed[j * full + source[p]];
 		return { perm, l, tables };
 	}
