@@ -55,6 +55,9 @@ export class SkeletonView {
 		const joints = clip.skeleton.names.length, segments: number[] = [];
 		for (let j = 1; j < joints; j++) if (clip.bones[j]) segments.push(clip.skeleton.parents[j], j);
 		clip.siteJoints.forEach((j, s) => segments.push(j, joints + s));
+		// Each decode of a slider drag brings a new clip of the same skeleton: the instanced
+		// meshes (and their GPU buffers) are kept unless the bones drawn change.
+		if (this.bones !== null && same_values(this.segments, segments)) return;
 		this.segments = Int32Array.from(segments);
 		this.ends = Int32Array.from(new Set(segments));
 
@@ -120,4 +123,10 @@ export class SkeletonView {
 		}
 		this.bones = this.joints = null;
 	}
+}
+
+function same_values(a: Int32Array, b: number[]): boolean {
+	if (a.length !== b.length) return false;
+	for (let i = 0; i < a.length; i++) if (a[i] !== b[i]) return false;
+	return true;
 }
