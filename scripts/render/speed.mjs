@@ -74,7 +74,7 @@ function interactive_table(ctx) {
 		...IK_SOLVERS.map((s) => row(`IK drag, ${s}`, r.ik_drag[s])),
 		row('latent slider, single view', r.slider_single),
 		row('latent slider, 5 × 5 grid', r.slider_grid),
-		...LOCK_SOLVERS.map((s) => row(`foot lock, ${int(lock.clip.frames)} frames, ${s}`, lock[s], ` (${int(lock[s].frames_solved)} frames solved, ${lock[s].contacts} contacts, ${lock[s].p50_frames} animation frames)`)),
+		...LOCK_SOLVERS.map((s) => row(`foot lock, ${int(lock.clip.frames)} frames, ${s}`, lock[s], ` (${int(lock[s].frames_solved)} frames solved, ${lock[s].contacts} contacts, ${lock[s].p50_frames} slices)`)),
 	];
 	const single = r.slider_single, grid = r.slider_grid;
 	return [
@@ -83,9 +83,9 @@ function interactive_table(ctx) {
 		'Parts at p50. Solve: the IK solver\'s own time; for a slider the decoder worker\'s answer — session.run ' +
 			`(${ms(single.p50_worker_ms)} ms single, ${ms(grid.p50_worker_ms)} ms grid), forward kinematics (${ms(single.p50_fk_ms)} and ${ms(grid.p50_fk_ms)} ms) ` +
 			`and the rest of the round trip, both messages and the wait behind the worker's other requests (${ms(single.p50_queue_ms)} and ${ms(grid.p50_queue_ms)} ms: ` +
-			'the style classifier runs in the same worker after every decode); for a foot lock the solving summed over its 8 ms slices. ' +
+			'the style classifier shares the worker; it runs once the scene has settled, ui/settle.ts); for a foot lock the solving summed over its ~12 ms slices. ' +
 			'State update: the input handler and the store (for a slider also the scene assembly). The rest: waiting for the decode in flight ' +
-			'(a newer slider position replaces one still waiting) and for the next animation frame, and for a foot lock the frames between its slices.',
+			'(a newer slider position replaces one still waiting) and for the next animation frame, and for a foot lock what the page did between its slices (each slice is its own task).',
 		'',
 		source(INTERACTIVE),
 	].join('\n');

@@ -9,7 +9,7 @@
  *             scene assembly and its dispatch
  *   render    the render() call (three.js issuing WebGL commands)
  *   other     the rest: waiting for the decode in flight or the next animation frame, per-frame
- *             work before render(), and for a clip edit the animation frames between its slices
+ *             work before render(), and for a clip edit what the page did between its slices
  *
  *   const hook = window.__motionLabLatency;
  *   hook.start('ik');        // IK drags: pointer moves that re-solve
@@ -38,7 +38,7 @@ export interface LatencySample {
 	workerMs?: number; // decode: session.run in the worker
 	fkMs?: number; // decode: forward kinematics in the worker
 	queueMs?: number; // decode: the rest of the answer: waiting behind the worker's other requests, both messages
-	frames?: number; // job: animation frames its slices took
+	frames?: number; // job: the slices it was solved in (one progress report each)
 }
 
 export interface LatencyHook {
