@@ -5,7 +5,8 @@
  * Prints the functions with the most self time in each. A development tool beside
  * bench:interactive (which times the same drag end to end); writes nothing.
  *
- *   node bench/profile_explorer.mjs [--grid]
+ *   node bench/profile_explorer.mjs [--grid]   # a slider drag, in the single view or the grid
+ *   node bench/profile_explorer.mjs --load     # the page load, to the first decoded frame
  */
 import { mkdtempSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
@@ -16,6 +17,7 @@ import { ROOT } from '../scripts/built_app.mjs';
 import { serve_static } from '../scripts/static_server.mjs';
 
 const GRID = process.argv.includes('--grid');
+const LOAD = process.argv.includes('--load'); // profile the page load to the first decoded frame instead
 const ARGS = ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
 	'--disable-component-update', '--disable-sync', '--enable-unsafe-swiftshader'];
 const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
@@ -44,8 +46,21 @@ try {
 	const page = context.pages()[0] ?? await context.newPage();
 	const workers = [];
 	page.on('worker', (w) => workers.push(w));
-	await page.goto(`${server.url}?explore`);
 	const ready = () => window.__motionLabExplorer?.ready && window.__motionLabExplorer.idle;
+	if (LOAD) {
+		const cdp = await context.newCDPSession(page);
+		await cdp.send('Profiler.enable');
+		await cdp.send('Profiler.setSamplingInterval', { interval: 200 });
+		await cdp.send('Profiler.start');
+		const started = Date.now();
+		await page.goto(`${server.url}?explore`);
+		await page.waitForFunction(ready, null, { timeout: 180_000, polling: 20 });
+		const { total, rows } = top_self((await cdp.send('Profiler.stop')).profile);
+		console.log(`page load to the first decoded frame: ${Date.now() - started} ms, ${total.toFixed(0)} ms sampled on the main thread`);
+		for (const [key, ms] of rows) console.log(`  ${ms.toFixed(1).padStart(8)} ms  ${key}`);
+		process.exit(0);
+	}
+	await page.goto(`${server.url}?explore`);
 	await page.waitForFunction(ready, null, { timeout: 180_000, polling: 100 });
 	if (GRID) {
 		await page.getByRole('tab', { name: 'Grid' }).click();

@@ -450,9 +450,9 @@ function ik_prior(ctx) {
 // Generative models (docs/results/generative-sanity.json, python -m training sanity).
 
 const SANITY = 'docs/results/generative-sanity.json';
-// The shipped models after their fine-tuning with the generalisation recipe (python -m training sanity
-// --runs runs/finetune --out docs/results/shipped); SANITY keeps the thesis-recipe runs they started from.
-const SHIPPED_SANITY = 'docs/results/shipped/generative-sanity.json';
+// The shipped models fine-tuned with the generalisation recipe, candidates not shipped (python -m training
+// sanity --runs runs/finetune --out docs/results/finetune); SANITY has the runs they started from.
+const FINETUNE_SANITY = 'docs/results/finetune/generative-sanity.json';
 const STYLE_SIZE_12 = 'docs/results/dasae-style-size-12min.json';
 const MANIFEST = 'public/models/manifest.json';
 const sanity = (ctx) => ctx.json(SANITY, 'python -m training sanity');
@@ -506,15 +506,14 @@ function generative_table(ctx) {
 	].join('\n');
 }
 
-/** The shipped models after fine-tuning, beside the runs they started from (SANITY). */
-function generative_shipped(ctx) {
-	const s = ctx.maybe_json(SHIPPED_SANITY);
-	if (!s) return `Not measured yet: \`python -m training sanity --data .cache/bn2 --runs runs/finetune --out docs/results/shipped\` writes \`${SHIPPED_SANITY}\`.`;
+/** The fine-tuned candidates, beside the runs they started from (SANITY). */
+function generative_finetune(ctx) {
+	const s = ctx.maybe_json(FINETUNE_SANITY);
+	if (!s) return `Not measured yet: \`python -m training sanity --data .cache/bn2 --runs runs/finetune --out docs/results/finetune\` writes \`${FINETUNE_SANITY}\`.`;
 	const before = sanity(ctx).models;
 	const sae = s.models.sae;
 	const rows = Object.entries(s.models).map(([id, m]) => [
 		id,
-		warm_start_of(ctx, id) || '—',
 		fixed(m.minutes, 1),
 		String(m.epochs),
 		fixed(m.rad_per_joint, 4),
@@ -527,9 +526,9 @@ function generative_shipped(ctx) {
 	return [
 		`Validation split, ${int(Object.values(s.models)[0].windows)} windows; \`python -m training sanity\` at commit ${short_commit(s.commit)} on \`${s.data}\` (split seed ${s.split_seed}).`,
 		'',
-		table(['model', 'fine-tuned from', 'fine-tune min', 'epochs', 'val rad / joint', 'val cm / joint', '× before (rad)', '× SAE (rad)', 'sample speed ratio', 'restyle accuracy'], rows),
+		table(['model', 'fine-tune min', 'epochs', 'val rad / joint', 'val cm / joint', '× before (rad)', '× SAE (rad)', 'sample speed ratio', 'restyle accuracy'], rows),
 		'',
-		source(SHIPPED_SANITY, SANITY, MANIFEST),
+		source(FINETUNE_SANITY, SANITY),
 	].join('\n');
 }
 
@@ -777,7 +776,7 @@ function headline(ctx) {
 			['IK ms per frame', list(['JDLS', ...mg].map((k) => `${k} ${fixed(M[k].ms_per_frame, 3)}`)), `${list(mg.map((k) => `${k} ≤ ${MGIK_COST_GOALS[k]}×`))} JDLS: ${met ? 'met' : '**missed**'}`],
 		);
 	}
-	const sanityPath = ctx.exists(SHIPPED_SANITY) ? SHIPPED_SANITY : SANITY, s = ctx.maybe_json(sanityPath);
+	const s = ctx.maybe_json(SANITY);
 	if (s) {
 		const shipped = shipped_ids(ctx);
 		const ship = Object.entries(s.models).filter(([id]) => shipped.has(id));
@@ -790,7 +789,7 @@ function headline(ctx) {
 	return [
 		table(['measured', 'value', 'goal / reference'], rows),
 		'',
-		source(...[DECODE, ...speed_headline_sources(ctx), IK, sanityPath].filter((p) => ctx.exists(p))),
+		source(...[DECODE, ...speed_headline_sources(ctx), IK, SANITY].filter((p) => ctx.exists(p))),
 	].join('\n');
 }
 
@@ -809,7 +808,7 @@ export const BLOCKS = {
 	'ik-prior': ik_prior,
 	'generative-table': generative_table,
 	'generative-notes': generative_notes,
-	'generative-shipped': generative_shipped,
+	'generative-finetune': generative_finetune,
 	'dasae-style-size': dasae_style_size,
 	'weight-screen-table': weight_screen_table,
 	'weight-screen-notes': weight_screen_notes,

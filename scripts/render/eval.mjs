@@ -230,8 +230,24 @@ function recipes(ctx) {
 }
 
 /** The generalisation issue's goals: the report of the models in the tree beside the baseline's. */
+/**
+ * The fine-tuned candidates of the generalisation recipe, not shipped (docs/training.md says why):
+ * python -m training eval --checkpoints runs/finetune/ckpt --out docs/results/eval-finetune.json.
+ */
+export const EVAL_FINETUNE = 'docs/results/eval-finetune.json';
+
 function eval_goals(ctx) {
-	const now = report(ctx);
+	return goals_table(ctx, report(ctx), EVAL_REPORT, 'models in the tree');
+}
+
+function eval_goals_finetune(ctx) {
+	const candidates = ctx.maybe_json(EVAL_FINETUNE);
+	if (!candidates) return `Not measured yet: \`python -m training eval --checkpoints runs/finetune/ckpt --out ${EVAL_FINETUNE}\` writes it.`;
+	return goals_table(ctx, candidates, EVAL_FINETUNE, 'fine-tuned candidates, not shipped');
+}
+
+/** The issue's goals, `now` (a report at `nowPath`) against today's models (EVAL_SHIPPED). */
+function goals_table(ctx, now, nowPath, nowLabel) {
 	const before = ctx.json(EVAL_SHIPPED, 'python -m training eval --out ' + EVAL_SHIPPED);
 	const shipped = Object.keys(now.models).filter((id) => now.models[id].shipped);
 	const adversarial = shipped.filter((id) => ADVERSARIAL.includes(now.models[id].kind));
@@ -286,10 +302,15 @@ function eval_goals(ctx) {
 		rows.push([`transfer, ${dasae}: target style ≥ 90 %, source content kept ≥ 80 %`, cell(before), cell(now),
 			yes(m?.content_kept ? m.restyle_accuracy.value >= 0.9 && m.content_kept.value >= 0.8 : null)]);
 	}
+	// Not a goal of the issue, but what a style-conditioned model is for: kept beside the goals.
+	for (const id of shipped.filter((i) => i !== dasae && now.tables.style.models[i] && before.tables.style.models[i])) {
+		const cell = (r) => `style ${pct(r.tables.style.models[id].restyle_accuracy)}`;
+		rows.push([`restyle, ${id} (no goal): target style recognised`, cell(before), cell(now), '—']);
+	}
 	return [
-		table(['goal', `today's models (\`${before.commit.slice(0, 7)}\`, ${EVAL_SHIPPED})`, `models in the tree (\`${now.commit.slice(0, 7)}\`)`, 'met?'], rows),
+		table(['goal', `today's models (\`${before.commit.slice(0, 7)}\`, ${EVAL_SHIPPED})`, `${nowLabel} (\`${now.commit.slice(0, 7)}\`)`, 'met?'], rows),
 		'', 'Each model\'s recipe is in the manifest and in the evaluation report (`models.<id>.recipe`).',
-		'', `<sub>Rendered by \`npm run docs\` from \`${EVAL_REPORT}\` and \`${EVAL_SHIPPED}\`; do not edit.</sub>`,
+		'', `<sub>Rendered by \`npm run docs\` from \`${nowPath}\` and \`${EVAL_SHIPPED}\`; do not edit.</sub>`,
 	].join('\n');
 }
 
@@ -386,6 +407,7 @@ export const EVAL_BLOCKS = {
 	'eval-prior': eval_prior,
 	'eval-perturbation': eval_perturbation,
 	'eval-goals': eval_goals,
+	'eval-goals-finetune': eval_goals_finetune,
 	recipes,
 	'eval-verdicts': eval_verdicts,
 	'eval-headline': eval_headline,

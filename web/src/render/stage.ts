@@ -23,6 +23,17 @@ const BACKGROUND = 0x1b1f27;
 const GRID_CENTER = 0x66728a;
 const GRID_LINES = 0x3b4352;
 const VIEW_DIRECTION = new Vector3(0.55, 0.35, 1).normalize(); // front-right, a little above
+const SOFTWARE_RENDERERS = /swiftshader|llvmpipe|softpipe|software/i;
+
+/** Whether this browser's WebGL 2 is a software rasteriser (SwiftShader, Mesa's llvmpipe), read from a throwaway context. */
+export function software_webgl(): boolean {
+	const gl = document.createElement('canvas').getContext('webgl2');
+	if (gl === null) return false;
+	const info = gl.getExtension('WEBGL_debug_renderer_info');
+	const name = String(gl.getParameter(info === null ? gl.RENDERER : info.UNMASKED_RENDERER_WEBGL));
+	gl.getExtension('WEBGL_lose_context')?.loseContext();
+	return SOFTWARE_RENDERERS.test(name);
+}
 const _offset = new Vector3();
 
 export class Stage {
@@ -43,9 +54,15 @@ export class Stage {
 	 */
 	onRender: ((start: number, end: number) => void) | null = null;
 
+	/** WebGL runs on a software rasteriser here (no GPU): drawn without multisampling, at one pixel per CSS pixel. */
+	readonly softwareRendering: boolean;
+
 	constructor(private readonly container: HTMLElement) {
-		this.renderer = new WebGLRenderer({ antialias: true });
-		this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+		// On a software rasteriser every frame is CPU work beside the decoder worker and the IK
+		// solver; 4× multisampling quadruples its fragment work, so it is left out there.
+		this.softwareRendering = software_webgl();
+		this.renderer = new WebGLRenderer({ antialias: !this.softwareRendering });
+		this.renderer.setPixelRatio(this.softwareRendering ? 1 : Math.min(window.devicePixelRatio, 2));
 		this.renderer.shadowMap.enabled = true;
 		this.renderer.shadowMap.type = PCFShadowMap;
 		this.renderer.domElement.setAttribute('aria-label', 'skeleton viewport: drag to orbit, scroll to zoom, right-drag to pan');

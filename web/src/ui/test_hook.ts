@@ -38,6 +38,7 @@ export interface MotionLabHook {
 	readonly referenceShown: boolean;
 	readonly lastError: string | null;
 	readonly renderedFrames: number;
+	readonly softwareRendering: boolean; // WebGL on a software rasteriser: drawn without multisampling (render/stage.ts)
 }
 
 export interface ExplorerHook {
@@ -151,6 +152,7 @@ function app_hook(store: Store, viewer: Viewer): MotionLabHook {
 		get referenceShown() { return state().clip === null && state().reference !== null; },
 		get lastError() { return state().error; },
 		get renderedFrames() { return viewer.renderedFrames; },
+		get softwareRendering() { return viewer.stage.softwareRendering; },
 	};
 }
 
