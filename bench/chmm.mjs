@@ -21,14 +21,12 @@ import { mkdirSync, readFileSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
-import { serve_built_app } from '../scripts/built_app.mjs';
+import { CHROMIUM_ARGS, serve_built_app } from '../scripts/built_app.mjs';
 import { archive_missing, unpack_clips } from '../scripts/dataset_archive.mjs';
 
 const ROOT = fileURLToPath(new URL('..', import.meta.url));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const FRAMES = 120, REPS = 60, WARMUP = 5, GOAL_MS = 5;
-const ARGS = ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
-	'--disable-component-update', '--disable-sync', '--enable-unsafe-swiftshader'];
 
 const quantile = (values, q) => {
 	const sorted = [...values].sort((a, b) => a - b);
@@ -54,7 +52,7 @@ function bench_clip() {
 
 async function main() {
 	const app = await serve_built_app();
-	const browser = await chromium.launch({ executablePath: CHROMIUM, headless: true, args: ARGS });
+	const browser = await chromium.launch({ executablePath: CHROMIUM, headless: true, args: CHROMIUM_ARGS });
 	try {
 		const page = await browser.newPage();
 		await page.goto(app.url);

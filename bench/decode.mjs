@@ -28,13 +28,11 @@ import { cpus, getPriority, loadavg } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
-import { serve_built_app } from '../scripts/built_app.mjs';
+import { CHROMIUM_ARGS, serve_built_app } from '../scripts/built_app.mjs';
 
 const ROOT = fileURLToPath(new URL('..', import.meta.url));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const ROUNDS = 4, REPS_SEQ = 15, REPS_GRID = 5, WARMUP = 5; // per round and model
-const ARGS = ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
-	'--disable-component-update', '--disable-sync', '--enable-unsafe-swiftshader'];
 
 const quantile = (values, q) => {
 	const sorted = [...values].sort((a, b) => a - b);
@@ -167,7 +165,7 @@ async function main() {
 	const app = await serve_built_app();
 	const url = app.url;
 	const loadBefore = loadavg()[0]; // after the build
-	const browser = await chromium.launch({ executablePath: CHROMIUM, headless: true, args: ARGS });
+	const browser = await chromium.launch({ executablePath: CHROMIUM, headless: true, args: CHROMIUM_ARGS });
 	try {
 		const context = await browser.newContext({ viewport: { width: 1100, height: 720 } });
 		const forced = process.env.THREADS ? Number(process.env.THREADS) : null;

@@ -23,7 +23,7 @@ import { mkdirSync, mkdtempSync, readFileSync, rmSync, symlinkSync, writeFileSyn
 import { cpus, getPriority, loadavg, tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { chromium } from 'playwright-core';
-import { build_app, ROOT } from '../scripts/built_app.mjs';
+import { build_app, CHROMIUM_ARGS, ROOT } from '../scripts/built_app.mjs';
 import { serve_static } from '../scripts/static_server.mjs';
 
 /** The last commit before the first frame's work (issue 14, item 4): the runtime fetched by ORT, no precompressed files. */
@@ -31,8 +31,6 @@ const BEFORE = '24ef278';
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const QUICK = process.argv.includes('--quick');
 const LOADS = QUICK ? 2 : 5;
-const ARGS = ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
-	'--disable-component-update', '--disable-sync', '--enable-unsafe-swiftshader'];
 /** Chromium's emulation: 20 Mbit/s down, 5 Mbit/s up, 40 ms added to every round trip. */
 const NETWORKS = {
 	local: null,
@@ -102,7 +100,7 @@ async function main() {
 	const after = await build_app();
 	const servers = { before: await serve_static(old.outDir), after: await serve_static(after) };
 	const loadBefore = loadavg()[0]; // after both builds
-	const browser = await chromium.launch({ executablePath: CHROMIUM, headless: true, args: ARGS });
+	const browser = await chromium.launch({ executablePath: CHROMIUM, headless: true, args: CHROMIUM_ARGS });
 	const runs = {};
 	try {
 		for (const [network, conditions] of Object.entries(NETWORKS)) {

@@ -28,13 +28,11 @@ import { cpus, getPriority, loadavg, tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { chromium } from 'playwright-core';
 import { runnerImport } from 'vite';
-import { ROOT, serve_built_app } from '../scripts/built_app.mjs';
+import { CHROMIUM_ARGS, ROOT, serve_built_app } from '../scripts/built_app.mjs';
 
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const QUICK = process.argv.includes('--quick');
 const VIEWPORT = { width: 1280, height: 800 };
-const ARGS = ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
-	'--disable-component-update', '--disable-sync', '--enable-unsafe-swiftshader'];
 const DRAGS = QUICK ? 1 : 3; // per scenario
 const MOVES = QUICK ? 8 : 25; // pointer moves per drag
 const MOVE_MS = 16; // between moves: a 60 Hz pointer
@@ -196,7 +194,7 @@ async function main() {
 	const loadBefore = loadavg()[0]; // after the build, so the build's own load is not what is sampled first
 	let context;
 	try {
-		context = await chromium.launchPersistentContext(profile, { executablePath: CHROMIUM, headless: true, viewport: VIEWPORT, args: ARGS });
+		context = await chromium.launchPersistentContext(profile, { executablePath: CHROMIUM, headless: true, viewport: VIEWPORT, args: CHROMIUM_ARGS });
 		context.setDefaultTimeout(120_000); // the shared machine can take tens of seconds to load a page
 		const page = await context.newPage();
 		const problems = [];

@@ -11,15 +11,12 @@
 import { mkdtempSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { build } from 'vite';
 import { chromium } from 'playwright-core';
-import { ROOT } from '../scripts/built_app.mjs';
+import { build_app, CHROMIUM_ARGS } from '../scripts/built_app.mjs';
 import { serve_static } from '../scripts/static_server.mjs';
 
 const GRID = process.argv.includes('--grid');
 const LOAD = process.argv.includes('--load'); // profile the page load to the first decoded frame instead
-const ARGS = ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
-	'--disable-component-update', '--disable-sync', '--enable-unsafe-swiftshader'];
 const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
 
 /** Self time per function (ms) of a DevTools CPU profile, the `top` largest. */
@@ -35,13 +32,11 @@ function top_self(profile, top = 25) {
 	return { total, rows: [...self.entries()].sort((a, b) => b[1] - a[1]).slice(0, top) };
 }
 
-const dir = mkdtempSync(join(tmpdir(), 'motion-lab-profile-'));
-await build({ root: join(ROOT, 'web'), configFile: join(ROOT, 'vite.config.ts'), logLevel: 'warn',
-	build: { outDir: dir, emptyOutDir: true, minify: false } });
+const dir = await build_app(undefined, { minify: false });
 const server = await serve_static(dir, {});
 const profileDir = mkdtempSync(join(tmpdir(), 'motion-lab-profile-browser-'));
 const context = await chromium.launchPersistentContext(profileDir, { executablePath: '/usr/bin/chromium', headless: true,
-	viewport: { width: 1280, height: 800 }, args: ARGS });
+	viewport: { width: 1280, height: 800 }, args: CHROMIUM_ARGS });
 try {
 	const page = context.pages()[0] ?? await context.newPage();
 	const workers = [];

@@ -16,7 +16,7 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
-import { serve_built_app } from '../../scripts/built_app.mjs';
+import { CHROMIUM_ARGS, serve_built_app } from '../../scripts/built_app.mjs';
 
 const ROOT = fileURLToPath(new URL('../..', import.meta.url));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
@@ -228,8 +228,7 @@ async function main() {
 			executablePath: CHROMIUM,
 			headless: true,
 			viewport: { width: 1100, height: 720 },
-			args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
-				'--disable-component-update', '--disable-sync', '--enable-unsafe-swiftshader'],
+			args: CHROMIUM_ARGS,
 		});
 		context.setDefaultTimeout(WAIT_MS);
 		await context.addInitScript(() => {
