@@ -457,17 +457,14 @@ const STYLE_SIZE_12 = 'docs/results/dasae-style-size-12min.json';
 const MANIFEST = 'public/models/manifest.json';
 const sanity = (ctx) => ctx.json(SANITY, 'python -m training sanity');
 const shipped_ids = (ctx) => new Set((ctx.maybe_json(MANIFEST)?.models ?? []).map((m) => m.id));
-/** The weights a shipped model was fine-tuned from (its manifest config's warm_start), or ''. */
-const warm_start_of = (ctx, id) => (ctx.maybe_json(MANIFEST)?.models ?? []).find((m) => m.id === id)?.training?.config?.warm_start ?? '';
 /**
  * The initialisation a model trained with: the sanity report's field, else the shipped manifest's
- * config (unless the shipped model is a fine-tune of this run), else its training log's config, where a config without the field means "torch" (the
+ * config, else its training log's config, where a config without the field means "torch" (the
  * field did not exist yet; training/models/checkpoint.py loads such checkpoints the same way).
  */
 function init_of(ctx, id, m) {
 	if (m.init) return m.init;
-	// A fine-tuned model's config is the fine-tune's; the run in this report is the one it started from, whose log is train.log.
-	const shipped = warm_start_of(ctx, id) ? null : (ctx.maybe_json(MANIFEST)?.models ?? []).find((x) => x.id === id)?.training?.config?.init;
+	const shipped = (ctx.maybe_json(MANIFEST)?.models ?? []).find((x) => x.id === id)?.training?.config?.init;
 	if (shipped) return shipped;
 	const log = shipped_log(id);
 	return ctx.exists(log) ? (ctx.log(log).config.init ?? 'torch') : '—';
@@ -487,7 +484,7 @@ function generative_table(ctx) {
 	const shipped = shipped_ids(ctx);
 	const rows = ordered(ctx).map(([id, m]) => [
 		id,
-		shipped.has(id) ? (warm_start_of(ctx, id) ? 'fine-tuned, below' : 'yes') : '',
+		shipped.has(id) ? 'yes' : '',
 		init_of(ctx, id, m),
 		fixed(m.minutes, 1),
 		String(m.epochs),

@@ -89,9 +89,10 @@ def cmd_train_all(args: argparse.Namespace) -> None:
         train(replace(config, **overrides), Path(args.data), Path(args.runs))
 
 
-def _train_listed(listed, what: str, args: argparse.Namespace) -> None:
+def _train_listed(listed, what: str, args: argparse.Namespace, warm_start: str | None = None) -> None:
     """Trains (or resumes, or skips when finished) `listed` configs, or those of `--only`, with
-    the command line's budget and threads; prints each run's summary."""
+    the command line's budget and threads, each from warm_start/<id>/weights.pt when given;
+    prints each run's summary."""
     from dataclasses import replace
     from .models.config import ConfigError
     from .models.train import train_queue
@@ -101,8 +102,8 @@ def _train_listed(listed, what: str, args: argparse.Namespace) -> None:
         raise ConfigError(f"unknown {what} {unknown}; expected some of {', '.join(ids)}")
     configs = [replace(c, time_budget_minutes=args.minutes, threads=args.threads) for c in listed
                if not args.only or c.name in args.only]
-    if getattr(args, "warm_start", None):
-        configs = [replace(c, warm_start=str(Path(args.warm_start) / c.name / "weights.pt")) for c in configs]
+    if warm_start:
+        configs = [replace(c, warm_start=str(Path(warm_start) / c.name / "weights.pt")) for c in configs]
     for s in train_queue(configs, Path(args.data), Path(args.runs)):
         print(f"{s['name']:16s} {s['kind']:8s} {s['epochs']:4d} epochs {s['steps']:6d} steps {s['minutes']:5.1f} min  "
               f"best val {s['best_val']:.4f}")
@@ -110,7 +111,7 @@ def _train_listed(listed, what: str, args: argparse.Namespace) -> None:
 
 def cmd_train_shipped(args: argparse.Namespace) -> None:
     from .models.shipped import TRAINED_BY_TRAIN_SHIPPED
-    _train_listed(TRAINED_BY_TRAIN_SHIPPED, "shipped model(s)", args)
+    _train_listed(TRAINED_BY_TRAIN_SHIPPED, "shipped model(s)", args, args.warm_start)
 
 
 def cmd_train_baselines(args: argparse.Namespace) -> None:

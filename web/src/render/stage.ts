@@ -25,14 +25,10 @@ const GRID_LINES = 0x3b4352;
 const VIEW_DIRECTION = new Vector3(0.55, 0.35, 1).normalize(); // front-right, a little above
 const SOFTWARE_RENDERERS = /swiftshader|llvmpipe|softpipe|software/i;
 
-/** Whether this browser's WebGL 2 is a software rasteriser (SwiftShader, Mesa's llvmpipe), read from a throwaway context. */
-export function software_webgl(): boolean {
-	const gl = document.createElement('canvas').getContext('webgl2');
-	if (gl === null) return false;
+/** Whether a WebGL context runs on a software rasteriser (SwiftShader, Mesa's llvmpipe), by its renderer string. */
+export function software_webgl(gl: WebGLRenderingContext | WebGL2RenderingContext): boolean {
 	const info = gl.getExtension('WEBGL_debug_renderer_info');
-	const name = String(gl.getParameter(info === null ? gl.RENDERER : info.UNMASKED_RENDERER_WEBGL));
-	gl.getExtension('WEBGL_lose_context')?.loseContext();
-	return SOFTWARE_RENDERERS.test(name);
+	return SOFTWARE_RENDERERS.test(String(gl.getParameter(info === null ? gl.RENDERER : info.UNMASKED_RENDERER_WEBGL)));
 }
 const _offset = new Vector3();
 
@@ -59,9 +55,16 @@ export class Stage {
 
 	constructor(private readonly container: HTMLElement) {
 		// On a software rasteriser every frame is CPU work beside the decoder worker and the IK
-		// solver; 4× multisampling quadruples its fragment work, so it is left out there.
-		this.softwareRendering = software_webgl();
-		this.renderer = new WebGLRenderer({ antialias: !this.softwareRendering });
+		// solver; 4× multisampling quadruples its fragment work, so there (only) the renderer is
+		// made again without it (multisampling is fixed when a context is created).
+		let renderer = new WebGLRenderer({ antialias: true });
+		this.softwareRendering = software_webgl(renderer.getContext());
+		if (this.softwareRendering) {
+			renderer.dispose();
+			renderer.forceContextLoss();
+			renderer = new WebGLRenderer({ antialias: false });
+		}
+		this.renderer = renderer;
 		this.renderer.setPixelRatio(this.softwareRendering ? 1 : Math.min(window.devicePixelRatio, 2));
 		this.renderer.shadowMap.enabled = true;
 		this.renderer.shadowMap.type = PCFShadowMap;

@@ -36,14 +36,18 @@ import type { IKRequest, IKSessionView } from './ik_state';
 const SLICE_MS = 12;
 
 /** Runs `next` as a new task after the pending ones (a MessageChannel message; setTimeout(0) is clamped to 4 ms when nested). */
-function next_task(next: () => void): void {
-	const channel = new MessageChannel();
-	channel.port1.onmessage = () => {
-		channel.port1.close();
-		next();
+const next_task = (() => {
+	let channel: MessageChannel | null = null; // one for the page, made on first use
+	const waiting: (() => void)[] = [];
+	return (next: () => void): void => {
+		if (channel === null) {
+			channel = new MessageChannel();
+			channel.port1.onmessage = () => waiting.shift()?.();
+		}
+		waiting.push(next);
+		channel.port2.postMessage(null);
 	};
-	channel.port2.postMessage(null);
-}
+})();
 const EDIT_SUFFIX = ' (IK edit)';
 
 interface Priors {
