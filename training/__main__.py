@@ -11,6 +11,7 @@ from .errors import MotionLabError
 DEFAULT_DATA = "../shared/datasets/bandai-namco-motion-2.tar.xz"
 FOLD_NAMES = ("fold-a-wave", "fold-b-raise-up", "fold-c-run")  # data.dataset.FOLDS' keys (tested)
 SELECTION_FOLD_NAMES = ("fold-d-walk-turn",)  # data.dataset.SELECTION_FOLDS' keys (tested)
+FOLD_MODELS = ("asae-delta", "dasae-d8-delta")  # models.shipped.FOLD_MODEL_IDS (tested)
 
 
 def cmd_prepare(args: argparse.Namespace) -> None:
@@ -133,7 +134,7 @@ def cmd_train_folds(args: argparse.Namespace) -> None:
             print(f"preparing {cache}: {', '.join(FOLDS[fold])} held out")
             prepare(Path(args.data), cache, SplitConfig(held_out_contents=FOLDS[fold]))
     # One model across every fold before the next, so a run cut short has complete rows.
-    for model_id in FOLD_MODEL_IDS:
+    for model_id in args.models or FOLD_MODEL_IDS:
         config = replace(load_checkpoint(Path(args.checkpoints) / model_id / "weights.pt")["config"], epochs=200,
                          time_budget_minutes=args.minutes, threads=args.threads)
         if config.warm_start and not args.warm_start:
@@ -246,7 +247,8 @@ def cmd_eval(args: argparse.Namespace) -> None:
     previous = json.loads(out.read_text()) if out.exists() and not args.quick else None
     report = run_suite(load_cache(Path(args.data)), Path(args.checkpoints), Path(args.runs), work, sizes,
                        current_commit(), caches=Path(args.caches) if args.caches else None, previous=previous,
-                       only=set(args.models) if args.models else None)
+                       only=set(args.models) if args.models else None,
+                       fold_runs=Path(args.folds) if args.folds else None)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(report, indent=1) + "\n")
     print(f"wrote {out}")
@@ -417,6 +419,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--minutes", type=float, default=15.0, help="budget per run (the issue's 15 minutes)")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--only", nargs="+", choices=FOLD_NAMES, metavar="FOLD", help="these folds only")
+    p.add_argument("--models", nargs="+", choices=FOLD_MODELS, metavar="ID", help="these models only")
     p.add_argument("--warm-start", metavar="DIR", help="fine-tuned models: start each fold run from DIR/<fold>/<id>/"
                                                        "best.pt, a run of the recipe they were fine-tuned from on the "
                                                        "same fold (never from the shipped weights, which saw the family)")
@@ -525,6 +528,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--runs", default="runs", help="run folders of the baselines (train-baselines), the content "
                    "classifier and the folds (<runs>/folds, train-folds)")
     p.add_argument("--caches", help="where the fold caches are (default: beside --data)")
+    p.add_argument("--folds", help="the fold runs (<folds>/<fold>/<id>; default <runs>/folds), e.g. runs/folds-finetune "
+                                   "for a fine-tuned recipe's")
     p.add_argument("--models", nargs="+", metavar="ID", help="compute only these models' rows (fold runs as "
                    "<fold>/<id>), e.g. in a second process on the same --work; a run without it gathers them all")
     p.add_argument("--work", help="stage folder (resumed; default runs/eval or runs/eval-quick)")

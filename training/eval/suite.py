@@ -728,10 +728,11 @@ def carried_rows(previous: dict | None, report: dict) -> None:
 
 def run_suite(cache: Cache, checkpoints: Path, runs: Path, work: Path, sizes: Sizes, commit: str,
               log: Callable[[str], None] = print, caches: Path | None = None, previous: dict | None = None,
-              only: set[str] | None = None) -> dict:
+              only: set[str] | None = None, fold_runs: Path | None = None) -> dict:
     """Every stage's shared part and every model's row, each kept when saved under the same
     key (split, sizes, the checkpoint's and classifiers' bytes); the report. `caches`: where
-    the fold caches are (default: beside `cache`); `previous`: the last report, whose rows of
+    the fold caches are (default: beside `cache`); `fold_runs`: the fold run folders (default
+    runs/folds); `previous`: the last report, whose rows of
     models not found here are carried over; `only`: these models' rows alone (a second
     process can work on other models in the same `work` folder; a last run without `only`
     gathers every saved row)."""
@@ -755,7 +756,7 @@ def run_suite(cache: Cache, checkpoints: Path, runs: Path, work: Path, sizes: Si
             if row is not None:
                 rows[m.id] = row
         tables[name] = shared | {"models": {**shared.get("models", {}), **rows}}
-    folds = find_folds(caches or cache.path.parent, runs / "folds")
+    folds = find_folds(caches or cache.path.parent, fold_runs or runs / "folds")
     if only is not None:
         folds = [Fold(f.name, f.cache, [m for m in f.models if f"{f.name}/{m.id}" in only]) for f in folds]
     generalisation = {"folds": {}}
