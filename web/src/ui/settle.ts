@@ -4,7 +4,8 @@
  * would otherwise queue a classification in the decode worker ahead of the next decode, and
  * score the CHMM on the main thread before the next frame, so the drag waited for verdicts
  * nobody can read while it moves. A Settle runs its job once the scene has stopped changing
- * for `ms`.
+ * for `ms`; and a scene decoded while newer input waited (ExplorerScene.latest false) is not
+ * scheduled at all, since a slow decode would otherwise leave gaps longer than `ms` mid-drag.
  *
  *   const settle = new Settle(150);
  *   settle.schedule(() => classify());   // again on every change: only the last one runs

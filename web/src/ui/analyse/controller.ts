@@ -128,6 +128,10 @@ export class AnalyseController {
 		const clip = explorer_main_clip(state.explorer), prepared = this.prepared;
 		if (prepared === null || clip === this.judged) return;
 		this.judged = clip;
+		if (clip !== null && state.explorer.scene?.latest === false) { // mid-drag: the scene that ends it is judged
+			this.judgeSettle.dispose();
+			return;
+		}
 		if (clip === null) {
 			this.judgeSettle.dispose();
 			this.store.dispatch('analyseExplorerVerdict', { verdict: null });

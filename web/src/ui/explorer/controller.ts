@@ -194,8 +194,11 @@ export class ExplorerController {
 			this.lastInputs = inputs;
 			void this.decodeLane.submit(() => this.decodeNow()).catch((error) => this.report(error_text(error)));
 		}
+		// Only a scene no newer input waited behind is classified: mid-drag ones would queue a
+		// classification in the worker ahead of the next decode.
 		if (e.active && e.scene !== null && e.classifier !== null && (previous === null || e.scene !== previous.explorer.scene)) {
-			this.classifySettle.schedule(() => {
+			if (!e.scene.latest) this.classifySettle.dispose();
+			else this.classifySettle.schedule(() => {
 				void this.classifyLane.submit(() => this.classifyNow()).catch((error) => this.report(error_text(error)));
 			});
 		}
@@ -262,10 +265,10 @@ export class ExplorerController {
 		if (!e.active || model === null || e.atlas === null || e.loading || state.dataset === null) return;
 		const batch = decode_batch(e, model, e.atlas);
 		if (batch === null) return;
-		const request = ++this.requests;
+		const request = ++this.requests, inputs = this.lastInputs;
 		await this.client.setDataset(state.dataset);
 		const result = await this.client.decodeClips(session_key(model.id, 'decoder'), batch.feeds, clip_requests(batch));
-		const scene = scene_from_clips(batch, result.clips, state.dataset, request);
+		const scene = scene_from_clips(batch, result.clips, state.dataset, request, inputs === this.lastInputs);
 		this.decoded++;
 		if (this.store.getState().explorer.modelId === model.id) this.store.dispatch('explorerDecoded', { scene });
 	}

@@ -45,6 +45,7 @@ export interface ExplorerView {
 /** What the 3-D view shows: decoded clips in a row or a grid; `main` is played, exported, classified. */
 export interface ExplorerScene {
 	request: number; // the decode request it answers
+	latest: boolean; // no newer input waited while it was decoded: what the verdicts judge (mid-drag scenes are not)
 	layout: 'single' | 'row' | 'grid';
 	layoutKey: string; // the camera is re-framed when this changes, not on every decode
 	views: ExplorerView[];

@@ -170,8 +170,11 @@ function assemble_clip(dataset: DatasetSkeleton, made: DecodedClip, root0: Array
 	};
 }
 
-/** The scene from the worker's decoded clips (one per decoded view, in order) and any real clips the batch shows. */
-export function scene_from_clips(batch: DecodeBatch, made: DecodedClip[], dataset: DatasetSkeleton, request: number): ExplorerScene {
+/**
+ * The scene from the worker's decoded clips (one per decoded view, in order) and any real clips
+ * the batch shows; `latest`: no newer input arrived while it was decoded.
+ */
+export function scene_from_clips(batch: DecodeBatch, made: DecodedClip[], dataset: DatasetSkeleton, request: number, latest = true): ExplorerScene {
 	let next = 0;
 	const views = batch.views.map((view) => {
 		const name = `${batch.modelId}: ${view.label || batch.title}`;
@@ -180,5 +183,5 @@ export function scene_from_clips(batch: DecodeBatch, made: DecodedClip[], datase
 		return { label: view.label, sideLabel: view.sideLabel ?? '', look: view.look, clip };
 	});
 	if (next !== made.length) throw new Error(`${batch.modelId}: ${made.length} decoded clips for ${next} views`);
-	return { request, layout: batch.layout, layoutKey: batch.layoutKey, views, main: batch.main, columns: batch.columns };
+	return { request, latest, layout: batch.layout, layoutKey: batch.layoutKey, views, main: batch.main, columns: batch.columns };
 }
