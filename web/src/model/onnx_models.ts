@@ -41,6 +41,7 @@ export interface ModelInfo {
 	atlas: FileRef;
 	familiarity: FamiliarityScale; // the test split's reconstruction errors, that a clip's familiarity is read against
 	decoderSizes: number[]; // LSTM widths, for the FLOP count
+	recipe: string | null; // how it was trained beyond the architecture, in words (null: the manifest does not say)
 	attribution: string;
 }
 
@@ -79,6 +80,30 @@ function count(doc: JsonObject, key: string, min: number): number {
 	const value = doc.number(key);
 	if (!Number.isInteger(value) || value < min) throw doc.error(key, `must be an integer ≥ ${min}, found ${value}`);
 	return value;
+}
+
+/**
+ * The entry's `recipe` (training/export/onnx.py: augmentation, normaliser floor, prior penalty,
+ * warm start) in words, e.g. "fine-tuned from the thesis-recipe run with mirrored clips,
+ * calibration offsets ≤ 15° on 50 % of joints, replay 0.87–1.15 ×, bodies 0.95–1.05 ×, a 5°
+ * floor on the normaliser's spreads and an MMD prior penalty (weight 1)".
+ */
+export function recipe_text(recipe: JsonObject): string {
+	const parts: string[] = [];
+	if (recipe.get('mirror') === true) parts.push('mirrored clips');
+	const offset = recipe.number('offset_max_deg');
+	if (offset > 0) parts.push(`calibration offsets ≤ ${offset}° on ${Math.round(100 * recipe.number('offset_joint_fraction'))} % of joints`);
+	const [t0, t1] = recipe.numbers('time_scale', 2), [b0, b1] = recipe.numbers('bone_scale', 2);
+	if (t0 !== 1 || t1 !== 1) parts.push(`replay ${t0}–${t1} ×`);
+	if (b0 !== 1 || b1 !== 1) parts.push(`bodies ${b0}–${b1} ×`);
+	const floor = recipe.number('std_floor_deg');
+	if (floor > 0) parts.push(`a ${floor}° floor on the normaliser's spreads`);
+	const mmd = recipe.number('mmd_weight');
+	if (mmd > 0) parts.push(`an MMD prior penalty (weight ${mmd})`);
+	const warm = recipe.has('warm_start') && recipe.string('warm_start') !== '';
+	const listed = parts.length <= 1 ? parts.join('') : `${parts.slice(0, -1).join(', ')} and ${parts[parts.length - 1]}`;
+	if (warm) return `fine-tuned from the thesis-recipe run${parts.length ? ` with ${listed}` : ''}`;
+	return parts.length ? `trained with ${listed}` : 'the thesis recipe (no augmentation)';
 }
 
 /** One `models[i]` entry; `base` is the manifest's URL, `poseDim` the manifest's pose_dim (null: take the entry's). */
@@ -125,6 +150,7 @@ export function read_model_entry(doc: JsonObject, base: URL, poseDim: number | n
 		atlas: read_file_ref(doc.object('atlas'), base),
 		familiarity: read_familiarity_scale(doc.object('familiarity'), window),
 		decoderSizes,
+		recipe: doc.has('recipe') ? recipe_text(doc.object('recipe')) : null,
 		attribution: doc.string('attribution'),
 	};
 }

@@ -103,6 +103,8 @@ export class ExplorerPanel {
 	private readonly exportButton: HTMLButtonElement;
 	private readonly ownExportButton: HTMLButtonElement;
 	private codeShown = '';
+	private codeFormatted = ''; // the current code as text, formatted when it changes
+	private drawn: unknown[] = []; // what the sliders and the code text were drawn from
 	private readonly mount: () => void;
 
 	constructor(toolbar: HTMLElement, parent: HTMLElement, private readonly store: Store, controller: ExplorerController) {
@@ -332,6 +334,7 @@ export class ExplorerPanel {
 		else if (e.atlas !== null) {
 			const kind = model.kind === 'dasae' ? `content ${model.latentDim}-D + style ${model.styleCodeDim}-D` : `${model.latentDim}-D code`;
 			status = `${model_label(model)}: ${kind}, atlas of ${e.atlas.clips.length} clips; prior ${model.prior === 'code_gaussian' ? 'Gaussian fitted to codes' : 'N(0, I)'}.`;
+			if (model.recipe !== null) status += ` Training: ${model.recipe}.`;
 		}
 		this.status.textContent = status;
 		this.runtimeBar.hidden = e.runtime.ready || e.runtime.total === 0 || e.manifestError !== null;
@@ -364,7 +367,12 @@ export class ExplorerPanel {
 		if (document.activeElement !== this.frames) this.frames.value = String(e.frames);
 		this.seconds.value = `(${(e.frames / model.fps).toFixed(1)} s)`;
 		this.basis.value = e.basis;
-		this.sliders.update(e);
+		// The sliders and the code text follow the code alone: redrawn when what they show changed
+		// since they were last drawn (not since the previous state: this returns early while loading).
+		const drawn = [e.code, e.styleCode, e.basis, e.atlas, e.frames, e.style, model.id];
+		const redraw = drawn.some((v, i) => v !== this.drawn[i]);
+		this.drawn = drawn;
+		if (redraw) this.sliders.update(e);
 		this.styleBlock.hidden = !dasae;
 		if (dasae) this.scatter.update(e, model.styles);
 
@@ -399,9 +407,12 @@ export class ExplorerPanel {
 		this.exportButton.disabled = e.scene === null;
 		this.ownExportButton.hidden = own_skeleton_of(e) === null;
 		this.ownExportButton.disabled = e.scene === null;
-		const text = e.code === null ? '' : format_code({
-			model: model.id, frames: e.frames, latent: e.code, style: conditional ? model.styles[e.style] : null, styleCode: dasae ? e.styleCode : null,
-		});
+		if (redraw) {
+			this.codeFormatted = e.code === null ? '' : format_code({
+				model: model.id, frames: e.frames, latent: e.code, style: conditional ? model.styles[e.style] : null, styleCode: dasae ? e.styleCode : null,
+			});
+		}
+		const text = this.codeFormatted;
 		if (text !== this.codeShown && document.activeElement !== this.codeText) {
 			this.codeText.value = text;
 			this.codeShown = text;

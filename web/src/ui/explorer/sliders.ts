@@ -15,6 +15,7 @@ const STEPS = 1000;
 interface Row {
 	input: HTMLInputElement;
 	output: HTMLOutputElement;
+	shown: number; // the value last written (writing a range input's value restyles it)
 }
 
 function slider_row(list: HTMLElement, name: string, title: string, [min, max]: [number, number], onInput: (v: number) => void, signal: AbortSignal): Row {
@@ -24,13 +25,16 @@ function slider_row(list: HTMLElement, name: string, title: string, [min, max]: 
 	const output = el('output', { class: 'value' });
 	input.addEventListener('input', () => onInput(Number(input.value)), { signal });
 	list.append(el('label', { class: 'slider-row', title }, el('span', { class: 'name' }, name), input, output));
-	return { input, output };
+	return { input, output, shown: NaN };
 }
 
 function show(row: Row, value: number): void {
+	if (value === row.shown) return;
 	const text = value.toFixed(2);
 	if (row.output.value !== text) row.output.value = text;
-	if (document.activeElement !== row.input) row.input.value = String(value);
+	if (document.activeElement === row.input) return; // the user is dragging it: it shows the value already
+	row.input.value = String(value);
+	row.shown = value;
 }
 
 export class LatentSliders {
