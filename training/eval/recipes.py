@@ -24,7 +24,7 @@ from ..models.checkpoint import load_checkpoint
 from ..models.config import RECIPE_FIELDS
 from ..models.loop import run_finished
 from . import metrics as M
-from .suite import (TEST_STRIDE, Sizes, _candidate, _reconstruction_vs_floor, _saved, encode, full_windows,
+from .suite import (TEST_STRIDE, Sizes, candidate, reconstruction_vs_floor, saved_result, encode, full_windows,
                     perturbation_errors, perturbation_sets)
 
 PRIOR_CODES = 2000
@@ -50,8 +50,8 @@ def prior_fit(m, cache: Cache, clips, seed: int = 1) -> dict:
 
 def recipe_row(m, cache: Cache, held: tuple[str, ...], perturbed: Callable[[], dict]) -> dict:
     seen_test = [c for c in cache.split("test") if c.content not in held]
-    return {"held_out": _reconstruction_vs_floor(m, cache, [c for c in cache.clips if c.content in held], Sizes()),
-            "seen_test": _reconstruction_vs_floor(m, cache, seen_test, Sizes()),
+    return {"held_out": reconstruction_vs_floor(m, cache, [c for c in cache.clips if c.content in held], Sizes()),
+            "seen_test": reconstruction_vs_floor(m, cache, seen_test, Sizes()),
             "perturbation": perturbation_errors(m, cache, perturbed()),
             "prior_fit": prior_fit(m, cache, seen_test) if m.config.kind != "sae" else None}
 
@@ -70,9 +70,9 @@ def compare_recipes(cache: Cache, runs: Path, work: Path, log: Callable[[str], N
         if not run_finished(run):
             log(f"{run}: not finished, left out")
             continue
-        m = _candidate(run.name, run / "best.pt", cache)
+        m = candidate(run.name, run / "best.pt", cache)
         key = {"split_hash": cache.split_hash, "model": m.digest}
-        row, _ = _saved(work / f"{run.name}.json", key, lambda: recipe_row(m, cache, held, perturbed), log)
+        row, _ = saved_result(work / f"{run.name}.json", key, lambda: recipe_row(m, cache, held, perturbed), log)
         last = load_checkpoint(run / "last.pt")  # the run's length; best.pt is the epoch it kept
         rows[run.name] = {"recipe": {k: getattr(m.config, k) for k in RECIPE_FIELDS}, "kind": m.config.kind,
                           "budget_minutes": m.config.time_budget_minutes, "steps": last["step"], "epochs": last["epoch"],

@@ -93,7 +93,7 @@ class Candidate:
         return isinstance(self.module, Autoencoder)
 
 
-def _candidate(model_id: str, path: Path, cache: Cache) -> Candidate:
+def candidate(model_id: str, path: Path, cache: Cache) -> Candidate:
     saved = load_checkpoint(path)
     check_data(saved, path, cache)
     config, module = load_trained(path, cache)
@@ -109,10 +109,10 @@ def find_models(cache: Cache, checkpoints: Path, runs: Path) -> tuple[list[Candi
         path = checkpoints / model_id / "weights.pt"
         if not path.exists():
             raise EvalError(f"{path}: the shipped model {model_id} has no weights-only checkpoint (python -m training promote)")
-        found.append(_candidate(model_id, path, cache))
+        found.append(candidate(model_id, path, cache))
     for config in TRAINED_BY_TRAIN_BASELINES:
         if run_finished(runs / config.name):
-            found.append(_candidate(config.name, runs / config.name / "best.pt", cache))
+            found.append(candidate(config.name, runs / config.name / "best.pt", cache))
         else:
             missing.append(config.name)
     return found, missing
@@ -631,7 +631,7 @@ def find_folds(caches: Path, runs: Path) -> list[Fold]:
         if not (caches / name / "meta.json").exists():
             continue
         cache = load_cache(caches / name)
-        models = [_candidate(model_id, runs / name / model_id / "best.pt", cache) for model_id in FOLD_MODEL_IDS
+        models = [candidate(model_id, runs / name / model_id / "best.pt", cache) for model_id in FOLD_MODEL_IDS
                   if run_finished(runs / name / model_id)]
         if models:
             folds.append(Fold(name, cache, models))
@@ -649,7 +649,7 @@ def fold_groups(fold: Fold, main: Cache) -> dict[str, list[Clip]]:
             "seen_contents_test": [c for c in fold.cache.split("test") if c.content not in held]}
 
 
-def _reconstruction_vs_floor(m: Candidate, cache: Cache, clips: list[Clip], sizes: Sizes) -> dict:
+def reconstruction_vs_floor(m: Candidate, cache: Cache, clips: list[Clip], sizes: Sizes) -> dict:
     """m's reconstruction error on the clips' test-stride windows beside the training-mean
     pose of `cache` (the cache m was trained on), each with a bootstrap interval."""
     poses, styles, _, _ = full_windows(WindowSet.from_clips(cache, clips), TEST_STRIDE, sizes.max_test)
@@ -668,11 +668,11 @@ def fold_row(ctx: Context, fold: Fold, m: Candidate) -> dict:
     (it has seen the content, not the clips), in the main cache's pose vectors."""
     groups = fold_groups(fold, ctx.cache)
     out = {"fold": fold.name, "held_out_contents": list(FOLDS[fold.name]), "model": m.id} | {
-        group: _reconstruction_vs_floor(m, fold.cache, clips, ctx.sizes) for group, clips in groups.items()}
+        group: reconstruction_vs_floor(m, fold.cache, clips, ctx.sizes) for group, clips in groups.items()}
     shipped = next((s for s in ctx.models if s.id == m.id), None)
     if shipped is not None:
         names = {c.name for c in groups["held_out_main_test"]}
-        out["shipped_on_held_out_main_test"] = _reconstruction_vs_floor(
+        out["shipped_on_held_out_main_test"] = reconstruction_vs_floor(
             shipped, ctx.cache, [c for c in ctx.cache.split("test") if c.name in names], ctx.sizes)
     return out
 
@@ -680,7 +680,7 @@ def fold_row(ctx: Context, fold: Fold, m: Candidate) -> dict:
 # --------------------------------------------------------------------------- the run
 
 
-def _saved(path: Path, key: dict, compute: Callable[[], dict | None], log: Callable[[str], None]
+def saved_result(path: Path, key: dict, compute: Callable[[], dict | None], log: Callable[[str], None]
            ) -> tuple[dict | None, float]:
     """compute()'s result, or the one saved at `path` under the same key; saved atomically."""
     if path.exists():
@@ -748,10 +748,10 @@ def run_suite(cache: Cache, checkpoints: Path, runs: Path, work: Path, sizes: Si
     tables, seconds = {}, {}
     for name, stage in tqdm(STAGES.items(), desc="evaluation", total=len(STAGES)):
         key = base | ({"classifiers": {k: digests[k] for k in stage.classifiers}} if stage.classifiers else {})
-        shared, seconds[name] = _saved(work / name / "_shared.json", key, lambda: stage.shared(ctx), log)
+        shared, seconds[name] = saved_result(work / name / "_shared.json", key, lambda: stage.shared(ctx), log)
         rows = {}
         for m in tqdm(selected, desc=name, leave=False):
-            row, took = _saved(work / name / f"{m.id}.json", key | {"model": m.digest}, lambda: stage.row(ctx, m), log)
+            row, took = saved_result(work / name / f"{m.id}.json", key | {"model": m.digest}, lambda: stage.row(ctx, m), log)
             seconds[name] += took
             if row is not None:
                 rows[m.id] = row
@@ -763,7 +763,7 @@ def run_suite(cache: Cache, checkpoints: Path, runs: Path, work: Path, sizes: Si
     for fold in tqdm(folds, desc="folds", leave=False):
         for m in fold.models:
             key = base | {"model": m.digest, "fold_split": fold.cache.split_hash}
-            generalisation["folds"][f"{fold.name}/{m.id}"], _ = _saved(
+            generalisation["folds"][f"{fold.name}/{m.id}"], _ = saved_result(
                 work / "folds" / f"{fold.name}-{m.id}.json", key, lambda: fold_row(ctx, fold, m), log)
     report = {
         "format": "motion-lab-eval", "version": 2, "commit": commit, "split_hash": cache.split_hash,
