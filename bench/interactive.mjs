@@ -206,6 +206,7 @@ async function main() {
 		const lock = await foot_locks(page, walk);
 		const renderer = await webgl_renderer(page);
 		const multisampling = await page.evaluate(() => !window.__motionLab.softwareRendering);
+		const shadows = await page.evaluate(() => window.__motionLab.viewerShadows);
 		const loadAfter = loadavg()[0];
 		const version = (name) => JSON.parse(readFileSync(join(ROOT, 'node_modules', name, 'package.json'), 'utf8')).version;
 		const result = {
@@ -215,7 +216,7 @@ async function main() {
 			quick: QUICK,
 			protocol: { viewport: VIEWPORT, drags: DRAGS, moves_per_drag: MOVES, move_interval_ms: MOVE_MS, foot_lock_runs: LOCK_RUNS },
 			machine: { cpus: cpus().length, cpu: cpus()[0]?.model ?? '', load_average_1min_before: round(loadBefore), load_average_1min_after: round(loadAfter), nice: getPriority() },
-			versions: { chromium: context.browser()?.version() ?? null, webgl_renderer: renderer, multisampling, three: version('three'), 'onnxruntime-web': version('onnxruntime-web'), node: process.version },
+			versions: { chromium: context.browser()?.version() ?? null, webgl_renderer: renderer, multisampling, shadows, three: version('three'), 'onnxruntime-web': version('onnxruntime-web'), node: process.version },
 			ik_drag: ik,
 			slider_single: single,
 			slider_grid: grid,

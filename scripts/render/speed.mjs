@@ -59,7 +59,7 @@ function interactive_run(ctx) {
 		`Measured with \`npm run bench:interactive\` on ${r.date.slice(0, 10)} at commit ${commit_of(r)}: Chromium ${v.chromium} headless at ` +
 			`${p.viewport.width} × ${p.viewport.height}, real pointer events (${p.drags} drags of ${p.moves_per_drag} moves, ${p.move_interval_ms} ms apart, per row), ` +
 			`WebGL 2 on the software rasteriser (${v.webgl_renderer.replace(/\|/g, '/')}: Chromium runs with --disable-gpu` +
-			`${v.multisampling === false ? '; the app detects it and draws without multisampling, render/stage.ts' : v.multisampling ? '; drawn with 4× multisampling' : ''}), three ${v.three}, onnxruntime-web ${v['onnxruntime-web']}; ` +
+			`${v.multisampling === false ? `; the app detects it and draws without multisampling${v.shadows === false ? ' or shadows' : ''}, render/stage.ts` : v.multisampling ? '; drawn with 4× multisampling' : ''}), three ${v.three}, onnxruntime-web ${v['onnxruntime-web']}; ` +
 			`${r.machine.cpus} × ${r.machine.cpu}, ${load_text(r.machine)}.`,
 		'',
 		source(INTERACTIVE),

@@ -120,6 +120,9 @@ test('the page loads without console errors and shows the reference pose', async
 	const counts = await pixels(page, '1-reference');
 	assert(counts.reference > 400, `the reference pose is not visible: ${JSON.stringify(counts)}`);
 	assert(counts.clip < 50, `clip-coloured pixels before any clip loaded: ${JSON.stringify(counts)}`);
+	// Headless with --disable-gpu, WebGL runs on SwiftShader: the stage detects it and draws without shadows (render/stage.ts).
+	const { softwareRendering, viewerShadows } = await lab(page);
+	assert(softwareRendering && !viewerShadows, `software rasteriser detected: ${softwareRendering}, shadows drawn: ${viewerShadows}`);
 	await page.getByRole('button', { name: 'About' }).click();
 	const about = await page.locator('.about-panel .attribution').textContent();
 	assert(about.includes('Bandai-Namco-Research-Motiondataset-2') && about.includes('CC BY-NC 4.0'), `About reads ${about}`);

@@ -50,13 +50,15 @@ export class Stage {
 	 */
 	onRender: ((start: number, end: number) => void) | null = null;
 
-	/** WebGL runs on a software rasteriser here (no GPU): drawn without multisampling, at one pixel per CSS pixel. */
+	/** WebGL runs on a software rasteriser here (no GPU): drawn without multisampling or shadows, at one pixel per CSS pixel. */
 	readonly softwareRendering: boolean;
 
 	constructor(private readonly container: HTMLElement) {
 		// On a software rasteriser every frame is CPU work beside the decoder worker and the IK
 		// solver; 4× multisampling quadruples its fragment work, so there (only) the renderer is
-		// made again without it (multisampling is fixed when a context is created).
+		// made again without it (multisampling is fixed when a context is created). There the
+		// shadow is left out too: it draws the scene a second time into a 1024² map every frame,
+		// and its shader variants are most of what the first frame waits for to compile.
 		let renderer = new WebGLRenderer({ antialias: true });
 		this.softwareRendering = software_webgl(renderer.getContext());
 		if (this.softwareRendering) {
@@ -66,7 +68,7 @@ export class Stage {
 		}
 		this.renderer = renderer;
 		this.renderer.setPixelRatio(this.softwareRendering ? 1 : Math.min(window.devicePixelRatio, 2));
-		this.renderer.shadowMap.enabled = true;
+		this.renderer.shadowMap.enabled = !this.softwareRendering;
 		this.renderer.shadowMap.type = PCFShadowMap;
 		this.renderer.domElement.setAttribute('aria-label', 'skeleton viewport: drag to orbit, scroll to zoom, right-drag to pan');
 		container.appendChild(this.renderer.domElement);
@@ -78,12 +80,13 @@ export class Stage {
 		this.controls.addEventListener('change', this.onChange);
 
 		this.scene.add(new HemisphereLight(0xdde6ff, 0x2a2218, 1.4));
-		this.sun.castShadow = true;
+		this.sun.castShadow = !this.softwareRendering;
 		this.sun.shadow.mapSize.set(1024, 1024);
 		this.scene.add(this.sun, this.sun.target);
 		this.ground = new Mesh(new PlaneGeometry(1, 1), new ShadowMaterial({ opacity: 0.35 }));
 		this.ground.rotation.x = -Math.PI / 2;
 		this.ground.receiveShadow = true;
+		this.ground.visible = !this.softwareRendering; // a ShadowMaterial draws nothing but the shadow
 		this.scene.add(this.ground);
 
 		this.resizeObserver = new ResizeObserver(() => this.resize());

@@ -38,7 +38,8 @@ export interface MotionLabHook {
 	readonly referenceShown: boolean;
 	readonly lastError: string | null;
 	readonly renderedFrames: number;
-	readonly softwareRendering: boolean; // WebGL on a software rasteriser: drawn without multisampling (render/stage.ts)
+	readonly softwareRendering: boolean; // WebGL on a software rasteriser: drawn without multisampling or shadows (render/stage.ts)
+	readonly viewerShadows: boolean; // the renderer draws shadows
 }
 
 export interface ExplorerHook {
@@ -153,6 +154,7 @@ function app_hook(store: Store, viewer: Viewer): MotionLabHook {
 		get lastError() { return state().error; },
 		get renderedFrames() { return viewer.renderedFrames; },
 		get softwareRendering() { return viewer.stage.softwareRendering; },
+		get viewerShadows() { return viewer.stage.renderer.shadowMap.enabled; },
 	};
 }
 
