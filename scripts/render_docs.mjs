@@ -17,7 +17,8 @@
  *   bench/results/decode.json          npm run bench:decode
  *   bench/results/ik.json              npm run bench:ik
  *   bench/results/interactive.json, first-frame.json   npm run bench:interactive, bench:first-frame (renderers in render/speed.mjs)
- *   docs/results/generative-sanity.json, dasae-style-size-12min.json   python -m training sanity
+ *   docs/results/generative-sanity.json   python -m training sanity --runs runs/finetune (the shipped models)
+ *   docs/results/thesis-recipe/generative-sanity.json, dasae-style-size-12min.json   python -m training sanity --out docs/results/thesis-recipe
  *   docs/results/dataset.json          python -m training prepare
  *   docs/results/weight-screen/*.log, plain-code-logs/*.log, checkpoints/<id>/train.log   python -m training train
  *   public/ik/gp-*.json, public/models/manifest.json   python -m training ikprior / export
@@ -447,42 +448,43 @@ function ik_prior(ctx) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Generative models (docs/results/generative-sanity.json, python -m training sanity).
+// Generative models (python -m training sanity): the shipped models, fine-tuned with the
+// generalisation recipe (sanity --runs runs/finetune --out docs/results), and the thesis-recipe
+// runs they started from with the DASAE style-size sweep (sanity --out docs/results/thesis-recipe).
 
 const SANITY = 'docs/results/generative-sanity.json';
-// The shipped models fine-tuned with the generalisation recipe, candidates not shipped (python -m training
-// sanity --runs runs/finetune --out docs/results/finetune); SANITY has the runs they started from.
-const FINETUNE_SANITY = 'docs/results/finetune/generative-sanity.json';
+const THESIS_SANITY = 'docs/results/thesis-recipe/generative-sanity.json';
 const STYLE_SIZE_12 = 'docs/results/dasae-style-size-12min.json';
 const MANIFEST = 'public/models/manifest.json';
-const sanity = (ctx) => ctx.json(SANITY, 'python -m training sanity');
+const sanity = (ctx) => ctx.json(SANITY, 'python -m training sanity --runs runs/finetune');
+const thesis_sanity = (ctx) => ctx.json(THESIS_SANITY, 'python -m training sanity --out docs/results/thesis-recipe');
 const shipped_ids = (ctx) => new Set((ctx.maybe_json(MANIFEST)?.models ?? []).map((m) => m.id));
 /**
- * The initialisation a model trained with: the sanity report's field, else the shipped manifest's
- * config, else its training log's config, where a config without the field means "torch" (the
- * field did not exist yet; training/models/checkpoint.py loads such checkpoints the same way).
+ * The initialisation a thesis-recipe run trained with: the sanity report's field, else its
+ * training log's config (checkpoints/<id>/train.log, the run a shipped model was fine-tuned
+ * from), where a config without the field means "torch" (the field did not exist yet;
+ * training/models/checkpoint.py loads such checkpoints the same way). Not the manifest's: a
+ * fine-tune's config names the default, though its weights came from the run.
  */
 function init_of(ctx, id, m) {
 	if (m.init) return m.init;
-	const shipped = (ctx.maybe_json(MANIFEST)?.models ?? []).find((x) => x.id === id)?.training?.config?.init;
-	if (shipped) return shipped;
 	const log = shipped_log(id);
 	return ctx.exists(log) ? (ctx.log(log).config.init ?? 'torch') : '—';
 }
 const restyle = (m) => (m.restyle_accuracy === null || m.restyle_accuracy === undefined ? '—' : pct(m.restyle_accuracy));
-/** Models in the report's order with SAE first, the shipped ones before the others. */
-function ordered(ctx) {
-	const s = sanity(ctx);
+/** The models of sanity report `s` in its order with SAE first, the shipped ids before the others. */
+function ordered(ctx, s) {
 	const shipped = shipped_ids(ctx);
 	const ids = Object.keys(s.models);
 	const rank = (id) => (id === 'sae' ? 0 : shipped.has(id) ? 1 : 2);
 	return ids.sort((a, b) => rank(a) - rank(b) || ids.indexOf(a) - ids.indexOf(b)).map((id) => [id, s.models[id]]);
 }
 
+/** The thesis-recipe runs: the shipped models' starting points and the DASAE sweep. */
 function generative_table(ctx) {
-	const s = sanity(ctx);
+	const s = thesis_sanity(ctx);
 	const shipped = shipped_ids(ctx);
-	const rows = ordered(ctx).map(([id, m]) => [
+	const rows = ordered(ctx, s).map(([id, m]) => [
 		id,
 		shipped.has(id) ? 'yes' : '',
 		init_of(ctx, id, m),
@@ -497,17 +499,16 @@ function generative_table(ctx) {
 	return [
 		`Validation split, ${int(Object.values(s.models)[0].windows)} windows; \`python -m training sanity\` at commit ${short_commit(s.commit)} on \`${s.data}\` (split seed ${s.split_seed}).`,
 		'',
-		table(['model', 'shipped', 'init', 'train min', 'epochs', 'val rad / joint', 'val cm / joint', '× SAE (rad)', 'sample speed ratio', 'restyle accuracy'], rows),
+		table(['model', 'fine-tuned into the shipped model', 'init', 'train min', 'epochs', 'val rad / joint', 'val cm / joint', '× SAE (rad)', 'sample speed ratio', 'restyle accuracy'], rows),
 		'',
-		source(SANITY, MANIFEST),
+		source(THESIS_SANITY, MANIFEST),
 	].join('\n');
 }
 
-/** The fine-tuned candidates, beside the runs they started from (SANITY). */
-function generative_finetune(ctx) {
-	const s = ctx.maybe_json(FINETUNE_SANITY);
-	if (!s) return `Not measured yet: \`python -m training sanity --data .cache/bn2 --runs runs/finetune --out docs/results/finetune\` writes \`${FINETUNE_SANITY}\`.`;
-	const before = sanity(ctx).models;
+/** The shipped models, fine-tuned with the generalisation recipe, beside the thesis-recipe runs they started from. */
+function generative_shipped(ctx) {
+	const s = sanity(ctx);
+	const before = thesis_sanity(ctx).models;
 	const sae = s.models.sae;
 	const rows = Object.entries(s.models).map(([id, m]) => [
 		id,
@@ -525,14 +526,14 @@ function generative_finetune(ctx) {
 		'',
 		table(['model', 'fine-tune min', 'epochs', 'val rad / joint', 'val cm / joint', '× before (rad)', '× SAE (rad)', 'sample speed ratio', 'restyle accuracy'], rows),
 		'',
-		source(FINETUNE_SANITY, SANITY),
+		source(SANITY, THESIS_SANITY),
 	].join('\n');
 }
 
 function generative_notes(ctx) {
 	const s = sanity(ctx);
 	const shipped = shipped_ids(ctx);
-	const all = ordered(ctx);
+	const all = ordered(ctx, s);
 	const adversarial = all.filter(([id, m]) => shipped.has(id) && m.kind !== 'sae');
 	const best = all.reduce((a, b) => (b[1].rad_per_joint < a[1].rad_per_joint ? b : a));
 	const casae = all.find(([, m]) => m.kind === 'casae');
@@ -555,7 +556,7 @@ function generative_notes(ctx) {
 }
 
 function dasae_style_size(ctx) {
-	const s = sanity(ctx);
+	const s = thesis_sanity(ctx);
 	const dasae = Object.entries(s.models).filter(([, m]) => m.kind === 'dasae');
 	const size = (id) => (/-d(\d+)-/.exec(id) ?? [])[1];
 	const within = dasae.filter(([, m]) => m.rad_vs_sae <= RECONSTRUCTION_TOLERANCE);
@@ -567,7 +568,7 @@ function dasae_style_size(ctx) {
 			`${within.length} of ${dasae.length} ${within.length === 1 ? 'is' : 'are'} within ${RECONSTRUCTION_TOLERANCE}× SAE's error` +
 			(best
 				? `; \`sanity\` picks the best transfer among those within, ${s.best_dasae} (d${size(s.best_dasae)}, ${init_of(ctx, s.best_dasae, best)} initialisation, ${fixed(best.rad_vs_sae, 2)}× SAE, ${pct(best.restyle_accuracy)}${best.restyle_accuracy === top ? ', the best transfer of all' : ''})` +
-					(shipped_ids(ctx).has(s.best_dasae) ? ', and it is the DASAE shipped.' : `, but the manifest ships ${[...shipped_ids(ctx)].filter((id) => id.startsWith('dasae')).join(', ') || 'no DASAE'}.`)
+					(shipped_ids(ctx).has(s.best_dasae) ? ', and the shipped DASAE is it, fine-tuned.' : `, but the manifest ships ${[...shipped_ids(ctx)].filter((id) => id.startsWith('dasae')).join(', ') || 'no DASAE'}.`)
 				: '.'),
 	];
 	const short = ctx.maybe_json(STYLE_SIZE_12);
@@ -580,7 +581,7 @@ function dasae_style_size(ctx) {
 				`${runs.map(([id, m]) => `d${size(id)} restyles ${pct(m.restyle_accuracy)} at ${fixed(m.rad_vs_sae, 2)}× SAE's error`).join('; ')}.`,
 		);
 	}
-	lines.push('', source(SANITY, ...(short ? [STYLE_SIZE_12] : [])));
+	lines.push('', source(THESIS_SANITY, ...(short ? [STYLE_SIZE_12] : [])));
 	return lines.join('\n');
 }
 
@@ -805,7 +806,7 @@ export const BLOCKS = {
 	'ik-prior': ik_prior,
 	'generative-table': generative_table,
 	'generative-notes': generative_notes,
-	'generative-finetune': generative_finetune,
+	'generative-shipped': generative_shipped,
 	'dasae-style-size': dasae_style_size,
 	'weight-screen-table': weight_screen_table,
 	'weight-screen-notes': weight_screen_notes,

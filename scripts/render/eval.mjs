@@ -94,11 +94,16 @@ function eval_generalisation(ctx) {
 		f.fold.replace(/^fold-[a-c]-/, ''), f.model, cell(f.held_out), cell(f.held_out_main_test),
 		f.shipped_on_held_out_main_test ? cell(f.shipped_on_held_out_main_test) : '—', cell(f.seen_contents_test),
 	]);
-	const minutes = Object.values(r.fold_models).map((m) => m.budget_minutes);
+	const fold_models = Object.values(r.fold_models);
+	const minutes = Math.max(...fold_models.map((m) => m.budget_minutes));
+	// A fine-tuned recipe's fold runs start from the thesis-recipe run of the same fold (train-folds --warm-start).
+	const trained = fold_models.some((m) => m.recipe?.warm_start)
+		? `fine-tuned for ${minutes} minutes with the shipped recipe from a thesis-recipe run of the same fold (\`python -m training train-folds --warm-start runs/folds\`), both`
+		: `trained for ${minutes} minutes`;
 	return [
 		table(['held out', 'model', 'fold model, all held-out clips', 'fold model, their main-test clips', 'shipped model, the same clips', 'fold model, other contents\' test clips'], rows),
 		'',
-		`Reconstruction error on test-stride windows, rad per joint (× that model's training-mean pose). Each fold is trained for ${Math.max(...minutes)} minutes on the other contents, its reference rotations and normalisation refit without the family (\`python -m training train-folds\`); the shipped model has seen the family's other clips, so the gap between the two middle columns is what not having seen a content costs.`,
+		`Reconstruction error on test-stride windows, rad per joint (× that model's training-mean pose). Each fold is ${trained} on the other contents, its reference rotations and normalisation refit without the family (\`python -m training train-folds\`); the shipped model has seen the family's other clips, so the gap between the two middle columns is what not having seen a content costs.`,
 		'', source(),
 	].join('\n');
 }
@@ -230,20 +235,8 @@ function recipes(ctx) {
 }
 
 /** The generalisation issue's goals: the report of the models in the tree beside the baseline's. */
-/**
- * The fine-tuned candidates of the generalisation recipe, not shipped (docs/training.md says why):
- * python -m training eval --checkpoints runs/finetune/ckpt --out docs/results/eval-finetune.json.
- */
-export const EVAL_FINETUNE = 'docs/results/eval-finetune.json';
-
 function eval_goals(ctx) {
-	return goals_table(ctx, report(ctx), EVAL_REPORT, 'models in the tree');
-}
-
-function eval_goals_finetune(ctx) {
-	const candidates = ctx.maybe_json(EVAL_FINETUNE);
-	if (!candidates) return `Not measured yet: \`python -m training eval --checkpoints runs/finetune/ckpt --out ${EVAL_FINETUNE}\` writes it.`;
-	return goals_table(ctx, candidates, EVAL_FINETUNE, 'fine-tuned candidates, not shipped');
+	return goals_table(ctx, report(ctx), EVAL_REPORT, 'shipped models');
 }
 
 /** The issue's goals, `now` (a report at `nowPath`) against today's models (EVAL_SHIPPED). */
@@ -308,7 +301,7 @@ function goals_table(ctx, now, nowPath, nowLabel) {
 		rows.push([`restyle, ${id} (no goal): target style recognised`, cell(before), cell(now), '—']);
 	}
 	return [
-		table(['goal', `today's models (\`${before.commit.slice(0, 7)}\`, ${EVAL_SHIPPED})`, `${nowLabel} (\`${now.commit.slice(0, 7)}\`)`, 'met?'], rows),
+		table(['goal', `thesis-recipe models shipped before (\`${before.commit.slice(0, 7)}\`, ${EVAL_SHIPPED})`, `${nowLabel} (\`${now.commit.slice(0, 7)}\`)`, 'met?'], rows),
 		'', 'Each model\'s recipe is in the manifest and in the evaluation report (`models.<id>.recipe`).',
 		'', `<sub>Rendered by \`npm run docs\` from \`${nowPath}\` and \`${EVAL_SHIPPED}\`; do not edit.</sub>`,
 	].join('\n');
@@ -407,7 +400,6 @@ export const EVAL_BLOCKS = {
 	'eval-prior': eval_prior,
 	'eval-perturbation': eval_perturbation,
 	'eval-goals': eval_goals,
-	'eval-goals-finetune': eval_goals_finetune,
 	recipes,
 	'eval-verdicts': eval_verdicts,
 	'eval-headline': eval_headline,

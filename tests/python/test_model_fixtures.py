@@ -12,6 +12,7 @@ from conftest import REPO
 from training.export.fixture_random import GENERATOR, fill, normal, uniform
 from training.export.model_fixtures import SAMPLE_BATCH_EVERY, draw_inputs, model_fixture
 from training.models.checkpoint import load_checkpoint, model_from_checkpoint
+from training.models.config import RECIPE_FIELDS
 from training.models.model import StyleClassifier
 from training.models.shipped import EXPORTED_MODEL_IDS, STYLE_CLASSIFIER_ID
 
@@ -62,6 +63,9 @@ def test_every_exported_model_is_in_the_manifest_with_its_weights_and_fixture():
     for model_id in list(EXPORTED_MODEL_IDS) + [STYLE_CLASSIFIER_ID]:
         weights = load_checkpoint(REPO / "checkpoints" / model_id / "weights.pt")
         assert {"config", "model", "split_hash", "data"} <= set(weights), model_id
+        if model_id in ENTRIES:  # the manifest states the recipe the weights were trained with
+            recipe = json.loads(json.dumps({field: getattr(weights["config"], field) for field in RECIPE_FIELDS}))
+            assert ENTRIES[model_id]["recipe"] == recipe, model_id
     for model_id in EXPORTED_MODEL_IDS:
         fixture = fixture_of(model_id)
         assert fixture["model"] == model_id and fixture["generator"] == GENERATOR

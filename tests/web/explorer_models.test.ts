@@ -2,8 +2,9 @@
 import { describe, expect, it } from 'vitest';
 import { read_manifest } from '../../web/src/model/manifest';
 import {
-	decoder_macs_per_frame, io_contract, model_label, read_model_entry, read_style_classifier,
+	decoder_macs_per_frame, io_contract, model_label, read_model_entry, read_style_classifier, recipe_text,
 } from '../../web/src/model/onnx_models';
+import { JsonObject } from '../../web/src/fields';
 import { readJson } from './fixtures';
 import { MANIFEST_URL, read_bytes, shipped_models } from './explorer_setup';
 import { multiply_adds_per_step, read_onnx_graph } from './onnx_graph';
@@ -58,6 +59,21 @@ describe('model entries', () => {
 		expect(entry_error((e) => { e.familiarity.window = 40; })).toBe(`/models/manifest.json: field "models[0].familiarity.window" must be ${raw.models[0].window}, found 40`);
 		expect(entry_error((e) => { e.familiarity.worst_window_cm.p99 = 1; }))
 			.toMatch(/^\/models\/manifest\.json: field "models\[0\]\.familiarity\.worst_window_cm" percentiles must not decrease, found \{"p50":/);
+	});
+
+	it('says each shipped model\'s recipe in words, from the manifest\'s recipe', () => {
+		for (const entry of raw.models) {
+			expect(entry.recipe, `${entry.id} has no recipe`).toBeDefined();
+			const model = models.find((m) => m.id === entry.id)!;
+			expect(model.recipe).toBe(recipe_text(new JsonObject(entry.recipe, 'manifest.json')));
+		}
+		const thesis = { std_floor_deg: 0, mirror: false, offset_max_deg: 0, offset_joint_fraction: 0.5, time_scale: [1, 1], bone_scale: [1, 1], mmd_weight: 0, warm_start: '' };
+		expect(recipe_text(new JsonObject(thesis, 'm.json'))).toBe('the thesis recipe (no augmentation)');
+		const tuned = { ...thesis, mirror: true, offset_max_deg: 15, time_scale: [0.87, 1.15], bone_scale: [0.95, 1.05], std_floor_deg: 5, mmd_weight: 1, warm_start: 'checkpoints/asae-delta/weights.pt' };
+		expect(recipe_text(new JsonObject(tuned, 'm.json'))).toBe('fine-tuned from the thesis-recipe run with mirrored clips, calibration offsets ≤ 15° on 50 % of joints, ' +
+			'replay 0.87–1.15 ×, bodies 0.95–1.05 ×, a 5° floor on the normaliser\'s spreads and an MMD prior penalty (weight 1)');
+		expect(recipe_text(new JsonObject({ ...thesis, mirror: true }, 'm.json'))).toBe('trained with mirrored clips');
+		expect(() => recipe_text(new JsonObject({ ...thesis, time_scale: [1] }, 'm.json'))).toThrow(/time_scale/);
 	});
 
 	it.each(models.map((m) => [m.id, m] as const))('%s: the decoder\'s multiply-adds per frame (from the manifest\'s sizes) are what its ONNX graph computes', (_, model) => {

@@ -19,6 +19,7 @@ from torch import nn
 from ..data.dataset import Cache
 from ..data.windows import WindowSet
 from ..models.checkpoint import CheckpointError, check_data, load_checkpoint, model_from_checkpoint
+from ..models.config import RECIPE_FIELDS
 from ..models.model import Autoencoder
 from ..models.styleclf import load_classifier
 from .familiarity import familiarity_scale
@@ -156,6 +157,9 @@ def export_model(weights: Path, cache: Cache, public: Path, fixtures: Path, metr
                     "outputs": names["encoder_outputs"]},
         "atlas": atlas,
         "familiarity": familiarity,
+        # How it was trained beyond the architecture: augmentation, normaliser floor, prior
+        # penalty and the weights it was fine-tuned from (models/shipped.py's recipes).
+        "recipe": {field: getattr(config, field) for field in RECIPE_FIELDS},
         "metrics": metrics or {},
         "training": {"commit": current_commit(), "epochs": saved["epoch"],
                      "minutes": round(saved["elapsed"] / 60, 1), "best_val_rec_normalized": saved["best_val"],
