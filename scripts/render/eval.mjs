@@ -236,11 +236,7 @@ function recipes(ctx) {
 
 /** The generalisation issue's goals: the report of the models in the tree beside the baseline's. */
 function eval_goals(ctx) {
-	return goals_table(ctx, report(ctx), EVAL_REPORT, 'shipped models');
-}
-
-/** The issue's goals, `now` (a report at `nowPath`) against today's models (EVAL_SHIPPED). */
-function goals_table(ctx, now, nowPath, nowLabel) {
+	const now = report(ctx);
 	const before = ctx.json(EVAL_SHIPPED, 'python -m training eval --out ' + EVAL_SHIPPED);
 	const shipped = Object.keys(now.models).filter((id) => now.models[id].shipped);
 	const adversarial = shipped.filter((id) => ADVERSARIAL.includes(now.models[id].kind));
@@ -301,9 +297,9 @@ function goals_table(ctx, now, nowPath, nowLabel) {
 		rows.push([`restyle, ${id} (no goal): target style recognised`, cell(before), cell(now), '—']);
 	}
 	return [
-		table(['goal', `thesis-recipe models shipped before (\`${before.commit.slice(0, 7)}\`, ${EVAL_SHIPPED})`, `${nowLabel} (\`${now.commit.slice(0, 7)}\`)`, 'met?'], rows),
+		table(['goal', `thesis-recipe models shipped before (\`${before.commit.slice(0, 7)}\`, ${EVAL_SHIPPED})`, `shipped models (\`${now.commit.slice(0, 7)}\`)`, 'met?'], rows),
 		'', 'Each model\'s recipe is in the manifest and in the evaluation report (`models.<id>.recipe`).',
-		'', `<sub>Rendered by \`npm run docs\` from \`${nowPath}\` and \`${EVAL_SHIPPED}\`; do not edit.</sub>`,
+		'', `<sub>Rendered by \`npm run docs\` from \`${EVAL_REPORT}\` and \`${EVAL_SHIPPED}\`; do not edit.</sub>`,
 	].join('\n');
 }
 

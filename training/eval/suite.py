@@ -681,7 +681,7 @@ def fold_row(ctx: Context, fold: Fold, m: Candidate) -> dict:
 
 
 def saved_result(path: Path, key: dict, compute: Callable[[], dict | None], log: Callable[[str], None]
-           ) -> tuple[dict | None, float]:
+                 ) -> tuple[dict | None, float]:
     """compute()'s result, or the one saved at `path` under the same key; saved atomically."""
     if path.exists():
         saved = json.loads(path.read_text())
