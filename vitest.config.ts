@@ -6,7 +6,8 @@ export default defineConfig({
 		root: '.',
 		include: ['tests/web/**/*.test.ts'],
 		environment: 'node',
-		// Parity and real-data tests run heavy WASM and numeric work; npm test runs pytest on the other core.
-		testTimeout: 60_000,
+		// A hang guard, not a speed limit: tests wait on states, never on clocks, and parity and real-data
+		// tests run heavy WASM and numeric work that one shared core (taskset -c 0 npm test) makes slower.
+		testTimeout: 300_000,
 	},
 });

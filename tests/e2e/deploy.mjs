@@ -29,7 +29,7 @@ export function register_deploy_tests({ test, until, assert, plainUrl }) {
 		page.on('request', (r) => requested.push(new URL(r.url()).pathname));
 		await page.goto(plainUrl());
 		await until(page, () => lab.referenceShown && lab.renderedFrames > 0, null, 'the reference pose never rendered');
-		await page.waitForTimeout(500); // anything started at load has been requested by now
+		await page.waitForLoadState('networkidle'); // anything started at load has been requested by now
 		const early = requested.filter((p) => p.includes('/ort/') || p.endsWith('.onnx') || p.includes('.atlas.'));
 		assert(early.length === 0, `a viewer-only visit fetched ${early.join(', ')}`);
 		await page.getByRole('button', { name: 'Explore' }).hover();

@@ -308,7 +308,9 @@ export function register_explorer_tests({ test, until, assert, artifacts, root }
 		await sweep(500, 'z1');
 		await until(page, () => window.__motionLabExplorer.idle && window.__motionLabExplorer.mode === 'explore'
 			&& window.__motionLabExplorer.views.length === 1, null, 'the sweep did not settle');
-		await page.waitForTimeout(300);
+		// Freeing is deferred past the last decode: wait for it, then the asserts below say what grew.
+		await until(page, (s) => window.__motionLabExplorer.liveTensors === 0 && window.__motionLabExplorer.geometries === s.geometries,
+			start, 'the sweep left ORT tensors or three.js geometries alive').catch(() => {});
 		const end = await state(page);
 		const decodes = end.decodes - start.decodes;
 		assert(decodes >= 10, `the sweep decoded only ${decodes} times`);

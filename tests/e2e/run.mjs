@@ -22,7 +22,9 @@ const ROOT = fileURLToPath(new URL('../..', import.meta.url));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const SYNTHETIC = join(ROOT, 'tests/fixtures/synthetic.bvh');
 const ARTIFACTS = process.env.E2E_ARTIFACTS ?? join(tmpdir(), 'motion-lab-e2e');
-const WAIT_MS = 30_000; // generous: pytest runs on the other core during npm test
+// A hang guard, not a speed limit: every wait is for a state of the page (`until`), and on a slow
+// machine (one core shared with pytest, or a busy one) that state only comes later.
+const WAIT_MS = 120_000;
 
 /** A small BVH that is not the dataset's skeleton: a Hips-rooted chain with CMU-like names. */
 const OTHER_SKELETON = [

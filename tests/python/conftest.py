@@ -63,3 +63,42 @@ def write_synthetic_cache(folder: Path, clips: int, frames: int, skeleton) -> Pa
     out = folder.parent / "cache"
     prepare(folder, out, quiet=True)
     return out
+
+
+def assert_same_numbers(got, want, rtol: float, atol: float, where: str = "") -> None:
+    """Two parsed JSON documents: the same structure (keys, lengths, strings, booleans) exactly,
+    numbers within atol + rtol·|want|: regenerated floats differ from committed ones in the
+    last bits from one CPU's BLAS kernels to another's, so files are never compared as bytes."""
+    if isinstance(want, dict):
+        assert isinstance(got, dict) and got.keys() == want.keys(), f"{where}: keys {sorted(got)} != {sorted(want)}"
+        for key in want:
+            assert_same_numbers(got[key], want[key], rtol, atol, f"{where}.{key}")
+    elif isinstance(want, list):
+        assert isinstance(got, list) and len(got) == len(want), f"{where}: length {len(got)} != {len(want)}"
+        for n, (a, b) in enumerate(zip(got, want)):
+            assert_same_numbers(a, b, rtol, atol, f"{where}[{n}]")
+    elif isinstance(want, (int, float)) and not isinstance(want, bool):
+        assert isinstance(got, (int, float)) and not isinstance(got, bool), f"{where}: {got!r} is not a number"
+        assert abs(got - want) <= atol + rtol * abs(want), f"{where}: {got} != {want} (atol {atol}, rtol {rtol})"
+    else:
+        assert got == want, f"{where}: {got!r} != {want!r}"
+
+
+def assert_same_bvh(got, want, tolerance: float, where: str) -> None:
+    """Two parsed BVH files: hierarchy, channel names and frame count exactly; offsets, end sites,
+    frame time and motion within `tolerance` (file units and degrees; an angle a turn apart is
+    the same angle)."""
+    import numpy as np
+    assert got.names == want.names and got.channels == want.channels, f"{where}: another hierarchy"
+    assert np.array_equal(got.parents, want.parents) and got.end_sites.keys() == want.end_sites.keys(), where
+    assert got.motion.shape == want.motion.shape, f"{where}: {got.motion.shape} != {want.motion.shape}"
+    assert abs(got.frame_time - want.frame_time) <= 1e-9, where
+    assert np.abs(got.offsets - want.offsets).max(initial=0.0) <= tolerance, f"{where}: offsets"
+    for j, site in want.end_sites.items():
+        assert np.abs(got.end_sites[j] - site).max() <= tolerance, f"{where}: end site of {want.names[j]}"
+    rotation = np.array([c.endswith("rotation") for joint in want.channels for c in joint])  # [C]
+    difference = np.abs(got.motion - want.motion)
+    difference[:, rotation] = np.minimum(difference[:, rotation] % 360.0, 360.0 - difference[:, rotation] % 360.0)
+    frame, channel = np.unravel_index(difference.argmax(), difference.shape) if difference.size else (0, 0)
+    assert difference.max(initial=0.0) <= tolerance, \
+        f"{where}: frame {frame}, channel {channel} differs by {difference[frame, channel]:.3g} (> {tolerance})"

@@ -33,7 +33,7 @@ print('RESULT ' + json.dumps({'bones': [b.name for b in arm.data.bones], 'fps': 
 
 def blender_import(path: Path) -> dict:
     done = subprocess.run([BLENDER, "-b", "--factory-startup", "--python-expr", IMPORT, "--", str(path)],
-                          capture_output=True, text=True, timeout=300)
+                          capture_output=True, text=True, timeout=900)  # a hang guard, not a time limit
     line = next((l for l in done.stdout.splitlines() if l.startswith("RESULT ")), None)
     assert line is not None, f"Blender did not import {path}:\n{done.stdout[-2000:]}\n{done.stderr[-2000:]}"
     return json.loads(line.removeprefix("RESULT "))

@@ -7,7 +7,7 @@ import sys
 
 import numpy as np
 
-from conftest import REPO
+from conftest import REPO, assert_same_numbers
 from training.chmm.em import score_all
 from training.chmm.export import FRAME_STEP, clip_features, load_params, read_spec, sample_clip
 from training.chmm.sequences import pack
@@ -45,9 +45,13 @@ def test_chmm_score_scores_a_bvh_file_and_its_pose_vectors_alike(tmp_path):
 
 
 def test_the_gp_prior_fixture_is_what_the_exported_tables_give(tmp_path):
-    """tests/fixtures/ik_gp_golden.json is `ikprior --fixture-only` of public/ik: regenerated, it is
-    the same file (and so holds no dataset frame: its poses come from the tables)."""
+    """tests/fixtures/ik_gp_golden.json is `ikprior --fixture-only` of public/ik: regenerated, it
+    holds the same numbers (and so no dataset frame: its poses come from the tables). No optimiser
+    runs here, only BLAS: the GP solves (K + σ²I)⁻¹ with a condition number up to ~M·1e6 = 1e8
+    (IKPriorConfig.min_noise_ratio), so another CPU's kernels may move results by ~1e8 · 1e-16
+    relative; rtol 1e-7 leaves 10× of that, and atol 1e-9 covers weights that come out as ~0."""
     from training.ik.prior import prior_id, read_prior, write_golden
     priors = [read_prior(REPO / "public/ik" / f"{prior_id(m)}.json") for m in (10, 100)]
     path = write_golden(priors, read_spec(SKELETON), tmp_path / "ik_gp_golden.json")
-    assert json.loads(path.read_text()) == json.loads((REPO / "tests/fixtures/ik_gp_golden.json").read_text())
+    assert_same_numbers(json.loads(path.read_text()), json.loads((REPO / "tests/fixtures/ik_gp_golden.json").read_text()),
+                        1e-7, 1e-9, "ik_gp_golden.json")

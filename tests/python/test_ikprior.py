@@ -168,7 +168,23 @@ def test_committed_fixture_matches_the_gp_posterior_of_the_committed_tables():
             assert abs(expected - case["log_density"]) < 1e-6
 
 
-def test_refit_reproduces_the_committed_gp10_tables(real_cache, tmp_path):
+def test_refit_reproduces_what_the_committed_gp10_tables_do(real_cache, tmp_path):
+    """Refit through k-means and L-BFGS-B, whose last bits differ from one CPU's BLAS kernels to
+    another's: μ*, Σ* and log N(θ | μ*, Σ*) at the golden targets agree within 10 × the spread
+    measured across thread counts and OPENBLAS_CORETYPE settings (docs/results/gp-refit-spread.json,
+    written by tests/python/gp_refit.py), and the clusters by an adjusted Rand index ≥ 0.99."""
+    from gp_refit import QUANTITIES, SPREAD_FILE, compare, refit
     from training.data.dataset import load_cache
-    ik.build(load_cache(real_cache), tmp_path, None, ik.IKPriorConfig(clusters=(10,)), log=lambda *_: None)
-    assert (tmp_path / "ik/gp-10.bin").read_bytes() == (REPO / "public/ik/gp-10.bin").read_bytes()
+    measured = json.loads(SPREAD_FILE.read_text())["spread"]
+    golden = json.loads((REPO / "tests/fixtures/ik_gp_golden.json").read_text())
+    differences = compare(ik.read_prior(REPO / "public/ik/gp-10.json"), refit(real_cache, tmp_path), golden,
+                          ik.training_thetas(load_cache(real_cache)))
+    for quantity in QUANTITIES:
+        # The floor keeps a tolerance when every setting happened to agree to the last bit here.
+        tolerance = 10 * max(measured[quantity], SPREAD_FLOOR[quantity])
+        assert differences[quantity] <= tolerance, (quantity, differences[quantity], tolerance)
+    assert differences["adjusted_rand_index"] >= 0.99
+
+
+# Float64 rounding of each quantity's size (rad, rad², nats ~1e2) times a few hundred operations.
+SPREAD_FLOOR = {"mean": 1e-12, "covariance": 1e-14, "log_density": 1e-10}

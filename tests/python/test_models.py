@@ -306,7 +306,7 @@ def test_ddp_two_process_gloo_keeps_the_ranks_identical(tiny_cache, tmp_path):
     result = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--nproc_per_node", "2",
                              "--master_addr", "127.0.0.1", "--master_port", str(free_port()), str(worker), str(config),
                              str(tiny_cache), str(tmp_path)], cwd=REPO, env=env, capture_output=True, text=True,
-                            timeout=240)
+                            timeout=900)  # a hang guard: a slow or busy machine only takes longer
     assert result.returncode == 0, result.stderr[-2000:]
     ranks = [torch.load(tmp_path / f"rank{r}.pt", weights_only=False) for r in (0, 1)]
     assert [r["world"] for r in ranks] == [2, 2] and [r["rank"] for r in ranks] == [0, 1]

@@ -4,7 +4,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 import torch
@@ -13,7 +12,7 @@ from conftest import REPO, write_synthetic_cache
 from training.models.checkpoint import load_checkpoint
 from training.models.config import TrainConfig
 
-# One thread and a model small enough for ~2 s epochs: the kill lands well inside epoch 2.
+# One thread and a model small enough for ~2 s epochs.
 CONFIG = TrainConfig(kind="dasae", latent_dim=8, encoder_sizes=(16, 16, 8), decoder_sizes=(16, 16),
                      discriminator_sizes=(16, 8), window=31, stride=4, batch_size=32, epochs=2, threads=1, seed=3)
 
@@ -33,25 +32,24 @@ def test_a_run_killed_mid_epoch_resumes_with_the_same_losses_and_weights(synthet
     env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(REPO)}
     quiet = {"cwd": REPO, "env": env, "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
 
-    subprocess.run(train_command(config, synthetic_cache, tmp_path / "straight"), check=True, timeout=120, **quiet)
+    # Subprocess timeouts only guard against a hang: a stalled run fails instead of blocking CI.
+    subprocess.run(train_command(config, synthetic_cache, tmp_path / "straight"), check=True, timeout=900, **quiet)
+    straight = load_checkpoint(tmp_path / "straight" / CONFIG.name / "last.pt")
+    per_epoch = straight["step"] // CONFIG.epochs
+    assert per_epoch >= 2, "the kill needs an epoch of several steps"
 
+    # The trainer kills itself halfway through epoch 2 (MOTION_LAB_KILL_AT_STEP): the same step on any machine.
     runs = tmp_path / "killed"
     log = runs / CONFIG.name / "train.log"
-    process = subprocess.Popen(train_command(config, synthetic_cache, runs), **quiet)
-    deadline = time.time() + 90
-    while not (log.exists() and "epoch   1" in log.read_text()):  # written after epoch 1's checkpoint
-        assert process.poll() is None and time.time() < deadline, "the run ended before finishing epoch 1"
-        time.sleep(0.02)
-    time.sleep(0.3)  # into epoch 2
-    process.send_signal(signal.SIGKILL)
-    assert process.wait(timeout=30) == -signal.SIGKILL
-    assert load_checkpoint(runs / CONFIG.name / "last.pt")["epoch"] == 1, "epoch 2 ended before the kill"
-    assert "epoch   2" not in log.read_text()
+    killed = subprocess.run(train_command(config, synthetic_cache, runs), timeout=900,
+                            **quiet | {"env": env | {"MOTION_LAB_KILL_AT_STEP": str(per_epoch + per_epoch // 2)}})
+    assert killed.returncode == -signal.SIGKILL
+    assert load_checkpoint(runs / CONFIG.name / "last.pt")["epoch"] == 1
+    assert "epoch   1" in log.read_text() and "epoch   2" not in log.read_text()
 
-    subprocess.run(train_command(config, synthetic_cache, runs), check=True, timeout=120, **quiet)
+    subprocess.run(train_command(config, synthetic_cache, runs), check=True, timeout=900, **quiet)
     assert "resumed dasae-d3-delta at epoch 1" in log.read_text()
 
-    straight = load_checkpoint(tmp_path / "straight" / CONFIG.name / "last.pt")
     resumed = load_checkpoint(runs / CONFIG.name / "last.pt")
     assert straight["epoch"] == resumed["epoch"] == 2 and straight["step"] == resumed["step"]
     for a, b in zip(straight["history"], resumed["history"]):

@@ -14,7 +14,7 @@ import { AnalyseController } from '../../web/src/ui/analyse/controller';
 import type { AnalyseResult } from '../../web/src/ui/analyse/analyse_state';
 import { initial_state } from '../../web/src/ui/state';
 import { Store } from '../../web/src/ui/store';
-import { datasetSkeleton, readJson, readText, repo } from './fixtures';
+import { datasetSkeleton, readJson, readText, repo, until_state } from './fixtures';
 
 const MANIFEST_URL = new URL('http://motion-lab.test/models/manifest.json');
 const synthetic = readText('tests/fixtures/synthetic.bvh');
@@ -33,7 +33,8 @@ async function analysed(text: string, name: string): Promise<{ result: AnalyseRe
 	const controller = new AnalyseController(store, Promise.resolve(manifest));
 	store.dispatch('setDataset', { dataset: datasetSkeleton(), attribution: manifest.attribution });
 	store.dispatch('loadBvh', { text, source: name });
-	for (let i = 0; i < 400 && store.getState().analyse.model.status !== 'ready'; i++) await new Promise((resolve) => setTimeout(resolve, 5));
+	await until_state(store, (state) => state.analyse.model.status !== 'loading');
+	expect(store.getState().analyse.model).toMatchObject({ status: 'ready' });
 	store.dispatch('toggleAnalyse');
 	const { result, error } = store.getState().analyse;
 	controller.dispose();

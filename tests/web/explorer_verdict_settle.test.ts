@@ -11,14 +11,16 @@ import type { ExplorerScene } from '../../web/src/ui/explorer/explorer_state';
 import { SETTLE_MS } from '../../web/src/ui/settle';
 import { initial_state } from '../../web/src/ui/state';
 import { Store } from '../../web/src/ui/store';
-import { datasetSkeleton, readJson, readText, repo } from './fixtures';
+import { datasetSkeleton, readJson, readText, repo, until_state } from './fixtures';
 
 const MANIFEST_URL = new URL('http://motion-lab.test/models/manifest.json');
-const wait = (ms: number) => new Promise((resolve) => setTimeout(resolve, ms));
 
 describe('the explorer verdict', () => {
 	beforeEach(() => vi.stubGlobal('fetch', async (url: URL | string) => new Response(readFileSync(repo(`public${new URL(String(url)).pathname}`)))));
-	afterEach(() => vi.unstubAllGlobals());
+	afterEach(() => {
+		vi.useRealTimers();
+		vi.unstubAllGlobals();
+	});
 
 	it('waits for a scene no newer input waited behind', async () => {
 		const store = new Store(initial_state());
@@ -26,7 +28,7 @@ describe('the explorer verdict', () => {
 		const controller = new AnalyseController(store, Promise.resolve(manifest));
 		store.dispatch('setDataset', { dataset: datasetSkeleton(), attribution: manifest.attribution });
 		store.dispatch('loadBvh', { text: readText('tests/fixtures/synthetic.bvh'), source: 'synthetic.bvh' });
-		for (let i = 0; i < 400 && store.getState().analyse.model.status !== 'ready'; i++) await wait(5);
+		await until_state(store, (state) => state.analyse.model.status !== 'loading');
 		expect(store.getState().analyse.model.status).toBe('ready');
 		const clip = store.getState().clip!;
 		const scene = (request: number, latest: boolean, name: string): ExplorerScene => ({
@@ -34,13 +36,15 @@ describe('the explorer verdict', () => {
 			views: [{ label: '', sideLabel: '', look: 'main', clip: { ...clip, name } }],
 		});
 		store.dispatch('toggleExplorer');
+		// The settle delay on a fake clock: what runs after it runs inside advanceTimersByTime, however slow the machine.
+		vi.useFakeTimers();
 
 		store.dispatch('explorerDecoded', { scene: scene(1, false, 'mid-drag') });
-		await wait(3 * SETTLE_MS);
+		vi.advanceTimersByTime(3 * SETTLE_MS);
 		expect(store.getState().analyse.explorerVerdict).toBeNull();
 
 		store.dispatch('explorerDecoded', { scene: scene(2, true, 'drag end') });
-		await wait(3 * SETTLE_MS);
+		vi.advanceTimersByTime(3 * SETTLE_MS);
 		const verdict = store.getState().analyse.explorerVerdict;
 		expect(verdict?.clip).toBe('drag end');
 		expect(verdict?.error).toBeNull();

@@ -17,7 +17,7 @@ import { clip_status } from '../../web/src/ui/ik/panel';
 import { current_frame, initial_state, shown_clip } from '../../web/src/ui/state';
 import { Store } from '../../web/src/ui/store';
 import { load_atlas_from_disk, shipped_models } from './explorer_setup';
-import { datasetSkeleton, readJson, readText, repo } from './fixtures';
+import { datasetSkeleton, readJson, readText, repo, until_state } from './fixtures';
 
 const downloads = vi.hoisted(() => [] as [string, string][]);
 vi.mock('../../web/src/ui/dom', async (original) => ({
@@ -54,8 +54,7 @@ function app(): App {
 }
 
 const until_priors = async (store: Store): Promise<void> => {
-	for (let i = 0; i < 200 && !store.getState().ik.priors.loaded; i++) await new Promise((resolve) => setTimeout(resolve, 5));
-	expect(store.getState().ik.priors.loaded).toBe(true);
+	await until_state(store, (state) => state.ik.priors.loaded);
 };
 
 describe('the IK mode (ui/ik/)', () => {

@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import signal
 import sys
 import time
 from dataclasses import dataclass, replace
@@ -35,6 +36,16 @@ from ..data.windows import WindowSet
 from .augment import augmented_batch, with_mirrored
 from .checkpoint import CheckpointError, check_data, data_signature, load_checkpoint, restore_rng, rng_state, save_checkpoint
 from .config import TrainConfig
+
+# The kill-and-resume test interrupts a run at an exact step (a timer or a log line would race
+# with the machine's speed): with MOTION_LAB_KILL_AT_STEP=N the process SIGKILLs itself after step N.
+KILL_AT_STEP = "MOTION_LAB_KILL_AT_STEP"
+
+
+def kill_step() -> int | None:
+    value = os.environ.get(KILL_AT_STEP)
+    return int(value) if value else None
+
 
 # A resumed run keeps the checkpoint's model config but takes these from the command line,
 # so a run can be extended with a longer budget.
@@ -185,6 +196,7 @@ def run_training(family: Family, config: TrainConfig, cache_dir: Path, runs_dir:
     run_bar = tqdm(total=budget / 60, initial=state["elapsed"] / 60, desc=config.name, disable=quiet or not env.main,
                    bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} min")
 
+    kill_at = kill_step()
     while not finished(state, config):
         epoch_start = clock()
         ids, offsets = train_windows.starts(config.window, config.stride, window_rng)
@@ -200,6 +212,8 @@ def run_training(family: Family, config: TrainConfig, cache_dir: Path, runs_dir:
             pose, mask, style = pose.to(env.device), mask.to(env.device), style.to(env.device)
             parts = family.step(net, model, optimizers, config, pose, mask, style, state["step"])
             state["step"] += 1
+            if state["step"] == kill_at:
+                os.kill(os.getpid(), signal.SIGKILL)
             done += 1
             for k, v in parts.items():
                 sums[k] = sums.get(k, 0.0) + v
