@@ -23,6 +23,7 @@ import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 import { CHROMIUM_ARGS, serve_built_app } from '../scripts/built_app.mjs';
 import { archive_missing, unpack_clips } from '../scripts/dataset_archive.mjs';
+import { results_json } from '../scripts/results_json.mjs';
 
 const ROOT = fileURLToPath(new URL('..', import.meta.url));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
@@ -90,7 +91,7 @@ async function main() {
 			theta_ratio: Number((p50('theta') / base).toFixed(2)),
 		};
 		mkdirSync(join(ROOT, 'bench/results'), { recursive: true });
-		writeFileSync(join(ROOT, 'bench/results/chmm.json'), JSON.stringify(result, null, 1) + '\n');
+		writeFileSync(join(ROOT, 'bench/results/chmm.json'), results_json(result, 'bench/results/chmm.json'));
 		console.log(`analyse a ${FRAMES}-frame clip (${clip.name}): p50 ${result.p50_ms} ms, p95 ${result.p95_ms} ms ` +
 			`(goal ≤ ${GOAL_MS} ms: ${result.p50_ms <= GOAL_MS ? 'met' : 'missed'}), ${result.ratio}× the baseline; of which ` +
 			`scoring against 70 (content, style) pairs ${result.score_p50_ms} ms (${result.score_ratio}×), θ fit ${result.theta_p50_ms} ms ` +

@@ -29,6 +29,7 @@ import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 import { CHROMIUM_ARGS, serve_built_app } from '../scripts/built_app.mjs';
+import { results_json } from '../scripts/results_json.mjs';
 
 const ROOT = fileURLToPath(new URL('..', import.meta.url));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
@@ -210,7 +211,7 @@ async function main() {
 		if (problems.length > 0) console.log(`  page problems: ${problems.join(' | ')}`);
 		if (load > 1.0) console.log(`  note: load average ${load.toFixed(2)} on ${cpus().length} cores: other processes were running; these times are not representative`);
 		mkdirSync(join(ROOT, 'bench/results'), { recursive: true });
-		writeFileSync(join(ROOT, 'bench/results/decode.json'), `${JSON.stringify(result, null, 1)}\n`);
+		writeFileSync(join(ROOT, 'bench/results/decode.json'), results_json(result, 'bench/results/decode.json'));
 		console.log('  wrote bench/results/decode.json');
 	} finally {
 		await browser.close();

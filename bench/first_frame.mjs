@@ -25,6 +25,7 @@ import { join } from 'node:path';
 import { chromium } from 'playwright-core';
 import { build_app, CHROMIUM_ARGS, ROOT } from '../scripts/built_app.mjs';
 import { serve_static } from '../scripts/static_server.mjs';
+import { results_json } from '../scripts/results_json.mjs';
 
 /** The last commit before the first frame's work (issue 14, item 4): the runtime fetched by ORT, no precompressed files. */
 const BEFORE = '24ef278';
@@ -141,7 +142,7 @@ async function main() {
 	}
 	const file = join(ROOT, `bench/results/first-frame${QUICK ? '-quick' : ''}.json`);
 	mkdirSync(join(ROOT, 'bench/results'), { recursive: true });
-	writeFileSync(file, `${JSON.stringify(result, null, 1)}\n`);
+	writeFileSync(file, results_json(result, file.slice(ROOT.length)));
 	console.log(`  wrote ${file.slice(ROOT.length)}`);
 }
 

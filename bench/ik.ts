@@ -56,6 +56,7 @@ import { decode, encode } from '../web/src/skeleton/pose';
 import { skeleton_mismatch } from '../web/src/skeleton/skeleton';
 import { type DatasetSkeleton, read_skeleton_file } from '../web/src/skeleton/skeleton_file';
 import { CLOSED_CHAIN_DEFAULTS, ClosedChainSolver } from './ik_closed_chain';
+import { results_json } from '../scripts/results_json.mjs';
 
 const REPO = resolve(dirname(new URL(import.meta.url).pathname), '..');
 export const DEFAULT_CACHE = join(REPO, '.cache/bn2');
@@ -472,7 +473,7 @@ export async function main(argv: string[]): Promise<number> {
 		methods,
 	};
 	mkdirSync(dirname(out), { recursive: true });
-	writeFileSync(out, `${JSON.stringify(report, null, 1)}\n`);
+	writeFileSync(out, results_json(report, out));
 	console.log(`wrote ${out}`);
 	return 0;
 }

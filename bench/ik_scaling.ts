@@ -22,6 +22,7 @@ import { MGIKSolver } from '../web/src/ik/mgik';
 import type { IKSolver } from '../web/src/ik/solver';
 import { EFFECTOR_NAMES } from '../web/src/skeleton/skeleton';
 import { DEFAULT_CACHE, load_cache_clips, load_public, run_clip } from './ik';
+import { results_json } from '../scripts/results_json.mjs';
 
 const REPO = new URL('..', import.meta.url).pathname;
 const STRIDE = 48;
@@ -61,11 +62,11 @@ export async function main(argv: string[]): Promise<number> {
 		console.log(`${names.length} pinned: ${[...per].map(([m, p]) => `${m} ${median(p.ms).toFixed(4)} ms (${(median(p.ms) / jdls).toFixed(2)}×)`).join(', ')}`);
 	}
 	const json = join(REPO, 'bench/results/ik-scaling.json'), png = join(REPO, 'bench/results/ik-scaling.png');
-	writeFileSync(json, `${JSON.stringify({
+	writeFileSync(json, results_json({
 		date: new Date().toISOString(), machine: { cpu: cpus()[0]?.model ?? 'unknown', cores: cpus().length, node: process.version,
 			load_average_1min: { before: Number(loadBefore.toFixed(2)), after: Number(loadavg()[0].toFixed(2)) } },
 		clips: clips.length, frames: clips.reduce((a, c) => a + c.frames, 0), clusters, rows,
-	}, null, 1)}\n`);
+	}, json));
 	execFileSync(join(REPO, '.venv/bin/python'), [join(REPO, 'bench/ik_scaling_plot.py'), json, png], { stdio: 'inherit' });
 	console.log(`wrote ${json} and ${png}`);
 	return 0;

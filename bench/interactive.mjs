@@ -29,6 +29,7 @@ import { join } from 'node:path';
 import { chromium } from 'playwright-core';
 import { runnerImport } from 'vite';
 import { CHROMIUM_ARGS, ROOT, serve_built_app } from '../scripts/built_app.mjs';
+import { results_json } from '../scripts/results_json.mjs';
 
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const QUICK = process.argv.includes('--quick');
@@ -234,7 +235,7 @@ async function main() {
 		if (problems.length) console.log(`  page errors: ${problems.join(' | ')}`);
 		const file = join(ROOT, `bench/results/interactive${QUICK ? '-quick' : ''}.json`);
 		mkdirSync(join(ROOT, 'bench/results'), { recursive: true });
-		writeFileSync(file, `${JSON.stringify(result, null, 1)}\n`);
+		writeFileSync(file, results_json(result, file.slice(ROOT.length)));
 		console.log(`  wrote ${file.slice(ROOT.length)}`);
 	} finally {
 		await context?.close();

@@ -7,8 +7,10 @@ import sys
 from pathlib import Path
 
 from .errors import MotionLabError
+from .jsonio import json_text, write_json
 
 DEFAULT_DATA = "../shared/datasets/bandai-namco-motion-2.tar.xz"
+OTHER_PERFORMERS = "../shared/datasets/other-performers.tar.xz"
 FOLD_NAMES = ("fold-a-wave", "fold-b-raise-up", "fold-c-run")  # data.dataset.FOLDS' keys (tested)
 SELECTION_FOLD_NAMES = ("fold-d-walk-turn",)  # data.dataset.SELECTION_FOLDS' keys (tested)
 FOLD_MODELS = ("asae-delta", "dasae-d8-delta")  # models.shipped.FOLD_MODEL_IDS (tested)
@@ -26,7 +28,7 @@ def cmd_prepare(args: argparse.Namespace) -> None:
     if report_path:
         path = Path(report_path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(doc, indent=1) + "\n")
+        write_json(path, doc, indent=1)
         print(f"wrote {path}")
     print(f"wrote {out} in {report.seconds:.1f} s (split hash {report.split_hash})")
 
@@ -250,7 +252,7 @@ def cmd_eval(args: argparse.Namespace) -> None:
                        only=set(args.models) if args.models else None,
                        fold_runs=Path(args.folds) if args.folds else None)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(report, indent=1) + "\n")
+    write_json(out, report, indent=1)
     print(f"wrote {out}")
     for path in draw_eval_plots(report, out.parent, out.stem):
         print(f"wrote {path}")
@@ -265,7 +267,7 @@ def cmd_compare_recipes(args: argparse.Namespace) -> None:
     report = compare_recipes(load_cache(Path(args.data)), Path(args.runs), Path(args.work))
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(report, indent=1) + "\n")
+    write_json(out, report, indent=1)
     print(f"wrote {out}")
 
 
@@ -293,14 +295,14 @@ def cmd_chmm_missing(args: argparse.Namespace) -> None:
                                  print)
     doc["commit"] = current_commit()
     out = Path(args.out)
-    out.write_text(json.dumps(doc, indent=1) + "\n")
+    write_json(out, doc, indent=1)
     print(f"wrote {out}")
 
 
 def cmd_chmm_score(args: argparse.Namespace) -> None:
     from .chmm.export import read_spec, score_file
     spec = read_spec(Path(args.skeleton))
-    print(json.dumps([score_file(Path(args.model), spec, Path(f)) for f in args.clips]))
+    print(json_text([score_file(Path(args.model), spec, Path(f)) for f in args.clips], "the scores"))
 
 
 def cmd_retarget(args: argparse.Namespace) -> None:
@@ -309,6 +311,21 @@ def cmd_retarget(args: argparse.Namespace) -> None:
                          args.mapping and Path(args.mapping), args.up, args.units, args.fps, args.back and Path(args.back),
                          args.write_mapping and Path(args.write_mapping))
     print("\n".join(lines))
+
+
+def cmd_check_rigs(args: argparse.Namespace) -> None:
+    from .retarget.command import read_target
+    from .retarget.corpus import check_corpus
+    archive = Path(args.archive)
+    if not archive.exists():
+        raise FileNotFoundError(f"{archive}: no such archive (other-performers.tar.xz, see ../shared/datasets/README.md)")
+    doc = check_corpus(archive, read_target(Path(args.skeleton)), args.sample)
+    if args.out:
+        write_json(Path(args.out), doc, indent=1)
+        print(f"wrote {args.out}")
+    print(f"{doc['clips']} clips in {doc['seconds']:.0f} s: {len(doc['failures'])} failed the goals")
+    if doc["failures"]:
+        sys.exit(1)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -343,6 +360,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=float, help="resample the result to this rate (default: the source's)")
     p.add_argument("--back", help="a dataset-skeleton BVH to write on the source's skeleton instead")
     p.set_defaults(run=cmd_retarget)
+
+    p = commands.add_parser("check-rigs", help="retarget every clip of other-performers.tar.xz (or a seeded sample) "
+                            "and judge each by an independent FK: finite pose vectors, limb directions, contacts")
+    p.add_argument("--archive", default=OTHER_PERFORMERS, help="other-performers.tar.xz")
+    p.add_argument("--skeleton", default="public/skeleton.json", help="the dataset skeleton and its mean rotations")
+    p.add_argument("--sample", type=int, help="a seeded sample of this many clips instead of all")
+    p.add_argument("--out", help="results JSON to write (npm run check:rigs: docs/results/rigs-python.json)")
+    p.set_defaults(run=cmd_check_rigs)
 
     p = commands.add_parser("publish-skeleton", help="write public/skeleton.json and the manifest's skeleton entry")
     p.add_argument("--data", required=True, help="prepared cache folder")

@@ -26,6 +26,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ..data.dataset import Cache, Clip
+from ..jsonio import json_text, write_json
 from .em import score_all
 from .summary import best_per_frame, evaluate, most_confused_pair, roc, style_confusion
 from .features import Pca, fit_pca
@@ -187,7 +188,7 @@ def run_task(cache: Cache, pca: Pca, task: Task, dims: list[int], config: Experi
             if model == "hmm-content":
                 init = params
                 _save_params(stages / f"{task.key}-hmm-content.npz", params)
-            _atomic_write(path, json.dumps(out[model]))
+            _atomic_write(path, json_text(out[model], str(path)))
             log(f"{task.key} {model}: {out[model]['seconds']:.0f} s")
         bar.update(1)
     return out
@@ -239,7 +240,7 @@ def run_experiment(cache: Cache, runs: Path, config: ExperimentConfig, log: Call
     if config_path.exists() and json.loads(config_path.read_text()) != json.loads(json.dumps(config.to_json())):
         raise ChmmError(f"{config_path}: the stages there were run with another configuration; "
                         f"remove {runs} or pass another --runs")
-    config_path.write_text(json.dumps(config.to_json(), indent=1))
+    write_json(config_path, config.to_json(), end="", indent=1)
     all_contents = sorted({c.content for c in cache.clips})
     contents = list(config.contents or all_contents)
     styles = sorted({c.style for c in cache.clips})

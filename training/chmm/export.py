@@ -25,6 +25,7 @@ from ..data.pose import PoseSpec, bvh_to_local, encode
 from ..data.skeleton import Skeleton
 from ..export.fixtures import synthetic_motion
 from ..export.publish import ATTRIBUTION, current_commit, read_manifest, sha256_of, write_manifest
+from ..jsonio import write_json
 from .em import score_all
 from .features import ANGLE_COLUMNS, Pca, fit_pca
 from .params import ChmmParams
@@ -181,7 +182,7 @@ def write_fixtures(model_path: Path, cache: Cache, fixture: Path) -> Path:
     shown = next(c for c in cache.split("test") if c.content == "walk" and c.frames >= 120)  # long enough for bench:chmm
     out = {"model": model_path.as_posix(), "sha256": sha256_of(model_path), "pose_dim": spec.dim, "clips": clips,
            "test_clip": {"file": shown.name, "content": shown.content, "style": shown.style, "split": "test"}}
-    fixture.write_text(json.dumps(out) + "\n")
+    write_json(fixture, out)
     return fixture
 
 
@@ -217,7 +218,7 @@ def export_app_models(cache: Cache, public: Path, fixture: Path, config: EmConfi
     for dim, params in models.items():
         threshold, accuracy = _validation(params, pca, cache)
         path = folder / f"chmm-d{dim}.json"
-        path.write_text(json.dumps(model_document(params, pca, cache, threshold, accuracy)) + "\n")
+        write_json(path, model_document(params, pca, cache, threshold, accuracy))
         written.append(path)
         entries.append({"id": f"chmm-d{dim}", "file": f"../chmm/{path.name}", "sha256": sha256_of(path),
                         "theta_dim": dim, "val_content_accuracy": accuracy})

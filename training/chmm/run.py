@@ -1,12 +1,12 @@
 """The `chmm` command: run (or resume) the experiment, write chmm.json and the figures."""
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
 from ..data.dataset import load_cache
 from ..export.publish import current_commit
+from ..jsonio import write_json
 from .experiment import QUICK, ExperimentConfig, run_experiment
 from .plots import write_figures
 
@@ -25,5 +25,5 @@ def run_chmm_command(data: Path, runs: Path | None, out: Path, quick: bool) -> l
     doc["commit"] = current_commit()
     out.mkdir(parents=True, exist_ok=True)
     result = out / "chmm.json"
-    result.write_text(json.dumps(doc, indent=1) + "\n")
+    write_json(result, doc, indent=1)
     return [result, *write_figures(doc, figures, out)]

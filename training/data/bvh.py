@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import MotionLabError
+from .finite import refuse_non_finite
 
 POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
 ROTATION_CHANNELS = ("Xrotation", "Yrotation", "Zrotation")
@@ -228,9 +229,25 @@ def format_number(value: float) -> str:
     return "0.000000" if text == "-0.000000" else text
 
 
-def write_bvh(bvh: Bvh, header_comment: str | None = None) -> str:
-    """BVH text for `bvh`. Blender and three.js ignore nothing here; comments go before HIERARCHY
-    only when asked, since not every importer accepts them."""
+def finite_bvh(bvh: Bvh, source: str = "<bvh>") -> Bvh:
+    """`bvh`, unchanged when every number it would print is finite; else a NonFiniteError naming
+    the joint and frame (counted from 1), e.g. `walk.bvh: frame 12, joint Neck (Zrotation) is NaN`:
+    a NaN printed into a file is read back by no importer, and the message points at the cause."""
+    refuse_non_finite(source, np.array([bvh.frame_time]), lambda _: "Frame Time")
+    refuse_non_finite(source, bvh.offsets, lambda j, k: f"joint {bvh.names[j]} (OFFSET {'xyz'[k]})")
+    for j, site in bvh.end_sites.items():
+        refuse_non_finite(source, site, lambda k: f"joint {bvh.names[j]} (End Site OFFSET {'xyz'[k]})")
+    joint_of = np.repeat(np.arange(len(bvh.names)), [len(c) for c in bvh.channels])
+    channel_of = [c for channels in bvh.channels for c in channels]
+    refuse_non_finite(source, bvh.motion, lambda f, c: f"frame {f + 1}, joint {bvh.names[joint_of[c]]} ({channel_of[c]})")
+    return bvh
+
+
+def write_bvh(bvh: Bvh, header_comment: str | None = None, source: str = "<bvh>") -> str:
+    """BVH text for `bvh` (finite_bvh's check first; `source` names the file in its message).
+    Blender and three.js ignore nothing here; comments go before HIERARCHY only when asked,
+    since not every importer accepts them."""
+    finite_bvh(bvh, source)
     out: list[str] = []
     children: dict[int, list[int]] = {}
     for j, p in enumerate(bvh.parents.tolist()):

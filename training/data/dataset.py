@@ -28,6 +28,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ..errors import MotionLabError
+from ..jsonio import json_text
 from ..retarget.source import upright_dataset_clip
 from .bvh import Bvh, BvhError, parse_bvh
 from .pose import (POSE_REPRESENTATION, QUATERNION_ORDER, PoseSpec, encode, fit_reference, fold_root,
@@ -333,7 +334,7 @@ def split_hash(cache_dir: Path) -> str:
 
 def _write_json(path: Path, data) -> None:
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1))
+    tmp.write_text(json_text(data, str(path), indent=1))
     tmp.replace(path)
 
 

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .bvh import Bvh, ROTATION_CHANNELS
+from .finite import refuse_non_finite
 from .quat import (AXIS_INDEX, quat_exp, quat_from_axis_angle, quat_from_yaw, quat_inv, quat_log, quat_mean,
                    quat_mul, quat_rotate, quat_to_euler)
 from .skeleton import ACROSS_JOINTS, HIPS_NAME, ROOT_NAME, Skeleton
@@ -200,6 +201,26 @@ def encode(spec: PoseSpec, rotations: np.ndarray, translations: np.ndarray) -> t
     relative = quat_mul(quat_inv(spec.reference[joints]), rotations[:, joints])  # [F, 20, 4]
     poses[:, ROOT_FEATURES:] = quat_log(relative).reshape(frames, -1)  # [F, 20, 3] -> [F, 60]
     root0 = np.array([position[0, 0], position[0, 2], heading[0]])
+    return finite_poses(spec, poses, root0)
+
+
+ROOT_FEATURE_NAMES = ("root height", "root velocity (x)", "root velocity (z)", "heading rate")
+
+
+def pose_feature(spec: PoseSpec, k: int) -> str:
+    """What pose-vector number k holds, in words: 'root height', 'joint Neck (rotation z)'."""
+    if k < len(ROOT_FEATURE_NAMES):
+        return ROOT_FEATURE_NAMES[k]
+    joint = spec.hips if k < ROOT_FEATURES else spec.rotating[(k - ROOT_FEATURES) // 3]
+    return f"joint {spec.skeleton.names[joint]} (rotation {'xyz'[(k - len(ROOT_FEATURE_NAMES)) % 3]})"
+
+
+def finite_poses(spec: PoseSpec, poses: np.ndarray, root0: np.ndarray, where: str = "pose vectors"
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Pose vectors [F, D] and root0, unchanged when finite; else a NonFiniteError naming the
+    frame (from 1) and the feature: a NaN would flow silently through every model and plot."""
+    refuse_non_finite(where, poses, lambda f, k: f"frame {f + 1}, {pose_feature(spec, k)}")
+    refuse_non_finite(where, root0, lambda k: f"the first frame's root {('x', 'z', 'heading')[k]}")
     return poses, root0
 
 

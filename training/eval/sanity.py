@@ -17,6 +17,7 @@ from ..data.dataset import Cache
 from ..data.pose import PoseSpec, decode, forward_kinematics
 from ..data.quat import quat_angle, quat_exp, quat_inv, quat_mul
 from ..data.windows import WindowSet
+from ..jsonio import write_json
 from ..models.checkpoint import check_data, load_checkpoint, model_from_checkpoint
 from ..models.config import TrainConfig
 from ..models.model import Autoencoder
@@ -256,7 +257,7 @@ def sanity_report(cache: Cache, runs: Path, out: Path, commit: str) -> dict:
     faithful = {n: r for n, r in dasae.items() if r["rad_vs_sae"] is not None and r["rad_vs_sae"] <= RECONSTRUCTION_TOLERANCE}
     candidates = faithful or dasae  # transfer best among those that also reconstruct well, if any do
     results["best_dasae"] = max(candidates, key=lambda n: candidates[n]["restyle_accuracy"]) if candidates else None
-    (out / "generative-sanity.json").write_text(json.dumps(results, indent=1))
+    write_json(out / "generative-sanity.json", results, end="", indent=1)
     (out / "generative-sanity.md").write_text(render_markdown(results))
     return results
 

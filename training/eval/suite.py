@@ -30,6 +30,7 @@ from ..data.dataset import FOLDS, Cache, Clip, load_cache
 from ..data.windows import WindowSet
 from ..errors import MotionLabError
 from ..export.publish import sha256_of
+from ..jsonio import json_text
 from ..models.checkpoint import check_data, load_checkpoint, load_trained
 from ..models.config import RECIPE_FIELDS, TrainConfig
 from ..models.loop import run_finished
@@ -692,7 +693,7 @@ def saved_result(path: Path, key: dict, compute: Callable[[], dict | None], log:
     seconds = round(time.time() - start, 1)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps({"key": key, "result": result, "seconds": seconds}))
+    tmp.write_text(json_text({"key": key, "result": result, "seconds": seconds}, str(path)))
     tmp.replace(path)
     log(f"{path.parent.name}/{path.stem}: {seconds} s")
     return result, seconds

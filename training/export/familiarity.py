@@ -34,6 +34,7 @@ import torch.nn.functional as F
 from ..data.dataset import Cache
 from ..data.pose import ROOT_FEATURES, PoseSpec
 from ..eval.sanity import body_positions
+from ..jsonio import write_json
 from ..models.model import Autoencoder
 from .graphs import DecoderGraph, EncoderGraph
 
@@ -204,7 +205,7 @@ def update_fixture(path: Path, clips: list[dict], pose_dim: int, model_id: str, 
     doc.update({"stride": FAMILIARITY_STRIDE, "pose_dim": pose_dim, "clips": clips})
     doc["models"][model_id] = model_entry
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(doc, separators=(",", ":")) + "\n")
+    write_json(path, doc, separators=(",", ":"))
     return path
 
 

@@ -2,7 +2,6 @@
 implementations of the pose representation cannot drift apart silently."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +11,7 @@ from ..data.dataset import Cache
 from ..data.pose import POSE_REPRESENTATION, QUATERNION_ORDER, decode, encode, forward_kinematics, local_to_bvh
 from ..data.quat import quat_exp, quat_mul
 from ..data.skeleton import Skeleton
+from ..jsonio import write_json
 
 FK_GOLDEN_SEEDS = (7, 8, 9)  # three synthetic clips (synthetic_motion), the project's own motion
 FK_GOLDEN_FRAMES = 6
@@ -41,8 +41,8 @@ def write_fk_golden(cache: Cache, path: Path) -> Path:
         stride = max(1, clip.frames // FK_GOLDEN_FRAMES)
         real.append({"file": clip.name, "frames": list(range(0, clip.frames, stride))[:FK_GOLDEN_FRAMES]})
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"representation": POSE_REPRESENTATION, "quaternion_order": QUATERNION_ORDER,
-                                "clips": clips, "validation_clips": real}))
+    write_json(path, {"representation": POSE_REPRESENTATION, "quaternion_order": QUATERNION_ORDER,
+                      "clips": clips, "validation_clips": real}, end="")
     return path
 
 

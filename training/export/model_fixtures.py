@@ -13,12 +13,12 @@ Floats are written with 7 significant digits.
 """
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from ..jsonio import write_json
 from ..models.model import Autoencoder
 from .fixture_random import GENERATOR, fill, normal, uniform
 from .graphs import EncoderGraph, io_names
@@ -84,14 +84,13 @@ def model_fixture(ae: Autoencoder, kind: str, model_id: str) -> dict:
 def write_model_fixture(ae: Autoencoder, kind: str, model_id: str, fixtures: Path) -> Path:
     path = fixtures / f"{model_id}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(model_fixture(ae, kind, model_id), separators=(",", ":")) + "\n")
+    write_json(path, model_fixture(ae, kind, model_id), separators=(",", ":"))
     return path
 
 
 def write_random_golden(path: Path, seed: int = 1) -> Path:
     """The generator's first values, pinned by the tests of both languages."""
     u, n = uniform(seed), normal(seed)
-    path.write_text(json.dumps({"uniform": {"seed": seed, "values": [next(u) for _ in range(GOLDEN_VALUES)]},
-                                "normal": {"seed": seed, "values": [next(n) for _ in range(GOLDEN_VALUES)]}},
-                               indent=1) + "\n")
+    write_json(path, {"uniform": {"seed": seed, "values": [next(u) for _ in range(GOLDEN_VALUES)]},
+                      "normal": {"seed": seed, "values": [next(n) for _ in range(GOLDEN_VALUES)]}}, indent=1)
     return path

@@ -7,7 +7,6 @@ model for the tests (model_fixtures.py), the test split's familiarity scale with
 from __future__ import annotations
 
 import io
-import json
 import warnings
 from pathlib import Path
 from typing import Callable
@@ -18,6 +17,7 @@ from torch import nn
 
 from ..data.dataset import Cache
 from ..data.windows import WindowSet
+from ..jsonio import write_json
 from ..models.checkpoint import CheckpointError, check_data, load_checkpoint, model_from_checkpoint
 from ..models.config import RECIPE_FIELDS
 from ..models.model import Autoencoder
@@ -108,7 +108,7 @@ def write_atlas(ae: Autoencoder, config, cache: Cache, out: Path, model_id: str)
         "code_gaussian": {"mean": mean.tolist(), "cholesky": np.linalg.cholesky(cov + 1e-6 * np.eye(content_dim)).tolist()},
     }
     path = out / f"{model_id}.atlas.json"
-    path.write_text(json.dumps(header))
+    write_json(path, header, end="")
     return {"file": path.name, "sha256": sha256_of(path)}
 
 

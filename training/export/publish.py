@@ -17,6 +17,7 @@ import numpy as np
 from ..data.dataset import Cache
 from ..data.pose import POSE_REPRESENTATION, QUATERNION_ORDER, ROOT_FEATURES
 from ..data.skeleton import ACROSS_JOINTS, EFFECTOR_NAMES, HIPS_NAME, ROOT_NAME
+from ..jsonio import json_text, write_json
 
 MANIFEST_FORMAT = "motion-lab-manifest"
 MANIFEST_VERSION = 1
@@ -77,7 +78,7 @@ def write_manifest(public: Path, manifest: dict) -> Path:
     path = public / "models" / "manifest.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(manifest, indent=1) + "\n")
+    tmp.write_text(json_text(manifest, str(path), indent=1) + "\n")
     tmp.replace(path)
     return path
 
@@ -85,7 +86,7 @@ def write_manifest(public: Path, manifest: dict) -> Path:
 def publish_skeleton(cache: Cache, public: Path) -> list[Path]:
     skeleton_path = public / "skeleton.json"
     skeleton_path.parent.mkdir(parents=True, exist_ok=True)
-    skeleton_path.write_text(json.dumps(skeleton_document(cache), indent=1) + "\n")
+    write_json(skeleton_path, skeleton_document(cache), indent=1)
     manifest = read_manifest(public)
     manifest.update({
         "pose_representation": POSE_REPRESENTATION, "quaternion_order": QUATERNION_ORDER,

@@ -50,6 +50,7 @@ from ..data.pose import ROOT_FEATURES, PoseSpec, forward_kinematics
 from ..data.quat import quat_exp, quat_mul
 from ..data.skeleton import EFFECTOR_NAMES, HIPS_NAME
 from ..errors import MotionLabError
+from ..jsonio import write_json
 
 PRIOR_FORMAT = "motion-lab-ik-prior"
 PRIOR_VERSION = 1
@@ -359,7 +360,7 @@ def write_prior(prior: IKPrior, out_dir: Path, config: IKPriorConfig, source: st
         "tables": layout, "stats": prior.stats, "source": source, "attribution": ATTRIBUTION,
     }
     header_path = out_dir / f"{name}.json"
-    header_path.write_text(json.dumps(header, indent=1) + "\n")
+    write_json(header_path, header, indent=1)
     entry = {
         "id": name, "clusters": prior.clusters, "header": f"../ik/{header_path.name}",
         "files": [{"file": f"../ik/{header_path.name}", "sha256": sha256_of(header_path)},
@@ -427,7 +428,7 @@ def write_golden(priors: list[IKPrior], spec: PoseSpec, path: Path, seed: int = 
                              "log_density": log_density(theta[0], mean, cov)}
                 cases.append(case)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"effectors": list(EFFECTOR_NAMES), "masks": list(GOLDEN_MASKS), "cases": cases}))
+    write_json(path, {"effectors": list(EFFECTOR_NAMES), "masks": list(GOLDEN_MASKS), "cases": cases}, end="")
     return path
 
 

@@ -10,9 +10,10 @@ import numpy as np
 from ..data.bvh import Bvh, parse_bvh, write_bvh
 from ..data.pose import PoseSpec, bvh_to_local, fold_root, local_to_bvh, resample_local
 from ..data.skeleton import Skeleton
+from ..jsonio import write_json
 from .measure import foot_drift, limb_angles
 from .names import MappingError, skeleton_signature
-from .transfer import make_plan, retarget, unretarget
+from .transfer import Plan, make_plan, plan_notes, retarget, unretarget
 
 
 def read_target(path: Path) -> PoseSpec:
@@ -35,6 +36,15 @@ def mapping_document(bvh: Bvh, mapping: dict[str, str]) -> dict:
             "signature": skeleton_signature(list(bvh.names), bvh.parents.tolist()), "mapping": mapping}
 
 
+def contacts_and_drift(plan: Plan, target: PoseSpec, source: Bvh, rotations: np.ndarray, translations: np.ndarray
+                       ) -> tuple[int, float]:
+    """The ground contacts found in the source and the retargeted clip's largest horizontal
+    ankle drift during them (cm; 0 without contacts): the report's numbers, and a corpus
+    check's per clip."""
+    drift, contacts = foot_drift(plan, target, source, rotations, translations)
+    return contacts, float(drift.max()) if contacts else 0.0
+
+
 def run_retarget(source: Path, out: Path, target: PoseSpec, mapping_path: Path | None, up: str | None,
                  units: str | None, fps: float | None, back: Path | None, mapping_out: Path | None) -> list[str]:
     """Writes `out` and returns the report's lines. With `back`, `out` is `back`'s motion (a
@@ -48,24 +58,25 @@ def run_retarget(source: Path, out: Path, target: PoseSpec, mapping_path: Path |
              + (" (the dataset skeleton: rotations copied)" if plan.same_skeleton else ""),
              f"  up {plan.frame.up}, units {plan.frame.units}, legs ×{plan.scale:.3f} to the dataset's",
              f"  folded into mapped ancestors: {', '.join(unmapped) or 'none'}",
-             f"  held at the training mean: {', '.join(held) or 'none'}"]
+             f"  held at the training mean: {', '.join(held) or 'none'}",
+             *(f"  {note}" for note in plan_notes(plan, target.skeleton))]
     if mapping_out:
-        mapping_out.write_text(json.dumps(mapping_document(bvh, plan.mapping), indent=1) + "\n")
+        write_json(mapping_out, mapping_document(bvh, plan.mapping), indent=1)
         lines.append(f"wrote {mapping_out}")
     if back is not None:
         motion = parse_bvh(back.read_text(errors="replace"), back.name)
         rotations, translations = fold_root(target.skeleton.parents, *bvh_to_local(motion))
-        out.write_text(write_bvh(unretarget(plan, target, rotations, translations, motion.frame_time)))
+        out.write_text(write_bvh(unretarget(plan, target, rotations, translations, motion.frame_time), source=str(out)))
         return lines + [f"wrote {out} ({back.name} on {source.name}'s skeleton)"]
     rotations, translations = retarget(plan, target, bvh)
     angles = limb_angles(plan, target, bvh, rotations, translations)
-    drift, contacts = foot_drift(plan, target, bvh, rotations, translations)
+    contacts, drift = contacts_and_drift(plan, target, bvh, rotations, translations)
     lines.append(f"  limb directions off the source's by {np.median(angles):.2f}° median, "
-                 f"{np.percentile(angles, 95):.2f}° p95; {contacts} foot contacts, drift ≤ "
-                 f"{(drift.max() if contacts else 0.0):.2f} cm")
+                 f"{np.percentile(angles, 95):.2f}° p95{' (no hand joints: the hands not measured)' if plan.handless else ''}; "
+                 f"{contacts} foot contacts found, drift ≤ {drift:.2f} cm")
     frame_time = bvh.frame_time
     if fps is not None:
         rotations, translations = resample_local(rotations, translations, frame_time, fps)
         frame_time = 1.0 / fps
-    out.write_text(write_bvh(local_to_bvh(target.skeleton, rotations, translations, frame_time)))
+    out.write_text(write_bvh(local_to_bvh(target.skeleton, rotations, translations, frame_time), source=str(out)))
     return lines + [f"wrote {out}"]

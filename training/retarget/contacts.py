@@ -1,11 +1,16 @@
 """Foot contacts kept through a retarget (web/src/retarget/contacts.ts).
 
-The source's contacts are found by the rule IK's foot lock uses (web/src/ik/sequence.ts):
-the ankle within 5 cm of the clip's lowest foot height and moving at most 1 cm per frame
-(central difference), for at least 3 frames, speeds and durations stated at 30 fps. On the
-retargeted body the foot is then held, for each contact, at its mean horizontal position
-over the contact by an analytic two-bone IK of the thigh and shin (the foot keeps its world
-rotation), faded in and out over a few frames outside the contact with a raised cosine.
+The source's contacts are found by the rule IK's foot lock uses (web/src/skeleton/foot_contacts.ts):
+the ankle within 5 cm of its foot's floor and moving at most 1 cm per frame horizontally
+(central difference), for at least 3 frames, speeds and durations stated at 30 fps. Each foot's
+floor is the FLOOR_PERCENTILE-th percentile of its own ankle heights, not the lowest ankle of
+both feet: on real captures one foot's brief dip (a marker glitch, a toe through the floor)
+would otherwise lift the other foot, and the rest of its own clip, out of contact (CMU salsa_01
+on its Daz rig found none). Only horizontal speed counts: a planted ankle still rises and sinks
+as the heel rolls, and that is no slide to hold against. On the retargeted body the foot is
+then held, for each contact, at its mean horizontal position over the contact by an analytic
+two-bone IK of the thigh and shin (the foot keeps its world rotation), faded in and out over a
+few frames outside the contact with a raised cosine.
 """
 from __future__ import annotations
 
@@ -16,6 +21,10 @@ from ..data.skeleton import Skeleton
 
 HEIGHT_CM, SPEED_CM, MIN_FRAMES, BLEND_FRAMES = 5.0, 1.0, 3, 4  # at 30 fps, as CONTACT_DEFAULTS
 CONTACT_FPS = 30.0
+# Low enough to sit inside the stance phases' heights (each foot of a walk stands for a third
+# of the frames or more, a dancer's standing foot longer), high enough that a dip shorter than
+# 5 % of the clip does not lower the floor.
+FLOOR_PERCENTILE = 5.0
 
 
 def _round(x: float) -> int:
@@ -23,28 +32,36 @@ def _round(x: float) -> int:
     return int(np.floor(x + 0.5))
 
 
-def detect_contacts(feet: np.ndarray, frame_time: float) -> list[tuple[int, int, int]]:
-    """(foot, first, last) frame of each ground contact; feet [F, 2, 3] world, y up, cm."""
-    frames = feet.shape[0]
-    floor = feet[..., 1].min()
+def percentile(values: np.ndarray, q: float) -> float:
+    """The q-th percentile (0-100), linear between the two nearest ranks (numpy's default);
+    spelled out here and in foot_contacts.ts so both languages round alike."""
+    ordered = np.sort(values)
+    at = (len(ordered) - 1) * (q / 100)
+    below = int(np.floor(at))
+    above = min(below + 1, len(ordered) - 1)
+    return float(ordered[below] + (ordered[above] - ordered[below]) * (at - below))
+
+
+def contact_runs(foot: np.ndarray, frame_time: float) -> list[tuple[int, int]]:
+    """(first, last) frame of each ground contact of one foot; foot [F, 3] world, y up, cm."""
+    frames = foot.shape[0]
+    if frames == 0:
+        return []
+    floor = percentile(foot[:, 1], FLOOR_PERCENTILE)
     speed_limit = SPEED_CM * CONTACT_FPS * frame_time
     shortest = max(1, _round(MIN_FRAMES / (CONTACT_FPS * frame_time)))
     before = np.maximum(np.arange(frames) - 1, 0)
     after = np.minimum(np.arange(frames) + 1, frames - 1)
-    span = np.maximum(after - before, 1)[:, None]
-    speed = np.linalg.norm(feet[after] - feet[before], axis=-1) / span  # [F, 2]
-    down = (feet[..., 1] - floor <= HEIGHT_CM) & (speed <= speed_limit)
-    contacts = []
-    for foot in range(feet.shape[1]):
-        run = -1
-        for t in range(frames + 1):
-            on = t < frames and bool(down[t, foot])
-            if on and run < 0:
-                run = t
-            if not on and run >= 0:
-                if t - run >= shortest:
-                    contacts.append((foot, run, t - 1))
-                run = -1
+    span = np.maximum(after - before, 1)
+    speed = np.hypot(*(foot[after][:, [0, 2]] - foot[before][:, [0, 2]]).T) / span
+    down = (foot[:, 1] - floor <= HEIGHT_CM) & (speed <= speed_limit)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], down.astype(np.int8), [0]])))
+    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2]) if b - a >= shortest]
+
+
+def detect_contacts(feet: np.ndarray, frame_time: float) -> list[tuple[int, int, int]]:
+    """(foot, first, last) frame of each ground contact; feet [F, 2, 3] world, y up, cm."""
+    contacts = [(k, first, last) for k in range(feet.shape[1]) for first, last in contact_runs(feet[:, k], frame_time)]
     return sorted(contacts, key=lambda c: (c[1], c[0]))
 
 

@@ -9,25 +9,29 @@ from ..data.pose import PoseSpec, forward_kinematics
 from ..data.quat import quat_angle, quat_inv, quat_mul
 from .contacts import contact_drift, detect_contacts
 from .names import SIDES, mapped_ancestor
-from .source import Motion, to_dataset_frame
-from .transfer import PRIMARY, Plan
+from .source import Motion
+from .transfer import Plan, source_bone, source_motion
 
 
 def limb_angles(plan: Plan, spec: PoseSpec, source: Bvh, rotations: np.ndarray, translations: np.ndarray) -> np.ndarray:
     """Angles (degrees) between each mapped bone of the result and the source's, every frame
-    → [F, L]; a bone runs from a mapped joint to its first mapped PRIMARY child."""
+    → [F, L]; the bones are the plan's (transfer.source_bones): a mapped joint to its first
+    mapped PRIMARY child, or, where that child's source joint lies on the joint's, fixed in the
+    joint's frame towards the next one elsewhere; a forearm without a hand along its End Site.
+    A source bone with no length in a frame counts as 90° off."""
     target = spec.skeleton
     _, result = forward_kinematics(target.parents, rotations, translations)
-    _, src = to_dataset_frame(Motion.from_bvh(source), plan.frame).world()
+    src_rot, src_pos = source_motion(plan, source).world()
     index = {n: i for i, n in enumerate(plan.source.names)}
     angles = []
-    for joint in plan.mapping:
-        child = next((p for p in PRIMARY.get(joint, ()) if p in plan.mapping), None)
-        if child is None:
+    for j, joint in enumerate(target.names):
+        child = plan.bone_child[j]
+        if child < 0:
             continue
-        a = result[:, target.index(child)] - result[:, target.index(joint)]
-        b = src[:, index[plan.mapping[child]]] - src[:, index[plan.mapping[joint]]]
-        cos = (a * b).sum(-1) / (np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1))
+        a = result[:, child] - result[:, j]
+        b = source_bone(plan, src_rot, src_pos, j, index[plan.mapping[joint]])
+        lengths = np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1)
+        cos = (a * b).sum(-1) / np.maximum(lengths, np.finfo(np.float64).tiny)
         angles.append(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
     return np.stack(angles, axis=1)
 
@@ -36,7 +40,7 @@ def foot_drift(plan: Plan, spec: PoseSpec, source: Bvh, rotations: np.ndarray, t
                ) -> tuple[np.ndarray, int]:
     """Horizontal drift (cm) of the result's ankles during each contact the source shows, and
     the number of contacts."""
-    _, src = to_dataset_frame(Motion.from_bvh(source), plan.frame).world()
+    _, src = source_motion(plan, source).world()
     index = {n: i for i, n in enumerate(plan.source.names)}
     contacts = detect_contacts(src[:, [index[plan.mapping[f"Foot_{s}"]] for s in SIDES]], source.frame_time)
     _, result = forward_kinematics(spec.skeleton.parents, rotations, translations)

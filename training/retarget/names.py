@@ -3,20 +3,30 @@
 The common conventions are recognised from the names alone (web/src/retarget/names.ts reads
 the same table):
 
-  dataset     Hips   Spine  Chest   Neck  Head  Shoulder_L    UpperArm_L  LowerArm_L   Hand_L    UpperLeg_L  LowerLeg_L  Foot_L    Toes_L
-  Mixamo      mixamorig:Hips  Spine Spine2  Neck  Head  LeftShoulder  LeftArm  LeftForeArm  LeftHand  LeftUpLeg  LeftLeg  LeftFoot  LeftToeBase
+  dataset      Hips    Spine    Chest      Neck         Head     Shoulder_L    UpperArm_L   LowerArm_L   Hand_L    UpperLeg_L  LowerLeg_L  Foot_L    Toes_L
+  Mixamo       mixamorig: and Hips, Spine, Spine2, Neck, Head, LeftShoulder, LeftArm, LeftForeArm, LeftHand, LeftUpLeg, LeftLeg, LeftFoot, LeftToeBase
   CMU / MotionBuilder / HumanIK: as Mixamo without the prefix (Spine1 as the chest when there is no Spine2)
-  Poser       hip    abdomen chest  neck  head  lCollar       lShldr      lForeArm     lHand     lThigh      lShin       lFoot     lToe
+  Poser        hip     abdomen  chest      neck         head     lCollar       lShldr       lForeArm     lHand     lThigh      lShin       lFoot     lToe
+  Character Creator / iClone, CC_Base_ stripped:
+               Hip     Waist    Spine02    NeckTwist01  Head     L_Clavicle    L_Upperarm   L_Forearm    L_Hand    L_Thigh     L_Calf      L_Foot    L_ToeBase
+  Blender / Rigify
+               pelvis  spine    spine.001  neck         head     shoulder.L    upper_arm.L  forearm.L    hand.L    thigh.L     shin.L      foot.L    toe.L
+                                                        or face
 
-Names are compared without a namespace (`mixamorig:`, `Armature|`), case, `_`, `-`, `.` or
-spaces. A mapping is a plain dict {dataset joint: source joint}; joints of the source it
-does not name (fingers, twist bones, extra spine links) are folded into their mapped
-ancestors by the world-space transfer, dataset joints it leaves out are held at the
-training mean.
+Names are compared without a namespace (`mixamorig:`, `Armature|`), Character Creator's
+`CC_Base_` prefix, case, `_`, `-`, `.` or spaces, and only whole: Character Creator's twist
+and share bones (`L_UpperarmTwist01`, `L_KneeShareBone`, `R_RibsTwist`, `L_Breast`) and
+Blender's `pelvis.L` leaves match no entry, and Character Creator's `Pelvis` (the legs'
+parent) loses the Hips to its `Hip`, the earlier word. A mapping is a plain
+dict {dataset joint: source joint}; joints of the source it does not name (fingers, twist
+bones, extra spine links) are folded into their mapped ancestors by the world-space
+transfer, dataset joints it leaves out are held at the training mean. A rig without hand
+joints (a forearm with no child joint, its End Site at the wrist) needs no hands.
 """
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 
 from ..errors import MotionLabError
 
@@ -29,10 +39,10 @@ class MappingError(MotionLabError):
 # add a side as a prefix or suffix ("left"/"l", "right"/"r").
 CENTRE_WORDS = {
     "Hips": ("hips", "hip", "pelvis"),
-    "Spine": ("spine", "abdomen", "spine0", "spinelower"),
-    "Chest": ("chest", "spine2", "spine1", "upperchest", "chest1", "spineupper"),
-    "Neck": ("neck", "neck1"),
-    "Head": ("head",),
+    "Spine": ("spine", "abdomen", "spine0", "spinelower", "waist"),
+    "Chest": ("chest", "spine2", "spine1", "upperchest", "chest1", "spineupper", "spine02", "spine001"),
+    "Neck": ("neck", "neck1", "necktwist01"),  # Character Creator's neck is its first twist link
+    "Head": ("head", "face"),
 }
 SIDED_WORDS = {
     "Shoulder": ("shoulder", "collar", "clavicle"),
@@ -45,9 +55,11 @@ SIDED_WORDS = {
     "Toes": ("toebase", "toes", "toe", "ball"),
 }
 SIDES = {"L": ("left", "l"), "R": ("right", "r")}
+PREFIXES = ("ccbase",)  # Character Creator's, normalised
 
 # What must be found for a humanoid, by limb; the rest (toes, shoulders, neck, one of the
-# two spine joints) may be missing and is held at the training mean.
+# two spine joints, the hands of a rig without hand joints) may be missing and is held at
+# the training mean.
 LIMBS = {
     "hips": ("Hips",),
     "spine": (("Spine", "Chest"),),
@@ -60,8 +72,10 @@ LIMBS = {
 
 
 def normalise_name(name: str) -> str:
-    """'mixamorig:LeftUpLeg' → 'leftupleg', 'Armature|Upper_Arm.L' → 'upperarml'."""
-    return re.sub(r"[\s_.\-]", "", re.split(r"[:|]", name)[-1]).lower()
+    """'mixamorig:LeftUpLeg' → 'leftupleg', 'Armature|Upper_Arm.L' → 'upperarml', 'CC_Base_L_Calf' → 'lcalf'."""
+    bare = re.sub(r"[\s_.\-]", "", re.split(r"[:|]", name)[-1]).lower()
+    prefix = next((p for p in PREFIXES if bare.startswith(p) and len(bare) > len(p)), "")
+    return bare[len(prefix):]
 
 
 def candidates(joint: str) -> list[str]:
@@ -133,19 +147,30 @@ def _drop_out_of_order(mapping: dict[str, str], names: list[str], parents: list[
     return kept
 
 
-def missing_limbs(mapping: dict[str, str]) -> list[str]:
-    """Limbs of LIMBS the mapping cannot drive, e.g. ['left arm (UpperArm_L, Hand_L)']."""
+def handless_sides(mapping: dict[str, str], names: list[str], parents: list[int]) -> list[str]:
+    """The sides whose mapped forearm has no child joint and no hand mapped: a rig without hand
+    joints (Blender's basic ones), whose forearm's End Site is the wrist."""
+    with_children = {names[p] for p in parents if p >= 0}
+    return [s for s in SIDES if f"Hand_{s}" not in mapping and f"LowerArm_{s}" in mapping
+            and mapping[f"LowerArm_{s}"] not in with_children]
+
+
+def missing_limbs(mapping: dict[str, str], handless: Sequence[str] = ()) -> list[str]:
+    """Limbs of LIMBS the mapping cannot drive, e.g. ['left arm (UpperArm_L, Hand_L)']; the
+    hands of the `handless` sides are not asked for."""
+    excused = {f"Hand_{s}" for s in handless}
     missing = []
     for limb, joints in LIMBS.items():
-        absent = [j for j in joints if (all(a not in mapping for a in j) if isinstance(j, tuple) else j not in mapping)]
+        absent = [j for j in joints if j not in excused
+                  and (all(a not in mapping for a in j) if isinstance(j, tuple) else j not in mapping)]
         if absent:
             names = [" or ".join(j) if isinstance(j, tuple) else j for j in absent]
             missing.append(f"{limb} ({', '.join(names)})")
     return missing
 
 
-def require_humanoid(mapping: dict[str, str], source: str) -> None:
-    missing = missing_limbs(mapping)
+def require_humanoid(mapping: dict[str, str], source: str, handless: Sequence[str] = ()) -> None:
+    missing = missing_limbs(mapping, handless)
     if missing:
         raise MappingError(f"{source}: not a humanoid this app can retarget: could not find the {'; '.join(missing)}")
 

@@ -7,6 +7,12 @@ the leg (hip → knee → ankle at rest) closest to an adult's. Both can be over
 
 Changing the basis by a rotation c and a scale s keeps every joint's motion: offsets and
 translations become s c·t, local rotations c q c⁻¹, so world positions become s c·p.
+
+The rest pose a rig is aligned in is its file's zero frame when that stands (the feet below
+the hips: a T- or A-pose); Character Creator's has every bone along +y, the legs pointing up,
+and the twist of a bone swung half a turn onto the dataset's is anyone's. Such a rig is
+aligned in its clip's first frame that stands instead (`reference_pose`), read as the rest
+pose of a skeleton whose joint frames are turned by that frame's world rotations (`rerest`).
 """
 from __future__ import annotations
 
@@ -129,6 +135,40 @@ def to_dataset_frame(motion: Motion, frame: Frame) -> Motion:
 def from_dataset_frame(motion: Motion, frame: Frame) -> Motion:
     """Inverse of to_dataset_frame: back to the file's up axis and units."""
     return _change_basis(motion, quat_inv(frame.rotation), 1.0 / frame.scale)
+
+
+def stands(positions: np.ndarray, index: dict[str, int], mapping: dict[str, str]) -> np.ndarray:
+    """Whether poses (joint positions [..., J, 3], y up) stand: each ankle lies below its hip
+    by at least half the leg's length (hip → knee → ankle) → [...] bool."""
+    ok = np.ones(positions.shape[:-2], dtype=bool)
+    for side in SIDES:
+        hip, knee, ankle = (positions[..., index[mapping[f"{part}_{side}"]], :] for part in ("UpperLeg", "LowerLeg", "Foot"))
+        leg = np.linalg.norm(knee - hip, axis=-1) + np.linalg.norm(ankle - knee, axis=-1)
+        ok &= hip[..., 1] - ankle[..., 1] >= 0.5 * leg
+    return ok
+
+
+def reference_pose(motion: Motion, mapping: dict[str, str]) -> tuple[int, np.ndarray] | None:
+    """The frame (its index and world rotations [J, 4]) to align a rig in (y up): None while the
+    rest pose stands, else the clip's first frame that does (None when none does)."""
+    index = {n: i for i, n in enumerate(motion.names)}
+    if stands(motion.rest_positions(), index, mapping):
+        return None
+    world_rot, world_pos = motion.world()
+    standing = np.flatnonzero(stands(world_pos, index, mapping))
+    return (int(standing[0]), world_rot[standing[0]]) if standing.size else None
+
+
+def rerest(motion: Motion, reference: np.ndarray) -> Motion:
+    """The same motion on a skeleton whose rest pose is `reference` (world rotations [J, 4]):
+    each joint's frame turned by its R, so offsets and translations become R_parent·t and local
+    rotations R_parent q R⁻¹, world positions staying put. rerest by the inverse rotations undoes it."""
+    identity = np.array([1.0, 0.0, 0.0, 0.0])
+    parent = np.array([reference[p] if p >= 0 else identity for p in motion.parents])  # [J, 4]
+    turned = np.broadcast_to(parent, motion.rotations.shape)
+    rotations = quat_mul(quat_mul(turned, motion.rotations), quat_inv(np.broadcast_to(reference, motion.rotations.shape)))
+    return Motion(list(motion.names), motion.parents.copy(), quat_rotate(parent, motion.offsets), rotations,
+                  quat_rotate(turned, motion.translations), motion.frame_time)
 
 
 def _change_basis(motion: Motion, c: np.ndarray, scale: float) -> Motion:

@@ -45,6 +45,7 @@
  * space (the displacement-map idea of Bruderlin & Williams 1995, Gleicher 2001).
  */
 import { quat_exp, quat_from_yaw, quat_inv, quat_log, quat_mul, quat_rotate } from '../math/quat';
+import { contact_runs, type ContactOptions } from '../skeleton/foot_contacts';
 import { decode, integrate_root, ROOT_FEATURES } from '../skeleton/pose';
 import { chain_fk, chain_state, EFFECTOR_COUNT, effector_positions, FOOT_L, FOOT_R, FULL_MASK, type IKChain, TARGET_DIM } from './chain';
 import { JDLSSolver } from './jdls';
@@ -54,15 +55,8 @@ export const DEFAULT_WINDOW_FRAMES = 15; // 0.5 s at 30 fps each side
 export const SEQUENCE_TOLERANCE_CM = 0.05; // the touch-up's stop: half the interactive 1 mm
 
 /** Contact detection thresholds (documented in README.md, "Foot lock"). */
-export interface ContactOptions {
-	heightCm: number; // the foot joint (ankle) at most this far above the clip's lowest foot height
-	speedCm: number; // and moving at most this far per frame at 30 fps (central difference)
-	minFrames: number; // for at least this many consecutive frames at 30 fps (as long in time at another rate)
-}
-
-export const CONTACT_DEFAULTS: ContactOptions = { heightCm: 5.0, speedCm: 1.0, minFrames: 3 };
+export { CONTACT_DEFAULTS, type ContactOptions } from '../skeleton/foot_contacts';
 export const LOCK_BLEND_FRAMES = 4; // frames over which a lock fades in before and out after a contact
-const CONTACT_FPS = 30; // the frame rate the speed threshold is stated at
 
 // --------------------------------------------------------------------- blend weights
 
@@ -201,38 +195,17 @@ export interface Contact {
 }
 
 /**
- * Ground contacts of each foot: frames where the foot joint (the ankle, the IK effector) is
- * at most `heightCm` above the clip's lowest foot height — the floor, wherever the clip puts
- * it (a loaded BVH at y = 0, a decoded motion slightly above or below) — and moves at most
- * `speedCm` per frame (central difference), for at least `minFrames` consecutive frames;
- * speed and duration are stated at 30 fps and scaled to the clip's frame time.
+ * Ground contacts of each foot by skeleton/foot_contacts.ts's rule: the foot joint (the
+ * ankle, the IK effector) at most `heightCm` above that foot's floor (a low percentile of
+ * its heights, wherever the clip puts the ground) and moving at most `speedCm` per frame
+ * horizontally, for at least `minFrames` consecutive frames, all stated at 30 fps.
  */
 export function detect_contacts(effectors: Float64Array, frames: number, frameTime: number, options: Partial<ContactOptions> = {}): Contact[] {
-	const { heightCm, speedCm, minFrames } = { ...CONTACT_DEFAULTS, ...options };
 	const contacts: Contact[] = [];
-	if (frames === 0) return contacts;
-	let floor = Infinity;
-	for (let t = 0; t < frames; t++) floor = Math.min(floor, effectors[TARGET_DIM * t + 3 * FOOT_L + 1], effectors[TARGET_DIM * t + 3 * FOOT_R + 1]);
-	const speedLimit = speedCm * CONTACT_FPS * frameTime; // cm per frame of this clip
-	const shortest = Math.max(1, Math.round(minFrames / (CONTACT_FPS * frameTime)));
 	for (const foot of [FOOT_L, FOOT_R]) {
-		let run = -1; // first frame of the current run of contact frames
-		for (let t = 0; t <= frames; t++) {
-			let contact = false;
-			if (t < frames) {
-				const a = TARGET_DIM * Math.max(0, t - 1) + 3 * foot, b = TARGET_DIM * Math.min(frames - 1, t + 1) + 3 * foot;
-				const span = Math.min(frames - 1, t + 1) - Math.max(0, t - 1);
-				const speed = span > 0 ? Math.hypot(effectors[b] - effectors[a], effectors[b + 1] - effectors[a + 1], effectors[b + 2] - effectors[a + 2]) / span : 0.0;
-				contact = effectors[TARGET_DIM * t + 3 * foot + 1] - floor <= heightCm && speed <= speedLimit;
-			}
-			if (contact && run < 0) run = t;
-			if (!contact && run >= 0) {
-				if (t - run >= shortest) {
-					const p = TARGET_DIM * run + 3 * foot;
-					contacts.push({ effector: foot, start: run, end: t - 1, position: [effectors[p], effectors[p + 1], effectors[p + 2]] });
-				}
-				run = -1;
-			}
+		for (const [start, end] of contact_runs(effectors, frames, TARGET_DIM, 3 * foot, frameTime, options)) {
+			const p = TARGET_DIM * start + 3 * foot;
+			contacts.push({ effector: foot, start, end, position: [effectors[p], effectors[p + 1], effectors[p + 2]] });
 		}
 	}
 	return contacts.sort((a, b) => a.start - b.start || a.effector - b.effector);

@@ -1,17 +1,19 @@
 /**
  * Foot contacts kept through a retarget (training/retarget/contacts.py). Contacts are found
- * by the rule of IK's foot lock (ik/sequence.ts: the ankle within 5 cm of the clip's lowest
- * foot height, at most 1 cm per frame, at least 3 frames, all stated at 30 fps); on the
- * retargeted body each contact's foot is held at its mean horizontal position by an
- * analytic two-bone IK of thigh and shin (the foot keeps its world rotation), faded in and
- * out over a few frames with a raised cosine.
+ * by the rule of IK's foot lock (skeleton/foot_contacts.ts: the ankle within 5 cm of its
+ * foot's floor, a low percentile of that foot's heights, moving at most 1 cm per frame
+ * horizontally, for at least 3 frames, all stated at 30 fps); on the retargeted body each
+ * contact's foot is held at its mean horizontal position by an analytic two-bone IK of thigh
+ * and shin (the foot keeps its world rotation), faded in and out over a few frames with a
+ * raised cosine.
  *
  * Contacts are plain data: { foot: 0 | 1, first: 12, last: 25 } (frames inclusive).
  */
 import { quat_between, quat_exp, quat_inv, quat_mul, quat_rotate } from '../math/quat';
+import { CONTACT_FPS, contact_runs } from '../skeleton/foot_contacts';
 import type { Skeleton } from '../skeleton/skeleton';
 
-const HEIGHT_CM = 5.0, SPEED_CM = 1.0, MIN_FRAMES = 3, BLEND_FRAMES = 4, CONTACT_FPS = 30.0; // as CONTACT_DEFAULTS
+const BLEND_FRAMES = 4; // at 30 fps, as IK's LOCK_BLEND_FRAMES
 
 export interface Contact {
 	foot: number;
@@ -22,28 +24,7 @@ export interface Contact {
 /** Ground contacts of each foot from feet [F * 2 * 3] (world, y up, cm). */
 export function detect_contacts(feet: Float64Array, frameTime: number): Contact[] {
 	const frames = feet.length / 6;
-	let floor = Infinity;
-	for (let i = 1; i < feet.length; i += 3) floor = Math.min(floor, feet[i]);
-	const speedLimit = SPEED_CM * CONTACT_FPS * frameTime;
-	const shortest = Math.max(1, Math.round(MIN_FRAMES / (CONTACT_FPS * frameTime)));
-	const contacts: Contact[] = [];
-	for (let foot = 0; foot < 2; foot++) {
-		let run = -1;
-		for (let t = 0; t <= frames; t++) {
-			let on = false;
-			if (t < frames) {
-				const before = Math.max(t - 1, 0), after = Math.min(t + 1, frames - 1), span = Math.max(after - before, 1);
-				const a = 3 * (2 * before + foot), b = 3 * (2 * after + foot);
-				const speed = Math.hypot(feet[b] - feet[a], feet[b + 1] - feet[a + 1], feet[b + 2] - feet[a + 2]) / span;
-				on = feet[3 * (2 * t + foot) + 1] - floor <= HEIGHT_CM && speed <= speedLimit;
-			}
-			if (on && run < 0) run = t;
-			if (!on && run >= 0) {
-				if (t - run >= shortest) contacts.push({ foot, first: run, last: t - 1 });
-				run = -1;
-			}
-		}
-	}
+	const contacts = [0, 1].flatMap((foot) => contact_runs(feet, frames, 6, 3 * foot, frameTime).map(([first, last]) => ({ foot, first, last })));
 	return contacts.sort((a, b) => a.first - b.first || a.foot - b.foot);
 }
 

@@ -1,7 +1,8 @@
 /**
  * Joint mapping: which joint of a user's skeleton plays which joint of the dataset's; the
- * same table and rules as training/retarget/names.py (Mixamo `mixamorig:*`, CMU /
- * MotionBuilder / HumanIK `LeftUpLeg`…, Poser `lThigh`/`lShldr`…, the dataset's names).
+ * same table and rules as training/retarget/names.py, whose docstring lays the table out
+ * (Mixamo `mixamorig:*`, CMU / MotionBuilder / HumanIK `LeftUpLeg`…, Poser `lThigh`/`lShldr`…,
+ * Character Creator / iClone `CC_Base_L_Thigh`…, Blender / Rigify `thigh.L`…, the dataset's names).
  *
  * A mapping is plain data, dataset joint → source joint:
  *
@@ -15,10 +16,10 @@ export type Mapping = Record<string, string>;
 
 const CENTRE_WORDS: Record<string, readonly string[]> = {
 	Hips: ['hips', 'hip', 'pelvis'],
-	Spine: ['spine', 'abdomen', 'spine0', 'spinelower'],
-	Chest: ['chest', 'spine2', 'spine1', 'upperchest', 'chest1', 'spineupper'],
-	Neck: ['neck', 'neck1'],
-	Head: ['head'],
+	Spine: ['spine', 'abdomen', 'spine0', 'spinelower', 'waist'],
+	Chest: ['chest', 'spine2', 'spine1', 'upperchest', 'chest1', 'spineupper', 'spine02', 'spine001'],
+	Neck: ['neck', 'neck1', 'necktwist01'], // Character Creator's neck is its first twist link
+	Head: ['head', 'face'],
 };
 const SIDED_WORDS: Record<string, readonly string[]> = {
 	Shoulder: ['shoulder', 'collar', 'clavicle'],
@@ -31,8 +32,9 @@ const SIDED_WORDS: Record<string, readonly string[]> = {
 	Toes: ['toebase', 'toes', 'toe', 'ball'],
 };
 export const SIDES: Record<string, readonly [string, string]> = { L: ['left', 'l'], R: ['right', 'r'] };
+const PREFIXES = ['ccbase']; // Character Creator's, normalised
 
-/** What a humanoid must have, by limb; a list entry of several names needs one of them. */
+/** What a humanoid must have, by limb; a list entry of several names needs one of them (the hands not on a rig without hand joints). */
 const LIMBS: [string, (string | string[])[]][] = [
 	['hips', ['Hips']],
 	['spine', [['Spine', 'Chest']]],
@@ -43,10 +45,12 @@ const LIMBS: [string, (string | string[])[]][] = [
 	['right leg', ['UpperLeg_R', 'LowerLeg_R', 'Foot_R']],
 ];
 
-/** 'mixamorig:LeftUpLeg' → 'leftupleg', 'Armature|Upper_Arm.L' → 'upperarml'. */
+/** 'mixamorig:LeftUpLeg' → 'leftupleg', 'Armature|Upper_Arm.L' → 'upperarml', 'CC_Base_L_Calf' → 'lcalf'. */
 export function normalise_name(name: string): string {
 	const parts = name.split(/[:|]/);
-	return parts[parts.length - 1].replace(/[\s_.-]/g, '').toLowerCase();
+	const bare = parts[parts.length - 1].replace(/[\s_.-]/g, '').toLowerCase();
+	const prefix = PREFIXES.find((p) => bare.startsWith(p) && bare.length > p.length) ?? '';
+	return bare.slice(prefix.length);
 }
 
 /** Normalised names that may stand for dataset joint `joint`, most likely first. */
@@ -113,18 +117,28 @@ function drop_out_of_order(mapping: Mapping, names: readonly string[], parents: 
 	return kept;
 }
 
-/** Limbs the mapping cannot drive, e.g. ['left arm (UpperArm_L, Hand_L)']; empty for a humanoid. */
-export function missing_limbs(mapping: Mapping): string[] {
+/**
+ * The sides whose mapped forearm has no child joint and no hand mapped: a rig without hand
+ * joints (Blender's basic ones), whose forearm's End Site is the wrist.
+ */
+export function handless_sides(mapping: Mapping, names: readonly string[], parents: ArrayLike<number>): string[] {
+	const withChildren = new Set(Array.from(parents, (p) => names[p]));
+	return Object.keys(SIDES).filter((s) => !(`Hand_${s}` in mapping) && `LowerArm_${s}` in mapping && !withChildren.has(mapping[`LowerArm_${s}`]));
+}
+
+/** Limbs the mapping cannot drive, e.g. ['left arm (UpperArm_L, Hand_L)'], not asking for the hands of the `handless` sides; empty for a humanoid. */
+export function missing_limbs(mapping: Mapping, handless: readonly string[] = []): string[] {
+	const excused = new Set(handless.map((s) => `Hand_${s}`));
 	const missing: string[] = [];
 	for (const [limb, joints] of LIMBS) {
-		const absent = joints.filter((j) => (Array.isArray(j) ? j.every((a) => !(a in mapping)) : !(j in mapping)));
+		const absent = joints.filter((j) => (Array.isArray(j) ? j.every((a) => !(a in mapping)) : !excused.has(j) && !(j in mapping)));
 		if (absent.length > 0) missing.push(`${limb} (${absent.map((j) => (Array.isArray(j) ? j.join(' or ') : j)).join(', ')})`);
 	}
 	return missing;
 }
 
-/** Why `mapping` cannot be used on a skeleton with these joint names, or null. */
-export function mapping_problem(mapping: Mapping, names: readonly string[]): string | null {
+/** Why `mapping` cannot be used on a skeleton with these joint names and parents, or null. */
+export function mapping_problem(mapping: Mapping, names: readonly string[], parents: ArrayLike<number>): string | null {
 	const known = new Set(dataset_joints());
 	const used = new Set<string>();
 	for (const [joint, source] of Object.entries(mapping)) {
@@ -133,7 +147,7 @@ export function mapping_problem(mapping: Mapping, names: readonly string[]): str
 		if (used.has(source)) return `source joint '${source}' is mapped twice`;
 		used.add(source);
 	}
-	const missing = missing_limbs(mapping);
+	const missing = missing_limbs(mapping, handless_sides(mapping, names, parents));
 	return missing.length > 0 ? `not a humanoid this app can retarget: could not find the ${missing.join('; ')}` : null;
 }
 

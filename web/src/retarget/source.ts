@@ -11,6 +11,10 @@
  *
  * A change of basis by rotation c and scale s keeps the motion: offsets and translations
  * become s c·t, local rotations c q c⁻¹, so world positions become s c·p.
+ *
+ * A rig whose rest pose does not stand (Character Creator's: every bone along +y) is aligned
+ * in its clip's first frame that does (`reference_pose`), read as the rest pose of a skeleton
+ * whose joint frames are turned by that frame's world rotations (`rerest`).
  */
 import { quat_between, quat_inv, quat_mul, quat_rotate } from '../math/quat';
 import { type Bvh } from '../skeleton/bvh';
@@ -143,4 +147,51 @@ function change_basis(motion: Motion, c: Float64Array, scale: number): Motion {
 		quat_mul(rotations, rotations, cInv, i, i, 0);
 	}
 	return { ...motion, names: [...motion.names], offsets: scaled(motion.offsets), rotations, translations: scaled(motion.translations) };
+}
+
+/** Whether the pose `positions` [J*3] (y up) stands: each ankle at least half its leg (hip → knee → ankle) below its hip. */
+export function stands(positions: ArrayLike<number>, names: readonly string[], mapping: Mapping, o = 0): boolean {
+	return Object.keys(SIDES).every((side) => {
+		const [hip, knee, ankle] = ['UpperLeg', 'LowerLeg', 'Foot'].map((part) => o + 3 * names.indexOf(mapping[`${part}_${side}`]));
+		const length = (a: number, b: number): number => Math.hypot(positions[a] - positions[b], positions[a + 1] - positions[b + 1], positions[a + 2] - positions[b + 2]);
+		return positions[hip + 1] - positions[ankle + 1] >= 0.5 * (length(knee, hip) + length(ankle, knee));
+	});
+}
+
+/**
+ * The frame (its index and world rotations [J*4]) to align a rig in (y up): null while the
+ * rest pose stands, else the clip's first frame that does (null when none does).
+ */
+export function reference_pose(motion: Motion, mapping: Mapping): { frame: number; rotations: Float64Array } | null {
+	if (stands(rest_positions(motion.parents, motion.offsets), motion.names, mapping)) return null;
+	const [worldRot, worldPos] = motion_world(motion);
+	const J = motion.names.length;
+	for (let f = 0; f < frame_count(motion); f++) {
+		if (stands(worldPos, motion.names, mapping, 3 * f * J)) return { frame: f, rotations: worldRot.slice(4 * f * J, 4 * (f + 1) * J) };
+	}
+	return null;
+}
+
+/**
+ * The same motion on a skeleton whose rest pose is `reference` (world rotations [J*4]): each
+ * joint's frame turned by its R, so offsets and translations become R_parent·t and local
+ * rotations R_parent q R⁻¹, world positions staying put. rerest by the inverse rotations undoes it.
+ */
+export function rerest(motion: Motion, reference: Float64Array): Motion {
+	const J = motion.names.length, frames = frame_count(motion);
+	const parent = new Float64Array(4 * J);
+	motion.parents.forEach((p, j) => parent.set(p >= 0 ? reference.subarray(4 * p, 4 * p + 4) : Float64Array.of(1, 0, 0, 0), 4 * j));
+	const offsets = new Float64Array(motion.offsets.length);
+	for (let j = 0; j < J; j++) quat_rotate(offsets, parent, motion.offsets, 3 * j, 4 * j, 3 * j);
+	const rotations = new Float64Array(motion.rotations.length), translations = new Float64Array(motion.translations.length);
+	const inverse = new Float64Array(4);
+	for (let f = 0; f < frames; f++) {
+		for (let j = 0; j < J; j++) {
+			const q = 4 * (f * J + j);
+			quat_mul(rotations, parent, motion.rotations, q, 4 * j, q);
+			quat_mul(rotations, rotations, quat_inv(inverse, reference, 0, 4 * j), q, q, 0);
+			quat_rotate(translations, parent, motion.translations, 3 * (f * J + j), 4 * j, 3 * (f * J + j));
+		}
+	}
+	return { ...motion, names: [...motion.names], offsets, rotations, translations };
 }

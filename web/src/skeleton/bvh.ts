@@ -14,6 +14,7 @@
  *     motion: Float64Array [F * C],                         // the MOTION rows, C channels each
  *   }
  */
+import { refuse_non_finite } from './finite';
 
 export const POSITION_CHANNELS = ['Xposition', 'Yposition', 'Zposition'] as const;
 export const ROTATION_CHANNELS = ['Xrotation', 'Yrotation', 'Zrotation'] as const;
@@ -309,10 +310,26 @@ function format_triple(values: ArrayLike<number>, start: number): string {
 }
 
 /**
- * BVH text for `bvh`. Comments go before HIERARCHY only when asked, since not every
- * importer accepts them.
+ * `bvh`, unchanged when every number it would print is finite; else a NonFiniteError naming
+ * the joint and frame (counted from 1), e.g. `walk.bvh: frame 12, joint Neck (Zrotation) is NaN`:
+ * a NaN printed into a file is read back by no importer, and the message points at the cause.
  */
-export function write_bvh(bvh: Bvh, headerComment?: string): string {
+export function finite_bvh(bvh: Bvh, source = '<bvh>'): Bvh {
+	refuse_non_finite(source, [bvh.frameTime], () => 'Frame Time');
+	refuse_non_finite(source, bvh.offsets, (i) => `joint ${bvh.names[Math.floor(i / 3)]} (OFFSET ${'xyz'[i % 3]})`);
+	for (const [j, site] of bvh.endSites) refuse_non_finite(source, site, (k) => `joint ${bvh.names[j]} (End Site OFFSET ${'xyz'[k]})`);
+	const jointOf = bvh.channels.flatMap((channels, j) => channels.map(() => j)), channelOf = bvh.channels.flat();
+	const C = channelOf.length;
+	refuse_non_finite(source, bvh.motion, (i) => `frame ${Math.floor(i / C) + 1}, joint ${bvh.names[jointOf[i % C]]} (${channelOf[i % C]})`);
+	return bvh;
+}
+
+/**
+ * BVH text for `bvh` (finite_bvh's check first; `source` names the file in its message).
+ * Comments go before HIERARCHY only when asked, since not every importer accepts them.
+ */
+export function write_bvh(bvh: Bvh, headerComment?: string, source = '<bvh>'): string {
+	finite_bvh(bvh, source);
 	const out: string[] = [];
 	const children: number[][] = bvh.names.map(() => []);
 	for (let j = 1; j < bvh.parents.length; j++) children[bvh.parents[j]].push(j);

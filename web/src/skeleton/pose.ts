@@ -15,6 +15,7 @@
 import { type EulerOrder, quat_exp, quat_from_yaw, quat_inv, quat_log, quat_mul, quat_rotate, quat_to_euler } from '../math/quat';
 import { vec3_cross, vec3_sub } from '../math/vec3';
 import type { Bvh, Channel } from './bvh';
+import { refuse_non_finite } from './finite';
 import { ACROSS_JOINTS, HIPS_NAME, ROOT_NAME, type Skeleton, skeleton_index } from './skeleton';
 
 export const POSE_REPRESENTATION = 'bn2-expmap-meanref-v1';
@@ -115,6 +116,25 @@ export function encode(spec: PoseSpec, rotations: Float64Array, translations: Fl
 		}
 	}
 	const root0 = Float64Array.of(translations[3 * hips], translations[3 * hips + 2], heading[0]);
+	return finite_poses(spec, poses, root0);
+}
+
+const ROOT_FEATURE_NAMES = ['root height', 'root velocity (x)', 'root velocity (z)', 'heading rate'];
+
+/** What pose-vector number k holds, in words: 'root height', 'joint Neck (rotation z)'. */
+export function pose_feature(spec: PoseSpec, k: number): string {
+	if (k < ROOT_FEATURE_NAMES.length) return ROOT_FEATURE_NAMES[k];
+	const joint = k < ROOT_FEATURES ? spec.hips : spec.rotating[Math.floor((k - ROOT_FEATURES) / 3)];
+	return `joint ${spec.skeleton.names[joint]} (rotation ${'xyz'[(k - ROOT_FEATURE_NAMES.length) % 3]})`;
+}
+
+/**
+ * Pose vectors [F*D] and root0, unchanged when finite; else a NonFiniteError naming the frame
+ * (from 1) and the feature: a NaN would flow silently through every model and view.
+ */
+export function finite_poses(spec: PoseSpec, poses: Float64Array, root0: Float64Array, where = 'pose vectors'): [Float64Array, Float64Array] {
+	refuse_non_finite(where, poses, (i) => `frame ${Math.floor(i / spec.dim) + 1}, ${pose_feature(spec, i % spec.dim)}`);
+	refuse_non_finite(where, root0, (k) => `the first frame's root ${['x', 'z', 'heading'][k]}`);
 	return [poses, root0];
 }
 

@@ -6,6 +6,7 @@
 import type { Attribution } from '../model/manifest';
 import { clip_from_poses } from '../skeleton/clip';
 import { BvhError, parse_bvh } from '../skeleton/bvh';
+import { NonFiniteError } from '../skeleton/finite';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
 import { explorer_actions } from './explorer/explorer_actions';
 import { ik_actions } from './ik/ik_actions';
@@ -43,7 +44,7 @@ export const actions = {
 				error: null, ik: ik_closed(state.ik),
 			};
 		} catch (error) {
-			if (!(error instanceof BvhError)) throw error;
+			if (!(error instanceof BvhError || error instanceof NonFiniteError)) throw error; // a dataset-skeleton clip whose pose vectors are not finite
 			return { ...state, error: error.message };
 		}
 	},

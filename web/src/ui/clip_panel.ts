@@ -5,6 +5,7 @@
 import { el } from './dom';
 import type { Store } from './store';
 import { explorer_main_clip } from './explorer/explorer_state';
+import { pose_vectors_note } from './own_motion';
 import { type AppState, shown_clip } from './state';
 
 export const HINT = 'Drop a .bvh file or use Open…';
@@ -46,8 +47,8 @@ export class ClipPanel {
 		];
 		const retargeted = state.retarget !== null && clip === state.clip;
 		if (clip.mismatch === null) {
-			parts.push(el('p', { class: 'detail ok', title: 'Pose vectors: docs/pose-representation.md' },
-				`${retargeted ? 'Retargeted onto the dataset skeleton' : 'Dataset skeleton'}: pose vectors (${state.dataset!.spec.dim}-D) available.`));
+			const vectors = pose_vectors_note(clip, retargeted);
+			parts.push(el('p', vectors.ok ? { class: 'detail ok', title: 'Pose vectors: docs/pose-representation.md' } : { class: 'notice', role: 'status' }, vectors.text));
 			if (clip.body !== null) {
 				const note = retargeted ? `${clip.body[0].toUpperCase()}${clip.body.slice(1)}.` : `Other body: ${clip.body}.`;
 				parts.push(el('p', { class: 'detail body-note', role: 'status' }, note));

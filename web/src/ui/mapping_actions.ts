@@ -64,7 +64,7 @@ export const mapping_actions = {
 		const source = state.mapping.source;
 		if (source === null) return state;
 		const draft = state.retarget?.plan.mapping ?? auto_mapping(source.bvh.names, source.bvh.parents);
-		return with_mapping(state, { open: true, draft: { ...draft }, problem: mapping_problem(draft, source.bvh.names) });
+		return with_mapping(state, { open: true, draft: { ...draft }, problem: mapping_problem(draft, source.bvh.names, source.bvh.parents) });
 	},
 
 	closeMapping(state: S): S {
@@ -73,22 +73,22 @@ export const mapping_actions = {
 
 	/** One dataset joint to a source joint, or to none (held at the training mean). */
 	setMappingJoint(state: S, { joint, source }: { joint: string; source: string | null }): S {
-		const names = state.mapping.source?.bvh.names ?? [];
+		const { names, parents } = state.mapping.source?.bvh ?? { names: [], parents: [] };
 		const draft = Object.fromEntries(Object.entries(state.mapping.draft).filter(([j, s]) => j !== joint && s !== source));
 		if (source !== null) draft[joint] = source;
-		return with_mapping(state, { draft, problem: mapping_problem(draft, names) });
+		return with_mapping(state, { draft, problem: mapping_problem(draft, names, parents) });
 	},
 
 	resetMapping(state: S): S {
 		const source = state.mapping.source;
 		if (source === null) return state;
 		const draft = auto_mapping(source.bvh.names, source.bvh.parents);
-		return with_mapping(state, { draft, problem: mapping_problem(draft, source.bvh.names) });
+		return with_mapping(state, { draft, problem: mapping_problem(draft, source.bvh.names, source.bvh.parents) });
 	},
 
 	/** A mapping file the user picked: its mapping becomes the draft (not yet applied). */
 	loadMappingFile(state: S, { text, file }: { text: string; file: string }): S {
-		const names = state.mapping.source?.bvh.names ?? [];
+		const { names, parents } = state.mapping.source?.bvh ?? { names: [], parents: [] };
 		let mapping: unknown;
 		try {
 			mapping = (JSON.parse(text) as { mapping?: unknown }).mapping;
@@ -98,7 +98,7 @@ export const mapping_actions = {
 		if (typeof mapping !== 'object' || mapping === null || !Object.values(mapping).every((v) => typeof v === 'string')) {
 			return with_mapping(state, { problem: `${file}: expected {"mapping": {dataset joint: source joint, …}}` });
 		}
-		const draft = mapping as Mapping, problem = mapping_problem(draft, names);
+		const draft = mapping as Mapping, problem = mapping_problem(draft, names, parents);
 		return with_mapping(state, { draft: { ...draft }, problem: problem === null ? null : `${file}: ${problem}` });
 	},
 
@@ -106,7 +106,7 @@ export const mapping_actions = {
 	applyMapping(state: S): S {
 		const { source, draft } = state.mapping;
 		if (source === null || state.dataset === null) return state;
-		const problem = mapping_problem(draft, source.bvh.names);
+		const problem = mapping_problem(draft, source.bvh.names, source.bvh.parents);
 		if (problem !== null) return with_mapping(state, { problem });
 		const { clip, retarget } = load_own_motion(source.bvh, source.name, state.dataset, draft);
 		return {

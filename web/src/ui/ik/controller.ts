@@ -220,8 +220,8 @@ export class IKController {
 				const lock = s.footLock();
 				if (lock.contacts.length === 0) {
 					const { heightCm, speedCm, minFrames } = CONTACT_DEFAULTS;
-					this.store.dispatch('ikNotice', { message: `Foot lock: 0 contacts found (ankle ≤ ${heightCm} cm above the clip's floor, ` +
-						`≤ ${speedCm} cm/frame at 30 fps, ≥ ${minFrames} frames); the clip is unchanged.` });
+					this.store.dispatch('ikNotice', { message: `Foot lock: 0 contacts found (ankle ≤ ${heightCm} cm above its foot's floor, ` +
+						`≤ ${speedCm} cm/frame horizontally at 30 fps, ≥ ${minFrames} frames); the clip is unchanged.` });
 					return;
 				}
 				this.runJob(s, lock.job, lock);

@@ -98,7 +98,7 @@ export class IKPanel {
 		this.applyButton = el('button', { type: 'button', class: 'ik-apply', title: APPLY_TITLE }, 'Apply to clip');
 		const { heightCm, speedCm, minFrames } = CONTACT_DEFAULTS;
 		this.lockButton = el('button', { type: 'button', class: 'ik-lock',
-			title: `Keep the feet planted during ground contacts: ankle ≤ ${heightCm} cm above the clip's floor, moving ≤ ${speedCm} cm/frame at 30 fps, for ≥ ${minFrames} frames` }, 'Foot lock');
+			title: `Keep the feet planted during ground contacts: ankle ≤ ${heightCm} cm above its foot's floor, moving ≤ ${speedCm} cm/frame horizontally at 30 fps, for ≥ ${minFrames} frames` }, 'Foot lock');
 		this.clipExportButton = el('button', { type: 'button', class: 'ik-clip-export', title: 'Download the whole clip, edits applied, as BVH' }, 'Export clip BVH');
 		this.ownExportButton = el('button', { type: 'button', class: 'ik-own-export', hidden: '',
 			title: 'Download the whole clip, edits applied, on the skeleton it came with (its frame rate, units and up axis)' }, 'Export on own skeleton');
