@@ -804,7 +804,8 @@ function rig_families(ctx) {
 	const rows = Object.entries(py.families).map(([family, f]) => {
 		const page = web.rows.filter((r) => r.family === family);
 		const tpose = f.first_frame_t_poses === undefined ? '' : `; ${f.first_frame_t_poses} of ${f.clips} start with a T-pose frame`;
-		return [f.rig + tpose, String(f.clips), same_or_list(f.joints, ''), same_or_list(f.fps, ' fps'), list(f.units),
+		const rates = [...new Set(f.fps.map((r) => fixed(r, 0)))]; // a 0.016667 s frame time is 59.999 fps
+		return [f.rig + tpose, String(f.clips), same_or_list(f.joints, ''), same_or_list(rates, ' fps'), list(f.units),
 			`${fixed(f.worst_limb_median_deg, 2)}° / ${fixed(f.worst_limb_p95_deg, 2)}°`,
 			page.length ? `${fixed(worst(page, 'limb_median_deg'), 2)}° / ${fixed(worst(page, 'limb_p95_deg'), 2)}°` : 'not run',
 			`${int(f.contacts)}, ≤ ${fixed(f.max_drift_cm, 2)} cm`];

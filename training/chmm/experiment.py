@@ -26,7 +26,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ..data.dataset import Cache, Clip
-from ..jsonio import json_text, write_json
+from ..jsonio import write_json
 from .em import score_all
 from .summary import best_per_frame, evaluate, most_confused_pair, roc, style_confusion
 from .features import Pca, fit_pca
@@ -188,7 +188,9 @@ def run_task(cache: Cache, pca: Pca, task: Task, dims: list[int], config: Experi
             if model == "hmm-content":
                 init = params
                 _save_params(stages / f"{task.key}-hmm-content.npz", params)
-            _atomic_write(path, json_text(out[model], str(path)))
+            # A stage cache read back only by this module, not a results file: a log-likelihood of −∞ (a
+            # clip some pair's HMM cannot produce) is a value here, which Python's json round-trips.
+            _atomic_write(path, json.dumps(out[model]))
             log(f"{task.key} {model}: {out[model]['seconds']:.0f} s")
         bar.update(1)
     return out

@@ -186,7 +186,7 @@ def row_problems(row: dict) -> list[str]:
     return problems
 
 
-def check_corpus(archive: Path, spec: PoseSpec, count: int | None = None, log=print) -> dict:
+def check_corpus(archive: Path, spec: PoseSpec, count: int | None = None, log=lambda line: print(line, flush=True)) -> dict:
     """Every clip of the archive (or a seeded sample of `count`), unpacked to a temporary folder
     for the run: the results document (rows, families, failures)."""
     started = time.time()
