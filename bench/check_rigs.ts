@@ -44,7 +44,7 @@ export async function main(args: string[]): Promise<number> {
 		what: 'other-performers clips retargeted onto the dataset skeleton (the page, web/src/retarget)', command: 'npm run check:rigs',
 		archive: 'other-performers.tar.xz', clips: clips.length, failures, seconds: Math.round((Date.now() - started) / 100) / 10,
 		cpu: cpus()[0]?.model ?? 'unknown', rows,
-	}, out));
+	}, out, 0)); // one line: 127 rows, and the repository keeps to its size budget
 	console.log(`wrote docs/results/rigs-web.json: ${clips.length} clips, ${failures.length} failed the goals`);
 	return failures.length ? 1 : 0;
 }

@@ -19,16 +19,17 @@ function non_finite_path(doc, path) {
 }
 
 /**
- * `doc` as indented JSON text with a final newline; throws naming `where` and the key path of a NaN or infinity.
+ * `doc` as JSON text with a final newline; throws naming `where` and the key path of a NaN or infinity.
  * @param {unknown} doc
  * @param {string} where the file, for the message
+ * @param {number} [indent] spaces per level (0: one line, for long tables of rows)
  * @returns {string}
  */
-export function results_json(doc, where) {
+export function results_json(doc, where, indent = 1) {
 	const found = non_finite_path(doc, '');
 	if (found !== null) {
 		const [path, value] = found;
 		throw new Error(`${where}: ${path || 'the document'} is ${Number.isNaN(value) ? 'NaN' : value > 0 ? 'Infinity' : '-Infinity'}`);
 	}
-	return `${JSON.stringify(doc, null, 1)}\n`;
+	return `${JSON.stringify(doc, null, indent)}\n`;
 }

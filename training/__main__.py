@@ -321,7 +321,7 @@ def cmd_check_rigs(args: argparse.Namespace) -> None:
         raise FileNotFoundError(f"{archive}: no such archive (other-performers.tar.xz, see ../shared/datasets/README.md)")
     doc = check_corpus(archive, read_target(Path(args.skeleton)), args.sample)
     if args.out:
-        write_json(Path(args.out), doc, indent=1)
+        write_json(Path(args.out), doc, separators=(",", ":"))  # one line: the repository keeps to its size budget
         print(f"wrote {args.out}")
     print(f"{doc['clips']} clips in {doc['seconds']:.0f} s: {len(doc['failures'])} failed the goals")
     if doc["failures"]:

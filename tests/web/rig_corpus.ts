@@ -124,6 +124,9 @@ function quantile(sorted: Float64Array, q: number): number {
 	return sorted[lo] + (sorted[hi] - sorted[lo]) * (x - lo); // numpy's default (linear) percentile
 }
 
+/** A measured angle (degrees) or drift (cm) as the results file keeps it (corpus.py's _kept). */
+const kept = (value: number): number => Math.round(value * 1e4) / 1e4;
+
 /** One clip retargeted by the page's code and judged by three.js's FK. */
 export function check_clip(text: string, name: string, spec: PoseSpec): RigRow {
 	const source = parse_bvh(text, name);
@@ -157,8 +160,8 @@ export function check_clip(text: string, name: string, spec: PoseSpec): RigRow {
 	return {
 		clip: name, family: name.split('/').at(-2)!, frames: num_frames(source),
 		finite: poses.every(Number.isFinite) && root0.every(Number.isFinite),
-		limb_median_deg: quantile(sorted, 50), limb_p95_deg: quantile(sorted, 95), bones: angles.length / out.length,
-		contacts: contacts.length, drift_cm: drift,
+		limb_median_deg: kept(quantile(sorted, 50)), limb_p95_deg: kept(quantile(sorted, 95)), bones: angles.length / out.length,
+		contacts: contacts.length, drift_cm: kept(drift),
 	};
 }
 

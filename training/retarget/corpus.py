@@ -153,6 +153,12 @@ def limb_angles(source: Bvh, plan: Plan, spec: PoseSpec, rotations: np.ndarray, 
     return np.stack(angles, axis=1), pairs
 
 
+def _kept(value: float) -> float:
+    """A measured angle (degrees) or drift (cm) as the results file keeps it: 1e-4 is far below
+    any goal, and the file stays small (the page's rows are rounded alike)."""
+    return round(float(value), 4)
+
+
 def check_clip(path: Path, name: str, spec: PoseSpec) -> dict:
     """One clip retargeted and judged: a row of the results file."""
     from .source import UP_AXES
@@ -167,8 +173,8 @@ def check_clip(path: Path, name: str, spec: PoseSpec) -> dict:
     row = {"clip": name, "family": folder, "frames": source.num_frames, "fps": round(1.0 / source.frame_time, 3),
            "joints": len(source.names), "mapped": len(plan.mapping), "up": plan.frame.up, "units": plan.frame.units,
            "handless": list(plan.handless), "finite": bool(np.isfinite(poses).all()),
-           "limb_median_deg": float(np.median(angles)), "limb_p95_deg": float(np.percentile(angles, 95)),
-           "bones": int(angles.shape[1]), "contacts": contacts, "drift_cm": drift,
+           "limb_median_deg": _kept(np.median(angles)), "limb_p95_deg": _kept(np.percentile(angles, 95)),
+           "bones": int(angles.shape[1]), "contacts": contacts, "drift_cm": _kept(drift),
            "cpu_seconds": round(time.process_time() - started, 2)}
     if folder == "cmu-on-cc-rig":
         row["first_frame_t_pose_deg"] = t_pose_degrees(source, plan.mapping, np.array(UP_AXES[plan.frame.up], float))
