@@ -1,4 +1,4 @@
-"""The chapter-8 measures on data whose answer is known."""
+"""The chapter-8 measures (eval/metrics, models/prior_fit) on data whose answer is known."""
 import math
 
 import numpy as np
@@ -6,6 +6,7 @@ import pytest
 from scipy import stats
 
 from training.eval import metrics as M
+from training.models import prior_fit
 
 
 def rng(seed=0):
@@ -76,19 +77,19 @@ def test_gaussian_kl_matches_the_closed_form():
     # KL(N(μ, σ²) ‖ N(0, 1)) = ½(σ² + μ² − 1 − ln σ²), per dimension
     mu, var = np.array([0.5, -1.0]), np.array([2.0, 0.25])
     expected = 0.5 * np.sum(var + mu ** 2 - 1 - np.log(var))
-    assert M.gaussian_kl(mu, np.diag(var), np.zeros(2), np.eye(2)) == pytest.approx(expected)
-    assert M.gaussian_kl(mu, np.diag(var), mu, np.diag(var)) == pytest.approx(0.0, abs=1e-12)
+    assert prior_fit.gaussian_kl(mu, np.diag(var), np.zeros(2), np.eye(2)) == pytest.approx(expected)
+    assert prior_fit.gaussian_kl(mu, np.diag(var), mu, np.diag(var)) == pytest.approx(0.0, abs=1e-12)
 
 
 def test_code_kl_is_near_zero_for_standard_normal_codes_and_large_for_collapsed_ones():
-    assert M.code_gaussian_kl(rng().normal(size=(20000, 5))) < 0.01
+    assert prior_fit.code_gaussian_kl(rng().normal(size=(20000, 5))) < 0.01
     collapsed = rng().normal(size=(20000, 5)) * np.array([1, 1, 1, 1, 0.05])
-    assert M.code_gaussian_kl(collapsed) > 2.0
+    assert prior_fit.code_gaussian_kl(collapsed) > 2.0
 
 
 def test_mmd_does_not_separate_one_distribution_and_separates_two():
-    same = M.mmd_test(rng(1).normal(size=(150, 3)), rng(2).normal(size=(150, 3)), permutations=200)
-    shifted = M.mmd_test(rng(1).normal(size=(150, 3)), rng(2).normal(size=(150, 3)) + 0.6, permutations=200)
+    same = prior_fit.mmd_test(rng(1).normal(size=(150, 3)), rng(2).normal(size=(150, 3)), permutations=200)
+    shifted = prior_fit.mmd_test(rng(1).normal(size=(150, 3)), rng(2).normal(size=(150, 3)) + 0.6, permutations=200)
     assert same.p_value > 0.01
     assert shifted.p_value < 0.01 and shifted.mmd2 > same.mmd2
 
@@ -130,7 +131,7 @@ def test_seed_interval_is_a_t_interval():
 
 def test_mmd_statistic_is_the_unbiased_estimate_written_out():
     x, y = rng(5).normal(size=(7, 2)), rng(6).normal(size=(5, 2)) + 0.3
-    test = M.mmd_test(x, y, permutations=10, bandwidth=0.8)
+    test = prior_fit.mmd_test(x, y, permutations=10, bandwidth=0.8)
     k = lambda a, b: np.exp(-((a[:, None] - b[None]) ** 2).sum(-1) / (2 * 0.8 ** 2))
     kxx, kyy, kxy = k(x, x), k(y, y), k(x, y)
     expected = ((kxx.sum() - 7) / (7 * 6) + (kyy.sum() - 5) / (5 * 4) - 2 * kxy.mean())

@@ -259,6 +259,22 @@ def decode(spec: PoseSpec, poses: np.ndarray, root0: np.ndarray) -> tuple[np.nda
     return rotations, translations
 
 
+def joint_rotations(spec: PoseSpec, poses: np.ndarray) -> np.ndarray:
+    """Hips tilt and the 20 local rotations [..., 21, 4] of pose vectors [..., D]."""
+    r = poses[..., 4:].reshape(poses.shape[:-1] + (-1, 3))  # [..., 63] -> [..., 21, 3]
+    joints = [spec.hips] + spec.rotating
+    return quat_mul(spec.reference[joints], quat_exp(r))
+
+
+def body_positions(spec: PoseSpec, poses: np.ndarray) -> np.ndarray:
+    """Joint positions [F, J, 3] of one pose sequence [F, D] with the root trajectory zeroed,
+    so position error measures the body's pose, not the integrated drift."""
+    still = poses.copy()
+    still[:, 1:4] = 0.0
+    _, positions = forward_kinematics(spec.skeleton.parents, *decode(spec, still, np.zeros(3)))
+    return positions
+
+
 def local_to_bvh(skeleton: Skeleton, rotations: np.ndarray, translations: np.ndarray, frame_time: float) -> Bvh:
     """Local rotations/translations → a Bvh with the skeleton's channels (Euler in their order)."""
     frames = rotations.shape[0]

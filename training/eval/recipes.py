@@ -23,7 +23,7 @@ from ..data.windows import WindowSet
 from ..models.checkpoint import load_checkpoint
 from ..models.config import RECIPE_FIELDS
 from ..models.loop import run_finished
-from . import metrics as M
+from ..models.prior_fit import code_gaussian_kl, mmd_test
 from .suite import (TEST_STRIDE, Sizes, candidate, reconstruction_vs_floor, saved_result, encode, full_windows,
                     perturbation_errors, perturbation_sets)
 
@@ -44,8 +44,8 @@ def prior_fit(m, cache: Cache, clips, seed: int = 1) -> dict:
     pick = np.random.default_rng(seed).choice(len(poses), min(PRIOR_CODES, len(poses)), replace=False)
     codes = encode(m.module, poses[pick], style[pick])[0]
     prior = np.random.default_rng(seed + 1).normal(size=codes.shape)
-    return {"codes": len(codes), "gaussian_kl_nats": M.code_gaussian_kl(codes),
-            "mmd": M.mmd_test(codes, prior, permutations=PERMUTATIONS).to_dict()}
+    return {"codes": len(codes), "gaussian_kl_nats": code_gaussian_kl(codes),
+            "mmd": mmd_test(codes, prior, permutations=PERMUTATIONS).to_dict()}
 
 
 def recipe_row(m, cache: Cache, held: tuple[str, ...], perturbed: Callable[[], dict]) -> dict:

@@ -14,8 +14,8 @@ import torch
 import torch.nn.functional as F
 
 from ..data.dataset import Cache
-from ..data.pose import PoseSpec, decode, forward_kinematics
-from ..data.quat import quat_angle, quat_exp, quat_inv, quat_mul
+from ..data.pose import PoseSpec, body_positions, decode, forward_kinematics, joint_rotations
+from ..data.quat import quat_angle, quat_inv, quat_mul
 from ..data.windows import WindowSet
 from ..jsonio import write_json
 from ..models.checkpoint import check_data, load_checkpoint, model_from_checkpoint
@@ -58,22 +58,6 @@ def reconstruct(m: LoadedModel, pose: torch.Tensor, style: torch.Tensor) -> torc
     else:
         cond = None
     return m.ae.decode(codes[0][:, None].expand(-1, frames, -1), cond)
-
-
-def joint_rotations(spec: PoseSpec, poses: np.ndarray) -> np.ndarray:
-    """Hips tilt and the 20 local rotations [..., 21, 4] of pose vectors [..., D]."""
-    r = poses[..., 4:].reshape(poses.shape[:-1] + (-1, 3))  # [..., 63] -> [..., 21, 3]
-    joints = [spec.hips] + spec.rotating
-    return quat_mul(spec.reference[joints], quat_exp(r))
-
-
-def body_positions(spec: PoseSpec, poses: np.ndarray) -> np.ndarray:
-    """Joint positions [F, J, 3] of one pose sequence [F, D] with the root trajectory zeroed,
-    so position error measures the body's pose, not the integrated drift."""
-    still = poses.copy()
-    still[:, 1:4] = 0.0
-    _, positions = forward_kinematics(spec.skeleton.parents, *decode(spec, still, np.zeros(3)))
-    return positions
 
 
 def world_positions(spec: PoseSpec, poses: np.ndarray) -> np.ndarray:

@@ -27,6 +27,8 @@ import torch.nn.functional as F
 from tqdm import tqdm
 
 from ..data.dataset import FOLDS, Cache, Clip, load_cache
+from ..data.pose import joint_rotations
+from ..data.quat import quat_angle, quat_inv, quat_mul
 from ..data.windows import WindowSet
 from ..errors import MotionLabError
 from ..export.publish import sha256_of
@@ -35,6 +37,7 @@ from ..models.checkpoint import check_data, load_checkpoint, load_trained
 from ..models.config import RECIPE_FIELDS, TrainConfig
 from ..models.loop import run_finished
 from ..models.model import Autoencoder, run_stack
+from ..models.prior_fit import code_gaussian_kl, mmd_test
 from ..models.shipped import EXPORTED_MODEL_IDS, FOLD_MODEL_IDS, STYLE_CLASSIFIER_ID, TRAINED_BY_TRAIN_BASELINES
 from ..models.styleclf import load_classifier
 from . import metrics as M
@@ -295,8 +298,6 @@ class Stage:
 def rotation_error(ctx_spec, truth_poses: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
     """Per-window reconstruction error (radians per joint, exact geodesic angle) against
     `truth_poses` [N, W, D]: poses [N, W, D] -> [N]."""
-    from .sanity import joint_rotations
-    from ..data.quat import quat_angle, quat_inv, quat_mul
     truth = joint_rotations(ctx_spec, truth_poses)  # [N, W, 21, 4]
 
     def error(poses: np.ndarray, spec=ctx_spec) -> np.ndarray:
@@ -478,11 +479,11 @@ def prior_fit_row(ctx: Context, m: Candidate) -> dict | None:
     prior, _ = prior_samples(m, ctx.codes_of(m), ctx.data.train_style, len(codes), seed=2)
     if m.config.kind == "sae":
         train = ctx.codes_of(m)[0]
-        kl = M.code_gaussian_kl(codes, train.mean(0), np.cov(train, rowvar=False))
+        kl = code_gaussian_kl(codes, train.mean(0), np.cov(train, rowvar=False))
     else:
-        kl = M.code_gaussian_kl(codes)
+        kl = code_gaussian_kl(codes)
     eigen = np.linalg.eigvalsh(np.cov(codes, rowvar=False))
-    return {"gaussian_kl_nats": kl, "mmd": M.mmd_test(codes, prior, permutations=ctx.sizes.permutations).to_dict(),
+    return {"gaussian_kl_nats": kl, "mmd": mmd_test(codes, prior, permutations=ctx.sizes.permutations).to_dict(),
             "codes": len(codes), "covariance_eigenvalues": [float(eigen.min()), float(eigen.max())],
             "prior": "code_gaussian" if m.config.kind == "sae" else "standard_normal"}
 

@@ -32,8 +32,7 @@ import torch
 import torch.nn.functional as F
 
 from ..data.dataset import Cache
-from ..data.pose import ROOT_FEATURES, PoseSpec
-from ..eval.sanity import body_positions
+from ..data.pose import ROOT_FEATURES, PoseSpec, body_positions
 from ..jsonio import write_json
 from ..models.model import Autoencoder
 from .graphs import DecoderGraph, EncoderGraph

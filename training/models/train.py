@@ -28,6 +28,7 @@ from .config import ConfigError, TrainConfig
 from .loop import RUN_LENGTH_FIELDS, Family, masked_mse, mean_over_windows, run_training
 from .model import AdversarialAutoencoder
 from .predictor_train import PREDICTOR_FAMILY
+from .prior_fit import code_gaussian_kl, mmd_test
 
 
 def reconstruction_losses(out: dict, mask: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -208,7 +209,6 @@ PRIOR_FIT_CODES = 1000
 def prior_fit(model: AdversarialAutoencoder, windows: WindowSet, config: TrainConfig, device: torch.device) -> dict:
     """How far validation codes are from N(0, I), each epoch: the Gaussian KL and the MMD test
     of the evaluation (eval/suite.prior_fit_row; 200 permutations) on up to 1,000 windows."""
-    from ..eval.metrics import code_gaussian_kl, mmd_test
     ids, offsets = windows.starts(config.window, max(config.window // 2, 1))
     pick = np.random.default_rng(0).permutation(len(ids))[:PRIOR_FIT_CODES]
     pose, _, style, _ = windows.gather(ids[pick], offsets[pick], config.window)
