@@ -14,8 +14,14 @@ import math
 from pathlib import Path
 from typing import Any
 
-from .data.finite import non_finite_word
+import numpy as np
+
 from .errors import NonFiniteError
+
+
+def non_finite_word(value: float) -> str:
+    """NaN, Infinity or -Infinity: how JSON's readers and JavaScript spell them."""
+    return "NaN" if np.isnan(value) else "Infinity" if value > 0 else "-Infinity"
 
 
 def _non_finite_path(doc: Any, path: str = "") -> tuple[str, float] | None:

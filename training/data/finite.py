@@ -8,11 +8,7 @@ from typing import Callable
 import numpy as np
 
 from ..errors import NonFiniteError
-
-
-def non_finite_word(value: float) -> str:
-    """NaN, Infinity or -Infinity: how JSON's readers and JavaScript spell them."""
-    return "NaN" if np.isnan(value) else "Infinity" if value > 0 else "-Infinity"
+from ..jsonio import non_finite_word
 
 
 def refuse_non_finite(where: str, values: np.ndarray, describe: Callable[..., str]) -> None:
