@@ -8,8 +8,9 @@
 import * as ort from 'onnxruntime-web';
 import { afterAll, describe, expect, it } from 'vitest';
 import {
-	cut_windows, type FamiliarityScale, familiarity_reading, measure_familiarity, median, type RunPart, window_starts,
+	cut_windows, familiarity_reading, measure_familiarity, median, type RunPart, window_starts,
 } from '../../web/src/model/familiarity';
+import type { FamiliarityScale } from '../../web/src/model/familiarity_scale';
 import { configure_runtime, type TensorData } from '../../web/src/model/onnx_runtime';
 import { OnnxService, type WorkerRequest } from '../../web/src/model/onnx_service';
 import { familiarity_text } from '../../web/src/ui/explorer/familiarity_view';

@@ -13,7 +13,7 @@
  */
 import type { JsonObject } from '../fields';
 import { type FileRef, read_file_ref } from '../io/fetch_verified';
-import { type FamiliarityScale, read_familiarity_scale } from './familiarity';
+import { type FamiliarityScale, read_familiarity_scale } from './familiarity_scale';
 
 export const MODEL_KINDS = ['sae', 'asae', 'casae', 'asfsae', 'dasae'] as const;
 export type ModelKind = (typeof MODEL_KINDS)[number];
