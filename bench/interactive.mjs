@@ -4,7 +4,7 @@
  * 1280 × 800 driven by real pointer events (playwright's page.mouse), on the built app.
  * Each latency runs from the input event's timestamp to the end of the render() call of the
  * first animation frame that draws what it asked for, measured in the page by
- * window.__motionLabLatency (web/src/ui/latency_hook.ts), split into solve (or decode),
+ * window.__motionLabLatency (web/src/ui/hooks/latency_hook.ts), split into solve (or decode),
  * state update, render and the rest (waiting for the decode in flight or the next frame).
  *
  *   - IK drag: the left hand's gizmo dragged with JDLS, MGIK-10 and MGIK-100 on the reference pose

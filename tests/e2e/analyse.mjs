@@ -1,6 +1,6 @@
 /**
  * Browser tests of the Analyse panel (ui/analyse/, model/chmm.ts), registered into the harness
- * of tests/e2e/run.mjs. `window.__motionLabAnalyse` is its test hook (ui/analyse/test_hook.ts).
+ * of tests/e2e/run.mjs. `window.__motionLabAnalyse` is its test hook (ui/hooks/analyse_hook.ts).
  * The expected numbers are Python's, computed while the test runs (`python -m training
  * chmm-score`, training/chmm/export.py) on the very clip the page scores: a real test-split clip
  * unpacked from the dataset archive (named in tests/fixtures/chmm_golden.json; dataset clips are

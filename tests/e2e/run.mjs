@@ -71,7 +71,7 @@ function assert(condition, message) {
 
 /**
  * Waits until `predicate(arg)` holds in the page, where `lab` is the app's test hook
- * (window.__motionLab, ui/test_hook.ts); the message says what did not happen.
+ * (window.__motionLab, ui/hooks/test_hook.ts); the message says what did not happen.
  */
 async function until(page, predicate, arg, message) {
 	try {

@@ -16,7 +16,7 @@ import { resample_local } from '../../web/src/skeleton/resample';
 import { actions } from '../../web/src/ui/actions';
 import { type CodeSource, own_skeleton_of } from '../../web/src/ui/explorer/explorer_state';
 import { clip_bvh, clip_bvh_on_own_skeleton, export_file_name } from '../../web/src/ui/explorer/export';
-import { load_own_motion } from '../../web/src/ui/own_motion';
+import { load_own_motion } from '../../web/src/retarget/own_motion';
 import { initial_state } from '../../web/src/ui/state';
 import { load_atlas_from_disk, shipped_models } from './explorer_setup';
 import { datasetSkeleton, readText, root_travel } from './fixtures';

@@ -11,7 +11,7 @@ import { clip_from_poses } from '../../web/src/skeleton/clip';
 import { NonFiniteError } from '../../web/src/skeleton/finite';
 import { bvh_to_local, fold_root } from '../../web/src/skeleton/fk';
 import { encode } from '../../web/src/skeleton/pose';
-import { load_own_motion, pose_vectors_note } from '../../web/src/ui/own_motion';
+import { load_own_motion, pose_vectors_note } from '../../web/src/retarget/own_motion';
 import { datasetSkeleton, readText } from './fixtures';
 
 const dataset = datasetSkeleton(), spec = dataset.spec, J = spec.skeleton.names.length;

@@ -12,7 +12,7 @@ import { decoded_clips } from '../../web/src/model/onnx_service';
 import { parse_bvh } from '../../web/src/skeleton/bvh';
 import { clip_requests, decode_batch, scene_from_clips } from '../../web/src/ui/explorer/scene';
 import { IKController } from '../../web/src/ui/ik/controller';
-import { load_own_motion } from '../../web/src/ui/own_motion';
+import { load_own_motion } from '../../web/src/retarget/own_motion';
 import { clip_status } from '../../web/src/ui/ik/panel';
 import { current_frame, initial_state, shown_clip } from '../../web/src/ui/state';
 import { Store } from '../../web/src/ui/store';

@@ -1,11 +1,11 @@
 /**
- * The joint-mapping dialog's actions (ui/mapping_actions.ts) on a real store: a skeleton the
+ * The joint-mapping dialog's actions (ui/mapping/mapping_actions.ts) on a real store: a skeleton the
  * names cannot map is mapped by hand, applied, kept for its signature, and read back from a file.
  */
 import { describe, expect, it } from 'vitest';
 import { read_manifest } from '../../web/src/model/manifest';
 import { skeleton_signature } from '../../web/src/retarget/names';
-import { mapping_document } from '../../web/src/ui/mapping_actions';
+import { mapping_document } from '../../web/src/ui/mapping/mapping_state';
 import { initial_state } from '../../web/src/ui/state';
 import { Store } from '../../web/src/ui/store';
 import { datasetSkeleton, readJson, readText } from './fixtures';

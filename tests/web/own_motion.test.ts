@@ -8,7 +8,7 @@ import { read_manifest } from '../../web/src/model/manifest';
 import { num_frames, parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
 import { from_dataset_frame, motion_from_bvh } from '../../web/src/retarget/source';
 import { local_to_bvh } from '../../web/src/skeleton/pose';
-import { own_skeleton_bvh } from '../../web/src/ui/own_motion';
+import { own_skeleton_bvh } from '../../web/src/retarget/own_motion';
 import { initial_state } from '../../web/src/ui/state';
 import { Store } from '../../web/src/ui/store';
 import { datasetSkeleton, readJson, readText, root_travel } from './fixtures';

@@ -38,7 +38,7 @@ export class OnnxClient {
 	sessions = 0;
 	runs = 0;
 	private dataset: DatasetSkeleton | null = null;
-	/** Told of every decodeClips answer: set by the latency benchmark's hook (ui/latency_hook.ts) while it measures, null otherwise. */
+	/** Told of every decodeClips answer: set by the latency benchmark's hook (ui/hooks/latency_hook.ts) while it measures, null otherwise. */
 	onDecoded: ((timing: DecodeTiming) => void) | null = null;
 	/** Told how far the WASM runtime's download has got while init() runs. */
 	onProgress: ((progress: RuntimeProgress) => void) | null = null;

@@ -46,7 +46,7 @@ export class Stage {
 	needsRender = true;
 	/**
 	 * Told the start and end (performance.now()) of every render(): set by the latency
-	 * benchmark's hook (ui/latency_hook.ts) while it measures, null otherwise.
+	 * benchmark's hook (ui/hooks/latency_hook.ts) while it measures, null otherwise.
 	 */
 	onRender: ((start: number, end: number) => void) | null = null;
 

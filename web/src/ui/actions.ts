@@ -12,8 +12,9 @@ import { explorer_actions } from './explorer/explorer_actions';
 import { ik_actions } from './ik/ik_actions';
 import { analyse_actions } from './analyse/analyse_actions';
 import { ik_closed } from './ik/ik_state';
-import { mapping_actions, mapping_for, saved_mapping } from './mapping_actions';
-import { load_own_motion } from './own_motion';
+import { mapping_actions } from './mapping/mapping_actions';
+import { mapping_for, saved_mapping } from './mapping/mapping_state';
+import { load_own_motion } from '../retarget/own_motion';
 import { type AppState, current_frame, shown_clip } from './state';
 
 const MAX_TICK_S = 0.25; // a tab returning from the background should not skip the clip
@@ -112,7 +113,7 @@ export const actions = {
 	...explorer_actions, // the latent explorer's (ui/explorer/explorer_actions.ts)
 	...ik_actions, // the IK mode's (ui/ik/ik_actions.ts)
 	...analyse_actions, // the Analyse panel's (ui/analyse/analyse_actions.ts)
-	...mapping_actions, // the joint-mapping dialog's (ui/mapping_actions.ts)
+	...mapping_actions, // the joint-mapping dialog's (ui/mapping/mapping_actions.ts)
 };
 
 export type Actions = typeof actions;

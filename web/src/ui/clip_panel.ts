@@ -5,7 +5,7 @@
 import { el } from './dom';
 import type { Store } from './store';
 import { explorer_main_clip } from './explorer/explorer_state';
-import { pose_vectors_note } from './own_motion';
+import { pose_vectors_note } from '../retarget/own_motion';
 import { type AppState, shown_clip } from './state';
 
 export const HINT = 'Drop a .bvh file or use Open…';

@@ -8,15 +8,15 @@ import type { DatasetSkeleton } from '../skeleton/skeleton_file';
 import { type ExplorerState, explorer_main_clip, initial_explorer } from './explorer/explorer_state';
 import { type IKState, initial_ik } from './ik/ik_state';
 import { type AnalyseState, initial_analyse } from './analyse/analyse_state';
-import type { OwnSkeleton } from './own_motion';
-import { initial_mapping, type MappingState } from './mapping_actions';
+import type { OwnSkeleton } from '../retarget/own_motion';
+import { initial_mapping, type MappingState } from './mapping/mapping_state';
 
 export const SPEEDS = [0.25, 0.5, 1, 1.5, 2] as const;
 
 export interface AppState {
 	clip: Clip | null; // the loaded clip; kept when a later file fails to load
 	retarget: OwnSkeleton | null; // how the loaded clip was retargeted, when its skeleton is not the dataset's
-	mapping: MappingState; // the joint-mapping dialog and the mappings saved per skeleton (ui/mapping_actions.ts)
+	mapping: MappingState; // the joint-mapping dialog and the mappings saved per skeleton (ui/mapping/)
 	reference: Clip | null; // the dataset skeleton in its mean pose, shown while no clip is loaded
 	dataset: DatasetSkeleton | null; // null until skeleton.json has loaded (or when it failed)
 	attribution: Attribution | null;

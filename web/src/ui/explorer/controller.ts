@@ -27,8 +27,8 @@ import type { Store } from '../store';
 import type { CodeSource, ExplorerState } from './explorer_state';
 import { explorer_model } from './explorer_state';
 import { clip_requests, decode_batch, scene_from_clips } from './scene';
-import { saved_mapping } from '../mapping_actions';
-import { load_own_motion } from '../own_motion';
+import { saved_mapping } from '../mapping/mapping_state';
+import { load_own_motion } from '../../retarget/own_motion';
 import { Settle } from '../settle';
 
 export interface ControllerOptions {
@@ -308,7 +308,7 @@ export class ExplorerController {
 			this.report(`${name}: the dataset skeleton is not loaded`);
 			return null;
 		}
-		// As the viewer loads it (ui/own_motion.ts): another humanoid is retargeted, with the mapping kept for its skeleton.
+		// As the viewer loads it (retarget/own_motion.ts): another humanoid is retargeted, with the mapping kept for its skeleton.
 		const bvh = parse_bvh(text, name);
 		const { clip: own, retarget } = load_own_motion(bvh, name, dataset, saved_mapping(state.mapping, bvh));
 		if (own.encoded === null) {

@@ -1,7 +1,7 @@
 /**
  * The latent explorer, assembled: controller (models, decoding), panel (controls) and grid
  * view (skeletons in the shared stage). main.ts creates one and calls render() each
- * animation frame while it is showing; ui/test_hook.ts reads it for the browser tests.
+ * animation frame while it is showing; ui/hooks/test_hook.ts reads it for the browser tests.
  *
  * URL options: `?explore` opens it at start, `?explore=<model id>` with that model, and the
  * WASM runtime and that model load at once, beside the skeleton and the manifest. Otherwise

@@ -14,7 +14,7 @@ import type { BlendCurve } from '../../model/latent';
 import type { ModelInfo, StyleClassifierInfo } from '../../model/onnx_models';
 import type { SharedCode } from '../../model/code_text';
 import type { Clip } from '../../skeleton/clip';
-import type { OwnSkeleton } from '../own_motion';
+import type { OwnSkeleton } from '../../retarget/own_motion';
 
 export const EXPLORER_MODES = ['explore', 'grid', 'interpolate', 'styles', 'transfer'] as const;
 export type ExplorerMode = (typeof EXPLORER_MODES)[number];

@@ -1,7 +1,7 @@
 /**
  * The explorer's output: the motion on screen as a BVH of the dataset skeleton, and, when
  * it came from a BVH retargeted from the user's own skeleton, on that skeleton too (its
- * frame rate, units and up axis: ui/own_motion.ts, the same path as IK's export).
+ * frame rate, units and up axis: retarget/own_motion.ts, the same path as IK's export).
  *
  * The file carries no comment lines: Blender's importer requires the first line to be
  * HIERARCHY ("This is not a BVH file") and three.js's BVHLoader misreads anything before
@@ -12,7 +12,7 @@ import { write_bvh } from '../../skeleton/bvh';
 import type { Clip } from '../../skeleton/clip';
 import { decode, local_to_bvh } from '../../skeleton/pose';
 import type { DatasetSkeleton } from '../../skeleton/skeleton_file';
-import { type OwnSkeleton, own_skeleton_bvh } from '../own_motion';
+import { type OwnSkeleton, own_skeleton_bvh } from '../../retarget/own_motion';
 
 export const LICENCE_TAG = 'CC-BY-NC-4.0';
 

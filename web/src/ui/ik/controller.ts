@@ -24,7 +24,7 @@ import type { Manifest } from '../../model/manifest';
 import { type Clip, clip_from_poses } from '../../skeleton/clip';
 import { download_text } from '../dom';
 import { explorer_main_clip, own_skeleton_of } from '../explorer/explorer_state';
-import { type OwnSkeleton, own_skeleton_bvh } from '../own_motion';
+import { type OwnSkeleton, own_skeleton_bvh } from '../../retarget/own_motion';
 import { type AppState, current_frame, shown_clip } from '../state';
 import type { Store } from '../store';
 import type { IKRequest, IKSessionView } from './ik_state';

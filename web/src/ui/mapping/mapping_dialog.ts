@@ -8,13 +8,13 @@
  *   const dialog = new MappingDialog(layout, store);
  *   dialog.dispose();
  */
-import { dataset_joints } from '../retarget/names';
-import { download_text, el } from './dom';
-import type { Layout } from './layout';
-import { mapping_document } from './mapping_actions';
+import { dataset_joints } from '../../retarget/names';
+import { download_text, el } from '../dom';
+import type { Layout } from '../layout';
+import { mapping_document } from './mapping_state';
 import './mapping.css';
-import type { AppState } from './state';
-import type { Store } from './store';
+import type { AppState } from '../state';
+import type { Store } from '../store';
 
 export const STORAGE_KEY = 'motion-lab.joint-mappings';
 const NONE = ''; // the select's value for "held at the training mean"

@@ -19,12 +19,12 @@
  * Until start() nothing is attached (no listener, no store subscription): the product's only
  * cost is two null checks (Stage.onRender, OnnxClient.onDecoded). Nothing in the product calls this.
  */
-import type { Stage } from '../render/stage';
-import type { DecodeTiming, OnnxClient } from '../model/onnx_client';
-import type { Explorer } from './explorer/explorer';
-import type { IK } from './ik/ik';
-import type { AppState } from './state';
-import type { Store } from './store';
+import type { Stage } from '../../render/stage';
+import type { DecodeTiming, OnnxClient } from '../../model/onnx_client';
+import type { Explorer } from '../explorer/explorer';
+import type { IK } from '../ik/ik';
+import type { AppState } from '../state';
+import type { Store } from '../store';
 
 /** ik: pointer moves that re-solve a drag; decode: slider input that asks for a decode; job: a click that starts a clip edit. */
 export type LatencyKind = 'ik' | 'decode' | 'job';

@@ -4,8 +4,8 @@
  * scores a clip with the loaded model the way the controller does. Nothing in the product calls it.
  */
 import { analyse_clip, chmm_features, fit_clip_theta, score_features } from '../../model/chmm';
-import type { Analyse } from './analyse';
-import type { AnalyseResult, ExplorerVerdict } from './analyse_state';
+import type { Analyse } from '../analyse/analyse';
+import type { AnalyseResult, ExplorerVerdict } from '../analyse/analyse_state';
 import { shown_clip } from '../state';
 import type { Store } from '../store';
 

@@ -9,9 +9,9 @@
  *   const { clip, retarget } = load_own_motion(parse_bvh(text, 'walk.bvh'), 'walk.bvh', dataset);
  *   own_skeleton_bvh(retarget!, dataset, poses, root0, frameTime);   // an export on the user's rig
  */
-import type { Mapping } from '../retarget/names';
-import { make_plan, type Plan, plan_notes, retarget, RetargetError, unretarget } from '../retarget/transfer';
-import { frame_rotation, motion_from_bvh, to_dataset_frame, UNITS } from '../retarget/source';
+import type { Mapping } from './names';
+import { make_plan, type Plan, plan_notes, retarget, RetargetError, unretarget } from './transfer';
+import { frame_rotation, motion_from_bvh, to_dataset_frame, UNITS } from './source';
 import { quat_rotate } from '../math/quat';
 import type { Bvh } from '../skeleton/bvh';
 import { type Clip, clip_from_bvh } from '../skeleton/clip';

@@ -1,51 +1,12 @@
 /**
- * The joint-mapping dialog's state and actions: which joint of the loaded clip's own
- * skeleton plays which dataset joint, edited in a draft and applied by re-retargeting the
- * clip; applied mappings are kept per skeleton signature (ui/mapping_dialog.ts stores them
- * in localStorage), so the next clip of that rig loads with them.
- *
- *   state.mapping = {
- *     source: { bvh, name: 'walk.bvh', signature: '5947b88e' } | null,   // a loaded clip not on the dataset skeleton
- *     open: false,
- *     draft: { Hips: 'mixamorig:Hips', … },      // what the dialog shows
- *     problem: null,                             // why the draft cannot be applied, in words
- *     saved: { '5947b88e': { Hips: …, … } },
- *   }
+ * The joint-mapping dialog's actions (its state: mapping_state.ts): the draft edited joint by
+ * joint, reset, read from a file, and applied by re-retargeting the loaded clip.
  */
-import type { Bvh } from '../skeleton/bvh';
-import { auto_mapping, type Mapping, mapping_problem, skeleton_signature } from '../retarget/names';
-import { ik_closed } from './ik/ik_state';
-import { load_own_motion } from './own_motion';
-import type { AppState } from './state';
-
-export const MAPPING_FORMAT = 'motion-lab-mapping';
-
-export interface MappingState {
-	source: { bvh: Bvh; name: string; signature: string } | null;
-	open: boolean;
-	draft: Mapping;
-	problem: string | null;
-	saved: Record<string, Mapping>;
-}
-
-export function initial_mapping(): MappingState {
-	return { source: null, open: false, draft: {}, problem: null, saved: {} };
-}
-
-/** The mapping saved for `bvh`'s skeleton, if any. */
-export function saved_mapping(mapping: MappingState, bvh: Bvh): Mapping | undefined {
-	return mapping.saved[skeleton_signature(bvh.names, bvh.parents)];
-}
-
-/** The dialog's state for a newly loaded clip: its source when the clip is on a skeleton of its own (`own`). */
-export function mapping_for(mapping: MappingState, own: boolean, bvh: Bvh, name: string): MappingState {
-	return { ...mapping, open: false, problem: null, source: own ? { bvh, name, signature: skeleton_signature(bvh.names, bvh.parents) } : null };
-}
-
-/** A mapping file as the dialog downloads it (python -m training retarget --mapping reads it too). */
-export function mapping_document(signature: string, mapping: Mapping): string {
-	return JSON.stringify({ format: MAPPING_FORMAT, version: 1, signature, mapping }, null, 1) + '\n';
-}
+import { auto_mapping, type Mapping, mapping_problem } from '../../retarget/names';
+import { load_own_motion } from '../../retarget/own_motion';
+import { ik_closed } from '../ik/ik_state';
+import type { AppState } from '../state';
+import type { MappingState } from './mapping_state';
 
 type S = AppState;
 

@@ -12,18 +12,18 @@
  * as the app's own decodes do. Nothing in the product calls these.
  */
 import { Vector3 } from 'three';
-import type { FamiliarityReading } from '../model/familiarity';
-import { decoder_macs_per_frame } from '../model/onnx_models';
-import type { Feeds } from '../model/onnx_runtime';
-import type { Viewer } from '../render/viewer';
-import type { Explorer } from './explorer/explorer';
-import { session_key } from './explorer/controller';
-import { explorer_model } from './explorer/explorer_state';
-import { clip_requests, decode_batch, scene_from_clips } from './explorer/scene';
-import type { IK } from './ik/ik';
-import { clip_status } from './ik/panel';
-import { current_frame, shown_clip } from './state';
-import type { Store } from './store';
+import type { FamiliarityReading } from '../../model/familiarity';
+import { decoder_macs_per_frame } from '../../model/onnx_models';
+import type { Feeds } from '../../model/onnx_runtime';
+import type { Viewer } from '../../render/viewer';
+import type { Explorer } from '../explorer/explorer';
+import { session_key } from '../explorer/controller';
+import { explorer_model } from '../explorer/explorer_state';
+import { clip_requests, decode_batch, scene_from_clips } from '../explorer/scene';
+import type { IK } from '../ik/ik';
+import { clip_status } from '../ik/panel';
+import { current_frame, shown_clip } from '../state';
+import type { Store } from '../store';
 
 type RawTensors = Record<string, { data: number[]; dims: number[] }>;
 
