@@ -1,6 +1,7 @@
 /**
- * Clips of the dataset archive for the tests that need real motion (DESIGN.md §2: the dataset
- * is CC BY-NC and never committed, so a test names its clips and unpacks them when it runs).
+ * Clips of the dataset archive for the tests that need real motion (docs/architecture.md, "The
+ * data": the dataset is CC BY-NC and never committed, so a test names its clips and unpacks
+ * them when it runs).
  *
  *   const reason = archive_missing();            // null, or why the test is skipped
  *   const { files, remove } = unpack_clips(['dataset-2_walk_active_012.bvh']);

@@ -1,5 +1,5 @@
 /**
- * The layers of web/src (DESIGN.md §1), read from every import of every file:
+ * The layers of web/src (docs/architecture.md, "The layers"), read from every import of every file:
  *
  *   math, fields  ←  io  ←  skeleton  ←  model, ik, retarget  ←  render  ←  ui  ←  main
  *

@@ -5,7 +5,7 @@
  * file has it.
  *
  * By default: a seeded 10 % sample of the clips of ../shared/datasets/bandai-namco-motion-2.tar.xz
- * (DESIGN.md §2), unpacked to a temporary folder and removed after (~25 s on two idle cores:
+ * (docs/architecture.md, "The data"), unpacked to a temporary folder and removed after (~25 s on two idle cores:
  * two passes of xz over the archive, then ~50 ms a clip). Skipped, saying so, only when the archive is absent.
  * Every clip of a folder instead (the archive's data/ folder, unpacked):
  *

@@ -1,4 +1,5 @@
-"""Learned pose prior for inverse kinematics (thesis ch. 5, §5.3.1–5.3.2; DESIGN.md §5).
+"""Learned pose prior for inverse kinematics (thesis ch. 5, §5.3.1–5.3.2; docs/architecture.md,
+"Where the thesis lives"; the method in full: web/src/ik/README.md).
 
 Offline (this module, `python -m training ikprior`):
 

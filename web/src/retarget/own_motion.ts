@@ -1,10 +1,10 @@
 /**
- * A user's BVH as the app plays it (DESIGN.md §9's one path in and out): the dataset's
- * skeleton on any body as it is; any other humanoid retargeted onto the dataset skeleton,
- * so the models, IK and Analyse get pose vectors, while the viewport shows the user's own
- * rig (turned y up, in centimetres); a skeleton that cannot be mapped plays as it is, the
- * notice naming the limbs not found. The plan is kept so that exports can go back onto
- * the user's skeleton, frame rate, units and up axis.
+ * A user's BVH as the app plays it (the one path in and out: docs/architecture.md, "A dropped
+ * BVH"): the dataset's skeleton on any body as it is; any other humanoid retargeted onto the
+ * dataset skeleton, so the models, IK and Analyse get pose vectors, while the viewport shows
+ * the user's own rig (turned y up, in centimetres); a skeleton that cannot be mapped plays as
+ * it is, the notice naming the limbs not found. The plan is kept so that exports can go back
+ * onto the user's skeleton, frame rate, units and up axis.
  *
  *   const { clip, retarget } = load_own_motion(parse_bvh(text, 'walk.bvh'), 'walk.bvh', dataset);
  *   own_skeleton_bvh(retarget!, dataset, poses, root0, frameTime);   // an export on the user's rig
