@@ -47,7 +47,7 @@ const OLD_FIRST_FRAME_GOAL_MS = 2000;
 const MGIK_COST_GOALS = { 'MGIK-10': 2.5, 'MGIK-100': 5 };
 /** Thesis table 5.1 (C++, one core of a Xeon of its day), ms per frame: cited, not measured here. */
 const THESIS_IK_MS = { JDLS: 0.55, 'MGIK-10': 1.1, 'MGIK-100': 3.1 };
-/** `python -m training sanity` ships the DASAE with the best restyle accuracy among those within this × SAE's error (training/evaluate.py). */
+/** `python -m training sanity` ships the DASAE with the best restyle accuracy among those within this × SAE's error (training/eval/sanity.py). */
 const RECONSTRUCTION_TOLERANCE = 1.15;
 /** A discriminator whose loss is below this has won: it tells the codes from N(0, I) almost always. */
 const DISCRIMINATOR_WON = 0.1;

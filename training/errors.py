@@ -11,4 +11,4 @@ class NonFiniteError(MotionLabError):
     """A NaN or infinity where a file or a result needs finite numbers. The message names
     what held it and where: `walk.bvh: frame 12, joint Neck (Zrotation) is NaN` (frames
     counted from 1, as the app's playback bar counts them), or a JSON document's key path,
-    `public/manifest.json: models[2].metrics.mse is NaN`."""
+    `public/models/manifest.json: models[2].metrics.mse is NaN`."""

@@ -2,7 +2,7 @@
 infinity: Python's json writes them as bare NaN/Infinity, which is not JSON (the app's
 JSON.parse and most readers reject the file), and a result that is NaN is a bug to name, not a
 number to publish. The refusal names the file and the key path,
-`public/manifest.json: models[2].metrics.mse is NaN`.
+`public/models/manifest.json: models[2].metrics.mse is NaN`.
 
     write_json(path, doc, indent=1)                   # path.write_text(json.dumps(doc, indent=1) + "\\n")
     text = json_text(doc, str(path), indent=1)        # for writers that write elsewhere and rename

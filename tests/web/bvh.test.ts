@@ -40,7 +40,7 @@ describe('parse_bvh and write_bvh', () => {
 		expect(bvh.motion).toHaveLength(40 * 132);
 	});
 
-	it('writes the same bytes as training/bvh.py (the fixture is its output)', () => {
+	it('writes the same bytes as training/data/bvh.py (the fixture is its output)', () => {
 		expect(write_bvh(parse_bvh(text, FILE))).toBe(text);
 	});
 
@@ -66,7 +66,7 @@ describe('parse_bvh and write_bvh', () => {
 });
 
 describe('bad BVH input names the file and the line', () => {
-	// The same messages as training/bvh.py gives for the same edits.
+	// The same messages as training/data/bvh.py gives for the same edits.
 	const cases: [string, () => string, string][] = [
 		['truncated MOTION rows', () => `${lines.slice(0, -6).join('\n')}\n`,
 			'169: file truncated: header says 40 frames, found 35'],

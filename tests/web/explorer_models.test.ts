@@ -1,4 +1,4 @@
-/** Manifest model entries read against the ONNX contract of each kind (training/export.py io_names). */
+/** Manifest model entries read against the ONNX contract of each kind (training/export/graphs.py io_names). */
 import { describe, expect, it } from 'vitest';
 import { read_manifest } from '../../web/src/model/manifest';
 import {

@@ -39,7 +39,7 @@ describe('IK chain forward kinematics', () => {
 		}
 	});
 
-	it('puts the effectors where training/ikprior.py does (Hips frame, golden fixture)', () => {
+	it('puts the effectors where training/ik/prior.py does (Hips frame, golden fixture)', () => {
 		const golden = readJson('tests/fixtures/ik_gp_golden.json') as { cases: { theta?: number[]; target: number[] }[] };
 		const first = golden.cases[0];
 		const state = chain_state(chain), out = new Float64Array(15);

@@ -28,7 +28,7 @@ const maxDiff = (a: ArrayLike<number>, b: ArrayLike<number>): number => {
 	return worst;
 };
 
-describe('GP prior parity with training/ikprior.py (tests/fixtures/ik_gp_golden.json)', () => {
+describe('GP prior parity with training/ik/prior.py (tests/fixtures/ik_gp_golden.json)', () => {
 	it('covers both priors, several pinned subsets and targets', () => {
 		expect(new Set(golden.cases.map((c) => c.prior))).toEqual(new Set(['gp-10', 'gp-100']));
 		expect(new Set(golden.cases.map((c) => c.mask)).size).toBeGreaterThanOrEqual(5);

@@ -34,7 +34,7 @@ function maxDiff(a: ArrayLike<number>, b: ArrayLike<number>): number {
 
 const flat = (nested: unknown[]): Float64Array => Float64Array.from(nested.flat(2) as number[]);
 
-describe('parity with training/pose.py (tests/fixtures/fk_golden.json)', () => {
+describe('parity with training/data/pose.py (tests/fixtures/fk_golden.json)', () => {
 	it('uses the same representation and quaternion order', () => {
 		expect(golden.representation).toBe('bn2-expmap-meanref-v1');
 		expect(golden.quaternion_order).toBe('wxyz');
@@ -62,7 +62,7 @@ describe('parity with training/pose.py (tests/fixtures/fk_golden.json)', () => {
 				if (f < frames - 1) {
 					// The fixture's poses went through float32, so their Hips tilt keeps ~1e-9 rad
 					// of heading; re-encoding turns it into the heading and tilts the velocity by
-					// that much (training/pose.py gives the same 5e-9 cm on the run clip).
+					// that much (training/data/pose.py gives the same 5e-9 cm on the run clip).
 					expect(maxDiff(encoded.subarray(o + 1, o + 3), poses.subarray(o + 1, o + 3))).toBeLessThan(1e-8);
 					expect(Math.abs(encoded[o + 3] - poses[o + 3])).toBeLessThan(1e-9);
 				} else {

@@ -79,7 +79,7 @@ def fold_root(parents: np.ndarray, rotations: np.ndarray, translations: np.ndarr
 
 def slerp(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Spherical interpolation of unit quaternions [..., 4] the short way round, t [...];
-    the formula of web/src/model/resample.ts (linear and renormalised when nearly equal)."""
+    the formula of web/src/skeleton/resample.ts (linear and renormalised when nearly equal)."""
     dot = (a * b).sum(-1)
     sign = np.where(dot < 0.0, -1.0, 1.0)
     dot = np.minimum(dot * sign, 1.0)
@@ -95,7 +95,7 @@ def slerp(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
 def resample_local(rotations: np.ndarray, translations: np.ndarray, frame_time: float, fps: float
                    ) -> tuple[np.ndarray, np.ndarray]:
     """Local transforms sampled every `frame_time` seconds → the same motion at `fps`, frame k
-    at time k / fps (web/src/model/resample.ts); the inputs themselves when the rate matches."""
+    at time k / fps (web/src/skeleton/resample.ts); the inputs themselves when the rate matches."""
     frames = rotations.shape[0]
     if abs(frame_time * fps - 1.0) < 1e-3 or frames < 2:
         return rotations, translations

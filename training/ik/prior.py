@@ -318,7 +318,7 @@ def prior_id(clusters: int) -> str:
 
 
 def write_prior(prior: IKPrior, out_dir: Path, config: IKPriorConfig, source: str) -> tuple[Path, Path, dict]:
-    """public/ik/gp-M.bin (the tables back to back, little-endian) and gp-M.json (their
+    """public/ik/gp-<M>.bin (the tables back to back, little-endian) and gp-<M>.json (their
     layout and meaning); returns the paths and the manifest entry."""
     from ..export.publish import ATTRIBUTION, sha256_of
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -7,7 +7,7 @@
  *   world:                   W_j = W_parent ⊗ q_j,     p_j = p_parent + W_parent · offset_j
  *   root:                    W_hips, p_hips given (ground truth, or the pose being edited)
  *
- * The same math as training/pose.py's decode + forward_kinematics (training/ikprior.py's
+ * The same math as training/data/pose.py's decode + forward_kinematics (training/ik/prior.py's
  * effector_positions is the Hips-at-identity case), so positions agree to rounding.
  *
  * Jacobian. Perturbing θ_k by δ turns exp(θ_k) into exp(θ_k + δ) ≈ exp(θ_k) ⊗ Exp(J_r(θ_k) δ)

@@ -1,6 +1,6 @@
 /**
  * The learned pose prior's online part (thesis §5.3.2, eq. 5.9), reading the tables that
- * `python -m training ikprior` exports to public/ik/gp-M.{json,bin}; training/ikprior.py's
+ * `python -m training ikprior` exports to public/ik/gp-<M>.{json,bin}; training/ik/prior.py's
  * `predict` is the reference, checked by tests/fixtures/ik_gp_golden.json.
  *
  * For effector targets e* in the Hips frame and the pinned subset S (mask bit i ⇔ effector i):
@@ -23,7 +23,7 @@ import { cholesky_factor, cholesky_forward, cholesky_logdet, cholesky_solve } fr
 
 export const PRIOR_FORMAT = 'motion-lab-ik-prior';
 export const PRIOR_VERSION = 1;
-export const WEIGHT_FLOOR = 0.03; // relative to the largest weight (training/ikprior.py says why)
+export const WEIGHT_FLOOR = 0.03; // relative to the largest weight (training/ik/prior.py says why)
 const MASKS = 1 << EFFECTOR_COUNT;
 const LOG_2PI = Math.log(2.0 * Math.PI);
 

@@ -1,6 +1,6 @@
 /**
  * Quaternion helpers on flat number arrays; the same names and formulas as
- * training/quat.py, so the two can be read side by side.
+ * training/data/quat.py, so the two can be read side by side.
  *
  * Convention (docs/pose-representation.md): **w, x, y, z**, Hamilton product, rotating
  * column vectors (v' = q v q*). three.js stores x, y, z, w; only web/src/render converts.

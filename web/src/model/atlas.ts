@@ -1,5 +1,5 @@
 /**
- * A model's latent atlas (training/export.py write_atlas): `<id>.atlas.json`, a header
+ * A model's latent atlas (training/export/onnx.py write_atlas): `<id>.atlas.json`, a header
  * with clip labels, code statistics, a PCA basis and the Gaussian fitted to training
  * codes, and `<id>.atlas.bin`, the codes themselves as little-endian float16:
  *

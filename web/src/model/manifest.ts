@@ -1,6 +1,6 @@
 /**
  * public/models/manifest.json: the one contract between training and the app
- * (training/publish.py writes it). File paths are relative to the manifest's own URL and
+ * (training/export/publish.py writes it). File paths are relative to the manifest's own URL and
  * every file carries its sha256:
  *
  *   {

@@ -1,5 +1,5 @@
 /**
- * The manifest's model entries (training/export.py export_model) read into typed records,
+ * The manifest's model entries (training/export/onnx.py export_model) read into typed records,
  * with the ONNX input/output names checked against the contract of each model kind:
  *
  *   SAE, ASAE decoder:    latent [B,T,Z]                        → pose [B,T,D]

@@ -1,5 +1,5 @@
 /**
- * BVH reading and writing, line for line the same as training/bvh.py: the same errors on
+ * BVH reading and writing, line for line the same as training/data/bvh.py: the same errors on
  * the same lines, and write_bvh prints the same bytes for the same data.
  *
  * A `Bvh` keeps the file's own data and knows nothing about pose vectors:

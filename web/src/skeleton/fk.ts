@@ -1,5 +1,5 @@
 /**
- * Local joint transforms of any BVH, and forward kinematics (training/pose.py's
+ * Local joint transforms of any BVH, and forward kinematics (training/data/pose.py's
  * bvh_to_local and forward_kinematics).
  *
  * Transforms are struct-of-arrays over frames and joints, frame-major:

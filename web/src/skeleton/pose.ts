@@ -1,6 +1,6 @@
 /**
  * The project's one pose representation, `bn2-expmap-meanref-v1`: the same layout and
- * arithmetic as training/pose.py, documented in docs/pose-representation.md.
+ * arithmetic as training/data/pose.py, documented in docs/pose-representation.md.
  *
  * A pose vector has D = 7 + 3 * (J_rot - 1) numbers per frame (67 for the dataset):
  *

@@ -1,6 +1,6 @@
 /**
  * public/skeleton.json: the dataset's skeleton and pose representation, as training
- * (training/publish.py) exports it. Abridged:
+ * (training/export/publish.py) exports it. Abridged:
  *
  *   {
  *     "format": "motion-lab-skeleton", "version": 1,
