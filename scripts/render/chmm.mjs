@@ -7,6 +7,8 @@
  * intervals; every verdict is computed from those intervals by the rules below, never typed.
  */
 
+import { list, table } from './format.mjs';
+
 export const CHMM = 'docs/results/chmm.json';
 export const CHMM_MISSING = 'docs/results/chmm-missing-pairs.json';
 const chmm = (ctx) => ctx.json(CHMM, 'python -m training chmm');
@@ -14,9 +16,9 @@ const chmm = (ctx) => ctx.json(CHMM, 'python -m training chmm');
 /** z of a two-sided 95 % interval. */
 const Z95 = 1.959964;
 
+// pct and source are this module's own: format.mjs's pct writes "< 0.1 %" for a tiny share, and
+// every block here names the one file CHMM.
 const pct = (x) => `${(100 * x).toFixed(1)} %`;
-const table = (head, rows) =>
-	[`| ${head.join(' | ')} |`, `|${head.map(() => '---').join('|')}|`, ...rows.map((r) => `| ${r.join(' | ')} |`)].join('\n');
 const source = () => `<sub>Rendered by \`npm run docs\` from \`${CHMM}\`; do not edit.</sub>`;
 const size_name = (size) => (size === 1 ? 'full' : `${size === 0.25 ? '¼' : size}`);
 const model_name = (model) =>
@@ -191,7 +193,6 @@ export function chmm_rejection(ctx) {
 }
 
 const of = ({ correct, total }) => `${correct} of ${total}`;
-const list = (items) => (items.length < 2 ? items.join('') : `${items.slice(0, -1).join(', ')} and ${items.at(-1)}`);
 
 /**
  * Why the confusable pair scores near 0 % on missing pairs, by rule: the finding is "a property

@@ -8,6 +8,8 @@
  * verdict comes from the 95 % intervals by the rule `holds`, never typed.
  */
 
+import { table } from './format.mjs';
+
 /** The evaluation of the models in the tree: docs/results.md's evaluation section and the README's rows. */
 export const EVAL_REPORT = 'docs/results/eval.json';
 /** The same report as of the models shipped at commit 2d519d9, kept as the generalisation issue's baseline. */
@@ -43,11 +45,11 @@ export function difference(a, b) {
 	return { value: d, low: d - lower, high: d + upper };
 }
 
+// fixed, pct and source are this module's own: fixed writes "—" for a missing value, pct an
+// estimate with its interval, and source adds the note on the thesis columns.
 const fixed = (x, digits) => (x === undefined || x === null ? '—' : Number(x).toFixed(digits));
 const est = (e, digits) => `${fixed(e.value, digits)} [${fixed(e.low, digits)}, ${fixed(e.high, digits)}]`;
 const pct = (e) => `${(100 * e.value).toFixed(1)} % [${(100 * e.low).toFixed(1)}, ${(100 * e.high).toFixed(1)}]`;
-const table = (head, rows) =>
-	[`| ${head.join(' | ')} |`, `|${head.map(() => '---').join('|')}|`, ...rows.map((r) => `| ${r.join(' | ')} |`)].join('\n');
 const source = () => `<sub>Rendered by \`npm run docs\` from \`${EVAL_REPORT}\`; do not edit. Thesis columns: its tables 8.1–8.4, on other data (Emilya).</sub>`;
 /** A verdict cell: does the finding hold at 95 %? `better` is the direction that supports it. */
 const mark = (d, better) => (holds(d) === better ? '**holds**' : holds(d) === 'no difference' ? 'no difference' : '**reversed**');

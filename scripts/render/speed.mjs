@@ -7,6 +7,8 @@
  * Every verdict is computed from the numbers against the named goals below (issue 14).
  */
 
+import { commit_of, fixed, int, list, source, table } from './format.mjs';
+
 export const INTERACTIVE = 'bench/results/interactive.json';
 export const FIRST_FRAME = 'bench/results/first-frame.json';
 /** A block whose results file has not been written yet says so, and which command writes it. */
@@ -20,15 +22,8 @@ const IK_SOLVERS = ['JDLS', 'MGIK-10', 'MGIK-100'];
 const LOCK_SOLVERS = ['JDLS', 'MGIK-100'];
 const NETWORK_NAMES = { local: 'local (same machine)', '20mbit-40ms': '20 Mbit/s, 40 ms round trip (Chromium emulation)' };
 
-const fixed = (x, digits) => Number(x).toFixed(digits);
-const int = (n) => String(Math.round(n)).replace(/\B(?=(\d{3})+(?!\d))/g, ',');
 const ms = (x) => (x >= 100 ? int(x) : fixed(x, 1));
-const table = (head, rows) =>
-	[`| ${head.join(' | ')} |`, `|${head.map(() => '---').join('|')}|`, ...rows.map((r) => `| ${r.join(' | ')} |`)].join('\n');
-const source = (...paths) => `<sub>Rendered by \`npm run docs\` from ${paths.map((p) => `\`${p}\``).join(', ')}; do not edit.</sub>`;
-const commit_of = (r) => `\`${String(r.commit).slice(0, 7)}\`${r.dirty ? ' plus uncommitted edits' : ''}`;
 const verdict = (met) => (met ? 'met' : '**missed**');
-const list = (items) => (items.length <= 1 ? items.join('') : `${items.slice(0, -1).join(', ')} and ${items.at(-1)}`);
 
 /** "1-minute load average 3.1 before and 4.2 after on 2 cores (busy: …)". */
 function load_text(machine) {
