@@ -16,7 +16,6 @@
  * plain loop of 1M multiply-adds over a Float64Array: a shared machine's load shows in both, the
  * ratios stay. Options: CHROMIUM=/path.
  */
-import { execSync } from 'node:child_process';
 import { mkdirSync, readFileSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -24,6 +23,7 @@ import { chromium } from 'playwright-core';
 import { CHROMIUM_ARGS, serve_built_app } from '../scripts/built_app.mjs';
 import { archive_missing, unpack_clips } from '../scripts/dataset_archive.mjs';
 import { results_json } from '../scripts/results_json.mjs';
+import { git_commit } from './stats.mjs';
 
 const ROOT = fileURLToPath(new URL('..', import.meta.url));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
@@ -82,7 +82,7 @@ async function main() {
 		const p50 = (key) => quantile(times.map((t) => t[key]), 0.5);
 		const base = quantile(baseline, 0.5);
 		const result = {
-			commit: execSync('git rev-parse HEAD', { cwd: ROOT }).toString().trim(),
+			commit: git_commit(ROOT).commit,
 			model: 'chmm-d2', clip: clip.name, frames: FRAMES, reps: REPS,
 			p50_ms: round(p50('analyse')), p95_ms: round(quantile(times.map((t) => t.analyse), 0.95)),
 			score_p50_ms: round(p50('score')), theta_p50_ms: round(p50('theta')), goal_ms: GOAL_MS,

@@ -22,7 +22,6 @@
  *
  * Options: THREADS=1 (or any N) to force onnxruntime-web's thread count; CHROMIUM=/path.
  */
-import { execSync } from 'node:child_process';
 import { existsSync, mkdirSync, readFileSync, writeFileSync } from 'node:fs';
 import { cpus, getPriority, loadavg } from 'node:os';
 import { join } from 'node:path';
@@ -30,6 +29,7 @@ import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 import { CHROMIUM_ARGS, serve_built_app } from '../scripts/built_app.mjs';
 import { results_json } from '../scripts/results_json.mjs';
+import { git_commit } from './stats.mjs';
 
 const ROOT = fileURLToPath(new URL('..', import.meta.url));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
@@ -173,8 +173,7 @@ async function main() {
 		const main = await bench_models(context, url, models, forced);
 		const single = forced === null && main.info.threads > 1 ? await bench_models(context, url, models, 1) : null;
 		await context.close();
-		const commit = execSync('git rev-parse HEAD', { cwd: ROOT }).toString().trim();
-		const dirty = execSync('git status --porcelain', { cwd: ROOT }).toString().trim() !== '';
+		const { commit, dirty } = git_commit(ROOT, { untracked: true });
 		const load = loadBefore, loadAfter = loadavg()[0];
 		const version = (name) => JSON.parse(readFileSync(join(ROOT, 'node_modules', name, 'package.json'), 'utf8')).version;
 		const result = {

@@ -26,6 +26,7 @@ import { chromium } from 'playwright-core';
 import { build_app, CHROMIUM_ARGS, ROOT } from '../scripts/built_app.mjs';
 import { serve_static } from '../scripts/static_server.mjs';
 import { results_json } from '../scripts/results_json.mjs';
+import { git_commit } from './stats.mjs';
 
 /** The last commit before the first frame's work (issue 14, item 4): the runtime fetched by ORT, no precompressed files. */
 const BEFORE = '24ef278';
@@ -45,6 +46,7 @@ const FILES = {
 const LONG_TASKS = 8; // the longest main-thread tasks kept per load
 
 const arg = (name, fallback) => (process.argv.includes(name) ? process.argv[process.argv.indexOf(name) + 1] : fallback);
+// The lower median, not stats.mjs's mean of the two middle loads: it must be one of the loads (its arrivals are reported).
 const median = (values) => [...values].sort((a, b) => a - b)[Math.floor((values.length - 1) / 2)];
 const round = (v, digits = 0) => Number(v.toFixed(digits));
 
@@ -123,8 +125,7 @@ async function main() {
 		return { median_ms: m, runs_ms: ms, median_load: { arrivals_ms: at.arrived, bytes: at.bytes, long_tasks_ms: at.long_tasks_ms, longest_tasks: at.longest_tasks } };
 	};
 	const result = {
-		commit: execSync('git rev-parse HEAD', { cwd: ROOT }).toString().trim(),
-		dirty: execSync('git status --porcelain', { cwd: ROOT }).toString().trim() !== '',
+		...git_commit(ROOT, { untracked: true }),
 		before: beforeCommit,
 		date: new Date().toISOString(),
 		quick: QUICK,

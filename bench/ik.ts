@@ -38,7 +38,6 @@
  * else pass --data. Skeleton and priors come from public/ (skeleton.json and the
  * manifest's ik_priors, each checked against its sha256).
  */
-import { execSync } from 'node:child_process';
 import { createHash } from 'node:crypto';
 import { closeSync, existsSync, mkdirSync, openSync, readdirSync, readFileSync, readSync, statSync, writeFileSync } from 'node:fs';
 import { cpus, loadavg } from 'node:os';
@@ -57,6 +56,7 @@ import { skeleton_mismatch } from '../web/src/skeleton/skeleton';
 import { type DatasetSkeleton, read_skeleton_file } from '../web/src/skeleton/skeleton_file';
 import { CLOSED_CHAIN_DEFAULTS, ClosedChainSolver } from './ik_closed_chain';
 import { results_json } from '../scripts/results_json.mjs';
+import { git_commit, median } from './stats.mjs';
 
 const REPO = resolve(dirname(new URL(import.meta.url).pathname), '..');
 export const DEFAULT_CACHE = join(REPO, '.cache/bn2');
@@ -310,11 +310,6 @@ export function run_clip(solver: IKSolver, clip: BenchClip, start: Float64Array,
 	return r;
 }
 
-function median(values: number[]): number {
-	const s = [...values].sort((a, b) => a - b), n = s.length;
-	return n === 0 ? NaN : n % 2 ? s[(n - 1) / 2] : 0.5 * (s[n / 2 - 1] + s[n / 2]);
-}
-
 /** Per-method figures of a run over clips (see the header). */
 function summarise(rs: ClipResult[], linkedCount: number, dim: number): Record<string, number | null> {
 	const n = rs.reduce((a, r) => a + r.frames, 0), sum = (key: keyof ClipResult): number => rs.reduce((a, r) => a + r[key], 0);
@@ -389,16 +384,6 @@ function make_solvers(chain: IKChain, priors: Map<number, GPPrior>, args: Args, 
 	return { solvers, skipped };
 }
 
-function git_commit(): { commit: string; dirty: boolean } {
-	try {
-		const commit = execSync('git rev-parse HEAD', { cwd: REPO, stdio: ['ignore', 'pipe', 'ignore'] }).toString().trim();
-		const dirty = execSync('git status --porcelain --untracked-files=no', { cwd: REPO, stdio: ['ignore', 'pipe', 'ignore'] }).toString().trim() !== '';
-		return { commit, dirty };
-	} catch {
-		return { commit: 'unknown', dirty: false };
-	}
-}
-
 /** Installed versions of the packages the benchmark runs. */
 function versions(): Record<string, string> {
 	const version = (pkg: string): string => JSON.parse(readFileSync(join(REPO, 'node_modules', pkg, 'package.json'), 'utf8')).version;
@@ -447,7 +432,7 @@ export async function main(argv: string[]): Promise<number> {
 	const names = clips.map((c) => c.name.replace(/\.bvh$/, ''));
 	for (let i = 0; i < names.length; i += 4) console.log(`  ${names.slice(i, i + 4).join('  ')}`);
 
-	const { commit, dirty } = git_commit();
+	const { commit, dirty } = git_commit(REPO);
 	const standard = args.clips.length === 0 && !args.quick && args.split === 'test' && args.limit === null && args.methods === METHODS;
 	const out = args.out ?? join(REPO, 'bench/results', standard ? 'ik.json' : args.clips.length > 0 ? 'ik-clips.json' : args.quick ? 'ik-quick.json' : `ik-${args.split}.json`);
 	const report = {

@@ -13,11 +13,7 @@ import { JDLSSolver } from '../web/src/ik/jdls';
 import { MGIKSolver } from '../web/src/ik/mgik';
 import type { IKSolver } from '../web/src/ik/solver';
 import { DEFAULT_CACHE, load_cache_clips, load_public, run_clip, type BenchClip } from './ik';
-
-function median(v: number[]): number {
-	const s = [...v].sort((a, b) => a - b);
-	return s.length % 2 ? s[(s.length - 1) / 2] : 0.5 * (s[s.length / 2 - 1] + s[s.length / 2]);
-}
+import { median } from './stats.mjs';
 
 function capped(solver: IKSolver, clip: BenchClip, start: Float64Array): number {
 	const theta = Float64Array.from(start);

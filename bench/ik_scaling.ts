@@ -23,16 +23,12 @@ import type { IKSolver } from '../web/src/ik/solver';
 import { EFFECTOR_NAMES } from '../web/src/skeleton/skeleton';
 import { DEFAULT_CACHE, load_cache_clips, load_public, run_clip } from './ik';
 import { results_json } from '../scripts/results_json.mjs';
+import { median } from './stats.mjs';
 
 const REPO = new URL('..', import.meta.url).pathname;
 const STRIDE = 48;
 /** The pinned sets, one per count: right hand; both hands; + head; + left foot; all five. */
 const PINNED = [['Hand_R'], ['Hand_L', 'Hand_R'], ['Head', 'Hand_L', 'Hand_R'], ['Head', 'Hand_L', 'Hand_R', 'Foot_L'], [...EFFECTOR_NAMES]];
-
-function median(v: number[]): number {
-	const s = [...v].sort((a, b) => a - b);
-	return s.length % 2 ? s[(s.length - 1) / 2] : 0.5 * (s[s.length / 2 - 1] + s[s.length / 2]);
-}
 
 export async function main(argv: string[]): Promise<number> {
 	const option = (name: string, fallback: string): string => (argv.includes(name) ? argv[argv.indexOf(name) + 1] : fallback);

@@ -22,7 +22,6 @@
  *   npm run bench:interactive               # the committed protocol
  *   npm run bench:interactive -- --quick    # a few samples each, while developing (writes interactive-quick.json)
  */
-import { execSync } from 'node:child_process';
 import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { cpus, getPriority, loadavg, tmpdir } from 'node:os';
 import { join } from 'node:path';
@@ -30,6 +29,7 @@ import { chromium } from 'playwright-core';
 import { runnerImport } from 'vite';
 import { CHROMIUM_ARGS, ROOT, serve_built_app } from '../scripts/built_app.mjs';
 import { results_json } from '../scripts/results_json.mjs';
+import { git_commit } from './stats.mjs';
 
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const QUICK = process.argv.includes('--quick');
@@ -211,8 +211,7 @@ async function main() {
 		const loadAfter = loadavg()[0];
 		const version = (name) => JSON.parse(readFileSync(join(ROOT, 'node_modules', name, 'package.json'), 'utf8')).version;
 		const result = {
-			commit: execSync('git rev-parse HEAD', { cwd: ROOT }).toString().trim(),
-			dirty: execSync('git status --porcelain', { cwd: ROOT }).toString().trim() !== '',
+			...git_commit(ROOT, { untracked: true }),
 			date: new Date().toISOString(),
 			quick: QUICK,
 			protocol: { viewport: VIEWPORT, drags: DRAGS, moves_per_drag: MOVES, move_interval_ms: MOVE_MS, foot_lock_runs: LOCK_RUNS },
