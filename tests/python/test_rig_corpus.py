@@ -41,7 +41,7 @@ def test_the_judges_fk_agrees_with_the_retargeters_and_would_catch_a_bad_bone():
     from training.data.quat import quat_exp, quat_mul
     bvh = parse_bvh((REPO / "tests/fixtures/retarget/poser-apose-120fps.bvh").read_text(), "poser.bvh")
     _, positions = forward_kinematics(bvh.parents, *bvh_to_local(bvh))
-    assert np.abs(euler_fk(bvh) - positions).max() < 1e-9
+    assert np.abs(euler_fk(bvh)[0] - positions).max() < 1e-9
     plan = make_plan(bvh, SPEC, "poser.bvh")
     rotations, translations = retarget(plan, SPEC, bvh)
     angles, pairs = limb_angles(bvh, plan, SPEC, rotations, translations)

@@ -62,15 +62,17 @@ export function unpack(archive: string, members: readonly string[]): string {
 /**
  * World joint positions [F][J] (file units) from the channels as written, with three.js: each
  * rotation channel turns about its own axis after the ones before it; position channels
- * replace the offset. `extra` appends a point fixed in a joint's frame (an End Site) as joint J.
+ * replace the offset. `sites`: each End Site's world positions [F] by its joint (a wrist where
+ * a rig has no hands).
  */
-export function three_fk(bvh: Bvh, extra: { joint: number; offset: ArrayLike<number> } | null = null): Vector3[][] {
+export function three_fk(bvh: Bvh): { joints: Vector3[][]; sites: Map<number, Vector3[]> } {
 	const joints = bvh.names.length, frames = num_frames(bvh);
 	const stride = bvh.channels.reduce((n, c) => n + c.length, 0);
 	const axis = { X: new Vector3(1, 0, 0), Y: new Vector3(0, 1, 0), Z: new Vector3(0, 0, 1) };
 	const local = new Matrix4(), q = new Quaternion(), turn = new Quaternion(), p = new Vector3(), one = new Vector3(1, 1, 1);
 	const world = Array.from({ length: joints }, () => new Matrix4());
 	const out: Vector3[][] = [];
+	const sites = new Map([...bvh.endSites.keys()].map((j) => [j, [] as Vector3[]]));
 	for (let f = 0; f < frames; f++) {
 		let column = f * stride;
 		const row: Vector3[] = [];
@@ -89,10 +91,10 @@ export function three_fk(bvh: Bvh, extra: { joint: number; offset: ArrayLike<num
 			else world[j].multiplyMatrices(world[parent], local);
 			row.push(new Vector3().setFromMatrixPosition(world[j]));
 		}
-		if (extra !== null) row.push(new Vector3(extra.offset[0], extra.offset[1], extra.offset[2]).applyMatrix4(world[extra.joint]));
+		for (const [j, site] of bvh.endSites) sites.get(j)!.push(new Vector3(site[0], site[1], site[2]).applyMatrix4(world[j]));
 		out.push(row);
 	}
-	return out;
+	return { joints: out, sites };
 }
 
 /** [dataset joint, the dataset joint its bone runs to, or null for a handless forearm's End Site]. */
@@ -134,15 +136,14 @@ export function check_clip(text: string, name: string, spec: PoseSpec): RigRow {
 	const [rotations, translations] = retarget(plan, spec, source);
 	const [poses, root0] = encode(spec, rotations, translations);
 	const result = parse_bvh(write_bvh(local_to_bvh(spec.skeleton, rotations, translations, source.frameTime)), `${name} retargeted`);
-	const src = three_fk(source), out = three_fk(result);
+	const { joints: src, sites } = three_fk(source), out = three_fk(result).joints;
 	const w = frame_rotation(plan.frame); // file axes → y up, [w, x, y, z]
 	const c = new Quaternion(w[1], w[2], w[3], w[0]);
 	const target = spec.skeleton.names;
 	const angles: number[] = [];
 	for (const [joint, child] of bone_pairs(plan.mapping, source, plan.shortest / UNITS[plan.frame.units])) {
 		const s = source.names.indexOf(plan.mapping[joint]);
-		const far = child === null ? three_fk(source, { joint: s, offset: source.endSites.get(s)! }).map((row) => row[source.names.length])
-			: src.map((row) => row[source.names.indexOf(plan.mapping[child])]);
+		const far = child === null ? sites.get(s)! : src.map((row) => row[source.names.indexOf(plan.mapping[child])]);
 		const j = target.indexOf(joint), k = target.indexOf(child ?? `Hand_${joint.at(-1)}`);
 		out.forEach((row, f) => angles.push(degrees(row[k].clone().sub(row[j]), far[f].clone().sub(src[f][s]).applyQuaternion(c))));
 	}

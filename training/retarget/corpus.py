@@ -60,9 +60,10 @@ def sample(names: list[str], count: int, seed: int = SAMPLE_SEED) -> list[str]:
     return sorted(out)
 
 
-def euler_fk(bvh: Bvh) -> np.ndarray:
+def euler_fk(bvh: Bvh) -> tuple[np.ndarray, dict[int, np.ndarray]]:
     """World joint positions [F, J, 3] (file units) from the channels as written: each joint's
-    rotation channels compose left to right (intrinsic), position channels replace the offset."""
+    rotation channels compose left to right (intrinsic), position channels replace the offset;
+    and each End Site's world positions [F, 3] by its joint (a wrist where a rig has no hands)."""
     from scipy.spatial.transform import Rotation
     frames, joints = bvh.num_frames, len(bvh.names)
     first = bvh.channel_offsets()
@@ -84,14 +85,8 @@ def euler_fk(bvh: Bvh) -> np.ndarray:
         else:
             world_rot[:, j] = world_rot[:, p] @ local_rot
             world_pos[:, j] = world_pos[:, p] + np.einsum("fab,fb->fa", world_rot[:, p], local_pos)
-    return world_pos
-
-
-def end_site_fk(bvh: Bvh, joint: int) -> np.ndarray:
-    """[F, 3] the world position of `joint`'s End Site (a wrist where a rig has no hand joints)."""
-    extended = Bvh(list(bvh.names) + ["site"], np.append(bvh.parents, joint), np.vstack([bvh.offsets, bvh.end_sites[joint]]),
-                   [list(c) for c in bvh.channels] + [[]], {}, bvh.frame_time, bvh.motion)
-    return euler_fk(extended)[:, -1]
+    sites = {j: world_pos[:, j] + world_rot[:, j] @ site for j, site in bvh.end_sites.items()}
+    return world_pos, sites
 
 
 def bone_pairs(mapping: dict[str, str], source: Bvh, shortest: float) -> list[tuple[str, str | None]]:
@@ -120,11 +115,10 @@ def _angles(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
 
 
-def t_pose_degrees(bvh: Bvh, mapping: dict[str, str], up: np.ndarray, frame: int = 0) -> float:
-    """The largest angle (degrees) of frame `frame`'s upper arms from level and thighs from
-    straight down (`up`: the file's up axis)."""
-    pos = euler_fk(bvh)[frame]
-    index = {n: i for i, n in enumerate(bvh.names)}
+def t_pose_degrees(pos: np.ndarray, names: list[str], mapping: dict[str, str], up: np.ndarray) -> float:
+    """The largest angle (degrees) of one frame's upper arms from level and thighs from straight
+    down (`pos` [J, 3] joint positions, `up` the file's up axis)."""
+    index = {n: i for i, n in enumerate(names)}
     worst = 0.0
     for s in SIDES:
         arm = pos[index[mapping[f"LowerArm_{s}"]]] - pos[index[mapping[f"UpperArm_{s}"]]]
@@ -133,21 +127,23 @@ def t_pose_degrees(bvh: Bvh, mapping: dict[str, str], up: np.ndarray, frame: int
     return worst
 
 
-def limb_angles(source: Bvh, plan: Plan, spec: PoseSpec, rotations: np.ndarray, translations: np.ndarray
+def limb_angles(source: Bvh, plan: Plan, spec: PoseSpec, rotations: np.ndarray, translations: np.ndarray,
+                src_fk: tuple[np.ndarray, dict[int, np.ndarray]] | None = None
                 ) -> tuple[np.ndarray, list[tuple[str, str | None]]]:
     """Angles (degrees) [F, B] between each measured bone of the result (local rotations
     [F, Jt, 4] and translations [F, Jt, 3] on the dataset skeleton, written as BVH and parsed
-    again) and the source's, and the bones."""
+    again) and the source's (`src_fk`: euler_fk(source), when the caller has it), and the bones."""
     from scipy.spatial.transform import Rotation
     result = parse_bvh(write_bvh(local_to_bvh(spec.skeleton, rotations, translations, source.frame_time)), "result")
-    src, out = euler_fk(source), euler_fk(result)  # [F, Js, 3] file axes, [F, Jt, 3] y up, cm
+    src, sites = euler_fk(source) if src_fk is None else src_fk  # [F, Js, 3] file axes
+    out, _ = euler_fk(result)  # [F, Jt, 3] y up, cm
     c = Rotation.from_quat(plan.frame.rotation[[1, 2, 3, 0]]).as_matrix()  # file axes → y up (scipy's x, y, z, w)
     index = {n: i for i, n in enumerate(source.names)}
     pairs = bone_pairs(plan.mapping, source, plan.shortest / plan.frame.scale)
     angles = []
     for joint, child in pairs:
         s = index[plan.mapping[joint]]
-        far = end_site_fk(source, s) if child is None else src[:, index[plan.mapping[child]]]
+        far = sites[s] if child is None else src[:, index[plan.mapping[child]]]
         child_t = spec.skeleton.index(child if child is not None else f"Hand_{joint[-1]}")
         angles.append(_angles(out[:, child_t] - out[:, spec.skeleton.index(joint)], (far - src[:, s]) @ c.T))
     return np.stack(angles, axis=1), pairs
@@ -167,7 +163,8 @@ def check_clip(path: Path, name: str, spec: PoseSpec) -> dict:
     plan = make_plan(source, spec, name)
     rotations, translations = retarget(plan, spec, source)
     poses, _ = encode(spec, rotations, translations)
-    angles, _ = limb_angles(source, plan, spec, rotations, translations)
+    src_fk = euler_fk(source)
+    angles, _ = limb_angles(source, plan, spec, rotations, translations, src_fk)
     contacts, drift = contacts_and_drift(plan, spec, source, rotations, translations)
     folder = name.split("/")[-2]
     row = {"clip": name, "family": folder, "frames": source.num_frames, "fps": round(1.0 / source.frame_time, 3),
@@ -177,7 +174,8 @@ def check_clip(path: Path, name: str, spec: PoseSpec) -> dict:
            "bones": int(angles.shape[1]), "contacts": contacts, "drift_cm": _kept(drift),
            "cpu_seconds": round(time.process_time() - started, 2)}
     if folder == "cmu-on-cc-rig":
-        row["first_frame_t_pose_deg"] = t_pose_degrees(source, plan.mapping, np.array(UP_AXES[plan.frame.up], float))
+        row["first_frame_t_pose_deg"] = t_pose_degrees(src_fk[0][0], source.names, plan.mapping,
+                                                       np.array(UP_AXES[plan.frame.up], float))
     return row
 
 
