@@ -3,7 +3,8 @@ import { describe, expect, it } from 'vitest';
 import { format_code } from '../../web/src/model/code_text';
 import { familiarity_reading } from '../../web/src/model/familiarity';
 import { mean_code, pca_coords } from '../../web/src/model/latent';
-import { type ModelInfo, takes_style } from '../../web/src/model/onnx_models';
+import { KINDS } from '../../web/src/model/model_kinds';
+import type { ModelInfo } from '../../web/src/model/onnx_models';
 import { actions } from '../../web/src/ui/actions';
 import { decoded_clips } from '../../web/src/model/onnx_service';
 import { clip_requests, decode_batch, scene_from_clips } from '../../web/src/ui/explorer/scene';
@@ -112,7 +113,7 @@ describe('the explorer state', () => {
 	it('applies a pasted code, also one of another model once that has loaded', () => {
 		let s = loaded(model);
 		const code = Float32Array.from({ length: model.latentDim }, (_, i) => i / 10);
-		const text = { model: model.id, frames: 90, latent: code, style: takes_style(model.kind) ? model.styles[1] : null, styleCode: null };
+		const text = { model: model.id, frames: 90, latent: code, style: KINDS[model.kind].style === 'one-hot' ? model.styles[1] : null, styleCode: null };
 		s = actions.applyCode(s, { shared: text });
 		expect(Array.from(s.explorer.code!)).toEqual(Array.from(code));
 		expect(s.explorer.frames).toBe(90);
@@ -123,7 +124,7 @@ describe('the explorer state', () => {
 		if (other === undefined) throw new Error('the manifest ships one model: a second is needed to test a code of another model');
 		const otherCode = Float32Array.from({ length: other.latentDim }, () => 0.5);
 		const shared = {
-			model: other.id, frames: 60, latent: otherCode, style: takes_style(other.kind) ? other.styles[0] : null,
+			model: other.id, frames: 60, latent: otherCode, style: KINDS[other.kind].style === 'one-hot' ? other.styles[0] : null,
 			styleCode: other.kind === 'dasae' ? new Float32Array(other.styleCodeDim) : null,
 		};
 		s = actions.applyCode(s, { shared });
@@ -200,7 +201,7 @@ describe('the explorer state', () => {
 });
 
 describe.each(models.map((m) => [m.id, m] as const))('what %s decodes in each mode', (_, model) => {
-	const conditional = takes_style(model.kind), dasae = model.kind === 'dasae';
+	const conditional = KINDS[model.kind].style === 'one-hot', dasae = model.kind === 'dasae';
 
 	it('explore: one sequence of the current code, [1, T, Z] (+ its condition)', () => {
 		const s = loaded(model);

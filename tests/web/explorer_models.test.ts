@@ -1,9 +1,8 @@
 /** Manifest model entries read against the ONNX contract of each kind (training/export/graphs.py io_names). */
 import { describe, expect, it } from 'vitest';
 import { read_manifest } from '../../web/src/model/manifest';
-import {
-	decoder_macs_per_frame, io_contract, model_label, read_model_entry, read_style_classifier, recipe_text,
-} from '../../web/src/model/onnx_models';
+import { KINDS } from '../../web/src/model/model_kinds';
+import { decoder_macs_per_frame, model_label, read_model_entry, read_style_classifier, recipe_text } from '../../web/src/model/onnx_models';
 import { JsonObject } from '../../web/src/fields';
 import { readJson } from './fixtures';
 import { MANIFEST_URL, read_bytes, shipped_models } from './explorer_setup';
@@ -29,10 +28,10 @@ describe('model entries', () => {
 	it('every shipped entry follows its kind\'s contract, with unique ids', () => {
 		expect(new Set(models.map((m) => m.id)).size).toBe(models.length);
 		for (const model of models) {
-			const contract = io_contract(model.kind);
-			expect(model.decoder.inputs).toEqual(contract.decoder);
-			expect(model.encoder.inputs).toEqual(contract.encoderInputs);
-			expect(model.encoder.outputs).toEqual(contract.encoderOutputs);
+			const { decoder, encoder } = KINDS[model.kind];
+			expect(model.decoder.inputs).toEqual(decoder.inputs);
+			expect(model.encoder.inputs).toEqual(encoder.inputs);
+			expect(model.encoder.outputs).toEqual(encoder.outputs);
 			expect(model.decoder.ref.url.href).toBe(`http://motion-lab.test/models/${model.id}.decoder.onnx`);
 			expect(model.prior).toBe(model.kind === 'sae' ? 'code_gaussian' : 'standard_normal');
 			expect(model.styleCodeDim > 0).toBe(model.kind === 'dasae');

@@ -1,10 +1,12 @@
 /**
- * A small reader of ONNX files (protobuf), enough to count what a graph computes without
- * trusting the manifest: the nodes (op type, inputs) and the initializers' shapes.
- * onnx.proto field numbers: ModelProto.graph = 7; GraphProto.node = 1, initializer = 5;
- * NodeProto.input = 1, op_type = 4; TensorProto.dims = 1, name = 8.
+ * A small reader of ONNX files (protobuf), enough to see what a graph takes and computes without
+ * trusting the manifest: its input and output names, the nodes (op type, inputs) and the
+ * initializers' shapes. onnx.proto field numbers: ModelProto.graph = 7; GraphProto.node = 1,
+ * initializer = 5, input = 11, output = 12; NodeProto.input = 1, op_type = 4;
+ * TensorProto.dims = 1, name = 8; ValueInfoProto.name = 1.
  *
  *   const graph = read_onnx_graph(bytes);
+ *   graph.inputs;                    // ['latent', 'style']
  *   multiply_adds_per_step(graph);   // per row of the sequence: LSTM W and R, MatMul/Gemm weights
  */
 
@@ -14,6 +16,8 @@ export interface OnnxNode {
 }
 
 export interface OnnxGraph {
+	inputs: string[]; // what a session is fed (an initializer listed as an input too is not)
+	outputs: string[];
 	nodes: OnnxNode[];
 	initializers: Map<string, number[]>; // name → dims
 }
@@ -77,7 +81,8 @@ export function read_onnx_graph(bytes: Uint8Array): OnnxGraph {
 	if (graph === undefined) throw new Error('onnx: no graph');
 	const nodes = messages(graph, 1).map((node) => ({ opType: text(node.get(4)![0]), inputs: (node.get(1) ?? []).map(text) }));
 	const initializers = new Map(messages(graph, 5).map((tensor) => [text(tensor.get(8)![0]), dims(tensor)] as [string, number[]]));
-	return { nodes, initializers };
+	const names = (field: number): string[] => messages(graph, field).map((value) => text(value.get(1)![0]));
+	return { inputs: names(11).filter((name) => !initializers.has(name)), outputs: names(12), nodes, initializers };
 }
 
 const product = (values: number[]): number => values.reduce((a, b) => a * b, 1);

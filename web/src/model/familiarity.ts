@@ -18,6 +18,7 @@ import { forward_kinematics } from '../skeleton/fk';
 import { decode, type PoseSpec } from '../skeleton/pose';
 import type { FamiliarityScale, Percentiles } from './familiarity_scale';
 import { one_hot, repeat, stack } from './latent';
+import { KINDS } from './model_kinds';
 import type { ModelInfo } from './onnx_models';
 import type { Feeds, TensorData } from './onnx_runtime';
 
@@ -125,7 +126,7 @@ export async function measure_familiarity(
 	};
 	const [first, second] = model.encoder.outputs, [latent, cond] = model.decoder.inputs;
 	const decoderFeeds: Feeds = { [latent]: held(codes[first]) };
-	if (cond !== undefined) decoderFeeds[cond] = model.kind === 'dasae' ? held(codes[second]) : styles();
+	if (cond !== undefined) decoderFeeds[cond] = KINDS[model.kind].style === 'code' ? held(codes[second]) : styles();
 	const decoded = await run('decoder', decoderFeeds);
 	return familiarity_reading(window_errors_cm(spec, windows, decoded[model.decoder.outputs[0]].data, window, real), scale);
 }

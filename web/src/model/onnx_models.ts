@@ -1,22 +1,14 @@
 /**
  * The manifest's model entries (training/export/onnx.py export_model) read into typed records,
- * with the ONNX input/output names checked against the contract of each model kind:
- *
- *   SAE, ASAE decoder:    latent [B,T,Z]                        → pose [B,T,D]
- *   CASAE, ASFSAE:        latent [B,T,Z], style [B,T,S] one-hot  → pose [B,T,D]
- *   DASAE decoder:        content [B,T,Zc], style_code [B,T,k]   → pose [B,T,D]
- *   encoders:             pose [B,T,D] (+ style [B,T,S] for CASAE) → latent [B,Z]
- *                         (DASAE: content [B,Zc], style_code [B,k])
- *   style classifier:     pose [B,T,D] → style_probabilities [B,S]
+ * with the ONNX input/output names checked against their kind's (model_kinds.ts); the style
+ * classifier's: pose [B,T,D] → style_probabilities [B,S].
  *
  * Nothing about a model (ids, dimensions, styles) is assumed here: it all comes from the entry.
  */
 import type { JsonObject } from '../fields';
 import { type FileRef, read_file_ref } from '../io/fetch_verified';
 import { type FamiliarityScale, read_familiarity_scale } from './familiarity_scale';
-
-export const MODEL_KINDS = ['sae', 'asae', 'casae', 'asfsae', 'dasae'] as const;
-export type ModelKind = (typeof MODEL_KINDS)[number];
+import { KINDS, MODEL_KINDS, type ModelKind, type OnnxNames } from './model_kinds';
 
 export interface OnnxFile {
 	ref: FileRef;
@@ -52,19 +44,7 @@ export interface StyleClassifierInfo {
 	valAccuracy: number | null;
 }
 
-/** True when the decoder takes a one-hot style (CASAE, ASFSAE). */
-export const takes_style = (kind: ModelKind): boolean => kind === 'casae' || kind === 'asfsae';
-
-export function io_contract(kind: ModelKind): { decoder: string[]; encoderInputs: string[]; encoderOutputs: string[] } {
-	if (kind === 'dasae') return { decoder: ['content', 'style_code'], encoderInputs: ['pose'], encoderOutputs: ['content', 'style_code'] };
-	return {
-		decoder: takes_style(kind) ? ['latent', 'style'] : ['latent'],
-		encoderInputs: kind === 'casae' ? ['pose', 'style'] : ['pose'],
-		encoderOutputs: ['latent'],
-	};
-}
-
-function names_equal(doc: JsonObject, key: string, expected: string[]): string[] {
+function names_equal(doc: JsonObject, key: string, expected: readonly string[]): string[] {
 	const names = doc.strings(key);
 	if (names.join('\u0000') !== expected.join('\u0000')) {
 		throw doc.error(key, `must be ${JSON.stringify(expected)} for this model kind, found ${JSON.stringify(names)}`);
@@ -72,8 +52,8 @@ function names_equal(doc: JsonObject, key: string, expected: string[]): string[]
 	return names;
 }
 
-function onnx_file(doc: JsonObject, base: URL, inputs: string[], outputs: string[]): OnnxFile {
-	return { ref: read_file_ref(doc, base), inputs: names_equal(doc, 'inputs', inputs), outputs: names_equal(doc, 'outputs', outputs) };
+function onnx_file(doc: JsonObject, base: URL, names: OnnxNames): OnnxFile {
+	return { ref: read_file_ref(doc, base), inputs: names_equal(doc, 'inputs', names.inputs), outputs: names_equal(doc, 'outputs', names.outputs) };
 }
 
 function count(doc: JsonObject, key: string, min: number): number {
@@ -112,12 +92,11 @@ export function read_model_entry(doc: JsonObject, base: URL, poseDim: number | n
 	if (!(MODEL_KINDS as readonly string[]).includes(kindName)) {
 		throw doc.error('kind', `must be one of ${MODEL_KINDS.join(', ')}, found ${JSON.stringify(kindName)}`);
 	}
-	const kind = kindName as ModelKind;
-	const contract = io_contract(kind);
+	const kind = kindName as ModelKind, { style, decoder, encoder } = KINDS[kind];
 	const latentDim = count(doc, 'latent_dim', 1);
-	const styleCodeDim = kind === 'dasae' ? count(doc, 'style_code_dim', 1) : 0;
+	const styleCodeDim = style === 'code' ? count(doc, 'style_code_dim', 1) : 0;
 	const styles = doc.strings('styles');
-	if (takes_style(kind) && styles.length < 2) throw doc.error('styles', 'a conditional model needs at least 2 styles');
+	if (style === 'one-hot' && styles.length < 2) throw doc.error('styles', 'a conditional model needs at least 2 styles');
 	if (poseDim !== null) doc.literal('pose_dim', poseDim);
 	const dim = poseDim ?? count(doc, 'pose_dim', 1);
 	const prior = doc.string('prior');
@@ -145,8 +124,8 @@ export function read_model_entry(doc: JsonObject, base: URL, poseDim: number | n
 		window,
 		poseDim: dim,
 		prior,
-		decoder: onnx_file(doc.object('decoder'), base, contract.decoder, ['pose']),
-		encoder: onnx_file(doc.object('encoder'), base, contract.encoderInputs, contract.encoderOutputs),
+		decoder: onnx_file(doc.object('decoder'), base, decoder),
+		encoder: onnx_file(doc.object('encoder'), base, encoder),
 		atlas: read_file_ref(doc.object('atlas'), base),
 		familiarity: read_familiarity_scale(doc.object('familiarity'), window),
 		decoderSizes,
@@ -157,7 +136,7 @@ export function read_model_entry(doc: JsonObject, base: URL, poseDim: number | n
 
 export function read_style_classifier(doc: JsonObject, base: URL): StyleClassifierInfo {
 	return {
-		file: onnx_file(doc, base, ['pose'], ['style_probabilities']),
+		file: onnx_file(doc, base, { inputs: ['pose'], outputs: ['style_probabilities'] }),
 		styles: doc.strings('styles'),
 		window: count(doc, 'window', 1),
 		valAccuracy: doc.has('val_accuracy') ? doc.number('val_accuracy') : null,
@@ -166,7 +145,8 @@ export function read_style_classifier(doc: JsonObject, base: URL): StyleClassifi
 
 /** 'ASAE-Δ', 'DASAE-d2-Δ', 'SAE': the thesis's names. */
 export function model_label(model: ModelInfo): string {
-	const base = model.kind.toUpperCase() + (model.kind === 'dasae' ? `-d${model.styleCodeDim}` : '');
+	const { label, style } = KINDS[model.kind];
+	const base = label + (style === 'code' ? `-d${model.styleCodeDim}` : '');
 	return model.delta ? `${base}-Δ` : base;
 }
 
@@ -177,7 +157,8 @@ export function model_label(model: ModelInfo): string {
 export function decoder_macs_per_frame(model: ModelInfo): number {
 	const sizes = model.decoderSizes;
 	if (sizes.length === 0) return NaN;
-	let input = model.latentDim + (model.kind === 'dasae' ? model.styleCodeDim : takes_style(model.kind) ? model.styles.length : 0);
+	const styleWidth = { none: 0, 'one-hot': model.styles.length, code: model.styleCodeDim }[KINDS[model.kind].style];
+	let input = model.latentDim + styleWidth;
 	let macs = 0;
 	for (const h of sizes) {
 		macs += 4 * h * (input + h);

@@ -13,10 +13,9 @@ import { load_atlas } from '../../model/atlas';
 import { measure_familiarity } from '../../model/familiarity';
 import { fetch_verified } from '../../io/fetch_verified';
 import type { Manifest } from '../../model/manifest';
+import { KINDS } from '../../model/model_kinds';
 import { OnnxClient, LatestOnly } from '../../model/onnx_client';
-import {
-	type ModelInfo, type OnnxFile, read_model_entry, read_style_classifier, type StyleClassifierInfo, takes_style,
-} from '../../model/onnx_models';
+import { type ModelInfo, type OnnxFile, read_model_entry, read_style_classifier, type StyleClassifierInfo } from '../../model/onnx_models';
 import type { Feeds } from '../../model/onnx_runtime';
 import { one_hot } from '../../model/latent';
 import { resample_poses } from '../../skeleton/resample';
@@ -335,7 +334,7 @@ export class ExplorerController {
 			label: `${name}${Math.abs(bvh.frameTime * model.fps - 1) < 1e-3 ? '' : ` (${fps} → ${model.fps} fps)`}`,
 			code: outputs[first].data.slice(0, model.latentDim),
 			styleCode: second !== undefined ? outputs[second].data.slice(0, model.styleCodeDim) : null,
-			style: takes_style(model.kind) ? e.style : null,
+			style: KINDS[model.kind].style === 'one-hot' ? e.style : null,
 			clip: clip_from_poses(dataset, poses, [0, 0, 0], name),
 			own: retarget,
 			familiarity,

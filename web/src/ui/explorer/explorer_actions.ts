@@ -6,8 +6,8 @@
 import { type Atlas, atlas_code, style_centroids } from '../../model/atlas';
 import type { SharedCode } from '../../model/code_text';
 import { type BlendCurve, hash_string, mean_code, sample_prior, sample_style_code, with_pca_coord } from '../../model/latent';
+import { KINDS } from '../../model/model_kinds';
 import type { ModelInfo, StyleClassifierInfo } from '../../model/onnx_models';
-import { takes_style } from '../../model/onnx_models';
 import type { AppState } from '../state';
 import {
 	type CodeSource, type ExplorerMode, type ExplorerScene, type ExplorerState, explorer_model, MAX_FRAMES, MIN_FRAMES,
@@ -63,7 +63,7 @@ function current_source(state: S): CodeSource | null {
 
 /** Makes `source` the current code (and its style, where the model is conditioned on one). */
 function use_source(state: S, model: ModelInfo, source: CodeSource): S {
-	const style = takes_style(model.kind) && source.style !== null ? source.style : state.explorer.style;
+	const style = KINDS[model.kind].style === 'one-hot' && source.style !== null ? source.style : state.explorer.style;
 	return with_explorer(state, {
 		code: source.code, styleCode: source.styleCode ?? state.explorer.styleCode, style, origin: source.label, own: source.own,
 		familiarity: source.familiarity, notice: null,
@@ -75,10 +75,11 @@ function code_mismatch(model: ModelInfo, shared: SharedCode): string | null {
 	if (shared.latent.length !== model.latentDim) {
 		return `latent code: "latent" has ${shared.latent.length} numbers, ${model.id} needs ${model.latentDim}`;
 	}
-	if (takes_style(model.kind) && (shared.style === null || !model.styles.includes(shared.style))) {
+	const { style } = KINDS[model.kind];
+	if (style === 'one-hot' && (shared.style === null || !model.styles.includes(shared.style))) {
 		return `latent code: "style" must be one of ${model.styles.join(', ')} for ${model.id}, found ${JSON.stringify(shared.style)}`;
 	}
-	if (model.kind === 'dasae' && shared.styleCode?.length !== model.styleCodeDim) {
+	if (style === 'code' && shared.styleCode?.length !== model.styleCodeDim) {
 		return `latent code: "style_code" must have ${model.styleCodeDim} numbers for ${model.id}`;
 	}
 	return null;
@@ -140,15 +141,15 @@ export const explorer_actions = {
 		if (id !== state.explorer.modelId || model === null) return state;
 		const mean = mean_code(atlas);
 		const pc = atlas.pca.count, dims = atlas.contentDim;
-		const [a, b] = state.explorer.grid.axes, gridBasis = state.explorer.grid.basis;
+		const [a, b] = state.explorer.grid.axes, gridBasis = state.explorer.grid.basis, kind = KINDS[model.kind];
 		const count = gridBasis === 'pca' ? pc : dims;
 		const next = with_explorer(state, {
 			loading: false, atlas, code: mean.code, styleCode: atlas.styleCodeDim > 0 ? mean.styleCode : null,
 			style: Math.min(state.explorer.style, Math.max(0, model.styles.length - 1)), origin: 'atlas mean', own: null,
 			familiarity: null,
 			grid: { ...state.explorer.grid, axes: [clamp_axis(a, count), clamp_axis(b === a ? a + 1 : b, count)] },
-			mode: state.explorer.mode === 'transfer' && model.kind !== 'dasae' ? 'explore'
-				: state.explorer.mode === 'styles' && !takes_style(model.kind) && model.kind !== 'dasae' ? 'explore' : state.explorer.mode,
+			mode: state.explorer.mode === 'transfer' && !kind.transfersStyle ? 'explore'
+				: state.explorer.mode === 'styles' && !kind.decodesEachStyle ? 'explore' : state.explorer.mode,
 		});
 		const pending = state.explorer.pendingCode;
 		return pending !== null && pending.model === id ? apply_shared(next, model, pending) : next;
@@ -209,7 +210,7 @@ export const explorer_actions = {
 	setStyle(state: S, { style }: { style: number }): S {
 		const ready = loaded(state);
 		if (ready === null || !Number.isInteger(style) || style < 0 || style >= ready.model.styles.length) return state;
-		if (ready.model.kind === 'dasae') {
+		if (KINDS[ready.model.kind].style === 'code') {
 			return with_explorer(state, { style, styleCode: style_centroids(ready.atlas, ready.model.styles)[style] });
 		}
 		return with_explorer(state, { style });
@@ -281,7 +282,7 @@ export const explorer_actions = {
 	/** DASAE style transfer: the content clip's code becomes the current code, the style clip's style code the current style code. */
 	setTransferSource(state: S, { slot, from }: { slot: 'content' | 'style'; from: { clip: number } | { source: CodeSource } }): S {
 		const ready = loaded(state);
-		if (ready === null || ready.model.kind !== 'dasae') return state;
+		if (ready === null || !KINDS[ready.model.kind].transfersStyle) return state;
 		const source = 'source' in from ? from.source
 			: from.clip >= 0 && from.clip < ready.atlas.clips.length ? clip_source(ready.model, ready.atlas, from.clip) : null;
 		if (source === null || source.styleCode === null) return state;

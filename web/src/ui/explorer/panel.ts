@@ -7,7 +7,8 @@
  */
 import { BLEND_CURVES, type BlendCurve } from '../../model/latent';
 import { format_code, parse_code } from '../../model/code_text';
-import { model_label, takes_style } from '../../model/onnx_models';
+import { KINDS } from '../../model/model_kinds';
+import { model_label } from '../../model/onnx_models';
 import { verdict_text } from '../analyse/explorer_verdict';
 import { download_text, el } from '../dom';
 import type { AppState } from '../state';
@@ -332,8 +333,8 @@ export class ExplorerPanel {
 			status = e.runtime.loaded < e.runtime.total ? `Loading the model runtime: ${mb(e.runtime.loaded)} of ${mb(e.runtime.total)} MB…` : 'Starting the model runtime…';
 		} else if (e.loading) status = `Loading ${model.id}…`;
 		else if (e.atlas !== null) {
-			const kind = model.kind === 'dasae' ? `content ${model.latentDim}-D + style ${model.styleCodeDim}-D` : `${model.latentDim}-D code`;
-			status = `${model_label(model)}: ${kind}, atlas of ${e.atlas.clips.length} clips; prior ${model.prior === 'code_gaussian' ? 'Gaussian fitted to codes' : 'N(0, I)'}.`;
+			const code = KINDS[model.kind].style === 'code' ? `content ${model.latentDim}-D + style ${model.styleCodeDim}-D` : `${model.latentDim}-D code`;
+			status = `${model_label(model)}: ${code}, atlas of ${e.atlas.clips.length} clips; prior ${model.prior === 'code_gaussian' ? 'Gaussian fitted to codes' : 'N(0, I)'}.`;
 			if (model.recipe !== null) status += ` Training: ${model.recipe}.`;
 		}
 		this.status.textContent = status;
@@ -347,9 +348,9 @@ export class ExplorerPanel {
 		this.body.hidden = !ready;
 		if (!ready || model === null || e.atlas === null) return;
 
-		const conditional = takes_style(model.kind), dasae = model.kind === 'dasae';
+		const kind = KINDS[model.kind];
 		for (const [mode, tab] of this.tabs) {
-			const usable = mode === 'styles' ? conditional || dasae : mode === 'transfer' ? dasae : true;
+			const usable = mode === 'styles' ? kind.decodesEachStyle : mode === 'transfer' ? kind.transfersStyle : true;
 			tab.disabled = !usable;
 			tab.title = usable ? MODE_HELP[mode] : mode === 'styles' ? 'Needs a model conditioned on style (CASAE, ASFSAE) or DASAE' : 'Needs a DASAE model';
 			tab.setAttribute('aria-selected', String(mode === e.mode));
@@ -362,7 +363,7 @@ export class ExplorerPanel {
 			options(this.styleSelect, model.styles.map((s, i) => [String(i), s]));
 		}
 		this.origin.textContent = e.origin;
-		this.styleRow.hidden = !(conditional || dasae);
+		this.styleRow.hidden = kind.style === 'none';
 		this.styleSelect.value = String(e.style);
 		if (document.activeElement !== this.frames) this.frames.value = String(e.frames);
 		this.seconds.value = `(${(e.frames / model.fps).toFixed(1)} s)`;
@@ -373,8 +374,8 @@ export class ExplorerPanel {
 		const redraw = drawn.some((v, i) => v !== this.drawn[i]);
 		this.drawn = drawn;
 		if (redraw) this.sliders.update(e);
-		this.styleBlock.hidden = !dasae;
-		if (dasae) this.scatter.update(e, model.styles);
+		this.styleBlock.hidden = kind.style !== 'code';
+		if (kind.style === 'code') this.scatter.update(e, model.styles);
 
 		// Grid controls.
 		if (p === null || e.atlas !== p.atlas || e.grid.basis !== p.grid.basis) {
@@ -409,7 +410,7 @@ export class ExplorerPanel {
 		this.ownExportButton.disabled = e.scene === null;
 		if (redraw) {
 			this.codeFormatted = e.code === null ? '' : format_code({
-				model: model.id, frames: e.frames, latent: e.code, style: conditional ? model.styles[e.style] : null, styleCode: dasae ? e.styleCode : null,
+				model: model.id, frames: e.frames, latent: e.code, style: kind.style === 'one-hot' ? model.styles[e.style] : null, styleCode: kind.style === 'code' ? e.styleCode : null,
 			});
 		}
 		const text = this.codeFormatted;
@@ -459,7 +460,7 @@ export class ExplorerPanel {
 		const state = this.store.getState(), e = state.explorer, model = explorer_model(e), own = own_skeleton_of(e);
 		if (e.scene === null || state.dataset === null || model === null || (ownSkeleton && own === null)) return null;
 		const view = e.scene.views[e.scene.main];
-		const tag = takes_style(model.kind) ? model.styles[e.style] : e.mode === 'transfer' ? 'transfer' : e.mode === 'interpolate' ? 'interpolation' : null;
+		const tag = KINDS[model.kind].style === 'one-hot' ? model.styles[e.style] : e.mode === 'transfer' ? 'transfer' : e.mode === 'interpolate' ? 'interpolation' : null;
 		if (ownSkeleton && own !== null) {
 			return { text: clip_bvh_on_own_skeleton(state.dataset, view.clip, own), name: export_file_name(model.id, tag, own.source) };
 		}

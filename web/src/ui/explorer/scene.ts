@@ -8,7 +8,8 @@
  */
 import { type Atlas, style_centroids } from '../../model/atlas';
 import { blend_weights, grid_codes, one_hot, repeat, stack, trajectory } from '../../model/latent';
-import { type ModelInfo, model_label, takes_style } from '../../model/onnx_models';
+import { KINDS } from '../../model/model_kinds';
+import { type ModelInfo, model_label } from '../../model/onnx_models';
 import type { ClipRequest, DecodedClip } from '../../model/onnx_service';
 import type { Feeds } from '../../model/onnx_runtime';
 import { type Clip, clip_from_poses } from '../../skeleton/clip';
@@ -50,14 +51,17 @@ const fmt = (v: number): string => (v >= 0 ? '+' : '−') + Math.abs(v).toFixed(
 
 /** The decoder's conditioning over T frames for a style index or a DASAE style code. */
 function condition(model: ModelInfo, frames: number, style: number, styleCode: Float32Array | null): Float32Array | null {
-	if (takes_style(model.kind)) return one_hot(style, model.styles.length, frames);
-	if (model.kind === 'dasae') return repeat(styleCode!, frames);
-	return null;
+	switch (KINDS[model.kind].style) {
+		case 'one-hot': return one_hot(style, model.styles.length, frames);
+		case 'code': return repeat(styleCode!, frames);
+		case 'none': return null;
+	}
 }
 
 /** The decode needed for the current state, or null while a model, atlas or code is missing. */
 export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): DecodeBatch | null {
-	if (e.code === null || (model.kind === 'dasae' && e.styleCode === null)) return null;
+	const kind = KINDS[model.kind];
+	if (e.code === null || (kind.style === 'code' && e.styleCode === null)) return null;
 	const T = e.frames, label = model_label(model);
 	const sequences: Sequence[] = [];
 	const views: PlannedView[] = [];
@@ -74,7 +78,7 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 	switch (e.mode) {
 		case 'explore': {
 			layout = 'single';
-			const suffix = takes_style(model.kind) ? ` · ${styleName(e.style)}` : '';
+			const suffix = kind.style === 'one-hot' ? ` · ${styleName(e.style)}` : '';
 			add(constant(e.code, e.style, e.styleCode), { label: `${label}${suffix}`, look: 'main', root0: [0, 0, 0], inPlace: false });
 			break;
 		}
@@ -102,7 +106,7 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 			const a = e.interp.a ?? current, b = e.interp.b ?? current;
 			const weights = blend_weights(T, Math.min(e.interp.duration, T), e.interp.curve);
 			let cond: Float32Array | null = condition(model, T, e.style, e.styleCode);
-			if (model.kind === 'dasae') cond = trajectory(a.styleCode ?? e.styleCode!, b.styleCode ?? e.styleCode!, weights);
+			if (kind.style === 'code') cond = trajectory(a.styleCode ?? e.styleCode!, b.styleCode ?? e.styleCode!, weights);
 			add(constant(a.code, e.style, a.styleCode ?? e.styleCode), { label: `A: ${a.label}`, look: 'other', root0: at(-1), inPlace: false });
 			add({ codes: trajectory(a.code, b.code, weights), cond },
 				{ label: `A → B · ${Math.min(e.interp.duration, T)} frames, ${e.interp.curve}`, look: 'main', root0: at(0), inPlace: false });
@@ -111,8 +115,8 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 			break;
 		}
 		case 'styles': {
-			if (!takes_style(model.kind) && model.kind !== 'dasae') return null;
-			const centroids = model.kind === 'dasae' ? style_centroids(atlas, model.styles) : null;
+			if (!kind.decodesEachStyle) return null;
+			const centroids = kind.style === 'code' ? style_centroids(atlas, model.styles) : null;
 			main = Math.min(e.style, model.styles.length - 1);
 			model.styles.forEach((name, s) => {
 				const styleCode = centroids !== null ? (s === main ? e.styleCode : centroids[s]) : null;
@@ -121,7 +125,7 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 			break;
 		}
 		case 'transfer': {
-			if (model.kind !== 'dasae') return null;
+			if (!kind.transfersStyle) return null;
 			const content = e.transfer.content, style = e.transfer.style;
 			const contentLabel = content?.label ?? e.origin ?? 'current code';
 			add(constant(content?.code ?? e.code, 0, content?.styleCode ?? e.styleCode),
