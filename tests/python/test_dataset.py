@@ -161,7 +161,8 @@ def test_cache_of_another_representation_is_refused(small_dataset, tmp_path):
 
 
 def test_the_cli_offers_every_fold():
-    from training.__main__ import FOLD_MODELS, FOLD_NAMES, SELECTION_FOLD_NAMES
+    from training.commandline import FOLD_NAMES, SELECTION_FOLD_NAMES
+    from training.models.cli import FOLD_MODELS
     from training.models.shipped import FOLD_MODEL_IDS
     assert FOLD_MODELS == FOLD_MODEL_IDS
     from training.data.dataset import FOLDS, SELECTION_FOLDS

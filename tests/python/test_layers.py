@@ -1,7 +1,7 @@
 """The layers of training/ (docs/architecture.md), from every import of every module (inside
 functions and under TYPE_CHECKING too), the twin of tests/web/layers.test.ts:
 
-    errors, jsonio  ←  data  ←  models  ←  ik, export, eval, chmm, retarget  ←  __main__
+    errors, jsonio, commandline  ←  data  ←  models  ←  ik, export, eval, chmm, retarget  ←  __main__
 
 A module imports only its own layer or layers to its left; between the middle packages only
 the imports in SIDEWAYS; no import circles."""
@@ -13,7 +13,7 @@ from pathlib import Path
 from conftest import REPO
 
 PACKAGE = REPO / "training"
-# `base`: the package's own top-level modules (errors.py, jsonio.py, __init__.py)
+# `base`: the package's own top-level modules (errors.py, jsonio.py, commandline.py, __init__.py)
 RANK = {"base": 0, "data": 1, "models": 2, "ik": 3, "export": 3, "eval": 3, "chmm": 3, "retarget": 3, "__main__": 4}
 SIDEWAYS = {  # the imports between packages of one rank that the code has, and why
     ("chmm", "export"): "the CHMM export writes through export/publish and export/fixtures",

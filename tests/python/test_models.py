@@ -343,7 +343,8 @@ def test_bad_checkpoints_and_configs_fail_with_a_reason(tiny_cache, tmp_path):
 
 
 def test_train_command_line_overrides_reach_the_recorded_config():
-    from training.__main__ import _config_from_args, build_parser
+    from training.__main__ import build_parser
+    from training.models.cli import _config_from_args
     args = build_parser().parse_args(["train", "--model", "asae", "--data", "cache", "--loss-weights", "1", "5e-4", "0", "0",
                                       "--name", "asae-weak", "--minutes", "3"])
     config = _config_from_args(args)
