@@ -1,4 +1,5 @@
 /** Wiring: the store, the panels, the viewer, and the dataset assets loaded in the background. */
+import './ui/style.css'; // first: each feature's stylesheet, imported by its module, refines these rules
 import { load_dataset_skeleton, load_manifest } from './model/manifest';
 import { Viewer } from './render/viewer';
 import { AboutPanel } from './ui/about_panel';
@@ -17,7 +18,6 @@ import { initial_state, current_frame, shown_clip } from './ui/state';
 import { Store } from './ui/store';
 import { install_latency_hook } from './ui/hooks/latency_hook';
 import { install_test_hooks } from './ui/hooks/test_hook';
-import './ui/style.css';
 
 const store = new Store(initial_state());
 const manifest = load_manifest(new URL('models/manifest.json', document.baseURI));

@@ -4,6 +4,7 @@
  */
 import type { Attribution } from '../model/manifest';
 import { el } from './dom';
+import { Lifecycle } from './lifecycle';
 import type { Store } from './store';
 
 export const ATTRIBUTION =
@@ -24,33 +25,31 @@ export class AboutPanel {
 	readonly button: HTMLButtonElement;
 	readonly element: HTMLElement;
 	private readonly source: HTMLElement;
-	private readonly abort = new AbortController();
-	private readonly unsubscribe: () => void;
+	private readonly life = new Lifecycle();
 
 	constructor(toolbar: HTMLElement, parent: HTMLElement, store: Store) {
 		this.button = el('button', { type: 'button', title: 'About Motion Lab, controls and data attribution' }, 'About');
 		this.source = el('p', { class: 'detail' });
 		const close = el('button', { type: 'button', class: 'close', title: 'Close (Esc)', 'aria-label': 'Close' }, '×');
-		this.element = el('aside', { class: 'about-panel', role: 'dialog', 'aria-label': 'About Motion Lab', hidden: '' },
+		this.element = el('aside', { class: 'dialog about-panel', role: 'dialog', 'aria-label': 'About Motion Lab', hidden: '' },
 			close,
 			el('h2', {}, 'Motion Lab'),
 			el('p', {}, 'Tools for the statistical motion-synthesis models of Qi Wang\'s thesis ',
 				el('em', {}, 'Statistical Models for Human Motion Synthesis'), ' (École Centrale Marseille, 2018): ' +
 				'a BVH viewer, a latent-space explorer for sequence autoencoders trained on real motion capture ' +
 				'(sliders, grids, interpolation, style conditioning and transfer), and IK with a learned pose prior.'),
-			el('h3', {}, 'Controls'),
+			el('h3', { class: 'section-title' }, 'Controls'),
 			el('dl', {}, ...CONTROLS.flatMap(([keys, what]) => [el('dt', {}, keys), el('dd', {}, what)])),
-			el('h3', {}, 'Data'),
+			el('h3', { class: 'section-title' }, 'Data'),
 			el('p', { class: 'attribution' }, ATTRIBUTION),
 			this.source,
 		);
-		toolbar.append(this.button);
-		parent.append(this.element);
+		this.life.append(toolbar, this.button);
+		this.life.append(parent, this.element);
 
-		const signal = this.abort.signal;
-		this.button.addEventListener('click', () => store.dispatch('toggleAbout'), { signal });
-		close.addEventListener('click', () => store.dispatch('toggleAbout'), { signal });
-		this.unsubscribe = store.subscribe((state, previous) => {
+		this.life.listen(this.button, 'click', () => store.dispatch('toggleAbout'));
+		this.life.listen(close, 'click', () => store.dispatch('toggleAbout'));
+		this.life.subscribe(store, (state, previous) => {
 			if (state.aboutOpen !== previous.aboutOpen) this.element.hidden = !state.aboutOpen;
 			if (state.attribution !== previous.attribution) this.showSource(state.attribution);
 		});
@@ -59,10 +58,7 @@ export class AboutPanel {
 	}
 
 	dispose(): void {
-		this.unsubscribe();
-		this.abort.abort();
-		this.button.remove();
-		this.element.remove();
+		this.life.dispose();
 	}
 
 	/** The manifest's own citation and link, once it has loaded. */

@@ -3,6 +3,7 @@
  * whether it uses the dataset's skeleton (the features built on pose vectors need it).
  */
 import { el } from './dom';
+import { Lifecycle } from './lifecycle';
 import type { Store } from './store';
 import { explorer_main_clip } from './explorer/explorer_state';
 import { pose_vectors_note } from '../retarget/own_motion';
@@ -12,20 +13,19 @@ export const HINT = 'Drop a .bvh file or use Open…';
 
 export class ClipPanel {
 	readonly element: HTMLElement;
-	private readonly unsubscribe: () => void;
+	private readonly life = new Lifecycle();
 
 	constructor(parent: HTMLElement, store: Store) {
 		this.element = el('section', { class: 'clip-panel', 'aria-live': 'polite' });
-		parent.append(this.element);
-		this.unsubscribe = store.subscribe((state, previous) => {
+		this.life.append(parent, this.element);
+		this.life.subscribe(store, (state, previous) => {
 			if (shown_clip(state) !== shown_clip(previous) || state.dataset !== previous.dataset) this.update(state);
 		});
 		this.update(store.getState());
 	}
 
 	dispose(): void {
-		this.unsubscribe();
-		this.element.remove();
+		this.life.dispose();
 	}
 
 	private update(state: AppState): void {

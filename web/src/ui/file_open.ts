@@ -7,49 +7,49 @@
  *   opener.dispose();
  */
 import { el } from './dom';
+import { Lifecycle } from './lifecycle';
 import type { Store } from './store';
 
 export class FileOpener {
 	readonly button: HTMLButtonElement;
 	private readonly input: HTMLInputElement;
 	private readonly overlay: HTMLElement;
-	private readonly abort = new AbortController();
+	private readonly life = new Lifecycle();
 	private dragDepth = 0; // dragenter/dragleave fire for every child crossed
 
 	constructor(toolbar: HTMLElement, dropTarget: HTMLElement, private readonly store: Store) {
 		this.input = el('input', { type: 'file', accept: '.bvh', class: 'hidden', 'aria-label': 'BVH file' });
 		this.button = el('button', { type: 'button', title: 'Open a .bvh motion file (O); or drop one onto the page' }, 'Open…');
 		this.overlay = el('div', { class: 'drop-overlay', 'aria-hidden': 'true' }, 'Drop a .bvh file to play it');
-		toolbar.append(this.button, this.input);
-		dropTarget.append(this.overlay);
+		this.life.append(toolbar, this.button, this.input);
+		this.life.append(dropTarget, this.overlay);
 
-		const signal = this.abort.signal;
-		this.button.addEventListener('click', () => this.open(), { signal });
-		this.input.addEventListener('change', () => {
+		this.life.listen(this.button, 'click', () => this.open());
+		this.life.listen(this.input, 'change', () => {
 			const file = this.input.files?.[0];
 			this.input.value = ''; // choosing the same file again must fire 'change' again
 			if (file !== undefined) void this.read(file);
-		}, { signal });
-		dropTarget.addEventListener('dragenter', (event) => {
+		});
+		this.life.listen(dropTarget, 'dragenter', (event) => {
 			if (!carries_files(event)) return;
 			event.preventDefault();
 			this.dragDepth++;
 			this.overlay.classList.add('visible');
-		}, { signal });
-		dropTarget.addEventListener('dragover', (event) => {
+		});
+		this.life.listen(dropTarget, 'dragover', (event) => {
 			if (carries_files(event)) event.preventDefault(); // without it the browser opens the file itself
-		}, { signal });
-		dropTarget.addEventListener('dragleave', () => {
+		});
+		this.life.listen(dropTarget, 'dragleave', () => {
 			this.dragDepth = Math.max(0, this.dragDepth - 1);
 			if (this.dragDepth === 0) this.overlay.classList.remove('visible');
-		}, { signal });
-		dropTarget.addEventListener('drop', (event) => {
+		});
+		this.life.listen(dropTarget, 'drop', (event) => {
 			event.preventDefault();
 			this.dragDepth = 0;
 			this.overlay.classList.remove('visible');
 			const file = event.dataTransfer?.files[0];
 			if (file !== undefined) void this.read(file);
-		}, { signal });
+		});
 	}
 
 	open(): void {
@@ -57,10 +57,7 @@ export class FileOpener {
 	}
 
 	dispose(): void {
-		this.abort.abort();
-		this.button.remove();
-		this.input.remove();
-		this.overlay.remove();
+		this.life.dispose();
 	}
 
 	private async read(file: File): Promise<void> {

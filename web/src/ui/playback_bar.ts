@@ -6,6 +6,7 @@
  *   bar.dispose();
  */
 import { el, icon, ICONS } from './dom';
+import { Lifecycle } from './lifecycle';
 import type { Store } from './store';
 import { type AppState, current_frame, shown_clip, SPEEDS } from './state';
 
@@ -19,8 +20,7 @@ export class PlaybackBar {
 	private readonly speed: HTMLSelectElement;
 	private readonly loop: HTMLInputElement;
 	private readonly follow: HTMLInputElement;
-	private readonly abort = new AbortController();
-	private readonly unsubscribe: () => void;
+	private readonly life = new Lifecycle();
 
 	constructor(parent: HTMLElement, store: Store) {
 		this.playButton = el('button', { class: 'icon play', type: 'button' });
@@ -43,25 +43,21 @@ export class PlaybackBar {
 			el('label', { class: 'option', title: 'Start over at the end of the clip (L)' }, this.loop, ' Loop'),
 			el('label', { class: 'option', title: 'Camera follows the character as it travels (F)' }, this.follow, ' Follow'),
 		);
-		parent.append(this.element);
+		this.life.append(parent, this.element);
 
-		const signal = this.abort.signal;
-		this.playButton.addEventListener('click', () => store.dispatch('togglePlay'), { signal });
-		this.stepBack.addEventListener('click', () => store.dispatch('step', { frames: -1 }), { signal });
-		this.stepForward.addEventListener('click', () => store.dispatch('step', { frames: 1 }), { signal });
-		this.scrub.addEventListener('input', () => store.dispatch('seek', { frame: Number(this.scrub.value) }), { signal });
-		this.speed.addEventListener('change', () => store.dispatch('setSpeed', { speed: Number(this.speed.value) }), { signal });
-		this.loop.addEventListener('change', () => store.dispatch('setLoop', { loop: this.loop.checked }), { signal });
-		this.follow.addEventListener('change', () => store.dispatch('toggleFollow'), { signal });
+		this.life.listen(this.playButton, 'click', () => store.dispatch('togglePlay'));
+		this.life.listen(this.stepBack, 'click', () => store.dispatch('step', { frames: -1 }));
+		this.life.listen(this.stepForward, 'click', () => store.dispatch('step', { frames: 1 }));
+		this.life.listen(this.scrub, 'input', () => store.dispatch('seek', { frame: Number(this.scrub.value) }));
+		this.life.listen(this.speed, 'change', () => store.dispatch('setSpeed', { speed: Number(this.speed.value) }));
+		this.life.listen(this.loop, 'change', () => store.dispatch('setLoop', { loop: this.loop.checked }));
+		this.life.listen(this.follow, 'change', () => store.dispatch('toggleFollow'));
 
-		this.unsubscribe = store.subscribe((state, previous) => this.update(state, previous));
-		this.update(store.getState(), null);
+		this.life.follow(store, (state, previous) => this.update(state, previous));
 	}
 
 	dispose(): void {
-		this.unsubscribe();
-		this.abort.abort();
-		this.element.remove();
+		this.life.dispose();
 	}
 
 	private update(state: AppState, previous: AppState | null): void {

@@ -14,6 +14,7 @@ import { type AppState, shown_clip } from '../state';
 import type { Store } from '../store';
 import { explorer_main_clip } from '../explorer/explorer_state';
 import { Settle } from '../settle';
+import { Lifecycle } from '../lifecycle';
 import type { AnalyseResult, ExplorerVerdict } from './analyse_state';
 
 /** The CHMM the panel uses: the 2-D style vectors, as in thesis fig. 4.6. */
@@ -81,11 +82,11 @@ export class AnalyseController {
 	private prepared: PreparedChmm | null = null;
 	private scored: Clip | null = null; // the clip the last result (or error) is about
 	private judged: Clip | null = null; // the explorer clip the last verdict is (or is about to be) about
-	private readonly judgeSettle = new Settle(); // the verdict waits for the explorer's scene to settle (ui/settle.ts)
-	private readonly unsubscribe: () => void;
+	private readonly life = new Lifecycle();
+	private readonly judgeSettle = this.life.own(new Settle()); // the verdict waits for the explorer's scene to settle (ui/settle.ts)
 
 	constructor(private readonly store: Store, manifest: Promise<Manifest>) {
-		this.unsubscribe = store.subscribe((state) => this.update(state));
+		this.life.subscribe(store, (state) => this.update(state));
 		manifest
 			.then(load_model)
 			.then((prepared) => {
@@ -96,8 +97,7 @@ export class AnalyseController {
 	}
 
 	dispose(): void {
-		this.unsubscribe();
-		this.judgeSettle.dispose();
+		this.life.dispose();
 	}
 
 	get model(): PreparedChmm | null {

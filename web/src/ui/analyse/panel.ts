@@ -5,6 +5,7 @@
  * `state.analyse` and dispatches actions; scoring is controller.ts's.
  */
 import { el } from '../dom';
+import { Lifecycle } from '../lifecycle';
 import type { AppState } from '../state';
 import type { Store } from '../store';
 import type { AnalyseResult, AnalyseState } from './analyse_state';
@@ -50,12 +51,11 @@ export class AnalysePanel {
 	private readonly familiar: HTMLElement;
 	private readonly thetaLine: HTMLElement;
 	private readonly thetaPlot: SVGSVGElement;
-	private readonly abort = new AbortController();
-	private readonly unsubscribe: () => void;
+	private readonly life = new Lifecycle();
 
 	constructor(toolbar: HTMLElement, parent: HTMLElement, store: Store) {
 		this.button = el('button', { type: 'button', class: 'analyse-toggle', 'aria-pressed': 'false', title: TOGGLE_TITLE }, 'Analyse');
-		toolbar.append(this.button);
+		this.life.append(toolbar, this.button);
 		this.status = el('p', { class: 'detail analyse-status', role: 'status' });
 		this.list = el('ol', { class: 'analyse-contents' });
 		this.familiar = el('p', { class: 'analyse-familiar' });
@@ -64,7 +64,7 @@ export class AnalysePanel {
 		this.thetaPlot.setAttribute('class', 'analyse-theta-plot');
 		this.thetaPlot.setAttribute('viewBox', `0 0 ${PLOT} ${PLOT}`);
 		this.thetaPlot.setAttribute('aria-label', 'the clip\'s θ among the learned style vectors');
-		this.element = el('section', { class: 'panel analyse-panel', 'aria-label': 'Analyse', hidden: '' },
+		this.element = el('section', { class: 'panel side-panel analyse-panel', 'aria-label': 'Analyse', hidden: '' },
 			el('h2', {}, 'Analyse'),
 			this.status,
 			this.list,
@@ -72,17 +72,13 @@ export class AnalysePanel {
 			this.thetaLine,
 			this.thetaPlot,
 		);
-		parent.append(this.element);
-		this.button.addEventListener('click', () => store.dispatch('toggleAnalyse'), { signal: this.abort.signal });
-		this.unsubscribe = store.subscribe((state) => this.render(state));
-		this.render(store.getState());
+		this.life.append(parent, this.element);
+		this.life.listen(this.button, 'click', () => store.dispatch('toggleAnalyse'));
+		this.life.follow(store, (state) => this.render(state));
 	}
 
 	dispose(): void {
-		this.unsubscribe();
-		this.abort.abort();
-		this.button.remove();
-		this.element.remove();
+		this.life.dispose();
 	}
 
 	private render(state: AppState): void {

@@ -21,6 +21,7 @@ import { one_hot } from '../../model/latent';
 import { resample_poses } from '../../skeleton/resample';
 import { BvhError, parse_bvh } from '../../skeleton/bvh';
 import { clip_from_poses } from '../../skeleton/clip';
+import { Lifecycle } from '../lifecycle';
 import type { AppState } from '../state';
 import type { Store } from '../store';
 import type { CodeSource, ExplorerState } from './explorer_state';
@@ -54,10 +55,10 @@ function error_text(error: unknown): string {
 
 export class ExplorerController {
 	readonly client: OnnxClient;
+	private readonly life = new Lifecycle();
 	private readonly decodeLane = new LatestOnly<void>();
 	private readonly classifyLane = new LatestOnly<void>();
-	private readonly classifySettle = new Settle(); // the classifier waits for the scene to settle (ui/settle.ts)
-	private readonly unsubscribe: () => void;
+	private readonly classifySettle = this.life.own(new Settle()); // the classifier waits for the scene to settle (ui/settle.ts)
 	private started = false;
 	private warming = false; // warm() has started the runtime and the default model
 	private runtime: Promise<{ threads: number; isolated: boolean }> | null = null;
@@ -68,16 +69,13 @@ export class ExplorerController {
 	private workerThreads = 1;
 
 	constructor(private readonly store: Store, private readonly manifestPromise: Promise<Manifest>, private readonly options: ControllerOptions) {
-		this.client = new OnnxClient(() => new Worker(new URL('../../model/decoder_worker.ts', import.meta.url), { type: 'module' }));
+		this.client = this.life.own(new OnnxClient(() => new Worker(new URL('../../model/decoder_worker.ts', import.meta.url), { type: 'module' })));
 		this.client.onProgress = ({ loaded, total }) => this.store.dispatch('explorerRuntime', { loaded, total, ready: false });
-		this.unsubscribe = store.subscribe((state, previous) => this.onChange(state, previous));
-		this.onChange(store.getState(), null);
+		this.life.follow(store, (state, previous) => this.onChange(state, previous));
 	}
 
 	dispose(): void {
-		this.unsubscribe();
-		this.classifySettle.dispose();
-		this.client.dispose();
+		this.life.dispose();
 	}
 
 	/** Parses, checks, resamples and encodes a dropped BVH; the code becomes the current one, a transfer source, or an interpolation end. */

@@ -14,6 +14,7 @@ import type { Manifest } from '../../model/manifest';
 import { GridView } from '../../render/grid_view';
 import type { Stage } from '../../render/stage';
 import type { Layout } from '../layout';
+import { Lifecycle } from '../lifecycle';
 import type { Store } from '../store';
 import { ExplorerController } from './controller';
 import { ExplorerPanel } from './panel';
@@ -31,28 +32,27 @@ export class Explorer {
 	readonly controller: ExplorerController;
 	readonly panel: ExplorerPanel;
 	readonly view: GridView;
-	private readonly unsubscribe: () => void;
-	private readonly warmTriggers = new AbortController();
+	private readonly life = new Lifecycle();
 
 	constructor(layout: Layout, private readonly store: Store, stage: Stage, manifest: Promise<Manifest>) {
 		const options = url_options();
-		this.controller = new ExplorerController(store, manifest, {
+		this.controller = this.life.own(new ExplorerController(store, manifest, {
 			preferred: options.preferred, threads: options.threads, wasmBase: new URL('ort/', document.baseURI).href,
-		});
-		this.panel = new ExplorerPanel(layout.toolbar, layout.overlay, store, this.controller);
-		this.view = new GridView(stage, layout.viewport, () => (this.panel.element.hidden ? 0 : this.panel.element.offsetWidth + 24));
-		this.unsubscribe = store.subscribe((state, previous) => {
+		}));
+		this.panel = this.life.own(new ExplorerPanel(layout.toolbar, layout.overlay, store, this.controller));
+		this.view = this.life.own(new GridView(stage, layout.viewport, () => (this.panel.element.hidden ? 0 : this.panel.element.offsetWidth + 24)));
+		this.life.subscribe(store, (state, previous) => {
 			if (state.explorer.scene !== previous.explorer.scene) this.view.setScene(state.explorer.scene);
 		});
 		if (options.open) store.dispatch('toggleExplorer');
 		else {
+			const triggers = this.life.own(new Lifecycle()); // until the first one fires
 			const warm = () => {
 				this.controller.warm();
-				this.warmTriggers.abort();
+				triggers.dispose();
 			};
-			const signal = this.warmTriggers.signal;
-			layout.toolbar.addEventListener('pointerenter', warm, { signal });
-			this.panel.button.addEventListener('focus', warm, { signal });
+			triggers.listen(layout.toolbar, 'pointerenter', warm);
+			triggers.listen(this.panel.button, 'focus', warm);
 		}
 	}
 
@@ -72,10 +72,6 @@ export class Explorer {
 	}
 
 	dispose(): void {
-		this.warmTriggers.abort();
-		this.unsubscribe();
-		this.view.dispose();
-		this.panel.dispose();
-		this.controller.dispose();
+		this.life.dispose();
 	}
 }

@@ -11,6 +11,7 @@ import { KINDS } from '../../model/model_kinds';
 import { model_label } from '../../model/onnx_models';
 import { verdict_text } from '../analyse/explorer_verdict';
 import { download_text, el } from '../dom';
+import { Lifecycle } from '../lifecycle';
 import type { AppState } from '../state';
 import type { Store } from '../store';
 import { ClipPicker } from './clip_picker';
@@ -71,8 +72,7 @@ function options(select: HTMLSelectElement, entries: [string, string][]): void {
 export class ExplorerPanel {
 	readonly button: HTMLButtonElement;
 	readonly element: HTMLElement;
-	private readonly abort = new AbortController();
-	private readonly unsubscribe: () => void;
+	private readonly life = new Lifecycle();
 	private readonly modelSelect: HTMLSelectElement;
 	private readonly status: HTMLElement;
 	private readonly runtimeBar: HTMLProgressElement;
@@ -109,25 +109,24 @@ export class ExplorerPanel {
 	private readonly mount: () => void;
 
 	constructor(toolbar: HTMLElement, parent: HTMLElement, private readonly store: Store, controller: ExplorerController) {
-		const signal = this.abort.signal, on = <K extends keyof HTMLElementEventMap>(target: HTMLElement, type: K, fn: (ev: HTMLElementEventMap[K]) => void) =>
-			target.addEventListener(type, fn as EventListener, { signal });
+		const signal = this.life.signal;
 		const dispatch = store.dispatch.bind(store) as Store['dispatch'];
 		const encode = (purpose: EncodePurpose) => (file: File) => void file.text()
 			.then((text) => controller.encodeBvh(text, file.name, purpose))
 			.catch((error: Error) => dispatch('showError', { message: `${file.name}: ${error.message}` }));
 		const button = (text: string, title: string, fn: () => void, cls = '') => {
 			const b = el('button', { type: 'button', title, ...(cls ? { class: cls } : {}) }, text);
-			on(b, 'click', fn);
+			this.life.listen(b, 'click', fn);
 			return b;
 		};
 
 		this.button = el('button', { type: 'button', class: 'explorer-toggle', 'aria-pressed': 'false', title: 'Explore what the motion models learned: latent sliders, grids, interpolation, styles, style transfer' }, 'Explore');
-		toolbar.append(this.button);
-		on(this.button, 'click', () => dispatch('toggleExplorer'));
+		this.life.append(toolbar, this.button);
+		this.life.listen(this.button, 'click', () => dispatch('toggleExplorer'));
 
 		// Header: model and status.
 		this.modelSelect = el('select', { class: 'model-select', 'aria-label': 'Model' });
-		on(this.modelSelect, 'change', () => dispatch('selectModel', { id: this.modelSelect.value }));
+		this.life.listen(this.modelSelect, 'change', () => dispatch('selectModel', { id: this.modelSelect.value }));
 		this.status = el('p', { class: 'detail status', role: 'status' });
 		this.runtimeBar = el('progress', { class: 'runtime-progress', 'aria-label': 'Model runtime loaded', hidden: '' });
 		this.notice = el('p', { class: 'notice explorer-notice', role: 'alert', hidden: '' });
@@ -138,7 +137,7 @@ export class ExplorerPanel {
 		const tablist = el('div', { class: 'mode-tabs', role: 'tablist', 'aria-label': 'Explorer mode' });
 		for (const mode of EXPLORER_MODES) {
 			const tab = el('button', { type: 'button', role: 'tab', 'aria-selected': 'false', 'data-mode': mode }, MODE_LABELS[mode]);
-			on(tab, 'click', () => dispatch('setExplorerMode', { mode }));
+			this.life.listen(tab, 'click', () => dispatch('setExplorerMode', { mode }));
 			this.tabs.set(mode, tab);
 			tablist.append(tab);
 		}
@@ -153,12 +152,12 @@ export class ExplorerPanel {
 			inPlace: el('input', { type: 'checkbox', 'aria-label': 'Grid skeletons walk in place' }),
 		};
 		options(this.grid.basis, [['dims', 'dimensions'], ['pca', 'principal directions']]);
-		on(this.grid.basis, 'change', () => dispatch('setGrid', { basis: this.grid.basis.value as 'dims' | 'pca' }));
+		this.life.listen(this.grid.basis, 'change', () => dispatch('setGrid', { basis: this.grid.basis.value as 'dims' | 'pca' }));
 		const setAxes = () => dispatch('setGrid', { axes: [Number(this.grid.a.value), Number(this.grid.b.value)] });
-		on(this.grid.a, 'change', setAxes);
-		on(this.grid.b, 'change', setAxes);
-		on(this.grid.range, 'change', () => dispatch('setGrid', { range: Number(this.grid.range.value) }));
-		on(this.grid.inPlace, 'change', () => dispatch('setGrid', { inPlace: this.grid.inPlace.checked }));
+		this.life.listen(this.grid.a, 'change', setAxes);
+		this.life.listen(this.grid.b, 'change', setAxes);
+		this.life.listen(this.grid.range, 'change', () => dispatch('setGrid', { range: Number(this.grid.range.value) }));
+		this.life.listen(this.grid.inPlace, 'change', () => dispatch('setGrid', { inPlace: this.grid.inPlace.checked }));
 		this.sections.set('grid', el('div', { class: 'mode-section' },
 			el('label', { class: 'field' }, 'Axes ', this.grid.basis),
 			el('label', { class: 'field' }, 'Columns ', this.grid.a),
@@ -174,8 +173,8 @@ export class ExplorerPanel {
 			curve: el('select', { 'aria-label': 'Blend curve' }),
 		};
 		options(this.interp.curve, BLEND_CURVES.map((c) => [c, c]));
-		on(this.interp.duration, 'input', () => dispatch('setInterpolation', { duration: Number(this.interp.duration.value) }));
-		on(this.interp.curve, 'change', () => dispatch('setInterpolation', { curve: this.interp.curve.value as BlendCurve }));
+		this.life.listen(this.interp.duration, 'input', () => dispatch('setInterpolation', { duration: Number(this.interp.duration.value) }));
+		this.life.listen(this.interp.curve, 'change', () => dispatch('setInterpolation', { curve: this.interp.curve.value as BlendCurve }));
 		const endRow = (end: 'a' | 'b') => el('div', { class: 'source-row' },
 			el('strong', {}, end.toUpperCase()), end === 'a' ? this.interp.a : this.interp.b,
 			el('span', { class: 'buttons' },
@@ -217,18 +216,18 @@ export class ExplorerPanel {
 		this.origin = el('span', { class: 'origin' });
 		const startFile = bvh_input('Encode a BVH as the current code', encode('current'), signal);
 		this.styleSelect = el('select', { 'aria-label': 'Style' });
-		on(this.styleSelect, 'change', () => dispatch('setStyle', { style: Number(this.styleSelect.value) }));
+		this.life.listen(this.styleSelect, 'change', () => dispatch('setStyle', { style: Number(this.styleSelect.value) }));
 		this.styleRow = el('label', { class: 'field' }, 'Style ', this.styleSelect);
 		this.frames = el('input', { type: 'number', min: String(MIN_FRAMES), max: String(MAX_FRAMES), step: '10', 'aria-label': 'Sequence length (frames)' });
 		this.seconds = el('output', { class: 'value' });
-		on(this.frames, 'change', () => dispatch('setFrames', { frames: Number(this.frames.value) }));
+		this.life.listen(this.frames, 'change', () => dispatch('setFrames', { frames: Number(this.frames.value) }));
 		this.basis = el('select', { 'aria-label': 'Sliders move along' });
 		options(this.basis, [['dims', 'latent dimensions'], ['pca', 'principal directions (atlas PCA)']]);
-		on(this.basis, 'change', () => dispatch('setSliderBasis', { basis: this.basis.value as 'dims' | 'pca' }));
-		this.sliders = new LatentSliders(store);
-		this.scatter = new StyleScatter(store);
+		this.life.listen(this.basis, 'change', () => dispatch('setSliderBasis', { basis: this.basis.value as 'dims' | 'pca' }));
+		this.sliders = this.life.own(new LatentSliders(store));
+		this.scatter = this.life.own(new StyleScatter(store));
 		this.styleBlock = el('div', { class: 'style-block' },
-			el('h3', {}, 'Style code'), this.sliders.styleElement, this.scatter.element);
+			el('h3', { class: 'section-title' }, 'Style code'), this.sliders.styleElement, this.scatter.element);
 		const startZone = el('div', { class: 'source-slot', 'data-slot': 'current' },
 			this.startPicker.element,
 			el('span', { class: 'buttons' },
@@ -238,7 +237,7 @@ export class ExplorerPanel {
 				}), startFile.button, startFile.input));
 		drop_zone(startZone, encode('current'), signal);
 		const codeSection = el('section', { class: 'code-section' },
-			el('h3', {}, 'Code'),
+			el('h3', { class: 'section-title' }, 'Code'),
 			el('p', { class: 'detail' }, 'From: ', this.origin),
 			this.familiarity.current,
 			el('div', { class: 'buttons' },
@@ -263,7 +262,7 @@ export class ExplorerPanel {
 		this.recognised = el('p', { class: 'recognised', hidden: '' });
 		this.chmmVerdict = el('p', { class: 'chmm-verdict', hidden: '' });
 		const outputSection = el('section', { class: 'output-section' },
-			el('h3', {}, 'Output'),
+			el('h3', { class: 'section-title' }, 'Output'),
 			el('div', { class: 'buttons' }, this.exportButton, this.ownExportButton),
 			el('p', { class: 'detail' }, 'BVH files name the model and the licence in the file name (Blender and three.js reject comment lines).'),
 			this.codeText,
@@ -271,7 +270,7 @@ export class ExplorerPanel {
 			this.recognised, this.chmmVerdict);
 
 		this.body = el('div', { class: 'explorer-body' }, tablist, this.help, ...this.sections.values(), codeSection, outputSection);
-		this.element = el('aside', { class: 'panel explorer-panel', 'aria-label': 'Latent explorer', hidden: '' },
+		this.element = el('aside', { class: 'panel side-panel explorer-panel', 'aria-label': 'Latent explorer', hidden: '' },
 			el('div', { class: 'explorer-head' }, el('h2', {}, 'Latent explorer'), close),
 			el('label', { class: 'field' }, 'Model ', this.modelSelect),
 			this.status, this.runtimeBar, this.notice, this.body,
@@ -281,18 +280,13 @@ export class ExplorerPanel {
 		this.mount = () => {
 			if (this.element.parentElement === null) parent.append(this.element);
 		};
+		this.life.defer(() => this.element.remove());
 
-		this.unsubscribe = store.subscribe((state, previous) => this.update(state, previous));
-		this.update(store.getState(), null);
+		this.life.follow(store, (state, previous) => this.update(state, previous));
 	}
 
 	dispose(): void {
-		this.unsubscribe();
-		this.abort.abort();
-		this.sliders.dispose();
-		this.scatter.dispose();
-		this.button.remove();
-		this.element.remove();
+		this.life.dispose();
 	}
 
 	/** Hidden while another mode (IK) has the viewport. */

@@ -23,6 +23,7 @@ import { type FootLock, IKSession } from '../../ik/session';
 import type { Manifest } from '../../model/manifest';
 import { type Clip, clip_from_poses } from '../../skeleton/clip';
 import { download_text } from '../dom';
+import { Lifecycle } from '../lifecycle';
 import { explorer_main_clip, own_skeleton_of } from '../explorer/explorer_state';
 import { type OwnSkeleton, own_skeleton_bvh } from '../../retarget/own_motion';
 import { type AppState, current_frame, shown_clip } from '../state';
@@ -92,11 +93,12 @@ export class IKController {
 	private readonly editedRigs = new WeakMap<Clip, OwnSkeleton>(); // the rig of each edited clip this mode showed
 	private shownVersion = -1; // the session's clipVersion last put in the store
 	private job: SequenceSolve | null = null; // the clip edit solving, if any
-	private readonly unsubscribe: () => void;
+	private readonly life = new Lifecycle();
 
 	constructor(private readonly store: Store, private readonly manifest: Promise<Manifest>,
 		private readonly schedule: (next: () => void) => void = next_task) {
-		this.unsubscribe = store.subscribe((state, previous) => this.onChange(state, previous));
+		this.life.subscribe(store, (state, previous) => this.onChange(state, previous));
+		this.life.defer(() => this.stop());
 	}
 
 	/** The session being edited, null outside the mode. */
@@ -105,8 +107,7 @@ export class IKController {
 	}
 
 	dispose(): void {
-		this.stop();
-		this.unsubscribe();
+		this.life.dispose();
 	}
 
 	private onChange(state: AppState, previous: AppState): void {

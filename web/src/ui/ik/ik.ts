@@ -7,6 +7,7 @@ import type { Manifest } from '../../model/manifest';
 import { IKView } from '../../render/ik_view';
 import type { Stage } from '../../render/stage';
 import type { Layout } from '../layout';
+import { Lifecycle } from '../lifecycle';
 import type { AppState } from '../state';
 import type { Store } from '../store';
 import { IKController } from './controller';
@@ -16,20 +17,20 @@ export class IK {
 	readonly controller: IKController;
 	readonly panel: IKPanel;
 	private view: IKView | null = null;
-	private readonly unsubscribe: () => void;
+	private readonly life = new Lifecycle();
 
 	constructor(layout: Layout, private readonly store: Store, private readonly stage: Stage, manifest: Promise<Manifest>) {
-		this.controller = new IKController(store, manifest);
-		this.panel = new IKPanel(layout.toolbar, layout.overlay, store);
-		this.unsubscribe = store.subscribe((state) => this.update(state));
+		this.controller = this.life.own(new IKController(store, manifest));
+		this.panel = this.life.own(new IKPanel(layout.toolbar, layout.overlay, store));
+		this.life.defer(() => {
+			this.view?.dispose();
+			this.view = null;
+		});
+		this.life.subscribe(store, (state) => this.update(state));
 	}
 
 	dispose(): void {
-		this.unsubscribe();
-		this.view?.dispose();
-		this.view = null;
-		this.panel.dispose();
-		this.controller.dispose();
+		this.life.dispose();
 	}
 
 	/** The gizmos follow the session the controller holds; no drag handle while a clip edit solves. */

@@ -17,6 +17,7 @@ import { EFFECTOR_COUNT, FOOT_L } from '../../ik/chain';
 import { CONTACT_DEFAULTS } from '../../ik/sequence';
 import type { ClipEdit, SolverName } from '../../ik/session';
 import { el } from '../dom';
+import { Lifecycle } from '../lifecycle';
 import type { AppState } from '../state';
 import type { Store } from '../store';
 import { ik_unavailable } from './ik_actions';
@@ -69,15 +70,12 @@ export class IKPanel {
 	private readonly ownExportButton: HTMLButtonElement;
 	private readonly progress: HTMLProgressElement;
 	private readonly clipStatus: HTMLElement;
-	private readonly abort = new AbortController();
-	private readonly unsubscribe: () => void;
+	private readonly life = new Lifecycle();
 
 	constructor(toolbar: HTMLElement, parent: HTMLElement, store: Store) {
-		const signal = this.abort.signal, dispatch = store.dispatch.bind(store) as Store['dispatch'];
-		const on = <K extends keyof HTMLElementEventMap>(target: EventTarget, type: K, fn: (ev: HTMLElementEventMap[K]) => void) =>
-			target.addEventListener(type, fn as EventListener, { signal });
+		const dispatch = store.dispatch.bind(store) as Store['dispatch'];
 		this.button = el('button', { type: 'button', class: 'ik-toggle', 'aria-pressed': 'false', title: TOGGLE_TITLE }, 'IK');
-		toolbar.append(this.button);
+		this.life.append(toolbar, this.button);
 		this.sourceLine = el('p', { class: 'detail ik-source' });
 		this.rows = Array.from({ length: EFFECTOR_COUNT }, (_, i) => ({
 			select: el('button', { type: 'button', class: 'ik-select', title: `Put the drag handle on the ${EFFECTOR_LABELS[i].toLowerCase()}` }, EFFECTOR_LABELS[i]),
@@ -115,7 +113,7 @@ export class IKPanel {
 			this.progress,
 			this.clipStatus,
 		);
-		this.element = el('section', { class: 'panel ik-panel', 'aria-label': 'Inverse kinematics', hidden: '' },
+		this.element = el('section', { class: 'panel side-panel ik-panel', 'aria-label': 'Inverse kinematics', hidden: '' },
 			el('h2', {}, 'Inverse kinematics'),
 			this.sourceLine,
 			el('table', { class: 'ik-effectors' },
@@ -129,27 +127,27 @@ export class IKPanel {
 			this.clipSection,
 			this.errorLine,
 		);
-		parent.append(this.element);
+		this.life.append(parent, this.element);
 
-		on(this.button, 'click', () => dispatch('toggleIK'));
-		on(done, 'click', () => dispatch('closeIK'));
+		this.life.listen(this.button, 'click', () => dispatch('toggleIK'));
+		this.life.listen(done, 'click', () => dispatch('closeIK'));
 		this.rows.forEach((r, i) => {
-			on(r.select, 'click', () => dispatch('ikSelect', { effector: i }));
-			on(r.pin, 'change', () => dispatch('ikPin', { effector: i, pinned: r.pin.checked }));
+			this.life.listen(r.select, 'click', () => dispatch('ikSelect', { effector: i }));
+			this.life.listen(r.pin, 'change', () => dispatch('ikPin', { effector: i, pinned: r.pin.checked }));
 		});
-		on(this.solver, 'change', () => dispatch('ikSetSolver', { solver: this.solver.value as SolverName }));
-		on(this.ghost, 'change', () => dispatch('ikSetGhost', { ghost: this.ghost.checked }));
-		on(this.undoButton, 'click', () => dispatch('ikUndo'));
-		on(this.redoButton, 'click', () => dispatch('ikRedo'));
-		on(this.exportButton, 'click', () => dispatch('ikExportPose'));
+		this.life.listen(this.solver, 'change', () => dispatch('ikSetSolver', { solver: this.solver.value as SolverName }));
+		this.life.listen(this.ghost, 'change', () => dispatch('ikSetGhost', { ghost: this.ghost.checked }));
+		this.life.listen(this.undoButton, 'click', () => dispatch('ikUndo'));
+		this.life.listen(this.redoButton, 'click', () => dispatch('ikRedo'));
+		this.life.listen(this.exportButton, 'click', () => dispatch('ikExportPose'));
 		// every keystroke, so a value typed and not yet committed (no blur) is the one applied
-		on(this.before, 'input', () => dispatch('ikSetWindow', { before: Number(this.before.value) }));
-		on(this.after, 'input', () => dispatch('ikSetWindow', { after: Number(this.after.value) }));
-		on(this.applyButton, 'click', () => dispatch('ikApplyToClip'));
-		on(this.lockButton, 'click', () => dispatch('ikFootLock'));
-		on(this.clipExportButton, 'click', () => dispatch('ikExportClip'));
-		on(this.ownExportButton, 'click', () => dispatch('ikExportClipOwn'));
-		on(window, 'keydown', (event) => {
+		this.life.listen(this.before, 'input', () => dispatch('ikSetWindow', { before: Number(this.before.value) }));
+		this.life.listen(this.after, 'input', () => dispatch('ikSetWindow', { after: Number(this.after.value) }));
+		this.life.listen(this.applyButton, 'click', () => dispatch('ikApplyToClip'));
+		this.life.listen(this.lockButton, 'click', () => dispatch('ikFootLock'));
+		this.life.listen(this.clipExportButton, 'click', () => dispatch('ikExportClip'));
+		this.life.listen(this.ownExportButton, 'click', () => dispatch('ikExportClipOwn'));
+		this.life.listen(window, 'keydown', (event) => {
 			if (!store.getState().ik.active || !(event.ctrlKey || event.metaKey) || event.altKey) return;
 			const key = event.key.toLowerCase();
 			if (key === 'z' && !event.shiftKey) dispatch('ikUndo');
@@ -157,15 +155,11 @@ export class IKPanel {
 			else return;
 			event.preventDefault();
 		});
-		this.unsubscribe = store.subscribe((state, previous) => this.update(state, previous));
-		this.update(store.getState(), null);
+		this.life.follow(store, (state, previous) => this.update(state, previous));
 	}
 
 	dispose(): void {
-		this.unsubscribe();
-		this.abort.abort();
-		this.button.remove();
-		this.element.remove();
+		this.life.dispose();
 	}
 
 	private update(state: AppState, previous: AppState | null): void {

@@ -11,6 +11,7 @@
 import { dataset_joints } from '../../retarget/names';
 import { download_text, el } from '../dom';
 import type { Layout } from '../layout';
+import { Lifecycle } from '../lifecycle';
 import { mapping_document } from './mapping_state';
 import './mapping.css';
 import type { AppState } from '../state';
@@ -29,8 +30,7 @@ export class MappingDialog {
 	private readonly selects = new Map<string, HTMLSelectElement>();
 	private readonly fileInput: HTMLInputElement;
 	private readonly applyButton: HTMLButtonElement;
-	private readonly abort = new AbortController();
-	private readonly unsubscribe: () => void;
+	private readonly life = new Lifecycle();
 	private shownSource: unknown = null;
 
 	constructor(layout: Layout, private readonly store: Store) {
@@ -46,7 +46,7 @@ export class MappingDialog {
 		const save = el('button', { type: 'button', class: 'mapping-download', title: 'Download this mapping as JSON (python -m training retarget --mapping reads it)' }, 'Download JSON');
 		const load = el('button', { type: 'button', title: 'Read a mapping JSON file' }, 'Load JSON…');
 		const close = el('button', { type: 'button', class: 'close', title: 'Close (Esc)', 'aria-label': 'Close' }, '×');
-		this.element = el('aside', { class: 'mapping-dialog', role: 'dialog', 'aria-label': 'Joint mapping', hidden: '' },
+		this.element = el('aside', { class: 'dialog mapping-dialog', role: 'dialog', 'aria-label': 'Joint mapping', hidden: '' },
 			close, this.title,
 			el('p', { class: 'detail' }, 'Each dataset joint takes the motion of the joint chosen here; joints left out are folded into ' +
 				'their mapped ancestors, dataset joints set to none hold the training mean.'),
@@ -56,30 +56,28 @@ export class MappingDialog {
 			this.unmapped,
 			el('div', { class: 'mapping-actions' }, this.applyButton, automatic, save, load, this.fileInput),
 		);
-		layout.side.append(this.button);
-		layout.overlay.append(this.element);
+		this.life.append(layout.side, this.button);
+		this.life.append(layout.overlay, this.element);
 
-		const signal = this.abort.signal;
-		const on = (target: EventTarget, type: string, listener: (event: Event) => void) => target.addEventListener(type, listener, { signal });
-		on(this.button, 'click', () => store.dispatch('openMapping'));
-		on(close, 'click', () => store.dispatch('closeMapping'));
-		on(this.applyButton, 'click', () => store.dispatch('applyMapping'));
-		on(automatic, 'click', () => store.dispatch('resetMapping'));
-		on(save, 'click', () => {
+		this.life.listen(this.button, 'click', () => store.dispatch('openMapping'));
+		this.life.listen(close, 'click', () => store.dispatch('closeMapping'));
+		this.life.listen(this.applyButton, 'click', () => store.dispatch('applyMapping'));
+		this.life.listen(automatic, 'click', () => store.dispatch('resetMapping'));
+		this.life.listen(save, 'click', () => {
 			const { source, draft } = store.getState().mapping;
 			if (source !== null) download_text(mapping_document(source.signature, draft), `${source.name.replace(/\.bvh$/i, '')}.mapping.json`);
 		});
-		on(load, 'click', () => this.fileInput.click());
-		on(this.fileInput, 'change', () => {
+		this.life.listen(load, 'click', () => this.fileInput.click());
+		this.life.listen(this.fileInput, 'change', () => {
 			const file = this.fileInput.files?.[0];
 			this.fileInput.value = '';
 			if (file !== undefined) void file.text().then((text) => store.dispatch('loadMappingFile', { text, file: file.name }));
 		});
-		on(window, 'keydown', (event) => {
-			if ((event as KeyboardEvent).key === 'Escape' && store.getState().mapping.open) store.dispatch('closeMapping');
+		this.life.listen(window, 'keydown', (event) => {
+			if (event.key === 'Escape' && store.getState().mapping.open) store.dispatch('closeMapping');
 		});
 
-		this.unsubscribe = store.subscribe((state, previous) => {
+		this.life.subscribe(store, (state, previous) => {
 			if (state.mapping !== previous.mapping) this.update(state);
 			if (state.mapping.saved !== previous.mapping.saved) save_mappings(state.mapping.saved);
 		});
@@ -88,10 +86,7 @@ export class MappingDialog {
 	}
 
 	dispose(): void {
-		this.unsubscribe();
-		this.abort.abort();
-		this.button.remove();
-		this.element.remove();
+		this.life.dispose();
 	}
 
 	private update(state: AppState): void {
@@ -117,8 +112,7 @@ export class MappingDialog {
 		this.rows.replaceChildren(...dataset_joints().map((joint) => {
 			const select = el('select', { 'aria-label': `joint for ${joint}`, 'data-joint': joint },
 				el('option', { value: NONE }, '— none (training mean) —'), ...names.map((n) => el('option', { value: n }, n)));
-			select.addEventListener('change', () => this.store.dispatch('setMappingJoint', { joint, source: select.value || null }),
-				{ signal: this.abort.signal });
+			this.life.listen(select, 'change', () => this.store.dispatch('setMappingJoint', { joint, source: select.value || null }));
 			this.selects.set(joint, select);
 			return el('tr', {}, el('td', {}, joint), el('td', {}, select));
 		}));
