@@ -57,7 +57,7 @@ def test_every_shipped_model_has_a_scale_and_a_fixture():
 def test_fixture_is_what_the_committed_weights_compute(model_id):
     ae, config = shipped(model_id)
     spec = read_spec(REPO / "public/skeleton.json")
-    again = synthetic_entries(ae, config.kind, spec, config.window, ENTRIES[model_id]["styles"], FIXTURE["clips"])
+    again = synthetic_entries(ae, spec, config.window, ENTRIES[model_id]["styles"], FIXTURE["clips"])
     committed = FIXTURE["models"][model_id]["synthetic"]
     assert [e["clip"] for e in again] == [e["clip"] for e in committed] == [c["name"] for c in FIXTURE["clips"]]
     for mine, theirs in zip(again, committed):
@@ -77,7 +77,7 @@ def test_the_test_clip_reads_typical_and_shuffled_in_time_far_outside(model_id, 
     poses = np.asarray(cache.clip_poses(clip))
     style = cache.meta["styles"].index(expected["style"])
     shuffled = poses[np.random.default_rng(0).permutation(len(poses))]
-    reading, mixed = read_clips(ae, config.kind, cache.spec, config.window, [(clip.name, style, poses), ("shuffled", style, shuffled)])
+    reading, mixed = read_clips(ae, cache.spec, config.window, [(clip.name, style, poses), ("shuffled", style, shuffled)])
     assert np.allclose(reading.window_errors_cm, expected["window_errors_cm"], rtol=1e-5, atol=1e-5)
     assert verdict(reading, scale) == "typical"
     assert verdict(mixed, scale) == "far-outside", (mixed.median_cm, mixed.worst_cm, scale)
@@ -89,5 +89,5 @@ def test_the_manifests_percentiles_are_the_test_splits(real_cache):
     cache = load_cache(real_cache)
     model_id = EXPORTED_MODEL_IDS[0]
     ae, config = shipped(model_id)
-    readings = split_readings(ae, config.kind, cache, config.window)
+    readings = split_readings(ae, cache, config.window)
     assert scale_entry(readings, cache, config.window) == ENTRIES[model_id]["familiarity"]

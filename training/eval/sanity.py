@@ -11,15 +11,15 @@ from pathlib import Path
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 
 from ..data.dataset import Cache
 from ..data.pose import PoseSpec, body_positions, decode, forward_kinematics, joint_rotations
 from ..data.quat import quat_angle, quat_inv, quat_mul
 from ..data.windows import WindowSet
 from ..jsonio import write_json
+from ..models import drive
 from ..models.checkpoint import check_data, load_checkpoint, model_from_checkpoint
-from ..models.config import TrainConfig
+from ..models.config import TrainConfig, style_input
 from ..models.model import Autoencoder
 from ..models.shipped import STYLE_CLASSIFIER_ID
 from ..models.styleclf import classify, load_classifier
@@ -46,18 +46,18 @@ def load_model(run: Path, cache: Cache) -> LoadedModel:
     return LoadedModel(saved["config"], model.ae, int(last["epoch"]), float(last["elapsed"]) / 60)
 
 
-@torch.no_grad()
-def reconstruct(m: LoadedModel, pose: torch.Tensor, style: torch.Tensor) -> torch.Tensor:
-    one_hot = F.one_hot(style, m.ae.num_styles).float()
-    codes = m.ae.encode(pose, one_hot)
-    frames = pose.shape[1]
-    if m.config.kind == "dasae":
-        cond = codes[1][:, None].expand(-1, frames, -1)
-    elif m.config.conditional_decoder:
-        cond = one_hot[:, None].expand(-1, frames, -1)
-    else:
-        cond = None
-    return m.ae.decode(codes[0][:, None].expand(-1, frames, -1), cond)
+class TorchDraws:
+    """drive.sample_prior's draws from a torch generator, the stream the committed report's
+    samples come from (the evaluation draws from numpy's)."""
+
+    def __init__(self, seed: int):
+        self.generator = torch.Generator().manual_seed(seed)
+
+    def standard_normal(self, shape: tuple[int, ...]) -> np.ndarray:
+        return torch.randn(shape, generator=self.generator).double().numpy()
+
+    def integers(self, low: int, high: int, size: int) -> np.ndarray:
+        return torch.randint(low, high, (size,), generator=self.generator).numpy()
 
 
 def world_positions(spec: PoseSpec, poses: np.ndarray) -> np.ndarray:
@@ -69,8 +69,7 @@ def reconstruction_metrics(m: LoadedModel, spec: PoseSpec, windows: WindowSet) -
     window = m.config.window
     ids, offsets = windows.starts(window, window // 2)
     pose, mask, style, _ = windows.gather(ids, offsets, window)
-    recon = torch.cat([reconstruct(m, pose[i:i + 500], style[i:i + 500]) for i in range(0, len(pose), 500)])
-    truth, guess = pose.double().numpy(), recon.double().numpy()
+    truth, guess = pose.double().numpy(), drive.reconstruct(m.ae, pose.numpy(), style.numpy())
     real = mask.numpy()
     angle = quat_angle(quat_mul(quat_inv(joint_rotations(spec, truth)), joint_rotations(spec, guess)))  # [N, W, 21]
     guess_body = guess.copy()
@@ -82,71 +81,30 @@ def reconstruction_metrics(m: LoadedModel, spec: PoseSpec, windows: WindowSet) -
             "root_velocity_cm_per_frame": float(root), "windows": int(len(ids))}
 
 
-@torch.no_grad()
-def sample_prior(m: LoadedModel, atlas_codes: np.ndarray, style_codes: np.ndarray | None, count: int, frames: int,
-                 seed: int = 0) -> np.ndarray:
-    """Pose sequences [count, frames, D] decoded from the model's prior (algorithm 4/7)."""
-    g = torch.Generator().manual_seed(seed)
-    z_dim = m.config.latent_dim
-    if m.config.kind == "sae":  # thesis §8.1.2: a Gaussian fitted to the training codes
-        mean = atlas_codes.mean(0)
-        chol = np.linalg.cholesky(np.cov(atlas_codes, rowvar=False) + 1e-6 * np.eye(z_dim))
-        z = torch.from_numpy(mean + torch.randn(count, z_dim, generator=g).double().numpy() @ chol.T).float()
-    else:
-        z = torch.randn(count, z_dim, generator=g)
-    if m.config.kind == "dasae":
-        pick = torch.randint(0, len(style_codes), (count,), generator=g).numpy()
-        cond = torch.from_numpy(style_codes[pick]).float()[:, None].expand(-1, frames, -1)
-    elif m.config.conditional_decoder:
-        cond = F.one_hot(torch.randint(0, m.ae.num_styles, (count,), generator=g), m.ae.num_styles).float()
-        cond = cond[:, None].expand(-1, frames, -1)
-    else:
-        cond = None
-    out = [m.ae.decode(z[i:i + 250, None].expand(-1, frames, -1), None if cond is None else cond[i:i + 250])
-           for i in range(0, count, 250)]
-    return torch.cat(out).double().numpy()
-
-
 def joint_speeds(spec: PoseSpec, sequences: list[np.ndarray]) -> np.ndarray:
     """Mean world speed per joint (cm / frame) over all frames of the given pose sequences."""
     speeds = [np.linalg.norm(np.diff(world_positions(spec, s), axis=0), axis=-1) for s in sequences]
     return np.concatenate(speeds, axis=0).mean(axis=0)  # [J]
 
 
-@torch.no_grad()
-def encode_all(m: LoadedModel, windows: WindowSet, ids: np.ndarray, offsets: np.ndarray) -> list[np.ndarray]:
-    pose, _, style, _ = windows.gather(ids, offsets, m.config.window)
-    codes = [m.ae.encode(pose[i:i + 500], F.one_hot(style[i:i + 500], m.ae.num_styles).float())
-             for i in range(0, len(pose), 500)]
-    return [torch.cat([c[k] for c in codes]).numpy() for k in range(len(codes[0]))]
-
-
-@torch.no_grad()
 def restyle_accuracy(m: LoadedModel, classifier, windows: WindowSet, seed: int = 0) -> float | None:
     """Share of restyled validation windows whose target style the classifier recognises:
     DASAE takes the style code of another window of another style; CASAE and ASFSAE decode
     their code with another style label."""
-    if m.config.kind not in ("dasae", "casae", "asfsae"):
+    if style_input(m.config.kind) == "none":
         return None
     rng = np.random.default_rng(seed)
     window = m.config.window
     ids, offsets = windows.starts(window, window // 2)
-    pose, _, style, _ = windows.gather(ids, offsets, window)
-    one_hot = F.one_hot(style, m.ae.num_styles).float()
-    codes = [m.ae.encode(pose[i:i + 500], one_hot[i:i + 500]) for i in range(0, len(pose), 500)]
-    content = torch.cat([c[0] for c in codes])
-    styles = style.numpy()
-    if m.config.kind == "dasae":
-        style_code = torch.cat([c[1] for c in codes])
+    codes = drive.encode_windows(m.ae, windows, ids, offsets, window)
+    styles = windows.style[ids]
+    if style_input(m.config.kind) == "code":
         source = np.array([rng.choice(np.flatnonzero(styles != s)) for s in styles])
-        target = styles[source]
-        cond = style_code[source][:, None].expand(-1, window, -1)
+        target, style_codes = styles[source], codes[1][source]
     else:
-        target = (styles + rng.integers(1, m.ae.num_styles, len(styles))) % m.ae.num_styles
-        cond = F.one_hot(torch.from_numpy(target), m.ae.num_styles).float()[:, None].expand(-1, window, -1)
-    restyled = torch.cat([m.ae.decode(content[i:i + 500, None].expand(-1, window, -1), cond[i:i + 500])
-                          for i in range(0, len(content), 500)])
-    return float((classify(classifier, restyled).numpy() == target).mean())
+        target, style_codes = (styles + rng.integers(1, m.ae.num_styles, len(styles))) % m.ae.num_styles, None
+    restyled = drive.decode(m.ae, codes[0], drive.condition(m.ae, target, style_codes), window)
+    return float((classify(classifier, torch.from_numpy(restyled).float()).numpy() == target).mean())
 
 
 def draw_contact_sheet(spec: PoseSpec, samples: dict[str, np.ndarray], path: Path) -> None:
@@ -216,8 +174,8 @@ def sanity_report(cache: Cache, runs: Path, out: Path, commit: str) -> dict:
         name = m.config.name
         recon = reconstruction_metrics(m, spec, val)
         ids, offsets = train.starts(m.config.window, m.config.window)
-        codes = encode_all(m, train, ids, offsets)
-        drawn = sample_prior(m, codes[0], codes[1] if len(codes) > 1 else None, SAMPLES, SAMPLE_FRAMES)
+        codes = drive.encode_windows(m.ae, train, ids, offsets, m.config.window)
+        drawn = drive.decode(m.ae, *drive.sample_prior(m.ae, codes, SAMPLES, TorchDraws(0)), SAMPLE_FRAMES)
         samples[name] = drawn[:4]
         ratio = joint_speeds(spec, list(drawn[:SAMPLES])) / np.maximum(data_speed, 1e-6)
         ratio = ratio[1:]  # joint_Root never moves
@@ -229,7 +187,7 @@ def sanity_report(cache: Cache, runs: Path, out: Path, commit: str) -> dict:
         }
         if m.config.kind == "dasae":
             vids, voffsets = val.central(m.config.window)
-            style_codes = encode_all(m, val, vids, voffsets)[1]
+            style_codes = drive.encode_windows(m.ae, val, vids, voffsets, m.config.window)[1]
             draw_style_scatter(style_codes, val.style[vids], cache.meta["styles"],
                                f"{name}: style codes of validation clips (cf. thesis fig. 8.9)",
                                out / f"{name}-style-codes.png")

@@ -23,7 +23,6 @@ from typing import Callable
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 from tqdm import tqdm
 
 from ..data.dataset import FOLDS, Cache, Clip, load_cache
@@ -34,12 +33,13 @@ from ..errors import MotionLabError
 from ..export.publish import sha256_of
 from ..jsonio import json_text
 from ..models.checkpoint import check_data, load_checkpoint, load_trained
-from ..models.config import RECIPE_FIELDS, TrainConfig
+from ..models import styleclf
+from ..models.config import RECIPE_FIELDS, TrainConfig, style_input
+from ..models.drive import batched, condition, decode, encode, reconstruct, sample_prior
 from ..models.loop import run_finished
 from ..models.model import Autoencoder, run_stack
 from ..models.prior_fit import code_gaussian_kl, mmd_test
 from ..models.shipped import EXPORTED_MODEL_IDS, FOLD_MODEL_IDS, STYLE_CLASSIFIER_ID, TRAINED_BY_TRAIN_BASELINES
-from ..models.styleclf import load_classifier
 from . import metrics as M
 from . import perturb as P
 from .sanity import world_positions
@@ -124,7 +124,7 @@ def find_models(cache: Cache, checkpoints: Path, runs: Path) -> tuple[list[Candi
 
 def load_style_classifier(cache: Cache, checkpoints: Path):
     """The shipped style classifier (trained on the training split only), checked against the cache."""
-    return load_classifier(checkpoints / STYLE_CLASSIFIER_ID / "weights.pt", cache)[0]
+    return styleclf.load_classifier(checkpoints / STYLE_CLASSIFIER_ID / "weights.pt", cache)[0]
 
 
 # --------------------------------------------------------------------------- data
@@ -175,72 +175,16 @@ def load_data(cache: Cache, sizes: Sizes) -> Data:
 # --------------------------------------------------------------------------- model calls
 
 
-def _batched(fn: Callable[[torch.Tensor], torch.Tensor], x: torch.Tensor, size: int = 500) -> torch.Tensor:
-    with torch.no_grad():
-        return torch.cat([fn(x[i:i + size]) for i in range(0, len(x), size)])
-
-
-def encode(ae: Autoencoder, poses: np.ndarray, styles: np.ndarray) -> list[np.ndarray]:
-    """Codes of windows [N, T, D]: [content [N, Z]] or [content, style code [N, K]]."""
-    pose = torch.from_numpy(poses).float()
-    one_hot = F.one_hot(torch.from_numpy(styles).long(), ae.num_styles).float()
-    out = []
-    with torch.no_grad():
-        for i in range(0, len(pose), 500):
-            out.append(ae.encode(pose[i:i + 500], one_hot[i:i + 500]))
-    return [torch.cat([o[k] for o in out]).numpy() for k in range(len(out[0]))]
-
-
-def decode(ae: Autoencoder, content: np.ndarray, cond: np.ndarray | None, frames: int) -> np.ndarray:
-    """Windows [N, frames, D] from constant codes (algorithm 4): content [N, Z], cond [N, S or K]."""
-    z = torch.from_numpy(content).float()[:, None].expand(-1, frames, -1)  # [N, Z] -> [N, T, Z]
-    c = None if cond is None else torch.from_numpy(cond).float()[:, None].expand(-1, frames, -1)
-    with torch.no_grad():
-        out = [ae.decode(z[i:i + 500], None if c is None else c[i:i + 500]) for i in range(0, len(z), 500)]
-    return torch.cat(out).double().numpy()
-
-
-def condition_for(m: Candidate, styles: np.ndarray, style_codes: np.ndarray | None) -> np.ndarray | None:
-    """The decoder's style input for target styles [N]: one-hot labels (CASAE, ASFSAE), a style
-    code (DASAE: `style_codes`, one per target), or none."""
-    if m.config.kind == "dasae":
-        return style_codes
-    if m.config.conditional_decoder:
-        return np.eye(m.module.num_styles)[styles]
-    return None
-
-
-def prior_samples(m: Candidate, train_codes: list[np.ndarray], train_style: np.ndarray, count: int, seed: int
-                  ) -> tuple[np.ndarray, np.ndarray]:
-    """(codes [count, Z], decoder condition) drawn as the app draws them: SAE from the Gaussian
-    fitted to its training codes (§8.1.2), the others from N(0, I); a random style for the
-    conditional models, a random training window's style code for DASAE."""
-    rng = np.random.default_rng(seed)
-    z_dim = m.config.latent_dim
-    if m.config.kind == "sae":
-        codes = train_codes[0]
-        chol = np.linalg.cholesky(np.cov(codes, rowvar=False) + 1e-6 * np.eye(z_dim))
-        z = codes.mean(0) + rng.standard_normal((count, z_dim)) @ chol.T
-    else:
-        z = rng.standard_normal((count, z_dim))
-    if m.config.kind == "dasae":
-        cond = train_codes[1][rng.integers(0, len(train_codes[1]), count)]
-    else:
-        cond = condition_for(m, rng.integers(0, m.module.num_styles, count), None)
-    return z, cond
-
-
 def classifier_features(classifier, poses: np.ndarray) -> np.ndarray:
     """The style classifier's penultimate features: its LSTM states averaged over time [N, H]."""
     def features(x: torch.Tensor) -> torch.Tensor:
         return run_stack(classifier.layers, classifier.norm.normalize(x)).mean(dim=1)
     classifier.eval()
-    return _batched(features, torch.from_numpy(poses).float()).double().numpy()
+    return batched(features, torch.from_numpy(poses).float()).double().numpy()
 
 
 def classify(classifier, poses: np.ndarray) -> np.ndarray:
-    classifier.eval()
-    return _batched(lambda x: classifier(x).argmax(-1), torch.from_numpy(poses).float()).numpy()
+    return styleclf.classify(classifier, torch.from_numpy(poses).float()).numpy()
 
 
 # --------------------------------------------------------------------------- stages
@@ -281,8 +225,8 @@ class Context:
             if path.exists():
                 self.samples[key] = np.load(path)
             else:
-                z, cond = prior_samples(m, self.codes_of(m), self.data.train_style, self.sizes.generated, seed)
-                self.samples[key] = decode(m.module, z, cond, WINDOW)
+                drawn = sample_prior(m.module, self.codes_of(m), self.sizes.generated, np.random.default_rng(seed))
+                self.samples[key] = decode(m.module, *drawn, WINDOW)
                 if seed == 0:
                     np.save(path, self.samples[key])
         return self.samples[key]
@@ -305,14 +249,6 @@ def rotation_error(ctx_spec, truth_poses: np.ndarray) -> Callable[[np.ndarray], 
     return error
 
 
-def reconstruct(m: Candidate, poses: np.ndarray, styles: np.ndarray) -> np.ndarray:
-    """Windows [N, W, D] encoded and decoded (DASAE with its own style code, the conditional
-    models with the true label)."""
-    codes = encode(m.module, poses, styles)
-    cond = codes[1] if m.config.kind == "dasae" else condition_for(m, styles, None)
-    return decode(m.module, codes[0], cond, poses.shape[1])
-
-
 def _reconstruction_floor(ctx: Context) -> tuple[Callable, np.ndarray]:
     def compute():
         error = rotation_error(ctx.cache.spec, ctx.data.test)
@@ -329,7 +265,7 @@ def reconstruction_row(ctx: Context, m: Candidate) -> dict | None:
     if not m.generative:
         return None
     error, floor = _reconstruction_floor(ctx)
-    err = error(reconstruct(m, ctx.data.test, ctx.data.test_style))
+    err = error(reconstruct(m.module, ctx.data.test, ctx.data.test_style))
     return {"rad_per_joint": M.bootstrap_mean(err).to_dict(),
             "ratio_to_mean_pose": M.bootstrap_mean(err / floor.mean()).to_dict()}
 
@@ -367,13 +303,13 @@ def perturbation_errors(m: Candidate, cache: Cache, sets: dict) -> dict:
     ratio to the same clips' unperturbed error and to the perturbed clips' training-mean floor
     (the unperturbed error is taken as exact in the first ratio's interval)."""
     poses, style = sets["unperturbed"]
-    unperturbed = rotation_error(cache.spec, poses)(reconstruct(m, poses, style)).mean()
+    unperturbed = rotation_error(cache.spec, poses)(reconstruct(m.module, poses, style)).mean()
     mean_pose = np.asarray(cache.meta["mean_pose"])
     out = {"unperturbed_rad_per_joint": float(unperturbed)}
     for name in P.PERTURBATIONS:
         changed, changed_style = sets[name]
         error = rotation_error(cache.spec, changed)
-        err = error(reconstruct(m, changed, changed_style))
+        err = error(reconstruct(m.module, changed, changed_style))
         floor = error(np.broadcast_to(mean_pose, changed.shape))
         out[name] = {"windows": len(changed), "rad_per_joint": M.bootstrap_mean(err).to_dict(),
                      "mean_pose": M.bootstrap_mean(floor).to_dict(),
@@ -476,7 +412,7 @@ def prior_fit_row(ctx: Context, m: Candidate) -> dict | None:
     rng = np.random.default_rng(1)
     pick = rng.choice(len(ctx.data.test), min(ctx.sizes.prior_codes, len(ctx.data.test)), replace=False)
     codes = encode(m.module, ctx.data.test[pick], ctx.data.test_style[pick])[0]
-    prior, _ = prior_samples(m, ctx.codes_of(m), ctx.data.train_style, len(codes), seed=2)
+    prior, _ = sample_prior(m.module, ctx.codes_of(m), len(codes), np.random.default_rng(2))
     if m.config.kind == "sae":
         train = ctx.codes_of(m)[0]
         kl = code_gaussian_kl(codes, train.mean(0), np.cov(train, rowvar=False))
@@ -520,10 +456,8 @@ def forecast_row(ctx: Context, m: Candidate) -> dict | None:
         codes = encode(m.module, prefix, ctx.data.test_style)
         forecast = decode(m.module, codes[0], None, PREFIX + HORIZONS[-1])[:, PREFIX:]
     elif not m.generative:
-        pose = torch.from_numpy(prefix).float()
-        with torch.no_grad():
-            forecast = torch.cat([m.module.forecast(pose[i:i + 500], HORIZONS[-1])
-                                  for i in range(0, len(pose), 500)]).double().numpy()
+        forecast = batched(lambda x: m.module.forecast(x, HORIZONS[-1]), torch.from_numpy(prefix).float())
+        forecast = forecast.double().numpy()
     else:
         return None
     return _forecast_entry(M.forecast_errors(ctx.data.z(forecast), truth, HORIZONS), zero)
@@ -539,12 +473,12 @@ def restyled(ctx: Context, m: Candidate, rng: np.random.Generator) -> tuple[np.n
     num_styles = m.module.num_styles
     targets = np.array([[t for t in range(num_styles) if t != s] for s in styles])  # [N, S-1]
     content = np.repeat(codes[0], num_styles - 1, axis=0)  # [N, Z] -> [N·(S−1), Z]
-    target = targets.reshape(-1)
-    if m.config.kind == "dasae":
+    target = targets.reshape(-1)  # [N, S-1] -> [N·(S−1)]
+    style_codes = None
+    if style_input(m.config.kind) == "code":
         train_style_codes = ctx.codes_of(m)[1]
-        cond = np.stack([train_style_codes[rng.choice(np.flatnonzero(ctx.data.train_style == t))] for t in target])
-    else:
-        cond = condition_for(m, target, None)
+        style_codes = np.stack([train_style_codes[rng.choice(np.flatnonzero(ctx.data.train_style == t))] for t in target])
+    cond = condition(m.module, target, style_codes)
     return decode(m.module, content, cond, WINDOW), target, np.repeat(contents, num_styles - 1)
 
 
@@ -568,7 +502,7 @@ def style_row(ctx: Context, m: Candidate) -> dict | None:
     model (every window to each of the other styles), the Fréchet distance of its features
     to real test windows', and (beyond the thesis) whether the content classifier still
     recognises the source window's content."""
-    if m.config.kind not in ("casae", "asfsae", "dasae"):
+    if style_input(m.config.kind) == "none":
         return None
     windows, target, content = restyled(ctx, m, np.random.default_rng(3))
     hit = (classify(ctx.classifier, windows) == target).astype(float)
@@ -656,7 +590,7 @@ def reconstruction_vs_floor(m: Candidate, cache: Cache, clips: list[Clip], sizes
     pose of `cache` (the cache m was trained on), each with a bootstrap interval."""
     poses, styles, _, _ = full_windows(WindowSet.from_clips(cache, clips), TEST_STRIDE, sizes.max_test)
     error = rotation_error(cache.spec, poses)
-    err = error(reconstruct(m, poses, styles))
+    err = error(reconstruct(m.module, poses, styles))
     floor = error(np.broadcast_to(np.asarray(cache.meta["mean_pose"]), poses.shape))
     return {"windows": len(poses), "rad_per_joint": M.bootstrap_mean(err).to_dict(),
             "mean_pose": M.bootstrap_mean(floor).to_dict(),
@@ -742,7 +676,7 @@ def run_suite(cache: Cache, checkpoints: Path, runs: Path, work: Path, sizes: Si
     models, missing = find_models(cache, checkpoints, runs)
     selected = [m for m in models if only is None or m.id in only]
     content_path = runs / "content-classifier" / "best.pt"
-    content = load_classifier(content_path, cache, "content")[0] if run_finished(content_path.parent) else None
+    content = styleclf.load_classifier(content_path, cache, "content")[0] if run_finished(content_path.parent) else None
     ctx = Context(cache, load_data(cache, sizes), models, load_style_classifier(cache, checkpoints), content, sizes, work)
     base = {"split_hash": cache.split_hash, "sizes": sizes.__dict__}
     digests = {"style": sha256_of(checkpoints / STYLE_CLASSIFIER_ID / "weights.pt"),

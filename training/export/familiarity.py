@@ -8,9 +8,10 @@ The measure, shared by both languages:
 - A clip is cut into windows of the model's length (51 frames, thesis §8.1.1) starting every
   FAMILIARITY_STRIDE frames from its first frame; a clip shorter than one window is one window,
   its last frame repeated to full length as the training windows are (data/windows.py).
-- Each window is encoded, its code held constant over the window and decoded (algorithm 4),
-  through the graphs the app runs (graphs.py). Conditional models get the clip's style (the
-  app: the style chosen in the panel); DASAE decodes with its own style code.
+- Each window is encoded, its code held constant over the window and decoded (algorithm 4) by
+  models/drive.py's reconstruct, what the graphs the app runs compute (graphs.py). Conditional
+  models get the clip's style (the app: the style chosen in the panel); DASAE decodes with its
+  own style code.
 - A window's error is the distance in cm between decoded and true joint positions, averaged
   over the skeleton's joints and the window's real frames, with the body in place: root
   height, planar velocity and heading rate are the clip's, so root travel is not counted and
@@ -28,14 +29,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import torch
-import torch.nn.functional as F
 
 from ..data.dataset import Cache
 from ..data.pose import ROOT_FEATURES, PoseSpec, body_positions
 from ..jsonio import write_json
+from ..models.drive import BATCH_SIZE, reconstruct
 from ..models.model import Autoencoder
-from .graphs import DecoderGraph, EncoderGraph
 
 FAMILIARITY_STRIDE = 25  # frames between window starts: about two windows over every frame
 FAMILIARITY_SPLIT = "test"  # clips no model trained or was selected on
@@ -43,7 +42,6 @@ FAMILIARITY_PERCENTILES = (50, 90, 99)  # typical up to the 90th, unusual up to 
 FIXTURE_NAME = "familiarity.json"
 # The fixture's clips (fixture_clips), one long enough for three windows, one shorter than a window.
 FIXTURE_CLIPS = ((7, 101), (8, 40))  # (seed, frames)
-BATCH = 500
 
 
 def window_starts(frames: int, window: int, stride: int = FAMILIARITY_STRIDE) -> np.ndarray:
@@ -56,19 +54,6 @@ def cut_windows(poses: np.ndarray, window: int, stride: int = FAMILIARITY_STRIDE
     frames = len(poses)
     t = window_starts(frames, window, stride)[:, None] + np.arange(window)[None]  # [N, W]
     return poses[np.minimum(t, frames - 1)], t < frames
-
-
-@torch.no_grad()
-def reconstruct_windows(ae: Autoencoder, kind: str, pose: torch.Tensor, style: torch.Tensor) -> torch.Tensor:
-    """Windows [N, W, D] encoded and decoded as the app does it, `style` [N] the style index
-    conditional models get (CASAE's encoder and decoder, ASFSAE's decoder)."""
-    frames = pose.shape[1]
-    one_hot = F.one_hot(style, ae.num_styles).float()[:, None].expand(-1, frames, -1)  # [N] -> [N, W, S]
-    codes = EncoderGraph(ae)(pose, one_hot if kind == "casae" else None)
-    codes = codes if isinstance(codes, tuple) else (codes,)
-    held = [code[:, None].expand(-1, frames, -1) for code in codes]  # [N, Z] -> [N, W, Z]: algorithm 4
-    cond = held[1] if kind == "dasae" else one_hot if kind in ("casae", "asfsae") else None
-    return DecoderGraph(ae)(held[0], cond)
 
 
 def window_errors_cm(spec: PoseSpec, truth: np.ndarray, guess: np.ndarray, real: np.ndarray) -> np.ndarray:
@@ -100,26 +85,25 @@ class ClipReading:
         return float(self.window_errors_cm.max())
 
 
-def read_clips(ae: Autoencoder, kind: str, spec: PoseSpec, window: int,
-               clips: list[tuple[str, int, np.ndarray]]) -> list[ClipReading]:
+def read_clips(ae: Autoencoder, spec: PoseSpec, window: int, clips: list[tuple[str, int, np.ndarray]]
+               ) -> list[ClipReading]:
     """Readings of (name, style index, pose vectors [F, D]) clips, their windows batched."""
     cut = [cut_windows(poses, window) for _, _, poses in clips]
-    pose = np.concatenate([p for p, _ in cut]).astype(np.float32)  # [ΣN, W, D]
+    pose = np.concatenate([p for p, _ in cut]).astype(np.float32)  # [ΣN, W, D], float32 as the app holds them
     real = np.concatenate([r for _, r in cut])
     style = np.concatenate([np.full(len(p), s) for (_, s, _), (p, _) in zip(clips, cut)])
-    errors = []
-    for b in range(0, len(pose), BATCH):
-        guess = reconstruct_windows(ae, kind, torch.from_numpy(pose[b:b + BATCH]), torch.from_numpy(style[b:b + BATCH]))
-        errors.append(window_errors_cm(spec, pose[b:b + BATCH].astype(np.float64), guess.double().numpy(), real[b:b + BATCH]))
-    errors = np.concatenate(errors)
+    truth, guess = pose.astype(np.float64), reconstruct(ae, pose, style)
+    # the joint positions a batch at a time: the test split's at once take another ~0.5 GB
+    errors = np.concatenate([window_errors_cm(spec, truth[b:b + BATCH_SIZE], guess[b:b + BATCH_SIZE], real[b:b + BATCH_SIZE])
+                             for b in range(0, len(pose), BATCH_SIZE)])
     bounds = np.cumsum([0] + [len(p) for p, _ in cut])
     return [ClipReading(name, s, errors[bounds[i]:bounds[i + 1]]) for i, (name, s, _) in enumerate(clips)]
 
 
-def split_readings(ae: Autoencoder, kind: str, cache: Cache, window: int) -> list[ClipReading]:
+def split_readings(ae: Autoencoder, cache: Cache, window: int) -> list[ClipReading]:
     """Readings of every clip of the familiarity split, with its own style."""
     styles = cache.meta["styles"]
-    return read_clips(ae, kind, cache.spec, window, [(c.name, styles.index(c.style), np.asarray(cache.clip_poses(c)))
+    return read_clips(ae, cache.spec, window, [(c.name, styles.index(c.style), np.asarray(cache.clip_poses(c)))
                                                      for c in cache.split(FAMILIARITY_SPLIT)])
 
 
@@ -182,19 +166,18 @@ def reading_entry(reading: ClipReading, styles: list[str]) -> dict:
             "median_cm": reading.median_cm, "worst_cm": reading.worst_cm}
 
 
-def synthetic_entries(ae: Autoencoder, kind: str, spec: PoseSpec, window: int, styles: list[str],
-                      clips: list[dict]) -> list[dict]:
+def synthetic_entries(ae: Autoencoder, spec: PoseSpec, window: int, styles: list[str], clips: list[dict]) -> list[dict]:
     """The fixture clips' readings (style 0 for the conditional models)."""
-    readings = read_clips(ae, kind, spec, window,
+    readings = read_clips(ae, spec, window,
                           [(c["name"], 0, np.array(c["poses"]).reshape(c["frames"], spec.dim)) for c in clips])
     return [{"clip": r.name, **reading_entry(r, styles)} for r in readings]
 
 
-def model_fixture(ae: Autoencoder, kind: str, spec: PoseSpec, window: int, example: ClipReading,
-                  styles: list[str], clips: list[dict]) -> dict:
+def model_fixture(ae: Autoencoder, spec: PoseSpec, window: int, example: ClipReading, styles: list[str],
+                  clips: list[dict]) -> dict:
     """What the tests check one model against: the fixture clips' window errors, and the test
     clip the browser test reads typical, with its numbers."""
-    return {"window": window, "synthetic": synthetic_entries(ae, kind, spec, window, styles, clips),
+    return {"window": window, "synthetic": synthetic_entries(ae, spec, window, styles, clips),
             "test_clip": {"name": example.name, **reading_entry(example, styles)}}
 
 
@@ -208,12 +191,12 @@ def update_fixture(path: Path, clips: list[dict], pose_dim: int, model_id: str, 
     return path
 
 
-def familiarity_scale(ae: Autoencoder, kind: str, model_id: str, cache: Cache, window: int, fixtures: Path) -> dict:
+def familiarity_scale(ae: Autoencoder, model_id: str, cache: Cache, window: int, fixtures: Path) -> dict:
     """The manifest's `familiarity` for one model (`ae` in eval mode), its part of the fixture
     written into the folder `fixtures`."""
-    readings = split_readings(ae, kind, cache, window)
+    readings = split_readings(ae, cache, window)
     spec = cache.spec
     clips = fixture_clips(np.array(cache.meta["mean_pose"]), np.array(cache.meta["std_pose"]))
-    fixture = model_fixture(ae, kind, spec, window, example_clip(readings, cache), cache.meta["styles"], clips)
+    fixture = model_fixture(ae, spec, window, example_clip(readings, cache), cache.meta["styles"], clips)
     update_fixture(fixtures / FIXTURE_NAME, clips, spec.dim, model_id, fixture)
     return scale_entry(readings, cache, window)

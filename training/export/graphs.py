@@ -13,6 +13,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from ..models.config import style_input
 from ..models.model import Autoencoder
 
 
@@ -48,9 +49,8 @@ class StyleClassifierGraph(nn.Module):
 
 
 def io_names(kind: str) -> dict:
-    if kind == "dasae":
+    if style_input(kind) == "code":
         return {"decoder_inputs": ["content", "style_code"], "encoder_inputs": ["pose"],
                 "encoder_outputs": ["content", "style_code"]}
-    conditional = kind in ("casae", "asfsae")
-    return {"decoder_inputs": ["latent", "style"] if conditional else ["latent"],
+    return {"decoder_inputs": ["latent", "style"] if style_input(kind) == "one-hot" else ["latent"],
             "encoder_inputs": ["pose", "style"] if kind == "casae" else ["pose"], "encoder_outputs": ["latent"]}

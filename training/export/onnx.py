@@ -19,7 +19,8 @@ from ..data.dataset import Cache
 from ..data.windows import WindowSet
 from ..jsonio import write_json
 from ..models.checkpoint import CheckpointError, check_data, load_checkpoint, model_from_checkpoint
-from ..models.config import RECIPE_FIELDS
+from ..models.config import RECIPE_FIELDS, style_input
+from ..models.drive import encode_windows
 from ..models.model import Autoencoder
 from ..models.styleclf import load_classifier
 from .familiarity import familiarity_scale
@@ -35,10 +36,10 @@ def decoder_example(ae: Autoencoder, kind: str, batch: int, frames: int, seed: i
     """Random inputs in the decoder's input order: codes ~ N(0, I), one-hot styles."""
     g = torch.Generator().manual_seed(seed)
     latent = torch.randn(batch, 1, ae.decoder.layers[0].input_size - ae.cond_dim, generator=g).expand(-1, frames, -1)
-    if kind in ("casae", "asfsae"):
+    if style_input(kind) == "one-hot":
         style = torch.nn.functional.one_hot(torch.randint(0, ae.num_styles, (batch,), generator=g), ae.num_styles)
         return latent.contiguous(), style.float()[:, None].expand(-1, frames, -1).contiguous()
-    if kind == "dasae":
+    if style_input(kind) == "code":
         return latent.contiguous(), torch.randn(batch, 1, ae.cond_dim, generator=g).expand(-1, frames, -1).contiguous()
     return (latent.contiguous(),)
 
@@ -59,16 +60,9 @@ def export_onnx(module: nn.Module, example: tuple, inputs: list[str], outputs: l
     path.write_bytes(buffer.getvalue())
 
 
-@torch.no_grad()
-def encode_windows(ae: Autoencoder, kind: str, windows: WindowSet, ids: np.ndarray, offsets: np.ndarray,
-                   window: int) -> np.ndarray:
-    """Codes [N, Z] (DASAE: [N, Zc + k]) of the given windows."""
-    rows = []
-    for begin in range(0, len(ids), 500):
-        pose, _, style, _ = windows.gather(ids[begin:begin + 500], offsets[begin:begin + 500], window)
-        one_hot = torch.nn.functional.one_hot(style, ae.num_styles).float()
-        rows.append(torch.cat(ae.encode(pose, one_hot), dim=-1).numpy())
-    return np.concatenate(rows, axis=0)
+def atlas_codes(ae: Autoencoder, windows: WindowSet, ids: np.ndarray, offsets: np.ndarray, window: int) -> np.ndarray:
+    """Codes [N, Z] (DASAE: [N, Zc + k], content then style code) of the given windows."""
+    return np.concatenate(encode_windows(ae, windows, ids, offsets, window), axis=-1)
 
 
 def write_atlas(ae: Autoencoder, config, cache: Cache, out: Path, model_id: str) -> dict:
@@ -76,9 +70,9 @@ def write_atlas(ae: Autoencoder, config, cache: Cache, out: Path, model_id: str)
     windows every ATLAS_STRIDE frames, float16; labels and clip ids; PCA basis and stats."""
     windows = WindowSet.from_cache(cache, ("train", "val"))
     central_ids, central_offsets = windows.central(config.window)
-    central = encode_windows(ae, config.kind, windows, central_ids, central_offsets, config.window)
+    central = atlas_codes(ae, windows, central_ids, central_offsets, config.window)
     strided_ids, strided_offsets = windows.starts(config.window, ATLAS_STRIDE)
-    strided = encode_windows(ae, config.kind, windows, strided_ids, strided_offsets, config.window)
+    strided = atlas_codes(ae, windows, strided_ids, strided_offsets, config.window)
     content_dim = config.latent_dim
     content = strided[:, :content_dim]
     mean = content.mean(axis=0)
@@ -144,7 +138,7 @@ def export_model(weights: Path, cache: Cache, public: Path, fixtures: Path, metr
                 dynamic_time_outputs=False)
     write_model_fixture(ae, config.kind, model_id, fixtures)
     atlas = write_atlas(ae, config, cache, out, model_id)
-    familiarity = familiarity_scale(ae, config.kind, model_id, cache, config.window, fixtures)
+    familiarity = familiarity_scale(ae, model_id, cache, config.window, fixtures)
     return {
         "id": model_id, "kind": config.kind, "delta": config.delta,
         "latent_dim": config.latent_dim, "style_code_dim": config.style_code_dim if config.kind == "dasae" else 0,
@@ -184,7 +178,7 @@ def refresh_familiarity(checkpoints: Path, cache: Cache, public: Path, fixtures:
     for entry in manifest["models"]:
         saved = load_weights(checkpoints / entry["id"] / "weights.pt", cache)
         config = saved["config"]
-        scale = familiarity_scale(model_from_checkpoint(saved).ae, config.kind, entry["id"], cache, config.window, fixtures)
+        scale = familiarity_scale(model_from_checkpoint(saved).ae, entry["id"], cache, config.window, fixtures)
         entry["familiarity"] = scale
         report(f"{entry['id']}: {scale['clips']['count']} {scale['clips']['split']} clips, {scale['clips']['windows']} windows; "
                f"median window {scale['median_window_cm']} cm, worst window {scale['worst_window_cm']} cm")

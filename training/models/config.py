@@ -57,6 +57,16 @@ class ConfigError(MotionLabError):
     pass
 
 
+def style_input(kind: str) -> str:
+    """How the decoder of `kind` is told which style to produce beside the content code (thesis
+    ch. 7; the web app's StyleInput spells it alike): "one-hot", the style label (CASAE §7.1.2,
+    ASFSAE §7.1.3); "code", the style code its own encoder outputs (DASAE §7.2); "none", it is
+    not (SAE, SVAE, ASAE, the frame predictors)."""
+    if kind in ("casae", "asfsae"):
+        return "one-hot"
+    return "code" if kind == "dasae" else "none"
+
+
 @dataclass
 class TrainConfig:
     kind: str = "asae"
@@ -183,10 +193,6 @@ class TrainConfig:
     @property
     def conditional_encoder(self) -> bool:
         return self.kind == "casae"
-
-    @property
-    def conditional_decoder(self) -> bool:
-        return self.kind in ("casae", "asfsae")
 
     def to_dict(self) -> dict:
         return asdict(self)

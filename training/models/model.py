@@ -12,7 +12,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from .config import TrainConfig
+from .config import TrainConfig, style_input
 
 
 class Normalizer(nn.Module):
@@ -108,6 +108,11 @@ class SequenceDecoder(nn.Module):
         return self.out(run_stack(self.layers, z_seq))
 
 
+def hold(code: torch.Tensor, frames: int) -> torch.Tensor:
+    """A code held constant over `frames` frames, the decoder's latent sequence (algorithm 4)."""
+    return code[:, None].expand(-1, frames, -1)  # [B, C] -> [B, T, C]
+
+
 def mlp(input_size: int, sizes: tuple[int, ...], output_size: int) -> nn.Sequential:
     """Tables 8.5/8.6 discriminators: Dense relu 100 → Dense relu 40 → output (logits)."""
     layers: list[nn.Module] = []
@@ -165,6 +170,7 @@ class Autoencoder(nn.Module):
     encode(pose [B,T,D], style [B,S] | None) → codes: [content [B,Z]] or [content, style_code [B,K]]
         (SVAE: [μ [B,Z]], the posterior's mean; posterior() gives μ and log σ²)
     decode(latent [B,T,Z], cond [B,T,S or K] | None) → pose [B,T,D]
+    (models/drive.py runs them on arrays in batches, for everything after training)
     """
 
     def __init__(self, config: TrainConfig, pose_dim: int, num_styles: int, mean: torch.Tensor, std: torch.Tensor):
@@ -178,7 +184,7 @@ class Autoencoder(nn.Module):
         # SVAE: the encoder's head is μ (table 8.10 layer 4), so everything that encodes sees μ;
         # log σ² has its own Dense (layer 5), used only by posterior() in training.
         self.logvar_head = nn.Linear(config.encoder_sizes[-1], config.latent_dim) if config.kind == "svae" else None
-        cond = num_styles if config.conditional_decoder else config.style_code_dim if config.kind == "dasae" else 0
+        cond = {"one-hot": num_styles, "code": config.style_code_dim, "none": 0}[style_input(config.kind)]
         self.cond_dim = cond
         self.decoder = SequenceDecoder(config.latent_dim + cond, config.decoder_sizes, pose_dim)
         if config.init == "keras":
@@ -187,7 +193,7 @@ class Autoencoder(nn.Module):
     def encode(self, pose: torch.Tensor, style: torch.Tensor | None = None) -> list[torch.Tensor]:
         x = self.norm.normalize(pose)
         if self.kind == "casae":
-            x = torch.cat([x, style[:, None, :].expand(-1, x.shape[1], -1)], dim=-1)  # [B,T,D] -> [B,T,D+S]
+            x = torch.cat([x, hold(style, x.shape[1])], dim=-1)  # [B,T,D] -> [B,T,D+S]: algorithm 6
         return self.encoder(x)
 
     def posterior(self, pose: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -271,13 +277,10 @@ class AdversarialAutoencoder(nn.Module):
                             one_hot: torch.Tensor) -> dict[str, torch.Tensor]:
         """The autoencoder's step: the reconstruction and what the adversaries make of the codes."""
         content, frames, disc = codes[0], pose.shape[1], self.disc
-        if self.config.kind == "dasae":
-            cond = codes[1][:, None].expand(-1, frames, -1)  # [B, K] -> [B, T, K]
-        elif self.config.conditional_decoder:
-            cond = one_hot[:, None].expand(-1, frames, -1)  # [B, S] -> [B, T, S]
-        else:
-            cond = None
-        out = {"recon": self.ae.decode_normalized(content[:, None].expand(-1, frames, -1), cond),  # [B, T, D]
+        source = style_input(self.config.kind)
+        style = codes[1] if source == "code" else one_hot if source == "one-hot" else None  # [B, K or S]
+        cond = None if style is None else hold(style, frames)
+        out = {"recon": self.ae.decode_normalized(hold(content, frames), cond),  # [B, T, D]
                "target": self.ae.norm.normalize(pose)}
         if self.config.kind == "svae":
             out["kl"] = kl_to_standard_normal(codes[1], codes[2]).mean()

@@ -19,6 +19,7 @@ from ..data.dataset import Cache, load_cache
 from ..data.windows import WindowSet
 from .checkpoint import (STYLE_CLASSIFIER, CheckpointError, check_data, data_signature, load_checkpoint, restore_rng,
                          rng_state, save_checkpoint)
+from .drive import batched
 from .model import StyleClassifier
 
 
@@ -43,11 +44,10 @@ def build_classifier(meta: dict, label: str = "style") -> StyleClassifier:
     return StyleClassifier(meta["dim"], len(meta[label + "s"]), torch.tensor(meta["mean_pose"]), torch.tensor(meta["std_pose"]))
 
 
-@torch.no_grad()
 def classify(model: StyleClassifier, pose: torch.Tensor) -> torch.Tensor:
     """Predicted style index [B] of pose windows [B, T, D]."""
     model.eval()
-    return torch.cat([model(pose[i:i + 500]).argmax(-1) for i in range(0, len(pose), 500)])
+    return batched(lambda x: model(x).argmax(-1), pose)
 
 
 def labelled(windows: WindowSet, ids: np.ndarray, offsets: np.ndarray, window: int, label: str
