@@ -134,6 +134,21 @@ def test_training_resumes_from_its_checkpoint_and_promotes_to_weights_only(tiny_
         assert torch.equal(model_from_checkpoint(weights).ae.decode(latent), model_from_checkpoint(best).ae.decode(latent))
 
 
+def test_a_judge_of_its_own_width_and_name_trains_promotes_and_loads_at_that_width(tiny_cache, tmp_path):
+    from training.models.styleclf import StyleClassifierConfig, load_classifier, train_style_classifier
+    config = StyleClassifierConfig(label="content", seed=1, sizes=(12, 6), name="judge-x-content", window=31,
+                                   stride=20, epochs=1, threads=1)
+    run = train_style_classifier(config, tiny_cache, tmp_path / "runs")
+    assert run == tmp_path / "runs/judge-x-content"
+    weights = promote(run, tmp_path / "checkpoints")
+    assert weights == tmp_path / "checkpoints/judge-x-content/weights.pt"
+    cache = load_cache(tiny_cache)
+    model, saved = load_classifier(weights, cache, "content")
+    assert [layer.hidden_size for layer in model.layers] == [12, 6] and saved["config"]["seed"] == 1
+    with pytest.raises(CheckpointError, match="a content classifier, not a style one"):
+        load_classifier(weights, cache, "style")
+
+
 def test_another_split_is_refused_naming_both_hashes_and_files(tiny_cache, tmp_path):
     cache = load_cache(tiny_cache)
     config = TrainConfig(kind="sae", **TINY)

@@ -21,6 +21,7 @@ import torch
 from ..data.dataset import Cache
 from ..models.checkpoint import (AUTOENCODER, PREDICTOR, STYLE_CLASSIFIER, CheckpointError, check_data,
                                  data_signature, load_checkpoint, save_checkpoint)
+from ..models.styleclf import saved_run_name
 
 WEIGHTS_FILE = "weights.pt"
 KEPT = {AUTOENCODER: ("config", "data", "model", "epoch", "elapsed", "best_val"),
@@ -66,7 +67,7 @@ def promote(source: Path, out: Path, cache: Cache | None = None) -> Path:
         weights["config"] = saved["config"].to_dict()
     if "data" not in weights:  # style classifiers written before they recorded it
         weights["data"] = data_signature(cache.meta)
-    model_id = STYLE_CLASSIFIER if kind == STYLE_CLASSIFIER else saved["config"].name
+    model_id = saved_run_name(saved["config"]) if kind == STYLE_CLASSIFIER else saved["config"].name
     target = out / model_id / WEIGHTS_FILE
     save_checkpoint(target, weights)
     log = path.parent / "train.log"

@@ -1,5 +1,5 @@
 """The training subcommands: train, train-all, train-shipped, train-baselines, train-folds,
-train-style-classifier."""
+train-style-classifier, train-judges."""
 from __future__ import annotations
 
 import argparse
@@ -102,6 +102,18 @@ def cmd_train_style_classifier(args: argparse.Namespace) -> None:
     print(f"run folder: {train_style_classifier(config, Path(args.data), Path(args.runs))}")
 
 
+def cmd_train_judges(args: argparse.Namespace) -> None:
+    from .shipped import JUDGES
+    from .styleclf import StyleClassifierConfig, train_style_classifier
+    for pair, judges in JUDGES.items():
+        for label, fields in judges.items():
+            config = StyleClassifierConfig(time_budget_minutes=args.minutes, threads=args.threads or 0, **fields)
+            if (Path(args.checkpoints) / config.run_name / "weights.pt").exists():
+                print(f"judge {pair} {label}: {args.checkpoints}/{config.run_name}/weights.pt is there")
+                continue
+            print(f"judge {pair} {label}: run folder {train_style_classifier(config, Path(args.data), Path(args.runs))}")
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     add_command(subparsers, "train", cmd_train, "train or resume one model",
                 arg("--model", help="sae, svae, asae, casae, asfsae, dasae, or the frame predictors erd, lstm3lr"),
@@ -166,3 +178,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                 arg("--minutes", type=float, default=10.0),
                 THREADS,
                 arg("--label", choices=("style", "content"), default="style", help="the labels it learns"))
+    add_command(subparsers, "train-judges", cmd_train_judges, "the classifiers that judge style transfer "
+                "(shipped.JUDGES: two style/content pairs) not yet promoted into --checkpoints; then promote them",
+                DATA_REQUIRED,
+                RUNS,
+                arg("--checkpoints", default="checkpoints", help="folder of <id>/weights.pt"),
+                arg("--minutes", type=float, default=10.0, help="each classifier's training time budget"),
+                THREADS)

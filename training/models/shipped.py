@@ -60,6 +60,16 @@ TRAINED_BY_TRAIN_SHIPPED = (
 
 EXPORTED_MODEL_IDS = ("sae", "asae-delta", "casae-delta", "asfsae-delta", "dasae-d8-delta")
 STYLE_CLASSIFIER_ID = "style-classifier"
+# The frozen classifiers that judge style transfer (eval/transfer.py): trained on the training
+# split only and used in no model's loss. Pair "a" is the shipped style classifier and a content
+# classifier of the same architecture; pair "b" (another seed, narrower layers) is reported
+# beside it, so that a model tuned against one classifier's quirks shows it. `train-judges`
+# trains the missing ones into runs/<name>; `promote runs/<name>` ships their weights.
+JUDGES = {
+    "a": {"style": dict(label="style"), "content": dict(label="content")},
+    "b": {"style": dict(label="style", seed=1, sizes=(64, 64), name="judge-b-style"),
+          "content": dict(label="content", seed=1, sizes=(64, 64), name="judge-b-content")},
+}
 
 
 def exported_ids(dasae: str | None = None) -> list[str]:

@@ -2,8 +2,9 @@
 real training windows, evaluated on real validation windows and on windows restyled by
 CASAE, ASFSAE and DASAE. Exported to ONNX so the app can show the style it recognises.
 The same network trained on the content labels is the evaluation's content classifier (is
-a restyled window still a walk?). Checkpoints as train.py's: runs/<label>-classifier/last.pt
-(with optimiser and RNG states) and best.pt, both recording the split's hash."""
+a restyled window still a walk?); with another seed and width, the second pair of judges
+(shipped.JUDGES). Checkpoints as train.py's: runs/<name>/last.pt (with optimiser and RNG
+states) and best.pt, both recording the split's hash and the config (its widths included)."""
 from __future__ import annotations
 
 import time
@@ -34,14 +35,26 @@ class StyleClassifierConfig:
     threads: int = 0
     seed: int = 0
     label: str = "style"  # what it learns to tell apart: "style" or "content"
+    sizes: tuple[int, ...] = (100, 100)  # the LSTM layers' widths (§8.2.4: as the encoder's)
+    name: str = ""  # the run folder's and promoted checkpoint's name; "" is "<label>-classifier"
 
     def __post_init__(self) -> None:
         if self.label not in ("style", "content"):
             raise ValueError(f"label {self.label!r}: expected 'style' or 'content'")
 
+    @property
+    def run_name(self) -> str:
+        return self.name or f"{self.label}-classifier"
 
-def build_classifier(meta: dict, label: str = "style") -> StyleClassifier:
-    return StyleClassifier(meta["dim"], len(meta[label + "s"]), torch.tensor(meta["mean_pose"]), torch.tensor(meta["std_pose"]))
+
+def build_classifier(meta: dict, label: str = "style", sizes: tuple[int, ...] = (100, 100)) -> StyleClassifier:
+    return StyleClassifier(meta["dim"], len(meta[label + "s"]), torch.tensor(meta["mean_pose"]),
+                           torch.tensor(meta["std_pose"]), tuple(sizes))
+
+
+def saved_run_name(config: dict) -> str:
+    """The name of a saved classifier config (checkpoints written before names: "<label>-classifier")."""
+    return config.get("name") or f"{config.get('label', 'style')}-classifier"
 
 
 def classify(model: StyleClassifier, pose: torch.Tensor) -> torch.Tensor:
@@ -69,8 +82,8 @@ def train_style_classifier(config: StyleClassifierConfig, cache_dir: Path, runs_
     torch.manual_seed(config.seed)
     window_rng = np.random.default_rng(config.seed)
     cache = load_cache(cache_dir)
-    run = runs_dir / f"{config.label}-classifier"
-    model = build_classifier(cache.meta, config.label)
+    run = runs_dir / config.run_name
+    model = build_classifier(cache.meta, config.label, config.sizes)
     optimizer = torch.optim.Adam(model.parameters(), lr=config.lr)
     state = {"epoch": 0, "elapsed": 0.0, "best_val_accuracy": 0.0, "history": []}
     last = run / "last.pt"
@@ -128,7 +141,7 @@ def load_classifier(path: Path, cache: Cache, label: str = "style") -> tuple[Sty
     saved = _load(path, cache)
     if saved["config"].get("label", "style") != label:
         raise CheckpointError(f"{path}: a {saved['config'].get('label', 'style')} classifier, not a {label} one")
-    model = build_classifier(cache.meta, label)
+    model = build_classifier(cache.meta, label, tuple(saved["config"].get("sizes", (100, 100))))
     model.load_state_dict(saved["model"])
     model.eval()
     return model, saved
