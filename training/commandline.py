@@ -4,7 +4,8 @@ so that their defaults and help texts agree."""
 from __future__ import annotations
 
 import argparse
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 Argument = tuple[tuple[str, ...], dict[str, Any]]
 

@@ -7,7 +7,6 @@ import pytest
 import torch
 
 from conftest import write_synthetic_cache
-
 from training.__main__ import main
 from training.data.dataset import load_cache
 from training.data.windows import WindowSet

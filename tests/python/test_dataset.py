@@ -4,12 +4,22 @@ import tarfile
 import numpy as np
 import pytest
 
-from training.data.bvh import write_bvh
 from training.__main__ import main
-from training.data.dataset import (CacheError, Clip, DatasetError, SplitConfig, format_report, load_cache, prepare,
-                                   report_document, split_clips, split_hash)
-from training.export.fixtures import synthetic_motion
+from training.data.bvh import write_bvh
+from training.data.dataset import (
+    CacheError,
+    Clip,
+    DatasetError,
+    SplitConfig,
+    format_report,
+    load_cache,
+    prepare,
+    report_document,
+    split_clips,
+    split_hash,
+)
 from training.data.pose import decode, forward_kinematics, local_to_bvh
+from training.export.fixtures import synthetic_motion
 
 CONTENTS = ["walk", "run"]
 STYLES = ["normal", "elderly"]
@@ -70,7 +80,7 @@ def test_prepare_writes_its_report_as_json(small_dataset, tmp_path, capsys):
     assert list(doc) == ["source", "contents", "styles", "counts", "splits", "largest_rotation_deg", "skipped", "seconds",
                          "clips", "split_hash"]
     assert doc["source"] == "set" and doc["contents"] == CONTENTS and doc["styles"] == STYLES
-    assert doc["counts"] == {c: {s: 10 for s in STYLES} for c in CONTENTS} and doc["clips"] == 40
+    assert doc["counts"] == {c: dict.fromkeys(STYLES, 10) for c in CONTENTS} and doc["clips"] == 40
     assert {name: split["clips"] for name, split in doc["splits"].items()} == {"train": 28, "val": 4, "test": 8}
     assert doc["splits"]["train"]["share"] == 0.7
     assert sum(split["frames"] for split in doc["splits"].values()) == len(np.load(tmp_path / "cache/poses.npy"))
@@ -166,8 +176,8 @@ def test_the_cli_offers_every_fold():
     from training.models.shipped import FOLD_MODEL_IDS
     assert FOLD_MODELS == FOLD_MODEL_IDS
     from training.data.dataset import FOLDS, SELECTION_FOLDS
-    assert FOLD_NAMES == tuple(FOLDS)
-    assert SELECTION_FOLD_NAMES == tuple(SELECTION_FOLDS)
+    assert tuple(FOLDS) == FOLD_NAMES
+    assert tuple(SELECTION_FOLDS) == SELECTION_FOLD_NAMES
     assert not set(FOLDS) & set(SELECTION_FOLDS)
     held_out = [c for contents in (FOLDS | SELECTION_FOLDS).values() for c in contents]
     assert len(held_out) == len(set(held_out)), "the recipe's selection fold shares a content with a test fold"

@@ -6,12 +6,11 @@ import shutil
 
 import pytest
 
+from conftest import REPO
 from training.__main__ import main
-from training.eval.suite import STAGES, EvalError, Sizes, run_suite
+from training.eval.suite import STAGES, Sizes, run_suite
 from training.models.checkpoint import load_checkpoint, save_checkpoint
 from training.models.shipped import EXPORTED_MODEL_IDS
-
-from conftest import REPO
 
 
 @pytest.fixture(scope="module")

@@ -9,8 +9,16 @@ import torch
 
 from conftest import REPO
 from training.chmm.export import read_spec
-from training.export.familiarity import (FAMILIARITY_SPLIT, FAMILIARITY_STRIDE, cut_windows, read_clips,
-                                         scale_entry, synthetic_entries, split_readings, window_starts)
+from training.export.familiarity import (
+    FAMILIARITY_SPLIT,
+    FAMILIARITY_STRIDE,
+    cut_windows,
+    read_clips,
+    scale_entry,
+    split_readings,
+    synthetic_entries,
+    window_starts,
+)
 from training.models.checkpoint import load_checkpoint, model_from_checkpoint
 from training.models.shipped import EXPORTED_MODEL_IDS
 

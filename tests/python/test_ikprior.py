@@ -5,10 +5,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from training.ik import prior as ik
 from training.data.pose import PoseSpec, decode, forward_kinematics
 from training.data.quat import quat_inv, quat_rotate
 from training.data.skeleton import EFFECTOR_NAMES
+from training.ik import prior as ik
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -23,8 +23,13 @@ from training.export.fixtures import synthetic_motion
 from training.export.graphs import io_names
 from training.export.onnx import decoder_example, export_model
 from training.export.promote import promote
-from training.models.checkpoint import (CheckpointError, data_signature, load_checkpoint, model_from_checkpoint,
-                                        save_checkpoint)
+from training.models.checkpoint import (
+    CheckpointError,
+    data_signature,
+    load_checkpoint,
+    model_from_checkpoint,
+    save_checkpoint,
+)
 from training.models.config import ConfigError, TrainConfig
 from training.models.train import build_model, make_optimizers, train, train_step, train_step_two_passes
 

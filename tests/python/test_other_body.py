@@ -7,7 +7,7 @@ import pytest
 
 from training.data.bvh import parse_bvh, write_bvh
 from training.data.dataset import load_cache, prepare
-from training.data.pose import (bvh_to_local, fold_root, forward_kinematics, local_to_bvh, resample_local)
+from training.data.pose import bvh_to_local, fold_root, forward_kinematics, local_to_bvh, resample_local
 from training.data.quat import quat_angle, quat_exp, quat_inv, quat_mul, quat_rotate
 from training.data.skeleton import Skeleton, offset_difference, skeleton_mismatch
 from training.export.fixtures import synthetic_motion

@@ -2,11 +2,18 @@ import numpy as np
 import pytest
 
 from training.data.bvh import parse_bvh, write_bvh
+from training.data.pose import PoseSpec, bvh_to_local, decode, encode, fit_reference, forward_kinematics, local_to_bvh
+from training.data.quat import (
+    quat_exp,
+    quat_from_euler,
+    quat_log,
+    quat_mul,
+    quat_normalize,
+    quat_rotate,
+    quat_to_euler,
+    quat_to_matrix,
+)
 from training.export.fixtures import synthetic_motion
-from training.data.pose import (PoseSpec, bvh_to_local, decode, encode, fit_reference, forward_kinematics,
-                           local_to_bvh)
-from training.data.quat import (quat_exp, quat_from_euler, quat_log, quat_mul, quat_normalize, quat_rotate,
-                           quat_to_euler, quat_to_matrix)
 
 ORDERS = ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
 

@@ -13,12 +13,20 @@ import pytest
 from conftest import assert_same_bvh, assert_same_numbers
 from training.__main__ import main
 from training.data.bvh import parse_bvh, write_bvh
-from training.data.pose import decode
+from training.data.pose import decode, forward_kinematics, local_to_bvh
 from training.data.quat import quat_angle, quat_inv, quat_mul
 from training.retarget.command import read_target
-from training.data.pose import forward_kinematics, local_to_bvh
-from training.retarget.fixtures import (FIXTURE_NAMES, POSITION, ZERO, ZYX, blender_basic, build_skeleton,
-                                        drive_from_standing, source_bvh, write_retarget_fixtures)
+from training.retarget.fixtures import (
+    FIXTURE_NAMES,
+    POSITION,
+    ZERO,
+    ZYX,
+    blender_basic,
+    build_skeleton,
+    drive_from_standing,
+    source_bvh,
+    write_retarget_fixtures,
+)
 from training.retarget.measure import foot_drift, limb_angles, round_trip_degrees
 from training.retarget.names import MappingError, auto_mapping, handless_sides, missing_limbs, normalise_name
 from training.retarget.transfer import make_plan, plan_notes, retarget, unretarget

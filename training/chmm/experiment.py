@@ -18,9 +18,9 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import asdict, dataclass, field, replace
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 from tqdm import tqdm
@@ -28,10 +28,10 @@ from tqdm import tqdm
 from ..data.dataset import Cache, Clip
 from ..jsonio import write_json
 from .em import score_all
-from .summary import best_per_frame, evaluate, most_confused_pair, roc, style_confusion
 from .features import Pca, fit_pca
 from .params import ChmmParams
 from .sequences import ChmmError, pack
+from .summary import best_per_frame, evaluate, most_confused_pair, roc, style_confusion
 from .train import EmConfig, History, fit_chmms, fit_hmms, random_theta
 
 SPLITS = ("train", "val", "test")
@@ -297,7 +297,7 @@ def run_experiment(cache: Cache, runs: Path, config: ExperimentConfig, log: Call
         "quick": config.clips_per_pair is not None,
         "split_hash": cache.split_hash, "config": config.to_json(), "styles": styles,
         "features": {"columns": "pose[4:67] (Hips tilt + 20 joint exp-maps)", "pca_dim": config.pca_dim,
-                     "explained_variance": explained, "train_frames": int(len(train_poses))},
+                     "explained_variance": explained, "train_frames": len(train_poses)},
         "confusable_pair": pair, "settings": settings, "rejection": {"task": pair_full.key, "models": rejection},
         "style_confusion": {"task": quarter.key, "model": confusion_model, "setting": "all",
                             "counts": style_confusion(results[quarter.key][confusion_model]["scored"], styles,

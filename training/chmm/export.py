@@ -13,9 +13,9 @@ features.components [d·63], features.scale [d].
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 

@@ -78,4 +78,4 @@ def roc(in_set: np.ndarray, out_of_set: np.ndarray) -> dict:
     below = (out_of_set[:, None] < in_set[None, :]).mean() + 0.5 * (out_of_set[:, None] == in_set[None, :]).mean()
     step = max(1, len(fpr) // 200)  # keep the curve small in the JSON
     return {"auc": float(below), "fpr": fpr[::step] + [1.0], "tpr": tpr[::step] + [1.0],
-            "in_set": int(len(in_set)), "out_of_set": int(len(out_of_set))}
+            "in_set": len(in_set), "out_of_set": len(out_of_set)}

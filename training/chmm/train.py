@@ -2,8 +2,8 @@
 scoring every sequence against every (model, style)."""
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Callable
 
 import numpy as np
 

@@ -20,9 +20,9 @@ import os
 import tarfile
 import time
 from collections import Counter
+from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 from tqdm import tqdm
@@ -31,8 +31,16 @@ from ..errors import MotionLabError
 from ..jsonio import json_text
 from ..retarget.source import upright_dataset_clip
 from .bvh import Bvh, BvhError, parse_bvh
-from .pose import (POSE_REPRESENTATION, QUATERNION_ORDER, PoseSpec, encode, fit_reference, fold_root,
-                   max_reference_angle, resample_local)
+from .pose import (
+    POSE_REPRESENTATION,
+    QUATERNION_ORDER,
+    PoseSpec,
+    encode,
+    fit_reference,
+    fold_root,
+    max_reference_angle,
+    resample_local,
+)
 from .skeleton import Skeleton, skeleton_mismatch
 
 CACHE_FORMAT = "motion-lab-cache"
@@ -61,7 +69,7 @@ class Clip:
     frame_time: float  # seconds
 
     @classmethod
-    def from_json(cls, data: dict) -> "Clip":
+    def from_json(cls, data: dict) -> Clip:
         return cls(**{**data, "root0": tuple(data["root0"])})
 
 
@@ -187,7 +195,7 @@ def labels_from_name(name: str) -> tuple[str, str, str]:
     stem = name.removesuffix(".bvh").removeprefix("dataset-2_")
     parts = stem.rsplit("_", 2)
     if len(parts) != 3:
-        raise ValueError(f"file name is not <content>_<style>_<id>.bvh")
+        raise ValueError("file name is not <content>_<style>_<id>.bvh")
     return parts[0], parts[1], parts[2]
 
 

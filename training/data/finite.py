@@ -3,7 +3,7 @@ the first non-finite number of an array, named by the caller's description of it
 raises a NonFiniteError, e.g. `retargeted clip: frame 12, joint Neck (rotation x) is NaN`."""
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

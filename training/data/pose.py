@@ -24,10 +24,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bvh import Bvh, ROTATION_CHANNELS
+from .bvh import ROTATION_CHANNELS, Bvh
 from .finite import refuse_non_finite
-from .quat import (AXIS_INDEX, quat_exp, quat_from_axis_angle, quat_from_yaw, quat_inv, quat_log, quat_mean,
-                   quat_mul, quat_rotate, quat_to_euler)
+from .quat import (
+    AXIS_INDEX,
+    quat_exp,
+    quat_from_axis_angle,
+    quat_from_yaw,
+    quat_inv,
+    quat_log,
+    quat_mean,
+    quat_mul,
+    quat_rotate,
+    quat_to_euler,
+)
 from .skeleton import ACROSS_JOINTS, HIPS_NAME, ROOT_NAME, Skeleton
 
 POSE_REPRESENTATION = "bn2-expmap-meanref-v1"

@@ -36,7 +36,7 @@ class Skeleton:
             "skeleton joints must be ordered root first (parents[j] < j)"
 
     @classmethod
-    def from_bvh(cls, bvh: Bvh) -> "Skeleton":
+    def from_bvh(cls, bvh: Bvh) -> Skeleton:
         return cls(list(bvh.names), bvh.parents.copy(), bvh.offsets.copy(),
                    [list(c) for c in bvh.channels], {k: v.copy() for k, v in bvh.end_sites.items()})
 
@@ -53,7 +53,7 @@ class Skeleton:
         }
 
     @classmethod
-    def from_json(cls, data: dict) -> "Skeleton":
+    def from_json(cls, data: dict) -> Skeleton:
         names = list(data["names"])
         return cls(names, np.array(data["parents"], dtype=np.int64), np.array(data["offsets"], dtype=np.float64),
                    [list(c) for c in data["channels"]],

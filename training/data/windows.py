@@ -25,12 +25,12 @@ class WindowSet:
     clip_names: list[str]
 
     @classmethod
-    def from_cache(cls, cache: Cache, split: str | tuple[str, ...]) -> "WindowSet":
+    def from_cache(cls, cache: Cache, split: str | tuple[str, ...]) -> WindowSet:
         splits = (split,) if isinstance(split, str) else split
         return cls.from_clips(cache, [c for c in cache.clips if c.split in splits])
 
     @classmethod
-    def from_clips(cls, cache: Cache, clips: list[Clip]) -> "WindowSet":
+    def from_clips(cls, cache: Cache, clips: list[Clip]) -> WindowSet:
         contents, styles = cache.meta["contents"], cache.meta["styles"]
         return cls(torch.from_numpy(np.array(cache.poses, dtype=np.float32)),  # a private, writable copy
                    np.array([c.start for c in clips]), np.array([c.frames for c in clips]),

@@ -13,8 +13,8 @@ Rows are saved per run as they are computed (a killed comparison resumes).
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -24,8 +24,17 @@ from ..models.checkpoint import load_checkpoint
 from ..models.config import RECIPE_FIELDS
 from ..models.loop import run_finished
 from ..models.prior_fit import code_gaussian_kl, mmd_test
-from .suite import (TEST_STRIDE, Sizes, candidate, reconstruction_vs_floor, saved_result, encode, full_windows,
-                    perturbation_errors, perturbation_sets)
+from .suite import (
+    TEST_STRIDE,
+    Sizes,
+    candidate,
+    encode,
+    full_windows,
+    perturbation_errors,
+    perturbation_sets,
+    reconstruction_vs_floor,
+    saved_result,
+)
 
 PRIOR_CODES = 2000
 PERMUTATIONS = 1000

@@ -78,7 +78,7 @@ def reconstruction_metrics(m: LoadedModel, spec: PoseSpec, windows: WindowSet) -
           for g, t, r in zip(guess_body[::4], truth[::4], real[::4])]
     root = np.abs(guess[..., 1:3] - truth[..., 1:3])[real].mean()
     return {"rad_per_joint": float(angle[real].mean()), "cm_per_joint": float(np.mean(cm)),
-            "root_velocity_cm_per_frame": float(root), "windows": int(len(ids))}
+            "root_velocity_cm_per_frame": float(root), "windows": len(ids)}
 
 
 def joint_speeds(spec: PoseSpec, sequences: list[np.ndarray]) -> np.ndarray:

@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 import torch
@@ -32,8 +32,8 @@ from ..data.windows import WindowSet
 from ..errors import MotionLabError
 from ..export.publish import sha256_of
 from ..jsonio import json_text
-from ..models.checkpoint import check_data, load_checkpoint, load_trained
 from ..models import styleclf
+from ..models.checkpoint import check_data, load_checkpoint, load_trained
 from ..models.config import RECIPE_FIELDS, TrainConfig, style_input
 from ..models.drive import batched, condition, decode, encode, reconstruct, sample_prior
 from ..models.loop import run_finished
@@ -67,7 +67,7 @@ class Sizes:
     skating_windows: int = 300
 
     @classmethod
-    def quick(cls) -> "Sizes":
+    def quick(cls) -> Sizes:
         return cls(generated=120, parzen_test=60, parzen_validation=40, parzen_seeds=2, prior_codes=60,
                    permutations=50, restyle_windows=20, train_stride=200, max_test=80, max_train=300,
                    skating_windows=20)

@@ -11,7 +11,7 @@ shapes instead of its inputs.
 from __future__ import annotations
 
 import math
-from typing import Iterator
+from collections.abc import Iterator
 
 import numpy as np
 

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import io
 import warnings
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 import torch
@@ -88,8 +88,8 @@ def write_atlas(ae: Autoencoder, config, cache: Cache, out: Path, model_id: str)
                                                        if config.kind == "dasae" else {}),
         "code_dim": int(central.shape[1]), "window": config.window,
         "binary": {"file": binary.name, "sha256": sha256_of(binary), "dtype": "float16", "byte_order": "little",
-                   "blocks": [{"name": "central", "rows": int(len(central))},
-                              {"name": "strided", "rows": int(len(strided))}]},
+                   "blocks": [{"name": "central", "rows": len(central)},
+                              {"name": "strided", "rows": len(strided)}]},
         "clips": [{"name": n, "content": cache.meta["contents"][int(c)], "style": cache.meta["styles"][int(s)],
                    "split": split_of[n]} for n, c, s in zip(windows.clip_names, windows.content, windows.style)],
         "central_offsets": central_offsets.tolist(),

@@ -19,8 +19,16 @@ from pathlib import Path
 import torch
 
 from ..data.dataset import Cache
-from ..models.checkpoint import (AUTOENCODER, PREDICTOR, STYLE_CLASSIFIER, CheckpointError, check_data,
-                                 data_signature, load_checkpoint, save_checkpoint)
+from ..models.checkpoint import (
+    AUTOENCODER,
+    PREDICTOR,
+    STYLE_CLASSIFIER,
+    CheckpointError,
+    check_data,
+    data_signature,
+    load_checkpoint,
+    save_checkpoint,
+)
 from ..models.styleclf import saved_run_name
 
 WEIGHTS_FILE = "weights.pt"

@@ -31,6 +31,7 @@ def cmd_train(args: argparse.Namespace) -> None:
 
 def cmd_train_all(args: argparse.Namespace) -> None:
     from dataclasses import replace
+
     from .shipped import TRAINED_BY_TRAIN_ALL
     from .train import train
     for config in TRAINED_BY_TRAIN_ALL:
@@ -43,6 +44,7 @@ def _train_listed(listed, what: str, args: argparse.Namespace, warm_start: str |
     the command line's budget and threads, each from warm_start/<id>/weights.pt when given;
     prints each run's summary."""
     from dataclasses import replace
+
     from .config import ConfigError
     from .train import train_queue
     ids = [c.name for c in listed]
@@ -70,6 +72,7 @@ def cmd_train_baselines(args: argparse.Namespace) -> None:
 
 def cmd_train_folds(args: argparse.Namespace) -> None:
     from dataclasses import replace
+
     from ..data.dataset import FOLDS, SplitConfig, prepare
     from .checkpoint import load_checkpoint
     from .config import ConfigError

@@ -3,7 +3,7 @@ in every checkpoint so a run can be resumed or exported without guessing."""
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 from ..errors import MotionLabError
@@ -198,7 +198,7 @@ class TrainConfig:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict, source: str = "config") -> "TrainConfig":
+    def from_dict(cls, data: dict, source: str = "config") -> TrainConfig:
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
@@ -206,7 +206,7 @@ class TrainConfig:
         return cls(**data)
 
     @classmethod
-    def from_file(cls, path: Path, **overrides) -> "TrainConfig":
+    def from_file(cls, path: Path, **overrides) -> TrainConfig:
         try:
             data = json.loads(Path(path).read_text())
         except FileNotFoundError:

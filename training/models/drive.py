@@ -7,7 +7,7 @@ Shapes: N windows, T frames, D pose dim, Z content-code dim, S styles, K style-c
 """
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import torch

@@ -20,9 +20,10 @@ import os
 import signal
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Callable, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 import torch
@@ -34,7 +35,15 @@ from tqdm import tqdm
 from ..data.dataset import CacheError, load_cache
 from ..data.windows import WindowSet
 from .augment import augmented_batch, with_mirrored
-from .checkpoint import CheckpointError, check_data, data_signature, load_checkpoint, restore_rng, rng_state, save_checkpoint
+from .checkpoint import (
+    CheckpointError,
+    check_data,
+    data_signature,
+    load_checkpoint,
+    restore_rng,
+    rng_state,
+    save_checkpoint,
+)
 from .config import TrainConfig
 
 # The kill-and-resume test interrupts a run at an exact step (a timer or a log line would race

@@ -18,8 +18,16 @@ from tqdm import tqdm
 
 from ..data.dataset import Cache, load_cache
 from ..data.windows import WindowSet
-from .checkpoint import (STYLE_CLASSIFIER, CheckpointError, check_data, data_signature, load_checkpoint, restore_rng,
-                         rng_state, save_checkpoint)
+from .checkpoint import (
+    STYLE_CLASSIFIER,
+    CheckpointError,
+    check_data,
+    data_signature,
+    load_checkpoint,
+    restore_rng,
+    rng_state,
+    save_checkpoint,
+)
 from .drive import batched
 from .model import StyleClassifier
 

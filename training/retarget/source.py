@@ -46,7 +46,7 @@ class Motion:
     frame_time: float
 
     @classmethod
-    def from_bvh(cls, bvh: Bvh) -> "Motion":
+    def from_bvh(cls, bvh: Bvh) -> Motion:
         rotations, translations = bvh_to_local(bvh)
         return cls(list(bvh.names), bvh.parents.copy(), bvh.offsets.copy(), rotations, translations, bvh.frame_time)
 

@@ -44,7 +44,16 @@ from ..data.quat import quat_between, quat_exp, quat_from_yaw, quat_inv, quat_mu
 from ..data.skeleton import HIPS_NAME, Skeleton
 from .contacts import detect_contacts, pin_feet
 from .names import SIDES, auto_mapping, check_mapping, dataset_joints, handless_sides, require_humanoid
-from .source import Frame, Motion, detect_frame, from_dataset_frame, leg_length, reference_pose, rerest, to_dataset_frame
+from .source import (
+    Frame,
+    Motion,
+    detect_frame,
+    from_dataset_frame,
+    leg_length,
+    reference_pose,
+    rerest,
+    to_dataset_frame,
+)
 
 UP = np.array([0.0, 1.0, 0.0])
 # The bone each dataset joint is aligned by: its first mapped joint of these.
