@@ -71,7 +71,10 @@ function matmul_chain(k, n, steps, seed = 1) {
 	let state = seed;
 	const weights = (rows, cols, name) => {
 		const data = new Float32Array(rows * cols);
-		for (let i = 0; i < data.length; i++) data[i] = (((state = (state * 1103515245 + 12345) >>> 0) / 2 ** 32) - 0.5) * 0.2;
+		for (let i = 0; i < data.length; i++) {
+			state = (state * 1103515245 + 12345) >>> 0;
+			data[i] = ((state / 2 ** 32) - 0.5) * 0.2;
+		}
 		return [int(1, rows), int(1, cols), int(2, 1), text(8, name), bytes(9, [...new Uint8Array(data.buffer)])];
 	};
 	const nodes = [];

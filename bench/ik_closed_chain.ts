@@ -151,7 +151,7 @@ export class ClosedChainSolver implements IKSolver {
 					joint.setQuaternion(q[1], q[2], q[3], q[0]);
 				}
 			}
-			rig.goals.forEach((goal, i) => goal?.setPosition(input.targets[3 * i], input.targets[3 * i + 1], input.targets[3 * i + 2]));
+			rig.goals.forEach((goal, i) => { goal?.setPosition(input.targets[3 * i], input.targets[3 * i + 1], input.targets[3 * i + 2]); });
 			rig.solver.solve();
 			for (let j = h + 1; j < chain.joints; j++) {
 				if (!rig.free[j]) continue;

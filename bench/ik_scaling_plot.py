@@ -16,7 +16,8 @@ import matplotlib.pyplot as plt
 
 
 def main(source: str, out: str) -> None:
-    data = json.load(open(source))
+    with open(source) as f:
+        data = json.load(f)
     rows = data["rows"]
     counts = sorted({len(r["pinned"]) for r in rows})
     methods = list(dict.fromkeys(r["method"] for r in rows))

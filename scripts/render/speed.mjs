@@ -146,7 +146,7 @@ export function speed_headline_rows(ctx) {
 		rows.push(
 			['IK drag, event → drawn, p95 (slowest solver)', g[0][1], `${g[0][2]}: ${verdict(g[0][3])}`],
 			['Latent slider, event → drawn, p95: single view / 5 × 5 grid', `${g[1][1]} / ${g[2][1]}`, `${g[1][2]} / ${g[2][2]}: ${verdict(g[1][3])} / ${verdict(g[2][3])}`],
-			[`Foot lock on a ${int(r.foot_lock.clip.frames)}-frame clip, p50: ${list(LOCK_SOLVERS)}`, list(LOCK_SOLVERS.map((s, i) => g[3 + i][1])), `${g[3][2]}: ${list(LOCK_SOLVERS.map((s, i) => verdict(g[3 + i][3])))}`],
+			[`Foot lock on a ${int(r.foot_lock.clip.frames)}-frame clip, p50: ${list(LOCK_SOLVERS)}`, list(LOCK_SOLVERS.map((_, i) => g[3 + i][1])), `${g[3][2]}: ${list(LOCK_SOLVERS.map((_, i) => verdict(g[3 + i][3])))}`],
 		);
 	}
 	const f = ctx.maybe_json(FIRST_FRAME);

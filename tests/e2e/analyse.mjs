@@ -60,8 +60,10 @@ export function register_analyse_tests({ test, until, assert, root, artifacts })
 			const [python] = python_scores([bvh]);
 			await until(page, () => window.__motionLabAnalyse?.status === 'ready', null, 'the CHMMs did not load');
 			await page.getByRole('button', { name: 'Analyse' }).click();
+			// The panel analyses the clip on screen at once (the reference pose, refused for its one
+			// frame) and the opened file when it has loaded: only the file's outcome answers.
 			await page.locator('input[type=file][aria-label="BVH file"]').setInputFiles(bvh);
-			await until(page, (name) => window.__motionLabAnalyse.result?.clip === name || window.__motionLabAnalyse.error !== null, file, `${file} was not analysed`);
+			await until(page, (name) => window.__motionLabAnalyse.result?.clip === name || window.__motionLabAnalyse.error?.startsWith(`cannot analyse ${name}:`), file, `${file} was not analysed`);
 			const { result, error } = await analyse(page);
 			assert(error === null, `analysis failed: ${error}`);
 			assert(result.contents[0].name === content, `${file} (${content}) ranks ${result.contents[0].name} first: ${JSON.stringify(result.contents.slice(0, 3))}`);
@@ -80,7 +82,7 @@ export function register_analyse_tests({ test, until, assert, root, artifacts })
 		await until(page, () => window.__motionLabAnalyse?.status === 'ready', null, 'the CHMMs did not load');
 		await page.getByRole('button', { name: 'Analyse' }).click();
 		await page.locator('input[type=file][aria-label="BVH file"]').setInputFiles(join(root, clip.file));
-		await until(page, (name) => window.__motionLabAnalyse.result?.clip === name || window.__motionLabAnalyse.error !== null, clip.name, `${clip.name} was not analysed`);
+		await until(page, (name) => window.__motionLabAnalyse.result?.clip === name || window.__motionLabAnalyse.error?.startsWith(`cannot analyse ${name}:`), clip.name, `${clip.name} was not analysed`);
 		const { result, error } = await analyse(page);
 		assert(error === null, `analysis failed: ${error}`);
 		const total = result.contents.reduce((a, c) => a + c.posterior, 0);

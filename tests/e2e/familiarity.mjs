@@ -24,7 +24,10 @@ function shuffled_frames(text) {
 	const first = lines.findIndex((line) => line.startsWith('Frame Time:')) + 1;
 	const rows = lines.slice(first).filter((line) => line.trim() !== '');
 	let seed = 2018;
-	const next = () => ((seed = (Math.imul(seed, 1664525) + 1013904223) >>> 0) / 2 ** 32);
+	const next = () => {
+		seed = (Math.imul(seed, 1664525) + 1013904223) >>> 0;
+		return seed / 2 ** 32;
+	};
 	for (let i = rows.length - 1; i > 0; i--) {
 		const j = Math.floor(next() * (i + 1));
 		[rows[i], rows[j]] = [rows[j], rows[i]];

@@ -118,7 +118,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 
 		await page.getByRole('button', { name: 'IK' }).click();
 		await until(page, () => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded, null, 'IK mode did not start');
-		let state = await page.evaluate(() => ({ frame: window.__motionLabIK.frame, frames: window.__motionLabIK.frames }));
+		const state = await page.evaluate(() => ({ frame: window.__motionLabIK.frame, frames: window.__motionLabIK.frames }));
 		assert(state.frame === key && state.frames === 40, `IK is not posing frame ${key} of 40: ${JSON.stringify(state)}`);
 		assert(await page.locator('.ik-clip').isVisible(), 'no clip section for a 40-frame clip');
 		await page.locator('.ik-before').fill('8');

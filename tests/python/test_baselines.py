@@ -148,7 +148,7 @@ def test_predictor_resumes_exactly_and_loads_through_load_trained(synthetic_cach
         load_trained(tmp_path / "other-split.pt", cache)
     assert all(part in str(error.value) for part in ("other-split.pt", "0" * 64, cache.split_hash))
     save_checkpoint(tmp_path / "odd-kind.pt", saved | {"kind": "markov-chain"})
-    with pytest.raises(CheckpointError, match="odd-kind.pt: unknown checkpoint kind 'markov-chain'"):
+    with pytest.raises(CheckpointError, match=r"odd-kind\.pt: unknown checkpoint kind 'markov-chain'"):
         load_trained(tmp_path / "odd-kind.pt")
 
 

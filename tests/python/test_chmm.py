@@ -136,7 +136,7 @@ def test_frames_of_the_wrong_width_are_refused():
 
 
 def test_scores_are_finite_for_far_away_frames(trained):
-    seqs, _, chmms, _, _ = trained
+    _seqs, _, chmms, _, _ = trained
     far = pack([np.full((20, DIM), 1e3)], 0, 0)
     assert np.isfinite(log_likelihoods(chmms, far)).all()
 

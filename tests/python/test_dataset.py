@@ -60,7 +60,7 @@ def small_dataset(tmp_path, dataset_skeleton, synthetic_text):
 
 
 def test_prepare_reports_and_skips_bad_files(small_dataset, tmp_path):
-    data, clips = small_dataset
+    data, _clips = small_dataset
     report = prepare(data, tmp_path / "cache", SplitConfig(seed=3), quiet=True)
     assert len(report.clips) == 40
     reasons = {s.name: s.reason for s in report.skipped}

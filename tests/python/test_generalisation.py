@@ -80,7 +80,7 @@ def test_the_reference_pose_mirrors_onto_itself(spec):
 
 
 def test_augmentation_limits_are_disjoint_from_the_benchmark():
-    low, high = perturb.CALIBRATION_DEG
+    low, _high = perturb.CALIBRATION_DEG
     assert low > augment.MAX_OFFSET_DEG
     assert all(not augment.TIME_SCALE_LIMITS[0] <= s <= augment.TIME_SCALE_LIMITS[1] for s in perturb.TIME_SCALES.values())
     assert all(not augment.BONE_SCALE_LIMITS[0] <= s <= augment.BONE_SCALE_LIMITS[1] for s in perturb.BONE_SCALES.values())
@@ -198,6 +198,6 @@ def test_a_run_warm_starts_from_a_weights_file_and_says_so(small_cache, tmp_path
     assert (shipped / "source" / "train.log").exists()
     assert (shipped / "warm-as-source" / "warm" / "finetune.log").exists()
     assert not (shipped / "warm-as-source" / "warm" / "train.log").exists()
-    with pytest.raises(Exception, match="no such|not found|No such"):
+    with pytest.raises(Exception, match=r"no such|not found|No such"):
         train(TrainConfig(kind="asae", epochs=1, warm_start=str(tmp_path / "missing.pt"), name="missing", **SMALL),
               small_cache, tmp_path, quiet=True)

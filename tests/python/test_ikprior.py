@@ -59,7 +59,7 @@ def test_cluster_covariances_are_regularised_spd():
     theta = synthetic_thetas(600)
     theta[:, 5] = 0.0  # a coordinate that never moves: its sample variance is 0
     labels = np.arange(len(theta)) % 4
-    means, cov, counts = ik.cluster_gaussians(theta, labels, 4, kappa=61.0, epsilon=1e-4)
+    _means, cov, counts = ik.cluster_gaussians(theta, labels, 4, kappa=61.0, epsilon=1e-4)
     assert cov.shape == (4, 60, 60) and counts.sum() == 600
     assert np.allclose(cov, cov.transpose(0, 2, 1))
     assert np.linalg.eigvalsh(cov).min() >= 1e-4 - 1e-12  # ε floor, even for the frozen coordinate
@@ -132,7 +132,10 @@ def posterior_mean_and_weights(header: dict, prior: ik.IKPrior, target: np.ndarr
     rows = [3 * i + k for i, _ in enumerate(header["effectors"]) if mask >> i & 1 for k in range(3)]
     length, amplitude, noise = prior.hyper[mask]
     e = prior.centroid_effectors[:, rows]  # [M, |S|]
-    kernel = lambda a, b: amplitude ** 2 * np.exp(-((a[:, None] - b[None]) ** 2).sum(-1) / (2 * length ** 2))
+
+    def kernel(a, b):
+        return amplitude ** 2 * np.exp(-((a[:, None] - b[None]) ** 2).sum(-1) / (2 * length ** 2))
+
     gram = kernel(e, e) + noise ** 2 * np.eye(prior.clusters)  # K + σ²I
     k_star = kernel(e, target[None, rows])[:, 0]  # [M]
     smoother = np.linalg.solve(gram, k_star)  # (K + σ²I)⁻¹ k*, K symmetric

@@ -132,7 +132,10 @@ def test_seed_interval_is_a_t_interval():
 def test_mmd_statistic_is_the_unbiased_estimate_written_out():
     x, y = rng(5).normal(size=(7, 2)), rng(6).normal(size=(5, 2)) + 0.3
     test = prior_fit.mmd_test(x, y, permutations=10, bandwidth=0.8)
-    k = lambda a, b: np.exp(-((a[:, None] - b[None]) ** 2).sum(-1) / (2 * 0.8 ** 2))
+
+    def k(a, b):
+        return np.exp(-((a[:, None] - b[None]) ** 2).sum(-1) / (2 * 0.8 ** 2))
+
     kxx, kyy, kxy = k(x, x), k(y, y), k(x, y)
     expected = ((kxx.sum() - 7) / (7 * 6) + (kyy.sum() - 5) / (5 * 4) - 2 * kxy.mean())
     assert test.mmd2 == pytest.approx(expected)

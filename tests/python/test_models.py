@@ -146,7 +146,7 @@ def test_a_judge_of_its_own_width_and_name_trains_promotes_and_loads_at_that_wid
     run = train_style_classifier(config, tiny_cache, tmp_path / "runs")
     assert run == tmp_path / "runs/judge-x-content"
     weights = promote(run, tmp_path / "checkpoints")
-    assert weights == tmp_path / "checkpoints/judge-x-content/weights.pt"
+    assert weights == tmp_path / "checkpoints" / config.run_name / "weights.pt" and config.run_name == "judge-x-content"
     cache = load_cache(tiny_cache)
     model, saved = load_classifier(weights, cache, "content")
     assert [layer.hidden_size for layer in model.layers] == [12, 6] and saved["config"]["seed"] == 1
@@ -342,11 +342,11 @@ def test_ddp_two_process_gloo_keeps_the_ranks_identical(tiny_cache, tmp_path):
 def test_bad_checkpoints_and_configs_fail_with_a_reason(tiny_cache, tmp_path):
     bad = tmp_path / "corrupt.pt"
     bad.write_bytes(b"not a checkpoint at all")
-    with pytest.raises(CheckpointError, match="corrupt.pt: not a readable checkpoint"):
+    with pytest.raises(CheckpointError, match=r"corrupt\.pt: not a readable checkpoint"):
         load_checkpoint(bad)
     old = tmp_path / "old.pt"
     torch.save({"format": "motion-lab-checkpoint", "version": 0}, old)
-    with pytest.raises(CheckpointError, match="old.pt: checkpoint version 0"):
+    with pytest.raises(CheckpointError, match=r"old\.pt: checkpoint version 0"):
         load_checkpoint(old)
     with pytest.raises(ConfigError, match="unknown model 'vae'"):
         TrainConfig(kind="vae")

@@ -92,7 +92,7 @@ def test_prepare_keeps_other_bodies_moving_roots_and_other_rates_with_the_same_p
         name = f"dataset-2_walk_normal_{k:03d}.bvh"
         motions[name] = synthetic_motion(dataset_skeleton, frames=FRAMES, seed=k)
         clips[name] = write_bvh(local_to_bvh(dataset_skeleton, *motions[name], 1 / 30))
-    plain = prepare(write_dataset(tmp_path / "plain", dataset_skeleton, clips), tmp_path / "plain-cache", quiet=True)
+    prepare(write_dataset(tmp_path / "plain", dataset_skeleton, clips), tmp_path / "plain-cache", quiet=True)
 
     rot, trans = motions["dataset-2_walk_normal_001.bvh"]
     clips["dataset-2_walk_normal_001.bvh"] = write_bvh(local_to_bvh(dataset_skeleton, *with_root_motion(rot, trans), 1 / 30))

@@ -271,7 +271,7 @@ def test_test_split_clips_keep_limbs_and_planted_feet(name, test_clips):
     results = []
     for clip, rotations, translations in test_clips:
         bvh = parse_bvh(write_bvh(source_bvh(name, SPEC, rotations, translations, 1 / 30)), f"{name}.bvh")
-        plan, rot, trans, angles, drift, contacts = measure(name, bvh)
+        plan, _rot, _trans, angles, drift, contacts = measure(name, bvh)
         _, _, _, _, unpinned, _ = measure(name, bvh, contacts=False)
         back = parse_bvh(write_bvh(unretarget(plan, SPEC, *retarget(plan, SPEC, bvh, contacts=False), bvh.frame_time)), "b")
         results.append((clip, np.median(angles), np.percentile(angles, 95), contacts,

@@ -37,13 +37,13 @@ describe('CHMM scoring (thesis eq. 4.5)', () => {
 
 	it.each(golden.clips.map((c) => [c.name, c] as const))('%s: posteriors match and the true content ranks first', (_, clip) => {
 		const analysis = analyse_clip(prepared, clip.poses, clip.frames, golden.pose_dim);
-		clip.posterior.forEach((want, i) => expect(Math.abs(analysis.posterior[i] - want)).toBeLessThanOrEqual(1e-6));
+		clip.posterior.forEach((want, i) => { expect(Math.abs(analysis.posterior[i] - want)).toBeLessThanOrEqual(1e-6); });
 		expect(model.contents[analysis.ranking[0]]).toBe(clip.content);
 	});
 
 	it.each(golden.clips.map((c) => [c.name, c] as const))('%s: the θ fitted to the clip (eq. 4.7) matches Python to 1e-6', (_, clip) => {
 		const { theta } = analyse_clip(prepared, clip.poses, clip.frames, golden.pose_dim);
-		clip.theta.forEach((want, i) => expect(Math.abs(theta[i] - want)).toBeLessThanOrEqual(1e-6 * Math.max(1, Math.abs(want))));
+		clip.theta.forEach((want, i) => { expect(Math.abs(theta[i] - want)).toBeLessThanOrEqual(1e-6 * Math.max(1, Math.abs(want))); });
 	});
 
 	it('a clip too short to score is refused, saying how many frames it needs', () => {

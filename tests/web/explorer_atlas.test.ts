@@ -65,6 +65,7 @@ describe.each(models.map((m) => [m.id, m] as const))('the %s atlas', (_, model) 
 describe('bad atlases are named', () => {
 	const model = models[0];
 	const header = () => JSON.parse(readFileSync(local_path(model.atlas.url), 'utf8'));
+	// biome-ignore lint/suspicious/noExplicitAny: each test corrupts one field deep inside the parsed atlas header, JSON of no declared type
 	const fails = (edit: (h: Record<string, any>) => void, expected: { id?: string; latentDim?: number; styleCodeDim?: number } = {}) => {
 		const h = header();
 		edit(h);

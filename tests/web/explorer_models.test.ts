@@ -8,9 +8,11 @@ import { readJson } from './fixtures';
 import { MANIFEST_URL, read_bytes, shipped_models } from './explorer_setup';
 import { multiply_adds_per_step, read_onnx_graph } from './onnx_graph';
 
-const raw = readJson('public/models/manifest.json') as { models: Record<string, any>[]; style_classifier?: unknown };
+// biome-ignore lint/suspicious/noExplicitAny: each test corrupts one field deep inside a manifest entry, JSON of no declared type
+type RawEntry = Record<string, any>;
+const raw = readJson('public/models/manifest.json') as { models: RawEntry[]; style_classifier?: unknown };
 
-function entry_error(edit: (entry: Record<string, any>) => void): string | null {
+function entry_error(edit: (entry: RawEntry) => void): string | null {
 	const copy = structuredClone(raw);
 	edit(copy.models[0]);
 	const manifest = read_manifest(copy, MANIFEST_URL);

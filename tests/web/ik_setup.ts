@@ -43,7 +43,11 @@ export function sample_pose(prior: GPPrior, factors: Float64Array[], random: () 
 	let total = 0;
 	for (let j = 0; j < prior.clusters; j++) total += counts[j];
 	let u = random() * total, j = 0;
-	while (j < prior.clusters - 1 && (u -= counts[j]) > 0) j++;
+	while (j < prior.clusters - 1) {
+		u -= counts[j];
+		if (!(u > 0)) break;
+		j++;
+	}
 	const z = Float64Array.from({ length: n }, () => gauss(random));
 	const l = factors[j];
 	for (let r = 0; r < n; r++) {

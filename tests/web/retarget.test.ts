@@ -162,7 +162,7 @@ describe('the rigs the names and bones must handle', () => {
 		for (const joint of ['Hips', 'Spine']) {
 			const j = spec.skeleton.names.indexOf(joint), s = bvh.names.indexOf(plan.mapping[joint]);
 			expect([plan.boneEnd[j], plan.swung[j]]).toEqual([s, 0]); // fixed in the joint's own frame
-			[0, 1, 2].forEach((k) => expect(plan.boneTip[3 * j + k]).toBeCloseTo(rest[3 * neck + k] - rest[3 * s + k], 9));
+			[0, 1, 2].forEach((k) => { expect(plan.boneTip[3 * j + k]).toBeCloseTo(rest[3 * neck + k] - rest[3 * s + k], 9); });
 		}
 		expect(plan_notes(plan, spec.skeleton)).toContain('bones of no length, turned with their joint towards the next joint elsewhere: Hips (spine on pelvis), Spine (spine.001 on spine)');
 		const [rotations, translations] = retarget(plan, spec, bvh);

@@ -145,7 +145,7 @@ export function check_clip(text: string, name: string, spec: PoseSpec): RigRow {
 		const s = source.names.indexOf(plan.mapping[joint]);
 		const far = child === null ? sites.get(s)! : src.map((row) => row[source.names.indexOf(plan.mapping[child])]);
 		const j = target.indexOf(joint), k = target.indexOf(child ?? `Hand_${joint.at(-1)}`);
-		out.forEach((row, f) => angles.push(degrees(row[k].clone().sub(row[j]), far[f].clone().sub(src[f][s]).applyQuaternion(c))));
+		out.forEach((row, f) => { angles.push(degrees(row[k].clone().sub(row[j]), far[f].clone().sub(src[f][s]).applyQuaternion(c))); });
 	}
 	const sorted = Float64Array.from(angles).sort();
 	// Contacts found in the source (y up, cm) and the result's ankles' drift during them.
@@ -153,8 +153,8 @@ export function check_clip(text: string, name: string, spec: PoseSpec): RigRow {
 	const srcFeet = new Float64Array(6 * src.length), outFeet = new Float64Array(6 * out.length);
 	['L', 'R'].forEach((side, k) => {
 		const s = source.names.indexOf(plan.mapping[`Foot_${side}`]), t = target.indexOf(`Foot_${side}`);
-		src.forEach((row, f) => srcFeet.set(row[s].clone().applyQuaternion(c).multiplyScalar(scale).toArray(), 6 * f + 3 * k));
-		out.forEach((row, f) => outFeet.set(row[t].toArray(), 6 * f + 3 * k));
+		src.forEach((row, f) => { srcFeet.set(row[s].clone().applyQuaternion(c).multiplyScalar(scale).toArray(), 6 * f + 3 * k); });
+		out.forEach((row, f) => { outFeet.set(row[t].toArray(), 6 * f + 3 * k); });
 	});
 	const contacts = detect_contacts(srcFeet, source.frameTime);
 	const drift = contacts.length ? Math.max(...contact_drift(outFeet, contacts)) : 0;

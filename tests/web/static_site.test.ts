@@ -20,7 +20,12 @@ const cache = mkdtempSync(join(tmpdir(), 'motion-lab-precompress-'));
 const text = 'const pose = [0, 1, 2];\n'.repeat(4000); // compresses well
 const noise = (() => { // does not compress: xorshift32 bytes
 	let x = 2018;
-	return Uint8Array.from({ length: 4096 }, () => ((x ^= x << 13), (x ^= x >>> 17), (x ^= x << 5), x >>> 24));
+	return Uint8Array.from({ length: 4096 }, () => {
+		x ^= x << 13;
+		x ^= x >>> 17;
+		x ^= x << 5;
+		return x >>> 24;
+	});
 })();
 const runtime = Uint8Array.from({ length: 600_000 }, (_, i) => (i % 251) ^ (i >> 12));
 
@@ -66,7 +71,7 @@ describe('precompressed static site', () => {
 	it('sends brotli, then gzip, then the file itself, as the browser accepts, with the isolation headers only when asked', async () => {
 		const br = await raw(`${isolated.url}index.html`, { 'Accept-Encoding': 'gzip, deflate, br' });
 		expect(br.headers['content-encoding']).toBe('br');
-		expect(br.headers['vary']).toBe('Accept-Encoding');
+		expect(br.headers.vary).toBe('Accept-Encoding');
 		expect(br.headers['cross-origin-embedder-policy']).toBe('require-corp');
 		expect(br.headers['cross-origin-opener-policy']).toBe('same-origin');
 		expect(brotliDecompressSync(br.body).toString()).toBe(`<!doctype html>${text}`);

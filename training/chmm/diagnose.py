@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -56,7 +57,7 @@ def diagnose_missing_pairs(cache: Cache, pair: list[str], config: ExperimentConf
     pca, _ = fit_pca(train_poses, config.pca_dim)
     task = make_task(cache, "pair", pair, styles, 0, 1.0, config)
     labels = {c.name: (c.content, c.style) for c in cache.clips}
-    doc = {"format": "motion-lab-chmm-missing", "version": 1, "command": "python -m training chmm-missing",
+    doc: dict[str, Any] = {"format": "motion-lab-chmm-missing", "version": 1, "command": "python -m training chmm-missing",
            "split_hash": cache.split_hash, "task": task.key, "contents": pair,
            "missing_pairs": sorted(map(list, task.missing)), "train_clips": len(task.clips["train"]), "models": {}}
     started = time.process_time()

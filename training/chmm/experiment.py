@@ -272,9 +272,9 @@ def run_experiment(cache: Cache, runs: Path, config: ExperimentConfig, log: Call
     tasks_all, tasks_pair = tasks["all"], tasks["pair"]
 
     settings = {}
-    for name, tasks in (("all", tasks_all), ("pair", tasks_pair)):
-        rows = _setting_results(tasks, results, clip_labels)
-        settings[name] = {"contents": tasks[0].contents, "results": rows,
+    for name, setting_tasks in (("all", tasks_all), ("pair", tasks_pair)):
+        rows = _setting_results(setting_tasks, results, clip_labels)
+        settings[name] = {"contents": setting_tasks[0].contents, "results": rows,
                           "chosen_theta_dim": {f"{size:g}": chosen[name][size] for size in config.sizes}}
     pair_full = next(t for t in tasks_pair if t.split == 0 and t.size == 1.0)
     rejection = {}
@@ -282,7 +282,7 @@ def run_experiment(cache: Cache, runs: Path, config: ExperimentConfig, log: Call
         scored = results[pair_full.key][model]["scored"]
         rejection[model] = roc(best_per_frame(scored["test"]), best_per_frame(scored["other"]))
     quarter = next(t for t in tasks_all if t.split == 0 and t.size == min(config.sizes))
-    quarter_dim = settings["all"]["chosen_theta_dim"][f"{min(config.sizes):g}"]
+    quarter_dim = chosen["all"][min(config.sizes)]
     confusion_model = f"chmm-d{quarter_dim}"
     two_d = "chmm-d2" if 2 in config.theta_dims else f"chmm-d{config.theta_dims[0]}"
     figures = {

@@ -54,8 +54,7 @@ def most_confused_pair(scored: dict, contents: list[str], clip_labels: dict[str,
     rate = confusion / np.maximum(confusion.sum(1, keepdims=True), 1)
     mutual = rate + rate.T
     np.fill_diagonal(mutual, -1)
-    a, b = np.unravel_index(np.argmax(mutual), mutual.shape)
-    a, b = sorted((int(a), int(b)))
+    a, b = sorted(int(i) for i in np.unravel_index(np.argmax(mutual), mutual.shape))
     return {"contents": [contents[a], contents[b]], "val_confusion_rate": float(mutual[a, b]),
             "val_confused_clips": int(confusion[a, b] + confusion[b, a]),
             "val_clips": int(confusion[a].sum() + confusion[b].sum())}

@@ -205,8 +205,8 @@ def _read_motion_rows(data_lines: list[tuple[int, str]], num_channels: int, sour
         fast = all(len(r) == num_channels for r in rows)  # per row: a wrapped line must not pass
         flat = np.array([v for r in rows for v in r], dtype=np.float64) if fast else None
     except ValueError:
-        fast = False
-    if fast and np.all(np.isfinite(flat)):
+        flat = None
+    if flat is not None and np.all(np.isfinite(flat)):
         return flat.reshape(len(data_lines), num_channels)  # [F, C]
     # Slow path only to find and name the bad line.
     for index, line in data_lines:
@@ -236,7 +236,7 @@ def finite_bvh(bvh: Bvh, source: str = "<bvh>") -> Bvh:
     refuse_non_finite(source, np.array([bvh.frame_time]), lambda _: "Frame Time")
     refuse_non_finite(source, bvh.offsets, lambda j, k: f"joint {bvh.names[j]} (OFFSET {'xyz'[k]})")
     for j, site in bvh.end_sites.items():
-        refuse_non_finite(source, site, lambda k: f"joint {bvh.names[j]} (End Site OFFSET {'xyz'[k]})")
+        refuse_non_finite(source, site, lambda k, j=j: f"joint {bvh.names[j]} (End Site OFFSET {'xyz'[k]})")
     joint_of = np.repeat(np.arange(len(bvh.names)), [len(c) for c in bvh.channels])
     channel_of = [c for channels in bvh.channels for c in channels]
     refuse_non_finite(source, bvh.motion, lambda f, c: f"frame {f + 1}, joint {bvh.names[joint_of[c]]} ({channel_of[c]})")

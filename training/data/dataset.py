@@ -133,8 +133,8 @@ def iter_sources(data: Path) -> Iterator[ClipSource]:
     if data.is_dir():
         for path in sorted(data.rglob("*.bvh")):
             json_path = path.with_suffix(".json")
-            labels = _read_labels_json(json_path.read_text()) if json_path.exists() else None
-            yield ClipSource(path.name, path.read_text(errors="replace"), labels)
+            labels_json = _read_labels_json(json_path.read_text()) if json_path.exists() else None
+            yield ClipSource(path.name, path.read_text(errors="replace"), labels_json)
         return
     pending: dict[str, ClipSource] = {}
     labels: dict[str, dict | None] = {}
@@ -147,7 +147,9 @@ def iter_sources(data: Path) -> Iterator[ClipSource]:
                 continue  # label JSONs sit beside the clips; other JSON is not ours
             if ext not in (".bvh", ".json"):
                 continue
-            raw = archive.extractfile(member).read().decode("utf-8", errors="replace")
+            extracted = archive.extractfile(member)
+            assert extracted is not None  # a regular file (member.isfile())
+            raw = extracted.read().decode("utf-8", errors="replace")
             if ext == ".json":
                 labels[stem] = _read_labels_json(raw)
                 if stem in pending:
@@ -174,7 +176,7 @@ def read_label_names(data: Path) -> tuple[list[str], list[str]] | None:
     def clean(text: str) -> list[str]:
         return [line.strip().removeprefix("dataset-2_") for line in text.splitlines() if line.strip()]
 
-    wanted = {"content_label.txt": None, "style_label.txt": None}
+    wanted: dict[str, str | None] = {"content_label.txt": None, "style_label.txt": None}
     if data.is_dir():
         for name in wanted:
             hits = sorted(data.rglob(name))
@@ -184,10 +186,13 @@ def read_label_names(data: Path) -> tuple[list[str], list[str]] | None:
             for member in archive:
                 base = os.path.basename(member.name)
                 if base in wanted and member.isfile():
-                    wanted[base] = archive.extractfile(member).read().decode()
-    if None in wanted.values():
+                    extracted = archive.extractfile(member)
+                    assert extracted is not None  # a regular file (member.isfile())
+                    wanted[base] = extracted.read().decode()
+    contents, styles = wanted["content_label.txt"], wanted["style_label.txt"]
+    if contents is None or styles is None:
         return None
-    return clean(wanted["content_label.txt"]), clean(wanted["style_label.txt"])
+    return clean(contents), clean(styles)
 
 
 def labels_from_name(name: str) -> tuple[str, str, str]:

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import MotionLabError
 from .bvh import ROTATION_CHANNELS, Bvh
 from .finite import refuse_non_finite
 from .quat import (
@@ -145,7 +146,7 @@ class PoseSpec:
     @property
     def rotating(self) -> list[int]:
         """Joints below Hips whose rotations fill pose[7:], in skeleton order."""
-        return [j for j in range(self.hips + 1, len(self.skeleton.names))]
+        return list(range(self.hips + 1, len(self.skeleton.names)))
 
     @property
     def dim(self) -> int:
@@ -295,6 +296,9 @@ def local_to_bvh(skeleton: Skeleton, rotations: np.ndarray, translations: np.nda
         for c in channels:
             if c.endswith("position"):
                 columns.append(translations[:, j, "XYZ".index(c[0])])
+            elif euler is None:
+                raise MotionLabError(f"joint {skeleton.names[j]} has {len(order)} rotation channels "
+                                     f"({' '.join(channels)}); a rotation needs 0 or 3")
             else:
                 columns.append(euler[:, order.index(c[0])])
     motion = np.stack(columns, axis=1) if columns else np.zeros((frames, 0))

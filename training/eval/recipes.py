@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -81,7 +82,7 @@ def compare_recipes(cache: Cache, runs: Path, work: Path, log: Callable[[str], N
             continue
         m = candidate(run.name, run / "best.pt", cache)
         key = {"split_hash": cache.split_hash, "model": m.digest}
-        row, _ = saved_result(work / f"{run.name}.json", key, lambda: recipe_row(m, cache, held, perturbed), log)
+        row, _ = saved_result(work / f"{run.name}.json", key, partial(recipe_row, m, cache, held, perturbed), log)
         last = load_checkpoint(run / "last.pt")  # the run's length; best.pt is the epoch it kept
         rows[run.name] = {"recipe": {k: getattr(m.config, k) for k in RECIPE_FIELDS}, "kind": m.config.kind,
                           "budget_minutes": m.config.time_budget_minutes, "steps": last["step"], "epochs": last["epoch"],

@@ -193,7 +193,7 @@ def sanity_report(cache: Cache, runs: Path, out: Path, commit: str) -> dict:
                                out / f"{name}-style-codes.png")
     draw_contact_sheet(spec, samples, out / "samples-contact-sheet.png")
     sae = results["models"].get("sae")
-    for name, r in results["models"].items():
+    for r in results["models"].values():
         r["rad_vs_sae"] = r["rad_per_joint"] / sae["rad_per_joint"] if sae else None
     dasae = {n: r for n, r in results["models"].items() if r["kind"] == "dasae" and r["restyle_accuracy"] is not None}
     faithful = {n: r for n, r in dasae.items() if r["rad_vs_sae"] is not None and r["rad_vs_sae"] <= RECONSTRUCTION_TOLERANCE}

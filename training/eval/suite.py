@@ -19,7 +19,9 @@ import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 import torch
@@ -38,6 +40,7 @@ from ..models.config import RECIPE_FIELDS, TrainConfig, style_input
 from ..models.drive import batched, condition, decode, encode, reconstruct, sample_prior
 from ..models.loop import run_finished
 from ..models.model import Autoencoder, run_stack
+from ..models.predictor import FramePredictor
 from ..models.prior_fit import code_gaussian_kl, mmd_test
 from ..models.shipped import EXPORTED_MODEL_IDS, FOLD_MODEL_IDS, STYLE_CLASSIFIER_ID, TRAINED_BY_TRAIN_BASELINES
 from . import metrics as M
@@ -95,6 +98,20 @@ class Candidate:
     @property
     def generative(self) -> bool:
         return isinstance(self.module, Autoencoder)
+
+    @property
+    def ae(self) -> Autoencoder:
+        """The module of a generative candidate."""
+        if not isinstance(self.module, Autoencoder):
+            raise EvalError(f"{self.id} ({self.config.kind}, {self.source}): not an autoencoder")
+        return self.module
+
+    @property
+    def predictor(self) -> FramePredictor:
+        """The module of a frame-predictor candidate."""
+        if not isinstance(self.module, FramePredictor):
+            raise EvalError(f"{self.id} ({self.config.kind}, {self.source}): not a frame predictor")
+        return self.module
 
 
 def candidate(model_id: str, path: Path, cache: Cache) -> Candidate:
@@ -214,7 +231,7 @@ class Context:
 
     def codes_of(self, m: Candidate) -> list[np.ndarray]:
         if m.id not in self.train_codes:
-            self.train_codes[m.id] = encode(m.module, self.data.train, self.data.train_style)
+            self.train_codes[m.id] = encode(m.ae, self.data.train, self.data.train_style)
         return self.train_codes[m.id]
 
     def generated(self, m: Candidate, seed: int = 0) -> np.ndarray:
@@ -225,8 +242,8 @@ class Context:
             if path.exists():
                 self.samples[key] = np.load(path)
             else:
-                drawn = sample_prior(m.module, self.codes_of(m), self.sizes.generated, np.random.default_rng(seed))
-                self.samples[key] = decode(m.module, *drawn, WINDOW)
+                drawn = sample_prior(m.ae, self.codes_of(m), self.sizes.generated, np.random.default_rng(seed))
+                self.samples[key] = decode(m.ae, *drawn, WINDOW)
                 if seed == 0:
                     np.save(path, self.samples[key])
         return self.samples[key]
@@ -265,7 +282,7 @@ def reconstruction_row(ctx: Context, m: Candidate) -> dict | None:
     if not m.generative:
         return None
     error, floor = _reconstruction_floor(ctx)
-    err = error(reconstruct(m.module, ctx.data.test, ctx.data.test_style))
+    err = error(reconstruct(m.ae, ctx.data.test, ctx.data.test_style))
     return {"rad_per_joint": M.bootstrap_mean(err).to_dict(),
             "ratio_to_mean_pose": M.bootstrap_mean(err / floor.mean()).to_dict()}
 
@@ -303,13 +320,13 @@ def perturbation_errors(m: Candidate, cache: Cache, sets: dict) -> dict:
     ratio to the same clips' unperturbed error and to the perturbed clips' training-mean floor
     (the unperturbed error is taken as exact in the first ratio's interval)."""
     poses, style = sets["unperturbed"]
-    unperturbed = rotation_error(cache.spec, poses)(reconstruct(m.module, poses, style)).mean()
+    unperturbed = rotation_error(cache.spec, poses)(reconstruct(m.ae, poses, style)).mean()
     mean_pose = np.asarray(cache.meta["mean_pose"])
-    out = {"unperturbed_rad_per_joint": float(unperturbed)}
+    out: dict[str, float | dict] = {"unperturbed_rad_per_joint": float(unperturbed)}
     for name in P.PERTURBATIONS:
         changed, changed_style = sets[name]
         error = rotation_error(cache.spec, changed)
-        err = error(reconstruct(m.module, changed, changed_style))
+        err = error(reconstruct(m.ae, changed, changed_style))
         floor = error(np.broadcast_to(mean_pose, changed.shape))
         out[name] = {"windows": len(changed), "rad_per_joint": M.bootstrap_mean(err).to_dict(),
                      "mean_pose": M.bootstrap_mean(floor).to_dict(),
@@ -411,8 +428,8 @@ def prior_fit_row(ctx: Context, m: Candidate) -> dict | None:
         return None
     rng = np.random.default_rng(1)
     pick = rng.choice(len(ctx.data.test), min(ctx.sizes.prior_codes, len(ctx.data.test)), replace=False)
-    codes = encode(m.module, ctx.data.test[pick], ctx.data.test_style[pick])[0]
-    prior, _ = sample_prior(m.module, ctx.codes_of(m), len(codes), np.random.default_rng(2))
+    codes = encode(m.ae, ctx.data.test[pick], ctx.data.test_style[pick])[0]
+    prior, _ = sample_prior(m.ae, ctx.codes_of(m), len(codes), np.random.default_rng(2))
     if m.config.kind == "sae":
         train = ctx.codes_of(m)[0]
         kl = code_gaussian_kl(codes, train.mean(0), np.cov(train, rowvar=False))
@@ -453,11 +470,11 @@ def forecast_row(ctx: Context, m: Candidate) -> dict | None:
     predictors (ERD, LSTM3LR)."""
     prefix, truth, zero = _forecast_data(ctx)
     if m.config.kind == "asae":
-        codes = encode(m.module, prefix, ctx.data.test_style)
-        forecast = decode(m.module, codes[0], None, PREFIX + HORIZONS[-1])[:, PREFIX:]
+        codes = encode(m.ae, prefix, ctx.data.test_style)
+        forecast = decode(m.ae, codes[0], None, PREFIX + HORIZONS[-1])[:, PREFIX:]
     elif not m.generative:
-        forecast = batched(lambda x: m.module.forecast(x, HORIZONS[-1]), torch.from_numpy(prefix).float())
-        forecast = forecast.double().numpy()
+        predicted = batched(lambda x: m.predictor.forecast(x, HORIZONS[-1]), torch.from_numpy(prefix).float())
+        forecast = predicted.double().numpy()
     else:
         return None
     return _forecast_entry(M.forecast_errors(ctx.data.z(forecast), truth, HORIZONS), zero)
@@ -469,8 +486,8 @@ def restyled(ctx: Context, m: Candidate, rng: np.random.Generator) -> tuple[np.n
     the style code of a random training window of the target style."""
     pick = rng.choice(len(ctx.data.test), min(ctx.sizes.restyle_windows, len(ctx.data.test)), replace=False)
     poses, styles, contents = ctx.data.test[pick], ctx.data.test_style[pick], ctx.data.test_content[pick]
-    codes = encode(m.module, poses, styles)
-    num_styles = m.module.num_styles
+    codes = encode(m.ae, poses, styles)
+    num_styles = m.ae.num_styles
     targets = np.array([[t for t in range(num_styles) if t != s] for s in styles])  # [N, S-1]
     content = np.repeat(codes[0], num_styles - 1, axis=0)  # [N, Z] -> [N·(S−1), Z]
     target = targets.reshape(-1)  # [N, S-1] -> [N·(S−1)]
@@ -478,8 +495,8 @@ def restyled(ctx: Context, m: Candidate, rng: np.random.Generator) -> tuple[np.n
     if style_input(m.config.kind) == "code":
         train_style_codes = ctx.codes_of(m)[1]
         style_codes = np.stack([train_style_codes[rng.choice(np.flatnonzero(ctx.data.train_style == t))] for t in target])
-    cond = condition(m.module, target, style_codes)
-    return decode(m.module, content, cond, WINDOW), target, np.repeat(contents, num_styles - 1)
+    cond = condition(m.ae, target, style_codes)
+    return decode(m.ae, content, cond, WINDOW), target, np.repeat(contents, num_styles - 1)
 
 
 def _real_features(ctx: Context) -> np.ndarray:
@@ -590,7 +607,7 @@ def reconstruction_vs_floor(m: Candidate, cache: Cache, clips: list[Clip], sizes
     pose of `cache` (the cache m was trained on), each with a bootstrap interval."""
     poses, styles, _, _ = full_windows(WindowSet.from_clips(cache, clips), TEST_STRIDE, sizes.max_test)
     error = rotation_error(cache.spec, poses)
-    err = error(reconstruct(m.module, poses, styles))
+    err = error(reconstruct(m.ae, poses, styles))
     floor = error(np.broadcast_to(np.asarray(cache.meta["mean_pose"]), poses.shape))
     return {"windows": len(poses), "rad_per_joint": M.bootstrap_mean(err).to_dict(),
             "mean_pose": M.bootstrap_mean(floor).to_dict(),
@@ -616,8 +633,11 @@ def fold_row(ctx: Context, fold: Fold, m: Candidate) -> dict:
 # --------------------------------------------------------------------------- the run
 
 
-def saved_result(path: Path, key: dict, compute: Callable[[], dict | None], log: Callable[[str], None]
-                 ) -> tuple[dict | None, float]:
+Result = TypeVar("Result")
+
+
+def saved_result(path: Path, key: dict, compute: Callable[[], Result], log: Callable[[str], None]
+                 ) -> tuple[Result, float]:
     """compute()'s result, or the one saved at `path` under the same key; saved atomically."""
     if path.exists():
         saved = json.loads(path.read_text())
@@ -684,10 +704,10 @@ def run_suite(cache: Cache, checkpoints: Path, runs: Path, work: Path, sizes: Si
     tables, seconds = {}, {}
     for name, stage in tqdm(STAGES.items(), desc="evaluation", total=len(STAGES)):
         key = base | ({"classifiers": {k: digests[k] for k in stage.classifiers}} if stage.classifiers else {})
-        shared, seconds[name] = saved_result(work / name / "_shared.json", key, lambda: stage.shared(ctx), log)
+        shared, seconds[name] = saved_result(work / name / "_shared.json", key, partial(stage.shared, ctx), log)
         rows = {}
         for m in tqdm(selected, desc=name, leave=False):
-            row, took = saved_result(work / name / f"{m.id}.json", key | {"model": m.digest}, lambda: stage.row(ctx, m), log)
+            row, took = saved_result(work / name / f"{m.id}.json", key | {"model": m.digest}, partial(stage.row, ctx, m), log)
             seconds[name] += took
             if row is not None:
                 rows[m.id] = row
@@ -695,12 +715,12 @@ def run_suite(cache: Cache, checkpoints: Path, runs: Path, work: Path, sizes: Si
     folds = find_folds(caches or cache.path.parent, fold_runs or runs / "folds")
     if only is not None:
         folds = [Fold(f.name, f.cache, [m for m in f.models if f"{f.name}/{m.id}" in only]) for f in folds]
-    generalisation = {"folds": {}}
+    generalisation: dict[str, dict[str, dict]] = {"folds": {}}
     for fold in tqdm(folds, desc="folds", leave=False):
         for m in fold.models:
             key = base | {"model": m.digest, "fold_split": fold.cache.split_hash}
             generalisation["folds"][f"{fold.name}/{m.id}"], _ = saved_result(
-                work / "folds" / f"{fold.name}-{m.id}.json", key, lambda: fold_row(ctx, fold, m), log)
+                work / "folds" / f"{fold.name}-{m.id}.json", key, partial(fold_row, ctx, fold, m), log)
     report = {
         "format": "motion-lab-eval", "version": 2, "commit": commit, "split_hash": cache.split_hash,
         "quick": sizes.max_test is not None, "sizes": sizes.__dict__,

@@ -48,7 +48,7 @@ def fill(kind: str, dims: list[int], seed: int, mean: list[float] | None = None,
         draw = normal(seed)
         return np.array([next(draw) for _ in range(count)], dtype=np.float64).astype(np.float32).reshape(dims)
     if kind == "one_hot":
-        batch, frames, styles = dims
+        batch, _frames, styles = dims
         draw = uniform(seed)
         out = np.zeros(dims, dtype=np.float32)
         for b in range(batch):

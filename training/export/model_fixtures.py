@@ -36,7 +36,7 @@ def _round(values: np.ndarray) -> list[float]:
 
 def input_kinds(ae: Autoencoder, kind: str, part: str, batch: int, frames: int) -> dict[str, dict]:
     """{name: {"dims", "kind"}} of the decoder's or encoder's inputs, in the manifest's order."""
-    width = {"latent": ae.decoder.layers[0].input_size - ae.cond_dim, "style": ae.num_styles,
+    width = {"latent": ae.decoder.input_size - ae.cond_dim, "style": ae.num_styles,
              "style_code": ae.cond_dim, "pose": int(ae.norm.mean.numel())}
     width["content"] = width["latent"]
     draw = {"latent": "normal", "content": "normal", "style_code": "normal", "style": "one_hot", "pose": "pose"}

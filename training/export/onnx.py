@@ -35,7 +35,7 @@ ATLAS_STRIDE = 15  # frames between atlas windows used for scatter plots
 def decoder_example(ae: Autoencoder, kind: str, batch: int, frames: int, seed: int = 0) -> tuple[torch.Tensor, ...]:
     """Random inputs in the decoder's input order: codes ~ N(0, I), one-hot styles."""
     g = torch.Generator().manual_seed(seed)
-    latent = torch.randn(batch, 1, ae.decoder.layers[0].input_size - ae.cond_dim, generator=g).expand(-1, frames, -1)
+    latent = torch.randn(batch, 1, ae.decoder.input_size - ae.cond_dim, generator=g).expand(-1, frames, -1)
     if style_input(kind) == "one-hot":
         style = torch.nn.functional.one_hot(torch.randint(0, ae.num_styles, (batch,), generator=g), ae.num_styles)
         return latent.contiguous(), style.float()[:, None].expand(-1, frames, -1).contiguous()
@@ -55,8 +55,9 @@ def export_onnx(module: nn.Module, example: tuple, inputs: list[str], outputs: l
         # The legacy exporter maps nn.LSTM to one ONNX LSTM node with zero initial state built
         # from Shape, so batch and time stay dynamic (its batch-size warning does not apply).
         warnings.simplefilter("ignore")
-        torch.onnx.export(module, example, buffer, input_names=inputs, output_names=outputs,
-                          dynamic_axes=dynamic, opset_version=OPSET, dynamo=False)
+        # torch's annotation names a path; the legacy exporter writes to any binary file object.
+        torch.onnx.export(module, example, buffer,  # type: ignore[arg-type]
+                          input_names=inputs, output_names=outputs, dynamic_axes=dynamic, opset_version=OPSET, dynamo=False)
     path.write_bytes(buffer.getvalue())
 
 

@@ -74,6 +74,9 @@ def promote(source: Path, out: Path, cache: Cache | None = None) -> Path:
     if kind in (AUTOENCODER, PREDICTOR):
         weights["config"] = saved["config"].to_dict()
     if "data" not in weights:  # style classifiers written before they recorded it
+        if cache is None:
+            raise CheckpointError(f"{path}: records no data signature (written before checkpoints had one); pass "
+                                  "--data <the cache it was trained on>")
         weights["data"] = data_signature(cache.meta)
     model_id = saved_run_name(saved["config"]) if kind == STYLE_CLASSIFIER else saved["config"].name
     target = out / model_id / WEIGHTS_FILE

@@ -204,11 +204,8 @@ def fit_hyperparameters(x: np.ndarray, y: np.ndarray, min_noise_ratio: float) ->
 
     bounds = [(np.log(median * 1e-2), np.log(median * 1e2)), (np.log(scale * 1e-2), np.log(scale * 1e2)),
               (np.log(scale * 1e-4), np.log(scale * 1e1))]
-    best = None
-    for factor in (0.5, 1.0, 2.0):
-        result = minimize(objective, np.log([median * factor, scale, 0.1 * scale]), method="L-BFGS-B", bounds=bounds)
-        if best is None or result.fun < best.fun:
-            best = result
+    starts = (np.log([median * factor, scale, 0.1 * scale]) for factor in (0.5, 1.0, 2.0))
+    best = min((minimize(objective, x0, method="L-BFGS-B", bounds=bounds) for x0 in starts), key=lambda r: r.fun)
     length, amplitude, noise = np.exp(best.x)
     return np.array([length, amplitude, max(noise, amplitude * min_noise_ratio)])
 

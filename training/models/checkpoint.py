@@ -124,7 +124,7 @@ def rng_state(windows: np.random.Generator, world: int = 1) -> dict:
     """Every random stream training draws from: torch's (per rank: D_a's N(0, I) samples), the
     window-order generator, and numpy's and Python's global ones for completeness."""
     own = {"cpu": torch.get_rng_state(), "cuda": torch.cuda.get_rng_state() if torch.cuda.is_available() else None}
-    per_rank = [own]
+    per_rank: list[dict[str, torch.Tensor | None] | None] = [own]  # None: a rank's entry, before the gather
     if world > 1:
         per_rank = [None] * world
         dist.all_gather_object(per_rank, own)

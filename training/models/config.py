@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
+from typing import cast
 
 from ..errors import MotionLabError
 from .augment import check_limits
@@ -168,8 +169,9 @@ class TrainConfig:
         self.frame_decoder_sizes = tuple(sizes[2] if self.frame_decoder_sizes is None else self.frame_decoder_sizes)
         if self.predictor and not self.frame_lstm_sizes:
             raise ConfigError(f"{self.kind}: frame_lstm_sizes is empty; a frame predictor needs an LSTM")
-        self.time_scale = tuple(float(v) for v in self.time_scale)
-        self.bone_scale = tuple(float(v) for v in self.bone_scale)
+        # Floats, also from a JSON file's lists; cast: their length stays the one given, as before
+        self.time_scale = cast(tuple[float, float], tuple(float(v) for v in self.time_scale))
+        self.bone_scale = cast(tuple[float, float], tuple(float(v) for v in self.bone_scale))
         problems = check_limits(self)
         if problems:
             raise ConfigError(f"augmentation outside the training limits (the benchmark's perturbations lie beyond "
@@ -178,7 +180,7 @@ class TrainConfig:
             raise ConfigError(f"discriminator_steps {self.discriminator_steps}: at least 1")
         if self.loss_weights is None:
             self.loss_weights = THESIS_LOSS_WEIGHTS[self.kind]
-        self.loss_weights = tuple(float(w) for w in self.loss_weights)
+        self.loss_weights = cast(tuple[float, float, float, float], tuple(float(w) for w in self.loss_weights))
         if not self.name:
             self.name = self.default_name()
 

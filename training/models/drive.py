@@ -8,6 +8,7 @@ Shapes: N windows, T frames, D pose dim, Z content-code dim, S styles, K style-c
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import cast, overload
 
 import numpy as np
 import torch
@@ -25,17 +26,29 @@ BATCH_SIZE = 500
 Tensors = torch.Tensor | list[torch.Tensor]
 
 
-def batched(fn: Callable[..., Tensors], *inputs: torch.Tensor | None) -> Tensors:
-    """fn on BATCH_SIZE rows of every input at a time (a None input stays None), without
-    gradients; its outputs, a tensor or a list of tensors, concatenated over the rows."""
+@overload
+def batched(fn: Callable[..., torch.Tensor], first: torch.Tensor, *rest: torch.Tensor | None) -> torch.Tensor: ...
+@overload
+def batched(fn: Callable[..., list[torch.Tensor]], first: torch.Tensor, *rest: torch.Tensor | None
+            ) -> list[torch.Tensor]: ...
+def batched(fn: Callable[..., Tensors], first: torch.Tensor, *rest: torch.Tensor | None) -> Tensors:
+    """fn on BATCH_SIZE rows of every input at a time (a None input stays None; the first,
+    whose rows are counted, is a tensor), without gradients; its outputs, a tensor or a list
+    of tensors, concatenated over the rows."""
+    inputs = (first, *rest)
     with torch.no_grad():
         parts = [fn(*(None if x is None else x[i:i + BATCH_SIZE] for x in inputs))
-                 for i in range(0, len(inputs[0]), BATCH_SIZE)]
+                 for i in range(0, len(first), BATCH_SIZE)]
+    # fn gives the same kind of output for every batch: the first one's says which
     if isinstance(parts[0], torch.Tensor):
-        return torch.cat(parts)
-    return [torch.cat(part) for part in zip(*parts)]
+        return torch.cat(cast(list[torch.Tensor], parts))
+    return [torch.cat(part) for part in zip(*cast(list[list[torch.Tensor]], parts))]
 
 
+@overload
+def _floats(x: np.ndarray) -> torch.Tensor: ...
+@overload
+def _floats(x: np.ndarray | None) -> torch.Tensor | None: ...
 def _floats(x: np.ndarray | None) -> torch.Tensor | None:
     return None if x is None else torch.from_numpy(x).float()
 

@@ -23,7 +23,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, Generic, NamedTuple, TypeVar
 
 import numpy as np
 import torch
@@ -82,18 +82,21 @@ def mean_over_windows(losses: Callable[[torch.Tensor, torch.Tensor, torch.Tensor
     return {k: v / max(len(ids), 1) for k, v in totals.items()}
 
 
-class Family(NamedTuple):
-    """What the loop needs of a model family."""
+Model = TypeVar("Model", bound=nn.Module)
+
+
+class Family(NamedTuple, Generic[Model]):
+    """What the loop needs of a model family, whose trainable module is a Model."""
     checkpoint_kind: str
-    build: Callable[[TrainConfig, dict], nn.Module]  # (config, cache meta) → the trainable module
-    make_optimizers: Callable[[nn.Module, TrainConfig], dict[str, torch.optim.Optimizer]]
+    build: Callable[[TrainConfig, dict], Model]  # (config, cache meta) → the trainable module
+    make_optimizers: Callable[[Model, TrainConfig], dict[str, torch.optim.Optimizer]]
     # (net, model, optimizers, config, pose, mask, style, step index) → the batch's losses; net
     # is model or its DDP wrapper
     step: Callable[..., dict[str, float]]
-    validate: Callable[[nn.Module, WindowSet, TrainConfig, torch.device], dict[str, float]]
+    validate: Callable[[Model, WindowSet, TrainConfig, torch.device], dict[str, float]]
     best_key: str  # the validation entry the best checkpoint is kept by (lower is better)
     # (fresh model, a checkpoint's state dict) → loads those weights into it (config.warm_start)
-    warm_start: Callable[[nn.Module, dict], None] | None = None
+    warm_start: Callable[[Model, dict], None] | None = None
 
 
 @dataclass
@@ -139,7 +142,7 @@ def run_finished(run: Path) -> bool:
     return finished(saved, config)
 
 
-def run_training(family: Family, config: TrainConfig, cache_dir: Path, runs_dir: Path, quiet: bool = False) -> Path:
+def run_training(family: Family[Model], config: TrainConfig, cache_dir: Path, runs_dir: Path, quiet: bool = False) -> Path:
     """Trains (or resumes) `config.name` under runs_dir; returns the run folder."""
     env = setup_distributed()
     if config.threads:
@@ -170,7 +173,7 @@ def run_training(family: Family, config: TrainConfig, cache_dir: Path, runs_dir:
     window_rng = np.random.default_rng(config.seed)  # the same on every rank: DDP shards one order
     model = family.build(config, cache.meta).to(env.device)
     optimizers = family.make_optimizers(model, config)
-    state = {"epoch": 0, "step": 0, "elapsed": 0.0, "best_val": float("inf"), "history": []}
+    state: dict[str, Any] = {"epoch": 0, "step": 0, "elapsed": 0.0, "best_val": float("inf"), "history": []}
     if saved is None:
         log.info(f"training {config.name} on {env.world} process(es): {json.dumps(config.to_dict())}")
         if config.warm_start:

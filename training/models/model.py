@@ -8,6 +8,8 @@ buffers, so the exported graphs take and return pose vectors in pose units.
 """
 from __future__ import annotations
 
+from typing import cast
+
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -16,6 +18,9 @@ from .config import TrainConfig, style_input
 
 
 class Normalizer(nn.Module):
+    mean: torch.Tensor  # buffers, registered in __init__
+    std: torch.Tensor
+
     def __init__(self, mean: torch.Tensor, std: torch.Tensor):
         super().__init__()
         self.register_buffer("mean", mean.clone().float())
@@ -104,6 +109,13 @@ class SequenceDecoder(nn.Module):
         self.layers = lstm_stack(input_size, sizes)
         self.out = nn.Linear(sizes[-1], output_size)
 
+    @property
+    def input_size(self) -> int:
+        """The width of the latent sequence it takes (Z, + S or K with a style input)."""
+        first = self.layers[0]
+        assert isinstance(first, nn.LSTM)  # lstm_stack's layers
+        return first.input_size
+
     def forward(self, z_seq: torch.Tensor) -> torch.Tensor:
         return self.out(run_stack(self.layers, z_seq))
 
@@ -157,7 +169,8 @@ def mmd_to_standard_normal(codes: torch.Tensor, scales: tuple[float, ...] = (1.0
     def kernel(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
         # squared distances by expansion, not cdist, whose gradient is NaN at distance 0
         d2 = ((a * a).sum(1)[:, None] + (b * b).sum(1)[None] - 2 * a @ b.T).clamp_min(0.0)  # [B, B]
-        return sum(torch.exp(-d2 / (c * dim)) for c in scales)
+        # a tensor, not sum()'s start value 0: scales is never empty
+        return cast(torch.Tensor, sum(torch.exp(-d2 / (c * dim)) for c in scales))
 
     off_diagonal = 1.0 - torch.eye(batch, device=codes.device)
     within = ((kernel(codes, codes) + kernel(prior, prior)) * off_diagonal).sum() / (batch * (batch - 1))
@@ -180,6 +193,7 @@ class Autoencoder(nn.Module):
         self.norm = Normalizer(mean, std)
         encoder_in = pose_dim + (num_styles if config.conditional_encoder else 0)
         code_sizes = (config.latent_dim, config.style_code_dim) if config.kind == "dasae" else (config.latent_dim,)
+        assert config.standardize_code is not None  # TrainConfig.__post_init__ resolves None
         self.encoder = SequenceEncoder(encoder_in, config.encoder_sizes, code_sizes, config.standardize_code)
         # SVAE: the encoder's head is μ (table 8.10 layer 4), so everything that encodes sees μ;
         # log σ² has its own Dense (layer 5), used only by posterior() in training.
@@ -193,11 +207,13 @@ class Autoencoder(nn.Module):
     def encode(self, pose: torch.Tensor, style: torch.Tensor | None = None) -> list[torch.Tensor]:
         x = self.norm.normalize(pose)
         if self.kind == "casae":
+            assert style is not None, "CASAE's encoder takes the style one-hot"
             x = torch.cat([x, hold(style, x.shape[1])], dim=-1)  # [B,T,D] -> [B,T,D+S]: algorithm 6
         return self.encoder(x)
 
     def posterior(self, pose: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """SVAE: the approximate posterior's μ [B,Z] and log σ² [B,Z]."""
+        assert self.logvar_head is not None, f"{self.kind} has no posterior: only SVAE's encoder has a log σ² head"
         h = self.encoder.final_state(self.norm.normalize(pose))  # [B,H]
         return self.encoder.heads[0](h), self.logvar_head(h)
 

@@ -32,6 +32,9 @@ class FramePredictor(nn.Module):
         super().__init__()
         self.kind = config.kind
         self.norm = Normalizer(mean, std)
+        # TrainConfig.__post_init__ resolves None sizes to PREDICTOR_SIZES[kind]
+        assert config.frame_encoder_sizes is not None and config.frame_lstm_sizes is not None
+        assert config.frame_decoder_sizes is not None
         self.encoder = frame_encoder(pose_dim, config.frame_encoder_sizes)
         lstm_in = config.frame_encoder_sizes[-1] if config.frame_encoder_sizes else pose_dim
         self.layers = lstm_stack(lstm_in, config.frame_lstm_sizes)

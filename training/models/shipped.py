@@ -12,6 +12,8 @@ ships another one in its place.
 """
 from __future__ import annotations
 
+from typing import Any
+
 from .config import TrainConfig
 
 TRAINED_BY_TRAIN_ALL = (
@@ -28,7 +30,7 @@ TRAINED_BY_TRAIN_ALL = (
 # Each 30 minutes on one thread, the shipped models' budget; 200 epochs so the budget is what
 # stops them, as it stopped the shipped ones. The DASAEs as checkpoints/dasae-d8-delta's
 # config: Keras initialisation, standardised content code (the defaults now, spelt out here).
-_BUDGET = dict(epochs=200, time_budget_minutes=30.0, threads=1)
+_BUDGET: dict[str, Any] = dict(epochs=200, time_budget_minutes=30.0, threads=1)
 TRAINED_BY_TRAIN_BASELINES = (
     TrainConfig(kind="svae", delta=False, **_BUDGET),
     TrainConfig(kind="erd", **_BUDGET),
@@ -47,9 +49,9 @@ FOLD_MODEL_IDS = ("asae-delta", "dasae-d8-delta")
 # (`python -m training compare-recipes`, the configs in training/recipes/). Augmentation for
 # every model; the MMD prior penalty for those sampled from N(0, I) (SAE keeps its Gaussian
 # fitted to the training codes, so it has no prior to match).
-GENERALISATION_RECIPE = dict(std_floor_deg=5.0, mirror=True, offset_max_deg=15.0, offset_joint_fraction=0.5,
+GENERALISATION_RECIPE: dict[str, Any] = dict(std_floor_deg=5.0, mirror=True, offset_max_deg=15.0, offset_joint_fraction=0.5,
                              time_scale=(0.87, 1.15), bone_scale=(0.95, 1.05))
-PRIOR_RECIPE = dict(mmd_weight=1.0)
+PRIOR_RECIPE: dict[str, Any] = dict(mmd_weight=1.0)
 TRAINED_BY_TRAIN_SHIPPED = (
     TrainConfig(kind="sae", delta=False, **GENERALISATION_RECIPE, **_BUDGET),
     TrainConfig(kind="asae", **GENERALISATION_RECIPE, **PRIOR_RECIPE, **_BUDGET),
@@ -65,7 +67,7 @@ STYLE_CLASSIFIER_ID = "style-classifier"
 # classifier of the same architecture; pair "b" (another seed, narrower layers) is reported
 # beside it, so that a model tuned against one classifier's quirks shows it. `train-judges`
 # trains the missing ones into runs/<name>; `promote runs/<name>` ships their weights.
-JUDGES = {
+JUDGES: dict[str, dict[str, dict[str, Any]]] = {
     "a": {"style": dict(label="style"), "content": dict(label="content")},
     "b": {"style": dict(label="style", seed=1, sizes=(64, 64), name="judge-b-style"),
           "content": dict(label="content", seed=1, sizes=(64, 64), name="judge-b-content")},

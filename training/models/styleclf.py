@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -93,7 +94,7 @@ def train_style_classifier(config: StyleClassifierConfig, cache_dir: Path, runs_
     run = runs_dir / config.run_name
     model = build_classifier(cache.meta, config.label, config.sizes)
     optimizer = torch.optim.Adam(model.parameters(), lr=config.lr)
-    state = {"epoch": 0, "elapsed": 0.0, "best_val_accuracy": 0.0, "history": []}
+    state: dict[str, Any] = {"epoch": 0, "elapsed": 0.0, "best_val_accuracy": 0.0, "history": []}
     last = run / "last.pt"
     if last.exists():
         saved = _load(last, cache)

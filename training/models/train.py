@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import torch
@@ -51,6 +52,7 @@ def recon_scale_of(meta: dict) -> float:
 
 def autoencoder_loss(config: TrainConfig, out: dict, mask: torch.Tensor, style: torch.Tensor,
                      recon_scale: float) -> tuple[torch.Tensor, dict]:
+    assert config.loss_weights is not None  # TrainConfig.__post_init__ resolves None
     w_rec, w_a, w_s, w_c = config.loss_weights
     rec, delta = reconstruction_losses(out, mask)
     loss = w_rec * recon_scale * (rec + (config.delta_weight * delta if config.delta else 0.0))
@@ -86,7 +88,8 @@ def prior_accuracy(fake: torch.Tensor, real: torch.Tensor) -> float:
 
 
 def discriminator_loss(out: dict, style: torch.Tensor) -> tuple[torch.Tensor | None, dict]:
-    terms, parts = [], {}
+    terms: list[torch.Tensor] = []
+    parts: dict[str, float] = {}
     if "prior_fake" in out:
         d_a = (F.binary_cross_entropy_with_logits(out["prior_fake"], torch.zeros_like(out["prior_fake"]))
                + F.binary_cross_entropy_with_logits(out["prior_real"], torch.ones_like(out["prior_real"])))
@@ -98,7 +101,8 @@ def discriminator_loss(out: dict, style: torch.Tensor) -> tuple[torch.Tensor | N
         terms.append(d_s)
         parts["d_s"] = d_s.item()
         parts["d_s_acc"] = style_accuracy(out["style_from_content"], style)
-    return (sum(terms) if terms else None), parts
+    # sum() of a non-empty list of tensors is a tensor, never its start value 0
+    return (cast(torch.Tensor, sum(terms)) if terms else None), parts
 
 
 ROOT_ROTATION_START = ROOT_FEATURES - 3  # pose[4:7], the Hips rotation: the first rotation channel
@@ -131,7 +135,7 @@ def warm_start_(model: AdversarialAutoencoder, state: dict) -> None:
 
 
 def make_optimizers(model: AdversarialAutoencoder, config: TrainConfig) -> dict[str, torch.optim.Optimizer]:
-    optimizers = {"autoencoder": torch.optim.RMSprop(model.ae.parameters(), lr=config.lr_autoencoder)}
+    optimizers: dict[str, torch.optim.Optimizer] = {"autoencoder": torch.optim.RMSprop(model.ae.parameters(), lr=config.lr_autoencoder)}
     adversaries = [m for m in (model.disc.prior, model.disc.style_from_content) if m is not None]
     if adversaries:
         optimizers["discriminators"] = torch.optim.Adam([p for m in adversaries for p in m.parameters()],
@@ -158,6 +162,7 @@ def train_step(net: torch.nn.Module, model: AdversarialAutoencoder, optimizers: 
     if "discriminators" in optimizers:
         for _ in range(config.discriminator_steps):  # each on fresh prior samples, the codes detached
             d_loss, parts = discriminator_loss(model.discriminator_outputs(codes), style)
+            assert d_loss is not None, "a model with discriminators gives them outputs to learn on"
             _step(optimizers["discriminators"], d_loss)
     return parts | _autoencoder_step(model, optimizers, config, model.autoencoder_outputs(pose, codes, one_hot),
                                      mask, style)
@@ -170,6 +175,7 @@ def train_step_two_passes(net: torch.nn.Module, model: AdversarialAutoencoder, o
     if "discriminators" in optimizers:
         for _ in range(config.discriminator_steps):
             d_loss, parts = discriminator_loss(net(pose, style, "discriminator"), style)
+            assert d_loss is not None, "a model with discriminators gives them outputs to learn on"
             _step(optimizers["discriminators"], d_loss)
     return parts | _autoencoder_step(model, optimizers, config, net(pose, style, "autoencoder"), mask, style)
 
@@ -231,8 +237,9 @@ AUTOENCODER_FAMILY = Family(AUTOENCODER, build_model, make_optimizers, _autoenco
 
 def train(config: TrainConfig, cache_dir: Path, runs_dir: Path, quiet: bool = False) -> Path:
     """Trains (or resumes) `config.name` under runs_dir, any model kind; returns the run folder."""
-    family = PREDICTOR_FAMILY if config.predictor else AUTOENCODER_FAMILY
-    return run_training(family, config, cache_dir, runs_dir, quiet)
+    if config.predictor:
+        return run_training(PREDICTOR_FAMILY, config, cache_dir, runs_dir, quiet)
+    return run_training(AUTOENCODER_FAMILY, config, cache_dir, runs_dir, quiet)
 
 
 def train_queue(configs: list[TrainConfig], cache_dir: Path, runs_dir: Path) -> list[dict]:
@@ -248,7 +255,7 @@ def train_queue(configs: list[TrainConfig], cache_dir: Path, runs_dir: Path) -> 
                                   f" not {', '.join(f'{k} {ours[k]!r}' for k in differ)}); pass another --runs")
     summaries = []
     for config in configs:
-        last = load_checkpoint(train(config, cache_dir, runs_dir) / "last.pt")
-        summaries.append({"name": config.name, "kind": config.kind, "epochs": last["epoch"], "steps": last["step"],
-                          "minutes": last["elapsed"] / 60, "best_val": last["best_val"]})
+        saved = load_checkpoint(train(config, cache_dir, runs_dir) / "last.pt")
+        summaries.append({"name": config.name, "kind": config.kind, "epochs": saved["epoch"], "steps": saved["step"],
+                          "minutes": saved["elapsed"] / 60, "best_val": saved["best_val"]})
     return summaries

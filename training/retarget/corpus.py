@@ -97,7 +97,7 @@ def bone_pairs(mapping: dict[str, str], source: Bvh, shortest: float) -> list[tu
     for j, p in enumerate(source.parents):
         rest[j] = source.offsets[j] + (rest[p] if p >= 0 else 0.0)
     at = {joint: rest[source.names.index(s)] for joint, s in mapping.items()}
-    pairs = []
+    pairs: list[tuple[str, str | None]] = []
     for chain in CHAINS:
         mapped = [j for j in chain if j in mapping]
         for i, joint in enumerate(mapped):

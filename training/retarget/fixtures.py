@@ -20,6 +20,7 @@ elsewhere; a skeleton whose rest pose does not stand is moved from the dataset's
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -45,7 +46,7 @@ def _mirror(joints: list[tuple], left: str, right: str) -> list[tuple]:
             for name, parent, *vectors in joints]
 
 
-def _arm(prefix: str, names: tuple[str, ...], chest: str, down_deg: float, extra: list[tuple] = ()) -> list[tuple]:
+def _arm(prefix: str, names: tuple[str, ...], chest: str, down_deg: float, extra: Sequence[tuple] = ()) -> list[tuple]:
     """A left arm hanging `down_deg` below horizontal (0: T-pose, 45: A-pose)."""
     d = np.radians(down_deg)
     along = np.array([np.cos(d), -np.sin(d), 0.0])
@@ -293,7 +294,8 @@ def _rule(name: str, source_of: dict, mapping: dict, bones: dict, skeleton: Skel
         far = rest[bone.end] + bone.tip - rest[s]
         if bone.end == s:
             return joint, bone.child, far
-        return joint, bone.child, _first_long([rest[_chain_child(skeleton, s, bone.end)] - rest[s], far], shortest)
+        along = _first_long([rest[_chain_child(skeleton, s, bone.end)] - rest[s], far], shortest)
+        return None if along is None else (joint, bone.child, along)
     below = [d for d, src in mapping.items() if _is_below(skeleton, index[src], s)]
     if not below:
         return None  # fingers, end joints

@@ -164,7 +164,7 @@ def missing_limbs(mapping: dict[str, str], handless: Sequence[str] = ()) -> list
         absent = [j for j in joints if j not in excused
                   and (all(a not in mapping for a in j) if isinstance(j, tuple) else j not in mapping)]
         if absent:
-            names = [" or ".join(j) if isinstance(j, tuple) else j for j in absent]
+            names = [j if isinstance(j, str) else " or ".join(j) for j in absent]
             missing.append(f"{limb} ({', '.join(names)})")
     return missing
 
@@ -183,7 +183,7 @@ def check_mapping(mapping: dict[str, str], names: list[str], source: str) -> Non
             raise MappingError(f"{source}: {joint!r} is not a dataset joint ({', '.join(sorted(known))})")
         if source_joint not in names:
             raise MappingError(f"{source}: {joint} maps to {source_joint!r}, which is no joint of the skeleton")
-    used = [s for s in mapping.values()]
+    used = list(mapping.values())
     repeated = sorted({s for s in used if used.count(s) > 1})
     if repeated:
         raise MappingError(f"{source}: source joint(s) {repeated} mapped twice")

@@ -99,7 +99,7 @@ def source_bones(mapping: dict[str, str], names: list[str], parents: np.ndarray,
         site = end_sites.get(s)
         if along == child and child is not None:
             bones[joint] = Bone(child, index[mapping[child]], np.zeros(3))
-        elif along is not None:
+        elif along is not None and child is not None:  # along starts at child: one set means both are
             bones[joint] = Bone(child, s, rest[index[mapping[along]]] - rest[s])
         elif joint[:-2] == "LowerArm" and joint[-1] in handless and site is not None and np.linalg.norm(site) >= shortest:
             bones[joint] = Bone(f"Hand_{joint[-1]}", s, site.copy())
@@ -291,7 +291,7 @@ def retarget(plan: Plan, spec: PoseSpec, bvh: Bvh, contacts: bool = True) -> tup
     if contacts:
         feet = src_pos[:, [_source_index(plan, f"Foot_{s}") for s in SIDES]]  # [F, 2, 3]
         found = detect_contacts(feet, motion.frame_time)
-        legs = [tuple(target.index(f"{part}_{s}") for part in ("UpperLeg", "LowerLeg", "Foot")) for s in SIDES]
+        legs = [(target.index(f"UpperLeg_{s}"), target.index(f"LowerLeg_{s}"), target.index(f"Foot_{s}")) for s in SIDES]
         pin_feet(target, world_rot, hips_pos, legs, found, motion.frame_time, mean_pose_world(spec)[0])
     return finite_local(target.names, *_locals(target, world_rot, hips_pos, spec.hips), "retargeted clip")
 

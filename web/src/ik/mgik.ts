@@ -166,7 +166,7 @@ export class MGIKSolver implements IKSolver {
 			reach.push(order.length);
 		}
 		const rows = this.prior.covariance_layout(Int32Array.from(order)), place = new Int32Array(chain.dim);
-		rows.perm.forEach((c, r) => (place[c] = r));
+		rows.perm.forEach((c, r) => { place[c] = r; });
 		const layout = { mask, rows, place, reach: Int32Array.from(reach) };
 		this.layouts[mask] = layout;
 		return layout;
@@ -288,11 +288,11 @@ function system_matrix(links: Int32Array[], count: number, pins: Int32Array, row
 				a00 += x0 * j00 + x1 * j01 + x2 * j02;
 				a01 += x0 * j10 + x1 * j11 + x2 * j12;
 				a02 += x0 * j20 + x1 * j21 + x2 * j22;
-				x0 = js[o1 + i], x1 = js[o1 + i + 1], x2 = js[o1 + i + 2];
+				x0 = js[o1 + i]; x1 = js[o1 + i + 1]; x2 = js[o1 + i + 2];
 				a10 += x0 * j00 + x1 * j01 + x2 * j02;
 				a11 += x0 * j10 + x1 * j11 + x2 * j12;
 				a12 += x0 * j20 + x1 * j21 + x2 * j22;
-				x0 = js[o2 + i], x1 = js[o2 + i + 1], x2 = js[o2 + i + 2];
+				x0 = js[o2 + i]; x1 = js[o2 + i + 1]; x2 = js[o2 + i + 2];
 				a20 += x0 * j00 + x1 * j01 + x2 * j02;
 				a21 += x0 * j10 + x1 * j11 + x2 * j12;
 				a22 += x0 * j20 + x1 * j21 + x2 * j22;

@@ -255,6 +255,7 @@ export class GPPrior {
 		mix_tables(k, alpha, 1, dim + m, this.active, raw);
 		for (let a = 0; a < dim; a++) mean[a] = raw[a];
 		let total = 0.0;
+		// biome-ignore lint/complexity/useMathMinMax: NaN > 0 is false, so a NaN weight counts as 0 here; Math.max would carry the NaN into total
 		for (let j = 0; j < m; j++) total += raw[dim + j] > 0.0 ? raw[dim + j] : 0.0;
 		const fallback = !(total > 0.0); // k* underflowed: far from every centroid
 		if (fallback) {
@@ -263,6 +264,7 @@ export class GPPrior {
 		}
 		let largest = 0.0;
 		for (let j = 0; j < m; j++) {
+			// biome-ignore lint/complexity/useMathMinMax: as for total above, a NaN weight is 0, not NaN
 			weights[j] = (fallback ? counts[j] : raw[dim + j] > 0.0 ? raw[dim + j] : 0.0) / total;
 			if (weights[j] > largest) largest = weights[j];
 		}

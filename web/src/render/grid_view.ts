@@ -96,7 +96,7 @@ export class GridView {
 			this.frameCamera(scene, follow);
 		}
 		if (frame !== this.frame) {
-			scene.views.forEach((view, i) => this.views[i].showFrame(frame % view.clip.frames));
+			scene.views.forEach((view, i) => { this.views[i].showFrame(frame % view.clip.frames); });
 			if (this.path.object.visible) this.path.showFrame(Math.min(frame, scene.views[scene.main].clip.frames - 1));
 			this.frame = frame;
 			this.stage.needsRender = true;

@@ -54,7 +54,7 @@ export class SkeletonView {
 
 		const joints = clip.skeleton.names.length, segments: number[] = [];
 		for (let j = 1; j < joints; j++) if (clip.bones[j]) segments.push(clip.skeleton.parents[j], j);
-		clip.siteJoints.forEach((j, s) => segments.push(j, joints + s));
+		clip.siteJoints.forEach((j, s) => { segments.push(j, joints + s); });
 		// Each decode of a slider drag brings a new clip of the same skeleton: the instanced
 		// meshes (and their GPU buffers) are kept unless the bones drawn change.
 		if (this.bones !== null && same_values(this.segments, segments)) return;

@@ -17,7 +17,7 @@
  * whose joint frames are turned by that frame's world rotations (`rerest`).
  */
 import { quat_between, quat_inv, quat_mul, quat_rotate } from '../math/quat';
-import { type Bvh } from '../skeleton/bvh';
+import type { Bvh } from '../skeleton/bvh';
 import { bvh_to_local, forward_kinematics } from '../skeleton/fk';
 import { type Mapping, SIDES } from './names';
 
@@ -180,7 +180,7 @@ export function reference_pose(motion: Motion, mapping: Mapping): { frame: numbe
 export function rerest(motion: Motion, reference: Float64Array): Motion {
 	const J = motion.names.length, frames = frame_count(motion);
 	const parent = new Float64Array(4 * J);
-	motion.parents.forEach((p, j) => parent.set(p >= 0 ? reference.subarray(4 * p, 4 * p + 4) : Float64Array.of(1, 0, 0, 0), 4 * j));
+	motion.parents.forEach((p, j) => { parent.set(p >= 0 ? reference.subarray(4 * p, 4 * p + 4) : Float64Array.of(1, 0, 0, 0), 4 * j); });
 	const offsets = new Float64Array(motion.offsets.length);
 	for (let j = 0; j < J; j++) quat_rotate(offsets, parent, motion.offsets, 3 * j, 4 * j, 3 * j);
 	const rotations = new Float64Array(motion.rotations.length), translations = new Float64Array(motion.translations.length);

@@ -203,7 +203,7 @@ export function make_plan(
 			const alongS = quat_rotate(new Float64Array(3), plan.facing, bone);
 			s = quat_between(new Float64Array(4), sub(meanPos, p, j), alongS);
 			const pair = ACROSS[name];
-			if (pair !== undefined && pair.every((n) => n in mapping)) {
+			if (pair?.every((n) => n in mapping)) {
 				const [left, right] = pair.map((n) => target.names.indexOf(n));
 				const acrossT = quat_rotate(new Float64Array(3), s, sub(meanPos, left, right));
 				const acrossS = quat_rotate(new Float64Array(3), plan.facing, sub(rest, index(pair[0]), index(pair[1])));
@@ -320,7 +320,7 @@ export function retarget(plan: Plan, spec: PoseSpec, bvh: Bvh, contacts = true):
 		const feet = new Float64Array(frames * 6);
 		const feetSource = ['Foot_L', 'Foot_R'].map((n) => plan.source.names.indexOf(plan.mapping[n]));
 		for (let f = 0; f < frames; f++) {
-			feetSource.forEach((s, k) => feet.set(srcPos.subarray(3 * (f * Js + s), 3 * (f * Js + s) + 3), 3 * (2 * f + k)));
+			feetSource.forEach((s, k) => { feet.set(srcPos.subarray(3 * (f * Js + s), 3 * (f * Js + s) + 3), 3 * (2 * f + k)); });
 		}
 		const legs = Object.keys(SIDES).map((s) => ['UpperLeg', 'LowerLeg', 'Foot'].map((part) => target.names.indexOf(`${part}_${s}`)) as [number, number, number]);
 		pin_feet(target, worldRot, hipsPos, legs, detect_contacts(feet, motion.frameTime), motion.frameTime, mean_pose_world(spec)[0]);

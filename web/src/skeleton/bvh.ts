@@ -70,6 +70,7 @@ export function channel_offsets(bvh: Pick<Bvh, 'channels'>): Int32Array {
 const SPACE = '\\t\\n\\v\\f\\r \\x1c-\\x1f\\x85\\xa0\\u1680\\u2000-\\u200a\\u2028\\u2029\\u202f\\u205f\\u3000';
 const SPACE_RUN = new RegExp(`[${SPACE}]+`);
 const SPACE_EDGES = new RegExp(`^[${SPACE}]+|[${SPACE}]+$`, 'g');
+// biome-ignore lint/suspicious/noControlCharactersInRegex: U+001C–U+001E are line breaks to Python's str.splitlines(), which this reader must match
 const LINE_BREAK = /\r\n|[\n\r\v\f\x1c-\x1e\x85\u2028\u2029]/;
 
 function split_lines(text: string): string[] {

@@ -67,11 +67,11 @@ export class LatentSliders {
 		if (this.built?.atlas !== atlas || this.built.basis !== e.basis) this.build(atlas, e.basis);
 		if (e.basis === 'pca') {
 			const coords = pca_coords(atlas, e.code);
-			this.rows.forEach((row, p) => show(row, coords[p]));
+			this.rows.forEach((row, p) => { show(row, coords[p]); });
 		} else {
-			this.rows.forEach((row, d) => show(row, e.code![d]));
+			this.rows.forEach((row, d) => { show(row, e.code![d]); });
 		}
-		if (e.styleCode !== null) this.styleRows.forEach((row, d) => show(row, e.styleCode![d]));
+		if (e.styleCode !== null) this.styleRows.forEach((row, d) => { show(row, e.styleCode![d]); });
 	}
 
 	private clear(): void {
