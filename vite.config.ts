@@ -21,7 +21,10 @@ export default defineConfig({
 	// onnxruntime-web: the WASM runtime is served by the app itself (scripts/ort_assets.mjs), and
 	// the worker imports the ORT build that loads it from there. The build writes brotli and
 	// gzip copies of its files for static hosts (scripts/precompress.mjs).
-	plugins: [ort_assets(isolation), precompress(fileURLToPath(new URL('node_modules/.cache/motion-lab-precompress', import.meta.url)))],
+	plugins: [
+		ort_assets(isolation),
+		precompress(fileURLToPath(new URL('node_modules/.cache/motion-lab-precompress', import.meta.url))),
+	],
 	resolve: { alias: { 'onnxruntime-web/wasm': ort_wasm_entry() } },
 	define: { __ORT_WASM_BYTES__: JSON.stringify(ort_wasm_bytes()) },
 	worker: { format: 'es' },

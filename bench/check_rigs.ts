@@ -16,11 +16,15 @@ const REPO = fileURLToPath(new URL('..', import.meta.url));
 export async function main(args: string[]): Promise<number> {
 	const archive = args[0] ?? join(REPO, '../shared/datasets/other-performers.tar.xz');
 	if (!existsSync(archive)) throw new Error(`${archive}: no such archive (other-performers.tar.xz)`);
-	const { spec } = read_skeleton_file(JSON.parse(readFileSync(join(REPO, 'public/skeleton.json'), 'utf8')), 'public/skeleton.json');
+	const { spec } = read_skeleton_file(
+		JSON.parse(readFileSync(join(REPO, 'public/skeleton.json'), 'utf8')),
+		'public/skeleton.json',
+	);
 	const started = Date.now();
 	const clips = corpus_clips(archive);
 	const dir = unpack(archive, clips);
-	const rows = [], failures = [];
+	const rows = [],
+		failures = [];
 	try {
 		for (const [n, name] of clips.entries()) {
 			let problems: string[];
@@ -28,8 +32,10 @@ export async function main(args: string[]): Promise<number> {
 				const row = check_clip(readFileSync(join(dir, name), 'utf8'), name, spec);
 				rows.push(row);
 				problems = row_problems(row);
-				console.log(`[${n + 1}/${clips.length}] ${name}: ${row.limb_median_deg.toFixed(2)}° / ${row.limb_p95_deg.toFixed(2)}°, ` +
-					`${row.contacts} contacts, drift ${row.drift_cm.toFixed(2)} cm${problems.length ? `  FAILS: ${problems.join('; ')}` : ''}`);
+				console.log(
+					`[${n + 1}/${clips.length}] ${name}: ${row.limb_median_deg.toFixed(2)}° / ${row.limb_p95_deg.toFixed(2)}°, ` +
+						`${row.contacts} contacts, drift ${row.drift_cm.toFixed(2)} cm${problems.length ? `  FAILS: ${problems.join('; ')}` : ''}`,
+				);
 			} catch (error) {
 				problems = [String((error as Error).message)];
 				console.log(`[${n + 1}/${clips.length}] ${name}: ${problems[0]}`);
@@ -40,11 +46,23 @@ export async function main(args: string[]): Promise<number> {
 		rmSync(dir, { recursive: true, force: true });
 	}
 	const out = join(REPO, 'docs/results/rigs-web.json');
-	writeFileSync(out, results_json({
-		what: 'other-performers clips retargeted onto the dataset skeleton (the page, web/src/retarget)', command: 'npm run check:rigs',
-		archive: 'other-performers.tar.xz', clips: clips.length, failures, seconds: Math.round((Date.now() - started) / 100) / 10,
-		cpu: cpus()[0]?.model ?? 'unknown', rows,
-	}, out, 0)); // one line: 127 rows, and the repository keeps to its size budget
+	writeFileSync(
+		out,
+		results_json(
+			{
+				what: 'other-performers clips retargeted onto the dataset skeleton (the page, web/src/retarget)',
+				command: 'npm run check:rigs',
+				archive: 'other-performers.tar.xz',
+				clips: clips.length,
+				failures,
+				seconds: Math.round((Date.now() - started) / 100) / 10,
+				cpu: cpus()[0]?.model ?? 'unknown',
+				rows,
+			},
+			out,
+			0,
+		),
+	); // one line: 127 rows, and the repository keeps to its size budget
 	console.log(`wrote docs/results/rigs-web.json: ${clips.length} clips, ${failures.length} failed the goals`);
 	return failures.length ? 1 : 0;
 }

@@ -27,7 +27,10 @@ import { git_commit } from './stats.mjs';
 
 const ROOT = fileURLToPath(new URL('..', import.meta.url));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
-const FRAMES = 120, REPS = 60, WARMUP = 5, GOAL_MS = 5;
+const FRAMES = 120,
+	REPS = 60,
+	WARMUP = 5,
+	GOAL_MS = 5;
 
 const quantile = (values, q) => {
 	const sorted = [...values].sort((a, b) => a - b);
@@ -39,7 +42,10 @@ const round = (v) => Number(v.toFixed(3));
 function bench_clip() {
 	if (archive_missing() === null) {
 		const { file } = JSON.parse(readFileSync(join(ROOT, 'tests/fixtures/chmm_golden.json'), 'utf8')).test_clip;
-		const { files: [path], remove } = unpack_clips([file]);
+		const {
+			files: [path],
+			remove,
+		} = unpack_clips([file]);
 		const buffer = readFileSync(path);
 		remove();
 		return { name: file, buffer };
@@ -59,43 +65,67 @@ async function main() {
 		await page.goto(app.url);
 		await page.waitForFunction(() => window.__motionLabAnalyse?.status === 'ready', null, { timeout: 30_000 });
 		const clip = bench_clip();
-		await page.locator('input[type=file][aria-label="BVH file"]').setInputFiles({ name: clip.name, mimeType: 'text/plain', buffer: clip.buffer });
+		await page
+			.locator('input[type=file][aria-label="BVH file"]')
+			.setInputFiles({ name: clip.name, mimeType: 'text/plain', buffer: clip.buffer });
 		await page.waitForFunction((name) => window.__motionLab?.clipName === name, clip.name, { timeout: 30_000 });
 		await page.getByRole('button', { name: 'Pause' }).click();
-		const { times, baseline } = await page.evaluate(([frames, reps, warmup]) => {
-			const hook = window.__motionLabAnalyse;
-			const values = new Float64Array(1 << 20).fill(1.0001);
-			const loop = () => {
-				const started = performance.now();
-				let sum = 0;
-				for (let i = 0; i < values.length; i++) sum += values[i] * values[i];
-				return sum > 0 ? performance.now() - started : NaN;
-			};
-			for (let i = 0; i < warmup; i++) hook.timeShownClip(frames) && loop();
-			const times = [], baseline = [];
-			for (let i = 0; i < reps; i++) {
-				times.push(hook.timeShownClip(frames));
-				baseline.push(loop());
-			}
-			return { times, baseline };
-		}, [FRAMES, REPS, WARMUP]);
-		const p50 = (key) => quantile(times.map((t) => t[key]), 0.5);
+		const { times, baseline } = await page.evaluate(
+			([frames, reps, warmup]) => {
+				const hook = window.__motionLabAnalyse;
+				const values = new Float64Array(1 << 20).fill(1.0001);
+				const loop = () => {
+					const started = performance.now();
+					let sum = 0;
+					for (let i = 0; i < values.length; i++) sum += values[i] * values[i];
+					return sum > 0 ? performance.now() - started : NaN;
+				};
+				for (let i = 0; i < warmup; i++) hook.timeShownClip(frames) && loop();
+				const times = [],
+					baseline = [];
+				for (let i = 0; i < reps; i++) {
+					times.push(hook.timeShownClip(frames));
+					baseline.push(loop());
+				}
+				return { times, baseline };
+			},
+			[FRAMES, REPS, WARMUP],
+		);
+		const p50 = (key) =>
+			quantile(
+				times.map((t) => t[key]),
+				0.5,
+			);
 		const base = quantile(baseline, 0.5);
 		const result = {
 			commit: git_commit(ROOT).commit,
-			model: 'chmm-d2', clip: clip.name, frames: FRAMES, reps: REPS,
-			p50_ms: round(p50('analyse')), p95_ms: round(quantile(times.map((t) => t.analyse), 0.95)),
-			score_p50_ms: round(p50('score')), theta_p50_ms: round(p50('theta')), goal_ms: GOAL_MS,
+			model: 'chmm-d2',
+			clip: clip.name,
+			frames: FRAMES,
+			reps: REPS,
+			p50_ms: round(p50('analyse')),
+			p95_ms: round(
+				quantile(
+					times.map((t) => t.analyse),
+					0.95,
+				),
+			),
+			score_p50_ms: round(p50('score')),
+			theta_p50_ms: round(p50('theta')),
+			goal_ms: GOAL_MS,
 			baseline_p50_ms: round(base),
-			ratio: Number((p50('analyse') / base).toFixed(2)), score_ratio: Number((p50('score') / base).toFixed(2)),
+			ratio: Number((p50('analyse') / base).toFixed(2)),
+			score_ratio: Number((p50('score') / base).toFixed(2)),
 			theta_ratio: Number((p50('theta') / base).toFixed(2)),
 		};
 		mkdirSync(join(ROOT, 'bench/results'), { recursive: true });
 		writeFileSync(join(ROOT, 'bench/results/chmm.json'), results_json(result, 'bench/results/chmm.json'));
-		console.log(`analyse a ${FRAMES}-frame clip (${clip.name}): p50 ${result.p50_ms} ms, p95 ${result.p95_ms} ms ` +
-			`(goal ≤ ${GOAL_MS} ms: ${result.p50_ms <= GOAL_MS ? 'met' : 'missed'}), ${result.ratio}× the baseline; of which ` +
-			`scoring against 70 (content, style) pairs ${result.score_p50_ms} ms (${result.score_ratio}×), θ fit ${result.theta_p50_ms} ms ` +
-			`(${result.theta_ratio}×); baseline: 1M multiply-adds ${result.baseline_p50_ms} ms in the same run`);
+		console.log(
+			`analyse a ${FRAMES}-frame clip (${clip.name}): p50 ${result.p50_ms} ms, p95 ${result.p95_ms} ms ` +
+				`(goal ≤ ${GOAL_MS} ms: ${result.p50_ms <= GOAL_MS ? 'met' : 'missed'}), ${result.ratio}× the baseline; of which ` +
+				`scoring against 70 (content, style) pairs ${result.score_p50_ms} ms (${result.score_ratio}×), θ fit ${result.theta_p50_ms} ms ` +
+				`(${result.theta_ratio}×); baseline: 1M multiply-adds ${result.baseline_p50_ms} ms in the same run`,
+		);
 	} finally {
 		await browser.close();
 		await app.close();

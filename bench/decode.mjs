@@ -33,7 +33,10 @@ import { git_commit } from './stats.mjs';
 
 const ROOT = fileURLToPath(new URL('..', import.meta.url));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
-const ROUNDS = 4, REPS_SEQ = 15, REPS_GRID = 5, WARMUP = 5; // per round and model
+const ROUNDS = 4,
+	REPS_SEQ = 15,
+	REPS_GRID = 5,
+	WARMUP = 5; // per round and model
 
 const quantile = (values, q) => {
 	const sorted = [...values].sort((a, b) => a - b);
@@ -73,20 +76,28 @@ function matmul_chain(k, n, steps, seed = 1) {
 		const data = new Float32Array(rows * cols);
 		for (let i = 0; i < data.length; i++) {
 			state = (state * 1103515245 + 12345) >>> 0;
-			data[i] = ((state / 2 ** 32) - 0.5) * 0.2;
+			data[i] = (state / 2 ** 32 - 0.5) * 0.2;
 		}
 		return [int(1, rows), int(1, cols), int(2, 1), text(8, name), bytes(9, [...new Uint8Array(data.buffer)])];
 	};
 	const nodes = [];
 	let x = 'x';
 	for (let s = 0; s < steps; s++) {
-		const w = s % 2 === 0 ? 'W' : 'V', m = `m${s}`, y = s === steps - 1 ? 'y' : `t${s}`;
+		const w = s % 2 === 0 ? 'W' : 'V',
+			m = `m${s}`,
+			y = s === steps - 1 ? 'y' : `t${s}`;
 		nodes.push(message(1, [text(1, x), text(1, w), text(2, m), text(4, 'MatMul')]));
 		nodes.push(message(1, [text(1, m), text(2, y), text(4, 'Tanh')]));
 		x = y;
 	}
-	const graph = [...nodes, text(2, 'probe'), message(5, weights(k, n, 'W')), message(5, weights(n, k, 'V')),
-		message(11, value_info('x', ['B', k])), message(12, value_info('y', ['B', k]))];
+	const graph = [
+		...nodes,
+		text(2, 'probe'),
+		message(5, weights(k, n, 'W')),
+		message(5, weights(n, k, 'V')),
+		message(11, value_info('x', ['B', k])),
+		message(12, value_info('y', ['B', k])),
+	];
 	return Uint8Array.from([...int(1, 8), ...message(8, [text(1, ''), int(2, 17)]), ...message(7, graph)]);
 }
 
@@ -95,25 +106,42 @@ function matmul_chain(k, n, steps, seed = 1) {
 async function page_for(context, url, query) {
 	const page = await context.newPage();
 	const problems = [];
-	page.on('console', (m) => { if (m.type() === 'error') problems.push(m.text()); });
+	page.on('console', (m) => {
+		if (m.type() === 'error') problems.push(m.text());
+	});
 	page.on('pageerror', (e) => problems.push(e.message));
 	await page.goto(`${url}${query}`, { timeout: 120_000 });
-	await page.waitForFunction(() => window.__motionLabExplorer?.ready && window.__motionLabExplorer.idle, null, { timeout: 120_000 });
+	await page.waitForFunction(() => window.__motionLabExplorer?.ready && window.__motionLabExplorer.idle, null, {
+		timeout: 120_000,
+	});
 	return { page, problems };
 }
 
 async function select(page, id) {
 	await page.getByLabel('Model', { exact: true }).selectOption(id);
-	await page.waitForFunction((m) => window.__motionLabExplorer.modelId === m && window.__motionLabExplorer.ready && window.__motionLabExplorer.idle,
-		id, { timeout: 120_000 });
+	await page.waitForFunction(
+		(m) =>
+			window.__motionLabExplorer.modelId === m && window.__motionLabExplorer.ready && window.__motionLabExplorer.idle,
+		id,
+		{ timeout: 120_000 },
+	);
 	if (await page.evaluate(() => window.__motionLab.playing)) await page.getByRole('button', { name: 'Pause' }).click();
 }
 
 async function bench_models(context, url, models, threads) {
-	const { page, problems } = await page_for(context, url, `?explore=${models[0]}${threads ? `&threads=${threads}` : ''}`);
-	const info = await page.evaluate(() => ({ threads: window.__motionLabExplorer.threads, isolated: window.__motionLabExplorer.isolated }));
-	const raw = {}, macs = {};
-	const run = (mode, reps) => page.evaluate(([m, r]) => window.__motionLabExplorer.benchDecode(m, 120, r), [mode, reps]);
+	const { page, problems } = await page_for(
+		context,
+		url,
+		`?explore=${models[0]}${threads ? `&threads=${threads}` : ''}`,
+	);
+	const info = await page.evaluate(() => ({
+		threads: window.__motionLabExplorer.threads,
+		isolated: window.__motionLabExplorer.isolated,
+	}));
+	const raw = {},
+		macs = {};
+	const run = (mode, reps) =>
+		page.evaluate(([m, r]) => window.__motionLabExplorer.benchDecode(m, 120, r), [mode, reps]);
 	for (let r = 0; r < ROUNDS; r++) {
 		for (const id of models) {
 			await select(page, id);
@@ -121,9 +149,15 @@ async function bench_models(context, url, models, threads) {
 				await run('explore', WARMUP);
 				await run('grid', 2);
 				macs[id] = await page.evaluate(() => window.__motionLabExplorer.decoderMacsPerFrame);
-				raw[id] = { explore: { run: [], fk: [], roundTrip: [], assembly: [] }, grid: { run: [], fk: [], roundTrip: [], assembly: [] } };
+				raw[id] = {
+					explore: { run: [], fk: [], roundTrip: [], assembly: [] },
+					grid: { run: [], fk: [], roundTrip: [], assembly: [] },
+				};
 			}
-			for (const [mode, reps] of [['explore', REPS_SEQ], ['grid', REPS_GRID]]) {
+			for (const [mode, reps] of [
+				['explore', REPS_SEQ],
+				['grid', REPS_GRID],
+			]) {
 				const times = await run(mode, reps);
 				for (const part of Object.keys(times)) raw[id][mode][part].push(...times[part]);
 			}
@@ -133,23 +167,36 @@ async function bench_models(context, url, models, threads) {
 	for (const id of models) {
 		const { explore: seq, grid } = raw[id];
 		const flops = 2 * macs[id] * 120;
-		const p50 = quantile(seq.run, 0.5), g50 = quantile(grid.run, 0.5);
+		const p50 = quantile(seq.run, 0.5),
+			g50 = quantile(grid.run, 0.5);
 		out[id] = {
-			p50_ms_seq120: round(p50), p95_ms_seq120: round(quantile(seq.run, 0.95)), p50_ms_grid25: round(g50),
+			p50_ms_seq120: round(p50),
+			p95_ms_seq120: round(quantile(seq.run, 0.95)),
+			p50_ms_grid25: round(g50),
 			p95_ms_grid25: round(quantile(grid.run, 0.95)),
-			p50_ms_seq120_fk: round(quantile(seq.fk, 0.5)), p50_ms_grid25_fk: round(quantile(grid.fk, 0.5)),
-			p50_ms_seq120_answer: round(quantile(seq.roundTrip, 0.5)), p95_ms_seq120_answer: round(quantile(seq.roundTrip, 0.95)),
-			p50_ms_grid25_answer: round(quantile(grid.roundTrip, 0.5)), p95_ms_grid25_answer: round(quantile(grid.roundTrip, 0.95)),
-			p50_ms_seq120_assembly: round(quantile(seq.assembly, 0.5)), p50_ms_grid25_assembly: round(quantile(grid.assembly, 0.5)),
-			decoder_mflop_seq120: round(flops / 1e6, 2), gflops_seq120: round(flops / (p50 * 1e6), 2), gflops_grid25: round((25 * flops) / (g50 * 1e6), 2),
+			p50_ms_seq120_fk: round(quantile(seq.fk, 0.5)),
+			p50_ms_grid25_fk: round(quantile(grid.fk, 0.5)),
+			p50_ms_seq120_answer: round(quantile(seq.roundTrip, 0.5)),
+			p95_ms_seq120_answer: round(quantile(seq.roundTrip, 0.95)),
+			p50_ms_grid25_answer: round(quantile(grid.roundTrip, 0.5)),
+			p95_ms_grid25_answer: round(quantile(grid.roundTrip, 0.95)),
+			p50_ms_seq120_assembly: round(quantile(seq.assembly, 0.5)),
+			p50_ms_grid25_assembly: round(quantile(grid.assembly, 0.5)),
+			decoder_mflop_seq120: round(flops / 1e6, 2),
+			gflops_seq120: round(flops / (p50 * 1e6), 2),
+			gflops_grid25: round((25 * flops) / (g50 * 1e6), 2),
 		};
 	}
 	// WASM throughput probes in the same worker.
 	const probe = async (k, n, steps, batch, reps) => {
 		const model = Array.from(matmul_chain(k, n, steps));
 		const feeds = { x: { data: Array.from({ length: batch * k }, (_, i) => Math.sin(i)), dims: [batch, k] } };
-		const times = await page.evaluate(([m, f, r]) => window.__motionLabExplorer.benchOnnx(m, ['x'], ['y'], f, r), [model, feeds, reps]);
-		const ms = quantile(times.slice(2), 0.5), flop = 2 * batch * k * n * steps;
+		const times = await page.evaluate(
+			([m, f, r]) => window.__motionLabExplorer.benchOnnx(m, ['x'], ['y'], f, r),
+			[model, feeds, reps],
+		);
+		const ms = quantile(times.slice(2), 0.5),
+			flop = 2 * batch * k * n * steps;
 		return { ms: round(ms), gflops: round(flop / (ms * 1e6), 2), ops: 2 * steps };
 	};
 	const wasm = {
@@ -177,41 +224,63 @@ async function main() {
 		const single = forced === null && main.info.threads > 1 ? await bench_models(context, url, models, 1) : null;
 		await context.close();
 		const { commit, dirty } = git_commit(ROOT, { untracked: true });
-		const load = loadBefore, loadAfter = loadavg()[0];
-		const version = (name) => JSON.parse(readFileSync(join(ROOT, 'node_modules', name, 'package.json'), 'utf8')).version;
+		const load = loadBefore,
+			loadAfter = loadavg()[0];
+		const version = (name) =>
+			JSON.parse(readFileSync(join(ROOT, 'node_modules', name, 'package.json'), 'utf8')).version;
 		const result = {
-			commit, dirty,
+			commit,
+			dirty,
 			protocol: { rounds: ROUNDS, per_round: { seq120: REPS_SEQ, grid25: REPS_GRID }, interleaved: true },
 			models: main.out,
-			threads: main.info.threads, cross_origin_isolated: main.info.isolated,
+			threads: main.info.threads,
+			cross_origin_isolated: main.info.isolated,
 			...(single ? { models_threads_1: single.out } : {}),
 			wasm_probes: main.wasm,
 			...(single ? { wasm_probes_threads_1: single.wasm } : {}),
-			machine: { cpus: cpus().length, cpu: cpus()[0]?.model ?? '', load_average_1min: round(load, 2), load_average_1min_after: round(loadAfter, 2), nice: getPriority() },
+			machine: {
+				cpus: cpus().length,
+				cpu: cpus()[0]?.model ?? '',
+				load_average_1min: round(load, 2),
+				load_average_1min_after: round(loadAfter, 2),
+				nice: getPriority(),
+			},
 			chromium: browser.version(),
 			versions: { chromium: browser.version(), 'onnxruntime-web': version('onnxruntime-web'), node: process.version },
 			date: new Date().toISOString(),
 		};
 		const problems = [...main.problems, ...(single?.problems ?? [])];
 
-		console.log(`decode benchmark · ${models.length} decoders · Chromium ${browser.version()} · ${cpus().length} cores, load ${load.toFixed(2)} before, ${loadAfter.toFixed(2)} after`);
-		console.log(`onnxruntime-web ${result.versions['onnxruntime-web']} WASM + SIMD, ${main.info.threads} thread(s)${main.info.isolated ? ' (cross-origin isolated)' : ''}; ` +
-			'session.run, FK and the answer (round trip) in the decoder worker, then scene assembly; models interleaved; playback paused');
+		console.log(
+			`decode benchmark · ${models.length} decoders · Chromium ${browser.version()} · ${cpus().length} cores, load ${load.toFixed(2)} before, ${loadAfter.toFixed(2)} after`,
+		);
+		console.log(
+			`onnxruntime-web ${result.versions['onnxruntime-web']} WASM + SIMD, ${main.info.threads} thread(s)${main.info.isolated ? ' (cross-origin isolated)' : ''}; ` +
+				'session.run, FK and the answer (round trip) in the decoder worker, then scene assembly; models interleaved; playback paused',
+		);
 		console.log('');
-		const row = (id, r, note = '') => console.log(
-			`  ${id.padEnd(18)} seq120 p50 ${r.p50_ms_seq120.toFixed(2).padStart(7)} ms  p95 ${r.p95_ms_seq120.toFixed(2).padStart(7)} ms   ` +
-			`grid25 p50 ${r.p50_ms_grid25.toFixed(1).padStart(7)} ms   answer seq ${r.p50_ms_seq120_answer} (FK ${r.p50_ms_seq120_fk}) grid ${r.p50_ms_grid25_answer} (FK ${r.p50_ms_grid25_fk}) ms, ` +
-			`assembly ${r.p50_ms_seq120_assembly} / ${r.p50_ms_grid25_assembly} ms   ${r.decoder_mflop_seq120} MFLOP/seq → ${r.gflops_seq120} / ${r.gflops_grid25} GFLOP/s${note}`);
+		const row = (id, r, note = '') =>
+			console.log(
+				`  ${id.padEnd(18)} seq120 p50 ${r.p50_ms_seq120.toFixed(2).padStart(7)} ms  p95 ${r.p95_ms_seq120.toFixed(2).padStart(7)} ms   ` +
+					`grid25 p50 ${r.p50_ms_grid25.toFixed(1).padStart(7)} ms   answer seq ${r.p50_ms_seq120_answer} (FK ${r.p50_ms_seq120_fk}) grid ${r.p50_ms_grid25_answer} (FK ${r.p50_ms_grid25_fk}) ms, ` +
+					`assembly ${r.p50_ms_seq120_assembly} / ${r.p50_ms_grid25_assembly} ms   ${r.decoder_mflop_seq120} MFLOP/seq → ${r.gflops_seq120} / ${r.gflops_grid25} GFLOP/s${note}`,
+			);
 		for (const id of models) row(id, main.out[id]);
 		if (single) {
 			console.log(`  with 1 thread:`);
 			for (const id of models) row(id, single.out[id]);
 		}
 		console.log('');
-		for (const [name, p] of Object.entries(main.wasm)) console.log(`  WASM probe ${name.padEnd(30)} ${p.ms.toFixed(2).padStart(8)} ms  ${p.gflops} GFLOP/s (${p.ops} ops)`);
+		for (const [name, p] of Object.entries(main.wasm))
+			console.log(
+				`  WASM probe ${name.padEnd(30)} ${p.ms.toFixed(2).padStart(8)} ms  ${p.gflops} GFLOP/s (${p.ops} ops)`,
+			);
 		console.log(`  goals: ≤ 5 ms per 120-frame sequence, ≤ 60 ms per 25-sequence grid (session.run)`);
 		if (problems.length > 0) console.log(`  page problems: ${problems.join(' | ')}`);
-		if (load > 1.0) console.log(`  note: load average ${load.toFixed(2)} on ${cpus().length} cores: other processes were running; these times are not representative`);
+		if (load > 1.0)
+			console.log(
+				`  note: load average ${load.toFixed(2)} on ${cpus().length} cores: other processes were running; these times are not representative`,
+			);
 		mkdirSync(join(ROOT, 'bench/results'), { recursive: true });
 		writeFileSync(join(ROOT, 'bench/results/decode.json'), results_json(result, 'bench/results/decode.json'));
 		console.log('  wrote bench/results/decode.json');

@@ -36,12 +36,18 @@ const LOADS = QUICK ? 2 : 5;
 /** Chromium's emulation: 20 Mbit/s down, 5 Mbit/s up, 40 ms added to every round trip. */
 const NETWORKS = {
 	local: null,
-	'20mbit-40ms': { offline: false, latency: 40, downloadThroughput: (20e6 / 8), uploadThroughput: (5e6 / 8) },
+	'20mbit-40ms': { offline: false, latency: 40, downloadThroughput: 20e6 / 8, uploadThroughput: 5e6 / 8 },
 };
 /** The files on the first frame's path, by a part of their URL. */
 const FILES = {
-	'/assets/index-': 'main script', '/assets/decoder_worker-': 'worker script', 'ort-wasm-simd-threaded.wasm': 'runtime',
-	'manifest.json': 'manifest', 'skeleton.json': 'skeleton', '.decoder.onnx': 'decoder', '.atlas.json': 'atlas', '.atlas.bin': 'atlas codes',
+	'/assets/index-': 'main script',
+	'/assets/decoder_worker-': 'worker script',
+	'ort-wasm-simd-threaded.wasm': 'runtime',
+	'manifest.json': 'manifest',
+	'skeleton.json': 'skeleton',
+	'.decoder.onnx': 'decoder',
+	'.atlas.json': 'atlas',
+	'.atlas.bin': 'atlas codes',
 };
 const LONG_TASKS = 8; // the longest main-thread tasks kept per load
 
@@ -73,26 +79,42 @@ async function cold_load(browser, url, network) {
 	// Main-thread tasks over 50 ms (the Long Tasks API): what keeps the page from acting on what has arrived.
 	await page.addInitScript(() => {
 		window.__longTasks = [];
-		new PerformanceObserver((list) => window.__longTasks.push(...list.getEntries().map((e) => [e.startTime, e.duration]))).observe({ type: 'longtask', buffered: true });
+		new PerformanceObserver((list) =>
+			window.__longTasks.push(...list.getEntries().map((e) => [e.startTime, e.duration])),
+		).observe({ type: 'longtask', buffered: true });
 	});
 	await page.goto(`${url}?explore`, { timeout: 120_000 });
-	await page.waitForFunction(() => window.__motionLabExplorer?.firstFrameMs != null, null, { timeout: 120_000, polling: 20 });
-	const { ms, origin, tasks } = await page.evaluate(() => ({ ms: window.__motionLabExplorer.firstFrameMs, origin: performance.timeOrigin, tasks: window.__longTasks }));
+	await page.waitForFunction(() => window.__motionLabExplorer?.firstFrameMs != null, null, {
+		timeout: 120_000,
+		polling: 20,
+	});
+	const { ms, origin, tasks } = await page.evaluate(() => ({
+		ms: window.__motionLabExplorer.firstFrameMs,
+		origin: performance.timeOrigin,
+		tasks: window.__longTasks,
+	}));
 	const arrived = {};
 	let bytes = 0; // as sent (compressed), every file before the frame
 	for (const request of finished) {
 		const timing = request.timing();
 		if (timing.startTime + timing.responseEnd - origin <= ms) bytes += (await request.sizes()).responseBodySize;
 		const path = new URL(request.url()).pathname;
-		const name = Object.entries(FILES).find(([part]) => path.includes(part) && !(part === '.atlas.json' && path.endsWith('.bin')))?.[1];
+		const name = Object.entries(FILES).find(
+			([part]) => path.includes(part) && !(part === '.atlas.json' && path.endsWith('.bin')),
+		)?.[1];
 		if (name && timing.responseEnd > 0) arrived[name] = round(timing.startTime + timing.responseEnd - origin);
 	}
 	await context.close();
 	const before = tasks.filter(([start]) => start < ms);
 	return {
-		ms: round(ms), arrived, bytes,
+		ms: round(ms),
+		arrived,
+		bytes,
 		long_tasks_ms: round(before.reduce((a, [, d]) => a + d, 0)),
-		longest_tasks: before.sort((a, b) => b[1] - a[1]).slice(0, LONG_TASKS).map(([start, d]) => [round(start), round(d)]),
+		longest_tasks: before
+			.sort((a, b) => b[1] - a[1])
+			.slice(0, LONG_TASKS)
+			.map(([start, d]) => [round(start), round(d)]),
 	};
 }
 
@@ -109,7 +131,8 @@ async function main() {
 		for (const [network, conditions] of Object.entries(NETWORKS)) {
 			runs[network] = { before: [], after: [] };
 			for (let i = 0; i < LOADS; i++) {
-				for (const build of ['before', 'after']) runs[network][build].push(await cold_load(browser, servers[build].url, conditions));
+				for (const build of ['before', 'after'])
+					runs[network][build].push(await cold_load(browser, servers[build].url, conditions));
 			}
 		}
 	} finally {
@@ -120,9 +143,19 @@ async function main() {
 	}
 	const loadAfter = loadavg()[0];
 	const summary = (loads) => {
-		const ms = loads.map((l) => l.ms), m = median(ms);
+		const ms = loads.map((l) => l.ms),
+			m = median(ms);
 		const at = loads.find((l) => l.ms === m);
-		return { median_ms: m, runs_ms: ms, median_load: { arrivals_ms: at.arrived, bytes: at.bytes, long_tasks_ms: at.long_tasks_ms, longest_tasks: at.longest_tasks } };
+		return {
+			median_ms: m,
+			runs_ms: ms,
+			median_load: {
+				arrivals_ms: at.arrived,
+				bytes: at.bytes,
+				long_tasks_ms: at.long_tasks_ms,
+				longest_tasks: at.longest_tasks,
+			},
+		};
 	};
 	const result = {
 		...git_commit(ROOT, { untracked: true }),
@@ -131,14 +164,30 @@ async function main() {
 		quick: QUICK,
 		loads: LOADS,
 		networks: NETWORKS,
-		machine: { cpus: cpus().length, cpu: cpus()[0]?.model ?? '', load_average_1min_before: round(loadBefore, 2), load_average_1min_after: round(loadAfter, 2), nice: getPriority() },
-		versions: { chromium: browser.version(), 'onnxruntime-web': JSON.parse(readFileSync(join(ROOT, 'node_modules/onnxruntime-web/package.json'), 'utf8')).version },
-		results: Object.fromEntries(Object.entries(runs).map(([network, r]) => [network, { before: summary(r.before), after: summary(r.after) }])),
+		machine: {
+			cpus: cpus().length,
+			cpu: cpus()[0]?.model ?? '',
+			load_average_1min_before: round(loadBefore, 2),
+			load_average_1min_after: round(loadAfter, 2),
+			nice: getPriority(),
+		},
+		versions: {
+			chromium: browser.version(),
+			'onnxruntime-web': JSON.parse(readFileSync(join(ROOT, 'node_modules/onnxruntime-web/package.json'), 'utf8'))
+				.version,
+		},
+		results: Object.fromEntries(
+			Object.entries(runs).map(([network, r]) => [network, { before: summary(r.before), after: summary(r.after) }]),
+		),
 	};
-	console.log(`first decoded frame · Chromium ${result.versions.chromium} · ${cpus().length} cores, load ${loadBefore.toFixed(2)} before, ${loadAfter.toFixed(2)} after`);
+	console.log(
+		`first decoded frame · Chromium ${result.versions.chromium} · ${cpus().length} cores, load ${loadBefore.toFixed(2)} before, ${loadAfter.toFixed(2)} after`,
+	);
 	for (const [network, r] of Object.entries(result.results)) {
 		for (const build of ['before', 'after']) {
-			console.log(`  ${network.padEnd(12)} ${build.padEnd(6)} median ${String(r[build].median_ms).padStart(6)} ms  (${r[build].runs_ms.join(', ')})  arrivals ${JSON.stringify(r[build].median_load.arrivals_ms)}; main-thread tasks > 50 ms: ${r[build].median_load.long_tasks_ms} ms`);
+			console.log(
+				`  ${network.padEnd(12)} ${build.padEnd(6)} median ${String(r[build].median_ms).padStart(6)} ms  (${r[build].runs_ms.join(', ')})  arrivals ${JSON.stringify(r[build].median_load.arrivals_ms)}; main-thread tasks > 50 ms: ${r[build].median_load.long_tasks_ms} ms`,
+			);
 		}
 	}
 	const file = join(ROOT, `bench/results/first-frame${QUICK ? '-quick' : ''}.json`);

@@ -39,7 +39,17 @@
  * manifest's ik_priors, each checked against its sha256).
  */
 import { createHash } from 'node:crypto';
-import { closeSync, existsSync, mkdirSync, openSync, readdirSync, readFileSync, readSync, statSync, writeFileSync } from 'node:fs';
+import {
+	closeSync,
+	existsSync,
+	mkdirSync,
+	openSync,
+	readdirSync,
+	readFileSync,
+	readSync,
+	statSync,
+	writeFileSync,
+} from 'node:fs';
 import { cpus, loadavg } from 'node:os';
 import { basename, dirname, join, resolve } from 'node:path';
 import { CCDSolver } from '../web/src/ik/ccd';
@@ -69,7 +79,8 @@ export const PEERS = ['JDLS', 'JDLS-accurate', 'CCD', 'closed-chain-ik'];
 /** Validation grids (the selection is written into the results). */
 const JDLS_DAMPINGS = [0.1, 0.3, 1, 3, 10, 30, 100, 300, 1000]; // cm²
 const REST_POSE_FACTORS = [0, 0.001, 0.003, 0.01, 0.03, 0.1, 0.3, 1];
-const VAL_STRIDE = QUICK_STRIDE, CLOSED_CHAIN_VAL_STRIDE = 4 * QUICK_STRIDE;
+const VAL_STRIDE = QUICK_STRIDE,
+	CLOSED_CHAIN_VAL_STRIDE = 4 * QUICK_STRIDE;
 
 interface Args {
 	data: string;
@@ -88,14 +99,25 @@ interface Args {
 
 function parse_args(argv: string[]): Args {
 	const args: Args = {
-		data: DEFAULT_CACHE, dataGiven: false, clips: [], quick: false, split: 'test', public: join(REPO, 'public'), out: null,
-		methods: METHODS, mgikLambda2: null, mgikLambda1: null, ccdLinks: 'all', limit: null,
+		data: DEFAULT_CACHE,
+		dataGiven: false,
+		clips: [],
+		quick: false,
+		split: 'test',
+		public: join(REPO, 'public'),
+		out: null,
+		methods: METHODS,
+		mgikLambda2: null,
+		mgikLambda1: null,
+		ccdLinks: 'all',
+		limit: null,
 	};
 	for (let i = 0; i < argv.length; i++) {
-		const a = argv[i], value = (): string => {
-			if (i + 1 >= argv.length) throw new Error(`${a} needs a value`);
-			return argv[++i];
-		};
+		const a = argv[i],
+			value = (): string => {
+				if (i + 1 >= argv.length) throw new Error(`${a} needs a value`);
+				return argv[++i];
+			};
 		if (a === '--quick') args.quick = true;
 		else if (a === '--data') [args.data, args.dataGiven] = [value(), true];
 		else if (a === '--clips') while (i + 1 < argv.length && !argv[i + 1].startsWith('--')) args.clips.push(argv[++i]);
@@ -112,7 +134,8 @@ function parse_args(argv: string[]): Args {
 			process.exit(0);
 		} else throw new Error(`unknown argument ${a} (see --help)`);
 	}
-	for (const m of args.methods) if (!METHODS.includes(m)) throw new Error(`unknown method ${m}; choose from ${METHODS.join(', ')}`);
+	for (const m of args.methods)
+		if (!METHODS.includes(m)) throw new Error(`unknown method ${m}; choose from ${METHODS.join(', ')}`);
 	if (args.clips.length > 0 && args.dataGiven) throw new Error('--clips and --data exclude each other');
 	return args;
 }
@@ -124,13 +147,19 @@ const sha256 = (bytes: Uint8Array): string => createHash('sha256').update(bytes)
 function read_verified(path: string, expected: string): Buffer {
 	const bytes = readFileSync(path);
 	const actual = sha256(bytes);
-	if (actual !== expected) throw new Error(`${path}: sha256 ${actual.slice(0, 12)}… does not match the manifest's ${expected.slice(0, 12)}…`);
+	if (actual !== expected)
+		throw new Error(`${path}: sha256 ${actual.slice(0, 12)}… does not match the manifest's ${expected.slice(0, 12)}…`);
 	return bytes;
 }
 
-export function load_public(publicDir: string): { dataset: DatasetSkeleton; priors: Map<number, GPPrior>; missing: string } {
+export function load_public(publicDir: string): {
+	dataset: DatasetSkeleton;
+	priors: Map<number, GPPrior>;
+	missing: string;
+} {
 	const manifestPath = join(publicDir, 'models/manifest.json');
-	if (!existsSync(manifestPath)) throw new Error(`${manifestPath} is missing; run \`python -m training publish-skeleton\``);
+	if (!existsSync(manifestPath))
+		throw new Error(`${manifestPath} is missing; run \`python -m training publish-skeleton\``);
 	const manifest = JSON.parse(readFileSync(manifestPath, 'utf8'));
 	const base = join(publicDir, 'models');
 	const skeletonBytes = read_verified(join(base, manifest.skeleton.file), manifest.skeleton.sha256);
@@ -144,10 +173,15 @@ export function load_public(publicDir: string): { dataset: DatasetSkeleton; prio
 		const header = JSON.parse(headerBytes.toString('utf8'));
 		const bin = files.get(header.file);
 		if (!bin) throw new Error(`manifest ik_priors ${entry.id}: table file ${header.file} is not among its files`);
-		const tables = read_ik_prior(header, bin.buffer.slice(bin.byteOffset, bin.byteOffset + bin.byteLength) as ArrayBuffer, entry.header);
+		const tables = read_ik_prior(
+			header,
+			bin.buffer.slice(bin.byteOffset, bin.byteOffset + bin.byteLength) as ArrayBuffer,
+			entry.header,
+		);
 		priors.set(tables.clusters, new GPPrior(tables));
 	}
-	const missing = priors.size === 0 ? 'no ik_priors in the manifest (run `python -m training ikprior --data <cache>`)' : '';
+	const missing =
+		priors.size === 0 ? 'no ik_priors in the manifest (run `python -m training ikprior --data <cache>`)' : '';
 	return { dataset, priors, missing };
 }
 
@@ -161,20 +195,38 @@ export interface BenchClip {
 	theta: Float64Array; // [F * 60]
 }
 
-function bench_clip(dataset: DatasetSkeleton, name: string, poses: Float64Array, rotations: Float64Array, translations: Float64Array): BenchClip {
+function bench_clip(
+	dataset: DatasetSkeleton,
+	name: string,
+	poses: Float64Array,
+	rotations: Float64Array,
+	translations: Float64Array,
+): BenchClip {
 	const { spec, effectors } = dataset;
-	const joints = spec.skeleton.names.length, dim = spec.dim, frames = poses.length / dim, h = spec.hips;
-	const worldRot = new Float64Array(rotations.length), worldPos = new Float64Array(translations.length);
+	const joints = spec.skeleton.names.length,
+		dim = spec.dim,
+		frames = poses.length / dim,
+		h = spec.hips;
+	const worldRot = new Float64Array(rotations.length),
+		worldPos = new Float64Array(translations.length);
 	forward_kinematics(worldRot, worldPos, spec.skeleton.parents, rotations, translations);
 	const clip: BenchClip = {
-		name, frames, rootRot: new Float64Array(frames * 4), rootPos: new Float64Array(frames * 3),
-		targets: new Float64Array(frames * 15), theta: new Float64Array(frames * 60),
+		name,
+		frames,
+		rootRot: new Float64Array(frames * 4),
+		rootPos: new Float64Array(frames * 3),
+		targets: new Float64Array(frames * 15),
+		theta: new Float64Array(frames * 60),
 	};
 	for (let f = 0; f < frames; f++) {
 		// joint_Root is identity at the origin, so the Hips' local transform is its world one
 		clip.rootRot.set(rotations.subarray(4 * (f * joints + h), 4 * (f * joints + h) + 4), 4 * f);
 		clip.rootPos.set(translations.subarray(3 * (f * joints + h), 3 * (f * joints + h) + 3), 3 * f);
-		for (let i = 0; i < 5; i++) clip.targets.set(worldPos.subarray(3 * (f * joints + effectors[i]), 3 * (f * joints + effectors[i]) + 3), 15 * f + 3 * i);
+		for (let i = 0; i < 5; i++)
+			clip.targets.set(
+				worldPos.subarray(3 * (f * joints + effectors[i]), 3 * (f * joints + effectors[i]) + 3),
+				15 * f + 3 * i,
+			);
 		clip.theta.set(poses.subarray(f * dim + 7, f * dim + 67), 60 * f);
 	}
 	return clip;
@@ -194,29 +246,52 @@ function npy_header(fd: number, path: string): { offset: number; rows: number; c
 	const descr = /'descr':\s*'([^']+)'/.exec(dict)?.[1];
 	const fortran = /'fortran_order':\s*(True|False)/.exec(dict)?.[1];
 	const shape = /'shape':\s*\((\d+),\s*(\d+)\)/.exec(dict);
-	if (descr !== '<f4' || fortran !== 'False' || !shape) throw new Error(`${path}: expected a C-order little-endian float32 2-D array, found ${dict.trim()}`);
+	if (descr !== '<f4' || fortran !== 'False' || !shape)
+		throw new Error(`${path}: expected a C-order little-endian float32 2-D array, found ${dict.trim()}`);
 	return { offset: start + length, rows: Number(shape[1]), cols: Number(shape[2]) };
 }
 
-interface CacheClip { name: string; split: string; start: number; frames: number; root0: number[] }
+interface CacheClip {
+	name: string;
+	split: string;
+	start: number;
+	frames: number;
+	root0: number[];
+}
 
-export function load_cache_clips(dir: string, split: string, dataset: DatasetSkeleton, quick: boolean, limit: number | null): BenchClip[] {
+export function load_cache_clips(
+	dir: string,
+	split: string,
+	dataset: DatasetSkeleton,
+	quick: boolean,
+	limit: number | null,
+): BenchClip[] {
 	const metaPath = join(dir, 'meta.json');
 	if (!existsSync(metaPath)) {
-		throw new Error(`${dir} is not a prepared cache (no meta.json). Prepare one with ` +
-			`\`python -m training prepare --data <dataset> --out ${dir === DEFAULT_CACHE ? '.cache/bn2' : dir}\`, or pass --data <cache dir>.`);
+		throw new Error(
+			`${dir} is not a prepared cache (no meta.json). Prepare one with ` +
+				`\`python -m training prepare --data <dataset> --out ${dir === DEFAULT_CACHE ? '.cache/bn2' : dir}\`, or pass --data <cache dir>.`,
+		);
 	}
 	const meta = JSON.parse(readFileSync(metaPath, 'utf8'));
 	const ref = meta.reference_rotations.flat() as number[];
-	const worst = ref.reduce((w: number, v: number, i: number) => Math.max(w, Math.abs(v - dataset.spec.reference[i])), 0);
+	const worst = ref.reduce(
+		(w: number, v: number, i: number) => Math.max(w, Math.abs(v - dataset.spec.reference[i])),
+		0,
+	);
 	if (ref.length !== dataset.spec.reference.length || worst > 1e-9) {
-		throw new Error(`${dir}: its reference rotations differ from public/skeleton.json's (by ${worst}); the priors were fitted on another cache`);
+		throw new Error(
+			`${dir}: its reference rotations differ from public/skeleton.json's (by ${worst}); the priors were fitted on another cache`,
+		);
 	}
-	let clips = (JSON.parse(readFileSync(join(dir, 'clips.json'), 'utf8')) as CacheClip[]).filter((c) => c.split === split);
+	let clips = (JSON.parse(readFileSync(join(dir, 'clips.json'), 'utf8')) as CacheClip[]).filter(
+		(c) => c.split === split,
+	);
 	if (clips.length === 0) throw new Error(`${dir}: no clips in split "${split}"`);
 	if (quick) clips = clips.filter((_, i) => i % QUICK_STRIDE === 0);
 	if (limit !== null) clips = clips.slice(0, limit);
-	const path = join(dir, 'poses.npy'), fd = openSync(path, 'r');
+	const path = join(dir, 'poses.npy'),
+		fd = openSync(path, 'r');
 	try {
 		const { offset, cols } = npy_header(fd, path);
 		if (cols !== dataset.spec.dim) throw new Error(`${path}: ${cols} columns, the pose vector has ${dataset.spec.dim}`);
@@ -236,7 +311,13 @@ function load_bvh_clips(paths: string[], dataset: DatasetSkeleton): BenchClip[] 
 	const files: string[] = [];
 	for (const p of paths) {
 		if (!existsSync(p)) throw new Error(`${p}: no such file or folder`);
-		if (statSync(p).isDirectory()) files.push(...readdirSync(p).filter((f) => f.toLowerCase().endsWith('.bvh')).sort().map((f) => join(p, f)));
+		if (statSync(p).isDirectory())
+			files.push(
+				...readdirSync(p)
+					.filter((f) => f.toLowerCase().endsWith('.bvh'))
+					.sort()
+					.map((f) => join(p, f)),
+			);
 		else files.push(p);
 	}
 	const clips: BenchClip[] = [];
@@ -259,20 +340,29 @@ function load_bvh_clips(paths: string[], dataset: DatasetSkeleton): BenchClip[] 
 // ---------------------------------------------------------------------------- protocol
 
 interface ClipResult {
-	ms: number; frames: number; targetSq: number; jointSq: number; linkedSq: number; iterations: number; unconverged: number;
-	change: number; jerk: number; // Σ |Δθ| and Σ |Δ³θ| over frames and coordinates
+	ms: number;
+	frames: number;
+	targetSq: number;
+	jointSq: number;
+	linkedSq: number;
+	iterations: number;
+	unconverged: number;
+	change: number;
+	jerk: number; // Σ |Δθ| and Σ |Δ³θ| over frames and coordinates
 }
 
 /** The coordinates that move a pinned effector (1) or none (0). */
 function linked_coordinates(chain: IKChain, mask: number): Uint8Array {
 	const linked = new Uint8Array(chain.dim);
-	for (let i = 0; i < EFFECTOR_COUNT; i++) if ((mask >> i) & 1) for (const k of chain.links[i]) linked.fill(1, 3 * k, 3 * k + 3);
+	for (let i = 0; i < EFFECTOR_COUNT; i++)
+		if ((mask >> i) & 1) for (const k of chain.links[i]) linked.fill(1, 3 * k, 3 * k + 3);
 	return linked;
 }
 
 /** Σ |θ_t − θ_t−1| and Σ |θ_t − 3θ_t−1 + 3θ_t−2 − θ_t−3| of a clip's θ [F * n]. */
 function roughness(theta: Float64Array, frames: number, n: number): { change: number; jerk: number } {
-	let change = 0.0, jerk = 0.0;
+	let change = 0.0,
+		jerk = 0.0;
 	for (let f = 1; f < frames; f++) {
 		for (let k = 0; k < n; k++) {
 			const i = f * n + k;
@@ -284,11 +374,29 @@ function roughness(theta: Float64Array, frames: number, n: number): { change: nu
 }
 
 export function run_clip(solver: IKSolver, clip: BenchClip, start: Float64Array, mask = FULL_MASK): ClipResult {
-	const n = solver.chain.dim, linked = linked_coordinates(solver.chain, mask);
-	const theta = Float64Array.from(start), solved = new Float64Array(clip.frames * n);
-	const input = { theta, rootRotation: clip.rootRot.subarray(0, 4), rootPosition: clip.rootPos.subarray(0, 3), targets: clip.targets.subarray(0, 15), mask };
+	const n = solver.chain.dim,
+		linked = linked_coordinates(solver.chain, mask);
+	const theta = Float64Array.from(start),
+		solved = new Float64Array(clip.frames * n);
+	const input = {
+		theta,
+		rootRotation: clip.rootRot.subarray(0, 4),
+		rootPosition: clip.rootPos.subarray(0, 3),
+		targets: clip.targets.subarray(0, 15),
+		mask,
+	};
 	const options = { maxIterations: MAX_ITERATIONS, toleranceCm: TOLERANCE_CM };
-	const r: ClipResult = { ms: 0, frames: clip.frames, targetSq: 0, jointSq: 0, linkedSq: 0, iterations: 0, unconverged: 0, change: 0, jerk: 0 };
+	const r: ClipResult = {
+		ms: 0,
+		frames: clip.frames,
+		targetSq: 0,
+		jointSq: 0,
+		linkedSq: 0,
+		iterations: 0,
+		unconverged: 0,
+		change: 0,
+		jerk: 0,
+	};
 	for (let f = 0; f < clip.frames; f++) {
 		input.rootRotation = clip.rootRot.subarray(4 * f, 4 * f + 4);
 		input.rootPosition = clip.rootPos.subarray(3 * f, 3 * f + 3);
@@ -312,7 +420,8 @@ export function run_clip(solver: IKSolver, clip: BenchClip, start: Float64Array,
 
 /** Per-method figures of a run over clips (see the header). */
 function summarise(rs: ClipResult[], linkedCount: number, dim: number): Record<string, number | null> {
-	const n = rs.reduce((a, r) => a + r.frames, 0), sum = (key: keyof ClipResult): number => rs.reduce((a, r) => a + r[key], 0);
+	const n = rs.reduce((a, r) => a + r.frames, 0),
+		sum = (key: keyof ClipResult): number => rs.reduce((a, r) => a + r[key], 0);
 	const iterations = sum('iterations');
 	return {
 		ms_per_frame: median(rs.map((r) => r.ms / r.frames)),
@@ -328,53 +437,115 @@ function summarise(rs: ClipResult[], linkedCount: number, dim: number): Record<s
 
 const rms_mm = (m: Record<string, number | null>): number => 1000 * Math.sqrt(m.target_mse_m2 as number);
 
-interface Selection { chosen: number; criterion: string; grid: { value: number; target_rms_mm: number; joint_mse_rad2: number; mean_iterations: number | null }[] }
+interface Selection {
+	chosen: number;
+	criterion: string;
+	grid: { value: number; target_rms_mm: number; joint_mse_rad2: number; mean_iterations: number | null }[];
+}
 
 /**
  * The validation selection: every value of a grid on the validation clips; `pick` chooses
  * among the rows (each a value with its target RMS, joint error and iterations).
  */
-function select(values: number[], make: (v: number) => IKSolver, clips: BenchClip[], start: Float64Array, criterion: string,
-	pick: (rows: Selection['grid']) => Selection['grid'][number]): Selection {
+function select(
+	values: number[],
+	make: (v: number) => IKSolver,
+	clips: BenchClip[],
+	start: Float64Array,
+	criterion: string,
+	pick: (rows: Selection['grid']) => Selection['grid'][number],
+): Selection {
 	const linked = linked_coordinates(make(values[0]).chain, FULL_MASK).reduce((a, b) => a + b, 0);
 	const grid = values.map((value) => {
-		const solver = make(value), m = summarise(clips.map((c) => run_clip(solver, c, start)), linked, solver.chain.dim);
-		return { value, target_rms_mm: Number(rms_mm(m).toFixed(4)), joint_mse_rad2: Number((m.joint_mse_rad2 as number).toPrecision(4)), mean_iterations: m.mean_iterations === null ? null : Number(m.mean_iterations.toFixed(4)) };
+		const solver = make(value),
+			m = summarise(
+				clips.map((c) => run_clip(solver, c, start)),
+				linked,
+				solver.chain.dim,
+			);
+		return {
+			value,
+			target_rms_mm: Number(rms_mm(m).toFixed(4)),
+			joint_mse_rad2: Number((m.joint_mse_rad2 as number).toPrecision(4)),
+			mean_iterations: m.mean_iterations === null ? null : Number(m.mean_iterations.toFixed(4)),
+		};
 	});
 	return { chosen: pick(grid).value, criterion, grid };
 }
 
 const reaching = (rows: Selection['grid'], tol: number) => rows.filter((r) => r.target_rms_mm <= tol);
-const most_accurate = (tol: number) => (rows: Selection['grid']) => reaching(rows, tol).reduce((a, b) => (b.joint_mse_rad2 < a.joint_mse_rad2 ? b : a));
+const most_accurate = (tol: number) => (rows: Selection['grid']) =>
+	reaching(rows, tol).reduce((a, b) => (b.joint_mse_rad2 < a.joint_mse_rad2 ? b : a));
 /** Fewest iterations; within 1 % of the fewest, the largest damping (the most robust near singularities). */
 const fastest = (tol: number) => (rows: Selection['grid']) => {
-	const ok = reaching(rows, tol), least = Math.min(...ok.map((r) => r.mean_iterations as number));
+	const ok = reaching(rows, tol),
+		least = Math.min(...ok.map((r) => r.mean_iterations as number));
 	return ok.filter((r) => (r.mean_iterations as number) <= 1.01 * least).at(-1)!;
 };
 
-function validation_selection(chain: IKChain, dataset: DatasetSkeleton, args: Args, start: Float64Array, log: (line: string) => void): Record<string, Selection> {
+function validation_selection(
+	chain: IKChain,
+	dataset: DatasetSkeleton,
+	args: Args,
+	start: Float64Array,
+	log: (line: string) => void,
+): Record<string, Selection> {
 	const all = load_cache_clips(resolve(args.data), 'val', dataset, false, null);
-	const clips = all.filter((_, i) => i % VAL_STRIDE === 0), few = all.filter((_, i) => i % CLOSED_CHAIN_VAL_STRIDE === 0);
+	const clips = all.filter((_, i) => i % VAL_STRIDE === 0),
+		few = all.filter((_, i) => i % CLOSED_CHAIN_VAL_STRIDE === 0);
 	const tol = 10 * TOLERANCE_CM;
 	log(`validation selection on ${clips.length} validation clips (closed-chain-ik: ${few.length})`);
-	const jdlsSpeed = select(JDLS_DAMPINGS, (d) => new JDLSSolver(chain, { damping: d }), clips, start, `fewest iterations per frame with target RMS ≤ ${tol} mm`, fastest(tol));
-	const jdlsAccurate = { ...jdlsSpeed, chosen: most_accurate(tol)(jdlsSpeed.grid).value, criterion: `lowest joint error with target RMS ≤ ${tol} mm` };
+	const jdlsSpeed = select(
+		JDLS_DAMPINGS,
+		(d) => new JDLSSolver(chain, { damping: d }),
+		clips,
+		start,
+		`fewest iterations per frame with target RMS ≤ ${tol} mm`,
+		fastest(tol),
+	);
+	const jdlsAccurate = {
+		...jdlsSpeed,
+		chosen: most_accurate(tol)(jdlsSpeed.grid).value,
+		criterion: `lowest joint error with target RMS ≤ ${tol} mm`,
+	};
 	log(`  JDLS damping: ${jdlsSpeed.chosen} cm² (speed), ${jdlsAccurate.chosen} cm² (accuracy)`);
-	const closedChain = select(REST_POSE_FACTORS, (f) => new ClosedChainSolver(chain, start, { restPoseFactor: f }), few, start, `lowest joint error with target RMS ≤ ${tol} mm`, most_accurate(tol));
+	const closedChain = select(
+		REST_POSE_FACTORS,
+		(f) => new ClosedChainSolver(chain, start, { restPoseFactor: f }),
+		few,
+		start,
+		`lowest joint error with target RMS ≤ ${tol} mm`,
+		most_accurate(tol),
+	);
 	log(`  closed-chain-ik restPoseFactor: ${closedChain.chosen}`);
 	return { JDLS: jdlsSpeed, 'JDLS-accurate': jdlsAccurate, 'closed-chain-ik': closedChain };
 }
 
-function make_solvers(chain: IKChain, priors: Map<number, GPPrior>, args: Args, start: Float64Array, selection: Record<string, Selection> | null): { solvers: IKSolver[]; skipped: string[] } {
-	const solvers: IKSolver[] = [], skipped: string[] = [];
-	const mgik = { ...MGIK_DEFAULTS, ...(args.mgikLambda2 !== null ? { lambda2Scale: args.mgikLambda2 } : {}), ...(args.mgikLambda1 !== null ? { lambda1: args.mgikLambda1 } : {}) };
+function make_solvers(
+	chain: IKChain,
+	priors: Map<number, GPPrior>,
+	args: Args,
+	start: Float64Array,
+	selection: Record<string, Selection> | null,
+): { solvers: IKSolver[]; skipped: string[] } {
+	const solvers: IKSolver[] = [],
+		skipped: string[] = [];
+	const mgik = {
+		...MGIK_DEFAULTS,
+		...(args.mgikLambda2 !== null ? { lambda2Scale: args.mgikLambda2 } : {}),
+		...(args.mgikLambda1 !== null ? { lambda1: args.mgikLambda1 } : {}),
+	};
 	const chosen = (name: string, fallback: number): number => selection?.[name]?.chosen ?? fallback;
 	for (const name of args.methods) {
 		const m = /^(GP|MGIK)-(\d+)$/.exec(name);
 		if (name === 'JDLS') solvers.push(new JDLSSolver(chain, { damping: chosen(name, JDLS_DEFAULTS.damping) }));
-		else if (name === 'JDLS-accurate') solvers.push(new JDLSSolver(chain, { damping: chosen(name, JDLS_DEFAULTS.damping) }, name));
+		else if (name === 'JDLS-accurate')
+			solvers.push(new JDLSSolver(chain, { damping: chosen(name, JDLS_DEFAULTS.damping) }, name));
 		else if (name === 'CCD') solvers.push(new CCDSolver(chain, { links: args.ccdLinks }));
-		else if (name === 'closed-chain-ik') solvers.push(new ClosedChainSolver(chain, start, { restPoseFactor: chosen(name, CLOSED_CHAIN_DEFAULTS.restPoseFactor) }));
+		else if (name === 'closed-chain-ik')
+			solvers.push(
+				new ClosedChainSolver(chain, start, { restPoseFactor: chosen(name, CLOSED_CHAIN_DEFAULTS.restPoseFactor) }),
+			);
 		else if (m) {
 			const prior = priors.get(Number(m[2]));
 			if (!prior) skipped.push(`${name}: no prior with ${m[2]} clusters in the manifest`);
@@ -386,8 +557,14 @@ function make_solvers(chain: IKChain, priors: Map<number, GPPrior>, args: Args, 
 
 /** Installed versions of the packages the benchmark runs. */
 function versions(): Record<string, string> {
-	const version = (pkg: string): string => JSON.parse(readFileSync(join(REPO, 'node_modules', pkg, 'package.json'), 'utf8')).version;
-	return { node: process.version, three: version('three'), 'closed-chain-ik': version('closed-chain-ik'), vite: version('vite') };
+	const version = (pkg: string): string =>
+		JSON.parse(readFileSync(join(REPO, 'node_modules', pkg, 'package.json'), 'utf8')).version;
+	return {
+		node: process.version,
+		three: version('three'),
+		'closed-chain-ik': version('closed-chain-ik'),
+		vite: version('vite'),
+	};
 }
 
 export async function main(argv: string[]): Promise<number> {
@@ -395,37 +572,62 @@ export async function main(argv: string[]): Promise<number> {
 	const { dataset, priors, missing } = load_public(args.public);
 	if (missing) console.log(`note: ${missing}; GP and MGIK are skipped`);
 	const chain = ik_chain(dataset.spec, dataset.effectors);
-	const clips = args.clips.length > 0 ? load_bvh_clips(args.clips, dataset) : load_cache_clips(resolve(args.data), args.split, dataset, args.quick, args.limit);
+	const clips =
+		args.clips.length > 0
+			? load_bvh_clips(args.clips, dataset)
+			: load_cache_clips(resolve(args.data), args.split, dataset, args.quick, args.limit);
 	const start = dataset.meanPose.slice(7, 67);
 	const frames = clips.reduce((n, c) => n + c.frames, 0);
-	const source = args.clips.length > 0 ? `BVH: ${args.clips.join(' ')}` : `${resolve(args.data)} split ${args.split}${args.quick ? ` (quick: every ${QUICK_STRIDE}th clip)` : ''}`;
+	const source =
+		args.clips.length > 0
+			? `BVH: ${args.clips.join(' ')}`
+			: `${resolve(args.data)} split ${args.split}${args.quick ? ` (quick: every ${QUICK_STRIDE}th clip)` : ''}`;
 	console.log(`IK benchmark: ${clips.length} clips, ${frames} frames from ${source}`);
-	console.log(`protocol: 5 effectors, root from ground truth, frame 0 from the training-mean pose, warm start, stop < ${10 * TOLERANCE_CM} mm or ${MAX_ITERATIONS} iterations`);
+	console.log(
+		`protocol: 5 effectors, root from ground truth, frame 0 from the training-mean pose, warm start, stop < ${10 * TOLERANCE_CM} mm or ${MAX_ITERATIONS} iterations`,
+	);
 	const needsSelection = args.methods.some((m) => m in { JDLS: 1, 'JDLS-accurate': 1, 'closed-chain-ik': 1 });
-	const selection = needsSelection && args.clips.length === 0 ? validation_selection(chain, dataset, args, start, console.log) : null;
-	if (needsSelection && !selection) console.log('note: no prepared cache (--clips), so no validation selection: JDLS and closed-chain-ik run at their defaults');
+	const selection =
+		needsSelection && args.clips.length === 0 ? validation_selection(chain, dataset, args, start, console.log) : null;
+	if (needsSelection && !selection)
+		console.log(
+			'note: no prepared cache (--clips), so no validation selection: JDLS and closed-chain-ik run at their defaults',
+		);
 	const { solvers, skipped } = make_solvers(chain, priors, args, start, selection);
 	for (const s of skipped) console.log(`skipped ${s}`);
 
 	const loadBefore = loadavg()[0];
-	if (loadBefore > 0.5 * cpus().length) console.log(`note: load average ${loadBefore.toFixed(2)} on ${cpus().length} cores; timings will be inflated`);
+	if (loadBefore > 0.5 * cpus().length)
+		console.log(`note: load average ${loadBefore.toFixed(2)} on ${cpus().length} cores; timings will be inflated`);
 	const warm = clips.reduce((a, c) => (c.frames > a.frames ? c : a), clips[0]); // JIT warm-up, untimed
 	for (const s of solvers) run_clip(s, warm, start);
 	const results = new Map<string, ClipResult[]>(solvers.map((s) => [s.name, []]));
 	const began = performance.now();
 	clips.forEach((clip, i) => {
 		for (const s of solvers) results.get(s.name)!.push(run_clip(s, clip, start));
-		if ((i + 1) % 50 === 0) console.log(`  ${i + 1}/${clips.length} clips, ${((performance.now() - began) / 1000).toFixed(0)} s`);
+		if ((i + 1) % 50 === 0)
+			console.log(`  ${i + 1}/${clips.length} clips, ${((performance.now() - began) / 1000).toFixed(0)} s`);
 	});
 
 	const linkedCount = linked_coordinates(chain, FULL_MASK).reduce((a, b) => a + b, 0);
 	const methods: Record<string, Record<string, number | null>> = {};
 	for (const s of solvers) methods[s.name] = summarise(results.get(s.name)!, linkedCount, chain.dim);
-	const truth = clips.reduce((a, c) => {
-		const r = roughness(c.theta, c.frames, chain.dim);
-		return { change: a.change + r.change, jerk: a.jerk + r.jerk, pairs: a.pairs + c.frames - 1, triples: a.triples + Math.max(c.frames - 3, 0) };
-	}, { change: 0, jerk: 0, pairs: 0, triples: 0 });
-	const groundTruth = { pose_change_rad: truth.change / (chain.dim * truth.pairs), jerk_rad: truth.jerk / (chain.dim * truth.triples) };
+	const truth = clips.reduce(
+		(a, c) => {
+			const r = roughness(c.theta, c.frames, chain.dim);
+			return {
+				change: a.change + r.change,
+				jerk: a.jerk + r.jerk,
+				pairs: a.pairs + c.frames - 1,
+				triples: a.triples + Math.max(c.frames - 3, 0),
+			};
+		},
+		{ change: 0, jerk: 0, pairs: 0, triples: 0 },
+	);
+	const groundTruth = {
+		pose_change_rad: truth.change / (chain.dim * truth.pairs),
+		jerk_rad: truth.jerk / (chain.dim * truth.triples),
+	};
 	const strongest = strongest_peer(methods, 10 * TOLERANCE_CM);
 	print_table(methods, groundTruth, strongest);
 	console.log(`clips (${clips.length}):`);
@@ -433,22 +635,57 @@ export async function main(argv: string[]): Promise<number> {
 	for (let i = 0; i < names.length; i += 4) console.log(`  ${names.slice(i, i + 4).join('  ')}`);
 
 	const { commit, dirty } = git_commit(REPO);
-	const standard = args.clips.length === 0 && !args.quick && args.split === 'test' && args.limit === null && args.methods === METHODS;
-	const out = args.out ?? join(REPO, 'bench/results', standard ? 'ik.json' : args.clips.length > 0 ? 'ik-clips.json' : args.quick ? 'ik-quick.json' : `ik-${args.split}.json`);
+	const standard =
+		args.clips.length === 0 && !args.quick && args.split === 'test' && args.limit === null && args.methods === METHODS;
+	const out =
+		args.out ??
+		join(
+			REPO,
+			'bench/results',
+			standard
+				? 'ik.json'
+				: args.clips.length > 0
+					? 'ik-clips.json'
+					: args.quick
+						? 'ik-quick.json'
+						: `ik-${args.split}.json`,
+		);
 	const report = {
-		commit, dirty, date: new Date().toISOString(),
-		machine: { cpu: cpus()[0]?.model ?? 'unknown', cores: cpus().length, node: process.version,
-			load_average_1min: { before: Number(loadBefore.toFixed(2)), after: Number(loadavg()[0].toFixed(2)) } },
+		commit,
+		dirty,
+		date: new Date().toISOString(),
+		machine: {
+			cpu: cpus()[0]?.model ?? 'unknown',
+			cores: cpus().length,
+			node: process.version,
+			load_average_1min: { before: Number(loadBefore.toFixed(2)), after: Number(loadavg()[0].toFixed(2)) },
+		},
 		versions: versions(),
-		source, frames,
-		protocol: { effectors: dataset.effectors.length, start: 'training-mean pose (skeleton.json mean_pose)', warm_start: true, tolerance_mm: 10 * TOLERANCE_CM, max_iterations: MAX_ITERATIONS,
-			linked_coordinates: linkedCount, smoothness: 'mean |Δθ| and |Δ³θ| per frame and coordinate, rad' },
+		source,
+		frames,
+		protocol: {
+			effectors: dataset.effectors.length,
+			start: 'training-mean pose (skeleton.json mean_pose)',
+			warm_start: true,
+			tolerance_mm: 10 * TOLERANCE_CM,
+			max_iterations: MAX_ITERATIONS,
+			linked_coordinates: linkedCount,
+			smoothness: 'mean |Δθ| and |Δ³θ| per frame and coordinate, rad',
+		},
 		params: {
 			JDLS: { ...JDLS_DEFAULTS, damping: selection?.JDLS.chosen ?? JDLS_DEFAULTS.damping },
 			'JDLS-accurate': { ...JDLS_DEFAULTS, damping: selection?.['JDLS-accurate'].chosen ?? JDLS_DEFAULTS.damping },
-			MGIK: { ...MGIK_DEFAULTS, ...(args.mgikLambda2 !== null ? { lambda2Scale: args.mgikLambda2 } : {}), ...(args.mgikLambda1 !== null ? { lambda1: args.mgikLambda1 } : {}) },
+			MGIK: {
+				...MGIK_DEFAULTS,
+				...(args.mgikLambda2 !== null ? { lambda2Scale: args.mgikLambda2 } : {}),
+				...(args.mgikLambda1 !== null ? { lambda1: args.mgikLambda1 } : {}),
+			},
 			CCD: { links: args.ccdLinks },
-			'closed-chain-ik': { ...CLOSED_CHAIN_DEFAULTS, restPoseFactor: selection?.['closed-chain-ik'].chosen ?? CLOSED_CHAIN_DEFAULTS.restPoseFactor, rest_pose: 'training mean' },
+			'closed-chain-ik': {
+				...CLOSED_CHAIN_DEFAULTS,
+				restPoseFactor: selection?.['closed-chain-ik'].chosen ?? CLOSED_CHAIN_DEFAULTS.restPoseFactor,
+				rest_pose: 'training mean',
+			},
 		},
 		selection,
 		peers: PEERS.filter((p) => methods[p]),
@@ -466,23 +703,72 @@ export async function main(argv: string[]): Promise<number> {
 /** The peer with the lowest joint error among those reaching target RMS ≤ tol mm (null when none does). */
 export function strongest_peer(methods: Record<string, Record<string, number | null>>, tol: number): string | null {
 	const ok = PEERS.filter((p) => methods[p] && rms_mm(methods[p]) <= tol);
-	return ok.length === 0 ? null : ok.reduce((a, b) => ((methods[b].joint_mse_rad2 as number) < (methods[a].joint_mse_rad2 as number) ? b : a));
+	return ok.length === 0
+		? null
+		: ok.reduce((a, b) => ((methods[b].joint_mse_rad2 as number) < (methods[a].joint_mse_rad2 as number) ? b : a));
 }
 
-function print_table(methods: Record<string, Record<string, number | null>>, truth: { pose_change_rad: number; jerk_rad: number }, strongest: string | null): void {
-	const jdls = methods.JDLS, peer = strongest ? methods[strongest] : null;
-	const ratio = (m: Record<string, number | null>, base: Record<string, number | null> | null | undefined, key: string, digits: number): string =>
-		(base ? ((m[key] as number) / (base[key] as number)).toFixed(digits) : '-');
-	const rows = [['method', 'ms/frame', '× JDLS', 'target RMS mm', 'joint MSE', `× ${strongest ?? 'peer'}`, 'linked MSE', `× ${strongest ?? 'peer'}`, 'Δθ', 'jerk', 'iters', 'unconv.']];
+function print_table(
+	methods: Record<string, Record<string, number | null>>,
+	truth: { pose_change_rad: number; jerk_rad: number },
+	strongest: string | null,
+): void {
+	const jdls = methods.JDLS,
+		peer = strongest ? methods[strongest] : null;
+	const ratio = (
+		m: Record<string, number | null>,
+		base: Record<string, number | null> | null | undefined,
+		key: string,
+		digits: number,
+	): string => (base ? ((m[key] as number) / (base[key] as number)).toFixed(digits) : '-');
+	const rows = [
+		[
+			'method',
+			'ms/frame',
+			'× JDLS',
+			'target RMS mm',
+			'joint MSE',
+			`× ${strongest ?? 'peer'}`,
+			'linked MSE',
+			`× ${strongest ?? 'peer'}`,
+			'Δθ',
+			'jerk',
+			'iters',
+			'unconv.',
+		],
+	];
 	for (const [name, m] of Object.entries(methods)) {
 		rows.push([
-			name, (m.ms_per_frame as number).toFixed(4), ratio(m, jdls, 'ms_per_frame', 2), rms_mm(m).toFixed(2),
-			(m.joint_mse_rad2 as number).toFixed(5), ratio(m, peer, 'joint_mse_rad2', 3), (m.linked_joint_mse_rad2 as number).toFixed(5), ratio(m, peer, 'linked_joint_mse_rad2', 3),
-			(m.pose_change_rad as number).toFixed(5), (m.jerk_rad as number).toFixed(5), m.mean_iterations === null ? '-' : m.mean_iterations.toFixed(2), `${(100 * (m.unconverged_fraction as number)).toFixed(1)}%`,
+			name,
+			(m.ms_per_frame as number).toFixed(4),
+			ratio(m, jdls, 'ms_per_frame', 2),
+			rms_mm(m).toFixed(2),
+			(m.joint_mse_rad2 as number).toFixed(5),
+			ratio(m, peer, 'joint_mse_rad2', 3),
+			(m.linked_joint_mse_rad2 as number).toFixed(5),
+			ratio(m, peer, 'linked_joint_mse_rad2', 3),
+			(m.pose_change_rad as number).toFixed(5),
+			(m.jerk_rad as number).toFixed(5),
+			m.mean_iterations === null ? '-' : m.mean_iterations.toFixed(2),
+			`${(100 * (m.unconverged_fraction as number)).toFixed(1)}%`,
 		]);
 	}
-	rows.push(['ground truth', '', '', '', '', '', '', '', truth.pose_change_rad.toFixed(5), truth.jerk_rad.toFixed(5), '', '']);
+	rows.push([
+		'ground truth',
+		'',
+		'',
+		'',
+		'',
+		'',
+		'',
+		'',
+		truth.pose_change_rad.toFixed(5),
+		truth.jerk_rad.toFixed(5),
+		'',
+		'',
+	]);
 	const widths = rows[0].map((_, c) => Math.max(...rows.map((r) => r[c].length)));
-	for (const r of rows) console.log(r.map((v, c) => (c === 0 ? v.padEnd(widths[c]) : v.padStart(widths[c]))).join('  '));
+	for (const r of rows)
+		console.log(r.map((v, c) => (c === 0 ? v.padEnd(widths[c]) : v.padStart(widths[c]))).join('  '));
 	console.log(`strongest peer (lowest joint error at ≤ ${10 * TOLERANCE_CM} mm RMS): ${strongest ?? 'none'}`);
 }

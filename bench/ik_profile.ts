@@ -19,18 +19,36 @@ function capped(solver: IKSolver, clip: BenchClip, start: Float64Array): number 
 	const theta = Float64Array.from(start);
 	const t0 = performance.now();
 	for (let f = 0; f < clip.frames; f++) {
-		solver.solve({ theta, rootRotation: clip.rootRot.subarray(4 * f, 4 * f + 4), rootPosition: clip.rootPos.subarray(3 * f, 3 * f + 3),
-			targets: clip.targets.subarray(15 * f, 15 * f + 15), mask: FULL_MASK }, theta, { maxIterations: 0 });
+		solver.solve(
+			{
+				theta,
+				rootRotation: clip.rootRot.subarray(4 * f, 4 * f + 4),
+				rootPosition: clip.rootPos.subarray(3 * f, 3 * f + 3),
+				targets: clip.targets.subarray(15 * f, 15 * f + 15),
+				mask: FULL_MASK,
+			},
+			theta,
+			{ maxIterations: 0 },
+		);
 	}
 	return ((performance.now() - t0) * 1000) / clip.frames;
 }
 
 function parts(solver: MGIKSolver, clip: BenchClip): [number, number] {
-	const hips = new Float64Array(15), q = new Float64Array(4), { rows } = solver.layout(FULL_MASK);
+	const hips = new Float64Array(15),
+		q = new Float64Array(4),
+		{ rows } = solver.layout(FULL_MASK);
 	const sigmaRows = new Float64Array(60 * 60);
-	let predict = 0, sigma = 0;
+	let predict = 0,
+		sigma = 0;
 	for (let f = 0; f < clip.frames; f++) {
-		to_hips_frame(clip.rootRot.subarray(4 * f, 4 * f + 4), clip.rootPos.subarray(3 * f, 3 * f + 3), clip.targets.subarray(15 * f, 15 * f + 15), hips, q);
+		to_hips_frame(
+			clip.rootRot.subarray(4 * f, 4 * f + 4),
+			clip.rootPos.subarray(3 * f, 3 * f + 3),
+			clip.targets.subarray(15 * f, 15 * f + 15),
+			hips,
+			q,
+		);
 		const t0 = performance.now();
 		solver.prior.predict(hips, FULL_MASK, solver.mean, solver.weights);
 		const t1 = performance.now();
@@ -53,7 +71,12 @@ export async function main(argv: string[]): Promise<number> {
 	console.log(`IK profile: ${clips.length} clips (${split}, every 12th), µs per frame, medians over clips`);
 	console.log('method     whole  iters  0-iter  per-iter  GP predict  Σ*[L,:]  active clusters');
 	for (const s of solvers) {
-		const whole: number[] = [], iters: number[] = [], zero: number[] = [], predict: number[] = [], sigma: number[] = [], active: number[] = [];
+		const whole: number[] = [],
+			iters: number[] = [],
+			zero: number[] = [],
+			predict: number[] = [],
+			sigma: number[] = [],
+			active: number[] = [];
 		for (const clip of clips) {
 			const r = run_clip(s, clip, start);
 			whole.push((r.ms * 1000) / r.frames);
@@ -66,9 +89,15 @@ export async function main(argv: string[]): Promise<number> {
 				active.push(Array.from(s.weights).filter((w) => w > 0).length);
 			}
 		}
-		const w = median(whole), i = median(iters), z = median(zero);
-		console.log(`${s.name.padEnd(9)} ${w.toFixed(1).padStart(6)} ${i.toFixed(2).padStart(6)} ${z.toFixed(1).padStart(7)} ${((w - z) / i).toFixed(1).padStart(9)}` +
-			(predict.length ? ` ${median(predict).toFixed(1).padStart(11)} ${median(sigma).toFixed(1).padStart(8)} ${median(active).toFixed(0).padStart(16)}` : ''));
+		const w = median(whole),
+			i = median(iters),
+			z = median(zero);
+		console.log(
+			`${s.name.padEnd(9)} ${w.toFixed(1).padStart(6)} ${i.toFixed(2).padStart(6)} ${z.toFixed(1).padStart(7)} ${((w - z) / i).toFixed(1).padStart(9)}` +
+				(predict.length
+					? ` ${median(predict).toFixed(1).padStart(11)} ${median(sigma).toFixed(1).padStart(8)} ${median(active).toFixed(0).padStart(16)}`
+					: ''),
+		);
 	}
 	return 0;
 }

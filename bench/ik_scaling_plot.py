@@ -6,6 +6,7 @@ Left: ms per frame against the number of clusters M (log-log), one line per numb
 pinned effectors, JDLS as dashed horizontal references. Right: ms per frame against the
 pinned effectors, one line per method.
 """
+
 import json
 import sys
 
@@ -35,15 +36,24 @@ def main(source: str, out: str) -> None:
     left.set_title("MGIK cost vs clusters (dotted: JDLS)")
     left.legend(fontsize=8)
     for method in methods:
-        right.plot(counts, [ms[(method, p)] for p in counts], marker="o", label=method, linestyle="--" if method == "JDLS" else "-")
+        right.plot(
+            counts,
+            [ms[(method, p)] for p in counts],
+            marker="o",
+            label=method,
+            linestyle="--" if method == "JDLS" else "-",
+        )
     right.set_yscale("log")
     right.set_xticks(counts)
     right.set_xlabel("pinned effectors")
     right.set_title("cost vs pinned effectors")
     right.legend(fontsize=8)
     load = data["machine"]["load_average_1min"]
-    fig.suptitle(f"IK cost per frame, {data['clips']} test clips ({data['frames']} frames), {data['machine']['cores']} × {data['machine']['cpu']}, "
-                 f"load {load['before']}–{load['after']}", fontsize=9)
+    fig.suptitle(
+        f"IK cost per frame, {data['clips']} test clips ({data['frames']} frames), {data['machine']['cores']} × {data['machine']['cpu']}, "
+        f"load {load['before']}–{load['after']}",
+        fontsize=9,
+    )
     fig.tight_layout()
     fig.savefig(out, dpi=110)
 

@@ -112,7 +112,13 @@ async function slider_drags(page, url, mode) {
 	const lab = () => window.__motionLabExplorer?.ready && window.__motionLabExplorer.idle;
 	if (mode === 'grid') {
 		await page.getByRole('tab', { name: 'Grid' }).click();
-		await until(page, () => window.__motionLabExplorer.mode === 'grid' && window.__motionLabExplorer.views.length === 25 && window.__motionLabExplorer.idle);
+		await until(
+			page,
+			() =>
+				window.__motionLabExplorer.mode === 'grid' &&
+				window.__motionLabExplorer.views.length === 25 &&
+				window.__motionLabExplorer.idle,
+		);
 	} else {
 		await page.goto(`${url}?explore`);
 		await until(page, lab);
@@ -124,7 +130,8 @@ async function slider_drags(page, url, mode) {
 	for (let d = 0; d < DRAGS; d++) {
 		const box = await slider.boundingBox();
 		const value = await slider.evaluate((s) => (Number(s.value) - Number(s.min)) / (Number(s.max) - Number(s.min)));
-		const x = box.x + 8 + value * (box.width - 16), y = box.y + box.height / 2; // the thumb
+		const x = box.x + 8 + value * (box.width - 16),
+			y = box.y + box.height / 2; // the thumb
 		const dx = (value < 0.5 ? 1 : -1) * 0.4 * box.width;
 		const r = await measured(page, 'decode', () => drag(page, x, y, dx, 0));
 		samples.push(...r.samples);
@@ -140,21 +147,44 @@ async function long_walk(page) {
 	await page.getByLabel('Start from: content').selectOption('walk');
 	await page.getByLabel('Start from: style').selectOption('normal');
 	await page.getByRole('button', { name: 'Use clip' }).click();
-	await until(page, () => window.__motionLabExplorer.ready && window.__motionLabExplorer.idle && window.__motionLabExplorer.mode === 'explore');
-	const { code, model } = await page.evaluate(() => ({ code: window.__motionLabExplorer.code, model: window.__motionLabExplorer.modelId }));
+	await until(
+		page,
+		() =>
+			window.__motionLabExplorer.ready &&
+			window.__motionLabExplorer.idle &&
+			window.__motionLabExplorer.mode === 'explore',
+	);
+	const { code, model } = await page.evaluate(() => ({
+		code: window.__motionLabExplorer.code,
+		model: window.__motionLabExplorer.modelId,
+	}));
 	const manifest = JSON.parse(readFileSync(join(ROOT, 'public/models/manifest.json'), 'utf8'));
 	const entry = manifest.models.find((m) => m.id === model);
 	if (entry.decoder.inputs.length !== 1) throw new Error(`${model}: the long clip needs a decoder of the code alone`);
 	const latent = Array.from({ length: LONG_FRAMES }, () => code).flat();
-	const outputs = await page.evaluate(([name, data, dims]) => window.__motionLabExplorer.runModel('decoder', { [name]: { data, dims } }),
-		[entry.decoder.inputs[0], latent, [1, LONG_FRAMES, code.length]]);
+	const outputs = await page.evaluate(
+		([name, data, dims]) => window.__motionLabExplorer.runModel('decoder', { [name]: { data, dims } }),
+		[entry.decoder.inputs[0], latent, [1, LONG_FRAMES, code.length]],
+	);
 	const { module } = await runnerImport(join(ROOT, 'bench/interactive_clip.ts'));
-	return { model, text: module.poses_to_bvh(JSON.parse(readFileSync(join(ROOT, 'public/skeleton.json'), 'utf8')), outputs[entry.decoder.outputs[0]].data) };
+	return {
+		model,
+		text: module.poses_to_bvh(
+			JSON.parse(readFileSync(join(ROOT, 'public/skeleton.json'), 'utf8')),
+			outputs[entry.decoder.outputs[0]].data,
+		),
+	};
 }
 
 async function foot_locks(page, walk) {
-	await page.locator('input[type=file][aria-label="BVH file"]').setInputFiles({ name: 'walk-60s.bvh', mimeType: 'text/plain', buffer: Buffer.from(walk.text) });
-	await until(page, (n) => window.__motionLab.clipName === 'walk-60s.bvh' && window.__motionLab.frames === n, LONG_FRAMES);
+	await page
+		.locator('input[type=file][aria-label="BVH file"]')
+		.setInputFiles({ name: 'walk-60s.bvh', mimeType: 'text/plain', buffer: Buffer.from(walk.text) });
+	await until(
+		page,
+		(n) => window.__motionLab.clipName === 'walk-60s.bvh' && window.__motionLab.frames === n,
+		LONG_FRAMES,
+	);
 	await page.getByRole('button', { name: 'Pause' }).click();
 	await page.getByRole('button', { name: 'IK' }).click();
 	await until(page, () => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded);
@@ -162,7 +192,9 @@ async function foot_locks(page, walk) {
 	for (const solver of ['JDLS', 'MGIK-100']) {
 		await page.locator('.ik-solver').selectOption(solver);
 		const samples = [];
-		let pending = 0, contacts = 0, frames = 0;
+		let pending = 0,
+			contacts = 0,
+			frames = 0;
 		for (let r = 0; r < LOCK_RUNS; r++) {
 			const result = await measured(page, 'job', async () => {
 				await page.getByRole('button', { name: 'Foot lock' }).click();
@@ -172,12 +204,29 @@ async function foot_locks(page, walk) {
 			pending += result.pending;
 			({ contacts, frames } = await page.evaluate(() => window.__motionLabIK.lastEdit));
 			await page.getByRole('button', { name: 'Undo' }).click();
-			await until(page, () => window.__motionLabIK.lastEdit === null || window.__motionLabIK.lastEdit.kind !== 'foot-lock');
+			await until(
+				page,
+				() => window.__motionLabIK.lastEdit === null || window.__motionLabIK.lastEdit.kind !== 'foot-lock',
+			);
 		}
-		out[solver] = { ...summary(samples, pending), contacts, frames_solved: frames,
-			p50_frames: quantile(samples.map((s) => s.frames), 0.5) };
+		out[solver] = {
+			...summary(samples, pending),
+			contacts,
+			frames_solved: frames,
+			p50_frames: quantile(
+				samples.map((s) => s.frames),
+				0.5,
+			),
+		};
 	}
-	return { clip: { frames: LONG_FRAMES, model: walk.model, source: 'the first walk/normal atlas clip\'s code, decoded for 60 s' }, ...out };
+	return {
+		clip: {
+			frames: LONG_FRAMES,
+			model: walk.model,
+			source: "the first walk/normal atlas clip's code, decoded for 60 s",
+		},
+		...out,
+	};
 }
 
 async function webgl_renderer(page) {
@@ -195,7 +244,12 @@ async function main() {
 	const loadBefore = loadavg()[0]; // after the build, so the build's own load is not what is sampled first
 	let context;
 	try {
-		context = await chromium.launchPersistentContext(profile, { executablePath: CHROMIUM, headless: true, viewport: VIEWPORT, args: CHROMIUM_ARGS });
+		context = await chromium.launchPersistentContext(profile, {
+			executablePath: CHROMIUM,
+			headless: true,
+			viewport: VIEWPORT,
+			args: CHROMIUM_ARGS,
+		});
 		context.setDefaultTimeout(120_000); // the shared machine can take tens of seconds to load a page
 		const page = await context.newPage();
 		const problems = [];
@@ -209,24 +263,50 @@ async function main() {
 		const multisampling = await page.evaluate(() => !window.__motionLab.softwareRendering);
 		const shadows = await page.evaluate(() => window.__motionLab.viewerShadows);
 		const loadAfter = loadavg()[0];
-		const version = (name) => JSON.parse(readFileSync(join(ROOT, 'node_modules', name, 'package.json'), 'utf8')).version;
+		const version = (name) =>
+			JSON.parse(readFileSync(join(ROOT, 'node_modules', name, 'package.json'), 'utf8')).version;
 		const result = {
 			...git_commit(ROOT, { untracked: true }),
 			date: new Date().toISOString(),
 			quick: QUICK,
-			protocol: { viewport: VIEWPORT, drags: DRAGS, moves_per_drag: MOVES, move_interval_ms: MOVE_MS, foot_lock_runs: LOCK_RUNS },
-			machine: { cpus: cpus().length, cpu: cpus()[0]?.model ?? '', load_average_1min_before: round(loadBefore), load_average_1min_after: round(loadAfter), nice: getPriority() },
-			versions: { chromium: context.browser()?.version() ?? null, webgl_renderer: renderer, multisampling, shadows, three: version('three'), 'onnxruntime-web': version('onnxruntime-web'), node: process.version },
+			protocol: {
+				viewport: VIEWPORT,
+				drags: DRAGS,
+				moves_per_drag: MOVES,
+				move_interval_ms: MOVE_MS,
+				foot_lock_runs: LOCK_RUNS,
+			},
+			machine: {
+				cpus: cpus().length,
+				cpu: cpus()[0]?.model ?? '',
+				load_average_1min_before: round(loadBefore),
+				load_average_1min_after: round(loadAfter),
+				nice: getPriority(),
+			},
+			versions: {
+				chromium: context.browser()?.version() ?? null,
+				webgl_renderer: renderer,
+				multisampling,
+				shadows,
+				three: version('three'),
+				'onnxruntime-web': version('onnxruntime-web'),
+				node: process.version,
+			},
 			ik_drag: ik,
 			slider_single: single,
 			slider_grid: grid,
 			foot_lock: lock,
 			page_errors: problems,
 		};
-		console.log(`interactive benchmark · Chromium ${result.versions.chromium} headless ${VIEWPORT.width} × ${VIEWPORT.height} · WebGL: ${renderer}`);
+		console.log(
+			`interactive benchmark · Chromium ${result.versions.chromium} headless ${VIEWPORT.width} × ${VIEWPORT.height} · WebGL: ${renderer}`,
+		);
 		console.log(`${cpus().length} cores, load ${loadBefore.toFixed(2)} before, ${loadAfter.toFixed(2)} after`);
-		const row = (name, s) => console.log(`  ${name.padEnd(26)} total p50 ${String(s.p50_total_ms).padStart(7)} p95 ${String(s.p95_total_ms).padStart(7)} ms · ` +
-			`solve ${s.p50_solve_ms} / state ${s.p50_state_ms} / render ${s.p50_render_ms} / other ${s.p50_other_ms} (p50, ${s.samples} samples)`);
+		const row = (name, s) =>
+			console.log(
+				`  ${name.padEnd(26)} total p50 ${String(s.p50_total_ms).padStart(7)} p95 ${String(s.p95_total_ms).padStart(7)} ms · ` +
+					`solve ${s.p50_solve_ms} / state ${s.p50_state_ms} / render ${s.p50_render_ms} / other ${s.p50_other_ms} (p50, ${s.samples} samples)`,
+			);
 		for (const solver of SOLVERS) row(`IK drag ${solver}`, ik[solver]);
 		row('slider, single view', single);
 		row('slider, 5 × 5 grid', grid);

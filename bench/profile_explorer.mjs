@@ -24,7 +24,8 @@ function top_self(profile, top = 25) {
 	const byId = new Map(profile.nodes.map((n) => [n.id, n]));
 	const self = new Map();
 	profile.samples.forEach((id, i) => {
-		const f = byId.get(id).callFrame, dt = (profile.timeDeltas[i + 1] ?? 0) / 1000;
+		const f = byId.get(id).callFrame,
+			dt = (profile.timeDeltas[i + 1] ?? 0) / 1000;
 		const key = `${f.functionName || '(anonymous)'}  ${f.url.split('/').pop()}:${f.lineNumber + 1}`;
 		self.set(key, (self.get(key) ?? 0) + dt);
 	});
@@ -35,10 +36,14 @@ function top_self(profile, top = 25) {
 const dir = await build_app(undefined, { minify: false });
 const server = await serve_static(dir, {});
 const profileDir = mkdtempSync(join(tmpdir(), 'motion-lab-profile-browser-'));
-const context = await chromium.launchPersistentContext(profileDir, { executablePath: '/usr/bin/chromium', headless: true,
-	viewport: { width: 1280, height: 800 }, args: CHROMIUM_ARGS });
+const context = await chromium.launchPersistentContext(profileDir, {
+	executablePath: '/usr/bin/chromium',
+	headless: true,
+	viewport: { width: 1280, height: 800 },
+	args: CHROMIUM_ARGS,
+});
 try {
-	const page = context.pages()[0] ?? await context.newPage();
+	const page = context.pages()[0] ?? (await context.newPage());
 	const workers = [];
 	page.on('worker', (w) => workers.push(w));
 	const ready = () => window.__motionLabExplorer?.ready && window.__motionLabExplorer.idle;
@@ -51,7 +56,9 @@ try {
 		await page.goto(`${server.url}?explore`);
 		await page.waitForFunction(ready, null, { timeout: 180_000, polling: 20 });
 		const { total, rows } = top_self((await cdp.send('Profiler.stop')).profile);
-		console.log(`page load to the first decoded frame: ${Date.now() - started} ms, ${total.toFixed(0)} ms sampled on the main thread`);
+		console.log(
+			`page load to the first decoded frame: ${Date.now() - started} ms, ${total.toFixed(0)} ms sampled on the main thread`,
+		);
 		for (const [key, ms] of rows) console.log(`  ${ms.toFixed(1).padStart(8)} ms  ${key}`);
 		process.exit(0);
 	}
@@ -59,7 +66,11 @@ try {
 	await page.waitForFunction(ready, null, { timeout: 180_000, polling: 100 });
 	if (GRID) {
 		await page.getByRole('tab', { name: 'Grid' }).click();
-		await page.waitForFunction(() => window.__motionLabExplorer.views.length === 25 && window.__motionLabExplorer.idle, null, { timeout: 120_000 });
+		await page.waitForFunction(
+			() => window.__motionLabExplorer.views.length === 25 && window.__motionLabExplorer.idle,
+			null,
+			{ timeout: 120_000 },
+		);
 	}
 	const main = await context.newCDPSession(page);
 	await main.send('Profiler.enable');
@@ -82,7 +93,9 @@ try {
 	const box = await slider.boundingBox();
 	const started = Date.now();
 	for (let d = 0; d < 3; d++) {
-		const x = box.x + box.width * (d % 2 ? 0.8 : 0.2), y = box.y + box.height / 2, dx = (d % 2 ? -0.6 : 0.6) * box.width;
+		const x = box.x + box.width * (d % 2 ? 0.8 : 0.2),
+			y = box.y + box.height / 2,
+			dx = (d % 2 ? -0.6 : 0.6) * box.width;
 		await page.mouse.move(x, y);
 		await page.mouse.down();
 		for (let s = 1; s <= 25; s++) {

@@ -26,7 +26,10 @@ const own_import_meta_url = {
 	name: 'own-import-meta-url',
 	transform(code, id) {
 		if (!code.includes('import.meta.url') || id.includes('/node_modules/')) return null;
-		return { code: code.replaceAll('import.meta.url', JSON.stringify(pathToFileURL(id.split('?')[0]).href)), map: null };
+		return {
+			code: code.replaceAll('import.meta.url', JSON.stringify(pathToFileURL(id.split('?')[0]).href)),
+			map: null,
+		};
 	},
 };
 

@@ -9,7 +9,8 @@ import { execSync } from 'node:child_process';
 
 /** The middle value of `values`, the mean of the two middle ones for an even count; NaN for none. */
 export function median(values) {
-	const s = [...values].sort((a, b) => a - b), n = s.length;
+	const s = [...values].sort((a, b) => a - b),
+		n = s.length;
 	return n === 0 ? NaN : n % 2 ? s[(n - 1) / 2] : 0.5 * (s[n / 2 - 1] + s[n / 2]);
 }
 
@@ -18,7 +19,10 @@ export function median(values) {
  * only, unless `untracked`); { commit: 'unknown', dirty: false } outside a git checkout.
  */
 export function git_commit(root, { untracked = false } = {}) {
-	const git = (command) => execSync(command, { cwd: root, stdio: ['ignore', 'pipe', 'ignore'] }).toString().trim();
+	const git = (command) =>
+		execSync(command, { cwd: root, stdio: ['ignore', 'pipe', 'ignore'] })
+			.toString()
+			.trim();
 	try {
 		const commit = git('git rev-parse HEAD');
 		const dirty = git(`git status --porcelain${untracked ? '' : ' --untracked-files=no'}`) !== '';

@@ -20,16 +20,28 @@ import { serve_static } from './static_server.mjs';
 export const ROOT = fileURLToPath(new URL('..', import.meta.url));
 
 /** The flags every script launches headless Chromium with: no GPU (WebGL 2 on SwiftShader), no network of its own, a quiet profile. */
-export const CHROMIUM_ARGS = ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
-	'--disable-component-update', '--disable-sync', '--enable-unsafe-swiftshader'];
+export const CHROMIUM_ARGS = [
+	'--no-sandbox',
+	'--disable-gpu',
+	'--disable-quic',
+	'--no-first-run',
+	'--disable-background-networking',
+	'--disable-component-update',
+	'--disable-sync',
+	'--enable-unsafe-swiftshader',
+];
 
 /**
  * `vite build` of the working tree into `outDir` (a new temporary folder by default); returns the folder.
  * `minify: false` keeps function names readable in profiles (bench/profile_explorer.mjs).
  */
 export async function build_app(outDir = mkdtempSync(join(tmpdir(), 'motion-lab-dist-')), { minify = true } = {}) {
-	await build({ root: join(ROOT, 'web'), configFile: join(ROOT, 'vite.config.ts'), logLevel: 'warn',
-		build: { outDir, emptyOutDir: true, ...(minify ? {} : { minify: false }) } });
+	await build({
+		root: join(ROOT, 'web'),
+		configFile: join(ROOT, 'vite.config.ts'),
+		logLevel: 'warn',
+		build: { outDir, emptyOutDir: true, ...(minify ? {} : { minify: false }) },
+	});
 	return outDir;
 }
 
@@ -47,7 +59,9 @@ export async function serve_built_app({ isolation = true } = {}) {
 	};
 	const { url } = await serve({ isolation });
 	return {
-		url, dir, serve,
+		url,
+		dir,
+		serve,
 		close: async () => {
 			await Promise.all(servers.map((s) => s.close()));
 			rmSync(dir, { recursive: true, force: true });

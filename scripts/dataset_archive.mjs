@@ -16,8 +16,9 @@ import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 
-export const ARCHIVE = process.env.MOTION_LAB_ARCHIVE
-	?? fileURLToPath(new URL('../../shared/datasets/bandai-namco-motion-2.tar.xz', import.meta.url));
+export const ARCHIVE =
+	process.env.MOTION_LAB_ARCHIVE ??
+	fileURLToPath(new URL('../../shared/datasets/bandai-namco-motion-2.tar.xz', import.meta.url));
 
 /** Why the real-data tests cannot run (null when they can). */
 export function archive_missing() {
@@ -28,7 +29,16 @@ export function archive_missing() {
 export function unpack_clips(names) {
 	const dir = mkdtempSync(join(tmpdir(), 'motion-lab-clips-'));
 	try {
-		execFileSync('tar', ['-xJf', ARCHIVE, '-C', dir, '--wildcards', '--no-anchored', '--transform=s|.*/||', ...names.map((n) => `*/${n}`)]);
+		execFileSync('tar', [
+			'-xJf',
+			ARCHIVE,
+			'-C',
+			dir,
+			'--wildcards',
+			'--no-anchored',
+			'--transform=s|.*/||',
+			...names.map((n) => `*/${n}`),
+		]);
 	} catch (error) {
 		rmSync(dir, { recursive: true, force: true });
 		throw new Error(`could not unpack ${names.join(', ')} from ${ARCHIVE}: ${error.message}`);

@@ -15,17 +15,25 @@ if (!model) throw new Error('the manifest ships no models');
 
 const app = await serve_built_app();
 const browser = await chromium.launch({
-	executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium', headless: true,
+	executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
+	headless: true,
 	args: ['--no-sandbox', '--disable-gpu', '--enable-unsafe-swiftshader'],
 });
 try {
 	const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
 	await page.goto(`${app.url}?explore=${model}`);
-	const settled = () => page.waitForFunction(() => window.__motionLabExplorer?.ready && window.__motionLabExplorer.idle, null, { timeout: 60_000 });
+	const settled = () =>
+		page.waitForFunction(() => window.__motionLabExplorer?.ready && window.__motionLabExplorer.idle, null, {
+			timeout: 60_000,
+		});
 	await settled();
 	await page.getByRole('button', { name: 'Sample from prior' }).click();
 	await page.getByRole('tab', { name: 'Grid' }).click();
-	await page.waitForFunction(() => window.__motionLabExplorer.views.length === 25 && window.__motionLabExplorer.idle, null, { timeout: 60_000 });
+	await page.waitForFunction(
+		() => window.__motionLabExplorer.views.length === 25 && window.__motionLabExplorer.idle,
+		null,
+		{ timeout: 60_000 },
+	);
 	await page.waitForTimeout(1500); // a few frames of motion
 	await page.getByRole('button', { name: 'Pause' }).click();
 	await page.waitForTimeout(300);

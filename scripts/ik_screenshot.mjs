@@ -15,7 +15,8 @@ const DRAG = [70, -20]; // CSS pixels: out from the body, a little up
 
 const app = await serve_built_app();
 const browser = await chromium.launch({
-	executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium', headless: true,
+	executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
+	headless: true,
 	args: ['--no-sandbox', '--disable-gpu', '--enable-unsafe-swiftshader'],
 });
 try {
@@ -46,7 +47,9 @@ try {
 	await page.waitForTimeout(300);
 	mkdirSync(join(ROOT, 'docs/images'), { recursive: true });
 	await page.screenshot({ path: join(ROOT, 'docs/images/ik.png') });
-	console.log(`wrote docs/images/ik.png (MGIK-100, left hand dragged; target error ${stats.targetErrorCm.toFixed(2)} cm)`);
+	console.log(
+		`wrote docs/images/ik.png (MGIK-100, left hand dragged; target error ${stats.targetErrorCm.toFixed(2)} cm)`,
+	);
 } finally {
 	await browser.close();
 	await app.close();

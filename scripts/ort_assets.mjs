@@ -43,7 +43,8 @@ export function ort_assets(headers) {
 			});
 		},
 		generateBundle() {
-			for (const file of ORT_FILES) this.emitFile({ type: 'asset', fileName: `ort/${file}`, source: readFileSync(join(dist, file)) });
+			for (const file of ORT_FILES)
+				this.emitFile({ type: 'asset', fileName: `ort/${file}`, source: readFileSync(join(dist, file)) });
 		},
 	};
 }

@@ -30,9 +30,12 @@ function files(dir) {
 function compress(data, cacheDir) {
 	const key = createHash('sha256').update(data).digest('hex');
 	const cached = { br: join(cacheDir, `${key}.br`), gz: join(cacheDir, `${key}.gz`) };
-	if (existsSync(cached.br) && existsSync(cached.gz)) return { br: readFileSync(cached.br), gz: readFileSync(cached.gz) };
+	if (existsSync(cached.br) && existsSync(cached.gz))
+		return { br: readFileSync(cached.br), gz: readFileSync(cached.gz) };
 	const quality = data.length <= SMALL ? 11 : 9;
-	const br = brotliCompressSync(data, { params: { [constants.BROTLI_PARAM_QUALITY]: quality, [constants.BROTLI_PARAM_SIZE_HINT]: data.length } });
+	const br = brotliCompressSync(data, {
+		params: { [constants.BROTLI_PARAM_QUALITY]: quality, [constants.BROTLI_PARAM_SIZE_HINT]: data.length },
+	});
 	const gz = gzipSync(data, { level: 9 });
 	mkdirSync(cacheDir, { recursive: true });
 	writeFileSync(cached.br, br);

@@ -13,5 +13,8 @@ export declare function doc_files(root: string): string[];
 export declare function render_all(root: string): Record<string, string>;
 export declare function render_markdown(root: string, text: string, file?: string): string;
 export declare function differences(root: string): BlockDifference[];
-export declare function parse_log(text: string): { config: Record<string, unknown>; epochs: { epoch: number; minutes: number; train: Record<string, number>; val: Record<string, number> }[] };
+export declare function parse_log(text: string): {
+	config: Record<string, unknown>;
+	epochs: { epoch: number; minutes: number; train: Record<string, number>; val: Record<string, number> }[];
+};
 export declare const BLOCKS: Record<string, (ctx: unknown) => string>;

@@ -66,7 +66,8 @@ export function blocks_of(text, file = '(text)') {
 		const o = OPEN.exec(line);
 		const c = CLOSE.exec(line);
 		if (o) {
-			if (open) throw new Error(`${file}:${i + 1}: render:${o[1]} opens inside render:${open.name} (line ${open.line})`);
+			if (open)
+				throw new Error(`${file}:${i + 1}: render:${o[1]} opens inside render:${open.name} (line ${open.line})`);
 			open = { name: o[1], line: i + 1, start: i + 1 };
 		} else if (c) {
 			if (!open || open.name !== c[1]) throw new Error(`${file}:${i + 1}: /render:${c[1]} closes nothing open`);
@@ -82,7 +83,9 @@ export function blocks_of(text, file = '(text)') {
 export function doc_files(root) {
 	const files = ['README.md'];
 	const walk = (dir) => {
-		for (const entry of readdirSync(join(root, dir), { withFileTypes: true }).sort((a, b) => a.name.localeCompare(b.name))) {
+		for (const entry of readdirSync(join(root, dir), { withFileTypes: true }).sort((a, b) =>
+			a.name.localeCompare(b.name),
+		)) {
 			const path = `${dir}/${entry.name}`;
 			if (entry.isDirectory()) walk(path);
 			else if (entry.name.endsWith('.md')) files.push(path);
@@ -129,7 +132,8 @@ function render_text(text, ctx, file) {
 		const c = CLOSE.exec(line);
 		if (o) {
 			const render = BLOCKS[o[1]];
-			if (!render) throw new Error(`${file}:${i + 1}: no renderer for render:${o[1]} (known: ${Object.keys(BLOCKS).join(', ')})`);
+			if (!render)
+				throw new Error(`${file}:${i + 1}: no renderer for render:${o[1]} (known: ${Object.keys(BLOCKS).join(', ')})`);
 			inside = o[1];
 			result.push(line, ...render(ctx).replace(/\n+$/, '').split('\n'));
 		} else if (c) {
@@ -191,7 +195,10 @@ export function parse_log(text) {
 		}
 		const e = / epoch +(\d+) +([\d.]+) min +(.*)\| val (.*)$/.exec(line);
 		if (!e) continue;
-		const pairs = (s) => Object.fromEntries([...s.matchAll(/([a-z_]+(?: [a-z]+)?) (-?[\d.]+(?:e-?\d+)?)/g)].map((m) => [m[1], Number(m[2])]));
+		const pairs = (s) =>
+			Object.fromEntries(
+				[...s.matchAll(/([a-z_]+(?: [a-z]+)?) (-?[\d.]+(?:e-?\d+)?)/g)].map((m) => [m[1], Number(m[2])]),
+			);
 		epochs.push({ epoch: Number(e[1]), minutes: Number(e[2]), train: pairs(e[3]), val: pairs(e[4]) });
 	}
 	if (!config) throw new Error('not a training log: no "training <name>: {config}" line');
@@ -237,7 +244,8 @@ function main() {
 	const check = process.argv.includes('--check');
 	if (check) {
 		const diff = differences(root);
-		for (const d of diff) console.error(`${d.file}:${d.line}: block render:${d.block} differs from its results file; run \`npm run docs\``);
+		for (const d of diff)
+			console.error(`${d.file}:${d.line}: block render:${d.block} differs from its results file; run \`npm run docs\``);
 		process.exit(diff.length ? 1 : 0);
 	}
 	const rendered = render_all(root);

@@ -29,7 +29,9 @@ export function results_json(doc, where, indent = 1) {
 	const found = non_finite_path(doc, '');
 	if (found !== null) {
 		const [path, value] = found;
-		throw new Error(`${where}: ${path || 'the document'} is ${Number.isNaN(value) ? 'NaN' : value > 0 ? 'Infinity' : '-Infinity'}`);
+		throw new Error(
+			`${where}: ${path || 'the document'} is ${Number.isNaN(value) ? 'NaN' : value > 0 ? 'Infinity' : '-Infinity'}`,
+		);
 	}
 	return `${JSON.stringify(doc, null, indent)}\n`;
 }

@@ -23,9 +23,18 @@ export const ISOLATION_HEADERS = {
 };
 
 const TYPES = {
-	'.html': 'text/html; charset=utf-8', '.js': 'text/javascript', '.mjs': 'text/javascript', '.css': 'text/css',
-	'.json': 'application/json', '.wasm': 'application/wasm', '.onnx': 'application/octet-stream', '.bin': 'application/octet-stream',
-	'.svg': 'image/svg+xml', '.png': 'image/png', '.md': 'text/markdown; charset=utf-8', '.bvh': 'text/plain; charset=utf-8',
+	'.html': 'text/html; charset=utf-8',
+	'.js': 'text/javascript',
+	'.mjs': 'text/javascript',
+	'.css': 'text/css',
+	'.json': 'application/json',
+	'.wasm': 'application/wasm',
+	'.onnx': 'application/octet-stream',
+	'.bin': 'application/octet-stream',
+	'.svg': 'image/svg+xml',
+	'.png': 'image/png',
+	'.md': 'text/markdown; charset=utf-8',
+	'.bvh': 'text/plain; charset=utf-8',
 };
 
 /** The file a request path names under `root`, or null (outside root, missing, a folder without index.html). */
@@ -47,17 +56,22 @@ export function serve_static(root, { isolation = true, port = 0, host = '127.0.0
 		const url = new URL(request.url ?? '/', 'http://localhost');
 		const file = request.method === 'GET' || request.method === 'HEAD' ? file_of(base, url.pathname) : null;
 		if (file === null) {
-			response.writeHead(request.method === 'GET' || request.method === 'HEAD' ? 404 : 405, { 'Content-Type': 'text/plain' });
+			response.writeHead(request.method === 'GET' || request.method === 'HEAD' ? 404 : 405, {
+				'Content-Type': 'text/plain',
+			});
 			response.end('not found\n');
 			return;
 		}
 		const accepts = String(request.headers['accept-encoding'] ?? '');
-		const encoding = [['br', '.br'], ['gzip', '.gz']].find(([name, ext]) => new RegExp(`\\b${name}\\b`).test(accepts) && existsSync(file + ext));
+		const encoding = [
+			['br', '.br'],
+			['gzip', '.gz'],
+		].find(([name, ext]) => new RegExp(`\\b${name}\\b`).test(accepts) && existsSync(file + ext));
 		const sent = encoding ? file + encoding[1] : file;
 		const headers = {
 			'Content-Type': TYPES[extname(file).toLowerCase()] ?? 'application/octet-stream',
 			'Content-Length': statSync(sent).size,
-			'Vary': 'Accept-Encoding',
+			Vary: 'Accept-Encoding',
 			'Cache-Control': 'no-cache',
 			...(encoding ? { 'Content-Encoding': encoding[0] } : {}),
 			...(isolation ? ISOLATION_HEADERS : {}),
@@ -72,10 +86,11 @@ export function serve_static(root, { isolation = true, port = 0, host = '127.0.0
 			const address = server.address();
 			resolve_({
 				url: `http://${host}:${address.port}/`,
-				close: () => new Promise((done) => {
-					server.closeAllConnections();
-					server.close(() => done());
-				}),
+				close: () =>
+					new Promise((done) => {
+						server.closeAllConnections();
+						server.close(() => done());
+					}),
 			});
 		});
 	});
@@ -84,7 +99,13 @@ export function serve_static(root, { isolation = true, port = 0, host = '127.0.0
 if (process.argv[1] && fileURLToPath(import.meta.url) === process.argv[1]) {
 	const args = process.argv.slice(2);
 	const port = args.includes('--port') ? Number(args[args.indexOf('--port') + 1]) : 8080;
-	const root = args.find((a, i) => !a.startsWith('--') && args[i - 1] !== '--port') ?? fileURLToPath(new URL('../dist', import.meta.url));
+	const root =
+		args.find((a, i) => !a.startsWith('--') && args[i - 1] !== '--port') ??
+		fileURLToPath(new URL('../dist', import.meta.url));
 	const isolation = !args.includes('--no-isolation');
-	serve_static(root, { isolation, port }).then(({ url }) => console.log(`serving ${root} at ${url}${isolation ? ' (cross-origin isolated)' : ' (no isolation headers: one WASM thread)'}`));
+	serve_static(root, { isolation, port }).then(({ url }) =>
+		console.log(
+			`serving ${root} at ${url}${isolation ? ' (cross-origin isolated)' : ' (no isolation headers: one WASM thread)'}`,
+		),
+	);
 }

@@ -1,4 +1,5 @@
 """Command line: `python -m training <command> [options]`."""
+
 from __future__ import annotations
 
 import argparse

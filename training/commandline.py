@@ -1,6 +1,7 @@
 """What each package's cli.py declares its subcommands with (`register(subparsers)`, which
 `__main__` calls), and the arguments and names several packages' commands share, spelled once
 so that their defaults and help texts agree."""
+
 from __future__ import annotations
 
 import argparse
@@ -21,8 +22,13 @@ def arg(*flags: str, **options: Any) -> Argument:
     return flags, options
 
 
-def add_command(subparsers: argparse._SubParsersAction, name: str, run: Callable[[argparse.Namespace], None],
-                help: str, *arguments: Argument) -> None:
+def add_command(
+    subparsers: argparse._SubParsersAction,
+    name: str,
+    run: Callable[[argparse.Namespace], None],
+    help: str,
+    *arguments: Argument,
+) -> None:
     """The subcommand `name` with `arguments` in their help order; `__main__` calls `run` with the parsed ones."""
     parser = subparsers.add_parser(name, help=help)
     for flags, options in arguments:

@@ -7,6 +7,7 @@ number to publish. The refusal names the file and the key path,
     write_json(path, doc, indent=1)                   # path.write_text(json.dumps(doc, indent=1) + "\\n")
     text = json_text(doc, str(path), indent=1)        # for writers that write elsewhere and rename
 """
+
 from __future__ import annotations
 
 import json
@@ -30,7 +31,9 @@ def _non_finite_path(doc: Any, path: str = "") -> tuple[str, float] | None:
         return None if math.isfinite(doc) else (path, doc)
     items = doc.items() if isinstance(doc, dict) else enumerate(doc) if isinstance(doc, (list, tuple)) else ()
     for key, value in items:
-        found = _non_finite_path(value, f"{path}[{key}]" if isinstance(key, int) else f"{path}.{key}" if path else str(key))
+        found = _non_finite_path(
+            value, f"{path}[{key}]" if isinstance(key, int) else f"{path}.{key}" if path else str(key)
+        )
         if found is not None:
             return found
     return None

@@ -22,8 +22,9 @@ const pct = (x) => `${(100 * x).toFixed(1)} %`;
 const source = () => `<sub>Rendered by \`npm run docs\` from \`${CHMM}\`; do not edit.</sub>`;
 const size_name = (size) => (size === 1 ? 'full' : `${size === 0.25 ? '¼' : size}`);
 const model_name = (model) =>
-	({ 'hmm-pairs': 'HMM per (content, style)', 'hmm-content': 'HMM per content', 'chmm-onehot': 'CHMM, one-hot θ' })[model] ??
-	`CHMM, learned ${model.replace('chmm-d', '')}-D θ`;
+	({ 'hmm-pairs': 'HMM per (content, style)', 'hmm-content': 'HMM per content', 'chmm-onehot': 'CHMM, one-hot θ' })[
+		model
+	] ?? `CHMM, learned ${model.replace('chmm-d', '')}-D θ`;
 
 /** Pooled counts of one group ("test", "missing", "val", "style_test", …) over the splits of a result row. */
 export function pooled(row, group) {
@@ -63,7 +64,10 @@ const interval = (w) => `${pct(w.p)} (${pct(w.lo)}–${pct(w.hi)})`;
 const row_of = (setting, model, size) => setting.results.find((r) => r.model === model && r.size === size);
 const chosen = (setting, size) => `chmm-d${setting.chosen_theta_dim[String(size)]}`;
 const sizes_of = (setting) => [...new Set(setting.results.map((r) => r.size))].sort((a, b) => b - a);
-const setting_title = (name, setting) => (name === 'pair' ? `${setting.contents.join(' vs ')} (the confusable pair)` : `all ${setting.contents.length} contents`);
+const setting_title = (name, setting) =>
+	name === 'pair'
+		? `${setting.contents.join(' vs ')} (the confusable pair)`
+		: `all ${setting.contents.length} contents`;
 
 /** Provenance: command, commit, data, features, run time. */
 export function chmm_run(ctx) {
@@ -110,7 +114,15 @@ function accuracy_table(d, prefix) {
 			}
 		}
 	}
-	const head = ['setting', 'training set', 'model', 'splits', ...(prefix ? [] : ['validation']), 'test (seen pairs)', 'test (missing pairs)'];
+	const head = [
+		'setting',
+		'training set',
+		'model',
+		'splits',
+		...(prefix ? [] : ['validation']),
+		'test (seen pairs)',
+		'test (missing pairs)',
+	];
 	return table(head, rows);
 }
 
@@ -144,7 +156,11 @@ export function chmm_verdict(ctx) {
 			const hmm_drop = drop(wilson(pooled(hmm, 'test')), wilson(pooled(hmm, 'missing')));
 			const chmm_drop = drop(wilson(pooled(best, 'test')), wilson(pooled(best, 'missing')));
 			const by_drop = compare(chmm_drop, hmm_drop);
-			const loses = { lower: '**loses less** than', higher: '**loses more** than', indistinguishable: 'loses **no measurably different** amount from' }[by_drop];
+			const loses = {
+				lower: '**loses less** than',
+				higher: '**loses more** than',
+				indistinguishable: 'loses **no measurably different** amount from',
+			}[by_drop];
 			lines.push(
 				`- ${label}: on missing pairs the CHMM ${loses} the per-pair HMMs (drop from seen to missing pairs ` +
 					`${pct(chmm_drop.p)} [${pct(chmm_drop.lo)}, ${pct(chmm_drop.hi)}] vs ${pct(hmm_drop.p)} [${pct(hmm_drop.lo)}, ${pct(hmm_drop.hi)}]); ` +
@@ -174,15 +190,29 @@ export function chmm_verdict(ctx) {
 			);
 		}
 	}
-	const thesis = 'The thesis (§4.4.3, fig. 4.4) found the CHMM drop on missing pairs significantly smaller than the HMMs\', CHMMs ahead on ¼ of the data, and little effect of |θ|.';
-	return [thesis, '', ...lines, '', 'Rule: an interval wholly above (below) the other is higher (lower); overlapping intervals are indistinguishable.', '', source()].join('\n');
+	const thesis =
+		"The thesis (§4.4.3, fig. 4.4) found the CHMM drop on missing pairs significantly smaller than the HMMs', CHMMs ahead on ¼ of the data, and little effect of |θ|.";
+	return [
+		thesis,
+		'',
+		...lines,
+		'',
+		'Rule: an interval wholly above (below) the other is higher (lower); overlapping intervals are indistinguishable.',
+		'',
+		source(),
+	].join('\n');
 }
 
 /** Out-of-set rejection: ROC AUC of the best log-likelihood per frame, pair models on the other contents' test clips. */
 export function chmm_rejection(ctx) {
 	const d = chmm(ctx);
 	const r = d.rejection;
-	const rows = Object.entries(r.models).map(([model, m]) => [model_name(model), m.auc.toFixed(3), String(m.in_set), String(m.out_of_set)]);
+	const rows = Object.entries(r.models).map(([model, m]) => [
+		model_name(model),
+		m.auc.toFixed(3),
+		String(m.in_set),
+		String(m.out_of_set),
+	]);
 	return [
 		`Models of the pair setting (${r.task}) score every test clip; a clip of a content they were not trained on should have a low best log-likelihood per frame.`,
 		'',
@@ -208,15 +238,21 @@ export function chmm_missing(ctx) {
 	const setting = d.settings.pair;
 	const hmm = row_of(setting, 'hmm-pairs', 1);
 	const missed = (split, content) => split.missing_pairs.filter(([c]) => c === content).map(([, s]) => s);
-	const disjoint = hmm.splits.every((split) => !missed(split, setting.contents[0]).some((s) => missed(split, setting.contents[1]).includes(s)));
+	const disjoint = hmm.splits.every(
+		(split) => !missed(split, setting.contents[0]).some((s) => missed(split, setting.contents[1]).includes(s)),
+	);
 	const split0 = hmm.splits.find((split) => split.split === 0);
-	const h = m.models['hmm-pairs'], c = m.models['chmm-onehot'];
+	const h = m.models['hmm-pairs'],
+		c = m.models['chmm-onehot'];
 	const handed = h.missing.to_other_content_own_style.correct / h.missing.to_other_content_own_style.total;
 	const control = wilson(h.seen.control_content);
 	const chance = control.lo <= 0.5 && control.hi >= 0.5;
 	const real = disjoint && handed >= 0.9 && chance;
 	const rows = Object.entries(m.models).map(([model, r]) => [
-		model_name(model), of(r.missing.content), of(r.missing.style), of(r.missing.to_other_content_own_style),
+		model_name(model),
+		of(r.missing.content),
+		of(r.missing.style),
+		of(r.missing.to_other_content_own_style),
 		`${of(r.missing.control_content)} / ${of(r.seen.control_content)} (${pct(wilson(r.seen.control_content).p)})`,
 		r.missing.median_margin_per_frame.toFixed(0),
 	]);
@@ -230,8 +266,17 @@ export function chmm_missing(ctx) {
 		'',
 		`\`${m.command}\` (${m.task}, at commit \`${String(m.commit).slice(0, 7)}\`) follows the test clips of that task:`,
 		'',
-		table(['model', 'missing pairs: content right', 'style right', 'to the other content, own style',
-			'own style taken from both contents: content right, missing / seen pairs', 'median margin of that model, nats per frame'], rows),
+		table(
+			[
+				'model',
+				'missing pairs: content right',
+				'style right',
+				'to the other content, own style',
+				'own style taken from both contents: content right, missing / seen pairs',
+				'median margin of that model, nats per frame',
+			],
+			rows,
+		),
 		'',
 		real
 			? `**A property of the data, not a bug.** ${pct(handed)} of the missing-pair clips go to the other content's model of their own style, ` +
@@ -240,8 +285,8 @@ export function chmm_missing(ctx) {
 				`turning left differ less than two styles of one walk: the content is told apart only by a model of the same style, and a style ` +
 				`missing from one content hands its clips to the other. The one-hot CHMMs do no better: with the clip's own θ taken from both ` +
 				`contents they still name ${of(c.missing.control_content)} missing-pair clips right, against ${of(c.seen.control_content)} seen-pair ones — the ` +
-				'states of a content that never saw a style do not cover its frames, whatever θ, and that style\'s θ is learned from the other content alone.'
-			: '**Style does not explain it** (the rule: disjoint missing styles in every split, ≥ 90 % of missing-pair clips to the other content\'s ' +
+				"states of a content that never saw a style do not cover its frames, whatever θ, and that style's θ is learned from the other content alone."
+			: "**Style does not explain it** (the rule: disjoint missing styles in every split, ≥ 90 % of missing-pair clips to the other content's " +
 				'model of their own style, seen-pair clips at chance without their own style): look for a bug in the labels or eq. 4.5.',
 		'',
 		`<sub>Rendered by \`npm run docs\` from \`${CHMM}\`, \`${CHMM_MISSING}\`; do not edit.</sub>`,

@@ -21,12 +21,24 @@ function dataset_report(ctx) {
 		`${' '.repeat(width)}${d.styles.map((s) => r(s.slice(0, 9), 9)).join(' ')} ${r('total', 7)}`,
 		...d.contents.map((c) => {
 			const row = d.styles.map((s) => d.counts[c][s]);
-			return `${c.padEnd(width)}${row.map((n) => r(n, 9)).join(' ')} ${r(row.reduce((a, b) => a + b, 0), 7)}`;
+			return `${c.padEnd(width)}${row.map((n) => r(n, 9)).join(' ')} ${r(
+				row.reduce((a, b) => a + b, 0),
+				7,
+			)}`;
 		}),
-		`${'total'.padEnd(width)}${d.styles.map((s) => r(d.contents.reduce((a, c) => a + d.counts[c][s], 0), 9)).join(' ')} ${r(d.clips, 7)}`,
+		`${'total'.padEnd(width)}${d.styles
+			.map((s) =>
+				r(
+					d.contents.reduce((a, c) => a + d.counts[c][s], 0),
+					9,
+				),
+			)
+			.join(' ')} ${r(d.clips, 7)}`,
 		'',
 		'split   clips  share   frames',
-		...Object.entries(d.splits).map(([name, s]) => `${name.padEnd(6)} ${r(s.clips, 6)}  ${r(fixed(100 * share(s.share), 1), 4)} % ${r(s.frames, 8)}`),
+		...Object.entries(d.splits).map(
+			([name, s]) => `${name.padEnd(6)} ${r(s.clips, 6)}  ${r(fixed(100 * share(s.share), 1), 4)} % ${r(s.frames, 8)}`,
+		),
 		'',
 		`largest rotation from the reference: ${fixed(d.largest_rotation_deg, 1)}° (exp-map is continuous below 180°)`,
 		`skipped ${d.skipped.length} file(s)${d.skipped.length ? ':' : ''}`,

@@ -20,20 +20,42 @@ export function decode_goals(d) {
 	const [seq_id, seq] = worst('p50_ms_seq120');
 	const [grid_id, grid] = worst('p50_ms_grid25');
 	return [
-		{ what: 'one 120-frame sequence, p50 (slowest decoder)', value: `${fixed(seq.p50_ms_seq120, 2)} ms (${seq_id})`, goal: `≤ ${DECODE_GOALS.seq_p50_ms} ms`, met: seq.p50_ms_seq120 <= DECODE_GOALS.seq_p50_ms },
-		{ what: '5 × 5 grid of 120-frame sequences, p50 (slowest decoder)', value: `${fixed(grid.p50_ms_grid25, 1)} ms (${grid_id})`, goal: `≤ ${DECODE_GOALS.grid_p50_ms} ms`, met: grid.p50_ms_grid25 <= DECODE_GOALS.grid_p50_ms },
+		{
+			what: 'one 120-frame sequence, p50 (slowest decoder)',
+			value: `${fixed(seq.p50_ms_seq120, 2)} ms (${seq_id})`,
+			goal: `≤ ${DECODE_GOALS.seq_p50_ms} ms`,
+			met: seq.p50_ms_seq120 <= DECODE_GOALS.seq_p50_ms,
+		},
+		{
+			what: '5 × 5 grid of 120-frame sequences, p50 (slowest decoder)',
+			value: `${fixed(grid.p50_ms_grid25, 1)} ms (${grid_id})`,
+			goal: `≤ ${DECODE_GOALS.grid_p50_ms} ms`,
+			met: grid.p50_ms_grid25 <= DECODE_GOALS.grid_p50_ms,
+		},
 		// Files written before bench:first-frame existed carry the first frame (goal 2 s then); bench/results/first-frame.json has it now.
-		...(d.first_frame_ms === undefined ? [] : [{ what: 'first decoded frame after navigation (median of cold loads)', value: `${int(d.first_frame_ms)} ms`, goal: `≤ ${OLD_FIRST_FRAME_GOAL_MS / 1000} s`, met: d.first_frame_ms <= OLD_FIRST_FRAME_GOAL_MS }]),
+		...(d.first_frame_ms === undefined
+			? []
+			: [
+					{
+						what: 'first decoded frame after navigation (median of cold loads)',
+						value: `${int(d.first_frame_ms)} ms`,
+						goal: `≤ ${OLD_FIRST_FRAME_GOAL_MS / 1000} s`,
+						met: d.first_frame_ms <= OLD_FIRST_FRAME_GOAL_MS,
+					},
+				]),
 	];
 }
 
 function decode_run(ctx) {
 	const d = decode(ctx);
-	const load = d.machine.load_average_1min, after = d.machine.load_average_1min_after;
+	const load = d.machine.load_average_1min,
+		after = d.machine.load_average_1min_after;
 	return [
 		`Measured with \`npm run bench:decode\` on ${d.date.slice(0, 10)} at commit ${commit_of(d)}: Chromium ${d.chromium} headless, ` +
 			`${d.versions ? `onnxruntime-web ${d.versions['onnxruntime-web']} ` : ''}WASM + SIMD, ${d.threads} thread${d.threads === 1 ? '' : 's'}${d.cross_origin_isolated ? ', cross-origin isolated' : ''}, ` +
-			(d.protocol ? `the models interleaved (${d.protocol.rounds} rounds of ${d.protocol.per_round.seq120} sequences and ${d.protocol.per_round.grid25} grids each); ` : '') +
+			(d.protocol
+				? `the models interleaved (${d.protocol.rounds} rounds of ${d.protocol.per_round.seq120} sequences and ${d.protocol.per_round.grid25} grids each); `
+				: '') +
 			`${d.machine.cpus} × ${d.machine.cpu}, 1-minute load average ${fixed(load, 2)} ${after === undefined ? 'at the start' : `after the build and ${fixed(after, 2)} at the end`}` +
 			`${Math.max(load, after ?? 0) > d.machine.cpus / 2 ? ' (busy: other jobs were running; timings are inflated and noisy)' : ''}` +
 			`${d.machine.nice ? `; the benchmark and its browser ran at nice ${d.machine.nice}` : ''}.`,
@@ -50,21 +72,34 @@ function decode_table(ctx) {
 		`${fixed(m.p50_ms_seq120, 2)} / ${fixed(m.p95_ms_seq120, 2)}`,
 		`${fixed(m.p50_ms_grid25, 1)} / ${fixed(m.p95_ms_grid25, 1)}`,
 		// (files written before the answer was timed with FK: the round trip of session.run alone, no FK or assembly)
-		m.p50_ms_seq120_answer === undefined ? `${fixed(m.p50_ms_seq120_round_trip, 2)} / ${fixed(m.p50_ms_grid25_round_trip, 1)} (no FK)` : `${fixed(m.p50_ms_seq120_answer, 2)} / ${fixed(m.p50_ms_grid25_answer, 1)}`,
+		m.p50_ms_seq120_answer === undefined
+			? `${fixed(m.p50_ms_seq120_round_trip, 2)} / ${fixed(m.p50_ms_grid25_round_trip, 1)} (no FK)`
+			: `${fixed(m.p50_ms_seq120_answer, 2)} / ${fixed(m.p50_ms_grid25_answer, 1)}`,
 		m.p50_ms_seq120_fk === undefined ? '—' : `${fixed(m.p50_ms_seq120_fk, 2)} / ${fixed(m.p50_ms_grid25_fk, 1)}`,
-		m.p50_ms_seq120_assembly === undefined ? '—' : `${fixed(m.p50_ms_seq120_assembly, 2)} / ${fixed(m.p50_ms_grid25_assembly, 1)}`,
+		m.p50_ms_seq120_assembly === undefined
+			? '—'
+			: `${fixed(m.p50_ms_seq120_assembly, 2)} / ${fixed(m.p50_ms_grid25_assembly, 1)}`,
 		one[id] ? `${fixed(one[id].p50_ms_seq120, 2)} / ${fixed(one[id].p50_ms_grid25, 1)}` : '—',
 		fixed(m.decoder_mflop_seq120, 1),
 		`${fixed(m.gflops_seq120, 1)} / ${fixed(m.gflops_grid25, 1)}`,
 	]);
 	return [
 		table(
-			['decoder', 'session.run, 120-frame sequence p50 / p95 (ms)', 'session.run, 25-sequence grid p50 / p95 (ms)', 'worker\'s answer incl. FK, sequence / grid p50 (ms)',
-				'of it FK', 'scene assembly after it', '1 thread: session.run sequence / grid p50 (ms)', 'MFLOP / sequence', 'GFLOP/s sequence / grid'],
+			[
+				'decoder',
+				'session.run, 120-frame sequence p50 / p95 (ms)',
+				'session.run, 25-sequence grid p50 / p95 (ms)',
+				"worker's answer incl. FK, sequence / grid p50 (ms)",
+				'of it FK',
+				'scene assembly after it',
+				'1 thread: session.run sequence / grid p50 (ms)',
+				'MFLOP / sequence',
+				'GFLOP/s sequence / grid',
+			],
 			rows,
 		),
 		'',
-		'The worker\'s answer is what the explorer waits for: session.run, forward kinematics of the decoded clips in the worker and both postMessages, as the page receives it; the page then assembles the scene.',
+		"The worker's answer is what the explorer waits for: session.run, forward kinematics of the decoded clips in the worker and both postMessages, as the page receives it; the page then assembles the scene.",
 		'',
 		source(DECODE),
 	].join('\n');
@@ -75,7 +110,10 @@ function decode_goals_block(ctx) {
 	const goals = decode_goals(d);
 	const met = goals.filter((g) => g.met).length;
 	return [
-		table(['goal', 'measured', 'target', 'verdict'], goals.map((g) => [g.what, g.value, g.goal, g.met ? 'met' : '**missed**'])),
+		table(
+			['goal', 'measured', 'target', 'verdict'],
+			goals.map((g) => [g.what, g.value, g.goal, g.met ? 'met' : '**missed**']),
+		),
 		'',
 		`${met === goals.length ? 'All goals met' : `${met} of ${goals.length} goals met`} in this run (session.run alone; what a user waits for end to end is [below](#interactive-latency)).`,
 		'',
@@ -90,9 +128,18 @@ function decode_limits(ctx) {
 	const gemm = p.gemm_512x512x512.gflops;
 	const grid = models.map((m) => m.gflops_grid25);
 	return [
-		`A decoder costs ${range(models.map((m) => m.decoder_mflop_seq120), 1)} MFLOP per 120-frame sequence. ` +
-			`The grid runs at ${range(grid, 1)} GFLOP/s, ${range(grid.map((g) => (100 * g) / gemm), 0)} % of the ${fixed(gemm, 1)} GFLOP/s ` +
-			`that a 512³ MatMul reaches in the same WASM build and run; single sequences run at ${range(models.map((m) => m.gflops_seq120), 1)} GFLOP/s, ` +
+		`A decoder costs ${range(
+			models.map((m) => m.decoder_mflop_seq120),
+			1,
+		)} MFLOP per 120-frame sequence. ` +
+			`The grid runs at ${range(grid, 1)} GFLOP/s, ${range(
+				grid.map((g) => (100 * g) / gemm),
+				0,
+			)} % of the ${fixed(gemm, 1)} GFLOP/s ` +
+			`that a 512³ MatMul reaches in the same WASM build and run; single sequences run at ${range(
+				models.map((m) => m.gflops_seq120),
+				1,
+			)} GFLOP/s, ` +
 			`against ${fixed(p.chain_240_matmul_b1_100x400.gflops, 1)} GFLOP/s for a chain of 240 dependent [1, 100] × [100, 400] MatMuls ` +
 			`(the shape of a 2-layer LSTM's 120 steps) and ${fixed(p.chain_240_matmul_b25_100x400.gflops, 1)} GFLOP/s for the same chain at batch 25.`,
 		'',

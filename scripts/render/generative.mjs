@@ -39,7 +39,8 @@ function init_of(ctx, id, m) {
 	const log = shipped_log(id);
 	return ctx.exists(log) ? (ctx.log(log).config.init ?? 'torch') : '—';
 }
-const restyle = (m) => (m.restyle_accuracy === null || m.restyle_accuracy === undefined ? '—' : pct(m.restyle_accuracy));
+const restyle = (m) =>
+	m.restyle_accuracy === null || m.restyle_accuracy === undefined ? '—' : pct(m.restyle_accuracy);
 /** The models of sanity report `s` in its order with SAE first, the shipped ids before the others. */
 function ordered(ctx, s) {
 	const shipped = shipped_ids(ctx);
@@ -67,7 +68,21 @@ function generative_table(ctx) {
 	return [
 		`Validation split, ${int(Object.values(s.models)[0].windows)} windows; \`python -m training sanity\` at commit ${short_commit(s.commit)} on \`${s.data}\` (split seed ${s.split_seed}).`,
 		'',
-		table(['model', 'fine-tuned into the shipped model', 'init', 'train min', 'epochs', 'val rad / joint', 'val cm / joint', '× SAE (rad)', 'sample speed ratio', 'restyle accuracy'], rows),
+		table(
+			[
+				'model',
+				'fine-tuned into the shipped model',
+				'init',
+				'train min',
+				'epochs',
+				'val rad / joint',
+				'val cm / joint',
+				'× SAE (rad)',
+				'sample speed ratio',
+				'restyle accuracy',
+			],
+			rows,
+		),
 		'',
 		source(THESIS_SANITY, MANIFEST),
 	].join('\n');
@@ -92,7 +107,20 @@ function generative_shipped(ctx) {
 	return [
 		`Validation split, ${int(Object.values(s.models)[0].windows)} windows; \`python -m training sanity\` at commit ${short_commit(s.commit)} on \`${s.data}\` (split seed ${s.split_seed}).`,
 		'',
-		table(['model', 'fine-tune min', 'epochs', 'val rad / joint', 'val cm / joint', '× before (rad)', '× SAE (rad)', 'sample speed ratio', 'restyle accuracy'], rows),
+		table(
+			[
+				'model',
+				'fine-tune min',
+				'epochs',
+				'val rad / joint',
+				'val cm / joint',
+				'× before (rad)',
+				'× SAE (rad)',
+				'sample speed ratio',
+				'restyle accuracy',
+			],
+			rows,
+		),
 		'',
 		source(SANITY, THESIS_SANITY),
 	].join('\n');
@@ -105,18 +133,24 @@ function generative_notes(ctx) {
 	const adversarial = all.filter(([id, m]) => shipped.has(id) && m.kind !== 'sae');
 	const best = all.reduce((a, b) => (b[1].rad_per_joint < a[1].rad_per_joint ? b : a));
 	const casae = all.find(([, m]) => m.kind === 'casae');
-	const disentangled = all.filter(([id, m]) => shipped.has(id) && (m.kind === 'asfsae' || m.kind === 'dasae') && m.restyle_accuracy !== null);
+	const disentangled = all.filter(
+		([id, m]) => shipped.has(id) && (m.kind === 'asfsae' || m.kind === 'dasae') && m.restyle_accuracy !== null,
+	);
 	const lines = [
 		`The style classifier recognises the style of ${pct(s.style_classifier_val_accuracy)} of real validation windows.`,
 		'',
 		`Every shipped adversarial model reconstructs within ${fixed(100 * (Math.max(...adversarial.map(([, m]) => m.rad_vs_sae)) - 1), 0)} % of SAE's error ` +
 			`(${list(adversarial.map(([id, m]) => `${id} ${fixed(m.rad_vs_sae, 2)}×`))}); ${best[0]} reconstructs best (${fixed(best[1].rad_per_joint, 4)} rad / joint).`,
 	];
-	if (casae && disentangled.length && casae[1].restyle_accuracy < Math.min(...disentangled.map(([, m]) => m.restyle_accuracy))) {
+	if (
+		casae &&
+		disentangled.length &&
+		casae[1].restyle_accuracy < Math.min(...disentangled.map(([, m]) => m.restyle_accuracy))
+	) {
 		lines.push(
 			'',
 			`${casae[0]} restyles only ${pct(casae[1].restyle_accuracy)} of windows against ${list(disentangled.map(([id, m]) => `${pct(m.restyle_accuracy)} for ${id}`))}: ` +
-				'its code carries the clip\'s style itself and the decoder follows the code over the label, the entanglement that ASFSAE and DASAE are built to remove.',
+				"its code carries the clip's style itself and the decoder follows the code over the label, the entanglement that ASFSAE and DASAE are built to remove.",
 		);
 	}
 	lines.push('', source(SANITY, MANIFEST));
@@ -131,12 +165,24 @@ function dasae_style_size(ctx) {
 	const best = s.best_dasae && s.models[s.best_dasae];
 	const top = Math.max(...dasae.map(([, m]) => m.restyle_accuracy));
 	const lines = [
-		`At ${range(dasae.map(([, m]) => m.minutes), 0)} minutes the style code transfers at ${range(dasae.map(([, m]) => 100 * m.restyle_accuracy), 1, ' %')} for every DASAE tried ` +
-			`(${list(dasae.map(([id, m]) => `${id} ${pct(m.restyle_accuracy)}`))}), while reconstruction ranges over ${range(dasae.map(([, m]) => m.rad_vs_sae), 2)}× SAE's error. ` +
+		`At ${range(
+			dasae.map(([, m]) => m.minutes),
+			0,
+		)} minutes the style code transfers at ${range(
+			dasae.map(([, m]) => 100 * m.restyle_accuracy),
+			1,
+			' %',
+		)} for every DASAE tried ` +
+			`(${list(dasae.map(([id, m]) => `${id} ${pct(m.restyle_accuracy)}`))}), while reconstruction ranges over ${range(
+				dasae.map(([, m]) => m.rad_vs_sae),
+				2,
+			)}× SAE's error. ` +
 			`${within.length} of ${dasae.length} ${within.length === 1 ? 'is' : 'are'} within ${RECONSTRUCTION_TOLERANCE}× SAE's error` +
 			(best
 				? `; \`sanity\` picks the best transfer among those within, ${s.best_dasae} (d${size(s.best_dasae)}, ${init_of(ctx, s.best_dasae, best)} initialisation, ${fixed(best.rad_vs_sae, 2)}× SAE, ${pct(best.restyle_accuracy)}${best.restyle_accuracy === top ? ', the best transfer of all' : ''})` +
-					(shipped_ids(ctx).has(s.best_dasae) ? ', and the shipped DASAE is it, fine-tuned.' : `, but the manifest ships ${[...shipped_ids(ctx)].filter((id) => id.startsWith('dasae')).join(', ') || 'no DASAE'}.`)
+					(shipped_ids(ctx).has(s.best_dasae)
+						? ', and the shipped DASAE is it, fine-tuned.'
+						: `, but the manifest ships ${[...shipped_ids(ctx)].filter((id) => id.startsWith('dasae')).join(', ') || 'no DASAE'}.`)
 				: '.'),
 	];
 	const short = ctx.maybe_json(STYLE_SIZE_12);
@@ -144,7 +190,10 @@ function dasae_style_size(ctx) {
 		const runs = Object.entries(short.models);
 		lines.push(
 			'',
-			`An earlier comparison at ${range(runs.map(([, m]) => m.minutes), 0)} minutes, before the content code was standardised ` +
+			`An earlier comparison at ${range(
+				runs.map(([, m]) => m.minutes),
+				0,
+			)} minutes, before the content code was standardised ` +
 				`([dasae-style-size-12min.json](results/dasae-style-size-12min.json), commit ${short_commit(short.commit)}): ` +
 				`${runs.map(([id, m]) => `d${size(id)} restyles ${pct(m.restyle_accuracy)} at ${fixed(m.rad_vs_sae, 2)}× SAE's error`).join('; ')}.`,
 		);
@@ -168,7 +217,11 @@ const SCREEN_EPOCHS = [5, 12];
 const weight = (x) => (x >= 0.01 ? String(x) : x.toExponential());
 /** What the discriminator's losses over a run say about it. */
 const adversary = (values) =>
-	Math.max(...values) < DISCRIMINATOR_WON ? 'wins outright' : Math.min(...values) >= DISCRIMINATOR_NEAR_CHANCE ? 'stays near chance' : 'stays engaged';
+	Math.max(...values) < DISCRIMINATOR_WON
+		? 'wins outright'
+		: Math.min(...values) >= DISCRIMINATOR_NEAR_CHANCE
+			? 'stays near chance'
+			: 'stays engaged';
 
 function screen_logs(ctx) {
 	const dir = join(ctx.root, SCREEN_DIR);
@@ -218,10 +271,17 @@ function weight_screen_notes(ctx) {
 	const reach12 = screen.filter((log) => at(log, e12));
 	if (won.length) {
 		lines.push(
-			`With ${won.length === 1 ? 'a D_a weight' : 'D_a weights'} of ${list(won.map(w))} the discriminator wins outright (d_a ${range(won.map((log) => last(log).train.d_a), 3)} at the last epoch logged): ` +
+			`With ${won.length === 1 ? 'a D_a weight' : 'D_a weights'} of ${list(won.map(w))} the discriminator wins outright (d_a ${range(
+				won.map((log) => last(log).train.d_a),
+				3,
+			)} at the last epoch logged): ` +
 				'the codes no longer look like N(0, I), so sampling the prior stops meaning anything.' +
 				(reach12.length && sae12 !== undefined
-					? ` The screen runs that reached epoch ${e12} (${list(reach12.map(w))}) reconstruct ${range(reach12.map((log) => 100 * gap(at(log, e12).val.rec, sae12)), 0, ' %')} worse than SAE there.`
+					? ` The screen runs that reached epoch ${e12} (${list(reach12.map(w))}) reconstruct ${range(
+							reach12.map((log) => 100 * gap(at(log, e12).val.rec, sae12)),
+							0,
+							' %',
+						)} worse than SAE there.`
 					: ''),
 		);
 	}
@@ -257,7 +317,10 @@ function plain_code(ctx) {
 		.filter((log) => log.config.time_budget_minutes === sae.config.time_budget_minutes);
 	return [
 		`Before the code was standardised the adversarial models' ${fixed(sae.config.time_budget_minutes, 0)}-minute runs ended with a best validation loss ` +
-			`${range(runs.map((log) => best_val(log) / best_val(sae)), 2)}× SAE's (${list(runs.map((log) => `${log.config.name} ${fixed(best_val(log), 4)}`))}; SAE ${fixed(best_val(sae), 4)}).`,
+			`${range(
+				runs.map((log) => best_val(log) / best_val(sae)),
+				2,
+			)}× SAE's (${list(runs.map((log) => `${log.config.name} ${fixed(best_val(log), 4)}`))}; SAE ${fixed(best_val(sae), 4)}).`,
 		'',
 		source(`${PLAIN_DIR}/*.log`, shipped_log('sae')),
 	].join('\n');

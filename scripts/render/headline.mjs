@@ -17,9 +17,27 @@ function headline(ctx) {
 		const models = Object.values(d.models);
 		const g = decode_goals(d);
 		rows.push(
-			[`Decode one 120-frame sequence, p50 (${models.length} shipped decoders)`, range(models.map((m) => m.p50_ms_seq120), 2, ' ms'), `≤ ${DECODE_GOALS.seq_p50_ms} ms: ${g[0].met ? 'met' : '**missed**'}`],
-			['Decode a 5 × 5 grid, p50', range(models.map((m) => m.p50_ms_grid25), 1, ' ms'), `≤ ${DECODE_GOALS.grid_p50_ms} ms: ${g[1].met ? 'met' : '**missed**'}`],
-			...(g[2] && !ctx.exists(FIRST_FRAME) ? [['First decoded frame after page load', g[2].value, `${g[2].goal}: ${g[2].met ? 'met' : '**missed**'}`]] : []),
+			[
+				`Decode one 120-frame sequence, p50 (${models.length} shipped decoders)`,
+				range(
+					models.map((m) => m.p50_ms_seq120),
+					2,
+					' ms',
+				),
+				`≤ ${DECODE_GOALS.seq_p50_ms} ms: ${g[0].met ? 'met' : '**missed**'}`,
+			],
+			[
+				'Decode a 5 × 5 grid, p50',
+				range(
+					models.map((m) => m.p50_ms_grid25),
+					1,
+					' ms',
+				),
+				`≤ ${DECODE_GOALS.grid_p50_ms} ms: ${g[1].met ? 'met' : '**missed**'}`,
+			],
+			...(g[2] && !ctx.exists(FIRST_FRAME)
+				? [['First decoded frame after page load', g[2].value, `${g[2].goal}: ${g[2].met ? 'met' : '**missed**'}`]]
+				: []),
 		);
 	}
 	rows.push(...speed_headline_rows(ctx));
@@ -27,11 +45,23 @@ function headline(ctx) {
 	if (r) {
 		const M = r.methods;
 		const mg = ['MGIK-10', 'MGIK-100'].filter((k) => M[k]);
-		const peerName = strongest_of(r), peer = M[peerName];
+		const peerName = strongest_of(r),
+			peer = M[peerName];
 		const met = mg.every((k) => M[k].ms_per_frame / M.JDLS.ms_per_frame <= MGIK_COST_GOALS[k]);
 		rows.push(
-			[`IK joint error on ${int(r.clips.length)} test clips, × the strongest peer (${peerName})`, list(mg.map((k) => `${k} ${fixed(M[k].joint_mse_rad2 / peer.joint_mse_rad2, 2)}×`)), `target ${same_or_list(mg.map((k) => fixed(rms_mm(M[k]), 2)), ' mm RMS')}`],
-			['IK ms per frame', list(['JDLS', ...mg].map((k) => `${k} ${fixed(M[k].ms_per_frame, 3)}`)), `${list(mg.map((k) => `${k} ≤ ${MGIK_COST_GOALS[k]}×`))} JDLS: ${met ? 'met' : '**missed**'}`],
+			[
+				`IK joint error on ${int(r.clips.length)} test clips, × the strongest peer (${peerName})`,
+				list(mg.map((k) => `${k} ${fixed(M[k].joint_mse_rad2 / peer.joint_mse_rad2, 2)}×`)),
+				`target ${same_or_list(
+					mg.map((k) => fixed(rms_mm(M[k]), 2)),
+					' mm RMS',
+				)}`,
+			],
+			[
+				'IK ms per frame',
+				list(['JDLS', ...mg].map((k) => `${k} ${fixed(M[k].ms_per_frame, 3)}`)),
+				`${list(mg.map((k) => `${k} ≤ ${MGIK_COST_GOALS[k]}×`))} JDLS: ${met ? 'met' : '**missed**'}`,
+			],
 		);
 	}
 	const s = ctx.maybe_json(SANITY);
@@ -40,8 +70,23 @@ function headline(ctx) {
 		const ship = Object.entries(s.models).filter(([id]) => shipped.has(id));
 		const styled = ship.filter(([, m]) => m.restyle_accuracy !== null);
 		rows.push(
-			['Validation reconstruction, shipped models', range(ship.map(([, m]) => m.cm_per_joint), 2, ' cm / joint'), `${range(ship.map(([, m]) => m.rad_vs_sae), 2)}× SAE`],
-			['Restyle accuracy (style classifier)', list(styled.map(([id, m]) => `${id} ${pct(m.restyle_accuracy)}`)), `real windows ${pct(s.style_classifier_val_accuracy)}`],
+			[
+				'Validation reconstruction, shipped models',
+				range(
+					ship.map(([, m]) => m.cm_per_joint),
+					2,
+					' cm / joint',
+				),
+				`${range(
+					ship.map(([, m]) => m.rad_vs_sae),
+					2,
+				)}× SAE`,
+			],
+			[
+				'Restyle accuracy (style classifier)',
+				list(styled.map(([id, m]) => `${id} ${pct(m.restyle_accuracy)}`)),
+				`real windows ${pct(s.style_classifier_val_accuracy)}`,
+			],
 		);
 	}
 	return [

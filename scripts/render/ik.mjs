@@ -20,13 +20,18 @@ function ik_run(ctx) {
 	const m = r.machine;
 	const v = r.versions ?? {};
 	const sel = r.selection ?? {};
-	const grid = (name, unit) => (sel[name] ? `${sel[name].chosen}${unit} (${sel[name].criterion}, from ${sel[name].grid.map((g) => g.value).join(', ')})` : 'the default');
+	const grid = (name, unit) =>
+		sel[name]
+			? `${sel[name].chosen}${unit} (${sel[name].criterion}, from ${sel[name].grid.map((g) => g.value).join(', ')})`
+			: 'the default';
 	return [
 		`Measured with \`npm run bench:ik\` on ${r.date.slice(0, 10)} at commit ${commit_of(r)}, Node ${m.node}, ${m.cores} × ${m.cpu}, ` +
 			`1-minute load average ${fixed(m.load_average_1min.before, 2)} before and ${fixed(m.load_average_1min.after, 2)} after; ` +
 			`${int(r.clips.length)} clips, ${int(r.frames)} frames (${r.source.replace(/^.*split /, 'split ')}); stop at < ${r.protocol.tolerance_mm} mm or ${r.protocol.max_iterations} iterations. ` +
 			(v.three ? `three ${v.three}, closed-chain-ik ${v['closed-chain-ik']}. ` : '') +
-			'Accuracy is deterministic; timings are wall-clock on one core' + (m.load_average_1min.before > m.cores / 2 ? ', inflated by the load (the machine was shared)' : '') + '.',
+			'Accuracy is deterministic; timings are wall-clock on one core' +
+			(m.load_average_1min.before > m.cores / 2 ? ', inflated by the load (the machine was shared)' : '') +
+			'.',
 		'',
 		`Chosen on validation clips: JDLS damping λ = ${grid('JDLS', ' cm²')}; JDLS-accurate λ = ${grid('JDLS-accurate', ' cm²')}; closed-chain-ik restPoseFactor ${grid('closed-chain-ik', '')}, its rest pose the training mean.`,
 		'',
@@ -40,7 +45,8 @@ export const strongest_of = (r) => r.strongest_peer ?? 'JDLS';
 function ik_table(ctx) {
 	const r = ik(ctx);
 	const jd = r.methods.JDLS;
-	const peerName = strongest_of(r), peer = r.methods[peerName];
+	const peerName = strongest_of(r),
+		peer = r.methods[peerName];
 	const cap = (m) => (m.mean_iterations === 0 ? '—' : pct(m.unconverged_fraction));
 	const rows = Object.entries(r.methods).map(([name, m]) => [
 		name === peerName ? `**${name}**` : name,
@@ -58,10 +64,40 @@ function ik_table(ctx) {
 		m.mean_iterations === null ? pct(m.unconverged_fraction) : cap(m),
 	]);
 	const gt = r.ground_truth;
-	rows.push(['ground truth', '', '', '', '', '', '', '', '', fixed(gt.pose_change_rad, 4), fixed(gt.jerk_rad, 4), '', '']);
+	rows.push([
+		'ground truth',
+		'',
+		'',
+		'',
+		'',
+		'',
+		'',
+		'',
+		'',
+		fixed(gt.pose_change_rad, 4),
+		fixed(gt.jerk_rad, 4),
+		'',
+		'',
+	]);
 	return [
-		table(['method', 'ms / frame', '× JDLS', 'target MSE (m²)', 'target RMS (mm)', 'joint MSE (rad²)', `× ${peerName}`, `linked joint MSE (rad²)`, `× ${peerName}`,
-			'mean \\|Δθ\\| (rad / frame)', 'mean \\|Δ³θ\\| (rad / frame³)', 'iterations', `frames not within 1 mm (${r.protocol.max_iterations}-iteration cap)`], rows),
+		table(
+			[
+				'method',
+				'ms / frame',
+				'× JDLS',
+				'target MSE (m²)',
+				'target RMS (mm)',
+				'joint MSE (rad²)',
+				`× ${peerName}`,
+				`linked joint MSE (rad²)`,
+				`× ${peerName}`,
+				'mean \\|Δθ\\| (rad / frame)',
+				'mean \\|Δ³θ\\| (rad / frame³)',
+				'iterations',
+				`frames not within 1 mm (${r.protocol.max_iterations}-iteration cap)`,
+			],
+			rows,
+		),
 		'',
 		`In bold the strongest peer: the lowest joint error among the methods without a learned prior (${list(r.peers ?? ['JDLS', 'CCD'])}) that reach ≤ ${r.protocol.tolerance_mm} mm target RMS. ` +
 			`"Linked": only the ${r.protocol.linked_coordinates ?? 39} coordinates that move a pinned effector. Δθ and Δ³θ: the frame-to-frame change and the jerk of the reconstructed clips, per coordinate. ` +
@@ -76,7 +112,8 @@ function ik_summary(ctx) {
 	const M = r.methods;
 	const jd = M.JDLS;
 	const tol = r.protocol.tolerance_mm;
-	const peerName = strongest_of(r), peer = M[peerName];
+	const peerName = strongest_of(r),
+		peer = M[peerName];
 	const x = (m, key, base = jd) => m[key] / base[key];
 	const mg = ['MGIK-10', 'MGIK-100'].filter((k) => M[k]);
 	const gp = ['GP-10', 'GP-100'].filter((k) => M[k]);
@@ -85,12 +122,30 @@ function ik_summary(ctx) {
 	const belowAll = mg.every((k) => peersReaching.every((p) => M[k].joint_mse_rad2 < M[p].joint_mse_rad2));
 	const lines = [];
 	lines.push(
-		`${list(mg)} ${reach ? `reach the targets (${same_or_list(mg.map((k) => fixed(rms_mm(M[k]), 2)), ' mm RMS')}, within the ${tol} mm stop)` : `end ${same_or_list(mg.map((k) => fixed(rms_mm(M[k]), 2)), ' mm RMS')} from the targets`} ` +
+		`${list(mg)} ${
+			reach
+				? `reach the targets (${same_or_list(
+						mg.map((k) => fixed(rms_mm(M[k]), 2)),
+						' mm RMS',
+					)}, within the ${tol} mm stop)`
+				: `end ${same_or_list(
+						mg.map((k) => fixed(rms_mm(M[k]), 2)),
+						' mm RMS',
+					)} from the targets`
+		} ` +
 			`with a joint error ${list(mg.map((k) => `${fixed(x(M[k], 'joint_mse_rad2', peer), 2)}×`))} that of the strongest peer, ${peerName} ` +
 			`(${list(mg.map((k) => `${fixed(x(M[k], 'linked_joint_mse_rad2', peer), 2)}×`))} over the coordinates that move a pinned effector), ` +
 			`${belowAll ? 'below every peer that reaches the stop' : '**not** below every peer that reaches the stop'}` +
-			`; GP alone (no iteration) misses the targets by ${range(gp.map((k) => rms_mm(M[k]) / 10), 1)} cm RMS with a joint error ${range(gp.map((k) => x(M[k], 'joint_mse_rad2', peer)), 2)}× ${peerName}'s` +
-			(M.CCD ? `; CCD takes ${fixed(M.CCD.mean_iterations, 1)} iterations per frame, stops at the cap on ${pct(M.CCD.unconverged_fraction, 0)} of frames and has ${fixed(x(M.CCD, 'joint_mse_rad2', peer), 2)}× ${peerName}'s joint error.` : '.'),
+			`; GP alone (no iteration) misses the targets by ${range(
+				gp.map((k) => rms_mm(M[k]) / 10),
+				1,
+			)} cm RMS with a joint error ${range(
+				gp.map((k) => x(M[k], 'joint_mse_rad2', peer)),
+				2,
+			)}× ${peerName}'s` +
+			(M.CCD
+				? `; CCD takes ${fixed(M.CCD.mean_iterations, 1)} iterations per frame, stops at the cap on ${pct(M.CCD.unconverged_fraction, 0)} of frames and has ${fixed(x(M.CCD, 'joint_mse_rad2', peer), 2)}× ${peerName}'s joint error.`
+				: '.'),
 	);
 	lines.push('');
 	const gt = r.ground_truth;

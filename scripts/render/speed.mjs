@@ -15,12 +15,20 @@ export const FIRST_FRAME = 'bench/results/first-frame.json';
 const not_measured = (path, command) => `Not measured yet: \`${command}\` writes \`${path}\`.`;
 
 /** Event → end of the render() that draws it, p95 (ms); a clip edit's whole wait (ms). */
-export const INTERACTIVE_GOALS = { ik_drag_p95_ms: 16, slider_single_p95_ms: 33, slider_grid_p95_ms: 100, foot_lock_1800_ms: 1000 };
+export const INTERACTIVE_GOALS = {
+	ik_drag_p95_ms: 16,
+	slider_single_p95_ms: 33,
+	slider_grid_p95_ms: 100,
+	foot_lock_1800_ms: 1000,
+};
 /** Navigation → first decoded frame drawn, median of the cold loads (ms). */
 export const FIRST_FRAME_GOALS = { local: 1500, '20mbit-40ms': 5000 };
 const IK_SOLVERS = ['JDLS', 'MGIK-10', 'MGIK-100'];
 const LOCK_SOLVERS = ['JDLS', 'MGIK-100'];
-const NETWORK_NAMES = { local: 'local (same machine)', '20mbit-40ms': '20 Mbit/s, 40 ms round trip (Chromium emulation)' };
+const NETWORK_NAMES = {
+	local: 'local (same machine)',
+	'20mbit-40ms': '20 Mbit/s, 40 ms round trip (Chromium emulation)',
+};
 
 const ms = (x) => (x >= 100 ? int(x) : fixed(x, 1));
 const verdict = (met) => (met ? 'met' : '**missed**');
@@ -29,9 +37,13 @@ const verdict = (met) => (met ? 'met' : '**missed**');
 function load_text(machine) {
 	const { cpus, load_average_1min_before: a, load_average_1min_after: b } = machine;
 	const busy = Math.max(a, b) > cpus / 2;
-	return `1-minute load average ${fixed(a, 2)} before and ${fixed(b, 2)} after on ${cpus} cores` +
-		(busy ? ` (busy: other jobs were running, up to ${fixed(Math.max(a, b) / cpus, 1)} runnable processes per core, so every time here is inflated by waiting for a core)` : '') +
-		(machine.nice ? `; the benchmark and its browser ran at nice ${machine.nice}` : '');
+	return (
+		`1-minute load average ${fixed(a, 2)} before and ${fixed(b, 2)} after on ${cpus} cores` +
+		(busy
+			? ` (busy: other jobs were running, up to ${fixed(Math.max(a, b) / cpus, 1)} runnable processes per core, so every time here is inflated by waiting for a core)`
+			: '') +
+		(machine.nice ? `; the benchmark and its browser ran at nice ${machine.nice}` : '')
+	);
 }
 
 /** The goal rows of the interactive benchmark: [what, measured, target, met]. */
@@ -39,17 +51,38 @@ export function interactive_goals(r) {
 	const slowest = IK_SOLVERS.reduce((a, b) => (r.ik_drag[b].p95_total_ms > r.ik_drag[a].p95_total_ms ? b : a));
 	const g = INTERACTIVE_GOALS;
 	return [
-		['IK drag, p95 (slowest of JDLS, MGIK-10, MGIK-100)', `${ms(r.ik_drag[slowest].p95_total_ms)} ms (${slowest})`, `≤ ${g.ik_drag_p95_ms} ms`, r.ik_drag[slowest].p95_total_ms <= g.ik_drag_p95_ms],
-		['latent slider, single view, p95', `${ms(r.slider_single.p95_total_ms)} ms`, `≤ ${g.slider_single_p95_ms} ms`, r.slider_single.p95_total_ms <= g.slider_single_p95_ms],
-		['latent slider, 5 × 5 grid, p95', `${ms(r.slider_grid.p95_total_ms)} ms`, `≤ ${g.slider_grid_p95_ms} ms`, r.slider_grid.p95_total_ms <= g.slider_grid_p95_ms],
-		...LOCK_SOLVERS.map((s) => [`foot lock on ${int(r.foot_lock.clip.frames)} frames, ${s}, p50`, `${ms(r.foot_lock[s].p50_total_ms)} ms`, `≤ ${fixed(g.foot_lock_1800_ms / 1000, 0)} s`, r.foot_lock[s].p50_total_ms <= g.foot_lock_1800_ms]),
+		[
+			'IK drag, p95 (slowest of JDLS, MGIK-10, MGIK-100)',
+			`${ms(r.ik_drag[slowest].p95_total_ms)} ms (${slowest})`,
+			`≤ ${g.ik_drag_p95_ms} ms`,
+			r.ik_drag[slowest].p95_total_ms <= g.ik_drag_p95_ms,
+		],
+		[
+			'latent slider, single view, p95',
+			`${ms(r.slider_single.p95_total_ms)} ms`,
+			`≤ ${g.slider_single_p95_ms} ms`,
+			r.slider_single.p95_total_ms <= g.slider_single_p95_ms,
+		],
+		[
+			'latent slider, 5 × 5 grid, p95',
+			`${ms(r.slider_grid.p95_total_ms)} ms`,
+			`≤ ${g.slider_grid_p95_ms} ms`,
+			r.slider_grid.p95_total_ms <= g.slider_grid_p95_ms,
+		],
+		...LOCK_SOLVERS.map((s) => [
+			`foot lock on ${int(r.foot_lock.clip.frames)} frames, ${s}, p50`,
+			`${ms(r.foot_lock[s].p50_total_ms)} ms`,
+			`≤ ${fixed(g.foot_lock_1800_ms / 1000, 0)} s`,
+			r.foot_lock[s].p50_total_ms <= g.foot_lock_1800_ms,
+		]),
 	];
 }
 
 function interactive_run(ctx) {
 	const r = ctx.maybe_json(INTERACTIVE);
 	if (r === null) return not_measured(INTERACTIVE, 'npm run bench:interactive');
-	const v = r.versions, p = r.protocol;
+	const v = r.versions,
+		p = r.protocol;
 	return [
 		`Measured with \`npm run bench:interactive\` on ${r.date.slice(0, 10)} at commit ${commit_of(r)}: Chromium ${v.chromium} headless at ` +
 			`${p.viewport.width} × ${p.viewport.height}, real pointer events (${p.drags} drags of ${p.moves_per_drag} moves, ${p.move_interval_ms} ms apart, per row), ` +
@@ -64,19 +97,45 @@ function interactive_run(ctx) {
 function interactive_table(ctx) {
 	const r = ctx.maybe_json(INTERACTIVE);
 	if (r === null) return not_measured(INTERACTIVE, 'npm run bench:interactive');
-	const row = (name, s, extra = '') => [name, `${ms(s.p50_total_ms)} / ${ms(s.p95_total_ms)}`, ms(s.p50_solve_ms), ms(s.p50_state_ms), ms(s.p50_render_ms), ms(s.p50_other_ms), `${s.samples}${extra}`];
+	const row = (name, s, extra = '') => [
+		name,
+		`${ms(s.p50_total_ms)} / ${ms(s.p95_total_ms)}`,
+		ms(s.p50_solve_ms),
+		ms(s.p50_state_ms),
+		ms(s.p50_render_ms),
+		ms(s.p50_other_ms),
+		`${s.samples}${extra}`,
+	];
 	const lock = r.foot_lock;
 	const rows = [
 		...IK_SOLVERS.map((s) => row(`IK drag, ${s}`, r.ik_drag[s])),
 		row('latent slider, single view', r.slider_single),
 		row('latent slider, 5 × 5 grid', r.slider_grid),
-		...LOCK_SOLVERS.map((s) => row(`foot lock, ${int(lock.clip.frames)} frames, ${s}`, lock[s], ` (${int(lock[s].frames_solved)} frames solved, ${lock[s].contacts} contacts, ${lock[s].p50_frames} slices)`)),
+		...LOCK_SOLVERS.map((s) =>
+			row(
+				`foot lock, ${int(lock.clip.frames)} frames, ${s}`,
+				lock[s],
+				` (${int(lock[s].frames_solved)} frames solved, ${lock[s].contacts} contacts, ${lock[s].p50_frames} slices)`,
+			),
+		),
 	];
-	const single = r.slider_single, grid = r.slider_grid;
+	const single = r.slider_single,
+		grid = r.slider_grid;
 	return [
-		table(['action', 'event → drawn, p50 / p95 (ms)', 'solve or decode (ms)', 'state update (ms)', 'render() (ms)', 'waiting and the rest (ms)', 'samples'], rows),
+		table(
+			[
+				'action',
+				'event → drawn, p50 / p95 (ms)',
+				'solve or decode (ms)',
+				'state update (ms)',
+				'render() (ms)',
+				'waiting and the rest (ms)',
+				'samples',
+			],
+			rows,
+		),
 		'',
-		'Parts at p50. Solve: the IK solver\'s own time; for a slider the decoder worker\'s answer — session.run ' +
+		"Parts at p50. Solve: the IK solver's own time; for a slider the decoder worker's answer — session.run " +
 			`(${ms(single.p50_worker_ms)} ms single, ${ms(grid.p50_worker_ms)} ms grid), forward kinematics (${ms(single.p50_fk_ms)} and ${ms(grid.p50_fk_ms)} ms) ` +
 			`and the rest of the round trip, both messages and the wait behind the worker's other requests (${ms(single.p50_queue_ms)} and ${ms(grid.p50_queue_ms)} ms: ` +
 			'the style classifier shares the worker; it runs once the scene has settled, ui/settle.ts); for a foot lock the solving summed over its ~12 ms slices. ' +
@@ -93,7 +152,10 @@ function interactive_goals_block(ctx) {
 	const goals = interactive_goals(r);
 	const met = goals.filter((g) => g[3]).length;
 	return [
-		table(['goal', 'measured', 'target', 'verdict'], goals.map(([what, value, target, ok]) => [what, value, target, verdict(ok)])),
+		table(
+			['goal', 'measured', 'target', 'verdict'],
+			goals.map(([what, value, target, ok]) => [what, value, target, verdict(ok)]),
+		),
 		'',
 		`${met} of ${goals.length} goals met in this run, at ${load_text(r.machine)}.`,
 		'',
@@ -103,34 +165,67 @@ function interactive_goals_block(ctx) {
 
 /** The first-frame goals: [network, after's median, target, met]. */
 export function first_frame_goals(f) {
-	return Object.entries(FIRST_FRAME_GOALS).filter(([n]) => f.results[n]).map(([n, goal]) => [n, f.results[n].after.median_ms, goal, f.results[n].after.median_ms <= goal]);
+	return Object.entries(FIRST_FRAME_GOALS)
+		.filter(([n]) => f.results[n])
+		.map(([n, goal]) => [n, f.results[n].after.median_ms, goal, f.results[n].after.median_ms <= goal]);
 }
 
 function first_frame_block(ctx) {
 	const f = ctx.maybe_json(FIRST_FRAME);
 	if (f === null) return not_measured(FIRST_FRAME, 'npm run bench:first-frame');
-	const rows = Object.entries(f.results).flatMap(([network, r]) => ['before', 'after'].map((build) => [
-		NETWORK_NAMES[network] ?? network, build === 'before' ? `before (\`${f.before.slice(0, 7)}\`)` : 'after (this build)',
-		`${int(r[build].median_ms)}`, r[build].runs_ms.map(int).join(', '),
-		Object.entries(r[build].median_load.arrivals_ms).sort((a, b) => a[1] - b[1]).map(([name, t]) => `${name} ${int(t)}`).join(', '),
-		fixed(r[build].median_load.bytes / 1e6, 2),
-		int(r[build].median_load.long_tasks_ms),
-	]));
+	const rows = Object.entries(f.results).flatMap(([network, r]) =>
+		['before', 'after'].map((build) => [
+			NETWORK_NAMES[network] ?? network,
+			build === 'before' ? `before (\`${f.before.slice(0, 7)}\`)` : 'after (this build)',
+			`${int(r[build].median_ms)}`,
+			r[build].runs_ms.map(int).join(', '),
+			Object.entries(r[build].median_load.arrivals_ms)
+				.sort((a, b) => a[1] - b[1])
+				.map(([name, t]) => `${name} ${int(t)}`)
+				.join(', '),
+			fixed(r[build].median_load.bytes / 1e6, 2),
+			int(r[build].median_load.long_tasks_ms),
+		]),
+	);
 	const goals = first_frame_goals(f);
-	const wire = Object.entries(f.results).filter(([n]) => f.networks[n]).map(([n, r]) => {
-		const { bytes, long_tasks_ms: busy } = r.after.median_load, seconds = bytes / f.networks[n].downloadThroughput;
-		return `At ${NETWORK_NAMES[n] ?? n} the ${fixed(bytes / 1e6, 2)} MB this build sends before its first frame need ${fixed(seconds, 1)} s on the wire ` +
-			`(the frame came at ${fixed(r.after.median_ms / 1000, 1)} s); locally and there the main thread was busy in tasks over 50 ms for ` +
-			`${fixed(f.results.local.after.median_load.long_tasks_ms / 1000, 1)} and ${fixed(busy / 1000, 1)} s before the frame.`;
-	});
+	const wire = Object.entries(f.results)
+		.filter(([n]) => f.networks[n])
+		.map(([n, r]) => {
+			const { bytes, long_tasks_ms: busy } = r.after.median_load,
+				seconds = bytes / f.networks[n].downloadThroughput;
+			return (
+				`At ${NETWORK_NAMES[n] ?? n} the ${fixed(bytes / 1e6, 2)} MB this build sends before its first frame need ${fixed(seconds, 1)} s on the wire ` +
+				`(the frame came at ${fixed(r.after.median_ms / 1000, 1)} s); locally and there the main thread was busy in tasks over 50 ms for ` +
+				`${fixed(f.results.local.after.median_load.long_tasks_ms / 1000, 1)} and ${fixed(busy / 1000, 1)} s before the frame.`
+			);
+		});
 	return [
 		`Measured with \`npm run bench:first-frame\` on ${f.date.slice(0, 10)} at commit ${commit_of(f)}: Chromium ${f.versions.chromium} headless, ` +
 			`${f.loads} cold loads per build and network (fresh browser context, empty cache), the two builds' loads interleaved, ` +
 			`served by scripts/static_server.mjs with the isolation headers; ${f.machine.cpus} × ${f.machine.cpu}, ${load_text(f.machine)}.`,
 		'',
-		table(['network', 'build', 'first decoded frame, median (ms)', 'each load (ms)', 'median load: file arrived at (ms)', 'MB sent before it', 'main-thread tasks > 50 ms before it (ms)'], rows),
+		table(
+			[
+				'network',
+				'build',
+				'first decoded frame, median (ms)',
+				'each load (ms)',
+				'median load: file arrived at (ms)',
+				'MB sent before it',
+				'main-thread tasks > 50 ms before it (ms)',
+			],
+			rows,
+		),
 		'',
-		table(['goal', 'measured (after)', 'target', 'verdict'], goals.map(([n, value, goal, ok]) => [`first decoded frame, ${NETWORK_NAMES[n] ?? n}, median`, `${int(value)} ms`, `≤ ${fixed(goal / 1000, 1)} s`, verdict(ok)])),
+		table(
+			['goal', 'measured (after)', 'target', 'verdict'],
+			goals.map(([n, value, goal, ok]) => [
+				`first decoded frame, ${NETWORK_NAMES[n] ?? n}, median`,
+				`${int(value)} ms`,
+				`≤ ${fixed(goal / 1000, 1)} s`,
+				verdict(ok),
+			]),
+		),
 		'',
 		...wire.flatMap((w) => [w, '']),
 		source(FIRST_FRAME),
@@ -145,14 +240,26 @@ export function speed_headline_rows(ctx) {
 		const g = interactive_goals(r);
 		rows.push(
 			['IK drag, event → drawn, p95 (slowest solver)', g[0][1], `${g[0][2]}: ${verdict(g[0][3])}`],
-			['Latent slider, event → drawn, p95: single view / 5 × 5 grid', `${g[1][1]} / ${g[2][1]}`, `${g[1][2]} / ${g[2][2]}: ${verdict(g[1][3])} / ${verdict(g[2][3])}`],
-			[`Foot lock on a ${int(r.foot_lock.clip.frames)}-frame clip, p50: ${list(LOCK_SOLVERS)}`, list(LOCK_SOLVERS.map((_, i) => g[3 + i][1])), `${g[3][2]}: ${list(LOCK_SOLVERS.map((_, i) => verdict(g[3 + i][3])))}`],
+			[
+				'Latent slider, event → drawn, p95: single view / 5 × 5 grid',
+				`${g[1][1]} / ${g[2][1]}`,
+				`${g[1][2]} / ${g[2][2]}: ${verdict(g[1][3])} / ${verdict(g[2][3])}`,
+			],
+			[
+				`Foot lock on a ${int(r.foot_lock.clip.frames)}-frame clip, p50: ${list(LOCK_SOLVERS)}`,
+				list(LOCK_SOLVERS.map((_, i) => g[3 + i][1])),
+				`${g[3][2]}: ${list(LOCK_SOLVERS.map((_, i) => verdict(g[3 + i][3])))}`,
+			],
 		);
 	}
 	const f = ctx.maybe_json(FIRST_FRAME);
 	if (f) {
 		for (const [n, value, goal, ok] of first_frame_goals(f)) {
-			rows.push([`First decoded frame after page load, ${n === 'local' ? 'local' : '20 Mbit/s, 40 ms'} (median of ${f.loads} cold loads)`, `${int(value)} ms`, `≤ ${fixed(goal / 1000, 1)} s: ${verdict(ok)}`]);
+			rows.push([
+				`First decoded frame after page load, ${n === 'local' ? 'local' : '20 Mbit/s, 40 ms'} (median of ${f.loads} cold loads)`,
+				`${int(value)} ms`,
+				`≤ ${fixed(goal / 1000, 1)} s: ${verdict(ok)}`,
+			]);
 		}
 	}
 	return rows;

@@ -9,12 +9,26 @@ import { fileURLToPath } from 'node:url';
 const SYNTHETIC = fileURLToPath(new URL('../fixtures/synthetic.bvh', import.meta.url));
 const HAND_JOINT = 9; // Hand_L in the dataset skeleton (public/skeleton.json)
 
-const ik = (page) => page.evaluate(() => {
-	const h = window.__motionLabIK;
-	return h ? { active: h.active, selected: h.selected, mask: h.mask, solver: h.solver, solves: h.solves, stats: h.stats,
-		logDensity: h.logDensity, error: h.error, priorsLoaded: h.priorsLoaded, choices: h.choices, targets: h.targets(),
-		effectors: h.effectors() } : null;
-});
+const ik = (page) =>
+	page.evaluate(() => {
+		const h = window.__motionLabIK;
+		return h
+			? {
+					active: h.active,
+					selected: h.selected,
+					mask: h.mask,
+					solver: h.solver,
+					solves: h.solves,
+					stats: h.stats,
+					logDensity: h.logDensity,
+					error: h.error,
+					priorsLoaded: h.priorsLoaded,
+					choices: h.choices,
+					targets: h.targets(),
+					effectors: h.effectors(),
+				}
+			: null;
+	});
 
 const distance = (a, b, i) => Math.hypot(a[3 * i] - b[3 * i], a[3 * i + 1] - b[3 * i + 1], a[3 * i + 2] - b[3 * i + 2]);
 
@@ -22,7 +36,8 @@ const distance = (a, b, i) => Math.hypot(a[3 * i] - b[3 * i], a[3 * i + 1] - b[3
 async function drag_gizmo(page, i, dx, dy) {
 	const box = await page.locator('.viewport canvas').boundingBox();
 	const at = await page.evaluate((k) => window.__motionLabIK.screenOf(k), i);
-	const x = box.x + at.x, y = box.y + at.y;
+	const x = box.x + at.x,
+		y = box.y + at.y;
 	await page.mouse.move(x, y);
 	await page.mouse.move(x + 1, y); // TransformControls picks its handle on hover
 	await page.mouse.down();
@@ -55,17 +70,30 @@ async function swaying_bvh() {
 const open_bvh = (page, file) => page.locator('input[type=file][aria-label="BVH file"]').setInputFiles(file);
 
 export function register_ik_tests({ test, until, assert, artifacts }) {
-	test('IK: dragging the hand gizmo moves the hand with it (within 1 cm) and updates the solver stats', async ({ page }) => {
+	test('IK: dragging the hand gizmo moves the hand with it (within 1 cm) and updates the solver stats', async ({
+		page,
+	}) => {
 		await until(page, () => lab.referenceShown && lab.renderedFrames > 0, null, 'the app did not start');
 		await page.getByRole('button', { name: 'IK' }).click();
-		await until(page, () => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded, null, 'IK mode did not start');
+		await until(
+			page,
+			() => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded,
+			null,
+			'IK mode did not start',
+		);
 		await mkdir(artifacts, { recursive: true });
 		let state = await ik(page);
 		assert(state.selected === 1, `the left hand is not selected: ${JSON.stringify(state)}`);
-		assert(state.choices.every((c) => c.available), `solvers unavailable with the priors loaded: ${JSON.stringify(state.choices)}`);
+		assert(
+			state.choices.every((c) => c.available),
+			`solvers unavailable with the priors loaded: ${JSON.stringify(state.choices)}`,
+		);
 		const start = state.targets;
 
-		for (const [solver, dx, dy] of [['JDLS', 60, -40], ['MGIK-100', -70, 50]]) {
+		for (const [solver, dx, dy] of [
+			['JDLS', 60, -40],
+			['MGIK-100', -70, 50],
+		]) {
 			await page.locator('.ik-solver').selectOption(solver);
 			const before = await ik(page);
 			await drag_gizmo(page, 1, dx, dy);
@@ -77,10 +105,19 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 			assert(moved > 5, `${solver}: the hand target moved only ${moved.toFixed(2)} cm`);
 			const gap = distance(state.targets, state.effectors, 1);
 			if (gap > 1.0) await writeFile(join(artifacts, `ik-${solver}-failed.png`), await page.screenshot());
-			assert(gap <= 1.0, `${solver}: the hand is ${gap.toFixed(3)} cm from its target (${JSON.stringify(state.stats)})`);
-			assert(state.stats && state.stats.targetErrorCm <= 1.0 && state.stats.ms >= 0, `${solver}: stats ${JSON.stringify(state.stats)}`);
+			assert(
+				gap <= 1.0,
+				`${solver}: the hand is ${gap.toFixed(3)} cm from its target (${JSON.stringify(state.stats)})`,
+			);
+			assert(
+				state.stats && state.stats.targetErrorCm <= 1.0 && state.stats.ms >= 0,
+				`${solver}: stats ${JSON.stringify(state.stats)}`,
+			);
 			const shown = await page.locator('.ik-stats .ik-target').textContent();
-			assert(shown.endsWith('cm') && Number.parseFloat(shown) <= 1.0, `${solver}: the panel shows target error ${JSON.stringify(shown)}`);
+			assert(
+				shown.endsWith('cm') && Number.parseFloat(shown) <= 1.0,
+				`${solver}: the panel shows target error ${JSON.stringify(shown)}`,
+			);
 			const solve = await page.locator('.ik-stats .ik-solve').textContent();
 			assert(solve.includes(solver), `${solver}: the panel shows solve ${JSON.stringify(solve)}`);
 			assert(Number.isFinite(state.logDensity), `prior log-density ${state.logDensity}`);
@@ -106,19 +143,35 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		await until(page, () => !window.__motionLabIK.active && lab.referenceShown, null, 'IK mode did not end');
 	});
 
-	test('IK on a clip: drag a hand at one frame, apply to the clip, undo/redo, export the clip and re-import it, foot lock', async ({ page }) => {
+	test('IK on a clip: drag a hand at one frame, apply to the clip, undo/redo, export the clip and re-import it, foot lock', async ({
+		page,
+	}) => {
 		await until(page, () => lab.referenceShown && lab.renderedFrames > 0, null, 'the app did not start');
 		await open_bvh(page, SYNTHETIC);
 		await until(page, () => lab.clipName === 'synthetic.bvh' && lab.frames === 40, null, 'synthetic.bvh did not load');
 		await page.getByRole('button', { name: 'Pause' }).click();
 		await page.locator('.scrub').fill('20');
 		await until(page, () => !lab.playing && lab.frame === 20, null, 'scrubbing to frame 20 failed');
-		const key = 20, outside = [2, 37], inside = 24; // the window below: frames 12–28
-		const original = { key: await joints(page, key), inside: await joints(page, inside), outside: await Promise.all(outside.map((f) => joints(page, f))) };
+		const key = 20,
+			outside = [2, 37],
+			inside = 24; // the window below: frames 12–28
+		const original = {
+			key: await joints(page, key),
+			inside: await joints(page, inside),
+			outside: await Promise.all(outside.map((f) => joints(page, f))),
+		};
 
 		await page.getByRole('button', { name: 'IK' }).click();
-		await until(page, () => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded, null, 'IK mode did not start');
-		const state = await page.evaluate(() => ({ frame: window.__motionLabIK.frame, frames: window.__motionLabIK.frames }));
+		await until(
+			page,
+			() => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded,
+			null,
+			'IK mode did not start',
+		);
+		const state = await page.evaluate(() => ({
+			frame: window.__motionLabIK.frame,
+			frames: window.__motionLabIK.frames,
+		}));
 		assert(state.frame === key && state.frames === 40, `IK is not posing frame ${key} of 40: ${JSON.stringify(state)}`);
 		assert(await page.locator('.ik-clip').isVisible(), 'no clip section for a 40-frame clip');
 		await page.locator('.ik-before').fill('8');
@@ -128,17 +181,37 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		await until(page, (n) => window.__motionLabIK.solves > n, before.solves + 3, 'dragging did not solve');
 		const dragged = await ik(page);
 		const target = dragged.targets.slice(3, 6);
-		assert(distance(dragged.targets, before.targets, 1) > 5, `the hand target moved only ${distance(dragged.targets, before.targets, 1).toFixed(2)} cm`);
-		assert(distance(dragged.targets, dragged.effectors, 1) <= 1.0, `the drag did not reach its target: ${JSON.stringify(dragged.stats)}`);
+		assert(
+			distance(dragged.targets, before.targets, 1) > 5,
+			`the hand target moved only ${distance(dragged.targets, before.targets, 1).toFixed(2)} cm`,
+		);
+		assert(
+			distance(dragged.targets, dragged.effectors, 1) <= 1.0,
+			`the drag did not reach its target: ${JSON.stringify(dragged.stats)}`,
+		);
 
 		await page.getByRole('button', { name: 'Apply to clip' }).click();
-		await until(page, () => !window.__motionLabIK.busy && window.__motionLabIK.lastEdit?.kind === 'sequence', null, 'apply to clip did not finish');
-		await until(page, () => lab.clipName === 'synthetic.bvh (IK edit)', null, 'the edited clip did not replace the shown one');
+		await until(
+			page,
+			() => !window.__motionLabIK.busy && window.__motionLabIK.lastEdit?.kind === 'sequence',
+			null,
+			'apply to clip did not finish',
+		);
+		await until(
+			page,
+			() => lab.clipName === 'synthetic.bvh (IK edit)',
+			null,
+			'the edited clip did not replace the shown one',
+		);
 		const edit = await page.evaluate(() => window.__motionLabIK.lastEdit);
 		assert(edit.first === 12 && edit.last === 28 && edit.frames === 17, `edit spans ${JSON.stringify(edit)}`);
 		const status = await page.locator('.ik-clip-status').textContent();
 		assert(status.startsWith('Applied to frames 13–29'), `clip status reads ${JSON.stringify(status)}`);
-		const edited = { key: await joints(page, key), inside: await joints(page, inside), outside: await Promise.all(outside.map((f) => joints(page, f))) };
+		const edited = {
+			key: await joints(page, key),
+			inside: await joints(page, inside),
+			outside: await Promise.all(outside.map((f) => joints(page, f))),
+		};
 		const hand = Math.hypot(...[0, 1, 2].map((c) => edited.key[3 * HAND_JOINT + c] - target[c]));
 		await writeFile(join(artifacts, 'ik-clip.png'), await page.screenshot());
 		assert(hand <= 1.0, `the key frame's hand is ${hand.toFixed(3)} cm from the dragged target`);
@@ -146,7 +219,9 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 			const d = worst_difference(edited.outside[n], original.outside[n]);
 			assert(d <= 1e-6, `frame ${f}, outside the window, moved by ${d} cm`);
 		});
-		const moved = Math.hypot(...[0, 1, 2].map((c) => edited.inside[3 * HAND_JOINT + c] - original.inside[3 * HAND_JOINT + c]));
+		const moved = Math.hypot(
+			...[0, 1, 2].map((c) => edited.inside[3 * HAND_JOINT + c] - original.inside[3 * HAND_JOINT + c]),
+		);
 		assert(moved > 0.5, `frame ${inside}, inside the window, did not change (hand moved ${moved.toFixed(3)} cm)`);
 
 		// undo: the previous clip is back; redo: the edit again
@@ -168,16 +243,31 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		assert(file.suggestedFilename() === 'synthetic-ik.bvh', `download named ${file.suggestedFilename()}`);
 		const text = await readFile(await file.path(), 'utf8');
 		await open_bvh(page, { name: 'reimported.bvh', mimeType: 'text/plain', buffer: Buffer.from(text) });
-		await until(page, () => lab.clipName === 'reimported.bvh' && !window.__motionLabIK.active, null, 'the exported clip did not load (or IK mode stayed on)');
+		await until(
+			page,
+			() => lab.clipName === 'reimported.bvh' && !window.__motionLabIK.active,
+			null,
+			'the exported clip did not load (or IK mode stayed on)',
+		);
 		let reimport = 0;
 		for (let f = 0; f < 40; f++) reimport = Math.max(reimport, worst_difference(await joints(page, f), frames[f]));
 		assert(reimport <= 0.01, `the re-imported clip is ${reimport} cm off the edited one`);
 
 		// foot lock: synthetic.bvh's feet travel with its root at 4 cm/frame, so no contacts…
 		await page.getByRole('button', { name: 'IK' }).click();
-		await until(page, () => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded, null, 'IK mode did not start again');
+		await until(
+			page,
+			() => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded,
+			null,
+			'IK mode did not start again',
+		);
 		await page.getByRole('button', { name: 'Foot lock' }).click();
-		await until(page, () => /Foot lock: 0 contacts found/.test(window.__motionLabIK.clipStatus), null, 'foot lock did not report 0 contacts');
+		await until(
+			page,
+			() => /Foot lock: 0 contacts found/.test(window.__motionLabIK.clipStatus),
+			null,
+			'foot lock did not report 0 contacts',
+		);
 		assert((await lab_state(page)).clipName === 'reimported.bvh', 'a foot lock without contacts changed the clip');
 		await page.getByRole('button', { name: 'Done' }).click();
 		// …while its first pose swaying sideways on the spot (≤ 0.5 cm/frame) slides both feet along the floor
@@ -185,16 +275,37 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		await until(page, () => lab.clipName === 'sway.bvh', null, 'sway.bvh did not load');
 		await page.getByRole('button', { name: 'Pause' }).click();
 		await page.getByRole('button', { name: 'IK' }).click();
-		await until(page, () => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded, null, 'IK mode did not start on sway.bvh');
+		await until(
+			page,
+			() => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded,
+			null,
+			'IK mode did not start on sway.bvh',
+		);
 		await page.locator('.ik-solver').selectOption('MGIK-100');
 		await page.getByRole('button', { name: 'Foot lock' }).click();
-		await until(page, () => !window.__motionLabIK.busy && window.__motionLabIK.lastEdit?.kind === 'foot-lock', null, 'foot lock did not finish');
-		const lock = await page.evaluate(() => ({ status: window.__motionLabIK.clipStatus, edit: window.__motionLabIK.lastEdit }));
+		await until(
+			page,
+			() => !window.__motionLabIK.busy && window.__motionLabIK.lastEdit?.kind === 'foot-lock',
+			null,
+			'foot lock did not finish',
+		);
+		const lock = await page.evaluate(() => ({
+			status: window.__motionLabIK.clipStatus,
+			edit: window.__motionLabIK.lastEdit,
+		}));
 		console.log(`      ${lock.status}`);
 		const count = Number(/Foot lock: (\d+) contacts? locked/.exec(lock.status)?.[1]);
 		assert(count >= 1 && lock.edit.contacts === count, `foot lock reports ${JSON.stringify(lock)}`);
-		assert(lock.edit.slideAfterCm < 0.1 * lock.edit.slideBeforeCm, `foot slide ${lock.edit.slideBeforeCm} → ${lock.edit.slideAfterCm} cm`);
-		await until(page, () => lab.clipName === 'sway.bvh (IK edit)', null, 'the foot-locked clip did not replace the shown one');
+		assert(
+			lock.edit.slideAfterCm < 0.1 * lock.edit.slideBeforeCm,
+			`foot slide ${lock.edit.slideBeforeCm} → ${lock.edit.slideAfterCm} cm`,
+		);
+		await until(
+			page,
+			() => lab.clipName === 'sway.bvh (IK edit)',
+			null,
+			'the foot-locked clip did not replace the shown one',
+		);
 		await page.getByRole('button', { name: 'Undo' }).click();
 		await until(page, () => lab.clipName === 'sway.bvh', null, 'undo did not restore the clip before the foot lock');
 		await page.getByRole('button', { name: 'Done' }).click();

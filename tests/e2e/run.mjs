@@ -27,25 +27,65 @@ const ARTIFACTS = process.env.E2E_ARTIFACTS ?? join(tmpdir(), 'motion-lab-e2e');
 const WAIT_MS = 120_000;
 
 /** A small BVH that is not the dataset's skeleton: a Hips-rooted chain with CMU-like names. */
-const OTHER_SKELETON = [
-	'HIERARCHY',
-	'ROOT Hips', '{', '\tOFFSET 0 0 0', '\tCHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation',
-	'\tJOINT Chest', '\t{', '\t\tOFFSET 0 20 0', '\t\tCHANNELS 3 Zrotation Yrotation Xrotation',
-	'\t\tJOINT Head', '\t\t{', '\t\t\tOFFSET 0 30 0', '\t\t\tCHANNELS 3 Zrotation Yrotation Xrotation',
-	'\t\t\tEnd Site', '\t\t\t{', '\t\t\t\tOFFSET 0 12 0', '\t\t\t}', '\t\t}',
-	'\t\tJOINT LeftArm', '\t\t{', '\t\t\tOFFSET 18 25 0', '\t\t\tCHANNELS 3 Zrotation Yrotation Xrotation',
-	'\t\t\tEnd Site', '\t\t\t{', '\t\t\t\tOFFSET 45 0 0', '\t\t\t}', '\t\t}', '\t}',
-	'\tJOINT LeftLeg', '\t{', '\t\tOFFSET 10 -5 0', '\t\tCHANNELS 3 Zrotation Yrotation Xrotation',
-	'\t\tEnd Site', '\t\t{', '\t\t\tOFFSET 0 -85 0', '\t\t}', '\t}',
-	'\tJOINT RightLeg', '\t{', '\t\tOFFSET -10 -5 0', '\t\tCHANNELS 3 Zrotation Yrotation Xrotation',
-	'\t\tEnd Site', '\t\t{', '\t\t\tOFFSET 0 -85 0', '\t\t}', '\t}',
-	'}',
-	'MOTION', 'Frames: 30', 'Frame Time: 0.0333333',
-	...Array.from({ length: 30 }, (_, f) => {
-		const swing = 30 * Math.sin(f / 5);
-		return [f, 92, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, swing, 0, 0, 0, 0, swing, 0, 0, -swing].map((v) => v.toFixed(4)).join(' ');
-	}),
-].join('\n') + '\n';
+const OTHER_SKELETON =
+	[
+		'HIERARCHY',
+		'ROOT Hips',
+		'{',
+		'\tOFFSET 0 0 0',
+		'\tCHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation',
+		'\tJOINT Chest',
+		'\t{',
+		'\t\tOFFSET 0 20 0',
+		'\t\tCHANNELS 3 Zrotation Yrotation Xrotation',
+		'\t\tJOINT Head',
+		'\t\t{',
+		'\t\t\tOFFSET 0 30 0',
+		'\t\t\tCHANNELS 3 Zrotation Yrotation Xrotation',
+		'\t\t\tEnd Site',
+		'\t\t\t{',
+		'\t\t\t\tOFFSET 0 12 0',
+		'\t\t\t}',
+		'\t\t}',
+		'\t\tJOINT LeftArm',
+		'\t\t{',
+		'\t\t\tOFFSET 18 25 0',
+		'\t\t\tCHANNELS 3 Zrotation Yrotation Xrotation',
+		'\t\t\tEnd Site',
+		'\t\t\t{',
+		'\t\t\t\tOFFSET 45 0 0',
+		'\t\t\t}',
+		'\t\t}',
+		'\t}',
+		'\tJOINT LeftLeg',
+		'\t{',
+		'\t\tOFFSET 10 -5 0',
+		'\t\tCHANNELS 3 Zrotation Yrotation Xrotation',
+		'\t\tEnd Site',
+		'\t\t{',
+		'\t\t\tOFFSET 0 -85 0',
+		'\t\t}',
+		'\t}',
+		'\tJOINT RightLeg',
+		'\t{',
+		'\t\tOFFSET -10 -5 0',
+		'\t\tCHANNELS 3 Zrotation Yrotation Xrotation',
+		'\t\tEnd Site',
+		'\t\t{',
+		'\t\t\tOFFSET 0 -85 0',
+		'\t\t}',
+		'\t}',
+		'}',
+		'MOTION',
+		'Frames: 30',
+		'Frame Time: 0.0333333',
+		...Array.from({ length: 30 }, (_, f) => {
+			const swing = 30 * Math.sin(f / 5);
+			return [f, 92, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, swing, 0, 0, 0, 0, swing, 0, 0, -swing]
+				.map((v) => v.toFixed(4))
+				.join(' ');
+		}),
+	].join('\n') + '\n';
 
 /** The synthetic clip with one non-numeric value on line 150 (a MOTION row). */
 function broken_bvh() {
@@ -99,10 +139,14 @@ async function pixels(page, name) {
 		const context = canvas.getContext('2d');
 		context.drawImage(image, 0, 0);
 		const data = context.getImageData(0, 0, image.width, image.height).data;
-		let clip = 0, reference = 0;
+		let clip = 0,
+			reference = 0;
 		for (let i = 0; i < data.length; i += 4) {
-			const r = data[i], g = data[i + 1], b = data[i + 2];
-			if (r > 110 && r > 1.25 * g && r > 2 * b) clip++; // lit orange, from shadowed to highlight
+			const r = data[i],
+				g = data[i + 1],
+				b = data[i + 2];
+			if (r > 110 && r > 1.25 * g && r > 2 * b)
+				clip++; // lit orange, from shadowed to highlight
 			else if (b > 90 && b > 1.1 * r && b - r < 70 && g > 0.8 * r) reference++; // muted blue-grey
 		}
 		return { clip, reference, total: data.length / 4 };
@@ -124,10 +168,16 @@ test('the page loads without console errors and shows the reference pose', async
 	assert(counts.clip < 50, `clip-coloured pixels before any clip loaded: ${JSON.stringify(counts)}`);
 	// Headless with --disable-gpu, WebGL runs on SwiftShader: the stage detects it and draws without shadows (render/stage.ts).
 	const { softwareRendering, viewerShadows } = await lab(page);
-	assert(softwareRendering && !viewerShadows, `software rasteriser detected: ${softwareRendering}, shadows drawn: ${viewerShadows}`);
+	assert(
+		softwareRendering && !viewerShadows,
+		`software rasteriser detected: ${softwareRendering}, shadows drawn: ${viewerShadows}`,
+	);
 	await page.getByRole('button', { name: 'About' }).click();
 	const about = await page.locator('.about-panel .attribution').textContent();
-	assert(about.includes('Bandai-Namco-Research-Motiondataset-2') && about.includes('CC BY-NC 4.0'), `About reads ${about}`);
+	assert(
+		about.includes('Bandai-Namco-Research-Motiondataset-2') && about.includes('CC BY-NC 4.0'),
+		`About reads ${about}`,
+	);
 });
 
 test('a BVH file picked with Open… renders a skeleton and plays', async ({ page }) => {
@@ -139,10 +189,16 @@ test('a BVH file picked with Open… renders a skeleton and plays', async ({ pag
 	await until(page, (n) => lab.renderedFrames > n, rendered, 'no frames rendered after loading');
 	const state = await lab(page);
 	assert(state.jointCount === 22 && state.frames === 40, `unexpected clip: ${JSON.stringify(state)}`);
-	assert(state.datasetSkeleton && state.poseDim === 67, `the dataset skeleton was not recognised: ${JSON.stringify(state)}`);
+	assert(
+		state.datasetSkeleton && state.poseDim === 67,
+		`the dataset skeleton was not recognised: ${JSON.stringify(state)}`,
+	);
 	const after = await pixels(page, '2-after');
 	assert(after.clip > 1500, `too few skeleton pixels: ${JSON.stringify(after)}`);
-	assert(after.clip > 10 * (before.clip + 10), `the skeleton did not appear: before ${before.clip}, after ${after.clip}`);
+	assert(
+		after.clip > 10 * (before.clip + 10),
+		`the skeleton did not appear: before ${before.clip}, after ${after.clip}`,
+	);
 	await until(page, (f) => lab.frame !== f, state.frame, 'playback does not advance');
 	const notice = await page.locator('.clip-panel .ok').textContent();
 	assert(notice.includes('pose vectors (67-D)'), `clip panel reads ${notice}`);
@@ -165,7 +221,10 @@ test('a malformed BVH names its file and line, and the previous clip keeps playi
 	assert(text.includes("broken.bvh:150: value 8 is not a number: 'abc'"), `banner reads ${JSON.stringify(text)}`);
 	assert(await banner.isVisible(), 'the banner is not visible');
 	const state = await lab(page);
-	assert(state.clipName === 'synthetic.bvh' && state.playing, `the previous clip was dropped: ${JSON.stringify(state)}`);
+	assert(
+		state.clipName === 'synthetic.bvh' && state.playing,
+		`the previous clip was dropped: ${JSON.stringify(state)}`,
+	);
 	await until(page, (f) => lab.frame !== f, state.frame, 'the previous clip stopped playing');
 	const counts = await pixels(page, '3-after-error');
 	assert(counts.clip > 1500, `the previous clip is no longer drawn: ${JSON.stringify(counts)}`);
@@ -179,14 +238,22 @@ test('a dropped BVH of another skeleton plays, with dataset features marked disa
 		const transfer = new DataTransfer();
 		transfer.items.add(new File([text], 'other-skeleton.bvh', { type: 'text/plain' }));
 		for (const type of ['dragenter', 'dragover', 'drop']) {
-			document.querySelector('.app').dispatchEvent(new DragEvent(type, { dataTransfer: transfer, bubbles: true, cancelable: true }));
+			document
+				.querySelector('.app')
+				.dispatchEvent(new DragEvent(type, { dataTransfer: transfer, bubbles: true, cancelable: true }));
 		}
 	}, OTHER_SKELETON);
 	await until(page, () => lab.clipName === 'other-skeleton.bvh', null, 'the dropped file did not load');
 	const state = await lab(page);
-	assert(state.jointCount === 6 && !state.datasetSkeleton && state.poseDim === 0, `unexpected state: ${JSON.stringify(state)}`);
+	assert(
+		state.jointCount === 6 && !state.datasetSkeleton && state.poseDim === 0,
+		`unexpected state: ${JSON.stringify(state)}`,
+	);
 	const notice = await page.locator('.clip-panel .notice').textContent();
-	assert(notice.includes('Not the dataset skeleton') && notice.includes('disabled'), `notice reads ${JSON.stringify(notice)}`);
+	assert(
+		notice.includes('Not the dataset skeleton') && notice.includes('disabled'),
+		`notice reads ${JSON.stringify(notice)}`,
+	);
 	const rendered = state.renderedFrames;
 	await until(page, (n) => lab.renderedFrames > n, rendered, 'no frames rendered');
 	const counts = await pixels(page, '4-other-skeleton');
@@ -206,7 +273,13 @@ test('a dropped BVH of another skeleton plays, with dataset features marked disa
 (await import('./own_motion.mjs')).register_own_motion_tests({ test, until, assert, root: ROOT });
 
 // How familiar an encoded clip is to the model (tests/e2e/familiarity.mjs)
-(await import('./familiarity.mjs')).register_familiarity_tests({ test, until, assert, root: ROOT, artifacts: ARTIFACTS });
+(await import('./familiarity.mjs')).register_familiarity_tests({
+	test,
+	until,
+	assert,
+	root: ROOT,
+	artifacts: ARTIFACTS,
+});
 
 // The same build from a host without the isolation headers (tests/e2e/deploy.mjs)
 let plainUrl = null; // set once the build is served
@@ -216,8 +289,10 @@ let plainUrl = null; // set once the build is served
 
 async function main() {
 	if (!existsSync(CHROMIUM)) {
-		console.error(`e2e: no Chromium at ${CHROMIUM}. Install Debian's package (apt-get install -y chromium) ` +
-			'or set CHROMIUM to a Chromium binary.');
+		console.error(
+			`e2e: no Chromium at ${CHROMIUM}. Install Debian's package (apt-get install -y chromium) ` +
+				'or set CHROMIUM to a Chromium binary.',
+		);
 		console.log(`e2e: 0 passed, ${tests.length} failed`);
 		process.exit(1);
 	}
@@ -227,7 +302,9 @@ async function main() {
 	const url = app.url;
 	plainUrl = (await app.serve({ isolation: false })).url;
 	let context;
-	let passed = 0, failed = 0, skipped = 0;
+	let passed = 0,
+		failed = 0,
+		skipped = 0;
 	try {
 		context = await chromium.launchPersistentContext(profile, {
 			executablePath: CHROMIUM,
@@ -276,7 +353,9 @@ async function main() {
 		rmSync(profile, { recursive: true, force: true });
 	}
 	console.log(`  screenshots: ${ARTIFACTS}`);
-	console.log(`e2e: ${passed} passed, ${failed} failed, ${skipped} skipped (${((Date.now() - started) / 1000).toFixed(1)} s)`);
+	console.log(
+		`e2e: ${passed} passed, ${failed} failed, ${skipped} skipped (${((Date.now() - started) / 1000).toFixed(1)} s)`,
+	);
 	process.exit(failed === 0 && (passed + skipped === tests.length || process.env.E2E_ONLY) ? 0 : 1);
 }
 

@@ -27,6 +27,7 @@ def real_cache(real_dataset, tmp_path_factory) -> Path:
     """A prepared cache of the real dataset: $MOTION_LAB_CACHE, else .cache/bn2, else prepared
     now (default seed) into a temporary folder."""
     from training.data.dataset import prepare
+
     for candidate in (os.environ.get("MOTION_LAB_CACHE"), REPO / ".cache/bn2"):
         if candidate and (Path(candidate) / "meta.json").exists():
             return Path(candidate)
@@ -39,6 +40,7 @@ def real_cache(real_dataset, tmp_path_factory) -> Path:
 def dataset_skeleton():
     from training.data.bvh import parse_bvh
     from training.data.skeleton import Skeleton
+
     return Skeleton.from_bvh(parse_bvh((REPO / "tests/fixtures/synthetic.bvh").read_text(), "synthetic.bvh"))
 
 
@@ -54,12 +56,14 @@ def write_synthetic_cache(folder: Path, clips: int, frames: int, skeleton) -> Pa
     from training.data.dataset import prepare
     from training.data.pose import local_to_bvh
     from training.export.fixtures import synthetic_motion
+
     folder.mkdir(parents=True)
     for k in range(clips):
         style = ["normal", "elderly", "active"][k % 3]
         rotations, translations = synthetic_motion(skeleton, frames=frames, seed=k)
         (folder / f"dataset-2_walk_{style}_{k:03d}.bvh").write_text(
-            write_bvh(local_to_bvh(skeleton, rotations, translations, 1 / 30)))
+            write_bvh(local_to_bvh(skeleton, rotations, translations, 1 / 30))
+        )
     out = folder.parent / "cache"
     prepare(folder, out, quiet=True)
     return out
@@ -89,6 +93,7 @@ def assert_same_bvh(got, want, tolerance: float, where: str) -> None:
     frame time and motion within `tolerance` (file units and degrees; an angle a turn apart is
     the same angle)."""
     import numpy as np
+
     assert got.names == want.names and got.channels == want.channels, f"{where}: another hierarchy"
     assert np.array_equal(got.parents, want.parents) and got.end_sites.keys() == want.end_sites.keys(), where
     assert got.motion.shape == want.motion.shape, f"{where}: {got.motion.shape} != {want.motion.shape}"
@@ -100,5 +105,6 @@ def assert_same_bvh(got, want, tolerance: float, where: str) -> None:
     difference = np.abs(got.motion - want.motion)
     difference[:, rotation] = np.minimum(difference[:, rotation] % 360.0, 360.0 - difference[:, rotation] % 360.0)
     frame, channel = np.unravel_index(difference.argmax(), difference.shape) if difference.size else (0, 0)
-    assert difference.max(initial=0.0) <= tolerance, \
+    assert difference.max(initial=0.0) <= tolerance, (
         f"{where}: frame {frame}, channel {channel} differs by {difference[frame, channel]:.3g} (> {tolerance})"
+    )

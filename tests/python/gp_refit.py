@@ -12,6 +12,7 @@ test_ikprior.py's tolerances:
 
     .venv/bin/python tests/python/gp_refit.py --data .cache/bn2
 """
+
 from __future__ import annotations
 
 import argparse
@@ -46,6 +47,7 @@ SETTINGS = (
 def refit(cache_dir: Path, out: Path) -> ik.IKPrior:
     """gp-10 fitted again from the cache, as `python -m training ikprior` fits it."""
     from training.data.dataset import load_cache
+
     ik.build(load_cache(cache_dir), out, None, ik.IKPriorConfig(clusters=(10,)), log=lambda *_: None)
     return ik.read_prior(out / "ik/gp-10.json")
 
@@ -67,22 +69,26 @@ def behaviour(prior: ik.IKPrior, golden: dict) -> dict[str, np.ndarray]:
 
 def nearest_mean_labels(prior: ik.IKPrior, thetas: np.ndarray) -> np.ndarray:
     """[N] the index of each frame's nearest cluster mean."""
-    d2 = (thetas ** 2).sum(1)[:, None] - 2 * thetas @ prior.means.T + (prior.means ** 2).sum(1)[None]  # [N, M]
+    d2 = (thetas**2).sum(1)[:, None] - 2 * thetas @ prior.means.T + (prior.means**2).sum(1)[None]  # [N, M]
     return d2.argmin(1)
 
 
 def compare(a: ik.IKPrior, b: ik.IKPrior, golden: dict, thetas: np.ndarray) -> dict[str, float]:
     """Largest absolute difference of each quantity, and the clusters' adjusted Rand index."""
     from sklearn.metrics import adjusted_rand_score
+
     x, y = behaviour(a, golden), behaviour(b, golden)
     out = {q: float(np.abs(x[q] - y[q]).max()) for q in QUANTITIES}
-    out["adjusted_rand_index"] = float(adjusted_rand_score(nearest_mean_labels(a, thetas), nearest_mean_labels(b, thetas)))
+    out["adjusted_rand_index"] = float(
+        adjusted_rand_score(nearest_mean_labels(a, thetas), nearest_mean_labels(b, thetas))
+    )
     return out
 
 
 def _one(cache_dir: Path, result: Path) -> None:
     """One refit under the current environment, compared with the committed tables."""
     from training.data.dataset import load_cache
+
     golden = json.loads((REPO / "tests/fixtures/ik_gp_golden.json").read_text())
     committed = ik.read_prior(REPO / "public/ik/gp-10.json")
     with tempfile.TemporaryDirectory() as tmp:
@@ -103,14 +109,22 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for n, setting in enumerate(SETTINGS):
             result = Path(tmp) / f"{n}.json"
-            subprocess.run([sys.executable, __file__, "--data", str(args.data), "--one", str(result)],
-                           env=base | setting, check=True)
+            subprocess.run(
+                [sys.executable, __file__, "--data", str(args.data), "--one", str(result)],
+                env=base | setting,
+                check=True,
+            )
             runs.append({"setting": setting, **json.loads(result.read_text())})
             print(json.dumps(runs[-1]))
     spread = {q: max(r[q] for r in runs) for q in QUANTITIES}
     spread["adjusted_rand_index"] = min(r["adjusted_rand_index"] for r in runs)
-    doc = {"what": "largest difference of the refit gp-10 from public/ik/gp-10 over the settings (adjusted Rand index: smallest)",
-           "command": "tests/python/gp_refit.py", "cpu": cpu_model(), "spread": spread, "runs": runs}
+    doc = {
+        "what": "largest difference of the refit gp-10 from public/ik/gp-10 over the settings (adjusted Rand index: smallest)",
+        "command": "tests/python/gp_refit.py",
+        "cpu": cpu_model(),
+        "spread": spread,
+        "runs": runs,
+    }
     SPREAD_FILE.write_text(json.dumps(doc, indent=1) + "\n")
     print(f"wrote {SPREAD_FILE.relative_to(REPO)}: {json.dumps(spread)}")
 

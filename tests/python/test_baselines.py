@@ -1,6 +1,7 @@
 """The baselines and missing variants of thesis §8.1.2 (SVAE, ERD, LSTM3LR): they train,
 forecast autoregressively, checkpoint and load through load_trained; the discriminators'
 accuracies reach the training history; train-baselines trains, resumes and skips."""
+
 from dataclasses import replace
 
 import pytest
@@ -19,8 +20,10 @@ from training.models.train import build_model, make_optimizers, train, train_que
 
 TINY = dict(window=31, stride=6, batch_size=32, epochs=1, threads=1)
 TINY_AE = dict(latent_dim=8, encoder_sizes=(16, 16, 8), decoder_sizes=(16, 16), discriminator_sizes=(16, 8), **TINY)
-TINY_SIZES = {"erd": dict(frame_encoder_sizes=(16, 16), frame_lstm_sizes=(16, 16), frame_decoder_sizes=(16,)),
-              "lstm3lr": dict(frame_lstm_sizes=(16, 16, 16))}
+TINY_SIZES = {
+    "erd": dict(frame_encoder_sizes=(16, 16), frame_lstm_sizes=(16, 16), frame_decoder_sizes=(16,)),
+    "lstm3lr": dict(frame_lstm_sizes=(16, 16, 16)),
+}
 
 
 def tiny(kind: str, **fields) -> TrainConfig:
@@ -58,7 +61,9 @@ def test_each_new_kind_trains_and_its_loss_falls(synthetic_cache, kind):
     if config.predictor:
         model = build_predictor(config, meta)
         optimizers = make_predictor_optimizers(model, config)
-        losses = [predictor_step(model, model, optimizers, config, pose, mask, style, step)["next"] for step in range(40)]
+        losses = [
+            predictor_step(model, model, optimizers, config, pose, mask, style, step)["next"] for step in range(40)
+        ]
     else:
         model = build_model(config, meta)
         optimizers = make_optimizers(model, config)
@@ -84,7 +89,11 @@ def test_forecast_feeds_its_own_predictions_back(synthetic_cache, kind):
 def test_noise_curriculum_follows_table_8_8_scaled():
     config = TrainConfig(kind="erd", schedule_scale=0.2)
     assert noise_std_at(config, 0) == noise_std_at(config, 49) == 0.0
-    assert noise_std_at(config, 50) == 5e-4 and noise_std_at(config, 659) == 2.5e-2 and noise_std_at(config, 10**6) == 3.5e-2
+    assert (
+        noise_std_at(config, 50) == 5e-4
+        and noise_std_at(config, 659) == 2.5e-2
+        and noise_std_at(config, 10**6) == 3.5e-2
+    )
     with pytest.raises(ConfigError, match="the Δ loss is for the autoencoders"):
         TrainConfig(kind="lstm3lr", delta=True)
     assert TrainConfig(kind="lstm3lr").name == "lstm3lr" and TrainConfig(kind="svae").name == "svae-delta"
@@ -109,8 +118,10 @@ def test_kl_is_zero_at_the_prior_and_known_elsewhere():
     assert torch.equal(kl_to_standard_normal(zero, zero), torch.zeros(3))
     assert torch.allclose(kl_to_standard_normal(torch.ones(3, 50), zero), torch.full((3,), 25.0))  # ½ Σ μ²
     variance = torch.full((1, 4), 2.0)
-    assert torch.allclose(kl_to_standard_normal(torch.zeros(1, 4), variance.log()),
-                          torch.tensor([0.5 * 4 * (2.0 - 1.0 - torch.log(torch.tensor(2.0)))]))
+    assert torch.allclose(
+        kl_to_standard_normal(torch.zeros(1, 4), variance.log()),
+        torch.tensor([0.5 * 4 * (2.0 - 1.0 - torch.log(torch.tensor(2.0)))]),
+    )
 
 
 def test_predictor_resumes_exactly_and_loads_through_load_trained(synthetic_cache, tmp_path):
@@ -168,7 +179,9 @@ def test_discriminator_accuracies_reach_the_history_and_the_queue_resumes_and_sk
     again = train_queue(configs, synthetic_cache, tmp_path)  # finished: skipped, nothing trained
     assert [s["steps"] for s in again] == [s["steps"] for s in summaries]
     assert "svae has finished" in (tmp_path / "svae/train.log").read_text()
-    with pytest.raises(ConfigError, match=r"svae/last.pt is a run of another config \(kl_weight 0.4, not kl_weight 1.0\)"):
+    with pytest.raises(
+        ConfigError, match=r"svae/last.pt is a run of another config \(kl_weight 0.4, not kl_weight 1.0\)"
+    ):
         train_queue([replace(configs[1], kl_weight=1.0)], synthetic_cache, tmp_path)
     with pytest.raises(SystemExit):
         main(["train-baselines", "--data", str(synthetic_cache), "--runs", str(tmp_path), "--only", "vae"])

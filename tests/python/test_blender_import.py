@@ -2,6 +2,7 @@
 retargeted onto the dataset skeleton and the clip sent back onto the user's rig, each with
 every joint as a bone, every frame and its frame rate. Skipped, saying so, where no Blender
 is installed (apt-get install blender)."""
+
 import json
 import shutil
 import subprocess
@@ -14,8 +15,11 @@ from training.data.bvh import parse_bvh
 
 REPO = Path(__file__).resolve().parents[2]
 BLENDER = shutil.which("blender")
-pytestmark = pytest.mark.skipif(BLENDER is None, reason="no `blender` on PATH (apt-get install blender): the Blender "
-                                                        "import of exported BVH files is not checked here")
+pytestmark = pytest.mark.skipif(
+    BLENDER is None,
+    reason="no `blender` on PATH (apt-get install blender): the Blender "
+    "import of exported BVH files is not checked here",
+)
 
 # Debian's Blender 3.4 importer opens files in mode 'rU', which Python 3.11 refuses; the
 # harness drops the 'U' (the reading is otherwise Blender's own).
@@ -32,8 +36,12 @@ print('RESULT ' + json.dumps({'bones': [b.name for b in arm.data.bones], 'fps': 
 
 
 def blender_import(path: Path) -> dict:
-    done = subprocess.run([BLENDER, "-b", "--factory-startup", "--python-expr", IMPORT, "--", str(path)],
-                          capture_output=True, text=True, timeout=900)  # a hang guard, not a time limit
+    done = subprocess.run(
+        [BLENDER, "-b", "--factory-startup", "--python-expr", IMPORT, "--", str(path)],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )  # a hang guard, not a time limit
     line = next((l for l in done.stdout.splitlines() if l.startswith("RESULT ")), None)
     assert line is not None, f"Blender did not import {path}:\n{done.stdout[-2000:]}\n{done.stderr[-2000:]}"
     return json.loads(line.removeprefix("RESULT "))

@@ -80,15 +80,20 @@ def test_zero_frames(synthetic_text):
 
 
 def test_unknown_channel_and_bad_hierarchy(synthetic_text):
-    expect_error(synthetic_text.replace("Zrotation Xrotation Yrotation", "Zrotation Xrotation Wrotation", 1), 5,
-                 "unknown channel 'Wrotation'")
+    expect_error(
+        synthetic_text.replace("Zrotation Xrotation Yrotation", "Zrotation Xrotation Wrotation", 1),
+        5,
+        "unknown channel 'Wrotation'",
+    )
     expect_error(synthetic_text.replace("OFFSET", "OFSET", 1), 4, "expected 'OFFSET'")
 
 
 def test_unknown_joint_names_are_another_skeleton(synthetic_text, dataset_skeleton):
     other = parse_bvh(synthetic_text.replace("JOINT Hand_L", "JOINT LeftHand"), "other.bvh")
     line = next(i for i, l in enumerate(synthetic_text.splitlines(), 1) if l.strip() == "JOINT Hand_L")
-    with pytest.raises(BvhError, match=rf"other.bvh:{line}: other skeleton: unknown joints \['LeftHand'\], missing joints \['Hand_L'\]"):
+    with pytest.raises(
+        BvhError, match=rf"other.bvh:{line}: other skeleton: unknown joints \['LeftHand'\], missing joints \['Hand_L'\]"
+    ):
         require_skeleton(dataset_skeleton, other, "other.bvh")
 
 

@@ -1,5 +1,6 @@
 """Contextual HMMs (thesis chapter 4): EM never lowers the likelihood, a known CHMM's context
 vectors are recovered, bad input is refused with a clear error."""
+
 import numpy as np
 import pytest
 
@@ -78,7 +79,7 @@ def test_learned_theta_recovers_the_true_one_up_to_an_affine_map(trained):
     design = np.c_[chmms.theta, np.ones(STYLES)]  # [S, c + 1]
     coef, *_ = np.linalg.lstsq(design, true_theta, rcond=None)
     residual = true_theta - design @ coef
-    r2 = 1 - (residual ** 2).sum() / ((true_theta - true_theta.mean(0)) ** 2).sum()
+    r2 = 1 - (residual**2).sum() / ((true_theta - true_theta.mean(0)) ** 2).sum()
     assert r2 >= 0.95
 
 
@@ -144,6 +145,7 @@ def test_scores_are_finite_for_far_away_frames(trained):
 def test_app_features_refuse_short_clips_and_nan_in_skipped_frames():
     from training.chmm.export import clip_features
     from training.chmm.features import Pca
+
     pca = Pca(np.zeros(63), np.eye(DIM, 63), np.ones(DIM))
     poses = np.zeros((9, 67))
     assert clip_features(poses, pca, 2).shape == (5, DIM)
@@ -156,8 +158,9 @@ def test_app_features_refuse_short_clips_and_nan_in_skipped_frames():
 
 def test_a_clip_theta_fit_moves_towards_the_clip_style(trained):
     from training.chmm.train import fit_clip_theta
+
     seqs, _, chmms, _, _ = trained
-    features = seqs.frames[seqs.starts[0]:seqs.starts[0] + seqs.lengths[0]]
+    features = seqs.frames[seqs.starts[0] : seqs.starts[0] + seqs.lengths[0]]
     model, style = int(seqs.model[0]), int(seqs.context[0])
     other = (style + 1) % STYLES
     fitted = fit_clip_theta(chmms, model, features, chmms.theta[other], steps=10)

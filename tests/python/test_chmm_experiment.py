@@ -1,5 +1,6 @@
 """`python -m training chmm --quick` on the real prepared data: the whole pipeline (stages,
 chmm.json, figures) runs, resumes from its stage files, and reports bad stage folders clearly."""
+
 import json
 import subprocess
 import sys
@@ -11,9 +12,13 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def run_chmm(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "training", "chmm", *args], cwd=REPO, capture_output=True,
-                          text=True, env={"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
-                                          "PATH": "/usr/bin:/bin"})
+    return subprocess.run(
+        [sys.executable, "-m", "training", "chmm", *args],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        env={"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "PATH": "/usr/bin:/bin"},
+    )
 
 
 @pytest.fixture(scope="module")
@@ -43,6 +48,7 @@ def test_quick_run_writes_results_and_figures(quick_run):
 def test_a_second_run_resumes_from_the_stage_files(quick_run, real_cache):
     from training.chmm.experiment import QUICK, run_experiment
     from training.data.dataset import load_cache
+
     stages = sorted((quick_run / "runs/stages").glob("*.json"))
     stamps = {p: p.stat().st_mtime_ns for p in stages}
     logged = []

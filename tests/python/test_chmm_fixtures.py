@@ -1,6 +1,7 @@
 """Fixtures without dataset frames, and the scorer the browser test runs: clips drawn from the
 shipped CHMM are classified as the content they were drawn from, `chmm-score` scores a BVH file
 exactly as the pose vectors it encodes to, and the GP prior fixture is what the exported tables give."""
+
 import json
 import subprocess
 import sys
@@ -34,8 +35,13 @@ def test_chmm_score_scores_a_bvh_file_and_its_pose_vectors_alike(tmp_path):
     poses, _ = encode(read_spec(SKELETON), *bvh_to_local(parse_bvh(bvh.read_text(), bvh.name)))
     as_json = tmp_path / "poses.json"
     as_json.write_text(json.dumps({"frames": len(poses), "pose_dim": poses.shape[1], "poses": poses.ravel().tolist()}))
-    done = subprocess.run([sys.executable, "-m", "training", "chmm-score", str(bvh), str(as_json)], cwd=REPO,
-                          capture_output=True, text=True, check=True)
+    done = subprocess.run(
+        [sys.executable, "-m", "training", "chmm-score", str(bvh), str(as_json)],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     from_bvh, from_json = json.loads(done.stdout)
     params, pca = load_params(json.loads(MODEL.read_text()))
     want = score_all(params, pack([clip_features(poses, pca, FRAME_STEP)]))[0]
@@ -51,7 +57,13 @@ def test_the_gp_prior_fixture_is_what_the_exported_tables_give(tmp_path):
     (IKPriorConfig.min_noise_ratio), so another CPU's kernels may move results by ~1e8 · 1e-16
     relative; rtol 1e-7 leaves 10× of that, and atol 1e-9 covers weights that come out as ~0."""
     from training.ik.prior import prior_id, read_prior, write_golden
+
     priors = [read_prior(REPO / "public/ik" / f"{prior_id(m)}.json") for m in (10, 100)]
     path = write_golden(priors, read_spec(SKELETON), tmp_path / "ik_gp_golden.json")
-    assert_same_numbers(json.loads(path.read_text()), json.loads((REPO / "tests/fixtures/ik_gp_golden.json").read_text()),
-                        1e-7, 1e-9, "ik_gp_golden.json")
+    assert_same_numbers(
+        json.loads(path.read_text()),
+        json.loads((REPO / "tests/fixtures/ik_gp_golden.json").read_text()),
+        1e-7,
+        1e-9,
+        "ik_gp_golden.json",
+    )

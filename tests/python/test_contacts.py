@@ -1,5 +1,6 @@
 """Foot contacts by the per-foot floor and horizontal speed (training/retarget/contacts.py; the
 same clips and answers as tests/web/contacts.test.ts)."""
+
 import numpy as np
 
 from training.retarget.contacts import detect_contacts, percentile

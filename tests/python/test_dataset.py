@@ -64,7 +64,11 @@ def test_prepare_reports_and_skips_bad_files(small_dataset, tmp_path):
     report = prepare(data, tmp_path / "cache", SplitConfig(seed=3), quiet=True)
     assert len(report.clips) == 40
     reasons = {s.name: s.reason for s in report.skipped}
-    assert set(reasons) == {"dataset-2_walk_normal_900.bvh", "dataset-2_walk_normal_901.bvh", "dataset-2_run_elderly_902.bvh"}
+    assert set(reasons) == {
+        "dataset-2_walk_normal_900.bvh",
+        "dataset-2_walk_normal_901.bvh",
+        "dataset-2_run_elderly_902.bvh",
+    }
     assert "truncated" in reasons["dataset-2_walk_normal_900.bvh"]
     assert reasons["dataset-2_walk_normal_901.bvh"].startswith("line 22: other skeleton: unknown joints ['Skull']")
     assert "not a number: 'x1'" in reasons["dataset-2_run_elderly_902.bvh"]
@@ -75,10 +79,22 @@ def test_prepare_reports_and_skips_bad_files(small_dataset, tmp_path):
 def test_prepare_writes_its_report_as_json(small_dataset, tmp_path, capsys):
     data, _ = small_dataset
     report_path = tmp_path / "results/dataset.json"
-    main(["prepare", "--data", str(data), "--out", str(tmp_path / "cache"), "--seed", "3", "--report", str(report_path)])
+    main(
+        ["prepare", "--data", str(data), "--out", str(tmp_path / "cache"), "--seed", "3", "--report", str(report_path)]
+    )
     doc = json.loads(report_path.read_text())
-    assert list(doc) == ["source", "contents", "styles", "counts", "splits", "largest_rotation_deg", "skipped", "seconds",
-                         "clips", "split_hash"]
+    assert list(doc) == [
+        "source",
+        "contents",
+        "styles",
+        "counts",
+        "splits",
+        "largest_rotation_deg",
+        "skipped",
+        "seconds",
+        "clips",
+        "split_hash",
+    ]
     assert doc["source"] == "set" and doc["contents"] == CONTENTS and doc["styles"] == STYLES
     assert doc["counts"] == {c: dict.fromkeys(STYLES, 10) for c in CONTENTS} and doc["clips"] == 40
     assert {name: split["clips"] for name, split in doc["splits"].items()} == {"train": 28, "val": 4, "test": 8}
@@ -139,7 +155,10 @@ def test_split_is_stratified_seeded_and_clip_level():
 
 def test_a_fold_holds_out_a_whole_family_and_keeps_the_other_clips_split():
     keys = [(c, s) for c in "abc" for s in "xyz" for _ in range(20)]
-    plain, fold = split_clips(keys, SplitConfig(seed=5)), split_clips(keys, SplitConfig(seed=5, held_out_contents=("b",)))
+    plain, fold = (
+        split_clips(keys, SplitConfig(seed=5)),
+        split_clips(keys, SplitConfig(seed=5, held_out_contents=("b",))),
+    )
     assert all(s == "test" for k, s in zip(keys, fold) if k[0] == "b")
     assert [s for k, s in zip(keys, fold) if k[0] != "b"] == [s for k, s in zip(keys, plain) if k[0] != "b"]
 
@@ -174,8 +193,10 @@ def test_the_cli_offers_every_fold():
     from training.commandline import FOLD_NAMES, SELECTION_FOLD_NAMES
     from training.models.cli import FOLD_MODELS
     from training.models.shipped import FOLD_MODEL_IDS
+
     assert FOLD_MODELS == FOLD_MODEL_IDS
     from training.data.dataset import FOLDS, SELECTION_FOLDS
+
     assert tuple(FOLDS) == FOLD_NAMES
     assert tuple(SELECTION_FOLDS) == SELECTION_FOLD_NAMES
     assert not set(FOLDS) & set(SELECTION_FOLDS)

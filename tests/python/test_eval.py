@@ -1,6 +1,7 @@
 """`python -m training eval --quick` on the real cache: the whole pipeline on a tiny subset
 (it checks the pipeline, not the numbers), its resumption, and its refusal of a checkpoint
 trained on another split."""
+
 import json
 import shutil
 
@@ -16,8 +17,22 @@ from training.models.shipped import EXPORTED_MODEL_IDS
 @pytest.fixture(scope="module")
 def quick_report(real_cache, tmp_path_factory):
     out = tmp_path_factory.mktemp("eval")
-    main(["eval", "--quick", "--data", str(real_cache), "--runs", str(out / "no-runs"), "--work", str(out / "work"),
-          "--out", str(out / "eval.json"), "--threads", "1"])
+    main(
+        [
+            "eval",
+            "--quick",
+            "--data",
+            str(real_cache),
+            "--runs",
+            str(out / "no-runs"),
+            "--work",
+            str(out / "work"),
+            "--out",
+            str(out / "eval.json"),
+            "--threads",
+            "1",
+        ]
+    )
     return out, json.loads((out / "eval.json").read_text())
 
 
@@ -43,8 +58,15 @@ def test_quick_eval_writes_every_table_and_its_figures(quick_report):
 def test_a_rerun_keeps_finished_stages(quick_report, real_cache):
     out, report = quick_report
     lines = []
-    again = run_suite(load_cache(real_cache), REPO / "checkpoints", out / "no-runs", out / "work", Sizes.quick(),
-                      "test", log=lines.append)
+    again = run_suite(
+        load_cache(real_cache),
+        REPO / "checkpoints",
+        out / "no-runs",
+        out / "work",
+        Sizes.quick(),
+        "test",
+        log=lines.append,
+    )
     assert lines == [], f"recomputed: {lines}"
     assert again["tables"] == report["tables"]
 
@@ -53,8 +75,15 @@ def test_a_killed_run_resumes_at_the_missing_row(quick_report, real_cache):
     out, report = quick_report
     (out / "work" / "parzen" / "asae-delta.json").unlink()
     lines = []
-    again = run_suite(load_cache(real_cache), REPO / "checkpoints", out / "no-runs", out / "work", Sizes.quick(),
-                      "test", log=lines.append)
+    again = run_suite(
+        load_cache(real_cache),
+        REPO / "checkpoints",
+        out / "no-runs",
+        out / "work",
+        Sizes.quick(),
+        "test",
+        log=lines.append,
+    )
     assert [line.split(":")[0] for line in lines] == ["parzen/asae-delta"]
     assert again["tables"]["parzen"] == report["tables"]["parzen"]
 
@@ -65,11 +94,26 @@ def test_only_computes_the_named_models_rows(quick_report, real_cache, tmp_path)
     for row in (tmp_path / "work").glob("*/sae.json"):
         row.unlink()
     lines = []
-    run_suite(load_cache(real_cache), REPO / "checkpoints", out / "no-runs", tmp_path / "work", Sizes.quick(), "test",
-              log=lines.append, only={"asae-delta"})
+    run_suite(
+        load_cache(real_cache),
+        REPO / "checkpoints",
+        out / "no-runs",
+        tmp_path / "work",
+        Sizes.quick(),
+        "test",
+        log=lines.append,
+        only={"asae-delta"},
+    )
     assert lines == [], "the other models' rows are left alone"
-    gathered = run_suite(load_cache(real_cache), REPO / "checkpoints", out / "no-runs", tmp_path / "work",
-                         Sizes.quick(), "test", log=lines.append)
+    gathered = run_suite(
+        load_cache(real_cache),
+        REPO / "checkpoints",
+        out / "no-runs",
+        tmp_path / "work",
+        Sizes.quick(),
+        "test",
+        log=lines.append,
+    )
     assert {line.split(":")[0].split("/")[1] for line in lines} == {"sae"}
     assert gathered["tables"] == report["tables"]
 
@@ -80,13 +124,27 @@ def test_rows_of_a_model_trained_elsewhere_are_carried_with_their_commit(quick_r
     previous["commit"] = "abc1234"
     previous["models"]["svae"] = report["models"]["sae"] | {"kind": "svae", "measured_at": "abc1234"}
     previous["tables"]["parzen"]["models"]["svae"] = report["tables"]["parzen"]["models"]["sae"]
-    again = run_suite(load_cache(real_cache), REPO / "checkpoints", out / "no-runs", out / "work", Sizes.quick(),
-                      "test", previous=previous)
+    again = run_suite(
+        load_cache(real_cache),
+        REPO / "checkpoints",
+        out / "no-runs",
+        out / "work",
+        Sizes.quick(),
+        "test",
+        previous=previous,
+    )
     assert again["models"]["svae"]["measured_at"] == "abc1234" and "svae" not in again["not_trained"]
     assert again["tables"]["parzen"]["models"]["svae"] == report["tables"]["parzen"]["models"]["sae"]
     previous["split_hash"] = "0" * 64
-    other = run_suite(load_cache(real_cache), REPO / "checkpoints", out / "no-runs", out / "work", Sizes.quick(),
-                      "test", previous=previous)
+    other = run_suite(
+        load_cache(real_cache),
+        REPO / "checkpoints",
+        out / "no-runs",
+        out / "work",
+        Sizes.quick(),
+        "test",
+        previous=previous,
+    )
     assert "svae" not in other["models"], "rows of another split are not carried"
 
 
@@ -115,11 +173,16 @@ def test_a_checkpoint_of_other_data_is_refused_naming_both(real_cache, tmp_path,
     with pytest.raises(Exception) as error:
         run_suite(load_cache(real_cache), checkpoints, tmp_path / "runs", tmp_path / "work", Sizes.quick(), "test")
     ours = load_cache(real_cache).meta[field]
-    assert f"{field} {value}" in str(error.value) and f"{field} {ours}" in str(error.value) and "asae-delta" in str(error.value)
+    assert (
+        f"{field} {value}" in str(error.value)
+        and f"{field} {ours}" in str(error.value)
+        and "asae-delta" in str(error.value)
+    )
 
 
 def load_cache(path):
     from training.data.dataset import load_cache as load
+
     return load(path)
 
 
@@ -144,12 +207,20 @@ def test_a_fold_row_measures_the_held_out_family_against_its_floor(real_cache, t
     state = {k: v for k, v in saved.items() if k not in ("format", "version")}
     save_checkpoint(run / "best.pt", state)
     save_checkpoint(run / "last.pt", state | {"epoch": saved["config"]["epochs"]})
-    report = run_suite(load_cache(real_cache), REPO / "checkpoints", tmp_path / "runs", tmp_path / "work", Sizes.quick(),
-                       "test", caches=tmp_path / "caches")
+    report = run_suite(
+        load_cache(real_cache),
+        REPO / "checkpoints",
+        tmp_path / "runs",
+        tmp_path / "work",
+        Sizes.quick(),
+        "test",
+        caches=tmp_path / "caches",
+    )
     row = report["generalisation"]["folds"]["fold-c-run/asae-delta"]
     assert row["held_out_contents"] == ["run"] and "fold-c-run/asae-delta" in report["fold_models"]
     for group in ("held_out", "held_out_main_test", "seen_contents_test", "shipped_on_held_out_main_test"):
         assert row[group]["windows"] > 0 and row[group]["mean_pose"]["value"] > 0
     # the same weights on the same clips and poses: the stand-in fold's error is the shipped model's
     assert row["held_out_main_test"]["rad_per_joint"]["value"] == pytest.approx(
-        row["shipped_on_held_out_main_test"]["rad_per_joint"]["value"], rel=1e-6)
+        row["shipped_on_held_out_main_test"]["rad_per_joint"]["value"], rel=1e-6
+    )

@@ -1,6 +1,7 @@
 """The familiarity scale (training/export/familiarity.py): the windows a clip is cut into, the
 fixture the TypeScript measure is held to (what the committed weights compute), and the
 manifest's percentiles (what the test split gives)."""
+
 import json
 
 import numpy as np
@@ -35,10 +36,13 @@ def shipped(model_id):
 
 def verdict(reading, scale):
     """The app's verdict (web/src/model/familiarity.ts): the further out of median and worst window."""
+
     def place(value, p):
         return 0 if value <= p["p90"] else 1 if value <= p["p99"] else 2
-    return ("typical", "unusual", "far-outside")[max(place(reading.median_cm, scale["median_window_cm"]),
-                                                     place(reading.worst_cm, scale["worst_window_cm"]))]
+
+    return ("typical", "unusual", "far-outside")[
+        max(place(reading.median_cm, scale["median_window_cm"]), place(reading.worst_cm, scale["worst_window_cm"]))
+    ]
 
 
 def test_windows_start_every_stride_frames_and_a_short_clip_is_one_padded_window():
@@ -77,6 +81,7 @@ def test_fixture_is_what_the_committed_weights_compute(model_id):
 def test_the_test_clip_reads_typical_and_shuffled_in_time_far_outside(model_id, real_cache):
     """What the browser test checks in the page (tests/e2e/familiarity.mjs), here from the cache."""
     from training.data.dataset import load_cache
+
     cache = load_cache(real_cache)
     ae, config = shipped(model_id)
     scale, expected = ENTRIES[model_id]["familiarity"], FIXTURE["models"][model_id]["test_clip"]
@@ -85,7 +90,9 @@ def test_the_test_clip_reads_typical_and_shuffled_in_time_far_outside(model_id, 
     poses = np.asarray(cache.clip_poses(clip))
     style = cache.meta["styles"].index(expected["style"])
     shuffled = poses[np.random.default_rng(0).permutation(len(poses))]
-    reading, mixed = read_clips(ae, cache.spec, config.window, [(clip.name, style, poses), ("shuffled", style, shuffled)])
+    reading, mixed = read_clips(
+        ae, cache.spec, config.window, [(clip.name, style, poses), ("shuffled", style, shuffled)]
+    )
     assert np.allclose(reading.window_errors_cm, expected["window_errors_cm"], rtol=1e-5, atol=1e-5)
     assert verdict(reading, scale) == "typical"
     assert verdict(mixed, scale) == "far-outside", (mixed.median_cm, mixed.worst_cm, scale)
@@ -94,6 +101,7 @@ def test_the_test_clip_reads_typical_and_shuffled_in_time_far_outside(model_id, 
 def test_the_manifests_percentiles_are_the_test_splits(real_cache):
     """One model's scale recomputed in full (the others are computed by the same code)."""
     from training.data.dataset import load_cache
+
     cache = load_cache(real_cache)
     model_id = EXPORTED_MODEL_IDS[0]
     ae, config = shipped(model_id)

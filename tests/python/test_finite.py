@@ -1,6 +1,7 @@
 """NaN and infinity are refused, with the place named, wherever motion or results leave the
 package: BVH writing, pose encoding, the retargeter's output both ways and every JSON document
 (the TypeScript side: tests/web/finite.test.ts)."""
+
 import json
 import re
 from pathlib import Path
@@ -58,11 +59,16 @@ def test_the_retargeter_refuses_a_non_finite_result_both_ways():
     plan = make_plan(bvh, SPEC, "mixamo-tpose.bvh")
     rotations, translations = retarget(plan, SPEC, bvh)
     bvh.motion[5, channel(bvh, "mixamorig:LeftForeArm", "Xrotation")] = np.nan
-    with pytest.raises(NonFiniteError, match=r"^retargeted clip: frame 6, joint LowerArm_L \(rotation [wxyz]\) is NaN$"):
+    with pytest.raises(
+        NonFiniteError, match=r"^retargeted clip: frame 6, joint LowerArm_L \(rotation [wxyz]\) is NaN$"
+    ):
         retarget(plan, SPEC, bvh)
     rotations[2, SPEC.skeleton.index("Head")] = np.nan
-    with pytest.raises(NonFiniteError, match=r"^clip back on the source skeleton: frame 3, joint mixamorig:Head "
-                                             r"\([XYZ]rotation\) is NaN$"):
+    with pytest.raises(
+        NonFiniteError,
+        match=r"^clip back on the source skeleton: frame 3, joint mixamorig:Head "
+        r"\([XYZ]rotation\) is NaN$",
+    ):
         unretarget(plan, SPEC, rotations, translations, bvh.frame_time)
 
 

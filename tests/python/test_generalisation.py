@@ -1,5 +1,6 @@
 """Mirroring, training augmentation, the generalisation benchmark's perturbations and the MMD
 prior penalty (the generalisation issue)."""
+
 import json
 from pathlib import Path
 
@@ -25,8 +26,11 @@ def spec() -> PoseSpec:
     """The dataset skeleton and its training-mean reference rotations, as the app ships them."""
     data = json.loads((REPO / "public/skeleton.json").read_text())
     skeleton = Skeleton.from_json({k: data[k] for k in ("names", "parents", "offsets", "channels", "end_sites")})
-    reference = np.array([data["reference_rotations"][n] for n in data["names"]]) \
-        if isinstance(data["reference_rotations"], dict) else np.array(data["reference_rotations"])
+    reference = (
+        np.array([data["reference_rotations"][n] for n in data["names"]])
+        if isinstance(data["reference_rotations"], dict)
+        else np.array(data["reference_rotations"])
+    )
     return PoseSpec(skeleton, reference)
 
 
@@ -82,8 +86,12 @@ def test_the_reference_pose_mirrors_onto_itself(spec):
 def test_augmentation_limits_are_disjoint_from_the_benchmark():
     low, _high = perturb.CALIBRATION_DEG
     assert low > augment.MAX_OFFSET_DEG
-    assert all(not augment.TIME_SCALE_LIMITS[0] <= s <= augment.TIME_SCALE_LIMITS[1] for s in perturb.TIME_SCALES.values())
-    assert all(not augment.BONE_SCALE_LIMITS[0] <= s <= augment.BONE_SCALE_LIMITS[1] for s in perturb.BONE_SCALES.values())
+    assert all(
+        not augment.TIME_SCALE_LIMITS[0] <= s <= augment.TIME_SCALE_LIMITS[1] for s in perturb.TIME_SCALES.values()
+    )
+    assert all(
+        not augment.BONE_SCALE_LIMITS[0] <= s <= augment.BONE_SCALE_LIMITS[1] for s in perturb.BONE_SCALES.values()
+    )
     for bad in ({"offset_max_deg": 20.0}, {"time_scale": (0.8, 1.0)}, {"bone_scale": (1.0, 1.08)}):
         with pytest.raises(ConfigError, match="outside the training limits"):
             TrainConfig(**bad)
@@ -91,8 +99,14 @@ def test_augmentation_limits_are_disjoint_from_the_benchmark():
 
 def _windows(spec, clips=3, frames=80) -> WindowSet:
     poses = np.concatenate([random_clip(spec, frames, seed)[0] for seed in range(clips)]).astype(np.float32)
-    return WindowSet(torch.from_numpy(poses), np.arange(clips) * frames, np.full(clips, frames),
-                     np.zeros(clips, dtype=int), np.arange(clips), [f"clip{k}" for k in range(clips)])
+    return WindowSet(
+        torch.from_numpy(poses),
+        np.arange(clips) * frames,
+        np.full(clips, frames),
+        np.zeros(clips, dtype=int),
+        np.arange(clips),
+        [f"clip{k}" for k in range(clips)],
+    )
 
 
 def test_no_augmentation_is_the_plain_batch(spec):
@@ -116,11 +130,17 @@ def test_each_augmentation_does_what_it_says(spec):
     assert angle.max() <= 15.0 + 1e-3 and angle.max() > 5.0
     assert np.abs(angle - angle[:, :1]).max() < 1e-3  # one offset per joint and window, constant in time
     scaled, _, _ = augment.augmented_batch(windows, ids, offsets, TrainConfig(bone_scale=(1.05 - 1e-9, 1.05)), rng)
-    assert torch.allclose(scaled[..., :3], plain[..., :3] * 1.05, rtol=1e-6, atol=1e-5) and torch.equal(scaled[..., 3:], plain[..., 3:])
+    assert torch.allclose(scaled[..., :3], plain[..., :3] * 1.05, rtol=1e-6, atol=1e-5) and torch.equal(
+        scaled[..., 3:], plain[..., 3:]
+    )
     slow, mask = augment.gather_time_scaled(windows, ids, offsets, 51, np.array([1.0, 1.0, 1.0]))
     assert torch.allclose(slow, plain) and bool(mask.all())
     fast, mask = augment.gather_time_scaled(windows, ids, offsets, 51, np.array([1.15, 1.15, 1.15]))
-    assert torch.allclose(fast[:, 20], plain[:, 23] * 0 + windows.poses[windows.clip_start[ids] + offsets + 23] * torch.tensor([1, 1.15, 1.15, 1.15] + [1] * 63))
+    assert torch.allclose(
+        fast[:, 20],
+        plain[:, 23] * 0
+        + windows.poses[windows.clip_start[ids] + offsets + 23] * torch.tensor([1, 1.15, 1.15, 1.15] + [1] * 63),
+    )
     assert not bool(mask[2].all())  # 25 + 1.15 * 50 runs past the 80-frame clip's end
 
 
@@ -130,7 +150,7 @@ def test_perturbations_change_what_they_say(spec):
     names = spec.skeleton.names
     moved = {}
     for k, j in enumerate(spec.rotating):
-        a, b = (quat_exp(p[:, 7 + 3 * k:10 + 3 * k]) for p in (poses, offset))
+        a, b = (quat_exp(p[:, 7 + 3 * k : 10 + 3 * k]) for p in (poses, offset))
         moved[names[j]] = np.degrees(quat_angle(quat_mul(quat_inv(a), b)))
     expected = {o.joint: o.degrees for o in perturb.calibration_offsets()}
     for name, angle in moved.items():
@@ -155,16 +175,26 @@ def test_mmd_penalty_tells_the_prior_from_other_codes():
 @pytest.fixture(scope="module")
 def small_cache(tmp_path_factory, dataset_skeleton):
     from conftest import write_synthetic_cache
+
     return write_synthetic_cache(tmp_path_factory.mktemp("warm") / "data", 12, 120, dataset_skeleton)
 
 
-SMALL = dict(latent_dim=8, encoder_sizes=(16, 16, 8), decoder_sizes=(16, 16), discriminator_sizes=(16, 8), window=31,
-             stride=4, batch_size=32, threads=1)
+SMALL = dict(
+    latent_dim=8,
+    encoder_sizes=(16, 16, 8),
+    decoder_sizes=(16, 16),
+    discriminator_sizes=(16, 8),
+    window=31,
+    stride=4,
+    batch_size=32,
+    threads=1,
+)
 
 
 def test_a_warm_start_decodes_as_its_source_under_a_floored_normaliser(small_cache):
     from training.data.dataset import load_cache
     from training.models.train import build_model, warm_start_
+
     meta = load_cache(small_cache).meta
     for kind in ("sae", "asae", "casae", "dasae"):
         source = build_model(TrainConfig(kind=kind, **SMALL), meta).eval()
@@ -175,9 +205,12 @@ def test_a_warm_start_decodes_as_its_source_under_a_floored_normaliser(small_cac
         target.eval()
         assert torch.equal(target.ae.norm.std, floored)
         latent = torch.randn(2, 31, source.ae.decoder.layers[0].input_size)  # [B, T, Z + cond]
-        torch.testing.assert_close(target.ae.decode(latent[..., :8], latent[..., 8:] if source.ae.cond_dim else None),
-                                   source.ae.decode(latent[..., :8], latent[..., 8:] if source.ae.cond_dim else None),
-                                   atol=1e-5, rtol=1e-5)
+        torch.testing.assert_close(
+            target.ae.decode(latent[..., :8], latent[..., 8:] if source.ae.cond_dim else None),
+            source.ae.decode(latent[..., :8], latent[..., 8:] if source.ae.cond_dim else None),
+            atol=1e-5,
+            rtol=1e-5,
+        )
         for name in ("ae.encoder.layers.0.weight_ih_l0", "ae.decoder.layers.0.weight_ih_l0"):
             assert torch.equal(target.state_dict()[name], source.state_dict()[name]), (kind, name)
 
@@ -185,13 +218,21 @@ def test_a_warm_start_decodes_as_its_source_under_a_floored_normaliser(small_cac
 def test_a_run_warm_starts_from_a_weights_file_and_says_so(small_cache, tmp_path):
     from training.models.checkpoint import load_checkpoint
     from training.models.train import train
+
     source_run = train(TrainConfig(kind="asae", epochs=1, name="source", **SMALL), small_cache, tmp_path, quiet=True)
-    warm = train(TrainConfig(kind="asae", epochs=1, std_floor_deg=5.0, warm_start=str(source_run / "best.pt"),
-                             name="warm", **SMALL), small_cache, tmp_path, quiet=True)
+    warm = train(
+        TrainConfig(
+            kind="asae", epochs=1, std_floor_deg=5.0, warm_start=str(source_run / "best.pt"), name="warm", **SMALL
+        ),
+        small_cache,
+        tmp_path,
+        quiet=True,
+    )
     assert f"weights from {source_run / 'best.pt'}" in (warm / "train.log").read_text()
     saved = load_checkpoint(warm / "last.pt")
     assert saved["config"].warm_start == str(source_run / "best.pt")
     from training.export.promote import promote
+
     shipped = tmp_path / "checkpoints"
     promote(source_run, shipped)  # the source's log sits beside its weights as train.log ...
     promote(warm, shipped / "warm-as-source")  # ... and a fine-tune's as finetune.log
@@ -199,5 +240,9 @@ def test_a_run_warm_starts_from_a_weights_file_and_says_so(small_cache, tmp_path
     assert (shipped / "warm-as-source" / "warm" / "finetune.log").exists()
     assert not (shipped / "warm-as-source" / "warm" / "train.log").exists()
     with pytest.raises(Exception, match=r"no such|not found|No such"):
-        train(TrainConfig(kind="asae", epochs=1, warm_start=str(tmp_path / "missing.pt"), name="missing", **SMALL),
-              small_cache, tmp_path, quiet=True)
+        train(
+            TrainConfig(kind="asae", epochs=1, warm_start=str(tmp_path / "missing.pt"), name="missing", **SMALL),
+            small_cache,
+            tmp_path,
+            quiet=True,
+        )

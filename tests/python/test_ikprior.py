@@ -1,4 +1,5 @@
 """The IK pose prior (training/ik/prior.py): math, export, and the committed tables/fixture."""
+
 import json
 from pathlib import Path
 
@@ -109,6 +110,7 @@ def test_export_round_trip_and_manifest(tiny_prior, tmp_path):
     [registered] = manifest["ik_priors"]
     assert registered["id"] == "gp-3" and registered["clusters"] == 3
     from training.export.publish import sha256_of
+
     for f in registered["files"]:
         assert sha256_of((public / "models" / f["file"]).resolve()) == f["sha256"]
     header = json.loads(header_path.read_text())
@@ -123,8 +125,9 @@ def test_export_round_trip_and_manifest(tiny_prior, tmp_path):
     assert len(json.loads(manifest_path.read_text())["ik_priors"]) == 1
 
 
-def posterior_mean_and_weights(header: dict, prior: ik.IKPrior, target: np.ndarray, mask: int
-                               ) -> tuple[np.ndarray, np.ndarray]:
+def posterior_mean_and_weights(
+    header: dict, prior: ik.IKPrior, target: np.ndarray, mask: int
+) -> tuple[np.ndarray, np.ndarray]:
     """Eq. 5.9 written out from the kernel formula, independently of ik.predict: μ* = k*ᵀ (K + σ²I)⁻¹ M,
     and the mixture weights the header documents (smoother weights (K + σ²I)⁻¹ k* clipped at 0,
     normalised, those below weight_floor × the largest dropped, renormalised; training shares
@@ -134,9 +137,9 @@ def posterior_mean_and_weights(header: dict, prior: ik.IKPrior, target: np.ndarr
     e = prior.centroid_effectors[:, rows]  # [M, |S|]
 
     def kernel(a, b):
-        return amplitude ** 2 * np.exp(-((a[:, None] - b[None]) ** 2).sum(-1) / (2 * length ** 2))
+        return amplitude**2 * np.exp(-((a[:, None] - b[None]) ** 2).sum(-1) / (2 * length**2))
 
-    gram = kernel(e, e) + noise ** 2 * np.eye(prior.clusters)  # K + σ²I
+    gram = kernel(e, e) + noise**2 * np.eye(prior.clusters)  # K + σ²I
     k_star = kernel(e, target[None, rows])[:, 0]  # [M]
     smoother = np.linalg.solve(gram, k_star)  # (K + σ²I)⁻¹ k*, K symmetric
     w = np.clip(smoother, 0.0, None)
@@ -149,6 +152,7 @@ def test_committed_fixture_matches_the_gp_posterior_of_the_committed_tables():
     golden = json.loads((REPO / "tests/fixtures/ik_gp_golden.json").read_text())
     manifest = json.loads((REPO / "public/models/manifest.json").read_text())
     from training.export.publish import sha256_of
+
     assert {p["id"] for p in manifest["ik_priors"]} == {"gp-10", "gp-100"}
     for entry in manifest["ik_priors"]:
         for f in entry["files"]:
@@ -178,10 +182,15 @@ def test_refit_reproduces_what_the_committed_gp10_tables_do(real_cache, tmp_path
     written by tests/python/gp_refit.py), and the clusters by an adjusted Rand index ≥ 0.99."""
     from gp_refit import QUANTITIES, SPREAD_FILE, compare, refit
     from training.data.dataset import load_cache
+
     measured = json.loads(SPREAD_FILE.read_text())["spread"]
     golden = json.loads((REPO / "tests/fixtures/ik_gp_golden.json").read_text())
-    differences = compare(ik.read_prior(REPO / "public/ik/gp-10.json"), refit(real_cache, tmp_path), golden,
-                          ik.training_thetas(load_cache(real_cache)))
+    differences = compare(
+        ik.read_prior(REPO / "public/ik/gp-10.json"),
+        refit(real_cache, tmp_path),
+        golden,
+        ik.training_thetas(load_cache(real_cache)),
+    )
     for quantity in QUANTITIES:
         # The floor keeps a tolerance when every setting happened to agree to the last bit here.
         tolerance = 10 * max(measured[quantity], SPREAD_FLOOR[quantity])

@@ -5,6 +5,7 @@ functions and under TYPE_CHECKING too), the twin of tests/web/layers.test.ts:
 
 A module imports only its own layer or layers to its left; between the middle packages only
 the imports in SIDEWAYS; no import circles."""
+
 import ast
 import functools
 import graphlib
@@ -22,8 +23,10 @@ SIDEWAYS = {  # the imports between packages of one rank that the code has, and 
     ("retarget", "export"): "the fixture rigs use export/fixtures and export/fixture_random",
 }
 UPWARD = {  # imports to a higher layer, module to module, and why
-    ("training.data.dataset", "training.retarget.source"):
-        "prepare reads a clip in another up axis or unit as the retargeter does (upright_dataset_clip)",
+    (
+        "training.data.dataset",
+        "training.retarget.source",
+    ): "prepare reads a clip in another up axis or unit as the retargeter does (upright_dataset_clip)",
 }
 
 
@@ -40,8 +43,10 @@ def resolve(module: str, is_package: bool, node: ast.stmt) -> list[str]:
     training.eval.metrics, `from ..data.pose import decode` training.data.pose."""
     if isinstance(node, ast.Import):
         return [a.name for a in node.names if a.name.split(".")[0] == "training"]
-    base = module.split(".")[:None if is_package else -1]
-    target = ".".join(base[:len(base) - node.level + 1] + [node.module or ""]).strip(".") if node.level else node.module
+    base = module.split(".")[: None if is_package else -1]
+    target = (
+        ".".join(base[: len(base) - node.level + 1] + [node.module or ""]).strip(".") if node.level else node.module
+    )
     if (target or "").split(".")[0] != "training":
         return []
     return sorted({f"{target}.{a.name}" if f"{target}.{a.name}" in MODULES else target for a in node.names})
@@ -57,9 +62,14 @@ def layer_of(module: str) -> str:
 @functools.cache
 def edges() -> list[tuple[str, int, str, str]]:
     """(module, line, imported module, the module's file) of every project import."""
-    return [(m, node.lineno, t, path.relative_to(REPO).as_posix()) for m, path in MODULES.items()
-            for node in ast.walk(ast.parse(path.read_text(), str(path))) if isinstance(node, (ast.Import, ast.ImportFrom))
-            for t in resolve(m, path.name == "__init__.py", node) if t != m]
+    return [
+        (m, node.lineno, t, path.relative_to(REPO).as_posix())
+        for m, path in MODULES.items()
+        for node in ast.walk(ast.parse(path.read_text(), str(path)))
+        if isinstance(node, (ast.Import, ast.ImportFrom))
+        for t in resolve(m, path.name == "__init__.py", node)
+        if t != m
+    ]
 
 
 def violation(module: str, line: int, target: str, file: str) -> str | None:
@@ -90,13 +100,25 @@ def circle(graph: dict[str, set[str]]) -> list[str] | None:
 def test_reads_the_imports_it_checks():
     assert len(edges()) > 200
     assert {layer_of(m) for m, *_ in edges()} == set(RANK)
-    body = ast.parse("from . import metrics\nfrom ..data.pose import decode\nimport training.errors\nimport numpy\n"
-                     "from .. import jsonio\nfrom .suite import TEST_STRIDE").body
+    body = ast.parse(
+        "from . import metrics\nfrom ..data.pose import decode\nimport training.errors\nimport numpy\n"
+        "from .. import jsonio\nfrom .suite import TEST_STRIDE"
+    ).body
     assert [resolve("training.eval.recipes", False, node) for node in body] == [
-        ["training.eval.metrics"], ["training.data.pose"], ["training.errors"], [], ["training.jsonio"], ["training.eval.suite"]]
+        ["training.eval.metrics"],
+        ["training.data.pose"],
+        ["training.errors"],
+        [],
+        ["training.jsonio"],
+        ["training.eval.suite"],
+    ]
     assert resolve("training.data", True, ast.parse("from .pose import decode").body[0]) == ["training.data.pose"]
     assert [layer_of(m) for m in ("training.jsonio", "training", "training.data.pose", "training.__main__")] == [
-        "base", "base", "data", "__main__"]
+        "base",
+        "base",
+        "data",
+        "__main__",
+    ]
     assert circle({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == ["a", "b", "c", "a"]
 
 
@@ -106,7 +128,11 @@ def test_every_import_goes_to_its_own_layer_or_one_to_its_left():
 
 
 def test_the_allowed_exceptions_are_still_used():
-    stale = [f"SIDEWAYS {a} → {b}" for a, b in SIDEWAYS if not any((layer_of(m), layer_of(t)) == (a, b) for m, _, t, _ in edges())]
+    stale = [
+        f"SIDEWAYS {a} → {b}"
+        for a, b in SIDEWAYS
+        if not any((layer_of(m), layer_of(t)) == (a, b) for m, _, t, _ in edges())
+    ]
     stale += [f"UPWARD {a} → {b}" for a, b in UPWARD if not any((m, t) == (a, b) for m, _, t, _ in edges())]
     assert not stale, "no module imports along these any more; remove them:\n" + "\n".join(stale)
 

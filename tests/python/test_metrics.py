@@ -1,4 +1,5 @@
 """The chapter-8 measures (eval/metrics, models/prior_fit) on data whose answer is known."""
+
 import math
 
 import numpy as np
@@ -47,13 +48,13 @@ def test_parzen_with_one_centre_is_the_gaussian_density():
     centre = rng().normal(size=(1, 4))
     x = rng(1).normal(size=(6, 4))
     sigma = 0.7
-    expected = stats.multivariate_normal(centre[0], sigma ** 2 * np.eye(4)).logpdf(x)
+    expected = stats.multivariate_normal(centre[0], sigma**2 * np.eye(4)).logpdf(x)
     assert np.allclose(M.parzen_log_likelihood(centre, x, sigma), expected)
 
 
 def test_parzen_is_the_mean_of_the_component_densities():
     centres, x, sigma = rng(2).normal(size=(5, 3)), rng(3).normal(size=(4, 3)), 1.3
-    dens = np.mean([stats.multivariate_normal(c, sigma ** 2 * np.eye(3)).pdf(x) for c in centres], axis=0)
+    dens = np.mean([stats.multivariate_normal(c, sigma**2 * np.eye(3)).pdf(x) for c in centres], axis=0)
     assert np.allclose(M.parzen_log_likelihood(centres, x, sigma), np.log(dens))
 
 
@@ -76,7 +77,7 @@ def test_an_exact_forecast_has_zero_error_and_errors_are_per_horizon():
 def test_gaussian_kl_matches_the_closed_form():
     # KL(N(μ, σ²) ‖ N(0, 1)) = ½(σ² + μ² − 1 − ln σ²), per dimension
     mu, var = np.array([0.5, -1.0]), np.array([2.0, 0.25])
-    expected = 0.5 * np.sum(var + mu ** 2 - 1 - np.log(var))
+    expected = 0.5 * np.sum(var + mu**2 - 1 - np.log(var))
     assert prior_fit.gaussian_kl(mu, np.diag(var), np.zeros(2), np.eye(2)) == pytest.approx(expected)
     assert prior_fit.gaussian_kl(mu, np.diag(var), mu, np.diag(var)) == pytest.approx(0.0, abs=1e-12)
 
@@ -134,8 +135,8 @@ def test_mmd_statistic_is_the_unbiased_estimate_written_out():
     test = prior_fit.mmd_test(x, y, permutations=10, bandwidth=0.8)
 
     def k(a, b):
-        return np.exp(-((a[:, None] - b[None]) ** 2).sum(-1) / (2 * 0.8 ** 2))
+        return np.exp(-((a[:, None] - b[None]) ** 2).sum(-1) / (2 * 0.8**2))
 
     kxx, kyy, kxy = k(x, x), k(y, y), k(x, y)
-    expected = ((kxx.sum() - 7) / (7 * 6) + (kyy.sum() - 5) / (5 * 4) - 2 * kxy.mean())
+    expected = (kxx.sum() - 7) / (7 * 6) + (kyy.sum() - 5) / (5 * 4) - 2 * kxy.mean()
     assert test.mmd2 == pytest.approx(expected)

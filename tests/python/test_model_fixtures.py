@@ -1,6 +1,7 @@
 """Model parity, PyTorch vs onnxruntime: the shipped ONNX graphs reproduce the fixtures that
 `python -m training model-fixtures` computes from checkpoints/<id>/weights.pt, on inputs both
 languages regenerate from a seed (training/export/fixture_random.py)."""
+
 import json
 
 import numpy as np
@@ -34,8 +35,9 @@ def test_generator_is_mulberry32_with_box_muller_and_pinned():
     u, n = uniform(1), normal(1)
     # The same numbers are pinned by the TypeScript tests (web/src/math/random.ts's rng(1)).
     assert [next(u) for _ in range(3)] == [0.6270739405881613, 0.002735721180215478, 0.5274470399599522]
-    assert [next(n) for _ in range(3)] == pytest.approx([1.4043387784152637, 1.2157546192705377, -0.5103768768108126],
-                                                        abs=1e-15)
+    assert [next(n) for _ in range(3)] == pytest.approx(
+        [1.4043387784152637, 1.2157546192705377, -0.5103768768108126], abs=1e-15
+    )
     golden = json.loads((REPO / "tests/fixtures/random_golden.json").read_text())
     assert golden["uniform"]["seed"] == golden["normal"]["seed"] == 1
     u, n = uniform(1), normal(1)
@@ -103,7 +105,10 @@ def test_fixtures_are_what_the_committed_weights_compute(model_id):
     again = model_fixture(model_from_checkpoint(saved).ae, saved["config"].kind, model_id)
     committed = fixture_of(model_id)
     assert again["encoder"]["inputs"] == committed["encoder"]["inputs"]
-    assert again["encoder"]["mean"] == committed["encoder"]["mean"] and again["encoder"]["std"] == committed["encoder"]["std"]
+    assert (
+        again["encoder"]["mean"] == committed["encoder"]["mean"]
+        and again["encoder"]["std"] == committed["encoder"]["std"]
+    )
     for mine, theirs in zip(again["decoder"], committed["decoder"]):
         assert mine["inputs"] == theirs["inputs"]
         for key in ("sampled", "frame_sums", "frame_abs_sums"):
@@ -133,18 +138,23 @@ def test_committed_atlas_holds_what_the_shipped_encoder_computes(model_id, real_
     BatchNorm was left in training mode held batch-statistics codes instead."""
     from training.data.dataset import load_cache
     from training.data.windows import WindowSet
+
     entry = ENTRIES[model_id]
     models = REPO / "public/models"
     header = json.loads((models / entry["atlas"]["file"]).read_text())
     rows, width = header["binary"]["blocks"][0]["rows"], header["code_dim"]
-    atlas = np.fromfile(models / header["binary"]["file"], dtype="<f2")[:rows * width].reshape(rows, width)
+    atlas = np.fromfile(models / header["binary"]["file"], dtype="<f2")[: rows * width].reshape(rows, width)
     windows = WindowSet.from_cache(load_cache(real_cache), ("train", "val"))
     pick = np.arange(0, rows, 97)  # a spread of clips keeps the test quick
     ids, offsets = windows.central(header["window"])
     pose, _, style, _ = windows.gather(ids[pick], offsets[pick], header["window"])
     feed = {"pose": pose.numpy()}
     if "style" in entry["encoder"]["inputs"]:
-        feed["style"] = torch.nn.functional.one_hot(style, len(entry["styles"])).float()[:, None].expand(
-            -1, header["window"], -1).numpy()
+        feed["style"] = (
+            torch.nn.functional.one_hot(style, len(entry["styles"]))
+            .float()[:, None]
+            .expand(-1, header["window"], -1)
+            .numpy()
+        )
     central = np.concatenate(session(models / entry["encoder"]["file"]).run(None, feed), axis=-1)  # [clips, code_dim]
     assert np.allclose(atlas[pick], central, rtol=2e-3, atol=2e-3)  # float16 in the atlas

@@ -1,5 +1,6 @@
 """Generative models: a short real-data training smoke test, checkpoints and promote, ONNX
 parity, DDP, bad inputs."""
+
 import json
 import os
 import shutil
@@ -33,8 +34,17 @@ from training.models.checkpoint import (
 from training.models.config import ConfigError, TrainConfig
 from training.models.train import build_model, make_optimizers, train, train_step, train_step_two_passes
 
-TINY = dict(latent_dim=8, encoder_sizes=(16, 16, 8), decoder_sizes=(16, 16), discriminator_sizes=(16, 8),
-            window=31, stride=10, batch_size=32, epochs=1, threads=1)
+TINY = dict(
+    latent_dim=8,
+    encoder_sizes=(16, 16, 8),
+    decoder_sizes=(16, 16),
+    discriminator_sizes=(16, 8),
+    window=31,
+    stride=10,
+    batch_size=32,
+    epochs=1,
+    threads=1,
+)
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +68,9 @@ def tiny_cache(tmp_path_factory, dataset_skeleton):
         for k in range(40):
             style = ["normal", "elderly", "active"][k % 3]
             rot, trans = synthetic_motion(dataset_skeleton, frames=60, seed=k)
-            (folder / f"dataset-2_walk_{style}_{k:03d}.bvh").write_text(write_bvh(local_to_bvh(dataset_skeleton, rot, trans, 1 / 30)))
+            (folder / f"dataset-2_walk_{style}_{k:03d}.bvh").write_text(
+                write_bvh(local_to_bvh(dataset_skeleton, rot, trans, 1 / 30))
+            )
     out = folder.parent / "cache"
     prepare(folder, out, quiet=True)
     return out
@@ -115,7 +127,11 @@ def test_training_resumes_from_its_checkpoint_and_promotes_to_weights_only(tiny_
     first = load_checkpoint(run / "last.pt")
     assert first["epoch"] == 1 and (run / "best.pt").exists() and "epoch   1" in (run / "train.log").read_text()
     assert first["split_hash"] == load_cache(tiny_cache).split_hash and set(first["rng"]) == {
-        "torch", "windows", "numpy", "python"}
+        "torch",
+        "windows",
+        "numpy",
+        "python",
+    }
     best = load_checkpoint(run / "best.pt")
     assert not optim_keys(best) and "rng" not in best and best["split_hash"] == first["split_hash"]
     train(replace(config, epochs=2), tiny_cache, tmp_path / "runs", quiet=True)
@@ -127,8 +143,19 @@ def test_training_resumes_from_its_checkpoint_and_promotes_to_weights_only(tiny_
     assert weights_path == tmp_path / "checkpoints/asae-delta/weights.pt"
     assert (weights_path.parent / "train.log").read_text() == (run / "train.log").read_text()
     weights = load_checkpoint(weights_path)
-    assert set(weights) == {"format", "version", "kind", "config", "data", "model", "epoch", "elapsed", "best_val",
-                            "split_hash", "promoted_from"}
+    assert set(weights) == {
+        "format",
+        "version",
+        "kind",
+        "config",
+        "data",
+        "model",
+        "epoch",
+        "elapsed",
+        "best_val",
+        "split_hash",
+        "promoted_from",
+    }
     assert not optim_keys(torch.load(weights_path, weights_only=False))
     assert weights["promoted_from"] == "asae-delta/best.pt" and weights["split_hash"] == first["split_hash"]
     best = load_checkpoint(run / "best.pt")
@@ -136,13 +163,17 @@ def test_training_resumes_from_its_checkpoint_and_promotes_to_weights_only(tiny_
         assert torch.equal(weights["model"][name], tensor), name
     latent = torch.randn(3, 20, 8)
     with torch.no_grad():
-        assert torch.equal(model_from_checkpoint(weights).ae.decode(latent), model_from_checkpoint(best).ae.decode(latent))
+        assert torch.equal(
+            model_from_checkpoint(weights).ae.decode(latent), model_from_checkpoint(best).ae.decode(latent)
+        )
 
 
 def test_a_judge_of_its_own_width_and_name_trains_promotes_and_loads_at_that_width(tiny_cache, tmp_path):
     from training.models.styleclf import StyleClassifierConfig, load_classifier, train_style_classifier
-    config = StyleClassifierConfig(label="content", seed=1, sizes=(12, 6), name="judge-x-content", window=31,
-                                   stride=20, epochs=1, threads=1)
+
+    config = StyleClassifierConfig(
+        label="content", seed=1, sizes=(12, 6), name="judge-x-content", window=31, stride=20, epochs=1, threads=1
+    )
     run = train_style_classifier(config, tiny_cache, tmp_path / "runs")
     assert run == tmp_path / "runs/judge-x-content"
     weights = promote(run, tmp_path / "checkpoints")
@@ -158,8 +189,14 @@ def test_another_split_is_refused_naming_both_hashes_and_files(tiny_cache, tmp_p
     cache = load_cache(tiny_cache)
     config = TrainConfig(kind="sae", **TINY)
     model = build_model(config, cache.meta)
-    state = {"config": config.to_dict(), "data": data_signature(cache.meta), "model": model.state_dict(), "epoch": 1,
-             "elapsed": 1.0, "best_val": 0.5}
+    state = {
+        "config": config.to_dict(),
+        "data": data_signature(cache.meta),
+        "model": model.state_dict(),
+        "epoch": 1,
+        "elapsed": 1.0,
+        "best_val": 0.5,
+    }
     save_checkpoint(tmp_path / "legacy/sae/best.pt", state)  # as written before split hashes
     with pytest.raises(CheckpointError, match="records no split hash"):
         promote(tmp_path / "legacy/sae", tmp_path / "checkpoints")
@@ -175,8 +212,9 @@ def test_another_split_is_refused_naming_both_hashes_and_files(tiny_cache, tmp_p
     with pytest.raises(CheckpointError) as error:
         export_model(weights, other_cache, tmp_path / "public", tmp_path / "fixtures")
     message = str(error.value)
-    assert all(part in message for part in (str(weights), cache.split_hash, str(other / "split.json"),
-                                            other_cache.split_hash))
+    assert all(
+        part in message for part in (str(weights), cache.split_hash, str(other / "split.json"), other_cache.split_hash)
+    )
     meta = json.loads((other / "meta.json").read_text())
     meta["mean_pose"] = [m + 0.01 for m in meta["mean_pose"]]  # what another training split does to the statistics
     (other / "meta.json").write_text(json.dumps(meta))
@@ -207,7 +245,7 @@ def test_keras_initialisation_opens_the_forget_gates(tiny_cache):
     ae = build_model(TrainConfig(kind="dasae", **TINY), cache.meta).ae
     for lstm in list(ae.encoder.layers) + list(ae.decoder.layers):
         h = lstm.hidden_size
-        assert torch.equal(lstm.bias_ih_l0[h:2 * h], torch.ones(h)) and not lstm.bias_hh_l0.any()
+        assert torch.equal(lstm.bias_ih_l0[h : 2 * h], torch.ones(h)) and not lstm.bias_hh_l0.any()
         recurrent = lstm.weight_hh_l0[:h]  # [H, H]: one gate's recurrent matrix, orthogonal
         assert torch.allclose(recurrent @ recurrent.T, torch.eye(h), atol=1e-5)
     torch_init = build_model(TrainConfig(kind="dasae", init="torch", **TINY), cache.meta).ae
@@ -219,8 +257,10 @@ def test_keras_initialisation_opens_the_forget_gates(tiny_cache):
 def test_checkpoints_from_before_code_standardization_load_as_plain(tiny_cache, tmp_path):
     cache = load_cache(tiny_cache)
     config = TrainConfig(kind="asae", standardize_code=False, init="torch", **TINY)
-    saved = {"config": {k: v for k, v in config.to_dict().items() if k not in ("standardize_code", "init")},
-             "model": build_model(config, cache.meta).state_dict()}
+    saved = {
+        "config": {k: v for k, v in config.to_dict().items() if k not in ("standardize_code", "init")},
+        "model": build_model(config, cache.meta).state_dict(),
+    }
     save_checkpoint(tmp_path / "old-field.pt", saved)
     loaded = load_checkpoint(tmp_path / "old-field.pt")
     assert loaded["config"].standardize_code is False and loaded["config"].init == "torch"
@@ -238,9 +278,18 @@ def test_onnx_matches_torch(tiny_cache, tmp_path, kind):
         norm.running_mean.copy_(torch.randn(8, generator=generator))
         norm.running_var.copy_(torch.rand(8, generator=generator) + 0.5)
     model.eval()
-    save_checkpoint(tmp_path / "runs" / config.name / "best.pt", {
-        "config": config.to_dict(), "data": data_signature(cache.meta), "split_hash": cache.split_hash,
-        "model": model.state_dict(), "epoch": 0, "elapsed": 0.0, "best_val": 0.0})
+    save_checkpoint(
+        tmp_path / "runs" / config.name / "best.pt",
+        {
+            "config": config.to_dict(),
+            "data": data_signature(cache.meta),
+            "split_hash": cache.split_hash,
+            "model": model.state_dict(),
+            "epoch": 0,
+            "elapsed": 0.0,
+            "best_val": 0.0,
+        },
+    )
     weights = promote(tmp_path / "runs" / config.name, tmp_path / "checkpoints")
     entry = export_model(weights, cache, tmp_path / "public", tmp_path / "fixtures")
     fixture = json.loads((tmp_path / "fixtures" / f"{config.name}.json").read_text())
@@ -268,7 +317,7 @@ def test_onnx_matches_torch(tiny_cache, tmp_path, kind):
     # The atlas holds what the exported encoder computes (inference mode: BatchNorm's running statistics).
     header = json.loads((tmp_path / "public/models" / entry["atlas"]["file"]).read_text())
     rows, width = header["binary"]["blocks"][0]["rows"], header["code_dim"]
-    atlas = np.fromfile(tmp_path / "public/models" / header["binary"]["file"], dtype="<f2")[:rows * width]
+    atlas = np.fromfile(tmp_path / "public/models" / header["binary"]["file"], dtype="<f2")[: rows * width]
     windows = WindowSet.from_cache(cache, ("train", "val"))
     pose, _, style, _ = windows.gather(*windows.central(config.window), config.window)
     feed = {"pose": pose.numpy()}
@@ -323,10 +372,28 @@ def test_ddp_two_process_gloo_keeps_the_ranks_identical(tiny_cache, tmp_path):
     worker = tmp_path / "worker.py"
     worker.write_text(DDP_WORKER)
     env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(REPO)}
-    result = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--nproc_per_node", "2",
-                             "--master_addr", "127.0.0.1", "--master_port", str(free_port()), str(worker), str(config),
-                             str(tiny_cache), str(tmp_path)], cwd=REPO, env=env, capture_output=True, text=True,
-                            timeout=900)  # a hang guard: a slow or busy machine only takes longer
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "torch.distributed.run",
+            "--nproc_per_node",
+            "2",
+            "--master_addr",
+            "127.0.0.1",
+            "--master_port",
+            str(free_port()),
+            str(worker),
+            str(config),
+            str(tiny_cache),
+            str(tmp_path),
+        ],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )  # a hang guard: a slow or busy machine only takes longer
     assert result.returncode == 0, result.stderr[-2000:]
     ranks = [torch.load(tmp_path / f"rank{r}.pt", weights_only=False) for r in (0, 1)]
     assert [r["world"] for r in ranks] == [2, 2] and [r["rank"] for r in ranks] == [0, 1]
@@ -354,8 +421,12 @@ def test_bad_checkpoints_and_configs_fail_with_a_reason(tiny_cache, tmp_path):
     config.write_text(json.dumps({"kind": "asae", "lerning_rate": 1}))
     with pytest.raises(ConfigError, match=r"c.json: unknown config field\(s\) \['lerning_rate'\]"):
         TrainConfig.from_file(config)
-    result = subprocess.run([sys.executable, "-m", "training", "train", "--model", "vae", "--data", str(tiny_cache)],
-                            cwd=REPO, capture_output=True, text=True)
+    result = subprocess.run(
+        [sys.executable, "-m", "training", "train", "--model", "vae", "--data", str(tiny_cache)],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+    )
     assert result.returncode == 2 and "unknown model 'vae'" in result.stderr
     with pytest.raises(SystemExit) as exit_code:
         main(["promote", str(tmp_path / "no-run")])
@@ -365,13 +436,31 @@ def test_bad_checkpoints_and_configs_fail_with_a_reason(tiny_cache, tmp_path):
 def test_train_command_line_overrides_reach_the_recorded_config():
     from training.__main__ import build_parser
     from training.models.cli import _config_from_args
-    args = build_parser().parse_args(["train", "--model", "asae", "--data", "cache", "--loss-weights", "1", "5e-4", "0", "0",
-                                      "--name", "asae-weak", "--minutes", "3"])
+
+    args = build_parser().parse_args(
+        [
+            "train",
+            "--model",
+            "asae",
+            "--data",
+            "cache",
+            "--loss-weights",
+            "1",
+            "5e-4",
+            "0",
+            "0",
+            "--name",
+            "asae-weak",
+            "--minutes",
+            "3",
+        ]
+    )
     config = _config_from_args(args)
     assert config.loss_weights == (1.0, 5e-4, 0.0, 0.0) and config.name == "asae-weak"
     assert config.time_budget_minutes == 3.0 and config.delta and config.standardize_code
-    plain = _config_from_args(build_parser().parse_args(["train", "--model", "asae", "--data", "cache",
-                                                         "--no-standardize-code"]))
+    plain = _config_from_args(
+        build_parser().parse_args(["train", "--model", "asae", "--data", "cache", "--no-standardize-code"])
+    )
     assert plain.standardize_code is False
     default = _config_from_args(build_parser().parse_args(["train", "--model", "dasae", "--data", "cache"]))
     assert default.loss_weights == (1.0, 1e-3, 5e-4, 1e-2) and default.name == "dasae-d3-delta"

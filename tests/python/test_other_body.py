@@ -2,6 +2,7 @@
 skeleton — other bone lengths, motion on joint_Root, other rotation orders, a root without
 position channels, another frame rate, z up in metres — and `prepare` keeps them with the same
 pose vectors."""
+
 import numpy as np
 import pytest
 
@@ -46,8 +47,13 @@ def scaled_skeleton(skeleton: Skeleton, seed=5) -> Skeleton:
     rng = np.random.default_rng(seed)
     scale = np.where(rng.random(len(skeleton.names)) < 0.5, 0.95, 1.05)
     scale[:2] = 1.0
-    return Skeleton(list(skeleton.names), skeleton.parents.copy(), skeleton.offsets * scale[:, None],
-                    [list(c) for c in skeleton.channels], dict(skeleton.end_sites))
+    return Skeleton(
+        list(skeleton.names),
+        skeleton.parents.copy(),
+        skeleton.offsets * scale[:, None],
+        [list(c) for c in skeleton.channels],
+        dict(skeleton.end_sites),
+    )
 
 
 def test_other_bone_lengths_and_channel_orders_are_the_dataset_skeleton(dataset_skeleton, synthetic_text):
@@ -95,20 +101,28 @@ def test_prepare_keeps_other_bodies_moving_roots_and_other_rates_with_the_same_p
     prepare(write_dataset(tmp_path / "plain", dataset_skeleton, clips), tmp_path / "plain-cache", quiet=True)
 
     rot, trans = motions["dataset-2_walk_normal_001.bvh"]
-    clips["dataset-2_walk_normal_001.bvh"] = write_bvh(local_to_bvh(dataset_skeleton, *with_root_motion(rot, trans), 1 / 30))
+    clips["dataset-2_walk_normal_001.bvh"] = write_bvh(
+        local_to_bvh(dataset_skeleton, *with_root_motion(rot, trans), 1 / 30)
+    )
     other = scaled_skeleton(dataset_skeleton)
     rot, trans = motions["dataset-2_walk_normal_002.bvh"]
     body = trans.copy()
     body[:, 2:] = other.offsets[2:]
     clips["dataset-2_walk_normal_002.bvh"] = write_bvh(local_to_bvh(other, rot, body, 1 / 30))
     rot, trans = motions["dataset-2_walk_normal_003.bvh"]
-    clips["dataset-2_walk_normal_003.bvh"] = write_bvh(local_to_bvh(dataset_skeleton, *resample_local(rot, trans, 1 / 30, 120), 1 / 120))
+    clips["dataset-2_walk_normal_003.bvh"] = write_bvh(
+        local_to_bvh(dataset_skeleton, *resample_local(rot, trans, 1 / 30, 120), 1 / 120)
+    )
     rot, trans = motions["dataset-2_walk_normal_004.bvh"]  # z up, in metres, with joint_Root moving as well
     rot, trans = with_root_motion(rot, trans, seed=4)
-    z_up = from_dataset_frame(Motion(dataset_skeleton.names, dataset_skeleton.parents, dataset_skeleton.offsets, rot, trans, 1 / 30),
-                              Frame("z", "m"))
+    z_up = from_dataset_frame(
+        Motion(dataset_skeleton.names, dataset_skeleton.parents, dataset_skeleton.offsets, rot, trans, 1 / 30),
+        Frame("z", "m"),
+    )
     in_metres = Skeleton(dataset_skeleton.names, dataset_skeleton.parents, z_up.offsets, dataset_skeleton.channels, {})
-    clips["dataset-2_walk_normal_004.bvh"] = write_bvh(local_to_bvh(in_metres, z_up.rotations, z_up.translations, 1 / 30))
+    clips["dataset-2_walk_normal_004.bvh"] = write_bvh(
+        local_to_bvh(in_metres, z_up.rotations, z_up.translations, 1 / 30)
+    )
     mixed_folder = write_dataset(tmp_path / "mixed", dataset_skeleton, clips)
     mixed = prepare(mixed_folder, tmp_path / "mixed-cache", quiet=True)
 

@@ -32,9 +32,12 @@ def test_euler_round_trip_every_order(order):
 def test_euler_matches_matrix_product():
     def rot(axis, a):
         c, s = np.cos(a), np.sin(a)
-        return {"X": np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
-                "Y": np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
-                "Z": np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])}[axis]
+        return {
+            "X": np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
+            "Y": np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
+            "Z": np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]),
+        }[axis]
+
     a = np.array([0.3, -1.1, 2.0])
     expected = rot("Z", a[0]) @ rot("X", a[1]) @ rot("Y", a[2])
     assert np.allclose(quat_to_matrix(quat_from_euler(a, "ZXY")), expected)

@@ -5,6 +5,7 @@ count is checked); every clip with MOTION_LAB_FULL_DATASET=1 (about 5 minutes on
 
     MOTION_LAB_FULL_DATASET=1 .venv/bin/python -m pytest -q tests/python/test_real_dataset.py
 """
+
 import os
 import zlib
 
@@ -23,7 +24,9 @@ SEED = 2902
 def in_sample(name: str) -> bool:
     """A seeded choice of one clip in SAMPLE_ONE_IN that needs no list of all names first,
     so the archive can be streamed without holding every clip in memory."""
-    return os.environ.get("MOTION_LAB_FULL_DATASET") == "1" or zlib.crc32(f"{SEED}:{name}".encode()) % SAMPLE_ONE_IN == 0
+    return (
+        os.environ.get("MOTION_LAB_FULL_DATASET") == "1" or zlib.crc32(f"{SEED}:{name}".encode()) % SAMPLE_ONE_IN == 0
+    )
 
 
 def test_clips_round_trip_below_0_01_cm(real_dataset):

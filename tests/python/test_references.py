@@ -4,6 +4,7 @@ a root file; `<id>`, `{name}`, `${m}` and globs match any name, `{json,bin}` eac
 `public/ik/gp-10` any file of that stem; paths git ignores (runs/, .cache/…) are made at run
 time. Beside the repository only `../shared/datasets/` may be named, and a bare NAME.md must be
 the repository's own."""
+
 import re
 import subprocess
 from functools import cache
@@ -46,21 +47,28 @@ def token_pattern() -> re.Pattern:
     tracked = git("ls-files")
     starts = ["../shared/"] + sorted({p.split("/")[0] + "/" for p in tracked if "/" in p})
     roots = [re.escape(p) + r"\b" for p in tracked if "/" not in p]
-    return re.compile(rf"(?<![\w./\-@$])(?:{'|'.join([re.escape(s) for s in starts] + roots)})"
-                      r"(?:[\w.\-@+<>*/]|\$\{[^}]*\}|\{[^{}\s]*\})*")
+    return re.compile(
+        rf"(?<![\w./\-@$])(?:{'|'.join([re.escape(s) for s in starts] + roots)})"
+        r"(?:[\w.\-@+<>*/]|\$\{[^}]*\}|\{[^{}\s]*\})*"
+    )
 
 
 def tokens(line: str) -> list[str]:
     """The paths a line names, without `:12` suffixes and trailing punctuation."""
-    clean = [re.sub(r"(?::\d+(?:-\d+)?)+$", "", m.group(0).rstrip(".,:;-")).rstrip(".,:;-")
-             for m in token_pattern().finditer(line)]
+    clean = [
+        re.sub(r"(?::\d+(?:-\d+)?)+$", "", m.group(0).rstrip(".,:;-")).rstrip(".,:;-")
+        for m in token_pattern().finditer(line)
+    ]
     return clean + BARE_DOC.findall(line)
 
 
 def expand(path: str) -> list[str]:
     m = re.search(r"\{([^{}]*,[^{}]*)\}", path)
-    return [path] if m is None else [p for alt in m.group(1).split(",")
-                                     for p in expand(path[:m.start()] + alt + path[m.end():])]
+    return (
+        [path]
+        if m is None
+        else [p for alt in m.group(1).split(",") for p in expand(path[: m.start()] + alt + path[m.end() :])]
+    )
 
 
 def exists(path: str) -> bool:
@@ -78,14 +86,24 @@ def exists(path: str) -> bool:
 def ignored(names: list[str]) -> set[str]:
     """Those of `names` git ignores (placeholders read as a name)."""
     plain = {re.sub(rf"{PLACEHOLDER}|\*+", "x", n): n for n in names}
-    out = subprocess.run(["git", "check-ignore", "--no-index", "--stdin"], cwd=REPO, input="\n".join(plain),
-                         capture_output=True, text=True).stdout
+    out = subprocess.run(
+        ["git", "check-ignore", "--no-index", "--stdin"],
+        cwd=REPO,
+        input="\n".join(plain),
+        capture_output=True,
+        text=True,
+    ).stdout
     return {plain[line] for line in out.splitlines() if line in plain}
 
 
 def references() -> list[tuple[str, int, str]]:
-    return [(f, n, path) for f in files() if f.endswith(SUFFIXES) and f != SELF
-            for n, line in enumerate((REPO / f).read_text(errors="replace").splitlines(), 1) for path in tokens(line)]
+    return [
+        (f, n, path)
+        for f in files()
+        if f.endswith(SUFFIXES) and f != SELF
+        for n, line in enumerate((REPO / f).read_text(errors="replace").splitlines(), 1)
+        for path in tokens(line)
+    ]
 
 
 def broken(refs: list[tuple[str, int, str]]) -> list[str]:
@@ -107,21 +125,40 @@ def broken(refs: list[tuple[str, int, str]]) -> list[str]:
 
 def test_reads_the_references_it_checks():
     assert len(references()) > 500
-    assert tokens("see `training/data/pose.py:12`, web/src/ik/prior.ts:3-7. https://x.org/tests/a, ../web/src/x.ts, "
-                  "`${ROOT}/docs/x`, (DESIGN.md §2) ../shared/tools/x") == [
-        "training/data/pose.py", "web/src/ik/prior.ts", "../shared/tools/x", "DESIGN.md"]
+    assert tokens(
+        "see `training/data/pose.py:12`, web/src/ik/prior.ts:3-7. https://x.org/tests/a, ../web/src/x.ts, "
+        "`${ROOT}/docs/x`, (DESIGN.md §2) ../shared/tools/x"
+    ) == ["training/data/pose.py", "web/src/ik/prior.ts", "../shared/tools/x", "DESIGN.md"]
     assert expand("public/ik/gp-<M>.{json,bin}") == ["public/ik/gp-<M>.json", "public/ik/gp-<M>.bin"]
-    for path in ("public/ik/gp-<M>.{json,bin}", "checkpoints/<id>/weights.pt", "public/ik/gp-${m}.json",
-                 "tests/fixtures/retarget/{name}.bvh", "tests/web/**/*.test.ts", "public/ik/gp-10", "docs/results/"):
+    for path in (
+        "public/ik/gp-<M>.{json,bin}",
+        "checkpoints/<id>/weights.pt",
+        "public/ik/gp-${m}.json",
+        "tests/fixtures/retarget/{name}.bvh",
+        "tests/web/**/*.test.ts",
+        "public/ik/gp-10",
+        "docs/results/",
+    ):
         assert exists(path), path
     for path in ("training/pose.py", "public/ik/gp-<M>.{json,txt}", "docs/results/nothing", "public/ik/gp-10.txt"):
         assert not exists(path), path
     assert ignored(["runs/<name>/train.log", "bench/.cache/<name>.mjs", "docs/results.md"]) == {
-        "runs/<name>/train.log", "bench/.cache/<name>.mjs"}
-    assert broken([("a.py", 1, "../shared/DESIGN.md"), ("a.py", 2, "../shared/datasets/x.tar.xz"),
-                   ("docs/a.md", 3, "DESIGN.md"), ("docs/a.md", 4, "README.md"), ("a.py", 5, "training/pose.py")]) == [
-        "a.py:1: ../shared/DESIGN.md (beside the repository only ../shared/datasets/)", "a.py:5: training/pose.py",
-        "docs/a.md:3: DESIGN.md (not a document of the repository)"]
+        "runs/<name>/train.log",
+        "bench/.cache/<name>.mjs",
+    }
+    assert broken(
+        [
+            ("a.py", 1, "../shared/DESIGN.md"),
+            ("a.py", 2, "../shared/datasets/x.tar.xz"),
+            ("docs/a.md", 3, "DESIGN.md"),
+            ("docs/a.md", 4, "README.md"),
+            ("a.py", 5, "training/pose.py"),
+        ]
+    ) == [
+        "a.py:1: ../shared/DESIGN.md (beside the repository only ../shared/datasets/)",
+        "a.py:5: training/pose.py",
+        "docs/a.md:3: DESIGN.md (not a document of the repository)",
+    ]
 
 
 def test_every_repository_path_named_in_the_code_and_docs_exists():

@@ -1,6 +1,7 @@
 """What git holds stays small: no big files outside public/ and docs/images/, no optimiser state
 in any checkpoint, a bounded total. Checks the files a commit of the working tree would hold
 (tracked, plus untracked ones that .gitignore lets through)."""
+
 import subprocess
 
 import pytest
@@ -18,8 +19,12 @@ EXEMPT = ("public/", "docs/images/")  # the shipped app's assets and the README'
 @pytest.fixture(scope="module")
 def committed_files():
     try:
-        listing = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard", "-z"], cwd=REPO,
-                                 capture_output=True, check=True).stdout
+        listing = subprocess.run(
+            ["git", "ls-files", "--cached", "--others", "--exclude-standard", "-z"],
+            cwd=REPO,
+            capture_output=True,
+            check=True,
+        ).stdout
     except (OSError, subprocess.CalledProcessError) as error:
         pytest.skip(f"not a git checkout ({error})")
     paths = sorted({p for p in listing.decode().split("\0") if p})

@@ -1,4 +1,5 @@
 """A training run killed mid-epoch resumes from its last checkpoint as if it had never stopped."""
+
 import json
 import os
 import signal
@@ -13,8 +14,19 @@ from training.models.checkpoint import load_checkpoint
 from training.models.config import TrainConfig
 
 # One thread and a model small enough for ~2 s epochs.
-CONFIG = TrainConfig(kind="dasae", latent_dim=8, encoder_sizes=(16, 16, 8), decoder_sizes=(16, 16),
-                     discriminator_sizes=(16, 8), window=31, stride=4, batch_size=32, epochs=2, threads=1, seed=3)
+CONFIG = TrainConfig(
+    kind="dasae",
+    latent_dim=8,
+    encoder_sizes=(16, 16, 8),
+    decoder_sizes=(16, 16),
+    discriminator_sizes=(16, 8),
+    window=31,
+    stride=4,
+    batch_size=32,
+    epochs=2,
+    threads=1,
+    seed=3,
+)
 
 
 @pytest.fixture(scope="module")
@@ -23,7 +35,18 @@ def synthetic_cache(tmp_path_factory, dataset_skeleton):
 
 
 def train_command(config, cache, runs):
-    return [sys.executable, "-m", "training", "train", "--config", str(config), "--data", str(cache), "--runs", str(runs)]
+    return [
+        sys.executable,
+        "-m",
+        "training",
+        "train",
+        "--config",
+        str(config),
+        "--data",
+        str(cache),
+        "--runs",
+        str(runs),
+    ]
 
 
 def test_a_run_killed_mid_epoch_resumes_with_the_same_losses_and_weights(synthetic_cache, tmp_path):
@@ -41,8 +64,11 @@ def test_a_run_killed_mid_epoch_resumes_with_the_same_losses_and_weights(synthet
     # The trainer kills itself halfway through epoch 2 (MOTION_LAB_KILL_AT_STEP): the same step on any machine.
     runs = tmp_path / "killed"
     log = runs / CONFIG.name / "train.log"
-    killed = subprocess.run(train_command(config, synthetic_cache, runs), timeout=900,
-                            **quiet | {"env": env | {"MOTION_LAB_KILL_AT_STEP": str(per_epoch + per_epoch // 2)}})
+    killed = subprocess.run(
+        train_command(config, synthetic_cache, runs),
+        timeout=900,
+        **quiet | {"env": env | {"MOTION_LAB_KILL_AT_STEP": str(per_epoch + per_epoch // 2)}},
+    )
     assert killed.returncode == -signal.SIGKILL
     assert load_checkpoint(runs / CONFIG.name / "last.pt")["epoch"] == 1
     assert "epoch   1" in log.read_text() and "epoch   2" not in log.read_text()

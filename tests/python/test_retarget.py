@@ -4,6 +4,7 @@ The source clips are the project's own (training/retarget/fixtures.py): driven b
 synthetic motion (committed under tests/fixtures/retarget/) and, when the prepared cache is
 there, by test-split clips of the real dataset decoded from it (never written to the tree).
 """
+
 import json
 from pathlib import Path
 
@@ -53,31 +54,93 @@ def test_the_committed_fixtures_are_what_the_generator_writes(tmp_path):
         stale = f"{committed} is stale: run python -m training fixtures"
         assert committed.exists(), stale
         if path.suffix == ".bvh":
-            assert_same_bvh(parse_bvh(path.read_text(), path.name), parse_bvh(committed.read_text(), committed.name),
-                            2e-6, stale)
+            assert_same_bvh(
+                parse_bvh(path.read_text(), path.name), parse_bvh(committed.read_text(), committed.name), 2e-6, stale
+            )
         else:
             assert_same_numbers(json.loads(path.read_text()), json.loads(committed.read_text()), 0.0, 5e-6, stale)
 
 
-@pytest.mark.parametrize("name, expected", [
-    ("mixamo-tpose", {"Hips": "mixamorig:Hips", "Chest": "mixamorig:Spine2", "Shoulder_L": "mixamorig:LeftShoulder",
-                      "UpperArm_L": "mixamorig:LeftArm", "LowerLeg_R": "mixamorig:RightLeg", "Toes_L": "mixamorig:LeftToeBase"}),
-    ("cmu-extra-joints", {"Spine": "Spine", "Chest": "Spine1", "Neck": "Neck", "UpperLeg_L": "LeftUpLeg", "Hand_R": "RightHand"}),
-    ("poser-apose-120fps", {"Hips": "hip", "Spine": "abdomen", "Chest": "chest", "Shoulder_L": "lCollar",
-                            "UpperArm_L": "lShldr", "UpperLeg_R": "rThigh", "LowerLeg_R": "rShin", "Toes_R": "rToe"}),
-    ("humanik-zup-metres", {"Chest": "Spine2", "LowerArm_L": "LeftForeArm", "Foot_R": "RightFoot"}),
-    ("other-body-5pc", {"Chest": "Chest", "UpperArm_L": "UpperArm_L", "Toes_R": "Toes_R"}),
-    ("cmu-zero-offsets-inches", {"Spine": "Spine", "Chest": "Spine1", "Neck": "Neck", "Shoulder_L": "LeftShoulder",
-                                 "UpperLeg_R": "RightUpLeg", "Hand_L": "LeftHand"}),
-    ("cc-twist-bones-60fps", {"Hips": "CC_Base_Hip", "Spine": "CC_Base_Waist", "Chest": "CC_Base_Spine02",
-                              "Neck": "CC_Base_NeckTwist01", "Head": "CC_Base_Head", "Shoulder_L": "CC_Base_L_Clavicle",
-                              "UpperArm_L": "CC_Base_L_Upperarm", "LowerArm_R": "CC_Base_R_Forearm", "Hand_L": "CC_Base_L_Hand",
-                              "UpperLeg_L": "CC_Base_L_Thigh", "LowerLeg_R": "CC_Base_R_Calf", "Foot_L": "CC_Base_L_Foot",
-                              "Toes_R": "CC_Base_R_ToeBase"}),
-    ("rigify-rotation-root", {"Hips": "pelvis", "Spine": "spine", "Chest": "spine.001", "Head": "head",
-                              "Shoulder_R": "shoulder.R", "UpperArm_L": "upper_arm.L", "LowerArm_L": "forearm.L",
-                              "Hand_R": "hand.R", "UpperLeg_L": "thigh.L", "LowerLeg_L": "shin.L", "Toes_R": "toe.R"}),
-])
+@pytest.mark.parametrize(
+    "name, expected",
+    [
+        (
+            "mixamo-tpose",
+            {
+                "Hips": "mixamorig:Hips",
+                "Chest": "mixamorig:Spine2",
+                "Shoulder_L": "mixamorig:LeftShoulder",
+                "UpperArm_L": "mixamorig:LeftArm",
+                "LowerLeg_R": "mixamorig:RightLeg",
+                "Toes_L": "mixamorig:LeftToeBase",
+            },
+        ),
+        (
+            "cmu-extra-joints",
+            {"Spine": "Spine", "Chest": "Spine1", "Neck": "Neck", "UpperLeg_L": "LeftUpLeg", "Hand_R": "RightHand"},
+        ),
+        (
+            "poser-apose-120fps",
+            {
+                "Hips": "hip",
+                "Spine": "abdomen",
+                "Chest": "chest",
+                "Shoulder_L": "lCollar",
+                "UpperArm_L": "lShldr",
+                "UpperLeg_R": "rThigh",
+                "LowerLeg_R": "rShin",
+                "Toes_R": "rToe",
+            },
+        ),
+        ("humanik-zup-metres", {"Chest": "Spine2", "LowerArm_L": "LeftForeArm", "Foot_R": "RightFoot"}),
+        ("other-body-5pc", {"Chest": "Chest", "UpperArm_L": "UpperArm_L", "Toes_R": "Toes_R"}),
+        (
+            "cmu-zero-offsets-inches",
+            {
+                "Spine": "Spine",
+                "Chest": "Spine1",
+                "Neck": "Neck",
+                "Shoulder_L": "LeftShoulder",
+                "UpperLeg_R": "RightUpLeg",
+                "Hand_L": "LeftHand",
+            },
+        ),
+        (
+            "cc-twist-bones-60fps",
+            {
+                "Hips": "CC_Base_Hip",
+                "Spine": "CC_Base_Waist",
+                "Chest": "CC_Base_Spine02",
+                "Neck": "CC_Base_NeckTwist01",
+                "Head": "CC_Base_Head",
+                "Shoulder_L": "CC_Base_L_Clavicle",
+                "UpperArm_L": "CC_Base_L_Upperarm",
+                "LowerArm_R": "CC_Base_R_Forearm",
+                "Hand_L": "CC_Base_L_Hand",
+                "UpperLeg_L": "CC_Base_L_Thigh",
+                "LowerLeg_R": "CC_Base_R_Calf",
+                "Foot_L": "CC_Base_L_Foot",
+                "Toes_R": "CC_Base_R_ToeBase",
+            },
+        ),
+        (
+            "rigify-rotation-root",
+            {
+                "Hips": "pelvis",
+                "Spine": "spine",
+                "Chest": "spine.001",
+                "Head": "head",
+                "Shoulder_R": "shoulder.R",
+                "UpperArm_L": "upper_arm.L",
+                "LowerArm_L": "forearm.L",
+                "Hand_R": "hand.R",
+                "UpperLeg_L": "thigh.L",
+                "LowerLeg_L": "shin.L",
+                "Toes_R": "toe.R",
+            },
+        ),
+    ],
+)
 def test_joint_names_of_each_convention_map_automatically(name, expected):
     bvh = fixture(name)
     mapping = auto_mapping(list(bvh.names), bvh.parents.tolist())
@@ -98,10 +161,25 @@ def test_blender_names_map_without_hands_or_toes_and_the_pelvis_leaves_stay_out(
     bvh = fixture("blender-no-hands-zup")
     names, parents = list(bvh.names), bvh.parents.tolist()
     mapping = auto_mapping(names, parents)
-    assert mapping == {"Hips": "pelvis", "Spine": "spine", "Chest": "spine.001", "Neck": "neck", "Head": "face",
-                       **{f"{joint}_{s}": f"{name}.{s}" for s in "LR" for joint, name in (
-                           ("Shoulder", "shoulder"), ("UpperArm", "upper_arm"), ("LowerArm", "forearm"),
-                           ("UpperLeg", "thigh"), ("LowerLeg", "shin"), ("Foot", "foot"))}}
+    assert mapping == {
+        "Hips": "pelvis",
+        "Spine": "spine",
+        "Chest": "spine.001",
+        "Neck": "neck",
+        "Head": "face",
+        **{
+            f"{joint}_{s}": f"{name}.{s}"
+            for s in "LR"
+            for joint, name in (
+                ("Shoulder", "shoulder"),
+                ("UpperArm", "upper_arm"),
+                ("LowerArm", "forearm"),
+                ("UpperLeg", "thigh"),
+                ("LowerLeg", "shin"),
+                ("Foot", "foot"),
+            )
+        },
+    }
     assert handless_sides(mapping, names, parents) == ["L", "R"]
     assert missing_limbs(mapping) == ["left arm (Hand_L)", "right arm (Hand_R)"]
     assert missing_limbs(mapping, ["L", "R"]) == []
@@ -112,7 +190,10 @@ def test_a_rig_without_hand_joints_points_the_forearm_at_its_end_site_and_holds_
     plan, rotations, translations, angles, _, _ = measure("blender.bvh", bvh, contacts=False)
     assert plan.handless == ["L", "R"] and "Hand_L" not in plan.mapping
     forearm = SPEC.skeleton.index("LowerArm_L")
-    assert plan.bone_end[forearm] == bvh.names.index("forearm.L") and SPEC.skeleton.names[plan.bone_child[forearm]] == "Hand_L"
+    assert (
+        plan.bone_end[forearm] == bvh.names.index("forearm.L")
+        and SPEC.skeleton.names[plan.bone_child[forearm]] == "Hand_L"
+    )
     measured = [SPEC.skeleton.names[j] for j in np.flatnonzero(plan.bone_child >= 0)]
     assert "LowerArm_L" in measured and "Hand_L" not in measured and angles.shape[1] == len(measured)
     assert np.median(angles) <= LIMB_MEDIAN_DEG and np.percentile(angles, 95) <= LIMB_P95_DEG
@@ -132,14 +213,21 @@ def test_zero_length_bones_take_the_next_joint_elsewhere_without_dividing_by_zer
     chain = [(n, p, ZERO if n == "spine.001" else o, *e) for n, p, o, *e in blender_basic()]
     skeleton = build_skeleton(chain, POSITION + ZYX)
     from training.export.fixtures import synthetic_motion
+
     motion = synthetic_motion(SPEC.skeleton, frames=24)
-    zero_chain = parse_bvh(write_bvh(local_to_bvh(skeleton, *drive_from_standing(skeleton, SPEC, *motion), 1 / 30)), "z")
-    for name, bvh, folded in (("cmu", fixture("cmu-zero-offsets-inches"), {"Chest": "Head"}),
-                              ("chain", zero_chain, {"Hips": "neck", "Spine": "neck"})):
+    zero_chain = parse_bvh(
+        write_bvh(local_to_bvh(skeleton, *drive_from_standing(skeleton, SPEC, *motion), 1 / 30)), "z"
+    )
+    for name, bvh, folded in (
+        ("cmu", fixture("cmu-zero-offsets-inches"), {"Chest": "Head"}),
+        ("chain", zero_chain, {"Hips": "neck", "Spine": "neck"}),
+    ):
         with np.errstate(divide="raise", invalid="raise"):
             plan, rotations, translations, angles, _, _ = measure(name, bvh)
             back = parse_bvh(write_bvh(unretarget(plan, SPEC, rotations, translations, bvh.frame_time)), "back.bvh")
-        rest = forward_kinematics(plan.source.parents, np.tile([1.0, 0, 0, 0], (len(bvh.names), 1)), plan.source_offsets)[1]
+        rest = forward_kinematics(
+            plan.source.parents, np.tile([1.0, 0, 0, 0], (len(bvh.names), 1)), plan.source_offsets
+        )[1]
         for joint, towards in folded.items():
             j, s = SPEC.skeleton.index(joint), bvh.names.index(plan.mapping[joint])
             assert plan.bone_end[j] == s and not plan.swung[j]  # fixed in the joint's own frame
@@ -165,9 +253,13 @@ def test_a_rest_pose_that_does_not_stand_is_aligned_in_the_first_frame_that_does
 
 def test_extra_joints_are_folded_and_missing_ones_held_at_the_mean():
     cmu = make_plan(fixture("cmu-extra-joints"), SPEC, "cmu.bvh")
-    assert {"LHipJoint", "LowerBack", "Neck1", "LThumb", "LeftFingerBase"} <= set(cmu.source.names) - set(cmu.mapping.values())
+    assert {"LHipJoint", "LowerBack", "Neck1", "LThumb", "LeftFingerBase"} <= set(cmu.source.names) - set(
+        cmu.mapping.values()
+    )
     bvh = fixture("mixamo-tpose")
-    mapping = {k: v for k, v in auto_mapping(list(bvh.names), bvh.parents.tolist()).items() if k not in ("Toes_L", "Neck")}
+    mapping = {
+        k: v for k, v in auto_mapping(list(bvh.names), bvh.parents.tolist()).items() if k not in ("Toes_L", "Neck")
+    }
     plan = make_plan(bvh, SPEC, "mixamo.bvh", mapping)
     rotations, _ = retarget(plan, SPEC, bvh, contacts=False)
     for joint in ("Toes_L", "Neck"):
@@ -176,16 +268,43 @@ def test_extra_joints_are_folded_and_missing_ones_held_at_the_mean():
 
 
 def test_unmappable_skeletons_name_the_limbs_not_found(tmp_path, capsys):
-    quadruped = "\n".join([
-        "HIERARCHY", "ROOT Body", "{", "OFFSET 0 60 0", "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation",
-        *[f"JOINT {leg}\n{{\nOFFSET 20 -10 30\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{{\nOFFSET 0 -50 0\n}}\n}}"
-          for leg in ("FrontLegL", "FrontLegR", "BackLegL", "BackLegR")],
-        "JOINT Head", "{", "OFFSET 0 10 50", "CHANNELS 3 Zrotation Xrotation Yrotation", "End Site", "{", "OFFSET 0 0 20", "}", "}",
-        "}", "MOTION", "Frames: 2", "Frame Time: 0.0333333", *[" ".join(["0"] * 21)] * 2]) + "\n"
+    quadruped = (
+        "\n".join(
+            [
+                "HIERARCHY",
+                "ROOT Body",
+                "{",
+                "OFFSET 0 60 0",
+                "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation",
+                *[
+                    f"JOINT {leg}\n{{\nOFFSET 20 -10 30\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{{\nOFFSET 0 -50 0\n}}\n}}"
+                    for leg in ("FrontLegL", "FrontLegR", "BackLegL", "BackLegR")
+                ],
+                "JOINT Head",
+                "{",
+                "OFFSET 0 10 50",
+                "CHANNELS 3 Zrotation Xrotation Yrotation",
+                "End Site",
+                "{",
+                "OFFSET 0 0 20",
+                "}",
+                "}",
+                "}",
+                "MOTION",
+                "Frames: 2",
+                "Frame Time: 0.0333333",
+                *[" ".join(["0"] * 21)] * 2,
+            ]
+        )
+        + "\n"
+    )
     path = tmp_path / "dog.bvh"
     path.write_text(quadruped)
-    with pytest.raises(MappingError, match=r"dog.bvh: not a humanoid .*could not find the hips \(Hips\); spine \(Spine or "
-                                           r"Chest\); left arm \(UpperArm_L, LowerArm_L, Hand_L\)"):
+    with pytest.raises(
+        MappingError,
+        match=r"dog.bvh: not a humanoid .*could not find the hips \(Hips\); spine \(Spine or "
+        r"Chest\); left arm \(UpperArm_L, LowerArm_L, Hand_L\)",
+    ):
         make_plan(parse_bvh(quadruped, "dog.bvh"), SPEC, "dog.bvh")
     with pytest.raises(SystemExit) as exit_info:
         main(["retarget", str(path), "--out", str(tmp_path / "out.bvh")])
@@ -226,10 +345,13 @@ def test_dataset_motion_sent_to_a_source_skeleton_comes_back(name):
     """The other direction: the dataset's motion → the user's skeleton → the dataset's."""
     plan = make_plan(fixture(name), SPEC, name)
     from training.export.fixtures import synthetic_motion
+
     rotations, translations = synthetic_motion(SPEC.skeleton, frames=24)
     there = parse_bvh(write_bvh(unretarget(plan, SPEC, rotations, translations, 1 / 30)), "there.bvh")
     again, _ = retarget(plan, SPEC, there, contacts=False)
-    at_30 = np.arange(len(again)) * plan.frame_time * 30  # the frames of `again` that fall on frames of the 30 fps motion
+    at_30 = (
+        np.arange(len(again)) * plan.frame_time * 30
+    )  # the frames of `again` that fall on frames of the 30 fps motion
     on_frame = np.flatnonzero(np.abs(at_30 - np.round(at_30)) < 1e-6)
     joints = [SPEC.skeleton.index(j) for j in plan.mapping]
     original, returned = rotations[np.round(at_30[on_frame]).astype(int)][:, joints], again[on_frame][:, joints]
@@ -256,6 +378,7 @@ def test_cli_retargets_and_writes_back(tmp_path, capsys):
 def test_clips(real_cache):
     """A walk, a turning walk and a run of the real test split, as dataset-skeleton motion."""
     from training.data.dataset import load_cache
+
     cache = load_cache(real_cache)
     test = cache.split("test")
     picked = [next(c for c in test if c.content == content) for content in ("walk", "walk-turn-left", "run")]
@@ -273,13 +396,25 @@ def test_test_split_clips_keep_limbs_and_planted_feet(name, test_clips):
         bvh = parse_bvh(write_bvh(source_bvh(name, SPEC, rotations, translations, 1 / 30)), f"{name}.bvh")
         plan, _rot, _trans, angles, drift, contacts = measure(name, bvh)
         _, _, _, _, unpinned, _ = measure(name, bvh, contacts=False)
-        back = parse_bvh(write_bvh(unretarget(plan, SPEC, *retarget(plan, SPEC, bvh, contacts=False), bvh.frame_time)), "b")
-        results.append((clip, np.median(angles), np.percentile(angles, 95), contacts,
-                        drift.max() if contacts else 0.0, unpinned.max() if contacts else 0.0,
-                        round_trip_degrees(plan, bvh, back).max()))
+        back = parse_bvh(
+            write_bvh(unretarget(plan, SPEC, *retarget(plan, SPEC, bvh, contacts=False), bvh.frame_time)), "b"
+        )
+        results.append(
+            (
+                clip,
+                np.median(angles),
+                np.percentile(angles, 95),
+                contacts,
+                drift.max() if contacts else 0.0,
+                unpinned.max() if contacts else 0.0,
+                round_trip_degrees(plan, bvh, back).max(),
+            )
+        )
     for clip, median, p95, contacts, drift, unpinned, trip in results:
-        print(f"{name} {clip}: limbs {median:.2f}° median {p95:.2f}° p95, {contacts} contacts, drift {drift:.3f} cm "
-              f"(unpinned {unpinned:.2f} cm), round trip {trip:.4f}°")
+        print(
+            f"{name} {clip}: limbs {median:.2f}° median {p95:.2f}° p95, {contacts} contacts, drift {drift:.3f} cm "
+            f"(unpinned {unpinned:.2f} cm), round trip {trip:.4f}°"
+        )
         assert median <= LIMB_MEDIAN_DEG and p95 <= LIMB_P95_DEG and drift <= DRIFT_CM and trip <= ROUND_TRIP_DEG
     if any(c.endswith("position") for c in fixture(name).channels[0]):  # else the feet never stand still
         assert all(r[3] > 0 for r in results), "no contacts found in the walks"
@@ -295,4 +430,5 @@ def test_a_swaying_stance_keeps_both_feet_planted():
 
 def test_the_skeleton_signature_is_the_apps():
     from training.retarget.names import skeleton_signature
+
     assert skeleton_signature(["Hips", "Spine"], [-1, 0]) == "5947b88e"  # tests/web/mapping.test.ts pins the same

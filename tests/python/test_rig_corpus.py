@@ -1,6 +1,7 @@
 """A seeded sample of 10 clips of other-performers.tar.xz (people the training data never saw, on
 Character Creator, Blender and Daz rigs) through the retargeter, judged by an FK that is not its
 own (training/retarget/corpus.py). `npm run check:rigs` runs every clip, in both languages."""
+
 import os
 from pathlib import Path
 
@@ -18,7 +19,10 @@ ARCHIVE = Path(os.environ.get("MOTION_LAB_OTHER_PERFORMERS", REPO.parent / "shar
 SPEC = read_target(REPO / "public/skeleton.json")
 
 
-@pytest.mark.skipif(not ARCHIVE.exists(), reason=f"{ARCHIVE} not present (set MOTION_LAB_OTHER_PERFORMERS); its clips are never committed")
+@pytest.mark.skipif(
+    not ARCHIVE.exists(),
+    reason=f"{ARCHIVE} not present (set MOTION_LAB_OTHER_PERFORMERS); its clips are never committed",
+)
 def test_a_seeded_sample_retargets_finite_within_the_limb_goals():
     doc = check_corpus(ARCHIVE, SPEC, 10, log=lambda *_: None)
     assert doc["clips"] == 10 and len(doc["families"]) > 1
@@ -39,6 +43,7 @@ def test_the_judges_fk_agrees_with_the_retargeters_and_would_catch_a_bad_bone():
     and the same result with the left elbow bent 30° more is measured 30° off on the forearm."""
     from training.data.pose import bvh_to_local
     from training.data.quat import quat_exp, quat_mul
+
     bvh = parse_bvh((REPO / "tests/fixtures/retarget/poser-apose-120fps.bvh").read_text(), "poser.bvh")
     _, positions = forward_kinematics(bvh.parents, *bvh_to_local(bvh))
     assert np.abs(euler_fk(bvh)[0] - positions).max() < 1e-9

@@ -5,7 +5,10 @@ import { Store } from '../../web/src/ui/store';
 import { datasetSkeleton, readJson, readText } from './fixtures';
 
 const synthetic = readText('tests/fixtures/synthetic.bvh');
-const attribution = read_manifest(readJson('public/models/manifest.json'), new URL('http://test/models/manifest.json')).attribution;
+const attribution = read_manifest(
+	readJson('public/models/manifest.json'),
+	new URL('http://test/models/manifest.json'),
+).attribution;
 
 function loadedStore(): Store {
 	const store = new Store(initial_state());
@@ -52,11 +55,15 @@ describe('the store', () => {
 		store.dispatch('loadBvh', { text: synthetic.replace(/Spine/g, 'Spine1'), source: 'renamed.bvh' });
 		const renamed = store.getState();
 		expect(renamed.clip!.mismatch).toBeNull();
-		expect(renamed.retarget!.summary).toContain('folded into mapped joints: joint_Root, Spine1; held at the training mean: Spine');
+		expect(renamed.retarget!.summary).toContain(
+			'folded into mapped joints: joint_Root, Spine1; held at the training mean: Spine',
+		);
 		store.dispatch('loadBvh', { text: synthetic.replace(/Hand_L/g, 'Paw_L'), source: 'other.bvh' });
 		const { clip, retarget } = store.getState();
-		expect(clip!.mismatch).toBe("other skeleton: unknown joints ['Paw_L'], missing joints ['Hand_L']; not a humanoid this app can " +
-			'retarget: could not find the left arm (Hand_L)');
+		expect(clip!.mismatch).toBe(
+			"other skeleton: unknown joints ['Paw_L'], missing joints ['Hand_L']; not a humanoid this app can " +
+				'retarget: could not find the left arm (Hand_L)',
+		);
 		expect(clip!.encoded).toBeNull();
 		expect(retarget).toBeNull();
 	});

@@ -31,7 +31,18 @@ describe('Analyse actions', () => {
 	});
 
 	it('a result replaces the previous error and an error the previous result', () => {
-		const result = { clip: 'a.bvh', modelId: 'chmm-d2', contents: [], bestPerFrame: -1, threshold: -2, outOfSet: false, theta: [0, 0], styleThetas: [], nearestStyle: 'normal', ms: 1 };
+		const result = {
+			clip: 'a.bvh',
+			modelId: 'chmm-d2',
+			contents: [],
+			bestPerFrame: -1,
+			threshold: -2,
+			outOfSet: false,
+			theta: [0, 0],
+			styleThetas: [],
+			nearestStyle: 'normal',
+			ms: 1,
+		};
 		const failed = actions.analyseResult(initial_state(), { result: null, error: 'cannot analyse b.bvh: too short' });
 		const scored = actions.analyseResult(failed, { result, error: null });
 		expect(scored.analyse.error).toBeNull();
@@ -39,36 +50,76 @@ describe('Analyse actions', () => {
 	});
 });
 
-describe('the CHMM verdict beside the style classifier\'s in the explorer', () => {
-	const golden = readJson('tests/fixtures/chmm_golden.json') as { model: string; pose_dim: number; clips: { name: string; content: string; style: string; poses: number[]; frames: number; posterior: number[]; log_likelihood: number[] }[] };
+describe("the CHMM verdict beside the style classifier's in the explorer", () => {
+	const golden = readJson('tests/fixtures/chmm_golden.json') as {
+		model: string;
+		pose_dim: number;
+		clips: {
+			name: string;
+			content: string;
+			style: string;
+			poses: number[];
+			frames: number;
+			posterior: number[];
+			log_likelihood: number[];
+		}[];
+	};
 	const prepared = prepare_chmm(read_chmm(JSON.parse(readFileSync(repo(golden.model), 'utf8')), golden.model));
 	const { contents, styles } = prepared.model;
-	const clip_of = (name: string, frames: number, poses: Float64Array | null) => ({ name, frames, mismatch: null, encoded: poses && { poses } }) as unknown as Clip;
+	const clip_of = (name: string, frames: number, poses: Float64Array | null) =>
+		({ name, frames, mismatch: null, encoded: poses && { poses } }) as unknown as Clip;
 
-	it.each(golden.clips.map((c) => [c.name, c] as const))('%s: Python\'s top content, its posterior and its best-fitting style', (_, clip) => {
-		const verdict = explorer_verdict(prepared, clip_of(clip.name, clip.frames, Float64Array.from(clip.poses)));
-		const top = contents.indexOf(clip.content);
-		const scores = clip.log_likelihood.slice(top * styles.length, (top + 1) * styles.length);
-		expect(verdict).toMatchObject({ clip: clip.name, content: clip.content, style: styles[scores.indexOf(Math.max(...scores))], error: null });
-		expect(Math.abs(verdict.posterior - clip.posterior[top])).toBeLessThanOrEqual(1e-6);
-	});
+	it.each(golden.clips.map((c) => [c.name, c] as const))(
+		"%s: Python's top content, its posterior and its best-fitting style",
+		(_, clip) => {
+			const verdict = explorer_verdict(prepared, clip_of(clip.name, clip.frames, Float64Array.from(clip.poses)));
+			const top = contents.indexOf(clip.content);
+			const scores = clip.log_likelihood.slice(top * styles.length, (top + 1) * styles.length);
+			expect(verdict).toMatchObject({
+				clip: clip.name,
+				content: clip.content,
+				style: styles[scores.indexOf(Math.max(...scores))],
+				error: null,
+			});
+			expect(Math.abs(verdict.posterior - clip.posterior[top])).toBeLessThanOrEqual(1e-6);
+		},
+	);
 
 	it('a motion too short to score says why instead of a verdict', () => {
 		const verdict = explorer_verdict(prepared, clip_of('short', 1, new Float64Array(golden.pose_dim)));
 		expect(verdict.content).toBeNull();
-		expect(verdict_text(verdict, null)).toMatch(/^CHMM: cannot classify this motion \(the clip has 1 frame\(s\); the CHMMs need at least 3\)$/);
+		expect(verdict_text(verdict, null)).toMatch(
+			/^CHMM: cannot classify this motion \(the clip has 1 frame\(s\); the CHMMs need at least 3\)$/,
+		);
 	});
 
-	it('says whether the CHMM\'s best-fitting style agrees with the style classifier', () => {
-		const verdict: ExplorerVerdict = { clip: 'c', content: 'walk', posterior: 0.974, style: 'elderly', outOfSet: false, error: null };
+	it("says whether the CHMM's best-fitting style agrees with the style classifier", () => {
+		const verdict: ExplorerVerdict = {
+			clip: 'c',
+			content: 'walk',
+			posterior: 0.974,
+			style: 'elderly',
+			outOfSet: false,
+			error: null,
+		};
 		expect(verdict_text(verdict, null)).toBe('CHMM, style unknown: walk (97 %), best-fitting style elderly');
-		expect(verdict_text(verdict, { style: 'elderly' })).toBe('CHMM, style unknown: walk (97 %), best-fitting style elderly — agrees with the style classifier');
-		expect(verdict_text({ ...verdict, outOfSet: true }, { style: 'active' }))
-			.toBe('CHMM, style unknown: walk (97 %), best-fitting style elderly — unlike any trained content — the style classifier says active');
+		expect(verdict_text(verdict, { style: 'elderly' })).toBe(
+			'CHMM, style unknown: walk (97 %), best-fitting style elderly — agrees with the style classifier',
+		);
+		expect(verdict_text({ ...verdict, outOfSet: true }, { style: 'active' })).toBe(
+			'CHMM, style unknown: walk (97 %), best-fitting style elderly — unlike any trained content — the style classifier says active',
+		);
 	});
 
 	it('is state of its own: a new verdict replaces the last, none when the explorer shows nothing', () => {
-		const verdict: ExplorerVerdict = { clip: 'c', content: 'run', posterior: 1, style: 'active', outOfSet: false, error: null };
+		const verdict: ExplorerVerdict = {
+			clip: 'c',
+			content: 'run',
+			posterior: 1,
+			style: 'active',
+			outOfSet: false,
+			error: null,
+		};
 		const shown = actions.analyseExplorerVerdict(initial_state(), { verdict });
 		expect(shown.analyse.explorerVerdict).toBe(verdict);
 		expect(actions.analyseExplorerVerdict(shown, { verdict: null }).analyse.explorerVerdict).toBeNull();

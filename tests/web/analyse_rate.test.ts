@@ -43,7 +43,12 @@ async function analysed(text: string, name: string): Promise<{ result: AnalyseRe
 }
 
 describe('Analyse at another frame rate', () => {
-	beforeEach(() => vi.stubGlobal('fetch', async (url: URL | string) => new Response(readFileSync(repo(`public${new URL(String(url)).pathname}`)))));
+	beforeEach(() =>
+		vi.stubGlobal(
+			'fetch',
+			async (url: URL | string) => new Response(readFileSync(repo(`public${new URL(String(url)).pathname}`))),
+		),
+	);
 	afterEach(() => vi.unstubAllGlobals());
 
 	it('scores a 120 fps clip at 30 fps: the same posteriors and log-likelihoods as the 30 fps clip, the clip played at 120', async () => {
@@ -53,7 +58,9 @@ describe('Analyse at another frame rate', () => {
 		expect(fast.result.contents.map((c) => c.name)).toEqual(slow.result.contents.map((c) => c.name));
 		fast.result.contents.forEach((c, i) => {
 			expect(Math.abs(c.posterior - slow.result.contents[i].posterior)).toBeLessThan(1e-3);
-			expect(Math.abs(c.logLikelihood - slow.result.contents[i].logLikelihood)).toBeLessThan(0.05 * Math.abs(slow.result.contents[i].logLikelihood));
+			expect(Math.abs(c.logLikelihood - slow.result.contents[i].logLikelihood)).toBeLessThan(
+				0.05 * Math.abs(slow.result.contents[i].logLikelihood),
+			);
 		});
 	});
 });

@@ -13,7 +13,12 @@ function editLine(number: number, edit: (line: string) => string): string {
 }
 
 function replaceValue(number: number, column: number, value: string): string {
-	return editLine(number, (l) => l.split(' ').map((v, c) => (c === column - 1 ? value : v)).join(' '));
+	return editLine(number, (l) =>
+		l
+			.split(' ')
+			.map((v, c) => (c === column - 1 ? value : v))
+			.join(' '),
+	);
 }
 
 function errorOf(bvhText: string): BvhError {
@@ -60,44 +65,81 @@ describe('parse_bvh and write_bvh', () => {
 		const withComments = `# licence header\n  # indented comment\n${text}`.replace(/\n/g, '\r\n');
 		expect(parse_bvh(withComments, FILE)).toEqual(parse_bvh(text, FILE));
 		// Line numbers still count the comment lines.
-		expect(errorOf(`# one\n# two\n${lines.slice(0, -6).join('\n')}\n`).message)
-			.toBe(`${FILE}:171: file truncated: header says 40 frames, found 35`);
+		expect(errorOf(`# one\n# two\n${lines.slice(0, -6).join('\n')}\n`).message).toBe(
+			`${FILE}:171: file truncated: header says 40 frames, found 35`,
+		);
 	});
 });
 
 describe('bad BVH input names the file and the line', () => {
 	// The same messages as training/data/bvh.py gives for the same edits.
 	const cases: [string, () => string, string][] = [
-		['truncated MOTION rows', () => `${lines.slice(0, -6).join('\n')}\n`,
-			'169: file truncated: header says 40 frames, found 35'],
-		['a file cut in the middle of a row', () => text.slice(0, -200),
-			'174: frame has 113 values, the hierarchy declares 132 channels'],
-		['a file cut inside the hierarchy', () => `${lines.slice(0, 60).join('\n')}\n`,
-			'60: no MOTION section (file truncated?)'],
-		['a file cut after MOTION', () => `${lines.slice(0, 131).join('\n')}\nMOTION\n`,
-			"132: file ends before 'Frames:'"],
-		['a frame line with a missing value', () => editLine(140, (l) => l.split(' ').slice(0, -1).join(' ')),
-			'140: frame has 131 values, the hierarchy declares 132 channels'],
+		[
+			'truncated MOTION rows',
+			() => `${lines.slice(0, -6).join('\n')}\n`,
+			'169: file truncated: header says 40 frames, found 35',
+		],
+		[
+			'a file cut in the middle of a row',
+			() => text.slice(0, -200),
+			'174: frame has 113 values, the hierarchy declares 132 channels',
+		],
+		[
+			'a file cut inside the hierarchy',
+			() => `${lines.slice(0, 60).join('\n')}\n`,
+			'60: no MOTION section (file truncated?)',
+		],
+		['a file cut after MOTION', () => `${lines.slice(0, 131).join('\n')}\nMOTION\n`, "132: file ends before 'Frames:'"],
+		[
+			'a frame line with a missing value',
+			() => editLine(140, (l) => l.split(' ').slice(0, -1).join(' ')),
+			'140: frame has 131 values, the hierarchy declares 132 channels',
+		],
 		['a non-numeric frame value', () => replaceValue(150, 8, 'abc'), "150: value 8 is not a number: 'abc'"],
 		['a NaN frame value', () => replaceValue(150, 8, 'nan'), "150: value 8 is not finite: 'nan'"],
 		['a hexadecimal frame value', () => replaceValue(150, 8, '0x1f'), "150: value 8 is not a number: '0x1f'"],
-		['zero frames', () => `${lines.slice(0, 132).join('\n')}\nFrames: 0\nFrame Time: 0.0333333\n`,
-			'133: the clip has zero frames'],
-		['a frame count that is not a number', () => text.replace('Frames: 40', 'Frames: forty'),
-			"133: frame count is not an integer: 'forty'"],
-		['a negative frame time', () => text.replace('Frame Time: 0.0333333', 'Frame Time: -1'),
-			"134: frame time must be positive, found '-1'"],
+		[
+			'zero frames',
+			() => `${lines.slice(0, 132).join('\n')}\nFrames: 0\nFrame Time: 0.0333333\n`,
+			'133: the clip has zero frames',
+		],
+		[
+			'a frame count that is not a number',
+			() => text.replace('Frames: 40', 'Frames: forty'),
+			"133: frame count is not an integer: 'forty'",
+		],
+		[
+			'a negative frame time',
+			() => text.replace('Frame Time: 0.0333333', 'Frame Time: -1'),
+			"134: frame time must be positive, found '-1'",
+		],
 		['more rows than frames', () => `${text}1 2 3\n`, '175: header says 40 frames but more lines follow'],
-		['an unknown channel', () => editLine(13, (l) => l.replace('Zrotation', 'Wrotation')),
-			"13: unknown channel 'Wrotation' on joint Spine"],
-		['a channel count that is not a number', () => editLine(13, (l) => l.replace('CHANNELS 6', 'CHANNELS six')),
-			"13: channel count of Spine is not an integer: 'six'"],
-		['a duplicate joint name', () => editLine(14, (l) => l.replace('Chest', 'Spine')),
-			"14: joint name 'Spine' appears twice"],
-		['a non-numeric OFFSET', () => text.replace('OFFSET 15.735700 0.000000 0.000000', 'OFFSET 15.735700 x 0.000000'),
-			"12: OFFSET of Spine is not a number: 'x'"],
+		[
+			'an unknown channel',
+			() => editLine(13, (l) => l.replace('Zrotation', 'Wrotation')),
+			"13: unknown channel 'Wrotation' on joint Spine",
+		],
+		[
+			'a channel count that is not a number',
+			() => editLine(13, (l) => l.replace('CHANNELS 6', 'CHANNELS six')),
+			"13: channel count of Spine is not an integer: 'six'",
+		],
+		[
+			'a duplicate joint name',
+			() => editLine(14, (l) => l.replace('Chest', 'Spine')),
+			"14: joint name 'Spine' appears twice",
+		],
+		[
+			'a non-numeric OFFSET',
+			() => text.replace('OFFSET 15.735700 0.000000 0.000000', 'OFFSET 15.735700 x 0.000000'),
+			"12: OFFSET of Spine is not a number: 'x'",
+		],
 		['a misspelt End Site', () => text.replace('End Site', 'End Sight'), "26: expected 'Site', found 'Sight'"],
-		['no HIERARCHY keyword', () => text.replace('HIERARCHY', 'HIERARCHIE'), "1: expected 'HIERARCHY', found 'HIERARCHIE'"],
+		[
+			'no HIERARCHY keyword',
+			() => text.replace('HIERARCHY', 'HIERARCHIE'),
+			"1: expected 'HIERARCHY', found 'HIERARCHIE'",
+		],
 	];
 
 	it.each(cases)('%s', (_, make, expected) => {
@@ -113,7 +155,9 @@ describe('bad BVH input names the file and the line', () => {
 		const moved = rows[139].split(' ');
 		rows[140] = `${moved.pop()} ${rows[140]}`;
 		rows[139] = moved.join(' ');
-		expect(errorOf(rows.join('\n')).message).toBe(`${FILE}:140: frame has 131 values, the hierarchy declares 132 channels`);
+		expect(errorOf(rows.join('\n')).message).toBe(
+			`${FILE}:140: frame has 131 values, the hierarchy declares 132 channels`,
+		);
 	});
 
 	it('an empty file names only the file', () => {
@@ -137,14 +181,19 @@ describe('number printing', () => {
 
 	it('prints what the exact (25 more digits) rule prints, for values near and far from ties', () => {
 		const exact = (value: number, digits: number): string => {
-			const long = value.toFixed(digits + 25), cut = long.slice(0, long.length - 25);
+			const long = value.toFixed(digits + 25),
+				cut = long.slice(0, long.length - 25);
 			return long.endsWith('5' + '0'.repeat(24)) && Number(cut[cut.length - 1]) % 2 === 0 ? cut : value.toFixed(digits);
 		};
-		const next = rng(30), wrong: string[] = [];
+		const next = rng(30),
+			wrong: string[] = [];
 		for (let i = 0; i < 20_000; i++) {
-			const scale = 10 ** Math.floor(next() * 12 - 4), digits = i % 3 === 0 ? 7 : 6;
-			const value = i % 4 === 0 ? (Math.floor(next() * 2 ** 20) + 0.5) / 2 ** Math.floor(3 + next() * 20) // dyadic: exact ties occur
-				: (next() - 0.5) * scale;
+			const scale = 10 ** Math.floor(next() * 12 - 4),
+				digits = i % 3 === 0 ? 7 : 6;
+			const value =
+				i % 4 === 0
+					? (Math.floor(next() * 2 ** 20) + 0.5) / 2 ** Math.floor(3 + next() * 20) // dyadic: exact ties occur
+					: (next() - 0.5) * scale;
 			if (format_fixed(value, digits) !== exact(value, digits)) wrong.push(`${value} at ${digits}`);
 		}
 		expect(wrong).toEqual([]);

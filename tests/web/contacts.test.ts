@@ -9,7 +9,8 @@ import { detect_contacts as lock_contacts } from '../../web/src/ik/sequence';
 import { detect_contacts } from '../../web/src/retarget/contacts';
 import { percentile } from '../../web/src/skeleton/foot_contacts';
 
-const FRAMES = 60, FRAME_TIME = 1 / 30;
+const FRAMES = 60,
+	FRAME_TIME = 1 / 30;
 
 /** Both feet still, 20 cm apart, at their own heights: feet [F * 2 * 3]. */
 function standing(leftY: number, rightY: number): Float64Array {
@@ -26,7 +27,11 @@ function contacts(feet: Float64Array): [number, number, number][] {
 		effectors.set(feet.subarray(6 * t, 6 * t + 3), TARGET_DIM * t + 3 * FOOT_L);
 		effectors.set(feet.subarray(6 * t + 3, 6 * t + 6), TARGET_DIM * t + 3 * FOOT_R);
 	}
-	const locked = lock_contacts(effectors, FRAMES, FRAME_TIME).map((c) => [c.effector === FOOT_L ? 0 : 1, c.start, c.end]);
+	const locked = lock_contacts(effectors, FRAMES, FRAME_TIME).map((c) => [
+		c.effector === FOOT_L ? 0 : 1,
+		c.start,
+		c.end,
+	]);
 	expect(locked).toEqual(found);
 	return found;
 }
@@ -34,15 +39,24 @@ function contacts(feet: Float64Array): [number, number, number][] {
 describe('foot contacts: each foot on its own floor, horizontal speed only', () => {
 	it('a foot standing lower than the other lifts neither out of contact', () => {
 		// 8 cm apart: the lowest ankle of both feet put the left 3 cm above the 5 cm band
-		expect(contacts(standing(12, 4))).toEqual([[0, 0, FRAMES - 1], [1, 0, FRAMES - 1]]);
+		expect(contacts(standing(12, 4))).toEqual([
+			[0, 0, FRAMES - 1],
+			[1, 0, FRAMES - 1],
+		]);
 	});
 
 	it("one foot's brief dip moves neither floor", () => {
 		const feet = standing(8, 8);
 		for (const t of [20, 21]) feet[6 * t + 4] = -3; // 2 of 60 frames (under the 5th percentile) 11 cm down, straight down and up
-		expect(contacts(feet)).toEqual([[0, 0, FRAMES - 1], [1, 0, FRAMES - 1]]);
+		expect(contacts(feet)).toEqual([
+			[0, 0, FRAMES - 1],
+			[1, 0, FRAMES - 1],
+		]);
 		for (const t of [22, 23]) feet[6 * t + 4] = -3; // 4 frames: now the right foot's floor, and its stance 11 cm above it
-		expect(contacts(feet)).toEqual([[0, 0, FRAMES - 1], [1, 20, 23]]);
+		expect(contacts(feet)).toEqual([
+			[0, 0, FRAMES - 1],
+			[1, 20, 23],
+		]);
 	});
 
 	it('only horizontal speed counts', () => {

@@ -34,7 +34,8 @@ describe('render blocks (npm run docs)', () => {
 					);
 				}
 			});
-			if (!problems.some((p) => p.startsWith(`${file}:`))) problems.push(`${file}: differs outside its render blocks; run \`npm run docs\``);
+			if (!problems.some((p) => p.startsWith(`${file}:`)))
+				problems.push(`${file}: differs outside its render blocks; run \`npm run docs\``);
 		}
 		expect(problems, problems.join('\n')).toEqual([]);
 	});
@@ -42,7 +43,8 @@ describe('render blocks (npm run docs)', () => {
 	it('finds blocks in the README and the docs, and a renderer for every block', () => {
 		expect(Object.keys(rendered)).toContain('README.md');
 		for (const file of doc_files(ROOT)) {
-			for (const block of blocks_of(read(file), file)) expect(Object.keys(BLOCKS), `${file}:${block.line}`).toContain(block.name);
+			for (const block of blocks_of(read(file), file))
+				expect(Object.keys(BLOCKS), `${file}:${block.line}`).toContain(block.name);
 		}
 	});
 
@@ -53,7 +55,10 @@ describe('render blocks (npm run docs)', () => {
 	it('names the file and the block when a rendered number is edited by hand', () => {
 		const [file, text] = Object.entries(rendered).find(([, t]) => /\d/.test(blocks_of(t)[0]?.body ?? ''))!;
 		const block = blocks_of(text, file)[0];
-		const edited = text.replace(block.body, block.body.replace(/\d/, (d) => String((Number(d) + 1) % 10)));
+		const edited = text.replace(
+			block.body,
+			block.body.replace(/\d/, (d) => String((Number(d) + 1) % 10)),
+		);
 		expect(edited).not.toBe(text);
 		expect(render_markdown(ROOT, edited, file)).toBe(text);
 	});
@@ -110,7 +115,12 @@ describe('links in the docs', () => {
 					broken.push(`${file}: link to ${target} → ${resolved} does not exist`);
 					continue;
 				}
-				if (anchor && resolved.endsWith('.md') && statSync(join(ROOT, resolved)).isFile() && !anchors(read(resolved)).has(anchor)) {
+				if (
+					anchor &&
+					resolved.endsWith('.md') &&
+					statSync(join(ROOT, resolved)).isFile() &&
+					!anchors(read(resolved)).has(anchor)
+				) {
 					broken.push(`${file}: link to ${target}: ${resolved} has no heading #${anchor}`);
 				}
 			}

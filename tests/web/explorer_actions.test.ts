@@ -18,9 +18,18 @@ const dataset = datasetSkeleton();
 
 /** An app with the explorer open and `model` loaded. */
 function loaded(model: ModelInfo, others: ModelInfo[] = models): AppState {
-	let s = actions.setDataset(initial_state(), { dataset, attribution: { dataset: 'd', license: 'l', citation: 'c', url: 'u' } });
+	let s = actions.setDataset(initial_state(), {
+		dataset,
+		attribution: { dataset: 'd', license: 'l', citation: 'c', url: 'u' },
+	});
 	s = actions.toggleExplorer(s);
-	s = actions.explorerModels(s, { models: others, unavailable: {}, classifier: null, manifestError: null, preferred: model.id });
+	s = actions.explorerModels(s, {
+		models: others,
+		unavailable: {},
+		classifier: null,
+		manifestError: null,
+		preferred: model.id,
+	});
 	expect(s.explorer.modelId).toBe(model.id);
 	expect(s.explorer.loading).toBe(true);
 	return actions.modelLoaded(s, { id: model.id, atlas: load_atlas_from_disk(model) });
@@ -29,9 +38,15 @@ function loaded(model: ModelInfo, others: ModelInfo[] = models): AppState {
 /** The state's decode, "run" by a fake decoder that outputs the mean pose, turned into clips by the worker's own code. */
 function decoded(s: AppState, model: ModelInfo): AppState {
 	const batch = decode_batch(s.explorer, model, s.explorer.atlas!)!;
-	const D = dataset.spec.dim, poses = new Float32Array(batch.batch * batch.frames * D);
+	const D = dataset.spec.dim,
+		poses = new Float32Array(batch.batch * batch.frames * D);
 	for (let i = 0; i < poses.length; i++) poses[i] = dataset.meanPose[i % D];
-	const clips = decoded_clips({ data: poses, dims: [batch.batch, batch.frames, D] }, clip_requests(batch), dataset, 'fake decoder');
+	const clips = decoded_clips(
+		{ data: poses, dims: [batch.batch, batch.frames, D] },
+		clip_requests(batch),
+		dataset,
+		'fake decoder',
+	);
 	return actions.explorerDecoded(s, { scene: scene_from_clips(batch, clips, dataset, 1) });
 }
 
@@ -75,15 +90,25 @@ describe('the explorer state', () => {
 		expect(s.explorer.origin).toBe('atlas mean');
 		s = actions.useAtlasClip(s, { clip: 5 });
 		const atlas = s.explorer.atlas!;
-		expect(Array.from(s.explorer.code!)).toEqual(Array.from(atlas.central.subarray(5 * atlas.codeDim, 5 * atlas.codeDim + atlas.contentDim)));
+		expect(Array.from(s.explorer.code!)).toEqual(
+			Array.from(atlas.central.subarray(5 * atlas.codeDim, 5 * atlas.codeDim + atlas.contentDim)),
+		);
 		expect(s.explorer.origin).toContain(atlas.clips[5].name.replace('.bvh', ''));
 	});
 
-	it('keeps an encoded clip\'s familiarity readout with the code it gave (edits too), a transfer\'s per slot, none for other codes', () => {
+	it("keeps an encoded clip's familiarity readout with the code it gave (edits too), a transfer's per slot, none for other codes", () => {
 		let s = loaded(model);
 		const mean = mean_code(s.explorer.atlas!);
 		const familiarity = familiarity_reading([2, 3, 9], model.familiarity);
-		const source: CodeSource = { label: 'walk.bvh', code: mean.code, styleCode: mean.styleCode, style: null, clip: null, own: null, familiarity };
+		const source: CodeSource = {
+			label: 'walk.bvh',
+			code: mean.code,
+			styleCode: mean.styleCode,
+			style: null,
+			clip: null,
+			own: null,
+			familiarity,
+		};
 		expect(s.explorer.familiarity).toBeNull();
 		s = actions.useEncoded(s, { source });
 		expect(s.explorer.familiarity).toBe(familiarity);
@@ -113,18 +138,31 @@ describe('the explorer state', () => {
 	it('applies a pasted code, also one of another model once that has loaded', () => {
 		let s = loaded(model);
 		const code = Float32Array.from({ length: model.latentDim }, (_, i) => i / 10);
-		const text = { model: model.id, frames: 90, latent: code, style: KINDS[model.kind].style === 'one-hot' ? model.styles[1] : null, styleCode: null };
+		const text = {
+			model: model.id,
+			frames: 90,
+			latent: code,
+			style: KINDS[model.kind].style === 'one-hot' ? model.styles[1] : null,
+			styleCode: null,
+		};
 		s = actions.applyCode(s, { shared: text });
 		expect(Array.from(s.explorer.code!)).toEqual(Array.from(code));
 		expect(s.explorer.frames).toBe(90);
-		expect(actions.applyCode(s, { shared: { ...text, latent: code.slice(1) } }).explorer.notice)
-			.toBe(`latent code: "latent" has ${model.latentDim - 1} numbers, ${model.id} needs ${model.latentDim}`);
-		expect(actions.applyCode(s, { shared: { ...text, model: 'nope' } }).explorer.notice).toBe('latent code: no model "nope" in the manifest');
+		expect(actions.applyCode(s, { shared: { ...text, latent: code.slice(1) } }).explorer.notice).toBe(
+			`latent code: "latent" has ${model.latentDim - 1} numbers, ${model.id} needs ${model.latentDim}`,
+		);
+		expect(actions.applyCode(s, { shared: { ...text, model: 'nope' } }).explorer.notice).toBe(
+			'latent code: no model "nope" in the manifest',
+		);
 		const other = models.find((m) => m.id !== model.id);
-		if (other === undefined) throw new Error('the manifest ships one model: a second is needed to test a code of another model');
+		if (other === undefined)
+			throw new Error('the manifest ships one model: a second is needed to test a code of another model');
 		const otherCode = Float32Array.from({ length: other.latentDim }, () => 0.5);
 		const shared = {
-			model: other.id, frames: 60, latent: otherCode, style: KINDS[other.kind].style === 'one-hot' ? other.styles[0] : null,
+			model: other.id,
+			frames: 60,
+			latent: otherCode,
+			style: KINDS[other.kind].style === 'one-hot' ? other.styles[0] : null,
 			styleCode: other.kind === 'dasae' ? new Float32Array(other.styleCodeDim) : null,
 		};
 		s = actions.applyCode(s, { shared });
@@ -152,14 +190,17 @@ describe('the explorer state', () => {
 		expect(shown_clip(s)).toBe(s.reference);
 	});
 
-	it('the worker\'s clips (onnx_service.ts decoded_clips): each view its batch row, in place without planar root motion', () => {
+	it("the worker's clips (onnx_service.ts decoded_clips): each view its batch row, in place without planar root motion", () => {
 		const s = actions.setExplorerMode(loaded(model), { mode: 'grid' });
 		const batch = decode_batch(s.explorer, model, s.explorer.atlas!)!;
-		const D = dataset.spec.dim, T = batch.frames, poses = new Float32Array(batch.batch * T * D);
+		const D = dataset.spec.dim,
+			T = batch.frames,
+			poses = new Float32Array(batch.batch * T * D);
 		// every batch row its own motion: the mean pose, walking forward at a row-dependent speed, its joints swaying
 		for (let b = 0; b < batch.batch; b++) {
 			for (let t = 0; t < T; t++) {
-				for (let d = 0; d < D; d++) poses[(b * T + t) * D + d] = dataset.meanPose[d] + (d >= 7 ? 0.2 * Math.sin((t + 3 * b + d) / 7) : 0);
+				for (let d = 0; d < D; d++)
+					poses[(b * T + t) * D + d] = dataset.meanPose[d] + (d >= 7 ? 0.2 * Math.sin((t + 3 * b + d) / 7) : 0);
 				const o = (b * T + t) * D;
 				poses[o + 1] = 0; // planar velocity (cm per frame) straight ahead, no turning
 				poses[o + 2] = 1 + b;
@@ -173,23 +214,42 @@ describe('the explorer state', () => {
 		const scene = scene_from_clips(batch, clips, dataset, 3);
 		expect(scene.views).toHaveLength(25);
 		requests.forEach((r, i) => {
-			const clip = scene.views[i].clip, J = clip.skeleton.names.length;
+			const clip = scene.views[i].clip,
+				J = clip.skeleton.names.length;
 			const row = poses.subarray(r.row * T * D, (r.row + 1) * T * D);
 			for (let t = 0; t < T; t += 17) {
 				for (let d = 0; d < D; d++) expect(clip.encoded!.poses[t * D + d]).toBe(d >= 1 && d <= 3 ? 0 : row[t * D + d]);
 			}
 			// in place: the Hips stay over their start, whatever the row's speed
-			expect(Math.hypot(clip.positions[3 * ((T - 1) * J + 1)] - r.root0[0], clip.positions[3 * ((T - 1) * J + 1) + 2] - r.root0[1])).toBeLessThan(1e-6);
+			expect(
+				Math.hypot(
+					clip.positions[3 * ((T - 1) * J + 1)] - r.root0[0],
+					clip.positions[3 * ((T - 1) * J + 1) + 2] - r.root0[1],
+				),
+			).toBeLessThan(1e-6);
 			expect(clip.frames).toBe(T);
 		});
 		// not in place: the root travels with the row's speed
-		const free = decoded_clips({ data: poses, dims: [batch.batch, T, D] }, [{ row: 4, root0: [0, 0, 0], inPlace: false }], dataset, 'test')[0];
-		const J = dataset.spec.skeleton.names.length, end = 3 * ((T - 1) * J + 1);
+		const free = decoded_clips(
+			{ data: poses, dims: [batch.batch, T, D] },
+			[{ row: 4, root0: [0, 0, 0], inPlace: false }],
+			dataset,
+			'test',
+		)[0];
+		const J = dataset.spec.skeleton.names.length,
+			end = 3 * ((T - 1) * J + 1);
 		expect(Math.hypot(free.positions[end], free.positions[end + 2])).toBeGreaterThan(4 * (T - 2));
-		expect(() => decoded_clips({ data: poses, dims: [batch.batch, T, D] }, [{ row: 25, root0: [0, 0, 0], inPlace: true }], dataset, 'sae/decoder'))
-			.toThrow('sae/decoder: no batch row 25');
-		expect(() => decoded_clips({ data: poses, dims: [batch.batch, T * D / 60, 60] }, requests, dataset, 'sae/decoder'))
-			.toThrow('sae/decoder: outputs 60 numbers per frame, the skeleton\'s pose vectors have 67');
+		expect(() =>
+			decoded_clips(
+				{ data: poses, dims: [batch.batch, T, D] },
+				[{ row: 25, root0: [0, 0, 0], inPlace: true }],
+				dataset,
+				'sae/decoder',
+			),
+		).toThrow('sae/decoder: no batch row 25');
+		expect(() =>
+			decoded_clips({ data: poses, dims: [batch.batch, (T * D) / 60, 60] }, requests, dataset, 'sae/decoder'),
+		).toThrow("sae/decoder: outputs 60 numbers per frame, the skeleton's pose vectors have 67");
 	});
 
 	it('keeps the newest decode when answers arrive out of order', () => {
@@ -201,7 +261,8 @@ describe('the explorer state', () => {
 });
 
 describe.each(models.map((m) => [m.id, m] as const))('what %s decodes in each mode', (_, model) => {
-	const conditional = KINDS[model.kind].style === 'one-hot', dasae = model.kind === 'dasae';
+	const conditional = KINDS[model.kind].style === 'one-hot',
+		dasae = model.kind === 'dasae';
 
 	it('explore: one sequence of the current code, [1, T, Z] (+ its condition)', () => {
 		const s = loaded(model);
@@ -224,7 +285,8 @@ describe.each(models.map((m) => [m.id, m] as const))('what %s decodes in each mo
 		const scene = t.explorer.scene!;
 		expect(scene.views).toHaveLength(25);
 		// In place: every cell's root stays at its own start.
-		const clip = scene.views[24].clip, J = clip.skeleton.names.length;
+		const clip = scene.views[24].clip,
+			J = clip.skeleton.names.length;
 		expect(clip.positions[3 * (119 * J + 1)]).toBeCloseTo(clip.positions[3], 6);
 	});
 
@@ -234,7 +296,8 @@ describe.each(models.map((m) => [m.id, m] as const))('what %s decodes in each mo
 		s = actions.setInterpolationEnd(s, { end: 'b', from: { clip: 3 } });
 		s = actions.setInterpolation(s, { duration: 40, curve: 'linear' });
 		const batch = decode_batch(s.explorer, model, s.explorer.atlas!)!;
-		const Z = model.latentDim, seq = batch.feeds[model.decoder.inputs[0]].data;
+		const Z = model.latentDim,
+			seq = batch.feeds[model.decoder.inputs[0]].data;
 		expect(batch.batch).toBe(3);
 		const row = (b: number, t: number) => Array.from(seq.subarray((b * 120 + t) * Z, (b * 120 + t + 1) * Z));
 		expect(row(1, 0)).toEqual(Array.from(s.explorer.interp.a!.code));
@@ -253,7 +316,7 @@ describe.each(models.map((m) => [m.id, m] as const))('what %s decodes in each mo
 		}
 		expect(batch!.batch).toBe(model.styles.length);
 		const cond = batch!.feeds[model.decoder.inputs[1]];
-		if (conditional) expect(cond.data[(2 * 120) * model.styles.length + 2]).toBe(1);
+		if (conditional) expect(cond.data[2 * 120 * model.styles.length + 2]).toBe(1);
 		expect(batch!.views.map((v) => v.label)).toEqual(model.styles);
 	});
 
@@ -265,9 +328,13 @@ describe.each(models.map((m) => [m.id, m] as const))('what %s decodes in each mo
 		}
 		s = actions.setTransferSource(s, { slot: 'content', from: { clip: 0 } });
 		s = actions.setTransferSource(s, { slot: 'style', from: { clip: 7 } });
-		const atlas = s.explorer.atlas!, Z = model.latentDim, k = model.styleCodeDim;
+		const atlas = s.explorer.atlas!,
+			Z = model.latentDim,
+			k = model.styleCodeDim;
 		expect(Array.from(s.explorer.code!)).toEqual(Array.from(atlas.central.subarray(0, Z)));
-		expect(Array.from(s.explorer.styleCode!)).toEqual(Array.from(atlas.central.subarray(7 * atlas.codeDim + Z, 7 * atlas.codeDim + Z + k)));
+		expect(Array.from(s.explorer.styleCode!)).toEqual(
+			Array.from(atlas.central.subarray(7 * atlas.codeDim + Z, 7 * atlas.codeDim + Z + k)),
+		);
 		const batch = decode_batch(s.explorer, model, atlas)!;
 		expect(batch.batch).toBe(3);
 		expect(batch.main).toBe(1);

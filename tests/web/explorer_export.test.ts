@@ -26,9 +26,11 @@ const D = dataset.spec.dim;
 
 /** A plausible generated clip: the mean pose with smooth noise, travelling and turning. */
 function generated(frames: number): ReturnType<typeof clip_from_poses> {
-	const noise = normals(rng(9), frames * D), poses = new Float64Array(frames * D);
+	const noise = normals(rng(9), frames * D),
+		poses = new Float64Array(frames * D);
 	for (let t = 0; t < frames; t++) {
-		for (let d = 0; d < D; d++) poses[t * D + d] = dataset.meanPose[d] + 0.3 * dataset.stdPose[d] * Math.sin(t / 9 + noise[d]);
+		for (let d = 0; d < D; d++)
+			poses[t * D + d] = dataset.meanPose[d] + 0.3 * dataset.stdPose[d] * Math.sin(t / 9 + noise[d]);
 	}
 	return clip_from_poses(dataset, poses, [12, -30, 0.4], 'generated');
 }
@@ -44,16 +46,19 @@ describe('BVH export', () => {
 		expect(back.mismatch).toBeNull();
 		expect(back.frames).toBe(clip.frames);
 		let worst = 0;
-		for (let i = 0; i < clip.positions.length; i++) worst = Math.max(worst, Math.abs(back.positions[i] - clip.positions[i]));
+		for (let i = 0; i < clip.positions.length; i++)
+			worst = Math.max(worst, Math.abs(back.positions[i] - clip.positions[i]));
 		expect(worst).toBeLessThanOrEqual(0.01);
 	});
 
-	it('starts with HIERARCHY and is read by three.js\'s BVHLoader without complaint', () => {
+	it("starts with HIERARCHY and is read by three.js's BVHLoader without complaint", () => {
 		expect(text.startsWith('HIERARCHY\n')).toBe(true);
 		const errors = vi.spyOn(console, 'error').mockImplementation(() => {});
 		const result = new BVHLoader().parse(text);
 		expect(errors).not.toHaveBeenCalled();
-		expect(result.skeleton.bones).toHaveLength(dataset.spec.skeleton.names.length + dataset.spec.skeleton.endSites.size);
+		expect(result.skeleton.bones).toHaveLength(
+			dataset.spec.skeleton.names.length + dataset.spec.skeleton.endSites.size,
+		);
 		expect(result.clip.duration).toBeCloseTo((clip.frames - 1) * clip.frameTime, 4);
 	});
 
@@ -79,12 +84,18 @@ function dropped(name: string) {
 	const source = parse_bvh(readText(`tests/fixtures/retarget/${name}.bvh`), `${name}.bvh`);
 	const { clip, retarget } = load_own_motion(source, `${name}.bvh`, dataset);
 	const [local, translations] = decode(dataset.spec, clip.encoded!.poses, clip.encoded!.root0);
-	const [rotations, positions] = resample_local(local, translations, dataset.spec.skeleton.names.length, source.frameTime, dataset.fps);
+	const [rotations, positions] = resample_local(
+		local,
+		translations,
+		dataset.spec.skeleton.names.length,
+		source.frameTime,
+		dataset.fps,
+	);
 	const [poses, root0] = encode(dataset.spec, rotations, positions);
 	return { source, own: retarget!, at30: clip_from_poses(dataset, poses, root0, 'decoded') };
 }
 
-describe('export on the user\'s skeleton', () => {
+describe("export on the user's skeleton", () => {
 	for (const name of ['mixamo-tpose', 'poser-apose-120fps', 'humanik-zup-metres']) {
 		it(`${name}: the 30 fps motion goes back onto the rig with its joints, frame rate, units, up axis and root travel`, () => {
 			const { source, own, at30 } = dropped(name);
@@ -98,15 +109,32 @@ describe('export on the user\'s skeleton', () => {
 		});
 	}
 
-	it('follows the code: kept by grids, styles and slider edits, the content clip\'s in a transfer, an end\'s in an interpolation', () => {
+	it("follows the code: kept by grids, styles and slider edits, the content clip's in a transfer, an end's in an interpolation", () => {
 		const model = shipped_models().find((m) => m.kind === 'dasae')!;
-		let s = actions.setDataset(initial_state(), { dataset, attribution: { dataset: 'd', license: 'l', citation: 'c', url: 'u' } });
+		let s = actions.setDataset(initial_state(), {
+			dataset,
+			attribution: { dataset: 'd', license: 'l', citation: 'c', url: 'u' },
+		});
 		s = actions.toggleExplorer(s);
-		s = actions.explorerModels(s, { models: [model], unavailable: {}, classifier: null, manifestError: null, preferred: model.id });
+		s = actions.explorerModels(s, {
+			models: [model],
+			unavailable: {},
+			classifier: null,
+			manifestError: null,
+			preferred: model.id,
+		});
 		s = actions.modelLoaded(s, { id: model.id, atlas: load_atlas_from_disk(model) });
 		const mean = mean_code(s.explorer.atlas!);
 		const { own, at30 } = dropped('mixamo-tpose');
-		const mixamo: CodeSource = { label: 'mixamo-tpose.bvh', code: mean.code, styleCode: mean.styleCode, style: null, clip: at30, own, familiarity: null };
+		const mixamo: CodeSource = {
+			label: 'mixamo-tpose.bvh',
+			code: mean.code,
+			styleCode: mean.styleCode,
+			style: null,
+			clip: at30,
+			own,
+			familiarity: null,
+		};
 		expect(own_skeleton_of(s.explorer)).toBeNull(); // the atlas mean is nobody's motion
 
 		s = actions.useEncoded(s, { source: mixamo });
@@ -129,6 +157,8 @@ describe('export on the user\'s skeleton', () => {
 		for (const next of [actions.sampleCode(s), actions.resetCode(s), actions.useAtlasClip(s, { clip: 2 })]) {
 			expect(own_skeleton_of(next.explorer)).toBeNull();
 		}
-		expect(export_file_name(model.id, 'transfer', 'mixamo-tpose.bvh')).toBe(`motion-lab_${model.id}_transfer_on-mixamo-tpose_CC-BY-NC-4.0.bvh`);
+		expect(export_file_name(model.id, 'transfer', 'mixamo-tpose.bvh')).toBe(
+			`motion-lab_${model.id}_transfer_on-mixamo-tpose_CC-BY-NC-4.0.bvh`,
+		);
 	});
 });

@@ -2,7 +2,13 @@
 import { describe, expect, it } from 'vitest';
 import { read_manifest } from '../../web/src/model/manifest';
 import { KINDS } from '../../web/src/model/model_kinds';
-import { decoder_macs_per_frame, model_label, read_model_entry, read_style_classifier, recipe_text } from '../../web/src/model/onnx_models';
+import {
+	decoder_macs_per_frame,
+	model_label,
+	read_model_entry,
+	read_style_classifier,
+	recipe_text,
+} from '../../web/src/model/onnx_models';
 import { JsonObject } from '../../web/src/fields';
 import { readJson } from './fixtures';
 import { MANIFEST_URL, read_bytes, shipped_models } from './explorer_setup';
@@ -27,7 +33,7 @@ function entry_error(edit: (entry: RawEntry) => void): string | null {
 describe('model entries', () => {
 	const models = shipped_models();
 
-	it('every shipped entry follows its kind\'s contract, with unique ids', () => {
+	it("every shipped entry follows its kind's contract, with unique ids", () => {
 		expect(new Set(models.map((m) => m.id)).size).toBe(models.length);
 		for (const model of models) {
 			const { decoder, encoder } = KINDS[model.kind];
@@ -41,48 +47,110 @@ describe('model entries', () => {
 		}
 	});
 
-	it('names a decoder whose inputs are not its kind\'s', () => {
-		expect(entry_error((e) => { e.kind = 'casae'; e.decoder.inputs = ['latent']; }))
-			.toBe('/models/manifest.json: field "models[0].decoder.inputs" must be ["latent","style"] for this model kind, found ["latent"]');
-		expect(entry_error((e) => { e.kind = 'dasae'; e.style_code_dim = 2; }))
-			.toContain('field "models[0].decoder.inputs" must be ["content","style_code"]');
+	it("names a decoder whose inputs are not its kind's", () => {
+		expect(
+			entry_error((e) => {
+				e.kind = 'casae';
+				e.decoder.inputs = ['latent'];
+			}),
+		).toBe(
+			'/models/manifest.json: field "models[0].decoder.inputs" must be ["latent","style"] for this model kind, found ["latent"]',
+		);
+		expect(
+			entry_error((e) => {
+				e.kind = 'dasae';
+				e.style_code_dim = 2;
+			}),
+		).toContain('field "models[0].decoder.inputs" must be ["content","style_code"]');
 	});
 
-	it('names an unknown kind, a bad sha256, a pose size other than the manifest\'s', () => {
-		expect(entry_error((e) => { e.kind = 'vae'; })).toBe('/models/manifest.json: field "models[0].kind" must be one of sae, asae, casae, asfsae, dasae, found "vae"');
-		expect(entry_error((e) => { e.decoder.sha256 = 'abc'; })).toBe('/models/manifest.json: field "models[0].decoder.sha256" must be 64 lowercase hex digits');
-		expect(entry_error((e) => { e.pose_dim = 60; })).toBe('/models/manifest.json: field "models[0].pose_dim" must be 67, found 60');
-		expect(entry_error((e) => { delete e.atlas; })).toBe('/models/manifest.json: field "models[0].atlas" is missing');
+	it("names an unknown kind, a bad sha256, a pose size other than the manifest's", () => {
+		expect(
+			entry_error((e) => {
+				e.kind = 'vae';
+			}),
+		).toBe('/models/manifest.json: field "models[0].kind" must be one of sae, asae, casae, asfsae, dasae, found "vae"');
+		expect(
+			entry_error((e) => {
+				e.decoder.sha256 = 'abc';
+			}),
+		).toBe('/models/manifest.json: field "models[0].decoder.sha256" must be 64 lowercase hex digits');
+		expect(
+			entry_error((e) => {
+				e.pose_dim = 60;
+			}),
+		).toBe('/models/manifest.json: field "models[0].pose_dim" must be 67, found 60');
+		expect(
+			entry_error((e) => {
+				delete e.atlas;
+			}),
+		).toBe('/models/manifest.json: field "models[0].atlas" is missing');
 	});
 
 	it('names a missing familiarity scale, one for another window, and percentiles that decrease', () => {
-		expect(entry_error((e) => { delete e.familiarity; })).toBe('/models/manifest.json: field "models[0].familiarity" is missing');
-		expect(entry_error((e) => { e.familiarity.window = 40; })).toBe(`/models/manifest.json: field "models[0].familiarity.window" must be ${raw.models[0].window}, found 40`);
-		expect(entry_error((e) => { e.familiarity.worst_window_cm.p99 = 1; }))
-			.toMatch(/^\/models\/manifest\.json: field "models\[0\]\.familiarity\.worst_window_cm" percentiles must not decrease, found \{"p50":/);
+		expect(
+			entry_error((e) => {
+				delete e.familiarity;
+			}),
+		).toBe('/models/manifest.json: field "models[0].familiarity" is missing');
+		expect(
+			entry_error((e) => {
+				e.familiarity.window = 40;
+			}),
+		).toBe(`/models/manifest.json: field "models[0].familiarity.window" must be ${raw.models[0].window}, found 40`);
+		expect(
+			entry_error((e) => {
+				e.familiarity.worst_window_cm.p99 = 1;
+			}),
+		).toMatch(
+			/^\/models\/manifest\.json: field "models\[0\]\.familiarity\.worst_window_cm" percentiles must not decrease, found \{"p50":/,
+		);
 	});
 
-	it('says each shipped model\'s recipe in words, from the manifest\'s recipe', () => {
+	it("says each shipped model's recipe in words, from the manifest's recipe", () => {
 		for (const entry of raw.models) {
 			expect(entry.recipe, `${entry.id} has no recipe`).toBeDefined();
 			const model = models.find((m) => m.id === entry.id)!;
 			expect(model.recipe).toBe(recipe_text(new JsonObject(entry.recipe, 'manifest.json')));
 		}
-		const thesis = { std_floor_deg: 0, mirror: false, offset_max_deg: 0, offset_joint_fraction: 0.5, time_scale: [1, 1], bone_scale: [1, 1], mmd_weight: 0, warm_start: '' };
+		const thesis = {
+			std_floor_deg: 0,
+			mirror: false,
+			offset_max_deg: 0,
+			offset_joint_fraction: 0.5,
+			time_scale: [1, 1],
+			bone_scale: [1, 1],
+			mmd_weight: 0,
+			warm_start: '',
+		};
 		expect(recipe_text(new JsonObject(thesis, 'm.json'))).toBe('the thesis recipe (no augmentation)');
-		const tuned = { ...thesis, mirror: true, offset_max_deg: 15, time_scale: [0.87, 1.15], bone_scale: [0.95, 1.05], std_floor_deg: 5, mmd_weight: 1, warm_start: 'checkpoints/asae-delta/weights.pt' };
-		expect(recipe_text(new JsonObject(tuned, 'm.json'))).toBe('fine-tuned from the thesis-recipe run with mirrored clips, calibration offsets ≤ 15° on 50 % of joints, ' +
-			'replay 0.87–1.15 ×, bodies 0.95–1.05 ×, a 5° floor on the normaliser\'s spreads and an MMD prior penalty (weight 1)');
+		const tuned = {
+			...thesis,
+			mirror: true,
+			offset_max_deg: 15,
+			time_scale: [0.87, 1.15],
+			bone_scale: [0.95, 1.05],
+			std_floor_deg: 5,
+			mmd_weight: 1,
+			warm_start: 'checkpoints/asae-delta/weights.pt',
+		};
+		expect(recipe_text(new JsonObject(tuned, 'm.json'))).toBe(
+			'fine-tuned from the thesis-recipe run with mirrored clips, calibration offsets ≤ 15° on 50 % of joints, ' +
+				"replay 0.87–1.15 ×, bodies 0.95–1.05 ×, a 5° floor on the normaliser's spreads and an MMD prior penalty (weight 1)",
+		);
 		expect(recipe_text(new JsonObject({ ...thesis, mirror: true }, 'm.json'))).toBe('trained with mirrored clips');
 		expect(() => recipe_text(new JsonObject({ ...thesis, time_scale: [1] }, 'm.json'))).toThrow(/time_scale/);
 	});
 
-	it.each(models.map((m) => [m.id, m] as const))('%s: the decoder\'s multiply-adds per frame (from the manifest\'s sizes) are what its ONNX graph computes', (_, model) => {
-		const graph = read_onnx_graph(read_bytes(model.decoder.ref.url));
-		const { total, counted } = multiply_adds_per_step(graph);
-		expect(counted).toEqual({ LSTM: 2 * model.decoderSizes.length, MatMul: 1 }); // W and R of each layer, the output layer
-		expect(decoder_macs_per_frame(model)).toBe(total);
-	});
+	it.each(models.map((m) => [m.id, m] as const))(
+		"%s: the decoder's multiply-adds per frame (from the manifest's sizes) are what its ONNX graph computes",
+		(_, model) => {
+			const graph = read_onnx_graph(read_bytes(model.decoder.ref.url));
+			const { total, counted } = multiply_adds_per_step(graph);
+			expect(counted).toEqual({ LSTM: 2 * model.decoderSizes.length, MatMul: 1 }); // W and R of each layer, the output layer
+			expect(decoder_macs_per_frame(model)).toBe(total);
+		},
+	);
 
 	it('reads the style classifier entry training exported', () => {
 		const manifest = read_manifest(raw, MANIFEST_URL);

@@ -23,7 +23,11 @@ export function read_bytes(url: URL): Uint8Array {
 }
 
 export function load_atlas_from_disk(model: ModelInfo): Atlas {
-	const header = read_atlas_header(JSON.parse(readFileSync(local_path(model.atlas.url), 'utf8')), model.atlas.url, model);
+	const header = read_atlas_header(
+		JSON.parse(readFileSync(local_path(model.atlas.url), 'utf8')),
+		model.atlas.url,
+		model,
+	);
 	const bytes = readFileSync(local_path(header.binary.url));
 	return read_atlas_binary(header, bytes.buffer.slice(bytes.byteOffset, bytes.byteOffset + bytes.byteLength));
 }

@@ -16,7 +16,12 @@ import { datasetSkeleton, readJson, readText, repo, until_state } from './fixtur
 const MANIFEST_URL = new URL('http://motion-lab.test/models/manifest.json');
 
 describe('the explorer verdict', () => {
-	beforeEach(() => vi.stubGlobal('fetch', async (url: URL | string) => new Response(readFileSync(repo(`public${new URL(String(url)).pathname}`)))));
+	beforeEach(() =>
+		vi.stubGlobal(
+			'fetch',
+			async (url: URL | string) => new Response(readFileSync(repo(`public${new URL(String(url)).pathname}`))),
+		),
+	);
 	afterEach(() => {
 		vi.useRealTimers();
 		vi.unstubAllGlobals();
@@ -32,7 +37,12 @@ describe('the explorer verdict', () => {
 		expect(store.getState().analyse.model.status).toBe('ready');
 		const clip = store.getState().clip!;
 		const scene = (request: number, latest: boolean, name: string): ExplorerScene => ({
-			request, latest, layout: 'single', layoutKey: 'single', main: 0, columns: 1,
+			request,
+			latest,
+			layout: 'single',
+			layoutKey: 'single',
+			main: 0,
+			columns: 1,
 			views: [{ label: '', sideLabel: '', look: 'main', clip: { ...clip, name } }],
 		});
 		store.dispatch('toggleExplorer');

@@ -8,7 +8,12 @@
 import * as ort from 'onnxruntime-web';
 import { afterAll, describe, expect, it } from 'vitest';
 import {
-	cut_windows, familiarity_reading, measure_familiarity, median, type RunPart, window_starts,
+	cut_windows,
+	familiarity_reading,
+	measure_familiarity,
+	median,
+	type RunPart,
+	window_starts,
 } from '../../web/src/model/familiarity';
 import type { FamiliarityScale } from '../../web/src/model/familiarity_scale';
 import { configure_runtime, type TensorData } from '../../web/src/model/onnx_runtime';
@@ -30,7 +35,10 @@ interface FamiliarityFixture {
 	stride: number;
 	pose_dim: number;
 	clips: { name: string; frames: number; poses: number[] }[];
-	models: Record<string, { window: number; synthetic: (FixtureReading & { clip: string })[]; test_clip: FixtureReading & { name: string } }>;
+	models: Record<
+		string,
+		{ window: number; synthetic: (FixtureReading & { clip: string })[]; test_clip: FixtureReading & { name: string } }
+	>;
 }
 
 const fixture = readJson('tests/fixtures/models/familiarity.json') as FamiliarityFixture;
@@ -39,8 +47,13 @@ const models = shipped_models();
 const TOLERANCE_CM = 1e-3; // onnxruntime-web's decodes differ from PyTorch's by ~1e-5 in pose units
 
 const scale = (p90: number, p99: number): FamiliarityScale => ({
-	window: 51, stride: 25, split: 'test', clips: 10, windows: 40,
-	medianWindowCm: { p50: p90 / 2, p90, p99 }, worstWindowCm: { p50: p90, p90: 2 * p90, p99: 2 * p99 },
+	window: 51,
+	stride: 25,
+	split: 'test',
+	clips: 10,
+	windows: 40,
+	medianWindowCm: { p50: p90 / 2, p90, p99 },
+	worstWindowCm: { p50: p90, p90: 2 * p90, p99: 2 * p99 },
 });
 
 describe('windows and verdicts', () => {
@@ -51,7 +64,7 @@ describe('windows and verdicts', () => {
 		expect(window_starts(40, 51, 25)).toEqual([0]);
 	});
 
-	it('repeats a short clip\'s last frame to a full window and counts its real frames', () => {
+	it("repeats a short clip's last frame to a full window and counts its real frames", () => {
 		const poses = Float64Array.from({ length: 3 * 2 }, (_, i) => i); // 3 frames of 2 numbers
 		const { windows, real } = cut_windows(poses, 2, 5, 25);
 		expect(Array.from(windows)).toEqual([0, 1, 2, 3, 4, 5, 4, 5, 4, 5]);
@@ -72,12 +85,14 @@ describe('windows and verdicts', () => {
 		expect(familiarity_reading([2, 2, 11], s).verdict).toBe('far-outside');
 		const reading = familiarity_reading([2, 2, 11], s);
 		expect([reading.medianCm, reading.worstCm]).toEqual([2, 11]);
-		expect(familiarity_text(reading)).toBe('Reconstruction 2.00 cm per joint (median of 3 windows), worst 11.00 cm: far outside what it learned');
+		expect(familiarity_text(reading)).toBe(
+			'Reconstruction 2.00 cm per joint (median of 3 windows), worst 11.00 cm: far outside what it learned',
+		);
 	});
 });
 
 describe('the fixture', () => {
-	it('covers every shipped model, at its window and the manifest\'s stride, and names a real test clip', () => {
+	it("covers every shipped model, at its window and the manifest's stride, and names a real test clip", () => {
 		expect(fixture.pose_dim).toBe(dataset.spec.dim);
 		for (const model of models) {
 			const entry = fixture.models[model.id];
@@ -93,7 +108,7 @@ describe('the fixture', () => {
 
 type Request = WorkerRequest extends infer R ? (R extends { id: number } ? Omit<R, 'id'> : never) : never;
 
-describe.each(models.map((m) => [m.id, m] as const))('%s: the page\'s measure matches PyTorch\'s', (id, model) => {
+describe.each(models.map((m) => [m.id, m] as const))("%s: the page's measure matches PyTorch's", (id, model) => {
 	const service = new OnnxService(ort, false);
 	let requests = 0;
 	const ask = async (request: Request): Promise<unknown> => {
@@ -106,8 +121,14 @@ describe.each(models.map((m) => [m.id, m] as const))('%s: the page\'s measure ma
 		const file = model[part];
 		if (!loaded.has(part)) {
 			const bytes = read_bytes(file.ref.url);
-			await ask({ type: 'load', key: part, name: file.ref.url.pathname, inputs: file.inputs, outputs: file.outputs,
-				bytes: bytes.buffer.slice(bytes.byteOffset, bytes.byteOffset + bytes.byteLength) as ArrayBuffer });
+			await ask({
+				type: 'load',
+				key: part,
+				name: file.ref.url.pathname,
+				inputs: file.inputs,
+				outputs: file.outputs,
+				bytes: bytes.buffer.slice(bytes.byteOffset, bytes.byteOffset + bytes.byteLength) as ArrayBuffer,
+			});
 			loaded.add(part);
 		}
 		return ((await ask({ type: 'run', key: part, feeds })) as { outputs: Record<string, TensorData> }).outputs;
@@ -116,15 +137,27 @@ describe.each(models.map((m) => [m.id, m] as const))('%s: the page\'s measure ma
 		for (const part of loaded) await ask({ type: 'release', key: part });
 	});
 
-	it.each(fixture.clips.map((c) => [c.name, c.frames, c] as const))(`%s (%i frames): every window's error within ${TOLERANCE_CM} cm`, async (name, _frames, clip) => {
-		const expected = fixture.models[id].synthetic.find((s) => s.clip === name)!;
-		const reading = await measure_familiarity(model, model.familiarity, dataset.spec, Float64Array.from(clip.poses),
-			model.styles.indexOf(expected.style), run);
-		expect(reading.windowErrorsCm.length).toBe(expected.window_errors_cm.length);
-		const worst = Math.max(...reading.windowErrorsCm.map((e, n) => Math.abs(e - expected.window_errors_cm[n])));
-		console.log(`familiarity ${id} ${name}: ${reading.windowErrorsCm.map((e) => e.toFixed(3)).join(', ')} cm; max |page − PyTorch| ${worst.toExponential(2)} cm`);
-		expect(worst).toBeLessThanOrEqual(TOLERANCE_CM);
-		expect(reading.medianCm).toBeCloseTo(expected.median_cm, 3);
-		expect(reading.worstCm).toBeCloseTo(expected.worst_cm, 3);
-	}, 120_000); // the first clip loads the model's encoder and decoder sessions
+	it.each(fixture.clips.map((c) => [c.name, c.frames, c] as const))(
+		`%s (%i frames): every window's error within ${TOLERANCE_CM} cm`,
+		async (name, _frames, clip) => {
+			const expected = fixture.models[id].synthetic.find((s) => s.clip === name)!;
+			const reading = await measure_familiarity(
+				model,
+				model.familiarity,
+				dataset.spec,
+				Float64Array.from(clip.poses),
+				model.styles.indexOf(expected.style),
+				run,
+			);
+			expect(reading.windowErrorsCm.length).toBe(expected.window_errors_cm.length);
+			const worst = Math.max(...reading.windowErrorsCm.map((e, n) => Math.abs(e - expected.window_errors_cm[n])));
+			console.log(
+				`familiarity ${id} ${name}: ${reading.windowErrorsCm.map((e) => e.toFixed(3)).join(', ')} cm; max |page − PyTorch| ${worst.toExponential(2)} cm`,
+			);
+			expect(worst).toBeLessThanOrEqual(TOLERANCE_CM);
+			expect(reading.medianCm).toBeCloseTo(expected.median_cm, 3);
+			expect(reading.worstCm).toBeCloseTo(expected.worst_cm, 3);
+		},
+		120_000,
+	); // the first clip loads the model's encoder and decoder sessions
 });

@@ -14,7 +14,9 @@ import { encode } from '../../web/src/skeleton/pose';
 import { load_own_motion, pose_vectors_note } from '../../web/src/retarget/own_motion';
 import { datasetSkeleton, readText } from './fixtures';
 
-const dataset = datasetSkeleton(), spec = dataset.spec, J = spec.skeleton.names.length;
+const dataset = datasetSkeleton(),
+	spec = dataset.spec,
+	J = spec.skeleton.names.length;
 const synthetic = (): Bvh => parse_bvh(readText('tests/fixtures/synthetic.bvh'), 'walk.bvh');
 const mixamo = (): Bvh => parse_bvh(readText('tests/fixtures/retarget/mixamo-tpose.bvh'), 'mixamo-tpose.bvh');
 
@@ -36,9 +38,12 @@ function refusal(run: () => unknown): string {
 
 describe('non-finite numbers are refused with the place named', () => {
 	it('write_bvh names the frame (from 1), joint and channel', () => {
-		const bvh = synthetic(), C = num_channels(bvh);
+		const bvh = synthetic(),
+			C = num_channels(bvh);
 		bvh.motion[11 * C + channel(bvh, 'Neck', 'Zrotation')] = NaN;
-		expect(refusal(() => write_bvh(bvh, undefined, 'walk.bvh'))).toBe('walk.bvh: frame 12, joint Neck (Zrotation) is NaN');
+		expect(refusal(() => write_bvh(bvh, undefined, 'walk.bvh'))).toBe(
+			'walk.bvh: frame 12, joint Neck (Zrotation) is NaN',
+		);
 		bvh.motion[11 * C + channel(bvh, 'Neck', 'Zrotation')] = 0;
 		bvh.offsets[3 * bvh.names.indexOf('Head') + 1] = -Infinity;
 		expect(refusal(() => write_bvh(bvh))).toBe('<bvh>: joint Head (OFFSET y) is -Infinity');
@@ -49,28 +54,41 @@ describe('non-finite numbers are refused with the place named', () => {
 		const [rotations, translations] = bvh_to_local(bvh);
 		fold_root(bvh.parents, rotations, translations);
 		rotations[4 * (4 * J + spec.skeleton.names.indexOf('Neck')) + 2] = NaN;
-		expect(refusal(() => encode(spec, rotations, translations))).toBe('pose vectors: frame 5, joint Neck (rotation x) is NaN');
+		expect(refusal(() => encode(spec, rotations, translations))).toBe(
+			'pose vectors: frame 5, joint Neck (rotation x) is NaN',
+		);
 		rotations[4 * (4 * J + spec.skeleton.names.indexOf('Neck')) + 2] = 0;
 		translations[3 * (7 * J + spec.hips) + 1] = Infinity;
 		expect(refusal(() => encode(spec, rotations, translations))).toBe('pose vectors: frame 8, root height is Infinity');
 	});
 
 	it('the retargeter refuses a non-finite result both ways', () => {
-		const bvh = mixamo(), plan = make_plan(bvh, spec, 'mixamo-tpose.bvh');
+		const bvh = mixamo(),
+			plan = make_plan(bvh, spec, 'mixamo-tpose.bvh');
 		const [rotations, translations] = retarget(plan, spec, bvh);
 		const C = num_channels(bvh);
 		bvh.motion[5 * C + channel(bvh, 'mixamorig:LeftForeArm', 'Xrotation')] = NaN;
-		expect(refusal(() => retarget(plan, spec, bvh))).toMatch(/^retargeted clip: frame 6, joint LowerArm_L \(rotation [wxyz]\) is NaN$/);
-		rotations.fill(NaN, 4 * (2 * J + spec.skeleton.names.indexOf('Head')), 4 * (2 * J + spec.skeleton.names.indexOf('Head')) + 4);
-		expect(refusal(() => unretarget(plan, spec, rotations, translations, bvh.frameTime)))
-			.toMatch(/^clip back on the source skeleton: frame 3, joint mixamorig:Head \([XYZ]rotation\) is NaN$/);
+		expect(refusal(() => retarget(plan, spec, bvh))).toMatch(
+			/^retargeted clip: frame 6, joint LowerArm_L \(rotation [wxyz]\) is NaN$/,
+		);
+		rotations.fill(
+			NaN,
+			4 * (2 * J + spec.skeleton.names.indexOf('Head')),
+			4 * (2 * J + spec.skeleton.names.indexOf('Head')) + 4,
+		);
+		expect(refusal(() => unretarget(plan, spec, rotations, translations, bvh.frameTime))).toMatch(
+			/^clip back on the source skeleton: frame 3, joint mixamorig:Head \([XYZ]rotation\) is NaN$/,
+		);
 	});
 });
 
 describe("the clip panel's line on pose vectors", () => {
 	it('says "available" for finite pose vectors, and names what failed otherwise', () => {
 		const clip = clip_from_poses(dataset, dataset.meanPose.slice(), [0, 0, 0], 'mean.bvh');
-		expect(pose_vectors_note(clip, false)).toEqual({ ok: true, text: `Dataset skeleton: pose vectors (${spec.dim}-D) available.` });
+		expect(pose_vectors_note(clip, false)).toEqual({
+			ok: true,
+			text: `Dataset skeleton: pose vectors (${spec.dim}-D) available.`,
+		});
 		const poses = new Float64Array(3 * spec.dim);
 		for (let f = 0; f < 3; f++) poses.set(dataset.meanPose, f * spec.dim);
 		poses[spec.dim + 7] = NaN; // frame 2, the first joint below the Hips
@@ -92,8 +110,14 @@ describe("the clip panel's line on pose vectors", () => {
 	});
 
 	it('a results file with a NaN or an infinity is refused, naming the file and the key path', () => {
-		expect(results_json({ seq: { p50_ms: 1.5 }, rows: [1, null] }, 'bench/results/decode.json')).toBe('{\n "seq": {\n  "p50_ms": 1.5\n },\n "rows": [\n  1,\n  null\n ]\n}\n');
-		expect(() => results_json({ seq: { p50_ms: NaN } }, 'bench/results/decode.json')).toThrow('bench/results/decode.json: seq.p50_ms is NaN');
-		expect(() => results_json({ rows: [{ drift_cm: 1 }, { drift_cm: -Infinity }] }, 'r.json')).toThrow('r.json: rows[1].drift_cm is -Infinity');
+		expect(results_json({ seq: { p50_ms: 1.5 }, rows: [1, null] }, 'bench/results/decode.json')).toBe(
+			'{\n "seq": {\n  "p50_ms": 1.5\n },\n "rows": [\n  1,\n  null\n ]\n}\n',
+		);
+		expect(() => results_json({ seq: { p50_ms: NaN } }, 'bench/results/decode.json')).toThrow(
+			'bench/results/decode.json: seq.p50_ms is NaN',
+		);
+		expect(() => results_json({ rows: [{ drift_cm: 1 }, { drift_cm: -Infinity }] }, 'r.json')).toThrow(
+			'r.json: rows[1].drift_cm is -Infinity',
+		);
 	});
 });

@@ -13,14 +13,16 @@ export const readText = (path: string): string => readFileSync(repo(path), 'utf8
 
 export const readJson = (path: string): unknown => JSON.parse(readText(path));
 
-export const datasetSkeleton = (): DatasetSkeleton => read_skeleton_file(readJson('public/skeleton.json'), 'public/skeleton.json');
+export const datasetSkeleton = (): DatasetSkeleton =>
+	read_skeleton_file(readJson('public/skeleton.json'), 'public/skeleton.json');
 
 /** World position of the root joint in the last frame minus the first's. */
 export function root_travel(bvh: Bvh): number[] {
 	const [rotations, translations] = bvh_to_local(bvh);
 	const positions = new Float64Array(translations.length);
 	forward_kinematics(new Float64Array(rotations.length), positions, bvh.parents, rotations, translations);
-	const J = bvh.names.length, last = num_frames(bvh) - 1;
+	const J = bvh.names.length,
+		last = num_frames(bvh) - 1;
 	return [0, 1, 2].map((k) => positions[3 * last * J + k] - positions[k]);
 }
 

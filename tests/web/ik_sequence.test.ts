@@ -8,8 +8,16 @@ import { describe, expect, it } from 'vitest';
 import { IKSession, type SolverName } from '../../web/src/ik/session';
 import { FOOT_L, FOOT_R } from '../../web/src/ik/chain';
 import {
-	blend_weight, clip_motion, type ClipMotion, CONTACT_DEFAULTS, detect_contacts, foot_lock_plan, foot_slide,
-	sequence_plan, SequenceSolve, window_weights,
+	blend_weight,
+	clip_motion,
+	type ClipMotion,
+	CONTACT_DEFAULTS,
+	detect_contacts,
+	foot_lock_plan,
+	foot_slide,
+	sequence_plan,
+	SequenceSolve,
+	window_weights,
 } from '../../web/src/ik/sequence';
 import { JDLSSolver } from '../../web/src/ik/jdls';
 import { parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
@@ -17,13 +25,25 @@ import { clip_from_bvh, clip_from_poses } from '../../web/src/skeleton/clip';
 import { readText } from './fixtures';
 import { chain, dataset, load_prior } from './ik_setup';
 
-const priors = new Map([[10, load_prior('gp-10')], [100, load_prior('gp-100')]]);
+const priors = new Map([
+	[10, load_prior('gp-10')],
+	[100, load_prior('gp-100')],
+]);
 const HAND = 1;
-const synthetic = clip_from_bvh(parse_bvh(readText('tests/fixtures/synthetic.bvh'), 'synthetic.bvh'), 'synthetic.bvh', dataset);
+const synthetic = clip_from_bvh(
+	parse_bvh(readText('tests/fixtures/synthetic.bvh'), 'synthetic.bvh'),
+	'synthetic.bvh',
+	dataset,
+);
 const dist = (a: ArrayLike<number>, ai: number, b: ArrayLike<number>, bi: number): number =>
 	Math.hypot(a[ai] - b[bi], a[ai + 1] - b[bi + 1], a[ai + 2] - b[bi + 2]);
 
-function clip_session(poses: Float64Array, root0: ArrayLike<number>, frame: number, solver: SolverName = 'JDLS'): IKSession {
+function clip_session(
+	poses: Float64Array,
+	root0: ArrayLike<number>,
+	frame: number,
+	solver: SolverName = 'JDLS',
+): IKSession {
 	const session = new IKSession(dataset);
 	session.setPriors(priors);
 	session.startClip(poses, root0, frame, 1 / 30);
@@ -33,7 +53,8 @@ function clip_session(poses: Float64Array, root0: ArrayLike<number>, frame: numb
 
 /** The mean pose standing still, its Hips swaying sideways: both feet slide along the floor. */
 function swaying_clip(frames: number, speed: (t: number) => number): { poses: Float64Array; root0: Float64Array } {
-	const dim = dataset.spec.dim, poses = new Float64Array(frames * dim);
+	const dim = dataset.spec.dim,
+		poses = new Float64Array(frames * dim);
 	for (let t = 0; t < frames; t++) {
 		poses.set(dataset.meanPose, t * dim);
 		poses[t * dim + 1] = speed(t); // planar velocity, heading frame x (sideways), cm/frame
@@ -73,15 +94,27 @@ describe('blend weights (raised cosine)', () => {
 
 describe('contact detection', () => {
 	/** Feet walking: planted 10 frames at ankle height 8 cm, swinging 6 frames 40 cm forward up to 20 cm high; the right foot half a cycle later. */
-	function walking(frames: number, floor = 8.0, fps = 30): { effectors: Float64Array; expected: { foot: number; start: number; end: number }[] } {
+	function walking(
+		frames: number,
+		floor = 8.0,
+		fps = 30,
+	): { effectors: Float64Array; expected: { foot: number; start: number; end: number }[] } {
 		const scale = 30 / fps; // frames of this clip per frame at 30 fps
-		const stance = Math.round(10 / scale), swing = Math.round(6 / scale), cycle = stance + swing;
+		const stance = Math.round(10 / scale),
+			swing = Math.round(6 / scale),
+			cycle = stance + swing;
 		const effectors = new Float64Array(frames * 15);
 		const expected: { foot: number; start: number; end: number }[] = [];
-		for (const [foot, phase] of [[FOOT_L, 0], [FOOT_R, Math.round(cycle / 2)]] as const) {
+		for (const [foot, phase] of [
+			[FOOT_L, 0],
+			[FOOT_R, Math.round(cycle / 2)],
+		] as const) {
 			for (let t = 0; t < frames; t++) {
-				const u = t + phase, step = Math.floor(u / cycle), s = u % cycle;
-				let z = 40 * step, y = floor;
+				const u = t + phase,
+					step = Math.floor(u / cycle),
+					s = u % cycle;
+				let z = 40 * step,
+					y = floor;
 				if (s >= stance) {
 					const p = (s - stance + 1) / (swing + 1);
 					z += 40 * p;
@@ -104,7 +137,8 @@ describe('contact detection', () => {
 	}
 
 	it('finds every stance phase of both feet, at the contact-start position', () => {
-		for (const floor of [8.0, 11.7, -3.0]) { // wherever the clip's floor is
+		for (const floor of [8.0, 11.7, -3.0]) {
+			// wherever the clip's floor is
 			const { effectors, expected } = walking(90, floor);
 			const contacts = detect_contacts(effectors, 90, 1 / 30);
 			expect(contacts.map((c) => ({ foot: c.effector, start: c.start, end: c.end }))).toEqual(expected);
@@ -121,20 +155,26 @@ describe('contact detection', () => {
 		expect(contacts.map((c) => ({ foot: c.effector, start: c.start, end: c.end }))).toEqual(at60.expected);
 		const at30 = detect_contacts(walking(90).effectors, 90, 1 / 30);
 		expect(contacts.length).toBe(at30.length);
-		for (let n = 0; n < contacts.length; n++) expect(Math.abs(contacts[n].start / 60 - at30[n].start / 30)).toBeLessThanOrEqual(1 / 30);
+		for (let n = 0; n < contacts.length; n++)
+			expect(Math.abs(contacts[n].start / 60 - at30[n].start / 30)).toBeLessThanOrEqual(1 / 30);
 	});
 
 	it('a slow foot above the height threshold, a fast foot on the floor and runs shorter than minFrames are not contacts', () => {
-		const frames = 30, effectors = new Float64Array(frames * 15);
+		const frames = 30,
+			effectors = new Float64Array(frames * 15);
 		for (let t = 0; t < frames; t++) {
 			effectors[15 * t + 3 * FOOT_R + 1] = 0.0; // the floor, still: one contact
 			effectors[15 * t + 3 * FOOT_L + 1] = t < 10 ? CONTACT_DEFAULTS.heightCm + 1 : 0.0; // still but high, then on the floor…
 			effectors[15 * t + 3 * FOOT_L + 2] = t < 10 ? 0 : t < 25 ? 3 * (t - 10) : 45 + ((t - 25) % 2 === 0 ? 0 : 0); // …but sliding 3 cm/frame until 25
 		}
 		const contacts = detect_contacts(effectors, frames, 1 / 30);
-		expect(contacts.filter((c) => c.effector === FOOT_R)).toEqual([{ effector: FOOT_R, start: 0, end: 29, position: [0, 0, 0] }]);
+		expect(contacts.filter((c) => c.effector === FOOT_R)).toEqual([
+			{ effector: FOOT_R, start: 0, end: 29, position: [0, 0, 0] },
+		]);
 		expect(contacts.filter((c) => c.effector === FOOT_L).map((c) => [c.start, c.end])).toEqual([[26, 29]]);
-		expect(detect_contacts(effectors, frames, 1 / 30, { minFrames: 5 }).filter((c) => c.effector === FOOT_L)).toEqual([]);
+		expect(detect_contacts(effectors, frames, 1 / 30, { minFrames: 5 }).filter((c) => c.effector === FOOT_L)).toEqual(
+			[],
+		);
 	});
 });
 
@@ -146,11 +186,18 @@ describe('contact detection', () => {
  */
 function prior_clip(frames: number): { poses: Float64Array; root0: Float64Array } {
 	const { counts, means } = priors.get(10)!.tables;
-	const top = Array.from(counts, (n, j) => [n, j]).sort((a, b) => b[0] - a[0]).slice(0, 3).map(([, j]) => j);
-	const dim = dataset.spec.dim, poses = new Float64Array(frames * dim);
+	const top = Array.from(counts, (n, j) => [n, j])
+		.sort((a, b) => b[0] - a[0])
+		.slice(0, 3)
+		.map(([, j]) => j);
+	const dim = dataset.spec.dim,
+		poses = new Float64Array(frames * dim);
 	for (let t = 0; t < frames; t++) {
-		const u = (2 * t) / (frames - 1), leg = Math.min(1, Math.floor(u)), s = 0.5 - 0.5 * Math.cos(Math.PI * (u - leg));
-		const a = top[leg], b = top[leg + 1];
+		const u = (2 * t) / (frames - 1),
+			leg = Math.min(1, Math.floor(u)),
+			s = 0.5 - 0.5 * Math.cos(Math.PI * (u - leg));
+		const a = top[leg],
+			b = top[leg + 1];
 		poses.set(dataset.meanPose.subarray(0, 7), t * dim);
 		poses[t * dim + 1] = 0.0;
 		poses[t * dim + 2] = 1.0;
@@ -162,10 +209,15 @@ function prior_clip(frames: number): { poses: Float64Array; root0: Float64Array 
 
 describe('sequence edit (thesis fig. 5.6)', () => {
 	const { poses, root0 } = synthetic.encoded!; // the cases below that take no clip of their own
-	const key = 20, before = 6, after = 8;
+	const key = 20,
+		before = 6,
+		after = 8;
 	const cases = [
-		['synthetic.bvh', synthetic.encoded!, [6, -12, 5], 'JDLS'], ['synthetic.bvh', synthetic.encoded!, [6, -12, 5], 'CCD'],
-		...(['JDLS', 'MGIK-10', 'MGIK-100', 'GP', 'CCD'] as const).map((solver) => ['a prior clip', prior_clip(40), [-8, 9, 6], solver] as const),
+		['synthetic.bvh', synthetic.encoded!, [6, -12, 5], 'JDLS'],
+		['synthetic.bvh', synthetic.encoded!, [6, -12, 5], 'CCD'],
+		...(['JDLS', 'MGIK-10', 'MGIK-100', 'GP', 'CCD'] as const).map(
+			(solver) => ['a prior clip', prior_clip(40), [-8, 9, 6], solver] as const,
+		),
 	] as const;
 
 	for (const [name, clip, offset, solver] of cases) {
@@ -177,7 +229,11 @@ describe('sequence edit (thesis fig. 5.6)', () => {
 			const hand0 = Array.from(session.effectors.subarray(3, 6));
 			const target = hand0.map((v, c) => v + offset[c]);
 			session.beginDrag(HAND);
-			for (let s = 1; s <= 5; s++) session.drag(HAND, hand0.map((v, c) => v + (s / 5) * offset[c]));
+			for (let s = 1; s <= 5; s++)
+				session.drag(
+					HAND,
+					hand0.map((v, c) => v + (s / 5) * offset[c]),
+				);
 			session.endDrag();
 			const job = session.editClip(before, after);
 			expect(job.total).toBe(before + after + 1);
@@ -195,23 +251,30 @@ describe('sequence edit (thesis fig. 5.6)', () => {
 				let worst = 0;
 				for (let k = 0; k < dim; k++) worst = Math.max(worst, Math.abs(edited.poses[t * dim + k] - poses[t * dim + k]));
 				expect(worst, `frame ${t}`).toBeLessThanOrEqual(1e-6);
-				for (let c = 0; c < 15; c++) expect(Math.abs(edited.effectors[15 * t + c] - original.effectors[15 * t + c])).toBeLessThanOrEqual(1e-6);
+				for (let c = 0; c < 15; c++)
+					expect(Math.abs(edited.effectors[15 * t + c] - original.effectors[15 * t + c])).toBeLessThanOrEqual(1e-6);
 			}
 			// inside: the hand moves by the weighted offset, the pinned foot stays on its trajectory
 			const weights = window_weights(edited.frames, key, before, after);
 			for (let t = key - before; t <= key + after; t++) {
-				expect(dist(edited.effectors, 15 * t + 3 * FOOT_L, original.effectors, 15 * t + 3 * FOOT_L), `foot at ${t}`).toBeLessThanOrEqual(0.1);
+				expect(
+					dist(edited.effectors, 15 * t + 3 * FOOT_L, original.effectors, 15 * t + 3 * FOOT_L),
+					`foot at ${t}`,
+				).toBeLessThanOrEqual(0.1);
 				const moved = dist(edited.effectors, 15 * t + 3, original.effectors, 15 * t + 3);
 				const wanted = weights[t] * Math.hypot(...offset); // turned with the heading, the offset keeps its length
 				expect(Math.abs(moved - wanted), `hand at ${t}`).toBeLessThanOrEqual(0.1);
 			}
 			// the edit fades in and out: joint positions' displacement changes between frames by
 			// no more than a share of the key frame's (a pop at an edge would be the whole of it)
-			const p0 = clip_from_poses(dataset, poses, root0, 'original').positions, p1 = clip_from_poses(dataset, edited.poses, root0, 'edited').positions;
+			const p0 = clip_from_poses(dataset, poses, root0, 'original').positions,
+				p1 = clip_from_poses(dataset, edited.poses, root0, 'edited').positions;
 			const joints = dataset.spec.skeleton.names.length;
-			const shift = (t: number, j: number, c: number): number => p1[3 * (t * joints + j) + c] - p0[3 * (t * joints + j) + c];
+			const shift = (t: number, j: number, c: number): number =>
+				p1[3 * (t * joints + j) + c] - p0[3 * (t * joints + j) + c];
 			let keyShift = 0;
-			for (let j = 0; j < joints; j++) keyShift = Math.max(keyShift, Math.hypot(shift(key, j, 0), shift(key, j, 1), shift(key, j, 2)));
+			for (let j = 0; j < joints; j++)
+				keyShift = Math.max(keyShift, Math.hypot(shift(key, j, 0), shift(key, j, 1), shift(key, j, 2)));
 			let worstStep = 0;
 			for (let t = key - before - 1; t <= key + after; t++) {
 				for (let j = 0; j < joints; j++) {
@@ -225,9 +288,13 @@ describe('sequence edit (thesis fig. 5.6)', () => {
 	it('offsets live in the heading frame: a character that turned gets the offset turned with it', () => {
 		const frames = 3;
 		const motion: ClipMotion = {
-			frames, poses: new Float64Array(frames * dataset.spec.dim), root0: new Float64Array(3),
-			rootRotations: new Float64Array(4 * frames), rootPositions: new Float64Array(3 * frames),
-			headings: Float64Array.of(0, Math.PI / 2, Math.PI), effectors: new Float64Array(15 * frames),
+			frames,
+			poses: new Float64Array(frames * dataset.spec.dim),
+			root0: new Float64Array(3),
+			rootRotations: new Float64Array(4 * frames),
+			rootPositions: new Float64Array(3 * frames),
+			headings: Float64Array.of(0, Math.PI / 2, Math.PI),
+			effectors: new Float64Array(15 * frames),
 		};
 		const targets = new Float64Array(15);
 		targets.set([0, 2, 10], 3); // hand: 10 cm forward (+z at heading 0), 2 cm up
@@ -297,7 +364,8 @@ describe('sequence edit (thesis fig. 5.6)', () => {
 		expect(reimported.frames).toBe(synthetic.frames);
 		expect(reimported.mismatch).toBeNull();
 		let worst = 0;
-		for (let i = 0; i < edited.positions.length; i++) worst = Math.max(worst, Math.abs(reimported.positions[i] - edited.positions[i]));
+		for (let i = 0; i < edited.positions.length; i++)
+			worst = Math.max(worst, Math.abs(reimported.positions[i] - edited.positions[i]));
 		expect(worst).toBeLessThanOrEqual(0.01);
 	});
 });
@@ -325,15 +393,20 @@ describe('foot lock', () => {
 			expect(edit.worstErrorCm).toBeLessThanOrEqual(0.1);
 			// during a contact the foot is where the contact started (≤ 1 mm)
 			for (const c of contacts) {
-				for (let t = c.start; t <= c.end; t++) expect(dist(session.motion!.effectors, 15 * t + 3 * c.effector, c.position, 0)).toBeLessThanOrEqual(0.1);
+				for (let t = c.start; t <= c.end; t++)
+					expect(dist(session.motion!.effectors, 15 * t + 3 * c.effector, c.position, 0)).toBeLessThanOrEqual(0.1);
 			}
 			// the head and hands keep their trajectories
 			const original = clip_motion(chain, poses, root0);
-			for (let t = 0; t < 44; t++) for (const e of [0, 1, 2]) expect(dist(session.motion!.effectors, 15 * t + 3 * e, original.effectors, 15 * t + 3 * e)).toBeLessThanOrEqual(0.1);
+			for (let t = 0; t < 44; t++)
+				for (const e of [0, 1, 2])
+					expect(
+						dist(session.motion!.effectors, 15 * t + 3 * e, original.effectors, 15 * t + 3 * e),
+					).toBeLessThanOrEqual(0.1);
 		}
 	});
 
-	it('fades each lock in and out over a few frames, never overlapping the same foot\'s next lock', () => {
+	it("fades each lock in and out over a few frames, never overlapping the same foot's next lock", () => {
 		const motion = clip_motion(chain, poses, root0);
 		const contacts = [
 			{ effector: FOOT_L, start: 5, end: 10, position: [0, 0, 0] as [number, number, number] },
@@ -353,8 +426,13 @@ describe('foot lock', () => {
 		expect(w[40]).toBe(0);
 		expect(Array.from(plan.order)).toEqual(w.map((x, t) => (x > 0 ? t : -1)).filter((t) => t >= 0));
 		// blended foot target at a ramp frame: trajectory + w · (lock − trajectory)
-		const t = 3, k = 15 * t + 3 * FOOT_L;
-		for (let c = 0; c < 3; c++) expect(plan.blended[k + c]).toBeCloseTo(motion.effectors[k + c] + w[t] * (contacts[0].position[c] - motion.effectors[k + c]), 12);
+		const t = 3,
+			k = 15 * t + 3 * FOOT_L;
+		for (let c = 0; c < 3; c++)
+			expect(plan.blended[k + c]).toBeCloseTo(
+				motion.effectors[k + c] + w[t] * (contacts[0].position[c] - motion.effectors[k + c]),
+				12,
+			);
 		expect(plan.blended[15 * 32 + 3 * FOOT_R]).toBe(2);
 		expect(plan.blended[15 * 32 + 3 * FOOT_L]).toBe(motion.effectors[15 * 32 + 3 * FOOT_L]); // the other foot follows its trajectory
 	});

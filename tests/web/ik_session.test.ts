@@ -4,7 +4,10 @@ import { parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
 import { bvh_to_local, forward_kinematics } from '../../web/src/skeleton/fk';
 import { dataset, load_prior } from './ik_setup';
 
-const priors = new Map([[10, load_prior('gp-10')], [100, load_prior('gp-100')]]);
+const priors = new Map([
+	[10, load_prior('gp-10')],
+	[100, load_prior('gp-100')],
+]);
 const HAND = 1;
 
 function started(): IKSession {
@@ -13,7 +16,7 @@ function started(): IKSession {
 	return session;
 }
 
-describe('IK session (the browser mode\'s model)', () => {
+describe("IK session (the browser mode's model)", () => {
 	it('without prior tables, MGIK and GP are disabled and say why; JDLS and CCD work', () => {
 		const session = started();
 		session.setPriors(new Map(), 'no IK prior tables in the manifest');
@@ -49,7 +52,8 @@ describe('IK session (the browser mode\'s model)', () => {
 	it('undo/redo step through whole drags and pin changes', () => {
 		const session = started();
 		session.setPriors(priors);
-		const theta0 = Array.from(session.theta), hand0 = Array.from(session.targets.subarray(3, 6));
+		const theta0 = Array.from(session.theta),
+			hand0 = Array.from(session.targets.subarray(3, 6));
 		session.beginDrag(HAND);
 		session.drag(HAND, [hand0[0] + 10, hand0[1] + 10, hand0[2]]);
 		session.endDrag();
@@ -85,7 +89,8 @@ describe('IK session (the browser mode\'s model)', () => {
 		session.drag(HAND, [hand0[0] + 8, hand0[1] + 12, hand0[2] + 5]);
 		const bvh = parse_bvh(write_bvh(session.toBvh()), 'ik-pose.bvh');
 		const [rotations, translations] = bvh_to_local(bvh);
-		const worldRot = new Float64Array(rotations.length), worldPos = new Float64Array(translations.length);
+		const worldRot = new Float64Array(rotations.length),
+			worldPos = new Float64Array(translations.length);
 		forward_kinematics(worldRot, worldPos, bvh.parents, rotations, translations);
 		const hand = dataset.effectors[HAND];
 		for (let c = 0; c < 3; c++) expect(Math.abs(worldPos[3 * hand + c] - session.effectors[3 + c])).toBeLessThan(0.01);

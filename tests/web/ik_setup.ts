@@ -7,7 +7,6 @@ import { cholesky_factor } from '../../web/src/ik/linalg';
 import { GPPrior, read_ik_prior } from '../../web/src/ik/prior';
 import { datasetSkeleton, readJson, repo } from './fixtures';
 
-
 export const dataset = datasetSkeleton();
 export const chain: IKChain = ik_chain(dataset.spec, dataset.effectors);
 
@@ -27,7 +26,9 @@ export function random_rotation(random: () => number, out = new Float64Array(4))
 
 /** Cluster Cholesky factors of a prior, for sampling training-like poses. */
 export function cluster_factors(prior: GPPrior): Float64Array[] {
-	const n = prior.dim, size = (n * (n + 1)) / 2, packed = prior.tables.covariancesPacked;
+	const n = prior.dim,
+		size = (n * (n + 1)) / 2,
+		packed = prior.tables.covariancesPacked;
 	return Array.from({ length: prior.clusters }, (_, j) => {
 		const a = new Float64Array(n * n);
 		let p = j * size;
@@ -38,11 +39,19 @@ export function cluster_factors(prior: GPPrior): Float64Array[] {
 }
 
 /** θ ~ N(μʲ, Σʲ) of a random cluster j (chosen by its share of the training frames). */
-export function sample_pose(prior: GPPrior, factors: Float64Array[], random: () => number, scale = 1.0, out = new Float64Array(60)): Float64Array {
-	const { counts, means } = prior.tables, n = prior.dim;
+export function sample_pose(
+	prior: GPPrior,
+	factors: Float64Array[],
+	random: () => number,
+	scale = 1.0,
+	out = new Float64Array(60),
+): Float64Array {
+	const { counts, means } = prior.tables,
+		n = prior.dim;
 	let total = 0;
 	for (let j = 0; j < prior.clusters; j++) total += counts[j];
-	let u = random() * total, j = 0;
+	let u = random() * total,
+		j = 0;
 	while (j < prior.clusters - 1) {
 		u -= counts[j];
 		if (!(u > 0)) break;

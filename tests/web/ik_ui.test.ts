@@ -50,7 +50,15 @@ function app(): App {
 	const queue: (() => void)[] = [];
 	const controller = new IKController(store, Promise.resolve(manifest), (next) => queue.push(next));
 	store.dispatch('setDataset', { dataset: datasetSkeleton(), attribution: manifest.attribution });
-	return { store, controller, step: () => { const next = queue.shift(); next?.(); return next !== undefined; } };
+	return {
+		store,
+		controller,
+		step: () => {
+			const next = queue.shift();
+			next?.();
+			return next !== undefined;
+		},
+	};
 }
 
 const until_priors = async (store: Store): Promise<void> => {
@@ -66,7 +74,10 @@ describe('the IK mode (ui/ik/)', () => {
 		store.dispatch('toggleIK');
 		expect(store.getState().ik.active).toBe(false);
 		const { store: ready } = app();
-		ready.dispatch('loadBvh', { text: readText('tests/fixtures/synthetic.bvh').replace(/Hand_L/g, 'Paw_L'), source: 'other.bvh' });
+		ready.dispatch('loadBvh', {
+			text: readText('tests/fixtures/synthetic.bvh').replace(/Hand_L/g, 'Paw_L'),
+			source: 'other.bvh',
+		});
 		expect(shown_clip(ready.getState())!.encoded).toBeNull();
 		ready.dispatch('toggleIK');
 		expect(ready.getState().ik.active).toBe(false);
@@ -81,7 +92,9 @@ describe('the IK mode (ui/ik/)', () => {
 		expect(controller.session).not.toBeNull();
 		expect(ik.session).toMatchObject({ source: null, frames: 1, mask: 0, solver: 'JDLS', canUndo: false });
 		expect(ik.selected).toBe(HAND);
-		expect(ik.session!.choices.filter((c) => !c.available).map((c) => c.reason)[0]).toBe('the IK prior tables are still loading');
+		expect(ik.session!.choices.filter((c) => !c.available).map((c) => c.reason)[0]).toBe(
+			'the IK prior tables are still loading',
+		);
 		store.dispatch('ikSetSolver', { solver: 'MGIK-100' }); // not yet available: refused
 		expect(store.getState().ik.request).toBeNull();
 		await until_priors(store);
@@ -92,17 +105,22 @@ describe('the IK mode (ui/ik/)', () => {
 		expect(store.getState().ik.session!.solver).toBe('MGIK-100');
 
 		// a drag: pinned, solved onto the target, one undo step
-		const s = controller.session!, start = Array.from(s.targets), solves = store.getState().ik.session!.solves;
+		const s = controller.session!,
+			start = Array.from(s.targets),
+			solves = store.getState().ik.session!.solves;
 		const hand = Array.from(s.effectors.subarray(3, 6));
 		store.dispatch('ikDragStart', { effector: HAND });
-		for (let k = 1; k <= 5; k++) store.dispatch('ikDrag', { effector: HAND, target: [hand[0] + 2 * k, hand[1] - 2 * k, hand[2]] });
+		for (let k = 1; k <= 5; k++)
+			store.dispatch('ikDrag', { effector: HAND, target: [hand[0] + 2 * k, hand[1] - 2 * k, hand[2]] });
 		store.dispatch('ikDragEnd');
 		ik = store.getState().ik;
 		expect(ik.session!.mask).toBe(1 << HAND);
 		expect(ik.session!.solves).toBe(solves + 5); // one per pointer move
 		expect(ik.session!.stats!.targetErrorCm).toBeLessThanOrEqual(0.1);
 		expect(ik.session!.stats!.solver).toBe('MGIK-100');
-		expect(Math.hypot(s.effectors[3] - hand[0] - 10, s.effectors[4] - hand[1] + 10, s.effectors[5] - hand[2])).toBeLessThan(0.1);
+		expect(
+			Math.hypot(s.effectors[3] - hand[0] - 10, s.effectors[4] - hand[1] + 10, s.effectors[5] - hand[2]),
+		).toBeLessThan(0.1);
 		expect(ik.session!.canUndo).toBe(true);
 		store.dispatch('ikUndo');
 		expect(Array.from(s.targets)).toEqual(start);
@@ -200,9 +218,12 @@ describe('the IK mode (ui/ik/)', () => {
 		expect(store.getState().ik.session!.solver).toBe('CCD');
 	});
 
-	it('exports a retargeted clip on the user\'s own skeleton, and other clips on the dataset\'s', () => {
+	it("exports a retargeted clip on the user's own skeleton, and other clips on the dataset's", () => {
 		const { store } = app();
-		store.dispatch('loadBvh', { text: readText('tests/fixtures/retarget/humanik-zup-metres.bvh'), source: 'humanik.bvh' });
+		store.dispatch('loadBvh', {
+			text: readText('tests/fixtures/retarget/humanik-zup-metres.bvh'),
+			source: 'humanik.bvh',
+		});
 		store.dispatch('toggleIK');
 		downloads.length = 0;
 		store.dispatch('ikExportClipOwn');
@@ -224,20 +245,44 @@ describe('the IK mode (ui/ik/)', () => {
 		expect(store.getState().ik.request).toBe(before);
 	});
 
-	it('exports the explorer\'s motion of a dropped Mixamo clip, and its IK edit, on the Mixamo skeleton', () => {
+	it("exports the explorer's motion of a dropped Mixamo clip, and its IK edit, on the Mixamo skeleton", () => {
 		const { store, controller, step } = app();
-		const model = shipped_models().find((m) => m.kind === 'dasae')!, dataset = datasetSkeleton();
-		const mixamo = readText('tests/fixtures/retarget/mixamo-tpose.bvh'), source = parse_bvh(mixamo, 'mixamo-tpose.bvh');
+		const model = shipped_models().find((m) => m.kind === 'dasae')!,
+			dataset = datasetSkeleton();
+		const mixamo = readText('tests/fixtures/retarget/mixamo-tpose.bvh'),
+			source = parse_bvh(mixamo, 'mixamo-tpose.bvh');
 		const { retarget: own } = load_own_motion(source, 'mixamo-tpose.bvh', dataset);
 		store.dispatch('toggleExplorer');
-		store.dispatch('explorerModels', { models: [model], unavailable: {}, classifier: null, manifestError: null, preferred: model.id });
+		store.dispatch('explorerModels', {
+			models: [model],
+			unavailable: {},
+			classifier: null,
+			manifestError: null,
+			preferred: model.id,
+		});
 		store.dispatch('modelLoaded', { id: model.id, atlas: load_atlas_from_disk(model) });
 		const mean = mean_code(store.getState().explorer.atlas!);
-		store.dispatch('useEncoded', { source: { label: 'mixamo-tpose.bvh', code: mean.code, styleCode: mean.styleCode, style: null, clip: null, own, familiarity: null } });
+		store.dispatch('useEncoded', {
+			source: {
+				label: 'mixamo-tpose.bvh',
+				code: mean.code,
+				styleCode: mean.styleCode,
+				style: null,
+				clip: null,
+				own,
+				familiarity: null,
+			},
+		});
 		// The decode, "run" by a fake decoder that outputs the mean pose, as the worker assembles it.
-		const batch = decode_batch(store.getState().explorer, model, store.getState().explorer.atlas!)!, D = dataset.spec.dim;
+		const batch = decode_batch(store.getState().explorer, model, store.getState().explorer.atlas!)!,
+			D = dataset.spec.dim;
 		const poses = Float32Array.from({ length: batch.batch * batch.frames * D }, (_, i) => dataset.meanPose[i % D]);
-		const clips = decoded_clips({ data: poses, dims: [batch.batch, batch.frames, D] }, clip_requests(batch), dataset, 'fake decoder');
+		const clips = decoded_clips(
+			{ data: poses, dims: [batch.batch, batch.frames, D] },
+			clip_requests(batch),
+			dataset,
+			'fake decoder',
+		);
 		store.dispatch('explorerDecoded', { scene: scene_from_clips(batch, clips, dataset, 1) });
 
 		store.dispatch('toggleIK');

@@ -19,9 +19,24 @@ import { repo } from './fixtures';
 const SRC = repo('web/src');
 
 /** Rank of each layer: a file may import layers of its rank or lower. */
-const RANK: Record<string, number> = { math: 0, fields: 0, io: 1, skeleton: 2, model: 3, ik: 3, retarget: 3, render: 4, ui: 5, main: 6 };
+const RANK: Record<string, number> = {
+	math: 0,
+	fields: 0,
+	io: 1,
+	skeleton: 2,
+	model: 3,
+	ik: 3,
+	retarget: 3,
+	render: 4,
+	ui: 5,
+	main: 6,
+};
 /** Layers of one rank that still must not import each other. */
-const APART: [string, string][] = [['model', 'ik'], ['retarget', 'model'], ['retarget', 'ik']];
+const APART: [string, string][] = [
+	['model', 'ik'],
+	['retarget', 'model'],
+	['retarget', 'ik'],
+];
 
 function files(folder: string): string[] {
 	return readdirSync(folder).flatMap((name) => {
@@ -59,20 +74,27 @@ interface Edge {
 const posix_path = (path: string): string => relative(SRC, path).split(sep).join(posix.sep);
 
 function edges(): Edge[] {
-	return files(SRC).flatMap((file) => specifiers(readFileSync(file, 'utf8'))
-		.filter((spec) => spec.startsWith('.'))
-		.map((spec) => {
-			const path = join(dirname(file), spec);
-			return {
-				file: posix_path(file), spec, target: posix_path(extname(path) === '' ? `${path}.ts` : path),
-				from: layer_of(file), to: layer_of(path),
-			};
-		}));
+	return files(SRC).flatMap((file) =>
+		specifiers(readFileSync(file, 'utf8'))
+			.filter((spec) => spec.startsWith('.'))
+			.map((spec) => {
+				const path = join(dirname(file), spec);
+				return {
+					file: posix_path(file),
+					spec,
+					target: posix_path(extname(path) === '' ? `${path}.ts` : path),
+					from: layer_of(file),
+					to: layer_of(path),
+				};
+			}),
+	);
 }
 
 /** The import circles a depth-first walk meets, each as a → b → … → a. */
 function circles(graph: Map<string, string[]>): string[][] {
-	const done = new Set<string>(), path: string[] = [], found: string[][] = [];
+	const done = new Set<string>(),
+		path: string[] = [],
+		found: string[][] = [];
 	const visit = (v: string): void => {
 		if (path.includes(v)) found.push([...path.slice(path.indexOf(v)), v]);
 		if (done.has(v) || path.includes(v)) return;
@@ -86,7 +108,8 @@ function circles(graph: Map<string, string[]>): string[][] {
 }
 
 /** What a file holds once its comments are gone (blanked, so lines keep their numbers). */
-const code_of = (source: string): string => source.replace(/\/\*[\s\S]*?\*\//g, (c) => c.replace(/[^\n]/g, '')).replace(/(^|[^:'"`])\/\/.*$/gm, '$1');
+const code_of = (source: string): string =>
+	source.replace(/\/\*[\s\S]*?\*\//g, (c) => c.replace(/[^\n]/g, '')).replace(/(^|[^:'"`])\/\/.*$/gm, '$1');
 
 /** Why an import breaks the layering, or null. */
 function violation(e: Edge): string | null {
@@ -97,7 +120,12 @@ function violation(e: Edge): string | null {
 	if (APART.some(([a, b]) => (e.from === a && e.to === b) || (e.from === b && e.to === a))) {
 		return `${what}: ${e.from} and ${e.to} must not import each other`;
 	}
-	if (RANK[e.to] > RANK[e.from]) return `${what}: ${e.from} may import only ${Object.keys(RANK).filter((k) => RANK[k] <= RANK[e.from] && k !== e.from).join(', ') || 'nothing else'}`;
+	if (RANK[e.to] > RANK[e.from])
+		return `${what}: ${e.from} may import only ${
+			Object.keys(RANK)
+				.filter((k) => RANK[k] <= RANK[e.from] && k !== e.from)
+				.join(', ') || 'nothing else'
+		}`;
 	return null;
 }
 
@@ -106,10 +134,17 @@ describe('the layers of web/src', () => {
 
 	it('reads the imports it checks', () => {
 		expect(all.length).toBeGreaterThan(100);
-		for (const name of ['math', 'io', 'skeleton', 'model', 'ik', 'render', 'ui', 'main']) expect(all.some((e) => e.from === name), name).toBe(true);
-		expect(specifiers("import type { A } from './a';\nimport { b,\n  c } from '../b';\nexport { d } from './d';\nimport './e.css';\n" +
-			"const w = new URL('../w.ts', import.meta.url);\n// import { x } from './commented';\nconst f = import('./f');"))
-			.toEqual(['./a', '../b', './d', './e.css', './f', '../w.ts']);
+		for (const name of ['math', 'io', 'skeleton', 'model', 'ik', 'render', 'ui', 'main'])
+			expect(
+				all.some((e) => e.from === name),
+				name,
+			).toBe(true);
+		expect(
+			specifiers(
+				"import type { A } from './a';\nimport { b,\n  c } from '../b';\nexport { d } from './d';\nimport './e.css';\n" +
+					"const w = new URL('../w.ts', import.meta.url);\n// import { x } from './commented';\nconst f = import('./f');",
+			),
+		).toEqual(['./a', '../b', './d', './e.css', './f', '../w.ts']);
 	});
 
 	it('every import goes to the same layer or one to its left (math, fields ← io ← skeleton ← model, ik ← render ← ui ← main)', () => {
@@ -125,23 +160,44 @@ describe('the layers of web/src', () => {
 		const graph = new Map<string, string[]>();
 		for (const e of all) graph.set(e.file, [...(graph.get(e.file) ?? []), e.target]);
 		expect(circles(graph).map((c) => c.map((f) => `web/src/${f}`).join(' → '))).toEqual([]);
-		expect(circles(new Map([['a', ['b']], ['b', ['c']], ['c', ['a']], ['d', ['a']]]))).toEqual([['a', 'b', 'c', 'a']]);
-		expect(all.find((e) => e.file === 'ui/state.ts' && e.spec === './mapping/mapping_state')?.target).toBe('ui/mapping/mapping_state.ts');
+		expect(
+			circles(
+				new Map([
+					['a', ['b']],
+					['b', ['c']],
+					['c', ['a']],
+					['d', ['a']],
+				]),
+			),
+		).toEqual([['a', 'b', 'c', 'a']]);
+		expect(all.find((e) => e.file === 'ui/state.ts' && e.spec === './mapping/mapping_state')?.target).toBe(
+			'ui/mapping/mapping_state.ts',
+		);
 	});
 
 	it('the test hooks (ui/hooks/) are installed by main.ts and imported by nothing else', () => {
 		const hooks = all.filter((e) => e.target.startsWith('ui/hooks/'));
 		expect(hooks.length).toBeGreaterThanOrEqual(3);
-		expect(hooks.filter((e) => e.file !== 'main.ts' && !e.file.startsWith('ui/hooks/')).map((e) => `web/src/${e.file} imports '${e.spec}'`)).toEqual([]);
+		expect(
+			hooks
+				.filter((e) => e.file !== 'main.ts' && !e.file.startsWith('ui/hooks/'))
+				.map((e) => `web/src/${e.file} imports '${e.spec}'`),
+		).toEqual([]);
 	});
 
 	it('the layers below render hold no DOM code', () => {
 		const dom = /\b(?:document|window|localStorage)\s*\.|\bHTML\w*Element\b/;
-		const found = files(SRC).filter((file) => RANK[layer_of(file)] < RANK.render)
-			.flatMap((file) => code_of(readFileSync(file, 'utf8')).split('\n')
-				.map((line, i) => (dom.test(line) ? `web/src/${posix_path(file)}:${i + 1}: ${line.trim()}` : null))
-				.filter((v) => v !== null));
+		const found = files(SRC)
+			.filter((file) => RANK[layer_of(file)] < RANK.render)
+			.flatMap((file) =>
+				code_of(readFileSync(file, 'utf8'))
+					.split('\n')
+					.map((line, i) => (dom.test(line) ? `web/src/${posix_path(file)}:${i + 1}: ${line.trim()}` : null))
+					.filter((v) => v !== null),
+			);
 		expect(found).toEqual([]);
-		expect(code_of('const a = 1; // window.x\n/* document.body */ const u = "http://x";')).toBe('const a = 1; \n const u = "http://x";');
+		expect(code_of('const a = 1; // window.x\n/* document.body */ const u = "http://x";')).toBe(
+			'const a = 1; \n const u = "http://x";',
+		);
 	});
 });

@@ -5,7 +5,10 @@ import { Store } from '../../web/src/ui/store';
 
 describe('Lifecycle', () => {
 	it('lets go of listeners, the store subscription, appended nodes and owned parts in one dispose()', () => {
-		const store = new Store(initial_state()), life = new Lifecycle(), target = new EventTarget(), seen: string[] = [];
+		const store = new Store(initial_state()),
+			life = new Lifecycle(),
+			target = new EventTarget(),
+			seen: string[] = [];
 		const node = { remove: () => seen.push('removed') } as unknown as ChildNode;
 		const parent = { append: () => seen.push('appended') } as unknown as ParentNode;
 		life.append(parent, node);

@@ -43,22 +43,56 @@ describe('the manifest', () => {
 	});
 
 	it('names the file and the field when the version is wrong', () => {
-		const error = readEdited((d) => { d.version = 2; });
+		const error = readEdited((d) => {
+			d.version = 2;
+		});
 		expect(error).toBeInstanceOf(FieldError);
 		expect((error as Error).message).toBe('/models/manifest.json: field "version" must be 1, found 2');
 	});
 
 	it.each([
-		['format', (d: Record<string, unknown>) => { delete d.format; }, 'field "format" is missing'],
-		['skeleton.sha256', (d: Record<string, unknown>) => { delete (d.skeleton as Record<string, unknown>).sha256; },
-			'field "skeleton.sha256" is missing'],
-		['attribution.license', (d: Record<string, unknown>) => { (d.attribution as Record<string, unknown>).license = 7; },
-			'field "attribution.license" must be a string, found 7'],
-		['pose_representation', (d: Record<string, unknown>) => { d.pose_representation = 'euler-v0'; },
-			'field "pose_representation" must be "bn2-expmap-meanref-v1", found "euler-v0"'],
-		['models', (d: Record<string, unknown>) => { d.models = {}; }, 'field "models" must be an array, found {}'],
-		['ik_priors[1]', (d: Record<string, unknown>) => { d.ik_priors = [{ name: 'a' }, 'b']; },
-			'field "ik_priors[1]" must be an object, found "b"'],
+		[
+			'format',
+			(d: Record<string, unknown>) => {
+				delete d.format;
+			},
+			'field "format" is missing',
+		],
+		[
+			'skeleton.sha256',
+			(d: Record<string, unknown>) => {
+				delete (d.skeleton as Record<string, unknown>).sha256;
+			},
+			'field "skeleton.sha256" is missing',
+		],
+		[
+			'attribution.license',
+			(d: Record<string, unknown>) => {
+				(d.attribution as Record<string, unknown>).license = 7;
+			},
+			'field "attribution.license" must be a string, found 7',
+		],
+		[
+			'pose_representation',
+			(d: Record<string, unknown>) => {
+				d.pose_representation = 'euler-v0';
+			},
+			'field "pose_representation" must be "bn2-expmap-meanref-v1", found "euler-v0"',
+		],
+		[
+			'models',
+			(d: Record<string, unknown>) => {
+				d.models = {};
+			},
+			'field "models" must be an array, found {}',
+		],
+		[
+			'ik_priors[1]',
+			(d: Record<string, unknown>) => {
+				d.ik_priors = [{ name: 'a' }, 'b'];
+			},
+			'field "ik_priors[1]" must be an object, found "b"',
+		],
 	])('names a bad %s', (_, edit, message) => {
 		const error = readEdited(edit);
 		expect(error).toBeInstanceOf(FieldError);
@@ -78,7 +112,7 @@ describe('files the manifest names', () => {
 	const skeletonText = readText('public/skeleton.json');
 	const sha256 = createHash('sha256').update(skeletonText).digest('hex');
 
-	it('the committed skeleton.json matches the manifest\'s sha256', () => {
+	it("the committed skeleton.json matches the manifest's sha256", () => {
 		expect((manifest.skeleton as { sha256: string }).sha256).toBe(sha256);
 	});
 
@@ -91,7 +125,9 @@ describe('files the manifest names', () => {
 	it('refuses a stale or corrupt copy by name', async () => {
 		serve({ 'http://motion-lab.test/skeleton.json': `${skeletonText} ` });
 		const ref = read_manifest(manifest, URL_OF).skeleton;
-		await expect(fetch_verified(ref)).rejects.toThrow(/^\/skeleton\.json: sha256 [0-9a-f]{12}… does not match the manifest's/);
+		await expect(fetch_verified(ref)).rejects.toThrow(
+			/^\/skeleton\.json: sha256 [0-9a-f]{12}… does not match the manifest's/,
+		);
 	});
 
 	it('names a missing file', async () => {

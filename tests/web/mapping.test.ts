@@ -10,7 +10,10 @@ import { initial_state } from '../../web/src/ui/state';
 import { Store } from '../../web/src/ui/store';
 import { datasetSkeleton, readJson, readText } from './fixtures';
 
-const attribution = read_manifest(readJson('public/models/manifest.json'), new URL('http://test/models/manifest.json')).attribution;
+const attribution = read_manifest(
+	readJson('public/models/manifest.json'),
+	new URL('http://test/models/manifest.json'),
+).attribution;
 const mixamo = readText('tests/fixtures/retarget/mixamo-tpose.bvh');
 const front = mixamo.replace(/mixamorig:Left/g, 'mixamorig:Front'); // a left side the names do not tell
 
@@ -31,8 +34,15 @@ describe('the joint-mapping dialog', () => {
 		expect(m.problem).toContain('could not find the left arm (UpperArm_L, LowerArm_L, Hand_L)');
 		s.dispatch('applyMapping'); // refused: the problem stays, nothing is retargeted
 		expect(s.getState().retarget).toBeNull();
-		for (const [joint, part] of [['Shoulder_L', 'Shoulder'], ['UpperArm_L', 'Arm'], ['LowerArm_L', 'ForeArm'], ['Hand_L', 'Hand'],
-			['UpperLeg_L', 'UpLeg'], ['LowerLeg_L', 'Leg'], ['Foot_L', 'Foot']]) {
+		for (const [joint, part] of [
+			['Shoulder_L', 'Shoulder'],
+			['UpperArm_L', 'Arm'],
+			['LowerArm_L', 'ForeArm'],
+			['Hand_L', 'Hand'],
+			['UpperLeg_L', 'UpLeg'],
+			['LowerLeg_L', 'Leg'],
+			['Foot_L', 'Foot'],
+		]) {
 			s.dispatch('setMappingJoint', { joint, source: `mixamorig:Front${part}` });
 		}
 		m = s.getState().mapping;
@@ -67,7 +77,10 @@ describe('the joint-mapping dialog', () => {
 		s.dispatch('loadBvh', { text: mixamo, source: 'mixamo.bvh' });
 		s.dispatch('openMapping');
 		const { source, draft } = s.getState().mapping;
-		s.dispatch('loadMappingFile', { text: mapping_document(source!.signature, { ...draft, Head: 'mixamorig:HeadTop_End' }), file: 'mine.json' });
+		s.dispatch('loadMappingFile', {
+			text: mapping_document(source!.signature, { ...draft, Head: 'mixamorig:HeadTop_End' }),
+			file: 'mine.json',
+		});
 		expect(s.getState().mapping.draft.Head).toBe('mixamorig:HeadTop_End');
 		expect(s.getState().mapping.problem).toBeNull();
 		s.dispatch('loadMappingFile', { text: '{"mapping": {"Tail": "mixamorig:Hips"}}', file: 'odd.json' });

@@ -73,16 +73,24 @@ export interface Tensor {
 
 /** Checks the fixture's shape of record; the message names the model and what is wrong. */
 export function check_fixture(fixture: ModelFixture, id: string): void {
-	const problem = (what: string) => new Error(`tests/fixtures/models/${id}.json: ${what} (re-run \`python -m training fixtures\`)`);
+	const problem = (what: string) =>
+		new Error(`tests/fixtures/models/${id}.json: ${what} (re-run \`python -m training fixtures\`)`);
 	if (fixture.model !== id) throw problem(`"model" is ${JSON.stringify(fixture.model)}`);
-	if (fixture.generator !== GENERATOR) throw problem(`"generator" is ${JSON.stringify(fixture.generator)}, not "${GENERATOR}"`);
+	if (fixture.generator !== GENERATOR)
+		throw problem(`"generator" is ${JSON.stringify(fixture.generator)}, not "${GENERATOR}"`);
 	if (!Array.isArray(fixture.decoder) || fixture.decoder.length === 0) throw problem('no "decoder" cases');
 	if (typeof fixture.encoder !== 'object' || fixture.encoder === null) throw problem('no "encoder" case');
 }
 
 /** One tensor of a case, from its own generator (seed = case seed + input index). */
-export function generate_input(spec: InputSpec, seed: number, stats?: { mean: ArrayLike<number>; std: ArrayLike<number> }): Tensor {
-	const next = rng(seed), dims = spec.dims, count = dims.reduce((a, b) => a * b, 1);
+export function generate_input(
+	spec: InputSpec,
+	seed: number,
+	stats?: { mean: ArrayLike<number>; std: ArrayLike<number> },
+): Tensor {
+	const next = rng(seed),
+		dims = spec.dims,
+		count = dims.reduce((a, b) => a * b, 1);
 	const data = new Float32Array(count);
 	if (spec.kind === 'normal') {
 		for (let i = 0; i < count; i++) data[i] = normal(next);
@@ -105,17 +113,26 @@ export function generate_input(spec: InputSpec, seed: number, stats?: { mean: Ar
 /** Every input of a case, keyed as the model names them, in the order `names` (the manifest's) gives. */
 export function generate_inputs(c: DecoderCase | EncoderCase, names: readonly string[]): Record<string, Tensor> {
 	const keys = Object.keys(c.inputs);
-	if (keys.join() !== names.join()) throw new Error(`fixture inputs ${JSON.stringify(keys)} are not the model's ${JSON.stringify(names)}`);
+	if (keys.join() !== names.join())
+		throw new Error(`fixture inputs ${JSON.stringify(keys)} are not the model's ${JSON.stringify(names)}`);
 	const stats = 'mean' in c ? { mean: c.mean, std: c.std } : undefined;
 	return Object.fromEntries(names.map((name, i) => [name, generate_input(c.inputs[name], c.seed + i, stats)]));
 }
 
 /** The summary of a [B, T, D] output the fixture stores. */
-export function summarise(data: ArrayLike<number>, dims: number[], every: number): Omit<OutputSummary, 'name' | 'dims' | 'sample_every'> {
-	const [batch, frames, d] = dims, sampled: number[] = [], sums: number[] = [], absSums: number[] = [];
+export function summarise(
+	data: ArrayLike<number>,
+	dims: number[],
+	every: number,
+): Omit<OutputSummary, 'name' | 'dims' | 'sample_every'> {
+	const [batch, frames, d] = dims,
+		sampled: number[] = [],
+		sums: number[] = [],
+		absSums: number[] = [];
 	for (let b = 0; b < batch; b++) {
 		for (let t = 0; t < frames; t++) {
-			let sum = 0, abs = 0;
+			let sum = 0,
+				abs = 0;
 			const base = (b * frames + t) * d;
 			for (let k = 0; k < d; k++) {
 				sum += data[base + k];
@@ -137,7 +154,10 @@ const worst = (a: ArrayLike<number>, b: ArrayLike<number>): number => {
 };
 
 /** Largest differences of an output from the fixture's summary: sampled values, frame sums, frame |·| sums. */
-export function compare_output(actual: { data: ArrayLike<number>; dims: number[] }, expected: OutputSummary): { dims: boolean; sampled: number; sums: number; absSums: number } {
+export function compare_output(
+	actual: { data: ArrayLike<number>; dims: number[] },
+	expected: OutputSummary,
+): { dims: boolean; sampled: number; sums: number; absSums: number } {
 	const got = summarise(actual.data, actual.dims, expected.sample_every);
 	return {
 		dims: actual.dims.join() === expected.dims.join(),
@@ -148,6 +168,9 @@ export function compare_output(actual: { data: ArrayLike<number>; dims: number[]
 }
 
 /** Largest difference of an encoder output from the fixture's values. */
-export function compare_values(actual: { data: ArrayLike<number>; dims: number[] }, expected: { dims: number[]; data: number[] }): number {
+export function compare_values(
+	actual: { data: ArrayLike<number>; dims: number[] },
+	expected: { dims: number[]; data: number[] },
+): number {
 	return actual.dims.join() === expected.dims.join() ? worst(actual.data, expected.data) : Infinity;
 }

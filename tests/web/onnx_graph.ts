@@ -27,7 +27,8 @@ function fields(bytes: Uint8Array): Map<number, (number | Uint8Array)[]> {
 	const out = new Map<number, (number | Uint8Array)[]>();
 	let p = 0;
 	const varint = (): number => {
-		let value = 0, scale = 1;
+		let value = 0,
+			scale = 1;
 		for (;;) {
 			if (p >= bytes.length) throw new Error('onnx: truncated varint');
 			const b = bytes[p++];
@@ -37,11 +38,19 @@ function fields(bytes: Uint8Array): Map<number, (number | Uint8Array)[]> {
 		}
 	};
 	while (p < bytes.length) {
-		const key = varint(), field = Math.floor(key / 8), wire = key % 8;
+		const key = varint(),
+			field = Math.floor(key / 8),
+			wire = key % 8;
 		let value: number | Uint8Array;
 		if (wire === 0) value = varint();
-		else if (wire === 1) { value = NaN; p += 8; } // fixed64: not needed here
-		else if (wire === 5) { value = NaN; p += 4; } // fixed32
+		else if (wire === 1) {
+			value = NaN;
+			p += 8;
+		} // fixed64: not needed here
+		else if (wire === 5) {
+			value = NaN;
+			p += 4;
+		} // fixed32
 		else if (wire === 2) {
 			const length = varint();
 			if (p + length > bytes.length) throw new Error('onnx: truncated field');
@@ -63,7 +72,8 @@ function dims(tensor: Map<number, (number | Uint8Array)[]>): number[] {
 	return (tensor.get(1) ?? []).flatMap((v) => {
 		if (typeof v === 'number') return [v];
 		const packed: number[] = [];
-		let value = 0, scale = 1;
+		let value = 0,
+			scale = 1;
 		for (const b of v) {
 			value += (b & 0x7f) * scale;
 			if (b < 0x80) {
@@ -79,8 +89,13 @@ function dims(tensor: Map<number, (number | Uint8Array)[]>): number[] {
 export function read_onnx_graph(bytes: Uint8Array): OnnxGraph {
 	const graph = messages(fields(bytes), 7)[0];
 	if (graph === undefined) throw new Error('onnx: no graph');
-	const nodes = messages(graph, 1).map((node) => ({ opType: text(node.get(4)![0]), inputs: (node.get(1) ?? []).map(text) }));
-	const initializers = new Map(messages(graph, 5).map((tensor) => [text(tensor.get(8)![0]), dims(tensor)] as [string, number[]]));
+	const nodes = messages(graph, 1).map((node) => ({
+		opType: text(node.get(4)![0]),
+		inputs: (node.get(1) ?? []).map(text),
+	}));
+	const initializers = new Map(
+		messages(graph, 5).map((tensor) => [text(tensor.get(8)![0]), dims(tensor)] as [string, number[]]),
+	);
 	const names = (field: number): string[] => messages(graph, field).map((value) => text(value.get(1)![0]));
 	return { inputs: names(11).filter((name) => !initializers.has(name)), outputs: names(12), nodes, initializers };
 }
@@ -96,8 +111,12 @@ export function multiply_adds_per_step(graph: OnnxGraph): { total: number; count
 	const counted: Record<string, number> = {};
 	let total = 0;
 	for (const node of graph.nodes) {
-		const weights = node.opType === 'LSTM' ? [node.inputs[1], node.inputs[2]]
-			: node.opType === 'MatMul' || node.opType === 'Gemm' ? [node.inputs[1]] : [];
+		const weights =
+			node.opType === 'LSTM'
+				? [node.inputs[1], node.inputs[2]]
+				: node.opType === 'MatMul' || node.opType === 'Gemm'
+					? [node.inputs[1]]
+					: [];
 		for (const name of weights) {
 			const shape = graph.initializers.get(name);
 			if (shape === undefined) throw new Error(`onnx: ${node.opType} input ${name} is not an initializer`);

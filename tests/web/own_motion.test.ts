@@ -14,7 +14,10 @@ import { Store } from '../../web/src/ui/store';
 import { datasetSkeleton, readJson, readText, root_travel } from './fixtures';
 
 const dataset = datasetSkeleton();
-const attribution = read_manifest(readJson('public/models/manifest.json'), new URL('http://test/models/manifest.json')).attribution;
+const attribution = read_manifest(
+	readJson('public/models/manifest.json'),
+	new URL('http://test/models/manifest.json'),
+).attribution;
 
 function load(name: string, text = readText(`tests/fixtures/retarget/${name}.bvh`)) {
 	const store = new Store(initial_state());
@@ -33,8 +36,11 @@ describe('a clip on its own skeleton', () => {
 			expect(state.retarget).not.toBeNull();
 			expect(clip.skeleton.names).toEqual(source.names); // the user's rig on screen
 			expect(clip.encoded!.poses.length).toBe(clip.frames * dataset.spec.dim);
-			expect(clip.body).toMatch(/^retargeted from its own skeleton: 21 joints mapped \((y|z) up, (cm|m), legs ×0\.96\d/);
-			const J = clip.skeleton.names.length, head = source.names.findIndex((n) => /head$/i.test(n));
+			expect(clip.body).toMatch(
+				/^retargeted from its own skeleton: 21 joints mapped \((y|z) up, (cm|m), legs ×0\.96\d/,
+			);
+			const J = clip.skeleton.names.length,
+				head = source.names.findIndex((n) => /head$/i.test(n));
 			expect(clip.positions[3 * head + 1]).toBeGreaterThan(130); // upright and in centimetres whatever the file's frame
 			const back = own_skeleton_bvh(state.retarget!, dataset, clip.encoded!.poses, clip.encoded!.root0, clip.frameTime);
 			const again = parse_bvh(write_bvh(back), 'back.bvh');
@@ -43,7 +49,9 @@ describe('a clip on its own skeleton', () => {
 			expect(again.frameTime).toBeCloseTo(source.frameTime, 7);
 			expect(num_frames(again)).toBe(num_frames(source));
 			const loaded = new BVHLoader().parse(write_bvh(back)); // what three.js makes of the export
-			expect(loaded.skeleton.bones.filter((bone) => bone.name !== 'ENDSITE').map((bone) => bone.name)).toEqual(source.names);
+			expect(loaded.skeleton.bones.filter((bone) => bone.name !== 'ENDSITE').map((bone) => bone.name)).toEqual(
+				source.names,
+			);
 			expect(loaded.clip.duration).toBeCloseTo((num_frames(source) - 1) * source.frameTime, 4);
 			const [a, b] = [root_travel(source), root_travel(again)];
 			for (let k = 0; k < 3; k++) expect(Math.abs(a[k] - b[k])).toBeLessThan(1e-4 * Math.max(1, Math.abs(a[k])));
@@ -54,10 +62,17 @@ describe('a clip on its own skeleton', () => {
 	it('the dataset skeleton with z up in metres is turned upright and scaled', () => {
 		const plain = parse_bvh(readText('tests/fixtures/synthetic.bvh'), 'synthetic.bvh');
 		const zUp = from_dataset_frame(motion_from_bvh(plain), { up: 'z', units: 'm' });
-		const text = write_bvh(local_to_bvh({ ...plain, offsets: zUp.offsets }, zUp.rotations, zUp.translations, plain.frameTime));
+		const text = write_bvh(
+			local_to_bvh({ ...plain, offsets: zUp.offsets }, zUp.rotations, zUp.translations, plain.frameTime),
+		);
 		const state = load('synthetic-z-up-m', text);
-		expect([state.retarget!.plan.frame.up, state.retarget!.plan.frame.units, state.retarget!.plan.sameSkeleton]).toEqual(['z', 'm', true]);
-		const a = state.clip!.encoded!.poses, b = load('synthetic', readText('tests/fixtures/synthetic.bvh')).clip!.encoded!.poses;
+		expect([
+			state.retarget!.plan.frame.up,
+			state.retarget!.plan.frame.units,
+			state.retarget!.plan.sameSkeleton,
+		]).toEqual(['z', 'm', true]);
+		const a = state.clip!.encoded!.poses,
+			b = load('synthetic', readText('tests/fixtures/synthetic.bvh')).clip!.encoded!.poses;
 		expect(Math.max(...a.map((v, i) => Math.abs(v - b[i])))).toBeLessThan(1e-3); // through a 6-decimal file in metres
 	});
 
@@ -67,12 +82,14 @@ describe('a clip on its own skeleton', () => {
 		expect(state.clip!.body).toMatch(/^bone lengths differ from the dataset's by up to/);
 	});
 
-	it('a skeleton without a humanoid\'s limbs plays as it is and says which limbs are missing', () => {
+	it("a skeleton without a humanoid's limbs plays as it is and says which limbs are missing", () => {
 		const text = readText('tests/fixtures/retarget/mixamo-tpose.bvh').replace(/mixamorig:Left/g, 'mixamorig:Front');
 		const state = load('front', text);
 		expect(state.retarget).toBeNull();
 		expect(state.clip!.encoded).toBeNull();
 		expect(state.clip!.frames).toBeGreaterThan(1);
-		expect(state.clip!.mismatch).toContain('could not find the left arm (UpperArm_L, LowerArm_L, Hand_L); left leg (UpperLeg_L, LowerLeg_L, Foot_L)');
+		expect(state.clip!.mismatch).toContain(
+			'could not find the left arm (UpperArm_L, LowerArm_L, Hand_L); left leg (UpperLeg_L, LowerLeg_L, Foot_L)',
+		);
 	});
 });

@@ -14,13 +14,18 @@ interface GoldenClip {
 	world_positions: number[][][];
 }
 
-const golden = readJson('tests/fixtures/fk_golden.json') as { representation: string; quaternion_order: string; clips: GoldenClip[] };
+const golden = readJson('tests/fixtures/fk_golden.json') as {
+	representation: string;
+	quaternion_order: string;
+	clips: GoldenClip[];
+};
 const dataset = datasetSkeleton();
 const { spec } = dataset;
 const joints = spec.skeleton.names.length;
 
 function world(rotations: Float64Array, translations: Float64Array): [Float64Array, Float64Array] {
-	const worldRot = new Float64Array(rotations.length), worldPos = new Float64Array(translations.length);
+	const worldRot = new Float64Array(rotations.length),
+		worldPos = new Float64Array(translations.length);
 	forward_kinematics(worldRot, worldPos, spec.skeleton.parents, rotations, translations);
 	return [worldRot, worldPos];
 }
@@ -44,7 +49,7 @@ describe('parity with training/data/pose.py (tests/fixtures/fk_golden.json)', ()
 	describe.each(golden.clips.map((c) => [c.name, c] as const))('%s', (_, clip) => {
 		const poses = flat(clip.poses);
 
-		it('decode + forward_kinematics give Python\'s world positions to 1e-4 cm', () => {
+		it("decode + forward_kinematics give Python's world positions to 1e-4 cm", () => {
 			const [rotations, translations] = decode(spec, poses, clip.root0);
 			expect(maxDiff(rotations, flat(clip.local_rotations))).toBeLessThan(1e-12);
 			expect(maxDiff(translations, flat(clip.local_translations))).toBeLessThan(1e-9);
@@ -55,7 +60,8 @@ describe('parity with training/data/pose.py (tests/fixtures/fk_golden.json)', ()
 		it('encode of the local transforms gives back the pose vectors', () => {
 			const [encoded, root0] = encode(spec, flat(clip.local_rotations), flat(clip.local_translations));
 			expect(maxDiff(root0, clip.root0)).toBeLessThan(1e-9);
-			const dim = spec.dim, frames = clip.poses.length;
+			const dim = spec.dim,
+				frames = clip.poses.length;
 			for (let f = 0; f < frames; f++) {
 				const o = f * dim;
 				expect(Math.abs(encoded[o] - poses[o])).toBeLessThan(1e-9);
@@ -103,7 +109,8 @@ describe('pose vectors of a BVH clip', () => {
 
 	it('decode fills caller buffers without allocating them', () => {
 		const [poses, root0] = encode(spec, rotations, translations);
-		const outRot = new Float64Array(rotations.length), outTrans = new Float64Array(translations.length);
+		const outRot = new Float64Array(rotations.length),
+			outTrans = new Float64Array(translations.length);
 		const [r, t] = decode(spec, poses, root0, outRot, outTrans);
 		expect(r).toBe(outRot);
 		expect(t).toBe(outTrans);
@@ -131,7 +138,7 @@ describe('pose vectors of a BVH clip', () => {
 });
 
 describe('wrap_angle', () => {
-	it('wraps like Python\'s (a + π) % 2π - π', () => {
+	it("wraps like Python's (a + π) % 2π - π", () => {
 		expect(wrap_angle(0.5)).toBeCloseTo(0.5, 15);
 		expect(wrap_angle(Math.PI + 0.25)).toBeCloseTo(-Math.PI + 0.25, 12);
 		expect(wrap_angle(-Math.PI - 0.25)).toBeCloseTo(Math.PI - 0.25, 12);

@@ -1,7 +1,16 @@
 import { describe, expect, it } from 'vitest';
 import {
-	type EulerOrder, quat_exp, quat_from_euler, quat_from_yaw, quat_inv, quat_log, quat_mul, quat_normalize,
-	quat_rotate, quat_to_euler, quat_to_matrix,
+	type EulerOrder,
+	quat_exp,
+	quat_from_euler,
+	quat_from_yaw,
+	quat_inv,
+	quat_log,
+	quat_mul,
+	quat_normalize,
+	quat_rotate,
+	quat_to_euler,
+	quat_to_matrix,
 } from '../../web/src/math/quat';
 import { rng as random } from '../../web/src/math/random';
 
@@ -22,7 +31,8 @@ function matrix(q: ArrayLike<number>): Float64Array {
 
 function matmul(a: ArrayLike<number>, b: ArrayLike<number>): Float64Array {
 	const out = new Float64Array(9);
-	for (let r = 0; r < 3; r++) for (let c = 0; c < 3; c++) for (let k = 0; k < 3; k++) out[3 * r + c] += a[3 * r + k] * b[3 * k + c];
+	for (let r = 0; r < 3; r++)
+		for (let c = 0; c < 3; c++) for (let k = 0; k < 3; k++) out[3 * r + c] += a[3 * r + k] * b[3 * k + c];
 	return out;
 }
 
@@ -34,7 +44,8 @@ function maxDiff(a: ArrayLike<number>, b: ArrayLike<number>): number {
 }
 
 function axisMatrix(axis: string, angle: number): number[] {
-	const c = Math.cos(angle), s = Math.sin(angle);
+	const c = Math.cos(angle),
+		s = Math.sin(angle);
 	if (axis === 'X') return [1, 0, 0, 0, c, -s, 0, s, c];
 	if (axis === 'Y') return [c, 0, s, 0, 1, 0, -s, 0, c];
 	return [c, -s, 0, s, c, 0, 0, 0, 1];
@@ -43,10 +54,14 @@ function axisMatrix(axis: string, angle: number): number[] {
 describe('euler angles', () => {
 	it.each(ORDERS)('round trip in order %s, gimbal lock included', (order) => {
 		const rand = random(ORDERS.indexOf(order) + 1);
-		const q = new Float64Array(4), back = new Float64Array(4), angles = new Float64Array(3), euler = new Float64Array(3);
+		const q = new Float64Array(4),
+			back = new Float64Array(4),
+			angles = new Float64Array(3),
+			euler = new Float64Array(3);
 		for (let n = 0; n < 500; n++) {
 			for (let k = 0; k < 3; k++) angles[k] = (2 * rand() - 1) * Math.PI;
-			if (n < 50) angles[1] = Math.PI / 2; // gimbal lock
+			if (n < 50)
+				angles[1] = Math.PI / 2; // gimbal lock
 			else if (n < 100) angles[1] = -Math.PI / 2;
 			quat_from_euler(q, angles, order);
 			quat_to_euler(euler, q, order);
@@ -58,12 +73,19 @@ describe('euler angles', () => {
 
 	it.each(ORDERS)('%s composes as R = R_first · R_second · R_third', (order) => {
 		const angles = [0.3, -1.1, 2.0];
-		const expected = matmul(matmul(axisMatrix(order[0], angles[0]), axisMatrix(order[1], angles[1])), axisMatrix(order[2], angles[2]));
+		const expected = matmul(
+			matmul(axisMatrix(order[0], angles[0]), axisMatrix(order[1], angles[1])),
+			axisMatrix(order[2], angles[2]),
+		);
 		expect(maxDiff(matrix(quat_from_euler(new Float64Array(4), angles, order)), expected)).toBeLessThan(1e-12);
 	});
 
 	it('recovers the angles themselves away from gimbal lock', () => {
-		const euler = quat_to_euler(new Float64Array(3), quat_from_euler(new Float64Array(4), [0.4, -0.7, 1.9], 'ZXY'), 'ZXY');
+		const euler = quat_to_euler(
+			new Float64Array(3),
+			quat_from_euler(new Float64Array(4), [0.4, -0.7, 1.9], 'ZXY'),
+			'ZXY',
+		);
 		expect(maxDiff(euler, [0.4, -0.7, 1.9])).toBeLessThan(1e-12);
 	});
 });
@@ -71,7 +93,9 @@ describe('euler angles', () => {
 describe('exp and log', () => {
 	it('are inverse below π', () => {
 		const rand = random(11);
-		const r = new Float64Array(3), q = new Float64Array(4), back = new Float64Array(3);
+		const r = new Float64Array(3),
+			q = new Float64Array(4),
+			back = new Float64Array(3);
 		for (let n = 0; n < 1000; n++) {
 			for (let k = 0; k < 3; k++) r[k] = gaussian(rand);
 			const norm = Math.hypot(r[0], r[1], r[2]);
@@ -100,7 +124,8 @@ describe('products and rotation', () => {
 	it('quat_rotate matches the matrix and quat_mul composes matrices', () => {
 		const rand = random(5);
 		for (let n = 0; n < 100; n++) {
-			const a = randomQuat(rand), b = randomQuat(rand);
+			const a = randomQuat(rand),
+				b = randomQuat(rand);
 			const v = [gaussian(rand), gaussian(rand), gaussian(rand)];
 			const m = matrix(a);
 			const mv = [0, 1, 2].map((r) => m[3 * r] * v[0] + m[3 * r + 1] * v[1] + m[3 * r + 2] * v[2]);
@@ -112,7 +137,8 @@ describe('products and rotation', () => {
 	});
 
 	it('work in place at element offsets of struct-of-arrays buffers', () => {
-		const a = quat_exp(new Float64Array(4), [0.1, 0.2, 0.3]), b = quat_exp(new Float64Array(4), [-0.4, 0.0, 0.9]);
+		const a = quat_exp(new Float64Array(4), [0.1, 0.2, 0.3]),
+			b = quat_exp(new Float64Array(4), [-0.4, 0.0, 0.9]);
 		const expected = quat_mul(new Float64Array(4), a, b);
 		const soa = new Float64Array(12);
 		soa.set(a, 4);
@@ -124,7 +150,11 @@ describe('products and rotation', () => {
 
 	it('yaw 0 faces +Z and yaw π/2 faces +X', () => {
 		const forward = [0, 0, 1];
-		expect(maxDiff(quat_rotate(new Float64Array(3), quat_from_yaw(new Float64Array(4), 0), forward), [0, 0, 1])).toBeLessThan(1e-15);
-		expect(maxDiff(quat_rotate(new Float64Array(3), quat_from_yaw(new Float64Array(4), Math.PI / 2), forward), [1, 0, 0])).toBeLessThan(1e-15);
+		expect(
+			maxDiff(quat_rotate(new Float64Array(3), quat_from_yaw(new Float64Array(4), 0), forward), [0, 0, 1]),
+		).toBeLessThan(1e-15);
+		expect(
+			maxDiff(quat_rotate(new Float64Array(3), quat_from_yaw(new Float64Array(4), Math.PI / 2), forward), [1, 0, 0]),
+		).toBeLessThan(1e-15);
 	});
 });

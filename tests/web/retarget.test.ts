@@ -7,7 +7,13 @@
 import { describe, expect, it } from 'vitest';
 import { parse_bvh } from '../../web/src/skeleton/bvh';
 import { contact_drift, detect_contacts } from '../../web/src/retarget/contacts';
-import { auto_mapping, handless_sides, mapping_problem, missing_limbs, normalise_name } from '../../web/src/retarget/names';
+import {
+	auto_mapping,
+	handless_sides,
+	mapping_problem,
+	missing_limbs,
+	normalise_name,
+} from '../../web/src/retarget/names';
 import { quat_inv, quat_mul } from '../../web/src/math/quat';
 import { rest_positions } from '../../web/src/retarget/source';
 import { forward_kinematics } from '../../web/src/skeleton/fk';
@@ -38,14 +44,22 @@ describe('retargeting matches the Python fixtures', () => {
 			expect([plan.frame.up, plan.frame.units]).toEqual([expected.up, expected.units]);
 			expect(plan.scale).toBeCloseTo(expected.scale, 10);
 			const [rotations, translations] = retarget(plan, spec, bvh);
-			let worstComponent = 0, worstHips = 0, worstBack = 0;
+			let worstComponent = 0,
+				worstHips = 0,
+				worstBack = 0;
 			expected.frames.forEach((f, row) => {
 				for (let j = 1; j < J; j++) {
-					const q = expected.rotations[row][j - 1], o = 4 * (f * J + j);
-					const sign = q[0] * rotations[o] + q[1] * rotations[o + 1] + q[2] * rotations[o + 2] + q[3] * rotations[o + 3] < 0 ? -1 : 1;
-					for (let k = 0; k < 4; k++) worstComponent = Math.max(worstComponent, Math.abs(sign * rotations[o + k] - q[k]));
+					const q = expected.rotations[row][j - 1],
+						o = 4 * (f * J + j);
+					const sign =
+						q[0] * rotations[o] + q[1] * rotations[o + 1] + q[2] * rotations[o + 2] + q[3] * rotations[o + 3] < 0
+							? -1
+							: 1;
+					for (let k = 0; k < 4; k++)
+						worstComponent = Math.max(worstComponent, Math.abs(sign * rotations[o + k] - q[k]));
 				}
-				for (let k = 0; k < 3; k++) worstHips = Math.max(worstHips, Math.abs(translations[3 * (f * J + spec.hips) + k] - expected.hips[row][k]));
+				for (let k = 0; k < 3; k++)
+					worstHips = Math.max(worstHips, Math.abs(translations[3 * (f * J + spec.hips) + k] - expected.hips[row][k]));
 			});
 			const back = unretarget(plan, spec, rotations, translations, bvh.frameTime);
 			const C = back.channels.reduce((n, c) => n + c.length, 0);
@@ -68,32 +82,57 @@ describe('retargeting matches the Python fixtures', () => {
 		const plan = make_plan(bvh, spec, 'mixamo-sway.bvh');
 		const feet = (contacts: boolean): Float64Array => {
 			const [rotations, translations] = retarget(plan, spec, bvh, contacts);
-			const worldRot = new Float64Array(rotations.length), worldPos = new Float64Array(translations.length);
+			const worldRot = new Float64Array(rotations.length),
+				worldPos = new Float64Array(translations.length);
 			forward_kinematics(worldRot, worldPos, spec.skeleton.parents, rotations, translations);
-			const frames = rotations.length / (4 * J), out = new Float64Array(frames * 6);
+			const frames = rotations.length / (4 * J),
+				out = new Float64Array(frames * 6);
 			['Foot_L', 'Foot_R'].forEach((n, k) => {
 				const j = spec.skeleton.names.indexOf(n);
-				for (let f = 0; f < frames; f++) out.set(worldPos.subarray(3 * (f * J + j), 3 * (f * J + j) + 3), 3 * (2 * f + k));
+				for (let f = 0; f < frames; f++)
+					out.set(worldPos.subarray(3 * (f * J + j), 3 * (f * J + j) + 3), 3 * (2 * f + k));
 			});
 			return out;
 		};
 		const contacts = detect_contacts(feet(false), bvh.frameTime);
-		expect(contacts).toEqual([{ foot: 0, first: 0, last: 23 }, { foot: 1, first: 0, last: 23 }]);
+		expect(contacts).toEqual([
+			{ foot: 0, first: 0, last: 23 },
+			{ foot: 1, first: 0, last: 23 },
+		]);
 		expect(Math.max(...contact_drift(feet(true), contacts))).toBeLessThan(1e-9);
 		expect(Math.min(...contact_drift(feet(false), contacts))).toBeGreaterThan(1); // cm: the pin has work to do
 	});
 
 	it('names the limbs a quadruped lacks', () => {
-		const joint = (name: string, offset: string) => `JOINT ${name}\n{\nOFFSET ${offset}\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 -50 0\n}\n}`;
-		const text = ['HIERARCHY', 'ROOT Body', '{', 'OFFSET 0 60 0', 'CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation',
-			joint('FrontLegL', '20 -10 30'), joint('FrontLegR', '-20 -10 30'), joint('Head', '0 10 50'), '}',
-			'MOTION', 'Frames: 1', 'Frame Time: 0.0333333', Array(15).fill('0').join(' ')].join('\n') + '\n';
+		const joint = (name: string, offset: string) =>
+			`JOINT ${name}\n{\nOFFSET ${offset}\nCHANNELS 3 Zrotation Xrotation Yrotation\nEnd Site\n{\nOFFSET 0 -50 0\n}\n}`;
+		const text =
+			[
+				'HIERARCHY',
+				'ROOT Body',
+				'{',
+				'OFFSET 0 60 0',
+				'CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation',
+				joint('FrontLegL', '20 -10 30'),
+				joint('FrontLegR', '-20 -10 30'),
+				joint('Head', '0 10 50'),
+				'}',
+				'MOTION',
+				'Frames: 1',
+				'Frame Time: 0.0333333',
+				Array(15).fill('0').join(' '),
+			].join('\n') + '\n';
 		const dog = parse_bvh(text, 'dog.bvh');
 		expect(() => make_plan(dog, spec, 'dog.bvh')).toThrow(RetargetError);
-		expect(() => make_plan(dog, spec, 'dog.bvh')).toThrow(/^dog\.bvh: not a humanoid this app can retarget: could not find the hips \(Hips\); spine \(Spine or Chest\); left arm/);
+		expect(() => make_plan(dog, spec, 'dog.bvh')).toThrow(
+			/^dog\.bvh: not a humanoid this app can retarget: could not find the hips \(Hips\); spine \(Spine or Chest\); left arm/,
+		);
 		expect(missing_limbs({ Hips: 'a', Spine: 'b', Head: 'c' })).toEqual([
-			'left arm (UpperArm_L, LowerArm_L, Hand_L)', 'right arm (UpperArm_R, LowerArm_R, Hand_R)',
-			'left leg (UpperLeg_L, LowerLeg_L, Foot_L)', 'right leg (UpperLeg_R, LowerLeg_R, Foot_R)']);
+			'left arm (UpperArm_L, LowerArm_L, Hand_L)',
+			'right arm (UpperArm_R, LowerArm_R, Hand_R)',
+			'left leg (UpperLeg_L, LowerLeg_L, Foot_L)',
+			'right leg (UpperLeg_R, LowerLeg_R, Foot_R)',
+		]);
 	});
 });
 
@@ -101,7 +140,8 @@ const fixture = (name: string) => parse_bvh(readText(`tests/fixtures/retarget/${
 
 /** Largest angle (degrees) of joint j's local rotations q [F*J*4] from the training mean's. */
 function off_mean(q: Float64Array, j: number): number {
-	const mean = quat_inv(new Float64Array(4), spec.reference, 0, 4 * j), d = new Float64Array(4);
+	const mean = quat_inv(new Float64Array(4), spec.reference, 0, 4 * j),
+		d = new Float64Array(4);
 	let worst = 0;
 	for (let o = 4 * j; o < q.length; o += 4 * J) {
 		quat_mul(d, mean, q, 0, 0, o);
@@ -115,9 +155,19 @@ describe('the rigs the names and bones must handle', () => {
 		const bvh = fixture('cc-twist-bones-60fps');
 		const mapping = auto_mapping(bvh.names, bvh.parents);
 		expect(mapping).toMatchObject({
-			Hips: 'CC_Base_Hip', Spine: 'CC_Base_Waist', Chest: 'CC_Base_Spine02', Neck: 'CC_Base_NeckTwist01', Head: 'CC_Base_Head',
-			Shoulder_L: 'CC_Base_L_Clavicle', UpperArm_L: 'CC_Base_L_Upperarm', LowerArm_R: 'CC_Base_R_Forearm', Hand_L: 'CC_Base_L_Hand',
-			UpperLeg_L: 'CC_Base_L_Thigh', LowerLeg_R: 'CC_Base_R_Calf', Foot_L: 'CC_Base_L_Foot', Toes_R: 'CC_Base_R_ToeBase',
+			Hips: 'CC_Base_Hip',
+			Spine: 'CC_Base_Waist',
+			Chest: 'CC_Base_Spine02',
+			Neck: 'CC_Base_NeckTwist01',
+			Head: 'CC_Base_Head',
+			Shoulder_L: 'CC_Base_L_Clavicle',
+			UpperArm_L: 'CC_Base_L_Upperarm',
+			LowerArm_R: 'CC_Base_R_Forearm',
+			Hand_L: 'CC_Base_L_Hand',
+			UpperLeg_L: 'CC_Base_L_Thigh',
+			LowerLeg_R: 'CC_Base_R_Calf',
+			Foot_L: 'CC_Base_L_Foot',
+			Toes_R: 'CC_Base_R_ToeBase',
 		});
 		const extra = bvh.names.filter((n) => /Twist0|ShareBone|RibsTwist|Breast|Pelvis/.test(n));
 		expect(extra.filter((n) => Object.values(mapping).includes(n))).toEqual(['CC_Base_NeckTwist01']); // CC has no Neck
@@ -128,9 +178,23 @@ describe('the rigs the names and bones must handle', () => {
 		const bvh = fixture('blender-no-hands-zup');
 		const mapping = auto_mapping(bvh.names, bvh.parents);
 		expect(mapping).toEqual({
-			Hips: 'pelvis', Spine: 'spine', Chest: 'spine.001', Neck: 'neck', Head: 'face',
-			...Object.fromEntries(['L', 'R'].flatMap((s) => [['Shoulder', 'shoulder'], ['UpperArm', 'upper_arm'], ['LowerArm', 'forearm'],
-				['UpperLeg', 'thigh'], ['LowerLeg', 'shin'], ['Foot', 'foot']].map(([joint, name]) => [`${joint}_${s}`, `${name}.${s}`]))),
+			Hips: 'pelvis',
+			Spine: 'spine',
+			Chest: 'spine.001',
+			Neck: 'neck',
+			Head: 'face',
+			...Object.fromEntries(
+				['L', 'R'].flatMap((s) =>
+					[
+						['Shoulder', 'shoulder'],
+						['UpperArm', 'upper_arm'],
+						['LowerArm', 'forearm'],
+						['UpperLeg', 'thigh'],
+						['LowerLeg', 'shin'],
+						['Foot', 'foot'],
+					].map(([joint, name]) => [`${joint}_${s}`, `${name}.${s}`]),
+				),
+			),
 		});
 		expect(handless_sides(mapping, bvh.names, bvh.parents)).toEqual(['L', 'R']);
 		expect(missing_limbs(mapping)).toEqual(['left arm (Hand_L)', 'right arm (Hand_R)']);
@@ -139,13 +203,19 @@ describe('the rigs the names and bones must handle', () => {
 		expect([rigify.Chest, rigify.Hand_L, rigify.Toes_R]).toEqual(['spine.001', 'hand.L', 'toe.R']);
 	});
 
-	it('points a forearm without a hand at its End Site, holds the hand at the mean and writes back only the rig\'s joints', () => {
+	it("points a forearm without a hand at its End Site, holds the hand at the mean and writes back only the rig's joints", () => {
 		const bvh = fixture('blender-no-hands-zup');
 		const plan = make_plan(bvh, spec, 'blender.bvh');
-		const forearm = spec.skeleton.names.indexOf('LowerArm_L'), hand = spec.skeleton.names.indexOf('Hand_L');
+		const forearm = spec.skeleton.names.indexOf('LowerArm_L'),
+			hand = spec.skeleton.names.indexOf('Hand_L');
 		expect(plan.handless).toEqual(['L', 'R']);
-		expect([plan.boneEnd[forearm], spec.skeleton.names[plan.boneChild[forearm]]]).toEqual([bvh.names.indexOf('forearm.L'), 'Hand_L']);
-		expect(plan_notes(plan, spec.skeleton)).toContain("no hand joints (left and right): the forearm's end site is the wrist, the hand is held at the training mean");
+		expect([plan.boneEnd[forearm], spec.skeleton.names[plan.boneChild[forearm]]]).toEqual([
+			bvh.names.indexOf('forearm.L'),
+			'Hand_L',
+		]);
+		expect(plan_notes(plan, spec.skeleton)).toContain(
+			"no hand joints (left and right): the forearm's end site is the wrist, the hand is held at the training mean",
+		);
 		const [rotations, translations] = retarget(plan, spec, bvh, false);
 		expect(off_mean(rotations, hand)).toBeLessThan(1e-6);
 		const back = unretarget(plan, spec, rotations, translations, bvh.frameTime);
@@ -158,13 +228,19 @@ describe('the rigs the names and bones must handle', () => {
 		const link = bvh.names.indexOf('spine.001');
 		bvh.offsets.fill(0, 3 * link, 3 * link + 3);
 		const plan = make_plan(bvh, spec, 'chain.bvh');
-		const rest = rest_positions(plan.source.parents, plan.sourceOffsets), neck = bvh.names.indexOf('neck');
+		const rest = rest_positions(plan.source.parents, plan.sourceOffsets),
+			neck = bvh.names.indexOf('neck');
 		for (const joint of ['Hips', 'Spine']) {
-			const j = spec.skeleton.names.indexOf(joint), s = bvh.names.indexOf(plan.mapping[joint]);
+			const j = spec.skeleton.names.indexOf(joint),
+				s = bvh.names.indexOf(plan.mapping[joint]);
 			expect([plan.boneEnd[j], plan.swung[j]]).toEqual([s, 0]); // fixed in the joint's own frame
-			[0, 1, 2].forEach((k) => { expect(plan.boneTip[3 * j + k]).toBeCloseTo(rest[3 * neck + k] - rest[3 * s + k], 9); });
+			[0, 1, 2].forEach((k) => {
+				expect(plan.boneTip[3 * j + k]).toBeCloseTo(rest[3 * neck + k] - rest[3 * s + k], 9);
+			});
 		}
-		expect(plan_notes(plan, spec.skeleton)).toContain('bones of no length, turned with their joint towards the next joint elsewhere: Hips (spine on pelvis), Spine (spine.001 on spine)');
+		expect(plan_notes(plan, spec.skeleton)).toContain(
+			'bones of no length, turned with their joint towards the next joint elsewhere: Hips (spine on pelvis), Spine (spine.001 on spine)',
+		);
 		const [rotations, translations] = retarget(plan, spec, bvh);
 		const back = unretarget(plan, spec, rotations, translations, bvh.frameTime);
 		expect([rotations, translations, back.motion].every((a) => a.every(Number.isFinite))).toBe(true);
@@ -177,4 +253,3 @@ describe('the rigs the names and bones must handle', () => {
 		expect(make_plan(fixture('mixamo-tpose'), spec, 'm.bvh').reference).toBeNull();
 	});
 });
-

@@ -18,7 +18,12 @@ const SAMPLE_OF_127 = [35, 42, 48, 54, 56, 57, 62, 98, 110, 113];
 
 it('draws the sample Python draws', () => {
 	const name = (n: number): string => `clip-${String(n).padStart(3, '0')}.bvh`;
-	expect(corpus_sample(Array.from({ length: 127 }, (_, n) => name(n)), 10)).toEqual(SAMPLE_OF_127.map(name));
+	expect(
+		corpus_sample(
+			Array.from({ length: 127 }, (_, n) => name(n)),
+			10,
+		),
+	).toEqual(SAMPLE_OF_127.map(name));
 });
 
 describe.skipIf(missing !== '')(`the rig corpus, a seeded sample${missing ? ` (skipped: ${missing})` : ''}`, () => {
@@ -28,10 +33,12 @@ describe.skipIf(missing !== '')(`the rig corpus, a seeded sample${missing ? ` (s
 		const dir = unpack(ARCHIVE, chosen);
 		try {
 			const { spec } = datasetSkeleton();
-			const failures = chosen.map((name) => {
-				const row = check_clip(readFileSync(join(dir, name), 'utf8'), name, spec);
-				return [name, row_problems(row)] as const;
-			}).filter(([, problems]) => problems.length > 0);
+			const failures = chosen
+				.map((name) => {
+					const row = check_clip(readFileSync(join(dir, name), 'utf8'), name, spec);
+					return [name, row_problems(row)] as const;
+				})
+				.filter(([, problems]) => problems.length > 0);
 			expect(failures).toEqual([]);
 		} finally {
 			rmSync(dir, { recursive: true, force: true });

@@ -21,11 +21,19 @@ import { make_plan, retarget } from '../../web/src/retarget/transfer';
 import { type Bvh, num_frames, parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
 import { encode, local_to_bvh, type PoseSpec } from '../../web/src/skeleton/pose';
 
-export const LIMB_MEDIAN_DEG = 5.0, LIMB_P95_DEG = 12.0; // training/retarget/corpus.py's goals
+export const LIMB_MEDIAN_DEG = 5.0,
+	LIMB_P95_DEG = 12.0; // training/retarget/corpus.py's goals
 export const SAMPLE_SEED = 21;
 // The measured chains, root end first: a bone runs from a mapped joint to the next mapped one that lies elsewhere at rest.
-const CHAINS = [['Hips', 'Spine', 'Chest', 'Neck', 'Head'],
-	...['L', 'R'].flatMap((s) => [['Shoulder', 'UpperArm', 'LowerArm', 'Hand'], ['UpperLeg', 'LowerLeg', 'Foot', 'Toes']].map((c) => c.map((j) => `${j}_${s}`)))];
+const CHAINS = [
+	['Hips', 'Spine', 'Chest', 'Neck', 'Head'],
+	...['L', 'R'].flatMap((s) =>
+		[
+			['Shoulder', 'UpperArm', 'LowerArm', 'Hand'],
+			['UpperLeg', 'LowerLeg', 'Foot', 'Toes'],
+		].map((c) => c.map((j) => `${j}_${s}`)),
+	),
+];
 
 export interface RigRow {
 	clip: string;
@@ -42,12 +50,17 @@ export interface RigRow {
 /** The archive's BVH clips, sorted (the order Python's `sorted` gives these ASCII names). */
 export function corpus_clips(archive: string): string[] {
 	const listing = execFileSync('tar', ['-tJf', archive], { encoding: 'utf8', maxBuffer: 1 << 24 });
-	return listing.split('\n').filter((n) => n.endsWith('.bvh')).sort();
+	return listing
+		.split('\n')
+		.filter((n) => n.endsWith('.bvh'))
+		.sort();
 }
 
 /** `count` names drawn without replacement by mulberry32 (Python's corpus.sample draws the same ones), sorted. */
 export function corpus_sample(names: readonly string[], count: number, seed = SAMPLE_SEED): string[] {
-	const pool = [...names], next = rng(seed), out: string[] = [];
+	const pool = [...names],
+		next = rng(seed),
+		out: string[] = [];
 	for (let i = 0; i < Math.min(count, names.length); i++) out.push(...pool.splice(Math.floor(next() * pool.length), 1));
 	return out.sort();
 }
@@ -66,10 +79,15 @@ export function unpack(archive: string, members: readonly string[]): string {
  * a rig has no hands).
  */
 export function three_fk(bvh: Bvh): { joints: Vector3[][]; sites: Map<number, Vector3[]> } {
-	const joints = bvh.names.length, frames = num_frames(bvh);
+	const joints = bvh.names.length,
+		frames = num_frames(bvh);
 	const stride = bvh.channels.reduce((n, c) => n + c.length, 0);
 	const axis = { X: new Vector3(1, 0, 0), Y: new Vector3(0, 1, 0), Z: new Vector3(0, 0, 1) };
-	const local = new Matrix4(), q = new Quaternion(), turn = new Quaternion(), p = new Vector3(), one = new Vector3(1, 1, 1);
+	const local = new Matrix4(),
+		q = new Quaternion(),
+		turn = new Quaternion(),
+		p = new Vector3(),
+		one = new Vector3(1, 1, 1);
 	const world = Array.from({ length: joints }, () => new Matrix4());
 	const out: Vector3[][] = [];
 	const sites = new Map([...bvh.endSites.keys()].map((j) => [j, [] as Vector3[]]));
@@ -91,7 +109,8 @@ export function three_fk(bvh: Bvh): { joints: Vector3[][]; sites: Map<number, Ve
 			else world[j].multiplyMatrices(world[parent], local);
 			row.push(new Vector3().setFromMatrixPosition(world[j]));
 		}
-		for (const [j, site] of bvh.endSites) sites.get(j)!.push(new Vector3(site[0], site[1], site[2]).applyMatrix4(world[j]));
+		for (const [j, site] of bvh.endSites)
+			sites.get(j)!.push(new Vector3(site[0], site[1], site[2]).applyMatrix4(world[j]));
 		out.push(row);
 	}
 	return { joints: out, sites };
@@ -111,7 +130,11 @@ function bone_pairs(mapping: Record<string, string>, source: Bvh, shortest: numb
 		mapped.forEach((joint, i) => {
 			const along = mapped.slice(i + 1).find((next) => at(next).distanceTo(at(joint)) >= shortest) ?? null;
 			if (along !== null) pairs.push([joint, along]);
-			else if (joint.startsWith('LowerArm') && !(`Hand_${joint.at(-1)}` in mapping) && source.endSites.has(source.names.indexOf(mapping[joint]))) {
+			else if (
+				joint.startsWith('LowerArm') &&
+				!(`Hand_${joint.at(-1)}` in mapping) &&
+				source.endSites.has(source.names.indexOf(mapping[joint]))
+			) {
 				pairs.push([joint, null]);
 			}
 		});
@@ -122,7 +145,9 @@ function bone_pairs(mapping: Record<string, string>, source: Bvh, shortest: numb
 const degrees = (a: Vector3, b: Vector3): number => (a.angleTo(b) * 180) / Math.PI;
 
 function quantile(sorted: Float64Array, q: number): number {
-	const x = (q / 100) * (sorted.length - 1), lo = Math.floor(x), hi = Math.ceil(x);
+	const x = (q / 100) * (sorted.length - 1),
+		lo = Math.floor(x),
+		hi = Math.ceil(x);
 	return sorted[lo] + (sorted[hi] - sorted[lo]) * (x - lo); // numpy's default (linear) percentile
 }
 
@@ -135,8 +160,12 @@ export function check_clip(text: string, name: string, spec: PoseSpec): RigRow {
 	const plan = make_plan(source, spec, name);
 	const [rotations, translations] = retarget(plan, spec, source);
 	const [poses, root0] = encode(spec, rotations, translations);
-	const result = parse_bvh(write_bvh(local_to_bvh(spec.skeleton, rotations, translations, source.frameTime)), `${name} retargeted`);
-	const { joints: src, sites } = three_fk(source), out = three_fk(result).joints;
+	const result = parse_bvh(
+		write_bvh(local_to_bvh(spec.skeleton, rotations, translations, source.frameTime)),
+		`${name} retargeted`,
+	);
+	const { joints: src, sites } = three_fk(source),
+		out = three_fk(result).joints;
 	const w = frame_rotation(plan.frame); // file axes → y up, [w, x, y, z]
 	const c = new Quaternion(w[1], w[2], w[3], w[0]);
 	const target = spec.skeleton.names;
@@ -144,25 +173,39 @@ export function check_clip(text: string, name: string, spec: PoseSpec): RigRow {
 	for (const [joint, child] of bone_pairs(plan.mapping, source, plan.shortest / UNITS[plan.frame.units])) {
 		const s = source.names.indexOf(plan.mapping[joint]);
 		const far = child === null ? sites.get(s)! : src.map((row) => row[source.names.indexOf(plan.mapping[child])]);
-		const j = target.indexOf(joint), k = target.indexOf(child ?? `Hand_${joint.at(-1)}`);
-		out.forEach((row, f) => { angles.push(degrees(row[k].clone().sub(row[j]), far[f].clone().sub(src[f][s]).applyQuaternion(c))); });
+		const j = target.indexOf(joint),
+			k = target.indexOf(child ?? `Hand_${joint.at(-1)}`);
+		out.forEach((row, f) => {
+			angles.push(degrees(row[k].clone().sub(row[j]), far[f].clone().sub(src[f][s]).applyQuaternion(c)));
+		});
 	}
 	const sorted = Float64Array.from(angles).sort();
 	// Contacts found in the source (y up, cm) and the result's ankles' drift during them.
 	const scale = UNITS[plan.frame.units];
-	const srcFeet = new Float64Array(6 * src.length), outFeet = new Float64Array(6 * out.length);
+	const srcFeet = new Float64Array(6 * src.length),
+		outFeet = new Float64Array(6 * out.length);
 	['L', 'R'].forEach((side, k) => {
-		const s = source.names.indexOf(plan.mapping[`Foot_${side}`]), t = target.indexOf(`Foot_${side}`);
-		src.forEach((row, f) => { srcFeet.set(row[s].clone().applyQuaternion(c).multiplyScalar(scale).toArray(), 6 * f + 3 * k); });
-		out.forEach((row, f) => { outFeet.set(row[t].toArray(), 6 * f + 3 * k); });
+		const s = source.names.indexOf(plan.mapping[`Foot_${side}`]),
+			t = target.indexOf(`Foot_${side}`);
+		src.forEach((row, f) => {
+			srcFeet.set(row[s].clone().applyQuaternion(c).multiplyScalar(scale).toArray(), 6 * f + 3 * k);
+		});
+		out.forEach((row, f) => {
+			outFeet.set(row[t].toArray(), 6 * f + 3 * k);
+		});
 	});
 	const contacts = detect_contacts(srcFeet, source.frameTime);
 	const drift = contacts.length ? Math.max(...contact_drift(outFeet, contacts)) : 0;
 	return {
-		clip: name, family: name.split('/').at(-2)!, frames: num_frames(source),
+		clip: name,
+		family: name.split('/').at(-2)!,
+		frames: num_frames(source),
 		finite: poses.every(Number.isFinite) && root0.every(Number.isFinite),
-		limb_median_deg: kept(quantile(sorted, 50)), limb_p95_deg: kept(quantile(sorted, 95)), bones: angles.length / out.length,
-		contacts: contacts.length, drift_cm: kept(drift),
+		limb_median_deg: kept(quantile(sorted, 50)),
+		limb_p95_deg: kept(quantile(sorted, 95)),
+		bones: angles.length / out.length,
+		contacts: contacts.length,
+		drift_cm: kept(drift),
 	};
 }
 
@@ -171,7 +214,9 @@ export function row_problems(row: RigRow): string[] {
 	const problems: string[] = [];
 	if (!row.finite) problems.push('non-finite pose vectors');
 	if (row.limb_median_deg > LIMB_MEDIAN_DEG || row.limb_p95_deg > LIMB_P95_DEG) {
-		problems.push(`limb directions ${row.limb_median_deg.toFixed(2)}° median, ${row.limb_p95_deg.toFixed(2)}° p95 (goals ≤ ${LIMB_MEDIAN_DEG}°, ≤ ${LIMB_P95_DEG}°)`);
+		problems.push(
+			`limb directions ${row.limb_median_deg.toFixed(2)}° median, ${row.limb_p95_deg.toFixed(2)}° p95 (goals ≤ ${LIMB_MEDIAN_DEG}°, ≤ ${LIMB_P95_DEG}°)`,
+		);
 	}
 	return problems;
 }

@@ -7,7 +7,8 @@ describe('Settle', () => {
 	afterEach(() => vi.useRealTimers());
 
 	it('runs only the last of jobs scheduled closer together than its delay, that delay after it', () => {
-		const settle = new Settle(150), ran: number[] = [];
+		const settle = new Settle(150),
+			ran: number[] = [];
 		for (let k = 0; k < 10; k++) {
 			settle.schedule(() => ran.push(k));
 			vi.advanceTimersByTime(16); // a 60 Hz drag
@@ -22,7 +23,8 @@ describe('Settle', () => {
 	});
 
 	it('drops what waits when disposed', () => {
-		const settle = new Settle(150), job = vi.fn();
+		const settle = new Settle(150),
+			job = vi.fn();
 		settle.schedule(job);
 		settle.dispose();
 		vi.advanceTimersByTime(1000);

@@ -18,7 +18,8 @@ import { fetch_runtime, type RuntimeProgress } from '../../web/src/model/onnx_se
 const site = mkdtempSync(join(tmpdir(), 'motion-lab-site-'));
 const cache = mkdtempSync(join(tmpdir(), 'motion-lab-precompress-'));
 const text = 'const pose = [0, 1, 2];\n'.repeat(4000); // compresses well
-const noise = (() => { // does not compress: xorshift32 bytes
+const noise = (() => {
+	// does not compress: xorshift32 bytes
 	let x = 2018;
 	return Uint8Array.from({ length: 4096 }, () => {
 		x ^= x << 13;
@@ -29,12 +30,17 @@ const noise = (() => { // does not compress: xorshift32 bytes
 })();
 const runtime = Uint8Array.from({ length: 600_000 }, (_, i) => (i % 251) ^ (i >> 12));
 
-function raw(url: string, headers: Record<string, string> = {}): Promise<{ status: number; headers: Record<string, unknown>; body: Buffer }> {
+function raw(
+	url: string,
+	headers: Record<string, string> = {},
+): Promise<{ status: number; headers: Record<string, unknown>; body: Buffer }> {
 	return new Promise((resolve, reject) => {
 		get(url, { headers }, (response) => {
 			const chunks: Buffer[] = [];
 			response.on('data', (c: Buffer) => chunks.push(c));
-			response.on('end', () => resolve({ status: response.statusCode ?? 0, headers: response.headers, body: Buffer.concat(chunks) }));
+			response.on('end', () =>
+				resolve({ status: response.statusCode ?? 0, headers: response.headers, body: Buffer.concat(chunks) }),
+			);
 		}).on('error', reject);
 	});
 }
@@ -94,7 +100,9 @@ describe('precompressed static site', () => {
 	it('fetch_runtime returns the decompressed runtime and reports its progress up to the whole', async () => {
 		await expect(fetch_runtime(`${plain.url}ort/none.wasm`, 1, () => undefined)).rejects.toThrow(/HTTP 404/);
 		const seen: RuntimeProgress[] = [];
-		const bytes = await fetch_runtime(`${plain.url}ort/ort-wasm-simd-threaded.wasm`, runtime.length, (p) => seen.push(p));
+		const bytes = await fetch_runtime(`${plain.url}ort/ort-wasm-simd-threaded.wasm`, runtime.length, (p) =>
+			seen.push(p),
+		);
 		expect(Buffer.from(bytes).equals(Buffer.from(runtime))).toBe(true);
 		expect(seen.length).toBeGreaterThan(1);
 		for (let i = 1; i < seen.length; i++) expect(seen[i].loaded).toBeGreaterThanOrEqual(seen[i - 1].loaded);

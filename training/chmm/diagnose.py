@@ -12,6 +12,7 @@ content signal was in the (content, style) model all along, and a style missing 
 content hands its clips to the other. Writes docs/results/chmm-missing-pairs.json; the
 renderer (scripts/render/chmm.mjs `chmm_missing`) states the finding by rule.
 """
+
 from __future__ import annotations
 
 import json
@@ -29,7 +30,9 @@ from .summary import counts, predictions
 MODELS = ("hmm-pairs", "chmm-onehot")
 
 
-def _groups(scores: np.ndarray, frames: np.ndarray, content: np.ndarray, style: np.ndarray, missing: np.ndarray) -> dict:
+def _groups(
+    scores: np.ndarray, frames: np.ndarray, content: np.ndarray, style: np.ndarray, missing: np.ndarray
+) -> dict:
     """Counts per group ("seen", "missing") of clips scored [K, C, S] with true labels [K]."""
     k = np.arange(len(scores))
     predicted_content, predicted_style = predictions(scores)
@@ -50,16 +53,23 @@ def _groups(scores: np.ndarray, frames: np.ndarray, content: np.ndarray, style: 
     return out
 
 
-def diagnose_missing_pairs(cache: Cache, pair: list[str], config: ExperimentConfig,
-                           log: Callable[[str], None]) -> dict:
+def diagnose_missing_pairs(cache: Cache, pair: list[str], config: ExperimentConfig, log: Callable[[str], None]) -> dict:
     styles = sorted({c.style for c in cache.clips})
     train_poses = np.concatenate([cache.clip_poses(c) for c in cache.split("train")])  # as run_experiment
     pca, _ = fit_pca(train_poses, config.pca_dim)
     task = make_task(cache, "pair", pair, styles, 0, 1.0, config)
     labels = {c.name: (c.content, c.style) for c in cache.clips}
-    doc: dict[str, Any] = {"format": "motion-lab-chmm-missing", "version": 1, "command": "python -m training chmm-missing",
-           "split_hash": cache.split_hash, "task": task.key, "contents": pair,
-           "missing_pairs": sorted(map(list, task.missing)), "train_clips": len(task.clips["train"]), "models": {}}
+    doc: dict[str, Any] = {
+        "format": "motion-lab-chmm-missing",
+        "version": 1,
+        "command": "python -m training chmm-missing",
+        "split_hash": cache.split_hash,
+        "task": task.key,
+        "contents": pair,
+        "missing_pairs": sorted(map(list, task.missing)),
+        "train_clips": len(task.clips["train"]),
+        "models": {},
+    }
     started = time.process_time()
     init = None
     for model in MODELS:
@@ -68,10 +78,13 @@ def diagnose_missing_pairs(cache: Cache, pair: list[str], config: ExperimentConf
         result, _ = run_stage(cache, pca, task, model, config, log, init)
         test = result["scored"]["test"]
         names = test["clips"]
-        doc["models"][model] = _groups(np.asarray(test["scores"]), np.asarray(test["frames"], dtype=np.float64),
-                                       np.array([pair.index(labels[n][0]) for n in names]),
-                                       np.array([styles.index(labels[n][1]) for n in names]),
-                                       np.array([labels[n] in task.missing for n in names], dtype=bool))
+        doc["models"][model] = _groups(
+            np.asarray(test["scores"]),
+            np.asarray(test["frames"], dtype=np.float64),
+            np.array([pair.index(labels[n][0]) for n in names]),
+            np.array([styles.index(labels[n][1]) for n in names]),
+            np.array([labels[n] in task.missing for n in names], dtype=bool),
+        )
         log(f"{model}: {json.dumps(doc['models'][model])}")
     doc["seconds"] = round(time.process_time() - started, 1)
     return doc

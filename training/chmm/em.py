@@ -2,6 +2,7 @@
 the M-steps. Every M-step maximises the EM auxiliary function Q (eq. 4.8–4.9) over the
 parameters it touches with the others fixed, so the data log-likelihood never decreases
 (generalised EM) — except where a dead state is re-initialised, which is reported."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
@@ -45,8 +46,9 @@ def log_emissions(params: ChmmParams, seqs: Sequences) -> np.ndarray:
         context = frame_context[of_model]
         rows = np.flatnonzero(of_model)
         for s in np.unique(context):
-            flat[rows[context == s]] = log_gaussian_projected(projected[context == s], means[c, s], chol_inv[c],
-                                                              log_det[c])
+            flat[rows[context == s]] = log_gaussian_projected(
+                projected[context == s], means[c, s], chol_inv[c], log_det[c]
+            )
     return flat
 
 
@@ -72,7 +74,7 @@ def score_all(params: ChmmParams, seqs: Sequences) -> np.ndarray:
     out = np.empty((seqs.count, c_models, styles))
     for lo, hi in seqs.chunks(max(1, SCORE_ROWS // (c_models * styles))):
         first, frames = seqs.starts[lo], seqs.lengths[lo:hi].sum()
-        x = seqs.frames[first:first + frames]
+        x = seqs.frames[first : first + frames]
         log_b = np.zeros((c_models, styles, frames + 1, m))  # the extra row is the padding
         for c in range(c_models):
             projected = project(x, chol_inv[c])  # [n, M, d]
@@ -85,7 +87,9 @@ def score_all(params: ChmmParams, seqs: Sequences) -> np.ndarray:
         starts = np.broadcast_to(log_start[None, :, None], (k, c_models, styles, m)).reshape(rows, m)
         trans = np.broadcast_to(params.trans[None, :, None], (k, c_models, styles, m, m)).reshape(rows, m, m)
         lengths = np.repeat(seqs.lengths[lo:hi], c_models * styles)
-        out[lo:hi] = sequence_log_likelihood(forward(batch, lengths, starts, trans), lengths).reshape(k, c_models, styles)
+        out[lo:hi] = sequence_log_likelihood(forward(batch, lengths, starts, trans), lengths).reshape(
+            k, c_models, styles
+        )
     return seqs.unpack(out)
 
 
@@ -94,8 +98,9 @@ def _forward_log_likelihoods(params: ChmmParams, seqs: Sequences, log_b: np.ndar
     out = np.empty(seqs.count)
     for lo, hi in seqs.chunks(CHUNK):
         model = seqs.model[lo:hi]
-        alpha = forward(log_b[seqs.pad_index(lo, hi)], seqs.lengths[lo:hi], _log_start(params, model),
-                        params.trans[model])
+        alpha = forward(
+            log_b[seqs.pad_index(lo, hi)], seqs.lengths[lo:hi], _log_start(params, model), params.trans[model]
+        )
         out[lo:hi] = sequence_log_likelihood(alpha, seqs.lengths[lo:hi])
     return out
 
@@ -110,12 +115,11 @@ def expectations(params: ChmmParams, seqs: Sequences) -> Stats:
     trans = np.zeros((c_models, m, m))
     for lo, hi in seqs.chunks(CHUNK):
         model, lengths = seqs.model[lo:hi], seqs.lengths[lo:hi]
-        post = forward_backward(log_b[seqs.pad_index(lo, hi)], lengths, _log_start(params, model),
-                                params.trans[model])
+        post = forward_backward(log_b[seqs.pad_index(lo, hi)], lengths, _log_start(params, model), params.trans[model])
         log_lik[lo:hi] = post.log_likelihood
         valid = np.arange(post.gamma.shape[1])[None, :] < lengths[:, None]
         first = seqs.starts[lo]
-        gamma[first:first + lengths.sum()] = post.gamma[valid]  # row-major (k, t) is the packed frame order
+        gamma[first : first + lengths.sum()] = post.gamma[valid]  # row-major (k, t) is the packed frame order
         np.add.at(start, model, post.gamma[:, 0])
         np.add.at(trans, model, post.transitions)
     occupancy = np.zeros((c_models, s_styles, m))
@@ -159,8 +163,9 @@ def _revive(params: ChmmParams, occupancy: np.ndarray, floor: float) -> tuple[Ch
         cov[c, j] = floor_covariance(cov[c, busiest], floor)
         trans[c, j] = 1.0 / params.states
         start[c, j] = max(start[c, j], 1.0 / params.states)
-        messages.append(f"model {c} state {j}: re-initialised (responsibility {occupancy[c, j]:.3g} frames) "
-                        f"from state {busiest}")
+        messages.append(
+            f"model {c} state {j}: re-initialised (responsibility {occupancy[c, j]:.3g} frames) from state {busiest}"
+        )
     start /= start.sum(1, keepdims=True)
     trans /= trans.sum(2, keepdims=True)
     return replace(params, start=start, trans=trans, offset=offset, weights=weights, cov=cov), messages

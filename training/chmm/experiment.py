@@ -14,6 +14,7 @@ different missing pairs; the full and a ¼-size training set. Models, per settin
 Every stage (one model set on one training set) is saved to its own file in the run folder and
 skipped when it exists, so a killed run resumes where it stopped. All randomness is seeded.
 """
+
 from __future__ import annotations
 
 import json
@@ -54,14 +55,20 @@ class ExperimentConfig:
         return asdict(self)
 
 
-QUICK = ExperimentConfig(theta_dims=(1, 2), splits=2, clips_per_pair=3, frame_step=2,
-                         contents=("walk", "run", "wave-both-hands"),
-                         em=EmConfig(states=4, hmm_iterations=3, chmm_rounds=2))
+QUICK = ExperimentConfig(
+    theta_dims=(1, 2),
+    splits=2,
+    clips_per_pair=3,
+    frame_step=2,
+    contents=("walk", "run", "wave-both-hands"),
+    em=EmConfig(states=4, hmm_iterations=3, chmm_rounds=2),
+)
 
 
 @dataclass(frozen=True)
 class Task:
     """One setting × split × size: which contents, which pairs are missing, which clips train."""
+
     setting: str
     split: int
     size: float
@@ -75,17 +82,28 @@ class Task:
         return f"{self.setting}-split{self.split}-size{self.size:g}"
 
 
-def missing_pairs(contents: list[str], styles: list[str], split: int, per_content: int, seed: int
-                  ) -> set[tuple[str, str]]:
+def missing_pairs(
+    contents: list[str], styles: list[str], split: int, per_content: int, seed: int
+) -> set[tuple[str, str]]:
     """Content i misses styles π(per_content·i + j) mod S, π a seeded permutation per split: two
     consecutive contents never miss the same style, so every style keeps training data."""
     perm = np.random.default_rng([seed, split]).permutation(len(styles))
-    return {(content, styles[perm[(per_content * i + j) % len(styles)]])
-            for i, content in enumerate(contents) for j in range(per_content)}
+    return {
+        (content, styles[perm[(per_content * i + j) % len(styles)]])
+        for i, content in enumerate(contents)
+        for j in range(per_content)
+    }
 
 
-def make_task(cache: Cache, setting: str, contents: list[str], styles: list[str], split: int, size: float,
-              config: ExperimentConfig) -> Task:
+def make_task(
+    cache: Cache,
+    setting: str,
+    contents: list[str],
+    styles: list[str],
+    split: int,
+    size: float,
+    config: ExperimentConfig,
+) -> Task:
     missing = missing_pairs(contents, styles, split, config.missing_per_content, config.seed)
     rng = np.random.default_rng([config.seed, split, int(size * 1000)])
     clips: dict[str, list[Clip]] = {name: [] for name in SPLITS}
@@ -94,7 +112,7 @@ def make_task(cache: Cache, setting: str, contents: list[str], styles: list[str]
             for name in SPLITS:
                 pool = [c for c in cache.split(name) if c.content == content and c.style == style]
                 if config.clips_per_pair is not None:
-                    pool = pool[:config.clips_per_pair]
+                    pool = pool[: config.clips_per_pair]
                 if name != "test" and (content, style) in missing:
                     continue
                 if name == "train" and size < 1.0:
@@ -109,8 +127,10 @@ def _features(cache: Cache, pca: Pca, clips: list[Clip], frame_step: int) -> lis
 
 
 def _labels(task: Task, clips: list[Clip]) -> tuple[np.ndarray, np.ndarray]:
-    return (np.array([task.contents.index(c.content) for c in clips]),
-            np.array([task.styles.index(c.style) for c in clips]))
+    return (
+        np.array([task.contents.index(c.content) for c in clips]),
+        np.array([task.styles.index(c.style) for c in clips]),
+    )
 
 
 def _pair_scores(params: ChmmParams, pairs: list[tuple[int, int]], task: Task, seqs) -> np.ndarray:
@@ -122,8 +142,15 @@ def _pair_scores(params: ChmmParams, pairs: list[tuple[int, int]], task: Task, s
     return out
 
 
-def run_stage(cache: Cache, pca: Pca, task: Task, model: str, config: ExperimentConfig, log: Callable[[str], None],
-              init: ChmmParams | None) -> tuple[dict, ChmmParams]:
+def run_stage(
+    cache: Cache,
+    pca: Pca,
+    task: Task,
+    model: str,
+    config: ExperimentConfig,
+    log: Callable[[str], None],
+    init: ChmmParams | None,
+) -> tuple[dict, ChmmParams]:
     """Train one model set on the task's training clips and score its validation and test clips
     (and, in the pair setting, every test clip of the other contents, for out-of-set rejection)."""
     train = task.clips["train"]
@@ -140,8 +167,11 @@ def run_stage(cache: Cache, pca: Pca, task: Task, model: str, config: Experiment
     else:
         assert init is not None, "CHMMs start from the content HMMs"
         onehot = model == "chmm-onehot"
-        theta = (np.eye(len(task.styles)) if onehot
-                 else random_theta(len(task.styles), int(model.removeprefix("chmm-d")), config.seed + task.split))
+        theta = (
+            np.eye(len(task.styles))
+            if onehot
+            else random_theta(len(task.styles), int(model.removeprefix("chmm-d")), config.seed + task.split)
+        )
         params, history = fit_chmms(init, pack(features, content, style), theta, not onehot, config.em, log)
     scored = {}
     eval_sets = {"val": task.clips["val"], "test": task.clips["test"]}
@@ -155,8 +185,11 @@ def run_stage(cache: Cache, pca: Pca, task: Task, model: str, config: Experiment
         scores = _pair_scores(params, pairs, task, seqs) if model == "hmm-pairs" else score_all(params, seqs)
         if model == "hmm-content":  # one score per content, the same for every style: [K, C, 1] → [K, C, S]
             scores = np.broadcast_to(scores, (len(clips), len(task.contents), len(task.styles)))
-        scored[name] = {"clips": [c.name for c in clips], "scores": scores.tolist(),
-                        "frames": [len(f) for f in features]}
+        scored[name] = {
+            "clips": [c.name for c in clips],
+            "scores": scores.tolist(),
+            "frames": [len(f) for f in features],
+        }
     result = {"model": model, "task": task.key, "history": history.to_json(), "scored": scored}
     if model.startswith("chmm-"):
         result["theta"] = params.theta.tolist()
@@ -169,8 +202,16 @@ def _atomic_write(path: Path, text: str) -> None:
     tmp.replace(path)
 
 
-def run_task(cache: Cache, pca: Pca, task: Task, dims: list[int], config: ExperimentConfig, stages: Path,
-             log: Callable[[str], None], bar: tqdm) -> dict[str, dict]:
+def run_task(
+    cache: Cache,
+    pca: Pca,
+    task: Task,
+    dims: list[int],
+    config: ExperimentConfig,
+    stages: Path,
+    log: Callable[[str], None],
+    bar: tqdm,
+) -> dict[str, dict]:
     """The model sets of one task (CHMMs of the given |θ|), each loaded from its stage file when it exists."""
     models = ["hmm-pairs", "hmm-content", "chmm-onehot"] + [f"chmm-d{k}" for k in dims]
     out, init = {}, None
@@ -207,9 +248,12 @@ def _load_params(path: Path) -> ChmmParams:
         return ChmmParams(**{k: data[k] for k in data.files})
 
 
-def _tasks(cache: Cache, setting: str, contents: list[str], styles: list[str], splits: range,
-           config: ExperimentConfig) -> list[Task]:
-    return [make_task(cache, setting, contents, styles, split, size, config) for split in splits for size in config.sizes]
+def _tasks(
+    cache: Cache, setting: str, contents: list[str], styles: list[str], splits: range, config: ExperimentConfig
+) -> list[Task]:
+    return [
+        make_task(cache, setting, contents, styles, split, size, config) for split in splits for size in config.sizes
+    ]
 
 
 def _setting_results(tasks: list[Task], results: dict[str, dict[str, dict]], clip_labels) -> list[dict]:
@@ -218,30 +262,37 @@ def _setting_results(tasks: list[Task], results: dict[str, dict[str, dict]], cli
     for task in tasks:
         for model, result in results[task.key].items():
             row = rows.setdefault((model, task.size), {"model": model, "size": task.size, "splits": []})
-            row["splits"].append({"split": task.split, "missing_pairs": sorted(map(list, task.missing)),
-                                  "train_clips": len(task.clips["train"]),
-                                  **evaluate(result["scored"], task.contents, task.styles, task.missing, clip_labels)})
+            row["splits"].append(
+                {
+                    "split": task.split,
+                    "missing_pairs": sorted(map(list, task.missing)),
+                    "train_clips": len(task.clips["train"]),
+                    **evaluate(result["scored"], task.contents, task.styles, task.missing, clip_labels),
+                }
+            )
     return list(rows.values())
 
 
 def _chosen_dim(rows: list[dict], size: float) -> int:
     """|θ| with the best validation content accuracy (selection uses validation only)."""
+
     def val(row):
         return sum(s["val"]["correct"] for s in row["splits"]) / max(1, sum(s["val"]["total"] for s in row["splits"]))
+
     learned = [r for r in rows if r["model"].startswith("chmm-d") and r["size"] == size]
     return int(max(learned, key=val)["model"].removeprefix("chmm-d"))
 
 
-def run_experiment(cache: Cache, runs: Path, config: ExperimentConfig, log: Callable[[str], None]
-                   ) -> tuple[dict, dict]:
+def run_experiment(cache: Cache, runs: Path, config: ExperimentConfig, log: Callable[[str], None]) -> tuple[dict, dict]:
     """All stages (resuming from `runs`), then the document for docs/results/chmm.json and the
     data of its figures."""
     stages = runs / "stages"
     stages.mkdir(parents=True, exist_ok=True)
     config_path = runs / "config.json"
     if config_path.exists() and json.loads(config_path.read_text()) != json.loads(json.dumps(config.to_json())):
-        raise ChmmError(f"{config_path}: the stages there were run with another configuration; "
-                        f"remove {runs} or pass another --runs")
+        raise ChmmError(
+            f"{config_path}: the stages there were run with another configuration; remove {runs} or pass another --runs"
+        )
     write_json(config_path, config.to_json(), end="", indent=1)
     all_contents = sorted({c.content for c in cache.clips})
     contents = list(config.contents or all_contents)
@@ -260,10 +311,13 @@ def run_experiment(cache: Cache, runs: Path, config: ExperimentConfig, log: Call
     pair = most_confused_pair(results[first_full.key]["hmm-pairs"]["scored"], contents, clip_labels)
     log(f"confusable pair: {pair['contents']} (validation confusion rate {pair['val_confusion_rate']:.3f})")
     tasks["pair"] = _tasks(cache, "pair", pair["contents"], styles, first, config)
-    results.update({t.key: run_task(cache, pca, t, list(config.theta_dims), config, stages, log, bar)
-                    for t in tasks["pair"]})
-    chosen = {name: {size: _chosen_dim(_setting_results(ts, results, clip_labels), size) for size in config.sizes}
-              for name, ts in tasks.items()}
+    results.update(
+        {t.key: run_task(cache, pca, t, list(config.theta_dims), config, stages, log, bar) for t in tasks["pair"]}
+    )
+    chosen = {
+        name: {size: _chosen_dim(_setting_results(ts, results, clip_labels), size) for size in config.sizes}
+        for name, ts in tasks.items()
+    }
     for name, setting_contents in (("all", contents), ("pair", pair["contents"])):
         for task in _tasks(cache, name, setting_contents, styles, rest, config):
             results[task.key] = run_task(cache, pca, task, [chosen[name][task.size]], config, stages, log, bar)
@@ -274,8 +328,11 @@ def run_experiment(cache: Cache, runs: Path, config: ExperimentConfig, log: Call
     settings = {}
     for name, setting_tasks in (("all", tasks_all), ("pair", tasks_pair)):
         rows = _setting_results(setting_tasks, results, clip_labels)
-        settings[name] = {"contents": setting_tasks[0].contents, "results": rows,
-                          "chosen_theta_dim": {f"{size:g}": chosen[name][size] for size in config.sizes}}
+        settings[name] = {
+            "contents": setting_tasks[0].contents,
+            "results": rows,
+            "chosen_theta_dim": {f"{size:g}": chosen[name][size] for size in config.sizes},
+        }
     pair_full = next(t for t in tasks_pair if t.split == 0 and t.size == 1.0)
     rejection = {}
     for model in ("hmm-pairs", f"chmm-d{chosen['pair'][1.0]}"):
@@ -286,23 +343,46 @@ def run_experiment(cache: Cache, runs: Path, config: ExperimentConfig, log: Call
     confusion_model = f"chmm-d{quarter_dim}"
     two_d = "chmm-d2" if 2 in config.theta_dims else f"chmm-d{config.theta_dims[0]}"
     figures = {
-        "loglik": {"hmm": results[pair_full.key]["hmm-content"]["history"],
-                   "chmm": results[pair_full.key][two_d]["history"], "model": two_d, "task": pair_full.key},
-        "theta": {"trajectory": results[first_full.key][two_d]["history"]["theta"], "styles": styles,
-                  "task": first_full.key},
+        "loglik": {
+            "hmm": results[pair_full.key]["hmm-content"]["history"],
+            "chmm": results[pair_full.key][two_d]["history"],
+            "model": two_d,
+            "task": pair_full.key,
+        },
+        "theta": {
+            "trajectory": results[first_full.key][two_d]["history"]["theta"],
+            "styles": styles,
+            "task": first_full.key,
+        },
     }
     doc = {
-        "format": "motion-lab-chmm-results", "version": 1,
+        "format": "motion-lab-chmm-results",
+        "version": 1,
         "command": "python -m training chmm" + (" --quick" if config.clips_per_pair is not None else ""),
         "quick": config.clips_per_pair is not None,
-        "split_hash": cache.split_hash, "config": config.to_json(), "styles": styles,
-        "features": {"columns": "pose[4:67] (Hips tilt + 20 joint exp-maps)", "pca_dim": config.pca_dim,
-                     "explained_variance": explained, "train_frames": len(train_poses)},
-        "confusable_pair": pair, "settings": settings, "rejection": {"task": pair_full.key, "models": rejection},
-        "style_confusion": {"task": quarter.key, "model": confusion_model, "setting": "all",
-                            "counts": style_confusion(results[quarter.key][confusion_model]["scored"], styles,
-                                                      clip_labels)},
-        "stage_seconds": {f"{k}/{m}": round(r.get("seconds", 0.0), 1) for k, v in results.items() for m, r in v.items()},
-        "seconds": sum(r.get("seconds", 0.0) for v in results.values() for r in v.values()),  # stage compute, kept across resumes
+        "split_hash": cache.split_hash,
+        "config": config.to_json(),
+        "styles": styles,
+        "features": {
+            "columns": "pose[4:67] (Hips tilt + 20 joint exp-maps)",
+            "pca_dim": config.pca_dim,
+            "explained_variance": explained,
+            "train_frames": len(train_poses),
+        },
+        "confusable_pair": pair,
+        "settings": settings,
+        "rejection": {"task": pair_full.key, "models": rejection},
+        "style_confusion": {
+            "task": quarter.key,
+            "model": confusion_model,
+            "setting": "all",
+            "counts": style_confusion(results[quarter.key][confusion_model]["scored"], styles, clip_labels),
+        },
+        "stage_seconds": {
+            f"{k}/{m}": round(r.get("seconds", 0.0), 1) for k, v in results.items() for m, r in v.items()
+        },
+        "seconds": sum(
+            r.get("seconds", 0.0) for v in results.values() for r in v.values()
+        ),  # stage compute, kept across resumes
     }
     return doc, figures

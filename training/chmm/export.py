@@ -10,6 +10,7 @@ File layout (arrays flattened row-major; shapes as in ChmmParams): start [C·M],
 offset [C·M·d], weights [C·M·d·k], cov [C·M·d·d], theta [S·k]; features.mean [63],
 features.components [d·63], features.scale [d].
 """
+
 from __future__ import annotations
 
 import json
@@ -40,8 +41,9 @@ FRAME_STEP = 2  # as the experiment: 15 model frames per second
 PCA_DIM = 20
 THETA_STEPS = 5  # EM steps of eq. 4.7 when fitting θ to one clip (web/src/model/chmm.ts: the same)
 OUT_OF_SET_QUANTILE = 0.05  # a clip scoring below 95 % of validation clips (per frame) is "unlike any trained content"
-ATTRIBUTION_NOTE = ("Fitted on the training split of Bandai-Namco-Research-Motiondataset-2 (CC BY-NC 4.0); "
-                    "the same terms apply.")
+ATTRIBUTION_NOTE = (
+    "Fitted on the training split of Bandai-Namco-Research-Motiondataset-2 (CC BY-NC 4.0); the same terms apply."
+)
 
 
 def clip_features(poses: np.ndarray, pca: Pca, frame_step: int) -> np.ndarray:
@@ -52,7 +54,9 @@ def clip_features(poses: np.ndarray, pca: Pca, frame_step: int) -> np.ndarray:
     if bad.size:
         raise ChmmError(f"frame {bad[0]} of the clip is not finite (NaN or inf)")
     if len(poses) < (MIN_FRAMES - 1) * frame_step + 1:
-        raise ChmmError(f"the clip has {len(poses)} frame(s); the CHMMs need at least {(MIN_FRAMES - 1) * frame_step + 1}")
+        raise ChmmError(
+            f"the clip has {len(poses)} frame(s); the CHMMs need at least {(MIN_FRAMES - 1) * frame_step + 1}"
+        )
     features = pca.transform(poses[::frame_step])
     check_sequences([features], pca.components.shape[0])
     return features
@@ -90,19 +94,35 @@ def model_document(params: ChmmParams, pca: Pca, cache: Cache, threshold: float,
     contents = sorted({c.content for c in cache.clips})
     styles = sorted({c.style for c in cache.clips})
     return {
-        "format": CHMM_FORMAT, "version": CHMM_VERSION, "id": f"chmm-d{params.context_dim}",
-        "contents": contents, "styles": styles, "states": params.states, "dim": params.dim,
-        "theta_dim": params.context_dim, "frame_step": FRAME_STEP,
+        "format": CHMM_FORMAT,
+        "version": CHMM_VERSION,
+        "id": f"chmm-d{params.context_dim}",
+        "contents": contents,
+        "styles": styles,
+        "states": params.states,
+        "dim": params.dim,
+        "theta_dim": params.context_dim,
+        "frame_step": FRAME_STEP,
         "min_pose_frames": (MIN_FRAMES - 1) * FRAME_STEP + 1,
-        "features": {"pose_columns": [ANGLE_COLUMNS.start, cache.spec.dim], "mean": pca.mean.tolist(),
-                     "components": pca.components.ravel().tolist(), "scale": pca.scale.tolist()},
-        "start": params.start.ravel().tolist(), "trans": params.trans.ravel().tolist(),
-        "offset": params.offset.ravel().tolist(), "weights": params.weights.ravel().tolist(),
-        "cov": params.cov.ravel().tolist(), "theta": params.theta.ravel().tolist(),
-        "out_of_set": {"per_frame_threshold": threshold,
-                       "rule": f"the {OUT_OF_SET_QUANTILE:.0%} quantile of validation clips' best log-likelihood per "
-                               "model frame"},
-        "val_content_accuracy": val_accuracy, "split_hash": cache.split_hash, "commit": current_commit(),
+        "features": {
+            "pose_columns": [ANGLE_COLUMNS.start, cache.spec.dim],
+            "mean": pca.mean.tolist(),
+            "components": pca.components.ravel().tolist(),
+            "scale": pca.scale.tolist(),
+        },
+        "start": params.start.ravel().tolist(),
+        "trans": params.trans.ravel().tolist(),
+        "offset": params.offset.ravel().tolist(),
+        "weights": params.weights.ravel().tolist(),
+        "cov": params.cov.ravel().tolist(),
+        "theta": params.theta.ravel().tolist(),
+        "out_of_set": {
+            "per_frame_threshold": threshold,
+            "rule": f"the {OUT_OF_SET_QUANTILE:.0%} quantile of validation clips' best log-likelihood per model frame",
+        },
+        "val_content_accuracy": val_accuracy,
+        "split_hash": cache.split_hash,
+        "commit": current_commit(),
         "attribution": ATTRIBUTION_NOTE,
     }
 
@@ -131,9 +151,16 @@ def _clip_entry(name: str, content: str, style: str, poses: np.ndarray, params: 
     features = clip_features(poses, pca, FRAME_STEP)
     scores = score_all(params, pack([features]))[0]  # [C, S]
     _, theta = clip_theta(params, features, scores)
-    return {"name": name, "content": content, "style": style, "poses": poses.ravel().tolist(), "frames": len(poses),
-            "log_likelihood": scores.ravel().tolist(), "posterior": content_posterior(scores).tolist(),
-            "theta": theta.tolist()}
+    return {
+        "name": name,
+        "content": content,
+        "style": style,
+        "poses": poses.ravel().tolist(),
+        "frames": len(poses),
+        "log_likelihood": scores.ravel().tolist(),
+        "posterior": content_posterior(scores).tolist(),
+        "theta": theta.tolist(),
+    }
 
 
 # The parity fixture's clips: (content, style, seed). Their motion is the project's own, never the
@@ -143,8 +170,9 @@ FIXTURE_CLIPS = (("walk", "normal", 1), ("wave-left-hand", "feminine", 2), ("run
 FIXTURE_POSE_FRAMES = 41  # 21 model frames at FRAME_STEP 2
 
 
-def sample_clip(params: ChmmParams, pca: Pca, spec: PoseSpec, content: int, style: int, frames: int,
-                seed: int) -> np.ndarray:
+def sample_clip(
+    params: ChmmParams, pca: Pca, spec: PoseSpec, content: int, style: int, frames: int, seed: int
+) -> np.ndarray:
     """Pose vectors [frames, D] whose model frames are drawn from CHMM `content` with θ of
     `style` (eq. 4.1: state path from π and A, x_t ~ N(μ̄ⱼ + Wⱼθ_s, Σⱼ)) and mapped back through
     the PCA (its axes are orthonormal, so clip_features gives back exactly the drawn x_t). The
@@ -176,12 +204,20 @@ def write_fixtures(model_path: Path, cache: Cache, fixture: Path) -> Path:
     spec = cache.spec
     clips = []
     for content, style, seed in FIXTURE_CLIPS:
-        poses = sample_clip(params, pca, spec, doc["contents"].index(content), doc["styles"].index(style),
-                            FIXTURE_POSE_FRAMES, seed)
+        poses = sample_clip(
+            params, pca, spec, doc["contents"].index(content), doc["styles"].index(style), FIXTURE_POSE_FRAMES, seed
+        )
         clips.append(_clip_entry(f"{content}-{style}-sampled", content, style, poses, params, pca))
-    shown = next(c for c in cache.split("test") if c.content == "walk" and c.frames >= 120)  # long enough for bench:chmm
-    out = {"model": model_path.as_posix(), "sha256": sha256_of(model_path), "pose_dim": spec.dim, "clips": clips,
-           "test_clip": {"file": shown.name, "content": shown.content, "style": shown.style, "split": "test"}}
+    shown = next(
+        c for c in cache.split("test") if c.content == "walk" and c.frames >= 120
+    )  # long enough for bench:chmm
+    out = {
+        "model": model_path.as_posix(),
+        "sha256": sha256_of(model_path),
+        "pose_dim": spec.dim,
+        "clips": clips,
+        "test_clip": {"file": shown.name, "content": shown.content, "style": shown.style, "split": "test"},
+    }
     write_json(fixture, out)
     return fixture
 
@@ -209,8 +245,9 @@ def score_file(model_path: Path, spec: PoseSpec, path: Path) -> dict:
     return {"model": model_path.as_posix(), "sha256": sha256_of(model_path), **entry}
 
 
-def export_app_models(cache: Cache, public: Path, fixture: Path, config: EmConfig,
-                      log: Callable[[str], None]) -> list[Path]:
+def export_app_models(
+    cache: Cache, public: Path, fixture: Path, config: EmConfig, log: Callable[[str], None]
+) -> list[Path]:
     pca, models = train_app_models(cache, config, log)
     folder = public / "chmm"
     folder.mkdir(parents=True, exist_ok=True)
@@ -220,8 +257,15 @@ def export_app_models(cache: Cache, public: Path, fixture: Path, config: EmConfi
         path = folder / f"chmm-d{dim}.json"
         write_json(path, model_document(params, pca, cache, threshold, accuracy))
         written.append(path)
-        entries.append({"id": f"chmm-d{dim}", "file": f"../chmm/{path.name}", "sha256": sha256_of(path),
-                        "theta_dim": dim, "val_content_accuracy": accuracy})
+        entries.append(
+            {
+                "id": f"chmm-d{dim}",
+                "file": f"../chmm/{path.name}",
+                "sha256": sha256_of(path),
+                "theta_dim": dim,
+                "val_content_accuracy": accuracy,
+            }
+        )
         log(f"chmm-d{dim}: validation content accuracy {accuracy:.3f}, out-of-set threshold {threshold:.3f}")
     manifest = read_manifest(public)
     manifest["chmm"] = {"models": entries, "attribution": ATTRIBUTION_NOTE, "license": ATTRIBUTION["license"]}
@@ -234,9 +278,14 @@ def load_params(doc: dict) -> tuple[ChmmParams, Pca]:
     c, m, d, k = len(doc["contents"]), doc["states"], doc["dim"], doc["theta_dim"]
     if doc.get("format") != CHMM_FORMAT or doc.get("version") != CHMM_VERSION:
         raise ChmmError(f"not a {CHMM_FORMAT} v{CHMM_VERSION} file")
-    params = ChmmParams(start=np.reshape(doc["start"], (c, m)), trans=np.reshape(doc["trans"], (c, m, m)),
-                        offset=np.reshape(doc["offset"], (c, m, d)), weights=np.reshape(doc["weights"], (c, m, d, k)),
-                        cov=np.reshape(doc["cov"], (c, m, d, d)), theta=np.reshape(doc["theta"], (len(doc["styles"]), k)))
+    params = ChmmParams(
+        start=np.reshape(doc["start"], (c, m)),
+        trans=np.reshape(doc["trans"], (c, m, m)),
+        offset=np.reshape(doc["offset"], (c, m, d)),
+        weights=np.reshape(doc["weights"], (c, m, d, k)),
+        cov=np.reshape(doc["cov"], (c, m, d, d)),
+        theta=np.reshape(doc["theta"], (len(doc["styles"]), k)),
+    )
     features = doc["features"]
     pca = Pca(np.array(features["mean"]), np.reshape(features["components"], (d, -1)), np.array(features["scale"]))
     return params, pca

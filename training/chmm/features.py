@@ -3,6 +3,7 @@ Here: the Hips tilt and the 20 other joints' exp-maps of the pose vector (pose[4
 height or travel), projected on the principal axes fitted on training clips and whitened so
 that every feature has unit variance on the training frames (the covariance floor is then in
 those units)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -25,7 +26,7 @@ class Pca:
         return ((poses[:, ANGLE_COLUMNS] - self.mean) @ self.components.T) / self.scale
 
     def explained(self, total_variance: float) -> float:
-        return float((self.scale ** 2).sum() / total_variance)
+        return float((self.scale**2).sum() / total_variance)
 
     def to_json(self) -> dict:
         return {"mean": self.mean.tolist(), "components": self.components.tolist(), "scale": self.scale.tolist()}

@@ -4,6 +4,7 @@ vectorised across sequences and states: the only Python loop runs over time.
 Each step is a log-sum-exp written as  m + log(exp(a − m) @ A)  with m the per-sequence
 maximum, so the sum over predecessor states is one batched matrix product and nothing
 underflows (the largest term is exp(0) = 1)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -1,4 +1,5 @@
 """Full-covariance Gaussian emissions in log space."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -32,9 +33,9 @@ def project(x: np.ndarray, chol_inv: np.ndarray) -> np.ndarray:
     return (x @ chol_inv.transpose(2, 0, 1).reshape(d, m * d)).reshape(len(x), m, d)
 
 
-def log_gaussian_projected(projected: np.ndarray, means: np.ndarray, chol_inv: np.ndarray,
-                           log_det: np.ndarray) -> np.ndarray:
+def log_gaussian_projected(
+    projected: np.ndarray, means: np.ndarray, chol_inv: np.ndarray, log_det: np.ndarray
+) -> np.ndarray:
     """log N(x_n; μ_j, Σ_j) [N, M] from L⁻¹x [N, M, d] (see `project`) and means [M, d]."""
     z = projected - np.einsum("mij,mj->mi", chol_inv, means)[None]  # L_j⁻¹(x_n − μ_j)
     return -0.5 * ((z * z).sum(-1) + log_det[None] + means.shape[1] * LOG_2PI)
-

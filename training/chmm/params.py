@@ -1,5 +1,6 @@
 """The parameters of a set of C contextual HMMs sharing one table of context vectors, and their
 initialisation. A plain HMM is the case |θ| = 0 (Wⱼ has no columns, μⱼ = μ̄ⱼ)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
@@ -53,8 +54,9 @@ def ergodic_transitions(states: int, stay: float) -> np.ndarray:
     return trans
 
 
-def init_hmms(seqs: Sequences, models: int, states: int, floor: float, seed: int, stay: float = 0.8,
-              kmeans_frames: int = 4000) -> ChmmParams:
+def init_hmms(
+    seqs: Sequences, models: int, states: int, floor: float, seed: int, stay: float = 0.8, kmeans_frames: int = 4000
+) -> ChmmParams:
     """Plain HMMs (|θ| = 0), one per model index in `seqs`: means by k-means on (a seeded sample
     of) the model's frames, every covariance the model's pooled covariance, floored."""
     rng = np.random.default_rng(seed)
@@ -69,10 +71,14 @@ def init_hmms(seqs: Sequences, models: int, states: int, floor: float, seed: int
         sample = x[rng.choice(len(x), min(len(x), kmeans_frames), replace=False)]
         offset[c], _ = kmeans2(sample, states, minit="++", seed=rng)
         cov[c] = np.cov(x, rowvar=False) + floor * np.eye(d)
-    return ChmmParams(start=np.full((models, states), 1.0 / states),
-                      trans=np.broadcast_to(ergodic_transitions(states, stay), (models, states, states)).copy(),
-                      offset=offset, weights=np.zeros((models, states, d, 0)), cov=cov,
-                      theta=np.zeros((int(seqs.context.max()) + 1, 0)))
+    return ChmmParams(
+        start=np.full((models, states), 1.0 / states),
+        trans=np.broadcast_to(ergodic_transitions(states, stay), (models, states, states)).copy(),
+        offset=offset,
+        weights=np.zeros((models, states, d, 0)),
+        cov=cov,
+        theta=np.zeros((int(seqs.context.max()) + 1, 0)),
+    )
 
 
 def with_context(hmms: ChmmParams, theta: np.ndarray, weight_scale: float, seed: int) -> ChmmParams:

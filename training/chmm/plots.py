@@ -1,4 +1,5 @@
 """The experiment's figures (thesis figs. 4.4–4.8) as PNGs, from chmm.json and the stage data."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -28,12 +29,14 @@ def accuracy_vs_theta(doc: dict, setting: str, prefix: str, path: Path, title: s
     for size, mark in zip(sorted({r["size"] for r in rows}, reverse=True), ("+", "−")):
         for group, style in ((f"{prefix}test", "-"), (f"{prefix}missing", ":")):
             label = "test" if group.endswith("test") else "missing pairs"
-            chmm = [_split0(next(r for r in rows if r["model"] == f"chmm-d{d}" and r["size"] == size), group)
-                    for d in dims]
-            line, = ax.plot(dims, chmm, style, marker="o", label=f"CHMM{mark} {label}")
+            chmm = [
+                _split0(next(r for r in rows if r["model"] == f"chmm-d{d}" and r["size"] == size), group) for d in dims
+            ]
+            (line,) = ax.plot(dims, chmm, style, marker="o", label=f"CHMM{mark} {label}")
             hmm = next(r for r in rows if r["model"] == "hmm-pairs" and r["size"] == size)
-            ax.axhline(_split0(hmm, group), color=line.get_color(), linestyle=style, alpha=0.45,
-                       label=f"HMM{mark} {label}")
+            ax.axhline(
+                _split0(hmm, group), color=line.get_color(), linestyle=style, alpha=0.45, label=f"HMM{mark} {label}"
+            )
     ax.set_xlabel("|θ|")
     ax.set_ylabel("accuracy")
     ax.set_title(f"{title} (split 0)")
@@ -66,8 +69,10 @@ def theta_trajectories(figure: dict, path: Path) -> Path:
     trajectory = np.array(figure["trajectory"])  # [steps, S, 2]
     fig, ax = plt.subplots(figsize=(5, 4.5))
     for s, style in enumerate(figure["styles"]):
-        path_s = trajectory[:, s, :2] if trajectory.shape[2] >= 2 else np.c_[trajectory[:, s, 0], np.zeros(len(trajectory))]
-        line, = ax.plot(path_s[:, 0], path_s[:, 1], "-", alpha=0.6)
+        path_s = (
+            trajectory[:, s, :2] if trajectory.shape[2] >= 2 else np.c_[trajectory[:, s, 0], np.zeros(len(trajectory))]
+        )
+        (line,) = ax.plot(path_s[:, 0], path_s[:, 1], "-", alpha=0.6)
         ax.plot(*path_s[0], "o", mfc="none", color=line.get_color())
         ax.plot(*path_s[-1], "o", color=line.get_color(), label=style)
     ax.set_xlabel("θ₁")
@@ -89,8 +94,15 @@ def confusion_matrix(doc: dict, path: Path) -> Path:
     ax.imshow(rates, cmap="Blues", vmin=0, vmax=1)
     for i in range(len(styles)):
         for j in range(len(styles)):
-            ax.text(j, i, f"{100 * rates[i, j]:.0f}", ha="center", va="center", fontsize=7,
-                    color="white" if rates[i, j] > 0.5 else "black")
+            ax.text(
+                j,
+                i,
+                f"{100 * rates[i, j]:.0f}",
+                ha="center",
+                va="center",
+                fontsize=7,
+                color="white" if rates[i, j] > 0.5 else "black",
+            )
     ax.set_xticks(range(len(styles)), styles, rotation=45, ha="right", fontsize=8)
     ax.set_yticks(range(len(styles)), styles, fontsize=8)
     ax.set_xlabel("predicted style")
@@ -106,8 +118,13 @@ def confusion_matrix(doc: dict, path: Path) -> Path:
 def write_figures(doc: dict, figures: dict, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     return [
-        accuracy_vs_theta(doc, "pair", "", out / "chmm-accuracy-pair.png",
-                          f"Content accuracy, {' vs '.join(doc['settings']['pair']['contents'])}"),
+        accuracy_vs_theta(
+            doc,
+            "pair",
+            "",
+            out / "chmm-accuracy-pair.png",
+            f"Content accuracy, {' vs '.join(doc['settings']['pair']['contents'])}",
+        ),
         accuracy_vs_theta(doc, "all", "", out / "chmm-accuracy-all.png", "Content accuracy, all contents"),
         loglik_curve(figures["loglik"], out / "chmm-loglik.png"),
         theta_trajectories(figures["theta"], out / "chmm-theta.png"),

@@ -1,4 +1,5 @@
 """The `chmm` command: run (or resume) the experiment, write chmm.json and the figures."""
+
 from __future__ import annotations
 
 import time

@@ -1,5 +1,6 @@
 """A batch of variable-length sequences, packed longest first so that the forward–backward
 recursion at time t works on the contiguous prefix of sequences still running."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -32,6 +33,7 @@ def check_sequences(sequences: list[np.ndarray], dim: int) -> None:
 @dataclass(frozen=True)
 class Sequences:
     """Sequences with the model that scores each and its context (style) index, longest first."""
+
     frames: np.ndarray  # [N, d] all frames, sequences concatenated in packed order
     starts: np.ndarray  # [K] first row of each sequence in `frames`
     lengths: np.ndarray  # [K] non-increasing

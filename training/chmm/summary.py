@@ -1,6 +1,7 @@
 """From the scores of the experiment's stages to the counts that docs/results/chmm.json holds:
 content classification with the style unknown (eq. 4.5), style classification (§4.4.5), the
 confusable pair, out-of-set rejection. Counts, not rates: the renderer draws its intervals."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -18,8 +19,13 @@ def counts(hit: np.ndarray) -> dict:
     return {"correct": int(hit.sum()), "total": int(hit.size)}
 
 
-def evaluate(scored: dict, contents: list[str], styles: list[str], missing: set[tuple[str, str]],
-             clip_labels: dict[str, tuple[str, str]]) -> dict:
+def evaluate(
+    scored: dict,
+    contents: list[str],
+    styles: list[str],
+    missing: set[tuple[str, str]],
+    clip_labels: dict[str, tuple[str, str]],
+) -> dict:
     """Accuracies of one stage: content and style, on validation, on the test clips of seen pairs
     ("test") and on those of missing pairs ("missing")."""
     out = {}
@@ -55,9 +61,12 @@ def most_confused_pair(scored: dict, contents: list[str], clip_labels: dict[str,
     mutual = rate + rate.T
     np.fill_diagonal(mutual, -1)
     a, b = sorted(int(i) for i in np.unravel_index(np.argmax(mutual), mutual.shape))
-    return {"contents": [contents[a], contents[b]], "val_confusion_rate": float(mutual[a, b]),
-            "val_confused_clips": int(confusion[a, b] + confusion[b, a]),
-            "val_clips": int(confusion[a].sum() + confusion[b].sum())}
+    return {
+        "contents": [contents[a], contents[b]],
+        "val_confusion_rate": float(mutual[a, b]),
+        "val_confused_clips": int(confusion[a, b] + confusion[b, a]),
+        "val_clips": int(confusion[a].sum() + confusion[b].sum()),
+    }
 
 
 def best_per_frame(scored_set: dict) -> np.ndarray:
@@ -76,5 +85,10 @@ def roc(in_set: np.ndarray, out_of_set: np.ndarray) -> dict:
     # AUC = P(an out-of-set clip scores below an in-set clip), ties counted half
     below = (out_of_set[:, None] < in_set[None, :]).mean() + 0.5 * (out_of_set[:, None] == in_set[None, :]).mean()
     step = max(1, len(fpr) // 200)  # keep the curve small in the JSON
-    return {"auc": float(below), "fpr": fpr[::step] + [1.0], "tpr": tpr[::step] + [1.0],
-            "in_set": len(in_set), "out_of_set": len(out_of_set)}
+    return {
+        "auc": float(below),
+        "fpr": fpr[::step] + [1.0],
+        "tpr": tpr[::step] + [1.0],
+        "in_set": len(in_set),
+        "out_of_set": len(out_of_set),
+    }

@@ -1,5 +1,6 @@
 """Training: Baum–Welch for HMMs, algorithm 2 (coordinate ascent on W and θ) for CHMMs, and
 scoring every sequence against every (model, style)."""
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -27,6 +28,7 @@ class EmConfig:
 class History:
     """The training log-likelihood before each EM step (fig. 4.5), which steps re-initialised a state,
     and θ after every step (fig. 4.6)."""
+
     log_likelihood: list[float] = field(default_factory=list)
     steps: list[str] = field(default_factory=list)  # "hmm", "w" or "theta"
     revived_steps: list[int] = field(default_factory=list)
@@ -35,8 +37,14 @@ class History:
     frames: int = 0
 
     def to_json(self) -> dict:
-        return {"log_likelihood": self.log_likelihood, "steps": self.steps, "revived_steps": self.revived_steps,
-                "messages": self.messages, "theta": self.theta, "frames": self.frames}
+        return {
+            "log_likelihood": self.log_likelihood,
+            "steps": self.steps,
+            "revived_steps": self.revived_steps,
+            "messages": self.messages,
+            "theta": self.theta,
+            "frames": self.frames,
+        }
 
 
 Log = Callable[[str], None]
@@ -47,8 +55,9 @@ def _converged(history: History, tolerance: float) -> bool:
     return len(ll) >= 2 and abs(ll[-1] - ll[-2]) <= tolerance * abs(ll[-2])
 
 
-def _w_iteration(params: ChmmParams, seqs: Sequences, config: EmConfig, history: History, kind: str,
-                 log: Log) -> ChmmParams:
+def _w_iteration(
+    params: ChmmParams, seqs: Sequences, config: EmConfig, history: History, kind: str, log: Log
+) -> ChmmParams:
     stats = expectations(params, seqs)
     history.log_likelihood.append(stats.total)
     history.steps.append(kind)
@@ -62,8 +71,9 @@ def _w_iteration(params: ChmmParams, seqs: Sequences, config: EmConfig, history:
     return params
 
 
-def fit_hmms(seqs: Sequences, models: int, config: EmConfig, log: Log = lambda _: None,
-             history: History | None = None) -> tuple[ChmmParams, History]:
+def fit_hmms(
+    seqs: Sequences, models: int, config: EmConfig, log: Log = lambda _: None, history: History | None = None
+) -> tuple[ChmmParams, History]:
     """Baum–Welch for one HMM per model index (contexts ignored): k-means start, EM to convergence."""
     history = history or History(frames=len(seqs.frames))
     hmm_seqs = replace(seqs, context=np.zeros_like(seqs.context))  # one context: no θ
@@ -75,8 +85,15 @@ def fit_hmms(seqs: Sequences, models: int, config: EmConfig, log: Log = lambda _
     return params, history
 
 
-def fit_chmms(hmms: ChmmParams, seqs: Sequences, theta: np.ndarray, learn_theta: bool, config: EmConfig,
-              log: Log = lambda _: None, history: History | None = None) -> tuple[ChmmParams, History]:
+def fit_chmms(
+    hmms: ChmmParams,
+    seqs: Sequences,
+    theta: np.ndarray,
+    learn_theta: bool,
+    config: EmConfig,
+    log: Log = lambda _: None,
+    history: History | None = None,
+) -> tuple[ChmmParams, History]:
     """Algorithm 2: CHMMs copied from trained HMMs with small random W and the given θ [S, c], then
     rounds of a W step (θ fixed, eq. 4.2) and, when θ is learned, a θ step (W fixed, eq. 4.7)."""
     history = history or History(frames=len(seqs.frames))

@@ -7,6 +7,7 @@ nothing about pose vectors; `pose.py` converts between the two.
 Errors are `BvhError`s that name the file and the line, because a user dropping a
 broken file into the pipeline needs to find the problem in a text editor.
 """
+
 from __future__ import annotations
 
 import math
@@ -173,8 +174,16 @@ def parse_bvh(text: str, source: str = "<bvh>") -> Bvh:
     if len(data_lines) > frames:
         raise BvhError(source, data_lines[frames][0] + 1, f"header says {frames} frames but more lines follow")
     motion = _read_motion_rows(data_lines, num_channels, source)
-    return Bvh(names, np.array(parents, dtype=np.int64), np.array(offsets, dtype=np.float64),
-               channels, end_sites, frame_time, motion, joint_lines)
+    return Bvh(
+        names,
+        np.array(parents, dtype=np.int64),
+        np.array(offsets, dtype=np.float64),
+        channels,
+        end_sites,
+        frame_time,
+        motion,
+        joint_lines,
+    )
 
 
 def _read_motion_header(lines: list[str], motion_line: int, source: str) -> tuple[int, float, int]:
@@ -212,7 +221,9 @@ def _read_motion_rows(data_lines: list[tuple[int, str]], num_channels: int, sour
     for index, line in data_lines:
         values = line.split()
         if len(values) != num_channels:
-            raise BvhError(source, index + 1, f"frame has {len(values)} values, the hierarchy declares {num_channels} channels")
+            raise BvhError(
+                source, index + 1, f"frame has {len(values)} values, the hierarchy declares {num_channels} channels"
+            )
         for column, value in enumerate(values):
             try:
                 number = float(value)
@@ -239,7 +250,9 @@ def finite_bvh(bvh: Bvh, source: str = "<bvh>") -> Bvh:
         refuse_non_finite(source, site, lambda k, j=j: f"joint {bvh.names[j]} (End Site OFFSET {'xyz'[k]})")
     joint_of = np.repeat(np.arange(len(bvh.names)), [len(c) for c in bvh.channels])
     channel_of = [c for channels in bvh.channels for c in channels]
-    refuse_non_finite(source, bvh.motion, lambda f, c: f"frame {f + 1}, joint {bvh.names[joint_of[c]]} ({channel_of[c]})")
+    refuse_non_finite(
+        source, bvh.motion, lambda f, c: f"frame {f + 1}, joint {bvh.names[joint_of[c]]} ({channel_of[c]})"
+    )
     return bvh
 
 

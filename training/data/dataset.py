@@ -12,6 +12,7 @@ split only, and writes:
   <out>/split.json  the split (seed, fractions, clip names per split), read by every later step;
                     its sha256 (`split_hash`) is recorded in every checkpoint trained on it
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -59,6 +60,7 @@ class CacheError(MotionLabError):
 @dataclass(frozen=True)
 class Clip:
     """One clip of the cache, as clips.json holds it."""
+
     name: str  # file name, e.g. dataset-2_walk_normal_001.bvh
     content: str
     style: str
@@ -173,6 +175,7 @@ def _read_labels_json(text: str) -> dict | None:
 
 def read_label_names(data: Path) -> tuple[list[str], list[str]] | None:
     """(contents, styles) from cfg/content_label.txt and cfg/style_label.txt, prefix stripped."""
+
     def clean(text: str) -> list[str]:
         return [line.strip().removeprefix("dataset-2_") for line in text.splitlines() if line.strip()]
 
@@ -224,8 +227,15 @@ def split_clips(keys: list[tuple[str, str]], config: SplitConfig) -> list[str]:
 
 
 def _majority_skeleton(parsed: list[tuple[ClipSource, Bvh]]) -> Skeleton:
-    signature = Counter((tuple(b.names), tuple(b.parents.tolist()), tuple(map(tuple, b.channels)),
-                         tuple(np.round(b.offsets[2:], 3).ravel().tolist())) for _, b in parsed)
+    signature = Counter(
+        (
+            tuple(b.names),
+            tuple(b.parents.tolist()),
+            tuple(map(tuple, b.channels)),
+            tuple(np.round(b.offsets[2:], 3).ravel().tolist()),
+        )
+        for _, b in parsed
+    )
     best = signature.most_common(1)[0][0]
     for _, b in parsed:
         if tuple(b.names) == best[0] and tuple(np.round(b.offsets[2:], 3).ravel().tolist()) == best[3]:
@@ -233,8 +243,14 @@ def _majority_skeleton(parsed: list[tuple[ClipSource, Bvh]]) -> Skeleton:
     raise AssertionError("unreachable")
 
 
-def prepare(data: Path, out: Path, config: SplitConfig = SplitConfig(), quiet: bool = False,
-            up: str | None = None, units: str | None = None) -> PrepareReport:
+def prepare(
+    data: Path,
+    out: Path,
+    config: SplitConfig = SplitConfig(),
+    quiet: bool = False,
+    up: str | None = None,
+    units: str | None = None,
+) -> PrepareReport:
     """`up`, `units`: every clip's up axis and unit, instead of detecting each clip's."""
     start_time = time.time()
     require_source(data)
@@ -246,7 +262,9 @@ def prepare(data: Path, out: Path, config: SplitConfig = SplitConfig(), quiet: b
         try:
             parsed.append((source, parse_bvh(source.text, source.name)))
         except BvhError as error:
-            skipped.append(Skipped(source.name, error.reason if error.line is None else f"line {error.line}: {error.reason}"))
+            skipped.append(
+                Skipped(source.name, error.reason if error.line is None else f"line {error.line}: {error.reason}")
+            )
     if not parsed:
         raise DatasetError(f"{data}: no readable BVH clips ({len(skipped)} skipped)")
     skeleton = _majority_skeleton(parsed)
@@ -281,8 +299,10 @@ def prepare(data: Path, out: Path, config: SplitConfig = SplitConfig(), quiet: b
     splits = split_clips([(c, s) for _, _, c, s in kept], config)
 
     fps = round(1.0 / float(np.median([bvh.frame_time for _, bvh, _, _ in kept])))
-    local = [_clip_local(skeleton, bvh, fps, up, units)
-             for _, bvh, _, _ in tqdm(kept, desc="rotations", unit="clip", disable=quiet)]
+    local = [
+        _clip_local(skeleton, bvh, fps, up, units)
+        for _, bvh, _, _ in tqdm(kept, desc="rotations", unit="clip", disable=quiet)
+    ]
     reference = fit_reference(skeleton, [rot for (rot, _), split in zip(local, splits) if split == "train"])
     spec = PoseSpec(skeleton, reference)
 
@@ -294,20 +314,36 @@ def prepare(data: Path, out: Path, config: SplitConfig = SplitConfig(), quiet: b
         poses, root0 = encode(spec, rot, trans)
         worst_angle = max(worst_angle, max_reference_angle(spec, poses))
         blocks.append(poses.astype(np.float32))
-        clips.append(Clip(source.name, content, style, split, start, int(poses.shape[0]), tuple(root0.tolist()),
-                          bvh.frame_time if abs(bvh.frame_time * fps - 1.0) < 1e-3 else 1.0 / fps))
+        clips.append(
+            Clip(
+                source.name,
+                content,
+                style,
+                split,
+                start,
+                int(poses.shape[0]),
+                tuple(root0.tolist()),
+                bvh.frame_time if abs(bvh.frame_time * fps - 1.0) < 1e-3 else 1.0 / fps,
+            )
+        )
         start += poses.shape[0]
     all_poses = np.concatenate(blocks, axis=0)
-    train_rows = np.concatenate([all_poses[c.start:c.start + c.frames] for c in clips if c.split == "train"])
+    train_rows = np.concatenate([all_poses[c.start : c.start + c.frames] for c in clips if c.split == "train"])
 
     out.mkdir(parents=True, exist_ok=True)
     np.save(out / "poses.npy", all_poses)
     meta = {
-        "format": CACHE_FORMAT, "version": CACHE_VERSION,
-        "representation": POSE_REPRESENTATION, "quaternion_order": QUATERNION_ORDER,
-        "dim": spec.dim, "fps": fps,
-        "source": str(data.name), "contents": contents, "styles": styles,
-        "skeleton": skeleton.to_json(), "reference_rotations": reference.tolist(),
+        "format": CACHE_FORMAT,
+        "version": CACHE_VERSION,
+        "representation": POSE_REPRESENTATION,
+        "quaternion_order": QUATERNION_ORDER,
+        "dim": spec.dim,
+        "fps": fps,
+        "source": str(data.name),
+        "contents": contents,
+        "styles": styles,
+        "skeleton": skeleton.to_json(),
+        "reference_rotations": reference.tolist(),
         "mean_pose": train_rows.mean(axis=0).astype(np.float64).tolist(),
         "std_pose": train_rows.std(axis=0).astype(np.float64).tolist(),
         "min_pose": train_rows.min(axis=0).astype(np.float64).tolist(),
@@ -317,17 +353,25 @@ def prepare(data: Path, out: Path, config: SplitConfig = SplitConfig(), quiet: b
     }
     _write_json(out / "meta.json", meta)
     _write_json(out / "clips.json", [asdict(c) for c in clips])
-    _write_json(out / "split.json", {
-        "seed": config.seed, "test_fraction": config.test_fraction, "val_fraction": config.val_fraction,
-        "stratified_by": ["content", "style"],
-        **({"held_out_contents": list(config.held_out_contents)} if config.held_out_contents else {}),
-        **{name: [c.name for c in clips if c.split == name] for name in SPLITS},
-    })
-    return PrepareReport(clips, contents, styles, skipped, float(np.degrees(worst_angle)), time.time() - start_time,
-                         split_hash(out))
+    _write_json(
+        out / "split.json",
+        {
+            "seed": config.seed,
+            "test_fraction": config.test_fraction,
+            "val_fraction": config.val_fraction,
+            "stratified_by": ["content", "style"],
+            **({"held_out_contents": list(config.held_out_contents)} if config.held_out_contents else {}),
+            **{name: [c.name for c in clips if c.split == name] for name in SPLITS},
+        },
+    )
+    return PrepareReport(
+        clips, contents, styles, skipped, float(np.degrees(worst_angle)), time.time() - start_time, split_hash(out)
+    )
 
 
-def _clip_local(skeleton: Skeleton, bvh: Bvh, fps: int, up: str | None, units: str | None) -> tuple[np.ndarray, np.ndarray]:
+def _clip_local(
+    skeleton: Skeleton, bvh: Bvh, fps: int, up: str | None, units: str | None
+) -> tuple[np.ndarray, np.ndarray]:
     """A kept clip's local transforms as the pose vectors read them: y up in centimetres (a z-up
     file in metres is turned and scaled, retarget/source.py), joint_Root's motion folded into
     Hips, at the dataset's frame rate (a 60 or 120 fps clip is resampled)."""
@@ -359,14 +403,22 @@ def report_document(report: PrepareReport, source: str) -> dict:
     splits = {}
     for name in SPLITS:
         members = [c for c in report.clips if c.split == name]
-        splits[name] = {"clips": len(members), "frames": sum(c.frames for c in members),
-                        "share": round(len(members) / total, 3)}
+        splits[name] = {
+            "clips": len(members),
+            "frames": sum(c.frames for c in members),
+            "share": round(len(members) / total, 3),
+        }
     return {
-        "source": source, "contents": report.contents, "styles": report.styles,
+        "source": source,
+        "contents": report.contents,
+        "styles": report.styles,
         "counts": {c: {s: counts[(c, s)] for s in report.styles} for c in report.contents},
-        "splits": splits, "largest_rotation_deg": round(report.max_reference_angle_deg, 1),
+        "splits": splits,
+        "largest_rotation_deg": round(report.max_reference_angle_deg, 1),
         "skipped": [{"file": s.name, "reason": s.reason} for s in report.skipped],
-        "seconds": round(report.seconds, 1), "clips": len(report.clips), "split_hash": report.split_hash,
+        "seconds": round(report.seconds, 1),
+        "clips": len(report.clips),
+        "split_hash": report.split_hash,
     }
 
 
@@ -375,19 +427,23 @@ def format_report(doc: dict) -> str:
     file with its reason."""
     contents, styles, counts = doc["contents"], doc["styles"], doc["counts"]
     width = max(len(c) for c in contents) + 2
-    lines = ["clips per content × style",
-             " " * width + " ".join(f"{s[:9]:>9}" for s in styles) + f" {'total':>7}"]
+    lines = ["clips per content × style", " " * width + " ".join(f"{s[:9]:>9}" for s in styles) + f" {'total':>7}"]
     for content in contents:
         row = [counts[content][s] for s in styles]
         lines.append(f"{content:<{width}}" + " ".join(f"{n:>9}" for n in row) + f" {sum(row):>7}")
-    lines.append(f"{'total':<{width}}" + " ".join(f"{sum(counts[c][s] for c in contents):>9}" for s in styles)
-                 + f" {doc['clips']:>7}")
+    lines.append(
+        f"{'total':<{width}}"
+        + " ".join(f"{sum(counts[c][s] for c in contents):>9}" for s in styles)
+        + f" {doc['clips']:>7}"
+    )
     lines += ["", "split   clips  share   frames"]
     for name, split in doc["splits"].items():
         lines.append(f"{name:<6} {split['clips']:>6}  {100 * split['share']:4.1f} % {split['frames']:>8}")
-    lines += ["", f"largest rotation from the reference: {doc['largest_rotation_deg']:.1f}° (exp-map is continuous "
-                  "below 180°)",
-              f"skipped {len(doc['skipped'])} file(s)" + (":" if doc["skipped"] else "")]
+    lines += [
+        "",
+        f"largest rotation from the reference: {doc['largest_rotation_deg']:.1f}° (exp-map is continuous below 180°)",
+        f"skipped {len(doc['skipped'])} file(s)" + (":" if doc["skipped"] else ""),
+    ]
     lines += [f"  {s['file']}: {s['reason']}" for s in doc["skipped"]]
     return "\n".join(lines)
 
@@ -395,6 +451,7 @@ def format_report(doc: dict) -> str:
 @dataclass
 class Cache:
     """A prepared dataset, as every later step reads it."""
+
     path: Path
     meta: dict
     clips: list[Clip]
@@ -413,7 +470,7 @@ class Cache:
         return split_hash(self.path)
 
     def clip_poses(self, clip: Clip) -> np.ndarray:
-        return self.poses[clip.start:clip.start + clip.frames]  # [F, D]
+        return self.poses[clip.start : clip.start + clip.frames]  # [F, D]
 
     def split(self, name: str) -> list[Clip]:
         return [c for c in self.clips if c.split == name]
@@ -425,11 +482,15 @@ def load_cache(path: Path) -> Cache:
         raise CacheError(f"{path}: not a prepared cache (no meta.json); run `python -m training prepare`")
     meta = json.loads(meta_path.read_text())
     if meta.get("format") != CACHE_FORMAT or meta.get("version") != CACHE_VERSION:
-        raise CacheError(f"{meta_path}: cache format {meta.get('format')!r} v{meta.get('version')!r}, "
-                         f"expected {CACHE_FORMAT!r} v{CACHE_VERSION}; re-run prepare")
+        raise CacheError(
+            f"{meta_path}: cache format {meta.get('format')!r} v{meta.get('version')!r}, "
+            f"expected {CACHE_FORMAT!r} v{CACHE_VERSION}; re-run prepare"
+        )
     if meta.get("representation") != POSE_REPRESENTATION:
-        raise CacheError(f"{meta_path}: pose representation {meta.get('representation')!r}, expected "
-                         f"{POSE_REPRESENTATION!r}; re-run prepare")
+        raise CacheError(
+            f"{meta_path}: pose representation {meta.get('representation')!r}, expected "
+            f"{POSE_REPRESENTATION!r}; re-run prepare"
+        )
     clips = [Clip.from_json(c) for c in json.loads((path / "clips.json").read_text())]
     poses = np.load(path / "poses.npy", mmap_mode="r")
     if poses.ndim != 2 or poses.shape[1] != meta["dim"]:

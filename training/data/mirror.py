@@ -10,6 +10,7 @@ local z), so each N_j is read off the training-mean pose (the reference rotation
 are nearly symmetric) and rounded to the signed axis permutation it is close to: the
 offsets then map exactly and the mean pose mirrors onto itself to within its asymmetry.
 """
+
 from __future__ import annotations
 
 import re
@@ -41,8 +42,12 @@ def mirror_map(spec: PoseSpec) -> tuple[np.ndarray, np.ndarray]:
     return sigma, frames
 
 
-def mirror_local(spec: PoseSpec, rotations: np.ndarray, translations: np.ndarray,
-                 mapping: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+def mirror_local(
+    spec: PoseSpec,
+    rotations: np.ndarray,
+    translations: np.ndarray,
+    mapping: tuple[np.ndarray, np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Local rotations [F, J, 4] and translations [F, J, 3] of the mirrored motion; `mapping`:
     mirror_map(spec), when the caller mirrors many clips."""
     sigma, frames = mapping or mirror_map(spec)
@@ -57,8 +62,9 @@ def mirror_local(spec: PoseSpec, rotations: np.ndarray, translations: np.ndarray
     return out_rot, out_pos
 
 
-def mirror_poses(spec: PoseSpec, poses: np.ndarray, root0: np.ndarray,
-                 mapping: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+def mirror_poses(
+    spec: PoseSpec, poses: np.ndarray, root0: np.ndarray, mapping: tuple[np.ndarray, np.ndarray] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Pose vectors [F, D] (and the first frame's root transform) of the mirrored clip."""
     rotations, translations = decode(spec, poses, root0)
     return encode(spec, *mirror_local(spec, rotations, translations, mapping))

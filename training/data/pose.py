@@ -18,6 +18,7 @@ axis ((UpperLeg_L − UpperLeg_R) × up). A clip keeps its first frame's root tr
 (x, z, heading) so a reconstruction lands where the clip was; integrating velocities
 and heading rates from there lets generated locomotion travel.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -103,8 +104,9 @@ def slerp(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 
-def resample_local(rotations: np.ndarray, translations: np.ndarray, frame_time: float, fps: float
-                   ) -> tuple[np.ndarray, np.ndarray]:
+def resample_local(
+    rotations: np.ndarray, translations: np.ndarray, frame_time: float, fps: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Local transforms sampled every `frame_time` seconds → the same motion at `fps`, frame k
     at time k / fps (web/src/skeleton/resample.ts); the inputs themselves when the rate matches."""
     frames = rotations.shape[0]
@@ -119,8 +121,9 @@ def resample_local(rotations: np.ndarray, translations: np.ndarray, frame_time: 
     return rot, pos
 
 
-def forward_kinematics(parents: np.ndarray, rotations: np.ndarray, translations: np.ndarray
-                       ) -> tuple[np.ndarray, np.ndarray]:
+def forward_kinematics(
+    parents: np.ndarray, rotations: np.ndarray, translations: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """World rotations [..., J, 4] and positions [..., J, 3] from local ones; parents root-first."""
     world_rot = np.empty_like(rotations)
     world_pos = np.empty_like(translations)
@@ -136,6 +139,7 @@ def forward_kinematics(parents: np.ndarray, rotations: np.ndarray, translations:
 @dataclass
 class PoseSpec:
     """Everything needed to map BVH frames of one skeleton to pose vectors and back."""
+
     skeleton: Skeleton
     reference: np.ndarray  # [J, 4] reference rotation per joint (joint_Root: identity)
 
@@ -226,8 +230,9 @@ def pose_feature(spec: PoseSpec, k: int) -> str:
     return f"joint {spec.skeleton.names[joint]} (rotation {'xyz'[(k - len(ROOT_FEATURE_NAMES)) % 3]})"
 
 
-def finite_poses(spec: PoseSpec, poses: np.ndarray, root0: np.ndarray, where: str = "pose vectors"
-                 ) -> tuple[np.ndarray, np.ndarray]:
+def finite_poses(
+    spec: PoseSpec, poses: np.ndarray, root0: np.ndarray, where: str = "pose vectors"
+) -> tuple[np.ndarray, np.ndarray]:
     """Pose vectors [F, D] and root0, unchanged when finite; else a NonFiniteError naming the
     frame (from 1) and the feature: a NaN would flow silently through every model and plot."""
     refuse_non_finite(where, poses, lambda f, k: f"frame {f + 1}, {pose_feature(spec, k)}")
@@ -297,14 +302,23 @@ def local_to_bvh(skeleton: Skeleton, rotations: np.ndarray, translations: np.nda
             if c.endswith("position"):
                 columns.append(translations[:, j, "XYZ".index(c[0])])
             elif euler is None:
-                raise MotionLabError(f"joint {skeleton.names[j]} has {len(order)} rotation channels "
-                                     f"({' '.join(channels)}); a rotation needs 0 or 3")
+                raise MotionLabError(
+                    f"joint {skeleton.names[j]} has {len(order)} rotation channels "
+                    f"({' '.join(channels)}); a rotation needs 0 or 3"
+                )
             else:
                 columns.append(euler[:, order.index(c[0])])
     motion = np.stack(columns, axis=1) if columns else np.zeros((frames, 0))
     offsets = skeleton.offsets.copy()
-    return Bvh(list(skeleton.names), skeleton.parents.copy(), offsets, [list(c) for c in skeleton.channels],
-               {k: v.copy() for k, v in skeleton.end_sites.items()}, frame_time, motion)
+    return Bvh(
+        list(skeleton.names),
+        skeleton.parents.copy(),
+        offsets,
+        [list(c) for c in skeleton.channels],
+        {k: v.copy() for k, v in skeleton.end_sites.items()},
+        frame_time,
+        motion,
+    )
 
 
 def max_reference_angle(spec: PoseSpec, poses: np.ndarray) -> float:

@@ -8,6 +8,7 @@ from the dataset's, so a caller can say so instead of refusing. The OFFSET of Hi
 from clip to clip in Bandai-Namco data (its position channels override it), so offsets of
 `joint_Root` and `Hips` are not compared.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -32,13 +33,19 @@ class Skeleton:
     end_sites: dict[int, np.ndarray]
 
     def __post_init__(self) -> None:
-        assert self.parents[0] == -1 and all(0 <= p < j for j, p in enumerate(self.parents[1:], 1)), \
+        assert self.parents[0] == -1 and all(0 <= p < j for j, p in enumerate(self.parents[1:], 1)), (
             "skeleton joints must be ordered root first (parents[j] < j)"
+        )
 
     @classmethod
     def from_bvh(cls, bvh: Bvh) -> Skeleton:
-        return cls(list(bvh.names), bvh.parents.copy(), bvh.offsets.copy(),
-                   [list(c) for c in bvh.channels], {k: v.copy() for k, v in bvh.end_sites.items()})
+        return cls(
+            list(bvh.names),
+            bvh.parents.copy(),
+            bvh.offsets.copy(),
+            [list(c) for c in bvh.channels],
+            {k: v.copy() for k, v in bvh.end_sites.items()},
+        )
 
     def index(self, name: str) -> int:
         return self.names.index(name)
@@ -55,9 +62,13 @@ class Skeleton:
     @classmethod
     def from_json(cls, data: dict) -> Skeleton:
         names = list(data["names"])
-        return cls(names, np.array(data["parents"], dtype=np.int64), np.array(data["offsets"], dtype=np.float64),
-                   [list(c) for c in data["channels"]],
-                   {names.index(k): np.array(v, dtype=np.float64) for k, v in data["end_sites"].items()})
+        return cls(
+            names,
+            np.array(data["parents"], dtype=np.int64),
+            np.array(data["offsets"], dtype=np.float64),
+            [list(c) for c in data["channels"]],
+            {names.index(k): np.array(v, dtype=np.float64) for k, v in data["end_sites"].items()},
+        )
 
 
 def skeleton_mismatch(expected: Skeleton, bvh: Bvh) -> str | None:

@@ -5,6 +5,7 @@ frames) are kept: the window repeats the clip's last frame to full length and a 
 marks the real frames, so losses ignore the padding (we chose masking over dropping
 them because they are the raise-up clips' fastest performances).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -32,10 +33,14 @@ class WindowSet:
     @classmethod
     def from_clips(cls, cache: Cache, clips: list[Clip]) -> WindowSet:
         contents, styles = cache.meta["contents"], cache.meta["styles"]
-        return cls(torch.from_numpy(np.array(cache.poses, dtype=np.float32)),  # a private, writable copy
-                   np.array([c.start for c in clips]), np.array([c.frames for c in clips]),
-                   np.array([contents.index(c.content) for c in clips]),
-                   np.array([styles.index(c.style) for c in clips]), [c.name for c in clips])
+        return cls(
+            torch.from_numpy(np.array(cache.poses, dtype=np.float32)),  # a private, writable copy
+            np.array([c.start for c in clips]),
+            np.array([c.frames for c in clips]),
+            np.array([contents.index(c.content) for c in clips]),
+            np.array([styles.index(c.style) for c in clips]),
+            [c.name for c in clips],
+        )
 
     def starts(self, window: int, stride: int, rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(clip index, offset in clip) of every window; a random phase per clip when rng is given."""
@@ -55,13 +60,18 @@ class WindowSet:
         ids = np.arange(len(self.clip_frames))
         return ids, np.maximum(self.clip_frames - window, 0) // 2
 
-    def gather(self, clip_ids: np.ndarray, offsets: np.ndarray, window: int
-               ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    def gather(
+        self, clip_ids: np.ndarray, offsets: np.ndarray, window: int
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
         """pose [B, W, D], mask [B, W] (True on real frames), style [B], content [B]."""
         t = np.arange(window)
         frames = self.clip_frames[clip_ids][:, None]
         rows = self.clip_start[clip_ids][:, None] + np.minimum(offsets[:, None] + t[None], frames - 1)  # [B, W]
         pose = self.poses[torch.from_numpy(rows)]  # [B, W] rows -> [B, W, D]
         mask = torch.from_numpy(offsets[:, None] + t[None] < frames)
-        return (pose, mask, torch.from_numpy(self.style[clip_ids]).long(),
-                torch.from_numpy(self.content[clip_ids]).long())
+        return (
+            pose,
+            mask,
+            torch.from_numpy(self.style[clip_ids]).long(),
+            torch.from_numpy(self.content[clip_ids]).long(),
+        )

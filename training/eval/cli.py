@@ -1,4 +1,5 @@
 """The evaluation subcommands: sanity, compare-recipes, eval."""
+
 from __future__ import annotations
 
 import argparse
@@ -11,6 +12,7 @@ from ..jsonio import write_json
 
 def _use_threads(args: argparse.Namespace) -> None:
     import torch
+
     if args.threads:
         torch.set_num_threads(args.threads)
 
@@ -25,6 +27,7 @@ def cmd_sanity(args: argparse.Namespace) -> None:
     from ..data.dataset import load_cache
     from ..export.publish import current_commit
     from .sanity import sanity_report
+
     _use_threads(args)
     results = sanity_report(load_cache(Path(args.data)), Path(args.runs), Path(args.out), current_commit())
     print((Path(args.out) / "generative-sanity.md").read_text())
@@ -34,6 +37,7 @@ def cmd_sanity(args: argparse.Namespace) -> None:
 def cmd_compare_recipes(args: argparse.Namespace) -> None:
     from ..data.dataset import load_cache
     from .recipes import compare_recipes
+
     _use_threads(args)
     _write_report(Path(args.out), compare_recipes(load_cache(Path(args.data)), Path(args.runs), Path(args.work)))
 
@@ -43,47 +47,80 @@ def cmd_eval(args: argparse.Namespace) -> None:
     from ..export.publish import current_commit
     from .plots import draw_eval_plots
     from .suite import Sizes, run_suite
+
     _use_threads(args)
     sizes = Sizes.quick() if args.quick else Sizes()
     work = Path(args.work or ("runs/eval-quick" if args.quick else "runs/eval"))
     out = Path(args.out)
     previous = json.loads(out.read_text()) if out.exists() and not args.quick else None
-    report = run_suite(load_cache(Path(args.data)), Path(args.checkpoints), Path(args.runs), work, sizes,
-                       current_commit(), caches=Path(args.caches) if args.caches else None, previous=previous,
-                       only=set(args.models) if args.models else None,
-                       fold_runs=Path(args.folds) if args.folds else None)
+    report = run_suite(
+        load_cache(Path(args.data)),
+        Path(args.checkpoints),
+        Path(args.runs),
+        work,
+        sizes,
+        current_commit(),
+        caches=Path(args.caches) if args.caches else None,
+        previous=previous,
+        only=set(args.models) if args.models else None,
+        fold_runs=Path(args.folds) if args.folds else None,
+    )
     _write_report(out, report)
     for path in draw_eval_plots(report, out.parent, out.stem):
         print(f"wrote {path}")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    add_command(subparsers, "sanity", cmd_sanity, "docs/results/generative-sanity.md: reconstruction, samples, "
-                "restyling",
-                DATA_REQUIRED,
-                RUNS,
-                arg("--out", default="docs/results"),
-                THREADS)
-    add_command(subparsers, "compare-recipes", cmd_compare_recipes, "the training recipes trained on the selection "
-                "fold (fold-d), measured on it → docs/results/recipes.json",
-                arg("--data", default=".cache/fold-d-walk-turn", help="the selection fold's prepared cache"),
-                arg("--runs", default="runs/recipes", help="one run folder per recipe, trained on that cache"),
-                arg("--work", default="runs/recipes-eval", help="rows saved as they are computed"),
-                arg("--out", default="docs/results/recipes.json"),
-                THREADS)
-    add_command(subparsers, "eval", cmd_eval, "the chapter-8 evaluation on the test split → docs/results/eval.json + "
-                "figures",
-                CACHE,
-                arg("--checkpoints", default="checkpoints", help="weights-only checkpoints of the shipped models"),
-                arg("--runs", default="runs", help="run folders of the baselines (train-baselines), the content "
-                                                   "classifier and the folds (<runs>/folds, train-folds)"),
-                arg("--caches", help="where the fold caches are (default: beside --data)"),
-                arg("--folds", help="the fold runs (<folds>/<fold>/<id>; default <runs>/folds), e.g. "
-                                    "runs/folds-finetune for a fine-tuned recipe's"),
-                arg("--models", nargs="+", metavar="ID", help="compute only these models' rows (fold runs as "
-                                                              "<fold>/<id>), e.g. in a second process on the same "
-                                                              "--work; a run without it gathers them all"),
-                arg("--work", help="stage folder (resumed; default runs/eval or runs/eval-quick)"),
-                arg("--out", default="docs/results/eval.json"),
-                THREADS,
-                arg("--quick", action="store_true", help="a tiny subset: checks the pipeline, not the numbers"))
+    add_command(
+        subparsers,
+        "sanity",
+        cmd_sanity,
+        "docs/results/generative-sanity.md: reconstruction, samples, restyling",
+        DATA_REQUIRED,
+        RUNS,
+        arg("--out", default="docs/results"),
+        THREADS,
+    )
+    add_command(
+        subparsers,
+        "compare-recipes",
+        cmd_compare_recipes,
+        "the training recipes trained on the selection fold (fold-d), measured on it → docs/results/recipes.json",
+        arg("--data", default=".cache/fold-d-walk-turn", help="the selection fold's prepared cache"),
+        arg("--runs", default="runs/recipes", help="one run folder per recipe, trained on that cache"),
+        arg("--work", default="runs/recipes-eval", help="rows saved as they are computed"),
+        arg("--out", default="docs/results/recipes.json"),
+        THREADS,
+    )
+    add_command(
+        subparsers,
+        "eval",
+        cmd_eval,
+        "the chapter-8 evaluation on the test split → docs/results/eval.json + figures",
+        CACHE,
+        arg("--checkpoints", default="checkpoints", help="weights-only checkpoints of the shipped models"),
+        arg(
+            "--runs",
+            default="runs",
+            help="run folders of the baselines (train-baselines), the content "
+            "classifier and the folds (<runs>/folds, train-folds)",
+        ),
+        arg("--caches", help="where the fold caches are (default: beside --data)"),
+        arg(
+            "--folds",
+            help="the fold runs (<folds>/<fold>/<id>; default <runs>/folds), e.g. "
+            "runs/folds-finetune for a fine-tuned recipe's",
+        ),
+        arg(
+            "--models",
+            nargs="+",
+            metavar="ID",
+            help="compute only these models' rows (fold runs as "
+            "<fold>/<id>), e.g. in a second process on the same "
+            "--work; a run without it gathers them all",
+        ),
+        arg("--work", help="stage folder (resumed; default runs/eval or runs/eval-quick)"),
+        arg("--out", default="docs/results/eval.json"),
+        THREADS,
+        arg("--quick", action="store_true", help="a tiny subset: checks the pipeline, not the numbers"),
+    )

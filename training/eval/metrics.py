@@ -5,6 +5,7 @@ Windows are `[N, T, D]` float arrays of z-scored pose vectors unless a function 
 otherwise. Every function here has a unit test on data whose answer is known
 (tests/python/test_metrics.py).
 """
+
 from __future__ import annotations
 
 import math
@@ -25,6 +26,7 @@ CHUNK = 1024  # rows per block in the pairwise computations: bounds memory to CH
 @dataclass(frozen=True)
 class Estimate:
     """A value with its 95 % interval."""
+
     value: float
     low: float
     high: float
@@ -44,6 +46,7 @@ def bootstrap_mean(values: np.ndarray, resamples: int = 1000, seed: int = 0) -> 
 def seed_interval(values: np.ndarray) -> Estimate:
     """Mean over repeated runs (seeds) with a Student-t 95 % interval."""
     from scipy import stats
+
     values = np.asarray(values, dtype=np.float64)
     mean = float(values.mean())
     if len(values) < 2:
@@ -80,11 +83,11 @@ def nearest_distances(queries: np.ndarray, pool: np.ndarray, exclude_self: bool 
     `exclude_self` skips the pairing of row i with row i (queries and pool the same set)."""
     out = np.empty(len(queries))
     for start in range(0, len(queries), CHUNK):
-        d = squared_distances(queries[start:start + CHUNK], pool)  # [chunk, M]
+        d = squared_distances(queries[start : start + CHUNK], pool)  # [chunk, M]
         if exclude_self:
             rows = np.arange(d.shape[0])
             d[rows, start + rows] = np.inf
-        out[start:start + CHUNK] = d.min(axis=1)
+        out[start : start + CHUNK] = d.min(axis=1)
     return out
 
 
@@ -131,8 +134,8 @@ def parzen_log_likelihood(centres: np.ndarray, queries: np.ndarray, sigma: float
     n, f = centres.shape
     out = np.empty(len(queries))
     for start in range(0, len(queries), CHUNK):
-        d = squared_distances(queries[start:start + CHUNK], centres, np.float32)  # [chunk, N]
-        out[start:start + CHUNK] = _parzen_from_distances(d, n, f, sigma)
+        d = squared_distances(queries[start : start + CHUNK], centres, np.float32)  # [chunk, N]
+        out[start : start + CHUNK] = _parzen_from_distances(d, n, f, sigma)
     return out
 
 
@@ -143,7 +146,7 @@ def choose_parzen_sigma(centres: np.ndarray, validation: np.ndarray, grid: np.nd
     n, f = centres.shape
     totals = np.zeros(len(grid))
     for start in range(0, len(validation), CHUNK):
-        d = squared_distances(validation[start:start + CHUNK], centres, np.float32)  # [chunk, N]
+        d = squared_distances(validation[start : start + CHUNK], centres, np.float32)  # [chunk, N]
         totals += [_parzen_from_distances(d, n, f, float(s)).sum() for s in grid]
     scores = totals / len(validation)
     return float(grid[int(np.argmax(scores))]), scores

@@ -11,6 +11,7 @@ so a recipe cannot pass the benchmark by construction.
 
 Mirrored clips are not among them: the shipped recipe trains on mirror images (augment.py).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -49,8 +50,12 @@ def calibration_offsets() -> list[CalibrationOffset]:
 
 def settings() -> dict:
     """What the report records of the benchmark."""
-    return {"calibration": [o.to_dict() for o in calibration_offsets()], "bone_scales": BONE_SCALES,
-            "time_scales": TIME_SCALES, "mirrored": "not measured: the shipped recipe trains on mirror images"}
+    return {
+        "calibration": [o.to_dict() for o in calibration_offsets()],
+        "bone_scales": BONE_SCALES,
+        "time_scales": TIME_SCALES,
+        "mirrored": "not measured: the shipped recipe trains on mirror images",
+    }
 
 
 def offset_clip(spec: PoseSpec, poses: np.ndarray) -> np.ndarray:
@@ -61,7 +66,7 @@ def offset_clip(spec: PoseSpec, poses: np.ndarray) -> np.ndarray:
     for offset in calibration_offsets():
         k = ROOT_FEATURES + 3 * spec.rotating.index(names.index(offset.joint))
         delta = quat_exp(np.radians(offset.degrees) * np.asarray(offset.axis))
-        out[:, k:k + 3] = quat_log(quat_mul(quat_exp(poses[:, k:k + 3]), delta))
+        out[:, k : k + 3] = quat_log(quat_mul(quat_exp(poses[:, k : k + 3]), delta))
     return out
 
 
@@ -71,8 +76,9 @@ def scale_body(poses: np.ndarray, scale: float) -> np.ndarray:
     return out
 
 
-def time_scale_clip(spec: PoseSpec, poses: np.ndarray, root0: np.ndarray, duration_scale: float, fps: float
-                    ) -> np.ndarray:
+def time_scale_clip(
+    spec: PoseSpec, poses: np.ndarray, root0: np.ndarray, duration_scale: float, fps: float
+) -> np.ndarray:
     """The clip replayed in `duration_scale` times its duration, resampled at `fps`."""
     rotations, translations = decode(spec, poses, root0)
     slowed = resample_local(rotations, translations, duration_scale / fps, fps)

@@ -1,6 +1,7 @@
 """Figures of the evaluation report, drawn from eval.json alone (so they can be redrawn
 without recomputing anything): forecast curves with intervals (table 8.3 as a plot) and the
 prior-fit bars (Gaussian KL and MMD p-value per model)."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -8,8 +9,10 @@ from pathlib import Path
 
 def _pyplot():
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     return plt
 
 
@@ -21,7 +24,9 @@ def draw_forecast(report: dict, path: Path) -> Path:
     for k, (name, entry) in enumerate(table["models"].items()):
         value = [e["value"] for e in entry["mse"]]
         ax.plot(ms, value, marker="o", color=f"C{k}", label=name)
-        ax.fill_between(ms, [e["low"] for e in entry["mse"]], [e["high"] for e in entry["mse"]], color=f"C{k}", alpha=0.2)
+        ax.fill_between(
+            ms, [e["low"] for e in entry["mse"]], [e["high"] for e in entry["mse"]], color=f"C{k}", alpha=0.2
+        )
     ax.set_xlabel("ms after the 0.5 s prefix")
     ax.set_ylabel("MSE per frame (z-scored pose vector)")
     ax.set_title(f"Forecasting on {table['windows']} test windows (95 % intervals)", fontsize=10)
@@ -53,4 +58,7 @@ def draw_prior_fit(report: dict, path: Path) -> Path:
 
 def draw_eval_plots(report: dict, folder: Path, stem: str) -> list[Path]:
     folder.mkdir(parents=True, exist_ok=True)
-    return [draw_forecast(report, folder / f"{stem}-forecast.png"), draw_prior_fit(report, folder / f"{stem}-prior-fit.png")]
+    return [
+        draw_forecast(report, folder / f"{stem}-forecast.png"),
+        draw_prior_fit(report, folder / f"{stem}-prior-fit.png"),
+    ]

@@ -10,6 +10,7 @@ same budget (CPU minutes on one thread, loop.py); each is measured on the fold's
   prior_fit     Gaussian KL and the MMD test of seen-content test codes against N(0, I)
 Rows are saved per run as they are computed (a killed comparison resumes).
 """
+
 from __future__ import annotations
 
 import json
@@ -44,8 +45,10 @@ PERMUTATIONS = 1000
 def held_out_contents(cache: Cache) -> tuple[str, ...]:
     held = tuple(json.loads(cache.split_file.read_text()).get("held_out_contents", ()))
     if held not in SELECTION_FOLDS.values():
-        raise ValueError(f"{cache.path}: not a selection fold's cache (it holds out {list(held) or 'nothing'}; "
-                         f"prepare --fold {next(iter(SELECTION_FOLDS))})")
+        raise ValueError(
+            f"{cache.path}: not a selection fold's cache (it holds out {list(held) or 'nothing'}; "
+            f"prepare --fold {next(iter(SELECTION_FOLDS))})"
+        )
     return held
 
 
@@ -54,16 +57,21 @@ def prior_fit(m, cache: Cache, clips, seed: int = 1) -> dict:
     pick = np.random.default_rng(seed).choice(len(poses), min(PRIOR_CODES, len(poses)), replace=False)
     codes = encode(m.module, poses[pick], style[pick])[0]
     prior = np.random.default_rng(seed + 1).normal(size=codes.shape)
-    return {"codes": len(codes), "gaussian_kl_nats": code_gaussian_kl(codes),
-            "mmd": mmd_test(codes, prior, permutations=PERMUTATIONS).to_dict()}
+    return {
+        "codes": len(codes),
+        "gaussian_kl_nats": code_gaussian_kl(codes),
+        "mmd": mmd_test(codes, prior, permutations=PERMUTATIONS).to_dict(),
+    }
 
 
 def recipe_row(m, cache: Cache, held: tuple[str, ...], perturbed: Callable[[], dict]) -> dict:
     seen_test = [c for c in cache.split("test") if c.content not in held]
-    return {"held_out": reconstruction_vs_floor(m, cache, [c for c in cache.clips if c.content in held], Sizes()),
-            "seen_test": reconstruction_vs_floor(m, cache, seen_test, Sizes()),
-            "perturbation": perturbation_errors(m, cache, perturbed()),
-            "prior_fit": prior_fit(m, cache, seen_test) if m.config.kind != "sae" else None}
+    return {
+        "held_out": reconstruction_vs_floor(m, cache, [c for c in cache.clips if c.content in held], Sizes()),
+        "seen_test": reconstruction_vs_floor(m, cache, seen_test, Sizes()),
+        "perturbation": perturbation_errors(m, cache, perturbed()),
+        "prior_fit": prior_fit(m, cache, seen_test) if m.config.kind != "sae" else None,
+    }
 
 
 def compare_recipes(cache: Cache, runs: Path, work: Path, log: Callable[[str], None] = print) -> dict:
@@ -84,8 +92,20 @@ def compare_recipes(cache: Cache, runs: Path, work: Path, log: Callable[[str], N
         key = {"split_hash": cache.split_hash, "model": m.digest}
         row, _ = saved_result(work / f"{run.name}.json", key, partial(recipe_row, m, cache, held, perturbed), log)
         last = load_checkpoint(run / "last.pt")  # the run's length; best.pt is the epoch it kept
-        rows[run.name] = {"recipe": {k: getattr(m.config, k) for k in RECIPE_FIELDS}, "kind": m.config.kind,
-                          "budget_minutes": m.config.time_budget_minutes, "steps": last["step"], "epochs": last["epoch"],
-                          "minutes": round(last["elapsed"] / 60, 1), "best_epoch": m.epochs} | row
-    return {"format": "motion-lab-recipes", "version": 1, "fold": next(k for k, v in SELECTION_FOLDS.items() if v == held),
-            "held_out_contents": list(held), "split_hash": cache.split_hash, "runs": rows}
+        rows[run.name] = {
+            "recipe": {k: getattr(m.config, k) for k in RECIPE_FIELDS},
+            "kind": m.config.kind,
+            "budget_minutes": m.config.time_budget_minutes,
+            "steps": last["step"],
+            "epochs": last["epoch"],
+            "minutes": round(last["elapsed"] / 60, 1),
+            "best_epoch": m.epochs,
+        } | row
+    return {
+        "format": "motion-lab-recipes",
+        "version": 1,
+        "fold": next(k for k, v in SELECTION_FOLDS.items() if v == held),
+        "held_out_contents": list(held),
+        "split_hash": cache.split_hash,
+        "runs": rows,
+    }

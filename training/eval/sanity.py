@@ -3,6 +3,7 @@ validation reconstruction error (radians per joint, cm of joint position), veloc
 statistics of samples from the prior against the data's, a contact sheet of samples, the
 DASAE style-code scatter (thesis fig. 8.9) and style-classifier accuracy on real and
 restyled validation windows (thesis table 8.4)."""
+
 from __future__ import annotations
 
 import json
@@ -74,11 +75,17 @@ def reconstruction_metrics(m: LoadedModel, spec: PoseSpec, windows: WindowSet) -
     angle = quat_angle(quat_mul(quat_inv(joint_rotations(spec, truth)), joint_rotations(spec, guess)))  # [N, W, 21]
     guess_body = guess.copy()
     guess_body[..., :4] = truth[..., :4]  # the root trajectory and height from the data
-    cm = [np.linalg.norm(body_positions(spec, g) - body_positions(spec, t), axis=-1)[r].mean()
-          for g, t, r in zip(guess_body[::4], truth[::4], real[::4])]
+    cm = [
+        np.linalg.norm(body_positions(spec, g) - body_positions(spec, t), axis=-1)[r].mean()
+        for g, t, r in zip(guess_body[::4], truth[::4], real[::4])
+    ]
     root = np.abs(guess[..., 1:3] - truth[..., 1:3])[real].mean()
-    return {"rad_per_joint": float(angle[real].mean()), "cm_per_joint": float(np.mean(cm)),
-            "root_velocity_cm_per_frame": float(root), "windows": len(ids)}
+    return {
+        "rad_per_joint": float(angle[real].mean()),
+        "cm_per_joint": float(np.mean(cm)),
+        "root_velocity_cm_per_frame": float(root),
+        "windows": len(ids),
+    }
 
 
 def joint_speeds(spec: PoseSpec, sequences: list[np.ndarray]) -> np.ndarray:
@@ -109,8 +116,10 @@ def restyle_accuracy(m: LoadedModel, classifier, windows: WindowSet, seed: int =
 
 def draw_contact_sheet(spec: PoseSpec, samples: dict[str, np.ndarray], path: Path) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     names = list(samples)
     columns = 4
     fig, axes = plt.subplots(len(names), columns, figsize=(3.2 * columns, 2.2 * len(names)), squeeze=False)
@@ -129,7 +138,10 @@ def draw_contact_sheet(spec: PoseSpec, samples: dict[str, np.ndarray], path: Pat
             ax.axis("off")
             if col == 0:
                 ax.set_title(name, fontsize=9, loc="left")
-    fig.suptitle(f"Samples from each model's prior ({SAMPLE_FRAMES} frames, 6 frames per sample, front view, root motion removed)", fontsize=10)
+    fig.suptitle(
+        f"Samples from each model's prior ({SAMPLE_FRAMES} frames, 6 frames per sample, front view, root motion removed)",
+        fontsize=10,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
@@ -137,8 +149,10 @@ def draw_contact_sheet(spec: PoseSpec, samples: dict[str, np.ndarray], path: Pat
 
 def draw_style_scatter(codes: np.ndarray, styles: np.ndarray, labels: list[str], title: str, path: Path) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     points = codes if codes.shape[1] == 2 else (codes - codes.mean(0)) @ np.linalg.svd(codes - codes.mean(0))[2][:2].T
     fig, ax = plt.subplots(figsize=(6, 5))
     for s, label in enumerate(labels):
@@ -164,8 +178,13 @@ def sanity_report(cache: Cache, runs: Path, out: Path, commit: str) -> dict:
         pose, _, style, _ = val.gather(ids, offsets, 51)
         real_accuracy = float((classify(classifier, pose) == style).float().mean())
     data_speed = joint_speeds(spec, [np.asarray(cache.clip_poses(c), dtype=np.float64) for c in cache.split("val")])
-    results: dict = {"commit": commit, "data": cache.meta["source"], "split_seed": None, "models": {},
-                     "style_classifier_val_accuracy": real_accuracy}
+    results: dict = {
+        "commit": commit,
+        "data": cache.meta["source"],
+        "split_seed": None,
+        "models": {},
+        "style_classifier_val_accuracy": real_accuracy,
+    }
     split = json.loads((cache.path / "split.json").read_text())
     results["split_seed"] = split["seed"]
     samples = {}
@@ -180,23 +199,33 @@ def sanity_report(cache: Cache, runs: Path, out: Path, commit: str) -> dict:
         ratio = joint_speeds(spec, list(drawn[:SAMPLES])) / np.maximum(data_speed, 1e-6)
         ratio = ratio[1:]  # joint_Root never moves
         results["models"][name] = {
-            "kind": m.config.kind, "epochs": m.epochs, "minutes": round(m.minutes, 1), **recon,
-            "sample_speed_ratio_min": float(ratio.min()), "sample_speed_ratio_max": float(ratio.max()),
+            "kind": m.config.kind,
+            "epochs": m.epochs,
+            "minutes": round(m.minutes, 1),
+            **recon,
+            "sample_speed_ratio_min": float(ratio.min()),
+            "sample_speed_ratio_max": float(ratio.max()),
             "sample_speed_ok": bool(ratio.min() >= 0.5 and ratio.max() <= 2.0),
             "restyle_accuracy": restyle_accuracy(m, classifier, val) if classifier is not None else None,
         }
         if m.config.kind == "dasae":
             vids, voffsets = val.central(m.config.window)
             style_codes = drive.encode_windows(m.ae, val, vids, voffsets, m.config.window)[1]
-            draw_style_scatter(style_codes, val.style[vids], cache.meta["styles"],
-                               f"{name}: style codes of validation clips (cf. thesis fig. 8.9)",
-                               out / f"{name}-style-codes.png")
+            draw_style_scatter(
+                style_codes,
+                val.style[vids],
+                cache.meta["styles"],
+                f"{name}: style codes of validation clips (cf. thesis fig. 8.9)",
+                out / f"{name}-style-codes.png",
+            )
     draw_contact_sheet(spec, samples, out / "samples-contact-sheet.png")
     sae = results["models"].get("sae")
     for r in results["models"].values():
         r["rad_vs_sae"] = r["rad_per_joint"] / sae["rad_per_joint"] if sae else None
     dasae = {n: r for n, r in results["models"].items() if r["kind"] == "dasae" and r["restyle_accuracy"] is not None}
-    faithful = {n: r for n, r in dasae.items() if r["rad_vs_sae"] is not None and r["rad_vs_sae"] <= RECONSTRUCTION_TOLERANCE}
+    faithful = {
+        n: r for n, r in dasae.items() if r["rad_vs_sae"] is not None and r["rad_vs_sae"] <= RECONSTRUCTION_TOLERANCE
+    }
     candidates = faithful or dasae  # transfer best among those that also reconstruct well, if any do
     results["best_dasae"] = max(candidates, key=lambda n: candidates[n]["restyle_accuracy"]) if candidates else None
     write_json(out / "generative-sanity.json", results, end="", indent=1)
@@ -205,28 +234,39 @@ def sanity_report(cache: Cache, runs: Path, out: Path, commit: str) -> dict:
 
 
 def render_markdown(r: dict) -> str:
-    lines = ["# Generative models: sanity evidence", "",
-             f"Written by `python -m training sanity` at commit `{r['commit']}` from the prepared cache of "
-             f"`{r['data']}` (clip-level split, seed {r['split_seed']}). Validation windows: 51 frames every 25.", "",
-             "| model | epochs | train min | val rad/joint | val cm/joint | rad vs SAE | root vel. err (cm/frame) | sample speed ratio (min–max) | restyle acc. |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "# Generative models: sanity evidence",
+        "",
+        f"Written by `python -m training sanity` at commit `{r['commit']}` from the prepared cache of "
+        f"`{r['data']}` (clip-level split, seed {r['split_seed']}). Validation windows: 51 frames every 25.",
+        "",
+        "| model | epochs | train min | val rad/joint | val cm/joint | rad vs SAE | root vel. err (cm/frame) | sample speed ratio (min–max) | restyle acc. |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for name, m in r["models"].items():
         acc = "—" if m["restyle_accuracy"] is None else f"{100 * m['restyle_accuracy']:.1f} %"
         vs = "—" if m["rad_vs_sae"] is None else f"{m['rad_vs_sae']:.3f}"
-        lines.append(f"| {name} | {m['epochs']} | {m['minutes']} | {m['rad_per_joint']:.4f} | {m['cm_per_joint']:.2f} | {vs} | "
-                     f"{m['root_velocity_cm_per_frame']:.3f} | {m['sample_speed_ratio_min']:.2f}–{m['sample_speed_ratio_max']:.2f}"
-                     f"{'' if m['sample_speed_ok'] else ' ✗'} | {acc} |")
+        lines.append(
+            f"| {name} | {m['epochs']} | {m['minutes']} | {m['rad_per_joint']:.4f} | {m['cm_per_joint']:.2f} | {vs} | "
+            f"{m['root_velocity_cm_per_frame']:.3f} | {m['sample_speed_ratio_min']:.2f}–{m['sample_speed_ratio_max']:.2f}"
+            f"{'' if m['sample_speed_ok'] else ' ✗'} | {acc} |"
+        )
     acc = r["style_classifier_val_accuracy"]
-    lines += ["", "- *rad/joint*: mean geodesic angle between reconstructed and true local rotations (Hips tilt + 20 joints).",
-              "- *cm/joint*: mean joint-position error with the root trajectory taken from the data.",
-              f"- *sample speed ratio*: per-joint mean world speed of {SAMPLES} samples of {SAMPLE_FRAMES} frames from the "
-              "prior, divided by the validation clips' (within 0.5–2 means neither frozen nor exploding).",
-              "- *restyle acc.*: the style classifier's recognition of the target style in restyled validation windows "
-              "(DASAE: style code of a window of another style; CASAE/ASFSAE: another style label).",
-              f"- style classifier on real validation windows: {'—' if acc is None else f'{100 * acc:.1f} %'}; "
-              f"best DASAE by restyle accuracy (among those within {RECONSTRUCTION_TOLERANCE:.2f}× SAE's "
-              f"reconstruction error, if any): {r['best_dasae']}.", "",
-              "![samples](samples-contact-sheet.png)", ""]
+    lines += [
+        "",
+        "- *rad/joint*: mean geodesic angle between reconstructed and true local rotations (Hips tilt + 20 joints).",
+        "- *cm/joint*: mean joint-position error with the root trajectory taken from the data.",
+        f"- *sample speed ratio*: per-joint mean world speed of {SAMPLES} samples of {SAMPLE_FRAMES} frames from the "
+        "prior, divided by the validation clips' (within 0.5–2 means neither frozen nor exploding).",
+        "- *restyle acc.*: the style classifier's recognition of the target style in restyled validation windows "
+        "(DASAE: style code of a window of another style; CASAE/ASFSAE: another style label).",
+        f"- style classifier on real validation windows: {'—' if acc is None else f'{100 * acc:.1f} %'}; "
+        f"best DASAE by restyle accuracy (among those within {RECONSTRUCTION_TOLERANCE:.2f}× SAE's "
+        f"reconstruction error, if any): {r['best_dasae']}.",
+        "",
+        "![samples](samples-contact-sheet.png)",
+        "",
+    ]
     for name, m in r["models"].items():
         if m["kind"] == "dasae":
             lines.append(f"![{name} style codes]({name}-style-codes.png)")

@@ -13,6 +13,7 @@ Windows: 51 frames (the training window), test windows every 10 frames; clips sh
 a window are left out of every measure (the report says how many). Distances are on pose
 vectors z-scored with the training split's statistics, flattened per window.
 """
+
 from __future__ import annotations
 
 import json
@@ -57,6 +58,7 @@ FOOT_NAMES = ("Foot_L", "Foot_R")
 @dataclass(frozen=True)
 class Sizes:
     """How much of everything: the issue's full sizes, or a tiny run that checks the pipeline."""
+
     generated: int = 10_000  # windows decoded per model (tables 8.1, 8.2)
     parzen_test: int = 5_000
     parzen_validation: int = 1_000  # to choose the bandwidth
@@ -71,9 +73,19 @@ class Sizes:
 
     @classmethod
     def quick(cls) -> Sizes:
-        return cls(generated=120, parzen_test=60, parzen_validation=40, parzen_seeds=2, prior_codes=60,
-                   permutations=50, restyle_windows=20, train_stride=200, max_test=80, max_train=300,
-                   skating_windows=20)
+        return cls(
+            generated=120,
+            parzen_test=60,
+            parzen_validation=40,
+            parzen_seeds=2,
+            prior_codes=60,
+            permutations=50,
+            restyle_windows=20,
+            train_stride=200,
+            max_test=80,
+            max_train=300,
+            skating_windows=20,
+        )
 
 
 class EvalError(MotionLabError):
@@ -86,6 +98,7 @@ class EvalError(MotionLabError):
 @dataclass
 class Candidate:
     """A model the suite evaluates, wherever its checkpoint lives."""
+
     id: str
     config: TrainConfig
     module: torch.nn.Module  # Autoencoder or FramePredictor, eval mode
@@ -118,8 +131,16 @@ def candidate(model_id: str, path: Path, cache: Cache) -> Candidate:
     saved = load_checkpoint(path)
     check_data(saved, path, cache)
     config, module = load_trained(path, cache)
-    return Candidate(model_id, config, module, str(path), int(saved.get("epoch", 0)),
-                     float(saved.get("elapsed", 0.0)) / 60, saved.get("step"), sha256_of(path))
+    return Candidate(
+        model_id,
+        config,
+        module,
+        str(path),
+        int(saved.get("epoch", 0)),
+        float(saved.get("elapsed", 0.0)) / 60,
+        saved.get("step"),
+        sha256_of(path),
+    )
 
 
 def find_models(cache: Cache, checkpoints: Path, runs: Path) -> tuple[list[Candidate], list[str]]:
@@ -129,7 +150,9 @@ def find_models(cache: Cache, checkpoints: Path, runs: Path) -> tuple[list[Candi
     for model_id in EXPORTED_MODEL_IDS:
         path = checkpoints / model_id / "weights.pt"
         if not path.exists():
-            raise EvalError(f"{path}: the shipped model {model_id} has no weights-only checkpoint (python -m training promote)")
+            raise EvalError(
+                f"{path}: the shipped model {model_id} has no weights-only checkpoint (python -m training promote)"
+            )
         found.append(candidate(model_id, path, cache))
     for config in TRAINED_BY_TRAIN_BASELINES:
         if run_finished(runs / config.name):
@@ -150,6 +173,7 @@ def load_style_classifier(cache: Cache, checkpoints: Path):
 @dataclass
 class Data:
     """The suite's windows, as pose vectors [N, 51, D] (pose units) with labels."""
+
     test: np.ndarray
     test_style: np.ndarray
     test_content: np.ndarray
@@ -164,8 +188,9 @@ class Data:
         return (poses - self.mean) / self.std
 
 
-def full_windows(windows: WindowSet, stride: int, limit: int | None = None, seed: int = 0
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+def full_windows(
+    windows: WindowSet, stride: int, limit: int | None = None, seed: int = 0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """Every `WINDOW`-frame window of the clips at least that long, every `stride` frames;
     (poses [N, W, D], style [N], content [N], clips left out)."""
     ids, offsets = windows.starts(WINDOW, stride)
@@ -179,14 +204,24 @@ def full_windows(windows: WindowSet, stride: int, limit: int | None = None, seed
 
 
 def load_data(cache: Cache, sizes: Sizes) -> Data:
-    test, test_style, test_content, short_test = full_windows(WindowSet.from_cache(cache, "test"), TEST_STRIDE,
-                                                              sizes.max_test)
+    test, test_style, test_content, short_test = full_windows(
+        WindowSet.from_cache(cache, "test"), TEST_STRIDE, sizes.max_test
+    )
     validation, _, _, short_val = full_windows(WindowSet.from_cache(cache, "val"), TEST_STRIDE, sizes.parzen_validation)
-    train, train_style, _, short_train = full_windows(WindowSet.from_cache(cache, "train"), sizes.train_stride,
-                                                      sizes.max_train)
-    return Data(test, test_style, test_content, validation, train, train_style,
-                np.asarray(cache.meta["mean_pose"]), np.asarray(cache.meta["std_pose"]),
-                {"test": short_test, "val": short_val, "train": short_train})
+    train, train_style, _, short_train = full_windows(
+        WindowSet.from_cache(cache, "train"), sizes.train_stride, sizes.max_train
+    )
+    return Data(
+        test,
+        test_style,
+        test_content,
+        validation,
+        train,
+        train_style,
+        np.asarray(cache.meta["mean_pose"]),
+        np.asarray(cache.meta["std_pose"]),
+        {"test": short_test, "val": short_val, "train": short_train},
+    )
 
 
 # --------------------------------------------------------------------------- model calls
@@ -194,8 +229,10 @@ def load_data(cache: Cache, sizes: Sizes) -> Data:
 
 def classifier_features(classifier, poses: np.ndarray) -> np.ndarray:
     """The style classifier's penultimate features: its LSTM states averaged over time [N, H]."""
+
     def features(x: torch.Tensor) -> torch.Tensor:
         return run_stack(classifier.layers, classifier.norm.normalize(x)).mean(dim=1)
+
     classifier.eval()
     return batched(features, torch.from_numpy(poses).float()).double().numpy()
 
@@ -263,6 +300,7 @@ def rotation_error(ctx_spec, truth_poses: np.ndarray) -> Callable[[np.ndarray], 
 
     def error(poses: np.ndarray, spec=ctx_spec) -> np.ndarray:
         return quat_angle(quat_mul(quat_inv(truth), joint_rotations(spec, poses))).mean(axis=(1, 2))
+
     return error
 
 
@@ -270,6 +308,7 @@ def _reconstruction_floor(ctx: Context) -> tuple[Callable, np.ndarray]:
     def compute():
         error = rotation_error(ctx.cache.spec, ctx.data.test)
         return error, error(np.broadcast_to(ctx.data.mean, ctx.data.test.shape))
+
     return ctx.once("reconstruction", compute)
 
 
@@ -283,23 +322,32 @@ def reconstruction_row(ctx: Context, m: Candidate) -> dict | None:
         return None
     error, floor = _reconstruction_floor(ctx)
     err = error(reconstruct(m.ae, ctx.data.test, ctx.data.test_style))
-    return {"rad_per_joint": M.bootstrap_mean(err).to_dict(),
-            "ratio_to_mean_pose": M.bootstrap_mean(err / floor.mean()).to_dict()}
+    return {
+        "rad_per_joint": M.bootstrap_mean(err).to_dict(),
+        "ratio_to_mean_pose": M.bootstrap_mean(err / floor.mean()).to_dict(),
+    }
 
 
-def perturbed_windows(cache: Cache, clips: list[Clip], perturbation: str, limit: int | None
-                      ) -> tuple[np.ndarray, np.ndarray]:
+def perturbed_windows(
+    cache: Cache, clips: list[Clip], perturbation: str, limit: int | None
+) -> tuple[np.ndarray, np.ndarray]:
     """Test-stride windows (poses [N, W, D], style [N]) of the clips under a perturbation of the
     generalisation benchmark (perturb.py)."""
     spec, fps = cache.spec, float(cache.meta["fps"])
-    changed = [P.perturb_clip(spec, perturbation, cache.clip_poses(c).astype(np.float64), np.array(c.root0), fps)
-               for c in clips]
+    changed = [
+        P.perturb_clip(spec, perturbation, cache.clip_poses(c).astype(np.float64), np.array(c.root0), fps)
+        for c in clips
+    ]
     frames = np.array([len(p) for p in changed])
     contents, styles = cache.meta["contents"], cache.meta["styles"]
-    windows = WindowSet(torch.from_numpy(np.concatenate(changed).astype(np.float32)),
-                        np.concatenate([[0], np.cumsum(frames)[:-1]]), frames,
-                        np.array([contents.index(c.content) for c in clips]),
-                        np.array([styles.index(c.style) for c in clips]), [c.name for c in clips])
+    windows = WindowSet(
+        torch.from_numpy(np.concatenate(changed).astype(np.float32)),
+        np.concatenate([[0], np.cumsum(frames)[:-1]]),
+        frames,
+        np.array([contents.index(c.content) for c in clips]),
+        np.array([styles.index(c.style) for c in clips]),
+        [c.name for c in clips],
+    )
     poses, style, _, _ = full_windows(windows, TEST_STRIDE, limit)
     return poses, style
 
@@ -309,10 +357,11 @@ def perturbation_sets(cache: Cache, clips: list[Clip], limit: int | None) -> dic
     ("unperturbed") and each perturbation's (poses [N, W, D], style [N]). With a window cap
     (quick runs) only a spread of about cap / 4 clips is perturbed, not every clip."""
     if limit is not None:
-        clips = clips[::max(1, len(clips) // max(limit // 4, 1))]
+        clips = clips[:: max(1, len(clips) // max(limit // 4, 1))]
     poses, style, _, _ = full_windows(WindowSet.from_clips(cache, clips), TEST_STRIDE, limit)
-    return {"unperturbed": (poses, style)} | {name: perturbed_windows(cache, clips, name, limit)
-                                              for name in P.PERTURBATIONS}
+    return {"unperturbed": (poses, style)} | {
+        name: perturbed_windows(cache, clips, name, limit) for name in P.PERTURBATIONS
+    }
 
 
 def perturbation_errors(m: Candidate, cache: Cache, sets: dict) -> dict:
@@ -328,10 +377,13 @@ def perturbation_errors(m: Candidate, cache: Cache, sets: dict) -> dict:
         error = rotation_error(cache.spec, changed)
         err = error(reconstruct(m.ae, changed, changed_style))
         floor = error(np.broadcast_to(mean_pose, changed.shape))
-        out[name] = {"windows": len(changed), "rad_per_joint": M.bootstrap_mean(err).to_dict(),
-                     "mean_pose": M.bootstrap_mean(floor).to_dict(),
-                     "ratio_to_unperturbed": M.bootstrap_mean(err / unperturbed).to_dict(),
-                     "ratio_to_mean_pose": M.bootstrap_mean(err / floor.mean()).to_dict()}
+        out[name] = {
+            "windows": len(changed),
+            "rad_per_joint": M.bootstrap_mean(err).to_dict(),
+            "mean_pose": M.bootstrap_mean(floor).to_dict(),
+            "ratio_to_unperturbed": M.bootstrap_mean(err / unperturbed).to_dict(),
+            "ratio_to_mean_pose": M.bootstrap_mean(err / floor.mean()).to_dict(),
+        }
     return out
 
 
@@ -354,6 +406,7 @@ def _parzen_sets(ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         test = M.flatten_windows(ctx.data.z(ctx.data.test))
         test = test[rng.choice(len(test), min(ctx.sizes.parzen_test, len(test)), replace=False)]
         return test, M.flatten_windows(ctx.data.z(ctx.data.validation))
+
     return ctx.once("parzen", compute)
 
 
@@ -383,10 +436,12 @@ def parzen_row(ctx: Context, m: Candidate) -> dict | None:
 
 def _four_distances(generated: np.ndarray, test: np.ndarray) -> dict:
     g_delta, t_delta = M.first_differences(generated), M.first_differences(test)
-    return {"g2t": M.bootstrap_mean(M.generated_to_true(generated, test)).to_dict(),
-            "t2g": M.bootstrap_mean(M.true_to_generated(generated, test)).to_dict(),
-            "g2t_delta": M.bootstrap_mean(M.generated_to_true(g_delta, t_delta)).to_dict(),
-            "t2g_delta": M.bootstrap_mean(M.true_to_generated(g_delta, t_delta)).to_dict()}
+    return {
+        "g2t": M.bootstrap_mean(M.generated_to_true(generated, test)).to_dict(),
+        "t2g": M.bootstrap_mean(M.true_to_generated(generated, test)).to_dict(),
+        "g2t_delta": M.bootstrap_mean(M.generated_to_true(g_delta, t_delta)).to_dict(),
+        "t2g_delta": M.bootstrap_mean(M.true_to_generated(g_delta, t_delta)).to_dict(),
+    }
 
 
 def _test_to_train(ctx: Context) -> np.ndarray:
@@ -397,8 +452,10 @@ def distances_shared(ctx: Context) -> dict:
     """Table 8.2's reference row: validation windows against the test windows (what a model
     that generates real motion reaches), and a test window's distance to its nearest
     training window (the memorisation check's yardstick)."""
-    return {"validation_vs_test": _four_distances(ctx.data.z(ctx.data.validation), ctx.data.z(ctx.data.test)),
-            "test_to_train": M.bootstrap_mean(_test_to_train(ctx)).to_dict()}
+    return {
+        "validation_vs_test": _four_distances(ctx.data.z(ctx.data.validation), ctx.data.z(ctx.data.test)),
+        "test_to_train": M.bootstrap_mean(_test_to_train(ctx)).to_dict(),
+    }
 
 
 def distances_row(ctx: Context, m: Candidate) -> dict | None:
@@ -412,7 +469,8 @@ def distances_row(ctx: Context, m: Candidate) -> dict | None:
     to_train = M.per_frame_nearest(generated, ctx.data.z(ctx.data.train))
     return _four_distances(generated, ctx.data.z(ctx.data.test)) | {
         "generated_to_train": M.bootstrap_mean(to_train).to_dict(),
-        "memorisation_ratio": float(to_train.mean() / _test_to_train(ctx).mean())}
+        "memorisation_ratio": float(to_train.mean() / _test_to_train(ctx).mean()),
+    }
 
 
 def prior_fit_shared(ctx: Context) -> dict:
@@ -436,33 +494,47 @@ def prior_fit_row(ctx: Context, m: Candidate) -> dict | None:
     else:
         kl = code_gaussian_kl(codes)
     eigen = np.linalg.eigvalsh(np.cov(codes, rowvar=False))
-    return {"gaussian_kl_nats": kl, "mmd": mmd_test(codes, prior, permutations=ctx.sizes.permutations).to_dict(),
-            "codes": len(codes), "covariance_eigenvalues": [float(eigen.min()), float(eigen.max())],
-            "prior": "code_gaussian" if m.config.kind == "sae" else "standard_normal"}
+    return {
+        "gaussian_kl_nats": kl,
+        "mmd": mmd_test(codes, prior, permutations=ctx.sizes.permutations).to_dict(),
+        "codes": len(codes),
+        "covariance_eigenvalues": [float(eigen.min()), float(eigen.max())],
+        "prior": "code_gaussian" if m.config.kind == "sae" else "standard_normal",
+    }
 
 
 def _forecast_data(ctx: Context) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(prefixes [N, 15, D] in pose units, z-scored truth [N, 30, D], zero-velocity errors [N, H])."""
+
     def compute():
-        windows = ctx.data.test[:, :PREFIX + HORIZONS[-1]]
+        windows = ctx.data.test[:, : PREFIX + HORIZONS[-1]]
         prefix, truth = windows[:, :PREFIX], ctx.data.z(windows[:, PREFIX:])
         zero = M.forecast_errors(ctx.data.z(np.repeat(prefix[:, -1:], HORIZONS[-1], axis=1)), truth, HORIZONS)
         return prefix, truth, zero
+
     return ctx.once("forecast", compute)
 
 
 def _forecast_entry(errors: np.ndarray, zero: np.ndarray) -> dict:
     """errors, zero [N, H] -> the MSE per horizon and its difference from zero-velocity."""
-    return {"mse": [M.bootstrap_mean(errors[:, k]).to_dict() for k in range(len(HORIZONS))],
-            "minus_zero_velocity": [M.difference_interval(errors[:, k], zero[:, k]).to_dict() for k in range(len(HORIZONS))]}
+    return {
+        "mse": [M.bootstrap_mean(errors[:, k]).to_dict() for k in range(len(HORIZONS))],
+        "minus_zero_velocity": [
+            M.difference_interval(errors[:, k], zero[:, k]).to_dict() for k in range(len(HORIZONS))
+        ],
+    }
 
 
 def forecast_shared(ctx: Context) -> dict:
     """Table 8.3: after a 15-frame (0.5 s) prefix, the mean squared error per frame (z-scored
     pose vectors) at frames 2 … 30 after it; zero-velocity holds the last prefix frame."""
     prefix, _, zero = _forecast_data(ctx)
-    return {"horizons_frames": list(HORIZONS), "horizons_ms": [round(1000 * h / ctx.cache.meta["fps"]) for h in HORIZONS],
-            "windows": len(prefix), "models": {"zero-velocity": _forecast_entry(zero, zero)}}
+    return {
+        "horizons_frames": list(HORIZONS),
+        "horizons_ms": [round(1000 * h / ctx.cache.meta["fps"]) for h in HORIZONS],
+        "windows": len(prefix),
+        "models": {"zero-velocity": _forecast_entry(zero, zero)},
+    }
 
 
 def forecast_row(ctx: Context, m: Candidate) -> dict | None:
@@ -494,7 +566,9 @@ def restyled(ctx: Context, m: Candidate, rng: np.random.Generator) -> tuple[np.n
     style_codes = None
     if style_input(m.config.kind) == "code":
         train_style_codes = ctx.codes_of(m)[1]
-        style_codes = np.stack([train_style_codes[rng.choice(np.flatnonzero(ctx.data.train_style == t))] for t in target])
+        style_codes = np.stack(
+            [train_style_codes[rng.choice(np.flatnonzero(ctx.data.train_style == t))] for t in target]
+        )
     cond = condition(m.ae, target, style_codes)
     return decode(m.ae, content, cond, WINDOW), target, np.repeat(contents, num_styles - 1)
 
@@ -509,8 +583,10 @@ def style_shared(ctx: Context) -> dict:
     out = {"real": M.bootstrap_mean(real.astype(float)).to_dict(), "chance": 1.0 / len(ctx.cache.meta["styles"])}
     if ctx.content_classifier is not None:
         real_content = classify(ctx.content_classifier, ctx.data.test) == ctx.data.test_content
-        out |= {"real_content": M.bootstrap_mean(real_content.astype(float)).to_dict(),
-                "content_chance": 1.0 / len(ctx.cache.meta["contents"])}
+        out |= {
+            "real_content": M.bootstrap_mean(real_content.astype(float)).to_dict(),
+            "content_chance": 1.0 / len(ctx.cache.meta["contents"]),
+        }
     return out
 
 
@@ -523,8 +599,11 @@ def style_row(ctx: Context, m: Candidate) -> dict | None:
         return None
     windows, target, content = restyled(ctx, m, np.random.default_rng(3))
     hit = (classify(ctx.classifier, windows) == target).astype(float)
-    out = {"restyle_accuracy": M.bootstrap_mean(hit).to_dict(), "windows": len(hit),
-           "frechet_to_real": M.frechet_distance(_real_features(ctx), classifier_features(ctx.classifier, windows))}
+    out = {
+        "restyle_accuracy": M.bootstrap_mean(hit).to_dict(),
+        "windows": len(hit),
+        "frechet_to_real": M.frechet_distance(_real_features(ctx), classifier_features(ctx.classifier, windows)),
+    }
     if ctx.content_classifier is not None:
         kept = (classify(ctx.content_classifier, windows) == content).astype(float)
         out["content_kept"] = M.bootstrap_mean(kept).to_dict()
@@ -534,8 +613,14 @@ def style_row(ctx: Context, m: Candidate) -> dict | None:
 def _skating(ctx: Context, windows: np.ndarray) -> float:
     spec = ctx.cache.spec
     feet = [spec.skeleton.names.index(n) for n in FOOT_NAMES]
-    return float(np.mean([M.foot_skating(world_positions(spec, w)[:, feet], float(ctx.cache.meta["fps"]))
-                          for w in windows[:ctx.sizes.skating_windows]]))
+    return float(
+        np.mean(
+            [
+                M.foot_skating(world_positions(spec, w)[:, feet], float(ctx.cache.meta["fps"]))
+                for w in windows[: ctx.sizes.skating_windows]
+            ]
+        )
+    )
 
 
 def quality_shared(ctx: Context) -> dict:
@@ -549,8 +634,10 @@ def quality_row(ctx: Context, m: Candidate) -> dict | None:
     if not m.generative:
         return None
     generated = ctx.generated(m)
-    return {"frechet_to_real": M.frechet_distance(_real_features(ctx), classifier_features(ctx.classifier, generated)),
-            "foot_skating_cm_s": _skating(ctx, generated)}
+    return {
+        "frechet_to_real": M.frechet_distance(_real_features(ctx), classifier_features(ctx.classifier, generated)),
+        "foot_skating_cm_s": _skating(ctx, generated),
+    }
 
 
 STAGES: dict[str, Stage] = {
@@ -572,6 +659,7 @@ STAGES: dict[str, Stage] = {
 class Fold:
     """A leave-family-out fold: its cache (the family held out, normalisation refit) and the
     models trained on it."""
+
     name: str
     cache: Cache
     models: list[Candidate]
@@ -584,8 +672,11 @@ def find_folds(caches: Path, runs: Path) -> list[Fold]:
         if not (caches / name / "meta.json").exists():
             continue
         cache = load_cache(caches / name)
-        models = [candidate(model_id, runs / name / model_id / "best.pt", cache) for model_id in FOLD_MODEL_IDS
-                  if run_finished(runs / name / model_id)]
+        models = [
+            candidate(model_id, runs / name / model_id / "best.pt", cache)
+            for model_id in FOLD_MODEL_IDS
+            if run_finished(runs / name / model_id)
+        ]
         if models:
             folds.append(Fold(name, cache, models))
     return folds
@@ -597,9 +688,11 @@ def fold_groups(fold: Fold, main: Cache) -> dict[str, list[Clip]]:
     contents' test clips."""
     held = set(FOLDS[fold.name])
     main_test = {c.name for c in main.split("test")}
-    return {"held_out": [c for c in fold.cache.clips if c.content in held],
-            "held_out_main_test": [c for c in fold.cache.clips if c.content in held and c.name in main_test],
-            "seen_contents_test": [c for c in fold.cache.split("test") if c.content not in held]}
+    return {
+        "held_out": [c for c in fold.cache.clips if c.content in held],
+        "held_out_main_test": [c for c in fold.cache.clips if c.content in held and c.name in main_test],
+        "seen_contents_test": [c for c in fold.cache.split("test") if c.content not in held],
+    }
 
 
 def reconstruction_vs_floor(m: Candidate, cache: Cache, clips: list[Clip], sizes: Sizes) -> dict:
@@ -609,9 +702,12 @@ def reconstruction_vs_floor(m: Candidate, cache: Cache, clips: list[Clip], sizes
     error = rotation_error(cache.spec, poses)
     err = error(reconstruct(m.ae, poses, styles))
     floor = error(np.broadcast_to(np.asarray(cache.meta["mean_pose"]), poses.shape))
-    return {"windows": len(poses), "rad_per_joint": M.bootstrap_mean(err).to_dict(),
-            "mean_pose": M.bootstrap_mean(floor).to_dict(),
-            "ratio_to_mean_pose": M.bootstrap_mean(err / floor.mean()).to_dict()}
+    return {
+        "windows": len(poses),
+        "rad_per_joint": M.bootstrap_mean(err).to_dict(),
+        "mean_pose": M.bootstrap_mean(floor).to_dict(),
+        "ratio_to_mean_pose": M.bootstrap_mean(err / floor.mean()).to_dict(),
+    }
 
 
 def fold_row(ctx: Context, fold: Fold, m: Candidate) -> dict:
@@ -621,12 +717,14 @@ def fold_row(ctx: Context, fold: Fold, m: Candidate) -> dict:
     (it has seen the content, not the clips), in the main cache's pose vectors."""
     groups = fold_groups(fold, ctx.cache)
     out = {"fold": fold.name, "held_out_contents": list(FOLDS[fold.name]), "model": m.id} | {
-        group: reconstruction_vs_floor(m, fold.cache, clips, ctx.sizes) for group, clips in groups.items()}
+        group: reconstruction_vs_floor(m, fold.cache, clips, ctx.sizes) for group, clips in groups.items()
+    }
     shipped = next((s for s in ctx.models if s.id == m.id), None)
     if shipped is not None:
         names = {c.name for c in groups["held_out_main_test"]}
         out["shipped_on_held_out_main_test"] = reconstruction_vs_floor(
-            shipped, ctx.cache, [c for c in ctx.cache.split("test") if c.name in names], ctx.sizes)
+            shipped, ctx.cache, [c for c in ctx.cache.split("test") if c.name in names], ctx.sizes
+        )
     return out
 
 
@@ -636,8 +734,9 @@ def fold_row(ctx: Context, fold: Fold, m: Candidate) -> dict:
 Result = TypeVar("Result")
 
 
-def saved_result(path: Path, key: dict, compute: Callable[[], Result], log: Callable[[str], None]
-                 ) -> tuple[Result, float]:
+def saved_result(
+    path: Path, key: dict, compute: Callable[[], Result], log: Callable[[str], None]
+) -> tuple[Result, float]:
     """compute()'s result, or the one saved at `path` under the same key; saved atomically."""
     if path.exists():
         saved = json.loads(path.read_text())
@@ -655,11 +754,20 @@ def saved_result(path: Path, key: dict, compute: Callable[[], Result], log: Call
 
 
 def _model_entry(m: Candidate, commit: str) -> dict:
-    return {"kind": m.config.kind, "delta": m.config.delta, "shipped": m.id in EXPORTED_MODEL_IDS,
-            "source": m.source, "digest": m.digest,
-            "epochs": m.epochs, "minutes": round(m.minutes, 1), "steps": m.steps,
-            "budget_minutes": m.config.time_budget_minutes, "threads": m.config.threads, "measured_at": commit,
-            "recipe": {k: getattr(m.config, k) for k in RECIPE_FIELDS}}
+    return {
+        "kind": m.config.kind,
+        "delta": m.config.delta,
+        "shipped": m.id in EXPORTED_MODEL_IDS,
+        "source": m.source,
+        "digest": m.digest,
+        "epochs": m.epochs,
+        "minutes": round(m.minutes, 1),
+        "steps": m.steps,
+        "budget_minutes": m.config.time_budget_minutes,
+        "threads": m.config.threads,
+        "measured_at": commit,
+        "recipe": {k: getattr(m.config, k) for k in RECIPE_FIELDS},
+    }
 
 
 def carried_rows(previous: dict | None, report: dict) -> None:
@@ -682,9 +790,19 @@ def carried_rows(previous: dict | None, report: dict) -> None:
             report["fold_models"][fold_id] = previous["fold_models"][fold_id]
 
 
-def run_suite(cache: Cache, checkpoints: Path, runs: Path, work: Path, sizes: Sizes, commit: str,
-              log: Callable[[str], None] = print, caches: Path | None = None, previous: dict | None = None,
-              only: set[str] | None = None, fold_runs: Path | None = None) -> dict:
+def run_suite(
+    cache: Cache,
+    checkpoints: Path,
+    runs: Path,
+    work: Path,
+    sizes: Sizes,
+    commit: str,
+    log: Callable[[str], None] = print,
+    caches: Path | None = None,
+    previous: dict | None = None,
+    only: set[str] | None = None,
+    fold_runs: Path | None = None,
+) -> dict:
     """Every stage's shared part and every model's row, each kept when saved under the same
     key (split, sizes, the checkpoint's and classifiers' bytes); the report. `caches`: where
     the fold caches are (default: beside `cache`); `fold_runs`: the fold run folders (default
@@ -697,17 +815,23 @@ def run_suite(cache: Cache, checkpoints: Path, runs: Path, work: Path, sizes: Si
     selected = [m for m in models if only is None or m.id in only]
     content_path = runs / "content-classifier" / "best.pt"
     content = styleclf.load_classifier(content_path, cache, "content")[0] if run_finished(content_path.parent) else None
-    ctx = Context(cache, load_data(cache, sizes), models, load_style_classifier(cache, checkpoints), content, sizes, work)
+    ctx = Context(
+        cache, load_data(cache, sizes), models, load_style_classifier(cache, checkpoints), content, sizes, work
+    )
     base = {"split_hash": cache.split_hash, "sizes": sizes.__dict__}
-    digests = {"style": sha256_of(checkpoints / STYLE_CLASSIFIER_ID / "weights.pt"),
-               "content": sha256_of(content_path) if content is not None else None}
+    digests = {
+        "style": sha256_of(checkpoints / STYLE_CLASSIFIER_ID / "weights.pt"),
+        "content": sha256_of(content_path) if content is not None else None,
+    }
     tables, seconds = {}, {}
     for name, stage in tqdm(STAGES.items(), desc="evaluation", total=len(STAGES)):
         key = base | ({"classifiers": {k: digests[k] for k in stage.classifiers}} if stage.classifiers else {})
         shared, seconds[name] = saved_result(work / name / "_shared.json", key, partial(stage.shared, ctx), log)
         rows = {}
         for m in tqdm(selected, desc=name, leave=False):
-            row, took = saved_result(work / name / f"{m.id}.json", key | {"model": m.digest}, partial(stage.row, ctx, m), log)
+            row, took = saved_result(
+                work / name / f"{m.id}.json", key | {"model": m.digest}, partial(stage.row, ctx, m), log
+            )
             seconds[name] += took
             if row is not None:
                 rows[m.id] = row
@@ -720,17 +844,30 @@ def run_suite(cache: Cache, checkpoints: Path, runs: Path, work: Path, sizes: Si
         for m in fold.models:
             key = base | {"model": m.digest, "fold_split": fold.cache.split_hash}
             generalisation["folds"][f"{fold.name}/{m.id}"], _ = saved_result(
-                work / "folds" / f"{fold.name}-{m.id}.json", key, partial(fold_row, ctx, fold, m), log)
+                work / "folds" / f"{fold.name}-{m.id}.json", key, partial(fold_row, ctx, fold, m), log
+            )
     report = {
-        "format": "motion-lab-eval", "version": 2, "commit": commit, "split_hash": cache.split_hash,
-        "quick": sizes.max_test is not None, "sizes": sizes.__dict__,
-        "windows": {"frames": WINDOW, "test_stride": TEST_STRIDE, "test": len(ctx.data.test),
-                    "validation": len(ctx.data.validation), "train": len(ctx.data.train),
-                    "clips_shorter_than_a_window": ctx.data.left_out},
+        "format": "motion-lab-eval",
+        "version": 2,
+        "commit": commit,
+        "split_hash": cache.split_hash,
+        "quick": sizes.max_test is not None,
+        "sizes": sizes.__dict__,
+        "windows": {
+            "frames": WINDOW,
+            "test_stride": TEST_STRIDE,
+            "test": len(ctx.data.test),
+            "validation": len(ctx.data.validation),
+            "train": len(ctx.data.train),
+            "clips_shorter_than_a_window": ctx.data.left_out,
+        },
         "models": {m.id: _model_entry(m, commit) for m in models},
         "fold_models": {f"{f.name}/{m.id}": _model_entry(m, commit) for f in folds for m in f.models},
         "content_classifier": content is not None,
-        "not_trained": missing, "stage_seconds": seconds, "tables": tables, "generalisation": generalisation,
+        "not_trained": missing,
+        "stage_seconds": seconds,
+        "tables": tables,
+        "generalisation": generalisation,
     }
     carried_rows(previous, report)
     return report

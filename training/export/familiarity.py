@@ -22,6 +22,7 @@ The measure, shared by both languages:
   split's per-clip distribution of both (percentiles 50, 90, 99): up to the 90th percentile a
   clip is typical for the model, up to the 99th unusual, beyond it far outside what it learned.
 """
+
 from __future__ import annotations
 
 import json
@@ -64,14 +65,16 @@ def window_errors_cm(spec: PoseSpec, truth: np.ndarray, guess: np.ndarray, real:
     placed[..., :4] = truth[..., :4]  # root height, planar velocity and heading rate from the clip
     # body_positions zeroes the planar velocity and heading rate, so a frame's joint positions
     # depend on that frame alone: every window goes through it as one sequence.
-    distance = np.linalg.norm(body_positions(spec, placed.reshape(n * w, d)) - body_positions(spec, truth.reshape(n * w, d)),
-                              axis=-1).reshape(n, w, -1)  # [N, W, J]
+    distance = np.linalg.norm(
+        body_positions(spec, placed.reshape(n * w, d)) - body_positions(spec, truth.reshape(n * w, d)), axis=-1
+    ).reshape(n, w, -1)  # [N, W, J]
     return (distance.mean(axis=-1) * real).sum(axis=1) / real.sum(axis=1)
 
 
 @dataclass
 class ClipReading:
     """One clip's windows as the readout sees them."""
+
     name: str
     style: int
     window_errors_cm: np.ndarray  # [N], window order
@@ -85,8 +88,9 @@ class ClipReading:
         return float(self.window_errors_cm.max())
 
 
-def read_clips(ae: Autoencoder, spec: PoseSpec, window: int, clips: list[tuple[str, int, np.ndarray]]
-               ) -> list[ClipReading]:
+def read_clips(
+    ae: Autoencoder, spec: PoseSpec, window: int, clips: list[tuple[str, int, np.ndarray]]
+) -> list[ClipReading]:
     """Readings of (name, style index, pose vectors [F, D]) clips, their windows batched."""
     cut = [cut_windows(poses, window) for _, _, poses in clips]
     pose = np.concatenate([p for p, _ in cut]).astype(np.float32)  # [ΣN, W, D], float32 as the app holds them
@@ -94,17 +98,25 @@ def read_clips(ae: Autoencoder, spec: PoseSpec, window: int, clips: list[tuple[s
     style = np.concatenate([np.full(len(p), s) for (_, s, _), (p, _) in zip(clips, cut)])
     truth, guess = pose.astype(np.float64), reconstruct(ae, pose, style)
     # the joint positions a batch at a time: the test split's at once take another ~0.5 GB
-    errors = np.concatenate([window_errors_cm(spec, truth[b:b + BATCH_SIZE], guess[b:b + BATCH_SIZE], real[b:b + BATCH_SIZE])
-                             for b in range(0, len(pose), BATCH_SIZE)])
+    errors = np.concatenate(
+        [
+            window_errors_cm(spec, truth[b : b + BATCH_SIZE], guess[b : b + BATCH_SIZE], real[b : b + BATCH_SIZE])
+            for b in range(0, len(pose), BATCH_SIZE)
+        ]
+    )
     bounds = np.cumsum([0] + [len(p) for p, _ in cut])
-    return [ClipReading(name, s, errors[bounds[i]:bounds[i + 1]]) for i, (name, s, _) in enumerate(clips)]
+    return [ClipReading(name, s, errors[bounds[i] : bounds[i + 1]]) for i, (name, s, _) in enumerate(clips)]
 
 
 def split_readings(ae: Autoencoder, cache: Cache, window: int) -> list[ClipReading]:
     """Readings of every clip of the familiarity split, with its own style."""
     styles = cache.meta["styles"]
-    return read_clips(ae, cache.spec, window, [(c.name, styles.index(c.style), np.asarray(cache.clip_poses(c)))
-                                                     for c in cache.split(FAMILIARITY_SPLIT)])
+    return read_clips(
+        ae,
+        cache.spec,
+        window,
+        [(c.name, styles.index(c.style), np.asarray(cache.clip_poses(c))) for c in cache.split(FAMILIARITY_SPLIT)],
+    )
 
 
 def percentiles(values: np.ndarray) -> dict[str, float]:
@@ -117,9 +129,14 @@ def scale_entry(readings: list[ClipReading], cache: Cache, window: int) -> dict:
     from window and stride)."""
     return {
         "measure": "reconstruction error, cm per joint, body in place (root travel excluded)",
-        "window": window, "stride": FAMILIARITY_STRIDE,
-        "clips": {"split": FAMILIARITY_SPLIT, "split_hash": cache.split_hash, "count": len(readings),
-                  "windows": int(sum(len(r.window_errors_cm) for r in readings))},
+        "window": window,
+        "stride": FAMILIARITY_STRIDE,
+        "clips": {
+            "split": FAMILIARITY_SPLIT,
+            "split_hash": cache.split_hash,
+            "count": len(readings),
+            "windows": int(sum(len(r.window_errors_cm) for r in readings)),
+        },
         "median_window_cm": percentiles(np.array([r.median_cm for r in readings])),
         "worst_window_cm": percentiles(np.array([r.worst_cm for r in readings])),
     }
@@ -130,15 +147,20 @@ def example_clip(readings: list[ClipReading], cache: Cache) -> ClipReading:
     middle half of both distributions, the one whose pose changes most over time, so that the
     same clip shuffled in time (the test's far-outside clip) is as unlike motion as a shuffle
     makes it; a shuffled wave, whose body hardly moves, is still a plausible pose sequence."""
+
     def rank(values: np.ndarray) -> np.ndarray:
         return np.argsort(np.argsort(values)) / max(len(values) - 1, 1)
 
-    middle = ((np.abs(rank(np.array([r.median_cm for r in readings])) - 0.5) <= 0.25)
-              & (np.abs(rank(np.array([r.worst_cm for r in readings])) - 0.5) <= 0.25)
-              & np.array([len(r.window_errors_cm) >= 3 for r in readings]))
+    middle = (
+        (np.abs(rank(np.array([r.median_cm for r in readings])) - 0.5) <= 0.25)
+        & (np.abs(rank(np.array([r.worst_cm for r in readings])) - 0.5) <= 0.25)
+        & np.array([len(r.window_errors_cm) >= 3 for r in readings])
+    )
     clips = {c.name: c for c in cache.split(FAMILIARITY_SPLIT)}
-    spread = [np.var(cache.clip_poses(clips[r.name])[:, ROOT_FEATURES:], axis=0).sum() if keep else -np.inf
-              for r, keep in zip(readings, middle)]  # rad² of the joint rotations about the clip's mean
+    spread = [
+        np.var(cache.clip_poses(clips[r.name])[:, ROOT_FEATURES:], axis=0).sum() if keep else -np.inf
+        for r, keep in zip(readings, middle)
+    ]  # rad² of the joint rotations about the clip's mean
     return readings[int(np.argmax(spread))]
 
 
@@ -162,23 +184,32 @@ def fixture_clips(mean_pose: np.ndarray, std_pose: np.ndarray) -> list[dict]:
 
 
 def reading_entry(reading: ClipReading, styles: list[str]) -> dict:
-    return {"style": styles[reading.style], "window_errors_cm": _round(reading.window_errors_cm),
-            "median_cm": reading.median_cm, "worst_cm": reading.worst_cm}
+    return {
+        "style": styles[reading.style],
+        "window_errors_cm": _round(reading.window_errors_cm),
+        "median_cm": reading.median_cm,
+        "worst_cm": reading.worst_cm,
+    }
 
 
 def synthetic_entries(ae: Autoencoder, spec: PoseSpec, window: int, styles: list[str], clips: list[dict]) -> list[dict]:
     """The fixture clips' readings (style 0 for the conditional models)."""
-    readings = read_clips(ae, spec, window,
-                          [(c["name"], 0, np.array(c["poses"]).reshape(c["frames"], spec.dim)) for c in clips])
+    readings = read_clips(
+        ae, spec, window, [(c["name"], 0, np.array(c["poses"]).reshape(c["frames"], spec.dim)) for c in clips]
+    )
     return [{"clip": r.name, **reading_entry(r, styles)} for r in readings]
 
 
-def model_fixture(ae: Autoencoder, spec: PoseSpec, window: int, example: ClipReading, styles: list[str],
-                  clips: list[dict]) -> dict:
+def model_fixture(
+    ae: Autoencoder, spec: PoseSpec, window: int, example: ClipReading, styles: list[str], clips: list[dict]
+) -> dict:
     """What the tests check one model against: the fixture clips' window errors, and the test
     clip the browser test reads typical, with its numbers."""
-    return {"window": window, "synthetic": synthetic_entries(ae, spec, window, styles, clips),
-            "test_clip": {"name": example.name, **reading_entry(example, styles)}}
+    return {
+        "window": window,
+        "synthetic": synthetic_entries(ae, spec, window, styles, clips),
+        "test_clip": {"name": example.name, **reading_entry(example, styles)},
+    }
 
 
 def update_fixture(path: Path, clips: list[dict], pose_dim: int, model_id: str, model_entry: dict) -> Path:

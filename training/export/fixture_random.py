@@ -8,6 +8,7 @@ shapes instead of its inputs.
   fill(...)      a tensor in C order from one generator: "normal" values, a "one_hot" style per
                  batch item (⌊next() · S⌋, the same for every frame), or a "pose", mean + std · normal
 """
+
 from __future__ import annotations
 
 import math
@@ -40,8 +41,9 @@ def normal(seed: int) -> Iterator[float]:
         yield math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
 
 
-def fill(kind: str, dims: list[int], seed: int, mean: list[float] | None = None,
-         std: list[float] | None = None) -> np.ndarray:
+def fill(
+    kind: str, dims: list[int], seed: int, mean: list[float] | None = None, std: list[float] | None = None
+) -> np.ndarray:
     """A float32 tensor of shape dims ([B, T, C]) filled from one generator seeded with `seed`."""
     count = math.prod(dims)
     if kind == "normal":

@@ -1,5 +1,6 @@
 """Golden fixtures written by Python and asserted by the TypeScript tests, so the two
 implementations of the pose representation cannot drift apart silently."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -29,20 +30,38 @@ def write_fk_golden(cache: Cache, path: Path) -> Path:
     clips = []
     for seed in FK_GOLDEN_SEEDS:
         poses, root0 = encode(spec, *synthetic_motion(spec.skeleton, FK_SYNTHETIC_FRAMES, seed))
-        poses = poses[::FK_SYNTHETIC_FRAMES // FK_GOLDEN_FRAMES][:FK_GOLDEN_FRAMES]  # [6, D]; velocities keep their meaning per frame
+        poses = poses[:: FK_SYNTHETIC_FRAMES // FK_GOLDEN_FRAMES][
+            :FK_GOLDEN_FRAMES
+        ]  # [6, D]; velocities keep their meaning per frame
         rotations, translations = decode(spec, poses, root0)
         _, positions = forward_kinematics(spec.skeleton.parents, rotations, translations)
-        clips.append({"name": f"synthetic-seed{seed}", "frame_time": 1.0 / 30.0, "root0": root0.tolist(),
-                      "poses": poses.tolist(), "local_rotations": rotations.tolist(),
-                      "local_translations": translations.tolist(), "world_positions": positions.tolist()})
+        clips.append(
+            {
+                "name": f"synthetic-seed{seed}",
+                "frame_time": 1.0 / 30.0,
+                "root0": root0.tolist(),
+                "poses": poses.tolist(),
+                "local_rotations": rotations.tolist(),
+                "local_translations": translations.tolist(),
+                "world_positions": positions.tolist(),
+            }
+        )
     real = []
     for prefix in FK_REAL_CLIPS:
         clip = next(c for c in cache.split("val") if c.name.startswith(prefix))
         stride = max(1, clip.frames // FK_GOLDEN_FRAMES)
         real.append({"file": clip.name, "frames": list(range(0, clip.frames, stride))[:FK_GOLDEN_FRAMES]})
     path.parent.mkdir(parents=True, exist_ok=True)
-    write_json(path, {"representation": POSE_REPRESENTATION, "quaternion_order": QUATERNION_ORDER,
-                      "clips": clips, "validation_clips": real}, end="")
+    write_json(
+        path,
+        {
+            "representation": POSE_REPRESENTATION,
+            "quaternion_order": QUATERNION_ORDER,
+            "clips": clips,
+            "validation_clips": real,
+        },
+        end="",
+    )
     return path
 
 
@@ -63,8 +82,9 @@ def synthetic_motion(skeleton: Skeleton, frames: int = 40, seed: int = 7) -> tup
     rotations[:, 0] = [1.0, 0.0, 0.0, 0.0]
     translations = np.broadcast_to(skeleton.offsets, (frames, joints, 3)).copy()
     translations[:, 0] = 0.0
-    translations[:, 1] = np.stack([2.0 * np.sin(t[:, 0]), 88.0 + np.sin(2 * np.pi * 2.4 * t[:, 0]),
-                                   120.0 * t[:, 0]], axis=-1)
+    translations[:, 1] = np.stack(
+        [2.0 * np.sin(t[:, 0]), 88.0 + np.sin(2 * np.pi * 2.4 * t[:, 0]), 120.0 * t[:, 0]], axis=-1
+    )
     return rotations, translations
 
 

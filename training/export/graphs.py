@@ -8,6 +8,7 @@ Pose units in and out (normalisation baked in); B and T dynamic.
                         (DASAE: content [B,Zc], style_code [B,k])
   style classifier:     pose [B,T,D] → style_probabilities [B,S]
 """
+
 from __future__ import annotations
 
 import torch
@@ -50,7 +51,13 @@ class StyleClassifierGraph(nn.Module):
 
 def io_names(kind: str) -> dict:
     if style_input(kind) == "code":
-        return {"decoder_inputs": ["content", "style_code"], "encoder_inputs": ["pose"],
-                "encoder_outputs": ["content", "style_code"]}
-    return {"decoder_inputs": ["latent", "style"] if style_input(kind) == "one-hot" else ["latent"],
-            "encoder_inputs": ["pose", "style"] if kind == "casae" else ["pose"], "encoder_outputs": ["latent"]}
+        return {
+            "decoder_inputs": ["content", "style_code"],
+            "encoder_inputs": ["pose"],
+            "encoder_outputs": ["content", "style_code"],
+        }
+    return {
+        "decoder_inputs": ["latent", "style"] if style_input(kind) == "one-hot" else ["latent"],
+        "encoder_inputs": ["pose", "style"] if kind == "casae" else ["pose"],
+        "encoder_outputs": ["latent"],
+    }

@@ -11,6 +11,7 @@ sum and absolute sum over d of every frame (b-major). The encoder case also hold
 normalisation that "pose" inputs are drawn with (mean + std · normal) and its outputs in full.
 Floats are written with 7 significant digits.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -36,26 +37,38 @@ def _round(values: np.ndarray) -> list[float]:
 
 def input_kinds(ae: Autoencoder, kind: str, part: str, batch: int, frames: int) -> dict[str, dict]:
     """{name: {"dims", "kind"}} of the decoder's or encoder's inputs, in the manifest's order."""
-    width = {"latent": ae.decoder.input_size - ae.cond_dim, "style": ae.num_styles,
-             "style_code": ae.cond_dim, "pose": int(ae.norm.mean.numel())}
+    width = {
+        "latent": ae.decoder.input_size - ae.cond_dim,
+        "style": ae.num_styles,
+        "style_code": ae.cond_dim,
+        "pose": int(ae.norm.mean.numel()),
+    }
     width["content"] = width["latent"]
     draw = {"latent": "normal", "content": "normal", "style_code": "normal", "style": "one_hot", "pose": "pose"}
     names = io_names(kind)["decoder_inputs" if part == "decoder" else "encoder_inputs"]
     return {name: {"dims": [batch, frames, width[name]], "kind": draw[name]} for name in names}
 
 
-def draw_inputs(inputs: dict[str, dict], seed: int, mean: list[float] | None = None,
-                std: list[float] | None = None) -> dict[str, np.ndarray]:
+def draw_inputs(
+    inputs: dict[str, dict], seed: int, mean: list[float] | None = None, std: list[float] | None = None
+) -> dict[str, np.ndarray]:
     """The tensors a fixture's inputs describe (input k from seed + k)."""
-    return {name: fill(spec["kind"], spec["dims"], seed + k, mean, std) for k, (name, spec) in enumerate(inputs.items())}
+    return {
+        name: fill(spec["kind"], spec["dims"], seed + k, mean, std) for k, (name, spec) in enumerate(inputs.items())
+    }
 
 
 def summarise(name: str, out: np.ndarray) -> dict:
     """A decoder output [B, T, D] as the fixture stores it."""
     frames = out.astype(np.float64)
-    return {"name": name, "dims": list(out.shape), "sample_every": SAMPLE_EVERY,
-            "sampled": _round(frames[::SAMPLE_BATCH_EVERY, ::SAMPLE_EVERY]),  # [B/5, T/10, D], b, t, d order
-            "frame_sums": _round(frames.sum(axis=-1)), "frame_abs_sums": _round(np.abs(frames).sum(axis=-1))}
+    return {
+        "name": name,
+        "dims": list(out.shape),
+        "sample_every": SAMPLE_EVERY,
+        "sampled": _round(frames[::SAMPLE_BATCH_EVERY, ::SAMPLE_EVERY]),  # [B/5, T/10, D], b, t, d order
+        "frame_sums": _round(frames.sum(axis=-1)),
+        "frame_abs_sums": _round(np.abs(frames).sum(axis=-1)),
+    }
 
 
 @torch.no_grad()
@@ -66,19 +79,33 @@ def model_fixture(ae: Autoencoder, kind: str, model_id: str) -> dict:
         inputs = input_kinds(ae, kind, "decoder", batch, frames)
         tensors = [torch.from_numpy(t) for t in draw_inputs(inputs, seed).values()]
         pose = ae.decode(*tensors).numpy()  # [B, T, D]
-        decoder.append({"seed": seed, "batch": batch, "frames": frames, "inputs": inputs,
-                        "output": summarise("pose", pose)})
+        decoder.append(
+            {"seed": seed, "batch": batch, "frames": frames, "inputs": inputs, "output": summarise("pose", pose)}
+        )
     seed, batch, frames = ENCODER_CASE
     inputs = input_kinds(ae, kind, "encoder", batch, frames)
     mean, std = _round(ae.norm.mean.numpy()), _round(ae.norm.std.numpy())
     tensors = [torch.from_numpy(t) for t in draw_inputs(inputs, seed, mean, std).values()]
     codes = EncoderGraph(ae)(*tensors)
     codes = codes if isinstance(codes, tuple) else (codes,)
-    outputs = {name: {"dims": list(code.shape), "data": _round(code.numpy())}
-               for name, code in zip(io_names(kind)["encoder_outputs"], codes)}
-    return {"model": model_id, "generator": GENERATOR, "decoder": decoder,
-            "encoder": {"seed": seed, "batch": batch, "frames": frames, "inputs": inputs, "mean": mean, "std": std,
-                        "outputs": outputs}}
+    outputs = {
+        name: {"dims": list(code.shape), "data": _round(code.numpy())}
+        for name, code in zip(io_names(kind)["encoder_outputs"], codes)
+    }
+    return {
+        "model": model_id,
+        "generator": GENERATOR,
+        "decoder": decoder,
+        "encoder": {
+            "seed": seed,
+            "batch": batch,
+            "frames": frames,
+            "inputs": inputs,
+            "mean": mean,
+            "std": std,
+            "outputs": outputs,
+        },
+    }
 
 
 def write_model_fixture(ae: Autoencoder, kind: str, model_id: str, fixtures: Path) -> Path:
@@ -91,6 +118,12 @@ def write_model_fixture(ae: Autoencoder, kind: str, model_id: str, fixtures: Pat
 def write_random_golden(path: Path, seed: int = 1) -> Path:
     """The generator's first values, pinned by the tests of both languages."""
     u, n = uniform(seed), normal(seed)
-    write_json(path, {"uniform": {"seed": seed, "values": [next(u) for _ in range(GOLDEN_VALUES)]},
-                      "normal": {"seed": seed, "values": [next(n) for _ in range(GOLDEN_VALUES)]}}, indent=1)
+    write_json(
+        path,
+        {
+            "uniform": {"seed": seed, "values": [next(u) for _ in range(GOLDEN_VALUES)]},
+            "normal": {"seed": seed, "values": [next(n) for _ in range(GOLDEN_VALUES)]},
+        },
+        indent=1,
+    )
     return path

@@ -4,6 +4,7 @@ model for the tests (model_fixtures.py), the test split's familiarity scale with
 (familiarity.py), and the manifest entries. Reads the weights-only checkpoints written by
 `promote` and refuses one trained on another split than the cache's.
 """
+
 from __future__ import annotations
 
 import io
@@ -44,8 +45,9 @@ def decoder_example(ae: Autoencoder, kind: str, batch: int, frames: int, seed: i
     return (latent.contiguous(),)
 
 
-def export_onnx(module: nn.Module, example: tuple, inputs: list[str], outputs: list[str], path: Path,
-                dynamic_time_outputs: bool) -> None:
+def export_onnx(
+    module: nn.Module, example: tuple, inputs: list[str], outputs: list[str], path: Path, dynamic_time_outputs: bool
+) -> None:
     dynamic = {name: {0: "B", 1: "T"} for name in inputs}
     dynamic.update({name: ({0: "B", 1: "T"} if dynamic_time_outputs else {0: "B"}) for name in outputs})
     buffer = io.BytesIO()
@@ -56,8 +58,16 @@ def export_onnx(module: nn.Module, example: tuple, inputs: list[str], outputs: l
         # from Shape, so batch and time stay dynamic (its batch-size warning does not apply).
         warnings.simplefilter("ignore")
         # torch's annotation names a path; the legacy exporter writes to any binary file object.
-        torch.onnx.export(module, example, buffer,  # type: ignore[arg-type]
-                          input_names=inputs, output_names=outputs, dynamic_axes=dynamic, opset_version=OPSET, dynamo=False)
+        torch.onnx.export(
+            module,
+            example,
+            buffer,  # type: ignore[arg-type]
+            input_names=inputs,
+            output_names=outputs,
+            dynamic_axes=dynamic,
+            opset_version=OPSET,
+            dynamo=False,
+        )
     path.write_bytes(buffer.getvalue())
 
 
@@ -78,29 +88,55 @@ def write_atlas(ae: Autoencoder, config, cache: Cache, out: Path, model_id: str)
     content = strided[:, :content_dim]
     mean = content.mean(axis=0)
     _, singular, vt = np.linalg.svd(content - mean, full_matrices=False)
-    variance = singular ** 2 / max(len(content) - 1, 1)
+    variance = singular**2 / max(len(content) - 1, 1)
     cov = np.cov(content, rowvar=False)
     binary = out / f"{model_id}.atlas.bin"
     binary.write_bytes(np.concatenate([central.ravel(), strided.ravel()]).astype("<f2").tobytes())
     split_of = {c.name: c.split for c in cache.clips}
     header = {
-        "format": "motion-lab-atlas", "version": 1, "model": model_id,
-        "code_layout": {"content": [0, content_dim]} | ({"style_code": [content_dim, content_dim + config.style_code_dim]}
-                                                       if config.kind == "dasae" else {}),
-        "code_dim": int(central.shape[1]), "window": config.window,
-        "binary": {"file": binary.name, "sha256": sha256_of(binary), "dtype": "float16", "byte_order": "little",
-                   "blocks": [{"name": "central", "rows": len(central)},
-                              {"name": "strided", "rows": len(strided)}]},
-        "clips": [{"name": n, "content": cache.meta["contents"][int(c)], "style": cache.meta["styles"][int(s)],
-                   "split": split_of[n]} for n, c, s in zip(windows.clip_names, windows.content, windows.style)],
+        "format": "motion-lab-atlas",
+        "version": 1,
+        "model": model_id,
+        "code_layout": {"content": [0, content_dim]}
+        | ({"style_code": [content_dim, content_dim + config.style_code_dim]} if config.kind == "dasae" else {}),
+        "code_dim": int(central.shape[1]),
+        "window": config.window,
+        "binary": {
+            "file": binary.name,
+            "sha256": sha256_of(binary),
+            "dtype": "float16",
+            "byte_order": "little",
+            "blocks": [{"name": "central", "rows": len(central)}, {"name": "strided", "rows": len(strided)}],
+        },
+        "clips": [
+            {
+                "name": n,
+                "content": cache.meta["contents"][int(c)],
+                "style": cache.meta["styles"][int(s)],
+                "split": split_of[n],
+            }
+            for n, c, s in zip(windows.clip_names, windows.content, windows.style)
+        ],
         "central_offsets": central_offsets.tolist(),
-        "strided_clip": strided_ids.tolist(), "strided_offset": strided_offsets.tolist(),
-        "stats": {"mean": central.mean(0).tolist(), "std": central.std(0).tolist(),
-                  "min": central.min(0).tolist(), "max": central.max(0).tolist()},
-        "pca": {"mean": mean.tolist(), "components": vt[:10].tolist(), "variance": variance[:10].tolist(),
-                "explained": (variance[:10] / variance.sum()).tolist()},
+        "strided_clip": strided_ids.tolist(),
+        "strided_offset": strided_offsets.tolist(),
+        "stats": {
+            "mean": central.mean(0).tolist(),
+            "std": central.std(0).tolist(),
+            "min": central.min(0).tolist(),
+            "max": central.max(0).tolist(),
+        },
+        "pca": {
+            "mean": mean.tolist(),
+            "components": vt[:10].tolist(),
+            "variance": variance[:10].tolist(),
+            "explained": (variance[:10] / variance.sum()).tolist(),
+        },
         # Thesis §8.1.2: models without a prior (SAE) generate from a Gaussian fitted to training codes.
-        "code_gaussian": {"mean": mean.tolist(), "cholesky": np.linalg.cholesky(cov + 1e-6 * np.eye(content_dim)).tolist()},
+        "code_gaussian": {
+            "mean": mean.tolist(),
+            "cholesky": np.linalg.cholesky(cov + 1e-6 * np.eye(content_dim)).tolist(),
+        },
     }
     path = out / f"{model_id}.atlas.json"
     write_json(path, header, end="")
@@ -109,8 +145,10 @@ def write_atlas(ae: Autoencoder, config, cache: Cache, out: Path, model_id: str)
 
 def require_split_hash(saved: dict, path: Path) -> None:
     if "split_hash" not in saved:
-        raise CheckpointError(f"{path}: records no split hash; export reads the weights-only checkpoints that "
-                              "`python -m training promote` writes")
+        raise CheckpointError(
+            f"{path}: records no split hash; export reads the weights-only checkpoints that "
+            "`python -m training promote` writes"
+        )
 
 
 def load_weights(path: Path, cache: Cache) -> dict:
@@ -131,34 +169,65 @@ def export_model(weights: Path, cache: Cache, public: Path, fixtures: Path, metr
     names = io_names(config.kind)
     decoder_path = out / f"{model_id}.decoder.onnx"
     encoder_path = out / f"{model_id}.encoder.onnx"
-    export_onnx(DecoderGraph(ae), decoder_example(ae, config.kind, 2, 7), names["decoder_inputs"], ["pose"],
-                decoder_path, dynamic_time_outputs=True)
+    export_onnx(
+        DecoderGraph(ae),
+        decoder_example(ae, config.kind, 2, 7),
+        names["decoder_inputs"],
+        ["pose"],
+        decoder_path,
+        dynamic_time_outputs=True,
+    )
     encoder_example = (torch.zeros(2, 7, cache.meta["dim"]),) + (
-        (torch.zeros(2, 7, ae.num_styles),) if config.kind == "casae" else ())
-    export_onnx(EncoderGraph(ae), encoder_example, names["encoder_inputs"], names["encoder_outputs"], encoder_path,
-                dynamic_time_outputs=False)
+        (torch.zeros(2, 7, ae.num_styles),) if config.kind == "casae" else ()
+    )
+    export_onnx(
+        EncoderGraph(ae),
+        encoder_example,
+        names["encoder_inputs"],
+        names["encoder_outputs"],
+        encoder_path,
+        dynamic_time_outputs=False,
+    )
     write_model_fixture(ae, config.kind, model_id, fixtures)
     atlas = write_atlas(ae, config, cache, out, model_id)
     familiarity = familiarity_scale(ae, model_id, cache, config.window, fixtures)
     return {
-        "id": model_id, "kind": config.kind, "delta": config.delta,
-        "latent_dim": config.latent_dim, "style_code_dim": config.style_code_dim if config.kind == "dasae" else 0,
-        "styles": cache.meta["styles"], "contents": cache.meta["contents"], "fps": cache.meta["fps"],
-        "window": config.window, "pose_dim": cache.meta["dim"],
+        "id": model_id,
+        "kind": config.kind,
+        "delta": config.delta,
+        "latent_dim": config.latent_dim,
+        "style_code_dim": config.style_code_dim if config.kind == "dasae" else 0,
+        "styles": cache.meta["styles"],
+        "contents": cache.meta["contents"],
+        "fps": cache.meta["fps"],
+        "window": config.window,
+        "pose_dim": cache.meta["dim"],
         "prior": "code_gaussian" if config.kind == "sae" else "standard_normal",
-        "decoder": {"file": decoder_path.name, "sha256": sha256_of(decoder_path), "inputs": names["decoder_inputs"],
-                    "outputs": ["pose"]},
-        "encoder": {"file": encoder_path.name, "sha256": sha256_of(encoder_path), "inputs": names["encoder_inputs"],
-                    "outputs": names["encoder_outputs"]},
+        "decoder": {
+            "file": decoder_path.name,
+            "sha256": sha256_of(decoder_path),
+            "inputs": names["decoder_inputs"],
+            "outputs": ["pose"],
+        },
+        "encoder": {
+            "file": encoder_path.name,
+            "sha256": sha256_of(encoder_path),
+            "inputs": names["encoder_inputs"],
+            "outputs": names["encoder_outputs"],
+        },
         "atlas": atlas,
         "familiarity": familiarity,
         # How it was trained beyond the architecture: augmentation, normaliser floor, prior
         # penalty and the weights it was fine-tuned from (models/shipped.py's recipes).
         "recipe": {field: getattr(config, field) for field in RECIPE_FIELDS},
         "metrics": metrics or {},
-        "training": {"commit": current_commit(), "epochs": saved["epoch"],
-                     "minutes": round(saved["elapsed"] / 60, 1), "best_val_rec_normalized": saved["best_val"],
-                     "config": config.to_dict()},
+        "training": {
+            "commit": current_commit(),
+            "epochs": saved["epoch"],
+            "minutes": round(saved["elapsed"] / 60, 1),
+            "best_val_rec_normalized": saved["best_val"],
+            "config": config.to_dict(),
+        },
         "attribution": ATTRIBUTION["dataset"] + ", " + ATTRIBUTION["license"],
     }
 
@@ -170,8 +239,9 @@ def register_models(public: Path, entries: list[dict]) -> Path:
     return write_manifest(public, manifest)
 
 
-def refresh_familiarity(checkpoints: Path, cache: Cache, public: Path, fixtures: Path,
-                        report: Callable[[str], None]) -> Path:
+def refresh_familiarity(
+    checkpoints: Path, cache: Cache, public: Path, fixtures: Path, report: Callable[[str], None]
+) -> Path:
     """Recomputes the familiarity scale (and its fixture) of every model in the manifest from
     checkpoints/<id>/weights.pt, the weights it was exported from, leaving its other fields and
     files as they are; `report` hears each model's percentiles."""
@@ -181,8 +251,10 @@ def refresh_familiarity(checkpoints: Path, cache: Cache, public: Path, fixtures:
         config = saved["config"]
         scale = familiarity_scale(model_from_checkpoint(saved).ae, entry["id"], cache, config.window, fixtures)
         entry["familiarity"] = scale
-        report(f"{entry['id']}: {scale['clips']['count']} {scale['clips']['split']} clips, {scale['clips']['windows']} windows; "
-               f"median window {scale['median_window_cm']} cm, worst window {scale['worst_window_cm']} cm")
+        report(
+            f"{entry['id']}: {scale['clips']['count']} {scale['clips']['split']} clips, {scale['clips']['windows']} windows; "
+            f"median window {scale['median_window_cm']} cm, worst window {scale['worst_window_cm']} cm"
+        )
     return write_manifest(public, manifest)
 
 
@@ -190,8 +262,20 @@ def export_style_classifier(weights: Path, cache: Cache, public: Path) -> dict:
     classifier, saved = load_classifier(weights, cache)
     require_split_hash(saved, weights)
     path = public / "models" / "style-classifier.onnx"
-    export_onnx(StyleClassifierGraph(classifier), (torch.zeros(2, 7, cache.meta["dim"]),), ["pose"],
-                ["style_probabilities"], path, dynamic_time_outputs=False)
-    return {"file": path.name, "sha256": sha256_of(path), "inputs": ["pose"], "outputs": ["style_probabilities"],
-            "styles": cache.meta["styles"], "window": saved["config"]["window"],
-            "val_accuracy": saved["best_val_accuracy"]}
+    export_onnx(
+        StyleClassifierGraph(classifier),
+        (torch.zeros(2, 7, cache.meta["dim"]),),
+        ["pose"],
+        ["style_probabilities"],
+        path,
+        dynamic_time_outputs=False,
+    )
+    return {
+        "file": path.name,
+        "sha256": sha256_of(path),
+        "inputs": ["pose"],
+        "outputs": ["style_probabilities"],
+        "styles": cache.meta["styles"],
+        "window": saved["config"]["window"],
+        "val_accuracy": saved["best_val_accuracy"],
+    }

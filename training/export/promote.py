@@ -11,6 +11,7 @@ A checkpoint written before split hashes existed takes the hash of the cache giv
 --data, after checking that it is the split the model was trained on: the same data
 signature and the same pose normalisation, which prepare fits on the training split alone.
 """
+
 from __future__ import annotations
 
 import shutil
@@ -32,11 +33,16 @@ from ..models.checkpoint import (
 from ..models.styleclf import saved_run_name
 
 WEIGHTS_FILE = "weights.pt"
-KEPT = {AUTOENCODER: ("config", "data", "model", "epoch", "elapsed", "best_val"),
-        PREDICTOR: ("config", "data", "model", "epoch", "elapsed", "best_val"),
-        STYLE_CLASSIFIER: ("config", "styles", "data", "model", "epoch", "elapsed", "best_val_accuracy")}
-NORMALISATION_KEYS = {AUTOENCODER: ("ae.norm.mean", "ae.norm.std"), PREDICTOR: ("norm.mean", "norm.std"),
-                      STYLE_CLASSIFIER: ("norm.mean", "norm.std")}
+KEPT = {
+    AUTOENCODER: ("config", "data", "model", "epoch", "elapsed", "best_val"),
+    PREDICTOR: ("config", "data", "model", "epoch", "elapsed", "best_val"),
+    STYLE_CLASSIFIER: ("config", "styles", "data", "model", "epoch", "elapsed", "best_val_accuracy"),
+}
+NORMALISATION_KEYS = {
+    AUTOENCODER: ("ae.norm.mean", "ae.norm.std"),
+    PREDICTOR: ("norm.mean", "norm.std"),
+    STYLE_CLASSIFIER: ("norm.mean", "norm.std"),
+}
 NORMALISATION_TOLERANCE = 1e-6  # float32 of the same float64 statistics; another split moves them ~1e-3
 
 
@@ -49,8 +55,10 @@ def check_legacy_split(saved: dict, path: Path, cache: Cache) -> float:
     std = torch.tensor(cache.meta["std_pose"], dtype=torch.float32).clamp_min(1e-4)  # as model.Normalizer stores it
     gap = max(float((saved["model"][mean_key] - mean).abs().max()), float((saved["model"][std_key] - std).abs().max()))
     if gap > NORMALISATION_TOLERANCE:
-        raise CheckpointError(f"{path}: its pose normalisation differs from {cache.path}'s training split by up to "
-                              f"{gap:.2e}: not the split it was trained on")
+        raise CheckpointError(
+            f"{path}: its pose normalisation differs from {cache.path}'s training split by up to "
+            f"{gap:.2e}: not the split it was trained on"
+        )
     return gap
 
 
@@ -63,20 +71,28 @@ def promote(source: Path, out: Path, cache: Cache | None = None) -> Path:
             check_data(saved, path, cache)
         split_hash = saved["split_hash"]
     elif cache is None:
-        raise CheckpointError(f"{path}: records no split hash (written before checkpoints had one); pass --data "
-                              "<the cache it was trained on>")
+        raise CheckpointError(
+            f"{path}: records no split hash (written before checkpoints had one); pass --data "
+            "<the cache it was trained on>"
+        )
     else:
         check_legacy_split(saved, path, cache)
         split_hash = cache.split_hash
     kind = saved["kind"]
-    weights = {"kind": kind, **{k: saved[k] for k in KEPT[kind] if k in saved}, "split_hash": split_hash,
-               "promoted_from": f"{path.parent.name}/{path.name}"}
+    weights = {
+        "kind": kind,
+        **{k: saved[k] for k in KEPT[kind] if k in saved},
+        "split_hash": split_hash,
+        "promoted_from": f"{path.parent.name}/{path.name}",
+    }
     if kind in (AUTOENCODER, PREDICTOR):
         weights["config"] = saved["config"].to_dict()
     if "data" not in weights:  # style classifiers written before they recorded it
         if cache is None:
-            raise CheckpointError(f"{path}: records no data signature (written before checkpoints had one); pass "
-                                  "--data <the cache it was trained on>")
+            raise CheckpointError(
+                f"{path}: records no data signature (written before checkpoints had one); pass "
+                "--data <the cache it was trained on>"
+            )
         weights["data"] = data_signature(cache.meta)
     model_id = saved_run_name(saved["config"]) if kind == STYLE_CLASSIFIER else saved["config"].name
     target = out / model_id / WEIGHTS_FILE

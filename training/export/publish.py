@@ -5,6 +5,7 @@ the web app. File paths in it are relative to the manifest's own URL; every file
 carries its sha256 so the app can tell a corrupt or stale download from a good one.
 Later steps (model export, IK priors) add entries through `update_manifest`.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -28,8 +29,8 @@ ATTRIBUTION = {
     "dataset": "Bandai-Namco-Research-Motiondataset-2",
     "license": "CC BY-NC 4.0",
     "terms": "Attribution, non-commercial use only. Trained models and priors derived from it carry the same terms.",
-    "citation": "Kobayashi et al., \"Motion Capture Dataset for Practical Use of AI-based Motion Editing and "
-                "Stylization\", 2023, arXiv:2306.08861",
+    "citation": 'Kobayashi et al., "Motion Capture Dataset for Practical Use of AI-based Motion Editing and '
+    'Stylization", 2023, arXiv:2306.08861',
     "url": "https://github.com/BandaiNamcoResearchInc/Bandai-Namco-Research-Motiondataset",
 }
 
@@ -51,17 +52,29 @@ def skeleton_document(cache: Cache) -> dict:
     meta = cache.meta
     skeleton = spec.skeleton
     return {
-        "format": SKELETON_FORMAT, "version": SKELETON_VERSION,
-        "representation": POSE_REPRESENTATION, "quaternion_order": QUATERNION_ORDER,
-        "units": {"length": "cm", "angle": "rad"}, "fps": meta["fps"],
+        "format": SKELETON_FORMAT,
+        "version": SKELETON_VERSION,
+        "representation": POSE_REPRESENTATION,
+        "quaternion_order": QUATERNION_ORDER,
+        "units": {"length": "cm", "angle": "rad"},
+        "fps": meta["fps"],
         **skeleton.to_json(),
-        "root": ROOT_NAME, "hips": HIPS_NAME,
+        "root": ROOT_NAME,
+        "hips": HIPS_NAME,
         "rotating_joints": [skeleton.names[j] for j in spec.rotating],
-        "across_joints": list(ACROSS_JOINTS), "effectors": list(EFFECTOR_NAMES),
+        "across_joints": list(ACROSS_JOINTS),
+        "effectors": list(EFFECTOR_NAMES),
         "reference_rotations": np.asarray(spec.reference).tolist(),
-        "pose_layout": {"dim": spec.dim, "root_height": 0, "root_velocity_xz": [1, 2], "heading_rate": 3,
-                        "hips_rotation": [4, ROOT_FEATURES], "joint_rotations": [ROOT_FEATURES, spec.dim]},
-        "mean_pose": meta["mean_pose"], "std_pose": meta["std_pose"],
+        "pose_layout": {
+            "dim": spec.dim,
+            "root_height": 0,
+            "root_velocity_xz": [1, 2],
+            "heading_rate": 3,
+            "hips_rotation": [4, ROOT_FEATURES],
+            "joint_rotations": [ROOT_FEATURES, spec.dim],
+        },
+        "mean_pose": meta["mean_pose"],
+        "std_pose": meta["std_pose"],
     }
 
 
@@ -88,12 +101,16 @@ def publish_skeleton(cache: Cache, public: Path) -> list[Path]:
     skeleton_path.parent.mkdir(parents=True, exist_ok=True)
     write_json(skeleton_path, skeleton_document(cache), indent=1)
     manifest = read_manifest(public)
-    manifest.update({
-        "pose_representation": POSE_REPRESENTATION, "quaternion_order": QUATERNION_ORDER,
-        "fps": cache.meta["fps"], "pose_dim": cache.spec.dim,
-        "skeleton": {"file": "../skeleton.json", "sha256": sha256_of(skeleton_path)},
-        "attribution": ATTRIBUTION,
-    })
+    manifest.update(
+        {
+            "pose_representation": POSE_REPRESENTATION,
+            "quaternion_order": QUATERNION_ORDER,
+            "fps": cache.meta["fps"],
+            "pose_dim": cache.spec.dim,
+            "skeleton": {"file": "../skeleton.json", "sha256": sha256_of(skeleton_path)},
+            "attribution": ATTRIBUTION,
+        }
+    )
     manifest.setdefault("models", [])
     manifest.setdefault("ik_priors", [])
     return [skeleton_path, write_manifest(public, manifest)]

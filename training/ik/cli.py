@@ -1,4 +1,5 @@
 """The `ikprior` subcommand: the pose prior's tables for the app and its golden fixture."""
+
 from __future__ import annotations
 
 import argparse
@@ -10,6 +11,7 @@ from ..commandline import CACHE_REQUIRED, PUBLIC, add_command, arg
 def cmd_ikprior(args: argparse.Namespace) -> None:
     from ..data.dataset import load_cache
     from .prior import IKPriorConfig, build, prior_id, read_prior, write_golden
+
     if args.fixture_only:  # from the exported tables, as the web app reads them
         priors = [read_prior(Path(args.public) / "ik" / f"{prior_id(m)}.json") for m in args.clusters]
         print(f"wrote {write_golden(priors, load_cache(Path(args.data)).spec, Path(args.fixture))}")
@@ -22,13 +24,17 @@ def cmd_ikprior(args: argparse.Namespace) -> None:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    add_command(subparsers, "ikprior", cmd_ikprior, "IK pose prior: k-means Gaussians + GP tables → public/ik (thesis "
-                "ch. 5)",
-                CACHE_REQUIRED,
-                arg("--clusters", type=int, nargs="+", default=[10, 100]),
-                PUBLIC,
-                arg("--fixture", default="tests/fixtures/ik_gp_golden.json"),
-                arg("--no-public", action="store_true", help="fit only; write no tables"),
-                arg("--no-fixture", action="store_true"),
-                arg("--fixture-only", action="store_true", help="only the golden fixture, from the tables in --public"),
-                arg("--seed", type=int, default=2018))
+    add_command(
+        subparsers,
+        "ikprior",
+        cmd_ikprior,
+        "IK pose prior: k-means Gaussians + GP tables → public/ik (thesis ch. 5)",
+        CACHE_REQUIRED,
+        arg("--clusters", type=int, nargs="+", default=[10, 100]),
+        PUBLIC,
+        arg("--fixture", default="tests/fixtures/ik_gp_golden.json"),
+        arg("--no-public", action="store_true", help="fit only; write no tables"),
+        arg("--no-fixture", action="store_true"),
+        arg("--fixture-only", action="store_true", help="only the golden fixture, from the tables in --public"),
+        arg("--seed", type=int, default=2018),
+    )

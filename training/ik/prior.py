@@ -37,6 +37,7 @@ with Sʲ the cluster's sample covariance, S_pool the pooled within-cluster covar
 pool) and ε = 1e-4 rad² (a 0.01 rad standard-deviation floor: several coordinates, e.g.
 the knees' twist, have sample variances near 1e-10 and would otherwise make Σʲ singular).
 """
+
 from __future__ import annotations
 
 import json
@@ -82,6 +83,7 @@ class IKPriorConfig:
 @dataclass
 class IKPrior:
     """Everything the online part needs, in the exported tables' shapes."""
+
     clusters: int
     counts: np.ndarray  # [M] training frames per cluster
     centroid_effectors: np.ndarray  # [M, 15] eʲ, cm, Hips frame
@@ -139,14 +141,16 @@ def fit_clusters(theta: np.ndarray, clusters: int, seed: int, max_iter: int) -> 
     """k-means (k-means++ init, seeded) → labels [N], centroids [M, 60]."""
     from sklearn.cluster import KMeans
     from threadpoolctl import threadpool_limits
+
     with threadpool_limits(1):  # modest CPU: one core, deterministic
         km = KMeans(n_clusters=clusters, n_init=1, max_iter=max_iter, random_state=seed, algorithm="lloyd")
         labels = km.fit_predict(theta)
     return labels, km.cluster_centers_
 
 
-def cluster_gaussians(theta: np.ndarray, labels: np.ndarray, clusters: int, kappa: float, epsilon: float
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def cluster_gaussians(
+    theta: np.ndarray, labels: np.ndarray, clusters: int, kappa: float, epsilon: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Means [M, 60], regularised covariances [M, 60, 60] and counts [M] (the regulariser
     is in the module docstring)."""
     dim = theta.shape[1]
@@ -194,6 +198,7 @@ def fit_hyperparameters(x: np.ndarray, y: np.ndarray, min_noise_ratio: float) ->
     at inputs x [M, d] (L-BFGS-B on log parameters from three starting lengths; the best
     optimum wins; noise is held ≥ min_noise_ratio · amplitude)."""
     from scipy.optimize import minimize
+
     scale = float(np.sqrt((y * y).mean()))
     dist = np.sqrt(((x[:, None] - x[None]) ** 2).sum(-1))
     median = float(np.median(dist[dist > 0]))
@@ -202,8 +207,11 @@ def fit_hyperparameters(x: np.ndarray, y: np.ndarray, min_noise_ratio: float) ->
     def objective(p: np.ndarray) -> float:
         return negative_log_marginal(np.array([p[0], p[1], max(p[2], p[1] + floor)]), x, y)
 
-    bounds = [(np.log(median * 1e-2), np.log(median * 1e2)), (np.log(scale * 1e-2), np.log(scale * 1e2)),
-              (np.log(scale * 1e-4), np.log(scale * 1e1))]
+    bounds = [
+        (np.log(median * 1e-2), np.log(median * 1e2)),
+        (np.log(scale * 1e-2), np.log(scale * 1e2)),
+        (np.log(scale * 1e-4), np.log(scale * 1e1)),
+    ]
     starts = (np.log([median * factor, scale, 0.1 * scale]) for factor in (0.5, 1.0, 2.0))
     best = min((minimize(objective, x0, method="L-BFGS-B", bounds=bounds) for x0 in starts), key=lambda r: r.fun)
     length, amplitude, noise = np.exp(best.x)
@@ -228,11 +236,21 @@ def fit_prior(theta: np.ndarray, spec: PoseSpec, clusters: int, config: IKPriorC
     for mask in range(1, NUM_MASKS):
         hyper[mask] = fit_hyperparameters(effectors[:, mask_rows(mask)], means, config.min_noise_ratio)
     hyper[0] = hyper[FULL_MASK]  # nothing pinned: the kernel is a constant and its length unused
-    prior = IKPrior(clusters, counts.astype(np.float64), effectors, means, covariances, hyper,
-                    np.zeros((clusters, means.shape[1] + clusters)))
+    prior = IKPrior(
+        clusters,
+        counts.astype(np.float64),
+        effectors,
+        means,
+        covariances,
+        hyper,
+        np.zeros((clusters, means.shape[1] + clusters)),
+    )
     prior.alpha_full = gp_alpha(effectors, prior.outputs, hyper[FULL_MASK])
-    prior.stats = {"fit_seconds": round(time.time() - start, 1), "training_frames": int(theta.shape[0]),
-                   "min_covariance_eigenvalue": float(np.linalg.eigvalsh(covariances).min())}
+    prior.stats = {
+        "fit_seconds": round(time.time() - start, 1),
+        "training_frames": int(theta.shape[0]),
+        "min_covariance_eigenvalue": float(np.linalg.eigvalsh(covariances).min()),
+    }
     length, amplitude, noise = hyper[FULL_MASK]
     log(f"  M={clusters}: GP (5 effectors) length {length:.1f} cm, amplitude {amplitude:.3f}, noise {noise:.4f}")
     return prior
@@ -261,8 +279,9 @@ def mixture_weights(raw: np.ndarray, counts: np.ndarray) -> np.ndarray:
     return w / w.sum()
 
 
-def predict(prior: IKPrior, target: np.ndarray, mask: int, alpha: np.ndarray | None = None
-            ) -> tuple[np.ndarray, np.ndarray]:
+def predict(
+    prior: IKPrior, target: np.ndarray, mask: int, alpha: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """μ* [60] and mixture weights w̃ [M] (Σ* = Σⱼ w̃ⱼ Σʲ) for effector targets [15] in the
     Hips frame; only the rows of pinned effectors are read."""
     alpha = alpha_for_mask(prior, mask) if alpha is None else alpha
@@ -271,7 +290,7 @@ def predict(prior: IKPrior, target: np.ndarray, mask: int, alpha: np.ndarray | N
     d2 = ((prior.centroid_effectors[:, rows] - target[rows]) ** 2).sum(axis=1)
     k = amplitude * amplitude * np.exp(-0.5 * d2 / (length * length))  # [M] k*
     out = k @ alpha  # [60 + M]
-    return out[: prior.dim], mixture_weights(out[prior.dim:], prior.counts)
+    return out[: prior.dim], mixture_weights(out[prior.dim :], prior.counts)
 
 
 def covariance(prior: IKPrior, weights: np.ndarray) -> np.ndarray:
@@ -292,8 +311,14 @@ def log_density(theta: np.ndarray, mean: np.ndarray, cov: np.ndarray) -> float:
 # covariances (their smallest eigenvalue, ε = 1e-4, is ~1e3 times the rounding error, so
 # they stay SPD); float64 for the GP tables, whose accuracy the prediction relies on.
 # Both languages compute from the stored values in float64, so they agree to ~1e-12.
-TABLES = {"counts": "<f8", "centroid_effectors": "<f8", "means": "<f8", "covariances_packed": "<f4",
-          "hyper": "<f8", "alpha_full": "<f8"}
+TABLES = {
+    "counts": "<f8",
+    "centroid_effectors": "<f8",
+    "means": "<f8",
+    "covariances_packed": "<f4",
+    "hyper": "<f8",
+    "alpha_full": "<f8",
+}
 
 
 def pack_upper(covariances: np.ndarray) -> np.ndarray:
@@ -318,55 +343,88 @@ def write_prior(prior: IKPrior, out_dir: Path, config: IKPriorConfig, source: st
     """public/ik/gp-<M>.bin (the tables back to back, little-endian) and gp-<M>.json (their
     layout and meaning); returns the paths and the manifest entry."""
     from ..export.publish import ATTRIBUTION, sha256_of
+
     out_dir.mkdir(parents=True, exist_ok=True)
     name = prior_id(prior.clusters)
-    values = {"counts": prior.counts, "centroid_effectors": prior.centroid_effectors, "means": prior.means,
-              "covariances_packed": pack_upper(prior.covariances), "hyper": prior.hyper,
-              "alpha_full": prior.alpha_full}
+    values = {
+        "counts": prior.counts,
+        "centroid_effectors": prior.centroid_effectors,
+        "means": prior.means,
+        "covariances_packed": pack_upper(prior.covariances),
+        "hyper": prior.hyper,
+        "alpha_full": prior.alpha_full,
+    }
     layout, blob = [], bytearray()
     for table, dtype in TABLES.items():
         array = np.ascontiguousarray(values[table], dtype=dtype)
-        layout.append({"name": table, "dtype": "float32" if dtype == "<f4" else "float64",
-                       "shape": list(array.shape), "offset": len(blob)})
+        layout.append(
+            {
+                "name": table,
+                "dtype": "float32" if dtype == "<f4" else "float64",
+                "shape": list(array.shape),
+                "offset": len(blob),
+            }
+        )
         blob += array.tobytes()
         blob += b"\0" * ((-len(blob)) % 8)  # 8-byte alignment: a typed-array view can start at every table
     bin_path = out_dir / f"{name}.bin"
     bin_path.write_bytes(bytes(blob))
     length, amplitude, noise = (float(v) for v in prior.hyper[FULL_MASK])
     header = {
-        "format": PRIOR_FORMAT, "version": PRIOR_VERSION, "id": name, "clusters": prior.clusters,
-        "dim": prior.dim, "theta": "pose[7:67]: exp-maps of the 20 joints below Hips, relative to their references",
+        "format": PRIOR_FORMAT,
+        "version": PRIOR_VERSION,
+        "id": name,
+        "clusters": prior.clusters,
+        "dim": prior.dim,
+        "theta": "pose[7:67]: exp-maps of the 20 joints below Hips, relative to their references",
         "effectors": list(EFFECTOR_NAMES),
         "effector_frame": f"{HIPS_NAME}: origin at the Hips, the Hips' world rotation removed",
         "units": {"length": "cm", "angle": "rad"},
         "mask": "bit i set <=> effectors[i] pinned; hyper[mask] holds that subset's kernel parameters",
-        "kernel": {"type": "rbf", "formula": "amplitude^2 exp(-|e_S - e'_S|^2 / (2 length^2)), plus noise^2 on K's diagonal",
-                   "full": {"length": length, "amplitude": amplitude, "noise": noise},
-                   "fitted": "per mask, maximising the GP marginal likelihood of the cluster means"},
+        "kernel": {
+            "type": "rbf",
+            "formula": "amplitude^2 exp(-|e_S - e'_S|^2 / (2 length^2)), plus noise^2 on K's diagonal",
+            "full": {"length": length, "amplitude": amplitude, "noise": noise},
+            "fitted": "per mask, maximising the GP marginal likelihood of the cluster means",
+        },
         "prediction": {
             "alpha": "(K_S + noise^2 I)^-1 [means | I]; alpha_full is the 5-effector case, other masks rebuild it",
             "mean": "mu* = alpha[:, :dim]^T k*  (thesis eq. 5.9)",
             "weights": f"w = alpha[:, dim:]^T k*; clip at 0, normalise, drop those < {WEIGHT_FLOOR} x the largest, "
-                       "renormalise "
-                       "(no positive weight: counts / sum(counts))",
+            "renormalise "
+            "(no positive weight: counts / sum(counts))",
             "covariance": "Sigma* = sum_j w_j Sigma_j, a convex combination of SPD matrices",
         },
-        "regulariser": {"formula": "Sigma_j = (n_j S_j + kappa S_pool) / (n_j + kappa) + epsilon I",
-                        "kappa": config.kappa, "epsilon": config.epsilon},
+        "regulariser": {
+            "formula": "Sigma_j = (n_j S_j + kappa S_pool) / (n_j + kappa) + epsilon I",
+            "kappa": config.kappa,
+            "epsilon": config.epsilon,
+        },
         "kmeans": {"seed": config.seed, "init": "k-means++", "max_iter": config.kmeans_iter},
-        "weight_floor": WEIGHT_FLOOR, "weight_floor_relative_to": "the largest weight", "byte_order": "little", "file": bin_path.name, "bytes": bin_path.stat().st_size,
-        "tables": layout, "stats": prior.stats, "source": source, "attribution": ATTRIBUTION,
+        "weight_floor": WEIGHT_FLOOR,
+        "weight_floor_relative_to": "the largest weight",
+        "byte_order": "little",
+        "file": bin_path.name,
+        "bytes": bin_path.stat().st_size,
+        "tables": layout,
+        "stats": prior.stats,
+        "source": source,
+        "attribution": ATTRIBUTION,
     }
     header_path = out_dir / f"{name}.json"
     write_json(header_path, header, indent=1)
     entry = {
-        "id": name, "clusters": prior.clusters, "header": f"../ik/{header_path.name}",
-        "files": [{"file": f"../ik/{header_path.name}", "sha256": sha256_of(header_path)},
-                  {"file": f"../ik/{bin_path.name}", "sha256": sha256_of(bin_path)}],
-        "effectors": list(EFFECTOR_NAMES), "kernel": {"type": "rbf", "length": length, "amplitude": amplitude,
-                                                      "noise": noise},
+        "id": name,
+        "clusters": prior.clusters,
+        "header": f"../ik/{header_path.name}",
+        "files": [
+            {"file": f"../ik/{header_path.name}", "sha256": sha256_of(header_path)},
+            {"file": f"../ik/{bin_path.name}", "sha256": sha256_of(bin_path)},
+        ],
+        "effectors": list(EFFECTOR_NAMES),
+        "kernel": {"type": "rbf", "length": length, "amplitude": amplitude, "noise": noise},
         "attribution": f"Fitted on the training split of {ATTRIBUTION['dataset']} ({ATTRIBUTION['license']}); "
-                       "the same terms apply.",
+        "the same terms apply.",
     }
     return header_path, bin_path, entry
 
@@ -381,14 +439,16 @@ def read_prior(header_path: Path) -> IKPrior:
     for t in header["tables"]:
         dtype = "<f4" if t["dtype"] == "float32" else "<f8"
         count = int(np.prod(t["shape"]))
-        tables[t["name"]] = np.frombuffer(data, dtype=dtype, count=count, offset=t["offset"]).astype(np.float64
-                                                                                                   ).reshape(t["shape"])
+        tables[t["name"]] = (
+            np.frombuffer(data, dtype=dtype, count=count, offset=t["offset"]).astype(np.float64).reshape(t["shape"])
+        )
     covariances = unpack_upper(tables.pop("covariances_packed"), header["dim"])
     return IKPrior(header["clusters"], covariances=covariances, stats=header.get("stats", {}), **tables)
 
 
 def register_priors(public: Path, entries: list[dict]) -> Path:
     from ..export.publish import read_manifest, write_manifest
+
     manifest = read_manifest(public)
     ids = {e["id"] for e in entries}
     priors = [e for e in manifest.get("ik_priors", []) if e["id"] not in ids] + entries
@@ -410,20 +470,29 @@ def write_golden(priors: list[IKPrior], spec: PoseSpec, path: Path, seed: int = 
     centres = priors[0].means[rng.choice(priors[0].clusters, 3, replace=False)]  # [3, 60]
     theta = centres + rng.normal(scale=0.05, size=centres.shape)  # rad: off the centroids, still training-like
     targets = effector_positions(spec, theta)
-    targets = np.concatenate([targets, targets[:1] + rng.normal(scale=8.0, size=(1, 15)),
-                              np.full((1, 15), 3000.0)])  # [5, 15]
+    targets = np.concatenate(
+        [targets, targets[:1] + rng.normal(scale=8.0, size=(1, 15)), np.full((1, 15), 3000.0)]
+    )  # [5, 15]
     cases = []
     for prior in priors:
         for mask in GOLDEN_MASKS:
             alpha = alpha_for_mask(prior, mask)
             for n, t in enumerate(targets):
                 mean, weights = predict(prior, t, mask, alpha)
-                case = {"prior": prior_id(prior.clusters), "mask": mask, "target": t.tolist(), "mean": mean.tolist(),
-                        "weights": weights.tolist()}
+                case = {
+                    "prior": prior_id(prior.clusters),
+                    "mask": mask,
+                    "target": t.tolist(),
+                    "mean": mean.tolist(),
+                    "weights": weights.tolist(),
+                }
                 if mask == FULL_MASK and n == 0:
                     cov = covariance(prior, weights)
-                    case |= {"covariance": cov.tolist(), "theta": theta[0].tolist(),
-                             "log_density": log_density(theta[0], mean, cov)}
+                    case |= {
+                        "covariance": cov.tolist(),
+                        "theta": theta[0].tolist(),
+                        "log_density": log_density(theta[0], mean, cov),
+                    }
                 cases.append(case)
     path.parent.mkdir(parents=True, exist_ok=True)
     write_json(path, {"effectors": list(EFFECTOR_NAMES), "masks": list(GOLDEN_MASKS), "cases": cases}, end="")

@@ -13,6 +13,7 @@ eval/perturb.py, at milder settings, so the benchmark is not passed by construct
 
 Targets are the augmented windows: the autoencoder learns to reproduce what it is given.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -38,18 +39,23 @@ def with_mirrored(windows: WindowSet, cache: Cache) -> WindowSet:
     root0 = {c.name: np.array(c.root0) for c in cache.clips}
     mapping = mirror_map(spec)
     for start, frames, name in zip(windows.clip_start, windows.clip_frames, windows.clip_names):
-        poses, _ = mirror_poses(spec, cache.poses[start:start + frames].astype(np.float64), root0[name], mapping)
+        poses, _ = mirror_poses(spec, cache.poses[start : start + frames].astype(np.float64), root0[name], mapping)
         mirrored.append(poses.astype(np.float32))
         starts.append(row)
         row += frames
-    return WindowSet(torch.cat([windows.poses, torch.from_numpy(np.concatenate(mirrored))]),
-                     np.concatenate([windows.clip_start, starts]), np.concatenate([windows.clip_frames] * 2),
-                     np.concatenate([windows.content] * 2), np.concatenate([windows.style] * 2),
-                     windows.clip_names + [f"{n} (mirrored)" for n in windows.clip_names])
+    return WindowSet(
+        torch.cat([windows.poses, torch.from_numpy(np.concatenate(mirrored))]),
+        np.concatenate([windows.clip_start, starts]),
+        np.concatenate([windows.clip_frames] * 2),
+        np.concatenate([windows.content] * 2),
+        np.concatenate([windows.style] * 2),
+        windows.clip_names + [f"{n} (mirrored)" for n in windows.clip_names],
+    )
 
 
-def gather_time_scaled(windows: WindowSet, clip_ids: np.ndarray, offsets: np.ndarray, window: int,
-                       speed: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
+def gather_time_scaled(
+    windows: WindowSet, clip_ids: np.ndarray, offsets: np.ndarray, window: int, speed: np.ndarray
+) -> tuple[torch.Tensor, torch.Tensor]:
     """Windows replayed `speed` [B] times as fast: pose [B, W, D], mask [B, W] (frames past the
     clip's end are masked, as WindowSet.gather masks them)."""
     frames = windows.clip_frames[clip_ids][:, None]  # [B, 1]
@@ -60,7 +66,10 @@ def gather_time_scaled(windows: WindowSet, clip_ids: np.ndarray, offsets: np.nda
     upper = np.minimum(base + 1, frames - 1)
     weight = torch.from_numpy((x - base)[..., None].astype(np.float32))  # [B, W, 1]
     start = windows.clip_start[clip_ids][:, None]
-    pose = windows.poses[torch.from_numpy(start + base)] * (1 - weight) + windows.poses[torch.from_numpy(start + upper)] * weight
+    pose = (
+        windows.poses[torch.from_numpy(start + base)] * (1 - weight)
+        + windows.poses[torch.from_numpy(start + upper)] * weight
+    )
     pose[..., 1:4] *= torch.from_numpy(speed.astype(np.float32))[:, None, None]  # per-frame travel and turn
     return pose, torch.from_numpy(mask)
 
@@ -81,8 +90,9 @@ def offset_joints(pose: torch.Tensor, max_deg: float, fraction: float, rng: np.r
     return out
 
 
-def augmented_batch(windows: WindowSet, clip_ids: np.ndarray, offsets: np.ndarray, config, rng: np.random.Generator
-                    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+def augmented_batch(
+    windows: WindowSet, clip_ids: np.ndarray, offsets: np.ndarray, config, rng: np.random.Generator
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """A training batch (pose [B, W, D], mask [B, W], style [B]) with config's augmentation."""
     batch = len(clip_ids)
     low, high = config.time_scale
@@ -106,8 +116,10 @@ def check_limits(config) -> list[str]:
     problems = []
     if not 0.0 <= config.offset_max_deg <= MAX_OFFSET_DEG:
         problems.append(f"offset_max_deg {config.offset_max_deg} (at most {MAX_OFFSET_DEG})")
-    for name, (low, high), (lo, hi) in (("time_scale", config.time_scale, TIME_SCALE_LIMITS),
-                                         ("bone_scale", config.bone_scale, BONE_SCALE_LIMITS)):
+    for name, (low, high), (lo, hi) in (
+        ("time_scale", config.time_scale, TIME_SCALE_LIMITS),
+        ("bone_scale", config.bone_scale, BONE_SCALE_LIMITS),
+    ):
         if not lo <= low <= high <= hi:
             problems.append(f"{name} {low}-{high} (within {lo}-{hi})")
     return problems

@@ -7,6 +7,7 @@ Three kinds of model share the format: "autoencoder" (SAE ... DASAE, SVAE), "pre
   checkpoints/<id>/weights.pt      weights only (export/promote.py): config, weights, split hash
 load_trained(path, cache) gives the trained module of an autoencoder or predictor checkpoint.
 """
+
 from __future__ import annotations
 
 import os
@@ -54,12 +55,14 @@ def load_checkpoint(path: Path) -> dict:
     if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
         raise CheckpointError(f"{path}: not a Motion Lab checkpoint")
     if state.get("version") != CHECKPOINT_VERSION:
-        raise CheckpointError(f"{path}: checkpoint version {state.get('version')!r}, this code reads version "
-                              f"{CHECKPOINT_VERSION}")
+        raise CheckpointError(
+            f"{path}: checkpoint version {state.get('version')!r}, this code reads version {CHECKPOINT_VERSION}"
+        )
     state.setdefault("kind", AUTOENCODER)  # written before the style classifier shared the format
     if state["kind"] not in CHECKPOINT_KINDS:
-        raise CheckpointError(f"{path}: unknown checkpoint kind {state['kind']!r}; this code reads "
-                              f"{', '.join(CHECKPOINT_KINDS)}")
+        raise CheckpointError(
+            f"{path}: unknown checkpoint kind {state['kind']!r}; this code reads {', '.join(CHECKPOINT_KINDS)}"
+        )
     if state["kind"] == STYLE_CLASSIFIER:
         return state
     try:
@@ -75,8 +78,13 @@ def load_checkpoint(path: Path) -> dict:
 
 def data_signature(meta: dict) -> dict:
     """What a model's shapes and labels depend on in a cache's meta.json."""
-    return {"representation": meta["representation"], "dim": meta["dim"], "styles": meta["styles"],
-            "contents": meta["contents"], "fps": meta["fps"]}
+    return {
+        "representation": meta["representation"],
+        "dim": meta["dim"],
+        "styles": meta["styles"],
+        "contents": meta["contents"],
+        "fps": meta["fps"],
+    }
 
 
 def check_data(saved: dict, path: Path, cache: Cache) -> None:
@@ -86,20 +94,25 @@ def check_data(saved: dict, path: Path, cache: Cache) -> None:
     if "data" in saved and saved["data"] != ours:
         differ = [k for k in ours if saved["data"].get(k) != ours[k]]
         theirs = ", ".join(f"{k} {saved['data'].get(k)}" for k in differ)
-        raise CheckpointError(f"{path}: trained on other data ({theirs}), not on {cache.path} "
-                              f"({', '.join(f'{k} {ours[k]}' for k in differ)})")
+        raise CheckpointError(
+            f"{path}: trained on other data ({theirs}), not on {cache.path} "
+            f"({', '.join(f'{k} {ours[k]}' for k in differ)})"
+        )
     if "split_hash" in saved and saved["split_hash"] != cache.split_hash:
-        raise CheckpointError(f"{path} was trained on the split with hash {saved['split_hash']}, but "
-                              f"{cache.split_file} hashes to {cache.split_hash}: another split; re-prepare "
-                              f"with the seed the model was trained with, or retrain")
+        raise CheckpointError(
+            f"{path} was trained on the split with hash {saved['split_hash']}, but "
+            f"{cache.split_file} hashes to {cache.split_hash}: another split; re-prepare "
+            f"with the seed the model was trained with, or retrain"
+        )
 
 
 def model_from_checkpoint(saved: dict) -> AdversarialAutoencoder:
     """The trained model of an autoencoder checkpoint, in eval mode. Shapes come from the
     checkpoint's config and data signature, the pose normalisation from its weights."""
     data = saved["data"]
-    model = AdversarialAutoencoder(saved["config"], data["dim"], len(data["styles"]), torch.zeros(data["dim"]),
-                                   torch.ones(data["dim"]))
+    model = AdversarialAutoencoder(
+        saved["config"], data["dim"], len(data["styles"]), torch.zeros(data["dim"]), torch.ones(data["dim"])
+    )
     model.load_state_dict(saved["model"])
     return model.eval()
 
@@ -128,8 +141,12 @@ def rng_state(windows: np.random.Generator, world: int = 1) -> dict:
     if world > 1:
         per_rank = [None] * world
         dist.all_gather_object(per_rank, own)
-    return {"torch": per_rank, "windows": windows.bit_generator.state, "numpy": np.random.get_state(),
-            "python": random.getstate()}
+    return {
+        "torch": per_rank,
+        "windows": windows.bit_generator.state,
+        "numpy": np.random.get_state(),
+        "python": random.getstate(),
+    }
 
 
 def restore_rng(state: dict, windows: np.random.Generator, rank: int = 0) -> None:

@@ -1,5 +1,6 @@
 """Training configuration: one dataclass, thesis defaults (tables 8.5, 8.7, 8.8-8.10), recorded
 in every checkpoint so a run can be resumed or exported without guessing."""
+
 from __future__ import annotations
 
 import json
@@ -50,8 +51,19 @@ DECAY_RATE = 0.1
 
 # The fields of a training recipe beyond the architecture (augmentation, normalisation, prior),
 # as reports and the manifest state them.
-RECIPE_FIELDS = ("std_floor_deg", "mirror", "offset_max_deg", "offset_joint_fraction", "time_scale", "bone_scale",
-                 "loss_weights", "discriminator_steps", "mmd_weight", "standardize_code", "warm_start")
+RECIPE_FIELDS = (
+    "std_floor_deg",
+    "mirror",
+    "offset_max_deg",
+    "offset_joint_fraction",
+    "time_scale",
+    "bone_scale",
+    "loss_weights",
+    "discriminator_steps",
+    "mmd_weight",
+    "standardize_code",
+    "warm_start",
+)
 
 
 class ConfigError(MotionLabError):
@@ -174,8 +186,10 @@ class TrainConfig:
         self.bone_scale = cast(tuple[float, float], tuple(float(v) for v in self.bone_scale))
         problems = check_limits(self)
         if problems:
-            raise ConfigError(f"augmentation outside the training limits (the benchmark's perturbations lie beyond "
-                              f"them): {'; '.join(problems)}")
+            raise ConfigError(
+                f"augmentation outside the training limits (the benchmark's perturbations lie beyond "
+                f"them): {'; '.join(problems)}"
+            )
         if self.discriminator_steps < 1:
             raise ConfigError(f"discriminator_steps {self.discriminator_steps}: at least 1")
         if self.loss_weights is None:
@@ -217,4 +231,3 @@ class TrainConfig:
             raise ConfigError(f"{path}: not valid JSON ({error})") from None
         data.update({k: v for k, v in overrides.items() if v is not None})
         return cls.from_dict(data, str(path))
-

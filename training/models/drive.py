@@ -5,6 +5,7 @@ out, in batches, without gradients; no I/O.
 
 Shapes: N windows, T frames, D pose dim, Z content-code dim, S styles, K style-code dim.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable
@@ -29,16 +30,19 @@ Tensors = torch.Tensor | list[torch.Tensor]
 @overload
 def batched(fn: Callable[..., torch.Tensor], first: torch.Tensor, *rest: torch.Tensor | None) -> torch.Tensor: ...
 @overload
-def batched(fn: Callable[..., list[torch.Tensor]], first: torch.Tensor, *rest: torch.Tensor | None
-            ) -> list[torch.Tensor]: ...
+def batched(
+    fn: Callable[..., list[torch.Tensor]], first: torch.Tensor, *rest: torch.Tensor | None
+) -> list[torch.Tensor]: ...
 def batched(fn: Callable[..., Tensors], first: torch.Tensor, *rest: torch.Tensor | None) -> Tensors:
     """fn on BATCH_SIZE rows of every input at a time (a None input stays None; the first,
     whose rows are counted, is a tensor), without gradients; its outputs, a tensor or a list
     of tensors, concatenated over the rows."""
     inputs = (first, *rest)
     with torch.no_grad():
-        parts = [fn(*(None if x is None else x[i:i + BATCH_SIZE] for x in inputs))
-                 for i in range(0, len(first), BATCH_SIZE)]
+        parts = [
+            fn(*(None if x is None else x[i : i + BATCH_SIZE] for x in inputs))
+            for i in range(0, len(first), BATCH_SIZE)
+        ]
     # fn gives the same kind of output for every batch: the first one's says which
     if isinstance(parts[0], torch.Tensor):
         return torch.cat(cast(list[torch.Tensor], parts))
@@ -60,12 +64,13 @@ def encode(ae: Autoencoder, poses: np.ndarray, styles: np.ndarray) -> list[np.nd
     return [code.numpy() for code in batched(ae.encode, _floats(poses), one_hot)]
 
 
-def encode_windows(ae: Autoencoder, windows: WindowSet, ids: np.ndarray, offsets: np.ndarray,
-                   frames: int) -> list[np.ndarray]:
+def encode_windows(
+    ae: Autoencoder, windows: WindowSet, ids: np.ndarray, offsets: np.ndarray, frames: int
+) -> list[np.ndarray]:
     """encode() of a WindowSet's windows (clip ids, first frames), gathered a batch at a time."""
     parts = []
     for i in range(0, len(ids), BATCH_SIZE):
-        pose, _, style, _ = windows.gather(ids[i:i + BATCH_SIZE], offsets[i:i + BATCH_SIZE], frames)
+        pose, _, style, _ = windows.gather(ids[i : i + BATCH_SIZE], offsets[i : i + BATCH_SIZE], frames)
         parts.append(encode(ae, pose.numpy(), style.numpy()))
     return [np.concatenate(part) for part in zip(*parts)]
 
@@ -83,8 +88,10 @@ def condition(ae: Autoencoder, styles: np.ndarray, style_codes: np.ndarray | Non
 def decode(ae: Autoencoder, content: np.ndarray, cond: np.ndarray | None, frames: int) -> np.ndarray:
     """Windows [N, frames, D] (float64) from codes held constant over them (algorithm 4, with a
     style input algorithm 7): content [N, Z], cond [N, S or K] (condition's) or None."""
+
     def run(z: torch.Tensor, c: torch.Tensor | None) -> torch.Tensor:
         return ae.decode(hold(z, frames), None if c is None else hold(c, frames))
+
     return batched(run, _floats(content), _floats(cond)).double().numpy()
 
 
@@ -95,7 +102,9 @@ def reconstruct(ae: Autoencoder, poses: np.ndarray, styles: np.ndarray) -> np.nd
     return decode(ae, content, condition(ae, styles, *style_code), poses.shape[1])
 
 
-def sample_prior(ae: Autoencoder, train_codes: list[np.ndarray], count: int, rng) -> tuple[np.ndarray, np.ndarray | None]:
+def sample_prior(
+    ae: Autoencoder, train_codes: list[np.ndarray], count: int, rng
+) -> tuple[np.ndarray, np.ndarray | None]:
     """(codes [count, Z], decoder style input) drawn as the app draws them: SAE's from the
     Gaussian fitted to its training codes (thesis §8.1.2), the others' from N(0, I); a random
     style for CASAE and ASFSAE, a random training window's style code for DASAE. `train_codes`:

@@ -12,6 +12,7 @@ goes on as if it had not stopped; the best (by the family's validation loss, wei
 is kept beside it. Every checkpoint records its kind and the hash of the data split it was
 trained on. Runs on CUDA when present, and under `torchrun` with DistributedDataParallel.
 """
+
 from __future__ import annotations
 
 import json
@@ -67,15 +68,20 @@ def masked_mse(a: torch.Tensor, b: torch.Tensor, mask: torch.Tensor) -> torch.Te
     return ((a - b) ** 2 * weight).sum() / (weight.sum() * a.shape[-1]).clamp_min(1.0)
 
 
-def mean_over_windows(losses: Callable[[torch.Tensor, torch.Tensor, torch.Tensor], dict[str, torch.Tensor]],
-                      model: nn.Module, windows: WindowSet, config: TrainConfig, device: torch.device) -> dict[str, float]:
+def mean_over_windows(
+    losses: Callable[[torch.Tensor, torch.Tensor, torch.Tensor], dict[str, torch.Tensor]],
+    model: nn.Module,
+    windows: WindowSet,
+    config: TrainConfig,
+    device: torch.device,
+) -> dict[str, float]:
     """Each of `losses(pose, mask, style)`'s entries, averaged over windows at half-window
     stride, with the model in eval mode (validation)."""
     model.eval()
     ids, offsets = windows.starts(config.window, max(config.window // 2, 1))
     totals: dict[str, float] = {}
     for begin in range(0, len(ids), 500):
-        pose, mask, style, _ = windows.gather(ids[begin:begin + 500], offsets[begin:begin + 500], config.window)
+        pose, mask, style, _ = windows.gather(ids[begin : begin + 500], offsets[begin : begin + 500], config.window)
         for k, v in losses(pose.to(device), mask.to(device), style.to(device)).items():
             totals[k] = totals.get(k, 0.0) + v.item() * len(style)
     model.train()
@@ -87,6 +93,7 @@ Model = TypeVar("Model", bound=nn.Module)
 
 class Family(NamedTuple, Generic[Model]):
     """What the loop needs of a model family, whose trainable module is a Model."""
+
     checkpoint_kind: str
     build: Callable[[TrainConfig, dict], Model]  # (config, cache meta) → the trainable module
     make_optimizers: Callable[[Model, TrainConfig], dict[str, torch.optim.Optimizer]]
@@ -142,7 +149,9 @@ def run_finished(run: Path) -> bool:
     return finished(saved, config)
 
 
-def run_training(family: Family[Model], config: TrainConfig, cache_dir: Path, runs_dir: Path, quiet: bool = False) -> Path:
+def run_training(
+    family: Family[Model], config: TrainConfig, cache_dir: Path, runs_dir: Path, quiet: bool = False
+) -> Path:
     """Trains (or resumes) `config.name` under runs_dir; returns the run folder."""
     env = setup_distributed()
     if config.threads:
@@ -156,11 +165,14 @@ def run_training(family: Family[Model], config: TrainConfig, cache_dir: Path, ru
     if saved is not None:
         check_data(saved, last_path, cache)
         if saved["kind"] != family.checkpoint_kind:
-            raise CheckpointError(f"{last_path}: a {saved['kind']} run, not a {family.checkpoint_kind} one "
-                                  f"({saved['config'].kind}, not {config.kind})")
+            raise CheckpointError(
+                f"{last_path}: a {saved['kind']} run, not a {family.checkpoint_kind} one "
+                f"({saved['config'].kind}, not {config.kind})"
+            )
         schedule = {k: getattr(config, k) for k in RUN_LENGTH_FIELDS}
-        if {k: v for k, v in saved["config"].to_dict().items() if k not in RUN_LENGTH_FIELDS} != \
-                {k: v for k, v in config.to_dict().items() if k not in RUN_LENGTH_FIELDS}:
+        if {k: v for k, v in saved["config"].to_dict().items() if k not in RUN_LENGTH_FIELDS} != {
+            k: v for k, v in config.to_dict().items() if k not in RUN_LENGTH_FIELDS
+        }:
             log.info("resuming with the checkpoint's model config (it differs from the one given)")
         config = replace(saved["config"], **schedule)
         if finished(saved, config):
@@ -182,8 +194,10 @@ def run_training(family: Family[Model], config: TrainConfig, cache_dir: Path, ru
             source = load_checkpoint(Path(config.warm_start))
             check_data(source, Path(config.warm_start), cache)
             family.warm_start(model, source["model"])
-            log.info(f"weights from {config.warm_start} ({source['epoch']} epochs, "
-                     f"{source['elapsed'] / 60:.1f} min trained there)")
+            log.info(
+                f"weights from {config.warm_start} ({source['epoch']} epochs, "
+                f"{source['elapsed'] / 60:.1f} min trained there)"
+            )
     else:
         model.load_state_dict(saved["model"])
         for name, opt in optimizers.items():
@@ -192,8 +206,10 @@ def run_training(family: Family[Model], config: TrainConfig, cache_dir: Path, ru
         if "rng" in saved:
             restore_rng(saved["rng"], window_rng, env.rank)
         else:
-            log.info("the checkpoint has no RNG states (written before they were saved): from here the window "
-                     "order and the prior samples differ from an uninterrupted run's")
+            log.info(
+                "the checkpoint has no RNG states (written before they were saved): from here the window "
+                "order and the prior samples differ from an uninterrupted run's"
+            )
         log.info(f"resumed {config.name} at epoch {state['epoch']} ({state['elapsed'] / 60:.1f} min trained)")
 
     net = DistributedDataParallel(model, find_unused_parameters=True) if env.world > 1 else model
@@ -205,18 +221,29 @@ def run_training(family: Family[Model], config: TrainConfig, cache_dir: Path, ru
         raise CacheError(f"{cache_dir}: the split has no validation clips; best-checkpoint keeping needs some")
     budget = config.time_budget_minutes * 60.0
     clock = time.process_time if env.device.type == "cpu" else time.time
-    run_bar = tqdm(total=budget / 60, initial=state["elapsed"] / 60, desc=config.name, disable=quiet or not env.main,
-                   bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} min")
+    run_bar = tqdm(
+        total=budget / 60,
+        initial=state["elapsed"] / 60,
+        desc=config.name,
+        disable=quiet or not env.main,
+        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} min",
+    )
 
     kill_at = kill_step()
     while not finished(state, config):
         epoch_start = clock()
         ids, offsets = train_windows.starts(config.window, config.stride, window_rng)
         order = window_rng.permutation(len(ids))
-        order = order[: len(order) // env.world * env.world][env.rank::env.world]  # equal shards: DDP steps in lockstep
-        batches = [order[i:i + config.batch_size] for i in range(0, len(order), config.batch_size)]
-        bar = tqdm(batches, desc=f"{config.name} epoch {state['epoch'] + 1}/{config.epochs}", disable=quiet or not env.main,
-                   leave=False)
+        order = order[: len(order) // env.world * env.world][
+            env.rank :: env.world
+        ]  # equal shards: DDP steps in lockstep
+        batches = [order[i : i + config.batch_size] for i in range(0, len(order), config.batch_size)]
+        bar = tqdm(
+            batches,
+            desc=f"{config.name} epoch {state['epoch'] + 1}/{config.epochs}",
+            disable=quiet or not env.main,
+            leave=False,
+        )
         sums: dict[str, float] = {}
         done = 0
         for batch in bar:
@@ -239,23 +266,37 @@ def run_training(family: Family[Model], config: TrainConfig, cache_dir: Path, ru
         val = family.validate(model, val_windows, config, env.device)
         improved = val[family.best_key] < state["best_val"]
         state["best_val"] = min(state["best_val"], val[family.best_key])
-        state["history"].append({"epoch": state["epoch"], "elapsed_min": state["elapsed"] / 60, "train": train_means,
-                                 "val": val})
+        state["history"].append(
+            {"epoch": state["epoch"], "elapsed_min": state["elapsed"] / 60, "train": train_means, "val": val}
+        )
         rng = rng_state(window_rng, env.world)  # under DDP a collective: every rank takes part
         if env.main:
-            checkpoint = {"kind": family.checkpoint_kind, "config": config.to_dict(), "data": data_signature(cache.meta),
-                          "split_hash": cache.split_hash, "model": model.state_dict(), **state}
-            save_checkpoint(last_path, checkpoint | {"optimizers": {k: o.state_dict() for k, o in optimizers.items()},
-                                                     "rng": rng})
+            checkpoint = {
+                "kind": family.checkpoint_kind,
+                "config": config.to_dict(),
+                "data": data_signature(cache.meta),
+                "split_hash": cache.split_hash,
+                "model": model.state_dict(),
+                **state,
+            }
+            save_checkpoint(
+                last_path, checkpoint | {"optimizers": {k: o.state_dict() for k, o in optimizers.items()}, "rng": rng}
+            )
             if improved:  # no optimiser or RNG state: resuming always starts from last.pt
                 save_checkpoint(best_path, checkpoint)
-            log.info(f"epoch {state['epoch']:3d}  {state['elapsed'] / 60:5.1f} min  "
-                     + "  ".join(f"{k} {v:.4f}" for k, v in train_means.items())
-                     + "  | val " + " ".join(f"{k} {v:.4f}" for k, v in val.items()) + ("  *best" if improved else ""))
+            log.info(
+                f"epoch {state['epoch']:3d}  {state['elapsed'] / 60:5.1f} min  "
+                + "  ".join(f"{k} {v:.4f}" for k, v in train_means.items())
+                + "  | val "
+                + " ".join(f"{k} {v:.4f}" for k, v in val.items())
+                + ("  *best" if improved else "")
+            )
     run_bar.close()
     if env.main:
-        log.info(f"stopped {config.name} after epoch {state['epoch']} ({state['elapsed'] / 60:.1f} min, "
-                 f"{state['step']} steps); best val {family.best_key} {state['best_val']:.4f}")
+        log.info(
+            f"stopped {config.name} after epoch {state['epoch']} ({state['elapsed'] / 60:.1f} min, "
+            f"{state['step']} steps); best val {family.best_key} {state['best_val']:.4f}"
+        )
     if env.world > 1:
         dist.destroy_process_group()
     return run

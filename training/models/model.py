@@ -6,6 +6,7 @@ Shapes: B batch, T frames, D pose dim, Z latent dim, S number of styles, K style
 Normalisation (per-channel mean/std of the training split) lives inside the modules as
 buffers, so the exported graphs take and return pose vectors in pose units.
 """
+
 from __future__ import annotations
 
 from typing import cast
@@ -51,7 +52,7 @@ def keras_init_(module: nn.Module) -> None:
                 else:
                     nn.init.zeros_(p)
                     if name.startswith("bias_ih"):
-                        p.data[m.hidden_size:2 * m.hidden_size] = 1.0
+                        p.data[m.hidden_size : 2 * m.hidden_size] = 1.0
         elif isinstance(m, nn.Linear):
             nn.init.xavier_uniform_(m.weight)
             nn.init.zeros_(m.bias)
@@ -81,8 +82,9 @@ class SequenceEncoder(nn.Module):
     moments, and fights reconstruction far less. It is an invertible per-dimension affine map
     at inference (running statistics), so no information is lost; not in table 8.5."""
 
-    def __init__(self, input_size: int, sizes: tuple[int, ...], code_sizes: tuple[int, ...],
-                 standardize_content: bool = False):
+    def __init__(
+        self, input_size: int, sizes: tuple[int, ...], code_sizes: tuple[int, ...], standardize_content: bool = False
+    ):
         super().__init__()
         self.layers = lstm_stack(input_size, sizes)
         self.heads = nn.ModuleList(nn.Linear(sizes[-1], n) for n in code_sizes)
@@ -154,7 +156,7 @@ def reverse_gradient(x: torch.Tensor) -> torch.Tensor:
 def kl_to_standard_normal(mu: torch.Tensor, logvar: torch.Tensor) -> torch.Tensor:
     """KL(N(μ, diag σ²) ‖ N(0, I)) in nats per code, summed over the Z dims: [B,Z] → [B]
     (Kingma & Welling, appendix B)."""
-    return 0.5 * (mu ** 2 + logvar.exp() - 1.0 - logvar).sum(dim=-1)
+    return 0.5 * (mu**2 + logvar.exp() - 1.0 - logvar).sum(dim=-1)
 
 
 def mmd_to_standard_normal(codes: torch.Tensor, scales: tuple[float, ...] = (1.0, 4.0)) -> torch.Tensor:
@@ -233,7 +235,9 @@ class Discriminators(nn.Module):
         super().__init__()
         sizes = config.discriminator_sizes
         self.prior = mlp(config.latent_dim, sizes, 1) if config.kind not in ("sae", "svae") else None
-        self.style_from_content = mlp(config.latent_dim, sizes, num_styles) if config.kind in ("asfsae", "dasae") else None
+        self.style_from_content = (
+            mlp(config.latent_dim, sizes, num_styles) if config.kind in ("asfsae", "dasae") else None
+        )
         self.style_from_code = mlp(config.style_code_dim, sizes, num_styles) if config.kind == "dasae" else None
         if config.init == "keras":
             keras_init_(self)
@@ -243,8 +247,9 @@ class StyleClassifier(nn.Module):
     """An LSTM sequence classifier for the style of real or generated windows (thesis §8.2.4:
     'a similar architecture as the encoder'): pose [B,T,D] → style logits [B,S]."""
 
-    def __init__(self, pose_dim: int, num_styles: int, mean: torch.Tensor, std: torch.Tensor,
-                 sizes: tuple[int, ...] = (100, 100)):
+    def __init__(
+        self, pose_dim: int, num_styles: int, mean: torch.Tensor, std: torch.Tensor, sizes: tuple[int, ...] = (100, 100)
+    ):
         super().__init__()
         self.norm = Normalizer(mean, std)
         self.layers = lstm_stack(pose_dim, sizes)
@@ -260,8 +265,15 @@ class AdversarialAutoencoder(nn.Module):
     DistributedDataParallel can wrap it. `recon_scale` weighs the reconstruction loss (see
     train.recon_scale_of); a checkpoint's state dict is this module's."""
 
-    def __init__(self, config: TrainConfig, pose_dim: int, num_styles: int, mean: torch.Tensor, std: torch.Tensor,
-                 recon_scale: float = 1.0):
+    def __init__(
+        self,
+        config: TrainConfig,
+        pose_dim: int,
+        num_styles: int,
+        mean: torch.Tensor,
+        std: torch.Tensor,
+        recon_scale: float = 1.0,
+    ):
         super().__init__()
         self.config = config
         self.recon_scale = recon_scale
@@ -289,15 +301,18 @@ class AdversarialAutoencoder(nn.Module):
             out["style_from_content"] = disc.style_from_content(content)
         return out
 
-    def autoencoder_outputs(self, pose: torch.Tensor, codes: list[torch.Tensor],
-                            one_hot: torch.Tensor) -> dict[str, torch.Tensor]:
+    def autoencoder_outputs(
+        self, pose: torch.Tensor, codes: list[torch.Tensor], one_hot: torch.Tensor
+    ) -> dict[str, torch.Tensor]:
         """The autoencoder's step: the reconstruction and what the adversaries make of the codes."""
         content, frames, disc = codes[0], pose.shape[1], self.disc
         source = style_input(self.config.kind)
         style = codes[1] if source == "code" else one_hot if source == "one-hot" else None  # [B, K or S]
         cond = None if style is None else hold(style, frames)
-        out = {"recon": self.ae.decode_normalized(hold(content, frames), cond),  # [B, T, D]
-               "target": self.ae.norm.normalize(pose)}
+        out = {
+            "recon": self.ae.decode_normalized(hold(content, frames), cond),  # [B, T, D]
+            "target": self.ae.norm.normalize(pose),
+        }
         if self.config.kind == "svae":
             out["kl"] = kl_to_standard_normal(codes[1], codes[2]).mean()
         if disc.prior is not None:

@@ -8,6 +8,7 @@ an LSTM stack and a per-frame FC decoder; LSTM3LR through three LSTMs and a Dens
 The thesis's sigmoid output suited min-max scaling; with z-scored poses it is linear.
 Normalisation lives inside as buffers, so both ends are in pose units.
 """
+
 from __future__ import annotations
 
 import torch

@@ -8,6 +8,7 @@ at 25, learning rate 1e-3 decayed ×0.1 at table 8.8's decay steps, both schedul
 `schedule_scale` to our step counts. Adam rather than the table's SGD with momentum 0.99:
 see config.lr_predictor. The best checkpoint is kept by validation next-frame loss.
 """
+
 from __future__ import annotations
 
 import bisect
@@ -22,8 +23,12 @@ from .predictor import FramePredictor
 
 
 def build_predictor(config: TrainConfig, meta: dict) -> FramePredictor:
-    return FramePredictor(config, meta["dim"], torch.tensor(meta["mean_pose"], dtype=torch.float32),
-                          torch.tensor(meta["std_pose"], dtype=torch.float32))
+    return FramePredictor(
+        config,
+        meta["dim"],
+        torch.tensor(meta["mean_pose"], dtype=torch.float32),
+        torch.tensor(meta["std_pose"], dtype=torch.float32),
+    )
 
 
 def make_predictor_optimizers(model: FramePredictor, config: TrainConfig) -> dict[str, torch.optim.Optimizer]:
@@ -38,18 +43,27 @@ def noise_std_at(config: TrainConfig, step: int) -> float:
 
 def lr_at(config: TrainConfig, step: int) -> float:
     passed = bisect.bisect_right([round(s * config.schedule_scale) for s in DECAY_STEPS], step)
-    return config.lr_predictor * DECAY_RATE ** passed
+    return config.lr_predictor * DECAY_RATE**passed
 
 
-def next_frame_loss(model: FramePredictor, prediction: torch.Tensor, pose: torch.Tensor,
-                    mask: torch.Tensor) -> torch.Tensor:
+def next_frame_loss(
+    model: FramePredictor, prediction: torch.Tensor, pose: torch.Tensor, mask: torch.Tensor
+) -> torch.Tensor:
     """MSE of prediction t against frame t+1, z-scored, where both frames are real; [B,T,D] poses."""
     norm = model.norm.normalize
     return masked_mse(norm(prediction[:, :-1]), norm(pose[:, 1:]), mask[:, 1:] & mask[:, :-1])
 
 
-def predictor_step(net: torch.nn.Module, model: FramePredictor, optimizers: dict, config: TrainConfig,
-                   pose: torch.Tensor, mask: torch.Tensor, style: torch.Tensor, step: int) -> dict[str, float]:
+def predictor_step(
+    net: torch.nn.Module,
+    model: FramePredictor,
+    optimizers: dict,
+    config: TrainConfig,
+    pose: torch.Tensor,
+    mask: torch.Tensor,
+    style: torch.Tensor,
+    step: int,
+) -> dict[str, float]:
     """One teacher-forced batch; `net` is the model or its DDP wrapper."""
     optimizer = optimizers["predictor"]
     for group in optimizer.param_groups:
@@ -65,11 +79,18 @@ def predictor_step(net: torch.nn.Module, model: FramePredictor, optimizers: dict
 
 
 @torch.no_grad()
-def validate_predictor(model: FramePredictor, windows: WindowSet, config: TrainConfig,
-                       device: torch.device) -> dict[str, float]:
-    return mean_over_windows(lambda pose, mask, style: {"next": next_frame_loss(model, model(pose), pose, mask)},
-                             model, windows, config, device)
+def validate_predictor(
+    model: FramePredictor, windows: WindowSet, config: TrainConfig, device: torch.device
+) -> dict[str, float]:
+    return mean_over_windows(
+        lambda pose, mask, style: {"next": next_frame_loss(model, model(pose), pose, mask)},
+        model,
+        windows,
+        config,
+        device,
+    )
 
 
-PREDICTOR_FAMILY = Family(PREDICTOR, build_predictor, make_predictor_optimizers, predictor_step, validate_predictor,
-                          "next")
+PREDICTOR_FAMILY = Family(
+    PREDICTOR, build_predictor, make_predictor_optimizers, predictor_step, validate_predictor, "next"
+)

@@ -3,6 +3,7 @@ MMD two-sample test (thesis chapter 8's prior fit), as pure functions on arrays.
 them every epoch (models/train.prior_fit); the evaluation reports them (eval/suite.prior_fit_row,
 eval/recipes). Unit tests: tests/python/test_metrics.py.
 """
+
 from __future__ import annotations
 
 import math
@@ -61,8 +62,12 @@ class MMDTest:
     permutations: int
 
     def to_dict(self) -> dict:
-        return {"mmd2": self.mmd2, "p_value": self.p_value, "bandwidth": self.bandwidth,
-                "permutations": self.permutations}
+        return {
+            "mmd2": self.mmd2,
+            "p_value": self.p_value,
+            "bandwidth": self.bandwidth,
+            "permutations": self.permutations,
+        }
 
 
 def _mmd2_from_kernel(kernel: np.ndarray, in_x: np.ndarray) -> float:
@@ -81,8 +86,9 @@ def _mmd2_from_kernel(kernel: np.ndarray, in_x: np.ndarray) -> float:
     return float((sum_xx - n) / (n * (n - 1)) + (sum_yy - m) / (m * (m - 1)) - 2 * sum_xy / (n * m))
 
 
-def mmd_test(x: np.ndarray, y: np.ndarray, permutations: int = 1000, seed: int = 0,
-             bandwidth: float | None = None) -> MMDTest:
+def mmd_test(
+    x: np.ndarray, y: np.ndarray, permutations: int = 1000, seed: int = 0, bandwidth: float | None = None
+) -> MMDTest:
     """Two-sample test of x [N, F] against y [M, F] with a Gaussian kernel (median-heuristic
     bandwidth unless given) and a permutation p-value."""
     bandwidth = median_bandwidth(x, y, seed=seed) if bandwidth is None else bandwidth

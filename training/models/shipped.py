@@ -10,6 +10,7 @@ written by `promote`) plus the style classifier. The shipped DASAE is d8 (best t
 among those within 15 % of SAE's reconstruction, picked by `sanity`); `export --dasae <id>`
 ships another one in its place.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -49,8 +50,14 @@ FOLD_MODEL_IDS = ("asae-delta", "dasae-d8-delta")
 # (`python -m training compare-recipes`, the configs in training/recipes/). Augmentation for
 # every model; the MMD prior penalty for those sampled from N(0, I) (SAE keeps its Gaussian
 # fitted to the training codes, so it has no prior to match).
-GENERALISATION_RECIPE: dict[str, Any] = dict(std_floor_deg=5.0, mirror=True, offset_max_deg=15.0, offset_joint_fraction=0.5,
-                             time_scale=(0.87, 1.15), bone_scale=(0.95, 1.05))
+GENERALISATION_RECIPE: dict[str, Any] = dict(
+    std_floor_deg=5.0,
+    mirror=True,
+    offset_max_deg=15.0,
+    offset_joint_fraction=0.5,
+    time_scale=(0.87, 1.15),
+    bone_scale=(0.95, 1.05),
+)
 PRIOR_RECIPE: dict[str, Any] = dict(mmd_weight=1.0)
 TRAINED_BY_TRAIN_SHIPPED = (
     TrainConfig(kind="sae", delta=False, **GENERALISATION_RECIPE, **_BUDGET),
@@ -69,8 +76,10 @@ STYLE_CLASSIFIER_ID = "style-classifier"
 # trains the missing ones into runs/<name>; `promote runs/<name>` ships their weights.
 JUDGES: dict[str, dict[str, dict[str, Any]]] = {
     "a": {"style": dict(label="style"), "content": dict(label="content")},
-    "b": {"style": dict(label="style", seed=1, sizes=(64, 64), name="judge-b-style"),
-          "content": dict(label="content", seed=1, sizes=(64, 64), name="judge-b-content")},
+    "b": {
+        "style": dict(label="style", seed=1, sizes=(64, 64), name="judge-b-style"),
+        "content": dict(label="content", seed=1, sizes=(64, 64), name="judge-b-content"),
+    },
 }
 
 

@@ -5,6 +5,7 @@ The same network trained on the content labels is the evaluation's content class
 a restyled window still a walk?); with another seed and width, the second pair of judges
 (shipped.JUDGES). Checkpoints as train.py's: runs/<name>/last.pt (with optimiser and RNG
 states) and best.pt, both recording the split's hash and the config (its widths included)."""
+
 from __future__ import annotations
 
 import time
@@ -57,8 +58,13 @@ class StyleClassifierConfig:
 
 
 def build_classifier(meta: dict, label: str = "style", sizes: tuple[int, ...] = (100, 100)) -> StyleClassifier:
-    return StyleClassifier(meta["dim"], len(meta[label + "s"]), torch.tensor(meta["mean_pose"]),
-                           torch.tensor(meta["std_pose"]), tuple(sizes))
+    return StyleClassifier(
+        meta["dim"],
+        len(meta[label + "s"]),
+        torch.tensor(meta["mean_pose"]),
+        torch.tensor(meta["std_pose"]),
+        tuple(sizes),
+    )
 
 
 def saved_run_name(config: dict) -> str:
@@ -72,8 +78,9 @@ def classify(model: StyleClassifier, pose: torch.Tensor) -> torch.Tensor:
     return batched(lambda x: model(x).argmax(-1), pose)
 
 
-def labelled(windows: WindowSet, ids: np.ndarray, offsets: np.ndarray, window: int, label: str
-             ) -> tuple[torch.Tensor, torch.Tensor]:
+def labelled(
+    windows: WindowSet, ids: np.ndarray, offsets: np.ndarray, window: int, label: str
+) -> tuple[torch.Tensor, torch.Tensor]:
     """Pose windows [B, T, D] and their style or content labels [B]."""
     pose, _, style, content = windows.gather(ids, offsets, window)
     return pose, style if label == "style" else content
@@ -110,10 +117,13 @@ def train_style_classifier(config: StyleClassifierConfig, cache_dir: Path, runs_
         ids, offsets = train_windows.starts(config.window, config.stride, window_rng)
         order = window_rng.permutation(len(ids))
         model.train()
-        bar = tqdm(range(0, len(order), config.batch_size), desc=f"{config.label} classifier epoch {state['epoch'] + 1}",
-                   leave=False)
+        bar = tqdm(
+            range(0, len(order), config.batch_size),
+            desc=f"{config.label} classifier epoch {state['epoch'] + 1}",
+            leave=False,
+        )
         for begin in bar:
-            batch = order[begin:begin + config.batch_size]
+            batch = order[begin : begin + config.batch_size]
             pose, target = labelled(train_windows, ids[batch], offsets[batch], config.window, config.label)
             loss = F.cross_entropy(model(pose), target)
             optimizer.zero_grad(set_to_none=True)
@@ -126,13 +136,22 @@ def train_style_classifier(config: StyleClassifierConfig, cache_dir: Path, runs_
         improved = val > state["best_val_accuracy"]
         state["best_val_accuracy"] = max(val, state["best_val_accuracy"])
         state["history"].append({"epoch": state["epoch"], "val_accuracy": val})
-        checkpoint = {"kind": STYLE_CLASSIFIER, "config": asdict(config), "styles": cache.meta["styles"],
-                      "data": data_signature(cache.meta), "split_hash": cache.split_hash, "model": model.state_dict(),
-                      **state}
+        checkpoint = {
+            "kind": STYLE_CLASSIFIER,
+            "config": asdict(config),
+            "styles": cache.meta["styles"],
+            "data": data_signature(cache.meta),
+            "split_hash": cache.split_hash,
+            "model": model.state_dict(),
+            **state,
+        }
         save_checkpoint(last, checkpoint | {"optimizer": optimizer.state_dict(), "rng": rng_state(window_rng)})
         if improved:
             save_checkpoint(run / "best.pt", checkpoint)
-        print(f"{config.label} classifier epoch {state['epoch']}: val accuracy {val:.3f}{'  *best' if improved else ''}", flush=True)
+        print(
+            f"{config.label} classifier epoch {state['epoch']}: val accuracy {val:.3f}{'  *best' if improved else ''}",
+            flush=True,
+        )
     return run
 
 

@@ -12,6 +12,7 @@ Each batch takes two steps:
 Each discriminator's accuracy (D_a: codes vs prior samples, D_s, D_c) is logged with the
 losses. The best checkpoint is kept by validation reconstruction.
 """
+
 from __future__ import annotations
 
 import math
@@ -50,8 +51,9 @@ def recon_scale_of(meta: dict) -> float:
     return float(np.mean((std / np.maximum(spread, 1e-6)) ** 2))
 
 
-def autoencoder_loss(config: TrainConfig, out: dict, mask: torch.Tensor, style: torch.Tensor,
-                     recon_scale: float) -> tuple[torch.Tensor, dict]:
+def autoencoder_loss(
+    config: TrainConfig, out: dict, mask: torch.Tensor, style: torch.Tensor, recon_scale: float
+) -> tuple[torch.Tensor, dict]:
     assert config.loss_weights is not None  # TrainConfig.__post_init__ resolves None
     w_rec, w_a, w_s, w_c = config.loss_weights
     rec, delta = reconstruction_losses(out, mask)
@@ -91,8 +93,9 @@ def discriminator_loss(out: dict, style: torch.Tensor) -> tuple[torch.Tensor | N
     terms: list[torch.Tensor] = []
     parts: dict[str, float] = {}
     if "prior_fake" in out:
-        d_a = (F.binary_cross_entropy_with_logits(out["prior_fake"], torch.zeros_like(out["prior_fake"]))
-               + F.binary_cross_entropy_with_logits(out["prior_real"], torch.ones_like(out["prior_real"])))
+        d_a = F.binary_cross_entropy_with_logits(
+            out["prior_fake"], torch.zeros_like(out["prior_fake"])
+        ) + F.binary_cross_entropy_with_logits(out["prior_real"], torch.ones_like(out["prior_real"]))
         terms.append(d_a)
         parts["d_a"] = d_a.item()
         parts["d_a_acc"] = prior_accuracy(out["prior_fake"], out["prior_real"])
@@ -112,8 +115,9 @@ def build_model(config: TrainConfig, cache_meta: dict) -> AdversarialAutoencoder
     mean = torch.tensor(cache_meta["mean_pose"], dtype=torch.float32)
     std = torch.tensor(cache_meta["std_pose"], dtype=torch.float32)
     std[ROOT_ROTATION_START:] = std[ROOT_ROTATION_START:].clamp_min(math.radians(config.std_floor_deg))
-    return AdversarialAutoencoder(config, cache_meta["dim"], len(cache_meta["styles"]), mean, std,
-                                  recon_scale_of(cache_meta))
+    return AdversarialAutoencoder(
+        config, cache_meta["dim"], len(cache_meta["styles"]), mean, std, recon_scale_of(cache_meta)
+    )
 
 
 def warm_start_(model: AdversarialAutoencoder, state: dict) -> None:
@@ -135,19 +139,30 @@ def warm_start_(model: AdversarialAutoencoder, state: dict) -> None:
 
 
 def make_optimizers(model: AdversarialAutoencoder, config: TrainConfig) -> dict[str, torch.optim.Optimizer]:
-    optimizers: dict[str, torch.optim.Optimizer] = {"autoencoder": torch.optim.RMSprop(model.ae.parameters(), lr=config.lr_autoencoder)}
+    optimizers: dict[str, torch.optim.Optimizer] = {
+        "autoencoder": torch.optim.RMSprop(model.ae.parameters(), lr=config.lr_autoencoder)
+    }
     adversaries = [m for m in (model.disc.prior, model.disc.style_from_content) if m is not None]
     if adversaries:
-        optimizers["discriminators"] = torch.optim.Adam([p for m in adversaries for p in m.parameters()],
-                                                        lr=config.lr_discriminator)
+        optimizers["discriminators"] = torch.optim.Adam(
+            [p for m in adversaries for p in m.parameters()], lr=config.lr_discriminator
+        )
     if model.disc.style_from_code is not None:
-        optimizers["style_classifier"] = torch.optim.Adam(model.disc.style_from_code.parameters(),
-                                                          lr=config.lr_discriminator)
+        optimizers["style_classifier"] = torch.optim.Adam(
+            model.disc.style_from_code.parameters(), lr=config.lr_discriminator
+        )
     return optimizers
 
 
-def train_step(net: torch.nn.Module, model: AdversarialAutoencoder, optimizers: dict, config: TrainConfig,
-               pose: torch.Tensor, mask: torch.Tensor, style: torch.Tensor) -> dict[str, float]:
+def train_step(
+    net: torch.nn.Module,
+    model: AdversarialAutoencoder,
+    optimizers: dict,
+    config: TrainConfig,
+    pose: torch.Tensor,
+    mask: torch.Tensor,
+    style: torch.Tensor,
+) -> dict[str, float]:
     """One batch: the discriminator step, then the autoencoder (and D_c) step (algorithm 3).
 
     The discriminator step leaves the encoder unchanged, so both steps can share one encoder
@@ -164,12 +179,20 @@ def train_step(net: torch.nn.Module, model: AdversarialAutoencoder, optimizers: 
             d_loss, parts = discriminator_loss(model.discriminator_outputs(codes), style)
             assert d_loss is not None, "a model with discriminators gives them outputs to learn on"
             _step(optimizers["discriminators"], d_loss)
-    return parts | _autoencoder_step(model, optimizers, config, model.autoencoder_outputs(pose, codes, one_hot),
-                                     mask, style)
+    return parts | _autoencoder_step(
+        model, optimizers, config, model.autoencoder_outputs(pose, codes, one_hot), mask, style
+    )
 
 
-def train_step_two_passes(net: torch.nn.Module, model: AdversarialAutoencoder, optimizers: dict, config: TrainConfig,
-                          pose: torch.Tensor, mask: torch.Tensor, style: torch.Tensor) -> dict[str, float]:
+def train_step_two_passes(
+    net: torch.nn.Module,
+    model: AdversarialAutoencoder,
+    optimizers: dict,
+    config: TrainConfig,
+    pose: torch.Tensor,
+    mask: torch.Tensor,
+    style: torch.Tensor,
+) -> dict[str, float]:
     """train_step with an encoder pass per step, each through `net` (the DDP wrapper)."""
     parts: dict[str, float] = {}
     if "discriminators" in optimizers:
@@ -186,8 +209,14 @@ def _step(optimizer: torch.optim.Optimizer, loss: torch.Tensor) -> None:
     optimizer.step()
 
 
-def _autoencoder_step(model: AdversarialAutoencoder, optimizers: dict, config: TrainConfig, out: dict,
-                      mask: torch.Tensor, style: torch.Tensor) -> dict[str, float]:
+def _autoencoder_step(
+    model: AdversarialAutoencoder,
+    optimizers: dict,
+    config: TrainConfig,
+    out: dict,
+    mask: torch.Tensor,
+    style: torch.Tensor,
+) -> dict[str, float]:
     for opt in optimizers.values():  # also drops the discriminators' gradients from the fooling terms
         opt.zero_grad(set_to_none=True)
     loss, parts = autoencoder_loss(config, out, mask, style, model.recon_scale)
@@ -204,6 +233,7 @@ def validate(model: AdversarialAutoencoder, windows: WindowSet, config: TrainCon
     def losses(pose: torch.Tensor, mask: torch.Tensor, style: torch.Tensor) -> dict[str, torch.Tensor]:
         rec, delta = reconstruction_losses(model(pose, style, "autoencoder"), mask)
         return {"rec": rec, "delta": delta}
+
     out = mean_over_windows(losses, model, windows, config, device)
     return out | (prior_fit(model, windows, config, device) if model.disc.prior is not None else {})
 
@@ -226,13 +256,20 @@ def prior_fit(model: AdversarialAutoencoder, windows: WindowSet, config: TrainCo
     return {"prior_kl": code_gaussian_kl(codes), "prior_mmd2": test.mmd2, "prior_p": test.p_value}
 
 
-def _autoencoder_batch(net: torch.nn.Module, model: AdversarialAutoencoder, optimizers: dict, config: TrainConfig,
-                       pose: torch.Tensor, mask: torch.Tensor, style: torch.Tensor, step: int) -> dict[str, float]:
+def _autoencoder_batch(
+    net: torch.nn.Module,
+    model: AdversarialAutoencoder,
+    optimizers: dict,
+    config: TrainConfig,
+    pose: torch.Tensor,
+    mask: torch.Tensor,
+    style: torch.Tensor,
+    step: int,
+) -> dict[str, float]:
     return train_step(net, model, optimizers, config, pose, mask, style)
 
 
-AUTOENCODER_FAMILY = Family(AUTOENCODER, build_model, make_optimizers, _autoencoder_batch, validate, "rec",
-                            warm_start_)
+AUTOENCODER_FAMILY = Family(AUTOENCODER, build_model, make_optimizers, _autoencoder_batch, validate, "rec", warm_start_)
 
 
 def train(config: TrainConfig, cache_dir: Path, runs_dir: Path, quiet: bool = False) -> Path:
@@ -251,11 +288,21 @@ def train_queue(configs: list[TrainConfig], cache_dir: Path, runs_dir: Path) -> 
             saved, ours = load_checkpoint(last)["config"].to_dict(), config.to_dict()
             differ = [k for k in ours if k not in RUN_LENGTH_FIELDS and saved[k] != ours[k]]
             if differ:
-                raise ConfigError(f"{last} is a run of another config ({', '.join(f'{k} {saved[k]!r}' for k in differ)},"
-                                  f" not {', '.join(f'{k} {ours[k]!r}' for k in differ)}); pass another --runs")
+                raise ConfigError(
+                    f"{last} is a run of another config ({', '.join(f'{k} {saved[k]!r}' for k in differ)},"
+                    f" not {', '.join(f'{k} {ours[k]!r}' for k in differ)}); pass another --runs"
+                )
     summaries = []
     for config in configs:
         saved = load_checkpoint(train(config, cache_dir, runs_dir) / "last.pt")
-        summaries.append({"name": config.name, "kind": config.kind, "epochs": saved["epoch"], "steps": saved["step"],
-                          "minutes": saved["elapsed"] / 60, "best_val": saved["best_val"]})
+        summaries.append(
+            {
+                "name": config.name,
+                "kind": config.kind,
+                "epochs": saved["epoch"],
+                "steps": saved["step"],
+                "minutes": saved["elapsed"] / 60,
+                "best_val": saved["best_val"],
+            }
+        )
     return summaries

@@ -12,6 +12,7 @@ then held, for each contact, at its mean horizontal position over the contact by
 two-bone IK of the thigh and shin (the foot keeps its world rotation), faded in and out over a
 few frames outside the contact with a raised cosine.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -75,8 +76,15 @@ def world_positions(target: Skeleton, world_rot: np.ndarray, hips_pos: np.ndarra
     return positions
 
 
-def pin_feet(target: Skeleton, world_rot: np.ndarray, hips_pos: np.ndarray, legs: list[tuple[int, int, int]],
-             contacts: list[tuple[int, int, int]], frame_time: float, mean_rot: np.ndarray) -> None:
+def pin_feet(
+    target: Skeleton,
+    world_rot: np.ndarray,
+    hips_pos: np.ndarray,
+    legs: list[tuple[int, int, int]],
+    contacts: list[tuple[int, int, int]],
+    frame_time: float,
+    mean_rot: np.ndarray,
+) -> None:
     """Holds each contact's foot still on `world_rot` [F, J, 4] (in place), legs = (thigh,
     shin, foot) joints per foot; `mean_rot` [J, 4] gives a bend direction for straight legs."""
     frames = world_rot.shape[0]
@@ -89,7 +97,7 @@ def pin_feet(target: Skeleton, world_rot: np.ndarray, hips_pos: np.ndarray, legs
         for f, first, last in contacts:
             if f != foot:
                 continue
-            held = positions[first:last + 1, ankle, [0, 2]].mean(axis=0)
+            held = positions[first : last + 1, ankle, [0, 2]].mean(axis=0)
             for t in range(max(0, first - blend), min(frames, last + blend + 1)):
                 gap = first - t if t < first else t - last if t > last else 0
                 w = 0.5 + 0.5 * np.cos(np.pi * gap / (blend + 1))
@@ -103,8 +111,15 @@ def pin_feet(target: Skeleton, world_rot: np.ndarray, hips_pos: np.ndarray, legs
         _two_bone(target, world_rot, positions, (thigh, shin, ankle), goal, moving, mean_rot)
 
 
-def _two_bone(target: Skeleton, world_rot: np.ndarray, positions: np.ndarray, leg: tuple[int, int, int],
-              goal: np.ndarray, frames: np.ndarray, mean_rot: np.ndarray) -> None:
+def _two_bone(
+    target: Skeleton,
+    world_rot: np.ndarray,
+    positions: np.ndarray,
+    leg: tuple[int, int, int],
+    goal: np.ndarray,
+    frames: np.ndarray,
+    mean_rot: np.ndarray,
+) -> None:
     """Turns thigh and shin (world rotations, in place) of the selected frames so the ankle reaches `goal`."""
     thigh, shin, ankle = leg
     hip, knee, foot = positions[frames, thigh], positions[frames, shin], positions[frames, ankle]
@@ -112,7 +127,7 @@ def _two_bone(target: Skeleton, world_rot: np.ndarray, positions: np.ndarray, le
     l1, l2 = np.linalg.norm(upper, axis=-1), np.linalg.norm(lower, axis=-1)
     reach = np.clip(np.linalg.norm(goal[frames] - hip, axis=-1), np.abs(l1 - l2) + 1e-6, (l1 + l2) * (1 - 1e-9))
     bend_now = np.arccos(np.clip((upper * lower).sum(-1) / (l1 * l2), -1.0, 1.0))
-    bend_goal = np.pi - np.arccos(np.clip((l1 ** 2 + l2 ** 2 - reach ** 2) / (2 * l1 * l2), -1.0, 1.0))
+    bend_goal = np.pi - np.arccos(np.clip((l1**2 + l2**2 - reach**2) / (2 * l1 * l2), -1.0, 1.0))
     axis = np.cross(upper, lower)
     # A straight leg has no bend plane: take the mean pose's, carried by the thigh.
     mean_axis = _mean_bend_axis(target, mean_rot, leg)
@@ -138,5 +153,9 @@ def _mean_bend_axis(target: Skeleton, mean_rot: np.ndarray, leg: tuple[int, int,
 
 def contact_drift(feet: np.ndarray, contacts: list[tuple[int, int, int]]) -> np.ndarray:
     """Per contact: the largest horizontal distance (cm) of the foot from where the contact began."""
-    return np.array([np.linalg.norm(feet[first:last + 1, foot, [0, 2]] - feet[first, foot, [0, 2]], axis=-1).max()
-                     for foot, first, last in contacts])
+    return np.array(
+        [
+            np.linalg.norm(feet[first : last + 1, foot, [0, 2]] - feet[first, foot, [0, 2]], axis=-1).max()
+            for foot, first, last in contacts
+        ]
+    )

@@ -13,6 +13,7 @@ found and their drift. The corpus's README says every Character Creator clip sta
 T-pose frame; the check measures it (arms from level, thighs from straight down) and reports
 how many do rather than assuming it (in this corpus only some do: `first_frame_t_poses`).
 """
+
 from __future__ import annotations
 
 import platform
@@ -41,9 +42,14 @@ FAMILIES = {
 }
 SAMPLE_SEED = 21
 # The measured chains, root end first (tests/web/rig_corpus.ts has the same).
-CHAINS = [("Hips", "Spine", "Chest", "Neck", "Head"),
-          *(tuple(f"{j}_{s}" for j in chain) for s in SIDES
-            for chain in (("Shoulder", "UpperArm", "LowerArm", "Hand"), ("UpperLeg", "LowerLeg", "Foot", "Toes")))]
+CHAINS = [
+    ("Hips", "Spine", "Chest", "Neck", "Head"),
+    *(
+        tuple(f"{j}_{s}" for j in chain)
+        for s in SIDES
+        for chain in (("Shoulder", "UpperArm", "LowerArm", "Hand"), ("UpperLeg", "LowerLeg", "Foot", "Toes"))
+    ),
+]
 
 
 def corpus_members(archive: tarfile.TarFile) -> list[str]:
@@ -65,6 +71,7 @@ def euler_fk(bvh: Bvh) -> tuple[np.ndarray, dict[int, np.ndarray]]:
     rotation channels compose left to right (intrinsic), position channels replace the offset;
     and each End Site's world positions [F, 3] by its joint (a wrist where a rig has no hands)."""
     from scipy.spatial.transform import Rotation
+
     frames, joints = bvh.num_frames, len(bvh.names)
     first = bvh.channel_offsets()
     world_rot = np.zeros((frames, joints, 3, 3))
@@ -101,11 +108,14 @@ def bone_pairs(mapping: dict[str, str], source: Bvh, shortest: float) -> list[tu
     for chain in CHAINS:
         mapped = [j for j in chain if j in mapping]
         for i, joint in enumerate(mapped):
-            along = next((n for n in mapped[i + 1:] if np.linalg.norm(at[n] - at[joint]) >= shortest), None)
+            along = next((n for n in mapped[i + 1 :] if np.linalg.norm(at[n] - at[joint]) >= shortest), None)
             if along is not None:
                 pairs.append((joint, along))
-            elif (joint.startswith("LowerArm") and f"Hand_{joint[-1]}" not in mapping
-                  and source.names.index(mapping[joint]) in source.end_sites):
+            elif (
+                joint.startswith("LowerArm")
+                and f"Hand_{joint[-1]}" not in mapping
+                and source.names.index(mapping[joint]) in source.end_sites
+            ):
                 pairs.append((joint, None))
     return pairs
 
@@ -127,13 +137,19 @@ def t_pose_degrees(pos: np.ndarray, names: list[str], mapping: dict[str, str], u
     return worst
 
 
-def limb_angles(source: Bvh, plan: Plan, spec: PoseSpec, rotations: np.ndarray, translations: np.ndarray,
-                src_fk: tuple[np.ndarray, dict[int, np.ndarray]] | None = None
-                ) -> tuple[np.ndarray, list[tuple[str, str | None]]]:
+def limb_angles(
+    source: Bvh,
+    plan: Plan,
+    spec: PoseSpec,
+    rotations: np.ndarray,
+    translations: np.ndarray,
+    src_fk: tuple[np.ndarray, dict[int, np.ndarray]] | None = None,
+) -> tuple[np.ndarray, list[tuple[str, str | None]]]:
     """Angles (degrees) [F, B] between each measured bone of the result (local rotations
     [F, Jt, 4] and translations [F, Jt, 3] on the dataset skeleton, written as BVH and parsed
     again) and the source's (`src_fk`: euler_fk(source), when the caller has it), and the bones."""
     from scipy.spatial.transform import Rotation
+
     result = parse_bvh(write_bvh(local_to_bvh(spec.skeleton, rotations, translations, source.frame_time)), "result")
     src, sites = euler_fk(source) if src_fk is None else src_fk  # [F, Js, 3] file axes
     out, _ = euler_fk(result)  # [F, Jt, 3] y up, cm
@@ -158,6 +174,7 @@ def _kept(value: float) -> float:
 def check_clip(path: Path, name: str, spec: PoseSpec) -> dict:
     """One clip retargeted and judged: a row of the results file."""
     from .source import UP_AXES
+
     started = time.process_time()
     source = parse_bvh(path.read_text(errors="replace"), name)
     plan = make_plan(source, spec, name)
@@ -167,15 +184,28 @@ def check_clip(path: Path, name: str, spec: PoseSpec) -> dict:
     angles, _ = limb_angles(source, plan, spec, rotations, translations, src_fk)
     contacts, drift = contacts_and_drift(plan, spec, source, rotations, translations)
     folder = name.split("/")[-2]
-    row = {"clip": name, "family": folder, "frames": source.num_frames, "fps": round(1.0 / source.frame_time, 3),
-           "joints": len(source.names), "mapped": len(plan.mapping), "up": plan.frame.up, "units": plan.frame.units,
-           "handless": list(plan.handless), "finite": bool(np.isfinite(poses).all()),
-           "limb_median_deg": _kept(np.median(angles)), "limb_p95_deg": _kept(np.percentile(angles, 95)),
-           "bones": int(angles.shape[1]), "contacts": contacts, "drift_cm": _kept(drift),
-           "cpu_seconds": round(time.process_time() - started, 2)}
+    row = {
+        "clip": name,
+        "family": folder,
+        "frames": source.num_frames,
+        "fps": round(1.0 / source.frame_time, 3),
+        "joints": len(source.names),
+        "mapped": len(plan.mapping),
+        "up": plan.frame.up,
+        "units": plan.frame.units,
+        "handless": list(plan.handless),
+        "finite": bool(np.isfinite(poses).all()),
+        "limb_median_deg": _kept(np.median(angles)),
+        "limb_p95_deg": _kept(np.percentile(angles, 95)),
+        "bones": int(angles.shape[1]),
+        "contacts": contacts,
+        "drift_cm": _kept(drift),
+        "cpu_seconds": round(time.process_time() - started, 2),
+    }
     if folder == "cmu-on-cc-rig":
-        row["first_frame_t_pose_deg"] = t_pose_degrees(src_fk[0][0], source.names, plan.mapping,
-                                                       np.array(UP_AXES[plan.frame.up], float))
+        row["first_frame_t_pose_deg"] = t_pose_degrees(
+            src_fk[0][0], source.names, plan.mapping, np.array(UP_AXES[plan.frame.up], float)
+        )
     return row
 
 
@@ -185,12 +215,16 @@ def row_problems(row: dict) -> list[str]:
     if not row["finite"]:
         problems.append("non-finite pose vectors")
     if row["limb_median_deg"] > LIMB_MEDIAN_DEG or row["limb_p95_deg"] > LIMB_P95_DEG:
-        problems.append(f"limb directions {row['limb_median_deg']:.2f}° median, {row['limb_p95_deg']:.2f}° p95 "
-                        f"(goals ≤ {LIMB_MEDIAN_DEG}°, ≤ {LIMB_P95_DEG}°)")
+        problems.append(
+            f"limb directions {row['limb_median_deg']:.2f}° median, {row['limb_p95_deg']:.2f}° p95 "
+            f"(goals ≤ {LIMB_MEDIAN_DEG}°, ≤ {LIMB_P95_DEG}°)"
+        )
     return problems
 
 
-def check_corpus(archive: Path, spec: PoseSpec, count: int | None = None, log=lambda line: print(line, flush=True)) -> dict:
+def check_corpus(
+    archive: Path, spec: PoseSpec, count: int | None = None, log=lambda line: print(line, flush=True)
+) -> dict:
     """Every clip of the archive (or a seeded sample of `count`), unpacked to a temporary folder
     for the run: the results document (rows, families, failures)."""
     started = time.time()
@@ -210,14 +244,24 @@ def check_corpus(archive: Path, spec: PoseSpec, count: int | None = None, log=la
             problems = row_problems(row)
             if problems:
                 failures.append({"clip": name, "problems": problems})
-            log(f"[{n}/{len(chosen)}] {name}: {row['limb_median_deg']:.2f}° / {row['limb_p95_deg']:.2f}°, "
-                f"{row['contacts']} contacts, drift {row['drift_cm']:.2f} cm" + (f"  FAILS: {'; '.join(problems)}" if problems else ""))
-    return {"what": "other-performers clips retargeted onto the dataset skeleton (Python, training/retarget)",
-            "command": "npm run check:rigs" if count is None else f"python -m training check-rigs --sample {count}",
-            "archive": archive.name, "clips": len(chosen), "of": len(members),
-            "goals": {"limb_median_deg": LIMB_MEDIAN_DEG, "limb_p95_deg": LIMB_P95_DEG, "t_pose_deg": T_POSE_DEG},
-            "families": summarise(rows), "failures": failures, "seconds": round(time.time() - started, 1),
-            "cpu": cpu_model(), "rows": rows}
+            log(
+                f"[{n}/{len(chosen)}] {name}: {row['limb_median_deg']:.2f}° / {row['limb_p95_deg']:.2f}°, "
+                f"{row['contacts']} contacts, drift {row['drift_cm']:.2f} cm"
+                + (f"  FAILS: {'; '.join(problems)}" if problems else "")
+            )
+    return {
+        "what": "other-performers clips retargeted onto the dataset skeleton (Python, training/retarget)",
+        "command": "npm run check:rigs" if count is None else f"python -m training check-rigs --sample {count}",
+        "archive": archive.name,
+        "clips": len(chosen),
+        "of": len(members),
+        "goals": {"limb_median_deg": LIMB_MEDIAN_DEG, "limb_p95_deg": LIMB_P95_DEG, "t_pose_deg": T_POSE_DEG},
+        "families": summarise(rows),
+        "failures": failures,
+        "seconds": round(time.time() - started, 1),
+        "cpu": cpu_model(),
+        "rows": rows,
+    }
 
 
 def summarise(rows: list[dict]) -> dict:
@@ -227,11 +271,18 @@ def summarise(rows: list[dict]) -> dict:
         mine = [r for r in rows if r["family"] == family]
         if not mine:
             continue
-        out[family] = {"rig": description, "clips": len(mine), "worst_limb_median_deg": max(r["limb_median_deg"] for r in mine),
-                       "worst_limb_p95_deg": max(r["limb_p95_deg"] for r in mine),
-                       "contacts": sum(r["contacts"] for r in mine), "max_drift_cm": max(r["drift_cm"] for r in mine),
-                       "joints": sorted({r["joints"] for r in mine}), "fps": sorted({r["fps"] for r in mine}),
-                       "units": sorted({r["units"] for r in mine}), "handless": any(r["handless"] for r in mine)}
+        out[family] = {
+            "rig": description,
+            "clips": len(mine),
+            "worst_limb_median_deg": max(r["limb_median_deg"] for r in mine),
+            "worst_limb_p95_deg": max(r["limb_p95_deg"] for r in mine),
+            "contacts": sum(r["contacts"] for r in mine),
+            "max_drift_cm": max(r["drift_cm"] for r in mine),
+            "joints": sorted({r["joints"] for r in mine}),
+            "fps": sorted({r["fps"] for r in mine}),
+            "units": sorted({r["units"] for r in mine}),
+            "handless": any(r["handless"] for r in mine),
+        }
         if "first_frame_t_pose_deg" in mine[0]:
             out[family]["first_frame_t_poses"] = sum(r["first_frame_t_pose_deg"] <= T_POSE_DEG for r in mine)
     return out

@@ -1,5 +1,6 @@
 """How well a retarget kept the source's motion: limb directions, planted feet, and what a
 round trip back onto the source's skeleton returns (issue 13's three numbers)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -36,8 +37,9 @@ def limb_angles(plan: Plan, spec: PoseSpec, source: Bvh, rotations: np.ndarray, 
     return np.stack(angles, axis=1)
 
 
-def foot_drift(plan: Plan, spec: PoseSpec, source: Bvh, rotations: np.ndarray, translations: np.ndarray
-               ) -> tuple[np.ndarray, int]:
+def foot_drift(
+    plan: Plan, spec: PoseSpec, source: Bvh, rotations: np.ndarray, translations: np.ndarray
+) -> tuple[np.ndarray, int]:
     """Horizontal drift (cm) of the result's ankles during each contact the source shows, and
     the number of contacts."""
     _, src = source_motion(plan, source).world()

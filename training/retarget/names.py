@@ -23,6 +23,7 @@ bones, extra spine links) are folded into their mapped ancestors by the world-sp
 transfer, dataset joints it leaves out are held at the training mean. A rig without hand
 joints (a forearm with no child joint, its End Site at the wrist) needs no hands.
 """
+
 from __future__ import annotations
 
 import re
@@ -75,7 +76,7 @@ def normalise_name(name: str) -> str:
     """'mixamorig:LeftUpLeg' → 'leftupleg', 'Armature|Upper_Arm.L' → 'upperarml', 'CC_Base_L_Calf' → 'lcalf'."""
     bare = re.sub(r"[\s_.\-]", "", re.split(r"[:|]", name)[-1]).lower()
     prefix = next((p for p in PREFIXES if bare.startswith(p) and len(bare) > len(p)), "")
-    return bare[len(prefix):]
+    return bare[len(prefix) :]
 
 
 def candidates(joint: str) -> list[str]:
@@ -85,8 +86,12 @@ def candidates(joint: str) -> list[str]:
     part, side = joint.rsplit("_", 1)
     long, short = SIDES[side]
     words = SIDED_WORDS[part]
-    return [f"{long}{w}" for w in words] + [f"{w}{long}" for w in words] + [f"{short}{w}" for w in words] \
+    return (
+        [f"{long}{w}" for w in words]
+        + [f"{w}{long}" for w in words]
+        + [f"{short}{w}" for w in words]
         + [f"{w}{short}" for w in words]
+    )
 
 
 def dataset_joints() -> list[str]:
@@ -111,11 +116,20 @@ def auto_mapping(names: list[str], parents: list[int]) -> dict[str, str]:
 
 
 # Dataset parent of each mappable joint (Shoulder hangs from the Chest, the legs from the Hips).
-DATASET_PARENT = {"Spine": "Hips", "Chest": "Spine", "Neck": "Chest", "Head": "Neck",
-                  **{f"Shoulder_{s}": "Chest" for s in SIDES}, **{f"UpperArm_{s}": f"Shoulder_{s}" for s in SIDES},
-                  **{f"LowerArm_{s}": f"UpperArm_{s}" for s in SIDES}, **{f"Hand_{s}": f"LowerArm_{s}" for s in SIDES},
-                  **{f"UpperLeg_{s}": "Hips" for s in SIDES}, **{f"LowerLeg_{s}": f"UpperLeg_{s}" for s in SIDES},
-                  **{f"Foot_{s}": f"LowerLeg_{s}" for s in SIDES}, **{f"Toes_{s}": f"Foot_{s}" for s in SIDES}}
+DATASET_PARENT = {
+    "Spine": "Hips",
+    "Chest": "Spine",
+    "Neck": "Chest",
+    "Head": "Neck",
+    **{f"Shoulder_{s}": "Chest" for s in SIDES},
+    **{f"UpperArm_{s}": f"Shoulder_{s}" for s in SIDES},
+    **{f"LowerArm_{s}": f"UpperArm_{s}" for s in SIDES},
+    **{f"Hand_{s}": f"LowerArm_{s}" for s in SIDES},
+    **{f"UpperLeg_{s}": "Hips" for s in SIDES},
+    **{f"LowerLeg_{s}": f"UpperLeg_{s}" for s in SIDES},
+    **{f"Foot_{s}": f"LowerLeg_{s}" for s in SIDES},
+    **{f"Toes_{s}": f"Foot_{s}" for s in SIDES},
+}
 
 
 def mapped_ancestor(joint: str, mapping: dict[str, str]) -> str | None:
@@ -151,8 +165,11 @@ def handless_sides(mapping: dict[str, str], names: list[str], parents: list[int]
     """The sides whose mapped forearm has no child joint and no hand mapped: a rig without hand
     joints (Blender's basic ones), whose forearm's End Site is the wrist."""
     with_children = {names[p] for p in parents if p >= 0}
-    return [s for s in SIDES if f"Hand_{s}" not in mapping and f"LowerArm_{s}" in mapping
-            and mapping[f"LowerArm_{s}"] not in with_children]
+    return [
+        s
+        for s in SIDES
+        if f"Hand_{s}" not in mapping and f"LowerArm_{s}" in mapping and mapping[f"LowerArm_{s}"] not in with_children
+    ]
 
 
 def missing_limbs(mapping: dict[str, str], handless: Sequence[str] = ()) -> list[str]:
@@ -161,8 +178,11 @@ def missing_limbs(mapping: dict[str, str], handless: Sequence[str] = ()) -> list
     excused = {f"Hand_{s}" for s in handless}
     missing = []
     for limb, joints in LIMBS.items():
-        absent = [j for j in joints if j not in excused
-                  and (all(a not in mapping for a in j) if isinstance(j, tuple) else j not in mapping)]
+        absent = [
+            j
+            for j in joints
+            if j not in excused and (all(a not in mapping for a in j) if isinstance(j, tuple) else j not in mapping)
+        ]
         if absent:
             names = [j if isinstance(j, str) else " or ".join(j) for j in absent]
             missing.append(f"{limb} ({', '.join(names)})")

@@ -14,6 +14,7 @@ and the twist of a bone swung half a turn onto the dataset's is anyone's. Such a
 aligned in its clip's first frame that stands instead (`reference_pose`), read as the rest
 pose of a skeleton whose joint frames are turned by that frame's world rotations (`rerest`).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -38,6 +39,7 @@ class SourceError(MotionLabError):
 @dataclass
 class Motion:
     """Local transforms of a skeleton over frames, as pose.py's bvh_to_local lays them out."""
+
     names: list[str]
     parents: np.ndarray  # [J]
     offsets: np.ndarray  # [J, 3]
@@ -64,6 +66,7 @@ class Motion:
 @dataclass(frozen=True)
 class Frame:
     """How a file's space maps to the dataset's: y_dataset = scale · c · x_file."""
+
     up: str  # a key of UP_AXES
     units: str  # a key of UNITS
 
@@ -142,7 +145,9 @@ def stands(positions: np.ndarray, index: dict[str, int], mapping: dict[str, str]
     by at least half the leg's length (hip → knee → ankle) → [...] bool."""
     ok = np.ones(positions.shape[:-2], dtype=bool)
     for side in SIDES:
-        hip, knee, ankle = (positions[..., index[mapping[f"{part}_{side}"]], :] for part in ("UpperLeg", "LowerLeg", "Foot"))
+        hip, knee, ankle = (
+            positions[..., index[mapping[f"{part}_{side}"]], :] for part in ("UpperLeg", "LowerLeg", "Foot")
+        )
         leg = np.linalg.norm(knee - hip, axis=-1) + np.linalg.norm(ankle - knee, axis=-1)
         ok &= hip[..., 1] - ankle[..., 1] >= 0.5 * leg
     return ok
@@ -166,13 +171,27 @@ def rerest(motion: Motion, reference: np.ndarray) -> Motion:
     identity = np.array([1.0, 0.0, 0.0, 0.0])
     parent = np.array([reference[p] if p >= 0 else identity for p in motion.parents])  # [J, 4]
     turned = np.broadcast_to(parent, motion.rotations.shape)
-    rotations = quat_mul(quat_mul(turned, motion.rotations), quat_inv(np.broadcast_to(reference, motion.rotations.shape)))
-    return Motion(list(motion.names), motion.parents.copy(), quat_rotate(parent, motion.offsets), rotations,
-                  quat_rotate(turned, motion.translations), motion.frame_time)
+    rotations = quat_mul(
+        quat_mul(turned, motion.rotations), quat_inv(np.broadcast_to(reference, motion.rotations.shape))
+    )
+    return Motion(
+        list(motion.names),
+        motion.parents.copy(),
+        quat_rotate(parent, motion.offsets),
+        rotations,
+        quat_rotate(turned, motion.translations),
+        motion.frame_time,
+    )
 
 
 def _change_basis(motion: Motion, c: np.ndarray, scale: float) -> Motion:
     c_inv = quat_inv(c)
     rotations = quat_mul(quat_mul(np.broadcast_to(c, motion.rotations.shape), motion.rotations), c_inv)
-    return Motion(list(motion.names), motion.parents.copy(), scale * quat_rotate(c, motion.offsets),
-                  rotations, scale * quat_rotate(c, motion.translations), motion.frame_time)
+    return Motion(
+        list(motion.names),
+        motion.parents.copy(),
+        scale * quat_rotate(c, motion.offsets),
+        rotations,
+        scale * quat_rotate(c, motion.translations),
+        motion.frame_time,
+    )

@@ -31,6 +31,7 @@ Root: the trajectory is scaled by the ratio of leg lengths about the first frame
 point, so heading, start point and ground height stay and steps keep their length relative
 to the legs; contacts.py then pins the feet during the source's ground contacts.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -57,10 +58,24 @@ from .source import (
 
 UP = np.array([0.0, 1.0, 0.0])
 # The bone each dataset joint is aligned by: its first mapped joint of these.
-PRIMARY = {"Hips": ("Spine", "Chest", "Neck"), "Spine": ("Chest", "Neck"), "Chest": ("Neck", "Head"), "Neck": ("Head",),
-           **{f"{a}_{s}": (f"{b}_{s}",) for s in SIDES for a, b in (
-               ("Shoulder", "UpperArm"), ("UpperArm", "LowerArm"), ("LowerArm", "Hand"), ("UpperLeg", "LowerLeg"),
-               ("LowerLeg", "Foot"), ("Foot", "Toes"))}}
+PRIMARY = {
+    "Hips": ("Spine", "Chest", "Neck"),
+    "Spine": ("Chest", "Neck"),
+    "Chest": ("Neck", "Head"),
+    "Neck": ("Head",),
+    **{
+        f"{a}_{s}": (f"{b}_{s}",)
+        for s in SIDES
+        for a, b in (
+            ("Shoulder", "UpperArm"),
+            ("UpperArm", "LowerArm"),
+            ("LowerArm", "Hand"),
+            ("UpperLeg", "LowerLeg"),
+            ("LowerLeg", "Foot"),
+            ("Foot", "Toes"),
+        )
+    },
+}
 # Joints whose turn about that bone is set by a left → right pair (the pelvis, the ribcage).
 ACROSS = {"Hips": ("UpperLeg_L", "UpperLeg_R"), "Chest": ("UpperArm_L", "UpperArm_R")}
 SHORTEST = 1e-6  # of the source's leg: a bone shorter than this has no direction
@@ -70,6 +85,7 @@ SHORTEST = 1e-6  # of the source's leg: a bone shorter than this has no directio
 class Bone:
     """The source's counterpart of a mapped dataset joint's bone: it ends at a point fixed in a
     source joint's frame."""
+
     child: str  # the dataset joint whose offset is the bone
     end: int  # the source joint carrying the bone's far end: the next mapped one, or the joint's own
     tip: np.ndarray  # [3] the far end in `end`'s frame (zero for a joint)
@@ -79,8 +95,15 @@ def _first_mapped(joints: tuple[str, ...], mapping: dict[str, str]) -> str | Non
     return next((p for p in joints if p in mapping), None)
 
 
-def source_bones(mapping: dict[str, str], names: list[str], parents: np.ndarray, offsets: np.ndarray,
-                 end_sites: dict[int, np.ndarray], handless: list[str], shortest: float) -> dict[str, Bone]:
+def source_bones(
+    mapping: dict[str, str],
+    names: list[str],
+    parents: np.ndarray,
+    offsets: np.ndarray,
+    end_sites: dict[int, np.ndarray],
+    handless: list[str],
+    shortest: float,
+) -> dict[str, Bone]:
     """The bone of each mapped dataset joint that has one, from the source's rest pose
     (`offsets` [Js, 3] and `end_sites` in one frame). It runs to the source joint of the
     joint's first mapped PRIMARY joint. Where that joint lies within `shortest` of it, the
@@ -101,7 +124,9 @@ def source_bones(mapping: dict[str, str], names: list[str], parents: np.ndarray,
             bones[joint] = Bone(child, index[mapping[child]], np.zeros(3))
         elif along is not None and child is not None:  # along starts at child: one set means both are
             bones[joint] = Bone(child, s, rest[index[mapping[along]]] - rest[s])
-        elif joint[:-2] == "LowerArm" and joint[-1] in handless and site is not None and np.linalg.norm(site) >= shortest:
+        elif (
+            joint[:-2] == "LowerArm" and joint[-1] in handless and site is not None and np.linalg.norm(site) >= shortest
+        ):
             bones[joint] = Bone(f"Hand_{joint[-1]}", s, site.copy())
     return bones
 
@@ -109,13 +134,16 @@ def source_bones(mapping: dict[str, str], names: list[str], parents: np.ndarray,
 @dataclass
 class Plan:
     """Everything the two transfers need, computed once per source skeleton."""
+
     mapping: dict[str, str]  # dataset joint → source joint
     frame: Frame  # the source file's up axis and units
     source: Skeleton  # the source's hierarchy, in its file's units and axes (for writing back)
     source_offsets: np.ndarray  # [Js, 3] the source's offsets, y up, cm, turned by `reference`
     facing: np.ndarray  # [4] C
     bind: np.ndarray  # [Jt, 4] B_j (identity where unmapped)
-    reference: np.ndarray | None  # [Js, 4] world rotations (y up) of the pose the rig is aligned in, None for its rest pose
+    reference: (
+        np.ndarray | None
+    )  # [Js, 4] world rotations (y up) of the pose the rig is aligned in, None for its rest pose
     reference_frame: int  # that pose's frame of the clip, or -1 for the rest pose
     bone_child: np.ndarray  # [Jt] int: the dataset child whose offset is j's bone (source_bones), or -1
     bone_end: np.ndarray  # [Jt] int: the source joint carrying the far end of the source's bone, or -1
@@ -142,15 +170,24 @@ def mean_pose_world(spec: PoseSpec) -> tuple[np.ndarray, np.ndarray]:
     return forward_kinematics(spec.skeleton.parents, spec.reference.copy(), translations)
 
 
-def make_plan(bvh: Bvh, spec: PoseSpec, source_name: str, mapping: dict[str, str] | None = None,
-              up: str | None = None, units: str | None = None) -> Plan:
+def make_plan(
+    bvh: Bvh,
+    spec: PoseSpec,
+    source_name: str,
+    mapping: dict[str, str] | None = None,
+    up: str | None = None,
+    units: str | None = None,
+) -> Plan:
     """The plan for retargeting `bvh`'s skeleton onto `spec`'s; raises MappingError naming
     the limbs it cannot find."""
     target = spec.skeleton
     same = list(bvh.names) == target.names and np.array_equal(bvh.parents, target.parents)
     if mapping is None:
-        mapping = {n: n for n in dataset_joints() if n in target.names} if same else \
-            auto_mapping(list(bvh.names), bvh.parents.tolist())
+        mapping = (
+            {n: n for n in dataset_joints() if n in target.names}
+            if same
+            else auto_mapping(list(bvh.names), bvh.parents.tolist())
+        )
     check_mapping(mapping, list(bvh.names), source_name)
     handless = handless_sides(mapping, list(bvh.names), bvh.parents.tolist())
     require_humanoid(mapping, source_name, handless)
@@ -177,10 +214,25 @@ def make_plan(bvh: Bvh, spec: PoseSpec, source_name: str, mapping: dict[str, str
     _, world_pos = motion.world()
     hips = motion.names.index(mapping[HIPS_NAME])
     swung = np.zeros(jt, dtype=bool)
-    common = dict(mapping=mapping, frame=frame, source=source, source_offsets=motion.offsets, bind=bind,
-                  reference=reference, reference_frame=-1 if found is None else found[0], bone_child=bone_child,
-                  bone_end=bone_end, bone_tip=bone_tip, swung=swung, shortest=SHORTEST * leg, handless=handless,
-                  scale=scale, origin=world_pos[0, hips].copy(), ground=ground_height(world_pos), frame_time=bvh.frame_time)
+    common = dict(
+        mapping=mapping,
+        frame=frame,
+        source=source,
+        source_offsets=motion.offsets,
+        bind=bind,
+        reference=reference,
+        reference_frame=-1 if found is None else found[0],
+        bone_child=bone_child,
+        bone_end=bone_end,
+        bone_tip=bone_tip,
+        swung=swung,
+        shortest=SHORTEST * leg,
+        handless=handless,
+        scale=scale,
+        origin=world_pos[0, hips].copy(),
+        ground=ground_height(world_pos),
+        frame_time=bvh.frame_time,
+    )
     if same:
         return Plan(facing=np.array([1.0, 0.0, 0.0, 0.0]), same_skeleton=True, **common)
     rest = motion.rest_positions()
@@ -193,8 +245,11 @@ def make_plan(bvh: Bvh, spec: PoseSpec, source_name: str, mapping: dict[str, str
             continue
         if name not in bones:
             ancestor = _mapped_parent(target, j, mapping)
-            s = swings.get(target.names[ancestor], np.array([1.0, 0.0, 0.0, 0.0])) if ancestor is not None \
+            s = (
+                swings.get(target.names[ancestor], np.array([1.0, 0.0, 0.0, 0.0]))
+                if ancestor is not None
                 else np.array([1.0, 0.0, 0.0, 0.0])
+            )
         else:
             p = bone_child[j]
             along_t = mean_pos[p] - mean_pos[j]
@@ -218,24 +273,40 @@ def plan_notes(plan: Plan, target: Skeleton) -> list[str]:
     does not stand, bones of no length, a rig without hand joints."""
     notes = []
     if plan.reference is not None:
-        notes.append(f"the rest pose does not stand (its feet are not below its hips): aligned in frame "
-                     f"{plan.reference_frame + 1}, the first that does")
-    folded = [f"{n} ({plan.mapping[target.names[plan.bone_child[j]]]} on {plan.mapping[n]})"
-              for j, n in enumerate(target.names) if plan.bone_child[j] >= 0
-              and target.names[plan.bone_child[j]] in plan.mapping and plan.source.names[plan.bone_end[j]] == plan.mapping[n]]
+        notes.append(
+            f"the rest pose does not stand (its feet are not below its hips): aligned in frame "
+            f"{plan.reference_frame + 1}, the first that does"
+        )
+    folded = [
+        f"{n} ({plan.mapping[target.names[plan.bone_child[j]]]} on {plan.mapping[n]})"
+        for j, n in enumerate(target.names)
+        if plan.bone_child[j] >= 0
+        and target.names[plan.bone_child[j]] in plan.mapping
+        and plan.source.names[plan.bone_end[j]] == plan.mapping[n]
+    ]
     if folded:
-        notes.append(f"bones of no length, turned with their joint towards the next joint elsewhere: {', '.join(folded)}")
+        notes.append(
+            f"bones of no length, turned with their joint towards the next joint elsewhere: {', '.join(folded)}"
+        )
     if plan.handless:
         sides = " and ".join({"L": "left", "R": "right"}[s] for s in plan.handless)
-        notes.append(f"no hand joints ({sides}): the forearm's end site is the wrist, the hand is held at the training mean")
+        notes.append(
+            f"no hand joints ({sides}): the forearm's end site is the wrist, the hand is held at the training mean"
+        )
     return notes
 
 
 def _target_leg(spec: PoseSpec) -> float:
     names = spec.skeleton.names
     mapping = {n: n for n in names}
-    motion = Motion(names, spec.skeleton.parents, spec.skeleton.offsets, np.zeros((0, len(names), 4)),
-                    np.zeros((0, len(names), 3)), 1.0)
+    motion = Motion(
+        names,
+        spec.skeleton.parents,
+        spec.skeleton.offsets,
+        np.zeros((0, len(names), 4)),
+        np.zeros((0, len(names), 3)),
+        1.0,
+    )
     return leg_length(motion, mapping)
 
 
@@ -281,7 +352,9 @@ def retarget(plan: Plan, spec: PoseSpec, bvh: Bvh, contacts: bool = True) -> tup
         wanted[:, j] = quat_mul(quat_mul(src_rot[:, s], facing_inv), plan.bind[j])
         if plan.swung[j]:
             current = quat_rotate(wanted[:, j], target.offsets[plan.bone_child[j]])
-            wanted[:, j] = quat_mul(_swing(current, source_bone(plan, src_rot, src_pos, j, s), plan.shortest), wanted[:, j])
+            wanted[:, j] = quat_mul(
+                _swing(current, source_bone(plan, src_rot, src_pos, j, s), plan.shortest), wanted[:, j]
+            )
     hips_pos = src_pos[:, _source_index(plan, HIPS_NAME)].copy()  # [F, 3]
     hips_pos[:, [0, 2]] = plan.origin[[0, 2]] + plan.scale * (hips_pos[:, [0, 2]] - plan.origin[[0, 2]])
     hips_pos[:, 1] = plan.ground + plan.scale * (hips_pos[:, 1] - plan.ground)
@@ -291,7 +364,9 @@ def retarget(plan: Plan, spec: PoseSpec, bvh: Bvh, contacts: bool = True) -> tup
     if contacts:
         feet = src_pos[:, [_source_index(plan, f"Foot_{s}") for s in SIDES]]  # [F, 2, 3]
         found = detect_contacts(feet, motion.frame_time)
-        legs = [(target.index(f"UpperLeg_{s}"), target.index(f"LowerLeg_{s}"), target.index(f"Foot_{s}")) for s in SIDES]
+        legs = [
+            (target.index(f"UpperLeg_{s}"), target.index(f"LowerLeg_{s}"), target.index(f"Foot_{s}")) for s in SIDES
+        ]
         pin_feet(target, world_rot, hips_pos, legs, found, motion.frame_time, mean_pose_world(spec)[0])
     return finite_local(target.names, *_locals(target, world_rot, hips_pos, spec.hips), "retargeted clip")
 
@@ -321,7 +396,9 @@ def _source_index(plan: Plan, joint: str) -> int:
     return plan.source.names.index(plan.mapping[joint])
 
 
-def _compose(target: Skeleton, reference: np.ndarray, wanted: np.ndarray, mapped: np.ndarray, frames: int) -> np.ndarray:
+def _compose(
+    target: Skeleton, reference: np.ndarray, wanted: np.ndarray, mapped: np.ndarray, frames: int
+) -> np.ndarray:
     """World rotations [F, Jt, 4]: the wanted ones where mapped, the parent's ⊗ the mean local elsewhere."""
     world = np.zeros((frames, len(target.names), 4))
     world[:, 0] = [1.0, 0.0, 0.0, 0.0]

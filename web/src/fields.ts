@@ -29,9 +29,17 @@ function describe(value: unknown): string {
 export class JsonObject {
 	private readonly data: Record<string, unknown>;
 
-	constructor(data: unknown, readonly file: string, readonly path = '') {
+	constructor(
+		data: unknown,
+		readonly file: string,
+		readonly path = '',
+	) {
 		if (typeof data !== 'object' || data === null || Array.isArray(data)) {
-			throw new FieldError(file, path.replace(/\.$/, '') || '(top level)', `must be an object, found ${describe(data)}`);
+			throw new FieldError(
+				file,
+				path.replace(/\.$/, '') || '(top level)',
+				`must be an object, found ${describe(data)}`,
+			);
 		}
 		this.data = data as Record<string, unknown>;
 	}
@@ -66,7 +74,8 @@ export class JsonObject {
 
 	number(key: string): number {
 		const value = this.get(key);
-		if (typeof value !== 'number' || !Number.isFinite(value)) throw this.error(key, `must be a number, found ${describe(value)}`);
+		if (typeof value !== 'number' || !Number.isFinite(value))
+			throw this.error(key, `must be a number, found ${describe(value)}`);
 		return value;
 	}
 

@@ -36,8 +36,12 @@ const parts: { dispose(): void }[] = [
 ];
 const ik = new IK(layout, store, viewer.stage, manifest);
 const explorer = new Explorer(layout, store, viewer.stage, manifest);
-parts.push(ik, explorer, { dispose: install_test_hooks(store, viewer, explorer, ik) },
-	{ dispose: install_latency_hook(store, viewer.stage, explorer, ik) });
+parts.push(
+	ik,
+	explorer,
+	{ dispose: install_test_hooks(store, viewer, explorer, ik) },
+	{ dispose: install_latency_hook(store, viewer.stage, explorer, ik) },
+);
 const analyse = new Analyse(layout, store, manifest);
 parts.push(analyse, { dispose: install_analyse_hook(store, analyse) });
 

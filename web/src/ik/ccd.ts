@@ -17,8 +17,26 @@
 import { Bone, Skeleton as ThreeSkeleton, type SkinnedMesh } from 'three';
 import { CCDIKSolver, type IK } from 'three/examples/jsm/animation/CCDIKSolver.js';
 import { quat_exp, quat_inv, quat_log, quat_mul } from '../math/quat';
-import { chain_fk, chain_state, type ChainState, EFFECTOR_COUNT, effector_positions, type IKChain, TARGET_DIM } from './chain';
-import { check_input, DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE_CM, type IKInput, type IKOptions, type IKSolver, type IKStats, make_stats, residuals } from './solver';
+import {
+	chain_fk,
+	chain_state,
+	type ChainState,
+	EFFECTOR_COUNT,
+	effector_positions,
+	type IKChain,
+	TARGET_DIM,
+} from './chain';
+import {
+	check_input,
+	DEFAULT_MAX_ITERATIONS,
+	DEFAULT_TOLERANCE_CM,
+	type IKInput,
+	type IKOptions,
+	type IKSolver,
+	type IKStats,
+	make_stats,
+	residuals,
+} from './solver';
 
 export interface CCDParams {
 	links: 'all' | 'limbs';
@@ -74,8 +92,9 @@ export class CCDSolver implements IKSolver {
 			if (!((mask >> i) & 1)) continue;
 			const e = chain.effectors[i];
 			const names = chain.spec.skeleton.names;
-			const links = Array.from(chain.links[i], (k) => ({ index: k + chain.hips + 1 }))
-				.filter((l) => this.params.links === 'all' || !SPINE.includes(names[l.index]));
+			const links = Array.from(chain.links[i], (k) => ({ index: k + chain.hips + 1 })).filter(
+				(l) => this.params.links === 'all' || !SPINE.includes(names[l.index]),
+			);
 			const ik: IK = { target: chain.joints + i, effector: e, links, iteration: 1 };
 			if (this.params.maxAngle !== undefined) ik.maxAngle = this.params.maxAngle;
 			iks.push(ik);
@@ -89,7 +108,8 @@ export class CCDSolver implements IKSolver {
 	/** Writes θ and the root into the bones (w,x,y,z → three.js x,y,z,w). */
 	private load(input: IKInput): void {
 		const { chain, bones, q } = this;
-		const h = chain.hips, r = input.rootRotation;
+		const h = chain.hips,
+			r = input.rootRotation;
 		bones[h].quaternion.set(r[1], r[2], r[3], r[0]);
 		bones[h].position.set(input.rootPosition[0], input.rootPosition[1], input.rootPosition[2]);
 		for (let j = h + 1; j < chain.joints; j++) {
@@ -111,7 +131,10 @@ export class CCDSolver implements IKSolver {
 		const h = chain.hips;
 		for (let j = h + 1; j < chain.joints; j++) {
 			const b = bones[j].quaternion;
-			q[0] = b.w; q[1] = b.x; q[2] = b.y; q[3] = b.z;
+			q[0] = b.w;
+			q[1] = b.x;
+			q[2] = b.y;
+			q[3] = b.z;
 			const n = Math.hypot(q[0], q[1], q[2], q[3]);
 			for (let c = 0; c < 4; c++) q[c] /= n;
 			quat_inv(qi, chain.reference, 0, 4 * j);

@@ -62,26 +62,40 @@ export interface ChainState {
 }
 
 /** `priorOffsets`: the bone offsets [J * 3] of the skeleton the prior was fitted on, when the body differs. */
-export function ik_chain(spec: PoseSpec, effectors: ArrayLike<number>, priorOffsets: Float64Array = spec.skeleton.offsets): IKChain {
+export function ik_chain(
+	spec: PoseSpec,
+	effectors: ArrayLike<number>,
+	priorOffsets: Float64Array = spec.skeleton.offsets,
+): IKChain {
 	const { skeleton, hips, rotating } = spec;
 	const joints = skeleton.names.length;
 	if (rotating.length !== joints - hips - 1 || rotating.some((j, k) => j !== hips + 1 + k)) {
 		throw new Error('ik_chain: the rotating joints must be every joint after the Hips, in order');
 	}
-	if (effectors.length !== EFFECTOR_COUNT) throw new Error(`ik_chain: ${EFFECTOR_COUNT} effectors expected, found ${effectors.length}`);
+	if (effectors.length !== EFFECTOR_COUNT)
+		throw new Error(`ik_chain: ${EFFECTOR_COUNT} effectors expected, found ${effectors.length}`);
 	const parents = Int32Array.from(skeleton.parents);
 	const links = Array.from(effectors, (e) => {
-		if (!(e > hips && e < joints)) throw new Error(`ik_chain: effector ${skeleton.names[e] ?? e} is not below the Hips`);
+		if (!(e > hips && e < joints))
+			throw new Error(`ik_chain: effector ${skeleton.names[e] ?? e} is not below the Hips`);
 		const chain: number[] = [];
 		for (let j = parents[e]; j > hips; j = parents[j]) chain.push(j - hips - 1);
 		return Int32Array.from(chain);
 	});
 	return {
-		spec, joints, hips, dim: 3 * rotating.length, rows: TARGET_DIM, parents,
-		offsets: Float64Array.from(skeleton.offsets), reference: Float64Array.from(spec.reference),
-		effectors: Int32Array.from(effectors), links,
+		spec,
+		joints,
+		hips,
+		dim: 3 * rotating.length,
+		rows: TARGET_DIM,
+		parents,
+		offsets: Float64Array.from(skeleton.offsets),
+		reference: Float64Array.from(spec.reference),
+		effectors: Int32Array.from(effectors),
+		links,
 		priorScale: Float64Array.from(effectors, (e) => {
-			const own = chain_length(skeleton, hips, e), prior = chain_length({ parents, offsets: priorOffsets }, hips, e);
+			const own = chain_length(skeleton, hips, e),
+				prior = chain_length({ parents, offsets: priorOffsets }, hips, e);
 			return own > 0 ? prior / own : 1.0;
 		}),
 	};
@@ -89,13 +103,23 @@ export function ik_chain(spec: PoseSpec, effectors: ArrayLike<number>, priorOffs
 
 export function chain_state(chain: IKChain): ChainState {
 	return {
-		worldRot: new Float64Array(chain.joints * 4), worldPos: new Float64Array(chain.joints * 3),
-		axes: new Float64Array(chain.joints * 9), q: new Float64Array(4), m: new Float64Array(9), jr: new Float64Array(9),
+		worldRot: new Float64Array(chain.joints * 4),
+		worldPos: new Float64Array(chain.joints * 3),
+		axes: new Float64Array(chain.joints * 9),
+		q: new Float64Array(4),
+		m: new Float64Array(9),
+		jr: new Float64Array(9),
 	};
 }
 
 /** World rotations and positions of the Hips and every joint below them. */
-export function chain_fk(chain: IKChain, state: ChainState, rootRot: ArrayLike<number>, rootPos: ArrayLike<number>, theta: ArrayLike<number>): void {
+export function chain_fk(
+	chain: IKChain,
+	state: ChainState,
+	rootRot: ArrayLike<number>,
+	rootPos: ArrayLike<number>,
+	theta: ArrayLike<number>,
+): void {
 	const { worldRot, worldPos, q } = state;
 	const h = chain.hips;
 	for (let c = 0; c < 4; c++) worldRot[4 * h + c] = rootRot[c];
@@ -129,8 +153,11 @@ export function effector_positions(chain: IKChain, state: ChainState, out: Float
  * so that Exp(r + δ) ≈ Exp(r) Exp(J_r(r) δ). Series below φ = 1e-4 avoid 0/0.
  */
 export function expmap_right_jacobian(out: Float64Array, r: ArrayLike<number>, ri = 0): Float64Array {
-	const x = r[ri], y = r[ri + 1], z = r[ri + 2];
-	const t2 = x * x + y * y + z * z, t = Math.sqrt(t2);
+	const x = r[ri],
+		y = r[ri + 1],
+		z = r[ri + 2];
+	const t2 = x * x + y * y + z * z,
+		t = Math.sqrt(t2);
 	let a: number, b: number; // (1 − cos φ)/φ², (φ − sin φ)/φ³
 	if (t < 1e-4) {
 		a = 0.5 - t2 / 24.0;
@@ -160,7 +187,9 @@ export function chain_axes(chain: IKChain, state: ChainState, theta: ArrayLike<n
 		expmap_right_jacobian(jr, theta, 3 * (j - chain.hips - 1));
 		const o = 9 * j;
 		for (let r = 0; r < 3; r++) {
-			const m0 = m[3 * r], m1 = m[3 * r + 1], m2 = m[3 * r + 2];
+			const m0 = m[3 * r],
+				m1 = m[3 * r + 1],
+				m2 = m[3 * r + 2];
 			for (let c = 0; c < 3; c++) axes[o + 3 * r + c] = m0 * jr[c] + m1 * jr[3 + c] + m2 * jr[6 + c];
 		}
 	}
@@ -178,13 +207,20 @@ export function effector_jacobian(chain: IKChain, state: ChainState, mask: numbe
 		if (!((mask >> i) & 1)) continue;
 		const e = 3 * chain.effectors[i];
 		const links = chain.links[i];
-		const r0 = 3 * i * dim, r1 = r0 + dim, r2 = r1 + dim;
+		const r0 = 3 * i * dim,
+			r1 = r0 + dim,
+			r2 = r1 + dim;
 		for (let l = 0; l < links.length; l++) {
-			const k = links[l], j = k + chain.hips + 1;
-			const dx = worldPos[e] - worldPos[3 * j], dy = worldPos[e + 1] - worldPos[3 * j + 1], dz = worldPos[e + 2] - worldPos[3 * j + 2];
+			const k = links[l],
+				j = k + chain.hips + 1;
+			const dx = worldPos[e] - worldPos[3 * j],
+				dy = worldPos[e + 1] - worldPos[3 * j + 1],
+				dz = worldPos[e + 2] - worldPos[3 * j + 2];
 			for (let c = 0; c < 3; c++) {
 				// column c of −[d]× A = A_c × d
-				const ax = axes[9 * j + c], ay = axes[9 * j + 3 + c], az = axes[9 * j + 6 + c];
+				const ax = axes[9 * j + c],
+					ay = axes[9 * j + 3 + c],
+					az = axes[9 * j + 6 + c];
 				const col = 3 * k + c;
 				jac[r0 + col] = ay * dz - az * dy;
 				jac[r1 + col] = az * dx - ax * dz;
@@ -199,7 +235,11 @@ export function effector_jacobian(chain: IKChain, state: ChainState, mask: numbe
  * with s = IKChain.priorScale (the prior's limb lengths over the body's; 1 when omitted).
  */
 export function to_hips_frame(
-	rootRot: ArrayLike<number>, rootPos: ArrayLike<number>, targets: ArrayLike<number>, out: Float64Array, q: Float64Array,
+	rootRot: ArrayLike<number>,
+	rootPos: ArrayLike<number>,
+	targets: ArrayLike<number>,
+	out: Float64Array,
+	q: Float64Array,
 	scale?: ArrayLike<number>,
 ): Float64Array {
 	quat_inv(q, rootRot);
@@ -220,8 +260,14 @@ export function to_hips_frame(
  * Local rotations [J * 4] and translations [J * 3] of one frame from θ and the root
  * (joint_Root identity at the origin, as pose.ts decode writes it), for drawing or BVH export.
  */
-export function theta_to_local(chain: IKChain, theta: ArrayLike<number>, rootRot: ArrayLike<number>, rootPos: ArrayLike<number>,
-	rotations: Float64Array, translations: Float64Array): void {
+export function theta_to_local(
+	chain: IKChain,
+	theta: ArrayLike<number>,
+	rootRot: ArrayLike<number>,
+	rootPos: ArrayLike<number>,
+	rotations: Float64Array,
+	translations: Float64Array,
+): void {
 	const h = chain.hips;
 	translations.set(chain.offsets);
 	for (let j = 0; j < h; j++) {

@@ -3,9 +3,26 @@
  * θ = μ*(e*) (eq. 5.9), with no iteration. Natural poses, but nothing pulls the
  * effectors onto their targets, so it has the largest target error.
  */
-import { chain_fk, chain_state, type ChainState, effector_positions, type IKChain, TARGET_DIM, to_hips_frame } from './chain';
+import {
+	chain_fk,
+	chain_state,
+	type ChainState,
+	effector_positions,
+	type IKChain,
+	TARGET_DIM,
+	to_hips_frame,
+} from './chain';
 import type { GPPrior } from './prior';
-import { check_input, DEFAULT_TOLERANCE_CM, type IKInput, type IKOptions, type IKSolver, type IKStats, make_stats, residuals } from './solver';
+import {
+	check_input,
+	DEFAULT_TOLERANCE_CM,
+	type IKInput,
+	type IKOptions,
+	type IKSolver,
+	type IKStats,
+	make_stats,
+	residuals,
+} from './solver';
 
 export class GPSolver implements IKSolver {
 	readonly name: string;
@@ -35,7 +52,14 @@ export class GPSolver implements IKSolver {
 		if (mask === 0) {
 			for (let k = 0; k < this.chain.dim; k++) out[k] = input.theta[k];
 		} else {
-			to_hips_frame(input.rootRotation, input.rootPosition, input.targets, this.hipsTargets, this.q, this.chain.priorScale);
+			to_hips_frame(
+				input.rootRotation,
+				input.rootPosition,
+				input.targets,
+				this.hipsTargets,
+				this.q,
+				this.chain.priorScale,
+			);
 			this.prior.predict(this.hipsTargets, mask, this.mean, this.weights);
 			out.set(this.mean);
 		}

@@ -21,11 +21,28 @@
  */
 export const REJECT_BOOST = 10.0; // cm², the first damping added after a rejected step
 
-import { chain_axes, chain_fk, chain_state, type ChainState, EFFECTOR_COUNT, effector_jacobian, effector_positions, type IKChain, TARGET_DIM } from './chain';
+import {
+	chain_axes,
+	chain_fk,
+	chain_state,
+	type ChainState,
+	EFFECTOR_COUNT,
+	effector_jacobian,
+	effector_positions,
+	type IKChain,
+	TARGET_DIM,
+} from './chain';
 import { cholesky_factor, cholesky_solve } from './linalg';
 import {
-	check_input, DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE_CM, type IKInput, type IKOptions, type IKSolver, type IKStats,
-	make_stats, residuals,
+	check_input,
+	DEFAULT_MAX_ITERATIONS,
+	DEFAULT_TOLERANCE_CM,
+	type IKInput,
+	type IKOptions,
+	type IKSolver,
+	type IKStats,
+	make_stats,
+	residuals,
 } from './solver';
 
 export interface JDLSParams {
@@ -38,7 +55,8 @@ export const JDLS_DEFAULTS: JDLSParams = { damping: 1.0, maxStepCm: 15.0, maxAng
 
 /** Compact row indices (into J's 15 rows) of the pinned effectors; returns how many. */
 export function pinned_rows(mask: number, rows: Int32Array, pins: Int32Array): number {
-	let m = 0, p = 0;
+	let m = 0,
+		p = 0;
 	for (let i = 0; i < EFFECTOR_COUNT; i++) {
 		if (!((mask >> i) & 1)) continue;
 		pins[p++] = i;
@@ -112,13 +130,18 @@ export class JDLSSolver implements IKSolver {
 		const tolerance = options.toleranceCm ?? DEFAULT_TOLERANCE_CM;
 		const { chain, state, positions, residual, err, jac, a, y, rhs, step, theta, previous, rows, pins } = this;
 		const { damping, maxStepCm, maxAngleStep } = this.params;
-		const dim = chain.dim, count = pinned_rows(mask, rows, pins), m = 3 * count;
+		const dim = chain.dim,
+			count = pinned_rows(mask, rows, pins),
+			m = 3 * count;
 		for (let k = 0; k < dim; k++) theta[k] = input.theta[k];
-		let it = 0, previousSum = Infinity, boost = 0.0;
+		let it = 0,
+			previousSum = Infinity,
+			boost = 0.0;
 		for (; ; it++) {
 			chain_fk(chain, state, input.rootRotation, input.rootPosition, theta);
 			residuals(effector_positions(chain, state, positions), input.targets, mask, residual, err);
-			if (err[1] > previousSum) { // the last step made it worse: undo it and damp harder
+			if (err[1] > previousSum) {
+				// the last step made it worse: undo it and damp harder
 				theta.set(previous);
 				boost = boost > 0.0 ? 10.0 * boost : REJECT_BOOST;
 				chain_fk(chain, state, input.rootRotation, input.rootPosition, theta);
@@ -133,7 +156,8 @@ export class JDLSSolver implements IKSolver {
 			clamp_residual(residual, pins, count, maxStepCm);
 			// A = J Jᵀ + λ I over the pinned rows; row r of J is zero outside links of its effector
 			for (let u = 0; u < m; u++) {
-				const ru = rows[u] * dim, links = chain.links[pins[(u / 3) | 0]];
+				const ru = rows[u] * dim,
+					links = chain.links[pins[(u / 3) | 0]];
 				for (let v = 0; v <= u; v++) {
 					const rv = rows[v] * dim;
 					let s = 0.0;
@@ -149,8 +173,11 @@ export class JDLSSolver implements IKSolver {
 			if (!cholesky_factor(a, m)) break; // only with λ = 0 at a singular pose: stop, keep θ
 			cholesky_solve(a, m, rhs, y);
 			step.fill(0.0);
-			for (let u = 0; u < m; u++) { // Δθ = Jᵀ y
-				const ru = rows[u] * dim, links = chain.links[pins[(u / 3) | 0]], yu = y[u];
+			for (let u = 0; u < m; u++) {
+				// Δθ = Jᵀ y
+				const ru = rows[u] * dim,
+					links = chain.links[pins[(u / 3) | 0]],
+					yu = y[u];
 				for (let l = 0; l < links.length; l++) {
 					const c = 3 * links[l];
 					step[c] += jac[ru + c] * yu;

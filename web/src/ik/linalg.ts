@@ -32,13 +32,15 @@ export function cholesky_factor(a: Float64Array, n: number): boolean {
 
 /** Solves L Lᵀ x = b with the factor from cholesky_factor; x may alias b. */
 export function cholesky_solve(l: Float64Array, n: number, b: ArrayLike<number>, x: Float64Array): Float64Array {
-	for (let i = 0; i < n; i++) { // L z = b
+	for (let i = 0; i < n; i++) {
+		// L z = b
 		const ri = i * n;
 		let s = b[i];
 		for (let k = 0; k < i; k++) s -= l[ri + k] * x[k];
 		x[i] = s / l[ri + i];
 	}
-	for (let i = n - 1; i >= 0; i--) { // Lᵀ x = z
+	for (let i = n - 1; i >= 0; i--) {
+		// Lᵀ x = z
 		let s = x[i];
 		for (let k = i + 1; k < n; k++) s -= l[k * n + i] * x[k];
 		x[i] = s / l[i * n + i];

@@ -70,13 +70,31 @@
  * or between the frames of a drag (L, its order, the repacked covariance tables, α of the
  * pinned subset) is computed once; nothing is allocated per solve or per iteration.
  */
-import { chain_axes, chain_fk, chain_state, type ChainState, EFFECTOR_COUNT, effector_jacobian, effector_positions, type IKChain, TARGET_DIM, to_hips_frame } from './chain';
+import {
+	chain_axes,
+	chain_fk,
+	chain_state,
+	type ChainState,
+	EFFECTOR_COUNT,
+	effector_jacobian,
+	effector_positions,
+	type IKChain,
+	TARGET_DIM,
+	to_hips_frame,
+} from './chain';
 import { clamp_residual, clamp_step, pinned_rows } from './jdls';
 import { cholesky_factor, cholesky_solve } from './linalg';
 import type { CovarianceRows, GPPrior } from './prior';
 import {
-	check_input, DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE_CM, type IKInput, type IKOptions, type IKSolver, type IKStats,
-	make_stats, residuals,
+	check_input,
+	DEFAULT_MAX_ITERATIONS,
+	DEFAULT_TOLERANCE_CM,
+	type IKInput,
+	type IKOptions,
+	type IKSolver,
+	type IKStats,
+	make_stats,
+	residuals,
 } from './solver';
 
 export interface MGIKParams {
@@ -90,7 +108,14 @@ export interface MGIKParams {
 
 const STALL_RATIO = 0.81; // summed squared residual; 0.9² of the distance
 
-export const MGIK_DEFAULTS: MGIKParams = { lambda1: 0.0, lambda2Scale: 0.1, lambda2Min: 1e-3, lambda2Decay: 0.8, maxStepCm: 15.0, maxAngleStep: 0.5 };
+export const MGIK_DEFAULTS: MGIKParams = {
+	lambda1: 0.0,
+	lambda2Scale: 0.1,
+	lambda2Min: 1e-3,
+	lambda2Decay: 0.8,
+	maxStepCm: 15.0,
+	maxAngleStep: 0.5,
+};
 
 /** What the pinned subset fixes for as long as it stays pinned (a drag, a clip edit). */
 export interface PinLayout {
@@ -131,7 +156,8 @@ export class MGIKSolver implements IKSolver {
 	private readonly pins = new Int32Array(EFFECTOR_COUNT);
 
 	constructor(chain: IKChain, prior: GPPrior, params: Partial<MGIKParams> = {}, name = `MGIK-${prior.clusters}`) {
-		if (prior.dim !== chain.dim) throw new Error(`MGIK: prior ${prior.tables.id} has dim ${prior.dim}, the skeleton ${chain.dim}`);
+		if (prior.dim !== chain.dim)
+			throw new Error(`MGIK: prior ${prior.tables.id} has dim ${prior.dim}, the skeleton ${chain.dim}`);
 		this.name = name;
 		this.chain = chain;
 		this.prior = prior;
@@ -155,7 +181,10 @@ export class MGIKSolver implements IKSolver {
 	layout(mask: number): PinLayout {
 		const cached = this.layouts[mask];
 		if (cached) return cached;
-		const { chain } = this, seen = new Uint8Array(chain.joints), order: number[] = [], reach: number[] = [];
+		const { chain } = this,
+			seen = new Uint8Array(chain.joints),
+			order: number[] = [],
+			reach: number[] = [];
 		for (let i = 0; i < EFFECTOR_COUNT; i++) {
 			if (!((mask >> i) & 1)) continue;
 			for (const k of chain.links[i]) {
@@ -165,8 +194,11 @@ export class MGIKSolver implements IKSolver {
 			}
 			reach.push(order.length);
 		}
-		const rows = this.prior.covariance_layout(Int32Array.from(order)), place = new Int32Array(chain.dim);
-		rows.perm.forEach((c, r) => { place[c] = r; });
+		const rows = this.prior.covariance_layout(Int32Array.from(order)),
+			place = new Int32Array(chain.dim);
+		rows.perm.forEach((c, r) => {
+			place[c] = r;
+		});
 		const layout = { mask, rows, place, reach: Int32Array.from(reach) };
 		this.layouts[mask] = layout;
 		return layout;
@@ -175,7 +207,14 @@ export class MGIKSolver implements IKSolver {
 	/** μ* and Σ*[L, :] for the input's targets and pins (the once-per-solve GP part, eq. 5.9). */
 	predict(input: IKInput, mask: number): PinLayout {
 		const layout = this.layout(mask);
-		to_hips_frame(input.rootRotation, input.rootPosition, input.targets, this.hipsTargets, this.q, this.chain.priorScale);
+		to_hips_frame(
+			input.rootRotation,
+			input.rootPosition,
+			input.targets,
+			this.hipsTargets,
+			this.q,
+			this.chain.priorScale,
+		);
 		this.prior.predict(this.hipsTargets, mask, this.mean, this.weights);
 		this.prior.covariance_rows(this.weights, layout.rows, this.sigmaRows);
 		return layout;
@@ -186,13 +225,44 @@ export class MGIKSolver implements IKSolver {
 		const start = performance.now();
 		const maxIterations = options.maxIterations ?? DEFAULT_MAX_ITERATIONS;
 		const tolerance = options.toleranceCm ?? DEFAULT_TOLERANCE_CM;
-		const { chain, state, positions, residual, err, jac, js, jty, permuted, s, y, rhs, mstep, step, theta, best, rows, pins, mean, sigmaRows: t } = this;
+		const {
+			chain,
+			state,
+			positions,
+			residual,
+			err,
+			jac,
+			js,
+			jty,
+			permuted,
+			s,
+			y,
+			rhs,
+			mstep,
+			step,
+			theta,
+			best,
+			rows,
+			pins,
+			mean,
+			sigmaRows: t,
+		} = this;
 		const { lambda1, lambda2Min, lambda2Decay, maxStepCm, maxAngleStep } = this.params;
 		let lambda2Scale = this.params.lambda2Scale;
-		const n = chain.dim, count = pinned_rows(mask, rows, pins), m = 3 * count;
+		const n = chain.dim,
+			count = pinned_rows(mask, rows, pins),
+			m = 3 * count;
 		for (let k = 0; k < n; k++) theta[k] = input.theta[k];
-		const { place, reach, rows: { perm, l } } = count > 0 ? this.predict(input, mask) : this.layout(mask);
-		let it = 0, bestSum = Infinity, bestMax = Infinity, previousSum = Infinity, pull = 1.0;
+		const {
+			place,
+			reach,
+			rows: { perm, l },
+		} = count > 0 ? this.predict(input, mask) : this.layout(mask);
+		let it = 0,
+			bestSum = Infinity,
+			bestMax = Infinity,
+			previousSum = Infinity,
+			pull = 1.0;
 		for (; ; it++) {
 			chain_fk(chain, state, input.rootRotation, input.rootPosition, theta);
 			residuals(effector_positions(chain, state, positions), input.targets, mask, residual, err);
@@ -207,7 +277,8 @@ export class MGIKSolver implements IKSolver {
 			// Stalled (residual down by < 10 %): shift weight from λ₂ to λ₁ (same sum) so steps accumulate
 			if (err[1] > STALL_RATIO * previousSum) pull *= 0.5;
 			previousSum = err[1];
-			const gamma = lambda1 + 0.5 * lambda2, beta = (pull * 0.5 * lambda2) / gamma;
+			const gamma = lambda1 + 0.5 * lambda2,
+				beta = (pull * 0.5 * lambda2) / gamma;
 			chain_axes(chain, state, theta);
 			effector_jacobian(chain, state, mask, jac);
 			clamp_residual(residual, pins, count, maxStepCm);
@@ -220,7 +291,8 @@ export class MGIKSolver implements IKSolver {
 			clamp_step(step, n, maxAngleStep);
 			for (let k = 0; k < n; k++) theta[k] += step[k];
 		}
-		if (err[1] > bestSum) { // an earlier iterate came closer
+		if (err[1] > bestSum) {
+			// an earlier iterate came closer
 			theta.set(best);
 			err[0] = bestMax;
 			err[1] = bestSum;
@@ -239,16 +311,40 @@ export class MGIKSolver implements IKSolver {
 // a JDLS iteration.
 
 /** (JΣ*)[u, r] for r < reach[q] into js (row u at u · n), and rhs = Δe − J m. */
-function prior_rows(links: Int32Array[], count: number, pins: Int32Array, rows: Int32Array, reach: Int32Array, place: Int32Array, t: Float64Array,
-	jac: Float64Array, mstep: Float64Array, residual: Float64Array, n: number, js: Float64Array, rhs: Float64Array): void {
+function prior_rows(
+	links: Int32Array[],
+	count: number,
+	pins: Int32Array,
+	rows: Int32Array,
+	reach: Int32Array,
+	place: Int32Array,
+	t: Float64Array,
+	jac: Float64Array,
+	mstep: Float64Array,
+	residual: Float64Array,
+	n: number,
+	js: Float64Array,
+	rhs: Float64Array,
+): void {
 	for (let q = 0; q < count; q++) {
-		const link = links[pins[q]], r0 = rows[3 * q] * n, r1 = r0 + n, r2 = r1 + n;
-		const o0 = 3 * q * n, o1 = o0 + n, o2 = o1 + n;
+		const link = links[pins[q]],
+			r0 = rows[3 * q] * n,
+			r1 = r0 + n,
+			r2 = r1 + n;
+		const o0 = 3 * q * n,
+			o1 = o0 + n,
+			o2 = o1 + n;
 		for (let r = 0, width = reach[q]; r < width; r++) {
 			const tr = r * n;
-			let a0 = 0.0, a1 = 0.0, a2 = 0.0;
+			let a0 = 0.0,
+				a1 = 0.0,
+				a2 = 0.0;
 			for (let b = 0; b < link.length; b++) {
-				const c = 3 * link[b], i = tr + place[c], s0 = t[i], s1 = t[i + 1], s2 = t[i + 2];
+				const c = 3 * link[b],
+					i = tr + place[c],
+					s0 = t[i],
+					s1 = t[i + 1],
+					s2 = t[i + 2];
 				a0 += jac[r0 + c] * s0 + jac[r0 + c + 1] * s1 + jac[r0 + c + 2] * s2;
 				a1 += jac[r1 + c] * s0 + jac[r1 + c + 1] * s1 + jac[r1 + c + 2] * s2;
 				a2 += jac[r2 + c] * s0 + jac[r2 + c + 1] * s1 + jac[r2 + c + 2] * s2;
@@ -257,9 +353,14 @@ function prior_rows(links: Int32Array[], count: number, pins: Int32Array, rows: 
 			js[o1 + r] = a1;
 			js[o2 + r] = a2;
 		}
-		let m0 = 0.0, m1 = 0.0, m2 = 0.0;
+		let m0 = 0.0,
+			m1 = 0.0,
+			m2 = 0.0;
 		for (let b = 0; b < link.length; b++) {
-			const c = 3 * link[b], d0 = mstep[c], d1 = mstep[c + 1], d2 = mstep[c + 2];
+			const c = 3 * link[b],
+				d0 = mstep[c],
+				d1 = mstep[c + 1],
+				d2 = mstep[c + 2];
 			m0 += jac[r0 + c] * d0 + jac[r0 + c + 1] * d1 + jac[r0 + c + 2] * d2;
 			m1 += jac[r1 + c] * d0 + jac[r1 + c + 1] * d1 + jac[r1 + c + 2] * d2;
 			m2 += jac[r2 + c] * d0 + jac[r2 + c + 1] * d1 + jac[r2 + c + 2] * d2;
@@ -271,40 +372,80 @@ function prior_rows(links: Int32Array[], count: number, pins: Int32Array, rows: 
 }
 
 /** The lower triangle of A = JΣ*Jᵀ + γI [m × m] into s, in 3 × 3 blocks: A[u, v] = (JΣ*)[u, links of v] · J[v, links of v]. */
-function system_matrix(links: Int32Array[], count: number, pins: Int32Array, rows: Int32Array, place: Int32Array, js: Float64Array,
-	jac: Float64Array, gamma: number, n: number, s: Float64Array): void {
+function system_matrix(
+	links: Int32Array[],
+	count: number,
+	pins: Int32Array,
+	rows: Int32Array,
+	place: Int32Array,
+	js: Float64Array,
+	jac: Float64Array,
+	gamma: number,
+	n: number,
+	s: Float64Array,
+): void {
 	const m = 3 * count;
 	for (let q = 0; q < count; q++) {
-		const o0 = 3 * q * n, o1 = o0 + n, o2 = o1 + n;
+		const o0 = 3 * q * n,
+			o1 = o0 + n,
+			o2 = o1 + n;
 		for (let p = 0; p <= q; p++) {
-			const link = links[pins[p]], v0 = rows[3 * p] * n, v1 = v0 + n, v2 = v1 + n;
-			let a00 = 0.0, a01 = 0.0, a02 = 0.0, a10 = 0.0, a11 = 0.0, a12 = 0.0, a20 = 0.0, a21 = 0.0, a22 = 0.0;
+			const link = links[pins[p]],
+				v0 = rows[3 * p] * n,
+				v1 = v0 + n,
+				v2 = v1 + n;
+			let a00 = 0.0,
+				a01 = 0.0,
+				a02 = 0.0,
+				a10 = 0.0,
+				a11 = 0.0,
+				a12 = 0.0,
+				a20 = 0.0,
+				a21 = 0.0,
+				a22 = 0.0;
 			for (let b = 0; b < link.length; b++) {
-				const c = 3 * link[b], i = place[c];
-				const j00 = jac[v0 + c], j01 = jac[v0 + c + 1], j02 = jac[v0 + c + 2];
-				const j10 = jac[v1 + c], j11 = jac[v1 + c + 1], j12 = jac[v1 + c + 2];
-				const j20 = jac[v2 + c], j21 = jac[v2 + c + 1], j22 = jac[v2 + c + 2];
-				let x0 = js[o0 + i], x1 = js[o0 + i + 1], x2 = js[o0 + i + 2];
+				const c = 3 * link[b],
+					i = place[c];
+				const j00 = jac[v0 + c],
+					j01 = jac[v0 + c + 1],
+					j02 = jac[v0 + c + 2];
+				const j10 = jac[v1 + c],
+					j11 = jac[v1 + c + 1],
+					j12 = jac[v1 + c + 2];
+				const j20 = jac[v2 + c],
+					j21 = jac[v2 + c + 1],
+					j22 = jac[v2 + c + 2];
+				let x0 = js[o0 + i],
+					x1 = js[o0 + i + 1],
+					x2 = js[o0 + i + 2];
 				a00 += x0 * j00 + x1 * j01 + x2 * j02;
 				a01 += x0 * j10 + x1 * j11 + x2 * j12;
 				a02 += x0 * j20 + x1 * j21 + x2 * j22;
-				x0 = js[o1 + i]; x1 = js[o1 + i + 1]; x2 = js[o1 + i + 2];
+				x0 = js[o1 + i];
+				x1 = js[o1 + i + 1];
+				x2 = js[o1 + i + 2];
 				a10 += x0 * j00 + x1 * j01 + x2 * j02;
 				a11 += x0 * j10 + x1 * j11 + x2 * j12;
 				a12 += x0 * j20 + x1 * j21 + x2 * j22;
-				x0 = js[o2 + i]; x1 = js[o2 + i + 1]; x2 = js[o2 + i + 2];
+				x0 = js[o2 + i];
+				x1 = js[o2 + i + 1];
+				x2 = js[o2 + i + 2];
 				a20 += x0 * j00 + x1 * j01 + x2 * j02;
 				a21 += x0 * j10 + x1 * j11 + x2 * j12;
 				a22 += x0 * j20 + x1 * j21 + x2 * j22;
 			}
-			const u0 = 3 * q * m, u1 = u0 + m, u2 = u1 + m, v = 3 * p;
+			const u0 = 3 * q * m,
+				u1 = u0 + m,
+				u2 = u1 + m,
+				v = 3 * p;
 			s[u0 + v] = a00;
 			s[u1 + v] = a10;
 			s[u1 + v + 1] = a11;
 			s[u2 + v] = a20;
 			s[u2 + v + 1] = a21;
 			s[u2 + v + 2] = a22;
-			if (p < q) { // off the diagonal the whole block is below it
+			if (p < q) {
+				// off the diagonal the whole block is below it
 				s[u0 + v + 1] = a01;
 				s[u0 + v + 2] = a02;
 				s[u1 + v + 2] = a12;
@@ -315,13 +456,36 @@ function system_matrix(links: Int32Array[], count: number, pins: Int32Array, row
 }
 
 /** Δθ = m + Σ*[L, :]ᵀ (Jᵀy)[L] into step, four rows of Σ*[L, :] per pass over Δθ (in the permuted order); jty [l] and permuted [n] are scratch. */
-function prior_step(links: Int32Array[], count: number, pins: Int32Array, rows: Int32Array, place: Int32Array, perm: Int32Array, y: Float64Array,
-	jac: Float64Array, t: Float64Array, mstep: Float64Array, n: number, l: number, jty: Float64Array, permuted: Float64Array, step: Float64Array): void {
+function prior_step(
+	links: Int32Array[],
+	count: number,
+	pins: Int32Array,
+	rows: Int32Array,
+	place: Int32Array,
+	perm: Int32Array,
+	y: Float64Array,
+	jac: Float64Array,
+	t: Float64Array,
+	mstep: Float64Array,
+	n: number,
+	l: number,
+	jty: Float64Array,
+	permuted: Float64Array,
+	step: Float64Array,
+): void {
 	jty.fill(0.0, 0, l);
-	for (let q = 0; q < count; q++) { // (Jᵀy)[L]
-		const link = links[pins[q]], r0 = rows[3 * q] * n, r1 = r0 + n, r2 = r1 + n, y0 = y[3 * q], y1 = y[3 * q + 1], y2 = y[3 * q + 2];
+	for (let q = 0; q < count; q++) {
+		// (Jᵀy)[L]
+		const link = links[pins[q]],
+			r0 = rows[3 * q] * n,
+			r1 = r0 + n,
+			r2 = r1 + n,
+			y0 = y[3 * q],
+			y1 = y[3 * q + 1],
+			y2 = y[3 * q + 2];
 		for (let b = 0; b < link.length; b++) {
-			const c = 3 * link[b], i = place[c];
+			const c = 3 * link[b],
+				i = place[c];
 			jty[i] += jac[r0 + c] * y0 + jac[r1 + c] * y1 + jac[r2 + c] * y2;
 			jty[i + 1] += jac[r0 + c + 1] * y0 + jac[r1 + c + 1] * y1 + jac[r2 + c + 1] * y2;
 			jty[i + 2] += jac[r0 + c + 2] * y0 + jac[r1 + c + 2] * y1 + jac[r2 + c + 2] * y2;
@@ -330,11 +494,19 @@ function prior_step(links: Int32Array[], count: number, pins: Int32Array, rows: 
 	for (let a = 0; a < n; a++) permuted[a] = mstep[perm[a]];
 	let r = 0;
 	for (; r + 4 <= l; r += 4) {
-		const x0 = jty[r], x1 = jty[r + 1], x2 = jty[r + 2], x3 = jty[r + 3], t0 = r * n, t1 = t0 + n, t2 = t1 + n, t3 = t2 + n;
+		const x0 = jty[r],
+			x1 = jty[r + 1],
+			x2 = jty[r + 2],
+			x3 = jty[r + 3],
+			t0 = r * n,
+			t1 = t0 + n,
+			t2 = t1 + n,
+			t3 = t2 + n;
 		for (let a = 0; a < n; a++) permuted[a] += t[t0 + a] * x0 + t[t1 + a] * x1 + t[t2 + a] * x2 + t[t3 + a] * x3;
 	}
 	for (; r < l; r++) {
-		const x = jty[r], tr = r * n;
+		const x = jty[r],
+			tr = r * n;
 		for (let a = 0; a < n; a++) permuted[a] += t[tr + a] * x;
 	}
 	for (let a = 0; a < n; a++) step[perm[a]] = permuted[a];

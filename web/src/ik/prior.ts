@@ -56,38 +56,49 @@ export function read_ik_prior(header: unknown, bin: ArrayBuffer, file: string): 
 	doc.literal('version', PRIOR_VERSION);
 	doc.literal('byte_order', 'little');
 	const clusters = doc.number('clusters');
-	if (!(Number.isInteger(clusters) && clusters > 0)) throw doc.error('clusters', `must be a positive integer, found ${clusters}`);
+	if (!(Number.isInteger(clusters) && clusters > 0))
+		throw doc.error('clusters', `must be a positive integer, found ${clusters}`);
 	const dim = doc.literal('dim', 60);
 	const effectors = doc.strings('effectors');
-	if (effectors.join() !== EFFECTOR_NAMES.join()) throw doc.error('effectors', `must be ${JSON.stringify(EFFECTOR_NAMES)}`);
-	if (doc.number('bytes') !== bin.byteLength) throw doc.error('bytes', `says ${doc.number('bytes')} but the table file holds ${bin.byteLength}`);
+	if (effectors.join() !== EFFECTOR_NAMES.join())
+		throw doc.error('effectors', `must be ${JSON.stringify(EFFECTOR_NAMES)}`);
+	if (doc.number('bytes') !== bin.byteLength)
+		throw doc.error('bytes', `says ${doc.number('bytes')} but the table file holds ${bin.byteLength}`);
 	const views: Record<string, Float64Array | Float32Array> = {};
 	const tables = doc.objects('tables');
 	for (const [name, spec] of Object.entries(TABLES)) {
 		const t = tables.find((x) => x.string('name') === name);
 		if (!t) throw doc.error('tables', `has no table "${name}"`);
 		t.literal('dtype', spec.dtype);
-		const shape = t.numbers('shape'), want = spec.shape(clusters, dim);
+		const shape = t.numbers('shape'),
+			want = spec.shape(clusters, dim);
 		if (shape.join() !== want.join()) throw t.error('shape', `must be [${want}], found [${shape.join(', ')}]`);
-		const count = want.reduce((a, b) => a * b, 1), offset = t.number('offset');
+		const count = want.reduce((a, b) => a * b, 1),
+			offset = t.number('offset');
 		const width = spec.dtype === 'float32' ? 4 : 8;
 		if (!(offset >= 0 && offset % width === 0 && offset + count * width <= bin.byteLength)) {
 			throw t.error('offset', `${offset} does not fit ${count} ${spec.dtype} values in ${bin.byteLength} bytes`);
 		}
 		// The file is little-endian, as every platform the app runs on is; slice copies so
 		// the tables own aligned buffers.
-		views[name] = spec.dtype === 'float32'
-			? new Float32Array(bin.slice(offset, offset + count * 4))
-			: new Float64Array(bin.slice(offset, offset + count * 8));
+		views[name] =
+			spec.dtype === 'float32'
+				? new Float32Array(bin.slice(offset, offset + count * 4))
+				: new Float64Array(bin.slice(offset, offset + count * 8));
 		for (let i = 0; i < count; i++) {
 			if (!Number.isFinite(views[name][i])) throw t.error('name', `table "${name}" holds a non-finite value at ${i}`);
 		}
 	}
 	return {
-		id: doc.string('id'), clusters, dim,
-		counts: views.counts as Float64Array, centroidEffectors: views.centroid_effectors as Float64Array,
-		means: views.means as Float64Array, covariancesPacked: views.covariances_packed as Float32Array,
-		hyper: views.hyper as Float64Array, alphaFull: views.alpha_full as Float64Array,
+		id: doc.string('id'),
+		clusters,
+		dim,
+		counts: views.counts as Float64Array,
+		centroidEffectors: views.centroid_effectors as Float64Array,
+		means: views.means as Float64Array,
+		covariancesPacked: views.covariances_packed as Float32Array,
+		hyper: views.hyper as Float64Array,
+		alphaFull: views.alpha_full as Float64Array,
 		weightFloor: doc.has('weight_floor') ? doc.number('weight_floor') : WEIGHT_FLOOR,
 	};
 }
@@ -133,16 +144,32 @@ export interface CovarianceRows {
  * both element kinds, V8 compiled one polymorphic loop for the two, and Σ*[L, :] took twice
  * as long as with doubles alone (41 → ~20 µs per solve at M = 10, three clusters kept).
  */
-function mix_tables(weights: ArrayLike<number>, tables: Float64Array, segments: number, width: number, active: Int32Array, out: Float64Array): void {
+function mix_tables(
+	weights: ArrayLike<number>,
+	tables: Float64Array,
+	segments: number,
+	width: number,
+	active: Int32Array,
+	out: Float64Array,
+): void {
 	const size = segments * width - (segments * (segments - 1)) / 2;
 	let count = 0;
 	for (let j = 0; j < active.length; j++) if (weights[j] !== 0.0) active[count++] = j;
 	for (let t = 0; t < Math.max(count, 1); t += 4) {
 		// rows past the last active one: zero weight (on any valid row; with no active row at all, zeros)
 		const pad = count > 0 ? active[count - 1] : 0;
-		const j0 = count > 0 ? active[t] : 0, j1 = t + 1 < count ? active[t + 1] : pad, j2 = t + 2 < count ? active[t + 2] : pad, j3 = t + 3 < count ? active[t + 3] : pad;
-		const w0 = count > 0 ? weights[j0] : 0.0, w1 = t + 1 < count ? weights[j1] : 0.0, w2 = t + 2 < count ? weights[j2] : 0.0, w3 = t + 3 < count ? weights[j3] : 0.0;
-		const b0 = j0 * size, b1 = j1 * size, b2 = j2 * size, b3 = j3 * size;
+		const j0 = count > 0 ? active[t] : 0,
+			j1 = t + 1 < count ? active[t + 1] : pad,
+			j2 = t + 2 < count ? active[t + 2] : pad,
+			j3 = t + 3 < count ? active[t + 3] : pad;
+		const w0 = count > 0 ? weights[j0] : 0.0,
+			w1 = t + 1 < count ? weights[j1] : 0.0,
+			w2 = t + 2 < count ? weights[j2] : 0.0,
+			w3 = t + 3 < count ? weights[j3] : 0.0;
+		const b0 = j0 * size,
+			b1 = j1 * size,
+			b2 = j2 * size,
+			b3 = j3 * size;
 		for (let r = 0, p = 0; r < segments; r++) {
 			const end = (r + 1) * width;
 			if (t === 0) {
@@ -202,7 +229,9 @@ export class GPPrior {
 		if (cached) return cached;
 		const { clusters: m, dim } = this;
 		const { centroidEffectors: e, hyper, means } = this.tables;
-		const length = hyper[3 * mask], amplitude = hyper[3 * mask + 1], noise = hyper[3 * mask + 2];
+		const length = hyper[3 * mask],
+			amplitude = hyper[3 * mask + 1],
+			noise = hyper[3 * mask + 2];
 		const kk = new Float64Array(m * m);
 		for (let a = 0; a < m; a++) {
 			for (let b = 0; b <= a; b++) {
@@ -219,10 +248,13 @@ export class GPPrior {
 			}
 			kk[a * m + a] += noise * noise;
 		}
-		if (!cholesky_factor(kk, m)) throw new Error(`${this.tables.id}: the GP kernel matrix for mask ${mask} is not positive definite`);
-		const width = dim + m, alpha = new Float64Array(m * width), column = new Float64Array(m);
+		if (!cholesky_factor(kk, m))
+			throw new Error(`${this.tables.id}: the GP kernel matrix for mask ${mask} is not positive definite`);
+		const width = dim + m,
+			alpha = new Float64Array(m * width),
+			column = new Float64Array(m);
 		for (let c = 0; c < width; c++) {
-			for (let j = 0; j < m; j++) column[j] = c < dim ? means[j * dim + c] : (j === c - dim ? 1.0 : 0.0);
+			for (let j = 0; j < m; j++) column[j] = c < dim ? means[j * dim + c] : j === c - dim ? 1.0 : 0.0;
 			cholesky_solve(kk, m, column, column);
 			for (let j = 0; j < m; j++) alpha[j * width + c] = column[j];
 		}
@@ -238,8 +270,10 @@ export class GPPrior {
 		const { clusters: m, dim, k, raw } = this;
 		const { centroidEffectors: e, hyper, counts, weightFloor } = this.tables;
 		const alpha = this.alpha(mask);
-		const length = hyper[3 * mask], amplitude = hyper[3 * mask + 1];
-		const scale = -0.5 / (length * length), amp2 = amplitude * amplitude;
+		const length = hyper[3 * mask],
+			amplitude = hyper[3 * mask + 1];
+		const scale = -0.5 / (length * length),
+			amp2 = amplitude * amplitude;
 		for (let j = 0; j < m; j++) {
 			let d2 = 0.0;
 			for (let i = 0; i < EFFECTOR_COUNT; i++) {
@@ -297,7 +331,8 @@ export class GPPrior {
 	 * covariance()'s entries bit for bit.
 	 */
 	covariance_rows(weights: ArrayLike<number>, layout: CovarianceRows, out: Float64Array): Float64Array {
-		const n = this.dim, { l } = layout;
+		const n = this.dim,
+			{ l } = layout;
 		mix_tables(weights, layout.tables, l, n, this.active, out);
 		for (let r = 1; r < l; r++) for (let c = 0; c < r; c++) out[r * n + c] = out[c * n + r];
 		return out;
@@ -306,17 +341,22 @@ export class GPPrior {
 	/** The tables covariance_rows needs for the coordinate set `order` (L, its rows in that order). */
 	covariance_layout(order: Int32Array): CovarianceRows {
 		const { clusters: m, dim: n, rowStart } = this;
-		const packed = this.packed, l = order.length, full = packed.length / m;
-		const perm = new Int32Array(n), inL = new Uint8Array(n);
+		const packed = this.packed,
+			l = order.length,
+			full = packed.length / m;
+		const perm = new Int32Array(n),
+			inL = new Uint8Array(n);
 		order.forEach((c, r) => {
 			perm[r] = c;
 			inL[c] = 1;
 		});
 		for (let c = 0, r = l; c < n; c++) if (!inL[c]) perm[r++] = c;
-		const size = l * n - (l * (l - 1)) / 2, source = new Int32Array(size);
+		const size = l * n - (l * (l - 1)) / 2,
+			source = new Int32Array(size);
 		for (let r = 0, p = 0; r < l; r++) {
 			for (let c = r; c < n; c++) {
-				const a = Math.min(perm[r], perm[c]), b = Math.max(perm[r], perm[c]);
+				const a = Math.min(perm[r], perm[c]),
+					b = Math.max(perm[r], perm[c]);
 				source[p++] = rowStart[a] + b - a;
 			}
 		}

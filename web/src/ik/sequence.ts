@@ -47,7 +47,17 @@
 import { quat_exp, quat_from_yaw, quat_inv, quat_log, quat_mul, quat_rotate } from '../math/quat';
 import { contact_runs, type ContactOptions } from '../skeleton/foot_contacts';
 import { decode, integrate_root, ROOT_FEATURES } from '../skeleton/pose';
-import { chain_fk, chain_state, EFFECTOR_COUNT, effector_positions, FOOT_L, FOOT_R, FULL_MASK, type IKChain, TARGET_DIM } from './chain';
+import {
+	chain_fk,
+	chain_state,
+	EFFECTOR_COUNT,
+	effector_positions,
+	FOOT_L,
+	FOOT_R,
+	FULL_MASK,
+	type IKChain,
+	TARGET_DIM,
+} from './chain';
 import { JDLSSolver } from './jdls';
 import { type IKInput, type IKSolver, pinned_count } from './solver';
 
@@ -73,7 +83,13 @@ export function blend_weight(distance: number, frames: number): number {
 }
 
 /** Weights [F] of a window of `before` frames before and `after` after the key frame. */
-export function window_weights(count: number, key: number, before: number, after: number, out = new Float64Array(count)): Float64Array {
+export function window_weights(
+	count: number,
+	key: number,
+	before: number,
+	after: number,
+	out = new Float64Array(count),
+): Float64Array {
 	for (let t = 0; t < count; t++) out[t] = t <= key ? blend_weight(key - t, before) : blend_weight(t - key, after);
 	return out;
 }
@@ -93,14 +109,21 @@ export interface ClipMotion {
 
 /** Decodes the root of every frame (as pose.ts decode, so positions match the clip's) and runs the chain's FK. */
 export function clip_motion(chain: IKChain, poses: Float64Array, root0: ArrayLike<number>): ClipMotion {
-	const spec = chain.spec, dim = spec.dim, joints = chain.joints, h = chain.hips;
+	const spec = chain.spec,
+		dim = spec.dim,
+		joints = chain.joints,
+		h = chain.hips;
 	const frames = poses.length / dim;
 	const [rotations, translations] = decode(spec, poses, root0);
 	const [, headings] = integrate_root(poses, root0, dim);
-	const rootRotations = new Float64Array(4 * frames), rootPositions = new Float64Array(3 * frames);
+	const rootRotations = new Float64Array(4 * frames),
+		rootPositions = new Float64Array(3 * frames);
 	const effectors = new Float64Array(TARGET_DIM * frames);
-	const state = chain_state(chain), out = new Float64Array(TARGET_DIM);
-	const rot = new Float64Array(4), pos = new Float64Array(3), theta = new Float64Array(chain.dim);
+	const state = chain_state(chain),
+		out = new Float64Array(TARGET_DIM);
+	const rot = new Float64Array(4),
+		pos = new Float64Array(3),
+		theta = new Float64Array(chain.dim);
 	for (let f = 0; f < frames; f++) {
 		for (let c = 0; c < 4; c++) rootRotations[4 * f + c] = rot[c] = rotations[4 * (f * joints + h) + c];
 		for (let c = 0; c < 3; c++) rootPositions[3 * f + c] = pos[c] = translations[3 * (f * joints + h) + c];
@@ -148,9 +171,11 @@ const _offset = new Float64Array(3);
 export function sequence_plan(motion: ClipMotion, edit: SequenceEdit): SequencePlan {
 	const { frames, effectors, headings } = motion;
 	const key = Math.max(0, Math.min(frames - 1, Math.round(edit.key)));
-	const before = Math.max(0, Math.round(edit.before)), after = Math.max(0, Math.round(edit.after));
+	const before = Math.max(0, Math.round(edit.before)),
+		after = Math.max(0, Math.round(edit.after));
 	const weights = window_weights(frames, key, before, after);
-	const full = Float64Array.from(effectors), blended = Float64Array.from(effectors);
+	const full = Float64Array.from(effectors),
+		blended = Float64Array.from(effectors);
 	const offsets = new Float64Array(TARGET_DIM);
 	for (let i = 0; i < EFFECTOR_COUNT; i++) {
 		if (!((edit.mask >> i) & 1)) continue;
@@ -171,7 +196,8 @@ export function sequence_plan(motion: ClipMotion, edit: SequenceEdit): SequenceP
 			}
 		}
 	}
-	const order: number[] = [key], from: number[] = [-1];
+	const order: number[] = [key],
+		from: number[] = [-1];
 	for (let t = key + 1; t < frames && weights[t] > 0.0; t++) {
 		order.push(t);
 		from.push(t - 1);
@@ -181,7 +207,12 @@ export function sequence_plan(motion: ClipMotion, edit: SequenceEdit): SequenceP
 		from.push(t + 1);
 	}
 	return {
-		mask: edit.mask, weights, full, blended, order: Int32Array.from(order), from: Int32Array.from(from),
+		mask: edit.mask,
+		weights,
+		full,
+		blended,
+		order: Int32Array.from(order),
+		from: Int32Array.from(from),
 		keyTheta: edit.keyTheta ? Float64Array.from(edit.keyTheta) : null,
 	};
 }
@@ -200,7 +231,12 @@ export interface Contact {
  * its heights, wherever the clip puts the ground) and moving at most `speedCm` per frame
  * horizontally, for at least `minFrames` consecutive frames, all stated at 30 fps.
  */
-export function detect_contacts(effectors: Float64Array, frames: number, frameTime: number, options: Partial<ContactOptions> = {}): Contact[] {
+export function detect_contacts(
+	effectors: Float64Array,
+	frames: number,
+	frameTime: number,
+	options: Partial<ContactOptions> = {},
+): Contact[] {
 	const contacts: Contact[] = [];
 	for (const foot of [FOOT_L, FOOT_R]) {
 		for (const [start, end] of contact_runs(effectors, frames, TARGET_DIM, 3 * foot, frameTime, options)) {
@@ -222,7 +258,11 @@ export function detect_contacts(effectors: Float64Array, frames: number, frameTi
  * no lock reaches are not solved. Solved forward in time, each frame warm-started from the
  * previous one when that was solved too.
  */
-export function foot_lock_plan(motion: ClipMotion, contacts: readonly Contact[], blendFrames = LOCK_BLEND_FRAMES): SequencePlan {
+export function foot_lock_plan(
+	motion: ClipMotion,
+	contacts: readonly Contact[],
+	blendFrames = LOCK_BLEND_FRAMES,
+): SequencePlan {
 	const { frames, effectors } = motion;
 	const footWeights = new Float64Array(2 * frames);
 	const locks = new Float64Array(2 * 3 * frames);
@@ -232,7 +272,8 @@ export function foot_lock_plan(motion: ClipMotion, contacts: readonly Contact[],
 		own.forEach((c, n) => {
 			const gapBefore = n > 0 ? c.start - own[n - 1].end - 1 : Infinity;
 			const gapAfter = n + 1 < own.length ? own[n + 1].start - c.end - 1 : Infinity;
-			const rampIn = Math.min(blendFrames, Math.floor(gapBefore / 2)), rampOut = Math.min(blendFrames, Math.floor(gapAfter / 2));
+			const rampIn = Math.min(blendFrames, Math.floor(gapBefore / 2)),
+				rampOut = Math.min(blendFrames, Math.floor(gapAfter / 2));
 			for (let t = Math.max(0, c.start - rampIn); t <= Math.min(frames - 1, c.end + rampOut); t++) {
 				const w = t < c.start ? blend_weight(c.start - t, rampIn) : t > c.end ? blend_weight(t - c.end, rampOut) : 1.0;
 				if (w <= footWeights[k * frames + t]) continue;
@@ -242,17 +283,23 @@ export function foot_lock_plan(motion: ClipMotion, contacts: readonly Contact[],
 		});
 	}
 	const weights = new Float64Array(frames);
-	const full = Float64Array.from(effectors), blended = Float64Array.from(effectors);
-	const order: number[] = [], from: number[] = [];
+	const full = Float64Array.from(effectors),
+		blended = Float64Array.from(effectors);
+	const order: number[] = [],
+		from: number[] = [];
 	for (let t = 0; t < frames; t++) {
-		const wl = footWeights[t], wr = footWeights[frames + t], w = Math.max(wl, wr);
+		const wl = footWeights[t],
+			wr = footWeights[frames + t],
+			w = Math.max(wl, wr);
 		weights[t] = w;
 		if (w === 0.0) continue;
 		for (const foot of [FOOT_L, FOOT_R]) {
-			const k = foot - FOOT_L, wf = footWeights[k * frames + t];
+			const k = foot - FOOT_L,
+				wf = footWeights[k * frames + t];
 			if (wf === 0.0) continue;
 			for (let c = 0; c < 3; c++) {
-				const at = TARGET_DIM * t + 3 * foot + c, offset = locks[3 * (k * frames + t) + c] - effectors[at];
+				const at = TARGET_DIM * t + 3 * foot + c,
+					offset = locks[3 * (k * frames + t) + c] - effectors[at];
 				// The full edit scaled so that blending it by W gives this foot its own weight.
 				full[at] = effectors[at] + (wf / w) * offset;
 				blended[at] = effectors[at] + wf * offset;
@@ -261,7 +308,15 @@ export function foot_lock_plan(motion: ClipMotion, contacts: readonly Contact[],
 		order.push(t);
 		from.push(t > 0 && weights[t - 1] > 0.0 ? t - 1 : -1);
 	}
-	return { mask: FULL_MASK, weights, full, blended, order: Int32Array.from(order), from: Int32Array.from(from), keyTheta: null };
+	return {
+		mask: FULL_MASK,
+		weights,
+		full,
+		blended,
+		order: Int32Array.from(order),
+		from: Int32Array.from(from),
+		keyTheta: null,
+	};
 }
 
 /** Horizontal distance (cm) each contact's foot travels over its frames, summed; from effector trajectories [F * 15]. */
@@ -269,7 +324,8 @@ export function foot_slide(effectors: Float64Array, contacts: readonly Contact[]
 	let slide = 0.0;
 	for (const c of contacts) {
 		for (let t = c.start + 1; t <= c.end; t++) {
-			const a = TARGET_DIM * (t - 1) + 3 * c.effector, b = TARGET_DIM * t + 3 * c.effector;
+			const a = TARGET_DIM * (t - 1) + 3 * c.effector,
+				b = TARGET_DIM * t + 3 * c.effector;
 			slide += Math.hypot(effectors[b] - effectors[a], effectors[b + 2] - effectors[a + 2]);
 		}
 	}
@@ -282,7 +338,15 @@ const _qa = new Float64Array(4);
 const _qb = new Float64Array(4);
 
 /** δ = Log(exp(θ_j)⁻¹ exp(θ*_j)) per joint (shortest arc): the local rotation taking pose θ to θ*. */
-export function pose_displacement(out: Float64Array, oi: number, theta: ArrayLike<number>, ti: number, star: ArrayLike<number>, si: number, dim: number): Float64Array {
+export function pose_displacement(
+	out: Float64Array,
+	oi: number,
+	theta: ArrayLike<number>,
+	ti: number,
+	star: ArrayLike<number>,
+	si: number,
+	dim: number,
+): Float64Array {
 	for (let k = 0; k < dim; k += 3) {
 		quat_exp(_qa, theta, 0, ti + k);
 		quat_inv(_qa, _qa);
@@ -294,7 +358,16 @@ export function pose_displacement(out: Float64Array, oi: number, theta: ArrayLik
 }
 
 /** θ ⊕ wδ = Log(exp(θ_j) Exp(w δ_j)) per joint; `out` may not alias `theta` or `delta`. */
-export function pose_displace(out: Float64Array, oi: number, theta: ArrayLike<number>, ti: number, delta: ArrayLike<number>, di: number, w: number, dim: number): Float64Array {
+export function pose_displace(
+	out: Float64Array,
+	oi: number,
+	theta: ArrayLike<number>,
+	ti: number,
+	delta: ArrayLike<number>,
+	di: number,
+	w: number,
+	dim: number,
+): Float64Array {
 	for (let k = 0; k < dim; k += 3) {
 		_qb[0] = w * delta[di + k];
 		_qb[1] = w * delta[di + k + 1];
@@ -336,14 +409,26 @@ export class SequenceSolve {
 	private readonly targets = new Float64Array(TARGET_DIM);
 	private readonly touchUp: JDLSSolver;
 
-	constructor(readonly chain: IKChain, readonly motion: ClipMotion, plan: SequencePlan, readonly solver: IKSolver, touchUp?: JDLSSolver) {
+	constructor(
+		readonly chain: IKChain,
+		readonly motion: ClipMotion,
+		plan: SequencePlan,
+		readonly solver: IKSolver,
+		touchUp?: JDLSSolver,
+	) {
 		this.plan = plan;
 		this.poses = Float64Array.from(motion.poses);
 		this.displacement = new Float64Array(motion.frames * chain.dim);
 		this.theta = new Float64Array(chain.dim);
 		this.solution = new Float64Array(chain.dim);
 		this.touchUp = touchUp ?? new JDLSSolver(chain);
-		this.input = { theta: this.theta, rootRotation: this.rootRotation, rootPosition: this.rootPosition, targets: this.targets, mask: plan.mask };
+		this.input = {
+			theta: this.theta,
+			rootRotation: this.rootRotation,
+			rootPosition: this.rootPosition,
+			targets: this.targets,
+			mask: plan.mask,
+		};
 	}
 
 	get done(): boolean {
@@ -380,8 +465,13 @@ export class SequenceSolve {
 	}
 
 	private solveFrame(n: number): void {
-		const { chain, motion, plan, poses, displacement, theta, solution, input, rootRotation, rootPosition, targets } = this;
-		const dim = chain.dim, pd = chain.spec.dim, t = plan.order[n], from = plan.from[n], w = plan.weights[t];
+		const { chain, motion, plan, poses, displacement, theta, solution, input, rootRotation, rootPosition, targets } =
+			this;
+		const dim = chain.dim,
+			pd = chain.spec.dim,
+			t = plan.order[n],
+			from = plan.from[n],
+			w = plan.weights[t];
 		const base = t * pd + ROOT_FEATURES;
 		for (let c = 0; c < 4; c++) rootRotation[c] = motion.rootRotations[4 * t + c];
 		for (let c = 0; c < 3; c++) rootPosition[c] = motion.rootPositions[3 * t + c];

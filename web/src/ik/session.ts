@@ -25,12 +25,32 @@ import { decode, local_to_bvh, type PoseSpec, ROOT_FEATURES } from '../skeleton/
 import type { Bvh } from '../skeleton/bvh';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
 import { CCDSolver } from './ccd';
-import { chain_fk, chain_state, type ChainState, EFFECTOR_COUNT, effector_positions, ik_chain, type IKChain, TARGET_DIM, theta_to_local, to_hips_frame } from './chain';
+import {
+	chain_fk,
+	chain_state,
+	type ChainState,
+	EFFECTOR_COUNT,
+	effector_positions,
+	ik_chain,
+	type IKChain,
+	TARGET_DIM,
+	theta_to_local,
+	to_hips_frame,
+} from './chain';
 import { GPSolver } from './gp';
 import { JDLSSolver } from './jdls';
 import { MGIKSolver } from './mgik';
 import type { GPPrior } from './prior';
-import { type ClipMotion, clip_motion, type Contact, detect_contacts, foot_lock_plan, foot_slide, sequence_plan, SequenceSolve } from './sequence';
+import {
+	type ClipMotion,
+	clip_motion,
+	type Contact,
+	detect_contacts,
+	foot_lock_plan,
+	foot_slide,
+	sequence_plan,
+	SequenceSolve,
+} from './sequence';
 import { check_input, type IKSolver, type IKStats } from './solver';
 
 export const SOLVER_NAMES = ['JDLS', 'MGIK-10', 'MGIK-100', 'GP', 'CCD'] as const;
@@ -160,8 +180,14 @@ export class IKSession {
 		this.frame = Math.max(0, Math.min(this.motion.frames - 1, Math.round(frame)));
 		this.lastEdit = null;
 		this.clipVersion++;
-		const m = this.motion, f = this.frame, dim = this.chain.spec.dim;
-		this.begin(m.poses.subarray(f * dim, (f + 1) * dim), m.rootRotations.subarray(4 * f, 4 * f + 4), m.rootPositions.subarray(3 * f, 3 * f + 3));
+		const m = this.motion,
+			f = this.frame,
+			dim = this.chain.spec.dim;
+		this.begin(
+			m.poses.subarray(f * dim, (f + 1) * dim),
+			m.rootRotations.subarray(4 * f, 4 * f + 4),
+			m.rootPositions.subarray(3 * f, 3 * f + 3),
+		);
 	}
 
 	get frames(): number {
@@ -196,7 +222,14 @@ export class IKSession {
 	editClip(before: number, after: number): SequenceSolve {
 		if (!this.motion) throw new Error('IK: there is no clip to edit (load a BVH or decode a motion)');
 		if (this.mask === 0) throw new Error('IK: pin or drag an effector first: the edit moves the pinned effectors');
-		const plan = sequence_plan(this.motion, { key: this.frame, before, after, mask: this.mask, targets: this.targets, keyTheta: this.theta });
+		const plan = sequence_plan(this.motion, {
+			key: this.frame,
+			before,
+			after,
+			mask: this.mask,
+			targets: this.targets,
+			keyTheta: this.theta,
+		});
 		return new SequenceSolve(this.chain, this.motion, plan, this.solvers.get(this.solver)!);
 	}
 
@@ -211,19 +244,29 @@ export class IKSession {
 
 	/** A finished clip job's poses become the clip (one undo step); `lock` when it was a foot lock. */
 	commitClip(job: SequenceSolve, lock?: FootLock): void {
-		if (!this.motion || job.motion !== this.motion) throw new Error('IK: the clip changed while the edit was solving; apply it again');
+		if (!this.motion || job.motion !== this.motion)
+			throw new Error('IK: the clip changed while the edit was solving; apply it again');
 		if (!job.done) job.run();
 		this.remember();
 		this.motion = clip_motion(this.chain, job.poses, job.motion.root0);
 		this.clipVersion++;
 		const { order } = job.plan;
-		let first = -1, last = -1;
+		let first = -1,
+			last = -1;
 		for (let n = 0; n < order.length; n++) {
 			if (first < 0 || order[n] < first) first = order[n];
 			if (order[n] > last) last = order[n];
 		}
 		const r = job.result;
-		this.lastEdit = { kind: lock ? 'foot-lock' : 'sequence', solver: this.solver, frames: r.frames, first, last, worstErrorCm: r.worstErrorCm, ms: r.ms };
+		this.lastEdit = {
+			kind: lock ? 'foot-lock' : 'sequence',
+			solver: this.solver,
+			frames: r.frames,
+			first,
+			last,
+			worstErrorCm: r.worstErrorCm,
+			ms: r.ms,
+		};
 		if (lock) {
 			this.lastEdit.contacts = lock.contacts;
 			this.lastEdit.slideBeforeCm = lock.slideBeforeCm;
@@ -310,7 +353,13 @@ export class IKSession {
 	/** Re-solves the current pins and targets with the chosen solver. */
 	solve(): IKStats | null {
 		const solver = this.solvers.get(this.solver)!;
-		const input = { theta: this.theta, rootRotation: this.rootRotation, rootPosition: this.rootPosition, targets: this.targets, mask: this.mask };
+		const input = {
+			theta: this.theta,
+			rootRotation: this.rootRotation,
+			rootPosition: this.rootPosition,
+			targets: this.targets,
+			mask: this.mask,
+		};
 		try {
 			check_input(this.chain, input);
 			this.stats = solver.solve(input, this.theta);
@@ -353,13 +402,21 @@ export class IKSession {
 
 	/** Local rotations [J * 4] and translations [J * 3] of the edited pose, or of μ*. */
 	local(which: 'pose' | 'prior', rotations: Float64Array, translations: Float64Array): void {
-		theta_to_local(this.chain, which === 'pose' ? this.theta : this.priorMean, this.rootRotation, this.rootPosition, rotations, translations);
+		theta_to_local(
+			this.chain,
+			which === 'pose' ? this.theta : this.priorMean,
+			this.rootRotation,
+			this.rootPosition,
+			rotations,
+			translations,
+		);
 	}
 
 	/** The edited pose as a one-frame BVH of the dataset skeleton. */
 	toBvh(): Bvh {
 		const joints = this.chain.joints;
-		const rotations = new Float64Array(4 * joints), translations = new Float64Array(3 * joints);
+		const rotations = new Float64Array(4 * joints),
+			translations = new Float64Array(3 * joints);
 		this.local('pose', rotations, translations);
 		return local_to_bvh(this.chain.spec.skeleton, rotations, translations, 1 / this.dataset.fps);
 	}
@@ -407,12 +464,20 @@ export class IKSession {
 	}
 
 	private snapshot(): Snapshot {
-		return { theta: Float64Array.from(this.theta), targets: Float64Array.from(this.targets), mask: this.mask, frame: this.frame, motion: this.motion };
+		return {
+			theta: Float64Array.from(this.theta),
+			targets: Float64Array.from(this.targets),
+			mask: this.mask,
+			frame: this.frame,
+			motion: this.motion,
+		};
 	}
 
 	/** θ, the root and the pinned targets of the clip's current frame. */
 	private loadFrame(): void {
-		const m = this.motion!, f = this.frame, dim = this.chain.spec.dim;
+		const m = this.motion!,
+			f = this.frame,
+			dim = this.chain.spec.dim;
 		for (let k = 0; k < ROOT_FEATURES; k++) this.rootFeatures[k] = m.poses[f * dim + k];
 		for (let k = 0; k < this.chain.dim; k++) this.theta[k] = m.poses[f * dim + ROOT_FEATURES + k];
 		for (let c = 0; c < 4; c++) this.rootRotation[c] = m.rootRotations[4 * f + c];
@@ -446,7 +511,8 @@ export class IKSession {
 		}
 		if (this.motion && snapshot.frame !== this.frame) {
 			this.frame = snapshot.frame;
-			const dim = this.chain.spec.dim, f = this.frame;
+			const dim = this.chain.spec.dim,
+				f = this.frame;
 			for (let k = 0; k < ROOT_FEATURES; k++) this.rootFeatures[k] = this.motion.poses[f * dim + k];
 			for (let c = 0; c < 4; c++) this.rootRotation[c] = this.motion.rootRotations[4 * f + c];
 			for (let c = 0; c < 3; c++) this.rootPosition[c] = this.motion.rootPositions[3 * f + c];

@@ -36,7 +36,8 @@ export async function fetch_verified(ref: FileRef): Promise<ArrayBuffer> {
 	const actual = await sha256_hex(bytes);
 	if (actual !== ref.sha256) {
 		throw new Error(
-			`${ref.url.pathname}: sha256 ${actual.slice(0, 12)}… does not match the manifest's ${ref.sha256.slice(0, 12)}…`);
+			`${ref.url.pathname}: sha256 ${actual.slice(0, 12)}… does not match the manifest's ${ref.sha256.slice(0, 12)}…`,
+		);
 	}
 	return bytes;
 }

@@ -19,9 +19,22 @@ export type EulerOrder = 'XYZ' | 'XZY' | 'YXZ' | 'YZX' | 'ZXY' | 'ZYX';
 
 export const AXIS_INDEX: Readonly<Record<string, Axis>> = { X: 0, Y: 1, Z: 2 };
 
-export function quat_mul<T extends NumArray>(out: T, a: ArrayLike<number>, b: ArrayLike<number>, o = 0, ai = 0, bi = 0): T {
-	const aw = a[ai], ax = a[ai + 1], ay = a[ai + 2], az = a[ai + 3];
-	const bw = b[bi], bx = b[bi + 1], by = b[bi + 2], bz = b[bi + 3];
+export function quat_mul<T extends NumArray>(
+	out: T,
+	a: ArrayLike<number>,
+	b: ArrayLike<number>,
+	o = 0,
+	ai = 0,
+	bi = 0,
+): T {
+	const aw = a[ai],
+		ax = a[ai + 1],
+		ay = a[ai + 2],
+		az = a[ai + 3];
+	const bw = b[bi],
+		bx = b[bi + 1],
+		by = b[bi + 2],
+		bz = b[bi + 3];
 	out[o] = aw * bw - ax * bx - ay * by - az * bz;
 	out[o + 1] = aw * bx + ax * bw + ay * bz - az * by;
 	out[o + 2] = aw * by - ax * bz + ay * bw + az * bx;
@@ -39,7 +52,10 @@ export function quat_inv<T extends NumArray>(out: T, q: ArrayLike<number>, o = 0
 }
 
 export function quat_normalize<T extends NumArray>(out: T, q: ArrayLike<number>, o = 0, qi = 0): T {
-	const w = q[qi], x = q[qi + 1], y = q[qi + 2], z = q[qi + 3];
+	const w = q[qi],
+		x = q[qi + 1],
+		y = q[qi + 2],
+		z = q[qi + 3];
 	const n = Math.sqrt(w * w + x * x + y * y + z * z);
 	out[o] = w / n;
 	out[o + 1] = x / n;
@@ -49,9 +65,21 @@ export function quat_normalize<T extends NumArray>(out: T, q: ArrayLike<number>,
 }
 
 /** Rotates the vector v by the unit quaternion q; out is a vector. */
-export function quat_rotate<T extends NumArray>(out: T, q: ArrayLike<number>, v: ArrayLike<number>, o = 0, qi = 0, vi = 0): T {
-	const w = q[qi], ux = q[qi + 1], uy = q[qi + 2], uz = q[qi + 3];
-	const vx = v[vi], vy = v[vi + 1], vz = v[vi + 2];
+export function quat_rotate<T extends NumArray>(
+	out: T,
+	q: ArrayLike<number>,
+	v: ArrayLike<number>,
+	o = 0,
+	qi = 0,
+	vi = 0,
+): T {
+	const w = q[qi],
+		ux = q[qi + 1],
+		uy = q[qi + 2],
+		uz = q[qi + 3];
+	const vx = v[vi],
+		vy = v[vi + 1],
+		vz = v[vi + 2];
 	// t = 2 u × v; v' = v + w t + u × t (as in quat.py, so results agree to the last bit)
 	const tx = 2.0 * (uy * vz - uz * vy);
 	const ty = 2.0 * (uz * vx - ux * vz);
@@ -83,9 +111,16 @@ const _axisQuat = new Float64Array(4);
  * `angles` (radians) applied as R = R_order[0](a0) · R_order[1](a1) · R_order[2](a2): the
  * BVH convention for a CHANNELS line listing its rotations in `order` (e.g. "ZXY").
  */
-export function quat_from_euler<T extends NumArray>(out: T, angles: ArrayLike<number>, order: EulerOrder, o = 0, ai = 0): T {
+export function quat_from_euler<T extends NumArray>(
+	out: T,
+	angles: ArrayLike<number>,
+	order: EulerOrder,
+	o = 0,
+	ai = 0,
+): T {
 	// The first factor goes to the scratch too, so `out` may alias `angles`.
-	const a1 = angles[ai + 1], a2 = angles[ai + 2];
+	const a1 = angles[ai + 1],
+		a2 = angles[ai + 2];
 	quat_from_axis_angle(out, AXIS_INDEX[order[0]], angles[ai], o);
 	quat_from_axis_angle(_axisQuat, AXIS_INDEX[order[1]], a1);
 	quat_mul(out, out, _axisQuat, o, o);
@@ -95,7 +130,10 @@ export function quat_from_euler<T extends NumArray>(out: T, angles: ArrayLike<nu
 
 /** Row-major 3×3 rotation matrix: out[3 * row + column]. */
 export function quat_to_matrix<T extends NumArray>(out: T, q: ArrayLike<number>, o = 0, qi = 0): T {
-	const w = q[qi], x = q[qi + 1], y = q[qi + 2], z = q[qi + 3];
+	const w = q[qi],
+		x = q[qi + 1],
+		y = q[qi + 2],
+		z = q[qi + 3];
 	out[o] = 1 - 2 * (y * y + z * z);
 	out[o + 1] = 2 * (x * y - w * z);
 	out[o + 2] = 2 * (x * z + w * y);
@@ -115,16 +153,16 @@ const _matrix = new Float64Array(9);
  * At gimbal lock the third angle is set to 0 and the first absorbs the rotation.
  */
 export function quat_to_euler<T extends NumArray>(out: T, q: ArrayLike<number>, order: EulerOrder, o = 0, qi = 0): T {
-	const i = AXIS_INDEX[order[0]], j = AXIS_INDEX[order[1]], k = AXIS_INDEX[order[2]];
+	const i = AXIS_INDEX[order[0]],
+		j = AXIS_INDEX[order[1]],
+		k = AXIS_INDEX[order[2]];
 	// Cyclic orders (XYZ, YZX, ZXY) have positive parity.
 	const sign = (j - i + 3) % 3 === 1 ? 1.0 : -1.0;
 	const m = quat_to_matrix(_matrix, q, 0, qi);
 	const cosB = Math.hypot(m[3 * i + i], m[3 * i + j]);
 	const b = Math.atan2(sign * m[3 * i + k], cosB);
 	const locked = cosB < 1e-7;
-	const a = locked
-		? Math.atan2(sign * m[3 * k + j], m[3 * j + j])
-		: Math.atan2(-sign * m[3 * j + k], m[3 * k + k]);
+	const a = locked ? Math.atan2(sign * m[3 * k + j], m[3 * j + j]) : Math.atan2(-sign * m[3 * j + k], m[3 * k + k]);
 	const c = locked ? 0.0 : Math.atan2(-sign * m[3 * i + j], m[3 * i + i]);
 	out[o] = a;
 	out[o + 1] = b;
@@ -135,7 +173,10 @@ export function quat_to_euler<T extends NumArray>(out: T, q: ArrayLike<number>, 
 /** Rotation vector (axis × angle, radians) of a unit quaternion, angle in [0, π]. */
 export function quat_log<T extends NumArray>(out: T, q: ArrayLike<number>, o = 0, qi = 0): T {
 	const flip = q[qi] < 0.0 ? -1.0 : 1.0; // q and -q are one rotation; take the short way
-	const w = flip * q[qi], x = flip * q[qi + 1], y = flip * q[qi + 2], z = flip * q[qi + 3];
+	const w = flip * q[qi],
+		x = flip * q[qi + 1],
+		y = flip * q[qi + 2],
+		z = flip * q[qi + 3];
 	const s = Math.sqrt(x * x + y * y + z * z);
 	const angle = 2.0 * Math.atan2(s, w);
 	const scale = s > 1e-12 ? angle / s : 2.0 / Math.max(w, 1e-300);
@@ -147,7 +188,9 @@ export function quat_log<T extends NumArray>(out: T, q: ArrayLike<number>, o = 0
 
 /** Unit quaternion of the rotation vector r. */
 export function quat_exp<T extends NumArray>(out: T, r: ArrayLike<number>, o = 0, ri = 0): T {
-	const x = r[ri], y = r[ri + 1], z = r[ri + 2];
+	const x = r[ri],
+		y = r[ri + 1],
+		z = r[ri + 2];
 	const angle = Math.sqrt(x * x + y * y + z * z);
 	const half = 0.5 * angle;
 	// sin(θ/2)/θ → 1/2 - θ²/48 as θ → 0
@@ -163,12 +206,26 @@ export function quat_exp<T extends NumArray>(out: T, r: ArrayLike<number>, o = 0
  * The shortest rotation taking the direction a onto b (any lengths; quat.py's quat_between);
  * for opposite directions, a half turn about an axis perpendicular to a.
  */
-export function quat_between<T extends NumArray>(out: T, a: ArrayLike<number>, b: ArrayLike<number>, o = 0, ai = 0, bi = 0): T {
-	const na = Math.hypot(a[ai], a[ai + 1], a[ai + 2]), nb = Math.hypot(b[bi], b[bi + 1], b[bi + 2]);
-	const ax = a[ai] / na, ay = a[ai + 1] / na, az = a[ai + 2] / na;
-	const bx = b[bi] / nb, by = b[bi + 1] / nb, bz = b[bi + 2] / nb;
+export function quat_between<T extends NumArray>(
+	out: T,
+	a: ArrayLike<number>,
+	b: ArrayLike<number>,
+	o = 0,
+	ai = 0,
+	bi = 0,
+): T {
+	const na = Math.hypot(a[ai], a[ai + 1], a[ai + 2]),
+		nb = Math.hypot(b[bi], b[bi + 1], b[bi + 2]);
+	const ax = a[ai] / na,
+		ay = a[ai + 1] / na,
+		az = a[ai + 2] / na;
+	const bx = b[bi] / nb,
+		by = b[bi + 1] / nb,
+		bz = b[bi + 2] / nb;
 	let w = 1.0 + ax * bx + ay * by + az * bz;
-	let x = ay * bz - az * by, y = az * bx - ax * bz, z = ax * by - ay * bx;
+	let x = ay * bz - az * by,
+		y = az * bx - ax * bz,
+		z = ax * by - ay * bx;
 	if (w < 1e-9) {
 		const [hx, hy] = Math.abs(ax) < 0.9 ? [1.0, 0.0] : [0.0, 1.0]; // helper axis, its z is 0
 		[w, x, y, z] = [0.0, -az * hy, az * hx, ax * hy - ay * hx];

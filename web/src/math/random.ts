@@ -23,6 +23,7 @@ export function rng(seed: number): () => number {
 
 /** One standard normal value from two uniforms of `next` (Box–Muller, the cosine branch; 1 − u keeps the log finite). */
 export function normal(next: () => number): number {
-	const u1 = 1 - next(), u2 = next();
+	const u1 = 1 - next(),
+		u2 = next();
 	return Math.sqrt(-2 * Math.log(u1)) * Math.cos(2 * Math.PI * u2);
 }

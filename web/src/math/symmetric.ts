@@ -19,7 +19,8 @@ export function symmetric_eigen(a: Float64Array, n: number, values: Float64Array
 	vectors.fill(0, 0, n * n);
 	for (let i = 0; i < n; i++) vectors[i * n + i] = 1;
 	for (let sweep = 0; sweep < SWEEPS; sweep++) {
-		let off = 0, scale = 0;
+		let off = 0,
+			scale = 0;
 		for (let p = 0; p < n; p++) {
 			scale += a[p * n + p] * a[p * n + p];
 			for (let q = p + 1; q < n; q++) off += a[p * n + q] * a[p * n + q];
@@ -32,19 +33,23 @@ export function symmetric_eigen(a: Float64Array, n: number, values: Float64Array
 				// The rotation that zeroes a_pq (Golub & Van Loan, alg. 8.4.1), the smaller angle.
 				const tau = (a[q * n + q] - a[p * n + p]) / (2 * apq);
 				const t = Math.sign(tau || 1) / (Math.abs(tau) + Math.sqrt(1 + tau * tau));
-				const c = 1 / Math.sqrt(1 + t * t), s = t * c;
+				const c = 1 / Math.sqrt(1 + t * t),
+					s = t * c;
 				for (let k = 0; k < n; k++) {
-					const akp = a[k * n + p], akq = a[k * n + q];
+					const akp = a[k * n + p],
+						akq = a[k * n + q];
 					a[k * n + p] = c * akp - s * akq;
 					a[k * n + q] = s * akp + c * akq;
 				}
 				for (let k = 0; k < n; k++) {
-					const apk = a[p * n + k], aqk = a[q * n + k];
+					const apk = a[p * n + k],
+						aqk = a[q * n + k];
 					a[p * n + k] = c * apk - s * aqk;
 					a[q * n + k] = s * apk + c * aqk;
 				}
 				for (let k = 0; k < n; k++) {
-					const vkp = vectors[k * n + p], vkq = vectors[k * n + q];
+					const vkp = vectors[k * n + p],
+						vkq = vectors[k * n + q];
 					vectors[k * n + p] = c * vkp - s * vkq;
 					vectors[k * n + q] = s * vkp + c * vkq;
 				}
@@ -59,8 +64,14 @@ export function symmetric_eigen(a: Float64Array, n: number, values: Float64Array
  * solution, eigenvalues with |λ| ≤ PINV_RCOND · max|λ| dropped as numpy does. `values` [n]
  * and `vectors` [n·n] are scratch.
  */
-export function symmetric_pinv_solve(a: Float64Array, b: ArrayLike<number>, n: number, out: Float64Array,
-	values: Float64Array, vectors: Float64Array): Float64Array {
+export function symmetric_pinv_solve(
+	a: Float64Array,
+	b: ArrayLike<number>,
+	n: number,
+	out: Float64Array,
+	values: Float64Array,
+	vectors: Float64Array,
+): Float64Array {
 	symmetric_eigen(a, n, values, vectors);
 	let largest = 0;
 	for (let i = 0; i < n; i++) largest = Math.max(largest, Math.abs(values[i]));

@@ -56,7 +56,9 @@ export interface AtlasHeader extends Omit<Atlas, 'central' | 'strided'> {
 const HALF_TABLE = (() => {
 	const table = new Float32Array(65536);
 	for (let h = 0; h < 65536; h++) {
-		const sign = h & 0x8000 ? -1 : 1, exponent = (h >> 10) & 0x1f, fraction = h & 0x3ff;
+		const sign = h & 0x8000 ? -1 : 1,
+			exponent = (h >> 10) & 0x1f,
+			fraction = h & 0x3ff;
 		if (exponent === 0) table[h] = sign * 2 ** -14 * (fraction / 1024);
 		else if (exponent === 31) table[h] = fraction === 0 ? sign * Infinity : NaN;
 		else table[h] = sign * 2 ** (exponent - 15) * (1 + fraction / 1024);
@@ -65,7 +67,11 @@ const HALF_TABLE = (() => {
 })();
 
 /** Little-endian IEEE float16 values → float32. */
-export function float16_to_float32(bytes: ArrayBuffer, offset = 0, count = (bytes.byteLength - offset) / 2): Float32Array {
+export function float16_to_float32(
+	bytes: ArrayBuffer,
+	offset = 0,
+	count = (bytes.byteLength - offset) / 2,
+): Float32Array {
 	const view = new DataView(bytes, offset, count * 2);
 	const out = new Float32Array(count);
 	for (let i = 0; i < count; i++) out[i] = HALF_TABLE[view.getUint16(2 * i, true)];
@@ -74,7 +80,8 @@ export function float16_to_float32(bytes: ArrayBuffer, offset = 0, count = (byte
 
 function range(doc: JsonObject, key: string): [number, number] {
 	const [a, b] = doc.numbers(key, 2);
-	if (!(Number.isInteger(a) && Number.isInteger(b) && b > a && a >= 0)) throw doc.error(key, `must be [start, end) indices, found [${a}, ${b}]`);
+	if (!(Number.isInteger(a) && Number.isInteger(b) && b > a && a >= 0))
+		throw doc.error(key, `must be [start, end) indices, found [${a}, ${b}]`);
 	return [a, b];
 }
 
@@ -82,7 +89,11 @@ function range(doc: JsonObject, key: string): [number, number] {
  * Validates an atlas header for the model `expect` (its id, latent_dim and style_code_dim
  * from the manifest); errors name the file and the field.
  */
-export function read_atlas_header(data: unknown, url: URL, expect: { id: string; latentDim: number; styleCodeDim: number }): AtlasHeader {
+export function read_atlas_header(
+	data: unknown,
+	url: URL,
+	expect: { id: string; latentDim: number; styleCodeDim: number },
+): AtlasHeader {
 	const file = url.pathname;
 	const doc = new JsonObject(data, file);
 	doc.literal('format', ATLAS_FORMAT);
@@ -90,15 +101,20 @@ export function read_atlas_header(data: unknown, url: URL, expect: { id: string;
 	doc.literal('model', expect.id);
 	const layout = doc.object('code_layout');
 	const [c0, c1] = range(layout, 'content');
-	if (c0 !== 0 || c1 !== expect.latentDim) throw layout.error('content', `must be [0, ${expect.latentDim}] (the manifest's latent_dim), found [${c0}, ${c1}]`);
+	if (c0 !== 0 || c1 !== expect.latentDim)
+		throw layout.error('content', `must be [0, ${expect.latentDim}] (the manifest's latent_dim), found [${c0}, ${c1}]`);
 	const codeDim = doc.number('code_dim');
 	if (expect.styleCodeDim > 0) {
 		const [s0, s1] = range(layout, 'style_code');
 		if (s0 !== c1 || s1 - s0 !== expect.styleCodeDim) {
-			throw layout.error('style_code', `must be [${c1}, ${c1 + expect.styleCodeDim}] (the manifest's style_code_dim), found [${s0}, ${s1}]`);
+			throw layout.error(
+				'style_code',
+				`must be [${c1}, ${c1 + expect.styleCodeDim}] (the manifest's style_code_dim), found [${s0}, ${s1}]`,
+			);
 		}
 	}
-	if (codeDim !== c1 + expect.styleCodeDim) throw doc.error('code_dim', `must be ${c1 + expect.styleCodeDim}, found ${codeDim}`);
+	if (codeDim !== c1 + expect.styleCodeDim)
+		throw doc.error('code_dim', `must be ${c1 + expect.styleCodeDim}, found ${codeDim}`);
 	const window = doc.number('window');
 
 	const binary = doc.object('binary');
@@ -116,8 +132,11 @@ export function read_atlas_header(data: unknown, url: URL, expect: { id: string;
 	}
 	const binaryRef = read_file_ref(binary, url);
 
-	const clips = doc.objects('clips').map((clip) => ({ name: clip.string('name'), content: clip.string('content'), style: clip.string('style') }));
-	if (clips.length !== rows.central) throw doc.error('clips', `must have one entry per central row (${rows.central}), found ${clips.length}`);
+	const clips = doc
+		.objects('clips')
+		.map((clip) => ({ name: clip.string('name'), content: clip.string('content'), style: clip.string('style') }));
+	if (clips.length !== rows.central)
+		throw doc.error('clips', `must have one entry per central row (${rows.central}), found ${clips.length}`);
 	const stridedClip = Int32Array.from(doc.numbers('strided_clip', rows.strided));
 	if (stridedClip.some((c) => c < 0 || c >= clips.length)) throw doc.error('strided_clip', 'must index "clips"');
 
@@ -135,8 +154,10 @@ export function read_atlas_header(data: unknown, url: URL, expect: { id: string;
 		clips,
 		stridedClip,
 		stats: {
-			mean: stats.numbers('mean', codeDim), std: stats.numbers('std', codeDim),
-			min: stats.numbers('min', codeDim), max: stats.numbers('max', codeDim),
+			mean: stats.numbers('mean', codeDim),
+			std: stats.numbers('std', codeDim),
+			min: stats.numbers('min', codeDim),
+			max: stats.numbers('max', codeDim),
 		},
 		pca: {
 			mean: pca.numbers('mean', c1),
@@ -156,16 +177,25 @@ export function read_atlas_binary(header: AtlasHeader, bytes: ArrayBuffer): Atla
 	const { central, strided } = header.rows;
 	const expected = 2 * header.codeDim * (central + strided);
 	if (bytes.byteLength !== expected) {
-		throw new Error(`${header.binary.url.pathname}: ${bytes.byteLength} bytes, the header's ${central} + ${strided} rows ` +
-			`of ${header.codeDim} float16 need ${expected}`);
+		throw new Error(
+			`${header.binary.url.pathname}: ${bytes.byteLength} bytes, the header's ${central} + ${strided} rows ` +
+				`of ${header.codeDim} float16 need ${expected}`,
+		);
 	}
 	const codes = float16_to_float32(bytes);
 	const { binary: _binary, rows: _rows, ...rest } = header;
-	return { ...rest, central: codes.subarray(0, central * header.codeDim), strided: codes.subarray(central * header.codeDim) };
+	return {
+		...rest,
+		central: codes.subarray(0, central * header.codeDim),
+		strided: codes.subarray(central * header.codeDim),
+	};
 }
 
 /** Fetches and checks (sha256 of both files, shapes) the atlas a manifest entry names. */
-export async function load_atlas(ref: FileRef, expect: { id: string; latentDim: number; styleCodeDim: number }): Promise<Atlas> {
+export async function load_atlas(
+	ref: FileRef,
+	expect: { id: string; latentDim: number; styleCodeDim: number },
+): Promise<Atlas> {
 	const text = new TextDecoder().decode(await fetch_verified(ref));
 	let data: unknown;
 	try {
@@ -194,7 +224,8 @@ export function atlas_find(atlas: Atlas, content: string | null, style: string |
 /** Mean DASAE style code [k] of each style label, over the strided block (styles in `order`). */
 export function style_centroids(atlas: Atlas, order: string[]): Float32Array[] {
 	const { codeDim, contentDim, styleCodeDim } = atlas;
-	const sums = order.map(() => new Float64Array(styleCodeDim)), counts = order.map(() => 0);
+	const sums = order.map(() => new Float64Array(styleCodeDim)),
+		counts = order.map(() => 0);
 	for (let r = 0; r < atlas.stridedClip.length; r++) {
 		const s = order.indexOf(atlas.clips[atlas.stridedClip[r]].style);
 		if (s < 0) continue;

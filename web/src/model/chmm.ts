@@ -125,7 +125,8 @@ interface ChmmScratch {
 function scratch_for(prepared: PreparedChmm, steps: number): ChmmScratch {
 	const scratch = prepared.scratch;
 	if (scratch.steps >= steps) return scratch;
-	const m = prepared.model.states, k = prepared.model.thetaDim;
+	const m = prepared.model.states,
+		k = prepared.model.thetaDim;
 	const n = Math.max(steps, 2 * scratch.steps);
 	scratch.steps = n;
 	const d = prepared.model.dim;
@@ -159,20 +160,23 @@ export function prepare_chmm(model: ChmmModel): PreparedChmm {
 			for (let q = 0; q <= r; q++) {
 				const v = inv[r * d + q];
 				scaledOffset[state * d + r] += v * model.offset[state * d + q];
-				for (let p = 0; p < k; p++) scaledWeights[(state * d + r) * k + p] += v * model.weights[(state * d + q) * k + p];
+				for (let p = 0; p < k; p++)
+					scaledWeights[(state * d + r) * k + p] += v * model.weights[(state * d + q) * k + p];
 			}
 		}
 		for (let p = 0; p < k; p++) {
 			for (let q = 0; q < k; q++) {
 				let v = 0;
-				for (let r = 0; r < d; r++) v += scaledWeights[(state * d + r) * k + p] * scaledWeights[(state * d + r) * k + q];
+				for (let r = 0; r < d; r++)
+					v += scaledWeights[(state * d + r) * k + p] * scaledWeights[(state * d + r) * k + q];
 				gram[(state * k + p) * k + q] = v;
 			}
 		}
 	}
 	for (let ci = 0; ci < c; ci++) {
 		for (let si = 0; si < s; si++) {
-			for (let j = 0; j < m; j++) styleShift[(ci * s + si) * m + j] = -0.5 * quadratic(gram, (ci * m + j) * k * k, model.theta, si * k, k);
+			for (let j = 0; j < m; j++)
+				styleShift[(ci * s + si) * m + j] = -0.5 * quadratic(gram, (ci * m + j) * k * k, model.theta, si * k, k);
 		}
 	}
 	const transRow = new Int32Array(c * m + 1);
@@ -185,16 +189,44 @@ export function prepare_chmm(model: ChmmModel): PreparedChmm {
 	const transValue = Float64Array.from(nonzero, (at) => model.trans[at]);
 	const transposed = new Float64Array(c * m * m);
 	for (let ci = 0; ci < c; ci++) {
-		for (let i = 0; i < m; i++) for (let j = 0; j < m; j++) transposed[(ci * m + j) * m + i] = model.trans[(ci * m + i) * m + j];
+		for (let i = 0; i < m; i++)
+			for (let j = 0; j < m; j++) transposed[(ci * m + j) * m + i] = model.trans[(ci * m + i) * m + j];
 	}
 	const empty = new Float64Array(0);
 	const scratch: ChmmScratch = {
-		steps: 0, frames: empty, residual: empty, base: empty, linear: empty, logB: empty, logAlpha: empty, logBeta: empty, gamma: empty,
-		alpha: new Float64Array(m), next: new Float64Array(m), scaled: new Float64Array(m), row: new Float64Array(m),
-		shift: new Float64Array(m), transposed, lhs: new Float64Array(k * k),
-		rhs: new Float64Array(k), values: new Float64Array(k), vectors: new Float64Array(k * k),
+		steps: 0,
+		frames: empty,
+		residual: empty,
+		base: empty,
+		linear: empty,
+		logB: empty,
+		logAlpha: empty,
+		logBeta: empty,
+		gamma: empty,
+		alpha: new Float64Array(m),
+		next: new Float64Array(m),
+		scaled: new Float64Array(m),
+		row: new Float64Array(m),
+		shift: new Float64Array(m),
+		transposed,
+		lhs: new Float64Array(k * k),
+		rhs: new Float64Array(k),
+		values: new Float64Array(k),
+		vectors: new Float64Array(k * k),
 	};
-	return { model, cholInv, logNorm, scaledOffset, scaledWeights, gram, styleShift, transRow, transCol, transValue, scratch };
+	return {
+		model,
+		cholInv,
+		logNorm,
+		scaledOffset,
+		scaledWeights,
+		gram,
+		styleShift,
+		transRow,
+		transCol,
+		transValue,
+		scratch,
+	};
 }
 
 /** θᵀGθ for G [k·k] at g[at …] and θ [k] at theta[from …]. */
@@ -213,12 +245,18 @@ function quadratic(g: ArrayLike<number>, at: number, theta: ArrayLike<number>, f
  * angle columns, PCA-projected and whitened. Throws, saying why, for a clip too short to score
  * or with a frame that is not finite (every frame is checked, also those the step skips).
  */
-export function chmm_features(model: ChmmModel, poses: ArrayLike<number>, frames: number, poseDim: number): Float64Array {
+export function chmm_features(
+	model: ChmmModel,
+	poses: ArrayLike<number>,
+	frames: number,
+	poseDim: number,
+): Float64Array {
 	if (frames < model.minPoseFrames) {
 		throw new Error(`the clip has ${frames} frame(s); the CHMMs need at least ${model.minPoseFrames}`);
 	}
 	for (let i = 0; i < frames * poseDim; i++) {
-		if (!Number.isFinite(poses[i])) throw new Error(`frame ${Math.floor(i / poseDim)} of the clip is not finite (NaN or inf)`);
+		if (!Number.isFinite(poses[i]))
+			throw new Error(`frame ${Math.floor(i / poseDim)} of the clip is not finite (NaN or inf)`);
 	}
 	const [lo, hi] = model.poseColumns;
 	const angles = hi - lo;
@@ -229,7 +267,8 @@ export function chmm_features(model: ChmmModel, poses: ArrayLike<number>, frames
 		const base = t * model.frameStep * poseDim;
 		for (let r = 0; r < d; r++) {
 			let v = 0;
-			for (let a = 0; a < angles; a++) v += (poses[base + lo + a] - model.pcaMean[a]) * model.pcaComponents[r * angles + a];
+			for (let a = 0; a < angles; a++)
+				v += (poses[base + lo + a] - model.pcaMean[a]) * model.pcaComponents[r * angles + a];
 			out[t * d + r] = v / model.pcaScale[r];
 		}
 	}
@@ -249,12 +288,19 @@ function content_terms(prepared: PreparedChmm, c: number, steps: number, scratch
 	for (let j = 0; j < m; j++) {
 		const state = c * m + j;
 		for (let r = 0; r < d; r++) {
-			const out = r * steps, row = (state * d + r) * d, offset = -scaledOffset[state * d + r];
+			const out = r * steps,
+				row = (state * d + r) * d,
+				offset = -scaledOffset[state * d + r];
 			let t = 0;
-			for (; t + 4 <= steps; t += 4) { // four frames at once: four running sums held in registers
-				let a0 = offset, a1 = offset, a2 = offset, a3 = offset;
+			for (; t + 4 <= steps; t += 4) {
+				// four frames at once: four running sums held in registers
+				let a0 = offset,
+					a1 = offset,
+					a2 = offset,
+					a3 = offset;
 				for (let q = 0; q <= r; q++) {
-					const l = cholInv[row + q], x = q * steps + t;
+					const l = cholInv[row + q],
+						x = q * steps + t;
 					a0 += l * frames[x];
 					a1 += l * frames[x + 1];
 					a2 += l * frames[x + 2];
@@ -299,8 +345,15 @@ function load_frames(prepared: PreparedChmm, features: Float64Array, steps: numb
  * scratch.logB [T·M]: log bⱼ(xₜ) of the content whose terms are in `scratch`, under
  * θ = theta[from … from + k); shift[at … at + M) holds −½θᵀGⱼθ.
  */
-function emissions(prepared: PreparedChmm, steps: number, theta: ArrayLike<number>, from: number, shift: ArrayLike<number>,
-	at: number, scratch: ChmmScratch): void {
+function emissions(
+	prepared: PreparedChmm,
+	steps: number,
+	theta: ArrayLike<number>,
+	from: number,
+	shift: ArrayLike<number>,
+	at: number,
+	scratch: ChmmScratch,
+): void {
 	const { states: m, thetaDim: k } = prepared.model;
 	const { base, linear, logB } = scratch;
 	for (let j = 0; j < m; j++) {
@@ -340,11 +393,12 @@ function forward(prepared: PreparedChmm, c: number, steps: number, scratch: Chmm
 		for (let i = 0; t > 0 && i < m; i++) {
 			const a = alpha[i];
 			if (a === 0) continue;
-			for (let n = transRow[c * m + i], end = transRow[c * m + i + 1]; n < end; n++) next[transCol[n]] += a * transValue[n];
+			for (let n = transRow[c * m + i], end = transRow[c * m + i + 1]; n < end; n++)
+				next[transCol[n]] += a * transValue[n];
 		}
 		for (let j = 0; j < m; j++) if (next[j] > 0) top = Math.max(top, logB[t * m + j]);
 		let total = 0;
-		for (let j = 0; j < m; j++) if (next[j] > 0) total += (next[j] *= Math.exp(logB[t * m + j] - top));
+		for (let j = 0; j < m; j++) if (next[j] > 0) total += next[j] *= Math.exp(logB[t * m + j] - top);
 		if (!(total > SCALED_FLOOR)) return forward_log(prepared, c, steps, scratch);
 		for (let j = 0; j < m; j++) alpha[j] = next[j] / total;
 		logLik += Math.log(total) + top;
@@ -357,8 +411,16 @@ function forward(prepared: PreparedChmm, c: number, steps: number, scratch: Chmm
  * trans[at …] [M·M], as shift + log Σᵢ exp(vᵢ − shift) A_ij (forward_backward.py `_step`).
  * `scaled` [M] is scratch.
  */
-function log_step(v: Float64Array, from: number, trans: Float64Array, at: number, m: number, scaled: Float64Array,
-	out: Float64Array, to: number): void {
+function log_step(
+	v: Float64Array,
+	from: number,
+	trans: Float64Array,
+	at: number,
+	m: number,
+	scaled: Float64Array,
+	out: Float64Array,
+	to: number,
+): void {
 	let shift = -Infinity;
 	for (let i = 0; i < m; i++) shift = Math.max(shift, v[from + i]);
 	for (let i = 0; i < m; i++) scaled[i] = Math.exp(v[from + i] - shift);
@@ -437,7 +499,12 @@ export interface ChmmAnalysis extends ChmmClassification {
 }
 
 /** The content posteriors of a clip of pose vectors [frames·poseDim] and each content's best-fitting style. */
-export function classify_clip(prepared: PreparedChmm, poses: ArrayLike<number>, frames: number, poseDim: number): ChmmClassification {
+export function classify_clip(
+	prepared: PreparedChmm,
+	poses: ArrayLike<number>,
+	frames: number,
+	poseDim: number,
+): ChmmClassification {
 	return classify_features(prepared, chmm_features(prepared.model, poses, frames, poseDim));
 }
 
@@ -454,11 +521,24 @@ function classify_features(prepared: PreparedChmm, features: Float64Array): Chmm
 	const modelFrames = features.length / model.dim;
 	const bestPerFrame = Math.max(...scores) / modelFrames;
 	const ranking = Array.from({ length: c }, (_, i) => i).sort((a, b) => posterior[b] - posterior[a]);
-	return { scores, posterior, ranking, bestStyle, bestPerFrame, outOfSet: bestPerFrame < model.outOfSetThreshold, modelFrames };
+	return {
+		scores,
+		posterior,
+		ranking,
+		bestStyle,
+		bestPerFrame,
+		outOfSet: bestPerFrame < model.outOfSetThreshold,
+		modelFrames,
+	};
 }
 
 /** Everything the Analyse panel shows about a clip of pose vectors [frames·poseDim]. */
-export function analyse_clip(prepared: PreparedChmm, poses: ArrayLike<number>, frames: number, poseDim: number): ChmmAnalysis {
+export function analyse_clip(
+	prepared: PreparedChmm,
+	poses: ArrayLike<number>,
+	frames: number,
+	poseDim: number,
+): ChmmAnalysis {
 	const features = chmm_features(prepared.model, poses, frames, poseDim);
 	const classified = classify_features(prepared, features);
 	const top = classified.ranking[0];
@@ -493,7 +573,12 @@ function state_posteriors(prepared: PreparedChmm, c: number, steps: number, scra
  * θ = [Σₜⱼ γₜⱼ WⱼᵀΣⱼ⁻¹Wⱼ]⁺ Σₜⱼ γₜⱼ WⱼᵀΣⱼ⁻¹(xₜ − μ̄ⱼ) = [Σⱼ (Σₜ γₜⱼ) Gⱼ]⁺ Σₜⱼ γₜⱼ bₜⱼ, with
  * training's pseudo-inverse (math/symmetric.ts says why it matters).
  */
-export function fit_clip_theta(prepared: PreparedChmm, c: number, features: Float64Array, start: ArrayLike<number>): Float64Array {
+export function fit_clip_theta(
+	prepared: PreparedChmm,
+	c: number,
+	features: Float64Array,
+	start: ArrayLike<number>,
+): Float64Array {
 	const { model, gram } = prepared;
 	const { states: m, dim: d, thetaDim: k } = model;
 	const steps = features.length / d;

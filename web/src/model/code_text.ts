@@ -32,7 +32,8 @@ export function float32_text(value: number): string {
 const list = (values: Float32Array): string => `[${Array.from(values, float32_text).join(',')}]`;
 
 export function format_code(code: SharedCode): string {
-	let text = `{"motion_lab_code":${CODE_FORMAT_VERSION},"model":${JSON.stringify(code.model)},"frames":${code.frames},` +
+	let text =
+		`{"motion_lab_code":${CODE_FORMAT_VERSION},"model":${JSON.stringify(code.model)},"frames":${code.frames},` +
 		`"latent":${list(code.latent)}`;
 	if (code.style !== null) text += `,"style":${JSON.stringify(code.style)}`;
 	if (code.styleCode !== null) text += `,"style_code":${list(code.styleCode)}`;

@@ -10,9 +10,13 @@ import { OnnxService, type WorkerRequest } from './onnx_service';
 /** The WASM runtime's size in bytes, defined by vite.config.ts (scripts/ort_assets.mjs). */
 declare const __ORT_WASM_BYTES__: number;
 
-const scope = self as unknown as { postMessage(message: unknown, transfer?: Transferable[]): void; crossOriginIsolated: boolean };
+const scope = self as unknown as {
+	postMessage(message: unknown, transfer?: Transferable[]): void;
+	crossOriginIsolated: boolean;
+};
 const service = new OnnxService(ort, scope.crossOriginIsolated, {
-	bytes: __ORT_WASM_BYTES__, progress: (progress) => scope.postMessage({ progress }),
+	bytes: __ORT_WASM_BYTES__,
+	progress: (progress) => scope.postMessage({ progress }),
 });
 let queue: Promise<void> = Promise.resolve();
 

@@ -40,8 +40,14 @@ export function window_starts(frames: number, window: number, stride: number): n
 }
 
 /** The windows [N * W * D] of pose vectors [F * D], the last frame repeated past the clip's end, and each window's real frames. */
-export function cut_windows(poses: Float64Array, dim: number, window: number, stride: number): { windows: Float64Array; real: number[] } {
-	const frames = poses.length / dim, starts = window_starts(frames, window, stride);
+export function cut_windows(
+	poses: Float64Array,
+	dim: number,
+	window: number,
+	stride: number,
+): { windows: Float64Array; real: number[] } {
+	const frames = poses.length / dim,
+		starts = window_starts(frames, window, stride);
 	const windows = new Float64Array(starts.length * window * dim);
 	starts.forEach((start, n) => {
 		for (let t = 0; t < window; t++) {
@@ -56,9 +62,18 @@ export function cut_windows(poses: Float64Array, dim: number, window: number, st
  * [N] mean joint distance (cm) of decoded windows `guess` from `truth` (both [N * W * D]) over
  * each window's first real[n] frames, the body in place.
  */
-export function window_errors_cm(spec: PoseSpec, truth: Float64Array, guess: ArrayLike<number>, window: number, real: number[]): number[] {
-	const { dim, skeleton } = spec, joints = skeleton.names.length, frames = truth.length / dim;
-	const placedTruth = Float64Array.from(truth), placedGuess = Float64Array.from(guess);
+export function window_errors_cm(
+	spec: PoseSpec,
+	truth: Float64Array,
+	guess: ArrayLike<number>,
+	window: number,
+	real: number[],
+): number[] {
+	const { dim, skeleton } = spec,
+		joints = skeleton.names.length,
+		frames = truth.length / dim;
+	const placedTruth = Float64Array.from(truth),
+		placedGuess = Float64Array.from(guess);
 	for (let f = 0; f < frames; f++) {
 		placedGuess[f * dim] = truth[f * dim]; // root height from the clip
 		for (let k = 1; k < 4; k++) placedTruth[f * dim + k] = placedGuess[f * dim + k] = 0; // no planar travel, no turning
@@ -66,11 +81,13 @@ export function window_errors_cm(spec: PoseSpec, truth: Float64Array, guess: Arr
 	// Without travel or turning a frame's joint positions depend on that frame alone: every window goes through FK as one sequence.
 	const positions = (poses: Float64Array): Float64Array => {
 		const [rotations, translations] = decode(spec, poses, [0, 0, 0]);
-		const worldRot = new Float64Array(rotations.length), worldPos = new Float64Array(translations.length);
+		const worldRot = new Float64Array(rotations.length),
+			worldPos = new Float64Array(translations.length);
 		forward_kinematics(worldRot, worldPos, skeleton.parents, rotations, translations);
 		return worldPos;
 	};
-	const a = positions(placedTruth), b = positions(placedGuess);
+	const a = positions(placedTruth),
+		b = positions(placedGuess);
 	return real.map((count, n) => {
 		let sum = 0;
 		for (let t = 0; t < count; t++) {
@@ -84,7 +101,8 @@ export function window_errors_cm(spec: PoseSpec, truth: Float64Array, guess: Arr
 }
 
 export function median(values: number[]): number {
-	const sorted = [...values].sort((x, y) => x - y), mid = sorted.length >> 1;
+	const sorted = [...values].sort((x, y) => x - y),
+		mid = sorted.length >> 1;
 	return sorted.length % 2 === 1 ? sorted[mid] : (sorted[mid - 1] + sorted[mid]) / 2;
 }
 
@@ -96,8 +114,12 @@ const ORDER: FamiliarityVerdict[] = ['typical', 'unusual', 'far-outside'];
 
 /** A clip's window errors read against the model's scale. */
 export function familiarity_reading(windowErrorsCm: number[], scale: FamiliarityScale): FamiliarityReading {
-	const medianCm = median(windowErrorsCm), worstCm = Math.max(...windowErrorsCm);
-	const verdict = ORDER[Math.max(ORDER.indexOf(place(medianCm, scale.medianWindowCm)), ORDER.indexOf(place(worstCm, scale.worstWindowCm)))];
+	const medianCm = median(windowErrorsCm),
+		worstCm = Math.max(...windowErrorsCm);
+	const verdict =
+		ORDER[
+			Math.max(ORDER.indexOf(place(medianCm, scale.medianWindowCm)), ORDER.indexOf(place(worstCm, scale.worstWindowCm)))
+		];
 	return { windowErrorsCm, medianCm, worstCm, verdict };
 }
 
@@ -110,10 +132,18 @@ export type RunPart = (part: 'encoder' | 'decoder', feeds: Feeds) => Promise<Rec
  * decoder, ASFSAE's decoder).
  */
 export async function measure_familiarity(
-	model: ModelInfo, scale: FamiliarityScale, spec: PoseSpec, poses: Float64Array, style: number, run: RunPart,
+	model: ModelInfo,
+	scale: FamiliarityScale,
+	spec: PoseSpec,
+	poses: Float64Array,
+	style: number,
+	run: RunPart,
 ): Promise<FamiliarityReading> {
-	const { window, stride } = scale, D = spec.dim, S = model.styles.length;
-	const { windows, real } = cut_windows(poses, D, window, stride), N = real.length;
+	const { window, stride } = scale,
+		D = spec.dim,
+		S = model.styles.length;
+	const { windows, real } = cut_windows(poses, D, window, stride),
+		N = real.length;
 	// A new array per feed: the worker takes the buffers it is sent. [N * W * S]
 	const styles = (): TensorData => ({ data: stack(real.map(() => one_hot(style, S, window))), dims: [N, window, S] });
 	const encoderFeeds: Feeds = { pose: { data: Float32Array.from(windows), dims: [N, window, D] } };
@@ -122,11 +152,18 @@ export async function measure_familiarity(
 	// Each window's codes held over its frames (algorithm 4): [N * C] → [N * W * C].
 	const held = (code: TensorData): TensorData => {
 		const width = code.dims[1];
-		return { data: stack(real.map((_, n) => repeat(code.data.subarray(n * width, (n + 1) * width), window))), dims: [N, window, width] };
+		return {
+			data: stack(real.map((_, n) => repeat(code.data.subarray(n * width, (n + 1) * width), window))),
+			dims: [N, window, width],
+		};
 	};
-	const [first, second] = model.encoder.outputs, [latent, cond] = model.decoder.inputs;
+	const [first, second] = model.encoder.outputs,
+		[latent, cond] = model.decoder.inputs;
 	const decoderFeeds: Feeds = { [latent]: held(codes[first]) };
 	if (cond !== undefined) decoderFeeds[cond] = KINDS[model.kind].style === 'code' ? held(codes[second]) : styles();
 	const decoded = await run('decoder', decoderFeeds);
-	return familiarity_reading(window_errors_cm(spec, windows, decoded[model.decoder.outputs[0]].data, window, real), scale);
+	return familiarity_reading(
+		window_errors_cm(spec, windows, decoded[model.decoder.outputs[0]].data, window, real),
+		scale,
+	);
 }

@@ -24,7 +24,8 @@ export interface FamiliarityScale {
 }
 
 function percentiles(doc: JsonObject, key: string): Percentiles {
-	const p = doc.object(key), values = { p50: p.number('p50'), p90: p.number('p90'), p99: p.number('p99') };
+	const p = doc.object(key),
+		values = { p50: p.number('p50'), p90: p.number('p90'), p99: p.number('p99') };
 	if (!(values.p50 <= values.p90 && values.p90 <= values.p99)) {
 		throw doc.error(key, `percentiles must not decrease, found ${JSON.stringify(values)}`);
 	}
@@ -34,11 +35,15 @@ function percentiles(doc: JsonObject, key: string): Percentiles {
 /** A model entry's `familiarity`, checked against the model's window. */
 export function read_familiarity_scale(doc: JsonObject, window: number): FamiliarityScale {
 	doc.literal('window', window);
-	const stride = doc.number('stride'), clips = doc.object('clips');
+	const stride = doc.number('stride'),
+		clips = doc.object('clips');
 	if (!Number.isInteger(stride) || stride < 1) throw doc.error('stride', `must be an integer ≥ 1, found ${stride}`);
 	return {
-		window, stride,
-		split: clips.string('split'), clips: clips.number('count'), windows: clips.number('windows'),
+		window,
+		stride,
+		split: clips.string('split'),
+		clips: clips.number('count'),
+		windows: clips.number('windows'),
 		medianWindowCm: percentiles(doc, 'median_window_cm'),
 		worstWindowCm: percentiles(doc, 'worst_window_cm'),
 	};

@@ -14,7 +14,8 @@ import type { ModelInfo } from './onnx_models';
 export function normals(random: () => number, count: number): Float64Array {
 	const out = new Float64Array(count);
 	for (let i = 0; i < count; i += 2) {
-		const u = Math.max(random(), 1e-12), v = random();
+		const u = Math.max(random(), 1e-12),
+			v = random();
 		const r = Math.sqrt(-2 * Math.log(u));
 		out[i] = r * Math.cos(2 * Math.PI * v);
 		if (i + 1 < count) out[i + 1] = r * Math.sin(2 * Math.PI * v);
@@ -34,7 +35,9 @@ export function hash_string(text: string): number {
  * (no prior) the Gaussian fitted to training codes, mean + L·ε (thesis §8.1.2).
  */
 export function sample_prior(model: ModelInfo, atlas: Atlas, seed: number): Float32Array {
-	const z = atlas.contentDim, eps = normals(rng(seed), z), code = new Float32Array(z);
+	const z = atlas.contentDim,
+		eps = normals(rng(seed), z),
+		code = new Float32Array(z);
 	if (model.prior === 'standard_normal') {
 		code.set(eps);
 		return code;
@@ -50,7 +53,8 @@ export function sample_prior(model: ModelInfo, atlas: Atlas, seed: number): Floa
 
 /** A DASAE style code: that of a random atlas window (the style code has no prior of its own). */
 export function sample_style_code(atlas: Atlas, seed: number): Float32Array {
-	const rows = atlas.stridedClip.length, r = Math.floor(rng(seed ^ 0x5bd1e995)() * rows);
+	const rows = atlas.stridedClip.length,
+		r = Math.floor(rng(seed ^ 0x5bd1e995)() * rows);
 	const at = r * atlas.codeDim + atlas.contentDim;
 	return atlas.strided.slice(at, at + atlas.styleCodeDim);
 }
@@ -63,13 +67,15 @@ export function mean_code(atlas: Atlas): { code: Float32Array; styleCode: Float3
 
 /** Slider range of raw dimension d of the full code (content then style code): mean ± 3σ. */
 export function dim_range(atlas: Atlas, d: number, sigmas = 3): [number, number] {
-	const m = atlas.stats.mean[d], s = Math.max(atlas.stats.std[d], 1e-3);
+	const m = atlas.stats.mean[d],
+		s = Math.max(atlas.stats.std[d], 1e-3);
 	return [m - sigmas * s, m + sigmas * s];
 }
 
 /** Coordinates [P] of a content code along the atlas's principal directions. */
 export function pca_coords(atlas: Atlas, code: ArrayLike<number>): Float64Array {
-	const { mean, components, count } = atlas.pca, z = atlas.contentDim;
+	const { mean, components, count } = atlas.pca,
+		z = atlas.contentDim;
 	const out = new Float64Array(count);
 	for (let p = 0; p < count; p++) {
 		let dot = 0;
@@ -87,7 +93,8 @@ export function pca_range(atlas: Atlas, p: number, sigmas = 3): [number, number]
 
 /** The code moved along principal direction p so that its coordinate there becomes `value`. */
 export function with_pca_coord(atlas: Atlas, code: Float32Array, p: number, value: number): Float32Array {
-	const z = atlas.contentDim, delta = value - pca_coords(atlas, code)[p];
+	const z = atlas.contentDim,
+		delta = value - pca_coords(atlas, code)[p];
 	const out = new Float32Array(code);
 	for (let i = 0; i < z; i++) out[i] += delta * atlas.pca.components[p * z + i];
 	return out;
@@ -95,7 +102,12 @@ export function with_pca_coord(atlas: Atlas, code: Float32Array, p: number, valu
 
 /** The codes [25] of a 5 × 5 grid: components a (columns) and b (rows) set to mean + t·σ, t ∈ linspace(−range, range, n). */
 export function grid_codes(
-	atlas: Atlas, base: Float32Array, axes: [number, number], basis: 'dims' | 'pca', range: number, n = 5,
+	atlas: Atlas,
+	base: Float32Array,
+	axes: [number, number],
+	basis: 'dims' | 'pca',
+	range: number,
+	n = 5,
 ): { codes: Float32Array[]; values: [number[], number[]] } {
 	const steps = Array.from({ length: n }, (_, i) => (n === 1 ? 0 : -range + (2 * range * i) / (n - 1)));
 	const value = (axis: number, t: number): number => {
@@ -125,10 +137,14 @@ export type BlendCurve = (typeof BLEND_CURVES)[number];
 
 function curve(kind: BlendCurve, s: number): number {
 	switch (kind) {
-		case 'linear': return s;
-		case 'smooth': return s * s * (3 - 2 * s);
-		case 'ease-in': return s * s;
-		case 'ease-out': return 1 - (1 - s) * (1 - s);
+		case 'linear':
+			return s;
+		case 'smooth':
+			return s * s * (3 - 2 * s);
+		case 'ease-in':
+			return s * s;
+		case 'ease-out':
+			return 1 - (1 - s) * (1 - s);
 	}
 }
 
@@ -149,7 +165,8 @@ export function blend_weights(frames: number, duration: number, kind: BlendCurve
 
 /** Algorithm 5's input e = (e_1 … e_T): [T * C], e_t = (1 − w_t)·a + w_t·b. */
 export function trajectory(a: Float32Array, b: Float32Array, weights: Float64Array): Float32Array {
-	const c = a.length, out = new Float32Array(weights.length * c);
+	const c = a.length,
+		out = new Float32Array(weights.length * c);
 	for (let t = 0; t < weights.length; t++) {
 		const w = weights[t];
 		for (let i = 0; i < c; i++) out[t * c + i] = (1 - w) * a[i] + w * b[i];

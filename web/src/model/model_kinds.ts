@@ -43,24 +43,49 @@ export interface ModelKindInfo {
 }
 
 export const KINDS: Readonly<Record<ModelKind, ModelKindInfo>> = {
-	sae: { // reconstruction alone: nothing shapes its codes, so samples come from a Gaussian fitted to them (thesis §8.1.2)
-		decoder: { inputs: ['latent'], outputs: ['pose'] }, encoder: { inputs: ['pose'], outputs: ['latent'] },
-		label: 'SAE', style: 'none', decodesEachStyle: false, transfersStyle: false,
+	sae: {
+		// reconstruction alone: nothing shapes its codes, so samples come from a Gaussian fitted to them (thesis §8.1.2)
+		decoder: { inputs: ['latent'], outputs: ['pose'] },
+		encoder: { inputs: ['pose'], outputs: ['latent'] },
+		label: 'SAE',
+		style: 'none',
+		decodesEachStyle: false,
+		transfersStyle: false,
 	},
-	asae: { // SAE with a discriminator pulling its codes toward N(0, I), which samples then come from (eq. 6.1)
-		decoder: { inputs: ['latent'], outputs: ['pose'] }, encoder: { inputs: ['pose'], outputs: ['latent'] },
-		label: 'ASAE', style: 'none', decodesEachStyle: false, transfersStyle: false,
+	asae: {
+		// SAE with a discriminator pulling its codes toward N(0, I), which samples then come from (eq. 6.1)
+		decoder: { inputs: ['latent'], outputs: ['pose'] },
+		encoder: { inputs: ['pose'], outputs: ['latent'] },
+		label: 'ASAE',
+		style: 'none',
+		decodesEachStyle: false,
+		transfersStyle: false,
 	},
-	casae: { // the style label fed to encoder and decoder at every step (algorithms 6–7)
-		decoder: { inputs: ['latent', 'style'], outputs: ['pose'] }, encoder: { inputs: ['pose', 'style'], outputs: ['latent'] },
-		label: 'CASAE', style: 'one-hot', decodesEachStyle: true, transfersStyle: false,
+	casae: {
+		// the style label fed to encoder and decoder at every step (algorithms 6–7)
+		decoder: { inputs: ['latent', 'style'], outputs: ['pose'] },
+		encoder: { inputs: ['pose', 'style'], outputs: ['latent'] },
+		label: 'CASAE',
+		style: 'one-hot',
+		decodesEachStyle: true,
+		transfersStyle: false,
 	},
-	asfsae: { // a style discriminator, reversed into the encoder, keeps the style out of the code; the decoder gets the label (§7.1.3)
-		decoder: { inputs: ['latent', 'style'], outputs: ['pose'] }, encoder: { inputs: ['pose'], outputs: ['latent'] },
-		label: 'ASFSAE', style: 'one-hot', decodesEachStyle: true, transfersStyle: false,
+	asfsae: {
+		// a style discriminator, reversed into the encoder, keeps the style out of the code; the decoder gets the label (§7.1.3)
+		decoder: { inputs: ['latent', 'style'], outputs: ['pose'] },
+		encoder: { inputs: ['pose'], outputs: ['latent'] },
+		label: 'ASFSAE',
+		style: 'one-hot',
+		decodesEachStyle: true,
+		transfersStyle: false,
 	},
-	dasae: { // content and style in two codes, kept apart by discriminators (§7.2); its styles mode uses each style's mean style code
-		decoder: { inputs: ['content', 'style_code'], outputs: ['pose'] }, encoder: { inputs: ['pose'], outputs: ['content', 'style_code'] },
-		label: 'DASAE', style: 'code', decodesEachStyle: true, transfersStyle: true,
+	dasae: {
+		// content and style in two codes, kept apart by discriminators (§7.2); its styles mode uses each style's mean style code
+		decoder: { inputs: ['content', 'style_code'], outputs: ['pose'] },
+		encoder: { inputs: ['pose'], outputs: ['content', 'style_code'] },
+		label: 'DASAE',
+		style: 'code',
+		decodesEachStyle: true,
+		transfersStyle: true,
 	},
 };

@@ -69,10 +69,18 @@ export class OnnxClient {
 	}
 
 	/** Decodes and runs forward kinematics in the worker: the page only assembles the clips. */
-	async decodeClips(key: string, feeds: Feeds, views: ClipRequest[]): Promise<{ ms: number; fkMs: number; clips: DecodedClip[] }> {
+	async decodeClips(
+		key: string,
+		feeds: Feeds,
+		views: ClipRequest[],
+	): Promise<{ ms: number; fkMs: number; clips: DecodedClip[] }> {
 		const transfer = Object.values(feeds).map((t) => t.data.buffer as ArrayBuffer);
 		const sent = this.onDecoded === null ? 0 : performance.now();
-		const result = (await this.call({ type: 'decodeClips', key, feeds, views }, transfer)) as { ms: number; fkMs: number; clips: DecodedClip[] };
+		const result = (await this.call({ type: 'decodeClips', key, feeds, views }, transfer)) as {
+			ms: number;
+			fkMs: number;
+			clips: DecodedClip[];
+		};
 		this.runs++;
 		this.onDecoded?.({ sent, answered: performance.now(), ms: result.ms, fkMs: result.fkMs });
 		return result;
@@ -107,7 +115,8 @@ export class OnnxClient {
 				this.onProgress?.(event.data.progress);
 				return;
 			}
-			const reply = event.data, waiting = this.pending.get(reply.id);
+			const reply = event.data,
+				waiting = this.pending.get(reply.id);
 			this.liveTensors = reply.live;
 			this.sessions = reply.sessions;
 			if (waiting === undefined) return;
@@ -131,7 +140,8 @@ export class OnnxClient {
  */
 export class LatestOnly<T> {
 	private running = false;
-	private waiting: { job: () => Promise<T>; resolve(value: T | null): void; reject(error: unknown): void } | null = null;
+	private waiting: { job: () => Promise<T>; resolve(value: T | null): void; reject(error: unknown): void } | null =
+		null;
 	/** Jobs dropped because a newer one arrived while they waited. */
 	dropped = 0;
 

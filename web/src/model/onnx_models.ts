@@ -53,7 +53,11 @@ function names_equal(doc: JsonObject, key: string, expected: readonly string[]):
 }
 
 function onnx_file(doc: JsonObject, base: URL, names: OnnxNames): OnnxFile {
-	return { ref: read_file_ref(doc, base), inputs: names_equal(doc, 'inputs', names.inputs), outputs: names_equal(doc, 'outputs', names.outputs) };
+	return {
+		ref: read_file_ref(doc, base),
+		inputs: names_equal(doc, 'inputs', names.inputs),
+		outputs: names_equal(doc, 'outputs', names.outputs),
+	};
 }
 
 function count(doc: JsonObject, key: string, min: number): number {
@@ -72,8 +76,12 @@ export function recipe_text(recipe: JsonObject): string {
 	const parts: string[] = [];
 	if (recipe.get('mirror') === true) parts.push('mirrored clips');
 	const offset = recipe.number('offset_max_deg');
-	if (offset > 0) parts.push(`calibration offsets ≤ ${offset}° on ${Math.round(100 * recipe.number('offset_joint_fraction'))} % of joints`);
-	const [t0, t1] = recipe.numbers('time_scale', 2), [b0, b1] = recipe.numbers('bone_scale', 2);
+	if (offset > 0)
+		parts.push(
+			`calibration offsets ≤ ${offset}° on ${Math.round(100 * recipe.number('offset_joint_fraction'))} % of joints`,
+		);
+	const [t0, t1] = recipe.numbers('time_scale', 2),
+		[b0, b1] = recipe.numbers('bone_scale', 2);
 	if (t0 !== 1 || t1 !== 1) parts.push(`replay ${t0}–${t1} ×`);
 	if (b0 !== 1 || b1 !== 1) parts.push(`bodies ${b0}–${b1} ×`);
 	const floor = recipe.number('std_floor_deg');
@@ -92,11 +100,13 @@ export function read_model_entry(doc: JsonObject, base: URL, poseDim: number | n
 	if (!(MODEL_KINDS as readonly string[]).includes(kindName)) {
 		throw doc.error('kind', `must be one of ${MODEL_KINDS.join(', ')}, found ${JSON.stringify(kindName)}`);
 	}
-	const kind = kindName as ModelKind, { style, decoder, encoder } = KINDS[kind];
+	const kind = kindName as ModelKind,
+		{ style, decoder, encoder } = KINDS[kind];
 	const latentDim = count(doc, 'latent_dim', 1);
 	const styleCodeDim = style === 'code' ? count(doc, 'style_code_dim', 1) : 0;
 	const styles = doc.strings('styles');
-	if (style === 'one-hot' && styles.length < 2) throw doc.error('styles', 'a conditional model needs at least 2 styles');
+	if (style === 'one-hot' && styles.length < 2)
+		throw doc.error('styles', 'a conditional model needs at least 2 styles');
 	if (poseDim !== null) doc.literal('pose_dim', poseDim);
 	const dim = poseDim ?? count(doc, 'pose_dim', 1);
 	const prior = doc.string('prior');

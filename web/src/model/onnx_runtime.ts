@@ -47,7 +47,11 @@ export class TensorLedger {
 
 /** A session on the WASM backend, with its input and output names checked against `inputs` and `outputs`. */
 export async function create_session(
-	ort: OrtModule, bytes: Uint8Array, name: string, inputs: string[], outputs: string[],
+	ort: OrtModule,
+	bytes: Uint8Array,
+	name: string,
+	inputs: string[],
+	outputs: string[],
 ): Promise<Session> {
 	let session: Session;
 	try {
@@ -59,7 +63,9 @@ export async function create_session(
 	if (!same(session.inputNames, inputs) || !same(session.outputNames, outputs)) {
 		const found = `inputs ${JSON.stringify(session.inputNames)}, outputs ${JSON.stringify(session.outputNames)}`;
 		await session.release();
-		throw new Error(`${name}: the graph has ${found}; the manifest says inputs ${JSON.stringify(inputs)}, outputs ${JSON.stringify(outputs)}`);
+		throw new Error(
+			`${name}: the graph has ${found}; the manifest says inputs ${JSON.stringify(inputs)}, outputs ${JSON.stringify(outputs)}`,
+		);
 	}
 	return session;
 }
@@ -69,7 +75,10 @@ export async function create_session(
  * CPU outputs over as fresh typed arrays) after disposing every tensor it created.
  */
 export async function run_session(
-	ort: OrtModule, session: Session, feeds: Feeds, ledger: TensorLedger,
+	ort: OrtModule,
+	session: Session,
+	feeds: Feeds,
+	ledger: TensorLedger,
 ): Promise<{ outputs: Record<string, TensorData>; ms: number }> {
 	const tensors: Record<string, Ort.Tensor> = {};
 	let results: Ort.InferenceSession.OnnxValueMapType | null = null;

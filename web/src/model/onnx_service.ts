@@ -23,7 +23,14 @@
 import { clip_from_poses } from '../skeleton/clip';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
 import {
-	configure_runtime, create_session, type Feeds, type OrtModule, run_session, type Session, type TensorData, TensorLedger,
+	configure_runtime,
+	create_session,
+	type Feeds,
+	type OrtModule,
+	run_session,
+	type Session,
+	type TensorData,
+	TensorLedger,
 } from './onnx_runtime';
 
 /** Where one decoded sequence goes: its batch row, where its root starts, whether its planar root motion is removed. */
@@ -66,13 +73,20 @@ const PROGRESS_STEP = 256 * 1024; // bytes between progress messages
  * reported; `total` when the response does not say (it is compressed: Content-Length counts
  * the compressed bytes). ORT then compiles them from env.wasm.wasmBinary.
  */
-export async function fetch_runtime(url: string, total: number, progress: (p: RuntimeProgress) => void): Promise<Uint8Array> {
+export async function fetch_runtime(
+	url: string,
+	total: number,
+	progress: (p: RuntimeProgress) => void,
+): Promise<Uint8Array> {
 	const response = await fetch(url);
-	if (!response.ok || response.body === null) throw new Error(`${url}: HTTP ${response.status}; the WASM runtime is missing`);
-	const length = response.headers.get('Content-Encoding') === null ? Number(response.headers.get('Content-Length')) : NaN;
+	if (!response.ok || response.body === null)
+		throw new Error(`${url}: HTTP ${response.status}; the WASM runtime is missing`);
+	const length =
+		response.headers.get('Content-Encoding') === null ? Number(response.headers.get('Content-Length')) : NaN;
 	const expected = length > 0 ? length : total;
 	const chunks: Uint8Array[] = [];
-	let loaded = 0, reported = 0;
+	let loaded = 0,
+		reported = 0;
 	const reader = response.body.getReader();
 	for (let read = await reader.read(); !read.done; read = await reader.read()) {
 		chunks.push(read.value);
@@ -96,9 +110,15 @@ export async function fetch_runtime(url: string, total: number, progress: (p: Ru
 const WARMUP_MODEL = 'CAhCBAoAEBE6PAoQCgF4EgF5IghJZGVudGl0eRIGd2FybXVwWg8KAXgSCgoICAESBAoCCAFiDwoBeRIKCggIARIECgIIAQ==';
 
 /** The clips of `views` from a decoded pose tensor [B, T, D]: each its batch row, planar root motion removed when in place. */
-export function decoded_clips(pose: TensorData, views: ClipRequest[], dataset: DatasetSkeleton, key: string): DecodedClip[] {
+export function decoded_clips(
+	pose: TensorData,
+	views: ClipRequest[],
+	dataset: DatasetSkeleton,
+	key: string,
+): DecodedClip[] {
 	const [batch, frames, dim] = pose.dims;
-	if (dim !== dataset.spec.dim) throw new Error(`${key}: outputs ${dim} numbers per frame, the skeleton's pose vectors have ${dataset.spec.dim}`);
+	if (dim !== dataset.spec.dim)
+		throw new Error(`${key}: outputs ${dim} numbers per frame, the skeleton's pose vectors have ${dataset.spec.dim}`);
 	return views.map(({ row, root0, inPlace }) => {
 		if (!(Number.isInteger(row) && row >= 0 && row < batch)) throw new Error(`${key}: no batch row ${row}`);
 		const poses = Float64Array.from(pose.data.subarray(row * frames * dim, (row + 1) * frames * dim));
@@ -114,8 +134,11 @@ export class OnnxService {
 	private readonly ledger = new TensorLedger();
 
 	/** `runtime`: the worker's — the runtime's expected size and where to report its download; Node's tests pass none (ORT loads itself). */
-	constructor(private readonly ort: OrtModule, private readonly isolated: boolean,
-		private readonly runtime: { bytes: number; progress: (p: RuntimeProgress) => void } | null = null) {}
+	constructor(
+		private readonly ort: OrtModule,
+		private readonly isolated: boolean,
+		private readonly runtime: { bytes: number; progress: (p: RuntimeProgress) => void } | null = null,
+	) {}
 
 	/** The reply to one request (transferable buffers listed for postMessage). */
 	async reply(request: WorkerRequest): Promise<[WorkerReply, Transferable[]]> {
@@ -141,15 +164,31 @@ export class OnnxService {
 				const threads = this.isolated ? request.threads : 1;
 				configure_runtime(ort, { wasmBase: request.wasmBase, threads });
 				if (this.runtime !== null) {
-					ort.env.wasm.wasmBinary = await fetch_runtime(new URL(ORT_WASM_FILE, request.wasmBase).href, this.runtime.bytes, this.runtime.progress);
+					ort.env.wasm.wasmBinary = await fetch_runtime(
+						new URL(ORT_WASM_FILE, request.wasmBase).href,
+						this.runtime.bytes,
+						this.runtime.progress,
+					);
 				}
-				const warmup = await create_session(ort, Uint8Array.from(atob(WARMUP_MODEL), (c) => c.charCodeAt(0)), 'warm-up model', ['x'], ['y']);
+				const warmup = await create_session(
+					ort,
+					Uint8Array.from(atob(WARMUP_MODEL), (c) => c.charCodeAt(0)),
+					'warm-up model',
+					['x'],
+					['y'],
+				);
 				await warmup.release();
 				return [{ threads, isolated: this.isolated }, []];
 			}
 			case 'load': {
 				const previous = this.sessions.get(request.key);
-				const session = await create_session(ort, new Uint8Array(request.bytes), request.name, request.inputs, request.outputs);
+				const session = await create_session(
+					ort,
+					new Uint8Array(request.bytes),
+					request.name,
+					request.inputs,
+					request.outputs,
+				);
 				this.sessions.set(request.key, session);
 				if (previous !== undefined) await previous.release();
 				return [null, []];

@@ -45,7 +45,11 @@ export class GridView {
 	firstShownAt: number | null = null;
 
 	/** `insetRight`: CSS pixels of the viewport's right side covered by a panel, kept clear when framing. */
-	constructor(private readonly stage: Stage, labelParent: HTMLElement, private readonly insetRight: () => number = () => 0) {
+	constructor(
+		private readonly stage: Stage,
+		labelParent: HTMLElement,
+		private readonly insetRight: () => number = () => 0,
+	) {
 		this.labelLayer = document.createElement('div');
 		this.labelLayer.className = 'explorer-labels';
 		labelParent.append(this.labelLayer);
@@ -96,7 +100,9 @@ export class GridView {
 			this.frameCamera(scene, follow);
 		}
 		if (frame !== this.frame) {
-			scene.views.forEach((view, i) => { this.views[i].showFrame(frame % view.clip.frames); });
+			scene.views.forEach((view, i) => {
+				this.views[i].showFrame(frame % view.clip.frames);
+			});
 			if (this.path.object.visible) this.path.showFrame(Math.min(frame, scene.views[scene.main].clip.frames - 1));
 			this.frame = frame;
 			this.stage.needsRender = true;
@@ -136,7 +142,10 @@ export class GridView {
 	}
 
 	private frameCamera(scene: GridScene, follow: boolean): void {
-		let minX = Infinity, maxX = -Infinity, minZ = Infinity, maxZ = -Infinity;
+		let minX = Infinity,
+			maxX = -Infinity,
+			minZ = Infinity,
+			maxZ = -Infinity;
 		for (const { clip } of scene.views) {
 			const last = follow && scene.layout !== 'grid' ? 0 : clip.frames - 1;
 			for (let f = 0; f <= last; f += Math.max(1, Math.floor(last / 20))) {
@@ -150,12 +159,15 @@ export class GridView {
 		_center.set((minX + maxX) / 2, CHARACTER_CM * 0.5, (minZ + maxZ) / 2);
 		const width = Math.max(1, this.stage.renderer.domElement.clientWidth);
 		const covered = Math.min(0.6, Math.max(0, this.insetRight()) / width); // share of the width behind the panel
-		const extent = scene.layout === 'grid' ? Math.max(maxX - minX, maxZ - minZ) / 2 + CHARACTER_CM * 0.45 // viewed from above
-			: Math.hypot(maxX - minX, maxZ - minZ) / 2 + CHARACTER_CM * 0.5;
+		const extent =
+			scene.layout === 'grid'
+				? Math.max(maxX - minX, maxZ - minZ) / 2 + CHARACTER_CM * 0.45 // viewed from above
+				: Math.hypot(maxX - minX, maxZ - minZ) / 2 + CHARACTER_CM * 0.5;
 		const radius = Math.max(CHARACTER_CM * 0.75, extent) / (1 - covered);
 		this.stage.setScale(CHARACTER_CM);
 		this.stage.frame(_center, radius);
-		const camera = this.stage.camera, target = this.stage.controls.target;
+		const camera = this.stage.camera,
+			target = this.stage.controls.target;
 		if (scene.layout === 'grid') {
 			// Stage.frame looks from the front-right; a grid reads best from the front and above.
 			const distance = camera.position.distanceTo(target);
@@ -167,10 +179,15 @@ export class GridView {
 			// Slide the picture left so its centre sits in the middle of the uncovered part.
 			const distance = camera.position.distanceTo(target);
 			const visible = 2 * distance * Math.tan((camera.fov * Math.PI) / 360) * camera.aspect;
-			_delta.setFromMatrixColumn(camera.matrixWorld, 0).setY(0).normalize().multiplyScalar((covered / 2) * visible);
+			_delta
+				.setFromMatrixColumn(camera.matrixWorld, 0)
+				.setY(0)
+				.normalize()
+				.multiplyScalar((covered / 2) * visible);
 			this.stage.pan(_delta);
 		}
-		const main = scene.views[scene.main].clip, at = 3 * main.pathJoint;
+		const main = scene.views[scene.main].clip,
+			at = 3 * main.pathJoint;
 		this.anchor.set(target.x - main.positions[at], 0, target.z - main.positions[at + 2]);
 		this.stage.needsRender = true;
 	}
@@ -184,16 +201,27 @@ export class GridView {
 	}
 
 	private placeLabels(scene: GridScene, frame: number): void {
-		const canvas = this.stage.renderer.domElement, width = canvas.clientWidth, height = canvas.clientHeight;
+		const canvas = this.stage.renderer.domElement,
+			width = canvas.clientWidth,
+			height = canvas.clientHeight;
 		const place = (label: HTMLElement, clip: Clip, joint: number, lift: number, side: number, anchor: string): void => {
 			if (label.hidden) return;
 			const at = 3 * ((frame % clip.frames) * clip.skeleton.names.length + joint);
-			_p.set(clip.positions[at] - side, clip.positions[at + 1] + lift, clip.positions[at + 2]).project(this.stage.camera);
+			_p.set(clip.positions[at] - side, clip.positions[at + 1] + lift, clip.positions[at + 2]).project(
+				this.stage.camera,
+			);
 			label.style.visibility = _p.z > 1 ? 'hidden' : 'visible'; // behind the camera
 			label.style.transform = `translate(${((_p.x + 1) / 2) * width}px, ${((1 - _p.y) / 2) * height}px) ${anchor}`;
 		};
 		scene.views.forEach(({ clip }, i) => {
-			place(this.labels[i], clip, this.headJoint >= 0 ? this.headJoint : clip.pathJoint, 28, 0, 'translate(-50%, -100%)');
+			place(
+				this.labels[i],
+				clip,
+				this.headJoint >= 0 ? this.headJoint : clip.pathJoint,
+				28,
+				0,
+				'translate(-50%, -100%)',
+			);
 			place(this.sideLabels[i], clip, clip.pathJoint, 0, 45, 'translate(-100%, -50%)');
 		});
 	}

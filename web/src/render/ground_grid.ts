@@ -16,13 +16,19 @@ export class GroundGrid extends LineSegments<BufferGeometry, LineBasicMaterial> 
 		const segments = 2 * cells * (cells + 1);
 		const position = new Float32Array(segments * 6);
 		const color = new Float32Array(segments * 6);
-		const centerColor = new Color(center), lineColor = new Color(lines);
+		const centerColor = new Color(center),
+			lineColor = new Color(lines);
 		let s = 0;
 		for (let i = 0; i <= cells; i++) {
-			const u = -half + i * cellSize, tint = 2 * i === cells ? centerColor : lineColor;
+			const u = -half + i * cellSize,
+				tint = 2 * i === cells ? centerColor : lineColor;
 			for (let k = 0; k < cells; k++) {
-				const a = -half + k * cellSize, b = a + cellSize;
-				for (const [x0, z0, x1, z1] of [[u, a, u, b], [a, u, b, u]]) {
+				const a = -half + k * cellSize,
+					b = a + cellSize;
+				for (const [x0, z0, x1, z1] of [
+					[u, a, u, b],
+					[a, u, b, u],
+				]) {
 					position.set([x0, 0, z0, x1, 0, z1], 6 * s);
 					tint.toArray(color, 6 * s);
 					tint.toArray(color, 6 * s + 3);

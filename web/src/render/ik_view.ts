@@ -35,8 +35,14 @@ export interface IKViewEvents {
 
 /** A one-frame copy of `template` whose world positions are rewritten in place. */
 function pose_clip(template: Clip, name: string): Clip {
-	return { ...template, name, frames: 1, positions: template.positions.slice(0, template.positions.length / template.frames),
-		sites: template.sites.slice(0, template.sites.length / template.frames), encoded: null };
+	return {
+		...template,
+		name,
+		frames: 1,
+		positions: template.positions.slice(0, template.positions.length / template.frames),
+		sites: template.sites.slice(0, template.sites.length / template.frames),
+		encoded: null,
+	};
 }
 
 export class IKView {
@@ -60,8 +66,13 @@ export class IKView {
 	private dragging = -1;
 	private ghostVisible = true;
 
-	constructor(private readonly stage: Stage, readonly session: IKSession, template: Clip, private readonly events: IKViewEvents,
-		size = CHARACTER_CM) {
+	constructor(
+		private readonly stage: Stage,
+		readonly session: IKSession,
+		template: Clip,
+		private readonly events: IKViewEvents,
+		size = CHARACTER_CM,
+	) {
 		const joints = template.skeleton.names.length;
 		this.rotations = new Float64Array(4 * joints);
 		this.translations = new Float64Array(3 * joints);
@@ -72,7 +83,10 @@ export class IKView {
 		this.poseView.setClip(this.pose, 'clip', size);
 		this.ghostView.setClip(this.ghost, 'reference', size * 0.8);
 		this.markers = Array.from({ length: EFFECTOR_COUNT }, (_, i) => {
-			const marker = new Mesh(this.markerGeometry, new MeshBasicMaterial({ color: FREE, depthTest: false, transparent: true, opacity: 0.9 }));
+			const marker = new Mesh(
+				this.markerGeometry,
+				new MeshBasicMaterial({ color: FREE, depthTest: false, transparent: true, opacity: 0.9 }),
+			);
 			marker.scale.setScalar(MARKER_RADIUS * size);
 			marker.renderOrder = 10; // drawn over the bones, so a target inside the body stays visible
 			marker.userData.effector = i;
@@ -179,8 +193,12 @@ export class IKView {
 	/** A click on a marker selects it (unless the pointer is on the gizmo's handles). */
 	private readonly onPointerDown = (event: PointerEvent): void => {
 		if (this.gizmo.dragging || this.gizmo.axis !== null) return;
-		const canvas = this.stage.renderer.domElement, rect = canvas.getBoundingClientRect();
-		this.pointer.set(((event.clientX - rect.left) / rect.width) * 2 - 1, -((event.clientY - rect.top) / rect.height) * 2 + 1);
+		const canvas = this.stage.renderer.domElement,
+			rect = canvas.getBoundingClientRect();
+		this.pointer.set(
+			((event.clientX - rect.left) / rect.width) * 2 - 1,
+			-((event.clientY - rect.top) / rect.height) * 2 + 1,
+		);
 		this.raycaster.setFromCamera(this.pointer, this.stage.camera);
 		const hit = this.raycaster.intersectObjects(this.markers, false)[0];
 		if (hit) this.events.select(hit.object.userData.effector as number);

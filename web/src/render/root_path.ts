@@ -8,7 +8,16 @@
  *   path.showFrame(12);
  *   path.dispose();
  */
-import { BufferAttribute, BufferGeometry, Group, Line, LineBasicMaterial, Mesh, MeshBasicMaterial, RingGeometry } from 'three';
+import {
+	BufferAttribute,
+	BufferGeometry,
+	Group,
+	Line,
+	LineBasicMaterial,
+	Mesh,
+	MeshBasicMaterial,
+	RingGeometry,
+} from 'three';
 import type { Clip } from '../skeleton/clip';
 
 export const PATH_COLOR = 0x3cc8b4;
@@ -32,7 +41,8 @@ export class RootPath {
 	setClip(clip: Clip, size: number): void {
 		this.clip = clip;
 		this.lift = LIFT * size;
-		const joints = clip.skeleton.names.length, j = clip.pathJoint;
+		const joints = clip.skeleton.names.length,
+			j = clip.pathJoint;
 		const track = new Float32Array(clip.frames * 3);
 		for (let f = 0; f < clip.frames; f++) {
 			track[3 * f] = clip.positions[3 * (f * joints + j)];

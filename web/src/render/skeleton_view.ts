@@ -9,7 +9,14 @@
  *   view.dispose();
  */
 import {
-	CylinderGeometry, DynamicDrawUsage, Group, InstancedMesh, Matrix4, MeshStandardMaterial, Quaternion, SphereGeometry,
+	CylinderGeometry,
+	DynamicDrawUsage,
+	Group,
+	InstancedMesh,
+	Matrix4,
+	MeshStandardMaterial,
+	Quaternion,
+	SphereGeometry,
 	Vector3,
 } from 'three';
 import type { Clip } from '../skeleton/clip';
@@ -52,9 +59,12 @@ export class SkeletonView {
 		this.boneMaterial.color.setHex(LOOKS[look].bone);
 		this.jointMaterial.color.setHex(LOOKS[look].joint);
 
-		const joints = clip.skeleton.names.length, segments: number[] = [];
+		const joints = clip.skeleton.names.length,
+			segments: number[] = [];
 		for (let j = 1; j < joints; j++) if (clip.bones[j]) segments.push(clip.skeleton.parents[j], j);
-		clip.siteJoints.forEach((j, s) => { segments.push(j, joints + s); });
+		clip.siteJoints.forEach((j, s) => {
+			segments.push(j, joints + s);
+		});
 		// Each decode of a slider drag brings a new clip of the same skeleton: the instanced
 		// meshes (and their GPU buffers) are kept unless the bones drawn change.
 		if (this.bones !== null && same_values(this.segments, segments)) return;
@@ -97,7 +107,8 @@ export class SkeletonView {
 
 	/** World position of a joint (index < J) or an End Site (J + s) in `frame`. */
 	private point(frame: number, index: number, out: Vector3): Vector3 {
-		const clip = this.clip!, joints = clip.skeleton.names.length;
+		const clip = this.clip!,
+			joints = clip.skeleton.names.length;
 		if (index < joints) {
 			const at = 3 * (frame * joints + index);
 			return out.set(clip.positions[at], clip.positions[at + 1], clip.positions[at + 2]);
@@ -106,7 +117,11 @@ export class SkeletonView {
 		return out.set(clip.sites[at], clip.sites[at + 1], clip.sites[at + 2]);
 	}
 
-	private instanced(geometry: CylinderGeometry | SphereGeometry, material: MeshStandardMaterial, count: number): InstancedMesh {
+	private instanced(
+		geometry: CylinderGeometry | SphereGeometry,
+		material: MeshStandardMaterial,
+		count: number,
+	): InstancedMesh {
 		const mesh = new InstancedMesh(geometry, material, count);
 		mesh.instanceMatrix.setUsage(DynamicDrawUsage);
 		mesh.castShadow = true;

@@ -11,8 +11,17 @@
  *   stage.dispose();
  */
 import {
-	Color, DirectionalLight, HemisphereLight, Mesh, PCFShadowMap, PerspectiveCamera, PlaneGeometry,
-	Scene, ShadowMaterial, Vector3, WebGLRenderer,
+	Color,
+	DirectionalLight,
+	HemisphereLight,
+	Mesh,
+	PCFShadowMap,
+	PerspectiveCamera,
+	PlaneGeometry,
+	Scene,
+	ShadowMaterial,
+	Vector3,
+	WebGLRenderer,
 } from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { GroundGrid } from './ground_grid';
@@ -70,7 +79,10 @@ export class Stage {
 		this.renderer.setPixelRatio(this.softwareRendering ? 1 : Math.min(window.devicePixelRatio, 2));
 		this.renderer.shadowMap.enabled = !this.softwareRendering;
 		this.renderer.shadowMap.type = PCFShadowMap;
-		this.renderer.domElement.setAttribute('aria-label', 'skeleton viewport: drag to orbit, scroll to zoom, right-drag to pan');
+		this.renderer.domElement.setAttribute(
+			'aria-label',
+			'skeleton viewport: drag to orbit, scroll to zoom, right-drag to pan',
+		);
 		container.appendChild(this.renderer.domElement);
 
 		this.scene.background = new Color(BACKGROUND);
@@ -173,7 +185,8 @@ export class Stage {
 	};
 
 	private resize(): void {
-		const width = Math.max(1, this.container.clientWidth), height = Math.max(1, this.container.clientHeight);
+		const width = Math.max(1, this.container.clientWidth),
+			height = Math.max(1, this.container.clientHeight);
 		this.renderer.setSize(width, height);
 		this.camera.aspect = width / height;
 		this.camera.updateProjectionMatrix();

@@ -20,7 +20,8 @@ const _delta = new Vector3();
  * joints off the drawn skeleton, like the dataset's dummy root on the floor, do not count.
  */
 function character_size(clip: Clip): number {
-	const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
+	const lo = [Infinity, Infinity, Infinity],
+		hi = [-Infinity, -Infinity, -Infinity];
 	const grow = (values: Float64Array, at: number): void => {
 		for (let k = 0; k < 3; k++) {
 			lo[k] = Math.min(lo[k], values[at + k]);
@@ -33,7 +34,8 @@ function character_size(clip: Clip): number {
 		grow(clip.positions, 3 * clip.skeleton.parents[j]);
 	});
 	for (let s = 0; s < clip.siteJoints.length; s++) grow(clip.sites, 3 * s);
-	const height = hi[1] - lo[1], widest = Math.max(hi[0] - lo[0], height, hi[2] - lo[2]);
+	const height = hi[1] - lo[1],
+		widest = Math.max(hi[0] - lo[0], height, hi[2] - lo[2]);
 	return height > 0.5 * widest ? height : widest > 0 ? widest : 1;
 }
 
@@ -99,11 +101,16 @@ export class Viewer {
 
 	/** The whole root path in view, or just the character when the camera follows it. */
 	private frameClip(clip: Clip, follow: boolean): void {
-		const joints = clip.skeleton.names.length, j = clip.pathJoint;
-		let minX = Infinity, maxX = -Infinity, minZ = Infinity, maxZ = -Infinity;
+		const joints = clip.skeleton.names.length,
+			j = clip.pathJoint;
+		let minX = Infinity,
+			maxX = -Infinity,
+			minZ = Infinity,
+			maxZ = -Infinity;
 		const last = follow ? 0 : clip.frames - 1;
 		for (let f = 0; f <= last; f++) {
-			const x = clip.positions[3 * (f * joints + j)], z = clip.positions[3 * (f * joints + j) + 2];
+			const x = clip.positions[3 * (f * joints + j)],
+				z = clip.positions[3 * (f * joints + j) + 2];
 			minX = Math.min(minX, x);
 			maxX = Math.max(maxX, x);
 			minZ = Math.min(minZ, z);

@@ -24,18 +24,27 @@ export interface Contact {
 /** Ground contacts of each foot from feet [F * 2 * 3] (world, y up, cm). */
 export function detect_contacts(feet: Float64Array, frameTime: number): Contact[] {
 	const frames = feet.length / 6;
-	const contacts = [0, 1].flatMap((foot) => contact_runs(feet, frames, 6, 3 * foot, frameTime).map(([first, last]) => ({ foot, first, last })));
+	const contacts = [0, 1].flatMap((foot) =>
+		contact_runs(feet, frames, 6, 3 * foot, frameTime).map(([first, last]) => ({ foot, first, last })),
+	);
 	return contacts.sort((a, b) => a.first - b.first || a.foot - b.foot);
 }
 
 /** Joint positions [F*J*3] from world rotations [F*J*4] and the Hips' positions [F*3]. */
-export function world_positions(skeleton: Skeleton, worldRot: Float64Array, hipsPos: Float64Array, hips: number): Float64Array {
-	const J = skeleton.names.length, frames = worldRot.length / (4 * J);
+export function world_positions(
+	skeleton: Skeleton,
+	worldRot: Float64Array,
+	hipsPos: Float64Array,
+	hips: number,
+): Float64Array {
+	const J = skeleton.names.length,
+		frames = worldRot.length / (4 * J);
 	const positions = new Float64Array(frames * J * 3);
 	for (let f = 0; f < frames; f++) {
 		for (let k = 0; k < 3; k++) positions[3 * (f * J + hips) + k] = hipsPos[3 * f + k];
 		for (let j = hips + 1; j < J; j++) {
-			const p = skeleton.parents[j], o = 3 * (f * J + j);
+			const p = skeleton.parents[j],
+				o = 3 * (f * J + j);
 			quat_rotate(positions, worldRot, skeleton.offsets, o, 4 * (f * J + p), 3 * j);
 			for (let k = 0; k < 3; k++) positions[o + k] += positions[3 * (f * J + p) + k];
 		}
@@ -54,18 +63,26 @@ const _axis = new Float64Array(3);
  * per foot; meanRot [J*4] (the mean pose's world rotations) gives straight legs a bend plane.
  */
 export function pin_feet(
-	skeleton: Skeleton, worldRot: Float64Array, hipsPos: Float64Array, legs: [number, number, number][],
-	contacts: readonly Contact[], frameTime: number, meanRot: Float64Array,
+	skeleton: Skeleton,
+	worldRot: Float64Array,
+	hipsPos: Float64Array,
+	legs: [number, number, number][],
+	contacts: readonly Contact[],
+	frameTime: number,
+	meanRot: Float64Array,
 ): void {
-	const J = skeleton.names.length, frames = worldRot.length / (4 * J);
+	const J = skeleton.names.length,
+		frames = worldRot.length / (4 * J);
 	const positions = world_positions(skeleton, worldRot, hipsPos, skeleton.parents[legs[0][0]]);
 	const blend = Math.max(1, Math.round(BLEND_FRAMES / (CONTACT_FPS * frameTime)));
 	legs.forEach(([thigh, shin, ankle], foot) => {
-		const weight = new Float64Array(frames), goal = new Float64Array(frames * 3);
+		const weight = new Float64Array(frames),
+			goal = new Float64Array(frames * 3);
 		for (let t = 0; t < frames; t++) for (let k = 0; k < 3; k++) goal[3 * t + k] = positions[3 * (t * J + ankle) + k];
 		for (const c of contacts) {
 			if (c.foot !== foot) continue;
-			let x = 0, z = 0;
+			let x = 0,
+				z = 0;
 			for (let t = c.first; t <= c.last; t++) {
 				x += positions[3 * (t * J + ankle)];
 				z += positions[3 * (t * J + ankle) + 2];
@@ -96,13 +113,24 @@ export function pin_feet(
 
 /** Turns thigh and shin of frame t (world rotations, in place) so the ankle reaches goal[3t]. */
 function two_bone(
-	worldRot: Float64Array, positions: Float64Array, J: number, t: number, thigh: number, shin: number, ankle: number,
-	goal: Float64Array, bendAxis: Float64Array,
+	worldRot: Float64Array,
+	positions: Float64Array,
+	J: number,
+	t: number,
+	thigh: number,
+	shin: number,
+	ankle: number,
+	goal: Float64Array,
+	bendAxis: Float64Array,
 ): void {
-	const h = 3 * (t * J + thigh), k = 3 * (t * J + shin), a = 3 * (t * J + ankle), g = 3 * t;
+	const h = 3 * (t * J + thigh),
+		k = 3 * (t * J + shin),
+		a = 3 * (t * J + ankle),
+		g = 3 * t;
 	const upper = [positions[k] - positions[h], positions[k + 1] - positions[h + 1], positions[k + 2] - positions[h + 2]];
 	const lower = [positions[a] - positions[k], positions[a + 1] - positions[k + 1], positions[a + 2] - positions[k + 2]];
-	const l1 = Math.hypot(upper[0], upper[1], upper[2]), l2 = Math.hypot(lower[0], lower[1], lower[2]);
+	const l1 = Math.hypot(upper[0], upper[1], upper[2]),
+		l2 = Math.hypot(lower[0], lower[1], lower[2]);
 	const toGoal = Math.hypot(goal[g] - positions[h], goal[g + 1] - positions[h + 1], goal[g + 2] - positions[h + 2]);
 	const reach = Math.min(Math.max(toGoal, Math.abs(l1 - l2) + 1e-6), (l1 + l2) * (1 - 1e-9));
 	const clip = (v: number): number => Math.min(Math.max(v, -1.0), 1.0);
@@ -111,8 +139,10 @@ function two_bone(
 	_axis[0] = upper[1] * lower[2] - upper[2] * lower[1];
 	_axis[1] = upper[2] * lower[0] - upper[0] * lower[2];
 	_axis[2] = upper[0] * lower[1] - upper[1] * lower[0];
-	if (Math.hypot(_axis[0], _axis[1], _axis[2]) < 1e-6 * l1 * l2) quat_rotate(_axis, worldRot, bendAxis, 0, 4 * (t * J + thigh)); // a straight leg: the mean pose's bend plane
-	const n = Math.hypot(_axis[0], _axis[1], _axis[2]), turn = bendGoal - bendNow;
+	if (Math.hypot(_axis[0], _axis[1], _axis[2]) < 1e-6 * l1 * l2)
+		quat_rotate(_axis, worldRot, bendAxis, 0, 4 * (t * J + thigh)); // a straight leg: the mean pose's bend plane
+	const n = Math.hypot(_axis[0], _axis[1], _axis[2]),
+		turn = bendGoal - bendNow;
 	for (let c = 0; c < 3; c++) _axis[c] *= turn / n;
 	const kneeTurn = quat_exp(_knee, _axis);
 	quat_mul(worldRot, kneeTurn, worldRot, 4 * (t * J + shin), 0, 4 * (t * J + shin));
@@ -127,11 +157,20 @@ function two_bone(
 }
 
 /** The knee's bend axis in the mean pose, in the thigh's frame. */
-function mean_bend_axis(skeleton: Skeleton, meanRot: Float64Array, thigh: number, shin: number, ankle: number): Float64Array {
+function mean_bend_axis(
+	skeleton: Skeleton,
+	meanRot: Float64Array,
+	thigh: number,
+	shin: number,
+	ankle: number,
+): Float64Array {
 	const upper = quat_rotate(new Float64Array(3), meanRot, skeleton.offsets, 0, 4 * thigh, 3 * shin);
 	const lower = quat_rotate(new Float64Array(3), meanRot, skeleton.offsets, 0, 4 * shin, 3 * ankle);
-	const cross = Float64Array.of(upper[1] * lower[2] - upper[2] * lower[1], upper[2] * lower[0] - upper[0] * lower[2],
-		upper[0] * lower[1] - upper[1] * lower[0]);
+	const cross = Float64Array.of(
+		upper[1] * lower[2] - upper[2] * lower[1],
+		upper[2] * lower[0] - upper[0] * lower[2],
+		upper[0] * lower[1] - upper[1] * lower[0],
+	);
 	return quat_rotate(cross, quat_inv(new Float64Array(4), meanRot, 0, 4 * thigh), cross);
 }
 

@@ -59,7 +59,12 @@ export function candidates(joint: string): string[] {
 	const [part, side] = joint.split('_');
 	const [long, short] = SIDES[side];
 	const words = SIDED_WORDS[part];
-	return [...words.map((w) => long + w), ...words.map((w) => w + long), ...words.map((w) => short + w), ...words.map((w) => w + short)];
+	return [
+		...words.map((w) => long + w),
+		...words.map((w) => w + long),
+		...words.map((w) => short + w),
+		...words.map((w) => w + short),
+	];
 }
 
 /** Every joint a mapping may name, in the order the automatic mapping takes them. */
@@ -71,8 +76,14 @@ export function dataset_joints(): string[] {
 const DATASET_PARENT: Record<string, string> = { Spine: 'Hips', Chest: 'Spine', Neck: 'Chest', Head: 'Neck' };
 for (const s of Object.keys(SIDES)) {
 	Object.assign(DATASET_PARENT, {
-		[`Shoulder_${s}`]: 'Chest', [`UpperArm_${s}`]: `Shoulder_${s}`, [`LowerArm_${s}`]: `UpperArm_${s}`, [`Hand_${s}`]: `LowerArm_${s}`,
-		[`UpperLeg_${s}`]: 'Hips', [`LowerLeg_${s}`]: `UpperLeg_${s}`, [`Foot_${s}`]: `LowerLeg_${s}`, [`Toes_${s}`]: `Foot_${s}`,
+		[`Shoulder_${s}`]: 'Chest',
+		[`UpperArm_${s}`]: `Shoulder_${s}`,
+		[`LowerArm_${s}`]: `UpperArm_${s}`,
+		[`Hand_${s}`]: `LowerArm_${s}`,
+		[`UpperLeg_${s}`]: 'Hips',
+		[`LowerLeg_${s}`]: `UpperLeg_${s}`,
+		[`Foot_${s}`]: `LowerLeg_${s}`,
+		[`Toes_${s}`]: `Foot_${s}`,
 	});
 }
 
@@ -123,7 +134,9 @@ function drop_out_of_order(mapping: Mapping, names: readonly string[], parents: 
  */
 export function handless_sides(mapping: Mapping, names: readonly string[], parents: ArrayLike<number>): string[] {
 	const withChildren = new Set(Array.from(parents, (p) => names[p]));
-	return Object.keys(SIDES).filter((s) => !(`Hand_${s}` in mapping) && `LowerArm_${s}` in mapping && !withChildren.has(mapping[`LowerArm_${s}`]));
+	return Object.keys(SIDES).filter(
+		(s) => !(`Hand_${s}` in mapping) && `LowerArm_${s}` in mapping && !withChildren.has(mapping[`LowerArm_${s}`]),
+	);
 }
 
 /** Limbs the mapping cannot drive, e.g. ['left arm (UpperArm_L, Hand_L)'], not asking for the hands of the `handless` sides; empty for a humanoid. */
@@ -131,8 +144,11 @@ export function missing_limbs(mapping: Mapping, handless: readonly string[] = []
 	const excused = new Set(handless.map((s) => `Hand_${s}`));
 	const missing: string[] = [];
 	for (const [limb, joints] of LIMBS) {
-		const absent = joints.filter((j) => (Array.isArray(j) ? j.every((a) => !(a in mapping)) : !excused.has(j) && !(j in mapping)));
-		if (absent.length > 0) missing.push(`${limb} (${absent.map((j) => (Array.isArray(j) ? j.join(' or ') : j)).join(', ')})`);
+		const absent = joints.filter((j) =>
+			Array.isArray(j) ? j.every((a) => !(a in mapping)) : !excused.has(j) && !(j in mapping),
+		);
+		if (absent.length > 0)
+			missing.push(`${limb} (${absent.map((j) => (Array.isArray(j) ? j.join(' or ') : j)).join(', ')})`);
 	}
 	return missing;
 }

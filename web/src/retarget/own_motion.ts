@@ -28,7 +28,10 @@ export interface OwnSkeleton {
 
 /** `mapping`: one the user saved or edited for this skeleton, instead of the automatic one. */
 export function load_own_motion(
-	bvh: Bvh, name: string, dataset: DatasetSkeleton | null, mapping?: Mapping,
+	bvh: Bvh,
+	name: string,
+	dataset: DatasetSkeleton | null,
+	mapping?: Mapping,
 ): { clip: Clip; retarget: OwnSkeleton | null } {
 	const clip = clip_from_bvh(bvh, name, dataset);
 	if (dataset === null) return { clip, retarget: null };
@@ -54,11 +57,14 @@ export function load_own_motion(
 	const shown = clip_from_bvh(upright(bvh, plan), name, null);
 	const folded = bvh.names.filter((n) => !Object.values(plan.mapping).includes(n));
 	const held = dataset.spec.skeleton.names.slice(dataset.spec.hips + 1).filter((n) => !(n in plan.mapping));
-	const summary = `retargeted from its own skeleton: ${Object.keys(plan.mapping).length} joints mapped ` +
+	const summary =
+		`retargeted from its own skeleton: ${Object.keys(plan.mapping).length} joints mapped ` +
 		`(${plan.frame.up} up, ${plan.frame.units}, legs ×${plan.scale.toFixed(3)}, feet kept on their contacts)` +
 		(folded.length > 0 ? `; folded into mapped joints: ${folded.join(', ')}` : '') +
 		(held.length > 0 ? `; held at the training mean: ${held.join(', ')}` : '') +
-		plan_notes(plan, dataset.spec.skeleton).map((note) => `; ${note}`).join('');
+		plan_notes(plan, dataset.spec.skeleton)
+			.map((note) => `; ${note}`)
+			.join('');
 	return {
 		clip: { ...shown, mismatch: null, body: summary, encoded: { poses, root0, spec: dataset.spec } },
 		retarget: { plan, source: name, summary },
@@ -68,16 +74,30 @@ export function load_own_motion(
 /** The clip on its own skeleton, turned y up and in centimetres, as the viewport shows it. */
 function upright(bvh: Bvh, plan: Plan): Bvh {
 	const motion = to_dataset_frame(motion_from_bvh(bvh), plan.frame);
-	const c = frame_rotation(plan.frame), scale = UNITS[plan.frame.units];
-	const endSites = new Map([...bvh.endSites].map(([j, site]) => {
-		const out = quat_rotate(new Float64Array(3), c, site);
-		return [j, out.map((v) => v * scale)] as [number, Float64Array];
-	}));
-	return local_to_bvh({ ...bvh, offsets: motion.offsets, endSites }, motion.rotations, motion.translations, bvh.frameTime);
+	const c = frame_rotation(plan.frame),
+		scale = UNITS[plan.frame.units];
+	const endSites = new Map(
+		[...bvh.endSites].map(([j, site]) => {
+			const out = quat_rotate(new Float64Array(3), c, site);
+			return [j, out.map((v) => v * scale)] as [number, Float64Array];
+		}),
+	);
+	return local_to_bvh(
+		{ ...bvh, offsets: motion.offsets, endSites },
+		motion.rotations,
+		motion.translations,
+		bvh.frameTime,
+	);
 }
 
 /** Pose vectors [F * D] of the dataset skeleton, sampled every `frameTime`, as a BVH on the user's own skeleton. */
-export function own_skeleton_bvh(own: OwnSkeleton, dataset: DatasetSkeleton, poses: Float64Array, root0: ArrayLike<number>, frameTime: number): Bvh {
+export function own_skeleton_bvh(
+	own: OwnSkeleton,
+	dataset: DatasetSkeleton,
+	poses: Float64Array,
+	root0: ArrayLike<number>,
+	frameTime: number,
+): Bvh {
 	const [rotations, translations] = decode(dataset.spec, poses, root0);
 	return unretarget(own.plan, dataset.spec, rotations, translations, frameTime);
 }

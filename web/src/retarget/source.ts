@@ -23,7 +23,12 @@ import { type Mapping, SIDES } from './names';
 
 export const UNITS: Record<string, number> = { cm: 1.0, m: 100.0, mm: 0.1, in: 2.54 }; // centimetres per file unit
 export const UP_AXES: Record<string, readonly [number, number, number]> = {
-	y: [0, 1, 0], z: [0, 0, 1], x: [1, 0, 0], '-y': [0, -1, 0], '-z': [0, 0, -1], '-x': [-1, 0, 0],
+	y: [0, 1, 0],
+	z: [0, 0, 1],
+	x: [1, 0, 0],
+	'-y': [0, -1, 0],
+	'-z': [0, 0, -1],
+	'-x': [-1, 0, 0],
 };
 const ADULT_LEG_CM = 80.0; // hip → ankle of the dataset's performers (80.1 cm)
 const Y = Float64Array.of(0, 1, 0);
@@ -45,7 +50,14 @@ export interface Frame {
 
 export function motion_from_bvh(bvh: Bvh): Motion {
 	const [rotations, translations] = bvh_to_local(bvh);
-	return { names: [...bvh.names], parents: bvh.parents, offsets: bvh.offsets, rotations, translations, frameTime: bvh.frameTime };
+	return {
+		names: [...bvh.names],
+		parents: bvh.parents,
+		offsets: bvh.offsets,
+		rotations,
+		translations,
+		frameTime: bvh.frameTime,
+	};
 }
 
 export function frame_count(motion: Pick<Motion, 'names' | 'rotations'>): number {
@@ -54,7 +66,8 @@ export function frame_count(motion: Pick<Motion, 'names' | 'rotations'>): number
 
 /** World rotations [F*J*4] and positions [F*J*3]. */
 export function motion_world(motion: Motion): [Float64Array, Float64Array] {
-	const worldRot = new Float64Array(motion.rotations.length), worldPos = new Float64Array(motion.translations.length);
+	const worldRot = new Float64Array(motion.rotations.length),
+		worldPos = new Float64Array(motion.translations.length);
 	forward_kinematics(worldRot, worldPos, motion.parents, motion.rotations, motion.translations);
 	return [worldRot, worldPos];
 }
@@ -62,7 +75,8 @@ export function motion_world(motion: Motion): [Float64Array, Float64Array] {
 /** World positions [J*3] of the rest pose: every rotation identity, the offsets. */
 export function rest_positions(parents: Int32Array, offsets: Float64Array): Float64Array {
 	const identity = new Float64Array(4 * parents.length).map((_, i) => (i % 4 === 0 ? 1 : 0));
-	const worldRot = new Float64Array(identity.length), worldPos = new Float64Array(offsets.length);
+	const worldRot = new Float64Array(identity.length),
+		worldPos = new Float64Array(offsets.length);
 	forward_kinematics(worldRot, worldPos, parents, identity, offsets);
 	return worldPos;
 }
@@ -72,14 +86,23 @@ export function frame_rotation(frame: Frame): Float64Array {
 }
 
 /** Hip → knee → ankle at rest (file units), the mean of both legs, through any extra joints. */
-export function leg_length(names: readonly string[], parents: Int32Array, offsets: Float64Array, mapping: Mapping): number {
+export function leg_length(
+	names: readonly string[],
+	parents: Int32Array,
+	offsets: Float64Array,
+	mapping: Mapping,
+): number {
 	const rest = rest_positions(parents, offsets);
 	let total = 0;
 	for (const side of Object.keys(SIDES)) {
 		const top = names.indexOf(mapping[`UpperLeg_${side}`]);
 		for (let j = names.indexOf(mapping[`Foot_${side}`]); j !== top && j > 0; j = parents[j]) {
 			const p = parents[j];
-			total += Math.hypot(rest[3 * j] - rest[3 * p], rest[3 * j + 1] - rest[3 * p + 1], rest[3 * j + 2] - rest[3 * p + 2]);
+			total += Math.hypot(
+				rest[3 * j] - rest[3 * p],
+				rest[3 * j + 1] - rest[3 * p + 1],
+				rest[3 * j + 2] - rest[3 * p + 2],
+			);
 		}
 	}
 	return total / Object.keys(SIDES).length;
@@ -89,15 +112,19 @@ export function detect_units(motion: Motion, mapping: Mapping): string {
 	const leg = leg_length(motion.names, motion.parents, motion.offsets, mapping);
 	let best = 'cm';
 	for (const u of Object.keys(UNITS)) {
-		if (Math.abs(Math.log((leg * UNITS[u]) / ADULT_LEG_CM)) < Math.abs(Math.log((leg * UNITS[best]) / ADULT_LEG_CM))) best = u;
+		if (Math.abs(Math.log((leg * UNITS[u]) / ADULT_LEG_CM)) < Math.abs(Math.log((leg * UNITS[best]) / ADULT_LEG_CM)))
+			best = u;
 	}
 	return best;
 }
 
 export function detect_up(motion: Motion, mapping: Mapping): string {
 	const [, positions] = motion_world(motion);
-	const J = motion.names.length, frames = frame_count(motion);
-	const head = motion.names.indexOf(mapping.Head), left = motion.names.indexOf(mapping.Foot_L), right = motion.names.indexOf(mapping.Foot_R);
+	const J = motion.names.length,
+		frames = frame_count(motion);
+	const head = motion.names.indexOf(mapping.Head),
+		left = motion.names.indexOf(mapping.Foot_L),
+		right = motion.names.indexOf(mapping.Foot_R);
 	const rise = [0, 0, 0];
 	for (let f = 0; f < frames; f++) {
 		for (let k = 0; k < 3; k++) {
@@ -105,7 +132,8 @@ export function detect_up(motion: Motion, mapping: Mapping): string {
 			rise[k] += (positions[3 * (f * J + head) + k] - feet) / frames;
 		}
 	}
-	let best = 'y', score = -Infinity;
+	let best = 'y',
+		score = -Infinity;
 	for (const [key, axis] of Object.entries(UP_AXES)) {
 		const dot = axis[0] * rise[0] + axis[1] * rise[1] + axis[2] * rise[2];
 		if (dot > score) [best, score] = [key, dot];
@@ -114,9 +142,16 @@ export function detect_up(motion: Motion, mapping: Mapping): string {
 }
 
 /** The file's frame, detected where not given; throws naming a bad override. */
-export function detect_frame(motion: Motion, mapping: Mapping, up: string | null = null, units: string | null = null): Frame {
-	if (up !== null && !(up in UP_AXES)) throw new Error(`up axis '${up}': expected one of ${Object.keys(UP_AXES).join(', ')}`);
-	if (units !== null && !(units in UNITS)) throw new Error(`units '${units}': expected one of ${Object.keys(UNITS).join(', ')}`);
+export function detect_frame(
+	motion: Motion,
+	mapping: Mapping,
+	up: string | null = null,
+	units: string | null = null,
+): Frame {
+	if (up !== null && !(up in UP_AXES))
+		throw new Error(`up axis '${up}': expected one of ${Object.keys(UP_AXES).join(', ')}`);
+	if (units !== null && !(units in UNITS))
+		throw new Error(`units '${units}': expected one of ${Object.keys(UNITS).join(', ')}`);
 	return { up: up ?? detect_up(motion, mapping), units: units ?? detect_units(motion, mapping) };
 }
 
@@ -146,14 +181,23 @@ function change_basis(motion: Motion, c: Float64Array, scale: number): Motion {
 		quat_mul(rotations, c, motion.rotations, i, 0, i);
 		quat_mul(rotations, rotations, cInv, i, i, 0);
 	}
-	return { ...motion, names: [...motion.names], offsets: scaled(motion.offsets), rotations, translations: scaled(motion.translations) };
+	return {
+		...motion,
+		names: [...motion.names],
+		offsets: scaled(motion.offsets),
+		rotations,
+		translations: scaled(motion.translations),
+	};
 }
 
 /** Whether the pose `positions` [J*3] (y up) stands: each ankle at least half its leg (hip → knee → ankle) below its hip. */
 export function stands(positions: ArrayLike<number>, names: readonly string[], mapping: Mapping, o = 0): boolean {
 	return Object.keys(SIDES).every((side) => {
-		const [hip, knee, ankle] = ['UpperLeg', 'LowerLeg', 'Foot'].map((part) => o + 3 * names.indexOf(mapping[`${part}_${side}`]));
-		const length = (a: number, b: number): number => Math.hypot(positions[a] - positions[b], positions[a + 1] - positions[b + 1], positions[a + 2] - positions[b + 2]);
+		const [hip, knee, ankle] = ['UpperLeg', 'LowerLeg', 'Foot'].map(
+			(part) => o + 3 * names.indexOf(mapping[`${part}_${side}`]),
+		);
+		const length = (a: number, b: number): number =>
+			Math.hypot(positions[a] - positions[b], positions[a + 1] - positions[b + 1], positions[a + 2] - positions[b + 2]);
 		return positions[hip + 1] - positions[ankle + 1] >= 0.5 * (length(knee, hip) + length(ankle, knee));
 	});
 }
@@ -167,7 +211,8 @@ export function reference_pose(motion: Motion, mapping: Mapping): { frame: numbe
 	const [worldRot, worldPos] = motion_world(motion);
 	const J = motion.names.length;
 	for (let f = 0; f < frame_count(motion); f++) {
-		if (stands(worldPos, motion.names, mapping, 3 * f * J)) return { frame: f, rotations: worldRot.slice(4 * f * J, 4 * (f + 1) * J) };
+		if (stands(worldPos, motion.names, mapping, 3 * f * J))
+			return { frame: f, rotations: worldRot.slice(4 * f * J, 4 * (f + 1) * J) };
 	}
 	return null;
 }
@@ -178,12 +223,16 @@ export function reference_pose(motion: Motion, mapping: Mapping): { frame: numbe
  * rotations R_parent q R⁻¹, world positions staying put. rerest by the inverse rotations undoes it.
  */
 export function rerest(motion: Motion, reference: Float64Array): Motion {
-	const J = motion.names.length, frames = frame_count(motion);
+	const J = motion.names.length,
+		frames = frame_count(motion);
 	const parent = new Float64Array(4 * J);
-	motion.parents.forEach((p, j) => { parent.set(p >= 0 ? reference.subarray(4 * p, 4 * p + 4) : Float64Array.of(1, 0, 0, 0), 4 * j); });
+	motion.parents.forEach((p, j) => {
+		parent.set(p >= 0 ? reference.subarray(4 * p, 4 * p + 4) : Float64Array.of(1, 0, 0, 0), 4 * j);
+	});
 	const offsets = new Float64Array(motion.offsets.length);
 	for (let j = 0; j < J; j++) quat_rotate(offsets, parent, motion.offsets, 3 * j, 4 * j, 3 * j);
-	const rotations = new Float64Array(motion.rotations.length), translations = new Float64Array(motion.translations.length);
+	const rotations = new Float64Array(motion.rotations.length),
+		translations = new Float64Array(motion.translations.length);
 	const inverse = new Float64Array(4);
 	for (let f = 0; f < frames; f++) {
 		for (let j = 0; j < J; j++) {

@@ -26,25 +26,54 @@ import { HIPS_NAME, type Skeleton } from '../skeleton/skeleton';
 import { detect_contacts, pin_feet } from './contacts';
 import { auto_mapping, dataset_joints, handless_sides, type Mapping, mapping_problem, SIDES } from './names';
 import {
-	detect_frame, type Frame, frame_rotation, from_dataset_frame, leg_length, type Motion, motion_from_bvh, motion_world, reference_pose, rerest,
-	rest_positions, to_dataset_frame, UNITS,
+	detect_frame,
+	type Frame,
+	frame_rotation,
+	from_dataset_frame,
+	leg_length,
+	type Motion,
+	motion_from_bvh,
+	motion_world,
+	reference_pose,
+	rerest,
+	rest_positions,
+	to_dataset_frame,
+	UNITS,
 } from './source';
 
 /** A skeleton that cannot be retargeted; the message names the file and the limbs not found. */
 export class RetargetError extends Error {
-	constructor(readonly source: string, readonly reason: string) {
+	constructor(
+		readonly source: string,
+		readonly reason: string,
+	) {
 		super(`${source}: ${reason}`);
 		this.name = 'RetargetError';
 	}
 }
 
-const PRIMARY: Record<string, readonly string[]> = { Hips: ['Spine', 'Chest', 'Neck'], Spine: ['Chest', 'Neck'], Chest: ['Neck', 'Head'], Neck: ['Head'] };
+const PRIMARY: Record<string, readonly string[]> = {
+	Hips: ['Spine', 'Chest', 'Neck'],
+	Spine: ['Chest', 'Neck'],
+	Chest: ['Neck', 'Head'],
+	Neck: ['Head'],
+};
 for (const s of Object.keys(SIDES)) {
-	for (const [a, b] of [['Shoulder', 'UpperArm'], ['UpperArm', 'LowerArm'], ['LowerArm', 'Hand'], ['UpperLeg', 'LowerLeg'], ['LowerLeg', 'Foot'], ['Foot', 'Toes']]) {
+	for (const [a, b] of [
+		['Shoulder', 'UpperArm'],
+		['UpperArm', 'LowerArm'],
+		['LowerArm', 'Hand'],
+		['UpperLeg', 'LowerLeg'],
+		['LowerLeg', 'Foot'],
+		['Foot', 'Toes'],
+	]) {
 		PRIMARY[`${a}_${s}`] = [`${b}_${s}`];
 	}
 }
-const ACROSS: Record<string, readonly [string, string]> = { Hips: ['UpperLeg_L', 'UpperLeg_R'], Chest: ['UpperArm_L', 'UpperArm_R'] };
+const ACROSS: Record<string, readonly [string, string]> = {
+	Hips: ['UpperLeg_L', 'UpperLeg_R'],
+	Chest: ['UpperArm_L', 'UpperArm_R'],
+};
 const IDENTITY = Float64Array.of(1, 0, 0, 0);
 const UP = Float64Array.of(0, 1, 0);
 const SHORTEST = 1e-6; // of the source's leg: a bone shorter than this has no direction
@@ -68,8 +97,13 @@ function first_mapped(joints: readonly string[] | undefined, mapping: Mapping): 
  * lies elsewhere; for the forearm of a `handless` side, along its End Site, the wrist.
  */
 export function source_bones(
-	mapping: Mapping, names: readonly string[], parents: Int32Array, offsets: Float64Array,
-	endSites: ReadonlyMap<number, Float64Array>, handless: readonly string[], shortest: number,
+	mapping: Mapping,
+	names: readonly string[],
+	parents: Int32Array,
+	offsets: Float64Array,
+	endSites: ReadonlyMap<number, Float64Array>,
+	handless: readonly string[],
+	shortest: number,
 ): Map<string, Bone> {
 	const rest = rest_positions(parents, offsets);
 	const index = (joint: string): number => names.indexOf(mapping[joint]);
@@ -78,11 +112,20 @@ export function source_bones(
 		const s = index(joint);
 		const child = first_mapped(PRIMARY[joint], mapping);
 		let along = child;
-		while (along !== undefined && Math.hypot(...sub(rest, index(along), s)) < shortest) along = first_mapped(PRIMARY[along], mapping);
-		const site = endSites.get(s), side = joint.slice(-1);
-		if (child !== undefined && along === child) bones.set(joint, { child, end: index(child), tip: new Float64Array(3) });
-		else if (child !== undefined && along !== undefined) bones.set(joint, { child, end: s, tip: sub(rest, index(along), s) });
-		else if (joint.startsWith('LowerArm_') && handless.includes(side) && site !== undefined && Math.hypot(...site) >= shortest) {
+		while (along !== undefined && Math.hypot(...sub(rest, index(along), s)) < shortest)
+			along = first_mapped(PRIMARY[along], mapping);
+		const site = endSites.get(s),
+			side = joint.slice(-1);
+		if (child !== undefined && along === child)
+			bones.set(joint, { child, end: index(child), tip: new Float64Array(3) });
+		else if (child !== undefined && along !== undefined)
+			bones.set(joint, { child, end: s, tip: sub(rest, index(along), s) });
+		else if (
+			joint.startsWith('LowerArm_') &&
+			handless.includes(side) &&
+			site !== undefined &&
+			Math.hypot(...site) >= shortest
+		) {
 			bones.set(joint, { child: `Hand_${side}`, end: s, tip: site.slice() });
 		}
 	}
@@ -113,20 +156,25 @@ export interface Plan {
 
 /** (dataset index, source index) of every mapped joint, in dataset order. */
 function mapped_pairs(plan: Plan, target: Skeleton): [number, number][] {
-	return target.names.flatMap((n, j) => (n in plan.mapping ? [[j, plan.source.names.indexOf(plan.mapping[n])] as [number, number]] : []));
+	return target.names.flatMap((n, j) =>
+		n in plan.mapping ? [[j, plan.source.names.indexOf(plan.mapping[n])] as [number, number]] : [],
+	);
 }
 
 /** World rotations [Jt*4] and positions [Jt*3] of the dataset's mean pose, facing +z at the origin. */
 export function mean_pose_world(spec: PoseSpec): [Float64Array, Float64Array] {
 	const translations = spec.skeleton.offsets.slice();
 	translations.fill(0, 0, 3 * (spec.hips + 1));
-	const worldRot = new Float64Array(spec.reference.length), worldPos = new Float64Array(translations.length);
+	const worldRot = new Float64Array(spec.reference.length),
+		worldPos = new Float64Array(translations.length);
 	forward_kinematics(worldRot, worldPos, spec.skeleton.parents, spec.reference, translations);
 	return [worldRot, worldPos];
 }
 
 function same_hierarchy(a: Skeleton, b: Skeleton): boolean {
-	return a.names.length === b.names.length && a.names.every((n, j) => n === b.names[j] && a.parents[j] === b.parents[j]);
+	return (
+		a.names.length === b.names.length && a.names.every((n, j) => n === b.names[j] && a.parents[j] === b.parents[j])
+	);
 }
 
 function sub(v: Float64Array, i: number, j: number): Float64Array {
@@ -135,14 +183,22 @@ function sub(v: Float64Array, i: number, j: number): Float64Array {
 
 /** The plan for retargeting `bvh`'s skeleton onto `spec`'s (a mapping, up axis or units may be given). */
 export function make_plan(
-	bvh: Bvh, spec: PoseSpec, source: string,
+	bvh: Bvh,
+	spec: PoseSpec,
+	source: string,
 	options: { mapping?: Mapping; up?: string | null; units?: string | null } = {},
 ): Plan {
 	const target = spec.skeleton;
 	const same = same_hierarchy(bvh, target);
-	const mapping = options.mapping ?? (same
-		? Object.fromEntries(dataset_joints().filter((n) => target.names.includes(n)).map((n) => [n, n]))
-		: auto_mapping(bvh.names, bvh.parents));
+	const mapping =
+		options.mapping ??
+		(same
+			? Object.fromEntries(
+					dataset_joints()
+						.filter((n) => target.names.includes(n))
+						.map((n) => [n, n]),
+				)
+			: auto_mapping(bvh.names, bvh.parents));
 	const problem = mapping_problem(mapping, bvh.names, bvh.parents);
 	if (problem !== null) throw new RetargetError(source, problem);
 	const handless = handless_sides(mapping, bvh.names, bvh.parents);
@@ -161,13 +217,21 @@ export function make_plan(
 	const scale = target_leg(spec) / leg;
 	const Jt = target.names.length;
 	const bind = new Float64Array(4 * Jt).map((_, i) => (i % 4 === 0 ? 1 : 0));
-	const c = frame_rotation(frame), unit = UNITS[frame.units];
-	const sites = new Map([...bvh.endSites].map(([j, site]) => {
-		const out = quat_rotate(new Float64Array(3), c, site).map((v) => unit * v);
-		return [j, reference === null ? out : quat_rotate(new Float64Array(3), reference, out, 0, 4 * j)] as [number, Float64Array];
-	}));
+	const c = frame_rotation(frame),
+		unit = UNITS[frame.units];
+	const sites = new Map(
+		[...bvh.endSites].map(([j, site]) => {
+			const out = quat_rotate(new Float64Array(3), c, site).map((v) => unit * v);
+			return [j, reference === null ? out : quat_rotate(new Float64Array(3), reference, out, 0, 4 * j)] as [
+				number,
+				Float64Array,
+			];
+		}),
+	);
 	const bones = source_bones(mapping, motion.names, motion.parents, motion.offsets, sites, handless, SHORTEST * leg);
-	const boneChild = new Int32Array(Jt).fill(-1), boneEnd = new Int32Array(Jt).fill(-1), boneTip = new Float64Array(3 * Jt);
+	const boneChild = new Int32Array(Jt).fill(-1),
+		boneEnd = new Int32Array(Jt).fill(-1),
+		boneTip = new Float64Array(3 * Jt);
 	for (const [name, bone] of bones) {
 		const j = target.names.indexOf(name);
 		[boneChild[j], boneEnd[j]] = [target.names.indexOf(bone.child), bone.end];
@@ -179,15 +243,35 @@ export function make_plan(
 	let ground = Infinity;
 	for (let i = 1; i < worldPos.length; i += 3) ground = Math.min(ground, worldPos[i]);
 	const plan: Plan = {
-		mapping, frame, source: bvh, sourceOffsets: motion.offsets, facing: IDENTITY.slice(), bind, reference,
-		referenceFrame: found?.frame ?? -1, boneChild, boneEnd, boneTip, swung, shortest: SHORTEST * leg, handless, scale,
-		origin: worldPos.slice(3 * hips, 3 * hips + 3), ground, frameTime: bvh.frameTime, sameSkeleton: same,
+		mapping,
+		frame,
+		source: bvh,
+		sourceOffsets: motion.offsets,
+		facing: IDENTITY.slice(),
+		bind,
+		reference,
+		referenceFrame: found?.frame ?? -1,
+		boneChild,
+		boneEnd,
+		boneTip,
+		swung,
+		shortest: SHORTEST * leg,
+		handless,
+		scale,
+		origin: worldPos.slice(3 * hips, 3 * hips + 3),
+		ground,
+		frameTime: bvh.frameTime,
+		sameSkeleton: same,
 	};
 	if (same) return plan;
 	const rest = rest_positions(motion.parents, motion.offsets);
 	const index = (joint: string): number => motion.names.indexOf(mapping[joint]);
 	const across = sub(rest, index('UpperLeg_L'), index('UpperLeg_R'));
-	const forward = Float64Array.of(across[1] * UP[2] - across[2] * UP[1], across[2] * UP[0] - across[0] * UP[2], across[0] * UP[1] - across[1] * UP[0]);
+	const forward = Float64Array.of(
+		across[1] * UP[2] - across[2] * UP[1],
+		across[2] * UP[0] - across[0] * UP[2],
+		across[0] * UP[1] - across[1] * UP[0],
+	);
 	quat_from_yaw(plan.facing, -Math.atan2(forward[0], forward[2]));
 	const [meanRot, meanPos] = mean_pose_world(spec);
 	const swings = new Map<string, Float64Array>();
@@ -198,7 +282,9 @@ export function make_plan(
 			const ancestor = mapped_parent(target, j, mapping);
 			s = (ancestor !== null ? swings.get(target.names[ancestor]) : undefined) ?? IDENTITY.slice();
 		} else {
-			const p = boneChild[j], e = boneEnd[j], from = index(name);
+			const p = boneChild[j],
+				e = boneEnd[j],
+				from = index(name);
 			const bone = [0, 1, 2].map((k) => rest[3 * e + k] + boneTip[3 * j + k] - rest[3 * from + k]);
 			const alongS = quat_rotate(new Float64Array(3), plan.facing, bone);
 			s = quat_between(new Float64Array(4), sub(meanPos, p, j), alongS);
@@ -222,13 +308,18 @@ export function make_plan(
 export function plan_notes(plan: Plan, target: Pick<Skeleton, 'names'>): string[] {
 	const notes: string[] = [];
 	if (plan.reference !== null) {
-		notes.push(`the rest pose does not stand (its feet are not below its hips): aligned in frame ${plan.referenceFrame + 1}, the first that does`);
+		notes.push(
+			`the rest pose does not stand (its feet are not below its hips): aligned in frame ${plan.referenceFrame + 1}, the first that does`,
+		);
 	}
 	const folded = target.names.flatMap((n, j) => {
 		const child = plan.boneChild[j] >= 0 ? target.names[plan.boneChild[j]] : undefined;
-		return child !== undefined && child in plan.mapping && plan.source.names[plan.boneEnd[j]] === plan.mapping[n] ? [`${n} (${plan.mapping[child]} on ${plan.mapping[n]})`] : [];
+		return child !== undefined && child in plan.mapping && plan.source.names[plan.boneEnd[j]] === plan.mapping[n]
+			? [`${n} (${plan.mapping[child]} on ${plan.mapping[n]})`]
+			: [];
 	});
-	if (folded.length > 0) notes.push(`bones of no length, turned with their joint towards the next joint elsewhere: ${folded.join(', ')}`);
+	if (folded.length > 0)
+		notes.push(`bones of no length, turned with their joint towards the next joint elsewhere: ${folded.join(', ')}`);
 	if (plan.handless.length > 0) {
 		const sides = plan.handless.map((s) => ({ L: 'left', R: 'right' })[s]).join(' and ');
 		notes.push(`no hand joints (${sides}): the forearm's end site is the wrist, the hand is held at the training mean`);
@@ -245,10 +336,15 @@ function target_leg(spec: PoseSpec): number {
 function turn_about(axis: Float64Array, a: Float64Array, b: Float64Array): Float64Array {
 	const l = Math.hypot(axis[0], axis[1], axis[2]);
 	const n = [axis[0] / l, axis[1] / l, axis[2] / l];
-	const da = a[0] * n[0] + a[1] * n[1] + a[2] * n[2], db = b[0] * n[0] + b[1] * n[1] + b[2] * n[2];
-	const u = [a[0] - da * n[0], a[1] - da * n[1], a[2] - da * n[2]], v = [b[0] - db * n[0], b[1] - db * n[1], b[2] - db * n[2]];
+	const da = a[0] * n[0] + a[1] * n[1] + a[2] * n[2],
+		db = b[0] * n[0] + b[1] * n[1] + b[2] * n[2];
+	const u = [a[0] - da * n[0], a[1] - da * n[1], a[2] - da * n[2]],
+		v = [b[0] - db * n[0], b[1] - db * n[1], b[2] - db * n[2]];
 	const cross = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
-	const angle = Math.atan2(n[0] * cross[0] + n[1] * cross[1] + n[2] * cross[2], u[0] * v[0] + u[1] * v[1] + u[2] * v[2]);
+	const angle = Math.atan2(
+		n[0] * cross[0] + n[1] * cross[1] + n[2] * cross[2],
+		u[0] * v[0] + u[1] * v[1] + u[2] * v[2],
+	);
 	return quat_exp(new Float64Array(4), Float64Array.of(n[0] * angle, n[1] * angle, n[2] * angle));
 }
 
@@ -272,8 +368,17 @@ export function source_motion(plan: Plan, bvh: Bvh): Motion {
  * The source's bone of dataset joint j (mapped to source joint s) in frame f, from world
  * rotations [F*Js*4] and positions [F*Js*3] (y up, cm), into `out` [3].
  */
-export function source_bone(out: Float64Array, plan: Plan, srcRot: Float64Array, srcPos: Float64Array, f: number, j: number, s: number): Float64Array {
-	const Js = plan.source.names.length, e = f * Js + plan.boneEnd[j];
+export function source_bone(
+	out: Float64Array,
+	plan: Plan,
+	srcRot: Float64Array,
+	srcPos: Float64Array,
+	f: number,
+	j: number,
+	s: number,
+): Float64Array {
+	const Js = plan.source.names.length,
+		e = f * Js + plan.boneEnd[j];
 	quat_rotate(out, srcRot, plan.boneTip, 0, 4 * e, 3 * j);
 	for (let k = 0; k < 3; k++) out[k] = srcPos[3 * e + k] + out[k] - srcPos[3 * (f * Js + s) + k];
 	return out;
@@ -284,7 +389,9 @@ export function source_bone(out: Float64Array, plan: Plan, srcRot: Float64Array,
  * [F*Jt*3] at the source's frame rate (joint_Root at identity and the origin).
  */
 export function retarget(plan: Plan, spec: PoseSpec, bvh: Bvh, contacts = true): [Float64Array, Float64Array] {
-	const target = spec.skeleton, Jt = target.names.length, Js = plan.source.names.length;
+	const target = spec.skeleton,
+		Jt = target.names.length,
+		Js = plan.source.names.length;
 	const motion = source_motion(plan, bvh);
 	const [srcRot, srcPos] = motion_world(motion);
 	const frames = srcRot.length / (4 * Js);
@@ -309,7 +416,8 @@ export function retarget(plan: Plan, spec: PoseSpec, bvh: Bvh, contacts = true):
 		}
 		worldRot.set(IDENTITY, 4 * f * Jt);
 		for (let j = 1; j < Jt; j++) {
-			if (!mapped[j]) quat_mul(worldRot, worldRot, spec.reference, 4 * (f * Jt + j), 4 * (f * Jt + target.parents[j]), 4 * j);
+			if (!mapped[j])
+				quat_mul(worldRot, worldRot, spec.reference, 4 * (f * Jt + j), 4 * (f * Jt + target.parents[j]), 4 * j);
 		}
 		const h = 3 * (f * Js + hips);
 		hipsPos[3 * f] = plan.origin[0] + plan.scale * (srcPos[h] - plan.origin[0]);
@@ -320,10 +428,27 @@ export function retarget(plan: Plan, spec: PoseSpec, bvh: Bvh, contacts = true):
 		const feet = new Float64Array(frames * 6);
 		const feetSource = ['Foot_L', 'Foot_R'].map((n) => plan.source.names.indexOf(plan.mapping[n]));
 		for (let f = 0; f < frames; f++) {
-			feetSource.forEach((s, k) => { feet.set(srcPos.subarray(3 * (f * Js + s), 3 * (f * Js + s) + 3), 3 * (2 * f + k)); });
+			feetSource.forEach((s, k) => {
+				feet.set(srcPos.subarray(3 * (f * Js + s), 3 * (f * Js + s) + 3), 3 * (2 * f + k));
+			});
 		}
-		const legs = Object.keys(SIDES).map((s) => ['UpperLeg', 'LowerLeg', 'Foot'].map((part) => target.names.indexOf(`${part}_${s}`)) as [number, number, number]);
-		pin_feet(target, worldRot, hipsPos, legs, detect_contacts(feet, motion.frameTime), motion.frameTime, mean_pose_world(spec)[0]);
+		const legs = Object.keys(SIDES).map(
+			(s) =>
+				['UpperLeg', 'LowerLeg', 'Foot'].map((part) => target.names.indexOf(`${part}_${s}`)) as [
+					number,
+					number,
+					number,
+				],
+		);
+		pin_feet(
+			target,
+			worldRot,
+			hipsPos,
+			legs,
+			detect_contacts(feet, motion.frameTime),
+			motion.frameTime,
+			mean_pose_world(spec)[0],
+		);
 	}
 	return finite_local(target.names, ...to_locals(target, worldRot, hipsPos, spec.hips), 'retargeted clip');
 }
@@ -335,9 +460,16 @@ function inverses(q: Float64Array): Float64Array {
 	return out;
 }
 
-function to_locals(target: Skeleton, worldRot: Float64Array, hipsPos: Float64Array, hips: number): [Float64Array, Float64Array] {
-	const J = target.names.length, frames = worldRot.length / (4 * J);
-	const rotations = worldRot.slice(), translations = new Float64Array(frames * J * 3);
+function to_locals(
+	target: Skeleton,
+	worldRot: Float64Array,
+	hipsPos: Float64Array,
+	hips: number,
+): [Float64Array, Float64Array] {
+	const J = target.names.length,
+		frames = worldRot.length / (4 * J);
+	const rotations = worldRot.slice(),
+		translations = new Float64Array(frames * J * 3);
 	for (let f = 0; f < frames; f++) {
 		for (let j = 1; j < J; j++) {
 			quat_inv(_q, worldRot, 0, 4 * (f * J + target.parents[j]));
@@ -354,20 +486,36 @@ function to_locals(target: Skeleton, worldRot: Float64Array, hipsPos: Float64Arr
  * Dataset-skeleton motion (local transforms at `frameTime`) back on the source's skeleton,
  * in its units, up axis and frame rate; the trajectory's scaling undone about the same origin and floor.
  */
-export function unretarget(plan: Plan, spec: PoseSpec, rotations: Float64Array, translations: Float64Array, frameTime: number): Bvh {
-	const target = spec.skeleton, Jt = target.names.length, src = plan.source, Js = src.names.length;
-	const worldRot = new Float64Array(rotations.length), worldPos = new Float64Array(translations.length);
+export function unretarget(
+	plan: Plan,
+	spec: PoseSpec,
+	rotations: Float64Array,
+	translations: Float64Array,
+	frameTime: number,
+): Bvh {
+	const target = spec.skeleton,
+		Jt = target.names.length,
+		src = plan.source,
+		Js = src.names.length;
+	const worldRot = new Float64Array(rotations.length),
+		worldPos = new Float64Array(translations.length);
 	forward_kinematics(worldRot, worldPos, target.parents, rotations, translations);
 	const frames = worldRot.length / (4 * Jt);
 	const bindOf = new Int32Array(Js).fill(-1);
 	for (const [j, s] of mapped_pairs(plan, target)) bindOf[s] = j;
-	const srcWorld = new Float64Array(frames * Js * 4), local = new Float64Array(frames * Js * 4);
+	const srcWorld = new Float64Array(frames * Js * 4),
+		local = new Float64Array(frames * Js * 4);
 	const trans = new Float64Array(frames * Js * 3);
-	const hips = src.names.indexOf(plan.mapping[HIPS_NAME]), parent = src.parents[hips];
-	const bindInv = new Float64Array(4), wanted = new Float64Array(4), position = new Float64Array(3);
+	const hips = src.names.indexOf(plan.mapping[HIPS_NAME]),
+		parent = src.parents[hips];
+	const bindInv = new Float64Array(4),
+		wanted = new Float64Array(4),
+		position = new Float64Array(3);
 	for (let f = 0; f < frames; f++) {
 		for (let s = 0; s < Js; s++) {
-			const o = 4 * (f * Js + s), p = src.parents[s], po = 4 * (f * Js + p);
+			const o = 4 * (f * Js + s),
+				p = src.parents[s],
+				po = 4 * (f * Js + p);
 			const j = bindOf[s];
 			if (j >= 0) {
 				quat_inv(bindInv, plan.bind, 0, 4 * j);
@@ -388,17 +536,30 @@ export function unretarget(plan: Plan, spec: PoseSpec, rotations: Float64Array, 
 		position[2] = plan.origin[2] + (worldPos[h + 2] - plan.origin[2]) / plan.scale;
 		trans.set(position, 3 * (f * Js + hips));
 	}
-	if (parent >= 0) { // extra joints above the Hips (a dummy root) stay at rest: undo them
-		const restRot = new Float64Array(local.length), restPos = new Float64Array(trans.length);
+	if (parent >= 0) {
+		// extra joints above the Hips (a dummy root) stay at rest: undo them
+		const restRot = new Float64Array(local.length),
+			restPos = new Float64Array(trans.length);
 		forward_kinematics(restRot, restPos, src.parents, local, trans);
 		for (let f = 0; f < frames; f++) {
-			const t = 3 * (f * Js + hips), pp = 3 * (f * Js + parent);
+			const t = 3 * (f * Js + hips),
+				pp = 3 * (f * Js + parent);
 			for (let k = 0; k < 3; k++) _v[k] = trans[t + k] - restPos[pp + k];
 			quat_rotate(trans, quat_inv(_q, srcWorld, 0, 4 * (f * Js + parent)), _v, t);
 		}
 	}
-	const motion: Motion = { names: [...src.names], parents: src.parents, offsets: plan.sourceOffsets, rotations: local, translations: trans, frameTime };
-	const back = from_dataset_frame(plan.reference === null ? motion : rerest(motion, inverses(plan.reference)), plan.frame); // extra joints as in the reference pose
+	const motion: Motion = {
+		names: [...src.names],
+		parents: src.parents,
+		offsets: plan.sourceOffsets,
+		rotations: local,
+		translations: trans,
+		frameTime,
+	};
+	const back = from_dataset_frame(
+		plan.reference === null ? motion : rerest(motion, inverses(plan.reference)),
+		plan.frame,
+	); // extra joints as in the reference pose
 	const [rot, pos] = resample_local(back.rotations, back.translations, Js, frameTime, 1 / plan.frameTime);
 	return finite_bvh(local_to_bvh(src, rot, pos, plan.frameTime), 'clip back on the source skeleton');
 }

@@ -117,7 +117,10 @@ class Tokens {
 	readonly lines: number[] = [];
 	pos = 0;
 
-	constructor(lines: string[], readonly source: string) {
+	constructor(
+		lines: string[],
+		readonly source: string,
+	) {
 		lines.forEach((line, index) => {
 			if (strip(line).startsWith('#')) return; // comment lines (e.g. a licence header) are not part of the grammar
 			for (const word of words(line)) {
@@ -133,7 +136,8 @@ class Tokens {
 	}
 
 	next(what: string): string {
-		if (this.pos >= this.words.length) throw new BvhError(this.source, this.line(), `file ends early, expected ${what}`);
+		if (this.pos >= this.words.length)
+			throw new BvhError(this.source, this.line(), `file ends early, expected ${what}`);
 		return this.words[this.pos++];
 	}
 
@@ -187,7 +191,8 @@ export function parse_bvh(text: string, source = '<bvh>'): Bvh {
 		const jointChannels: string[] = [];
 		for (let k = 0, count = Number(countToken); k < count; k++) jointChannels.push(tokens.next(`channel of ${name}`));
 		for (const ch of jointChannels) {
-			if (!VALID_CHANNELS.includes(ch)) throw new BvhError(source, channelLine, `unknown channel ${repr(ch)} on joint ${name}`);
+			if (!VALID_CHANNELS.includes(ch))
+				throw new BvhError(source, channelLine, `unknown channel ${repr(ch)} on joint ${name}`);
 		}
 		if (new Set(jointChannels).size !== jointChannels.length) {
 			throw new BvhError(source, channelLine, `repeated channel on joint ${name}`);
@@ -245,7 +250,8 @@ function read_motion_header(lines: string[], motionLine: number, source: string)
 	const fieldValue = (index: number, label: string): string => {
 		if (index >= lines.length) throw new BvhError(source, index, `file ends before '${label}'`);
 		const match = new RegExp(`^[${SPACE}]*${label}[${SPACE}]*(.*)$`).exec(lines[index]);
-		if (match === null) throw new BvhError(source, index + 1, `expected '${label}', found ${repr(strip(lines[index]))}`);
+		if (match === null)
+			throw new BvhError(source, index + 1, `expected '${label}', found ${repr(strip(lines[index]))}`);
 		return strip(match[1]);
 	};
 
@@ -267,13 +273,17 @@ function read_motion_rows(lines: string[], dataLines: number[], channelCount: nu
 	dataLines.forEach((index, frame) => {
 		const values = words(lines[index]);
 		if (values.length !== channelCount) {
-			throw new BvhError(source, index + 1,
-				`frame has ${values.length} values, the hierarchy declares ${channelCount} channels`);
+			throw new BvhError(
+				source,
+				index + 1,
+				`frame has ${values.length} values, the hierarchy declares ${channelCount} channels`,
+			);
 		}
 		values.forEach((text, column) => {
 			const value = parse_float(text);
 			if (value === null) throw new BvhError(source, index + 1, `value ${column + 1} is not a number: ${repr(text)}`);
-			if (!Number.isFinite(value)) throw new BvhError(source, index + 1, `value ${column + 1} is not finite: ${repr(text)}`);
+			if (!Number.isFinite(value))
+				throw new BvhError(source, index + 1, `value ${column + 1} is not finite: ${repr(text)}`);
 			motion[frame * channelCount + column] = value;
 		});
 	});
@@ -318,10 +328,16 @@ function format_triple(values: ArrayLike<number>, start: number): string {
 export function finite_bvh(bvh: Bvh, source = '<bvh>'): Bvh {
 	refuse_non_finite(source, [bvh.frameTime], () => 'Frame Time');
 	refuse_non_finite(source, bvh.offsets, (i) => `joint ${bvh.names[Math.floor(i / 3)]} (OFFSET ${'xyz'[i % 3]})`);
-	for (const [j, site] of bvh.endSites) refuse_non_finite(source, site, (k) => `joint ${bvh.names[j]} (End Site OFFSET ${'xyz'[k]})`);
-	const jointOf = bvh.channels.flatMap((channels, j) => channels.map(() => j)), channelOf = bvh.channels.flat();
+	for (const [j, site] of bvh.endSites)
+		refuse_non_finite(source, site, (k) => `joint ${bvh.names[j]} (End Site OFFSET ${'xyz'[k]})`);
+	const jointOf = bvh.channels.flatMap((channels, j) => channels.map(() => j)),
+		channelOf = bvh.channels.flat();
 	const C = channelOf.length;
-	refuse_non_finite(source, bvh.motion, (i) => `frame ${Math.floor(i / C) + 1}, joint ${bvh.names[jointOf[i % C]]} (${channelOf[i % C]})`);
+	refuse_non_finite(
+		source,
+		bvh.motion,
+		(i) => `frame ${Math.floor(i / C) + 1}, joint ${bvh.names[jointOf[i % C]]} (${channelOf[i % C]})`,
+	);
 	return bvh;
 }
 

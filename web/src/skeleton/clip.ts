@@ -50,15 +50,18 @@ function path_joint(skeleton: Skeleton, bones: Uint8Array): number {
 type World = Pick<Clip, 'positions' | 'siteJoints' | 'sites'>;
 
 function world(skeleton: Skeleton, rotations: Float64Array, translations: Float64Array): World {
-	const joints = skeleton.names.length, frames = rotations.length / (4 * joints);
-	const worldRot = new Float64Array(rotations.length), positions = new Float64Array(translations.length);
+	const joints = skeleton.names.length,
+		frames = rotations.length / (4 * joints);
+	const worldRot = new Float64Array(rotations.length),
+		positions = new Float64Array(translations.length);
 	forward_kinematics(worldRot, positions, skeleton.parents, rotations, translations);
 	const drawn = [...skeleton.endSites].filter(([, site]) => Math.hypot(site[0], site[1], site[2]) > 0); // the dataset's are all zero
 	const siteJoints = Int32Array.from(drawn, ([j]) => j);
 	const sites = new Float64Array(frames * siteJoints.length * 3);
 	for (let f = 0; f < frames; f++) {
 		for (let s = 0; s < siteJoints.length; s++) {
-			const j = siteJoints[s], at = 3 * (f * siteJoints.length + s);
+			const j = siteJoints[s],
+				at = 3 * (f * siteJoints.length + s);
 			quat_rotate(sites, worldRot, drawn[s][1], at, 4 * (f * joints + j));
 			for (let k = 0; k < 3; k++) sites[at + k] += positions[3 * (f * joints + j) + k];
 		}
@@ -66,7 +69,12 @@ function world(skeleton: Skeleton, rotations: Float64Array, translations: Float6
 	return { positions, siteJoints, sites };
 }
 
-function encoded(dataset: DatasetSkeleton, bvh: Bvh, rotations: Float64Array, translations: Float64Array): Clip['encoded'] {
+function encoded(
+	dataset: DatasetSkeleton,
+	bvh: Bvh,
+	rotations: Float64Array,
+	translations: Float64Array,
+): Clip['encoded'] {
 	const folded = [rotations.slice(), translations.slice()] as const; // the display keeps the file's own transforms
 	fold_root(bvh.parents, folded[0], folded[1]);
 	const [poses, root0] = encode(dataset.spec, folded[0], folded[1]);
@@ -76,14 +84,20 @@ function encoded(dataset: DatasetSkeleton, bvh: Bvh, rotations: Float64Array, tr
 
 /** What the clip's body has that the dataset's has not, in words, or null when nothing. */
 function body_note(dataset: DatasetSkeleton, skeleton: Skeleton): string | null {
-	const expected = dataset.spec.skeleton, difference = offset_difference(expected, skeleton);
+	const expected = dataset.spec.skeleton,
+		difference = offset_difference(expected, skeleton);
 	if (difference === null) return null;
 	const hips = dataset.spec.hips;
-	const ratios = Array.from(dataset.effectors, (e) => chain_length(expected, hips, e) / chain_length(skeleton, hips, e));
+	const ratios = Array.from(
+		dataset.effectors,
+		(e) => chain_length(expected, hips, e) / chain_length(skeleton, hips, e),
+	);
 	const [low, high] = [Math.min(...ratios), Math.max(...ratios)].map((r) => `×${r.toFixed(3)}`);
-	return `bone lengths differ from the dataset's by up to ${difference.cm.toFixed(difference.cm < 0.1 ? 4 : 1)} cm ` +
+	return (
+		`bone lengths differ from the dataset's by up to ${difference.cm.toFixed(difference.cm < 0.1 ? 4 : 1)} cm ` +
 		`(${difference.joint}); shown, edited and exported with the clip's own; IK's learned prior reads the targets ` +
-		`scaled to the dataset's limb lengths (${low === high ? low : `${low} to ${high}`})`;
+		`scaled to the dataset's limb lengths (${low === high ? low : `${low} to ${high}`})`
+	);
 }
 
 /**
@@ -92,7 +106,8 @@ function body_note(dataset: DatasetSkeleton, skeleton: Skeleton): string | null 
  */
 export function clip_from_bvh(bvh: Bvh, name: string, dataset: DatasetSkeleton | null): Clip {
 	const [rotations, translations] = bvh_to_local(bvh);
-	const mismatch = dataset === null ? 'the dataset skeleton is not loaded' : skeleton_mismatch(dataset.spec.skeleton, bvh);
+	const mismatch =
+		dataset === null ? 'the dataset skeleton is not loaded' : skeleton_mismatch(dataset.spec.skeleton, bvh);
 	const bones = bone_links(bvh);
 	return {
 		name,
@@ -113,7 +128,11 @@ export function clip_from_bvh(bvh: Bvh, name: string, dataset: DatasetSkeleton |
  * or on `spec`'s body (a clip's own, see Clip.encoded.spec).
  */
 export function clip_from_poses(
-	dataset: DatasetSkeleton, poses: Float64Array, root0: ArrayLike<number>, name: string, spec = dataset.spec,
+	dataset: DatasetSkeleton,
+	poses: Float64Array,
+	root0: ArrayLike<number>,
+	name: string,
+	spec = dataset.spec,
 ): Clip {
 	const { skeleton } = spec;
 	const bones = bone_links(skeleton);

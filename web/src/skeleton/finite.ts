@@ -21,14 +21,28 @@ export function non_finite_word(value: number): string {
 /** Throws NonFiniteError for the first non-finite entry of `values`, named by describe(its index). */
 export function refuse_non_finite(where: string, values: ArrayLike<number>, describe: (i: number) => string): void {
 	for (let i = 0; i < values.length; i++) {
-		if (!Number.isFinite(values[i])) throw new NonFiniteError(`${where}: ${describe(i)} is ${non_finite_word(values[i])}`);
+		if (!Number.isFinite(values[i]))
+			throw new NonFiniteError(`${where}: ${describe(i)} is ${non_finite_word(values[i])}`);
 	}
 }
 
 /** Local rotations [F*J*4] (w, x, y, z) and translations [F*J*3], unchanged when every number is finite. */
-export function finite_local(names: readonly string[], rotations: Float64Array, translations: Float64Array, where: string): [Float64Array, Float64Array] {
+export function finite_local(
+	names: readonly string[],
+	rotations: Float64Array,
+	translations: Float64Array,
+	where: string,
+): [Float64Array, Float64Array] {
 	const J = names.length;
-	refuse_non_finite(where, rotations, (i) => `frame ${Math.floor(i / (4 * J)) + 1}, joint ${names[Math.floor(i / 4) % J]} (rotation ${'wxyz'[i % 4]})`);
-	refuse_non_finite(where, translations, (i) => `frame ${Math.floor(i / (3 * J)) + 1}, joint ${names[Math.floor(i / 3) % J]} (translation ${'xyz'[i % 3]})`);
+	refuse_non_finite(
+		where,
+		rotations,
+		(i) => `frame ${Math.floor(i / (4 * J)) + 1}, joint ${names[Math.floor(i / 4) % J]} (rotation ${'wxyz'[i % 4]})`,
+	);
+	refuse_non_finite(
+		where,
+		translations,
+		(i) => `frame ${Math.floor(i / (3 * J)) + 1}, joint ${names[Math.floor(i / 3) % J]} (translation ${'xyz'[i % 3]})`,
+	);
 	return [rotations, translations];
 }

@@ -20,14 +20,18 @@ const IDENTITY = Float64Array.of(1.0, 0.0, 0.0, 0.0);
  * compose in the order listed, R = R_first · R_second · R_third.
  */
 export function bvh_to_local(bvh: Bvh): [Float64Array, Float64Array] {
-	const frames = num_frames(bvh), joints = bvh.names.length, stride = num_channels(bvh);
+	const frames = num_frames(bvh),
+		joints = bvh.names.length,
+		stride = num_channels(bvh);
 	const rotations = new Float64Array(frames * joints * 4);
 	const translations = new Float64Array(frames * joints * 3);
 	const start = channel_offsets(bvh);
 	for (let j = 0; j < joints; j++) {
 		const channels = bvh.channels[j];
 		for (let f = 0; f < frames; f++) {
-			const t = 3 * (f * joints + j), q = 4 * (f * joints + j), row = f * stride + start[j];
+			const t = 3 * (f * joints + j),
+				q = 4 * (f * joints + j),
+				row = f * stride + start[j];
 			translations[t] = bvh.offsets[3 * j];
 			translations[t + 1] = bvh.offsets[3 * j + 1];
 			translations[t + 2] = bvh.offsets[3 * j + 2];
@@ -53,16 +57,21 @@ export function bvh_to_local(bvh: Bvh): [Float64Array, Float64Array] {
  * first (parents[j] < j), which parse_bvh and the skeleton loader guarantee.
  */
 export function forward_kinematics(
-	worldRot: Float64Array, worldPos: Float64Array,
-	parents: Int32Array, rotations: Float64Array, translations: Float64Array,
+	worldRot: Float64Array,
+	worldPos: Float64Array,
+	parents: Int32Array,
+	rotations: Float64Array,
+	translations: Float64Array,
 ): void {
-	const joints = parents.length, frames = rotations.length / (4 * joints);
+	const joints = parents.length,
+		frames = rotations.length / (4 * joints);
 	for (let f = 0; f < frames; f++) {
 		const base = f * joints;
 		for (let k = 0; k < 4; k++) worldRot[4 * base + k] = rotations[4 * base + k];
 		for (let k = 0; k < 3; k++) worldPos[3 * base + k] = translations[3 * base + k];
 		for (let j = 1; j < joints; j++) {
-			const p = base + parents[j], c = base + j;
+			const p = base + parents[j],
+				c = base + j;
 			quat_rotate(worldPos, worldRot, translations, 3 * c, 4 * p, 3 * c);
 			worldPos[3 * c] += worldPos[3 * p];
 			worldPos[3 * c + 1] += worldPos[3 * p + 1];
@@ -79,12 +88,15 @@ export function forward_kinematics(
  * keeps its world motion this way.
  */
 export function fold_root(parents: Int32Array, rotations: Float64Array, translations: Float64Array): void {
-	const joints = parents.length, frames = rotations.length / (4 * joints);
+	const joints = parents.length,
+		frames = rotations.length / (4 * joints);
 	for (let f = 0; f < frames; f++) {
-		const r = 4 * f * joints, t = 3 * f * joints;
+		const r = 4 * f * joints,
+			t = 3 * f * joints;
 		for (let c = 1; c < joints; c++) {
 			if (parents[c] !== 0) continue;
-			const q = 4 * (f * joints + c), p = 3 * (f * joints + c);
+			const q = 4 * (f * joints + c),
+				p = 3 * (f * joints + c);
 			quat_rotate(translations, rotations, translations, p, r, p);
 			for (let k = 0; k < 3; k++) translations[p + k] += translations[t + k];
 			quat_mul(rotations, rotations, rotations, q, r, q);

@@ -38,7 +38,8 @@ export const FLOOR_PERCENTILE = 5;
  */
 export function percentile(values: ArrayLike<number>, q: number): number {
 	const sorted = Float64Array.from(values).sort();
-	const at = (sorted.length - 1) * (q / 100), below = Math.floor(at);
+	const at = (sorted.length - 1) * (q / 100),
+		below = Math.floor(at);
 	const above = Math.min(below + 1, sorted.length - 1);
 	return sorted[below] + (sorted[above] - sorted[below]) * (at - below);
 }
@@ -48,7 +49,11 @@ export function percentile(values: ArrayLike<number>, q: number): number {
  * position (y up, cm) in frame t is positions[stride * t + offset + 0..2].
  */
 export function contact_runs(
-	positions: Float64Array, frames: number, stride: number, offset: number, frameTime: number,
+	positions: Float64Array,
+	frames: number,
+	stride: number,
+	offset: number,
+	frameTime: number,
 	options: Partial<ContactOptions> = {},
 ): [number, number][] {
 	const { heightCm, speedCm, minFrames } = { ...CONTACT_DEFAULTS, ...options };
@@ -62,8 +67,11 @@ export function contact_runs(
 	for (let t = 0; t <= frames; t++) {
 		let contact = false;
 		if (t < frames) {
-			const before = Math.max(0, t - 1), after = Math.min(frames - 1, t + 1), span = Math.max(after - before, 1);
-			const a = stride * before + offset, b = stride * after + offset;
+			const before = Math.max(0, t - 1),
+				after = Math.min(frames - 1, t + 1),
+				span = Math.max(after - before, 1);
+			const a = stride * before + offset,
+				b = stride * after + offset;
 			const speed = Math.hypot(positions[b] - positions[a], positions[b + 2] - positions[a + 2]) / span;
 			contact = heights[t] - floor <= heightCm && speed <= speedLimit;
 		}

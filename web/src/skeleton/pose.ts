@@ -12,7 +12,16 @@
  *
  * Poses are Float64Array [F * D]; local transforms are laid out as in fk.ts.
  */
-import { type EulerOrder, quat_exp, quat_from_yaw, quat_inv, quat_log, quat_mul, quat_rotate, quat_to_euler } from '../math/quat';
+import {
+	type EulerOrder,
+	quat_exp,
+	quat_from_yaw,
+	quat_inv,
+	quat_log,
+	quat_mul,
+	quat_rotate,
+	quat_to_euler,
+} from '../math/quat';
 import { vec3_cross, vec3_sub } from '../math/vec3';
 import type { Bvh, Channel } from './bvh';
 import { refuse_non_finite } from './finite';
@@ -42,7 +51,8 @@ export function pose_spec(skeleton: Skeleton, reference: Float64Array): PoseSpec
 	}
 	const hips = skeleton_index(skeleton, HIPS_NAME);
 	const rotating = new Int32Array(joints - hips - 1).map((_, k) => hips + 1 + k);
-	const left = skeleton_index(skeleton, ACROSS_JOINTS[0]), right = skeleton_index(skeleton, ACROSS_JOINTS[1]);
+	const left = skeleton_index(skeleton, ACROSS_JOINTS[0]),
+		right = skeleton_index(skeleton, ACROSS_JOINTS[1]);
 	return {
 		skeleton,
 		reference,
@@ -56,7 +66,10 @@ export function pose_spec(skeleton: Skeleton, reference: Float64Array): PoseSpec
 
 /** 'ZXY' for channels [..., 'Zrotation', 'Xrotation', 'Yrotation']. */
 export function rotation_order(channels: readonly Channel[]): string {
-	return channels.filter((c) => c.endsWith('rotation')).map((c) => c[0]).join('');
+	return channels
+		.filter((c) => c.endsWith('rotation'))
+		.map((c) => c[0])
+		.join('');
 }
 
 const _across = new Float64Array(3);
@@ -85,15 +98,23 @@ const _step = new Float64Array(3);
  * Local rotations [F*J*4] and translations [F*J*3] → pose vectors [F*D] and the first
  * frame's root transform [3] = (x, z, heading).
  */
-export function encode(spec: PoseSpec, rotations: Float64Array, translations: Float64Array): [Float64Array, Float64Array] {
-	const joints = spec.skeleton.names.length, dim = spec.dim, hips = spec.hips;
+export function encode(
+	spec: PoseSpec,
+	rotations: Float64Array,
+	translations: Float64Array,
+): [Float64Array, Float64Array] {
+	const joints = spec.skeleton.names.length,
+		dim = spec.dim,
+		hips = spec.hips;
 	const frames = rotations.length / (4 * joints);
 	const poses = new Float64Array(frames * dim);
 	const heading = new Float64Array(frames);
 	// joint_Root is identity, so the Hips' local rotation and translation are world ones.
 	for (let f = 0; f < frames; f++) heading[f] = heading_of(spec, rotations, 4 * (f * joints + hips));
 	for (let f = 0; f < frames; f++) {
-		const o = f * dim, hq = 4 * (f * joints + hips), hp = 3 * (f * joints + hips);
+		const o = f * dim,
+			hq = 4 * (f * joints + hips),
+			hp = 3 * (f * joints + hips);
 		poses[o] = translations[hp + 1];
 		if (f + 1 < frames) {
 			vec3_sub(_step, translations, translations, 0, hp + 3 * joints, hp);
@@ -132,7 +153,12 @@ export function pose_feature(spec: PoseSpec, k: number): string {
  * Pose vectors [F*D] and root0, unchanged when finite; else a NonFiniteError naming the frame
  * (from 1) and the feature: a NaN would flow silently through every model and view.
  */
-export function finite_poses(spec: PoseSpec, poses: Float64Array, root0: Float64Array, where = 'pose vectors'): [Float64Array, Float64Array] {
+export function finite_poses(
+	spec: PoseSpec,
+	poses: Float64Array,
+	root0: Float64Array,
+	where = 'pose vectors',
+): [Float64Array, Float64Array] {
 	refuse_non_finite(where, poses, (i) => `frame ${Math.floor(i / spec.dim) + 1}, ${pose_feature(spec, i % spec.dim)}`);
 	refuse_non_finite(where, root0, (k) => `the first frame's root ${['x', 'z', 'heading'][k]}`);
 	return [poses, root0];
@@ -142,13 +168,19 @@ export function finite_poses(spec: PoseSpec, poses: Float64Array, root0: Float64
  * World Hips positions [F*3] and headings [F] from pose vectors [F*D] and the first
  * frame's (x, z, heading); frame t+1 = frame t + R_yaw(heading_t) · velocity_t.
  */
-export function integrate_root(poses: Float64Array, root0: ArrayLike<number>, dim: number): [Float64Array, Float64Array] {
+export function integrate_root(
+	poses: Float64Array,
+	root0: ArrayLike<number>,
+	dim: number,
+): [Float64Array, Float64Array] {
 	const frames = poses.length / dim;
 	const position = new Float64Array(frames * 3);
 	const heading = new Float64Array(frames);
 	// Sums run from zero and the start is added after, as numpy's cumsum does, so both
 	// languages round alike.
-	let turned = 0.0, dx = 0.0, dz = 0.0;
+	let turned = 0.0,
+		dx = 0.0,
+		dz = 0.0;
 	for (let t = 0; t < frames; t++) {
 		heading[t] = root0[2] + turned;
 		position[3 * t] = root0[0] + dx;
@@ -170,16 +202,20 @@ export function integrate_root(poses: Float64Array, root0: ArrayLike<number>, di
  * buffers to decode without allocating them.
  */
 export function decode(
-	spec: PoseSpec, poses: Float64Array, root0: ArrayLike<number>,
+	spec: PoseSpec,
+	poses: Float64Array,
+	root0: ArrayLike<number>,
 	rotations = new Float64Array((poses.length / spec.dim) * spec.skeleton.names.length * 4),
 	translations = new Float64Array((poses.length / spec.dim) * spec.skeleton.names.length * 3),
 ): [Float64Array, Float64Array] {
 	const { skeleton, hips, dim } = spec;
-	const joints = skeleton.names.length, frames = poses.length / dim;
+	const joints = skeleton.names.length,
+		frames = poses.length / dim;
 	const [position, heading] = integrate_root(poses, root0, dim);
 	const identities = new Float64Array(4 * joints).map((_, i) => (i % 4 === 0 ? 1.0 : 0.0));
 	for (let f = 0; f < frames; f++) {
-		const o = f * dim, base = f * joints;
+		const o = f * dim,
+			base = f * joints;
 		rotations.set(identities, 4 * base);
 		translations.set(skeleton.offsets, 3 * base);
 		quat_exp(_q, poses, 0, o + 4);
@@ -199,12 +235,20 @@ export function decode(
 const _euler = new Float64Array(3);
 
 /** Local rotations/translations → a Bvh with the skeleton's channels (Euler angles in their order). */
-export function local_to_bvh(skeleton: Skeleton, rotations: Float64Array, translations: Float64Array, frameTime: number): Bvh {
-	const joints = skeleton.names.length, frames = rotations.length / (4 * joints);
+export function local_to_bvh(
+	skeleton: Skeleton,
+	rotations: Float64Array,
+	translations: Float64Array,
+	frameTime: number,
+): Bvh {
+	const joints = skeleton.names.length,
+		frames = rotations.length / (4 * joints);
 	const orders = skeleton.channels.map((channels, j) => {
 		const order = rotation_order(channels);
 		if (order.length !== 0 && order.length !== 3) {
-			throw new Error(`local_to_bvh: joint ${skeleton.names[j]} has ${order.length} rotation channels; only 0 or 3 can be written`);
+			throw new Error(
+				`local_to_bvh: joint ${skeleton.names[j]} has ${order.length} rotation channels; only 0 or 3 can be written`,
+			);
 		}
 		return order;
 	});

@@ -16,7 +16,8 @@ function slerp(out: Float64Array, o: number, q: Float64Array, a: number, b: numb
 		wa = 1 - t;
 		wb = t * sign;
 	} else {
-		const angle = Math.acos(Math.min(1, dot)), s = Math.sin(angle);
+		const angle = Math.acos(Math.min(1, dot)),
+			s = Math.sin(angle);
 		wa = Math.sin((1 - t) * angle) / s;
 		wb = (Math.sin(t * angle) / s) * sign;
 	}
@@ -34,19 +35,27 @@ function slerp(out: Float64Array, o: number, q: Float64Array, a: number, b: numb
  * at `fps`. Returns the inputs themselves when the rate already matches (within 0.1 %).
  */
 export function resample_local(
-	rotations: Float64Array, translations: Float64Array, joints: number, frameTime: number, fps: number,
+	rotations: Float64Array,
+	translations: Float64Array,
+	joints: number,
+	frameTime: number,
+	fps: number,
 ): [Float64Array, Float64Array] {
 	const frames = rotations.length / (4 * joints);
 	if (Math.abs(frameTime * fps - 1) < 1e-3 || frames < 2) return [rotations, translations];
 	const duration = (frames - 1) * frameTime;
 	const out = Math.floor(duration * fps + 1e-3) + 1; // BVH prints frame times to 7 decimals
-	const rot = new Float64Array(out * joints * 4), pos = new Float64Array(out * joints * 3);
+	const rot = new Float64Array(out * joints * 4),
+		pos = new Float64Array(out * joints * 3);
 	for (let k = 0; k < out; k++) {
-		const x = k / fps / frameTime, f = Math.min(frames - 2, Math.floor(x)), t = x - f;
+		const x = k / fps / frameTime,
+			f = Math.min(frames - 2, Math.floor(x)),
+			t = x - f;
 		for (let j = 0; j < joints; j++) {
 			slerp(rot, 4 * (k * joints + j), rotations, 4 * (f * joints + j), 4 * ((f + 1) * joints + j), t);
 			for (let c = 0; c < 3; c++) {
-				const a = translations[3 * (f * joints + j) + c], b = translations[3 * ((f + 1) * joints + j) + c];
+				const a = translations[3 * (f * joints + j) + c],
+					b = translations[3 * ((f + 1) * joints + j) + c];
 				pos[3 * (k * joints + j) + c] = a + t * (b - a);
 			}
 		}
@@ -59,7 +68,13 @@ export function resample_local(
  * same motion at `fps`, as the models (encoders, CHMMs) trained at the dataset's rate read it;
  * the input itself when the rate already matches.
  */
-export function resample_poses(spec: PoseSpec, poses: Float64Array, root0: ArrayLike<number>, frameTime: number, fps: number): Float64Array {
+export function resample_poses(
+	spec: PoseSpec,
+	poses: Float64Array,
+	root0: ArrayLike<number>,
+	frameTime: number,
+	fps: number,
+): Float64Array {
 	if (Math.abs(frameTime * fps - 1) < 1e-3) return poses;
 	const [local, translations] = decode(spec, poses, root0);
 	const [rotations, positions] = resample_local(local, translations, spec.skeleton.names.length, frameTime, fps);

@@ -27,7 +27,8 @@ export const OFFSET_TOLERANCE_CM = 1e-3;
 export function root_first_violation(parents: ArrayLike<number>): string | null {
 	if (parents.length === 0 || parents[0] !== -1) return 'the first joint must be the root (parent -1)';
 	for (let j = 1; j < parents.length; j++) {
-		if (!(parents[j] >= 0 && parents[j] < j)) return `joints must be ordered root first, but joint ${j} has parent ${parents[j]}`;
+		if (!(parents[j] >= 0 && parents[j] < j))
+			return `joints must be ordered root first, but joint ${j} has parent ${parents[j]}`;
 	}
 	return null;
 }
@@ -40,7 +41,10 @@ export function skeleton_index(skeleton: Pick<Skeleton, 'names'>, name: string):
 
 /** Python's repr of a list of names, truncated like `names[:5]`. */
 function name_list(names: string[]): string {
-	return `[${names.slice(0, 5).map((n) => `'${n}'`).join(', ')}]`;
+	return `[${names
+		.slice(0, 5)
+		.map((n) => `'${n}'`)
+		.join(', ')}]`;
 }
 
 /** Why `bvh` does not use `expected`'s skeleton, or null when it does (whatever its bone lengths and channel orders). */
@@ -59,7 +63,8 @@ export function skeleton_mismatch(expected: Skeleton, bvh: Skeleton): string | n
 	}
 	for (let j = 0; j < expected.names.length; j++) {
 		const rotations = bvh.channels[j].filter((c) => c.endsWith('rotation')).length;
-		if (rotations !== 0 && rotations !== 3) return `joint ${expected.names[j]} has ${rotations} rotation channels; a rotation needs 0 or 3`;
+		if (rotations !== 0 && rotations !== 3)
+			return `joint ${expected.names[j]} has ${rotations} rotation channels; a rotation needs 0 or 3`;
 	}
 	return null;
 }
@@ -69,12 +74,16 @@ export function skeleton_mismatch(expected: Skeleton, bvh: Skeleton): string | n
  * when all are within OFFSET_TOLERANCE_CM; for skeletons that pass skeleton_mismatch.
  */
 export function offset_difference(expected: Skeleton, skeleton: Skeleton): { joint: string; cm: number } | null {
-	let worst = -1, deviation = 0;
+	let worst = -1,
+		deviation = 0;
 	expected.names.forEach((name, j) => {
 		if (name === ROOT_NAME || name === HIPS_NAME) return;
 		const o = 3 * j;
-		const d = Math.hypot(skeleton.offsets[o] - expected.offsets[o], skeleton.offsets[o + 1] - expected.offsets[o + 1],
-			skeleton.offsets[o + 2] - expected.offsets[o + 2]);
+		const d = Math.hypot(
+			skeleton.offsets[o] - expected.offsets[o],
+			skeleton.offsets[o + 1] - expected.offsets[o + 1],
+			skeleton.offsets[o + 2] - expected.offsets[o + 2],
+		);
 		if (d > deviation) [worst, deviation] = [j, d];
 	});
 	return deviation > OFFSET_TOLERANCE_CM ? { joint: expected.names[worst], cm: deviation } : null;
@@ -101,8 +110,8 @@ export function chain_length(skeleton: Pick<Skeleton, 'parents' | 'offsets'>, to
 export function bone_links(skeleton: Skeleton): Uint8Array {
 	const bones = new Uint8Array(skeleton.names.length);
 	for (let j = 1; j < bones.length; j++) {
-		const carriesRootMotion = skeleton.parents[skeleton.parents[j]] === -1 &&
-			skeleton.channels[j].some((c) => c.endsWith('position'));
+		const carriesRootMotion =
+			skeleton.parents[skeleton.parents[j]] === -1 && skeleton.channels[j].some((c) => c.endsWith('position'));
 		bones[j] = carriesRootMotion ? 0 : 1;
 	}
 	return bones;

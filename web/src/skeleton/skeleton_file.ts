@@ -74,7 +74,10 @@ export function read_skeleton_file(data: unknown, file: string): DatasetSkeleton
 	}
 	const skeleton: Skeleton = { names, parents, offsets: doc.numbers('offsets', joints, 3), channels, endSites };
 
-	for (const [key, name] of [['root', ROOT_NAME], ['hips', HIPS_NAME]]) {
+	for (const [key, name] of [
+		['root', ROOT_NAME],
+		['hips', HIPS_NAME],
+	]) {
 		doc.literal(key, name);
 		if (!names.includes(name)) throw doc.error(key, `names no joint of "names"`);
 	}
@@ -115,7 +118,9 @@ function read_pose_layout(layout: JsonObject, dim: number): void {
 	layout.literal('root_height', 0);
 	layout.literal('heading_rate', 3);
 	const ranges: [string, number, number][] = [
-		['root_velocity_xz', 1, 2], ['hips_rotation', 4, ROOT_FEATURES], ['joint_rotations', ROOT_FEATURES, dim],
+		['root_velocity_xz', 1, 2],
+		['hips_rotation', 4, ROOT_FEATURES],
+		['joint_rotations', ROOT_FEATURES, dim],
 	];
 	for (const [key, start, end] of ranges) {
 		const [a, b] = layout.numbers(key, 2);

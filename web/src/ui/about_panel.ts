@@ -31,13 +31,20 @@ export class AboutPanel {
 		this.button = el('button', { type: 'button', title: 'About Motion Lab, controls and data attribution' }, 'About');
 		this.source = el('p', { class: 'detail' });
 		const close = el('button', { type: 'button', class: 'close', title: 'Close (Esc)', 'aria-label': 'Close' }, '×');
-		this.element = el('aside', { class: 'dialog about-panel', role: 'dialog', 'aria-label': 'About Motion Lab', hidden: '' },
+		this.element = el(
+			'aside',
+			{ class: 'dialog about-panel', role: 'dialog', 'aria-label': 'About Motion Lab', hidden: '' },
 			close,
 			el('h2', {}, 'Motion Lab'),
-			el('p', {}, 'Tools for the statistical motion-synthesis models of Qi Wang\'s thesis ',
-				el('em', {}, 'Statistical Models for Human Motion Synthesis'), ' (École Centrale Marseille, 2018): ' +
-				'a BVH viewer, a latent-space explorer for sequence autoencoders trained on real motion capture ' +
-				'(sliders, grids, interpolation, style conditioning and transfer), and IK with a learned pose prior.'),
+			el(
+				'p',
+				{},
+				"Tools for the statistical motion-synthesis models of Qi Wang's thesis ",
+				el('em', {}, 'Statistical Models for Human Motion Synthesis'),
+				' (École Centrale Marseille, 2018): ' +
+					'a BVH viewer, a latent-space explorer for sequence autoencoders trained on real motion capture ' +
+					'(sliders, grids, interpolation, style conditioning and transfer), and IK with a learned pose prior.',
+			),
 			el('h3', { class: 'section-title' }, 'Controls'),
 			el('dl', {}, ...CONTROLS.flatMap(([keys, what]) => [el('dt', {}, keys), el('dd', {}, what)])),
 			el('h3', { class: 'section-title' }, 'Data'),

@@ -27,7 +27,10 @@ function time_of_frame(state: AppState, frame: number): number {
 
 export const actions = {
 	/** skeleton.json and the manifest have loaded: show the reference pose, enable pose vectors. */
-	setDataset(state: AppState, { dataset, attribution }: { dataset: DatasetSkeleton; attribution: Attribution }): AppState {
+	setDataset(
+		state: AppState,
+		{ dataset, attribution }: { dataset: DatasetSkeleton; attribution: Attribution },
+	): AppState {
 		const reference = clip_from_poses(dataset, dataset.meanPose, [0, 0, 0], 'reference pose (dataset mean)');
 		return { ...state, dataset, attribution, reference };
 	},
@@ -41,8 +44,14 @@ export const actions = {
 			const bvh = parse_bvh(text, source);
 			const { clip, retarget } = load_own_motion(bvh, source, state.dataset, saved_mapping(state.mapping, bvh));
 			return {
-				...state, clip, retarget, mapping: mapping_for(state.mapping, retarget !== null || clip.mismatch !== null, bvh, source), time: 0, playing: clip.frames > 1,
-				error: null, ik: ik_closed(state.ik),
+				...state,
+				clip,
+				retarget,
+				mapping: mapping_for(state.mapping, retarget !== null || clip.mismatch !== null, bvh, source),
+				time: 0,
+				playing: clip.frames > 1,
+				error: null,
+				ik: ik_closed(state.ik),
 			};
 		} catch (error) {
 			if (!(error instanceof BvhError || error instanceof NonFiniteError)) throw error; // a dataset-skeleton clip whose pose vectors are not finite
@@ -92,7 +101,8 @@ export const actions = {
 		const clip = shown_clip(state);
 		if (!state.playing || clip === null) return state;
 		const time = state.time + Math.min(dt, MAX_TICK_S) * state.speed;
-		const end = clip.frames * clip.frameTime, last = end - clip.frameTime;
+		const end = clip.frames * clip.frameTime,
+			last = end - clip.frameTime;
 		if (state.loop) return { ...state, time: time % end };
 		if (time < last) return { ...state, time };
 		return { ...state, time: last, playing: false };

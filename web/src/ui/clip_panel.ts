@@ -33,9 +33,13 @@ export class ClipPanel {
 		if (clip === null) {
 			this.element.replaceChildren(
 				el('p', { class: 'hint' }, HINT),
-				el('p', { class: 'detail' }, state.reference !== null
-					? 'Showing the dataset skeleton in its reference (mean) pose.'
-					: 'Any BVH file plays, whatever its skeleton.'),
+				el(
+					'p',
+					{ class: 'detail' },
+					state.reference !== null
+						? 'Showing the dataset skeleton in its reference (mean) pose.'
+						: 'Any BVH file plays, whatever its skeleton.',
+				),
 			);
 			return;
 		}
@@ -43,20 +47,37 @@ export class ClipPanel {
 		const fps = (1 / clip.frameTime).toFixed(clip.frameTime * 30 === 1 ? 0 : 1);
 		const parts = [
 			el('p', { class: 'clip-name', title: clip.name }, clip.name),
-			el('p', { class: 'detail' }, `${clip.skeleton.names.length} joints · ${clip.frames} frames · ${fps} fps · ${seconds} s`),
+			el(
+				'p',
+				{ class: 'detail' },
+				`${clip.skeleton.names.length} joints · ${clip.frames} frames · ${fps} fps · ${seconds} s`,
+			),
 		];
 		const retargeted = state.retarget !== null && clip === state.clip;
 		if (clip.mismatch === null) {
 			const vectors = pose_vectors_note(clip, retargeted);
-			parts.push(el('p', vectors.ok ? { class: 'detail ok', title: 'Pose vectors: docs/pose-representation.md' } : { class: 'notice', role: 'status' }, vectors.text));
+			parts.push(
+				el(
+					'p',
+					vectors.ok
+						? { class: 'detail ok', title: 'Pose vectors: docs/pose-representation.md' }
+						: { class: 'notice', role: 'status' },
+					vectors.text,
+				),
+			);
 			if (clip.body !== null) {
 				const note = retargeted ? `${clip.body[0].toUpperCase()}${clip.body.slice(1)}.` : `Other body: ${clip.body}.`;
 				parts.push(el('p', { class: 'detail body-note', role: 'status' }, note));
 			}
 		} else {
-			parts.push(el('p', { class: 'notice', role: 'status', title: clip.mismatch },
-				'Not the dataset skeleton, so dataset-skeleton features (pose vectors, IK, models) are disabled for this clip. ',
-				el('span', { class: 'reason' }, `(${clip.mismatch})`)));
+			parts.push(
+				el(
+					'p',
+					{ class: 'notice', role: 'status', title: clip.mismatch },
+					'Not the dataset skeleton, so dataset-skeleton features (pose vectors, IK, models) are disabled for this clip. ',
+					el('span', { class: 'reason' }, `(${clip.mismatch})`),
+				),
+			);
 		}
 		this.element.replaceChildren(...parts);
 	}

@@ -4,7 +4,9 @@ type Child = Node | string;
 
 /** `el('button', { class: 'play', title: 'Play (Space)' }, 'Play')` */
 export function el<K extends keyof HTMLElementTagNameMap>(
-	tag: K, attributes: Record<string, string> = {}, ...children: Child[]
+	tag: K,
+	attributes: Record<string, string> = {},
+	...children: Child[]
 ): HTMLElementTagNameMap[K] {
 	const element = document.createElement(tag);
 	for (const [name, value] of Object.entries(attributes)) element.setAttribute(name, value);

@@ -13,9 +13,18 @@ export class ErrorBanner {
 
 	constructor(parent: HTMLElement, store: Store) {
 		this.message = el('span', { class: 'message' });
-		const close = el('button', { type: 'button', class: 'close', title: 'Dismiss (Esc)', 'aria-label': 'Dismiss error' }, '×');
-		this.element = el('div', { class: 'error-banner', role: 'alert', hidden: '' },
-			el('strong', {}, 'Could not load: '), this.message, close);
+		const close = el(
+			'button',
+			{ type: 'button', class: 'close', title: 'Dismiss (Esc)', 'aria-label': 'Dismiss error' },
+			'×',
+		);
+		this.element = el(
+			'div',
+			{ class: 'error-banner', role: 'alert', hidden: '' },
+			el('strong', {}, 'Could not load: '),
+			this.message,
+			close,
+		);
 		this.life.append(parent, this.element);
 		this.life.listen(close, 'click', () => store.dispatch('dismissError'));
 		this.life.subscribe(store, (state, previous) => {

@@ -17,9 +17,17 @@ export class FileOpener {
 	private readonly life = new Lifecycle();
 	private dragDepth = 0; // dragenter/dragleave fire for every child crossed
 
-	constructor(toolbar: HTMLElement, dropTarget: HTMLElement, private readonly store: Store) {
+	constructor(
+		toolbar: HTMLElement,
+		dropTarget: HTMLElement,
+		private readonly store: Store,
+	) {
 		this.input = el('input', { type: 'file', accept: '.bvh', class: 'hidden', 'aria-label': 'BVH file' });
-		this.button = el('button', { type: 'button', title: 'Open a .bvh motion file (O); or drop one onto the page' }, 'Open…');
+		this.button = el(
+			'button',
+			{ type: 'button', title: 'Open a .bvh motion file (O); or drop one onto the page' },
+			'Open…',
+		);
 		this.overlay = el('div', { class: 'drop-overlay', 'aria-hidden': 'true' }, 'Drop a .bvh file to play it');
 		this.life.append(toolbar, this.button, this.input);
 		this.life.append(dropTarget, this.overlay);

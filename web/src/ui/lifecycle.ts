@@ -24,7 +24,11 @@ export class Lifecycle {
 	}
 
 	/** `listener` on `target` until dispose(). */
-	listen<K extends keyof HTMLElementEventMap>(target: EventTarget, type: K, listener: (event: HTMLElementEventMap[K]) => void): void {
+	listen<K extends keyof HTMLElementEventMap>(
+		target: EventTarget,
+		type: K,
+		listener: (event: HTMLElementEventMap[K]) => void,
+	): void {
 		target.addEventListener(type, listener as EventListener, { signal: this.abort.signal });
 	}
 

@@ -24,21 +24,46 @@ export class PlaybackBar {
 
 	constructor(parent: HTMLElement, store: Store) {
 		this.playButton = el('button', { class: 'icon play', type: 'button' });
-		this.stepBack = el('button', { class: 'icon', type: 'button', title: 'Previous frame (←)', 'aria-label': 'Previous frame' },
-			icon(ICONS.stepBack));
-		this.stepForward = el('button', { class: 'icon', type: 'button', title: 'Next frame (→)', 'aria-label': 'Next frame' },
-			icon(ICONS.stepForward));
+		this.stepBack = el(
+			'button',
+			{ class: 'icon', type: 'button', title: 'Previous frame (←)', 'aria-label': 'Previous frame' },
+			icon(ICONS.stepBack),
+		);
+		this.stepForward = el(
+			'button',
+			{ class: 'icon', type: 'button', title: 'Next frame (→)', 'aria-label': 'Next frame' },
+			icon(ICONS.stepForward),
+		);
 		this.scrub = el('input', {
-			class: 'scrub', type: 'range', min: '0', max: '0', step: '1', value: '0',
-			title: 'Drag to any frame', 'aria-label': 'Frame',
+			class: 'scrub',
+			type: 'range',
+			min: '0',
+			max: '0',
+			step: '1',
+			value: '0',
+			title: 'Drag to any frame',
+			'aria-label': 'Frame',
 		});
-		this.readout = el('output', { class: 'readout', 'aria-live': 'off', title: 'Frame (counted from 1, as MOTION rows) and time' });
-		this.speed = el('select', { title: 'Playback speed', 'aria-label': 'Playback speed' },
-			...SPEEDS.map((s) => el('option', { value: String(s) }, `${s}×`)));
+		this.readout = el('output', {
+			class: 'readout',
+			'aria-live': 'off',
+			title: 'Frame (counted from 1, as MOTION rows) and time',
+		});
+		this.speed = el(
+			'select',
+			{ title: 'Playback speed', 'aria-label': 'Playback speed' },
+			...SPEEDS.map((s) => el('option', { value: String(s) }, `${s}×`)),
+		);
 		this.loop = el('input', { type: 'checkbox' });
 		this.follow = el('input', { type: 'checkbox' });
-		this.element = el('div', { class: 'playbar', role: 'toolbar', 'aria-label': 'Playback' },
-			this.playButton, this.stepBack, this.stepForward, this.scrub, this.readout,
+		this.element = el(
+			'div',
+			{ class: 'playbar', role: 'toolbar', 'aria-label': 'Playback' },
+			this.playButton,
+			this.stepBack,
+			this.stepForward,
+			this.scrub,
+			this.readout,
 			el('label', { class: 'option', title: 'Playback speed' }, 'Speed ', this.speed),
 			el('label', { class: 'option', title: 'Start over at the end of the clip (L)' }, this.loop, ' Loop'),
 			el('label', { class: 'option', title: 'Camera follows the character as it travels (F)' }, this.follow, ' Follow'),
@@ -61,11 +86,13 @@ export class PlaybackBar {
 	}
 
 	private update(state: AppState, previous: AppState | null): void {
-		const clip = shown_clip(state), frame = current_frame(state);
+		const clip = shown_clip(state),
+			frame = current_frame(state);
 		const clipChanged = previous === null || clip !== shown_clip(previous);
 		if (clipChanged) {
 			const playable = clip !== null && clip.frames > 1;
-			for (const control of [this.playButton, this.stepBack, this.stepForward, this.scrub]) control.disabled = !playable;
+			for (const control of [this.playButton, this.stepBack, this.stepForward, this.scrub])
+				control.disabled = !playable;
 			this.scrub.max = String(clip === null ? 0 : clip.frames - 1);
 		}
 		if (previous === null || state.playing !== previous.playing) {

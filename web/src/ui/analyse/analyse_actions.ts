@@ -2,7 +2,10 @@
 import type { AppState } from '../state';
 import type { AnalyseResult, AnalyseState, ExplorerVerdict } from './analyse_state';
 
-const with_analyse = (state: AppState, analyse: Partial<AnalyseState>): AppState => ({ ...state, analyse: { ...state.analyse, ...analyse } });
+const with_analyse = (state: AppState, analyse: Partial<AnalyseState>): AppState => ({
+	...state,
+	analyse: { ...state.analyse, ...analyse },
+});
 
 export const analyse_actions = {
 	/** The toolbar toggle; a model that could not load keeps the panel closed (its button says why). */

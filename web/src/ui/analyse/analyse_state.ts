@@ -41,5 +41,11 @@ export interface AnalyseState {
 }
 
 export function initial_analyse(): AnalyseState {
-	return { open: false, model: { status: 'loading', id: null, reason: '' }, result: null, error: null, explorerVerdict: null };
+	return {
+		open: false,
+		model: { status: 'loading', id: null, reason: '' },
+		result: null,
+		error: null,
+		explorerVerdict: null,
+	};
 }

@@ -42,7 +42,10 @@ export function analysis_of(prepared: PreparedChmm, clip: Clip, poses: Float64Ar
 	const { model } = prepared;
 	const s = model.styles.length;
 	const k = model.thetaDim;
-	const styleThetas = model.styles.map((style, i) => ({ style, theta: Array.from(model.theta.subarray(i * k, (i + 1) * k)) }));
+	const styleThetas = model.styles.map((style, i) => ({
+		style,
+		theta: Array.from(model.theta.subarray(i * k, (i + 1) * k)),
+	}));
 	const distance = (t: number[]) => Math.hypot(...t.map((v, i) => v - a.theta[i]));
 	const nearest = styleThetas.reduce((best, x) => (distance(x.theta) < distance(best.theta) ? x : best));
 	return {
@@ -72,7 +75,14 @@ export function explorer_verdict(prepared: PreparedChmm, clip: Clip): ExplorerVe
 	try {
 		const c = classify_clip(prepared, clip.encoded.poses, clip.frames, clip.encoded.poses.length / clip.frames);
 		const top = c.ranking[0];
-		return { clip: clip.name, content: model.contents[top], posterior: c.posterior[top], style: model.styles[c.bestStyle[top]], outOfSet: c.outOfSet, error: null };
+		return {
+			clip: clip.name,
+			content: model.contents[top],
+			posterior: c.posterior[top],
+			style: model.styles[c.bestStyle[top]],
+			outOfSet: c.outOfSet,
+			error: null,
+		};
 	} catch (error) {
 		return { ...none, error: (error as Error).message };
 	}
@@ -85,7 +95,10 @@ export class AnalyseController {
 	private readonly life = new Lifecycle();
 	private readonly judgeSettle = this.life.own(new Settle()); // the verdict waits for the explorer's scene to settle (ui/settle.ts)
 
-	constructor(private readonly store: Store, manifest: Promise<Manifest>) {
+	constructor(
+		private readonly store: Store,
+		manifest: Promise<Manifest>,
+	) {
 		this.life.subscribe(store, (state) => this.update(state));
 		manifest
 			.then(load_model)
@@ -93,7 +106,9 @@ export class AnalyseController {
 				this.prepared = prepared;
 				store.dispatch('analyseModel', { status: 'ready', id: prepared.model.id, reason: '' });
 			})
-			.catch((error: Error) => store.dispatch('analyseModel', { status: 'unavailable', id: null, reason: error.message }));
+			.catch((error: Error) =>
+				store.dispatch('analyseModel', { status: 'unavailable', id: null, reason: error.message }),
+			);
 	}
 
 	dispose(): void {
@@ -116,19 +131,28 @@ export class AnalyseController {
 		}
 		try {
 			// The CHMMs were trained at the dataset's rate: a 60 or 120 fps clip is scored resampled, and shown at its own.
-			const { poses, root0, spec } = clip.encoded, fps = state.dataset?.fps ?? 1 / clip.frameTime;
+			const { poses, root0, spec } = clip.encoded,
+				fps = state.dataset?.fps ?? 1 / clip.frameTime;
 			const atModelRate = resample_poses(spec, poses, root0, clip.frameTime, fps);
-			this.store.dispatch('analyseResult', { result: analysis_of(this.prepared, clip, atModelRate, poses.length / clip.frames), error: null });
+			this.store.dispatch('analyseResult', {
+				result: analysis_of(this.prepared, clip, atModelRate, poses.length / clip.frames),
+				error: null,
+			});
 		} catch (error) {
-			this.store.dispatch('analyseResult', { result: null, error: `cannot analyse ${clip.name}: ${(error as Error).message}` });
+			this.store.dispatch('analyseResult', {
+				result: null,
+				error: `cannot analyse ${clip.name}: ${(error as Error).message}`,
+			});
 		}
 	}
 
 	private judgeExplorer(state: AppState): void {
-		const clip = explorer_main_clip(state.explorer), prepared = this.prepared;
+		const clip = explorer_main_clip(state.explorer),
+			prepared = this.prepared;
 		if (prepared === null || clip === this.judged) return;
 		this.judged = clip;
-		if (clip !== null && state.explorer.scene?.latest === false) { // mid-drag: the scene that ends it is judged
+		if (clip !== null && state.explorer.scene?.latest === false) {
+			// mid-drag: the scene that ends it is judged
 			this.judgeSettle.dispose();
 			return;
 		}
@@ -137,6 +161,8 @@ export class AnalyseController {
 			this.store.dispatch('analyseExplorerVerdict', { verdict: null });
 			return;
 		}
-		this.judgeSettle.schedule(() => this.store.dispatch('analyseExplorerVerdict', { verdict: explorer_verdict(prepared, clip) }));
+		this.judgeSettle.schedule(() =>
+			this.store.dispatch('analyseExplorerVerdict', { verdict: explorer_verdict(prepared, clip) }),
+		);
 	}
 }

@@ -36,8 +36,10 @@ function theta_points(r: AnalyseResult): SVGElement[] {
 	return [
 		...r.styleThetas.flatMap(({ style, theta }) => {
 			const [x, y] = at(theta);
-			return [shape('circle', { cx: String(x), cy: String(y), r: '3', class: 'analyse-style-dot' }),
-				shape('text', { x: String(x + 5), y: String(y + 3), class: 'analyse-style-label' }, style)];
+			return [
+				shape('circle', { cx: String(x), cy: String(y), r: '3', class: 'analyse-style-dot' }),
+				shape('text', { x: String(x + 5), y: String(y + 3), class: 'analyse-style-label' }, style),
+			];
 		}),
 		shape('circle', { cx: String(cx), cy: String(cy), r: '6', class: 'analyse-clip-theta' }),
 	];
@@ -54,7 +56,11 @@ export class AnalysePanel {
 	private readonly life = new Lifecycle();
 
 	constructor(toolbar: HTMLElement, parent: HTMLElement, store: Store) {
-		this.button = el('button', { type: 'button', class: 'analyse-toggle', 'aria-pressed': 'false', title: TOGGLE_TITLE }, 'Analyse');
+		this.button = el(
+			'button',
+			{ type: 'button', class: 'analyse-toggle', 'aria-pressed': 'false', title: TOGGLE_TITLE },
+			'Analyse',
+		);
 		this.life.append(toolbar, this.button);
 		this.status = el('p', { class: 'detail analyse-status', role: 'status' });
 		this.list = el('ol', { class: 'analyse-contents' });
@@ -63,8 +69,10 @@ export class AnalysePanel {
 		this.thetaPlot = document.createElementNS(SVG, 'svg');
 		this.thetaPlot.setAttribute('class', 'analyse-theta-plot');
 		this.thetaPlot.setAttribute('viewBox', `0 0 ${PLOT} ${PLOT}`);
-		this.thetaPlot.setAttribute('aria-label', 'the clip\'s θ among the learned style vectors');
-		this.element = el('section', { class: 'panel side-panel analyse-panel', 'aria-label': 'Analyse', hidden: '' },
+		this.thetaPlot.setAttribute('aria-label', "the clip's θ among the learned style vectors");
+		this.element = el(
+			'section',
+			{ class: 'panel side-panel analyse-panel', 'aria-label': 'Analyse', hidden: '' },
 			el('h2', {}, 'Analyse'),
 			this.status,
 			this.list,
@@ -89,20 +97,31 @@ export class AnalysePanel {
 		this.element.hidden = !a.open;
 		if (!a.open) return;
 		this.status.textContent = status_line(a);
-		this.list.replaceChildren(...(a.result?.contents.slice(0, SHOWN) ?? []).map((c) =>
-			el('li', { class: 'analyse-content', 'data-content': c.name },
-				el('span', { class: 'analyse-name' }, c.name),
-				el('span', { class: 'analyse-posterior' }, `${(100 * c.posterior).toFixed(1)} %`),
-				el('span', { class: 'detail' }, ` best style ${c.bestStyle}`))));
+		this.list.replaceChildren(
+			...(a.result?.contents.slice(0, SHOWN) ?? []).map((c) =>
+				el(
+					'li',
+					{ class: 'analyse-content', 'data-content': c.name },
+					el('span', { class: 'analyse-name' }, c.name),
+					el('span', { class: 'analyse-posterior' }, `${(100 * c.posterior).toFixed(1)} %`),
+					el('span', { class: 'detail' }, ` best style ${c.bestStyle}`),
+				),
+			),
+		);
 		const r = a.result;
 		this.familiar.hidden = r === null;
 		this.familiar.classList.toggle('analyse-unfamiliar', r?.outOfSet ?? false);
-		this.familiar.textContent = r === null ? '' : r.outOfSet
-			? `Unlike any trained content: ${r.bestPerFrame.toFixed(1)} per frame, below the threshold ${r.threshold.toFixed(1)}.`
-			: `Familiar: ${r.bestPerFrame.toFixed(1)} per frame (threshold ${r.threshold.toFixed(1)}).`;
+		this.familiar.textContent =
+			r === null
+				? ''
+				: r.outOfSet
+					? `Unlike any trained content: ${r.bestPerFrame.toFixed(1)} per frame, below the threshold ${r.threshold.toFixed(1)}.`
+					: `Familiar: ${r.bestPerFrame.toFixed(1)} per frame (threshold ${r.threshold.toFixed(1)}).`;
 		this.thetaLine.hidden = r === null;
-		this.thetaLine.textContent = r === null ? '' :
-			`Style vector fitted to the clip (eq. 4.7): θ = (${r.theta.map((v) => v.toFixed(2)).join(', ')}), nearest learned style ${r.nearestStyle}.`;
+		this.thetaLine.textContent =
+			r === null
+				? ''
+				: `Style vector fitted to the clip (eq. 4.7): θ = (${r.theta.map((v) => v.toFixed(2)).join(', ')}), nearest learned style ${r.nearestStyle}.`;
 		this.thetaPlot.replaceChildren(...(r === null ? [] : theta_points(r)));
 	}
 }

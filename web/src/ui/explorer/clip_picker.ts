@@ -34,8 +34,14 @@ export class ClipPicker {
 		if (atlas === this.atlas) return;
 		this.atlas = atlas;
 		const labels = (key: 'content' | 'style') => [...new Set(atlas?.clips.map((c) => c[key]) ?? [])];
-		this.content.replaceChildren(el('option', { value: ANY }, 'any content'), ...labels('content').map((c) => el('option', { value: c }, c)));
-		this.style.replaceChildren(el('option', { value: ANY }, 'any style'), ...labels('style').map((s) => el('option', { value: s }, s)));
+		this.content.replaceChildren(
+			el('option', { value: ANY }, 'any content'),
+			...labels('content').map((c) => el('option', { value: c }, c)),
+		);
+		this.style.replaceChildren(
+			el('option', { value: ANY }, 'any style'),
+			...labels('style').map((s) => el('option', { value: s }, s)),
+		);
 		this.list();
 	}
 
@@ -58,9 +64,14 @@ export class ClipPicker {
 			return;
 		}
 		const found = atlas_find(atlas, this.content.value || null, this.style.value || null);
-		const options = found.slice(0, MAX_LISTED).map((i) => el('option', { value: String(i) }, atlas.clips[i].name.replace(/\.bvh$/i, '')));
+		const options = found
+			.slice(0, MAX_LISTED)
+			.map((i) => el('option', { value: String(i) }, atlas.clips[i].name.replace(/\.bvh$/i, '')));
 		if (found.length === 0) options.push(el('option', { value: '', disabled: '' }, 'no clip matches'));
-		if (found.length > MAX_LISTED) options.push(el('option', { value: '', disabled: '' }, `… ${found.length - MAX_LISTED} more: narrow the filters`));
+		if (found.length > MAX_LISTED)
+			options.push(
+				el('option', { value: '', disabled: '' }, `… ${found.length - MAX_LISTED} more: narrow the filters`),
+			);
 		this.clip.replaceChildren(...options);
 	}
 }

@@ -15,7 +15,13 @@ import { fetch_verified } from '../../io/fetch_verified';
 import type { Manifest } from '../../model/manifest';
 import { KINDS } from '../../model/model_kinds';
 import { OnnxClient, LatestOnly } from '../../model/onnx_client';
-import { type ModelInfo, type OnnxFile, read_model_entry, read_style_classifier, type StyleClassifierInfo } from '../../model/onnx_models';
+import {
+	type ModelInfo,
+	type OnnxFile,
+	read_model_entry,
+	read_style_classifier,
+	type StyleClassifierInfo,
+} from '../../model/onnx_models';
 import type { Feeds } from '../../model/onnx_runtime';
 import { one_hot } from '../../model/latent';
 import { resample_poses } from '../../skeleton/resample';
@@ -46,7 +52,21 @@ const CLASSIFIER_KEY = 'style-classifier';
 /** The explorer inputs a decode depends on; a change of any (by identity) asks for a new decode. */
 function decode_inputs(state: AppState): unknown[] {
 	const e = state.explorer;
-	return [e.active, e.modelId, e.loading, e.atlas, e.code, e.styleCode, e.style, e.frames, e.mode, e.grid, e.interp, e.transfer, state.dataset];
+	return [
+		e.active,
+		e.modelId,
+		e.loading,
+		e.atlas,
+		e.code,
+		e.styleCode,
+		e.style,
+		e.frames,
+		e.mode,
+		e.grid,
+		e.interp,
+		e.transfer,
+		state.dataset,
+	];
 }
 
 function error_text(error: unknown): string {
@@ -68,9 +88,16 @@ export class ExplorerController {
 	private decoded = 0;
 	private workerThreads = 1;
 
-	constructor(private readonly store: Store, private readonly manifestPromise: Promise<Manifest>, private readonly options: ControllerOptions) {
-		this.client = this.life.own(new OnnxClient(() => new Worker(new URL('../../model/decoder_worker.ts', import.meta.url), { type: 'module' })));
-		this.client.onProgress = ({ loaded, total }) => this.store.dispatch('explorerRuntime', { loaded, total, ready: false });
+	constructor(
+		private readonly store: Store,
+		private readonly manifestPromise: Promise<Manifest>,
+		private readonly options: ControllerOptions,
+	) {
+		this.client = this.life.own(
+			new OnnxClient(() => new Worker(new URL('../../model/decoder_worker.ts', import.meta.url), { type: 'module' })),
+		);
+		this.client.onProgress = ({ loaded, total }) =>
+			this.store.dispatch('explorerRuntime', { loaded, total, ready: false });
 		this.life.follow(store, (state, previous) => this.onChange(state, previous));
 	}
 
@@ -83,7 +110,8 @@ export class ExplorerController {
 		try {
 			const source = await this.encodeText(text, name);
 			if (source === null) return;
-			if (purpose === 'content' || purpose === 'style') this.store.dispatch('setTransferSource', { slot: purpose, from: { source } });
+			if (purpose === 'content' || purpose === 'style')
+				this.store.dispatch('setTransferSource', { slot: purpose, from: { source } });
 			else if (purpose === 'current') this.store.dispatch('useEncoded', { source });
 			else {
 				this.store.dispatch('useEncoded', { source });
@@ -177,13 +205,24 @@ export class ExplorerController {
 		}
 		// A file opened onto the page while the explorer shows is what the user wants to see.
 		// (Dispatched after this change has reached every listener, not from inside it.)
-		if (previous !== null && state.clip !== previous.clip && state.clip !== null && e.active && previous.explorer.active) {
+		if (
+			previous !== null &&
+			state.clip !== previous.clip &&
+			state.clip !== null &&
+			e.active &&
+			previous.explorer.active
+		) {
 			queueMicrotask(() => {
 				if (this.store.getState().explorer.active) this.store.dispatch('toggleExplorer');
 			});
 			return;
 		}
-		if (e.active && e.loading && e.modelId !== null && (previous === null || !previous.explorer.loading || previous.explorer.modelId !== e.modelId)) {
+		if (
+			e.active &&
+			e.loading &&
+			e.modelId !== null &&
+			(previous === null || !previous.explorer.loading || previous.explorer.modelId !== e.modelId)
+		) {
 			void this.loadModel(e.modelId);
 		}
 		const inputs = decode_inputs(state);
@@ -193,11 +232,17 @@ export class ExplorerController {
 		}
 		// Only a scene no newer input waited behind is classified: mid-drag ones would queue a
 		// classification in the worker ahead of the next decode.
-		if (e.active && e.scene !== null && e.classifier !== null && (previous === null || e.scene !== previous.explorer.scene)) {
+		if (
+			e.active &&
+			e.scene !== null &&
+			e.classifier !== null &&
+			(previous === null || e.scene !== previous.explorer.scene)
+		) {
 			if (!e.scene.latest) this.classifySettle.dispose();
-			else this.classifySettle.schedule(() => {
-				void this.classifyLane.submit(() => this.classifyNow()).catch((error) => this.report(error_text(error)));
-			});
+			else
+				this.classifySettle.schedule(() => {
+					void this.classifyLane.submit(() => this.classifyNow()).catch((error) => this.report(error_text(error)));
+				});
 		}
 	}
 
@@ -218,15 +263,23 @@ export class ExplorerController {
 		try {
 			manifest = await this.manifestPromise;
 		} catch (error) {
-			this.store.dispatch('explorerModels', { models: [], unavailable: {}, classifier: null, manifestError: error_text(error), preferred: null });
+			this.store.dispatch('explorerModels', {
+				models: [],
+				unavailable: {},
+				classifier: null,
+				manifestError: error_text(error),
+				preferred: null,
+			});
 			return;
 		}
-		const models: ModelInfo[] = [], unavailable: Record<string, string> = {};
+		const models: ModelInfo[] = [],
+			unavailable: Record<string, string> = {};
 		manifest.models.forEach((entry, i) => {
 			try {
 				models.push(read_model_entry(entry, manifest.url, manifest.poseDim));
 			} catch (error) {
-				const id = entry.has('id') && typeof entry.get('id') === 'string' ? (entry.get('id') as string) : `models[${i}]`;
+				const id =
+					entry.has('id') && typeof entry.get('id') === 'string' ? (entry.get('id') as string) : `models[${i}]`;
 				unavailable[id] = error_text(error);
 			}
 		});
@@ -238,7 +291,13 @@ export class ExplorerController {
 				this.report(error_text(error));
 			}
 		}
-		this.store.dispatch('explorerModels', { models, unavailable, classifier, manifestError: null, preferred: this.options.preferred });
+		this.store.dispatch('explorerModels', {
+			models,
+			unavailable,
+			classifier,
+			manifestError: null,
+			preferred: this.options.preferred,
+		});
 	}
 
 	private async loadModel(id: string): Promise<void> {
@@ -258,11 +317,14 @@ export class ExplorerController {
 	}
 
 	private async decodeNow(): Promise<void> {
-		const state = this.store.getState(), e = state.explorer, model = explorer_model(e);
+		const state = this.store.getState(),
+			e = state.explorer,
+			model = explorer_model(e);
 		if (!e.active || model === null || e.atlas === null || e.loading || state.dataset === null) return;
 		const batch = decode_batch(e, model, e.atlas);
 		if (batch === null) return;
-		const request = ++this.requests, inputs = this.lastInputs;
+		const request = ++this.requests,
+			inputs = this.lastInputs;
 		await this.client.setDataset(state.dataset);
 		const result = await this.client.decodeClips(session_key(model.id, 'decoder'), batch.feeds, clip_requests(batch));
 		const scene = scene_from_clips(batch, result.clips, state.dataset, request, inputs === this.lastInputs);
@@ -271,7 +333,9 @@ export class ExplorerController {
 	}
 
 	private async classifyNow(): Promise<void> {
-		const state = this.store.getState(), e = state.explorer, info = e.classifier;
+		const state = this.store.getState(),
+			e = state.explorer,
+			info = e.classifier;
 		if (info === null || e.scene === null || state.dataset === null) return;
 		try {
 			await this.loadSession(CLASSIFIER_KEY, info.file);
@@ -279,24 +343,38 @@ export class ExplorerController {
 			this.store.dispatch('explorerModels', { ...this.modelsPayload(e), classifier: null });
 			throw error;
 		}
-		const clip = e.scene.views[e.scene.main].clip, D = state.dataset.spec.dim;
-		const poses = clip.encoded!.poses, frames = poses.length / D;
-		const w = Math.min(info.window, frames), start = Math.floor((frames - w) / 2);
+		const clip = e.scene.views[e.scene.main].clip,
+			D = state.dataset.spec.dim;
+		const poses = clip.encoded!.poses,
+			frames = poses.length / D;
+		const w = Math.min(info.window, frames),
+			start = Math.floor((frames - w) / 2);
 		const data = Float32Array.from(poses.subarray(start * D, (start + w) * D));
 		const result = await this.client.run(CLASSIFIER_KEY, { pose: { data, dims: [1, w, D] } });
 		const p = result.outputs[info.file.outputs[0]].data;
 		let best = 0;
 		for (let s = 1; s < p.length; s++) if (p[s] > p[best]) best = s;
-		this.store.dispatch('explorerRecognised', { recognised: { style: info.styles[best] ?? `style ${best}`, probability: p[best] } });
+		this.store.dispatch('explorerRecognised', {
+			recognised: { style: info.styles[best] ?? `style ${best}`, probability: p[best] },
+		});
 	}
 
 	private modelsPayload(e: ExplorerState) {
-		return { models: e.models, unavailable: e.unavailable, classifier: e.classifier, manifestError: e.manifestError, preferred: null };
+		return {
+			models: e.models,
+			unavailable: e.unavailable,
+			classifier: e.classifier,
+			manifestError: e.manifestError,
+			preferred: null,
+		};
 	}
 
 	/** A dropped BVH as a code of the current model, or null (with the problem reported) when it cannot be one. */
 	private async encodeText(text: string, name: string): Promise<CodeSource | null> {
-		const state = this.store.getState(), e = state.explorer, model = explorer_model(e), dataset = state.dataset;
+		const state = this.store.getState(),
+			e = state.explorer,
+			model = explorer_model(e),
+			dataset = state.dataset;
 		if (model === null || e.atlas === null) {
 			this.report(`${name}: no model is loaded to encode it with`);
 			return null;
@@ -313,20 +391,32 @@ export class ExplorerController {
 			return null;
 		}
 		const poses = resample_poses(dataset.spec, own.encoded.poses, own.encoded.root0, bvh.frameTime, model.fps);
-		const D = dataset.spec.dim, frames = poses.length / D;
-		const w = Math.min(model.window, frames), start = Math.floor((frames - w) / 2);
-		const feeds: Feeds = { pose: { data: Float32Array.from(poses.subarray(start * D, (start + w) * D)), dims: [1, w, D] } };
-		if (model.encoder.inputs.includes('style')) feeds.style = { data: one_hot(e.style, model.styles.length, w), dims: [1, w, model.styles.length] };
+		const D = dataset.spec.dim,
+			frames = poses.length / D;
+		const w = Math.min(model.window, frames),
+			start = Math.floor((frames - w) / 2);
+		const feeds: Feeds = {
+			pose: { data: Float32Array.from(poses.subarray(start * D, (start + w) * D)), dims: [1, w, D] },
+		};
+		if (model.encoder.inputs.includes('style'))
+			feeds.style = { data: one_hot(e.style, model.styles.length, w), dims: [1, w, model.styles.length] };
 		const key = session_key(model.id, 'encoder');
 		await this.loadSession(key, model.encoder);
 		const { outputs } = await this.client.run(key, feeds);
 		const [first, second] = model.encoder.outputs;
 		// The current code stays the central window's; the readout encodes every window.
-		const familiarity = await measure_familiarity(model, model.familiarity, dataset.spec, poses, e.style, async (part, batch) => {
-			const session = session_key(model.id, part);
-			await this.loadSession(session, model[part]);
-			return (await this.client.run(session, batch)).outputs;
-		});
+		const familiarity = await measure_familiarity(
+			model,
+			model.familiarity,
+			dataset.spec,
+			poses,
+			e.style,
+			async (part, batch) => {
+				const session = session_key(model.id, part);
+				await this.loadSession(session, model[part]);
+				return (await this.client.run(session, batch)).outputs;
+			},
+		);
 		const fps = (1 / bvh.frameTime).toFixed(0);
 		return {
 			label: `${name}${Math.abs(bvh.frameTime * model.fps - 1) < 1e-3 ? '' : ` (${fps} → ${model.fps} fps)`}`,

@@ -25,7 +25,11 @@ function url_options(): { open: boolean; preferred: string | null; threads: numb
 	const explore = params.get('explore');
 	const cores = Math.max(1, Math.min(4, navigator.hardwareConcurrency || 1));
 	const threads = Number(params.get('threads') ?? (crossOriginIsolated ? cores : 1));
-	return { open: explore !== null, preferred: explore || null, threads: Number.isFinite(threads) && threads >= 1 ? threads : 1 };
+	return {
+		open: explore !== null,
+		preferred: explore || null,
+		threads: Number.isFinite(threads) && threads >= 1 ? threads : 1,
+	};
 }
 
 export class Explorer {
@@ -34,13 +38,24 @@ export class Explorer {
 	readonly view: GridView;
 	private readonly life = new Lifecycle();
 
-	constructor(layout: Layout, private readonly store: Store, stage: Stage, manifest: Promise<Manifest>) {
+	constructor(
+		layout: Layout,
+		private readonly store: Store,
+		stage: Stage,
+		manifest: Promise<Manifest>,
+	) {
 		const options = url_options();
-		this.controller = this.life.own(new ExplorerController(store, manifest, {
-			preferred: options.preferred, threads: options.threads, wasmBase: new URL('ort/', document.baseURI).href,
-		}));
+		this.controller = this.life.own(
+			new ExplorerController(store, manifest, {
+				preferred: options.preferred,
+				threads: options.threads,
+				wasmBase: new URL('ort/', document.baseURI).href,
+			}),
+		);
 		this.panel = this.life.own(new ExplorerPanel(layout.toolbar, layout.overlay, store, this.controller));
-		this.view = this.life.own(new GridView(stage, layout.viewport, () => (this.panel.element.hidden ? 0 : this.panel.element.offsetWidth + 24)));
+		this.view = this.life.own(
+			new GridView(stage, layout.viewport, () => (this.panel.element.hidden ? 0 : this.panel.element.offsetWidth + 24)),
+		);
 		this.life.subscribe(store, (state, previous) => {
 			if (state.explorer.scene !== previous.explorer.scene) this.view.setScene(state.explorer.scene);
 		});

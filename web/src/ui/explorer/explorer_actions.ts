@@ -5,12 +5,25 @@
  */
 import { type Atlas, atlas_code, style_centroids } from '../../model/atlas';
 import type { SharedCode } from '../../model/code_text';
-import { type BlendCurve, hash_string, mean_code, sample_prior, sample_style_code, with_pca_coord } from '../../model/latent';
+import {
+	type BlendCurve,
+	hash_string,
+	mean_code,
+	sample_prior,
+	sample_style_code,
+	with_pca_coord,
+} from '../../model/latent';
 import { KINDS } from '../../model/model_kinds';
 import type { ModelInfo, StyleClassifierInfo } from '../../model/onnx_models';
 import type { AppState } from '../state';
 import {
-	type CodeSource, type ExplorerMode, type ExplorerScene, type ExplorerState, explorer_model, MAX_FRAMES, MIN_FRAMES,
+	type CodeSource,
+	type ExplorerMode,
+	type ExplorerScene,
+	type ExplorerState,
+	explorer_model,
+	MAX_FRAMES,
+	MIN_FRAMES,
 	type SliderBasis,
 } from './explorer_state';
 
@@ -22,12 +35,14 @@ function with_explorer(state: S, changes: Partial<ExplorerState>): S {
 
 /** The loaded model and its atlas, or null while none is. */
 function loaded(state: S): { model: ModelInfo; atlas: Atlas } | null {
-	const model = explorer_model(state.explorer), atlas = state.explorer.atlas;
+	const model = explorer_model(state.explorer),
+		atlas = state.explorer.atlas;
 	return model !== null && atlas !== null && !state.explorer.loading ? { model, atlas } : null;
 }
 
 function prior_sample(state: S, model: ModelInfo, atlas: Atlas): CodeSource {
-	const n = state.explorer.samples + 1, seed = (hash_string(model.id) + n * 7919) >>> 0;
+	const n = state.explorer.samples + 1,
+		seed = (hash_string(model.id) + n * 7919) >>> 0;
 	return {
 		label: `prior sample ${n}`,
 		code: sample_prior(model, atlas, seed),
@@ -40,7 +55,8 @@ function prior_sample(state: S, model: ModelInfo, atlas: Atlas): CodeSource {
 }
 
 function clip_source(model: ModelInfo, atlas: Atlas, clip: number): CodeSource {
-	const row = atlas_code(atlas, clip), info = atlas.clips[clip];
+	const row = atlas_code(atlas, clip),
+		info = atlas.clips[clip];
 	const style = model.styles.indexOf(info.style);
 	return {
 		label: `${info.content} · ${info.style} (${info.name.replace(/\.bvh$/i, '')})`,
@@ -57,7 +73,13 @@ function current_source(state: S): CodeSource | null {
 	const e = state.explorer;
 	if (e.code === null) return null;
 	return {
-		label: e.origin || 'current code', code: e.code, styleCode: e.styleCode, style: e.style, clip: null, own: e.own, familiarity: e.familiarity,
+		label: e.origin || 'current code',
+		code: e.code,
+		styleCode: e.styleCode,
+		style: e.style,
+		clip: null,
+		own: e.own,
+		familiarity: e.familiarity,
 	};
 }
 
@@ -65,8 +87,13 @@ function current_source(state: S): CodeSource | null {
 function use_source(state: S, model: ModelInfo, source: CodeSource): S {
 	const style = KINDS[model.kind].style === 'one-hot' && source.style !== null ? source.style : state.explorer.style;
 	return with_explorer(state, {
-		code: source.code, styleCode: source.styleCode ?? state.explorer.styleCode, style, origin: source.label, own: source.own,
-		familiarity: source.familiarity, notice: null,
+		code: source.code,
+		styleCode: source.styleCode ?? state.explorer.styleCode,
+		style,
+		origin: source.label,
+		own: source.own,
+		familiarity: source.familiarity,
+		notice: null,
 	});
 }
 
@@ -91,7 +118,10 @@ function apply_shared(state: S, model: ModelInfo, shared: SharedCode): S {
 	return with_explorer(state, {
 		code: shared.latent,
 		styleCode: shared.styleCode ?? state.explorer.styleCode,
-		style: shared.style !== null && model.styles.includes(shared.style) ? model.styles.indexOf(shared.style) : state.explorer.style,
+		style:
+			shared.style !== null && model.styles.includes(shared.style)
+				? model.styles.indexOf(shared.style)
+				: state.explorer.style,
 		frames: Math.min(MAX_FRAMES, Math.max(MIN_FRAMES, shared.frames)),
 		origin: 'pasted code',
 		own: null,
@@ -114,15 +144,30 @@ export const explorer_actions = {
 	},
 
 	/** The manifest has been read: the usable models, those that are not and why, the style classifier. */
-	explorerModels(state: S, { models, unavailable, classifier, manifestError, preferred }: {
-		models: ModelInfo[]; unavailable: Record<string, string>; classifier: StyleClassifierInfo | null;
-		manifestError: string | null; preferred: string | null;
-	}): S {
+	explorerModels(
+		state: S,
+		{
+			models,
+			unavailable,
+			classifier,
+			manifestError,
+			preferred,
+		}: {
+			models: ModelInfo[];
+			unavailable: Record<string, string>;
+			classifier: StyleClassifierInfo | null;
+			manifestError: string | null;
+			preferred: string | null;
+		},
+	): S {
 		const usable = models.filter((m) => !(m.id in unavailable));
 		const first = usable.find((m) => m.id === preferred) ?? usable[0] ?? null;
 		const keep = state.explorer.modelId !== null && usable.some((m) => m.id === state.explorer.modelId);
 		return with_explorer(state, {
-			models, unavailable, classifier, manifestError,
+			models,
+			unavailable,
+			classifier,
+			manifestError,
 			...(keep || first === null ? {} : { modelId: first.id, loading: true, atlas: null, scene: null, code: null }),
 		});
 	},
@@ -130,8 +175,16 @@ export const explorer_actions = {
 	selectModel(state: S, { id }: { id: string }): S {
 		if (id === state.explorer.modelId || !state.explorer.models.some((m) => m.id === id)) return state;
 		return with_explorer(state, {
-			modelId: id, loading: true, atlas: null, scene: null, code: null, styleCode: null, recognised: null, notice: null,
-			transfer: { content: null, style: null }, interp: { ...state.explorer.interp, a: null, b: null },
+			modelId: id,
+			loading: true,
+			atlas: null,
+			scene: null,
+			code: null,
+			styleCode: null,
+			recognised: null,
+			notice: null,
+			transfer: { content: null, style: null },
+			interp: { ...state.explorer.interp, a: null, b: null },
 		});
 	},
 
@@ -140,16 +193,28 @@ export const explorer_actions = {
 		const model = explorer_model(state.explorer);
 		if (id !== state.explorer.modelId || model === null) return state;
 		const mean = mean_code(atlas);
-		const pc = atlas.pca.count, dims = atlas.contentDim;
-		const [a, b] = state.explorer.grid.axes, gridBasis = state.explorer.grid.basis, kind = KINDS[model.kind];
+		const pc = atlas.pca.count,
+			dims = atlas.contentDim;
+		const [a, b] = state.explorer.grid.axes,
+			gridBasis = state.explorer.grid.basis,
+			kind = KINDS[model.kind];
 		const count = gridBasis === 'pca' ? pc : dims;
 		const next = with_explorer(state, {
-			loading: false, atlas, code: mean.code, styleCode: atlas.styleCodeDim > 0 ? mean.styleCode : null,
-			style: Math.min(state.explorer.style, Math.max(0, model.styles.length - 1)), origin: 'atlas mean', own: null,
+			loading: false,
+			atlas,
+			code: mean.code,
+			styleCode: atlas.styleCodeDim > 0 ? mean.styleCode : null,
+			style: Math.min(state.explorer.style, Math.max(0, model.styles.length - 1)),
+			origin: 'atlas mean',
+			own: null,
 			familiarity: null,
 			grid: { ...state.explorer.grid, axes: [clamp_axis(a, count), clamp_axis(b === a ? a + 1 : b, count)] },
-			mode: state.explorer.mode === 'transfer' && !kind.transfersStyle ? 'explore'
-				: state.explorer.mode === 'styles' && !kind.decodesEachStyle ? 'explore' : state.explorer.mode,
+			mode:
+				state.explorer.mode === 'transfer' && !kind.transfersStyle
+					? 'explore'
+					: state.explorer.mode === 'styles' && !kind.decodesEachStyle
+						? 'explore'
+						: state.explorer.mode,
 		});
 		const pending = state.explorer.pendingCode;
 		return pending !== null && pending.model === id ? apply_shared(next, model, pending) : next;
@@ -186,9 +251,14 @@ export const explorer_actions = {
 
 	/** Principal direction `index` of the atlas PCA: the code moves along it to coordinate `value`. */
 	setPcaCoord(state: S, { index, value }: { index: number; value: number }): S {
-		const code = state.explorer.code, atlas = state.explorer.atlas;
-		if (code === null || atlas === null || index < 0 || index >= atlas.pca.count || !Number.isFinite(value)) return state;
-		return with_explorer(state, { code: with_pca_coord(atlas, code, index, value), origin: edited(state.explorer.origin) });
+		const code = state.explorer.code,
+			atlas = state.explorer.atlas;
+		if (code === null || atlas === null || index < 0 || index >= atlas.pca.count || !Number.isFinite(value))
+			return state;
+		return with_explorer(state, {
+			code: with_pca_coord(atlas, code, index, value),
+			origin: edited(state.explorer.origin),
+		});
 	},
 
 	setStyleCodeDim(state: S, { dim, value }: { dim: number; value: number }): S {
@@ -228,7 +298,11 @@ export const explorer_actions = {
 		if (ready === null) return state;
 		const mean = mean_code(ready.atlas);
 		return with_explorer(state, {
-			code: mean.code, styleCode: ready.atlas.styleCodeDim > 0 ? mean.styleCode : null, origin: 'atlas mean', own: null, familiarity: null,
+			code: mean.code,
+			styleCode: ready.atlas.styleCodeDim > 0 ? mean.styleCode : null,
+			origin: 'atlas mean',
+			own: null,
+			familiarity: null,
 			notice: null,
 		});
 	},
@@ -248,7 +322,8 @@ export const explorer_actions = {
 
 	setGrid(state: S, changes: Partial<ExplorerState['grid']>): S {
 		const grid = { ...state.explorer.grid, ...changes };
-		if (changes.basis !== undefined && changes.basis !== state.explorer.grid.basis) grid.axes = changes.basis === 'pca' ? [0, 1] : [7, 24];
+		if (changes.basis !== undefined && changes.basis !== state.explorer.grid.basis)
+			grid.axes = changes.basis === 'pca' ? [0, 1] : [7, 24];
 		const atlas = state.explorer.atlas;
 		if (atlas !== null) {
 			const count = grid.basis === 'pca' ? atlas.pca.count : atlas.contentDim;
@@ -274,30 +349,53 @@ export const explorer_actions = {
 		else if (from === 'sample') {
 			source = prior_sample(state, ready.model, ready.atlas);
 			samples++;
-		} else source = from.clip >= 0 && from.clip < ready.atlas.clips.length ? clip_source(ready.model, ready.atlas, from.clip) : null;
+		} else
+			source =
+				from.clip >= 0 && from.clip < ready.atlas.clips.length
+					? clip_source(ready.model, ready.atlas, from.clip)
+					: null;
 		if (source === null) return state;
 		return with_explorer(state, { interp: { ...state.explorer.interp, [end]: source }, samples });
 	},
 
 	/** DASAE style transfer: the content clip's code becomes the current code, the style clip's style code the current style code. */
-	setTransferSource(state: S, { slot, from }: { slot: 'content' | 'style'; from: { clip: number } | { source: CodeSource } }): S {
+	setTransferSource(
+		state: S,
+		{ slot, from }: { slot: 'content' | 'style'; from: { clip: number } | { source: CodeSource } },
+	): S {
 		const ready = loaded(state);
 		if (ready === null || !KINDS[ready.model.kind].transfersStyle) return state;
-		const source = 'source' in from ? from.source
-			: from.clip >= 0 && from.clip < ready.atlas.clips.length ? clip_source(ready.model, ready.atlas, from.clip) : null;
+		const source =
+			'source' in from
+				? from.source
+				: from.clip >= 0 && from.clip < ready.atlas.clips.length
+					? clip_source(ready.model, ready.atlas, from.clip)
+					: null;
 		if (source === null || source.styleCode === null) return state;
 		const transfer = { ...state.explorer.transfer, [slot]: source };
 		if (slot === 'content') {
-			return with_explorer(state, { transfer, code: source.code, origin: source.label, own: source.own, familiarity: source.familiarity, notice: null });
+			return with_explorer(state, {
+				transfer,
+				code: source.code,
+				origin: source.label,
+				own: source.own,
+				familiarity: source.familiarity,
+				notice: null,
+			});
 		}
 		return with_explorer(state, { transfer, styleCode: source.styleCode, notice: null });
 	},
 
 	/** A pasted code: applied now, or after its model (another one) has loaded. */
 	applyCode(state: S, { shared }: { shared: SharedCode }): S {
-		const e = state.explorer, model = e.models.find((m) => m.id === shared.model);
-		if (model === undefined) return with_explorer(state, { notice: `latent code: no model "${shared.model}" in the manifest` });
-		if (shared.model in e.unavailable) return with_explorer(state, { notice: `latent code: ${shared.model} is unavailable (${e.unavailable[shared.model]})` });
+		const e = state.explorer,
+			model = e.models.find((m) => m.id === shared.model);
+		if (model === undefined)
+			return with_explorer(state, { notice: `latent code: no model "${shared.model}" in the manifest` });
+		if (shared.model in e.unavailable)
+			return with_explorer(state, {
+				notice: `latent code: ${shared.model} is unavailable (${e.unavailable[shared.model]})`,
+			});
 		const problem = code_mismatch(model, shared);
 		if (problem !== null) return with_explorer(state, { notice: problem });
 		if (shared.model !== e.modelId || e.loading || e.atlas === null) {

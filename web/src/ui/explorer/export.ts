@@ -36,5 +36,8 @@ export function clip_bvh_on_own_skeleton(dataset: DatasetSkeleton, clip: Clip, o
 export function export_file_name(modelId: string, tag: string | null, ownSource: string | null = null): string {
 	const safe = (text: string) => text.replace(/[^A-Za-z0-9._-]+/g, '-').replace(/^-+|-+$/g, '');
 	const on = ownSource === null ? [] : [`on-${safe(ownSource.replace(/\.bvh$/i, ''))}`];
-	return ['motion-lab', safe(modelId), ...(tag ? [safe(tag)] : []), ...on, LICENCE_TAG].filter((p) => p !== '').join('_') + '.bvh';
+	return (
+		['motion-lab', safe(modelId), ...(tag ? [safe(tag)] : []), ...on, LICENCE_TAG].filter((p) => p !== '').join('_') +
+		'.bvh'
+	);
 }

@@ -16,33 +16,56 @@ import type { AppState } from '../state';
 import type { Store } from '../store';
 import { ClipPicker } from './clip_picker';
 import type { EncodePurpose, ExplorerController } from './controller';
-import { EXPLORER_MODES, type ExplorerMode, explorer_model, MAX_FRAMES, MIN_FRAMES, own_skeleton_of } from './explorer_state';
+import {
+	EXPLORER_MODES,
+	type ExplorerMode,
+	explorer_model,
+	MAX_FRAMES,
+	MIN_FRAMES,
+	own_skeleton_of,
+} from './explorer_state';
 import { clip_bvh, clip_bvh_on_own_skeleton, export_file_name } from './export';
 import { show_familiarity } from './familiarity_view';
 import { StyleScatter } from './scatter';
 import { LatentSliders } from './sliders';
 
 const MODE_LABELS: Record<ExplorerMode, string> = {
-	explore: 'Explore', grid: 'Grid', interpolate: 'Interpolate', styles: 'Styles', transfer: 'Transfer',
+	explore: 'Explore',
+	grid: 'Grid',
+	interpolate: 'Interpolate',
+	styles: 'Styles',
+	transfer: 'Transfer',
 };
 const MODE_HELP: Record<ExplorerMode, string> = {
-	explore: 'The current code, held constant over the sequence, decoded (thesis algorithm 4). Drag a slider: the motion follows.',
+	explore:
+		'The current code, held constant over the sequence, decoded (thesis algorithm 4). Drag a slider: the motion follows.',
 	grid: '5 × 5 decodes of the current code with two components set from −r σ to +r σ about the atlas mean: columns vary the first, rows the second (thesis fig. 8.3).',
-	interpolate: 'One continuous motion from code A to code B: the decoder receives the time-varying code (thesis algorithm 5). Left: A, middle: the blend, right: B.',
-	styles: 'Same code, every style, side by side (thesis figs. 8.4–8.7). DASAE: each style\'s mean style code from the atlas.',
-	transfer: 'DASAE style transfer: the content clip\'s content code with the style clip\'s style code. Left: content reconstruction, middle: transfer, right: style source.',
+	interpolate:
+		'One continuous motion from code A to code B: the decoder receives the time-varying code (thesis algorithm 5). Left: A, middle: the blend, right: B.',
+	styles:
+		"Same code, every style, side by side (thesis figs. 8.4–8.7). DASAE: each style's mean style code from the atlas.",
+	transfer:
+		"DASAE style transfer: the content clip's content code with the style clip's style code. Left: content reconstruction, middle: transfer, right: style source.",
 };
 
 /** A file input behind a button, and the same drop target for a .bvh. */
-function bvh_input(label: string, onFile: (file: File) => void, signal: AbortSignal): { button: HTMLButtonElement; input: HTMLInputElement } {
+function bvh_input(
+	label: string,
+	onFile: (file: File) => void,
+	signal: AbortSignal,
+): { button: HTMLButtonElement; input: HTMLInputElement } {
 	const input = el('input', { type: 'file', accept: '.bvh', class: 'hidden', 'aria-label': label });
 	const button = el('button', { type: 'button', title: `${label} (or drop a .bvh here)` }, 'BVH…');
 	button.addEventListener('click', () => input.click(), { signal });
-	input.addEventListener('change', () => {
-		const file = input.files?.[0];
-		input.value = '';
-		if (file !== undefined) onFile(file);
-	}, { signal });
+	input.addEventListener(
+		'change',
+		() => {
+			const file = input.files?.[0];
+			input.value = '';
+			if (file !== undefined) onFile(file);
+		},
+		{ signal },
+	);
 	return { button, input };
 }
 
@@ -57,12 +80,16 @@ function drop_zone(zone: HTMLElement, onFile: (file: File) => void, signal: Abor
 	zone.addEventListener('dragenter', stop, { signal });
 	zone.addEventListener('dragover', stop, { signal });
 	zone.addEventListener('dragleave', () => zone.classList.remove('dropping'), { signal });
-	zone.addEventListener('drop', (event) => {
-		stop(event);
-		zone.classList.remove('dropping');
-		const file = event.dataTransfer?.files[0];
-		if (file !== undefined) onFile(file);
-	}, { signal });
+	zone.addEventListener(
+		'drop',
+		(event) => {
+			stop(event);
+			zone.classList.remove('dropping');
+			const file = event.dataTransfer?.files[0];
+			if (file !== undefined) onFile(file);
+		},
+		{ signal },
+	);
 }
 
 function options(select: HTMLSelectElement, entries: [string, string][]): void {
@@ -94,8 +121,20 @@ export class ExplorerPanel {
 	private readonly sliders: LatentSliders;
 	private readonly styleBlock: HTMLElement;
 	private readonly scatter: StyleScatter;
-	private readonly grid: { basis: HTMLSelectElement; a: HTMLSelectElement; b: HTMLSelectElement; range: HTMLInputElement; inPlace: HTMLInputElement };
-	private readonly interp: { a: HTMLElement; b: HTMLElement; duration: HTMLInputElement; durationOut: HTMLOutputElement; curve: HTMLSelectElement };
+	private readonly grid: {
+		basis: HTMLSelectElement;
+		a: HTMLSelectElement;
+		b: HTMLSelectElement;
+		range: HTMLInputElement;
+		inPlace: HTMLInputElement;
+	};
+	private readonly interp: {
+		a: HTMLElement;
+		b: HTMLElement;
+		duration: HTMLInputElement;
+		durationOut: HTMLOutputElement;
+		curve: HTMLSelectElement;
+	};
 	private readonly transfer: { content: HTMLElement; style: HTMLElement };
 	private readonly familiarity: { current: HTMLElement; content: HTMLElement; style: HTMLElement }; // readouts of encoded clips
 	private readonly codeText: HTMLTextAreaElement;
@@ -108,19 +147,35 @@ export class ExplorerPanel {
 	private drawn: unknown[] = []; // what the sliders and the code text were drawn from
 	private readonly mount: () => void;
 
-	constructor(toolbar: HTMLElement, parent: HTMLElement, private readonly store: Store, controller: ExplorerController) {
+	constructor(
+		toolbar: HTMLElement,
+		parent: HTMLElement,
+		private readonly store: Store,
+		controller: ExplorerController,
+	) {
 		const signal = this.life.signal;
 		const dispatch = store.dispatch.bind(store) as Store['dispatch'];
-		const encode = (purpose: EncodePurpose) => (file: File) => void file.text()
-			.then((text) => controller.encodeBvh(text, file.name, purpose))
-			.catch((error: Error) => dispatch('showError', { message: `${file.name}: ${error.message}` }));
+		const encode = (purpose: EncodePurpose) => (file: File) =>
+			void file
+				.text()
+				.then((text) => controller.encodeBvh(text, file.name, purpose))
+				.catch((error: Error) => dispatch('showError', { message: `${file.name}: ${error.message}` }));
 		const button = (text: string, title: string, fn: () => void, cls = '') => {
 			const b = el('button', { type: 'button', title, ...(cls ? { class: cls } : {}) }, text);
 			this.life.listen(b, 'click', fn);
 			return b;
 		};
 
-		this.button = el('button', { type: 'button', class: 'explorer-toggle', 'aria-pressed': 'false', title: 'Explore what the motion models learned: latent sliders, grids, interpolation, styles, style transfer' }, 'Explore');
+		this.button = el(
+			'button',
+			{
+				type: 'button',
+				class: 'explorer-toggle',
+				'aria-pressed': 'false',
+				title: 'Explore what the motion models learned: latent sliders, grids, interpolation, styles, style transfer',
+			},
+			'Explore',
+		);
 		this.life.append(toolbar, this.button);
 		this.life.listen(this.button, 'click', () => dispatch('toggleExplorer'));
 
@@ -136,7 +191,11 @@ export class ExplorerPanel {
 		// Modes.
 		const tablist = el('div', { class: 'mode-tabs', role: 'tablist', 'aria-label': 'Explorer mode' });
 		for (const mode of EXPLORER_MODES) {
-			const tab = el('button', { type: 'button', role: 'tab', 'aria-selected': 'false', 'data-mode': mode }, MODE_LABELS[mode]);
+			const tab = el(
+				'button',
+				{ type: 'button', role: 'tab', 'aria-selected': 'false', 'data-mode': mode },
+				MODE_LABELS[mode],
+			);
 			this.life.listen(tab, 'click', () => dispatch('setExplorerMode', { mode }));
 			this.tabs.set(mode, tab);
 			tablist.append(tab);
@@ -151,43 +210,82 @@ export class ExplorerPanel {
 			range: el('input', { type: 'number', min: '0.5', max: '3', step: '0.5', 'aria-label': 'Grid range (σ)' }),
 			inPlace: el('input', { type: 'checkbox', 'aria-label': 'Grid skeletons walk in place' }),
 		};
-		options(this.grid.basis, [['dims', 'dimensions'], ['pca', 'principal directions']]);
-		this.life.listen(this.grid.basis, 'change', () => dispatch('setGrid', { basis: this.grid.basis.value as 'dims' | 'pca' }));
+		options(this.grid.basis, [
+			['dims', 'dimensions'],
+			['pca', 'principal directions'],
+		]);
+		this.life.listen(this.grid.basis, 'change', () =>
+			dispatch('setGrid', { basis: this.grid.basis.value as 'dims' | 'pca' }),
+		);
 		const setAxes = () => dispatch('setGrid', { axes: [Number(this.grid.a.value), Number(this.grid.b.value)] });
 		this.life.listen(this.grid.a, 'change', setAxes);
 		this.life.listen(this.grid.b, 'change', setAxes);
 		this.life.listen(this.grid.range, 'change', () => dispatch('setGrid', { range: Number(this.grid.range.value) }));
 		this.life.listen(this.grid.inPlace, 'change', () => dispatch('setGrid', { inPlace: this.grid.inPlace.checked }));
-		this.sections.set('grid', el('div', { class: 'mode-section' },
-			el('label', { class: 'field' }, 'Axes ', this.grid.basis),
-			el('label', { class: 'field' }, 'Columns ', this.grid.a),
-			el('label', { class: 'field' }, 'Rows ', this.grid.b),
-			el('label', { class: 'field' }, 'Range ± ', this.grid.range, ' σ'),
-			el('label', { class: 'option' }, this.grid.inPlace, ' in place (no root travel)')));
+		this.sections.set(
+			'grid',
+			el(
+				'div',
+				{ class: 'mode-section' },
+				el('label', { class: 'field' }, 'Axes ', this.grid.basis),
+				el('label', { class: 'field' }, 'Columns ', this.grid.a),
+				el('label', { class: 'field' }, 'Rows ', this.grid.b),
+				el('label', { class: 'field' }, 'Range ± ', this.grid.range, ' σ'),
+				el('label', { class: 'option' }, this.grid.inPlace, ' in place (no root travel)'),
+			),
+		);
 
 		// Interpolation.
 		this.interp = {
-			a: el('span', { class: 'source-label' }), b: el('span', { class: 'source-label' }),
+			a: el('span', { class: 'source-label' }),
+			b: el('span', { class: 'source-label' }),
 			duration: el('input', { type: 'range', min: '1', max: '120', step: '1', 'aria-label': 'Transition (frames)' }),
 			durationOut: el('output', { class: 'value' }),
 			curve: el('select', { 'aria-label': 'Blend curve' }),
 		};
-		options(this.interp.curve, BLEND_CURVES.map((c) => [c, c]));
-		this.life.listen(this.interp.duration, 'input', () => dispatch('setInterpolation', { duration: Number(this.interp.duration.value) }));
-		this.life.listen(this.interp.curve, 'change', () => dispatch('setInterpolation', { curve: this.interp.curve.value as BlendCurve }));
-		const endRow = (end: 'a' | 'b') => el('div', { class: 'source-row' },
-			el('strong', {}, end.toUpperCase()), end === 'a' ? this.interp.a : this.interp.b,
-			el('span', { class: 'buttons' },
-				button('Current', `Code ${end.toUpperCase()} := the current code`, () => dispatch('setInterpolationEnd', { end, from: 'current' })),
-				button('Sample', `Code ${end.toUpperCase()} := a new prior sample`, () => dispatch('setInterpolationEnd', { end, from: 'sample' })),
-				button('Clip', `Code ${end.toUpperCase()} := the clip chosen below`, () => {
-					const clip = this.interpPicker.selected();
-					if (clip !== null) dispatch('setInterpolationEnd', { end, from: { clip } });
-				})));
-		this.sections.set('interpolate', el('div', { class: 'mode-section' },
-			endRow('a'), endRow('b'), this.interpPicker.element,
-			el('label', { class: 'field' }, 'Transition ', this.interp.duration, this.interp.durationOut),
-			el('label', { class: 'field' }, 'Curve ', this.interp.curve)));
+		options(
+			this.interp.curve,
+			BLEND_CURVES.map((c) => [c, c]),
+		);
+		this.life.listen(this.interp.duration, 'input', () =>
+			dispatch('setInterpolation', { duration: Number(this.interp.duration.value) }),
+		);
+		this.life.listen(this.interp.curve, 'change', () =>
+			dispatch('setInterpolation', { curve: this.interp.curve.value as BlendCurve }),
+		);
+		const endRow = (end: 'a' | 'b') =>
+			el(
+				'div',
+				{ class: 'source-row' },
+				el('strong', {}, end.toUpperCase()),
+				end === 'a' ? this.interp.a : this.interp.b,
+				el(
+					'span',
+					{ class: 'buttons' },
+					button('Current', `Code ${end.toUpperCase()} := the current code`, () =>
+						dispatch('setInterpolationEnd', { end, from: 'current' }),
+					),
+					button('Sample', `Code ${end.toUpperCase()} := a new prior sample`, () =>
+						dispatch('setInterpolationEnd', { end, from: 'sample' }),
+					),
+					button('Clip', `Code ${end.toUpperCase()} := the clip chosen below`, () => {
+						const clip = this.interpPicker.selected();
+						if (clip !== null) dispatch('setInterpolationEnd', { end, from: { clip } });
+					}),
+				),
+			);
+		this.sections.set(
+			'interpolate',
+			el(
+				'div',
+				{ class: 'mode-section' },
+				endRow('a'),
+				endRow('b'),
+				this.interpPicker.element,
+				el('label', { class: 'field' }, 'Transition ', this.interp.duration, this.interp.durationOut),
+				el('label', { class: 'field' }, 'Curve ', this.interp.curve),
+			),
+		);
 
 		this.sections.set('styles', el('div', { class: 'mode-section' }));
 
@@ -197,20 +295,35 @@ export class ExplorerPanel {
 		this.familiarity = { current: readout(), content: readout(), style: readout() };
 		const slot = (which: 'content' | 'style', picker: ClipPicker, label: HTMLElement) => {
 			const file = bvh_input(`Encode a BVH as the ${which} source`, encode(which), signal);
-			const zone = el('div', { class: 'source-slot', 'data-slot': which },
+			const zone = el(
+				'div',
+				{ class: 'source-slot', 'data-slot': which },
 				el('div', { class: 'source-row' }, el('strong', {}, which === 'content' ? 'Content' : 'Style'), label),
 				this.familiarity[which],
 				picker.element,
-				el('span', { class: 'buttons' },
+				el(
+					'span',
+					{ class: 'buttons' },
 					button(`Use as ${which}`, `The chosen atlas clip is the ${which} source`, () => {
 						const clip = picker.selected();
 						if (clip !== null) dispatch('setTransferSource', { slot: which, from: { clip } });
-					}), file.button, file.input));
+					}),
+					file.button,
+					file.input,
+				),
+			);
 			drop_zone(zone, encode(which), signal);
 			return zone;
 		};
-		this.sections.set('transfer', el('div', { class: 'mode-section' },
-			slot('content', this.contentPicker, this.transfer.content), slot('style', this.stylePicker, this.transfer.style)));
+		this.sections.set(
+			'transfer',
+			el(
+				'div',
+				{ class: 'mode-section' },
+				slot('content', this.contentPicker, this.transfer.content),
+				slot('style', this.stylePicker, this.transfer.style),
+			),
+		);
 
 		// The current code.
 		this.origin = el('span', { class: 'origin' });
@@ -218,64 +331,140 @@ export class ExplorerPanel {
 		this.styleSelect = el('select', { 'aria-label': 'Style' });
 		this.life.listen(this.styleSelect, 'change', () => dispatch('setStyle', { style: Number(this.styleSelect.value) }));
 		this.styleRow = el('label', { class: 'field' }, 'Style ', this.styleSelect);
-		this.frames = el('input', { type: 'number', min: String(MIN_FRAMES), max: String(MAX_FRAMES), step: '10', 'aria-label': 'Sequence length (frames)' });
+		this.frames = el('input', {
+			type: 'number',
+			min: String(MIN_FRAMES),
+			max: String(MAX_FRAMES),
+			step: '10',
+			'aria-label': 'Sequence length (frames)',
+		});
 		this.seconds = el('output', { class: 'value' });
 		this.life.listen(this.frames, 'change', () => dispatch('setFrames', { frames: Number(this.frames.value) }));
 		this.basis = el('select', { 'aria-label': 'Sliders move along' });
-		options(this.basis, [['dims', 'latent dimensions'], ['pca', 'principal directions (atlas PCA)']]);
-		this.life.listen(this.basis, 'change', () => dispatch('setSliderBasis', { basis: this.basis.value as 'dims' | 'pca' }));
+		options(this.basis, [
+			['dims', 'latent dimensions'],
+			['pca', 'principal directions (atlas PCA)'],
+		]);
+		this.life.listen(this.basis, 'change', () =>
+			dispatch('setSliderBasis', { basis: this.basis.value as 'dims' | 'pca' }),
+		);
 		this.sliders = this.life.own(new LatentSliders(store));
 		this.scatter = this.life.own(new StyleScatter(store));
-		this.styleBlock = el('div', { class: 'style-block' },
-			el('h3', { class: 'section-title' }, 'Style code'), this.sliders.styleElement, this.scatter.element);
-		const startZone = el('div', { class: 'source-slot', 'data-slot': 'current' },
+		this.styleBlock = el(
+			'div',
+			{ class: 'style-block' },
+			el('h3', { class: 'section-title' }, 'Style code'),
+			this.sliders.styleElement,
+			this.scatter.element,
+		);
+		const startZone = el(
+			'div',
+			{ class: 'source-slot', 'data-slot': 'current' },
 			this.startPicker.element,
-			el('span', { class: 'buttons' },
-				button('Use clip', 'Start from the chosen clip\'s code (its central window, from the atlas)', () => {
+			el(
+				'span',
+				{ class: 'buttons' },
+				button('Use clip', "Start from the chosen clip's code (its central window, from the atlas)", () => {
 					const clip = this.startPicker.selected();
 					if (clip !== null) dispatch('useAtlasClip', { clip });
-				}), startFile.button, startFile.input));
+				}),
+				startFile.button,
+				startFile.input,
+			),
+		);
 		drop_zone(startZone, encode('current'), signal);
-		const codeSection = el('section', { class: 'code-section' },
+		const codeSection = el(
+			'section',
+			{ class: 'code-section' },
 			el('h3', { class: 'section-title' }, 'Code'),
 			el('p', { class: 'detail' }, 'From: ', this.origin),
 			this.familiarity.current,
-			el('div', { class: 'buttons' },
-				button('Sample from prior', 'A new code from the model\'s prior (SAE: the Gaussian fitted to training codes)', () => dispatch('sampleCode')),
-				button('Reset', 'Back to the atlas mean code', () => dispatch('resetCode'))),
+			el(
+				'div',
+				{ class: 'buttons' },
+				button(
+					'Sample from prior',
+					"A new code from the model's prior (SAE: the Gaussian fitted to training codes)",
+					() => dispatch('sampleCode'),
+				),
+				button('Reset', 'Back to the atlas mean code', () => dispatch('resetCode')),
+			),
 			el('p', { class: 'detail' }, 'Start from a real clip (by content and style) or a dropped BVH:'),
 			startZone,
 			this.styleRow,
 			el('label', { class: 'field' }, 'Length ', this.frames, ' frames ', this.seconds),
 			el('label', { class: 'field' }, 'Sliders ', this.basis),
 			this.sliders.element,
-			this.styleBlock);
+			this.styleBlock,
+		);
 
 		// Output.
-		this.exportButton = button('Export BVH', 'Download the motion on screen (the highlighted skeleton) as BVH of the dataset skeleton; ' +
-			'the file name carries the model and the data licence', () => this.exportBvh(false));
-		this.ownExportButton = button('Export on own skeleton', 'Download the motion on screen on the skeleton of the BVH it was ' +
-			'encoded from (its frame rate, units and up axis); the file name carries the model and the data licence', () => this.exportBvh(true));
-		this.codeText = el('textarea', { class: 'code-text', rows: '3', spellcheck: 'false', 'aria-label': 'Latent code as text' });
-		const copy = button('Copy code', 'Copy the current code as text, to share or reproduce this motion', () => void this.copyCode());
+		this.exportButton = button(
+			'Export BVH',
+			'Download the motion on screen (the highlighted skeleton) as BVH of the dataset skeleton; ' +
+				'the file name carries the model and the data licence',
+			() => this.exportBvh(false),
+		);
+		this.ownExportButton = button(
+			'Export on own skeleton',
+			'Download the motion on screen on the skeleton of the BVH it was ' +
+				'encoded from (its frame rate, units and up axis); the file name carries the model and the data licence',
+			() => this.exportBvh(true),
+		);
+		this.codeText = el('textarea', {
+			class: 'code-text',
+			rows: '3',
+			spellcheck: 'false',
+			'aria-label': 'Latent code as text',
+		});
+		const copy = button(
+			'Copy code',
+			'Copy the current code as text, to share or reproduce this motion',
+			() => void this.copyCode(),
+		);
 		const apply = button('Apply pasted code', 'Decode the code pasted into the box above', () => this.applyCode());
 		this.recognised = el('p', { class: 'recognised', hidden: '' });
 		this.chmmVerdict = el('p', { class: 'chmm-verdict', hidden: '' });
-		const outputSection = el('section', { class: 'output-section' },
+		const outputSection = el(
+			'section',
+			{ class: 'output-section' },
 			el('h3', { class: 'section-title' }, 'Output'),
 			el('div', { class: 'buttons' }, this.exportButton, this.ownExportButton),
-			el('p', { class: 'detail' }, 'BVH files name the model and the licence in the file name (Blender and three.js reject comment lines).'),
+			el(
+				'p',
+				{ class: 'detail' },
+				'BVH files name the model and the licence in the file name (Blender and three.js reject comment lines).',
+			),
 			this.codeText,
 			el('div', { class: 'buttons' }, copy, apply),
-			this.recognised, this.chmmVerdict);
+			this.recognised,
+			this.chmmVerdict,
+		);
 
-		this.body = el('div', { class: 'explorer-body' }, tablist, this.help, ...this.sections.values(), codeSection, outputSection);
-		this.element = el('aside', { class: 'panel side-panel explorer-panel', 'aria-label': 'Latent explorer', hidden: '' },
+		this.body = el(
+			'div',
+			{ class: 'explorer-body' },
+			tablist,
+			this.help,
+			...this.sections.values(),
+			codeSection,
+			outputSection,
+		);
+		this.element = el(
+			'aside',
+			{ class: 'panel side-panel explorer-panel', 'aria-label': 'Latent explorer', hidden: '' },
 			el('div', { class: 'explorer-head' }, el('h2', {}, 'Latent explorer'), close),
 			el('label', { class: 'field' }, 'Model ', this.modelSelect),
-			this.status, this.runtimeBar, this.notice, this.body,
-			el('p', { class: 'explorer-attribution' },
-				'Models trained on Bandai-Namco-Research-Motiondataset-2 · CC BY-NC 4.0 · non-commercial use only (see About).'));
+			this.status,
+			this.runtimeBar,
+			this.notice,
+			this.body,
+			el(
+				'p',
+				{ class: 'explorer-attribution' },
+				'Models trained on Bandai-Namco-Research-Motiondataset-2 · CC BY-NC 4.0 · non-commercial use only (see About).',
+			),
+		);
 		// Mounted on first opening: until then the page has only the Open… file input.
 		this.mount = () => {
 			if (this.element.parentElement === null) parent.append(this.element);
@@ -299,7 +488,8 @@ export class ExplorerPanel {
 	}
 
 	private update(state: AppState, previous: AppState | null): void {
-		const e = state.explorer, p = previous?.explorer ?? null;
+		const e = state.explorer,
+			p = previous?.explorer ?? null;
 		if (p !== null && e === p && state.analyse.explorerVerdict === previous!.analyse.explorerVerdict) return;
 		this.button.setAttribute('aria-pressed', String(e.active));
 		this.element.hidden = !e.active;
@@ -308,12 +498,14 @@ export class ExplorerPanel {
 		const model = explorer_model(e);
 
 		if (p === null || e.models !== p.models || e.unavailable !== p.unavailable || e.modelId !== p.modelId) {
-			this.modelSelect.replaceChildren(...e.models.map((m) => {
-				const reason = e.unavailable[m.id];
-				const option = el('option', { value: m.id }, `${model_label(m)} · ${m.id}${reason ? ' (unavailable)' : ''}`);
-				if (reason) option.title = reason;
-				return option;
-			}));
+			this.modelSelect.replaceChildren(
+				...e.models.map((m) => {
+					const reason = e.unavailable[m.id];
+					const option = el('option', { value: m.id }, `${model_label(m)} · ${m.id}${reason ? ' (unavailable)' : ''}`);
+					if (reason) option.title = reason;
+					return option;
+				}),
+			);
 			this.modelSelect.value = e.modelId ?? '';
 			this.modelSelect.disabled = e.models.length === 0;
 		}
@@ -324,10 +516,16 @@ export class ExplorerPanel {
 		else if (e.unavailable[model.id]) status = `${model.id} is unavailable: ${e.unavailable[model.id]}`;
 		else if (e.loading && !e.runtime.ready && e.runtime.total > 0) {
 			const mb = (bytes: number) => (bytes / 1e6).toFixed(1);
-			status = e.runtime.loaded < e.runtime.total ? `Loading the model runtime: ${mb(e.runtime.loaded)} of ${mb(e.runtime.total)} MB…` : 'Starting the model runtime…';
+			status =
+				e.runtime.loaded < e.runtime.total
+					? `Loading the model runtime: ${mb(e.runtime.loaded)} of ${mb(e.runtime.total)} MB…`
+					: 'Starting the model runtime…';
 		} else if (e.loading) status = `Loading ${model.id}…`;
 		else if (e.atlas !== null) {
-			const code = KINDS[model.kind].style === 'code' ? `content ${model.latentDim}-D + style ${model.styleCodeDim}-D` : `${model.latentDim}-D code`;
+			const code =
+				KINDS[model.kind].style === 'code'
+					? `content ${model.latentDim}-D + style ${model.styleCodeDim}-D`
+					: `${model.latentDim}-D code`;
 			status = `${model_label(model)}: ${code}, atlas of ${e.atlas.clips.length} clips; prior ${model.prior === 'code_gaussian' ? 'Gaussian fitted to codes' : 'N(0, I)'}.`;
 			if (model.recipe !== null) status += ` Training: ${model.recipe}.`;
 		}
@@ -346,15 +544,23 @@ export class ExplorerPanel {
 		for (const [mode, tab] of this.tabs) {
 			const usable = mode === 'styles' ? kind.decodesEachStyle : mode === 'transfer' ? kind.transfersStyle : true;
 			tab.disabled = !usable;
-			tab.title = usable ? MODE_HELP[mode] : mode === 'styles' ? 'Needs a model conditioned on style (CASAE, ASFSAE) or DASAE' : 'Needs a DASAE model';
+			tab.title = usable
+				? MODE_HELP[mode]
+				: mode === 'styles'
+					? 'Needs a model conditioned on style (CASAE, ASFSAE) or DASAE'
+					: 'Needs a DASAE model';
 			tab.setAttribute('aria-selected', String(mode === e.mode));
 		}
 		for (const [mode, section] of this.sections) section.hidden = mode !== e.mode;
 		this.help.textContent = MODE_HELP[e.mode];
 
 		if (p === null || e.atlas !== p.atlas) {
-			for (const picker of [this.startPicker, this.interpPicker, this.contentPicker, this.stylePicker]) picker.setAtlas(e.atlas);
-			options(this.styleSelect, model.styles.map((s, i) => [String(i), s]));
+			for (const picker of [this.startPicker, this.interpPicker, this.contentPicker, this.stylePicker])
+				picker.setAtlas(e.atlas);
+			options(
+				this.styleSelect,
+				model.styles.map((s, i) => [String(i), s]),
+			);
 		}
 		this.origin.textContent = e.origin;
 		this.styleRow.hidden = kind.style === 'none';
@@ -374,7 +580,10 @@ export class ExplorerPanel {
 		// Grid controls.
 		if (p === null || e.atlas !== p.atlas || e.grid.basis !== p.grid.basis) {
 			const count = e.grid.basis === 'pca' ? e.atlas.pca.count : e.atlas.contentDim;
-			const axes: [string, string][] = Array.from({ length: count }, (_, i) => [String(i), e.grid.basis === 'pca' ? `PC${i + 1}` : `z${i + 1}`]);
+			const axes: [string, string][] = Array.from({ length: count }, (_, i) => [
+				String(i),
+				e.grid.basis === 'pca' ? `PC${i + 1}` : `z${i + 1}`,
+			]);
 			options(this.grid.a, axes);
 			options(this.grid.b, axes);
 		}
@@ -403,9 +612,16 @@ export class ExplorerPanel {
 		this.ownExportButton.hidden = own_skeleton_of(e) === null;
 		this.ownExportButton.disabled = e.scene === null;
 		if (redraw) {
-			this.codeFormatted = e.code === null ? '' : format_code({
-				model: model.id, frames: e.frames, latent: e.code, style: kind.style === 'one-hot' ? model.styles[e.style] : null, styleCode: kind.style === 'code' ? e.styleCode : null,
-			});
+			this.codeFormatted =
+				e.code === null
+					? ''
+					: format_code({
+							model: model.id,
+							frames: e.frames,
+							latent: e.code,
+							style: kind.style === 'one-hot' ? model.styles[e.style] : null,
+							styleCode: kind.style === 'code' ? e.styleCode : null,
+						});
 		}
 		const text = this.codeFormatted;
 		if (text !== this.codeShown && document.activeElement !== this.codeText) {
@@ -418,7 +634,8 @@ export class ExplorerPanel {
 		}
 		const verdict = state.analyse.explorerVerdict;
 		this.chmmVerdict.hidden = verdict === null;
-		if (verdict !== null) this.chmmVerdict.textContent = verdict_text(verdict, e.classifier === null ? null : e.recognised);
+		if (verdict !== null)
+			this.chmmVerdict.textContent = verdict_text(verdict, e.classifier === null ? null : e.recognised);
 	}
 
 	/** The current code as text (what the box shows). */
@@ -451,12 +668,25 @@ export class ExplorerPanel {
 	 * on the user's the motion came from; null when nothing is decoded or there is no such skeleton.
 	 */
 	exportText(ownSkeleton = false): { text: string; name: string } | null {
-		const state = this.store.getState(), e = state.explorer, model = explorer_model(e), own = own_skeleton_of(e);
+		const state = this.store.getState(),
+			e = state.explorer,
+			model = explorer_model(e),
+			own = own_skeleton_of(e);
 		if (e.scene === null || state.dataset === null || model === null || (ownSkeleton && own === null)) return null;
 		const view = e.scene.views[e.scene.main];
-		const tag = KINDS[model.kind].style === 'one-hot' ? model.styles[e.style] : e.mode === 'transfer' ? 'transfer' : e.mode === 'interpolate' ? 'interpolation' : null;
+		const tag =
+			KINDS[model.kind].style === 'one-hot'
+				? model.styles[e.style]
+				: e.mode === 'transfer'
+					? 'transfer'
+					: e.mode === 'interpolate'
+						? 'interpolation'
+						: null;
 		if (ownSkeleton && own !== null) {
-			return { text: clip_bvh_on_own_skeleton(state.dataset, view.clip, own), name: export_file_name(model.id, tag, own.source) };
+			return {
+				text: clip_bvh_on_own_skeleton(state.dataset, view.clip, own),
+				name: export_file_name(model.id, tag, own.source),
+			};
 		}
 		return { text: clip_bvh(state.dataset, view.clip), name: export_file_name(model.id, tag) };
 	}

@@ -29,23 +29,35 @@ export class StyleScatter {
 	constructor(private readonly store: Store) {
 		const ratio = Math.min(window.devicePixelRatio || 1, 2);
 		this.canvas = el('canvas', {
-			class: 'scatter', width: String(SIZE * ratio), height: String(SIZE * ratio), role: 'img',
+			class: 'scatter',
+			width: String(SIZE * ratio),
+			height: String(SIZE * ratio),
+			role: 'img',
 			'aria-label': 'Atlas style codes coloured by style; click to pick a style code',
 		});
 		this.canvas.style.width = this.canvas.style.height = `${SIZE}px`;
 		this.legend = el('div', { class: 'legend' });
 		this.axisX = el('select', { 'aria-label': 'scatter x axis' });
 		this.axisY = el('select', { 'aria-label': 'scatter y axis' });
-		this.element = el('div', { class: 'scatter-box' },
-			el('div', { class: 'axes', hidden: '' }, 'axes ', this.axisX, ' × ', this.axisY), this.canvas, this.legend);
+		this.element = el(
+			'div',
+			{ class: 'scatter-box' },
+			el('div', { class: 'axes', hidden: '' }, 'axes ', this.axisX, ' × ', this.axisY),
+			this.canvas,
+			this.legend,
+		);
 		const signal = this.abort.signal;
 		this.canvas.addEventListener('click', (event) => this.pick(event), { signal });
 		for (const select of [this.axisX, this.axisY]) {
-			select.addEventListener('change', () => {
-				this.axes = [Number(this.axisX.value), Number(this.axisY.value)];
-				this.drawBase();
-				this.draw();
-			}, { signal });
+			select.addEventListener(
+				'change',
+				() => {
+					this.axes = [Number(this.axisX.value), Number(this.axisY.value)];
+					this.drawBase();
+					this.draw();
+				},
+				{ signal },
+			);
 		}
 	}
 
@@ -65,8 +77,11 @@ export class StyleScatter {
 			this.axisX.value = '0';
 			this.axisY.value = '1';
 			(this.element.firstElementChild as HTMLElement).hidden = k <= 2;
-			this.legend.replaceChildren(...styles.map((s, i) =>
-				el('span', { class: 'key' }, el('i', { style: `background:${STYLE_COLORS[i % STYLE_COLORS.length]}` }), s)));
+			this.legend.replaceChildren(
+				...styles.map((s, i) =>
+					el('span', { class: 'key' }, el('i', { style: `background:${STYLE_COLORS[i % STYLE_COLORS.length]}` }), s),
+				),
+			);
 			this.drawBase();
 		}
 		if (e.styleCode !== this.current) {
@@ -83,19 +98,24 @@ export class StyleScatter {
 
 	/** Canvas CSS pixel of style-code coordinates (x, y). */
 	toPixel(x: number, y: number): { x: number; y: number } {
-		const { x0, x1, y0, y1 } = this.bounds, span = SIZE - 2 * MARGIN;
+		const { x0, x1, y0, y1 } = this.bounds,
+			span = SIZE - 2 * MARGIN;
 		return { x: MARGIN + ((x - x0) / (x1 - x0)) * span, y: SIZE - MARGIN - ((y - y0) / (y1 - y0)) * span };
 	}
 
 	private fromPixel(px: number, py: number): [number, number] {
-		const { x0, x1, y0, y1 } = this.bounds, span = SIZE - 2 * MARGIN;
+		const { x0, x1, y0, y1 } = this.bounds,
+			span = SIZE - 2 * MARGIN;
 		return [x0 + ((px - MARGIN) / span) * (x1 - x0), y0 + ((SIZE - MARGIN - py) / span) * (y1 - y0)];
 	}
 
 	private pick(event: MouseEvent): void {
 		if (this.current === null) return;
 		const box = this.canvas.getBoundingClientRect();
-		const [x, y] = this.fromPixel(((event.clientX - box.left) / box.width) * SIZE, ((event.clientY - box.top) / box.height) * SIZE);
+		const [x, y] = this.fromPixel(
+			((event.clientX - box.left) / box.width) * SIZE,
+			((event.clientY - box.top) / box.height) * SIZE,
+		);
 		const next = Float32Array.from(this.current);
 		next[this.axes[0]] = x;
 		next[this.axes[1]] = y;
@@ -107,20 +127,29 @@ export class StyleScatter {
 		const atlas = this.atlas;
 		this.base = null;
 		if (atlas === null || atlas.styleCodeDim < 1) return;
-		const { codeDim, contentDim } = atlas, [ax, ay] = this.axes, rows = atlas.stridedClip.length;
+		const { codeDim, contentDim } = atlas,
+			[ax, ay] = this.axes,
+			rows = atlas.stridedClip.length;
 		const px = (r: number) => atlas.strided[r * codeDim + contentDim + ax];
 		const py = (r: number) => atlas.strided[r * codeDim + contentDim + (atlas.styleCodeDim > 1 ? ay : ax)];
-		let x0 = Infinity, x1 = -Infinity, y0 = Infinity, y1 = -Infinity;
+		let x0 = Infinity,
+			x1 = -Infinity,
+			y0 = Infinity,
+			y1 = -Infinity;
 		for (let r = 0; r < rows; r++) {
-			x0 = Math.min(x0, px(r)); x1 = Math.max(x1, px(r));
-			y0 = Math.min(y0, py(r)); y1 = Math.max(y1, py(r));
+			x0 = Math.min(x0, px(r));
+			x1 = Math.max(x1, px(r));
+			y0 = Math.min(y0, py(r));
+			y1 = Math.max(y1, py(r));
 		}
-		const padX = (x1 - x0) * 0.05 || 1, padY = (y1 - y0) * 0.05 || 1;
+		const padX = (x1 - x0) * 0.05 || 1,
+			padY = (y1 - y0) * 0.05 || 1;
 		this.bounds = { x0: x0 - padX, x1: x1 + padX, y0: y0 - padY, y1: y1 + padY };
 		const layer = document.createElement('canvas');
 		layer.width = this.canvas.width;
 		layer.height = this.canvas.height;
-		const g = layer.getContext('2d')!, ratio = layer.width / SIZE;
+		const g = layer.getContext('2d')!,
+			ratio = layer.width / SIZE;
 		g.scale(ratio, ratio);
 		g.fillStyle = '#151920';
 		g.fillRect(0, 0, SIZE, SIZE);
@@ -135,7 +164,8 @@ export class StyleScatter {
 	}
 
 	private draw(): void {
-		const g = this.canvas.getContext('2d')!, ratio = this.canvas.width / SIZE;
+		const g = this.canvas.getContext('2d')!,
+			ratio = this.canvas.width / SIZE;
 		g.setTransform(1, 0, 0, 1, 0, 0);
 		g.clearRect(0, 0, this.canvas.width, this.canvas.height);
 		if (this.base !== null) g.drawImage(this.base, 0, 0);

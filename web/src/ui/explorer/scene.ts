@@ -50,11 +50,19 @@ export interface DecodeBatch {
 const fmt = (v: number): string => (v >= 0 ? '+' : '−') + Math.abs(v).toFixed(2);
 
 /** The decoder's conditioning over T frames for a style index or a DASAE style code. */
-function condition(model: ModelInfo, frames: number, style: number, styleCode: Float32Array | null): Float32Array | null {
+function condition(
+	model: ModelInfo,
+	frames: number,
+	style: number,
+	styleCode: Float32Array | null,
+): Float32Array | null {
 	switch (KINDS[model.kind].style) {
-		case 'one-hot': return one_hot(style, model.styles.length, frames);
-		case 'code': return repeat(styleCode!, frames);
-		case 'none': return null;
+		case 'one-hot':
+			return one_hot(style, model.styles.length, frames);
+		case 'code':
+			return repeat(styleCode!, frames);
+		case 'none':
+			return null;
 	}
 }
 
@@ -62,24 +70,35 @@ function condition(model: ModelInfo, frames: number, style: number, styleCode: F
 export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): DecodeBatch | null {
 	const kind = KINDS[model.kind];
 	if (e.code === null || (kind.style === 'code' && e.styleCode === null)) return null;
-	const T = e.frames, label = model_label(model);
+	const T = e.frames,
+		label = model_label(model);
 	const sequences: Sequence[] = [];
 	const views: PlannedView[] = [];
 	const add = (seq: Sequence, view: Omit<PlannedView, 'row' | 'clip'>): void => {
 		views.push({ ...view, row: sequences.length, clip: null });
 		sequences.push(seq);
 	};
-	const constant = (code: Float32Array, style: number, styleCode: Float32Array | null): Sequence =>
-		({ codes: repeat(code, T), cond: condition(model, T, style, styleCode) });
+	const constant = (code: Float32Array, style: number, styleCode: Float32Array | null): Sequence => ({
+		codes: repeat(code, T),
+		cond: condition(model, T, style, styleCode),
+	});
 	const styleName = (s: number) => model.styles[s] ?? `style ${s}`;
 	const at = (slot: number): [number, number, number] => [slot * ROW_SPACING_CM, 0, 0];
-	let layout: DecodeBatch['layout'] = 'row', main = 0, columns = 1, title: string = e.mode;
+	let layout: DecodeBatch['layout'] = 'row',
+		main = 0,
+		columns = 1,
+		title: string = e.mode;
 
 	switch (e.mode) {
 		case 'explore': {
 			layout = 'single';
 			const suffix = kind.style === 'one-hot' ? ` · ${styleName(e.style)}` : '';
-			add(constant(e.code, e.style, e.styleCode), { label: `${label}${suffix}`, look: 'main', root0: [0, 0, 0], inPlace: false });
+			add(constant(e.code, e.style, e.styleCode), {
+				label: `${label}${suffix}`,
+				look: 'main',
+				root0: [0, 0, 0],
+				inPlace: false,
+			});
 			break;
 		}
 		case 'grid': {
@@ -89,12 +108,16 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 			const name = (axis: number) => (e.grid.basis === 'pca' ? `PC${axis + 1}` : `z${axis + 1}`);
 			// Row 0 (the lowest value of the second axis) nearest the camera, so values grow up the screen.
 			codes.forEach((code, i) => {
-				const row = Math.floor(i / columns), column = i % columns;
-				const x = (column - (columns - 1) / 2) * GRID_SPACING_CM, z = ((columns - 1) / 2 - row) * GRID_SPACING_CM;
+				const row = Math.floor(i / columns),
+					column = i % columns;
+				const x = (column - (columns - 1) / 2) * GRID_SPACING_CM,
+					z = ((columns - 1) / 2 - row) * GRID_SPACING_CM;
 				add(constant(code, e.style, e.styleCode), {
 					label: row === columns - 1 ? `${name(e.grid.axes[0])} ${fmt(values[0][column])}` : '',
 					sideLabel: column === 0 ? `${name(e.grid.axes[1])} ${fmt(values[1][row])}` : '',
-					look: 'main', root0: [x, z, 0], inPlace: e.grid.inPlace,
+					look: 'main',
+					root0: [x, z, 0],
+					inPlace: e.grid.inPlace,
 				});
 			});
 			title = `grid ${name(e.grid.axes[0])} × ${name(e.grid.axes[1])}, centre`;
@@ -103,14 +126,32 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 		}
 		case 'interpolate': {
 			const current = { code: e.code, styleCode: e.styleCode, label: e.origin || 'current code' };
-			const a = e.interp.a ?? current, b = e.interp.b ?? current;
+			const a = e.interp.a ?? current,
+				b = e.interp.b ?? current;
 			const weights = blend_weights(T, Math.min(e.interp.duration, T), e.interp.curve);
 			let cond: Float32Array | null = condition(model, T, e.style, e.styleCode);
 			if (kind.style === 'code') cond = trajectory(a.styleCode ?? e.styleCode!, b.styleCode ?? e.styleCode!, weights);
-			add(constant(a.code, e.style, a.styleCode ?? e.styleCode), { label: `A: ${a.label}`, look: 'other', root0: at(-1), inPlace: false });
-			add({ codes: trajectory(a.code, b.code, weights), cond },
-				{ label: `A → B · ${Math.min(e.interp.duration, T)} frames, ${e.interp.curve}`, look: 'main', root0: at(0), inPlace: false });
-			add(constant(b.code, e.style, b.styleCode ?? e.styleCode), { label: `B: ${b.label}`, look: 'other', root0: at(1), inPlace: false });
+			add(constant(a.code, e.style, a.styleCode ?? e.styleCode), {
+				label: `A: ${a.label}`,
+				look: 'other',
+				root0: at(-1),
+				inPlace: false,
+			});
+			add(
+				{ codes: trajectory(a.code, b.code, weights), cond },
+				{
+					label: `A → B · ${Math.min(e.interp.duration, T)} frames, ${e.interp.curve}`,
+					look: 'main',
+					root0: at(0),
+					inPlace: false,
+				},
+			);
+			add(constant(b.code, e.style, b.styleCode ?? e.styleCode), {
+				label: `B: ${b.label}`,
+				look: 'other',
+				root0: at(1),
+				inPlace: false,
+			});
 			main = 1;
 			break;
 		}
@@ -120,37 +161,74 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 			main = Math.min(e.style, model.styles.length - 1);
 			model.styles.forEach((name, s) => {
 				const styleCode = centroids !== null ? (s === main ? e.styleCode : centroids[s]) : null;
-				add(constant(e.code!, s, styleCode), { label: name, look: s === main ? 'main' : 'other', root0: at(s - main), inPlace: false });
+				add(constant(e.code!, s, styleCode), {
+					label: name,
+					look: s === main ? 'main' : 'other',
+					root0: at(s - main),
+					inPlace: false,
+				});
 			});
 			break;
 		}
 		case 'transfer': {
 			if (!kind.transfersStyle) return null;
-			const content = e.transfer.content, style = e.transfer.style;
+			const content = e.transfer.content,
+				style = e.transfer.style;
 			const contentLabel = content?.label ?? e.origin ?? 'current code';
-			add(constant(content?.code ?? e.code, 0, content?.styleCode ?? e.styleCode),
-				{ label: `content: ${contentLabel} (reconstruction)`, look: 'other', root0: at(-1), inPlace: false });
-			add(constant(e.code, 0, e.styleCode), { label: 'transfer: content × style', look: 'main', root0: at(0), inPlace: false });
+			add(constant(content?.code ?? e.code, 0, content?.styleCode ?? e.styleCode), {
+				label: `content: ${contentLabel} (reconstruction)`,
+				look: 'other',
+				root0: at(-1),
+				inPlace: false,
+			});
+			add(constant(e.code, 0, e.styleCode), {
+				label: 'transfer: content × style',
+				look: 'main',
+				root0: at(0),
+				inPlace: false,
+			});
 			if (style?.clip) {
-				views.push({ label: `style: ${style.label}`, look: 'other', root0: at(1), row: null, clip: style.clip, inPlace: false });
+				views.push({
+					label: `style: ${style.label}`,
+					look: 'other',
+					root0: at(1),
+					row: null,
+					clip: style.clip,
+					inPlace: false,
+				});
 			} else {
-				add(constant(style?.code ?? e.code, 0, style?.styleCode ?? e.styleCode),
-					{ label: `style: ${style?.label ?? 'current style code'} (reconstruction)`, look: 'other', root0: at(1), inPlace: false });
+				add(constant(style?.code ?? e.code, 0, style?.styleCode ?? e.styleCode), {
+					label: `style: ${style?.label ?? 'current style code'} (reconstruction)`,
+					look: 'other',
+					root0: at(1),
+					inPlace: false,
+				});
 			}
 			main = 1;
 			break;
 		}
 	}
 
-	const inputs = model.decoder.inputs, B = sequences.length;
-	const feeds: Feeds = { [inputs[0]]: { data: stack(sequences.map((s) => s.codes)), dims: [B, T, sequences[0].codes.length / T] } };
+	const inputs = model.decoder.inputs,
+		B = sequences.length;
+	const feeds: Feeds = {
+		[inputs[0]]: { data: stack(sequences.map((s) => s.codes)), dims: [B, T, sequences[0].codes.length / T] },
+	};
 	if (inputs.length > 1) {
 		const cond = sequences.map((s) => s.cond!);
 		feeds[inputs[1]] = { data: stack(cond), dims: [B, T, cond[0].length / T] };
 	}
 	return {
-		modelId: model.id, feeds, batch: B, frames: T, views, layout, main, columns,
-		layoutKey: `${model.id}|${e.mode}|${views.length}|${layout === 'grid' ? e.grid.inPlace : ''}`, title,
+		modelId: model.id,
+		feeds,
+		batch: B,
+		frames: T,
+		views,
+		layout,
+		main,
+		columns,
+		layoutKey: `${model.id}|${e.mode}|${views.length}|${layout === 'grid' ? e.grid.inPlace : ''}`,
+		title,
 	};
 }
 
@@ -169,7 +247,11 @@ function assemble_clip(dataset: DatasetSkeleton, made: DecodedClip, root0: Array
 		templates.set(dataset, template);
 	}
 	return {
-		...template, name, frames: made.poses.length / dataset.spec.dim, positions: made.positions, sites: made.sites,
+		...template,
+		name,
+		frames: made.poses.length / dataset.spec.dim,
+		positions: made.positions,
+		sites: made.sites,
 		encoded: { poses: made.poses, root0: Float64Array.from(root0), spec: dataset.spec },
 	};
 }
@@ -178,14 +260,30 @@ function assemble_clip(dataset: DatasetSkeleton, made: DecodedClip, root0: Array
  * The scene from the worker's decoded clips (one per decoded view, in order) and any real clips
  * the batch shows; `latest`: no newer input arrived while it was decoded.
  */
-export function scene_from_clips(batch: DecodeBatch, made: DecodedClip[], dataset: DatasetSkeleton, request: number, latest = true): ExplorerScene {
+export function scene_from_clips(
+	batch: DecodeBatch,
+	made: DecodedClip[],
+	dataset: DatasetSkeleton,
+	request: number,
+	latest = true,
+): ExplorerScene {
 	let next = 0;
 	const views = batch.views.map((view) => {
 		const name = `${batch.modelId}: ${view.label || batch.title}`;
-		const clip = view.row !== null ? assemble_clip(dataset, made[next++], view.root0, name)
-			: clip_from_poses(dataset, Float64Array.from(view.clip!.encoded!.poses), view.root0, name);
+		const clip =
+			view.row !== null
+				? assemble_clip(dataset, made[next++], view.root0, name)
+				: clip_from_poses(dataset, Float64Array.from(view.clip!.encoded!.poses), view.root0, name);
 		return { label: view.label, sideLabel: view.sideLabel ?? '', look: view.look, clip };
 	});
 	if (next !== made.length) throw new Error(`${batch.modelId}: ${made.length} decoded clips for ${next} views`);
-	return { request, latest, layout: batch.layout, layoutKey: batch.layoutKey, views, main: batch.main, columns: batch.columns };
+	return {
+		request,
+		latest,
+		layout: batch.layout,
+		layoutKey: batch.layoutKey,
+		views,
+		main: batch.main,
+		columns: batch.columns,
+	};
 }

@@ -18,9 +18,21 @@ interface Row {
 	shown: number; // the value last written (writing a range input's value restyles it)
 }
 
-function slider_row(list: HTMLElement, name: string, title: string, [min, max]: [number, number], onInput: (v: number) => void, signal: AbortSignal): Row {
+function slider_row(
+	list: HTMLElement,
+	name: string,
+	title: string,
+	[min, max]: [number, number],
+	onInput: (v: number) => void,
+	signal: AbortSignal,
+): Row {
 	const input = el('input', {
-		type: 'range', min: String(min), max: String(max), step: String((max - min) / STEPS), 'aria-label': name, title,
+		type: 'range',
+		min: String(min),
+		max: String(max),
+		step: String((max - min) / STEPS),
+		'aria-label': name,
+		title,
 	});
 	const output = el('output', { class: 'value' });
 	input.addEventListener('input', () => onInput(Number(input.value)), { signal });
@@ -67,11 +79,18 @@ export class LatentSliders {
 		if (this.built?.atlas !== atlas || this.built.basis !== e.basis) this.build(atlas, e.basis);
 		if (e.basis === 'pca') {
 			const coords = pca_coords(atlas, e.code);
-			this.rows.forEach((row, p) => { show(row, coords[p]); });
+			this.rows.forEach((row, p) => {
+				show(row, coords[p]);
+			});
 		} else {
-			this.rows.forEach((row, d) => { show(row, e.code![d]); });
+			this.rows.forEach((row, d) => {
+				show(row, e.code![d]);
+			});
 		}
-		if (e.styleCode !== null) this.styleRows.forEach((row, d) => { show(row, e.styleCode![d]); });
+		if (e.styleCode !== null)
+			this.styleRows.forEach((row, d) => {
+				show(row, e.styleCode![d]);
+			});
 	}
 
 	private clear(): void {
@@ -86,22 +105,47 @@ export class LatentSliders {
 
 	private build(atlas: Atlas, basis: SliderBasis): void {
 		this.clear();
-		const signal = this.abort.signal, store = this.store;
+		const signal = this.abort.signal,
+			store = this.store;
 		if (basis === 'pca') {
 			for (let p = 0; p < atlas.pca.count; p++) {
 				const share = (100 * atlas.pca.explained[p]).toFixed(1);
-				this.rows.push(slider_row(this.list, `PC${p + 1}`, `principal direction ${p + 1} of the atlas codes (${share} % of their variance); ±3σ`,
-					pca_range(atlas, p), (value) => store.dispatch('setPcaCoord', { index: p, value }), signal));
+				this.rows.push(
+					slider_row(
+						this.list,
+						`PC${p + 1}`,
+						`principal direction ${p + 1} of the atlas codes (${share} % of their variance); ±3σ`,
+						pca_range(atlas, p),
+						(value) => store.dispatch('setPcaCoord', { index: p, value }),
+						signal,
+					),
+				);
 			}
 		} else {
 			for (let d = 0; d < atlas.contentDim; d++) {
-				this.rows.push(slider_row(this.list, `z${d + 1}`, `latent dimension ${d + 1}; range: atlas mean ± 3σ`,
-					dim_range(atlas, d), (value) => store.dispatch('setLatent', { dim: d, value }), signal));
+				this.rows.push(
+					slider_row(
+						this.list,
+						`z${d + 1}`,
+						`latent dimension ${d + 1}; range: atlas mean ± 3σ`,
+						dim_range(atlas, d),
+						(value) => store.dispatch('setLatent', { dim: d, value }),
+						signal,
+					),
+				);
 			}
 		}
 		for (let k = 0; k < atlas.styleCodeDim; k++) {
-			this.styleRows.push(slider_row(this.styleList, `s${k + 1}`, `style-code dimension ${k + 1}; range: atlas mean ± 3σ`,
-				dim_range(atlas, atlas.contentDim + k), (value) => store.dispatch('setStyleCodeDim', { dim: k, value }), signal));
+			this.styleRows.push(
+				slider_row(
+					this.styleList,
+					`s${k + 1}`,
+					`style-code dimension ${k + 1}; range: atlas mean ± 3σ`,
+					dim_range(atlas, atlas.contentDim + k),
+					(value) => store.dispatch('setStyleCodeDim', { dim: k, value }),
+					signal,
+				),
+			);
 		}
 		this.built = { atlas, basis };
 	}

@@ -34,13 +34,27 @@ declare global {
 
 export function install_analyse_hook(store: Store, analyse: Analyse): () => void {
 	const hook: AnalyseHook = {
-		get open() { return store.getState().analyse.open; },
-		get status() { return store.getState().analyse.model.status; },
-		get reason() { return store.getState().analyse.model.reason; },
-		get result() { return store.getState().analyse.result; },
-		get error() { return store.getState().analyse.error; },
-		get buttonDisabled() { return analyse.panel.button.disabled; },
-		get explorerVerdict() { return store.getState().analyse.explorerVerdict; },
+		get open() {
+			return store.getState().analyse.open;
+		},
+		get status() {
+			return store.getState().analyse.model.status;
+		},
+		get reason() {
+			return store.getState().analyse.model.reason;
+		},
+		get result() {
+			return store.getState().analyse.result;
+		},
+		get error() {
+			return store.getState().analyse.error;
+		},
+		get buttonDisabled() {
+			return analyse.panel.button.disabled;
+		},
+		get explorerVerdict() {
+			return store.getState().analyse.explorerVerdict;
+		},
 		shownPoses() {
 			const clip = shown_clip(store.getState());
 			if (clip?.encoded == null) throw new Error('the shown clip has no pose vectors');
@@ -51,7 +65,8 @@ export function install_analyse_hook(store: Store, analyse: Analyse): () => void
 			const prepared = analyse.controller.model;
 			const clip = shown_clip(store.getState());
 			if (prepared === null) throw new Error('the CHMMs have not loaded');
-			if (clip?.encoded == null || clip.frames < frames) throw new Error(`the shown clip has no ${frames} frames of pose vectors`);
+			if (clip?.encoded == null || clip.frames < frames)
+				throw new Error(`the shown clip has no ${frames} frames of pose vectors`);
 			const poseDim = clip.encoded.poses.length / clip.frames;
 			const t0 = performance.now();
 			const a = analyse_clip(prepared, clip.encoded.poses, frames, poseDim);
@@ -60,7 +75,8 @@ export function install_analyse_hook(store: Store, analyse: Analyse): () => void
 			const t2 = performance.now();
 			score_features(prepared, features);
 			const t3 = performance.now();
-			const k = prepared.model.thetaDim, style = a.bestStyle[a.ranking[0]];
+			const k = prepared.model.thetaDim,
+				style = a.bestStyle[a.ranking[0]];
 			fit_clip_theta(prepared, a.ranking[0], features, prepared.model.theta.subarray(style * k, (style + 1) * k));
 			return { analyse: t1 - t0, score: t3 - t2, theta: performance.now() - t3 };
 		},

@@ -83,9 +83,18 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 	};
 	const onBubble = (event: Event): void => {
 		if (current === null || current.event !== event) return;
-		const end = performance.now(), { start, state } = current;
+		const end = performance.now(),
+			{ start, state } = current;
 		current = null;
-		const entry: Pending = { at: event.timeStamp, start, handlerMs: end - start, solveMs: 0, stateMs: 0, answered: NaN, ready: Infinity };
+		const entry: Pending = {
+			at: event.timeStamp,
+			start,
+			handlerMs: end - start,
+			solveMs: 0,
+			stateMs: 0,
+			answered: NaN,
+			ready: Infinity,
+		};
 		if (kind === 'ik') {
 			const stats = ik.controller.session?.stats;
 			if (!stats) return;
@@ -153,9 +162,14 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 				left.push(p);
 				continue;
 			}
-			const renderMs = end - start, totalMs = end - p.at;
+			const renderMs = end - start,
+				totalMs = end - p.at;
 			samples.push({
-				totalMs, solveMs: p.solveMs, stateMs: p.stateMs, renderMs, otherMs: totalMs - p.solveMs - p.stateMs - renderMs,
+				totalMs,
+				solveMs: p.solveMs,
+				stateMs: p.stateMs,
+				renderMs,
+				otherMs: totalMs - p.solveMs - p.stateMs - renderMs,
 				...(p.workerMs !== undefined ? { workerMs: p.workerMs, fkMs: p.fkMs, queueMs: p.queueMs } : {}),
 				...(p.frames !== undefined ? { frames: p.frames } : {}),
 			});

@@ -87,7 +87,11 @@ export interface ExplorerHook {
 	 * or the 5 × 5 grid ('grid') of `frames` frames: session.run and FK in the worker, the round
 	 * trip (the worker's answer as the page receives it) and the page's scene assembly after it.
 	 */
-	benchDecode(mode: 'explore' | 'grid', frames: number, reps: number): Promise<{ run: number[]; fk: number[]; roundTrip: number[]; assembly: number[] }>;
+	benchDecode(
+		mode: 'explore' | 'grid',
+		frames: number,
+		reps: number,
+	): Promise<{ run: number[]; fk: number[]; roundTrip: number[]; assembly: number[] }>;
 }
 
 export interface IKHook {
@@ -140,26 +144,49 @@ export function install_test_hooks(store: Store, viewer: Viewer, explorer: Explo
 function app_hook(store: Store, viewer: Viewer): MotionLabHook {
 	const state = () => store.getState();
 	return {
-		get frame() { return current_frame(state()); },
-		get frames() { return shown_clip(state())?.frames ?? 0; },
-		get playing() { return state().playing; },
-		get clipName() { return state().clip?.name ?? null; },
-		get jointCount() { return shown_clip(state())?.skeleton.names.length ?? 0; },
-		get datasetSkeleton() { return state().clip?.mismatch === null; },
+		get frame() {
+			return current_frame(state());
+		},
+		get frames() {
+			return shown_clip(state())?.frames ?? 0;
+		},
+		get playing() {
+			return state().playing;
+		},
+		get clipName() {
+			return state().clip?.name ?? null;
+		},
+		get jointCount() {
+			return shown_clip(state())?.skeleton.names.length ?? 0;
+		},
+		get datasetSkeleton() {
+			return state().clip?.mismatch === null;
+		},
 		get poseDim() {
 			const clip = state().clip;
 			return clip?.encoded ? clip.encoded.poses.length / clip.frames : 0;
 		},
-		get referenceShown() { return state().clip === null && state().reference !== null; },
-		get lastError() { return state().error; },
-		get renderedFrames() { return viewer.renderedFrames; },
-		get softwareRendering() { return viewer.stage.softwareRendering; },
-		get viewerShadows() { return viewer.stage.renderer.shadowMap.enabled; },
+		get referenceShown() {
+			return state().clip === null && state().reference !== null;
+		},
+		get lastError() {
+			return state().error;
+		},
+		get renderedFrames() {
+			return viewer.renderedFrames;
+		},
+		get softwareRendering() {
+			return viewer.stage.softwareRendering;
+		},
+		get viewerShadows() {
+			return viewer.stage.renderer.shadowMap.enabled;
+		},
 	};
 }
 
 function explorer_hook(store: Store, viewer: Viewer, explorer: Explorer): ExplorerHook {
-	const { controller, panel, view } = explorer, stage = viewer.stage;
+	const { controller, panel, view } = explorer,
+		stage = viewer.stage;
 	const e = () => store.getState().explorer;
 	const current = () => {
 		const model = explorer_model(e());
@@ -167,32 +194,87 @@ function explorer_hook(store: Store, viewer: Viewer, explorer: Explorer): Explor
 		return model;
 	};
 	return {
-		get active() { return e().active; },
-		get modelId() { return e().modelId; },
-		get models() { return e().models.map((m) => m.id); },
-		get kinds() { return Object.fromEntries(e().models.map((m) => [m.id, m.kind])); },
-		get idle() { return controller.idle; },
-		get unavailable() { return { ...e().unavailable }; },
-		get loading() { return e().loading; },
-		get ready() { return e().atlas !== null && e().scene !== null && !e().loading; },
-		get mode() { return e().mode; },
-		get frames() { return e().frames; },
-		get code() { const c = e().code; return c === null ? null : Array.from(c); },
-		get styleCode() { const c = e().styleCode; return c === null ? null : Array.from(c); },
-		get style() { return e().style; },
-		get sceneRequest() { return e().scene?.request ?? 0; },
-		get views() { return e().scene?.views.map((v) => v.label) ?? []; },
-		get notice() { return e().notice; },
-		get recognised() { const r = e().recognised; return r === null ? null : r.style; },
-		get familiarity() { return e().familiarity; },
-		get decodes() { return controller.decodes; },
-		get threads() { return controller.threads; },
-		get liveTensors() { return controller.client.liveTensors; },
-		get sessions() { return controller.client.sessions; },
-		get geometries() { return stage.renderer.info.memory.geometries; },
-		get textures() { return stage.renderer.info.memory.textures; },
-		get firstFrameMs() { return view.firstShownAt; },
-		get isolated() { return crossOriginIsolated; },
+		get active() {
+			return e().active;
+		},
+		get modelId() {
+			return e().modelId;
+		},
+		get models() {
+			return e().models.map((m) => m.id);
+		},
+		get kinds() {
+			return Object.fromEntries(e().models.map((m) => [m.id, m.kind]));
+		},
+		get idle() {
+			return controller.idle;
+		},
+		get unavailable() {
+			return { ...e().unavailable };
+		},
+		get loading() {
+			return e().loading;
+		},
+		get ready() {
+			return e().atlas !== null && e().scene !== null && !e().loading;
+		},
+		get mode() {
+			return e().mode;
+		},
+		get frames() {
+			return e().frames;
+		},
+		get code() {
+			const c = e().code;
+			return c === null ? null : Array.from(c);
+		},
+		get styleCode() {
+			const c = e().styleCode;
+			return c === null ? null : Array.from(c);
+		},
+		get style() {
+			return e().style;
+		},
+		get sceneRequest() {
+			return e().scene?.request ?? 0;
+		},
+		get views() {
+			return e().scene?.views.map((v) => v.label) ?? [];
+		},
+		get notice() {
+			return e().notice;
+		},
+		get recognised() {
+			const r = e().recognised;
+			return r === null ? null : r.style;
+		},
+		get familiarity() {
+			return e().familiarity;
+		},
+		get decodes() {
+			return controller.decodes;
+		},
+		get threads() {
+			return controller.threads;
+		},
+		get liveTensors() {
+			return controller.client.liveTensors;
+		},
+		get sessions() {
+			return controller.client.sessions;
+		},
+		get geometries() {
+			return stage.renderer.info.memory.geometries;
+		},
+		get textures() {
+			return stage.renderer.info.memory.textures;
+		},
+		get firstFrameMs() {
+			return view.firstShownAt;
+		},
+		get isolated() {
+			return crossOriginIsolated;
+		},
 		positions(index) {
 			const scene = e().scene;
 			if (scene === null) return [];
@@ -207,20 +289,29 @@ function explorer_hook(store: Store, viewer: Viewer, explorer: Explorer): Explor
 		scatterMarker: () => panel.scatterView.markerAt(),
 		scatterPixel: (x, y) => panel.scatterView.toPixel(x, y),
 		async runModel(part, feeds) {
-			const model = current(), key = session_key(model.id, part);
+			const model = current(),
+				key = session_key(model.id, part);
 			await controller.loadSession(key, part === 'decoder' ? model.decoder : model.encoder);
 			const { outputs } = await controller.client.run(key, to_feeds(feeds));
-			return Object.fromEntries(Object.entries(outputs).map(([name, t]) => [name, { data: Array.from(t.data), dims: t.dims }]));
+			return Object.fromEntries(
+				Object.entries(outputs).map(([name, t]) => [name, { data: Array.from(t.data), dims: t.dims }]),
+			);
 		},
-		get decoderMacsPerFrame() { const m = explorer_model(e()); return m === null ? NaN : decoder_macs_per_frame(m); },
+		get decoderMacsPerFrame() {
+			const m = explorer_model(e());
+			return m === null ? NaN : decoder_macs_per_frame(m);
+		},
 		async benchOnnx(bytes, inputs, outputs, feeds, reps) {
 			current(); // the runtime has started with a model
-			const client = controller.client, probe = to_feeds(feeds);
+			const client = controller.client,
+				probe = to_feeds(feeds);
 			await client.load('bench/probe', 'probe.onnx', Uint8Array.from(bytes).buffer, inputs, outputs);
 			const times: number[] = [];
 			try {
 				for (let r = 0; r < reps; r++) {
-					const copy: Feeds = Object.fromEntries(Object.entries(probe).map(([name, t]) => [name, { data: t.data.slice(), dims: t.dims }]));
+					const copy: Feeds = Object.fromEntries(
+						Object.entries(probe).map(([name, t]) => [name, { data: t.data.slice(), dims: t.dims }]),
+					);
 					times.push((await client.run('bench/probe', copy)).ms);
 				}
 			} finally {
@@ -229,11 +320,17 @@ function explorer_hook(store: Store, viewer: Viewer, explorer: Explorer): Explor
 			return times;
 		},
 		async benchDecode(mode, frames, reps) {
-			const model = current(), state = e(), dataset = store.getState().dataset, key = session_key(model.id, 'decoder');
+			const model = current(),
+				state = e(),
+				dataset = store.getState().dataset,
+				key = session_key(model.id, 'decoder');
 			if (state.atlas === null || state.code === null || dataset === null) throw new Error('no model is loaded');
 			await controller.loadSession(key, model.decoder);
 			await controller.client.setDataset(dataset);
-			const run: number[] = [], fk: number[] = [], roundTrip: number[] = [], assembly: number[] = [];
+			const run: number[] = [],
+				fk: number[] = [],
+				roundTrip: number[] = [],
+				assembly: number[] = [];
 			for (let r = 0; r < reps; r++) {
 				const batch = decode_batch({ ...state, mode, frames }, model, state.atlas)!;
 				const start = performance.now();
@@ -251,33 +348,64 @@ function explorer_hook(store: Store, viewer: Viewer, explorer: Explorer): Explor
 }
 
 function ik_hook(store: Store, viewer: Viewer, ik: IK): IKHook {
-	const state = () => store.getState().ik, session = () => ik.controller.session, view = () => state().session;
+	const state = () => store.getState().ik,
+		session = () => ik.controller.session,
+		view = () => state().session;
 	const point = new Vector3();
 	return {
-		get active() { return state().active; },
-		get selected() { return state().active ? state().selected : -1; },
-		get mask() { return view()?.mask ?? 0; },
-		get solver() { return view()?.solver ?? ''; },
-		get solves() { return view()?.solves ?? 0; },
-		get stats() { return view()?.stats ?? null; },
-		get logDensity() { return view()?.logDensity ?? null; },
-		get error() { return view()?.error ?? null; },
-		get priorsLoaded() { return state().priors.loaded; },
-		get choices() { return view()?.choices ?? []; },
-		get frame() { return view()?.frame ?? 0; },
-		get frames() { return view()?.frames ?? 1; },
-		get busy() { return state().job !== null; },
+		get active() {
+			return state().active;
+		},
+		get selected() {
+			return state().active ? state().selected : -1;
+		},
+		get mask() {
+			return view()?.mask ?? 0;
+		},
+		get solver() {
+			return view()?.solver ?? '';
+		},
+		get solves() {
+			return view()?.solves ?? 0;
+		},
+		get stats() {
+			return view()?.stats ?? null;
+		},
+		get logDensity() {
+			return view()?.logDensity ?? null;
+		},
+		get error() {
+			return view()?.error ?? null;
+		},
+		get priorsLoaded() {
+			return state().priors.loaded;
+		},
+		get choices() {
+			return view()?.choices ?? [];
+		},
+		get frame() {
+			return view()?.frame ?? 0;
+		},
+		get frames() {
+			return view()?.frames ?? 1;
+		},
+		get busy() {
+			return state().job !== null;
+		},
 		get lastEdit() {
 			const edit = view()?.lastEdit;
 			return edit ? { ...edit, contacts: edit.contacts?.length } : null;
 		},
-		get clipStatus() { return clip_status(state()); },
+		get clipStatus() {
+			return clip_status(state());
+		},
 		targets: () => Array.from(session()?.targets ?? []),
 		effectors: () => Array.from(session()?.effectors ?? []),
 		screenOf(i) {
 			const s = session();
 			if (s === null) return null;
-			const from = s.pinned(i) ? s.targets : s.effectors, canvas = viewer.stage.renderer.domElement;
+			const from = s.pinned(i) ? s.targets : s.effectors,
+				canvas = viewer.stage.renderer.domElement;
 			point.set(from[3 * i], from[3 * i + 1], from[3 * i + 2]).project(viewer.stage.camera);
 			return { x: ((point.x + 1) / 2) * canvas.clientWidth, y: ((1 - point.y) / 2) * canvas.clientHeight };
 		},

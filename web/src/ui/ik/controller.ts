@@ -61,7 +61,10 @@ async function load_priors(manifest: Promise<Manifest>): Promise<Priors> {
 	try {
 		const read = await manifest;
 		if (read.ikPriors.length === 0) {
-			return { priors: new Map(), reason: 'no IK prior tables in the manifest (run `python -m training ikprior --data <cache>`)' };
+			return {
+				priors: new Map(),
+				reason: 'no IK prior tables in the manifest (run `python -m training ikprior --data <cache>`)',
+			};
 		}
 		const priors = new Map<number, GPPrior>();
 		for (const entry of read.ikPriors) {
@@ -77,8 +80,20 @@ async function load_priors(manifest: Promise<Manifest>): Promise<Priors> {
 /** The session as the panel shows it. */
 function session_view(s: IKSession, source: Clip | null, own: OwnSkeleton | null): IKSessionView {
 	return {
-		source: source?.name ?? null, ownSkeleton: own !== null, mask: s.mask, solver: s.solver, choices: s.choices(), stats: s.stats, logDensity: s.logDensity,
-		error: s.error, solves: s.solves, frame: s.frame, frames: s.frames, canUndo: s.canUndo, canRedo: s.canRedo, lastEdit: s.lastEdit,
+		source: source?.name ?? null,
+		ownSkeleton: own !== null,
+		mask: s.mask,
+		solver: s.solver,
+		choices: s.choices(),
+		stats: s.stats,
+		logDensity: s.logDensity,
+		error: s.error,
+		solves: s.solves,
+		frame: s.frame,
+		frames: s.frames,
+		canUndo: s.canUndo,
+		canRedo: s.canRedo,
+		lastEdit: s.lastEdit,
 	};
 }
 
@@ -95,8 +110,11 @@ export class IKController {
 	private job: SequenceSolve | null = null; // the clip edit solving, if any
 	private readonly life = new Lifecycle();
 
-	constructor(private readonly store: Store, private readonly manifest: Promise<Manifest>,
-		private readonly schedule: (next: () => void) => void = next_task) {
+	constructor(
+		private readonly store: Store,
+		private readonly manifest: Promise<Manifest>,
+		private readonly schedule: (next: () => void) => void = next_task,
+	) {
 		this.life.subscribe(store, (state, previous) => this.onChange(state, previous));
 		this.life.defer(() => this.stop());
 	}
@@ -118,13 +136,18 @@ export class IKController {
 		const request = state.ik.request;
 		if (request !== null && request !== previous.ik.request) this.run(s, request, state);
 		// The playhead moved: pose that frame (not while a clip edit solves: it comes back to its key frame).
-		if (this.job === null && s.frames > 1 && (state.time !== previous.time || shown_clip(state) !== shown_clip(previous))) {
+		if (
+			this.job === null &&
+			s.frames > 1 &&
+			(state.time !== previous.time || shown_clip(state) !== shown_clip(previous))
+		) {
 			s.setFrame(current_frame(state));
 		}
 	}
 
 	private start(state: AppState): void {
-		const clip = shown_clip(state), dataset = state.dataset;
+		const clip = shown_clip(state),
+			dataset = state.dataset;
 		if (dataset === null || !clip?.encoded) return; // toggleIK checks this; a session needs both
 		const s = new IKSession(dataset, clip.encoded.spec); // solved with the clip's own bone lengths
 		// a loaded BVH or a decoded motion: the whole clip, posed at the playhead (the reference pose: one frame)
@@ -184,9 +207,13 @@ export class IKController {
 
 	/** The session's clip as a Clip for the store: the source's name, frame time and start. */
 	private editedClip(s: IKSession, source: Clip): Clip {
-		const dataset = this.store.getState().dataset!, motion = s.motion!;
+		const dataset = this.store.getState().dataset!,
+			motion = s.motion!;
 		const name = `${source.name.replace(EDIT_SUFFIX, '')}${EDIT_SUFFIX}`;
-		const clip = { ...clip_from_poses(dataset, motion.poses, motion.root0, name, source.encoded!.spec), frameTime: source.frameTime };
+		const clip = {
+			...clip_from_poses(dataset, motion.poses, motion.root0, name, source.encoded!.spec),
+			frameTime: source.frameTime,
+		};
 		if (this.own !== null) this.editedRigs.set(clip, this.own);
 		return clip;
 	}
@@ -201,11 +228,21 @@ export class IKController {
 				s.setSolver(request.solver);
 				s.solve();
 				break;
-			case 'dragStart': s.beginDrag(request.effector); break;
-			case 'drag': s.drag(request.effector, request.target); break;
-			case 'dragEnd': s.endDrag(); break;
-			case 'undo': s.undo(); break;
-			case 'redo': s.redo(); break;
+			case 'dragStart':
+				s.beginDrag(request.effector);
+				break;
+			case 'drag':
+				s.drag(request.effector, request.target);
+				break;
+			case 'dragEnd':
+				s.endDrag();
+				break;
+			case 'undo':
+				s.undo();
+				break;
+			case 'redo':
+				s.redo();
+				break;
 			case 'applyToClip': {
 				let solve: SequenceSolve;
 				try {
@@ -221,18 +258,24 @@ export class IKController {
 				const lock = s.footLock();
 				if (lock.contacts.length === 0) {
 					const { heightCm, speedCm, minFrames } = CONTACT_DEFAULTS;
-					this.store.dispatch('ikNotice', { message: `Foot lock: 0 contacts found (ankle ≤ ${heightCm} cm above its foot's floor, ` +
-						`≤ ${speedCm} cm/frame horizontally at 30 fps, ≥ ${minFrames} frames); the clip is unchanged.` });
+					this.store.dispatch('ikNotice', {
+						message:
+							`Foot lock: 0 contacts found (ankle ≤ ${heightCm} cm above its foot's floor, ` +
+							`≤ ${speedCm} cm/frame horizontally at 30 fps, ≥ ${minFrames} frames); the clip is unchanged.`,
+					});
 					return;
 				}
 				this.runJob(s, lock.job, lock);
 				break;
 			}
 			// No comment lines before HIERARCHY: Blender's importer and three.js's BVHLoader reject them.
-			case 'exportPose': download_text(write_bvh(s.toBvh()), 'ik-pose.bvh'); break;
+			case 'exportPose':
+				download_text(write_bvh(s.toBvh()), 'ik-pose.bvh');
+				break;
 			case 'exportClip': {
 				const stem = (this.source?.name ?? 'ik').replace(EDIT_SUFFIX, '').replace(/\.bvh$/i, '');
-				const own = request.own ? this.own : null, motion = s.motion;
+				const own = request.own ? this.own : null,
+					motion = s.motion;
 				if (own !== null && motion !== null && this.source !== null) {
 					const bvh = own_skeleton_bvh(own, state.dataset!, motion.poses, motion.root0, this.source.frameTime);
 					download_text(write_bvh(bvh), `${stem}-ik_own-skeleton.bvh`);
@@ -248,7 +291,10 @@ export class IKController {
 	private runJob(s: IKSession, solve: SequenceSolve, lock: FootLock | null): void {
 		this.job = solve;
 		const kind = lock ? 'foot-lock' : 'sequence';
-		const report = () => this.store.dispatch('ikJob', { job: { kind, solved: solve.solved, total: solve.total, progress: solve.progress } });
+		const report = () =>
+			this.store.dispatch('ikJob', {
+				job: { kind, solved: solve.solved, total: solve.total, progress: solve.progress },
+			});
 		report();
 		const slice = (): void => {
 			if (this.job !== solve) return; // the mode was left meanwhile

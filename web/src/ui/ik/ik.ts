@@ -19,7 +19,12 @@ export class IK {
 	private view: IKView | null = null;
 	private readonly life = new Lifecycle();
 
-	constructor(layout: Layout, private readonly store: Store, private readonly stage: Stage, manifest: Promise<Manifest>) {
+	constructor(
+		layout: Layout,
+		private readonly store: Store,
+		private readonly stage: Stage,
+		manifest: Promise<Manifest>,
+	) {
 		this.controller = this.life.own(new IKController(store, manifest));
 		this.panel = this.life.own(new IKPanel(layout.toolbar, layout.overlay, store));
 		this.life.defer(() => {

@@ -8,7 +8,15 @@
 import { EFFECTOR_COUNT } from '../../ik/chain';
 import type { Clip } from '../../skeleton/clip';
 import { type AppState, current_frame, shown_clip } from '../state';
-import { FIRST_SELECTED, type IKJob, type IKRequest, type IKSessionView, type IKState, ik_closed, MAX_WINDOW_FRAMES } from './ik_state';
+import {
+	FIRST_SELECTED,
+	type IKJob,
+	type IKRequest,
+	type IKSessionView,
+	type IKState,
+	ik_closed,
+	MAX_WINDOW_FRAMES,
+} from './ik_state';
 
 type S = AppState;
 
@@ -30,7 +38,8 @@ function ask(state: S, request: IKRequest): S {
 	return with_ik(state, clipRequest ? { request, notice: null } : { request });
 }
 
-const effector_ok = (effector: number): boolean => Number.isInteger(effector) && effector >= 0 && effector < EFFECTOR_COUNT;
+const effector_ok = (effector: number): boolean =>
+	Number.isInteger(effector) && effector >= 0 && effector < EFFECTOR_COUNT;
 
 /** A window length typed by the user as a whole number of frames (invalid: 0). */
 function frame_count(value: number): number {
@@ -43,7 +52,17 @@ export const ik_actions = {
 	toggleIK(state: S): S {
 		if (state.ik.active) return { ...state, ik: ik_closed(state.ik) };
 		if (ik_unavailable(state) !== '') return state;
-		return { ...with_ik(state, { active: true, selected: FIRST_SELECTED, session: null, request: null, job: null, notice: null }), playing: false };
+		return {
+			...with_ik(state, {
+				active: true,
+				selected: FIRST_SELECTED,
+				session: null,
+				request: null,
+				job: null,
+				notice: null,
+			}),
+			playing: false,
+		};
 	},
 
 	closeIK(state: S): S {
@@ -84,7 +103,9 @@ export const ik_actions = {
 
 	/** The target moved to `target` (world cm): the session re-solves from the current pose. */
 	ikDrag(state: S, { effector, target }: { effector: number; target: [number, number, number] }): S {
-		return effector_ok(effector) && target.every(Number.isFinite) ? ask(state, { kind: 'drag', effector, target }) : state;
+		return effector_ok(effector) && target.every(Number.isFinite)
+			? ask(state, { kind: 'drag', effector, target })
+			: state;
 	},
 
 	ikDragEnd(state: S): S {
@@ -153,7 +174,12 @@ export const ik_actions = {
 		if (!state.ik.active) return state;
 		let next = state;
 		if (clip !== null && (clip !== state.clip || state.explorer.active)) {
-			next = { ...next, clip, error: null, explorer: next.explorer.active ? { ...next.explorer, active: false } : next.explorer };
+			next = {
+				...next,
+				clip,
+				error: null,
+				explorer: next.explorer.active ? { ...next.explorer, active: false } : next.explorer,
+			};
 		}
 		const shown = shown_clip(next);
 		if (shown !== null && current_frame(next) !== frame) {

@@ -72,8 +72,16 @@ export interface IKState {
 
 export function initial_ik(): IKState {
 	return {
-		active: false, session: null, priors: { loaded: false, reason: '' }, selected: FIRST_SELECTED, ghost: true,
-		before: DEFAULT_WINDOW_FRAMES, after: DEFAULT_WINDOW_FRAMES, request: null, job: null, notice: null,
+		active: false,
+		session: null,
+		priors: { loaded: false, reason: '' },
+		selected: FIRST_SELECTED,
+		ghost: true,
+		before: DEFAULT_WINDOW_FRAMES,
+		after: DEFAULT_WINDOW_FRAMES,
+		request: null,
+		job: null,
+		notice: null,
 	};
 }
 

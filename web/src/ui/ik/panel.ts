@@ -25,9 +25,12 @@ import type { IKState } from './ik_state';
 import './ik.css';
 
 /** The effectors as the panel names them, in EFFECTOR_NAMES order (Head, Hand_L, Hand_R, Foot_L, Foot_R). */
-const EFFECTOR_LABELS = ['Head', 'Left hand', 'Right hand', 'Left foot', 'Right foot'] as const satisfies { length: typeof EFFECTOR_COUNT };
+const EFFECTOR_LABELS = ['Head', 'Left hand', 'Right hand', 'Left foot', 'Right foot'] as const satisfies {
+	length: typeof EFFECTOR_COUNT;
+};
 const TOGGLE_TITLE = 'Pose the skeleton by dragging head, hands and feet (inverse kinematics)';
-const APPLY_TITLE = 'Re-solve the clip: the pinned effectors\' offsets at this frame fade in over the frames before and out over the frames after (thesis fig. 5.6)';
+const APPLY_TITLE =
+	"Re-solve the clip: the pinned effectors' offsets at this frame fade in over the frames before and out over the frames after (thesis fig. 5.6)";
 
 /** One line about the last clip edit. */
 function describe_edit(edit: ClipEdit | null): string {
@@ -36,14 +39,18 @@ function describe_edit(edit: ClipEdit | null): string {
 	const took = `${edit.ms.toFixed(0)} ms, worst target error ${edit.worstErrorCm.toFixed(2)} cm`;
 	if (edit.kind === 'sequence') return `Applied to ${span} (${edit.frames} re-solved with ${edit.solver}; ${took}).`;
 	const contacts = edit.contacts ?? [];
-	const left = contacts.filter((c) => c.effector === FOOT_L).length, right = contacts.length - left;
-	return `Foot lock: ${contacts.length} contact${contacts.length === 1 ? '' : 's'} locked (left ${left}, right ${right}); ` +
-		`foot slide during contacts ${edit.slideBeforeCm!.toFixed(1)} → ${edit.slideAfterCm!.toFixed(1)} cm; ${edit.frames} frames re-solved with ${edit.solver} (${took}).`;
+	const left = contacts.filter((c) => c.effector === FOOT_L).length,
+		right = contacts.length - left;
+	return (
+		`Foot lock: ${contacts.length} contact${contacts.length === 1 ? '' : 's'} locked (left ${left}, right ${right}); ` +
+		`foot slide during contacts ${edit.slideBeforeCm!.toFixed(1)} → ${edit.slideAfterCm!.toFixed(1)} cm; ${edit.frames} frames re-solved with ${edit.solver} (${took}).`
+	);
 }
 
 /** The clip section's status line: a running edit's progress, a request's notice, or the last edit. */
 export function clip_status(ik: IKState): string {
-	if (ik.job !== null) return `${ik.job.kind === 'foot-lock' ? 'Locking feet' : 'Re-solving'}: frame ${ik.job.solved} of ${ik.job.total}…`;
+	if (ik.job !== null)
+		return `${ik.job.kind === 'foot-lock' ? 'Locking feet' : 'Re-solving'}: frame ${ik.job.solved} of ${ik.job.total}…`;
 	return ik.notice ?? describe_edit(ik.session?.lastEdit ?? null);
 }
 
@@ -74,11 +81,19 @@ export class IKPanel {
 
 	constructor(toolbar: HTMLElement, parent: HTMLElement, store: Store) {
 		const dispatch = store.dispatch.bind(store) as Store['dispatch'];
-		this.button = el('button', { type: 'button', class: 'ik-toggle', 'aria-pressed': 'false', title: TOGGLE_TITLE }, 'IK');
+		this.button = el(
+			'button',
+			{ type: 'button', class: 'ik-toggle', 'aria-pressed': 'false', title: TOGGLE_TITLE },
+			'IK',
+		);
 		this.life.append(toolbar, this.button);
 		this.sourceLine = el('p', { class: 'detail ik-source' });
 		this.rows = Array.from({ length: EFFECTOR_COUNT }, (_, i) => ({
-			select: el('button', { type: 'button', class: 'ik-select', title: `Put the drag handle on the ${EFFECTOR_LABELS[i].toLowerCase()}` }, EFFECTOR_LABELS[i]),
+			select: el(
+				'button',
+				{ type: 'button', class: 'ik-select', title: `Put the drag handle on the ${EFFECTOR_LABELS[i].toLowerCase()}` },
+				EFFECTOR_LABELS[i],
+			),
 			pin: el('input', { type: 'checkbox', class: 'ik-pin', 'aria-label': `pin ${EFFECTOR_LABELS[i].toLowerCase()}` }),
 		}));
 		this.solver = el('select', { class: 'ik-solver', 'aria-label': 'IK solver' });
@@ -91,34 +106,85 @@ export class IKPanel {
 		const done = el('button', { type: 'button', title: 'Leave IK mode' }, 'Done');
 		this.errorLine = el('p', { class: 'ik-error', role: 'alert', hidden: '' });
 		this.frameLine = el('p', { class: 'detail ik-frame' });
-		this.before = el('input', { type: 'number', class: 'ik-before', min: '0', max: '600', step: '1', 'aria-label': 'fade-in frames before the key frame' });
-		this.after = el('input', { type: 'number', class: 'ik-after', min: '0', max: '600', step: '1', 'aria-label': 'fade-out frames after the key frame' });
+		this.before = el('input', {
+			type: 'number',
+			class: 'ik-before',
+			min: '0',
+			max: '600',
+			step: '1',
+			'aria-label': 'fade-in frames before the key frame',
+		});
+		this.after = el('input', {
+			type: 'number',
+			class: 'ik-after',
+			min: '0',
+			max: '600',
+			step: '1',
+			'aria-label': 'fade-out frames after the key frame',
+		});
 		this.applyButton = el('button', { type: 'button', class: 'ik-apply', title: APPLY_TITLE }, 'Apply to clip');
 		const { heightCm, speedCm, minFrames } = CONTACT_DEFAULTS;
-		this.lockButton = el('button', { type: 'button', class: 'ik-lock',
-			title: `Keep the feet planted during ground contacts: ankle ≤ ${heightCm} cm above its foot's floor, moving ≤ ${speedCm} cm/frame horizontally at 30 fps, for ≥ ${minFrames} frames` }, 'Foot lock');
-		this.clipExportButton = el('button', { type: 'button', class: 'ik-clip-export', title: 'Download the whole clip, edits applied, as BVH' }, 'Export clip BVH');
-		this.ownExportButton = el('button', { type: 'button', class: 'ik-own-export', hidden: '',
-			title: 'Download the whole clip, edits applied, on the skeleton it came with (its frame rate, units and up axis)' }, 'Export on own skeleton');
+		this.lockButton = el(
+			'button',
+			{
+				type: 'button',
+				class: 'ik-lock',
+				title: `Keep the feet planted during ground contacts: ankle ≤ ${heightCm} cm above its foot's floor, moving ≤ ${speedCm} cm/frame horizontally at 30 fps, for ≥ ${minFrames} frames`,
+			},
+			'Foot lock',
+		);
+		this.clipExportButton = el(
+			'button',
+			{ type: 'button', class: 'ik-clip-export', title: 'Download the whole clip, edits applied, as BVH' },
+			'Export clip BVH',
+		);
+		this.ownExportButton = el(
+			'button',
+			{
+				type: 'button',
+				class: 'ik-own-export',
+				hidden: '',
+				title:
+					'Download the whole clip, edits applied, on the skeleton it came with (its frame rate, units and up axis)',
+			},
+			'Export on own skeleton',
+		);
 		this.progress = el('progress', { class: 'ik-progress', max: '1', value: '0', hidden: '' });
 		this.clipStatus = el('p', { class: 'detail ik-clip-status', role: 'status' });
-		this.clipSection = el('section', { class: 'ik-clip', 'aria-label': 'Clip editing', hidden: '' },
+		this.clipSection = el(
+			'section',
+			{ class: 'ik-clip', 'aria-label': 'Clip editing', hidden: '' },
 			el('h3', {}, 'Clip'),
 			this.frameLine,
-			el('div', { class: 'ik-window' },
+			el(
+				'div',
+				{ class: 'ik-window' },
 				el('label', { title: 'Frames before the key frame over which the edit fades in' }, 'fade in ', this.before),
 				el('label', { title: 'Frames after the key frame over which the edit fades out' }, 'out ', this.after),
-				el('span', { class: 'detail' }, 'frames')),
-			el('div', { class: 'ik-actions' }, this.applyButton, this.lockButton, this.clipExportButton, this.ownExportButton),
+				el('span', { class: 'detail' }, 'frames'),
+			),
+			el(
+				'div',
+				{ class: 'ik-actions' },
+				this.applyButton,
+				this.lockButton,
+				this.clipExportButton,
+				this.ownExportButton,
+			),
 			this.progress,
 			this.clipStatus,
 		);
-		this.element = el('section', { class: 'panel side-panel ik-panel', 'aria-label': 'Inverse kinematics', hidden: '' },
+		this.element = el(
+			'section',
+			{ class: 'panel side-panel ik-panel', 'aria-label': 'Inverse kinematics', hidden: '' },
 			el('h2', {}, 'Inverse kinematics'),
 			this.sourceLine,
-			el('table', { class: 'ik-effectors' },
+			el(
+				'table',
+				{ class: 'ik-effectors' },
 				el('thead', {}, el('tr', {}, el('th', {}, 'drag'), el('th', {}, 'pinned'))),
-				el('tbody', {}, ...this.rows.map((r) => el('tr', {}, el('td', {}, r.select), el('td', {}, r.pin))))),
+				el('tbody', {}, ...this.rows.map((r) => el('tr', {}, el('td', {}, r.select), el('td', {}, r.pin)))),
+			),
 			el('label', { class: 'ik-solver-row' }, 'Solver ', this.solver),
 			this.reason,
 			el('label', { class: 'option' }, this.ghost, ' prior mean pose (ghost)'),
@@ -177,7 +243,8 @@ export class IKPanel {
 		if (!ik.active || s === null) return;
 
 		const busy = ik.job !== null;
-		this.sourceLine.textContent = s.source !== null ? `Posing ${s.source}.` : 'Posing the dataset\'s mean pose (no clip loaded).';
+		this.sourceLine.textContent =
+			s.source !== null ? `Posing ${s.source}.` : "Posing the dataset's mean pose (no clip loaded).";
 		this.rows.forEach((r, i) => {
 			r.pin.checked = ((s.mask >> i) & 1) === 1;
 			r.pin.disabled = busy;
@@ -197,14 +264,23 @@ export class IKPanel {
 		this.solver.disabled = busy;
 		const missing = s.choices.filter((c) => !c.available);
 		this.reason.hidden = missing.length === 0;
-		this.reason.textContent = missing.length ? `${missing.map((c) => c.name).join(', ')} disabled: ${missing[0].reason}.` : '';
+		this.reason.textContent = missing.length
+			? `${missing.map((c) => c.name).join(', ')} disabled: ${missing[0].reason}.`
+			: '';
 		const st = s.stats;
 		const entries: [string, string][] = [
 			['target error', st ? `${st.targetErrorCm.toFixed(2)} cm${st.converged ? '' : ' (not reached)'}` : '–'],
-			['solve', st ? `${st.ms.toFixed(2)} ms · ${st.iterations} iteration${st.iterations === 1 ? '' : 's'} · ${st.solver}` : '–'],
+			[
+				'solve',
+				st
+					? `${st.ms.toFixed(2)} ms · ${st.iterations} iteration${st.iterations === 1 ? '' : 's'} · ${st.solver}`
+					: '–',
+			],
 			['prior log-density', s.logDensity === null ? '–' : s.logDensity.toFixed(1)],
 		];
-		this.stats.replaceChildren(...entries.flatMap(([k, v]) => [el('dt', {}, k), el('dd', { class: `ik-${k.split(' ')[0]}` }, v)]));
+		this.stats.replaceChildren(
+			...entries.flatMap(([k, v]) => [el('dt', {}, k), el('dd', { class: `ik-${k.split(' ')[0]}` }, v)]),
+		);
 		this.undoButton.disabled = busy || !s.canUndo;
 		this.redoButton.disabled = busy || !s.canRedo;
 		this.exportButton.disabled = busy;
@@ -214,7 +290,8 @@ export class IKPanel {
 		this.clipSection.hidden = s.frames < 2;
 		this.frameLine.textContent = `Key frame ${s.frame + 1} of ${s.frames}: scrub to choose it, pin and drag here.`;
 		this.applyButton.disabled = busy || s.mask === 0;
-		this.applyButton.title = s.mask === 0 ? 'Pin or drag an effector first: the edit moves the pinned effectors' : APPLY_TITLE;
+		this.applyButton.title =
+			s.mask === 0 ? 'Pin or drag an effector first: the edit moves the pinned effectors' : APPLY_TITLE;
 		this.lockButton.disabled = this.clipExportButton.disabled = this.ownExportButton.disabled = busy;
 		this.ownExportButton.hidden = !s.ownSkeleton;
 		this.before.disabled = this.after.disabled = busy;

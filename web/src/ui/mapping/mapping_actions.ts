@@ -25,7 +25,11 @@ export const mapping_actions = {
 		const source = state.mapping.source;
 		if (source === null) return state;
 		const draft = state.retarget?.plan.mapping ?? auto_mapping(source.bvh.names, source.bvh.parents);
-		return with_mapping(state, { open: true, draft: { ...draft }, problem: mapping_problem(draft, source.bvh.names, source.bvh.parents) });
+		return with_mapping(state, {
+			open: true,
+			draft: { ...draft },
+			problem: mapping_problem(draft, source.bvh.names, source.bvh.parents),
+		});
 	},
 
 	closeMapping(state: S): S {
@@ -35,7 +39,9 @@ export const mapping_actions = {
 	/** One dataset joint to a source joint, or to none (held at the training mean). */
 	setMappingJoint(state: S, { joint, source }: { joint: string; source: string | null }): S {
 		const { names, parents } = state.mapping.source?.bvh ?? { names: [], parents: [] };
-		const draft = Object.fromEntries(Object.entries(state.mapping.draft).filter(([j, s]) => j !== joint && s !== source));
+		const draft = Object.fromEntries(
+			Object.entries(state.mapping.draft).filter(([j, s]) => j !== joint && s !== source),
+		);
 		if (source !== null) draft[joint] = source;
 		return with_mapping(state, { draft, problem: mapping_problem(draft, names, parents) });
 	},
@@ -56,10 +62,15 @@ export const mapping_actions = {
 		} catch (error) {
 			return with_mapping(state, { problem: `${file}: not JSON (${(error as Error).message})` });
 		}
-		if (typeof mapping !== 'object' || mapping === null || !Object.values(mapping).every((v) => typeof v === 'string')) {
+		if (
+			typeof mapping !== 'object' ||
+			mapping === null ||
+			!Object.values(mapping).every((v) => typeof v === 'string')
+		) {
 			return with_mapping(state, { problem: `${file}: expected {"mapping": {dataset joint: source joint, …}}` });
 		}
-		const draft = mapping as Mapping, problem = mapping_problem(draft, names, parents);
+		const draft = mapping as Mapping,
+			problem = mapping_problem(draft, names, parents);
 		return with_mapping(state, { draft: { ...draft }, problem: problem === null ? null : `${file}: ${problem}` });
 	},
 
@@ -71,8 +82,17 @@ export const mapping_actions = {
 		if (problem !== null) return with_mapping(state, { problem });
 		const { clip, retarget } = load_own_motion(source.bvh, source.name, state.dataset, draft);
 		return {
-			...state, clip, retarget, time: 0, ik: ik_closed(state.ik),
-			mapping: { ...state.mapping, open: false, problem: null, saved: { ...state.mapping.saved, [source.signature]: { ...draft } } },
+			...state,
+			clip,
+			retarget,
+			time: 0,
+			ik: ik_closed(state.ik),
+			mapping: {
+				...state.mapping,
+				open: false,
+				problem: null,
+				saved: { ...state.mapping.saved, [source.signature]: { ...draft } },
+			},
 		};
 	},
 };

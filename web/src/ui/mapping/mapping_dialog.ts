@@ -33,26 +33,68 @@ export class MappingDialog {
 	private readonly life = new Lifecycle();
 	private shownSource: unknown = null;
 
-	constructor(layout: Layout, private readonly store: Store) {
-		this.button = el('button', { type: 'button', class: 'mapping-open', hidden: '',
-			title: 'Which joint of this clip\'s skeleton plays which joint of the dataset\'s' }, 'Joint mapping…');
+	constructor(
+		layout: Layout,
+		private readonly store: Store,
+	) {
+		this.button = el(
+			'button',
+			{
+				type: 'button',
+				class: 'mapping-open',
+				hidden: '',
+				title: "Which joint of this clip's skeleton plays which joint of the dataset's",
+			},
+			'Joint mapping…',
+		);
 		this.title = el('h2', {}, 'Joint mapping');
 		this.problem = el('p', { class: 'notice mapping-problem', role: 'status' });
 		this.unmapped = el('p', { class: 'detail mapping-unmapped' });
 		this.rows = el('tbody');
 		this.fileInput = el('input', { type: 'file', accept: '.json', class: 'hidden', 'aria-label': 'mapping file' });
-		this.applyButton = el('button', { type: 'button', class: 'mapping-apply', title: 'Retarget the clip with this mapping and keep it for this skeleton' }, 'Apply');
+		this.applyButton = el(
+			'button',
+			{
+				type: 'button',
+				class: 'mapping-apply',
+				title: 'Retarget the clip with this mapping and keep it for this skeleton',
+			},
+			'Apply',
+		);
 		const automatic = el('button', { type: 'button', title: 'The mapping read from the joint names' }, 'Automatic');
-		const save = el('button', { type: 'button', class: 'mapping-download', title: 'Download this mapping as JSON (python -m training retarget --mapping reads it)' }, 'Download JSON');
+		const save = el(
+			'button',
+			{
+				type: 'button',
+				class: 'mapping-download',
+				title: 'Download this mapping as JSON (python -m training retarget --mapping reads it)',
+			},
+			'Download JSON',
+		);
 		const load = el('button', { type: 'button', title: 'Read a mapping JSON file' }, 'Load JSON…');
 		const close = el('button', { type: 'button', class: 'close', title: 'Close (Esc)', 'aria-label': 'Close' }, '×');
-		this.element = el('aside', { class: 'dialog mapping-dialog', role: 'dialog', 'aria-label': 'Joint mapping', hidden: '' },
-			close, this.title,
-			el('p', { class: 'detail' }, 'Each dataset joint takes the motion of the joint chosen here; joints left out are folded into ' +
-				'their mapped ancestors, dataset joints set to none hold the training mean.'),
+		this.element = el(
+			'aside',
+			{ class: 'dialog mapping-dialog', role: 'dialog', 'aria-label': 'Joint mapping', hidden: '' },
+			close,
+			this.title,
+			el(
+				'p',
+				{ class: 'detail' },
+				'Each dataset joint takes the motion of the joint chosen here; joints left out are folded into ' +
+					'their mapped ancestors, dataset joints set to none hold the training mean.',
+			),
 			this.problem,
-			el('div', { class: 'mapping-table' }, el('table', {},
-				el('thead', {}, el('tr', {}, el('th', {}, 'dataset joint'), el('th', {}, 'this clip\'s joint'))), this.rows)),
+			el(
+				'div',
+				{ class: 'mapping-table' },
+				el(
+					'table',
+					{},
+					el('thead', {}, el('tr', {}, el('th', {}, 'dataset joint'), el('th', {}, "this clip's joint"))),
+					this.rows,
+				),
+			),
 			this.unmapped,
 			el('div', { class: 'mapping-actions' }, this.applyButton, automatic, save, load, this.fileInput),
 		);
@@ -65,13 +107,15 @@ export class MappingDialog {
 		this.life.listen(automatic, 'click', () => store.dispatch('resetMapping'));
 		this.life.listen(save, 'click', () => {
 			const { source, draft } = store.getState().mapping;
-			if (source !== null) download_text(mapping_document(source.signature, draft), `${source.name.replace(/\.bvh$/i, '')}.mapping.json`);
+			if (source !== null)
+				download_text(mapping_document(source.signature, draft), `${source.name.replace(/\.bvh$/i, '')}.mapping.json`);
 		});
 		this.life.listen(load, 'click', () => this.fileInput.click());
 		this.life.listen(this.fileInput, 'change', () => {
 			const file = this.fileInput.files?.[0];
 			this.fileInput.value = '';
-			if (file !== undefined) void file.text().then((text) => store.dispatch('loadMappingFile', { text, file: file.name }));
+			if (file !== undefined)
+				void file.text().then((text) => store.dispatch('loadMappingFile', { text, file: file.name }));
 		});
 		this.life.listen(window, 'keydown', (event) => {
 			if (event.key === 'Escape' && store.getState().mapping.open) store.dispatch('closeMapping');
@@ -109,20 +153,28 @@ export class MappingDialog {
 		this.shownSource = this.store.getState().mapping.source;
 		this.title.textContent = `Joint mapping: ${file}`;
 		this.selects.clear();
-		this.rows.replaceChildren(...dataset_joints().map((joint) => {
-			const select = el('select', { 'aria-label': `joint for ${joint}`, 'data-joint': joint },
-				el('option', { value: NONE }, '— none (training mean) —'), ...names.map((n) => el('option', { value: n }, n)));
-			this.life.listen(select, 'change', () => this.store.dispatch('setMappingJoint', { joint, source: select.value || null }));
-			this.selects.set(joint, select);
-			return el('tr', {}, el('td', {}, joint), el('td', {}, select));
-		}));
+		this.rows.replaceChildren(
+			...dataset_joints().map((joint) => {
+				const select = el(
+					'select',
+					{ 'aria-label': `joint for ${joint}`, 'data-joint': joint },
+					el('option', { value: NONE }, '— none (training mean) —'),
+					...names.map((n) => el('option', { value: n }, n)),
+				);
+				this.life.listen(select, 'change', () =>
+					this.store.dispatch('setMappingJoint', { joint, source: select.value || null }),
+				);
+				this.selects.set(joint, select);
+				return el('tr', {}, el('td', {}, joint), el('td', {}, select));
+			}),
+		);
 	}
 }
 
 function read_mappings(): Record<string, Record<string, string>> {
 	try {
 		const saved = JSON.parse(localStorage.getItem(STORAGE_KEY) ?? '{}') as unknown;
-		return typeof saved === 'object' && saved !== null ? saved as Record<string, Record<string, string>> : {};
+		return typeof saved === 'object' && saved !== null ? (saved as Record<string, Record<string, string>>) : {};
 	} catch {
 		return {}; // an unreadable entry is a missing one: the names map again
 	}

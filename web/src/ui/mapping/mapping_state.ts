@@ -36,7 +36,12 @@ export function saved_mapping(mapping: MappingState, bvh: Bvh): Mapping | undefi
 
 /** The dialog's state for a newly loaded clip: its source when the clip is on a skeleton of its own (`own`). */
 export function mapping_for(mapping: MappingState, own: boolean, bvh: Bvh, name: string): MappingState {
-	return { ...mapping, open: false, problem: null, source: own ? { bvh, name, signature: skeleton_signature(bvh.names, bvh.parents) } : null };
+	return {
+		...mapping,
+		open: false,
+		problem: null,
+		source: own ? { bvh, name, signature: skeleton_signature(bvh.names, bvh.parents) } : null,
+	};
 }
 
 /** A mapping file as the dialog downloads it (python -m training retarget --mapping reads it too). */
