@@ -140,3 +140,160 @@ def test_mmd_statistic_is_the_unbiased_estimate_written_out():
     kxx, kyy, kxy = k(x, x), k(y, y), k(x, y)
     expected = (kxx.sum() - 7) / (7 * 6) + (kyy.sum() - 5) / (5 * 4) - 2 * kxy.mean()
     assert test.mmd2 == pytest.approx(expected)
+
+
+# --------------------------------------------------------------------------- intervals by clip
+
+
+def clustered(clips=40, per_clip=12, spread=1.0, noise=0.1, seed=0):
+    """Per-window values whose clips differ by `spread` and whose windows differ within a clip
+    by `noise`, with the clip labels (strings, in no particular order)."""
+    r = rng(seed)
+    level = r.normal(scale=spread, size=clips)
+    labels = np.repeat([f"clip-{(7 * c) % clips:03d}" for c in range(clips)], per_clip)
+    values = np.repeat(level, per_clip) + r.normal(scale=noise, size=clips * per_clip)
+    return values, labels
+
+
+def test_with_identical_windows_within_clips_the_clip_interval_is_that_of_the_clip_means():
+    means = rng(3).normal(size=25)
+    labels = np.repeat(np.arange(25), 8)
+    values = np.repeat(means, 8)
+    by_clip = M.clip_bootstrap_mean(values, labels, resamples=500, seed=4)
+    of_means = M.bootstrap_mean(means, resamples=500, seed=4)
+    assert by_clip.value == pytest.approx(of_means.value)
+    assert by_clip.low == pytest.approx(of_means.low) and by_clip.high == pytest.approx(of_means.high)
+    # the windows shuffled: the same clips, the same interval
+    order = rng(5).permutation(len(values))
+    shuffled = M.clip_bootstrap_mean(values[order], labels[order], resamples=500, seed=4)
+    assert shuffled.low == pytest.approx(by_clip.low) and shuffled.high == pytest.approx(by_clip.high)
+
+
+def test_clip_intervals_are_wider_than_window_intervals_on_clustered_data():
+    values, labels = clustered()
+    by_clip, by_window = M.clip_bootstrap_mean(values, labels), M.bootstrap_mean(values)
+    assert by_clip.value == pytest.approx(values.mean()) and by_clip.low < by_clip.value < by_clip.high
+    assert by_clip.high - by_clip.low > 2.5 * (by_window.high - by_window.low)
+    # the clip interval is about the clip means' standard error: ~1 / √40 each side of the mean
+    assert 0.5 < (by_clip.high - by_clip.low) / (2 * 1.96 * np.std(values) / math.sqrt(40)) < 1.5
+
+
+def test_clip_bootstrap_weights_clips_by_their_windows():
+    """A clip drawn counts all its windows: the value is the mean over windows, not of clip means."""
+    values = np.array([0.0, 0.0, 0.0, 3.0])
+    labels = np.array(["a", "a", "a", "b"])
+    est = M.clip_bootstrap_mean(values, labels, resamples=2000)
+    assert est.value == pytest.approx(0.75) and est.low == 0.0 and est.high == 3.0
+
+
+def test_clip_difference_is_paired_by_window_and_resampled_by_clip():
+    values, labels = clustered(seed=1)
+    shift = values + 0.05  # a small, constant improvement per window: paired, it holds
+    diff = M.clip_difference_interval(shift, values, labels)
+    assert diff.value == pytest.approx(0.05) and diff.low == pytest.approx(0.05) and diff.high == pytest.approx(0.05)
+    assert M.verdict(diff) == "higher"
+    # unpaired, the clips' spread would hide it
+    assert M.verdict(M.difference_interval(shift, values)) == "no difference"
+    # a difference that is one clip's alone does not hold when resampled by clip
+    one_clip = values + np.where(labels == labels[0], 5.0, 0.0)
+    assert M.verdict(M.clip_difference_interval(one_clip, values, labels)) == "no difference"
+    with pytest.raises(ValueError, match="paired"):
+        M.clip_difference_interval(values, values[:-1], labels)
+
+
+def test_clip_intervals_are_seeded():
+    values, labels = clustered(seed=2)
+    assert M.clip_bootstrap_mean(values, labels, seed=7) == M.clip_bootstrap_mean(values, labels, seed=7)
+    assert M.clip_bootstrap_mean(values, labels, seed=7) != M.clip_bootstrap_mean(values, labels, seed=8)
+    other = values[::-1]
+    assert M.clip_difference_interval(values, other, labels, seed=3) == M.clip_difference_interval(
+        values, other, labels, seed=3
+    )
+    first = M.one_window_per_clip(labels, rng(11))
+    assert np.array_equal(first, M.one_window_per_clip(labels, rng(11)))
+    assert not np.array_equal(first, M.one_window_per_clip(labels, rng(12)))
+
+
+def test_one_window_per_clip_takes_exactly_one_of_each_at_random():
+    _, labels = clustered(clips=30, per_clip=5, seed=3)
+    sizes = np.array([1, 2, 3, 50])
+    uneven = np.repeat(["d", "c", "b", "a"], sizes)
+    picks = M.one_window_per_clip(uneven, rng(0))
+    assert len(picks) == 4 and np.all(np.diff(picks) > 0)
+    assert sorted(uneven[picks]) == ["a", "b", "c", "d"]
+    seen = {int(i) for s in range(200) for i in M.one_window_per_clip(labels, rng(s))}
+    assert seen == set(range(len(labels)))  # every window of every clip can be drawn
+    counts = np.bincount([M.one_window_per_clip(uneven, rng(s))[3] for s in range(3000)], minlength=56)[6:]
+    assert counts.min() > 20  # the 50-window clip's windows come about evenly (60 expected each)
+
+
+# --------------------------------------------------------------------------- skating (GMD-style)
+
+
+def foot(frames=31, x_per_frame=0.0, height=0.0):
+    """One foot point [T, 1, 3]: at `height` cm, moving `x_per_frame` cm along x each frame."""
+    t = np.arange(frames, dtype=float)
+    return np.stack([t * x_per_frame, np.full(frames, height), np.zeros(frames)], axis=-1)[:, None]
+
+
+def test_a_planted_foot_skates_zero():
+    planted = foot() + np.array([12.0, 3.0, -4.0])
+    out = M.skating(planted, fps=30)
+    assert out == M.Skating(contact_steps=30, skating_steps=0, ratio=0.0, mean_speed_cm_s=0.0)
+
+
+def test_a_foot_sliding_on_the_floor_at_30_cm_s_skates_every_contact_step():
+    sliding = foot(x_per_frame=1.0)  # 1 cm per frame at 30 fps
+    out = M.skating(sliding, fps=30)
+    assert out.contact_steps == 30 and out.skating_steps == 30
+    assert out.ratio == 1.0 and out.mean_speed_cm_s == pytest.approx(30.0)
+    slow = M.skating(foot(x_per_frame=0.4), fps=30)  # 12 cm/s: under 15 cm/s, in contact but not skating
+    assert slow.contact_steps == 30 and slow.ratio == 0.0
+    # the speed is horizontal only: sinking 1 cm a frame within the contact band is no skate
+    vertical = foot(frames=3) + np.array([0.0, 1.0, 0.0]) * np.arange(3)[:, None, None] * -0.5
+    assert M.skating(vertical, fps=30).skating_steps == 0
+
+
+def test_a_foot_in_the_air_has_no_contact():
+    t = np.arange(31)
+    step = foot()
+    air = (t >= 5) & (t <= 25)
+    step[air, 0, 1] = 20.0  # lifted for frames 5-25 …
+    step[:, 0, 0] = 3.0 * np.clip(t - 4, 0, 21)  # … and moved 63 cm forward while up, at 90 cm/s
+    out = M.skating(step, fps=30)
+    assert out.contact_steps == 8 and out.skating_steps == 0  # frames 0-4 and 26-30 on the floor, standing
+    # a window cut within the swing has no floor in it: its lowest point is taken as one (what per-window floors cost)
+    assert M.skating(step[6:25], fps=30).contact_steps == 18
+    # contact needs two consecutive frames: a foot that touches down on single frames never is
+    tapping = foot(frames=10)
+    tapping[1::2, 0, 1] = 5.0
+    assert M.skating(tapping, fps=30).contact_steps == 0
+
+
+def test_each_point_has_its_own_floor():
+    ankle = foot(height=8.0)  # planted, 8 cm up
+    toe = foot(x_per_frame=1.0, height=0.0)  # sliding on the floor
+    lifted_toe = foot(x_per_frame=1.0, height=20.0)  # sliding, its lowest height 20 cm: its own floor
+    both = M.skating(np.concatenate([ankle, toe], axis=1), fps=30)
+    assert both.contact_steps == 60 and both.skating_steps == 30 and both.ratio == 0.5
+    assert both.mean_speed_cm_s == pytest.approx(30.0)
+    assert M.skating(np.concatenate([ankle, lifted_toe], axis=1), fps=30).skating_steps == 30
+    # thresholds are arguments: 10 cm of contact band, 40 cm/s before a slide counts
+    assert M.skating(toe, fps=30, skate_speed_cm_s=40.0).skating_steps == 0
+    assert (
+        M.skating(np.concatenate([ankle + [0, 5.0, 0], toe], axis=1), fps=30, contact_height_cm=10.0).contact_steps
+        == 60
+    )
+
+
+def test_pooled_skating_counts_all_steps():
+    parts = [
+        M.skating(foot(x_per_frame=1.0), fps=30),
+        M.skating(foot(), fps=30),
+        M.skating(foot(x_per_frame=2.0), fps=30),
+    ]
+    pooled = M.pooled_skating(parts)
+    assert pooled.contact_steps == 90 and pooled.skating_steps == 60
+    assert pooled.ratio == pytest.approx(2 / 3) and pooled.mean_speed_cm_s == pytest.approx(45.0)
+    assert M.pooled_skating([]) == M.Skating(0, 0, 0.0, 0.0)
+    assert pooled.to_dict()["ratio"] == pooled.ratio

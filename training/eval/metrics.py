@@ -65,6 +65,61 @@ def difference_interval(a: np.ndarray, b: np.ndarray, resamples: int = 1000, see
     return Estimate(float(a.mean() - b.mean()), float(np.quantile(diff, 0.025)), float(np.quantile(diff, 0.975)))
 
 
+def _clip_index(clips: np.ndarray, n: int) -> tuple[np.ndarray, int]:
+    """Each window's clip as 0 … C − 1 (the clips' sorted order) and C, from labels [N] of any kind."""
+    clips = np.asarray(clips)
+    if clips.shape != (n,):
+        raise ValueError(f"clip labels of shape {clips.shape} for {n} windows: expected one label per window")
+    if n == 0:
+        raise ValueError("no windows: an interval needs at least one clip")
+    labels, index = np.unique(clips, return_inverse=True)
+    return index.reshape(-1), len(labels)
+
+
+def clip_bootstrap_mean(values: np.ndarray, clips: np.ndarray, resamples: int = 1000, seed: int = 0) -> Estimate:
+    """Mean of per-window `values` [N] with a 95 % interval by clip: a block bootstrap that
+    resamples the clips (labels [N], one per window) with replacement and takes the mean of all
+    the drawn clips' windows, a clip drawn twice counting twice (percentile interval).
+
+    Windows cut from one clip overlap and share its performer, so they are not independent
+    draws: resampling windows makes intervals several times too narrow; resampling clips
+    keeps what a clip's windows share inside each draw. The value is the mean over all
+    windows. With one window per clip (or windows identical within a clip and the same
+    number per clip) this is bootstrap_mean of the clip means, draw for draw."""
+    values = np.asarray(values, dtype=np.float64)
+    index, count = _clip_index(clips, len(values))
+    sums = np.bincount(index, weights=values, minlength=count)  # [C]
+    sizes = np.bincount(index, minlength=count).astype(np.float64)  # [C]
+    rng = np.random.default_rng(seed)
+    drawn = rng.integers(0, count, size=(resamples, count))  # [R, C] clips drawn
+    means = sums[drawn].sum(axis=1) / sizes[drawn].sum(axis=1)  # [R]
+    return Estimate(float(values.mean()), float(np.quantile(means, 0.025)), float(np.quantile(means, 0.975)))
+
+
+def clip_difference_interval(
+    a: np.ndarray, b: np.ndarray, clips: np.ndarray, resamples: int = 1000, seed: int = 0
+) -> Estimate:
+    """mean(a) − mean(b) of two measures of the same windows (a, b [N], paired by window:
+    two models on the same test windows) with a 95 % interval resampled by clip
+    (clip_bootstrap_mean of the per-window differences)."""
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    if a.shape != b.shape:
+        raise ValueError(f"paired measures of shapes {a.shape} and {b.shape}: expected one value per window in each")
+    return clip_bootstrap_mean(a - b, clips, resamples, seed)
+
+
+def one_window_per_clip(clips: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Indices (ascending) of one window drawn at random from each clip (labels [N]) → [C]:
+    a set of windows with no two from one clip, for tests that assume independent samples
+    (the MMD test, a permutation test) when windows overlap within clips."""
+    index, count = _clip_index(clips, len(np.asarray(clips)))
+    order = np.argsort(index, kind="stable")  # windows grouped by clip
+    sizes = np.bincount(index, minlength=count)  # [C]
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    picked = starts + np.minimum((rng.random(count) * sizes).astype(np.int64), sizes - 1)
+    return np.sort(order[picked])
+
+
 def verdict(difference: Estimate) -> str:
     """The rule every rendered finding follows: it holds when the 95 % interval of the
     difference excludes 0."""
@@ -194,3 +249,73 @@ def foot_skating(feet: np.ndarray, fps: float, height_cm: float = 4.0) -> float:
         return 0.0
     horizontal = np.linalg.norm((feet[1:] - feet[:-1])[..., [0, 2]], axis=-1)  # [T-1, F]
     return float(horizontal[contact].mean() * fps)
+
+
+# --------------------------------------------------------------------------- foot skating, as the field measures it
+
+
+SKATE_CONTACT_HEIGHT_CM = 2.0
+SKATE_SPEED_CM_S = 15.0
+
+
+@dataclass(frozen=True)
+class Skating:
+    """Foot skating over a set of frame-to-frame steps × foot points (skating())."""
+
+    contact_steps: int  # steps (one point, one frame to the next) in ground contact
+    skating_steps: int  # of those, the steps whose horizontal speed exceeds the threshold
+    ratio: float  # skating_steps / contact_steps; 0 without contact
+    mean_speed_cm_s: float  # mean horizontal speed over the skating steps; 0 without any
+
+    def to_dict(self) -> dict:
+        return {
+            "contact_steps": self.contact_steps,
+            "skating_steps": self.skating_steps,
+            "ratio": self.ratio,
+            "mean_speed_cm_s": self.mean_speed_cm_s,
+        }
+
+
+def _skating_of(contact_steps: int, skating_steps: int, speed_sum: float) -> Skating:
+    return Skating(
+        contact_steps,
+        skating_steps,
+        skating_steps / contact_steps if contact_steps else 0.0,
+        speed_sum / skating_steps if skating_steps else 0.0,
+    )
+
+
+def skating(
+    feet: np.ndarray,
+    fps: float,
+    contact_height_cm: float = SKATE_CONTACT_HEIGHT_CM,
+    skate_speed_cm_s: float = SKATE_SPEED_CM_S,
+) -> Skating:
+    """Foot skating as the motion-generation literature measures it (GMD-style): feet [T, F, 3]
+    are world positions (cm, y up) of F foot points over T frames (the ankles and the toes:
+    a rolling foot moves its ankle forward while the toe is planted, so the ankle alone
+    counts heel strike and toe-off as skating).
+
+    Each point's floor is its own lowest height in the window. A point is in contact on a
+    frame-to-frame step when it is within `contact_height_cm` of its floor on both frames
+    (two consecutive frames), and skates on that step when its horizontal (x, z) speed then
+    exceeds `skate_speed_cm_s`. The defaults, 2 cm and 15 cm/s, are for 30 fps windows in
+    centimetres (the dataset's rate and unit): the two-frame rule spans 1/15 s there, so
+    other rates change what counts as contact. A point that never comes down within the
+    window still has a floor (its lowest height) and so still counts contact there."""
+    feet = np.asarray(feet, dtype=np.float64)
+    if feet.ndim != 3 or feet.shape[2] != 3:
+        raise ValueError(f"feet of shape {feet.shape}: expected [T, F, 3] world positions")
+    above = feet[..., 1] - feet[..., 1].min(axis=0)  # [T, F] each point over its own floor
+    contact = (above[1:] < contact_height_cm) & (above[:-1] < contact_height_cm)  # [T-1, F]
+    speed = np.linalg.norm((feet[1:] - feet[:-1])[..., [0, 2]], axis=-1) * fps  # [T-1, F] cm/s
+    skates = contact & (speed > skate_speed_cm_s)
+    return _skating_of(int(contact.sum()), int(skates.sum()), float(speed[skates].sum()))
+
+
+def pooled_skating(parts: list[Skating]) -> Skating:
+    """One Skating over several windows' steps (their counts summed, the mean speed weighted by
+    skating steps): the ratio of all contact steps, not a mean of per-window ratios."""
+    contact = sum(p.contact_steps for p in parts)
+    skated = sum(p.skating_steps for p in parts)
+    return _skating_of(contact, skated, sum(p.mean_speed_cm_s * p.skating_steps for p in parts))
