@@ -45,6 +45,7 @@ from .skeleton import ACROSS_JOINTS, HIPS_NAME, ROOT_NAME, Skeleton
 POSE_REPRESENTATION = "bn2-expmap-meanref-v1"
 QUATERNION_ORDER = "wxyz"
 ROOT_FEATURES = 7
+ROTATION_START = ROOT_FEATURES - 3  # pose[4:7], the Hips rotation: the first rotation channel
 UP = np.array([0.0, 1.0, 0.0])
 
 

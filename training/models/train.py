@@ -23,7 +23,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from ..data.pose import ROOT_FEATURES
+from ..data.pose import ROTATION_START
 from ..data.windows import WindowSet
 from .checkpoint import AUTOENCODER, CheckpointError, load_checkpoint
 from .config import ConfigError, TrainConfig
@@ -108,13 +108,10 @@ def discriminator_loss(out: dict, style: torch.Tensor) -> tuple[torch.Tensor | N
     return (cast(torch.Tensor, sum(terms)) if terms else None), parts
 
 
-ROOT_ROTATION_START = ROOT_FEATURES - 3  # pose[4:7], the Hips rotation: the first rotation channel
-
-
 def build_model(config: TrainConfig, cache_meta: dict) -> AdversarialAutoencoder:
     mean = torch.tensor(cache_meta["mean_pose"], dtype=torch.float32)
     std = torch.tensor(cache_meta["std_pose"], dtype=torch.float32)
-    std[ROOT_ROTATION_START:] = std[ROOT_ROTATION_START:].clamp_min(math.radians(config.std_floor_deg))
+    std[ROTATION_START:] = std[ROTATION_START:].clamp_min(math.radians(config.std_floor_deg))
     return AdversarialAutoencoder(
         config, cache_meta["dim"], len(cache_meta["styles"]), mean, std, recon_scale_of(cache_meta)
     )
