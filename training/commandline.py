@@ -11,6 +11,7 @@ from typing import Any
 Argument = tuple[tuple[str, ...], dict[str, Any]]
 
 DEFAULT_DATA = "../shared/datasets/bandai-namco-motion-2.tar.xz"
+OTHER_PERFORMERS = "../shared/datasets/other-performers.tar.xz"  # people outside the training data
 # Literals rather than imports, so that `--help` does not load data/dataset.py (tests/python/test_dataset.py
 # checks them against it)
 FOLD_NAMES = ("fold-a-wave", "fold-b-raise-up", "fold-c-run")  # data.dataset.FOLDS' keys

@@ -5,13 +5,19 @@ trained on another split."""
 import json
 import shutil
 
+import numpy as np
 import pytest
 
 from conftest import REPO
 from training.__main__ import main
-from training.eval.suite import STAGES, Sizes, run_suite
+from training.commandline import OTHER_PERFORMERS
+from training.eval.suite import Sizes, run_suite, stages
 from training.models.checkpoint import load_checkpoint, save_checkpoint
 from training.models.shipped import EXPORTED_MODEL_IDS
+
+# The quick report measures the archive when there is one (the CLI's default); reruns on its
+# stage folder pass the same, or the stage's key differs.
+PERFORMERS = (REPO / OTHER_PERFORMERS) if (REPO / OTHER_PERFORMERS).exists() else None
 
 
 @pytest.fixture(scope="module")
@@ -38,19 +44,20 @@ def quick_report(real_cache, tmp_path_factory):
 
 def test_quick_eval_writes_every_table_and_its_figures(quick_report):
     out, report = quick_report
-    assert report["quick"] and set(report["tables"]) == set(STAGES)
+    assert report["quick"] and set(report["tables"]) == set(stages(thesis_tables=False))
     assert set(report["models"]) == set(EXPORTED_MODEL_IDS)
     assert report["not_trained"], "with no runs folder every baseline is listed as not trained"
     t = report["tables"]
-    assert t["reconstruction"]["mean_pose"]["value"] > 0
+    assert t["reconstruction"]["mean_pose_cm"]["value"] > 0
     for model_id in EXPORTED_MODEL_IDS:
-        rec = t["reconstruction"]["models"][model_id]["rad_per_joint"]
+        rec = t["reconstruction"]["models"][model_id]["cm_per_joint"]
         assert rec["low"] <= rec["value"] <= rec["high"]
-        assert t["distances"]["models"][model_id]["g2t"]["value"] > 0
+        assert t["distances"]["models"][model_id]["g2t_cm"]["value"] > 0
         assert 0 < t["prior_fit"]["models"][model_id]["mmd"]["p_value"] <= 1
+        assert t["skating"]["models"][model_id]["generated"]["contact_steps"] > 0
     assert set(t["forecast"]["models"]) >= {"zero-velocity", "asae-delta"}
-    assert len(t["forecast"]["models"]["asae-delta"]["mse"]) == len(t["forecast"]["horizons_frames"])
-    assert set(t["style"]["models"]) == {"casae-delta", "asfsae-delta", "dasae-d8-delta"}
+    assert len(t["forecast"]["models"]["asae-delta"]["cm"]) == len(t["forecast"]["horizons_frames"])
+    assert set(t["style"]["models"]) == {"identity", "replace", "casae-delta", "asfsae-delta", "dasae-d8-delta"}
     for figure in ("eval-forecast.png", "eval-prior-fit.png"):
         assert (out / figure).stat().st_size > 1000
 
@@ -65,15 +72,28 @@ def test_a_rerun_keeps_finished_stages(quick_report, real_cache):
         out / "work",
         Sizes.quick(),
         "test",
+        performers=PERFORMERS,
         log=lines.append,
     )
     assert lines == [], f"recomputed: {lines}"
     assert again["tables"] == report["tables"]
 
 
-def test_a_killed_run_resumes_at_the_missing_row(quick_report, real_cache):
+def test_the_reference_rows_measure_what_they_should(quick_report):
+    """Identity transfer keeps every window, so its content accuracy is the judge's own on the
+    real source windows and its rotations are the input's; a model's distance set is as large
+    as the reference row's (validation windows)."""
+    t = quick_report[1]["tables"]
+    for pair in t["style"]["judges"]:
+        identity = t["style"]["models"]["identity"][pair]
+        assert identity["content_accuracy"]["value"] == pytest.approx(t["style"]["real"][pair]["content"]["value"])
+        assert identity["geodesic_rad"]["value"] < 1e-9 < t["style"]["models"]["replace"][pair]["geodesic_rad"]["value"]
+    assert t["distances"]["windows"] == quick_report[1]["windows"]["validation"]
+    assert t["reconstruction"]["space"].startswith("cm")
+
+
+def test_thesis_tables_add_parzen_and_nothing_else(quick_report, real_cache):
     out, report = quick_report
-    (out / "work" / "parzen" / "asae-delta.json").unlink()
     lines = []
     again = run_suite(
         load_cache(real_cache),
@@ -82,10 +102,32 @@ def test_a_killed_run_resumes_at_the_missing_row(quick_report, real_cache):
         out / "work",
         Sizes.quick(),
         "test",
+        performers=PERFORMERS,
+        log=lines.append,
+        thesis_tables=True,
+    )
+    assert {line.split("/")[0] for line in lines} == {"parzen"}
+    assert {k: v for k, v in again["tables"].items() if k != "parzen"} == report["tables"]
+    for model_id in EXPORTED_MODEL_IDS:
+        assert np.isfinite(again["tables"]["parzen"]["models"][model_id]["log_likelihood"]["value"])
+
+
+def test_a_killed_run_resumes_at_the_missing_row(quick_report, real_cache):
+    out, report = quick_report
+    (out / "work" / "distances" / "asae-delta.json").unlink()
+    lines = []
+    again = run_suite(
+        load_cache(real_cache),
+        REPO / "checkpoints",
+        out / "no-runs",
+        out / "work",
+        Sizes.quick(),
+        "test",
+        performers=PERFORMERS,
         log=lines.append,
     )
-    assert [line.split(":")[0] for line in lines] == ["parzen/asae-delta"]
-    assert again["tables"]["parzen"] == report["tables"]["parzen"]
+    assert [line.split(":")[0] for line in lines] == ["distances/asae-delta"]
+    assert again["tables"]["distances"] == report["tables"]["distances"]
 
 
 def test_only_computes_the_named_models_rows(quick_report, real_cache, tmp_path):
@@ -101,6 +143,7 @@ def test_only_computes_the_named_models_rows(quick_report, real_cache, tmp_path)
         tmp_path / "work",
         Sizes.quick(),
         "test",
+        performers=PERFORMERS,
         log=lines.append,
         only={"asae-delta"},
     )
@@ -112,6 +155,7 @@ def test_only_computes_the_named_models_rows(quick_report, real_cache, tmp_path)
         tmp_path / "work",
         Sizes.quick(),
         "test",
+        performers=PERFORMERS,
         log=lines.append,
     )
     assert {line.split(":")[0].split("/")[1] for line in lines} == {"sae"}
@@ -123,7 +167,7 @@ def test_rows_of_a_model_trained_elsewhere_are_carried_with_their_commit(quick_r
     previous = json.loads(json.dumps(report))
     previous["commit"] = "abc1234"
     previous["models"]["svae"] = report["models"]["sae"] | {"kind": "svae", "measured_at": "abc1234"}
-    previous["tables"]["parzen"]["models"]["svae"] = report["tables"]["parzen"]["models"]["sae"]
+    previous["tables"]["distances"]["models"]["svae"] = report["tables"]["distances"]["models"]["sae"]
     again = run_suite(
         load_cache(real_cache),
         REPO / "checkpoints",
@@ -131,10 +175,11 @@ def test_rows_of_a_model_trained_elsewhere_are_carried_with_their_commit(quick_r
         out / "work",
         Sizes.quick(),
         "test",
+        performers=PERFORMERS,
         previous=previous,
     )
     assert again["models"]["svae"]["measured_at"] == "abc1234" and "svae" not in again["not_trained"]
-    assert again["tables"]["parzen"]["models"]["svae"] == report["tables"]["parzen"]["models"]["sae"]
+    assert again["tables"]["distances"]["models"]["svae"] == report["tables"]["distances"]["models"]["sae"]
     previous["split_hash"] = "0" * 64
     other = run_suite(
         load_cache(real_cache),
@@ -143,6 +188,7 @@ def test_rows_of_a_model_trained_elsewhere_are_carried_with_their_commit(quick_r
         out / "work",
         Sizes.quick(),
         "test",
+        performers=PERFORMERS,
         previous=previous,
     )
     assert "svae" not in other["models"], "rows of another split are not carried"
@@ -219,8 +265,8 @@ def test_a_fold_row_measures_the_held_out_family_against_its_floor(real_cache, t
     row = report["generalisation"]["folds"]["fold-c-run/asae-delta"]
     assert row["held_out_contents"] == ["run"] and "fold-c-run/asae-delta" in report["fold_models"]
     for group in ("held_out", "held_out_main_test", "seen_contents_test", "shipped_on_held_out_main_test"):
-        assert row[group]["windows"] > 0 and row[group]["mean_pose"]["value"] > 0
+        assert row[group]["windows"] > 0 and row[group]["mean_pose_cm"]["value"] > 0
     # the same weights on the same clips and poses: the stand-in fold's error is the shipped model's
-    assert row["held_out_main_test"]["rad_per_joint"]["value"] == pytest.approx(
-        row["shipped_on_held_out_main_test"]["rad_per_joint"]["value"], rel=1e-6
+    assert row["held_out_main_test"]["cm_per_joint"]["value"] == pytest.approx(
+        row["shipped_on_held_out_main_test"]["cm_per_joint"]["value"], rel=1e-6
     )

@@ -19,6 +19,10 @@ RANK = {"base": 0, "data": 1, "models": 2, "ik": 3, "export": 3, "eval": 3, "chm
 SIDEWAYS = {  # the imports between packages of one rank that the code has, and why
     ("chmm", "export"): "the CHMM export writes through export/publish and export/fixtures",
     ("eval", "export"): "the suite names results by export/publish's sha256",
+    (
+        "eval",
+        "retarget",
+    ): "other performers' clips are evaluated through the retargeter, as a user's clip reaches a model",
     ("ik", "export"): "the GP prior is published through export/publish",
     ("retarget", "export"): "the fixture rigs use export/fixtures and export/fixture_random",
 }

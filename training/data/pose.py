@@ -292,6 +292,21 @@ def body_positions(spec: PoseSpec, poses: np.ndarray) -> np.ndarray:
     return positions
 
 
+def body_error_cm(spec: PoseSpec, truth: np.ndarray, guess: np.ndarray) -> np.ndarray:
+    """[N, W] mean joint distance (cm) on each frame of windows `guess` [N, W, D] from `truth`
+    [N, W, D], the body in place: the root's height, planar velocity and heading rate are
+    taken from `truth` (the evaluation measures them as rows of their own)."""
+    n, w, d = truth.shape
+    placed = guess.copy()
+    placed[..., :4] = truth[..., :4]
+    # body_positions zeroes the planar velocity and heading rate, so a frame's joint positions
+    # depend on that frame alone: every window goes through it as one sequence.
+    distance = np.linalg.norm(
+        body_positions(spec, placed.reshape(n * w, d)) - body_positions(spec, truth.reshape(n * w, d)), axis=-1
+    )  # [N·W, J]
+    return distance.mean(axis=-1).reshape(n, w)  # [N·W] -> [N, W]
+
+
 def local_to_bvh(skeleton: Skeleton, rotations: np.ndarray, translations: np.ndarray, frame_time: float) -> Bvh:
     """Local rotations/translations → a Bvh with the skeleton's channels (Euler in their order)."""
     frames = rotations.shape[0]

@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from ..commandline import CACHE, DATA_REQUIRED, RUNS, THREADS, add_command, arg
+from ..commandline import CACHE, DATA_REQUIRED, OTHER_PERFORMERS, RUNS, THREADS, add_command, arg
 from ..jsonio import write_json
 
 
@@ -53,6 +53,9 @@ def cmd_eval(args: argparse.Namespace) -> None:
     work = Path(args.work or ("runs/eval-quick" if args.quick else "runs/eval"))
     out = Path(args.out)
     previous = json.loads(out.read_text()) if out.exists() and not args.quick else None
+    performers = Path(args.performers)
+    if not performers.exists():
+        print(f"{performers}: no such archive; the other-performers stage is left empty")
     report = run_suite(
         load_cache(Path(args.data)),
         Path(args.checkpoints),
@@ -64,6 +67,8 @@ def cmd_eval(args: argparse.Namespace) -> None:
         previous=previous,
         only=set(args.models) if args.models else None,
         fold_runs=Path(args.folds) if args.folds else None,
+        thesis_tables=args.thesis_tables,
+        performers=performers if performers.exists() else None,
     )
     _write_report(out, report)
     for path in draw_eval_plots(report, out.parent, out.stem):
@@ -123,4 +128,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         arg("--out", default="docs/results/eval.json"),
         THREADS,
         arg("--quick", action="store_true", help="a tiny subset: checks the pipeline, not the numbers"),
+        arg("--thesis-tables", action="store_true", help="Parzen's table 8.1 too (the costliest stage)"),
+        arg(
+            "--performers", default=OTHER_PERFORMERS, help="other-performers.tar.xz (people outside the training data)"
+        ),
     )

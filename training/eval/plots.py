@@ -22,14 +22,12 @@ def draw_forecast(report: dict, path: Path) -> Path:
     ms = table["horizons_ms"]
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     for k, (name, entry) in enumerate(table["models"].items()):
-        value = [e["value"] for e in entry["mse"]]
-        ax.plot(ms, value, marker="o", color=f"C{k}", label=name)
-        ax.fill_between(
-            ms, [e["low"] for e in entry["mse"]], [e["high"] for e in entry["mse"]], color=f"C{k}", alpha=0.2
-        )
+        cm = entry["cm"]
+        ax.plot(ms, [e["value"] for e in cm], marker="o", color=f"C{k}", label=name)
+        ax.fill_between(ms, [e["low"] for e in cm], [e["high"] for e in cm], color=f"C{k}", alpha=0.2)
     ax.set_xlabel("ms after the 0.5 s prefix")
-    ax.set_ylabel("MSE per frame (z-scored pose vector)")
-    ax.set_title(f"Forecasting on {table['windows']} test windows (95 % intervals)", fontsize=10)
+    ax.set_ylabel("error, cm per joint (the body in place)")
+    ax.set_title(f"Forecasting on {table['windows']} test windows (95 % intervals by clip)", fontsize=10)
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=90)

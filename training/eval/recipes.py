@@ -53,9 +53,9 @@ def held_out_contents(cache: Cache) -> tuple[str, ...]:
 
 
 def prior_fit(m, cache: Cache, clips, seed: int = 1) -> dict:
-    poses, style, _, _ = full_windows(WindowSet.from_clips(cache, clips), TEST_STRIDE)
-    pick = np.random.default_rng(seed).choice(len(poses), min(PRIOR_CODES, len(poses)), replace=False)
-    codes = encode(m.module, poses[pick], style[pick])[0]
+    windows = full_windows(WindowSet.from_clips(cache, clips), TEST_STRIDE)
+    pick = np.random.default_rng(seed).choice(len(windows), min(PRIOR_CODES, len(windows)), replace=False)
+    codes = encode(m.module, windows.poses[pick], windows.style[pick])[0]
     prior = np.random.default_rng(seed + 1).normal(size=codes.shape)
     return {
         "codes": len(codes),

@@ -25,8 +25,7 @@ import math
 
 import numpy as np
 
-from ..data.pose import ROTATION_START, PoseSpec, body_positions
-from ..export.familiarity import window_errors_cm
+from ..data.pose import ROTATION_START, PoseSpec, body_error_cm, body_positions
 from . import metrics as M
 
 Z_STD_FLOOR_DEG = 5.0
@@ -65,7 +64,7 @@ def cm_per_joint(spec: PoseSpec, truth: np.ndarray, guess: np.ndarray) -> np.nda
     """[N] mean joint distance (cm) of windows `guess` [N, W, D] from `truth` [N, W, D], the
     body in place (root height too: it is a root row): the reconstruction and forecasting
     measure, the familiarity readout's window error over whole windows."""
-    return window_errors_cm(spec, truth, guess, np.ones(truth.shape[:2], dtype=bool))
+    return body_error_cm(spec, truth, guess).mean(axis=1)
 
 
 def nearest_cm(queries: np.ndarray, pool: np.ndarray, joints: int, exclude_self: bool = False) -> np.ndarray:

@@ -2,16 +2,24 @@
 
 It loads trained models (it trains nothing): the shipped ones from their weights-only
 checkpoints (`checkpoints/<id>/weights.pt`), the baselines and other variants from their
-runs (`runs/<id>/best.pt`), the content classifier (`runs/content-classifier`) and the
-leave-family-out fold runs (`runs/folds/<fold>/<id>`) when they have been trained. Each
+runs (`runs/<id>/best.pt`), the style-transfer judges from theirs (shipped.JUDGES,
+`checkpoints/<judge>/weights.pt`) and the leave-family-out fold runs
+(`runs/folds/<fold>/<id>`) when they have been trained. Each
 stage's shared numbers and each model's row are written to `<work>/<stage>/` as soon as
 they are computed, so a killed run resumes where it stopped and a new model costs only its
 own rows. Run folders are not committed, so rows of a baseline trained in another session
 are carried over from the previous report, marked with the commit that measured them.
 
 Windows: 51 frames (the training window), test windows every 10 frames; clips shorter than
-a window are left out of every measure (the report says how many). Distances are on pose
-vectors z-scored with the training split's statistics, flattened per window.
+a window are left out of every measure (the report says how many).
+
+Spaces (eval/space.py): every verdict is decided in the primary space, joint positions in cm
+with the body in place, the same for every model, baseline and floor; the root's height,
+planar velocity and heading rate are rows of their own. The thesis's tables are also given
+in z-scores with one normaliser for all models (the training spread, rotation channels
+floored at 5°). Intervals are 95 % and by clip (a block bootstrap over the clips the windows
+come from: a clip's overlapping windows are not independent draws); the MMD test takes one
+window per clip; reference rows are measured at the models' set sizes.
 """
 
 from __future__ import annotations
@@ -29,30 +37,34 @@ import torch
 from tqdm import tqdm
 
 from ..data.dataset import FOLDS, Cache, Clip, load_cache
-from ..data.pose import joint_rotations
-from ..data.quat import quat_angle, quat_inv, quat_mul
+from ..data.pose import body_error_cm
 from ..data.windows import WindowSet
 from ..errors import MotionLabError
 from ..export.publish import sha256_of
 from ..jsonio import json_text
-from ..models import styleclf
 from ..models.checkpoint import check_data, load_checkpoint, load_trained
 from ..models.config import RECIPE_FIELDS, TrainConfig, style_input
 from ..models.drive import batched, condition, decode, encode, reconstruct, sample_prior
 from ..models.loop import run_finished
-from ..models.model import Autoencoder, run_stack
+from ..models.model import Autoencoder
 from ..models.predictor import FramePredictor
 from ..models.prior_fit import code_gaussian_kl, mmd_test
-from ..models.shipped import EXPORTED_MODEL_IDS, FOLD_MODEL_IDS, STYLE_CLASSIFIER_ID, TRAINED_BY_TRAIN_BASELINES
+from ..models.shipped import EXPORTED_MODEL_IDS, FOLD_MODEL_IDS, TRAINED_BY_TRAIN_BASELINES
 from . import metrics as M
+from . import performers as OP
 from . import perturb as P
+from . import space as S
+from . import transfer as T
 from .sanity import world_positions
 
 WINDOW = 51
 TEST_STRIDE = 10
 PREFIX = 15  # 0.5 s at 30 fps (table 8.3)
 HORIZONS = (2, 7, 9, 15, 23, 30)  # frames after the prefix: 67, 233, 300, 500, 767, 1000 ms
-FOOT_NAMES = ("Foot_L", "Foot_R")
+# The points foot skating is measured on: ankles and toes (a rolling foot moves its ankle
+# forward while the toe is planted, so the ankle alone calls heel strike and toe-off skating).
+SKATING_POINTS = ("Foot_L", "Toes_L", "Foot_R", "Toes_R")
+SUITE_VERSION = 3  # saved stages and reports of another version are neither reused nor carried
 
 
 @dataclass(frozen=True)
@@ -62,6 +74,7 @@ class Sizes:
     generated: int = 10_000  # windows decoded per model (tables 8.1, 8.2)
     parzen_test: int = 5_000
     parzen_validation: int = 1_000  # to choose the bandwidth
+    distance_windows: int = 3_000  # G2T/T2G: validation windows (the reference) and generated windows alike
     parzen_seeds: int = 5
     prior_codes: int = 2_000  # MMD: encoded test codes vs prior samples
     permutations: int = 1_000
@@ -69,7 +82,7 @@ class Sizes:
     train_stride: int = 20  # training windows for the memorisation check and the codes SAE/DASAE sample from
     max_test: int | None = None  # caps on the windows of each split (quick runs)
     max_train: int | None = None
-    skating_windows: int = 300
+    performer_clips: int | None = None  # other performers: the first clips of each part (quick runs)
 
     @classmethod
     def quick(cls) -> Sizes:
@@ -77,6 +90,7 @@ class Sizes:
             generated=120,
             parzen_test=60,
             parzen_validation=40,
+            distance_windows=60,
             parzen_seeds=2,
             prior_codes=60,
             permutations=50,
@@ -84,7 +98,7 @@ class Sizes:
             train_stride=200,
             max_test=80,
             max_train=300,
-            skating_windows=20,
+            performer_clips=3,
         )
 
 
@@ -162,37 +176,60 @@ def find_models(cache: Cache, checkpoints: Path, runs: Path) -> tuple[list[Candi
     return found, missing
 
 
-def load_style_classifier(cache: Cache, checkpoints: Path):
-    """The shipped style classifier (trained on the training split only), checked against the cache."""
-    return styleclf.load_classifier(checkpoints / STYLE_CLASSIFIER_ID / "weights.pt", cache)[0]
+def load_judges(cache: Cache, checkpoints: Path) -> tuple[dict[str, T.Judges], list[str]]:
+    """The style-transfer judges (shipped.JUDGES, trained on the training split only, used in no
+    loss) whose checkpoints are promoted, and the paths of those that are not. Pair "a" (the
+    shipped style classifier and its content twin) is required: the transfer and quality
+    tables read it."""
+    judges, missing = T.load_judges(checkpoints, cache)
+    if "a" not in judges:
+        raise EvalError(
+            f"judge pair a is missing ({', '.join(map(str, missing))}): python -m training train-judges, then promote"
+        )
+    return judges, [str(p) for p in missing]
 
 
 # --------------------------------------------------------------------------- data
 
 
 @dataclass
-class Data:
-    """The suite's windows, as pose vectors [N, 51, D] (pose units) with labels."""
+class Windows:
+    """One split's windows, as pose vectors (pose units) with their labels."""
 
-    test: np.ndarray
-    test_style: np.ndarray
-    test_content: np.ndarray
-    validation: np.ndarray
-    train: np.ndarray
-    train_style: np.ndarray
-    mean: np.ndarray  # [D] training-split statistics
-    std: np.ndarray
-    left_out: dict  # split -> clips shorter than a window
+    poses: np.ndarray  # [N, 51, D]
+    style: np.ndarray  # [N]
+    content: np.ndarray  # [N]
+    clip: np.ndarray  # [N] the clip each window is cut from: intervals resample clips
+    short_clips: int  # clips shorter than a window, left out
+
+    def __len__(self) -> int:
+        return len(self.poses)
+
+    def take(self, index: np.ndarray) -> Windows:
+        return Windows(self.poses[index], self.style[index], self.content[index], self.clip[index], self.short_clips)
+
+
+@dataclass
+class Data:
+    """The suite's windows and the one z normaliser every model is measured with."""
+
+    test: Windows
+    validation: Windows
+    train: Windows
+    mean: np.ndarray  # [D] training-split mean
+    std: np.ndarray  # [D] training-split spread, rotation channels floored at 5° (space.floored_std)
 
     def z(self, poses: np.ndarray) -> np.ndarray:
-        return (poses - self.mean) / self.std
+        return S.z_scored(poses, self.mean, self.std)
+
+    @property
+    def left_out(self) -> dict[str, int]:
+        return {"test": self.test.short_clips, "val": self.validation.short_clips, "train": self.train.short_clips}
 
 
-def full_windows(
-    windows: WindowSet, stride: int, limit: int | None = None, seed: int = 0
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-    """Every `WINDOW`-frame window of the clips at least that long, every `stride` frames;
-    (poses [N, W, D], style [N], content [N], clips left out)."""
+def full_windows(windows: WindowSet, stride: int, limit: int | None = None, seed: int = 0) -> Windows:
+    """Every `WINDOW`-frame window of the clips at least that long, every `stride` frames; at
+    most `limit`, drawn at random (seeded), never the first ones: windows are in clip order."""
     ids, offsets = windows.starts(WINDOW, stride)
     long_enough = windows.clip_frames[ids] >= WINDOW
     ids, offsets = ids[long_enough], offsets[long_enough]
@@ -200,45 +237,23 @@ def full_windows(
         keep = np.sort(np.random.default_rng(seed).choice(len(ids), limit, replace=False))
         ids, offsets = ids[keep], offsets[keep]
     pose, _, style, content = windows.gather(ids, offsets, WINDOW)
-    return pose.double().numpy(), style.numpy(), content.numpy(), int((windows.clip_frames < WINDOW).sum())
+    short = int((windows.clip_frames < WINDOW).sum())
+    return Windows(pose.double().numpy(), style.numpy(), content.numpy(), np.asarray(ids), short)
 
 
 def load_data(cache: Cache, sizes: Sizes) -> Data:
-    test, test_style, test_content, short_test = full_windows(
-        WindowSet.from_cache(cache, "test"), TEST_STRIDE, sizes.max_test
-    )
-    validation, _, _, short_val = full_windows(WindowSet.from_cache(cache, "val"), TEST_STRIDE, sizes.parzen_validation)
-    train, train_style, _, short_train = full_windows(
-        WindowSet.from_cache(cache, "train"), sizes.train_stride, sizes.max_train
-    )
     return Data(
-        test,
-        test_style,
-        test_content,
-        validation,
-        train,
-        train_style,
+        full_windows(WindowSet.from_cache(cache, "test"), TEST_STRIDE, sizes.max_test),
+        full_windows(WindowSet.from_cache(cache, "val"), TEST_STRIDE, sizes.distance_windows),
+        full_windows(WindowSet.from_cache(cache, "train"), sizes.train_stride, sizes.max_train),
         np.asarray(cache.meta["mean_pose"]),
-        np.asarray(cache.meta["std_pose"]),
-        {"test": short_test, "val": short_val, "train": short_train},
+        S.floored_std(np.asarray(cache.meta["std_pose"])),
     )
 
 
-# --------------------------------------------------------------------------- model calls
-
-
-def classifier_features(classifier, poses: np.ndarray) -> np.ndarray:
-    """The style classifier's penultimate features: its LSTM states averaged over time [N, H]."""
-
-    def features(x: torch.Tensor) -> torch.Tensor:
-        return run_stack(classifier.layers, classifier.norm.normalize(x)).mean(dim=1)
-
-    classifier.eval()
-    return batched(features, torch.from_numpy(poses).float()).double().numpy()
-
-
-def classify(classifier, poses: np.ndarray) -> np.ndarray:
-    return styleclf.classify(classifier, torch.from_numpy(poses).float()).numpy()
+def by_clip(values: np.ndarray, windows: Windows) -> dict:
+    """The mean of per-window `values` [N] with its 95 % interval resampled by clip."""
+    return M.clip_bootstrap_mean(values, windows.clip).to_dict()
 
 
 # --------------------------------------------------------------------------- stages
@@ -253,10 +268,10 @@ class Context:
     cache: Cache
     data: Data
     models: list[Candidate]
-    classifier: torch.nn.Module
-    content_classifier: torch.nn.Module | None
+    judges: dict[str, T.Judges]
     sizes: Sizes
     work: Path
+    performers: Path | None  # other-performers.tar.xz, when there is one
     samples: dict[str, np.ndarray] = field(default_factory=dict)  # model id -> generated windows
     train_codes: dict[str, list[np.ndarray]] = field(default_factory=dict)
     memo: dict[str, object] = field(default_factory=dict)  # what a stage's shared part and its rows both use
@@ -268,8 +283,13 @@ class Context:
 
     def codes_of(self, m: Candidate) -> list[np.ndarray]:
         if m.id not in self.train_codes:
-            self.train_codes[m.id] = encode(m.ae, self.data.train, self.data.train_style)
+            self.train_codes[m.id] = encode(m.ae, self.data.train.poses, self.data.train.style)
         return self.train_codes[m.id]
+
+    def reconstructed(self, m: Candidate) -> np.ndarray:
+        """The model's reconstructions [N, W, D] of the test windows (reconstruction and skating)."""
+        test = self.data.test
+        return self.once(f"reconstructed-{m.id}", lambda: reconstruct(m.ae, test.poses, test.style))
 
     def generated(self, m: Candidate, seed: int = 0) -> np.ndarray:
         """`sizes.generated` windows from the model's prior; seed 0 cached on disk for every stage."""
@@ -290,49 +310,61 @@ class Context:
 class Stage:
     shared: Callable[[Context], dict]
     row: Callable[[Context, Candidate], dict | None]  # None: the stage does not apply to this model
-    classifiers: tuple[str, ...] = ()  # the classifiers ("style", "content") its numbers depend on
+    judged: bool = False  # its numbers depend on the judges' checkpoints
+    performers: bool = False  # its numbers depend on the other-performers archive
 
 
-def rotation_error(ctx_spec, truth_poses: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
-    """Per-window reconstruction error (radians per joint, exact geodesic angle) against
-    `truth_poses` [N, W, D]: poses [N, W, D] -> [N]."""
-    truth = joint_rotations(ctx_spec, truth_poses)  # [N, W, 21, 4]
-
-    def error(poses: np.ndarray, spec=ctx_spec) -> np.ndarray:
-        return quat_angle(quat_mul(quat_inv(truth), joint_rotations(spec, poses))).mean(axis=(1, 2))
-
-    return error
+def cm_error(ctx: Context, truth: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """Per-window reconstruction error in the primary space (cm per joint, the body in place)
+    against `truth` [N, W, D]: poses [N, W, D] -> [N]."""
+    return partial(S.cm_per_joint, ctx.cache.spec, truth)
 
 
-def _reconstruction_floor(ctx: Context) -> tuple[Callable, np.ndarray]:
-    def compute():
-        error = rotation_error(ctx.cache.spec, ctx.data.test)
-        return error, error(np.broadcast_to(ctx.data.mean, ctx.data.test.shape))
+def z_mse(ctx: Context, truth: np.ndarray, poses: np.ndarray) -> np.ndarray:
+    """[N] mean squared error per pose number in the secondary space (the one floored z)."""
+    return ((ctx.data.z(poses) - ctx.data.z(truth)) ** 2).mean(axis=(1, 2))
 
-    return ctx.once("reconstruction", compute)
+
+def _mean_pose(ctx: Context, shape: tuple[int, ...]) -> np.ndarray:
+    return np.broadcast_to(ctx.data.mean, shape)
+
+
+def _reconstruction_floor(ctx: Context) -> np.ndarray:
+    """[N] the training-mean pose's error on every test window (cm per joint)."""
+    test = ctx.data.test.poses
+    return ctx.once("reconstruction_floor", lambda: S.cm_per_joint(ctx.cache.spec, test, _mean_pose(ctx, test.shape)))
 
 
 def reconstruction_shared(ctx: Context) -> dict:
-    """Test-split reconstruction: the training-mean pose (the floor) with a bootstrap interval."""
-    return {"mean_pose": M.bootstrap_mean(_reconstruction_floor(ctx)[1]).to_dict()}
-
-
-def reconstruction_row(ctx: Context, m: Candidate) -> dict | None:
-    if not m.generative:
-        return None
-    error, floor = _reconstruction_floor(ctx)
-    err = error(reconstruct(m.ae, ctx.data.test, ctx.data.test_style))
+    """Test-split reconstruction: the training-mean pose (the floor)."""
+    test = ctx.data.test
     return {
-        "rad_per_joint": M.bootstrap_mean(err).to_dict(),
-        "ratio_to_mean_pose": M.bootstrap_mean(err / floor.mean()).to_dict(),
+        "space": "cm per joint, the body in place",
+        "mean_pose_cm": by_clip(_reconstruction_floor(ctx), test),
+        "mean_pose_z_mse": by_clip(z_mse(ctx, test.poses, _mean_pose(ctx, test.poses.shape)), test),
     }
 
 
-def perturbed_windows(
-    cache: Cache, clips: list[Clip], perturbation: str, limit: int | None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Test-stride windows (poses [N, W, D], style [N]) of the clips under a perturbation of the
-    generalisation benchmark (perturb.py)."""
+def reconstruction_row(ctx: Context, m: Candidate) -> dict | None:
+    """The model's test-window reconstructions (algorithms 3 and 6): cm per joint beside the
+    floor, the root's own rows, and the z-scored error (secondary)."""
+    if not m.generative:
+        return None
+    test = ctx.data.test
+    guess = ctx.reconstructed(m)
+    cm = S.cm_per_joint(ctx.cache.spec, test.poses, guess)
+    root = S.root_errors(test.poses, guess, float(ctx.cache.meta["fps"]))
+    return {
+        "cm_per_joint": by_clip(cm, test),
+        "ratio_to_mean_pose": by_clip(cm / _reconstruction_floor(ctx).mean(), test),
+        "root": {name: by_clip(values, test) for name, values in root.items()},
+        "z_mse": by_clip(z_mse(ctx, test.poses, guess), test),
+    }
+
+
+def perturbed_windows(cache: Cache, clips: list[Clip], perturbation: str, limit: int | None) -> Windows:
+    """Test-stride windows of the clips under a perturbation of the generalisation benchmark
+    (perturb.py)."""
     spec, fps = cache.spec, float(cache.meta["fps"])
     changed = [
         P.perturb_clip(spec, perturbation, cache.clip_poses(c).astype(np.float64), np.array(c.root0), fps)
@@ -348,47 +380,45 @@ def perturbed_windows(
         np.array([styles.index(c.style) for c in clips]),
         [c.name for c in clips],
     )
-    poses, style, _, _ = full_windows(windows, TEST_STRIDE, limit)
-    return poses, style
+    return full_windows(windows, TEST_STRIDE, limit)
 
 
-def perturbation_sets(cache: Cache, clips: list[Clip], limit: int | None) -> dict:
+def perturbation_sets(cache: Cache, clips: list[Clip], limit: int | None) -> dict[str, Windows]:
     """The windows the benchmark measures, computed once for every model: the clips' own
-    ("unperturbed") and each perturbation's (poses [N, W, D], style [N]). With a window cap
-    (quick runs) only a spread of about cap / 4 clips is perturbed, not every clip."""
+    ("unperturbed") and each perturbation's. With a window cap (quick runs) only a spread of
+    about cap / 4 clips is perturbed, not every clip."""
     if limit is not None:
         clips = clips[:: max(1, len(clips) // max(limit // 4, 1))]
-    poses, style, _, _ = full_windows(WindowSet.from_clips(cache, clips), TEST_STRIDE, limit)
-    return {"unperturbed": (poses, style)} | {
+    unperturbed = full_windows(WindowSet.from_clips(cache, clips), TEST_STRIDE, limit)
+    return {"unperturbed": unperturbed} | {
         name: perturbed_windows(cache, clips, name, limit) for name in P.PERTURBATIONS
     }
 
 
-def perturbation_errors(m: Candidate, cache: Cache, sets: dict) -> dict:
-    """m's reconstruction error on `sets` (perturbation_sets) under each perturbation, as a
-    ratio to the same clips' unperturbed error and to the perturbed clips' training-mean floor
-    (the unperturbed error is taken as exact in the first ratio's interval)."""
-    poses, style = sets["unperturbed"]
-    unperturbed = rotation_error(cache.spec, poses)(reconstruct(m.ae, poses, style)).mean()
-    mean_pose = np.asarray(cache.meta["mean_pose"])
-    out: dict[str, float | dict] = {"unperturbed_rad_per_joint": float(unperturbed)}
+def perturbation_errors(m: Candidate, cache: Cache, sets: dict[str, Windows]) -> dict:
+    """m's reconstruction error (cm per joint) on `sets` (perturbation_sets) under each
+    perturbation, as a ratio to the same clips' unperturbed error and to the perturbed clips'
+    training-mean floor (the unperturbed error is taken as exact in the first ratio's interval)."""
+    spec, mean_pose = cache.spec, np.asarray(cache.meta["mean_pose"])
+    plain = sets["unperturbed"]
+    unperturbed = S.cm_per_joint(spec, plain.poses, reconstruct(m.ae, plain.poses, plain.style)).mean()
+    out: dict[str, float | dict] = {"unperturbed_cm_per_joint": float(unperturbed)}
     for name in P.PERTURBATIONS:
-        changed, changed_style = sets[name]
-        error = rotation_error(cache.spec, changed)
-        err = error(reconstruct(m.ae, changed, changed_style))
-        floor = error(np.broadcast_to(mean_pose, changed.shape))
+        changed = sets[name]
+        err = S.cm_per_joint(spec, changed.poses, reconstruct(m.ae, changed.poses, changed.style))
+        floor = S.cm_per_joint(spec, changed.poses, np.broadcast_to(mean_pose, changed.poses.shape))
         out[name] = {
             "windows": len(changed),
-            "rad_per_joint": M.bootstrap_mean(err).to_dict(),
-            "mean_pose": M.bootstrap_mean(floor).to_dict(),
-            "ratio_to_unperturbed": M.bootstrap_mean(err / unperturbed).to_dict(),
-            "ratio_to_mean_pose": M.bootstrap_mean(err / floor.mean()).to_dict(),
+            "cm_per_joint": by_clip(err, changed),
+            "mean_pose_cm": by_clip(floor, changed),
+            "ratio_to_unperturbed": by_clip(err / unperturbed, changed),
+            "ratio_to_mean_pose": by_clip(err / floor.mean(), changed),
         }
     return out
 
 
 def perturbation_shared(ctx: Context) -> dict:
-    return {"settings": P.settings(), "perturbations": list(P.PERTURBATIONS)}
+    return {"settings": P.settings(), "perturbations": list(P.PERTURBATIONS), "space": "cm per joint"}
 
 
 def perturbation_row(ctx: Context, m: Candidate) -> dict | None:
@@ -403,24 +433,28 @@ def perturbation_row(ctx: Context, m: Candidate) -> dict | None:
 def _parzen_sets(ctx: Context) -> tuple[np.ndarray, np.ndarray]:
     def compute():
         rng = np.random.default_rng(0)
-        test = M.flatten_windows(ctx.data.z(ctx.data.test))
+        test = M.flatten_windows(ctx.data.z(ctx.data.test.poses))
         test = test[rng.choice(len(test), min(ctx.sizes.parzen_test, len(test)), replace=False)]
-        return test, M.flatten_windows(ctx.data.z(ctx.data.validation))
+        validation = M.flatten_windows(ctx.data.z(ctx.data.validation.poses))
+        validation = validation[
+            rng.choice(len(validation), min(ctx.sizes.parzen_validation, len(validation)), replace=False)
+        ]
+        return test, validation
 
     return ctx.once("parzen", compute)
 
 
 def parzen_shared(ctx: Context) -> dict:
     test, validation = _parzen_sets(ctx)
-    return {"test_windows": len(test), "validation_windows": len(validation)}
+    return {"space": "z (floored at 5°)", "test_windows": len(test), "validation_windows": len(validation)}
 
 
 def parzen_row(ctx: Context, m: Candidate) -> dict | None:
-    """Table 8.1: log-likelihood (nats per window) of test windows under a Gaussian Parzen
-    window on the model's generated windows, z-scored and flattened; the bandwidth is the
-    one that gives validation windows the highest likelihood; spread over seeds (a fresh set
-    of generated windows per seed). Parzen estimates in 3,400 dimensions rank models but are
-    not calibrated likelihoods (Theis et al. 2016)."""
+    """Table 8.1 (a thesis table, `--thesis-tables`): log-likelihood (nats per window) of test
+    windows under a Gaussian Parzen window on the model's generated windows, z-scored and
+    flattened; the bandwidth is the one that gives validation windows the highest likelihood;
+    spread over seeds (a fresh set of generated windows per seed). Parzen estimates in 3,400
+    dimensions rank models but are not calibrated likelihoods (Theis et al. 2016)."""
     if not m.generative:
         return None
     test, validation = _parzen_sets(ctx)
@@ -434,59 +468,104 @@ def parzen_row(ctx: Context, m: Candidate) -> dict | None:
     return {"log_likelihood": M.seed_interval(np.array(per_seed)).to_dict(), "per_seed": per_seed, "sigma": sigmas}
 
 
-def _four_distances(generated: np.ndarray, test: np.ndarray) -> dict:
-    g_delta, t_delta = M.first_differences(generated), M.first_differences(test)
+@dataclass(frozen=True)
+class Spaces:
+    """A set of windows in both spaces, as the distance measures take them: per-frame
+    features [N, W, K] (cm: K = J·3 joint coordinates; z: K = D)."""
+
+    cm: np.ndarray
+    z: np.ndarray
+
+
+def _spaces(ctx: Context, poses: np.ndarray) -> Spaces:
+    return Spaces(S.body_features(ctx.cache.spec, poses), ctx.data.z(poses))
+
+
+def _distance_sets(ctx: Context) -> dict[str, Spaces]:
+    return ctx.once(
+        "distance_sets",
+        lambda: {
+            name: _spaces(ctx, w.poses)
+            for name, w in (("test", ctx.data.test), ("validation", ctx.data.validation), ("train", ctx.data.train))
+        },
+    )
+
+
+def _joints(ctx: Context) -> int:
+    return len(ctx.cache.spec.skeleton.names)
+
+
+def _interval(values: np.ndarray, windows: Windows | None) -> dict:
+    """By clip for real windows; by window for generated ones (independent draws)."""
+    return (M.bootstrap_mean(values) if windows is None else M.clip_bootstrap_mean(values, windows.clip)).to_dict()
+
+
+def _four_distances(ctx: Context, queries: Spaces, queries_from: Windows | None) -> dict:
+    """Table 8.2's G2T, T2G and their Δ versions between `queries` (generated windows, or the
+    validation windows `queries_from` for the reference row) and the test windows: in cm, the
+    RMS joint distance to the nearest window of the other set; in z, the thesis's squared
+    distance per frame."""
+    test, test_windows, joints = _distance_sets(ctx)["test"], ctx.data.test, _joints(ctx)
+    g_cm, t_cm = M.first_differences(queries.cm), M.first_differences(test.cm)
+    g_z, t_z = M.first_differences(queries.z), M.first_differences(test.z)
     return {
-        "g2t": M.bootstrap_mean(M.generated_to_true(generated, test)).to_dict(),
-        "t2g": M.bootstrap_mean(M.true_to_generated(generated, test)).to_dict(),
-        "g2t_delta": M.bootstrap_mean(M.generated_to_true(g_delta, t_delta)).to_dict(),
-        "t2g_delta": M.bootstrap_mean(M.true_to_generated(g_delta, t_delta)).to_dict(),
+        "g2t_cm": _interval(S.nearest_cm(queries.cm, test.cm, joints), queries_from),
+        "t2g_cm": _interval(S.nearest_cm(test.cm, queries.cm, joints), test_windows),
+        "g2t_delta_cm": _interval(S.nearest_cm(g_cm, t_cm, joints), queries_from),
+        "t2g_delta_cm": _interval(S.nearest_cm(t_cm, g_cm, joints), test_windows),
+        "g2t_z": _interval(M.generated_to_true(queries.z, test.z), queries_from),
+        "t2g_z": _interval(M.true_to_generated(queries.z, test.z), test_windows),
+        "g2t_delta_z": _interval(M.generated_to_true(g_z, t_z), queries_from),
+        "t2g_delta_z": _interval(M.true_to_generated(g_z, t_z), test_windows),
     }
 
 
 def _test_to_train(ctx: Context) -> np.ndarray:
-    return ctx.once("test_to_train", lambda: M.per_frame_nearest(ctx.data.z(ctx.data.test), ctx.data.z(ctx.data.train)))
+    """[N] each test window's RMS joint distance (cm) to its nearest training window."""
+    sets = _distance_sets(ctx)
+    return ctx.once("test_to_train", lambda: S.nearest_cm(sets["test"].cm, sets["train"].cm, _joints(ctx)))
 
 
 def distances_shared(ctx: Context) -> dict:
     """Table 8.2's reference row: validation windows against the test windows (what a model
-    that generates real motion reaches), and a test window's distance to its nearest
-    training window (the memorisation check's yardstick)."""
+    that generates real motion reaches), as many as each model's generated set; and a test
+    window's distance to its nearest training window (the memorisation check's yardstick)."""
     return {
-        "validation_vs_test": _four_distances(ctx.data.z(ctx.data.validation), ctx.data.z(ctx.data.test)),
-        "test_to_train": M.bootstrap_mean(_test_to_train(ctx)).to_dict(),
+        "space": "cm: RMS joint distance to the nearest window; z: squared distance per frame",
+        "windows": len(ctx.data.validation),
+        "validation_vs_test": _four_distances(ctx, _distance_sets(ctx)["validation"], ctx.data.validation),
+        "test_to_train_cm": by_clip(_test_to_train(ctx), ctx.data.test),
     }
 
 
 def distances_row(ctx: Context, m: Candidate) -> dict | None:
-    """Table 8.2: G2T, T2G and their Δ versions (per-frame squared distances on z-scored
-    windows) between the model's generated windows and the test windows, and the
-    memorisation check: a generated window's distance to its nearest training window
-    against a test window's."""
+    """Table 8.2 between the model's generated windows (as many as the reference row's) and
+    the test windows, and the memorisation check: a generated window's distance to its
+    nearest training window against a test window's."""
     if not m.generative:
         return None
-    generated = ctx.data.z(ctx.generated(m))
-    to_train = M.per_frame_nearest(generated, ctx.data.z(ctx.data.train))
-    return _four_distances(generated, ctx.data.z(ctx.data.test)) | {
-        "generated_to_train": M.bootstrap_mean(to_train).to_dict(),
+    generated = _spaces(ctx, ctx.generated(m)[: len(ctx.data.validation)])
+    to_train = S.nearest_cm(generated.cm, _distance_sets(ctx)["train"].cm, _joints(ctx))
+    return _four_distances(ctx, generated, None) | {
+        "generated_to_train_cm": M.bootstrap_mean(to_train).to_dict(),
         "memorisation_ratio": float(to_train.mean() / _test_to_train(ctx).mean()),
     }
 
 
 def prior_fit_shared(ctx: Context) -> dict:
-    return {"codes": min(ctx.sizes.prior_codes, len(ctx.data.test)), "permutations": ctx.sizes.permutations}
+    return {"codes": len(np.unique(ctx.data.test.clip)), "permutations": ctx.sizes.permutations}
 
 
 def prior_fit_row(ctx: Context, m: Candidate) -> dict | None:
     """Does the code distribution match what the app samples from? The Gaussian KL of encoded
     test codes to the sampling distribution (SAE: the Gaussian fitted to its training codes),
-    and an MMD two-sample test between encoded test codes and prior samples (Gaussian
-    kernel, median-heuristic bandwidth)."""
+    and an MMD two-sample test between encoded test codes and as many prior samples (Gaussian
+    kernel, median-heuristic bandwidth). One test window per clip: the test assumes
+    independent samples, and a clip's overlapping windows are not."""
     if not m.generative:
         return None
-    rng = np.random.default_rng(1)
-    pick = rng.choice(len(ctx.data.test), min(ctx.sizes.prior_codes, len(ctx.data.test)), replace=False)
-    codes = encode(m.ae, ctx.data.test[pick], ctx.data.test_style[pick])[0]
+    test = ctx.data.test.take(M.one_window_per_clip(ctx.data.test.clip, np.random.default_rng(1)))
+    codes = encode(m.ae, test.poses, test.style)[0]
     prior, _ = sample_prior(m.ae, ctx.codes_of(m), len(codes), np.random.default_rng(2))
     if m.config.kind == "sae":
         train = ctx.codes_of(m)[0]
@@ -503,153 +582,296 @@ def prior_fit_row(ctx: Context, m: Candidate) -> dict | None:
     }
 
 
-def _forecast_data(ctx: Context) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(prefixes [N, 15, D] in pose units, z-scored truth [N, 30, D], zero-velocity errors [N, H])."""
+@dataclass(frozen=True)
+class Forecast:
+    """The forecasting benchmark's windows: prefixes [N, 15, D] and the truth after them
+    [N, 30, D] (pose units), and zero-velocity's errors [N, H] in both spaces."""
 
+    prefix: np.ndarray
+    truth: np.ndarray
+    zero_cm: np.ndarray
+    zero_z: np.ndarray
+
+
+def _horizon_errors(ctx: Context, predicted: np.ndarray, truth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """([N, H] cm per joint, [N, H] z MSE per pose number) at the horizons; predicted, truth
+    [N, 30, D] hold the frames after the prefix."""
+    cm = body_error_cm(ctx.cache.spec, truth, predicted)[:, np.asarray(HORIZONS) - 1]
+    return cm, M.forecast_errors(ctx.data.z(predicted), ctx.data.z(truth), HORIZONS)
+
+
+def _forecast_data(ctx: Context) -> Forecast:
     def compute():
-        windows = ctx.data.test[:, : PREFIX + HORIZONS[-1]]
-        prefix, truth = windows[:, :PREFIX], ctx.data.z(windows[:, PREFIX:])
-        zero = M.forecast_errors(ctx.data.z(np.repeat(prefix[:, -1:], HORIZONS[-1], axis=1)), truth, HORIZONS)
-        return prefix, truth, zero
+        windows = ctx.data.test.poses[:, : PREFIX + HORIZONS[-1]]
+        prefix, truth = windows[:, :PREFIX], windows[:, PREFIX:]
+        return Forecast(prefix, truth, *_horizon_errors(ctx, np.repeat(prefix[:, -1:], HORIZONS[-1], axis=1), truth))
 
     return ctx.once("forecast", compute)
 
 
-def _forecast_entry(errors: np.ndarray, zero: np.ndarray) -> dict:
-    """errors, zero [N, H] -> the MSE per horizon and its difference from zero-velocity."""
+def _forecast_entry(ctx: Context, cm: np.ndarray, z: np.ndarray) -> dict:
+    """A forecaster's errors (cm, z [N, H]) per horizon and their differences from
+    zero-velocity, paired by window and resampled by clip."""
+    data, clips = _forecast_data(ctx), ctx.data.test.clip
+    horizons = range(len(HORIZONS))
     return {
-        "mse": [M.bootstrap_mean(errors[:, k]).to_dict() for k in range(len(HORIZONS))],
-        "minus_zero_velocity": [
-            M.difference_interval(errors[:, k], zero[:, k]).to_dict() for k in range(len(HORIZONS))
+        "cm": [by_clip(cm[:, k], ctx.data.test) for k in horizons],
+        "cm_minus_zero_velocity": [
+            M.clip_difference_interval(cm[:, k], data.zero_cm[:, k], clips).to_dict() for k in horizons
+        ],
+        "z_mse": [by_clip(z[:, k], ctx.data.test) for k in horizons],
+        "z_minus_zero_velocity": [
+            M.clip_difference_interval(z[:, k], data.zero_z[:, k], clips).to_dict() for k in horizons
         ],
     }
 
 
 def forecast_shared(ctx: Context) -> dict:
-    """Table 8.3: after a 15-frame (0.5 s) prefix, the mean squared error per frame (z-scored
-    pose vectors) at frames 2 … 30 after it; zero-velocity holds the last prefix frame."""
-    prefix, _, zero = _forecast_data(ctx)
+    """Table 8.3: after a 15-frame (0.5 s) prefix, the error at frames 2 … 30 after it, in cm
+    per joint (the body in place) and as the thesis's mean squared error of z-scored pose
+    numbers; zero-velocity holds the last prefix frame."""
+    data = _forecast_data(ctx)
     return {
         "horizons_frames": list(HORIZONS),
         "horizons_ms": [round(1000 * h / ctx.cache.meta["fps"]) for h in HORIZONS],
-        "windows": len(prefix),
-        "models": {"zero-velocity": _forecast_entry(zero, zero)},
+        "windows": len(data.prefix),
+        "models": {"zero-velocity": _forecast_entry(ctx, data.zero_cm, data.zero_z)},
     }
 
 
 def forecast_row(ctx: Context, m: Candidate) -> dict | None:
     """ASAE (encode the prefix, decode prefix + 30 frames from its code, §8.2.3) and the frame
     predictors (ERD, LSTM3LR)."""
-    prefix, truth, zero = _forecast_data(ctx)
+    data = _forecast_data(ctx)
     if m.config.kind == "asae":
-        codes = encode(m.ae, prefix, ctx.data.test_style)
+        codes = encode(m.ae, data.prefix, ctx.data.test.style)
         forecast = decode(m.ae, codes[0], None, PREFIX + HORIZONS[-1])[:, PREFIX:]
     elif not m.generative:
-        predicted = batched(lambda x: m.predictor.forecast(x, HORIZONS[-1]), torch.from_numpy(prefix).float())
+        predicted = batched(lambda x: m.predictor.forecast(x, HORIZONS[-1]), torch.from_numpy(data.prefix).float())
         forecast = predicted.double().numpy()
     else:
         return None
-    return _forecast_entry(M.forecast_errors(ctx.data.z(forecast), truth, HORIZONS), zero)
+    return _forecast_entry(ctx, *_horizon_errors(ctx, forecast, data.truth))
 
 
-def restyled(ctx: Context, m: Candidate, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Test windows restyled to each of the other styles: (windows [N·(S−1), W, D], target
-    style, source content). CASAE/ASFSAE decode their code with the target label; DASAE with
-    the style code of a random training window of the target style."""
-    pick = rng.choice(len(ctx.data.test), min(ctx.sizes.restyle_windows, len(ctx.data.test)), replace=False)
-    poses, styles, contents = ctx.data.test[pick], ctx.data.test_style[pick], ctx.data.test_content[pick]
-    codes = encode(m.ae, poses, styles)
-    num_styles = m.ae.num_styles
-    targets = np.array([[t for t in range(num_styles) if t != s] for s in styles])  # [N, S-1]
-    content = np.repeat(codes[0], num_styles - 1, axis=0)  # [N, Z] -> [N·(S−1), Z]
-    target = targets.reshape(-1)  # [N, S-1] -> [N·(S−1)]
-    style_codes = None
-    if style_input(m.config.kind) == "code":
-        train_style_codes = ctx.codes_of(m)[1]
-        style_codes = np.stack(
-            [train_style_codes[rng.choice(np.flatnonzero(ctx.data.train_style == t))] for t in target]
-        )
-    cond = condition(m.ae, target, style_codes)
-    return decode(m.ae, content, cond, WINDOW), target, np.repeat(contents, num_styles - 1)
-
-
-def _real_features(ctx: Context) -> np.ndarray:
-    return ctx.once("real_features", lambda: classifier_features(ctx.classifier, ctx.data.test))
-
-
-def style_shared(ctx: Context) -> dict:
-    """Table 8.4's reference: the style (and content) classifier's accuracy on real test windows."""
-    real = classify(ctx.classifier, ctx.data.test) == ctx.data.test_style
-    out = {"real": M.bootstrap_mean(real.astype(float)).to_dict(), "chance": 1.0 / len(ctx.cache.meta["styles"])}
-    if ctx.content_classifier is not None:
-        real_content = classify(ctx.content_classifier, ctx.data.test) == ctx.data.test_content
-        out |= {
-            "real_content": M.bootstrap_mean(real_content.astype(float)).to_dict(),
-            "content_chance": 1.0 / len(ctx.cache.meta["contents"]),
-        }
-    return out
-
-
-def style_row(ctx: Context, m: Candidate) -> dict | None:
-    """Table 8.4: the style classifier's accuracy on test windows restyled by a conditional
-    model (every window to each of the other styles), the Fréchet distance of its features
-    to real test windows', and (beyond the thesis) whether the content classifier still
-    recognises the source window's content."""
-    if style_input(m.config.kind) == "none":
-        return None
-    windows, target, content = restyled(ctx, m, np.random.default_rng(3))
-    hit = (classify(ctx.classifier, windows) == target).astype(float)
-    out = {
-        "restyle_accuracy": M.bootstrap_mean(hit).to_dict(),
-        "windows": len(hit),
-        "frechet_to_real": M.frechet_distance(_real_features(ctx), classifier_features(ctx.classifier, windows)),
-    }
-    if ctx.content_classifier is not None:
-        kept = (classify(ctx.content_classifier, windows) == content).astype(float)
-        out["content_kept"] = M.bootstrap_mean(kept).to_dict()
-    return out
-
-
-def _skating(ctx: Context, windows: np.ndarray) -> float:
-    spec = ctx.cache.spec
-    feet = [spec.skeleton.names.index(n) for n in FOOT_NAMES]
-    return float(
-        np.mean(
-            [
-                M.foot_skating(world_positions(spec, w)[:, feet], float(ctx.cache.meta["fps"]))
-                for w in windows[: ctx.sizes.skating_windows]
-            ]
-        )
+def _transfer_sources(ctx: Context) -> Windows:
+    """The test windows every transfer restyles (and the reference rows): a seeded draw."""
+    test = ctx.data.test
+    count = min(ctx.sizes.restyle_windows, len(test))
+    return ctx.once(
+        "transfer_sources", lambda: test.take(np.sort(np.random.default_rng(3).choice(len(test), count, replace=False)))
     )
 
 
-def quality_shared(ctx: Context) -> dict:
-    return {"real_foot_skating_cm_s": _skating(ctx, ctx.data.test)}
+def _real_content_features(ctx: Context) -> dict[str, np.ndarray]:
+    return ctx.once("real_content_features", lambda: T.reference_features(ctx.judges, ctx.data.test.poses))
 
 
-def quality_row(ctx: Context, m: Candidate) -> dict | None:
-    """Beyond the thesis: the Fréchet distance of the style classifier's features between real
-    test windows and the model's generated windows, and foot skating (horizontal foot speed
-    during ground contact, cm/s) of generated windows."""
-    if not m.generative:
-        return None
-    generated = ctx.generated(m)
+@dataclass(frozen=True)
+class Transfer:
+    """Source windows restyled to each of the other styles (window i's S − 1 targets
+    consecutive): inputs and outputs [N·(S−1), W, D], target style, source content and clip
+    [N·(S−1)]."""
+
+    inputs: np.ndarray
+    outputs: np.ndarray
+    target: np.ndarray
+    content: np.ndarray
+    clip: np.ndarray
+
+
+def restyled(ctx: Context, m: Candidate, rng: np.random.Generator) -> Transfer:
+    """CASAE/ASFSAE decode the source's content code with the target label; DASAE with the
+    style code of a random training window of the target style (algorithms 4 and 7)."""
+    src = _transfer_sources(ctx)
+    source, target = T.other_styles(src.style, m.ae.num_styles)  # [N·(S−1)] each
+    codes = encode(m.ae, src.poses, src.style)
+    style_codes = None
+    if style_input(m.config.kind) == "code":
+        train_style_codes, train_style = ctx.codes_of(m)[1], ctx.data.train.style
+        style_codes = np.stack([train_style_codes[rng.choice(np.flatnonzero(train_style == t))] for t in target])
+    outputs = decode(m.ae, codes[0][source], condition(m.ae, target, style_codes), WINDOW)
+    return Transfer(src.poses[source], outputs, target, src.content[source], src.clip[source])
+
+
+def style_shared(ctx: Context) -> dict:
+    """The references of the transfer table (GenMoStyle's protocol, eval/transfer.py): each
+    judge pair's accuracy on the real source windows, chance, and the identity (output =
+    input) and replace (output = a random real window of the target style) rows."""
+    src, num_styles = _transfer_sources(ctx), len(ctx.cache.meta["styles"])
+    real = {
+        pair: {
+            "style": by_clip((T.labels(j.style, src.poses) == src.style).astype(float), src),
+            "content": by_clip((T.labels(j.content, src.poses) == src.content).astype(float), src),
+        }
+        for pair, j in ctx.judges.items()
+    }
+    rows = T.reference_rows(
+        ctx.judges, _real_content_features(ctx), ctx.cache.spec, src.poses, src.style, src.content, src.clip,
+        num_styles, np.random.default_rng(4),
+    )  # fmt: skip
     return {
-        "frechet_to_real": M.frechet_distance(_real_features(ctx), classifier_features(ctx.classifier, generated)),
-        "foot_skating_cm_s": _skating(ctx, generated),
+        "source_windows": len(src),
+        "judges": sorted(ctx.judges),
+        "real": real,
+        "chance": {"style": 1.0 / num_styles, "content": 1.0 / len(ctx.cache.meta["contents"])},
+        "models": {"identity": rows["identity"], "replace": rows["replace"]},
     }
 
 
-STAGES: dict[str, Stage] = {
-    "reconstruction": Stage(reconstruction_shared, reconstruction_row),
-    "parzen": Stage(parzen_shared, parzen_row),
-    "distances": Stage(distances_shared, distances_row),
-    "prior_fit": Stage(prior_fit_shared, prior_fit_row),
-    "forecast": Stage(forecast_shared, forecast_row),
-    "style": Stage(style_shared, style_row, classifiers=("style", "content")),
-    "quality": Stage(quality_shared, quality_row, classifiers=("style",)),
-    "perturbation": Stage(perturbation_shared, perturbation_row),
-}
+def style_row(ctx: Context, m: Candidate) -> dict | None:
+    """Table 8.4 and the field's measures beyond it: a conditional model's transfer of every
+    source window to each of the other styles, under every judge pair; and the foot skating
+    of its outputs per target style and per source content."""
+    if style_input(m.config.kind) == "none":
+        return None
+    t = restyled(ctx, m, np.random.default_rng(3))
+    judged = T.by_judges(
+        ctx.judges, _real_content_features(ctx), ctx.cache.spec, t.inputs, t.outputs, t.target, t.content, t.clip
+    )
+    parts = skating_of(ctx, t.outputs)
+    return judged | {
+        "skating": {
+            "by_target_style": per_label(parts, t.target, ctx.cache.meta["styles"]),
+            "by_content": per_label(parts, t.content, ctx.cache.meta["contents"]),
+        }
+    }
+
+
+def skating_of(ctx: Context, windows: np.ndarray) -> list[M.Skating]:
+    """Foot skating (metrics.skating: GMD's rule) of each window [N, W, D], on the ankles and
+    toes in world space (the root trajectory integrated from the window's first frame)."""
+    spec, fps = ctx.cache.spec, float(ctx.cache.meta["fps"])
+    points = [spec.skeleton.names.index(n) for n in SKATING_POINTS]
+    return [M.skating(world_positions(spec, w)[:, points], fps) for w in windows]
+
+
+def pooled(parts: list[M.Skating]) -> dict:
+    return M.pooled_skating(parts).to_dict() | {"windows": len(parts)}
+
+
+def per_label(parts: list[M.Skating], labels: np.ndarray, names: list[str]) -> dict:
+    """Skating pooled over the windows of each label present: name -> pooled."""
+    return {names[k]: pooled([p for p, label in zip(parts, labels) if label == k]) for k in np.unique(labels)}
+
+
+def _real_skating(ctx: Context) -> list[M.Skating]:
+    return ctx.once("real_skating", lambda: skating_of(ctx, ctx.data.test.poses))
+
+
+def skating_shared(ctx: Context) -> dict:
+    """Real motion's skating: every test window, overall and per content (the reference a
+    model's windows are read against; standing contents skate near 0, runs most)."""
+    parts = _real_skating(ctx)
+    return {
+        "rule": {
+            "points": list(SKATING_POINTS),
+            "contact_height_cm": M.SKATE_CONTACT_HEIGHT_CM,
+            "skate_speed_cm_s": M.SKATE_SPEED_CM_S,
+            "fps": float(ctx.cache.meta["fps"]),
+        },
+        "real": pooled(parts),
+        "real_by_content": per_label(parts, ctx.data.test.content, ctx.cache.meta["contents"]),
+    }
+
+
+def skating_row(ctx: Context, m: Candidate) -> dict | None:
+    """A generative model's skating: its generated windows, and its reconstructions of the
+    test windows overall and per content (beside the real windows' own)."""
+    if not m.generative:
+        return None
+    decoded = skating_of(ctx, ctx.reconstructed(m))
+    return {
+        "generated": pooled(skating_of(ctx, ctx.generated(m))),
+        "reconstructed": pooled(decoded),
+        "reconstructed_by_content": per_label(decoded, ctx.data.test.content, ctx.cache.meta["contents"]),
+    }
+
+
+def quality_shared(ctx: Context) -> dict:
+    return {"judges": sorted(ctx.judges), "real_windows": len(ctx.data.test)}
+
+
+def quality_row(ctx: Context, m: Candidate) -> dict | None:
+    """Beyond the thesis: the Fréchet distance between real test windows and the model's
+    generated windows in each judge pair's content-classifier features (the field's FID)."""
+    if not m.generative:
+        return None
+    generated, real = ctx.generated(m), _real_content_features(ctx)
+    return {
+        "fid": {
+            pair: M.frechet_distance(real[pair], T.features(j.content, generated)) for pair, j in ctx.judges.items()
+        }
+    }
+
+
+PERFORMER_PARTS = ("validation", "test")  # the train-allowed part is for training, not measuring
+
+
+def _performer_sets(ctx: Context) -> dict[str, tuple[list[OP.PerformerClip], list[OP.LeftOut], np.ndarray]]:
+    """Each measured part's clips through the retargeter, those left out, and the mean-pose
+    floor of its windows [N] (cm): part -> (clips, left out, floor)."""
+
+    def compute():
+        assert ctx.performers is not None
+        spec, fps, out = ctx.cache.spec, float(ctx.cache.meta["fps"]), {}
+        for part in PERFORMER_PARTS:
+            clips, left_out = OP.performer_clips(ctx.performers, spec, part, fps, WINDOW, ctx.sizes.performer_clips)
+            windows, _ = OP.clip_windows(clips, WINDOW, TEST_STRIDE)
+            out[part] = (clips, left_out, OP.mean_pose_floor_cm(spec, ctx.data.mean, windows))
+        return out
+
+    return ctx.once("performers", compute)
+
+
+def performers_shared(ctx: Context) -> dict:
+    """Other performers (other-performers.tar.xz through the retargeter, eval/performers.py):
+    which clips each part holds and which are left out; nothing when the archive is absent."""
+    if ctx.performers is None:
+        return {"archive": None}
+    return {
+        "archive": ctx.performers.name,
+        "parts": {
+            part: {
+                "clips": [c.name for c in clips],
+                "left_out": [lo.to_dict() for lo in left_out],
+                "windows": len(floor),
+            }
+            for part, (clips, left_out, floor) in _performer_sets(ctx).items()
+        },
+    }
+
+
+def performers_row(ctx: Context, m: Candidate) -> dict | None:
+    """A generative model on other performers' validation and test parts: reconstruction in cm
+    beside the mean-pose floor (overall, per source folder, the walks), and the familiarity
+    readout's verdicts on the clips against the model's own scale."""
+    if not m.generative or ctx.performers is None:
+        return None
+    spec, scale = ctx.cache.spec, OP.model_scale(m.ae, ctx.cache, WINDOW)
+    return {
+        part: OP.performer_rows(m.ae, spec, clips, left_out, ctx.data.mean, WINDOW, TEST_STRIDE, floor_cm=floor)
+        | {"familiarity": OP.familiarity_distribution(m.ae, spec, clips, scale)}
+        for part, (clips, left_out, floor) in _performer_sets(ctx).items()
+    }
+
+
+def stages(thesis_tables: bool) -> dict[str, Stage]:
+    """The stages a run computes, in order; Parzen (table 8.1, the costliest, a thesis table
+    only) with `thesis_tables`."""
+    every = {
+        "reconstruction": Stage(reconstruction_shared, reconstruction_row),
+        "parzen": Stage(parzen_shared, parzen_row),
+        "distances": Stage(distances_shared, distances_row),
+        "prior_fit": Stage(prior_fit_shared, prior_fit_row),
+        "forecast": Stage(forecast_shared, forecast_row),
+        "style": Stage(style_shared, style_row, judged=True),
+        "skating": Stage(skating_shared, skating_row),
+        "quality": Stage(quality_shared, quality_row, judged=True),
+        "perturbation": Stage(perturbation_shared, perturbation_row),
+        "performers": Stage(performers_shared, performers_row, performers=True),
+    }
+    return {name: stage for name, stage in every.items() if thesis_tables or name != "parzen"}
 
 
 # --------------------------------------------------------------------------- generalisation
@@ -697,16 +919,15 @@ def fold_groups(fold: Fold, main: Cache) -> dict[str, list[Clip]]:
 
 def reconstruction_vs_floor(m: Candidate, cache: Cache, clips: list[Clip], sizes: Sizes) -> dict:
     """m's reconstruction error on the clips' test-stride windows beside the training-mean
-    pose of `cache` (the cache m was trained on), each with a bootstrap interval."""
-    poses, styles, _, _ = full_windows(WindowSet.from_clips(cache, clips), TEST_STRIDE, sizes.max_test)
-    error = rotation_error(cache.spec, poses)
-    err = error(reconstruct(m.ae, poses, styles))
-    floor = error(np.broadcast_to(np.asarray(cache.meta["mean_pose"]), poses.shape))
+    pose of `cache` (the cache m was trained on), in cm per joint with intervals by clip."""
+    w = full_windows(WindowSet.from_clips(cache, clips), TEST_STRIDE, sizes.max_test)
+    err = S.cm_per_joint(cache.spec, w.poses, reconstruct(m.ae, w.poses, w.style))
+    floor = S.cm_per_joint(cache.spec, w.poses, np.broadcast_to(np.asarray(cache.meta["mean_pose"]), w.poses.shape))
     return {
-        "windows": len(poses),
-        "rad_per_joint": M.bootstrap_mean(err).to_dict(),
-        "mean_pose": M.bootstrap_mean(floor).to_dict(),
-        "ratio_to_mean_pose": M.bootstrap_mean(err / floor.mean()).to_dict(),
+        "windows": len(w),
+        "cm_per_joint": by_clip(err, w),
+        "mean_pose_cm": by_clip(floor, w),
+        "ratio_to_mean_pose": by_clip(err / floor.mean(), w),
     }
 
 
@@ -773,8 +994,9 @@ def _model_entry(m: Candidate, commit: str) -> dict:
 def carried_rows(previous: dict | None, report: dict) -> None:
     """Rows of models the previous report measured and this checkout has no checkpoint of (a
     baseline or fold run trained in another session: run folders are not committed) are kept,
-    with the commit that measured them, when the split and the sizes are the same."""
-    if not previous or previous.get("split_hash") != report["split_hash"] or previous.get("sizes") != report["sizes"]:
+    with the commit that measured them, when the version, split and sizes are the same."""
+    same = ("version", "split_hash", "sizes")
+    if not previous or any(previous.get(k) != report[k] for k in same):
         return
     for model_id, entry in previous["models"].items():
         if model_id in report["models"] or model_id in EXPORTED_MODEL_IDS:
@@ -802,30 +1024,35 @@ def run_suite(
     previous: dict | None = None,
     only: set[str] | None = None,
     fold_runs: Path | None = None,
+    thesis_tables: bool = False,
+    performers: Path | None = None,
 ) -> dict:
     """Every stage's shared part and every model's row, each kept when saved under the same
     key (split, sizes, the checkpoint's and classifiers' bytes); the report. `caches`: where
     the fold caches are (default: beside `cache`); `fold_runs`: the fold run folders (default
-    runs/folds); `previous`: the last report, whose rows of
+    runs/folds); `performers`: other-performers.tar.xz (its stage is empty without);
+    `previous`: the last report, whose rows of
     models not found here are carried over; `only`: these models' rows alone (a second
     process can work on other models in the same `work` folder; a last run without `only`
-    gathers every saved row)."""
+    gathers every saved row); `thesis_tables`: Parzen's table 8.1 too."""
     work.mkdir(parents=True, exist_ok=True)
     models, missing = find_models(cache, checkpoints, runs)
     selected = [m for m in models if only is None or m.id in only]
-    content_path = runs / "content-classifier" / "best.pt"
-    content = styleclf.load_classifier(content_path, cache, "content")[0] if run_finished(content_path.parent) else None
-    ctx = Context(
-        cache, load_data(cache, sizes), models, load_style_classifier(cache, checkpoints), content, sizes, work
-    )
-    base = {"split_hash": cache.split_hash, "sizes": sizes.__dict__}
-    digests = {
-        "style": sha256_of(checkpoints / STYLE_CLASSIFIER_ID / "weights.pt"),
-        "content": sha256_of(content_path) if content is not None else None,
+    judges, missing_judges = load_judges(cache, checkpoints)
+    ctx = Context(cache, load_data(cache, sizes), models, judges, sizes, work, performers)
+    base = {"version": SUITE_VERSION, "split_hash": cache.split_hash, "sizes": sizes.__dict__}
+    judge_digests = {
+        f"{pair}/{role}": sha256_of(path)
+        for pair, paths in T.judge_paths(checkpoints).items()
+        if pair in judges
+        for role, path in paths.items()
     }
     tables, seconds = {}, {}
-    for name, stage in tqdm(STAGES.items(), desc="evaluation", total=len(STAGES)):
-        key = base | ({"classifiers": {k: digests[k] for k in stage.classifiers}} if stage.classifiers else {})
+    run_stages = stages(thesis_tables)
+    for name, stage in tqdm(run_stages.items(), desc="evaluation", total=len(run_stages)):
+        key = base | ({"judges": judge_digests} if stage.judged else {})
+        if stage.performers:
+            key |= {"performers": sha256_of(performers) if performers is not None else None}
         shared, seconds[name] = saved_result(work / name / "_shared.json", key, partial(stage.shared, ctx), log)
         rows = {}
         for m in tqdm(selected, desc=name, leave=False):
@@ -848,7 +1075,7 @@ def run_suite(
             )
     report = {
         "format": "motion-lab-eval",
-        "version": 2,
+        "version": SUITE_VERSION,
         "commit": commit,
         "split_hash": cache.split_hash,
         "quick": sizes.max_test is not None,
@@ -863,7 +1090,8 @@ def run_suite(
         },
         "models": {m.id: _model_entry(m, commit) for m in models},
         "fold_models": {f"{f.name}/{m.id}": _model_entry(m, commit) for f in folds for m in f.models},
-        "content_classifier": content is not None,
+        "judges": sorted(judges),
+        "missing_judges": missing_judges,
         "not_trained": missing,
         "stage_seconds": seconds,
         "tables": tables,

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ..data.dataset import Cache
-from ..data.pose import ROOT_FEATURES, PoseSpec, body_positions
+from ..data.pose import ROOT_FEATURES, PoseSpec, body_error_cm
 from ..jsonio import write_json
 from ..models.drive import BATCH_SIZE, reconstruct
 from ..models.model import Autoencoder
@@ -60,15 +60,7 @@ def cut_windows(poses: np.ndarray, window: int, stride: int = FAMILIARITY_STRIDE
 def window_errors_cm(spec: PoseSpec, truth: np.ndarray, guess: np.ndarray, real: np.ndarray) -> np.ndarray:
     """[N] mean joint distance (cm) of decoded windows `guess` [N, W, D] from `truth` [N, W, D]
     over their real frames `real` [N, W], the body in place (module docstring)."""
-    n, w, d = truth.shape
-    placed = guess.copy()
-    placed[..., :4] = truth[..., :4]  # root height, planar velocity and heading rate from the clip
-    # body_positions zeroes the planar velocity and heading rate, so a frame's joint positions
-    # depend on that frame alone: every window goes through it as one sequence.
-    distance = np.linalg.norm(
-        body_positions(spec, placed.reshape(n * w, d)) - body_positions(spec, truth.reshape(n * w, d)), axis=-1
-    ).reshape(n, w, -1)  # [N, W, J]
-    return (distance.mean(axis=-1) * real).sum(axis=1) / real.sum(axis=1)
+    return (body_error_cm(spec, truth, guess) * real).sum(axis=1) / real.sum(axis=1)
 
 
 @dataclass

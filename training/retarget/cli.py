@@ -9,11 +9,18 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..commandline import BVH_DATA, CACHE_REQUIRED, FOLD_NAMES, SELECTION_FOLD_NAMES, add_command, arg
+from ..commandline import (
+    BVH_DATA,
+    CACHE_REQUIRED,
+    FOLD_NAMES,
+    OTHER_PERFORMERS,
+    SELECTION_FOLD_NAMES,
+    add_command,
+    arg,
+)
 from ..jsonio import write_json
 from .source import UNITS, UP_AXES
 
-OTHER_PERFORMERS = "../shared/datasets/other-performers.tar.xz"
 SKELETON = arg("--skeleton", default="public/skeleton.json", help="the dataset skeleton and its mean rotations")
 
 
