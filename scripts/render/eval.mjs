@@ -5,15 +5,15 @@
  *
  * The tables follow the thesis's layout with its numbers beside ours, labelled as other data
  * (Emilya, min-max-scaled poses: the scales differ, the rankings are what compares). Every
- * verdict comes from the 95 % intervals by the rule `holds`, never typed.
+ * table names its space: cm per joint with the body in place (the one verdicts are decided
+ * in) or the thesis's z-scores. Every verdict comes from the 95 % intervals (by clip) by the
+ * rule `holds`, never typed.
  */
 
 import { table } from './format.mjs';
 
 /** The evaluation of the models in the tree: docs/results.md's evaluation section and the README's rows. */
 export const EVAL_REPORT = 'docs/results/eval.json';
-/** The same report as of the models shipped at commit 2d519d9, kept as the generalisation issue's baseline. */
-export const EVAL_SHIPPED = 'docs/results/eval-2d519d9.json';
 const report = (ctx) => ctx.json(EVAL_REPORT, 'python -m training eval');
 
 /** Thesis tables 8.1–8.4 (Emilya dataset): cited, not measured here. */
@@ -76,14 +76,23 @@ export function difference(a, b) {
 // fixed, pct and source are this module's own: fixed writes "—" for a missing value, pct an
 // estimate with its interval, and source adds the note on the thesis columns.
 const fixed = (x, digits) => (x === undefined || x === null ? '—' : Number(x).toFixed(digits));
-const est = (e, digits) => `${fixed(e.value, digits)} [${fixed(e.low, digits)}, ${fixed(e.high, digits)}]`;
-const pct = (e) => `${(100 * e.value).toFixed(1)} % [${(100 * e.low).toFixed(1)}, ${(100 * e.high).toFixed(1)}]`;
+const est = (e, digits) => (e ? `${fixed(e.value, digits)} [${fixed(e.low, digits)}, ${fixed(e.high, digits)}]` : '—');
+const pct = (e) =>
+	e ? `${(100 * e.value).toFixed(1)} % [${(100 * e.low).toFixed(1)}, ${(100 * e.high).toFixed(1)}]` : '—';
+const share = (x) => `${(100 * x).toFixed(1)} %`;
 const source = () =>
 	`<sub>Rendered by \`npm run docs\` from \`${EVAL_REPORT}\`; do not edit. Thesis columns: its tables 8.1–8.4, on other data (Emilya).</sub>`;
 /** A verdict cell: does the finding hold at 95 %? `better` is the direction that supports it. */
 const mark = (d, better) =>
 	holds(d) === better ? '**holds**' : holds(d) === 'no difference' ? 'no difference' : '**reversed**';
+/** An interval against a fixed value (1 for a ratio to the floor): below, above or neither at 95 %. */
+const against = (e, x) => (e.high < x ? 'below' : e.low > x ? 'above' : 'not separable from');
 const ADVERSARIAL = ['asae', 'casae', 'asfsae', 'dasae'];
+const SPACE_CM = 'cm per joint, the body in place';
+const JUDGE_NAMES = {
+	a: 'judge pair a (the shipped style classifier, LSTM 100-100, and its content twin)',
+	b: 'judge pair b (seed 1, LSTM 64-64)',
+};
 
 function eval_run(ctx) {
 	const r = report(ctx);
@@ -96,18 +105,22 @@ function eval_run(ctx) {
 		m.measured_at && m.measured_at !== r.commit ? `\`${m.measured_at.slice(0, 7)}\`` : 'this run',
 	]);
 	const w = r.windows;
+	const missing = r.missing_judges.length ? ` Judges not promoted: ${r.missing_judges.join(', ')}.` : '';
 	return [
 		`Evaluated at commit \`${r.commit.slice(0, 7)}\` on split \`${r.split_hash.slice(0, 12)}\`${r.quick ? ' (quick run: not real numbers)' : ''}: ` +
 			`${w.test} test windows of ${w.frames} frames every ${w.test_stride} frames (${w.clips_shorter_than_a_window.test} test clips shorter than a window left out), ` +
-			`${w.validation} validation windows (Parzen bandwidth), ${w.train} training windows (memorisation check, SAE's code Gaussian, DASAE's style codes). ` +
-			`${r.sizes.generated} generated windows per model, ${r.sizes.parzen_seeds} seeds for Parzen.`,
+			`${w.validation} validation windows (the distances' reference row and Parzen's bandwidth), ${w.train} training windows (memorisation check, SAE's code Gaussian, DASAE's style codes). ` +
+			`${r.sizes.generated} generated windows per model (${r.sizes.distance_windows} of them for the distances, as many as the reference row).`,
+		'',
+		`**Spaces.** Every verdict is decided in ${SPACE_CM}: forward kinematics of each frame with the root trajectory zeroed and the root height taken from the true frame, so a model's error is what a viewer sees of the body whichever pose numbers it came from; the root's height, planar velocity and heading rate are rows of their own. ` +
+			"The thesis's z-scored measures stand beside them, with one normaliser for every model: the training split's spread, each rotation channel's floored at 5° (the knee twists move by ~0.04° in the training data, so without the floor they dominate every z-scored number). " +
+			"Intervals are 95 % and by clip: a block bootstrap over the clips the windows are cut from, since a clip's overlapping windows are not independent draws.",
 		'',
 		table(['model', 'kind', 'epochs', 'steps', 'minutes trained (of budget)', 'rows measured at'], rows),
 		'',
 		"Every model had a budget of 30 minutes on one thread (15 for the fold runs). The baselines' minutes are CPU time of the training process, so a busy machine did not shorten them; " +
 			"the shipped models were trained before budgets counted CPU time, so theirs are wall-clock minutes on a shared machine: at most the baselines' compute (their checkpoints did not record steps: —). " +
-			`Not trained in this report: ${r.not_trained.length ? r.not_trained.join(', ') : 'none'}` +
-			(r.content_classifier ? '.' : '; the content classifier is not trained, so content is not checked.') +
+			`Not trained in this report: ${r.not_trained.length ? r.not_trained.join(', ') : 'none'}.${missing}` +
 			' Rows measured at another commit were carried from the previous report: run folders are not committed, and those checkpoints are not in this tree.',
 		'',
 		source(),
@@ -116,18 +129,49 @@ function eval_run(ctx) {
 
 function eval_reconstruction(ctx) {
 	const t = report(ctx).tables.reconstruction;
-	const rows = [['training-mean pose (floor)', est(t.mean_pose, 4), '1.00']];
+	const rows = [
+		['training-mean pose (floor)', est(t.mean_pose_cm, 2), '1.00', '—', '—', '—', est(t.mean_pose_z_mse, 3)],
+	];
 	for (const [id, m] of Object.entries(t.models))
-		rows.push([id, est(m.rad_per_joint, 4), est(m.ratio_to_mean_pose, 3)]);
-	return [table(['model', 'test rad / joint [95 %]', '× mean-pose floor'], rows), '', source()].join('\n');
+		rows.push([
+			id,
+			est(m.cm_per_joint, 2),
+			est(m.ratio_to_mean_pose, 3),
+			est(m.root.height_cm, 2),
+			est(m.root.planar_velocity_cm_s, 1),
+			est(m.root.heading_rate_deg_s, 1),
+			est(m.z_mse, 3),
+		]);
+	return [
+		table(
+			[
+				'model',
+				`test error, ${SPACE_CM} [95 %]`,
+				'× mean-pose floor',
+				'root height (cm)',
+				'root planar velocity (cm/s)',
+				'heading rate (°/s)',
+				'z-scored MSE (secondary)',
+			],
+			rows,
+		),
+		'',
+		"Each test window encoded and decoded (algorithms 3 and 6; CASAE and ASFSAE with the window's own style, DASAE with its own style code). The root columns are mean absolute differences over frames.",
+		'',
+		source(),
+	].join('\n');
 }
 
 function eval_generalisation(ctx) {
 	const r = report(ctx);
 	const folds = Object.values(r.generalisation?.folds ?? {});
 	if (!folds.length)
-		return ['No leave-family-out fold has been trained (`python -m training train-folds`).', '', source()].join('\n');
-	const cell = (g) => `${fixed(g.rad_per_joint.value, 3)} (${fixed(g.ratio_to_mean_pose.value, 2)} ×)`;
+		return [
+			'No leave-family-out fold has been measured in this report (`python -m training train-folds`, then `eval --folds`).',
+			'',
+			source(),
+		].join('\n');
+	const cell = (g) => `${fixed(g.cm_per_joint.value, 2)} (${fixed(g.ratio_to_mean_pose.value, 2)} ×)`;
 	const rows = folds.map((f) => [
 		f.fold.replace(/^fold-[a-c]-/, ''),
 		f.model,
@@ -136,12 +180,6 @@ function eval_generalisation(ctx) {
 		f.shipped_on_held_out_main_test ? cell(f.shipped_on_held_out_main_test) : '—',
 		cell(f.seen_contents_test),
 	]);
-	const fold_models = Object.values(r.fold_models);
-	const minutes = Math.max(...fold_models.map((m) => m.budget_minutes));
-	// A fine-tuned recipe's fold runs start from the thesis-recipe run of the same fold (train-folds --warm-start).
-	const trained = fold_models.some((m) => m.recipe?.warm_start)
-		? `fine-tuned for ${minutes} minutes with the shipped recipe from a thesis-recipe run of the same fold (\`python -m training train-folds --warm-start runs/folds\`), both`
-		: `trained for ${minutes} minutes`;
 	return [
 		table(
 			[
@@ -155,20 +193,83 @@ function eval_generalisation(ctx) {
 			rows,
 		),
 		'',
-		`Reconstruction error on test-stride windows, rad per joint (× that model's training-mean pose). Each fold is ${trained} on the other contents, its reference rotations and normalisation refit without the family (\`python -m training train-folds\`); the shipped model has seen the family's other clips, so the gap between the two middle columns is what not having seen a content costs.`,
+		`Reconstruction error on test-stride windows, ${SPACE_CM} (× that model's training-mean pose). Each fold model is trained on the other contents, its reference rotations and normalisation refit without the family (\`python -m training train-folds\`); the shipped model has seen the family's other clips, so the gap between the two middle columns is what not having seen a content costs.`,
 		'',
 		source(),
 	].join('\n');
 }
 
+const FOLDERS = {
+	'cmu-on-cc-rig': 'CMU on Character Creator',
+	reactidle: 'ReActIdle (Blender)',
+	'cmu-dance-on-daz-rig': 'dances on Daz',
+};
+
+/** Other performers' validation and test parts: reconstruction beside the floor, per rig folder, and the readout. */
+function eval_performers(ctx) {
+	const r = report(ctx);
+	const t = r.tables.performers;
+	if (!t.archive) return ['The other-performers archive was not given to this run.', '', source()].join('\n');
+	const out = [];
+	for (const part of Object.keys(t.parts)) {
+		const models = Object.entries(t.models);
+		if (!models.length) continue;
+		const first = models[0][1][part];
+		const cell = (g) => (g.windows ? `${fixed(g.error_cm.value, 2)} (${fixed(g.ratio_to_mean_pose.value, 2)} ×)` : '—');
+		const floor = (g) => (g.windows ? `${fixed(g.mean_pose_cm.value, 2)} (${g.clips} clips)` : '—');
+		const groups = (row) => [row.overall, ...Object.keys(FOLDERS).map((f) => row.folders[f]), row.walks];
+		const rows = [['training-mean pose (floor)', ...groups(first).map(floor), '—']];
+		for (const [id, m] of models) {
+			const f = m[part].familiarity.overall;
+			rows.push([
+				id,
+				...groups(m[part]).map(cell),
+				`${f.counts.typical} / ${f.counts.unusual} / ${f.counts['far-outside']} of ${f.clips}`,
+			]);
+		}
+		const left = t.parts[part].left_out;
+		out.push(
+			`**${part} part**: ${t.parts[part].clips.length} clips, ${t.parts[part].windows} windows${left.length ? `; left out: ${left.map((l) => `${l.name.split('/').slice(-2).join('/')} (${l.reason})`).join(', ')}` : ''}.`,
+			'',
+			table(
+				[
+					'model',
+					`all clips: ${SPACE_CM} (× floor)`,
+					...Object.values(FOLDERS),
+					'walks (CMU subjects 2 and 7)',
+					'familiarity readout: typical / unusual / far outside',
+				],
+				rows,
+			),
+			'',
+		);
+	}
+	const test = r.tables.reconstruction;
+	const split = Object.entries(test.models)
+		.filter(([id]) => t.models[id])
+		.map(([id, m]) => `${id} ${fixed(m.cm_per_joint.value, 2)} (${fixed(m.ratio_to_mean_pose.value, 2)} ×)`);
+	out.push(
+		`Clips of people the training data never saw, on three real rigs (\`other-performers.tar.xz\`, split by person: \`training/data/performers.py\`), reach each model through the retargeter exactly as a user's clip does (\`training/eval/performers.py\`); the Character Creator clips' first frame is dropped (the archive's README calls it a T-pose). They carry no style label, so the conditional models read them with style 0, the readout's default. The same measure on the training data's own test split: ${split.join(', ')}; floor ${fixed(test.mean_pose_cm.value, 2)}. The validation part is for choosing recipes and epochs, the test part for reporting only.`,
+		'',
+		source(),
+	);
+	return out.join('\n');
+}
+
 function eval_parzen(ctx) {
 	const t = report(ctx).tables.parzen;
+	if (!t)
+		return [
+			'Not run in this report: Parzen estimates are the costliest stage and a thesis table only (`python -m training eval --thesis-tables`).',
+			'',
+			source(),
+		].join('\n');
 	const rows = Object.entries(t.models).map(([id, m]) => [id, est(m.log_likelihood, 0), THESIS.parzen[id] ?? '—']);
 	return [
 		table(
 			[
 				'model',
-				`Parzen log-likelihood of ${t.test_windows} test windows (nats, mean over seeds [95 %])`,
+				`Parzen log-likelihood of ${t.test_windows} test windows (nats, z-scored, mean over seeds [95 %])`,
 				'thesis table 8.1',
 			],
 			rows,
@@ -182,7 +283,13 @@ function eval_parzen(ctx) {
 
 function eval_distances(ctx) {
 	const t = report(ctx).tables.distances;
-	const four = (m) => [est(m.g2t, 2), est(m.t2g, 2), est(m.g2t_delta, 3), est(m.t2g_delta, 3)];
+	const four = (m) => [
+		est(m.g2t_cm, 2),
+		est(m.t2g_cm, 2),
+		est(m.g2t_delta_cm, 3),
+		est(m.t2g_delta_cm, 3),
+		`${fixed(m.g2t_z.value, 2)} / ${fixed(m.t2g_z.value, 2)}`,
+	];
 	const rows = [['validation windows (real motion)', ...four(t.validation_vs_test), '—', '—']];
 	for (const [id, m] of Object.entries(t.models)) {
 		const thesis = THESIS.distances[id];
@@ -192,17 +299,18 @@ function eval_distances(ctx) {
 		table(
 			[
 				'generated from',
-				'G2T',
-				'T2G',
-				'G2T-Δ',
-				'T2G-Δ',
+				'G2T (cm)',
+				'T2G (cm)',
+				'G2T-Δ (cm)',
+				'T2G-Δ (cm)',
+				'G2T / T2G, z-scored',
 				'memorisation ratio',
 				'thesis table 8.2 (G2T / T2G / G2T-Δ / T2G-Δ)',
 			],
 			rows,
 		),
 		'',
-		`Per-frame squared distances on z-scored pose vectors. *Memorisation ratio*: a generated window's mean distance to its nearest training window over a test window's (${fixed(t.test_to_train.value, 2)}); well below 1 means samples copy training windows.`,
+		`${t.windows} windows in every row, real or generated, against the test windows. In cm: the RMS joint distance (the body in place) of each window to the nearest window of the other set, per frame; Δ: the same of frame-to-frame differences (cm per frame). z-scored: the thesis's squared distance per frame. *Memorisation ratio*: a generated window's distance to its nearest training window over a test window's (${fixed(t.test_to_train_cm.value, 2)} cm); well below 1 means samples copy training windows.`,
 		'',
 		source(),
 	].join('\n');
@@ -210,15 +318,18 @@ function eval_distances(ctx) {
 
 function eval_forecast(ctx) {
 	const t = report(ctx).tables.forecast;
-	const rows = Object.entries(t.models).map(([id, m]) => [id, ...m.mse.map((e) => est(e, 3))]);
+	const rows = Object.entries(t.models).map(([id, m]) => [id, ...m.cm.map((e) => est(e, 2))]);
+	const z = Object.entries(t.models).map(([id, m]) => [id, ...m.z_mse.map((e) => est(e, 3))]);
 	const thesis = Object.entries(THESIS.forecast).map(([id, v]) => [
 		`${id} (thesis, at ${THESIS.forecast_ms.join('/')} ms)`,
 		...v.map(String),
 	]);
 	return [
-		table(['model', ...t.horizons_ms.map((ms) => `${ms} ms`)], [...rows, ...thesis]),
+		table(['model', ...t.horizons_ms.map((ms) => `${ms} ms: ${SPACE_CM}`)], rows),
 		'',
-		`Mean squared error per frame (z-scored pose vectors) after a 0.5 s prefix, ${t.windows} test windows; the thesis's horizons fall between our frames at 30 fps. ERD and LSTM3LR are table 8.9's predictors scaled to the budget (LSTM3LR: LSTM 3 × 256; ERD: FC 256-256, LSTM 2 × 256, FC 256-256; table 8.9's LSTM 3 × 1000 would get ~50 batches in 30 minutes of one thread here).`,
+		table(['model', ...t.horizons_ms.map((ms) => `${ms} ms: z-scored MSE`)], [...z, ...thesis]),
+		'',
+		`After a 0.5 s prefix, ${t.windows} test windows; the thesis's horizons fall between our frames at 30 fps. ERD and LSTM3LR are table 8.9's predictors scaled to the budget (LSTM3LR: LSTM 3 × 256; ERD: FC 256-256, LSTM 2 × 256, FC 256-256; table 8.9's LSTM 3 × 1000 would get ~50 batches in 30 minutes of one thread here).`,
 		'',
 		source(),
 	].join('\n');
@@ -226,58 +337,69 @@ function eval_forecast(ctx) {
 
 function eval_style(ctx) {
 	const t = report(ctx).tables.style;
-	const content = t.real_content !== undefined;
-	const rows = [
-		[
-			'real test windows',
-			pct(t.real),
-			content ? pct(t.real_content) : '—',
-			'—',
-			`${(100 * THESIS.style.real).toFixed(0)} %`,
-		],
-	];
-	for (const [id, m] of Object.entries(t.models)) {
-		rows.push([
-			`${id}, restyled (${m.windows} windows)`,
-			pct(m.restyle_accuracy),
-			m.content_kept ? pct(m.content_kept) : '—',
-			fixed(m.frechet_to_real, 2),
-			THESIS.style[id] !== undefined ? `${(100 * THESIS.style[id]).toFixed(1)} %` : '—',
-		]);
+	const out = [];
+	for (const pair of t.judges) {
+		const real = t.real[pair];
+		const rows = [["real source windows (the judges' own accuracy)", pct(real.style), pct(real.content), '—', '—']];
+		for (const [id, m] of Object.entries(t.models)) {
+			const row = m[pair];
+			rows.push([
+				id === 'identity'
+					? 'identity (output = input)'
+					: id === 'replace'
+						? 'replace (a real window of the target style)'
+						: `${id}, restyled`,
+				pct(row.style_accuracy),
+				pct(row.content_accuracy),
+				fixed(row.content_fid, 2),
+				est(row.geodesic_rad, 3),
+			]);
+		}
+		if (THESIS.style && pair === 'a')
+			rows.push(
+				...Object.entries(THESIS.style)
+					.filter(([id]) => id !== 'real')
+					.map(([id, v]) => [`${id} (thesis table 8.4)`, `${(100 * v).toFixed(1)} %`, '—', '—', '—']),
+			);
+		out.push(
+			`**${JUDGE_NAMES[pair] ?? `judge pair ${pair}`}**`,
+			'',
+			table(
+				[
+					'windows',
+					'style accuracy: target style [95 %]',
+					'content accuracy: source content [95 %]',
+					'content FID',
+					'geodesic distance to the input (rad / joint)',
+				],
+				rows,
+			),
+			'',
+		);
 	}
-	return [
-		table(
-			[
-				'windows',
-				'style classifier: target style [95 %]',
-				'content classifier: source content kept [95 %]',
-				'Fréchet distance to real (style-classifier features)',
-				'thesis table 8.4',
-			],
-			rows,
-		),
-		'',
-		`Every test window restyled to each of the other styles; chance is ${(100 * t.chance).toFixed(1)} % for style` +
-			(content
-				? ` and ${(100 * t.content_chance).toFixed(1)} % for content. Both classifiers are trained on the training split only.`
-				: '. The content classifier is not trained, so whether restyling keeps the content is not measured.'),
+	out.push(
+		`GenMoStyle's protocol (\`training/eval/transfer.py\`): ${t.source_windows} test windows, each restyled to every other style (chance: ${share(t.chance.style)} for style, ${share(t.chance.content)} for content). The judges are classifiers trained on the training split only and used in no model's loss; content FID is the Fréchet distance of the content judge's features to all real test windows'. *Identity* keeps the content and the source's style (its style accuracy is the judge's rate of calling another style the target); *replace* brings the target style and a random content: a transfer worth having sits between them, near replace on style and near identity on content.`,
 		'',
 		source(),
-	].join('\n');
+	);
+	return out.join('\n');
 }
 
 function eval_prior(ctx) {
 	const r = report(ctx);
 	const t = r.tables.prior_fit;
 	const q = r.tables.quality;
+	const s = r.tables.skating;
 	const rows = Object.entries(t.models).map(([id, m]) => [
 		id,
 		m.prior === 'code_gaussian' ? 'Gaussian fitted to training codes' : 'N(0, I)',
 		fixed(m.gaussian_kl_nats, 2),
-		`${fixed(m.mmd.mmd2, 4)} (p = ${fixed(m.mmd.p_value, 3)})`,
+		`${fixed(m.mmd.mmd2, 4)} (p = ${p_value(m.mmd)})`,
 		`${fixed(m.covariance_eigenvalues[0], 3)}–${fixed(m.covariance_eigenvalues[1], 2)}`,
-		fixed(q.models[id]?.frechet_to_real, 2),
-		fixed(q.models[id]?.foot_skating_cm_s, 1),
+		fixed(q.models[id]?.fid?.a, 2),
+		s.models[id]
+			? `${share(s.models[id].generated.ratio)} (${fixed(s.models[id].generated.mean_speed_cm_s, 0)} cm/s)`
+			: '—',
 	]);
 	return [
 		table(
@@ -287,13 +409,37 @@ function eval_prior(ctx) {
 				'Gaussian KL (nats)',
 				'MMD² test vs prior samples',
 				'code covariance eigenvalues',
-				'Fréchet to real',
-				'foot skating (cm/s)',
+				'FID of generated windows (judge a)',
+				'generated windows: skating steps of contact steps (their mean speed)',
 			],
 			rows,
 		),
 		'',
-		`Encoded test codes (${t.codes} per model) against as many prior samples; the MMD test uses a Gaussian kernel with the median-heuristic bandwidth and ${t.permutations} permutations. Real test windows skate at ${fixed(q.real_foot_skating_cm_s, 1)} cm/s by the same measure.`,
+		`Encoded test codes, one window per clip (${t.codes} per model: the test assumes independent samples), against as many prior samples; the MMD test uses a Gaussian kernel with the median-heuristic bandwidth and ${t.permutations} permutations. Real test windows skate in ${share(s.real.ratio)} of their contact steps by the same rule (next table).`,
+		'',
+		source(),
+	].join('\n');
+}
+
+/** Foot skating (GMD's rule) of real, reconstructed and generated windows. */
+function eval_skating(ctx) {
+	const s = report(ctx).tables.skating;
+	const cell = (p) => (p ? `${share(p.ratio)} (${fixed(p.mean_speed_cm_s, 0)} cm/s, ${p.windows} windows)` : '—');
+	const contents = Object.keys(s.real_by_content);
+	const rows = [['real test windows', cell(s.real), ...contents.map((c) => cell(s.real_by_content[c]))]];
+	for (const [id, m] of Object.entries(s.models)) {
+		rows.push([
+			`${id}: reconstructions`,
+			cell(m.reconstructed),
+			...contents.map((c) => cell(m.reconstructed_by_content[c])),
+		]);
+		rows.push([`${id}: generated`, cell(m.generated), ...contents.map(() => '—')]);
+	}
+	const rule = s.rule;
+	return [
+		table(['windows', 'all', ...contents], rows),
+		'',
+		`A foot point (${rule.points.join(', ')}) is in contact on a frame-to-frame step when it is within ${rule.contact_height_cm} cm of its own lowest height in the window on both frames, and skates on that step when its horizontal speed exceeds ${rule.skate_speed_cm_s} cm/s (thresholds for ${rule.fps} fps in cm); each cell is the share of contact steps that skate and their mean speed, pooled over the windows. Ankles and toes both count: a rolling foot moves its ankle forward while its toe is planted, so real walks "skate" at heel strike and toe-off and standing contents near 0 — the real rows are the reference each model is read against, content by content. Restyled windows' skating is in the report (\`tables.style.models.<id>.skating\`).`,
 		'',
 		source(),
 	].join('\n');
@@ -302,18 +448,12 @@ function eval_prior(ctx) {
 /** The generalisation benchmark (training/eval/perturb.py): perturbed test clips. */
 function eval_perturbation(ctx) {
 	const t = report(ctx).tables.perturbation;
-	if (!t)
-		return [
-			'The generalisation benchmark has not been run on this report (`python -m training eval`).',
-			'',
-			source(),
-		].join('\n');
 	const names = t.perturbations;
 	const rows = Object.entries(t.models).map(([id, m]) => {
 		const worst = Math.max(...names.map((n) => m[n].ratio_to_unperturbed.value));
 		return [
 			id,
-			fixed(m.unperturbed_rad_per_joint, 3),
+			fixed(m.unperturbed_cm_per_joint, 2),
 			...names.map(
 				(n) => `${fixed(m[n].ratio_to_unperturbed.value, 2)} × (${fixed(m[n].ratio_to_mean_pose.value, 2)} × floor)`,
 			),
@@ -322,9 +462,9 @@ function eval_perturbation(ctx) {
 	});
 	const offsets = t.settings.calibration.map((o) => `${o.joint} ${o.degrees}°`).join(', ');
 	return [
-		table(['model', 'unperturbed rad / joint', ...names, `every ratio ≤ ${PERTURBATION_GOAL} ×`], rows),
+		table([`model`, `unperturbed, ${SPACE_CM}`, ...names, `every ratio ≤ ${PERTURBATION_GOAL} ×`], rows),
 		'',
-		`Test clips perturbed as another performer's or session's clips differ, each cell the reconstruction error over the same clips' unperturbed error (and over the perturbed clips' training-mean floor). Settings fixed in \`training/eval/perturb.py\`: calibration offsets q ⊗ δ of ${offsets} (fixed axes); root height and travel × 1.08 and × 0.92; clips replayed in 0.8 and 1.25 × their duration. Training augmentation stays inside offsets ≤ 15°, time scales 0.87–1.15, bone scales 0.95–1.05. ${t.settings.mirrored[0].toUpperCase()}${t.settings.mirrored.slice(1)}.`,
+		`Test clips perturbed as another performer's or session's clips differ, each cell the reconstruction error (cm) over the same clips' unperturbed error (and over the perturbed clips' training-mean floor). Settings fixed in \`training/eval/perturb.py\`: calibration offsets q ⊗ δ of ${offsets} (fixed axes); root height and travel × 1.08 and × 0.92; clips replayed in 0.8 and 1.25 × their duration. Training augmentation stays inside offsets ≤ 15°, time scales 0.87–1.15, bone scales 0.95–1.05. ${t.settings.mirrored[0].toUpperCase()}${t.settings.mirrored.slice(1)}.`,
 		'',
 		source(),
 	].join('\n');
@@ -357,7 +497,10 @@ function recipe_summary(r) {
 
 function recipes(ctx) {
 	const r = ctx.json(RECIPES_REPORT, 'python -m training compare-recipes');
-	const ratio = (g) => `${fixed(g.rad_per_joint.value, 3)} (${fixed(g.ratio_to_mean_pose.value, 2)} ×)`;
+	// Reports of suite version 2 measured radians per joint; version 3 measures cm per joint.
+	const first = Object.values(r.runs)[0]?.held_out ?? {};
+	const [key, unit, digits] = 'cm_per_joint' in first ? ['cm_per_joint', 'cm', 2] : ['rad_per_joint', 'rad', 3];
+	const ratio = (g) => `${fixed(g[key].value, digits)} (${fixed(g.ratio_to_mean_pose.value, 2)} ×)`;
 	const rows = Object.entries(r.runs).map(([id, m]) => {
 		const p = m.perturbation;
 		const names = Object.keys(p).filter((k) => typeof p[k] === 'object');
@@ -383,7 +526,7 @@ function recipes(ctx) {
 				'run',
 				'recipe',
 				'steps (epochs)',
-				`held-out ${r.held_out_contents.join(' + ')}: rad / joint (× floor)`,
+				`held-out ${r.held_out_contents.join(' + ')}: ${unit} / joint (× floor)`,
 				"seen contents' test clips",
 				'worst perturbation × unperturbed',
 				'Gaussian KL (nats)',
@@ -398,156 +541,59 @@ function recipes(ctx) {
 	].join('\n');
 }
 
-/** The generalisation issue's goals: the report of the models in the tree beside the baseline's. */
-function eval_goals(ctx) {
-	const now = report(ctx);
-	const before = ctx.json(EVAL_SHIPPED, 'python -m training eval --out ' + EVAL_SHIPPED);
-	const shipped = Object.keys(now.models).filter((id) => now.models[id].shipped);
-	const adversarial = shipped.filter((id) => ADVERSARIAL.includes(now.models[id].kind));
-	const folds = (r, id) => {
-		const rows = Object.values(r.generalisation?.folds ?? {}).filter((f) => f.model === id);
-		if (!rows.length) return null;
-		return { value: rows.reduce((a, f) => a + f.held_out.ratio_to_mean_pose.value, 0) / rows.length, n: rows.length };
-	};
-	const worstPerturbation = (r, id) => {
-		const t = r.tables.perturbation;
-		return t?.models[id] ? Math.max(...t.perturbations.map((n) => t.models[id][n].ratio_to_unperturbed.value)) : null;
-	};
-	const yes = (ok) => (ok === null ? '—' : ok ? 'met' : '**not met**');
-	const rows = [];
-	for (const id of ['asae-delta', 'dasae-d8-delta'].filter((i) => now.models[i])) {
-		const a = folds(before, id);
-		const b = folds(now, id);
-		rows.push([
-			`leave-family-out, ${id}: held-out families ≤ 0.6 × floor (mean over 3 folds)`,
-			a ? `${fixed(a.value, 2)} × (${a.n} of 3 folds)` : 'not measured',
-			b ? `${fixed(b.value, 2)} × (${b.n} of 3 folds)` : 'not measured',
-			yes(b ? b.n === 3 && b.value <= 0.6 : null),
-		]);
-	}
-	for (const id of shipped) {
-		const a = worstPerturbation(before, id);
-		const b = worstPerturbation(now, id);
-		rows.push([
-			`perturbed clips, ${id}: every perturbation ≤ 1.5 × unperturbed`,
-			a === null ? 'not measured' : `worst ${fixed(a, 2)} ×`,
-			b === null ? 'not measured' : `worst ${fixed(b, 2)} ×`,
-			yes(b === null ? null : b <= 1.5),
-		]);
-	}
-	for (const id of shipped) {
-		const a = before.tables.reconstruction.models[id]?.rad_per_joint;
-		const b = now.tables.reconstruction.models[id]?.rad_per_joint;
-		rows.push([
-			`in-distribution, ${id}: test error ≤ 1.15 × today's`,
-			a ? fixed(a.value, 4) : '—',
-			b ? `${fixed(b.value, 4)} (${fixed(b.value / a.value, 2)} ×)` : '—',
-			yes(a && b ? b.value <= 1.15 * a.value : null),
-		]);
-	}
-	for (const id of adversarial) {
-		const pa = before.tables.prior_fit.models[id];
-		const pb = now.tables.prior_fit.models[id];
-		rows.push([
-			`prior, ${id}: MMD test p ≥ 0.01; Gaussian KL ≤ 2 nats`,
-			`p = ${fixed(pa.mmd.p_value, 3)}, KL ${fixed(pa.gaussian_kl_nats, 1)}`,
-			`p = ${fixed(pb.mmd.p_value, 3)}, KL ${fixed(pb.gaussian_kl_nats, 1)}`,
-			yes(pb.mmd.p_value >= 0.01 && pb.gaussian_kl_nats <= 2),
-		]);
-		const beats = (r) =>
-			['sae', 'svae']
-				.filter((base) => r.tables.parzen.models[base])
-				.every(
-					(base) =>
-						holds(
-							difference(r.tables.parzen.models[id].log_likelihood, r.tables.parzen.models[base].log_likelihood),
-						) === 'higher' &&
-						holds(difference(r.tables.distances.models[id].g2t, r.tables.distances.models[base].g2t)) === 'lower' &&
-						holds(difference(r.tables.distances.models[id].t2g, r.tables.distances.models[base].t2g)) === 'lower',
-				);
-		rows.push([
-			`prior samples, ${id}: beat SAE and SVAE on Parzen, G2T and T2G`,
-			beats(before) ? 'all' : 'not all',
-			beats(now) ? 'all' : 'not all',
-			yes(beats(now)),
-		]);
-	}
-	const dasae = shipped.find((id) => now.models[id].kind === 'dasae');
-	if (dasae) {
-		const cell = (r) => {
-			const m = r.tables.style.models[dasae];
-			return m ? `style ${pct(m.restyle_accuracy)}, content ${m.content_kept ? pct(m.content_kept) : '—'}` : '—';
-		};
-		const m = now.tables.style.models[dasae];
-		rows.push([
-			`transfer, ${dasae}: target style ≥ 90 %, source content kept ≥ 80 %`,
-			cell(before),
-			cell(now),
-			yes(m?.content_kept ? m.restyle_accuracy.value >= 0.9 && m.content_kept.value >= 0.8 : null),
-		]);
-	}
-	// Not a goal of the issue, but what a style-conditioned model is for: kept beside the goals.
-	for (const id of shipped.filter((i) => i !== dasae && now.tables.style.models[i] && before.tables.style.models[i])) {
-		const cell = (r) => `style ${pct(r.tables.style.models[id].restyle_accuracy)}`;
-		rows.push([`restyle, ${id} (no goal): target style recognised`, cell(before), cell(now), '—']);
-	}
-	return [
-		table(
-			[
-				'goal',
-				`thesis-recipe models shipped before (\`${before.commit.slice(0, 7)}\`, ${EVAL_SHIPPED})`,
-				`shipped models (\`${now.commit.slice(0, 7)}\`)`,
-				'met?',
-			],
-			rows,
-		),
-		'',
-		"Each model's recipe is in the manifest and in the evaluation report (`models.<id>.recipe`).",
-		'',
-		`<sub>Rendered by \`npm run docs\` from \`${EVAL_REPORT}\` and \`${EVAL_SHIPPED}\`; do not edit.</sub>`,
-	].join('\n');
-}
-
-/** The findings the thesis makes, each decided by `holds` on the intervals of this report. */
+/** The findings the thesis makes, and what a user meets, each decided by `holds` on this report's intervals in cm. */
 function eval_verdicts(ctx) {
 	const r = report(ctx);
 	const t = r.tables;
 	const kind = (id) => r.models[id]?.kind;
 	const lines = [];
 
-	// 1. Adversarial models against SAE and SVAE (tables 8.1, 8.2).
-	const plain = ['sae', 'svae'].filter((id) => t.parzen.models[id]);
-	const adversarial = Object.keys(t.parzen.models).filter((id) => ADVERSARIAL.includes(kind(id)));
+	// 1. Adversarial models against SAE and SVAE (tables 8.1, 8.2), in cm (and Parzen when it was run).
+	const d = t.distances.models;
+	const parzen = t.parzen?.models;
+	const plain = ['sae', 'svae'].filter((id) => d[id]);
+	const adversarial = Object.keys(d).filter((id) => ADVERSARIAL.includes(kind(id)));
 	const rows = [];
 	let held = 0;
 	let total = 0;
 	for (const id of adversarial) {
-		const p = t.parzen.models;
-		const d = t.distances.models;
 		const cells = plain.flatMap((base) => [
-			mark(difference(p[id].log_likelihood, p[base].log_likelihood), 'higher'),
-			mark(difference(d[id].g2t, d[base].g2t), 'lower'),
-			mark(difference(d[id].t2g, d[base].t2g), 'lower'),
+			...(parzen ? [mark(difference(parzen[id].log_likelihood, parzen[base].log_likelihood), 'higher')] : []),
+			mark(difference(d[id].g2t_cm, d[base].g2t_cm), 'lower'),
+			mark(difference(d[id].t2g_cm, d[base].t2g_cm), 'lower'),
 		]);
 		total += cells.length;
 		held += cells.filter((c) => c === '**holds**').length;
 		rows.push([id, ...cells]);
 	}
-	const head = ['adversarial model', ...plain.flatMap((b) => [`Parzen > ${b}`, `G2T < ${b}`, `T2G < ${b}`])];
+	const head = [
+		'adversarial model',
+		...plain.flatMap((b) => [...(parzen ? [`Parzen > ${b}`] : []), `G2T < ${b}`, `T2G < ${b}`]),
+	];
 	lines.push(
-		`**Adversarial models against ${plain.join(' and ')}** (the thesis: they beat SAE and SVAE): holds in ${held} of ${total} comparisons.`,
+		`**Adversarial models against ${plain.join(' and ')}** (the thesis: they beat SAE and SVAE; G2T and T2G in cm${parzen ? ', Parzen z-scored' : ''}): holds in ${held} of ${total} comparisons.`,
 		'',
 		table(head, rows),
 		'',
 	);
 
-	// 2. The Δ loss and the Δ criteria.
-	const pairs = Object.keys(t.distances.models).filter((id) => t.distances.models[`${id}-delta`]);
+	// 2. Generated windows against real ones at the same set size.
+	const ref = t.distances.validation_vs_test;
+	const near = Object.entries(d).map(
+		([id, m]) =>
+			`${id} ${fixed(m.g2t_cm.value, 2)} (${{ higher: 'farther than real', lower: 'nearer than real', 'no difference': 'as real' }[holds(difference(m.g2t_cm, ref.g2t_cm))]})`,
+	);
+	lines.push(
+		`- **Generated windows against real ones**: G2T, cm from a window to its nearest test window, is ${fixed(ref.g2t_cm.value, 2)} for real validation windows; ${near.join(', ')}.`,
+	);
+
+	// 3. The Δ loss and the Δ criteria.
+	const pairs = Object.keys(d).filter((id) => d[`${id}-delta`]);
 	for (const id of pairs) {
-		const a = t.distances.models[`${id}-delta`];
-		const b = t.distances.models[id];
+		const a = d[`${id}-delta`];
+		const b = d[id];
 		lines.push(
-			`- **Δ loss, ${id}-delta vs ${id}**: G2T-Δ ${mark(difference(a.g2t_delta, b.g2t_delta), 'lower')}, T2G-Δ ${mark(difference(a.t2g_delta, b.t2g_delta), 'lower')} (the thesis: the Δ versions are lower).`,
+			`- **Δ loss, ${id}-delta vs ${id}**: G2T-Δ ${mark(difference(a.g2t_delta_cm, b.g2t_delta_cm), 'lower')}, T2G-Δ ${mark(difference(a.t2g_delta_cm, b.t2g_delta_cm), 'lower')} (the thesis: the Δ versions are lower).`,
 		);
 	}
 	if (!pairs.length)
@@ -555,53 +601,80 @@ function eval_verdicts(ctx) {
 			"- **Δ loss**: no model is here both with and without the Δ loss, so the thesis's Δ finding is not tested.",
 		);
 
-	// 3. Forecasting beyond 500 ms.
+	// 4. Forecasting beyond 500 ms.
 	const fc = t.forecast.models;
 	const beyond = t.forecast.horizons_ms.map((ms, k) => [ms, k]).filter(([ms]) => ms > 500);
 	const vsZero = (id) =>
 		beyond
 			.map(
 				([ms, k]) =>
-					`${ms} ms ${{ lower: 'better', higher: 'worse', 'no difference': 'no difference' }[holds(fc[id].minus_zero_velocity[k])]}`,
+					`${ms} ms ${{ lower: 'better', higher: 'worse', 'no difference': 'no difference' }[holds(fc[id].cm_minus_zero_velocity[k])]}`,
 			)
 			.join(', ');
 	for (const id of Object.keys(fc).filter((id) => id !== 'zero-velocity'))
-		lines.push(`- **Forecasting, ${id} against zero-velocity** beyond 500 ms: ${vsZero(id)}.`);
+		lines.push(`- **Forecasting, ${id} against zero-velocity** beyond 500 ms (cm, paired by window): ${vsZero(id)}.`);
 	if (fc.lstm3lr) {
 		for (const id of Object.keys(fc).filter((id) => kind(id) === 'asae')) {
 			lines.push(
-				`- **${id} vs LSTM3LR** beyond 500 ms (the thesis: ASAE better): ${beyond.map(([ms, k]) => `${ms} ms ${mark(difference(fc[id].mse[k], fc.lstm3lr.mse[k]), 'lower')}`).join(', ')}.`,
+				`- **${id} vs LSTM3LR** beyond 500 ms (the thesis: ASAE better): ${beyond.map(([ms, k]) => `${ms} ms ${mark(difference(fc[id].cm[k], fc.lstm3lr.cm[k]), 'lower')}`).join(', ')}.`,
 			);
 		}
 	} else lines.push("- LSTM3LR is not trained, so the thesis's ASAE-vs-LSTM3LR finding is not tested here.");
 
-	// 4. Style transfer: who transfers best, and is the content kept?
-	const style = Object.entries(t.style.models).sort(
-		(a, b) => b[1].restyle_accuracy.value - a[1].restyle_accuracy.value,
-	);
-	if (style.length > 1) {
-		const [best, second] = style;
-		const v = holds(difference(best[1].restyle_accuracy, second[1].restyle_accuracy));
+	// 5. Style transfer under each judge pair.
+	const models = Object.keys(t.style.models).filter((id) => id !== 'identity' && id !== 'replace');
+	for (const pair of t.style.judges) {
+		const by = models
+			.map((id) => [id, t.style.models[id][pair]])
+			.sort((a, b) => b[1].style_accuracy.value - a[1].style_accuracy.value);
+		if (!by.length) continue;
+		const identity = t.style.models.identity[pair];
+		const [best, second] = by;
+		const ahead = second
+			? holds(difference(best[1].style_accuracy, second[1].style_accuracy)) === 'higher'
+				? `, ahead of ${second[0]} at 95 %`
+				: `; not separable from ${second[0]} at 95 %`
+			: '';
+		const kept = by.map(
+			([id, m]) =>
+				`${id} ${pct(m.content_accuracy)} (${{ lower: 'below identity', 'no difference': 'as identity', higher: 'above identity' }[holds(difference(m.content_accuracy, identity.content_accuracy))]})`,
+		);
 		lines.push(
-			`- **Style transfer**: ${best[0]} is recognised as the target style most often (${pct(best[1].restyle_accuracy)})` +
-				(v === 'higher' ? `, ahead of ${second[0]} at 95 %.` : `; not separable from ${second[0]} at 95 %.`),
+			`- **Style transfer, judge pair ${pair}**: ${best[0]} reaches the target style most often (${pct(best[1].style_accuracy)}; replace ${pct(t.style.models.replace[pair].style_accuracy)})${ahead}. Content kept: ${kept.join('; ')}; identity ${pct(identity.content_accuracy)}.`,
 		);
 	}
-	if (t.style.real_content) {
-		const against = { lower: 'below real windows', 'no difference': 'as real windows', higher: 'above real windows' };
-		const kept = style.map(
-			([id, m]) => `${id} ${pct(m.content_kept)} (${against[holds(difference(m.content_kept, t.style.real_content))]})`,
-		);
-		lines.push(
-			`- **Content kept** after restyling (the content classifier on real test windows: ${pct(t.style.real_content)}): ${kept.join('; ')}.`,
-		);
-	}
+
+	// 6. Prior fit.
 	const rejected = Object.entries(t.prior_fit.models)
 		.filter(([, m]) => m.mmd.p_value < 0.01)
 		.map(([id]) => id);
 	lines.push(
-		`- **Prior fit**: the MMD test separates encoded test codes from prior samples (p < 0.01) for ${rejected.length ? rejected.join(', ') : 'no model'}.`,
+		`- **Prior fit**: the MMD test (one window per clip) separates encoded test codes from prior samples (p < 0.01) for ${rejected.length ? rejected.join(', ') : 'no model'}.`,
 	);
+
+	// 7. Foot skating against real motion.
+	const real = t.skating.real.ratio;
+	const skate = Object.entries(t.skating.models).map(
+		([id, m]) => `${id} ${share(m.generated.ratio)} (${fixed(m.generated.ratio / real, 1)} ×)`,
+	);
+	lines.push(
+		`- **Foot skating** (GMD's rule, ankles and toes): real test windows skate in ${share(real)} of contact steps; generated windows: ${skate.join(', ')}.`,
+	);
+
+	// 8. Other performers: does a model beat the mean pose on people it never saw?
+	const perf = t.performers;
+	if (perf.archive && perf.parts.test) {
+		const beat = Object.entries(perf.models).map(([id, m]) => {
+			const g = m.test.overall.ratio_to_mean_pose;
+			const folders = Object.entries(m.test.folders)
+				.filter(([, f]) => f.windows && f.ratio_to_mean_pose.high < 1)
+				.map(([f]) => FOLDERS[f]);
+			return `${id} ${fixed(g.value, 2)} × (${against(g, 1)} the floor${folders.length ? `; below it on ${folders.join(', ')}` : ''})`;
+		});
+		lines.push(
+			`- **Other performers** (the archive's test part, through the retargeter): reconstruction error over the mean-pose floor: ${beat.join('; ')}.`,
+		);
+	}
 	return [...lines, '', source()].join('\n');
 }
 
@@ -609,30 +682,34 @@ function eval_verdicts(ctx) {
 function eval_headline(ctx) {
 	const r = report(ctx);
 	const t = r.tables;
+	const perf = t.performers.archive ? t.performers.models : {};
 	const rows = Object.keys(t.reconstruction.models)
 		.filter((id) => r.models[id].shipped)
-		.map((id) => [
-			id,
-			est(t.reconstruction.models[id].ratio_to_mean_pose, 2),
-			est(t.parzen.models[id].log_likelihood, 0),
-			est(t.distances.models[id].g2t, 2),
-			t.style.models[id] ? pct(t.style.models[id].restyle_accuracy) : '—',
-			t.style.models[id]?.content_kept ? pct(t.style.models[id].content_kept) : '—',
-		]);
+		.map((id) => {
+			const rec = t.reconstruction.models[id];
+			const other = perf[id]?.test.overall;
+			const style = t.style.models[id]?.a;
+			return [
+				id,
+				`${est(rec.cm_per_joint, 2)} (${fixed(rec.ratio_to_mean_pose.value, 2)} ×)`,
+				other ? `${fixed(other.error_cm.value, 2)} (${fixed(other.ratio_to_mean_pose.value, 2)} ×)` : '—',
+				est(t.distances.models[id].g2t_cm, 2),
+				style ? `${pct(style.style_accuracy)} / ${pct(style.content_accuracy)}` : '—',
+			];
+		});
 	return [
 		table(
 			[
 				'shipped model',
-				'test reconstruction × mean-pose floor',
-				'Parzen (nats)',
-				'G2T',
-				'restyled: target style',
-				'restyled: content kept',
+				'test split: reconstruction, cm per joint (× mean-pose floor)',
+				'other performers (test part): the same',
+				`G2T, cm (real windows: ${fixed(t.distances.validation_vs_test.g2t_cm.value, 2)})`,
+				'restyled: target style / content kept',
 			],
 			rows,
 		),
 		'',
-		`Test split, 95 % intervals; the full evaluation with the baselines is in [docs/results.md](docs/results.md#evaluation-thesis-chapter-8). <sub>Rendered from \`${EVAL_REPORT}\`.</sub>`,
+		`95 % intervals by clip; the body in place; transfer judged by classifiers trained on the training split only. The full evaluation with the baselines is in [docs/results.md](docs/results.md#evaluation-thesis-chapter-8). <sub>Rendered from \`${EVAL_REPORT}\`.</sub>`,
 	].join('\n');
 }
 
@@ -640,13 +717,14 @@ export const EVAL_BLOCKS = {
 	'eval-run': eval_run,
 	'eval-reconstruction': eval_reconstruction,
 	'eval-generalisation': eval_generalisation,
+	'eval-performers': eval_performers,
 	'eval-parzen': eval_parzen,
 	'eval-distances': eval_distances,
 	'eval-forecast': eval_forecast,
 	'eval-style': eval_style,
 	'eval-prior': eval_prior,
+	'eval-skating': eval_skating,
 	'eval-perturbation': eval_perturbation,
-	'eval-goals': eval_goals,
 	recipes,
 	'eval-verdicts': eval_verdicts,
 	'eval-headline': eval_headline,

@@ -201,9 +201,13 @@ def test_the_rows_group_by_folder_and_walk_and_list_every_clip(monkeypatch, vali
         "cmu-dance-on-daz-rig": 0,
     }
     assert rows["walks"]["clips"] == 1 and rows["walks"]["windows"] == 8  # 002_01
-    assert [(c["name"], c["frames"], c["windows"], c["walk"]) for c in rows["clips"]] == [
+    assert rows["clip_error_cm"] == {c.name: 0.0 for c in clips}
+    index = P.clip_windows(clips, WINDOW, STRIDE)[1]
+    listed = P.clip_list(clips, index, np.arange(len(index), dtype=float))
+    assert [(c["name"], c["frames"], c["windows"], c["walk"]) for c in listed] == [
         (c.name, c.frames, w, c.name.endswith("002_01.bvh")) for c, w in zip(clips, windows)
     ]
+    assert [c["mean_pose_cm"] for c in listed] == [3.5, 11.5, 20.0]  # the mean of each clip's window numbers
     assert rows["left_out"] == [lo.to_dict() for lo in left_out]
     again = P.performer_rows(object(), SPEC, clips, left_out, mean_pose, WINDOW, STRIDE, floor_cm=np.ones(25))
     assert again["overall"]["mean_pose_cm"] == {"value": 1.0, "low": 1.0, "high": 1.0}  # the caller's floor
@@ -236,7 +240,7 @@ def test_the_familiarity_shares_are_of_clips_placed_as_the_app_places_them(monke
         "worst_window_cm": percentiles,
     }
     out = P.familiarity_distribution(object(), SPEC, clips, scale)
-    assert [c["verdict"] for c in out["clips"]] == ["typical", "unusual", "far-outside"]
+    assert [c["verdict"] for c in out["clips"].values()] == ["typical", "unusual", "far-outside"]
     assert out["unit"] == "clips" and out["overall"]["shares"] == dict.fromkeys(P.VERDICTS, 1 / 3)
     assert out["folders"]["reactidle"]["clips"] == 3 and out["folders"]["cmu-on-cc-rig"]["clips"] == 0
     # the further out of median and worst window: a typical median with a far worst window is far outside

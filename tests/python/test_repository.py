@@ -10,9 +10,11 @@ import torch
 from conftest import REPO
 
 MAX_FILE_BYTES = 2 * 1024 * 1024
-# 7.2 MiB of it are the shipped models' weights-only checkpoints; fixtures, results and docs the rest.
-# Raised from 12 MiB when the rig corpus's results and fixture rigs left 3 KB for the next results files.
-MAX_TOTAL_BYTES = 13 * 1024 * 1024
+# 7.2 MiB of it are the shipped models' weights-only checkpoints and 1.1 MiB the style-transfer
+# judges (shipped.JUDGES); fixtures, results and docs the rest. Raised from 12 MiB when the rig
+# corpus's results and fixture rigs left 3 KB for the next results files, and from 13 MiB for the
+# judges that eval/transfer.py reads.
+MAX_TOTAL_BYTES = 14 * 1024 * 1024
 EXEMPT = ("public/", "docs/images/")  # the shipped app's assets and the README's pictures
 
 

@@ -269,16 +269,15 @@ def group_rows(
     }
 
 
-def clip_list(
-    clips: Sequence[PerformerClip], clip_index: np.ndarray, error_cm: np.ndarray, floor_cm: np.ndarray
-) -> list[dict]:
-    """Each clip with its frames, windows and mean error and floor over its windows (None for a
-    clip with no window)."""
+def _clip_means(values: np.ndarray, clip_index: np.ndarray, count: int) -> list[float | None]:
+    """Each clip's mean of per-window `values` [N], to 1e-3 (None for a clip with no window)."""
+    return [round(float(values[clip_index == i].mean()), 3) if (clip_index == i).any() else None for i in range(count)]
 
-    def mean(values: np.ndarray, i: int) -> float | None:
-        mine = values[clip_index == i]
-        return float(mine.mean()) if len(mine) else None
 
+def clip_list(clips: Sequence[PerformerClip], clip_index: np.ndarray, floor_cm: np.ndarray) -> list[dict]:
+    """Each clip with its folder, performer, frames, windows and mean floor over its windows:
+    what every model's row shares (the report lists which clips are in which part)."""
+    floors = _clip_means(floor_cm, clip_index, len(clips))
     return [
         {
             "name": c.name,
@@ -289,10 +288,9 @@ def clip_list(
             "source_fps": round(c.source_fps, 3),
             "frames": c.frames,
             "windows": int((clip_index == i).sum()),
-            "error_cm": mean(error_cm, i),
-            "mean_pose_cm": mean(floor_cm, i),
+            "mean_pose_cm": floor,
         }
-        for i, c in enumerate(clips)
+        for i, (c, floor) in enumerate(zip(clips, floors))
     ]
 
 
@@ -308,7 +306,7 @@ def performer_rows(
     floor_cm: np.ndarray | None = None,
 ) -> dict:
     """One model's row on a part's clips: reconstruction error, mean-pose floor and their ratio
-    (overall, per folder, walks: group_rows), the clips and the left-out ones. `floor_cm`: the
+    (overall, per folder, walks: group_rows), each clip's mean error and the left-out clips. `floor_cm`: the
     windows' mean_pose_floor_cm when the caller has it (the same for every model)."""
     windows, index = clip_windows(clips, window, stride)
     error = reconstruction_cm(ae, spec, windows, np.full(len(windows), style, dtype=np.int64))
@@ -321,7 +319,7 @@ def performer_rows(
         "stride": stride,
         "style": style,
         **group_rows(clips, index, error, floor),
-        "clips": clip_list(clips, index, error, floor),
+        "clip_error_cm": dict(zip((c.name for c in clips), _clip_means(error, index, len(clips)))),
         "left_out": [lo.to_dict() for lo in left_out],
     }
 
@@ -378,8 +376,8 @@ def familiarity_distribution(
         "scale": {k: scale[k] for k in ("median_window_cm", "worst_window_cm")},
         "overall": _shares(verdicts),
         "folders": {f: _shares([v for v, c in zip(verdicts, clips) if c.folder == f]) for f in FOLDERS},
-        "clips": [
-            {"name": r.name, "median_cm": r.median_cm, "worst_cm": r.worst_cm, "verdict": v}
+        "clips": {
+            r.name: {"median_cm": round(r.median_cm, 3), "worst_cm": round(r.worst_cm, 3), "verdict": v}
             for r, v in zip(readings, verdicts)
-        ],
+        },
     }

@@ -833,7 +833,7 @@ def performers_shared(ctx: Context) -> dict:
         "archive": ctx.performers.name,
         "parts": {
             part: {
-                "clips": [c.name for c in clips],
+                "clips": OP.clip_list(clips, OP.clip_windows(clips, WINDOW, TEST_STRIDE)[1], floor),
                 "left_out": [lo.to_dict() for lo in left_out],
                 "windows": len(floor),
             }
