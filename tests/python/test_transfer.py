@@ -23,6 +23,11 @@ STYLES, CONTENTS = 4, 3
 CLIPS, PER_CLIP, FRAMES = 12, 4, 10
 
 
+def transfer_measures(judges, spec, inputs, outputs, target, content, clips, real):
+    """One judge pair's measures of a transfer (transfer.by_judges with that pair alone)."""
+    return T.by_judges({"x": judges}, {"x": real}, spec, inputs, outputs, target, content, clips)["x"]
+
+
 @pytest.fixture(scope="module")
 def spec(dataset_skeleton) -> PoseSpec:
     """The dataset skeleton with random reference rotations (so they enter every angle)."""
@@ -84,7 +89,7 @@ def restyle_identity(judges, spec, test_set):
     windows, style, content, clips = test_set
     source, target = T.other_styles(style, STYLES)
     inputs = windows[source]
-    measures = T.transfer_measures(
+    measures = transfer_measures(
         judges,
         spec,
         inputs,
@@ -124,7 +129,7 @@ def test_replace_outputs_are_real_windows_of_the_target_style(judges, spec, test
     outputs = T.replace_outputs(windows, style, target, np.random.default_rng(5))
     assert np.array_equal(outputs, windows[chosen]) and np.array_equal(style[chosen], target)
     assert len(np.unique(chosen)) > STYLES  # drawn among each style's windows, not one per style
-    measures = T.transfer_measures(
+    measures = transfer_measures(
         judges,
         spec,
         windows[source],
@@ -168,7 +173,7 @@ def test_intervals_are_by_clip(judges, spec, test_set):
     turned = first + np.random.default_rng(3).uniform(0, 1, (CLIPS, 1, 1))  # a different change per clip
     outputs = np.repeat(turned, PER_CLIP, axis=0)
     real = T.features(judges.content, windows)
-    measures = T.transfer_measures(judges, spec, inputs, outputs, style, content, clips, real)
+    measures = transfer_measures(judges, spec, inputs, outputs, style, content, clips, real)
     by_clip = M.bootstrap_mean(T.geodesic_distance(spec, first, turned)).to_dict()
     assert measures["geodesic_rad"] == pytest.approx(by_clip, rel=1e-12)
     per_window = M.bootstrap_mean(T.geodesic_distance(spec, inputs, outputs))

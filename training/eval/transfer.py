@@ -162,26 +162,6 @@ def judge_measures(
     }
 
 
-def transfer_measures(
-    judges: Judges,
-    spec: PoseSpec,
-    inputs: np.ndarray,
-    outputs: np.ndarray,
-    target_style: np.ndarray,
-    source_content: np.ndarray,
-    clips: np.ndarray,
-    real_features: np.ndarray,
-) -> dict:
-    """The protocol's four measures of a transfer inputs [N, W, D] -> outputs [N, W, D] under
-    one judge pair: style_accuracy, content_accuracy (Estimate dicts, by clip), content_fid,
-    geodesic_rad (Estimate dict, by clip) and the number of windows."""
-    geodesic = geodesic_distance(spec, inputs, outputs)  # [N]
-    return judge_measures(judges, outputs, target_style, source_content, clips, real_features) | {
-        "geodesic_rad": M.clip_bootstrap_mean(geodesic, clips).to_dict(),
-        "windows": len(outputs),
-    }
-
-
 def by_judges(
     judges: dict[str, Judges],
     real_features: dict[str, np.ndarray],
@@ -192,8 +172,10 @@ def by_judges(
     source_content: np.ndarray,
     clips: np.ndarray,
 ) -> dict[str, dict]:
-    """transfer_measures under every judge pair (`real_features`: reference_features's), pair ->
-    measures; the geodesic distance, which no judge enters, computed once."""
+    """The protocol's four measures of a transfer inputs [N, W, D] -> outputs [N, W, D] under
+    every judge pair (`real_features`: reference_features's): pair -> style_accuracy,
+    content_accuracy (by clip), content_fid, geodesic_rad (by clip; no judge enters it, so it is
+    computed once) and the number of windows."""
     geodesic = M.clip_bootstrap_mean(geodesic_distance(spec, inputs, outputs), clips).to_dict()
     return {
         pair: judge_measures(j, outputs, target_style, source_content, clips, real_features[pair])
