@@ -43,11 +43,15 @@ const state = (page) =>
 const positions = (page, view) =>
 	page.evaluate((v) => window.__motionLabExplorer.positions(v ?? undefined), view ?? null);
 
-/** Largest distance (cm) between the same joint in two [F * J * 3] position arrays, each relative to its own first Hips position. */
+/**
+ * Largest distance (cm) between the same joint in two [F * J * 3] position arrays, each
+ * relative to its own first Hips position. joint_Root (j = 0) is left out: the views stand
+ * side by side by their Hips, while joint_Root stays at the origin in every view.
+ */
 function largest_move(a, b, joints) {
 	let worst = 0;
 	for (let f = 0; f < a.length / (3 * joints); f++) {
-		for (let j = 0; j < joints; j++) {
+		for (let j = 1; j < joints; j++) {
 			const i = 3 * (f * joints + j);
 			worst = Math.max(
 				worst,
@@ -359,6 +363,25 @@ export function register_explorer_tests({ test, until, assert, artifacts, root }
 			`the style classifier recognises ${JSON.stringify(s.recognised)} in the transfer of walk · normal to elderly (${recognised})`,
 		);
 		console.log(`      transfer walk · normal → elderly: ${recognised}`);
+
+		// Strength 0 decodes the content clip with its own style code: the transfer view is the content reconstruction.
+		const strength = async (value) => {
+			s = await state(page);
+			await page.getByLabel('Transfer strength').evaluate((input, v) => {
+				input.value = v;
+				input.dispatchEvent(new Event('input', { bubbles: true }));
+			}, String(value));
+			await decoded(page, s.sceneRequest, `setting the strength to ${value}`);
+			return state(page);
+		};
+		s = await strength(0);
+		const atZero = largest_move(await positions(page, 1), await positions(page, 0), 22);
+		assert(
+			s.views[1] === 'transfer: content × style, strength 0.00' && atZero < 0.01,
+			`at strength 0 the transfer (${s.views[1]}) is ${atZero.toFixed(3)} cm from the content reconstruction`,
+		);
+		s = await strength(1);
+		assert(largest_move(await positions(page, 1), transfer, 22) < 0.01, 'strength 1 is the transfer again');
 
 		// A BVH of the dataset skeleton at 60 fps, dropped on the style slot: resampled to 30 fps and encoded in the page.
 		const fast = synthetic.replace('Frame Time: 0.0333333', 'Frame Time: 0.0166667');

@@ -8,7 +8,7 @@ import type { ModelInfo } from '../../web/src/model/onnx_models';
 import { actions } from '../../web/src/ui/actions';
 import { decoded_clips } from '../../web/src/model/onnx_service';
 import { clip_requests, decode_batch, scene_from_clips } from '../../web/src/ui/explorer/scene';
-import type { CodeSource } from '../../web/src/ui/explorer/explorer_state';
+import { type CodeSource, transfer_style_code } from '../../web/src/ui/explorer/explorer_state';
 import { type AppState, initial_state, shown_clip } from '../../web/src/ui/state';
 import { datasetSkeleton } from './fixtures';
 import { load_atlas_from_disk, shipped_models } from './explorer_setup';
@@ -144,6 +144,7 @@ describe('the explorer state', () => {
 			latent: code,
 			style: KINDS[model.kind].style === 'one-hot' ? model.styles[1] : null,
 			styleCode: null,
+			transferStrength: null,
 		};
 		s = actions.applyCode(s, { shared: text });
 		expect(Array.from(s.explorer.code!)).toEqual(Array.from(code));
@@ -164,6 +165,7 @@ describe('the explorer state', () => {
 			latent: otherCode,
 			style: KINDS[other.kind].style === 'one-hot' ? other.styles[0] : null,
 			styleCode: other.kind === 'dasae' ? new Float32Array(other.styleCodeDim) : null,
+			transferStrength: null,
 		};
 		s = actions.applyCode(s, { shared });
 		expect(s.explorer.modelId).toBe(other.id);
@@ -342,4 +344,54 @@ describe.each(models.map((m) => [m.id, m] as const))('what %s decodes in each mo
 		expect(Array.from(styleCodes.subarray(0, k))).toEqual(Array.from(atlas.central.subarray(Z, Z + k)));
 		expect(Array.from(styleCodes.subarray(120 * k, 121 * k))).toEqual(Array.from(s.explorer.styleCode!));
 	});
+
+	it.runIf(dasae)(
+		"transfer strength: from the content clip's own style code (0) to the style clip's (1) and past it",
+		() => {
+			if (!dasae) return;
+			let s = actions.setExplorerMode(loaded(model), { mode: 'transfer' });
+			s = actions.setTransferSource(s, { slot: 'content', from: { clip: 0 } });
+			s = actions.setTransferSource(s, { slot: 'style', from: { clip: 7 } });
+			const own = s.explorer.transfer.content!.styleCode!,
+				target = s.explorer.styleCode!,
+				k = model.styleCodeDim;
+			const decodedWith = (strength: number) => {
+				const state = actions.setTransferStrength(s, { strength }).explorer;
+				const batch = decode_batch(state, model, state.atlas!)!;
+				expect(batch.views[batch.main].label).toBe(
+					state.transfer.strength === 1
+						? 'transfer: content × style'
+						: `transfer: content × style, strength ${state.transfer.strength.toFixed(2)}`,
+				);
+				return Array.from(batch.feeds.style_code.data.subarray(120 * k, 121 * k)); // the transfer's first frame
+			};
+			const expected = (t: number) => Array.from(own, (a, i) => Math.fround((1 - t) * a + t * target[i]));
+			expect(decodedWith(0)).toEqual(Array.from(own));
+			expect(decodedWith(1)).toEqual(Array.from(target));
+			expect(decodedWith(0.5)).toEqual(expected(0.5));
+			expect(decodedWith(1.5)).toEqual(expected(1.5)); // past the style clip's style
+			expect(decodedWith(-3)).toEqual(Array.from(own)); // clamped to 0
+			expect(actions.setTransferStrength(s, { strength: 9 }).explorer.transfer.strength).toBe(1.5);
+			expect(actions.setTransferStrength(s, { strength: Number.NaN })).toBe(s);
+			// The content being the current code, there is no own style code to start from: strength changes nothing.
+			const current = actions.setTransferStrength(
+				actions.setTransferSource(actions.setExplorerMode(loaded(model), { mode: 'transfer' }), {
+					slot: 'style',
+					from: { clip: 7 },
+				}),
+				{ strength: 0.5 },
+			);
+			expect(transfer_style_code(current.explorer)).toBe(current.explorer.styleCode);
+			// A pasted transfer names its strength where the code came from.
+			const shared = {
+				model: model.id,
+				frames: 90,
+				latent: s.explorer.code!,
+				style: null,
+				styleCode: target,
+				transferStrength: 0.5,
+			};
+			expect(actions.applyCode(s, { shared }).explorer.origin).toBe('pasted code (a transfer at strength 0.50)');
+		},
+	);
 });

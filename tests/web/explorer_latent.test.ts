@@ -44,6 +44,7 @@ describe('the code as text', () => {
 			latent,
 			style: 'elderly',
 			styleCode: Float32Array.of(0.25, -1.125),
+			transferStrength: null,
 		};
 		const text = format_code(shared);
 		expect(text).not.toContain('\n');
@@ -54,6 +55,10 @@ describe('the code as text', () => {
 		expect(Array.from(back.latent)).toEqual(Array.from(latent));
 		expect(Array.from(back.styleCode!)).toEqual([0.25, -1.125]);
 		expect(format_code(back)).toBe(text);
+		expect(back.transferStrength).toBeNull();
+		const transfer = format_code({ ...shared, transferStrength: 0.75 });
+		expect(transfer).toMatch(/,"transfer_strength":0\.75}$/);
+		expect(parse_code(transfer).transferStrength).toBe(0.75);
 	});
 
 	it('names what is wrong with pasted text', () => {

@@ -5,6 +5,7 @@
  *
  *   {"motion_lab_code":1,"model":"casae-delta","frames":120,"latent":[0.12,-1.4,…],"style":"elderly"}
  *   DASAE: …,"latent":[…],"style_code":[0.3,-0.8]}
+ *   a DASAE transfer: …,"style_code":[…],"transfer_strength":0.5}  (style_code is the blended one)
  */
 import { FieldError, JsonObject } from '../fields';
 
@@ -17,6 +18,7 @@ export interface SharedCode {
 	latent: Float32Array;
 	style: string | null; // style label, for models conditioned on one
 	styleCode: Float32Array | null; // DASAE
+	transferStrength: number | null; // a transfer's strength (its style_code already blended), else null
 }
 
 /** The shortest decimal that reads back as the same float32. */
@@ -37,6 +39,7 @@ export function format_code(code: SharedCode): string {
 		`"latent":${list(code.latent)}`;
 	if (code.style !== null) text += `,"style":${JSON.stringify(code.style)}`;
 	if (code.styleCode !== null) text += `,"style_code":${list(code.styleCode)}`;
+	if (code.transferStrength !== null) text += `,"transfer_strength":${code.transferStrength}`;
 	return `${text}}`;
 }
 
@@ -58,5 +61,6 @@ export function parse_code(text: string): SharedCode {
 		latent: Float32Array.from(doc.numbers('latent')),
 		style: doc.has('style') ? doc.string('style') : null,
 		styleCode: doc.has('style_code') ? Float32Array.from(doc.numbers('style_code')) : null,
+		transferStrength: doc.has('transfer_strength') ? doc.number('transfer_strength') : null,
 	};
 }

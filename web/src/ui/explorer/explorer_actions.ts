@@ -25,6 +25,7 @@ import {
 	MAX_FRAMES,
 	MIN_FRAMES,
 	type SliderBasis,
+	TRANSFER_STRENGTH,
 } from './explorer_state';
 
 type S = AppState;
@@ -123,7 +124,10 @@ function apply_shared(state: S, model: ModelInfo, shared: SharedCode): S {
 				? model.styles.indexOf(shared.style)
 				: state.explorer.style,
 		frames: Math.min(MAX_FRAMES, Math.max(MIN_FRAMES, shared.frames)),
-		origin: 'pasted code',
+		origin:
+			shared.transferStrength === null
+				? 'pasted code'
+				: `pasted code (a transfer at strength ${shared.transferStrength.toFixed(2)})`,
 		own: null,
 		familiarity: null,
 		pendingCode: null,
@@ -183,7 +187,7 @@ export const explorer_actions = {
 			styleCode: null,
 			recognised: null,
 			notice: null,
-			transfer: { content: null, style: null },
+			transfer: { content: null, style: null, strength: 1 },
 			interp: { ...state.explorer.interp, a: null, b: null },
 		});
 	},
@@ -384,6 +388,13 @@ export const explorer_actions = {
 			});
 		}
 		return with_explorer(state, { transfer, styleCode: source.styleCode, notice: null });
+	},
+
+	/** How far the transfer moves the content clip's style towards the style clip's (TRANSFER_STRENGTH). */
+	setTransferStrength(state: S, { strength }: { strength: number }): S {
+		if (!Number.isFinite(strength)) return state;
+		const clamped = Math.min(TRANSFER_STRENGTH.max, Math.max(TRANSFER_STRENGTH.min, strength));
+		return with_explorer(state, { transfer: { ...state.explorer.transfer, strength: clamped } });
 	},
 
 	/** A pasted code: applied now, or after its model (another one) has loaded. */

@@ -5,12 +5,13 @@
  *
  * "The current code" (code, styleCode, style) is what every mode starts from: Explore shows
  * it, Grid varies two of its components, Styles decodes it with every style, Transfer puts
- * the content clip's code into `code` and the style clip's into `styleCode`; Interpolate
- * runs from its own code A to code B.
+ * the content clip's code into `code` and the style clip's into `styleCode` (decoded at
+ * `transfer.strength` of the way from the content clip's own style code); Interpolate runs
+ * from its own code A to code B.
  */
 import type { Atlas } from '../../model/atlas';
 import type { FamiliarityReading } from '../../model/familiarity';
-import type { BlendCurve } from '../../model/latent';
+import { type BlendCurve, trajectory } from '../../model/latent';
 import type { ModelInfo, StyleClassifierInfo } from '../../model/onnx_models';
 import type { SharedCode } from '../../model/code_text';
 import type { Clip } from '../../skeleton/clip';
@@ -19,6 +20,9 @@ import type { OwnSkeleton } from '../../retarget/own_motion';
 export const EXPLORER_MODES = ['explore', 'grid', 'interpolate', 'styles', 'transfer'] as const;
 export type ExplorerMode = (typeof EXPLORER_MODES)[number];
 export type SliderBasis = 'dims' | 'pca';
+
+/** The transfer's strength: 0 decodes the content clip with its own style code, 1 with the style clip's, above 1 past it. */
+export const TRANSFER_STRENGTH = { min: 0, max: 1.5, step: 0.05 } as const;
 
 export const MIN_FRAMES = 10;
 export const MAX_FRAMES = 600;
@@ -74,7 +78,7 @@ export interface ExplorerState {
 	samples: number; // prior samples drawn so far (the seed of the next one)
 	grid: { axes: [number, number]; basis: SliderBasis; range: number; inPlace: boolean };
 	interp: { a: CodeSource | null; b: CodeSource | null; duration: number; curve: BlendCurve };
-	transfer: { content: CodeSource | null; style: CodeSource | null };
+	transfer: { content: CodeSource | null; style: CodeSource | null; strength: number };
 	pendingCode: SharedCode | null; // a pasted code for a model still loading
 	scene: ExplorerScene | null;
 	recognised: { style: string; probability: number } | null; // the style classifier on the main view
@@ -104,7 +108,7 @@ export function initial_explorer(): ExplorerState {
 		samples: 0,
 		grid: { axes: [7, 24], basis: 'dims', range: 2, inPlace: true }, // thesis fig. 8.3: components 8 and 25, −2 … +2
 		interp: { a: null, b: null, duration: 60, curve: 'smooth' },
-		transfer: { content: null, style: null },
+		transfer: { content: null, style: null, strength: 1 },
 		pendingCode: null,
 		scene: null,
 		recognised: null,
@@ -115,6 +119,19 @@ export function initial_explorer(): ExplorerState {
 
 export function explorer_model(state: ExplorerState): ModelInfo | null {
 	return state.models.find((m) => m.id === state.modelId) ?? null;
+}
+
+/**
+ * The style code a transfer decodes with: the content clip's own style code moved `strength`
+ * of the way to the current (the style clip's) style code, e_s = (1 − s)·own + s·target. The
+ * current style code itself at strength 1, or when the content clip's own is not known (the
+ * content is the current code).
+ */
+export function transfer_style_code(state: ExplorerState): Float32Array | null {
+	const own = state.transfer.content?.styleCode ?? null,
+		target = state.styleCode;
+	if (own === null || target === null || state.transfer.strength === 1) return target;
+	return trajectory(own, target, Float64Array.of(state.transfer.strength));
 }
 
 /** The decoded clip the playback bar plays, when the explorer is showing one. */

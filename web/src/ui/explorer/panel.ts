@@ -23,6 +23,8 @@ import {
 	MAX_FRAMES,
 	MIN_FRAMES,
 	own_skeleton_of,
+	TRANSFER_STRENGTH,
+	transfer_style_code,
 } from './explorer_state';
 import { clip_bvh, clip_bvh_on_own_skeleton, export_file_name } from './export';
 import { show_familiarity } from './familiarity_view';
@@ -135,7 +137,13 @@ export class ExplorerPanel {
 		durationOut: HTMLOutputElement;
 		curve: HTMLSelectElement;
 	};
-	private readonly transfer: { content: HTMLElement; style: HTMLElement };
+	private readonly transfer: {
+		content: HTMLElement;
+		style: HTMLElement;
+		strength: HTMLInputElement;
+		strengthOut: HTMLOutputElement;
+		strengthNote: HTMLElement;
+	};
 	private readonly familiarity: { current: HTMLElement; content: HTMLElement; style: HTMLElement }; // readouts of encoded clips
 	private readonly codeText: HTMLTextAreaElement;
 	private readonly recognised: HTMLElement;
@@ -290,7 +298,27 @@ export class ExplorerPanel {
 		this.sections.set('styles', el('div', { class: 'mode-section' }));
 
 		// Style transfer (DASAE).
-		this.transfer = { content: el('span', { class: 'source-label' }), style: el('span', { class: 'source-label' }) };
+		this.transfer = {
+			content: el('span', { class: 'source-label' }),
+			style: el('span', { class: 'source-label' }),
+			strength: el('input', {
+				type: 'range',
+				min: String(TRANSFER_STRENGTH.min),
+				max: String(TRANSFER_STRENGTH.max),
+				step: String(TRANSFER_STRENGTH.step),
+				'aria-label': 'Transfer strength',
+				title: "0: the content clip in its own style; 1: in the style clip's style; above 1: further that way",
+			}),
+			strengthOut: el('output', { class: 'value' }),
+			strengthNote: el(
+				'p',
+				{ class: 'detail', hidden: '' },
+				'Strength needs a content clip of its own (Use as content, or a BVH): the current code has no style code of its own to start from.',
+			),
+		};
+		this.life.listen(this.transfer.strength, 'input', () =>
+			dispatch('setTransferStrength', { strength: Number(this.transfer.strength.value) }),
+		);
 		const readout = (): HTMLElement => el('p', { class: 'detail familiarity', hidden: '' });
 		this.familiarity = { current: readout(), content: readout(), style: readout() };
 		const slot = (which: 'content' | 'style', picker: ClipPicker, label: HTMLElement) => {
@@ -322,6 +350,8 @@ export class ExplorerPanel {
 				{ class: 'mode-section' },
 				slot('content', this.contentPicker, this.transfer.content),
 				slot('style', this.stylePicker, this.transfer.style),
+				el('label', { class: 'field' }, 'Strength ', this.transfer.strength, this.transfer.strengthOut),
+				this.transfer.strengthNote,
 			),
 		);
 
@@ -603,6 +633,9 @@ export class ExplorerPanel {
 
 		this.transfer.content.textContent = e.transfer.content?.label ?? 'current code';
 		this.transfer.style.textContent = e.transfer.style?.label ?? 'current style code';
+		this.transfer.strength.value = String(e.transfer.strength);
+		this.transfer.strengthOut.value = e.transfer.strength.toFixed(2);
+		this.transfer.strengthNote.hidden = e.transfer.content !== null || e.transfer.strength === 1;
 		show_familiarity(this.familiarity.current, e.familiarity, model);
 		show_familiarity(this.familiarity.content, e.transfer.content?.familiarity ?? null, model);
 		show_familiarity(this.familiarity.style, e.transfer.style?.familiarity ?? null, model);
@@ -612,6 +645,7 @@ export class ExplorerPanel {
 		this.ownExportButton.hidden = own_skeleton_of(e) === null;
 		this.ownExportButton.disabled = e.scene === null;
 		if (redraw) {
+			const transfer = e.mode === 'transfer' && kind.transfersStyle;
 			this.codeFormatted =
 				e.code === null
 					? ''
@@ -620,7 +654,8 @@ export class ExplorerPanel {
 							frames: e.frames,
 							latent: e.code,
 							style: kind.style === 'one-hot' ? model.styles[e.style] : null,
-							styleCode: kind.style === 'code' ? e.styleCode : null,
+							styleCode: kind.style === 'code' ? (transfer ? transfer_style_code(e) : e.styleCode) : null,
+							transferStrength: transfer ? e.transfer.strength : null,
 						});
 		}
 		const text = this.codeFormatted;
@@ -678,7 +713,9 @@ export class ExplorerPanel {
 			KINDS[model.kind].style === 'one-hot'
 				? model.styles[e.style]
 				: e.mode === 'transfer'
-					? 'transfer'
+					? e.transfer.strength === 1
+						? 'transfer'
+						: `transfer-strength-${e.transfer.strength.toFixed(2)}`
 					: e.mode === 'interpolate'
 						? 'interpolation'
 						: null;

@@ -14,7 +14,7 @@ import type { ClipRequest, DecodedClip } from '../../model/onnx_service';
 import type { Feeds } from '../../model/onnx_runtime';
 import { type Clip, clip_from_poses } from '../../skeleton/clip';
 import type { DatasetSkeleton } from '../../skeleton/skeleton_file';
-import type { ExplorerScene, ExplorerState } from './explorer_state';
+import { type ExplorerScene, type ExplorerState, transfer_style_code } from './explorer_state';
 
 export const ROW_SPACING_CM = 130;
 export const GRID_SPACING_CM = 150;
@@ -181,8 +181,9 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 				root0: at(-1),
 				inPlace: false,
 			});
-			add(constant(e.code, 0, e.styleCode), {
-				label: 'transfer: content × style',
+			const strength = e.transfer.strength;
+			add(constant(e.code, 0, transfer_style_code(e)), {
+				label: `transfer: content × style${strength === 1 ? '' : `, strength ${strength.toFixed(2)}`}`,
 				look: 'main',
 				root0: at(0),
 				inPlace: false,
