@@ -385,6 +385,29 @@ function eval_style(ctx) {
 	return out.join('\n');
 }
 
+/** Why a transfer loses the content: what a linear probe reads from each part of the code. */
+function eval_codes(ctx) {
+	const t = report(ctx).tables.codes;
+	const cell = (part, label) => (part ? pct(part[label]) : '—');
+	const rows = Object.entries(t.models).map(([id, m]) => [
+		id,
+		cell(m.content_code, 'style'),
+		cell(m.content_code, 'content'),
+		cell(m.style_code, 'style'),
+		cell(m.style_code, 'content'),
+	]);
+	return [
+		table(
+			['model', 'content code → style', 'content code → content', 'style code → style', 'style code → content'],
+			rows,
+		),
+		'',
+		`A multinomial logistic regression on standardised codes, fitted on the ${t.train_windows} training windows' codes and scored on the ${t.test_windows} test windows' (95 % intervals by clip); always naming the commonest label scores ${share(t.chance.style)} for style and ${share(t.chance.content)} for content. A content code that names the style carries it past the decoder's style input; a style code that names the content brings the style clip's content into a transfer.`,
+		'',
+		source(),
+	].join('\n');
+}
+
 function eval_prior(ctx) {
 	const r = report(ctx);
 	const t = r.tables.prior_fit;
@@ -644,7 +667,14 @@ function eval_verdicts(ctx) {
 		);
 	}
 
-	// 6. Prior fit.
+	// 6. Why the content is lost: what each part of the code carries.
+	for (const [id, m] of Object.entries(t.codes.models).filter(([, m]) => m.style_code)) {
+		lines.push(
+			`- **What ${id}'s codes carry** (linear probes): its style code names the content in ${pct(m.style_code.content)} of test windows (commonest content: ${share(t.codes.chance.content)}) and its content code the style in ${pct(m.content_code.style)} (commonest style: ${share(t.codes.chance.style)}).`,
+		);
+	}
+
+	// 7. Prior fit.
 	const rejected = Object.entries(t.prior_fit.models)
 		.filter(([, m]) => m.mmd.p_value < 0.01)
 		.map(([id]) => id);
@@ -652,7 +682,7 @@ function eval_verdicts(ctx) {
 		`- **Prior fit**: the MMD test (one window per clip) separates encoded test codes from prior samples (p < 0.01) for ${rejected.length ? rejected.join(', ') : 'no model'}.`,
 	);
 
-	// 7. Foot skating against real motion.
+	// 8. Foot skating against real motion.
 	const real = t.skating.real.ratio;
 	const skate = Object.entries(t.skating.models).map(
 		([id, m]) => `${id} ${share(m.generated.ratio)} (${fixed(m.generated.ratio / real, 1)} ×)`,
@@ -661,7 +691,7 @@ function eval_verdicts(ctx) {
 		`- **Foot skating** (GMD's rule, ankles and toes): real test windows skate in ${share(real)} of contact steps; generated windows: ${skate.join(', ')}.`,
 	);
 
-	// 8. Other performers: does a model beat the mean pose on people it never saw?
+	// 9. Other performers: does a model beat the mean pose on people it never saw?
 	const perf = t.performers;
 	if (perf.archive && perf.parts.test) {
 		const beat = Object.entries(perf.models).map(([id, m]) => {
@@ -722,6 +752,7 @@ export const EVAL_BLOCKS = {
 	'eval-distances': eval_distances,
 	'eval-forecast': eval_forecast,
 	'eval-style': eval_style,
+	'eval-codes': eval_codes,
 	'eval-prior': eval_prior,
 	'eval-skating': eval_skating,
 	'eval-perturbation': eval_perturbation,

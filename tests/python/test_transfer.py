@@ -228,3 +228,12 @@ def test_a_judge_pair_with_a_missing_checkpoint_is_reported_by_path(tmp_path, da
     found, missing = T.load_judges(checkpoints, cache)
     assert set(found) == {"a", "b"} and missing == []
     assert [layer.hidden_size for layer in found["b"].content.layers] == [64, 64]
+
+
+def test_a_linear_probe_names_a_label_the_code_carries_and_not_one_it_does_not():
+    rng = np.random.default_rng(0)
+    labels = rng.integers(0, 4, 400)
+    carrying = np.eye(4)[labels] + 0.1 * rng.standard_normal((400, 4))  # [N, 4]: the label, a little noise
+    blind = rng.standard_normal((400, 4))  # [N, 4]: nothing of it
+    assert T.probe_hits(carrying[:300], labels[:300], carrying[300:], labels[300:]).mean() == 1.0
+    assert T.probe_hits(blind[:300], labels[:300], blind[300:], labels[300:]).mean() < 0.45  # chance 0.25

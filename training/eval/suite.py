@@ -738,6 +738,39 @@ def style_row(ctx: Context, m: Candidate) -> dict | None:
     }
 
 
+def codes_shared(ctx: Context) -> dict:
+    """The probes' chance levels (a label's share of the test windows, the most common's)."""
+    test = ctx.data.test
+    return {
+        "chance": {
+            "style": float(np.bincount(test.style).max() / len(test)),
+            "content": float(np.bincount(test.content).max() / len(test)),
+        },
+        "train_windows": len(ctx.data.train),
+        "test_windows": len(test),
+    }
+
+
+def codes_row(ctx: Context, m: Candidate) -> dict | None:
+    """Why a transfer loses the content (issue: style transfer that keeps what the person did):
+    how well a linear probe fitted on the training windows' codes names the test windows'
+    style and content from each part of the code. A content code that names the style carries
+    it past the decoder's style input; a style code that names the content drags the source's
+    content along, or (as DASAE's transfers show) brings the style clip's."""
+    if not m.generative:
+        return None
+    train, test = ctx.data.train, ctx.data.test
+    parts = {"content_code": 0} | ({"style_code": 1} if style_input(m.config.kind) == "code" else {})
+    fitted, measured = ctx.codes_of(m), encode(m.ae, test.poses, test.style)
+    return {
+        part: {
+            label: by_clip(T.probe_hits(fitted[i], getattr(train, label), measured[i], getattr(test, label)), test)
+            for label in ("style", "content")
+        }
+        for part, i in parts.items()
+    }
+
+
 def skating_of(ctx: Context, windows: np.ndarray) -> list[M.Skating]:
     """Foot skating (metrics.skating: GMD's rule) of each window [N, W, D], on the ankles and
     toes in world space (the root trajectory integrated from the window's first frame)."""
@@ -866,6 +899,7 @@ def stages(thesis_tables: bool) -> dict[str, Stage]:
         "prior_fit": Stage(prior_fit_shared, prior_fit_row),
         "forecast": Stage(forecast_shared, forecast_row),
         "style": Stage(style_shared, style_row, judged=True),
+        "codes": Stage(codes_shared, codes_row),
         "skating": Stage(skating_shared, skating_row),
         "quality": Stage(quality_shared, quality_row, judged=True),
         "perturbation": Stage(perturbation_shared, perturbation_row),

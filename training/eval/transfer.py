@@ -242,3 +242,20 @@ def reference_rows(
         row: by_judges(judges, real_features, spec, inputs, out, target, content[source], clips[source])
         for row, out in outputs.items()
     }
+
+
+# --------------------------------------------------------------------------- why content is lost
+
+
+def probe_hits(train_x: np.ndarray, train_y: np.ndarray, test_x: np.ndarray, test_y: np.ndarray) -> np.ndarray:
+    """Whether a linear probe fitted on training codes [N, K] and labels [N] names each test
+    code's label [M] → [M] floats 0/1: a multinomial logistic regression on standardised codes
+    (scikit-learn, seeded, L2 at its default strength). How well a code's part predicts a label
+    it should not carry (a content code's style, a style code's content) is how entangled it is."""
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+
+    probe = make_pipeline(StandardScaler(), LogisticRegression(max_iter=2000, random_state=0))
+    probe.fit(train_x, train_y)
+    return (probe.predict(test_x) == test_y).astype(np.float64)
