@@ -341,19 +341,22 @@ function eval_style(ctx) {
 	for (const pair of t.judges) {
 		const real = t.real[pair];
 		const rows = [["real source windows (the judges' own accuracy)", pct(real.style), pct(real.content), '—', '—']];
+		const measures = (label, row) => [
+			label,
+			pct(row.style_accuracy),
+			pct(row.content_accuracy),
+			fixed(row.content_fid, 2),
+			est(row.geodesic_rad, 3),
+		];
 		for (const [id, m] of Object.entries(t.models)) {
-			const row = m[pair];
-			rows.push([
+			const label =
 				id === 'identity'
 					? 'identity (output = input)'
 					: id === 'replace'
 						? 'replace (a real window of the target style)'
-						: `${id}, restyled`,
-				pct(row.style_accuracy),
-				pct(row.content_accuracy),
-				fixed(row.content_fid, 2),
-				est(row.geodesic_rad, 3),
-			]);
+						: `${id}, restyled`;
+			rows.push(measures(label, m[pair]));
+			if (m.residual) rows.push(measures(`${id}, residual: the input ⊕ (transfer ⊖ reconstruction)`, m.residual[pair]));
 		}
 		if (THESIS.style && pair === 'a')
 			rows.push(
@@ -378,7 +381,7 @@ function eval_style(ctx) {
 		);
 	}
 	out.push(
-		`GenMoStyle's protocol (\`training/eval/transfer.py\`): ${t.source_windows} test windows, each restyled to every other style (chance: ${share(t.chance.style)} for style, ${share(t.chance.content)} for content). The judges are classifiers trained on the training split only and used in no model's loss; content FID is the Fréchet distance of the content judge's features to all real test windows'. *Identity* keeps the content and the source's style (its style accuracy is the judge's rate of calling another style the target); *replace* brings the target style and a random content: a transfer worth having sits between them, near replace on style and near identity on content.`,
+		`GenMoStyle's protocol (\`training/eval/transfer.py\`): ${t.source_windows} test windows, each restyled to every other style (chance: ${share(t.chance.style)} for style, ${share(t.chance.content)} for content). The judges are classifiers trained on the training split only and used in no model's loss; content FID is the Fréchet distance of the content judge's features to all real test windows'. *Identity* keeps the content and the source's style (its style accuracy is the judge's rate of calling another style the target); *replace* brings the target style and a random content: a transfer worth having sits between them, near replace on style and near identity on content. A *residual* transfer keeps the input and adds only what the model changed between its reconstruction and its transfer, per joint rotation (q ⊗ q_rec⁻¹ ⊗ q_transfer) and on the root's height, speed and turning (\`residual_edit\` in \`training/data/pose.py\`): what editing a user's own clip will do.`,
 		'',
 		source(),
 	);

@@ -58,6 +58,9 @@ def test_quick_eval_writes_every_table_and_its_figures(quick_report):
     assert set(t["forecast"]["models"]) >= {"zero-velocity", "asae-delta"}
     assert len(t["forecast"]["models"]["asae-delta"]["cm"]) == len(t["forecast"]["horizons_frames"])
     assert set(t["style"]["models"]) == {"identity", "replace", "casae-delta", "asfsae-delta", "dasae-d8-delta"}
+    for model_id in ("casae-delta", "asfsae-delta", "dasae-d8-delta"):
+        residual = t["style"]["models"][model_id]["residual"]
+        assert set(residual) == set(t["style"]["judges"]) and 0 <= residual["a"]["content_accuracy"]["value"] <= 1
     codes = t["codes"]["models"]
     assert set(codes["dasae-d8-delta"]) == {"content_code", "style_code"} and set(codes["sae"]) == {"content_code"}
     assert all(0 <= probe["value"] <= 1 for row in codes.values() for part in row.values() for probe in part.values())

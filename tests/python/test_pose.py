@@ -2,7 +2,16 @@ import numpy as np
 import pytest
 
 from training.data.bvh import parse_bvh, write_bvh
-from training.data.pose import PoseSpec, bvh_to_local, decode, encode, fit_reference, forward_kinematics, local_to_bvh
+from training.data.pose import (
+    PoseSpec,
+    bvh_to_local,
+    decode,
+    encode,
+    fit_reference,
+    forward_kinematics,
+    local_to_bvh,
+    residual_edit,
+)
 from training.data.quat import (
     quat_exp,
     quat_from_euler,
@@ -92,3 +101,21 @@ def test_heading_faces_the_direction_of_travel(dataset_skeleton):
     poses, root0 = encode(spec, rotations, translations)
     position, _ = __import__("training.data.pose", fromlist=["integrate_root"]).integrate_root(poses, root0)
     assert np.allclose(position, translations[:, 1], atol=1e-9)
+
+
+def test_a_residual_edit_keeps_the_clip_and_takes_only_the_models_change():
+    rng = np.random.default_rng(3)
+    clip, before = rng.normal(scale=0.4, size=(2, 6, 67))
+    assert np.allclose(residual_edit(clip, before, before), clip, atol=1e-12)  # no change: the clip itself
+    assert np.allclose(residual_edit(before, before, clip), clip, atol=1e-12)  # a perfect model: the edit itself
+    # One joint turned by the model about its own x axis: the clip's rotation turned the same way, on its right.
+    after = before.copy()
+    after[:, 10:13] = quat_log(quat_mul(quat_exp(before[:, 10:13]), quat_exp(np.array([0.3, 0.0, 0.0]))))
+    edited = residual_edit(clip, before, after)
+    expected = quat_mul(quat_exp(clip[:, 10:13]), quat_exp(np.array([0.3, 0.0, 0.0])))
+    assert np.allclose(np.abs((quat_exp(edited[:, 10:13]) * expected).sum(-1)), 1.0, atol=1e-12)
+    untouched = np.r_[4:10, 13:67]
+    assert np.allclose(edited[:, untouched], clip[:, untouched], atol=1e-12)
+    root = np.zeros(67)
+    root[:4] = (5.0, 1.0, -2.0, 0.1)  # height, planar velocity, heading rate changed
+    assert np.allclose(residual_edit(clip, before, before + root)[:, :4], clip[:, :4] + root[:4])

@@ -220,6 +220,21 @@ def encode(spec: PoseSpec, rotations: np.ndarray, translations: np.ndarray) -> t
     return finite_poses(spec, poses, root0)
 
 
+def residual_edit(clip: np.ndarray, before: np.ndarray, after: np.ndarray) -> np.ndarray:
+    """A clip's pose vectors [..., D] changed by what a model changed, clip ⊕ (after ⊖ before):
+    each rotation q ⊗ (q_before⁻¹ ⊗ q_after), the root's height, planar velocity and heading
+    rate by their differences. `before` is the model's decode of the clip (its reconstruction),
+    `after` its decode of the edit (another code, a transfer), both [..., D]: the clip keeps all
+    the model cannot represent and takes only the change. With q = ref ⊗ exp(r) the reference
+    cancels, r′ = log(exp(r) ⊗ exp(−r_before) ⊗ exp(r_after)), so no skeleton is needed."""
+    out = clip + (after - before)  # the root channels: height, planar velocity, heading rate
+    shape = clip.shape[:-1] + (-1, 3)
+    r, rb, ra = (x[..., ROTATION_START:].reshape(shape) for x in (clip, before, after))  # [..., 21, 3]
+    change = quat_mul(quat_inv(quat_exp(rb)), quat_exp(ra))  # [..., 21, 4]
+    out[..., ROTATION_START:] = quat_log(quat_mul(quat_exp(r), change)).reshape(clip.shape[:-1] + (-1,))
+    return out
+
+
 ROOT_FEATURE_NAMES = ("root height", "root velocity (x)", "root velocity (z)", "heading rate")
 
 

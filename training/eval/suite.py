@@ -37,7 +37,7 @@ import torch
 from tqdm import tqdm
 
 from ..data.dataset import FOLDS, Cache, Clip, load_cache
-from ..data.pose import body_error_cm
+from ..data.pose import body_error_cm, residual_edit
 from ..data.windows import WindowSet
 from ..errors import MotionLabError
 from ..export.publish import sha256_of
@@ -670,11 +670,13 @@ def _real_content_features(ctx: Context) -> dict[str, np.ndarray]:
 @dataclass(frozen=True)
 class Transfer:
     """Source windows restyled to each of the other styles (window i's S − 1 targets
-    consecutive): inputs and outputs [N·(S−1), W, D], target style, source content and clip
-    [N·(S−1)]."""
+    consecutive): inputs, the plain decodes and the residual edits [N·(S−1), W, D] (each input
+    ⊕ (its transfer ⊖ its reconstruction): data/pose.residual_edit), target style, source
+    content and clip [N·(S−1)]."""
 
     inputs: np.ndarray
     outputs: np.ndarray
+    residual: np.ndarray
     target: np.ndarray
     content: np.ndarray
     clip: np.ndarray
@@ -691,7 +693,11 @@ def restyled(ctx: Context, m: Candidate, rng: np.random.Generator) -> Transfer:
         train_style_codes, train_style = ctx.codes_of(m)[1], ctx.data.train.style
         style_codes = np.stack([train_style_codes[rng.choice(np.flatnonzero(train_style == t))] for t in target])
     outputs = decode(m.ae, codes[0][source], condition(m.ae, target, style_codes), WINDOW)
-    return Transfer(src.poses[source], outputs, target, src.content[source], src.clip[source])
+    reconstructed = decode(m.ae, codes[0], condition(m.ae, src.style, *codes[1:]), WINDOW)[source]
+    inputs = src.poses[source]
+    return Transfer(
+        inputs, outputs, residual_edit(inputs, reconstructed, outputs), target, src.content[source], src.clip[source]
+    )
 
 
 def style_shared(ctx: Context) -> dict:
@@ -721,20 +727,21 @@ def style_shared(ctx: Context) -> dict:
 
 def style_row(ctx: Context, m: Candidate) -> dict | None:
     """Table 8.4 and the field's measures beyond it: a conditional model's transfer of every
-    source window to each of the other styles, under every judge pair; and the foot skating
-    of its outputs per target style and per source content."""
+    source window to each of the other styles, under every judge pair, as the plain decode
+    and as a residual edit of the source (what the page will do to a user's clip); and the
+    foot skating of its plain outputs per target style and per source content."""
     if style_input(m.config.kind) == "none":
         return None
     t = restyled(ctx, m, np.random.default_rng(3))
-    judged = T.by_judges(
-        ctx.judges, _real_content_features(ctx), ctx.cache.spec, t.inputs, t.outputs, t.target, t.content, t.clip
-    )
+    real, spec = _real_content_features(ctx), ctx.cache.spec
+    judged = T.by_judges(ctx.judges, real, spec, t.inputs, t.outputs, t.target, t.content, t.clip)
     parts = skating_of(ctx, t.outputs)
     return judged | {
+        "residual": T.by_judges(ctx.judges, real, spec, t.inputs, t.residual, t.target, t.content, t.clip),
         "skating": {
             "by_target_style": per_label(parts, t.target, ctx.cache.meta["styles"]),
             "by_content": per_label(parts, t.content, ctx.cache.meta["contents"]),
-        }
+        },
     }
 
 
