@@ -251,9 +251,10 @@ def load_data(cache: Cache, sizes: Sizes) -> Data:
     )
 
 
-def by_clip(values: np.ndarray, windows: Windows) -> dict:
-    """The mean of per-window `values` [N] with its 95 % interval resampled by clip."""
-    return M.clip_bootstrap_mean(values, windows.clip).to_dict()
+def by_clip(values: np.ndarray, windows: Windows | None) -> dict:
+    """The mean of per-window `values` [N] with its 95 % interval resampled by clip; by window
+    for generated windows (`windows` None: independent draws, no clips)."""
+    return (M.bootstrap_mean(values) if windows is None else M.clip_bootstrap_mean(values, windows.clip)).to_dict()
 
 
 # --------------------------------------------------------------------------- stages
@@ -495,11 +496,6 @@ def _joints(ctx: Context) -> int:
     return len(ctx.cache.spec.skeleton.names)
 
 
-def _interval(values: np.ndarray, windows: Windows | None) -> dict:
-    """By clip for real windows; by window for generated ones (independent draws)."""
-    return (M.bootstrap_mean(values) if windows is None else M.clip_bootstrap_mean(values, windows.clip)).to_dict()
-
-
 def _four_distances(ctx: Context, queries: Spaces, queries_from: Windows | None) -> dict:
     """Table 8.2's G2T, T2G and their Δ versions between `queries` (generated windows, or the
     validation windows `queries_from` for the reference row) and the test windows: in cm, the
@@ -509,14 +505,14 @@ def _four_distances(ctx: Context, queries: Spaces, queries_from: Windows | None)
     g_cm, t_cm = M.first_differences(queries.cm), M.first_differences(test.cm)
     g_z, t_z = M.first_differences(queries.z), M.first_differences(test.z)
     return {
-        "g2t_cm": _interval(S.nearest_cm(queries.cm, test.cm, joints), queries_from),
-        "t2g_cm": _interval(S.nearest_cm(test.cm, queries.cm, joints), test_windows),
-        "g2t_delta_cm": _interval(S.nearest_cm(g_cm, t_cm, joints), queries_from),
-        "t2g_delta_cm": _interval(S.nearest_cm(t_cm, g_cm, joints), test_windows),
-        "g2t_z": _interval(M.generated_to_true(queries.z, test.z), queries_from),
-        "t2g_z": _interval(M.true_to_generated(queries.z, test.z), test_windows),
-        "g2t_delta_z": _interval(M.generated_to_true(g_z, t_z), queries_from),
-        "t2g_delta_z": _interval(M.true_to_generated(g_z, t_z), test_windows),
+        "g2t_cm": by_clip(S.nearest_cm(queries.cm, test.cm, joints), queries_from),
+        "t2g_cm": by_clip(S.nearest_cm(test.cm, queries.cm, joints), test_windows),
+        "g2t_delta_cm": by_clip(S.nearest_cm(g_cm, t_cm, joints), queries_from),
+        "t2g_delta_cm": by_clip(S.nearest_cm(t_cm, g_cm, joints), test_windows),
+        "g2t_z": by_clip(M.generated_to_true(queries.z, test.z), queries_from),
+        "t2g_z": by_clip(M.true_to_generated(queries.z, test.z), test_windows),
+        "g2t_delta_z": by_clip(M.generated_to_true(g_z, t_z), queries_from),
+        "t2g_delta_z": by_clip(M.true_to_generated(g_z, t_z), test_windows),
     }
 
 
