@@ -1,7 +1,14 @@
 import { describe, expect, it } from 'vitest';
 import { parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
 import { bvh_to_local, forward_kinematics } from '../../web/src/skeleton/fk';
-import { decode, encode, integrate_root, local_to_bvh, wrap_angle } from '../../web/src/skeleton/pose';
+import {
+	decode,
+	encode,
+	integrate_root,
+	local_to_bvh,
+	residual_edit,
+	wrap_angle,
+} from '../../web/src/skeleton/pose';
 import { datasetSkeleton, readJson, readText } from './fixtures';
 
 interface GoldenClip {
@@ -18,6 +25,7 @@ const golden = readJson('tests/fixtures/fk_golden.json') as {
 	representation: string;
 	quaternion_order: string;
 	clips: GoldenClip[];
+	residual_edit: { clip: string; before: string; after: string; edited: number[][] };
 };
 const dataset = datasetSkeleton();
 const { spec } = dataset;
@@ -79,6 +87,29 @@ describe('parity with training/data/pose.py (tests/fixtures/fk_golden.json)', ()
 				expect(maxDiff(encoded.subarray(o + 4, o + dim), poses.subarray(o + 4, o + dim))).toBeLessThan(1e-9);
 			}
 		});
+	});
+});
+
+describe('residual_edit (a clip changed by what a model changed)', () => {
+	const named = (name: string) => flat(golden.clips.find((c) => c.name === name)!.poses);
+	const { clip, before, after, edited } = golden.residual_edit;
+	const [c, b, a] = [named(clip), named(before), named(after)];
+	const dim = spec.dim;
+
+	it("gives pose.py's residual_edit to 1e-12", () => {
+		const out = residual_edit(new Float64Array(c.length), dim, c, b, a);
+		expect(maxDiff(out, flat(edited))).toBeLessThan(1e-12);
+	});
+
+	it('no change leaves the clip as it is, and a clip the model decodes exactly becomes the edit', () => {
+		expect(maxDiff(residual_edit(new Float64Array(c.length), dim, c, b, b), c)).toBeLessThan(1e-12);
+		expect(maxDiff(residual_edit(new Float64Array(c.length), dim, b, b, a), a)).toBeLessThan(1e-12);
+	});
+
+	it('moves the root by the difference and refuses poses of different lengths', () => {
+		const out = residual_edit(new Float64Array(c.length), dim, c, b, a);
+		for (let k = 0; k < 4; k++) expect(out[k]).toBeCloseTo(c[k] + a[k] - b[k], 12);
+		expect(() => residual_edit(new Float64Array(c.length), dim, c, b.subarray(dim), a)).toThrow(/residual_edit/);
 	});
 });
 

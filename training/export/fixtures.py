@@ -9,7 +9,15 @@ import numpy as np
 
 from ..data.bvh import write_bvh
 from ..data.dataset import Cache
-from ..data.pose import POSE_REPRESENTATION, QUATERNION_ORDER, decode, encode, forward_kinematics, local_to_bvh
+from ..data.pose import (
+    POSE_REPRESENTATION,
+    QUATERNION_ORDER,
+    decode,
+    encode,
+    forward_kinematics,
+    local_to_bvh,
+    residual_edit,
+)
 from ..data.quat import quat_exp, quat_mul
 from ..data.skeleton import Skeleton
 from ..jsonio import write_json
@@ -51,6 +59,14 @@ def write_fk_golden(cache: Cache, path: Path) -> Path:
         clip = next(c for c in cache.split("val") if c.name.startswith(prefix))
         stride = max(1, clip.frames // FK_GOLDEN_FRAMES)
         real.append({"file": clip.name, "frames": list(range(0, clip.frames, stride))[:FK_GOLDEN_FRAMES]})
+    # Residual editing (pose.residual_edit): the first clip changed by the second's change to the third.
+    clip, before, after = (np.asarray(c["poses"]) for c in clips)
+    residual = {
+        "clip": clips[0]["name"],
+        "before": clips[1]["name"],
+        "after": clips[2]["name"],
+        "edited": residual_edit(clip, before, after).tolist(),
+    }
     path.parent.mkdir(parents=True, exist_ok=True)
     write_json(
         path,
@@ -58,6 +74,7 @@ def write_fk_golden(cache: Cache, path: Path) -> Path:
             "representation": POSE_REPRESENTATION,
             "quaternion_order": QUATERNION_ORDER,
             "clips": clips,
+            "residual_edit": residual,
             "validation_clips": real,
         },
         end="",

@@ -140,6 +140,41 @@ export function encode(
 	return finite_poses(spec, poses, root0);
 }
 
+const ROTATION_START = ROOT_FEATURES - 3; // pose[4..6], the Hips rotation: the first rotation channel
+const _change = new Float64Array(4);
+const _before = new Float64Array(4);
+
+/**
+ * A clip's pose vectors [F*D] changed by what a model changed, clip ⊕ (after ⊖ before), as
+ * pose.py's residual_edit: each rotation q ⊗ (q_before⁻¹ ⊗ q_after), the root's height, planar
+ * velocity and heading rate by their differences. `before` is the model's decode of the clip
+ * (its reconstruction), `after` its decode of the edit (another code, a transfer), both
+ * [F*D]: the clip keeps all the model cannot represent and takes only the change. With
+ * q = ref ⊗ exp(r) the reference cancels, so no skeleton is needed.
+ *
+ *   residual_edit(out, 67, clip, reconstruction, transfer);   // out [F*D]
+ */
+export function residual_edit(
+	out: Float64Array,
+	dim: number,
+	clip: ArrayLike<number>,
+	before: ArrayLike<number>,
+	after: ArrayLike<number>,
+): Float64Array {
+	if (clip.length !== before.length || clip.length !== after.length || clip.length % dim !== 0)
+		throw new Error(`residual_edit: clip, before and after of ${clip.length}, ${before.length}, ${after.length} numbers`);
+	for (let o = 0; o < clip.length; o += dim) {
+		for (let k = 0; k < ROTATION_START; k++) out[o + k] = clip[o + k] + (after[o + k] - before[o + k]);
+		for (let k = o + ROTATION_START; k < o + dim; k += 3) {
+			quat_inv(_before, quat_exp(_before, before, 0, k));
+			quat_mul(_change, _before, quat_exp(_change, after, 0, k));
+			quat_mul(_change, quat_exp(_q, clip, 0, k), _change);
+			quat_log(out, _change, k);
+		}
+	}
+	return out;
+}
+
 const ROOT_FEATURE_NAMES = ['root height', 'root velocity (x)', 'root velocity (z)', 'heading rate'];
 
 /** What pose-vector number k holds, in words: 'root height', 'joint Neck (rotation z)'. */
