@@ -290,6 +290,57 @@ export function register_explorer_tests({ test, until, assert, artifacts, root }
 		assert(Number(value) === Number((await state(page)).code[0].toFixed(2)), `z1 shows ${value}`);
 	});
 
+	test('Explorer: a dropped clip is edited residually: unchanged it is the clip itself, a slider adds the change of the decodes, the toggle shows the plain decode alone', async ({
+		page,
+	}) => {
+		const model = models.find((m) => m.kind === 'asae') ?? models[0];
+		await open(page, model.id);
+		await pause(page);
+		let s = await state(page);
+		await drop_file(page, '[data-slot=current]', 'synthetic.bvh', synthetic);
+		await decoded(page, s.sceneRequest, 'dropping a BVH on the current code');
+		s = await state(page);
+		assert(
+			s.views.length === 2 && s.views[0].includes('your clip + the change') && s.views[1].includes('plain decode'),
+			`views: ${JSON.stringify(s.views)}`,
+		);
+		const clip = await page.evaluate(() => window.__motionLabExplorer.anchorPositions());
+		// 40 frames, shorter than the model's window: encoded whole, so the edit starts at its frame 0.
+		const [edited, plain] = [await positions(page, 0), await positions(page, 1)];
+		assert(
+			edited.length === clip.length,
+			`the edited view has ${edited.length / 66} frames, the clip ${clip.length / 66}`,
+		);
+		const asIs = largest_move(edited, clip, 22),
+			reconstructed = largest_move(plain.slice(0, clip.length), clip, 22);
+		assert(asIs < 0.01, `the unedited view is ${asIs.toFixed(4)} cm from the dropped clip`);
+		assert(reconstructed > 0.5, `the plain decode is only ${reconstructed.toFixed(3)} cm from the clip`);
+		console.log(
+			`      dropped clip unedited: ${asIs.toFixed(4)} cm from itself; plain decode ${reconstructed.toFixed(2)} cm away`,
+		);
+
+		await set_slider(page, 'z1', 1);
+		await decoded(page, s.sceneRequest, 'moving slider z1');
+		s = await state(page);
+		const [moved, plainMoved] = [await positions(page, 0), await positions(page, 1)];
+		const change = largest_move(moved, clip, 22),
+			plainChange = largest_move(plainMoved, plain, 22);
+		assert(
+			change > 1 && plainChange > 1,
+			`z1 to +3σ moved the edit by ${change.toFixed(3)} cm, the decode by ${plainChange.toFixed(3)}`,
+		);
+
+		await page.getByLabel('Keep my clip (residual edits)').uncheck();
+		await decoded(page, s.sceneRequest, 'turning residual edits off');
+		s = await state(page);
+		assert(
+			s.views.length === 1 && !s.views[0].includes('your clip'),
+			`views with residual edits off: ${JSON.stringify(s.views)}`,
+		);
+		const off = largest_move(await positions(page, 0), plainMoved, 22);
+		assert(off < 0.01, `with residual edits off the view is ${off.toFixed(4)} cm from the plain decode`);
+	});
+
 	test('Explorer: choosing another style changes CASAE\'s output; "same code, every style" shows them all', async ({
 		page,
 	}) => {

@@ -183,15 +183,15 @@ export function register_own_motion_tests({ test, until, assert, root }) {
 			`${exported.rows.length} frames exported, ${source.rows.length} in the source`,
 		);
 		// The root travels the restyled motion's path on the source's scale: the Hips' travel on screen (dataset skeleton)
-		// divided by the legs' ratio, to the file's 6 decimals. The elderly style walks slower than the source does, so
-		// its length is the model's (the shipped DASAE's covers 0.46 of the source's 95 cm; the thesis-recipe one's
-		// more than half): it goes the source's way and walks, at least a quarter of the distance.
+		// divided by the legs' ratio, to the file's 6 decimals. The transfer is residual (the source clip + the
+		// transfer's change from its reconstruction), so its speed is the source's changed by the style's, its length
+		// the model's: it goes the source's way and walks, at least a quarter of the distance.
 		const [a, b] = [travel(exported), travel(source)];
 		const J = skeleton.names.length,
 			hips = skeleton.names.indexOf('Hips');
 		const hips_travel = (p) => [0, 1, 2].map((k) => p[3 * ((p.length / (3 * J) - 1) * J + hips) + k] - p[3 * hips + k]);
 		const onScreen = hips_travel(await page.evaluate(() => window.__motionLabExplorer.positions(1)));
-		const reconstructed = hips_travel(await page.evaluate(() => window.__motionLabExplorer.positions(0))); // the content clip's, in its own style
+		const shown = hips_travel(await page.evaluate(() => window.__motionLabExplorer.positions(0))); // the content clip itself
 		const scale =
 			leg_length(skeleton.names, skeleton.offsets, ['LowerLeg_L', 'Foot_L', 'LowerLeg_R', 'Foot_R']) /
 			leg_length(
@@ -204,7 +204,7 @@ export function register_own_motion_tests({ test, until, assert, root }) {
 		console.log(
 			`      root travel on the Mixamo skeleton: exported (${a.map((v) => v.toFixed(1))}) cm, on screen ÷ ${scale.toFixed(4)} ` +
 				`(${onScreen.map((v) => (v / scale).toFixed(1))}), the source's (${b.map((v) => v.toFixed(1))}), ${turn.toFixed(1)}° apart; ` +
-				`the content reconstruction's ÷ ${scale.toFixed(4)} (${reconstructed.map((v) => (v / scale).toFixed(1))})`,
+				`the content clip's on screen ÷ ${scale.toFixed(4)} (${shown.map((v) => (v / scale).toFixed(1))})`,
 		);
 		assert(
 			a.every((v, k) => Math.abs(v - onScreen[k] / scale) < 1e-3),

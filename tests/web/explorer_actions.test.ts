@@ -9,6 +9,8 @@ import { actions } from '../../web/src/ui/actions';
 import { decoded_clips } from '../../web/src/model/onnx_service';
 import { clip_requests, decode_batch, scene_from_clips } from '../../web/src/ui/explorer/scene';
 import { type CodeSource, transfer_style_code } from '../../web/src/ui/explorer/explorer_state';
+import { clip_from_poses } from '../../web/src/skeleton/clip';
+import { residual_edit } from '../../web/src/skeleton/pose';
 import { type AppState, initial_state, shown_clip } from '../../web/src/ui/state';
 import { datasetSkeleton } from './fixtures';
 import { load_atlas_from_disk, shipped_models } from './explorer_setup';
@@ -106,6 +108,7 @@ describe('the explorer state', () => {
 			styleCode: mean.styleCode,
 			style: null,
 			clip: null,
+			clipStart: 0,
 			own: null,
 			familiarity,
 		};
@@ -392,6 +395,145 @@ describe.each(models.map((m) => [m.id, m] as const))('what %s decodes in each mo
 				transferStrength: 0.5,
 			};
 			expect(actions.applyCode(s, { shared }).explorer.origin).toBe('pasted code (a transfer at strength 0.50)');
+		},
+	);
+});
+
+describe.each(models.map((m) => [m.id, m] as const))('residual editing of a dropped clip with %s', (_, model) => {
+	const D = dataset.spec.dim,
+		CLIP_FRAMES = 200,
+		START = 40;
+	// The user's clip: the mean pose swaying and walking, its code the atlas mean encoded from frame START.
+	const own = new Float64Array(CLIP_FRAMES * D);
+	for (let t = 0; t < CLIP_FRAMES; t++)
+		for (let d = 0; d < D; d++)
+			own[t * D + d] = dataset.meanPose[d] + (d >= 4 ? 0.3 * Math.sin(t / 9 + d) : d === 2 ? 2 : 0);
+
+	function anchored(frames = CLIP_FRAMES): AppState {
+		const s = loaded(model);
+		const mean = mean_code(s.explorer.atlas!);
+		const source: CodeSource = {
+			label: 'mine.bvh',
+			code: mean.code,
+			styleCode: mean.styleCode,
+			style: KINDS[model.kind].style === 'one-hot' ? s.explorer.style : null,
+			clip: clip_from_poses(dataset, own.slice(0, frames * D), [0, 0, 0], 'mine.bvh'),
+			clipStart: START,
+			own: null,
+			familiarity: null,
+		};
+		return actions.useEncoded(s, { source });
+	}
+
+	/** A fake decoder whose motion follows its code: each batch row's first code number bends every joint and sets the speed. */
+	function fake_decode(s: AppState) {
+		const batch = decode_batch(s.explorer, model, s.explorer.atlas!)!;
+		const codes = batch.feeds[model.decoder.inputs[0]],
+			[B, T, Z] = codes.dims;
+		const poses = new Float32Array(B * T * D);
+		for (let b = 0; b < B; b++)
+			for (let t = 0; t < T; t++) {
+				const z = codes.data[(b * T + t) * Z];
+				for (let d = 0; d < D; d++)
+					poses[(b * T + t) * D + d] =
+						dataset.meanPose[d] + (d >= 4 ? 0.1 * z * Math.cos(t / 7 + d) : d === 2 ? 1 + z : 0);
+			}
+		const requests = clip_requests(batch);
+		const clips = decoded_clips({ data: poses, dims: [B, T, D] }, requests, dataset, 'fake decoder');
+		return { batch, poses, T, scene: scene_from_clips(batch, clips, dataset, 1) };
+	}
+	const row = (poses: Float32Array, T: number, r: number, frames = T) =>
+		Float64Array.from(poses.subarray(r * T * D, (r * T + frames) * D));
+	const maxDiff = (a: ArrayLike<number>, b: ArrayLike<number>) => {
+		expect(a.length).toBe(b.length);
+		let worst = 0;
+		for (let i = 0; i < a.length; i++) worst = Math.max(worst, Math.abs(a[i] - b[i]));
+		return worst;
+	};
+
+	it('an unchanged code shows the clip itself beside the plain decode; an edit adds only the change', () => {
+		let s = anchored();
+		expect(s.explorer.anchor?.label).toBe('mine.bvh');
+		let { batch, poses, T, scene } = fake_decode(s);
+		expect(batch.before).toBe(0);
+		expect(scene.views.map((v) => v.label)).toEqual([
+			expect.stringContaining('your clip + the change'),
+			expect.stringContaining('plain decode'),
+		]);
+		const window = own.subarray(START * D, (START + T) * D);
+		expect(maxDiff(scene.views[0].clip.encoded!.poses, window)).toBeLessThan(1e-9);
+		expect(maxDiff(scene.views[1].clip.encoded!.poses, row(poses, T, 1))).toBe(0);
+
+		s = actions.setLatent(s, { dim: 0, value: s.explorer.code![0] + 1 });
+		({ batch, poses, T, scene } = fake_decode(s));
+		const main = scene.views[scene.main].clip.encoded!.poses;
+		const expected = residual_edit(new Float64Array(T * D), D, window, row(poses, T, 0), row(poses, T, 1));
+		expect(maxDiff(main, expected)).toBe(0);
+		expect(maxDiff(main, window)).toBeGreaterThan(0.05); // the edit changed it
+		expect(main[2] - window[2]).toBeCloseTo(1, 5); // the speed by the decodes' difference
+		expect(maxDiff(scene.views[1].clip.encoded!.poses, row(poses, T, 1))).toBe(0);
+	});
+
+	it('off, or interpolating, shows the plain decode alone; a clip shorter than the sequence shows what there is', () => {
+		const off = fake_decode(actions.setResidual(anchored(), { on: false }));
+		expect(off.batch.before).toBeNull();
+		expect(off.scene.views).toHaveLength(1);
+		const interp = decode_batch(
+			actions.setExplorerMode(anchored(), { mode: 'interpolate' }).explorer,
+			model,
+			loaded(model).explorer.atlas!,
+		)!;
+		expect(interp.before).toBeNull();
+		const short = fake_decode(anchored(START + 50));
+		expect(short.scene.views[0].clip.frames).toBe(50);
+		expect(short.scene.views[1].clip.frames).toBe(120);
+	});
+
+	it("grid cells are the clip plus each cell's change, in place after the edit", () => {
+		const { batch, scene } = fake_decode(actions.setExplorerMode(anchored(), { mode: 'grid' }));
+		expect(scene.views).toHaveLength(25);
+		expect(clip_requests(batch).filter((r) => r.inPlace)).toHaveLength(0);
+		for (const view of scene.views) {
+			const p = view.clip.encoded!.poses;
+			for (let t = 0; t < 120; t += 13) expect([p[t * D + 1], p[t * D + 2], p[t * D + 3]]).toEqual([0, 0, 0]);
+		}
+	});
+
+	it('another code, a prior sample or an atlas clip forgets the clip', () => {
+		const s = anchored();
+		for (const next of [actions.sampleCode(s), actions.resetCode(s), actions.useAtlasClip(s, { clip: 2 })])
+			expect(next.explorer.anchor).toBeNull();
+		expect(actions.setLatent(s, { dim: 0, value: 0.5 }).explorer.anchor).toBe(s.explorer.anchor);
+	});
+
+	it.runIf(KINDS[model.kind].transfersStyle)(
+		'transfer: the clip, its residual transfer, the style, the plain transfer',
+		() => {
+			let s = actions.setExplorerMode(loaded(model), { mode: 'transfer' });
+			const mean = mean_code(s.explorer.atlas!);
+			const source: CodeSource = {
+				label: 'mine.bvh',
+				code: mean.code,
+				styleCode: mean.styleCode,
+				style: null,
+				clip: clip_from_poses(dataset, own, [0, 0, 0], 'mine.bvh'),
+				clipStart: START,
+				own: null,
+				familiarity: null,
+			};
+			s = actions.setTransferSource(s, { slot: 'content', from: { source } });
+			s = actions.setTransferSource(s, { slot: 'style', from: { clip: 7 } });
+			const { poses, T, scene } = fake_decode(s);
+			expect(scene.views.map((v) => v.label)).toEqual([
+				'content: mine.bvh (your clip)',
+				expect.stringContaining('your clip + the change'),
+				expect.stringContaining('style:'),
+				expect.stringContaining('plain decode'),
+			]);
+			const window = own.subarray(START * D, (START + T) * D);
+			expect(maxDiff(scene.views[0].clip.encoded!.poses, window)).toBeLessThan(1e-9);
+			const expected = residual_edit(new Float64Array(T * D), D, window, row(poses, T, 0), row(poses, T, 1));
+			expect(maxDiff(scene.views[1].clip.encoded!.poses, expected)).toBe(0);
 		},
 	);
 });

@@ -269,6 +269,7 @@ describe('the IK mode (ui/ik/)', () => {
 				styleCode: mean.styleCode,
 				style: null,
 				clip: null,
+				clipStart: 0,
 				own,
 				familiarity: null,
 			},

@@ -1,14 +1,7 @@
 import { describe, expect, it } from 'vitest';
 import { parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
 import { bvh_to_local, forward_kinematics } from '../../web/src/skeleton/fk';
-import {
-	decode,
-	encode,
-	integrate_root,
-	local_to_bvh,
-	residual_edit,
-	wrap_angle,
-} from '../../web/src/skeleton/pose';
+import { decode, encode, integrate_root, local_to_bvh, residual_edit, wrap_angle } from '../../web/src/skeleton/pose';
 import { datasetSkeleton, readJson, readText } from './fixtures';
 
 interface GoldenClip {

@@ -21,6 +21,7 @@
  *   const reply = await service.reply(request);           // never rejects: errors become { ok: false, error }
  */
 import { clip_from_poses } from '../skeleton/clip';
+import { without_travel } from '../skeleton/pose';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
 import {
 	configure_runtime,
@@ -122,7 +123,7 @@ export function decoded_clips(
 	return views.map(({ row, root0, inPlace }) => {
 		if (!(Number.isInteger(row) && row >= 0 && row < batch)) throw new Error(`${key}: no batch row ${row}`);
 		const poses = Float64Array.from(pose.data.subarray(row * frames * dim, (row + 1) * frames * dim));
-		if (inPlace) for (let t = 0; t < frames; t++) poses[t * dim + 1] = poses[t * dim + 2] = poses[t * dim + 3] = 0;
+		if (inPlace) without_travel(poses, dim);
 		const clip = clip_from_poses(dataset, poses, root0, '');
 		return { poses, positions: clip.positions, sites: clip.sites };
 	});

@@ -162,7 +162,9 @@ export function residual_edit(
 	after: ArrayLike<number>,
 ): Float64Array {
 	if (clip.length !== before.length || clip.length !== after.length || clip.length % dim !== 0)
-		throw new Error(`residual_edit: clip, before and after of ${clip.length}, ${before.length}, ${after.length} numbers`);
+		throw new Error(
+			`residual_edit: clip, before and after of ${clip.length}, ${before.length}, ${after.length} numbers`,
+		);
 	for (let o = 0; o < clip.length; o += dim) {
 		for (let k = 0; k < ROTATION_START; k++) out[o + k] = clip[o + k] + (after[o + k] - before[o + k]);
 		for (let k = o + ROTATION_START; k < o + dim; k += 3) {
@@ -173,6 +175,12 @@ export function residual_edit(
 		}
 	}
 	return out;
+}
+
+/** Pose vectors [F*D] without root travel, in place: planar velocity and heading rate zeroed (the body stays on its spot). */
+export function without_travel(poses: Float64Array, dim: number): Float64Array {
+	for (let o = 0; o < poses.length; o += dim) poses[o + 1] = poses[o + 2] = poses[o + 3] = 0;
+	return poses;
 }
 
 const ROOT_FEATURE_NAMES = ['root height', 'root velocity (x)', 'root velocity (z)', 'heading rate'];

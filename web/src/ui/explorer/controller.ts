@@ -65,6 +65,8 @@ function decode_inputs(state: AppState): unknown[] {
 		e.grid,
 		e.interp,
 		e.transfer,
+		e.anchor,
+		e.residual,
 		state.dataset,
 	];
 }
@@ -424,6 +426,7 @@ export class ExplorerController {
 			styleCode: second !== undefined ? outputs[second].data.slice(0, model.styleCodeDim) : null,
 			style: KINDS[model.kind].style === 'one-hot' ? e.style : null,
 			clip: clip_from_poses(dataset, poses, [0, 0, 0], name),
+			clipStart: start,
 			own: retarget,
 			familiarity,
 		};

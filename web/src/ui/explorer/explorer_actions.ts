@@ -50,6 +50,7 @@ function prior_sample(state: S, model: ModelInfo, atlas: Atlas): CodeSource {
 		styleCode: atlas.styleCodeDim > 0 ? sample_style_code(atlas, seed) : null,
 		style: null,
 		clip: null,
+		clipStart: 0,
 		own: null,
 		familiarity: null,
 	};
@@ -65,6 +66,7 @@ function clip_source(model: ModelInfo, atlas: Atlas, clip: number): CodeSource {
 		styleCode: atlas.styleCodeDim > 0 ? row.slice(atlas.contentDim) : null,
 		style: style >= 0 ? style : null,
 		clip: null,
+		clipStart: 0,
 		own: null,
 		familiarity: null,
 	};
@@ -79,6 +81,7 @@ function current_source(state: S): CodeSource | null {
 		styleCode: e.styleCode,
 		style: e.style,
 		clip: null,
+		clipStart: 0,
 		own: e.own,
 		familiarity: e.familiarity,
 	};
@@ -94,6 +97,7 @@ function use_source(state: S, model: ModelInfo, source: CodeSource): S {
 		origin: source.label,
 		own: source.own,
 		familiarity: source.familiarity,
+		anchor: source.clip !== null ? source : null,
 		notice: null,
 	});
 }
@@ -130,6 +134,7 @@ function apply_shared(state: S, model: ModelInfo, shared: SharedCode): S {
 				: `pasted code (a transfer at strength ${shared.transferStrength.toFixed(2)})`,
 		own: null,
 		familiarity: null,
+		anchor: null,
 		pendingCode: null,
 		notice: null,
 	});
@@ -212,6 +217,7 @@ export const explorer_actions = {
 			origin: 'atlas mean',
 			own: null,
 			familiarity: null,
+			anchor: null,
 			grid: { ...state.explorer.grid, axes: [clamp_axis(a, count), clamp_axis(b === a ? a + 1 : b, count)] },
 			mode:
 				state.explorer.mode === 'transfer' && !kind.transfersStyle
@@ -307,6 +313,7 @@ export const explorer_actions = {
 			origin: 'atlas mean',
 			own: null,
 			familiarity: null,
+			anchor: null,
 			notice: null,
 		});
 	},
@@ -384,6 +391,7 @@ export const explorer_actions = {
 				origin: source.label,
 				own: source.own,
 				familiarity: source.familiarity,
+				anchor: source.clip !== null ? source : null,
 				notice: null,
 			});
 		}
@@ -395,6 +403,11 @@ export const explorer_actions = {
 		if (!Number.isFinite(strength)) return state;
 		const clamped = Math.min(TRANSFER_STRENGTH.max, Math.max(TRANSFER_STRENGTH.min, strength));
 		return with_explorer(state, { transfer: { ...state.explorer.transfer, strength: clamped } });
+	},
+
+	/** Residual editing on or off (ExplorerState.residual): with it off, edits of a user's clip show the plain decode. */
+	setResidual(state: S, { on }: { on: boolean }): S {
+		return on === state.explorer.residual ? state : with_explorer(state, { residual: on });
 	},
 
 	/** A pasted code: applied now, or after its model (another one) has loaded. */

@@ -8,6 +8,11 @@
  * the content clip's code into `code` and the style clip's into `styleCode` (decoded at
  * `transfer.strength` of the way from the content clip's own style code); Interpolate runs
  * from its own code A to code B.
+ *
+ * Residual editing: when the current code was encoded from a user's clip (`anchor`), Explore,
+ * Grid, Styles and Transfer show that clip changed by what the model changes, clip ⊕ (D(z′) ⊖
+ * D(z)) (skeleton/pose.ts residual_edit), so the clip's own detail survives every edit, and
+ * the plain decode D(z′) beside it; `residual` off shows the plain decode alone.
  */
 import type { Atlas } from '../../model/atlas';
 import type { FamiliarityReading } from '../../model/familiarity';
@@ -35,6 +40,7 @@ export interface CodeSource {
 	styleCode: Float32Array | null; // [k], DASAE
 	style: number | null; // the clip's style label (index into the model's styles), if known
 	clip: Clip | null; // a dropped BVH's own motion, resampled to the model's fps
+	clipStart: number; // the clip's frame where the window the code was encoded from starts (0 without a clip)
 	own: OwnSkeleton | null; // the user's skeleton a dropped BVH was retargeted from, for exports back onto it
 	familiarity: FamiliarityReading | null; // how well the model reconstructs the encoded clip (every window), else null
 }
@@ -75,6 +81,8 @@ export interface ExplorerState {
 	origin: string; // where the current code came from, shown in the panel
 	own: OwnSkeleton | null; // the user's skeleton the current code was encoded from (a retargeted BVH), else null
 	familiarity: FamiliarityReading | null; // of the clip the current code was encoded from, else null
+	anchor: CodeSource | null; // the user's clip (a dropped BVH) the current code was encoded from, else null
+	residual: boolean; // with an anchor, edits show the clip changed by the model's change (scene.ts), not the plain decode
 	samples: number; // prior samples drawn so far (the seed of the next one)
 	grid: { axes: [number, number]; basis: SliderBasis; range: number; inPlace: boolean };
 	interp: { a: CodeSource | null; b: CodeSource | null; duration: number; curve: BlendCurve };
@@ -105,6 +113,8 @@ export function initial_explorer(): ExplorerState {
 		origin: '',
 		own: null,
 		familiarity: null,
+		anchor: null,
+		residual: true,
 		samples: 0,
 		grid: { axes: [7, 24], basis: 'dims', range: 2, inPlace: true }, // thesis fig. 8.3: components 8 and 25, −2 … +2
 		interp: { a: null, b: null, duration: 60, curve: 'smooth' },

@@ -47,7 +47,7 @@ const MODE_HELP: Record<ExplorerMode, string> = {
 	styles:
 		"Same code, every style, side by side (thesis figs. 8.4–8.7). DASAE: each style's mean style code from the atlas.",
 	transfer:
-		"DASAE style transfer: the content clip's content code with the style clip's style code. Left: content reconstruction, middle: transfer, right: style source.",
+		"DASAE style transfer: the content clip's content code with the style clip's style code. Left: content reconstruction, middle: transfer, right: style source; a dropped content clip shows itself on the left, its transfer as your clip + the change, and the plain decode at the far right.",
 };
 
 /** A file input behind a button, and the same drop target for a .bvh. */
@@ -145,6 +145,7 @@ export class ExplorerPanel {
 		strengthNote: HTMLElement;
 	};
 	private readonly familiarity: { current: HTMLElement; content: HTMLElement; style: HTMLElement }; // readouts of encoded clips
+	private readonly residual: { row: HTMLElement; toggle: HTMLInputElement }; // residual editing of a dropped clip
 	private readonly codeText: HTMLTextAreaElement;
 	private readonly recognised: HTMLElement;
 	private readonly chmmVerdict: HTMLElement;
@@ -403,12 +404,30 @@ export class ExplorerPanel {
 			),
 		);
 		drop_zone(startZone, encode('current'), signal);
+		const residualToggle = el('input', { type: 'checkbox', 'aria-label': 'Keep my clip (residual edits)' });
+		this.life.listen(residualToggle, 'change', () => dispatch('setResidual', { on: residualToggle.checked }));
+		this.residual = {
+			toggle: residualToggle,
+			row: el(
+				'div',
+				{ class: 'residual', hidden: '' },
+				el('label', { class: 'option' }, residualToggle, ' keep my clip (residual edits)'),
+				el(
+					'p',
+					{ class: 'detail' },
+					"Edits change your clip by what the model changes — your clip + (the edited decode − the model's " +
+						'reconstruction of your clip) — so its own detail survives; the plain decode is shown beside it. ' +
+						'Off: the plain decode alone.',
+				),
+			),
+		};
 		const codeSection = el(
 			'section',
 			{ class: 'code-section' },
 			el('h3', { class: 'section-title' }, 'Code'),
 			el('p', { class: 'detail' }, 'From: ', this.origin),
 			this.familiarity.current,
+			this.residual.row,
 			el(
 				'div',
 				{ class: 'buttons' },
@@ -637,6 +656,8 @@ export class ExplorerPanel {
 		this.transfer.strengthOut.value = e.transfer.strength.toFixed(2);
 		this.transfer.strengthNote.hidden = e.transfer.content !== null || e.transfer.strength === 1;
 		show_familiarity(this.familiarity.current, e.familiarity, model);
+		this.residual.row.hidden = e.anchor === null || e.mode === 'interpolate';
+		this.residual.toggle.checked = e.residual;
 		show_familiarity(this.familiarity.content, e.transfer.content?.familiarity ?? null, model);
 		show_familiarity(this.familiarity.style, e.transfer.style?.familiarity ?? null, model);
 

@@ -13,8 +13,9 @@ import { type ModelInfo, model_label } from '../../model/onnx_models';
 import type { ClipRequest, DecodedClip } from '../../model/onnx_service';
 import type { Feeds } from '../../model/onnx_runtime';
 import { type Clip, clip_from_poses } from '../../skeleton/clip';
+import { residual_edit, without_travel } from '../../skeleton/pose';
 import type { DatasetSkeleton } from '../../skeleton/skeleton_file';
-import { type ExplorerScene, type ExplorerState, transfer_style_code } from './explorer_state';
+import { type CodeSource, type ExplorerScene, type ExplorerState, transfer_style_code } from './explorer_state';
 
 export const ROW_SPACING_CM = 130;
 export const GRID_SPACING_CM = 150;
@@ -30,8 +31,15 @@ export interface PlannedView {
 	look: 'main' | 'other';
 	root0: [number, number, number]; // x, z, heading where the view's motion starts
 	row: number | null; // batch row decoded for it, or null for a real clip
-	clip: Clip | null; // a dropped BVH's own motion (row null)
+	clip: Clip | null; // a dropped BVH's own motion: shown as it is (row null) or changed by its row's decode (residual)
+	residual: ResidualPlan | null; // the view shows `clip` changed by its row's decode ⊖ the anchor's reconstruction
 	inPlace: boolean; // planar root motion removed (grid cells stay in their cell)
+}
+
+/** A residual view's clip ⊕ (decode of `row` ⊖ decode of `before`), from the clip's frame `start` (its encoded window's). */
+export interface ResidualPlan {
+	before: number; // batch row of the anchor's reconstruction D(z)
+	start: number;
 }
 
 export interface DecodeBatch {
@@ -45,6 +53,7 @@ export interface DecodeBatch {
 	main: number;
 	columns: number;
 	title: string; // names the main view's clip when its label is empty (a grid's centre)
+	before: number | null; // batch row of the anchor's reconstruction, decoded for the residual views only
 }
 
 const fmt = (v: number): string => (v >= 0 ? '+' : '−') + Math.abs(v).toFixed(2);
@@ -74,8 +83,8 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 		label = model_label(model);
 	const sequences: Sequence[] = [];
 	const views: PlannedView[] = [];
-	const add = (seq: Sequence, view: Omit<PlannedView, 'row' | 'clip'>): void => {
-		views.push({ ...view, row: sequences.length, clip: null });
+	const add = (seq: Sequence, view: Omit<PlannedView, 'row' | 'clip' | 'residual'>): void => {
+		views.push({ ...view, row: sequences.length, clip: null, residual: null });
 		sequences.push(seq);
 	};
 	const constant = (code: Float32Array, style: number, styleCode: Float32Array | null): Sequence => ({
@@ -84,6 +93,24 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 	});
 	const styleName = (s: number) => model.styles[s] ?? `style ${s}`;
 	const at = (slot: number): [number, number, number] => [slot * ROW_SPACING_CM, 0, 0];
+	// Residual editing (explorer_state.ts): the anchor's reconstruction D(z) is decoded as row
+	// `before`, and an edited view shows the anchor's clip ⊕ (its own decode ⊖ that row).
+	const anchor: CodeSource | null = e.residual && e.mode !== 'interpolate' ? e.anchor : null;
+	const before =
+		anchor === null ? null : sequences.push(constant(anchor.code, anchor.style ?? e.style, anchor.styleCode)) - 1;
+	const residual =
+		anchor === null || before === null ? null : { clip: anchor.clip, plan: { before, start: anchor.clipStart } };
+	/** Adds the decode `seq` with a view of it, edited (the anchor's clip + its change) when there is an anchor; returns its row. */
+	const addEdited = (seq: Sequence, view: Omit<PlannedView, 'row' | 'clip' | 'residual'>): number => {
+		const row = sequences.length;
+		sequences.push(seq);
+		views.push({ ...view, row, clip: residual?.clip ?? null, residual: residual?.plan ?? null });
+		return row;
+	};
+	/** Adds a view of an already added row's plain decode. */
+	const addPlain = (row: number, view: Omit<PlannedView, 'row' | 'clip' | 'residual'>): void => {
+		views.push({ ...view, row, clip: null, residual: null });
+	};
 	let layout: DecodeBatch['layout'] = 'row',
 		main = 0,
 		columns = 1,
@@ -91,14 +118,16 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 
 	switch (e.mode) {
 		case 'explore': {
-			layout = 'single';
-			const suffix = kind.style === 'one-hot' ? ` · ${styleName(e.style)}` : '';
-			add(constant(e.code, e.style, e.styleCode), {
-				label: `${label}${suffix}`,
+			const name = `${label}${kind.style === 'one-hot' ? ` · ${styleName(e.style)}` : ''}`;
+			const row = addEdited(constant(e.code, e.style, e.styleCode), {
+				label: residual === null ? name : `${name} · your clip + the change`,
 				look: 'main',
 				root0: [0, 0, 0],
 				inPlace: false,
 			});
+			layout = residual === null ? 'single' : 'row';
+			if (residual !== null)
+				addPlain(row, { label: `${name} · plain decode`, look: 'other', root0: at(1), inPlace: false });
 			break;
 		}
 		case 'grid': {
@@ -112,7 +141,7 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 					column = i % columns;
 				const x = (column - (columns - 1) / 2) * GRID_SPACING_CM,
 					z = ((columns - 1) / 2 - row) * GRID_SPACING_CM;
-				add(constant(code, e.style, e.styleCode), {
+				addEdited(constant(code, e.style, e.styleCode), {
 					label: row === columns - 1 ? `${name(e.grid.axes[0])} ${fmt(values[0][column])}` : '',
 					sideLabel: column === 0 ? `${name(e.grid.axes[1])} ${fmt(values[1][row])}` : '',
 					look: 'main',
@@ -120,7 +149,7 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 					inPlace: e.grid.inPlace,
 				});
 			});
-			title = `grid ${name(e.grid.axes[0])} × ${name(e.grid.axes[1])}, centre`;
+			title = `grid ${name(e.grid.axes[0])} × ${name(e.grid.axes[1])}, centre${residual === null ? '' : ', your clip + the change'}`;
 			main = Math.floor(codes.length / 2);
 			break;
 		}
@@ -161,7 +190,7 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 			main = Math.min(e.style, model.styles.length - 1);
 			model.styles.forEach((name, s) => {
 				const styleCode = centroids !== null ? (s === main ? e.styleCode : centroids[s]) : null;
-				add(constant(e.code!, s, styleCode), {
+				addEdited(constant(e.code!, s, styleCode), {
 					label: name,
 					look: s === main ? 'main' : 'other',
 					root0: at(s - main),
@@ -175,15 +204,28 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 			const content = e.transfer.content,
 				style = e.transfer.style;
 			const contentLabel = content?.label ?? e.origin ?? 'current code';
-			add(constant(content?.code ?? e.code, 0, content?.styleCode ?? e.styleCode), {
-				label: `content: ${contentLabel} (reconstruction)`,
-				look: 'other',
-				root0: at(-1),
-				inPlace: false,
-			});
+			if (residual !== null && before !== null)
+				// The anchor's clip itself: changed by its own reconstruction's change, none.
+				views.push({
+					label: `content: ${contentLabel} (your clip)`,
+					look: 'other',
+					root0: at(-1),
+					row: before,
+					clip: residual.clip,
+					residual: residual.plan,
+					inPlace: false,
+				});
+			else
+				add(constant(content?.code ?? e.code, 0, content?.styleCode ?? e.styleCode), {
+					label: `content: ${contentLabel} (reconstruction)`,
+					look: 'other',
+					root0: at(-1),
+					inPlace: false,
+				});
 			const strength = e.transfer.strength;
-			add(constant(e.code, 0, transfer_style_code(e)), {
-				label: `transfer: content × style${strength === 1 ? '' : `, strength ${strength.toFixed(2)}`}`,
+			const transferLabel = `transfer: content × style${strength === 1 ? '' : `, strength ${strength.toFixed(2)}`}`;
+			const transferRow = addEdited(constant(e.code, 0, transfer_style_code(e)), {
+				label: residual === null ? transferLabel : `${transferLabel} · your clip + the change`,
 				look: 'main',
 				root0: at(0),
 				inPlace: false,
@@ -195,6 +237,7 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 					root0: at(1),
 					row: null,
 					clip: style.clip,
+					residual: null,
 					inPlace: false,
 				});
 			} else {
@@ -205,6 +248,13 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 					inPlace: false,
 				});
 			}
+			if (residual !== null)
+				addPlain(transferRow, {
+					label: `${transferLabel} · plain decode`,
+					look: 'other',
+					root0: at(2),
+					inPlace: false,
+				});
 			main = 1;
 			break;
 		}
@@ -230,12 +280,21 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 		columns,
 		layoutKey: `${model.id}|${e.mode}|${views.length}|${layout === 'grid' ? e.grid.inPlace : ''}`,
 		title,
+		before,
 	};
 }
 
-/** What the worker computes for the views decoded (onnx_service.ts decodeClips), in the order of batch.views. */
+/**
+ * What the worker computes for the views decoded (onnx_service.ts decodeClips), in the order of
+ * batch.views, then the anchor's reconstruction when residual views need it. A residual view's
+ * decode keeps its root travel: the view removes it after the edit, where it is in place.
+ */
 export function clip_requests(batch: DecodeBatch): ClipRequest[] {
-	return batch.views.flatMap((v) => (v.row === null ? [] : [{ row: v.row, root0: v.root0, inPlace: v.inPlace }]));
+	const requests = batch.views.flatMap((v) =>
+		v.row === null ? [] : [{ row: v.row, root0: v.root0, inPlace: v.inPlace && v.residual === null }],
+	);
+	if (batch.before !== null) requests.push({ row: batch.before, root0: [0, 0, 0], inPlace: false });
+	return requests;
 }
 
 const templates = new WeakMap<DatasetSkeleton, Clip>();
@@ -258,8 +317,33 @@ function assemble_clip(dataset: DatasetSkeleton, made: DecodedClip, root0: Array
 }
 
 /**
- * The scene from the worker's decoded clips (one per decoded view, in order) and any real clips
- * the batch shows; `latest`: no newer input arrived while it was decoded.
+ * A residual view's clip: the anchor's clip from its encoded window's start, ⊕ (its row's
+ * decode ⊖ the anchor's reconstruction), as long as both the decode and the rest of the clip.
+ */
+function residual_clip(
+	dataset: DatasetSkeleton,
+	view: PlannedView,
+	after: DecodedClip,
+	before: DecodedClip,
+	name: string,
+): Clip {
+	const D = dataset.spec.dim,
+		own = view.clip!.encoded!.poses,
+		{ start } = view.residual!;
+	const frames = Math.min(after.poses.length / D, own.length / D - start);
+	const poses = residual_edit(
+		new Float64Array(frames * D),
+		D,
+		own.subarray(start * D, (start + frames) * D),
+		before.poses.subarray(0, frames * D),
+		after.poses.subarray(0, frames * D),
+	);
+	return clip_from_poses(dataset, view.inPlace ? without_travel(poses, D) : poses, view.root0, name);
+}
+
+/**
+ * The scene from the worker's decoded clips (clip_requests(batch)'s, in order) and any real
+ * clips the batch shows; `latest`: no newer input arrived while it was decoded.
  */
 export function scene_from_clips(
 	batch: DecodeBatch,
@@ -268,16 +352,20 @@ export function scene_from_clips(
 	request: number,
 	latest = true,
 ): ExplorerScene {
+	const expected = clip_requests(batch).length;
+	if (made.length !== expected)
+		throw new Error(`${batch.modelId}: ${made.length} decoded clips for ${expected} requests`);
+	const before = batch.before === null ? null : made[made.length - 1];
 	let next = 0;
 	const views = batch.views.map((view) => {
 		const name = `${batch.modelId}: ${view.label || batch.title}`;
-		const clip =
-			view.row !== null
-				? assemble_clip(dataset, made[next++], view.root0, name)
-				: clip_from_poses(dataset, Float64Array.from(view.clip!.encoded!.poses), view.root0, name);
+		let clip: Clip;
+		if (view.row === null)
+			clip = clip_from_poses(dataset, Float64Array.from(view.clip!.encoded!.poses), view.root0, name);
+		else if (view.residual === null || before === null) clip = assemble_clip(dataset, made[next++], view.root0, name);
+		else clip = residual_clip(dataset, view, made[next++], before, name);
 		return { label: view.label, sideLabel: view.sideLabel ?? '', look: view.look, clip };
 	});
-	if (next !== made.length) throw new Error(`${batch.modelId}: ${made.length} decoded clips for ${next} views`);
 	return {
 		request,
 		latest,

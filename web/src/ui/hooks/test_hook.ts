@@ -73,6 +73,8 @@ export interface ExplorerHook {
 	positions(view?: number): number[];
 	/** World joint positions of the clip loaded with Open… (to compare a re-imported export). */
 	loadedPositions(): number[] | null;
+	/** World joint positions of the dropped clip residual edits start from (ExplorerState.anchor), or null. */
+	anchorPositions(): number[] | null;
 	exportBvh(): { text: string; name: string } | null;
 	codeText(): string;
 	scatterMarker(): { x: number; y: number } | null;
@@ -282,6 +284,10 @@ function explorer_hook(store: Store, viewer: Viewer, explorer: Explorer): Explor
 		},
 		loadedPositions() {
 			const clip = store.getState().clip;
+			return clip === null ? null : Array.from(clip.positions);
+		},
+		anchorPositions() {
+			const clip = e().anchor?.clip ?? null;
 			return clip === null ? null : Array.from(clip.positions);
 		},
 		exportBvh: () => panel.exportText(),
