@@ -23,7 +23,9 @@ import { chromium } from 'playwright-core';
 import { CHROMIUM_ARGS, serve_built_app } from '../scripts/built_app.mjs';
 import { archive_missing, unpack_clips } from '../scripts/dataset_archive.mjs';
 import { results_json } from '../scripts/results_json.mjs';
+import { machine_line, machine_record, measuring, quiet_start, report_failure } from './conditions.mjs';
 import { git_commit } from './stats.mjs';
+import { wasm_gemm_probe_at } from './wasm_probe.mjs';
 
 const ROOT = fileURLToPath(new URL('..', import.meta.url));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
@@ -58,7 +60,9 @@ function bench_clip() {
 }
 
 async function main() {
+	const start = quiet_start('bench:chmm', { committed: true });
 	const app = await serve_built_app();
+	measuring(start); // after the build
 	const browser = await chromium.launch({ executablePath: CHROMIUM, headless: true, args: CHROMIUM_ARGS });
 	try {
 		const page = await browser.newPage();
@@ -117,9 +121,11 @@ async function main() {
 			ratio: Number((p50('analyse') / base).toFixed(2)),
 			score_ratio: Number((p50('score') / base).toFixed(2)),
 			theta_ratio: Number((p50('theta') / base).toFixed(2)),
+			machine: machine_record(start, { wasm_gemm: await wasm_gemm_probe_at(browser, app.url) }),
 		};
 		mkdirSync(join(ROOT, 'bench/results'), { recursive: true });
 		writeFileSync(join(ROOT, 'bench/results/chmm.json'), results_json(result, 'bench/results/chmm.json'));
+		console.log(machine_line(result.machine));
 		console.log(
 			`analyse a ${FRAMES}-frame clip (${clip.name}): p50 ${result.p50_ms} ms, p95 ${result.p95_ms} ms ` +
 				`(goal ≤ ${GOAL_MS} ms: ${result.p50_ms <= GOAL_MS ? 'met' : 'missed'}), ${result.ratio}× the baseline; of which ` +
@@ -132,7 +138,4 @@ async function main() {
 	}
 }
 
-main().catch((error) => {
-	console.error(error);
-	process.exit(1);
-});
+main().catch((error) => report_failure('bench:chmm', error));

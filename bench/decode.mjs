@@ -17,19 +17,23 @@
  * - Limits: the decoder's FLOPs (from its LSTM sizes) against two probes run in the same
  *   worker: a large MatMul (the WASM GEMM peak) and a chain of 240 dependent [B,100]×[100,400]
  *   MatMuls (what a 2-layer, 120-step LSTM recurrence does), so the per-op cost shows.
- * - The load average is sampled after the build (which would otherwise be what it measures)
- *   and again at the end. Time to the first decoded frame is bench/first_frame.mjs's.
+ * - The machine (bench/conditions.mjs): CPU, cores, the load average after the build (which
+ *   would otherwise be what it measures) and at the end; above 1.5 before, the run refuses to
+ *   write the committed file unless given --loaded, which marks it. Time to the first decoded
+ *   frame is bench/first_frame.mjs's.
  *
- * Options: THREADS=1 (or any N) to force onnxruntime-web's thread count; CHROMIUM=/path.
+ * Options: THREADS=1 (or any N) to force onnxruntime-web's thread count; CHROMIUM=/path;
+ * --loaded to write the results of a loaded machine, marked.
  */
 import { existsSync, mkdirSync, readFileSync, writeFileSync } from 'node:fs';
-import { cpus, getPriority, loadavg } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 import { CHROMIUM_ARGS, serve_built_app } from '../scripts/built_app.mjs';
 import { results_json } from '../scripts/results_json.mjs';
+import { machine_line, machine_record, measuring, quiet_start, report_failure } from './conditions.mjs';
 import { git_commit } from './stats.mjs';
+import { wasm_probe } from './wasm_probe.mjs';
 
 const ROOT = fileURLToPath(new URL('..', import.meta.url));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
@@ -43,63 +47,6 @@ const quantile = (values, q) => {
 	return sorted[Math.min(sorted.length - 1, Math.max(0, Math.ceil(q * sorted.length) - 1))];
 };
 const round = (v, digits = 3) => Number(v.toFixed(digits));
-
-// ------------------------------------------------------------------ a MatMul probe in ONNX
-
-/** Protobuf wire format, just what an ONNX ModelProto needs. */
-const varint = (n) => {
-	const out = [];
-	let v = BigInt(n);
-	do {
-		let byte = Number(v & 0x7fn);
-		v >>= 7n;
-		if (v > 0n) byte |= 0x80;
-		out.push(byte);
-	} while (v > 0n);
-	return out;
-};
-const field = (number, wire, payload) => [...varint((number << 3) | wire), ...payload];
-const int = (number, value) => field(number, 0, varint(value));
-const bytes = (number, data) => field(number, 2, [...varint(data.length), ...data]);
-const text = (number, s) => bytes(number, [...new TextEncoder().encode(s)]);
-const message = (number, parts) => bytes(number, parts.flat());
-
-function value_info(name, dims) {
-	const shape = dims.map((d) => message(1, [typeof d === 'string' ? text(2, d) : int(1, d)]));
-	return [text(1, name), message(2, [message(1, [int(1, 1), message(2, shape)])])];
-}
-
-/** x [B, K] → (MatMul W [K, N] → Tanh → MatMul V [N, K] → Tanh) × (steps / 2) → y [B, K]. */
-function matmul_chain(k, n, steps, seed = 1) {
-	let state = seed;
-	const weights = (rows, cols, name) => {
-		const data = new Float32Array(rows * cols);
-		for (let i = 0; i < data.length; i++) {
-			state = (state * 1103515245 + 12345) >>> 0;
-			data[i] = (state / 2 ** 32 - 0.5) * 0.2;
-		}
-		return [int(1, rows), int(1, cols), int(2, 1), text(8, name), bytes(9, [...new Uint8Array(data.buffer)])];
-	};
-	const nodes = [];
-	let x = 'x';
-	for (let s = 0; s < steps; s++) {
-		const w = s % 2 === 0 ? 'W' : 'V',
-			m = `m${s}`,
-			y = s === steps - 1 ? 'y' : `t${s}`;
-		nodes.push(message(1, [text(1, x), text(1, w), text(2, m), text(4, 'MatMul')]));
-		nodes.push(message(1, [text(1, m), text(2, y), text(4, 'Tanh')]));
-		x = y;
-	}
-	const graph = [
-		...nodes,
-		text(2, 'probe'),
-		message(5, weights(k, n, 'W')),
-		message(5, weights(n, k, 'V')),
-		message(11, value_info('x', ['B', k])),
-		message(12, value_info('y', ['B', k])),
-	];
-	return Uint8Array.from([...int(1, 8), ...message(8, [text(1, ''), int(2, 17)]), ...message(7, graph)]);
-}
 
 // ------------------------------------------------------------------------------ the run
 
@@ -188,21 +135,10 @@ async function bench_models(context, url, models, threads) {
 		};
 	}
 	// WASM throughput probes in the same worker.
-	const probe = async (k, n, steps, batch, reps) => {
-		const model = Array.from(matmul_chain(k, n, steps));
-		const feeds = { x: { data: Array.from({ length: batch * k }, (_, i) => Math.sin(i)), dims: [batch, k] } };
-		const times = await page.evaluate(
-			([m, f, r]) => window.__motionLabExplorer.benchOnnx(m, ['x'], ['y'], f, r),
-			[model, feeds, reps],
-		);
-		const ms = quantile(times.slice(2), 0.5),
-			flop = 2 * batch * k * n * steps;
-		return { ms: round(ms), gflops: round(flop / (ms * 1e6), 2), ops: 2 * steps };
-	};
 	const wasm = {
-		gemm_512x512x512: await probe(512, 512, 2, 512, 8),
-		chain_240_matmul_b1_100x400: await probe(100, 400, 240, 1, 12),
-		chain_240_matmul_b25_100x400: await probe(100, 400, 240, 25, 12),
+		gemm_512x512x512: await wasm_probe(page, 512, 512, 2, 512, 8),
+		chain_240_matmul_b1_100x400: await wasm_probe(page, 100, 400, 240, 1, 12),
+		chain_240_matmul_b25_100x400: await wasm_probe(page, 100, 400, 240, 25, 12),
 	};
 	await page.close();
 	return { out, info, wasm, problems };
@@ -213,9 +149,10 @@ async function main() {
 	const manifest = JSON.parse(readFileSync(join(ROOT, 'public/models/manifest.json'), 'utf8'));
 	const models = manifest.models.map((m) => m.id);
 	if (models.length === 0) throw new Error('the manifest ships no models');
+	const start = quiet_start('bench:decode', { committed: true });
 	const app = await serve_built_app();
 	const url = app.url;
-	const loadBefore = loadavg()[0]; // after the build
+	measuring(start); // after the build, which raises the load by itself
 	const browser = await chromium.launch({ executablePath: CHROMIUM, headless: true, args: CHROMIUM_ARGS });
 	try {
 		const context = await browser.newContext({ viewport: { width: 1100, height: 720 } });
@@ -224,8 +161,7 @@ async function main() {
 		const single = forced === null && main.info.threads > 1 ? await bench_models(context, url, models, 1) : null;
 		await context.close();
 		const { commit, dirty } = git_commit(ROOT, { untracked: true });
-		const load = loadBefore,
-			loadAfter = loadavg()[0];
+		const machine = machine_record(start, { wasm_gemm: main.wasm.gemm_512x512x512 });
 		const version = (name) =>
 			JSON.parse(readFileSync(join(ROOT, 'node_modules', name, 'package.json'), 'utf8')).version;
 		const result = {
@@ -238,22 +174,15 @@ async function main() {
 			...(single ? { models_threads_1: single.out } : {}),
 			wasm_probes: main.wasm,
 			...(single ? { wasm_probes_threads_1: single.wasm } : {}),
-			machine: {
-				cpus: cpus().length,
-				cpu: cpus()[0]?.model ?? '',
-				load_average_1min: round(load, 2),
-				load_average_1min_after: round(loadAfter, 2),
-				nice: getPriority(),
-			},
+			machine,
 			chromium: browser.version(),
 			versions: { chromium: browser.version(), 'onnxruntime-web': version('onnxruntime-web'), node: process.version },
 			date: new Date().toISOString(),
 		};
 		const problems = [...main.problems, ...(single?.problems ?? [])];
 
-		console.log(
-			`decode benchmark · ${models.length} decoders · Chromium ${browser.version()} · ${cpus().length} cores, load ${load.toFixed(2)} before, ${loadAfter.toFixed(2)} after`,
-		);
+		console.log(`decode benchmark · ${models.length} decoders · Chromium ${browser.version()}`);
+		console.log(machine_line(machine));
 		console.log(
 			`onnxruntime-web ${result.versions['onnxruntime-web']} WASM + SIMD, ${main.info.threads} thread(s)${main.info.isolated ? ' (cross-origin isolated)' : ''}; ` +
 				'session.run, FK and the answer (round trip) in the decoder worker, then scene assembly; models interleaved; playback paused',
@@ -277,10 +206,6 @@ async function main() {
 			);
 		console.log(`  goals: ≤ 5 ms per 120-frame sequence, ≤ 60 ms per 25-sequence grid (session.run)`);
 		if (problems.length > 0) console.log(`  page problems: ${problems.join(' | ')}`);
-		if (load > 1.0)
-			console.log(
-				`  note: load average ${load.toFixed(2)} on ${cpus().length} cores: other processes were running; these times are not representative`,
-			);
 		mkdirSync(join(ROOT, 'bench/results'), { recursive: true });
 		writeFileSync(join(ROOT, 'bench/results/decode.json'), results_json(result, 'bench/results/decode.json'));
 		console.log('  wrote bench/results/decode.json');
@@ -290,7 +215,4 @@ async function main() {
 	}
 }
 
-main().catch((error) => {
-	console.error(`bench:decode: ${error instanceof Error ? error.stack : error}`);
-	process.exit(1);
-});
+main().catch((error) => report_failure('bench:decode', error));

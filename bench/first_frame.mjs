@@ -20,13 +20,15 @@
  */
 import { execSync } from 'node:child_process';
 import { mkdirSync, mkdtempSync, readFileSync, rmSync, symlinkSync, writeFileSync } from 'node:fs';
-import { cpus, getPriority, loadavg, tmpdir } from 'node:os';
+import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { chromium } from 'playwright-core';
 import { build_app, CHROMIUM_ARGS, ROOT } from '../scripts/built_app.mjs';
 import { serve_static } from '../scripts/static_server.mjs';
 import { results_json } from '../scripts/results_json.mjs';
+import { machine_line, machine_record, measuring, quiet_start, report_failure } from './conditions.mjs';
 import { git_commit } from './stats.mjs';
+import { wasm_gemm_probe_at } from './wasm_probe.mjs';
 
 /** The last commit before the first frame's work (issue 14, item 4): the runtime fetched by ORT, no precompressed files. */
 const BEFORE = '24ef278';
@@ -119,14 +121,16 @@ async function cold_load(browser, url, network) {
 }
 
 async function main() {
+	const start = quiet_start('bench:first-frame', { committed: !QUICK });
 	const before = arg('--before', BEFORE);
 	const beforeCommit = execSync(`git rev-parse ${before}`, { cwd: ROOT }).toString().trim();
 	const old = await build_commit(beforeCommit);
 	const after = await build_app();
 	const servers = { before: await serve_static(old.outDir), after: await serve_static(after) };
-	const loadBefore = loadavg()[0]; // after both builds
+	measuring(start); // after both builds
 	const browser = await chromium.launch({ executablePath: CHROMIUM, headless: true, args: CHROMIUM_ARGS });
 	const runs = {};
+	let gemm = null;
 	try {
 		for (const [network, conditions] of Object.entries(NETWORKS)) {
 			runs[network] = { before: [], after: [] };
@@ -135,13 +139,14 @@ async function main() {
 					runs[network][build].push(await cold_load(browser, servers[build].url, conditions));
 			}
 		}
+		gemm = await wasm_gemm_probe_at(browser, servers.after.url);
 	} finally {
 		await browser.close();
 		await Promise.all(Object.values(servers).map((s) => s.close()));
 		rmSync(old.tree, { recursive: true, force: true });
 		rmSync(after, { recursive: true, force: true });
 	}
-	const loadAfter = loadavg()[0];
+	const machine = machine_record(start, { wasm_gemm: gemm });
 	const summary = (loads) => {
 		const ms = loads.map((l) => l.ms),
 			m = median(ms);
@@ -164,13 +169,7 @@ async function main() {
 		quick: QUICK,
 		loads: LOADS,
 		networks: NETWORKS,
-		machine: {
-			cpus: cpus().length,
-			cpu: cpus()[0]?.model ?? '',
-			load_average_1min_before: round(loadBefore, 2),
-			load_average_1min_after: round(loadAfter, 2),
-			nice: getPriority(),
-		},
+		machine,
 		versions: {
 			chromium: browser.version(),
 			'onnxruntime-web': JSON.parse(readFileSync(join(ROOT, 'node_modules/onnxruntime-web/package.json'), 'utf8'))
@@ -180,9 +179,8 @@ async function main() {
 			Object.entries(runs).map(([network, r]) => [network, { before: summary(r.before), after: summary(r.after) }]),
 		),
 	};
-	console.log(
-		`first decoded frame · Chromium ${result.versions.chromium} · ${cpus().length} cores, load ${loadBefore.toFixed(2)} before, ${loadAfter.toFixed(2)} after`,
-	);
+	console.log(`first decoded frame · Chromium ${result.versions.chromium}`);
+	console.log(machine_line(machine));
 	for (const [network, r] of Object.entries(result.results)) {
 		for (const build of ['before', 'after']) {
 			console.log(
@@ -196,7 +194,4 @@ async function main() {
 	console.log(`  wrote ${file.slice(ROOT.length)}`);
 }
 
-main().catch((error) => {
-	console.error(`bench:first-frame: ${error instanceof Error ? error.stack : error}`);
-	process.exit(1);
-});
+main().catch((error) => report_failure('bench:first-frame', error));

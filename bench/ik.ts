@@ -50,7 +50,6 @@ import {
 	statSync,
 	writeFileSync,
 } from 'node:fs';
-import { cpus, loadavg } from 'node:os';
 import { basename, dirname, join, resolve } from 'node:path';
 import { CCDSolver } from '../web/src/ik/ccd';
 import { EFFECTOR_COUNT, FULL_MASK, ik_chain, type IKChain } from '../web/src/ik/chain';
@@ -66,6 +65,7 @@ import { skeleton_mismatch } from '../web/src/skeleton/skeleton';
 import { type DatasetSkeleton, read_skeleton_file } from '../web/src/skeleton/skeleton_file';
 import { CLOSED_CHAIN_DEFAULTS, ClosedChainSolver } from './ik_closed_chain';
 import { results_json } from '../scripts/results_json.mjs';
+import { js_gemm_probe, machine_line, machine_record, quiet_start } from './conditions.mjs';
 import { git_commit, median } from './stats.mjs';
 
 const REPO = resolve(dirname(new URL(import.meta.url).pathname), '..');
@@ -567,8 +567,13 @@ function versions(): Record<string, string> {
 	};
 }
 
+/** Whether a run of these arguments writes the committed bench/results/ik.json. */
+const is_standard = (args: Args): boolean =>
+	args.clips.length === 0 && !args.quick && args.split === 'test' && args.limit === null && args.methods === METHODS;
+
 export async function main(argv: string[]): Promise<number> {
 	const args = parse_args(argv);
+	const conditions = quiet_start('bench:ik', { committed: is_standard(args) && args.out === null, argv });
 	const { dataset, priors, missing } = load_public(args.public);
 	if (missing) console.log(`note: ${missing}; GP and MGIK are skipped`);
 	const chain = ik_chain(dataset.spec, dataset.effectors);
@@ -596,9 +601,7 @@ export async function main(argv: string[]): Promise<number> {
 	const { solvers, skipped } = make_solvers(chain, priors, args, start, selection);
 	for (const s of skipped) console.log(`skipped ${s}`);
 
-	const loadBefore = loadavg()[0];
-	if (loadBefore > 0.5 * cpus().length)
-		console.log(`note: load average ${loadBefore.toFixed(2)} on ${cpus().length} cores; timings will be inflated`);
+	const probe = js_gemm_probe(); // before the timed solves, on the same core
 	const warm = clips.reduce((a, c) => (c.frames > a.frames ? c : a), clips[0]); // JIT warm-up, untimed
 	for (const s of solvers) run_clip(s, warm, start);
 	const results = new Map<string, ClipResult[]>(solvers.map((s) => [s.name, []]));
@@ -630,13 +633,13 @@ export async function main(argv: string[]): Promise<number> {
 	};
 	const strongest = strongest_peer(methods, 10 * TOLERANCE_CM);
 	print_table(methods, groundTruth, strongest);
+	console.log(machine_line(machine_record(conditions, { js_gemm: probe })));
 	console.log(`clips (${clips.length}):`);
 	const names = clips.map((c) => c.name.replace(/\.bvh$/, ''));
 	for (let i = 0; i < names.length; i += 4) console.log(`  ${names.slice(i, i + 4).join('  ')}`);
 
 	const { commit, dirty } = git_commit(REPO);
-	const standard =
-		args.clips.length === 0 && !args.quick && args.split === 'test' && args.limit === null && args.methods === METHODS;
+	const standard = is_standard(args);
 	const out =
 		args.out ??
 		join(
@@ -654,12 +657,7 @@ export async function main(argv: string[]): Promise<number> {
 		commit,
 		dirty,
 		date: new Date().toISOString(),
-		machine: {
-			cpu: cpus()[0]?.model ?? 'unknown',
-			cores: cpus().length,
-			node: process.version,
-			load_average_1min: { before: Number(loadBefore.toFixed(2)), after: Number(loadavg()[0].toFixed(2)) },
-		},
+		machine: machine_record(conditions, { node: process.version, js_gemm: probe }),
 		versions: versions(),
 		source,
 		frames,

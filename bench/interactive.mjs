@@ -23,13 +23,15 @@
  *   npm run bench:interactive -- --quick    # a few samples each, while developing (writes interactive-quick.json)
  */
 import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
-import { cpus, getPriority, loadavg, tmpdir } from 'node:os';
+import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { chromium } from 'playwright-core';
 import { runnerImport } from 'vite';
 import { CHROMIUM_ARGS, ROOT, serve_built_app } from '../scripts/built_app.mjs';
 import { results_json } from '../scripts/results_json.mjs';
+import { machine_line, machine_record, measuring, quiet_start, report_failure } from './conditions.mjs';
 import { git_commit } from './stats.mjs';
+import { wasm_gemm_probe_at } from './wasm_probe.mjs';
 
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const QUICK = process.argv.includes('--quick');
@@ -239,9 +241,10 @@ async function webgl_renderer(page) {
 }
 
 async function main() {
+	const start = quiet_start('bench:interactive', { committed: !QUICK });
 	const app = await serve_built_app();
 	const profile = mkdtempSync(join(tmpdir(), 'motion-lab-interactive-'));
-	const loadBefore = loadavg()[0]; // after the build, so the build's own load is not what is sampled first
+	measuring(start); // after the build, so the build's own load is not what is sampled first
 	let context;
 	try {
 		context = await chromium.launchPersistentContext(profile, {
@@ -262,7 +265,7 @@ async function main() {
 		const renderer = await webgl_renderer(page);
 		const multisampling = await page.evaluate(() => !window.__motionLab.softwareRendering);
 		const shadows = await page.evaluate(() => window.__motionLab.viewerShadows);
-		const loadAfter = loadavg()[0];
+		const machine = machine_record(start, { wasm_gemm: await wasm_gemm_probe_at(context, app.url) });
 		const version = (name) =>
 			JSON.parse(readFileSync(join(ROOT, 'node_modules', name, 'package.json'), 'utf8')).version;
 		const result = {
@@ -276,13 +279,7 @@ async function main() {
 				move_interval_ms: MOVE_MS,
 				foot_lock_runs: LOCK_RUNS,
 			},
-			machine: {
-				cpus: cpus().length,
-				cpu: cpus()[0]?.model ?? '',
-				load_average_1min_before: round(loadBefore),
-				load_average_1min_after: round(loadAfter),
-				nice: getPriority(),
-			},
+			machine,
 			versions: {
 				chromium: context.browser()?.version() ?? null,
 				webgl_renderer: renderer,
@@ -301,7 +298,7 @@ async function main() {
 		console.log(
 			`interactive benchmark · Chromium ${result.versions.chromium} headless ${VIEWPORT.width} × ${VIEWPORT.height} · WebGL: ${renderer}`,
 		);
-		console.log(`${cpus().length} cores, load ${loadBefore.toFixed(2)} before, ${loadAfter.toFixed(2)} after`);
+		console.log(machine_line(machine));
 		const row = (name, s) =>
 			console.log(
 				`  ${name.padEnd(26)} total p50 ${String(s.p50_total_ms).padStart(7)} p95 ${String(s.p95_total_ms).padStart(7)} ms · ` +
@@ -323,7 +320,4 @@ async function main() {
 	}
 }
 
-main().catch((error) => {
-	console.error(`bench:interactive: ${error instanceof Error ? error.stack : error}`);
-	process.exit(1);
-});
+main().catch((error) => report_failure('bench:interactive', error));

@@ -4,7 +4,7 @@
  * headline (render/headline.mjs) reads its goals too.
  */
 
-import { commit_of, fixed, int, range, source, table } from './format.mjs';
+import { commit_of, fixed, int, machine_text, range, source, table } from './format.mjs';
 
 /** The decode benchmark's goals: per decoder p50 of session.run for one 120-frame sequence and for a 25-sequence grid. */
 export const DECODE_GOALS = { seq_p50_ms: 5, grid_p50_ms: 60 };
@@ -48,17 +48,13 @@ export function decode_goals(d) {
 
 function decode_run(ctx) {
 	const d = decode(ctx);
-	const load = d.machine.load_average_1min,
-		after = d.machine.load_average_1min_after;
 	return [
 		`Measured with \`npm run bench:decode\` on ${d.date.slice(0, 10)} at commit ${commit_of(d)}: Chromium ${d.chromium} headless, ` +
 			`${d.versions ? `onnxruntime-web ${d.versions['onnxruntime-web']} ` : ''}WASM + SIMD, ${d.threads} thread${d.threads === 1 ? '' : 's'}${d.cross_origin_isolated ? ', cross-origin isolated' : ''}, ` +
 			(d.protocol
 				? `the models interleaved (${d.protocol.rounds} rounds of ${d.protocol.per_round.seq120} sequences and ${d.protocol.per_round.grid25} grids each); `
 				: '') +
-			`${d.machine.cpus} × ${d.machine.cpu}, 1-minute load average ${fixed(load, 2)} ${after === undefined ? 'at the start' : `after the build and ${fixed(after, 2)} at the end`}` +
-			`${Math.max(load, after ?? 0) > d.machine.cpus / 2 ? ' (busy: other jobs were running; timings are inflated and noisy)' : ''}` +
-			`${d.machine.nice ? `; the benchmark and its browser ran at nice ${d.machine.nice}` : ''}.`,
+			`${machine_text(d.machine)}.`,
 		'',
 		source(DECODE),
 	].join('\n');

@@ -256,6 +256,49 @@ function eval_performers(ctx) {
 	return out.join('\n');
 }
 
+/** Residual editing of a user's clip, measured: other performers' walks restyled, plain decode against residual edit. */
+function eval_residual(ctx) {
+	const t = report(ctx).tables.performers;
+	if (!t.archive) return ['The other-performers archive was not given to this run.', '', source()].join('\n');
+	const out = [];
+	for (const part of Object.keys(t.parts)) {
+		const models = Object.entries(t.models).filter(([, m]) => m[part].transfer);
+		if (!models.length) continue;
+		const pairs = Object.keys(models[0][1][part].transfer.plain);
+		const measures = (label, row) => [
+			label,
+			...pairs.flatMap((pair) => [pct(row[pair].style_accuracy), pct(row[pair].content_accuracy)]),
+			fixed(row[pairs[0]].content_fid, 2),
+			est(row[pairs[0]].geodesic_rad, 3),
+		];
+		const rows = [measures('the walks as they are (identity)', models[0][1][part].transfer.identity)];
+		for (const [id, m] of models) {
+			rows.push(measures(`${id}, plain decode`, m[part].transfer.plain));
+			rows.push(measures(`${id}, residual: the clip ⊕ (transfer ⊖ reconstruction)`, m[part].transfer.residual));
+		}
+		out.push(
+			`**${part} part**: ${models[0][1][part].transfer.windows} walk windows, each restyled to every style.`,
+			'',
+			table(
+				[
+					'windows',
+					...pairs.flatMap((pair) => [`judges ${pair}: target style [95 %]`, `judges ${pair}: read as walk [95 %]`]),
+					`content FID (judges ${pairs[0]})`,
+					'geodesic distance to the input (rad / joint)',
+				],
+				rows,
+			),
+			'',
+		);
+	}
+	out.push(
+		"What the page does to a user's clip (residual editing, [docs/explorer.md](explorer.md)), measured on the one content the other performers share with the training data, the walks of CMU subjects 2 and 7 (`training/eval/suite.py` performer_transfer): each window, encoded with style 0 as the page encodes an unlabelled clip, restyled to every style as the plain decode and as the residual edit, under the judge pairs of the transfer table. *Read as walk* is the content judge's verdict, the content kept; the identity row is the judges' own reading of the unchanged walks, the ceiling for content and the rate at which a style is found in them unasked. Geodesic distance is to the input walk.",
+		'',
+		source(),
+	);
+	return out.join('\n');
+}
+
 function eval_parzen(ctx) {
 	const t = report(ctx).tables.parzen;
 	if (!t)
@@ -751,6 +794,7 @@ export const EVAL_BLOCKS = {
 	'eval-reconstruction': eval_reconstruction,
 	'eval-generalisation': eval_generalisation,
 	'eval-performers': eval_performers,
+	'eval-residual': eval_residual,
 	'eval-parzen': eval_parzen,
 	'eval-distances': eval_distances,
 	'eval-forecast': eval_forecast,

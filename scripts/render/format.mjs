@@ -33,3 +33,33 @@ export const source = (...paths) =>
 	`<sub>Rendered by \`npm run docs\` from ${paths.map((p) => `\`${p}\``).join(', ')}; do not edit.</sub>`;
 export const list = (items) =>
 	items.length <= 1 ? items.join('') : `${items.slice(0, -1).join(', ')} and ${items.at(-1)}`;
+
+/**
+ * A benchmark's machine (bench/conditions.mjs machine_record) in words: "2 × AMD EPYC …, 1-minute
+ * load average 0.4 before, 0.9 as it measured and 1.0 after; WASM GEMM 21 GFLOP/s". Files written
+ * before machine_record name the same numbers differently (`cores`, `load_average_1min` as a number
+ * or { before, after }); they read the same. A `loaded` run says so first.
+ */
+export function machine_text(m) {
+	const cores = m.cpus ?? m.cores;
+	const nested = typeof m.load_average_1min === 'object' ? m.load_average_1min : null;
+	const before = m.load_average_1min_before ?? nested?.before ?? m.load_average_1min;
+	const after = m.load_average_1min_after ?? nested?.after;
+	const during = m.load_average_1min_measuring;
+	const peak = Math.max(before, during ?? 0, after ?? 0);
+	const probes = [
+		m.wasm_gemm ? `WASM GEMM ${fixed(m.wasm_gemm.gflops, 1)} GFLOP/s in the page` : null,
+		m.js_gemm ? `JavaScript GEMM ${fixed(m.js_gemm.gflops, 2)} GFLOP/s` : null,
+	].filter(Boolean);
+	return (
+		(m.loaded ? '**measured on a loaded machine (--loaded): not representative**; ' : '') +
+		`${cores} × ${m.cpu}, 1-minute load average ${fixed(before, 2)} before` +
+		(during !== undefined ? `, ${fixed(during, 2)} as it measured` : '') +
+		(after !== undefined ? ` and ${fixed(after, 2)} after` : '') +
+		(peak > cores / 2
+			? ` (busy: other jobs were running, up to ${fixed(peak / cores, 1)} runnable processes per core, so every time here is inflated by waiting for a core)`
+			: '') +
+		(m.nice ? `; the benchmark and its browser ran at nice ${m.nice}` : '') +
+		(probes.length ? `; ${probes.join(', ')}` : '')
+	);
+}

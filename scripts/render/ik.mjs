@@ -4,7 +4,7 @@
  * scripts/render_docs.mjs; the README's headline (render/headline.mjs) reads the goals too.
  */
 
-import { commit_of, fixed, int, list, pct, range, same_or_list, sci, source, table } from './format.mjs';
+import { commit_of, fixed, int, list, machine_text, pct, range, same_or_list, sci, source, table } from './format.mjs';
 
 /** What MGIK was aimed to cost per frame, as a multiple of the speed-tuned JDLS (issue 14; the thesis: 1.1 / 0.55 ms = 2× for MGIK-10). */
 export const MGIK_COST_GOALS = { 'MGIK-10': 2.5, 'MGIK-100': 5 };
@@ -25,13 +25,10 @@ function ik_run(ctx) {
 			? `${sel[name].chosen}${unit} (${sel[name].criterion}, from ${sel[name].grid.map((g) => g.value).join(', ')})`
 			: 'the default';
 	return [
-		`Measured with \`npm run bench:ik\` on ${r.date.slice(0, 10)} at commit ${commit_of(r)}, Node ${m.node}, ${m.cores} × ${m.cpu}, ` +
-			`1-minute load average ${fixed(m.load_average_1min.before, 2)} before and ${fixed(m.load_average_1min.after, 2)} after; ` +
+		`Measured with \`npm run bench:ik\` on ${r.date.slice(0, 10)} at commit ${commit_of(r)}, Node ${m.node}, ${machine_text(m)}; ` +
 			`${int(r.clips.length)} clips, ${int(r.frames)} frames (${r.source.replace(/^.*split /, 'split ')}); stop at < ${r.protocol.tolerance_mm} mm or ${r.protocol.max_iterations} iterations. ` +
 			(v.three ? `three ${v.three}, closed-chain-ik ${v['closed-chain-ik']}. ` : '') +
-			'Accuracy is deterministic; timings are wall-clock on one core' +
-			(m.load_average_1min.before > m.cores / 2 ? ', inflated by the load (the machine was shared)' : '') +
-			'.',
+			'Accuracy is deterministic; timings are wall-clock on one core.',
 		'',
 		`Chosen on validation clips: JDLS damping λ = ${grid('JDLS', ' cm²')}; JDLS-accurate λ = ${grid('JDLS-accurate', ' cm²')}; closed-chain-ik restPoseFactor ${grid('closed-chain-ik', '')}, its rest pose the training mean.`,
 		'',

@@ -7,7 +7,7 @@
  * Every verdict is computed from the numbers against the named goals below (issue 14).
  */
 
-import { commit_of, fixed, int, list, source, table } from './format.mjs';
+import { commit_of, fixed, int, list, machine_text, source, table } from './format.mjs';
 
 export const INTERACTIVE = 'bench/results/interactive.json';
 export const FIRST_FRAME = 'bench/results/first-frame.json';
@@ -32,19 +32,6 @@ const NETWORK_NAMES = {
 
 const ms = (x) => (x >= 100 ? int(x) : fixed(x, 1));
 const verdict = (met) => (met ? 'met' : '**missed**');
-
-/** "1-minute load average 3.1 before and 4.2 after on 2 cores (busy: …)". */
-function load_text(machine) {
-	const { cpus, load_average_1min_before: a, load_average_1min_after: b } = machine;
-	const busy = Math.max(a, b) > cpus / 2;
-	return (
-		`1-minute load average ${fixed(a, 2)} before and ${fixed(b, 2)} after on ${cpus} cores` +
-		(busy
-			? ` (busy: other jobs were running, up to ${fixed(Math.max(a, b) / cpus, 1)} runnable processes per core, so every time here is inflated by waiting for a core)`
-			: '') +
-		(machine.nice ? `; the benchmark and its browser ran at nice ${machine.nice}` : '')
-	);
-}
 
 /** The goal rows of the interactive benchmark: [what, measured, target, met]. */
 export function interactive_goals(r) {
@@ -88,7 +75,7 @@ function interactive_run(ctx) {
 			`${p.viewport.width} × ${p.viewport.height}, real pointer events (${p.drags} drags of ${p.moves_per_drag} moves, ${p.move_interval_ms} ms apart, per row), ` +
 			`WebGL 2 on the software rasteriser (${v.webgl_renderer.replace(/\|/g, '/')}: Chromium runs with --disable-gpu` +
 			`${v.multisampling === false ? `; the app detects it and draws without multisampling${v.shadows === false ? ' or shadows' : ''}, render/stage.ts` : v.multisampling ? '; drawn with 4× multisampling' : ''}), three ${v.three}, onnxruntime-web ${v['onnxruntime-web']}; ` +
-			`${r.machine.cpus} × ${r.machine.cpu}, ${load_text(r.machine)}.`,
+			`${machine_text(r.machine)}.`,
 		'',
 		source(INTERACTIVE),
 	].join('\n');
@@ -157,7 +144,7 @@ function interactive_goals_block(ctx) {
 			goals.map(([what, value, target, ok]) => [what, value, target, verdict(ok)]),
 		),
 		'',
-		`${met} of ${goals.length} goals met in this run, at ${load_text(r.machine)}.`,
+		`${met} of ${goals.length} goals met in this run, on ${machine_text(r.machine)}.`,
 		'',
 		source(INTERACTIVE),
 	].join('\n');
@@ -202,7 +189,7 @@ function first_frame_block(ctx) {
 	return [
 		`Measured with \`npm run bench:first-frame\` on ${f.date.slice(0, 10)} at commit ${commit_of(f)}: Chromium ${f.versions.chromium} headless, ` +
 			`${f.loads} cold loads per build and network (fresh browser context, empty cache), the two builds' loads interleaved, ` +
-			`served by scripts/static_server.mjs with the isolation headers; ${f.machine.cpus} × ${f.machine.cpu}, ${load_text(f.machine)}.`,
+			`served by scripts/static_server.mjs with the isolation headers; ${machine_text(f.machine)}.`,
 		'',
 		table(
 			[
