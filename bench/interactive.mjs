@@ -36,7 +36,7 @@ import { wasm_gemm_probe_at } from './wasm_probe.mjs';
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const QUICK = process.argv.includes('--quick');
 const VIEWPORT = { width: 1280, height: 800 };
-const DRAGS = QUICK ? 1 : 3; // per scenario
+const DRAGS = QUICK ? 1 : 8; // per scenario: 8 × 25 = 200 events, what a p95 needs
 const MOVES = QUICK ? 8 : 25; // pointer moves per drag
 const MOVE_MS = 16; // between moves: a 60 Hz pointer
 const LOCK_RUNS = QUICK ? 1 : 2;

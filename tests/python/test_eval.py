@@ -64,6 +64,16 @@ def test_quick_eval_writes_every_table_and_its_figures(quick_report):
     codes = t["codes"]["models"]
     assert set(codes["dasae-d8-delta"]) == {"content_code", "style_code"} and set(codes["sae"]) == {"content_code"}
     assert all(0 <= probe["value"] <= 1 for row in codes.values() for part in row.values() for probe in part.values())
+    if PERFORMERS is not None:  # the quick subset's test part holds a CMU subject 7 walk
+        for model_id in ("casae-delta", "asfsae-delta", "dasae-d8-delta"):
+            walks = t["performers"]["models"][model_id]["test"]["transfer"]
+            assert set(walks) == {"windows", "plain", "residual", "identity"} and walks["windows"] > 0
+            for pair in t["style"]["judges"]:
+                assert walks["identity"][pair]["geodesic_rad"]["value"] < 1e-9
+                restyled = walks["plain"][pair]["windows"]  # every window to every style
+                assert restyled == walks["residual"][pair]["windows"] and restyled % walks["windows"] == 0
+                assert walks["residual"][pair]["geodesic_rad"]["value"] > 0
+        assert "transfer" not in t["performers"]["models"]["sae"]["test"]
     for figure in ("eval-forecast.png", "eval-prior-fit.png"):
         assert (out / figure).stat().st_size > 1000
 

@@ -678,22 +678,36 @@ class Transfer:
     clip: np.ndarray
 
 
-def restyled(ctx: Context, m: Candidate, rng: np.random.Generator) -> Transfer:
-    """CASAE/ASFSAE decode the source's content code with the target label; DASAE with the
-    style code of a random training window of the target style (algorithms 4 and 7)."""
-    src = _transfer_sources(ctx)
-    source, target = T.other_styles(src.style, m.ae.num_styles)  # [N·(S−1)] each
-    codes = encode(m.ae, src.poses, src.style)
+def transferred(
+    ctx: Context,
+    m: Candidate,
+    windows: np.ndarray,
+    styles: np.ndarray,
+    source: np.ndarray,
+    target: np.ndarray,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Windows [N, W, D] (encoded with styles [N]) restyled: window source[i] to style
+    target[i], both [K]. CASAE/ASFSAE decode the content code with the target label; DASAE with
+    the style code of a random training window of the target style (algorithms 4 and 7). The
+    plain decodes and the residual edits [K, W, D] (each input ⊕ (its transfer ⊖ its
+    reconstruction): data/pose.residual_edit)."""
+    codes = encode(m.ae, windows, styles)
     style_codes = None
     if style_input(m.config.kind) == "code":
         train_style_codes, train_style = ctx.codes_of(m)[1], ctx.data.train.style
         style_codes = np.stack([train_style_codes[rng.choice(np.flatnonzero(train_style == t))] for t in target])
     outputs = decode(m.ae, codes[0][source], condition(m.ae, target, style_codes), WINDOW)
-    reconstructed = decode(m.ae, codes[0], condition(m.ae, src.style, *codes[1:]), WINDOW)[source]
-    inputs = src.poses[source]
-    return Transfer(
-        inputs, outputs, residual_edit(inputs, reconstructed, outputs), target, src.content[source], src.clip[source]
-    )
+    reconstructed = decode(m.ae, codes[0], condition(m.ae, styles, *codes[1:]), WINDOW)[source]
+    return outputs, residual_edit(windows[source], reconstructed, outputs)
+
+
+def restyled(ctx: Context, m: Candidate, rng: np.random.Generator) -> Transfer:
+    """The transfer sources, each window restyled to each of the other styles (transferred)."""
+    src = _transfer_sources(ctx)
+    source, target = T.other_styles(src.style, m.ae.num_styles)  # [N·(S−1)] each
+    outputs, residual = transferred(ctx, m, src.poses, src.style, source, target, rng)
+    return Transfer(src.poses[source], outputs, residual, target, src.content[source], src.clip[source])
 
 
 def style_shared(ctx: Context) -> dict:
@@ -878,16 +892,57 @@ def performers_shared(ctx: Context) -> dict:
     }
 
 
+def _performer_walks(ctx: Context, part: str) -> tuple[np.ndarray, np.ndarray]:
+    """Up to restyle_windows windows [N, W, D] of the part's walks (OP.is_walk: the one content
+    the training data shares with it), seeded, and each window's clip [N]."""
+
+    def compute():
+        clips = [c for c in _performer_sets(ctx)[part][0] if OP.is_walk(c.name)]
+        windows, index = OP.clip_windows(clips, WINDOW, TEST_STRIDE)
+        count = min(ctx.sizes.restyle_windows, len(windows))
+        keep = np.sort(np.random.default_rng(5).choice(len(windows), count, replace=False))
+        return windows[keep], index[keep]
+
+    return ctx.once(f"performer_walks_{part}", compute)
+
+
+def performer_transfer(ctx: Context, m: Candidate, part: str) -> dict | None:
+    """The residual editing a user's clip gets (issue: your motion, not the training actors'),
+    measured on the part's walks: each window restyled to every style (an unlabelled clip has no
+    style of its own; encoded with OP.DEFAULT_STYLE, as the page does), as the plain decode and
+    as the residual edit, under every judge pair (content kept: the content judge reads `walk`),
+    with the identity row (the walks as they are) for the judges' own reading of them."""
+    windows, clip = _performer_walks(ctx, part)
+    if len(windows) == 0:
+        return None
+    num_styles, spec, real = m.ae.num_styles, ctx.cache.spec, _real_content_features(ctx)
+    source = np.repeat(np.arange(len(windows)), num_styles)  # [N·S], window i's S targets consecutive
+    target = np.tile(np.arange(num_styles), len(windows))  # [N·S]
+    styles = np.full(len(windows), OP.DEFAULT_STYLE, dtype=np.int64)
+    outputs, residual = transferred(ctx, m, windows, styles, source, target, np.random.default_rng(3))
+    walk = np.full(len(source), list(ctx.cache.meta["contents"]).index("walk"))
+    inputs, clips = windows[source], clip[source]
+    return {
+        "windows": len(windows),
+        "plain": T.by_judges(ctx.judges, real, spec, inputs, outputs, target, walk, clips),
+        "residual": T.by_judges(ctx.judges, real, spec, inputs, residual, target, walk, clips),
+        "identity": T.by_judges(ctx.judges, real, spec, inputs, inputs, target, walk, clips),
+    }
+
+
 def performers_row(ctx: Context, m: Candidate) -> dict | None:
     """A generative model on other performers' validation and test parts: reconstruction in cm
-    beside the mean-pose floor (overall, per source folder, the walks), and the familiarity
-    readout's verdicts on the clips against the model's own scale."""
+    beside the mean-pose floor (overall, per source folder, the walks), the familiarity
+    readout's verdicts on the clips against the model's own scale, and a conditional model's
+    plain and residual transfer of the walks (performer_transfer)."""
     if not m.generative or ctx.performers is None:
         return None
     spec, scale = ctx.cache.spec, OP.model_scale(m.ae, ctx.cache, WINDOW)
+    transfers = style_input(m.config.kind) != "none" and bool(ctx.judges)
     return {
         part: OP.performer_rows(m.ae, spec, clips, left_out, ctx.data.mean, WINDOW, TEST_STRIDE, floor_cm=floor)
         | {"familiarity": OP.familiarity_distribution(m.ae, spec, clips, scale)}
+        | ({"transfer": performer_transfer(ctx, m, part)} if transfers else {})
         for part, (clips, left_out, floor) in _performer_sets(ctx).items()
     }
 
@@ -906,7 +961,7 @@ def stages(thesis_tables: bool) -> dict[str, Stage]:
         "skating": Stage(skating_shared, skating_row),
         "quality": Stage(quality_shared, quality_row, judged=True),
         "perturbation": Stage(perturbation_shared, perturbation_row),
-        "performers": Stage(performers_shared, performers_row, performers=True),
+        "performers": Stage(performers_shared, performers_row, judged=True, performers=True),
     }
     return {name: stage for name, stage in every.items() if thesis_tables or name != "parzen"}
 
