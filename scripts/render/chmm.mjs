@@ -11,6 +11,7 @@ import { list, table } from './format.mjs';
 
 export const CHMM = 'docs/results/chmm.json';
 export const CHMM_MISSING = 'docs/results/chmm-missing-pairs.json';
+export const CHMM_PERFORMERS = 'docs/results/chmm-performers.json';
 const chmm = (ctx) => ctx.json(CHMM, 'python -m training chmm');
 
 /** z of a two-sided 95 % interval. */
@@ -293,7 +294,56 @@ export function chmm_missing(ctx) {
 	].join('\n');
 }
 
+/** The Analyse panel's CHMMs on other people: what the walks are called, and how often the out-of-set flag fires. */
+function chmm_performers(ctx) {
+	const d = ctx.json(CHMM_PERFORMERS, 'python -m training chmm-performers');
+	const rows = [];
+	for (const [id, m] of Object.entries(d.models)) {
+		for (const [part, s] of Object.entries(m.parts)) {
+			const w = s.walks;
+			const called = Object.entries(w.called)
+				.map(([content, n]) => `${content} ${n}`)
+				.join(', ');
+			const walkLl = s.readings.filter((r) => r.walk).map((r) => r.log_likelihood_per_frame);
+			rows.push([
+				id,
+				part,
+				`${w.called_a_walk_content} of ${w.clips} (\`walk\` itself: ${w.called_walk})`,
+				called || '—',
+				`${w.out_of_set} of ${w.clips}`,
+				walkLl.length
+					? `${Math.max(...walkLl).toFixed(0)} to ${Math.min(...walkLl).toFixed(0)} (threshold ${m.per_frame_threshold.toFixed(1)})`
+					: '—',
+				`${s.out_of_set} of ${s.clips}`,
+			]);
+		}
+	}
+	const others = Object.values(d.models).flatMap((m) =>
+		Object.values(m.parts).flatMap((s) => s.readings.filter((r) => !r.walk)),
+	);
+	const flagged = others.filter((r) => r.out_of_set).length;
+	return [
+		table(
+			[
+				'CHMM',
+				'part',
+				'walks called a walk content',
+				'what the walks are called',
+				'walks flagged out of set',
+				'walks: best log-likelihood per model frame',
+				'all clips flagged out of set',
+			],
+			rows,
+		),
+		'',
+		`Each clip of the other-performers archive's validation and test parts (\`${d.archive}\`), retargeted onto the dataset skeleton as the page reads a user's clip, scored as the Analyse panel scores it (\`training/chmm/performers.py\`, at commit \`${String(d.commit).slice(0, 7)}\`). The walks are CMU subjects 2 and 7, the one content the archive shares with the training data; the rest is climbing, dance, basketball and idling, which the panel should flag as unlike its training data: it flags ${flagged === others.length ? 'every one' : `${flagged} of ${others.length}`} (counted over both models and parts).`,
+		'',
+		`<sub>Rendered by \`npm run docs\` from \`${CHMM_PERFORMERS}\`; do not edit.</sub>`,
+	].join('\n');
+}
+
 export const CHMM_BLOCKS = {
+	'chmm-performers': chmm_performers,
 	'chmm-missing': chmm_missing,
 	'chmm-run': chmm_run,
 	'chmm-pair': chmm_pair,

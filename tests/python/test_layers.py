@@ -18,6 +18,7 @@ PACKAGE = REPO / "training"
 RANK = {"base": 0, "data": 1, "models": 2, "ik": 3, "export": 3, "eval": 3, "chmm": 3, "retarget": 3, "__main__": 4}
 SIDEWAYS = {  # the imports between packages of one rank that the code has, and why
     ("chmm", "export"): "the CHMM export writes through export/publish and export/fixtures",
+    ("chmm", "eval"): "the Analyse panel's CHMMs are measured on other performers' clips as eval/performers reads them",
     ("eval", "export"): "the suite names results by export/publish's sha256",
     (
         "eval",

@@ -1,4 +1,4 @@
-"""The CHMM subcommands: chmm, chmm-export, chmm-fixtures, chmm-missing, chmm-score."""
+"""The CHMM subcommands: chmm, chmm-export, chmm-fixtures, chmm-missing, chmm-score, chmm-performers."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from ..commandline import CACHE, PUBLIC, add_command, arg
+from ..commandline import CACHE, OTHER_PERFORMERS, PUBLIC, add_command, arg
 from ..jsonio import json_text, write_json
 
 APP_MODEL = arg("--model", default="public/chmm/chmm-d2.json")
@@ -61,6 +61,18 @@ def cmd_chmm_score(args: argparse.Namespace) -> None:
     print(json_text([score_file(Path(args.model), spec, Path(f)) for f in args.clips], "the scores"))
 
 
+def cmd_chmm_performers(args: argparse.Namespace) -> None:
+    from ..data.dataset import load_cache
+    from ..export.publish import current_commit
+    from .performers import chmm_performers
+
+    doc = chmm_performers(load_cache(Path(args.data)), [Path(m) for m in args.models], Path(args.performers), print)
+    doc["commit"] = current_commit()
+    out = Path(args.out)
+    write_json(out, doc, indent=1)
+    print(f"wrote {out}")
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     add_command(
         subparsers,
@@ -112,4 +124,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
         APP_MODEL,
         arg("--skeleton", default="public/skeleton.json"),
+    )
+    add_command(
+        subparsers,
+        "chmm-performers",
+        cmd_chmm_performers,
+        "the Analyse panel's CHMMs on other people (the other-performers archive's validation and test parts): "
+        "docs/results/chmm-performers.json",
+        CACHE,
+        arg("--models", nargs="+", default=["public/chmm/chmm-d2.json", "public/chmm/chmm-d3.json"]),
+        arg("--performers", default=OTHER_PERFORMERS, help="the other-performers archive"),
+        arg("--out", default="docs/results/chmm-performers.json"),
     )
