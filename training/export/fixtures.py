@@ -60,12 +60,12 @@ def write_fk_golden(cache: Cache, path: Path) -> Path:
         stride = max(1, clip.frames // FK_GOLDEN_FRAMES)
         real.append({"file": clip.name, "frames": list(range(0, clip.frames, stride))[:FK_GOLDEN_FRAMES]})
     # Residual editing (pose.residual_edit): the first clip changed by the second's change to the third.
-    clip, before, after = (np.asarray(c["poses"]) for c in clips)
+    source, before, after = (np.asarray(c["poses"]) for c in clips)
     residual = {
         "clip": clips[0]["name"],
         "before": clips[1]["name"],
         "after": clips[2]["name"],
-        "edited": residual_edit(clip, before, after).tolist(),
+        "edited": residual_edit(source, before, after).tolist(),
     }
     path.parent.mkdir(parents=True, exist_ok=True)
     write_json(
