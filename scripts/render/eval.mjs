@@ -10,7 +10,7 @@
  * rule `holds`, never typed.
  */
 
-import { table } from './format.mjs';
+import { int, table } from './format.mjs';
 
 /** The evaluation of the models in the tree: docs/results.md's evaluation section and the README's rows. */
 export const EVAL_REPORT = 'docs/results/eval.json';
@@ -256,15 +256,62 @@ function eval_performers(ctx) {
 	return out.join('\n');
 }
 
+const DIAGNOSIS = 'docs/results/performer-diagnosis.json';
+
+/** Why other people reconstruct badly: the decoder's reach with optimised codes, and the training poses' linear span. */
+function eval_diagnosis(ctx) {
+	const d = ctx.json(DIAGNOSIS, 'python -m training diagnose-performers');
+	const sets = Object.keys(d.windows);
+	const name = {
+		test_split: "training data's test split",
+		other_performers_validation: 'other performers (validation part)',
+	};
+	const reach = Object.entries(d.decoder_reach).map(([id, r]) => [
+		id,
+		...sets.flatMap((set) => [
+			`${fixed(r[set].encoded_cm, 2)} → ${fixed(r[set].optimised_cm, 2)}`,
+			`${fixed(r[set].code_norm_encoded, 1)} → ${fixed(r[set].code_norm_optimised, 1)}`,
+		]),
+	]);
+	const components = Object.keys(d.pose_span[sets[0]]);
+	const span = components.map((k) => [`${k} components`, ...sets.map((set) => fixed(d.pose_span[set][k], 2))]);
+	return [
+		`${d.quick ? '**A --quick smoke run, not a result.** ' : ''}Windows: ${sets.map((set) => `${d.windows[set]} of the ${name[set] ?? set}`).join(', ')} (seeded); the training-mean pose's error on them ${sets.map((set) => fixed(d.mean_pose_cm[set], 2)).join(' and ')} ${SPACE_CM}.`,
+		'',
+		table(
+			[
+				'model',
+				...sets.flatMap((set) => [
+					`${name[set] ?? set}: encoded → optimised code, ${SPACE_CM}`,
+					'code norm, encoded → optimised',
+				]),
+			],
+			reach,
+		),
+		'',
+		table(['per-frame PCA of the training poses', ...sets.map((set) => `${name[set] ?? set}, ${SPACE_CM}`)], span),
+		'',
+		`\`training/eval/diagnosis.py\` (at commit \`${String(d.commit).slice(0, 7)}\`): each window's code optimised with the decoder frozen (Adam, ${d.sizes.steps} steps at ${d.sizes.learning_rate}, the decoder's own loss) from the encoder's code, conditional models with style 0 as the page reads an unlabelled clip; and each frame's joint rotations rebuilt from the first principal components of ${int(d.sizes.pca_frames)} training frames' rotations (exp-maps; the root's height and travel kept). A gap the optimised codes do not close is the decoder's; a gap the PCA shows is the training poses' own.`,
+		'',
+		`<sub>Rendered by \`npm run docs\` from \`${DIAGNOSIS}\`; do not edit.</sub>`,
+	].join('\n');
+}
+
 /** Residual editing of a user's clip, measured: other performers' walks restyled, plain decode against residual edit. */
 function eval_residual(ctx) {
 	const t = report(ctx).tables.performers;
 	if (!t.archive) return ['The other-performers archive was not given to this run.', '', source()].join('\n');
 	const out = [];
+	const unread = [];
 	for (const part of Object.keys(t.parts)) {
 		const models = Object.entries(t.models).filter(([, m]) => m[part].transfer);
 		if (!models.length) continue;
 		const pairs = Object.keys(models[0][1][part].transfer.plain);
+		const identity = models[0][1][part].transfer.identity;
+		if (pairs.every((pair) => identity[pair].content_accuracy.high < 0.5))
+			unread.push(
+				`${part}: ${pairs.map((pair) => `judges ${pair} ${pct(identity[pair].content_accuracy)}`).join(', ')}`,
+			);
 		const measures = (label, row) => [
 			label,
 			...pairs.flatMap((pair) => [pct(row[pair].style_accuracy), pct(row[pair].content_accuracy)]),
@@ -292,6 +339,12 @@ function eval_residual(ctx) {
 		);
 	}
 	out.push(
+		...(unread.length
+			? [
+					`**The judges do not read these walks as walks** (the unchanged walks read as walk: ${unread.join('; ')}): trained on the training data's three actors, they do not recognise other people's walking, so here their style and content columns say more about the judges than about the edits. The geodesic distance to the input is the measure that holds: how far each edit moves the person's own motion.`,
+					'',
+				]
+			: []),
 		"What the page does to a user's clip (residual editing, [docs/explorer.md](explorer.md)), measured on the one content the other performers share with the training data, the walks of CMU subjects 2 and 7 (`training/eval/suite.py` performer_transfer): each window, encoded with style 0 as the page encodes an unlabelled clip, restyled to every style as the plain decode and as the residual edit, under the judge pairs of the transfer table. *Read as walk* is the content judge's verdict, the content kept; the identity row is the judges' own reading of the unchanged walks, the ceiling for content and the rate at which a style is found in them unasked. Geodesic distance is to the input walk.",
 		'',
 		source(),
@@ -658,11 +711,23 @@ function eval_verdicts(ctx) {
 
 	// 3. The Δ loss and the Δ criteria.
 	const pairs = Object.keys(d).filter((id) => d[`${id}-delta`]);
+	// What else two runs of a Δ pair differ in (their training recipes), so a verdict is not read as the Δ loss's alone.
+	const confounds = (x, y) => {
+		const a = r.models[x]?.recipe ?? {},
+			b = r.models[y]?.recipe ?? {};
+		return Object.keys({ ...a, ...b }).filter(
+			(k) => k !== 'warm_start' && JSON.stringify(a[k]) !== JSON.stringify(b[k]),
+		);
+	};
 	for (const id of pairs) {
 		const a = d[`${id}-delta`];
 		const b = d[id];
+		const other = confounds(`${id}-delta`, id);
 		lines.push(
-			`- **Δ loss, ${id}-delta vs ${id}**: G2T-Δ ${mark(difference(a.g2t_delta_cm, b.g2t_delta_cm), 'lower')}, T2G-Δ ${mark(difference(a.t2g_delta_cm, b.t2g_delta_cm), 'lower')} (the thesis: the Δ versions are lower).`,
+			`- **Δ loss, ${id}-delta vs ${id}**: G2T-Δ ${mark(difference(a.g2t_delta_cm, b.g2t_delta_cm), 'lower')}, T2G-Δ ${mark(difference(a.t2g_delta_cm, b.t2g_delta_cm), 'lower')} (the thesis: the Δ versions are lower)` +
+				(other.length
+					? `; the two runs also differ in ${other.map((k) => `\`${k}\``).join(', ')}, so this is the shipped recipe against the thesis's, not the Δ loss alone.`
+					: '.'),
 		);
 	}
 	if (!pairs.length)
@@ -795,6 +860,7 @@ export const EVAL_BLOCKS = {
 	'eval-generalisation': eval_generalisation,
 	'eval-performers': eval_performers,
 	'eval-residual': eval_residual,
+	'eval-diagnosis': eval_diagnosis,
 	'eval-parzen': eval_parzen,
 	'eval-distances': eval_distances,
 	'eval-forecast': eval_forecast,

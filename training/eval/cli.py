@@ -1,4 +1,4 @@
-"""The evaluation subcommands: sanity, compare-recipes, eval."""
+"""The evaluation subcommands: sanity, compare-recipes, eval, diagnose-performers."""
 
 from __future__ import annotations
 
@@ -75,6 +75,25 @@ def cmd_eval(args: argparse.Namespace) -> None:
         print(f"wrote {path}")
 
 
+def cmd_diagnose_performers(args: argparse.Namespace) -> None:
+    from ..data.dataset import load_cache
+    from ..data.windows import WindowSet
+    from ..export.publish import current_commit
+    from . import performers as OP
+    from .diagnosis import DiagnosisSizes, diagnose
+    from .suite import TEST_STRIDE, WINDOW, candidate, full_windows
+
+    _use_threads(args)
+    cache = load_cache(Path(args.data))
+    models = {m: candidate(m, Path(args.checkpoints) / m / "weights.pt", cache).ae for m in args.models}
+    test = full_windows(WindowSet.from_clips(cache, cache.split("test")), TEST_STRIDE).poses
+    clips, _ = OP.performer_clips(Path(args.performers), cache.spec, "validation", float(cache.meta["fps"]), WINDOW)
+    performer_windows, _ = OP.clip_windows(clips, WINDOW, TEST_STRIDE)
+    sizes = DiagnosisSizes.quick() if args.quick else DiagnosisSizes()
+    report = diagnose(cache, models, test, performer_windows, sizes, print)
+    _write_report(Path(args.out), {"commit": current_commit(), "quick": args.quick, "models": list(models), **report})
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     add_command(
         subparsers,
@@ -132,4 +151,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         arg(
             "--performers", default=OTHER_PERFORMERS, help="other-performers.tar.xz (people outside the training data)"
         ),
+    )
+    add_command(
+        subparsers,
+        "diagnose-performers",
+        cmd_diagnose_performers,
+        "why other people reconstruct badly: codes optimised with the decoder frozen, and the training poses' "
+        "linear span, on other performers' validation part beside the test split → docs/results/performer-diagnosis.json",
+        CACHE,
+        arg("--checkpoints", default="checkpoints"),
+        arg("--models", nargs="+", default=["sae", "asae-delta"]),
+        arg("--performers", default=OTHER_PERFORMERS, help="the other-performers archive"),
+        arg("--out", default="docs/results/performer-diagnosis.json"),
+        arg("--quick", action="store_true", help="a few windows and steps: a smoke test"),
+        THREADS,
     )
