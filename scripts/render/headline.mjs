@@ -8,7 +8,7 @@ import { DECODE, DECODE_GOALS, decode_goals } from './decode.mjs';
 import { fixed, int, list, pct, range, same_or_list, source, table } from './format.mjs';
 import { SANITY, shipped_ids } from './generative.mjs';
 import { IK, MGIK_COST_GOALS, rms_mm, strongest_of } from './ik.mjs';
-import { FIRST_FRAME, speed_headline_rows, speed_headline_sources } from './speed.mjs';
+import { FIRST_FRAME, INTERACTIVE, speed_headline_rows, speed_headline_sources } from './speed.mjs';
 
 function headline(ctx) {
 	const rows = [];
@@ -92,6 +92,8 @@ function headline(ctx) {
 	return [
 		table(['measured', 'value', 'goal / reference'], rows),
 		'',
+		speed_machines(ctx),
+		'',
 		source(...[DECODE, ...speed_headline_sources(ctx), IK, SANITY].filter((p) => ctx.exists(p))),
 	].join('\n');
 }
@@ -100,3 +102,23 @@ function headline(ctx) {
 
 /** Block name → renderer. */
 export const HEADLINE_BLOCKS = { headline };
+
+/** The machines the speed rows were measured on (bench/conditions.mjs's record): CPU, cores, the load as each run started, any loaded mark. */
+function speed_machines(ctx) {
+	const runs = [
+		['decode', DECODE],
+		['interactive', INTERACTIVE],
+		['first frame', FIRST_FRAME],
+		['IK', IK],
+	]
+		.map(([name, path]) => [name, ctx.maybe_json(path)?.machine])
+		.filter(([, m]) => m);
+	const cpus = [...new Set(runs.map(([, m]) => `${m.cpus ?? m.cores} × ${m.cpu}`))];
+	const load = (m) => m.load_average_1min_before ?? m.load_average_1min?.before ?? m.load_average_1min;
+	const loaded = runs.filter(([, m]) => m.loaded).map(([name]) => name);
+	return (
+		`Speed measured on ${cpus.join(' and ')}, the 1-minute load average as each run started: ${runs.map(([name, m]) => `${name} ${fixed(load(m), 2)}`).join(', ')}` +
+		(loaded.length ? `; **measured on a loaded machine: ${loaded.join(', ')}**` : '') +
+		'. Other CPUs give other times: rerun the benchmarks to compare.'
+	);
+}
