@@ -132,6 +132,7 @@ describe("export on the user's skeleton", () => {
 			styleCode: mean.styleCode,
 			style: null,
 			clip: at30,
+			clipStart: 0,
 			own,
 			familiarity: null,
 		};
