@@ -256,6 +256,57 @@ function eval_performers(ctx) {
 	return out.join('\n');
 }
 
+const SCREEN = 'docs/results/transfer-screen.json';
+
+/** What the content-code probes say across the screened runs, by rule (≥ 90 % in every run: the style is still there). */
+function held(d) {
+	const probes = Object.values(d.runs)
+		.map((r) => r.codes?.content_code?.style?.value)
+		.filter((v) => v !== undefined);
+	if (!probes.length) return '';
+	const low = Math.min(...probes);
+	return low >= 0.9
+		? `In every run the probe still reads the style from the content code (at least ${share(low)} of windows): no weight screened here removes it.`
+		: `The probe reads the style from the content code in ${share(low)} of windows at the least.`;
+}
+
+/** Transfer losses screened on the validation split at an equal budget. */
+function transfer_screen(ctx) {
+	const d = ctx.json(SCREEN, 'python -m training screen-transfer');
+	const probe = (row, part, label) => (row.codes?.[part]?.[label] ? pct(row.codes[part][label]) : '—');
+	const rows = Object.entries(d.runs).map(([id, r]) => [
+		id,
+		String(r.loss_weights[2]),
+		`${fixed(r.minutes, 1)} min, ${r.epochs} epochs`,
+		est(r.reconstruction_cm, 2),
+		...d.judges.flatMap((pair) => [pct(r.transfer[pair].style_accuracy), pct(r.transfer[pair].content_accuracy)]),
+		`${pct(r.transfer.residual.a.style_accuracy)} / ${pct(r.transfer.residual.a.content_accuracy)}`,
+		probe(r, 'content_code', 'style'),
+		probe(r, 'style_code', 'content'),
+	]);
+	return [
+		`${d.quick ? '**A --quick smoke run, not a result.** ' : ''}${d.windows} validation windows (the test split is not looked at), each run trained for the same CPU-minutes.`,
+		'',
+		table(
+			[
+				'run',
+				'style-from-content adversary weight (loss_weights[2])',
+				'trained',
+				`validation reconstruction, ${SPACE_CM} [95 %]`,
+				...d.judges.flatMap((pair) => [`judges ${pair}: target style`, `judges ${pair}: content kept`]),
+				'residual, judges a: style / content',
+				'content code → style (probe)',
+				'style code → content (probe)',
+			],
+			rows,
+		),
+		'',
+		`\`python -m training screen-transfer\` (\`training/eval/screen.py\`, at commit \`${String(d.commit).slice(0, 7)}\`): the evaluation's transfer protocol and code probes on the validation split. The adversary D_s (§7.1.3) reads the style from the content code and its gradient is reversed into the encoder; a larger weight asks the content code to hold less of the style. ${held(d)}`,
+		'',
+		`<sub>Rendered by \`npm run docs\` from \`${SCREEN}\`; do not edit.</sub>`,
+	].join('\n');
+}
+
 const DIAGNOSIS = 'docs/results/performer-diagnosis.json';
 
 /** Why other people reconstruct badly: the decoder's reach with optimised codes, and the training poses' linear span. */
@@ -861,6 +912,7 @@ export const EVAL_BLOCKS = {
 	'eval-performers': eval_performers,
 	'eval-residual': eval_residual,
 	'eval-diagnosis': eval_diagnosis,
+	'transfer-screen': transfer_screen,
 	'eval-parzen': eval_parzen,
 	'eval-distances': eval_distances,
 	'eval-forecast': eval_forecast,

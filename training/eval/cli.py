@@ -1,4 +1,4 @@
-"""The evaluation subcommands: sanity, compare-recipes, eval, diagnose-performers."""
+"""The evaluation subcommands: sanity, compare-recipes, eval, diagnose-performers, screen-transfer."""
 
 from __future__ import annotations
 
@@ -94,6 +94,20 @@ def cmd_diagnose_performers(args: argparse.Namespace) -> None:
     _write_report(Path(args.out), {"commit": current_commit(), "quick": args.quick, "models": list(models), **report})
 
 
+def cmd_screen_transfer(args: argparse.Namespace) -> None:
+    from ..data.dataset import load_cache
+    from ..export.publish import current_commit
+    from .screen import transfer_screen
+    from .suite import Sizes
+
+    _use_threads(args)
+    sizes = Sizes.quick() if args.quick else Sizes()
+    report = transfer_screen(
+        load_cache(Path(args.data)), Path(args.checkpoints), Path(args.runs), args.ids, sizes, print
+    )
+    _write_report(Path(args.out), {"commit": current_commit(), "quick": args.quick, **report})
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     add_command(
         subparsers,
@@ -164,5 +178,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         arg("--performers", default=OTHER_PERFORMERS, help="the other-performers archive"),
         arg("--out", default="docs/results/performer-diagnosis.json"),
         arg("--quick", action="store_true", help="a few windows and steps: a smoke test"),
+        THREADS,
+    )
+    add_command(
+        subparsers,
+        "screen-transfer",
+        cmd_screen_transfer,
+        "transfer losses screened on the validation split (runs trained at an equal budget) → docs/results/transfer-screen.json",
+        CACHE,
+        arg("--checkpoints", default="checkpoints", help="where the judges' weights are"),
+        arg("--runs", default="runs/screen", help="the screened run folders"),
+        arg("--ids", nargs="+", required=True, help="run ids under --runs"),
+        arg("--out", default="docs/results/transfer-screen.json"),
+        arg("--quick", action="store_true", help="the evaluation's quick sizes: a smoke test"),
         THREADS,
     )
