@@ -44,9 +44,9 @@
  * the displacement keeps the clip's motion and the previous frame's choice in the null
  * space (the displacement-map idea of Bruderlin & Williams 1995, Gleicher 2001).
  */
-import { quat_exp, quat_from_yaw, quat_inv, quat_log, quat_mul, quat_rotate } from '../math/quat';
+import { quat_from_yaw, quat_rotate } from '../math/quat';
 import { contact_runs, type ContactOptions } from '../skeleton/foot_contacts';
-import { decode, integrate_root, ROOT_FEATURES } from '../skeleton/pose';
+import { decode, integrate_root, pose_displace, pose_displacement, ROOT_FEATURES } from '../skeleton/pose';
 import {
 	chain_fk,
 	chain_state,
@@ -333,52 +333,6 @@ export function foot_slide(effectors: Float64Array, contacts: readonly Contact[]
 }
 
 // --------------------------------------------------------------------------- solving
-
-const _qa = new Float64Array(4);
-const _qb = new Float64Array(4);
-
-/** δ = Log(exp(θ_j)⁻¹ exp(θ*_j)) per joint (shortest arc): the local rotation taking pose θ to θ*. */
-export function pose_displacement(
-	out: Float64Array,
-	oi: number,
-	theta: ArrayLike<number>,
-	ti: number,
-	star: ArrayLike<number>,
-	si: number,
-	dim: number,
-): Float64Array {
-	for (let k = 0; k < dim; k += 3) {
-		quat_exp(_qa, theta, 0, ti + k);
-		quat_inv(_qa, _qa);
-		quat_exp(_qb, star, 0, si + k);
-		quat_mul(_qa, _qa, _qb);
-		quat_log(out, _qa, oi + k);
-	}
-	return out;
-}
-
-/** θ ⊕ wδ = Log(exp(θ_j) Exp(w δ_j)) per joint; `out` may not alias `theta` or `delta`. */
-export function pose_displace(
-	out: Float64Array,
-	oi: number,
-	theta: ArrayLike<number>,
-	ti: number,
-	delta: ArrayLike<number>,
-	di: number,
-	w: number,
-	dim: number,
-): Float64Array {
-	for (let k = 0; k < dim; k += 3) {
-		_qb[0] = w * delta[di + k];
-		_qb[1] = w * delta[di + k + 1];
-		_qb[2] = w * delta[di + k + 2];
-		quat_exp(_qa, _qb);
-		quat_exp(_qb, theta, 0, ti + k);
-		quat_mul(_qa, _qb, _qa);
-		quat_log(out, _qa, oi + k);
-	}
-	return out;
-}
 
 export interface SequenceResult {
 	frames: number; // frames solved

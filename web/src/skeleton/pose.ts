@@ -140,17 +140,62 @@ export function encode(
 	return finite_poses(spec, poses, root0);
 }
 
+const _qa = new Float64Array(4);
+const _qb = new Float64Array(4);
+
+/** δ = Log(exp(θ_j)⁻¹ exp(θ*_j)) per joint (shortest arc): the local rotation taking pose θ to θ*. */
+export function pose_displacement(
+	out: Float64Array,
+	oi: number,
+	theta: ArrayLike<number>,
+	ti: number,
+	star: ArrayLike<number>,
+	si: number,
+	dim: number,
+): Float64Array {
+	for (let k = 0; k < dim; k += 3) {
+		quat_exp(_qa, theta, 0, ti + k);
+		quat_inv(_qa, _qa);
+		quat_exp(_qb, star, 0, si + k);
+		quat_mul(_qa, _qa, _qb);
+		quat_log(out, _qa, oi + k);
+	}
+	return out;
+}
+
+/** θ ⊕ wδ = Log(exp(θ_j) Exp(w δ_j)) per joint; `out` may not alias `theta` or `delta`. */
+export function pose_displace(
+	out: Float64Array,
+	oi: number,
+	theta: ArrayLike<number>,
+	ti: number,
+	delta: ArrayLike<number>,
+	di: number,
+	w: number,
+	dim: number,
+): Float64Array {
+	for (let k = 0; k < dim; k += 3) {
+		_qb[0] = w * delta[di + k];
+		_qb[1] = w * delta[di + k + 1];
+		_qb[2] = w * delta[di + k + 2];
+		quat_exp(_qa, _qb);
+		quat_exp(_qb, theta, 0, ti + k);
+		quat_mul(_qa, _qb, _qa);
+		quat_log(out, _qa, oi + k);
+	}
+	return out;
+}
+
 const ROTATION_START = ROOT_FEATURES - 3; // pose[4..6], the Hips rotation: the first rotation channel
-const _change = new Float64Array(4);
-const _before = new Float64Array(4);
+let _change = new Float64Array(0); // one frame's rotation change, grown to the pose's size
 
 /**
  * A clip's pose vectors [F*D] changed by what a model changed, clip ⊕ (after ⊖ before), as
- * pose.py's residual_edit: each rotation q ⊗ (q_before⁻¹ ⊗ q_after), the root's height, planar
- * velocity and heading rate by their differences. `before` is the model's decode of the clip
- * (its reconstruction), `after` its decode of the edit (another code, a transfer), both
- * [F*D]: the clip keeps all the model cannot represent and takes only the change. With
- * q = ref ⊗ exp(r) the reference cancels, so no skeleton is needed.
+ * pose.py's residual_edit: each rotation q ⊗ (q_before⁻¹ ⊗ q_after) (pose_displacement, then
+ * pose_displace), the root's height, planar velocity and heading rate by their differences.
+ * `before` is the model's decode of the clip (its reconstruction), `after` its decode of the
+ * edit (another code, a transfer), both [F*D]: the clip keeps all the model cannot represent
+ * and takes only the change. With q = ref ⊗ exp(r) the reference cancels, so no skeleton is needed.
  *
  *   residual_edit(out, 67, clip, reconstruction, transfer);   // out [F*D]
  */
@@ -165,14 +210,12 @@ export function residual_edit(
 		throw new Error(
 			`residual_edit: clip, before and after of ${clip.length}, ${before.length}, ${after.length} numbers`,
 		);
+	const rotations = dim - ROTATION_START;
+	if (_change.length < rotations) _change = new Float64Array(rotations);
 	for (let o = 0; o < clip.length; o += dim) {
 		for (let k = 0; k < ROTATION_START; k++) out[o + k] = clip[o + k] + (after[o + k] - before[o + k]);
-		for (let k = o + ROTATION_START; k < o + dim; k += 3) {
-			quat_inv(_before, quat_exp(_before, before, 0, k));
-			quat_mul(_change, _before, quat_exp(_change, after, 0, k));
-			quat_mul(_change, quat_exp(_q, clip, 0, k), _change);
-			quat_log(out, _change, k);
-		}
+		pose_displacement(_change, 0, before, o + ROTATION_START, after, o + ROTATION_START, rotations);
+		pose_displace(out, o + ROTATION_START, clip, o + ROTATION_START, _change, 0, 1.0, rotations);
 	}
 	return out;
 }
