@@ -101,7 +101,8 @@ def pose_span(cache: Cache, sets: dict[str, np.ndarray], sizes: DiagnosisSizes) 
     of the training split's joint rotations (the exp-maps from pose[ROTATION_START:], radians,
     centred), the root channels kept from the frame: cm per joint by k."""
     train = np.concatenate([cache.clip_poses(c) for c in cache.split("train")])  # [F, D]
-    rotations = sample_windows(train[:, None], sizes.pca_frames, 11)[:, 0, ROTATION_START:]  # [F', R]
+    pick = np.random.default_rng(11).choice(len(train), min(sizes.pca_frames, len(train)), replace=False)
+    rotations = train[np.sort(pick), ROTATION_START:]  # [F', R]
     centre = rotations.mean(0)
     _, _, vt = np.linalg.svd(rotations - centre, full_matrices=False)  # rows: principal directions
     out: dict = {}
@@ -138,11 +139,7 @@ def diagnose(
         "windows": {name: len(w) for name, w in sets.items()},
         "sizes": {"steps": sizes.steps, "learning_rate": sizes.learning_rate, "pca_frames": sizes.pca_frames},
         "mean_pose_cm": {
-            name: float(
-                S.cm_per_joint(
-                    cache.spec, w, np.broadcast_to(np.asarray(cache.meta["mean_pose"], dtype=np.float64), w.shape)
-                ).mean()
-            )
+            name: float(S.mean_pose_cm(cache.spec, w, np.asarray(cache.meta["mean_pose"])).mean())
             for name, w in sets.items()
         },
         "decoder_reach": reach,

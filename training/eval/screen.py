@@ -18,7 +18,7 @@ from ..data.dataset import Cache
 from ..models.drive import reconstruct
 from . import space as S
 from . import transfer as T
-from .suite import Context, Sizes, by_clip, candidate, codes_row, load_data, style_row
+from .suite import Context, EvalError, Sizes, by_clip, candidate, codes_row, load_data, style_row
 
 
 def transfer_screen(
@@ -30,7 +30,7 @@ def transfer_screen(
     validation = replace(data, test=data.validation)  # the suite's "test" windows are the validation ones here
     judges, missing = T.load_judges(checkpoints, cache)
     if missing:
-        raise FileNotFoundError(f"judges missing: {', '.join(map(str, missing))} (python -m training train-judges)")
+        raise EvalError(f"judges missing: {', '.join(map(str, missing))} (python -m training train-judges)")
     out: dict = {"split": "val", "windows": len(validation.test), "judges": sorted(judges), "runs": {}}
     with tempfile.TemporaryDirectory() as work:
         ctx = Context(cache, validation, [], judges, sizes, Path(work), None)

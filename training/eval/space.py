@@ -67,6 +67,12 @@ def cm_per_joint(spec: PoseSpec, truth: np.ndarray, guess: np.ndarray) -> np.nda
     return body_error_cm(spec, truth, guess).mean(axis=1)
 
 
+def mean_pose_cm(spec: PoseSpec, windows: np.ndarray, mean_pose: np.ndarray) -> np.ndarray:
+    """[N] cm_per_joint of predicting every frame of windows [N, W, D] as the training split's
+    mean pose [D]: the floor a reconstruction must beat."""
+    return cm_per_joint(spec, windows, np.broadcast_to(np.asarray(mean_pose, dtype=np.float64), windows.shape))
+
+
 def nearest_cm(queries: np.ndarray, pool: np.ndarray, joints: int, exclude_self: bool = False) -> np.ndarray:
     """[N] RMS joint distance (cm) of each query window [N, W, J·3] to its nearest pool window
     [M, W, J·3] (metrics.per_frame_nearest's squared distance per frame, over the joints)."""

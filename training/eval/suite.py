@@ -333,7 +333,7 @@ def _mean_pose(ctx: Context, shape: tuple[int, ...]) -> np.ndarray:
 def _reconstruction_floor(ctx: Context) -> np.ndarray:
     """[N] the training-mean pose's error on every test window (cm per joint)."""
     test = ctx.data.test.poses
-    return ctx.once("reconstruction_floor", lambda: S.cm_per_joint(ctx.cache.spec, test, _mean_pose(ctx, test.shape)))
+    return ctx.once("reconstruction_floor", lambda: S.mean_pose_cm(ctx.cache.spec, test, ctx.data.mean))
 
 
 def reconstruction_shared(ctx: Context) -> dict:
@@ -407,7 +407,7 @@ def perturbation_errors(m: Candidate, cache: Cache, sets: dict[str, Windows]) ->
     for name in P.PERTURBATIONS:
         changed = sets[name]
         err = S.cm_per_joint(spec, changed.poses, reconstruct(m.ae, changed.poses, changed.style))
-        floor = S.cm_per_joint(spec, changed.poses, np.broadcast_to(mean_pose, changed.poses.shape))
+        floor = S.mean_pose_cm(spec, changed.poses, mean_pose)
         out[name] = {
             "windows": len(changed),
             "cm_per_joint": by_clip(err, changed),
@@ -1014,7 +1014,7 @@ def reconstruction_vs_floor(m: Candidate, cache: Cache, clips: list[Clip], sizes
     pose of `cache` (the cache m was trained on), in cm per joint with intervals by clip."""
     w = full_windows(WindowSet.from_clips(cache, clips), TEST_STRIDE, sizes.max_test)
     err = S.cm_per_joint(cache.spec, w.poses, reconstruct(m.ae, w.poses, w.style))
-    floor = S.cm_per_joint(cache.spec, w.poses, np.broadcast_to(np.asarray(cache.meta["mean_pose"]), w.poses.shape))
+    floor = S.mean_pose_cm(cache.spec, w.poses, np.asarray(cache.meta["mean_pose"]))
     return {
         "windows": len(w),
         "cm_per_joint": by_clip(err, w),
