@@ -40,11 +40,15 @@ export const list = (items) =>
  * before machine_record name the same numbers differently (`cores`, `load_average_1min` as a number
  * or { before, after }); they read the same. A `loaded` run says so first.
  */
+export const cores_of = (m) => m.cpus ?? m.cores;
+const nested_load = (m) => (typeof m.load_average_1min === 'object' ? m.load_average_1min : null);
+/** The 1-minute load average as a benchmark run started, in any machine record's spelling. */
+export const load_before = (m) => m.load_average_1min_before ?? nested_load(m)?.before ?? m.load_average_1min;
+
 export function machine_text(m) {
-	const cores = m.cpus ?? m.cores;
-	const nested = typeof m.load_average_1min === 'object' ? m.load_average_1min : null;
-	const before = m.load_average_1min_before ?? nested?.before ?? m.load_average_1min;
-	const after = m.load_average_1min_after ?? nested?.after;
+	const cores = cores_of(m);
+	const before = load_before(m);
+	const after = m.load_average_1min_after ?? nested_load(m)?.after;
 	const during = m.load_average_1min_measuring;
 	const peak = Math.max(before, during ?? 0, after ?? 0);
 	const probes = [

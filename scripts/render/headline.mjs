@@ -5,7 +5,7 @@
  */
 
 import { DECODE, DECODE_GOALS, decode_goals } from './decode.mjs';
-import { fixed, int, list, pct, range, same_or_list, source, table } from './format.mjs';
+import { cores_of, fixed, int, list, load_before, pct, range, same_or_list, source, table } from './format.mjs';
 import { SANITY, shipped_ids } from './generative.mjs';
 import { IK, MGIK_COST_GOALS, rms_mm, strongest_of } from './ik.mjs';
 import { FIRST_FRAME, INTERACTIVE, speed_headline_rows, speed_headline_sources } from './speed.mjs';
@@ -113,11 +113,10 @@ function speed_machines(ctx) {
 	]
 		.map(([name, path]) => [name, ctx.maybe_json(path)?.machine])
 		.filter(([, m]) => m);
-	const cpus = [...new Set(runs.map(([, m]) => `${m.cpus ?? m.cores} × ${m.cpu}`))];
-	const load = (m) => m.load_average_1min_before ?? m.load_average_1min?.before ?? m.load_average_1min;
+	const cpus = [...new Set(runs.map(([, m]) => `${cores_of(m)} × ${m.cpu}`))];
 	const loaded = runs.filter(([, m]) => m.loaded).map(([name]) => name);
 	return (
-		`Speed measured on ${cpus.join(' and ')}, the 1-minute load average as each run started: ${runs.map(([name, m]) => `${name} ${fixed(load(m), 2)}`).join(', ')}` +
+		`Speed measured on ${cpus.join(' and ')}, the 1-minute load average as each run started: ${runs.map(([name, m]) => `${name} ${fixed(load_before(m), 2)}`).join(', ')}` +
 		(loaded.length ? `; **measured on a loaded machine: ${loaded.join(', ')}**` : '') +
 		'. Other CPUs give other times: rerun the benchmarks to compare.'
 	);
