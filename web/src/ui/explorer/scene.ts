@@ -96,10 +96,16 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 	// Residual editing (explorer_state.ts): the anchor's reconstruction D(z) is decoded as row
 	// `before`, and an edited view shows the anchor's clip ⊕ (its own decode ⊖ that row).
 	const anchor: CodeSource | null = e.residual && e.mode !== 'interpolate' ? e.anchor : null;
-	const before =
-		anchor === null ? null : sequences.push(constant(anchor.code, anchor.style ?? e.style, anchor.styleCode)) - 1;
 	const residual =
-		anchor === null || before === null ? null : { clip: anchor.clip, plan: { before, start: anchor.clipStart } };
+		anchor === null
+			? null
+			: {
+					clip: anchor.clip,
+					plan: {
+						before: sequences.push(constant(anchor.code, anchor.style ?? e.style, anchor.styleCode)) - 1,
+						start: anchor.clipStart,
+					},
+				};
 	/** Adds the decode `seq` with a view of it, edited (the anchor's clip + its change) when there is an anchor; returns its row. */
 	const addEdited = (seq: Sequence, view: Omit<PlannedView, 'row' | 'clip' | 'residual'>): number => {
 		const row = sequences.length;
@@ -204,13 +210,13 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 			const content = e.transfer.content,
 				style = e.transfer.style;
 			const contentLabel = content?.label ?? e.origin ?? 'current code';
-			if (residual !== null && before !== null)
+			if (residual !== null)
 				// The anchor's clip itself: changed by its own reconstruction's change, none.
 				views.push({
 					label: `content: ${contentLabel} (your clip)`,
 					look: 'other',
 					root0: at(-1),
-					row: before,
+					row: residual.plan.before,
 					clip: residual.clip,
 					residual: residual.plan,
 					inPlace: false,
@@ -280,7 +286,7 @@ export function decode_batch(e: ExplorerState, model: ModelInfo, atlas: Atlas): 
 		columns,
 		layoutKey: `${model.id}|${e.mode}|${views.length}|${layout === 'grid' ? e.grid.inPlace : ''}`,
 		title,
-		before,
+		before: residual?.plan.before ?? null,
 	};
 }
 
