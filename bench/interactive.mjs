@@ -50,7 +50,18 @@ const quantile = (values, q) => {
 };
 const round = (v, digits = 2) => Number(v.toFixed(digits));
 const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
-const PARTS = ['totalMs', 'solveMs', 'stateMs', 'renderMs', 'otherMs', 'workerMs', 'fkMs', 'queueMs'];
+const PARTS = [
+	'totalMs',
+	'solveMs',
+	'stateMs',
+	'renderMs',
+	'otherMs',
+	'workerMs',
+	'fkMs',
+	'queueMs',
+	'toWorkerMs',
+	'fromWorkerMs',
+];
 
 /** p50 and p95 of every part the samples have, and their count. */
 function summary(samples, pending) {

@@ -49,7 +49,7 @@ def synthetic_cache(tmp_path_factory, dataset_skeleton):
 def batch(cache_dir, n=32, window=31):
     windows = WindowSet.from_cache(load_cache(cache_dir), "train")
     ids, offsets = windows.starts(window, 6)
-    return windows.gather(ids[:n], offsets[:n], window)[:3]
+    return windows.gather(ids[:n], offsets[:n], window)
 
 
 @pytest.mark.parametrize("kind", ["svae", "erd", "lstm3lr"])
@@ -57,17 +57,18 @@ def test_each_new_kind_trains_and_its_loss_falls(synthetic_cache, kind):
     torch.manual_seed(0)
     meta = load_cache(synthetic_cache).meta
     config = tiny(kind)
-    pose, mask, style = batch(synthetic_cache)
+    pose, mask, style, content = batch(synthetic_cache)
     if config.predictor:
         model = build_predictor(config, meta)
         optimizers = make_predictor_optimizers(model, config)
         losses = [
-            predictor_step(model, model, optimizers, config, pose, mask, style, step)["next"] for step in range(40)
+            predictor_step(model, model, optimizers, config, pose, mask, style, content, step)["next"]
+            for step in range(40)
         ]
     else:
         model = build_model(config, meta)
         optimizers = make_optimizers(model, config)
-        losses = [train_step(model, model, optimizers, config, pose, mask, style)["rec"] for _ in range(40)]
+        losses = [train_step(model, model, optimizers, config, pose, mask, style, content)["rec"] for _ in range(40)]
     assert losses[-1] < 0.8 * losses[0], (losses[0], losses[-1])
 
 
@@ -102,7 +103,7 @@ def test_noise_curriculum_follows_table_8_8_scaled():
 def test_svae_encodes_its_mean_at_eval_and_samples_in_training(synthetic_cache):
     torch.manual_seed(2)
     model = build_model(tiny("svae"), load_cache(synthetic_cache).meta)
-    pose, _, style = batch(synthetic_cache, n=8)
+    pose, _, style, _ = batch(synthetic_cache, n=8)
     assert model.disc.prior is None and model.ae.encoder.content_norm is None
     sampled = [model.encode(pose, style)[0][0] for _ in range(2)]  # train mode: z = μ + σ·ε
     assert not torch.allclose(sampled[0], sampled[1])

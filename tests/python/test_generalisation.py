@@ -112,7 +112,7 @@ def _windows(spec, clips=3, frames=80) -> WindowSet:
 def test_no_augmentation_is_the_plain_batch(spec):
     windows = _windows(spec)
     ids, offsets = np.array([0, 1, 2]), np.array([0, 5, 29])
-    pose, mask, style = augment.augmented_batch(windows, ids, offsets, TrainConfig(), np.random.default_rng(0))
+    pose, mask, style, _ = augment.augmented_batch(windows, ids, offsets, TrainConfig(), np.random.default_rng(0))
     plain, plain_mask, plain_style, _ = windows.gather(ids, offsets, 51)
     assert torch.equal(pose, plain) and torch.equal(mask, plain_mask) and torch.equal(style, plain_style)
 
@@ -123,13 +123,13 @@ def test_each_augmentation_does_what_it_says(spec):
     plain, _, _, _ = windows.gather(ids, offsets, 51)
     rng = np.random.default_rng(0)
     config = TrainConfig(offset_max_deg=15.0, offset_joint_fraction=1.0)
-    shifted, _, _ = augment.augmented_batch(windows, ids, offsets, config, rng)
+    shifted, _, _, _ = augment.augmented_batch(windows, ids, offsets, config, rng)
     assert torch.equal(shifted[..., :7], plain[..., :7])
     r0, r1 = (x[..., 7:].double().numpy().reshape(3, 51, -1, 3) for x in (plain, shifted))
     angle = np.degrees(quat_angle(quat_mul(quat_inv(quat_exp(r0)), quat_exp(r1))))  # [B, W, J]
     assert angle.max() <= 15.0 + 1e-3 and angle.max() > 5.0
     assert np.abs(angle - angle[:, :1]).max() < 1e-3  # one offset per joint and window, constant in time
-    scaled, _, _ = augment.augmented_batch(windows, ids, offsets, TrainConfig(bone_scale=(1.05 - 1e-9, 1.05)), rng)
+    scaled, _, _, _ = augment.augmented_batch(windows, ids, offsets, TrainConfig(bone_scale=(1.05 - 1e-9, 1.05)), rng)
     assert torch.allclose(scaled[..., :3], plain[..., :3] * 1.05, rtol=1e-6, atol=1e-5) and torch.equal(
         scaled[..., 3:], plain[..., 3:]
     )

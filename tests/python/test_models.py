@@ -85,10 +85,10 @@ def test_loss_decreases_on_a_tiny_real_subset(tiny_cache, kind):
     optimizers = make_optimizers(model, config)
     windows = WindowSet.from_cache(cache, "train")
     ids, offsets = windows.starts(config.window, config.stride)
-    pose, mask, style, _ = windows.gather(ids[:32], offsets[:32], config.window)
-    first = train_step(model, model, optimizers, config, pose, mask, style)["rec"]
+    pose, mask, style, content = windows.gather(ids[:32], offsets[:32], config.window)
+    first = train_step(model, model, optimizers, config, pose, mask, style, content)["rec"]
     for _ in range(40):
-        last = train_step(model, model, optimizers, config, pose, mask, style)["rec"]
+        last = train_step(model, model, optimizers, config, pose, mask, style, content)["rec"]
     assert last < 0.8 * first, (first, last)
 
 
@@ -98,7 +98,7 @@ def test_shared_encoder_pass_trains_like_two_passes(tiny_cache, kind):
     config = TrainConfig(kind=kind, **TINY)
     windows = WindowSet.from_cache(cache, "train")
     ids, offsets = windows.starts(config.window, config.stride)
-    pose, mask, style, _ = windows.gather(ids[:32], offsets[:32], config.window)
+    pose, mask, style, content = windows.gather(ids[:32], offsets[:32], config.window)
     trained = []
     for step in (train_step, train_step_two_passes):
         torch.manual_seed(0)
@@ -106,7 +106,7 @@ def test_shared_encoder_pass_trains_like_two_passes(tiny_cache, kind):
         optimizers = make_optimizers(model, config)
         for k in range(3):
             torch.manual_seed(100 + k)  # the same N(0, I) draws for D_a in both
-            step(model, model, optimizers, config, pose, mask, style)
+            step(model, model, optimizers, config, pose, mask, style, content)
         trained.append(dict(model.named_parameters()))
     shared, two = trained
     for name in shared:
@@ -352,8 +352,8 @@ windows = WindowSet.from_cache(cache, "train")
 ids, offsets = windows.starts(config.window, config.stride)
 for step in range(3):
     batch = torch.arange(step * 2 * 16 + env.rank * 16, step * 2 * 16 + env.rank * 16 + 16) % len(ids)  # own shard
-    pose, mask, style, _ = windows.gather(ids[batch.numpy()], offsets[batch.numpy()], config.window)
-    train_step(net, model, optimizers, config, pose, mask, style)
+    pose, mask, style, content = windows.gather(ids[batch.numpy()], offsets[batch.numpy()], config.window)
+    train_step(net, model, optimizers, config, pose, mask, style, content)
 torch.save({"world": env.world, "rank": env.rank, "initial": initial,
             "parameters": {n: p.detach() for n, p in model.named_parameters()}}, out / f"rank{env.rank}.pt")
 train(config, Path(sys.argv[2]), out / "runs", quiet=True)  # the training loop itself, in the same process group

@@ -235,6 +235,29 @@ def residual_edit(clip: np.ndarray, before: np.ndarray, after: np.ndarray) -> np
     return out
 
 
+def rotation_offsets(poses: np.ndarray, strength: float = 1.0) -> np.ndarray:
+    """A clip's constant per-joint rotation offsets [21, 4], what per-clip calibration (issue 24)
+    removes before encoding: each joint's mean rotation over the clip's frames poses [F, D],
+    relative to its reference (the training split's mean rotation, so a training clip's offsets
+    are near identity), slerped from identity by `strength`. Another performer's rest-pose and
+    calibration offsets (a rig's shoulders set lower, a person's feet turned out) sit here —
+    and so does a clip's average posture (a crouch), which is why it is restored after decoding."""
+    r = poses[:, ROTATION_START:].reshape(len(poses), -1, 3)  # [F, D] -> [F, 21, 3]
+    mean = np.stack([quat_mean(q) for q in quat_exp(r).transpose(1, 0, 2)])  # [21, 4]
+    return quat_exp(strength * quat_log(mean))
+
+
+def offset_rotations(poses: np.ndarray, offsets: np.ndarray, inverse: bool = False) -> np.ndarray:
+    """poses [..., D] with each joint's rotation q ⊗ o (inverse: q ⊗ o⁻¹), offsets [..., 21, 4]
+    broadcast over the frames: offset_rotations(offset_rotations(p, o, inverse=True), o) == p."""
+    shape = poses.shape[:-1] + (-1, 3)
+    r = poses[..., ROTATION_START:].reshape(shape)  # [..., D] -> [..., 21, 3]
+    o = quat_inv(offsets) if inverse else offsets
+    out = poses.copy()
+    out[..., ROTATION_START:] = quat_log(quat_mul(quat_exp(r), o)).reshape(poses.shape[:-1] + (-1,))
+    return out
+
+
 ROOT_FEATURE_NAMES = ("root height", "root velocity (x)", "root velocity (z)", "heading rate")
 
 

@@ -9,11 +9,19 @@ them because they are the raise-up clips' fastest performances).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import torch
 
-from .dataset import Cache, Clip
+from .dataset import Cache, CacheError, Clip
+
+# The label of a window with no content or style (other performers' motion, issue 24): torch's
+# cross_entropy ignores it by default (ignore_index), so a labelled loss skips those windows.
+UNLABELLED = -100
+# Other performers' clips (the other-performers archive's train-allowed part) as the training
+# data's pose vectors, written beside the cache by `python -m training prepare-performers`.
+UNLABELLED_FILE = "train-allowed.npz"
 
 
 @dataclass
@@ -41,6 +49,27 @@ class WindowSet:
             np.array([styles.index(c.style) for c in clips]),
             [c.name for c in clips],
         )
+
+    @classmethod
+    def unlabelled(cls, cache_dir: Path, dim: int) -> WindowSet:
+        """The clips of <cache>/train-allowed.npz (poses [N, D], clip_frames [C], names [C]),
+        every label UNLABELLED."""
+        path = Path(cache_dir) / UNLABELLED_FILE
+        if not path.exists():
+            raise CacheError(
+                f"{path}: no other performers' clips beside the cache (unlabelled_fraction > 0 trains on "
+                f"them): python -m training prepare-performers --data {cache_dir} --performers <archive>"
+            )
+        with np.load(path) as data:
+            poses, frames, names = data["poses"], data["clip_frames"], [str(n) for n in data["names"]]
+        if poses.ndim != 2 or poses.shape[1] != dim or int(frames.sum()) != len(poses):
+            raise CacheError(
+                f"{path}: poses {poses.shape} with {int(frames.sum())} frames listed do not fit this cache's "
+                f"{dim}-D poses; write it again with prepare-performers"
+            )
+        none = np.full(len(frames), UNLABELLED)
+        starts = np.concatenate([[0], np.cumsum(frames)[:-1]]).astype(np.int64)
+        return cls(torch.from_numpy(poses.astype(np.float32)), starts, frames.astype(np.int64), none, none, names)
 
     def starts(self, window: int, stride: int, rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(clip index, offset in clip) of every window; a random phase per clip when rng is given."""

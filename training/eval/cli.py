@@ -1,4 +1,5 @@
-"""The evaluation subcommands: sanity, compare-recipes, eval, diagnose-performers, screen-transfer."""
+"""The evaluation subcommands: sanity, compare-recipes, eval, diagnose-performers, prepare-performers,
+screen-people, screen-transfer."""
 
 from __future__ import annotations
 
@@ -94,6 +95,27 @@ def cmd_diagnose_performers(args: argparse.Namespace) -> None:
     _write_report(Path(args.out), {"commit": current_commit(), "quick": args.quick, "models": list(models), **report})
 
 
+def cmd_prepare_performers(args: argparse.Namespace) -> None:
+    from ..data.dataset import load_cache
+    from .performers import write_train_allowed
+
+    written = write_train_allowed(Path(args.performers), load_cache(Path(args.data)), Path(args.data))
+    print(json.dumps(written, indent=1))
+
+
+def cmd_screen_people(args: argparse.Namespace) -> None:
+    from ..data.dataset import load_cache
+    from ..export.publish import current_commit
+    from .screen import people_screen
+
+    _use_threads(args)
+    models = {i: Path(args.runs) / i / "best.pt" for i in args.ids}
+    models |= {f"{i} (shipped)": Path(args.checkpoints) / i / "weights.pt" for i in args.shipped}
+    limit = 6 if args.quick else None
+    report = people_screen(load_cache(Path(args.data)), Path(args.performers), models, print, limit)
+    _write_report(Path(args.out), {"commit": current_commit(), "quick": args.quick, **report})
+
+
 def cmd_screen_transfer(args: argparse.Namespace) -> None:
     from ..data.dataset import load_cache
     from ..export.publish import current_commit
@@ -105,7 +127,17 @@ def cmd_screen_transfer(args: argparse.Namespace) -> None:
     report = transfer_screen(
         load_cache(Path(args.data)), Path(args.checkpoints), Path(args.runs), args.ids, sizes, print
     )
-    _write_report(Path(args.out), {"commit": current_commit(), "quick": args.quick, **report})
+    for row in report["runs"].values():
+        row["commit"] = current_commit()
+    out = Path(args.out)
+    before = json.loads(out.read_text()) if out.exists() else None
+    if before is not None and {k: before.get(k) for k in ("split", "windows", "quick")} == {
+        "split": report["split"],
+        "windows": report["windows"],
+        "quick": args.quick,
+    }:  # the same windows: the runs screened before stay beside these
+        report["runs"] = {k: v for k, v in before["runs"].items() if k not in report["runs"]} | report["runs"]
+    _write_report(out, {"commit": current_commit(), "quick": args.quick, **report})
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -178,6 +210,31 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         arg("--performers", default=OTHER_PERFORMERS, help="the other-performers archive"),
         arg("--out", default="docs/results/performer-diagnosis.json"),
         arg("--quick", action="store_true", help="a few windows and steps: a smoke test"),
+        THREADS,
+    )
+    add_command(
+        subparsers,
+        "prepare-performers",
+        cmd_prepare_performers,
+        "the other-performers archive's train-allowed part, retargeted, beside the cache "
+        "(<data>/train-allowed.npz) for training's unlabelled_fraction",
+        CACHE,
+        arg("--performers", default=OTHER_PERFORMERS, help="the other-performers archive"),
+    )
+    add_command(
+        subparsers,
+        "screen-people",
+        cmd_screen_people,
+        "remedies for other people screened on the other-performers validation part (runs trained at an "
+        "equal budget, per-clip calibration) → docs/results/people-screen.json",
+        CACHE,
+        arg("--checkpoints", default="checkpoints", help="where the shipped models' weights are"),
+        arg("--runs", default="runs/people", help="the screened run folders"),
+        arg("--ids", nargs="*", default=[], help="run ids under --runs"),
+        arg("--shipped", nargs="*", default=[], help="shipped model ids under --checkpoints, as they are"),
+        arg("--performers", default=OTHER_PERFORMERS, help="the other-performers archive"),
+        arg("--out", default="docs/results/people-screen.json"),
+        arg("--quick", action="store_true", help="a few clips: a smoke test"),
         THREADS,
     )
     add_command(

@@ -47,6 +47,7 @@ from ..data.bvh import parse_bvh
 from ..data.dataset import Cache
 from ..data.performers import PARTS, part_of, performer_of
 from ..data.pose import PoseSpec, encode, resample_local
+from ..data.windows import UNLABELLED_FILE
 from ..errors import MotionLabError
 from ..export.familiarity import (
     FAMILIARITY_STRIDE,
@@ -177,6 +178,31 @@ def performer_clips(
     return [r for r in read if isinstance(r, PerformerClip)], [r for r in read if isinstance(r, LeftOut)]
 
 
+def write_train_allowed(archive: Path, cache: Cache, cache_dir: Path) -> dict:
+    """The archive's train-allowed part (performers.PARTS), retargeted as performer_clips reads
+    it, written beside the cache as windows.UNLABELLED_FILE for config.unlabelled_fraction:
+    poses [N, D] float32 (clips concatenated), clip_frames [C], names [C]. Only this part is
+    ever trained on; its clips carry no labels. Returns what was written, per folder."""
+    clips, left_out = performer_clips(archive, cache.spec, "train-allowed", float(cache.meta["fps"]), 1)
+    if not clips:
+        raise MotionLabError(f"{archive}: no clip of its train-allowed part could be read")
+    path = Path(cache_dir) / UNLABELLED_FILE
+    np.savez(
+        path,
+        poses=np.concatenate([c.poses for c in clips]).astype(np.float32),  # [N, D]
+        clip_frames=np.array([c.frames for c in clips], dtype=np.int64),
+        names=np.array([c.name for c in clips]),
+    )
+    folders = {f: [c for c in clips if c.folder == f] for f in FOLDERS}
+    return {
+        "path": str(path),
+        "clips": len(clips),
+        "frames": sum(c.frames for c in clips),
+        "folders": {f: {"clips": len(cs), "frames": sum(c.frames for c in cs)} for f, cs in folders.items()},
+        "left_out": [lo.to_dict() for lo in left_out],
+    }
+
+
 # --------------------------------------------------------------------------- windows and errors
 
 
@@ -195,7 +221,7 @@ def clip_windows(clips: Sequence[PerformerClip], window: int, stride: int) -> tu
     return windows, index
 
 
-def _errors_cm(spec: PoseSpec, truth: np.ndarray, guess: np.ndarray) -> np.ndarray:
+def errors_cm(spec: PoseSpec, truth: np.ndarray, guess: np.ndarray) -> np.ndarray:
     """window_errors_cm [N] of full windows, BATCH_SIZE windows at a time: the joint positions
     of a few thousand windows at once take gigabytes."""
     real = np.ones(truth.shape[:2], dtype=bool)  # [N, W]: every frame of a full window is real
@@ -218,7 +244,7 @@ def reconstruction_cm(
     if len(windows) == 0:
         return np.zeros(0)
     styles = np.full(len(windows), DEFAULT_STYLE, dtype=np.int64) if styles is None else np.asarray(styles)
-    return _errors_cm(spec, windows, drive.reconstruct(ae, windows, styles))
+    return errors_cm(spec, windows, drive.reconstruct(ae, windows, styles))
 
 
 def mean_pose_floor_cm(spec: PoseSpec, mean_pose: np.ndarray, windows: np.ndarray) -> np.ndarray:
@@ -226,7 +252,7 @@ def mean_pose_floor_cm(spec: PoseSpec, mean_pose: np.ndarray, windows: np.ndarra
     [N, W, D] as the training split's mean pose [D] (cache.meta["mean_pose"]): the floor a model
     must beat, suite.py's, in the same cm as reconstruction_cm. The body in place takes root
     height and travel from the window, so the floor is the mean hips tilt and joint rotations."""
-    return _errors_cm(spec, windows, np.broadcast_to(np.asarray(mean_pose, dtype=np.float64), windows.shape))
+    return errors_cm(spec, windows, np.broadcast_to(np.asarray(mean_pose, dtype=np.float64), windows.shape))
 
 
 # --------------------------------------------------------------------------- rows

@@ -92,15 +92,16 @@ def offset_joints(pose: torch.Tensor, max_deg: float, fraction: float, rng: np.r
 
 def augmented_batch(
     windows: WindowSet, clip_ids: np.ndarray, offsets: np.ndarray, config, rng: np.random.Generator
-) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """A training batch (pose [B, W, D], mask [B, W], style [B]) with config's augmentation."""
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    """A training batch (pose [B, W, D], mask [B, W], style [B], content [B]) with config's augmentation."""
     batch = len(clip_ids)
     low, high = config.time_scale
     if high > low:
         pose, mask = gather_time_scaled(windows, clip_ids, offsets, config.window, rng.uniform(low, high, batch))
         style = torch.from_numpy(windows.style[clip_ids]).long()
+        content = torch.from_numpy(windows.content[clip_ids]).long()
     else:
-        pose, mask, style, _ = windows.gather(clip_ids, offsets, config.window)
+        pose, mask, style, content = windows.gather(clip_ids, offsets, config.window)
     if config.offset_max_deg > 0:
         pose = offset_joints(pose, config.offset_max_deg, config.offset_joint_fraction, rng)
     low, high = config.bone_scale
@@ -108,7 +109,7 @@ def augmented_batch(
         scale = torch.from_numpy(rng.uniform(low, high, batch).astype(np.float32))[:, None]  # [B, 1]
         pose[..., 0] *= scale
         pose[..., 1:3] *= scale[..., None]
-    return pose, mask, style
+    return pose, mask, style, content
 
 
 def check_limits(config) -> list[str]:

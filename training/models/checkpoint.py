@@ -111,7 +111,12 @@ def model_from_checkpoint(saved: dict) -> AdversarialAutoencoder:
     checkpoint's config and data signature, the pose normalisation from its weights."""
     data = saved["data"]
     model = AdversarialAutoencoder(
-        saved["config"], data["dim"], len(data["styles"]), torch.zeros(data["dim"]), torch.ones(data["dim"])
+        saved["config"],
+        data["dim"],
+        len(data["styles"]),
+        torch.zeros(data["dim"]),
+        torch.ones(data["dim"]),
+        num_contents=len(data.get("contents", ())),
     )
     model.load_state_dict(saved["model"])
     return model.eval()

@@ -63,6 +63,9 @@ RECIPE_FIELDS = (
     "mmd_weight",
     "standardize_code",
     "warm_start",
+    "unlabelled_fraction",
+    "cycle_weight",
+    "content_adversary_weight",
 )
 
 
@@ -154,6 +157,22 @@ class TrainConfig:
     # weights start the run instead of a fresh initialisation: the shipped models are fine-tuned
     # with the generalisation recipe from their previous weights (train.warm_start_). Empty: none.
     warm_start: str = ""
+    # Other people (issue 24): this share of every batch is windows of the other-performers
+    # archive's train-allowed part (prepare-performers writes them beside the cache), appended
+    # to the batch_size labelled ones. They carry no labels, so they take part in the losses
+    # that need none (reconstruction, Δ, D_a, MMD) and are skipped by the style and content
+    # adversaries; a conditional model's one-hot is zero for them. 0: the training data alone.
+    unlabelled_fraction: float = 0.0
+    # Style transfer that keeps the content (issue 25), DASAE only; not in the thesis. Cycle
+    # consistency: each window's content code decoded with another window's style code (a
+    # transfer), re-encoded, should give back that content code and that style code; the
+    # weight multiplies the mean squared distance of both codes (targets detached), on the
+    # scale of the weighted reconstruction (recon_scale × z-scored MSE, ~0.003 here).
+    cycle_weight: float = 0.0
+    # An adversary D_k that predicts the window's content from its style code, its gradient
+    # reversed into the encoder (as D_s removes style from the content code, §7.1.3): the
+    # style code then cannot carry what was done. Trained on the labelled windows only.
+    content_adversary_weight: float = 0.0
     epochs: int = 40
     time_budget_minutes: float = 30.0  # stop (and keep the best checkpoint) when spent; CPU time on a CPU (loop.py)
     grad_clip: float = 25.0
@@ -190,6 +209,10 @@ class TrainConfig:
                 f"augmentation outside the training limits (the benchmark's perturbations lie beyond "
                 f"them): {'; '.join(problems)}"
             )
+        if not 0.0 <= self.unlabelled_fraction < 1.0:
+            raise ConfigError(f"unlabelled_fraction {self.unlabelled_fraction}: in [0, 1)")
+        if (self.cycle_weight or self.content_adversary_weight) and self.kind != "dasae":
+            raise ConfigError(f"{self.kind}: cycle_weight and content_adversary_weight are DASAE's (a style code)")
         if self.discriminator_steps < 1:
             raise ConfigError(f"discriminator_steps {self.discriminator_steps}: at least 1")
         if self.loss_weights is None:

@@ -97,8 +97,8 @@ class Family(NamedTuple, Generic[Model]):
     checkpoint_kind: str
     build: Callable[[TrainConfig, dict], Model]  # (config, cache meta) → the trainable module
     make_optimizers: Callable[[Model, TrainConfig], dict[str, torch.optim.Optimizer]]
-    # (net, model, optimizers, config, pose, mask, style, step index) → the batch's losses; net
-    # is model or its DDP wrapper
+    # (net, model, optimizers, config, pose, mask, style, content, step index) → the batch's
+    # losses; net is model or its DDP wrapper; style and content UNLABELLED for other people's windows
     step: Callable[..., dict[str, float]]
     validate: Callable[[Model, WindowSet, TrainConfig, torch.device], dict[str, float]]
     best_key: str  # the validation entry the best checkpoint is kept by (lower is better)
@@ -216,6 +216,9 @@ def run_training(
     train_windows = WindowSet.from_cache(cache, "train")
     if config.mirror:
         train_windows = with_mirrored(train_windows, cache)
+    # Other people's motion (config.unlabelled_fraction), drawn at random for every batch
+    unlabelled = WindowSet.unlabelled(cache_dir, cache.meta["dim"]) if config.unlabelled_fraction > 0 else None
+    extra = round(config.batch_size * config.unlabelled_fraction / (1.0 - config.unlabelled_fraction))
     val_windows = WindowSet.from_cache(cache, "val")
     if len(val_windows.clip_frames) == 0:
         raise CacheError(f"{cache_dir}: the split has no validation clips; best-checkpoint keeping needs some")
@@ -247,9 +250,11 @@ def run_training(
         sums: dict[str, float] = {}
         done = 0
         for batch in bar:
-            pose, mask, style = augmented_batch(train_windows, ids[batch], offsets[batch], config, window_rng)
-            pose, mask, style = pose.to(env.device), mask.to(env.device), style.to(env.device)
-            parts = family.step(net, model, optimizers, config, pose, mask, style, state["step"])
+            tensors = augmented_batch(train_windows, ids[batch], offsets[batch], config, window_rng)
+            if unlabelled is not None:
+                tensors = _with_unlabelled(tensors, unlabelled, extra, config, window_rng)
+            pose, mask, style, content = (t.to(env.device) for t in tensors)
+            parts = family.step(net, model, optimizers, config, pose, mask, style, content, state["step"])
             state["step"] += 1
             if state["step"] == kill_at:
                 os.kill(os.getpid(), signal.SIGKILL)
@@ -300,6 +305,26 @@ def run_training(
     if env.world > 1:
         dist.destroy_process_group()
     return run
+
+
+Batch = tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]  # pose, mask, style, content
+
+
+def _with_unlabelled(
+    tensors: Batch, unlabelled: WindowSet, count: int, config: TrainConfig, rng: np.random.Generator
+) -> Batch:
+    """A batch's (pose, mask, style, content) with `count` windows of `unlabelled` appended,
+    augmented alike. Each archive folder (a source and rig: `other-performers/<folder>/<file>`)
+    gives an equal share at random: by windows alone the long idle clips of one folder would be
+    three quarters of them."""
+    ids, offsets = unlabelled.starts(config.window, config.stride, rng)
+    folder = np.array([name.split("/")[-2] if "/" in name else "" for name in unlabelled.clip_names])[ids]  # [N]
+    _, group, sizes = np.unique(folder, return_inverse=True, return_counts=True)
+    weight = 1.0 / sizes[group]  # [N]: every folder sums to 1
+    pick = rng.choice(len(ids), count, p=weight / weight.sum())
+    more = augmented_batch(unlabelled, ids[pick], offsets[pick], config, rng)
+    pose, mask, style, content = (torch.cat([a, b]) for a, b in zip(tensors, more))  # [B, ...] + [count, ...]
+    return pose, mask, style, content
 
 
 def _logger(path: Path, main: bool) -> logging.Logger:

@@ -229,9 +229,10 @@ class Autoencoder(nn.Module):
 
 class Discriminators(nn.Module):
     """D_a (codes vs N(0, I), eq. 6.1), D_s (style from the content code, reversed into the
-    encoder, §7.1.3 and §7.2) and D_c (style from the style code, §7.2), as the kind needs."""
+    encoder, §7.1.3 and §7.2) and D_c (style from the style code, §7.2), as the kind needs;
+    D_k (content from the style code, reversed; config.content_adversary_weight, not in the thesis)."""
 
-    def __init__(self, config: TrainConfig, num_styles: int):
+    def __init__(self, config: TrainConfig, num_styles: int, num_contents: int = 0):
         super().__init__()
         sizes = config.discriminator_sizes
         self.prior = mlp(config.latent_dim, sizes, 1) if config.kind not in ("sae", "svae") else None
@@ -239,6 +240,9 @@ class Discriminators(nn.Module):
             mlp(config.latent_dim, sizes, num_styles) if config.kind in ("asfsae", "dasae") else None
         )
         self.style_from_code = mlp(config.style_code_dim, sizes, num_styles) if config.kind == "dasae" else None
+        self.content_from_code = (
+            mlp(config.style_code_dim, sizes, num_contents) if config.content_adversary_weight > 0 else None
+        )
         if config.init == "keras":
             keras_init_(self)
 
@@ -273,16 +277,19 @@ class AdversarialAutoencoder(nn.Module):
         mean: torch.Tensor,
         std: torch.Tensor,
         recon_scale: float = 1.0,
+        num_contents: int = 0,
     ):
         super().__init__()
         self.config = config
         self.recon_scale = recon_scale
         self.ae = Autoencoder(config, pose_dim, num_styles, mean, std)
-        self.disc = Discriminators(config, num_styles)
+        self.disc = Discriminators(config, num_styles, num_contents)
 
     def encode(self, pose: torch.Tensor, style: torch.Tensor) -> tuple[list[torch.Tensor], torch.Tensor]:
-        """The codes to decode (SVAE: [z, μ, log σ²], z sampled in training and μ in eval), and the style one-hot."""
-        one_hot = F.one_hot(style, self.ae.num_styles).float()  # [B] -> [B, S]
+        """The codes to decode (SVAE: [z, μ, log σ²], z sampled in training and μ in eval), and the
+        style one-hot (zero for an UNLABELLED window)."""
+        labelled = style >= 0
+        one_hot = F.one_hot(style.clamp_min(0), self.ae.num_styles).float() * labelled[:, None]  # [B] -> [B, S]
         if self.config.kind != "svae":
             return self.ae.encode(pose, one_hot), one_hot
         mu, logvar = self.ae.posterior(pose)
@@ -299,6 +306,8 @@ class AdversarialAutoencoder(nn.Module):
             out["prior_real"] = disc.prior(torch.randn_like(content))
         if disc.style_from_content is not None:
             out["style_from_content"] = disc.style_from_content(content)
+        if disc.content_from_code is not None:
+            out["content_from_code"] = disc.content_from_code(codes[1].detach())
         return out
 
     def autoencoder_outputs(
@@ -323,7 +332,21 @@ class AdversarialAutoencoder(nn.Module):
             out["style_from_content"] = disc.style_from_content(reverse_gradient(content))
         if disc.style_from_code is not None:
             out["style_from_code"] = disc.style_from_code(codes[1])
+        if disc.content_from_code is not None:
+            out["content_from_code"] = disc.content_from_code(reverse_gradient(codes[1]))
+        if self.config.cycle_weight > 0:
+            out["cycle"] = self.cycle_distance(content, codes[1], frames)
         return out
+
+    def cycle_distance(self, content: torch.Tensor, style_code: torch.Tensor, frames: int) -> torch.Tensor:
+        """Cycle consistency of a transfer (config.cycle_weight): each window's content code [B, Z]
+        decoded with the next window's style code [B, K] (the batch rolled by one: another
+        window, mostly of another style), re-encoded; the mean squared distance of the codes it
+        gives to the source's content code and the target's style code, both detached."""
+        target = style_code.roll(1, dims=0)  # [B, K]
+        transfer = self.ae.decode_normalized(hold(content, frames), hold(target, frames))  # [B, T, D], z-scored
+        again_content, again_style = self.ae.encoder(transfer)  # the encoder's own input is z-scored
+        return F.mse_loss(again_content, content.detach()) + F.mse_loss(again_style, target.detach())
 
     def forward(self, pose: torch.Tensor, style: torch.Tensor, step: str) -> dict[str, torch.Tensor]:
         codes, one_hot = self.encode(pose, style)

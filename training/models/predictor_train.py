@@ -62,6 +62,7 @@ def predictor_step(
     pose: torch.Tensor,
     mask: torch.Tensor,
     style: torch.Tensor,
+    content: torch.Tensor,
     step: int,
 ) -> dict[str, float]:
     """One teacher-forced batch; `net` is the model or its DDP wrapper."""

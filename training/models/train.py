@@ -52,8 +52,15 @@ def recon_scale_of(meta: dict) -> float:
 
 
 def autoencoder_loss(
-    config: TrainConfig, out: dict, mask: torch.Tensor, style: torch.Tensor, recon_scale: float
+    config: TrainConfig,
+    out: dict,
+    mask: torch.Tensor,
+    style: torch.Tensor,
+    recon_scale: float,
+    content: torch.Tensor | None = None,
 ) -> tuple[torch.Tensor, dict]:
+    """The autoencoder step's weighted loss and its logged parts. style and content [B] are the
+    windows' labels, UNLABELLED (data/windows.py) where a window has none: cross_entropy skips those."""
     assert config.loss_weights is not None  # TrainConfig.__post_init__ resolves None
     w_rec, w_a, w_s, w_c = config.loss_weights
     rec, delta = reconstruction_losses(out, mask)
@@ -77,11 +84,19 @@ def autoencoder_loss(
         loss = loss + w_c * code_ce
         parts["code_ce"] = code_ce.item()
         parts["d_c_acc"] = style_accuracy(out["style_from_code"], style)
+    if "content_from_code" in out:  # reversed gradient, as D_s's
+        assert content is not None, "D_k judges the content labels"
+        loss = loss + config.content_adversary_weight * F.cross_entropy(out["content_from_code"], content)
+    if "cycle" in out:
+        loss = loss + config.cycle_weight * out["cycle"]
+        parts["cycle"] = out["cycle"].item()
     return loss, parts
 
 
-def style_accuracy(logits: torch.Tensor, style: torch.Tensor) -> float:
-    return (logits.argmax(-1) == style).float().mean().item()
+def style_accuracy(logits: torch.Tensor, labels: torch.Tensor) -> float:
+    """Accuracy over the labelled windows (labels ≥ 0; UNLABELLED ones are not counted)."""
+    labelled = labels >= 0
+    return (logits.argmax(-1) == labels)[labelled].float().mean().item() if labelled.any() else float("nan")
 
 
 def prior_accuracy(fake: torch.Tensor, real: torch.Tensor) -> float:
@@ -89,7 +104,9 @@ def prior_accuracy(fake: torch.Tensor, real: torch.Tensor) -> float:
     return 0.5 * ((fake < 0).float().mean().item() + (real > 0).float().mean().item())
 
 
-def discriminator_loss(out: dict, style: torch.Tensor) -> tuple[torch.Tensor | None, dict]:
+def discriminator_loss(
+    out: dict, style: torch.Tensor, content: torch.Tensor | None = None
+) -> tuple[torch.Tensor | None, dict]:
     terms: list[torch.Tensor] = []
     parts: dict[str, float] = {}
     if "prior_fake" in out:
@@ -104,6 +121,12 @@ def discriminator_loss(out: dict, style: torch.Tensor) -> tuple[torch.Tensor | N
         terms.append(d_s)
         parts["d_s"] = d_s.item()
         parts["d_s_acc"] = style_accuracy(out["style_from_content"], style)
+    if "content_from_code" in out:
+        assert content is not None, "D_k learns the content labels"
+        d_k = F.cross_entropy(out["content_from_code"], content)
+        terms.append(d_k)
+        parts["d_k"] = d_k.item()
+        parts["d_k_acc"] = style_accuracy(out["content_from_code"], content)
     # sum() of a non-empty list of tensors is a tensor, never its start value 0
     return (cast(torch.Tensor, sum(terms)) if terms else None), parts
 
@@ -113,7 +136,13 @@ def build_model(config: TrainConfig, cache_meta: dict) -> AdversarialAutoencoder
     std = torch.tensor(cache_meta["std_pose"], dtype=torch.float32)
     std[ROTATION_START:] = std[ROTATION_START:].clamp_min(math.radians(config.std_floor_deg))
     return AdversarialAutoencoder(
-        config, cache_meta["dim"], len(cache_meta["styles"]), mean, std, recon_scale_of(cache_meta)
+        config,
+        cache_meta["dim"],
+        len(cache_meta["styles"]),
+        mean,
+        std,
+        recon_scale_of(cache_meta),
+        num_contents=len(cache_meta["contents"]),
     )
 
 
@@ -139,7 +168,9 @@ def make_optimizers(model: AdversarialAutoencoder, config: TrainConfig) -> dict[
     optimizers: dict[str, torch.optim.Optimizer] = {
         "autoencoder": torch.optim.RMSprop(model.ae.parameters(), lr=config.lr_autoencoder)
     }
-    adversaries = [m for m in (model.disc.prior, model.disc.style_from_content) if m is not None]
+    adversaries = [
+        m for m in (model.disc.prior, model.disc.style_from_content, model.disc.content_from_code) if m is not None
+    ]
     if adversaries:
         optimizers["discriminators"] = torch.optim.Adam(
             [p for m in adversaries for p in m.parameters()], lr=config.lr_discriminator
@@ -159,6 +190,7 @@ def train_step(
     pose: torch.Tensor,
     mask: torch.Tensor,
     style: torch.Tensor,
+    content: torch.Tensor,
 ) -> dict[str, float]:
     """One batch: the discriminator step, then the autoencoder (and D_c) step (algorithm 3).
 
@@ -168,16 +200,16 @@ def train_step(
     encoder pass per batch (about 16 % of a DASAE step on the 2-core machine). Under DDP, which
     allows one backward per forward, the discriminator step takes its own forward."""
     if net is not model:
-        return train_step_two_passes(net, model, optimizers, config, pose, mask, style)
+        return train_step_two_passes(net, model, optimizers, config, pose, mask, style, content)
     parts: dict[str, float] = {}
     codes, one_hot = model.encode(pose, style)
     if "discriminators" in optimizers:
         for _ in range(config.discriminator_steps):  # each on fresh prior samples, the codes detached
-            d_loss, parts = discriminator_loss(model.discriminator_outputs(codes), style)
+            d_loss, parts = discriminator_loss(model.discriminator_outputs(codes), style, content)
             assert d_loss is not None, "a model with discriminators gives them outputs to learn on"
             _step(optimizers["discriminators"], d_loss)
     return parts | _autoencoder_step(
-        model, optimizers, config, model.autoencoder_outputs(pose, codes, one_hot), mask, style
+        model, optimizers, config, model.autoencoder_outputs(pose, codes, one_hot), mask, style, content
     )
 
 
@@ -189,15 +221,16 @@ def train_step_two_passes(
     pose: torch.Tensor,
     mask: torch.Tensor,
     style: torch.Tensor,
+    content: torch.Tensor,
 ) -> dict[str, float]:
     """train_step with an encoder pass per step, each through `net` (the DDP wrapper)."""
     parts: dict[str, float] = {}
     if "discriminators" in optimizers:
         for _ in range(config.discriminator_steps):
-            d_loss, parts = discriminator_loss(net(pose, style, "discriminator"), style)
+            d_loss, parts = discriminator_loss(net(pose, style, "discriminator"), style, content)
             assert d_loss is not None, "a model with discriminators gives them outputs to learn on"
             _step(optimizers["discriminators"], d_loss)
-    return parts | _autoencoder_step(model, optimizers, config, net(pose, style, "autoencoder"), mask, style)
+    return parts | _autoencoder_step(model, optimizers, config, net(pose, style, "autoencoder"), mask, style, content)
 
 
 def _step(optimizer: torch.optim.Optimizer, loss: torch.Tensor) -> None:
@@ -213,10 +246,11 @@ def _autoencoder_step(
     out: dict,
     mask: torch.Tensor,
     style: torch.Tensor,
+    content: torch.Tensor,
 ) -> dict[str, float]:
     for opt in optimizers.values():  # also drops the discriminators' gradients from the fooling terms
         opt.zero_grad(set_to_none=True)
-    loss, parts = autoencoder_loss(config, out, mask, style, model.recon_scale)
+    loss, parts = autoencoder_loss(config, out, mask, style, model.recon_scale, content)
     loss.backward()
     torch.nn.utils.clip_grad_norm_(model.ae.parameters(), config.grad_clip)
     optimizers["autoencoder"].step()
@@ -261,9 +295,10 @@ def _autoencoder_batch(
     pose: torch.Tensor,
     mask: torch.Tensor,
     style: torch.Tensor,
+    content: torch.Tensor,
     step: int,
 ) -> dict[str, float]:
-    return train_step(net, model, optimizers, config, pose, mask, style)
+    return train_step(net, model, optimizers, config, pose, mask, style, content)
 
 
 AUTOENCODER_FAMILY = Family(AUTOENCODER, build_model, make_optimizers, _autoencoder_batch, validate, "rec", warm_start_)

@@ -19,6 +19,8 @@ export interface DecodeTiming {
 	answered: number;
 	ms: number; // session.run
 	fkMs: number; // forward kinematics of the decoded clips, in the worker
+	toWorkerMs: number; // from the page's postMessage to the worker starting on it: the message and the worker's other work
+	fromWorkerMs: number; // from the worker's reply to the page's handler: the message and the page's other work
 }
 
 export interface RunResult {
@@ -80,9 +82,22 @@ export class OnnxClient {
 			ms: number;
 			fkMs: number;
 			clips: DecodedClip[];
+			handled: number;
+			replied: number;
 		};
 		this.runs++;
-		this.onDecoded?.({ sent, answered: performance.now(), ms: result.ms, fkMs: result.fkMs });
+		if (this.onDecoded !== null) {
+			const answered = performance.now(),
+				origin = performance.timeOrigin;
+			this.onDecoded({
+				sent,
+				answered,
+				ms: result.ms,
+				fkMs: result.fkMs,
+				toWorkerMs: result.handled - (origin + sent),
+				fromWorkerMs: origin + answered - result.replied,
+			});
+		}
 		return result;
 	}
 

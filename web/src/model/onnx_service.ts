@@ -11,7 +11,7 @@
  *   → { id, type: 'run', key, feeds }                     ← { id, ok, result: { outputs, ms } }
  *   → { id, type: 'release', key }                        ← { id, ok }
  *   → { id, type: 'dataset', dataset }                    ← { id, ok }    (the skeleton for decodeClips)
- *   → { id, type: 'decodeClips', key, feeds, views }      ← { id, ok, result: { ms, fkMs, clips: DecodedClip[] } }
+ *   → { id, type: 'decodeClips', key, feeds, views }      ← { id, ok, result: { ms, fkMs, clips: DecodedClip[], handled, replied } }
  *
  * Every reply carries `live`: ORT tensors created and not yet disposed (0 between runs).
  * While 'init' downloads the WASM runtime (when the service is given a `progress` callback:
@@ -35,6 +35,14 @@ import {
 } from './onnx_runtime';
 
 /** Where one decoded sequence goes: its batch row, where its root starts, whether its planar root motion is removed. */
+
+/**
+ * Milliseconds since the Unix epoch, on the clock the page and the worker share: each has its
+ * own performance.now() origin, so a time one sends the other is timeOrigin + now().
+ */
+export function epoch_ms(): number {
+	return performance.timeOrigin + performance.now();
+}
 export interface ClipRequest {
 	row: number;
 	root0: [number, number, number];
@@ -203,13 +211,14 @@ export class OnnxService {
 				return [null, []];
 			}
 			case 'decodeClips': {
+				const handled = epoch_ms();
 				const session = this.session(request.key);
 				if (this.dataset === null) throw new Error('the dataset skeleton has not been sent');
 				const { outputs, ms } = await run_session(ort, session, request.feeds, ledger);
 				const start = performance.now();
 				const clips = decoded_clips(outputs.pose, request.views, this.dataset, request.key);
 				const transfer = clips.flatMap((c) => [c.poses.buffer, c.positions.buffer, c.sites.buffer] as ArrayBuffer[]);
-				return [{ ms, fkMs: performance.now() - start, clips }, transfer];
+				return [{ ms, fkMs: performance.now() - start, clips, handled, replied: epoch_ms() }, transfer];
 			}
 			case 'release': {
 				const session = this.sessions.get(request.key);

@@ -38,6 +38,8 @@ export interface LatencySample {
 	workerMs?: number; // decode: session.run in the worker
 	fkMs?: number; // decode: forward kinematics in the worker
 	queueMs?: number; // decode: the rest of the answer: waiting behind the worker's other requests, both messages
+	toWorkerMs?: number; // decode: of queueMs, from the page's postMessage until the worker starts on it
+	fromWorkerMs?: number; // decode: of queueMs, from the worker's reply until the page's handler runs
 	frames?: number; // job: the slices it was solved in (one progress report each)
 }
 
@@ -65,6 +67,8 @@ interface Pending {
 	workerMs?: number;
 	fkMs?: number;
 	queueMs?: number;
+	toWorkerMs?: number;
+	fromWorkerMs?: number;
 	frames?: number;
 	answered: number; // decode: when its decode answered (NaN: not yet)
 	ready: number; // when what it asked for was in the scene (Infinity: not yet)
@@ -127,6 +131,8 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 			p.workerMs = t.ms;
 			p.fkMs = t.fkMs;
 			p.queueMs = t.answered - t.sent - t.ms - t.fkMs;
+			p.toWorkerMs = t.toWorkerMs;
+			p.fromWorkerMs = t.fromWorkerMs;
 		}
 	};
 	let jobFrames = 0;
@@ -170,7 +176,15 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 				stateMs: p.stateMs,
 				renderMs,
 				otherMs: totalMs - p.solveMs - p.stateMs - renderMs,
-				...(p.workerMs !== undefined ? { workerMs: p.workerMs, fkMs: p.fkMs, queueMs: p.queueMs } : {}),
+				...(p.workerMs !== undefined
+					? {
+							workerMs: p.workerMs,
+							fkMs: p.fkMs,
+							queueMs: p.queueMs,
+							toWorkerMs: p.toWorkerMs,
+							fromWorkerMs: p.fromWorkerMs,
+						}
+					: {}),
 				...(p.frames !== undefined ? { frames: p.frames } : {}),
 			});
 		}

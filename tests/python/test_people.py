@@ -1,0 +1,127 @@
+"""Remedies for other people (issue 24) and the transfer losses (issue 25) in training: other
+performers' clips as unlabelled windows beside the labelled ones, per-clip calibration, DASAE's
+cycle consistency and its content adversary on the style code."""
+
+import numpy as np
+import pytest
+import torch
+
+from conftest import write_synthetic_cache
+from training.data.dataset import CacheError, load_cache
+from training.data.pose import offset_rotations, rotation_offsets
+from training.data.quat import quat_exp, quat_log
+from training.data.windows import UNLABELLED, UNLABELLED_FILE, WindowSet
+from training.models.config import ConfigError, TrainConfig
+from training.models.loop import _with_unlabelled
+from training.models.train import build_model, make_optimizers, style_accuracy, train, train_step
+
+TINY = dict(
+    latent_dim=8,
+    encoder_sizes=(16, 16, 8),
+    decoder_sizes=(16, 16),
+    discriminator_sizes=(16, 8),
+    window=31,
+    stride=10,
+    batch_size=16,
+    epochs=1,
+    threads=1,
+)
+
+
+@pytest.fixture(scope="module")
+def cache_dir(tmp_path_factory, dataset_skeleton):
+    return write_synthetic_cache(tmp_path_factory.mktemp("people") / "data", 12, 80, dataset_skeleton)
+
+
+def write_unlabelled(cache_dir, frames=(90, 40, 60)):
+    """Three clips of the cache's own poses, offset, under two archive folders."""
+    cache = load_cache(cache_dir)
+    poses = np.asarray(cache.poses[: sum(frames)], dtype=np.float32) + 0.05
+    names = ["other-performers/reactidle/a.bvh", "other-performers/reactidle/b.bvh", "other-performers/cmu/c.bvh"]
+    np.savez(cache_dir / UNLABELLED_FILE, poses=poses, clip_frames=np.array(frames), names=np.array(names))
+    return poses
+
+
+def test_unlabelled_clips_load_without_labels_and_refuse_another_cache(cache_dir):
+    poses = write_unlabelled(cache_dir)
+    dim = load_cache(cache_dir).meta["dim"]
+    windows = WindowSet.unlabelled(cache_dir, dim)
+    assert list(windows.clip_start) == [0, 90, 130] and list(windows.clip_frames) == [90, 40, 60]
+    assert (windows.style == UNLABELLED).all() and (windows.content == UNLABELLED).all()
+    np.testing.assert_array_equal(windows.poses.numpy(), poses)
+    with pytest.raises(CacheError, match=f"{UNLABELLED_FILE}.*do not fit"):
+        WindowSet.unlabelled(cache_dir, dim + 3)
+    with pytest.raises(CacheError, match="prepare-performers"):
+        WindowSet.unlabelled(cache_dir / "elsewhere", dim)
+
+
+def test_unlabelled_windows_join_each_batch_with_every_folder_alike(cache_dir):
+    write_unlabelled(cache_dir, frames=(150, 150, 40))  # reactidle/ has most of the windows
+    cache = load_cache(cache_dir)
+    unlabelled = WindowSet.unlabelled(cache_dir, cache.meta["dim"])
+    labelled = WindowSet.from_cache(cache, "train").gather(np.zeros(4, dtype=np.int64), np.zeros(4, dtype=np.int64), 31)
+    config = TrainConfig(kind="asae", **TINY)
+    pose, mask, style, content = _with_unlabelled(labelled, unlabelled, 600, config, np.random.default_rng(0))
+    assert pose.shape[0] == mask.shape[0] == 604 and (style[4:] == UNLABELLED).all() and (content[:4] >= 0).all()
+    # each window's first frame tells its clip: clip c (a rows, b rows, c rows) starts at row 0, 150, 300
+    firsts = pose[4:, 0]
+    from_cmu = sum(bool(torch.isclose(f, unlabelled.poses[300:340]).all(-1).any()) for f in firsts)
+    assert 0.4 < from_cmu / 600 < 0.6, from_cmu  # half, though it has 1 window of every 13
+
+
+def test_a_run_with_unlabelled_windows_trains_every_kind_and_skips_their_labels(cache_dir, tmp_path):
+    write_unlabelled(cache_dir)
+    for kind in ("asae", "casae", "dasae"):
+        run = train(
+            TrainConfig(kind=kind, unlabelled_fraction=0.3, name=kind, time_budget_minutes=0.05, **TINY),
+            cache_dir,
+            tmp_path,
+            quiet=True,
+        )
+        history = torch.load(run / "last.pt", weights_only=False)["history"]
+        assert all(np.isfinite(v) for v in history[-1]["train"].values()), history[-1]
+    logits = torch.tensor([[2.0, 0.0], [0.0, 2.0], [2.0, 0.0]])
+    assert style_accuracy(logits, torch.tensor([0, 0, UNLABELLED])) == 0.5  # the unlabelled one is not counted
+    model = build_model(TrainConfig(kind="casae", **TINY), load_cache(cache_dir).meta)
+    _, one_hot = model.encode(torch.zeros(2, 31, model.ae.norm.mean.shape[0]), torch.tensor([1, UNLABELLED]))
+    assert one_hot.tolist()[1] == [0.0] * model.ae.num_styles and one_hot[0, 1] == 1.0
+
+
+def test_dasae_cycle_and_content_adversary_train_and_are_dasae_s_alone(cache_dir):
+    torch.manual_seed(0)
+    cache = load_cache(cache_dir)
+    config = TrainConfig(kind="dasae", style_code_dim=3, cycle_weight=0.01, content_adversary_weight=0.01, **TINY)
+    model = build_model(config, cache.meta)
+    optimizers = make_optimizers(model, config)
+    windows = WindowSet.from_cache(cache, "train")
+    ids, offsets = windows.starts(config.window, config.stride)
+    pose, mask, style, content = windows.gather(ids[:16], offsets[:16], config.window)
+    first = train_step(model, model, optimizers, config, pose, mask, style, content)
+    for _ in range(30):
+        last = train_step(model, model, optimizers, config, pose, mask, style, content)
+    assert {"cycle", "d_k", "d_k_acc"} <= set(first) and last["cycle"] < first["cycle"], (first, last)
+    assert model.disc.content_from_code is not None and model.disc.content_from_code[-1].out_features == len(
+        cache.meta["contents"]
+    )
+    for field in ("cycle_weight", "content_adversary_weight"):
+        with pytest.raises(ConfigError, match="DASAE"):
+            TrainConfig(kind="asae", **{field: 0.1})
+    with pytest.raises(ConfigError, match="unlabelled_fraction"):
+        TrainConfig(kind="asae", unlabelled_fraction=1.0)
+
+
+def test_calibration_removes_a_clip_s_constant_offsets_and_restores_them(cache_dir):
+    cache = load_cache(cache_dir)
+    clip = np.asarray(cache.clip_poses(cache.clips[0]), dtype=np.float64)  # [F, D]
+    joints = (clip.shape[1] - 4) // 3
+    tilt = quat_exp(np.random.default_rng(0).normal(scale=0.3, size=(joints, 3)))  # [21, 4] a rig's offsets
+    offset_clip = offset_rotations(clip, tilt)
+    found = rotation_offsets(offset_clip)
+    calibrated = offset_rotations(offset_clip, found, inverse=True)
+    # what is left is the clip's own mean rotation, near identity for a clip of the training data
+    left = np.linalg.norm(quat_log(rotation_offsets(calibrated)), axis=-1)
+    assert left.max() < 1e-6, left.max()
+    np.testing.assert_allclose(offset_rotations(calibrated, found), offset_clip, atol=1e-9)
+    half = quat_log(rotation_offsets(offset_clip, 0.5))
+    np.testing.assert_allclose(half, 0.5 * quat_log(found), atol=1e-9)
+    np.testing.assert_allclose(calibrated[:, :4], clip[:, :4])  # the root's height, travel, turn untouched
