@@ -125,3 +125,29 @@ def test_calibration_removes_a_clip_s_constant_offsets_and_restores_them(cache_d
     half = quat_log(rotation_offsets(offset_clip, 0.5))
     np.testing.assert_allclose(half, 0.5 * quat_log(found), atol=1e-9)
     np.testing.assert_allclose(calibrated[:, :4], clip[:, :4])  # the root's height, travel, turn untouched
+
+
+def test_a_code_per_segment_holds_each_part_over_its_frames_and_trains(cache_dir, tmp_path):
+    from training.models.model import hold_segments, segment_ends
+
+    assert segment_ends(51, 3).tolist() == [16, 33, 50] and segment_ends(7, 1).tolist() == [6]
+    code = torch.arange(6.0).reshape(1, 6)  # 3 segments of Z = 2
+    held = hold_segments(code, 7, 3)  # frames 0-2 segment 0, 3-4 segment 1, 5-6 segment 2
+    assert held[0, :, 0].tolist() == [0, 0, 0, 2, 2, 4, 4] and held.shape == (1, 7, 2)
+    assert torch.equal(hold_segments(code, 4, 1), code[:, None].expand(-1, 4, -1))
+    config = TrainConfig(kind="asae", code_segments=3, name="segments", time_budget_minutes=0.05, **TINY)
+    model = build_model(config, load_cache(cache_dir).meta)
+    pose = torch.randn(4, 31, model.ae.norm.mean.shape[0])
+    content = model.ae.encode(pose)[0]
+    assert content.shape == (4, 3 * TINY["latent_dim"]) and model.disc.prior[0].in_features == 3 * TINY["latent_dim"]
+    # the first segment's code sees only its own frames (the encoder runs forward in time)
+    later = pose.clone()
+    later[:, 20:] += 1.0
+    model.eval()
+    first, changed = model.ae.encode(pose)[0], model.ae.encode(later)[0]
+    z = TINY["latent_dim"]
+    assert torch.allclose(first[:, :z], changed[:, :z]) and not torch.allclose(first[:, z:], changed[:, z:])
+    run = train(config, cache_dir, tmp_path, quiet=True)
+    assert np.isfinite(torch.load(run / "last.pt", weights_only=False)["history"][-1]["val"]["rec"])
+    with pytest.raises(ConfigError, match="code_segments"):
+        TrainConfig(kind="svae", code_segments=2)

@@ -66,7 +66,7 @@ def optimise_codes(
         opt = torch.optim.Adam([z], lr=lr)
         for _ in range(steps):
             opt.zero_grad()
-            loss = ((ae.decode_normalized(hold(z, frames), c) - target) ** 2).mean()
+            loss = ((ae.decode_normalized(ae.hold_content(z, frames), c) - target) ** 2).mean()
             loss.backward()
             opt.step()
         out.append(z.detach().numpy())

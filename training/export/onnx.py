@@ -162,6 +162,11 @@ def load_weights(path: Path, cache: Cache) -> dict:
 def export_model(weights: Path, cache: Cache, public: Path, fixtures: Path, metrics: dict | None = None) -> dict:
     saved = load_weights(weights, cache)
     config = saved["config"]
+    if config.code_segments != 1:
+        raise CheckpointError(
+            f"{weights}: {config.code_segments} codes per window (code_segments, a screened variant); "
+            f"the page decodes one code per window"
+        )
     ae = model_from_checkpoint(saved).ae
     model_id = config.name
     out = public / "models"

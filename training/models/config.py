@@ -66,6 +66,7 @@ RECIPE_FIELDS = (
     "unlabelled_fraction",
     "cycle_weight",
     "content_adversary_weight",
+    "code_segments",
 )
 
 
@@ -91,6 +92,12 @@ class TrainConfig:
     delta: bool | None = None
     style_code_dim: int = 3  # DASAE-dk: size k of the style code
     latent_dim: int = 50  # table 8.5: Dense 'linear' (1, dim of latent codes); thesis: 50
+    # Content codes per window (issue 24's less-compression variant, not the thesis's: a code
+    # per window / code_segments frames, as Holden et al. 2016's convolutional autoencoder has a
+    # code per few frames). The code is their concatenation, latent_dim × code_segments numbers,
+    # so the prior, the adversaries and the MMD see one vector as before; the decoder holds each
+    # part over its segment of the window. 1: the thesis's one code per window.
+    code_segments: int = 1
     encoder_sizes: tuple[int, ...] = (100, 100, 50)  # table 8.5 layers 1-3
     decoder_sizes: tuple[int, ...] = (100, 100)  # table 8.5 layers 6-7
     discriminator_sizes: tuple[int, ...] = (100, 40)  # tables 8.5 / 8.6
@@ -209,6 +216,10 @@ class TrainConfig:
                 f"augmentation outside the training limits (the benchmark's perturbations lie beyond "
                 f"them): {'; '.join(problems)}"
             )
+        if not 1 <= self.code_segments <= self.window:
+            raise ConfigError(f"code_segments {self.code_segments}: between 1 and the window ({self.window} frames)")
+        if self.code_segments > 1 and (self.predictor or self.kind == "svae"):
+            raise ConfigError(f"{self.kind}: code_segments is for the autoencoders with a plain code (not SVAE)")
         if not 0.0 <= self.unlabelled_fraction < 1.0:
             raise ConfigError(f"unlabelled_fraction {self.unlabelled_fraction}: in [0, 1)")
         if (self.cycle_weight or self.content_adversary_weight) and self.kind != "dasae":
@@ -224,6 +235,11 @@ class TrainConfig:
     def default_name(self) -> str:
         base = f"dasae-d{self.style_code_dim}" if self.kind == "dasae" else self.kind
         return base + ("-delta" if self.delta else "")
+
+    @property
+    def code_dim(self) -> int:
+        """The content code's size: latent_dim per segment (code_segments of them)."""
+        return self.latent_dim * self.code_segments
 
     @property
     def predictor(self) -> bool:

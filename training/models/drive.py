@@ -90,7 +90,7 @@ def decode(ae: Autoencoder, content: np.ndarray, cond: np.ndarray | None, frames
     style input algorithm 7): content [N, Z], cond [N, S or K] (condition's) or None."""
 
     def run(z: torch.Tensor, c: torch.Tensor | None) -> torch.Tensor:
-        return ae.decode(hold(z, frames), None if c is None else hold(c, frames))
+        return ae.decode(ae.hold_content(z, frames), None if c is None else hold(c, frames))
 
     return batched(run, _floats(content), _floats(cond)).double().numpy()
 

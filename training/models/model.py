@@ -83,19 +83,29 @@ class SequenceEncoder(nn.Module):
     at inference (running statistics), so no information is lost; not in table 8.5."""
 
     def __init__(
-        self, input_size: int, sizes: tuple[int, ...], code_sizes: tuple[int, ...], standardize_content: bool = False
+        self,
+        input_size: int,
+        sizes: tuple[int, ...],
+        code_sizes: tuple[int, ...],
+        standardize_content: bool = False,
+        segments: int = 1,
     ):
         super().__init__()
+        self.segments = segments
         self.layers = lstm_stack(input_size, sizes)
         self.heads = nn.ModuleList(nn.Linear(sizes[-1], n) for n in code_sizes)
-        self.content_norm = nn.BatchNorm1d(code_sizes[0], affine=False) if standardize_content else None
+        self.content_norm = nn.BatchNorm1d(code_sizes[0] * segments, affine=False) if standardize_content else None
 
     def final_state(self, x: torch.Tensor) -> torch.Tensor:
         return run_stack(self.layers, x)[:, -1]  # [B, T, H] -> [B, H], the state after the last frame
 
     def forward(self, x: torch.Tensor) -> list[torch.Tensor]:
-        h = self.final_state(x)
+        states = run_stack(self.layers, x)  # [B, T, H]
+        h = states[:, -1]  # [B, H], the state after the last frame
         codes = [head(h) for head in self.heads]  # each [B, code size]
+        if self.segments > 1:  # config.code_segments: the content code from each segment's last state
+            ends = segment_ends(x.shape[1], self.segments).to(x.device)
+            codes[0] = self.heads[0](states[:, ends]).flatten(1)  # [B, S, H] -> [B, S, Z] -> [B, S·Z]
         if self.content_norm is not None:
             codes[0] = self.content_norm(codes[0])
         return codes
@@ -125,6 +135,22 @@ class SequenceDecoder(nn.Module):
 def hold(code: torch.Tensor, frames: int) -> torch.Tensor:
     """A code held constant over `frames` frames, the decoder's latent sequence (algorithm 4)."""
     return code[:, None].expand(-1, frames, -1)  # [B, C] -> [B, T, C]
+
+
+def segment_ends(frames: int, segments: int) -> torch.Tensor:
+    """The last frame of each of `segments` near-equal segments of `frames` frames [S]:
+    segment j holds the frames t with ⌊t·S / T⌋ = j."""
+    return (torch.arange(1, segments + 1) * frames + segments - 1) // segments - 1
+
+
+def hold_segments(code: torch.Tensor, frames: int, segments: int) -> torch.Tensor:
+    """A code of `segments` parts [B, S·Z] as a latent sequence [B, T, Z], each part held over
+    its segment (segment_ends'); hold() when segments is 1."""
+    if segments == 1:
+        return hold(code, frames)
+    parts = code.reshape(code.shape[0], segments, -1)  # [B, S·Z] -> [B, S, Z]
+    which = torch.arange(frames, device=code.device) * segments // frames  # [T] frame -> its segment
+    return parts[:, which]  # [B, T, Z]
 
 
 def mlp(input_size: int, sizes: tuple[int, ...], output_size: int) -> nn.Sequential:
@@ -196,7 +222,10 @@ class Autoencoder(nn.Module):
         encoder_in = pose_dim + (num_styles if config.conditional_encoder else 0)
         code_sizes = (config.latent_dim, config.style_code_dim) if config.kind == "dasae" else (config.latent_dim,)
         assert config.standardize_code is not None  # TrainConfig.__post_init__ resolves None
-        self.encoder = SequenceEncoder(encoder_in, config.encoder_sizes, code_sizes, config.standardize_code)
+        self.segments = config.code_segments
+        self.encoder = SequenceEncoder(
+            encoder_in, config.encoder_sizes, code_sizes, config.standardize_code, config.code_segments
+        )
         # SVAE: the encoder's head is μ (table 8.10 layer 4), so everything that encodes sees μ;
         # log σ² has its own Dense (layer 5), used only by posterior() in training.
         self.logvar_head = nn.Linear(config.encoder_sizes[-1], config.latent_dim) if config.kind == "svae" else None
@@ -219,6 +248,10 @@ class Autoencoder(nn.Module):
         h = self.encoder.final_state(self.norm.normalize(pose))  # [B,H]
         return self.encoder.heads[0](h), self.logvar_head(h)
 
+    def hold_content(self, content: torch.Tensor, frames: int) -> torch.Tensor:
+        """Content codes [B, Z·segments] as the decoder's latent sequence [B, T, Z] (algorithm 4)."""
+        return hold_segments(content, frames, self.segments)
+
     def decode_normalized(self, latent: torch.Tensor, cond: torch.Tensor | None = None) -> torch.Tensor:
         z = latent if cond is None else torch.cat([latent, cond], dim=-1)  # [B,T,Z] -> [B,T,Z+S|K]
         return self.decoder(z)
@@ -235,9 +268,9 @@ class Discriminators(nn.Module):
     def __init__(self, config: TrainConfig, num_styles: int, num_contents: int = 0):
         super().__init__()
         sizes = config.discriminator_sizes
-        self.prior = mlp(config.latent_dim, sizes, 1) if config.kind not in ("sae", "svae") else None
+        self.prior = mlp(config.code_dim, sizes, 1) if config.kind not in ("sae", "svae") else None
         self.style_from_content = (
-            mlp(config.latent_dim, sizes, num_styles) if config.kind in ("asfsae", "dasae") else None
+            mlp(config.code_dim, sizes, num_styles) if config.kind in ("asfsae", "dasae") else None
         )
         self.style_from_code = mlp(config.style_code_dim, sizes, num_styles) if config.kind == "dasae" else None
         self.content_from_code = (
@@ -319,7 +352,7 @@ class AdversarialAutoencoder(nn.Module):
         style = codes[1] if source == "code" else one_hot if source == "one-hot" else None  # [B, K or S]
         cond = None if style is None else hold(style, frames)
         out = {
-            "recon": self.ae.decode_normalized(hold(content, frames), cond),  # [B, T, D]
+            "recon": self.ae.decode_normalized(self.ae.hold_content(content, frames), cond),  # [B, T, D]
             "target": self.ae.norm.normalize(pose),
         }
         if self.config.kind == "svae":
@@ -344,7 +377,7 @@ class AdversarialAutoencoder(nn.Module):
         window, mostly of another style), re-encoded; the mean squared distance of the codes it
         gives to the source's content code and the target's style code, both detached."""
         target = style_code.roll(1, dims=0)  # [B, K]
-        transfer = self.ae.decode_normalized(hold(content, frames), hold(target, frames))  # [B, T, D], z-scored
+        transfer = self.ae.decode_normalized(self.ae.hold_content(content, frames), hold(target, frames))  # z-scored
         again_content, again_style = self.ae.encoder(transfer)  # the encoder's own input is z-scored
         return F.mse_loss(again_content, content.detach()) + F.mse_loss(again_style, target.detach())
 
