@@ -21,6 +21,8 @@
  *
  *   npm run bench:interactive               # the committed protocol
  *   npm run bench:interactive -- --quick    # a few samples each, while developing (writes interactive-quick.json)
+ *   npm run bench:interactive -- --sliders  # the two slider scenarios alone, with the decode's round trip split
+ *                                           # (profiling the queue; writes interactive-sliders-quick.json)
  */
 import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
@@ -35,6 +37,7 @@ import { wasm_gemm_probe_at } from './wasm_probe.mjs';
 
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const QUICK = process.argv.includes('--quick');
+const SLIDERS = process.argv.includes('--sliders');
 const VIEWPORT = { width: 1280, height: 800 };
 const DRAGS = QUICK ? 1 : 8; // per scenario: 8 × 25 = 200 events, what a p95 needs
 const MOVES = QUICK ? 8 : 25; // pointer moves per drag
@@ -252,7 +255,7 @@ async function webgl_renderer(page) {
 }
 
 async function main() {
-	const start = quiet_start('bench:interactive', { committed: !QUICK });
+	const start = quiet_start('bench:interactive', { committed: !QUICK && !SLIDERS });
 	const app = await serve_built_app();
 	const profile = mkdtempSync(join(tmpdir(), 'motion-lab-interactive-'));
 	measuring(start); // after the build, so the build's own load is not what is sampled first
@@ -268,11 +271,10 @@ async function main() {
 		const page = await context.newPage();
 		const problems = [];
 		page.on('pageerror', (e) => problems.push(e.message));
-		const ik = await ik_drags(page, app.url);
+		const ik = SLIDERS ? {} : await ik_drags(page, app.url);
 		const single = await slider_drags(page, app.url, 'single');
 		const grid = await slider_drags(page, app.url, 'grid');
-		const walk = await long_walk(page);
-		const lock = await foot_locks(page, walk);
+		const lock = SLIDERS ? {} : await foot_locks(page, await long_walk(page));
 		const renderer = await webgl_renderer(page);
 		const multisampling = await page.evaluate(() => !window.__motionLab.softwareRendering);
 		const shadows = await page.evaluate(() => window.__motionLab.viewerShadows);
@@ -315,12 +317,24 @@ async function main() {
 				`  ${name.padEnd(26)} total p50 ${String(s.p50_total_ms).padStart(7)} p95 ${String(s.p95_total_ms).padStart(7)} ms · ` +
 					`solve ${s.p50_solve_ms} / state ${s.p50_state_ms} / render ${s.p50_render_ms} / other ${s.p50_other_ms} (p50, ${s.samples} samples)`,
 			);
-		for (const solver of SOLVERS) row(`IK drag ${solver}`, ik[solver]);
+		if (!SLIDERS) for (const solver of SOLVERS) row(`IK drag ${solver}`, ik[solver]);
 		row('slider, single view', single);
 		row('slider, 5 × 5 grid', grid);
-		for (const solver of ['JDLS', 'MGIK-100']) row(`foot lock ${LONG_FRAMES} frames ${solver}`, lock[solver]);
+		for (const [name, s] of [
+			['single view', single],
+			['5 × 5 grid', grid],
+		])
+			console.log(
+				`  ${name} decode round trip p50/p95: worker ${s.p50_worker_ms}/${s.p95_worker_ms} · FK ${s.p50_fk_ms}/${s.p95_fk_ms} · ` +
+					`to the worker ${s.p50_toWorker_ms}/${s.p95_toWorker_ms} · back to the page ${s.p50_fromWorker_ms}/${s.p95_fromWorker_ms} ms`,
+			);
+		if (!SLIDERS)
+			for (const solver of ['JDLS', 'MGIK-100']) row(`foot lock ${LONG_FRAMES} frames ${solver}`, lock[solver]);
 		if (problems.length) console.log(`  page errors: ${problems.join(' | ')}`);
-		const file = join(ROOT, `bench/results/interactive${QUICK ? '-quick' : ''}.json`);
+		const file = join(
+			ROOT,
+			`bench/results/interactive${SLIDERS ? '-sliders' : ''}${QUICK || SLIDERS ? '-quick' : ''}.json`,
+		);
 		mkdirSync(join(ROOT, 'bench/results'), { recursive: true });
 		writeFileSync(file, results_json(result, file.slice(ROOT.length)));
 		console.log(`  wrote ${file.slice(ROOT.length)}`);

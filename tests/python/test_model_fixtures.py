@@ -15,7 +15,7 @@ from training.export.model_fixtures import SAMPLE_BATCH_EVERY, draw_inputs, mode
 from training.models.checkpoint import load_checkpoint, model_from_checkpoint
 from training.models.config import RECIPE_FIELDS
 from training.models.model import StyleClassifier
-from training.models.shipped import EXPORTED_MODEL_IDS, STYLE_CLASSIFIER_ID
+from training.models.shipped import EXPORTED_MODEL_IDS, PAGE_CLASSIFIER_IDS
 
 MANIFEST = json.loads((REPO / "public/models/manifest.json").read_text())
 ENTRIES = {entry["id"]: entry for entry in MANIFEST["models"]}
@@ -62,7 +62,7 @@ def test_fill_draws_tensors_in_c_order():
 
 def test_every_exported_model_is_in_the_manifest_with_its_weights_and_fixture():
     assert list(ENTRIES) == list(EXPORTED_MODEL_IDS)
-    for model_id in list(EXPORTED_MODEL_IDS) + [STYLE_CLASSIFIER_ID]:
+    for model_id in list(EXPORTED_MODEL_IDS) + [PAGE_CLASSIFIER_IDS]:
         weights = load_checkpoint(REPO / "checkpoints" / model_id / "weights.pt")
         assert {"config", "model", "split_hash", "data"} <= set(weights), model_id
         if model_id in ENTRIES:  # the manifest states the recipe the weights were trained with
@@ -117,18 +117,21 @@ def test_fixtures_are_what_the_committed_weights_compute(model_id):
         assert np.allclose(code["data"], committed["encoder"]["outputs"][name]["data"], rtol=1e-5, atol=1e-5)
 
 
-def test_shipped_style_classifier_matches_its_weights():
-    saved = load_checkpoint(REPO / "checkpoints" / STYLE_CLASSIFIER_ID / "weights.pt")
-    dim, styles = saved["data"]["dim"], len(saved["styles"])
-    classifier = StyleClassifier(dim, styles, torch.zeros(dim), torch.ones(dim))
+@pytest.mark.parametrize("label", sorted(PAGE_CLASSIFIER_IDS))
+def test_shipped_classifiers_match_their_weights(label):
+    saved = load_checkpoint(REPO / "checkpoints" / PAGE_CLASSIFIER_IDS[label] / "weights.pt")
+    dim, classes = saved["data"]["dim"], len(saved["data"][f"{label}s"])
+    classifier = StyleClassifier(dim, classes, torch.zeros(dim), torch.ones(dim))
     classifier.load_state_dict(saved["model"])
     classifier.eval()
     mean, std = classifier.norm.mean.tolist(), classifier.norm.std.tolist()
     pose = fill("pose", [3, 51, dim], seed=21, mean=mean, std=std)
     with torch.no_grad():
         expected = torch.softmax(classifier(torch.from_numpy(pose)), dim=-1).numpy()
-    got = session(REPO / "public/models" / MANIFEST["style_classifier"]["file"]).run(None, {"pose": pose})[0]
-    assert np.abs(got - expected).max() <= 1e-5
+    entry = MANIFEST[f"{label}_classifier"]
+    assert entry[f"{label}s"] == saved["data"][f"{label}s"] and entry["outputs"] == [f"{label}_probabilities"]
+    got = session(REPO / "public/models" / entry["file"]).run(None, {"pose": pose})[0]
+    assert got.shape == (3, classes) and np.abs(got - expected).max() <= 1e-5
 
 
 @pytest.mark.parametrize("model_id", EXPORTED_MODEL_IDS)

@@ -29,6 +29,7 @@ function loaded(model: ModelInfo, others: ModelInfo[] = models): AppState {
 		models: others,
 		unavailable: {},
 		classifier: null,
+		contentClassifier: null,
 		manifestError: null,
 		preferred: model.id,
 	});

@@ -120,6 +120,7 @@ describe("export on the user's skeleton", () => {
 			models: [model],
 			unavailable: {},
 			classifier: null,
+			contentClassifier: null,
 			manifestError: null,
 			preferred: model.id,
 		});

@@ -6,7 +6,7 @@ import {
 	decoder_macs_per_frame,
 	model_label,
 	read_model_entry,
-	read_style_classifier,
+	read_classifier,
 	recipe_text,
 } from '../../web/src/model/onnx_models';
 import { JsonObject } from '../../web/src/fields';
@@ -152,12 +152,16 @@ describe('model entries', () => {
 		},
 	);
 
-	it('reads the style classifier entry training exported', () => {
+	it.each(['style', 'content'] as const)('reads the %s classifier entry training exported', (label) => {
 		const manifest = read_manifest(raw, MANIFEST_URL);
-		expect(manifest.styleClassifier, 'the manifest has no style_classifier entry').not.toBeNull();
-		const classifier = read_style_classifier(manifest.styleClassifier!, MANIFEST_URL);
+		const entry = label === 'style' ? manifest.styleClassifier : manifest.contentClassifier;
+		expect(entry, `the manifest has no ${label}_classifier entry`).not.toBeNull();
+		const classifier = read_classifier(entry!, MANIFEST_URL, label);
 		expect(classifier.file.inputs).toEqual(['pose']);
-		expect(classifier.file.outputs).toEqual(['style_probabilities']);
-		expect(classifier.styles.length).toBeGreaterThan(1);
+		expect(classifier.file.outputs).toEqual([`${label}_probabilities`]);
+		expect(classifier.labels.length).toBeGreaterThan(1);
+		expect(() => read_classifier(entry!, MANIFEST_URL, label === 'style' ? 'content' : 'style')).toThrow(
+			/outputs|styles|contents/,
+		);
 	});
 });

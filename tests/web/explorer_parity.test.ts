@@ -18,7 +18,7 @@ import {
 	type TensorData,
 	TensorLedger,
 } from '../../web/src/model/onnx_runtime';
-import { read_style_classifier } from '../../web/src/model/onnx_models';
+import { read_classifier } from '../../web/src/model/onnx_models';
 import { readJson, repo } from './fixtures';
 import { MANIFEST_URL, manifest, read_bytes, shipped_models } from './explorer_setup';
 import {
@@ -158,28 +158,32 @@ describe('create_session', () => {
 	});
 });
 
-describe('the style classifier', () => {
+describe('the style and content classifiers', () => {
 	const m = manifest();
-	it('ships, runs in onnxruntime-web and gives a probability per style', async () => {
-		expect(m.styleClassifier, 'the manifest has no style_classifier entry').not.toBeNull();
-		const info = read_style_classifier(m.styleClassifier!, MANIFEST_URL);
-		const session = await create_session(
-			ort,
-			read_bytes(info.file.ref.url),
-			'style classifier',
-			info.file.inputs,
-			info.file.outputs,
-		);
-		const D = m.poseDim ?? 67;
-		const { outputs } = await run_session(
-			ort,
-			session,
-			{ pose: { data: new Float32Array(2 * info.window * D), dims: [2, info.window, D] } },
-			new TensorLedger(),
-		);
-		await session.release();
-		const p = outputs.style_probabilities;
-		expect(p.dims).toEqual([2, info.styles.length]);
-		expect(p.data.slice(0, info.styles.length).reduce((a, b) => a + b, 0)).toBeCloseTo(1, 5);
-	});
+	it.each(['style', 'content'] as const)(
+		'the %s classifier ships, runs in onnxruntime-web and gives a probability per label',
+		async (label) => {
+			const entry = label === 'style' ? m.styleClassifier : m.contentClassifier;
+			expect(entry, `the manifest has no ${label}_classifier entry`).not.toBeNull();
+			const info = read_classifier(entry!, MANIFEST_URL, label);
+			const session = await create_session(
+				ort,
+				read_bytes(info.file.ref.url),
+				`${label} classifier`,
+				info.file.inputs,
+				info.file.outputs,
+			);
+			const D = m.poseDim ?? 67;
+			const { outputs } = await run_session(
+				ort,
+				session,
+				{ pose: { data: new Float32Array(2 * info.window * D), dims: [2, info.window, D] } },
+				new TensorLedger(),
+			);
+			await session.release();
+			const p = outputs[`${label}_probabilities`];
+			expect(p.dims).toEqual([2, info.labels.length]);
+			expect(p.data.slice(0, info.labels.length).reduce((a, b) => a + b, 0)).toBeCloseTo(1, 5);
+		},
+	);
 });

@@ -257,6 +257,7 @@ describe('the IK mode (ui/ik/)', () => {
 			models: [model],
 			unavailable: {},
 			classifier: null,
+			contentClassifier: null,
 			manifestError: null,
 			preferred: model.id,
 		});

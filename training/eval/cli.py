@@ -105,20 +105,36 @@ def cmd_prepare_performers(args: argparse.Namespace) -> None:
 
 def cmd_screen_people(args: argparse.Namespace) -> None:
     from ..data.dataset import load_cache
-    from ..export.publish import current_commit
     from .screen import people_screen
 
     _use_threads(args)
     models = {i: Path(args.runs) / i / "best.pt" for i in args.ids}
     models |= {f"{i} (shipped)": Path(args.checkpoints) / i / "weights.pt" for i in args.shipped}
     limit = 6 if args.quick else None
-    report = people_screen(load_cache(Path(args.data)), Path(args.performers), models, print, limit)
-    _write_report(Path(args.out), {"commit": current_commit(), "quick": args.quick, **report})
+    report = {"quick": args.quick} | people_screen(
+        load_cache(Path(args.data)), Path(args.performers), models, print, limit
+    )
+    _write_report(Path(args.out), _merged(Path(args.out), report, "models", ("clips", "windows", "calibrations")))
+
+
+def _merged(out: Path, report: dict, rows: str, same: tuple[str, ...]) -> dict:
+    """A screen's report with each of its `rows` stamped with the commit, beside the rows of
+    the report at `out` screened before on the same windows (the `same` keys, and quick, equal):
+    a screen can be run a few runs at a time."""
+    from ..export.publish import current_commit
+
+    commit = current_commit()
+    for row in report[rows].values():
+        row["commit"] = commit
+    before = json.loads(out.read_text()) if out.exists() else None
+    keys = ("quick",) + same
+    if before is not None and all(before.get(k) == report.get(k) for k in keys):
+        report[rows] = {k: v for k, v in before[rows].items() if k not in report[rows]} | report[rows]
+    return {"commit": commit, **report}
 
 
 def cmd_screen_transfer(args: argparse.Namespace) -> None:
     from ..data.dataset import load_cache
-    from ..export.publish import current_commit
     from .screen import transfer_screen
     from .suite import Sizes
 
@@ -127,17 +143,9 @@ def cmd_screen_transfer(args: argparse.Namespace) -> None:
     report = transfer_screen(
         load_cache(Path(args.data)), Path(args.checkpoints), Path(args.runs), args.ids, sizes, print
     )
-    for row in report["runs"].values():
-        row["commit"] = current_commit()
-    out = Path(args.out)
-    before = json.loads(out.read_text()) if out.exists() else None
-    if before is not None and {k: before.get(k) for k in ("split", "windows", "quick")} == {
-        "split": report["split"],
-        "windows": report["windows"],
-        "quick": args.quick,
-    }:  # the same windows: the runs screened before stay beside these
-        report["runs"] = {k: v for k, v in before["runs"].items() if k not in report["runs"]} | report["runs"]
-    _write_report(out, {"commit": current_commit(), "quick": args.quick, **report})
+    _write_report(
+        Path(args.out), _merged(Path(args.out), {"quick": args.quick, **report}, "runs", ("split", "windows"))
+    )
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

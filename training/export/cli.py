@@ -6,8 +6,12 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..commandline import CACHE, CACHE_REQUIRED, DATA_REQUIRED, PUBLIC, add_command, arg
+
+if TYPE_CHECKING:
+    from ..data.dataset import Cache
 
 MODEL_FIXTURES = arg("--fixtures", default="tests/fixtures/models")
 SANITY_METRICS = (
@@ -54,12 +58,29 @@ def cmd_promote(args: argparse.Namespace) -> None:
 
 def cmd_export(args: argparse.Namespace) -> None:
     from ..data.dataset import load_cache
-    from ..models.shipped import STYLE_CLASSIFIER_ID, exported_ids
-    from .onnx import export_model, export_style_classifier, register_models
+    from ..models.shipped import PAGE_CLASSIFIER_IDS
+    from .onnx import export_classifier
     from .publish import read_manifest, write_manifest
 
     cache = load_cache(Path(args.data))
     checkpoints, public = Path(args.checkpoints), Path(args.public)
+    if not args.classifiers_only:
+        _export_models(args, cache, checkpoints, public)
+    manifest = read_manifest(public)
+    for label, classifier_id in PAGE_CLASSIFIER_IDS.items():
+        weights = checkpoints / classifier_id / "weights.pt"
+        if not weights.exists():
+            print(f"skipping {classifier_id}: no weights at {weights}")
+            continue
+        manifest[f"{label}_classifier"] = export_classifier(weights, cache, public, label)
+        print(f"exported {classifier_id}")
+    write_manifest(public, manifest)
+
+
+def _export_models(args: argparse.Namespace, cache: Cache, checkpoints: Path, public: Path) -> None:
+    from ..models.shipped import exported_ids
+    from .onnx import export_model, register_models
+
     sanity_path = Path(args.sanity)
     sanity = json.loads(sanity_path.read_text()) if sanity_path.exists() else {"models": {}}
     entries = []
@@ -72,12 +93,6 @@ def cmd_export(args: argparse.Namespace) -> None:
         entries.append(export_model(weights, cache, public, Path(args.fixtures), metrics))
         print(f"exported {model_id}")
     register_models(public, entries)
-    classifier = checkpoints / STYLE_CLASSIFIER_ID / "weights.pt"
-    if classifier.exists():
-        manifest = read_manifest(public)
-        manifest["style_classifier"] = export_style_classifier(classifier, cache, public)
-        write_manifest(public, manifest)
-        print("exported style-classifier")
 
 
 def cmd_familiarity(args: argparse.Namespace) -> None:
@@ -137,6 +152,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             help="sanity report whose metrics go into the manifest",
         ),
         arg("--dasae", help="DASAE to ship instead of the shipped one (models/shipped.py)"),
+        arg(
+            "--classifiers-only",
+            action="store_true",
+            help="only the page's style and content classifiers, into the manifest as it is",
+        ),
     )
     add_command(
         subparsers,

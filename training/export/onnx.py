@@ -263,15 +263,19 @@ def refresh_familiarity(
     return write_manifest(public, manifest)
 
 
-def export_style_classifier(weights: Path, cache: Cache, public: Path) -> dict:
-    classifier, saved = load_classifier(weights, cache)
+def export_classifier(weights: Path, cache: Cache, public: Path, label: str = "style") -> dict:
+    """A classifier of `label` ("style" or "content") as public/models/<label>-classifier.onnx
+    (pose [B, T, D] → <label>_probabilities [B, C]) and its manifest entry, which names the
+    labels in output order under "styles" or "contents"."""
+    classifier, saved = load_classifier(weights, cache, label)
     require_split_hash(saved, weights)
-    path = public / "models" / "style-classifier.onnx"
+    path = public / "models" / f"{label}-classifier.onnx"
+    outputs = [f"{label}_probabilities"]
     export_onnx(
         StyleClassifierGraph(classifier),
         (torch.zeros(2, 7, cache.meta["dim"]),),
         ["pose"],
-        ["style_probabilities"],
+        outputs,
         path,
         dynamic_time_outputs=False,
     )
@@ -279,8 +283,8 @@ def export_style_classifier(weights: Path, cache: Cache, public: Path) -> dict:
         "file": path.name,
         "sha256": sha256_of(path),
         "inputs": ["pose"],
-        "outputs": ["style_probabilities"],
-        "styles": cache.meta["styles"],
+        "outputs": outputs,
+        f"{label}s": cache.meta[f"{label}s"],
         "window": saved["config"]["window"],
         "val_accuracy": saved["best_val_accuracy"],
     }

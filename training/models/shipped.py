@@ -69,6 +69,10 @@ TRAINED_BY_TRAIN_SHIPPED = (
 
 EXPORTED_MODEL_IDS = ("sae", "asae-delta", "casae-delta", "asfsae-delta", "dasae-d8-delta")
 STYLE_CLASSIFIER_ID = "style-classifier"
+# The page reads the motion shown with both of judge pair a's classifiers (below): the style
+# classifier's verdict and, since the style-transfer issue, the content classifier's, so a
+# user sees whether a restyled walk is still a walk.
+PAGE_CLASSIFIER_IDS = {"style": STYLE_CLASSIFIER_ID, "content": "content-classifier"}
 # The frozen classifiers that judge style transfer (eval/transfer.py): trained on the training
 # split only and used in no model's loss. Pair "a" is the shipped style classifier and a content
 # classifier of the same architecture; pair "b" (another seed, narrower layers) is reported

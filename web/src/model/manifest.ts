@@ -39,6 +39,7 @@ export interface Manifest {
 	ikPriors: JsonObject[];
 	poseDim: number | null; // the manifest's pose_dim, when it states one
 	styleClassifier: JsonObject | null; // present once training exported the style classifier
+	contentClassifier: JsonObject | null; // present once training exported the content classifier
 	chmm: JsonObject | null; // the CHMMs of the Analyse panel (python -m training chmm-export): {models: [{id, file, sha256, theta_dim}]}
 }
 
@@ -64,6 +65,7 @@ export function read_manifest(data: unknown, url: URL): Manifest {
 		ikPriors: doc.objects('ik_priors'),
 		poseDim: doc.has('pose_dim') ? doc.number('pose_dim') : null,
 		styleClassifier: doc.has('style_classifier') ? doc.object('style_classifier') : null,
+		contentClassifier: doc.has('content_classifier') ? doc.object('content_classifier') : null,
 		chmm: doc.has('chmm') ? doc.object('chmm') : null,
 	};
 }

@@ -1,7 +1,7 @@
 /**
  * The manifest's model entries (training/export/onnx.py export_model) read into typed records,
- * with the ONNX input/output names checked against their kind's (model_kinds.ts); the style
- * classifier's: pose [B,T,D] → style_probabilities [B,S].
+ * with the ONNX input/output names checked against their kind's (model_kinds.ts); the style and
+ * content classifiers': pose [B,T,D] → style_probabilities [B,S] / content_probabilities [B,C].
  *
  * Nothing about a model (ids, dimensions, styles) is assumed here: it all comes from the entry.
  */
@@ -37,12 +37,16 @@ export interface ModelInfo {
 	attribution: string;
 }
 
-export interface StyleClassifierInfo {
+/** A classifier the page reads the motion shown with: its labels in output order. */
+export interface ClassifierInfo {
 	file: OnnxFile;
-	styles: string[];
+	labels: string[];
 	window: number;
 	valAccuracy: number | null;
 }
+
+/** What a classifier tells apart: its manifest key is `<label>_classifier`, its labels `<label>s`. */
+export type ClassifierLabel = 'style' | 'content';
 
 function names_equal(doc: JsonObject, key: string, expected: readonly string[]): string[] {
 	const names = doc.strings(key);
@@ -144,10 +148,10 @@ export function read_model_entry(doc: JsonObject, base: URL, poseDim: number | n
 	};
 }
 
-export function read_style_classifier(doc: JsonObject, base: URL): StyleClassifierInfo {
+export function read_classifier(doc: JsonObject, base: URL, label: ClassifierLabel): ClassifierInfo {
 	return {
-		file: onnx_file(doc, base, { inputs: ['pose'], outputs: ['style_probabilities'] }),
-		styles: doc.strings('styles'),
+		file: onnx_file(doc, base, { inputs: ['pose'], outputs: [`${label}_probabilities`] }),
+		labels: doc.strings(`${label}s`),
 		window: count(doc, 'window', 1),
 		valAccuracy: doc.has('val_accuracy') ? doc.number('val_accuracy') : null,
 	};

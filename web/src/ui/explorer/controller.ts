@@ -12,15 +12,17 @@
 import { load_atlas } from '../../model/atlas';
 import { measure_familiarity } from '../../model/familiarity';
 import { fetch_verified } from '../../io/fetch_verified';
+import type { JsonObject } from '../../fields';
 import type { Manifest } from '../../model/manifest';
 import { KINDS } from '../../model/model_kinds';
 import { OnnxClient, LatestOnly } from '../../model/onnx_client';
 import {
+	type ClassifierInfo,
+	type ClassifierLabel,
 	type ModelInfo,
 	type OnnxFile,
+	read_classifier,
 	read_model_entry,
-	read_style_classifier,
-	type StyleClassifierInfo,
 } from '../../model/onnx_models';
 import type { Feeds } from '../../model/onnx_runtime';
 import { one_hot } from '../../model/latent';
@@ -47,7 +49,7 @@ export type EncodePurpose = 'current' | 'content' | 'style' | 'a' | 'b';
 
 /** The worker's session name of a model's decoder or encoder. */
 export const session_key = (id: string, part: 'decoder' | 'encoder'): string => `${id}/${part}`;
-const CLASSIFIER_KEY = 'style-classifier';
+const CLASSIFIER_KEYS: Record<ClassifierLabel, string> = { style: 'style-classifier', content: 'content-classifier' };
 
 /** The explorer inputs a decode depends on; a change of any (by identity) asks for a new decode. */
 function decode_inputs(state: AppState): unknown[] {
@@ -269,6 +271,7 @@ export class ExplorerController {
 				models: [],
 				unavailable: {},
 				classifier: null,
+				contentClassifier: null,
 				manifestError: error_text(error),
 				preferred: null,
 			});
@@ -285,21 +288,27 @@ export class ExplorerController {
 				unavailable[id] = error_text(error);
 			}
 		});
-		let classifier: StyleClassifierInfo | null = null;
-		if (manifest.styleClassifier !== null) {
-			try {
-				classifier = read_style_classifier(manifest.styleClassifier, manifest.url);
-			} catch (error) {
-				this.report(error_text(error));
-			}
-		}
+		const classifier = this.readClassifier(manifest.styleClassifier, manifest.url, 'style'),
+			contentClassifier = this.readClassifier(manifest.contentClassifier, manifest.url, 'content');
 		this.store.dispatch('explorerModels', {
 			models,
 			unavailable,
 			classifier,
+			contentClassifier,
 			manifestError: null,
 			preferred: this.options.preferred,
 		});
+	}
+
+	/** A classifier's manifest entry read, or null (a bad entry reported: the page works without it). */
+	private readClassifier(entry: JsonObject | null, base: URL, label: ClassifierLabel): ClassifierInfo | null {
+		if (entry === null) return null;
+		try {
+			return read_classifier(entry, base, label);
+		} catch (error) {
+			this.report(error_text(error));
+			return null;
+		}
 	}
 
 	private async loadModel(id: string): Promise<void> {
@@ -334,31 +343,49 @@ export class ExplorerController {
 		if (this.store.getState().explorer.modelId === model.id) this.store.dispatch('explorerDecoded', { scene });
 	}
 
+	/** The style classifier's reading of the main view, with the content classifier's when there is one. */
 	private async classifyNow(): Promise<void> {
 		const state = this.store.getState(),
-			e = state.explorer,
-			info = e.classifier;
-		if (info === null || e.scene === null || state.dataset === null) return;
+			e = state.explorer;
+		if (e.classifier === null || e.scene === null || state.dataset === null) return;
+		const poses = e.scene.views[e.scene.main].clip.encoded!.poses;
+		const style = await this.classify(e.classifier, 'style', poses, state.dataset.spec.dim);
+		if (style === null) return;
+		const content =
+			e.contentClassifier === null
+				? null
+				: await this.classify(e.contentClassifier, 'content', poses, state.dataset.spec.dim);
+		this.store.dispatch('explorerRecognised', {
+			recognised: { style: style.label, probability: style.probability, content },
+		});
+	}
+
+	/** The most probable label of `info` on the central window of poses [F·D]; null when its file cannot be loaded (then it is dropped from the state). */
+	private async classify(
+		info: ClassifierInfo,
+		label: ClassifierLabel,
+		poses: Float64Array,
+		D: number,
+	): Promise<{ label: string; probability: number } | null> {
+		const key = CLASSIFIER_KEYS[label];
 		try {
-			await this.loadSession(CLASSIFIER_KEY, info.file);
+			await this.loadSession(key, info.file);
 		} catch (error) {
-			this.store.dispatch('explorerModels', { ...this.modelsPayload(e), classifier: null });
+			const e = this.store.getState().explorer;
+			this.store.dispatch('explorerModels', {
+				...this.modelsPayload(e),
+				...(label === 'style' ? { classifier: null } : { contentClassifier: null }),
+			});
 			throw error;
 		}
-		const clip = e.scene.views[e.scene.main].clip,
-			D = state.dataset.spec.dim;
-		const poses = clip.encoded!.poses,
-			frames = poses.length / D;
-		const w = Math.min(info.window, frames),
+		const frames = poses.length / D,
+			w = Math.min(info.window, frames),
 			start = Math.floor((frames - w) / 2);
 		const data = Float32Array.from(poses.subarray(start * D, (start + w) * D));
-		const result = await this.client.run(CLASSIFIER_KEY, { pose: { data, dims: [1, w, D] } });
-		const p = result.outputs[info.file.outputs[0]].data;
+		const p = (await this.client.run(key, { pose: { data, dims: [1, w, D] } })).outputs[info.file.outputs[0]].data;
 		let best = 0;
 		for (let s = 1; s < p.length; s++) if (p[s] > p[best]) best = s;
-		this.store.dispatch('explorerRecognised', {
-			recognised: { style: info.styles[best] ?? `style ${best}`, probability: p[best] },
-		});
+		return { label: info.labels[best] ?? `${label} ${best}`, probability: p[best] };
 	}
 
 	private modelsPayload(e: ExplorerState) {
@@ -366,6 +393,7 @@ export class ExplorerController {
 			models: e.models,
 			unavailable: e.unavailable,
 			classifier: e.classifier,
+			contentClassifier: e.contentClassifier,
 			manifestError: e.manifestError,
 			preferred: null,
 		};

@@ -14,7 +14,7 @@ import {
 	with_pca_coord,
 } from '../../model/latent';
 import { KINDS } from '../../model/model_kinds';
-import type { ModelInfo, StyleClassifierInfo } from '../../model/onnx_models';
+import type { ClassifierInfo, ModelInfo } from '../../model/onnx_models';
 import type { AppState } from '../state';
 import {
 	type CodeSource,
@@ -152,19 +152,21 @@ export const explorer_actions = {
 		return { ...with_explorer(state, { active }), playing: active ? true : state.playing && after > 1 };
 	},
 
-	/** The manifest has been read: the usable models, those that are not and why, the style classifier. */
+	/** The manifest has been read: the usable models, those that are not and why, the style and content classifiers. */
 	explorerModels(
 		state: S,
 		{
 			models,
 			unavailable,
 			classifier,
+			contentClassifier,
 			manifestError,
 			preferred,
 		}: {
 			models: ModelInfo[];
 			unavailable: Record<string, string>;
-			classifier: StyleClassifierInfo | null;
+			classifier: ClassifierInfo | null;
+			contentClassifier: ClassifierInfo | null;
 			manifestError: string | null;
 			preferred: string | null;
 		},
@@ -176,6 +178,7 @@ export const explorer_actions = {
 			models,
 			unavailable,
 			classifier,
+			contentClassifier,
 			manifestError,
 			...(keep || first === null ? {} : { modelId: first.id, loading: true, atlas: null, scene: null, code: null }),
 		});

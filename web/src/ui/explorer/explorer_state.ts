@@ -17,7 +17,7 @@
 import type { Atlas } from '../../model/atlas';
 import type { FamiliarityReading } from '../../model/familiarity';
 import { type BlendCurve, trajectory } from '../../model/latent';
-import type { ModelInfo, StyleClassifierInfo } from '../../model/onnx_models';
+import type { ClassifierInfo, ModelInfo } from '../../model/onnx_models';
 import type { SharedCode } from '../../model/code_text';
 import type { Clip } from '../../skeleton/clip';
 import type { OwnSkeleton } from '../../retarget/own_motion';
@@ -68,7 +68,8 @@ export interface ExplorerState {
 	manifestError: string | null; // the manifest could not be read: no models
 	models: ModelInfo[]; // valid manifest entries
 	unavailable: Record<string, string>; // model id → why it cannot be used (bad entry, missing or corrupt file)
-	classifier: StyleClassifierInfo | null;
+	classifier: ClassifierInfo | null; // the style classifier
+	contentClassifier: ClassifierInfo | null;
 	modelId: string | null;
 	loading: boolean;
 	atlas: Atlas | null; // of modelId, once loaded
@@ -89,7 +90,8 @@ export interface ExplorerState {
 	transfer: { content: CodeSource | null; style: CodeSource | null; strength: number };
 	pendingCode: SharedCode | null; // a pasted code for a model still loading
 	scene: ExplorerScene | null;
-	recognised: { style: string; probability: number } | null; // the style classifier on the main view
+	// the style classifier on the main view, and the content classifier's reading when the manifest has one
+	recognised: { style: string; probability: number; content: { label: string; probability: number } | null } | null;
 	notice: string | null; // the panel's last message (a rejected paste, a dropped file of another skeleton)
 	runtime: { loaded: number; total: number; ready: boolean }; // the WASM runtime's download (bytes) and start
 }
@@ -101,6 +103,7 @@ export function initial_explorer(): ExplorerState {
 		models: [],
 		unavailable: {},
 		classifier: null,
+		contentClassifier: null,
 		modelId: null,
 		loading: false,
 		atlas: null,

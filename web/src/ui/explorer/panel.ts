@@ -686,7 +686,12 @@ export class ExplorerPanel {
 		}
 		this.recognised.hidden = e.classifier === null || e.recognised === null;
 		if (e.recognised !== null) {
-			this.recognised.textContent = `Style classifier recognises: ${e.recognised.style} (${(100 * e.recognised.probability).toFixed(0)} %)`;
+			const { style, probability, content } = e.recognised;
+			this.recognised.textContent =
+				`Style classifier recognises: ${style} (${(100 * probability).toFixed(0)} %)` +
+				(content === null
+					? ''
+					: ` · content classifier: ${content.label} (${(100 * content.probability).toFixed(0)} %)`);
 		}
 		const verdict = state.analyse.explorerVerdict;
 		this.chmmVerdict.hidden = verdict === null;

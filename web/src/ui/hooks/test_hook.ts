@@ -60,6 +60,7 @@ export interface ExplorerHook {
 	readonly views: string[];
 	readonly notice: string | null;
 	readonly recognised: string | null;
+	readonly recognisedContent: string | null; // the content classifier's label for the main view
 	readonly familiarity: FamiliarityReading | null; // the readout of the clip the current code was encoded from
 	readonly decodes: number;
 	readonly threads: number;
@@ -249,6 +250,9 @@ function explorer_hook(store: Store, viewer: Viewer, explorer: Explorer): Explor
 		get recognised() {
 			const r = e().recognised;
 			return r === null ? null : r.style;
+		},
+		get recognisedContent() {
+			return e().recognised?.content?.label ?? null;
 		},
 		get familiarity() {
 			return e().familiarity;
