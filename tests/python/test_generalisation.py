@@ -215,6 +215,20 @@ def test_a_warm_start_decodes_as_its_source_under_a_floored_normaliser(small_cac
             assert torch.equal(target.state_dict()[name], source.state_dict()[name]), (kind, name)
 
 
+def test_a_dasae_warm_started_with_the_content_adversary_keeps_its_source_and_a_fresh_d_k(small_cache):
+    from training.data.dataset import load_cache
+    from training.models.train import build_model, warm_start_
+
+    meta = load_cache(small_cache).meta
+    source = build_model(TrainConfig(kind="dasae", **SMALL), meta)
+    target = build_model(TrainConfig(kind="dasae", content_adversary_weight=0.05, **SMALL), meta)
+    fresh = {k: v.clone() for k, v in target.state_dict().items() if k.startswith("disc.content_from_code.")}
+    assert fresh and not any(k.startswith("disc.content_from_code.") for k in source.state_dict())
+    warm_start_(target, source.state_dict())
+    for name, value in target.state_dict().items():
+        assert torch.equal(value, fresh[name] if name in fresh else source.state_dict()[name]), name
+
+
 def test_a_run_warm_starts_from_a_weights_file_and_says_so(small_cache, tmp_path):
     from training.models.checkpoint import load_checkpoint
     from training.models.train import train

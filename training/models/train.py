@@ -152,7 +152,8 @@ def warm_start_(model: AdversarialAutoencoder, state: dict) -> None:
     old std / new std per channel, so the decoded poses are the source's exactly. The encoder
     keeps its input weights: on a floored channel the input shrinks by the same ratio (up to
     ~100 ×), so the channels that barely moved in training, and that carried another
-    performer's offsets into the code at hundreds of standard deviations, start near-silent."""
+    performer's offsets into the code at hundreds of standard deviations, start near-silent.
+    A DASAE warm-started with D_k added keeps the source's weights and a fresh D_k."""
     state = dict(state)
     old_std, new_std = state["ae.norm.std"], model.ae.norm.std
     if not torch.equal(state["ae.norm.mean"], model.ae.norm.mean):
@@ -161,7 +162,9 @@ def warm_start_(model: AdversarialAutoencoder, state: dict) -> None:
     state["ae.decoder.out.weight"] = state["ae.decoder.out.weight"] * ratio[:, None]  # rows: output channels
     state["ae.decoder.out.bias"] = state["ae.decoder.out.bias"] * ratio
     state["ae.norm.std"] = new_std.clone()
-    model.load_state_dict(state)
+    # An adversary the source did not have (D_k, config.content_adversary_weight) starts fresh
+    fresh = {k: v for k, v in model.state_dict().items() if k.startswith("disc.content_from_code.") and k not in state}
+    model.load_state_dict(state | fresh)
 
 
 def make_optimizers(model: AdversarialAutoencoder, config: TrainConfig) -> dict[str, torch.optim.Optimizer]:
