@@ -270,13 +270,40 @@ function held(d) {
 		: `The probe reads the style from the content code in ${share(low)} of windows at the least.`;
 }
 
+/** A screened run's transfer losses and weights: D_s (loss_weights[2]), cycle consistency, D_k. */
+function screened_losses(r) {
+	const parts = [`D_s ${r.loss_weights[2]}`];
+	if (r.cycle_weight) parts.push(`cycle ${r.cycle_weight}`);
+	if (r.content_adversary_weight) parts.push(`D_k ${r.content_adversary_weight}`);
+	return parts.join(' + ');
+}
+
+/** Each screened run against the thesis's weights (D_s 5e-4, no cycle, no D_k), under judges a, in points. */
+function transfer_versus(d) {
+	const thesis = ([, r]) => r.loss_weights[2] === 0.0005 && !r.cycle_weight && !r.content_adversary_weight;
+	const base = Object.entries(d.runs).find(thesis);
+	if (!base) return '';
+	const [baseId, b] = base;
+	const points = (x, y) => {
+		const v = 100 * (x.value - y.value);
+		return `${v >= 0 ? '+' : '−'}${Math.abs(v).toFixed(1)} points`;
+	};
+	const lines = Object.entries(d.runs)
+		.filter((e) => !thesis(e))
+		.map(
+			([id, r]) =>
+				`${id}: content kept ${points(r.transfer.a.content_accuracy, b.transfer.a.content_accuracy)}, target style ${points(r.transfer.a.style_accuracy, b.transfer.a.style_accuracy)}`,
+		);
+	return lines.length ? ` Against ${baseId} (the thesis's weights), judges a: ${lines.join('; ')}.` : '';
+}
+
 /** Transfer losses screened on the validation split at an equal budget. */
 function transfer_screen(ctx) {
 	const d = ctx.json(SCREEN, 'python -m training screen-transfer');
 	const probe = (row, part, label) => (row.codes?.[part]?.[label] ? pct(row.codes[part][label]) : '—');
 	const rows = Object.entries(d.runs).map(([id, r]) => [
 		id,
-		String(r.loss_weights[2]),
+		screened_losses(r),
 		`${fixed(r.minutes, 1)} min, ${r.epochs} epochs`,
 		est(r.reconstruction_cm, 2),
 		...d.judges.flatMap((pair) => [pct(r.transfer[pair].style_accuracy), pct(r.transfer[pair].content_accuracy)]),
@@ -290,7 +317,7 @@ function transfer_screen(ctx) {
 		table(
 			[
 				'run',
-				'style-from-content adversary weight (loss_weights[2])',
+				'losses beyond reconstruction, D_a, MMD and D_c',
 				'trained',
 				`validation reconstruction, ${SPACE_CM} [95 %]`,
 				...d.judges.flatMap((pair) => [`judges ${pair}: target style`, `judges ${pair}: content kept`]),
@@ -301,9 +328,88 @@ function transfer_screen(ctx) {
 			rows,
 		),
 		'',
-		`\`python -m training screen-transfer\` (\`training/eval/screen.py\`, at commit \`${String(d.commit).slice(0, 7)}\`): the evaluation's transfer protocol and code probes on the validation split. The adversary D_s (§7.1.3) reads the style from the content code and its gradient is reversed into the encoder; a larger weight asks the content code to hold less of the style. ${held(d)}`,
+		`\`python -m training screen-transfer\` (\`training/eval/screen.py\`, at commit \`${String(d.commit).slice(0, 7)}\`): the evaluation's transfer protocol and code probes on the validation split. The adversary D_s (§7.1.3) reads the style from the content code and its gradient is reversed into the encoder; a larger weight asks the content code to hold less of the style. Cycle consistency (not in the thesis) decodes each window's content code with another window's style code, re-encodes the transfer and asks for both codes back; D_k (not in the thesis) reads the content from the style code, its gradient reversed into the encoder, so the style code cannot carry what was done. ${held(d)}${transfer_versus(d)}`,
 		'',
 		`<sub>Rendered by \`npm run docs\` from \`${SCREEN}\`; do not edit.</sub>`,
+	].join('\n');
+}
+
+const PEOPLE = 'docs/results/people-screen.json';
+
+/** The calibration the screen names `mean-s` / `outside-k`, in words. */
+function calibration_name(name) {
+	const [kind, n] = name.split('-');
+	return kind === 'mean'
+		? `clip's mean rotations × ${n}`
+		: `the part of the clip's mean rotations outside the training clips' top ${n} components`;
+}
+
+/** Each screened run against the baseline run of its budget (the one that trains on the training data alone, one code per window), in relative change. */
+function people_versus(d, folders) {
+	const [baseId, base] =
+		Object.entries(d.models).find(
+			([id, r]) => !id.includes('(shipped)') && !r.recipe.unlabelled_fraction && !id.includes('segments'),
+		) ?? [];
+	if (!base) return '';
+	const change = (a, b) => {
+		const r = a.value / b.value - 1;
+		return `${r >= 0 ? '+' : '−'}${Math.abs(100 * r).toFixed(0)} %`;
+	};
+	const lines = Object.entries(d.models)
+		.filter(
+			([id, r]) => id !== baseId && !id.includes('(shipped)') && r.minutes && Math.abs(r.minutes - base.minutes) < 0.5,
+		)
+		.map(
+			([id, r]) =>
+				`${id}: other performers ${change(r.performers.overall.error_cm, base.performers.overall.error_cm)} (${folders
+					.map((f) => `${f} ${change(r.performers.folders[f].error_cm, base.performers.folders[f].error_cm)}`)
+					.join(
+						', ',
+					)}; walks ${change(r.performers.walks.error_cm, base.performers.walks.error_cm)}), the training data's validation split ${change(r.training_val_cm, base.training_val_cm)}`,
+		);
+	return lines.length ? `Against ${baseId}, trained as long: ${lines.join('; ')}.` : '';
+}
+
+/** Remedies for other people screened on the other-performers validation part: runs at an equal budget and per-clip calibration. */
+function people_screen(ctx) {
+	const d = ctx.json(PEOPLE, 'python -m training screen-people');
+	const folders = Object.keys(Object.values(d.models)[0].performers.folders);
+	const cells = (row) => [
+		est(row.training_val_cm, 2),
+		est(row.performers.overall.error_cm, 2),
+		...folders.map((f) => est(row.performers.folders[f].error_cm, 2)),
+		est(row.performers.walks.error_cm, 2),
+	];
+	const heads = [
+		"training data's validation split",
+		'other performers: all',
+		...folders.map((f) => `\`${f}/\``),
+		'walks',
+	];
+	const runs = Object.entries(d.models).map(([id, r]) => [
+		id,
+		r.recipe.unlabelled_fraction ? `${share(r.recipe.unlabelled_fraction)} of each batch` : 'none',
+		`${fixed(r.minutes, 1)} min, ${r.epochs} epochs`,
+		...cells(r),
+	]);
+	const calibrated = Object.entries(d.models).flatMap(([id, r]) =>
+		Object.entries(r.calibrated).map(([name, c]) => [`${id}, ${calibration_name(name)}`, ...cells(c)]),
+	);
+	const floor = Object.values(d.models)[0].performers.overall.mean_pose_cm;
+	const versus = people_versus(d, folders);
+	return [
+		`${d.quick ? '**A --quick smoke run, not a result.** ' : ''}${d.clips} clips (${d.windows} windows) of the other-performers validation part; the training-mean pose's error on them ${fixed(floor.value, 2)} ${SPACE_CM}. Reconstruction error, ${SPACE_CM} [95 % by clip].`,
+		'',
+		table(['model', "other people's motion trained on (train-allowed part, unlabelled)", 'trained', ...heads], runs),
+		'',
+		...(versus ? [versus, ''] : []),
+		'With per-clip calibration (offsets removed before encoding, restored after decoding):',
+		'',
+		table(['model, calibration', ...heads], calibrated),
+		'',
+		`\`python -m training screen-people\` (\`training/eval/screen.py\`, at commit \`${String(d.commit).slice(0, 7)}\`). A run's other people are the archive's train-allowed part, retargeted (\`prepare-performers\`) and mixed into every batch without labels, each folder an equal share; they take part in the reconstruction and prior losses only. A calibration's offsets are per joint and constant over the clip.`,
+		'',
+		`<sub>Rendered by \`npm run docs\` from \`${PEOPLE}\`; do not edit.</sub>`,
 	].join('\n');
 }
 
@@ -913,6 +1019,7 @@ export const EVAL_BLOCKS = {
 	'eval-residual': eval_residual,
 	'eval-diagnosis': eval_diagnosis,
 	'transfer-screen': transfer_screen,
+	'people-screen': people_screen,
 	'eval-parzen': eval_parzen,
 	'eval-distances': eval_distances,
 	'eval-forecast': eval_forecast,
