@@ -1,5 +1,5 @@
-"""The training subcommands: train, train-all, train-shipped, train-baselines, train-folds,
-train-style-classifier, train-judges."""
+"""The training subcommands: train, train-all, train-shipped, train-release, train-baselines,
+train-folds, train-style-classifier, train-judges."""
 
 from __future__ import annotations
 
@@ -82,6 +82,12 @@ def cmd_train_shipped(args: argparse.Namespace) -> None:
     from .shipped import TRAINED_BY_TRAIN_SHIPPED
 
     _train_listed(TRAINED_BY_TRAIN_SHIPPED, "shipped model(s)", args, args.warm_start)
+
+
+def cmd_train_release(args: argparse.Namespace) -> None:
+    from .shipped import TRAINED_BY_TRAIN_RELEASE
+
+    _train_listed(TRAINED_BY_TRAIN_RELEASE, "release model(s)", args)
 
 
 def cmd_train_baselines(args: argparse.Namespace) -> None:
@@ -216,6 +222,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             help="start each model from DIR/<id>/weights.pt (e.g. checkpoints: "
             "fine-tune the shipped models) instead of fresh weights",
         ),
+    )
+    add_command(
+        subparsers,
+        "train-release",
+        cmd_train_release,
+        "train (or resume, or skip when finished) the next release: the shipped models fine-tuned with "
+        "other people's motion, and DASAE+ (models/shipped.py TRAINED_BY_TRAIN_RELEASE); needs prepare-performers",
+        DATA_REQUIRED,
+        arg("--runs", default="runs/release"),
+        arg("--minutes", type=float, default=30.0, help="each run's time budget (CPU minutes on a CPU)"),
+        ONE_THREAD,
+        arg("--only", nargs="+", metavar="ID", help="these models only (e.g. dasae-plus-d8-delta)"),
     )
     add_command(
         subparsers,

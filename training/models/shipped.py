@@ -13,6 +13,7 @@ ships another one in its place.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 from .config import TrainConfig
@@ -65,6 +66,30 @@ TRAINED_BY_TRAIN_SHIPPED = (
     TrainConfig(kind="casae", **GENERALISATION_RECIPE, **PRIOR_RECIPE, **_BUDGET),
     TrainConfig(kind="asfsae", **GENERALISATION_RECIPE, **PRIOR_RECIPE, **_BUDGET),
     TrainConfig(kind="dasae", style_code_dim=8, **GENERALISATION_RECIPE, **PRIOR_RECIPE, **_BUDGET),
+)
+
+# The next release (the other-people and style-transfer issues), chosen on validation data at
+# an equal budget (docs/results/people-screen.json, docs/results/transfer-screen.json): other
+# people's motion as 10 % of every batch (the archive's train-allowed part, unlabelled: the
+# screen's best for other people at the least cost on the training data), and for DASAE+ the
+# content adversary D_k at 0.05 (the screen's most content kept, with more target style). Each
+# model fine-tunes the shipped one's weights (DASAE+ DASAE-d8-Δ's, with a fresh D_k).
+PEOPLE_RECIPE: dict[str, Any] = dict(unlabelled_fraction=0.1)
+DASAE_PLUS_ID = "dasae-plus-d8-delta"
+TRAINED_BY_TRAIN_RELEASE = tuple(
+    replace(c, **PEOPLE_RECIPE, warm_start=f"checkpoints/{c.name}/weights.pt") for c in TRAINED_BY_TRAIN_SHIPPED
+) + (
+    TrainConfig(
+        kind="dasae",
+        style_code_dim=8,
+        content_adversary_weight=0.05,
+        name=DASAE_PLUS_ID,
+        warm_start="checkpoints/dasae-d8-delta/weights.pt",
+        **GENERALISATION_RECIPE,
+        **PRIOR_RECIPE,
+        **PEOPLE_RECIPE,
+        **_BUDGET,
+    ),
 )
 
 EXPORTED_MODEL_IDS = ("sae", "asae-delta", "casae-delta", "asfsae-delta", "dasae-d8-delta")
