@@ -64,6 +64,7 @@ const PARTS = [
 	'queueMs',
 	'toWorkerMs',
 	'fromWorkerMs',
+	'frameWorkMs',
 ];
 
 /** p50 and p95 of every part the samples have, and their count. */
@@ -326,7 +327,8 @@ async function main() {
 		])
 			console.log(
 				`  ${name} decode round trip p50/p95: worker ${s.p50_worker_ms}/${s.p95_worker_ms} · FK ${s.p50_fk_ms}/${s.p95_fk_ms} · ` +
-					`to the worker ${s.p50_toWorker_ms}/${s.p95_toWorker_ms} · back to the page ${s.p50_fromWorker_ms}/${s.p95_fromWorker_ms} ms`,
+					`to the worker ${s.p50_toWorker_ms}/${s.p95_toWorker_ms} · back to the page ${s.p50_fromWorker_ms}/${s.p95_fromWorker_ms} ms ` +
+					`(of it, the main thread in the browser's frame work ${s.p50_frameWork_ms}/${s.p95_frameWork_ms} ms)`,
 			);
 		if (!SLIDERS)
 			for (const solver of ['JDLS', 'MGIK-100']) row(`foot lock ${LONG_FRAMES} frames ${solver}`, lock[solver]);

@@ -11,6 +11,13 @@
  *   other     the rest: waiting for the decode in flight or the next animation frame, per-frame
  *             work before render(), and for a clip edit what the page did between its slices
  *
+ * A decode's round trip is split further: the worker's session.run and FK, the message to the
+ * worker (with the worker's other work), and the way back to the page; of that way back,
+ * `frameWorkMs` is the time the main thread spent in the browser's work after a frame's render()
+ * call — what the browser does for a frame after the page's own code
+ * (style, layout, paint, and on a software rasteriser the WebGL canvas's readback), timed from
+ * render()'s end to the next task the main thread runs (a MessageChannel message posted there).
+ *
  *   const hook = window.__motionLabLatency;
  *   hook.start('ik');        // IK drags: pointer moves that re-solve
  *   …                        // real pointer events (playwright's page.mouse)
@@ -40,6 +47,7 @@ export interface LatencySample {
 	queueMs?: number; // decode: the rest of the answer: waiting behind the worker's other requests, both messages
 	toWorkerMs?: number; // decode: of queueMs, from the page's postMessage until the worker starts on it
 	fromWorkerMs?: number; // decode: of queueMs, from the worker's reply until the page's handler runs
+	frameWorkMs?: number; // decode: of fromWorkerMs, the main thread busy with the browser's frame work (module comment)
 	frames?: number; // job: the slices it was solved in (one progress report each)
 }
 
@@ -69,6 +77,7 @@ interface Pending {
 	queueMs?: number;
 	toWorkerMs?: number;
 	fromWorkerMs?: number;
+	frameWorkMs?: number;
 	frames?: number;
 	answered: number; // decode: when its decode answered (NaN: not yet)
 	ready: number; // when what it asked for was in the scene (Infinity: not yet)
@@ -81,6 +90,16 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 	let samples: LatencySample[] = [];
 	let current: { event: Event; start: number; state: AppState; solves: number } | null = null;
 	const solves = () => ik.controller.session?.solves ?? 0;
+	// Each drawn frame's end of render() and how long the main thread stayed busy after it (frameWorkMs).
+	let frameWork: { end: number; ms: number }[] = [];
+	let renderEnds: number[] = [];
+	let channel: MessageChannel | null = null; // while measuring
+	const onFrameDone = (): void => {
+		const now = performance.now();
+		for (const end of renderEnds) frameWork.push({ end, ms: now - end });
+		renderEnds = [];
+		if (frameWork.length > 600) frameWork.splice(0, frameWork.length - 600);
+	};
 
 	const onCapture = (event: Event): void => {
 		current = { event, start: performance.now(), state: store.getState(), solves: solves() };
@@ -133,6 +152,11 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 			p.queueMs = t.answered - t.sent - t.ms - t.fkMs;
 			p.toWorkerMs = t.toWorkerMs;
 			p.fromWorkerMs = t.fromWorkerMs;
+			const back = t.answered - t.fromWorkerMs; // the worker's reply, on the page's clock
+			p.frameWorkMs = frameWork.reduce(
+				(sum, f) => sum + Math.max(0, Math.min(f.end + f.ms, t.answered) - Math.max(f.end, back)),
+				0,
+			);
 		}
 	};
 	let jobFrames = 0;
@@ -162,6 +186,8 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 	};
 	let unsubscribe: (() => void) | null = null;
 	const onRender = (start: number, end: number): void => {
+		renderEnds.push(end);
+		channel?.port2.postMessage(null);
 		const left: Pending[] = [];
 		for (const p of pending) {
 			if (p.ready > start) {
@@ -183,6 +209,7 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 							queueMs: p.queueMs,
 							toWorkerMs: p.toWorkerMs,
 							fromWorkerMs: p.fromWorkerMs,
+							frameWorkMs: p.frameWorkMs,
 						}
 					: {}),
 				...(p.frames !== undefined ? { frames: p.frames } : {}),
@@ -198,6 +225,8 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 		window.removeEventListener(type, kind === 'ik' ? onIkBubble : onBubble);
 		stage.onRender = null;
 		client.onDecoded = null;
+		channel?.port1.close();
+		channel = null;
 		unsubscribe?.();
 		unsubscribe = null;
 		kind = null;
@@ -209,6 +238,10 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 			pending = [];
 			samples = [];
 			jobFrames = 0;
+			frameWork = [];
+			renderEnds = [];
+			channel = new MessageChannel();
+			channel.port1.onmessage = onFrameDone;
 			const type = EVENT[next];
 			window.addEventListener(type, next === 'ik' ? onIkCapture : onCapture, true);
 			window.addEventListener(type, next === 'ik' ? onIkBubble : onBubble);
