@@ -62,7 +62,7 @@ def test_fill_draws_tensors_in_c_order():
 
 def test_every_exported_model_is_in_the_manifest_with_its_weights_and_fixture():
     assert list(ENTRIES) == list(EXPORTED_MODEL_IDS)
-    for model_id in list(EXPORTED_MODEL_IDS) + [PAGE_CLASSIFIER_IDS]:
+    for model_id in list(EXPORTED_MODEL_IDS) + list(PAGE_CLASSIFIER_IDS.values()):
         weights = load_checkpoint(REPO / "checkpoints" / model_id / "weights.pt")
         assert {"config", "model", "split_hash", "data"} <= set(weights), model_id
         if model_id in ENTRIES:  # the manifest states the recipe the weights were trained with

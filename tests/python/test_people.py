@@ -9,10 +9,10 @@ import torch
 from conftest import write_synthetic_cache
 from training.data.dataset import CacheError, load_cache
 from training.data.pose import offset_rotations, rotation_offsets
-from training.data.quat import quat_exp, quat_log
+from training.data.quat import quat_exp, quat_log, quat_mul
 from training.data.windows import UNLABELLED, UNLABELLED_FILE, WindowSet
 from training.models.config import ConfigError, TrainConfig
-from training.models.loop import _with_unlabelled
+from training.models.loop import _with_unlabelled, unlabelled_draws
 from training.models.train import build_model, make_optimizers, style_accuracy, train, train_step
 
 TINY = dict(
@@ -60,9 +60,14 @@ def test_unlabelled_windows_join_each_batch_with_every_folder_alike(cache_dir):
     cache = load_cache(cache_dir)
     unlabelled = WindowSet.unlabelled(cache_dir, cache.meta["dim"])
     labelled = WindowSet.from_cache(cache, "train").gather(np.zeros(4, dtype=np.int64), np.zeros(4, dtype=np.int64), 31)
-    config = TrainConfig(kind="asae", **TINY)
-    pose, mask, style, content = _with_unlabelled(labelled, unlabelled, 600, config, np.random.default_rng(0))
+    config = TrainConfig(kind="asae", unlabelled_fraction=600 / 604, **TINY)  # 600 unlabelled beside the 4
+    rng = np.random.default_rng(0)
+    pose, mask, style, content = _with_unlabelled(
+        labelled, unlabelled, unlabelled_draws(unlabelled, config, rng), config, rng
+    )
     assert pose.shape[0] == mask.shape[0] == 604 and (style[4:] == UNLABELLED).all() and (content[:4] >= 0).all()
+    few = TrainConfig(kind="asae", unlabelled_fraction=0.01, **TINY)
+    assert len(_with_unlabelled(labelled, unlabelled, unlabelled_draws(unlabelled, few, rng), few, rng)[0]) == 5
     # each window's first frame tells its clip: clip c (a rows, b rows, c rows) starts at row 0, 150, 300
     firsts = pose[4:, 0]
     from_cmu = sum(bool(torch.isclose(f, unlabelled.poses[300:340]).all(-1).any()) for f in firsts)
@@ -117,9 +122,11 @@ def test_calibration_removes_a_clip_s_constant_offsets_and_restores_them(cache_d
     tilt = quat_exp(np.random.default_rng(0).normal(scale=0.3, size=(joints, 3)))  # [21, 4] a rig's offsets
     offset_clip = offset_rotations(clip, tilt)
     found = rotation_offsets(offset_clip)
+    # the mean of q ⊗ t is the mean of q, then ⊗ t: the rig's offsets are found on top of the clip's own mean
+    own = rotation_offsets(clip)
+    np.testing.assert_allclose(quat_log(found), quat_log(quat_mul(own, tilt)), atol=1e-9)
     calibrated = offset_rotations(offset_clip, found, inverse=True)
-    # what is left is the clip's own mean rotation, near identity for a clip of the training data
-    left = np.linalg.norm(quat_log(rotation_offsets(calibrated)), axis=-1)
+    left = np.linalg.norm(quat_log(rotation_offsets(calibrated)), axis=-1)  # nothing constant is left
     assert left.max() < 1e-6, left.max()
     np.testing.assert_allclose(offset_rotations(calibrated, found), offset_clip, atol=1e-9)
     half = quat_log(rotation_offsets(offset_clip, 0.5))

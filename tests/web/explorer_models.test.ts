@@ -139,6 +139,10 @@ describe('model entries', () => {
 				"replay 0.87–1.15 ×, bodies 0.95–1.05 ×, a 5° floor on the normaliser's spreads and an MMD prior penalty (weight 1)",
 		);
 		expect(recipe_text(new JsonObject({ ...thesis, mirror: true }, 'm.json'))).toBe('trained with mirrored clips');
+		const release = { ...thesis, unlabelled_fraction: 0.1, content_adversary_weight: 0.05, cycle_weight: 0 };
+		expect(recipe_text(new JsonObject(release, 'm.json'))).toBe(
+			"trained with other people's motion as 10 % of each batch (unlabelled) and a content adversary on the style code (weight 0.05)",
+		);
 		expect(() => recipe_text(new JsonObject({ ...thesis, time_scale: [1] }, 'm.json'))).toThrow(/time_scale/);
 	});
 

@@ -130,10 +130,14 @@ def calibrations(cache: Cache) -> dict[str, Callable[[np.ndarray], np.ndarray]]:
     return out | {f"outside-{k}": outside_span(train_means, k) for k in OUTSIDE_COMPONENTS}
 
 
-def calibrated_reconstruction(ae: Autoencoder, windows: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+def calibrated_reconstruction(
+    ae: Autoencoder, windows: np.ndarray, offsets: np.ndarray, styles: np.ndarray | None = None
+) -> np.ndarray:
     """Windows [N, W, D] reconstructed with per-clip calibration: each window's clip offsets
-    [N, 21, 4] removed before encoding and restored after decoding (issue 24's remedy)."""
-    styles = np.full(len(windows), P.DEFAULT_STYLE, dtype=np.int64)
+    [N, 21, 4] removed before encoding and restored after decoding (issue 24's remedy). styles
+    [N]: what a conditional model is given (None: DEFAULT_STYLE, as for an unlabelled clip)."""
+    if styles is None:
+        styles = np.full(len(windows), P.DEFAULT_STYLE, dtype=np.int64)
     calibrated = offset_rotations(windows, offsets[:, None], inverse=True)  # offsets over the frames
     return offset_rotations(reconstruct(ae, calibrated, styles), offsets[:, None])
 
@@ -180,7 +184,9 @@ def people_screen(
         }
         for name in kinds:
             error = P.errors_cm(spec, windows, calibrated_reconstruction(m.ae, windows, offsets[name]))
-            val_error = S.cm_per_joint(spec, val.poses, calibrated_reconstruction(m.ae, val.poses, val_offsets[name]))
+            val_error = S.cm_per_joint(
+                spec, val.poses, calibrated_reconstruction(m.ae, val.poses, val_offsets[name], val.style)
+            )
             row["calibrated"][name] = {
                 "performers": P.group_rows(clips, index, error, floor),
                 "training_val_cm": by_clip(val_error, val),

@@ -218,7 +218,6 @@ def run_training(
         train_windows = with_mirrored(train_windows, cache)
     # Other people's motion (config.unlabelled_fraction), drawn at random for every batch
     unlabelled = WindowSet.unlabelled(cache_dir, cache.meta["dim"]) if config.unlabelled_fraction > 0 else None
-    extra = round(config.batch_size * config.unlabelled_fraction / (1.0 - config.unlabelled_fraction))
     val_windows = WindowSet.from_cache(cache, "val")
     if len(val_windows.clip_frames) == 0:
         raise CacheError(f"{cache_dir}: the split has no validation clips; best-checkpoint keeping needs some")
@@ -241,6 +240,7 @@ def run_training(
             env.rank :: env.world
         ]  # equal shards: DDP steps in lockstep
         batches = [order[i : i + config.batch_size] for i in range(0, len(order), config.batch_size)]
+        draws = None if unlabelled is None else unlabelled_draws(unlabelled, config, window_rng)
         bar = tqdm(
             batches,
             desc=f"{config.name} epoch {state['epoch'] + 1}/{config.epochs}",
@@ -251,8 +251,8 @@ def run_training(
         done = 0
         for batch in bar:
             tensors = augmented_batch(train_windows, ids[batch], offsets[batch], config, window_rng)
-            if unlabelled is not None:
-                tensors = _with_unlabelled(tensors, unlabelled, extra, config, window_rng)
+            if unlabelled is not None and draws is not None:
+                tensors = _with_unlabelled(tensors, unlabelled, draws, config, window_rng)
             pose, mask, style, content = (t.to(env.device) for t in tensors)
             parts = family.step(net, model, optimizers, config, pose, mask, style, content, state["step"])
             state["step"] += 1
@@ -310,19 +310,34 @@ def run_training(
 Batch = tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]  # pose, mask, style, content
 
 
-def _with_unlabelled(
-    tensors: Batch, unlabelled: WindowSet, count: int, config: TrainConfig, rng: np.random.Generator
-) -> Batch:
-    """A batch's (pose, mask, style, content) with `count` windows of `unlabelled` appended,
-    augmented alike. Each archive folder (a source and rig: `other-performers/<folder>/<file>`)
-    gives an equal share at random: by windows alone the long idle clips of one folder would be
-    three quarters of them."""
+class UnlabelledDraws(NamedTuple):
+    """An epoch's windows of the unlabelled clips (clip index, first frame) and the chance of each."""
+
+    ids: np.ndarray
+    offsets: np.ndarray
+    p: np.ndarray
+
+
+def unlabelled_draws(unlabelled: WindowSet, config: TrainConfig, rng: np.random.Generator) -> UnlabelledDraws:
+    """The unlabelled windows of an epoch (a random phase per clip, as the labelled ones), each
+    archive folder (a source and rig: `other-performers/<folder>/<file>`) an equal share: by
+    windows alone the long idle clips of one folder would be three quarters of them."""
     ids, offsets = unlabelled.starts(config.window, config.stride, rng)
     folder = np.array([name.split("/")[-2] if "/" in name else "" for name in unlabelled.clip_names])[ids]  # [N]
     _, group, sizes = np.unique(folder, return_inverse=True, return_counts=True)
     weight = 1.0 / sizes[group]  # [N]: every folder sums to 1
-    pick = rng.choice(len(ids), count, p=weight / weight.sum())
-    more = augmented_batch(unlabelled, ids[pick], offsets[pick], config, rng)
+    return UnlabelledDraws(ids, offsets, weight / weight.sum())
+
+
+def _with_unlabelled(
+    tensors: Batch, unlabelled: WindowSet, draws: UnlabelledDraws, config: TrainConfig, rng: np.random.Generator
+) -> Batch:
+    """A batch's (pose, mask, style, content) with unlabelled windows appended, augmented alike:
+    unlabelled_fraction of the whole, at least one."""
+    share = config.unlabelled_fraction
+    count = max(1, round(len(tensors[0]) * share / (1.0 - share)))
+    pick = rng.choice(len(draws.ids), count, p=draws.p)
+    more = augmented_batch(unlabelled, draws.ids[pick], draws.offsets[pick], config, rng)
     pose, mask, style, content = (torch.cat([a, b]) for a, b in zip(tensors, more))  # [B, ...] + [count, ...]
     return pose, mask, style, content
 

@@ -367,18 +367,28 @@ class AdversarialAutoencoder(nn.Module):
             out["style_from_code"] = disc.style_from_code(codes[1])
         if disc.content_from_code is not None:
             out["content_from_code"] = disc.content_from_code(reverse_gradient(codes[1]))
-        if self.config.cycle_weight > 0:
+        if self.config.cycle_weight > 0 and self.training:  # validation measures reconstruction alone
             out["cycle"] = self.cycle_distance(content, codes[1], frames)
         return out
 
     def cycle_distance(self, content: torch.Tensor, style_code: torch.Tensor, frames: int) -> torch.Tensor:
         """Cycle consistency of a transfer (config.cycle_weight): each window's content code [B, Z]
-        decoded with the next window's style code [B, K] (the batch rolled by one: another
+        decoded with the previous window's style code [B, K] (the batch rolled by one: another
         window, mostly of another style), re-encoded; the mean squared distance of the codes it
-        gives to the source's content code and the target's style code, both detached."""
+        gives to the source's content code and the target's style code, both detached. The
+        re-encoding leaves the content BatchNorm's running statistics (the ones inference uses)
+        to the real windows; like the source's code it is standardised by its own batch."""
         target = style_code.roll(1, dims=0)  # [B, K]
         transfer = self.ae.decode_normalized(self.ae.hold_content(content, frames), hold(target, frames))  # z-scored
-        again_content, again_style = self.ae.encoder(transfer)  # the encoder's own input is z-scored
+        norm = self.ae.encoder.content_norm
+        momentum = None if norm is None else norm.momentum
+        if norm is not None:
+            norm.momentum = 0.0  # running = (1 − 0) · running: not updated
+        try:
+            again_content, again_style = self.ae.encoder(transfer)  # the encoder's own input is z-scored
+        finally:
+            if norm is not None:
+                norm.momentum = momentum
         return F.mse_loss(again_content, content.detach()) + F.mse_loss(again_style, target.detach())
 
     def forward(self, pose: torch.Tensor, style: torch.Tensor, step: str) -> dict[str, torch.Tensor]:

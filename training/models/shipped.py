@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
-from .config import TrainConfig
+from .config import TrainConfig, style_input
 
 TRAINED_BY_TRAIN_ALL = (
     TrainConfig(kind="sae", delta=False),
@@ -73,11 +73,18 @@ TRAINED_BY_TRAIN_SHIPPED = (
 # people's motion as 10 % of every batch (the archive's train-allowed part, unlabelled: the
 # screen's best for other people at the least cost on the training data), and for DASAE+ the
 # content adversary D_k at 0.05 (the screen's most content kept, with more target style). Each
-# model fine-tunes the shipped one's weights (DASAE+ DASAE-d8-Δ's, with a fresh D_k).
+# model fine-tunes the shipped one's weights (DASAE+ DASAE-d8-Δ's, with a fresh D_k). Not for
+# the one-hot kinds (CASAE, ASFSAE): an unlabelled window would teach them a style input (the
+# zero one-hot) the page never gives, and the screen trained ASAE only.
 PEOPLE_RECIPE: dict[str, Any] = dict(unlabelled_fraction=0.1)
 DASAE_PLUS_ID = "dasae-plus-d8-delta"
 TRAINED_BY_TRAIN_RELEASE = tuple(
-    replace(c, **PEOPLE_RECIPE, warm_start=f"checkpoints/{c.name}/weights.pt") for c in TRAINED_BY_TRAIN_SHIPPED
+    replace(
+        c,
+        **({} if style_input(c.kind) == "one-hot" else PEOPLE_RECIPE),
+        warm_start=f"checkpoints/{c.name}/weights.pt",
+    )
+    for c in TRAINED_BY_TRAIN_SHIPPED
 ) + (
     TrainConfig(
         kind="dasae",

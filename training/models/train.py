@@ -86,7 +86,9 @@ def autoencoder_loss(
         parts["d_c_acc"] = style_accuracy(out["style_from_code"], style)
     if "content_from_code" in out:  # reversed gradient, as D_s's
         assert content is not None, "D_k judges the content labels"
-        loss = loss + config.content_adversary_weight * F.cross_entropy(out["content_from_code"], content)
+        fool_k = F.cross_entropy(out["content_from_code"], content)
+        loss = loss + config.content_adversary_weight * fool_k
+        parts["content_from_code"] = fool_k.item()  # the encoder raises it (reversed gradient)
     if "cycle" in out:
         loss = loss + config.cycle_weight * out["cycle"]
         parts["cycle"] = out["cycle"].item()

@@ -92,6 +92,14 @@ export function recipe_text(recipe: JsonObject): string {
 	if (floor > 0) parts.push(`a ${floor}° floor on the normaliser's spreads`);
 	const mmd = recipe.number('mmd_weight');
 	if (mmd > 0) parts.push(`an MMD prior penalty (weight ${mmd})`);
+	// Since the other-people and style-transfer issues; a manifest written before them has none
+	const weight = (key: string) => (recipe.has(key) ? recipe.number(key) : 0);
+	const people = weight('unlabelled_fraction');
+	if (people > 0) parts.push(`other people's motion as ${Math.round(100 * people)} % of each batch (unlabelled)`);
+	const adversary = weight('content_adversary_weight');
+	if (adversary > 0) parts.push(`a content adversary on the style code (weight ${adversary})`);
+	const cycle = weight('cycle_weight');
+	if (cycle > 0) parts.push(`cycle consistency (weight ${cycle})`);
 	const warm = recipe.has('warm_start') && recipe.string('warm_start') !== '';
 	const listed = parts.length <= 1 ? parts.join('') : `${parts.slice(0, -1).join(', ')} and ${parts[parts.length - 1]}`;
 	if (warm) return `fine-tuned from the thesis-recipe run${parts.length ? ` with ${listed}` : ''}`;

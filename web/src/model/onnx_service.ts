@@ -34,8 +34,6 @@ import {
 	TensorLedger,
 } from './onnx_runtime';
 
-/** Where one decoded sequence goes: its batch row, where its root starts, whether its planar root motion is removed. */
-
 /**
  * Milliseconds since the Unix epoch, on the clock the page and the worker share: each has its
  * own performance.now() origin, so a time one sends the other is timeOrigin + now().
@@ -43,6 +41,8 @@ import {
 export function epoch_ms(): number {
 	return performance.timeOrigin + performance.now();
 }
+
+/** Where one decoded sequence goes: its batch row, where its root starts, whether its planar root motion is removed. */
 export interface ClipRequest {
 	row: number;
 	root0: [number, number, number];

@@ -351,10 +351,14 @@ export class ExplorerController {
 		const poses = e.scene.views[e.scene.main].clip.encoded!.poses;
 		const style = await this.classify(e.classifier, 'style', poses, state.dataset.spec.dim);
 		if (style === null) return;
-		const content =
-			e.contentClassifier === null
-				? null
-				: await this.classify(e.contentClassifier, 'content', poses, state.dataset.spec.dim);
+		let content: { label: string; probability: number } | null = null;
+		if (e.contentClassifier !== null) {
+			try {
+				content = await this.classify(e.contentClassifier, 'content', poses, state.dataset.spec.dim);
+			} catch (error) {
+				this.report(error_text(error)); // the style reading still shows
+			}
+		}
 		this.store.dispatch('explorerRecognised', {
 			recognised: { style: style.label, probability: style.probability, content },
 		});

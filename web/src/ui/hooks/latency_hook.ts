@@ -13,10 +13,11 @@
  *
  * A decode's round trip is split further: the worker's session.run and FK, the message to the
  * worker (with the worker's other work), and the way back to the page; of that way back,
- * `frameWorkMs` is the time the main thread spent in the browser's work after a frame's render()
- * call — what the browser does for a frame after the page's own code
- * (style, layout, paint, and on a software rasteriser the WebGL canvas's readback), timed from
- * render()'s end to the next task the main thread runs (a MessageChannel message posted there).
+ * `frameWorkMs` is the time the main thread was busy from a frame's render() call's end to the
+ * next task it ran (a MessageChannel message posted there): the browser's work for the frame
+ * after the page's own code (style, layout, paint, and on a software rasteriser the WebGL
+ * canvas's readback), plus any task queued before that message (input, timers). A frame whose
+ * message has not run when the answer arrives counts from its render() to the answer.
  *
  *   const hook = window.__motionLabLatency;
  *   hook.start('ik');        // IK drags: pointer moves that re-solve
@@ -153,10 +154,10 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 			p.toWorkerMs = t.toWorkerMs;
 			p.fromWorkerMs = t.fromWorkerMs;
 			const back = t.answered - t.fromWorkerMs; // the worker's reply, on the page's clock
-			p.frameWorkMs = frameWork.reduce(
-				(sum, f) => sum + Math.max(0, Math.min(f.end + f.ms, t.answered) - Math.max(f.end, back)),
-				0,
-			);
+			const overlap = (from: number, to: number) => Math.max(0, Math.min(to, t.answered) - Math.max(from, back));
+			p.frameWorkMs =
+				frameWork.reduce((sum, f) => sum + overlap(f.end, f.end + f.ms), 0) +
+				renderEnds.reduce((sum, end) => sum + overlap(end, t.answered), 0);
 		}
 	};
 	let jobFrames = 0;
