@@ -432,14 +432,18 @@ export function register_explorer_tests({ test, until, assert, artifacts, root }
 			s.views[1] === 'transfer: content × style, strength 0.00' && atZero < 0.01,
 			`at strength 0 the transfer (${s.views[1]}) is ${atZero.toFixed(3)} cm from the content reconstruction`,
 		);
-		// The content classifier reads the main view too: at strength 0 it is the walk's reconstruction.
+		// The content classifier reads the main view too: at strength 0 it is the walk's reconstruction,
+		// a walk (straight or turning: the training data's three walk contents, as chmm/performers.py counts them).
 		assert(manifest.content_classifier, 'the manifest has no content_classifier entry');
+		const readContent = () => page.evaluate(() => window.__motionLabExplorer.recognisedContent);
 		await until(
 			page,
-			() => window.__motionLabExplorer.recognisedContent === 'walk',
+			() => window.__motionLabExplorer.recognisedContent?.startsWith('walk') === true,
 			null,
 			'the content classifier does not call the walk reconstruction a walk',
-		);
+		).catch(async (error) => {
+			throw new Error(`${error.message}; it says ${JSON.stringify(await readContent())}`);
+		});
 		console.log(`      strength 0: ${await page.locator('.recognised').textContent()}`);
 		s = await strength(1);
 		assert(largest_move(await positions(page, 1), transfer, 22) < 0.01, 'strength 1 is the transfer again');
