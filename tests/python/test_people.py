@@ -5,6 +5,7 @@ cycle consistency and its content adversary on the style code."""
 import numpy as np
 import pytest
 import torch
+from test_models import TINY as MODEL_TINY
 
 from conftest import write_synthetic_cache
 from training.data.dataset import CacheError, load_cache
@@ -15,17 +16,7 @@ from training.models.config import ConfigError, TrainConfig
 from training.models.loop import _with_unlabelled, unlabelled_draws
 from training.models.train import build_model, make_optimizers, style_accuracy, train, train_step
 
-TINY = dict(
-    latent_dim=8,
-    encoder_sizes=(16, 16, 8),
-    decoder_sizes=(16, 16),
-    discriminator_sizes=(16, 8),
-    window=31,
-    stride=10,
-    batch_size=16,
-    epochs=1,
-    threads=1,
-)
+TINY = {**MODEL_TINY, "batch_size": 16}  # test_models.py's tiny model, in smaller batches
 
 
 @pytest.fixture(scope="module")
