@@ -1011,6 +1011,163 @@ function eval_headline(ctx) {
 	].join('\n');
 }
 
+// The style-transfer issue's goals for DASAE+ (test split, judge pair a), fixed numbers.
+const TRANSFER_GOALS = { style: 0.9, content: 0.8 };
+
+/** DASAE's strength control on the test split, and the style-transfer issue's goals, by rule. */
+function eval_strength(ctx) {
+	const t = report(ctx).tables.style;
+	const out = [];
+	const models = Object.entries(t.models).filter(([, m]) => m.strengths);
+	if (!models.length) return ['No DASAE in this report has strength rows.', '', source()].join('\n');
+	for (const pair of t.judges) {
+		const strengths = Object.keys(models[0][1].strengths);
+		const rows = models.map(([id, m]) => {
+			const at = (k) => (k === '1' ? m[pair] : m.strengths[k][pair]);
+			const cells = [...strengths, '1'].map(
+				(k) => `${share(at(k).style_accuracy.value)} / ${share(at(k).content_accuracy.value)}`,
+			);
+			// Strength 0.5 lies between: style above 0's and below 1's, content not below 1's (95 % by clip)
+			const half = at('0.5'),
+				none = at('0.0') ?? at('0'),
+				full = at('1');
+			const between =
+				holds(difference(half.style_accuracy, none.style_accuracy)) === 'higher' &&
+				holds(difference(full.style_accuracy, half.style_accuracy)) === 'higher';
+			const kept = holds(difference(half.content_accuracy, full.content_accuracy)) !== 'lower';
+			return [
+				id,
+				...cells,
+				between && kept ? '**holds**' : `not met (style between: ${between}, content ≥ strength 1's: ${kept})`,
+			];
+		});
+		out.push(
+			`**${JUDGE_NAMES[pair] ?? `judge pair ${pair}`}**: target style recognised / source content kept`,
+			'',
+			table(
+				[
+					'model',
+					...strengths.map((k) => `strength ${Number(k).toFixed(2)}`),
+					'strength 1 (the transfer above)',
+					'goal: 0.5 lies between',
+				],
+				rows,
+			),
+			'',
+		);
+	}
+	const goal = (id) => {
+		const m = t.models[id]?.a;
+		if (!m) return null;
+		const [identity, replace] = [t.models.identity.a, t.models.replace.a];
+		const closer = (key, value) => Math.abs(value - identity[key]) < Math.abs(value - replace[key]);
+		const checks = [
+			[`target style ≥ ${share(TRANSFER_GOALS.style)}`, m.style_accuracy.value >= TRANSFER_GOALS.style],
+			[`source content ≥ ${share(TRANSFER_GOALS.content)}`, m.content_accuracy.value >= TRANSFER_GOALS.content],
+			['content FID closer to identity than to replace', closer('content_fid', m.content_fid)],
+			['geodesic distance closer to identity than to replace', closer('geodesic_rad', m.geodesic_rad.value)],
+		];
+		return `${id}: ${checks.map(([what, ok]) => `${what} ${ok ? '✓' : '✗'}`).join('; ')}`;
+	};
+	const plus = Object.keys(t.models).filter((id) => id.startsWith('dasae-plus'));
+	out.push(
+		`The strength moves each transfer's style code from the source window's own (0: its reconstruction) toward the target's, (1 − k)·own + k·target, as the page's *Transfer strength* does; the plain decodes are judged as in the table above (${t.source_windows} test windows, each to every other style). The strength goal: at 0.5 the target style is recognised more often than at 0 and less often than at 1, and the content is kept at least as often as at 1 (each difference's 95 % interval by clip).`,
+		'',
+		...(plus.length
+			? [`The style-transfer issue's goals (judge pair a, the estimates): ${plus.map(goal).join('. ')}.`, '']
+			: []),
+		source(),
+	);
+	return out.join('\n');
+}
+
+/** The evaluation of the release before this one (its eval.json, copied when the next release was evaluated). */
+export const LAST_RELEASE_REPORT = 'docs/results/last-release/eval.json';
+// The other-people issue's goals, as written there; each a fixed number, never a measurement.
+const PEOPLE_GOALS = {
+	walks_floor: 0.6, // test part walks: ≤ 0.6 × the mean-pose floor …
+	walks_split: 2, // … and ≤ 2 × the model's error on the training data's test split
+	folder_gain: 0.3, // each folder of the test part: ≥ 30 % lower than the last release's
+	split_cost: 1.15, // the training data's test split: ≤ 1.15 × the last release's
+	skating: 1.5, // generated windows' skating ≤ 1.5 × real windows'
+	g2t: 1.5, // generated-to-test distance ≤ 1.5 × the validation-to-test reference
+	familiar: 0.8, // ≥ 80 % of the test part's clips read typical or unusual
+};
+// A model new in this release is held against the last release's model it was fine-tuned from.
+const PREDECESSOR = { 'dasae-plus-d8-delta': 'dasae-d8-delta' };
+
+/** The other-people issue's goals, each shipped model of this release against the last release's. */
+function release_goals(ctx) {
+	const now = report(ctx);
+	const last = ctx.json(LAST_RELEASE_REPORT, "the previous release's python -m training eval");
+	const perf = now.tables.performers.models;
+	const cell = (value, goal, text) => `${text} ${value <= goal ? '✓' : '✗'}`;
+	const ratio = (a, b) => a.value / b.value;
+	const rows = [];
+	for (const id of Object.keys(now.models).filter((id) => now.models[id].shipped)) {
+		const before = PREDECESSOR[id] ?? id;
+		const p = perf[id]?.test,
+			q = last.tables.performers.models[before]?.test;
+		const split = now.tables.reconstruction.models[id]?.cm_per_joint,
+			splitBefore = last.tables.reconstruction.models[before]?.cm_per_joint;
+		if (!p || !q || !split || !splitBefore) continue;
+		const walksFloor = ratio(p.walks.error_cm, p.walks.mean_pose_cm),
+			walksSplit = ratio(p.walks.error_cm, split);
+		const folders = Object.keys(FOLDERS).map((f) => 1 - ratio(p.folders[f].error_cm, q.folders[f].error_cm));
+		const cost = ratio(split, splitBefore);
+		const skating = now.tables.skating.models[id]?.generated.ratio / now.tables.skating.real.ratio;
+		const g2t = ratio(now.tables.distances.models[id].g2t_cm, now.tables.distances.validation_vs_test.g2t_cm);
+		const f = p.familiarity.overall;
+		const familiar = (f.counts.typical + f.counts.unusual) / f.clips;
+		const checks = [
+			walksFloor <= PEOPLE_GOALS.walks_floor && walksSplit <= PEOPLE_GOALS.walks_split,
+			...folders.map((g) => g >= PEOPLE_GOALS.folder_gain),
+			cost <= PEOPLE_GOALS.split_cost,
+			skating <= PEOPLE_GOALS.skating,
+			g2t <= PEOPLE_GOALS.g2t,
+			familiar >= PEOPLE_GOALS.familiar,
+		];
+		const met = checks.filter(Boolean).length;
+		const gain = (g) =>
+			`${g >= 0 ? '−' : '+'}${Math.abs(100 * g).toFixed(0)} % ${g >= PEOPLE_GOALS.folder_gain ? '✓' : '✗'}`;
+		rows.push([
+			before === id ? id : `${id} (against ${before})`,
+			`${fixed(p.walks.error_cm.value, 2)}: ${fixed(walksFloor, 2)} × floor, ${fixed(walksSplit, 2)} × test split ${checks[0] ? '✓' : '✗'}`,
+			...folders.map(gain),
+			cell(
+				cost,
+				PEOPLE_GOALS.split_cost,
+				`${fixed(splitBefore.value, 2)} → ${fixed(split.value, 2)} (${fixed(cost, 2)} ×)`,
+			),
+			cell(skating, PEOPLE_GOALS.skating, `${fixed(skating, 2)} ×`),
+			cell(g2t, PEOPLE_GOALS.g2t, `${fixed(g2t, 2)} ×`),
+			`${share(familiar)} ${familiar >= PEOPLE_GOALS.familiar ? '✓' : '✗'}`,
+			`${met} of ${checks.length}`,
+		]);
+	}
+	return [
+		table(
+			[
+				'model',
+				`test part walks, ${SPACE_CM} (goal ≤ ${PEOPLE_GOALS.walks_floor} × floor and ≤ ${PEOPLE_GOALS.walks_split} × test split)`,
+				...Object.values(FOLDERS).map(
+					(f) => `${f}: change from last release (goal ≤ −${100 * PEOPLE_GOALS.folder_gain} %)`,
+				),
+				`training data's test split, last release → now (goal ≤ ${PEOPLE_GOALS.split_cost} ×)`,
+				`generated windows' skating ÷ real's (goal ≤ ${PEOPLE_GOALS.skating} ×)`,
+				`G2T ÷ validation-to-test (goal ≤ ${PEOPLE_GOALS.g2t} ×)`,
+				`test part clips read typical or unusual (goal ≥ ${share(PEOPLE_GOALS.familiar)})`,
+				'goals met',
+			],
+			rows,
+		),
+		'',
+		`This release evaluated at commit \`${now.commit.slice(0, 7)}\`, the last at \`${last.commit.slice(0, 7)}\`; every number is an estimate of the report's (its 95 % interval by clip is in the tables above), ✓ when the estimate meets the goal. Errors are reconstruction in ${SPACE_CM} on the other-performers test part (by rig folder) and the training data's test split; the walks are the test part's clips of a content the training data has. Skating pools all contact steps of ${int(now.sizes.generated)} prior samples (per-content skating needs a content, which a prior sample has not), and G2T is the distances table's, against the validation split's distance to the test split at the same set size.`,
+		'',
+		`<sub>Rendered by \`npm run docs\` from \`${EVAL_REPORT}\` and \`${LAST_RELEASE_REPORT}\`; do not edit.</sub>`,
+	].join('\n');
+}
+
 export const EVAL_BLOCKS = {
 	'eval-run': eval_run,
 	'eval-reconstruction': eval_reconstruction,
@@ -1020,10 +1177,12 @@ export const EVAL_BLOCKS = {
 	'eval-diagnosis': eval_diagnosis,
 	'transfer-screen': transfer_screen,
 	'people-screen': people_screen,
+	'release-goals': release_goals,
 	'eval-parzen': eval_parzen,
 	'eval-distances': eval_distances,
 	'eval-forecast': eval_forecast,
 	'eval-style': eval_style,
+	'eval-strength': eval_strength,
 	'eval-codes': eval_codes,
 	'eval-prior': eval_prior,
 	'eval-skating': eval_skating,

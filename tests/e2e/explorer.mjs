@@ -8,6 +8,7 @@ import { readFileSync } from 'node:fs';
 import { mkdir, writeFile } from 'node:fs/promises';
 import { join } from 'node:path';
 import { runnerImport } from 'vite';
+import { until_classified } from './classified.mjs';
 import { drop_file } from './drop.mjs';
 
 const state = (page) =>
@@ -125,6 +126,7 @@ export function register_explorer_tests({ test, until, assert, artifacts, root }
 	const models = manifest.models.map((m) => ({
 		id: m.id,
 		kind: m.kind,
+		label: m.label ?? null,
 		styles: m.styles,
 		decoder: m.decoder.inputs,
 		encoder: m.encoder.inputs,
@@ -476,6 +478,69 @@ export function register_explorer_tests({ test, until, assert, artifacts, root }
 		await mkdir(artifacts, { recursive: true });
 		await writeFile(join(artifacts, 'explorer-transfer.png'), await page.screenshot());
 	});
+
+	test("Explorer: a walk's transfer toward elderly over strengths 0, 0.25, 0.5, 0.75, 1: the target style's probability rises (DASAE-d8-Δ; DASAE+'s and the source content's course logged)", async ({
+		page,
+	}) => {
+		const shipped = models.find((m) => m.kind === 'dasae' && m.label === null),
+			plus = models.find((m) => m.kind === 'dasae' && m.label === 'DASAE+');
+		assert(shipped && plus, 'the manifest lacks DASAE-d8-Δ or DASAE+');
+		for (const model of [plus, shipped]) await strength_sweep(page, model, model === shipped);
+	});
+
+	/** The transfer walk · normal → raise-up-both-hands · elderly over the strengths, read by both classifiers; `asserted`: the style's rise is held, else logged. */
+	async function strength_sweep(page, model, asserted) {
+		await open(page, model.id);
+		const s = await state(page);
+		await page.getByRole('tab', { name: 'Transfer' }).click();
+		await decoded(page, s.sceneRequest, 'opening Transfer');
+		await pause(page);
+		/** After `act`, the new scene and both classifiers' reading of it (every label's probability). */
+		const read_after = async (act, what) => {
+			const { sceneRequest } = await state(page);
+			await act();
+			await until_classified(until, page, sceneRequest, what);
+			return page.evaluate(() => window.__motionLabExplorer.recognisedProbabilities);
+		};
+		const pick = (which, content, style) =>
+			read_after(async () => {
+				await page.getByLabel(`${which} clip: content`, { exact: true }).selectOption(content);
+				await page.getByLabel(`${which} clip: style`, { exact: true }).selectOption(style);
+				await page.getByRole('button', { name: `Use as ${which.toLowerCase()}` }).click();
+			}, `choosing the ${which.toLowerCase()} clip`);
+		await pick('Content', 'walk', 'normal');
+		await pick('Style', 'raise-up-both-hands', 'elderly'); // another content, so a walk read in the transfer is the source's
+		const STRENGTHS = [0, 0.25, 0.5, 0.75, 1];
+		const readings = [];
+		for (const k of STRENGTHS)
+			readings.push(
+				await read_after(
+					() =>
+						page.getByLabel('Transfer strength').evaluate((input, v) => {
+							input.value = v;
+							input.dispatchEvent(new Event('input', { bubbles: true }));
+						}, String(k)),
+					`setting the strength to ${k}`,
+				),
+			);
+		// The source content is what the content classifier calls the walk at strength 0 (its reconstruction).
+		const top = readings.map((r) => Object.entries(r.content).reduce((a, b) => (b[1] > a[1] ? b : a))[0]);
+		const source = top[0];
+		const style = readings.map((r) => r.style.elderly);
+		const content = readings.map((r) => r.content[source]);
+		// "Rises": never falls by more than the classifier's float noise between steps, and ends higher than it starts.
+		const NOISE = 1e-3;
+		const rising = style.every((p, i) => i === 0 || p >= style[i - 1] - NOISE) && style.at(-1) > style[0];
+		const notRising = content.every((p, i) => i === 0 || p <= content[i - 1] + NOISE);
+		console.log(
+			`      ${model.id}, walk · normal → elderly at strengths ${STRENGTHS.join(', ')}: elderly ${style.map((p) => p.toFixed(3)).join(', ')}; ` +
+				`${source} ${content.map((p) => p.toFixed(3)).join(', ')} (content classifier's label: ${top.join(', ')}); ` +
+				`style rises ${rising}, source content does not rise ${notRising}${asserted ? '' : ' (logged, not asserted)'}`,
+		);
+		// The content goal is not met by either model (the content collapses past a strength: docs/results.md, the
+		// strength table), so only the style's rise is held here; the content's course is in the log line.
+		if (asserted) assert(rising, `elderly's probability over the strengths: ${style.join(', ')}`);
+	}
 
 	test('Explorer: an exported BVH re-imports with the same joint positions (≤ 0.01 cm); a pasted code reproduces the motion', async ({
 		page,

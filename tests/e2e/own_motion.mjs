@@ -2,11 +2,18 @@
  * A user's own motion in Chromium (issue 13): a Mixamo-named clip retargeted, its mapping
  * dialog, the IK-edited clip exported on the Mixamo skeleton and read back; the same clip
  * restyled by DASAE and exported on the Mixamo skeleton; the dataset's skeleton with other
- * bone lengths loading with every dataset feature. Registered by tests/e2e/run.mjs.
+ * bone lengths loading with every dataset feature; a real walk of someone else (the
+ * other-performers archive's test part, unpacked when the test runs: never committed)
+ * restyled residually, its numbers checked against Python's (`python -m training
+ * transfer-clip`, training/eval/page_transfer.py). Registered by tests/e2e/run.mjs.
  */
+import { execFileSync } from 'node:child_process';
 import { readFileSync } from 'node:fs';
-import { readFile } from 'node:fs/promises';
+import { mkdtemp, readFile, rm, writeFile } from 'node:fs/promises';
+import { tmpdir } from 'node:os';
 import { join } from 'node:path';
+import { archive_missing, OTHER_PERFORMERS, unpack_clips } from '../../scripts/dataset_archive.mjs';
+import { until_classified } from './classified.mjs';
 import { drop_file } from './drop.mjs';
 
 /** Joint names, their offsets, frame time and each frame's first three channels (the root's position) of a BVH text. */
@@ -38,6 +45,19 @@ export function register_own_motion_tests({ test, until, assert, root }) {
 	const open = (page, file) => page.locator('input[type=file][aria-label="BVH file"]').setInputFiles(file);
 	const manifest = JSON.parse(readFileSync(join(root, 'public/models/manifest.json'), 'utf8'));
 	const skeleton = JSON.parse(readFileSync(join(root, 'public/skeleton.json'), 'utf8'));
+	/** Closes the explorer and opens an exported BVH `text` as `name`: it loads as a retargeted clip of `joints` joints. */
+	const reimport = async (page, text, name, joints) => {
+		await page.getByRole('button', { name: 'Close the explorer' }).click();
+		await open(page, { name, mimeType: 'text/plain', buffer: Buffer.from(text) });
+		await until(
+			page,
+			(n) => lab.clipName === n && lab.datasetSkeleton && lab.poseDim === 67,
+			name,
+			`${name}: the export did not load again as a retargeted clip`,
+		);
+		const shown = await page.evaluate(() => window.__motionLab.jointCount);
+		assert(shown === joints, `the re-imported ${name} shows ${shown} joints, the source has ${joints}`);
+	};
 
 	test('own motion: a Mixamo clip is retargeted, its mapping shown, and the IK-edited clip exported on the Mixamo skeleton', async ({
 		page,
@@ -215,20 +235,158 @@ export function register_own_motion_tests({ test, until, assert, root }) {
 			`root travel ${a} on export, ${b} in the source`,
 		);
 
-		await page.getByRole('button', { name: 'Close the explorer' }).click();
-		await open(page, { name: 'restyled.bvh', mimeType: 'text/plain', buffer: Buffer.from(text) });
-		await until(
-			page,
-			() => lab.clipName === 'restyled.bvh' && lab.datasetSkeleton && lab.poseDim === 67,
-			null,
-			'the export did not load again as a retargeted clip',
-		);
-		const joints = await page.evaluate(() => window.__motionLab.jointCount);
-		assert(
-			joints === source.names.length,
-			`the re-imported clip shows ${joints} joints, the source has ${source.names.length}`,
-		);
+		await reimport(page, text, 'restyled.bvh', source.names.length);
 	});
+
+	// CMU subject 7 walking, on the Character Creator rig at 60 fps: a test-part clip of a content the training data has.
+	const OTHER_WALK = 'cmu-on-cc-rig/007_05.bvh';
+	const PARITY = { poses: 1e-3, probability: 2e-3, code: 1e-3 }; // ONNX (float32, WASM) against PyTorch over a decode
+	test(
+		"own motion: someone else's walk (other-performers test part) restyled residually moves toward the target style, with Python's numbers, and exported on its own rig loads again",
+		async ({ page }) => {
+			const model =
+				manifest.models.find((m) => m.kind === 'dasae' && m.label === 'DASAE+') ??
+				manifest.models.find((m) => m.kind === 'dasae');
+			assert(model, 'no DASAE model in the manifest');
+			const {
+				files: [bvh],
+				remove,
+			} = unpack_clips([OTHER_WALK], OTHER_PERFORMERS);
+			const work = await mkdtemp(join(tmpdir(), 'motion-lab-transfer-'));
+			try {
+				const sourceText = await readFile(bvh, 'utf8');
+				const source = read_bvh(sourceText);
+				const explorer = () =>
+					page.evaluate(() => {
+						const h = window.__motionLabExplorer;
+						return {
+							request: h.sceneRequest,
+							views: h.views,
+							frames: h.frames,
+							styleCode: h.styleCode,
+							code: h.code,
+							probabilities: h.recognisedProbabilities,
+						};
+					});
+				/** After `act`, the new scene decoded and both classifiers' reading of it. */
+				const settled = async (act, what) => {
+					const { request } = await explorer();
+					await act();
+					await until_classified(until, page, request, what);
+					return explorer();
+				};
+				await page.goto(`${page.url().split('?')[0]}?explore=${model.id}`);
+				await until(
+					page,
+					(id) => window.__motionLabExplorer?.ready && window.__motionLabExplorer.modelId === id,
+					model.id,
+					`the explorer did not decode ${model.id}`,
+				);
+				await settled(() => page.getByRole('tab', { name: 'Transfer' }).click(), 'opening Transfer');
+				if (await page.evaluate(() => window.__motionLab.playing))
+					await page.getByRole('button', { name: 'Pause' }).click();
+				await settled(() => drop_file(page, '[data-slot=content]', '007_05.bvh', sourceText), 'dropping the walk');
+				await page.getByLabel('Style clip: content', { exact: true }).selectOption('walk');
+				await page.getByLabel('Style clip: style', { exact: true }).selectOption('elderly');
+				const full = await settled(
+					() => page.getByRole('button', { name: 'Use as style' }).click(),
+					'choosing the style clip',
+				);
+				assert(
+					full.views[0].includes('007_05.bvh') &&
+						full.views[0].includes('your clip') &&
+						full.views[1].includes('your clip + the change'),
+					`not a residual transfer of the dropped clip: ${JSON.stringify(full.views)}`,
+				);
+				const setStrength = (value) =>
+					settled(
+						() =>
+							page.getByLabel('Transfer strength').evaluate((input, v) => {
+								input.value = v;
+								input.dispatchEvent(new Event('input', { bubbles: true }));
+							}, String(value)),
+						`setting the strength to ${value}`,
+					);
+				const none = await setStrength(0);
+				await setStrength(1);
+
+				// Python's transfer of the very pose vectors the page encoded (the retargeted clip at the model's rate).
+				const anchor = await page.evaluate(() => window.__motionLabExplorer.anchorPoses());
+				const mainPoses = await page.evaluate(() => window.__motionLabExplorer.mainPoses);
+				const D = manifest.pose_dim;
+				const request = {
+					poses: Array.from({ length: anchor.poses.length / D }, (_, f) => anchor.poses.slice(f * D, (f + 1) * D)),
+					target_style_code: full.styleCode,
+					strength: 1,
+					frames: full.frames,
+				};
+				await writeFile(join(work, 'clip.json'), JSON.stringify(request));
+				const python = JSON.parse(
+					execFileSync(
+						join(root, '.venv/bin/python'),
+						['-m', 'training', 'transfer-clip', join(work, 'clip.json'), '--model', model.id],
+						{ cwd: root, encoding: 'utf8', env: { ...process.env, OMP_NUM_THREADS: '1' } },
+					),
+				);
+				assert(
+					python.start === anchor.start,
+					`the page encodes from frame ${anchor.start}, Python from ${python.start}`,
+				);
+				const worst = (a, b) => a.reduce((m, v, i) => Math.max(m, Math.abs(v - b[i])), 0);
+				const flat = python.poses.flat();
+				assert(
+					flat.length === mainPoses.length,
+					`${mainPoses.length / D} frames on the page, ${flat.length / D} in Python`,
+				);
+				const gaps = {
+					code: worst(full.code, python.content_code),
+					poses: worst(mainPoses, flat),
+					style: worst(
+						Object.values(full.probabilities.style),
+						Object.keys(full.probabilities.style).map((k) => python.probabilities.style[k]),
+					),
+					content: worst(
+						Object.values(full.probabilities.content),
+						Object.keys(full.probabilities.content).map((k) => python.probabilities.content[k]),
+					),
+				};
+				assert(
+					gaps.code <= PARITY.code &&
+						gaps.poses <= PARITY.poses &&
+						gaps.style <= PARITY.probability &&
+						gaps.content <= PARITY.probability,
+					`page vs Python: ${JSON.stringify(gaps)}`,
+				);
+				// The content classifier (trained on the 3 actors) reads this walk, as it is, as a wave: what it says
+				// is logged, not asserted, until a judge reads other people's walks (docs/results.md, the release's transfer).
+				const best = (p) => Object.entries(p).reduce((a, b) => (b[1] > a[1] ? b : a));
+				const [content, pContent] = best(full.probabilities.content);
+				const [before, after] = [none.probabilities.style.elderly, full.probabilities.style.elderly];
+				assert(after > before, `elderly at strength 0: ${before.toFixed(3)}, at strength 1: ${after.toFixed(3)}`);
+				console.log(
+					`      ${OTHER_WALK} by ${model.id}: elderly ${before.toFixed(3)} → ${after.toFixed(3)}; content classifier ${content} ` +
+						`${pContent.toFixed(3)} (strength 0: ${best(none.probabilities.content).join(' ')}); page vs Python ${JSON.stringify(gaps)}`,
+				);
+
+				// On its own rig: the Character Creator skeleton's joints and frame rate, and it loads again.
+				const download = page.waitForEvent('download');
+				await page.getByRole('button', { name: 'Export on own skeleton' }).click();
+				const text = await readFile(await (await download).path(), 'utf8');
+				const exported = read_bvh(text);
+				assert(
+					exported.names.join() === source.names.join() && Math.abs(exported.frameTime - source.frameTime) < 1e-6,
+					`exported ${exported.names.length} joints at ${exported.frameTime} s, the source ${source.names.length} at ${source.frameTime} s`,
+				);
+				await reimport(page, text, 'restyled-007_05.bvh', source.names.length);
+			} finally {
+				remove();
+				await rm(work, { recursive: true, force: true });
+			}
+		},
+		{
+			skip: archive_missing(OTHER_PERFORMERS) && `${archive_missing(OTHER_PERFORMERS)}; its clips are never committed`,
+		},
+	);
 
 	test('own motion: the dataset skeleton with other bone lengths loads with every dataset feature', async ({
 		page,

@@ -178,6 +178,20 @@ test('the page loads without console errors and shows the reference pose', async
 		about.includes('Bandai-Namco-Research-Motiondataset-2') && about.includes('CC BY-NC 4.0'),
 		`About reads ${about}`,
 	);
+	// The sources of other people's motion that models trained on, each with its licence, once the manifest has loaded
+	const others =
+		JSON.parse(readFileSync(join(ROOT, 'public/models/manifest.json'), 'utf8')).attribution.also_trained_on ?? [];
+	if (others.length > 0) {
+		await until(
+			page,
+			() => document.querySelector('.about-panel .also-trained-on') !== null,
+			null,
+			'About names no other sources',
+		);
+		const also = await page.locator('.about-panel .also-trained-on').textContent();
+		const absent = others.filter((o) => !also.includes(o.license) || !also.includes(o.url));
+		assert(absent.length === 0, `About's other sources read ${also}; missing ${JSON.stringify(absent)}`);
+	}
 });
 
 test('a BVH file picked with Open… renders a skeleton and plays', async ({ page }) => {

@@ -11,7 +11,7 @@ import pytest
 from conftest import REPO
 from training.__main__ import main
 from training.commandline import OTHER_PERFORMERS
-from training.eval.suite import Sizes, run_suite, stages
+from training.eval.suite import STRENGTHS, Sizes, run_suite, stages
 from training.models.checkpoint import load_checkpoint, save_checkpoint
 from training.models.shipped import EXPORTED_MODEL_IDS
 
@@ -57,15 +57,21 @@ def test_quick_eval_writes_every_table_and_its_figures(quick_report):
         assert t["skating"]["models"][model_id]["generated"]["contact_steps"] > 0
     assert set(t["forecast"]["models"]) >= {"zero-velocity", "asae-delta"}
     assert len(t["forecast"]["models"]["asae-delta"]["cm"]) == len(t["forecast"]["horizons_frames"])
-    assert set(t["style"]["models"]) == {"identity", "replace", "casae-delta", "asfsae-delta", "dasae-d8-delta"}
-    for model_id in ("casae-delta", "asfsae-delta", "dasae-d8-delta"):
+    transferring = ("casae-delta", "asfsae-delta", "dasae-d8-delta", "dasae-plus-d8-delta")
+    assert set(t["style"]["models"]) == {"identity", "replace", *transferring}
+    for model_id in transferring:
         residual = t["style"]["models"][model_id]["residual"]
         assert set(residual) == set(t["style"]["judges"]) and 0 <= residual["a"]["content_accuracy"]["value"] <= 1
+    for model_id in ("dasae-d8-delta", "dasae-plus-d8-delta"):  # the strength control: only a style code has one
+        strengths = t["style"]["models"][model_id]["strengths"]
+        assert set(strengths) == {str(k) for k in STRENGTHS}
+        assert all(0 <= row[pair]["style_accuracy"]["value"] <= 1 for row in strengths.values() for pair in row)
+    assert "strengths" not in t["style"]["models"]["casae-delta"]
     codes = t["codes"]["models"]
     assert set(codes["dasae-d8-delta"]) == {"content_code", "style_code"} and set(codes["sae"]) == {"content_code"}
     assert all(0 <= probe["value"] <= 1 for row in codes.values() for part in row.values() for probe in part.values())
     if PERFORMERS is not None:  # the quick subset's test part holds a CMU subject 7 walk
-        for model_id in ("casae-delta", "asfsae-delta", "dasae-d8-delta"):
+        for model_id in transferring:
             walks = t["performers"]["models"][model_id]["test"]["transfer"]
             assert set(walks) == {"windows", "plain", "residual", "identity"} and walks["windows"] > 0
             for pair in t["style"]["judges"]:

@@ -22,8 +22,9 @@ from training.data.pose import local_to_bvh
 from training.data.windows import WindowSet
 from training.export.fixtures import synthetic_motion
 from training.export.graphs import io_names
-from training.export.onnx import decoder_example, export_model
+from training.export.onnx import decoder_example, export_model, register_models
 from training.export.promote import promote
+from training.export.publish import ATTRIBUTION, OTHER_PEOPLE_ATTRIBUTION, model_attribution
 from training.models.checkpoint import (
     CheckpointError,
     data_signature,
@@ -325,6 +326,21 @@ def test_onnx_matches_torch(tiny_cache, tmp_path, kind):
         feed["style"] = torch.nn.functional.one_hot(style, 7).float()[:, None].expand(-1, config.window, -1).numpy()
     central = np.concatenate(encoder.run(None, feed), axis=-1)  # [clips, code_dim]
     assert np.allclose(atlas.reshape(rows, width), central, rtol=2e-3, atol=2e-3)  # float16 in the atlas
+
+
+def test_other_peoples_sources_are_credited_once_a_model_trained_on_them(tmp_path):
+    """Issue 24 item 4: the train-allowed part's sources join the training data's attribution,
+    in the model's line and the manifest's, only when a model trained on them."""
+    assert model_attribution(0.0) == f"{ATTRIBUTION['dataset']}, {ATTRIBUTION['license']}"
+    line = model_attribution(0.1)
+    assert line.startswith(model_attribution(0.0)) and all(s["short"] in line for s in OTHER_PEOPLE_ATTRIBUTION)
+    public = tmp_path / "public"
+    manifest = json.loads(register_models(public, [{"id": "a", "recipe": {"unlabelled_fraction": 0.0}}]).read_text())
+    assert "attribution" not in manifest
+    entries = [{"id": "b", "recipe": {"unlabelled_fraction": 0.1}}]
+    manifest = json.loads(register_models(public, entries).read_text())
+    assert manifest["attribution"]["also_trained_on"] == OTHER_PEOPLE_ATTRIBUTION
+    assert manifest["attribution"]["license"] == ATTRIBUTION["license"]
 
 
 DDP_WORKER = """

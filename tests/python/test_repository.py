@@ -10,13 +10,14 @@ import torch
 from conftest import REPO
 
 MAX_FILE_BYTES = 2 * 1024 * 1024
-# 7.2 MiB of it are the shipped models' weights-only checkpoints and 1.1 MiB the style-transfer
+# 8.5 MiB of it are the shipped models' weights-only checkpoints and 1.1 MiB the style-transfer
 # judges (shipped.JUDGES); fixtures, results and docs the rest. Raised from 12 MiB when the rig
 # corpus's results and fixture rigs left 3 KB for the next results files, from 13 MiB for the
 # judges that eval/transfer.py reads, and from 14 MiB for the screens of the other-people and
 # style-transfer issues (docs/results/people-screen.json, transfer-screen.json) and the next
-# release's DASAE+ weights (~1.4 MiB) beside the shipped DASAE.
-MAX_TOTAL_BYTES = 16 * 1024 * 1024
+# release's DASAE+ weights (~1.4 MiB) beside the shipped DASAE, and from 16 MiB for the release's
+# comparison with the last (docs/results/last-release/eval.json, 0.5 MiB) and its sanity report.
+MAX_TOTAL_BYTES = 18 * 1024 * 1024
 EXEMPT = ("public/", "docs/images/")  # the shipped app's assets and the README's pictures
 
 

@@ -22,7 +22,7 @@ const dataset = datasetSkeleton();
 function loaded(model: ModelInfo, others: ModelInfo[] = models): AppState {
 	let s = actions.setDataset(initial_state(), {
 		dataset,
-		attribution: { dataset: 'd', license: 'l', citation: 'c', url: 'u' },
+		attribution: { dataset: 'd', license: 'l', citation: 'c', url: 'u', alsoTrainedOn: [] },
 	});
 	s = actions.toggleExplorer(s);
 	s = actions.explorerModels(s, {

@@ -113,7 +113,7 @@ describe("export on the user's skeleton", () => {
 		const model = shipped_models().find((m) => m.kind === 'dasae')!;
 		let s = actions.setDataset(initial_state(), {
 			dataset,
-			attribution: { dataset: 'd', license: 'l', citation: 'c', url: 'u' },
+			attribution: { dataset: 'd', license: 'l', citation: 'c', url: 'u', alsoTrainedOn: [] },
 		});
 		s = actions.toggleExplorer(s);
 		s = actions.explorerModels(s, {

@@ -43,8 +43,12 @@ describe('model entries', () => {
 			expect(model.decoder.ref.url.href).toBe(`http://motion-lab.test/models/${model.id}.decoder.onnx`);
 			expect(model.prior).toBe(model.kind === 'sae' ? 'code_gaussian' : 'standard_normal');
 			expect(model.styleCodeDim > 0).toBe(model.kind === 'dasae');
-			expect(model_label(model)).toMatch(/^(SAE|ASAE|CASAE|ASFSAE|DASAE-d\d+)(-Δ)?$/);
+			expect(model_label(model)).toMatch(/^(SAE|ASAE|CASAE|ASFSAE|DASAE\+?-d\d+)(-Δ)?$/);
 		}
+		// An entry's own label (DASAE+) replaces the thesis's name; the style width and Δ still follow it
+		const plus = models.find((m) => m.label !== null)!;
+		expect(plus.label).toBe('DASAE+');
+		expect(model_label(plus)).toBe(`DASAE+-d${plus.styleCodeDim}-Δ`);
 	});
 
 	it("names a decoder whose inputs are not its kind's", () => {
@@ -111,7 +115,7 @@ describe('model entries', () => {
 		for (const entry of raw.models) {
 			expect(entry.recipe, `${entry.id} has no recipe`).toBeDefined();
 			const model = models.find((m) => m.id === entry.id)!;
-			expect(model.recipe).toBe(recipe_text(new JsonObject(entry.recipe, 'manifest.json')));
+			expect(model.recipe).toBe(recipe_text(new JsonObject(entry.recipe, 'manifest.json'), entry.id));
 		}
 		const thesis = {
 			std_floor_deg: 0,
@@ -123,7 +127,7 @@ describe('model entries', () => {
 			mmd_weight: 0,
 			warm_start: '',
 		};
-		expect(recipe_text(new JsonObject(thesis, 'm.json'))).toBe('the thesis recipe (no augmentation)');
+		expect(recipe_text(new JsonObject(thesis, 'm.json'), 'sae')).toBe('the thesis recipe (no augmentation)');
 		const tuned = {
 			...thesis,
 			mirror: true,
@@ -134,16 +138,22 @@ describe('model entries', () => {
 			mmd_weight: 1,
 			warm_start: 'checkpoints/asae-delta/weights.pt',
 		};
-		expect(recipe_text(new JsonObject(tuned, 'm.json'))).toBe(
-			'fine-tuned from the thesis-recipe run with mirrored clips, calibration offsets ≤ 15° on 50 % of joints, ' +
+		expect(recipe_text(new JsonObject(tuned, 'm.json'), 'asae-delta')).toBe(
+			'fine-tuned from earlier weights of this model with mirrored clips, calibration offsets ≤ 15° on 50 % of joints, ' +
 				"replay 0.87–1.15 ×, bodies 0.95–1.05 ×, a 5° floor on the normaliser's spreads and an MMD prior penalty (weight 1)",
 		);
-		expect(recipe_text(new JsonObject({ ...thesis, mirror: true }, 'm.json'))).toBe('trained with mirrored clips');
+		expect(recipe_text(new JsonObject({ ...thesis, mirror: true }, 'm.json'), 'sae')).toBe(
+			'trained with mirrored clips',
+		);
 		const release = { ...thesis, unlabelled_fraction: 0.1, content_adversary_weight: 0.05, cycle_weight: 0 };
-		expect(recipe_text(new JsonObject(release, 'm.json'))).toBe(
+		expect(recipe_text(new JsonObject(release, 'm.json'), 'dasae-plus-d8-delta')).toBe(
 			"trained with other people's motion as 10 % of each batch (unlabelled) and a content adversary on the style code (weight 0.05)",
 		);
-		expect(() => recipe_text(new JsonObject({ ...thesis, time_scale: [1] }, 'm.json'))).toThrow(/time_scale/);
+		const plus = { ...release, warm_start: 'checkpoints/dasae-d8-delta/weights.pt' };
+		expect(recipe_text(new JsonObject(plus, 'm.json'), 'dasae-plus-d8-delta')).toMatch(
+			/^fine-tuned from dasae-d8-delta's weights with other people's motion/,
+		);
+		expect(() => recipe_text(new JsonObject({ ...thesis, time_scale: [1] }, 'm.json'), 'sae')).toThrow(/time_scale/);
 	});
 
 	it.each(models.map((m) => [m.id, m] as const))(

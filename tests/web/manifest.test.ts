@@ -42,6 +42,24 @@ describe('the manifest', () => {
 		expect(read.ikPriors).toHaveLength((manifest.ik_priors as unknown[]).length);
 	});
 
+	it("lists the other people's sources a model trained on exactly when a model's recipe names them", () => {
+		const read = read_manifest(manifest, URL_OF);
+		const people = (manifest.models as { recipe: { unlabelled_fraction?: number } }[]).some(
+			(m) => (m.recipe.unlabelled_fraction ?? 0) > 0,
+		);
+		expect(read.attribution.alsoTrainedOn.length > 0).toBe(people);
+		for (const source of read.attribution.alsoTrainedOn) {
+			expect(source.license).not.toBe('');
+			expect(source.url).toMatch(/^https:\/\//);
+		}
+		const error = readEdited((d) => {
+			(d.attribution as Record<string, unknown>).also_trained_on = [{ dataset: 'x', url: 'https://x' }];
+		});
+		expect((error as Error).message).toBe(
+			'/models/manifest.json: field "attribution.also_trained_on[0].license" is missing',
+		);
+	});
+
 	it('names the file and the field when the version is wrong', () => {
 		const error = readEdited((d) => {
 			d.version = 2;

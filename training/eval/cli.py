@@ -1,5 +1,5 @@
 """The evaluation subcommands: sanity, compare-recipes, eval, diagnose-performers, prepare-performers,
-screen-people, screen-transfer."""
+screen-people, screen-transfer, transfer-clip."""
 
 from __future__ import annotations
 
@@ -148,6 +148,39 @@ def cmd_screen_transfer(args: argparse.Namespace) -> None:
     )
 
 
+def cmd_transfer_clip(args: argparse.Namespace) -> None:
+    """The page's residual transfer of the clip in --clip (JSON: {"poses": [[D numbers] × F],
+    "target_style_code": [K], "strength": s, "frames": T}), in PyTorch, as JSON on stdout."""
+    import numpy as np
+
+    from ..export.promote import WEIGHTS_FILE
+    from ..export.publish import read_manifest
+    from ..models.checkpoint import load_checkpoint, model_from_checkpoint
+    from ..models.shipped import PAGE_CLASSIFIER_IDS
+    from ..models.styleclf import classifier_from_weights
+    from .page_transfer import read_classifier, residual_transfer
+
+    checkpoints = Path(args.checkpoints)
+    request = json.loads(Path(args.clip).read_text())
+    saved = load_checkpoint(checkpoints / args.model / WEIGHTS_FILE)
+    ae = model_from_checkpoint(saved).ae
+    transfer = residual_transfer(
+        ae,
+        saved["config"].window,
+        np.asarray(request["poses"], dtype=np.float64),
+        np.asarray(request["target_style_code"], dtype=np.float32),
+        float(request["strength"]),
+        int(request["frames"]),
+    )
+    manifest = read_manifest(Path(args.public))
+    readings = {}
+    for label, classifier_id in PAGE_CLASSIFIER_IDS.items():
+        classifier, labels = classifier_from_weights(checkpoints / classifier_id / WEIGHTS_FILE, label)
+        window = manifest[f"{label}_classifier"]["window"]
+        readings[label] = read_classifier(classifier, window, transfer.poses, labels)
+    print(json.dumps({"model": args.model, **transfer.to_dict(), "probabilities": readings}))
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     add_command(
         subparsers,
@@ -257,4 +290,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         arg("--out", default="docs/results/transfer-screen.json"),
         arg("--quick", action="store_true", help="the evaluation's quick sizes: a smoke test"),
         THREADS,
+    )
+    add_command(
+        subparsers,
+        "transfer-clip",
+        cmd_transfer_clip,
+        "the explorer's residual transfer of a clip (the page's pose vectors, JSON) in PyTorch, with both "
+        "classifiers' readings, as JSON on stdout: the reference of the other-people e2e test",
+        arg("clip", help='JSON {"poses": [[D] × F], "target_style_code": [K], "strength": s, "frames": T}'),
+        arg("--model", required=True, help="a shipped DASAE's id (checkpoints/<id>/weights.pt)"),
+        arg("--checkpoints", default="checkpoints"),
+        arg("--public", default="public", help="the classifiers' windows are its manifest's"),
     )

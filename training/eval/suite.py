@@ -663,12 +663,18 @@ def _real_content_features(ctx: Context) -> dict[str, np.ndarray]:
     return ctx.once("real_content_features", lambda: T.reference_features(ctx.judges, ctx.data.test.poses))
 
 
+# The style-transfer issue's strength control: DASAE's style code moved from the source's own
+# (0: its reconstruction) toward the target's by these fractions (1 is the plain transfer), as
+# the page's Transfer strength does (explorer_state.ts transfer_style_code).
+STRENGTHS = (0.0, 0.25, 0.5, 0.75)
+
+
 @dataclass(frozen=True)
 class Transfer:
     """Source windows restyled to each of the other styles (window i's S − 1 targets
     consecutive): inputs, the plain decodes and the residual edits [N·(S−1), W, D] (each input
     ⊕ (its transfer ⊖ its reconstruction): data/pose.residual_edit), target style, source
-    content and clip [N·(S−1)]."""
+    content and clip [N·(S−1)]; DASAE's plain decodes at each of STRENGTHS (else empty)."""
 
     inputs: np.ndarray
     outputs: np.ndarray
@@ -676,6 +682,7 @@ class Transfer:
     target: np.ndarray
     content: np.ndarray
     clip: np.ndarray
+    at_strength: dict[float, np.ndarray]
 
 
 def transferred(
@@ -686,28 +693,33 @@ def transferred(
     source: np.ndarray,
     target: np.ndarray,
     rng: np.random.Generator,
-) -> tuple[np.ndarray, np.ndarray]:
+    strengths: tuple[float, ...] = (),
+) -> tuple[np.ndarray, np.ndarray, dict[float, np.ndarray]]:
     """Windows [N, W, D] (encoded with styles [N]) restyled: window source[i] to style
     target[i], both [K]. CASAE/ASFSAE decode the content code with the target label; DASAE with
     the style code of a random training window of the target style (algorithms 4 and 7). The
     plain decodes and the residual edits [K, W, D] (each input ⊕ (its transfer ⊖ its
-    reconstruction): data/pose.residual_edit)."""
+    reconstruction): data/pose.residual_edit), and DASAE's plain decodes [K, W, D] at each of
+    `strengths`: the style code (1 − k)·own + k·target."""
     codes = encode(m.ae, windows, styles)
     style_codes = None
+    at_strength: dict[float, np.ndarray] = {}
     if style_input(m.config.kind) == "code":
         train_style_codes, train_style = ctx.codes_of(m)[1], ctx.data.train.style
         style_codes = np.stack([train_style_codes[rng.choice(np.flatnonzero(train_style == t))] for t in target])
+        own = codes[1][source]  # [K, k]
+        at_strength = {k: decode(m.ae, codes[0][source], own + k * (style_codes - own), WINDOW) for k in strengths}
     outputs = decode(m.ae, codes[0][source], condition(m.ae, target, style_codes), WINDOW)
     reconstructed = decode(m.ae, codes[0], condition(m.ae, styles, *codes[1:]), WINDOW)[source]
-    return outputs, residual_edit(windows[source], reconstructed, outputs)
+    return outputs, residual_edit(windows[source], reconstructed, outputs), at_strength
 
 
 def restyled(ctx: Context, m: Candidate, rng: np.random.Generator) -> Transfer:
     """The transfer sources, each window restyled to each of the other styles (transferred)."""
     src = _transfer_sources(ctx)
     source, target = T.other_styles(src.style, m.ae.num_styles)  # [N·(S−1)] each
-    outputs, residual = transferred(ctx, m, src.poses, src.style, source, target, rng)
-    return Transfer(src.poses[source], outputs, residual, target, src.content[source], src.clip[source])
+    outputs, residual, at_strength = transferred(ctx, m, src.poses, src.style, source, target, rng, STRENGTHS)
+    return Transfer(src.poses[source], outputs, residual, target, src.content[source], src.clip[source], at_strength)
 
 
 def style_shared(ctx: Context) -> dict:
@@ -746,8 +758,13 @@ def style_row(ctx: Context, m: Candidate) -> dict | None:
     real, spec = _real_content_features(ctx), ctx.cache.spec
     judged = T.by_judges(ctx.judges, real, spec, t.inputs, t.outputs, t.target, t.content, t.clip)
     parts = skating_of(ctx, t.outputs)
+    strengths = {
+        str(k): T.by_judges(ctx.judges, real, spec, t.inputs, outputs, t.target, t.content, t.clip)
+        for k, outputs in t.at_strength.items()
+    }
     return judged | {
         "residual": T.by_judges(ctx.judges, real, spec, t.inputs, t.residual, t.target, t.content, t.clip),
+        **({"strengths": strengths} if strengths else {}),
         "skating": {
             "by_target_style": per_label(parts, t.target, ctx.cache.meta["styles"]),
             "by_content": per_label(parts, t.content, ctx.cache.meta["contents"]),
@@ -919,7 +936,7 @@ def performer_transfer(ctx: Context, m: Candidate, part: str) -> dict | None:
     source = np.repeat(np.arange(len(windows)), num_styles)  # [N·S], window i's S targets consecutive
     target = np.tile(np.arange(num_styles), len(windows))  # [N·S]
     styles = np.full(len(windows), OP.DEFAULT_STYLE, dtype=np.int64)
-    outputs, residual = transferred(ctx, m, windows, styles, source, target, np.random.default_rng(3))
+    outputs, residual, _ = transferred(ctx, m, windows, styles, source, target, np.random.default_rng(3))
     walk = np.full(len(source), list(ctx.cache.meta["contents"]).index("walk"))
     inputs, clips = windows[source], clip[source]
     return {

@@ -52,7 +52,7 @@ def cmd_promote(args: argparse.Namespace) -> None:
 
     cache = load_cache(Path(args.data)) if args.data else None
     for source in args.source:
-        target = promote(Path(source), Path(args.out), cache)
+        target = promote(Path(source), Path(args.out), cache, args.log)
         print(f"wrote {target} ({target.stat().st_size / 1e6:.2f} MB)")
 
 
@@ -135,6 +135,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "--data",
             help="prepared cache the model was trained on (needed for checkpoints without a split "
             "hash; checked against the others)",
+        ),
+        arg(
+            "--log",
+            help="the name the run's train.log is kept as (default: finetune.log for a warm start, else train.log)",
         ),
     )
     add_command(

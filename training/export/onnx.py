@@ -23,11 +23,20 @@ from ..models.checkpoint import CheckpointError, check_data, load_checkpoint, mo
 from ..models.config import RECIPE_FIELDS, style_input
 from ..models.drive import encode_windows
 from ..models.model import Autoencoder
+from ..models.shipped import MODEL_LABELS
 from ..models.styleclf import load_classifier
 from .familiarity import familiarity_scale
 from .graphs import DecoderGraph, EncoderGraph, StyleClassifierGraph, io_names
 from .model_fixtures import write_model_fixture
-from .publish import ATTRIBUTION, current_commit, read_manifest, sha256_of, write_manifest
+from .publish import (
+    ATTRIBUTION,
+    OTHER_PEOPLE_ATTRIBUTION,
+    current_commit,
+    model_attribution,
+    read_manifest,
+    sha256_of,
+    write_manifest,
+)
 
 OPSET = 17
 ATLAS_STRIDE = 15  # frames between atlas windows used for scatter plots
@@ -198,6 +207,9 @@ def export_model(weights: Path, cache: Cache, public: Path, fixtures: Path, metr
     familiarity = familiarity_scale(ae, model_id, cache, config.window, fixtures)
     return {
         "id": model_id,
+        # The name the page shows in the thesis's name's place (DASAE+), for a model that is
+        # its kind with losses the thesis lacks
+        **({"label": MODEL_LABELS[model_id]} if model_id in MODEL_LABELS else {}),
         "kind": config.kind,
         "delta": config.delta,
         "latent_dim": config.latent_dim,
@@ -233,7 +245,7 @@ def export_model(weights: Path, cache: Cache, public: Path, fixtures: Path, metr
             "best_val_rec_normalized": saved["best_val"],
             "config": config.to_dict(),
         },
-        "attribution": ATTRIBUTION["dataset"] + ", " + ATTRIBUTION["license"],
+        "attribution": model_attribution(config.unlabelled_fraction),
     }
 
 
@@ -241,6 +253,9 @@ def register_models(public: Path, entries: list[dict]) -> Path:
     manifest = read_manifest(public)
     keep = [m for m in manifest.get("models", []) if m["id"] not in {e["id"] for e in entries}]
     manifest["models"] = keep + entries
+    # The other people's sources join the manifest's attribution once a model trained on them
+    if any(m["recipe"].get("unlabelled_fraction", 0) > 0 for m in manifest["models"]):
+        manifest["attribution"] = {**ATTRIBUTION, "also_trained_on": OTHER_PEOPLE_ATTRIBUTION}
     return write_manifest(public, manifest)
 
 

@@ -6,7 +6,8 @@ It keeps the config, the weights (the state dict, pose normalisation included), 
 signature, the split's hash and the numbers the manifest reports (epoch, minutes, best
 validation score); no optimiser, RNG or history. The run's train.log is copied beside it,
 as finetune.log for a run that warm-started (config.warm_start) from the weights it replaces,
-so the train.log of the run those weights came from stays beside them.
+so the train.log of the run those weights came from stays beside them (`--log release.log`:
+the release's fine-tune, beside both).
 A checkpoint written before split hashes existed takes the hash of the cache given with
 --data, after checking that it is the split the model was trained on: the same data
 signature and the same pose normalisation, which prepare fits on the training split alone.
@@ -62,8 +63,10 @@ def check_legacy_split(saved: dict, path: Path, cache: Cache) -> float:
     return gap
 
 
-def promote(source: Path, out: Path, cache: Cache | None = None) -> Path:
-    """Writes out/<id>/weights.pt from a run folder (its best.pt) or a checkpoint file."""
+def promote(source: Path, out: Path, cache: Cache | None = None, log_name: str | None = None) -> Path:
+    """Writes out/<id>/weights.pt from a run folder (its best.pt) or a checkpoint file, and
+    copies the run's train.log beside it as `log_name` (default: finetune.log for a warm start,
+    else train.log)."""
     path = source / "best.pt" if source.is_dir() else source
     saved = load_checkpoint(path)
     if "split_hash" in saved:
@@ -99,7 +102,7 @@ def promote(source: Path, out: Path, cache: Cache | None = None) -> Path:
     save_checkpoint(target, weights)
     log = path.parent / "train.log"
     warm = kind in (AUTOENCODER, PREDICTOR) and bool(saved["config"].warm_start)
-    kept = target.parent / ("finetune.log" if warm else "train.log")
+    kept = target.parent / (log_name or ("finetune.log" if warm else "train.log"))
     if log.exists() and log.resolve() != kept.resolve():
         shutil.copyfile(log, kept)
     return target

@@ -33,6 +33,38 @@ ATTRIBUTION = {
     'Stylization", 2023, arXiv:2306.08861',
     "url": "https://github.com/BandaiNamcoResearchInc/Bandai-Namco-Research-Motiondataset",
 }
+# The sources of the other-performers archive's train-allowed part (eval/performers.py
+# write_train_allowed), whose clips models with config.unlabelled_fraction > 0 trained on as
+# unlabelled motion: each source's licence as the archive's README states it.
+OTHER_PEOPLE_ATTRIBUTION = [
+    {
+        "dataset": "ReActIdle (Atxa Landa et al. 2025, arXiv:2509.05023): idle standing of 16 people",
+        "license": "MIT",
+        "url": "https://github.com/Enekoassets/ReActIdle",
+        "short": "ReActIdle (MIT)",
+    },
+    {
+        "dataset": "CMU Graphics Lab Motion Capture Database, subjects 1-7, as converted by IClone-CMU-Mocap",
+        "license": "CMU's terms: free for research and commercial use, not to be resold as data",
+        "url": "https://github.com/DragonForgedTheArtist/IClone-CMU-Mocap",
+        "short": "CMU mocap (CMU's terms)",
+    },
+    {
+        "dataset": "CMU salsa, martial arts and Indian dance, from Auto_Conditioned_RNN_motion's data",
+        "license": "MIT (the repository); the motion is CMU's, under CMU's terms",
+        "url": "https://github.com/papagina/Auto_Conditioned_RNN_motion",
+        "short": "CMU dance via Auto_Conditioned_RNN_motion (MIT, CMU's terms)",
+    },
+]
+
+
+def model_attribution(unlabelled_fraction: float) -> str:
+    """A model entry's one-line attribution: the training data's, and the other people's
+    sources when the model trained on them."""
+    line = ATTRIBUTION["dataset"] + ", " + ATTRIBUTION["license"]
+    if unlabelled_fraction > 0:
+        line += "; other people's motion: " + ", ".join(source["short"] for source in OTHER_PEOPLE_ATTRIBUTION)
+    return line
 
 
 def sha256_of(path: Path) -> str:

@@ -99,7 +99,15 @@ TRAINED_BY_TRAIN_RELEASE = tuple(
     ),
 )
 
-EXPORTED_MODEL_IDS = ("sae", "asae-delta", "casae-delta", "asfsae-delta", "dasae-d8-delta")
+# DASAE+ ships beside the DASAE it was fine-tuned from, which stays selectable with the weights
+# of the release before (the style-transfer issue). train-release fine-tunes that DASAE too, and
+# its run is not shipped: evaluated on the test split, its transfers kept no more content and
+# far fewer of them took the target style than the shipped weights', for other people's idling
+# reconstructed better (measured in the release's evaluation, the other-people issue's note).
+SHIPPED_DASAE_ID = "dasae-d8-delta"
+EXPORTED_MODEL_IDS = ("sae", "asae-delta", "casae-delta", "asfsae-delta", SHIPPED_DASAE_ID, DASAE_PLUS_ID)
+# The page's name for a model that is its kind with losses the thesis lacks (else the thesis's)
+MODEL_LABELS = {DASAE_PLUS_ID: "DASAE+"}
 STYLE_CLASSIFIER_ID = "style-classifier"
 # The page reads the motion shown with both of judge pair a's classifiers (below): the style
 # classifier's verdict and, since the style-transfer issue, the content classifier's, so a
@@ -120,5 +128,5 @@ JUDGES: dict[str, dict[str, dict[str, Any]]] = {
 
 
 def exported_ids(dasae: str | None = None) -> list[str]:
-    """EXPORTED_MODEL_IDS, with `dasae` (a run id) in place of the shipped DASAE when given."""
-    return [dasae if dasae and model_id.startswith("dasae") else model_id for model_id in EXPORTED_MODEL_IDS]
+    """EXPORTED_MODEL_IDS, with `dasae` (a run id) in place of the shipped DASAE (not DASAE+) when given."""
+    return [dasae if dasae and model_id == SHIPPED_DASAE_ID else model_id for model_id in EXPORTED_MODEL_IDS]

@@ -173,3 +173,17 @@ def load_classifier(path: Path, cache: Cache, label: str = "style") -> tuple[Sty
     model.load_state_dict(saved["model"])
     model.eval()
     return model, saved
+
+
+def classifier_from_weights(path: Path, label: str) -> tuple[StyleClassifier, list[str]]:
+    """The classifier of a checkpoint without its cache (the pose normaliser is in its weights),
+    in eval mode, and its labels in output order: for a reference computed where the dataset
+    is not prepared (eval/page_transfer.py)."""
+    saved = load_checkpoint(path)
+    if saved["kind"] != STYLE_CLASSIFIER or saved["config"].get("label", "style") != label:
+        raise CheckpointError(f"{path}: not a {label}-classifier checkpoint")
+    dim = saved["data"]["dim"]
+    meta = {**saved["data"], "mean_pose": [0.0] * dim, "std_pose": [1.0] * dim}  # overwritten by the weights
+    model = build_classifier(meta, label, tuple(saved["config"].get("sizes", (100, 100))))
+    model.load_state_dict(saved["model"])
+    return model.eval(), list(saved["data"][label + "s"])

@@ -7,7 +7,8 @@
  *     "format": "motion-lab-manifest", "version": 1,
  *     "pose_representation": "bn2-expmap-meanref-v1", "quaternion_order": "wxyz", "fps": 30,
  *     "skeleton": {"file": "../skeleton.json", "sha256": "84c2…"},
- *     "attribution": {"dataset": "…", "license": "CC BY-NC 4.0", "citation": "…", "url": "…"},
+ *     "attribution": {"dataset": "…", "license": "CC BY-NC 4.0", "citation": "…", "url": "…",
+ *                     "also_trained_on": [{"dataset": "ReActIdle …", "license": "MIT", "url": "…"}]},
  *     "models": [], "ik_priors": []
  *   }
  *
@@ -23,11 +24,19 @@ import { type DatasetSkeleton, read_skeleton_file } from '../skeleton/skeleton_f
 export const MANIFEST_FORMAT = 'motion-lab-manifest';
 export const MANIFEST_VERSION = 1;
 
+/** A source of other people's motion that some models also trained on (unlabelled). */
+export interface OtherSource {
+	dataset: string;
+	license: string;
+	url: string;
+}
+
 export interface Attribution {
 	dataset: string;
 	license: string;
 	citation: string;
 	url: string;
+	alsoTrainedOn: OtherSource[]; // the other-performers archive's train-allowed sources ([]: none)
 }
 
 export interface Manifest {
@@ -60,6 +69,13 @@ export function read_manifest(data: unknown, url: URL): Manifest {
 			license: attribution.string('license'),
 			citation: attribution.string('citation'),
 			url: attribution.string('url'),
+			alsoTrainedOn: attribution.has('also_trained_on')
+				? attribution.objects('also_trained_on').map((source) => ({
+						dataset: source.string('dataset'),
+						license: source.string('license'),
+						url: source.string('url'),
+					}))
+				: [],
 		},
 		models: doc.objects('models'),
 		ikPriors: doc.objects('ik_priors'),

@@ -18,6 +18,7 @@ export interface OnnxFile {
 
 export interface ModelInfo {
 	id: string;
+	label: string | null; // the entry's own name (DASAE+) for a kind with losses the thesis lacks; null: the thesis's
 	kind: ModelKind;
 	delta: boolean;
 	latentDim: number; // Z (DASAE: the content code)
@@ -72,11 +73,13 @@ function count(doc: JsonObject, key: string, min: number): number {
 
 /**
  * The entry's `recipe` (training/export/onnx.py: augmentation, normaliser floor, prior penalty,
- * warm start) in words, e.g. "fine-tuned from the thesis-recipe run with mirrored clips,
- * calibration offsets ≤ 15° on 50 % of joints, replay 0.87–1.15 ×, bodies 0.95–1.05 ×, a 5°
- * floor on the normaliser's spreads and an MMD prior penalty (weight 1)".
+ * warm start) in words, e.g. "fine-tuned from earlier weights of this model with mirrored
+ * clips, calibration offsets ≤ 15° on 50 % of joints, replay 0.87–1.15 ×, bodies 0.95–1.05 ×,
+ * a 5° floor on the normaliser's spreads and an MMD prior penalty (weight 1)"; `id` is the
+ * entry's, so a warm start from another model's weights (`checkpoints/<other>/weights.pt`)
+ * names that model.
  */
-export function recipe_text(recipe: JsonObject): string {
+export function recipe_text(recipe: JsonObject, id: string): string {
 	const parts: string[] = [];
 	if (recipe.get('mirror') === true) parts.push('mirrored clips');
 	const offset = recipe.number('offset_max_deg');
@@ -102,7 +105,11 @@ export function recipe_text(recipe: JsonObject): string {
 	if (cycle > 0) parts.push(`cycle consistency (weight ${cycle})`);
 	const warm = recipe.has('warm_start') && recipe.string('warm_start') !== '';
 	const listed = parts.length <= 1 ? parts.join('') : `${parts.slice(0, -1).join(', ')} and ${parts[parts.length - 1]}`;
-	if (warm) return `fine-tuned from the thesis-recipe run${parts.length ? ` with ${listed}` : ''}`;
+	if (warm) {
+		const other = /^checkpoints\/([^/]+)\/weights\.pt$/.exec(recipe.string('warm_start'))?.[1];
+		const from = other !== undefined && other !== id ? `${other}'s weights` : 'earlier weights of this model';
+		return `fine-tuned from ${from}${parts.length ? ` with ${listed}` : ''}`;
+	}
 	return parts.length ? `trained with ${listed}` : 'the thesis recipe (no augmentation)';
 }
 
@@ -134,8 +141,10 @@ export function read_model_entry(doc: JsonObject, base: URL, poseDim: number | n
 		}
 	}
 	const window = count(doc, 'window', 1);
+	const id = doc.string('id');
 	return {
-		id: doc.string('id'),
+		id,
+		label: doc.has('label') ? doc.string('label') : null,
 		kind,
 		delta: doc.get('delta') === true,
 		latentDim,
@@ -151,7 +160,7 @@ export function read_model_entry(doc: JsonObject, base: URL, poseDim: number | n
 		atlas: read_file_ref(doc.object('atlas'), base),
 		familiarity: read_familiarity_scale(doc.object('familiarity'), window),
 		decoderSizes,
-		recipe: doc.has('recipe') ? recipe_text(doc.object('recipe')) : null,
+		recipe: doc.has('recipe') ? recipe_text(doc.object('recipe'), id) : null,
 		attribution: doc.string('attribution'),
 	};
 }
@@ -165,10 +174,10 @@ export function read_classifier(doc: JsonObject, base: URL, label: ClassifierLab
 	};
 }
 
-/** 'ASAE-Δ', 'DASAE-d2-Δ', 'SAE': the thesis's names. */
+/** 'ASAE-Δ', 'DASAE-d2-Δ', 'SAE': the thesis's names; 'DASAE+-d8-Δ' for an entry labelled DASAE+. */
 export function model_label(model: ModelInfo): string {
 	const { label, style } = KINDS[model.kind];
-	const base = label + (style === 'code' ? `-d${model.styleCodeDim}` : '');
+	const base = (model.label ?? label) + (style === 'code' ? `-d${model.styleCodeDim}` : '');
 	return model.delta ? `${base}-Δ` : base;
 }
 

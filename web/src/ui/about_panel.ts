@@ -74,7 +74,22 @@ export class AboutPanel {
 			this.source.replaceChildren();
 			return;
 		}
-		const link = el('a', { href: attribution.url, target: '_blank', rel: 'noopener noreferrer' }, attribution.url);
-		this.source.replaceChildren(`${attribution.citation}. ${attribution.dataset}, ${attribution.license}: `, link);
+		const link = (url: string) => el('a', { href: url, target: '_blank', rel: 'noopener noreferrer' }, url);
+		const others = attribution.alsoTrainedOn;
+		this.source.replaceChildren(
+			`${attribution.citation}. ${attribution.dataset}, ${attribution.license}: `,
+			link(attribution.url),
+			...(others.length === 0
+				? []
+				: [
+						el(
+							'span',
+							{ class: 'also-trained-on' },
+							" Models whose recipe names other people's motion also trained, without labels, on clips from: ",
+							...others.flatMap((o, i) => [`${i ? '; ' : ''}${o.dataset}, ${o.license}: `, link(o.url)]),
+							'.',
+						),
+					]),
+		);
 	}
 }

@@ -50,6 +50,12 @@ export type EncodePurpose = 'current' | 'content' | 'style' | 'a' | 'b';
 /** The worker's session name of a model's decoder or encoder. */
 export const session_key = (id: string, part: 'decoder' | 'encoder'): string => `${id}/${part}`;
 const CLASSIFIER_KEYS: Record<ClassifierLabel, string> = { style: 'style-classifier', content: 'content-classifier' };
+/** A classifier's reading of a window: its most probable label, and every label's probability. */
+interface Reading {
+	label: string;
+	probability: number;
+	probabilities: Record<string, number>;
+}
 
 /** The explorer inputs a decode depends on; a change of any (by identity) asks for a new decode. */
 function decode_inputs(state: AppState): unknown[] {
@@ -348,10 +354,11 @@ export class ExplorerController {
 		const state = this.store.getState(),
 			e = state.explorer;
 		if (e.classifier === null || e.scene === null || state.dataset === null) return;
-		const poses = e.scene.views[e.scene.main].clip.encoded!.poses;
+		const { request } = e.scene,
+			poses = e.scene.views[e.scene.main].clip.encoded!.poses;
 		const style = await this.classify(e.classifier, 'style', poses, state.dataset.spec.dim);
 		if (style === null) return;
-		let content: { label: string; probability: number } | null = null;
+		let content: Reading | null = null;
 		if (e.contentClassifier !== null) {
 			try {
 				content = await this.classify(e.contentClassifier, 'content', poses, state.dataset.spec.dim);
@@ -360,7 +367,13 @@ export class ExplorerController {
 			}
 		}
 		this.store.dispatch('explorerRecognised', {
-			recognised: { style: style.label, probability: style.probability, content },
+			recognised: {
+				style: style.label,
+				probability: style.probability,
+				content: content && { label: content.label, probability: content.probability },
+				probabilities: { style: style.probabilities, content: content?.probabilities ?? null },
+				request,
+			},
 		});
 	}
 
@@ -370,7 +383,7 @@ export class ExplorerController {
 		label: ClassifierLabel,
 		poses: Float64Array,
 		D: number,
-	): Promise<{ label: string; probability: number } | null> {
+	): Promise<Reading | null> {
 		const key = CLASSIFIER_KEYS[label];
 		try {
 			await this.loadSession(key, info.file);
@@ -387,9 +400,14 @@ export class ExplorerController {
 			start = Math.floor((frames - w) / 2);
 		const data = Float32Array.from(poses.subarray(start * D, (start + w) * D));
 		const p = (await this.client.run(key, { pose: { data, dims: [1, w, D] } })).outputs[info.file.outputs[0]].data;
+		const name = (s: number) => info.labels[s] ?? `${label} ${s}`;
 		let best = 0;
 		for (let s = 1; s < p.length; s++) if (p[s] > p[best]) best = s;
-		return { label: info.labels[best] ?? `${label} ${best}`, probability: p[best] };
+		return {
+			label: name(best),
+			probability: p[best],
+			probabilities: Object.fromEntries(Array.from(p, (v, s) => [name(s), v])),
+		};
 	}
 
 	private modelsPayload(e: ExplorerState) {

@@ -90,8 +90,15 @@ export interface ExplorerState {
 	transfer: { content: CodeSource | null; style: CodeSource | null; strength: number };
 	pendingCode: SharedCode | null; // a pasted code for a model still loading
 	scene: ExplorerScene | null;
-	// the style classifier on the main view, and the content classifier's reading when the manifest has one
-	recognised: { style: string; probability: number; content: { label: string; probability: number } | null } | null;
+	// the style classifier on the main view, and the content classifier's reading when the manifest has one;
+	// `probabilities` every label's, e.g. {style: {neutral: 0.02, elderly: 0.91, …}, content: {walk: 0.97, …}}
+	recognised: {
+		style: string;
+		probability: number;
+		content: { label: string; probability: number } | null;
+		probabilities: { style: Record<string, number>; content: Record<string, number> | null };
+		request: number; // the scene's (ExplorerScene.request) whose main view was read
+	} | null;
 	notice: string | null; // the panel's last message (a rejected paste, a dropped file of another skeleton)
 	runtime: { loaded: number; total: number; ready: boolean }; // the WASM runtime's download (bytes) and start
 }

@@ -511,7 +511,8 @@ export class ExplorerPanel {
 			el(
 				'p',
 				{ class: 'explorer-attribution' },
-				'Models trained on Bandai-Namco-Research-Motiondataset-2 · CC BY-NC 4.0 · non-commercial use only (see About).',
+				'Models trained on Bandai-Namco-Research-Motiondataset-2 · CC BY-NC 4.0 · non-commercial use only; ' +
+					"some also on other people's motion (ReActIdle, CMU): see About.",
 			),
 		);
 		// Mounted on first opening: until then the page has only the Open… file input.

@@ -61,6 +61,13 @@ export interface ExplorerHook {
 	readonly notice: string | null;
 	readonly recognised: string | null;
 	readonly recognisedContent: string | null; // the content classifier's label for the main view
+	/** Every label's probability of both classifiers on the main view (content null without a content classifier). */
+	readonly recognisedProbabilities: { style: Record<string, number>; content: Record<string, number> | null } | null;
+	readonly recognisedRequest: number | null; // the scene request the classifiers' reading is of
+	/** The main view's pose vectors [F * D] (a residual view's: the edited clip's). */
+	readonly mainPoses: number[] | null;
+	/** The pose vectors [F * D] of the dropped clip residual edits start from, at the model's rate, and its encoded window's first frame. */
+	anchorPoses(): { poses: number[]; start: number } | null;
 	readonly familiarity: FamiliarityReading | null; // the readout of the clip the current code was encoded from
 	readonly decodes: number;
 	readonly threads: number;
@@ -253,6 +260,22 @@ function explorer_hook(store: Store, viewer: Viewer, explorer: Explorer): Explor
 		},
 		get recognisedContent() {
 			return e().recognised?.content?.label ?? null;
+		},
+		get recognisedProbabilities() {
+			return e().recognised?.probabilities ?? null;
+		},
+		get recognisedRequest() {
+			return e().recognised?.request ?? null;
+		},
+		get mainPoses() {
+			const scene = e().scene;
+			const poses = scene?.views[scene.main]?.clip.encoded?.poses;
+			return poses ? Array.from(poses) : null;
+		},
+		anchorPoses() {
+			const anchor = e().anchor;
+			const poses = anchor?.clip?.encoded?.poses;
+			return poses ? { poses: Array.from(poses), start: anchor!.clipStart } : null;
 		},
 		get familiarity() {
 			return e().familiarity;
