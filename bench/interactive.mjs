@@ -67,11 +67,17 @@ const PARTS = [
 	'frameWorkMs',
 ];
 
-/** p50 and p95 of every part the samples have, and their count. */
+/**
+ * p50 and p95 of every part the samples have, and their count; for a decode's samples also
+ * `page`: event → drawn less the main thread's time in the browser's own frame work (on the
+ * software rasteriser, drawing and reading back the WebGL canvas), the part the page's code
+ * and the worker are answerable for, per sample before the quantiles.
+ */
 function summary(samples, pending) {
 	const out = { samples: samples.length, waiting_at_the_end: pending };
-	for (const part of PARTS) {
-		const values = samples.map((s) => s[part]).filter((v) => v !== undefined);
+	const page = samples.filter((s) => s.frameWorkMs !== undefined).map((s) => ({ pageMs: s.totalMs - s.frameWorkMs }));
+	for (const part of [...PARTS, 'pageMs']) {
+		const values = (part === 'pageMs' ? page : samples).map((s) => s[part]).filter((v) => v !== undefined);
 		if (values.length === 0) continue;
 		const name = part.replace(/Ms$/, '');
 		out[`p50_${name}_ms`] = round(quantile(values, 0.5));
@@ -328,7 +334,8 @@ async function main() {
 			console.log(
 				`  ${name} decode round trip p50/p95: worker ${s.p50_worker_ms}/${s.p95_worker_ms} · FK ${s.p50_fk_ms}/${s.p95_fk_ms} · ` +
 					`to the worker ${s.p50_toWorker_ms}/${s.p95_toWorker_ms} · back to the page ${s.p50_fromWorker_ms}/${s.p95_fromWorker_ms} ms ` +
-					`(of it, the main thread in the browser's frame work ${s.p50_frameWork_ms}/${s.p95_frameWork_ms} ms)`,
+					`(of it, the main thread in the browser's frame work ${s.p50_frameWork_ms}/${s.p95_frameWork_ms} ms); ` +
+					`event → drawn less that frame work ${s.p50_page_ms}/${s.p95_page_ms} ms`,
 			);
 		if (!SLIDERS)
 			for (const solver of ['JDLS', 'MGIK-100']) row(`foot lock ${LONG_FRAMES} frames ${solver}`, lock[solver]);

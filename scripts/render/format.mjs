@@ -50,7 +50,8 @@ export function machine_text(m) {
 	const before = load_before(m);
 	const after = m.load_average_1min_after ?? nested_load(m)?.after;
 	const during = m.load_average_1min_measuring;
-	const peak = Math.max(before, during ?? 0, after ?? 0);
+	// Busy is judged before and as it measured: the load after the run counts the run's own processes
+	const peak = Math.max(before, during ?? 0);
 	const probes = [
 		m.wasm_gemm ? `WASM GEMM ${fixed(m.wasm_gemm.gflops, 1)} GFLOP/s in the page` : null,
 		m.js_gemm ? `JavaScript GEMM ${fixed(m.js_gemm.gflops, 2)} GFLOP/s` : null,
@@ -62,7 +63,9 @@ export function machine_text(m) {
 		(after !== undefined ? ` and ${fixed(after, 2)} after` : '') +
 		(peak > cores / 2
 			? ` (busy: other jobs were running, up to ${fixed(peak / cores, 1)} runnable processes per core, so every time here is inflated by waiting for a core)`
-			: '') +
+			: after !== undefined && after > cores / 2
+				? " (the load after is the benchmark's own browser and build: quiet before and as it measured)"
+				: '') +
 		(m.nice ? `; the benchmark and its browser ran at nice ${m.nice}` : '') +
 		(probes.length ? `; ${probes.join(', ')}` : '')
 	);

@@ -21,6 +21,10 @@ export const DISCRIMINATOR_NEAR_CHANCE = 1.0;
 export const SAME_PACE = 0.05;
 
 export const SANITY = 'docs/results/generative-sanity.json';
+/** The release's sanity report (`sanity --runs` of the shipped weights: the release's runs and DASAE-d8-Δ's), once there is one. */
+export const RELEASE_SANITY = 'docs/results/release/generative-sanity.json';
+/** The sanity report of the shipped weights: the release's when it exists. */
+export const shipped_sanity_path = (ctx) => (ctx.exists(RELEASE_SANITY) ? RELEASE_SANITY : SANITY);
 const THESIS_SANITY = 'docs/results/thesis-recipe/generative-sanity.json';
 const STYLE_SIZE_12 = 'docs/results/dasae-style-size-12min.json';
 const MANIFEST = 'public/models/manifest.json';
@@ -127,7 +131,7 @@ function generative_shipped(ctx) {
 }
 
 function generative_notes(ctx) {
-	const s = sanity(ctx);
+	const s = ctx.json(shipped_sanity_path(ctx), 'python -m training sanity');
 	const shipped = shipped_ids(ctx);
 	const all = ordered(ctx, s);
 	const adversarial = all.filter(([id, m]) => shipped.has(id) && m.kind !== 'sae');
@@ -153,7 +157,7 @@ function generative_notes(ctx) {
 				"its code carries the clip's style itself and the decoder follows the code over the label, the entanglement that ASFSAE and DASAE are built to remove.",
 		);
 	}
-	lines.push('', source(SANITY, MANIFEST));
+	lines.push('', source(shipped_sanity_path(ctx), MANIFEST));
 	return lines.join('\n');
 }
 

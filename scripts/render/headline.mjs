@@ -6,7 +6,7 @@
 
 import { DECODE, DECODE_GOALS, decode_goals } from './decode.mjs';
 import { cores_of, fixed, int, list, load_before, pct, range, same_or_list, source, table } from './format.mjs';
-import { SANITY, shipped_ids } from './generative.mjs';
+import { shipped_ids, shipped_sanity_path } from './generative.mjs';
 import { IK, MGIK_COST_GOALS, rms_mm, strongest_of } from './ik.mjs';
 import { FIRST_FRAME, INTERACTIVE, speed_headline_rows, speed_headline_sources } from './speed.mjs';
 
@@ -64,7 +64,7 @@ function headline(ctx) {
 			],
 		);
 	}
-	const s = ctx.maybe_json(SANITY);
+	const s = ctx.maybe_json(shipped_sanity_path(ctx));
 	if (s) {
 		const shipped = shipped_ids(ctx);
 		const ship = Object.entries(s.models).filter(([id]) => shipped.has(id));
@@ -94,7 +94,7 @@ function headline(ctx) {
 		'',
 		speed_machines(ctx),
 		'',
-		source(...[DECODE, ...speed_headline_sources(ctx), IK, SANITY].filter((p) => ctx.exists(p))),
+		source(...[DECODE, ...speed_headline_sources(ctx), IK, shipped_sanity_path(ctx)].filter((p) => ctx.exists(p))),
 	].join('\n');
 }
 

@@ -56,6 +56,19 @@ export function interactive_goals(r) {
 			`≤ ${g.slider_grid_p95_ms} ms`,
 			r.slider_grid.p95_total_ms <= g.slider_grid_p95_ms,
 		],
+		// The speed issue's fallback for a missed slider goal: the page's own part (the browser's frame work on the
+		// software rasteriser taken out, sample by sample) within the same goal.
+		...(r.slider_single.p95_page_ms === undefined
+			? []
+			: [
+					['single view', r.slider_single, g.slider_single_p95_ms],
+					['5 × 5 grid', r.slider_grid, g.slider_grid_p95_ms],
+				].map(([name, s, goal]) => [
+					`latent slider, ${name}, p95 of the page's part (the browser's frame work after render() taken out)`,
+					`${ms(s.p95_page_ms)} ms`,
+					`≤ ${goal} ms`,
+					s.p95_page_ms <= goal,
+				])),
 		...LOCK_SOLVERS.map((s) => [
 			`foot lock on ${int(r.foot_lock.clip.frames)} frames, ${s}, p50`,
 			`${ms(r.foot_lock[s].p50_total_ms)} ms`,
@@ -80,6 +93,9 @@ function interactive_run(ctx) {
 		source(INTERACTIVE),
 	].join('\n');
 }
+
+/** 0.42 → "42 %". */
+const share = (x) => `${Math.round(100 * x)} %`;
 
 function interactive_table(ctx) {
 	const r = ctx.maybe_json(INTERACTIVE);
@@ -125,7 +141,13 @@ function interactive_table(ctx) {
 		"Parts at p50. Solve: the IK solver's own time; for a slider the decoder worker's answer — session.run " +
 			`(${ms(single.p50_worker_ms)} ms single, ${ms(grid.p50_worker_ms)} ms grid), forward kinematics (${ms(single.p50_fk_ms)} and ${ms(grid.p50_fk_ms)} ms) ` +
 			`and the rest of the round trip, both messages and the wait behind the worker's other requests (${ms(single.p50_queue_ms)} and ${ms(grid.p50_queue_ms)} ms: ` +
-			'the style classifier shares the worker; it runs once the scene has settled, ui/settle.ts); for a foot lock the solving summed over its ~12 ms slices. ' +
+			'the style classifier shares the worker; it runs once the scene has settled, ui/settle.ts' +
+			(single.p50_toWorker_ms === undefined
+				? ''
+				: `; split, the message to the worker ${ms(single.p50_toWorker_ms)} and ${ms(grid.p50_toWorker_ms)} ms, the answer's way back to the page ${ms(single.p50_fromWorker_ms)} and ${ms(grid.p50_fromWorker_ms)} ms, ` +
+					`of which the main thread spent ${ms(single.p50_frameWork_ms)} and ${ms(grid.p50_frameWork_ms)} ms in the browser's own work for a frame after render() ` +
+					`(${share(single.p50_frameWork_ms / single.p50_fromWorker_ms)} and ${share(grid.p50_frameWork_ms / grid.p50_fromWorker_ms)} of the way back; p95 ${ms(single.p95_frameWork_ms)} and ${ms(grid.p95_frameWork_ms)} ms)`) +
+			'); for a foot lock the solving summed over its ~12 ms slices. ' +
 			'State update: the input handler and the store (for a slider also the scene assembly). The rest: waiting for the decode in flight ' +
 			'(a newer slider position replaces one still waiting) and for the next animation frame, and for a foot lock what the page did between its slices (each slice is its own task).',
 		'',
@@ -225,6 +247,8 @@ export function speed_headline_rows(ctx) {
 	const r = ctx.maybe_json(INTERACTIVE);
 	if (r) {
 		const g = interactive_goals(r);
+		const page = g.filter((row) => row[0].includes("the page's part")),
+			lock = g.filter((row) => row[0].startsWith('foot lock'));
 		rows.push(
 			['IK drag, event → drawn, p95 (slowest solver)', g[0][1], `${g[0][2]}: ${verdict(g[0][3])}`],
 			[
@@ -232,10 +256,19 @@ export function speed_headline_rows(ctx) {
 				`${g[1][1]} / ${g[2][1]}`,
 				`${g[1][2]} / ${g[2][2]}: ${verdict(g[1][3])} / ${verdict(g[2][3])}`,
 			],
+			...(page.length === 2
+				? [
+						[
+							"Latent slider, p95 of the page's part (the browser's frame work taken out): single view / 5 × 5 grid",
+							`${page[0][1]} / ${page[1][1]}`,
+							`${page[0][2]} / ${page[1][2]}: ${verdict(page[0][3])} / ${verdict(page[1][3])}`,
+						],
+					]
+				: []),
 			[
 				`Foot lock on a ${int(r.foot_lock.clip.frames)}-frame clip, p50: ${list(LOCK_SOLVERS)}`,
-				list(LOCK_SOLVERS.map((_, i) => g[3 + i][1])),
-				`${g[3][2]}: ${list(LOCK_SOLVERS.map((_, i) => verdict(g[3 + i][3])))}`,
+				list(lock.map((row) => row[1])),
+				`${lock[0][2]}: ${list(lock.map((row) => verdict(row[3])))}`,
 			],
 		);
 	}

@@ -41,5 +41,23 @@ describe('benchmark conditions', () => {
 		});
 		expect(quiet).not.toContain('loaded machine');
 		expect(quiet).toContain('0.20 before, 0.30 as it measured and 0.30 after');
+		// The load after a run counts the run's own browser: quiet before and while measuring is not "busy"
+		const own = machine_text({
+			...loaded,
+			loaded: false,
+			load_average_1min_before: 0.7,
+			load_average_1min_measuring: 0.9,
+			load_average_1min_after: 3.6,
+		});
+		expect(own).not.toContain('busy');
+		expect(own).toContain("the load after is the benchmark's own");
+		const busy = machine_text({
+			...loaded,
+			loaded: false,
+			load_average_1min_before: 0.7,
+			load_average_1min_measuring: 2.4,
+			load_average_1min_after: 3.6,
+		});
+		expect(busy).toContain('busy: other jobs were running');
 	});
 });
