@@ -44,6 +44,7 @@ describe('benchmark conditions', () => {
 		// The load after a run counts the run's own browser: quiet before and while measuring is not "busy"
 		const own = machine_text({
 			...loaded,
+			cpus: 2, // the thresholds are per core
 			loaded: false,
 			load_average_1min_before: 0.7,
 			load_average_1min_measuring: 0.9,
@@ -53,6 +54,7 @@ describe('benchmark conditions', () => {
 		expect(own).toContain("the load after is the benchmark's own");
 		const busy = machine_text({
 			...loaded,
+			cpus: 2,
 			loaded: false,
 			load_average_1min_before: 0.7,
 			load_average_1min_measuring: 2.4,
