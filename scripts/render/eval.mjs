@@ -1011,6 +1011,45 @@ function eval_headline(ctx) {
 	].join('\n');
 }
 
+const JUDGE_DIAGNOSIS = 'docs/results/judge-diagnosis.json';
+
+/** What the content judges call other people's walks, as they are and calibrated. */
+function judge_diagnosis(ctx) {
+	const d = ctx.json(JUDGE_DIAGNOSIS, 'python -m training diagnose-judges');
+	const rows = [];
+	for (const [part, r] of Object.entries(d.parts)) {
+		for (const [strength, c] of Object.entries(r.calibrations)) {
+			rows.push([
+				`${part} part (${r.clips.length} walk clips, ${c.windows} windows)`,
+				Number(strength) === 0 ? 'as the clip is' : `mean rotations × ${strength} removed`,
+				...Object.keys(c.judges).map((pair) => {
+					const j = c.judges[pair];
+					const read = Object.entries(j.read_as)
+						.sort((a, b) => b[1] - a[1])
+						.map(([label, n]) => `${label} ${n}`)
+						.join(', ');
+					return `${pct(j.walk_share)} (${read})`;
+				}),
+			]);
+		}
+	}
+	const pairs = Object.keys(Object.values(Object.values(d.parts)[0].calibrations)[0]?.judges ?? {});
+	return [
+		table(
+			[
+				'windows',
+				'the clip',
+				...pairs.map((p) => `content judge ${p}: read as a walk content [95 %] (windows by label)`),
+			],
+			rows,
+		),
+		'',
+		`\`python -m training diagnose-judges\` (\`training/eval/diagnosis.py\`, at commit \`${String(d.commit).slice(0, 7)}\`): the other-performers archive's walks (CMU subjects 2 and 7, retargeted as a user's clip is), windows of ${d.window} frames every ${d.stride}, read by the content judges of the transfer table (trained on the 3 actors of the training split). Removing a clip's mean rotations takes out the rig's calibration and the person's average posture (the people screen's per-clip calibration); what the judges then call the clip is what its motion says to them.`,
+		'',
+		`<sub>Rendered by \`npm run docs\` from \`${JUDGE_DIAGNOSIS}\`; do not edit.</sub>`,
+	].join('\n');
+}
+
 // The style-transfer issue's goals for DASAE+ (test split, judge pair a), fixed numbers.
 const TRANSFER_GOALS = { style: 0.9, content: 0.8 };
 
@@ -1178,6 +1217,7 @@ export const EVAL_BLOCKS = {
 	'transfer-screen': transfer_screen,
 	'people-screen': people_screen,
 	'release-goals': release_goals,
+	'judge-diagnosis': judge_diagnosis,
 	'eval-parzen': eval_parzen,
 	'eval-distances': eval_distances,
 	'eval-forecast': eval_forecast,

@@ -1,5 +1,5 @@
-"""The evaluation subcommands: sanity, compare-recipes, eval, diagnose-performers, prepare-performers,
-screen-people, screen-transfer, transfer-clip."""
+"""The evaluation subcommands: sanity, compare-recipes, eval, diagnose-performers, diagnose-judges,
+prepare-performers, screen-people, screen-transfer, transfer-clip."""
 
 from __future__ import annotations
 
@@ -93,6 +93,27 @@ def cmd_diagnose_performers(args: argparse.Namespace) -> None:
     sizes = DiagnosisSizes.quick() if args.quick else DiagnosisSizes()
     report = diagnose(cache, models, test, performer_windows, sizes, print)
     _write_report(Path(args.out), {"commit": current_commit(), "quick": args.quick, "models": list(models), **report})
+
+
+def cmd_diagnose_judges(args: argparse.Namespace) -> None:
+    from ..data.dataset import load_cache
+    from ..export.publish import current_commit
+    from . import performers as OP
+    from .diagnosis import judges_on_walks
+    from .suite import TEST_STRIDE, WINDOW
+    from .transfer import load_judges
+
+    _use_threads(args)
+    cache = load_cache(Path(args.data))
+    judges, missing = load_judges(Path(args.checkpoints), cache)
+    if missing:
+        print(f"judges not promoted, left out: {', '.join(map(str, missing))}")
+    parts = {}
+    for part in ("validation", "test"):
+        clips, _ = OP.performer_clips(Path(args.performers), cache.spec, part, float(cache.meta["fps"]), WINDOW)
+        parts[part] = judges_on_walks(judges, cache.meta["contents"], clips, WINDOW, TEST_STRIDE)
+        print(part, json.dumps(parts[part]["calibrations"]))
+    _write_report(Path(args.out), {"commit": current_commit(), "window": WINDOW, "stride": TEST_STRIDE, "parts": parts})
 
 
 def cmd_prepare_performers(args: argparse.Namespace) -> None:
@@ -251,6 +272,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         arg("--performers", default=OTHER_PERFORMERS, help="the other-performers archive"),
         arg("--out", default="docs/results/performer-diagnosis.json"),
         arg("--quick", action="store_true", help="a few windows and steps: a smoke test"),
+        THREADS,
+    )
+    add_command(
+        subparsers,
+        "diagnose-judges",
+        cmd_diagnose_judges,
+        "what the content judges call other people's walks (the other-performers validation and test parts), "
+        "as they are and with each clip's mean rotations removed → docs/results/judge-diagnosis.json",
+        CACHE,
+        arg("--checkpoints", default="checkpoints", help="where the judges' weights are"),
+        arg("--performers", default=OTHER_PERFORMERS, help="the other-performers archive"),
+        arg("--out", default="docs/results/judge-diagnosis.json"),
         THREADS,
     )
     add_command(

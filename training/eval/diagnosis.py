@@ -19,7 +19,7 @@ named (SAE and ASAE-Δ by default: the plain and the adversarial autoencoder).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
@@ -145,3 +145,44 @@ def diagnose(
         "decoder_reach": reach,
         "pose_span": pose_span(cache, sets, sizes),
     }
+
+
+# --------------------------------------------------------------------------- the judges on other people
+
+WALK_CONTENTS = ("walk", "walk-turn-left", "walk-turn-right")  # the training data's walks
+CALIBRATIONS = (0.0, 0.5, 1.0)  # each clip's mean rotations removed at this strength (0: as it is)
+
+
+def judges_on_walks(judges: dict, contents: list[str], clips: list, window: int, stride: int) -> dict:
+    """What the content judges (eval/transfer.py load_judges, trained on the 3 actors; `contents`
+    their labels) call other people's walks (performers.is_walk), per judge pair: the share of
+    windows [95 % by clip] read as one of the training data's walk contents, and every label's
+    count, as the clip is and with its mean rotations removed at each of CALIBRATIONS
+    (data/pose.py rotation_offsets: the rig's calibration and the person's average posture,
+    the people screen's per-clip calibration). If removing them turns waves into walks, the
+    judges read the rig and the posture before the motion, and their content verdict on a
+    user's clip says little."""
+    from ..data.pose import offset_rotations, rotation_offsets
+    from . import metrics as M
+    from . import transfer as T
+
+    walks = [c for c in clips if OP.is_walk(c.name)]
+    out: dict = {"clips": [c.name for c in walks], "calibrations": {}}
+    if not walks:
+        return out
+    for strength in CALIBRATIONS:
+        moved = [
+            c
+            if strength == 0
+            else replace(c, poses=offset_rotations(c.poses, rotation_offsets(c.poses, strength), inverse=True))
+            for c in walks
+        ]
+        windows, index = OP.clip_windows(moved, window, stride)  # [N, W, D], [N]
+        rows = {}
+        for pair, j in judges.items():
+            names = np.asarray(contents)[T.labels(j.content, windows)]  # [N]
+            hits = np.isin(names, WALK_CONTENTS).astype(float)
+            counts = {str(n): int(k) for n, k in zip(*np.unique(names, return_counts=True))}
+            rows[pair] = {"walk_share": M.clip_bootstrap_mean(hits, index).to_dict(), "read_as": counts}
+        out["calibrations"][str(strength)] = {"windows": len(windows), "judges": rows}
+    return out
