@@ -1167,8 +1167,10 @@ function release_goals(ctx) {
 			familiar >= PEOPLE_GOALS.familiar,
 		];
 		const met = checks.filter(Boolean).length;
-		const gain = (g) =>
-			`${g >= 0 ? '−' : '+'}${Math.abs(100 * g).toFixed(0)} % ${g >= PEOPLE_GOALS.folder_gain ? '✓' : '✗'}`;
+		const gain = (g) => {
+			const size = Math.abs(100 * g).toFixed(0);
+			return `${size === '0' ? '' : g > 0 ? '−' : '+'}${size} % ${g >= PEOPLE_GOALS.folder_gain ? '✓' : '✗'}`;
+		};
 		rows.push([
 			before === id ? id : `${id} (against ${before})`,
 			`${fixed(p.walks.error_cm.value, 2)}: ${fixed(walksFloor, 2)} × floor, ${fixed(walksSplit, 2)} × test split ${checks[0] ? '✓' : '✗'}`,
