@@ -281,20 +281,26 @@ function screened_losses(r) {
 /** Each screened run against the thesis's weights (D_s 5e-4, no cycle, no D_k), under judges a, in points. */
 function transfer_versus(d) {
 	const thesis = ([, r]) => r.loss_weights[2] === 0.0005 && !r.cycle_weight && !r.content_adversary_weight;
-	const base = Object.entries(d.runs).find(thesis);
-	if (!base) return '';
-	const [baseId, b] = base;
 	const points = (x, y) => {
 		const v = 100 * (x.value - y.value);
 		return `${v >= 0 ? '+' : '−'}${Math.abs(v).toFixed(1)} points`;
 	};
-	const lines = Object.entries(d.runs)
-		.filter((e) => !thesis(e))
-		.map(
-			([id, r]) =>
-				`${id}: content kept ${points(r.transfer.a.content_accuracy, b.transfer.a.content_accuracy)}, target style ${points(r.transfer.a.style_accuracy, b.transfer.a.style_accuracy)}`,
-		);
-	return lines.length ? ` Against ${baseId} (the thesis's weights), judges a: ${lines.join('; ')}.` : '';
+	// Each run against the thesis-weights run of its own style-code size (runs screened before the
+	// size was recorded are d8's)
+	const size = (r) => r.style_code_dim ?? 8;
+	const bases = Object.entries(d.runs).filter(thesis);
+	const parts = bases.map(([baseId, b]) => {
+		const lines = Object.entries(d.runs)
+			.filter((e) => !thesis(e) && size(e[1]) === size(b))
+			.map(
+				([id, r]) =>
+					`${id}: content kept ${points(r.transfer.a.content_accuracy, b.transfer.a.content_accuracy)}, target style ${points(r.transfer.a.style_accuracy, b.transfer.a.style_accuracy)}`,
+			);
+		return lines.length
+			? ` Against ${baseId} (the thesis's weights, style code d${size(b)}), judges a: ${lines.join('; ')}.`
+			: '';
+	});
+	return parts.join('');
 }
 
 /** Transfer losses screened on the validation split at an equal budget. */
