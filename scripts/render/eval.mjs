@@ -1022,14 +1022,20 @@ const JUDGE_DIAGNOSIS = 'docs/results/judge-diagnosis.json';
 /** What the content judges call other people's walks, as they are and calibrated. */
 function judge_diagnosis(ctx) {
 	const d = ctx.json(JUDGE_DIAGNOSIS, 'python -m training diagnose-judges');
+	const pairs = [
+		...new Set(
+			Object.values(d.parts).flatMap((r) => Object.values(r.calibrations).flatMap((c) => Object.keys(c.judges))),
+		),
+	];
 	const rows = [];
 	for (const [part, r] of Object.entries(d.parts)) {
 		for (const [strength, c] of Object.entries(r.calibrations)) {
 			rows.push([
 				`${part} part (${r.clips.length} walk clips, ${c.windows} windows)`,
 				Number(strength) === 0 ? 'as the clip is' : `mean rotations × ${strength} removed`,
-				...Object.keys(c.judges).map((pair) => {
+				...pairs.map((pair) => {
 					const j = c.judges[pair];
+					if (!j) return '—';
 					const read = Object.entries(j.read_as)
 						.sort((a, b) => b[1] - a[1])
 						.map(([label, n]) => `${label} ${n}`)
@@ -1039,7 +1045,6 @@ function judge_diagnosis(ctx) {
 			]);
 		}
 	}
-	const pairs = Object.keys(Object.values(Object.values(d.parts)[0].calibrations)[0]?.judges ?? {});
 	return [
 		table(
 			[
@@ -1072,9 +1077,11 @@ function eval_strength(ctx) {
 			const cells = [...strengths, '1'].map(
 				(k) => `${share(at(k).style_accuracy.value)} / ${share(at(k).content_accuracy.value)}`,
 			);
-			// Strength 0.5 lies between: style above 0's and below 1's, content not below 1's (95 % by clip)
-			const half = at('0.5'),
-				none = at('0.0') ?? at('0'),
+			// Strength 0.5 lies between: style above 0's and below 1's, content not below 1's
+			const key = (k) => strengths.find((s) => Number(s) === k);
+			if (key(0) === undefined || key(0.5) === undefined) return [id, ...cells, '— (no strength 0 or 0.5 rows)'];
+			const half = at(key(0.5)),
+				none = at(key(0)),
 				full = at('1');
 			const between =
 				holds(difference(half.style_accuracy, none.style_accuracy)) === 'higher' &&
@@ -1105,18 +1112,20 @@ function eval_strength(ctx) {
 		const m = t.models[id]?.a;
 		if (!m) return null;
 		const [identity, replace] = [t.models.identity.a, t.models.replace.a];
-		const closer = (key, value) => Math.abs(value - identity[key]) < Math.abs(value - replace[key]);
+		const value = (x) => (typeof x === 'number' ? x : x.value); // FID is a number, geodesic an estimate
+		const closer = (key) =>
+			Math.abs(value(m[key]) - value(identity[key])) < Math.abs(value(m[key]) - value(replace[key]));
 		const checks = [
 			[`target style ≥ ${share(TRANSFER_GOALS.style)}`, m.style_accuracy.value >= TRANSFER_GOALS.style],
 			[`source content ≥ ${share(TRANSFER_GOALS.content)}`, m.content_accuracy.value >= TRANSFER_GOALS.content],
-			['content FID closer to identity than to replace', closer('content_fid', m.content_fid)],
-			['geodesic distance closer to identity than to replace', closer('geodesic_rad', m.geodesic_rad.value)],
+			['content FID closer to identity than to replace', closer('content_fid')],
+			['geodesic distance closer to identity than to replace', closer('geodesic_rad')],
 		];
 		return `${id}: ${checks.map(([what, ok]) => `${what} ${ok ? '✓' : '✗'}`).join('; ')}`;
 	};
 	const plus = Object.keys(t.models).filter((id) => id.startsWith('dasae-plus'));
 	out.push(
-		`The strength moves each transfer's style code from the source window's own (0: its reconstruction) toward the target's, (1 − k)·own + k·target, as the page's *Transfer strength* does; the plain decodes are judged as in the table above (${t.source_windows} test windows, each to every other style). The strength goal: at 0.5 the target style is recognised more often than at 0 and less often than at 1, and the content is kept at least as often as at 1 (each difference's 95 % interval by clip).`,
+		`The strength moves each transfer's style code from the source window's own (0: its reconstruction) toward the target's, (1 − k)·own + k·target, as the page's *Transfer strength* does; the plain decodes are judged as in the table above (${t.source_windows} test windows, each to every other style). The strength goal: at 0.5 the target style is recognised more often than at 0 and less often than at 1, and the content is kept at least as often as at 1 (each difference of two estimates, its interval combined from their 95 % intervals by clip, as \`difference\` above).`,
 		'',
 		...(plus.length
 			? [`The style-transfer issue's goals (judge pair a, the estimates): ${plus.map(goal).join('. ')}.`, '']
@@ -1138,19 +1147,31 @@ const PEOPLE_GOALS = {
 	g2t: 1.5, // generated-to-test distance ≤ 1.5 × the validation-to-test reference
 	familiar: 0.8, // ≥ 80 % of the test part's clips read typical or unusual
 };
-// A model new in this release is held against the last release's model it was fine-tuned from.
-const PREDECESSOR = { 'dasae-plus-d8-delta': 'dasae-d8-delta' };
+/**
+ * A model new in this release is held against the last release's model it was fine-tuned from:
+ * its manifest recipe's warm start, `checkpoints/<that model>/weights.pt`.
+ */
+function predecessors(ctx) {
+	const manifest = ctx.maybe_json('public/models/manifest.json');
+	const out = {};
+	for (const m of manifest?.models ?? []) {
+		const from = /^checkpoints\/([^/]+)\/weights\.pt$/.exec(m.recipe?.warm_start ?? '')?.[1];
+		if (from && from !== m.id) out[m.id] = from;
+	}
+	return out;
+}
 
 /** The other-people issue's goals, each shipped model of this release against the last release's. */
 function release_goals(ctx) {
 	const now = report(ctx);
 	const last = ctx.json(LAST_RELEASE_REPORT, "the previous release's python -m training eval");
 	const perf = now.tables.performers.models;
+	const predecessor = predecessors(ctx);
 	const cell = (value, goal, text) => `${text} ${value <= goal ? '✓' : '✗'}`;
 	const ratio = (a, b) => a.value / b.value;
 	const rows = [];
 	for (const id of Object.keys(now.models).filter((id) => now.models[id].shipped)) {
-		const before = PREDECESSOR[id] ?? id;
+		const before = predecessor[id] ?? id;
 		const p = perf[id]?.test,
 			q = last.tables.performers.models[before]?.test;
 		const split = now.tables.reconstruction.models[id]?.cm_per_joint,

@@ -50,7 +50,8 @@ export function machine_text(m) {
 	const before = load_before(m);
 	const after = m.load_average_1min_after ?? nested_load(m)?.after;
 	const during = m.load_average_1min_measuring;
-	// Busy is judged before and as it measured: the load after the run counts the run's own processes
+	// Busy is judged before and as it measured (sampled once the build is done, before the
+	// browser's work): the load after the run is mostly the run's own browser
 	const peak = Math.max(before, during ?? 0);
 	const probes = [
 		m.wasm_gemm ? `WASM GEMM ${fixed(m.wasm_gemm.gflops, 1)} GFLOP/s in the page` : null,

@@ -130,6 +130,14 @@ function generative_shipped(ctx) {
 	].join('\n');
 }
 
+/** The shipped adversarial models against the reconstruction tolerance (RECONSTRUCTION_TOLERANCE × SAE's error), by rule. */
+function adversarial_within(adversarial) {
+	const over = adversarial.filter(([, m]) => m.rad_vs_sae > RECONSTRUCTION_TOLERANCE);
+	if (!over.length)
+		return `Every shipped adversarial model reconstructs within ${RECONSTRUCTION_TOLERANCE}× SAE's error`;
+	return `${adversarial.length - over.length} of ${adversarial.length} shipped adversarial models reconstruct within ${RECONSTRUCTION_TOLERANCE}× SAE's error; ${list(over.map(([id]) => id))} ${over.length === 1 ? 'does' : 'do'} not`;
+}
+
 function generative_notes(ctx) {
 	const s = ctx.json(shipped_sanity_path(ctx), 'python -m training sanity');
 	const shipped = shipped_ids(ctx);
@@ -143,7 +151,7 @@ function generative_notes(ctx) {
 	const lines = [
 		`The style classifier recognises the style of ${pct(s.style_classifier_val_accuracy)} of real validation windows.`,
 		'',
-		`Every shipped adversarial model reconstructs within ${fixed(100 * (Math.max(...adversarial.map(([, m]) => m.rad_vs_sae)) - 1), 0)} % of SAE's error ` +
+		`${adversarial_within(adversarial)} ` +
 			`(${list(adversarial.map(([id, m]) => `${id} ${fixed(m.rad_vs_sae, 2)}×`))}); ${best[0]} reconstructs best (${fixed(best[1].rad_per_joint, 4)} rad / joint).`,
 	];
 	if (

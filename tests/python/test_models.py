@@ -24,7 +24,7 @@ from training.export.fixtures import synthetic_motion
 from training.export.graphs import io_names
 from training.export.onnx import decoder_example, export_model, register_models
 from training.export.promote import promote
-from training.export.publish import ATTRIBUTION, OTHER_PEOPLE_ATTRIBUTION, model_attribution
+from training.export.publish import ATTRIBUTION, OTHER_PEOPLE_ATTRIBUTION, manifest_attribution, model_attribution
 from training.models.checkpoint import (
     CheckpointError,
     data_signature,
@@ -336,11 +336,15 @@ def test_other_peoples_sources_are_credited_once_a_model_trained_on_them(tmp_pat
     assert line.startswith(model_attribution(0.0)) and all(s["short"] in line for s in OTHER_PEOPLE_ATTRIBUTION)
     public = tmp_path / "public"
     manifest = json.loads(register_models(public, [{"id": "a", "recipe": {"unlabelled_fraction": 0.0}}]).read_text())
-    assert "attribution" not in manifest
+    assert manifest["attribution"] == ATTRIBUTION
     entries = [{"id": "b", "recipe": {"unlabelled_fraction": 0.1}}]
     manifest = json.loads(register_models(public, entries).read_text())
     assert manifest["attribution"]["also_trained_on"] == OTHER_PEOPLE_ATTRIBUTION
     assert manifest["attribution"]["license"] == ATTRIBUTION["license"]
+    # publish-skeleton after export keeps the credit; b retrained without other people drops it
+    assert manifest_attribution(manifest["models"])["also_trained_on"] == OTHER_PEOPLE_ATTRIBUTION
+    manifest = json.loads(register_models(public, [{"id": "b", "recipe": {"unlabelled_fraction": 0.0}}]).read_text())
+    assert manifest["attribution"] == ATTRIBUTION
 
 
 DDP_WORKER = """
@@ -480,3 +484,48 @@ def test_train_command_line_overrides_reach_the_recorded_config():
     assert plain.standardize_code is False
     default = _config_from_args(build_parser().parse_args(["train", "--model", "dasae", "--data", "cache"]))
     assert default.loss_weights == (1.0, 1e-3, 5e-4, 1e-2) and default.name == "dasae-d3-delta"
+
+
+def test_the_pages_transfer_keeps_the_clip_at_strength_0_and_a_saved_classifier_reads_without_its_cache(
+    tiny_cache, tmp_path
+):
+    """eval/page_transfer.py, the e2e test's reference: at strength 0 the change is none, so the
+    residual transfer is the clip from its encoded window on; at 1 the target's style code is
+    decoded; and a content classifier saved as train-style-classifier saves it loads from its
+    weights alone (styleclf.classifier_from_weights) and reads as the original."""
+    from training.eval.page_transfer import central_window, read_classifier, residual_transfer
+    from training.models.checkpoint import STYLE_CLASSIFIER, CheckpointError, data_signature, save_checkpoint
+    from training.models.styleclf import build_classifier, classifier_from_weights
+
+    cache = load_cache(tiny_cache)
+    config = TrainConfig(kind="dasae", style_code_dim=3, **TINY)
+    ae = build_model(config, cache.meta).eval().ae
+    poses = np.asarray(cache.clip_poses(cache.split("train")[0]), dtype=np.float64)[:70]  # [F, D]
+    target = np.array([1.0, -0.5, 0.25], dtype=np.float32)
+    start, _ = central_window(len(poses), config.window)
+    still = residual_transfer(ae, config.window, poses, target, 0.0, frames=20)
+    assert still.start == start and still.poses.shape == (min(20, len(poses) - start), poses.shape[1])
+    assert np.allclose(still.poses, poses[start : start + len(still.poses)], atol=1e-5)
+    assert np.array_equal(still.style_code, still.own_style_code)
+    moved = residual_transfer(ae, config.window, poses, target, 1.0, frames=20)
+    assert np.allclose(moved.style_code, target) and not np.allclose(moved.poses, still.poses)
+
+    classifier = build_classifier(cache.meta, "content", (8,)).eval()
+    path = tmp_path / "content" / "weights.pt"
+    save_checkpoint(
+        path,
+        {
+            "kind": STYLE_CLASSIFIER,
+            "config": {"label": "content", "sizes": [8]},
+            "data": data_signature(cache.meta),
+            "model": classifier.state_dict(),
+        },
+    )
+    loaded, labels = classifier_from_weights(path, "content")
+    assert labels == list(cache.meta["contents"])
+    read = read_classifier(loaded, 51, poses, labels)
+    assert read == pytest.approx(read_classifier(classifier, 51, poses, labels)) and sum(
+        read.values()
+    ) == pytest.approx(1.0)
+    with pytest.raises(CheckpointError, match="not a style-classifier checkpoint"):
+        classifier_from_weights(path, "style")

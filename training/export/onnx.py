@@ -29,9 +29,8 @@ from .familiarity import familiarity_scale
 from .graphs import DecoderGraph, EncoderGraph, StyleClassifierGraph, io_names
 from .model_fixtures import write_model_fixture
 from .publish import (
-    ATTRIBUTION,
-    OTHER_PEOPLE_ATTRIBUTION,
     current_commit,
+    manifest_attribution,
     model_attribution,
     read_manifest,
     sha256_of,
@@ -253,9 +252,7 @@ def register_models(public: Path, entries: list[dict]) -> Path:
     manifest = read_manifest(public)
     keep = [m for m in manifest.get("models", []) if m["id"] not in {e["id"] for e in entries}]
     manifest["models"] = keep + entries
-    # The other people's sources join the manifest's attribution once a model trained on them
-    if any(m["recipe"].get("unlabelled_fraction", 0) > 0 for m in manifest["models"]):
-        manifest["attribution"] = {**ATTRIBUTION, "also_trained_on": OTHER_PEOPLE_ATTRIBUTION}
+    manifest["attribution"] = manifest_attribution(manifest["models"])
     return write_manifest(public, manifest)
 
 

@@ -58,6 +58,15 @@ OTHER_PEOPLE_ATTRIBUTION = [
 ]
 
 
+def manifest_attribution(models: list[dict]) -> dict:
+    """The manifest's `attribution`: the training data's, and the other people's sources once a
+    model entry's recipe trained on them (publish_skeleton and export both write it, so neither
+    drops what the other added)."""
+    if any(m.get("recipe", {}).get("unlabelled_fraction", 0) > 0 for m in models):
+        return {**ATTRIBUTION, "also_trained_on": OTHER_PEOPLE_ATTRIBUTION}
+    return dict(ATTRIBUTION)
+
+
 def model_attribution(unlabelled_fraction: float) -> str:
     """A model entry's one-line attribution: the training data's, and the other people's
     sources when the model trained on them."""
@@ -140,7 +149,7 @@ def publish_skeleton(cache: Cache, public: Path) -> list[Path]:
             "fps": cache.meta["fps"],
             "pose_dim": cache.spec.dim,
             "skeleton": {"file": "../skeleton.json", "sha256": sha256_of(skeleton_path)},
-            "attribution": ATTRIBUTION,
+            "attribution": manifest_attribution(manifest.get("models", [])),
         }
     )
     manifest.setdefault("models", [])

@@ -512,7 +512,7 @@ export class ExplorerPanel {
 				'p',
 				{ class: 'explorer-attribution' },
 				'Models trained on Bandai-Namco-Research-Motiondataset-2 · CC BY-NC 4.0 · non-commercial use only; ' +
-					"some also on other people's motion (ReActIdle, CMU): see About.",
+					"some also on other people's motion (their sources in About).",
 			),
 		);
 		// Mounted on first opening: until then the page has only the Open… file input.
