@@ -10,7 +10,7 @@
  * rule `holds`, never typed.
  */
 
-import { int, table } from './format.mjs';
+import { int, list, table } from './format.mjs';
 
 /** The evaluation of the models in the tree: docs/results.md's evaluation section and the README's rows. */
 export const EVAL_REPORT = 'docs/results/eval.json';
@@ -1213,6 +1213,7 @@ function release_goals(ctx) {
 			`${met} of ${checks.length}`,
 		]);
 	}
+	const rejected = ctx.maybe_json(REJECTED_REPORT);
 	return [
 		table(
 			[
@@ -1232,8 +1233,24 @@ function release_goals(ctx) {
 		'',
 		`This release evaluated at commit \`${now.commit.slice(0, 7)}\`, the last at \`${last.commit.slice(0, 7)}\`; every number is an estimate of the report's (its 95 % interval by clip is in the tables above), ✓ when the estimate meets the goal. Errors are reconstruction in ${SPACE_CM} on the other-performers test part (by rig folder) and the training data's test split; the walks are the test part's clips of a content the training data has. Skating pools all contact steps of ${int(now.sizes.generated)} prior samples (per-content skating needs a content, which a prior sample has not), and G2T is the distances table's, against the validation split's distance to the test split at the same set size.`,
 		'',
-		`<sub>Rendered by \`npm run docs\` from \`${EVAL_REPORT}\` and \`${LAST_RELEASE_REPORT}\`; do not edit.</sub>`,
+		...(rejected ? [rejected_text(now, rejected), ''] : []),
+		`<sub>Rendered by \`npm run docs\` from ${list([EVAL_REPORT, LAST_RELEASE_REPORT, ...(rejected ? [REJECTED_REPORT] : [])].map((f) => `\`${f}\``))}; do not edit.</sub>`,
 	].join('\n');
+}
+
+/** The evaluation of the release's fine-tune of the shipped DASAE, which the release does not ship. */
+const REJECTED_REPORT = 'docs/results/release/dasae-d8-delta-finetune.json';
+
+/** That fine-tune against the weights shipped under its id: transfer (judge a) and other people's folders. */
+function rejected_text(now, rejected) {
+	const id = Object.keys(rejected.tables.style.models).find((k) => k.startsWith('dasae'));
+	const [mine, shipped] = [rejected.tables.style.models[id]?.a, now.tables.style.models[id]?.a];
+	const [p, q] = [rejected.tables.performers.models[id]?.test, now.tables.performers.models[id]?.test];
+	if (!mine || !shipped || !p || !q) return '';
+	const folders = Object.keys(FOLDERS)
+		.map((f) => `${FOLDERS[f]} ${fixed(q.folders[f].error_cm.value, 2)} → ${fixed(p.folders[f].error_cm.value, 2)}`)
+		.join(', ');
+	return `Not shipped: the release's fine-tune of ${id} (the same recipe with other people's motion, evaluated at commit \`${rejected.commit.slice(0, 7)}\`). On the test split it recognised the target style in ${pct(mine.style_accuracy)} of its transfers and kept the content in ${pct(mine.content_accuracy)}, against ${pct(shipped.style_accuracy)} and ${pct(shipped.content_accuracy)} for the shipped weights (judge pair a); on the other-performers test part, shipped → fine-tune, ${SPACE_CM}: ${folders}.`;
 }
 
 export const EVAL_BLOCKS = {
