@@ -1149,7 +1149,7 @@ const PEOPLE_GOALS = {
 };
 /**
  * A model new in this release is held against the last release's model it was fine-tuned from:
- * its manifest recipe's warm start, `checkpoints/<that model>/weights.pt`.
+ * its manifest recipe's warm start, `checkpoints/<id>/weights.pt` of another id.
  */
 function predecessors(ctx) {
 	const manifest = ctx.maybe_json('public/models/manifest.json');
