@@ -7,7 +7,7 @@
  * Every verdict is computed from the numbers against the named goals below (issue 14).
  */
 
-import { commit_of, fixed, int, list, machine_text, source, table } from './format.mjs';
+import { commit_of, fixed, int, list, machine_text, pct, source, table } from './format.mjs';
 
 export const INTERACTIVE = 'bench/results/interactive.json';
 export const FIRST_FRAME = 'bench/results/first-frame.json';
@@ -94,9 +94,6 @@ function interactive_run(ctx) {
 	].join('\n');
 }
 
-/** 0.42 → "42 %". */
-const share = (x) => `${Math.round(100 * x)} %`;
-
 function interactive_table(ctx) {
 	const r = ctx.maybe_json(INTERACTIVE);
 	if (r === null) return not_measured(INTERACTIVE, 'npm run bench:interactive');
@@ -146,7 +143,7 @@ function interactive_table(ctx) {
 				? ''
 				: `; split, the message to the worker ${ms(single.p50_toWorker_ms)} and ${ms(grid.p50_toWorker_ms)} ms, the answer's way back to the page ${ms(single.p50_fromWorker_ms)} and ${ms(grid.p50_fromWorker_ms)} ms, ` +
 					`of which the main thread spent ${ms(single.p50_frameWork_ms)} and ${ms(grid.p50_frameWork_ms)} ms in the browser's own work for a frame after render() ` +
-					`(${share(single.p50_frameWork_ms / single.p50_fromWorker_ms)} and ${share(grid.p50_frameWork_ms / grid.p50_fromWorker_ms)} of the way back; p95 ${ms(single.p95_frameWork_ms)} and ${ms(grid.p95_frameWork_ms)} ms)`) +
+					`(${pct(single.p50_frameWork_ms / single.p50_fromWorker_ms, 0)} and ${pct(grid.p50_frameWork_ms / grid.p50_fromWorker_ms, 0)} of the way back; p95 ${ms(single.p95_frameWork_ms)} and ${ms(grid.p95_frameWork_ms)} ms)`) +
 			'); for a foot lock the solving summed over its ~12 ms slices. ' +
 			'State update: the input handler and the store (for a slider also the scene assembly). The rest: waiting for the decode in flight ' +
 			'(a newer slider position replaces one still waiting) and for the next animation frame, and for a foot lock what the page did between its slices (each slice is its own task).',

@@ -8,7 +8,7 @@ import { readFileSync } from 'node:fs';
 import { mkdir, writeFile } from 'node:fs/promises';
 import { join } from 'node:path';
 import { runnerImport } from 'vite';
-import { until_classified } from './classified.mjs';
+import { set_strength, until_classified } from './classified.mjs';
 import { drop_file } from './drop.mjs';
 
 const state = (page) =>
@@ -421,10 +421,7 @@ export function register_explorer_tests({ test, until, assert, artifacts, root }
 		// Strength 0 decodes the content clip with its own style code: the transfer view is the content reconstruction.
 		const strength = async (value) => {
 			s = await state(page);
-			await page.getByLabel('Transfer strength').evaluate((input, v) => {
-				input.value = v;
-				input.dispatchEvent(new Event('input', { bubbles: true }));
-			}, String(value));
+			await set_strength(page, value);
 			await decoded(page, s.sceneRequest, `setting the strength to ${value}`);
 			return state(page);
 		};
@@ -513,16 +510,7 @@ export function register_explorer_tests({ test, until, assert, artifacts, root }
 		const STRENGTHS = [0, 0.25, 0.5, 0.75, 1];
 		const readings = [];
 		for (const k of STRENGTHS)
-			readings.push(
-				await read_after(
-					() =>
-						page.getByLabel('Transfer strength').evaluate((input, v) => {
-							input.value = v;
-							input.dispatchEvent(new Event('input', { bubbles: true }));
-						}, String(k)),
-					`setting the strength to ${k}`,
-				),
-			);
+			readings.push(await read_after(() => set_strength(page, k), `setting the strength to ${k}`));
 		// The source content is what the content classifier calls the walk at strength 0 (its reconstruction).
 		const top = readings.map((r) => Object.entries(r.content).reduce((a, b) => (b[1] > a[1] ? b : a))[0]);
 		const source = top[0];

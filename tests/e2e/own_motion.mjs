@@ -13,7 +13,7 @@ import { mkdtemp, readFile, rm, writeFile } from 'node:fs/promises';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { archive_missing, OTHER_PERFORMERS, unpack_clips } from '../../scripts/dataset_archive.mjs';
-import { until_classified } from './classified.mjs';
+import { set_strength, until_classified } from './classified.mjs';
 import { drop_file } from './drop.mjs';
 
 /** Joint names, their offsets, frame time and each frame's first three channels (the root's position) of a BVH text. */
@@ -298,15 +298,7 @@ export function register_own_motion_tests({ test, until, assert, root }) {
 						full.views[1].includes('your clip + the change'),
 					`not a residual transfer of the dropped clip: ${JSON.stringify(full.views)}`,
 				);
-				const setStrength = (value) =>
-					settled(
-						() =>
-							page.getByLabel('Transfer strength').evaluate((input, v) => {
-								input.value = v;
-								input.dispatchEvent(new Event('input', { bubbles: true }));
-							}, String(value)),
-						`setting the strength to ${value}`,
-					);
+				const setStrength = (value) => settled(() => set_strength(page, value), `setting the strength to ${value}`);
 				const none = await setStrength(0);
 				await setStrength(1);
 

@@ -23,7 +23,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from ..data.dataset import Cache
-from ..eval.performers import PerformerClip, is_walk, performer_clips
+from ..eval.performers import WALK_CONTENTS, PerformerClip, is_walk, performer_clips
 from .em import score_all
 from .export import FRAME_STEP, clip_features, content_posterior, load_params
 from .features import Pca
@@ -31,7 +31,6 @@ from .params import ChmmParams
 from .sequences import MIN_FRAMES, pack
 
 PARTS = ("validation", "test")  # the train-allowed part is for training, not measuring
-WALK_CONTENTS = ("walk", "walk-turn-left", "walk-turn-right")
 
 
 def clip_reading(clip: PerformerClip, params: ChmmParams, pca: Pca, contents: list[str], threshold: float) -> dict:

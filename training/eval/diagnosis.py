@@ -149,7 +149,6 @@ def diagnose(
 
 # --------------------------------------------------------------------------- the judges on other people
 
-WALK_CONTENTS = ("walk", "walk-turn-left", "walk-turn-right")  # the training data's walks
 CALIBRATIONS = (0.0, 0.5, 1.0)  # each clip's mean rotations removed at this strength (0: as it is)
 
 
@@ -181,7 +180,7 @@ def judges_on_walks(judges: dict, contents: list[str], clips: list, window: int,
         rows = {}
         for pair, j in judges.items():
             names = np.asarray(contents)[T.labels(j.content, windows)]  # [N]
-            hits = np.isin(names, WALK_CONTENTS).astype(float)
+            hits = np.isin(names, OP.WALK_CONTENTS).astype(float)
             counts = {str(n): int(k) for n, k in zip(*np.unique(names, return_counts=True))}
             rows[pair] = {"walk_share": M.clip_bootstrap_mean(hits, index).to_dict(), "read_as": counts}
         out["calibrations"][str(strength)] = {"windows": len(windows), "judges": rows}

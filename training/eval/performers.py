@@ -106,6 +106,9 @@ def folder_of(member: str) -> str:
     return parts[-2] if len(parts) >= 2 else ""
 
 
+WALK_CONTENTS = ("walk", "walk-turn-left", "walk-turn-right")  # the training data's contents a walk is
+
+
 def is_walk(member: str) -> bool:
     """Whether a clip is a walk, the content of the archive the training data also has.
 

@@ -703,14 +703,18 @@ def transferred(
     `strengths`: the style code (1 − k)·own + k·target."""
     codes = encode(m.ae, windows, styles)
     style_codes = None
-    at_strength: dict[float, np.ndarray] = {}
     if style_input(m.config.kind) == "code":
         train_style_codes, train_style = ctx.codes_of(m)[1], ctx.data.train.style
         style_codes = np.stack([train_style_codes[rng.choice(np.flatnonzero(train_style == t))] for t in target])
-        own = codes[1][source]  # [K, k]
-        at_strength = {k: decode(m.ae, codes[0][source], own + k * (style_codes - own), WINDOW) for k in strengths}
     outputs = decode(m.ae, codes[0][source], condition(m.ae, target, style_codes), WINDOW)
     reconstructed = decode(m.ae, codes[0], condition(m.ae, styles, *codes[1:]), WINDOW)[source]
+    at_strength: dict[float, np.ndarray] = {}
+    if style_codes is not None:
+        own = codes[1][source]  # [K, k]
+        at_strength = {  # strength 0 is the own style code: the reconstruction above
+            k: reconstructed if k == 0 else decode(m.ae, codes[0][source], own + k * (style_codes - own), WINDOW)
+            for k in strengths
+        }
     return outputs, residual_edit(windows[source], reconstructed, outputs), at_strength
 
 

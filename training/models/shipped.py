@@ -101,9 +101,9 @@ TRAINED_BY_TRAIN_RELEASE = tuple(
 
 # DASAE+ ships beside the DASAE it was fine-tuned from, which stays selectable with the weights
 # of the release before (the style-transfer issue). train-release fine-tunes that DASAE too, and
-# its run is not shipped: evaluated on the test split, its transfers kept no more content and
-# far fewer of them took the target style than the shipped weights', for other people's idling
-# reconstructed better (measured in the release's evaluation, the other-people issue's note).
+# its run is not shipped: on the test split its transfers took the target style far less often
+# than the shipped weights' and kept no more content, though it reconstructed other people's
+# idling better (docs/results/release/dasae-d8-delta-finetune.json).
 SHIPPED_DASAE_ID = "dasae-d8-delta"
 EXPORTED_MODEL_IDS = ("sae", "asae-delta", "casae-delta", "asfsae-delta", SHIPPED_DASAE_ID, DASAE_PLUS_ID)
 # The page's name for a model that is its kind with losses the thesis lacks (else the thesis's)

@@ -169,10 +169,15 @@ def load_classifier(path: Path, cache: Cache, label: str = "style") -> tuple[Sty
     saved = _load(path, cache)
     if saved["config"].get("label", "style") != label:
         raise CheckpointError(f"{path}: a {saved['config'].get('label', 'style')} classifier, not a {label} one")
-    model = build_classifier(cache.meta, label, tuple(saved["config"].get("sizes", (100, 100))))
+    return _built(saved, cache.meta, label), saved
+
+
+def _built(saved: dict, meta: dict, label: str) -> StyleClassifier:
+    """The classifier of a loaded checkpoint, in eval mode; `meta` gives its shapes (its pose
+    normaliser comes from the weights)."""
+    model = build_classifier(meta, label, tuple(saved["config"].get("sizes", (100, 100))))
     model.load_state_dict(saved["model"])
-    model.eval()
-    return model, saved
+    return model.eval()
 
 
 def classifier_from_weights(path: Path, label: str) -> tuple[StyleClassifier, list[str]]:
@@ -184,6 +189,4 @@ def classifier_from_weights(path: Path, label: str) -> tuple[StyleClassifier, li
         raise CheckpointError(f"{path}: not a {label}-classifier checkpoint")
     dim = saved["data"]["dim"]
     meta = {**saved["data"], "mean_pose": [0.0] * dim, "std_pose": [1.0] * dim}  # overwritten by the weights
-    model = build_classifier(meta, label, tuple(saved["config"].get("sizes", (100, 100))))
-    model.load_state_dict(saved["model"])
-    return model.eval(), list(saved["data"][label + "s"])
+    return _built(saved, meta, label), list(saved["data"][label + "s"])
