@@ -75,9 +75,12 @@ const PARTS = [
  */
 function summary(samples, pending) {
 	const out = { samples: samples.length, waiting_at_the_end: pending };
-	const page = samples.filter((s) => s.frameWorkMs !== undefined).map((s) => ({ pageMs: s.totalMs - s.frameWorkMs }));
+	const values_of = (part) =>
+		part === 'pageMs'
+			? samples.filter((s) => s.frameWorkMs !== undefined).map((s) => s.totalMs - s.frameWorkMs)
+			: samples.map((s) => s[part]).filter((v) => v !== undefined);
 	for (const part of [...PARTS, 'pageMs']) {
-		const values = (part === 'pageMs' ? page : samples).map((s) => s[part]).filter((v) => v !== undefined);
+		const values = values_of(part);
 		if (values.length === 0) continue;
 		const name = part.replace(/Ms$/, '');
 		out[`p50_${name}_ms`] = round(quantile(values, 0.5));
