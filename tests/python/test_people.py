@@ -99,11 +99,52 @@ def test_dasae_cycle_and_content_adversary_train_and_are_dasae_s_alone(cache_dir
     assert model.disc.content_from_code is not None and model.disc.content_from_code[-1].out_features == len(
         cache.meta["contents"]
     )
-    for field in ("cycle_weight", "content_adversary_weight"):
+    for field in ("cycle_weight", "content_adversary_weight", "transfer_content_weight", "transfer_style_weight"):
         with pytest.raises(ConfigError, match="DASAE"):
             TrainConfig(kind="asae", **{field: 0.1})
     with pytest.raises(ConfigError, match="unlabelled_fraction"):
         TrainConfig(kind="asae", unlabelled_fraction=1.0)
+
+
+def test_classifiers_in_the_transfer_loss_are_read_frozen_and_stay_out_of_the_checkpoint(cache_dir, tmp_path):
+    from training.models.checkpoint import CheckpointError
+    from training.models.shipped import LOSS_CLASSIFIERS
+    from training.models.styleclf import build_classifier
+    from training.models.train import attach_loss_classifiers_
+
+    torch.manual_seed(0)
+    cache = load_cache(cache_dir)
+    config = TrainConfig(
+        kind="dasae",
+        style_code_dim=3,
+        transfer_content_weight=1.0,
+        transfer_style_weight=1.0,
+        loss_classifiers=str(tmp_path),
+        **TINY,
+    )
+    model = build_model(config, cache.meta)
+    with pytest.raises(CheckpointError, match=r"loss-style/weights\.pt"):
+        attach_loss_classifiers_(model, config, cache)
+    assert {LOSS_CLASSIFIERS["style"]["name"], LOSS_CLASSIFIERS["content"]["name"]} == {"loss-style", "loss-content"}
+    style_clf, content_clf = (build_classifier(cache.meta, label, (8,)) for label in ("style", "content"))
+    frozen = {k: v.clone() for k, v in content_clf.state_dict().items()}
+    model.attach_loss_classifiers(style_clf, content_clf)
+    optimizers = make_optimizers(model, config)
+    windows = WindowSet.from_cache(cache, "train")
+    ids, offsets = windows.starts(config.window, config.stride)
+    pose, mask, style, content = windows.gather(ids[:16], offsets[:16], config.window)
+    first = train_step(model, model, optimizers, config, pose, mask, style, content)
+    for _ in range(30):
+        last = train_step(model, model, optimizers, config, pose, mask, style, content)
+    # the autoencoder learns to please the frozen classifiers, which do not learn (the synthetic
+    # walks are of one content: its cross-entropy is 0 there)
+    assert last["transfer_style"] < first["transfer_style"], (first, last)
+    assert last["transfer_content"] == 0.0 and len(cache.meta["contents"]) == 1
+    for key, value in content_clf.state_dict().items():
+        assert torch.equal(value, frozen[key]), key
+    assert not any("classifier" in key or "loss" in key for key in model.state_dict())
+    model.eval()
+    assert "transfer_content" not in model(pose, style, "autoencoder")  # validation: reconstruction alone
 
 
 def test_calibration_removes_a_clip_s_constant_offsets_and_restores_them(cache_dir):

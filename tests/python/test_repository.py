@@ -16,8 +16,10 @@ MAX_FILE_BYTES = 2 * 1024 * 1024
 # judges that eval/transfer.py reads, and from 14 MiB for the screens of the other-people and
 # style-transfer issues (docs/results/people-screen.json, transfer-screen.json) and the next
 # release's DASAE+ weights (~1.4 MiB) beside the shipped DASAE, and from 16 MiB for the release's
-# comparison with the last (docs/results/last-release/eval.json, 0.5 MiB) and its sanity report.
-MAX_TOTAL_BYTES = 18 * 1024 * 1024
+# comparison with the last (docs/results/last-release/eval.json, 0.5 MiB) and its sanity report,
+# and from 18 MiB for the classifiers a transfer loss reads (shipped.LOSS_CLASSIFIERS, 1.2 MiB)
+# and latent-space IK's golden fixture and benchmark set.
+MAX_TOTAL_BYTES = 20 * 1024 * 1024
 EXEMPT = ("public/", "docs/images/")  # the shipped app's assets and the README's pictures
 
 

@@ -80,6 +80,8 @@ def transfer_screen(
                 "loss_weights": list(m.config.loss_weights or ()),
                 "cycle_weight": m.config.cycle_weight,
                 "content_adversary_weight": m.config.content_adversary_weight,
+                "transfer_content_weight": m.config.transfer_content_weight,
+                "transfer_style_weight": m.config.transfer_style_weight,
                 "style_code_dim": m.config.style_code_dim,
                 "minutes": m.minutes,
                 "epochs": m.epochs,

@@ -142,18 +142,16 @@ def cmd_train_style_classifier(args: argparse.Namespace) -> None:
 
 
 def cmd_train_judges(args: argparse.Namespace) -> None:
-    from .shipped import JUDGES
+    from .shipped import JUDGES, LOSS_CLASSIFIERS
     from .styleclf import StyleClassifierConfig, train_style_classifier
 
-    for pair, judges in JUDGES.items():
-        for label, fields in judges.items():
+    for group in (*JUDGES.values(), LOSS_CLASSIFIERS):
+        for fields in group.values():
             config = StyleClassifierConfig(time_budget_minutes=args.minutes, threads=args.threads or 0, **fields)
             if (Path(args.checkpoints) / config.run_name / "weights.pt").exists():
-                print(f"judge {pair} {label}: {args.checkpoints}/{config.run_name}/weights.pt is there")
+                print(f"{config.run_name}: {args.checkpoints}/{config.run_name}/weights.pt is there")
                 continue
-            print(
-                f"judge {pair} {label}: run folder {train_style_classifier(config, Path(args.data), Path(args.runs))}"
-            )
+            print(f"{config.run_name}: run folder {train_style_classifier(config, Path(args.data), Path(args.runs))}")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -286,8 +284,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         subparsers,
         "train-judges",
         cmd_train_judges,
-        "the classifiers that judge style transfer "
-        "(shipped.JUDGES: two style/content pairs) not yet promoted into --checkpoints; then promote them",
+        "the classifiers that judge style transfer (shipped.JUDGES: two style/content pairs) and the "
+        "separate pair a loss may read (shipped.LOSS_CLASSIFIERS) not yet promoted into --checkpoints; "
+        "then promote them",
         DATA_REQUIRED,
         RUNS,
         arg("--checkpoints", default="checkpoints", help="folder of <id>/weights.pt"),

@@ -66,6 +66,8 @@ RECIPE_FIELDS = (
     "unlabelled_fraction",
     "cycle_weight",
     "content_adversary_weight",
+    "transfer_content_weight",
+    "transfer_style_weight",
     "code_segments",
 )
 
@@ -180,6 +182,17 @@ class TrainConfig:
     # reversed into the encoder (as D_s removes style from the content code, §7.1.3): the
     # style code then cannot carry what was done. Trained on the labelled windows only.
     content_adversary_weight: float = 0.0
+    # Classifiers in the loss (issue 25): each window's transfer (its content code decoded with
+    # another window's style code, as the cycle's) is read by frozen LSTM classifiers trained on
+    # the training split alone (shipped.LOSS_CLASSIFIERS: other seeds than the judges, never the
+    # judges, which stay the instrument), and the cross-entropy of the content one against the
+    # source window's content label, of the style one against the target window's style label,
+    # weighs in with these weights (on the scale of D_c's, table 8.7's 1e-2). Labelled windows only.
+    transfer_content_weight: float = 0.0
+    transfer_style_weight: float = 0.0
+    # The folder of the loss classifiers' weights-only checkpoints (<name>/weights.pt), relative
+    # to the repository, read when either weight above is positive.
+    loss_classifiers: str = "checkpoints"
     epochs: int = 40
     time_budget_minutes: float = 30.0  # stop (and keep the best checkpoint) when spent; CPU time on a CPU (loop.py)
     grad_clip: float = 25.0
@@ -222,8 +235,17 @@ class TrainConfig:
             raise ConfigError(f"{self.kind}: code_segments is for the autoencoders with a plain code (not SVAE)")
         if not 0.0 <= self.unlabelled_fraction < 1.0:
             raise ConfigError(f"unlabelled_fraction {self.unlabelled_fraction}: in [0, 1)")
-        if (self.cycle_weight or self.content_adversary_weight) and self.kind != "dasae":
-            raise ConfigError(f"{self.kind}: cycle_weight and content_adversary_weight are DASAE's (a style code)")
+        transfer_terms = (
+            self.cycle_weight,
+            self.content_adversary_weight,
+            self.transfer_content_weight,
+            self.transfer_style_weight,
+        )
+        if any(transfer_terms) and self.kind != "dasae":
+            raise ConfigError(
+                f"{self.kind}: cycle_weight, content_adversary_weight and the transfer_* weights are "
+                "DASAE's (a style code)"
+            )
         if self.discriminator_steps < 1:
             raise ConfigError(f"discriminator_steps {self.discriminator_steps}: at least 1")
         if self.loss_weights is None:

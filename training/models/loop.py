@@ -33,7 +33,7 @@ from torch import nn
 from torch.nn.parallel import DistributedDataParallel
 from tqdm import tqdm
 
-from ..data.dataset import CacheError, load_cache
+from ..data.dataset import Cache, CacheError, load_cache
 from ..data.windows import WindowSet
 from .augment import augmented_batch, with_mirrored
 from .checkpoint import (
@@ -104,6 +104,9 @@ class Family(NamedTuple, Generic[Model]):
     best_key: str  # the validation entry the best checkpoint is kept by (lower is better)
     # (fresh model, a checkpoint's state dict) → loads those weights into it (config.warm_start)
     warm_start: Callable[[Model, dict], None] | None = None
+    # (model, config, cache) → gives the model what its loss reads beside its own weights
+    # (frozen classifiers), before a fresh or resumed run's first step
+    attach: Callable[[Model, TrainConfig, Cache], None] | None = None
 
 
 @dataclass
@@ -212,6 +215,8 @@ def run_training(
             )
         log.info(f"resumed {config.name} at epoch {state['epoch']} ({state['elapsed'] / 60:.1f} min trained)")
 
+    if family.attach is not None:
+        family.attach(model, config, cache)
     net = DistributedDataParallel(model, find_unused_parameters=True) if env.world > 1 else model
     train_windows = WindowSet.from_cache(cache, "train")
     if config.mirror:

@@ -317,6 +317,7 @@ class AdversarialAutoencoder(nn.Module):
         self.recon_scale = recon_scale
         self.ae = Autoencoder(config, pose_dim, num_styles, mean, std)
         self.disc = Discriminators(config, num_styles, num_contents)
+        self.loss_classifiers: tuple[StyleClassifier, StyleClassifier] | tuple[()] = ()
 
     def encode(self, pose: torch.Tensor, style: torch.Tensor) -> tuple[list[torch.Tensor], torch.Tensor]:
         """The codes to decode (SVAE: [z, μ, log σ²], z sampled in training and μ in eval), and the
@@ -367,19 +368,33 @@ class AdversarialAutoencoder(nn.Module):
             out["style_from_code"] = disc.style_from_code(codes[1])
         if disc.content_from_code is not None:
             out["content_from_code"] = disc.content_from_code(reverse_gradient(codes[1]))
-        if self.config.cycle_weight > 0 and self.training:  # validation measures reconstruction alone
-            out["cycle"] = self.cycle_distance(content, codes[1], frames)
+        if self.training and (self.config.cycle_weight > 0 or self.loss_classifiers):  # validation: reconstruction
+            target = codes[1].roll(1, dims=0)  # [B, K]: the previous window's, mostly of another style
+            transfer = self.ae.decode_normalized(self.ae.hold_content(content, frames), hold(target, frames))
+            if self.config.cycle_weight > 0:
+                out["cycle"] = self.cycle_distance(transfer, content, target)
+            if self.loss_classifiers:
+                style_classifier, content_classifier = self.loss_classifiers
+                pose_units = self.ae.norm.denormalize(transfer)  # [B, T, D]: the classifiers normalise their own
+                out["transfer_style"] = style_classifier(pose_units)  # [B, S], against the target window's style
+                out["transfer_content"] = content_classifier(pose_units)  # [B, C], against the source's content
         return out
 
-    def cycle_distance(self, content: torch.Tensor, style_code: torch.Tensor, frames: int) -> torch.Tensor:
-        """Cycle consistency of a transfer (config.cycle_weight): each window's content code [B, Z]
-        decoded with the previous window's style code [B, K] (the batch rolled by one: another
-        window, mostly of another style), re-encoded; the mean squared distance of the codes it
-        gives to the source's content code and the target's style code, both detached. The
-        re-encoding leaves the content BatchNorm's running statistics (the ones inference uses)
-        to the real windows; like the source's code it is standardised by its own batch."""
-        target = style_code.roll(1, dims=0)  # [B, K]
-        transfer = self.ae.decode_normalized(self.ae.hold_content(content, frames), hold(target, frames))  # z-scored
+    def attach_loss_classifiers(self, style: StyleClassifier, content: StyleClassifier) -> None:
+        """Frozen classifiers that read each training transfer (config.transfer_style_weight,
+        transfer_content_weight). Held in a tuple, not as submodules: they stay out of the state
+        dict (a checkpoint holds the autoencoder alone) and out of every optimiser."""
+        device = next(self.parameters()).device
+        style, content = (c.to(device).requires_grad_(False).eval() for c in (style, content))
+        self.loss_classifiers = (style, content)
+
+    def cycle_distance(self, transfer: torch.Tensor, content: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+        """Cycle consistency of a transfer (config.cycle_weight): the z-scored transfer [B, T, D]
+        of each window's content code [B, Z] with the previous window's style code [B, K]
+        (`target`), re-encoded; the mean squared distance of the codes it gives to the source's
+        content code and the target style code, both detached. The re-encoding leaves the
+        content BatchNorm's running statistics (the ones inference uses) to the real windows;
+        like the source's code it is standardised by its own batch."""
         norm = self.ae.encoder.content_norm
         momentum = None if norm is None else norm.momentum
         if norm is not None:

@@ -125,6 +125,14 @@ JUDGES: dict[str, dict[str, dict[str, Any]]] = {
         "content": dict(label="content", seed=1, sizes=(64, 64), name="judge-b-content"),
     },
 }
+# The classifiers a loss may read (config.transfer_content_weight, transfer_style_weight): trained
+# like the judges on the training split alone, with another seed, and never judges themselves,
+# so a model that learns to please them is still judged by classifiers it never saw.
+# `train-judges` trains them too.
+LOSS_CLASSIFIERS: dict[str, dict[str, Any]] = {
+    "style": dict(label="style", seed=2, name="loss-style"),
+    "content": dict(label="content", seed=2, name="loss-content"),
+}
 
 
 def exported_ids(dasae: str | None = None) -> list[str]:

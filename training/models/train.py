@@ -23,6 +23,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from ..data.dataset import Cache
 from ..data.pose import ROTATION_START
 from ..data.windows import WindowSet
 from .checkpoint import AUTOENCODER, CheckpointError, load_checkpoint
@@ -89,6 +90,15 @@ def autoencoder_loss(
         fool_k = F.cross_entropy(out["content_from_code"], content)
         loss = loss + config.content_adversary_weight * fool_k
         parts["content_from_code"] = fool_k.item()  # the encoder raises it (reversed gradient)
+    if "transfer_style" in out:  # the target window's style, the source window's content
+        assert content is not None, "the transfer's content classifier reads the content labels"
+        transfer_style = F.cross_entropy(out["transfer_style"], style.roll(1, dims=0))
+        transfer_content = F.cross_entropy(out["transfer_content"], content)
+        loss = loss + config.transfer_style_weight * transfer_style + config.transfer_content_weight * transfer_content
+        parts["transfer_style"] = transfer_style.item()
+        parts["transfer_content"] = transfer_content.item()
+        parts["transfer_style_acc"] = style_accuracy(out["transfer_style"], style.roll(1, dims=0))
+        parts["transfer_content_acc"] = style_accuracy(out["transfer_content"], content)
     if "cycle" in out:
         loss = loss + config.cycle_weight * out["cycle"]
         parts["cycle"] = out["cycle"].item()
@@ -306,7 +316,33 @@ def _autoencoder_batch(
     return train_step(net, model, optimizers, config, pose, mask, style, content)
 
 
-AUTOENCODER_FAMILY = Family(AUTOENCODER, build_model, make_optimizers, _autoencoder_batch, validate, "rec", warm_start_)
+def attach_loss_classifiers_(model: AdversarialAutoencoder, config: TrainConfig, cache: Cache) -> None:
+    """Gives a run whose loss reads classifiers (config.transfer_*_weight) the frozen ones of
+    shipped.LOSS_CLASSIFIERS from config.loss_classifiers, checked to be of this split."""
+    if not (config.transfer_style_weight or config.transfer_content_weight):
+        return
+    from .shipped import LOSS_CLASSIFIERS
+    from .styleclf import load_classifier
+
+    loaded = {}
+    for label, fields in LOSS_CLASSIFIERS.items():
+        path = Path(config.loss_classifiers) / fields["name"] / "weights.pt"
+        if not path.exists():
+            raise CheckpointError(f"{path}: the {label} classifier of the transfer loss is missing (train-judges)")
+        loaded[label] = load_classifier(path, cache, label)[0]
+    model.attach_loss_classifiers(loaded["style"], loaded["content"])
+
+
+AUTOENCODER_FAMILY = Family(
+    AUTOENCODER,
+    build_model,
+    make_optimizers,
+    _autoencoder_batch,
+    validate,
+    "rec",
+    warm_start_,
+    attach_loss_classifiers_,
+)
 
 
 def train(config: TrainConfig, cache_dir: Path, runs_dir: Path, quiet: bool = False) -> Path:
