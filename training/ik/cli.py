@@ -1,4 +1,5 @@
-"""The `ikprior` subcommand: the pose prior's tables for the app and its golden fixture."""
+"""The `ikprior` subcommand (the pose prior's tables for the app and its golden fixture) and
+`latent-ik-fixture` (latent-space IK's)."""
 
 from __future__ import annotations
 
@@ -23,7 +24,22 @@ def cmd_ikprior(args: argparse.Namespace) -> None:
         print(f"wrote {path}")
 
 
+def cmd_latent_ik_fixture(args: argparse.Namespace) -> None:
+    from .latent_fixture import write_golden
+
+    print(f"wrote {write_golden(Path(args.public), Path(args.checkpoints), Path(args.fixture))}")
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
+    add_command(
+        subparsers,
+        "latent-ik-fixture",
+        cmd_latent_ik_fixture,
+        "latent-space IK's golden fixture: PyTorch's solves (autograd Jacobian) on shipped models, for the page's solver",
+        PUBLIC,
+        arg("--checkpoints", default="checkpoints", help="folder of <id>/weights.pt"),
+        arg("--fixture", default="tests/fixtures/latent_ik_golden.json"),
+    )
     add_command(
         subparsers,
         "ikprior",

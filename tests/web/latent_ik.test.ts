@@ -1,0 +1,165 @@
+/**
+ * Latent-space IK (web/src/ik/latent.ts) against PyTorch's (training/ik/latent.py): the golden
+ * fixture's solves on shipped decoders (tests/fixtures/latent_ik_golden.json, written by
+ * `python -m training latent-ik-fixture` with autograd's Jacobian in float64), run here with
+ * forward differences of the same decoders in onnxruntime-web's Node build (float32).
+ */
+import * as ort from 'onnxruntime-web';
+import { describe, expect, it } from 'vitest';
+import {
+	code_prior,
+	LATENT_IK_DEFAULTS,
+	LatentIKError,
+	type LatentIKParams,
+	LatentIKSolver,
+	type LatentPin,
+} from '../../web/src/ik/latent';
+import { configure_runtime, create_session, run_session, TensorLedger } from '../../web/src/model/onnx_runtime';
+import { KINDS } from '../../web/src/model/model_kinds';
+import type { ModelInfo } from '../../web/src/model/onnx_models';
+import { datasetSkeleton, readJson } from './fixtures';
+import { load_atlas_from_disk, read_bytes, shipped_models } from './explorer_setup';
+
+configure_runtime(ort, { wasmBase: null, threads: 1 });
+
+interface GoldenCase {
+	model: string;
+	code: number[];
+	cond: number[] | null;
+	pins: { frame: number; effector: number; target: number[]; contact: boolean }[];
+	start_effectors: number[][];
+	first_step: number[];
+	objective: number[];
+	max_residual_cm: number[];
+}
+
+interface Golden {
+	format: string;
+	params: Record<string, number | string>;
+	steps: number;
+	cases: GoldenCase[];
+}
+
+const golden = readJson('tests/fixtures/latent_ik_golden.json') as Golden;
+const dataset = datasetSkeleton();
+const models = new Map(shipped_models().map((m) => [m.id, m]));
+
+/** The Python dataclass's fields, snake_case, as the page's params. */
+function params_of(python: Record<string, number | string>): LatentIKParams {
+	const camel = (key: string) => key.replace(/_([a-z])/g, (_, c: string) => c.toUpperCase());
+	return Object.fromEntries(Object.entries(python).map(([k, v]) => [camel(k), v])) as unknown as LatentIKParams;
+}
+
+async function solver_for(model: ModelInfo, params = LATENT_IK_DEFAULTS): Promise<LatentIKSolver> {
+	const bytes = read_bytes(model.decoder.ref.url);
+	const session = await create_session(ort, bytes, model.id, model.decoder.inputs, model.decoder.outputs);
+	const ledger = new TensorLedger();
+	const [latentName, condName] = KINDS[model.kind].decoder.inputs;
+	const z = model.latentDim;
+	const decode = async (latent: Float32Array, cond: Float32Array | null, batch: number, frames: number) => {
+		const feeds: Record<string, { data: Float32Array; dims: number[] }> = {
+			[latentName]: { data: latent, dims: [batch, frames, z] },
+		};
+		if (condName !== undefined && cond !== null)
+			feeds[condName] = { data: cond, dims: [batch, frames, cond.length / (batch * frames)] };
+		const { outputs } = await run_session(ort, session, feeds, ledger);
+		return outputs.pose.data;
+	};
+	const atlas = load_atlas_from_disk(model);
+	return new LatentIKSolver(
+		dataset,
+		decode,
+		code_prior(model.prior, atlas.codeGaussian.mean, atlas.codeGaussian.cholesky),
+		params,
+	);
+}
+
+const pins_of = (c: GoldenCase): LatentPin[] =>
+	c.pins.map((p) => ({ frame: p.frame, effector: p.effector, target: p.target, contact: p.contact }));
+
+const relative = (a: ArrayLike<number>, b: ArrayLike<number>): number => {
+	let d = 0,
+		n = 0;
+	for (let i = 0; i < b.length; i++) {
+		d += (a[i] - b[i]) ** 2;
+		n += b[i] ** 2;
+	}
+	return Math.sqrt(d / n);
+};
+
+describe('latent-space IK against PyTorch', () => {
+	it('the fixture is of this format and names shipped models', () => {
+		expect(golden.format).toBe('motion-lab-latent-ik-golden');
+		expect(golden.cases.length).toBeGreaterThanOrEqual(3);
+		for (const c of golden.cases) expect(models.has(c.model), c.model).toBe(true);
+	});
+
+	it('the page keeps the Python defaults', () => {
+		expect(params_of(golden.params)).toEqual(LATENT_IK_DEFAULTS);
+	});
+
+	it.each(golden.cases.map((c) => [c.model, c] as const))(
+		'%s: the same start, the first step within 1e-2 relative, the objective after the steps within 5 %',
+		async (id, c) => {
+			const model = models.get(id) as ModelInfo;
+			const solver = await solver_for(model, params_of(golden.params));
+			await solver.begin({
+				code: c.code,
+				cond: c.cond === null ? null : Float32Array.from(c.cond),
+				pins: pins_of(c),
+				inPlace: false,
+			});
+			// the start: the dragged hand ~27 cm off, the kept foot on its target (float32 decode: < 1e-3 cm)
+			const start = solver.distances();
+			const [dragged, kept] = c.pins;
+			expect(start[1]).toBeLessThan(1e-3);
+			const from = c.start_effectors[dragged.effector];
+			expect(Math.abs(start[0] - Math.hypot(...dragged.target.map((t, k) => t - from[k])))).toBeLessThan(1e-3);
+			expect(kept.contact).toBe(true);
+			const steps = [];
+			for (let i = 0; i < golden.steps; i++) steps.push(await solver.step());
+			expect(relative(solver.firstStep as Float64Array, c.first_step)).toBeLessThan(1e-2);
+			const final = c.objective[c.objective.length - 1];
+			expect(Math.abs(solver.objective - final) / final).toBeLessThan(0.05);
+			// a kept step never raises E
+			for (let i = 1; i < steps.length; i++) expect(steps[i].objective).toBeLessThanOrEqual(steps[i - 1].objective);
+			expect(steps[steps.length - 1].maxResidualCm).toBeLessThan(start[0]);
+		},
+		60_000,
+	);
+
+	it('refuses NaN targets, frames off the motion and codes of another size, naming the pin', async () => {
+		const c = golden.cases[golden.cases.length - 1];
+		const solver = await solver_for(models.get(c.model) as ModelInfo);
+		const problem = { code: c.code, cond: c.cond === null ? null : Float32Array.from(c.cond), inPlace: false };
+		await expect(
+			solver.begin({ ...problem, pins: [{ frame: 3, effector: 2, target: [0, Number.NaN, 0] }] }),
+		).rejects.toThrow(/pin 1: its target is not a finite position/);
+		await expect(
+			solver.begin({ ...problem, pins: [{ frame: 130, effector: 2, target: [0, 0, 0] }] }, 120),
+		).rejects.toThrow(/pin 1: frame 130/);
+		await expect(solver.begin({ ...problem, code: c.code.slice(1), pins: pins_of(c) })).rejects.toThrow(LatentIKError);
+		await expect(solver.begin({ ...problem, pins: [] })).rejects.toThrow(/no pins/);
+	});
+
+	it('an unreachable target ends with its residual reported, the objective never rising', async () => {
+		const c = golden.cases[golden.cases.length - 1];
+		const solver = await solver_for(models.get(c.model) as ModelInfo);
+		const [dragged] = c.pins;
+		const far = dragged.target.map((t, k) => (k === 1 ? t + 500 : t)); // 5 m above the hand
+		await solver.begin({
+			code: c.code,
+			cond: Float32Array.from(c.cond ?? []),
+			pins: [{ ...dragged, target: far }],
+			inPlace: false,
+		});
+		let last = solver.objective;
+		for (let i = 0; i < 5; i++) {
+			const step = await solver.step();
+			expect(step.objective).toBeLessThanOrEqual(last);
+			last = step.objective;
+		}
+		expect(solver.distances()[0]).toBeGreaterThan(300);
+		expect(Number.isFinite(solver.distances()[0])).toBe(true);
+	}, 60_000);
+});
