@@ -251,21 +251,27 @@ function npy_header(fd: number, path: string): { offset: number; rows: number; c
 	return { offset: start + length, rows: Number(shape[1]), cols: Number(shape[2]) };
 }
 
-interface CacheClip {
+export interface CacheClip {
 	name: string;
+	content: string;
+	style: string;
 	split: string;
 	start: number;
 	frames: number;
 	root0: number[];
 }
 
-export function load_cache_clips(
+/**
+ * The clips of one split of a prepared cache, with their pose vectors [F * D], after checking
+ * that the cache's reference rotations are public/skeleton.json's; `select` picks among the
+ * split's clips before their poses are read.
+ */
+export function read_cache_split(
 	dir: string,
 	split: string,
 	dataset: DatasetSkeleton,
-	quick: boolean,
-	limit: number | null,
-): BenchClip[] {
+	select: (clips: CacheClip[]) => CacheClip[] = (clips) => clips,
+): { clip: CacheClip; poses: Float64Array }[] {
 	const metaPath = join(dir, 'meta.json');
 	if (!existsSync(metaPath)) {
 		throw new Error(
@@ -284,27 +290,40 @@ export function load_cache_clips(
 			`${dir}: its reference rotations differ from public/skeleton.json's (by ${worst}); the priors were fitted on another cache`,
 		);
 	}
-	let clips = (JSON.parse(readFileSync(join(dir, 'clips.json'), 'utf8')) as CacheClip[]).filter(
-		(c) => c.split === split,
+	const clips = select(
+		(JSON.parse(readFileSync(join(dir, 'clips.json'), 'utf8')) as CacheClip[]).filter((c) => c.split === split),
 	);
 	if (clips.length === 0) throw new Error(`${dir}: no clips in split "${split}"`);
-	if (quick) clips = clips.filter((_, i) => i % QUICK_STRIDE === 0);
-	if (limit !== null) clips = clips.slice(0, limit);
 	const path = join(dir, 'poses.npy'),
 		fd = openSync(path, 'r');
 	try {
 		const { offset, cols } = npy_header(fd, path);
 		if (cols !== dataset.spec.dim) throw new Error(`${path}: ${cols} columns, the pose vector has ${dataset.spec.dim}`);
-		return clips.map((c) => {
-			const bytes = Buffer.alloc(c.frames * cols * 4);
-			readSync(fd, bytes, 0, bytes.length, offset + c.start * cols * 4);
-			const poses = Float64Array.from(new Float32Array(bytes.buffer, bytes.byteOffset, c.frames * cols));
-			const [rotations, translations] = decode(dataset.spec, poses, c.root0);
-			return bench_clip(dataset, c.name, poses, rotations, translations);
+		return clips.map((clip) => {
+			const bytes = Buffer.alloc(clip.frames * cols * 4);
+			readSync(fd, bytes, 0, bytes.length, offset + clip.start * cols * 4);
+			return { clip, poses: Float64Array.from(new Float32Array(bytes.buffer, bytes.byteOffset, clip.frames * cols)) };
 		});
 	} finally {
 		closeSync(fd);
 	}
+}
+
+export function load_cache_clips(
+	dir: string,
+	split: string,
+	dataset: DatasetSkeleton,
+	quick: boolean,
+	limit: number | null,
+): BenchClip[] {
+	const select = (clips: CacheClip[]): CacheClip[] => {
+		const some = quick ? clips.filter((_, i) => i % QUICK_STRIDE === 0) : clips;
+		return limit !== null ? some.slice(0, limit) : some;
+	};
+	return read_cache_split(dir, split, dataset, select).map(({ clip, poses }) => {
+		const [rotations, translations] = decode(dataset.spec, poses, clip.root0);
+		return bench_clip(dataset, clip.name, poses, rotations, translations);
+	});
 }
 
 function load_bvh_clips(paths: string[], dataset: DatasetSkeleton): BenchClip[] {

@@ -270,17 +270,24 @@ function held(d) {
 		: `The probe reads the style from the content code in ${share(low)} of windows at the least.`;
 }
 
-/** A screened run's transfer losses and weights: D_s (loss_weights[2]), cycle consistency, D_k. */
+/** A screened run's transfer losses and weights: D_s (loss_weights[2]), cycle consistency, D_k, the loss classifiers. */
 function screened_losses(r) {
 	const parts = [`D_s ${r.loss_weights[2]}`];
 	if (r.cycle_weight) parts.push(`cycle ${r.cycle_weight}`);
 	if (r.content_adversary_weight) parts.push(`D_k ${r.content_adversary_weight}`);
+	if (r.transfer_content_weight) parts.push(`content classifier ${r.transfer_content_weight}`);
+	if (r.transfer_style_weight) parts.push(`style classifier ${r.transfer_style_weight}`);
 	return parts.join(' + ');
 }
 
-/** Each screened run against the thesis's weights (D_s 5e-4, no cycle, no D_k), under judges a, in points. */
+/** Each screened run against the thesis's weights (D_s 5e-4, nothing added), under judges a, in points. */
 function transfer_versus(d) {
-	const thesis = ([, r]) => r.loss_weights[2] === 0.0005 && !r.cycle_weight && !r.content_adversary_weight;
+	const thesis = ([, r]) =>
+		r.loss_weights[2] === 0.0005 &&
+		!r.cycle_weight &&
+		!r.content_adversary_weight &&
+		!r.transfer_content_weight &&
+		!r.transfer_style_weight;
 	const points = (x, y) => {
 		const v = 100 * (x.value - y.value);
 		return `${v >= 0 ? '+' : '−'}${Math.abs(v).toFixed(1)} points`;

@@ -56,6 +56,10 @@ class LatentIKParams:
     # decode, but its O(h) error moves the first step ~1-9 % from autograd's on the shipped
     # decoders (their Jacobian's weak directions amplify it), where central's moves it < 0.1 %
     differences: str = "central"
+    # After the first linearisation each try decodes its one code and updates J by Broyden's
+    # rank-one secant, J += (r(z + Δz) − r(z) − JΔz) Δzᵀ / ΔzᵀΔz, and a refused try with a secant
+    # J linearises afresh: a try then costs the page one decode instead of 2Z + 1.
+    broyden: bool = True
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -181,6 +185,11 @@ class LatentObjective:
         )
         return (positions - self.targets).reshape(z.shape[0], -1)  # [B, C, 3] -> [B, 3C]
 
+    def residuals_at(self, z: np.ndarray) -> np.ndarray:
+        """The residuals [3C] of one code [Z]."""
+        with torch.no_grad():
+            return self.residuals(torch.tensor(z, dtype=torch.float64)[None])[0].numpy()
+
     def objective(self, z: np.ndarray, r: np.ndarray) -> float:
         p, params = self.problem, self.params
         d = z - p.prior_mean
@@ -264,11 +273,11 @@ def solve(
     params: LatentIKParams = LatentIKParams(),
     jacobian: Jacobian = autograd_jacobian,
 ) -> LatentSolve:
-    """`iterations` LM steps from z₀, each tried and kept when it lowers E; every try costs the
-    page one batched decode (the residuals and Jacobian at the trial code)."""
+    """`iterations` LM steps from z₀, each tried and kept when it lowers E."""
     objective = LatentObjective(problem, params)
     z = np.asarray(problem.z_start, dtype=np.float64)
     r, jac = jacobian(objective, z)
+    fresh = True  # jac is a linearisation at z, not a secant update of one
     energy = objective.objective(z, r)
     damping, growth = params.damping, 2.0
     result = LatentSolve(z, energy, np.zeros_like(z))
@@ -277,12 +286,21 @@ def solve(
         dz, predicted = lm_step(hessian, gradient, damping)
         if i == 0:
             result.first_step = dz
-        trial_r, trial_jac = jacobian(objective, z + dz)
+        if params.broyden:
+            trial_r = objective.residuals_at(z + dz)
+            trial_jac = jac + np.outer(trial_r - r - jac @ dz, dz) / (dz @ dz)  # the secant through the try
+        else:
+            trial_r, trial_jac = jacobian(objective, z + dz)
         trial = objective.objective(z + dz, trial_r)
         gain = (energy - trial) / predicted if predicted > 0.0 else -1.0
         damping, growth = next_damping(damping, growth, gain, params)
         if gain > 0.0:
-            z, r, jac, energy = z + dz, trial_r, trial_jac, trial
+            z, r, jac, energy, fresh = z + dz, trial_r, trial_jac, trial, not params.broyden
+        elif params.broyden and fresh:
+            jac, fresh = trial_jac, False
+        elif params.broyden:  # a secant Jacobian that led astray: linearise afresh at the kept code
+            r, jac = jacobian(objective, z)
+            fresh = True
         result.steps.append(Step(energy, objective.max_residual_cm(r), damping, gain > 0.0))
     result.z, result.objective = z, energy
     return result

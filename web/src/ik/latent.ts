@@ -11,10 +11,11 @@
  *   (2JᵀWJ + 2λ₁I + λ_p Σ⁻¹ + 2λ_s I) Δz = −2JᵀWr − λ_p Σ⁻¹ (z − μ) − 2λ_s (z − z₀),
  *
  * λ₁ updated by Nielsen's rule from the gain ratio. J = ∂r/∂z by central differences: one
- * batched decode of 2Z + 1 codes (z, z + h·eᵢ, z − h·eᵢ) per try gives the residuals and the
- * Jacobian at the trial code together (forward differences, Z + 1 codes, are the cheaper
- * option), and forward kinematics runs only at the pinned frames (the decoder runs only as far
- * as the last of them: its LSTM reads frames in order).
+ * batched decode of 2Z + 1 codes (z, z + h·eᵢ, z − h·eᵢ; forward differences, Z + 1 codes,
+ * are the cheaper option) linearises at the start; each try after that decodes its one code
+ * and updates J by Broyden's secant, and a refused try with a secant J linearises afresh.
+ * Forward kinematics runs only at the pinned frames, the decoder only as far as the last of
+ * them (its LSTM reads frames in order).
  *
  *   const solver = new LatentIKSolver(dataset, decode, code_prior(model, atlas));
  *   await solver.begin({ code: z0, cond: styleCode, inPlace: false,
@@ -26,6 +27,7 @@
  * model's decoder (onnxruntime-web on the page, in the tests its Node build).
  */
 import { cholesky_factor, cholesky_solve } from './linalg';
+import type { Contact } from './sequence';
 import { forward_kinematics } from '../skeleton/fk';
 import { decode } from '../skeleton/pose';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
@@ -39,7 +41,8 @@ export interface LatentIKParams {
 	minDamping: number;
 	maxDamping: number;
 	finiteStep: number; // difference step h in code units: float32 decodes are too noisy below 1e-2
-	differences: 'central' | 'forward'; // 2Z + 1 codes per try, or Z + 1 at O(h) error (latent.py)
+	differences: 'central' | 'forward'; // 2Z + 1 codes per linearisation, or Z + 1 at O(h) error (latent.py)
+	broyden: boolean; // after a linearisation, tries decode one code and update J by the secant (latent.py)
 }
 
 export const LATENT_IK_DEFAULTS: Readonly<LatentIKParams> = {
@@ -51,6 +54,7 @@ export const LATENT_IK_DEFAULTS: Readonly<LatentIKParams> = {
 	maxDamping: 1e6,
 	finiteStep: 1e-2,
 	differences: 'central',
+	broyden: true,
 };
 
 /** A constraint: effector `effector` (index into the dataset's effectors) at `frame` on `target` (cm, world). */
@@ -66,6 +70,19 @@ export interface LatentProblem {
 	cond: Float32Array | null; // [K or S] the decoder's style input, held over the frames (null: none)
 	pins: LatentPin[];
 	inPlace: boolean; // the motion shown without its travel (pose.ts without_travel)
+}
+
+/**
+ * The starting motion's foot contacts (sequence.ts detect_contacts) as pins: every frame of a
+ * contact holds its foot where the contact began, weighted contactWeight, so a drag does not
+ * make the planted feet slide.
+ */
+export function contact_pins(contacts: readonly Contact[]): LatentPin[] {
+	const pins: LatentPin[] = [];
+	for (const c of contacts)
+		for (let frame = c.start; frame <= c.end; frame++)
+			pins.push({ frame, effector: c.effector, target: c.position, contact: true });
+	return pins;
 }
 
 /** The model's code prior as the objective reads it: N(mean, precision⁻¹). */
@@ -175,6 +192,9 @@ export class LatentIKSolver {
 	private growth = 2;
 	private energy = Infinity;
 	private latent = new Float32Array(0);
+	private one = new Float32Array(0); // [T * Z] one code held, for a try's residuals alone
+	private oneCond: Float32Array | null = null;
+	private fresh = false; // J is the differences' at the kept code, not a secant update of them
 	private cond: Float32Array | null = null;
 	private row = new Float64Array(0);
 	private positions = new Float64Array(0); // [(Z + 1) * 3C]
@@ -256,7 +276,10 @@ export class LatentIKSolver {
 			for (let i = 0; i < batch * this.frames; i++) this.cond.set(problem.cond, i * k);
 		this.row = new Float64Array(this.frames * this.dataset.spec.dim);
 		this.positions = new Float64Array(batch * rows);
+		this.one = new Float32Array(this.frames * n);
+		this.oneCond = this.cond === null ? null : this.cond.subarray(0, this.frames * k);
 		await this.linearise(this.z, this.r, this.jac);
+		this.fresh = true;
 		this.energy = this.objective_at(this.z, this.r);
 	}
 
@@ -266,24 +289,36 @@ export class LatentIKSolver {
 		const n = this.z.length;
 		const predicted = this.solve_step();
 		if (this.firstStep === null) this.firstStep = Float64Array.from(this.dz);
-		const { trialZ: trial, trialR, trialJac } = this;
+		const { trialZ: trial, trialR, trialJac } = this,
+			broyden = this.params.broyden;
 		for (let i = 0; i < n; i++) trial[i] = this.z[i] + this.dz[i];
-		const started = performance.now();
-		await this.linearise(trial, trialR, trialJac);
-		const decodeMs = performance.now() - started;
+		let started = performance.now();
+		if (broyden) await this.evaluate(trial, trialR);
+		else await this.linearise(trial, trialR, trialJac);
+		let decodeMs = performance.now() - started;
 		const energy = this.objective_at(trial, trialR);
 		const gain = predicted > 0 ? (this.energy - energy) / predicted : -1;
 		const accepted = gain > 0;
+		if (broyden) this.secant_update(trialR);
 		if (accepted) {
 			this.damping = Math.max(this.damping * Math.max(1 / 3, 1 - (2 * gain - 1) ** 3), this.params.minDamping);
 			this.growth = 2;
 			[this.z, this.trialZ] = [trial, this.z];
 			[this.r, this.trialR] = [trialR, this.r];
-			[this.jac, this.trialJac] = [trialJac, this.jac];
+			if (!broyden) [this.jac, this.trialJac] = [trialJac, this.jac];
 			this.energy = energy;
+			this.fresh = !broyden;
 		} else {
 			this.damping = Math.min(this.damping * this.growth, this.params.maxDamping);
 			this.growth *= 2;
+			if (broyden && this.fresh) this.fresh = false;
+			else if (broyden) {
+				// a secant Jacobian that led astray: linearise afresh at the kept code
+				started = performance.now();
+				await this.linearise(this.z, this.r, this.jac);
+				decodeMs += performance.now() - started;
+				this.fresh = true;
+			}
 		}
 		return {
 			objective: this.energy,
@@ -292,6 +327,25 @@ export class LatentIKSolver {
 			accepted,
 			decodeMs,
 		};
+	}
+
+	/**
+	 * Broyden's rank-one update of J through the try just decoded (kept or not: either way a
+	 * secant of the residuals), J += (r(z + Δz) − r(z) − JΔz) Δzᵀ / ΔzᵀΔz.
+	 */
+	private secant_update(trialR: Float64Array): void {
+		const n = this.z.length,
+			dz = this.dz,
+			jac = this.jac;
+		let norm = 0;
+		for (let i = 0; i < n; i++) norm += dz[i] * dz[i];
+		if (norm === 0) return;
+		for (let u = 0; u < this.r.length; u++) {
+			let predicted = 0;
+			for (let i = 0; i < n; i++) predicted += jac[u * n + i] * dz[i];
+			const miss = (trialR[u] - this.r[u] - predicted) / norm;
+			for (let i = 0; i < n; i++) jac[u * n + i] += miss * dz[i];
+		}
 	}
 
 	private max_residual(): number {
@@ -364,7 +418,21 @@ export class LatentIKSolver {
 		return linear - 0.5 * quadratic;
 	}
 
-	/** Codes decoded per try: z, z + h·eᵢ and (central) z − h·eᵢ. */
+	/** Residuals r [3C] at z alone: one code decoded. */
+	private async evaluate(z: Float64Array, r: Float64Array): Promise<void> {
+		const problem = this.problem as LatentProblem,
+			n = z.length,
+			dim = this.dataset.spec.dim;
+		for (let t = 0; t < this.frames; t++) for (let i = 0; i < n; i++) this.one[t * n + i] = z[i];
+		const poses = await this.decodeBatch(this.one, this.oneCond, 1, this.frames);
+		for (let i = 0; i < this.frames * dim; i++) this.row[i] = poses[i];
+		if (problem.inPlace) for (let t = 0; t < this.frames; t++) this.row.fill(0.0, t * dim + 1, t * dim + 4);
+		this.pinned.compute(this.row, problem.pins, this.positions, 0);
+		for (let c = 0; c < problem.pins.length; c++)
+			for (let k = 0; k < 3; k++) r[3 * c + k] = this.positions[3 * c + k] - problem.pins[c].target[k];
+	}
+
+	/** Codes decoded per linearisation: z, z + h·eᵢ and (central) z − h·eᵢ. */
 	private rows_per_try(n: number): number {
 		return this.params.differences === 'central' ? 2 * n + 1 : n + 1;
 	}
