@@ -4,7 +4,7 @@
  *
  *   npm run bench:latent-ik                   # 50 test-split codes per shipped model
  *   npm run bench:latent-ik -- --quick        # 8 per model (development; never committed)
- *   npm run bench:latent-ik -- --split val    # tuning runs (never on test)
+ *   npm run bench:latent-ik -- --split val --prior-weight 0.3   # tuning runs (never on test)
  *
  * The set: per shipped model, 50 seeded test-split clips at least a window (51 frames) long;
  * each clip's central window encoded by the model's encoder (onnxruntime-web's Node build,
@@ -89,13 +89,21 @@ interface Args {
 	split: string;
 	data: string;
 	out: string | null;
+	params: LatentIKParams;
 }
 
+const PARAM_FLAGS: Record<string, keyof LatentIKParams> = {
+	'--prior-weight': 'priorWeight',
+	'--stay-weight': 'stayWeight',
+	'--contact-weight': 'contactWeight',
+};
+
 function parse_args(argv: string[]): Args {
-	const args: Args = { quick: false, split: 'test', data: DEFAULT_CACHE, out: null };
+	const args: Args = { quick: false, split: 'test', data: DEFAULT_CACHE, out: null, params: { ...LATENT_IK_DEFAULTS } };
 	for (let i = 0; i < argv.length; i++) {
 		const a = argv[i];
-		if (a === '--quick') args.quick = true;
+		if (a in PARAM_FLAGS) (args.params[PARAM_FLAGS[a]] as number) = Number(argv[++i]);
+		else if (a === '--quick') args.quick = true;
 		else if (a === '--split') args.split = argv[++i];
 		else if (a === '--data') args.data = argv[++i];
 		else if (a === '--out') args.out = argv[++i];
@@ -191,7 +199,8 @@ function random_direction(random: () => number): number[] {
 
 export async function main(argv: string[]): Promise<number> {
 	const args = parse_args(argv);
-	const committed = !args.quick && args.split === 'test' && args.out === null;
+	const standard = JSON.stringify(args.params) === JSON.stringify(LATENT_IK_DEFAULTS);
+	const committed = !args.quick && args.split === 'test' && args.out === null && standard;
 	const conditions = quiet_start('bench:latent-ik', { committed, argv });
 	configure_runtime(ort, { wasmBase: null, threads: 1 });
 	const publicDir = join(REPO, 'public');
@@ -352,7 +361,7 @@ export async function main(argv: string[]): Promise<number> {
 				['central+contacts', 'central', kept],
 			] as const;
 			for (const [name, differences, extra] of runs) {
-				const params: LatentIKParams = { ...LATENT_IK_DEFAULTS, differences };
+				const params: LatentIKParams = { ...args.params, differences };
 				const solver = new LatentIKSolver(dataset, decodeBatch, codePrior, params);
 				const started = performance.now();
 				const pins: LatentPin[] = [{ frame, effector, target }, ...extra];
@@ -419,7 +428,7 @@ export async function main(argv: string[]): Promise<number> {
 			skating: { points: SKATING_POINTS, contact_cm: SKATE_CONTACT_CM, speed_cm_s: SKATE_SPEED_CM_S },
 			seed: SEED,
 		},
-		params: LATENT_IK_DEFAULTS,
+		params: args.params,
 		models: results,
 	};
 	mkdirSync(dirname(out), { recursive: true });

@@ -17,6 +17,7 @@
  *
  *   bench/results/decode.json          npm run bench:decode (render/decode.mjs)
  *   bench/results/ik.json              npm run bench:ik (render/ik.mjs)
+ *   bench/results/latent-ik.json       npm run bench:latent-ik (render/latent_ik.mjs)
  *   bench/results/interactive.json, first-frame.json   npm run bench:interactive, bench:first-frame (render/speed.mjs)
  *   docs/results/generative-sanity.json   python -m training sanity --runs runs/finetune (the shipped models; render/generative.mjs)
  *   docs/results/thesis-recipe/generative-sanity.json, dasae-style-size-12min.json   python -m training sanity --out docs/results/thesis-recipe (render/generative.mjs)
@@ -42,6 +43,7 @@ import { EVAL_BLOCKS } from './render/eval.mjs';
 import { GENERATIVE_BLOCKS } from './render/generative.mjs';
 import { HEADLINE_BLOCKS } from './render/headline.mjs';
 import { IK_BLOCKS } from './render/ik.mjs';
+import { LATENT_IK_BLOCKS } from './render/latent_ik.mjs';
 import { RIG_BLOCKS } from './render/rigs.mjs';
 import { SPEED_BLOCKS } from './render/speed.mjs';
 
@@ -212,6 +214,7 @@ export const BLOCKS = {
 	...HEADLINE_BLOCKS,
 	...DECODE_BLOCKS,
 	...IK_BLOCKS,
+	...LATENT_IK_BLOCKS,
 	...GENERATIVE_BLOCKS,
 	...DATASET_BLOCKS,
 	...RIG_BLOCKS,

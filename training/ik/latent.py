@@ -43,9 +43,12 @@ from ..models.model import Autoencoder, hold
 class LatentIKParams:
     """The objective's weights and the solver's settings (the page's LATENT_IK_DEFAULTS)."""
 
-    prior_weight: float = 1.0  # λ_p
-    stay_weight: float = 0.1  # λ_s, per unit² of code moved
-    contact_weight: float = 0.25  # w_c of a foot-contact pin (a dragged pin's is 1)
+    # λ_p, λ_s and w_c chosen on validation drags (bench:latent-ik --split val --quick): against
+    # 1.0 / 0.1, 0.3 / 0.03 met the 2 cm goal within 500 ms on 63-88 % of drags instead of
+    # 13-63 %, at no worse jerk; a contact pin at 0.05 rather than 0.25 met more with the feet kept
+    prior_weight: float = 0.3  # λ_p
+    stay_weight: float = 0.03  # λ_s, per unit² of code moved
+    contact_weight: float = 0.05  # w_c of a foot-contact pin (a dragged pin's is 1)
     damping: float = 10.0  # λ₁ at the first step
     min_damping: float = 1e-4
     max_damping: float = 1e6

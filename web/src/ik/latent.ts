@@ -45,10 +45,11 @@ export interface LatentIKParams {
 	broyden: boolean; // after a linearisation, tries decode one code and update J by the secant (latent.py)
 }
 
+/** Chosen on validation drags (training/ik/latent.py LatentIKParams says how). */
 export const LATENT_IK_DEFAULTS: Readonly<LatentIKParams> = {
-	priorWeight: 1.0,
-	stayWeight: 0.1,
-	contactWeight: 0.25,
+	priorWeight: 0.3,
+	stayWeight: 0.03,
+	contactWeight: 0.05,
 	damping: 10.0,
 	minDamping: 1e-4,
 	maxDamping: 1e6,

@@ -1,0 +1,92 @@
+/**
+ * Render blocks of the latent-space IK benchmark (bench/results/latent-ik.json, `npm run
+ * bench:latent-ik`): the run, a row per shipped model, and the issue's goals, each verdict by
+ * its rule. Registered in scripts/render_docs.mjs.
+ */
+
+import { commit_of, fixed, int, machine_text, pct, source, table } from './format.mjs';
+
+export const LATENT_IK = 'bench/results/latent-ik.json';
+const results = (ctx) => ctx.json(LATENT_IK, 'npm run bench:latent-ik');
+
+/** The issue's goals: share met within 2 cm after 500 ms; jerk and skating ratios to the unedited decode; style points lost. */
+export const LATENT_IK_GOALS = { met_rate: 0.8, quality_ratio: 1.2, style_points: 5 };
+
+function latent_ik_run(ctx) {
+	const r = results(ctx);
+	const p = r.protocol;
+	return [
+		`Measured with \`npm run bench:latent-ik\` on ${r.date.slice(0, 10)} at commit ${commit_of(r)}, Node ${r.machine.node}, ${machine_text(r.machine)}; ` +
+			`${int(p.codes_per_model)} ${r.split}-split codes per model, frames ${p.frames}, drags of ${p.drag_cm[0]}–${p.drag_cm[1]} cm ${p.reach}; ` +
+			`per-frame comparison: ${p.mgik}. Timings are wall-clock on one thread.`,
+		'',
+		source(LATENT_IK),
+	].join('\n');
+}
+
+const ratio = (x) => `${fixed(x, 2)}×`;
+
+function latent_ik_table(ctx) {
+	const r = results(ctx);
+	const rows = Object.entries(r.models).map(([id, m]) => {
+		const q = m.quality;
+		return [
+			id,
+			pct(m.central.met_rate, 0),
+			pct(m.forward.met_rate, 0),
+			pct(m.central_contacts.met_rate, 0),
+			`${fixed(m.central.median_cm_100, 1)} / ${fixed(m.central.median_cm_500, 1)}`,
+			fixed(m.central.median_tries_ms, 1),
+			`${ratio(q.latent_jerk_ratio)} / ${ratio(q.contacts_jerk_ratio)} / ${ratio(q.mgik_jerk_ratio)}`,
+			`${pct(q.unedited_skating, 0)} → ${pct(q.latent_skating, 0)} / ${pct(q.contacts_skating, 0)} / ${pct(q.mgik_skating, 0)}`,
+			`${pct(q.unedited_style_agreement, 0)} → ${pct(q.latent_style_agreement, 0)} / ${pct(q.contacts_style_agreement, 0)} / ${pct(q.mgik_style_agreement, 0)}`,
+		];
+	});
+	return [
+		table(
+			[
+				'model',
+				'met ≤ 2 cm, 500 ms (central)',
+				'(forward)',
+				'(central, contacts kept)',
+				'median cm at 100 / 500 ms',
+				'ms per try',
+				'jerk vs unedited: latent / contacts kept / MGIK',
+				'skating: unedited → latent / contacts kept / MGIK',
+				'style read as the source: unedited → latent / contacts kept / MGIK',
+			],
+			rows,
+		),
+		'',
+		source(LATENT_IK),
+	].join('\n');
+}
+
+function latent_ik_goals(ctx) {
+	const r = results(ctx);
+	const g = LATENT_IK_GOALS;
+	const verdict = (ok) => (ok ? 'met' : 'not met');
+	const lines = Object.entries(r.models).map(([id, m]) => {
+		const q = m.quality;
+		const misses = m.central.misses_cm.map((x) => fixed(x, 1)).join(', ');
+		const jerkOk = q.latent_jerk_ratio <= g.quality_ratio && q.latent_jerk_ratio < q.mgik_jerk_ratio;
+		const skateOk = q.latent_skating <= g.quality_ratio * q.unedited_skating && q.latent_skating < q.mgik_skating;
+		const styleOk = q.latent_style_agreement >= q.unedited_style_agreement - g.style_points / 100;
+		return (
+			`- ${id}: ${pct(m.central.met_rate, 0)} met within 2 cm after 500 ms (goal ≥ ${pct(g.met_rate, 0)}: ${verdict(m.central.met_rate >= g.met_rate)})` +
+			`${misses ? `; the misses end ${misses} cm away` : ''}. Jerk ${ratio(q.latent_jerk_ratio)} the unedited decode's ` +
+			`(MGIK ${ratio(q.mgik_jerk_ratio)}; ${verdict(jerkOk)}), skating ${pct(q.latent_skating, 0)} of contact steps against ${pct(q.unedited_skating, 0)} ` +
+			`unedited (MGIK ${pct(q.mgik_skating, 0)}; ${verdict(skateOk)}), the source style read in ${pct(q.latent_style_agreement, 0)} ` +
+			`against ${pct(q.unedited_style_agreement, 0)} (${verdict(styleOk)}). With the contacts kept: ${pct(m.central_contacts.met_rate, 0)} met, ` +
+			`skating ${pct(q.contacts_skating, 0)}, jerk ${ratio(q.contacts_jerk_ratio)}, style ${pct(q.contacts_style_agreement, 0)}.`
+		);
+	});
+	return [...lines, '', source(LATENT_IK)].join('\n');
+}
+
+/** Block name → renderer. */
+export const LATENT_IK_BLOCKS = {
+	'latent-ik-run': latent_ik_run,
+	'latent-ik-table': latent_ik_table,
+	'latent-ik-goals': latent_ik_goals,
+};
