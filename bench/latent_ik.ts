@@ -14,11 +14,13 @@
  * random direction that is reachable: within 0.95 × the arm's length (upper arm + forearm)
  * of the shoulder at that frame, redrawn until it is.
  *
- * Per drag, for each Jacobian (central differences, the page's; forward differences, half
- * the decode per try), the solver runs from the encoded code until 500 ms of wall-clock
- * solving (its first decode included) have passed; the hand's distance from its target
- * after 100 ms and 500 ms is that of the last step finished by then. Met: ≤ 2 cm at 500 ms.
- * The edited motion (the central solve's code at 500 ms, decoded over the window) is read
+ * Per drag the solver runs from the encoded code until 500 ms of wall-clock solving (its first
+ * decode included) have passed, with the page's settings ("shipped": central differences for
+ * the first linearisation, forward ones for the later), with central or forward differences
+ * throughout, and with the page's settings and the unedited motion's foot contacts pinned; the
+ * hand's distance from its target after 100 ms and 500 ms is that of the last step finished by
+ * then. Met: ≤ 2 cm at 500 ms. The edited motion (the shipped solve's code at 500 ms, decoded
+ * over the window) is read
  * beside the unedited decode and beside per-frame MGIK-100 on the same constraint (IK
  * mode's sequence edit: the hand's offset at the frame blended in and out over 15 frames
  * each side, both feet pinned to their trajectories, web/src/ik/sequence.ts):
@@ -244,9 +246,9 @@ export async function main(argv: string[]): Promise<number> {
 		results[model.id] = summarise(drags);
 		const s = results[model.id] as Record<string, Record<string, number>>;
 		console.log(
-			`${model.id}: met ${(100 * s.central.met_rate).toFixed(0)} % (forward ${(100 * s.forward.met_rate).toFixed(0)} %), ` +
-				`median ${s.central.median_cm_500.toFixed(2)} cm at 500 ms; jerk ×${s.quality.latent_jerk_ratio.toFixed(2)} ` +
-				`(MGIK ×${s.quality.mgik_jerk_ratio.toFixed(2)}); with contacts met ${(100 * s.central_contacts.met_rate).toFixed(0)} %, ` +
+			`${model.id}: met ${(100 * s.shipped.met_rate).toFixed(0)} % (central ${(100 * s.central.met_rate).toFixed(0)} %, forward ${(100 * s.forward.met_rate).toFixed(0)} %), ` +
+				`median ${s.shipped.median_cm_500.toFixed(2)} cm at 500 ms; jerk ×${s.quality.latent_jerk_ratio.toFixed(2)} ` +
+				`(MGIK ×${s.quality.mgik_jerk_ratio.toFixed(2)}); with contacts met ${(100 * s.shipped_contacts.met_rate).toFixed(0)} %, ` +
 				`skating ${s.quality.unedited_skating.toFixed(2)} → ${s.quality.latent_skating.toFixed(2)} ` +
 				`(contacts ${s.quality.contacts_skating.toFixed(2)}, MGIK ${s.quality.mgik_skating.toFixed(2)})`,
 		);
@@ -355,13 +357,15 @@ export async function main(argv: string[]): Promise<number> {
 			};
 			const motion = clip_motion(chain, unedited, [0, 0, 0]);
 			const kept = contact_pins(detect_contacts(motion.effectors, window, 1 / fps));
+			const shipped = [args.params.differences, args.params.refreshDifferences] as const;
 			const runs = [
-				['central', 'central', []],
-				['forward', 'forward', []],
-				['central+contacts', 'central', kept],
+				['shipped', ...shipped, []],
+				['central', 'central', 'central', []],
+				['forward', 'forward', 'forward', []],
+				['shipped+contacts', ...shipped, kept],
 			] as const;
-			for (const [name, differences, extra] of runs) {
-				const params: LatentIKParams = { ...args.params, differences };
+			for (const [name, differences, refreshDifferences, extra] of runs) {
+				const params: LatentIKParams = { ...args.params, differences, refreshDifferences };
 				const solver = new LatentIKSolver(dataset, decodeBatch, codePrior, params);
 				const started = performance.now();
 				const pins: LatentPin[] = [{ frame, effector, target }, ...extra];
@@ -380,8 +384,8 @@ export async function main(argv: string[]): Promise<number> {
 				}
 				drag.differences[name] = { at_ms, steps, tries_ms: (trace[trace.length - 1][0] - trace[0][0]) / steps };
 				const edited = await quality(await decode_code(solver.code, cond), style);
-				if (name === 'central') drag.latent = edited;
-				if (name === 'central+contacts') drag.contacts = { ...edited, pins: extra.length };
+				if (name === 'shipped') drag.latent = edited;
+				if (name === 'shipped+contacts') drag.contacts = { ...edited, pins: extra.length };
 			}
 			// per-frame MGIK on the same constraint, the feet pinned to their trajectories
 			const targets = Float64Array.from(motion.effectors.subarray(TARGET_DIM * frame, TARGET_DIM * (frame + 1)));
@@ -464,9 +468,10 @@ function summarise(drags: Drag[]) {
 	return {
 		drags: drags.length,
 		median_start_cm: median(drags.map((d) => d.start_cm)),
+		shipped: by('shipped'),
 		central: by('central'),
 		forward: by('forward'),
-		central_contacts: by('central+contacts'),
+		shipped_contacts: by('shipped+contacts'),
 		quality: {
 			unedited_jerk_cm: jerk(unedited),
 			latent_jerk_ratio: jerk(latent) / jerk(unedited),

@@ -32,11 +32,12 @@ function latent_ik_table(ctx) {
 		const q = m.quality;
 		return [
 			id,
+			pct(m.shipped.met_rate, 0),
 			pct(m.central.met_rate, 0),
 			pct(m.forward.met_rate, 0),
-			pct(m.central_contacts.met_rate, 0),
-			`${fixed(m.central.median_cm_100, 1)} / ${fixed(m.central.median_cm_500, 1)}`,
-			fixed(m.central.median_tries_ms, 1),
+			pct(m.shipped_contacts.met_rate, 0),
+			`${fixed(m.shipped.median_cm_100, 1)} / ${fixed(m.shipped.median_cm_500, 1)}`,
+			fixed(m.shipped.median_tries_ms, 1),
 			`${ratio(q.latent_jerk_ratio)} / ${ratio(q.contacts_jerk_ratio)} / ${ratio(q.mgik_jerk_ratio)}`,
 			`${pct(q.unedited_skating, 0)} → ${pct(q.latent_skating, 0)} / ${pct(q.contacts_skating, 0)} / ${pct(q.mgik_skating, 0)}`,
 			`${pct(q.unedited_style_agreement, 0)} → ${pct(q.latent_style_agreement, 0)} / ${pct(q.contacts_style_agreement, 0)} / ${pct(q.mgik_style_agreement, 0)}`,
@@ -46,9 +47,10 @@ function latent_ik_table(ctx) {
 		table(
 			[
 				'model',
-				'met ≤ 2 cm, 500 ms (central)',
-				'(forward)',
-				'(central, contacts kept)',
+				'met ≤ 2 cm, 500 ms (the page’s differences)',
+				'(central throughout)',
+				'(forward throughout)',
+				'(the page’s, contacts kept)',
 				'median cm at 100 / 500 ms',
 				'ms per try',
 				'jerk vs unedited: latent / contacts kept / MGIK',
@@ -68,16 +70,16 @@ function latent_ik_goals(ctx) {
 	const verdict = (ok) => (ok ? 'met' : 'not met');
 	const lines = Object.entries(r.models).map(([id, m]) => {
 		const q = m.quality;
-		const misses = m.central.misses_cm.map((x) => fixed(x, 1)).join(', ');
+		const misses = m.shipped.misses_cm.map((x) => fixed(x, 1)).join(', ');
 		const jerkOk = q.latent_jerk_ratio <= g.quality_ratio && q.latent_jerk_ratio < q.mgik_jerk_ratio;
 		const skateOk = q.latent_skating <= g.quality_ratio * q.unedited_skating && q.latent_skating < q.mgik_skating;
 		const styleOk = q.latent_style_agreement >= q.unedited_style_agreement - g.style_points / 100;
 		return (
-			`- ${id}: ${pct(m.central.met_rate, 0)} met within 2 cm after 500 ms (goal ≥ ${pct(g.met_rate, 0)}: ${verdict(m.central.met_rate >= g.met_rate)})` +
+			`- ${id}: ${pct(m.shipped.met_rate, 0)} met within 2 cm after 500 ms (goal ≥ ${pct(g.met_rate, 0)}: ${verdict(m.shipped.met_rate >= g.met_rate)})` +
 			`${misses ? `; the misses end ${misses} cm away` : ''}. Jerk ${ratio(q.latent_jerk_ratio)} the unedited decode's ` +
 			`(MGIK ${ratio(q.mgik_jerk_ratio)}; ${verdict(jerkOk)}), skating ${pct(q.latent_skating, 0)} of contact steps against ${pct(q.unedited_skating, 0)} ` +
 			`unedited (MGIK ${pct(q.mgik_skating, 0)}; ${verdict(skateOk)}), the source style read in ${pct(q.latent_style_agreement, 0)} ` +
-			`against ${pct(q.unedited_style_agreement, 0)} (${verdict(styleOk)}). With the contacts kept: ${pct(m.central_contacts.met_rate, 0)} met, ` +
+			`against ${pct(q.unedited_style_agreement, 0)} (${verdict(styleOk)}). With the contacts kept: ${pct(m.shipped_contacts.met_rate, 0)} met, ` +
 			`skating ${pct(q.contacts_skating, 0)}, jerk ${ratio(q.contacts_jerk_ratio)}, style ${pct(q.contacts_style_agreement, 0)}.`
 		);
 	});

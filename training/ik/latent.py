@@ -59,6 +59,10 @@ class LatentIKParams:
     # decode, but its O(h) error moves the first step ~1-9 % from autograd's on the shipped
     # decoders (their Jacobian's weak directions amplify it), where central's moves it < 0.1 %
     differences: str = "central"
+    # Those of the linearisations after the first, which follow a refused secant step: forward
+    # differences there met as many validation drags in 500 ms as forward ones throughout and
+    # more than central ones throughout, while the first step keeps central's accuracy
+    refresh_differences: str = "forward"
     # After the first linearisation each try decodes its one code and updates J by Broyden's
     # rank-one secant, J += (r(z + Δz) − r(z) − JΔz) Δzᵀ / ΔzᵀΔz, and a refused try with a secant
     # J linearises afresh: a try then costs the page one decode instead of 2Z + 1.
@@ -207,11 +211,13 @@ class LatentObjective:
         return float(distances[self.dragged].max()) if self.dragged.any() else 0.0
 
 
-Jacobian = Callable[[LatentObjective, np.ndarray], tuple[np.ndarray, np.ndarray]]
+Jacobian = Callable[..., tuple[np.ndarray, np.ndarray]]  # (objective, z, differences=None) → r, J
 
 
-def autograd_jacobian(objective: LatentObjective, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The residuals [3C] at z and their Jacobian [3C, Z], by autograd."""
+def autograd_jacobian(
+    objective: LatentObjective, z: np.ndarray, differences: str | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The residuals [3C] at z and their Jacobian [3C, Z], by autograd (`differences` unused)."""
     zt = torch.tensor(z, dtype=torch.float64)[None]  # [1, Z]
     with torch.no_grad():
         r = objective.residuals(zt)[0].numpy()
@@ -219,11 +225,14 @@ def autograd_jacobian(objective: LatentObjective, z: np.ndarray) -> tuple[np.nda
     return r, jac.numpy()
 
 
-def finite_jacobian(objective: LatentObjective, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def finite_jacobian(
+    objective: LatentObjective, z: np.ndarray, differences: str | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """The residuals [3C] at z and differences [3C, Z] from one batch of codes, as the page takes
-    them: z, then z + h·eᵢ for each i, then (central) z − h·eᵢ for each i."""
+    them: z, then z + h·eᵢ for each i, then (central) z − h·eᵢ for each i; `differences`
+    overrides params.differences."""
     h, n = objective.params.finite_step, len(z)
-    central = objective.params.differences == "central"
+    central = (differences or objective.params.differences) == "central"
     steps = np.vstack([h * np.eye(n), -h * np.eye(n)]) if central else h * np.eye(n)
     codes = np.vstack([z, z + steps])  # [2Z + 1 or Z + 1, Z]
     with torch.no_grad():
@@ -302,7 +311,7 @@ def solve(
         elif params.broyden and fresh:
             jac, fresh = trial_jac, False
         elif params.broyden:  # a secant Jacobian that led astray: linearise afresh at the kept code
-            r, jac = jacobian(objective, z)
+            r, jac = jacobian(objective, z, params.refresh_differences)
             fresh = True
         result.steps.append(Step(energy, objective.max_residual_cm(r), damping, gain > 0.0))
     result.z, result.objective = z, energy

@@ -1,9 +1,10 @@
 """The latent-space IK golden fixture (tests/fixtures/latent_ik_golden.json): for a shipped model
 of each prior and style input (SAE: the fitted Gaussian, no style input; CASAE-Δ: a one-hot;
 DASAE+: a style code), a start code from its atlas, a hand dragged ~27 cm and a foot kept where
-it was, solved by training/ik/latent.py with autograd's Jacobian in float64. The page's solver
-(web/src/ik/latent.ts, forward differences of its float32 ONNX decoder) is held against the
-first step and the objective after FIXTURE_STEPS steps (tests/web/latent_ik.test.ts).
+it was, solved by training/ik/latent.py in float64. The page's solver (web/src/ik/latent.ts,
+differences of its float32 ONNX decoder) is held against the first step of autograd's Jacobian
+and against the objective after FIXTURE_STEPS steps of the page's own Jacobians taken in
+float64 (tests/web/latent_ik.test.ts).
 
 Reads only what the app ships (public/) and the models' weights-only checkpoints, so it runs
 where the dataset is not prepared."""
@@ -20,7 +21,7 @@ from ..data.skeleton import EFFECTOR_NAMES, Skeleton
 from ..export.promote import WEIGHTS_FILE
 from ..models.checkpoint import load_checkpoint, model_from_checkpoint
 from ..models.config import style_input
-from .latent import LatentIKParams, LatentProblem, Pin, decoded_effectors, solve
+from .latent import LatentIKParams, LatentProblem, Pin, decoded_effectors, finite_jacobian, solve
 
 FIXTURE_MODELS = ("sae", "casae-delta", "dasae-plus-d8-delta")
 FIXTURE_STEPS = 10
@@ -66,7 +67,11 @@ def golden_case(public: Path, checkpoints: Path, model: dict, params: LatentIKPa
         Pin(FIXTURE_FRAME, DRAGGED, tuple(effectors[DRAGGED] + np.array(HAND_DRAG_CM))),
         Pin(FIXTURE_FRAME, KEPT, tuple(effectors[KEPT]), contact=True),
     ]
-    result = solve(problem, FIXTURE_STEPS, params)
+    exact = solve(problem, 1, params)  # the first step with autograd's Jacobian
+    # the path with the page's Jacobians (central differences, then Broyden and forward
+    # differences) in float64: a path of secant steps parts from autograd's within a few steps,
+    # and the page's is held against this one, whose steps differ from it by float32 alone
+    result = solve(problem, FIXTURE_STEPS, params, finite_jacobian)
     return {
         "model": model["id"],
         "code": start[:z].tolist(),
@@ -76,7 +81,7 @@ def golden_case(public: Path, checkpoints: Path, model: dict, params: LatentIKPa
             for p in problem.pins
         ],
         "start_effectors": effectors.tolist(),
-        "first_step": result.first_step.tolist(),
+        "first_step": exact.first_step.tolist(),
         "objective": [s.objective for s in result.steps],
         "max_residual_cm": [s.max_residual_cm for s in result.steps],
     }

@@ -11,9 +11,9 @@
  *   (2JᵀWJ + 2λ₁I + λ_p Σ⁻¹ + 2λ_s I) Δz = −2JᵀWr − λ_p Σ⁻¹ (z − μ) − 2λ_s (z − z₀),
  *
  * λ₁ updated by Nielsen's rule from the gain ratio. J = ∂r/∂z by central differences: one
- * batched decode of 2Z + 1 codes (z, z + h·eᵢ, z − h·eᵢ; forward differences, Z + 1 codes,
- * are the cheaper option) linearises at the start; each try after that decodes its one code
- * and updates J by Broyden's secant, and a refused try with a secant J linearises afresh.
+ * batched decode of 2Z + 1 codes (z, z + h·eᵢ, z − h·eᵢ) linearises at the start; each try
+ * after that decodes its one code and updates J by Broyden's secant, and a refused try with a
+ * secant J linearises afresh by forward differences (Z + 1 codes, half the decode).
  * Forward kinematics runs only at the pinned frames, the decoder only as far as the last of
  * them (its LSTM reads frames in order).
  *
@@ -42,6 +42,7 @@ export interface LatentIKParams {
 	maxDamping: number;
 	finiteStep: number; // difference step h in code units: float32 decodes are too noisy below 1e-2
 	differences: 'central' | 'forward'; // 2Z + 1 codes per linearisation, or Z + 1 at O(h) error (latent.py)
+	refreshDifferences: 'central' | 'forward'; // those of the linearisations after the first (after a refused secant step)
 	broyden: boolean; // after a linearisation, tries decode one code and update J by the secant (latent.py)
 }
 
@@ -55,6 +56,7 @@ export const LATENT_IK_DEFAULTS: Readonly<LatentIKParams> = {
 	maxDamping: 1e6,
 	finiteStep: 1e-2,
 	differences: 'central',
+	refreshDifferences: 'forward',
 	broyden: true,
 };
 
@@ -316,7 +318,7 @@ export class LatentIKSolver {
 			else if (broyden) {
 				// a secant Jacobian that led astray: linearise afresh at the kept code
 				started = performance.now();
-				await this.linearise(this.z, this.r, this.jac);
+				await this.linearise(this.z, this.r, this.jac, this.params.refreshDifferences === 'central');
 				decodeMs += performance.now() - started;
 				this.fresh = true;
 			}
@@ -435,15 +437,20 @@ export class LatentIKSolver {
 
 	/** Codes decoded per linearisation: z, z + h·eᵢ and (central) z − h·eᵢ. */
 	private rows_per_try(n: number): number {
-		return this.params.differences === 'central' ? 2 * n + 1 : n + 1;
+		const central = this.params.differences === 'central' || this.params.refreshDifferences === 'central';
+		return central ? 2 * n + 1 : n + 1;
 	}
 
 	/** Residuals r [3C] and the difference Jacobian jac [3C * Z] at z: one batched decode. */
-	private async linearise(z: Float64Array, r: Float64Array, jac: Float64Array): Promise<void> {
+	private async linearise(
+		z: Float64Array,
+		r: Float64Array,
+		jac: Float64Array,
+		central = this.params.differences === 'central',
+	): Promise<void> {
 		const problem = this.problem as LatentProblem,
 			n = z.length,
-			batch = this.rows_per_try(n),
-			central = this.params.differences === 'central',
+			batch = central ? 2 * n + 1 : n + 1,
 			frames = this.frames,
 			h = this.params.finiteStep,
 			dim = this.dataset.spec.dim,
@@ -459,7 +466,13 @@ export class LatentIKSolver {
 				if (moved >= 0) this.latent[at + moved] = z[moved] + sign * h;
 			}
 		}
-		const poses = await this.decodeBatch(this.latent, this.cond, batch, frames);
+		const k = problem.cond?.length ?? 0;
+		const poses = await this.decodeBatch(
+			this.latent.subarray(0, batch * frames * n),
+			this.cond?.subarray(0, batch * frames * k) ?? null,
+			batch,
+			frames,
+		);
 		for (let b = 0; b < batch; b++) {
 			for (let i = 0; i < frames * dim; i++) this.row[i] = poses[b * frames * dim + i];
 			if (problem.inPlace) for (let t = 0; t < frames; t++) this.row.fill(0.0, t * dim + 1, t * dim + 4);
