@@ -311,4 +311,74 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		await page.getByRole('button', { name: 'Done' }).click();
 		await until(page, () => !window.__motionLabIK.active, null, 'IK mode did not end');
 	});
+
+	test('IK through the model (latent-space IK): a hand dragged on a DASAE+ decode is met within 2 cm by a new code, the whole motion changes with it, undo restores it', async ({
+		page,
+	}) => {
+		const base = page.url().split('?')[0];
+		await page.goto(`${base}?explore=dasae-plus-d8-delta`);
+		await until(
+			page,
+			() =>
+				window.__motionLabExplorer?.ready &&
+				window.__motionLabExplorer.modelId === 'dasae-plus-d8-delta' &&
+				window.__motionLabExplorer.idle,
+			null,
+			'the explorer did not decode DASAE+',
+		);
+		if (await page.evaluate(() => window.__motionLab.playing))
+			await page.getByRole('button', { name: 'Pause' }).click();
+		const key = 30,
+			far = 100; // a frame the drag does not touch: the model's motion changes there too
+		await page.locator('.scrub').fill(String(key));
+		await until(page, (f) => !lab.playing && lab.frame === f, key, `scrubbing to frame ${key} failed`);
+		await page.getByRole('button', { name: 'IK' }).click();
+		await until(
+			page,
+			() => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded,
+			null,
+			'IK mode did not start',
+		);
+		const original = { key: await joints(page, key), far: await joints(page, far) };
+		const before = await ik(page);
+		await drag_gizmo(page, 1, 25, -25);
+		await until(page, (n) => window.__motionLabIK.solves > n, before.solves + 3, 'dragging did not solve');
+		const target = (await ik(page)).targets.slice(3, 6);
+		const start = Math.hypot(...[0, 1, 2].map((c) => original.key[3 * HAND_JOINT + c] - target[c]));
+		assert(start > 5, `the hand target moved only ${start.toFixed(2)} cm`);
+
+		await page.getByRole('button', { name: 'Solve through the model' }).click();
+		await until(
+			page,
+			() => !window.__motionLabIK.busy && window.__motionLabIK.lastEdit?.kind === 'latent',
+			null,
+			'solving through the model did not finish',
+		);
+		await until(
+			page,
+			() => lab.clipName.endsWith('(IK edit)'),
+			null,
+			'the re-decoded motion did not replace the shown one',
+		);
+		const edited = { key: await joints(page, key), far: await joints(page, far) };
+		const hand = Math.hypot(...[0, 1, 2].map((c) => edited.key[3 * HAND_JOINT + c] - target[c]));
+		const moved = worst_difference(edited.far, original.far);
+		const edit = await page.evaluate(() => window.__motionLabIK.lastEdit);
+		const status = await page.locator('.ik-clip-status').textContent();
+		console.log(
+			`latent IK in the page: the hand ${start.toFixed(1)} → ${hand.toFixed(2)} cm from its target in ${edit.ms.toFixed(0)} ms, ${edit.steps} tries; ` +
+				`frame ${far + 1} moved by up to ${moved.toFixed(2)} cm`,
+		);
+		await writeFile(join(artifacts, 'ik-latent.png'), await page.screenshot());
+		assert(hand <= 2.0, `the re-decoded motion's hand is ${hand.toFixed(2)} cm from the dragged target`);
+		assert(moved > 0.1, `frame ${far}, far from the drag, did not change (${moved} cm): the motion was not re-decoded`);
+		assert(edit.frames === 120 && edit.first === 0 && edit.last === 119, `edit spans ${JSON.stringify(edit)}`);
+		assert(status.startsWith('Solved through DASAE+'), `clip status reads ${JSON.stringify(status)}`);
+
+		await page.getByRole('button', { name: 'Undo' }).click();
+		await until(page, () => !lab.clipName.endsWith('(IK edit)'), null, 'undo did not restore the decoded motion');
+		const undone = worst_difference(await joints(page, far), original.far);
+		assert(undone <= 1e-6, `undo left frame ${far} ${undone} cm off the decode`);
+		await page.getByRole('button', { name: 'Done' }).click();
+	});
 }

@@ -49,6 +49,37 @@ describe("IK session (the browser mode's model)", () => {
 		}
 	});
 
+	it('poses solved elsewhere (latent-space IK) become the clip as one undo step; a stale solve is refused', () => {
+		const session = new IKSession(dataset);
+		const frames = 6,
+			dim = dataset.spec.dim;
+		const poses = new Float64Array(frames * dim);
+		for (let f = 0; f < frames; f++) poses.set(dataset.meanPose, f * dim);
+		session.startClip(poses, [0, 0, 0], 2, 1 / 30);
+		const motion = session.motion!;
+		const solved = Float64Array.from(poses);
+		for (let f = 0; f < frames; f++) solved[f * dim + 7 + 4] += 0.3; // an arm turned on every frame
+		const edit = {
+			kind: 'latent',
+			solver: 'DASAE+-d8-Δ',
+			frames,
+			first: 0,
+			last: frames - 1,
+			worstErrorCm: 0.5,
+			ms: 10,
+		} as const;
+		expect(() => session.commitPoses(solved.subarray(dim), motion, edit)).toThrow(/5 frames, the clip 6/);
+		session.commitPoses(solved, motion, edit);
+		expect(session.motion).not.toBe(motion);
+		expect(Array.from(session.clipPoses()!)).toEqual(Array.from(solved));
+		expect(session.lastEdit?.kind).toBe('latent');
+		expect(() => session.commitPoses(solved, motion, edit)).toThrow(/the clip changed while the edit was solving/);
+		session.undo();
+		expect(session.motion).toBe(motion);
+		session.redo();
+		expect(Array.from(session.clipPoses()!)).toEqual(Array.from(solved));
+	});
+
 	it('undo/redo step through whole drags and pin changes', () => {
 		const session = started();
 		session.setPriors(priors);

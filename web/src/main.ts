@@ -34,7 +34,8 @@ const parts: { dispose(): void }[] = [
 	new PlaybackBar(layout.bottom, store),
 	new Shortcuts(store, () => opener.open()),
 ];
-const ik = new IK(layout, store, viewer.stage, manifest);
+// IK solves through the explorer's decoders (latent-space IK) once both exist: the closure runs on a click, after both are made
+const ik = new IK(layout, store, viewer.stage, manifest, (model) => explorer.controller.batch_decode(model));
 const explorer = new Explorer(layout, store, viewer.stage, manifest);
 parts.push(
 	ik,

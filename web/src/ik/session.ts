@@ -67,7 +67,7 @@ interface Snapshot {
 
 /** What the last clip edit did, for the panel. */
 export interface ClipEdit {
-	kind: 'sequence' | 'foot-lock';
+	kind: 'sequence' | 'foot-lock' | 'latent'; // latent: the model's decode of the code that meets the pins (latent.ts)
 	solver: string; // the solver that re-solved it
 	frames: number; // frames re-solved
 	first: number; // first and last frame changed (−1 when none)
@@ -77,6 +77,8 @@ export interface ClipEdit {
 	contacts?: Contact[]; // foot lock: the contacts locked
 	slideBeforeCm?: number; // foot lock: horizontal foot travel during the contacts, before and after
 	slideAfterCm?: number;
+	code?: number[]; // latent: the solved code, as the explorer's code text would share it
+	steps?: number; // latent: the solver's tries
 }
 
 /** A foot lock ready to solve: the job, and what it found. */
@@ -272,6 +274,29 @@ export class IKSession {
 			this.lastEdit.slideBeforeCm = lock.slideBeforeCm;
 			this.lastEdit.slideAfterCm = foot_slide(this.motion.effectors, lock.contacts);
 		}
+		this.loadFrame();
+		this.stats = null;
+		this.error = null;
+		this.refreshPrior();
+		this.notify();
+	}
+
+	/**
+	 * Pose vectors [F * 67] solved elsewhere become the clip, one undo step: latent-space IK's
+	 * decode of the code that meets the pins (ui/ik/controller.ts). `motion` is the clip they
+	 * were solved on, refused when the clip has changed since.
+	 */
+	commitPoses(poses: Float64Array, motion: ClipMotion, edit: ClipEdit): void {
+		if (!this.motion || motion !== this.motion)
+			throw new Error('IK: the clip changed while the edit was solving; apply it again');
+		if (poses.length !== motion.poses.length)
+			throw new Error(
+				`IK: the solved motion has ${poses.length / this.chain.spec.dim} frames, the clip ${motion.frames}`,
+			);
+		this.remember();
+		this.motion = clip_motion(this.chain, poses, motion.root0);
+		this.clipVersion++;
+		this.lastEdit = edit;
 		this.loadFrame();
 		this.stats = null;
 		this.error = null;

@@ -25,6 +25,7 @@ import {
 	read_model_entry,
 } from '../../model/onnx_models';
 import type { Feeds } from '../../model/onnx_runtime';
+import type { BatchDecode } from '../../ik/latent';
 import { one_hot } from '../../model/latent';
 import { resample_poses } from '../../skeleton/resample';
 import { BvhError, parse_bvh } from '../../skeleton/bvh';
@@ -113,6 +114,22 @@ export class ExplorerController {
 
 	dispose(): void {
 		this.life.dispose();
+	}
+
+	/**
+	 * `model`'s decoder (loaded while the explorer shows it) as latent-space IK's batch decode
+	 * (ik/latent.ts): batches of held codes through the worker. The inputs are copied, since
+	 * the worker takes the buffers it is sent and the solver keeps its own.
+	 */
+	batch_decode(model: ModelInfo): BatchDecode {
+		const [latentName, condName] = KINDS[model.kind].decoder.inputs,
+			key = session_key(model.id, 'decoder');
+		return async (latent, cond, batch, frames) => {
+			const feeds: Feeds = { [latentName]: { data: latent.slice(), dims: [batch, frames, model.latentDim] } };
+			if (condName !== undefined && cond !== null)
+				feeds[condName] = { data: cond.slice(), dims: [batch, frames, cond.length / (batch * frames)] };
+			return (await this.client.run(key, feeds)).outputs[model.decoder.outputs[0]].data;
+		};
 	}
 
 	/** Parses, checks, resamples and encodes a dropped BVH; the code becomes the current one, a transfer source, or an interpolation end. */

@@ -16,6 +16,7 @@
  * tables load once per page, the first time the mode is entered, and MGIK and GP stay
  * disabled with the reason while they are missing or broken.
  */
+import { type BatchDecode, type CodePrior, code_prior, LatentIKSolver, type LatentPin } from '../../ik/latent';
 import { write_bvh } from '../../skeleton/bvh';
 import { GPPrior, load_ik_prior } from '../../ik/prior';
 import { CONTACT_DEFAULTS, type ClipMotion, type SequenceSolve } from '../../ik/sequence';
@@ -24,7 +25,10 @@ import type { Manifest } from '../../model/manifest';
 import { type Clip, clip_from_poses } from '../../skeleton/clip';
 import { download_text } from '../dom';
 import { Lifecycle } from '../lifecycle';
-import { explorer_main_clip, own_skeleton_of } from '../explorer/explorer_state';
+import { explorer_main_clip, explorer_model, own_skeleton_of } from '../explorer/explorer_state';
+import { KINDS } from '../../model/model_kinds';
+import { one_hot, repeat } from '../../model/latent';
+import { model_label, type ModelInfo } from '../../model/onnx_models';
 import { type OwnSkeleton, own_skeleton_bvh } from '../../retarget/own_motion';
 import { type AppState, current_frame, shown_clip } from '../state';
 import type { Store } from '../store';
@@ -50,6 +54,12 @@ const next_task = (() => {
 	};
 })();
 const EDIT_SUFFIX = ' (IK edit)';
+// Latent-space IK solves for this long at most (wall clock), stopping early within a tenth of a millimetre
+const LATENT_BUDGET_MS = 3000;
+const LATENT_TOLERANCE_CM = 0.01;
+
+/** The explorer's decoder of a model as latent-space IK decodes it (ui/explorer/controller.ts batch_decode). */
+export type LatentDecoders = (model: ModelInfo) => BatchDecode;
 
 interface Priors {
 	priors: Map<number, GPPrior>; // by cluster count
@@ -77,8 +87,32 @@ async function load_priors(manifest: Promise<Manifest>): Promise<Priors> {
 	}
 }
 
+/**
+ * Why the shown clip cannot be solved through a model, '' when it can: it must be the
+ * explorer's plain decode of its current code (Explore mode, no dropped clip's residual edit),
+ * with the model, its atlas and the code loaded.
+ */
+export function latent_unavailable(state: AppState, source: Clip | null, decoders: LatentDecoders | null): string {
+	const e = state.explorer;
+	if (decoders === null) return 'the explorer is not running';
+	if (source === null || source !== explorer_main_clip(e) || e.mode !== 'explore')
+		return 'only a motion the explorer decodes in Explore mode can be solved through its model';
+	if (e.anchor !== null && e.residual)
+		return 'the explorer shows your clip plus the change: turn the residual edit off to solve the plain decode';
+	if (explorer_model(e) === null || e.atlas === null || e.code === null) return 'the model is still loading';
+	return '';
+}
+
+/** What latent-space IK holds fixed for the source clip: its model, the code prior and the style input. */
+interface LatentBase {
+	model: ModelInfo;
+	decode: BatchDecode;
+	prior: CodePrior;
+	cond: Float32Array | null; // [k] DASAE's style code, [S] a conditional model's one-hot, null: none
+}
+
 /** The session as the panel shows it. */
-function session_view(s: IKSession, source: Clip | null, own: OwnSkeleton | null): IKSessionView {
+function session_view(s: IKSession, source: Clip | null, own: OwnSkeleton | null, latent: string): IKSessionView {
 	return {
 		source: source?.name ?? null,
 		ownSkeleton: own !== null,
@@ -94,6 +128,7 @@ function session_view(s: IKSession, source: Clip | null, own: OwnSkeleton | null
 		canUndo: s.canUndo,
 		canRedo: s.canRedo,
 		lastEdit: s.lastEdit,
+		latent,
 	};
 }
 
@@ -107,13 +142,17 @@ export class IKController {
 	private own: OwnSkeleton | null = null; // the user's rig the source came from (a retargeted BVH), for Export on own skeleton
 	private readonly editedRigs = new WeakMap<Clip, OwnSkeleton>(); // the rig of each edited clip this mode showed
 	private shownVersion = -1; // the session's clipVersion last put in the store
-	private job: SequenceSolve | null = null; // the clip edit solving, if any
+	private job: SequenceSolve | 'latent' | null = null; // the clip edit solving, if any
+	private latent: LatentBase | null = null; // the source's model, when it is the explorer's decode
+	private latentReason = ''; // why the source cannot be solved through the explorer's model ('' when it can)
+	private readonly codes = new WeakMap<ClipMotion, Float32Array>(); // the code each motion of the model decodes
 	private readonly life = new Lifecycle();
 
 	constructor(
 		private readonly store: Store,
 		private readonly manifest: Promise<Manifest>,
 		private readonly schedule: (next: () => void) => void = next_task,
+		private readonly decoders: LatentDecoders | null = null,
 	) {
 		this.life.subscribe(store, (state, previous) => this.onChange(state, previous));
 		this.life.defer(() => this.stop());
@@ -156,6 +195,7 @@ export class IKController {
 		this.source = clip === state.reference ? null : clip;
 		this.own = this.rigOf(clip, state);
 		this.sourceMotion = s.motion;
+		this.startLatent(state, s);
 		this.shownVersion = s.clipVersion;
 		this.unsubscribeSession = s.subscribe(() => this.onSession(s));
 		if (this.loaded !== null) s.setPriors(this.loaded.priors, this.loaded.reason);
@@ -167,7 +207,7 @@ export class IKController {
 		this.job = null; // a clip edit still solving is dropped: its next slice sees it gone
 		this.unsubscribeSession?.();
 		this.unsubscribeSession = null;
-		this.current = this.source = this.sourceMotion = this.own = null;
+		this.current = this.source = this.sourceMotion = this.own = this.latent = null;
 	}
 
 	/**
@@ -202,7 +242,7 @@ export class IKController {
 			}
 			this.store.dispatch('ikShow', { clip, frame: s.frame });
 		}
-		this.store.dispatch('ikSession', { session: session_view(s, this.source, this.own) });
+		this.store.dispatch('ikSession', { session: session_view(s, this.source, this.own, this.latentUnavailable(s)) });
 	}
 
 	/** The session's clip as a Clip for the store: the source's name, frame time and start. */
@@ -254,6 +294,9 @@ export class IKController {
 				this.runJob(s, solve, null);
 				break;
 			}
+			case 'applyLatent':
+				void this.runLatent(s);
+				break;
 			case 'footLock': {
 				const lock = s.footLock();
 				if (lock.contacts.length === 0) {
@@ -283,6 +326,102 @@ export class IKController {
 					download_text(write_bvh(s.clipBvh()), `${stem}-ik.bvh`);
 				}
 				break;
+			}
+		}
+	}
+
+	/** The source's model and its code when the source is the explorer's decode of it (latent_unavailable). */
+	private startLatent(state: AppState, s: IKSession): void {
+		const e = state.explorer,
+			model = explorer_model(e);
+		this.latent = null;
+		this.latentReason = latent_unavailable(state, this.source, this.decoders);
+		if (this.latentReason !== '' || model === null || e.atlas === null || e.code === null || s.motion === null) return;
+		const style = KINDS[model.kind].style;
+		const { mean, cholesky } = e.atlas.codeGaussian;
+		this.latent = {
+			model,
+			decode: (this.decoders as LatentDecoders)(model),
+			prior: code_prior(model.prior, mean, cholesky),
+			cond: style === 'code' ? e.styleCode : style === 'one-hot' ? one_hot(e.style, model.styles.length, 1) : null,
+		};
+		this.codes.set(s.motion, e.code);
+	}
+
+	/** Why the session's clip cannot be solved through the model now, '' when it can. */
+	private latentUnavailable(s: IKSession): string {
+		if (this.latent === null) return this.latentReason;
+		if (s.motion === null || !this.codes.has(s.motion))
+			return 'the clip was edited frame by frame since the model decoded it: undo that edit to solve through the model';
+		return '';
+	}
+
+	/**
+	 * Latent-space IK on the model's motion: the code whose decode meets the pinned targets at
+	 * the posed frame (ik/latent.ts), solved from the motion's own code for up to
+	 * LATENT_BUDGET_MS with its progress reported; then the whole motion decoded from it becomes
+	 * the clip (one undo step). Each step awaits the decoder worker, so the page stays responsive.
+	 */
+	private async runLatent(s: IKSession): Promise<void> {
+		const base = this.latent,
+			motion = s.motion,
+			reason = this.latentUnavailable(s);
+		const start = motion === null ? undefined : this.codes.get(motion);
+		if (reason !== '' || base === null || motion === null || start === undefined) {
+			this.store.dispatch('ikNotice', { message: `Solve through the model: ${reason || 'there is no clip'}.` });
+			return;
+		}
+		const pins: LatentPin[] = [];
+		for (let i = 0; i < 5; i++)
+			if ((s.mask >> i) & 1) pins.push({ frame: s.frame, effector: i, target: s.targets.slice(3 * i, 3 * i + 3) });
+		const solver = new LatentIKSolver(s.dataset, base.decode, base.prior);
+		this.job = 'latent';
+		const started = performance.now();
+		const report = (ms: number) =>
+			this.store.dispatch('ikJob', {
+				job: {
+					kind: 'latent',
+					solved: Math.round(ms),
+					total: LATENT_BUDGET_MS,
+					progress: Math.min(1, ms / LATENT_BUDGET_MS),
+				},
+			});
+		report(0);
+		const abandoned = () => this.job !== 'latent' || this.current !== s;
+		try {
+			await solver.begin({ code: start, cond: base.cond, pins, inPlace: false }, s.frames);
+			let worst = Infinity,
+				steps = 0;
+			while (performance.now() - started < LATENT_BUDGET_MS && worst > LATENT_TOLERANCE_CM) {
+				if (abandoned()) return;
+				worst = (await solver.step()).maxResidualCm;
+				steps++;
+				report(performance.now() - started);
+			}
+			const frames = s.frames,
+				code = Float32Array.from(solver.code);
+			const held = base.cond === null ? null : repeat(base.cond, frames);
+			const poses = await base.decode(repeat(code, frames), held, 1, frames);
+			if (abandoned()) return;
+			s.commitPoses(Float64Array.from(poses), motion, {
+				kind: 'latent',
+				solver: model_label(base.model),
+				frames,
+				first: 0,
+				last: frames - 1,
+				worstErrorCm: Math.max(...solver.distances()),
+				ms: performance.now() - started,
+				code: Array.from(code),
+				steps,
+			});
+			if (s.motion !== null) this.codes.set(s.motion, code);
+			this.onSession(s);
+		} catch (error) {
+			if (!abandoned()) this.store.dispatch('ikNotice', { message: (error as Error).message });
+		} finally {
+			if (this.job === 'latent') {
+				this.job = null;
+				this.store.dispatch('ikJob', { job: null });
 			}
 		}
 	}

@@ -10,7 +10,7 @@ import type { Layout } from '../layout';
 import { Lifecycle } from '../lifecycle';
 import type { AppState } from '../state';
 import type { Store } from '../store';
-import { IKController } from './controller';
+import { IKController, type LatentDecoders } from './controller';
 import { IKPanel } from './panel';
 
 export class IK {
@@ -24,8 +24,9 @@ export class IK {
 		private readonly store: Store,
 		private readonly stage: Stage,
 		manifest: Promise<Manifest>,
+		decoders: LatentDecoders | null = null, // the explorer's, for latent-space IK on its decoded motion
 	) {
-		this.controller = this.life.own(new IKController(store, manifest));
+		this.controller = this.life.own(new IKController(store, manifest, undefined, decoders));
 		this.panel = this.life.own(new IKPanel(layout.toolbar, layout.overlay, store));
 		this.life.defer(() => {
 			this.view?.dispose();

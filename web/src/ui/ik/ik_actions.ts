@@ -34,7 +34,7 @@ export function ik_unavailable(state: S): string {
 function ask(state: S, request: IKRequest): S {
 	const ik = state.ik;
 	if (!ik.active || ik.session === null || ik.job !== null) return state;
-	const clipRequest = request.kind === 'applyToClip' || request.kind === 'footLock';
+	const clipRequest = request.kind === 'applyToClip' || request.kind === 'footLock' || request.kind === 'applyLatent';
 	return with_ik(state, clipRequest ? { request, notice: null } : { request });
 }
 
@@ -123,6 +123,11 @@ export const ik_actions = {
 	/** Sequence edit (thesis fig. 5.6): the pinned offsets at this frame, blended over the window. */
 	ikApplyToClip(state: S): S {
 		return ask(state, { kind: 'applyToClip' });
+	},
+
+	/** Latent-space IK: the code whose decoded motion meets the pinned targets at this frame; the whole motion follows. */
+	ikApplyLatent(state: S): S {
+		return state.ik.session?.latent === '' ? ask(state, { kind: 'applyLatent' }) : state;
 	},
 
 	ikFootLock(state: S): S {

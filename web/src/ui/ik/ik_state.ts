@@ -27,6 +27,7 @@ export type IKRequest =
 	| { kind: 'undo' }
 	| { kind: 'redo' }
 	| { kind: 'applyToClip' }
+	| { kind: 'applyLatent' } // the whole motion re-decoded from the code that meets the pins (ik/latent.ts)
 	| { kind: 'footLock' }
 	| { kind: 'exportPose' }
 	| { kind: 'exportClip'; own: boolean }; // own: on the user's skeleton (a retargeted clip)
@@ -47,11 +48,12 @@ export interface IKSessionView {
 	canUndo: boolean;
 	canRedo: boolean;
 	lastEdit: ClipEdit | null;
+	latent: string; // why "Solve through the model" is unavailable for this clip, '' when it is available
 }
 
 /** A clip edit solving in slices (ui/ik/controller.ts). */
 export interface IKJob {
-	kind: 'sequence' | 'foot-lock';
+	kind: 'sequence' | 'foot-lock' | 'latent'; // latent: `solved` and `total` count milliseconds of solving
 	solved: number;
 	total: number;
 	progress: number; // 0 … 1

@@ -29,6 +29,8 @@ const EFFECTOR_LABELS = ['Head', 'Left hand', 'Right hand', 'Left foot', 'Right 
 	length: typeof EFFECTOR_COUNT;
 };
 const TOGGLE_TITLE = 'Pose the skeleton by dragging head, hands and feet (inverse kinematics)';
+const LATENT_TITLE =
+	'Solve through the model: find the code whose decoded motion meets the pinned targets at this frame, so the whole motion changes with it and stays a motion of the model (latent-space IK)';
 const APPLY_TITLE =
 	"Re-solve the clip: the pinned effectors' offsets at this frame fade in over the frames before and out over the frames after (thesis fig. 5.6)";
 
@@ -38,6 +40,8 @@ function describe_edit(edit: ClipEdit | null): string {
 	const span = edit.first < 0 ? 'no frames' : `frames ${edit.first + 1}–${edit.last + 1}`;
 	const took = `${edit.ms.toFixed(0)} ms, worst target error ${edit.worstErrorCm.toFixed(2)} cm`;
 	if (edit.kind === 'sequence') return `Applied to ${span} (${edit.frames} re-solved with ${edit.solver}; ${took}).`;
+	if (edit.kind === 'latent')
+		return `Solved through ${edit.solver}: all ${edit.frames} frames re-decoded from the code that meets the pins (${took}).`;
 	const contacts = edit.contacts ?? [];
 	const left = contacts.filter((c) => c.effector === FOOT_L).length,
 		right = contacts.length - left;
@@ -49,6 +53,7 @@ function describe_edit(edit: ClipEdit | null): string {
 
 /** The clip section's status line: a running edit's progress, a request's notice, or the last edit. */
 export function clip_status(ik: IKState): string {
+	if (ik.job?.kind === 'latent') return `Solving through the model: ${ik.job.solved} of ${ik.job.total} ms…`;
 	if (ik.job !== null)
 		return `${ik.job.kind === 'foot-lock' ? 'Locking feet' : 'Re-solving'}: frame ${ik.job.solved} of ${ik.job.total}…`;
 	return ik.notice ?? describe_edit(ik.session?.lastEdit ?? null);
@@ -72,6 +77,7 @@ export class IKPanel {
 	private readonly before: HTMLInputElement;
 	private readonly after: HTMLInputElement;
 	private readonly applyButton: HTMLButtonElement;
+	private readonly latentButton: HTMLButtonElement;
 	private readonly lockButton: HTMLButtonElement;
 	private readonly clipExportButton: HTMLButtonElement;
 	private readonly ownExportButton: HTMLButtonElement;
@@ -123,6 +129,11 @@ export class IKPanel {
 			'aria-label': 'fade-out frames after the key frame',
 		});
 		this.applyButton = el('button', { type: 'button', class: 'ik-apply', title: APPLY_TITLE }, 'Apply to clip');
+		this.latentButton = el(
+			'button',
+			{ type: 'button', class: 'ik-latent', title: LATENT_TITLE },
+			'Solve through the model',
+		);
 		const { heightCm, speedCm, minFrames } = CONTACT_DEFAULTS;
 		this.lockButton = el(
 			'button',
@@ -167,6 +178,7 @@ export class IKPanel {
 				'div',
 				{ class: 'ik-actions' },
 				this.applyButton,
+				this.latentButton,
 				this.lockButton,
 				this.clipExportButton,
 				this.ownExportButton,
@@ -210,6 +222,7 @@ export class IKPanel {
 		this.life.listen(this.before, 'input', () => dispatch('ikSetWindow', { before: Number(this.before.value) }));
 		this.life.listen(this.after, 'input', () => dispatch('ikSetWindow', { after: Number(this.after.value) }));
 		this.life.listen(this.applyButton, 'click', () => dispatch('ikApplyToClip'));
+		this.life.listen(this.latentButton, 'click', () => dispatch('ikApplyLatent'));
 		this.life.listen(this.lockButton, 'click', () => dispatch('ikFootLock'));
 		this.life.listen(this.clipExportButton, 'click', () => dispatch('ikExportClip'));
 		this.life.listen(this.ownExportButton, 'click', () => dispatch('ikExportClipOwn'));
@@ -292,6 +305,13 @@ export class IKPanel {
 		this.applyButton.disabled = busy || s.mask === 0;
 		this.applyButton.title =
 			s.mask === 0 ? 'Pin or drag an effector first: the edit moves the pinned effectors' : APPLY_TITLE;
+		this.latentButton.disabled = busy || s.mask === 0 || s.latent !== '';
+		this.latentButton.title =
+			s.latent !== ''
+				? `Unavailable: ${s.latent}`
+				: s.mask === 0
+					? 'Pin or drag an effector first: the solve meets the pinned targets'
+					: LATENT_TITLE;
 		this.lockButton.disabled = this.clipExportButton.disabled = this.ownExportButton.disabled = busy;
 		this.ownExportButton.hidden = !s.ownSkeleton;
 		this.before.disabled = this.after.disabled = busy;
