@@ -295,18 +295,34 @@ function transfer_versus(d) {
 	// Each run against the thesis-weights run of its own style-code size (runs screened before the
 	// size was recorded are d8's)
 	const size = (r) => r.style_code_dim ?? 8;
-	const bases = Object.entries(d.runs).filter(thesis);
-	const parts = bases.map(([baseId, b]) => {
-		const lines = Object.entries(d.runs)
-			.filter((e) => !thesis(e) && size(e[1]) === size(b))
-			.map(
-				([id, r]) =>
-					`${id}: content kept ${points(r.transfer.a.content_accuracy, b.transfer.a.content_accuracy)}, target style ${points(r.transfer.a.style_accuracy, b.transfer.a.style_accuracy)}`,
-			);
+	const versus = (b, runs) =>
+		runs.map(
+			([id, r]) =>
+				`${id}: content kept ${points(r.transfer.a.content_accuracy, b.transfer.a.content_accuracy)}, target style ${points(r.transfer.a.style_accuracy, b.transfer.a.style_accuracy)}`,
+		);
+	// Runs trained from fresh weights against the thesis-weights run of their style-code size;
+	// fine-tunes (a warm start) against the fine-tune of the same weights without the classifier losses
+	const fresh = Object.entries(d.runs).filter(([, r]) => !r.warm_start);
+	const parts = fresh.filter(thesis).map(([baseId, b]) => {
+		const lines = versus(
+			b,
+			fresh.filter((e) => !thesis(e) && size(e[1]) === size(b)),
+		);
 		return lines.length
 			? ` Against ${baseId} (the thesis's weights, style code d${size(b)}), judges a: ${lines.join('; ')}.`
 			: '';
 	});
+	const plain = (r) => !r.transfer_content_weight && !r.transfer_style_weight;
+	for (const [baseId, b] of Object.entries(d.runs).filter(([, r]) => r.warm_start && plain(r))) {
+		const lines = versus(
+			b,
+			Object.entries(d.runs).filter(([, r]) => r.warm_start === b.warm_start && !plain(r)),
+		);
+		if (lines.length)
+			parts.push(
+				` Against ${baseId} (fine-tuned from ${b.warm_start} for as long, without them), judges a: ${lines.join('; ')}.`,
+			);
+	}
 	return parts.join('');
 }
 

@@ -82,6 +82,7 @@ def transfer_screen(
                 "content_adversary_weight": m.config.content_adversary_weight,
                 "transfer_content_weight": m.config.transfer_content_weight,
                 "transfer_style_weight": m.config.transfer_style_weight,
+                "warm_start": m.config.warm_start,
                 "style_code_dim": m.config.style_code_dim,
                 "minutes": m.minutes,
                 "epochs": m.epochs,
