@@ -320,7 +320,7 @@ function transfer_versus(d) {
 		);
 		if (lines.length)
 			parts.push(
-				` Against ${baseId} (fine-tuned from ${b.warm_start} for as long, without them), judges a: ${lines.join('; ')}.`,
+				` Against ${baseId} (fine-tuned from ${b.warm_start} for as long, without the classifier losses), judges a: ${lines.join('; ')}.`,
 			);
 	}
 	return parts.join('');
