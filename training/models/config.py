@@ -66,10 +66,12 @@ RECIPE_FIELDS = (
     "unlabelled_fraction",
     "cycle_weight",
     "content_adversary_weight",
-    "transfer_content_weight",
-    "transfer_style_weight",
     "code_segments",
 )
+# Not yet among them: transfer_content_weight and transfer_style_weight (the classifiers in the
+# transfer loss), which no shipped model trains with. Every checkpoint's config and the transfer
+# screen's rows record them; they join RECIPE_FIELDS, and the manifest is re-exported, when a
+# shipped model does.
 
 
 class ConfigError(MotionLabError):
