@@ -29,6 +29,8 @@
  *                 contact within 2 cm of each point's floor on both frames of a step, skating
  *                 above 15 cm/s; the share of contact steps that skate
  *   style_agrees  the shipped style classifier reads the source clip's style on the motion
+ *   familiarity   the explorer's readout (model/familiarity.ts): the motion's reconstruction
+ *                 error by the model against its test split's, typical / unusual / far outside
  * Timings are wall-clock in this process (one thread), so the machine's load is recorded.
  */
 import { mkdirSync, readFileSync, writeFileSync } from 'node:fs';
@@ -53,6 +55,7 @@ import {
 } from '../web/src/ik/sequence';
 import { rng } from '../web/src/math/random';
 import { read_atlas_binary, read_atlas_header } from '../web/src/model/atlas';
+import { measure_familiarity } from '../web/src/model/familiarity';
 import { read_manifest } from '../web/src/model/manifest';
 import { KINDS } from '../web/src/model/model_kinds';
 import {
@@ -61,6 +64,7 @@ import {
 	type Feeds,
 	run_session,
 	type Session,
+	type TensorData,
 	TensorLedger,
 } from '../web/src/model/onnx_runtime';
 import { type ModelInfo, read_classifier, read_model_entry } from '../web/src/model/onnx_models';
@@ -121,8 +125,11 @@ class Onnx {
 		return new Onnx(await create_session(ort, new Uint8Array(readFileSync(path)), path, inputs, outputs));
 	}
 	async run(feeds: Feeds): Promise<Record<string, Float32Array>> {
-		const { outputs } = await run_session(ort, this.session, feeds, this.ledger);
+		const outputs = await this.tensors(feeds);
 		return Object.fromEntries(Object.entries(outputs).map(([k, v]) => [k, v.data]));
+	}
+	async tensors(feeds: Feeds): Promise<Record<string, TensorData>> {
+		return (await run_session(ort, this.session, feeds, this.ledger)).outputs;
 	}
 }
 
@@ -175,6 +182,7 @@ interface Quality {
 	contact_steps: number;
 	skating_steps: number;
 	style_agrees: boolean;
+	familiarity: string; // the explorer's readout of the motion (model/familiarity.ts): typical, unusual, far-outside
 }
 
 interface Drag {
@@ -291,7 +299,16 @@ export async function main(argv: string[]): Promise<number> {
 			const probabilities = (await classifier.run({ pose: { data: Float32Array.from(poses), dims: [1, window, dim] } }))
 				.style_probabilities;
 			const top = probabilities.indexOf(Math.max(...probabilities));
+			const reading = await measure_familiarity(
+				model,
+				model.familiarity,
+				dataset.spec,
+				poses,
+				Math.max(style, 0),
+				(part, feeds) => (part === 'encoder' ? encoder : decoder).tensors(feeds),
+			);
 			return {
+				familiarity: reading.verdict,
 				jerk_cm: jerk_cm(positions, window, joints),
 				contact_steps: contact,
 				skating_steps: skates,
@@ -461,6 +478,8 @@ function summarise(drags: Drag[]) {
 		return contact === 0 ? 0 : drags.reduce((s, d) => s + pick(d).skating_steps, 0) / contact;
 	};
 	const agree = (pick: (d: Drag) => Quality) => drags.filter((d) => pick(d).style_agrees).length / drags.length;
+	const typical = (pick: (d: Drag) => Quality) =>
+		drags.filter((d) => pick(d).familiarity === 'typical').length / drags.length;
 	const unedited = (d: Drag) => d.unedited,
 		latent = (d: Drag) => d.latent,
 		contacts = (d: Drag) => d.contacts,
@@ -485,6 +504,10 @@ function summarise(drags: Drag[]) {
 			latent_style_agreement: agree(latent),
 			contacts_style_agreement: agree(contacts),
 			mgik_style_agreement: agree(mgik),
+			unedited_typical: typical(unedited),
+			latent_typical: typical(latent),
+			contacts_typical: typical(contacts),
+			mgik_typical: typical(mgik),
 			mgik_median_residual_cm: median(drags.map((d) => d.mgik.residual_cm)),
 		},
 	};

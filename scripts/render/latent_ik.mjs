@@ -41,6 +41,7 @@ function latent_ik_table(ctx) {
 			`${ratio(q.latent_jerk_ratio)} / ${ratio(q.contacts_jerk_ratio)} / ${ratio(q.mgik_jerk_ratio)}`,
 			`${pct(q.unedited_skating, 0)} → ${pct(q.latent_skating, 0)} / ${pct(q.contacts_skating, 0)} / ${pct(q.mgik_skating, 0)}`,
 			`${pct(q.unedited_style_agreement, 0)} → ${pct(q.latent_style_agreement, 0)} / ${pct(q.contacts_style_agreement, 0)} / ${pct(q.mgik_style_agreement, 0)}`,
+			`${pct(q.unedited_typical, 0)} → ${pct(q.latent_typical, 0)} / ${pct(q.contacts_typical, 0)} / ${pct(q.mgik_typical, 0)}`,
 		];
 	});
 	return [
@@ -56,6 +57,7 @@ function latent_ik_table(ctx) {
 				'jerk vs unedited: latent / contacts kept / MGIK',
 				'skating: unedited → latent / contacts kept / MGIK',
 				'style read as the source: unedited → latent / contacts kept / MGIK',
+				'familiarity readout typical: unedited → latent / contacts kept / MGIK',
 			],
 			rows,
 		),
