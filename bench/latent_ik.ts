@@ -387,20 +387,25 @@ export async function main(argv: string[]): Promise<number> {
 				const started = performance.now();
 				const pins: LatentPin[] = [{ frame, effector, target }, ...extra];
 				await solver.begin({ code, cond, pins, inPlace: false }, window);
+				const budget = BUDGETS_MS[BUDGETS_MS.length - 1];
 				const trace: [number, number][] = [[performance.now() - started, solver.distances()[0]]];
-				let steps = 0;
-				while (performance.now() - started < BUDGETS_MS[BUDGETS_MS.length - 1]) {
+				let steps = 0,
+					kept = Float64Array.from(solver.code); // the code at the last step finished within the budget
+				while (performance.now() - started < budget) {
 					await solver.step();
 					steps++;
-					trace.push([performance.now() - started, solver.distances()[0]]);
+					const at = performance.now() - started;
+					trace.push([at, solver.distances()[0]]);
+					if (at <= budget) kept = Float64Array.from(solver.code);
 				}
 				const at_ms: Record<string, number> = {};
 				for (const budget of BUDGETS_MS) {
 					const done = trace.filter(([t]) => t <= budget);
 					at_ms[String(budget)] = done.length === 0 ? startCm : done[done.length - 1][1];
 				}
-				drag.differences[name] = { at_ms, steps, tries_ms: (trace[trace.length - 1][0] - trace[0][0]) / steps };
-				const edited = await quality(await decode_code(solver.code, cond), style);
+				const triesMs = steps > 0 ? (trace[trace.length - 1][0] - trace[0][0]) / steps : Number.NaN;
+				drag.differences[name] = { at_ms, steps, tries_ms: triesMs };
+				const edited = await quality(await decode_code(kept, cond), style);
 				if (name === 'shipped') drag.latent = edited;
 				if (name === 'shipped+contacts') drag.contacts = { ...edited, pins: extra.length };
 			}
@@ -468,7 +473,9 @@ function summarise(drags: Drag[]) {
 			median_cm_100: median(at(100)),
 			median_cm_500: median(final),
 			misses_cm: final.filter((r) => r > MET_CM).sort((a, b) => a - b),
-			median_tries_ms: median(drags.map((d) => d.differences[differences].tries_ms)),
+			median_tries_ms: median(
+				drags.map((d) => d.differences[differences].tries_ms).filter((ms) => Number.isFinite(ms)),
+			),
 		};
 	};
 	const mean = (values: number[]) => values.reduce((a, b) => a + b, 0) / values.length;

@@ -9,7 +9,11 @@ import { commit_of, fixed, int, machine_text, pct, source, table } from './forma
 export const LATENT_IK = 'bench/results/latent-ik.json';
 const results = (ctx) => ctx.json(LATENT_IK, 'npm run bench:latent-ik');
 
-/** The issue's goals: share met within 2 cm after 500 ms; jerk and skating ratios to the unedited decode; style points lost. */
+/**
+ * The issue's goals: the share met within 2 cm after 500 ms; jerk and skating at most 1.2 × the
+ * unedited decode's and below per-frame MGIK's on the same drags; the style classifier's
+ * agreement with the source style at most 5 points below the unedited decode's.
+ */
 export const LATENT_IK_GOALS = { met_rate: 0.8, quality_ratio: 1.2, style_points: 5 };
 
 function latent_ik_run(ctx) {
@@ -72,7 +76,7 @@ function latent_ik_goals(ctx) {
 	const verdict = (ok) => (ok ? 'met' : 'not met');
 	const lines = Object.entries(r.models).map(([id, m]) => {
 		const q = m.quality;
-		const misses = m.shipped.misses_cm.map((x) => fixed(x, 1)).join(', ');
+		const misses = m.shipped.misses_cm.map((x) => fixed(x, 2)).join(', ');
 		const jerkOk = q.latent_jerk_ratio <= g.quality_ratio && q.latent_jerk_ratio < q.mgik_jerk_ratio;
 		const skateOk = q.latent_skating <= g.quality_ratio * q.unedited_skating && q.latent_skating < q.mgik_skating;
 		const styleOk = q.latent_style_agreement >= q.unedited_style_agreement - g.style_points / 100;

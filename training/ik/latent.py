@@ -15,8 +15,7 @@ and each Levenberg–Marquardt step is eq. 5.15's with z for θ and the stay ter
     Δz = (2JᵀWJ + 2λ₁I + λ_p Σ⁻¹ + 2λ_s I)⁻¹ (−2JᵀWr − λ_p Σ⁻¹ (z − μ) − 2λ_s (z − z₀)),
 
 r the pins' residuals [3C], J = ∂r/∂z [3C, Z], W their weights; λ₁ (eq. 5.13's damping)
-shrinks ×0.1 after a step that lowers E and grows ×10, the step undone, after one that does
-not. Foot contacts of the starting motion are pins too (targets: where the foot was), weighted
+follows Nielsen's rule from the gain ratio (next_damping), a step that does not lower E undone. Foot contacts of the starting motion are pins too (targets: where the foot was), weighted
 by LatentIKParams.contact_weight.
 
 The reference of the page's solver (web/src/ik/latent.ts): J here is autograd's in float64, or
@@ -52,10 +51,9 @@ class LatentIKParams:
     damping: float = 10.0  # λ₁ at the first step
     min_damping: float = 1e-4
     max_damping: float = 1e6
-    finite_step: float = (
-        1e-2  # difference step h in code units (codes are ~N(0, 1)): float32 decodes are too noisy below
-    )
-    # "central": 2Z + 1 codes per try, (r(z + h·eᵢ) − r(z − h·eᵢ)) / 2h; "forward": Z + 1, half the
+    # The difference step h in code units (codes are ~N(0, 1)): float32 decodes are too noisy below.
+    finite_step: float = 1e-2
+    # "central": 2Z + 1 codes per linearisation, (r(z + h·eᵢ) − r(z − h·eᵢ)) / 2h; "forward": Z + 1, half the
     # decode, but its O(h) error moves the first step ~1-9 % from autograd's on the shipped
     # decoders (their Jacobian's weak directions amplify it), where central's moves it < 0.1 %
     differences: str = "central"
@@ -312,7 +310,7 @@ def solve(
             jac, fresh = trial_jac, False
         elif params.broyden:  # a secant Jacobian that led astray: linearise afresh at the kept code
             r, jac = jacobian(objective, z, params.refresh_differences)
-            fresh = True
+            energy, fresh = objective.objective(z, r), True
         result.steps.append(Step(energy, objective.max_residual_cm(r), damping, gain > 0.0))
     result.z, result.objective = z, energy
     return result

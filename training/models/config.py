@@ -193,7 +193,8 @@ class TrainConfig:
     transfer_content_weight: float = 0.0
     transfer_style_weight: float = 0.0
     # The folder of the loss classifiers' weights-only checkpoints (<name>/weights.pt), relative
-    # to the repository, read when either weight above is positive.
+    # to the working directory (the repository's checkpoints/ when run from its root), read when
+    # either weight above is positive.
     loss_classifiers: str = "checkpoints"
     epochs: int = 40
     time_budget_minutes: float = 30.0  # stop (and keep the best checkpoint) when spent; CPU time on a CPU (loop.py)

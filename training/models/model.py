@@ -385,7 +385,9 @@ class AdversarialAutoencoder(nn.Module):
         transfer_content_weight). Held in a tuple, not as submodules: they stay out of the state
         dict (a checkpoint holds the autoencoder alone) and out of every optimiser."""
         device = next(self.parameters()).device
-        style, content = (c.to(device).requires_grad_(False).eval() for c in (style, content))
+        # train mode, as cuDNN's RNN backward requires; they hold no dropout or BatchNorm, so it
+        # computes what eval mode would
+        style, content = (c.to(device).requires_grad_(False).train() for c in (style, content))
         self.loss_classifiers = (style, content)
 
     def cycle_distance(self, transfer: torch.Tensor, content: torch.Tensor, target: torch.Tensor) -> torch.Tensor:

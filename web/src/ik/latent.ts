@@ -135,6 +135,7 @@ export function code_prior(
 }
 
 const ROOT0 = Float64Array.of(0.0, 0.0, 0.0); // generated motion starts at the origin facing +Z
+const MAX_DAMPING_TRIES = 20; // λ₁ × 10 each: past 10²⁰ × λ₁ no finite matrix stays indefinite
 
 /**
  * World positions out [C*3] of each pin's effector at its frame, for one decoded row `poses`
@@ -320,6 +321,7 @@ export class LatentIKSolver {
 				started = performance.now();
 				await this.linearise(this.z, this.r, this.jac, this.params.refreshDifferences === 'central');
 				decodeMs += performance.now() - started;
+				this.energy = this.objective_at(this.z, this.r); // the batched decode's residuals, to the last float32 bit
 				this.fresh = true;
 			}
 		}
@@ -403,8 +405,11 @@ export class LatentIKSolver {
 				h[j * n + i] = hij;
 			}
 		}
-		// H is SPD whenever λ_p or λ_s is positive; more damping only if rounding says otherwise
-		for (let damping = this.damping; ; damping *= 10) {
+		// H is SPD whenever λ_p or λ_s is positive; more damping only if rounding says otherwise,
+		// and a matrix no damping makes positive (NaN from the decoder) is refused
+		for (let damping = Math.max(this.damping, 1e-12), tries = 0; ; damping *= 10, tries++) {
+			if (tries === MAX_DAMPING_TRIES)
+				throw new LatentIKError('the normal equations are not finite: the decoder returned NaN or Infinity');
 			a.set(h);
 			for (let i = 0; i < n; i++) a[i * n + i] += 2 * damping;
 			if (cholesky_factor(a, n)) break;

@@ -103,6 +103,11 @@ export function latent_unavailable(state: AppState, source: Clip | null, decoder
 	return '';
 }
 
+/** One latent-space IK solve: the token that says whether it is still the one running. */
+interface LatentRun {
+	started: number;
+}
+
 /** What latent-space IK holds fixed for the source clip: its model, the code prior and the style input. */
 interface LatentBase {
 	model: ModelInfo;
@@ -142,10 +147,10 @@ export class IKController {
 	private own: OwnSkeleton | null = null; // the user's rig the source came from (a retargeted BVH), for Export on own skeleton
 	private readonly editedRigs = new WeakMap<Clip, OwnSkeleton>(); // the rig of each edited clip this mode showed
 	private shownVersion = -1; // the session's clipVersion last put in the store
-	private job: SequenceSolve | 'latent' | null = null; // the clip edit solving, if any
+	private job: SequenceSolve | LatentRun | null = null; // the clip edit solving, if any
 	private latent: LatentBase | null = null; // the source's model, when it is the explorer's decode
 	private latentReason = ''; // why the source cannot be solved through the explorer's model ('' when it can)
-	private readonly codes = new WeakMap<ClipMotion, Float32Array>(); // the code each motion of the model decodes
+	private readonly codes = new WeakMap<Float64Array, Float32Array>(); // the code each motion's poses (ClipMotion.poses) decode
 	private readonly life = new Lifecycle();
 
 	constructor(
@@ -345,13 +350,13 @@ export class IKController {
 			prior: code_prior(model.prior, mean, cholesky),
 			cond: style === 'code' ? e.styleCode : style === 'one-hot' ? one_hot(e.style, model.styles.length, 1) : null,
 		};
-		this.codes.set(s.motion, e.code);
+		this.codes.set(s.motion.poses, e.code);
 	}
 
 	/** Why the session's clip cannot be solved through the model now, '' when it can. */
 	private latentUnavailable(s: IKSession): string {
 		if (this.latent === null) return this.latentReason;
-		if (s.motion === null || !this.codes.has(s.motion))
+		if (s.motion === null || !this.codes.has(s.motion.poses))
 			return 'the clip was edited frame by frame since the model decoded it: undo that edit to solve through the model';
 		return '';
 	}
@@ -366,7 +371,7 @@ export class IKController {
 		const base = this.latent,
 			motion = s.motion,
 			reason = this.latentUnavailable(s);
-		const start = motion === null ? undefined : this.codes.get(motion);
+		const start = motion === null ? undefined : this.codes.get(motion.poses);
 		if (reason !== '' || base === null || motion === null || start === undefined) {
 			this.store.dispatch('ikNotice', { message: `Solve through the model: ${reason || 'there is no clip'}.` });
 			return;
@@ -375,8 +380,9 @@ export class IKController {
 		for (let i = 0; i < 5; i++)
 			if ((s.mask >> i) & 1) pins.push({ frame: s.frame, effector: i, target: s.targets.slice(3 * i, 3 * i + 3) });
 		const solver = new LatentIKSolver(s.dataset, base.decode, base.prior);
-		this.job = 'latent';
-		const started = performance.now();
+		const run: LatentRun = { started: performance.now() },
+			started = run.started;
+		this.job = run;
 		const report = (ms: number) =>
 			this.store.dispatch('ikJob', {
 				job: {
@@ -387,7 +393,7 @@ export class IKController {
 				},
 			});
 		report(0);
-		const abandoned = () => this.job !== 'latent' || this.current !== s;
+		const abandoned = () => this.job !== run || this.current !== s; // the mode left, or another edit began
 		try {
 			await solver.begin({ code: start, cond: base.cond, pins, inPlace: false }, s.frames);
 			let worst = Infinity,
@@ -396,6 +402,7 @@ export class IKController {
 				if (abandoned()) return;
 				worst = (await solver.step()).maxResidualCm;
 				steps++;
+				if (abandoned()) return;
 				report(performance.now() - started);
 			}
 			const frames = s.frames,
@@ -403,7 +410,9 @@ export class IKController {
 			const held = base.cond === null ? null : repeat(base.cond, frames);
 			const poses = await base.decode(repeat(code, frames), held, 1, frames);
 			if (abandoned()) return;
-			s.commitPoses(Float64Array.from(poses), motion, {
+			const solved = Float64Array.from(poses);
+			this.codes.set(solved, code); // before the commit tells the panel: the new motion is the model's
+			s.commitPoses(solved, motion, {
 				kind: 'latent',
 				solver: model_label(base.model),
 				frames,
@@ -414,12 +423,10 @@ export class IKController {
 				code: Array.from(code),
 				steps,
 			});
-			if (s.motion !== null) this.codes.set(s.motion, code);
-			this.onSession(s);
 		} catch (error) {
 			if (!abandoned()) this.store.dispatch('ikNotice', { message: (error as Error).message });
 		} finally {
-			if (this.job === 'latent') {
+			if (this.job === run) {
 				this.job = null;
 				this.store.dispatch('ikJob', { job: null });
 			}
