@@ -374,11 +374,42 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		assert(moved > 0.1, `frame ${far}, far from the drag, did not change (${moved} cm): the motion was not re-decoded`);
 		assert(edit.frames === 120 && edit.first === 0 && edit.last === 119, `edit spans ${JSON.stringify(edit)}`);
 		assert(status.startsWith('Solved through DASAE+'), `clip status reads ${JSON.stringify(status)}`);
+		// the solved code as the explorer's code text: this model, the motion's frames, the content code moved, the style code held
+		const shared = JSON.parse(await page.locator('.ik-code').inputValue());
+		assert(
+			shared.motion_lab_code === 1 &&
+				shared.model === 'dasae-plus-d8-delta' &&
+				shared.frames === 120 &&
+				shared.latent.length === 50 &&
+				shared.style_code.length === 8,
+			`the solved code reads ${JSON.stringify(shared).slice(0, 200)}`,
+		);
 
 		await page.getByRole('button', { name: 'Undo' }).click();
 		await until(page, () => !lab.clipName.endsWith('(IK edit)'), null, 'undo did not restore the decoded motion');
 		const undone = worst_difference(await joints(page, far), original.far);
 		assert(undone <= 1e-6, `undo left frame ${far} ${undone} cm off the decode`);
 		await page.getByRole('button', { name: 'Done' }).click();
+
+		// the solved code pasted into Explore decodes the solved motion
+		if (!(await page.evaluate(() => window.__motionLabExplorer.active)))
+			await page.getByRole('button', { name: 'Explore' }).click();
+		await until(
+			page,
+			() => window.__motionLabExplorer.active && window.__motionLabExplorer.idle,
+			null,
+			'Explore did not open',
+		);
+		const request = await page.evaluate(() => window.__motionLabExplorer.sceneRequest);
+		await page.getByLabel('Latent code as text').fill(JSON.stringify(shared));
+		await page.getByRole('button', { name: 'Apply pasted code' }).click();
+		await until(
+			page,
+			(n) => window.__motionLabExplorer.sceneRequest > n && window.__motionLabExplorer.idle,
+			request,
+			'the pasted code did not decode',
+		);
+		const pasted = worst_difference(await joints(page, key), edited.key);
+		assert(pasted <= 1e-3, `the pasted solved code decodes frame ${key} ${pasted} cm away from the solved motion`);
 	});
 }

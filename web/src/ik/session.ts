@@ -77,7 +77,7 @@ export interface ClipEdit {
 	contacts?: Contact[]; // foot lock: the contacts locked
 	slideBeforeCm?: number; // foot lock: horizontal foot travel during the contacts, before and after
 	slideAfterCm?: number;
-	code?: number[]; // latent: the solved code, as the explorer's code text would share it
+	codeText?: string; // latent: the solved code as the explorer's code text (model/code_text.ts): pasted there, it decodes this motion
 	steps?: number; // latent: the solver's tries
 }
 

@@ -26,6 +26,7 @@ import { type Clip, clip_from_poses } from '../../skeleton/clip';
 import { download_text } from '../dom';
 import { Lifecycle } from '../lifecycle';
 import { explorer_main_clip, explorer_model, own_skeleton_of } from '../explorer/explorer_state';
+import { format_code } from '../../model/code_text';
 import { KINDS } from '../../model/model_kinds';
 import { one_hot, repeat } from '../../model/latent';
 import { model_label, type ModelInfo } from '../../model/onnx_models';
@@ -114,6 +115,7 @@ interface LatentBase {
 	decode: BatchDecode;
 	prior: CodePrior;
 	cond: Float32Array | null; // [k] DASAE's style code, [S] a conditional model's one-hot, null: none
+	styleName: string | null; // a conditional model's style, as the code text names it
 }
 
 /** The session as the panel shows it. */
@@ -349,6 +351,7 @@ export class IKController {
 			decode: (this.decoders as LatentDecoders)(model),
 			prior: code_prior(model.prior, mean, cholesky),
 			cond: style === 'code' ? e.styleCode : style === 'one-hot' ? one_hot(e.style, model.styles.length, 1) : null,
+			styleName: style === 'one-hot' ? model.styles[e.style] : null,
 		};
 		this.codes.set(s.motion.poses, e.code);
 	}
@@ -420,7 +423,14 @@ export class IKController {
 				last: frames - 1,
 				worstErrorCm: Math.max(...solver.distances()),
 				ms: performance.now() - started,
-				code: Array.from(code),
+				codeText: format_code({
+					model: base.model.id,
+					frames,
+					latent: code,
+					style: base.styleName,
+					styleCode: KINDS[base.model.kind].style === 'code' ? base.cond : null,
+					transferStrength: null,
+				}),
 				steps,
 			});
 		} catch (error) {

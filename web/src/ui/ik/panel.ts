@@ -78,6 +78,9 @@ export class IKPanel {
 	private readonly after: HTMLInputElement;
 	private readonly applyButton: HTMLButtonElement;
 	private readonly latentButton: HTMLButtonElement;
+	private readonly codeRow: HTMLElement; // the last solve through the model: its code as text, to copy into Explore
+	private readonly codeText: HTMLInputElement;
+	private readonly copyButton: HTMLButtonElement;
 	private readonly lockButton: HTMLButtonElement;
 	private readonly clipExportButton: HTMLButtonElement;
 	private readonly ownExportButton: HTMLButtonElement;
@@ -160,6 +163,22 @@ export class IKPanel {
 			},
 			'Export on own skeleton',
 		);
+		this.codeText = el('input', {
+			type: 'text',
+			class: 'ik-code',
+			readonly: '',
+			'aria-label': 'code of the motion solved through the model',
+		});
+		this.copyButton = el(
+			'button',
+			{
+				type: 'button',
+				class: 'ik-copy-code',
+				title: "Copy the solved code: paste it into Explore's code box to decode this motion there",
+			},
+			'Copy code',
+		);
+		this.codeRow = el('div', { class: 'ik-code-row', hidden: '' }, this.codeText, this.copyButton);
 		this.progress = el('progress', { class: 'ik-progress', max: '1', value: '0', hidden: '' });
 		this.clipStatus = el('p', { class: 'detail ik-clip-status', role: 'status' });
 		this.clipSection = el(
@@ -185,6 +204,7 @@ export class IKPanel {
 			),
 			this.progress,
 			this.clipStatus,
+			this.codeRow,
 		);
 		this.element = el(
 			'section',
@@ -223,6 +243,7 @@ export class IKPanel {
 		this.life.listen(this.after, 'input', () => dispatch('ikSetWindow', { after: Number(this.after.value) }));
 		this.life.listen(this.applyButton, 'click', () => dispatch('ikApplyToClip'));
 		this.life.listen(this.latentButton, 'click', () => dispatch('ikApplyLatent'));
+		this.life.listen(this.copyButton, 'click', () => void this.copyCode());
 		this.life.listen(this.lockButton, 'click', () => dispatch('ikFootLock'));
 		this.life.listen(this.clipExportButton, 'click', () => dispatch('ikExportClip'));
 		this.life.listen(this.ownExportButton, 'click', () => dispatch('ikExportClipOwn'));
@@ -318,6 +339,18 @@ export class IKPanel {
 		this.progress.hidden = !busy;
 		this.progress.value = ik.job?.progress ?? 0;
 		this.clipStatus.textContent = clip_status(ik);
+		const codeText = s.lastEdit?.kind === 'latent' ? (s.lastEdit.codeText ?? '') : '';
+		this.codeRow.hidden = codeText === '';
+		this.codeText.value = codeText;
+	}
+
+	private async copyCode(): Promise<void> {
+		this.codeText.select();
+		try {
+			await navigator.clipboard.writeText(this.codeText.value);
+		} catch {
+			// No clipboard permission: the text is selected in the box for Ctrl+C.
+		}
 	}
 }
 
