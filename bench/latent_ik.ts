@@ -55,6 +55,7 @@ import {
 } from '../web/src/ik/sequence';
 import { rng } from '../web/src/math/random';
 import { read_atlas_binary, read_atlas_header } from '../web/src/model/atlas';
+import { held_code_decoder, repeat } from '../web/src/model/latent';
 import { measure_familiarity } from '../web/src/model/familiarity';
 import { read_manifest } from '../web/src/model/manifest';
 import { KINDS } from '../web/src/model/model_kinds';
@@ -274,23 +275,10 @@ export async function main(argv: string[]): Promise<number> {
 		const bin = readFileSync(local(header.binary.url));
 		const atlas = read_atlas_binary(header, bin.buffer.slice(bin.byteOffset, bin.byteOffset + bin.byteLength));
 		const kind = KINDS[model.kind];
-		const z = model.latentDim,
-			[latentName, condName] = kind.decoder.inputs;
-		const decodeBatch = async (latent: Float32Array, cond: Float32Array | null, batch: number, frames: number) => {
-			const feeds: Feeds = { [latentName]: { data: latent, dims: [batch, frames, z] } };
-			if (condName !== undefined && cond !== null)
-				feeds[condName] = { data: cond, dims: [batch, frames, cond.length / (batch * frames)] };
-			return (await decoder.run(feeds)).pose;
-		};
+		const decodeBatch = held_code_decoder(model, (feeds) => decoder.tensors(feeds));
 		const decode_code = async (code: ArrayLike<number>, cond: Float32Array | null): Promise<Float64Array> => {
-			const latent = new Float32Array(window * z),
-				k = cond?.length ?? 0,
-				held = cond === null ? null : new Float32Array(window * k);
-			for (let t = 0; t < window; t++) {
-				for (let i = 0; i < z; i++) latent[t * z + i] = code[i];
-				if (held !== null && cond !== null) held.set(cond, t * k);
-			}
-			return Float64Array.from(await decodeBatch(latent, held, 1, window));
+			const held = cond === null ? null : repeat(cond, window);
+			return Float64Array.from(await decodeBatch(repeat(Float32Array.from(code), window), held, 1, window));
 		};
 		const codePrior = code_prior(model.prior, atlas.codeGaussian.mean, atlas.codeGaussian.cholesky);
 		const quality = async (poses: Float64Array, style: number): Promise<Quality> => {

@@ -30,6 +30,8 @@ const ik = (page) =>
 			: null;
 	});
 
+/** The Hand_L joint's distance (cm) in `joints` [J * 3] from `point` [3]. */
+const hand_from = (joints, point) => Math.hypot(...[0, 1, 2].map((c) => joints[3 * HAND_JOINT + c] - point[c]));
 const distance = (a, b, i) => Math.hypot(a[3 * i] - b[3 * i], a[3 * i + 1] - b[3 * i + 1], a[3 * i + 2] - b[3 * i + 2]);
 
 /** Drags effector i's gizmo (its centre handle moves in the view plane) by (dx, dy) pixels. */
@@ -70,17 +72,20 @@ async function swaying_bvh() {
 const open_bvh = (page, file) => page.locator('input[type=file][aria-label="BVH file"]').setInputFiles(file);
 
 export function register_ik_tests({ test, until, assert, artifacts }) {
+	/** Clicks IK and waits for the mode to start with its priors loaded. */
+	const enter_ik = async (page, message = 'IK mode did not start') => {
+		await page.getByRole('button', { name: 'IK' }).click();
+		await until(page, () => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded, null, message);
+	};
+	/** Waits until the clip edit asked for has finished as an edit of `kind`. */
+	const edit_done = (page, kind, message) =>
+		until(page, (k) => !window.__motionLabIK.busy && window.__motionLabIK.lastEdit?.kind === k, kind, message);
+
 	test('IK: dragging the hand gizmo moves the hand with it (within 1 cm) and updates the solver stats', async ({
 		page,
 	}) => {
 		await until(page, () => lab.referenceShown && lab.renderedFrames > 0, null, 'the app did not start');
-		await page.getByRole('button', { name: 'IK' }).click();
-		await until(
-			page,
-			() => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded,
-			null,
-			'IK mode did not start',
-		);
+		await enter_ik(page);
 		await mkdir(artifacts, { recursive: true });
 		let state = await ik(page);
 		assert(state.selected === 1, `the left hand is not selected: ${JSON.stringify(state)}`);
@@ -161,13 +166,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 			outside: await Promise.all(outside.map((f) => joints(page, f))),
 		};
 
-		await page.getByRole('button', { name: 'IK' }).click();
-		await until(
-			page,
-			() => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded,
-			null,
-			'IK mode did not start',
-		);
+		await enter_ik(page);
 		const state = await page.evaluate(() => ({
 			frame: window.__motionLabIK.frame,
 			frames: window.__motionLabIK.frames,
@@ -191,12 +190,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		);
 
 		await page.getByRole('button', { name: 'Apply to clip' }).click();
-		await until(
-			page,
-			() => !window.__motionLabIK.busy && window.__motionLabIK.lastEdit?.kind === 'sequence',
-			null,
-			'apply to clip did not finish',
-		);
+		await edit_done(page, 'sequence', 'apply to clip did not finish');
 		await until(
 			page,
 			() => lab.clipName === 'synthetic.bvh (IK edit)',
@@ -212,7 +206,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 			inside: await joints(page, inside),
 			outside: await Promise.all(outside.map((f) => joints(page, f))),
 		};
-		const hand = Math.hypot(...[0, 1, 2].map((c) => edited.key[3 * HAND_JOINT + c] - target[c]));
+		const hand = hand_from(edited.key, target);
 		await writeFile(join(artifacts, 'ik-clip.png'), await page.screenshot());
 		assert(hand <= 1.0, `the key frame's hand is ${hand.toFixed(3)} cm from the dragged target`);
 		outside.forEach((f, n) => {
@@ -254,13 +248,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		assert(reimport <= 0.01, `the re-imported clip is ${reimport} cm off the edited one`);
 
 		// foot lock: synthetic.bvh's feet travel with its root at 4 cm/frame, so no contacts…
-		await page.getByRole('button', { name: 'IK' }).click();
-		await until(
-			page,
-			() => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded,
-			null,
-			'IK mode did not start again',
-		);
+		await enter_ik(page, 'IK mode did not start again');
 		await page.getByRole('button', { name: 'Foot lock' }).click();
 		await until(
 			page,
@@ -274,13 +262,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		await open_bvh(page, { name: 'sway.bvh', mimeType: 'text/plain', buffer: Buffer.from(await swaying_bvh()) });
 		await until(page, () => lab.clipName === 'sway.bvh', null, 'sway.bvh did not load');
 		await page.getByRole('button', { name: 'Pause' }).click();
-		await page.getByRole('button', { name: 'IK' }).click();
-		await until(
-			page,
-			() => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded,
-			null,
-			'IK mode did not start on sway.bvh',
-		);
+		await enter_ik(page, 'IK mode did not start on sway.bvh');
 		await page.locator('.ik-solver').selectOption('MGIK-100');
 		await page.getByRole('button', { name: 'Foot lock' }).click();
 		await until(
@@ -332,28 +314,17 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 			far = 100; // a frame the drag does not touch: the model's motion changes there too
 		await page.locator('.scrub').fill(String(key));
 		await until(page, (f) => !lab.playing && lab.frame === f, key, `scrubbing to frame ${key} failed`);
-		await page.getByRole('button', { name: 'IK' }).click();
-		await until(
-			page,
-			() => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded,
-			null,
-			'IK mode did not start',
-		);
+		await enter_ik(page);
 		const original = { key: await joints(page, key), far: await joints(page, far) };
 		const before = await ik(page);
 		await drag_gizmo(page, 1, 25, -25);
 		await until(page, (n) => window.__motionLabIK.solves > n, before.solves + 3, 'dragging did not solve');
 		const target = (await ik(page)).targets.slice(3, 6);
-		const start = Math.hypot(...[0, 1, 2].map((c) => original.key[3 * HAND_JOINT + c] - target[c]));
+		const start = hand_from(original.key, target);
 		assert(start > 5, `the hand target moved only ${start.toFixed(2)} cm`);
 
 		await page.getByRole('button', { name: 'Solve through the model' }).click();
-		await until(
-			page,
-			() => !window.__motionLabIK.busy && window.__motionLabIK.lastEdit?.kind === 'latent',
-			null,
-			'solving through the model did not finish',
-		);
+		await edit_done(page, 'latent', 'solving through the model did not finish');
 		await until(
 			page,
 			() => lab.clipName.endsWith('(IK edit)'),
@@ -361,7 +332,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 			'the re-decoded motion did not replace the shown one',
 		);
 		const edited = { key: await joints(page, key), far: await joints(page, far) };
-		const hand = Math.hypot(...[0, 1, 2].map((c) => edited.key[3 * HAND_JOINT + c] - target[c]));
+		const hand = hand_from(edited.key, target);
 		const moved = worst_difference(edited.far, original.far);
 		const edit = await page.evaluate(() => window.__motionLabIK.lastEdit);
 		const status = await page.locator('.ik-clip-status').textContent();

@@ -28,12 +28,12 @@ from training.ik.latent import (
     finite_jacobian,
     solve,
 )
-from training.ik.latent_fixture import read_spec
 from training.models.config import TrainConfig
 from training.models.model import Autoencoder
+from training.retarget.command import read_target
 
 REPO = Path(__file__).resolve().parents[2]
-SPEC = read_spec(REPO / "public")
+SPEC = read_target(REPO / "public/skeleton.json")
 MEAN_POSE = torch.tensor(json.loads((REPO / "public/skeleton.json").read_text())["mean_pose"])
 
 

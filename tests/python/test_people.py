@@ -83,18 +83,25 @@ def test_a_run_with_unlabelled_windows_trains_every_kind_and_skips_their_labels(
     assert one_hot.tolist()[1] == [0.0] * model.ae.num_styles and one_hot[0, 1] == 1.0
 
 
+def steps_on_one_batch(model, config: TrainConfig, cache, steps: int = 30) -> tuple[dict, dict, tuple]:
+    """The logged losses of the first and the last of `steps` + 1 training steps on one batch of
+    16 windows, and the batch (pose, mask, style, content)."""
+    optimizers = make_optimizers(model, config)
+    windows = WindowSet.from_cache(cache, "train")
+    ids, offsets = windows.starts(config.window, config.stride)
+    pose, mask, style, content = windows.gather(ids[:16], offsets[:16], config.window)
+    first = last = train_step(model, model, optimizers, config, pose, mask, style, content)
+    for _ in range(steps):
+        last = train_step(model, model, optimizers, config, pose, mask, style, content)
+    return first, last, (pose, mask, style, content)
+
+
 def test_dasae_cycle_and_content_adversary_train_and_are_dasae_s_alone(cache_dir):
     torch.manual_seed(0)
     cache = load_cache(cache_dir)
     config = TrainConfig(kind="dasae", style_code_dim=3, cycle_weight=0.01, content_adversary_weight=0.01, **TINY)
     model = build_model(config, cache.meta)
-    optimizers = make_optimizers(model, config)
-    windows = WindowSet.from_cache(cache, "train")
-    ids, offsets = windows.starts(config.window, config.stride)
-    pose, mask, style, content = windows.gather(ids[:16], offsets[:16], config.window)
-    first = train_step(model, model, optimizers, config, pose, mask, style, content)
-    for _ in range(30):
-        last = train_step(model, model, optimizers, config, pose, mask, style, content)
+    first, last, _ = steps_on_one_batch(model, config, cache)
     assert {"cycle", "d_k", "d_k_acc"} <= set(first) and last["cycle"] < first["cycle"], (first, last)
     assert model.disc.content_from_code is not None and model.disc.content_from_code[-1].out_features == len(
         cache.meta["contents"]
@@ -129,13 +136,7 @@ def test_classifiers_in_the_transfer_loss_are_read_frozen_and_stay_out_of_the_ch
     style_clf, content_clf = (build_classifier(cache.meta, label, (8,)) for label in ("style", "content"))
     frozen = {k: v.clone() for k, v in content_clf.state_dict().items()}
     model.attach_loss_classifiers(style_clf, content_clf)
-    optimizers = make_optimizers(model, config)
-    windows = WindowSet.from_cache(cache, "train")
-    ids, offsets = windows.starts(config.window, config.stride)
-    pose, mask, style, content = windows.gather(ids[:16], offsets[:16], config.window)
-    first = train_step(model, model, optimizers, config, pose, mask, style, content)
-    for _ in range(30):
-        last = train_step(model, model, optimizers, config, pose, mask, style, content)
+    first, last, (pose, _, style, _) = steps_on_one_batch(model, config, cache)
     # the autoencoder learns to please the frozen classifiers, which do not learn (the synthetic
     # walks are of one content: its cross-entropy is 0 there)
     assert last["transfer_style"] < first["transfer_style"], (first, last)

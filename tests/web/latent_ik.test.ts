@@ -15,7 +15,7 @@ import {
 	type LatentPin,
 } from '../../web/src/ik/latent';
 import { configure_runtime, create_session, run_session, TensorLedger } from '../../web/src/model/onnx_runtime';
-import { KINDS } from '../../web/src/model/model_kinds';
+import { held_code_decoder } from '../../web/src/model/latent';
 import type { ModelInfo } from '../../web/src/model/onnx_models';
 import { datasetSkeleton, readJson } from './fixtures';
 import { load_atlas_from_disk, read_bytes, shipped_models } from './explorer_setup';
@@ -54,17 +54,7 @@ async function solver_for(model: ModelInfo, params = LATENT_IK_DEFAULTS): Promis
 	const bytes = read_bytes(model.decoder.ref.url);
 	const session = await create_session(ort, bytes, model.id, model.decoder.inputs, model.decoder.outputs);
 	const ledger = new TensorLedger();
-	const [latentName, condName] = KINDS[model.kind].decoder.inputs;
-	const z = model.latentDim;
-	const decode = async (latent: Float32Array, cond: Float32Array | null, batch: number, frames: number) => {
-		const feeds: Record<string, { data: Float32Array; dims: number[] }> = {
-			[latentName]: { data: latent, dims: [batch, frames, z] },
-		};
-		if (condName !== undefined && cond !== null)
-			feeds[condName] = { data: cond, dims: [batch, frames, cond.length / (batch * frames)] };
-		const { outputs } = await run_session(ort, session, feeds, ledger);
-		return outputs.pose.data;
-	};
+	const decode = held_code_decoder(model, async (feeds) => (await run_session(ort, session, feeds, ledger)).outputs);
 	const atlas = load_atlas_from_disk(model);
 	return new LatentIKSolver(
 		dataset,

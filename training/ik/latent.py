@@ -320,11 +320,12 @@ def decoded_effectors(problem: LatentProblem, z: np.ndarray, frames: int) -> np.
     """Every effector's world positions [T, 5, 3] over `frames` frames of z's decode."""
     objective = LatentObjective(problem, LatentIKParams())
     objective.frames = frames
-    every = list(range(frames))
+    count = len(EFFECTOR_NAMES)
     with torch.no_grad():
         poses = objective.decode(torch.tensor(z, dtype=torch.float64)[None])
-        out = [
-            effector_positions(objective.skel, poses, every, [e] * frames, problem.in_place)[0]
-            for e in range(len(EFFECTOR_NAMES))
-        ]
-    return torch.stack(out, dim=1).numpy()
+        # one FK pass: every (frame, effector) pair, frame-major
+        pairs = [(t, e) for t in range(frames) for e in range(count)]
+        positions = effector_positions(
+            objective.skel, poses, [t for t, _ in pairs], [e for _, e in pairs], problem.in_place
+        )[0]  # [T·5, 3]
+    return positions.reshape(frames, count, 3).numpy()  # [T·5, 3] -> [T, 5, 3]

@@ -16,11 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..data.pose import PoseSpec
-from ..data.skeleton import EFFECTOR_NAMES, Skeleton
+from ..data.skeleton import EFFECTOR_NAMES
 from ..export.promote import WEIGHTS_FILE
 from ..models.checkpoint import load_checkpoint, model_from_checkpoint
 from ..models.config import style_input
+from ..retarget.command import read_target
 from .latent import LatentIKParams, LatentProblem, Pin, decoded_effectors, finite_jacobian, solve
 
 FIXTURE_MODELS = ("sae", "casae-delta", "dasae-plus-d8-delta")
@@ -28,11 +28,6 @@ FIXTURE_STEPS = 10
 FIXTURE_FRAME = 30
 HAND_DRAG_CM = (15.0, 10.0, -20.0)  # 26.9 cm
 DRAGGED, KEPT = EFFECTOR_NAMES.index("Hand_R"), EFFECTOR_NAMES.index("Foot_L")
-
-
-def read_spec(public: Path) -> PoseSpec:
-    data = json.loads((public / "skeleton.json").read_text())
-    return PoseSpec(Skeleton.from_json(data), np.array(data["reference_rotations"], dtype=np.float64))
 
 
 def atlas_start(public: Path, model_id: str) -> tuple[np.ndarray, dict]:
@@ -53,7 +48,7 @@ def code_prior(model: dict, header: dict) -> tuple[np.ndarray, np.ndarray]:
 
 
 def golden_case(public: Path, checkpoints: Path, model: dict, params: LatentIKParams) -> dict:
-    spec = read_spec(public)
+    spec = read_target(public / "skeleton.json")
     saved = load_checkpoint(checkpoints / model["id"] / WEIGHTS_FILE)
     ae = model_from_checkpoint(saved).ae
     start, header = atlas_start(public, model["id"])

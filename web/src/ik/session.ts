@@ -208,11 +208,7 @@ export class IKSession {
 		if (f === this.frame) return;
 		if (this.posedOffClip()) this.remember();
 		this.frame = f;
-		this.loadFrame();
-		this.stats = null;
-		this.error = null;
-		this.refreshPrior();
-		this.notify();
+		this.showFrame();
 	}
 
 	/**
@@ -249,9 +245,7 @@ export class IKSession {
 		if (!this.motion || job.motion !== this.motion)
 			throw new Error('IK: the clip changed while the edit was solving; apply it again');
 		if (!job.done) job.run();
-		this.remember();
-		this.motion = clip_motion(this.chain, job.poses, job.motion.root0);
-		this.clipVersion++;
+		this.replaceClip(job.poses, job.motion.root0);
 		const { order } = job.plan;
 		let first = -1,
 			last = -1;
@@ -274,11 +268,7 @@ export class IKSession {
 			this.lastEdit.slideBeforeCm = lock.slideBeforeCm;
 			this.lastEdit.slideAfterCm = foot_slide(this.motion.effectors, lock.contacts);
 		}
-		this.loadFrame();
-		this.stats = null;
-		this.error = null;
-		this.refreshPrior();
-		this.notify();
+		this.showFrame();
 	}
 
 	/**
@@ -293,10 +283,20 @@ export class IKSession {
 			throw new Error(
 				`IK: the solved motion has ${poses.length / this.chain.spec.dim} frames, the clip ${motion.frames}`,
 			);
-		this.remember();
-		this.motion = clip_motion(this.chain, poses, motion.root0);
-		this.clipVersion++;
+		this.replaceClip(poses, motion.root0);
 		this.lastEdit = edit;
+		this.showFrame();
+	}
+
+	/** Edited poses become the clip, the one before it kept for undo. */
+	private replaceClip(poses: Float64Array, root0: ArrayLike<number>): void {
+		this.remember();
+		this.motion = clip_motion(this.chain, poses, root0);
+		this.clipVersion++;
+	}
+
+	/** The posed frame loaded afresh from the clip, no solve on it yet, and everyone told. */
+	private showFrame(): void {
 		this.loadFrame();
 		this.stats = null;
 		this.error = null;

@@ -8,7 +8,9 @@
  */
 import { rng } from '../math/random';
 import type { Atlas } from './atlas';
+import { KINDS } from './model_kinds';
 import type { ModelInfo } from './onnx_models';
+import type { Feeds, TensorData } from './onnx_runtime';
 
 /** Standard normal draws (Box–Muller). */
 export function normals(random: () => number, count: number): Float64Array {
@@ -197,4 +199,25 @@ export function stack(rows: Float32Array[]): Float32Array {
 		at += row.length;
 	}
 	return out;
+}
+
+/** Runs a model's decoder on feeds: the page's worker, or onnxruntime-web directly in Node. */
+export type RunDecoder = (feeds: Feeds) => Promise<Record<string, TensorData>>;
+
+/**
+ * `model`'s decoder on batches of held codes, as latent-space IK decodes (ik/latent.ts
+ * BatchDecode): latent [B*T*Z] and the style input [B*T*K or S] (null: none) in, poses
+ * [B*T*D] out. The inputs are copied into the feeds, since a worker takes the buffers it is sent.
+ */
+export function held_code_decoder(
+	model: ModelInfo,
+	run: RunDecoder,
+): (latent: Float32Array, cond: Float32Array | null, batch: number, frames: number) => Promise<Float32Array> {
+	const [latentName, condName] = KINDS[model.kind].decoder.inputs;
+	return async (latent, cond, batch, frames) => {
+		const feeds: Feeds = { [latentName]: { data: latent.slice(), dims: [batch, frames, model.latentDim] } };
+		if (condName !== undefined && cond !== null)
+			feeds[condName] = { data: cond.slice(), dims: [batch, frames, cond.length / (batch * frames)] };
+		return (await run(feeds))[model.decoder.outputs[0]].data;
+	};
 }

@@ -26,7 +26,7 @@ import {
 } from '../../model/onnx_models';
 import type { Feeds } from '../../model/onnx_runtime';
 import type { BatchDecode } from '../../ik/latent';
-import { one_hot } from '../../model/latent';
+import { held_code_decoder, one_hot } from '../../model/latent';
 import { resample_poses } from '../../skeleton/resample';
 import { BvhError, parse_bvh } from '../../skeleton/bvh';
 import { clip_from_poses } from '../../skeleton/clip';
@@ -116,20 +116,10 @@ export class ExplorerController {
 		this.life.dispose();
 	}
 
-	/**
-	 * `model`'s decoder (loaded while the explorer shows it) as latent-space IK's batch decode
-	 * (ik/latent.ts): batches of held codes through the worker. The inputs are copied, since
-	 * the worker takes the buffers it is sent and the solver keeps its own.
-	 */
+	/** `model`'s decoder (loaded while the explorer shows it) through the worker, as latent-space IK decodes. */
 	batch_decode(model: ModelInfo): BatchDecode {
-		const [latentName, condName] = KINDS[model.kind].decoder.inputs,
-			key = session_key(model.id, 'decoder');
-		return async (latent, cond, batch, frames) => {
-			const feeds: Feeds = { [latentName]: { data: latent.slice(), dims: [batch, frames, model.latentDim] } };
-			if (condName !== undefined && cond !== null)
-				feeds[condName] = { data: cond.slice(), dims: [batch, frames, cond.length / (batch * frames)] };
-			return (await this.client.run(key, feeds)).outputs[model.decoder.outputs[0]].data;
-		};
+		const key = session_key(model.id, 'decoder');
+		return held_code_decoder(model, async (feeds) => (await this.client.run(key, feeds)).outputs);
 	}
 
 	/** Parses, checks, resamples and encodes a dropped BVH; the code becomes the current one, a transfer source, or an interpolation end. */

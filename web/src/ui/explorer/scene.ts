@@ -59,7 +59,7 @@ export interface DecodeBatch {
 const fmt = (v: number): string => (v >= 0 ? '+' : '−') + Math.abs(v).toFixed(2);
 
 /** The decoder's conditioning over T frames for a style index or a DASAE style code. */
-function condition(
+export function condition(
 	model: ModelInfo,
 	frames: number,
 	style: number,

@@ -26,9 +26,10 @@ import { type Clip, clip_from_poses } from '../../skeleton/clip';
 import { download_text } from '../dom';
 import { Lifecycle } from '../lifecycle';
 import { explorer_main_clip, explorer_model, own_skeleton_of } from '../explorer/explorer_state';
+import { condition } from '../explorer/scene';
 import { format_code } from '../../model/code_text';
 import { KINDS } from '../../model/model_kinds';
-import { one_hot, repeat } from '../../model/latent';
+import { repeat } from '../../model/latent';
 import { model_label, type ModelInfo } from '../../model/onnx_models';
 import { type OwnSkeleton, own_skeleton_bvh } from '../../retarget/own_motion';
 import { type AppState, current_frame, shown_clip } from '../state';
@@ -344,14 +345,13 @@ export class IKController {
 		this.latent = null;
 		this.latentReason = latent_unavailable(state, this.source, this.decoders);
 		if (this.latentReason !== '' || model === null || e.atlas === null || e.code === null || s.motion === null) return;
-		const style = KINDS[model.kind].style;
 		const { mean, cholesky } = e.atlas.codeGaussian;
 		this.latent = {
 			model,
 			decode: (this.decoders as LatentDecoders)(model),
 			prior: code_prior(model.prior, mean, cholesky),
-			cond: style === 'code' ? e.styleCode : style === 'one-hot' ? one_hot(e.style, model.styles.length, 1) : null,
-			styleName: style === 'one-hot' ? model.styles[e.style] : null,
+			cond: condition(model, 1, e.style, e.styleCode), // one frame's: the solver holds it over the frames
+			styleName: KINDS[model.kind].style === 'one-hot' ? model.styles[e.style] : null,
 		};
 		this.codes.set(s.motion.poses, e.code);
 	}
