@@ -10,10 +10,10 @@ import numpy as np
 
 from conftest import REPO, assert_same_numbers
 from training.chmm.em import score_all
-from training.chmm.export import FRAME_STEP, clip_features, load_params, read_spec, sample_clip
+from training.chmm.export import FRAME_STEP, clip_features, load_params, sample_clip
 from training.chmm.sequences import pack
 from training.data.bvh import parse_bvh
-from training.data.pose import bvh_to_local, encode
+from training.data.pose import bvh_to_local, encode, read_pose_spec
 
 MODEL = REPO / "public/chmm/chmm-d2.json"
 SKELETON = REPO / "public/skeleton.json"
@@ -22,7 +22,7 @@ SKELETON = REPO / "public/skeleton.json"
 def test_a_clip_drawn_from_a_content_is_classified_as_that_content():
     doc = json.loads(MODEL.read_text())
     params, pca = load_params(doc)
-    spec = read_spec(SKELETON)
+    spec = read_pose_spec(SKELETON)
     for content, style, seed in (("walk", "normal", 11), ("raise-up-left-hand", "elderly", 12)):
         poses = sample_clip(params, pca, spec, doc["contents"].index(content), doc["styles"].index(style), 41, seed)
         assert poses.shape == (41, spec.dim) and np.isfinite(poses).all()
@@ -32,7 +32,7 @@ def test_a_clip_drawn_from_a_content_is_classified_as_that_content():
 
 def test_chmm_score_scores_a_bvh_file_and_its_pose_vectors_alike(tmp_path):
     bvh = REPO / "tests/fixtures/synthetic.bvh"
-    poses, _ = encode(read_spec(SKELETON), *bvh_to_local(parse_bvh(bvh.read_text(), bvh.name)))
+    poses, _ = encode(read_pose_spec(SKELETON), *bvh_to_local(parse_bvh(bvh.read_text(), bvh.name)))
     as_json = tmp_path / "poses.json"
     as_json.write_text(json.dumps({"frames": len(poses), "pose_dim": poses.shape[1], "poses": poses.ravel().tolist()}))
     done = subprocess.run(
@@ -59,7 +59,7 @@ def test_the_gp_prior_fixture_is_what_the_exported_tables_give(tmp_path):
     from training.ik.prior import prior_id, read_prior, write_golden
 
     priors = [read_prior(REPO / "public/ik" / f"{prior_id(m)}.json") for m in (10, 100)]
-    path = write_golden(priors, read_spec(SKELETON), tmp_path / "ik_gp_golden.json")
+    path = write_golden(priors, read_pose_spec(SKELETON), tmp_path / "ik_gp_golden.json")
     assert_same_numbers(
         json.loads(path.read_text()),
         json.loads((REPO / "tests/fixtures/ik_gp_golden.json").read_text()),

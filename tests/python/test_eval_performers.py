@@ -17,16 +17,16 @@ import torch
 from conftest import REPO
 from training.data.bvh import write_bvh
 from training.data.performers import split_members
+from training.data.pose import read_pose_spec
 from training.eval import performers as P
 from training.export import familiarity
 from training.export.fixtures import synthetic_motion
 from training.models import drive
 from training.models.config import TrainConfig
 from training.models.model import Autoencoder
-from training.retarget.command import read_target
 from training.retarget.fixtures import source_bvh, stand_motion
 
-SPEC = read_target(REPO / "public/skeleton.json")
+SPEC = read_pose_spec(REPO / "public/skeleton.json")
 FPS, WINDOW, STRIDE = 30.0, 8, 4
 REAL_ARCHIVE = Path(
     os.environ.get("MOTION_LAB_OTHER_PERFORMERS", REPO.parent / "shared/datasets/other-performers.tar.xz")

@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from conftest import REPO
-from training.chmm.export import read_spec
+from training.data.pose import read_pose_spec
 from training.export.familiarity import (
     FAMILIARITY_SPLIT,
     FAMILIARITY_STRIDE,
@@ -68,7 +68,7 @@ def test_every_shipped_model_has_a_scale_and_a_fixture():
 @pytest.mark.parametrize("model_id", EXPORTED_MODEL_IDS)
 def test_fixture_is_what_the_committed_weights_compute(model_id):
     ae, config = shipped(model_id)
-    spec = read_spec(REPO / "public/skeleton.json")
+    spec = read_pose_spec(REPO / "public/skeleton.json")
     again = synthetic_entries(ae, spec, config.window, ENTRIES[model_id]["styles"], FIXTURE["clips"])
     committed = FIXTURE["models"][model_id]["synthetic"]
     assert [e["clip"] for e in again] == [e["clip"] for e in committed] == [c["name"] for c in FIXTURE["clips"]]

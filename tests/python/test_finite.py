@@ -10,14 +10,13 @@ import numpy as np
 import pytest
 
 from training.data.bvh import parse_bvh, write_bvh
-from training.data.pose import bvh_to_local, encode, fold_root
+from training.data.pose import bvh_to_local, encode, fold_root, read_pose_spec
 from training.errors import MotionLabError, NonFiniteError
 from training.jsonio import json_text, write_json
-from training.retarget.command import read_target
 from training.retarget.transfer import make_plan, retarget, unretarget
 
 REPO = Path(__file__).resolve().parents[2]
-SPEC = read_target(REPO / "public/skeleton.json")
+SPEC = read_pose_spec(REPO / "public/skeleton.json")
 
 
 def mixamo():

@@ -14,7 +14,7 @@ import pytest
 import torch
 
 from training.data import quat, quat_torch
-from training.data.pose import decode, forward_kinematics
+from training.data.pose import decode, forward_kinematics, read_pose_spec
 from training.data.skeleton import EFFECTOR_NAMES
 from training.ik.latent import (
     LatentIKParams,
@@ -30,10 +30,9 @@ from training.ik.latent import (
 )
 from training.models.config import TrainConfig
 from training.models.model import Autoencoder
-from training.retarget.command import read_target
 
 REPO = Path(__file__).resolve().parents[2]
-SPEC = read_target(REPO / "public/skeleton.json")
+SPEC = read_pose_spec(REPO / "public/skeleton.json")
 MEAN_POSE = torch.tensor(json.loads((REPO / "public/skeleton.json").read_text())["mean_pose"])
 
 

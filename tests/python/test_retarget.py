@@ -14,9 +14,8 @@ import pytest
 from conftest import assert_same_bvh, assert_same_numbers
 from training.__main__ import main
 from training.data.bvh import parse_bvh, write_bvh
-from training.data.pose import decode, forward_kinematics, local_to_bvh
+from training.data.pose import decode, forward_kinematics, local_to_bvh, read_pose_spec
 from training.data.quat import quat_angle, quat_inv, quat_mul
-from training.retarget.command import read_target
 from training.retarget.fixtures import (
     FIXTURE_NAMES,
     POSITION,
@@ -34,7 +33,7 @@ from training.retarget.transfer import make_plan, plan_notes, retarget, unretarg
 
 REPO = Path(__file__).resolve().parents[2]
 FIXTURES = REPO / "tests/fixtures/retarget"
-SPEC = read_target(REPO / "public/skeleton.json")
+SPEC = read_pose_spec(REPO / "public/skeleton.json")
 LIMB_MEDIAN_DEG, LIMB_P95_DEG, DRIFT_CM, ROUND_TRIP_DEG = 5.0, 12.0, 1.0, 0.5
 
 

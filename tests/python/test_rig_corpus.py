@@ -10,13 +10,12 @@ import pytest
 
 from conftest import REPO
 from training.data.bvh import parse_bvh
-from training.data.pose import forward_kinematics
-from training.retarget.command import read_target
+from training.data.pose import forward_kinematics, read_pose_spec
 from training.retarget.corpus import check_corpus, euler_fk, limb_angles, sample
 from training.retarget.transfer import make_plan, retarget
 
 ARCHIVE = Path(os.environ.get("MOTION_LAB_OTHER_PERFORMERS", REPO.parent / "shared/datasets/other-performers.tar.xz"))
-SPEC = read_target(REPO / "public/skeleton.json")
+SPEC = read_pose_spec(REPO / "public/skeleton.json")
 
 
 @pytest.mark.skipif(

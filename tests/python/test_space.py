@@ -7,11 +7,10 @@ import numpy as np
 import pytest
 
 from conftest import REPO
-from training.chmm.export import read_spec
-from training.data.pose import ROTATION_START, body_positions
+from training.data.pose import ROTATION_START, body_positions, read_pose_spec
 from training.eval import space
 
-SPEC = read_spec(REPO / "public/skeleton.json")
+SPEC = read_pose_spec(REPO / "public/skeleton.json")
 DIM = 7 + 3 * len(SPEC.rotating)
 
 

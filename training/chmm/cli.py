@@ -55,9 +55,10 @@ def cmd_chmm_missing(args: argparse.Namespace) -> None:
 
 
 def cmd_chmm_score(args: argparse.Namespace) -> None:
-    from .export import read_spec, score_file
+    from ..data.pose import read_pose_spec
+    from .export import score_file
 
-    spec = read_spec(Path(args.skeleton))
+    spec = read_pose_spec(Path(args.skeleton))
     print(json_text([score_file(Path(args.model), spec, Path(f)) for f in args.clips], "the scores"))
 
 

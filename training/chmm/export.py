@@ -23,7 +23,6 @@ import numpy as np
 from ..data.bvh import parse_bvh
 from ..data.dataset import Cache, Clip
 from ..data.pose import PoseSpec, bvh_to_local, encode
-from ..data.skeleton import Skeleton
 from ..export.fixtures import synthetic_motion
 from ..export.publish import ATTRIBUTION, current_commit, read_manifest, sha256_of, write_manifest
 from ..jsonio import write_json
@@ -220,12 +219,6 @@ def write_fixtures(model_path: Path, cache: Cache, fixture: Path) -> Path:
     }
     write_json(fixture, out)
     return fixture
-
-
-def read_spec(skeleton_file: Path) -> PoseSpec:
-    """The pose representation public/skeleton.json publishes (export/publish.py skeleton_document)."""
-    doc = json.loads(skeleton_file.read_text())
-    return PoseSpec(Skeleton.from_json(doc), np.array(doc["reference_rotations"], dtype=np.float64))
 
 
 def score_file(model_path: Path, spec: PoseSpec, path: Path) -> dict:

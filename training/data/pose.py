@@ -21,7 +21,9 @@ and heading rates from there lets generated locomotion travel.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -160,6 +162,13 @@ class PoseSpec:
     def across_local(self) -> np.ndarray:
         left, right = (self.skeleton.index(n) for n in ACROSS_JOINTS)
         return self.skeleton.offsets[left] - self.skeleton.offsets[right]
+
+
+def read_pose_spec(skeleton_file: Path) -> PoseSpec:
+    """The pose representation public/skeleton.json publishes (export/publish.py skeleton_document):
+    the dataset skeleton and its mean rotations."""
+    doc = json.loads(Path(skeleton_file).read_text())
+    return PoseSpec(Skeleton.from_json(doc), np.array(doc["reference_rotations"], dtype=np.float64))
 
 
 def heading_of(spec_or_skeleton: PoseSpec | Skeleton, hips_world: np.ndarray) -> np.ndarray:

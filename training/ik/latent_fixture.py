@@ -16,11 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..data.pose import read_pose_spec
 from ..data.skeleton import EFFECTOR_NAMES
 from ..export.promote import WEIGHTS_FILE
 from ..models.checkpoint import load_checkpoint, model_from_checkpoint
 from ..models.config import style_input
-from ..retarget.command import read_target
 from .latent import LatentIKParams, LatentProblem, Pin, decoded_effectors, finite_jacobian, solve
 
 FIXTURE_MODELS = ("sae", "casae-delta", "dasae-plus-d8-delta")
@@ -48,7 +48,7 @@ def code_prior(model: dict, header: dict) -> tuple[np.ndarray, np.ndarray]:
 
 
 def golden_case(public: Path, checkpoints: Path, model: dict, params: LatentIKParams) -> dict:
-    spec = read_target(public / "skeleton.json")
+    spec = read_pose_spec(public / "skeleton.json")
     saved = load_checkpoint(checkpoints / model["id"] / WEIGHTS_FILE)
     ae = model_from_checkpoint(saved).ae
     start, header = atlas_start(public, model["id"])

@@ -42,12 +42,13 @@ def cmd_prepare(args: argparse.Namespace) -> None:
 
 
 def cmd_retarget(args: argparse.Namespace) -> None:
-    from .command import read_target, run_retarget
+    from ..data.pose import read_pose_spec
+    from .command import run_retarget
 
     lines = run_retarget(
         Path(args.source),
         Path(args.out),
-        read_target(Path(args.skeleton)),
+        read_pose_spec(Path(args.skeleton)),
         args.mapping and Path(args.mapping),
         args.up,
         args.units,
@@ -59,7 +60,7 @@ def cmd_retarget(args: argparse.Namespace) -> None:
 
 
 def cmd_check_rigs(args: argparse.Namespace) -> None:
-    from .command import read_target
+    from ..data.pose import read_pose_spec
     from .corpus import check_corpus
 
     archive = Path(args.archive)
@@ -67,7 +68,7 @@ def cmd_check_rigs(args: argparse.Namespace) -> None:
         raise FileNotFoundError(
             f"{archive}: no such archive (other-performers.tar.xz, see ../shared/datasets/README.md)"
         )
-    doc = check_corpus(archive, read_target(Path(args.skeleton)), args.sample)
+    doc = check_corpus(archive, read_pose_spec(Path(args.skeleton)), args.sample)
     if args.out:
         write_json(Path(args.out), doc, separators=(",", ":"))  # one line: the repository keeps to its size budget
         print(f"wrote {args.out}")

@@ -10,17 +10,10 @@ import numpy as np
 
 from ..data.bvh import Bvh, parse_bvh, write_bvh
 from ..data.pose import PoseSpec, bvh_to_local, fold_root, local_to_bvh, resample_local
-from ..data.skeleton import Skeleton
 from ..jsonio import write_json
 from .measure import foot_drift, limb_angles
 from .names import MappingError, skeleton_signature
 from .transfer import Plan, make_plan, plan_notes, retarget, unretarget
-
-
-def read_target(path: Path) -> PoseSpec:
-    """The dataset skeleton and its mean rotations from public/skeleton.json."""
-    data = json.loads(path.read_text())
-    return PoseSpec(Skeleton.from_json(data), np.array(data["reference_rotations"], dtype=np.float64))
 
 
 def read_mapping(path: Path) -> dict[str, str]:

@@ -603,11 +603,11 @@ def write_retarget_fixtures(
     retarget_golden.json: what the Python retargeter makes of each (every `every`-th frame),
     which the TypeScript tests assert."""
     from ..data.bvh import parse_bvh
+    from ..data.pose import read_pose_spec
     from ..export.fixtures import synthetic_motion
-    from .command import read_target
     from .transfer import make_plan, retarget, unretarget
 
-    spec = read_target(skeleton_file)
+    spec = read_pose_spec(skeleton_file)
     motions = {
         "walk": synthetic_motion(spec.skeleton, frames=FIXTURE_FRAMES),
         "sway": sway_motion(spec, FIXTURE_FRAMES),
