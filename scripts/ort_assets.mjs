@@ -1,15 +1,22 @@
 /**
- * A Vite plugin that serves onnxruntime-web's WASM runtime from the app's own origin:
- * `ort/ort-wasm-simd-threaded.{wasm,mjs}` are emitted into the build and answered by the
- * dev server from node_modules, so the page never fetches code from another origin. The
- * decoder worker points `ort.env.wasm.wasmPaths` at `<base>ort/`.
+ * A Vite plugin that serves onnxruntime-web's WASM runtimes from the app's own origin:
+ * `ort/ort-wasm-simd-threaded.{wasm,mjs}` (the WASM build the decoders start on) and
+ * `ort/ort-wasm-simd-threaded.asyncify.{wasm,mjs}` (what the WebGPU build runs on, fetched
+ * only when the page probes WebGPU, model/backend.ts) are emitted into the build and
+ * answered by the dev server from node_modules, so the page never fetches code from another
+ * origin. The decoder worker points both builds' `env.wasm.wasmPaths` at `<base>ort/`.
  * Plain JavaScript so vite.config.ts can import it with its extension (types: ort_assets.d.mts).
  */
 import { readFileSync, statSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { dirname, join } from 'node:path';
 
-export const ORT_FILES = ['ort-wasm-simd-threaded.wasm', 'ort-wasm-simd-threaded.mjs'];
+export const ORT_FILES = [
+	'ort-wasm-simd-threaded.wasm',
+	'ort-wasm-simd-threaded.mjs',
+	'ort-wasm-simd-threaded.asyncify.wasm',
+	'ort-wasm-simd-threaded.asyncify.mjs',
+];
 const TYPES = { wasm: 'application/wasm', mjs: 'text/javascript' };
 
 /** node_modules/onnxruntime-web/dist (found through an exported path; package.json is not one). */
@@ -22,9 +29,13 @@ export function ort_wasm_bytes() {
 	return statSync(join(ort_dist(), ORT_FILES[0])).size;
 }
 
-/** The ORT entry that loads its WASM glue from wasmPaths (the package's default entry inlines it). */
+/** The ORT entries that load their WASM glue from wasmPaths (the package's default entries inline it). */
 export function ort_wasm_entry() {
 	return join(ort_dist(), 'ort.wasm.min.mjs');
+}
+
+export function ort_webgpu_entry() {
+	return join(ort_dist(), 'ort.webgpu.min.mjs');
 }
 
 /** @param {Record<string, string>} headers sent with the dev server's answers (COOP/COEP) */

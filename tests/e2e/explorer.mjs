@@ -121,6 +121,46 @@ const OTHER_SKELETON =
 		'0 90 1 0 0 0 5 0 0',
 	].join('\n') + '\n';
 
+/**
+ * The current model's decoder or encoder on `feeds` in the page's worker (the explorer hook's
+ * runModel). Tensors cross into the page and back as base64 float32 (a [25, 120, 67] output
+ * is 200k numbers: JSON is slow).
+ */
+export async function run_in_page(page, part, feeds) {
+	const packed = (tensors) =>
+		Object.fromEntries(
+			Object.entries(tensors).map(([name, t]) => [
+				name,
+				{ data: Buffer.from(t.data.buffer, t.data.byteOffset, t.data.byteLength).toString('base64'), dims: t.dims },
+			]),
+		);
+	const out = await page.evaluate(
+		async ([p, f]) => {
+			const unpack = (b64) => Array.from(new Float32Array(Uint8Array.from(atob(b64), (c) => c.charCodeAt(0)).buffer));
+			const pack = (values) => {
+				const bytes = new Uint8Array(Float32Array.from(values).buffer);
+				let text = '';
+				for (let i = 0; i < bytes.length; i += 0x8000) text += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
+				return btoa(text);
+			};
+			const feeds = Object.fromEntries(
+				Object.entries(f).map(([name, t]) => [name, { data: unpack(t.data), dims: t.dims }]),
+			);
+			const outputs = await window.__motionLabExplorer.runModel(p, feeds);
+			return Object.fromEntries(
+				Object.entries(outputs).map(([name, t]) => [name, { data: pack(t.data), dims: t.dims }]),
+			);
+		},
+		[part, packed(feeds)],
+	);
+	return Object.fromEntries(
+		Object.entries(out).map(([name, t]) => {
+			const bytes = Uint8Array.from(Buffer.from(t.data, 'base64')); // a copy: aligned for the float32 view
+			return [name, { data: new Float32Array(bytes.buffer), dims: t.dims }];
+		}),
+	);
+}
+
 export function register_explorer_tests({ test, until, assert, artifacts, root }) {
 	const manifest = JSON.parse(readFileSync(join(root, 'public/models/manifest.json'), 'utf8'));
 	const models = manifest.models.map((m) => ({
@@ -195,43 +235,7 @@ export function register_explorer_tests({ test, until, assert, artifacts, root }
 			requested.some((u) => u === `${origin}/ort/ort-wasm-simd-threaded.wasm`),
 			`the WASM runtime was not fetched from the app: ${requested.filter((u) => u.includes('ort')).join(', ')}`,
 		);
-		// Tensors cross into the page and back as base64 float32 (a [25, 120, 67] output is 200k numbers: JSON is slow).
-		const packed = (tensors) =>
-			Object.fromEntries(
-				Object.entries(tensors).map(([name, t]) => [
-					name,
-					{ data: Buffer.from(t.data.buffer, t.data.byteOffset, t.data.byteLength).toString('base64'), dims: t.dims },
-				]),
-			);
-		const run = async (part, feeds) => {
-			const out = await page.evaluate(
-				async ([p, f]) => {
-					const unpack = (b64) =>
-						Array.from(new Float32Array(Uint8Array.from(atob(b64), (c) => c.charCodeAt(0)).buffer));
-					const pack = (values) => {
-						const bytes = new Uint8Array(Float32Array.from(values).buffer);
-						let text = '';
-						for (let i = 0; i < bytes.length; i += 0x8000)
-							text += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
-						return btoa(text);
-					};
-					const feeds = Object.fromEntries(
-						Object.entries(f).map(([name, t]) => [name, { data: unpack(t.data), dims: t.dims }]),
-					);
-					const outputs = await window.__motionLabExplorer.runModel(p, feeds);
-					return Object.fromEntries(
-						Object.entries(outputs).map(([name, t]) => [name, { data: pack(t.data), dims: t.dims }]),
-					);
-				},
-				[part, packed(feeds)],
-			);
-			return Object.fromEntries(
-				Object.entries(out).map(([name, t]) => {
-					const bytes = Uint8Array.from(Buffer.from(t.data, 'base64')); // a copy: aligned for the float32 view
-					return [name, { data: new Float32Array(bytes.buffer), dims: t.dims }];
-				}),
-			);
-		};
+		const run = (part, feeds) => run_in_page(page, part, feeds);
 		const worst = {};
 		for (const model of models) {
 			const { id } = model;

@@ -298,6 +298,10 @@ test('a dropped BVH of another skeleton plays, with dataset features marked disa
 // The same build from a host without the isolation headers (tests/e2e/deploy.mjs)
 let plainUrl = null; // set once the build is served
 (await import('./deploy.mjs')).register_deploy_tests({ test, until, assert, plainUrl: () => plainUrl });
+/** Another Chromium beside the harness's, with `extra` flags (tests/e2e/backend.mjs: one that offers WebGPU). */
+const launch = (extra) =>
+	chromium.launch({ executablePath: CHROMIUM, headless: true, args: [...CHROMIUM_ARGS, ...extra] });
+(await import('./backend.mjs')).register_backend_tests({ test, until, assert, root: ROOT, launch });
 
 // ----------------------------------------------------------------------------- runner
 

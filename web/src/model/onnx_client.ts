@@ -9,6 +9,7 @@
  *   const lane = new LatestOnly();
  *   const result = await lane.submit(() => client.run('sae/decoder', feeds));   // null: superseded
  */
+import type { BackendChoice, ProbeCase } from './backend';
 import type { Feeds, TensorData } from './onnx_runtime';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
 import type { ClipRequest, DecodedClip, RuntimeProgress, WorkerReply, WorkerRequest } from './onnx_service';
@@ -51,9 +52,25 @@ export class OnnxClient {
 		return this.call({ type: 'init', wasmBase, threads }) as Promise<{ threads: number; isolated: boolean }>;
 	}
 
-	/** Loads (or replaces) the session `key`; the bytes are transferred, not copied. */
-	async load(key: string, name: string, bytes: ArrayBuffer, inputs: string[], outputs: string[]): Promise<void> {
-		await this.call({ type: 'load', key, name, bytes, inputs, outputs }, [bytes]);
+	/**
+	 * Loads (or replaces) the session `key`; the bytes are transferred, not copied.
+	 * `accelerable`: the graph may move to WebGPU once a probe has chosen it (the decoders).
+	 */
+	async load(
+		key: string,
+		name: string,
+		bytes: ArrayBuffer,
+		inputs: string[],
+		outputs: string[],
+		accelerable = false,
+	): Promise<void> {
+		await this.call({ type: 'load', key, name, bytes, inputs, outputs, accelerable }, [bytes]);
+	}
+
+	/** Times the accelerable session `key` on WebGPU against WASM (model/backend.ts); the worker switches when WebGPU wins. */
+	probe(key: string, cases: ProbeCase[], requested: 'auto' | 'webgpu'): Promise<BackendChoice> {
+		const transfer = cases.flatMap((c) => Object.values(c.feeds).map((t) => t.data.buffer as ArrayBuffer));
+		return this.call({ type: 'probe', key, cases, requested }, transfer) as Promise<BackendChoice>;
 	}
 
 	async run(key: string, feeds: Feeds): Promise<RunResult> {

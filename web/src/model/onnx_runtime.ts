@@ -45,19 +45,33 @@ export class TensorLedger {
 	}
 }
 
-/** A session on the WASM backend, with its input and output names checked against `inputs` and `outputs`. */
+/** Where a session runs: onnxruntime-web's WASM backend, or its WebGPU one (model/backend.ts decides). */
+export type Provider = 'wasm' | 'webgpu';
+
+/**
+ * A session on `provider` (the ORT module must be a build that has it: onnxruntime-web/wasm
+ * has only 'wasm'), with its input and output names checked against `inputs` and `outputs`.
+ * Nodes the WebGPU provider has no kernel for run on ORT's CPU kernels inside the same session,
+ * with copies between the two at their edges.
+ */
 export async function create_session(
 	ort: OrtModule,
 	bytes: Uint8Array,
 	name: string,
 	inputs: string[],
 	outputs: string[],
+	provider: Provider = 'wasm',
 ): Promise<Session> {
 	let session: Session;
 	try {
-		session = await ort.InferenceSession.create(bytes, { executionProviders: ['wasm'], graphOptimizationLevel: 'all' });
+		session = await ort.InferenceSession.create(bytes, {
+			executionProviders: [provider],
+			graphOptimizationLevel: 'all',
+			logSeverityLevel: 3, // errors only: WebGPU sessions otherwise warn, on the console, that shape ops stay on the CPU
+		});
 	} catch (error) {
-		throw new Error(`${name}: onnxruntime-web cannot load it (${(error as Error).message ?? error})`);
+		const on = provider === 'wasm' ? '' : ` on ${provider}`;
+		throw new Error(`${name}: onnxruntime-web cannot load it${on} (${(error as Error).message ?? error})`);
 	}
 	const same = (a: readonly string[], b: string[]) => a.length === b.length && a.every((n, i) => n === b[i]);
 	if (!same(session.inputNames, inputs) || !same(session.outputNames, outputs)) {

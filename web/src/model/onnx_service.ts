@@ -12,6 +12,13 @@
  *   → { id, type: 'release', key }                        ← { id, ok }
  *   → { id, type: 'dataset', dataset }                    ← { id, ok }    (the skeleton for decodeClips)
  *   → { id, type: 'decodeClips', key, feeds, views }      ← { id, ok, result: { ms, fkMs, clips: DecodedClip[], handled, replied } }
+ *   → { id, type: 'probe', key, cases, requested }        ← { id, ok, result: BackendChoice }   (model/backend.ts)
+ *
+ * Requests are handled one at a time, in order — the WASM backend is single-entry per
+ * session anyway — except 'probe': it downloads and starts the WebGPU runtime beside them,
+ * and takes one turn of the queue per timed run, so a decode asked for meanwhile waits for
+ * one run at most. A 'load' marked `accelerable` (the decoders) keeps its bytes, so the
+ * probe can open it on WebGPU; once WebGPU has won, accelerable sessions run there.
  *
  * Every reply carries `live`: ORT tensors created and not yet disposed (0 between runs).
  * While 'init' downloads the WASM runtime (when the service is given a `progress` callback:
@@ -21,6 +28,8 @@
  *   const reply = await service.reply(request);           // never rejects: errors become { ok: false, error }
  */
 import { clip_from_poses } from '../skeleton/clip';
+import { type BackendChoice, type CaseTiming, type ProbeCase, SAME_POSES, webgpu_wins } from './backend';
+import { median } from './familiarity';
 import { without_travel } from '../skeleton/pose';
 import type { DatasetSkeleton } from '../skeleton/skeleton_file';
 import {
@@ -28,6 +37,7 @@ import {
 	create_session,
 	type Feeds,
 	type OrtModule,
+	type Provider,
 	run_session,
 	type Session,
 	type TensorData,
@@ -58,11 +68,21 @@ export interface DecodedClip {
 
 export type WorkerRequest =
 	| { id: number; type: 'init'; wasmBase: string; threads: number }
-	| { id: number; type: 'load'; key: string; name: string; bytes: ArrayBuffer; inputs: string[]; outputs: string[] }
+	| {
+			id: number;
+			type: 'load';
+			key: string;
+			name: string;
+			bytes: ArrayBuffer;
+			inputs: string[];
+			outputs: string[];
+			accelerable?: boolean;
+	  }
 	| { id: number; type: 'run'; key: string; feeds: Feeds }
 	| { id: number; type: 'release'; key: string }
 	| { id: number; type: 'dataset'; dataset: DatasetSkeleton }
-	| { id: number; type: 'decodeClips'; key: string; feeds: Feeds; views: ClipRequest[] };
+	| { id: number; type: 'decodeClips'; key: string; feeds: Feeds; views: ClipRequest[] }
+	| { id: number; type: 'probe'; key: string; cases: ProbeCase[]; requested: 'auto' | 'webgpu' };
 
 export type WorkerReply =
 	| { id: number; ok: true; result: unknown; live: number; sessions: number }
@@ -137,22 +157,77 @@ export function decoded_clips(
 	});
 }
 
+/**
+ * What the worker offers for WebGPU: the adapter the browser gives (described in words; null:
+ * none) and the ORT build that has the WebGPU provider, imported only when asked for.
+ */
+export interface WebgpuAccess {
+	adapter(): Promise<string | null>;
+	load(): Promise<OrtModule>;
+}
+
+/**
+ * Timed runs of each probe case on each backend, and the WebGPU time after which the probe
+ * stops timing; a case where WebGPU takes HOPELESS × WASM's time ends it (WebGPU cannot win,
+ * and on a slow adapter each further run would hold up a decode).
+ */
+export const PROBE_ROUNDS = 7;
+export const PROBE_BUDGET_MS = 1500;
+export const HOPELESS = 2;
+
+interface Held {
+	session: Session;
+	ort: OrtModule;
+	provider: Provider;
+}
+
+interface Graph {
+	bytes: Uint8Array;
+	name: string;
+	inputs: string[];
+	outputs: string[];
+}
+
+function max_difference(a: Record<string, TensorData>, b: Record<string, TensorData>): number {
+	let max = 0;
+	for (const [name, { data }] of Object.entries(a)) {
+		const other = b[name]?.data;
+		if (other === undefined || other.length !== data.length) return Infinity;
+		for (let i = 0; i < data.length; i++) {
+			const d = Math.abs(data[i] - other[i]);
+			if (!(d <= max)) max = Number.isNaN(d) ? Infinity : d;
+		}
+	}
+	return max;
+}
+
 export class OnnxService {
-	private readonly sessions = new Map<string, Session>();
+	private readonly sessions = new Map<string, Held>();
+	private readonly graphs = new Map<string, Graph>(); // the accelerable sessions' bytes
 	private dataset: DatasetSkeleton | null = null;
 	private readonly ledger = new TensorLedger();
+	private queue: Promise<unknown> = Promise.resolve();
+	private wasmBase: string | null = null;
+	private threads = 1;
+	private webgpuModule: Promise<OrtModule> | null = null;
+	private accelerated: OrtModule | null = null; // the WebGPU build, once it has won the probe
 
-	/** `runtime`: the worker's — the runtime's expected size and where to report its download; Node's tests pass none (ORT loads itself). */
+	/**
+	 * `runtime`: the worker's — the runtime's expected size and where to report its download;
+	 * Node's tests pass none (ORT loads itself). `webgpu`: null where there is none to try.
+	 */
 	constructor(
 		private readonly ort: OrtModule,
 		private readonly isolated: boolean,
 		private readonly runtime: { bytes: number; progress: (p: RuntimeProgress) => void } | null = null,
+		private readonly webgpu: WebgpuAccess | null = null,
 	) {}
 
 	/** The reply to one request (transferable buffers listed for postMessage). */
 	async reply(request: WorkerRequest): Promise<[WorkerReply, Transferable[]]> {
 		try {
-			const [result, transfer] = await this.handle(request);
+			const [result, transfer] =
+				request.type === 'probe' ? [await this.probe(request), []] : await this.exclusive(() => this.handle(request));
 			return [{ id: request.id, ok: true, result, live: this.ledger.live, sessions: this.sessions.size }, transfer];
 		} catch (error) {
 			const message = error instanceof Error ? error.message : String(error);
@@ -160,18 +235,32 @@ export class OnnxService {
 		}
 	}
 
-	private session(key: string): Session {
-		const session = this.sessions.get(key);
-		if (session === undefined) throw new Error(`no session ${key} is loaded`);
-		return session;
+	/** Runs `job` after every job queued before it, alone. */
+	private exclusive<T>(job: () => Promise<T>): Promise<T> {
+		const turn = this.queue.then(job);
+		this.queue = turn.catch(() => undefined);
+		return turn;
 	}
 
-	private async handle(request: WorkerRequest): Promise<[unknown, Transferable[]]> {
+	private held(key: string): Held {
+		const held = this.sessions.get(key);
+		if (held === undefined) throw new Error(`no session ${key} is loaded`);
+		return held;
+	}
+
+	private async open(graph: Graph, ort: OrtModule, provider: Provider): Promise<Held> {
+		const session = await create_session(ort, graph.bytes, graph.name, graph.inputs, graph.outputs, provider);
+		return { session, ort, provider };
+	}
+
+	private async handle(request: Exclude<WorkerRequest, { type: 'probe' }>): Promise<[unknown, Transferable[]]> {
 		const { ort, ledger } = this;
 		switch (request.type) {
 			case 'init': {
 				const threads = this.isolated ? request.threads : 1;
 				configure_runtime(ort, { wasmBase: request.wasmBase, threads });
+				this.wasmBase = request.wasmBase;
+				this.threads = threads;
 				if (this.runtime !== null) {
 					ort.env.wasm.wasmBinary = await fetch_runtime(
 						new URL(ORT_WASM_FILE, request.wasmBase).href,
@@ -191,19 +280,23 @@ export class OnnxService {
 			}
 			case 'load': {
 				const previous = this.sessions.get(request.key);
-				const session = await create_session(
-					ort,
-					new Uint8Array(request.bytes),
-					request.name,
-					request.inputs,
-					request.outputs,
-				);
-				this.sessions.set(request.key, session);
-				if (previous !== undefined) await previous.release();
+				const graph = {
+					bytes: new Uint8Array(request.bytes),
+					name: request.name,
+					inputs: request.inputs,
+					outputs: request.outputs,
+				};
+				const accelerate = request.accelerable === true;
+				const gpu = accelerate ? this.accelerated : null;
+				this.sessions.set(request.key, await (gpu ? this.open(graph, gpu, 'webgpu') : this.open(graph, ort, 'wasm')));
+				if (accelerate) this.graphs.set(request.key, graph);
+				else this.graphs.delete(request.key);
+				if (previous !== undefined) await previous.session.release();
 				return [null, []];
 			}
 			case 'run': {
-				const result = await run_session(ort, this.session(request.key), request.feeds, ledger);
+				const { session, ort } = this.held(request.key);
+				const result = await run_session(ort, session, request.feeds, ledger);
 				return [result, Object.values(result.outputs).map((t) => t.data.buffer as ArrayBuffer)];
 			}
 			case 'dataset': {
@@ -212,7 +305,7 @@ export class OnnxService {
 			}
 			case 'decodeClips': {
 				const handled = epoch_ms();
-				const session = this.session(request.key);
+				const { session, ort } = this.held(request.key);
 				if (this.dataset === null) throw new Error('the dataset skeleton has not been sent');
 				const { outputs, ms } = await run_session(ort, session, request.feeds, ledger);
 				const start = performance.now();
@@ -221,11 +314,101 @@ export class OnnxService {
 				return [{ ms, fkMs: performance.now() - start, clips, handled, replied: epoch_ms() }, transfer];
 			}
 			case 'release': {
-				const session = this.sessions.get(request.key);
+				const held = this.sessions.get(request.key);
 				this.sessions.delete(request.key);
-				if (session !== undefined) await session.release();
+				this.graphs.delete(request.key);
+				if (held !== undefined) await held.session.release();
 				return [null, []];
 			}
+		}
+	}
+
+	/**
+	 * Times session `key` (an accelerable one, on WASM) against the same graph on WebGPU
+	 * for each case; 'auto' keeps WebGPU only when model/backend.ts's webgpu_wins says so,
+	 * 'webgpu' whenever it runs and decodes the same poses. Never rejects for WebGPU's
+	 * sake: a failure comes back as the choice's `failure`, and decoding stays on WASM.
+	 */
+	private async probe({ key, cases, requested }: Extract<WorkerRequest, { type: 'probe' }>): Promise<BackendChoice> {
+		const timings: CaseTiming[] = [];
+		let adapter: string | null = null,
+			maxDifference: number | null = null,
+			candidate: Held | null = null;
+		const choice = (backend: 'wasm' | 'webgpu', failure: string | null = null): BackendChoice => ({
+			backend,
+			requested,
+			adapter,
+			timings,
+			maxDifference,
+			failure,
+		});
+		try {
+			if (this.accelerated !== null) throw new Error('WebGPU is already in use');
+			const graph = this.graphs.get(key);
+			if (graph === undefined) throw new Error(`no accelerable session ${key} is loaded`);
+			if (this.webgpu === null) return choice('wasm', 'this page offers no WebGPU runtime');
+			adapter = await this.webgpu.adapter();
+			// Asked for by name, WebGPU is tried even without an adapter: ORT's own error then says why it cannot run.
+			if (adapter === null && requested === 'auto') return choice('wasm', 'this browser offers no WebGPU adapter');
+			this.webgpuModule ??= this.webgpu.load().then((module) => {
+				configure_runtime(module, { wasmBase: this.wasmBase, threads: this.threads });
+				return module;
+			});
+			const gpu = await this.webgpuModule;
+			candidate = await this.open(graph, gpu, 'webgpu');
+			const wasm = this.held(key);
+			const run = (held: Held, feeds: Feeds) =>
+				this.exclusive(() => run_session(held.ort, held.session, feeds, this.ledger));
+			maxDifference = 0;
+			let spent = 0;
+			for (const { name, feeds } of cases) {
+				const a = await run(wasm, feeds),
+					b = await run(candidate, feeds); // warm-up, and the poses compared
+				maxDifference = Math.max(maxDifference, max_difference(a.outputs, b.outputs));
+				const wasmMs: number[] = [],
+					webgpuMs: number[] = [];
+				for (let round = 0; round < PROBE_ROUNDS && (round === 0 || spent < PROBE_BUDGET_MS); round++) {
+					wasmMs.push((await run(wasm, feeds)).ms);
+					webgpuMs.push((await run(candidate, feeds)).ms);
+					spent += webgpuMs[webgpuMs.length - 1];
+				}
+				timings.push({ name, wasmMs: median(wasmMs), webgpuMs: median(webgpuMs) });
+				if (timings[timings.length - 1].webgpuMs > HOPELESS * timings[timings.length - 1].wasmMs) break;
+			}
+			if (!(maxDifference <= SAME_POSES))
+				throw new Error(`it decodes other poses than WASM (largest difference ${maxDifference.toExponential(1)})`);
+			if (requested === 'auto' && !(timings.length === cases.length && webgpu_wins(timings, maxDifference))) {
+				await candidate.session.release();
+				return choice('wasm');
+			}
+			const chosen = candidate;
+			await this.exclusive(() => this.accelerate(key, chosen));
+			candidate = null; // the service's now
+			return choice('webgpu');
+		} catch (error) {
+			await candidate?.session.release().catch(() => undefined);
+			return choice('wasm', error instanceof Error ? error.message : String(error));
+		}
+	}
+
+	/**
+	 * From now on the accelerable sessions run on WebGPU: `key` on the probe's session, the
+	 * others reopened there first, so a failure leaves every session as it was.
+	 */
+	private async accelerate(key: string, probed: Held): Promise<void> {
+		const opened = new Map<string, Held>([[key, probed]]);
+		try {
+			for (const [other, graph] of this.graphs)
+				if (other !== key) opened.set(other, await this.open(graph, probed.ort, 'webgpu'));
+		} catch (error) {
+			for (const [other, held] of opened) if (other !== key) await held.session.release();
+			throw error;
+		}
+		this.accelerated = probed.ort;
+		for (const [other, held] of opened) {
+			const previous = this.sessions.get(other);
+			this.sessions.set(other, held);
+			await previous?.session.release();
 		}
 	}
 }

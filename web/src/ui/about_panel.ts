@@ -1,8 +1,11 @@
 /**
- * The About panel: what Motion Lab is, how to drive the viewer, and the data attribution
- * the dataset's licence requires wherever models or priors trained on it are used.
+ * The About panel: what Motion Lab is, how to drive the viewer, which runtime decodes the
+ * models and why (model/backend.ts), and the data attribution the dataset's licence
+ * requires wherever models or priors trained on it are used.
  */
+import { backend_text } from '../model/backend';
 import type { Attribution } from '../model/manifest';
+import type { AppState } from './state';
 import { el } from './dom';
 import { Lifecycle } from './lifecycle';
 import type { Store } from './store';
@@ -25,11 +28,13 @@ export class AboutPanel {
 	readonly button: HTMLButtonElement;
 	readonly element: HTMLElement;
 	private readonly source: HTMLElement;
+	private readonly backend: HTMLElement;
 	private readonly life = new Lifecycle();
 
 	constructor(toolbar: HTMLElement, parent: HTMLElement, store: Store) {
 		this.button = el('button', { type: 'button', title: 'About Motion Lab, controls and data attribution' }, 'About');
 		this.source = el('p', { class: 'detail' });
+		this.backend = el('p', { class: 'backend' });
 		const close = el('button', { type: 'button', class: 'close', title: 'Close (Esc)', 'aria-label': 'Close' }, '×');
 		this.element = el(
 			'aside',
@@ -47,6 +52,8 @@ export class AboutPanel {
 			),
 			el('h3', { class: 'section-title' }, 'Controls'),
 			el('dl', {}, ...CONTROLS.flatMap(([keys, what]) => [el('dt', {}, keys), el('dd', {}, what)])),
+			el('h3', { class: 'section-title' }, 'Decoding'),
+			this.backend,
 			el('h3', { class: 'section-title' }, 'Data'),
 			el('p', { class: 'attribution' }, ATTRIBUTION),
 			this.source,
@@ -59,13 +66,22 @@ export class AboutPanel {
 		this.life.subscribe(store, (state, previous) => {
 			if (state.aboutOpen !== previous.aboutOpen) this.element.hidden = !state.aboutOpen;
 			if (state.attribution !== previous.attribution) this.showSource(state.attribution);
+			const { runtime, backend } = state.explorer;
+			if (runtime !== previous.explorer.runtime || backend !== previous.explorer.backend) this.showBackend(state);
 		});
 		this.element.hidden = !store.getState().aboutOpen;
 		this.showSource(store.getState().attribution);
+		this.showBackend(store.getState());
 	}
 
 	dispose(): void {
 		this.life.dispose();
+	}
+
+	private showBackend({ explorer: { runtime, backend } }: AppState): void {
+		this.backend.textContent = runtime.ready
+			? backend_text(backend, runtime.threads)
+			: 'The models decode in onnxruntime-web, which starts when Explore opens (or the pointer reaches the toolbar).';
 	}
 
 	/** The manifest's own citation and link, once it has loaded. */

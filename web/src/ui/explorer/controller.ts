@@ -9,6 +9,7 @@
  *   controller.encodeBvh(text, 'walk.bvh', 'style');   // a DASAE style source
  *   controller.dispose();
  */
+import { type BackendChoice, type BackendRequest, probe_cases } from '../../model/backend';
 import { load_atlas } from '../../model/atlas';
 import { measure_familiarity } from '../../model/familiarity';
 import { fetch_verified } from '../../io/fetch_verified';
@@ -44,7 +45,11 @@ export interface ControllerOptions {
 	preferred: string | null; // model to select first (?explore=<id>)
 	threads: number; // ORT WASM threads (1 without cross-origin isolation)
 	wasmBase: string; // same-origin folder of the ORT runtime
+	backend: BackendRequest; // ?backend=: 'auto' probes WebGPU after the first motion (model/backend.ts)
 }
+
+/** How long the explorer's motion stays unchanged before WebGPU is probed: the probe's timed runs then wait for nobody. */
+export const BACKEND_SETTLE_MS = 1000;
 
 export type EncodePurpose = 'current' | 'content' | 'style' | 'a' | 'b';
 
@@ -90,6 +95,7 @@ export class ExplorerController {
 	private readonly decodeLane = new LatestOnly<void>();
 	private readonly classifyLane = new LatestOnly<void>();
 	private readonly classifySettle = this.life.own(new Settle()); // the classifier waits for the scene to settle (ui/settle.ts)
+	private readonly backendSettle = this.life.own(new Settle(BACKEND_SETTLE_MS)); // and the WebGPU probe, longer
 	private started = false;
 	private warming = false; // warm() has started the runtime and the default model
 	private runtime: Promise<{ threads: number; isolated: boolean }> | null = null;
@@ -109,6 +115,16 @@ export class ExplorerController {
 		);
 		this.client.onProgress = ({ loaded, total }) =>
 			this.store.dispatch('explorerRuntime', { loaded, total, ready: false });
+		const requested = options.backend;
+		this.store.dispatch('explorerBackend', {
+			status:
+				requested === 'wasm'
+					? {
+							phase: 'chosen',
+							choice: { backend: 'wasm', requested, adapter: null, timings: [], maxDifference: null, failure: null },
+						}
+					: { phase: 'pending', requested },
+		});
 		this.life.follow(store, (state, previous) => this.onChange(state, previous));
 	}
 
@@ -139,9 +155,10 @@ export class ExplorerController {
 		}
 	}
 
-	/** No decode or classification is running or waiting. */
+	/** No decode, classification or WebGPU probe is running or waiting. */
 	get idle(): boolean {
-		return !this.decodeLane.busy && !this.classifyLane.busy && !this.classifySettle.pending;
+		const probing = this.backendSettle.pending || this.store.getState().explorer.backend.phase === 'measuring';
+		return !this.decodeLane.busy && !this.classifyLane.busy && !this.classifySettle.pending && !probing;
 	}
 
 	/** Decodes finished so far. */
@@ -163,7 +180,8 @@ export class ExplorerController {
 	loadSession(key: string, file: OnnxFile): Promise<void> {
 		return this.once(`session ${key}`, async () => {
 			const [, bytes] = await Promise.all([this.ensureRuntime(), fetch_verified(file.ref)]);
-			await this.client.load(key, file.ref.url.pathname, bytes, file.inputs, file.outputs);
+			const decoder = key.endsWith('/decoder'); // session_key's: only decoders may move to WebGPU
+			await this.client.load(key, file.ref.url.pathname, bytes, file.inputs, file.outputs, decoder);
 		});
 	}
 
@@ -252,6 +270,13 @@ export class ExplorerController {
 		if (
 			e.active &&
 			e.scene !== null &&
+			e.backend.phase === 'pending' &&
+			(previous === null || e.scene !== previous.explorer.scene)
+		)
+			this.backendSettle.schedule(() => void this.probeBackend());
+		if (
+			e.active &&
+			e.scene !== null &&
 			e.classifier !== null &&
 			(previous === null || e.scene !== previous.explorer.scene)
 		) {
@@ -267,7 +292,7 @@ export class ExplorerController {
 		this.runtime ??= this.client.init(this.options.wasmBase, this.options.threads).then((info) => {
 			this.workerThreads = info.threads;
 			const { total } = this.store.getState().explorer.runtime;
-			this.store.dispatch('explorerRuntime', { loaded: total, total, ready: true });
+			this.store.dispatch('explorerRuntime', { loaded: total, total, ready: true, threads: info.threads });
 			return info;
 		});
 		return this.runtime;
@@ -354,6 +379,31 @@ export class ExplorerController {
 		const scene = scene_from_clips(batch, result.clips, state.dataset, request, inputs === this.lastInputs);
 		this.decoded++;
 		if (this.store.getState().explorer.modelId === model.id) this.store.dispatch('explorerDecoded', { scene });
+	}
+
+	/**
+	 * Times the shown model's decoder on WebGPU against WASM, once, on the explorer's two
+	 * shapes built from what it shows (model/backend.ts); the worker switches the decoders
+	 * when WebGPU wins. A decoder with another shape than the probed one's would be timed
+	 * alike: every shipped decoder is the same two LSTM layers.
+	 */
+	private async probeBackend(): Promise<void> {
+		const e = this.store.getState().explorer,
+			model = explorer_model(e);
+		if (e.backend.phase !== 'pending' || model === null || e.atlas === null || e.loading) return;
+		const batch = decode_batch(e, model, e.atlas);
+		if (batch === null) return;
+		const { requested } = e.backend,
+			mode = requested === 'webgpu' ? 'webgpu' : 'auto';
+		this.store.dispatch('explorerBackend', { status: { phase: 'measuring', requested } });
+		let choice: BackendChoice;
+		try {
+			choice = await this.client.probe(session_key(model.id, 'decoder'), probe_cases(batch.feeds), mode);
+		} catch (error) {
+			const failure = error_text(error); // the worker itself failed; decoding goes on as before
+			choice = { backend: 'wasm', requested, adapter: null, timings: [], maxDifference: null, failure };
+		}
+		this.store.dispatch('explorerBackend', { status: { phase: 'chosen', choice } });
 	}
 
 	/** The style classifier's reading of the main view, with the content classifier's when there is one. */

@@ -8,8 +8,10 @@
  * they start loading when the pointer enters the toolbar or Explore gets the focus, so a
  * visit that only views BVH files never downloads them (15 MB).
  * `?threads=N` sets onnxruntime-web's WASM threads (default: the cores, when the page is
- * cross-origin isolated).
+ * cross-origin isolated). `?backend=wasm|webgpu` skips the WebGPU probe or asks for WebGPU
+ * (model/backend.ts; default: probe once the first motion is shown).
  */
+import { type BackendRequest, read_backend_request } from '../../model/backend';
 import type { Manifest } from '../../model/manifest';
 import { GridView } from '../../render/grid_view';
 import type { Stage } from '../../render/stage';
@@ -20,7 +22,7 @@ import { ExplorerController } from './controller';
 import { ExplorerPanel } from './panel';
 import './explorer.css';
 
-function url_options(): { open: boolean; preferred: string | null; threads: number } {
+function url_options(): { open: boolean; preferred: string | null; threads: number; backend: BackendRequest } {
 	const params = new URLSearchParams(location.search);
 	const explore = params.get('explore');
 	const cores = Math.max(1, Math.min(4, navigator.hardwareConcurrency || 1));
@@ -29,6 +31,7 @@ function url_options(): { open: boolean; preferred: string | null; threads: numb
 		open: explore !== null,
 		preferred: explore || null,
 		threads: Number.isFinite(threads) && threads >= 1 ? threads : 1,
+		backend: read_backend_request(params.get('backend')),
 	};
 }
 
@@ -50,6 +53,7 @@ export class Explorer {
 				preferred: options.preferred,
 				threads: options.threads,
 				wasmBase: new URL('ort/', document.baseURI).href,
+				backend: options.backend,
 			}),
 		);
 		this.panel = this.life.own(new ExplorerPanel(layout.toolbar, layout.overlay, store, this.controller));

@@ -3,6 +3,7 @@
  * the current one and a payload. Decoding is not done here: explorer/controller.ts watches
  * the state, asks the decoder worker, and reports back with `explorerDecoded`.
  */
+import type { BackendStatus } from '../../model/backend';
 import { type Atlas, atlas_code, style_centroids } from '../../model/atlas';
 import type { SharedCode } from '../../model/code_text';
 import {
@@ -439,9 +440,19 @@ export const explorer_actions = {
 		return with_explorer(state, { scene });
 	},
 
-	/** How far the WASM runtime has loaded (the panel's progress bar); `ready` once it has started. */
-	explorerRuntime(state: S, { loaded, total, ready }: { loaded: number; total: number; ready: boolean }): S {
-		return with_explorer(state, { runtime: { loaded, total, ready } });
+	/** How far the WASM runtime has loaded (the panel's progress bar); `ready` once it has started, on `threads`. */
+	explorerRuntime(
+		state: S,
+		{ loaded, total, ready, threads }: { loaded: number; total: number; ready: boolean; threads?: number },
+	): S {
+		return with_explorer(state, {
+			runtime: { loaded, total, ready, threads: threads ?? state.explorer.runtime.threads },
+		});
+	},
+
+	/** Which runtime decodes: waiting to probe WebGPU, probing it, or chosen (model/backend.ts). */
+	explorerBackend(state: S, { status }: { status: BackendStatus }): S {
+		return with_explorer(state, { backend: status });
 	},
 
 	explorerRecognised(state: S, { recognised }: { recognised: ExplorerState['recognised'] }): S {

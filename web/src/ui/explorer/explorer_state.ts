@@ -14,6 +14,7 @@
  * D(z)) (skeleton/pose.ts residual_edit), so the clip's own detail survives every edit, and
  * the plain decode D(z′) beside it; `residual` off shows the plain decode alone.
  */
+import type { BackendStatus } from '../../model/backend';
 import type { Atlas } from '../../model/atlas';
 import type { FamiliarityReading } from '../../model/familiarity';
 import { type BlendCurve, trajectory } from '../../model/latent';
@@ -100,7 +101,8 @@ export interface ExplorerState {
 		request: number; // the scene's (ExplorerScene.request) whose main view was read
 	} | null;
 	notice: string | null; // the panel's last message (a rejected paste, a dropped file of another skeleton)
-	runtime: { loaded: number; total: number; ready: boolean }; // the WASM runtime's download (bytes) and start
+	runtime: { loaded: number; total: number; ready: boolean; threads: number }; // the WASM runtime's download (bytes), start and threads
+	backend: BackendStatus; // which runtime decodes, and why (model/backend.ts)
 }
 
 export function initial_explorer(): ExplorerState {
@@ -133,7 +135,8 @@ export function initial_explorer(): ExplorerState {
 		scene: null,
 		recognised: null,
 		notice: null,
-		runtime: { loaded: 0, total: 0, ready: false },
+		runtime: { loaded: 0, total: 0, ready: false, threads: 1 },
+		backend: { phase: 'pending', requested: 'auto' },
 	};
 }
 

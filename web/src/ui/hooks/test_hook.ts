@@ -11,6 +11,7 @@
  * (a raw model run, a timing probe) goes through the explorer controller's worker client,
  * as the app's own decodes do. Nothing in the product calls these.
  */
+import type { BackendStatus } from '../../model/backend';
 import { Vector3 } from 'three';
 import type { FamiliarityReading } from '../../model/familiarity';
 import { decoder_macs_per_frame } from '../../model/onnx_models';
@@ -71,6 +72,7 @@ export interface ExplorerHook {
 	readonly familiarity: FamiliarityReading | null; // the readout of the clip the current code was encoded from
 	readonly decodes: number;
 	readonly threads: number;
+	readonly backend: BackendStatus; // which runtime decodes, and why (model/backend.ts)
 	readonly liveTensors: number;
 	readonly sessions: number;
 	readonly geometries: number;
@@ -285,6 +287,9 @@ function explorer_hook(store: Store, viewer: Viewer, explorer: Explorer): Explor
 		},
 		get threads() {
 			return controller.threads;
+		},
+		get backend() {
+			return e().backend;
 		},
 		get liveTensors() {
 			return controller.client.liveTensors;
