@@ -121,6 +121,18 @@ const OTHER_SKELETON =
 		'0 90 1 0 0 0 5 0 0',
 	].join('\n') + '\n';
 
+/** Opens the page (at its own address) with the explorer showing model `id`, decoded. */
+export async function open_explorer(page, until, id) {
+	await page.goto(`${page.url().split('?')[0]}?explore=${id}`);
+	await until(
+		page,
+		(m) =>
+			window.__motionLabExplorer?.ready && window.__motionLabExplorer.modelId === m && window.__motionLabExplorer.idle,
+		id,
+		`the explorer did not decode ${id}`,
+	);
+}
+
 /**
  * The current model's decoder or encoder on `feeds` in the page's worker (the explorer hook's
  * runModel). Tensors cross into the page and back as base64 float32 (a [25, 120, 67] output
@@ -176,19 +188,7 @@ export function register_explorer_tests({ test, until, assert, artifacts, root }
 	const synthetic = readFileSync(join(root, 'tests/fixtures/synthetic.bvh'), 'utf8');
 	const base = (page) => page.url().split('?')[0];
 
-	/** Opens the page with the explorer showing `id`, decoded. */
-	async function open(page, id) {
-		await page.goto(`${base(page)}?explore=${id}`);
-		await until(
-			page,
-			(m) =>
-				window.__motionLabExplorer?.ready &&
-				window.__motionLabExplorer.modelId === m &&
-				window.__motionLabExplorer.idle,
-			id,
-			`the explorer did not decode ${id}`,
-		);
-	}
+	const open = (page, id) => open_explorer(page, until, id);
 
 	/** Waits until a scene newer than `request` is shown and nothing is decoding. */
 	const decoded = (page, request, what) =>

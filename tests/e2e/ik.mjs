@@ -5,6 +5,7 @@
 import { mkdir, readFile, writeFile } from 'node:fs/promises';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { open_explorer } from './explorer.mjs';
 
 const SYNTHETIC = fileURLToPath(new URL('../fixtures/synthetic.bvh', import.meta.url));
 const HAND_JOINT = 9; // Hand_L in the dataset skeleton (public/skeleton.json)
@@ -76,6 +77,15 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 	const enter_ik = async (page, message = 'IK mode did not start') => {
 		await page.getByRole('button', { name: 'IK' }).click();
 		await until(page, () => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded, null, message);
+	};
+	/** IK mode on the explorer's decode of `model`, paused at frame `key`. */
+	const ik_on_decode = async (page, model, key) => {
+		await open_explorer(page, until, model);
+		if (await page.evaluate(() => window.__motionLab.playing))
+			await page.getByRole('button', { name: 'Pause' }).click();
+		await page.locator('.scrub').fill(String(key));
+		await until(page, (f) => !lab.playing && lab.frame === f, key, `scrubbing to frame ${key} failed`);
+		await enter_ik(page);
 	};
 	/** Waits until the clip edit asked for has finished as an edit of `kind`. */
 	const edit_done = (page, kind, message) =>
@@ -297,24 +307,9 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 	test('IK through the model (latent-space IK): a hand dragged on a DASAE+ decode is met within 2 cm by a new code, the whole motion changes with it, undo restores it', async ({
 		page,
 	}) => {
-		const base = page.url().split('?')[0];
-		await page.goto(`${base}?explore=dasae-plus-d8-delta`);
-		await until(
-			page,
-			() =>
-				window.__motionLabExplorer?.ready &&
-				window.__motionLabExplorer.modelId === 'dasae-plus-d8-delta' &&
-				window.__motionLabExplorer.idle,
-			null,
-			'the explorer did not decode DASAE+',
-		);
-		if (await page.evaluate(() => window.__motionLab.playing))
-			await page.getByRole('button', { name: 'Pause' }).click();
 		const key = 30,
 			far = 100; // a frame the drag does not touch: the model's motion changes there too
-		await page.locator('.scrub').fill(String(key));
-		await until(page, (f) => !lab.playing && lab.frame === f, key, `scrubbing to frame ${key} failed`);
-		await enter_ik(page);
+		await ik_on_decode(page, 'dasae-plus-d8-delta', key);
 		const original = { key: await joints(page, key), far: await joints(page, far) };
 		const before = await ik(page);
 		await drag_gizmo(page, 1, 25, -25);
@@ -382,5 +377,65 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		);
 		const pasted = worst_difference(await joints(page, key), edited.key);
 		assert(pasted <= 1e-3, `the pasted solved code decodes frame ${key} ${pasted} cm away from the solved motion`);
+	});
+
+	test('IK live through the model: a hand dragged on a DASAE+ decode moves the code as the pointer moves, the motion refreshing mid-drag; released, it is met within 2 cm, one undo step', async ({
+		page,
+	}) => {
+		const key = 30,
+			far = 100; // a frame the drag does not touch: the model's motion changes there too
+		await ik_on_decode(page, 'dasae-plus-d8-delta', key);
+		await page.getByLabel('live: drags solve through the model').check();
+		const original = { key: await joints(page, key), far: await joints(page, far) };
+		const before = await ik(page);
+
+		// the drag, slowly enough that the solver keeps up: the motion must change before the release
+		const box = await page.locator('.viewport canvas').boundingBox();
+		const at = await page.evaluate(() => window.__motionLabIK.screenOf(1));
+		const x = box.x + at.x,
+			y = box.y + at.y;
+		await page.mouse.move(x, y);
+		await page.mouse.move(x + 1, y);
+		await page.mouse.down();
+		for (let step = 1; step <= 12; step++) {
+			await page.mouse.move(x + 1 + (25 * step) / 12, y - (25 * step) / 12);
+			await page.waitForTimeout(40);
+		}
+		await until(page, () => window.__motionLabIK.livePreviews > 0, null, 'no decode was shown while dragging');
+		const midDrag = await page.evaluate(() => ({
+			previews: window.__motionLabIK.livePreviews,
+			solving: window.__motionLabIK.liveSolving,
+		}));
+		const target = (await ik(page)).targets.slice(3, 6);
+		await page.mouse.up();
+		await until(page, () => !window.__motionLabIK.liveSolving, null, 'the live solve did not finish after release');
+		assert(midDrag.solving && midDrag.previews > 0, `mid-drag: ${JSON.stringify(midDrag)}`);
+		assert((await ik(page)).solves === before.solves, 'a live drag also posed the frame alone');
+		const start = hand_from(original.key, target);
+		assert(start > 5, `the hand target moved only ${start.toFixed(2)} cm`);
+		await until(
+			page,
+			() => lab.clipName.endsWith('(IK edit)'),
+			null,
+			'the decoded motion did not replace the shown one',
+		);
+		const edited = { key: await joints(page, key), far: await joints(page, far) };
+		const hand = hand_from(edited.key, target);
+		const moved = worst_difference(edited.far, original.far);
+		const edit = await page.evaluate(() => window.__motionLabIK.lastEdit);
+		console.log(
+			`live latent IK: the hand ${start.toFixed(1)} → ${hand.toFixed(2)} cm from its target; ${midDrag.previews} decodes shown before the release, ` +
+				`${edit.steps} tries in ${edit.ms.toFixed(0)} ms from the drag's start; frame ${far + 1} moved by up to ${moved.toFixed(2)} cm`,
+		);
+		assert(hand <= 2.0, `the live-solved motion's hand is ${hand.toFixed(2)} cm from the dragged target`);
+		assert(moved > 0.1, `frame ${far} did not change (${moved} cm): the motion was not re-decoded`);
+		assert(edit.kind === 'latent' && edit.frames === 120, `edit: ${JSON.stringify(edit)}`);
+		const shared = JSON.parse(await page.locator('.ik-code').inputValue());
+		assert(shared.model === 'dasae-plus-d8-delta' && shared.latent.length === 50, 'no code text for the live edit');
+
+		await page.getByRole('button', { name: 'Undo' }).click();
+		await until(page, () => !lab.clipName.endsWith('(IK edit)'), null, 'undo did not restore the decoded motion');
+		const undone = worst_difference(await joints(page, far), original.far);
+		assert(undone <= 1e-6, `one undo left frame ${far} ${undone} cm off the decode`);
 	});
 }

@@ -16,6 +16,31 @@ function started(): IKSession {
 	return session;
 }
 
+/**
+ * A session on a 6-frame clip of the mean pose, posed at frame 2, the same clip with an arm
+ * turned on every frame (poses "solved elsewhere", by latent-space IK) and their edit record.
+ */
+function mean_clip() {
+	const session = new IKSession(dataset);
+	const frames = 6,
+		dim = dataset.spec.dim;
+	const clip = new Float64Array(frames * dim);
+	for (let f = 0; f < frames; f++) clip.set(dataset.meanPose, f * dim);
+	session.startClip(clip, [0, 0, 0], 2, 1 / 30);
+	const poses = Float64Array.from(clip);
+	for (let f = 0; f < frames; f++) poses[f * dim + 7 + 4] += 0.3;
+	const edit = {
+		kind: 'latent',
+		solver: 'DASAE+-d8-Δ',
+		frames,
+		first: 0,
+		last: frames - 1,
+		worstErrorCm: 0.5,
+		ms: 10,
+	} as const;
+	return { session, poses, dim, edit };
+}
+
 describe("IK session (the browser mode's model)", () => {
 	it('without prior tables, MGIK and GP are disabled and say why; JDLS and CCD work', () => {
 		const session = started();
@@ -50,24 +75,8 @@ describe("IK session (the browser mode's model)", () => {
 	});
 
 	it('poses solved elsewhere (latent-space IK) become the clip as one undo step; a stale solve is refused', () => {
-		const session = new IKSession(dataset);
-		const frames = 6,
-			dim = dataset.spec.dim;
-		const poses = new Float64Array(frames * dim);
-		for (let f = 0; f < frames; f++) poses.set(dataset.meanPose, f * dim);
-		session.startClip(poses, [0, 0, 0], 2, 1 / 30);
+		const { session, poses: solved, dim, edit } = mean_clip();
 		const motion = session.motion!;
-		const solved = Float64Array.from(poses);
-		for (let f = 0; f < frames; f++) solved[f * dim + 7 + 4] += 0.3; // an arm turned on every frame
-		const edit = {
-			kind: 'latent',
-			solver: 'DASAE+-d8-Δ',
-			frames,
-			first: 0,
-			last: frames - 1,
-			worstErrorCm: 0.5,
-			ms: 10,
-		} as const;
 		expect(() => session.commitPoses(solved.subarray(dim), motion, edit)).toThrow(/5 frames, the clip 6/);
 		session.commitPoses(solved, motion, edit);
 		expect(session.motion).not.toBe(motion);
@@ -78,6 +87,29 @@ describe("IK session (the browser mode's model)", () => {
 		expect(session.motion).toBe(motion);
 		session.redo();
 		expect(Array.from(session.clipPoses()!)).toEqual(Array.from(solved));
+	});
+
+	it('a live drag (latent-space IK) shows its decodes with the target where the drag holds it, and undoes as one step', () => {
+		const { session, poses: decoded, dim, edit } = mean_clip();
+		const motion = session.motion!,
+			hand0 = Array.from(session.effectors.subarray(3, 6));
+		session.beginDrag(HAND);
+		const target = [hand0[0] + 12, hand0[1] + 5, hand0[2]];
+		session.moveTarget(HAND, target);
+		expect(session.solves).toBe(0); // nothing solved frame by frame
+		session.previewPoses(decoded);
+		session.previewPoses(decoded.slice()); // a second decode of the drag: still no undo step of its own
+		expect(Array.from(session.targets.subarray(3, 6))).toEqual(target);
+		expect(Array.from(session.theta)).toEqual(Array.from(decoded.subarray(2 * dim + 7, 3 * dim)));
+		expect(() => session.previewPoses(decoded.subarray(dim))).toThrow(/5 frames, the clip 6/);
+		session.finishPreview(edit);
+		expect(session.lastEdit).toBe(edit);
+		// released: the target onto the hand the decode reaches
+		expect(Array.from(session.targets.subarray(3, 6))).toEqual(Array.from(session.effectors.subarray(3, 6)));
+		expect(session.undo()).toBe(true);
+		expect(session.motion).toBe(motion);
+		expect(session.pinned(HAND)).toBe(false);
+		expect(session.canUndo).toBe(false);
 	});
 
 	it('undo/redo step through whole drags and pin changes', () => {

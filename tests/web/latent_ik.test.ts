@@ -152,4 +152,37 @@ describe('latent-space IK against PyTorch', () => {
 		expect(solver.distances()[0]).toBeGreaterThan(300);
 		expect(Number.isFinite(solver.distances()[0])).toBe(true);
 	}, 60_000);
+
+	it('a live drag: prepared before the drag, begun from it and retargeted, it is where begin() and a fresh solve would be', async () => {
+		const c = golden.cases[golden.cases.length - 1];
+		const model = models.get(c.model) as ModelInfo;
+		const cond = c.cond === null ? null : Float32Array.from(c.cond);
+		const [dragged] = c.pins;
+		const at = (target: ArrayLike<number>) => ({ code: c.code, cond, pins: [{ ...dragged, target }], inPlace: false });
+		const halfway = dragged.target.map((t, k) => (t + c.start_effectors[dragged.effector][k]) / 2);
+		// begin() on the final target, against beginFrom() of the prepared linearisation retargeted there from halfway
+		const fresh = await solver_for(model);
+		await fresh.begin(at(dragged.target));
+		const prepared = await (await solver_for(model)).prepare(c.code, cond, dragged.frame);
+		expect(prepared.positions.length).toBe(3 * dataset.effectors.length);
+		const live = await solver_for(model);
+		live.beginFrom(at(halfway), prepared);
+		live.retarget([dragged.target]);
+		expect(relative(live.distances(), fresh.distances())).toBeLessThan(1e-6);
+		expect(Math.abs(live.objective - fresh.objective) / fresh.objective).toBeLessThan(1e-9);
+		const a = await fresh.step(),
+			b = await live.step();
+		expect(relative(live.firstStep as Float64Array, fresh.firstStep as Float64Array)).toBeLessThan(1e-9);
+		expect(Math.abs(b.objective - a.objective) / a.objective).toBeLessThan(1e-9);
+		// refused: another code, another frame, a contact pin, a NaN target
+		expect(() => live.beginFrom({ ...at(halfway), code: c.code.map((v) => v + 1) }, prepared)).toThrow(/another code/);
+		expect(() =>
+			live.beginFrom({ ...at(halfway), pins: [{ ...dragged, frame: dragged.frame + 1 }] }, prepared),
+		).toThrow(/of frame/);
+		expect(() => live.beginFrom({ ...at(halfway), pins: [{ ...dragged, contact: true }] }, prepared)).toThrow(
+			/contacts/,
+		);
+		expect(() => live.retarget([[0, Number.NaN, 0]])).toThrow(/pin 1: its target is not a finite position/);
+		expect(() => live.retarget([])).toThrow(/0 targets for 1 pins/);
+	}, 60_000);
 });

@@ -102,6 +102,14 @@ export interface LatentStep {
 	decodeMs: number; // the batched decode this try waited for
 }
 
+/** A linearisation made before a drag (LatentIKSolver.prepare): every effector at one frame, at one code. */
+export interface Prepared {
+	code: Float64Array; // [Z]
+	frame: number;
+	positions: Float64Array; // [E * 3] world cm, in the dataset's effector order
+	jac: Float64Array; // [E * 3 * Z] row-major, ∂positions/∂z
+}
+
 export type BatchDecode = (
 	latent: Float32Array,
 	cond: Float32Array | null,
@@ -240,6 +248,55 @@ export class LatentIKSolver {
 
 	/** Refuses pins the solver cannot read (NaN targets, frames off the motion), then decodes the start. */
 	async begin(problem: LatentProblem, maxFrames = Infinity): Promise<void> {
+		this.setup(problem, maxFrames);
+		await this.linearise(this.z, this.r, this.jac);
+		this.fresh = true;
+		this.energy = this.objective_at(this.z, this.r);
+	}
+
+	/**
+	 * What begin() decodes for a drag at `frame`, done before the drag: every effector's
+	 * position there and its Jacobian, at `code` (one batched decode). A drag of any effector
+	 * at that frame from that code then begins from it without decoding (beginFrom).
+	 */
+	async prepare(
+		code: ArrayLike<number>,
+		cond: Float32Array | null,
+		frame: number,
+		maxFrames = Infinity,
+	): Promise<Prepared> {
+		const origin = [0, 0, 0];
+		const pins = Array.from(this.dataset.effectors, (_, effector) => ({ frame, effector, target: origin }));
+		await this.begin({ code, cond, pins, inPlace: false }, maxFrames);
+		return {
+			code: Float64Array.from(code),
+			frame,
+			positions: Float64Array.from(this.r),
+			jac: Float64Array.from(this.jac),
+		};
+	}
+
+	/** begin() from a linearisation prepare() made at the same code and frame, for pins at that frame (no contacts). */
+	beginFrom(problem: LatentProblem, prepared: Prepared, maxFrames = Infinity): void {
+		const n = prepared.code.length;
+		if (problem.code.length !== n || !Array.from(problem.code).every((v, i) => v === prepared.code[i]))
+			throw new LatentIKError('the prepared linearisation is of another code');
+		if (!problem.pins.every((p) => p.frame === prepared.frame && !p.contact))
+			throw new LatentIKError(`the prepared linearisation is of frame ${prepared.frame} alone, without contacts`);
+		this.setup(problem, maxFrames);
+		for (const [c, pin] of problem.pins.entries()) {
+			for (let k = 0; k < 3; k++) {
+				const from = 3 * pin.effector + k;
+				this.r[3 * c + k] = prepared.positions[from] - pin.target[k];
+				this.jac.set(prepared.jac.subarray(from * n, (from + 1) * n), (3 * c + k) * n);
+			}
+		}
+		this.fresh = true;
+		this.energy = this.objective_at(this.z, this.r);
+	}
+
+	/** The checks and the scratch arrays of a solve of `problem`, z at its start. */
+	private setup(problem: LatentProblem, maxFrames: number): void {
 		const n = this.prior.mean.length;
 		if (problem.code.length !== n)
 			throw new LatentIKError(`the code has ${problem.code.length} numbers, the prior ${n}`);
@@ -282,9 +339,28 @@ export class LatentIKSolver {
 		this.positions = new Float64Array(batch * rows);
 		this.one = new Float32Array(this.frames * n);
 		this.oneCond = this.cond === null ? null : this.cond.subarray(0, this.frames * k);
-		await this.linearise(this.z, this.r, this.jac);
-		this.fresh = true;
+	}
+
+	/**
+	 * New targets for the same pins, in their order, without a decode: J = ∂FK/∂z does not
+	 * depend on the targets and each residual moves by its target's change, so a live drag
+	 * pays only for its next tries (ui/ik/controller.ts). z₀ stays the code the solve began at.
+	 */
+	retarget(targets: readonly ArrayLike<number>[]): void {
+		const problem = this.problem;
+		if (problem === null) throw new LatentIKError('begin() first');
+		if (targets.length !== problem.pins.length)
+			throw new LatentIKError(`${targets.length} targets for ${problem.pins.length} pins`);
+		const pins = problem.pins.map((pin, c) => {
+			const target = targets[c];
+			if (![0, 1, 2].every((k) => Number.isFinite(target[k])))
+				throw new LatentIKError(`pin ${c + 1}: its target is not a finite position`);
+			for (let k = 0; k < 3; k++) this.r[3 * c + k] += pin.target[k] - target[k];
+			return { ...pin, target: Float64Array.from({ length: 3 }, (_, k) => target[k]) };
+		});
+		this.problem = { ...problem, pins };
 		this.energy = this.objective_at(this.z, this.r);
+		this.growth = 2;
 	}
 
 	/** One LM try (one batched decode): the step kept when it lowers E. */

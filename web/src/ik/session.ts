@@ -288,6 +288,39 @@ export class IKSession {
 		this.showFrame();
 	}
 
+	/**
+	 * A live drag's target moved: the target alone, nothing solved here (latent-space IK
+	 * solves through the model instead, ui/ik/controller.ts, and shows it by previewPoses).
+	 */
+	moveTarget(effector: number, position: ArrayLike<number>): void {
+		for (let c = 0; c < 3; c++) this.targets[3 * effector + c] = position[c];
+		this.mask |= 1 << effector;
+		this.notify();
+	}
+
+	/**
+	 * Pose vectors [F * 67] decoded mid-drag become the clip shown, with no undo step of their
+	 * own (the drag's beginDrag made one) and the targets left where the drag holds them.
+	 */
+	previewPoses(poses: Float64Array): void {
+		const m = this.motion;
+		if (!m) throw new Error('IK: there is no clip to show the decode on');
+		if (poses.length !== m.poses.length)
+			throw new Error(`IK: the decoded motion has ${poses.length / this.chain.spec.dim} frames, the clip ${m.frames}`);
+		this.motion = clip_motion(this.chain, poses, m.root0);
+		this.clipVersion++;
+		this.loadPose();
+		this.stats = null;
+		this.refreshPrior();
+		this.notify();
+	}
+
+	/** The live drag's last preview is the edit (its undo step is the drag's): `edit` for the panel, the targets onto what it reaches. */
+	finishPreview(edit: ClipEdit): void {
+		this.lastEdit = edit;
+		this.showFrame();
+	}
+
 	/** Edited poses become the clip, the one before it kept for undo. */
 	private replaceClip(poses: Float64Array, root0: ArrayLike<number>): void {
 		this.remember();
@@ -498,8 +531,8 @@ export class IKSession {
 		};
 	}
 
-	/** θ, the root and the pinned targets of the clip's current frame. */
-	private loadFrame(): void {
+	/** θ and the root of the clip's current frame. */
+	private loadPose(): void {
 		const m = this.motion!,
 			f = this.frame,
 			dim = this.chain.spec.dim;
@@ -508,6 +541,11 @@ export class IKSession {
 		for (let c = 0; c < 4; c++) this.rootRotation[c] = m.rootRotations[4 * f + c];
 		for (let c = 0; c < 3; c++) this.rootPosition[c] = m.rootPositions[3 * f + c];
 		this.measure();
+	}
+
+	/** θ, the root and the pinned targets of the clip's current frame. */
+	private loadFrame(): void {
+		this.loadPose();
 		for (let i = 0; i < EFFECTOR_COUNT; i++) {
 			if (this.pinned(i)) this.targets.set(this.effectors.subarray(3 * i, 3 * i + 3), 3 * i);
 		}

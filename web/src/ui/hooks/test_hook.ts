@@ -120,6 +120,8 @@ export interface IKHook {
 	readonly frame: number; // the frame posed (0 without a clip)
 	readonly frames: number; // of the clip being edited (1 without one)
 	readonly busy: boolean; // a clip edit is solving
+	readonly liveSolving: boolean; // a drag is solving through the model (live), release included
+	readonly livePreviews: number; // live drags' decodes shown so far
 	readonly lastEdit: Record<string, unknown> | null; // the last clip edit, `contacts` as a count
 	readonly clipStatus: string;
 	targets(): number[];
@@ -429,6 +431,12 @@ function ik_hook(store: Store, viewer: Viewer, ik: IK): IKHook {
 		},
 		get busy() {
 			return state().job !== null;
+		},
+		get liveSolving() {
+			return ik.controller.liveSolving;
+		},
+		get livePreviews() {
+			return ik.controller.livePreviews;
 		},
 		get lastEdit() {
 			const edit = view()?.lastEdit;

@@ -16,7 +16,14 @@
  * tables load once per page, the first time the mode is entered, and MGIK and GP stay
  * disabled with the reason while they are missing or broken.
  */
-import { type BatchDecode, type CodePrior, code_prior, LatentIKSolver, type LatentPin } from '../../ik/latent';
+import {
+	type BatchDecode,
+	type CodePrior,
+	code_prior,
+	LatentIKSolver,
+	type LatentPin,
+	type Prepared,
+} from '../../ik/latent';
 import { write_bvh } from '../../skeleton/bvh';
 import { GPPrior, load_ik_prior } from '../../ik/prior';
 import { CONTACT_DEFAULTS, type ClipMotion, type SequenceSolve } from '../../ik/sequence';
@@ -59,6 +66,12 @@ const EDIT_SUFFIX = ' (IK edit)';
 // Latent-space IK solves for this long at most (wall clock), stopping early within a tenth of a millimetre
 const LATENT_BUDGET_MS = 3000;
 const LATENT_TOLERANCE_CM = 0.01;
+// A live drag through the model tries steps for this long between two decodes of the whole
+// motion shown (each try decodes only up to the posed frame); after release it goes on, shown
+// alike, for up to LATENT_BUDGET_MS
+export const LIVE_SLICE_MS = 30;
+// Refused in a row this often (λ₁ grown 2⁵⁵-fold by Nielsen's rule), the target is out of reach from here
+const STUCK_TRIES = 10;
 
 /** The explorer's decoder of a model as latent-space IK decodes it (ui/explorer/controller.ts batch_decode). */
 export type LatentDecoders = (model: ModelInfo) => BatchDecode;
@@ -110,6 +123,21 @@ interface LatentRun {
 	started: number;
 }
 
+/** The linearisation the next live drag begins from: of the code of the motion `poses` at `frame`. */
+interface Preparation {
+	poses: Float64Array;
+	frame: number;
+	ready: Promise<Prepared | null>; // null: it failed (the drag then linearises itself)
+}
+
+/** A drag solving through the model as it moves: what the pointer did since the solver last looked. */
+interface LiveDrag {
+	run: LatentRun;
+	moved: boolean; // the target moved since the last retarget
+	released: boolean;
+	wake: (() => void) | null; // resolves the solver's wait for the next move or the release
+}
+
 /** What latent-space IK holds fixed for the source clip: its model, the code prior and the style input. */
 interface LatentBase {
 	model: ModelInfo;
@@ -151,6 +179,12 @@ export class IKController {
 	private readonly editedRigs = new WeakMap<Clip, OwnSkeleton>(); // the rig of each edited clip this mode showed
 	private shownVersion = -1; // the session's clipVersion last put in the store
 	private job: SequenceSolve | LatentRun | null = null; // the clip edit solving, if any
+	private live: LiveDrag | null = null; // the drag solving through the model, if any
+	private preparation: Preparation | null = null;
+	/** Told each time a live drag's decode is shown (the latency benchmark's hook sets it; null otherwise). */
+	onLivePreview: (() => void) | null = null;
+	/** Live drags' decodes shown so far (the browser tests read it). */
+	livePreviews = 0;
 	private latent: LatentBase | null = null; // the source's model, when it is the explorer's decode
 	private latentReason = ''; // why the source cannot be solved through the explorer's model ('' when it can)
 	private readonly codes = new WeakMap<Float64Array, Float32Array>(); // the code each motion's poses (ClipMotion.poses) decode
@@ -164,6 +198,11 @@ export class IKController {
 	) {
 		this.life.subscribe(store, (state, previous) => this.onChange(state, previous));
 		this.life.defer(() => this.stop());
+	}
+
+	/** A drag is solving through the model (live), its refinement after release included. */
+	get liveSolving(): boolean {
+		return this.live !== null;
 	}
 
 	/** The session being edited, null outside the mode. */
@@ -180,6 +219,7 @@ export class IKController {
 		else if (!state.ik.active && previous.ik.active) this.stop();
 		const s = this.current;
 		if (s === null) return;
+		if (state.ik.live && !previous.ik.live) this.prepareLive(s);
 		const request = state.ik.request;
 		if (request !== null && request !== previous.ik.request) this.run(s, request, state);
 		// The playhead moved: pose that frame (not while a clip edit solves: it comes back to its key frame).
@@ -215,7 +255,7 @@ export class IKController {
 		this.job = null; // a clip edit still solving is dropped: its next slice sees it gone
 		this.unsubscribeSession?.();
 		this.unsubscribeSession = null;
-		this.current = this.source = this.sourceMotion = this.own = this.latent = null;
+		this.current = this.source = this.sourceMotion = this.own = this.latent = this.preparation = null;
 	}
 
 	/**
@@ -251,6 +291,23 @@ export class IKController {
 			this.store.dispatch('ikShow', { clip, frame: s.frame });
 		}
 		this.store.dispatch('ikSession', { session: session_view(s, this.source, this.own, this.latentUnavailable(s)) });
+		this.prepareLive(s);
+	}
+
+	/**
+	 * With live drags on, the linearisation a drag at the posed frame begins from, made while
+	 * nothing is dragged (one batched decode of 2Z + 1 codes in the worker), so a drag's first
+	 * move costs one try and one decode instead (ik/latent.ts prepare).
+	 */
+	private prepareLive(s: IKSession): void {
+		const base = this.latent,
+			poses = s.motion?.poses;
+		if (!this.store.getState().ik.live || this.live !== null || this.job !== null || base === null) return;
+		if (poses === undefined || this.latentUnavailable(s) !== '') return;
+		if (this.preparation?.poses === poses && this.preparation.frame === s.frame) return;
+		const solver = new LatentIKSolver(s.dataset, base.decode, base.prior);
+		const ready = solver.prepare(this.codes.get(poses)!, base.cond, s.frame, s.frames).catch(() => null);
+		this.preparation = { poses, frame: s.frame, ready };
 	}
 
 	/** The session's clip as a Clip for the store: the source's name, frame time and start. */
@@ -278,12 +335,18 @@ export class IKController {
 				break;
 			case 'dragStart':
 				s.beginDrag(request.effector);
+				if (state.ik.live && this.latentUnavailable(s) === '') void this.runLive(s);
 				break;
 			case 'drag':
-				s.drag(request.effector, request.target);
+				if (this.live === null) s.drag(request.effector, request.target);
+				else {
+					s.moveTarget(request.effector, request.target);
+					this.nudge({ moved: true });
+				}
 				break;
 			case 'dragEnd':
-				s.endDrag();
+				if (this.live === null) s.endDrag();
+				else this.nudge({ released: true });
 				break;
 			case 'undo':
 				s.undo();
@@ -379,9 +442,7 @@ export class IKController {
 			this.store.dispatch('ikNotice', { message: `Solve through the model: ${reason || 'there is no clip'}.` });
 			return;
 		}
-		const pins: LatentPin[] = [];
-		for (let i = 0; i < 5; i++)
-			if ((s.mask >> i) & 1) pins.push({ frame: s.frame, effector: i, target: s.targets.slice(3 * i, 3 * i + 3) });
+		const pins = this.latentPins(s);
 		const solver = new LatentIKSolver(s.dataset, base.decode, base.prior);
 		const run: LatentRun = { started: performance.now() },
 			started = run.started;
@@ -410,29 +471,11 @@ export class IKController {
 			}
 			const frames = s.frames,
 				code = Float32Array.from(solver.code);
-			const held = base.cond === null ? null : repeat(base.cond, frames);
-			const poses = await base.decode(repeat(code, frames), held, 1, frames);
+			const solved = await this.decodeMotion(base, code, frames);
 			if (abandoned()) return;
-			const solved = Float64Array.from(poses);
 			this.codes.set(solved, code); // before the commit tells the panel: the new motion is the model's
-			s.commitPoses(solved, motion, {
-				kind: 'latent',
-				solver: model_label(base.model),
-				frames,
-				first: 0,
-				last: frames - 1,
-				worstErrorCm: Math.max(...solver.distances()),
-				ms: performance.now() - started,
-				codeText: format_code({
-					model: base.model.id,
-					frames,
-					latent: code,
-					style: base.styleName,
-					styleCode: KINDS[base.model.kind].style === 'code' ? base.cond : null,
-					transferStrength: null,
-				}),
-				steps,
-			});
+			const worstCm = Math.max(...solver.distances());
+			s.commitPoses(solved, motion, this.latentEdit(base, code, frames, worstCm, performance.now() - started, steps));
 		} catch (error) {
 			if (!abandoned()) this.store.dispatch('ikNotice', { message: (error as Error).message });
 		} finally {
@@ -440,6 +483,139 @@ export class IKController {
 				this.job = null;
 				this.store.dispatch('ikJob', { job: null });
 			}
+		}
+	}
+
+	/** The pins of the latent solve: every pinned effector at the posed frame, on its target. */
+	private latentPins(s: IKSession): LatentPin[] {
+		const pins: LatentPin[] = [];
+		for (let i = 0; i < 5; i++)
+			if ((s.mask >> i) & 1) pins.push({ frame: s.frame, effector: i, target: s.targets.slice(3 * i, 3 * i + 3) });
+		return pins;
+	}
+
+	/** What a code decodes to over the session's frames (the whole motion shown), as the session's pose vectors. */
+	private async decodeMotion(base: LatentBase, code: Float32Array, frames: number): Promise<Float64Array> {
+		const held = base.cond === null ? null : repeat(base.cond, frames);
+		return Float64Array.from(await base.decode(repeat(code, frames), held, 1, frames));
+	}
+
+	/** The solved code's edit record for the panel (ClipEdit 'latent'). */
+	private latentEdit(base: LatentBase, code: Float32Array, frames: number, worst: number, ms: number, steps: number) {
+		return {
+			kind: 'latent' as const,
+			solver: model_label(base.model),
+			frames,
+			first: 0,
+			last: frames - 1,
+			worstErrorCm: worst,
+			ms,
+			codeText: format_code({
+				model: base.model.id,
+				frames,
+				latent: code,
+				style: base.styleName,
+				styleCode: KINDS[base.model.kind].style === 'code' ? base.cond : null,
+				transferStrength: null,
+			}),
+			steps,
+		};
+	}
+
+	private nudge(change: { moved?: boolean; released?: boolean }): void {
+		const live = this.live;
+		if (live === null) return;
+		live.moved ||= change.moved === true;
+		live.released ||= change.released === true;
+		live.wake?.();
+		live.wake = null;
+	}
+
+	/**
+	 * A drag that solves through the model as it moves (latent-space IK, live). It begins from
+	 * the linearisation prepareLive made before the drag (or makes it: one batched decode);
+	 * then each pointer move retargets the solver (no decode) and it tries steps for up to
+	 * LIVE_SLICE_MS, each decoding one code up to the posed frame, before the whole motion is
+	 * decoded from the best code and shown (no undo step: the drag's is beginDrag's). After
+	 * release it goes on alike until the pins are met, it is stuck, or LATENT_BUDGET_MS has
+	 * passed; the last decode shown is the edit.
+	 */
+	private async runLive(s: IKSession): Promise<void> {
+		const base = this.latent!,
+			motion = s.motion!,
+			start = this.codes.get(motion.poses)!,
+			frames = s.frames;
+		const run: LatentRun = { started: performance.now() },
+			live: LiveDrag = { run, moved: false, released: false, wake: null };
+		this.job = run;
+		this.live = live;
+		const abandoned = () => this.job !== run || this.current !== s;
+		const solver = new LatentIKSolver(s.dataset, base.decode, base.prior);
+		let steps = 0,
+			previews = 0,
+			shown = Number.NaN, // the objective of the code last shown
+			worst = 0;
+		const show = async (): Promise<boolean> => {
+			if (solver.objective === shown) return true;
+			shown = solver.objective;
+			previews++;
+			const code = Float32Array.from(solver.code),
+				poses = await this.decodeMotion(base, code, frames);
+			if (abandoned()) return false;
+			this.codes.set(poses, code);
+			s.previewPoses(poses);
+			this.livePreviews++;
+			this.onLivePreview?.();
+			return true;
+		};
+		try {
+			const problem = { code: start, cond: base.cond, pins: this.latentPins(s), inPlace: false },
+				ready = this.preparation;
+			const prepared = ready?.poses === motion.poses && ready.frame === s.frame ? await ready.ready : null;
+			if (prepared !== null) solver.beginFrom(problem, prepared, frames);
+			else await solver.begin(problem, frames);
+			shown = solver.objective; // the motion shown is the start's
+			let releasedAt = Number.NaN,
+				refused = 0; // tries refused in a row since the last kept one
+			while (!abandoned()) {
+				if (live.moved) {
+					live.moved = false;
+					refused = 0;
+					solver.retarget(this.latentPins(s).map((p) => p.target));
+				}
+				if (live.released && Number.isNaN(releasedAt)) releasedAt = performance.now();
+				const until = performance.now() + LIVE_SLICE_MS;
+				worst = Math.max(...solver.distances());
+				while (performance.now() < until && worst > LATENT_TOLERANCE_CM && !live.moved && refused < STUCK_TRIES) {
+					const step = await solver.step();
+					worst = step.maxResidualCm;
+					refused = step.accepted ? 0 : refused + 1;
+					steps++;
+					if (abandoned()) return;
+				}
+				if (!(await show())) return;
+				// met, or stuck (an unreachable target): nothing to do until the pointer moves or lets go
+				const still = worst <= LATENT_TOLERANCE_CM || refused >= STUCK_TRIES;
+				if (live.released && (still || performance.now() - releasedAt >= LATENT_BUDGET_MS)) break;
+				if (!live.released && still && !live.moved)
+					await new Promise<void>((wake) => {
+						live.wake = wake;
+					});
+			}
+			if (abandoned()) return;
+			if (previews === 0)
+				s.endDrag(); // a click without a move: nothing was decoded anew
+			else {
+				const code = Float32Array.from(solver.code);
+				s.finishPreview(this.latentEdit(base, code, frames, worst, performance.now() - run.started, steps));
+			}
+		} catch (error) {
+			if (!abandoned()) this.store.dispatch('ikNotice', { message: (error as Error).message });
+			if (this.current === s) s.endDrag();
+		} finally {
+			if (this.live === live) this.live = null;
+			if (this.job === run) this.job = null;
+			if (this.current === s) this.prepareLive(s); // for the next drag, from the motion it left
 		}
 	}
 

@@ -130,6 +130,11 @@ export const ik_actions = {
 		return state.ik.session?.latent === '' ? ask(state, { kind: 'applyLatent' }) : state;
 	},
 
+	/** Drags solve through the model while they move (when the clip is a model's decode), or pose the frame alone. */
+	ikSetLive(state: S, { live }: { live: boolean }): S {
+		return state.ik.live === live ? state : with_ik(state, { live });
+	},
+
 	ikFootLock(state: S): S {
 		return ask(state, { kind: 'footLock' });
 	},

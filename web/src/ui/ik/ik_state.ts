@@ -65,6 +65,7 @@ export interface IKState {
 	priors: { loaded: boolean; reason: string }; // loaded: tried (reason: why MGIK and GP are unavailable, '' when they are not)
 	selected: number; // the effector the drag handle sits on, −1: none
 	ghost: boolean; // the prior's mean pose drawn as a ghost
+	live: boolean; // drags on a model's decode solve through the model as they move (latent-space IK), not frame by frame
 	before: number; // clip edit: frames over which the edit fades in before the key frame
 	after: number; // and out after it
 	request: IKRequest | null; // the last thing asked of the session
@@ -79,6 +80,7 @@ export function initial_ik(): IKState {
 		priors: { loaded: false, reason: '' },
 		selected: FIRST_SELECTED,
 		ghost: true,
+		live: false,
 		before: DEFAULT_WINDOW_FRAMES,
 		after: DEFAULT_WINDOW_FRAMES,
 		request: null,

@@ -12,6 +12,8 @@
  * there — and the clip section applies the posed offsets to the whole clip, blended in and
  * out over the chosen frames, or locks the feet during detected ground contacts
  * (ik/sequence.ts), with a progress bar while it solves; "Export clip BVH" writes the whole clip.
+ * On a model's decode, "Solve through the model" finds the code that meets the pins, and the
+ * *live* option makes drags do so as they move (ui/ik/controller.ts runLive).
  */
 import { EFFECTOR_COUNT, FOOT_L } from '../../ik/chain';
 import { CONTACT_DEFAULTS } from '../../ik/sequence';
@@ -31,6 +33,8 @@ const EFFECTOR_LABELS = ['Head', 'Left hand', 'Right hand', 'Left foot', 'Right 
 const TOGGLE_TITLE = 'Pose the skeleton by dragging head, hands and feet (inverse kinematics)';
 const LATENT_TITLE =
 	'Solve through the model: find the code whose decoded motion meets the pinned targets at this frame, so the whole motion changes with it and stays a motion of the model (latent-space IK)';
+const LIVE_TITLE =
+	'While you drag, solve through the model: the code moves so the decoded motion follows the target, refined when you let go (one undo step)';
 const APPLY_TITLE =
 	"Re-solve the clip: the pinned effectors' offsets at this frame fade in over the frames before and out over the frames after (thesis fig. 5.6)";
 
@@ -78,6 +82,8 @@ export class IKPanel {
 	private readonly after: HTMLInputElement;
 	private readonly applyButton: HTMLButtonElement;
 	private readonly latentButton: HTMLButtonElement;
+	private readonly live: HTMLInputElement;
+	private readonly liveLabel: HTMLElement;
 	private readonly codeRow: HTMLElement; // the last solve through the model: its code as text, to copy into Explore
 	private readonly codeText: HTMLInputElement;
 	private readonly copyButton: HTMLButtonElement;
@@ -136,6 +142,13 @@ export class IKPanel {
 			'button',
 			{ type: 'button', class: 'ik-latent', title: LATENT_TITLE },
 			'Solve through the model',
+		);
+		this.live = el('input', { type: 'checkbox', class: 'ik-live' });
+		this.liveLabel = el(
+			'label',
+			{ class: 'option ik-live-row', title: LIVE_TITLE },
+			this.live,
+			' live: drags solve through the model',
 		);
 		const { heightCm, speedCm, minFrames } = CONTACT_DEFAULTS;
 		this.lockButton = el(
@@ -202,6 +215,7 @@ export class IKPanel {
 				this.clipExportButton,
 				this.ownExportButton,
 			),
+			this.liveLabel,
 			this.progress,
 			this.clipStatus,
 			this.codeRow,
@@ -243,6 +257,7 @@ export class IKPanel {
 		this.life.listen(this.after, 'input', () => dispatch('ikSetWindow', { after: Number(this.after.value) }));
 		this.life.listen(this.applyButton, 'click', () => dispatch('ikApplyToClip'));
 		this.life.listen(this.latentButton, 'click', () => dispatch('ikApplyLatent'));
+		this.life.listen(this.live, 'change', () => dispatch('ikSetLive', { live: this.live.checked }));
 		this.life.listen(this.copyButton, 'click', () => void this.copyCode());
 		this.life.listen(this.lockButton, 'click', () => dispatch('ikFootLock'));
 		this.life.listen(this.clipExportButton, 'click', () => dispatch('ikExportClip'));
@@ -333,6 +348,9 @@ export class IKPanel {
 				: s.mask === 0
 					? 'Pin or drag an effector first: the solve meets the pinned targets'
 					: LATENT_TITLE;
+		this.live.checked = ik.live;
+		this.live.disabled = busy || (s.latent !== '' && !ik.live);
+		this.liveLabel.title = s.latent !== '' ? `Drags pose this frame alone: ${s.latent}` : LIVE_TITLE;
 		this.lockButton.disabled = this.clipExportButton.disabled = this.ownExportButton.disabled = busy;
 		this.ownExportButton.hidden = !s.ownSkeleton;
 		this.before.disabled = this.after.disabled = busy;
