@@ -12,6 +12,10 @@
  *   - foot lock on a 1,800-frame clip: a 60 s decoded walk (one code of a walking atlas clip
  *     through the decoder for 1,800 frames, opened as a BVH), the "Foot lock" button with JDLS
  *     and MGIK-100, LOCK_RUNS times each (undone in between)
+ *   - live latent-space IK: the left hand dragged on DASAE+'s decode at frame LIVE_FRAME with
+ *     "live: drags solve through the model", LIVE_DRAGS drags out and back: the gaps between the
+ *     decodes drawn while the pointer is down (the first from the first move), and the first
+ *     update of each drag (first move → its first decode drawn), with what each decode cost
  *
  * Chromium runs with --disable-gpu: WebGL 2 is SwiftShader, the software rasteriser (its
  * renderer string is recorded), so render() here is CPU work on the shared cores.
@@ -46,6 +50,9 @@ const LOCK_RUNS = QUICK ? 1 : 2;
 const LONG_FRAMES = 1800; // 60 s at 30 fps
 const SOLVERS = ['JDLS', 'MGIK-10', 'MGIK-100'];
 const HAND_L = 1; // effector index of the left hand (ik/chain.ts: head, hands, feet)
+const LIVE_MODEL = 'dasae-plus-d8-delta';
+const LIVE_FRAME = 30;
+const LIVE_DRAGS = QUICK ? 2 : 24; // × ~10 decodes drawn each: the ≥ 200 gaps a p95 needs
 
 const quantile = (values, q) => {
 	const sorted = [...values].sort((a, b) => a - b);
@@ -167,6 +174,86 @@ async function slider_drags(page, url, mode) {
 	return summary(samples, pending);
 }
 
+/**
+ * Live latent-space IK drags (ui/ik/controller.ts runLive), each waited on until its
+ * refinement after release has ended; per drag the gaps between decodes drawn while the pointer
+ * was down (the first counted from the first move, the last to the release) and the first
+ * update, and per decode drawn its cost (LiveTiming) and the wait from shown to drawn.
+ */
+async function latent_live_drags(page, url) {
+	await page.goto(`${url}?explore=${LIVE_MODEL}`);
+	await until(
+		page,
+		(m) =>
+			window.__motionLabExplorer?.ready && window.__motionLabExplorer.modelId === m && window.__motionLabExplorer.idle,
+		LIVE_MODEL,
+	);
+	if (await page.evaluate(() => window.__motionLab.playing)) await page.getByRole('button', { name: 'Pause' }).click();
+	await page.locator('.scrub').fill(String(LIVE_FRAME));
+	await until(page, (f) => window.__motionLab.frame === f, LIVE_FRAME);
+	await page.getByRole('button', { name: 'IK' }).click();
+	await until(page, () => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded);
+	await page.getByLabel('live: drags solve through the model').check();
+	await page.locator('.ik-select').nth(HAND_L).click();
+	const gaps = [],
+		first = [],
+		costs = [];
+	let drawnLate = 0;
+	for (let d = 0; d < LIVE_DRAGS; d++) {
+		await sleep(500); // the next drag's linearisation is prepared while nothing is dragged
+		const box = await page.locator('.viewport canvas').boundingBox();
+		const at = await page.evaluate((k) => window.__motionLabIK.screenOf(k), HAND_L);
+		const sign = d % 2 === 0 ? 1 : -1;
+		await page.evaluate(() => window.__motionLabLatency.startLive());
+		await drag(page, box.x + at.x, box.y + at.y, sign * 40, sign * -30);
+		await until(page, () => !window.__motionLabIK.liveSolving);
+		await sleep(100); // the last decode's frame
+		const [record] = await page.evaluate(() => window.__motionLabLatency.stopLive());
+		if (record === undefined || Number.isNaN(record.firstMove)) continue;
+		const during = record.previews.filter((p) => p.drawn <= record.up);
+		drawnLate += record.previews.filter((p) => Number.isNaN(p.drawn)).length;
+		const times = [record.firstMove, ...during.map((p) => p.drawn), record.up];
+		for (let i = 1; i < times.length; i++) gaps.push(times[i] - times[i - 1]);
+		if (during.length > 0) first.push(during[0].drawn - record.firstMove);
+		costs.push(...record.previews.filter((p) => !Number.isNaN(p.drawn)));
+	}
+	const stats = (values, name) => ({
+		[`p50_${name}_ms`]: round(quantile(values, 0.5)),
+		[`p95_${name}_ms`]: round(quantile(values, 0.95)),
+	});
+	return {
+		model: LIVE_MODEL,
+		frame: LIVE_FRAME,
+		drags: LIVE_DRAGS,
+		gaps: gaps.length,
+		...stats(gaps, 'gap'),
+		first_updates: first.length,
+		...stats(first, 'first_update'),
+		decodes_drawn: costs.length,
+		decodes_never_drawn: drawnLate,
+		p50_tries: quantile(
+			costs.map((c) => c.tries),
+			0.5,
+		),
+		...stats(
+			costs.map((c) => c.solveMs),
+			'solve',
+		),
+		...stats(
+			costs.map((c) => c.decodeMs),
+			'decode',
+		),
+		...stats(
+			costs.map((c) => c.showMs),
+			'show',
+		),
+		...stats(
+			costs.map((c) => c.drawn - c.shown),
+			'to_drawn',
+		),
+	};
+}
+
 /** A 60 s decoded walk: the code of the first walk/normal atlas clip, decoded for LONG_FRAMES frames, as BVH text. */
 async function long_walk(page) {
 	await page.getByRole('tab', { name: 'Explore' }).click();
@@ -285,6 +372,7 @@ async function main() {
 		const single = await slider_drags(page, app.url, 'single');
 		const grid = await slider_drags(page, app.url, 'grid');
 		const lock = SLIDERS ? {} : await foot_locks(page, await long_walk(page));
+		const live = SLIDERS ? {} : await latent_live_drags(page, app.url);
 		const renderer = await webgl_renderer(page);
 		const multisampling = await page.evaluate(() => !window.__motionLab.softwareRendering);
 		const shadows = await page.evaluate(() => window.__motionLab.viewerShadows);
@@ -301,6 +389,7 @@ async function main() {
 				moves_per_drag: MOVES,
 				move_interval_ms: MOVE_MS,
 				foot_lock_runs: LOCK_RUNS,
+				latent_live_drags: LIVE_DRAGS,
 			},
 			machine,
 			versions: {
@@ -316,6 +405,7 @@ async function main() {
 			slider_single: single,
 			slider_grid: grid,
 			foot_lock: lock,
+			latent_live: live,
 			page_errors: problems,
 		};
 		console.log(
@@ -342,6 +432,12 @@ async function main() {
 			);
 		if (!SLIDERS)
 			for (const solver of ['JDLS', 'MGIK-100']) row(`foot lock ${LONG_FRAMES} frames ${solver}`, lock[solver]);
+		if (!SLIDERS)
+			console.log(
+				`  live latent IK (${live.model}, frame ${live.frame}): gaps between decodes drawn p50 ${live.p50_gap_ms} p95 ${live.p95_gap_ms} ms (${live.gaps}); ` +
+					`first update p50 ${live.p50_first_update_ms} p95 ${live.p95_first_update_ms} ms (${live.first_updates}); per decode p50: ` +
+					`${live.p50_tries} tries ${live.p50_solve_ms} ms, decode ${live.p50_decode_ms}, show ${live.p50_show_ms}, to drawn ${live.p50_to_drawn_ms} ms`,
+			);
 		if (problems.length) console.log(`  page errors: ${problems.join(' | ')}`);
 		const file = join(
 			ROOT,

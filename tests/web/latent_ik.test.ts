@@ -7,6 +7,7 @@
 import * as ort from 'onnxruntime-web';
 import { describe, expect, it } from 'vitest';
 import {
+	type BatchDecode,
 	code_prior,
 	LATENT_IK_DEFAULTS,
 	LatentIKError,
@@ -15,7 +16,7 @@ import {
 	type LatentPin,
 } from '../../web/src/ik/latent';
 import { configure_runtime, create_session, run_session, TensorLedger } from '../../web/src/model/onnx_runtime';
-import { held_code_decoder } from '../../web/src/model/latent';
+import { held_code_decoder, repeat } from '../../web/src/model/latent';
 import type { ModelInfo } from '../../web/src/model/onnx_models';
 import { datasetSkeleton, readJson } from './fixtures';
 import { load_atlas_from_disk, read_bytes, shipped_models } from './explorer_setup';
@@ -50,11 +51,16 @@ function params_of(python: Record<string, number | string>): LatentIKParams {
 	return Object.fromEntries(Object.entries(python).map(([k, v]) => [camel(k), v])) as unknown as LatentIKParams;
 }
 
-async function solver_for(model: ModelInfo, params = LATENT_IK_DEFAULTS): Promise<LatentIKSolver> {
+/** The model's decoder as the solver calls it, on onnxruntime-web's Node build. */
+async function decoder_for(model: ModelInfo): Promise<BatchDecode> {
 	const bytes = read_bytes(model.decoder.ref.url);
 	const session = await create_session(ort, bytes, model.id, model.decoder.inputs, model.decoder.outputs);
 	const ledger = new TensorLedger();
-	const decode = held_code_decoder(model, async (feeds) => (await run_session(ort, session, feeds, ledger)).outputs);
+	return held_code_decoder(model, async (feeds) => (await run_session(ort, session, feeds, ledger)).outputs);
+}
+
+async function solver_for(model: ModelInfo, params = LATENT_IK_DEFAULTS): Promise<LatentIKSolver> {
+	const decode = await decoder_for(model);
 	const atlas = load_atlas_from_disk(model);
 	return new LatentIKSolver(
 		dataset,
@@ -174,6 +180,20 @@ describe('latent-space IK against PyTorch', () => {
 			b = await live.step();
 		expect(relative(live.firstStep as Float64Array, fresh.firstStep as Float64Array)).toBeLessThan(1e-9);
 		expect(Math.abs(b.objective - a.objective) / a.objective).toBeLessThan(1e-9);
+		// a live drag's tries decode the whole motion: the kept one is the motion its code decodes
+		const whole = await solver_for(model);
+		whole.beginFrom({ ...at(dragged.target), decodeFrames: 120 }, prepared, 120);
+		expect(whole.decoded).toBeNull();
+		let kept = false;
+		for (let i = 0; i < 6 && !kept; i++) kept = (await whole.step()).accepted;
+		expect(kept).toBe(true);
+		const decoded = whole.decoded as Float32Array,
+			code = Float32Array.from(whole.code);
+		const decode = await decoder_for(model);
+		const direct = await decode(repeat(code, 120), cond === null ? null : repeat(cond, 120), 1, 120);
+		expect(decoded.length).toBe(120 * dataset.spec.dim);
+		expect(Math.max(...decoded.map((v, i) => Math.abs(v - direct[i])))).toBeLessThan(1e-5);
+		expect(relative(code, c.code)).toBeGreaterThan(1e-4); // and the code it is of has moved
 		// refused: another code, another frame, a contact pin, a NaN target
 		expect(() => live.beginFrom({ ...at(halfway), code: c.code.map((v) => v + 1) }, prepared)).toThrow(/another code/);
 		expect(() =>

@@ -73,6 +73,9 @@ export interface LatentProblem {
 	cond: Float32Array | null; // [K or S] the decoder's style input, held over the frames (null: none)
 	pins: LatentPin[];
 	inPlace: boolean; // the motion shown without its travel (pose.ts without_travel)
+	// frames each single-code try decodes (default: up to the last pin). A live drag asks for the
+	// whole motion, so the kept try's decode is the motion it shows (LatentIKSolver.decoded)
+	decodeFrames?: number;
 }
 
 /**
@@ -206,6 +209,9 @@ export class LatentIKSolver {
 	private latent = new Float32Array(0);
 	private one = new Float32Array(0); // [T * Z] one code held, for a try's residuals alone
 	private oneCond: Float32Array | null = null;
+	private oneFrames = 0; // frames of `one`: up to the last pin, or problem.decodeFrames
+	private trialPoses: Float32Array | null = null; // the last single-code try's decode [oneFrames * D]
+	private keptPoses: Float32Array | null = null; // the kept code's, when a try decoded it
 	private fresh = false; // J is the differences' at the kept code, not a secant update of them
 	private cond: Float32Array | null = null;
 	private row = new Float64Array(0);
@@ -238,6 +244,11 @@ export class LatentIKSolver {
 
 	get objective(): number {
 		return this.energy;
+	}
+
+	/** The kept code's decode [decodeFrames * D] (problem.decodeFrames), when a kept try decoded it; null until one has. */
+	get decoded(): Float32Array | null {
+		return this.keptPoses;
 	}
 
 	/** Each pin's distance from its target (cm) at the kept code. */
@@ -337,8 +348,15 @@ export class LatentIKSolver {
 			for (let i = 0; i < batch * this.frames; i++) this.cond.set(problem.cond, i * k);
 		this.row = new Float64Array(this.frames * this.dataset.spec.dim);
 		this.positions = new Float64Array(batch * rows);
-		this.one = new Float32Array(this.frames * n);
-		this.oneCond = this.cond === null ? null : this.cond.subarray(0, this.frames * k);
+		const decodeFrames = problem.decodeFrames ?? this.frames;
+		if (!Number.isInteger(decodeFrames) || decodeFrames < 1 || decodeFrames > maxFrames)
+			throw new LatentIKError(`${decodeFrames} frames to decode is not a length of the motion`);
+		this.oneFrames = Math.max(this.frames, decodeFrames);
+		this.one = new Float32Array(this.oneFrames * n);
+		this.oneCond = problem.cond === null ? null : new Float32Array(this.oneFrames * k);
+		if (this.oneCond !== null && problem.cond !== null)
+			for (let t = 0; t < this.oneFrames; t++) this.oneCond.set(problem.cond, t * k);
+		this.trialPoses = this.keptPoses = null;
 	}
 
 	/**
@@ -385,6 +403,7 @@ export class LatentIKSolver {
 			this.growth = 2;
 			[this.z, this.trialZ] = [trial, this.z];
 			[this.r, this.trialR] = [trialR, this.r];
+			this.keptPoses = broyden ? this.trialPoses : null;
 			if (!broyden) [this.jac, this.trialJac] = [trialJac, this.jac];
 			this.energy = energy;
 			this.fresh = !broyden;
@@ -507,8 +526,9 @@ export class LatentIKSolver {
 		const problem = this.problem as LatentProblem,
 			n = z.length,
 			dim = this.dataset.spec.dim;
-		for (let t = 0; t < this.frames; t++) for (let i = 0; i < n; i++) this.one[t * n + i] = z[i];
-		const poses = await this.decodeBatch(this.one, this.oneCond, 1, this.frames);
+		for (let t = 0; t < this.oneFrames; t++) for (let i = 0; i < n; i++) this.one[t * n + i] = z[i];
+		const poses = await this.decodeBatch(this.one, this.oneCond, 1, this.oneFrames);
+		this.trialPoses = poses;
 		for (let i = 0; i < this.frames * dim; i++) this.row[i] = poses[i];
 		if (problem.inPlace) for (let t = 0; t < this.frames; t++) this.row.fill(0.0, t * dim + 1, t * dim + 4);
 		this.pinned.compute(this.row, problem.pins, this.positions, 0);

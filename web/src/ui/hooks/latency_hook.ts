@@ -24,6 +24,12 @@
  *   …                        // real pointer events (playwright's page.mouse)
  *   hook.stop();             // { samples, pending }
  *
+ * Live drags through the model (IK mode's latent-space IK) are read as records instead: each
+ * drag's pointer down, first move and up, and each decode it showed with what it cost
+ * (ui/ik/controller.ts LiveTiming) and the end of the render() that first drew it.
+ *
+ *   hook.startLive();  …  hook.stopLive();   // LiveDragRecord[]
+ *
  * Until start() nothing is attached (no listener, no store subscription): the product's only
  * cost is two null checks (Stage.onRender, OnnxClient.onDecoded). Nothing in the product calls this.
  */
@@ -31,6 +37,7 @@ import type { Stage } from '../../render/stage';
 import type { DecodeTiming, OnnxClient } from '../../model/onnx_client';
 import type { Explorer } from '../explorer/explorer';
 import type { IK } from '../ik/ik';
+import type { LiveTiming } from '../ik/controller';
 import type { AppState } from '../state';
 import type { Store } from '../store';
 
@@ -52,10 +59,20 @@ export interface LatencySample {
 	frames?: number; // job: the slices it was solved in (one progress report each)
 }
 
+/** One live drag through the model, on the page's clock (ms). */
+export interface LiveDragRecord {
+	down: number; // pointerdown's timeStamp
+	firstMove: number; // the first pointermove's after it (NaN: none)
+	up: number; // pointerup's (NaN: not yet)
+	previews: (LiveTiming & { shown: number; drawn: number })[]; // drawn: the end of the first render() after it was shown
+}
+
 export interface LatencyHook {
 	start(kind: LatencyKind): void;
 	/** The finished samples, and how many events were still waiting for their frame. */
 	stop(): { samples: LatencySample[]; pending: number };
+	startLive(): void;
+	stopLive(): LiveDragRecord[];
 }
 
 declare global {
@@ -232,7 +249,39 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 		unsubscribe = null;
 		kind = null;
 	};
+	let drags: LiveDragRecord[] = [];
+	const onPointer = (event: Event): void => {
+		const at = event.timeStamp,
+			last = drags[drags.length - 1];
+		if (event.type === 'pointerdown') drags.push({ down: at, firstMove: Number.NaN, up: Number.NaN, previews: [] });
+		else if (last === undefined || !Number.isNaN(last.up)) return;
+		else if (event.type === 'pointerup') last.up = at;
+		else if (Number.isNaN(last.firstMove)) last.firstMove = at;
+	};
+	const onLiveRender = (start: number, end: number): void => {
+		for (const d of drags) for (const p of d.previews) if (Number.isNaN(p.drawn) && p.shown <= start) p.drawn = end;
+	};
+	const detachLive = (): void => {
+		for (const type of ['pointerdown', 'pointermove', 'pointerup']) window.removeEventListener(type, onPointer, true);
+		if (stage.onRender === onLiveRender) stage.onRender = null;
+		ik.controller.onLivePreview = null;
+	};
 	const hook: LatencyHook = {
+		startLive() {
+			detach();
+			detachLive();
+			drags = [];
+			for (const type of ['pointerdown', 'pointermove', 'pointerup']) window.addEventListener(type, onPointer, true);
+			stage.onRender = onLiveRender;
+			ik.controller.onLivePreview = (timing) =>
+				drags[drags.length - 1]?.previews.push({ ...timing, shown: performance.now(), drawn: Number.NaN });
+		},
+		stopLive() {
+			detachLive();
+			const out = drags;
+			drags = [];
+			return out;
+		},
 		start(next) {
 			detach();
 			kind = next;
@@ -261,6 +310,7 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 	window.__motionLabLatency = hook;
 	return () => {
 		detach();
+		detachLive();
 		delete window.__motionLabLatency;
 	};
 }

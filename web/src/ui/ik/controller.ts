@@ -66,8 +66,8 @@ const EDIT_SUFFIX = ' (IK edit)';
 // Latent-space IK solves for this long at most (wall clock), stopping early within a tenth of a millimetre
 const LATENT_BUDGET_MS = 3000;
 const LATENT_TOLERANCE_CM = 0.01;
-// A live drag through the model tries steps for this long between two decodes of the whole
-// motion shown (each try decodes only up to the posed frame); after release it goes on, shown
+// A live drag through the model tries steps for this long between two motions shown (each try
+// decodes the whole motion, so the kept one is shown as it is); after release it goes on, shown
 // alike, for up to LATENT_BUDGET_MS
 export const LIVE_SLICE_MS = 30;
 // Refused in a row this often (λ₁ grown 2⁵⁵-fold by Nielsen's rule), the target is out of reach from here
@@ -130,6 +130,14 @@ interface Preparation {
 	ready: Promise<Prepared | null>; // null: it failed (the drag then linearises itself)
 }
 
+/** What one decode shown mid-drag cost: the slice's tries before it, and the decode and the showing of it (ms). */
+export interface LiveTiming {
+	tries: number;
+	solveMs: number; // the tries, each awaiting its decode up to the posed frame
+	decodeMs: number; // the whole motion from the best code, through the worker, when no kept try had decoded it
+	showMs: number; // the session, the store and the panel taking it
+}
+
 /** A drag solving through the model as it moves: what the pointer did since the solver last looked. */
 interface LiveDrag {
 	run: LatentRun;
@@ -182,7 +190,7 @@ export class IKController {
 	private live: LiveDrag | null = null; // the drag solving through the model, if any
 	private preparation: Preparation | null = null;
 	/** Told each time a live drag's decode is shown (the latency benchmark's hook sets it; null otherwise). */
-	onLivePreview: (() => void) | null = null;
+	onLivePreview: ((timing: LiveTiming) => void) | null = null;
 	/** Live drags' decodes shown so far (the browser tests read it). */
 	livePreviews = 0;
 	private latent: LatentBase | null = null; // the source's model, when it is the explorer's decode
@@ -535,8 +543,8 @@ export class IKController {
 	 * A drag that solves through the model as it moves (latent-space IK, live). It begins from
 	 * the linearisation prepareLive made before the drag (or makes it: one batched decode);
 	 * then each pointer move retargets the solver (no decode) and it tries steps for up to
-	 * LIVE_SLICE_MS, each decoding one code up to the posed frame, before the whole motion is
-	 * decoded from the best code and shown (no undo step: the drag's is beginDrag's). After
+	 * LIVE_SLICE_MS (one, on the drag's first move), each decoding one code over the whole
+	 * motion, and the kept try's motion is shown (no undo step: the drag's is beginDrag's). After
 	 * release it goes on alike until the pins are met, it is stuck, or LATENT_BUDGET_MS has
 	 * passed; the last decode shown is the edit.
 	 */
@@ -555,21 +563,29 @@ export class IKController {
 			previews = 0,
 			shown = Number.NaN, // the objective of the code last shown
 			worst = 0;
+		let tries = 0,
+			solveMs = 0; // of the slice being shown
 		const show = async (): Promise<boolean> => {
 			if (solver.objective === shown) return true;
 			shown = solver.objective;
 			previews++;
 			const code = Float32Array.from(solver.code),
-				poses = await this.decodeMotion(base, code, frames);
+				started = performance.now(),
+				kept = solver.decoded,
+				poses = kept === null ? await this.decodeMotion(base, code, frames) : Float64Array.from(kept);
 			if (abandoned()) return false;
+			const decoded = performance.now();
 			this.codes.set(poses, code);
 			s.previewPoses(poses);
 			this.livePreviews++;
-			this.onLivePreview?.();
+			const timing = { tries, solveMs, decodeMs: decoded - started, showMs: performance.now() - decoded };
+			this.onLivePreview?.(timing);
 			return true;
 		};
 		try {
-			const problem = { code: start, cond: base.cond, pins: this.latentPins(s), inPlace: false },
+			// each try decodes the whole motion (not only up to the posed frame): the kept one is then shown as it is
+			const pins = this.latentPins(s),
+				problem = { code: start, cond: base.cond, pins, inPlace: false, decodeFrames: frames },
 				ready = this.preparation;
 			const prepared = ready?.poses === motion.poses && ready.frame === s.frame ? await ready.ready : null;
 			if (prepared !== null) solver.beginFrom(problem, prepared, frames);
@@ -584,14 +600,20 @@ export class IKController {
 					solver.retarget(this.latentPins(s).map((p) => p.target));
 				}
 				if (live.released && Number.isNaN(releasedAt)) releasedAt = performance.now();
-				const until = performance.now() + LIVE_SLICE_MS;
+				// the drag's first move is shown after one try, later ones after up to LIVE_SLICE_MS of them
+				const until = performance.now() + (previews === 0 ? 0 : LIVE_SLICE_MS);
 				worst = Math.max(...solver.distances());
-				while (performance.now() < until && worst > LATENT_TOLERANCE_CM && !live.moved && refused < STUCK_TRIES) {
+				tries = solveMs = 0;
+				while (worst > LATENT_TOLERANCE_CM && !live.moved && refused < STUCK_TRIES) {
+					const t = performance.now();
 					const step = await solver.step();
+					solveMs += performance.now() - t;
 					worst = step.maxResidualCm;
 					refused = step.accepted ? 0 : refused + 1;
 					steps++;
+					tries++;
 					if (abandoned()) return;
+					if (performance.now() >= until) break;
 				}
 				if (!(await show())) return;
 				// met, or stuck (an unreachable target): nothing to do until the pointer moves or lets go
