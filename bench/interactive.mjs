@@ -15,7 +15,9 @@
  *   - live latent-space IK: the left hand dragged on DASAE+'s decode at frame LIVE_FRAME with
  *     "live: drags solve through the model", LIVE_DRAGS drags out and back: the gaps between the
  *     decodes drawn while the pointer is down (the first from the first move), and the first
- *     update of each drag (first move → its first decode drawn), with what each decode cost
+ *     update of each drag (first move → its first decode drawn), each also less the main
+ *     thread's time in the browser's frame work (the software rasteriser's part), with what
+ *     each decode cost
  *
  * Chromium runs with --disable-gpu: WebGL 2 is SwiftShader, the software rasteriser (its
  * renderer string is recorded), so render() here is CPU work on the shared cores.
@@ -196,7 +198,9 @@ async function latent_live_drags(page, url) {
 	await page.getByLabel('live: drags solve through the model').check();
 	await page.locator('.ik-select').nth(HAND_L).click();
 	const gaps = [],
+		gapPages = [], // each gap less the browser's frame work in it: the page's part
 		first = [],
+		firstPages = [],
 		costs = [];
 	let drawnLate = 0;
 	for (let d = 0; d < LIVE_DRAGS; d++) {
@@ -208,13 +212,25 @@ async function latent_live_drags(page, url) {
 		await drag(page, box.x + at.x, box.y + at.y, sign * 40, sign * -30);
 		await until(page, () => !window.__motionLabIK.liveSolving);
 		await sleep(100); // the last decode's frame
-		const [record] = await page.evaluate(() => window.__motionLabLatency.stopLive());
+		const {
+			drags: [record],
+			frameWork,
+		} = await page.evaluate(() => window.__motionLabLatency.stopLive());
 		if (record === undefined || Number.isNaN(record.firstMove)) continue;
+		// the main thread's time in the browser's own frame work (on the software rasteriser) within [from, to]
+		const rasteriser = (from, to) =>
+			frameWork.reduce((sum, f) => sum + Math.max(0, Math.min(to, f.end + f.ms) - Math.max(from, f.end)), 0);
 		const during = record.previews.filter((p) => p.drawn <= record.up);
 		drawnLate += record.previews.filter((p) => Number.isNaN(p.drawn)).length;
 		const times = [record.firstMove, ...during.map((p) => p.drawn), record.up];
-		for (let i = 1; i < times.length; i++) gaps.push(times[i] - times[i - 1]);
-		if (during.length > 0) first.push(during[0].drawn - record.firstMove);
+		for (let i = 1; i < times.length; i++) {
+			gaps.push(times[i] - times[i - 1]);
+			gapPages.push(times[i] - times[i - 1] - rasteriser(times[i - 1], times[i]));
+		}
+		if (during.length > 0) {
+			first.push(during[0].drawn - record.firstMove);
+			firstPages.push(during[0].drawn - record.firstMove - rasteriser(record.firstMove, during[0].drawn));
+		}
 		costs.push(...record.previews.filter((p) => !Number.isNaN(p.drawn)));
 	}
 	const stats = (values, name) => ({
@@ -227,8 +243,10 @@ async function latent_live_drags(page, url) {
 		drags: LIVE_DRAGS,
 		gaps: gaps.length,
 		...stats(gaps, 'gap'),
+		...stats(gapPages, 'gap_page'),
 		first_updates: first.length,
 		...stats(first, 'first_update'),
+		...stats(firstPages, 'first_update_page'),
 		decodes_drawn: costs.length,
 		decodes_never_drawn: drawnLate,
 		p50_tries: quantile(
@@ -434,8 +452,9 @@ async function main() {
 			for (const solver of ['JDLS', 'MGIK-100']) row(`foot lock ${LONG_FRAMES} frames ${solver}`, lock[solver]);
 		if (!SLIDERS)
 			console.log(
-				`  live latent IK (${live.model}, frame ${live.frame}): gaps between decodes drawn p50 ${live.p50_gap_ms} p95 ${live.p95_gap_ms} ms (${live.gaps}); ` +
-					`first update p50 ${live.p50_first_update_ms} p95 ${live.p95_first_update_ms} ms (${live.first_updates}); per decode p50: ` +
+				`  live latent IK (${live.model}, frame ${live.frame}): gaps between decodes drawn p50 ${live.p50_gap_ms} p95 ${live.p95_gap_ms} ms ` +
+					`(page's part ${live.p50_gap_page_ms} / ${live.p95_gap_page_ms}; ${live.gaps}); ` +
+					`first update p50 ${live.p50_first_update_ms} p95 ${live.p95_first_update_ms} ms (page's part ${live.p50_first_update_page_ms} / ${live.p95_first_update_page_ms}; ${live.first_updates}); per decode p50: ` +
 					`${live.p50_tries} tries ${live.p50_solve_ms} ms, decode ${live.p50_decode_ms}, show ${live.p50_show_ms}, to drawn ${live.p50_to_drawn_ms} ms`,
 			);
 		if (problems.length) console.log(`  page errors: ${problems.join(' | ')}`);

@@ -20,6 +20,10 @@ export const INTERACTIVE_GOALS = {
 	slider_single_p95_ms: 33,
 	slider_grid_p95_ms: 100,
 	foot_lock_1800_ms: 1000,
+	// the latent-space IK issue's: refreshed at least every 100 ms while dragging, and the first
+	// update within the single-view slider's p95 of the same run + 20 ms
+	live_gap_p95_ms: 100,
+	live_first_over_slider_ms: 20,
 };
 /** Navigation → first decoded frame drawn, median of the cold loads (ms). */
 export const FIRST_FRAME_GOALS = { local: 1500, '20mbit-40ms': 5000 };
@@ -69,12 +73,52 @@ export function interactive_goals(r) {
 					`≤ ${goal} ms`,
 					s.p95_page_ms <= goal,
 				])),
+		...live_goals(r),
 		...LOCK_SOLVERS.map((s) => [
 			`foot lock on ${int(r.foot_lock.clip.frames)} frames, ${s}, p50`,
 			`${ms(r.foot_lock[s].p50_total_ms)} ms`,
 			`≤ ${fixed(g.foot_lock_1800_ms / 1000, 0)} s`,
 			r.foot_lock[s].p50_total_ms <= g.foot_lock_1800_ms,
 		]),
+	];
+}
+
+/** The live latent-space IK goals, when the run measured them (files before it did not). */
+function live_goals(r) {
+	const live = r.latent_live,
+		g = INTERACTIVE_GOALS;
+	if (live?.p95_gap_ms === undefined) return [];
+	const first = r.slider_single.p95_total_ms + g.live_first_over_slider_ms;
+	return [
+		[
+			'live latent-space IK drag, gap between decodes drawn while dragging, p95',
+			`${ms(live.p95_gap_ms)} ms`,
+			`≤ ${g.live_gap_p95_ms} ms`,
+			live.p95_gap_ms <= g.live_gap_p95_ms,
+		],
+		[
+			"live latent-space IK drag, first update after the drag starts, p95 (the slider's p95 in this run + 20 ms)",
+			`${ms(live.p95_first_update_ms)} ms`,
+			`≤ ${ms(first)} ms`,
+			live.p95_first_update_ms <= first,
+		],
+		// as for the sliders: the page's own part, the browser's frame work on the software rasteriser taken out
+		...(live.p95_gap_page_ms === undefined
+			? []
+			: [
+					[
+						"live latent-space IK drag, gap between decodes drawn, p95 of the page's part (the browser's frame work taken out)",
+						`${ms(live.p95_gap_page_ms)} ms`,
+						`≤ ${g.live_gap_p95_ms} ms`,
+						live.p95_gap_page_ms <= g.live_gap_p95_ms,
+					],
+					[
+						"live latent-space IK drag, first update, p95 of the page's part (the browser's frame work taken out)",
+						`${ms(live.p95_first_update_page_ms)} ms`,
+						`≤ ${ms(first)} ms`,
+						live.p95_first_update_page_ms <= first,
+					],
+				]),
 	];
 }
 
@@ -119,6 +163,21 @@ function interactive_table(ctx) {
 			),
 		),
 	];
+	const live = r.latent_live;
+	const liveText =
+		live?.p95_gap_ms === undefined
+			? ''
+			: `\n\nLive latent-space IK (IK mode's "live: drags solve through the model" on ${live.model}'s decode at frame ${live.frame + 1}, ` +
+				`${live.drags} drags of the left hand): the motion was redrawn every ${ms(live.p50_gap_ms)} ms at p50 and ${ms(live.p95_gap_ms)} ms at p95 ` +
+				`while the pointer was down (${int(live.gaps)} gaps, from the first move to the release), and each drag's first update came ` +
+				`${ms(live.p50_first_update_ms)} / ${ms(live.p95_first_update_ms)} ms (p50 / p95) after its first move. Per decode drawn, at p50: ` +
+				`${live.p50_tries} ${live.p50_tries === 1 ? 'try' : 'tries'} of the solver taking ${ms(live.p50_solve_ms)} ms (each one decode of the whole motion in the worker and the page's step), ` +
+				`${ms(live.p50_decode_ms)} ms for a decode of its own (only when no kept try had one), ${ms(live.p50_show_ms)} ms showing it (the session, the store, the panel) ` +
+				`and ${ms(live.p50_to_drawn_ms)} ms until the render() that drew it; the rest of a gap is the pointer events' handling and the frames drawn between.` +
+				(live.p50_gap_page_ms === undefined
+					? ''
+					: ` Of a gap, the main thread spent all but ${ms(live.p50_gap_page_ms)} ms (p50; ${ms(live.p95_gap_page_ms)} at p95) in the browser's own work for the frames drawn in it (on the software rasteriser, drawing and reading back the canvas); ` +
+						`of a first update, all but ${ms(live.p50_first_update_page_ms)} / ${ms(live.p95_first_update_page_ms)} ms.`);
 	const single = r.slider_single,
 		grid = r.slider_grid;
 	return [
@@ -146,7 +205,8 @@ function interactive_table(ctx) {
 					`(${pct(single.p50_frameWork_ms / single.p50_fromWorker_ms, 0)} and ${pct(grid.p50_frameWork_ms / grid.p50_fromWorker_ms, 0)} of the way back; p95 ${ms(single.p95_frameWork_ms)} and ${ms(grid.p95_frameWork_ms)} ms)`) +
 			'); for a foot lock the solving summed over its ~12 ms slices. ' +
 			'State update: the input handler and the store (for a slider also the scene assembly). The rest: waiting for the decode in flight ' +
-			'(a newer slider position replaces one still waiting) and for the next animation frame, and for a foot lock what the page did between its slices (each slice is its own task).',
+			'(a newer slider position replaces one still waiting) and for the next animation frame, and for a foot lock what the page did between its slices (each slice is its own task).' +
+			liveText,
 		'',
 		source(INTERACTIVE),
 	].join('\n');

@@ -28,7 +28,7 @@
  * drag's pointer down, first move and up, and each decode it showed with what it cost
  * (ui/ik/controller.ts LiveTiming) and the end of the render() that first drew it.
  *
- *   hook.startLive();  …  hook.stopLive();   // LiveDragRecord[]
+ *   hook.startLive();  …  hook.stopLive();   // { drags: LiveDragRecord[], frameWork }
  *
  * Until start() nothing is attached (no listener, no store subscription): the product's only
  * cost is two null checks (Stage.onRender, OnnxClient.onDecoded). Nothing in the product calls this.
@@ -72,7 +72,8 @@ export interface LatencyHook {
 	/** The finished samples, and how many events were still waiting for their frame. */
 	stop(): { samples: LatencySample[]; pending: number };
 	startLive(): void;
-	stopLive(): LiveDragRecord[];
+	/** The drags, and each drawn frame's render() end with the main thread's time in the browser's frame work after it (ms). */
+	stopLive(): { drags: LiveDragRecord[]; frameWork: { end: number; ms: number }[] };
 }
 
 declare global {
@@ -260,10 +261,16 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 	};
 	const onLiveRender = (start: number, end: number): void => {
 		for (const d of drags) for (const p of d.previews) if (Number.isNaN(p.drawn) && p.shown <= start) p.drawn = end;
+		renderEnds.push(end);
+		channel?.port2.postMessage(null);
 	};
 	const detachLive = (): void => {
 		for (const type of ['pointerdown', 'pointermove', 'pointerup']) window.removeEventListener(type, onPointer, true);
-		if (stage.onRender === onLiveRender) stage.onRender = null;
+		if (stage.onRender === onLiveRender) {
+			stage.onRender = null;
+			channel?.port1.close();
+			channel = null;
+		}
 		ik.controller.onLivePreview = null;
 	};
 	const hook: LatencyHook = {
@@ -271,6 +278,10 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 			detach();
 			detachLive();
 			drags = [];
+			frameWork = [];
+			renderEnds = [];
+			channel = new MessageChannel();
+			channel.port1.onmessage = onFrameDone;
 			for (const type of ['pointerdown', 'pointermove', 'pointerup']) window.addEventListener(type, onPointer, true);
 			stage.onRender = onLiveRender;
 			ik.controller.onLivePreview = (timing) =>
@@ -278,8 +289,9 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 		},
 		stopLive() {
 			detachLive();
-			const out = drags;
+			const out = { drags, frameWork };
 			drags = [];
+			frameWork = [];
 			return out;
 		},
 		start(next) {
