@@ -304,7 +304,8 @@ export function speed_headline_rows(ctx) {
 	const r = ctx.maybe_json(INTERACTIVE);
 	if (r) {
 		const g = interactive_goals(r);
-		const page = g.filter((row) => row[0].includes("the page's part")),
+		const page = g.filter((row) => row[0].startsWith('latent slider') && row[0].includes("the page's part")),
+			live = g.filter((row) => row[0].startsWith('live latent-space IK')),
 			lock = g.filter((row) => row[0].startsWith('foot lock'));
 		rows.push(
 			['IK drag, event → drawn, p95 (slowest solver)', g[0][1], `${g[0][2]}: ${verdict(g[0][3])}`],
@@ -319,6 +320,15 @@ export function speed_headline_rows(ctx) {
 							"Latent slider, p95 of the page's part (the browser's frame work taken out): single view / 5 × 5 grid",
 							`${page[0][1]} / ${page[1][1]}`,
 							`${page[0][2]} / ${page[1][2]}: ${verdict(page[0][3])} / ${verdict(page[1][3])}`,
+						],
+					]
+				: []),
+			...(live.length === 4
+				? [
+						[
+							"Live latent-space IK drag, p95: gap between decodes drawn / first update (all; the page's part)",
+							`${live[0][1]} / ${live[1][1]}; ${live[2][1]} / ${live[3][1]}`,
+							`${live[0][2]} / ${live[1][2]}: ${verdict(live[0][3])} / ${verdict(live[1][3])}; ${verdict(live[2][3])} / ${verdict(live[3][3])}`,
 						],
 					]
 				: []),
