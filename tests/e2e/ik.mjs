@@ -8,6 +8,7 @@ import { fileURLToPath } from 'node:url';
 import { open_explorer } from './explorer.mjs';
 
 const SYNTHETIC = fileURLToPath(new URL('../fixtures/synthetic.bvh', import.meta.url));
+const GOLDEN = fileURLToPath(new URL('../fixtures/latent_ik_golden.json', import.meta.url));
 const HAND_JOINT = 9; // Hand_L in the dataset skeleton (public/skeleton.json)
 
 const ik = (page) =>
@@ -437,5 +438,42 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		await until(page, () => !lab.clipName.endsWith('(IK edit)'), null, 'undo did not restore the decoded motion');
 		const undone = worst_difference(await joints(page, far), original.far);
 		assert(undone <= 1e-6, `one undo left frame ${far} ${undone} cm off the decode`);
+	});
+
+	test("latent-space IK in Chromium: the page's first step within 1e-2 relative of PyTorch autograd's and its objective after the fixture's steps within 5 %, for every golden case", async ({
+		page,
+	}) => {
+		const golden = JSON.parse(await readFile(GOLDEN, 'utf8'));
+		const relative = (a, b) => {
+			let d = 0,
+				n = 0;
+			for (let i = 0; i < b.length; i++) {
+				d += (a[i] - b[i]) ** 2;
+				n += b[i] ** 2;
+			}
+			return Math.sqrt(d / n);
+		};
+		const lines = [];
+		for (const c of golden.cases) {
+			await open_explorer(page, until, c.model);
+			const got = await page.evaluate((problem) => window.__motionLabExplorer.latentSolve(problem), {
+				code: c.code,
+				cond: c.cond,
+				pins: c.pins,
+				steps: golden.steps,
+			});
+			const first = relative(got.firstStep, c.first_step),
+				final = c.objective[c.objective.length - 1],
+				objective = Math.abs(got.objective - final) / final;
+			lines.push(
+				`${c.model}: first step ${first.toExponential(1)} relative, objective ${(100 * objective).toFixed(2)} %`,
+			);
+			assert(first <= 1e-2, `${c.model}: the page's first step is ${first} relative from PyTorch's`);
+			assert(
+				objective <= 0.05,
+				`${c.model}: the objective after ${golden.steps} steps is ${got.objective}, PyTorch's ${final}`,
+			);
+		}
+		console.log(`      ${lines.join('; ')}`);
 	});
 }

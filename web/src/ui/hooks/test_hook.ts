@@ -11,6 +11,7 @@
  * (a raw model run, a timing probe) goes through the explorer controller's worker client,
  * as the app's own decodes do. Nothing in the product calls these.
  */
+import { code_prior, LatentIKSolver } from '../../ik/latent';
 import type { BackendStatus } from '../../model/backend';
 import { Vector3 } from 'three';
 import type { FamiliarityReading } from '../../model/familiarity';
@@ -91,6 +92,16 @@ export interface ExplorerHook {
 	scatterPixel(x: number, y: number): { x: number; y: number };
 	/** The current model's decoder or encoder on raw feeds, in the page's worker (the browser parity test). */
 	runModel(part: 'decoder' | 'encoder', feeds: RawTensors): Promise<RawTensors>;
+	/**
+	 * Latent-space IK (ik/latent.ts, default parameters) on the current model through the page's
+	 * worker, `steps` tries from `code` (the browser parity test against tests/fixtures/latent_ik_golden.json).
+	 */
+	latentSolve(problem: {
+		code: number[];
+		cond: number[] | null;
+		pins: { frame: number; effector: number; target: number[]; contact: boolean }[];
+		steps: number;
+	}): Promise<{ start: number[]; firstStep: number[]; objective: number }>;
 	readonly decoderMacsPerFrame: number; // multiply-adds of the current model's decoder per generated frame
 	/** Worker-side milliseconds of `reps` runs of any ONNX model (the benchmark's WASM throughput probe). */
 	benchOnnx(bytes: number[], inputs: string[], outputs: string[], feeds: RawTensors, reps: number): Promise<number[]>;
@@ -336,6 +347,23 @@ function explorer_hook(store: Store, viewer: Viewer, explorer: Explorer): Explor
 			return Object.fromEntries(
 				Object.entries(outputs).map(([name, t]) => [name, { data: Array.from(t.data), dims: t.dims }]),
 			);
+		},
+		async latentSolve({ code, cond, pins, steps }) {
+			const model = current(),
+				atlas = e().atlas,
+				dataset = store.getState().dataset;
+			if (atlas === null || dataset === null) throw new Error('no model is loaded');
+			await controller.loadSession(session_key(model.id, 'decoder'), model.decoder);
+			const { mean, cholesky } = atlas.codeGaussian;
+			const solver = new LatentIKSolver(
+				dataset,
+				controller.batch_decode(model),
+				code_prior(model.prior, mean, cholesky),
+			);
+			await solver.begin({ code, cond: cond === null ? null : Float32Array.from(cond), pins, inPlace: false });
+			const start = Array.from(solver.distances());
+			for (let i = 0; i < steps; i++) await solver.step();
+			return { start, firstStep: Array.from(solver.firstStep ?? []), objective: solver.objective };
 		},
 		get decoderMacsPerFrame() {
 			const m = explorer_model(e());
