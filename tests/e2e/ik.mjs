@@ -5,6 +5,7 @@
 import { mkdir, readFile, writeFile } from 'node:fs/promises';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { runnerImport } from 'vite';
 import { open_explorer } from './explorer.mjs';
 
 const SYNTHETIC = fileURLToPath(new URL('../fixtures/synthetic.bvh', import.meta.url));
@@ -444,15 +445,8 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		page,
 	}) => {
 		const golden = JSON.parse(await readFile(GOLDEN, 'utf8'));
-		const relative = (a, b) => {
-			let d = 0,
-				n = 0;
-			for (let i = 0; i < b.length; i++) {
-				d += (a[i] - b[i]) ** 2;
-				n += b[i] ** 2;
-			}
-			return Math.sqrt(d / n);
-		};
+		const { module: fixtures } = await runnerImport(fileURLToPath(new URL('../web/fixtures.ts', import.meta.url)));
+		const relative = fixtures.relative_error;
 		const lines = [];
 		for (const c of golden.cases) {
 			await open_explorer(page, until, c.model);

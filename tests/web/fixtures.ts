@@ -16,6 +16,17 @@ export const readJson = (path: string): unknown => JSON.parse(readText(path));
 export const datasetSkeleton = (): DatasetSkeleton =>
 	read_skeleton_file(readJson('public/skeleton.json'), 'public/skeleton.json');
 
+/** ‖a − b‖ / ‖b‖: how far a vector is from a reference, relative to the reference's size. */
+export function relative_error(a: ArrayLike<number>, b: ArrayLike<number>): number {
+	let d = 0,
+		n = 0;
+	for (let i = 0; i < b.length; i++) {
+		d += (a[i] - b[i]) ** 2;
+		n += b[i] ** 2;
+	}
+	return Math.sqrt(d / n);
+}
+
 /** World position of the root joint in the last frame minus the first's. */
 export function root_travel(bvh: Bvh): number[] {
 	const [rotations, translations] = bvh_to_local(bvh);

@@ -18,7 +18,7 @@ import {
 import { configure_runtime, create_session, run_session, TensorLedger } from '../../web/src/model/onnx_runtime';
 import { held_code_decoder, repeat } from '../../web/src/model/latent';
 import type { ModelInfo } from '../../web/src/model/onnx_models';
-import { datasetSkeleton, readJson } from './fixtures';
+import { datasetSkeleton, readJson, relative_error } from './fixtures';
 import { load_atlas_from_disk, read_bytes, shipped_models } from './explorer_setup';
 
 configure_runtime(ort, { wasmBase: null, threads: 1 });
@@ -73,15 +73,7 @@ async function solver_for(model: ModelInfo, params = LATENT_IK_DEFAULTS): Promis
 const pins_of = (c: GoldenCase): LatentPin[] =>
 	c.pins.map((p) => ({ frame: p.frame, effector: p.effector, target: p.target, contact: p.contact }));
 
-const relative = (a: ArrayLike<number>, b: ArrayLike<number>): number => {
-	let d = 0,
-		n = 0;
-	for (let i = 0; i < b.length; i++) {
-		d += (a[i] - b[i]) ** 2;
-		n += b[i] ** 2;
-	}
-	return Math.sqrt(d / n);
-};
+const relative = relative_error;
 
 describe('latent-space IK against PyTorch', () => {
 	it('the fixture is of this format and names shipped models', () => {
