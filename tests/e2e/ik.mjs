@@ -11,6 +11,7 @@ import { open_explorer } from './explorer.mjs';
 const SYNTHETIC = fileURLToPath(new URL('../fixtures/synthetic.bvh', import.meta.url));
 const GOLDEN = fileURLToPath(new URL('../fixtures/latent_ik_golden.json', import.meta.url));
 const HAND_JOINT = 9; // Hand_L in the dataset skeleton (public/skeleton.json)
+const RIGHT_HAND_JOINT = 13; // Hand_R
 
 const ik = (page) =>
 	page.evaluate(() => {
@@ -469,5 +470,75 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 			);
 		}
 		console.log(`      ${lines.join('; ')}`);
+	});
+
+	test('latent-space IK keeps pins across frames: a second solve at another frame keeps the first, listed; removing it solves again without it; undo brings it back', async ({
+		page,
+	}) => {
+		const first = 30,
+			second = 80;
+		await ik_on_decode(page, 'dasae-plus-d8-delta', first);
+		const solve = async (what) => {
+			await page.getByRole('button', { name: 'Solve through the model' }).click();
+			await edit_done(page, 'latent', `${what} did not finish`);
+		};
+		const scrub = async (frame) => {
+			await page.locator('.scrub').fill(String(frame));
+			await until(page, (f) => window.__motionLabIK.frame === f, frame, `scrubbing to frame ${frame} failed`);
+		};
+		const source = await joints(page, second); // the decode before any solve
+		const before = await ik(page);
+		await drag_gizmo(page, 1, 25, -25); // the left hand at the first frame
+		await until(page, (n) => window.__motionLabIK.solves > n, before.solves + 3, 'dragging did not solve');
+		const leftTarget = (await ik(page)).targets.slice(3, 6);
+		await solve('the first solve');
+		await scrub(second);
+		const atSecond = await ik(page);
+		await page.locator('.ik-select').nth(2).click(); // the drag handle onto the right hand
+		await drag_gizmo(page, 2, -20, -20);
+		await until(page, (n) => window.__motionLabIK.solves > n, atSecond.solves + 3, 'dragging did not solve');
+		const rightTarget = (await ik(page)).targets.slice(6, 9);
+		await solve('the second solve');
+		const kept = page.locator('.ik-kept li');
+		assert((await kept.count()) === 1, `kept pins listed: ${await kept.allTextContents()}`);
+		assert(
+			(await kept.first().textContent()).startsWith(`Kept at frame ${first + 1}: left hand`),
+			`the kept pin reads ${await kept.first().textContent()}`,
+		);
+		const handAt = async (frame, joint, target) => {
+			const j = await joints(page, frame);
+			return Math.hypot(...[0, 1, 2].map((c) => j[3 * joint + c] - target[c]));
+		};
+		const both = {
+			left: await handAt(first, HAND_JOINT, leftTarget),
+			right: await handAt(second, RIGHT_HAND_JOINT, rightTarget),
+		};
+		assert(both.left <= 2 && both.right <= 2, `both pins met within 2 cm: ${JSON.stringify(both)}`);
+
+		await page.getByRole('button', { name: `remove the left hand pin at frame ${first + 1}` }).click();
+		await edit_done(page, 'latent', 'solving again without the removed pin did not finish');
+		assert((await kept.count()) === 0, 'the removed pin is still listed');
+		const without = {
+			left: await handAt(first, HAND_JOINT, leftTarget),
+			right: await handAt(second, RIGHT_HAND_JOINT, rightTarget),
+		};
+		// the remaining pin still acts: solved from the decode IK started on, the right hand goes most of the way to it
+		const unsolved = Math.hypot(...[0, 1, 2].map((c) => source[3 * RIGHT_HAND_JOINT + c] - rightTarget[c]));
+		assert(
+			without.right < unsolved / 2,
+			`the remaining pin is ${without.right.toFixed(2)} cm off, ${unsolved.toFixed(2)} unsolved`,
+		);
+		assert(without.left > both.left + 2, `the removed pin still holds: ${JSON.stringify({ both, without })}`);
+		console.log(
+			`      two pins: left hand ${both.left.toFixed(2)} cm (frame ${first + 1}), right hand ${both.right.toFixed(2)} cm (frame ${second + 1}); ` +
+				`the left one removed: ${without.left.toFixed(1)} cm and ${without.right.toFixed(2)} cm (${unsolved.toFixed(1)} cm in the decode before)`,
+		);
+		await page.getByRole('button', { name: 'Undo' }).click();
+		await until(
+			page,
+			() => document.querySelectorAll('.ik-kept li').length === 1,
+			null,
+			'undo did not bring the kept pin back',
+		);
 	});
 }

@@ -161,8 +161,8 @@ describe('latent-space IK against PyTorch', () => {
 		// begin() on the final target, against beginFrom() of the prepared linearisation retargeted there from halfway
 		const fresh = await solver_for(model);
 		await fresh.begin(at(dragged.target));
-		const prepared = await (await solver_for(model)).prepare(c.code, cond, dragged.frame);
-		expect(prepared.positions.length).toBe(3 * dataset.effectors.length);
+		const prepared = await (await solver_for(model)).prepare(c.code, cond, [dragged.frame + 20, dragged.frame]);
+		expect(prepared.positions.length).toBe(2 * 3 * dataset.effectors.length);
 		const live = await solver_for(model);
 		live.beginFrom(at(halfway), prepared);
 		live.retarget([dragged.target]);

@@ -105,12 +105,12 @@ export interface LatentStep {
 	decodeMs: number; // the batched decode this try waited for
 }
 
-/** A linearisation made before a drag (LatentIKSolver.prepare): every effector at one frame, at one code. */
+/** A linearisation made before a drag (LatentIKSolver.prepare): every effector at some frames, at one code. */
 export interface Prepared {
 	code: Float64Array; // [Z]
-	frame: number;
-	positions: Float64Array; // [E * 3] world cm, in the dataset's effector order
-	jac: Float64Array; // [E * 3 * Z] row-major, ∂positions/∂z
+	frames: number[]; // [F]
+	positions: Float64Array; // [F * E * 3] world cm, frame by frame in the dataset's effector order
+	jac: Float64Array; // [F * E * 3 * Z] row-major, ∂positions/∂z
 }
 
 export type BatchDecode = (
@@ -266,38 +266,44 @@ export class LatentIKSolver {
 	}
 
 	/**
-	 * What begin() decodes for a drag at `frame`, done before the drag: every effector's
-	 * position there and its Jacobian, at `code` (one batched decode). A drag of any effector
-	 * at that frame from that code then begins from it without decoding (beginFrom).
+	 * What begin() decodes for a drag at any of `frames`, done before the drag: every
+	 * effector's position at each of them and its Jacobian, at `code` (one batched decode). A
+	 * drag of any effectors at those frames from that code then begins without decoding (beginFrom).
 	 */
 	async prepare(
 		code: ArrayLike<number>,
 		cond: Float32Array | null,
-		frame: number,
+		frames: readonly number[],
 		maxFrames = Infinity,
 	): Promise<Prepared> {
 		const origin = [0, 0, 0];
-		const pins = Array.from(this.dataset.effectors, (_, effector) => ({ frame, effector, target: origin }));
+		const pins = frames.flatMap((frame) =>
+			Array.from(this.dataset.effectors, (_, effector) => ({ frame, effector, target: origin })),
+		);
 		await this.begin({ code, cond, pins, inPlace: false }, maxFrames);
 		return {
 			code: Float64Array.from(code),
-			frame,
+			frames: [...frames],
 			positions: Float64Array.from(this.r),
 			jac: Float64Array.from(this.jac),
 		};
 	}
 
-	/** begin() from a linearisation prepare() made at the same code and frame, for pins at that frame (no contacts). */
+	/** begin() from a linearisation prepare() made at the same code, for pins at its frames (no contacts). */
 	beginFrom(problem: LatentProblem, prepared: Prepared, maxFrames = Infinity): void {
-		const n = prepared.code.length;
+		const n = prepared.code.length,
+			effectors = this.dataset.effectors.length;
 		if (problem.code.length !== n || !Array.from(problem.code).every((v, i) => v === prepared.code[i]))
 			throw new LatentIKError('the prepared linearisation is of another code');
-		if (!problem.pins.every((p) => p.frame === prepared.frame && !p.contact))
-			throw new LatentIKError(`the prepared linearisation is of frame ${prepared.frame} alone, without contacts`);
+		const rows = problem.pins.map((p) => (p.contact ? -1 : prepared.frames.indexOf(p.frame)));
+		if (rows.some((r) => r < 0))
+			throw new LatentIKError(
+				`the prepared linearisation is of frames ${prepared.frames.join(', ')} alone, without contacts`,
+			);
 		this.setup(problem, maxFrames);
 		for (const [c, pin] of problem.pins.entries()) {
 			for (let k = 0; k < 3; k++) {
-				const from = 3 * pin.effector + k;
+				const from = 3 * (rows[c] * effectors + pin.effector) + k;
 				this.r[3 * c + k] = prepared.positions[from] - pin.target[k];
 				this.jac.set(prepared.jac.subarray(from * n, (from + 1) * n), (3 * c + k) * n);
 			}

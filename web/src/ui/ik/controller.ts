@@ -156,7 +156,13 @@ interface LatentBase {
 }
 
 /** The session as the panel shows it. */
-function session_view(s: IKSession, source: Clip | null, own: OwnSkeleton | null, latent: string): IKSessionView {
+function session_view(
+	s: IKSession,
+	source: Clip | null,
+	own: OwnSkeleton | null,
+	latent: string,
+	kept: readonly LatentPin[],
+): IKSessionView {
 	return {
 		source: source?.name ?? null,
 		ownSkeleton: own !== null,
@@ -173,6 +179,7 @@ function session_view(s: IKSession, source: Clip | null, own: OwnSkeleton | null
 		canRedo: s.canRedo,
 		lastEdit: s.lastEdit,
 		latent,
+		kept: kept.filter((p) => p.frame !== s.frame).map(({ frame, effector }) => ({ frame, effector })),
 	};
 }
 
@@ -196,6 +203,7 @@ export class IKController {
 	private latent: LatentBase | null = null; // the source's model, when it is the explorer's decode
 	private latentReason = ''; // why the source cannot be solved through the explorer's model ('' when it can)
 	private readonly codes = new WeakMap<Float64Array, Float32Array>(); // the code each motion's poses (ClipMotion.poses) decode
+	private readonly constraints = new WeakMap<Float64Array, LatentPin[]>(); // the pins each of those motions was solved to meet
 	private readonly life = new Lifecycle();
 
 	constructor(
@@ -298,14 +306,16 @@ export class IKController {
 			}
 			this.store.dispatch('ikShow', { clip, frame: s.frame });
 		}
-		this.store.dispatch('ikSession', { session: session_view(s, this.source, this.own, this.latentUnavailable(s)) });
+		const view = session_view(s, this.source, this.own, this.latentUnavailable(s), this.keptOf(s));
+		this.store.dispatch('ikSession', { session: view });
 		this.prepareLive(s);
 	}
 
 	/**
-	 * With live drags on, the linearisation a drag at the posed frame begins from, made while
-	 * nothing is dragged (one batched decode of 2Z + 1 codes in the worker), so a drag's first
-	 * move costs one try and one decode instead (ik/latent.ts prepare).
+	 * With live drags on, the linearisation a drag at the posed frame begins from (every
+	 * effector there and at the frames of the pins the motion keeps), made while nothing is
+	 * dragged (one batched decode of 2Z + 1 codes in the worker), so a drag's first move costs
+	 * one try instead (ik/latent.ts prepare).
 	 */
 	private prepareLive(s: IKSession): void {
 		const base = this.latent,
@@ -314,7 +324,8 @@ export class IKController {
 		if (poses === undefined || this.latentUnavailable(s) !== '') return;
 		if (this.preparation?.poses === poses && this.preparation.frame === s.frame) return;
 		const solver = new LatentIKSolver(s.dataset, base.decode, base.prior);
-		const ready = solver.prepare(this.codes.get(poses)!, base.cond, s.frame, s.frames).catch(() => null);
+		const frames = [...new Set([s.frame, ...this.keptOf(s).map((p) => p.frame)])]; // the drag's and the kept pins'
+		const ready = solver.prepare(this.codes.get(poses)!, base.cond, frames, s.frames).catch(() => null);
 		this.preparation = { poses, frame: s.frame, ready };
 	}
 
@@ -375,6 +386,9 @@ export class IKController {
 			}
 			case 'applyLatent':
 				void this.runLatent(s);
+				break;
+			case 'removeConstraint':
+				void this.runLatent(s, request);
 				break;
 			case 'footLock': {
 				const lock = s.footLock();
@@ -441,16 +455,27 @@ export class IKController {
 	 * LATENT_BUDGET_MS with its progress reported; then the whole motion decoded from it becomes
 	 * the clip (one undo step). Each step awaits the decoder worker, so the page stays responsive.
 	 */
-	private async runLatent(s: IKSession): Promise<void> {
+	private async runLatent(s: IKSession, removed: { frame: number; effector: number } | null = null): Promise<void> {
 		const base = this.latent,
 			motion = s.motion,
 			reason = this.latentUnavailable(s);
-		const start = motion === null ? undefined : this.codes.get(motion.poses);
+		// a constraint removed: solved again from the motion the mode started on, without it
+		const from = removed === null ? motion : this.sourceMotion;
+		const start = from === null ? undefined : this.codes.get(from.poses);
 		if (reason !== '' || base === null || motion === null || start === undefined) {
 			this.store.dispatch('ikNotice', { message: `Solve through the model: ${reason || 'there is no clip'}.` });
 			return;
 		}
-		const pins = this.latentPins(s);
+		const kept = this.keptOf(s).filter((p) => p.frame !== removed?.frame || p.effector !== removed.effector);
+		const pins = this.latentPins(s, kept);
+		if (pins.length === 0) {
+			// nothing left to meet: the motion the mode started on, as an edit (one undo step)
+			const poses = Float64Array.from(from!.poses);
+			this.codes.set(poses, start);
+			this.constraints.set(poses, []);
+			s.commitPoses(poses, motion, this.latentEdit(base, start, s.frames, 0, 0, 0));
+			return;
+		}
 		const solver = new LatentIKSolver(s.dataset, base.decode, base.prior);
 		const run: LatentRun = { started: performance.now() },
 			started = run.started;
@@ -482,6 +507,7 @@ export class IKController {
 			const solved = await this.decodeMotion(base, code, frames);
 			if (abandoned()) return;
 			this.codes.set(solved, code); // before the commit tells the panel: the new motion is the model's
+			this.constraints.set(solved, pins);
 			const worstCm = Math.max(...solver.distances());
 			s.commitPoses(solved, motion, this.latentEdit(base, code, frames, worstCm, performance.now() - started, steps));
 		} catch (error) {
@@ -494,12 +520,20 @@ export class IKController {
 		}
 	}
 
-	/** The pins of the latent solve: every pinned effector at the posed frame, on its target. */
-	private latentPins(s: IKSession): LatentPin[] {
+	/**
+	 * The pins of a latent solve: every pinned effector at the posed frame on its target, and
+	 * the pins `kept` at other frames (by default those the motion was solved to meet).
+	 */
+	private latentPins(s: IKSession, kept: readonly LatentPin[] = this.keptOf(s)): LatentPin[] {
 		const pins: LatentPin[] = [];
 		for (let i = 0; i < 5; i++)
 			if ((s.mask >> i) & 1) pins.push({ frame: s.frame, effector: i, target: s.targets.slice(3 * i, 3 * i + 3) });
-		return pins;
+		return [...pins, ...kept.filter((p) => p.frame !== s.frame)];
+	}
+
+	/** The pins the session's motion was solved to meet (none for a plain decode). */
+	private keptOf(s: IKSession): LatentPin[] {
+		return (s.motion && this.constraints.get(s.motion.poses)) ?? [];
 	}
 
 	/** What a code decodes to over the session's frames (the whole motion shown), as the session's pose vectors. */
@@ -558,7 +592,8 @@ export class IKController {
 		this.job = run;
 		this.live = live;
 		const abandoned = () => this.job !== run || this.current !== s;
-		const solver = new LatentIKSolver(s.dataset, base.decode, base.prior);
+		const solver = new LatentIKSolver(s.dataset, base.decode, base.prior),
+			kept = this.keptOf(s); // the pins at other frames, held through the drag
 		let steps = 0,
 			previews = 0,
 			shown = Number.NaN, // the objective of the code last shown
@@ -571,11 +606,12 @@ export class IKController {
 			previews++;
 			const code = Float32Array.from(solver.code),
 				started = performance.now(),
-				kept = solver.decoded,
-				poses = kept === null ? await this.decodeMotion(base, code, frames) : Float64Array.from(kept);
+				tried = solver.decoded,
+				poses = tried === null ? await this.decodeMotion(base, code, frames) : Float64Array.from(tried);
 			if (abandoned()) return false;
 			const decoded = performance.now();
 			this.codes.set(poses, code);
+			this.constraints.set(poses, this.latentPins(s, kept));
 			s.previewPoses(poses);
 			this.livePreviews++;
 			const timing = { tries, solveMs, decodeMs: decoded - started, showMs: performance.now() - decoded };
@@ -584,7 +620,7 @@ export class IKController {
 		};
 		try {
 			// each try decodes the whole motion (not only up to the posed frame): the kept one is then shown as it is
-			const pins = this.latentPins(s),
+			const pins = this.latentPins(s, kept),
 				problem = { code: start, cond: base.cond, pins, inPlace: false, decodeFrames: frames },
 				ready = this.preparation;
 			const prepared = ready?.poses === motion.poses && ready.frame === s.frame ? await ready.ready : null;
@@ -597,7 +633,7 @@ export class IKController {
 				if (live.moved) {
 					live.moved = false;
 					refused = 0;
-					solver.retarget(this.latentPins(s).map((p) => p.target));
+					solver.retarget(this.latentPins(s, kept).map((p) => p.target));
 				}
 				if (live.released && Number.isNaN(releasedAt)) releasedAt = performance.now();
 				// the drag's first move is shown after one try, later ones after up to LIVE_SLICE_MS of them

@@ -34,7 +34,11 @@ export function ik_unavailable(state: S): string {
 function ask(state: S, request: IKRequest): S {
 	const ik = state.ik;
 	if (!ik.active || ik.session === null || ik.job !== null) return state;
-	const clipRequest = request.kind === 'applyToClip' || request.kind === 'footLock' || request.kind === 'applyLatent';
+	const clipRequest =
+		request.kind === 'applyToClip' ||
+		request.kind === 'footLock' ||
+		request.kind === 'applyLatent' ||
+		request.kind === 'removeConstraint';
 	return with_ik(state, clipRequest ? { request, notice: null } : { request });
 }
 
@@ -128,6 +132,14 @@ export const ik_actions = {
 	/** Latent-space IK: the code whose decoded motion meets the pinned targets at this frame; the whole motion follows. */
 	ikApplyLatent(state: S): S {
 		return state.ik.session?.latent === '' ? ask(state, { kind: 'applyLatent' }) : state;
+	},
+
+	/** A pin the model's motion keeps at another frame, removed: the motion is solved again (from the one the mode started on) without it. */
+	ikRemoveConstraint(state: S, { frame, effector }: { frame: number; effector: number }): S {
+		const kept = state.ik.session?.kept ?? [];
+		if (state.ik.session?.latent !== '' || !kept.some((p) => p.frame === frame && p.effector === effector))
+			return state;
+		return ask(state, { kind: 'removeConstraint', frame, effector });
 	},
 
 	/** Drags solve through the model while they move (when the clip is a model's decode), or pose the frame alone. */

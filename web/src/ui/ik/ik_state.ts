@@ -28,6 +28,7 @@ export type IKRequest =
 	| { kind: 'redo' }
 	| { kind: 'applyToClip' }
 	| { kind: 'applyLatent' } // the whole motion re-decoded from the code that meets the pins (ik/latent.ts)
+	| { kind: 'removeConstraint'; frame: number; effector: number } // a pin the model's motion keeps at another frame, dropped: solved again without it
 	| { kind: 'footLock' }
 	| { kind: 'exportPose' }
 	| { kind: 'exportClip'; own: boolean }; // own: on the user's skeleton (a retargeted clip)
@@ -49,6 +50,7 @@ export interface IKSessionView {
 	canRedo: boolean;
 	lastEdit: ClipEdit | null;
 	latent: string; // why "Solve through the model" is unavailable for this clip, '' when it is available
+	kept: { frame: number; effector: number }[]; // pins at other frames the model's motion was solved to meet (latent-space IK keeps them)
 }
 
 /** A clip edit solving in slices (ui/ik/controller.ts). */

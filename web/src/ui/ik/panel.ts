@@ -13,7 +13,8 @@
  * out over the chosen frames, or locks the feet during detected ground contacts
  * (ik/sequence.ts), with a progress bar while it solves; "Export clip BVH" writes the whole clip.
  * On a model's decode, "Solve through the model" finds the code that meets the pins, and the
- * *live* option makes drags do so as they move (ui/ik/controller.ts runLive).
+ * *live* option makes drags do so as they move (ui/ik/controller.ts runLive); the pins such a
+ * solve met at other frames stay in its later solves, listed with a button to remove each.
  */
 import { EFFECTOR_COUNT, FOOT_L } from '../../ik/chain';
 import { CONTACT_DEFAULTS } from '../../ik/sequence';
@@ -83,6 +84,7 @@ export class IKPanel {
 	private readonly applyButton: HTMLButtonElement;
 	private readonly latentButton: HTMLButtonElement;
 	private readonly live: HTMLInputElement;
+	private readonly keptList: HTMLElement; // the pins the model's motion keeps at other frames, each removable
 	private readonly liveLabel: HTMLElement;
 	private readonly codeRow: HTMLElement; // the last solve through the model: its code as text, to copy into Explore
 	private readonly codeText: HTMLInputElement;
@@ -192,6 +194,7 @@ export class IKPanel {
 			'Copy code',
 		);
 		this.codeRow = el('div', { class: 'ik-code-row', hidden: '' }, this.codeText, this.copyButton);
+		this.keptList = el('ul', { class: 'ik-kept', 'aria-label': 'Pins kept at other frames', hidden: '' });
 		this.progress = el('progress', { class: 'ik-progress', max: '1', value: '0', hidden: '' });
 		this.clipStatus = el('p', { class: 'detail ik-clip-status', role: 'status' });
 		this.clipSection = el(
@@ -216,6 +219,7 @@ export class IKPanel {
 				this.ownExportButton,
 			),
 			this.liveLabel,
+			this.keptList,
 			this.progress,
 			this.clipStatus,
 			this.codeRow,
@@ -258,6 +262,14 @@ export class IKPanel {
 		this.life.listen(this.applyButton, 'click', () => dispatch('ikApplyToClip'));
 		this.life.listen(this.latentButton, 'click', () => dispatch('ikApplyLatent'));
 		this.life.listen(this.live, 'change', () => dispatch('ikSetLive', { live: this.live.checked }));
+		this.life.listen(this.keptList, 'click', (event) => {
+			const button = (event.target as HTMLElement).closest('button');
+			if (button === null) return;
+			dispatch('ikRemoveConstraint', {
+				frame: Number(button.dataset.frame),
+				effector: Number(button.dataset.effector),
+			});
+		});
 		this.life.listen(this.copyButton, 'click', () => void this.copyCode());
 		this.life.listen(this.lockButton, 'click', () => dispatch('ikFootLock'));
 		this.life.listen(this.clipExportButton, 'click', () => dispatch('ikExportClip'));
@@ -348,6 +360,7 @@ export class IKPanel {
 				: s.mask === 0
 					? 'Pin or drag an effector first: the solve meets the pinned targets'
 					: LATENT_TITLE;
+		this.showKept(s.kept, busy);
 		this.live.checked = ik.live;
 		this.live.disabled = busy || (s.latent !== '' && !ik.live);
 		this.liveLabel.title = s.latent !== '' ? `Drags pose this frame alone: ${s.latent}` : LIVE_TITLE;
@@ -360,6 +373,33 @@ export class IKPanel {
 		const codeText = s.lastEdit?.kind === 'latent' ? (s.lastEdit.codeText ?? '') : '';
 		this.codeRow.hidden = codeText === '';
 		this.codeText.value = codeText;
+	}
+
+	/** The pins kept at other frames: "Kept at frame 31: left hand [Remove]", one row each. */
+	private showKept(kept: { frame: number; effector: number }[], busy: boolean): void {
+		this.keptList.hidden = kept.length === 0;
+		this.keptList.replaceChildren(
+			...kept.map(({ frame, effector }) => {
+				const name = EFFECTOR_LABELS[effector].toLowerCase();
+				return el(
+					'li',
+					{},
+					`Kept at frame ${frame + 1}: ${name} `,
+					el(
+						'button',
+						{
+							type: 'button',
+							'data-frame': String(frame),
+							'data-effector': String(effector),
+							'aria-label': `remove the ${name} pin at frame ${frame + 1}`,
+							title: 'Remove this pin: the motion is solved again, from the one IK started on, without it',
+							...(busy ? { disabled: '' } : {}),
+						},
+						'Remove',
+					),
+				);
+			}),
+		);
 	}
 
 	private async copyCode(): Promise<void> {
