@@ -321,6 +321,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		const start = hand_from(original.key, target);
 		assert(start > 5, `the hand target moved only ${start.toFixed(2)} cm`);
 
+		await page.getByLabel('beside: the per-frame edit (grey)').check();
 		await page.getByRole('button', { name: 'Solve through the model' }).click();
 		await edit_done(page, 'latent', 'solving through the model did not finish');
 		await until(
@@ -329,6 +330,15 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 			null,
 			'the re-decoded motion did not replace the shown one',
 		);
+		// beside it, the per-frame edit of the same pin: met at the key frame too, and frame 101, outside its window, untouched
+		const beside = {
+			key: await page.evaluate((f) => window.__motionLabIK.besideJoints(f), key),
+			far: await page.evaluate((f) => window.__motionLabIK.besideJoints(f), far),
+		};
+		assert(beside.key !== null, 'no per-frame edit is drawn beside the solved motion');
+		const besideHand = hand_from(beside.key, target);
+		assert(besideHand <= 2.0, `the per-frame edit's hand is ${besideHand.toFixed(2)} cm from the target`);
+		assert(worst_difference(beside.far, original.far) <= 1e-6, 'the per-frame edit changed a frame outside its window');
 		const edited = { key: await joints(page, key), far: await joints(page, far) };
 		const hand = hand_from(edited.key, target);
 		const moved = worst_difference(edited.far, original.far);
@@ -336,7 +346,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		const status = await page.locator('.ik-clip-status').textContent();
 		console.log(
 			`latent IK in the page: the hand ${start.toFixed(1)} → ${hand.toFixed(2)} cm from its target in ${edit.ms.toFixed(0)} ms, ${edit.steps} tries; ` +
-				`frame ${far + 1} moved by up to ${moved.toFixed(2)} cm`,
+				`frame ${far + 1} moved by up to ${moved.toFixed(2)} cm; beside it the per-frame edit's hand ${besideHand.toFixed(2)} cm`,
 		);
 		await writeFile(join(artifacts, 'ik-latent.png'), await page.screenshot());
 		assert(hand <= 2.0, `the re-decoded motion's hand is ${hand.toFixed(2)} cm from the dragged target`);

@@ -321,6 +321,18 @@ export class IKSession {
 		this.showFrame();
 	}
 
+	/**
+	 * The sequence edit (editClip) of `motion`, which need not be the session's, for the
+	 * current pins and targets at the posed frame, solved at once with the selected solver:
+	 * the per-frame edit latent-space IK is shown beside (ui/ik/controller.ts). Its poses [F * 67].
+	 */
+	perFrameEdit(motion: ClipMotion, before: number, after: number): Float64Array {
+		const plan = sequence_plan(motion, { key: this.frame, before, after, mask: this.mask, targets: this.targets });
+		const job = new SequenceSolve(this.chain, motion, plan, this.solvers.get(this.solver)!);
+		job.run();
+		return job.poses;
+	}
+
 	/** Edited poses become the clip, the one before it kept for undo. */
 	private replaceClip(poses: Float64Array, root0: ArrayLike<number>): void {
 		this.remember();

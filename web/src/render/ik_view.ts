@@ -8,6 +8,7 @@
  *     select: (i) => …, dragStart: (i) => …, drag: (i, [x, y, z]) => …, dragEnd: () => …,
  *   });
  *   view.show({ selected: 1, ghost: true });              // the gizmo on Hand_L's target, the prior's mean pose drawn
+ *   view.showBeside(clip, 30);                            // another motion's frame 30 drawn beside the pose (null: none)
  *   view.dispose();
  */
 import { Group, Mesh, MeshBasicMaterial, Raycaster, SphereGeometry, Vector2 } from 'three';
@@ -24,6 +25,7 @@ const PINNED = 0x4c8dff;
 const FREE = 0x8a93a6;
 const SELECTED = 0xffe066;
 const MARKER_RADIUS = 0.022; // of the character's height
+const BESIDE = 0.75; // of the character's height: how far to the side (+x) showBeside draws its motion
 
 /** What the user does with the markers and the gizmo, reported as it happens. */
 export interface IKViewEvents {
@@ -51,6 +53,8 @@ export class IKView {
 	private readonly ghost: Clip;
 	private readonly poseView = new SkeletonView();
 	private readonly ghostView = new SkeletonView();
+	private readonly besideView = new SkeletonView();
+	private beside: { clip: Clip; frame: number } | null = null;
 	private readonly markers: Mesh<SphereGeometry, MeshBasicMaterial>[];
 	private readonly markerGeometry = new SphereGeometry(1, 16, 12);
 	private readonly gizmo: TransformControls;
@@ -71,7 +75,7 @@ export class IKView {
 		readonly session: IKSession,
 		template: Clip,
 		private readonly events: IKViewEvents,
-		size = CHARACTER_CM,
+		private readonly size = CHARACTER_CM,
 	) {
 		const joints = template.skeleton.names.length;
 		this.rotations = new Float64Array(4 * joints);
@@ -92,7 +96,9 @@ export class IKView {
 			marker.userData.effector = i;
 			return marker;
 		});
-		this.object.add(this.ghostView.object, this.poseView.object, ...this.markers);
+		this.besideView.object.position.x = BESIDE * size;
+		this.besideView.object.visible = false;
+		this.object.add(this.ghostView.object, this.poseView.object, this.besideView.object, ...this.markers);
 		stage.scene.add(this.object);
 
 		this.gizmo = new TransformControls(stage.camera, stage.renderer.domElement);
@@ -117,6 +123,24 @@ export class IKView {
 		}
 		this.ghostVisible = ghost;
 		this.update();
+	}
+
+	/**
+	 * Draws frame `frame` of `clip` beside the pose, BESIDE × the character's height to the side
+	 * (the per-frame edit a solve through the model is compared with); null hides it.
+	 */
+	showBeside(clip: Clip | null, frame: number): void {
+		if (clip === this.beside?.clip && frame === this.beside.frame) return;
+		if (clip === null) {
+			this.beside = null;
+			this.besideView.object.visible = false;
+		} else {
+			if (clip !== this.beside?.clip) this.besideView.setClip(clip, 'reference', this.size);
+			this.beside = { clip, frame };
+			this.besideView.showFrame(Math.max(0, Math.min(clip.frames - 1, frame)));
+			this.besideView.object.visible = true;
+		}
+		this.stage.needsRender = true;
 	}
 
 	/** Redraws everything from the session (pose, ghost, markers). */
@@ -150,6 +174,7 @@ export class IKView {
 		this.stage.controls.enabled = true;
 		this.poseView.dispose();
 		this.ghostView.dispose();
+		this.besideView.dispose();
 		this.markerGeometry.dispose();
 		for (const m of this.markers) m.material.dispose();
 		this.stage.needsRender = true;

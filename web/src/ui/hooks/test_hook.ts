@@ -133,6 +133,8 @@ export interface IKHook {
 	readonly busy: boolean; // a clip edit is solving
 	readonly liveSolving: boolean; // a drag is solving through the model (live), release included
 	readonly livePreviews: number; // live drags' decodes shown so far
+	/** World joint positions [J * 3] at `frame` of the per-frame edit drawn beside a motion solved through the model (not offset), or null. */
+	besideJoints(frame: number): number[] | null;
 	readonly lastEdit: Record<string, unknown> | null; // the last clip edit, `contacts` as a count
 	readonly clipStatus: string;
 	targets(): number[];
@@ -465,6 +467,12 @@ function ik_hook(store: Store, viewer: Viewer, ik: IK): IKHook {
 		},
 		get livePreviews() {
 			return ik.controller.livePreviews;
+		},
+		besideJoints(frame) {
+			const clip = state().compare ? ik.controller.comparison?.clip : undefined;
+			if (clip === undefined) return null;
+			const joints = clip.skeleton.names.length;
+			return Array.from(clip.positions.subarray(3 * joints * frame, 3 * joints * (frame + 1)));
 		},
 		get lastEdit() {
 			const edit = view()?.lastEdit;

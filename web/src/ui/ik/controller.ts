@@ -130,6 +130,13 @@ interface Preparation {
 	ready: Promise<Prepared | null>; // null: it failed (the drag then linearises itself)
 }
 
+/** The per-frame edit (IKSession.perFrameEdit) of the pins a solve through the model met, to draw beside it. */
+export interface Comparison {
+	clip: Clip; // the edited motion, from the same start as the solved one
+	solver: string; // the per-frame solver
+	frame: number; // the key frame
+}
+
 /** What one decode shown mid-drag cost: the slice's tries before it, and the decode and the showing of it (ms). */
 export interface LiveTiming {
 	tries: number;
@@ -204,6 +211,7 @@ export class IKController {
 	private latentReason = ''; // why the source cannot be solved through the explorer's model ('' when it can)
 	private readonly codes = new WeakMap<Float64Array, Float32Array>(); // the code each motion's poses (ClipMotion.poses) decode
 	private readonly constraints = new WeakMap<Float64Array, LatentPin[]>(); // the pins each of those motions was solved to meet
+	private readonly comparisons = new WeakMap<Float64Array, Comparison>(); // and the per-frame edit of the same pins, beside it
 	private readonly life = new Lifecycle();
 
 	constructor(
@@ -214,6 +222,12 @@ export class IKController {
 	) {
 		this.life.subscribe(store, (state, previous) => this.onChange(state, previous));
 		this.life.defer(() => this.stop());
+	}
+
+	/** The per-frame edit of the same pins beside the session's motion, when it was solved through the model. */
+	get comparison(): Comparison | null {
+		const poses = this.current?.motion?.poses;
+		return (poses && this.comparisons.get(poses)) ?? null;
 	}
 
 	/** A drag is solving through the model (live), its refinement after release included. */
@@ -508,6 +522,7 @@ export class IKController {
 			if (abandoned()) return;
 			this.codes.set(solved, code); // before the commit tells the panel: the new motion is the model's
 			this.constraints.set(solved, pins);
+			this.compare(s, motion, solved);
 			const worstCm = Math.max(...solver.distances());
 			s.commitPoses(solved, motion, this.latentEdit(base, code, frames, worstCm, performance.now() - started, steps));
 		} catch (error) {
@@ -518,6 +533,20 @@ export class IKController {
 				this.store.dispatch('ikJob', { job: null });
 			}
 		}
+	}
+
+	/**
+	 * The per-frame edit of the pins at the posed frame, on the motion the solve through the
+	 * model began from (`from`), kept for the motion it made (`solved`): what IK mode's
+	 * Apply to clip would have done instead. Pins kept at other frames are not in it.
+	 */
+	private compare(s: IKSession, from: ClipMotion, solved: Float64Array): void {
+		const { before, after } = this.store.getState().ik,
+			source = this.source!;
+		const poses = s.perFrameEdit(from, before, after);
+		const name = `${source.name} (per-frame ${s.solver})`;
+		const clip = clip_from_poses(s.dataset, poses, from.root0, name, source.encoded!.spec);
+		this.comparisons.set(solved, { clip: { ...clip, frameTime: source.frameTime }, solver: s.solver, frame: s.frame });
 	}
 
 	/**
@@ -665,6 +694,7 @@ export class IKController {
 				s.endDrag(); // a click without a move: nothing was decoded anew
 			else {
 				const code = Float32Array.from(solver.code);
+				this.compare(s, motion, s.motion!.poses);
 				s.finishPreview(this.latentEdit(base, code, frames, worst, performance.now() - run.started, steps));
 			}
 		} catch (error) {

@@ -58,5 +58,7 @@ export class IK {
 			});
 		}
 		this.view.show({ selected: state.ik.job === null ? state.ik.selected : -1, ghost: state.ik.ghost });
+		const comparison = state.ik.compare ? this.controller.comparison : null;
+		this.view.showBeside(comparison?.clip ?? null, session.frame);
 	}
 }

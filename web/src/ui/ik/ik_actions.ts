@@ -142,6 +142,11 @@ export const ik_actions = {
 		return ask(state, { kind: 'removeConstraint', frame, effector });
 	},
 
+	/** The per-frame edit of the same pins drawn beside a motion solved through the model, or not. */
+	ikSetCompare(state: S, { compare }: { compare: boolean }): S {
+		return state.ik.compare === compare ? state : with_ik(state, { compare });
+	},
+
 	/** Drags solve through the model while they move (when the clip is a model's decode), or pose the frame alone. */
 	ikSetLive(state: S, { live }: { live: boolean }): S {
 		return state.ik.live === live ? state : with_ik(state, { live });

@@ -68,6 +68,7 @@ export interface IKState {
 	selected: number; // the effector the drag handle sits on, −1: none
 	ghost: boolean; // the prior's mean pose drawn as a ghost
 	live: boolean; // drags on a model's decode solve through the model as they move (latent-space IK), not frame by frame
+	compare: boolean; // a motion solved through the model is drawn with the per-frame edit of the same pins beside it
 	before: number; // clip edit: frames over which the edit fades in before the key frame
 	after: number; // and out after it
 	request: IKRequest | null; // the last thing asked of the session
@@ -83,6 +84,7 @@ export function initial_ik(): IKState {
 		selected: FIRST_SELECTED,
 		ghost: true,
 		live: false,
+		compare: false,
 		before: DEFAULT_WINDOW_FRAMES,
 		after: DEFAULT_WINDOW_FRAMES,
 		request: null,

@@ -36,6 +36,8 @@ const LATENT_TITLE =
 	'Solve through the model: find the code whose decoded motion meets the pinned targets at this frame, so the whole motion changes with it and stays a motion of the model (latent-space IK)';
 const LIVE_TITLE =
 	'While you drag, solve through the model: the code moves so the decoded motion follows the target, refined when you let go (one undo step)';
+const COMPARE_TITLE =
+	'After a solve through the model, draw beside it what Apply to clip (the selected per-frame solver, the fade-in and out frames above) makes of the same pins at this frame, from the same start';
 const APPLY_TITLE =
 	"Re-solve the clip: the pinned effectors' offsets at this frame fade in over the frames before and out over the frames after (thesis fig. 5.6)";
 
@@ -85,6 +87,7 @@ export class IKPanel {
 	private readonly latentButton: HTMLButtonElement;
 	private readonly live: HTMLInputElement;
 	private readonly keptList: HTMLElement; // the pins the model's motion keeps at other frames, each removable
+	private readonly compare: HTMLInputElement;
 	private readonly liveLabel: HTMLElement;
 	private readonly codeRow: HTMLElement; // the last solve through the model: its code as text, to copy into Explore
 	private readonly codeText: HTMLInputElement;
@@ -194,6 +197,13 @@ export class IKPanel {
 			'Copy code',
 		);
 		this.codeRow = el('div', { class: 'ik-code-row', hidden: '' }, this.codeText, this.copyButton);
+		this.compare = el('input', { type: 'checkbox', class: 'ik-compare' });
+		const compareLabel = el(
+			'label',
+			{ class: 'option', title: COMPARE_TITLE },
+			this.compare,
+			' beside: the per-frame edit (grey)',
+		);
 		this.keptList = el('ul', { class: 'ik-kept', 'aria-label': 'Pins kept at other frames', hidden: '' });
 		this.progress = el('progress', { class: 'ik-progress', max: '1', value: '0', hidden: '' });
 		this.clipStatus = el('p', { class: 'detail ik-clip-status', role: 'status' });
@@ -219,6 +229,7 @@ export class IKPanel {
 				this.ownExportButton,
 			),
 			this.liveLabel,
+			compareLabel,
 			this.keptList,
 			this.progress,
 			this.clipStatus,
@@ -262,6 +273,7 @@ export class IKPanel {
 		this.life.listen(this.applyButton, 'click', () => dispatch('ikApplyToClip'));
 		this.life.listen(this.latentButton, 'click', () => dispatch('ikApplyLatent'));
 		this.life.listen(this.live, 'change', () => dispatch('ikSetLive', { live: this.live.checked }));
+		this.life.listen(this.compare, 'change', () => dispatch('ikSetCompare', { compare: this.compare.checked }));
 		this.life.listen(this.keptList, 'click', (event) => {
 			const button = (event.target as HTMLElement).closest('button');
 			if (button === null) return;
@@ -362,6 +374,7 @@ export class IKPanel {
 					: LATENT_TITLE;
 		this.showKept(s.kept, busy);
 		this.live.checked = ik.live;
+		this.compare.checked = ik.compare;
 		this.live.disabled = busy || (s.latent !== '' && !ik.live);
 		this.liveLabel.title = s.latent !== '' ? `Drags pose this frame alone: ${s.latent}` : LIVE_TITLE;
 		this.lockButton.disabled = this.clipExportButton.disabled = this.ownExportButton.disabled = busy;
