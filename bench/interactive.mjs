@@ -202,7 +202,8 @@ async function latent_live_drags(page, url) {
 		first = [],
 		firstPages = [],
 		costs = [];
-	let drawnLate = 0;
+	let drawnLate = 0,
+		measured = 0;
 	for (let d = 0; d < LIVE_DRAGS; d++) {
 		await sleep(500); // the next drag's linearisation is prepared while nothing is dragged
 		const box = await page.locator('.viewport canvas').boundingBox();
@@ -217,6 +218,7 @@ async function latent_live_drags(page, url) {
 			frameWork,
 		} = await page.evaluate(() => window.__motionLabLatency.stopLive());
 		if (record === undefined || Number.isNaN(record.firstMove)) continue;
+		measured++;
 		// the main thread's time in the browser's own frame work (on the software rasteriser) within [from, to]
 		const rasteriser = (from, to) =>
 			frameWork.reduce((sum, f) => sum + Math.max(0, Math.min(to, f.end + f.ms) - Math.max(from, f.end)), 0);
@@ -240,7 +242,7 @@ async function latent_live_drags(page, url) {
 	return {
 		model: LIVE_MODEL,
 		frame: LIVE_FRAME,
-		drags: LIVE_DRAGS,
+		drags: measured,
 		gaps: gaps.length,
 		...stats(gaps, 'gap'),
 		...stats(gapPages, 'gap_page'),
@@ -392,6 +394,7 @@ async function main() {
 		const lock = SLIDERS ? {} : await foot_locks(page, await long_walk(page));
 		const live = SLIDERS ? {} : await latent_live_drags(page, app.url);
 		const renderer = await webgl_renderer(page);
+		const backend = await page.evaluate(() => window.__motionLabExplorer.backend);
 		const multisampling = await page.evaluate(() => !window.__motionLab.softwareRendering);
 		const shadows = await page.evaluate(() => window.__motionLab.viewerShadows);
 		const machine = machine_record(start, { wasm_gemm: await wasm_gemm_probe_at(context, app.url) });
@@ -413,6 +416,7 @@ async function main() {
 			versions: {
 				chromium: context.browser()?.version() ?? null,
 				webgl_renderer: renderer,
+				decoding_backend: backend.phase === 'chosen' ? backend.choice.backend : `not chosen (${backend.phase})`,
 				multisampling,
 				shadows,
 				three: version('three'),

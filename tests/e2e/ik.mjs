@@ -450,6 +450,16 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		await until(page, () => !lab.clipName.endsWith('(IK edit)'), null, 'undo did not restore the decoded motion');
 		const undone = worst_difference(await joints(page, far), original.far);
 		assert(undone <= 1e-6, `one undo left frame ${far} ${undone} cm off the decode`);
+
+		// a press on the handle without a move solves nothing and edits nothing
+		const handle = await page.evaluate(() => window.__motionLabIK.screenOf(1));
+		await page.mouse.move(box.x + handle.x, box.y + handle.y);
+		await page.mouse.move(box.x + handle.x + 1, box.y + handle.y);
+		await page.mouse.down();
+		await page.mouse.up();
+		await until(page, () => !window.__motionLabIK.liveSolving, null, 'a press without a move left the solver running');
+		const name = await page.evaluate(() => lab.clipName);
+		assert(!name?.endsWith('(IK edit)'), `a press without a move edited the motion: ${name}`);
 	});
 
 	test("latent-space IK in Chromium: the page's first step within 1e-2 relative of PyTorch autograd's and its objective after the fixture's steps within 5 %, for every golden case", async ({

@@ -108,6 +108,7 @@ export interface LatentStep {
 /** A linearisation made before a drag (LatentIKSolver.prepare): every effector at some frames, at one code. */
 export interface Prepared {
 	code: Float64Array; // [Z]
+	cond: Float32Array | null; // the decoder's style input it was decoded with
 	frames: number[]; // [F]
 	positions: Float64Array; // [F * E * 3] world cm, frame by frame in the dataset's effector order
 	jac: Float64Array; // [F * E * 3 * Z] row-major, ∂positions/∂z
@@ -283,6 +284,7 @@ export class LatentIKSolver {
 		await this.begin({ code, cond, pins, inPlace: false }, maxFrames);
 		return {
 			code: Float64Array.from(code),
+			cond: cond === null ? null : Float32Array.from(cond),
 			frames: [...frames],
 			positions: Float64Array.from(this.r),
 			jac: Float64Array.from(this.jac),
@@ -295,6 +297,11 @@ export class LatentIKSolver {
 			effectors = this.dataset.effectors.length;
 		if (problem.code.length !== n || !Array.from(problem.code).every((v, i) => v === prepared.code[i]))
 			throw new LatentIKError('the prepared linearisation is of another code');
+		const cond = problem.cond ?? [],
+			same =
+				prepared.cond?.length === problem.cond?.length && Array.from(cond).every((v, i) => v === prepared.cond?.[i]);
+		if (!same || problem.inPlace)
+			throw new LatentIKError('the prepared linearisation is of another style input, or of the motion with its travel');
 		const rows = problem.pins.map((p) => (p.contact ? -1 : prepared.frames.indexOf(p.frame)));
 		if (rows.some((r) => r < 0))
 			throw new LatentIKError(
@@ -384,6 +391,8 @@ export class LatentIKSolver {
 		});
 		this.problem = { ...problem, pins };
 		this.energy = this.objective_at(this.z, this.r);
+		// a new target is a new problem for the damping too: λ₁ grown against an unreachable one would crawl
+		this.damping = Math.min(this.damping, this.params.damping);
 		this.growth = 2;
 	}
 

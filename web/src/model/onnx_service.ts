@@ -17,7 +17,8 @@
  * Requests are handled one at a time, in order — the WASM backend is single-entry per
  * session anyway — except 'probe': it downloads and starts the WebGPU runtime beside them,
  * and takes one turn of the queue per timed run, so a decode asked for meanwhile waits for
- * one run at most. A 'load' marked `accelerable` (the decoders) keeps its bytes, so the
+ * one run at most (or for as long as the WebGPU session's creation holds the worker's
+ * thread). A 'load' marked `accelerable` (the decoders) keeps its bytes, so the
  * probe can open it on WebGPU; once WebGPU has won, accelerable sessions run there.
  *
  * Every reply carries `live`: ORT tensors created and not yet disposed (0 between runs).
@@ -211,6 +212,7 @@ export class OnnxService {
 	private threads = 1;
 	private webgpuModule: Promise<OrtModule> | null = null;
 	private accelerated: OrtModule | null = null; // the WebGPU build, once it has won the probe
+	private keepGraphs = true; // false once the probe has settled on WASM
 
 	/**
 	 * `runtime`: the worker's — the runtime's expected size and where to report its download;
@@ -286,7 +288,7 @@ export class OnnxService {
 					inputs: request.inputs,
 					outputs: request.outputs,
 				};
-				const accelerate = request.accelerable === true;
+				const accelerate = request.accelerable === true && this.keepGraphs;
 				const gpu = accelerate ? this.accelerated : null;
 				this.sessions.set(request.key, await (gpu ? this.open(graph, gpu, 'webgpu') : this.open(graph, ort, 'wasm')));
 				if (accelerate) this.graphs.set(request.key, graph);
@@ -367,18 +369,21 @@ export class OnnxService {
 				maxDifference = Math.max(maxDifference, max_difference(a.outputs, b.outputs));
 				const wasmMs: number[] = [],
 					webgpuMs: number[] = [];
-				for (let round = 0; round < PROBE_ROUNDS && (round === 0 || spent < PROBE_BUDGET_MS); round++) {
+				let hopeless = false;
+				for (let round = 0; round < PROBE_ROUNDS && (round === 0 || spent < PROBE_BUDGET_MS) && !hopeless; round++) {
 					wasmMs.push((await run(wasm, feeds)).ms);
 					webgpuMs.push((await run(candidate, feeds)).ms);
 					spent += webgpuMs[webgpuMs.length - 1];
+					hopeless = median(webgpuMs) > HOPELESS * median(wasmMs);
 				}
 				timings.push({ name, wasmMs: median(wasmMs), webgpuMs: median(webgpuMs) });
-				if (timings[timings.length - 1].webgpuMs > HOPELESS * timings[timings.length - 1].wasmMs) break;
+				if (hopeless) break;
 			}
 			if (!(maxDifference <= SAME_POSES))
 				throw new Error(`it decodes other poses than WASM (largest difference ${maxDifference.toExponential(1)})`);
 			if (requested === 'auto' && !(timings.length === cases.length && webgpu_wins(timings, maxDifference))) {
 				await candidate.session.release();
+				this.stayOnWasm();
 				return choice('wasm');
 			}
 			const chosen = candidate;
@@ -387,8 +392,15 @@ export class OnnxService {
 			return choice('webgpu');
 		} catch (error) {
 			await candidate?.session.release().catch(() => undefined);
+			if (this.accelerated === null) this.stayOnWasm();
 			return choice('wasm', error instanceof Error ? error.message : String(error));
 		}
+	}
+
+	/** WASM it is, for the page's life: the accelerable graphs' bytes are not needed any more. */
+	private stayOnWasm(): void {
+		this.graphs.clear();
+		this.keepGraphs = false;
 	}
 
 	/**

@@ -180,8 +180,9 @@ export class ExplorerController {
 	loadSession(key: string, file: OnnxFile): Promise<void> {
 		return this.once(`session ${key}`, async () => {
 			const [, bytes] = await Promise.all([this.ensureRuntime(), fetch_verified(file.ref)]);
-			const decoder = key.endsWith('/decoder'); // session_key's: only decoders may move to WebGPU
-			await this.client.load(key, file.ref.url.pathname, bytes, file.inputs, file.outputs, decoder);
+			// session_key's: only decoders may move to WebGPU, and not when ?backend=wasm rules it out
+			const accelerable = key.endsWith('/decoder') && this.options.backend !== 'wasm';
+			await this.client.load(key, file.ref.url.pathname, bytes, file.inputs, file.outputs, accelerable);
 		});
 	}
 

@@ -32,6 +32,8 @@ import type { Manifest } from '../../model/manifest';
 import { type Clip, clip_from_poses } from '../../skeleton/clip';
 import { download_text } from '../dom';
 import { Lifecycle } from '../lifecycle';
+import { Settle } from '../settle';
+import { LatestOnly } from '../../model/onnx_client';
 import { explorer_main_clip, explorer_model, own_skeleton_of } from '../explorer/explorer_state';
 import { condition } from '../explorer/scene';
 import { format_code } from '../../model/code_text';
@@ -70,7 +72,9 @@ const LATENT_TOLERANCE_CM = 0.01;
 // decodes the whole motion, so the kept one is shown as it is); after release it goes on, shown
 // alike, for up to LATENT_BUDGET_MS
 export const LIVE_SLICE_MS = 30;
-// Refused in a row this often (λ₁ grown 2⁵⁵-fold by Nielsen's rule), the target is out of reach from here
+// The posed frame stays put this long before the next live drag's linearisation is prepared
+const PREPARE_SETTLE_MS = 150;
+// Refused in a row this often (λ₁ grown 2⁵⁵-fold by Nielsen's rule, or to maxDamping), the target is out of reach from here
 const STUCK_TRIES = 10;
 
 /** The explorer's decoder of a model as latent-space IK decodes it (ui/explorer/controller.ts batch_decode). */
@@ -140,7 +144,7 @@ export interface Comparison {
 /** What one decode shown mid-drag cost: the slice's tries before it, and the decode and the showing of it (ms). */
 export interface LiveTiming {
 	tries: number;
-	solveMs: number; // the tries, each awaiting its decode up to the posed frame
+	solveMs: number; // the tries, each awaiting its decode of the whole motion
 	decodeMs: number; // the whole motion from the best code, through the worker, when no kept try had decoded it
 	showMs: number; // the session, the store and the panel taking it
 }
@@ -203,6 +207,8 @@ export class IKController {
 	private job: SequenceSolve | LatentRun | null = null; // the clip edit solving, if any
 	private live: LiveDrag | null = null; // the drag solving through the model, if any
 	private preparation: Preparation | null = null;
+	private readonly prepareSettle = new Settle(PREPARE_SETTLE_MS);
+	private readonly prepareLane = new LatestOnly<void>();
 	/** Told each time a live drag's decode is shown (the latency benchmark's hook sets it; null otherwise). */
 	onLivePreview: ((timing: LiveTiming) => void) | null = null;
 	/** Live drags' decodes shown so far (the browser tests read it). */
@@ -222,6 +228,7 @@ export class IKController {
 	) {
 		this.life.subscribe(store, (state, previous) => this.onChange(state, previous));
 		this.life.defer(() => this.stop());
+		this.life.own(this.prepareSettle);
 	}
 
 	/** The per-frame edit of the same pins beside the session's motion, when it was solved through the model. */
@@ -283,6 +290,8 @@ export class IKController {
 
 	private stop(): void {
 		this.job = null; // a clip edit still solving is dropped: its next slice sees it gone
+		this.nudge({ released: true }); // a live drag waiting for the pointer: woken, it sees itself abandoned
+		this.live = null;
 		this.unsubscribeSession?.();
 		this.unsubscribeSession = null;
 		this.current = this.source = this.sourceMotion = this.own = this.latent = this.preparation = null;
@@ -332,15 +341,24 @@ export class IKController {
 	 * one try instead (ik/latent.ts prepare).
 	 */
 	private prepareLive(s: IKSession): void {
+		if (!this.store.getState().ik.live || this.current !== s) return;
+		// once the frame has stayed put (scrubbing would queue a batched decode per frame), one at a time
+		this.prepareSettle.schedule(() => {
+			void this.prepareLane.submit(() => this.prepareNow(s));
+		});
+	}
+
+	private async prepareNow(s: IKSession): Promise<void> {
 		const base = this.latent,
 			poses = s.motion?.poses;
-		if (!this.store.getState().ik.live || this.live !== null || this.job !== null || base === null) return;
-		if (poses === undefined || this.latentUnavailable(s) !== '') return;
+		if (this.current !== s || !this.store.getState().ik.live || this.live !== null || this.job !== null) return;
+		if (base === null || poses === undefined || this.latentUnavailable(s) !== '') return;
 		if (this.preparation?.poses === poses && this.preparation.frame === s.frame) return;
 		const solver = new LatentIKSolver(s.dataset, base.decode, base.prior);
 		const frames = [...new Set([s.frame, ...this.keptOf(s).map((p) => p.frame)])]; // the drag's and the kept pins'
 		const ready = solver.prepare(this.codes.get(poses)!, base.cond, frames, s.frames).catch(() => null);
 		this.preparation = { poses, frame: s.frame, ready };
+		await ready;
 	}
 
 	/** The session's clip as a Clip for the store: the source's name, frame time and start. */
@@ -357,6 +375,8 @@ export class IKController {
 	}
 
 	private run(s: IKSession, request: IKRequest, state: AppState): void {
+		// a live drag is solving: only its own moves reach the session (ik_actions.ts asks nothing else meanwhile)
+		if (this.live !== null && request.kind !== 'drag' && request.kind !== 'dragEnd') return;
 		switch (request.kind) {
 			case 'pin':
 				s.setPinned(request.effector, request.pinned);
@@ -620,18 +640,19 @@ export class IKController {
 			live: LiveDrag = { run, moved: false, released: false, wake: null };
 		this.job = run;
 		this.live = live;
+		this.store.dispatch('ikJob', { job: { kind: 'live', solved: 0, total: 0, progress: 0 } }); // the rest of the panel waits
 		const abandoned = () => this.job !== run || this.current !== s;
 		const solver = new LatentIKSolver(s.dataset, base.decode, base.prior),
 			kept = this.keptOf(s); // the pins at other frames, held through the drag
 		let steps = 0,
 			previews = 0,
-			shown = Number.NaN, // the objective of the code last shown
+			shown = Float64Array.from(start), // the code of the motion shown
 			worst = 0;
 		let tries = 0,
 			solveMs = 0; // of the slice being shown
 		const show = async (): Promise<boolean> => {
-			if (solver.objective === shown) return true;
-			shown = solver.objective;
+			if (shown.every((v, i) => v === solver.code[i])) return true; // the code has not moved since
+			shown = Float64Array.from(solver.code);
 			previews++;
 			const code = Float32Array.from(solver.code),
 				started = performance.now(),
@@ -655,16 +676,24 @@ export class IKController {
 			const prepared = ready?.poses === motion.poses && ready.frame === s.frame ? await ready.ready : null;
 			if (prepared !== null) solver.beginFrom(problem, prepared, frames);
 			else await solver.begin(problem, frames);
-			shown = solver.objective; // the motion shown is the start's
 			let releasedAt = Number.NaN,
-				refused = 0; // tries refused in a row since the last kept one
+				refused = 0, // tries refused in a row since the last kept one
+				moved = false; // the pointer has moved since the drag began
 			while (!abandoned()) {
 				if (live.moved) {
 					live.moved = false;
+					moved = true;
 					refused = 0;
 					solver.retarget(this.latentPins(s, kept).map((p) => p.target));
 				}
 				if (live.released && Number.isNaN(releasedAt)) releasedAt = performance.now();
+				if (!moved) {
+					if (live.released) break; // let go without a move: nothing to solve
+					await new Promise<void>((wake) => {
+						live.wake = wake;
+					});
+					continue;
+				}
 				// the drag's first move is shown after one try, later ones after up to LIVE_SLICE_MS of them
 				const until = performance.now() + (previews === 0 ? 0 : LIVE_SLICE_MS);
 				worst = Math.max(...solver.distances());
@@ -702,7 +731,10 @@ export class IKController {
 			if (this.current === s) s.endDrag();
 		} finally {
 			if (this.live === live) this.live = null;
-			if (this.job === run) this.job = null;
+			if (this.job === run) {
+				this.job = null;
+				this.store.dispatch('ikJob', { job: null });
+			}
 			if (this.current === s) this.prepareLive(s); // for the next drag, from the motion it left
 		}
 	}

@@ -30,10 +30,11 @@ export function ik_unavailable(state: S): string {
 	return shown_clip(state)?.encoded ? '' : 'the shown clip does not use the dataset skeleton';
 }
 
-/** A request for the session: none while the mode is off or a clip edit is solving. */
+/** A request for the session: none while the mode is off or a clip edit is solving (a live drag takes its own moves). */
 function ask(state: S, request: IKRequest): S {
 	const ik = state.ik;
-	if (!ik.active || ik.session === null || ik.job !== null) return state;
+	const own = ik.job?.kind === 'live' && (request.kind === 'drag' || request.kind === 'dragEnd');
+	if (!ik.active || ik.session === null || (ik.job !== null && !own)) return state;
 	const clipRequest =
 		request.kind === 'applyToClip' ||
 		request.kind === 'footLock' ||

@@ -55,7 +55,8 @@ export interface IKSessionView {
 
 /** A clip edit solving in slices (ui/ik/controller.ts). */
 export interface IKJob {
-	kind: 'sequence' | 'foot-lock' | 'latent'; // latent: `solved` and `total` count milliseconds of solving
+	// latent: `solved` and `total` count milliseconds of solving; live: a drag solving through the model (no progress to count)
+	kind: 'sequence' | 'foot-lock' | 'latent' | 'live';
 	solved: number;
 	total: number;
 	progress: number; // 0 … 1

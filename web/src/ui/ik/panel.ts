@@ -61,6 +61,7 @@ function describe_edit(edit: ClipEdit | null): string {
 /** The clip section's status line: a running edit's progress, a request's notice, or the last edit. */
 export function clip_status(ik: IKState): string {
 	if (ik.job?.kind === 'latent') return `Solving through the model: ${ik.job.solved} of ${ik.job.total} ms…`;
+	if (ik.job?.kind === 'live') return 'Solving through the model as you drag; it refines when you let go…';
 	if (ik.job !== null)
 		return `${ik.job.kind === 'foot-lock' ? 'Locking feet' : 'Re-solving'}: frame ${ik.job.solved} of ${ik.job.total}…`;
 	return ik.notice ?? describe_edit(ik.session?.lastEdit ?? null);
@@ -382,6 +383,7 @@ export class IKPanel {
 		this.before.disabled = this.after.disabled = busy;
 		this.progress.hidden = !busy;
 		this.progress.value = ik.job?.progress ?? 0;
+		if (ik.job?.kind === 'live') this.progress.hidden = true; // nothing to count: it lasts as long as the drag
 		this.clipStatus.textContent = clip_status(ik);
 		const codeText = s.lastEdit?.kind === 'latent' ? (s.lastEdit.codeText ?? '') : '';
 		this.codeRow.hidden = codeText === '';
