@@ -65,8 +65,11 @@ const next_task = (() => {
 	};
 })();
 const EDIT_SUFFIX = ' (IK edit)';
-// Latent-space IK solves for this long at most (wall clock), stopping early within a tenth of a millimetre
+// Latent-space IK solves for this long (wall clock) but at least LATENT_MIN_TRIES tries, so a
+// slow or busy machine waits longer for the same motion rather than getting a worse one; it
+// stops early within a tenth of a millimetre (or stuck: STUCK_TRIES refused in a row)
 const LATENT_BUDGET_MS = 3000;
+const LATENT_MIN_TRIES = 60;
 const LATENT_TOLERANCE_CM = 0.01;
 // A live drag through the model tries steps for this long between two motions shown (each try
 // decodes the whole motion, so the kept one is shown as it is); after release it goes on, shown
@@ -486,7 +489,7 @@ export class IKController {
 	/**
 	 * Latent-space IK on the model's motion: the code whose decode meets the pinned targets at
 	 * the posed frame (ik/latent.ts), solved from the motion's own code for up to
-	 * LATENT_BUDGET_MS with its progress reported; then the whole motion decoded from it becomes
+	 * LATENT_BUDGET_MS (and at least LATENT_MIN_TRIES tries) with its progress reported; then the whole motion decoded from it becomes
 	 * the clip (one undo step). Each step awaits the decoder worker, so the page stays responsive.
 	 */
 	private async runLatent(s: IKSession, removed: { frame: number; effector: number } | null = null): Promise<void> {
@@ -514,27 +517,31 @@ export class IKController {
 		const run: LatentRun = { started: performance.now() },
 			started = run.started;
 		this.job = run;
-		const report = (ms: number) =>
+		const report = (ms: number, tries: number) =>
 			this.store.dispatch('ikJob', {
 				job: {
 					kind: 'latent',
-					solved: Math.round(ms),
-					total: LATENT_BUDGET_MS,
-					progress: Math.min(1, ms / LATENT_BUDGET_MS),
+					solved: tries,
+					total: LATENT_MIN_TRIES,
+					progress: Math.min(1, ms / LATENT_BUDGET_MS, tries / LATENT_MIN_TRIES),
 				},
 			});
-		report(0);
+		report(0, 0);
 		const abandoned = () => this.job !== run || this.current !== s; // the mode left, or another edit began
 		try {
 			await solver.begin({ code: start, cond: base.cond, pins, inPlace: false }, s.frames);
 			let worst = Infinity,
-				steps = 0;
-			while (performance.now() - started < LATENT_BUDGET_MS && worst > LATENT_TOLERANCE_CM) {
+				steps = 0,
+				refused = 0;
+			const more = () => performance.now() - started < LATENT_BUDGET_MS || steps < LATENT_MIN_TRIES;
+			while (more() && worst > LATENT_TOLERANCE_CM && refused < STUCK_TRIES) {
 				if (abandoned()) return;
-				worst = (await solver.step()).maxResidualCm;
+				const step = await solver.step();
+				worst = step.maxResidualCm;
+				refused = step.accepted ? 0 : refused + 1;
 				steps++;
 				if (abandoned()) return;
-				report(performance.now() - started);
+				report(performance.now() - started, steps);
 			}
 			const frames = s.frames,
 				code = Float32Array.from(solver.code);
@@ -629,7 +636,7 @@ export class IKController {
 	 * LIVE_SLICE_MS (one, on the drag's first move), each decoding one code over the whole
 	 * motion, and the kept try's motion is shown (no undo step: the drag's is beginDrag's). After
 	 * release it goes on alike until the pins are met, it is stuck, or LATENT_BUDGET_MS has
-	 * passed; the last decode shown is the edit.
+	 * passed with at least LATENT_MIN_TRIES tries; the last decode shown is the edit.
 	 */
 	private async runLive(s: IKSession): Promise<void> {
 		const base = this.latent!,
@@ -678,7 +685,8 @@ export class IKController {
 			else await solver.begin(problem, frames);
 			let releasedAt = Number.NaN,
 				refused = 0, // tries refused in a row since the last kept one
-				moved = false; // the pointer has moved since the drag began
+				moved = false, // the pointer has moved since the drag began
+				stepsAtRelease = 0;
 			while (!abandoned()) {
 				if (live.moved) {
 					live.moved = false;
@@ -686,7 +694,10 @@ export class IKController {
 					refused = 0;
 					solver.retarget(this.latentPins(s, kept).map((p) => p.target));
 				}
-				if (live.released && Number.isNaN(releasedAt)) releasedAt = performance.now();
+				if (live.released && Number.isNaN(releasedAt)) {
+					releasedAt = performance.now();
+					stepsAtRelease = steps;
+				}
 				if (!moved) {
 					if (live.released) break; // let go without a move: nothing to solve
 					await new Promise<void>((wake) => {
@@ -712,7 +723,8 @@ export class IKController {
 				if (!(await show())) return;
 				// met, or stuck (an unreachable target): nothing to do until the pointer moves or lets go
 				const still = worst <= LATENT_TOLERANCE_CM || refused >= STUCK_TRIES;
-				if (live.released && (still || performance.now() - releasedAt >= LATENT_BUDGET_MS)) break;
+				const spent = performance.now() - releasedAt >= LATENT_BUDGET_MS && steps - stepsAtRelease >= LATENT_MIN_TRIES;
+				if (live.released && (still || spent)) break;
 				if (!live.released && still && !live.moved)
 					await new Promise<void>((wake) => {
 						live.wake = wake;

@@ -55,7 +55,7 @@ export interface IKSessionView {
 
 /** A clip edit solving in slices (ui/ik/controller.ts). */
 export interface IKJob {
-	// latent: `solved` and `total` count milliseconds of solving; live: a drag solving through the model (no progress to count)
+	// latent: `solved` counts tries, `total` the fewest it makes; live: a drag solving through the model (no progress to count)
 	kind: 'sequence' | 'foot-lock' | 'latent' | 'live';
 	solved: number;
 	total: number;

@@ -60,7 +60,7 @@ function describe_edit(edit: ClipEdit | null): string {
 
 /** The clip section's status line: a running edit's progress, a request's notice, or the last edit. */
 export function clip_status(ik: IKState): string {
-	if (ik.job?.kind === 'latent') return `Solving through the model: ${ik.job.solved} of ${ik.job.total} ms…`;
+	if (ik.job?.kind === 'latent') return `Solving through the model: ${ik.job.solved} tries…`;
 	if (ik.job?.kind === 'live') return 'Solving through the model as you drag; it refines when you let go…';
 	if (ik.job !== null)
 		return `${ik.job.kind === 'foot-lock' ? 'Locking feet' : 'Re-solving'}: frame ${ik.job.solved} of ${ik.job.total}…`;
