@@ -130,12 +130,13 @@ export class IKView {
 	 * (the per-frame edit a solve through the model is compared with); null hides it.
 	 */
 	showBeside(clip: Clip | null, frame: number): void {
-		if (clip === this.beside?.clip && frame === this.beside.frame) return;
+		const shown = this.beside;
+		if (clip === null ? shown === null : clip === shown?.clip && frame === shown.frame) return; // unchanged: no redraw
 		if (clip === null) {
 			this.beside = null;
 			this.besideView.object.visible = false;
 		} else {
-			if (clip !== this.beside?.clip) this.besideView.setClip(clip, 'reference', this.size);
+			if (clip !== shown?.clip) this.besideView.setClip(clip, 'reference', this.size);
 			this.beside = { clip, frame };
 			this.besideView.showFrame(Math.max(0, Math.min(clip.frames - 1, frame)));
 			this.besideView.object.visible = true;
