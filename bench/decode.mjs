@@ -23,7 +23,8 @@
  *   frame is bench/first_frame.mjs's.
  *
  * Options: THREADS=1 (or any N) to force onnxruntime-web's thread count; CHROMIUM=/path;
- * --loaded to write the results of a loaded machine, marked.
+ * --loaded to write the results of a loaded machine, marked; --quick for one round, written
+ * to bench/results/decode-quick.json (not committed).
  */
 import { existsSync, mkdirSync, readFileSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
@@ -37,7 +38,8 @@ import { wasm_probe } from './wasm_probe.mjs';
 
 const ROOT = fileURLToPath(new URL('..', import.meta.url));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
-const ROUNDS = 4,
+const QUICK = process.argv.includes('--quick'); // one round, written to decode-quick.json (not committed), never refused
+const ROUNDS = QUICK ? 1 : 4,
 	REPS_SEQ = 15,
 	REPS_GRID = 5,
 	WARMUP = 5; // per round and model
@@ -149,7 +151,7 @@ async function main() {
 	const manifest = JSON.parse(readFileSync(join(ROOT, 'public/models/manifest.json'), 'utf8'));
 	const models = manifest.models.map((m) => m.id);
 	if (models.length === 0) throw new Error('the manifest ships no models');
-	const start = quiet_start('bench:decode', { committed: true });
+	const start = quiet_start('bench:decode', { committed: !QUICK });
 	const app = await serve_built_app();
 	const url = app.url;
 	measuring(start); // after the build, which raises the load by itself
@@ -207,8 +209,9 @@ async function main() {
 		console.log(`  goals: ≤ 5 ms per 120-frame sequence, ≤ 60 ms per 25-sequence grid (session.run)`);
 		if (problems.length > 0) console.log(`  page problems: ${problems.join(' | ')}`);
 		mkdirSync(join(ROOT, 'bench/results'), { recursive: true });
-		writeFileSync(join(ROOT, 'bench/results/decode.json'), results_json(result, 'bench/results/decode.json'));
-		console.log('  wrote bench/results/decode.json');
+		const file = `bench/results/decode${QUICK ? '-quick' : ''}.json`;
+		writeFileSync(join(ROOT, file), results_json(result, file));
+		console.log(`  wrote ${file}`);
 	} finally {
 		await browser.close();
 		await app.close();
