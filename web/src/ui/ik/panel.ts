@@ -89,6 +89,7 @@ export class IKPanel {
 	private readonly live: HTMLInputElement;
 	private readonly keptList: HTMLElement; // the pins the model's motion keeps at other frames, each removable
 	private readonly compare: HTMLInputElement;
+	private keptShown = ''; // what the kept list shows (frames, effectors and busy), so a drag's updates do not rebuild it
 	private readonly liveLabel: HTMLElement;
 	private readonly codeRow: HTMLElement; // the last solve through the model: its code as text, to copy into Explore
 	private readonly codeText: HTMLInputElement;
@@ -392,6 +393,9 @@ export class IKPanel {
 
 	/** The pins kept at other frames: "Kept at frame 31: left hand [Remove]", one row each. */
 	private showKept(kept: { frame: number; effector: number }[], busy: boolean): void {
+		const key = `${busy} ${kept.map((p) => `${p.frame}:${p.effector}`).join(' ')}`;
+		if (key === this.keptShown) return;
+		this.keptShown = key;
 		this.keptList.hidden = kept.length === 0;
 		this.keptList.replaceChildren(
 			...kept.map(({ frame, effector }) => {
