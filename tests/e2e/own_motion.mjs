@@ -128,6 +128,71 @@ export function register_own_motion_tests({ test, until, assert, root }) {
 		);
 	});
 
+	test("own motion: a Mixamo clip's code solved through the model in IK mode (latent-space IK) is exported on the Mixamo skeleton", async ({
+		page,
+	}) => {
+		const id = 'dasae-plus-d8-delta';
+		const sourceText = await readFile(fixture('mixamo-tpose.bvh'), 'utf8');
+		const source = read_bvh(sourceText);
+		const request = () => page.evaluate(() => window.__motionLabExplorer.sceneRequest);
+		const decoded = (n, what) =>
+			until(
+				page,
+				(k) => window.__motionLabExplorer.sceneRequest > k && window.__motionLabExplorer.idle,
+				n,
+				`no new decode after ${what}`,
+			);
+		await page.goto(`${page.url().split('?')[0]}?explore=${id}`);
+		await until(
+			page,
+			(m) =>
+				window.__motionLabExplorer?.ready &&
+				window.__motionLabExplorer.modelId === m &&
+				window.__motionLabExplorer.idle,
+			id,
+			`the explorer did not decode ${id}`,
+		);
+		let n = await request();
+		await drop_file(page, '[data-slot=current]', 'mixamo-tpose.bvh', sourceText);
+		await decoded(n, 'dropping the Mixamo clip on "start from"');
+		n = await request();
+		await page.getByLabel('Keep my clip (residual edits)').uncheck(); // the plain decode of its code: a motion of the model
+		await decoded(n, 'turning residual edits off');
+		if (await page.evaluate(() => window.__motionLab.playing))
+			await page.getByRole('button', { name: 'Pause' }).click();
+		await page.getByRole('button', { name: 'IK' }).click();
+		await until(
+			page,
+			() => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded,
+			null,
+			'IK mode did not start',
+		);
+		await page.getByLabel('pin left hand').check();
+		await page.getByRole('button', { name: 'Solve through the model' }).click();
+		await until(
+			page,
+			() => !window.__motionLabIK.busy && window.__motionLabIK.lastEdit?.kind === 'latent',
+			null,
+			'solving through the model did not finish',
+		);
+		const download = page.waitForEvent('download');
+		await page.getByRole('button', { name: 'Export on own skeleton' }).click();
+		const file = await download;
+		assert(
+			/^[A-Za-z0-9._-]+_own-skeleton\.bvh$/.test(file.suggestedFilename()),
+			`download named ${file.suggestedFilename()}`,
+		);
+		const exported = read_bvh(await readFile(await file.path(), 'utf8'));
+		assert(
+			exported.names.join() === source.names.join(),
+			`exported joints ${exported.names.length}, source ${source.names.length}`,
+		);
+		assert(Math.abs(exported.frameTime - source.frameTime) < 1e-6, `frame time ${exported.frameTime}`);
+		const frames = await page.evaluate(() => window.__motionLabIK.frames);
+		assert(exported.rows.length === frames, `${exported.rows.length} frames exported, the solved motion has ${frames}`);
+		console.log(`      ${file.suggestedFilename()}: ${exported.names.length} Mixamo joints, ${frames} frames`);
+	});
+
 	test('own motion: the Mixamo clip restyled by DASAE is exported on the Mixamo skeleton with its joints, frame rate and root travel, and loads again', async ({
 		page,
 	}) => {

@@ -29,12 +29,15 @@ export function clip_bvh_on_own_skeleton(dataset: DatasetSkeleton, clip: Clip, o
 	return write_bvh(own_skeleton_bvh(own, dataset, clip.encoded.poses, clip.encoded.root0, clip.frameTime));
 }
 
+/** `text` as a part of a file name: runs of anything but letters, digits, '.', '_' and '-' become one '-'. */
+export const file_safe = (text: string): string => text.replace(/[^A-Za-z0-9._-]+/g, '-').replace(/^-+|-+$/g, '');
+
 /**
  * 'motion-lab_casae-delta_elderly_CC-BY-NC-4.0.bvh': model, an optional tag, the data
  * licence; an export on the user's skeleton adds 'on-<its file>'.
  */
 export function export_file_name(modelId: string, tag: string | null, ownSource: string | null = null): string {
-	const safe = (text: string) => text.replace(/[^A-Za-z0-9._-]+/g, '-').replace(/^-+|-+$/g, '');
+	const safe = file_safe;
 	const on = ownSource === null ? [] : [`on-${safe(ownSource.replace(/\.bvh$/i, ''))}`];
 	return (
 		['motion-lab', safe(modelId), ...(tag ? [safe(tag)] : []), ...on, LICENCE_TAG].filter((p) => p !== '').join('_') +

@@ -35,6 +35,7 @@ import { Lifecycle } from '../lifecycle';
 import { Settle } from '../settle';
 import { LatestOnly } from '../../model/onnx_client';
 import { explorer_main_clip, explorer_model, own_skeleton_of } from '../explorer/explorer_state';
+import { file_safe } from '../explorer/export';
 import { condition } from '../explorer/scene';
 import { format_code } from '../../model/code_text';
 import { KINDS } from '../../model/model_kinds';
@@ -446,7 +447,7 @@ export class IKController {
 				download_text(write_bvh(s.toBvh()), 'ik-pose.bvh');
 				break;
 			case 'exportClip': {
-				const stem = (this.source?.name ?? 'ik').replace(EDIT_SUFFIX, '').replace(/\.bvh$/i, '');
+				const stem = file_safe((this.source?.name ?? 'ik').replace(EDIT_SUFFIX, '').replace(/\.bvh$/i, '')) || 'ik';
 				const own = request.own ? this.own : null,
 					motion = s.motion;
 				if (own !== null && motion !== null && this.source !== null) {
