@@ -15,6 +15,7 @@ import { join } from 'node:path';
 import { archive_missing, OTHER_PERFORMERS, unpack_clips } from '../../scripts/dataset_archive.mjs';
 import { set_strength, until_classified } from './classified.mjs';
 import { drop_file } from './drop.mjs';
+import { open_explorer } from './explorer.mjs';
 
 /** Joint names, their offsets, frame time and each frame's first three channels (the root's position) of a BVH text. */
 function read_bvh(text) {
@@ -142,16 +143,7 @@ export function register_own_motion_tests({ test, until, assert, root }) {
 				n,
 				`no new decode after ${what}`,
 			);
-		await page.goto(`${page.url().split('?')[0]}?explore=${id}`);
-		await until(
-			page,
-			(m) =>
-				window.__motionLabExplorer?.ready &&
-				window.__motionLabExplorer.modelId === m &&
-				window.__motionLabExplorer.idle,
-			id,
-			`the explorer did not decode ${id}`,
-		);
+		await open_explorer(page, until, id);
 		let n = await request();
 		await drop_file(page, '[data-slot=current]', 'mixamo-tpose.bvh', sourceText);
 		await decoded(n, 'dropping the Mixamo clip on "start from"');
