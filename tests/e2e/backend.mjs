@@ -36,19 +36,19 @@ export function register_backend_tests({ test, until, assert, root, launch }) {
 		return (await page.locator('.about-panel .backend').textContent()) ?? '';
 	};
 
-	/** The first model's decoder fixture cases (both shapes) run in the page's worker, against PyTorch's outputs. */
-	async function decoder_matches_pytorch(page, how) {
+	/** The shown model's (`model`, a manifest entry) decoder fixture cases (both shapes) run in the page's worker, against PyTorch's outputs. */
+	async function decoder_matches_pytorch(page, how, model = first) {
 		const { module: fx } = await runnerImport(join(root, 'tests/web/model_fixtures.ts'));
-		const fixture = JSON.parse(readFileSync(join(root, `tests/fixtures/models/${first.id}.json`), 'utf8'));
-		fx.check_fixture(fixture, first.id);
+		const fixture = JSON.parse(readFileSync(join(root, `tests/fixtures/models/${model.id}.json`), 'utf8'));
+		fx.check_fixture(fixture, model.id);
 		let worst = 0;
 		for (const c of fixture.decoder) {
-			const out = (await run_in_page(page, 'decoder', fx.generate_inputs(c, first.decoder.inputs)))[c.output.name];
+			const out = (await run_in_page(page, 'decoder', fx.generate_inputs(c, model.decoder.inputs)))[c.output.name];
 			const diff = fx.compare_output(out, c.output),
 				D = c.output.dims[2];
 			assert(
 				diff.dims && diff.sampled <= fx.TOLERANCE && diff.sums <= fx.TOLERANCE * D && diff.absSums <= fx.TOLERANCE * D,
-				`${first.id} decoder [${c.batch}, ${c.frames}] ${how} differs from PyTorch: ${JSON.stringify(diff)}`,
+				`${model.id} decoder [${c.batch}, ${c.frames}] ${how} differs from PyTorch: ${JSON.stringify(diff)}`,
 			);
 			worst = Math.max(worst, diff.sampled);
 		}
@@ -157,15 +157,32 @@ export function register_backend_tests({ test, until, assert, root, launch }) {
 		}
 	});
 
-	test('backend: ?backend=webgpu on a WebGPU adapter decodes there, matching PyTorch', async ({ page }) => {
+	test('backend: ?backend=webgpu on a WebGPU adapter decodes there, matching PyTorch, and so does a model chosen after', async ({
+		page,
+	}) => {
 		const gpu = await webgpu_page(`${base(page)}?explore&backend=webgpu`);
 		try {
 			await chosen(gpu.page, 'for ?backend=webgpu with an adapter');
 			const c = await choice(gpu.page);
 			assert(c.backend === 'webgpu' && c.failure === null, `WebGPU was not used: ${JSON.stringify(c)}`);
 			const worst = await decoder_matches_pytorch(gpu.page, 'on WebGPU');
+			// a decoder loaded after the switch opens on WebGPU too
+			const next = manifest.models[1];
+			await gpu.page.getByLabel('Model', { exact: true }).selectOption(next.id);
+			await until(
+				gpu.page,
+				(m) =>
+					window.__motionLabExplorer.modelId === m &&
+					window.__motionLabExplorer.ready &&
+					window.__motionLabExplorer.idle,
+				next.id,
+				`selecting ${next.id} did not finish`,
+			);
+			const worstNext = await decoder_matches_pytorch(gpu.page, 'on WebGPU, loaded after the switch', next);
 			assert(gpu.problems.length === 0, gpu.problems.join('\n'));
-			console.log(`      WebGPU (${c.adapter}) decodes within ${worst.toExponential(1)} of PyTorch`);
+			console.log(
+				`      WebGPU (${c.adapter}) decodes within ${worst.toExponential(1)} of PyTorch (${next.id}, loaded after: ${worstNext.toExponential(1)})`,
+			);
 		} finally {
 			await gpu.browser.close();
 		}

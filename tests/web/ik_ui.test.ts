@@ -12,6 +12,7 @@ import { decoded_clips } from '../../web/src/model/onnx_service';
 import { parse_bvh } from '../../web/src/skeleton/bvh';
 import { clip_requests, decode_batch, scene_from_clips } from '../../web/src/ui/explorer/scene';
 import { IKController } from '../../web/src/ui/ik/controller';
+import { ik_actions } from '../../web/src/ui/ik/ik_actions';
 import { load_own_motion } from '../../web/src/retarget/own_motion';
 import { clip_status } from '../../web/src/ui/ik/panel';
 import { current_frame, initial_state, shown_clip } from '../../web/src/ui/state';
@@ -203,6 +204,41 @@ describe('the IK mode (ui/ik/)', () => {
 		store.dispatch('loadBvh', { text: synthetic, source: 'again.bvh' });
 		expect(store.getState().ik.active).toBe(false);
 		expect(controller.session).toBeNull();
+	});
+
+	it('while a live drag solves, only its own moves reach the session; a kept pin is removed only when listed', async () => {
+		const { store } = app();
+		store.dispatch('toggleIK');
+		await until_priors(store);
+		const base = store.getState();
+		const live = { ...base, ik: { ...base.ik, job: { kind: 'live' as const, solved: 0, total: 0, progress: 0 } } };
+		const target: [number, number, number] = [10, 100, 20];
+		expect(ik_actions.ikDrag(live, { effector: HAND, target }).ik.request).toEqual({
+			kind: 'drag',
+			effector: HAND,
+			target,
+		});
+		expect(ik_actions.ikDragEnd(live).ik.request).toEqual({ kind: 'dragEnd' });
+		expect(ik_actions.ikPin(live, { effector: 3, pinned: true })).toBe(live);
+		expect(ik_actions.ikApplyLatent(live)).toBe(live);
+		const solving = {
+			...live,
+			ik: { ...live.ik, job: { kind: 'latent' as const, solved: 3, total: 60, progress: 0.05 } },
+		};
+		expect(ik_actions.ikDrag(solving, { effector: HAND, target })).toBe(solving); // a solve on release takes no drags
+		// the mean pose has no kept pins and cannot be solved through a model: nothing to remove
+		expect(base.ik.session?.kept).toEqual([]);
+		expect(ik_actions.ikRemoveConstraint(base, { frame: 0, effector: HAND })).toBe(base);
+		const listed = {
+			...base,
+			ik: { ...base.ik, session: { ...base.ik.session!, latent: '', kept: [{ frame: 4, effector: HAND }] } },
+		};
+		expect(ik_actions.ikRemoveConstraint(listed, { frame: 4, effector: 2 })).toBe(listed);
+		expect(ik_actions.ikRemoveConstraint(listed, { frame: 4, effector: HAND }).ik.request).toEqual({
+			kind: 'removeConstraint',
+			frame: 4,
+			effector: HAND,
+		});
 	});
 
 	it('missing prior tables: MGIK and GP stay disabled with the reason, JDLS and CCD work', async () => {
