@@ -89,35 +89,33 @@ function live_goals(r) {
 		g = INTERACTIVE_GOALS;
 	if (live?.p95_gap_ms === undefined) return [];
 	const first = r.slider_single.p95_total_ms + g.live_first_over_slider_ms;
+	const row = (what, value, limit) => [
+		`live latent-space IK drag, ${what}`,
+		`${ms(value)} ms`,
+		`≤ ${ms(limit)} ms`,
+		value <= limit,
+	];
 	return [
-		[
-			'live latent-space IK drag, gap between decodes drawn while dragging, p95',
-			`${ms(live.p95_gap_ms)} ms`,
-			`≤ ${g.live_gap_p95_ms} ms`,
-			live.p95_gap_ms <= g.live_gap_p95_ms,
-		],
-		[
-			"live latent-space IK drag, first update after the drag starts, p95 (the slider's p95 in this run + 20 ms)",
-			`${ms(live.p95_first_update_ms)} ms`,
-			`≤ ${ms(first)} ms`,
-			live.p95_first_update_ms <= first,
-		],
+		row('gap between decodes drawn while dragging, p95', live.p95_gap_ms, g.live_gap_p95_ms),
+		row(
+			"first update after the drag starts, p95 (the slider's p95 in this run + 20 ms)",
+			live.p95_first_update_ms,
+			first,
+		),
 		// as for the sliders: the page's own part, the browser's frame work on the software rasteriser taken out
 		...(live.p95_gap_page_ms === undefined
 			? []
 			: [
-					[
-						"live latent-space IK drag, gap between decodes drawn, p95 of the page's part (the browser's frame work taken out)",
-						`${ms(live.p95_gap_page_ms)} ms`,
-						`≤ ${g.live_gap_p95_ms} ms`,
-						live.p95_gap_page_ms <= g.live_gap_p95_ms,
-					],
-					[
-						"live latent-space IK drag, first update, p95 of the page's part (the browser's frame work taken out)",
-						`${ms(live.p95_first_update_page_ms)} ms`,
-						`≤ ${ms(first)} ms`,
-						live.p95_first_update_page_ms <= first,
-					],
+					row(
+						"gap between decodes drawn, p95 of the page's part (the browser's frame work taken out)",
+						live.p95_gap_page_ms,
+						g.live_gap_p95_ms,
+					),
+					row(
+						"first update, p95 of the page's part (the browser's frame work taken out)",
+						live.p95_first_update_page_ms,
+						first,
+					),
 				]),
 	];
 }

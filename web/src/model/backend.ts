@@ -56,6 +56,11 @@ export type BackendStatus =
 	| { phase: 'measuring'; requested: BackendRequest }
 	| { phase: 'chosen'; choice: BackendChoice };
 
+/** WASM with nothing measured: asked for by ?backend=wasm, or `failure` said why WebGPU was not tried. */
+export function wasm_choice(requested: BackendRequest, failure: string | null = null): BackendChoice {
+	return { backend: 'wasm', requested, adapter: null, timings: [], maxDifference: null, failure };
+}
+
 /** `?backend=` as typed; anything else is 'auto'. */
 export function read_backend_request(value: string | null): BackendRequest {
 	return (BACKEND_REQUESTS as readonly (string | null)[]).includes(value) ? (value as BackendRequest) : 'auto';

@@ -9,7 +9,7 @@
  *   controller.encodeBvh(text, 'walk.bvh', 'style');   // a DASAE style source
  *   controller.dispose();
  */
-import { type BackendChoice, type BackendRequest, probe_cases } from '../../model/backend';
+import { type BackendChoice, type BackendRequest, probe_cases, wasm_choice } from '../../model/backend';
 import { load_atlas } from '../../model/atlas';
 import { measure_familiarity } from '../../model/familiarity';
 import { fetch_verified } from '../../io/fetch_verified';
@@ -118,12 +118,7 @@ export class ExplorerController {
 		const requested = options.backend;
 		this.store.dispatch('explorerBackend', {
 			status:
-				requested === 'wasm'
-					? {
-							phase: 'chosen',
-							choice: { backend: 'wasm', requested, adapter: null, timings: [], maxDifference: null, failure: null },
-						}
-					: { phase: 'pending', requested },
+				requested === 'wasm' ? { phase: 'chosen', choice: wasm_choice(requested) } : { phase: 'pending', requested },
 		});
 		this.life.follow(store, (state, previous) => this.onChange(state, previous));
 	}
@@ -402,7 +397,7 @@ export class ExplorerController {
 			choice = await this.client.probe(session_key(model.id, 'decoder'), probe_cases(batch.feeds), mode);
 		} catch (error) {
 			const failure = error_text(error); // the worker itself failed; decoding goes on as before
-			choice = { backend: 'wasm', requested, adapter: null, timings: [], maxDifference: null, failure };
+			choice = wasm_choice(requested, failure);
 		}
 		this.store.dispatch('explorerBackend', { status: { phase: 'chosen', choice } });
 	}

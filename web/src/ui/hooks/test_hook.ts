@@ -469,8 +469,8 @@ function ik_hook(store: Store, viewer: Viewer, ik: IK): IKHook {
 			return ik.controller.livePreviews;
 		},
 		besideJoints(frame) {
-			const clip = state().compare ? ik.controller.comparison?.clip : undefined;
-			if (clip === undefined) return null;
+			const clip = state().compare ? ik.controller.comparison : null;
+			if (clip === null) return null;
 			const joints = clip.skeleton.names.length;
 			return Array.from(clip.positions.subarray(3 * joints * frame, 3 * joints * (frame + 1)));
 		},

@@ -81,6 +81,11 @@ const PREPARE_SETTLE_MS = 150;
 // Refused in a row this often (λ₁ grown 2⁵⁵-fold by Nielsen's rule, or to maxDamping), the target is out of reach from here
 const STUCK_TRIES = 10;
 
+/** A latent solve can stop: its dragged pins met, or stuck. */
+const settled = (worstCm: number, refused: number): boolean => worstCm <= LATENT_TOLERANCE_CM || refused >= STUCK_TRIES;
+/** It has had its time: LATENT_BUDGET_MS and LATENT_MIN_TRIES, both. */
+const spent = (ms: number, tries: number): boolean => ms >= LATENT_BUDGET_MS && tries >= LATENT_MIN_TRIES;
+
 /** The explorer's decoder of a model as latent-space IK decodes it (ui/explorer/controller.ts batch_decode). */
 export type LatentDecoders = (model: ModelInfo) => BatchDecode;
 
@@ -136,13 +141,6 @@ interface Preparation {
 	poses: Float64Array;
 	frame: number;
 	ready: Promise<Prepared | null>; // null: it failed (the drag then linearises itself)
-}
-
-/** The per-frame edit (IKSession.perFrameEdit) of the pins a solve through the model met, to draw beside it. */
-export interface Comparison {
-	clip: Clip; // the edited motion, from the same start as the solved one
-	solver: string; // the per-frame solver
-	frame: number; // the key frame
 }
 
 /** What one decode shown mid-drag cost: the slice's tries before it, and the decode and the showing of it (ms). */
@@ -221,7 +219,7 @@ export class IKController {
 	private latentReason = ''; // why the source cannot be solved through the explorer's model ('' when it can)
 	private readonly codes = new WeakMap<Float64Array, Float32Array>(); // the code each motion's poses (ClipMotion.poses) decode
 	private readonly constraints = new WeakMap<Float64Array, LatentPin[]>(); // the pins each of those motions was solved to meet
-	private readonly comparisons = new WeakMap<Float64Array, Comparison>(); // and the per-frame edit of the same pins, beside it
+	private readonly comparisons = new WeakMap<Float64Array, Clip>(); // and the per-frame edit of the same pins (perFrameEdit), beside it
 	private readonly life = new Lifecycle();
 
 	constructor(
@@ -236,7 +234,7 @@ export class IKController {
 	}
 
 	/** The per-frame edit of the same pins beside the session's motion, when it was solved through the model. */
-	get comparison(): Comparison | null {
+	get comparison(): Clip | null {
 		const poses = this.current?.motion?.poses;
 		return (poses && this.comparisons.get(poses)) ?? null;
 	}
@@ -534,8 +532,7 @@ export class IKController {
 			let worst = Infinity,
 				steps = 0,
 				refused = 0;
-			const more = () => performance.now() - started < LATENT_BUDGET_MS || steps < LATENT_MIN_TRIES;
-			while (more() && worst > LATENT_TOLERANCE_CM && refused < STUCK_TRIES) {
+			while (!spent(performance.now() - started, steps) && !settled(worst, refused)) {
 				if (abandoned()) return;
 				const step = await solver.step();
 				worst = step.maxResidualCm;
@@ -574,7 +571,7 @@ export class IKController {
 		const poses = s.perFrameEdit(from, before, after);
 		const name = `${source.name} (per-frame ${s.solver})`;
 		const clip = clip_from_poses(s.dataset, poses, from.root0, name, source.encoded!.spec);
-		this.comparisons.set(solved, { clip: { ...clip, frameTime: source.frameTime }, solver: s.solver, frame: s.frame });
+		this.comparisons.set(solved, { ...clip, frameTime: source.frameTime });
 	}
 
 	/**
@@ -710,7 +707,7 @@ export class IKController {
 				const until = performance.now() + (previews === 0 ? 0 : LIVE_SLICE_MS);
 				worst = Math.max(...solver.distances());
 				tries = solveMs = 0;
-				while (worst > LATENT_TOLERANCE_CM && !live.moved && refused < STUCK_TRIES) {
+				while (!settled(worst, refused) && !live.moved) {
 					const t = performance.now();
 					const step = await solver.step();
 					solveMs += performance.now() - t;
@@ -723,9 +720,8 @@ export class IKController {
 				}
 				if (!(await show())) return;
 				// met, or stuck (an unreachable target): nothing to do until the pointer moves or lets go
-				const still = worst <= LATENT_TOLERANCE_CM || refused >= STUCK_TRIES;
-				const spent = performance.now() - releasedAt >= LATENT_BUDGET_MS && steps - stepsAtRelease >= LATENT_MIN_TRIES;
-				if (live.released && (still || spent)) break;
+				const still = settled(worst, refused);
+				if (live.released && (still || spent(performance.now() - releasedAt, steps - stepsAtRelease))) break;
 				if (!live.released && still && !live.moved)
 					await new Promise<void>((wake) => {
 						live.wake = wake;

@@ -60,6 +60,6 @@ export class IK {
 		const handle = state.ik.job === null || state.ik.job.kind === 'live'; // a live drag keeps the handle it drags
 		this.view.show({ selected: handle ? state.ik.selected : -1, ghost: state.ik.ghost });
 		const comparison = state.ik.compare ? this.controller.comparison : null;
-		this.view.showBeside(comparison?.clip ?? null, session.frame);
+		this.view.showBeside(comparison, session.frame);
 	}
 }
