@@ -20,6 +20,7 @@ import { fetch_verified, read_file_ref } from '../io/fetch_verified';
 import { EFFECTOR_NAMES } from '../skeleton/skeleton';
 import { EFFECTOR_COUNT, FULL_MASK, TARGET_DIM } from './chain';
 import { cholesky_factor, cholesky_forward, cholesky_logdet, cholesky_solve } from './linalg';
+import { MixKernel, trapezoid_size } from './mix_kernel';
 
 export const PRIOR_FORMAT = 'motion-lab-ik-prior';
 export const PRIOR_VERSION = 1;
@@ -123,75 +124,7 @@ export async function load_ik_prior(entry: JsonObject, manifestUrl: URL): Promis
 export interface CovarianceRows {
 	perm: Int32Array; // [60] the coordinates of L in their order, then the others in ascending order
 	l: number; // |L|
-	tables: Float64Array; // [M * (60 l − l(l − 1)/2)], the file's float32 values widened (exactly), as mix_tables reads them
-}
-
-/**
- * The weighted sum of table rows, Σⱼ weights[j] tables[j], over the rows j with a nonzero
- * weight, written as the upper trapezoid of a matrix of `width` columns: table entry p of
- * segment r (r < segments, width − r entries each, segment after segment) goes to
- * out[r · width + r + p]. One segment of `width` entries is a plain vector (αᵀk*); 60
- * segments of 60 columns, the packed upper triangle of Σ*; l segments, Σ*[L, :] (the
- * lower-left l × l corner is left for the caller to mirror).
- *
- * Every entry is the sum in ascending j, rounded as a plain loop over j would give (the
- * first product is stored rather than added to 0, and a short last group is padded with
- * zero weights; both can only turn a −0 into +0). Hand-unrolled over four rows because
- * this is MGIK's largest per-frame cost (αᵀk* over M × (60 + M), Σ* over ~27 clusters kept
- * at M = 100, ~3 at M = 10): out is then loaded and stored once per four multiply-adds
- * instead of once per one, ~2.5× faster in V8. `active` [M] is scratch. Tables are always
- * Float64Array (the covariances widened from the file's float32 once, at load): called with
- * both element kinds, V8 compiled one polymorphic loop for the two, and Σ*[L, :] took twice
- * as long as with doubles alone (41 → ~20 µs per solve at M = 10, three clusters kept).
- */
-function mix_tables(
-	weights: ArrayLike<number>,
-	tables: Float64Array,
-	segments: number,
-	width: number,
-	active: Int32Array,
-	out: Float64Array,
-): void {
-	const size = segments * width - (segments * (segments - 1)) / 2;
-	let count = 0;
-	for (let j = 0; j < active.length; j++) if (weights[j] !== 0.0) active[count++] = j;
-	for (let t = 0; t < Math.max(count, 1); t += 4) {
-		// rows past the last active one: zero weight (on any valid row; with no active row at all, zeros)
-		const pad = count > 0 ? active[count - 1] : 0;
-		const j0 = count > 0 ? active[t] : 0,
-			j1 = t + 1 < count ? active[t + 1] : pad,
-			j2 = t + 2 < count ? active[t + 2] : pad,
-			j3 = t + 3 < count ? active[t + 3] : pad;
-		const w0 = count > 0 ? weights[j0] : 0.0,
-			w1 = t + 1 < count ? weights[j1] : 0.0,
-			w2 = t + 2 < count ? weights[j2] : 0.0,
-			w3 = t + 3 < count ? weights[j3] : 0.0;
-		const b0 = j0 * size,
-			b1 = j1 * size,
-			b2 = j2 * size,
-			b3 = j3 * size;
-		for (let r = 0, p = 0; r < segments; r++) {
-			const end = (r + 1) * width;
-			if (t === 0) {
-				for (let o = r * (width + 1); o < end; o++, p++) {
-					let acc = w0 * tables[b0 + p];
-					acc += w1 * tables[b1 + p];
-					acc += w2 * tables[b2 + p];
-					acc += w3 * tables[b3 + p];
-					out[o] = acc;
-				}
-			} else {
-				for (let o = r * (width + 1); o < end; o++, p++) {
-					let acc = out[o];
-					acc += w0 * tables[b0 + p];
-					acc += w1 * tables[b1 + p];
-					acc += w2 * tables[b2 + p];
-					acc += w3 * tables[b3 + p];
-					out[o] = acc;
-				}
-			}
-		}
-	}
+	tablesAt: number; // where in the prior's MixKernel memory its tables lie: [M * (60 l − l(l − 1)/2)], the file's float32 values widened (exactly)
 }
 
 /** GP prediction and Gaussian arithmetic on one prior; scratch is allocated here, once. */
@@ -199,12 +132,12 @@ export class GPPrior {
 	readonly tables: PriorTables;
 	readonly clusters: number;
 	readonly dim: number;
-	private readonly alphas: (Float64Array | null)[] = new Array(MASKS).fill(null);
-	private readonly packed: Float64Array; // tables.covariancesPacked widened to doubles (mix_tables reads one element kind)
+	private readonly kernel: MixKernel; // the mixture sums, and the tables they read (mix_kernel.ts)
+	private readonly alphas: number[] = new Array(MASKS).fill(-1); // where α of each pinned subset lies in the kernel's memory, −1 until built
+	private readonly packedAt: number; // tables.covariancesPacked widened to doubles, in the kernel's memory
 	private readonly rowStart: Int32Array; // packed index of (i, i)
 	private readonly k: Float64Array;
 	private readonly raw: Float64Array; // [60 + M] αᵀ k*: μ*, then the smoother weights
-	private readonly active: Int32Array; // [M] clusters with a nonzero k*_j or weight
 	private readonly chol: Float64Array;
 	private readonly z: Float64Array;
 
@@ -212,21 +145,21 @@ export class GPPrior {
 		this.tables = tables;
 		this.clusters = tables.clusters;
 		this.dim = tables.dim;
-		this.alphas[FULL_MASK] = tables.alphaFull;
-		this.packed = Float64Array.from(tables.covariancesPacked);
 		const n = this.dim;
+		this.kernel = new MixKernel(this.clusters, Math.max(n * n, n + this.clusters));
+		this.alphas[FULL_MASK] = this.kernel.store(tables.alphaFull);
+		this.packedAt = this.kernel.store(tables.covariancesPacked);
 		this.rowStart = new Int32Array(n).map((_, i) => i * n - (i * (i - 1)) / 2);
 		this.k = new Float64Array(this.clusters);
 		this.raw = new Float64Array(this.dim + this.clusters);
-		this.active = new Int32Array(this.clusters);
 		this.chol = new Float64Array(n * n);
 		this.z = new Float64Array(n);
 	}
 
-	/** (K_S + σ_S² I)⁻¹ [M | I] for the pinned subset `mask`, rebuilt on first use. */
-	alpha(mask: number): Float64Array {
+	/** (K_S + σ_S² I)⁻¹ [M | I] for the pinned subset `mask`: where it lies in the kernel's memory (built on first use). */
+	private alpha(mask: number): number {
 		const cached = this.alphas[mask];
-		if (cached) return cached;
+		if (cached >= 0) return cached;
 		const { clusters: m, dim } = this;
 		const { centroidEffectors: e, hyper, means } = this.tables;
 		const length = hyper[3 * mask],
@@ -258,8 +191,8 @@ export class GPPrior {
 			cholesky_solve(kk, m, column, column);
 			for (let j = 0; j < m; j++) alpha[j * width + c] = column[j];
 		}
-		this.alphas[mask] = alpha;
-		return alpha;
+		this.alphas[mask] = this.kernel.store(alpha);
+		return this.alphas[mask];
 	}
 
 	/**
@@ -269,7 +202,7 @@ export class GPPrior {
 	predict(target: ArrayLike<number>, mask: number, mean: Float64Array, weights: Float64Array): void {
 		const { clusters: m, dim, k, raw } = this;
 		const { centroidEffectors: e, hyper, counts, weightFloor } = this.tables;
-		const alpha = this.alpha(mask);
+		const alphaAt = this.alpha(mask);
 		const length = hyper[3 * mask],
 			amplitude = hyper[3 * mask + 1];
 		const scale = -0.5 / (length * length),
@@ -286,7 +219,7 @@ export class GPPrior {
 			k[j] = amp2 * Math.exp(scale * d2);
 		}
 		// [μ* | w] = αᵀ k*: the rows of α weighted by k* and summed (α read contiguously); w_j = raw[60 + j]
-		mix_tables(k, alpha, 1, dim + m, this.active, raw);
+		this.kernel.mix(k, alphaAt, 1, dim + m, raw);
 		for (let a = 0; a < dim; a++) mean[a] = raw[a];
 		let total = 0.0;
 		// biome-ignore lint/complexity/useMathMinMax: NaN > 0 is false, so a NaN weight counts as 0 here; Math.max would carry the NaN into total
@@ -317,7 +250,7 @@ export class GPPrior {
 	 */
 	covariance(weights: ArrayLike<number>, out: Float64Array): Float64Array {
 		const n = this.dim;
-		mix_tables(weights, this.packed, n, n, this.active, out);
+		this.kernel.mix(weights, this.packedAt, n, n, out);
 		for (let r = 1; r < n; r++) for (let c = 0; c < r; c++) out[r * n + c] = out[c * n + r];
 		return out;
 	}
@@ -333,17 +266,16 @@ export class GPPrior {
 	covariance_rows(weights: ArrayLike<number>, layout: CovarianceRows, out: Float64Array): Float64Array {
 		const n = this.dim,
 			{ l } = layout;
-		mix_tables(weights, layout.tables, l, n, this.active, out);
+		this.kernel.mix(weights, layout.tablesAt, l, n, out);
 		for (let r = 1; r < l; r++) for (let c = 0; c < r; c++) out[r * n + c] = out[c * n + r];
 		return out;
 	}
 
 	/** The tables covariance_rows needs for the coordinate set `order` (L, its rows in that order). */
 	covariance_layout(order: Int32Array): CovarianceRows {
-		const { clusters: m, dim: n, rowStart } = this;
-		const packed = this.packed,
-			l = order.length,
-			full = packed.length / m;
+		const { clusters: m, dim: n, rowStart, kernel } = this;
+		const l = order.length,
+			full = trapezoid_size(n, n);
 		const perm = new Int32Array(n),
 			inL = new Uint8Array(n);
 		order.forEach((c, r) => {
@@ -351,7 +283,7 @@ export class GPPrior {
 			inL[c] = 1;
 		});
 		for (let c = 0, r = l; c < n; c++) if (!inL[c]) perm[r++] = c;
-		const size = l * n - (l * (l - 1)) / 2,
+		const size = trapezoid_size(l, n),
 			source = new Int32Array(size);
 		for (let r = 0, p = 0; r < l; r++) {
 			for (let c = r; c < n; c++) {
@@ -360,9 +292,12 @@ export class GPPrior {
 				source[p++] = rowStart[a] + b - a;
 			}
 		}
-		const tables = new Float64Array(m * size);
-		for (let j = 0; j < m; j++) for (let p = 0; p < size; p++) tables[j * size + p] = packed[j * full + source[p]];
-		return { perm, l, tables };
+		const tablesAt = kernel.alloc(m * size),
+			memory = kernel.f64(),
+			packed = this.packedAt;
+		for (let j = 0; j < m; j++)
+			for (let p = 0; p < size; p++) memory[tablesAt + j * size + p] = memory[packed + j * full + source[p]];
+		return { perm, l, tablesAt };
 	}
 
 	/** log N(θ | μ*, Σ*) for a covariance from `covariance` (one 60 × 60 Cholesky). */

@@ -1,0 +1,1 @@
+export declare function mix_wasm_source(): Promise<string>;
