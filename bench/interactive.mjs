@@ -74,21 +74,25 @@ const PARTS = [
 	'toWorkerMs',
 	'fromWorkerMs',
 	'frameWorkMs',
+	'inputMs',
 ];
 
 /**
  * p50 and p95 of every part the samples have, and their count; for a decode's samples also
  * `page`: event → drawn less the main thread's time in the browser's own frame work (on the
  * software rasteriser, drawing and reading back the WebGL canvas), the part the page's code
- * and the worker are answerable for, per sample before the quantiles.
+ * and the worker are answerable for, per sample before the quantiles. For IK drags `own`
+ * too: the page's code alone (solve, state update and render()).
  */
 function summary(samples, pending) {
 	const out = { samples: samples.length, waiting_at_the_end: pending };
 	const values_of = (part) =>
 		part === 'pageMs'
 			? samples.filter((s) => s.frameWorkMs !== undefined).map((s) => s.totalMs - s.frameWorkMs)
-			: samples.map((s) => s[part]).filter((v) => v !== undefined);
-	for (const part of [...PARTS, 'pageMs']) {
+			: part === 'ownMs'
+				? samples.filter((s) => s.inputMs !== undefined).map((s) => s.solveMs + s.stateMs + s.renderMs)
+				: samples.map((s) => s[part]).filter((v) => v !== undefined);
+	for (const part of [...PARTS, 'pageMs', 'ownMs']) {
 		const values = values_of(part);
 		if (values.length === 0) continue;
 		const name = part.replace(/Ms$/, '');
@@ -439,7 +443,15 @@ async function main() {
 				`  ${name.padEnd(26)} total p50 ${String(s.p50_total_ms).padStart(7)} p95 ${String(s.p95_total_ms).padStart(7)} ms · ` +
 					`solve ${s.p50_solve_ms} / state ${s.p50_state_ms} / render ${s.p50_render_ms} / other ${s.p50_other_ms} (p50, ${s.samples} samples)`,
 			);
-		if (!SLIDERS) for (const solver of SOLVERS) row(`IK drag ${solver}`, ik[solver]);
+		if (!SLIDERS)
+			for (const solver of SOLVERS) {
+				const s = ik[solver];
+				row(`IK drag ${solver}`, s);
+				console.log(
+					`    event → first listener p50/p95 ${s.p50_input_ms}/${s.p95_input_ms} ms · the browser's frame work in the sample ${s.p50_frameWork_ms}/${s.p95_frameWork_ms} · ` +
+						`less that frame work ${s.p50_page_ms}/${s.p95_page_ms} · the page's code (solve, state, render()) ${s.p50_own_ms}/${s.p95_own_ms} ms`,
+				);
+			}
 		row('slider, single view', single);
 		row('slider, 5 × 5 grid', grid);
 		for (const [name, s] of [
