@@ -15,8 +15,19 @@
  *   npm run bench:first-frame -- --quick            # 2 loads each, writes first-frame-quick.json
  *
  * Writes bench/results/first-frame.json: per build and network, every load's time, the median,
- * and for the median load when each file on the path finished arriving and the main thread's
- * long tasks (> 50 ms, the Long Tasks API) before the frame.
+ * and for the median load when each file on the path finished arriving, the main thread's
+ * long tasks (> 50 ms, the Long Tasks API) before the frame, and, from a Chromium trace of
+ * the load (categories toplevel and gpu), the main thread's time before the frame split into
+ * the page's own work and the software rasteriser's:
+ *
+ *   busy_ms      the page's main thread running tasks (the union of its RunTask events)
+ *   gpu_wait_ms  of it, blocked on the GPU process (command-buffer waits: shader compiles
+ *                and links, glReadPixels of the WebGL canvas for the software compositor)
+ *   own_ms       busy − gpu_wait: the page's own work (its script, style, layout), the
+ *                issue's "the page's own part ≤ 1.0 s"
+ *   worker_ms    the decoder worker's thread running tasks (runtime start-up, sessions, decodes)
+ *
+ * each for the median load and as medians over the loads (main_thread_medians).
  */
 import { execSync } from 'node:child_process';
 import { mkdirSync, mkdtempSync, readFileSync, rmSync, symlinkSync, writeFileSync } from 'node:fs';
@@ -68,11 +79,63 @@ async function build_commit(ref) {
 	return { tree, outDir };
 }
 
+/** Total length of the union of intervals [start, end) (µs), clipped to `end`. */
+function covered(intervals, until) {
+	let sum = 0,
+		reached = -Infinity;
+	for (const [a, b] of intervals.sort((x, y) => x[0] - y[0])) {
+		const from = Math.max(a, reached),
+			to = Math.min(b, until);
+		if (to > from) sum += to - from;
+		reached = Math.max(reached, b);
+	}
+	return sum;
+}
+
+/** The header's busy_ms, gpu_wait_ms, own_ms and worker_ms from the load's trace, up to `ms` after its navigation start. */
+function main_thread_split(trace, ms) {
+	const start = trace.find(
+		(e) =>
+			e.name === 'navigationStart' &&
+			e.args?.data?.isLoadingMainFrame &&
+			e.args.data.documentLoaderURL?.includes('?explore'),
+	);
+	if (start === undefined) throw new Error('the trace has no navigationStart for the ?explore page');
+	const names = new Map(
+		trace.filter((e) => e.name === 'thread_name' && e.pid === start.pid).map((e) => [e.tid, e.args.name]),
+	);
+	const end = start.ts + 1000 * ms;
+	const spans = (tid, pattern) =>
+		trace
+			.filter((e) => e.pid === start.pid && e.tid === tid && e.ph === 'X' && e.ts >= start.ts && pattern.test(e.name))
+			.map((e) => [e.ts, e.ts + e.dur]);
+	// the decoder worker: the busiest worker thread (onnxruntime-web's own threads are workers too)
+	const workers = [...names].filter(([, name]) => name === 'DedicatedWorker thread').map(([tid]) => tid);
+	const busy = covered(spans(start.tid, /RunTask/), end),
+		wait = covered(
+			spans(start.tid, /WaitForGetOffset|WaitForToken|WaitForCmd|ReadPixels|CommandBufferHelper::Finish/),
+			end,
+		);
+	return {
+		busy_ms: round(busy / 1000),
+		gpu_wait_ms: round(wait / 1000),
+		own_ms: round((busy - wait) / 1000),
+		worker_ms: round(Math.max(0, ...workers.map((tid) => covered(spans(tid, /RunTask/), end))) / 1000),
+	};
+}
+
 async function cold_load(browser, url, network) {
 	const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
 	const page = await context.newPage();
+	const cdp = await context.newCDPSession(page);
+	const trace = [];
+	cdp.on('Tracing.dataCollected', (d) => trace.push(...d.value));
+	const traced = new Promise((resolve) => cdp.once('Tracing.tracingComplete', resolve));
+	await cdp.send('Tracing.start', {
+		traceConfig: { includedCategories: ['toplevel', 'gpu', 'blink.user_timing', 'loading', '__metadata'] },
+		transferMode: 'ReportEvents',
+	});
 	if (network) {
-		const cdp = await context.newCDPSession(page);
 		await cdp.send('Network.enable');
 		await cdp.send('Network.emulateNetworkConditions', network);
 	}
@@ -95,6 +158,8 @@ async function cold_load(browser, url, network) {
 		origin: performance.timeOrigin,
 		tasks: window.__longTasks,
 	}));
+	await cdp.send('Tracing.end');
+	await traced;
 	const arrived = {};
 	let bytes = 0; // as sent (compressed), every file before the frame
 	for (const request of finished) {
@@ -113,6 +178,7 @@ async function cold_load(browser, url, network) {
 		arrived,
 		bytes,
 		long_tasks_ms: round(before.reduce((a, [, d]) => a + d, 0)),
+		main_thread: main_thread_split(trace, ms),
 		longest_tasks: before
 			.sort((a, b) => b[1] - a[1])
 			.slice(0, LONG_TASKS)
@@ -151,13 +217,16 @@ async function main() {
 		const ms = loads.map((l) => l.ms),
 			m = median(ms);
 		const at = loads.find((l) => l.ms === m);
+		const split = (key) => median(loads.map((l) => l.main_thread[key]));
 		return {
 			median_ms: m,
 			runs_ms: ms,
+			main_thread_medians: Object.fromEntries(Object.keys(at.main_thread).map((key) => [key, split(key)])),
 			median_load: {
 				arrivals_ms: at.arrived,
 				bytes: at.bytes,
 				long_tasks_ms: at.long_tasks_ms,
+				main_thread: at.main_thread,
 				longest_tasks: at.longest_tasks,
 			},
 		};
@@ -184,7 +253,7 @@ async function main() {
 	for (const [network, r] of Object.entries(result.results)) {
 		for (const build of ['before', 'after']) {
 			console.log(
-				`  ${network.padEnd(12)} ${build.padEnd(6)} median ${String(r[build].median_ms).padStart(6)} ms  (${r[build].runs_ms.join(', ')})  arrivals ${JSON.stringify(r[build].median_load.arrivals_ms)}; main-thread tasks > 50 ms: ${r[build].median_load.long_tasks_ms} ms`,
+				`  ${network.padEnd(12)} ${build.padEnd(6)} median ${String(r[build].median_ms).padStart(6)} ms  (${r[build].runs_ms.join(', ')})  arrivals ${JSON.stringify(r[build].median_load.arrivals_ms)}; main-thread tasks > 50 ms: ${r[build].median_load.long_tasks_ms} ms; main thread (medians) ${JSON.stringify(r[build].main_thread_medians)}`,
 			);
 		}
 	}

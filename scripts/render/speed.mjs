@@ -27,6 +27,8 @@ export const INTERACTIVE_GOALS = {
 };
 /** Navigation → first decoded frame drawn, median of the cold loads (ms). */
 export const FIRST_FRAME_GOALS = { local: 1500, '20mbit-40ms': 5000 };
+/** The speed issue's "in any case the page's own part ≤ 1.0 s": the main thread's own work before the first frame. */
+export const FIRST_FRAME_OWN_GOAL_MS = 1000;
 const IK_SOLVERS = ['JDLS', 'MGIK-10', 'MGIK-100'];
 const LOCK_SOLVERS = ['JDLS', 'MGIK-100'];
 const NETWORK_NAMES = {
@@ -73,6 +75,7 @@ export function interactive_goals(r) {
 					`≤ ${goal} ms`,
 					s.p95_page_ms <= goal,
 				])),
+		...ik_page_goals(r),
 		...live_goals(r),
 		...LOCK_SOLVERS.map((s) => [
 			`foot lock on ${int(r.foot_lock.clip.frames)} frames, ${s}, p50`,
@@ -80,6 +83,21 @@ export function interactive_goals(r) {
 			`≤ ${fixed(g.foot_lock_1800_ms / 1000, 0)} s`,
 			r.foot_lock[s].p50_total_ms <= g.foot_lock_1800_ms,
 		]),
+	];
+}
+
+/** An IK drag's p95 with the browser's frame work taken out, when the run measured it (files before it did not). */
+function ik_page_goals(r) {
+	if (IK_SOLVERS.some((s) => r.ik_drag[s].p95_page_ms === undefined)) return [];
+	const slowest = IK_SOLVERS.reduce((a, b) => (r.ik_drag[b].p95_page_ms > r.ik_drag[a].p95_page_ms ? b : a)),
+		goal = INTERACTIVE_GOALS.ik_drag_p95_ms;
+	return [
+		[
+			"IK drag, p95 of the page's part (the browser's frame work taken out; slowest solver)",
+			`${ms(r.ik_drag[slowest].p95_page_ms)} ms (${slowest})`,
+			`≤ ${goal} ms`,
+			r.ik_drag[slowest].p95_page_ms <= goal,
+		],
 	];
 }
 
@@ -178,6 +196,18 @@ function interactive_table(ctx) {
 						`of a first update, all but ${ms(live.p50_first_update_page_ms)} / ${ms(live.p95_first_update_page_ms)} ms.`);
 	const single = r.slider_single,
 		grid = r.slider_grid;
+	const ikText = IK_SOLVERS.every((s) => r.ik_drag[s].p50_input_ms !== undefined)
+		? '\n\nAn IK drag, split (p50 / p95, ms): ' +
+			IK_SOLVERS.map((s) => {
+				const d = r.ik_drag[s];
+				return (
+					`${s}: from the event's timestamp to its first listener ${ms(d.p50_input_ms)} / ${ms(d.p95_input_ms)} (Chromium holds pointer moves for the next frame), ` +
+					`the browser's frame work within the sample ${ms(d.p50_frameWork_ms)} / ${ms(d.p95_frameWork_ms)}, the sample less that work ${ms(d.p50_page_ms)} / ${ms(d.p95_page_ms)}, ` +
+					`the page's code alone (solve, state update, render()) ${ms(d.p50_own_ms)} / ${ms(d.p95_own_ms)}`
+				);
+			}).join('; ') +
+			'. What is left beyond the frame work and the page\'s code is the wait for the display\'s next frame.'
+		: '';
 	return [
 		table(
 			[
@@ -204,7 +234,8 @@ function interactive_table(ctx) {
 			'); for a foot lock the solving summed over its ~12 ms slices. ' +
 			'State update: the input handler and the store (for a slider also the scene assembly). The rest: waiting for the decode in flight ' +
 			'(a newer slider position replaces one still waiting) and for the next animation frame, and for a foot lock what the page did between its slices (each slice is its own task).' +
-			liveText,
+			liveText +
+			ikText,
 		'',
 		source(INTERACTIVE),
 	].join('\n');
@@ -234,9 +265,20 @@ export function first_frame_goals(f) {
 		.map(([n, goal]) => [n, f.results[n].after.median_ms, goal, f.results[n].after.median_ms <= goal]);
 }
 
+/** The page's own part per network, where the run split the main thread (files before it did not): [network, median own ms, met]. */
+export function first_frame_own_goals(f) {
+	return Object.keys(FIRST_FRAME_GOALS)
+		.filter((n) => f.results[n]?.after.main_thread_medians)
+		.map((n) => {
+			const own = f.results[n].after.main_thread_medians.own_ms;
+			return [n, own, own <= FIRST_FRAME_OWN_GOAL_MS];
+		});
+}
+
 function first_frame_block(ctx) {
 	const f = ctx.maybe_json(FIRST_FRAME);
 	if (f === null) return not_measured(FIRST_FRAME, 'npm run bench:first-frame');
+	const split = Object.values(f.results).some((r) => r.after.main_thread_medians);
 	const rows = Object.entries(f.results).flatMap(([network, r]) =>
 		['before', 'after'].map((build) => [
 			NETWORK_NAMES[network] ?? network,
@@ -249,6 +291,14 @@ function first_frame_block(ctx) {
 				.join(', '),
 			fixed(r[build].median_load.bytes / 1e6, 2),
 			int(r[build].median_load.long_tasks_ms),
+			...(split
+				? [
+						r[build].main_thread_medians
+							? ['busy_ms', 'gpu_wait_ms', 'own_ms'].map((k) => int(r[build].main_thread_medians[k])).join(' / ')
+							: '—',
+						r[build].main_thread_medians ? int(r[build].main_thread_medians.worker_ms) : '—',
+					]
+				: []),
 		]),
 	);
 	const goals = first_frame_goals(f);
@@ -277,18 +327,41 @@ function first_frame_block(ctx) {
 				'median load: file arrived at (ms)',
 				'MB sent before it',
 				'main-thread tasks > 50 ms before it (ms)',
+				...(split
+					? [
+							'main thread before it: busy / blocked on the GPU process / own work (ms, medians)',
+							'decoder worker busy before it (ms, median)',
+						]
+					: []),
 			],
 			rows,
 		),
 		'',
+		...(split
+			? [
+					"From a Chromium trace of each load: the page's main thread running tasks before the first frame, of that the time blocked on the GPU process " +
+						'(command-buffer waits: SwiftShader compiling and linking shaders, and the WebGL canvas read back for the software compositor), ' +
+						"and the rest, the page's own work (script, style, layout); beside it the decoder worker's busy time, which runs alongside " +
+						'(bench/first_frame.mjs says how each is measured).',
+					'',
+				]
+			: []),
 		table(
 			['goal', 'measured (after)', 'target', 'verdict'],
-			goals.map(([n, value, goal, ok]) => [
-				`first decoded frame, ${NETWORK_NAMES[n] ?? n}, median`,
-				`${int(value)} ms`,
-				`≤ ${fixed(goal / 1000, 1)} s`,
-				verdict(ok),
-			]),
+			[
+				...goals.map(([n, value, goal, ok]) => [
+					`first decoded frame, ${NETWORK_NAMES[n] ?? n}, median`,
+					`${int(value)} ms`,
+					`≤ ${fixed(goal / 1000, 1)} s`,
+					verdict(ok),
+				]),
+				...first_frame_own_goals(f).map(([n, own, ok]) => [
+					`the page's own work on the main thread before the first frame, ${NETWORK_NAMES[n] ?? n}, median`,
+					`${int(own)} ms`,
+					`≤ ${fixed(FIRST_FRAME_OWN_GOAL_MS / 1000, 1)} s`,
+					verdict(ok),
+				]),
+			],
 		),
 		'',
 		...wire.flatMap((w) => [w, '']),
@@ -307,6 +380,9 @@ export function speed_headline_rows(ctx) {
 			lock = g.filter((row) => row[0].startsWith('foot lock'));
 		rows.push(
 			['IK drag, event → drawn, p95 (slowest solver)', g[0][1], `${g[0][2]}: ${verdict(g[0][3])}`],
+			...g
+				.filter((row) => row[0].startsWith('IK drag, p95 of the page'))
+				.map((row) => ["IK drag, p95 of the page's part (the browser's frame work taken out)", row[1], `${row[2]}: ${verdict(row[3])}`]),
 			[
 				'Latent slider, event → drawn, p95: single view / 5 × 5 grid',
 				`${g[1][1]} / ${g[2][1]}`,
@@ -346,6 +422,13 @@ export function speed_headline_rows(ctx) {
 				`≤ ${fixed(goal / 1000, 1)} s: ${verdict(ok)}`,
 			]);
 		}
+		const own = first_frame_own_goals(f);
+		if (own.length > 0)
+			rows.push([
+				`First decoded frame: the page's own main-thread work before it (the time blocked on the GPU process taken out), ${own.map(([n]) => (n === 'local' ? 'local' : '20 Mbit/s')).join(' / ')}`,
+				own.map(([, v]) => `${int(v)} ms`).join(' / '),
+				`≤ ${fixed(FIRST_FRAME_OWN_GOAL_MS / 1000, 1)} s: ${own.map(([, , ok]) => verdict(ok)).join(' / ')}`,
+			]);
 	}
 	return rows;
 }

@@ -2,8 +2,8 @@
  * The built site as a static host serves it: scripts/precompress.mjs writes brotli and gzip
  * copies that decompress to the original, scripts/static_server.mjs sends them with
  * Content-Encoding (and the isolation headers only when asked), and the decoder worker's
- * runtime download (model/onnx_service.ts fetch_runtime) reports its progress and returns the
- * decompressed bytes.
+ * runtime download (model/onnx_service.ts runtime_fetch) reports its progress and passes the
+ * decompressed bytes on as a stream WebAssembly compiles as it arrives.
  */
 import { mkdtempSync, mkdirSync, readdirSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { get } from 'node:http';
@@ -13,7 +13,8 @@ import { brotliDecompressSync, gunzipSync } from 'node:zlib';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import { precompress_folder } from '../../scripts/precompress.mjs';
 import { serve_static } from '../../scripts/static_server.mjs';
-import { fetch_runtime, type RuntimeProgress } from '../../web/src/model/onnx_service';
+import { MIX_WASM_BASE64 } from '../../web/src/ik/mix_wasm';
+import { runtime_fetch, type RuntimeProgress } from '../../web/src/model/onnx_service';
 
 const site = mkdtempSync(join(tmpdir(), 'motion-lab-site-'));
 const cache = mkdtempSync(join(tmpdir(), 'motion-lab-precompress-'));
@@ -54,6 +55,7 @@ describe('precompressed static site', () => {
 		writeFileSync(join(site, 'noise.bin'), noise);
 		writeFileSync(join(site, 'tiny.js'), 'x');
 		writeFileSync(join(site, 'ort', 'ort-wasm-simd-threaded.wasm'), runtime);
+		writeFileSync(join(site, 'ort', 'module.bin'), Buffer.from(MIX_WASM_BASE64, 'base64')); // a real module, served as octet-stream
 		precompress_folder(site, cache);
 		isolated = await serve_static(site);
 		plain = await serve_static(site, { isolation: false });
@@ -97,16 +99,29 @@ describe('precompressed static site', () => {
 		expect((await raw(`${plain.url}..%2F..%2Fetc%2Fpasswd`)).status).toBe(404);
 	});
 
-	it('fetch_runtime returns the decompressed runtime and reports its progress up to the whole', async () => {
-		await expect(fetch_runtime(`${plain.url}ort/none.wasm`, 1, () => undefined)).rejects.toThrow(/HTTP 404/);
+	it('runtime_fetch passes the runtime through as application/wasm, reporting its progress up to the whole', async () => {
+		const url = `${plain.url}ort/ort-wasm-simd-threaded.wasm`;
 		const seen: RuntimeProgress[] = [];
-		const bytes = await fetch_runtime(`${plain.url}ort/ort-wasm-simd-threaded.wasm`, runtime.length, (p) =>
-			seen.push(p),
-		);
-		expect(Buffer.from(bytes).equals(Buffer.from(runtime))).toBe(true);
+		const counted = runtime_fetch(fetch, url, runtime.length, (p) => seen.push(p));
+		await expect(
+			runtime_fetch(fetch, `${plain.url}ort/none.wasm`, 1, () => undefined)(`${plain.url}ort/none.wasm`),
+		).rejects.toThrow(/HTTP 404; the WASM runtime is missing/);
+		const other = await counted(`${plain.url}noise.bin`);
+		expect(Buffer.from(await other.arrayBuffer()).equals(Buffer.from(noise))).toBe(true);
+		expect(seen).toEqual([]); // other files are not counted
+		const response = await counted(url);
+		expect(response.headers.get('Content-Type')).toBe('application/wasm');
+		expect(Buffer.from(await response.arrayBuffer()).equals(Buffer.from(runtime))).toBe(true);
 		expect(seen.length).toBeGreaterThan(1);
 		for (let i = 1; i < seen.length; i++) expect(seen[i].loaded).toBeGreaterThanOrEqual(seen[i - 1].loaded);
 		expect(seen.at(-1)).toEqual({ loaded: runtime.length, total: runtime.length });
 		expect(seen.every((p) => p.total === runtime.length)).toBe(true);
+	});
+
+	it("runtime_fetch's response compiles as it streams (WebAssembly.compileStreaming), whatever type the host sent", async () => {
+		const url = `${plain.url}ort/module.bin`;
+		await expect(WebAssembly.compileStreaming(fetch(url))).rejects.toThrow(); // not labelled application/wasm
+		const module = await WebAssembly.compileStreaming(runtime_fetch(fetch, url, 1, () => undefined)(url));
+		expect(WebAssembly.Module.exports(module).map((e) => e.name)).toEqual(['memory', 'mix']);
 	});
 });

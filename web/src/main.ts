@@ -5,7 +5,7 @@ import { Viewer } from './render/viewer';
 import { AboutPanel } from './ui/about_panel';
 import { ClipPanel } from './ui/clip_panel';
 import { ErrorBanner } from './ui/error_banner';
-import { Explorer } from './ui/explorer/explorer';
+import { Explorer, explorer_controller } from './ui/explorer/explorer';
 import { FileOpener } from './ui/file_open';
 import { IK } from './ui/ik/ik';
 import { Analyse } from './ui/analyse/analyse';
@@ -21,6 +21,7 @@ import { install_test_hooks } from './ui/hooks/test_hook';
 
 const store = new Store(initial_state());
 const manifest = load_manifest(new URL('models/manifest.json', document.baseURI));
+const explorerController = explorer_controller(store, manifest); // first: with ?explore its worker starts loading now
 const layout = create_layout(document.getElementById('app')!);
 const viewer = new Viewer(layout.viewport);
 const opener = new FileOpener(layout.toolbar, layout.root, store);
@@ -36,7 +37,7 @@ const parts: { dispose(): void }[] = [
 ];
 // IK solves through the explorer's decoders (latent-space IK) once both exist: the closure runs on a click, after both are made
 const ik = new IK(layout, store, viewer.stage, manifest, (model) => explorer.controller.batch_decode(model));
-const explorer = new Explorer(layout, store, viewer.stage, manifest);
+const explorer = new Explorer(layout, store, viewer.stage, explorerController);
 parts.push(
 	ik,
 	explorer,

@@ -99,41 +99,52 @@ export const ORT_WASM_FILE = 'ort-wasm-simd-threaded.wasm';
 const PROGRESS_STEP = 256 * 1024; // bytes between progress messages
 
 /**
- * The WASM runtime's bytes, fetched here rather than by onnxruntime-web so the download can be
- * reported; `total` when the response does not say (it is compressed: Content-Length counts
- * the compressed bytes). ORT then compiles them from env.wasm.wasmBinary.
+ * A fetch that counts the WASM runtime's bytes as they arrive, so its download can be
+ * reported while onnxruntime-web fetches the runtime itself: its loader then compiles it with
+ * WebAssembly.instantiateStreaming as the bytes come in. (Given the bytes in
+ * env.wasm.wasmBinary, it could only start compiling after the last one had arrived and been
+ * copied.) Every other URL goes to `base` unchanged. `total` when the response does not say
+ * (it is compressed: Content-Length counts the compressed bytes). The runtime's response is
+ * labelled application/wasm, which streaming compilation requires.
  */
-export async function fetch_runtime(
-	url: string,
+export function runtime_fetch(
+	base: typeof fetch,
+	runtimeUrl: string,
 	total: number,
 	progress: (p: RuntimeProgress) => void,
-): Promise<Uint8Array> {
-	const response = await fetch(url);
-	if (!response.ok || response.body === null)
-		throw new Error(`${url}: HTTP ${response.status}; the WASM runtime is missing`);
-	const length =
-		response.headers.get('Content-Encoding') === null ? Number(response.headers.get('Content-Length')) : NaN;
-	const expected = length > 0 ? length : total;
-	const chunks: Uint8Array[] = [];
-	let loaded = 0,
-		reported = 0;
-	const reader = response.body.getReader();
-	for (let read = await reader.read(); !read.done; read = await reader.read()) {
-		chunks.push(read.value);
-		loaded += read.value.length;
-		if (loaded - reported >= PROGRESS_STEP) {
-			reported = loaded;
-			progress({ loaded, total: Math.max(expected, loaded) });
-		}
-	}
-	const bytes = new Uint8Array(loaded);
-	let at = 0;
-	for (const chunk of chunks) {
-		bytes.set(chunk, at);
-		at += chunk.length;
-	}
-	progress({ loaded, total: loaded });
-	return bytes;
+): typeof fetch {
+	return async (input, init) => {
+		const url = typeof input === 'string' ? input : input instanceof URL ? input.href : input.url;
+		const response = await base(input, init);
+		if (new URL(url, runtimeUrl).href !== runtimeUrl) return response;
+		if (!response.ok || response.body === null)
+			throw new Error(`${runtimeUrl}: HTTP ${response.status}; the WASM runtime is missing`);
+		const length =
+			response.headers.get('Content-Encoding') === null ? Number(response.headers.get('Content-Length')) : NaN;
+		const expected = length > 0 ? length : total;
+		let loaded = 0,
+			reported = 0;
+		const counter = new TransformStream<Uint8Array, Uint8Array>({
+			transform(chunk, controller) {
+				loaded += chunk.length;
+				if (loaded - reported >= PROGRESS_STEP) {
+					reported = loaded;
+					progress({ loaded, total: Math.max(expected, loaded) });
+				}
+				controller.enqueue(chunk);
+			},
+			flush() {
+				progress({ loaded, total: loaded });
+			},
+		});
+		const headers = new Headers(response.headers);
+		headers.set('Content-Type', 'application/wasm');
+		return new Response(response.body.pipeThrough(counter), {
+			status: response.status,
+			statusText: response.statusText,
+			headers,
+		});
+	};
 }
 
 /** A one-node ONNX model (Identity, x [1] → y [1]): loading it starts the WASM runtime while the page still fetches models. */
@@ -263,21 +274,26 @@ export class OnnxService {
 				configure_runtime(ort, { wasmBase: request.wasmBase, threads });
 				this.wasmBase = request.wasmBase;
 				this.threads = threads;
-				if (this.runtime !== null) {
-					ort.env.wasm.wasmBinary = await fetch_runtime(
+				const plain = globalThis.fetch;
+				if (this.runtime !== null)
+					globalThis.fetch = runtime_fetch(
+						plain.bind(globalThis),
 						new URL(ORT_WASM_FILE, request.wasmBase).href,
 						this.runtime.bytes,
 						this.runtime.progress,
 					);
+				try {
+					const warmup = await create_session(
+						ort,
+						Uint8Array.from(atob(WARMUP_MODEL), (c) => c.charCodeAt(0)),
+						'warm-up model',
+						['x'],
+						['y'],
+					);
+					await warmup.release();
+				} finally {
+					globalThis.fetch = plain; // the runtime is compiled: nothing else fetches it
 				}
-				const warmup = await create_session(
-					ort,
-					Uint8Array.from(atob(WARMUP_MODEL), (c) => c.charCodeAt(0)),
-					'warm-up model',
-					['x'],
-					['y'],
-				);
-				await warmup.release();
 				return [{ threads, isolated: this.isolated }, []];
 			}
 			case 'load': {

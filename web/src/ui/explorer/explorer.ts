@@ -4,7 +4,9 @@
  * animation frame while it is showing; ui/hooks/test_hook.ts reads it for the browser tests.
  *
  * URL options: `?explore` opens it at start, `?explore=<model id>` with that model, and the
- * WASM runtime and that model load at once, beside the skeleton and the manifest. Otherwise
+ * WASM runtime and that model load at once, beside the skeleton and the manifest: main.ts makes
+ * the controller (explorer_controller) before the page builds its panels and WebGL context, so
+ * the decoder worker fetches and compiles the runtime while the page does. Otherwise
  * they start loading when the pointer enters the toolbar or Explore gets the focus, so a
  * visit that only views BVH files never downloads them (15 MB).
  * `?threads=N` sets onnxruntime-web's WASM threads (default: the cores, when the page is
@@ -35,6 +37,19 @@ function url_options(): { open: boolean; preferred: string | null; threads: numb
 	};
 }
 
+/** The explorer's controller for the page's URL options; with `?explore` it starts loading at once (ExplorerController.warm). */
+export function explorer_controller(store: Store, manifest: Promise<Manifest>): ExplorerController {
+	const options = url_options();
+	const controller = new ExplorerController(store, manifest, {
+		preferred: options.preferred,
+		threads: options.threads,
+		wasmBase: new URL('ort/', document.baseURI).href,
+		backend: options.backend,
+	});
+	if (options.open) controller.warm();
+	return controller;
+}
+
 export class Explorer {
 	readonly controller: ExplorerController;
 	readonly panel: ExplorerPanel;
@@ -45,17 +60,10 @@ export class Explorer {
 		layout: Layout,
 		private readonly store: Store,
 		stage: Stage,
-		manifest: Promise<Manifest>,
+		controller: ExplorerController, // explorer_controller's
 	) {
 		const options = url_options();
-		this.controller = this.life.own(
-			new ExplorerController(store, manifest, {
-				preferred: options.preferred,
-				threads: options.threads,
-				wasmBase: new URL('ort/', document.baseURI).href,
-				backend: options.backend,
-			}),
-		);
+		this.controller = this.life.own(controller);
 		this.panel = this.life.own(new ExplorerPanel(layout.toolbar, layout.overlay, store, this.controller));
 		this.view = this.life.own(
 			new GridView(stage, layout.viewport, () => (this.panel.element.hidden ? 0 : this.panel.element.offsetWidth + 24)),
