@@ -448,8 +448,7 @@ async function main() {
 				const s = ik[solver];
 				row(`IK drag ${solver}`, s);
 				console.log(
-					`    event → first listener p50/p95 ${s.p50_input_ms}/${s.p95_input_ms} ms · the browser's frame work in the sample ${s.p50_frameWork_ms}/${s.p95_frameWork_ms} · ` +
-						`less that frame work ${s.p50_page_ms}/${s.p95_page_ms} · the page's code (solve, state, render()) ${s.p50_own_ms}/${s.p95_own_ms} ms`,
+					`    event → first listener p50/p95 ${s.p50_input_ms}/${s.p95_input_ms} ms · the page's code (solve, state, render()) ${s.p50_own_ms}/${s.p95_own_ms} ms`,
 				);
 			}
 		row('slider, single view', single);

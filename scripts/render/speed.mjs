@@ -86,17 +86,21 @@ export function interactive_goals(r) {
 	];
 }
 
-/** An IK drag's p95 with the browser's frame work taken out, when the run measured it (files before it did not). */
+/**
+ * An IK drag's p95 of the page's code alone (solve, state update, render()), when the run
+ * split it (files before it did not): the rest of an IK sample is Chromium holding the
+ * pointer move for the next frame (inputMs) and the browser's frame work.
+ */
 function ik_page_goals(r) {
-	if (IK_SOLVERS.some((s) => r.ik_drag[s].p95_page_ms === undefined)) return [];
-	const slowest = IK_SOLVERS.reduce((a, b) => (r.ik_drag[b].p95_page_ms > r.ik_drag[a].p95_page_ms ? b : a)),
+	if (IK_SOLVERS.some((s) => r.ik_drag[s].p95_own_ms === undefined)) return [];
+	const slowest = IK_SOLVERS.reduce((a, b) => (r.ik_drag[b].p95_own_ms > r.ik_drag[a].p95_own_ms ? b : a)),
 		goal = INTERACTIVE_GOALS.ik_drag_p95_ms;
 	return [
 		[
-			"IK drag, p95 of the page's part (the browser's frame work taken out; slowest solver)",
-			`${ms(r.ik_drag[slowest].p95_page_ms)} ms (${slowest})`,
+			"IK drag, p95 of the page's part (its code: solve, state update, render(); slowest solver)",
+			`${ms(r.ik_drag[slowest].p95_own_ms)} ms (${slowest})`,
 			`≤ ${goal} ms`,
-			r.ik_drag[slowest].p95_page_ms <= goal,
+			r.ik_drag[slowest].p95_own_ms <= goal,
 		],
 	];
 }
@@ -201,12 +205,11 @@ function interactive_table(ctx) {
 			IK_SOLVERS.map((s) => {
 				const d = r.ik_drag[s];
 				return (
-					`${s}: from the event's timestamp to its first listener ${ms(d.p50_input_ms)} / ${ms(d.p95_input_ms)} (Chromium holds pointer moves for the next frame), ` +
-					`the browser's frame work within the sample ${ms(d.p50_frameWork_ms)} / ${ms(d.p95_frameWork_ms)}, the sample less that work ${ms(d.p50_page_ms)} / ${ms(d.p95_page_ms)}, ` +
-					`the page's code alone (solve, state update, render()) ${ms(d.p50_own_ms)} / ${ms(d.p95_own_ms)}`
+					`${s}: from the event's timestamp to its first listener ${ms(d.p50_input_ms)} / ${ms(d.p95_input_ms)}, ` +
+					`the page's code (solve, state update, render()) ${ms(d.p50_own_ms)} / ${ms(d.p95_own_ms)}`
 				);
 			}).join('; ') +
-			'. What is left beyond the frame work and the page\'s code is the wait for the display\'s next frame.'
+			". The rest of a sample is the pointer move's wait for the next frame: Chromium dispatches pointer moves at the start of a frame, so the page's handler runs up to a frame interval after the event's timestamp."
 		: '';
 	return [
 		table(
@@ -382,7 +385,11 @@ export function speed_headline_rows(ctx) {
 			['IK drag, event → drawn, p95 (slowest solver)', g[0][1], `${g[0][2]}: ${verdict(g[0][3])}`],
 			...g
 				.filter((row) => row[0].startsWith('IK drag, p95 of the page'))
-				.map((row) => ["IK drag, p95 of the page's part (the browser's frame work taken out)", row[1], `${row[2]}: ${verdict(row[3])}`]),
+				.map((row) => [
+					"IK drag, p95 of the page's part (its code: solve, state update, render())",
+					row[1],
+					`${row[2]}: ${verdict(row[3])}`,
+				]),
 			[
 				'Latent slider, event → drawn, p95: single view / 5 × 5 grid',
 				`${g[1][1]} / ${g[2][1]}`,

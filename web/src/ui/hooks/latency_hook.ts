@@ -18,9 +18,8 @@
  * after the page's own code (style, layout, paint, and on a software rasteriser the WebGL
  * canvas's readback), plus any task queued before that message (input, timers). A frame whose
  * message has not run when the answer arrives counts from its render() to the answer. An IK
- * drag's sample counts the frame work within the whole sample, from the event's timestamp to
- * the render() that draws it; most of it falls before the event's first listener (`inputMs`:
- * Chromium dispatches pointer moves at the start of a frame, after the main thread is free).
+ * drag's sample also records `inputMs`, from the event's timestamp to its first listener:
+ * Chromium dispatches pointer moves at the start of the next frame.
  *
  *   const hook = window.__motionLabLatency;
  *   hook.start('ik');        // IK drags: pointer moves that re-solve
@@ -58,7 +57,7 @@ export interface LatencySample {
 	queueMs?: number; // decode: the rest of the answer: waiting behind the worker's other requests, both messages
 	toWorkerMs?: number; // decode: of queueMs, from the page's postMessage until the worker starts on it
 	fromWorkerMs?: number; // decode: of queueMs, from the worker's reply until the page's handler runs
-	frameWorkMs?: number; // decode: of fromWorkerMs, the main thread busy with the browser's frame work (module comment); ik: of the whole sample
+	frameWorkMs?: number; // decode: of fromWorkerMs, the main thread busy with the browser's frame work (module comment)
 	inputMs?: number; // ik: from the event's timestamp to its first listener (the browser holds input for the next frame)
 	frames?: number; // job: the slices it was solved in (one progress report each)
 }
@@ -220,14 +219,7 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 			}
 			const renderMs = end - start,
 				totalMs = end - p.at;
-			if (kind === 'ik') {
-				// frames before this one, each busy from its render()'s end to its message (still open: until this render)
-				const overlap = (from: number, to: number) => Math.max(0, Math.min(to, start) - Math.max(from, p.at));
-				p.frameWorkMs =
-					frameWork.reduce((sum, f) => sum + overlap(f.end, f.end + f.ms), 0) +
-					renderEnds.reduce((sum, e) => sum + (e < start ? overlap(e, start) : 0), 0);
-				p.inputMs = p.start - p.at;
-			}
+			if (kind === 'ik') p.inputMs = p.start - p.at;
 			samples.push({
 				totalMs,
 				solveMs: p.solveMs,
@@ -244,7 +236,7 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 							frameWorkMs: p.frameWorkMs,
 						}
 					: {}),
-				...(kind === 'ik' ? { frameWorkMs: p.frameWorkMs, inputMs: p.inputMs } : {}),
+				...(kind === 'ik' ? { inputMs: p.inputMs } : {}),
 				...(p.frames !== undefined ? { frames: p.frames } : {}),
 			});
 		}
