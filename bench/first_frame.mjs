@@ -63,6 +63,7 @@ const FILES = {
 	'.atlas.bin': 'atlas codes',
 };
 const LONG_TASKS = 8; // the longest main-thread tasks kept per load
+const TRACE_MARK = 'motion-lab-trace-origin';
 
 const arg = (name, fallback) => (process.argv.includes(name) ? process.argv[process.argv.indexOf(name) + 1] : fallback);
 // The lower median, not stats.mjs's mean of the two middle loads: it must be one of the loads (its arrivals are reported).
@@ -92,15 +93,18 @@ function covered(intervals, until) {
 	return sum;
 }
 
-/** The header's busy_ms, gpu_wait_ms, own_ms and worker_ms from the load's trace, up to `ms` after its navigation start. */
-function main_thread_split(trace, ms) {
-	const start = trace.find(
-		(e) =>
-			e.name === 'navigationStart' &&
-			e.args?.data?.isLoadingMainFrame &&
-			e.args.data.documentLoaderURL?.includes('?explore'),
-	);
-	if (start === undefined) throw new Error('the trace has no navigationStart for the ?explore page');
+/**
+ * The header's busy_ms, gpu_wait_ms, own_ms and worker_ms from the load's trace, up to `ms`
+ * after its navigation start. The page's clock is tied to the trace's by a performance.mark
+ * the init script sets (`markAt`: its startTime), which also names the page's main thread.
+ */
+function main_thread_split(trace, ms, markAt) {
+	const mark = trace
+		.filter((e) => e.name === TRACE_MARK)
+		.sort((a, b) => a.ts - b.ts)
+		.at(-1); // the ?explore document's, not about:blank's
+	if (mark === undefined) throw new Error(`the trace has no ${TRACE_MARK} mark of the page's init script`);
+	const start = { pid: mark.pid, tid: mark.tid, ts: mark.ts - 1000 * markAt };
 	const names = new Map(
 		trace.filter((e) => e.name === 'thread_name' && e.pid === start.pid).map((e) => [e.tid, e.args.name]),
 	);
@@ -142,6 +146,7 @@ async function cold_load(browser, url, network) {
 	const finished = [];
 	page.on('requestfinished', (request) => finished.push(request));
 	// Main-thread tasks over 50 ms (the Long Tasks API): what keeps the page from acting on what has arrived.
+	await page.addInitScript((mark) => performance.mark(mark), TRACE_MARK);
 	await page.addInitScript(() => {
 		window.__longTasks = [];
 		new PerformanceObserver((list) =>
@@ -153,11 +158,15 @@ async function cold_load(browser, url, network) {
 		timeout: 120_000,
 		polling: 20,
 	});
-	const { ms, origin, tasks } = await page.evaluate(() => ({
-		ms: window.__motionLabExplorer.firstFrameMs,
-		origin: performance.timeOrigin,
-		tasks: window.__longTasks,
-	}));
+	const { ms, origin, tasks, markAt } = await page.evaluate(
+		(mark) => ({
+			ms: window.__motionLabExplorer.firstFrameMs,
+			origin: performance.timeOrigin,
+			tasks: window.__longTasks,
+			markAt: performance.getEntriesByName(mark)[0].startTime,
+		}),
+		TRACE_MARK,
+	);
 	await cdp.send('Tracing.end');
 	await traced;
 	const arrived = {};
@@ -178,7 +187,7 @@ async function cold_load(browser, url, network) {
 		arrived,
 		bytes,
 		long_tasks_ms: round(before.reduce((a, [, d]) => a + d, 0)),
-		main_thread: main_thread_split(trace, ms),
+		main_thread: main_thread_split(trace, ms, markAt),
 		longest_tasks: before
 			.sort((a, b) => b[1] - a[1])
 			.slice(0, LONG_TASKS)
