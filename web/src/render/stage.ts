@@ -39,6 +39,20 @@ export function software_webgl(gl: WebGLRenderingContext | WebGL2RenderingContex
 	const info = gl.getExtension('WEBGL_debug_renderer_info');
 	return SOFTWARE_RENDERERS.test(String(gl.getParameter(info === null ? gl.RENDERER : info.UNMASKED_RENDERER_WEBGL)));
 }
+
+/**
+ * Whether this browser's WebGL 2 runs on a software rasteriser, asked of a throwaway context:
+ * multisampling is fixed when a context is made, so three.js's renderer is then made once,
+ * with or without it (making one and then another cost the first frame a whole renderer's
+ * set-up, dozens of synchronous calls to the GPU process).
+ */
+function software_rasteriser(): boolean {
+	const gl = document.createElement('canvas').getContext('webgl2');
+	if (gl === null) return false; // three.js's renderer reports the missing WebGL 2
+	const software = software_webgl(gl);
+	gl.getExtension('WEBGL_lose_context')?.loseContext();
+	return software;
+}
 const _offset = new Vector3();
 
 export class Stage {
@@ -65,17 +79,11 @@ export class Stage {
 	constructor(private readonly container: HTMLElement) {
 		// On a software rasteriser every frame is CPU work beside the decoder worker and the IK
 		// solver; 4× multisampling quadruples its fragment work, so there (only) the renderer is
-		// made again without it (multisampling is fixed when a context is created). There the
-		// shadow is left out too: it draws the scene a second time into a 1024² map every frame,
-		// and its shader variants are most of what the first frame waits for to compile.
-		let renderer = new WebGLRenderer({ antialias: true });
-		this.softwareRendering = software_webgl(renderer.getContext());
-		if (this.softwareRendering) {
-			renderer.dispose();
-			renderer.forceContextLoss();
-			renderer = new WebGLRenderer({ antialias: false });
-		}
-		this.renderer = renderer;
+		// made without it. There the shadow is left out too: it draws the scene a second time
+		// into a 1024² map every frame, and its shader variants are most of what the first frame
+		// waits for to compile.
+		this.softwareRendering = software_rasteriser();
+		this.renderer = new WebGLRenderer({ antialias: !this.softwareRendering });
 		this.renderer.setPixelRatio(this.softwareRendering ? 1 : Math.min(window.devicePixelRatio, 2));
 		this.renderer.shadowMap.enabled = !this.softwareRendering;
 		this.renderer.shadowMap.type = PCFShadowMap;

@@ -19,6 +19,7 @@ import type { AnalyseResult, ExplorerVerdict } from './analyse_state';
 
 /** The CHMM the panel uses: the 2-D style vectors, as in thesis fig. 4.6. */
 export const ANALYSE_MODEL = 'chmm-d2';
+const LOAD_AFTER_MS = 3000;
 
 async function load_model(manifest: Manifest): Promise<PreparedChmm> {
 	if (manifest.chmm === null) throw new Error('the manifest has no CHMMs (python -m training chmm-export)');
@@ -95,19 +96,34 @@ export class AnalyseController {
 	private readonly life = new Lifecycle();
 	private readonly judgeSettle = this.life.own(new Settle()); // the verdict waits for the explorer's scene to settle (ui/settle.ts)
 
+	private loading = false;
+
+	/**
+	 * The CHMM loads once something could use it — the panel opens, a clip is loaded, the
+	 * explorer shows a motion — or LOAD_AFTER_MS after start-up, whichever comes first: its
+	 * parsing and preparation (~0.1 s of main-thread work) stay off the path to the page's
+	 * first frame.
+	 */
 	constructor(
 		private readonly store: Store,
-		manifest: Promise<Manifest>,
+		private readonly manifest: Promise<Manifest>,
 	) {
 		this.life.subscribe(store, (state) => this.update(state));
-		manifest
+		const timer = setTimeout(() => this.load(), LOAD_AFTER_MS);
+		this.life.defer(() => clearTimeout(timer));
+	}
+
+	private load(): void {
+		if (this.loading) return;
+		this.loading = true;
+		this.manifest
 			.then(load_model)
 			.then((prepared) => {
 				this.prepared = prepared;
-				store.dispatch('analyseModel', { status: 'ready', id: prepared.model.id, reason: '' });
+				this.store.dispatch('analyseModel', { status: 'ready', id: prepared.model.id, reason: '' });
 			})
 			.catch((error: Error) =>
-				store.dispatch('analyseModel', { status: 'unavailable', id: null, reason: error.message }),
+				this.store.dispatch('analyseModel', { status: 'unavailable', id: null, reason: error.message }),
 			);
 	}
 
@@ -120,6 +136,7 @@ export class AnalyseController {
 	}
 
 	private update(state: AppState): void {
+		if (state.analyse.open || state.clip !== null || state.explorer.scene !== null) this.load();
 		this.judgeExplorer(state);
 		const clip = shown_clip(state);
 		if (!state.analyse.open || this.prepared === null || clip === null || clip === this.scored) return;
