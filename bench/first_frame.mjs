@@ -96,14 +96,13 @@ function covered(intervals, until) {
 /**
  * The header's busy_ms, gpu_wait_ms, own_ms and worker_ms from the load's trace, up to `ms`
  * after its navigation start. The page's clock is tied to the trace's by a performance.mark
- * the init script sets (`markAt`: its startTime), which also names the page's main thread.
+ * set once the frame is seen (`markAt`: its startTime), which also names the page's main
+ * thread (events of a new renderer's first moments can be missing from the trace, so the
+ * mark is not set at navigation).
  */
 function main_thread_split(trace, ms, markAt) {
-	const mark = trace
-		.filter((e) => e.name === TRACE_MARK)
-		.sort((a, b) => a.ts - b.ts)
-		.at(-1); // the ?explore document's, not about:blank's
-	if (mark === undefined) throw new Error(`the trace has no ${TRACE_MARK} mark of the page's init script`);
+	const mark = trace.find((e) => e.name === TRACE_MARK);
+	if (mark === undefined) throw new Error(`the trace has no ${TRACE_MARK} mark`);
 	const start = { pid: mark.pid, tid: mark.tid, ts: mark.ts - 1000 * markAt };
 	const names = new Map(
 		trace.filter((e) => e.name === 'thread_name' && e.pid === start.pid).map((e) => [e.tid, e.args.name]),
@@ -146,7 +145,6 @@ async function cold_load(browser, url, network) {
 	const finished = [];
 	page.on('requestfinished', (request) => finished.push(request));
 	// Main-thread tasks over 50 ms (the Long Tasks API): what keeps the page from acting on what has arrived.
-	await page.addInitScript((mark) => performance.mark(mark), TRACE_MARK);
 	await page.addInitScript(() => {
 		window.__longTasks = [];
 		new PerformanceObserver((list) =>
@@ -163,7 +161,7 @@ async function cold_load(browser, url, network) {
 			ms: window.__motionLabExplorer.firstFrameMs,
 			origin: performance.timeOrigin,
 			tasks: window.__longTasks,
-			markAt: performance.getEntriesByName(mark)[0].startTime,
+			markAt: performance.mark(mark).startTime,
 		}),
 		TRACE_MARK,
 	);
