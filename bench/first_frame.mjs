@@ -27,7 +27,9 @@
  *                issue's "the page's own part ≤ 1.0 s"
  *   worker_ms    the decoder worker's thread running tasks (runtime start-up, sessions, decodes)
  *
- * each for the median load and as medians over the loads (main_thread_medians).
+ * each for the median load and as medians over the loads (main_thread_medians: each its own
+ * median, so they need not add up). Every load is traced, the timed ones too: tracing these
+ * few categories costs the page little, and both builds alike.
  */
 import { execSync } from 'node:child_process';
 import { mkdirSync, mkdtempSync, readFileSync, rmSync, symlinkSync, writeFileSync } from 'node:fs';
@@ -80,7 +82,7 @@ async function build_commit(ref) {
 	return { tree, outDir };
 }
 
-/** Total length of the union of intervals [start, end) (µs), clipped to `end`. */
+/** Total length of the union of intervals [start, end) (µs) up to `until`; sorts `intervals` in place. */
 function covered(intervals, until) {
 	let sum = 0,
 		reached = -Infinity;

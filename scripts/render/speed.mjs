@@ -344,8 +344,8 @@ function first_frame_block(ctx) {
 			? [
 					"From a Chromium trace of each load: the page's main thread running tasks before the first frame, of that the time blocked on the GPU process " +
 						'(command-buffer waits: SwiftShader compiling and linking shaders, and the WebGL canvas read back for the software compositor), ' +
-						"and the rest, the page's own work (script, style, layout); beside it the decoder worker's busy time, which runs alongside " +
-						'(bench/first_frame.mjs says how each is measured).',
+						"and the rest, the page's own work (script, style, layout); beside it the decoder worker's busy time, which runs alongside. " +
+						'Each figure is its own median over the loads, so they need not add up (bench/first_frame.mjs says how each is measured).',
 					'',
 				]
 			: []),

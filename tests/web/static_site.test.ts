@@ -102,15 +102,17 @@ describe('precompressed static site', () => {
 	it('runtime_fetch passes the runtime through as application/wasm, reporting its progress up to the whole', async () => {
 		const url = `${plain.url}ort/ort-wasm-simd-threaded.wasm`;
 		const seen: RuntimeProgress[] = [];
-		const counted = runtime_fetch(fetch, url, runtime.length, (p) => seen.push(p));
-		await expect(
-			runtime_fetch(fetch, `${plain.url}ort/none.wasm`, 1, () => undefined)(`${plain.url}ort/none.wasm`),
-		).rejects.toThrow(/HTTP 404; the WASM runtime is missing/);
+		const counted = runtime_fetch(fetch, url, runtime.length, (p) => seen.push(p)).fetch;
+		const missing = runtime_fetch(fetch, `${plain.url}ort/none.wasm`, 1, () => undefined);
+		expect(missing.failure()).toBeNull();
+		await expect(missing.fetch(`${plain.url}ort/none.wasm`)).rejects.toThrow(/HTTP 404; the WASM runtime is missing/);
+		expect(missing.failure()?.message).toMatch(/none\.wasm: HTTP 404/);
 		const other = await counted(`${plain.url}noise.bin`);
 		expect(Buffer.from(await other.arrayBuffer()).equals(Buffer.from(noise))).toBe(true);
 		expect(seen).toEqual([]); // other files are not counted
 		const response = await counted(url);
 		expect(response.headers.get('Content-Type')).toBe('application/wasm');
+		expect(response.headers.get('Content-Encoding')).toBeNull(); // the body is the decoded bytes
 		expect(Buffer.from(await response.arrayBuffer()).equals(Buffer.from(runtime))).toBe(true);
 		expect(seen.length).toBeGreaterThan(1);
 		for (let i = 1; i < seen.length; i++) expect(seen[i].loaded).toBeGreaterThanOrEqual(seen[i - 1].loaded);
@@ -121,7 +123,7 @@ describe('precompressed static site', () => {
 	it("runtime_fetch's response compiles as it streams (WebAssembly.compileStreaming), whatever type the host sent", async () => {
 		const url = `${plain.url}ort/module.bin`;
 		await expect(WebAssembly.compileStreaming(fetch(url))).rejects.toThrow(); // not labelled application/wasm
-		const module = await WebAssembly.compileStreaming(runtime_fetch(fetch, url, 1, () => undefined)(url));
+		const module = await WebAssembly.compileStreaming(runtime_fetch(fetch, url, 1, () => undefined).fetch(url));
 		expect(WebAssembly.Module.exports(module).map((e) => e.name)).toEqual(['memory', 'mix']);
 	});
 });

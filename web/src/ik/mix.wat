@@ -9,7 +9,8 @@
 ;; product rather than adding it to 0, so every entry is the same products summed in the
 ;; same order as a plain scalar loop over t, bit for bit (wasm SIMD has no fused
 ;; multiply-add; the padding can only turn a −0 into +0). Pointers are byte offsets into
-;; the exported memory: w [M] f64, active [count] i32, tables [M · size] f64, out f64.
+;; the exported memory: w [M] f64, active [count] i32, tables [M · size] f64, out f64;
+;; entries are 8-byte aligned only (rows of odd length, segments of 60 − r entries).
 ;; Assembled by `node scripts/build_wasm.mjs` into mix_wasm.ts.
 (module
   (memory (export "memory") 1)
@@ -64,13 +65,13 @@
         (local.set $eb (i32.add (local.get $out) (i32.shl (i32.mul (i32.add (local.get $r) (i32.const 1)) (local.get $width)) (i32.const 3))))
         (block $pairs_done (loop $pair
           (br_if $pairs_done (i32.gt_u (i32.add (local.get $ob) (i32.const 16)) (local.get $eb)))
-          (local.set $acc (f64x2.mul (local.get $x0) (v128.load (i32.add (local.get $b0) (local.get $pb)))))
+          (local.set $acc (f64x2.mul (local.get $x0) (v128.load align=8 (i32.add (local.get $b0) (local.get $pb)))))
           (if (i32.eqz (local.get $first))
-            (then (local.set $acc (f64x2.add (v128.load (local.get $ob)) (local.get $acc)))))
-          (local.set $acc (f64x2.add (local.get $acc) (f64x2.mul (local.get $x1) (v128.load (i32.add (local.get $b1) (local.get $pb))))))
-          (local.set $acc (f64x2.add (local.get $acc) (f64x2.mul (local.get $x2) (v128.load (i32.add (local.get $b2) (local.get $pb))))))
-          (local.set $acc (f64x2.add (local.get $acc) (f64x2.mul (local.get $x3) (v128.load (i32.add (local.get $b3) (local.get $pb))))))
-          (v128.store (local.get $ob) (local.get $acc))
+            (then (local.set $acc (f64x2.add (v128.load align=8 (local.get $ob)) (local.get $acc)))))
+          (local.set $acc (f64x2.add (local.get $acc) (f64x2.mul (local.get $x1) (v128.load align=8 (i32.add (local.get $b1) (local.get $pb))))))
+          (local.set $acc (f64x2.add (local.get $acc) (f64x2.mul (local.get $x2) (v128.load align=8 (i32.add (local.get $b2) (local.get $pb))))))
+          (local.set $acc (f64x2.add (local.get $acc) (f64x2.mul (local.get $x3) (v128.load align=8 (i32.add (local.get $b3) (local.get $pb))))))
+          (v128.store align=8 (local.get $ob) (local.get $acc))
           (local.set $ob (i32.add (local.get $ob) (i32.const 16)))
           (local.set $pb (i32.add (local.get $pb) (i32.const 16)))
           (br $pair)))

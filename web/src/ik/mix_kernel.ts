@@ -3,13 +3,14 @@
  * rows Σ*[L, :]) in WebAssembly SIMD (mix.wat). They are MGIK's per-frame cost: 1,599
  * multiply-adds per kept cluster for Σ*[L, :] with all five effectors pinned (~3 clusters
  * at M = 10, ~27 at M = 100) and M × (60 + M) for αᵀk*. A hand-unrolled JavaScript loop
- * ran them at ~1 multiply-add per ns; f64x2 lanes without bounds checks run them 4–6×
- * faster, bit for bit the same sums (tests/web/mix_kernel.test.ts).
+ * ran them at about one multiply-add per nanosecond here; f64x2 lanes, without JavaScript's
+ * typed-array checks, run them several times faster, bit for bit the same sums
+ * (tests/web/mix_kernel.test.ts).
  *
  * Each GPPrior owns one kernel: its tables live in the kernel's memory (a bump allocator;
  * tables are cached for the prior's lifetime, never freed), the inputs are copied in and
  * the result copied out, so callers keep plain Float64Arrays. The bytes are embedded
- * (mix_wasm.ts), so instantiation is synchronous: 725 bytes, within every browser's limit
+ * (mix_wasm.ts), so instantiation is synchronous: under 1 kB, within every browser's limit
  * for compiling on the main thread. onnxruntime-web's own runtime needs WebAssembly SIMD
  * too, so no browser that runs the app lacks it.
  */
@@ -67,7 +68,7 @@ export class MixKernel {
 		this.rows = rows;
 		this.outSize = outSize;
 		this.weightsAt = this.alloc(rows);
-		this.activeAt = this.alloc(Math.ceil(rows / 2));
+		this.activeAt = this.alloc(Math.ceil(rows / 2)); // rows i32 indices, two to a double
 		this.outAt = this.alloc(outSize);
 	}
 
@@ -97,8 +98,9 @@ export class MixKernel {
 	}
 
 	/**
-	 * out[r · width + r + p] = Σⱼ weights[j] tables[j][q] over the rows j with a nonzero
-	 * weight, in ascending j, for the upper trapezoid of `segments` rows (mix.wat); tables
+	 * out[r · (width + 1) + c] = Σⱼ weights[j] tables[j][q] over the rows j with a nonzero
+	 * weight, in ascending j, for segment r < segments and c < width − r, q counting the
+	 * entries segment after segment (the upper trapezoid, mix.wat); tables
 	 * at index `tablesAt` of f64(), row j at tablesAt + j · trapezoid_size(segments, width).
 	 * The `segments` × `width` block of out is written; entries left of the trapezoid hold
 	 * whatever was left there (callers mirror them). Allocation-free.

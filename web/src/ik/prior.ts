@@ -135,6 +135,7 @@ export class GPPrior {
 	private readonly kernel: MixKernel; // the mixture sums, and the tables they read (mix_kernel.ts)
 	private readonly alphas: number[] = new Array(MASKS).fill(-1); // where α of each pinned subset lies in the kernel's memory, −1 until built
 	private readonly packedAt: number; // tables.covariancesPacked widened to doubles, in the kernel's memory
+	private readonly layouts = new Map<string, CovarianceRows>(); // covariance_layout's, by the order of L
 	private readonly rowStart: Int32Array; // packed index of (i, i)
 	private readonly k: Float64Array;
 	private readonly raw: Float64Array; // [60 + M] αᵀ k*: μ*, then the smoother weights
@@ -271,8 +272,15 @@ export class GPPrior {
 		return out;
 	}
 
-	/** The tables covariance_rows needs for the coordinate set `order` (L, its rows in that order). */
+	/**
+	 * The tables covariance_rows needs for the coordinate set `order` (L, its rows in that
+	 * order), built once per order: they live in the kernel's memory, which never shrinks, and
+	 * every solver on this prior (a fresh one each time IK mode opens) shares them.
+	 */
 	covariance_layout(order: Int32Array): CovarianceRows {
+		const key = order.join(),
+			cached = this.layouts.get(key);
+		if (cached) return cached;
 		const { clusters: m, dim: n, rowStart, kernel } = this;
 		const l = order.length,
 			full = trapezoid_size(n, n);
@@ -297,7 +305,9 @@ export class GPPrior {
 			packed = this.packedAt;
 		for (let j = 0; j < m; j++)
 			for (let p = 0; p < size; p++) memory[tablesAt + j * size + p] = memory[packed + j * full + source[p]];
-		return { perm, l, tablesAt };
+		const layout = { perm, l, tablesAt };
+		this.layouts.set(key, layout);
+		return layout;
 	}
 
 	/** log N(θ | μ*, Σ*) for a covariance from `covariance` (one 60 × 60 Cholesky). */

@@ -103,22 +103,33 @@ const PROGRESS_STEP = 256 * 1024; // bytes between progress messages
  * reported while onnxruntime-web fetches the runtime itself: its loader then compiles it with
  * WebAssembly.instantiateStreaming as the bytes come in. (Given the bytes in
  * env.wasm.wasmBinary, it could only start compiling after the last one had arrived and been
- * copied.) Every other URL goes to `base` unchanged. `total` when the response does not say
+ * copied.) Every other URL goes to `base` unchanged; URLs are compared by origin and path,
+ * relative ones resolved against the worker's own. `total` when the response does not say
  * (it is compressed: Content-Length counts the compressed bytes). The runtime's response is
- * labelled application/wasm, which streaming compilation requires.
+ * labelled application/wasm, which streaming compilation requires, and loses the compressed
+ * response's Content-Encoding and Content-Length (its body is the decoded bytes). A failed
+ * response throws here and is kept in `failure`: the loader would wrap it in its own abort.
  */
 export function runtime_fetch(
 	base: typeof fetch,
 	runtimeUrl: string,
 	total: number,
 	progress: (p: RuntimeProgress) => void,
-): typeof fetch {
-	return async (input, init) => {
+): { fetch: typeof fetch; failure: () => Error | null } {
+	const where = (url: string) => {
+		const u = new URL(url, globalThis.location?.href ?? runtimeUrl);
+		return u.origin + u.pathname;
+	};
+	const runtime = where(runtimeUrl);
+	let failure: Error | null = null;
+	const counted: typeof fetch = async (input, init) => {
 		const url = typeof input === 'string' ? input : input instanceof URL ? input.href : input.url;
 		const response = await base(input, init);
-		if (new URL(url, runtimeUrl).href !== runtimeUrl) return response;
-		if (!response.ok || response.body === null)
-			throw new Error(`${runtimeUrl}: HTTP ${response.status}; the WASM runtime is missing`);
+		if (where(url) !== runtime) return response;
+		if (!response.ok || response.body === null) {
+			failure = new Error(`${runtimeUrl}: HTTP ${response.status}; the WASM runtime is missing`);
+			throw failure;
+		}
 		const length =
 			response.headers.get('Content-Encoding') === null ? Number(response.headers.get('Content-Length')) : NaN;
 		const expected = length > 0 ? length : total;
@@ -139,12 +150,15 @@ export function runtime_fetch(
 		});
 		const headers = new Headers(response.headers);
 		headers.set('Content-Type', 'application/wasm');
+		headers.delete('Content-Encoding');
+		headers.delete('Content-Length');
 		return new Response(response.body.pipeThrough(counter), {
 			status: response.status,
 			statusText: response.statusText,
 			headers,
 		});
 	};
+	return { fetch: counted, failure: () => failure };
 }
 
 /** A one-node ONNX model (Identity, x [1] → y [1]): loading it starts the WASM runtime while the page still fetches models. */
@@ -275,13 +289,16 @@ export class OnnxService {
 				this.wasmBase = request.wasmBase;
 				this.threads = threads;
 				const plain = globalThis.fetch;
-				if (this.runtime !== null)
-					globalThis.fetch = runtime_fetch(
-						plain.bind(globalThis),
-						new URL(ORT_WASM_FILE, request.wasmBase).href,
-						this.runtime.bytes,
-						this.runtime.progress,
-					);
+				const counted =
+					this.runtime === null
+						? null
+						: runtime_fetch(
+								plain.bind(globalThis),
+								new URL(ORT_WASM_FILE, request.wasmBase).href,
+								this.runtime.bytes,
+								this.runtime.progress,
+							);
+				if (counted !== null) globalThis.fetch = counted.fetch;
 				try {
 					const warmup = await create_session(
 						ort,
@@ -291,6 +308,8 @@ export class OnnxService {
 						['y'],
 					);
 					await warmup.release();
+				} catch (error) {
+					throw counted?.failure() ?? error; // the runtime's own failure, not the loader's abort wrapping it
 				} finally {
 					globalThis.fetch = plain; // the runtime is compiled: nothing else fetches it
 				}

@@ -100,7 +100,6 @@ interface Pending {
 	toWorkerMs?: number;
 	fromWorkerMs?: number;
 	frameWorkMs?: number;
-	inputMs?: number;
 	frames?: number;
 	answered: number; // decode: when its decode answered (NaN: not yet)
 	ready: number; // when what it asked for was in the scene (Infinity: not yet)
@@ -219,7 +218,6 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 			}
 			const renderMs = end - start,
 				totalMs = end - p.at;
-			if (kind === 'ik') p.inputMs = p.start - p.at;
 			samples.push({
 				totalMs,
 				solveMs: p.solveMs,
@@ -236,7 +234,7 @@ export function install_latency_hook(store: Store, stage: Stage, explorer: Explo
 							frameWorkMs: p.frameWorkMs,
 						}
 					: {}),
-				...(kind === 'ik' ? { inputMs: p.inputMs } : {}),
+				...(kind === 'ik' ? { inputMs: p.start - p.at } : {}),
 				...(p.frames !== undefined ? { frames: p.frames } : {}),
 			});
 		}
