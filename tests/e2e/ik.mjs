@@ -75,12 +75,20 @@ async function swaying_bvh() {
 
 const open_bvh = (page, file) => page.locator('input[type=file][aria-label="BVH file"]').setInputFiles(file);
 
+/** Clicks IK and waits for the mode to start with its priors loaded (`until`: the harness's). */
+export async function enter_ik(page, until, message = 'IK mode did not start') {
+	await page.getByRole('button', { name: 'IK' }).click();
+	await until(page, () => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded, null, message);
+}
+
+/** Waits until the clip edit asked for has finished as an edit of `kind`. */
+export function edit_done(page, until, kind, message) {
+	return until(page, (k) => !window.__motionLabIK.busy && window.__motionLabIK.lastEdit?.kind === k, kind, message);
+}
+
 export function register_ik_tests({ test, until, assert, artifacts }) {
-	/** Clicks IK and waits for the mode to start with its priors loaded. */
-	const enter_ik = async (page, message = 'IK mode did not start') => {
-		await page.getByRole('button', { name: 'IK' }).click();
-		await until(page, () => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded, null, message);
-	};
+	const start_ik = (page, message) => enter_ik(page, until, message);
+	const finished = (page, kind, message) => edit_done(page, until, kind, message);
 	/** IK mode on the explorer's decode of `model`, paused at frame `key`. */
 	const ik_on_decode = async (page, model, key) => {
 		await open_explorer(page, until, model);
@@ -88,17 +96,14 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 			await page.getByRole('button', { name: 'Pause' }).click();
 		await page.locator('.scrub').fill(String(key));
 		await until(page, (f) => !lab.playing && lab.frame === f, key, `scrubbing to frame ${key} failed`);
-		await enter_ik(page);
+		await start_ik(page);
 	};
-	/** Waits until the clip edit asked for has finished as an edit of `kind`. */
-	const edit_done = (page, kind, message) =>
-		until(page, (k) => !window.__motionLabIK.busy && window.__motionLabIK.lastEdit?.kind === k, kind, message);
 
 	test('IK: dragging the hand gizmo moves the hand with it (within 1 cm) and updates the solver stats', async ({
 		page,
 	}) => {
 		await until(page, () => lab.referenceShown && lab.renderedFrames > 0, null, 'the app did not start');
-		await enter_ik(page);
+		await start_ik(page);
 		await mkdir(artifacts, { recursive: true });
 		let state = await ik(page);
 		assert(state.selected === 1, `the left hand is not selected: ${JSON.stringify(state)}`);
@@ -179,7 +184,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 			outside: await Promise.all(outside.map((f) => joints(page, f))),
 		};
 
-		await enter_ik(page);
+		await start_ik(page);
 		const state = await page.evaluate(() => ({
 			frame: window.__motionLabIK.frame,
 			frames: window.__motionLabIK.frames,
@@ -203,7 +208,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		);
 
 		await page.getByRole('button', { name: 'Apply to clip' }).click();
-		await edit_done(page, 'sequence', 'apply to clip did not finish');
+		await finished(page, 'sequence', 'apply to clip did not finish');
 		await until(
 			page,
 			() => lab.clipName === 'synthetic.bvh (IK edit)',
@@ -261,7 +266,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		assert(reimport <= 0.01, `the re-imported clip is ${reimport} cm off the edited one`);
 
 		// foot lock: synthetic.bvh's feet travel with its root at 4 cm/frame, so no contacts…
-		await enter_ik(page, 'IK mode did not start again');
+		await start_ik(page, 'IK mode did not start again');
 		await page.getByRole('button', { name: 'Foot lock' }).click();
 		await until(
 			page,
@@ -275,15 +280,10 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		await open_bvh(page, { name: 'sway.bvh', mimeType: 'text/plain', buffer: Buffer.from(await swaying_bvh()) });
 		await until(page, () => lab.clipName === 'sway.bvh', null, 'sway.bvh did not load');
 		await page.getByRole('button', { name: 'Pause' }).click();
-		await enter_ik(page, 'IK mode did not start on sway.bvh');
+		await start_ik(page, 'IK mode did not start on sway.bvh');
 		await page.locator('.ik-solver').selectOption('MGIK-100');
 		await page.getByRole('button', { name: 'Foot lock' }).click();
-		await until(
-			page,
-			() => !window.__motionLabIK.busy && window.__motionLabIK.lastEdit?.kind === 'foot-lock',
-			null,
-			'foot lock did not finish',
-		);
+		await finished(page, 'foot-lock', 'foot lock did not finish');
 		const lock = await page.evaluate(() => ({
 			status: window.__motionLabIK.clipStatus,
 			edit: window.__motionLabIK.lastEdit,
@@ -323,7 +323,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 
 		await page.getByLabel('beside: the per-frame edit (grey)').check();
 		await page.getByRole('button', { name: 'Solve through the model' }).click();
-		await edit_done(page, 'latent', 'solving through the model did not finish');
+		await finished(page, 'latent', 'solving through the model did not finish');
 		await until(
 			page,
 			() => lab.clipName.endsWith('(IK edit)'),
@@ -500,7 +500,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		await ik_on_decode(page, 'dasae-plus-d8-delta', first);
 		const solve = async (what) => {
 			await page.getByRole('button', { name: 'Solve through the model' }).click();
-			await edit_done(page, 'latent', `${what} did not finish`);
+			await finished(page, 'latent', `${what} did not finish`);
 		};
 		const scrub = async (frame) => {
 			await page.locator('.scrub').fill(String(frame));
@@ -536,7 +536,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		assert(both.left <= 2 && both.right <= 2, `both pins met within 2 cm: ${JSON.stringify(both)}`);
 
 		await page.getByRole('button', { name: `remove the left hand pin at frame ${first + 1}` }).click();
-		await edit_done(page, 'latent', 'solving again without the removed pin did not finish');
+		await finished(page, 'latent', 'solving again without the removed pin did not finish');
 		assert((await kept.count()) === 0, 'the removed pin is still listed');
 		const without = {
 			left: await handAt(first, HAND_JOINT, leftTarget),

@@ -16,6 +16,7 @@ import { archive_missing, OTHER_PERFORMERS, unpack_clips } from '../../scripts/d
 import { set_strength, until_classified } from './classified.mjs';
 import { drop_file } from './drop.mjs';
 import { open_explorer } from './explorer.mjs';
+import { edit_done, enter_ik } from './ik.mjs';
 
 /** Joint names, their offsets, frame time and each frame's first three channels (the root's position) of a BVH text. */
 function read_bvh(text) {
@@ -152,21 +153,10 @@ export function register_own_motion_tests({ test, until, assert, root }) {
 		await decoded(n, 'turning residual edits off');
 		if (await page.evaluate(() => window.__motionLab.playing))
 			await page.getByRole('button', { name: 'Pause' }).click();
-		await page.getByRole('button', { name: 'IK' }).click();
-		await until(
-			page,
-			() => window.__motionLabIK?.active && window.__motionLabIK.priorsLoaded,
-			null,
-			'IK mode did not start',
-		);
+		await enter_ik(page, until);
 		await page.getByLabel('pin left hand').check();
 		await page.getByRole('button', { name: 'Solve through the model' }).click();
-		await until(
-			page,
-			() => !window.__motionLabIK.busy && window.__motionLabIK.lastEdit?.kind === 'latent',
-			null,
-			'solving through the model did not finish',
-		);
+		await edit_done(page, until, 'latent', 'solving through the model did not finish');
 		const download = page.waitForEvent('download');
 		await page.getByRole('button', { name: 'Export on own skeleton' }).click();
 		const file = await download;

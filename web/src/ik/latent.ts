@@ -17,7 +17,7 @@
  * Forward kinematics runs only at the pinned frames, the decoder only as far as the last of
  * them (its LSTM reads frames in order).
  *
- *   const solver = new LatentIKSolver(dataset, decode, code_prior(model, atlas));
+ *   const solver = new LatentIKSolver(dataset, decode, code_prior(model.prior, atlas.codeGaussian.mean, atlas.codeGaussian.cholesky));
  *   await solver.begin({ code: z0, cond: styleCode, inPlace: false,
  *                        pins: [{ frame: 40, effector: 2, target: [12, 140, 30] }] });
  *   for (let i = 0; i < 10; i++) await solver.step();   // one batched decode each
@@ -197,6 +197,12 @@ export class LatentIKError extends Error {
 	}
 }
 
+/** NaN and infinite targets are refused by name (pins count from 1, as the panel lists them). */
+function check_target(c: number, target: ArrayLike<number>): void {
+	if (![0, 1, 2].every((k) => Number.isFinite(target[k])))
+		throw new LatentIKError(`pin ${c + 1}: its target is not a finite position`);
+}
+
 export class LatentIKSolver {
 	private problem: LatentProblem | null = null;
 	private z = new Float64Array(0); // [Z] the kept code
@@ -326,8 +332,7 @@ export class LatentIKSolver {
 			throw new LatentIKError(`the code has ${problem.code.length} numbers, the prior ${n}`);
 		if (problem.pins.length === 0) throw new LatentIKError('no pins: drag an effector to pin it');
 		for (const [c, pin] of problem.pins.entries()) {
-			if (![0, 1, 2].every((k) => Number.isFinite(pin.target[k])))
-				throw new LatentIKError(`pin ${c + 1}: its target is not a finite position`);
+			check_target(c, pin.target);
 			if (!Number.isInteger(pin.frame) || pin.frame < 0 || pin.frame >= maxFrames)
 				throw new LatentIKError(`pin ${c + 1}: frame ${pin.frame} is not a frame of the motion`);
 			if (!Number.isInteger(pin.effector) || pin.effector < 0 || pin.effector >= this.dataset.effectors.length)
@@ -384,8 +389,7 @@ export class LatentIKSolver {
 			throw new LatentIKError(`${targets.length} targets for ${problem.pins.length} pins`);
 		const pins = problem.pins.map((pin, c) => {
 			const target = targets[c];
-			if (![0, 1, 2].every((k) => Number.isFinite(target[k])))
-				throw new LatentIKError(`pin ${c + 1}: its target is not a finite position`);
+			check_target(c, target);
 			for (let k = 0; k < 3; k++) this.r[3 * c + k] += pin.target[k] - target[k];
 			return { ...pin, target: Float64Array.from({ length: 3 }, (_, k) => target[k]) };
 		});

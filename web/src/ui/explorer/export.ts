@@ -37,10 +37,10 @@ export const file_safe = (text: string): string => text.replace(/[^A-Za-z0-9._-]
  * licence; an export on the user's skeleton adds 'on-<its file>'.
  */
 export function export_file_name(modelId: string, tag: string | null, ownSource: string | null = null): string {
-	const safe = file_safe;
-	const on = ownSource === null ? [] : [`on-${safe(ownSource.replace(/\.bvh$/i, ''))}`];
+	const on = ownSource === null ? [] : [`on-${file_safe(ownSource.replace(/\.bvh$/i, ''))}`];
 	return (
-		['motion-lab', safe(modelId), ...(tag ? [safe(tag)] : []), ...on, LICENCE_TAG].filter((p) => p !== '').join('_') +
-		'.bvh'
+		['motion-lab', file_safe(modelId), ...(tag ? [file_safe(tag)] : []), ...on, LICENCE_TAG]
+			.filter((p) => p !== '')
+			.join('_') + '.bvh'
 	);
 }

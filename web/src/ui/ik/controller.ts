@@ -75,7 +75,7 @@ const LATENT_TOLERANCE_CM = 0.01;
 // A live drag through the model tries steps for this long between two motions shown (each try
 // decodes the whole motion, so the kept one is shown as it is); after release it goes on, shown
 // alike, for up to LATENT_BUDGET_MS
-export const LIVE_SLICE_MS = 30;
+const LIVE_SLICE_MS = 30;
 // The posed frame stays put this long before the next live drag's linearisation is prepared
 const PREPARE_SETTLE_MS = 150;
 // Refused in a row this often (λ₁ grown 2⁵⁵-fold by Nielsen's rule, or to maxDamping), the target is out of reach from here
@@ -153,7 +153,6 @@ export interface LiveTiming {
 
 /** A drag solving through the model as it moves: what the pointer did since the solver last looked. */
 interface LiveDrag {
-	run: LatentRun;
 	moved: boolean; // the target moved since the last retarget
 	released: boolean;
 	wake: (() => void) | null; // resolves the solver's wait for the next move or the release
@@ -642,7 +641,7 @@ export class IKController {
 			start = this.codes.get(motion.poses)!,
 			frames = s.frames;
 		const run: LatentRun = { started: performance.now() },
-			live: LiveDrag = { run, moved: false, released: false, wake: null };
+			live: LiveDrag = { moved: false, released: false, wake: null };
 		this.job = run;
 		this.live = live;
 		this.store.dispatch('ikJob', { job: { kind: 'live', solved: 0, total: 0, progress: 0 } }); // the rest of the panel waits

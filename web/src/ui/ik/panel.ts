@@ -382,9 +382,8 @@ export class IKPanel {
 		this.lockButton.disabled = this.clipExportButton.disabled = this.ownExportButton.disabled = busy;
 		this.ownExportButton.hidden = !s.ownSkeleton;
 		this.before.disabled = this.after.disabled = busy;
-		this.progress.hidden = !busy;
+		this.progress.hidden = !busy || ik.job?.kind === 'live'; // a live drag has nothing to count: it lasts as long as the drag
 		this.progress.value = ik.job?.progress ?? 0;
-		if (ik.job?.kind === 'live') this.progress.hidden = true; // nothing to count: it lasts as long as the drag
 		this.clipStatus.textContent = clip_status(ik);
 		const codeText = s.lastEdit?.kind === 'latent' ? (s.lastEdit.codeText ?? '') : '';
 		this.codeRow.hidden = codeText === '';
