@@ -9,5 +9,7 @@ export default defineConfig({
 		// A hang guard, not a speed limit: tests wait on states, never on clocks, and parity and real-data
 		// tests run heavy WASM and numeric work that one shared core (taskset -c 0 npm test) makes slower.
 		testTimeout: 300_000,
+		// …which cannot stop synchronous code: the stall reporter names a file that runs on past every limit.
+		reporters: ['default', './tests/web/stall_reporter.ts'],
 	},
 });

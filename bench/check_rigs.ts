@@ -8,7 +8,8 @@ import { cpus } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { read_skeleton_file } from '../web/src/skeleton/skeleton_file';
-import { check_clip, corpus_clips, row_problems, unpack } from '../tests/web/rig_corpus';
+import { extract_members } from '../tests/web/archive';
+import { check_clip, corpus_clips, row_problems } from '../tests/web/rig_corpus';
 import { results_json } from '../scripts/results_json.mjs';
 
 const REPO = fileURLToPath(new URL('..', import.meta.url));
@@ -22,7 +23,7 @@ export async function main(args: string[]): Promise<number> {
 	);
 	const started = Date.now();
 	const clips = corpus_clips(archive);
-	const dir = unpack(archive, clips);
+	const dir = extract_members(archive, clips);
 	const rows = [],
 		failures = [];
 	try {

@@ -17,22 +17,35 @@ source scripts/python_env.sh
 # The fast gate first: lint and format checks of both languages, seconds against the lanes' minutes.
 bash scripts/lint.sh --no-types
 
+# A step still running after `limit` seconds is stopped (its whole process group) and named: a
+# hang then fails the run in minutes, saying where, rather than silently at CI's own time limit.
+# Each limit is several times what its step takes on two busy cores.
+bounded() {
+  local limit=$1 name=$2 status=0
+  shift 2
+  timeout -k 30 "$limit" "$@" || status=$?
+  if [ "$status" -eq 124 ] || [ "$status" -eq 137 ]; then
+    echo "== $name did not finish within $limit s and was stopped"
+  fi
+  return "$status"
+}
+
 # Each step returns on failure by itself: `set -e` does not apply inside a function called with `||`.
 typescript_lane() {
   echo "== typecheck (web/src, tests/web, bench)"
-  npm run --silent typecheck || return
+  bounded 300 typecheck npm run --silent typecheck || return
   echo "== vitest"
-  npm run --silent test:web || return
+  bounded 900 vitest npm run --silent test:web || return
   echo "== end-to-end (headless Chromium)"
-  npm run --silent test:e2e
+  bounded 1200 end-to-end npm run --silent test:e2e
 }
 
 # The Python lane: the type check, then pytest.
 python_lane() {
   echo "== mypy (training/)"
-  .venv/bin/mypy || return
+  bounded 300 mypy .venv/bin/mypy || return
   echo "== pytest"
-  .venv/bin/python -m pytest -q tests/python
+  bounded 1500 pytest .venv/bin/python -m pytest -q tests/python
 }
 
 if [ "${MOTION_LAB_SERIAL:-0}" = "1" ]; then

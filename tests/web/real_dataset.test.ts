@@ -11,9 +11,7 @@
  *
  *   MOTION_LAB_BVH_DIR=/tmp/bandai-namco-motion-2/data npx vitest run tests/web/real_dataset.test.ts
  */
-import { execFileSync } from 'node:child_process';
-import { existsSync, mkdtempSync, readdirSync, readFileSync, rmSync } from 'node:fs';
-import { tmpdir } from 'node:os';
+import { existsSync, readdirSync, readFileSync, rmSync } from 'node:fs';
 import { basename, join } from 'node:path';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import { rng } from '../../web/src/math/random';
@@ -21,6 +19,7 @@ import { parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
 import { bvh_to_local, forward_kinematics } from '../../web/src/skeleton/fk';
 import { decode, encode, local_to_bvh } from '../../web/src/skeleton/pose';
 import { skeleton_mismatch } from '../../web/src/skeleton/skeleton';
+import { archive_members, extract_members } from './archive';
 import { datasetSkeleton, repo } from './fixtures';
 
 const ARCHIVE = repo('../shared/datasets/bandai-namco-motion-2.tar.xz');
@@ -65,14 +64,12 @@ describe.skipIf(source === null)(
 					.map((n) => join(dir, n));
 				return;
 			}
-			const env = { ...process.env, XZ_OPT: '-T2' }; // the archive has 21 xz blocks: two threads decompress it
-			const members = execFileSync('tar', ['-tJf', ARCHIVE], { encoding: 'utf8', maxBuffer: 64 << 20, env })
-				.split('\n')
+			const threads = 2; // the archive has 21 xz blocks: two threads decompress it
+			const members = archive_members(ARCHIVE, threads)
 				.filter((m) => m.endsWith('.bvh'))
 				.sort();
 			const picked = seeded_sample(members, Math.ceil(SAMPLE * members.length), SEED).sort();
-			dir = mkdtempSync(join(tmpdir(), 'motion-lab-bn2-'));
-			execFileSync('tar', ['-xJf', ARCHIVE, '-C', dir, ...picked], { env });
+			dir = extract_members(ARCHIVE, picked, threads);
 			files = picked.map((m) => join(dir, m));
 			console.log(`real dataset: ${picked.length} of ${members.length} clips (seed ${SEED}) unpacked to ${dir}`);
 		}, 120_000);

@@ -7,7 +7,8 @@
 import { existsSync, readFileSync, rmSync } from 'node:fs';
 import { join } from 'node:path';
 import { describe, expect, it } from 'vitest';
-import { check_clip, corpus_clips, corpus_sample, row_problems, unpack } from './rig_corpus';
+import { extract_members } from './archive';
+import { check_clip, corpus_clips, corpus_sample, row_problems } from './rig_corpus';
 import { datasetSkeleton, repo } from './fixtures';
 
 const ARCHIVE = process.env.MOTION_LAB_OTHER_PERFORMERS ?? repo('../shared/datasets/other-performers.tar.xz');
@@ -30,7 +31,7 @@ describe.skipIf(missing !== '')(`the rig corpus, a seeded sample${missing ? ` (s
 	it('retargets 10 clips with finite pose vectors and limb directions within the goals', () => {
 		const chosen = corpus_sample(corpus_clips(ARCHIVE), 10);
 		expect(new Set(chosen.map((n) => n.split('/').at(-2))).size).toBeGreaterThan(1);
-		const dir = unpack(ARCHIVE, chosen);
+		const dir = extract_members(ARCHIVE, chosen);
 		try {
 			const { spec } = datasetSkeleton();
 			const failures = chosen

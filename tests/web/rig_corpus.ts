@@ -6,13 +6,9 @@
  *
  *   const clips = corpus_clips(archive);              // sorted member names
  *   const chosen = corpus_sample(clips, 10);           // Python's sample(…, 10): the same names
- *   const dir = unpack(archive, chosen);               // a temporary folder; rmSync it after
+ *   const dir = extract_members(archive, chosen);      // ./archive.ts: a temporary folder; rmSync it after
  *   const row = check_clip(readFileSync(join(dir, chosen[0]), 'utf8'), chosen[0], spec);
  */
-import { execFileSync } from 'node:child_process';
-import { mkdtempSync } from 'node:fs';
-import { tmpdir } from 'node:os';
-import { join } from 'node:path';
 import { Matrix4, Quaternion, Vector3 } from 'three';
 import { rng } from '../../web/src/math/random';
 import { contact_drift, detect_contacts } from '../../web/src/retarget/contacts';
@@ -20,6 +16,7 @@ import { frame_rotation, UNITS } from '../../web/src/retarget/source';
 import { make_plan, retarget } from '../../web/src/retarget/transfer';
 import { type Bvh, num_frames, parse_bvh, write_bvh } from '../../web/src/skeleton/bvh';
 import { encode, local_to_bvh, type PoseSpec } from '../../web/src/skeleton/pose';
+import { archive_members } from './archive';
 
 export const LIMB_MEDIAN_DEG = 5.0,
 	LIMB_P95_DEG = 12.0; // training/retarget/corpus.py's goals
@@ -49,9 +46,7 @@ export interface RigRow {
 
 /** The archive's BVH clips, sorted (the order Python's `sorted` gives these ASCII names). */
 export function corpus_clips(archive: string): string[] {
-	const listing = execFileSync('tar', ['-tJf', archive], { encoding: 'utf8', maxBuffer: 1 << 24 });
-	return listing
-		.split('\n')
+	return archive_members(archive)
 		.filter((n) => n.endsWith('.bvh'))
 		.sort();
 }
@@ -63,13 +58,6 @@ export function corpus_sample(names: readonly string[], count: number, seed = SA
 		out: string[] = [];
 	for (let i = 0; i < Math.min(count, names.length); i++) out.push(...pool.splice(Math.floor(next() * pool.length), 1));
 	return out.sort();
-}
-
-/** The named members unpacked into a new temporary folder (its path). */
-export function unpack(archive: string, members: readonly string[]): string {
-	const dir = mkdtempSync(join(tmpdir(), 'motion-lab-rigs-'));
-	execFileSync('tar', ['-xJf', archive, '-C', dir, ...members]);
-	return dir;
 }
 
 /**
