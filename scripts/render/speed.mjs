@@ -39,7 +39,7 @@ const NETWORK_NAMES = {
 const ms = (x) => (x >= 100 ? int(x) : fixed(x, 1));
 const verdict = (met) => (met ? 'met' : '**missed**');
 
-/** The goal rows of the interactive benchmark: [what, measured, target, met]. */
+/** The goal rows of the interactive benchmark: [what, measured, target, met, kind] (kind: ik, ik-page, slider, slider-page, live, lock; the headline picks rows by it). */
 export function interactive_goals(r) {
 	const slowest = IK_SOLVERS.reduce((a, b) => (r.ik_drag[b].p95_total_ms > r.ik_drag[a].p95_total_ms ? b : a));
 	const g = INTERACTIVE_GOALS;
@@ -49,18 +49,21 @@ export function interactive_goals(r) {
 			`${ms(r.ik_drag[slowest].p95_total_ms)} ms (${slowest})`,
 			`≤ ${g.ik_drag_p95_ms} ms`,
 			r.ik_drag[slowest].p95_total_ms <= g.ik_drag_p95_ms,
+			'ik',
 		],
 		[
 			'latent slider, single view, p95',
 			`${ms(r.slider_single.p95_total_ms)} ms`,
 			`≤ ${g.slider_single_p95_ms} ms`,
 			r.slider_single.p95_total_ms <= g.slider_single_p95_ms,
+			'slider',
 		],
 		[
 			'latent slider, 5 × 5 grid, p95',
 			`${ms(r.slider_grid.p95_total_ms)} ms`,
 			`≤ ${g.slider_grid_p95_ms} ms`,
 			r.slider_grid.p95_total_ms <= g.slider_grid_p95_ms,
+			'slider',
 		],
 		// The speed issue's fallback for a missed slider goal: the page's own part (the browser's frame work on the
 		// software rasteriser taken out, sample by sample) within the same goal.
@@ -74,6 +77,7 @@ export function interactive_goals(r) {
 					`${ms(s.p95_page_ms)} ms`,
 					`≤ ${goal} ms`,
 					s.p95_page_ms <= goal,
+					'slider-page',
 				])),
 		...ik_page_goals(r),
 		...live_goals(r),
@@ -82,6 +86,7 @@ export function interactive_goals(r) {
 			`${ms(r.foot_lock[s].p50_total_ms)} ms`,
 			`≤ ${fixed(g.foot_lock_1800_ms / 1000, 0)} s`,
 			r.foot_lock[s].p50_total_ms <= g.foot_lock_1800_ms,
+			'lock',
 		]),
 	];
 }
@@ -101,6 +106,7 @@ function ik_page_goals(r) {
 			`${ms(r.ik_drag[slowest].p95_own_ms)} ms (${slowest})`,
 			`≤ ${goal} ms`,
 			r.ik_drag[slowest].p95_own_ms <= goal,
+			'ik-page',
 		],
 	];
 }
@@ -116,6 +122,7 @@ function live_goals(r) {
 		`${ms(value)} ms`,
 		`≤ ${ms(limit)} ms`,
 		value <= limit,
+		'live',
 	];
 	return [
 		row('gap between decodes drawn while dragging, p95', live.p95_gap_ms, g.live_gap_p95_ms),
@@ -377,23 +384,24 @@ export function speed_headline_rows(ctx) {
 	const rows = [];
 	const r = ctx.maybe_json(INTERACTIVE);
 	if (r) {
-		const g = interactive_goals(r);
-		const page = g.filter((row) => row[0].startsWith('latent slider') && row[0].includes("the page's part")),
-			live = g.filter((row) => row[0].startsWith('live latent-space IK')),
-			lock = g.filter((row) => row[0].startsWith('foot lock'));
+		const g = interactive_goals(r),
+			of = (kind) => g.filter((row) => row[4] === kind);
+		const [ik] = of('ik'),
+			sliders = of('slider'),
+			page = of('slider-page'),
+			live = of('live'),
+			lock = of('lock');
 		rows.push(
-			['IK drag, event → drawn, p95 (slowest solver)', g[0][1], `${g[0][2]}: ${verdict(g[0][3])}`],
-			...g
-				.filter((row) => row[0].startsWith('IK drag, p95 of the page'))
-				.map((row) => [
-					"IK drag, p95 of the page's part (its code: solve, state update, render())",
-					row[1],
-					`${row[2]}: ${verdict(row[3])}`,
-				]),
+			['IK drag, event → drawn, p95 (slowest solver)', ik[1], `${ik[2]}: ${verdict(ik[3])}`],
+			...of('ik-page').map((row) => [
+				"IK drag, p95 of the page's part (its code: solve, state update, render())",
+				row[1],
+				`${row[2]}: ${verdict(row[3])}`,
+			]),
 			[
 				'Latent slider, event → drawn, p95: single view / 5 × 5 grid',
-				`${g[1][1]} / ${g[2][1]}`,
-				`${g[1][2]} / ${g[2][2]}: ${verdict(g[1][3])} / ${verdict(g[2][3])}`,
+				`${sliders[0][1]} / ${sliders[1][1]}`,
+				`${sliders[0][2]} / ${sliders[1][2]}: ${verdict(sliders[0][3])} / ${verdict(sliders[1][3])}`,
 			],
 			...(page.length === 2
 				? [

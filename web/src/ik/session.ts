@@ -215,20 +215,22 @@ export class IKSession {
 	 * Sequence edit (thesis fig. 5.6): the pinned effectors' offsets at this frame (targets −
 	 * where the clip has them) blended in over `before` frames and out over `after`, every
 	 * frame of the window re-solved with the selected solver (ik/sequence.ts). Run the job,
-	 * then commitClip it.
+	 * then commitClip it. On another `motion` than the clip (the per-frame edit latent-space
+	 * IK shows beside its own, ui/ik/controller.ts) the key frame starts from that motion's own
+	 * pose rather than the one posed, and the job's poses are only read, never committed.
 	 */
-	editClip(before: number, after: number): SequenceSolve {
-		if (!this.motion) throw new Error('IK: there is no clip to edit (load a BVH or decode a motion)');
+	editClip(before: number, after: number, motion: ClipMotion | null = this.motion): SequenceSolve {
+		if (!motion) throw new Error('IK: there is no clip to edit (load a BVH or decode a motion)');
 		if (this.mask === 0) throw new Error('IK: pin or drag an effector first: the edit moves the pinned effectors');
-		const plan = sequence_plan(this.motion, {
+		const plan = sequence_plan(motion, {
 			key: this.frame,
 			before,
 			after,
 			mask: this.mask,
 			targets: this.targets,
-			keyTheta: this.theta,
+			keyTheta: motion === this.motion ? this.theta : undefined,
 		});
-		return new SequenceSolve(this.chain, this.motion, plan, this.solvers.get(this.solver)!);
+		return new SequenceSolve(this.chain, motion, plan, this.solvers.get(this.solver)!);
 	}
 
 	/** Foot lock: ground contacts of the clip's feet, held at their contact-start positions (ik/sequence.ts). */
@@ -319,18 +321,6 @@ export class IKSession {
 	finishPreview(edit: ClipEdit): void {
 		this.lastEdit = edit;
 		this.showFrame();
-	}
-
-	/**
-	 * The sequence edit (editClip) of `motion`, which need not be the session's, for the
-	 * current pins and targets at the posed frame, solved at once with the selected solver:
-	 * the per-frame edit latent-space IK is shown beside (ui/ik/controller.ts). Its poses [F * 67].
-	 */
-	perFrameEdit(motion: ClipMotion, before: number, after: number): Float64Array {
-		const plan = sequence_plan(motion, { key: this.frame, before, after, mask: this.mask, targets: this.targets });
-		const job = new SequenceSolve(this.chain, motion, plan, this.solvers.get(this.solver)!);
-		job.run();
-		return job.poses;
 	}
 
 	/** Edited poses become the clip, the one before it kept for undo. */

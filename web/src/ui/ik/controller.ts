@@ -218,7 +218,7 @@ export class IKController {
 	private latentReason = ''; // why the source cannot be solved through the explorer's model ('' when it can)
 	private readonly codes = new WeakMap<Float64Array, Float32Array>(); // the code each motion's poses (ClipMotion.poses) decode
 	private readonly constraints = new WeakMap<Float64Array, LatentPin[]>(); // the pins each of those motions was solved to meet
-	private readonly comparisons = new WeakMap<Float64Array, Clip>(); // and the per-frame edit of the same pins (perFrameEdit), beside it
+	private readonly comparisons = new WeakMap<Float64Array, () => Clip>(); // and the per-frame edit of the same pins, solved when first shown
 	private readonly life = new Lifecycle();
 
 	constructor(
@@ -234,8 +234,9 @@ export class IKController {
 
 	/** The per-frame edit of the same pins beside the session's motion, when it was solved through the model. */
 	get comparison(): Clip | null {
-		const poses = this.current?.motion?.poses;
-		return (poses && this.comparisons.get(poses)) ?? null;
+		const poses = this.current?.motion?.poses,
+			solve = poses && this.comparisons.get(poses);
+		return solve ? solve() : null;
 	}
 
 	/** A drag is solving through the model (live), its refinement after release included. */
@@ -342,7 +343,8 @@ export class IKController {
 	 * one try instead (ik/latent.ts prepare).
 	 */
 	private prepareLive(s: IKSession): void {
-		if (!this.store.getState().ik.live || this.current !== s) return;
+		if (!this.store.getState().ik.live || this.current !== s || this.live !== null) return; // a drag solving: it prepares the next when done
+		if (this.preparation?.poses === s.motion?.poses && this.preparation?.frame === s.frame) return; // made already
 		// once the frame has stayed put (scrubbing would queue a batched decode per frame), one at a time
 		this.prepareSettle.schedule(() => {
 			void this.prepareLane.submit(() => this.prepareNow(s));
@@ -562,15 +564,25 @@ export class IKController {
 	/**
 	 * The per-frame edit of the pins at the posed frame, on the motion the solve through the
 	 * model began from (`from`), kept for the motion it made (`solved`): what IK mode's
-	 * Apply to clip would have done instead. Pins kept at other frames are not in it.
+	 * Apply to clip would have done instead. Pins kept at other frames are not in it. Planned
+	 * now, with the pins as they are; solved only once something shows it (the beside view).
 	 */
 	private compare(s: IKSession, from: ClipMotion, solved: Float64Array): void {
 		const { before, after } = this.store.getState().ik,
-			source = this.source!;
-		const poses = s.perFrameEdit(from, before, after);
-		const name = `${source.name} (per-frame ${s.solver})`;
-		const clip = clip_from_poses(s.dataset, poses, from.root0, name, source.encoded!.spec);
-		this.comparisons.set(solved, { ...clip, frameTime: source.frameTime });
+			source = this.source!,
+			job = s.editClip(before, after, from),
+			name = `${source.name} (per-frame ${s.solver})`;
+		let clip: Clip | null = null;
+		this.comparisons.set(solved, () => {
+			if (clip === null) {
+				job.run();
+				clip = {
+					...clip_from_poses(s.dataset, job.poses, from.root0, name, source.encoded!.spec),
+					frameTime: source.frameTime,
+				};
+			}
+			return clip;
+		});
 	}
 
 	/**
