@@ -49,10 +49,13 @@ import { MGIK_DEFAULTS, MGIKSolver } from '../web/src/ik/mgik';
 import {
 	clip_motion,
 	DEFAULT_WINDOW_FRAMES,
+	type Contact,
 	detect_contacts,
+	foot_lock_plan,
 	SequenceSolve,
 	sequence_plan,
 } from '../web/src/ik/sequence';
+import { JDLSSolver } from '../web/src/ik/jdls';
 import { rng } from '../web/src/math/random';
 import { read_atlas_binary, read_atlas_header } from '../web/src/model/atlas';
 import { held_code_decoder, repeat } from '../web/src/model/latent';
@@ -191,9 +194,10 @@ interface Drag {
 	frame: number;
 	effector: number;
 	start_cm: number;
-	differences: Record<string, { at_ms: Record<string, number>; steps: number; tries_ms: number }>;
+	differences: Record<string, { at_ms: Record<string, number>; steps: number; tries_ms: number | null }>;
 	latent: Quality;
 	contacts: Quality & { pins: number };
+	locked: Record<string, Quality & { residual_cm: number }>;
 	unedited: Quality;
 	mgik: Quality & { residual_cm: number };
 }
@@ -357,11 +361,13 @@ export async function main(argv: string[]): Promise<number> {
 				differences: {},
 				latent: null as unknown as Quality,
 				contacts: null as unknown as Quality & { pins: number },
+				locked: {},
 				unedited: await quality(unedited, style),
 				mgik: null as unknown as Quality & { residual_cm: number },
 			};
 			const motion = clip_motion(chain, unedited, [0, 0, 0]);
-			const kept = contact_pins(detect_contacts(motion.effectors, window, 1 / fps));
+			const uneditedContacts = detect_contacts(motion.effectors, window, 1 / fps);
+			const kept = contact_pins(uneditedContacts);
 			const shipped = [args.params.differences, args.params.refreshDifferences] as const;
 			const runs = [
 				['shipped', ...shipped, []],
@@ -391,10 +397,34 @@ export async function main(argv: string[]): Promise<number> {
 					const done = trace.filter(([t]) => t <= budget);
 					at_ms[String(budget)] = done.length === 0 ? startCm : done[done.length - 1][1];
 				}
-				const triesMs = steps > 0 ? (trace[trace.length - 1][0] - trace[0][0]) / steps : Number.NaN;
+				const triesMs = steps > 0 ? (trace[trace.length - 1][0] - trace[0][0]) / steps : null; // none finished: a very busy machine
 				drag.differences[name] = { at_ms, steps, tries_ms: triesMs };
-				const edited = await quality(await decode_code(kept, cond), style);
-				if (name === 'shipped') drag.latent = edited;
+				const editedPoses = await decode_code(kept, cond);
+				const edited = await quality(editedPoses, style);
+				if (name === 'shipped') {
+					drag.latent = edited;
+					const lock = async (source: string, blend: number, at: 'start' | 'mean'): Promise<void> => {
+						const m = clip_motion(chain, editedPoses, [0, 0, 0]);
+						const contacts: Contact[] = uneditedContacts.map((c) => {
+							const p = [0, 0, 0];
+							const from = at === 'start' ? c.start : c.start,
+								to = at === 'start' ? c.start : c.end;
+							for (let t = from; t <= to; t++)
+								for (let k = 0; k < 3; k++) p[k] += m.effectors[TARGET_DIM * t + 3 * c.effector + k] / (to - from + 1);
+							return { ...c, position: [p[0], p[1], p[2]] };
+						});
+						const job = new SequenceSolve(chain, m, foot_lock_plan(m, contacts, blend), new JDLSSolver(chain));
+						job.run();
+						const after = clip_motion(chain, job.poses, [0, 0, 0]);
+						const h = TARGET_DIM * frame + 3 * effector;
+						const residual = Math.hypot(...target.map((v, k) => v - after.effectors[h + k]));
+						drag.locked[source] = { ...(await quality(job.poses, style)), residual_cm: residual };
+					};
+					await lock('s4', 4, 'start');
+					await lock('s8', 8, 'start');
+					await lock('m8', 8, 'mean');
+					await lock('m12', 12, 'mean');
+				}
 				if (name === 'shipped+contacts') drag.contacts = { ...edited, pins: extra.length };
 			}
 			// per-frame MGIK on the same constraint, the feet pinned to their trajectories
@@ -462,7 +492,7 @@ function summarise(drags: Drag[]) {
 			median_cm_500: median(final),
 			misses_cm: final.filter((r) => r > MET_CM).sort((a, b) => a - b),
 			median_tries_ms: median(
-				drags.map((d) => d.differences[differences].tries_ms).filter((ms) => Number.isFinite(ms)),
+				drags.map((d) => d.differences[differences].tries_ms).filter((ms): ms is number => ms !== null),
 			),
 		};
 	};
@@ -504,6 +534,17 @@ function summarise(drags: Drag[]) {
 			contacts_typical: typical(contacts),
 			mgik_typical: typical(mgik),
 			mgik_median_residual_cm: median(drags.map((d) => d.mgik.residual_cm)),
+			...Object.fromEntries(
+				Object.keys(drags[0].locked).flatMap((source) => {
+					const pick = (d: Drag) => d.locked[source];
+					return [
+						[`locked_${source}_jerk_ratio`, jerk(pick) / jerk(unedited)],
+						[`locked_${source}_skating`, skate(pick)],
+						[`locked_${source}_style_agreement`, agree(pick)],
+						[`locked_${source}_met_rate`, drags.filter((d) => pick(d).residual_cm <= MET_CM).length / drags.length],
+					];
+				}),
+			),
 		},
 	};
 }
