@@ -5,6 +5,7 @@
  *   npm run bench:latent-ik                   # 50 test-split codes per shipped model
  *   npm run bench:latent-ik -- --quick        # 8 per model (development; never committed)
  *   npm run bench:latent-ik -- --split val --prior-weight 0.3   # tuning runs (never on test)
+ *   npm run bench:latent-ik -- --split val --codes 20            # another set size (development)
  *
  * The set: per shipped model, 50 seeded test-split clips at least a window (51 frames) long;
  * each clip's central window encoded by the model's encoder (onnxruntime-web's Node build,
@@ -23,7 +24,9 @@
  * over the window) is read
  * beside the unedited decode and beside per-frame MGIK-100 on the same constraint (IK
  * mode's sequence edit: the hand's offset at the frame blended in and out over 15 frames
- * each side, both feet pinned to their trajectories, web/src/ik/sequence.ts):
+ * each side, both feet pinned to their trajectories, web/src/ik/sequence.ts), and so is that
+ * motion after IK mode's Foot lock as the page runs it there (session.footLock: the unedited
+ * motion's contacts, held horizontally where the edited feet begin them, MODEL_LOCK, JDLS):
  *   jerk_cm       mean over frames and joints of |p_t − 3p_t−1 + 3p_t−2 − p_t−3| (cm/frame³)
  *   skating       the evaluation's rule (training/eval/metrics.py skating): ankles and toes,
  *                 contact within 2 cm of each point's floor on both frames of a step, skating
@@ -49,9 +52,10 @@ import { MGIK_DEFAULTS, MGIKSolver } from '../web/src/ik/mgik';
 import {
 	clip_motion,
 	DEFAULT_WINDOW_FRAMES,
-	type Contact,
+	contacts_held_on,
 	detect_contacts,
 	foot_lock_plan,
+	MODEL_LOCK,
 	SequenceSolve,
 	sequence_plan,
 } from '../web/src/ik/sequence';
@@ -96,6 +100,7 @@ const MGIK_CLUSTERS = 100;
 
 interface Args {
 	quick: boolean;
+	codes: number | null; // per model, instead of the set's 50 (or --quick's 8): development runs only
 	split: string;
 	data: string;
 	out: string | null;
@@ -109,11 +114,19 @@ const PARAM_FLAGS: Record<string, keyof LatentIKParams> = {
 };
 
 function parse_args(argv: string[]): Args {
-	const args: Args = { quick: false, split: 'test', data: DEFAULT_CACHE, out: null, params: { ...LATENT_IK_DEFAULTS } };
+	const args: Args = {
+		quick: false,
+		codes: null,
+		split: 'test',
+		data: DEFAULT_CACHE,
+		out: null,
+		params: { ...LATENT_IK_DEFAULTS },
+	};
 	for (let i = 0; i < argv.length; i++) {
 		const a = argv[i];
 		if (a in PARAM_FLAGS) (args.params[PARAM_FLAGS[a]] as number) = Number(argv[++i]);
 		else if (a === '--quick') args.quick = true;
+		else if (a === '--codes') args.codes = Number(argv[++i]);
 		else if (a === '--split') args.split = argv[++i];
 		else if (a === '--data') args.data = argv[++i];
 		else if (a === '--out') args.out = argv[++i];
@@ -197,7 +210,7 @@ interface Drag {
 	differences: Record<string, { at_ms: Record<string, number>; steps: number; tries_ms: number | null }>;
 	latent: Quality;
 	contacts: Quality & { pins: number };
-	locked: Record<string, Quality & { residual_cm: number }>;
+	locked: Quality & { residual_cm: number }; // the shipped solve's motion, then the page's foot lock
 	unedited: Quality;
 	mgik: Quality & { residual_cm: number };
 }
@@ -215,7 +228,7 @@ function random_direction(random: () => number): number[] {
 export async function main(argv: string[]): Promise<number> {
 	const args = parse_args(argv);
 	const standard = JSON.stringify(args.params) === JSON.stringify(LATENT_IK_DEFAULTS);
-	const committed = !args.quick && args.split === 'test' && args.out === null && standard;
+	const committed = !args.quick && args.codes === null && args.split === 'test' && args.out === null && standard;
 	const conditions = quiet_start('bench:latent-ik', { committed, argv });
 	configure_runtime(ort, { wasmBase: null, threads: 1 });
 	const publicDir = join(REPO, 'public');
@@ -245,7 +258,7 @@ export async function main(argv: string[]): Promise<number> {
 			const j = skeleton_index(skeleton, `${bone}_${side}`);
 			return s + Math.hypot(skeleton.offsets[3 * j], skeleton.offsets[3 * j + 1], skeleton.offsets[3 * j + 2]);
 		}, 0);
-	const count = args.quick ? QUICK_CODES : CODES_PER_MODEL;
+	const count = args.codes ?? (args.quick ? QUICK_CODES : CODES_PER_MODEL);
 	const results: Record<string, unknown> = {};
 	for (const model of models) {
 		const random = rng(SEED ^ model.id.length);
@@ -361,7 +374,7 @@ export async function main(argv: string[]): Promise<number> {
 				differences: {},
 				latent: null as unknown as Quality,
 				contacts: null as unknown as Quality & { pins: number },
-				locked: {},
+				locked: null as unknown as Quality & { residual_cm: number },
 				unedited: await quality(unedited, style),
 				mgik: null as unknown as Quality & { residual_cm: number },
 			};
@@ -403,27 +416,20 @@ export async function main(argv: string[]): Promise<number> {
 				const edited = await quality(editedPoses, style);
 				if (name === 'shipped') {
 					drag.latent = edited;
-					const lock = async (source: string, blend: number, at: 'start' | 'mean'): Promise<void> => {
-						const m = clip_motion(chain, editedPoses, [0, 0, 0]);
-						const contacts: Contact[] = uneditedContacts.map((c) => {
-							const p = [0, 0, 0];
-							const from = at === 'start' ? c.start : c.start,
-								to = at === 'start' ? c.start : c.end;
-							for (let t = from; t <= to; t++)
-								for (let k = 0; k < 3; k++) p[k] += m.effectors[TARGET_DIM * t + 3 * c.effector + k] / (to - from + 1);
-							return { ...c, position: [p[0], p[1], p[2]] };
-						});
-						const job = new SequenceSolve(chain, m, foot_lock_plan(m, contacts, blend), new JDLSSolver(chain));
-						job.run();
-						const after = clip_motion(chain, job.poses, [0, 0, 0]);
-						const h = TARGET_DIM * frame + 3 * effector;
-						const residual = Math.hypot(...target.map((v, k) => v - after.effectors[h + k]));
-						drag.locked[source] = { ...(await quality(job.poses, style)), residual_cm: residual };
+					// then IK mode's Foot lock, as the page runs it on a motion solved through the model (session.footLock)
+					const m = clip_motion(chain, editedPoses, [0, 0, 0]);
+					const job = new SequenceSolve(
+						chain,
+						m,
+						foot_lock_plan(m, contacts_held_on(uneditedContacts, m.effectors), MODEL_LOCK),
+						new JDLSSolver(chain),
+					);
+					job.run();
+					const locked = clip_motion(chain, job.poses, [0, 0, 0]).effectors.subarray(TARGET_DIM * frame + 3 * effector);
+					drag.locked = {
+						...(await quality(job.poses, style)),
+						residual_cm: Math.hypot(...target.map((v, k) => v - locked[k])),
 					};
-					await lock('s4', 4, 'start');
-					await lock('s8', 8, 'start');
-					await lock('m8', 8, 'mean');
-					await lock('m12', 12, 'mean');
 				}
 				if (name === 'shipped+contacts') drag.contacts = { ...edited, pins: extra.length };
 			}
@@ -508,6 +514,7 @@ function summarise(drags: Drag[]) {
 	const unedited = (d: Drag) => d.unedited,
 		latent = (d: Drag) => d.latent,
 		contacts = (d: Drag) => d.contacts,
+		locked = (d: Drag) => d.locked,
 		mgik = (d: Drag) => d.mgik;
 	return {
 		drags: drags.length,
@@ -534,17 +541,11 @@ function summarise(drags: Drag[]) {
 			contacts_typical: typical(contacts),
 			mgik_typical: typical(mgik),
 			mgik_median_residual_cm: median(drags.map((d) => d.mgik.residual_cm)),
-			...Object.fromEntries(
-				Object.keys(drags[0].locked).flatMap((source) => {
-					const pick = (d: Drag) => d.locked[source];
-					return [
-						[`locked_${source}_jerk_ratio`, jerk(pick) / jerk(unedited)],
-						[`locked_${source}_skating`, skate(pick)],
-						[`locked_${source}_style_agreement`, agree(pick)],
-						[`locked_${source}_met_rate`, drags.filter((d) => pick(d).residual_cm <= MET_CM).length / drags.length],
-					];
-				}),
-			),
+			locked_jerk_ratio: jerk(locked) / jerk(unedited),
+			locked_skating: skate(locked),
+			locked_style_agreement: agree(locked),
+			locked_typical: typical(locked),
+			locked_met_rate: drags.filter((d) => d.locked.residual_cm <= MET_CM).length / drags.length,
 		},
 	};
 }

@@ -406,6 +406,39 @@ describe('foot lock', () => {
 		}
 	});
 
+	it('after a solve through the model, locks the contacts of the motion it began from, held horizontally where its own feet begin them', () => {
+		// the motion solved from: standing still over frames 5–12 and 30–37, lurching between
+		const still = (t: number): boolean => (t >= 5 && t <= 12) || (t >= 30 && t <= 37);
+		const from = swaying_clip(44, (t) => (still(t) ? 0 : 3.0));
+		const solved = swaying_clip(44, () => 1.5); // sliding throughout: none of its own contacts are found
+		const session = clip_session(solved.poses, solved.root0, 0);
+		expect(session.footLock().contacts).toEqual([]);
+		const source = clip_motion(chain, from.poses, from.root0);
+		const lock = session.footLock(source);
+		const expected = detect_contacts(source.effectors, source.frames, 1 / 30);
+		expect(lock.contacts.map(({ effector, start, end }) => ({ effector, start, end }))).toEqual(
+			expected.map(({ effector, start, end }) => ({ effector, start, end })),
+		);
+		const before = session.motion!;
+		for (const c of lock.contacts) expect(dist(c.position, 0, before.effectors, 15 * c.start + 3 * c.effector)).toBe(0);
+		expect(lock.contacts.length).toBeGreaterThan(0);
+		expect(lock.slideBeforeCm).toBeGreaterThan(10);
+		lock.job.run();
+		session.commitClip(lock.job, lock);
+		const edit = session.lastEdit!;
+		expect(edit.contactsOfSource).toBe(true);
+		expect(edit.slideAfterCm!).toBeLessThan(0.05 * edit.slideBeforeCm!);
+		// the height stays the solved motion's own: only the horizontal position is held
+		for (const c of lock.contacts)
+			for (let t = c.start; t <= c.end; t++) {
+				const y = 15 * t + 3 * c.effector + 1;
+				expect(Math.abs(session.motion!.effectors[y] - before.effectors[y])).toBeLessThanOrEqual(0.1);
+			}
+		expect(() => session.footLock(clip_motion(chain, poses.subarray(0, 40 * dataset.spec.dim), root0))).toThrow(
+			/40 frames, the clip 44/,
+		);
+	});
+
 	it("fades each lock in and out over a few frames, never overlapping the same foot's next lock", () => {
 		const motion = clip_motion(chain, poses, root0);
 		const contacts = [
@@ -413,7 +446,7 @@ describe('foot lock', () => {
 			{ effector: FOOT_L, start: 14, end: 20, position: [1, 0, 0] as [number, number, number] },
 			{ effector: FOOT_R, start: 30, end: 35, position: [2, 0, 0] as [number, number, number] },
 		];
-		const plan = foot_lock_plan(motion, contacts, 4);
+		const plan = foot_lock_plan(motion, contacts, { blendFrames: 4 });
 		const w = Array.from(plan.weights);
 		expect(w.slice(0, 1)).toEqual([0]); // 5 − 4 = 1 is the first ramp frame
 		expect(w[1]).toBeGreaterThan(0);

@@ -67,6 +67,22 @@ export const SEQUENCE_TOLERANCE_CM = 0.05; // the touch-up's stop: half the inte
 /** Contact detection thresholds (documented in README.md, "Foot lock"). */
 export { CONTACT_DEFAULTS, type ContactOptions } from '../skeleton/foot_contacts';
 export const LOCK_BLEND_FRAMES = 4; // frames over which a lock fades in before and out after a contact
+/**
+ * A foot lock after a solve through the model (ik/latent.ts): its decode slides a foot through
+ * a contact by up to tens of cm, and taking that out over 4 frames jerks the leg. Each lock
+ * fades over up to 2 s, so over half the gap to the same foot's next contact; and only the
+ * horizontal position is held (the height stays the decode's), since holding a foot's height
+ * where the solved body has moved off it stretches the leg to full extension, where IK snaps.
+ * Screened on the validation split (bench/latent_ik.ts, 16 drags per model): against 4 frames
+ * and the full position, the leg's jerk rose less and the skating fell further.
+ */
+export const MODEL_LOCK: FootLockOptions = { blendFrames: 60, horizontal: true };
+
+/** How a foot lock holds its feet (foot_lock_plan). */
+export interface FootLockOptions {
+	blendFrames: number; // the lock's fade before and after each contact, at most (half the gap to that foot's next)
+	horizontal: boolean; // hold only the horizontal position; the height follows the motion's own
+}
 
 // --------------------------------------------------------------------- blend weights
 
@@ -240,18 +256,18 @@ export function detect_contacts(
 	const contacts: Contact[] = [];
 	for (const foot of [FOOT_L, FOOT_R]) {
 		for (const [start, end] of contact_runs(effectors, frames, TARGET_DIM, 3 * foot, frameTime, options)) {
-			const p = TARGET_DIM * start + 3 * foot;
-			contacts.push({ effector: foot, start, end, position: [effectors[p], effectors[p + 1], effectors[p + 2]] });
+			contacts.push({ effector: foot, start, end, position: effector_at(effectors, start, foot) });
 		}
 	}
 	return contacts.sort((a, b) => a.start - b.start || a.effector - b.effector);
 }
 
 /**
- * Foot lock: during each contact the foot's target is its contact-start position; the lock
- * fades in over `blendFrames` before the contact and out over as many after it (raised
- * cosine; shortened to half the gap when the same foot's contacts are closer, so two locks
- * never overlap). Head, hands, and a foot outside its contacts are pinned to their own
+ * Foot lock: during each contact the foot's target is its contact-start position (with
+ * `horizontal`, its horizontal part: the height stays the motion's own); the lock fades in
+ * over `blendFrames` before the contact and out over as many after it (raised cosine;
+ * shortened to half the gap when the same foot's contacts are closer, so two locks never
+ * overlap). Head, hands, and a foot outside its contacts are pinned to their own
  * trajectories, all five pinned on every planned frame: with JDLS the lock then changes the
  * legs only (their chains share no joint with the head's and hands'); MGIK also re-poses the
  * free directions of the rest towards the prior's, as in its benchmark reconstruction. Frames
@@ -261,7 +277,7 @@ export function detect_contacts(
 export function foot_lock_plan(
 	motion: ClipMotion,
 	contacts: readonly Contact[],
-	blendFrames = LOCK_BLEND_FRAMES,
+	{ blendFrames = LOCK_BLEND_FRAMES, horizontal = false }: Partial<FootLockOptions> = {},
 ): SequencePlan {
 	const { frames, effectors } = motion;
 	const footWeights = new Float64Array(2 * frames);
@@ -298,6 +314,7 @@ export function foot_lock_plan(
 				wf = footWeights[k * frames + t];
 			if (wf === 0.0) continue;
 			for (let c = 0; c < 3; c++) {
+				if (horizontal && c === 1) continue; // y is up: the height stays the motion's
 				const at = TARGET_DIM * t + 3 * foot + c,
 					offset = locks[3 * (k * frames + t) + c] - effectors[at];
 				// The full edit scaled so that blending it by W gives this foot its own weight.
@@ -317,6 +334,17 @@ export function foot_lock_plan(
 		from: Int32Array.from(from),
 		keyTheta: null,
 	};
+}
+
+/** The same contacts, each held where `effectors` [F * 15] has its foot at its start (another motion's contacts on this one). */
+export function contacts_held_on(contacts: readonly Contact[], effectors: Float64Array): Contact[] {
+	return contacts.map((c) => ({ ...c, position: effector_at(effectors, c.start, c.effector) }));
+}
+
+/** Effector `effector`'s position at frame `t` of trajectories [F * 15] (world cm). */
+export function effector_at(effectors: Float64Array, t: number, effector: number): [number, number, number] {
+	const p = TARGET_DIM * t + 3 * effector;
+	return [effectors[p], effectors[p + 1], effectors[p + 2]];
 }
 
 /** Horizontal distance (cm) each contact's foot travels over its frames, summed; from effector trajectories [F * 15]. */

@@ -45,9 +45,11 @@ import {
 	type ClipMotion,
 	clip_motion,
 	type Contact,
+	contacts_held_on,
 	detect_contacts,
 	foot_lock_plan,
 	foot_slide,
+	MODEL_LOCK,
 	sequence_plan,
 	SequenceSolve,
 } from './sequence';
@@ -77,6 +79,7 @@ export interface ClipEdit {
 	contacts?: Contact[]; // foot lock: the contacts locked
 	slideBeforeCm?: number; // foot lock: horizontal foot travel during the contacts, before and after
 	slideAfterCm?: number;
+	contactsOfSource?: boolean; // foot lock: the contacts were those of the motion a solve through the model began from
 	codeText?: string; // latent: the solved code as the explorer's code text (model/code_text.ts): pasted there, it decodes this motion
 	steps?: number; // latent: the solver's tries
 }
@@ -86,6 +89,7 @@ export interface FootLock {
 	job: SequenceSolve;
 	contacts: Contact[];
 	slideBeforeCm: number;
+	contactsOfSource: boolean; // footLock's contactsOf was given
 }
 
 export interface SolverChoice {
@@ -233,13 +237,27 @@ export class IKSession {
 		return new SequenceSolve(this.chain, motion, plan, this.solvers.get(this.solver)!);
 	}
 
-	/** Foot lock: ground contacts of the clip's feet, held at their contact-start positions (ik/sequence.ts). */
-	footLock(): FootLock {
+	/**
+	 * Foot lock: ground contacts of the clip's feet, held at their contact-start positions
+	 * (ik/sequence.ts). With `contactsOf`, the motion a solve through the model began from: its
+	 * contacts instead (the solved decode slides feet that motion kept planted, so few of its
+	 * own are found), each held where the clip's foot is at its start, as MODEL_LOCK holds them.
+	 */
+	footLock(contactsOf?: ClipMotion): FootLock {
 		if (!this.motion) throw new Error('IK: there is no clip to lock the feet of');
 		const m = this.motion;
-		const contacts = detect_contacts(m.effectors, m.frames, this.frameTime);
-		const job = new SequenceSolve(this.chain, m, foot_lock_plan(m, contacts), this.solvers.get(this.solver)!);
-		return { job, contacts, slideBeforeCm: foot_slide(m.effectors, contacts) };
+		if (contactsOf && contactsOf.frames !== m.frames)
+			throw new Error(`IK: the contacts' motion has ${contactsOf.frames} frames, the clip ${m.frames}`);
+		const found = detect_contacts((contactsOf ?? m).effectors, m.frames, this.frameTime);
+		const contacts = contactsOf ? contacts_held_on(found, m.effectors) : found;
+		const plan = foot_lock_plan(m, contacts, contactsOf ? MODEL_LOCK : {});
+		const job = new SequenceSolve(this.chain, m, plan, this.solvers.get(this.solver)!);
+		return {
+			job,
+			contacts,
+			slideBeforeCm: foot_slide(m.effectors, contacts),
+			contactsOfSource: contactsOf !== undefined,
+		};
 	}
 
 	/** A finished clip job's poses become the clip (one undo step); `lock` when it was a foot lock. */
@@ -269,6 +287,7 @@ export class IKSession {
 			this.lastEdit.contacts = lock.contacts;
 			this.lastEdit.slideBeforeCm = lock.slideBeforeCm;
 			this.lastEdit.slideAfterCm = foot_slide(this.motion.effectors, lock.contacts);
+			this.lastEdit.contactsOfSource = lock.contactsOfSource;
 		}
 		this.showFrame();
 	}

@@ -428,7 +428,9 @@ export class IKController {
 				void this.runLatent(s, request);
 				break;
 			case 'footLock': {
-				const lock = s.footLock();
+				// on a motion solved through the model, the contacts of the motion it was solved from (session.footLock)
+				const solved = s.motion !== null && s.motion !== this.sourceMotion && this.codes.has(s.motion.poses);
+				const lock = s.footLock(solved ? this.sourceMotion! : undefined);
 				if (lock.contacts.length === 0) {
 					const { heightCm, speedCm, minFrames } = CONTACT_DEFAULTS;
 					this.store.dispatch('ikNotice', {
