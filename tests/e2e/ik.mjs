@@ -364,6 +364,34 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 			`the solved code reads ${JSON.stringify(shared).slice(0, 200)}`,
 		);
 
+		// Foot lock on the solved motion locks the decode's contacts; the hand stays met; undone, the solved motion is back
+		await page.getByRole('button', { name: 'Foot lock' }).click();
+		await finished(page, 'foot-lock', 'the foot lock after the solve did not finish');
+		const lock = await page.evaluate(() => ({
+			status: window.__motionLabIK.clipStatus,
+			edit: window.__motionLabIK.lastEdit,
+		}));
+		console.log(`      ${lock.status}`);
+		assert(
+			/contacts? of the motion before the solve through the model locked/.test(lock.status) && lock.edit.contacts >= 1,
+			`the foot lock after the solve reports ${JSON.stringify(lock)}`,
+		);
+		assert(
+			lock.edit.slideAfterCm < lock.edit.slideBeforeCm,
+			`foot slide ${lock.edit.slideBeforeCm} → ${lock.edit.slideAfterCm} cm`,
+		);
+		const lockedHand = hand_from(await joints(page, key), target);
+		assert(lockedHand <= 2.0, `after the foot lock the hand is ${lockedHand.toFixed(2)} cm from the target`);
+		await page.getByRole('button', { name: 'Undo' }).click();
+		await until(
+			page,
+			() => !/Foot lock/.test(window.__motionLabIK.clipStatus),
+			null,
+			'undo did not take the foot lock back',
+		);
+		const relocked = worst_difference(await joints(page, key), edited.key);
+		assert(relocked <= 1e-6, `undoing the foot lock left frame ${key} ${relocked} cm off the solved motion`);
+
 		await page.getByRole('button', { name: 'Undo' }).click();
 		await until(page, () => !lab.clipName.endsWith('(IK edit)'), null, 'undo did not restore the decoded motion');
 		const undone = worst_difference(await joints(page, far), original.far);
