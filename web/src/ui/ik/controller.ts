@@ -516,9 +516,8 @@ export class IKController {
 			return;
 		}
 		const solver = new LatentIKSolver(s.dataset, base.decode, base.prior);
-		const run: LatentRun = { started: performance.now() },
+		const { run, abandoned } = this.claim(s),
 			started = run.started;
-		this.job = run;
 		const report = (ms: number, tries: number) =>
 			this.store.dispatch('ikJob', {
 				job: {
@@ -529,7 +528,6 @@ export class IKController {
 				},
 			});
 		report(0, 0);
-		const abandoned = () => this.job !== run || this.current !== s; // the mode left, or another edit began
 		try {
 			await solver.begin({ code: start, cond: base.cond, pins, inPlace: false }, s.frames);
 			let worst = Infinity,
@@ -556,11 +554,22 @@ export class IKController {
 		} catch (error) {
 			if (!abandoned()) this.store.dispatch('ikNotice', { message: (error as Error).message });
 		} finally {
-			if (this.job === run) {
-				this.job = null;
-				this.store.dispatch('ikJob', { job: null });
-			}
+			this.release(run);
 		}
+	}
+
+	/** A solve through the model takes the job slot; it is abandoned once the mode is left or another edit takes the slot. */
+	private claim(s: IKSession): { run: LatentRun; abandoned: () => boolean } {
+		const run: LatentRun = { started: performance.now() };
+		this.job = run;
+		return { run, abandoned: () => this.job !== run || this.current !== s };
+	}
+
+	/** The slot given back, and the panel told, if `run` still holds it. */
+	private release(run: LatentRun): void {
+		if (this.job !== run) return;
+		this.job = null;
+		this.store.dispatch('ikJob', { job: null });
 	}
 
 	/**
@@ -654,12 +663,10 @@ export class IKController {
 			motion = s.motion!,
 			start = this.codes.get(motion.poses)!,
 			frames = s.frames;
-		const run: LatentRun = { started: performance.now() },
+		const { run, abandoned } = this.claim(s),
 			live: LiveDrag = { moved: false, released: false, wake: null };
-		this.job = run;
 		this.live = live;
 		this.store.dispatch('ikJob', { job: { kind: 'live', solved: 0, total: 0, progress: 0 } }); // the rest of the panel waits
-		const abandoned = () => this.job !== run || this.current !== s;
 		const solver = new LatentIKSolver(s.dataset, base.decode, base.prior),
 			kept = this.keptOf(s); // the pins at other frames, held through the drag
 		let steps = 0,
@@ -753,10 +760,7 @@ export class IKController {
 			if (this.current === s) s.endDrag();
 		} finally {
 			if (this.live === live) this.live = null;
-			if (this.job === run) {
-				this.job = null;
-				this.store.dispatch('ikJob', { job: null });
-			}
+			this.release(run);
 			if (this.current === s) this.prepareLive(s); // for the next drag, from the motion it left
 		}
 	}
