@@ -76,21 +76,6 @@ export class SkeletonView {
 		this.joints = this.instanced(this.jointGeometry, this.jointMaterial, this.ends.length);
 	}
 
-	/**
-	 * One-instance meshes of the view's geometry and materials, never drawn: what a scene
-	 * compile needs to build the programs the first clip's meshes will use (Viewer does, before
-	 * there is a clip). Only the meshes are new; dispose() them after.
-	 */
-	standIns(): InstancedMesh[] {
-		return [
-			new InstancedMesh(this.boneGeometry, this.boneMaterial, 1),
-			new InstancedMesh(this.jointGeometry, this.jointMaterial, 1),
-		].map((mesh) => {
-			mesh.castShadow = true;
-			return mesh;
-		});
-	}
-
 	showFrame(frame: number): void {
 		const clip = this.clip;
 		if (clip === null || this.bones === null || this.joints === null) return;

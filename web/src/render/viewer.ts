@@ -53,22 +53,6 @@ export class Viewer {
 	constructor(container: HTMLElement) {
 		this.stage = new Stage(container);
 		this.stage.scene.add(this.skeleton.object, this.path.object);
-		this.compilePrograms();
-	}
-
-	/**
-	 * The scene's shader programs compiled and linked now, while the page waits for its first
-	 * clip, rather than by the first frame that draws it: three.js checks a program only on its
-	 * first use, so the GPU process links it meanwhile (on the software rasteriser, linking was
-	 * most of what the first frame waited on the GPU process for). The skeleton's meshes are
-	 * made per clip, so stand-ins lend their programs.
-	 */
-	private compilePrograms(): void {
-		const standIns = this.skeleton.standIns();
-		this.skeleton.object.add(...standIns);
-		this.stage.renderer.compile(this.stage.scene, this.stage.camera);
-		this.skeleton.object.remove(...standIns);
-		for (const mesh of standIns) mesh.dispose();
 	}
 
 	/**
