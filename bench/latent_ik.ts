@@ -126,8 +126,11 @@ function parse_args(argv: string[]): Args {
 		const a = argv[i];
 		if (a in PARAM_FLAGS) (args.params[PARAM_FLAGS[a]] as number) = Number(argv[++i]);
 		else if (a === '--quick') args.quick = true;
-		else if (a === '--codes') args.codes = Number(argv[++i]);
-		else if (a === '--split') args.split = argv[++i];
+		else if (a === '--codes') {
+			args.codes = Number(argv[++i]);
+			if (!(Number.isInteger(args.codes) && args.codes > 0))
+				throw new Error(`bench:latent-ik: --codes takes a positive whole number, not ${argv[i]}`);
+		} else if (a === '--split') args.split = argv[++i];
 		else if (a === '--data') args.data = argv[++i];
 		else if (a === '--out') args.out = argv[++i];
 		else if (a !== '--loaded') throw new Error(`bench:latent-ik: unknown argument ${a}`);

@@ -20,11 +20,14 @@ bash scripts/lint.sh --no-types
 # A step still running after `limit` seconds is stopped (its whole process group) and named: a
 # hang then fails the run in minutes, saying where, rather than silently at CI's own time limit.
 # Each limit is several times what its step takes on two busy cores.
+# From a terminal the step stays in the foreground (Ctrl-C reaches it; only the step itself is
+# stopped at its limit). Status 137 also follows an out-of-memory kill: the time tells them apart.
 bounded() {
-  local limit=$1 name=$2 status=0
+  local limit=$1 name=$2 status=0 started=$SECONDS foreground=()
   shift 2
-  timeout -k 30 "$limit" "$@" || status=$?
-  if [ "$status" -eq 124 ] || [ "$status" -eq 137 ]; then
+  [ -t 0 ] && foreground=(--foreground)
+  timeout "${foreground[@]}" -k 30 "$limit" "$@" || status=$?
+  if { [ "$status" -eq 124 ] || [ "$status" -eq 137 ]; } && [ $((SECONDS - started)) -ge "$limit" ]; then
     echo "== $name did not finish within $limit s and was stopped"
   fi
   return "$status"

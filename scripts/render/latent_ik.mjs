@@ -70,6 +70,18 @@ function latent_ik_table(ctx) {
 	].join('\n');
 }
 
+/** The quality goals' verdicts for one edited motion of the run's summary (`which`: latent, locked). */
+function quality_verdicts(q, which) {
+	const g = LATENT_IK_GOALS,
+		jerk = q[`${which}_jerk_ratio`],
+		skating = q[`${which}_skating`];
+	return {
+		jerk: jerk <= g.quality_ratio && jerk < q.mgik_jerk_ratio,
+		skating: skating <= g.quality_ratio * q.unedited_skating && skating < q.mgik_skating,
+		style: q[`${which}_style_agreement`] >= q.unedited_style_agreement - g.style_points / 100,
+	};
+}
+
 function latent_ik_goals(ctx) {
 	const r = results(ctx);
 	const g = LATENT_IK_GOALS;
@@ -77,28 +89,20 @@ function latent_ik_goals(ctx) {
 	const lines = Object.entries(r.models).map(([id, m]) => {
 		const q = m.quality;
 		const misses = m.shipped.misses_cm.map((x) => fixed(x, 2)).join(', ');
-		const jerkOk = q.latent_jerk_ratio <= g.quality_ratio && q.latent_jerk_ratio < q.mgik_jerk_ratio;
-		const skateOk = q.latent_skating <= g.quality_ratio * q.unedited_skating && q.latent_skating < q.mgik_skating;
-		const styleOk = q.latent_style_agreement >= q.unedited_style_agreement - g.style_points / 100;
+		const latent = quality_verdicts(q, 'latent');
 		// IK mode's Foot lock after the solve (bench/latent_ik.ts), where the run measured it (files before it did not)
+		const lock = q.locked_jerk_ratio === undefined ? null : quality_verdicts(q, 'locked');
 		const locked =
-			q.locked_jerk_ratio === undefined
+			lock === null
 				? ''
-				: (() => {
-						const jerk = q.locked_jerk_ratio <= g.quality_ratio && q.locked_jerk_ratio < q.mgik_jerk_ratio,
-							skate = q.locked_skating <= g.quality_ratio * q.unedited_skating && q.locked_skating < q.mgik_skating,
-							style = q.locked_style_agreement >= q.unedited_style_agreement - g.style_points / 100;
-						return (
-							` Then Foot lock: ${pct(q.locked_met_rate, 0)} still met, jerk ${ratio(q.locked_jerk_ratio)} (${verdict(jerk)}), ` +
-							`skating ${pct(q.locked_skating, 0)} (${verdict(skate)}), style ${pct(q.locked_style_agreement, 0)} (${verdict(style)}).`
-						);
-					})();
+				: ` Then Foot lock: ${pct(q.locked_met_rate, 0)} still met, jerk ${ratio(q.locked_jerk_ratio)} (${verdict(lock.jerk)}), ` +
+					`skating ${pct(q.locked_skating, 0)} (${verdict(lock.skating)}), style ${pct(q.locked_style_agreement, 0)} (${verdict(lock.style)}).`;
 		return (
 			`- ${id}: ${pct(m.shipped.met_rate, 0)} met within 2 cm after 500 ms (goal ≥ ${pct(g.met_rate, 0)}: ${verdict(m.shipped.met_rate >= g.met_rate)})` +
 			`${misses ? `; the misses end ${misses} cm away` : ''}. Jerk ${ratio(q.latent_jerk_ratio)} the unedited decode's ` +
-			`(MGIK ${ratio(q.mgik_jerk_ratio)}; ${verdict(jerkOk)}), skating ${pct(q.latent_skating, 0)} of contact steps against ${pct(q.unedited_skating, 0)} ` +
-			`unedited (MGIK ${pct(q.mgik_skating, 0)}; ${verdict(skateOk)}), the source style read in ${pct(q.latent_style_agreement, 0)} ` +
-			`against ${pct(q.unedited_style_agreement, 0)} (${verdict(styleOk)}). With the contacts kept: ${pct(m.shipped_contacts.met_rate, 0)} met, ` +
+			`(MGIK ${ratio(q.mgik_jerk_ratio)}; ${verdict(latent.jerk)}), skating ${pct(q.latent_skating, 0)} of contact steps against ${pct(q.unedited_skating, 0)} ` +
+			`unedited (MGIK ${pct(q.mgik_skating, 0)}; ${verdict(latent.skating)}), the source style read in ${pct(q.latent_style_agreement, 0)} ` +
+			`against ${pct(q.unedited_style_agreement, 0)} (${verdict(latent.style)}). With the contacts kept: ${pct(m.shipped_contacts.met_rate, 0)} met, ` +
 			`skating ${pct(q.contacts_skating, 0)}, jerk ${ratio(q.contacts_jerk_ratio)}, style ${pct(q.contacts_style_agreement, 0)}.${locked}`
 		);
 	});

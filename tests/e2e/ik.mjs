@@ -373,7 +373,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		}));
 		console.log(`      ${lock.status}`);
 		assert(
-			/contacts? of the motion before the solve through the model locked/.test(lock.status) && lock.edit.contacts >= 1,
+			/contacts? of the decode before solving through the model locked/.test(lock.status) && lock.edit.contacts >= 1,
 			`the foot lock after the solve reports ${JSON.stringify(lock)}`,
 		);
 		assert(
@@ -389,8 +389,8 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 			null,
 			'undo did not take the foot lock back',
 		);
-		const relocked = worst_difference(await joints(page, key), edited.key);
-		assert(relocked <= 1e-6, `undoing the foot lock left frame ${key} ${relocked} cm off the solved motion`);
+		const unlocked = worst_difference(await joints(page, key), edited.key);
+		assert(unlocked <= 1e-6, `undoing the foot lock left frame ${key} ${unlocked} cm off the solved motion`);
 
 		await page.getByRole('button', { name: 'Undo' }).click();
 		await until(page, () => !lab.clipName.endsWith('(IK edit)'), null, 'undo did not restore the decoded motion');

@@ -14,8 +14,9 @@ import { mkdtempSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 
-// Listing or extracting either archive takes 3–10 s on two busy cores: one xz pass over ~60–80 MB.
-const TAR_LIMIT_S = 180;
+// Listing or extracting either archive takes 3–10 s on two busy cores (one xz pass over ~60–80 MB);
+// two tries of two calls fit the callers' hook and test limits (real_dataset's beforeAll, testTimeout).
+const TAR_LIMIT_S = 45;
 const TIMED_OUT = new Set([124, 137]); // timeout's status when it stopped the command (137: it had to SIGKILL)
 
 /** tar with `args`, its stdout; xz's threads from `threads` (XZ_OPT=-T…). */

@@ -411,6 +411,7 @@ describe('foot lock', () => {
 		const still = (t: number): boolean => (t >= 5 && t <= 12) || (t >= 30 && t <= 37);
 		const from = swaying_clip(44, (t) => (still(t) ? 0 : 3.0));
 		const solved = swaying_clip(44, () => 1.5); // sliding throughout: none of its own contacts are found
+		for (let t = 0; t < 44; t++) solved.poses[t * dataset.spec.dim] += 1.5 * Math.sin(t / 2); // and bobbing: its feet's heights vary
 		const session = clip_session(solved.poses, solved.root0, 0);
 		expect(session.footLock().contacts).toEqual([]);
 		const source = clip_motion(chain, from.poses, from.root0);
@@ -428,12 +429,17 @@ describe('foot lock', () => {
 		const edit = session.lastEdit!;
 		expect(edit.contactsOfSource).toBe(true);
 		expect(edit.slideAfterCm!).toBeLessThan(0.05 * edit.slideBeforeCm!);
-		// the height stays the solved motion's own: only the horizontal position is held
+		// only the horizontal position is held: the targets' heights are the solved motion's own
+		const plan = lock.job.plan;
 		for (const c of lock.contacts)
 			for (let t = c.start; t <= c.end; t++) {
-				const y = 15 * t + 3 * c.effector + 1;
-				expect(Math.abs(session.motion!.effectors[y] - before.effectors[y])).toBeLessThanOrEqual(0.1);
+				const at = 15 * t + 3 * c.effector;
+				expect(plan.full[at + 1]).toBe(before.effectors[at + 1]);
+				expect(plan.full[at]).toBe(c.position[0]);
+				expect(plan.full[at + 2]).toBe(c.position[2]);
 			}
+		// and its fades span the whole 18-frame gap between the contacts (a clip's foot lock fades over LOCK_BLEND_FRAMES, 4)
+		expect(Math.min(...plan.weights)).toBeGreaterThan(0);
 		expect(() => session.footLock(clip_motion(chain, poses.subarray(0, 40 * dataset.spec.dim), root0))).toThrow(
 			/40 frames, the clip 44/,
 		);

@@ -72,7 +72,7 @@ describe.skipIf(source === null)(
 			dir = extract_members(ARCHIVE, picked, threads);
 			files = picked.map((m) => join(dir, m));
 			console.log(`real dataset: ${picked.length} of ${members.length} clips (seed ${SEED}) unpacked to ${dir}`);
-		}, 120_000);
+		}, 300_000); // two tar calls, each bounded by ./archive.ts
 
 		afterAll(() => {
 			if (source === 'archive' && dir !== '') rmSync(dir, { recursive: true, force: true });

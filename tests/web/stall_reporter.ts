@@ -1,6 +1,8 @@
 /**
  * A vitest reporter that names the test files still running once each has run STALL_AFTER_MS,
- * and again every minute after, with the test it last began. The default reporter prints a file
+ * and again every minute after, with the last test it reported starting (a worker reports them in
+ * batches, so a test that blocks at once may show as the one before it; a file stuck in its imports
+ * is not named, as vitest announces a file once collected). The default reporter prints a file
  * only when it ends, and testTimeout cannot interrupt synchronous code (a child process waited
  * on, a loop), so without this a file that never ends leaves CI silent until its time limit.
  * vitest.config.ts adds it beside the default reporter.
@@ -19,7 +21,11 @@ interface Running {
 
 export default class StallReporter implements Reporter {
 	private readonly running = new Map<string, Running>();
-	private readonly timer = setInterval(() => this.report(), 5_000).unref();
+	private timer: ReturnType<typeof setInterval> | null = null;
+
+	onTestRunStart(): void {
+		this.timer ??= setInterval(() => this.report(), 5_000).unref();
+	}
 
 	onTestModuleStart(module: TestModule): void {
 		this.running.set(module.moduleId, { started: Date.now(), test: '(none reported yet)', reported: 0 });
@@ -35,7 +41,9 @@ export default class StallReporter implements Reporter {
 	}
 
 	onTestRunEnd(): void {
-		clearInterval(this.timer);
+		if (this.timer !== null) clearInterval(this.timer);
+		this.timer = null;
+		this.running.clear();
 	}
 
 	private report(): void {
@@ -45,7 +53,7 @@ export default class StallReporter implements Reporter {
 			if (since < STALL_AFTER_MS || now - running.reported < REPEAT_MS) continue;
 			running.reported = now;
 			process.stderr.write(
-				`[stall] ${relative(process.cwd(), id)} has run ${Math.round(since / 1000)} s; the test it last began: ${running.test}\n`,
+				`[stall] ${relative(process.cwd(), id)} has run ${Math.round(since / 1000)} s; the last test it reported starting: ${running.test}\n`,
 			);
 		}
 	}

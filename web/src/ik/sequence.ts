@@ -342,7 +342,7 @@ export function contacts_held_on(contacts: readonly Contact[], effectors: Float6
 }
 
 /** Effector `effector`'s position at frame `t` of trajectories [F * 15] (world cm). */
-export function effector_at(effectors: Float64Array, t: number, effector: number): [number, number, number] {
+function effector_at(effectors: Float64Array, t: number, effector: number): [number, number, number] {
 	const p = TARGET_DIM * t + 3 * effector;
 	return [effectors[p], effectors[p + 1], effectors[p + 2]];
 }

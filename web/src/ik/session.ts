@@ -79,7 +79,7 @@ export interface ClipEdit {
 	contacts?: Contact[]; // foot lock: the contacts locked
 	slideBeforeCm?: number; // foot lock: horizontal foot travel during the contacts, before and after
 	slideAfterCm?: number;
-	contactsOfSource?: boolean; // foot lock: the contacts were those of the motion a solve through the model began from
+	contactsOfSource?: boolean; // foot lock: the contacts were another motion's (footLock's contactsOf: the decode the solves through the model began from)
 	codeText?: string; // latent: the solved code as the explorer's code text (model/code_text.ts): pasted there, it decodes this motion
 	steps?: number; // latent: the solver's tries
 }
@@ -219,11 +219,12 @@ export class IKSession {
 	 * Sequence edit (thesis fig. 5.6): the pinned effectors' offsets at this frame (targets −
 	 * where the clip has them) blended in over `before` frames and out over `after`, every
 	 * frame of the window re-solved with the selected solver (ik/sequence.ts). Run the job,
-	 * then commitClip it. On another `motion` than the clip (the per-frame edit latent-space
-	 * IK shows beside its own, ui/ik/controller.ts) the key frame starts from that motion's own
-	 * pose rather than the one posed, and the job's poses are only read, never committed.
+	 * then commitClip it. Given `on`, another motion (the per-frame edit latent-space IK shows
+	 * beside its own, ui/ik/controller.ts), the key frame starts from that motion's own pose
+	 * rather than the one posed, and the job's poses are only read, never committed.
 	 */
-	editClip(before: number, after: number, motion: ClipMotion | null = this.motion): SequenceSolve {
+	editClip(before: number, after: number, on?: ClipMotion): SequenceSolve {
+		const motion = on ?? this.motion;
 		if (!motion) throw new Error('IK: there is no clip to edit (load a BVH or decode a motion)');
 		if (this.mask === 0) throw new Error('IK: pin or drag an effector first: the edit moves the pinned effectors');
 		const plan = sequence_plan(motion, {
@@ -232,7 +233,7 @@ export class IKSession {
 			after,
 			mask: this.mask,
 			targets: this.targets,
-			keyTheta: motion === this.motion ? this.theta : undefined,
+			keyTheta: on === undefined ? this.theta : undefined,
 		});
 		return new SequenceSolve(this.chain, motion, plan, this.solvers.get(this.solver)!);
 	}

@@ -428,14 +428,21 @@ export class IKController {
 				void this.runLatent(s, request);
 				break;
 			case 'footLock': {
-				// on a motion solved through the model, the contacts of the motion it was solved from (session.footLock)
-				const solved = s.motion !== null && s.motion !== this.sourceMotion && this.codes.has(s.motion.poses);
-				const lock = s.footLock(solved ? this.sourceMotion! : undefined);
+				// on a motion solved through the model to meet pins, the contacts of the decode IK mode started on (session.footLock)
+				const solved = s.motion !== null && this.keptOf(s).length > 0;
+				let lock: FootLock;
+				try {
+					lock = s.footLock(solved ? this.sourceMotion! : undefined);
+				} catch (error) {
+					this.store.dispatch('ikNotice', { message: (error as Error).message });
+					return;
+				}
 				if (lock.contacts.length === 0) {
 					const { heightCm, speedCm, minFrames } = CONTACT_DEFAULTS;
 					this.store.dispatch('ikNotice', {
 						message:
-							`Foot lock: 0 contacts found (ankle ≤ ${heightCm} cm above its foot's floor, ` +
+							`Foot lock: 0 contacts found${solved ? ' on the decode before the solve through the model' : ''} ` +
+							`(ankle ≤ ${heightCm} cm above its foot's floor, ` +
 							`≤ ${speedCm} cm/frame horizontally at 30 fps, ≥ ${minFrames} frames); the clip is unchanged.`,
 					});
 					return;
@@ -579,6 +586,7 @@ export class IKController {
 	 * now, with the pins as they are; solved only once something shows it (the beside view).
 	 */
 	private compare(s: IKSession, from: ClipMotion, solved: Float64Array): void {
+		if (s.mask === 0) return; // no pin at the posed frame (only kept ones elsewhere): nothing for it to meet
 		const { before, after } = this.store.getState().ik,
 			source = this.source!,
 			job = s.editClip(before, after, from),

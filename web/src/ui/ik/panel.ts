@@ -53,7 +53,7 @@ function describe_edit(edit: ClipEdit | null): string {
 	const left = contacts.filter((c) => c.effector === FOOT_L).length,
 		right = contacts.length - left;
 	return (
-		`Foot lock: ${contacts.length} contact${contacts.length === 1 ? '' : 's'}${edit.contactsOfSource ? ' of the motion before the solve through the model' : ''} locked (left ${left}, right ${right}); ` +
+		`Foot lock: ${contacts.length} contact${contacts.length === 1 ? '' : 's'}${edit.contactsOfSource ? ' of the decode before solving through the model' : ''} locked (left ${left}, right ${right}); ` +
 		`foot slide during contacts ${edit.slideBeforeCm!.toFixed(1)} → ${edit.slideAfterCm!.toFixed(1)} cm; ${edit.frames} frames re-solved with ${edit.solver} (${took}).`
 	);
 }
@@ -165,7 +165,7 @@ export class IKPanel {
 				class: 'ik-lock',
 				title:
 					`Keep the feet planted during ground contacts: ankle ≤ ${heightCm} cm above its foot's floor, moving ≤ ${speedCm} cm/frame horizontally at 30 fps, for ≥ ${minFrames} frames. ` +
-					'After a solve through the model: the contacts of the motion it was solved from, where the solved feet slide',
+					'After a solve through the model: the contacts of the decode it began from, where the solved feet slide',
 			},
 			'Foot lock',
 		);
