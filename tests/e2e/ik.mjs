@@ -99,6 +99,20 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		await start_ik(page);
 	};
 
+	/**
+	 * IK mode on DASAE+'s decode posed at frame 30 (`live`: drags solve through the model), and
+	 * what the latent tests compare with: the joints there and at frame 100, a frame the drag
+	 * does not touch (the model's motion changes there too), and the IK state before the drag.
+	 */
+	const latent_start = async (page, { live }) => {
+		const key = 30,
+			far = 100;
+		await ik_on_decode(page, 'dasae-plus-d8-delta', key);
+		if (live) await page.getByLabel('live: drags solve through the model').check();
+		const original = { key: await joints(page, key), far: await joints(page, far) };
+		return { key, far, original, before: await ik(page) };
+	};
+
 	test('IK: dragging the hand gizmo moves the hand with it (within 1 cm) and updates the solver stats', async ({
 		page,
 	}) => {
@@ -307,14 +321,10 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		await until(page, () => !window.__motionLabIK.active, null, 'IK mode did not end');
 	});
 
-	test('IK through the model (latent-space IK): a hand dragged on a DASAE+ decode is met within 2 cm by a new code, the whole motion changes with it, undo restores it', async ({
+	test('IK through the model (latent-space IK): a hand dragged on a DASAE+ decode is met within 2 cm by a new code, the whole motion changes with it, Foot lock after it keeps the hand, undo restores it', async ({
 		page,
 	}) => {
-		const key = 30,
-			far = 100; // a frame the drag does not touch: the model's motion changes there too
-		await ik_on_decode(page, 'dasae-plus-d8-delta', key);
-		const original = { key: await joints(page, key), far: await joints(page, far) };
-		const before = await ik(page);
+		const { key, far, original, before } = await latent_start(page, { live: false });
 		await drag_gizmo(page, 1, 25, -25);
 		await until(page, (n) => window.__motionLabIK.solves > n, before.solves + 3, 'dragging did not solve');
 		const target = (await ik(page)).targets.slice(3, 6);
@@ -423,12 +433,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 	test('IK live through the model: a hand dragged on a DASAE+ decode moves the code as the pointer moves, the motion refreshing mid-drag; released, it is met within 2 cm, one undo step', async ({
 		page,
 	}) => {
-		const key = 30,
-			far = 100; // a frame the drag does not touch: the model's motion changes there too
-		await ik_on_decode(page, 'dasae-plus-d8-delta', key);
-		await page.getByLabel('live: drags solve through the model').check();
-		const original = { key: await joints(page, key), far: await joints(page, far) };
-		const before = await ik(page);
+		const { key, far, original, before } = await latent_start(page, { live: true });
 
 		// the drag, slowly enough that the solver keeps up: the motion must change before the release
 		const box = await page.locator('.viewport canvas').boundingBox();
