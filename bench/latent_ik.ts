@@ -25,8 +25,8 @@
  * beside the unedited decode and beside per-frame MGIK-100 on the same constraint (IK
  * mode's sequence edit: the hand's offset at the frame blended in and out over 15 frames
  * each side, both feet pinned to their trajectories, web/src/ik/sequence.ts), and so is that
- * motion after IK mode's Foot lock as the page runs it there (session.footLock: the unedited
- * motion's contacts, held horizontally where the edited feet begin them, MODEL_LOCK, JDLS):
+ * motion after IK mode's Foot lock as the page runs it there (model_foot_lock: the unedited
+ * motion's contacts, held horizontally where the edited feet begin them; JDLS):
  *   jerk_cm       mean over frames and joints of |p_t − 3p_t−1 + 3p_t−2 − p_t−3| (cm/frame³)
  *   skating       the evaluation's rule (training/eval/metrics.py skating): ankles and toes,
  *                 contact within 2 cm of each point's floor on both frames of a step, skating
@@ -52,10 +52,8 @@ import { MGIK_DEFAULTS, MGIKSolver } from '../web/src/ik/mgik';
 import {
 	clip_motion,
 	DEFAULT_WINDOW_FRAMES,
-	contacts_held_on,
 	detect_contacts,
-	foot_lock_plan,
-	MODEL_LOCK,
+	model_foot_lock,
 	SequenceSolve,
 	sequence_plan,
 } from '../web/src/ik/sequence';
@@ -382,8 +380,7 @@ export async function main(argv: string[]): Promise<number> {
 				mgik: null as unknown as Quality & { residual_cm: number },
 			};
 			const motion = clip_motion(chain, unedited, [0, 0, 0]);
-			const uneditedContacts = detect_contacts(motion.effectors, window, 1 / fps);
-			const kept = contact_pins(uneditedContacts);
+			const kept = contact_pins(detect_contacts(motion.effectors, window, 1 / fps));
 			const shipped = [args.params.differences, args.params.refreshDifferences] as const;
 			const runs = [
 				['shipped', ...shipped, []],
@@ -421,12 +418,7 @@ export async function main(argv: string[]): Promise<number> {
 					drag.latent = edited;
 					// then IK mode's Foot lock, as the page runs it on a motion solved through the model (session.footLock)
 					const m = clip_motion(chain, editedPoses, [0, 0, 0]);
-					const job = new SequenceSolve(
-						chain,
-						m,
-						foot_lock_plan(m, contacts_held_on(uneditedContacts, m.effectors), MODEL_LOCK),
-						new JDLSSolver(chain),
-					);
+					const job = new SequenceSolve(chain, m, model_foot_lock(m, motion, 1 / fps).plan, new JDLSSolver(chain));
 					job.run();
 					const locked = clip_motion(chain, job.poses, [0, 0, 0]).effectors.subarray(TARGET_DIM * frame + 3 * effector);
 					drag.locked = {

@@ -99,6 +99,18 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		await start_ik(page);
 	};
 
+	/** Foot lock pressed and finished: the clip status it printed (logged) and its edit record. */
+	const foot_lock = async (page, failure) => {
+		await page.getByRole('button', { name: 'Foot lock' }).click();
+		await finished(page, 'foot-lock', failure);
+		const lock = await page.evaluate(() => ({
+			status: window.__motionLabIK.clipStatus,
+			edit: window.__motionLabIK.lastEdit,
+		}));
+		console.log(`      ${lock.status}`);
+		return lock;
+	};
+
 	/**
 	 * IK mode on DASAE+'s decode posed at frame 30 (`live`: drags solve through the model), and
 	 * what the latent tests compare with: the joints there and at frame 100, a frame the drag
@@ -296,13 +308,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		await page.getByRole('button', { name: 'Pause' }).click();
 		await start_ik(page, 'IK mode did not start on sway.bvh');
 		await page.locator('.ik-solver').selectOption('MGIK-100');
-		await page.getByRole('button', { name: 'Foot lock' }).click();
-		await finished(page, 'foot-lock', 'foot lock did not finish');
-		const lock = await page.evaluate(() => ({
-			status: window.__motionLabIK.clipStatus,
-			edit: window.__motionLabIK.lastEdit,
-		}));
-		console.log(`      ${lock.status}`);
+		const lock = await foot_lock(page, 'foot lock did not finish');
 		const count = Number(/Foot lock: (\d+) contacts? locked/.exec(lock.status)?.[1]);
 		assert(count >= 1 && lock.edit.contacts === count, `foot lock reports ${JSON.stringify(lock)}`);
 		assert(
@@ -375,13 +381,7 @@ export function register_ik_tests({ test, until, assert, artifacts }) {
 		);
 
 		// Foot lock on the solved motion locks the decode's contacts; the hand stays met; undone, the solved motion is back
-		await page.getByRole('button', { name: 'Foot lock' }).click();
-		await finished(page, 'foot-lock', 'the foot lock after the solve did not finish');
-		const lock = await page.evaluate(() => ({
-			status: window.__motionLabIK.clipStatus,
-			edit: window.__motionLabIK.lastEdit,
-		}));
-		console.log(`      ${lock.status}`);
+		const lock = await foot_lock(page, 'the foot lock after the solve did not finish');
 		assert(
 			/contacts? of the decode before solving through the model locked/.test(lock.status) && lock.edit.contacts >= 1,
 			`the foot lock after the solve reports ${JSON.stringify(lock)}`,

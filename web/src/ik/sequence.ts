@@ -76,7 +76,7 @@ export const LOCK_BLEND_FRAMES = 4; // frames over which a lock fades in before 
  * Screened on the validation split (bench/latent_ik.ts, 16 drags per model): against 4 frames
  * and the full position, the leg's jerk rose less and the skating fell further.
  */
-export const MODEL_LOCK: FootLockOptions = { blendFrames: 60, horizontal: true };
+const MODEL_LOCK: FootLockOptions = { blendFrames: 60, horizontal: true };
 
 /** How a foot lock holds its feet (foot_lock_plan). */
 export interface FootLockOptions {
@@ -336,9 +336,23 @@ export function foot_lock_plan(
 	};
 }
 
-/** The same contacts, each held where `effectors` [F * 15] has its foot at its start (another motion's contacts on this one). */
-export function contacts_held_on(contacts: readonly Contact[], effectors: Float64Array): Contact[] {
-	return contacts.map((c) => ({ ...c, position: effector_at(effectors, c.start, c.effector) }));
+/**
+ * The foot lock of a motion solved through the model: the ground contacts of `source`, the
+ * motion the solve began from (the solved decode slides feet that one kept planted, so few of
+ * its own are found), each held where `motion`'s foot is at its start, as MODEL_LOCK holds them.
+ */
+export function model_foot_lock(
+	motion: ClipMotion,
+	source: ClipMotion,
+	frameTime: number,
+): { contacts: Contact[]; plan: SequencePlan } {
+	if (source.frames !== motion.frames)
+		throw new Error(`IK: the contacts' motion has ${source.frames} frames, the clip ${motion.frames}`);
+	const contacts = detect_contacts(source.effectors, source.frames, frameTime).map((c) => ({
+		...c,
+		position: effector_at(motion.effectors, c.start, c.effector),
+	}));
+	return { contacts, plan: foot_lock_plan(motion, contacts, MODEL_LOCK) };
 }
 
 /** Effector `effector`'s position at frame `t` of trajectories [F * 15] (world cm). */

@@ -45,11 +45,10 @@ import {
 	type ClipMotion,
 	clip_motion,
 	type Contact,
-	contacts_held_on,
 	detect_contacts,
 	foot_lock_plan,
 	foot_slide,
-	MODEL_LOCK,
+	model_foot_lock,
 	sequence_plan,
 	SequenceSolve,
 } from './sequence';
@@ -90,6 +89,12 @@ export interface FootLock {
 	contacts: Contact[];
 	slideBeforeCm: number;
 	contactsOfSource: boolean; // footLock's contactsOf was given
+}
+
+/** A clip's own foot lock: its ground contacts, held at their contact-start positions. */
+function own_foot_lock(motion: ClipMotion, frameTime: number) {
+	const contacts = detect_contacts(motion.effectors, motion.frames, frameTime);
+	return { contacts, plan: foot_lock_plan(motion, contacts) };
 }
 
 export interface SolverChoice {
@@ -240,18 +245,15 @@ export class IKSession {
 
 	/**
 	 * Foot lock: ground contacts of the clip's feet, held at their contact-start positions
-	 * (ik/sequence.ts). With `contactsOf`, the motion a solve through the model began from: its
-	 * contacts instead (the solved decode slides feet that motion kept planted, so few of its
-	 * own are found), each held where the clip's foot is at its start, as MODEL_LOCK holds them.
+	 * (ik/sequence.ts). With `contactsOf`, the motion a solve through the model began from:
+	 * its contacts instead, held on the clip (model_foot_lock).
 	 */
 	footLock(contactsOf?: ClipMotion): FootLock {
 		if (!this.motion) throw new Error('IK: there is no clip to lock the feet of');
 		const m = this.motion;
-		if (contactsOf && contactsOf.frames !== m.frames)
-			throw new Error(`IK: the contacts' motion has ${contactsOf.frames} frames, the clip ${m.frames}`);
-		const found = detect_contacts((contactsOf ?? m).effectors, m.frames, this.frameTime);
-		const contacts = contactsOf ? contacts_held_on(found, m.effectors) : found;
-		const plan = foot_lock_plan(m, contacts, contactsOf ? MODEL_LOCK : {});
+		const { contacts, plan } = contactsOf
+			? model_foot_lock(m, contactsOf, this.frameTime)
+			: own_foot_lock(m, this.frameTime);
 		const job = new SequenceSolve(this.chain, m, plan, this.solvers.get(this.solver)!);
 		return {
 			job,

@@ -429,7 +429,7 @@ export class IKController {
 				break;
 			case 'footLock': {
 				// on a motion solved through the model to meet pins, the contacts of the decode IK mode started on (session.footLock)
-				const solved = s.motion !== null && this.keptOf(s).length > 0;
+				const solved = this.keptOf(s).length > 0;
 				let lock: FootLock;
 				try {
 					lock = s.footLock(solved ? this.sourceMotion! : undefined);
